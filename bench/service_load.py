@@ -8,7 +8,7 @@ with a fresh database, then:
 2. sends the hostile messages of issue 14 one after the other, the prober still running.
 
 It writes each request's status and latency, the quantiles, and the machine to
-bench/results/service_load.json. Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
+bench/results/service_load.json (service_load_varied.json with --varied). Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
 """
 
 from __future__ import annotations
@@ -152,8 +152,10 @@ def main() -> None:
                         help="13 different letters in turn, not the L 50 times (each letter takes its own solve time)")
     parser.add_argument("--solver-workers", type=int, default=2, help="CP-SAT search workers per solve (default 2)")
     parser.add_argument("--offload-workers", type=int, default=2, help="the service's worker processes (default 2)")
-    parser.add_argument("--output", type=Path, default=RESULTS / "service_load.json")
+    parser.add_argument("--output", type=Path, default=None,
+                        help="results JSON (default bench/results/service_load.json, or service_load_varied.json)")
     args = parser.parse_args()
+    args.output = args.output or RESULTS / ("service_load_varied.json" if args.varied else "service_load.json")
     port, zport = _free_port(), _free_port()
     db = Path(tempfile.mkdtemp(prefix="tessera-load-")) / "tessera.db"
     env = {**os.environ, "PYTHONPATH": str(ROOT), "TESSERA_TIME_LIMIT_S": str(args.time_limit),
