@@ -286,7 +286,12 @@ def test_three_missions_in_a_row_on_the_same_workers_each_end_verified(tmp_path,
             assert sorted(manager.table.occupied()) == sorted(map(tuple, view["target_cells"]))
         # The 7 started from the T as it stood: what it kept stayed, the rest was cleared or moved.
         assert {t["kind"] for t in view["tasks"]} <= {"place", "clear"} and view["replans"]
-        assert view["replans"][0]["reason"] == "cell_changed" and view["replans"][0]["at_s"] < 1.0
+        assert view["replans"][0]["reason"] == "cell_changed"
+        # ... and it was repaired from the table as it stood, before any of its tasks was done.
+        log = client.app.state.manager.store.events(view["id"])
+        first_update = next(i for i, e in enumerate(log) if e["kind"] == "plan_update")
+        first_done = next(i for i, e in enumerate(log) if e["kind"] == "task" and e["event"] == "done")
+        assert first_update < first_done, log[:first_done + 1]
 
 
 def test_a_repair_is_stored_streamed_and_shown(tmp_path):
