@@ -11,7 +11,7 @@ from .entities import Agent, GlyphRef, Item, Part
 from .lexicon import C
 from .tokens import SEPARATORS, Word
 
-__all__ = ["LOOK", "Clause", "Predicate", "is_", "parts_at", "parts_ending_at", "predicate", "skip", "span_text", "split_clauses",
+__all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "parts_at", "parts_ending_at", "predicate", "skip", "span_text", "split_clauses",
            "words_of"]
 
 LOOK = 12  # how far a rule looks for the other end of a relation
@@ -163,6 +163,10 @@ class Predicate:
     verb: Word | None
     words: list[Word]
     end: int                     # the index after the verb (or after the modals, without one)
+    label: bool = False          # "Human: max 3 blocks", "Robot - the stem": the agent is a label
+
+
+LABEL_MARKS = frozenset(":-–—")
 
 
 _AUX = (C.MODAL, C.BE, C.FILLER, C.STOP)
@@ -174,6 +178,10 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
     only: list[Word] = []
     seen: list[Word] = []
     j, stop = i, min(len(items), i + LOOK)
+    label = is_label(items, i)
+    if label:
+        seen.append(items[i])
+        j += 1
     while j < stop:
         item = items[j]
         if not isinstance(item, Word) or item.is_mark:
@@ -185,7 +193,7 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
             if j < len(items) and is_(items[j], C.PREP) and items[j].norm in ("on", "with", "to"):
                 seen.append(items[j])
                 j += 1
-            return Predicate(neg, only, item, seen, j)
+            return Predicate(neg, only, item, seen, j, label)
         if item.concept is C.NEG and not item.used:
             neg.append(item)
         elif item.concept is C.ONLY and item.norm in ("only", "just", "solely", "exclusively") and not item.used:
@@ -196,4 +204,11 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
             break
         seen.append(item)
         j += 1
-    return Predicate(neg, only, None, seen, j)
+    return Predicate(neg, only, None, seen, j, label)
+
+
+def is_label(items: list[Item], i: int) -> bool:
+    """Is items[i] the mark after an agent that labels a statement ("Robot: the stem", "Person - at most 2")?"""
+    if not (0 < i < len(items) and isinstance(items[i], Word) and items[i].is_mark and items[i].norm in LABEL_MARKS):
+        return False
+    return isinstance(items[i - 1], Agent) and (i == 1 or (isinstance(items[i - 2], Word) and items[i - 2].is_mark))

@@ -38,8 +38,8 @@ How it reads a mission:
    and normalised: number words become numbers ("twenty five" is 25), fixed phrases become one
    word ("as fast as possible", "at most"). A word missing from the lexicon is matched to the
    lexicon's words with rapidfuzz (a swap or one missing letter for four-letter words, one edit
-   for five or six letters, two for longer ones), and the plan says so ("read 'robto' as 'robot'").
-   Nothing else is corrected: "bake a cake" stays unknown.
+   for five or six letters, two for longer ones that start with the right letter), and the plan
+   says so ("read 'robto' as 'robot'"). Nothing else is corrected: "bake a cake" stays unknown.
 2. **Goal.** The letter, digit or word to build, from a building verb or a noun ("the letter L",
    "the number nine", "spell hello"). A number followed by its noun is a count ("the three bars",
    "two robots"), never a digit.

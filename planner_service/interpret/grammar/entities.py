@@ -114,7 +114,7 @@ class GlyphRef(_Entity):
 
 Item = Word | Agent | Part | Count | Duration | Place | Colour | GlyphRef
 
-_PLACE_PREPS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along"}
+_PLACE_PREPS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along", "against"}
 _PLACE_NOUNS = {"corner", "side", "part", "half"}
 _SURFACES = {"grid", "table", "board", "field", "workspace", "tabletop", "area", "mat", "surface"}
 _GLYPH_NOUNS = (C.LETTER, C.DIGIT, C.WORD, C.SHAPE)
@@ -294,6 +294,8 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         j += 1 if _is(words, j, C.DET) else 0
         end = j + 1 if _free(words, j) and words[j].norm in _SURFACES else i + 1
         return Place(words[i:end], anchor="center"), end
+    if w.concept is C.CORNER_POS and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(")):
+        return _bare_place(words, i)
     if w.norm not in _PLACE_PREPS and w.norm not in ("starting", "from"):
         return None
     j = i + 1
@@ -319,6 +321,19 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         elif _glyph_tail(words, j, goal_text):
             return None  # "at the top of the L" is a part of the letter
     return Place(words[i:j], anchor=anchor, vague=vague), j
+
+
+def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:
+    """'Build an H in blue, top left': a corner of the grid said on its own, as the whole statement."""
+    j = i + 1
+    if _is(words, j, C.PART) and words[j].value in ("corner", "side"):
+        j += 1
+    if _is(words, j, C.OF) and _is(words, j + 2 if _is(words, j + 1, C.DET) else j + 1, C.FILLER):
+        k = j + 2 if _is(words, j + 1, C.DET) else j + 1
+        j = k + 1 if words[k].norm in _SURFACES else j
+    if j < len(words) and not (words[j].is_mark and words[j].norm in ".;!?,)\n"):
+        return None  # "top left corner first": a part
+    return Place(words[i:j], anchor=words[i].value), j
 
 
 def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:

@@ -3,8 +3,9 @@ several words map to one concept.
 
 A word missing from the lexicon is compared with the lexicon's words of four letters or more
 (rapidfuzz, optimal string alignment distance): a four-letter word only by a swap of two letters
-or a missing letter, five and six letters by one edit, longer words by two. Nothing else is
-corrected, so "bake a cake" stays two unknown words and is refused.
+or a missing letter, five and six letters by one edit, longer words by two if the first letter is
+right ("trouble" is not "double"). Nothing else is corrected, so "bake a cake" stays two unknown
+words and is refused.
 """
 
 from __future__ import annotations
@@ -81,6 +82,7 @@ class C(StrEnum):
     TIMES = "times"        # value: factor (double, twice, triple)
     CENTRED = "centred"
     FAST = "fast"
+    OPTIMISE = "optimise"  # minimise, optimise for, prioritise: what follows is what matters
     SPARE = "spare"        # spare, protect, go easy on
     TIRED = "tired"        # I'm tired, exhausted
     EFFORT = "effort"      # effort, strain, fatigue, ergonomic
@@ -190,7 +192,10 @@ _WORDS: dict[C, list[str]] = {
     C.FONT: ["font", "typeface"],
     C.CENTRED: ["centred", "centered", "centrally", "centered"],
     C.FAST: ["fast", "faster", "fastest", "quick", "quickly", "quicker", "quickest", "asap", "rapid", "rapidly",
-             "speedy", "speedily", "hurry", "urgent", "urgently", "swift", "swiftly", "promptly", "speed"],
+             "speedy", "speedily", "hurry", "urgent", "urgently", "swift", "swiftly", "promptly", "speed", "makespan",
+             "makespans"],
+    C.OPTIMISE: [*_verb("minimise", "minimize", "optimise", "optimize", "prioritise", "prioritize", "maximise",
+                        "maximize", "shorten", "focus"), "optimisation", "optimization", "priority", "priorities"],
     C.SPARE: [*_verb("spare", "protect", "relieve", "save", "shield")],
     C.TIRED: ["tired", "exhausted", "sore", "weary", "worn", "fatigued", "sleepy"],
     C.EFFORT: ["effort", "strain", "fatigue", "ergonomic", "ergonomics", "ergonomically", "workload", "exertion",
@@ -201,7 +206,7 @@ _WORDS: dict[C, list[str]] = {
     C.AND: ["and", "plus", "&", "as well as"],
     C.OR: ["or"],
     C.PREP: ["in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "inside", "along", "beside",
-             "around"],
+             "around", "against"],
     C.OF: ["of"],
     C.FOR: ["for"],
     C.BY: ["by"],
@@ -228,6 +233,7 @@ _WORDS: dict[C, list[str]] = {
         "everyone", "everybody", "someone", "somebody", "anyone", "agent", "agents", "capital", "uppercase",
         "upper-case", "block-letter", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
+        "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified",
     ],
     C.STOP: ["as", "so", "than", "up", "down", "about", "which", "who", "whom", "what", "where", "there", "here",
              "also", "still", "even", "yet", "own", "way", "such", "other", "another", "same", "both", "either",
@@ -245,7 +251,7 @@ _PARTS: dict[str, str] = {
     **{w: "arm" for w in ("arm", "arms", "branch", "branches")},
     **{w: "row" for w in _plural("row")},
     **{w: "column" for w in _plural("column", "col")},
-    **{w: "side" for w in _plural("side", "edge", "flank", "border")},
+    **{w: "side" for w in _plural("side", "edge", "flank", "border", "wall")},
     **{w: "part" for w in [*_plural("part", "portion", "section", "segment", "region", "piece", "chunk"), "ones"]},
     **{w: "half" for w in ("half", "halves")},
     **{w: "corner" for w in _plural("corner", "end", "tip", "extremity")},
@@ -291,6 +297,10 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as soon as possible": (C.FAST, None), "as quickly as you can": (C.FAST, None),
     "in a hurry": (C.FAST, None), "no time to lose": (C.FAST, None), "in no time": (C.FAST, None),
     "shortest time": (C.FAST, None), "minimum time": (C.FAST, None), "least time": (C.FAST, None),
+    "as early as possible": (C.FAST, None), "as little time as possible": (C.FAST, None),
+    "least amount of time": (C.FAST, None), "shortest possible time": (C.FAST, None),
+    "shortest makespan": (C.FAST, None), "shortest amount of time": (C.FAST, None),
+    "lowest makespan": (C.FAST, None), "minimal makespan": (C.FAST, None), "minimum makespan": (C.FAST, None),
     "as big as possible": (C.BIG, "max"), "as large as possible": (C.BIG, "max"),
     "as big as you can": (C.BIG, "max"), "as large as you can": (C.BIG, "max"),
     "as big as it fits": (C.BIG, "max"), "as large as fits": (C.BIG, "max"), "as big as fits": (C.BIG, "max"),
@@ -515,6 +525,8 @@ def closest(word: str) -> str | None:
                                                   score_cutoff=allowed, limit=None):
             if n == 4 and not (_swapped(word, candidate) or len(candidate) == 5):
                 continue  # four letters: "robt" is the robot and "fomr" form, but "bake" is not "make"
+            if dist > 1 and candidate[0] != word[0]:
+                continue  # two edits and another first letter is another word: "trouble" is not "double"
             # the fewest edits first; among those, the most letters in common ("leter" is a letter, not later)
             key = (int(dist), -fuzz.ratio(word, candidate), candidate)
             if best is None or key < best:

@@ -132,8 +132,9 @@ def size(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(items):
         if isinstance(item, Word) and not item.used:
             nxt = items[i + 1] if i + 1 < len(items) else None
-            if item.concept in (C.SMALL, C.BIG) and isinstance(nxt, Word) and nxt.concept in (C.EFFORT, C.FAST, C.TIRED):
-                continue  # "minimal effort", "big hurry": not the glyph's size
+            if item.concept in (C.SMALL, C.BIG) and any(isinstance(x, Word) and x.concept in (C.EFFORT, C.FAST, C.TIRED)
+                                                        for x in (nxt, *items[max(0, i - 3):i])):
+                continue  # "minimal effort", "big hurry", "keep the makespan minimal": not the glyph's size
             if item.concept is C.SMALL:
                 r.size["size"] = "smallest"
                 r.claim(item, *_size_tail(items, i + 1))
@@ -215,14 +216,17 @@ def _offset_lead(items: list[Item], i: int) -> list[Item]:
     return out
 
 
-@rule("objective", "objective", "as fast as possible, quickly, asap, be fast about it; spare the human, I'm tired, "
+@rule("objective", "objective", "as fast as possible, quickly, asap, be fast about it, minimise the time, "
+      "optimise for speed, minimise the makespan; spare the human, I'm tired, "
       "minimise the effort; balance the work, share the work evenly",
       "time only (no effort or balance term); effort weighs 3 instead of 0.5; the workload spread counts too",
       Example("Build the letter C as fast as possible", ("build the letter C", "as fast as possible")),
+      Example("Build the letter A and minimise the time it takes", ("build the letter A", "as fast as possible")),
+      Example("Build a C and optimize for speed", ("build the letter C", "as fast as possible")),
       Example("Build an L and spare the human", ("build the letter L", "spare the human (effort weighs 3)")),
       Example("Build an L, I'm tired", ("build the letter L", "spare the human (effort weighs 3)")),
       Example("Build an L, balance the work evenly", ("build the letter L", "balance the work")),
-      needs=(C.FAST, C.SPARE, C.TIRED, C.EFFORT, C.BALANCE))
+      needs=(C.FAST, C.SPARE, C.TIRED, C.EFFORT, C.BALANCE, C.OPTIMISE))
 def objective(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -230,13 +234,61 @@ def objective(clause: Clause, r: Reading) -> None:
             continue
         if item.concept is C.FAST:
             r.objective.update(time=1.0, effort=0.0, balance=0.0)
-            r.claim(item, *[x for x in items[i + 1:i + 3] if isinstance(x, Word) and x.norm in ("about", "it")])
+            r.claim(item, *_optimise_before(items, i),
+                    *[x for x in items[i + 1:i + 3] if isinstance(x, Word) and x.norm in ("about", "it")])
+            r.claim(*_kept_low(items, i))
+        elif item.concept is C.OPTIMISE:
+            j = skip(items, i + 1, C.DET, C.FOR, C.STOP, C.PREP, limit=3)
+            target = items[j] if j < len(items) else None
+            if isinstance(target, Word) and not target.used and target.norm in _TIME_NOUNS:
+                # "minimise the time it takes", "optimise for total time"
+                r.objective.update(time=1.0, effort=0.0, balance=0.0)
+                r.claim(item, *items[i + 1:j], target, *_time_tail(items, j + 1))
         elif item.concept in (C.SPARE, C.TIRED, C.EFFORT):
             r.objective["effort"] = 3.0
             r.claim(item, *_effort_words(items, i))
         elif item.concept is C.BALANCE:
             r.objective["balance"] = 1.0
             r.claim(item, *_effort_words(items, i))
+
+
+_TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
+
+
+def _optimise_before(items: list[Item], i: int) -> list[Item]:
+    """'optimise for speed', 'prioritise speed', 'speed is the priority': the verb that says it matters."""
+    out = [x for x in items[max(0, i - 3):i] if is_(x, C.OPTIMISE, C.FOR, C.DET) or (is_(x, C.PREP) and x.norm == "on")]
+    if not any(is_(x, C.OPTIMISE) for x in out):
+        out = []
+    after = [x for x in items[i + 1:i + 4] if is_(x, C.OPTIMISE, C.BE, C.DET)]
+    if any(is_(x, C.OPTIMISE) for x in after):
+        out += after  # "speed is the priority"
+    return out
+
+
+def _kept_low(items: list[Item], i: int) -> list[Item]:
+    """'keep the makespan minimal', 'the makespan should be as short as possible'."""
+    before = [x for x in items[max(0, i - 2):i] if is_(x, C.KEEP, C.DET)]
+    after: list[Item] = []
+    for x in items[i + 1:i + 4]:
+        if is_(x, C.BE, C.MODAL, C.SMALL) or (isinstance(x, Word) and x.norm in ("low", "minimal", "minimum")):
+            after.append(x)
+            continue
+        break
+    low = any(isinstance(x, Word) and (x.concept is C.SMALL or x.norm in ("low", "minimal", "minimum")) for x in after)
+    return [*before, *after] if low else []
+
+
+def _time_tail(items: list[Item], i: int) -> list[Item]:
+    """'... the total build time it takes': the words that only say which time."""
+    out: list[Item] = []
+    for x in items[i:i + 4]:
+        if isinstance(x, Word) and not x.used and (x.norm in _TIME_NOUNS or x.norm in (
+                "it", "takes", "take", "taken", "needed", "required", "spent", "of", "the")):
+            out.append(x)
+            continue
+        break
+    return out
 
 
 def _effort_words(items: list[Item], i: int) -> list[Item]:

@@ -209,18 +209,21 @@ def limit(clause: Clause, r: Reading) -> None:
                 if word.value == "more" and not neg:
                     continue
                 _cap(r, item, count, fewer=word.concept is C.FEWER, words=[*_let_before(items, i), *pred.words, word])
-            elif pred.verb is not None and not pred.neg and isinstance(word, Count) and word.noun == "blocks":
-                tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most"
-                _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+            elif (pred.verb is not None or pred.label) and not pred.neg and isinstance(word, Count) \
+                    and word.noun in ("blocks", None if pred.label else "blocks"):
+                tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most", "Robot: 4 max"
+                if tail or pred.verb is not None:
+                    _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
             count = items[i + 1] if i + 1 < len(items) else None
             if isinstance(count, Count) and count.noun in ("blocks", None) and i + 2 < len(items):
-                j = i + 2
-                prep = items[j]
+                # "at most 2 blocks for the human", "at most one block (should be) placed by the person"
+                j = skip(items, i + 2, C.MODAL, C.BE, C.PASSIVE, C.DO, limit=4)
+                prep = items[j] if j < len(items) else None
                 agent = items[j + 1] if j + 1 < len(items) else None
                 if is_(prep, C.FOR, C.BY, C.FROM, C.PREP) and isinstance(agent, Agent):
-                    _cap(r, agent, count, fewer=item.concept is C.FEWER, words=[item, prep])
+                    _cap(r, agent, count, fewer=item.concept is C.FEWER, words=[item, *items[i + 2:j], prep])
                 continue
             if item.concept is C.ONLY:
                 continue
@@ -352,7 +355,7 @@ def assign(clause: Clause, r: Reading) -> None:
             pred = predicate(items, i + 1, (C.DO, C.BUILD))
             if item.me and pred.verb is None and not is_(before, C.LET):
                 continue
-            if i + 1 < len(items) and isinstance(items[i + 1], Word) and items[i + 1].norm == ":" and i <= 1:
+            if pred.label:
                 # "Robot: the vertical bar. Human: everything else."
                 if _assign_parts(r, items, i + 2, item, [items[i + 1]], only=False):
                     r.last_assign = (item, False)
