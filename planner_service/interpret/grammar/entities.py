@@ -71,6 +71,7 @@ class Part(_Entity):
     ordinal: int | None = None                     # the first letter
     letter: str | None = None                      # the O (a letter of the word)
     of_letter: bool = False                        # "the first letter"
+    count: int | None = None                       # "two corners", "one blue corner": how many of them
 
     @property
     def named_beyond_cells(self) -> bool:
@@ -199,6 +200,7 @@ def _part_word(part: Part, words: list[Word], j: int, n: int, goal_text: str | N
     if c is C.NUMBER and w.kind != "cell" and not part.named and isinstance(w.value, int) and nxt is not None \
             and (nxt.concept in (C.POS, C.ORIENT, C.PART, C.CROSS) or nxt.norm in ("arm", "arms")):
         part.plural = True  # "the three bars": a count inside a part, never a digit
+        part.count = w.value
         return 1
     if c in (C.ORDINAL, C.FIRST, C.LAST) and (c is C.ORDINAL or w.norm in ("first", "last")):
         if nxt is None or nxt.concept not in (C.LETTER, C.DIGIT, C.PART, C.POS, C.ORIENT):
@@ -421,7 +423,25 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
             items.append(entity)
         i = max(found[1], i + 1)
     _share_heads(items)
-    return items
+    return _counted_parts(items)
+
+
+def _counted_parts(items: list[Item]) -> list[Item]:
+    """'two corners', 'one blue corner': a count before a part says how many of them (the colour
+    between stays the colour's)."""
+    out: list[Item] = []
+    for k, item in enumerate(items):
+        if isinstance(item, Count) and item.noun is None and not item.used and isinstance(item.value, int) \
+                and item.value >= 1 and len(item.words) == 1:
+            nxt = items[k + 1] if k + 1 < len(items) else None
+            if isinstance(nxt, Colour) and k + 2 < len(items):
+                nxt = items[k + 2]
+            if isinstance(nxt, Part) and nxt.head and nxt.count is None and not (nxt.all or nxt.rest or nxt.letter):
+                nxt.count = int(item.value)
+                nxt.words[:0] = item.words
+                continue
+        out.append(item)
+    return out
 
 
 def _share_heads(items: list[Item]) -> None:

@@ -51,7 +51,8 @@ def _caps(text: str) -> str:
 def _next(words: list[Word], i: int, skip: tuple[C, ...] = _SKIP_BEFORE_OBJECT) -> int:
     """The index of the next word at or after i that carries content (len(words) if none)."""
     n = len(words)
-    while i < n and not words[i].is_mark and words[i].concept in skip and not _glyph_token(words, i) \
+    while i < n and not words[i].is_mark and (words[i].concept in skip or words[i].norm in _WHOLE) \
+            and not _glyph_token(words, i) \
             and not (words[i].upper and len(words[i].norm) > 1 and words[i].concept is C.FILLER):
         i += 1
     return i
@@ -73,6 +74,9 @@ def _glyph_token(words: list[Word], i: int) -> bool:
 
 
 _CAPITAL = ("capital", "uppercase", "upper-case", "block-letter")
+# "build the whole L", "the entire letter T": the goal, not a part of it
+_WHOLE = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
+          "the whole shape")
 _MADE = ("built", "made", "drawn", "assembled", "formed", "laid")
 
 
@@ -122,7 +126,8 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     """The goal after a noun at i: the letter L, the number nine, the word 'ok'."""
     noun = words[i]
     prev = words[i - 1] if i > 0 else None
-    if prev is not None and (prev.concept in (C.ORDINAL, C.FIRST, C.LAST, C.ALL) or prev.norm in ("each", "every")):
+    if prev is not None and (prev.concept in (C.ORDINAL, C.FIRST, C.LAST, C.ALL) or prev.norm in ("each", "every")) \
+            and prev.norm not in _WHOLE:
         return None, []  # "the first letter", "each letter": a part of a word
     j = i + 1
     if j < len(words) and words[j].norm in ("called", "named", "of") and noun.concept is not C.DIGIT:
@@ -175,7 +180,8 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         return None, []
     w = words[j]
     # with its article, and the words that only say "a capital": "build me a capital"
-    verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in _CAPITAL)]
+    verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in _CAPITAL
+                                      or x.norm in _WHOLE)]
     if w.concept in (C.LETTER, C.DIGIT, C.WORD) or w.concept is C.VAGUE:
         if w.concept is C.VAGUE and not found.question:
             found.question = WHICH[C.WORD] if verb[0].concept is C.SPELL else WHAT

@@ -147,7 +147,7 @@ _WORDS: dict[C, list[str]] = {
     C.HUMAN: [*_plural("human", "operator", "worker", "coworker", "user", "colleague", "teammate", "helper", "lady"),
               "person", "persons", "people", "man", "woman", "men", "women", "co-worker", "hand", "hands"],
     C.ROBOT: [*_plural("robot", "manipulator", "cobot", "machine", "bot", "automaton"), "robotic", "arm", "arms"],
-    C.ME: ["i", "me", "myself"],
+    C.ME: ["i", "me", "myself", "i'll", "ill"],
     C.MODAL: ["should", "must", "will", "shall", "can", "may", "might", "could", "would", "ought", "'ll", "ll",
               "needs", "gets", "got", "allowed", "supposed", "going", "meant", "expected"],
     C.NEG: ["not", "never", "no", "don't", "dont", "doesn't", "doesnt", "didn't", "shouldn't", "shouldnt", "mustn't",
@@ -233,13 +233,13 @@ _WORDS: dict[C, list[str]] = {
         "everyone", "everybody", "someone", "somebody", "anyone", "agent", "agents", "capital", "uppercase",
         "upper-case", "block-letter", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
-        "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified",
+        "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified",
     ],
     C.STOP: ["as", "so", "than", "up", "down", "about", "which", "who", "whom", "what", "where", "there", "here",
              "also", "still", "even", "yet", "own", "way", "such", "other", "another", "same", "both", "either",
              "like", "if", "do", "did", "does", "whose", "how", "why", "whole", "over", "per", "each", "any",
              "all", "'d", "d", "'ve", "ve", "'m", "m", "'s", "s", "ll", "re", "it's", "that's", "i'm", "im", "i'd",
-             "id", "i'll", "you're", "we're", "they're", "let", "make"],
+             "id", "you're", "we're", "they're", "let", "make", "goes", "belongs", "belong", "falls"],
 }
 
 _PARTS: dict[str, str] = {

@@ -151,7 +151,7 @@ def order(clause: Clause, r: Reading) -> None:
         if not isinstance(item, Word) or item.used:
             continue
         c = item.concept
-        if c in (C.BEFORE, C.AFTER) and item.norm != "until":
+        if c in (C.BEFORE, C.AFTER):
             _before_after(r, items, i, leading)
         elif c is C.ONCE:
             parts, end, between = _parts_after(items, i + 1)
@@ -166,8 +166,8 @@ def order(clause: Clause, r: Reading) -> None:
                 first, then = r.selector(parts), r.selector(before)
                 if first is not None and then is not None:
                     r.add(OrderRule(first=first, then=then), *before, *before_words, item, *between, *parts, *done)
-        elif c in (C.FIRST, C.BEGIN):
-            _first(r, items, i)
+        elif c in (C.FIRST, C.BEGIN) and not (c is C.BEGIN and _negated_at(items, i)):
+            _first(r, items, i)  # "don't start the foot until ...": not a beginning, an order
         elif c is C.THEN or (c is C.LAST and r.chain and item.norm in ("finally", "lastly")):
             _then(r, items, i)
         elif c is C.ORDINAL and isinstance(item.value, int) and item.value >= 1 and r.chain:
@@ -187,22 +187,43 @@ def _mentions_order(items: list[Item]) -> bool:
     return any(isinstance(x, Word) and x.used and x.concept in (C.FIRST, C.THEN, C.BEGIN, C.SWEEP) for x in items)
 
 
+_LEAD = (C.NEG, C.DO, C.BEGIN, C.MODAL, C.FILLER, C.STOP, C.BE)
+
+
+def _negated_at(items: list[Item], i: int) -> list[Item]:
+    """The negation and verbs before i ("don't start", "never place", "do not begin with"), or []."""
+    out: list[Item] = []
+    j = i - 1
+    while j >= max(0, i - 4) and isinstance(items[j], Word) and not items[j].is_mark and not items[j].used \
+            and items[j].concept in _LEAD:
+        out.append(items[j])
+        j -= 1
+    return out[::-1] if any(is_(x, C.NEG) for x in out) else []
+
+
 def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
+    """X before Y, Y after X; negated, the other way round: "don't start the foot until the stem is
+    finished", "the foot must not come before the stem" (an 'until' says nothing without a negation)."""
     word = items[i]
     left, between = _parts_before(items, i)
+    lead = _negated_at(items, items.index(left[0])) if left else []
+    negated = bool(lead) or any(is_(x, C.NEG) for x in between)
+    if word.norm == "until" and not negated:
+        return
     j = i + 1
     if word.norm.startswith("wait"):  # "the stem waits for the top bar", "must wait until the bar is done"
         while j < len(items) and isinstance(items[j], Word) and items[j].norm in ("for", "until", "till") and j < i + 3:
             j += 1
     right, end, after_words = _parts_after(items, j)
     # "... until the top bar is done": the words that only say the part is finished
-    tail = [x for x in items[end:end + 3] if is_(x, C.BE, C.PASSIVE, C.END, C.BEGIN, C.MODAL)]
+    tail = [x for x in items[end:end + 3] if is_(x, C.BE, C.PASSIVE, C.END, C.BEGIN, C.MODAL)
+            or (isinstance(x, Part) and x.all and not x.named)]  # "is done", "is complete"
     after_words = [*items[i + 1:j], *after_words, *tail]
     if left and right:
         a, b = r.selector(left), r.selector(right)
         if a is not None and b is not None:
-            first, then = (a, b) if word.concept is C.BEFORE else (b, a)
-            r.add(OrderRule(first=first, then=then), *left, *between, word, *after_words, *right)
+            first, then = (a, b) if (word.concept is C.BEFORE) != negated else (b, a)
+            r.add(OrderRule(first=first, then=then), *lead, *left, *between, word, *after_words, *right)
     elif right and word.concept is C.AFTER and i == leading:
         r.pending_after = right  # "After the stem, the foot": the next clause says what follows
         r.claim(word, *after_words, *right)

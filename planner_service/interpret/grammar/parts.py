@@ -15,7 +15,7 @@ from planner_service.domain.targets import Target, select_cells
 
 from .entities import Part
 
-__all__ = ["Ambiguous", "resolve"]
+__all__ = ["Ambiguous", "check_count", "resolve"]
 
 _ROW = {"top": "top_row", "bottom": "bottom_row", "middle": "middle_row"}
 _COLUMN = {"left": "left_column", "right": "right_column", "middle": "center_column"}
@@ -41,6 +41,42 @@ def _has(text: str, kind: str) -> bool:
     cells = tuple(c for letter in letters for c in letter)
     target = Target(cells, tuple(frozenset(x) for x in letters), text)
     return bool(select_cells(Selector(kind=kind), target))
+
+
+@lru_cache(maxsize=256)
+def _pieces_of(text: str, selector_json: str) -> int:
+    letters = glyphs.letter_cells(text, "5x7", 1)
+    cells = tuple(c for letter in letters for c in letter)
+    target = Target(cells, tuple(frozenset(x) for x in letters), text)
+    left = set(select_cells(Selector.model_validate_json(selector_json), target))
+    pieces = 0
+    while left:  # connected runs of cells, side by side
+        pieces += 1
+        todo = [left.pop()]
+        while todo:
+            c, r = todo.pop()
+            for n in ((c + 1, r), (c - 1, r), (c, r + 1), (c, r - 1)):
+                if n in left:
+                    left.remove(n)
+                    todo.append(n)
+    return pieces
+
+
+def check_count(part: Part, selector: Selector, text: str | None) -> None:
+    """'two corners' of an L (which has three), 'one blue corner': a count that picks some of the
+    pieces a part names is asked back (which ones?), never read as all of them."""
+    if part.count is None or text is None or selector.negate:
+        return
+    try:
+        pieces = _pieces_of(text, selector.model_dump_json())
+    except glyphs.GlyphError:
+        return
+    if pieces and pieces != part.count:
+        noun = (part.head or "part").replace("_", " ")
+        example = f", for example 'the top left {noun}'" if noun == "corner" else ""
+        raise Ambiguous(f"Which {noun}{'s' if part.count != 1 else ''} do you mean? The {text} has {pieces} "
+                        f"{noun if pieces == 1 else noun + 's'}; say which {'one' if part.count == 1 else part.count}"
+                        f"{example}.")
 
 
 def _one(kind: str) -> Selector:

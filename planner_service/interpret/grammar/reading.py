@@ -27,7 +27,7 @@ from planner_service.domain.spec import (
 from .clauses import Clause, span_text, words_of
 from .entities import Agent, Item, Part
 from .lexicon import C
-from .parts import Ambiguous, resolve
+from .parts import Ambiguous, check_count, resolve
 from .tokens import Word
 
 __all__ = ["RANGES", "Reading"]
@@ -107,6 +107,8 @@ class Reading:
                 return None
             try:
                 sel = resolve(part, self.goal_text)
+                if sel is not None:
+                    check_count(part, sel, self.goal_text)
             except Ambiguous as exc:
                 self.ask(str(exc))
                 return None

@@ -306,9 +306,9 @@ def _never_after(r: Reading, items: list[Item], j: int, agent: Agent, words: lis
         if k < len(items) and is_(items[k], C.FROM, C.OF):
             words.append(items[k])
             k += 1
-    parts, _ = parts_at(items, k)
-    if not parts:
-        return
+    parts, end = parts_at(items, k)
+    if not parts or (end < len(items) and is_(items[end], C.BEFORE, C.AFTER)):
+        return  # "the robot must not place the foot before the stem" is an order
     selector = r.selector(parts)
     if selector is not None:
         r.add(AssignRule(**agent.who(), selector=selector, mode="never"), agent, *words, *parts)
@@ -366,6 +366,11 @@ def assign(clause: Clause, r: Reading) -> None:
                 if _assign_parts(r, items, pred.end, item, words, only=bool(pred.only)):
                     r.last_assign = (item, bool(pred.only))
                     continue
+            if pred.verb is None and _possessive(item) and any(x.norm in _JOBS for x in pred.words):
+                # "the person's job is the stem"
+                if _assign_parts(r, items, pred.end, item, pred.words, only=False):
+                    r.last_assign = (item, False)
+                continue
             if pred.verb is None and r.last_assign is not None and not item.me:
                 # "... and the person the K": the verb is the previous one's
                 _, only = r.last_assign
@@ -417,22 +422,46 @@ def _give(r: Reading, items: list[Item], i: int) -> None:
             r.add(AssignRule(**items[k + 1].who(), selector=selector, mode="only"), verb, *parts, items[k], items[k + 1])
 
 
+_JOBS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsibilities", "duty", "duties", "business",
+         "remit", "part")
+_GOES_TO = ("goes", "belongs", "belong", "falls", "up")
+
+
+def _possessive(agent: Item | None) -> bool:
+    """'the person's', 'the robots'': an agent that owns what follows."""
+    return isinstance(agent, Agent) and any(w.norm.endswith(("'s", "s'")) for w in agent.words)
+
+
+def _job_after(items: list[Item], k: int) -> list[Item]:
+    """'job', 'task', 'responsibility' after a possessive agent ("the person's job")."""
+    return [items[k]] if k < len(items) and isinstance(items[k], Word) and not items[k].used \
+        and items[k].norm in _JOBS else []
+
+
 def _passive(r: Reading, items: list[Item], i: int) -> None:
-    """'the corners should be placed by the person', 'the stem by the robot', 'the corners for the human'."""
+    """'the corners should be placed by the person', 'the stem by the robot', 'the corners for the human',
+    'the stem is the person's job', 'the stem goes to the human'."""
     if i > 0 and isinstance(items[i - 1], Part):
         return
     parts, j = parts_at(items, i)
     k = j
     seen: list[Item] = []
     while k < len(items) and k < j + 6 and isinstance(items[k], Word) and not items[k].used \
-            and items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER):
+            and (items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER) or items[k].norm in _GOES_TO):
         seen.append(items[k])
         k += 1
-    if k + 1 < len(items) and is_(items[k], C.BY, C.FOR) and isinstance(items[k + 1], Agent):
-        if items[k].concept is C.FOR and seen:
-            return
-        selector = r.selector(parts)
-        if selector is not None:
-            agent = items[k + 1]
-            r.add(AssignRule(**agent.who(), selector=selector, mode="only"), *parts, *seen, items[k], agent)
-            r.last_assign = (agent, False)
+    if k >= len(items):
+        return
+    if _possessive(items[k]) and _job_after(items, k + 1) and any(is_(x, C.BE) for x in seen):
+        agent, marker = items[k], _job_after(items, k + 1)  # "the stem is the person's job"
+    elif k + 1 < len(items) and isinstance(items[k + 1], Agent) and (
+            is_(items[k], C.BY) or (is_(items[k], C.FOR) and not seen)
+            or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in _GOES_TO for x in seen))
+            or (is_(items[k], C.LIMIT) and items[k].norm == "up to" and any(is_(x, C.BE) for x in seen))):
+        agent, marker = items[k + 1], [items[k]]  # "... by the person", "... goes to the human"
+    else:
+        return
+    selector = r.selector(parts)
+    if selector is not None:
+        r.add(AssignRule(**agent.who(), selector=selector, mode="only"), *parts, *seen, *marker, agent)
+        r.last_assign = (agent, False)
