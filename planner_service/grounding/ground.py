@@ -184,25 +184,36 @@ def _specificity(selector: Selector) -> int:
     return -1 if selector.negate else min(_SPECIFIC.get(p.kind, 1) for p in selector.parts())
 
 
+def _through(cell: Cell, cells: set[Cell]) -> bool:
+    """Does the part run through the cell (it has neighbours on both sides in a row or a column),
+    rather than end at it?"""
+    c, r = cell
+    return ((c - 1, r) in cells and (c + 1, r) in cells) or ((c, r - 1) in cells and (c, r + 1) in cells)
+
+
 def assigned_cells(spec: MissionSpec, target: Target) -> list[tuple[AssignRule, set[Cell]]]:
     """Each assign rule with the cells it binds. Parts given to different agents may share cells
     (a T's stem and its top row share the junction; an L's vertical and horizontal parts the
     corner): a shared cell belongs to the part that names it more precisely (the top row rather than
-    the stem, the corners rather than a row), and between equals to the part named first. A rule for
-    the whole glyph, or one left with no cell of its own, keeps all its cells, so a real
-    contradiction is still one."""
+    the stem, the corners rather than a row); between equals, to the part that runs through it
+    rather than one that ends there (an H's legs rather than its crossbar, a T's top bar rather
+    than its stem), and then to the part named first. A rule for the whole glyph, or one left with
+    no cell of its own, keeps all its cells, so a real contradiction is still one."""
     rules = [r for r in spec.rules if isinstance(r, AssignRule)]
     cells_of = {id(r): select_cells(r.selector, target) for r in rules}
+    ranked = [r for r in rules if r.mode == "only" and r.selector != Selector()]
     owner: dict[Cell, tuple] = {}
-    ranked = sorted((r for r in rules if r.mode == "only" and r.selector != Selector()),
-                    key=lambda r: -_specificity(r.selector))  # stable: the first named among equals
+    for cell in target.cells:
+        claimants = [(-_specificity(r.selector), not _through(cell, cells_of[id(r)]), k)
+                     for k, r in enumerate(ranked) if cell in cells_of[id(r)]]
+        if claimants:
+            best = ranked[min(claimants)[2]]
+            owner[cell] = (best.agent, best.agent_kind)
     for rule in ranked:
         who = (rule.agent, rule.agent_kind)
-        own = {c for c in cells_of[id(rule)] if owner.get(c, who) == who}
+        own = {c for c in cells_of[id(rule)] if owner[c] == who}
         if own:
             cells_of[id(rule)] = own
-        for c in cells_of[id(rule)]:
-            owner.setdefault(c, who)
     return [(r, cells_of[id(r)]) for r in rules]
 
 

@@ -207,6 +207,9 @@ def _part_word(part: Part, words: list[Word], j: int, n: int, goal_text: str | N
             return 0
         part.ordinal = -1 if c is C.LAST else (0 if c is C.FIRST else w.value)
         return 1
+    if c is C.TALL and w.norm in ("tall", "high") and not part.named and nxt is not None and nxt.concept is C.PART:
+        part.orient = "vertical"  # "the tall part": the upright one, not the glyph's size
+        return 1
     if c in (C.POS, C.CORNER_POS, C.ORIENT, C.CROSS, C.REST) or (w.norm == "other" and nxt is not None
                                                                and nxt.concept is C.PART):
         if c is C.POS:

@@ -16,7 +16,7 @@ from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
 
-_SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE)
+_SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE)
 _COUNTED = (C.PART, C.HUMAN, C.ROBOT, C.UNIT_CELL, C.UNIT_TIME, C.POS, C.ORIENT, C.CROSS, C.LETTER, C.DIGIT)
 MAX_TEXT = 16
 WHAT = ("What should I build? I can build a letter (A-Z), a digit (0-9) or a short word, "
@@ -237,12 +237,18 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
         return None, []
     prev = words[i - 1] if i > 0 else None
     k = i - 1
-    while k >= max(0, i - 3) and words[k].concept in (C.BIG, C.SMALL, C.COLOUR, C.FILLER) and not words[k].is_mark:
+    while k >= max(0, i - 3) and words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR, C.FILLER) \
+            and not words[k].is_mark:
         k -= 1  # "a big K", "a nice red T"
     if k >= 0 and k < i - 1 and words[k].norm in ("an", "a"):
         return _caps(w.text), [words[k], w, *_shape_after(words, i + 1)]
     if prev is not None and prev.norm in ("an", "a", "the"):
         return _caps(w.text), [prev, w, *_shape_after(words, i + 1)]
+    if prev is not None and prev.concept is C.AND and prev.norm != "," and i > 1 and _glyph_token(words, i - 2):
+        # "H and I": a second letter named like the first (a lone "I" or "A" only at the end of the clause)
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        if w.norm not in ("a", "i") or nxt is None or nxt.is_mark or nxt.concept in (C.JOINED, C.FILLER):
+            return _caps(w.text), [prev, w]
     alone = (prev is None or prev.is_mark) and (i + 1 >= len(words) or words[i + 1].is_mark
                                                  or words[i + 1].concept in (C.FILLER, C.SHAPE))
     if alone and w.upper:
@@ -280,8 +286,12 @@ def find_goal(words: list[Word]) -> GoalFinding:
     texts = list(dict.fromkeys(t for t, _ in chosen))
     if len(texts) == 1 and strong:
         # "build an L and a T": a second thing named after the goal, not one of its letters
-        texts += [t for t, claim in weak if t not in texts and t not in texts[0] and claim[0].norm in ("a", "an")]
+        texts += [t for t, claim in weak if t not in texts and t not in texts[0]
+                  and (claim[0].norm in ("a", "an") or claim[0].concept is C.AND)]
         texts = list(dict.fromkeys(texts))
+    joined = [w for w in words if w.concept is C.JOINED and not w.used]
+    if len(texts) > 1 and joined:
+        return _joined(found, [c for c in [*strong, *weak] if c[0] in texts], joined)
     if len(texts) > 1 and strong:
         # "build the letter L and the letter T": one at a time, or a word?
         found.question = (f"I build one thing at a time: {' or '.join(_what(t) for t in texts)}? "
@@ -302,6 +312,27 @@ def find_goal(words: list[Word]) -> GoalFinding:
             return found
         found.text = text
         found.question = None
+    return found
+
+
+def _joined(found: GoalFinding, named: list[tuple[str, list[Word]]], joined: list[Word]) -> GoalFinding:
+    """'Build H and I side by side': the things named, in the order named, make one word."""
+    first: dict[str, tuple[int, list[Word]]] = {}
+    for text, claim in named:
+        at = min(x.pos for x in claim if x.concept not in (C.BUILD, C.SPELL, C.WANT, C.DO, C.DET, C.AND))
+        if text not in first or at < first[text][0]:
+            first[text] = (at, claim)
+    ordered = sorted(first.items(), key=lambda kv: kv[1][0])
+    text = "".join(t for t, _ in ordered)
+    if len(text) > MAX_TEXT:
+        found.too_long = text
+        return found
+    for _, (_, claim) in ordered:
+        for x in claim:
+            x.used = True
+    for x in joined:
+        x.used = True
+    found.text, found.question = text, None
     return found
 
 

@@ -31,6 +31,7 @@ class C(StrEnum):
     DIGIT = "digit"        # digit, number, numeral
     WORD = "word"          # word, text, name
     SHAPE = "shape"        # shape, shaped ("an L shape")
+    JOINED = "joined"      # side by side, next to each other: the letters named make one word
     VAGUE = "vague"        # something, a pattern, a design
     HELP = "help"          # help, assist
     HUMAN = "human"
@@ -394,6 +395,10 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "could i get": (C.WANT, None), "could i have": (C.WANT, None), "let's go with": (C.WANT, None),
     "go for": (C.WANT, None), "i'm after": (C.WANT, None), "looking for": (C.WANT, None),
     "spell out": (C.SPELL, None),
+    "side by side": (C.JOINED, None), "next to each other": (C.JOINED, None),
+    "next to one another": (C.JOINED, None), "beside each other": (C.JOINED, None),
+    "beside one another": (C.JOINED, None), "as one word": (C.JOINED, None), "as a word": (C.JOINED, None),
+    "in a row": (C.JOINED, None), "one next to the other": (C.JOINED, None),
     "could you": (C.FILLER, None), "can you": (C.FILLER, None), "would you": (C.FILLER, None),
     "will you": (C.FILLER, None), "would you mind": (C.FILLER, None), "i want you to": (C.FILLER, None),
     "i'd like you to": (C.FILLER, None), "i would like you to": (C.FILLER, None), "go ahead and": (C.FILLER, None),

@@ -13,7 +13,9 @@ from .tokens import Word
 
 __all__ = ["anchor", "colour", "objective", "size"]
 
-_ANCHOR_WORDS = {"top": "the top", "bottom": "the bottom", "left": "the left", "right": "the right"}
+_ANCHOR_WORDS = {"top": "the top", "bottom": "the bottom", "left": "the left", "right": "the right",
+                 "top_left": "the top left corner", "top_right": "the top right corner",
+                 "bottom_left": "the bottom left corner", "bottom_right": "the bottom right corner"}
 
 
 def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) -> None:
@@ -26,7 +28,8 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
 @rule("colour", "colour", "in red, with blue blocks, using only red blocks, a red T, with blue corners, a red top "
       "bar, the corners in blue, make the stem green",
       "the whole glyph, or the part, is built from blocks of that colour (the more specific wins); two colours "
-      "without parts, or a colour that could be a part or a place, are asked back",
+      "without parts, a colour that could be a part or a place ('red on the left'), or a count of parts that "
+      "does not say which ('one blue corner') are asked back",
       Example("Build an L in red with blue corners", ("build the letter L", "all blocks in red", "the corners in blue")),
       Example("Build a red T", ("build the letter T", "all blocks in red")),
       Example("Build a T; make the stem green", ("build the letter T", "the stem in green")),
@@ -35,6 +38,8 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       Example("Build an L using only red blocks", ("build the letter L", "all blocks in red")),
       Example("Build an L in red and blue", asks="Which blocks should be red"),
       Example("Build an L with red at the top", asks="Do you mean"),
+      Example("Build an H, red on the left", asks="Do you mean the left of the H in red"),
+      Example("Build an L with one blue corner", asks="Which corner do you mean"),
       needs=(Colour,))
 def colour(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -50,11 +55,13 @@ def colour(clause: Clause, r: Reading) -> None:
             continue
         after = skip(items, i + 1, C.FILLER, limit=2)
         nxt = items[after] if after < len(items) else None
-        if isinstance(nxt, Place) and nxt.anchor in _ANCHOR_WORDS and i > 0 and is_(items[i - 1], C.WITH):
+        prev = items[i - 1] if i > 0 else None
+        if isinstance(nxt, Place) and nxt.anchor in _ANCHOR_WORDS and (prev is None or is_(prev, C.WITH, C.AND)):
+            # "with red at the top", "red on the left": a part of the glyph, or the glyph placed there?
             where = _ANCHOR_WORDS[nxt.anchor]
             r.ask(f"Do you mean {where} of the {r.goal_text or 'glyph'} in {item.colour}, or all of it in "
                   f"{item.colour}, placed at {where} of the grid?")
-            r.claim(item, nxt, items[i - 1])
+            r.claim(item, nxt, prev)
             continue
         if isinstance(nxt, Part) and _bare(nxt) and after + 2 < len(items) and is_(items[after + 1], C.FOR) \
                 and isinstance(items[after + 2], Part):

@@ -207,8 +207,24 @@ class Reading:
             elif _unknown(w) and i > 0 and words[i - 1].concept in (C.AND, C.THEN) and words[i - 1].norm != ",":
                 self.problems.append(span_text(self.text, words[i:]))
                 return
+            elif _unknown(w) and i > 1 and words[i - 1].concept is C.DET and _request_after_and(words, i - 1):
+                # "and then clean the kitchen", "and also water the plants": a thing of its own to do
+                self.problems.append(span_text(self.text, words[_request_after_and(words, i - 1):]))
+                return
             elif w.used:
                 verb_at = None
+
+
+def _request_after_and(words: list[Word], i: int) -> int:
+    """The start of a request of its own that ends at words[i]: a free 'and' or 'then' at most two
+    free words before it ("and then clean the", "and also water the", "and go to the"); 0 if none."""
+    for j in range(i - 1, max(-1, i - 4), -1):
+        w = words[j]
+        if w.concept in (C.AND, C.THEN) and not w.is_mark and w.norm != ",":
+            return j + 1 if j + 1 < i else 0
+        if w.used or w.is_mark or not (_unknown(w) or w.concept in (C.FILLER, C.STOP, C.PREP)):
+            return 0
+    return 0
 
 
 def _attempted_rule(clause: Clause) -> bool:

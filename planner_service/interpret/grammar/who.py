@@ -336,7 +336,8 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       "bottom row",
       "those cells are placed by that kind (or agent) only; 'only do X' keeps the agent out of everything else. "
       "Parts given to different agents may share cells: a shared cell goes to the part that names it more "
-      "precisely (corners, then rows and columns, then strokes), and between equals to the part named first",
+      "precisely (corners, then rows and columns, then strokes); between equals, to the part that runs through it "
+      "rather than one that ends there (an H's legs, not its crossbar), then to the part named first",
       Example("Build the letter L; the human places the corner blocks", ("build the letter L", "the human places the corners")),
       Example("Build an L and let the robot handle the stem", ("build the letter L", "the robot places the stem")),
       Example("Build an L. The corners should be placed by the person.", ("build the letter L", "the human places the corners")),
@@ -346,6 +347,10 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       Example("Build an L; the human should only do the bottom row",
               ("build the letter L", "the human places nothing but the bottom row")),
       Example("Build an L, let me do the corners", ("build the letter L", "the human places the corners")),
+      Example("Build a T; the stem is the person's job", ("build the letter T", "the human places the stem")),
+      Example("Build an L; the stem goes to the robot", ("build the letter L", "the robot places the stem")),
+      Example("I'll do the corners of the L myself, the robot does the rest",
+              ("build the letter L", "the human places the corners", "the robot places everything but the corners")),
       needs=(Agent, C.GIVE))
 def assign(clause: Clause, r: Reading) -> None:
     items = clause.items
