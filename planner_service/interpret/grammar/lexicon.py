@@ -196,7 +196,7 @@ _WORDS: dict[C, list[str]] = {
              "speedy", "speedily", "hurry", "urgent", "urgently", "swift", "swiftly", "promptly", "speed", "makespan",
              "makespans"],
     C.OPTIMISE: [*_verb("minimise", "minimize", "optimise", "optimize", "prioritise", "prioritize", "maximise",
-                        "maximize", "shorten", "focus"), "optimisation", "optimization", "priority", "priorities"],
+                        "maximize", "shorten", "focus", "reduce"), "optimisation", "optimization", "priority", "priorities"],
     C.SPARE: [*_verb("spare", "protect", "relieve", "save", "shield")],
     C.TIRED: ["tired", "exhausted", "sore", "weary", "worn", "fatigued", "sleepy"],
     C.EFFORT: ["effort", "strain", "fatigue", "ergonomic", "ergonomics", "ergonomically", "workload", "exertion",

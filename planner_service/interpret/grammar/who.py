@@ -205,6 +205,8 @@ def limit(clause: Clause, r: Reading) -> None:
                 neg, j = True, j + 1
                 word = items[j] if j < len(items) else None
             count = items[j + 1] if j + 1 < len(items) else None
+            if is_(word, C.LIMIT, C.FEWER) and _share(r, item, word, items, j + 1, [*pred.words]):
+                continue
             if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
                 if word.value == "more" and not neg:
                     continue
@@ -231,6 +233,42 @@ def limit(clause: Clause, r: Reading) -> None:
             if isinstance(agent, Agent) and i + 3 < len(items) and is_(items[i + 2], C.PREP, C.WITH) \
                     and isinstance(items[i + 3], Count):
                 _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2]])
+
+
+_SHARES = {"half": "half", "third": "a third", "thirds": "two thirds", "quarter": "a quarter",
+           "quarters": "three quarters"}
+
+
+def _share(r: Reading, agent: Agent, word: Word, items: list[Item], j: int, words: list[Item]) -> bool:
+    """'no more than half of the blocks', 'at most 30% of them': a share of the glyph's blocks.
+    Fewer than half is the other kind placing most of them; any other share depends on the size of
+    the glyph, which the plan picks later: asked back as a number."""
+    k = skip(items, j, C.DET, limit=1)
+    x = items[k] if k < len(items) else None
+    name = None
+    if isinstance(x, Part) and x.head == "half" and not x.pos:
+        name = "half"
+    elif isinstance(x, Word) and x.norm in _SHARES:
+        name = _SHARES[x.norm]
+    elif isinstance(x, Count) and k + 1 < len(items) and isinstance(items[k + 1], Word) \
+            and items[k + 1].norm in ("%", "percent", "per cent"):
+        name, k = f"{x.value:g}%", k + 1
+    if name is None or not (k + 1 < len(items) and is_(items[k + 1], C.OF)):
+        return False
+    whole = items[k + 2] if k + 2 < len(items) else None
+    if not (isinstance(whole, Part) and whole.head == "cell" and not whole.named_beyond_cells
+            or is_(whole, C.PRON) or isinstance(whole, Word) and whole.norm in ("work", "it")):
+        return False
+    span = [*words, word, *items[j:k + 3]]
+    if name == "half" and word.concept is C.FEWER and _other(agent) is not None:
+        r.add(MostRule(**_other(agent)), agent, *span)  # fewer than half: the other kind places most
+        return True
+    who = "the robot" if agent.kind == "manipulator" else "the human"
+    r.ask(f"How many blocks at most should {agent.id or who} place? {name.capitalize()} of the blocks depends on "
+          f"the size of the glyph, which I pick from the grid and the blocks; say a number, for example "
+          f"'{agent.id or who} places at most 4 blocks'.")
+    r.claim(agent, *span)
+    return True
 
 
 def _cap(r: Reading, agent: Agent, count: Count, *, fewer: bool, words: list[Item]) -> None:
