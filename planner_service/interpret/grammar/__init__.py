@@ -47,13 +47,16 @@ _CLAUSE_RULES = (who.team, amounts.separation, amounts.deadline, who.limit, who.
                  who.only_kind, who.assign, order.order, looks.colour, looks.size, looks.anchor, looks.objective)
 
 document("goal", "goal", "build / make / draw / assemble / create / spell / write ... a letter, digit or word; "
-         "'I want an L-shaped figure', 'could you build an X for me?', 'the letters H and I'",
+         "'I want an L-shaped figure', 'could you build an X for me?', 'the letters H and I', 'H and I side by "
+         "side', 'build the whole L'",
          "that letter, digit or word (lower case is drawn as capitals, at most 16 characters)",
          Example("Build the letter L within the grid", ("build the letter L",), ignored=("within the grid",)),
          Example("Could you build an X for me?", ("build the letter X",)),
          Example("I want an L-shaped figure", ("build the letter L",)),
          Example("Spell HI", ("build the word HI",)),
          Example("Build the letters H and I", ("build the word HI",)),
+         Example("Build H and I side by side", ("build the word HI",)),
+         Example("Have the person build the whole L", ("build the letter L", "only the human places blocks")),
          Example("write the word 'ok'", ("build the word OK",)))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it",
          "ignored, and listed as ignored in what was understood",
@@ -75,16 +78,19 @@ document("numbers", "numbers", "the number nine, a zero, at most two blocks, the
 document("parts", "parts", "the stem, the bar, the crossbar (a T's top bar, an H's or A's middle bar), the foot, "
          "the arms, the top / bottom / left / right, the top of the T, the vertical part, the corners, the top "
          "half, row 3, column 2, cells (1, 2) and (3, 4), the O (a letter of the word), the second letter, the rest",
-         "the cells of that part of the glyph; a name that means two things here (the bar of an E) is asked back",
+         "the cells of that part of the glyph; a name that means two things here (the bar of an E), or a count that "
+         "picks some of its pieces without saying which (two corners of an L), is asked back",
          Example("Build a T; the robot places the crossbar", ("build the letter T", "the robot places the top bar")),
          Example("Build an H; the robot places the crossbar", ("build the letter H", "the robot places the middle bar")),
          Example("Build an L; the human places the top of the L", ("build the letter L", "the human places the top row")),
          Example("Build an L; the robot does the stem and the human the rest",
                  ("build the letter L", "the robot places the stem", "the human places everything but the stem")),
-         Example("Build an E; the robot places the bar", asks="The E has 3 bars"))
+         Example("Build an E; the robot places the bar", asks="The E has 3 bars"),
+         Example("Build an L; the human places two corners", asks="Which corners do you mean? The L has 3 corners"))
 document("questions", "questions", "build a letter, build something nice, can you help?, build; and anything that "
          "could be read two ways: two things to build, a number without its unit, two colours without parts, a "
-         "colour that could be a part or a place, 'the corner', the bar of an E, the L of HELLO",
+         "colour that could be a part or a place ('red on the left'), 'the corner', the bar of an E, two of the L's "
+         "three corners, the L of HELLO, a share of the blocks ('at most half of the blocks')",
          "a question back (error kind clarification), never a guess",
          Example("Build a letter", asks="Which letter"),
          Example("Build something nice", asks="What should I build"),
@@ -92,12 +98,16 @@ document("questions", "questions", "build a letter, build something nice, can yo
          Example("Build an L and a T", asks="I build one thing at a time"),
          Example("Build an L within 30", asks="Within 30 what"),
          Example("Build an L with red at the top", asks="Do you mean the top of the L in red"),
+         Example("Build an L; the robot places at most half of the blocks",
+                 asks="How many blocks at most should the robot place?"),
          Example("Spell HELLO; the robot places the L", asks="HELLO has 2 Ls"))
-document("refusals", "refusals", "bake a chocolate cake, build an L and make coffee, fly to the moon",
+document("refusals", "refusals", "bake a chocolate cake, build an L and make coffee, fly to the moon, build an L and "
+         "then clean the kitchen (an unrelated request after 'and' or 'then' is never dropped silently)",
          "'I can't understand ...', naming the words, and what I can do (error kind not_understood); numbers out "
          "of range are invalid and say the range",
          Example("Bake a chocolate cake", refuses="I can't understand 'Bake a chocolate cake'"),
          Example("Build an L, and make coffee", refuses="I can't understand 'make coffee'"),
+         Example("Build the letter L and then clean the kitchen", refuses="I can't understand 'clean the kitchen'"),
          Example("Build an L within 0 seconds", refuses="a deadline must be more than 0 s"),
          Example("Build an L with 1000 robots", refuses="at most 64"))
 

@@ -319,7 +319,7 @@ def _joined(found: GoalFinding, named: list[tuple[str, list[Word]]], joined: lis
     """'Build H and I side by side': the things named, in the order named, make one word."""
     first: dict[str, tuple[int, list[Word]]] = {}
     for text, claim in named:
-        at = min(x.pos for x in claim if x.concept not in (C.BUILD, C.SPELL, C.WANT, C.DO, C.DET, C.AND))
+        at = next((x.pos for x in claim if _caps(x.text) == text), claim[-1].pos)
         if text not in first or at < first[text][0]:
             first[text] = (at, claim)
     ordered = sorted(first.items(), key=lambda kv: kv[1][0])

@@ -183,7 +183,7 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
 
 
 @rule("anchor", "size", "in the middle, in the top left corner, at the bottom right, on the left, at the top, at "
-      "cell [2, 1], with its top left corner at (2, 1)",
+      "cell [2, 1], with its top left corner at (2, 1), against the right edge, ', top left' said on its own",
       "the glyph is placed there exactly; without a placement it is centred, and moved to the nearest position "
       "where every cell can be placed under the rules; 'in the corner' is asked back (which one?)",
       Example("Build the letter T in the middle of the grid", ("build the letter T", "centred")),
@@ -191,6 +191,8 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an L on the left", ("build the letter L", "anchored left")),
       Example("Build a T at cell [2, 1]", ("build the letter T", "top-left corner at [2, 1]")),
       Example("Build an L in the corner", asks="Which corner"),
+      Example("Build the letter H in blue, top left", ("build the letter H", "anchored top left", "all blocks in blue")),
+      Example("Build an L flush against the right edge", ("build the letter L", "anchored right"), ignored=("flush",)),
       needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):

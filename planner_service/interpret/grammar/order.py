@@ -116,9 +116,11 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
 
 
 @rule("order", "order", "X before Y, X has to be done before Y, Y after X, first X then Y, begin with X, X first, "
-      "X goes last, finish with X, once X is done Y, then the bars from top to bottom, build it from the bottom up",
+      "X goes last, finish with X, once X is done Y, then the bars from top to bottom, build it from the bottom up, "
+      "don't start Y until X is finished, Y must not come before X",
       "every cell of the first part (but not the second) is placed before any cell of the second (but not the "
-      "first); 'first' and 'last' set a part against all the others. Three steps or more, a sweep ('from top to "
+      "first), and negated ('don't start Y until X is done') the other way round; 'first' and 'last' set a part "
+      "against all the others. Three steps or more, a sweep ('from top to "
       "bottom', 'in that order') or order rules that chain up make a sequence, in which a cell shared by several "
       "steps belongs to the first: parts that share cells make an order between the parts, not a cycle",
       Example("Build a T. Place the top bar before the stem.", ("build the letter T", "the top bar before the stem")),
@@ -135,6 +137,9 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
       Example("Build an E; the stem before the top bar; the top bar before the middle bar",
               ("build the letter E", "in order: the stem, then the top bar, then the middle bar")),
       Example("Build a T; once the top bar is done, place the stem", ("build the letter T", "the top bar before the stem")),
+      Example("Build an L; don't start the foot until the stem is finished",
+              ("build the letter L", "the stem before the bottom bar")),
+      Example("Build an L; the foot must not come before the stem", ("build the letter L", "the stem before the bottom bar")),
       needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, OPEN_ORDER))
 def order(clause: Clause, r: Reading) -> None:
     items = clause.items

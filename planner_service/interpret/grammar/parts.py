@@ -65,8 +65,8 @@ def _pieces_of(text: str, selector_json: str) -> int:
 def check_count(part: Part, selector: Selector, text: str | None) -> None:
     """'two corners' of an L (which has three), 'one blue corner': a count that picks some of the
     pieces a part names is asked back (which ones?), never read as all of them."""
-    if part.count is None or text is None or selector.negate:
-        return
+    if part.count is None or text is None or selector.negate or selector.also:
+        return  # "the two corners at the top": the words say which ones
     try:
         pieces = _pieces_of(text, selector.model_dump_json())
     except glyphs.GlyphError:

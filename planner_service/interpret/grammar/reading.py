@@ -216,9 +216,9 @@ class Reading:
 
 
 def _request_after_and(words: list[Word], i: int) -> int:
-    """The start of a request of its own that ends at words[i]: a free 'and' or 'then' at most two
-    free words before it ("and then clean the", "and also water the", "and go to the"); 0 if none."""
-    for j in range(i - 1, max(-1, i - 4), -1):
+    """The start of a request of its own that ends at words[i]: a free 'and' or 'then' at most three
+    free words before it ("and then clean the", "and also water the", "and also go to the"); 0 if none."""
+    for j in range(i - 1, max(-1, i - 5), -1):
         w = words[j]
         if w.concept in (C.AND, C.THEN) and not w.is_mark and w.norm != ",":
             return j + 1 if j + 1 < i else 0

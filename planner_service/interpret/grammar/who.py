@@ -180,8 +180,11 @@ def _subject_of_goal(pred: Predicate) -> bool:
 
 
 @rule("limit", "limits", "the human places at most 2 blocks, no more than two for the person, limit the person "
-      "to 2, the human may place only one, the robot places fewer than 4",
-      "agents of that kind (or that agent) place at most N blocks in total",
+      "to 2, the human may place only one, the robot places fewer than 4, Human: max 3 blocks, Person - at most 2, "
+      "at most one block placed by the person, fewer than half of the blocks",
+      "agents of that kind (or that agent) place at most N blocks in total; fewer than half of the blocks is the "
+      "other kind placing most of them; another share of the blocks is asked back as a number (the glyph's size, "
+      "and so its blocks, is picked later)",
       Example("Build the letter E; the human places at most 2 blocks",
               ("build the letter E", "the human places at most 2 blocks")),
       Example("Build an E; no more than three blocks for the robot",
@@ -192,6 +195,11 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the letter L", "the human places at most 2 blocks")),
       Example("Build an H; the robot places fewer than 5 blocks",
               ("build the letter H", "the robot places at most 4 blocks")),
+      Example("Build a C. Human: max 3 blocks.", ("build the letter C", "the human places at most 3 blocks")),
+      Example("Build the number 4 with at most one block placed by the person",
+              ("build the digit 4", "the human places at most 1 block")),
+      Example("Build an L; the human places fewer than half of the blocks",
+              ("build the letter L", "the robot places most of the blocks")),
       needs=(Agent,))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items

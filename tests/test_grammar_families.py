@@ -1,0 +1,208 @@
+"""The offline grammar, family by family, in phrasings of our own composed by hypothesis: the
+families the fourth held-out corpus found (objective wordings, labels and passive limits,
+possessive jobs, negated orders, counted parts and colours that could attach two ways asked
+back, bare placements, letters named side by side, unrelated extra requests refused)."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner_service.domain.world import default_world
+from planner_service.errors import NotUnderstood
+from planner_service.domain.targets import select_cells
+from planner_service.grounding import ground
+from planner_service.grounding.ground import assigned_cells
+from planner_service.interpret.grammar import parse_mission
+
+
+def meaning(mission: str) -> list[str]:
+    spec = parse_mission(mission)
+    assert spec.goal is not None, f"{mission!r} asked back: {spec.clarification}"
+    return spec.meaning()
+
+
+def question(mission: str) -> str:
+    spec = parse_mission(mission)
+    assert spec.goal is None and spec.clarification, f"{mission!r} was read as {spec.understood()}"
+    return spec.clarification
+
+
+GOALS = [("Build an L", "L"), ("Make a T", "T"), ("Could you build an E", "E"), ("I'd like an H", "H"),
+         ("Assemble the letter F", "F")]
+JOINS = ["; ", ". ", ", ", " and "]
+AGENTS = {"human": ["the human", "the person", "the operator", "the worker"],
+          "robot": ["the robot", "the arm", "the robot arm", "the cobot"]}
+
+FAST_FORMS = ["minimise the time it takes", "optimize for speed", "as quickly as you can", "minimize makespan",
+              "in the shortest time", "focus on speed", "speed is the priority", "reduce the total build time",
+              "keep the makespan minimal", "in as little time as possible", "as early as possible",
+              "optimise for the shortest time", "prioritise speed", "minimise the overall duration"]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from(JOINS), st.sampled_from(FAST_FORMS))
+def test_time_as_the_objective_in_any_phrasing(goal, join, form):
+    mission = f"{goal[0]}{join}{form}"
+    assert meaning(mission) == [f"build the letter {goal[1]}", "as fast as possible"], mission
+    assert not [w for w in parse_mission(mission).ignored if w in form], mission  # every word of it understood
+
+
+LIMIT_FORMS = ["{A}: max {n} blocks", "{A}: at most {n}", "{A} - no more than {n} blocks", "{A} – {n} blocks max",
+               "at most {n} blocks placed by {a}", "no more than {n} blocks should be done by {a}",
+               "a maximum of {n} blocks may be placed by {a}"]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(LIMIT_FORMS), st.sampled_from(sorted(AGENTS)), st.sampled_from([1, 2, 3, 4]), st.data())
+def test_limits_as_labels_and_in_the_passive(form, kind, n, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    word = data.draw(st.sampled_from([str(n), ["one", "two", "three", "four"][n - 1]]))
+    mission = f"Build an E. {form.format(A=agent.capitalize(), a=agent, n=word)}"
+    block = "block" if n == 1 else "blocks"
+    assert meaning(mission) == ["build the letter E", f"the {kind} places at most {n} {block}"], mission
+
+
+JOB_FORMS = ["{p} is {a}'s job", "{p} is {a}'s task", "{p} are {a}'s responsibility", "{a}'s job is {p}",
+             "{p} goes to {a}", "{p} belongs to {a}", "{p} is up to {a}"]
+PARTS = {"the stem": "the stem", "the corners": "the corners", "the foot": "the bottom bar",
+         "the top row": "the top row"}
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(JOB_FORMS), st.sampled_from(sorted(AGENTS)), st.sampled_from(sorted(PARTS)),
+       st.sampled_from(JOINS[:3]), st.data())
+def test_whose_job_a_part_is(form, kind, part, join, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    mission = f"Build an L{join}{form.format(p=part, a=agent)}"
+    assert meaning(mission) == ["build the letter L", f"the {kind} places {PARTS[part]}"], mission
+
+
+NEGATED_ORDERS = ["don't start {b} until {a} is finished", "do not begin {b} until {a} is complete",
+                  "{b} must not come before {a}", "never place {b} before {a}", "{b} can't start until {a} is done",
+                  "don't place {b} before {a} is done", "don't do {a} after {b}"]
+T_PARTS = [("the top bar", "the top bar"), ("the stem", "the stem"), ("the crossbar", "the top bar"),
+           ("the vertical stroke", "the vertical strokes")]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(NEGATED_ORDERS), st.sampled_from(T_PARTS), st.sampled_from(T_PARTS),
+       st.sampled_from(JOINS[:3]))
+def test_a_negated_order_is_the_other_way_round(form, a, b, join):
+    if a[1] == b[1]:
+        return
+    mission = f"Build a T{join}{form.format(a=a[0], b=b[0])}"
+    assert meaning(mission) == ["build the letter T", f"{a[1]} before {b[1]}"], mission
+
+
+@pytest.mark.parametrize("mission,asks", [
+    ("Build an L with one blue corner", "Which corner do you mean? The L has 3 corners"),
+    ("Build an L with two red corners", "Which corners do you mean? The L has 3 corners"),
+    ("Build an L; the human places two corners", "Which corners do you mean?"),
+    ("Build an E; the robot places two bars", "Which bars do you mean? The E has 3 bars"),
+    ("Build an F; the human places the three bars", "Which bars do you mean? The F has 2 bars"),
+    ("Build an H, red on the left", "Do you mean the left of the H in red, or all of it in red"),
+    ("Build an L, blue at the bottom", "Do you mean the bottom of the L in blue"),
+    ("Build a T with green at the top", "Do you mean the top of the T in green"),
+    ("Build a U with blue in the bottom left corner", "Do you mean the bottom left corner of the U in blue"),
+    ("Build an L; the robot places at most half of the blocks", "How many blocks at most should the robot place?"),
+    ("Build an L; the human places no more than 30% of the blocks", "How many blocks at most should the human"),
+])
+def test_what_could_be_read_two_ways_is_asked_back(mission, asks):
+    assert question(mission).startswith(asks)
+
+
+@pytest.mark.parametrize("mission,means", [
+    ("Build an E; the human places the three bars", ["build the letter E", "the human places the horizontal strokes"]),
+    ("Build an H; the robot places the two legs", ["build the letter H", "the robot places the vertical strokes"]),
+    ("Build an L in red on the left", ["build the letter L", "anchored left", "all blocks in red"]),
+    ("Build a 3 in the bottom right corner in blue", ["build the digit 3", "anchored bottom right",
+                                                      "all blocks in blue"]),
+    ("Build an L; the human places fewer than half of the blocks", ["build the letter L",
+                                                                    "the robot places most of the blocks"]),
+])
+def test_what_says_which_is_not_asked(mission, means):
+    assert meaning(mission) == means
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from(["top left", "top-right", "bottom left corner", "bottom right",
+                                                "top left corner of the grid"]),
+       st.sampled_from(["", " in red"]))
+def test_a_corner_said_on_its_own_places_the_glyph(goal, corner, colour):
+    mission = f"{goal[0]}{colour}, {corner}"
+    anchor = corner.replace("-", " ").replace(" corner of the grid", "").replace(" corner", "")
+    assert f"anchored {anchor}" in meaning(mission), mission
+
+
+@pytest.mark.parametrize("edge", ["flush against the right edge", "up against the right wall", "pushed to the right",
+                                  "aligned to the right", "against the right side"])
+def test_a_glyph_against_an_edge(edge):
+    assert meaning(f"Build an L {edge}") == ["build the letter L", "anchored right"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from([("H", "I"), ("O", "K"), ("A", "B")]), st.sampled_from(["{x} and {y}", "an {x} and an {y}"]),
+       st.sampled_from(["side by side", "next to each other", "beside each other", "next to one another"]),
+       st.sampled_from(["Build", "Put", "Make"]))
+def test_letters_named_side_by_side_are_one_word(pair, named, joined, verb):
+    x, y = pair
+    article = "an" if x in "AHO" else "a"
+    mission = f"{verb} {named.format(x=x, y=y).replace('an ' + x, article + ' ' + x)} {joined}"
+    mission = mission.replace("an B", "a B").replace("an K", "a K")
+    assert meaning(mission) == [f"build the word {x}{y}"], mission
+
+
+def test_letters_named_together_without_saying_so_are_asked_back():
+    assert question("Build H and I").startswith("I build one thing at a time: the letter H or the letter I?")
+    assert meaning("Build an L and I want it red") == ["build the letter L", "all blocks in red"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from([" and then ", " and also ", ", then ", " and after that "]),
+       st.sampled_from(["clean the kitchen", "water the plants", "go to the shop", "order a pizza",
+                        "wash the dishes", "book a meeting room", "walk the dog"]))
+def test_an_unrelated_extra_request_is_refused(goal, join, extra):
+    with pytest.raises(NotUnderstood) as err:
+        parse_mission(f"{goal[0]}{join}{extra}")
+    assert extra.split()[-1] in err.value.message and "I can build" in err.value.message
+
+
+@pytest.mark.parametrize("mission", ["Build an L and thanks heaps", "Build an L and make it nice for the kids",
+                                     "Build an L and then the robot does the stem"])
+def test_a_polite_or_meaningful_tail_is_not_an_extra_request(mission):
+    assert parse_mission(mission).goal is not None
+
+
+@pytest.mark.parametrize("mission,means", [
+    ("Have the person build the whole L", ["build the letter L", "only the human places blocks"]),
+    ("Let the robot make the entire T", ["build the letter T", "only the robot places blocks"]),
+    ("Build the whole letter F", ["build the letter F"]),
+    ("I'll do the corners of the L myself, the robot does the rest",
+     ["build the letter L", "the human places the corners", "the robot places everything but the corners"]),
+    ("Build a T; I'll place the stem", ["build the letter T", "the human places the stem"]),
+    ("If it's not too much trouble, I'd like a capital U", ["build the letter U"]),
+    ("ok so i want an L and the robot should do the tall part and the human the bottom part",
+     ["build the letter L", "the robot places the vertical strokes", "the human places the bottom row"]),
+])
+def test_more_phrasings_of_who_and_what(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission,junction_to", [
+    ("Build an H: the robot places the crossbar, the person both legs", "human"),  # the legs run through it
+    ("Build an H: the person places both legs, the robot the crossbar", "human"),
+    ("Build a T; the robot places the stem and the person the crossbar", "human"),  # the T's bar runs through
+    ("Build an L; the robot places the stem and the person the foot", "manipulator"),  # both end there: first named
+    ("Build an L; the person places the foot and the robot the stem", "human"),
+])
+def test_a_shared_cell_goes_to_the_part_that_runs_through_it(mission, junction_to):
+    spec = parse_mission(mission)
+    target = ground(spec, default_world()).target
+    bound = assigned_cells(spec, target)
+    (a, cells_a), (b, cells_b) = bound
+    shared = select_cells(a.selector, target) & select_cells(b.selector, target)
+    assert shared and not cells_a & cells_b, mission
+    owner = a if shared <= cells_a else b
+    assert shared <= (cells_a if owner is a else cells_b) and owner.agent_kind == junction_to, mission
