@@ -211,7 +211,8 @@ def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
     finished", "the foot must not come before the stem" (an 'until' says nothing without a negation)."""
     word = items[i]
     left, between = _parts_before(items, i)
-    lead = _negated_at(items, items.index(left[0])) if left else []
+    at = next((k for k in range(i - 1, max(-1, i - 6 * LOOK), -1) if items[k] is left[0]), None) if left else None
+    lead = _negated_at(items, at) if at is not None else []  # (a bounded look back: linear in the clause)
     negated = bool(lead) or any(is_(x, C.NEG) for x in between)
     if word.norm == "until" and not negated:
         return
