@@ -71,6 +71,7 @@ class Part(_Entity):
     ordinal: int | None = None                     # the first letter
     letter: str | None = None                      # the O (a letter of the word)
     of_letter: bool = False                        # "the first letter"
+    count: int | None = None                       # "two corners", "one blue corner": how many of them
 
     @property
     def named_beyond_cells(self) -> bool:
@@ -114,7 +115,7 @@ class GlyphRef(_Entity):
 
 Item = Word | Agent | Part | Count | Duration | Place | Colour | GlyphRef
 
-_PLACE_PREPS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along"}
+_PLACE_PREPS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along", "against"}
 _PLACE_NOUNS = {"corner", "side", "part", "half"}
 _SURFACES = {"grid", "table", "board", "field", "workspace", "tabletop", "area", "mat", "surface"}
 _GLYPH_NOUNS = (C.LETTER, C.DIGIT, C.WORD, C.SHAPE)
@@ -199,11 +200,15 @@ def _part_word(part: Part, words: list[Word], j: int, n: int, goal_text: str | N
     if c is C.NUMBER and w.kind != "cell" and not part.named and isinstance(w.value, int) and nxt is not None \
             and (nxt.concept in (C.POS, C.ORIENT, C.PART, C.CROSS) or nxt.norm in ("arm", "arms")):
         part.plural = True  # "the three bars": a count inside a part, never a digit
+        part.count = w.value
         return 1
     if c in (C.ORDINAL, C.FIRST, C.LAST) and (c is C.ORDINAL or w.norm in ("first", "last")):
         if nxt is None or nxt.concept not in (C.LETTER, C.DIGIT, C.PART, C.POS, C.ORIENT):
             return 0
         part.ordinal = -1 if c is C.LAST else (0 if c is C.FIRST else w.value)
+        return 1
+    if c is C.TALL and w.norm in ("tall", "high") and not part.named and nxt is not None and nxt.concept is C.PART:
+        part.orient = "vertical"  # "the tall part": the upright one, not the glyph's size
         return 1
     if c in (C.POS, C.CORNER_POS, C.ORIENT, C.CROSS, C.REST) or (w.norm == "other" and nxt is not None
                                                                and nxt.concept is C.PART):
@@ -294,6 +299,8 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         j += 1 if _is(words, j, C.DET) else 0
         end = j + 1 if _free(words, j) and words[j].norm in _SURFACES else i + 1
         return Place(words[i:end], anchor="center"), end
+    if w.concept is C.CORNER_POS and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(")):
+        return _bare_place(words, i)
     if w.norm not in _PLACE_PREPS and w.norm not in ("starting", "from"):
         return None
     j = i + 1
@@ -319,6 +326,19 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         elif _glyph_tail(words, j, goal_text):
             return None  # "at the top of the L" is a part of the letter
     return Place(words[i:j], anchor=anchor, vague=vague), j
+
+
+def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:
+    """'Build an H in blue, top left': a corner of the grid said on its own, as the whole statement."""
+    j = i + 1
+    if _is(words, j, C.PART) and words[j].value in ("corner", "side"):
+        j += 1
+    if _is(words, j, C.OF) and _is(words, j + 2 if _is(words, j + 1, C.DET) else j + 1, C.FILLER):
+        k = j + 2 if _is(words, j + 1, C.DET) else j + 1
+        j = k + 1 if words[k].norm in _SURFACES else j
+    if j < len(words) and not (words[j].is_mark and words[j].norm in ".;!?,)\n"):
+        return None  # "top left corner first": a part
+    return Place(words[i:j], anchor=words[i].value), j
 
 
 def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:
@@ -406,7 +426,25 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
             items.append(entity)
         i = max(found[1], i + 1)
     _share_heads(items)
-    return items
+    return _counted_parts(items)
+
+
+def _counted_parts(items: list[Item]) -> list[Item]:
+    """'two corners', 'one blue corner': a count before a part says how many of them (the colour
+    between stays the colour's)."""
+    out: list[Item] = []
+    for k, item in enumerate(items):
+        if isinstance(item, Count) and item.noun is None and not item.used and isinstance(item.value, int) \
+                and item.value >= 1 and len(item.words) == 1:
+            nxt = items[k + 1] if k + 1 < len(items) else None
+            if isinstance(nxt, Colour) and k + 2 < len(items):
+                nxt = items[k + 2]
+            if isinstance(nxt, Part) and nxt.head and nxt.count is None and not (nxt.all or nxt.rest or nxt.letter):
+                nxt.count = int(item.value)
+                nxt.words[:0] = item.words
+                continue
+        out.append(item)
+    return out
 
 
 def _share_heads(items: list[Item]) -> None:

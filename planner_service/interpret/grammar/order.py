@@ -116,9 +116,11 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
 
 
 @rule("order", "order", "X before Y, X has to be done before Y, Y after X, first X then Y, begin with X, X first, "
-      "X goes last, finish with X, once X is done Y, then the bars from top to bottom, build it from the bottom up",
+      "X goes last, finish with X, once X is done Y, then the bars from top to bottom, build it from the bottom up, "
+      "don't start Y until X is finished, Y must not come before X",
       "every cell of the first part (but not the second) is placed before any cell of the second (but not the "
-      "first); 'first' and 'last' set a part against all the others. Three steps or more, a sweep ('from top to "
+      "first), and negated ('don't start Y until X is done') the other way round; 'first' and 'last' set a part "
+      "against all the others. Three steps or more, a sweep ('from top to "
       "bottom', 'in that order') or order rules that chain up make a sequence, in which a cell shared by several "
       "steps belongs to the first: parts that share cells make an order between the parts, not a cycle",
       Example("Build a T. Place the top bar before the stem.", ("build the letter T", "the top bar before the stem")),
@@ -135,6 +137,9 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
       Example("Build an E; the stem before the top bar; the top bar before the middle bar",
               ("build the letter E", "in order: the stem, then the top bar, then the middle bar")),
       Example("Build a T; once the top bar is done, place the stem", ("build the letter T", "the top bar before the stem")),
+      Example("Build an L; don't start the foot until the stem is finished",
+              ("build the letter L", "the stem before the bottom bar")),
+      Example("Build an L; the foot must not come before the stem", ("build the letter L", "the stem before the bottom bar")),
       needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, OPEN_ORDER))
 def order(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -151,7 +156,7 @@ def order(clause: Clause, r: Reading) -> None:
         if not isinstance(item, Word) or item.used:
             continue
         c = item.concept
-        if c in (C.BEFORE, C.AFTER) and item.norm != "until":
+        if c in (C.BEFORE, C.AFTER):
             _before_after(r, items, i, leading)
         elif c is C.ONCE:
             parts, end, between = _parts_after(items, i + 1)
@@ -166,8 +171,8 @@ def order(clause: Clause, r: Reading) -> None:
                 first, then = r.selector(parts), r.selector(before)
                 if first is not None and then is not None:
                     r.add(OrderRule(first=first, then=then), *before, *before_words, item, *between, *parts, *done)
-        elif c in (C.FIRST, C.BEGIN):
-            _first(r, items, i)
+        elif c in (C.FIRST, C.BEGIN) and not (c is C.BEGIN and _negated_at(items, i)):
+            _first(r, items, i)  # "don't start the foot until ...": not a beginning, an order
         elif c is C.THEN or (c is C.LAST and r.chain and item.norm in ("finally", "lastly")):
             _then(r, items, i)
         elif c is C.ORDINAL and isinstance(item.value, int) and item.value >= 1 and r.chain:
@@ -187,22 +192,44 @@ def _mentions_order(items: list[Item]) -> bool:
     return any(isinstance(x, Word) and x.used and x.concept in (C.FIRST, C.THEN, C.BEGIN, C.SWEEP) for x in items)
 
 
+_LEAD = (C.NEG, C.DO, C.BEGIN, C.MODAL, C.FILLER, C.STOP, C.BE)
+
+
+def _negated_at(items: list[Item], i: int) -> list[Item]:
+    """The negation and verbs before i ("don't start", "never place", "do not begin with"), or []."""
+    out: list[Item] = []
+    j = i - 1
+    while j >= max(0, i - 4) and isinstance(items[j], Word) and not items[j].is_mark and not items[j].used \
+            and items[j].concept in _LEAD:
+        out.append(items[j])
+        j -= 1
+    return out[::-1] if any(is_(x, C.NEG) for x in out) else []
+
+
 def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
+    """X before Y, Y after X; negated, the other way round: "don't start the foot until the stem is
+    finished", "the foot must not come before the stem" (an 'until' says nothing without a negation)."""
     word = items[i]
     left, between = _parts_before(items, i)
+    at = next((k for k in range(i - 1, max(-1, i - 6 * LOOK), -1) if items[k] is left[0]), None) if left else None
+    lead = _negated_at(items, at) if at is not None else []  # (a bounded look back: linear in the clause)
+    negated = bool(lead) or any(is_(x, C.NEG) for x in between)
+    if word.norm == "until" and not negated:
+        return
     j = i + 1
     if word.norm.startswith("wait"):  # "the stem waits for the top bar", "must wait until the bar is done"
         while j < len(items) and isinstance(items[j], Word) and items[j].norm in ("for", "until", "till") and j < i + 3:
             j += 1
     right, end, after_words = _parts_after(items, j)
     # "... until the top bar is done": the words that only say the part is finished
-    tail = [x for x in items[end:end + 3] if is_(x, C.BE, C.PASSIVE, C.END, C.BEGIN, C.MODAL)]
+    tail = [x for x in items[end:end + 3] if is_(x, C.BE, C.PASSIVE, C.END, C.BEGIN, C.MODAL)
+            or (isinstance(x, Part) and x.all and not x.named)]  # "is done", "is complete"
     after_words = [*items[i + 1:j], *after_words, *tail]
     if left and right:
         a, b = r.selector(left), r.selector(right)
         if a is not None and b is not None:
-            first, then = (a, b) if word.concept is C.BEFORE else (b, a)
-            r.add(OrderRule(first=first, then=then), *left, *between, word, *after_words, *right)
+            first, then = (a, b) if (word.concept is C.BEFORE) != negated else (b, a)
+            r.add(OrderRule(first=first, then=then), *lead, *left, *between, word, *after_words, *right)
     elif right and word.concept is C.AFTER and i == leading:
         r.pending_after = right  # "After the stem, the foot": the next clause says what follows
         r.claim(word, *after_words, *right)

@@ -180,8 +180,11 @@ def _subject_of_goal(pred: Predicate) -> bool:
 
 
 @rule("limit", "limits", "the human places at most 2 blocks, no more than two for the person, limit the person "
-      "to 2, the human may place only one, the robot places fewer than 4",
-      "agents of that kind (or that agent) place at most N blocks in total",
+      "to 2, the human may place only one, the robot places fewer than 4, Human: max 3 blocks, Person - at most 2, "
+      "at most one block placed by the person, fewer than half of the blocks",
+      "agents of that kind (or that agent) place at most N blocks in total; fewer than half of the blocks is the "
+      "other kind placing most of them; another share of the blocks is asked back as a number (the glyph's size, "
+      "and so its blocks, is picked later)",
       Example("Build the letter E; the human places at most 2 blocks",
               ("build the letter E", "the human places at most 2 blocks")),
       Example("Build an E; no more than three blocks for the robot",
@@ -192,6 +195,11 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the letter L", "the human places at most 2 blocks")),
       Example("Build an H; the robot places fewer than 5 blocks",
               ("build the letter H", "the robot places at most 4 blocks")),
+      Example("Build a C. Human: max 3 blocks.", ("build the letter C", "the human places at most 3 blocks")),
+      Example("Build the number 4 with at most one block placed by the person",
+              ("build the digit 4", "the human places at most 1 block")),
+      Example("Build an L; the human places fewer than half of the blocks",
+              ("build the letter L", "the robot places most of the blocks")),
       needs=(Agent,))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -205,22 +213,27 @@ def limit(clause: Clause, r: Reading) -> None:
                 neg, j = True, j + 1
                 word = items[j] if j < len(items) else None
             count = items[j + 1] if j + 1 < len(items) else None
+            if is_(word, C.LIMIT, C.FEWER) and _share(r, item, word, items, j + 1, [*pred.words]):
+                continue
             if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
                 if word.value == "more" and not neg:
                     continue
                 _cap(r, item, count, fewer=word.concept is C.FEWER, words=[*_let_before(items, i), *pred.words, word])
-            elif pred.verb is not None and not pred.neg and isinstance(word, Count) and word.noun == "blocks":
-                tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most"
-                _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+            elif (pred.verb is not None or pred.label) and not pred.neg and isinstance(word, Count) \
+                    and word.noun in ("blocks", None if pred.label else "blocks"):
+                tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most", "Robot: 4 max"
+                if tail or pred.verb is not None:
+                    _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
             count = items[i + 1] if i + 1 < len(items) else None
             if isinstance(count, Count) and count.noun in ("blocks", None) and i + 2 < len(items):
-                j = i + 2
-                prep = items[j]
+                # "at most 2 blocks for the human", "at most one block (should be) placed by the person"
+                j = skip(items, i + 2, C.MODAL, C.BE, C.PASSIVE, C.DO, limit=4)
+                prep = items[j] if j < len(items) else None
                 agent = items[j + 1] if j + 1 < len(items) else None
                 if is_(prep, C.FOR, C.BY, C.FROM, C.PREP) and isinstance(agent, Agent):
-                    _cap(r, agent, count, fewer=item.concept is C.FEWER, words=[item, prep])
+                    _cap(r, agent, count, fewer=item.concept is C.FEWER, words=[item, *items[i + 2:j], prep])
                 continue
             if item.concept is C.ONLY:
                 continue
@@ -228,6 +241,42 @@ def limit(clause: Clause, r: Reading) -> None:
             if isinstance(agent, Agent) and i + 3 < len(items) and is_(items[i + 2], C.PREP, C.WITH) \
                     and isinstance(items[i + 3], Count):
                 _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2]])
+
+
+_SHARES = {"half": "half", "third": "a third", "thirds": "two thirds", "quarter": "a quarter",
+           "quarters": "three quarters"}
+
+
+def _share(r: Reading, agent: Agent, word: Word, items: list[Item], j: int, words: list[Item]) -> bool:
+    """'no more than half of the blocks', 'at most 30% of them': a share of the glyph's blocks.
+    Fewer than half is the other kind placing most of them; any other share depends on the size of
+    the glyph, which the plan picks later: asked back as a number."""
+    k = skip(items, j, C.DET, limit=1)
+    x = items[k] if k < len(items) else None
+    name = None
+    if isinstance(x, Part) and x.head == "half" and not x.pos:
+        name = "half"
+    elif isinstance(x, Word) and x.norm in _SHARES:
+        name = _SHARES[x.norm]
+    elif isinstance(x, Count) and k + 1 < len(items) and isinstance(items[k + 1], Word) \
+            and items[k + 1].norm in ("%", "percent", "per cent"):
+        name, k = f"{x.value:g}%", k + 1
+    if name is None or not (k + 1 < len(items) and is_(items[k + 1], C.OF)):
+        return False
+    whole = items[k + 2] if k + 2 < len(items) else None
+    if not (isinstance(whole, Part) and whole.head == "cell" and not whole.named_beyond_cells
+            or is_(whole, C.PRON) or isinstance(whole, Word) and whole.norm in ("work", "it")):
+        return False
+    span = [*words, word, *items[j:k + 3]]
+    if name == "half" and word.concept is C.FEWER and _other(agent) is not None:
+        r.add(MostRule(**_other(agent)), agent, *span)  # fewer than half: the other kind places most
+        return True
+    who = "the robot" if agent.kind == "manipulator" else "the human"
+    r.ask(f"How many blocks at most should {agent.id or who} place? {name.capitalize()} of the blocks depends on "
+          f"the size of the glyph, which I pick from the grid and the blocks; say a number, for example "
+          f"'{agent.id or who} places at most 4 blocks'.")
+    r.claim(agent, *span)
+    return True
 
 
 def _cap(r: Reading, agent: Agent, count: Count, *, fewer: bool, words: list[Item]) -> None:
@@ -303,9 +352,9 @@ def _never_after(r: Reading, items: list[Item], j: int, agent: Agent, words: lis
         if k < len(items) and is_(items[k], C.FROM, C.OF):
             words.append(items[k])
             k += 1
-    parts, _ = parts_at(items, k)
-    if not parts:
-        return
+    parts, end = parts_at(items, k)
+    if not parts or (end < len(items) and is_(items[end], C.BEFORE, C.AFTER)):
+        return  # "the robot must not place the foot before the stem" is an order
     selector = r.selector(parts)
     if selector is not None:
         r.add(AssignRule(**agent.who(), selector=selector, mode="never"), agent, *words, *parts)
@@ -333,7 +382,8 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       "bottom row",
       "those cells are placed by that kind (or agent) only; 'only do X' keeps the agent out of everything else. "
       "Parts given to different agents may share cells: a shared cell goes to the part that names it more "
-      "precisely (corners, then rows and columns, then strokes), and between equals to the part named first",
+      "precisely (corners, then rows and columns, then strokes); between equals, to the part that runs through it "
+      "rather than one that ends there (an H's legs, not its crossbar), then to the part named first",
       Example("Build the letter L; the human places the corner blocks", ("build the letter L", "the human places the corners")),
       Example("Build an L and let the robot handle the stem", ("build the letter L", "the robot places the stem")),
       Example("Build an L. The corners should be placed by the person.", ("build the letter L", "the human places the corners")),
@@ -343,6 +393,10 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       Example("Build an L; the human should only do the bottom row",
               ("build the letter L", "the human places nothing but the bottom row")),
       Example("Build an L, let me do the corners", ("build the letter L", "the human places the corners")),
+      Example("Build a T; the stem is the person's job", ("build the letter T", "the human places the stem")),
+      Example("Build an L; the stem goes to the robot", ("build the letter L", "the robot places the stem")),
+      Example("I'll do the corners of the L myself, the robot does the rest",
+              ("build the letter L", "the human places the corners", "the robot places everything but the corners")),
       needs=(Agent, C.GIVE))
 def assign(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -352,7 +406,7 @@ def assign(clause: Clause, r: Reading) -> None:
             pred = predicate(items, i + 1, (C.DO, C.BUILD))
             if item.me and pred.verb is None and not is_(before, C.LET):
                 continue
-            if i + 1 < len(items) and isinstance(items[i + 1], Word) and items[i + 1].norm == ":" and i <= 1:
+            if pred.label:
                 # "Robot: the vertical bar. Human: everything else."
                 if _assign_parts(r, items, i + 2, item, [items[i + 1]], only=False):
                     r.last_assign = (item, False)
@@ -363,6 +417,11 @@ def assign(clause: Clause, r: Reading) -> None:
                 if _assign_parts(r, items, pred.end, item, words, only=bool(pred.only)):
                     r.last_assign = (item, bool(pred.only))
                     continue
+            if pred.verb is None and _possessive(item) and any(x.norm in _JOBS for x in pred.words):
+                # "the person's job is the stem"
+                if _assign_parts(r, items, pred.end, item, pred.words, only=False):
+                    r.last_assign = (item, False)
+                continue
             if pred.verb is None and r.last_assign is not None and not item.me:
                 # "... and the person the K": the verb is the previous one's
                 _, only = r.last_assign
@@ -414,22 +473,46 @@ def _give(r: Reading, items: list[Item], i: int) -> None:
             r.add(AssignRule(**items[k + 1].who(), selector=selector, mode="only"), verb, *parts, items[k], items[k + 1])
 
 
+_JOBS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsibilities", "duty", "duties", "business",
+         "remit", "part")
+_GOES_TO = ("goes", "belongs", "belong", "falls", "up")
+
+
+def _possessive(agent: Item | None) -> bool:
+    """'the person's', 'the robots'': an agent that owns what follows."""
+    return isinstance(agent, Agent) and any(w.norm.endswith(("'s", "s'")) for w in agent.words)
+
+
+def _job_after(items: list[Item], k: int) -> list[Item]:
+    """'job', 'task', 'responsibility' after a possessive agent ("the person's job")."""
+    return [items[k]] if k < len(items) and isinstance(items[k], Word) and not items[k].used \
+        and items[k].norm in _JOBS else []
+
+
 def _passive(r: Reading, items: list[Item], i: int) -> None:
-    """'the corners should be placed by the person', 'the stem by the robot', 'the corners for the human'."""
+    """'the corners should be placed by the person', 'the stem by the robot', 'the corners for the human',
+    'the stem is the person's job', 'the stem goes to the human'."""
     if i > 0 and isinstance(items[i - 1], Part):
         return
     parts, j = parts_at(items, i)
     k = j
     seen: list[Item] = []
     while k < len(items) and k < j + 6 and isinstance(items[k], Word) and not items[k].used \
-            and items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER):
+            and (items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER) or items[k].norm in _GOES_TO):
         seen.append(items[k])
         k += 1
-    if k + 1 < len(items) and is_(items[k], C.BY, C.FOR) and isinstance(items[k + 1], Agent):
-        if items[k].concept is C.FOR and seen:
-            return
-        selector = r.selector(parts)
-        if selector is not None:
-            agent = items[k + 1]
-            r.add(AssignRule(**agent.who(), selector=selector, mode="only"), *parts, *seen, items[k], agent)
-            r.last_assign = (agent, False)
+    if k >= len(items):
+        return
+    if _possessive(items[k]) and _job_after(items, k + 1) and any(is_(x, C.BE) for x in seen):
+        agent, marker = items[k], _job_after(items, k + 1)  # "the stem is the person's job"
+    elif k + 1 < len(items) and isinstance(items[k + 1], Agent) and (
+            is_(items[k], C.BY) or (is_(items[k], C.FOR) and not seen)
+            or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in _GOES_TO for x in seen))
+            or (is_(items[k], C.LIMIT) and items[k].norm == "up to" and any(is_(x, C.BE) for x in seen))):
+        agent, marker = items[k + 1], [items[k]]  # "... by the person", "... goes to the human"
+    else:
+        return
+    selector = r.selector(parts)
+    if selector is not None:
+        r.add(AssignRule(**agent.who(), selector=selector, mode="only"), *parts, *seen, *marker, agent)
+        r.last_assign = (agent, False)
