@@ -91,3 +91,18 @@ def test_public_cases_without_a_class_get_one_from_what_they_expect():
     kinds = {c.id: c.kind() for c in load_corpus(MISSIONS)}
     assert (kinds["L-default"], kinds["vague"], kinds["nonsense"], kinds["T-top-first"], kinds["E-human-max"],
             kinds["E-robot"]) == ("goal", "questions", "refusals", "order", "limits", "who")
+
+
+def test_a_selector_the_judge_does_not_know_fails_that_case_and_names_it(tmp_path):
+    corpus = tmp_path / "selectors.jsonl"
+    corpus.write_text("\n".join(json.dumps(c) for c in [
+        {"id": "bad", "mission": "Build an L", "expect": {"glyph": "L", "kind_for": {"right_column": "human"}}},
+        {"id": "good", "mission": "Build an L", "expect": {"glyph": "L"}},
+    ]) + "\n")
+    from planner_service.interpret.llm import OfflineModel
+    report = asyncio.run(evaluate(load_corpus(corpus), OfflineModel(), world_for=world_from_args,
+                                  parameters=cp.SolveParameters(time_limit_s=2, workers=2, seed=0)))
+    bad, good = report.cases
+    assert not bad.passed and good.passed
+    assert "'right_column'" in bad.problems[0] and "left_column" in bad.problems[0]
+    assert "internal" not in bad.problems[0]

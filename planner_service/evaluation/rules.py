@@ -14,6 +14,7 @@ Besides the README's keys, a case may expect (bench/corpus/README.md):
 from __future__ import annotations
 
 Cell = tuple[int, int]
+SELECTORS = ("top_row", "bottom_row", "left_column", "center_column", "corners")
 
 
 def select(name: str, cells: set[Cell]) -> set[Cell]:
@@ -30,7 +31,15 @@ def select(name: str, cells: set[Cell]) -> set[Cell]:
         return {x for x in cells if x[0] == (c0 + c1) // 2}
     if name == "corners":
         return cells & {(c0, r0), (c1, r0), (c0, r1), (c1, r1)}
-    raise KeyError(name)
+    raise ValueError(f"unknown selector {name!r}")
+
+
+def selector_problems(expect: dict) -> list[str]:
+    """The selectors a case names that the judge does not know: the case is wrong, not the plan."""
+    named = [*expect.get("kind_for", {}), *[s for pair in expect.get("order", []) for s in pair],
+             *expect.get("colour_for", {})]
+    return [f"the case names the selector {s!r}, which the judge does not know (known: {', '.join(SELECTORS)})"
+            for s in dict.fromkeys(named) if s not in SELECTORS]
 
 
 def _normalise(cells: set[Cell]) -> tuple[set[Cell], int, int]:
@@ -118,7 +127,9 @@ def glyph_problems(text: str, cells: set[Cell]) -> list[str]:
 
 def check_case(expect: dict, exit_code: int, output: dict) -> list[str]:
     """Everything in `output` (tessera plan --json) that breaks the case's expectations."""
-    problems: list[str] = []
+    problems: list[str] = selector_problems(expect)
+    if problems:
+        return problems
     if expect.get("feasible") is False or expect.get("clarify"):
         if exit_code == 0:
             problems.append("expected the mission to be refused, exit code was 0")
