@@ -259,6 +259,57 @@ def _supplied(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: 
     return supply.enough(target, placers, colour)
 
 
+def _limits(spec: MissionSpec, agents: list[Agent], target: Target) -> list[tuple[frozenset[str], int]]:
+    """Every cap on how many blocks a group of agents places: the rules' limits ('at most N', the
+    others' share under 'most of the blocks') and the agents' own preferences."""
+    caps = []
+    for rule in spec.rules:
+        if isinstance(rule, MaxBlocksRule):
+            caps.append((frozenset(a.id for a in agents if _matches(rule, a)), rule.max_blocks))
+        elif isinstance(rule, MostRule):
+            caps.append((frozenset(a.id for a in agents if not _matches(rule, a)), (len(target.cells) - 1) // 2))
+    caps += [(frozenset({a.id}), a.preferences.max_tasks) for a in agents if a.preferences.max_tasks is not None]
+    return [(ids, n) for ids, n in caps if ids]
+
+
+def _within_limits(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target) -> bool:
+    """Can the limits hold at this position? Not when more cells than a group may place can be placed
+    by that group alone (the arm that reaches only the bottom rows, limited to 4 blocks), nor when the
+    cells only limited agents can place outnumber all their limits together (disjoint groups)."""
+    caps = _limits(spec, agents, target)
+    if not caps:
+        return True
+    placers, _ = _placers(spec, cap, agents, target)
+    can = {cell: placers(cell) for cell in target.cells}
+    if any(sum(1 for who in can.values() if who <= ids) > n for ids, n in caps):
+        return False
+    groups = [ids for ids, _ in caps]
+    disjoint = all(not (a & b) for k, a in enumerate(groups) for b in groups[k + 1:])
+    limited = frozenset().union(*groups)
+    return not disjoint or sum(1 for who in can.values() if who <= limited) <= sum(n for _, n in caps)
+
+
+def _check_limits(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target) -> None:
+    """Limits that cannot hold wherever the glyph goes, said with the count: 'the T needs 11 blocks;
+    the limits let the agents place at most 6'."""
+    if _within_limits(spec, cap, agents, target):
+        return
+    rules = [r.describe() for r in spec.rules if isinstance(r, (MaxBlocksRule, MostRule))]
+    caps = _limits(spec, agents, target)
+    placers, _ = _placers(spec, cap, agents, target)
+    what = target.describe().split(" in the ")[0]
+    worst = max(caps, key=lambda c: sum(1 for cell in target.cells if placers(cell) <= c[0]) - c[1])
+    only = sum(1 for cell in target.cells if placers(cell) <= worst[0])
+    if only > worst[1]:
+        names = " and ".join(sorted({_agent_name(a) for a in agents if a.id in worst[0]}))
+        reason = f"{only} cells of {what} can be placed only by {names}, who may place at most {worst[1]}"
+    else:
+        reason = f"{what} needs {len(target.cells)} blocks; the limits let the agents place at most " \
+                 f"{sum(n for _, n in caps)}"
+    shown = " and ".join(f"'{r}'" for r in rules) or "the agents' own limits"
+    raise InfeasibleMission(f"{shown}: {reason}", conflicts=rules + [reason])
+
+
 def _check_supply(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target, supply: Supply) -> None:
     placers, colour = _placers(spec, cap, agents, target)
     if supply.enough(target, placers, colour):
@@ -427,7 +478,8 @@ def ground(spec: MissionSpec, world: World, *, estimates: EstimateTable | None =
     supply = Supply(world, agents)
 
     def acceptable(t: Target) -> bool:
-        return _servable(spec, cap, agents, t) and _supplied(spec, cap, agents, t, supply)
+        return _servable(spec, cap, agents, t) and _supplied(spec, cap, agents, t, supply) \
+            and _within_limits(spec, cap, agents, t)
 
     # The largest glyph the blocks allow: the blocks of the rules' colours, within reach of the
     # agents the rules allow (with "only the robot", the robot's stock).
@@ -460,6 +512,7 @@ def ground(spec: MissionSpec, world: World, *, estimates: EstimateTable | None =
             raise InvalidMission(f"the plan needs {need} {c} blocks; the world has {have}")
     _check_capability(spec, cap, agents, target)
     _check_supply(spec, cap, agents, target, supply)
+    _check_limits(spec, cap, agents, target)
     _check_order_cycles(spec, target)
     problem, queries = _build_problem(spec, cap, agents, target, colour)
     return Grounded(target=target, problem=problem, agents=tuple(agents), estimate_queries=queries)

@@ -94,8 +94,9 @@ def separation(clause: Clause, r: Reading) -> None:
     items = clause.items
     agents = [x for x in items if isinstance(x, Agent) and not x.used]
     kinds = {a.kind for a in agents}
-    marker = [x for x in items if is_(x, C.APART, C.BETWEEN) or (isinstance(x, Word) and x.norm in ("each",)
-                                                                 and not x.used)]
+    marker = [x for k, x in enumerate(items) if is_(x, C.APART, C.BETWEEN) or (
+        isinstance(x, Word) and x.norm == "each" and not x.used and k + 1 < len(items)
+        and isinstance(items[k + 1], Word) and items[k + 1].norm == "other")]  # "each other", not "each place"
     # "don't let the human get within 2 cells of the robot"
     marker += [x for i, x in enumerate(items[:-1]) if is_(x, C.WITHIN) and isinstance(items[i + 1], Count)
                and items[i + 1].noun == "cells"]

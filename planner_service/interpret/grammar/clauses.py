@@ -198,7 +198,7 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
             neg.append(item)
         elif item.concept is C.ONLY and item.norm in ("only", "just", "solely", "exclusively") and not item.used:
             only.append(item)
-        elif item.concept in _AUX or (item.concept is C.PREP and item.norm == "to") or item.norm in ("allowed",):
+        elif item.concept in _AUX or (item.concept is C.PREP and item.norm == "to") or item.norm in ("allowed", "each", "both"):
             pass
         else:
             break

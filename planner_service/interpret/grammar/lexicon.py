@@ -215,7 +215,8 @@ _WORDS: dict[C, list[str]] = {
     C.FROM: ["from"],
     C.DET: ["the", "a", "an", "this", "that", "these", "those", "its", "their", "his", "her", "your", "my", "our",
             "some", "any", "teh", "hte", "th"],
-    C.PRON: ["it", "them", "they", "one", "ones", "itself", "this", "that", "him", "he", "she", "we", "us", "you"],
+    C.PRON: ["it", "them", "they", "one", "ones", "itself", "this", "that", "him", "he", "she", "we", "us", "you",
+             "they've", "we've", "you've", "i've", "he's", "she's", "they'll", "we'll", "you'll"],
     C.BE: ["is", "are", "be", "been", "being", "was", "were", "'s", "'re", "am", "gets", "get"],
     C.FILLER: [
         "please", "pls", "plz", "kindly", "thanks", "thank", "thx", "ty", "cheers", "hey", "hi", "hello", "ok",
@@ -308,6 +309,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as big as the blocks allow": (C.BIG, "max"), "as large as the blocks allow": (C.BIG, "max"),
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
+    "have to": (C.MODAL, None), "has to": (C.MODAL, None), "had to": (C.MODAL, None), "need to": (C.MODAL, None),
+    "needs to": (C.MODAL, None),
     "at most": (C.LIMIT, None), "at the most": (C.LIMIT, None), "no more than": (C.LIMIT, None),
     "not more than": (C.LIMIT, None), "no more then": (C.LIMIT, None), "up to": (C.LIMIT, None),
     "a maximum of": (C.LIMIT, None), "maximum of": (C.LIMIT, None), "a max of": (C.LIMIT, None),

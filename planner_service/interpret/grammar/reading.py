@@ -43,6 +43,7 @@ RANGES = {
     "index": (0, MAX_INDEX, "a row or column"),
     "cell": (0, MAX_INDEX, "a cell coordinate"),
 }
+_SUBJECTS = (C.ME, C.PRON, C.TEAM, C.NEG)  # a statement about someone, or a "no ...": not an imperative
 _QUIET = (C.STOP, C.DET, C.AND, C.OR, C.OF, C.PREP, C.FOR, C.BY, C.WITH, C.FROM, C.PRON, C.BE, C.MODAL, C.ME)
 
 
@@ -170,7 +171,7 @@ class Reading:
             _imperatives(clause)
             free = clause.free_words()
             unknown = [w for w in free if _unknown(w)]
-            if unknown and not clause.has_meaning():
+            if unknown and not clause.has_meaning() and not (self.goal_text and self._social(clause)):
                 self.problems.append(clause.text)
                 continue
             if _attempted_rule(clause) and not self.questions:
@@ -192,6 +193,34 @@ class Reading:
             run = []
         read_as = {w.text: w.read_as for w in self.words if w.used and w.read_as and w.text.lower() != w.read_as}
         return list(dict.fromkeys(ignored)), read_as
+
+    def _social(self, clause: Clause) -> bool:
+        """A statement of its own that asks for nothing: no request verb with an object we do not know
+        ("Good luck everyone!", "No pressure, take your time.", "so bear with me"), beside a goal found
+        elsewhere. A clause joined on by 'and' or 'then' continues a request ("and then clean the
+        kitchen"), and a verb with an unknown object is a request of its own ("Bake a cake"): neither
+        is social."""
+        words = [w for item in clause.items for w in words_of(item) if not w.is_mark]
+        if not words:
+            return False
+        before = self.words[words[0].pos - 1] if words[0].pos > 0 else None
+        if before is not None and not before.is_mark and before.concept in (C.AND, C.THEN):
+            return False  # "..., and make coffee"
+        verb_seen = False
+        for i, w in enumerate(words):
+            if w.concept in (C.AND, C.THEN) and not w.is_mark and i == 0:
+                return False
+            subject = any(x.concept in _SUBJECTS and x.norm != "you" for x in words[:i])
+            if w.concept in (C.BUILD, C.SPELL, C.WANT) and not w.used:
+                verb_seen = True
+            elif w.concept in (C.DO, C.GIVE, C.USE) and not w.used:
+                verb_seen = verb_seen or not subject  # "they've done a lot" is said, "do the dishes" asked
+            elif _unknown(w):
+                if verb_seen:
+                    return False  # "make coffee", "fly to the moon", "please bake a cake"
+                # the first word of a statement with no subject is its verb ("Bake a cake", "water the plants")
+                verb_seen = not subject
+        return True
 
     def _dangling(self, clause: Clause) -> None:
         """An unknown word right after a free verb: the verb wanted it ("the robot places the dragon");

@@ -200,30 +200,28 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the digit 4", "the human places at most 1 block")),
       Example("Build an L; the human places fewer than half of the blocks",
               ("build the letter L", "the robot places most of the blocks")),
-      needs=(Agent,))
+      needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
         if isinstance(item, Agent) and not item.used:
-            pred = predicate(items, i + 1)
-            j = skip(items, pred.end, C.FILLER, C.STOP, limit=2)
-            word = items[j] if j < len(items) else None
-            neg = bool(pred.neg)
-            if is_(word, C.NEG) and not pred.neg:
-                neg, j = True, j + 1
-                word = items[j] if j < len(items) else None
-            count = items[j + 1] if j + 1 < len(items) else None
-            if is_(word, C.LIMIT, C.FEWER) and _share(r, item, word, items, j + 1, [*pred.words]):
-                continue
-            if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
-                if word.value == "more" and not neg:
-                    continue
-                _cap(r, item, count, fewer=word.concept is C.FEWER, words=[*_let_before(items, i), *pred.words, word])
-            elif (pred.verb is not None or pred.label) and not pred.neg and isinstance(word, Count) \
-                    and word.noun in ("blocks", None if pred.label else "blocks"):
-                tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most", "Robot: 4 max"
-                if tail or pred.verb is not None:
-                    _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+            group, last = _coordinated(items, i)
+            before = len(r.rules)
+            neg_words = _neg_before(items, i) or _neither_word(items, i)
+            _agent_limit(r, items, last, neg=bool(neg_words))
+            added = [x for x in r.rules[before:] if isinstance(x, MaxBlocksRule)]
+            if added and (neg_words or len(group) > 1):
+                start = i - len(neg_words)
+                r.claim(*items[start:last], *_each_after(items, last))
+                source = r.source(*items[start:last + 1]) + (added[0].source or "")[len(r.source(items[last])):]
+                r.rules[before:] = [x.model_copy(update={"source": source}) for x in r.rules[before:]]
+                for agent in group[:-1]:  # "the robot and the human may each place at most 3": each of them
+                    for cap in added:
+                        r.add(MaxBlocksRule(**agent.who(), max_blocks=cap.max_blocks), agent, source=source)
+        elif isinstance(item, Count) and item.value == 0 and item.noun == "blocks" and _none_by(r, items, i):
+            continue
+        elif is_(item, C.NEG) and item.norm in _NOBODY and _nobody_places(r, items, i):
+            continue
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
             count = items[i + 1] if i + 1 < len(items) else None
@@ -241,6 +239,84 @@ def limit(clause: Clause, r: Reading) -> None:
             if isinstance(agent, Agent) and i + 3 < len(items) and is_(items[i + 2], C.PREP, C.WITH) \
                     and isinstance(items[i + 3], Count):
                 _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2]])
+
+
+_NOBODY = ("nobody", "none")
+
+
+def _coordinated(items: list[Item], i: int) -> tuple[list[Agent], int]:
+    """The agents joined by 'and', 'or', 'nor' from i ("the robot and the human"), and the index of the last."""
+    group, k = [items[i]], i
+    while k + 2 < len(items) and is_(items[k + 1], C.AND, C.OR, C.NEG) and items[k + 1].norm in ("and", "or", "nor") \
+            and isinstance(items[k + 2], Agent) and not items[k + 2].used and items[k + 2].kind != group[0].kind:
+        k += 2
+        group.append(items[k])
+    return group, k
+
+
+def _neither_word(items: list[Item], i: int) -> list[Item]:
+    return [items[i - 1]] if i > 0 and is_(items[i - 1], C.NEG) and items[i - 1].norm == "neither" else []
+
+
+def _neg_before(items: list[Item], i: int) -> list[Item]:
+    """'Don't make the human place more than two', 'don't let the robot place more than 3': the words."""
+    k = i - 1
+    if k >= 1 and (is_(items[k], C.LET) or (is_(items[k], C.BUILD) and items[k].norm in ("make", "force"))) \
+            and is_(items[k - 1], C.NEG) and items[k - 1].norm != "neither":
+        return items[k - 1:i]
+    return []
+
+
+def _none_by(r: Reading, items: list[Item], i: int) -> bool:
+    """'with zero blocks placed by the robot': that agent places nothing."""
+    j = skip(items, i + 1, C.MODAL, C.BE, limit=3)
+    if j + 2 < len(items) and is_(items[j], C.DO, C.PASSIVE) and is_(items[j + 1], C.BY) \
+            and isinstance(items[j + 2], Agent) and not items[j + 2].used:
+        _not_at_all(r, items[j + 2], *items[i:j + 2])
+        return True
+    return False
+
+
+def _each_after(items: list[Item], k: int) -> list[Item]:
+    """'each', 'both' after the agents: each of them has the limit."""
+    return [x for x in items[k + 1:k + 4] if isinstance(x, Word) and not x.used and x.norm in ("each", "both")]
+
+
+def _nobody_places(r: Reading, items: list[Item], i: int) -> bool:
+    """'nobody may place any blocks': no agent places a block (so nothing can be built)."""
+    pred = predicate(items, i + 1)
+    j = skip(items, pred.end, C.DET, C.FILLER, C.STOP, limit=2)
+    what = items[j] if j < len(items) else None
+    if pred.verb is None or not (isinstance(what, Count) and what.noun == "blocks"
+                                 or isinstance(what, Part) and what.head == "cell" and not what.named_beyond_cells):
+        return False
+    for kind in ("human", "manipulator"):
+        r.add(MaxBlocksRule(agent_kind=kind, max_blocks=0), items[i], *pred.words, *items[pred.end:j + 1])
+    return True
+
+
+def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) -> None:
+    """A limit said after the agent at i ("the human places at most 2 blocks", "the robot: max 3")."""
+    item = items[i]
+    pred = predicate(items, i + 1)
+    j = skip(items, pred.end, C.FILLER, C.STOP, limit=2)
+    word = items[j] if j < len(items) else None
+    neg = neg or bool(pred.neg)
+    if is_(word, C.NEG) and not pred.neg:
+        neg, j = True, j + 1
+        word = items[j] if j < len(items) else None
+    count = items[j + 1] if j + 1 < len(items) else None
+    if is_(word, C.LIMIT, C.FEWER) and _share(r, item, word, items, j + 1, [*pred.words]):
+        return
+    if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
+        if word.value == "more" and not neg:
+            return
+        _cap(r, item, count, fewer=word.concept is C.FEWER, words=[*_let_before(items, i), *pred.words, word])
+    elif (pred.verb is not None or pred.label) and not pred.neg and isinstance(word, Count) \
+            and word.noun in ("blocks", None if pred.label else "blocks"):
+        tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most", "Robot: 4 max"
+        if tail or pred.verb is not None:
+            _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
 
 
 _SHARES = {"half": "half", "third": "a third", "thirds": "two thirds", "quarter": "a quarter",
