@@ -98,7 +98,10 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         after = items[i + 1] if i + 1 < len(items) else None
         listed = isinstance(before, Part) and isinstance(after, Part)
         letters = isinstance(before, Word) and isinstance(after, Word) and before.is_letter and after.is_letter
-        return not (listed or letters)
+        # "First, lay the foot", "Before anything else, the bottom row": the order word opens this statement
+        opener = isinstance(before, Word) and before.concept in (C.FIRST, C.THEN, C.LAST) and not before.used \
+            and (i == 1 or (isinstance(items[i - 2], Word) and items[i - 2].is_mark and items[i - 2].norm in SEPARATORS))
+        return not (listed or letters or opener)
     if item.concept is C.AND and not item.used and item.norm != ",":
         after = items[i + 1] if i + 1 < len(items) else None
         if isinstance(after, Agent) and verb_seen and part_seen:

@@ -77,6 +77,7 @@ _CAPITAL = ("capital", "uppercase", "upper-case", "block-letter")
 # "build the whole L", "the entire letter T": the goal, not a part of it
 _WHOLE = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
           "the whole shape")
+_NOT_A_WORD = (C.FOR, C.BY, C.ME, C.MODAL, C.BE, C.PRON)  # "a word for me", "a word that ...": no word named
 _MADE = ("built", "made", "drawn", "assembled", "formed", "laid")
 
 
@@ -154,10 +155,13 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         digits = _digits_after_noun(words, j)
         if digits is not None:
             return digits, [*noun_and_verb, w]
-    elif noun.concept is C.WORD and not w.is_mark and w.concept not in (C.VAGUE, C.DET, C.OF):
+    elif noun.concept is C.WORD and not w.is_mark and w.concept not in (C.VAGUE, C.DET, C.OF, *_NOT_A_WORD) \
+            and (w.upper or not (prev is not None and prev.norm in ("a", "an") and w.concept is not C.UNKNOWN)):
+        # "spell the word hello", "a word HI"; but "spell a word for me" names no word
         return _caps(w.text), [*noun_and_verb, w]
     if noun.concept in WHICH and not found.question and (w.is_mark or w.concept in (C.FILLER, C.VAGUE, C.STOP,
-                                                                                     C.WITH, C.PREP, C.AND)):
+                                                                                     C.WITH, C.PREP, C.AND,
+                                                                                     *_NOT_A_WORD)):
         found.question = WHICH[noun.concept]
     return None, []
 
@@ -237,11 +241,13 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
         return None, []
     prev = words[i - 1] if i > 0 else None
     k = i - 1
-    while k >= max(0, i - 3) and words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR, C.FILLER) \
-            and not words[k].is_mark:
-        k -= 1  # "a big K", "a nice red T"
-    if k >= 0 and k < i - 1 and words[k].norm in ("an", "a"):
-        return _caps(w.text), [words[k], w, *_shape_after(words, i + 1)]
+    while k >= max(0, i - 3) and (words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR, C.FILLER)
+                                  or words[k].norm in _WHOLE) and not words[k].is_mark:
+        k -= 1  # "a big K", "a nice red T", "the whole E"
+    whole = k >= 0 and words[k].norm == "the" and all(x.norm in _WHOLE for x in words[k + 1:i])
+    if k >= 0 and k < i - 1 and (words[k].norm in ("an", "a") or whole):
+        return _caps(w.text), [words[k], *(x for x in words[k + 1:i] if x.norm in _WHOLE), w,
+                               *_shape_after(words, i + 1)]
     if prev is not None and prev.norm in ("an", "a", "the"):
         return _caps(w.text), [prev, w, *_shape_after(words, i + 1)]
     if prev is not None and prev.concept is C.AND and prev.norm != "," and i > 1 and _glyph_token(words, i - 2):

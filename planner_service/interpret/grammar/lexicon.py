@@ -309,6 +309,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as big as the blocks allow": (C.BIG, "max"), "as large as the blocks allow": (C.BIG, "max"),
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
+    "of your choice": (C.VAGUE, None), "of your choosing": (C.VAGUE, None),
     "have to": (C.MODAL, None), "has to": (C.MODAL, None), "had to": (C.MODAL, None), "need to": (C.MODAL, None),
     "needs to": (C.MODAL, None),
     "at most": (C.LIMIT, None), "at the most": (C.LIMIT, None), "no more than": (C.LIMIT, None),

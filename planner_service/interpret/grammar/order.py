@@ -43,6 +43,8 @@ def _parts_before(items: list[Item], i: int) -> tuple[list[Part], list[Item]]:
 
 
 def _parts_after(items: list[Item], i: int) -> tuple[list[Part], int, list[Item]]:
+    if i < len(items) and isinstance(items[i], Word) and items[i].is_mark and items[i].norm == ",":
+        i += 1  # "First, lay the foot": the comma after an opening order word
     j = skip(items, i, C.DO, C.BUILD, C.PRON, C.DET, C.FILLER, C.STOP, C.WITH, C.BY, limit=4)
     between = [x for x in items[i:j] if isinstance(x, Word)]
     parts, end = parts_at(items, j)
@@ -301,6 +303,11 @@ def _ending(r: Reading, items: list[Item], i: int) -> None:
     if parts:
         _last(r, parts, *between, word)
         return
+    if i == skip(items, 0, C.FILLER, C.STOP, C.AND) and word.concept is C.LAST:
+        parts, _, between = _parts_after(items, i + 1)  # "Finally, the stem", "Last of all, lay the foot"
+        if parts:
+            _last(r, parts, word, *between)
+            return
     if i > 0 and isinstance(items[i - 1], Word) and items[i - 1].norm in ("for", "until", "till"):
         parts, between = _parts_before(items, i - 1)
         verb = [x for x in items[max(0, i - LOOK):i] if is_(x, C.GIVE)]

@@ -23,6 +23,7 @@ _QUOTES = {'"': '"', "“": "”", "'": "'", "‘": "’", "«": "»"}
 SEPARATORS = frozenset(".;!?\n:")
 MAX_FUZZY = 200  # typo look-ups per mission: a long junk text is not worth more
 HUGE = 10**30
+_PLACE_PREPS = frozenset({"at", "in", "on", "against", "along", "by", "next", "into", "onto", "across"})
 
 
 @dataclass(eq=False, slots=True)  # compared by identity: two "the" are two words
@@ -225,4 +226,10 @@ def tokenise(text: str) -> list[Word]:
     out = _phrases(_numbers(words), text)
     for i, w in enumerate(out):
         w.pos = i
+        if w.concept is C.UNKNOWN and w.kind == "word" and not w.is_letter and i + 1 < len(out) \
+                and out[i + 1].concept in (C.BIG, C.SMALL):
+            w.concept = C.FILLER  # an intensifier of a size: "teeny tiny", "super big", "itsy small"
+        elif w.norm in ("right", "just", "smack") and i + 1 < len(out) and out[i + 1].norm in _PLACE_PREPS \
+                and i + 2 < len(out) and out[i + 2].concept is C.DET:
+            w.concept = C.FILLER  # "right at the top", "just in the middle": exactly there, not the right side
     return out
