@@ -121,6 +121,22 @@ def _check_references(spec: MissionSpec, world: World, agents: list[Agent]) -> N
             )
 
 
+def _check_colour_clash(spec: MissionSpec, target: Target) -> None:
+    """Two parts given different colours that share cells ("red corners and a blue bottom row": the
+    bottom corners): which colour those cells get is the person's call, so it is asked back. The
+    whole glyph's colour and 'the rest' give way to a part by design; they never clash."""
+    named = [(b, select_cells(b.selector, target)) for b in spec.blocks
+             if not (b.selector.kind == "all" and not b.selector.also) and not b.selector.negate]
+    for k, (a, cells_a) in enumerate(named):
+        for b, cells_b in named[k + 1:]:
+            shared = cells_a & cells_b
+            if shared and a.color != b.color:
+                them = "they" if len(shared) > 1 else "it"
+                raise ClarificationNeeded(
+                    f"{a.selector.describe().capitalize()} in {a.color} and {b.selector.describe()} in {b.color} "
+                    f"share {_cells_phrase(shared)}: which colour should {them} be?")
+
+
 def _colour_of_cells(spec: MissionSpec, target: Target) -> dict[Cell, str | None]:
     colour: dict[Cell, str | None] = {c: None for c in target.cells}
     # The whole-target colour first, then the specific ones: "in red with blue corners".
@@ -504,6 +520,7 @@ def ground(spec: MissionSpec, world: World, *, estimates: EstimateTable | None =
         if not select_cells(block_rule.selector, target):
             raise InvalidMission(f"'{block_rule.selector.describe()} in {block_rule.color}' selects no cell of the target")
 
+    _check_colour_clash(spec, target)
     colour = _colour_of_cells(spec, target)
     for c in sorted({v for v in colour.values() if v}):
         need = sum(1 for v in colour.values() if v == c)

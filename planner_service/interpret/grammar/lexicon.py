@@ -89,6 +89,7 @@ class C(StrEnum):
     EFFORT = "effort"      # effort, strain, fatigue, ergonomic
     BALANCE = "balance"    # balance, share, split evenly
     TEAM = "team"          # team, crew
+    JOIN = "join"          # take part, participate, work together: every agent named has a share of the work
     AND = "and"
     OR = "or"
     PREP = "prep"          # in, at, on, to, towards, near
@@ -204,6 +205,7 @@ _WORDS: dict[C, list[str]] = {
     C.BALANCE: [*_verb("balance", "share", "split", "divide", "distribute"), "evenly", "equally", "fairly", "fair",
                 "even", "equal", "balanced"],
     C.TEAM: ["team", "crew", "squad"],
+    C.JOIN: [*_verb("participate", "collaborate", "cooperate", "contribute")],
     C.AND: ["and", "plus", "&", "as well as"],
     C.OR: ["or"],
     C.PREP: ["in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "inside", "along", "beside",
@@ -309,6 +311,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as big as the blocks allow": (C.BIG, "max"), "as large as the blocks allow": (C.BIG, "max"),
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
+    "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
+    "work together": (C.JOIN, None), "working together": (C.JOIN, None), "team up": (C.JOIN, None),
+    "join in": (C.JOIN, None), "pitch in": (C.JOIN, None), "have a go": (C.JOIN, None),
     "of your choice": (C.VAGUE, None), "of your choosing": (C.VAGUE, None),
     "have to": (C.MODAL, None), "has to": (C.MODAL, None), "had to": (C.MODAL, None), "need to": (C.MODAL, None),
     "needs to": (C.MODAL, None),

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from planner_service.domain.spec import BlockRule, Selector
+from planner_service.domain.spec import AssignRule, BlockRule, Selector
 
-from .clauses import Clause, is_, parts_at, parts_ending_at, skip
-from .entities import Colour, Count, GlyphRef, Item, Part, Place
+from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, skip
+from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
 from .lexicon import C
 from .reading import Reading
 from .table import Example, rule
@@ -70,6 +70,15 @@ def colour(clause: Clause, r: Reading) -> None:
             selector = r.selector(parts)
             if selector is not None:
                 _paint(r, selector, item, nxt, items[after + 1], *parts, *_lead(items, i))
+            continue
+        on = skip(items, after + 1, C.DET, limit=2)
+        if (is_(nxt, C.PREP) or is_(nxt, C.FOR)) and on < len(items) and isinstance(items[on], Part) \
+                and not items[on].used and not _bare(items[on]):
+            # "blue on the left column", "red for the stem", "green along the bottom row": a part named after
+            parts, _ = parts_at(items, on)
+            selector = r.selector(parts)
+            if selector is not None:
+                _paint(r, selector, item, *items[i + 1:on], *parts, *_lead(items, i))
             continue
         if isinstance(nxt, Part) and not nxt.used and not _bare(nxt):
             parts, _ = parts_at(items, after)
@@ -235,7 +244,8 @@ def _offset_lead(items: list[Item], i: int) -> list[Item]:
       Example("Build an L and spare the human", ("build the letter L", "spare the human (effort weighs 3)")),
       Example("Build an L, I'm tired", ("build the letter L", "spare the human (effort weighs 3)")),
       Example("Build an L, balance the work evenly", ("build the letter L", "balance the work")),
-      needs=(C.FAST, C.SPARE, C.TIRED, C.EFFORT, C.BALANCE, C.OPTIMISE))
+      Example("Build an O, the robot and the person should both take part", ("build the letter O", "balance the work")),
+      needs=(C.FAST, C.SPARE, C.TIRED, C.EFFORT, C.BALANCE, C.OPTIMISE, C.JOIN, C.USE))
 def objective(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -259,6 +269,32 @@ def objective(clause: Clause, r: Reading) -> None:
         elif item.concept is C.BALANCE:
             r.objective["balance"] = 1.0
             r.claim(item, *_effort_words(items, i))
+        elif item.concept is C.JOIN or (item.concept is C.USE and item.norm == "involved"):
+            _everyone_takes_part(r, items, i)
+
+
+def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:
+    """'the robot and the person should both take part', 'everyone pitches in': a share of the work for
+    each kind of agent, which the workload-balance term of the objective gives (the spec has no rule
+    for a least share). A negated one ("the human shouldn't take part") is not this."""
+    agents = [x for x in items if isinstance(x, Agent) and not x.used]
+    near = items[max(0, i - LOOK):i + 3]
+    neg = [x for x in near if is_(x, C.NEG)]
+    if neg and len(agents) == 1 and agents[0].kind and agents[0].id is None:
+        # "the human shouldn't take part": the other kind does everything
+        other = "manipulator" if agents[0].kind == "human" else "human"
+        r.add(AssignRule(agent_kind=other, selector=Selector(), mode="only"), agents[0], *neg, items[i],
+              *[x for x in near if is_(x, C.MODAL, C.BE)])
+        return
+    if neg or any(is_(x, C.WITHOUT) for x in near):
+        return
+    everyone = [x for x in near if isinstance(x, Word) and not x.used and x.norm in ("both", "everyone", "everybody",
+                                                                                     "all", "together", "each")]
+    if len({a.kind for a in agents}) < 2 and not everyone:
+        return
+    r.objective["balance"] = 1.0
+    r.claim(items[i], *agents, *everyone,
+            *[x for x in near if is_(x, C.AND, C.MODAL, C.BE, C.DET) and not (isinstance(x, Word) and x.is_mark)])
 
 
 _TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
