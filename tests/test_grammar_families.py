@@ -206,3 +206,159 @@ def test_a_shared_cell_goes_to_the_part_that_runs_through_it(mission, junction_t
     assert shared and not cells_a & cells_b, mission
     owner = a if shared <= cells_a else b
     assert shared <= (cells_a if owner is a else cells_b) and owner.agent_kind == junction_to, mission
+
+
+# --- the fifth round's families (heldout5) ---------------------------------------------------------
+
+SOCIAL = ["No pressure, take your time.", "Good luck everyone!", "I'm new here, so bear with me.", "Have a nice day!",
+          "We've had a busy week.", "Best of luck!", "No rush, take it easy.", "Hope you're well."]
+ERRANDS = ["Bake a cake.", "Please bake a cake.", "Do the dishes.", "Water the plants.", "Fly to the moon.",
+           "Walk the dog."]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from(SOCIAL), st.booleans())
+def test_a_social_sentence_beside_a_request_is_ignored_and_listed(goal, social, before):
+    mission = f"{social} {goal[0]}." if before else f"{goal[0]}. {social}"
+    spec = parse_mission(mission)
+    assert spec.meaning() == [f"build the letter {goal[1]}"], mission
+    assert spec.ignored, mission  # said as ignored, so a misread can be caught
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from(ERRANDS))
+def test_a_request_of_its_own_beside_the_goal_is_still_refused(goal, errand):
+    with pytest.raises(NotUnderstood):
+        parse_mission(f"{goal[0]}. {errand}")
+
+
+EACH_FORMS = ["{a} and {b} may each place at most {n} blocks", "neither {a} nor {b} should place more than {n} blocks",
+              "{a} and {b} should both place no more than {n} blocks", "{a} and {b} can each place up to {n} blocks"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(EACH_FORMS), st.sampled_from(AGENTS["robot"]), st.sampled_from(AGENTS["human"]),
+       st.sampled_from([2, 3, 5]), st.booleans())
+def test_a_limit_for_two_agents_applies_to_each(form, robot, human, n, robot_first):
+    a, b = (robot, human) if robot_first else (human, robot)
+    mission = f"Build an E; {form.format(a=a, b=b, n=n)}"
+    assert sorted(meaning(mission)) == sorted(["build the letter E", f"the human places at most {n} blocks",
+                                               f"the robot places at most {n} blocks"]), mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["Don't make {a} place more than {n}", "don't let {a} place more than {n} blocks",
+                        "do not have {a} place more than {n} blocks"]),
+       st.sampled_from(sorted(AGENTS)), st.sampled_from([1, 2, 4]), st.data())
+def test_a_negated_causative_is_a_limit(form, kind, n, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    mission = f"Build an I. {form.format(a=agent, n=n).capitalize()}."
+    who = "the human" if kind == "human" else "the robot"
+    assert meaning(mission) == ["build the letter I", f"{who} places at most {n} block{'s' if n != 1 else ''}"], mission
+
+
+@pytest.mark.parametrize("said", ["with zero blocks placed by {a}", "with no blocks placed by {a}"])
+@pytest.mark.parametrize("kind", sorted(AGENTS))
+def test_no_blocks_placed_by_an_agent_leaves_it_all_to_the_other(said, kind):
+    other = "robot" if kind == "human" else "human"
+    for agent in AGENTS[kind]:
+        mission = f"Build an O {said.format(a=agent)}"
+        assert meaning(mission) == ["build the letter O", f"only the {other} places blocks"], mission
+
+
+@pytest.mark.parametrize("mission", ["Build a T but nobody may place any blocks", "Build an L; no one should place a single block",
+                                     "Build a T; the robot and the human may each place at most 3 blocks"])
+def test_limits_that_leave_too_few_blocks_are_refused_with_the_count(mission):
+    from planner_service.errors import InfeasibleMission
+
+    with pytest.raises(InfeasibleMission, match=r"needs \d+ blocks; the limits let the agents place at most \d+"):
+        ground(parse_mission(mission), default_world())
+
+
+@pytest.mark.parametrize("goal", ["T", "7", "L", "E", "2"])
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_a_limit_on_the_arm_moves_the_glyph_to_where_it_can_hold(goal, n):
+    """The arm cannot reach some rows: the glyph goes where no more than n cells are the arm's alone."""
+    from planner_service.errors import InfeasibleMission
+
+    world = default_world()
+    spec = parse_mission(f"Build the {'number' if goal.isdigit() else 'letter'} {goal}; the robot places at most {n} blocks")
+    try:
+        grounded = ground(spec, world)
+    except InfeasibleMission as exc:
+        assert "can be placed only by" in exc.message  # no position works: said with the count
+        return
+    humans = [a for a in world.agents if a.kind == "human"]
+    only_robot = [c for c in grounded.target.cells if not any(a.reaches(world.grid.cell_center_m(c)) for a in humans)]
+    assert len(only_robot) <= n
+
+
+OPENERS = [("First, lay down {p}.", "first"), ("Before anything else, place {p}.", "first"),
+           ("To begin with, {p}.", "first"), ("Finally, {p}.", "last"), ("Last of all, place {p}.", "last")]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(OPENERS), st.sampled_from([("the bottom row", "the bottom row"), ("the stem", "the stem"),
+                                                  ("the foot", "the bottom bar")]))
+def test_an_order_word_opening_a_sentence_before_a_comma(opener, part):
+    form, where = opener
+    mission = f"Build an L. {form.format(p=part[0])}"
+    assert meaning(mission) == ["build the letter L", f"{part[1]} {where}"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["{c} on the {p}", "{c} for the {p}", "{c} along the {p}", "{c} in the {p}"]),
+       st.sampled_from(["red", "blue"]), st.sampled_from(["left column", "top row", "bottom row"]))
+def test_a_colour_with_a_part_after_a_preposition_colours_that_part(form, colour, part):
+    mission = f"Build the letter E, {form.format(c=colour, p=part)}"
+    assert meaning(mission) == ["build the letter E", f"the {part} in {colour}"], mission
+
+
+@pytest.mark.parametrize("mission", ["Build an O with red corners and a blue bottom row",
+                                     "Build an L with a red stem and a blue bottom row"])
+def test_two_colours_on_shared_cells_are_asked_back(mission):
+    from planner_service.errors import ClarificationNeeded
+
+    with pytest.raises(ClarificationNeeded, match="which colour should"):
+        ground(parse_mission(mission), default_world())
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["{a} and {b} should both take part", "both {a} and {b} should be involved",
+                        "with {a} and {b} working together", "{a} and {b} should work together"]),
+       st.sampled_from(AGENTS["robot"]), st.sampled_from(AGENTS["human"]))
+def test_both_taking_part_is_the_balanced_workload(form, robot, human):
+    mission = f"Build an O, {form.format(a=robot, b=human)}"
+    assert meaning(mission) == ["build the letter O", "balance the work"], mission
+
+
+@pytest.mark.parametrize("kind", sorted(AGENTS))
+def test_an_agent_that_should_not_take_part_leaves_it_to_the_other(kind):
+    other = "robot" if kind == "human" else "human"
+    for agent in AGENTS[kind]:
+        assert meaning(f"Build an O; {agent} shouldn't take part") == ["build the letter O", f"only the {other} places blocks"]
+
+
+@pytest.mark.parametrize("said", ["a teeny tiny", "a super tiny", "an extra small", "an ultra small"])
+def test_an_intensified_size_is_the_size(said):
+    spec = parse_mission(f"make {said} T")
+    assert spec.meaning() == ["build the letter T", "as small as fits"]
+
+
+@pytest.mark.parametrize("mission", ["Spell a word for me", "Spell a word for us", "Build a letter of your choice",
+                                     "Could you spell a word of your choosing?"])
+def test_a_thing_to_build_left_unnamed_is_asked_back(mission):
+    assert question(mission).startswith("Which")
+
+
+@pytest.mark.parametrize("mission", ["The whole E has to be finished in 100 seconds",
+                                     "The entire E must be done within 100 seconds"])
+def test_the_whole_glyph_as_the_subject_is_the_goal(mission):
+    assert meaning(mission) == ["build the letter E", "everything done within 100 s"]
+
+
+@pytest.mark.parametrize("where,means", [("right at the top", "anchored top"), ("right in the middle", "centred"),
+                                         ("just at the bottom", "anchored bottom")])
+def test_an_intensified_place_is_the_place(where, means):
+    spec = parse_mission(f"Build a T {where} of the grid")
+    assert spec.meaning() == ["build the letter T", means]

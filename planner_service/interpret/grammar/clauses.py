@@ -96,7 +96,9 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
     if item.is_mark and item.norm == ",":
         before = items[i - 1] if i > 0 else None
         after = items[i + 1] if i + 1 < len(items) else None
-        listed = isinstance(before, Part) and isinstance(after, Part)
+        # "the stem, the foot": a list; but "blue corners, the rest doesn't matter": a statement of its own
+        predicate_after = i + 2 < len(items) and isinstance(items[i + 2], Word) and items[i + 2].concept in (C.NEG,)
+        listed = isinstance(before, Part) and isinstance(after, Part) and not predicate_after
         letters = isinstance(before, Word) and isinstance(after, Word) and before.is_letter and after.is_letter
         # "First, lay the foot", "Before anything else, the bottom row": the order word opens this statement
         opener = isinstance(before, Word) and before.concept in (C.FIRST, C.THEN, C.LAST) and not before.used \

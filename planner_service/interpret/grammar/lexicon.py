@@ -311,6 +311,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as big as the blocks allow": (C.BIG, "max"), "as large as the blocks allow": (C.BIG, "max"),
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
+    "no one": (C.NEG, None), "no-one": (C.NEG, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
     "work together": (C.JOIN, None), "working together": (C.JOIN, None), "team up": (C.JOIN, None),
     "join in": (C.JOIN, None), "pitch in": (C.JOIN, None), "have a go": (C.JOIN, None),

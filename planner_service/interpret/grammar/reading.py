@@ -215,6 +215,8 @@ class Reading:
                 verb_seen = True
             elif w.concept in (C.DO, C.GIVE, C.USE) and not w.used:
                 verb_seen = verb_seen or not subject  # "they've done a lot" is said, "do the dishes" asked
+            elif w.concept in (C.PRON, C.OF):
+                verb_seen = False  # "take it easy", "best of luck": the object is a pronoun, or a noun phrase
             elif _unknown(w):
                 if verb_seen:
                     return False  # "make coffee", "fly to the moon", "please bake a cake"
@@ -240,8 +242,8 @@ class Reading:
                 # "and then clean the kitchen", "and also water the plants": a thing of its own to do
                 self.problems.append(span_text(self.text, words[_request_after_and(words, i - 1):]))
                 return
-            elif w.used:
-                verb_at = None
+            elif w.used or (w.concept is C.PRON and w.norm in ("it", "this", "that", "them")):
+                verb_at = None  # "take it easy": the verb's object is the pronoun
 
 
 def _request_after_and(words: list[Word], i: int) -> int:

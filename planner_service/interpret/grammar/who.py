@@ -218,7 +218,9 @@ def limit(clause: Clause, r: Reading) -> None:
                 for agent in group[:-1]:  # "the robot and the human may each place at most 3": each of them
                     for cap in added:
                         r.add(MaxBlocksRule(**agent.who(), max_blocks=cap.max_blocks), agent, source=source)
-        elif isinstance(item, Count) and item.value == 0 and item.noun == "blocks" and _none_by(r, items, i):
+        elif (isinstance(item, Count) and item.value == 0 and item.noun == "blocks"
+              or is_(item, C.NEG) and item.norm == "no" and i + 1 < len(items) and isinstance(items[i + 1], Part)
+              and items[i + 1].head == "cell" and not items[i + 1].named_beyond_cells) and _none_by(r, items, i):
             continue
         elif is_(item, C.NEG) and item.norm in _NOBODY and _nobody_places(r, items, i):
             continue
@@ -241,7 +243,7 @@ def limit(clause: Clause, r: Reading) -> None:
                 _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2]])
 
 
-_NOBODY = ("nobody", "none")
+_NOBODY = ("nobody", "none", "no one", "no-one", "noone")
 
 
 def _coordinated(items: list[Item], i: int) -> tuple[list[Agent], int]:
@@ -269,7 +271,7 @@ def _neg_before(items: list[Item], i: int) -> list[Item]:
 
 def _none_by(r: Reading, items: list[Item], i: int) -> bool:
     """'with zero blocks placed by the robot': that agent places nothing."""
-    j = skip(items, i + 1, C.MODAL, C.BE, limit=3)
+    j = skip(items, i + 1 if isinstance(items[i], Count) else i + 2, C.MODAL, C.BE, limit=3)
     if j + 2 < len(items) and is_(items[j], C.DO, C.PASSIVE) and is_(items[j + 1], C.BY) \
             and isinstance(items[j + 2], Agent) and not items[j + 2].used:
         _not_at_all(r, items[j + 2], *items[i:j + 2])
