@@ -57,12 +57,18 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("Build the letters H and I", ("build the word HI",)),
          Example("Build H and I side by side", ("build the word HI",)),
          Example("Have the person build the whole L", ("build the letter L", "only the human places blocks")),
-         Example("write the word 'ok'", ("build the word OK",)))
-document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it",
-         "ignored, and listed as ignored in what was understood",
+         Example("write the word 'ok'", ("build the word OK",)),
+         Example("The whole E has to be finished in 100 seconds", ("build the letter E", "everything done within 100 s")))
+document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
+         "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
+         "with me'), an adverb ('honestly'), an intensifier ('teeny tiny', 'right at the top')",
+         "ignored, and listed as ignored in what was understood; a sentence with a verb and an object of its own "
+         "('Bake a cake.', 'Please water the plants.') is a request, refused",
          Example("Please build an H out of blocks on the table, thanks", ("build the letter H",),
                  ignored=("Please", "out of blocks on the table", "thanks")),
-         Example("pls make an L", ("build the letter L",), ignored=("pls",)))
+         Example("pls make an L", ("build the letter L",), ignored=("pls",)),
+         Example("Build the letter I. Good luck everyone!", ("build the letter I",), ignored=("Good luck everyone",)),
+         Example("Build a T. No rush, take it easy.", ("build the letter T",), ignored=("No rush", "take it easy")))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
          "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),
@@ -100,7 +106,9 @@ document("questions", "questions", "build a letter, build something nice, can yo
          Example("Build an L with red at the top", asks="Do you mean the top of the L in red"),
          Example("Build an L; the robot places at most half of the blocks",
                  asks="How many blocks at most should the robot place?"),
-         Example("Spell HELLO; the robot places the L", asks="HELLO has 2 Ls"))
+         Example("Spell HELLO; the robot places the L", asks="HELLO has 2 Ls"),
+         Example("Spell a word for me", asks="Which word"),
+         Example("Build a letter of your choice", asks="Which letter"))
 document("refusals", "refusals", "bake a chocolate cake, build an L and make coffee, fly to the moon, build an L and "
          "then clean the kitchen (an unrelated request after 'and' or 'then' is never dropped silently)",
          "'I can't understand ...', naming the words, and what I can do (error kind not_understood); numbers out "
@@ -109,6 +117,7 @@ document("refusals", "refusals", "bake a chocolate cake, build an L and make cof
          Example("Build an L, and make coffee", refuses="I can't understand 'make coffee'"),
          Example("Build the letter L and then clean the kitchen", refuses="I can't understand 'clean the kitchen'"),
          Example("Build an L within 0 seconds", refuses="a deadline must be more than 0 s"),
+         Example("Build an L. Please bake a cake.", refuses="I can't understand 'Please bake a cake'"),
          Example("Build an L with 1000 robots", refuses="at most 64"))
 
 

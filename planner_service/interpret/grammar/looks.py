@@ -29,7 +29,9 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       "bar, the corners in blue, make the stem green",
       "the whole glyph, or the part, is built from blocks of that colour (the more specific wins); two colours "
       "without parts, a colour that could be a part or a place ('red on the left'), or a count of parts that "
-      "does not say which ('one blue corner') are asked back",
+      "does not say which ('one blue corner') are asked back; a part named after a preposition ('blue on the left "
+      "column') is that part; two parts given different colours that share cells ('red corners and a blue bottom "
+      "row') are asked back when the plan is made",
       Example("Build an L in red with blue corners", ("build the letter L", "all blocks in red", "the corners in blue")),
       Example("Build a red T", ("build the letter T", "all blocks in red")),
       Example("Build a T; make the stem green", ("build the letter T", "the stem in green")),
@@ -40,6 +42,7 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       Example("Build an L with red at the top", asks="Do you mean"),
       Example("Build an H, red on the left", asks="Do you mean the left of the H in red"),
       Example("Build an L with one blue corner", asks="Which corner do you mean"),
+      Example("Build the letter C, blue on the left column", ("build the letter C", "the left column in blue")),
       needs=(Colour,))
 def colour(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -138,6 +141,7 @@ def _tail(items: list[Item], i: int) -> list[Item]:
       "without any: the largest glyph (font 3x5 or 5x7, scale 1-8) that fits the grid and the blocks the "
       "rules allow",
       Example("Build a small T", ("build the letter T", "as small as fits")),
+      Example("make a teeny tiny T", ("build the letter T", "as small as fits")),
       Example("Build an L 10 cells tall", ("build the letter L", "10 cells tall")),
       Example("Build a T at scale 2", ("build the letter T", "at scale 2")),
       Example("Build a T in the 3x5 font", ("build the letter T", "in the 3x5 font")),
@@ -236,8 +240,11 @@ def _offset_lead(items: list[Item], i: int) -> list[Item]:
 
 @rule("objective", "objective", "as fast as possible, quickly, asap, be fast about it, minimise the time, "
       "optimise for speed, minimise the makespan; spare the human, I'm tired, "
-      "minimise the effort; balance the work, share the work evenly",
-      "time only (no effort or balance term); effort weighs 3 instead of 0.5; the workload spread counts too",
+      "minimise the effort; balance the work, share the work evenly; the robot and the person should both take "
+      "part, working together",
+      "time only (no effort or balance term); effort weighs 3 instead of 0.5; the workload spread counts too (and is "
+      "how 'both take part' is met: the spec has no rule for a least share); 'the human shouldn't take part' is "
+      "the other kind alone",
       Example("Build the letter C as fast as possible", ("build the letter C", "as fast as possible")),
       Example("Build the letter A and minimise the time it takes", ("build the letter A", "as fast as possible")),
       Example("Build a C and optimize for speed", ("build the letter C", "as fast as possible")),

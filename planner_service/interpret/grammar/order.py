@@ -142,6 +142,8 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
       Example("Build an L; don't start the foot until the stem is finished",
               ("build the letter L", "the stem before the bottom bar")),
       Example("Build an L; the foot must not come before the stem", ("build the letter L", "the stem before the bottom bar")),
+      Example("Build an L. Before anything else, lay down the bottom row.", ("build the letter L", "the bottom row first")),
+      Example("Build an L. Finally, the stem.", ("build the letter L", "the stem last")),
       needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, OPEN_ORDER))
 def order(clause: Clause, r: Reading) -> None:
     items = clause.items

@@ -181,7 +181,9 @@ def _subject_of_goal(pred: Predicate) -> bool:
 
 @rule("limit", "limits", "the human places at most 2 blocks, no more than two for the person, limit the person "
       "to 2, the human may place only one, the robot places fewer than 4, Human: max 3 blocks, Person - at most 2, "
-      "at most one block placed by the person, fewer than half of the blocks",
+      "at most one block placed by the person, fewer than half of the blocks, the robot and the human may each place at "
+      "most 3, neither the robot nor the person more than 5, don't make the human place more than two, nobody may "
+      "place any blocks, with zero blocks placed by the robot",
       "agents of that kind (or that agent) place at most N blocks in total; fewer than half of the blocks is the "
       "other kind placing most of them; another share of the blocks is asked back as a number (the glyph's size, "
       "and so its blocks, is picked later)",
@@ -200,6 +202,15 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the digit 4", "the human places at most 1 block")),
       Example("Build an L; the human places fewer than half of the blocks",
               ("build the letter L", "the robot places most of the blocks")),
+      Example("Build an F; neither the robot nor the person should place more than 5 blocks",
+              ("build the letter F", "the human places at most 5 blocks", "the robot places at most 5 blocks")),
+      Example("Build a T; the robot and the human may each place at most 6 blocks",
+              ("build the letter T", "the human places at most 6 blocks", "the robot places at most 6 blocks")),
+      Example("Build an I. Don't make the human place more than two.",
+              ("build the letter I", "the human places at most 2 blocks")),
+      Example("Build an O with zero blocks placed by the robot", ("build the letter O", "only the human places blocks")),
+      Example("Build a T but nobody may place any blocks",
+              ("build the letter T", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
       needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
