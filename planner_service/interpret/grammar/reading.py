@@ -206,11 +206,11 @@ class Reading:
         before = self.words[words[0].pos - 1] if words[0].pos > 0 else None
         if before is not None and not before.is_mark and before.concept in (C.AND, C.THEN):
             return False  # "..., and make coffee"
-        verb_seen = False
+        verb_seen = subject = False
         for i, w in enumerate(words):
             if w.concept in (C.AND, C.THEN) and not w.is_mark and i == 0:
                 return False
-            subject = any(x.concept in _SUBJECTS and x.norm != "you" for x in words[:i])
+            subject = subject or (i > 0 and words[i - 1].concept in _SUBJECTS and words[i - 1].norm != "you")
             if w.concept in (C.BUILD, C.SPELL, C.WANT) and not w.used:
                 verb_seen = True
             elif w.concept in (C.DO, C.GIVE, C.USE) and not w.used:
