@@ -96,9 +96,14 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
     if item.is_mark and item.norm == ",":
         before = items[i - 1] if i > 0 else None
         after = items[i + 1] if i + 1 < len(items) else None
-        listed = isinstance(before, Part) and isinstance(after, Part)
+        # "the stem, the foot": a list; but "blue corners, the rest doesn't matter": a statement of its own
+        predicate_after = i + 2 < len(items) and isinstance(items[i + 2], Word) and items[i + 2].concept in (C.NEG,)
+        listed = isinstance(before, Part) and isinstance(after, Part) and not predicate_after
         letters = isinstance(before, Word) and isinstance(after, Word) and before.is_letter and after.is_letter
-        return not (listed or letters)
+        # "First, lay the foot", "Before anything else, the bottom row": the order word opens this statement
+        opener = isinstance(before, Word) and before.concept in (C.FIRST, C.THEN, C.LAST) and not before.used \
+            and (i == 1 or (isinstance(items[i - 2], Word) and items[i - 2].is_mark and items[i - 2].norm in SEPARATORS))
+        return not (listed or letters or opener)
     if item.concept is C.AND and not item.used and item.norm != ",":
         after = items[i + 1] if i + 1 < len(items) else None
         if isinstance(after, Agent) and verb_seen and part_seen:
@@ -198,7 +203,7 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
             neg.append(item)
         elif item.concept is C.ONLY and item.norm in ("only", "just", "solely", "exclusively") and not item.used:
             only.append(item)
-        elif item.concept in _AUX or (item.concept is C.PREP and item.norm == "to") or item.norm in ("allowed",):
+        elif item.concept in _AUX or (item.concept is C.PREP and item.norm == "to") or item.norm in ("allowed", "each", "both"):
             pass
         else:
             break
