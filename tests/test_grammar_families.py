@@ -362,3 +362,124 @@ def test_the_whole_glyph_as_the_subject_is_the_goal(mission):
 def test_an_intensified_place_is_the_place(where, means):
     spec = parse_mission(f"Build a T {where} of the grid")
     assert spec.meaning() == ["build the letter T", means]
+
+
+# The sixth round's families (heldout6): intensified places, parts an agent places and nothing else,
+# limits kept to a number or said as 'placing no blocks', one of several parts ('a blue corner'),
+# orders said of a part an agent was given, a letter's one bar named where it lies, labels with a
+# job noun, nobody taking part.
+
+@pytest.mark.parametrize("where,means", [("at the very top", "anchored top"), ("on the far left", "anchored left"),
+                                         ("all the way at the bottom", "anchored bottom"),
+                                         ("in the very far top right corner", "anchored top right"),
+                                         ("at the extreme bottom", "anchored bottom"),
+                                         ("right at the very top", "anchored top")])
+def test_an_intensified_place_is_the_place_whatever_the_intensifier(where, means):
+    assert meaning(f"Build a T {where} of the grid") == ["build the letter T", means]
+
+
+def test_the_person_alone_at_the_very_top_is_refused_with_the_reach():
+    from planner_service.errors import InfeasibleMission
+
+    spec = parse_mission("The person builds an E by themselves at the very top of the grid")
+    assert spec.meaning() == ["build the letter E", "anchored top", "only the human places blocks"]
+    with pytest.raises(InfeasibleMission):
+        ground(spec, default_world())
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["{a} places the bottom row and nothing else", "{a} places the bottom row, nothing more",
+                        "{a} does the bottom row but nothing else", "{a} handles the bottom row and no other part"]),
+       st.sampled_from(sorted(AGENTS)), st.data())
+def test_a_part_and_nothing_else_is_that_part_only(form, kind, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    who = "robot" if kind == "robot" else "human"
+    mission = f"Build a U; {form.format(a=agent)}"
+    assert meaning(mission) == ["build the letter U", f"the {who} places the bottom row",
+                                f"the {who} places nothing but the bottom row"], mission
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from([("keep {a} to {n} blocks or fewer", 0), ("keep {a} to {n} blocks", 0),
+                        ("limit {a} to {n} blocks or less", 0), ("{a} places {n} blocks or fewer", 0),
+                        ("keep {a} under {n} blocks", 1), ("hold {a} below {n} blocks", 1)]),
+       st.sampled_from(sorted(AGENTS)), st.sampled_from([3, 4, 5]), st.data())
+def test_a_limit_kept_to_a_number(form, kind, n, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    who = "robot" if kind == "robot" else "human"
+    mission = f"Build an L and {form[0].format(a=agent, n=n)}"
+    assert meaning(mission) == ["build the letter L", f"the {who} places at most {n - form[1]} blocks"], mission
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["with {a} placing no blocks at all", "with {a} placing zero blocks", "; {a} places no blocks",
+                        "; {a} should place no blocks whatsoever", "; {a} places none of the blocks",
+                        "; {a} does nothing"]),
+       st.sampled_from(sorted(AGENTS)), st.data())
+def test_an_agent_placing_no_blocks_leaves_everything_to_the_other(form, kind, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    other = "human" if kind == "robot" else "robot"
+    mission = f"Build an O {form.format(a=agent)}"
+    assert meaning(mission) == ["build the letter O", f"only the {other} places blocks"], mission
+
+
+@pytest.mark.parametrize("mission,means", [("Build an L; the robot places no corners", "the robot never places the corners"),
+                                           ("Build an L; the human places none of the corners",
+                                            "the human never places the corners")])
+def test_no_part_or_none_of_a_part_is_an_exclusion(mission, means):
+    assert meaning(mission) == ["build the letter L", means]
+
+
+@pytest.mark.parametrize("mission,pieces", [("Build an X with a blue corner", "The X has 4 corners"),
+                                            ("Build an E with a red corner", "The E has 4 corners"),
+                                            ("Build an L; the robot places a corner", "The L has 3 corners"),
+                                            ("Build an E with a blue bar", "The E has 3 bars")])
+def test_one_of_several_parts_is_asked_back(mission, pieces):
+    assert pieces in question(mission)
+
+
+@pytest.mark.parametrize("mission,means", [("Build an L with a red stem", "the stem in red"),
+                                           ("Build a T with a blue bar", "the top bar in blue")])
+def test_one_of_a_single_part_is_that_part(mission, means):
+    assert meaning(mission)[1] == means
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.sampled_from([("first", "the stem first"), ("last", "the stem last")]),
+       st.sampled_from(["does", "places", "handles"]), st.data())
+def test_an_order_said_of_a_part_an_agent_places(kind, when, verb, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    who = "robot" if kind == "robot" else "human"
+    mission = f"Build an L; {agent} {verb} the stem {when[0]}"
+    assert meaning(mission) == ["build the letter L", f"the {who} places the stem", when[1]], mission
+
+
+@pytest.mark.parametrize("mission,means", [("Build an L; the corner blocks go in before anything else", "the corners first"),
+                                           ("Build an L; the corners get put down first", "the corners first"),
+                                           ("Build an L; the stem goes in last", "the stem last")])
+def test_an_order_after_a_phrasal_verb(mission, means):
+    assert meaning(mission) == ["build the letter L", means]
+
+
+@pytest.mark.parametrize("letter,bar", [("H", "middle bar"), ("T", "top bar"), ("L", "bottom bar"), ("4", "middle bar")])
+def test_a_letters_one_bar_is_named_where_it_lies(letter, bar):
+    noun = "number" if letter.isdigit() else "letter"
+    assert meaning(f"Build the {noun} {letter}; the robot places the bar")[1] == f"the robot places the {bar}"
+
+
+@pytest.mark.parametrize("label", ["The robot's task:", "Robot's job:", "The robot's responsibility:"])
+def test_a_label_with_a_job_noun(label):
+    assert meaning(f"Build a T. {label} the top bar. The person's job: the rest.") == [
+        "build the letter T", "the robot places the top bar", "the human places everything but the top bar"]
+
+
+@pytest.mark.parametrize("mission", ["Build an L; neither the robot nor the human takes part",
+                                     "Build an L but nobody takes part", "Build an L; no one should join in"])
+def test_nobody_taking_part_is_refused(mission):
+    from planner_service.errors import InfeasibleMission
+
+    spec = parse_mission(mission)
+    assert spec.meaning() == ["build the letter L", "the human places at most 0 blocks",
+                              "the robot places at most 0 blocks"]
+    with pytest.raises(InfeasibleMission):
+        ground(spec, default_world())

@@ -71,13 +71,14 @@ def parts_at(items: list[Item], i: int) -> tuple[list[Part], int]:
     return parts, (j if parts else i)
 
 
-def parts_ending_at(items: list[Item], k: int) -> list[Part]:
-    """The parts of a list that ends with the part at k ("the stem and the foot"), in order."""
-    if not (0 <= k < len(items) and isinstance(items[k], Part) and not items[k].used):
+def parts_ending_at(items: list[Item], k: int, reuse: bool = False) -> list[Part]:
+    """The parts of a list that ends with the part at k ("the stem and the foot"), in order; with
+    `reuse`, parts another rule has read too."""
+    if not (0 <= k < len(items) and isinstance(items[k], Part) and (reuse or not items[k].used)):
         return []
     start = k
     while start - 2 >= 0 and is_(items[start - 1], C.AND, C.OR) and isinstance(items[start - 2], Part) \
-            and not items[start - 2].used and k - start < 4 * LOOK:
+            and (reuse or not items[start - 2].used) and k - start < 4 * LOOK:
         start -= 2
     return [x for x in items[start:k + 1] if isinstance(x, Part)]
 
@@ -86,19 +87,21 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
     item = items[i]
     if not isinstance(item, Word):
         return False
-    if item.is_mark and item.norm == ":" and i > 0 and isinstance(items[i - 1], Agent) and \
-            (i == 1 or (isinstance(items[i - 2], Word) and items[i - 2].is_mark)):
-        return False  # "Robot: the stem": a label, not the end of a statement
+    if item.is_mark and item.norm == ":" and is_label(items, i):
+        return False  # "Robot: the stem", "The robot's task: the stem": a label, not the end of a statement
     if item.is_mark and item.norm in SEPARATORS:
         return True
     if item.norm in _BREAKS and not item.used:
-        return True
+        after = items[i + 1] if i + 1 < len(items) else None
+        return not (isinstance(after, Word) and after.concept is C.ONLY and after.value == "else")  # "but nothing else"
     if item.is_mark and item.norm == ",":
         before = items[i - 1] if i > 0 else None
         after = items[i + 1] if i + 1 < len(items) else None
         # "the stem, the foot": a list; but "blue corners, the rest doesn't matter": a statement of its own
         predicate_after = i + 2 < len(items) and isinstance(items[i + 2], Word) and items[i + 2].concept in (C.NEG,)
-        listed = isinstance(before, Part) and isinstance(after, Part) and not predicate_after
+        listed = isinstance(before, Part) and (isinstance(after, Part) or isinstance(after, Word)
+                                               and after.concept is C.ONLY and after.value == "else") \
+            and not predicate_after  # "the stem, the foot"; "the stem, nothing else"
         letters = isinstance(before, Word) and isinstance(after, Word) and before.is_letter and after.is_letter
         # "First, lay the foot", "Before anything else, the bottom row": the order word opens this statement
         opener = isinstance(before, Word) and before.concept in (C.FIRST, C.THEN, C.LAST) and not before.used \
@@ -183,10 +186,10 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
     only: list[Word] = []
     seen: list[Word] = []
     j, stop = i, min(len(items), i + LOOK)
-    label = is_label(items, i)
+    label = is_label(items, i) or is_label(items, i + 1) and isinstance(items[i], Word)
     if label:
-        seen.append(items[i])
-        j += 1
+        seen += items[i:i + 1] if is_label(items, i) else items[i:i + 2]  # ":", or "task :"
+        j += len(seen)
     while j < stop:
         item = items[j]
         if not isinstance(item, Word) or item.is_mark:
@@ -212,8 +215,16 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
     return Predicate(neg, only, None, seen, j, label)
 
 
+_LABEL_NOUNS = ("task", "tasks", "job", "jobs", "work", "duty", "duties", "responsibility", "share")
+
+
 def is_label(items: list[Item], i: int) -> bool:
-    """Is items[i] the mark after an agent that labels a statement ("Robot: the stem", "Person - at most 2")?"""
+    """Is items[i] the mark after an agent that labels a statement ("Robot: the stem", "Person - at most 2",
+    "The robot's task: the top bar")?"""
     if not (0 < i < len(items) and isinstance(items[i], Word) and items[i].is_mark and items[i].norm in LABEL_MARKS):
         return False
-    return isinstance(items[i - 1], Agent) and (i == 1 or (isinstance(items[i - 2], Word) and items[i - 2].is_mark))
+    k = i - 1
+    if k > 0 and isinstance(items[k], Word) and not items[k].used and items[k].norm in _LABEL_NOUNS \
+            and isinstance(items[k - 1], Agent) and any(w.norm.endswith(("'s", "s'")) for w in items[k - 1].words):
+        k -= 1  # "the robot's task:"
+    return isinstance(items[k], Agent) and (k == 0 or (isinstance(items[k - 1], Word) and items[k - 1].is_mark))

@@ -116,6 +116,7 @@ class GlyphRef(_Entity):
 Item = Word | Agent | Part | Count | Duration | Place | Colour | GlyphRef
 
 _PLACE_PREPS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along", "against"}
+_INTENSIFIERS = {"very", "far", "extreme", "absolute", "utmost", "exact", "outermost", "furthest", "farthest"}
 _PLACE_NOUNS = {"corner", "side", "part", "half"}
 _SURFACES = {"grid", "table", "board", "field", "workspace", "tabletop", "area", "mat", "surface"}
 _GLYPH_NOUNS = (C.LETTER, C.DIGIT, C.WORD, C.SHAPE)
@@ -267,6 +268,8 @@ def _part(words: list[Word], i: int, goal_text: str | None) -> tuple[Part, int] 
     while part.words and part.words[-1].concept is C.DET:
         part.words.pop()
         j -= 1
+    if part.words and _one_of(part, part.words[0]):
+        part.count = 1  # "a corner": one of them, which?
     tail = _glyph_tail(words, j, goal_text)
     part.words += words[j:j + tail]
     return part, j + tail
@@ -310,7 +313,12 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         return Place(words[i:j + 1], offset=words[j].value), j + 1
     if w.norm in ("starting", "from"):
         return None
-    anchor, vague, j = _place_anchor(words, j + (1 if _is(words, j, C.DET) else 0))
+    j += 1 if _is(words, j, C.DET) else 0
+    k = j
+    while k < j + 2 and _free(words, k) and words[k].norm in _INTENSIFIERS and (
+            _is(words, k + 1, C.POS, C.CORNER_POS) or _free(words, k + 1) and words[k + 1].norm in _INTENSIFIERS):
+        k += 1  # "at the very top", "on the far left", "in the very far top left": exactly there
+    anchor, vague, j = _place_anchor(words, k)
     if anchor is None and vague is None:
         return None
     if _is(words, j, C.PART) and words[j].value not in _PLACE_NOUNS | {"cell"}:
@@ -429,11 +437,22 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
     return _counted_parts(items)
 
 
+def _one_of(part: Part, article: Word) -> bool:
+    """'a corner', 'an arm': the indefinite article before a part named in the singular is one of them."""
+    return article.norm in ("a", "an") and not article.used and part.head not in (None, "cell", "part") \
+        and not (part.plural or part.all or part.rest or part.letter or part.cells) and part.count is None
+
+
 def _counted_parts(items: list[Item]) -> list[Item]:
-    """'two corners', 'one blue corner': a count before a part says how many of them (the colour
-    between stays the colour's)."""
+    """'two corners', 'one blue corner', 'a blue corner': a count before a part says how many of them
+    (the colour between stays the colour's)."""
     out: list[Item] = []
     for k, item in enumerate(items):
+        if isinstance(item, Word) and k + 2 < len(items) and isinstance(items[k + 1], Colour) \
+                and isinstance(items[k + 2], Part) and _one_of(items[k + 2], item):
+            items[k + 2].count = 1
+            items[k + 2].words[:0] = [item]
+            continue
         if isinstance(item, Count) and item.noun is None and not item.used and isinstance(item.value, int) \
                 and item.value >= 1 and len(item.words) == 1:
             nxt = items[k + 1] if k + 1 < len(items) else None

@@ -323,6 +323,13 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "a maximum of": (C.LIMIT, None), "maximum of": (C.LIMIT, None), "a max of": (C.LIMIT, None),
     "never more than": (C.LIMIT, None), "not over": (C.LIMIT, None), "no over": (C.LIMIT, None),
     "fewer than": (C.FEWER, None), "less than": (C.FEWER, None), "more than": (C.LIMIT, "more"),
+    # "3 blocks or fewer", "two or less": a limit said after its number
+    "or fewer": (C.LIMIT, "after"), "or less": (C.LIMIT, "after"), "or under": (C.LIMIT, "after"),
+    "at all": (C.FILLER, None), "whatsoever": (C.FILLER, None),
+    # "the robot places the stem and nothing else": only that part
+    "nothing else": (C.ONLY, "else"), "nothing more": (C.ONLY, "else"), "no other part": (C.ONLY, "else"),
+    "no other parts": (C.ONLY, "else"), "no other blocks": (C.ONLY, "else"), "nothing besides": (C.ONLY, "else"),
+    "all the way": (C.FILLER, None),
     "safety distance": (C.APART, None), "safety margin": (C.APART, None), "safety gap": (C.APART, None),
     "at least": (C.ATLEAST, None), "no less than": (C.ATLEAST, None), "not less than": (C.ATLEAST, None),
     "a minimum of": (C.ATLEAST, None), "minimum of": (C.ATLEAST, None), "no fewer than": (C.ATLEAST, None),

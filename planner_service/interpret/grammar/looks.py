@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from planner_service.domain.spec import AssignRule, BlockRule, Selector
+from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Selector
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
@@ -292,6 +292,14 @@ def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:
         other = "manipulator" if agents[0].kind == "human" else "human"
         r.add(AssignRule(agent_kind=other, selector=Selector(), mode="only"), agents[0], *neg, items[i],
               *[x for x in near if is_(x, C.MODAL, C.BE)])
+        return
+    nobody = [x for x in neg if x.norm in ("nobody", "no one", "no-one", "noone", "neither", "nor")]
+    kinds = {a.kind for a in agents if a.kind and a.id is None} if agents else {"human", "manipulator"}
+    if nobody and (len(kinds) > 1 or not agents):
+        # "neither the robot nor the human takes part", "nobody joins in": no agent places a block
+        for kind in sorted(kinds):
+            r.add(MaxBlocksRule(agent_kind=kind, max_blocks=0), *agents, *neg, items[i],
+                  *[x for x in near if is_(x, C.MODAL, C.BE, C.DET)])
         return
     if neg or any(is_(x, C.WITHOUT) for x in near):
         return

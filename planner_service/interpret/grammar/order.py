@@ -25,7 +25,7 @@ OPEN_ORDER = "open order"  # a clause follows an order still open ("first the st
 
 _BETWEEN = (C.MODAL, C.BE, C.PASSIVE, C.DO, C.FILLER, C.STOP, C.NEG, C.ONLY, C.END, C.BEGIN)
 _GOES = ("goes", "go", "comes", "come", "placed", "done", "built", "happens", "to", "has", "have", "had", "need",
-         "needs", "got")
+         "needs", "got", "in", "down", "get", "gets", "put", "laid", "set", "installed")  # "go in", "get put down"
 
 
 def _parts_before(items: list[Item], i: int) -> tuple[list[Part], list[Item]]:
@@ -37,9 +37,10 @@ def _parts_before(items: list[Item], i: int) -> tuple[list[Part], list[Item]]:
             and (items[j].concept in _BETWEEN or items[j].norm in _GOES) and not items[j].used:
         between.append(items[j])
         j -= 1
-    if j <= stop or not isinstance(items[j], Part) or items[j].used:
+    if j <= stop or not isinstance(items[j], Part):
         return [], []
-    return parts_ending_at(items, j), between
+    # a part an agent was given may be ordered too: "the robot does the stem first"
+    return parts_ending_at(items, j, reuse=True), between
 
 
 def _parts_after(items: list[Item], i: int) -> tuple[list[Part], int, list[Item]]:

@@ -71,9 +71,12 @@ def check_count(part: Part, selector: Selector, text: str | None) -> None:
         pieces = _pieces_of(text, selector.model_dump_json())
     except glyphs.GlyphError:
         return
-    if pieces and pieces != part.count:
-        noun = (part.head or "part").replace("_", " ")
-        example = f", for example 'the top left {noun}'" if noun == "corner" else ""
+    noun = (part.head or "part").replace("_", " ")
+    example = f", for example 'the top left {noun}'" if noun == "corner" else ""
+    if not pieces:  # none in the 5x7 drawing (an O's round corners); the size picked later may have some
+        raise Ambiguous(f"Which {noun}{'s' if part.count != 1 else ''} do you mean? Say which "
+                        f"{'one' if part.count == 1 else part.count}{example}.")
+    if pieces != part.count:
         raise Ambiguous(f"Which {noun}{'s' if part.count != 1 else ''} do you mean? The {text} has {pieces} "
                         f"{noun if pieces == 1 else noun + 's'}; say which {'one' if part.count == 1 else part.count}"
                         f"{example}.")
@@ -101,11 +104,25 @@ def _bar(part: Part, text: str | None) -> Selector:
         if not any(_same(text, k, d) for d in distinct):
             distinct.append(k)
     if len(distinct) == 1:
-        return _one(distinct[0])
+        # a letter's one bar is named where it lies: an H's is its middle bar, an L's its bottom bar
+        return _one(_where(text, distinct[0]))
     if not distinct:
         raise Ambiguous(f"The {text} has no bar; which part do you mean?")
     names = ", ".join(k.replace("_", " ") for k in distinct[:-1]) + f" or {distinct[-1].replace('_', ' ')}"
     raise Ambiguous(f"The {text} has {len(distinct)} bars: which one do you mean, the {names}?")
+
+
+@lru_cache(maxsize=256)
+def _where(text: str, kind: str) -> str:
+    """The name of a letter's only bar by the row it lies on: top, bottom or middle bar."""
+    letters = glyphs.letter_cells(text, "5x7", 1)
+    cells = tuple(c for letter in letters for c in letter)
+    target = Target(cells, tuple(frozenset(x) for x in letters), text)
+    bar = select_cells(Selector(kind=kind), target)
+    for row, name in (("top_row", "top_bar"), ("bottom_row", "bottom_bar")):
+        if bar and bar <= select_cells(Selector(kind=row), target):
+            return name
+    return "middle_bar"
 
 
 @lru_cache(maxsize=256)

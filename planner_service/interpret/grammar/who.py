@@ -87,7 +87,16 @@ def only_kind(clause: Clause, r: Reading) -> None:
                 _whole(r, item, *lead, *pred.words, *_alone_after(items, pred.end))
             elif pred.verb is not None and pred.neg and _everything(after):
                 _not_at_all(r, item, *pred.words, after)
-            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and _everything(after):
+            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and is_(after, C.NEG) \
+                    and after.norm in ("nothing", "none"):
+                of = items[pred.end + 1:pred.end + 3]  # "none of the blocks"
+                tail = of if len(of) == 2 and is_(of[0], C.OF) and _blocks(of[1]) else []
+                if len(of) == 2 and is_(of[0], C.OF) and isinstance(of[1], Part) and not tail:
+                    _never_after(r, items, pred.end + 2, item, [*pred.words, after, of[0]])  # "none of the corners"
+                    continue
+                _not_at_all(r, item, *lead, *pred.words, after, *tail)  # "the robot does nothing", "places none"
+            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and _everything(after) \
+                    and not is_(after, C.NEG):
                 _whole(r, item, *lead, *pred.words, after, *_alone_after(items, pred.end + 1))
             elif pred.verb is not None and pred.neg and pred.verb.concept in (C.HELP, C.USE) and (
                     after is None or is_(after, C.FILLER, C.STOP)):
@@ -251,7 +260,21 @@ def limit(clause: Clause, r: Reading) -> None:
             agent = items[i + 1] if i + 1 < len(items) else None
             if isinstance(agent, Agent) and i + 3 < len(items) and is_(items[i + 2], C.PREP, C.WITH) \
                     and isinstance(items[i + 3], Count):
-                _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2]])
+                _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2], *_limit_after(items, i + 4)])
+        elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
+                and isinstance(items[i + 3], Count) and items[i + 3].noun in ("blocks", None) \
+                and isinstance(items[i + 2], Word) and items[i + 2].norm in _KEEP_TO:
+            # "keep the person to 3 blocks or fewer", "hold the robot under 4 blocks"
+            _cap(r, items[i + 1], items[i + 3], fewer=items[i + 2].norm in ("under", "below"),
+                 words=[item, items[i + 2], *_limit_after(items, i + 4)])
+
+
+_KEEP_TO = ("to", "at", "within", "under", "below")
+
+
+def _limit_after(items: list[Item], k: int) -> list[Item]:
+    """'or fewer', 'or less' after a number of blocks."""
+    return [items[k]] if k < len(items) and is_(items[k], C.LIMIT) and items[k].value == "after" else []
 
 
 _NOBODY = ("nobody", "none", "no one", "no-one", "noone")
@@ -315,6 +338,12 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
     j = skip(items, pred.end, C.FILLER, C.STOP, limit=2)
     word = items[j] if j < len(items) else None
     neg = neg or bool(pred.neg)
+    nxt = items[j + 1] if j + 1 < len(items) else None
+    if pred.verb is not None and not neg and (is_(word, C.NEG) and word.norm == "no" and _blocks(nxt)
+                                              or isinstance(word, Count) and word.value == 0 and word.noun == "blocks"):
+        # "the person placing no blocks (at all)", "the robot places zero blocks": the other kind does everything
+        _not_at_all(r, item, *_let_before(items, i), *pred.words, word, *([nxt] if is_(word, C.NEG) else []))
+        return
     if is_(word, C.NEG) and not pred.neg:
         neg, j = True, j + 1
         word = items[j] if j < len(items) else None
@@ -330,6 +359,11 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most", "Robot: 4 max"
         if tail or pred.verb is not None:
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+
+
+def _blocks(item: Item | None) -> bool:
+    """'blocks', 'cells': the glyph's blocks, no part of it named."""
+    return isinstance(item, Part) and item.head == "cell" and not item.named_beyond_cells
 
 
 _SHARES = {"half": "half", "third": "a third", "thirds": "two thirds", "quarter": "a quarter",
@@ -423,7 +457,11 @@ def exclusion(clause: Clause, r: Reading) -> None:
             _never_after(r, items, i + 3, items[i + 1], [item, items[i + 2]])  # "no robot on the corners"
         elif isinstance(item, Agent) and not item.used:
             pred = predicate(items, i + 1, (C.DO, C.KEEP))
-            if pred.verb is not None and (pred.neg or pred.verb.concept is C.KEEP):
+            no = items[pred.end] if pred.end < len(items) else None
+            if pred.verb is not None and not pred.neg and pred.verb.concept is C.DO and is_(no, C.NEG) \
+                    and no.norm == "no":
+                _never_after(r, items, pred.end + 1, item, [*pred.words, no])  # "the robot places no corners"
+            elif pred.verb is not None and (pred.neg or pred.verb.concept is C.KEEP):
                 _never_after(r, items, pred.end, item, pred.words, need_away=pred.verb.concept is C.KEEP
                              and pred.verb.norm not in ("avoid", "avoids"))
         elif isinstance(item, Part) and not item.used:
@@ -497,7 +535,7 @@ def assign(clause: Clause, r: Reading) -> None:
                 continue
             if pred.label:
                 # "Robot: the vertical bar. Human: everything else."
-                if _assign_parts(r, items, i + 2, item, [items[i + 1]], only=False):
+                if _assign_parts(r, items, pred.end, item, pred.words, only=False):
                     r.last_assign = (item, False)
                 continue
             if pred.verb is not None and not pred.neg:
@@ -533,12 +571,27 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     selector = r.selector(parts)
     if selector is None:
         return False
-    if only and not selector.negate:
+    tail = _nothing_else(items, end)
+    if tail and not selector.negate:
+        # "places the bottom row and nothing else": that part, and nothing but that part
+        r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, *words, *parts)
+        r.add(AssignRule(**agent.who(), selector=selector.model_copy(update={"negate": True}), mode="never"),
+              agent, *words, *parts, *tail)
+    elif only and not selector.negate:
         r.add(AssignRule(**agent.who(), selector=selector.model_copy(update={"negate": True}), mode="never"),
               agent, *words, *parts)
     else:
         r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, *words, *parts)
     return True
+
+
+def _nothing_else(items: list[Item], end: int) -> list[Item]:
+    """'and nothing else', ', nothing more', 'but no other part' after the parts an agent places."""
+    k = end + 1 if end < len(items) and isinstance(items[end], Word) and not items[end].used \
+        and items[end].norm in ("and", "but", ",") else end
+    if k < len(items) and is_(items[k], C.ONLY) and items[k].value == "else":
+        return [x for x in items[end:k + 1]]
+    return []
 
 
 def _give(r: Reading, items: list[Item], i: int) -> None:
