@@ -84,15 +84,18 @@ document("numbers", "numbers", "the number nine, a zero, at most two blocks, the
 document("parts", "parts", "the stem, the bar, the crossbar (a T's top bar, an H's or A's middle bar), the foot, "
          "the arms, the top / bottom / left / right, the top of the T, the vertical part, the corners, the top "
          "half, row 3, column 2, cells (1, 2) and (3, 4), the O (a letter of the word), the second letter, the rest",
-         "the cells of that part of the glyph; a name that means two things here (the bar of an E), or a count that "
-         "picks some of its pieces without saying which (two corners of an L), is asked back",
+         "the cells of that part of the glyph; a letter's one bar is named where it lies (an H's bar is its middle bar, an "
+         "L's its bottom bar); a name that means two things here (the bar of an E), or a count that picks some of its "
+         "pieces without saying which (two corners of an L, a blue corner of an X), is asked back",
          Example("Build a T; the robot places the crossbar", ("build the letter T", "the robot places the top bar")),
          Example("Build an H; the robot places the crossbar", ("build the letter H", "the robot places the middle bar")),
+         Example("Build an H; the robot places the bar", ("build the letter H", "the robot places the middle bar")),
          Example("Build an L; the human places the top of the L", ("build the letter L", "the human places the top row")),
          Example("Build an L; the robot does the stem and the human the rest",
                  ("build the letter L", "the robot places the stem", "the human places everything but the stem")),
          Example("Build an E; the robot places the bar", asks="The E has 3 bars"),
-         Example("Build an L; the human places two corners", asks="Which corners do you mean? The L has 3 corners"))
+         Example("Build an L; the human places two corners", asks="Which corners do you mean? The L has 3 corners"),
+         Example("Build an X with a blue corner", asks="Which corner do you mean? The X has 4 corners"))
 document("questions", "questions", "build a letter, build something nice, can you help?, build; and anything that "
          "could be read two ways: two things to build, a number without its unit, two colours without parts, a "
          "colour that could be a part or a place ('red on the left'), 'the corner', the bar of an E, two of the L's "

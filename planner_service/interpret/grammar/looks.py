@@ -196,7 +196,8 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
 
 
 @rule("anchor", "size", "in the middle, in the top left corner, at the bottom right, on the left, at the top, at "
-      "cell [2, 1], with its top left corner at (2, 1), against the right edge, ', top left' said on its own",
+      "cell [2, 1], with its top left corner at (2, 1), against the right edge, ', top left' said on its own, "
+      "intensified: at the very top, on the far left, all the way at the bottom, right at the top",
       "the glyph is placed there exactly; without a placement it is centred, and moved to the nearest position "
       "where every cell can be placed under the rules; 'in the corner' is asked back (which one?)",
       Example("Build the letter T in the middle of the grid", ("build the letter T", "centred")),
@@ -206,6 +207,8 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an L in the corner", asks="Which corner"),
       Example("Build the letter H in blue, top left", ("build the letter H", "anchored top left", "all blocks in blue")),
       Example("Build an L flush against the right edge", ("build the letter L", "anchored right"), ignored=("flush",)),
+      Example("Build a T at the very top of the grid", ("build the letter T", "anchored top")),
+      Example("Build an L on the far left", ("build the letter L", "anchored left")),
       needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):
@@ -241,16 +244,18 @@ def _offset_lead(items: list[Item], i: int) -> list[Item]:
 @rule("objective", "objective", "as fast as possible, quickly, asap, be fast about it, minimise the time, "
       "optimise for speed, minimise the makespan; spare the human, I'm tired, "
       "minimise the effort; balance the work, share the work evenly; the robot and the person should both take "
-      "part, working together",
+      "part, working together; neither the robot nor the human takes part, nobody joins in",
       "time only (no effort or balance term); effort weighs 3 instead of 0.5; the workload spread counts too (and is "
       "how 'both take part' is met: the spec has no rule for a least share); 'the human shouldn't take part' is "
-      "the other kind alone",
+      "the other kind alone, and nobody taking part leaves no one to place a block (refused when planned)",
       Example("Build the letter C as fast as possible", ("build the letter C", "as fast as possible")),
       Example("Build the letter A and minimise the time it takes", ("build the letter A", "as fast as possible")),
       Example("Build a C and optimize for speed", ("build the letter C", "as fast as possible")),
       Example("Build an L and spare the human", ("build the letter L", "spare the human (effort weighs 3)")),
       Example("Build an L, I'm tired", ("build the letter L", "spare the human (effort weighs 3)")),
       Example("Build an L, balance the work evenly", ("build the letter L", "balance the work")),
+      Example("Build an L; neither the robot nor the human takes part",
+              ("build the letter L", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
       Example("Build an O, the robot and the person should both take part", ("build the letter O", "balance the work")),
       needs=(C.FAST, C.SPARE, C.TIRED, C.EFFORT, C.BALANCE, C.OPTIMISE, C.JOIN, C.USE))
 def objective(clause: Clause, r: Reading) -> None:

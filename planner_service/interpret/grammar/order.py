@@ -120,7 +120,8 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
 
 @rule("order", "order", "X before Y, X has to be done before Y, Y after X, first X then Y, begin with X, X first, "
       "X goes last, finish with X, once X is done Y, then the bars from top to bottom, build it from the bottom up, "
-      "don't start Y until X is finished, Y must not come before X",
+      "don't start Y until X is finished, Y must not come before X, the robot does the stem first (an agent's part "
+      "ordered too), the corners go in before anything else",
       "every cell of the first part (but not the second) is placed before any cell of the second (but not the "
       "first), and negated ('don't start Y until X is done') the other way round; 'first' and 'last' set a part "
       "against all the others. Three steps or more, a sweep ('from top to "
@@ -145,6 +146,8 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
       Example("Build an L; the foot must not come before the stem", ("build the letter L", "the stem before the bottom bar")),
       Example("Build an L. Before anything else, lay down the bottom row.", ("build the letter L", "the bottom row first")),
       Example("Build an L. Finally, the stem.", ("build the letter L", "the stem last")),
+      Example("Build an L; the robot does the stem first", ("build the letter L", "the robot places the stem", "the stem first")),
+      Example("Build an L; the corner blocks go in before anything else", ("build the letter L", "the corners first")),
       needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, OPEN_ORDER))
 def order(clause: Clause, r: Reading) -> None:
     items = clause.items

@@ -192,7 +192,8 @@ def _subject_of_goal(pred: Predicate) -> bool:
       "to 2, the human may place only one, the robot places fewer than 4, Human: max 3 blocks, Person - at most 2, "
       "at most one block placed by the person, fewer than half of the blocks, the robot and the human may each place at "
       "most 3, neither the robot nor the person more than 5, don't make the human place more than two, nobody may "
-      "place any blocks, with zero blocks placed by the robot",
+      "place any blocks, with zero blocks placed by the robot, keep the person to 3 blocks or fewer, with the person placing "
+      "no blocks at all, the robot does nothing",
       "agents of that kind (or that agent) place at most N blocks in total; fewer than half of the blocks is the "
       "other kind placing most of them; another share of the blocks is asked back as a number (the glyph's size, "
       "and so its blocks, is picked later)",
@@ -220,6 +221,8 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build an O with zero blocks placed by the robot", ("build the letter O", "only the human places blocks")),
       Example("Build a T but nobody may place any blocks",
               ("build the letter T", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
+      Example("Build an L and keep the person to 3 blocks or fewer", ("build the letter L", "the human places at most 3 blocks")),
+      Example("Build an O with the person placing no blocks at all", ("build the letter O", "only the robot places blocks")),
       needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -430,13 +433,16 @@ def most(clause: Clause, r: Reading) -> None:
 
 
 @rule("exclusion", "who", "keep the human away from the top, the robot must not touch the corners, "
-      "don't let the human place the left column, the human should avoid the stem",
+      "don't let the human place the left column, the human should avoid the stem, the robot places no corners, the "
+      "human places none of the corners",
       "those cells are never placed by that kind (or agent)",
       Example("Build the letter L, and keep the human away from the top of the letter",
               ("build the letter L", "the human never places the top row")),
       Example("Build an L; the robot must not touch the corners", ("build the letter L", "the robot never places the corners")),
       Example("Build an L; don't let the robot touch the foot", ("build the letter L", "the robot never places the bottom bar")),
       Example("Make an L, robot doesn't touch the bottom row", ("build the letter L", "the robot never places the bottom row")),
+      Example("Build an L; the robot places no corners", ("build the letter L", "the robot never places the corners")),
+      Example("Build an L; the human places none of the corners", ("build the letter L", "the human never places the corners")),
       Example("Build a T; the stem should not be placed by the person", ("build the letter T", "the human never places the stem")),
       needs=(Agent,))
 def exclusion(clause: Clause, r: Reading) -> None:
@@ -506,8 +512,9 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
 
 @rule("assign", "who", "the human places the corners, let the robot do the stem, the corners are placed by the "
       "person, give the corners to h1, the robot does the O and the person the K, the human should only do the "
-      "bottom row",
-      "those cells are placed by that kind (or agent) only; 'only do X' keeps the agent out of everything else. "
+      "bottom row, the robot places the bottom row and nothing else, The robot's task: the top bar",
+      "those cells are placed by that kind (or agent) only; 'only do X' keeps the agent out of everything else, and "
+      "'X and nothing else' says both. "
       "Parts given to different agents may share cells: a shared cell goes to the part that names it more "
       "precisely (corners, then rows and columns, then strokes); between equals, to the part that runs through it "
       "rather than one that ends there (an H's legs, not its crossbar), then to the part named first",
@@ -520,6 +527,9 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       Example("Build an L; the human should only do the bottom row",
               ("build the letter L", "the human places nothing but the bottom row")),
       Example("Build an L, let me do the corners", ("build the letter L", "the human places the corners")),
+      Example("Build a U; the robot places the bottom row and nothing else",
+              ("build the letter U", "the robot places the bottom row", "the robot places nothing but the bottom row")),
+      Example("Build a T. The robot's task: the top bar", ("build the letter T", "the robot places the top bar")),
       Example("Build a T; the stem is the person's job", ("build the letter T", "the human places the stem")),
       Example("Build an L; the stem goes to the robot", ("build the letter L", "the robot places the stem")),
       Example("I'll do the corners of the L myself, the robot does the rest",
