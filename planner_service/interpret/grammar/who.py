@@ -87,7 +87,16 @@ def only_kind(clause: Clause, r: Reading) -> None:
                 _whole(r, item, *lead, *pred.words, *_alone_after(items, pred.end))
             elif pred.verb is not None and pred.neg and _everything(after):
                 _not_at_all(r, item, *pred.words, after)
-            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and _everything(after):
+            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and is_(after, C.NEG) \
+                    and after.norm in ("nothing", "none"):
+                of = items[pred.end + 1:pred.end + 3]  # "none of the blocks"
+                tail = of if len(of) == 2 and is_(of[0], C.OF) and _blocks(of[1]) else []
+                if len(of) == 2 and is_(of[0], C.OF) and isinstance(of[1], Part) and not tail:
+                    _never_after(r, items, pred.end + 2, item, [*pred.words, after, of[0]])  # "none of the corners"
+                    continue
+                _not_at_all(r, item, *lead, *pred.words, after, *tail)  # "the robot does nothing", "places none"
+            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and _everything(after) \
+                    and not is_(after, C.NEG):
                 _whole(r, item, *lead, *pred.words, after, *_alone_after(items, pred.end + 1))
             elif pred.verb is not None and pred.neg and pred.verb.concept in (C.HELP, C.USE) and (
                     after is None or is_(after, C.FILLER, C.STOP)):
@@ -183,7 +192,8 @@ def _subject_of_goal(pred: Predicate) -> bool:
       "to 2, the human may place only one, the robot places fewer than 4, Human: max 3 blocks, Person - at most 2, "
       "at most one block placed by the person, fewer than half of the blocks, the robot and the human may each place at "
       "most 3, neither the robot nor the person more than 5, don't make the human place more than two, nobody may "
-      "place any blocks, with zero blocks placed by the robot",
+      "place any blocks, with zero blocks placed by the robot, keep the person to 3 blocks or fewer, with the person placing "
+      "no blocks at all, the robot does nothing",
       "agents of that kind (or that agent) place at most N blocks in total; fewer than half of the blocks is the "
       "other kind placing most of them; another share of the blocks is asked back as a number (the glyph's size, "
       "and so its blocks, is picked later)",
@@ -211,6 +221,8 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build an O with zero blocks placed by the robot", ("build the letter O", "only the human places blocks")),
       Example("Build a T but nobody may place any blocks",
               ("build the letter T", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
+      Example("Build an L and keep the person to 3 blocks or fewer", ("build the letter L", "the human places at most 3 blocks")),
+      Example("Build an O with the person placing no blocks at all", ("build the letter O", "only the robot places blocks")),
       needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -251,7 +263,21 @@ def limit(clause: Clause, r: Reading) -> None:
             agent = items[i + 1] if i + 1 < len(items) else None
             if isinstance(agent, Agent) and i + 3 < len(items) and is_(items[i + 2], C.PREP, C.WITH) \
                     and isinstance(items[i + 3], Count):
-                _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2]])
+                _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2], *_limit_after(items, i + 4)])
+        elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
+                and isinstance(items[i + 3], Count) and items[i + 3].noun in ("blocks", None) \
+                and isinstance(items[i + 2], Word) and items[i + 2].norm in _KEEP_TO:
+            # "keep the person to 3 blocks or fewer", "hold the robot under 4 blocks"
+            _cap(r, items[i + 1], items[i + 3], fewer=items[i + 2].norm in ("under", "below"),
+                 words=[item, items[i + 2], *_limit_after(items, i + 4)])
+
+
+_KEEP_TO = ("to", "at", "within", "under", "below")
+
+
+def _limit_after(items: list[Item], k: int) -> list[Item]:
+    """'or fewer', 'or less' after a number of blocks."""
+    return [items[k]] if k < len(items) and is_(items[k], C.LIMIT) and items[k].value == "after" else []
 
 
 _NOBODY = ("nobody", "none", "no one", "no-one", "noone")
@@ -315,6 +341,12 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
     j = skip(items, pred.end, C.FILLER, C.STOP, limit=2)
     word = items[j] if j < len(items) else None
     neg = neg or bool(pred.neg)
+    nxt = items[j + 1] if j + 1 < len(items) else None
+    if pred.verb is not None and not neg and (is_(word, C.NEG) and word.norm == "no" and _blocks(nxt)
+                                              or isinstance(word, Count) and word.value == 0 and word.noun == "blocks"):
+        # "the person placing no blocks (at all)", "the robot places zero blocks": the other kind does everything
+        _not_at_all(r, item, *_let_before(items, i), *pred.words, word, *([nxt] if is_(word, C.NEG) else []))
+        return
     if is_(word, C.NEG) and not pred.neg:
         neg, j = True, j + 1
         word = items[j] if j < len(items) else None
@@ -330,6 +362,11 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most", "Robot: 4 max"
         if tail or pred.verb is not None:
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+
+
+def _blocks(item: Item | None) -> bool:
+    """'blocks', 'cells': the glyph's blocks, no part of it named."""
+    return isinstance(item, Part) and item.head == "cell" and not item.named_beyond_cells
 
 
 _SHARES = {"half": "half", "third": "a third", "thirds": "two thirds", "quarter": "a quarter",
@@ -396,13 +433,16 @@ def most(clause: Clause, r: Reading) -> None:
 
 
 @rule("exclusion", "who", "keep the human away from the top, the robot must not touch the corners, "
-      "don't let the human place the left column, the human should avoid the stem",
+      "don't let the human place the left column, the human should avoid the stem, the robot places no corners, the "
+      "human places none of the corners",
       "those cells are never placed by that kind (or agent)",
       Example("Build the letter L, and keep the human away from the top of the letter",
               ("build the letter L", "the human never places the top row")),
       Example("Build an L; the robot must not touch the corners", ("build the letter L", "the robot never places the corners")),
       Example("Build an L; don't let the robot touch the foot", ("build the letter L", "the robot never places the bottom bar")),
       Example("Make an L, robot doesn't touch the bottom row", ("build the letter L", "the robot never places the bottom row")),
+      Example("Build an L; the robot places no corners", ("build the letter L", "the robot never places the corners")),
+      Example("Build an L; the human places none of the corners", ("build the letter L", "the human never places the corners")),
       Example("Build a T; the stem should not be placed by the person", ("build the letter T", "the human never places the stem")),
       needs=(Agent,))
 def exclusion(clause: Clause, r: Reading) -> None:
@@ -423,7 +463,11 @@ def exclusion(clause: Clause, r: Reading) -> None:
             _never_after(r, items, i + 3, items[i + 1], [item, items[i + 2]])  # "no robot on the corners"
         elif isinstance(item, Agent) and not item.used:
             pred = predicate(items, i + 1, (C.DO, C.KEEP))
-            if pred.verb is not None and (pred.neg or pred.verb.concept is C.KEEP):
+            no = items[pred.end] if pred.end < len(items) else None
+            if pred.verb is not None and not pred.neg and pred.verb.concept is C.DO and is_(no, C.NEG) \
+                    and no.norm == "no":
+                _never_after(r, items, pred.end + 1, item, [*pred.words, no])  # "the robot places no corners"
+            elif pred.verb is not None and (pred.neg or pred.verb.concept is C.KEEP):
                 _never_after(r, items, pred.end, item, pred.words, need_away=pred.verb.concept is C.KEEP
                              and pred.verb.norm not in ("avoid", "avoids"))
         elif isinstance(item, Part) and not item.used:
@@ -468,8 +512,9 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
 
 @rule("assign", "who", "the human places the corners, let the robot do the stem, the corners are placed by the "
       "person, give the corners to h1, the robot does the O and the person the K, the human should only do the "
-      "bottom row",
-      "those cells are placed by that kind (or agent) only; 'only do X' keeps the agent out of everything else. "
+      "bottom row, the robot places the bottom row and nothing else, The robot's task: the top bar",
+      "those cells are placed by that kind (or agent) only; 'only do X' keeps the agent out of everything else, and "
+      "'X and nothing else' says both. "
       "Parts given to different agents may share cells: a shared cell goes to the part that names it more "
       "precisely (corners, then rows and columns, then strokes); between equals, to the part that runs through it "
       "rather than one that ends there (an H's legs, not its crossbar), then to the part named first",
@@ -482,6 +527,9 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       Example("Build an L; the human should only do the bottom row",
               ("build the letter L", "the human places nothing but the bottom row")),
       Example("Build an L, let me do the corners", ("build the letter L", "the human places the corners")),
+      Example("Build a U; the robot places the bottom row and nothing else",
+              ("build the letter U", "the robot places the bottom row", "the robot places nothing but the bottom row")),
+      Example("Build a T. The robot's task: the top bar", ("build the letter T", "the robot places the top bar")),
       Example("Build a T; the stem is the person's job", ("build the letter T", "the human places the stem")),
       Example("Build an L; the stem goes to the robot", ("build the letter L", "the robot places the stem")),
       Example("I'll do the corners of the L myself, the robot does the rest",
@@ -497,7 +545,7 @@ def assign(clause: Clause, r: Reading) -> None:
                 continue
             if pred.label:
                 # "Robot: the vertical bar. Human: everything else."
-                if _assign_parts(r, items, i + 2, item, [items[i + 1]], only=False):
+                if _assign_parts(r, items, pred.end, item, pred.words, only=False):
                     r.last_assign = (item, False)
                 continue
             if pred.verb is not None and not pred.neg:
@@ -533,12 +581,27 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     selector = r.selector(parts)
     if selector is None:
         return False
-    if only and not selector.negate:
+    tail = _nothing_else(items, end)
+    if tail and not selector.negate:
+        # "places the bottom row and nothing else": that part, and nothing but that part
+        r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, *words, *parts)
+        r.add(AssignRule(**agent.who(), selector=selector.model_copy(update={"negate": True}), mode="never"),
+              agent, *words, *parts, *tail)
+    elif only and not selector.negate:
         r.add(AssignRule(**agent.who(), selector=selector.model_copy(update={"negate": True}), mode="never"),
               agent, *words, *parts)
     else:
         r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, *words, *parts)
     return True
+
+
+def _nothing_else(items: list[Item], end: int) -> list[Item]:
+    """'and nothing else', ', nothing more', 'but no other part' after the parts an agent places."""
+    k = end + 1 if end < len(items) and isinstance(items[end], Word) and not items[end].used \
+        and items[end].norm in ("and", "but", ",") else end
+    if k < len(items) and is_(items[k], C.ONLY) and items[k].value == "else":
+        return [x for x in items[end:k + 1]]
+    return []
 
 
 def _give(r: Reading, items: list[Item], i: int) -> None:
