@@ -16,7 +16,6 @@ its time, while about one chain round in five improves the schedule.
 from __future__ import annotations
 
 import random
-import threading
 from collections import defaultdict
 from dataclasses import dataclass
 
@@ -25,7 +24,7 @@ from ortools.sat.python import cp_model
 from .assemble import Choice, left_shift
 from .bounds import exclusive_zone_sets
 from .model import BuiltModel
-from .search import Budget, configure, run_cp_sat
+from .search import Budget, Stop, configure
 
 __all__ = ["Lns", "LnsResult"]
 
@@ -55,14 +54,13 @@ def _option_index(built: BuiltModel, task_id: str, choice: Choice) -> int:
 
 
 class Lns:
-    def __init__(self, built: BuiltModel, budget: Budget, *, seed_offset: int, target: int | None = None):
+    def __init__(self, built: BuiltModel, budget: Budget, *, seed_offset: int, target: int | None = None,
+                 stop: Stop | None = None):
         self.built = built
         self.budget = budget
         self.seed_offset = seed_offset
         self.target = target  # an objective no schedule can beat: reaching it ends the search
-        self.stop = threading.Event()
-        self._solver: cp_model.CpSolver | None = None
-        self._lock = threading.Lock()
+        self.stop = stop or Stop()  # may be shared with other searches that end together
         problem = built.problem
         self._agents = [a.id for a in problem.agents if any(o.agent_id == a.id for t in problem.tasks for o in t.options)]
         self._task_ids = [t.id for t in problem.tasks]
@@ -75,10 +73,7 @@ class Lns:
 
     def interrupt(self) -> None:
         """Stop at once (from another thread): the result is then the incumbent so far."""
-        with self._lock:
-            self.stop.set()
-            if self._solver is not None:
-                self._solver.stop_search()
+        self.stop.interrupt()
 
     def run(self, incumbent: dict[str, Choice], work: float) -> LnsResult:
         rng = random.Random(self.budget.parameters.seed * 1_000_003 + self.seed_offset)
@@ -98,13 +93,9 @@ class Lns:
             solver = cp_model.CpSolver()
             configure(solver, self.budget, dtime=min(SUB_DTIME, work - used), seed_offset=self.seed_offset + rounds,
                       size=self._options)
-            with self._lock:
-                if self.stop.is_set():
-                    break
-                self._solver = solver
-            run = run_cp_sat(self.built, model, solver, self.budget, interrupted=self.stop)
-            with self._lock:
-                self._solver = None
+            run = self.stop.run(self.built, model, solver, self.budget)
+            if run is None:
+                break
             used += run.dtime + round_cost
             if run.objective is not None and run.objective < objective:
                 best, objective, improvements = run.choices, run.objective, improvements + 1

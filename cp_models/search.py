@@ -27,7 +27,8 @@ from .assemble import Choice
 from .model import BuiltModel
 from .schedule import SolveParameters
 
-__all__ = ["DTIME_PER_S", "IGNORED_SUBSOLVERS", "WALL_GRACE_S", "WALL_SAFETY", "Budget", "Run", "configure", "run_cp_sat", "wall_limit_s"]
+__all__ = ["DTIME_PER_S", "IGNORED_SUBSOLVERS", "WALL_GRACE_S", "WALL_SAFETY", "Budget", "Run", "Stop", "configure", "run_cp_sat",
+           "wall_limit_s"]
 
 DTIME_PER_S = 0.1
 WALL_SAFETY, WALL_GRACE_S = 2.0, 2.0
@@ -153,3 +154,35 @@ def run_cp_sat(built: BuiltModel, model: cp_model.CpModel, solver: cp_model.CpSo
         dtime=dtime,
         stopped_by_wall=wall_stop,
     )
+
+
+class Stop:
+    """A stop on purpose, shared by the searches whose results the solve's rule no longer needs
+    (solver.py): interrupt() ends every CP-SAT solve running under it, and no new one starts."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self._lock = threading.Lock()
+        self._running: list[cp_model.CpSolver] = []
+
+    def is_set(self) -> bool:
+        return self.event.is_set()
+
+    def interrupt(self) -> None:
+        with self._lock:
+            self.event.set()
+            for solver in self._running:
+                solver.stop_search()
+
+    def run(self, built: BuiltModel, model: cp_model.CpModel, solver: cp_model.CpSolver, budget: Budget,
+            on_first_solution=None) -> Run | None:
+        """run_cp_sat under this stop; None if it was already interrupted."""
+        with self._lock:
+            if self.event.is_set():
+                return None
+            self._running.append(solver)
+        try:
+            return run_cp_sat(built, model, solver, budget, on_first_solution=on_first_solution, interrupted=self.event)
+        finally:
+            with self._lock:
+                self._running = [s for s in self._running if s is not solver]

@@ -23,6 +23,7 @@ objective wins, ties going to the full search and then to the lowest neighbourho
 from __future__ import annotations
 
 import logging
+import threading
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -36,11 +37,12 @@ from .decompose import DECOMPOSE_ABOVE_OPTIONS, decompose, worth_decomposing
 from .errors import ScheduleInvalidError
 from .explain import explain_infeasibility
 from .greedy import best_greedy_choices
-from .lns import Lns
+from .lns import Lns, LnsResult
 from .model import OBJECTIVE_SCALE, BuiltModel, build_model
 from .problem import SchedulingProblem
 from .schedule import Schedule, SolveParameters, SolveStatus
-from .search import DTIME_PER_S, Budget, Run, configure, run_cp_sat
+from .prover import PROVE_SHARE, Proof, prove
+from .search import DTIME_PER_S, Budget, Run, Stop, configure
 from .warm_start import warm_start_choices
 
 __all__ = ["solve"]
@@ -57,6 +59,7 @@ FULL_SEARCH_SHARE = 0.5
 # Greedy, relaxation and model building are Python work: charged to the budget as deterministic
 # time in proportion to the problem, so that a solve takes about its time limit in all.
 SETUP_DTIME_PER_OPTION = 1e-5
+PROVER_SEED_OFFSET = 500  # apart from the neighbourhood searches' (1000 x i)
 POLISH_MIN_DTIME = 0.05  # less left after a decomposition is not worth building the whole model
 
 
@@ -74,7 +77,7 @@ class _Search:
     best: _Candidate | None
     status: int = cp_model.UNKNOWN      # the full search's status (UNKNOWN if it did not run)
     proven: bool = False                # the best candidate is optimal
-    proven_by_full_search: bool = False  # ... by the full search, whose answer never depends on timing
+    proof_decides: bool = False  # ... by a proof the rule takes at once, whose answer never depends on timing
     objective_bound: float = 0.0        # in reported units
     makespan_bound_ms: int = 0
     first_solution_s: float | None = None
@@ -125,57 +128,130 @@ class _Searches:
         if self.found.first_solution_s is None:
             self.found.first_solution_s = self.budget.elapsed()
 
-    def full(self, work: float | None, workers: int = 1) -> Run:
+    def full(self, work: float | None, workers: int = 1, stop: Stop | None = None) -> Run | None:
+        """CP-SAT's default search on the whole model; None if `stop` came before it started."""
         solver = cp_model.CpSolver()
         configure(solver, self.budget, dtime=work, workers=workers, size=self.options)
-        run = run_cp_sat(self.built, self.built.model, solver, self.budget, on_first_solution=self._on_first)
-        log.debug("full search done at %.3f s: status %s, objective %s, %.3f deterministic s",
-                  self.budget.elapsed(), run.status, run.objective, run.dtime)
+        run = (stop or Stop()).run(self.built, self.built.model, solver, self.budget, on_first_solution=self._on_first)
+        if run is not None:
+            log.debug("full search done at %.3f s: status %s, objective %s, %.3f deterministic s",
+                      self.budget.elapsed(), run.status, run.objective, run.dtime)
         return run
+
+    def _take_bound(self, bound: float) -> None:
+        """A proven lower bound on the model's objective."""
+        found = self.found
+        found.objective_bound = max(found.objective_bound, bound / OBJECTIVE_SCALE)
+        time_weight = self.built.weights[0]
+        if _pure_makespan(self.problem) and time_weight > 0:
+            # The objective is time weight * makespan in ticks: its bound bounds the makespan.
+            ticks = -(-int(bound) // time_weight)
+            found.makespan_bound_ms = max(found.makespan_bound_ms, ticks * self.built.tick_ms)
 
     def _take_full(self, run: Run) -> None:
         found = self.found
         found.status = run.status
-        found.objective_bound = max(found.objective_bound, run.bound / OBJECTIVE_SCALE)
-        time_weight = self.built.weights[0]
-        if _pure_makespan(self.problem) and time_weight > 0 and run.status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-            # The objective is time weight * makespan in ticks: its bound bounds the makespan.
-            ticks = -(-int(run.bound) // time_weight)
-            found.makespan_bound_ms = max(found.makespan_bound_ms, ticks * self.built.tick_ms)
+        if run.status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            self._take_bound(run.bound)
+        else:
+            found.objective_bound = max(found.objective_bound, run.bound / OBJECTIVE_SCALE)
         found.best = _better(found.best, _candidate(self.problem, run.choices, "cp_sat"))
         if run.status == cp_model.OPTIMAL and found.best is not None:
-            found.proven = found.proven_by_full_search = True
+            found.proven = found.proof_decides = True
+
+    def _take_proof(self, proof: Proof) -> None:
+        self.found.notes.append(proof.note())
+        self.found.best = _better(self.found.best, _candidate(self.problem, proof.choices, "cp_sat"))
+        self._take_bound(proof.bound)
+        if proof.proven and self.found.best is not None:
+            self.found.proven = self.found.proof_decides = True
 
     def fast(self) -> None:
         """CP-SAT's own parallel portfolio, on the wall clock."""
         self._take_full(self.full(None, workers=self.budget.parameters.workers))
 
+    def _lns(self, i: int, target: int | None, stop: Stop) -> Lns:
+        return Lns(self.built, self.budget, seed_offset=1000 * (i + 1), target=target, stop=stop)
+
     def reproducible(self, target: int | None) -> None:
-        """`workers - 1` neighbourhood searches from the incumbent on their own threads; on this
-        one, the full search for part of the budget, then (if it proved nothing) a neighbourhood
-        search from the better of its solution and the incumbent."""
+        """The searches of the module docstring's rule, from the incumbent."""
         incumbent = self.found.best
         if incumbent is None:
             self._take_full(self.full(self.work))
             return
-        run_full = self.options <= FULL_SEARCH_MAX_OPTIONS
-        workers = self.budget.parameters.workers
-        chains = [Lns(self.built, self.budget, seed_offset=1000 * (i + 1), target=target)
-                  for i in range(workers - 1 if run_full else workers)]
-        results = []
-        with ThreadPoolExecutor(max_workers=max(1, len(chains))) as pool:
+        if self.options > FULL_SEARCH_MAX_OPTIONS:
+            self._neighbourhoods_only(incumbent, target)
+        elif self.budget.parameters.workers == 1:
+            self._one_thread(incumbent, target)
+        else:
+            self._side_by_side(incumbent, target)
+
+    def _neighbourhoods_only(self, incumbent: _Candidate, target: int | None) -> None:
+        chains = [self._lns(i, target, Stop()) for i in range(self.budget.parameters.workers)]
+        with ThreadPoolExecutor(max_workers=len(chains)) as pool:
             futures = [pool.submit(chain.run, incumbent.choices, self.work) for chain in chains]
-            if run_full:
-                self._take_full(self.full(self.work * FULL_SEARCH_SHARE))
-                if self.found.proven:
-                    for chain in chains:
-                        chain.interrupt()
-                else:
-                    last = Lns(self.built, self.budget, seed_offset=1000 * (len(chains) + 1), target=target)
-                    results.append((last, last.run(self.found.best.choices, self.work * (1 - FULL_SEARCH_SHARE))))
-            results = [(chain, f.result()) for chain, f in zip(chains, futures)] + results
-        if not self.found.proven:
-            self._take_lns(results)
+            self._take_lns([(chain, f.result()) for chain, f in zip(chains, futures)])
+
+    def _one_thread(self, incumbent: _Candidate, target: int | None) -> None:
+        """The prover, then the full search, then a neighbourhood search, one after the other."""
+        proof = prove(self.built, self.budget, self.work * PROVE_SHARE, incumbent.choices)
+        self._take_proof(proof)
+        if self.found.proven:
+            return
+        self._take_full(self.full(self.work * FULL_SEARCH_SHARE))
+        if self.found.proven:
+            return
+        last = self._lns(0, _max_target(target, proof.bound), Stop())
+        rest = self.work * (1 - PROVE_SHARE - FULL_SEARCH_SHARE)
+        self._take_lns([(last, last.run(self.found.best.choices, rest))])
+
+    def _side_by_side(self, incumbent: _Candidate, target: int | None) -> None:
+        """On this thread the full search, then a neighbourhood search; on a second, the prover,
+        then a neighbourhood search from its solution; on the others, neighbourhood searches."""
+        workers, stop = self.budget.parameters.workers, Stop()
+        proved, box = threading.Event(), {}
+        after_proof = self._lns(0, target, stop)
+        chains = [self._lns(i + 1, target, stop) for i in range(workers - 2)]
+
+        def prover_thread() -> LnsResult | None:
+            proof = box["proof"] = prove(self.built, self.budget, self.work * PROVE_SHARE, incumbent.choices,
+                                         seed_offset=PROVER_SEED_OFFSET)
+            proved.set()
+            if proof.proven:
+                stop.interrupt()  # the rule takes the proof: nothing else matters any more
+                return None
+            after_proof.target = _max_target(target, proof.bound)
+            start = incumbent.choices if proof.objective is None or proof.objective >= incumbent_objective else proof.choices
+            return after_proof.run(start, self.work * (1 - PROVE_SHARE))
+
+        incumbent_objective = self.built.objective_of(incumbent.choices)
+        last, last_result = None, None
+        with ThreadPoolExecutor(max_workers=workers - 1) as pool:
+            prover_future = pool.submit(prover_thread)
+            futures = [pool.submit(chain.run, incumbent.choices, self.work) for chain in chains]
+            full = self.full(self.work * FULL_SEARCH_SHARE, stop=stop)
+            full_proved = (full is not None and full.status == cp_model.OPTIMAL
+                           and _candidate(self.problem, full.choices, "cp_sat") is not None)
+            if full_proved:
+                proved.wait()  # the prover's verdict comes first in the rule; its phases are short
+                stop.interrupt()
+            elif not stop.is_set():
+                last = self._lns(workers - 1, target, stop)
+                start = full.choices if full is not None and full.objective is not None and full.objective < incumbent_objective else incumbent.choices
+                last_result = last.run(start, self.work * (1 - FULL_SEARCH_SHARE))
+            after_result = prover_future.result()
+            results = [(chain, f.result()) for chain, f in zip(chains, futures)]
+        proof = box["proof"]
+        if proof.proven:
+            self._take_proof(proof)
+            return
+        self._take_full(full)
+        if full_proved:
+            self.found.notes.append(proof.note())
+            return
+        self._take_proof(proof)
+        ordered = [(after_proof, after_result)] + results + ([(last, last_result)] if last is not None else [])
+        self._take_lns(ordered)
 
     def _take_lns(self, results) -> None:
         for chain, result in results:
@@ -185,6 +261,13 @@ class _Searches:
                 self.found.proven = True
         self.found.notes.append("neighbourhood search: " + ", ".join(
             f"{r.rounds} rounds, {r.improvements} improvements" for _, r in results))
+
+
+def _max_target(target: int | None, bound: int) -> int | None:
+    """The better of the LP's target and a proven bound on the model's objective."""
+    if bound <= 0:
+        return target
+    return bound if target is None else max(target, bound)
 
 
 def _search(problem: SchedulingProblem, budget: Budget, hint: bool | None,
@@ -291,7 +374,7 @@ def _assemble(problem: SchedulingProblem, found: _Search, budget: Budget) -> Sch
         message=message,
         makespan_bound_ms=found.makespan_bound_ms,
         first_solution_s=found.first_solution_s,
-        reproducible=budget.reproducible and (found.proven_by_full_search or not budget.stopped_by_wall),
+        reproducible=budget.reproducible and (found.proof_decides or not budget.stopped_by_wall),
     )
 
 

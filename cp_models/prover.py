@@ -1,0 +1,85 @@
+"""A search that proves: single-threaded CP-SAT configured for lower bounds, in two phases.
+
+The full search (CP-SAT's default single-threaded search) finds good schedules but proves slowly:
+on the letter H it improves its objective one tick at a time and needs 0.26 deterministic seconds
+(about 2 s here) to prove what CP-SAT's portfolio proves in 0.05 s. Two configurations prove far
+sooner, each where the other is weak (measured on the 33 small missions of the corpus and the
+Brandimarte instances, single-threaded, bench/results and the README):
+- core: `optimize_with_core`, which raises the objective's lower bound by unsatisfiable cores. It
+  proves 26 of the small missions within 0.04 deterministic s (H in 0.006), and Brandimarte mk01-05,
+  mk07 and mk08 within 0.07 (mk05's 172, which the full search never proved);
+- max_lp: `linearization_level: 2`, the full LP relaxation of the no-overlaps. It proves the ones
+  core does not (the L built vertical stroke first, the O with two people, the 7) within 0.25.
+So the prover runs core, then max_lp with core's bound added as a constraint, each for a fixed
+share of its work budget, and stops as soon as a phase proves optimality, or a phase's bound
+reaches the incumbent it was given (which is then optimal). Each phase is stopped by
+deterministic time only and nothing reaches it from other threads, so its result (proof or not,
+solution, bound) is a fixed function of the model, the incumbent, the budget and the seed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ortools.sat.python import cp_model
+
+from .assemble import Choice
+from .model import BuiltModel
+from .search import Budget, configure, run_cp_sat
+
+__all__ = ["PHASES", "PROVE_SHARE", "Proof", "prove"]
+
+# (name, share of the search's work budget, parameters): core first, it is the cheaper on most.
+PHASES = (
+    ("core", 0.03, {"optimize_with_core": True}),
+    ("max_lp", 0.25, {"linearization_level": 2}),
+    ("core", 0.07, {"optimize_with_core": True}),
+)
+PROVE_SHARE = sum(share for _, share, _ in PHASES)
+
+
+@dataclass(frozen=True)
+class Proof:
+    """What the prover found: its best solution (or the incumbent), a lower bound, and whether
+    they meet."""
+
+    proven: bool
+    choices: dict[str, Choice] | None  # the best solution: a phase's, or the incumbent
+    objective: int | None              # the model's integer objective of `choices`
+    bound: int                         # a proven lower bound on the model's objective
+    dtime: float                       # deterministic seconds spent
+    phases: tuple[str, ...]            # the phases run, for diagnosis
+
+    def note(self) -> str:
+        verdict = "proved optimality" if self.proven else f"bound {self.bound}"
+        return f"prover ({', '.join(self.phases)}): {verdict} in {self.dtime:.3f} deterministic s"
+
+
+def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, Choice] | None = None, *,
+          seed_offset: int = 0) -> Proof:
+    """Run the phases within `work` deterministic seconds in all; never interrupted."""
+    choices = incumbent
+    objective = built.objective_of(incumbent) if incumbent else None
+    bound, used, ran = 0, 0.0, []
+    for name, share, settings in PHASES:
+        ran.append(name)
+        model = built.model.clone()
+        if bound:
+            model.add(built.objective >= bound)
+        solver = cp_model.CpSolver()
+        configure(solver, budget, dtime=work * share / PROVE_SHARE, seed_offset=seed_offset,
+                  size=sum(len(o) for o in built.task_options.values()))
+        for key, value in settings.items():
+            setattr(solver.parameters, key, value)
+        run = run_cp_sat(built, model, solver, budget)
+        used += run.dtime
+        if run.objective is not None and (objective is None or run.objective < objective):
+            choices, objective = run.choices, run.objective
+        if run.status in (cp_model.OPTIMAL, cp_model.FEASIBLE, cp_model.UNKNOWN):
+            bound = max(bound, math.ceil(run.bound - 1e-6))
+        if run.status == cp_model.OPTIMAL or (objective is not None and objective <= bound):
+            return Proof(True, choices, objective, max(bound, objective), used, tuple(ran))
+        if run.status in (cp_model.INFEASIBLE, cp_model.MODEL_INVALID):
+            break  # the full search says so too, and the solve reports it from there
+    return Proof(False, choices, objective, bound, used, tuple(ran))
