@@ -10,9 +10,12 @@ Brandimarte instances, single-threaded, bench/results and the README):
   mk07 and mk08 within 0.07 (mk05's 172, which the full search never proved);
 - max_lp: `linearization_level: 2`, the full LP relaxation of the no-overlaps. It proves the ones
   core does not (the L built vertical stroke first, the O with two people, the 7) within 0.25.
-So the prover runs core, then max_lp with core's bound added as a constraint, each for a fixed
-share of its work budget, and stops as soon as a phase proves optimality, or a phase's bound
-reaches the incumbent it was given (which is then optimal). Each phase is stopped by
+So the prover runs a short core phase, then max_lp, then core again, each for a fixed share of
+the search's work budget and each with the bound proven so far added as a constraint, and stops
+as soon as a phase proves optimality, or the bound reaches the best solution so far (the
+incumbent it was given or a phase's), which is then optimal. Over the small missions and four
+seeds this order proved 106 of 108 runs, 93 within 0.04 deterministic s; core for 0.1 then
+max_lp proved 107, but only 85 that fast. Each phase is stopped by
 deterministic time only and nothing reaches it from other threads, so its result (proof or not,
 solution, bound) is a fixed function of the model, the incumbent, the budget and the seed.
 """
@@ -78,8 +81,10 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
             choices, objective = run.choices, run.objective
         if run.status in (cp_model.OPTIMAL, cp_model.FEASIBLE, cp_model.UNKNOWN):
             bound = max(bound, math.ceil(run.bound - 1e-6))
+        if run.stopped_by_wall:
+            break  # the clock cut this phase: what it found is no proof the rule may take
         if run.status == cp_model.OPTIMAL or (objective is not None and objective <= bound):
             return Proof(True, choices, objective, max(bound, objective), used, tuple(ran))
         if run.status in (cp_model.INFEASIBLE, cp_model.MODEL_INVALID):
-            break  # the full search says so too, and the solve reports it from there
+            break  # the full search says what is wrong with the problem
     return Proof(False, choices, objective, bound, used, tuple(ran))

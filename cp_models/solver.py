@@ -8,16 +8,36 @@ The steps, in order:
 3. on big problems, and on mid-sized ones that nothing orders, the decomposition (decompose.py):
    assign with a load bound, then sequence;
 4. the search on the whole model (search.py), unless the decomposition answered: by default
-   reproducible, `workers - 1` large neighbourhood searches (lns.py) from the incumbent, each on
-   its own thread, and on this one a full single-threaded CP-SAT search for part of the budget and
-   then a neighbourhood search from the better of its solution and the incumbent, all sharing
-   nothing; with reproducible=False, CP-SAT's parallel portfolio on the wall clock;
+   reproducible, and then on this thread the full search (CP-SAT's default single-threaded search)
+   for part of the budget, then a neighbourhood search (lns.py) from the better of its solution
+   and the incumbent; on a second thread the prover (prover.py: searches configured to raise the
+   lower bound) for a small share, then a neighbourhood search from its solution; on each further
+   thread a neighbourhood search from the incumbent; with one worker, the prover, the full search
+   and a neighbourhood search one after the other. With reproducible=False, CP-SAT's parallel
+   portfolio on the wall clock;
 5. the best schedule found, left-shifted and re-checked by the independent checker.
 
-Which result wins is a fixed function of what each search returned, never of which finished first:
-a full search that proves optimality wins and stops the others; otherwise every search runs to the
-end of its own work budget (or, for a neighbourhood search, to a proven lower bound), and the best
-objective wins, ties going to the full search and then to the lowest neighbourhood search.
+Why a reproducible solve gives the same schedule every time, and still stops at a proof: every
+search is single-threaded CP-SAT (or a sequence of such solves) stopped by deterministic time or
+by its own result, and shares nothing with the others while it runs. Each one's trajectory
+(solutions, bounds, statuses) is therefore a fixed function of the problem, the parameters, the
+seed and its place; only when each one finishes depends on the clock. The answer is chosen by a
+rule that reads trajectories, in this order, and a search is interrupted only once the rule can
+no longer need its result:
+  a. the prover proves optimality (a phase proves it, or its bound meets the incumbent it was
+     given): its schedule. Everything else is interrupted at once;
+  b. else the full search proves optimality: its schedule. The rule needs the prover's verdict
+     first, so this waits for the prover's phases to end (a third of a search's budget at most,
+     usually over long before), then interrupts the rest;
+  c. else every search runs to the end of its own budget (a neighbourhood search may end sooner
+     at a proven bound of its own: the LP's, or on the prover's thread the prover's), and the best
+     objective wins, ties going to the full search, the prover, then the neighbourhood searches in
+     a fixed order.
+Which search finishes first never enters the rule, and an interrupted search's partial result
+is never read. The prover runs with the same seed whatever the number of workers, so a schedule
+the prover proves is the same for any `workers`. The wall-clock safety net (search.py) is the one
+exception: a search it stops says so, and the schedule says `reproducible: false` unless a proof
+under (a) or (b) decided it.
 """
 
 from __future__ import annotations
@@ -194,7 +214,7 @@ class _Searches:
 
     def _one_thread(self, incumbent: _Candidate, target: int | None) -> None:
         """The prover, then the full search, then a neighbourhood search, one after the other."""
-        proof = prove(self.built, self.budget, self.work * PROVE_SHARE, incumbent.choices)
+        proof = prove(self.built, self.budget, self.work * PROVE_SHARE, incumbent.choices, seed_offset=PROVER_SEED_OFFSET)
         self._take_proof(proof)
         if self.found.proven:
             return

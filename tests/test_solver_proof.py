@@ -1,0 +1,71 @@
+"""Small problems stop as soon as they are proven optimal, and the proof decides the schedule.
+
+Facts of deterministic work only (CP-SAT's deterministic time, statuses, schedules), never wall
+clock windows: how fast that is in seconds is measured by bench/ (latency, service_load)."""
+
+import pytest
+from conftest import FJSP_DIR
+
+import cp_models as cp
+from cp_models.model import OBJECTIVE_SCALE, build_model
+from cp_models.prover import PROVE_SHARE, prove
+from cp_models.search import DTIME_PER_S, Budget
+from planner_service.domain.world import default_world
+from planner_service.grounding import ground
+from planner_service.interpret.grammar import parse_mission
+
+GENEROUS = {"wall_limit_s": 300}  # the clock must never decide these runs, however loaded the machine
+
+
+def letter(mission: str) -> cp.SchedulingProblem:
+    return ground(parse_mission(mission), default_world()).problem
+
+
+def assignments(schedule: cp.Schedule) -> list[tuple]:
+    return [(a.task_id, a.agent_id, a.block_id, a.start_s, a.end_s) for a in schedule.assignments]
+
+
+@pytest.mark.parametrize("mission", ["Build the letter H", "Build the letter A", "Build the letter L within the grid"])
+def test_the_prover_proves_small_letters_in_a_few_hundredths_of_a_deterministic_second(mission):
+    # CP-SAT's default single-threaded search needs 0.26 deterministic s (about 2 s here) for the
+    # H, improving one tick at a time; the prover's core phase proves it in under 0.01.
+    problem = letter(mission)
+    built = build_model(problem)
+    proof = prove(built, Budget(cp.SolveParameters(time_limit_s=10, **GENEROUS)), work=1.0)
+    assert proof.proven and proof.choices is not None
+    assert proof.dtime <= 0.04
+    assert proof.bound == proof.objective == built.objective_of(proof.choices)
+    optimum = cp.solve(problem, cp.SolveParameters(time_limit_s=10, workers=2, seed=0, reproducible=False))
+    assert optimum.status == cp.SolveStatus.OPTIMAL
+    assert proof.objective == round(optimum.objective * OBJECTIVE_SCALE)
+
+
+@pytest.mark.parametrize("workers", [1, 2, 3])
+def test_a_small_letter_is_proven_within_a_small_budget_with_the_same_schedule_every_time(workers):
+    # A 1 s limit gives each search 0.1 deterministic s: the full search alone (half of it) would
+    # stop short of the H's proof, the prover's share suffices.
+    problem = letter("Build the letter H")
+    parameters = cp.SolveParameters(time_limit_s=1, workers=workers, seed=0, **GENEROUS)
+    assert parameters.time_limit_s * DTIME_PER_S * PROVE_SHARE >= 0.03
+    first, second = cp.solve(problem, parameters), cp.solve(problem, parameters)
+    for schedule in (first, second):
+        assert schedule.status == cp.SolveStatus.OPTIMAL and schedule.reproducible
+        assert schedule.gap == 0 and cp.check_schedule(problem, schedule) == []
+    assert assignments(first) == assignments(second)
+
+
+def test_the_proof_decides_whatever_runs_beside_it():
+    # The prover runs with the same seed whatever the number of workers, and the rule takes its
+    # proof before anything else: the neighbourhood searches beside it cannot change the answer.
+    problem = letter("Build the letter A")
+    schedules = [cp.solve(problem, cp.SolveParameters(time_limit_s=10, workers=w, seed=0, **GENEROUS)) for w in (1, 2, 4)]
+    assert all(s.status == cp.SolveStatus.OPTIMAL for s in schedules)
+    assert assignments(schedules[0]) == assignments(schedules[1]) == assignments(schedules[2])
+
+
+def test_brandimarte_mk05_is_proven_where_the_full_search_alone_stopped_at_173():
+    problem = cp.to_problem(cp.read_fjsp(FJSP_DIR / "mk05.fjs"))
+    built = build_model(problem)
+    proof = prove(built, Budget(cp.SolveParameters(time_limit_s=10, **GENEROUS)), work=1.0)
+    assert proof.proven and max(c.end_ms for c in proof.choices.values()) == 172_000  # the best known
+    assert proof.dtime <= 0.05
