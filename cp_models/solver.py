@@ -8,42 +8,35 @@ The steps, in order:
 3. on big problems, and on mid-sized ones that nothing orders, the decomposition (decompose.py):
    assign with a load bound, then sequence;
 4. the search on the whole model (search.py), unless the decomposition answered: by default
-   reproducible, and then on this thread the full search (CP-SAT's default single-threaded search)
-   for part of the budget, then a neighbourhood search (lns.py) from the better of its solution
-   and the incumbent; on a second thread the prover (prover.py: searches configured to raise the
-   lower bound) for a small share, then a neighbourhood search from its solution; on each further
-   thread a neighbourhood search from the incumbent; with one worker, the prover, the full search
-   and a neighbourhood search one after the other. With reproducible=False, CP-SAT's parallel
-   portfolio on the wall clock;
+   reproducible, and then on this thread the prover (prover.py: CP-SAT configured to raise the
+   lower bound) for a small share of the budget, the full search (CP-SAT's default
+   single-threaded search) for half, and a neighbourhood search (lns.py) from the best of their
+   solutions for the rest, one after the other; on each other thread a neighbourhood search from
+   the incumbent. With reproducible=False, CP-SAT's parallel portfolio on the wall clock;
 5. the best schedule found, left-shifted and re-checked by the independent checker.
 
 Why a reproducible solve gives the same schedule every time, and still stops at a proof: every
 search is single-threaded CP-SAT (or a sequence of such solves) stopped by deterministic time or
-by its own result, and shares nothing with the others while it runs. Each one's trajectory
-(solutions, bounds, statuses) is therefore a fixed function of the problem, the parameters, the
-seed and its place; only when each one finishes depends on the clock. The answer is chosen by a
-rule that reads trajectories, in this order, and a search is interrupted only once the rule can
-no longer need its result:
-  a. the prover proves optimality (a phase proves it, or its bound meets the incumbent it was
-     given): its schedule. Everything else is interrupted at once;
-  b. else the full search proves optimality: its schedule. The rule needs the prover's verdict
-     first, so this waits for the prover's phases to end (a third of a search's budget at most,
-     usually over long before), then interrupts the rest;
-  c. else every search runs to the end of its own budget (a neighbourhood search may end sooner
-     at a proven bound of its own: the LP's, or on the prover's thread the prover's), and the best
-     objective wins, ties going to the full search, the prover, then the neighbourhood searches in
-     a fixed order.
-Which search finishes first never enters the rule, and an interrupted search's partial result
-is never read. The prover runs with the same seed whatever the number of workers, so a schedule
-the prover proves is the same for any `workers`. The wall-clock safety net (search.py) is the one
-exception: a search it stops says so, and the schedule says `reproducible: false` unless a proof
-under (a) or (b) decided it.
+by its own result, and shares nothing with the searches on other threads while it runs. Each
+thread's trajectory (solutions, bounds, statuses, in order) is therefore a fixed function of the
+problem, the parameters, the seed and the thread's place; only when things happen depends on the
+clock. The answer is chosen by a rule that reads trajectories, never which finished first:
+  a. if the sequence on this thread proves optimality at some step (the prover, the full search,
+     or its neighbourhood search reaching a bound proven on this thread), the best schedule of
+     that sequence up to the proof. The other threads are interrupted at once: the rule never
+     reads their results, so where they stand at that moment cannot matter;
+  b. otherwise every search runs to the end of its own budget (a neighbourhood search on another
+     thread may end sooner at the LP's bound), and the best objective wins, ties going to this
+     thread's searches, then to the other threads in a fixed order.
+The sequence on this thread is the same whatever the number of workers, so a schedule it proves
+is the same for any `workers`. The wall-clock safety net (search.py) is the one exception: a
+search it stops says so, and the schedule says `reproducible: false` unless a proof under (a)
+decided it (a prover phase cut by the clock proves nothing).
 """
 
 from __future__ import annotations
 
 import logging
-import threading
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -57,7 +50,7 @@ from .decompose import DECOMPOSE_ABOVE_OPTIONS, decompose, worth_decomposing
 from .errors import ScheduleInvalidError
 from .explain import explain_infeasibility
 from .greedy import best_greedy_choices
-from .lns import Lns, LnsResult
+from .lns import Lns
 from .model import OBJECTIVE_SCALE, BuiltModel, build_model
 from .problem import SchedulingProblem
 from .schedule import Schedule, SolveParameters, SolveStatus
@@ -201,8 +194,6 @@ class _Searches:
             return
         if self.options > FULL_SEARCH_MAX_OPTIONS:
             self._neighbourhoods_only(incumbent, target)
-        elif self.budget.parameters.workers == 1:
-            self._one_thread(incumbent, target)
         else:
             self._side_by_side(incumbent, target)
 
@@ -212,66 +203,38 @@ class _Searches:
             futures = [pool.submit(chain.run, incumbent.choices, self.work) for chain in chains]
             self._take_lns([(chain, f.result()) for chain, f in zip(chains, futures)])
 
-    def _one_thread(self, incumbent: _Candidate, target: int | None) -> None:
-        """The prover, then the full search, then a neighbourhood search, one after the other."""
+    def _side_by_side(self, incumbent: _Candidate, target: int | None) -> None:
+        """On this thread the prover, the full search and a neighbourhood search, one after the
+        other; on each other thread a neighbourhood search from the incumbent."""
+        stop = Stop()
+        chains = [self._lns(i, target, stop) for i in range(self.budget.parameters.workers - 1)]
+        with ThreadPoolExecutor(max_workers=max(1, len(chains))) as pool:
+            futures = [pool.submit(chain.run, incumbent.choices, self.work) for chain in chains]
+            own = self._this_thread(incumbent, target)
+            if self.found.proven:
+                stop.interrupt()  # a proof on this thread decides: the others' results no longer matter
+            results = [(chain, f.result()) for chain, f in zip(chains, futures)]
+        if not self.found.proven:
+            self._take_lns(own + results)
+
+    def _this_thread(self, incumbent: _Candidate, target: int | None) -> list:
+        """The prover, then the full search, then a neighbourhood search from the better of their
+        solutions and the incumbent, each stopping the sequence when it proves optimality. Returns
+        the neighbourhood search's result for the rule, or nothing if a proof came first."""
         proof = prove(self.built, self.budget, self.work * PROVE_SHARE, incumbent.choices, seed_offset=PROVER_SEED_OFFSET)
         self._take_proof(proof)
         if self.found.proven:
-            return
+            return []
         self._take_full(self.full(self.work * FULL_SEARCH_SHARE))
         if self.found.proven:
-            return
-        last = self._lns(0, _max_target(target, proof.bound), Stop())
-        rest = self.work * (1 - PROVE_SHARE - FULL_SEARCH_SHARE)
-        self._take_lns([(last, last.run(self.found.best.choices, rest))])
-
-    def _side_by_side(self, incumbent: _Candidate, target: int | None) -> None:
-        """On this thread the full search, then a neighbourhood search; on a second, the prover,
-        then a neighbourhood search from its solution; on the others, neighbourhood searches."""
-        workers, stop = self.budget.parameters.workers, Stop()
-        proved, box = threading.Event(), {}
-        after_proof = self._lns(0, target, stop)
-        chains = [self._lns(i + 1, target, stop) for i in range(workers - 2)]
-
-        def prover_thread() -> LnsResult | None:
-            proof = box["proof"] = prove(self.built, self.budget, self.work * PROVE_SHARE, incumbent.choices,
-                                         seed_offset=PROVER_SEED_OFFSET)
-            proved.set()
-            if proof.proven:
-                stop.interrupt()  # the rule takes the proof: nothing else matters any more
-                return None
-            after_proof.target = _max_target(target, proof.bound)
-            start = incumbent.choices if proof.objective is None or proof.objective >= incumbent_objective else proof.choices
-            return after_proof.run(start, self.work * (1 - PROVE_SHARE))
-
-        incumbent_objective = self.built.objective_of(incumbent.choices)
-        last, last_result = None, None
-        with ThreadPoolExecutor(max_workers=workers - 1) as pool:
-            prover_future = pool.submit(prover_thread)
-            futures = [pool.submit(chain.run, incumbent.choices, self.work) for chain in chains]
-            full = self.full(self.work * FULL_SEARCH_SHARE, stop=stop)
-            full_proved = (full is not None and full.status == cp_model.OPTIMAL
-                           and _candidate(self.problem, full.choices, "cp_sat") is not None)
-            if full_proved:
-                proved.wait()  # the prover's verdict comes first in the rule; its phases are short
-                stop.interrupt()
-            elif not stop.is_set():
-                last = self._lns(workers - 1, target, stop)
-                start = full.choices if full is not None and full.objective is not None and full.objective < incumbent_objective else incumbent.choices
-                last_result = last.run(start, self.work * (1 - FULL_SEARCH_SHARE))
-            after_result = prover_future.result()
-            results = [(chain, f.result()) for chain, f in zip(chains, futures)]
-        proof = box["proof"]
-        if proof.proven:
-            self._take_proof(proof)
-            return
-        self._take_full(full)
-        if full_proved:
-            self.found.notes.append(proof.note())
-            return
-        self._take_proof(proof)
-        ordered = [(after_proof, after_result)] + results + ([(last, last_result)] if last is not None else [])
-        self._take_lns(ordered)
+            return []
+        last = self._lns(self.budget.parameters.workers - 1, _max_target(target, proof.bound), Stop())
+        result = last.run(self.found.best.choices, self.work * (1 - PROVE_SHARE - FULL_SEARCH_SHARE))
+        if last.target is not None and result.objective <= last.target:
+            # A proof on this thread: the rule takes it before the other threads' results.
+            self._take_lns([(last, result)])
+            return []
+        return [(last, result)]
 
     def _take_lns(self, results) -> None:
         for chain, result in results:
