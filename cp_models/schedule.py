@@ -33,7 +33,7 @@ class SolveParameters(_Result):
     the same machine. Every search is single-threaded CP-SAT stopped by deterministic work
     (CP-SAT's deterministic time), `workers` independent searches run side by side and share
     nothing, and `time_limit_s` sets the work budget, calibrated to take about that long on an
-    idle 2-core machine. A wall-clock safety net (`wall_limit_s`, by default twice the limit plus
+    idle 2-core machine; a solve stops sooner only when it proves optimality (solver.py). A wall-clock safety net (`wall_limit_s`, by default twice the limit plus
     2 s) stops a search on an overloaded machine; the schedule then says `reproducible: false`.
 
     reproducible=False: CP-SAT's parallel portfolio on the wall clock, `time_limit_s` a hard
