@@ -315,15 +315,20 @@ def _check_limits(spec: MissionSpec, cap: _Capability, agents: list[Agent], targ
     placers, _ = _placers(spec, cap, agents, target)
     what = target.describe().split(" in the ")[0]
     worst = max(caps, key=lambda c: sum(1 for cell in target.cells if placers(cell) <= c[0]) - c[1])
-    only = sum(1 for cell in target.cells if placers(cell) <= worst[0])
-    if only > worst[1]:
+    only = [cell for cell in target.cells if placers(cell) <= worst[0]]
+    if len(only) > worst[1]:
         names = " and ".join(sorted({_agent_name(a) for a in agents if a.id in worst[0]}))
-        reason = f"{only} cells of {what} can be placed only by {names}, who may place at most {worst[1]}"
+        reason = f"{len(only)} cells of {what} can be placed only by {names}, who may place at most {worst[1]}"
+        # The rules that gave those cells to the limited agents are half of the conflict.
+        binding, _ = _allowed(spec, target, agents, cap.world)
+        given = [r.describe() for r in spec.rules if isinstance(r, AssignRule)
+                 and any(r in binding[cell] for cell in only)]
+        rules = given + rules
     else:
         reason = f"{what} needs {len(target.cells)} blocks; the limits let the agents place at most " \
                  f"{sum(n for _, n in caps)}"
     shown = " and ".join(f"'{r}'" for r in rules) or "the agents' own limits"
-    raise InfeasibleMission(f"{shown}: {reason}", conflicts=rules + [reason])
+    raise InfeasibleMission(f"{shown}: {reason}", conflicts=rules or [reason])
 
 
 def _check_supply(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target, supply: Supply) -> None:
