@@ -44,7 +44,8 @@ def test_a_model_that_stands_by_its_spec_makes_the_mission_infeasible():
     model = FunctionModel(lambda messages: MISREAD)
     with pytest.raises(InfeasibleMission) as error:
         plan("Build the letter E; the human places the corner blocks and the human places at most 2 blocks", model)
-    assert "conflicts with" in error.value.message
+    # Grounding sees it before CP-SAT does, and says why in cells: the corners are the human's alone.
+    assert "4 cells of the letter E can be placed only by the human h1, who may place at most 2" in error.value.message
     assert error.value.details["conflicts"] == ["the human places the corners", "the human places at most 2 blocks"]
 
 
@@ -57,7 +58,7 @@ def test_the_same_spec_reformatted_is_standing_by_too():
 
 def test_an_unusable_revision_keeps_the_first_verdict():
     model = ScriptedModel([MISREAD, "sorry", "still sorry", "no", "nope"])
-    with pytest.raises(InfeasibleMission, match="no plan can satisfy the mission"):
+    with pytest.raises(InfeasibleMission, match="can be placed only by the human h1, who may place at most 2"):
         plan("Build the letter E; the human places the corner blocks", model)
 
 
