@@ -191,7 +191,7 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
         item = items[j]
         if not isinstance(item, Word) or item.is_mark:
             break
-        if item.concept in verbs and (not item.used or item.concept is C.BUILD):
+        if item.concept in verbs and (not item.used or item.concept is C.BUILD or _verb_of_goal(items, j)):
             seen.append(item)
             j += 1
             # "take care of", "work on": a verb's particle
@@ -210,6 +210,12 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
         seen.append(item)
         j += 1
     return Predicate(neg, only, None, seen, j, label)
+
+
+def _verb_of_goal(items: list[Item], j: int) -> bool:
+    """'let the robot do the whole L': a verb of doing that the goal claimed with its object."""
+    nxt = items[j + 1] if j + 1 < len(items) else None
+    return items[j].concept is C.DO and isinstance(nxt, Word) and nxt.used and not nxt.is_mark
 
 
 def is_label(items: list[Item], i: int) -> bool:

@@ -166,6 +166,14 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     return None, []
 
 
+def _whole_after(words: list[Word], i: int) -> bool:
+    """'handle the whole L', 'take care of the entire T': a verb of doing whose object is the whole goal."""
+    j = i + 1
+    while j < len(words) and j < i + 4 and words[j].norm in ("the", "of", "care"):
+        j += 1
+    return j < len(words) and words[j].norm in _WHOLE
+
+
 def _verb_before(words: list[Word], i: int) -> list[Word]:
     """The building verb (and article) before a noun: "build the letter", "I want a digit"."""
     j = i - 1
@@ -182,9 +190,13 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
     j = _next(words, i + 1, (C.DET, C.ME, C.AWAY) if verb.concept is C.SPELL else _SKIP_BEFORE_OBJECT)
     if _end_of_clause(words, j):
         return None, []
+    if words[j].concept is C.NUMBER and words[j].value == 1 and j + 1 < len(words) and (
+            _glyph_token(words, j + 1) or words[j + 1].kind == "number"):
+        j += 1  # "I'd like one T", "build a single 7": the count of the glyph, not the digit 1
     w = words[j]
     # with its article, and the words that only say "a capital": "build me a capital"
     verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in _CAPITAL
+                                      or (x.concept is C.NUMBER and x.value == 1)
                                       or x.norm in _WHOLE)]
     if w.concept in (C.LETTER, C.DIGIT, C.WORD) or w.concept is C.VAGUE:
         if w.concept is C.VAGUE and not found.question:
@@ -225,9 +237,12 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     nxt = words[i + 1] if i + 1 < len(words) else None
     if nxt is not None and not nxt.used and nxt.concept in _COUNTED:
         return None, []  # "a couple of blocks", "two robots": a count
+    k = i - 1
+    while k >= max(0, i - 3) and words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR) and not words[k].is_mark:
+        k -= 1  # "a blue 7", "a big red 3"
+    if k >= 0 and words[k].norm in ("a", "an"):
+        return str(w.value), [words[k], w]
     prev = words[i - 1] if i > 0 else None
-    if prev is not None and prev.norm in ("a", "an"):
-        return str(w.value), [prev, w]
     alone = (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark or nxt.concept is C.FILLER)
     return (str(w.value), [w]) if alone and w.kind == "number" else (None, [])
 
@@ -257,9 +272,24 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
             return _caps(w.text), [prev, w]
     alone = (prev is None or prev.is_mark) and (i + 1 >= len(words) or words[i + 1].is_mark
                                                  or words[i + 1].concept in (C.FILLER, C.SHAPE))
-    if alone and w.upper:
+    if alone and w.upper or _heads_message(words, i):
         return _caps(w.text), [w]
     return None, []
+
+
+# what may follow a glyph that opens a message as its noun phrase: "T in the top left", "T out of blue
+# blocks", "T with the robot", "T built by the person", "T, all of it red"
+_AFTER_HEAD = (C.PREP, C.AWAY, C.WITH, C.COLOUR, C.BY, C.ONLY, C.PASSIVE, C.BUILD, C.BIG, C.SMALL, C.TALL)
+
+
+def _heads_message(words: list[Word], i: int) -> bool:
+    """A capital letter (not the words 'A' or 'I') opening the message or a sentence, followed by what
+    describes it: the letter is the goal, said as a noun phrase with no verb."""
+    w = words[i]
+    prev = words[i - 1] if i > 0 else None
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    return (w.upper and w.norm not in ("a", "i") and (prev is None or prev.is_mark and prev.norm in SEPARATORS)
+            and nxt is not None and not nxt.is_mark and nxt.concept in _AFTER_HEAD)
 
 
 def find_goal(words: list[Word]) -> GoalFinding:
@@ -273,7 +303,8 @@ def find_goal(words: list[Word]) -> GoalFinding:
         text, claim = None, []
         if w.concept in (C.LETTER, C.DIGIT, C.WORD):
             text, claim = _named(words, i, found)
-        elif w.concept in (C.BUILD, C.SPELL, C.WANT) or (w.concept is C.DO and w.norm in ("do", "place", "put")):
+        elif w.concept in (C.BUILD, C.SPELL, C.WANT) or (w.concept is C.DO and (w.norm in ("do", "place", "put")
+                                                                                  or _whole_after(words, i))):
             text, claim = _object(words, i, found)
             if text is None and w.concept in (C.BUILD, C.SPELL) and not found.problems:
                 found.verbs.append(w)

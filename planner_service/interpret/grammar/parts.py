@@ -158,6 +158,8 @@ def resolve(part: Part, text: str | None) -> Selector | None:
         return _one("vertical_strokes" if part.plural else "stem")
     if head == "foot":
         return _one("bottom_bar" if text is None or _has(text, "bottom_bar") else "bottom_row")
+    if head == "crossbar" and pos and pos[0] in _BAR:
+        return _bar(part, text)  # "the top crossbar" of an F: the bar its place names
     if head == "crossbar" or part.cross:
         if text is not None and len(text) == 1 and not _has(text, "middle_bar"):
             return _one("top_bar")

@@ -176,7 +176,7 @@ def _names_parts(items: list[Item], pred: Predicate) -> bool:
 def _subject_of_goal(pred: Predicate) -> bool:
     """'The robot should build an L', 'let the robot build an L': the subject of the goal's verb."""
     verb = pred.verb
-    return verb is not None and verb.used and verb.concept is C.BUILD and not pred.neg
+    return verb is not None and verb.used and verb.concept in (C.BUILD, C.DO) and not pred.neg
 
 
 @rule("limit", "limits", "the human places at most 2 blocks, no more than two for the person, limit the person "
