@@ -40,7 +40,7 @@ def deadline(clause: Clause, r: Reading) -> None:
             while j >= max(0, i - 3) and is_(items[j], C.DET, C.FILLER, C.STOP, C.ATLEAST, C.BE, C.OF) \
                     and not _is_deadline_word(items[j]):
                 j -= 1
-            if j < 0 or not _is_deadline_word(items[j]):
+            if j < 0 or not _is_deadline_word(items[j]) or _social_time(items, j, item):
                 continue
             verb = []  # "it must not take longer than", "finish in"
             k = j - 1
@@ -61,6 +61,14 @@ def deadline(clause: Clause, r: Reading) -> None:
             n = r.source(item)
             r.ask(f"Within {n} what: seconds or minutes? For example 'within {n} seconds'.")
             r.claim(items[i - 1], item)
+
+
+def _social_time(items: list[Item], j: int, duration: Duration) -> bool:
+    """'whenever you get a sec', 'if you have a minute': a time said with an article and no number,
+    after 'when', 'whenever' or 'if', is a politeness, not a deadline."""
+    numbered = any(isinstance(w, Word) and w.kind == "number" or w.concept is C.NUMBER for w in duration.words)
+    before = items[j - 1] if j > 0 else None
+    return not numbered and isinstance(before, Word) and (before.concept is C.ONCE or before.norm in ("if", "when"))
 
 
 def _scope(items: list[Item], j: int) -> tuple[list[Part], list[Item]]:

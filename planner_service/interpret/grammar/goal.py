@@ -78,6 +78,7 @@ _CAPITAL = ("capital", "uppercase", "upper-case", "block-letter")
 _WHOLE = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
           "the whole shape")
 _NOT_A_WORD = (C.FOR, C.BY, C.ME, C.MODAL, C.BE, C.PRON)  # "a word for me", "a word that ...": no word named
+_POSSESSIVES = ("my", "our", "her", "his", "their", "your")
 _MADE = ("built", "made", "drawn", "assembled", "formed", "laid")
 
 
@@ -142,6 +143,8 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
             found.question = WHICH[noun.concept]
         return None, []
     w = words[j]
+    if prev is not None and (prev.norm in _POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
+        return None, []  # "her name starts with an E": someone's name, not a word to spell
     noun_and_verb = [*_verb_before(words, i), noun]
     if w.kind == "quote":
         return str(w.value).upper(), [*noun_and_verb, w]

@@ -415,6 +415,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "make sure": (C.FILLER, None), "make sure that": (C.FILLER, None), "be sure to": (C.FILLER, None),
     "if you can": (C.FILLER, None), "if possible": (C.FILLER, None), "if you don't mind": (C.FILLER, None),
     "when you can": (C.FILLER, None), "when you get a chance": (C.FILLER, None), "thank you": (C.FILLER, None),
+    "thanking you": (C.FILLER, None), "in advance": (C.FILLER, None), "many thanks": (C.FILLER, None),
+    "much appreciated": (C.FILLER, None),
     "at all times": (C.FILLER, None), "all the time": (C.FILLER, None), "the whole time": (C.FILLER, None),
     "for me": (C.FILLER, None), "for us": (C.FILLER, None), "right now": (C.FILLER, None),
     "right away": (C.FILLER, None), "out of blocks": (C.FILLER, None), "with blocks": (C.FILLER, None),
@@ -533,7 +535,9 @@ def closest(word: str) -> str | None:
     n = len(word)
     if n < 4 or n > 20 or not word.isalpha() or word in _PHRASE_WORDS:
         return None
-    allowed = 1 if n <= 6 else 2
+    # the budget goes by the stem: an inflection is not a typo's room ("learning" is not "leaving")
+    stem = n - 3 if word.endswith("ing") else n - 2 if word.endswith("ed") else n
+    allowed = 1 if stem <= 6 else 2
     best: tuple[int, float, str] | None = None
     for length in range(n - allowed, n + allowed + 1):
         for candidate, dist, _ in process.extract(word, _BY_LENGTH.get(length, ()), scorer=distance.OSA.distance,

@@ -47,6 +47,9 @@ _SUBJECTS = (C.ME, C.PRON, C.TEAM, C.NEG)  # a statement about someone, or a "no
 _QUIET = (C.STOP, C.DET, C.AND, C.OR, C.OF, C.PREP, C.FOR, C.BY, C.WITH, C.FROM, C.PRON, C.BE, C.MODAL, C.ME)
 
 
+_POSSESSIVES = ("my", "our", "her", "his", "their")  # "my daughter ...": a noun after one is a subject
+
+
 @dataclass
 class Reading:
     text: str
@@ -211,7 +214,9 @@ class Reading:
             if w.concept in (C.AND, C.THEN) and not w.is_mark and i == 0:
                 return False
             subject = subject or (i > 0 and words[i - 1].concept in _SUBJECTS and words[i - 1].norm != "you")
-            if w.concept in (C.BUILD, C.SPELL, C.WANT) and not w.used:
+            if i > 0 and words[i - 1].norm in _POSSESSIVES and w.concept in (C.FILLER, C.UNKNOWN) and not verb_seen:
+                subject = True  # "My daughter is learning ...", "Our kids love ...": a noun, the statement's subject
+            elif w.concept in (C.BUILD, C.SPELL, C.WANT) and not w.used:
                 verb_seen = True
             elif w.concept in (C.DO, C.GIVE, C.USE) and not w.used:
                 verb_seen = verb_seen or not subject  # "they've done a lot" is said, "do the dishes" asked
