@@ -301,6 +301,8 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         return Place(words[i:end], anchor="center"), end
     if w.concept is C.CORNER_POS and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(")):
         return _bare_place(words, i)
+    if _edge_verb(words, i):
+        return _edge_place(words, i)
     if w.norm not in _PLACE_PREPS and w.norm not in ("starting", "from"):
         return None
     j = i + 1
@@ -326,6 +328,33 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         elif _glyph_tail(words, j, goal_text):
             return None  # "at the top of the L" is a part of the letter
     return Place(words[i:j], anchor=anchor, vague=vague), j
+
+
+# "touching the top edge", "flush with the bottom edge", "lined up with the left side": the glyph
+# against that side of the grid; said with a verb, only an edge, side or border named makes it a place
+# ("don't let the robot touch the top" is about the letter's top)
+_EDGE_VERBS = {"touching", "touches", "touch", "hugging", "hugs", "meeting", "meets", "reaching", "reaches"}
+_EDGE_ADJECTIVES = {"flush", "aligned", "level", "even", "lined"}
+
+
+def _edge_verb(words: list[Word], i: int) -> bool:
+    w = words[i]
+    if w.norm in _EDGE_VERBS:
+        return True
+    return w.norm == "with" and i > 0 and words[i - 1].norm in _EDGE_ADJECTIVES | {"up"}
+
+
+def _edge_place(words: list[Word], i: int) -> tuple[Place, int] | None:
+    j = i + 1 + (1 if _is(words, i + 1, C.DET) else 0)
+    anchor, _, j = _place_anchor(words, j)
+    if anchor is None or not (_is(words, j, C.PART) and words[j].value in ("side", "corner")):
+        return None
+    j += 1
+    if _is(words, j, C.OF):
+        k = j + 1 + (1 if _is(words, j + 1, C.DET) else 0)
+        if _free(words, k) and words[k].norm in _SURFACES:
+            j = k + 1
+    return Place(words[i:j], anchor=anchor), j
 
 
 def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:

@@ -90,6 +90,7 @@ class C(StrEnum):
     BALANCE = "balance"    # balance, share, split evenly
     TEAM = "team"          # team, crew
     JOIN = "join"          # take part, participate, work together: every agent named has a share of the work
+    IDLE = "idle"          # watches, observes, supervises, stands by: the agent places nothing
     AND = "and"
     OR = "or"
     PREP = "prep"          # in, at, on, to, towards, near
@@ -206,6 +207,7 @@ _WORDS: dict[C, list[str]] = {
                 "even", "equal", "balanced"],
     C.TEAM: ["team", "crew", "squad"],
     C.JOIN: [*_verb("participate", "collaborate", "cooperate", "contribute")],
+    C.IDLE: [*_verb("watch", "observe", "supervise", "spectate", "oversee")],
     C.AND: ["and", "plus", "&", "as well as"],
     C.OR: ["or"],
     C.PREP: ["in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "inside", "along", "beside",
@@ -312,6 +314,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
+    "stand by": (C.IDLE, None), "stands by": (C.IDLE, None), "look on": (C.IDLE, None),
+    "looks on": (C.IDLE, None), "sit out": (C.IDLE, None), "sits out": (C.IDLE, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
     "work together": (C.JOIN, None), "working together": (C.JOIN, None), "team up": (C.JOIN, None),
     "join in": (C.JOIN, None), "pitch in": (C.JOIN, None), "have a go": (C.JOIN, None),

@@ -38,6 +38,7 @@ def _not_at_all(r: Reading, agent: Agent, *items: Item | None) -> None:
       "the mission needs that team; the world must have it (extra agents stay idle)",
       Example("Build a U with two robots and one person", ("build the letter U", "with 1 person and 2 arms")),
       Example("Make an L using 2 arms", ("build the letter L", "with 2 arms")),
+      Example("Build a U with the two robots only", ("build the letter U", "only the robot places blocks", "with 2 arms")),
       needs=(Count,))
 def team(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -48,6 +49,10 @@ def team(clause: Clause, r: Reading) -> None:
                 continue
             r.team[item.noun] = int(item.value)
             before = items[i - 1] if i > 0 else None
+            after = items[i + 1] if i + 1 < len(items) else None
+            if is_(after, C.ONLY) and after.norm in ("only", "alone") and not after.used:
+                # "with the two robots only": that kind places every block
+                r.add(AssignRule(agent_kind=item.noun, selector=Selector(), mode="only"), after)
             r.claim(item, before if is_(before, C.WITH, C.USE, C.ONLY) else None)
 
 
@@ -72,6 +77,10 @@ def only_kind(clause: Clause, r: Reading) -> None:
             _whole(r, item)
             continue
         before = items[i - 1] if i > 0 else None
+        idle = predicate(items, i + 1, (C.IDLE,))
+        if idle.verb is not None and not idle.neg:
+            _not_at_all(r, item, *idle.words)  # "the human just watches": the other kind places every block
+            continue
         pred = predicate(items, i + 1, (C.DO, C.BUILD, C.USE, C.HELP))
         after = items[pred.end] if pred.end < len(items) else None
         without = _without_before(items, i)
@@ -163,6 +172,9 @@ def _everything(item: Item | None) -> bool:
         return True
     if isinstance(item, Word) and not item.used and item.norm in ("anything", "everything", "any"):
         return True
+    if isinstance(item, Count) and not item.used and item.noun == "blocks" and item.value == 1 \
+            and any(w.norm in ("a single", "single", "one single", "even one") for w in item.words):
+        return True  # "shouldn't place a single block": after a negation, none at all
     return is_(item, C.NEG) and item.norm in ("nothing", "none", "no")
 
 
@@ -233,7 +245,7 @@ def limit(clause: Clause, r: Reading) -> None:
               or is_(item, C.NEG) and item.norm == "no" and i + 1 < len(items) and isinstance(items[i + 1], Part)
               and items[i + 1].head == "cell" and not items[i + 1].named_beyond_cells) and _none_by(r, items, i):
             continue
-        elif is_(item, C.NEG) and item.norm in _NOBODY and _nobody_places(r, items, i):
+        elif (is_(item, C.NEG) and item.norm in _NOBODY or _anyone(items, i)) and _nobody_places(r, items, i):
             continue
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
@@ -295,16 +307,48 @@ def _each_after(items: list[Item], k: int) -> list[Item]:
     return [x for x in items[k + 1:k + 4] if isinstance(x, Word) and not x.used and x.norm in ("each", "both")]
 
 
+_AGENT_NOUNS = ("agent", "agents", "worker", "workers", "one", "of them", "of us", "member", "participant")
+
+
+def _anyone(items: list[Item], i: int) -> list[Item]:
+    """'neither agent', 'no worker', 'each agent', 'neither of them': every agent, said without naming a kind."""
+    if not (is_(items[i], C.NEG) and items[i].norm in ("neither", "no") or is_(items[i], C.ALL) and items[i].norm in (
+            "each", "every")):
+        return []
+    out: list[Item] = [items[i]]
+    j = i + 1
+    if j < len(items) and is_(items[j], C.OF) and j + 1 < len(items) and is_(items[j + 1], C.PRON):
+        return [*out, items[j], items[j + 1]]  # "neither of them"
+    if j < len(items) and isinstance(items[j], Word) and not items[j].used and items[j].norm in _AGENT_NOUNS:
+        return [*out, items[j]]
+    return []
+
+
 def _nobody_places(r: Reading, items: list[Item], i: int) -> bool:
-    """'nobody may place any blocks': no agent places a block (so nothing can be built)."""
-    pred = predicate(items, i + 1)
+    """'nobody may place any blocks': no agent places a block (so nothing can be built); 'nobody places more
+    than 4 blocks', 'neither agent may place more than 2', 'each agent places at most 3': each kind at most N."""
+    subject = _anyone(items, i) or [items[i]]
+    negated = is_(items[i], C.NEG)
+    pred = predicate(items, i + len(subject))
     j = skip(items, pred.end, C.DET, C.FILLER, C.STOP, limit=2)
     what = items[j] if j < len(items) else None
-    if pred.verb is None or not (isinstance(what, Count) and what.noun == "blocks"
-                                 or isinstance(what, Part) and what.head == "cell" and not what.named_beyond_cells):
+    count = items[j + 1] if j + 1 < len(items) else None
+    if pred.verb is not None and is_(what, C.LIMIT, C.FEWER) and isinstance(count, Count) \
+            and count.noun in ("blocks", None) and negated == (what.value == "more"):
+        value = count.value - 1 if what.concept is C.FEWER else count.value
+        if not r.number(value, "blocks", r.source(count)):
+            count.claim()
+            return True
+        for kind in ("human", "manipulator"):
+            r.add(MaxBlocksRule(agent_kind=kind, max_blocks=int(value)), *subject, *pred.words,
+                  *items[pred.end:j + 2])
+        return True
+    if not negated or pred.verb is None or not (
+            isinstance(what, Count) and what.noun == "blocks"
+            or isinstance(what, Part) and what.head == "cell" and not what.named_beyond_cells):
         return False
     for kind in ("human", "manipulator"):
-        r.add(MaxBlocksRule(agent_kind=kind, max_blocks=0), items[i], *pred.words, *items[pred.end:j + 1])
+        r.add(MaxBlocksRule(agent_kind=kind, max_blocks=0), *subject, *pred.words, *items[pred.end:j + 1])
     return True
 
 
