@@ -419,6 +419,10 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "make sure": (C.FILLER, None), "make sure that": (C.FILLER, None), "be sure to": (C.FILLER, None),
     "if you can": (C.FILLER, None), "if possible": (C.FILLER, None), "if you don't mind": (C.FILLER, None),
     "when you can": (C.FILLER, None), "when you get a chance": (C.FILLER, None), "thank you": (C.FILLER, None),
+    # a free choice left to us: no rule ("you choose the colours", "the size is up to you")
+    **{f"you {v}": (C.FILLER, None) for v in ("choose", "pick", "decide", "select", "like", "prefer", "want",
+                                                "can choose", "can pick", "can decide", "may choose")},
+    "up to you": (C.FILLER, None), "your choice": (C.FILLER, None), "your call": (C.FILLER, None),
     "thanking you": (C.FILLER, None), "in advance": (C.FILLER, None), "many thanks": (C.FILLER, None),
     "much appreciated": (C.FILLER, None),
     "at all times": (C.FILLER, None), "all the time": (C.FILLER, None), "the whole time": (C.FILLER, None),

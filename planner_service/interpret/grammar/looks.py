@@ -41,6 +41,7 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       Example("Build an L in red and blue", asks="Which blocks should be red"),
       Example("Build an L with red at the top", asks="Do you mean"),
       Example("Build an H, red on the left", asks="Do you mean the left of the H in red"),
+      Example("Build the L with red blocks on the left", asks="Do you mean the left of the L in red"),
       Example("Build an L with one blue corner", asks="Which corner do you mean"),
       Example("Build the letter C, blue on the left column", ("build the letter C", "the left column in blue")),
       needs=(Colour,))
@@ -59,6 +60,9 @@ def colour(clause: Clause, r: Reading) -> None:
         after = skip(items, i + 1, C.FILLER, limit=2)
         nxt = items[after] if after < len(items) else None
         prev = items[i - 1] if i > 0 else None
+        if isinstance(nxt, Part) and nxt.head == "cell" and len(nxt.pos) == 1 and nxt.pos[0] in _ANCHOR_WORDS \
+                and not (nxt.corner or nxt.cells or nxt.orient) and (prev is None or is_(prev, C.WITH, C.AND)):
+            nxt = Place(nxt.words, anchor=nxt.pos[0])  # "with red blocks on the left": a part or a place, the same
         if isinstance(nxt, Place) and nxt.anchor in _ANCHOR_WORDS and (prev is None or is_(prev, C.WITH, C.AND)):
             # "with red at the top", "red on the left": a part of the glyph, or the glyph placed there?
             where = _ANCHOR_WORDS[nxt.anchor]
@@ -204,6 +208,7 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an L on the left", ("build the letter L", "anchored left")),
       Example("Build a T at cell [2, 1]", ("build the letter T", "top-left corner at [2, 1]")),
       Example("Build an L in the corner", asks="Which corner"),
+      Example("Build a T with the robot on the left", asks="Do you mean the robot places the left of the T"),
       Example("Build the letter H in blue, top left", ("build the letter H", "anchored top left", "all blocks in blue")),
       Example("Build an L flush against the right edge", ("build the letter L", "anchored right"), ignored=("flush",)),
       needs=(Place,))
@@ -214,6 +219,13 @@ def anchor(clause: Clause, r: Reading) -> None:
                 r.ask("Which corner: top left, top right, bottom left or bottom right?")
             elif item.vague == "side":
                 r.ask("Which side: left, right, top or bottom?")
+            elif item.anchor in _ANCHOR_WORDS and i >= 2 and isinstance(clause.items[i - 1], Agent) \
+                    and not clause.items[i - 1].used and is_(clause.items[i - 2], C.WITH):
+                # "with the robot on the left": the robot's side of the glyph, or the glyph's place on the grid?
+                where, glyph = _ANCHOR_WORDS[item.anchor], r.goal_text or "glyph"
+                who = "the robot" if clause.items[i - 1].kind == "manipulator" else "the human"
+                r.ask(f"Do you mean {who} places {where} of the {glyph}, or the {glyph} placed at {where} of the grid?")
+                r.claim(clause.items[i - 1])
             elif item.offset is not None:
                 c, row = item.offset
                 if all(r.number(v, "cell", f"[{c}, {row}]") for v in (c, row)):

@@ -639,7 +639,7 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
     if _possessive(items[k]) and _job_after(items, k + 1) and any(is_(x, C.BE) for x in seen):
         agent, marker = items[k], _job_after(items, k + 1)  # "the stem is the person's job"
     elif k + 1 < len(items) and isinstance(items[k + 1], Agent) and (
-            is_(items[k], C.BY) or (is_(items[k], C.FOR) and not seen)
+            is_(items[k], C.BY) or (is_(items[k], C.FOR) and all(is_(x, C.BE, C.MODAL, C.ONLY) for x in seen))
             or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in _GOES_TO for x in seen))
             or (is_(items[k], C.LIMIT) and items[k].norm == "up to" and any(is_(x, C.BE) for x in seen))):
         agent, marker = items[k + 1], [items[k]]  # "... by the person", "... goes to the human"
