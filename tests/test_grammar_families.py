@@ -362,3 +362,99 @@ def test_the_whole_glyph_as_the_subject_is_the_goal(mission):
 def test_an_intensified_place_is_the_place(where, means):
     spec = parse_mission(f"Build a T {where} of the grid")
     assert spec.meaning() == ["build the letter T", means]
+
+
+# --- the sixth round's families (heldout7) ------------------------------------------------------
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from("BCDEFHKLNPTUXZ"),
+       st.sampled_from([("in the top left corner", "anchored top left"), ("at the bottom of the grid", "anchored bottom"),
+                        ("out of red blocks", "all blocks in red"), ("with the robot only", "only the robot places blocks"),
+                        ("in blue", "all blocks in blue")]))
+def test_a_glyph_opening_the_message_is_the_goal(letter, said):
+    words, means = said
+    assert meaning(f"{letter} {words}") == [f"build the letter {letter}", means]
+
+
+@pytest.mark.parametrize("colour", ["red", "blue"])
+@pytest.mark.parametrize("digit", ["3", "7"])
+def test_a_digit_after_an_article_and_a_colour_is_the_goal_in_that_colour(colour, digit):
+    assert meaning(f"A {colour} {digit} at the bottom") == [f"build the digit {digit}", "anchored bottom",
+                                                            f"all blocks in {colour}"]
+
+
+@pytest.mark.parametrize("count", ["one", "a single"])
+def test_one_glyph_counts_the_glyph(count):
+    assert meaning(f"I'd like {count} T, built by the robot only")[:2] == ["build the letter T",
+                                                                           "only the robot places blocks"]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.sampled_from(["whenever you get a sec", "when you get a second", "if you have a minute", "when you have a sec"]),
+       st.sampled_from(GOALS))
+def test_a_time_without_a_number_in_a_social_phrase_is_no_deadline(social, goal):
+    opener, letter = goal
+    assert meaning(f"{social}, {opener.lower()}") == [f"build the letter {letter}"]
+    assert meaning(f"{opener}, you get 30 seconds")[1] == "everything done within 30 s"
+
+
+@pytest.mark.parametrize("story", ["My daughter is learning her alphabet.", "Our kids are studying letters today.",
+                                   "Her name starts with that letter.", "Thanking you in advance.",
+                                   "You choose the colours.", "The colour is up to you."])
+def test_a_story_or_a_free_choice_beside_a_request_asks_for_nothing(story):
+    assert meaning(f"Build an E. {story}") == ["build the letter E"]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.sampled_from(["have {a} handle the whole L", "let {a} do the whole L",
+                                                          "{a} should take care of the entire L"]))
+def test_an_agent_handling_the_whole_glyph_does_it_alone(kind, form):
+    agent = AGENTS[kind][0]
+    who = "the robot" if kind == "robot" else "the human"
+    assert meaning(form.format(a=agent)) == ["build the letter L", f"only {who} places blocks"]
+
+
+@pytest.mark.parametrize("kind", sorted(AGENTS))
+@pytest.mark.parametrize("verb", ["just watches", "observes", "only supervises", "stands by"])
+def test_an_agent_that_looks_on_leaves_the_blocks_to_the_other(kind, verb):
+    other = "the human" if kind == "robot" else "the robot"
+    assert meaning(f"Build an L; {AGENTS[kind][1]} {verb}") == ["build the letter L", f"only {other} places blocks"]
+    assert meaning(f"Build an L; {AGENTS[kind][0]} shouldn't place a single block") == [
+        "build the letter L", f"only {other} places blocks"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["Nobody places more than {n} blocks", "neither agent may place more than {n} blocks",
+                        "each agent places at most {n} blocks", "no one should place more than {n} blocks",
+                        "neither of them may place more than {n}"]), st.integers(1, 9))
+def test_a_limit_said_of_every_agent_caps_each_kind(form, n):
+    blocks = "block" if n == 1 else "blocks"
+    assert meaning(f"Build an H. {form.format(n=n)}.") == [
+        "build the letter H", f"the human places at most {n} {blocks}", f"the robot places at most {n} {blocks}"]
+
+
+@pytest.mark.parametrize("said", ["touching the top edge", "touching the top edge of the grid", "flush with the top edge",
+                                  "lined up with the top side", "hugging the top edge"])
+def test_the_glyph_against_an_edge_said_with_a_verb_is_anchored(said):
+    assert meaning(f"Build an L {said}") == ["build the letter L", "anchored top"]
+
+
+def test_touching_a_part_is_no_place():
+    assert meaning("Build an L; don't let the robot touch the top") == ["build the letter L",
+                                                                         "the robot never places the top row"]
+
+
+@pytest.mark.parametrize("mission", ["Build a T with the robot on the left", "Build an H with the person at the top",
+                                     "Build the L with red blocks on the left", "Build an L, blue blocks at the bottom"])
+def test_a_place_after_an_agent_or_coloured_blocks_is_asked_back(mission):
+    assert question(mission).startswith("Do you mean")
+
+
+def test_the_stem_named_alone_is_its_whole_column():
+    spec = parse_mission("T: the stem is for the human")
+    assert spec.meaning() == ["build the letter T", "the human places the stem"]
+    problem = ground(spec, default_world())
+    target = problem.target
+    column = {c for c in target.cells if c[0] == min(x for x, _ in target.cells) + 2}
+    (rule, cells), = assigned_cells(spec, target)
+    assert cells == column  # the junction with the top bar too
