@@ -58,6 +58,9 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("Build H and I side by side", ("build the word HI",)),
          Example("Have the person build the whole L", ("build the letter L", "only the human places blocks")),
          Example("write the word 'ok'", ("build the word OK",)),
+         Example("A blue 7 at the bottom of the grid", ("build the digit 7", "anchored bottom", "all blocks in blue")),
+         Example("T out of the blue blocks only", ("build the letter T", "all blocks in blue")),
+         Example("I'd like one T", ("build the letter T",)),
          Example("The whole E has to be finished in 100 seconds", ("build the letter E", "everything done within 100 s")))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
@@ -68,7 +71,11 @@ document("filler", "filler", "please, thanks, pls, could you, out of blocks on t
                  ignored=("Please", "out of blocks on the table", "thanks")),
          Example("pls make an L", ("build the letter L",), ignored=("pls",)),
          Example("Build the letter I. Good luck everyone!", ("build the letter I",), ignored=("Good luck everyone",)),
-         Example("Build a T. No rush, take it easy.", ("build the letter T",), ignored=("No rush", "take it easy")))
+         Example("Build a T. No rush, take it easy.", ("build the letter T",), ignored=("No rush", "take it easy")),
+         Example("whenever you get a sec, build a T", ("build the letter T",), ignored=("whenever you get a sec",)),
+         Example("Build an E. My daughter is learning her alphabet.", ("build the letter E",)),
+         Example("Build an L, you choose the colour", ("build the letter L",), ignored=("you choose the colour",)),
+         Example("Build an L. Thanking you in advance.", ("build the letter L",), ignored=("Thanking you in advance",)))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
          "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),
@@ -88,6 +95,7 @@ document("parts", "parts", "the stem, the bar, the crossbar (a T's top bar, an H
          "picks some of its pieces without saying which (two corners of an L), is asked back",
          Example("Build a T; the robot places the crossbar", ("build the letter T", "the robot places the top bar")),
          Example("Build an H; the robot places the crossbar", ("build the letter H", "the robot places the middle bar")),
+         Example("Build an F; the robot places the top crossbar", ("build the letter F", "the robot places the top bar")),
          Example("Build an L; the human places the top of the L", ("build the letter L", "the human places the top row")),
          Example("Build an L; the robot does the stem and the human the rest",
                  ("build the letter L", "the robot places the stem", "the human places everything but the stem")),

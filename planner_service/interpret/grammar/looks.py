@@ -211,6 +211,7 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build a T with the robot on the left", asks="Do you mean the robot places the left of the T"),
       Example("Build the letter H in blue, top left", ("build the letter H", "anchored top left", "all blocks in blue")),
       Example("Build an L flush against the right edge", ("build the letter L", "anchored right"), ignored=("flush",)),
+      Example("Build an L touching the top edge of the grid", ("build the letter L", "anchored top")),
       needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):

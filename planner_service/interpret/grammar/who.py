@@ -67,6 +67,10 @@ def team(clause: Clause, r: Reading) -> None:
       Example("The robot should build an L by itself", ("build the letter L", "only the robot places blocks")),
       Example("Build a T and let the person do everything", ("build the letter T", "only the human places blocks")),
       Example("Build an L; the robot should not do anything", ("build the letter L", "only the human places blocks")),
+      Example("have the robot handle the whole L", ("build the letter L", "only the robot places blocks")),
+      Example("Build an L; the human just watches", ("build the letter L", "only the robot places blocks")),
+      Example("The human shouldn't place a single block. Build an X.", ("build the letter X",
+                                                                        "only the robot places blocks")),
       needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -221,6 +225,10 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build an I. Don't make the human place more than two.",
               ("build the letter I", "the human places at most 2 blocks")),
       Example("Build an O with zero blocks placed by the robot", ("build the letter O", "only the human places blocks")),
+      Example("Build an L. Nobody places more than 4 blocks.",
+              ("build the letter L", "the human places at most 4 blocks", "the robot places at most 4 blocks")),
+      Example("Build a T where neither agent may place more than 2 blocks",
+              ("build the letter T", "the human places at most 2 blocks", "the robot places at most 2 blocks")),
       Example("Build a T but nobody may place any blocks",
               ("build the letter T", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
       needs=(Agent, C.NEG, Count))
@@ -528,6 +536,7 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       Example("Build an L, let me do the corners", ("build the letter L", "the human places the corners")),
       Example("Build a T; the stem is the person's job", ("build the letter T", "the human places the stem")),
       Example("Build an L; the stem goes to the robot", ("build the letter L", "the robot places the stem")),
+      Example("T: the stem is for the human", ("build the letter T", "the human places the stem")),
       Example("I'll do the corners of the L myself, the robot does the rest",
               ("build the letter L", "the human places the corners", "the robot places everything but the corners")),
       needs=(Agent, C.GIVE))
