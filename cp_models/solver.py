@@ -8,16 +8,30 @@ The steps, in order:
 3. on big problems, and on mid-sized ones that nothing orders, the decomposition (decompose.py):
    assign with a load bound, then sequence;
 4. the search on the whole model (search.py), unless the decomposition answered: by default
-   reproducible, `workers - 1` large neighbourhood searches (lns.py) from the incumbent, each on
-   its own thread, and on this one a full single-threaded CP-SAT search for part of the budget and
-   then a neighbourhood search from the better of its solution and the incumbent, all sharing
-   nothing; with reproducible=False, CP-SAT's parallel portfolio on the wall clock;
+   reproducible, and then on this thread the prover (prover.py: CP-SAT configured to raise the
+   lower bound) for a small share of the budget, the full search (CP-SAT's default
+   single-threaded search) for half, and a neighbourhood search (lns.py) from the best of their
+   solutions for the rest, one after the other; on each other thread a neighbourhood search from
+   the incumbent. With reproducible=False, CP-SAT's parallel portfolio on the wall clock;
 5. the best schedule found, left-shifted and re-checked by the independent checker.
 
-Which result wins is a fixed function of what each search returned, never of which finished first:
-a full search that proves optimality wins and stops the others; otherwise every search runs to the
-end of its own work budget (or, for a neighbourhood search, to a proven lower bound), and the best
-objective wins, ties going to the full search and then to the lowest neighbourhood search.
+Why a reproducible solve gives the same schedule every time, and still stops at a proof: every
+search is single-threaded CP-SAT (or a sequence of such solves) stopped by deterministic time or
+by its own result, and shares nothing with the searches on other threads while it runs. Each
+thread's trajectory (solutions, bounds, statuses, in order) is therefore a fixed function of the
+problem, the parameters, the seed and the thread's place; only when things happen depends on the
+clock. The answer is chosen by a rule that reads trajectories, never which finished first:
+  a. if the sequence on this thread proves optimality at some step (the prover, the full search,
+     or its neighbourhood search reaching a bound proven on this thread), the best schedule of
+     that sequence up to the proof. The other threads are interrupted at once: the rule never
+     reads their results, so where they stand at that moment cannot matter;
+  b. otherwise every search runs to the end of its own budget (a neighbourhood search on another
+     thread may end sooner at the LP's bound), and the best objective wins, ties going to this
+     thread's searches, then to the other threads in a fixed order.
+The sequence on this thread is the same whatever the number of workers, so a schedule it proves
+is the same for any `workers`. The wall-clock safety net (search.py) is the one exception: a
+search it stops says so, and the schedule says `reproducible: false` unless a proof under (a)
+decided it (a prover phase cut by the clock proves nothing).
 """
 
 from __future__ import annotations
@@ -40,7 +54,8 @@ from .lns import Lns
 from .model import OBJECTIVE_SCALE, BuiltModel, build_model
 from .problem import SchedulingProblem
 from .schedule import Schedule, SolveParameters, SolveStatus
-from .search import DTIME_PER_S, Budget, Run, configure, run_cp_sat
+from .prover import PROVE_SHARE, Proof, prove
+from .search import DTIME_PER_S, Budget, Run, Stop, configure
 from .warm_start import warm_start_choices
 
 __all__ = ["solve"]
@@ -57,6 +72,7 @@ FULL_SEARCH_SHARE = 0.5
 # Greedy, relaxation and model building are Python work: charged to the budget as deterministic
 # time in proportion to the problem, so that a solve takes about its time limit in all.
 SETUP_DTIME_PER_OPTION = 1e-5
+PROVER_SEED_OFFSET = 500  # apart from the neighbourhood searches' (1000 x i)
 POLISH_MIN_DTIME = 0.05  # less left after a decomposition is not worth building the whole model
 
 
@@ -74,7 +90,7 @@ class _Search:
     best: _Candidate | None
     status: int = cp_model.UNKNOWN      # the full search's status (UNKNOWN if it did not run)
     proven: bool = False                # the best candidate is optimal
-    proven_by_full_search: bool = False  # ... by the full search, whose answer never depends on timing
+    proof_decides: bool = False  # ... by a proof the rule takes at once, whose answer never depends on timing
     objective_bound: float = 0.0        # in reported units
     makespan_bound_ms: int = 0
     first_solution_s: float | None = None
@@ -125,57 +141,100 @@ class _Searches:
         if self.found.first_solution_s is None:
             self.found.first_solution_s = self.budget.elapsed()
 
-    def full(self, work: float | None, workers: int = 1) -> Run:
+    def full(self, work: float | None, workers: int = 1, stop: Stop | None = None) -> Run | None:
+        """CP-SAT's default search on the whole model; None if `stop` came before it started."""
         solver = cp_model.CpSolver()
         configure(solver, self.budget, dtime=work, workers=workers, size=self.options)
-        run = run_cp_sat(self.built, self.built.model, solver, self.budget, on_first_solution=self._on_first)
-        log.debug("full search done at %.3f s: status %s, objective %s, %.3f deterministic s",
-                  self.budget.elapsed(), run.status, run.objective, run.dtime)
+        run = (stop or Stop()).run(self.built, self.built.model, solver, self.budget, on_first_solution=self._on_first)
+        if run is not None:
+            log.debug("full search done at %.3f s: status %s, objective %s, %.3f deterministic s",
+                      self.budget.elapsed(), run.status, run.objective, run.dtime)
         return run
+
+    def _take_bound(self, bound: float) -> None:
+        """A proven lower bound on the model's objective."""
+        found = self.found
+        found.objective_bound = max(found.objective_bound, bound / OBJECTIVE_SCALE)
+        time_weight = self.built.weights[0]
+        if _pure_makespan(self.problem) and time_weight > 0:
+            # The objective is time weight * makespan in ticks: its bound bounds the makespan.
+            ticks = -(-int(bound) // time_weight)
+            found.makespan_bound_ms = max(found.makespan_bound_ms, ticks * self.built.tick_ms)
 
     def _take_full(self, run: Run) -> None:
         found = self.found
         found.status = run.status
-        found.objective_bound = max(found.objective_bound, run.bound / OBJECTIVE_SCALE)
-        time_weight = self.built.weights[0]
-        if _pure_makespan(self.problem) and time_weight > 0 and run.status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-            # The objective is time weight * makespan in ticks: its bound bounds the makespan.
-            ticks = -(-int(run.bound) // time_weight)
-            found.makespan_bound_ms = max(found.makespan_bound_ms, ticks * self.built.tick_ms)
+        if run.status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            self._take_bound(run.bound)
+        else:
+            found.objective_bound = max(found.objective_bound, run.bound / OBJECTIVE_SCALE)
         found.best = _better(found.best, _candidate(self.problem, run.choices, "cp_sat"))
         if run.status == cp_model.OPTIMAL and found.best is not None:
-            found.proven = found.proven_by_full_search = True
+            found.proven = found.proof_decides = True
+
+    def _take_proof(self, proof: Proof) -> None:
+        self.found.notes.append(proof.note())
+        self.found.best = _better(self.found.best, _candidate(self.problem, proof.choices, "cp_sat"))
+        self._take_bound(proof.bound)
+        if proof.proven and self.found.best is not None:
+            self.found.proven = self.found.proof_decides = True
 
     def fast(self) -> None:
         """CP-SAT's own parallel portfolio, on the wall clock."""
         self._take_full(self.full(None, workers=self.budget.parameters.workers))
 
+    def _lns(self, i: int, target: int | None, stop: Stop) -> Lns:
+        return Lns(self.built, self.budget, seed_offset=1000 * (i + 1), target=target, stop=stop)
+
     def reproducible(self, target: int | None) -> None:
-        """`workers - 1` neighbourhood searches from the incumbent on their own threads; on this
-        one, the full search for part of the budget, then (if it proved nothing) a neighbourhood
-        search from the better of its solution and the incumbent."""
+        """The searches of the module docstring's rule, from the incumbent."""
         incumbent = self.found.best
         if incumbent is None:
             self._take_full(self.full(self.work))
             return
-        run_full = self.options <= FULL_SEARCH_MAX_OPTIONS
-        workers = self.budget.parameters.workers
-        chains = [Lns(self.built, self.budget, seed_offset=1000 * (i + 1), target=target)
-                  for i in range(workers - 1 if run_full else workers)]
-        results = []
+        if self.options > FULL_SEARCH_MAX_OPTIONS:
+            self._neighbourhoods_only(incumbent, target)
+        else:
+            self._side_by_side(incumbent, target)
+
+    def _neighbourhoods_only(self, incumbent: _Candidate, target: int | None) -> None:
+        chains = [self._lns(i, target, Stop()) for i in range(self.budget.parameters.workers)]
+        with ThreadPoolExecutor(max_workers=len(chains)) as pool:
+            futures = [pool.submit(chain.run, incumbent.choices, self.work) for chain in chains]
+            self._take_lns([(chain, f.result()) for chain, f in zip(chains, futures)])
+
+    def _side_by_side(self, incumbent: _Candidate, target: int | None) -> None:
+        """On this thread the prover, the full search and a neighbourhood search, one after the
+        other; on each other thread a neighbourhood search from the incumbent."""
+        stop = Stop()
+        chains = [self._lns(i, target, stop) for i in range(self.budget.parameters.workers - 1)]
         with ThreadPoolExecutor(max_workers=max(1, len(chains))) as pool:
             futures = [pool.submit(chain.run, incumbent.choices, self.work) for chain in chains]
-            if run_full:
-                self._take_full(self.full(self.work * FULL_SEARCH_SHARE))
-                if self.found.proven:
-                    for chain in chains:
-                        chain.interrupt()
-                else:
-                    last = Lns(self.built, self.budget, seed_offset=1000 * (len(chains) + 1), target=target)
-                    results.append((last, last.run(self.found.best.choices, self.work * (1 - FULL_SEARCH_SHARE))))
-            results = [(chain, f.result()) for chain, f in zip(chains, futures)] + results
+            own = self._this_thread(incumbent, target)
+            if self.found.proven:
+                stop.interrupt()  # a proof on this thread decides: the others' results no longer matter
+            results = [(chain, f.result()) for chain, f in zip(chains, futures)]
         if not self.found.proven:
-            self._take_lns(results)
+            self._take_lns(own + results)
+
+    def _this_thread(self, incumbent: _Candidate, target: int | None) -> list:
+        """The prover, then the full search, then a neighbourhood search from the better of their
+        solutions and the incumbent, each stopping the sequence when it proves optimality. Returns
+        the neighbourhood search's result for the rule, or nothing if a proof came first."""
+        proof = prove(self.built, self.budget, self.work * PROVE_SHARE, incumbent.choices, seed_offset=PROVER_SEED_OFFSET)
+        self._take_proof(proof)
+        if self.found.proven:
+            return []
+        self._take_full(self.full(self.work * FULL_SEARCH_SHARE))
+        if self.found.proven:
+            return []
+        last = self._lns(self.budget.parameters.workers - 1, _max_target(target, proof.bound), Stop())
+        result = last.run(self.found.best.choices, self.work * (1 - PROVE_SHARE - FULL_SEARCH_SHARE))
+        if last.target is not None and result.objective <= last.target:
+            # A proof on this thread: the rule takes it before the other threads' results.
+            self._take_lns([(last, result)])
+            return []
+        return [(last, result)]
 
     def _take_lns(self, results) -> None:
         for chain, result in results:
@@ -185,6 +244,13 @@ class _Searches:
                 self.found.proven = True
         self.found.notes.append("neighbourhood search: " + ", ".join(
             f"{r.rounds} rounds, {r.improvements} improvements" for _, r in results))
+
+
+def _max_target(target: int | None, bound: int) -> int | None:
+    """The better of the LP's target and a proven bound on the model's objective."""
+    if bound <= 0:
+        return target
+    return bound if target is None else max(target, bound)
 
 
 def _search(problem: SchedulingProblem, budget: Budget, hint: bool | None,
@@ -291,7 +357,7 @@ def _assemble(problem: SchedulingProblem, found: _Search, budget: Budget) -> Sch
         message=message,
         makespan_bound_ms=found.makespan_bound_ms,
         first_solution_s=found.first_solution_s,
-        reproducible=budget.reproducible and (found.proven_by_full_search or not budget.stopped_by_wall),
+        reproducible=budget.reproducible and (found.proof_decides or not budget.stopped_by_wall),
     )
 
 
