@@ -90,6 +90,7 @@ class C(StrEnum):
     BALANCE = "balance"    # balance, share, split evenly
     TEAM = "team"          # team, crew
     JOIN = "join"          # take part, participate, work together: every agent named has a share of the work
+    IDLE = "idle"          # watches, observes, supervises, stands by: the agent places nothing
     AND = "and"
     OR = "or"
     PREP = "prep"          # in, at, on, to, towards, near
@@ -206,6 +207,7 @@ _WORDS: dict[C, list[str]] = {
                 "even", "equal", "balanced"],
     C.TEAM: ["team", "crew", "squad"],
     C.JOIN: [*_verb("participate", "collaborate", "cooperate", "contribute")],
+    C.IDLE: [*_verb("watch", "observe", "supervise", "spectate", "oversee")],
     C.AND: ["and", "plus", "&", "as well as"],
     C.OR: ["or"],
     C.PREP: ["in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "inside", "along", "beside",
@@ -312,6 +314,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
+    "stand by": (C.IDLE, None), "stands by": (C.IDLE, None), "look on": (C.IDLE, None),
+    "looks on": (C.IDLE, None), "sit out": (C.IDLE, None), "sits out": (C.IDLE, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
     "work together": (C.JOIN, None), "working together": (C.JOIN, None), "team up": (C.JOIN, None),
     "join in": (C.JOIN, None), "pitch in": (C.JOIN, None), "have a go": (C.JOIN, None),
@@ -422,6 +426,12 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "make sure": (C.FILLER, None), "make sure that": (C.FILLER, None), "be sure to": (C.FILLER, None),
     "if you can": (C.FILLER, None), "if possible": (C.FILLER, None), "if you don't mind": (C.FILLER, None),
     "when you can": (C.FILLER, None), "when you get a chance": (C.FILLER, None), "thank you": (C.FILLER, None),
+    # a free choice left to us: no rule ("you choose the colours", "the size is up to you")
+    **{f"you {v}": (C.FILLER, None) for v in ("choose", "pick", "decide", "select", "like", "prefer", "want",
+                                                "can choose", "can pick", "can decide", "may choose")},
+    "up to you": (C.FILLER, None), "your choice": (C.FILLER, None), "your call": (C.FILLER, None),
+    "thanking you": (C.FILLER, None), "in advance": (C.FILLER, None), "many thanks": (C.FILLER, None),
+    "much appreciated": (C.FILLER, None),
     "at all times": (C.FILLER, None), "all the time": (C.FILLER, None), "the whole time": (C.FILLER, None),
     "for me": (C.FILLER, None), "for us": (C.FILLER, None), "right now": (C.FILLER, None),
     "right away": (C.FILLER, None), "out of blocks": (C.FILLER, None), "with blocks": (C.FILLER, None),
@@ -540,7 +550,9 @@ def closest(word: str) -> str | None:
     n = len(word)
     if n < 4 or n > 20 or not word.isalpha() or word in _PHRASE_WORDS:
         return None
-    allowed = 1 if n <= 6 else 2
+    # the budget goes by the stem: an inflection is not a typo's room ("learning" is not "leaving")
+    stem = n - 3 if word.endswith("ing") else n - 2 if word.endswith("ed") else n
+    allowed = 1 if stem <= 6 else 2
     best: tuple[int, float, str] | None = None
     for length in range(n - allowed, n + allowed + 1):
         for candidate, dist, _ in process.extract(word, _BY_LENGTH.get(length, ()), scorer=distance.OSA.distance,
