@@ -152,12 +152,17 @@ def _glyph_tail(words: list[Word], i: int, goal_text: str | None) -> int:
     return 0
 
 
+_QUANTIFIERS = ("no", "each", "every", "neither", "any", "all")
+
+
 def _agent(words: list[Word], i: int) -> tuple[Agent, int] | None:
     w = words[i]
     if w.concept is C.HUMAN and w.value == "by_hand":
         return Agent([w], kind="human", by_hand=True, only=True), i + 1
     if w.concept not in (C.HUMAN, C.ROBOT, C.ME) or w.used:
         return None
+    if w.norm in ("worker", "workers") and i > 0 and words[i - 1].norm in _QUANTIFIERS:
+        return None  # "no worker places more than 5", "each worker": any agent, a person or an arm
     kind = "human" if w.concept in (C.HUMAN, C.ME) else "manipulator"
     agent_id = w.value if isinstance(w.value, str) else None
     span = [w]

@@ -17,6 +17,7 @@ from .tokens import SEPARATORS, Word
 __all__ = ["GoalFinding", "Question", "find_goal"]
 
 _SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE)
+_RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
 _COUNTED = (C.PART, C.HUMAN, C.ROBOT, C.UNIT_CELL, C.UNIT_TIME, C.POS, C.ORIENT, C.CROSS, C.LETTER, C.DIGIT)
 MAX_TEXT = 16
 WHAT = ("What should I build? I can build a letter (A-Z), a digit (0-9) or a short word, "
@@ -190,7 +191,10 @@ def _verb_before(words: list[Word], i: int) -> list[Word]:
 def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, list[Word]]:
     """The goal after a building verb at i: build an H, make a 7, spell hello, build "OK"."""
     verb = words[i]
-    j = _next(words, i + 1, (C.DET, C.ME, C.AWAY) if verb.concept is C.SPELL else _SKIP_BEFORE_OBJECT)
+    start = i + 1
+    if start + 1 < len(words) and words[start].norm in _RECIPIENTS and words[start + 1].concept is C.DET:
+        start += 1  # "build us an A", "make him a T": whom it is for, then the goal
+    j = _next(words, start, (C.DET, C.ME, C.AWAY) if verb.concept is C.SPELL else _SKIP_BEFORE_OBJECT)
     if _end_of_clause(words, j):
         return None, []
     if words[j].concept is C.NUMBER and words[j].value == 1 and j + 1 < len(words) and (
@@ -199,6 +203,7 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
     w = words[j]
     # with its article, and the words that only say "a capital": "build me a capital"
     verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in _CAPITAL
+                                      or (x.pos == i + 1 and x.norm in _RECIPIENTS)
                                       or (x.concept is C.NUMBER and x.value == 1)
                                       or x.norm in _WHOLE)]
     if w.concept in (C.LETTER, C.DIGIT, C.WORD) or w.concept is C.VAGUE:

@@ -247,6 +247,8 @@ def _first(r: Reading, items: list[Item], i: int) -> None:
     word = items[i]
     j = i + 1
     if word.concept is C.BEGIN:
+        if i > 0 and is_(items[i - 1], C.WORD):
+            return  # "my son's name starts with a K": what a name is like, a story, not an order
         j = skip(items, j, C.FILLER, C.STOP, limit=2)
         if j < len(items) and (is_(items[j], C.WITH, C.BY, C.FROM) or (is_(items[j], C.PREP) and items[j].norm == "at")):
             j += 1

@@ -82,6 +82,20 @@ def check_count(part: Part, selector: Selector, text: str | None) -> None:
                         f"{example}.")
 
 
+def _one_leg(text: str | None) -> str:
+    """'a leg', 'the leg': the stem of a letter that stands on one; an H or an A stands on two, so which?"""
+    if text is None or len(text) != 1:
+        return "stem"
+    try:
+        legs = _pieces_of(text, _one("vertical_strokes").model_dump_json())
+    except glyphs.GlyphError:
+        return "stem"
+    if legs > 1:
+        raise Ambiguous(f"Which leg do you mean? The {text} has {legs} legs; say which one, for example "
+                        f"'the left leg'.")
+    return "stem"
+
+
 def _one(kind: str) -> Selector:
     return Selector(kind=kind)
 
@@ -172,7 +186,7 @@ def resolve(part: Part, text: str | None) -> Selector | None:
     if head == "stem":
         return _one("stem")
     if head == "leg":
-        return _one("vertical_strokes" if part.plural else "stem")
+        return _one("vertical_strokes" if part.plural else _one_leg(text))
     if head == "foot":
         return _one("bottom_bar" if text is None or _has(text, "bottom_bar") else "bottom_row")
     if head == "crossbar" and pos and pos[0] in _BAR:

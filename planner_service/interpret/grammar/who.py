@@ -92,6 +92,8 @@ def only_kind(clause: Clause, r: Reading) -> None:
             _not_at_all(r, item, *without, *_help_words(items, i + 1))
         elif is_(before, C.USE) and i > 1 and is_(items[i - 2], C.NEG):
             _not_at_all(r, item, items[i - 2], before)
+        elif by_goal := _built_by(items, i):
+            _whole(r, item, *by_goal, *_alone_after(items, i + 1))  # "a T built by the robot", "make an L by the person"
         elif is_(items[i + 1] if i + 1 < len(items) else None, C.AWAY) and is_(before, C.GIVE):
             _not_at_all(r, item, before, items[i + 1])  # "leave the robot out"
         else:
@@ -117,6 +119,24 @@ def only_kind(clause: Clause, r: Reading) -> None:
             elif (_only_before(items, i) or _alone_after(items, i + 1)) and not _names_parts(items, pred):
                 verb = pred.words if pred.verb is not None else []
                 _whole(r, item, *lead, *verb, *_alone_after(items, i + 1))
+
+
+def _built_by(items: list[Item], i: int) -> list[Item]:
+    """'by' before the agent at i after the goal, or after a building verb that follows it ("a T built by
+    the person", "Build a T by the robot", "one T, made by the human"): the words; [] if none."""
+    if i < 1 or not is_(items[i - 1], C.BY):
+        return []
+    k = i - 2
+    if k >= 0 and isinstance(items[k], Word) and items[k].concept in (C.BUILD, C.PASSIVE) and not items[k].is_mark:
+        k -= 1  # the participle: "built", "made", "done" (the goal may have taken it: "T built")
+        if k < 0:
+            return items[:i]  # "I'd like one T, built by the robot": the participle opens its clause
+    if k >= 0 and isinstance(items[k], Word) and items[k].is_mark and items[k].norm == ",":
+        k -= 1
+    if k < 0 or not isinstance(items[k], Word) or not items[k].used or isinstance(items[k], Part) \
+            or not (items[k].is_letter or items[k].concept in (C.LETTER, C.DIGIT, C.WORD, C.NUMBER) or items[k].upper):
+        return []  # "the stem is placed by the person" is an assignment of the stem
+    return [x for x in items[k + 1:i] if not (isinstance(x, Word) and x.is_mark)]
 
 
 def _only_before(items: list[Item], i: int) -> list[Item]:
