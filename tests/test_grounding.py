@@ -190,6 +190,21 @@ def test_order_rules_use_the_rest_of_the_cells():
     assert isinstance(parse_mission("Build the letter L, starting with the vertical stroke").rules[0], OrderRule)
 
 
+def test_an_order_against_two_parts_orders_each_of_them():
+    """'the stem, then the top and bottom bars': the E's bottom left corner (the stem's and the bottom bar's)
+    still goes before the top bar, so the whole stem comes before the rest of each bar."""
+    g = grounded("Build the letter E. First the stem, then the top and bottom bars.")
+    orders = [c for c in g.problem.constraints if isinstance(c, cp.Order)]
+    assert len(orders) == 2
+    cells = {tuple(c) for c in g.target.cells}
+    left, top, bottom = min(c for c, _ in cells), min(r for _, r in cells), max(r for _, r in cells)
+    stem = {task_id(c) for c in cells if c[0] == left}
+    for order, row in zip(orders, (top, bottom)):
+        early, late = order.strict_sets()
+        assert early == stem - {task_id((left, row))}
+        assert late == {task_id(c) for c in cells if c[1] == row and c[0] != left}
+
+
 def test_only_the_slowest_blocks_are_estimated_and_the_figures_are_the_same():
     # Grounding estimates, per (task, agent, source), only the blocks no other block of the source
     # beats on every distance: the largest duration and effort must be those over all blocks.

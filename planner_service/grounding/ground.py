@@ -55,6 +55,10 @@ class Grounded:
     estimate_queries: tuple[EstimateQuery, ...] = ()  # only when grounded with an EstimateTable
 
 
+def _task_ids(cells: set[Cell]) -> list[str]:
+    return [task_id(c) for c in sorted(cells, key=lambda c: (c[1], c[0]))]
+
+
 def task_id(cell: Cell) -> str:
     return f"place_{cell[0]}_{cell[1]}"
 
@@ -422,12 +426,39 @@ def sequence_groups(rule: SequenceRule, target: Target) -> list[set[Cell]]:
     return [g for g in groups if g]
 
 
+_STROKES = {"horizontal_strokes": 1, "vertical_strokes": 0}  # the axis that tells one stroke from the next
+
+
+def _each_part(selector: Selector, target: Target) -> list[set[Cell]]:
+    """The cells of each part a selector names ("the top and bottom bars", "the two arms": the strokes
+    one by one); a negated selector whole."""
+    if selector.negate:
+        return [select_cells(selector, target)]
+    out: list[set[Cell]] = []
+    for part in selector.parts():
+        cells = select_cells(Selector(kind=part.kind, index=part.index, cells=part.cells), target)
+        axis = _STROKES.get(part.kind)
+        if axis is None:
+            out.append(cells)
+        else:
+            out += [{c for c in cells if c[axis] == k} for k in sorted({c[axis] for c in cells})]
+    return out
+
+
+def order_cells(rule: OrderRule, target: Target) -> list[tuple[set[Cell], set[Cell]]]:
+    """The cells an order puts before which, one pair per part named on each side: "the stem, then the
+    top and bottom bars" is the stem before the top bar and the stem before the bottom bar, so an E's
+    bottom left corner (the stem's and the bottom bar's) still goes before the top bar. Taken as one
+    union, the corners would be on both sides and ordered against nothing."""
+    return [(a, b) for a in _each_part(rule.first, target) for b in _each_part(rule.then_selector(), target)]
+
+
 def _order_pairs(spec: MissionSpec, target: Target):
     """(cells before, cells after, the rule in words) for every order and every step of a sequence."""
     for rule in spec.rules:
         if isinstance(rule, OrderRule):
-            first, then = select_cells(rule.first, target), select_cells(rule.then_selector(), target)
-            yield first - then, then - first, rule
+            for first, then in order_cells(rule, target):
+                yield first - then, then - first, rule
         elif isinstance(rule, SequenceRule):
             groups = sequence_groups(rule, target)
             for a, b in zip(groups, groups[1:]):
@@ -732,7 +763,7 @@ def _assemble(spec, world, agents, target, candidates: Candidates, sources, note
         notes = notes + duration_notes(agents, booked_from, _declines(agents, estimates), estimates.timeout_s)
 
     def tasks_of(selector) -> list[str]:
-        return [task_id(c) for c in sorted(select_cells(selector, target), key=lambda c: (c[1], c[0]))]
+        return _task_ids(select_cells(selector, target))
 
     constraints: list = []
     if len(agents) > 1:
@@ -763,9 +794,10 @@ def _assemble(spec, world, agents, target, candidates: Candidates, sources, note
             task_ids = [task_id(c) for c in sorted(bound[id(rule)], key=lambda c: (c[1], c[0]))]
             constraints.append(cp.AllowedAgents(id=cid, description=text, task_ids=task_ids, agent_ids=ok))
         elif isinstance(rule, OrderRule):
-            constraints.append(
-                cp.Order(id=cid, description=text, first=tasks_of(rule.first), then=tasks_of(rule.then_selector()))
-            )
+            pairs = order_cells(rule, target)
+            for k, (first, then) in enumerate(pairs, start=1):
+                constraints.append(cp.Order(id=cid if len(pairs) == 1 else f"{cid}_{k}", description=text,
+                                            first=_task_ids(first), then=_task_ids(then)))
         elif isinstance(rule, SequenceRule):
             groups = [sorted(map(task_id, sorted(g, key=lambda c: (c[1], c[0])))) for g in sequence_groups(rule, target)]
             for k, (a, b) in enumerate(zip(groups, groups[1:]), start=1):

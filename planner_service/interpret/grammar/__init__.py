@@ -61,6 +61,8 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("A blue 7 at the bottom of the grid", ("build the digit 7", "anchored bottom", "all blocks in blue")),
          Example("T out of the blue blocks only", ("build the letter T", "all blocks in blue")),
          Example("I'd like one T", ("build the letter T",)),
+         Example("One H please", ("build the letter H",), ignored=("please",)),
+         Example("so build us an A please", ("build the letter A",), ignored=("please",)),
          Example("The whole E has to be finished in 100 seconds", ("build the letter E", "everything done within 100 s")))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
@@ -74,6 +76,7 @@ document("filler", "filler", "please, thanks, pls, could you, out of blocks on t
          Example("Build a T. No rush, take it easy.", ("build the letter T",), ignored=("No rush", "take it easy")),
          Example("whenever you get a sec, build a T", ("build the letter T",), ignored=("whenever you get a sec",)),
          Example("Build an E. My daughter is learning her alphabet.", ("build the letter E",)),
+         Example("My son's name starts with a K, please build a K", ("build the letter K",)),
          Example("Build an L, you choose the colour", ("build the letter L",), ignored=("you choose the colour",)),
          Example("Build an L. Thanking you in advance.", ("build the letter L",), ignored=("Thanking you in advance",)))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
@@ -98,6 +101,7 @@ document("parts", "parts", "the stem, the bar, the crossbar (a T's top bar, an H
          Example("Build an H; the robot places the crossbar", ("build the letter H", "the robot places the middle bar")),
          Example("Build an F; the robot places the top crossbar", ("build the letter F", "the robot places the top bar")),
          Example("Build an H; the robot places the bar", ("build the letter H", "the robot places the middle bar")),
+         Example("Build an H; the human places a leg", asks="Which leg do you mean? The H has 2 legs"),
          Example("Build an L; the human places the top of the L", ("build the letter L", "the human places the top row")),
          Example("Build an L; the robot does the stem and the human the rest",
                  ("build the letter L", "the robot places the stem", "the human places everything but the stem")),

@@ -271,8 +271,9 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     if k >= 0 and k < i - 1 and (words[k].norm in ("an", "a") or whole):
         return _caps(w.text), [words[k], *(x for x in words[k + 1:i] if x.norm in _WHOLE), w,
                                *_shape_after(words, i + 1)]
-    if prev is not None and prev.norm in ("an", "a", "the"):
-        return _caps(w.text), [prev, w, *_shape_after(words, i + 1)]
+    if prev is not None and (prev.norm in ("an", "a", "the") or w.upper and prev.concept is C.NUMBER
+                             and prev.value == 1 and prev.kind == "word"):
+        return _caps(w.text), [prev, w, *_shape_after(words, i + 1)]  # "an H", "One H please"
     if prev is not None and prev.concept is C.AND and prev.norm != "," and i > 1 and _glyph_token(words, i - 2):
         # "H and I": a second letter named like the first (a lone "I" or "A" only at the end of the clause)
         nxt = words[i + 1] if i + 1 < len(words) else None

@@ -148,6 +148,8 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
       Example("Build an L. Finally, the stem.", ("build the letter L", "the stem last")),
       Example("Build an L; the robot does the stem first", ("build the letter L", "the robot places the stem", "the stem first")),
       Example("Build an L; the corner blocks go in before anything else", ("build the letter L", "the corners first")),
+      Example("Build the letter E. First the vertical bar, then the top and bottom bars.",
+              ("build the letter E", "the vertical strokes before the top bar and the bottom bar")),
       needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, OPEN_ORDER))
 def order(clause: Clause, r: Reading) -> None:
     items = clause.items

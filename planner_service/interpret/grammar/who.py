@@ -69,6 +69,8 @@ def team(clause: Clause, r: Reading) -> None:
       Example("Build an L; the robot should not do anything", ("build the letter L", "only the human places blocks")),
       Example("have the robot handle the whole L", ("build the letter L", "only the robot places blocks")),
       Example("Build an L; the human just watches", ("build the letter L", "only the robot places blocks")),
+      Example("I'd like one T, built by the robot only", ("build the letter T", "only the robot places blocks")),
+      Example("A T made by the person", ("build the letter T", "only the human places blocks")),
       Example("The human shouldn't place a single block. Build an X.", ("build the letter X",
                                                                         "only the robot places blocks")),
       needs=(Agent,))
@@ -259,6 +261,8 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the letter L", "the human places at most 4 blocks", "the robot places at most 4 blocks")),
       Example("Build a T where neither agent may place more than 2 blocks",
               ("build the letter T", "the human places at most 2 blocks", "the robot places at most 2 blocks")),
+      Example("Build an L. No worker places more than four blocks.",
+              ("build the letter L", "the human places at most 4 blocks", "the robot places at most 4 blocks")),
       Example("Build a T but nobody may place any blocks",
               ("build the letter T", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
       Example("Build an L and keep the person to 3 blocks or fewer", ("build the letter L", "the human places at most 3 blocks")),
