@@ -261,7 +261,7 @@ GOALS = [("Build the letter L", "L"), ("make an L", "L"), ("could you build me a
 OPENERS = ["", "Please ", "Hey, ", "Hi there! ", "Okay, ", "Kindly "]
 CLOSERS = ["", ", thanks", " please", ", thank you!", " on the table", " with the blocks", " on the grid, cheers", " :)"]
 JOINS = ["; ", ". ", ", ", " and "]
-AGENTS = {"human": ["the human", "the person", "the operator", "the worker"],
+AGENTS = {"human": ["the human", "the person", "the operator", "the coworker"],
           "robot": ["the robot", "the arm", "the robot arm", "the manipulator", "the cobot"]}
 PARTS = {"corners": "the corners", "the corner blocks": "the corners", "the top row": "the top row",
          "the bottom row": "the bottom row", "the top": "the top row", "the stem": "the stem",

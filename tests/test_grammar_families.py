@@ -32,7 +32,7 @@ def question(mission: str) -> str:
 GOALS = [("Build an L", "L"), ("Make a T", "T"), ("Could you build an E", "E"), ("I'd like an H", "H"),
          ("Assemble the letter F", "F")]
 JOINS = ["; ", ". ", ", ", " and "]
-AGENTS = {"human": ["the human", "the person", "the operator", "the worker"],
+AGENTS = {"human": ["the human", "the person", "the operator", "the coworker"],
           "robot": ["the robot", "the arm", "the robot arm", "the cobot"]}
 
 FAST_FORMS = ["minimise the time it takes", "optimize for speed", "as quickly as you can", "minimize makespan",
@@ -578,3 +578,15 @@ def test_nobody_taking_part_is_refused(mission):
                               "the robot places at most 0 blocks"]
     with pytest.raises(InfeasibleMission):
         ground(spec, default_world())
+
+
+@pytest.mark.parametrize("said", ["the worker", "a worker", "the workers"])
+def test_a_worker_is_any_agent_so_a_rule_for_one_is_asked_back(said):
+    spec = parse_mission(f"Build a T; {said} places the top bar")
+    assert spec.clarification and "the human or the robot" in spec.clarification
+
+
+@pytest.mark.parametrize("quantifier", ["No worker places more than", "Each worker places at most"])
+def test_a_limit_said_of_every_worker_holds_for_every_agent(quantifier):
+    spec = parse_mission(f"Build an L. {quantifier} 4 blocks.")
+    assert sorted((r.agent_kind, r.max_blocks) for r in spec.rules) == [("human", 4), ("manipulator", 4)]

@@ -24,7 +24,7 @@ from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnder
 
 from . import amounts, looks, order, who
 from .clauses import Clause, split_clauses
-from .entities import Part, chunk
+from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, find_goal
 from .reading import Reading
 from .table import RULES, Example, document
@@ -102,6 +102,7 @@ document("parts", "parts", "the stem, the bar, the crossbar (a T's top bar, an H
          Example("Build an F; the robot places the top crossbar", ("build the letter F", "the robot places the top bar")),
          Example("Build an H; the robot places the bar", ("build the letter H", "the robot places the middle bar")),
          Example("Build an H; the human places a leg", asks="Which leg do you mean? The H has 2 legs"),
+         Example("Build a T, the worker does the top bar", asks="Which do you mean by 'worker': the human or the robot?"),
          Example("Build an L; the human places the top of the L", ("build the letter L", "the human places the top row")),
          Example("Build an L; the robot does the stem and the human the rest",
                  ("build the letter L", "the robot places the stem", "the human places everything but the stem")),
@@ -180,9 +181,24 @@ def read(text: str, context_text: str | None = None) -> Reading:
         r.previous_parts = named if named and not clause.has_meaning() else []
     order.close_chain(r)
     order.join_orders(r)
+    _any_worker(clauses, r)
     ignored, read_as = r.leftovers(clauses)
     r.ignored, r.read_as = ignored, read_as
     return r
+
+
+_ANY_AGENT = ("worker", "workers")  # a person or an arm: said of one agent, which of them is meant?
+
+
+def _any_worker(clauses: list[Clause], r: Reading) -> None:
+    """'the worker places the top bar': a worker is any agent, a person or an arm, so a rule about one is
+    asked back ('no worker', 'each worker' say every agent and are read as such)."""
+    for clause in clauses:
+        for x in clause.items:
+            said = next((w.text for w in x.words if w.norm in _ANY_AGENT), None) if isinstance(x, Agent) else None
+            if said is not None and x.used:
+                r.ask(f"Which do you mean by '{said}': the human or the robot?")
+                return
 
 
 def _not_understood(r: Reading, text: str) -> NotUnderstood:
