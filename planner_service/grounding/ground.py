@@ -450,7 +450,9 @@ def order_cells(rule: OrderRule, target: Target) -> list[tuple[set[Cell], set[Ce
     top and bottom bars" is the stem before the top bar and the stem before the bottom bar, so an E's
     bottom left corner (the stem's and the bottom bar's) still goes before the top bar. Taken as one
     union, the corners would be on both sides and ordered against nothing."""
-    return [(a, b) for a in _each_part(rule.first, target) for b in _each_part(rule.then_selector(), target)]
+    firsts = list({frozenset(a): a for a in _each_part(rule.first, target)}.values())  # a part named twice once
+    thens = list({frozenset(b): b for b in _each_part(rule.then_selector(), target)}.values())
+    return [(a, b) for a in firsts for b in thens]
 
 
 def _order_pairs(spec: MissionSpec, target: Target):
