@@ -17,6 +17,7 @@ from .tokens import SEPARATORS, Word
 __all__ = ["GoalFinding", "Question", "find_goal"]
 
 _SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE)
+_RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
 _COUNTED = (C.PART, C.HUMAN, C.ROBOT, C.UNIT_CELL, C.UNIT_TIME, C.POS, C.ORIENT, C.CROSS, C.LETTER, C.DIGIT)
 MAX_TEXT = 16
 WHAT = ("What should I build? I can build a letter (A-Z), a digit (0-9) or a short word, "
@@ -190,7 +191,10 @@ def _verb_before(words: list[Word], i: int) -> list[Word]:
 def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, list[Word]]:
     """The goal after a building verb at i: build an H, make a 7, spell hello, build "OK"."""
     verb = words[i]
-    j = _next(words, i + 1, (C.DET, C.ME, C.AWAY) if verb.concept is C.SPELL else _SKIP_BEFORE_OBJECT)
+    start = i + 1
+    if start + 1 < len(words) and words[start].norm in _RECIPIENTS and words[start + 1].concept is C.DET:
+        start += 1  # "build us an A", "make him a T": whom it is for, then the goal
+    j = _next(words, start, (C.DET, C.ME, C.AWAY) if verb.concept is C.SPELL else _SKIP_BEFORE_OBJECT)
     if _end_of_clause(words, j):
         return None, []
     if words[j].concept is C.NUMBER and words[j].value == 1 and j + 1 < len(words) and (
@@ -199,6 +203,7 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
     w = words[j]
     # with its article, and the words that only say "a capital": "build me a capital"
     verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in _CAPITAL
+                                      or (x.pos == i + 1 and x.norm in _RECIPIENTS)
                                       or (x.concept is C.NUMBER and x.value == 1)
                                       or x.norm in _WHOLE)]
     if w.concept in (C.LETTER, C.DIGIT, C.WORD) or w.concept is C.VAGUE:
@@ -266,8 +271,9 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     if k >= 0 and k < i - 1 and (words[k].norm in ("an", "a") or whole):
         return _caps(w.text), [words[k], *(x for x in words[k + 1:i] if x.norm in _WHOLE), w,
                                *_shape_after(words, i + 1)]
-    if prev is not None and prev.norm in ("an", "a", "the"):
-        return _caps(w.text), [prev, w, *_shape_after(words, i + 1)]
+    if prev is not None and (prev.norm in ("an", "a", "the") or w.upper and prev.concept is C.NUMBER
+                             and prev.value == 1 and prev.kind == "word"):
+        return _caps(w.text), [prev, w, *_shape_after(words, i + 1)]  # "an H", "One H please"
     if prev is not None and prev.concept is C.AND and prev.norm != "," and i > 1 and _glyph_token(words, i - 2):
         # "H and I": a second letter named like the first (a lone "I" or "A" only at the end of the clause)
         nxt = words[i + 1] if i + 1 < len(words) else None

@@ -148,6 +148,8 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
       Example("Build an L. Finally, the stem.", ("build the letter L", "the stem last")),
       Example("Build an L; the robot does the stem first", ("build the letter L", "the robot places the stem", "the stem first")),
       Example("Build an L; the corner blocks go in before anything else", ("build the letter L", "the corners first")),
+      Example("Build the letter E. First the vertical bar, then the top and bottom bars.",
+              ("build the letter E", "the vertical strokes before the top bar and the bottom bar")),
       needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, OPEN_ORDER))
 def order(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -247,6 +249,8 @@ def _first(r: Reading, items: list[Item], i: int) -> None:
     word = items[i]
     j = i + 1
     if word.concept is C.BEGIN:
+        if i > 0 and is_(items[i - 1], C.WORD):
+            return  # "my son's name starts with a K": what a name is like, a story, not an order
         j = skip(items, j, C.FILLER, C.STOP, limit=2)
         if j < len(items) and (is_(items[j], C.WITH, C.BY, C.FROM) or (is_(items[j], C.PREP) and items[j].norm == "at")):
             j += 1
