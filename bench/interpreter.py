@@ -40,6 +40,7 @@ CORPORA = {
     "held-out 5 (bench/corpus/heldout5.jsonl)": ROOT / "bench" / "corpus" / "heldout5.jsonl",
     "held-out 6 (bench/corpus/heldout6.jsonl)": ROOT / "bench" / "corpus" / "heldout6.jsonl",
     "held-out 7 (bench/corpus/heldout7.jsonl)": ROOT / "bench" / "corpus" / "heldout7.jsonl",
+    "held-out 8 (bench/corpus/heldout8.jsonl)": ROOT / "bench" / "corpus" / "heldout8.jsonl",
     "public (missions/public.jsonl)": DEFAULT_CORPUS,
 }
 MISSION = "Build the letter L; the human places the corners, then the stem before the foot, within 60 seconds. "
