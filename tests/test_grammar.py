@@ -15,18 +15,7 @@ from hypothesis import strategies as st
 from planner_service.domain.spec import AssignRule, MissionSpec, OrderRule, SequenceRule
 from planner_service.errors import ClarificationNeeded, InvalidMission, MissionError, NotUnderstood
 from planner_service.interpret.grammar import parse_fragment, parse_mission, read
-
-
-def meaning(mission: str) -> list[str]:
-    spec = parse_mission(mission)
-    assert spec.goal is not None, f"{mission!r} asked back: {spec.clarification}"
-    return spec.meaning()
-
-
-def question(mission: str) -> str:
-    spec = parse_mission(mission)
-    assert spec.goal is None and spec.clarification, f"{mission!r} was read as {spec.understood()}"
-    return spec.clarification
+from readings import meaning, question
 
 
 # --- every class, in phrasings of our own ---------------------------------------------------------

@@ -15,18 +15,7 @@ from planner_service.domain.targets import select_cells
 from planner_service.grounding import ground
 from planner_service.grounding.ground import assigned_cells
 from planner_service.interpret.grammar import parse_mission
-
-
-def meaning(mission: str) -> list[str]:
-    spec = parse_mission(mission)
-    assert spec.goal is not None, f"{mission!r} asked back: {spec.clarification}"
-    return spec.meaning()
-
-
-def question(mission: str) -> str:
-    spec = parse_mission(mission)
-    assert spec.goal is None and spec.clarification, f"{mission!r} was read as {spec.understood()}"
-    return spec.clarification
+from readings import meaning, question
 
 
 GOALS = [("Build an L", "L"), ("Make a T", "T"), ("Could you build an E", "E"), ("I'd like an H", "H"),
