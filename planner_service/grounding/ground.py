@@ -253,16 +253,6 @@ def _allowed(spec: MissionSpec, target: Target, agents: list[Agent], world: Worl
     return rules, allowed
 
 
-def _servable(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target) -> bool:
-    world = cap.world
-    colour = _colour_of_cells(spec, target)
-    _, allowed = _allowed(spec, target, agents, world)
-    by_id = {a.id: a for a in agents}
-    return all(
-        any(cap.why_not(by_id[a], cell, colour[cell]) is None for a in allowed[cell]) for cell in target.cells
-    )
-
-
 def _placers(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target):
     colour = _colour_of_cells(spec, target)
     _, allowed = _allowed(spec, target, agents, cap.world)
@@ -274,9 +264,9 @@ def _placers(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: T
     return placers, colour
 
 
-def _supplied(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target, supply: Supply) -> bool:
-    placers, colour = _placers(spec, cap, agents, target)
-    return supply.enough(target, placers, colour)
+def _servable(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target) -> bool:
+    placers, _ = _placers(spec, cap, agents, target)
+    return all(placers(cell) for cell in target.cells)
 
 
 def _limits(spec: MissionSpec, agents: list[Agent], target: Target) -> list[tuple[frozenset[str], int]]:
@@ -292,15 +282,14 @@ def _limits(spec: MissionSpec, agents: list[Agent], target: Target) -> list[tupl
     return [(ids, n) for ids, n in caps if ids]
 
 
-def _within_limits(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target) -> bool:
-    """Can the limits hold at this position? Not when more cells than a group may place can be placed
-    by that group alone (the arm that reaches only the bottom rows, limited to 4 blocks), nor when the
-    cells only limited agents can place outnumber all their limits together (disjoint groups)."""
+def _limits_hold(spec: MissionSpec, agents: list[Agent], target: Target, can: dict[Cell, set[str]]) -> bool:
+    """Can the limits hold at this position, `can` saying who can place each cell? Not when more
+    cells than a group may place can be placed by that group alone (the arm that reaches only the
+    bottom rows, limited to 4 blocks), nor when the cells only limited agents can place outnumber all
+    their limits together (disjoint groups)."""
     caps = _limits(spec, agents, target)
     if not caps:
         return True
-    placers, _ = _placers(spec, cap, agents, target)
-    can = {cell: placers(cell) for cell in target.cells}
     if any(sum(1 for who in can.values() if who <= ids) > n for ids, n in caps):
         return False
     groups = [ids for ids, _ in caps]
@@ -312,14 +301,15 @@ def _within_limits(spec: MissionSpec, cap: _Capability, agents: list[Agent], tar
 def _check_limits(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target) -> None:
     """Limits that cannot hold wherever the glyph goes, said with the count: 'the T needs 11 blocks;
     the limits let the agents place at most 6'."""
-    if _within_limits(spec, cap, agents, target):
+    placers, _ = _placers(spec, cap, agents, target)
+    can = {cell: placers(cell) for cell in target.cells}
+    if _limits_hold(spec, agents, target, can):
         return
     rules = [r.describe() for r in spec.rules if isinstance(r, (MaxBlocksRule, MostRule))]
     caps = _limits(spec, agents, target)
-    placers, _ = _placers(spec, cap, agents, target)
     what = target.describe().split(" in the ")[0]
-    worst = max(caps, key=lambda c: sum(1 for cell in target.cells if placers(cell) <= c[0]) - c[1])
-    only = [cell for cell in target.cells if placers(cell) <= worst[0]]
+    worst = max(caps, key=lambda c: sum(1 for who in can.values() if who <= c[0]) - c[1])
+    only = [cell for cell, who in can.items() if who <= worst[0]]
     if len(only) > worst[1]:
         names = " and ".join(sorted({_agent_name(a) for a in agents if a.id in worst[0]}))
         reason = f"{len(only)} cells of {what} can be placed only by {names}, who may place at most {worst[1]}"
@@ -532,8 +522,11 @@ def ground(spec: MissionSpec, world: World, *, estimates: EstimateTable | None =
     supply = Supply(world, agents)
 
     def acceptable(t: Target) -> bool:
-        return _servable(spec, cap, agents, t) and _supplied(spec, cap, agents, t, supply) \
-            and _within_limits(spec, cap, agents, t)
+        # Who can place each cell is worked out once per position, for all three checks.
+        placers, colour = _placers(spec, cap, agents, t)
+        can = {cell: placers(cell) for cell in t.cells}
+        return all(can.values()) and supply.enough(t, lambda cell: can[cell], colour) \
+            and _limits_hold(spec, agents, t, can)
 
     # The largest glyph the blocks allow: the blocks of the rules' colours, within reach of the
     # agents the rules allow (with "only the robot", the robot's stock).
