@@ -33,5 +33,21 @@ def demo(tmp_path: Path, *args: str, timeout: float = 180) -> tuple[int, dict, s
     return proc.returncode, parse(proc.stdout), proc.stderr
 
 
+def run_beside(command: list[str], script: str, *script_args: str, timeout: float,
+               script_timeout: float) -> tuple[int, str, str, str, str]:
+    """Run `command` with an outside client (`python -c script ARGS`) beside it, both to their end:
+    (the command's exit code, its stdout and stderr, the client's stdout and stderr)."""
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
+    client = subprocess.Popen([sys.executable, "-c", script, *script_args], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=dict(ENV))
+    try:
+        out, err = proc.communicate(timeout=timeout)
+        seen, seen_err = client.communicate(timeout=script_timeout)
+    finally:
+        proc.kill()
+        client.kill()
+    return proc.returncode, out, err, seen, seen_err
+
+
 def parse(stdout: str) -> dict:
     return json.loads(stdout) if stdout.strip().startswith("{") else {}

@@ -11,7 +11,7 @@ import subprocess
 import sys
 
 from conftest import ROOT
-from e2e import ENV, demo, demo_command, free_endpoint, parse
+from e2e import ENV, demo, demo_command, free_endpoint, parse, run_beside
 from raw_zenoh import OPEN_SESSION
 
 from planner_service.domain.world import default_world
@@ -95,18 +95,10 @@ print(json.dumps(done))
 
 def run_with_outside(tmp_path, mode: str, arg: dict, *demo_args: str) -> tuple[int, dict, str, dict]:
     endpoint = free_endpoint()
-    proc = subprocess.Popen(demo_command(tmp_path, endpoint, *demo_args), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
-    outside = subprocess.Popen([sys.executable, "-c", OUTSIDE, endpoint, mode, json.dumps(arg)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(ENV))
-    try:
-        out, err = proc.communicate(timeout=180)
-        seen, seen_err = outside.communicate(timeout=90)
-    finally:
-        proc.kill()
-        outside.kill()
+    code, out, err, seen, seen_err = run_beside(demo_command(tmp_path, endpoint, *demo_args), OUTSIDE, endpoint, mode,
+                                                json.dumps(arg), timeout=180, script_timeout=90)
     assert seen.strip() and seen.strip() != "null", seen_err[-2000:]
-    return proc.returncode, parse(out), err, json.loads(seen)
+    return code, parse(out), err, json.loads(seen)
 
 
 def test_a_block_taken_away_by_an_outside_client_is_placed_again(tmp_path):

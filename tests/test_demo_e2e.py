@@ -4,13 +4,10 @@ real MuJoCo scenes, the recording read back, and an independent raw-zenoh observ
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from conftest import ROOT
-from e2e import ENV, TESSERA, demo, free_endpoint
+from e2e import TESSERA, demo, free_endpoint, run_beside
 from raw_zenoh import OPEN_SESSION
 
 
@@ -103,20 +100,11 @@ print(json.dumps({k: sorted(v) if isinstance(v, set) else v for k, v in seen.ite
 def test_an_independent_zenoh_client_sees_the_whole_run(tmp_path):
     """Written against docs/protocol.md only: raw zenoh, no Tessera imports."""
     endpoint = free_endpoint()
-    demo_proc = subprocess.Popen(
+    code, demo_out, demo_err, seen_out, seen_err = run_beside(
         [*TESSERA, "demo", "--speed", "4", "--out", str(tmp_path), "--zenoh-listen", endpoint, "--json"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT,
-    )
-    observer = subprocess.Popen([sys.executable, "-c", OBSERVER, endpoint, "25"], stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True, env=dict(ENV))
-    try:
-        demo_out, demo_err = demo_proc.communicate(timeout=120)
-        seen_out, seen_err = observer.communicate(timeout=60)
-    finally:
-        demo_proc.kill()
-        observer.kill()
+        OBSERVER, endpoint, "25", timeout=120, script_timeout=60)
     result = json.loads(demo_out)
-    assert demo_proc.returncode == 0 and result["verified"], (result.get("message"), demo_err[-2000:])
+    assert code == 0 and result["verified"], (result.get("message"), demo_err[-2000:])
     seen = json.loads(seen_out)
     assert set(seen["alive"]) == {"h1", "r1"}
     assert {a["id"] for a in result["agents"] if a["tasks"]} == set(seen["tasks"])
