@@ -95,8 +95,6 @@ def test_a_negated_order_is_the_other_way_round(form, a, b, join):
     ("Build an L, blue at the bottom", "Do you mean the bottom of the L in blue"),
     ("Build a T with green at the top", "Do you mean the top of the T in green"),
     ("Build a U with blue in the bottom left corner", "Do you mean the bottom left corner of the U in blue"),
-    ("Build an L; the robot places at most half of the blocks", "How many blocks at most should the robot place?"),
-    ("Build an L; the human places no more than 30% of the blocks", "How many blocks at most should the human"),
 ])
 def test_what_could_be_read_two_ways_is_asked_back(mission, asks):
     assert question(mission).startswith(asks)

@@ -10,7 +10,7 @@ from importlib import resources
 from conftest import MISSIONS
 
 import prompts
-from planner_service.domain.spec import MissionSpec, SelectorKind
+from planner_service.domain.spec import MissionSpec, Rule, SelectorKind
 from planner_service.domain.world import default_world
 from planner_service.interpret.llm.fewshot import build_examples
 from planner_service.interpret.prompting import mission_messages, world_summary
@@ -44,8 +44,10 @@ def test_the_system_prompt_gives_the_schema_the_selectors_and_the_rules():
     assert set(schema["$defs"]) == set(prompts.schema()["$defs"]) and "title" not in schema
     for kind in typing.get_args(SelectorKind):
         assert kind in text.split("The world:")[0], kind
-    for rule in ("assign", "order", "sequence", "max_blocks", "most", "deadline", "separation"):
-        assert f"- {rule}:" in text
+    rule_types = [typing.get_args(m.model_fields["type"].annotation)[0] for m in typing.get_args(typing.get_args(Rule)[0])]
+    assert "share" in rule_types and len(rule_types) == 8
+    for rule in rule_types:
+        assert f"- {rule}:" in text, f"the system prompt does not explain the {rule} rule"
     assert "Glyphs by name, not hand-drawn cells" in text
 
 

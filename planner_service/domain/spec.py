@@ -7,6 +7,7 @@ resolves. The JSON schema of this model is what LLM adapters are shown (prompts/
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -32,6 +33,7 @@ __all__ = [
     "SeparationRule",
     "SequenceRule",
     "SequenceStep",
+    "ShareRule",
     "Sweep",
 ]
 
@@ -309,6 +311,30 @@ class MostRule(_WhoRule):
         return f"{self.who()} places most of the blocks"
 
 
+_SHARE_WORDS = {1 / 2: "half", 1 / 3: "a third", 2 / 3: "two thirds", 1 / 4: "a quarter", 3 / 4: "three quarters"}
+
+
+class ShareRule(_WhoRule):
+    """That agent or kind places at most a share of the blocks ('no more than half of the blocks').
+    How many blocks that is depends on the glyph's size, which grounding picks after the
+    interpreter, so the count is worked out there: at most half of a T's 11 blocks is 5. `strict`
+    is 'fewer than': fewer than a third of 12 blocks is 3."""
+
+    type: Literal["share"] = "share"
+    max_share: float = Field(gt=0, lt=1, description="a fraction of the target's blocks, 0.5 for half")
+    strict: bool = Field(False, description="fewer than the share, not at most it")
+
+    def max_blocks(self, n_blocks: int) -> int:
+        # The tolerance keeps a third of 12 at 4 despite 1/3 * 12 = 3.9999999999999996.
+        limit = self.max_share * n_blocks
+        return max(math.ceil(limit - 1e-9) - 1, 0) if self.strict else math.floor(limit + 1e-9)
+
+    def describe(self) -> str:
+        share = next((w for s, w in _SHARE_WORDS.items() if abs(s - self.max_share) < 1e-6), None)
+        share = share or f"{self.max_share * 100:g}%"
+        return f"{self.who()} places {'fewer than' if self.strict else 'at most'} {share} of the blocks"
+
+
 class DeadlineRule(_Rule):
     type: Literal["deadline"] = "deadline"
     within_s: float = Field(gt=0, le=MAX_DEADLINE_S)
@@ -330,7 +356,7 @@ class SeparationRule(_Rule):
 
 
 Rule = Annotated[
-    Union[AssignRule, OrderRule, SequenceRule, MaxBlocksRule, MostRule, DeadlineRule, SeparationRule],
+    Union[AssignRule, OrderRule, SequenceRule, MaxBlocksRule, ShareRule, MostRule, DeadlineRule, SeparationRule],
     Field(discriminator="type"),
 ]
 

@@ -30,6 +30,7 @@ from planner_service.domain.spec import (
     MaxBlocksRule,
     MissionSpec,
     MostRule,
+    ShareRule,
     OrderRule,
     Selector,
     SeparationRule,
@@ -270,12 +271,15 @@ def _servable(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: 
 
 
 def _limits(spec: MissionSpec, agents: list[Agent], target: Target) -> list[tuple[frozenset[str], int]]:
-    """Every cap on how many blocks a group of agents places: the rules' limits ('at most N', the
-    others' share under 'most of the blocks') and the agents' own preferences."""
+    """Every cap on how many blocks a group of agents places: the rules' limits ('at most N', 'at
+    most half of the blocks', the others' share under 'most of the blocks') and the agents' own
+    preferences."""
     caps = []
     for rule in spec.rules:
         if isinstance(rule, MaxBlocksRule):
             caps.append((frozenset(a.id for a in agents if _matches(rule, a)), rule.max_blocks))
+        elif isinstance(rule, ShareRule):
+            caps.append((frozenset(a.id for a in agents if _matches(rule, a)), rule.max_blocks(len(target.cells))))
         elif isinstance(rule, MostRule):
             caps.append((frozenset(a.id for a in agents if not _matches(rule, a)), (len(target.cells) - 1) // 2))
     caps += [(frozenset({a.id}), a.preferences.max_tasks) for a in agents if a.preferences.max_tasks is not None]
@@ -298,6 +302,15 @@ def _limits_hold(spec: MissionSpec, agents: list[Agent], target: Target, can: di
     return not disjoint or sum(1 for who in can.values() if who <= limited) <= sum(n for _, n in caps)
 
 
+def _limit_words(rule: MaxBlocksRule | ShareRule | MostRule, target: Target) -> str:
+    """A share said with the count it comes to for this glyph: 'the human places at most half of the
+    blocks (5 of 11)'."""
+    if isinstance(rule, ShareRule):
+        n = len(target.cells)
+        return f"{rule.describe()} ({rule.max_blocks(n)} of {n})"
+    return rule.describe()
+
+
 def _check_limits(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: Target) -> None:
     """Limits that cannot hold wherever the glyph goes, said with the count: 'the T needs 11 blocks;
     the limits let the agents place at most 6'."""
@@ -305,7 +318,7 @@ def _check_limits(spec: MissionSpec, cap: _Capability, agents: list[Agent], targ
     can = {cell: placers(cell) for cell in target.cells}
     if _limits_hold(spec, agents, target, can):
         return
-    rules = [r.describe() for r in spec.rules if isinstance(r, (MaxBlocksRule, MostRule))]
+    rules = [_limit_words(r, target) for r in spec.rules if isinstance(r, (MaxBlocksRule, ShareRule, MostRule))]
     caps = _limits(spec, agents, target)
     what = target.describe().split(" in the ")[0]
     worst = max(caps, key=lambda c: sum(1 for who in can.values() if who <= c[0]) - c[1])
@@ -802,10 +815,12 @@ def _assemble(spec, world, agents, target, candidates: Candidates, sources, note
             if others:
                 constraints.append(cp.MaxTasks(id=cid, description=text, agent_ids=others,
                                                max_tasks=(len(target.cells) - 1) // 2))
-        elif isinstance(rule, MaxBlocksRule):
+        elif isinstance(rule, (MaxBlocksRule, ShareRule)):
             ids = [a.id for a in agents if _matches(rule, a)]
+            n = rule.max_blocks if isinstance(rule, MaxBlocksRule) else rule.max_blocks(len(target.cells))
             if ids:
-                constraints.append(cp.MaxTasks(id=cid, description=text, agent_ids=ids, max_tasks=rule.max_blocks))
+                constraints.append(cp.MaxTasks(id=cid, description=_limit_words(rule, target), agent_ids=ids,
+                                               max_tasks=n))
         elif isinstance(rule, DeadlineRule):
             constraints.append(
                 cp.Deadline(id=cid, description=text, task_ids=tasks_of(rule.selector), deadline_ms=round(rule.within_s * 1000))

@@ -112,7 +112,7 @@ document("parts", "parts", "the stem, the bar, the crossbar (a T's top bar, an H
 document("questions", "questions", "build a letter, build something nice, can you help?, build; and anything that "
          "could be read two ways: two things to build, a number without its unit, two colours without parts, a "
          "colour that could be a part or a place ('red on the left'), 'the corner', the bar of an E, two of the L's "
-         "three corners, the L of HELLO, a share of the blocks ('at most half of the blocks')",
+         "three corners, the L of HELLO, a share that is no share ('at most 150% of the blocks')",
          "a question back (error kind clarification), never a guess",
          Example("Build a letter", asks="Which letter"),
          Example("Build something nice", asks="What should I build"),
@@ -120,8 +120,8 @@ document("questions", "questions", "build a letter, build something nice, can yo
          Example("Build an L and a T", asks="I build one thing at a time"),
          Example("Build an L within 30", asks="Within 30 what"),
          Example("Build an L with red at the top", asks="Do you mean the top of the L in red"),
-         Example("Build an L; the robot places at most half of the blocks",
-                 asks="How many blocks at most should the robot place?"),
+         Example("Build an L; the robot places at most 150% of the blocks",
+                 asks="150% of the blocks is not a share I can plan"),
          Example("Spell HELLO; the robot places the L", asks="HELLO has 2 Ls"),
          Example("Spell a word for me", asks="Which word"),
          Example("Build a letter of your choice", asks="Which letter"))

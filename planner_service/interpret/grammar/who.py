@@ -3,7 +3,7 @@ must not touch, limits on how many blocks an agent places, and who does most of 
 
 from __future__ import annotations
 
-from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Selector
+from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Selector, ShareRule
 
 from .clauses import Clause, Predicate, is_, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
@@ -232,9 +232,10 @@ def _subject_of_goal(pred: Predicate) -> bool:
       "most 3, neither the robot nor the person more than 5, don't make the human place more than two, nobody may "
       "place any blocks, with zero blocks placed by the robot, keep the person to 3 blocks or fewer, with the person placing "
       "no blocks at all, the robot does nothing",
-      "agents of that kind (or that agent) place at most N blocks in total; fewer than half of the blocks is the "
-      "other kind placing most of them; another share of the blocks is asked back as a number (the glyph's size, "
-      "and so its blocks, is picked later)",
+      "agents of that kind (or that agent) place at most N blocks in total; a share of the blocks ('at most half', "
+      "'fewer than a third', 'at least 40%') is a share rule, counted on the glyph's blocks once grounding has "
+      "picked its size; fewer than half of the blocks is the other kind placing most of them, and more than or at "
+      "least a share is the other kind's share of the rest",
       Example("Build the letter E; the human places at most 2 blocks",
               ("build the letter E", "the human places at most 2 blocks")),
       Example("Build an E; no more than three blocks for the robot",
@@ -250,6 +251,12 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the digit 4", "the human places at most 1 block")),
       Example("Build an L; the human places fewer than half of the blocks",
               ("build the letter L", "the robot places most of the blocks")),
+      Example("Build an L; the person places no more than half of the blocks",
+              ("build the letter L", "the human places at most half of the blocks")),
+      Example("Build a T, limit the robot to a third of the work",
+              ("build the letter T", "the robot places at most a third of the blocks")),
+      Example("Build an H; the robot places at least 40% of the blocks",
+              ("build the letter H", "the human places at most 60% of the blocks")),
       Example("Build an F; neither the robot nor the person should place more than 5 blocks",
               ("build the letter F", "the human places at most 5 blocks", "the robot places at most 5 blocks")),
       Example("Build a T; the robot and the human may each place at most 6 blocks",
@@ -276,7 +283,7 @@ def limit(clause: Clause, r: Reading) -> None:
             before = len(r.rules)
             neg_words = _neg_before(items, i) or _neither_word(items, i)
             _agent_limit(r, items, last, neg=bool(neg_words))
-            added = [x for x in r.rules[before:] if isinstance(x, MaxBlocksRule)]
+            added = [x for x in r.rules[before:] if isinstance(x, (MaxBlocksRule, ShareRule))]
             if added and (neg_words or len(group) > 1):
                 start = i - len(neg_words)
                 r.claim(*items[start:last], *_each_after(items, last))
@@ -284,7 +291,7 @@ def limit(clause: Clause, r: Reading) -> None:
                 r.rules[before:] = [x.model_copy(update={"source": source}) for x in r.rules[before:]]
                 for agent in group[:-1]:  # "the robot and the human may each place at most 3": each of them
                     for cap in added:
-                        r.add(MaxBlocksRule(**agent.who(), max_blocks=cap.max_blocks), agent, source=source)
+                        r.add(cap.model_copy(update={**agent.who(), "source": source}), agent, source=source)
         elif (isinstance(item, Count) and item.value == 0 and item.noun == "blocks"
               or is_(item, C.NEG) and item.norm == "no" and i + 1 < len(items) and isinstance(items[i + 1], Part)
               and items[i + 1].head == "cell" and not items[i + 1].named_beyond_cells) and _none_by(r, items, i):
@@ -294,6 +301,15 @@ def limit(clause: Clause, r: Reading) -> None:
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
             count = items[i + 1] if i + 1 < len(items) else None
+            share = _share_of_blocks(items, i + 1) if item.concept is not C.ONLY else None
+            if share is not None:
+                # "no more than half of the blocks for the robot", "at most a third of them by the person"
+                j = skip(items, share[1] + 1, C.MODAL, C.BE, C.PASSIVE, C.DO, limit=4)
+                prep = items[j] if j < len(items) else None
+                agent = items[j + 1] if j + 1 < len(items) else None
+                if is_(prep, C.FOR, C.BY, C.FROM, C.PREP) and isinstance(agent, Agent):
+                    _add_share(r, agent, item, share[0], False, [item, *items[i + 1:j + 1]])
+                continue
             if isinstance(count, Count) and count.noun in ("blocks", None) and i + 2 < len(items):
                 # "at most 2 blocks for the human", "at most one block (should be) placed by the person"
                 j = skip(items, i + 2, C.MODAL, C.BE, C.PASSIVE, C.DO, limit=4)
@@ -305,7 +321,10 @@ def limit(clause: Clause, r: Reading) -> None:
             if item.concept is C.ONLY:
                 continue
             agent = items[i + 1] if i + 1 < len(items) else None
-            if isinstance(agent, Agent) and i + 3 < len(items) and is_(items[i + 2], C.PREP, C.WITH) \
+            share = _share_of_blocks(items, i + 3) if i + 3 < len(items) else None
+            if share is not None and isinstance(agent, Agent) and is_(items[i + 2], C.PREP, C.WITH):
+                _add_share(r, agent, item, share[0], False, [item, *items[i + 2:share[1] + 1]])  # "limit the robot to half"
+            elif isinstance(agent, Agent) and i + 3 < len(items) and is_(items[i + 2], C.PREP, C.WITH) \
                     and isinstance(items[i + 3], Count):
                 _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2], *_limit_after(items, i + 4)])
         elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
@@ -427,7 +446,7 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         neg, j = True, j + 1
         word = items[j] if j < len(items) else None
     count = items[j + 1] if j + 1 < len(items) else None
-    if is_(word, C.LIMIT, C.FEWER) and _share(r, item, word, items, j + 1, [*pred.words]):
+    if is_(word, C.LIMIT, C.FEWER, C.ATLEAST) and _share(r, item, word, items, j + 1, [*pred.words], neg):
         return
     if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
         if word.value == "more" and not neg:
@@ -445,40 +464,75 @@ def _blocks(item: Item | None) -> bool:
     return isinstance(item, Part) and item.head == "cell" and not item.named_beyond_cells
 
 
-_SHARES = {"half": "half", "third": "a third", "thirds": "two thirds", "quarter": "a quarter",
-           "quarters": "three quarters"}
-
-
-def _share(r: Reading, agent: Agent, word: Word, items: list[Item], j: int, words: list[Item]) -> bool:
-    """'no more than half of the blocks', 'at most 30% of them': a share of the glyph's blocks.
-    Fewer than half is the other kind placing most of them; any other share depends on the size of
-    the glyph, which the plan picks later: asked back as a number."""
-    k = skip(items, j, C.DET, limit=1)
+def _fraction(items: list[Item], k: int) -> tuple[float, int] | None:
+    """The share of a whole said at k, and the index of its last word: 'half', 'a third', 'two
+    thirds', 'three quarters', '40%'."""
     x = items[k] if k < len(items) else None
-    name = None
+    y = items[k + 1] if k + 1 < len(items) else None
+
+    def denominator(w: Item | None) -> int | None:
+        if isinstance(w, Word) and w.concept is C.ORDINAL and isinstance(w.value, int) and w.value >= 2:
+            return w.value + 1  # 'third' is the ordinal 2 (0-based): a third is 1/3
+        return 4 if isinstance(w, Word) and w.norm in ("quarter", "quarters") else None
+
     if isinstance(x, Part) and x.head == "half" and not x.pos:
-        name = "half"
-    elif isinstance(x, Word) and x.norm in _SHARES:
-        name = _SHARES[x.norm]
-    elif isinstance(x, Count) and k + 1 < len(items) and isinstance(items[k + 1], Word) \
-            and items[k + 1].norm in ("%", "percent", "per cent"):
-        name, k = f"{x.value:g}%", k + 1
-    if name is None or not (k + 1 < len(items) and is_(items[k + 1], C.OF)):
-        return False
-    whole = items[k + 2] if k + 2 < len(items) else None
-    if not (isinstance(whole, Part) and whole.head == "cell" and not whole.named_beyond_cells
-            or is_(whole, C.PRON) or isinstance(whole, Word) and whole.norm in ("work", "it")):
-        return False
-    span = [*words, word, *items[j:k + 3]]
-    if name == "half" and word.concept is C.FEWER and _other(agent) is not None:
-        r.add(MostRule(**_other(agent)), agent, *span)  # fewer than half: the other kind places most
-        return True
-    who = "the robot" if agent.kind == "manipulator" else "the human"
-    r.ask(f"How many blocks at most should {agent.id or who} place? {name.capitalize()} of the blocks depends on "
-          f"the size of the glyph, which I pick from the grid and the blocks; say a number, for example "
-          f"'{agent.id or who} places at most 4 blocks'.")
+        return 0.5, k
+    if denominator(x):
+        return 1 / denominator(x), k
+    if isinstance(x, Count) and x.noun is None and denominator(y):
+        return x.value / denominator(y), k + 1
+    if isinstance(x, Count) and isinstance(y, Word) and y.norm in ("%", "percent", "per cent"):
+        return x.value / 100, k + 1
+    return None
+
+
+def _share_of_blocks(items: list[Item], j: int) -> tuple[float, int] | None:
+    """A share of the glyph's blocks said at j ('half of the blocks', 'a third of them', 'half the
+    work'), and the index of its last word."""
+    k = skip(items, j, C.DET, limit=1)
+    found = _fraction(items, k)
+    if found is None:
+        return None
+    share, k = found
+    n = k + 1 + is_(items[k + 1] if k + 1 < len(items) else None, C.OF)
+    n = skip(items, n, C.DET, limit=1)
+    whole = items[n] if n < len(items) else None
+    if isinstance(whole, Part) and whole.head == "cell" and not whole.named_beyond_cells \
+            or is_(whole, C.PRON) or isinstance(whole, Word) and whole.norm in ("work", "it"):
+        return share, n
+    return None
+
+
+def _share(r: Reading, agent: Agent, word: Word, items: list[Item], j: int, words: list[Item], neg: bool) -> bool:
+    """'the person places no more than half of the blocks': the share after the agent's verb."""
+    found = _share_of_blocks(items, j)
+    if found is not None:
+        _add_share(r, agent, word, found[0], neg, [*words, word, *items[j:found[1] + 1]])
+    return found is not None
+
+
+def _add_share(r: Reading, agent: Agent, word: Word, share: float, neg: bool, span: list[Item]) -> None:
+    """At most, fewer than, more than or at least a share of the glyph's blocks for that agent. Its
+    count depends on the glyph's size, which grounding picks, so the share itself is the rule. 'More
+    than' and 'at least' a share are said as the other kind's share (exact with the two kinds); for
+    one agent they are asked back."""
     r.claim(agent, *span)
-    return True
+    more = word.concept is C.ATLEAST or word.value == "more" and not neg
+    if not 0 < share < 1:
+        who = agent.id or ("the robot" if agent.kind == "manipulator" else "the human")
+        r.ask(f"{share * 100:g}% of the blocks is not a share I can plan; say a number of blocks, for example "
+              f"'{who} places at most 4 blocks'.")
+    elif more and _other(agent) is None:
+        r.ask(f"How many blocks at least should {agent.id} place? Say a number, for example 'at least 4 blocks'.")
+    elif more and share == 0.5 and word.concept is not C.ATLEAST:
+        r.add(MostRule(**agent.who()), agent, *span)  # more than half: most of the blocks
+    elif more:
+        # at least a share is the other kind's at most the rest; more than a share, fewer than the rest
+        r.add(ShareRule(**_other(agent), max_share=1 - share, strict=word.concept is not C.ATLEAST), agent, *span)
+    elif share == 0.5 and word.concept is C.FEWER and _other(agent) is not None:
+        r.add(MostRule(**_other(agent)), agent, *span)  # fewer than half: the other kind places most
+    else:
+        r.add(ShareRule(**agent.who(), max_share=share, strict=word.concept is C.FEWER), agent, *span)
 
 
 def _cap(r: Reading, agent: Agent, count: Count, *, fewer: bool, words: list[Item]) -> None:
