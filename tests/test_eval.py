@@ -10,8 +10,10 @@ from conftest import MISSIONS, load_missions
 
 import cp_models as cp
 from planner_service.cli import main, world_from_args
+from planner_service.domain.glyphs import text_cells
 from planner_service.errors import CorpusError, WorldError
 from planner_service.evaluation.harness import DEFAULT_CORPUS, EvalReport, evaluate, load_corpus, quantile
+from planner_service.evaluation.rules import glyph_problems
 from planner_service.interpret.llm.testing import ScriptedModel
 
 FAST = ["--time-limit", "2", "--workers", "2", "--seed", "0"]  # word-HI runs to the limit; 2 s is plenty
@@ -106,3 +108,17 @@ def test_a_selector_the_judge_does_not_know_fails_that_case_and_names_it(tmp_pat
     assert not bad.passed and good.passed
     assert "'right_column'" in bad.problems[0] and "left_column" in bad.problems[0]
     assert "internal" not in bad.problems[0]
+
+
+@pytest.mark.parametrize("font", ["3x5", "5x7"])
+@pytest.mark.parametrize("scale", [1, 2, 3])
+def test_the_judge_leaves_font_and_scale_to_the_planner_but_not_the_shape(font, scale):
+    """The corpus README: 'the font and scale are yours; the shape must be the character'."""
+    for ch in "LTHEFIUOCX71":
+        cells = set(text_cells(ch, font, scale))
+        assert glyph_problems(ch, cells) == [], (ch, font, scale)
+        wrong = "T" if ch != "T" else "L"
+        assert glyph_problems(wrong, cells), (ch, "passed as", wrong, font, scale)
+        if scale > 1:  # a square short is no longer drawn at that scale, nor at one cell per square
+            assert glyph_problems(ch, cells - {min(cells)}), (ch, font, scale)
+    assert glyph_problems("HI", set(text_cells("HI", font, scale))) == []

@@ -49,6 +49,18 @@ def _normalise(cells: set[Cell]) -> tuple[set[Cell], int, int]:
     return norm, max(c for c, _ in norm) + 1, max(r for _, r in norm) + 1
 
 
+def _unscaled(n: set[Cell], w: int, h: int) -> tuple[set[Cell], int, int]:
+    """The README leaves the scale to the planner: a glyph drawn with k x k squares of cells is
+    checked as the glyph of one cell per square."""
+    for k in range(min(w, h), 1, -1):
+        if w % k or h % k:
+            continue
+        small = {(c // k, r // k) for c, r in n}
+        if all((c * k + i, r * k + j) in n for c, r in small for i in range(k) for j in range(k)):
+            return small, w // k, h // k
+    return n, w, h
+
+
 def _col(n: set[Cell], c: int, h: int) -> bool:
     return all((c, r) in n for r in range(h))
 
@@ -59,7 +71,7 @@ def _row(n: set[Cell], r: int, w: int) -> bool:
 
 def _shape_problems(ch: str, cells: set[Cell]) -> str | None:
     """A structural description of each corpus character; None when the cells match it."""
-    n, w, h = _normalise(cells)
+    n, w, h = _unscaled(*_normalise(cells))
     ok: bool
     if ch == "L":
         ok = _col(n, 0, h) and _row(n, h - 1, w) and n == {(0, r) for r in range(h)} | {(c, h - 1) for c in range(w)}
