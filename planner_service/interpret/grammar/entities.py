@@ -390,13 +390,11 @@ def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:
         return Count(words[i:i + 2], value=2, noun=kind), i + 2  # "with both robots"
     if w.concept is not C.NUMBER or w.kind == "cell" or w.used:
         if w.concept is C.DET and w.norm in ("a", "an") and _is(words, i + 1, C.UNIT_TIME):
-            half = _is(words, i + 2, C.NUMBER) and words[i + 2].norm == "and a half"
-            return Duration(words[i:i + 2 + half], seconds=(1 + 0.5 * half) * words[i + 1].value), i + 2 + half
+            return _duration(words, i, i + 1, 1.0)
         return None
     j = i + 1
-    if _is(words, j, C.UNIT_TIME):
-        half = _is(words, j + 1, C.NUMBER) and words[j + 1].norm == "and a half"  # "a minute and a half"
-        return Duration(words[i:j + 1 + half], seconds=(float(w.value) + 0.5 * half) * words[j].value), j + 1 + half
+    if _is(words, j, C.UNIT_TIME) or _fraction(words, j) and _is(words, j + 1, C.UNIT_TIME):
+        return _duration(words, i, j, float(w.value))
     if _free(words, j) and words[j].norm in UNIT_LETTERS and words[j].kind == "word":
         return Duration(words[i:j + 1], seconds=float(w.value) * UNIT_LETTERS[words[j].norm]), j + 1
     if _is(words, j, C.NUMBER) and words[j].norm in ("a", "an") or (_free(words, j) and words[j].norm in ("a", "an")
@@ -424,6 +422,24 @@ def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:
         else:
             k = j
     return Count(words[i:k], value=w.value, noun=noun), k
+
+
+def _fraction(words: list[Word], j: int) -> float:
+    """'and a half', 'and a quarter', 'and three quarters' at j: the fraction it adds (0 if none)."""
+    return float(words[j].value) if _is(words, j, C.NUMBER) and words[j].norm.startswith("and ") else 0.0
+
+
+def _duration(words: list[Word], i: int, j: int, amount: float) -> tuple[Duration, int]:
+    """A time from i whose unit is at j, or at j + 1 after a fraction: "one and a half minutes", "a
+    minute and a half", "two and a quarter hours", "an hour and a quarter"."""
+    extra = _fraction(words, j)
+    if extra:
+        j += 1
+    unit = words[j].value
+    end = j + 1
+    if not extra and _fraction(words, end):
+        extra, end = _fraction(words, end), end + 1
+    return Duration(words[i:end], seconds=(amount + extra) * unit), end
 
 
 def chunk(words: list[Word], goal_text: str | None) -> list[Item]:

@@ -220,6 +220,8 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         k = j + 1
         if k < len(words) and not words[k].used and words[k].concept in _COUNTED:
             return None, []  # "build three blocks", "make one L": a count
+        if words[i].concept is C.DO and not any(x.concept is C.DET for x in words[i + 1:j]) and _agent_does(words, i):
+            return None, []  # "the person can only do 2", "the robot places 3": how many, not the digit
         if isinstance(w.value, int) and w.value >= 0 and (w.kind == "number" or w.value <= 9) and " " not in w.norm:
             return str(w.value), [*verb, w]
         return None, []
@@ -234,6 +236,14 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             end += 1
         found.problems.append(" ".join(x.text for x in words[i:end]))
     return None, []
+
+
+def _agent_does(words: list[Word], i: int) -> bool:
+    """Is the verb at i said of an agent ("the person can only do", "the robot may place")?"""
+    k = i - 1
+    while k >= max(0, i - 4) and words[k].concept in (C.MODAL, C.ONLY, C.BE, C.FILLER, C.STOP) and not words[k].is_mark:
+        k -= 1
+    return k >= 0 and words[k].concept in (C.HUMAN, C.ROBOT)
 
 
 def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:

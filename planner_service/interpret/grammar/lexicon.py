@@ -358,7 +358,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "one after the other": (C.SWEEP, "top_to_bottom"), "one after another": (C.SWEEP, "top_to_bottom"),
     "in that order": (C.SWEEP, "as_listed"), "in this order": (C.SWEEP, "as_listed"),
     "in that sequence": (C.SWEEP, "as_listed"), "one by one in that order": (C.SWEEP, "as_listed"),
-    "and a half": (C.NUMBER, 0.5),
+    "and a half": (C.NUMBER, 0.5), "and a quarter": (C.NUMBER, 0.25), "and three quarters": (C.NUMBER, 0.75),
     "from top to bottom": (C.SWEEP, "top_to_bottom"), "top to bottom": (C.SWEEP, "top_to_bottom"),
     "from the top down": (C.SWEEP, "top_to_bottom"), "top down": (C.SWEEP, "top_to_bottom"),
     "top-down": (C.SWEEP, "top_to_bottom"), "downwards": (C.SWEEP, "top_to_bottom"),
@@ -460,7 +460,11 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "no one": (C.NEG, None), "not even": (C.NEG, None),
     "a single": (C.NUMBER, 1), "just one": (C.NUMBER, 1), "one single": (C.NUMBER, 1),
     "a couple of": (C.NUMBER, 2), "a pair of": (C.NUMBER, 2), "a dozen": (C.NUMBER, 12),
-    "half a": (C.NUMBER, 0.5), "half an": (C.NUMBER, 0.5),
+    "half a": (C.NUMBER, 0.5), "half an": (C.NUMBER, 0.5), "half of a": (C.NUMBER, 0.5), "half of an": (C.NUMBER, 0.5),
+    # "a quarter of an hour", "three quarters of a minute": a fraction of the unit that follows
+    "a quarter of a": (C.NUMBER, 0.25), "a quarter of an": (C.NUMBER, 0.25), "quarter of an": (C.NUMBER, 0.25),
+    "quarter of a": (C.NUMBER, 0.25), "three quarters of a": (C.NUMBER, 0.75),
+    "three quarters of an": (C.NUMBER, 0.75), "three-quarters of a": (C.NUMBER, 0.75),
 }.items()}
 
 

@@ -304,10 +304,11 @@ def limit(clause: Clause, r: Reading) -> None:
                 continue
             if item.concept is C.ONLY:
                 continue
-            agent = items[i + 1] if i + 1 < len(items) else None
-            if isinstance(agent, Agent) and i + 3 < len(items) and is_(items[i + 2], C.PREP, C.WITH) \
-                    and isinstance(items[i + 3], Count):
-                _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2], *_limit_after(items, i + 4)])
+            _limit_to(r, items, i + 1, [item])
+        elif isinstance(item, Count) and item.noun == "blocks" and not item.used and i + 2 < len(items) \
+                and is_(items[i + 1], C.FOR) and isinstance(items[i + 2], Agent) and not items[i + 2].used:
+            # "one block for the robot", "two blocks for the person and the rest for the robot": a limit
+            _cap(r, items[i + 2], item, fewer=False, words=[items[i + 1]])
         elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
                 and isinstance(items[i + 3], Count) and items[i + 3].noun in ("blocks", None) \
                 and isinstance(items[i + 2], Word) and items[i + 2].norm in _KEEP_TO:
@@ -317,6 +318,19 @@ def limit(clause: Clause, r: Reading) -> None:
 
 
 _KEEP_TO = ("to", "at", "within", "under", "below")
+
+
+def _limit_to(r: Reading, items: list[Item], k: int, words: list[Item]) -> None:
+    """'limit the robot to 3 blocks', and the limits elided after it: '... and the human to three'."""
+    while k + 2 < len(items) and isinstance(items[k], Agent) and is_(items[k + 1], C.PREP, C.WITH) \
+            and isinstance(items[k + 2], Count) and items[k + 2].noun in ("blocks", None):
+        after = _limit_after(items, k + 3)
+        _cap(r, items[k], items[k + 2], fewer=False, words=[*words, items[k + 1], *after])
+        k += 3 + len(after)
+        if not (k + 1 < len(items) and is_(items[k], C.AND)):
+            return
+        words = [items[k]]
+        k += 1
 
 
 def _limit_after(items: list[Item], k: int) -> list[Item]:
@@ -433,11 +447,26 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         if word.value == "more" and not neg:
             return
         _cap(r, item, count, fewer=word.concept is C.FEWER, words=[*_let_before(items, i), *pred.words, word])
+        _and_parts(r, items, j + 2, item)
     elif (pred.verb is not None or pred.label) and not pred.neg and isinstance(word, Count) \
-            and word.noun in ("blocks", None if pred.label else "blocks"):
-        tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most", "Robot: 4 max"
+            and word.noun in ("blocks", None if pred.label or pred.only else "blocks"):
+        # "3 blocks at most", "Robot: 4 max", "the person can only do 2"
+        tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]
         if tail or pred.verb is not None:
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+            _and_parts(r, items, j + 1 + len(tail), item)
+
+
+def _and_parts(r: Reading, items: list[Item], k: int, agent: Agent) -> None:
+    """'the person places at most 2 blocks and all the corners': the parts after the limit are the
+    same agent's too."""
+    if not (k + 1 < len(items) and is_(items[k], C.AND) and items[k].norm != ","):
+        return
+    parts, _ = parts_at(items, k + 1)
+    if parts and not any(p.rest or _blocks(p) for p in parts):
+        selector = r.selector(parts)
+        if selector is not None:
+            r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, items[k], *parts)
 
 
 def _blocks(item: Item | None) -> bool:
@@ -653,6 +682,9 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     parts, end = parts_at(items, j)
     if not parts:
         return False
+    if _rest_of_limit(r, parts, agent):
+        r.claim(agent, *words, *parts)
+        return True
     if end < len(items) and is_(items[end], C.ONLY) and items[end].norm == "only":
         only, words = True, [*words, items[end]]
     selector = r.selector(parts)
@@ -670,6 +702,14 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     else:
         r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, *words, *parts)
     return True
+
+
+def _rest_of_limit(r: Reading, parts: list[Part], agent: Item) -> bool:
+    """'the person can only do 2, the robot does the rest': with no part named before, the rest is what
+    another agent's limit leaves, which says no rule more (not 'the robot places every block')."""
+    return isinstance(agent, Agent) and all(p.rest for p in parts) and not r.mentioned and any(
+        isinstance(x, MaxBlocksRule) and (x.agent_kind, x.agent) != (agent.kind if agent.id is None else None, agent.id)
+        for x in r.rules)
 
 
 def _nothing_else(items: list[Item], end: int) -> list[Item]:
@@ -740,6 +780,9 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
             or (is_(items[k], C.LIMIT) and items[k].norm == "up to" and any(is_(x, C.BE) for x in seen))):
         agent, marker = items[k + 1], [items[k]]  # "... by the person", "... goes to the human"
     else:
+        return
+    if _rest_of_limit(r, parts, agent):
+        r.claim(*parts, *seen, *marker, agent)
         return
     selector = r.selector(parts)
     if selector is not None:
