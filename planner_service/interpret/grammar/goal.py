@@ -298,17 +298,28 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
 
 # what may follow a glyph that opens a message as its noun phrase: "T in the top left", "T out of blue
 # blocks", "T with the robot", "T built by the person", "T, all of it red"
-_AFTER_HEAD = (C.PREP, C.AWAY, C.WITH, C.COLOUR, C.BY, C.ONLY, C.PASSIVE, C.BUILD, C.BIG, C.SMALL, C.TALL)
+_AFTER_HEAD = (C.PREP, C.AWAY, C.WITH, C.COLOUR, C.BY, C.ONLY, C.PASSIVE, C.BUILD, C.BIG, C.SMALL, C.TALL, C.WITHIN)
+_ADJECTIVES = (C.BIG, C.SMALL, C.TALL, C.COLOUR)
 
 
 def _heads_message(words: list[Word], i: int) -> bool:
     """A capital letter (not the words 'A' or 'I') opening the message or a sentence, followed by what
-    describes it: the letter is the goal, said as a noun phrase with no verb."""
+    describes it, or after an adjective that opens it ("red X in the corner", "the biggest T you can do",
+    "largest L possible"): the letter is the goal, said as a noun phrase with no verb."""
     w = words[i]
-    prev = words[i - 1] if i > 0 else None
+    if not w.upper:
+        return False
+    k = i - 1
+    while k >= max(0, i - 4) and words[k].concept in _ADJECTIVES and not words[k].is_mark:
+        k -= 1  # "red", "the biggest", "largest", "small blue"
+    described = k < i - 1
+    if w.norm in ("a", "i") and not described:
+        return False  # the article, or the person talking; "the smallest A" is the letter
+    if described and k >= 0 and words[k].norm == "the":
+        k -= 1
+    opens = k < 0 or words[k].is_mark and words[k].norm in SEPARATORS
     nxt = words[i + 1] if i + 1 < len(words) else None
-    return (w.upper and w.norm not in ("a", "i") and (prev is None or prev.is_mark and prev.norm in SEPARATORS)
-            and nxt is not None and not nxt.is_mark and nxt.concept in _AFTER_HEAD)
+    return opens and (described or nxt is not None and not nxt.is_mark and nxt.concept in _AFTER_HEAD)
 
 
 def find_goal(words: list[Word]) -> GoalFinding:

@@ -188,7 +188,7 @@ _WORDS: dict[C, list[str]] = {
     C.CROSS: ["cross"],
     C.REST: ["rest", "others", "remainder", "remaining", "leftover", "leftovers"],
     C.BIG: ["big", "bigger", "biggest", "large", "larger", "largest", "huge", "giant", "enormous", "tall",
-            "taller", "maximal"],
+            "taller", "tallest", "maximal"],
     C.SMALL: ["small", "smaller", "smallest", "tiny", "little", "mini", "miniature", "compact", "minimal", "short"],
     C.TALL: ["tall", "high", "height", "high", "rows"],
     C.SCALE: ["scale", "scaled", "magnification", "zoom"],

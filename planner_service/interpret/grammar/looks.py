@@ -196,7 +196,21 @@ def _height(r: Reading, count: Count, *items: Item) -> None:
 
 
 def _size_tail(items: list[Item], i: int) -> list[Item]:
-    return [x for x in items[i:i + 2] if isinstance(x, Word) and not x.used and x.norm in ("size", "version", "one")]
+    """'size', 'version'; after the glyph, what says the most there is room for: 'the biggest T you can do',
+    'largest L possible', 'the tallest C you can make'."""
+    out = [x for x in items[i:i + 2] if isinstance(x, Word) and not x.used and x.norm in ("size", "version", "one")]
+    j = i + len(out)
+    while j < min(len(items), i + 3) and isinstance(items[j], Word) and items[j].used and not items[j].is_mark:
+        j += 1  # the glyph itself
+    if j == i + len(out):
+        return out
+    if is_(items[j] if j < len(items) else None, C.FILLER) and items[j].norm == "possible":
+        return [*out, items[j]]
+    you = items[j:j + 3]
+    if len(you) == 3 and is_(you[0], C.PRON) and you[0].norm == "you" and is_(you[1], C.MODAL) \
+            and is_(you[2], C.DO, C.BUILD, C.SPELL):
+        return [*out, *you]
+    return out
 
 
 @rule("anchor", "size", "in the middle, in the top left corner, at the bottom right, on the left, at the top, at "
