@@ -136,8 +136,8 @@ def _glyph_tail(words: list[Word], i: int, goal_text: str | None) -> int:
     if not _is(words, i, C.OF):
         return 0
     j = i + 1
-    if _is(words, j, C.DET):
-        j += 1
+    if j < len(words) and words[j].concept is C.DET and not words[j].is_mark:
+        j += 1  # free, or the goal's own article ("the top bar of the T": the goal took "the T")
     if j < len(words):
         w = words[j]
         if w.used and goal_text and w.norm.upper() in (goal_text, goal_text[:1]):
