@@ -22,7 +22,7 @@ from pydantic import ValidationError
 from planner_service.domain.spec import MAX_MISSION_CHARS, BlockRule, GlyphGoal, MissionSpec, ObjectiveWeights, Rule
 from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnderstood
 
-from . import amounts, looks, order, who
+from . import amounts, corrections, looks, order, who
 from .clauses import Clause, split_clauses
 from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, find_goal
@@ -43,7 +43,7 @@ _DRAWABLE = set("ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-+!?. ")
 
 # The clause rules, in the order they run: the more specific relation first, so that "the human
 # places at most 2 blocks" is a limit before it could be read as an assignment.
-_CLAUSE_RULES = (who.team, amounts.separation, amounts.deadline, who.limit, who.most, who.exclusion,
+_CLAUSE_RULES = (corrections.correction, who.team, amounts.separation, amounts.deadline, who.limit, who.most, who.exclusion,
                  who.only_kind, who.assign, order.order, looks.colour, looks.size, looks.anchor, looks.objective)
 
 document("goal", "goal", "build / make / draw / assemble / create / spell / write ... a letter, digit or word; "
@@ -171,11 +171,15 @@ def read(text: str, context_text: str | None = None) -> Reading:
     clauses: list[Clause] = split_clauses(chunk(words, r.goal_text), text)
     for clause in clauses:
         present = {type(x) for x in clause.items} | {x.concept for x in clause.items if isinstance(x, Word)}
+        said = (len(r.rules), len(r.blocks))
         for run in _CLAUSE_RULES:
             if r.chain or r.pending_after is not None:
                 present.add(order.OPEN_ORDER)
             if not run.needs or run.needs & present:
                 run(clause, r)
+        if (len(r.rules), len(r.blocks)) != said:  # what a following 'I mean ...' corrects
+            r.last_said = [("rules", k) for k in range(said[0], len(r.rules))] + \
+                [("blocks", k) for k in range(said[1], len(r.blocks))]
         # a clause that only names parts ("the top bar, then the stem") is what a following 'then' follows
         named = [x for x in clause.items if isinstance(x, Part)]
         r.previous_parts = named if named and not clause.has_meaning() else []

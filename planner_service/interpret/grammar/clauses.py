@@ -197,8 +197,9 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
         if item.concept in verbs and (not item.used or item.concept is C.BUILD or _verb_of_goal(items, j)):
             seen.append(item)
             j += 1
-            # "take care of", "work on": a verb's particle
-            if j < len(items) and is_(items[j], C.PREP) and items[j].norm in ("on", "with", "to"):
+            # "take care of", "work on", "puts down": a verb's particle
+            if j < len(items) and (is_(items[j], C.PREP) and items[j].norm in ("on", "with", "to")
+                                   or is_(items[j], C.STOP) and items[j].norm == "down"):
                 seen.append(items[j])
                 j += 1
             return Predicate(neg, only, item, seen, j, label)

@@ -91,6 +91,7 @@ class C(StrEnum):
     TEAM = "team"          # team, crew
     JOIN = "join"          # take part, participate, work together: every agent named has a share of the work
     IDLE = "idle"          # watches, observes, supervises, stands by: the agent places nothing
+    CORRECT = "correct"    # I mean, or rather: what follows replaces what was just said
     AND = "and"
     OR = "or"
     PREP = "prep"          # in, at, on, to, towards, near
@@ -239,7 +240,7 @@ _WORDS: dict[C, list[str]] = {
         "everyone", "everybody", "someone", "somebody", "anyone", "agent", "agents", "capital", "uppercase",
         "upper-case", "block-letter", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
-        "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified",
+        "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified", "sorry", "oops", "whoops",
     ],
     C.STOP: ["as", "so", "than", "up", "down", "about", "which", "who", "whom", "what", "where", "there", "here",
              "also", "still", "even", "yet", "own", "way", "such", "other", "another", "same", "both", "either",
@@ -316,6 +317,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
     "stand by": (C.IDLE, None), "stands by": (C.IDLE, None), "look on": (C.IDLE, None),
     "looks on": (C.IDLE, None), "sit out": (C.IDLE, None), "sits out": (C.IDLE, None),
+    "i mean": (C.CORRECT, None), "i meant": (C.CORRECT, None), "or rather": (C.CORRECT, None),
+    "i mean to say": (C.CORRECT, None), "i should say": (C.CORRECT, None), "i should have said": (C.CORRECT, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
     "work together": (C.JOIN, None), "working together": (C.JOIN, None), "team up": (C.JOIN, None),
     "join in": (C.JOIN, None), "pitch in": (C.JOIN, None), "have a go": (C.JOIN, None),

@@ -74,6 +74,7 @@ class Reading:
     ignored: list[str] = field(default_factory=list)
     read_as: dict[str, str] = field(default_factory=dict)
     rule_keys: set[str] = field(default_factory=set)  # the rules so far, without their words: each once
+    last_said: list[tuple[str, int]] = field(default_factory=list)  # ("rules" | "blocks", index): the last clause's
 
     # -- what the rules call -----------------------------------------------------------------------
 
