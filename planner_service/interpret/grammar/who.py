@@ -57,7 +57,8 @@ def team(clause: Clause, r: Reading) -> None:
 
 
 @rule("only-kind", "who", "only the robot, the robot alone, robot only, by hand, without the human, "
-      "no human involvement, the robot does everything, the robot builds the L",
+      "no human involvement, the robot does everything, the robot builds the L, the arm stays out of it, keep the "
+      "robot out of this one",
       "every block is placed by that kind (or agent)",
       Example("Build the letter E using only the robot", ("build the letter E", "only the robot places blocks")),
       Example("Build an E, robot arm only", ("build the letter E", "only the robot places blocks")),
@@ -73,6 +74,9 @@ def team(clause: Clause, r: Reading) -> None:
       Example("A T made by the person", ("build the letter T", "only the human places blocks")),
       Example("The human shouldn't place a single block. Build an X.", ("build the letter X",
                                                                         "only the robot places blocks")),
+      Example("Only the people build the O, the arm stays out of it", ("build the letter O",
+                                                                      "only the human places blocks")),
+      Example("Build an L; keep the robot out of it", ("build the letter L", "only the human places blocks")),
       needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -86,6 +90,12 @@ def only_kind(clause: Clause, r: Reading) -> None:
         idle = predicate(items, i + 1, (C.IDLE,))
         if idle.verb is not None and not idle.neg:
             _not_at_all(r, item, *idle.words)  # "the human just watches": the other kind places every block
+            continue
+        stays = predicate(items, i + 1, (C.KEEP,))
+        out = _out_of_it(items, stays.end) if stays.verb is not None and not stays.neg else []
+        if out or is_(before, C.KEEP) and (out := _out_of_it(items, i + 1)):
+            # "the arm stays out of it", "keep the robot out of this one": the other kind does everything
+            _not_at_all(r, item, *(stays.words if stays.verb is not None else [before]), *out)
             continue
         pred = predicate(items, i + 1, (C.DO, C.BUILD, C.USE, C.HELP))
         after = items[pred.end] if pred.end < len(items) else None
@@ -121,6 +131,25 @@ def only_kind(clause: Clause, r: Reading) -> None:
             elif (_only_before(items, i) or _alone_after(items, i + 1)) and not _names_parts(items, pred):
                 verb = pred.words if pred.verb is not None else []
                 _whole(r, item, *lead, *verb, *_alone_after(items, i + 1))
+
+
+def _out_of_it(items: list[Item], j: int) -> list[Item]:
+    """'out of it', 'out of this one', 'clear of the whole thing': out of the whole job (the words; [] if
+    not: 'out of the top row' names a part)."""
+    if not (is_(items[j] if j < len(items) else None, C.AWAY) and items[j].norm in ("out", "clear")):
+        return []
+    nxt = items[j + 1] if j + 1 < len(items) else None
+    if isinstance(nxt, GlyphRef):
+        return [items[j], nxt]  # "out of it", "out of the letter"
+    if not is_(nxt, C.OF) or j + 2 >= len(items):
+        return []
+    what = items[j + 2]
+    if is_(what, C.PRON) and what.norm in ("it", "this", "that") or _everything(what) and not is_(what, C.NEG):
+        return [items[j], nxt, what]
+    if is_(what, C.DET) and what.norm == "this" and j + 3 < len(items) and isinstance(items[j + 3], Count) \
+            and items[j + 3].value == 1 and items[j + 3].noun is None:
+        return [items[j], nxt, what, items[j + 3]]  # "out of this one"
+    return []
 
 
 def _built_by(items: list[Item], i: int) -> list[Item]:
