@@ -28,8 +28,9 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
 @rule("colour", "colour", "in red, with blue blocks, using only red blocks, a red T, with blue corners, a red top "
       "bar, the corners in blue, make the stem green",
       "the whole glyph, or the part, is built from blocks of that colour (the more specific wins); two colours "
-      "without parts, a colour that could be a part or a place ('red on the left'), or a count of parts that "
-      "does not say which ('one blue corner') are asked back; a part named after a preposition ('blue on the left "
+      "without parts, a colour that could be a part or a place ('red on the left'), a count of parts that "
+      "does not say which ('one blue corner'), or a colour after parts an agent was given ('the robot does the top "
+      "bar and the stem in red': the stem, or both?) are asked back; a part named after a preposition ('blue on the left "
       "column') is that part; two parts given different colours that share cells ('red corners and a blue bottom "
       "row') are asked back when the plan is made",
       Example("Build an L in red with blue corners", ("build the letter L", "all blocks in red", "the corners in blue")),
@@ -44,6 +45,9 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       Example("Build the L with red blocks on the left", asks="Do you mean the left of the L in red"),
       Example("Build an L with one blue corner", asks="Which corner do you mean"),
       Example("Build the letter C, blue on the left column", ("build the letter C", "the left column in blue")),
+      Example("Build a T, the robot does the stem in red", ("build the letter T", "the stem in red",
+                                                            "the robot places the stem")),
+      Example("Build a T, the robot does the top bar and the stem in red", asks="Do you mean only the stem in red"),
       needs=(Colour,))
 def colour(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -104,7 +108,13 @@ def colour(clause: Clause, r: Reading) -> None:
             while back >= 0 and is_(items[back], C.BE, C.MODAL) and i - back <= 5:
                 back -= 1
         if back >= 0 and isinstance(items[back], Part) and not items[back].all and not _bare(items[back]):
-            parts = parts_ending_at(items, back)
+            parts = parts_ending_at(items, back, reuse=True)
+            if len(parts) > 1 and parts[-1].used:
+                # "the robot does the top bar and the stem in red": the stem in red, or both?
+                r.ask(f"Do you mean only {r.source(parts[-1])} in {item.colour}, or {r.source(*parts)} in "
+                      f"{item.colour}? For example '{r.source(parts[-1])} in {item.colour}'.")
+                r.claim(item, prep)
+                continue
             selector = r.selector(parts)
             if selector is not None:
                 _paint(r, selector, item, prep, *parts, *items[back + 1:i], *_tail(items, i + 1))
