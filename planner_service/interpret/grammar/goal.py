@@ -108,12 +108,22 @@ def _letters(words: list[Word], i: int) -> tuple[str, int]:
     while j < len(words) and (words[j].is_letter or (words[j].upper and len(words[j].norm) == 1)):
         text += _caps(words[j].text)
         k = j + 1
-        if k < len(words) and words[k].concept is C.AND and k + 1 < len(words) and words[k + 1].is_letter:
+        if k < len(words) and words[k].concept is C.AND and k + 1 < len(words) and words[k + 1].is_letter \
+                and _lone(words, k + 1):
             j = k + 1
             continue
         j = k
         break
     return text, j
+
+
+def _lone(words: list[Word], i: int) -> bool:
+    """A letter that cannot be the word 'I' or 'a' starting a statement: "H and I", "H and I side by side",
+    but not "the letter U and I promised her one"."""
+    if words[i].norm not in ("a", "i"):
+        return True
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    return nxt is None or nxt.is_mark or nxt.concept in (C.JOINED, C.FILLER)
 
 
 def _digits_after_noun(words: list[Word], j: int) -> str | None:

@@ -236,8 +236,9 @@ class Reading:
         words = [w for item in clause.items for w in words_of(item)]
         verb_at = None
         for i, w in enumerate(words):
-            if not w.used and w.concept in (C.DO, C.GIVE, C.KEEP, C.BUILD) and w.norm not in ("get", "got"):
-                verb_at = i
+            if not w.used and w.concept in (C.DO, C.GIVE, C.KEEP, C.BUILD) and w.norm not in ("get", "got") \
+                    and not (i > 0 and words[i - 1].concept in (C.PREP, C.OF, C.DET, C.FOR)):
+                verb_at = i  # (after a preposition or an article it is a noun: "a lesson on shapes")
             elif verb_at is not None and _unknown(w) and i - verb_at <= 3:
                 self.problems.append(span_text(self.text, words[verb_at:i + 1]))
                 return
