@@ -13,7 +13,7 @@ from planner_service.domain.world import default_world
 from planner_service.errors import NotUnderstood
 from planner_service.domain.targets import select_cells
 from planner_service.grounding import ground
-from planner_service.grounding.ground import assigned_cells
+from planner_service.grounding.ground import _colour_of_cells, assigned_cells
 from planner_service.interpret.grammar import parse_mission
 from readings import meaning, question
 
@@ -579,3 +579,204 @@ def test_a_worker_is_any_agent_so_a_rule_for_one_is_asked_back(said):
 def test_a_limit_said_of_every_worker_holds_for_every_agent(quantifier):
     spec = parse_mission(f"Build an L. {quantifier} 4 blocks.")
     assert sorted((r.agent_kind, r.max_blocks) for r in spec.rules) == [("human", 4), ("manipulator", 4)]
+
+
+# --- the eighth round's families (heldout8) ------------------------------------------------------
+# A story around the request, a glyph after an adjective with no verb, a part coloured with its glyph
+# named, 'I mean' correcting what was just said, 'stays out of it', limits said with a bare count,
+# elided or followed by parts, durations with fractions, a colour after parts an agent was given.
+
+STORIES = ["ok so my daughter is obsessed with the letter {g} and I promised her we'd see one... can we just build a {g}? thx",
+           "so my son is really into the letter {g} and I told him we'd see one, can you make a {g}? ty",
+           "As part of today's lesson on shapes I would like my class to watch you build the letter {g}. Thank you so much.",
+           "For our open day I would like the visitors to watch you build the letter {g}. Many thanks."]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(STORIES), st.sampled_from("BEHKLOTUZ"))
+def test_a_story_around_a_request_asks_for_nothing_more(story, letter):
+    assert meaning(story.format(g=letter)) == [f"build the letter {letter}"], story
+
+
+@pytest.mark.parametrize("mission", ["As part of the lesson I promised the kids we would bake a cake. Build an L.",
+                                     "my daughter loves the letter A and I promised her one, so please wash the car"])
+def test_a_story_with_a_request_of_its_own_is_refused(mission):
+    with pytest.raises(NotUnderstood):
+        parse_mission(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build the letters H and I", "Build the letter H and I",
+                                     "Build the letters H and I side by side"])
+def test_letters_named_with_and_are_still_a_word(mission):
+    assert meaning(mission) == ["build the word HI"]
+
+
+BARE = [("{c} {g} in the bottom left corner", ["anchored bottom left", "all blocks in {c}"]),
+        ("the biggest {g} you can do, {c} only", ["all blocks in {c}"]),
+        ("largest {g} possible using only {c} blocks", ["all blocks in {c}"]),
+        ("the tallest {g} you can make with the {c} ones", ["all blocks in {c}"]),
+        ("the smallest {g} you can do", ["as small as fits"]),
+        ("{g} in under a minute", ["everything done within 60 s"])]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(BARE), st.sampled_from("CEHLTXZ"), st.sampled_from(["red", "blue"]))
+def test_a_glyph_after_an_adjective_with_no_verb_is_the_goal(form, letter, colour):
+    said, means = form
+    mission = said.format(g=letter, c=colour)
+    assert meaning(mission) == [f"build the letter {letter}", *(m.format(c=colour) for m in means)], mission
+    assert not parse_mission(mission).ignored, mission  # 'you can do', 'possible' say the size
+
+
+@pytest.mark.parametrize("mission", ["the smallest A you can do", "red A in the top left corner"])
+def test_a_capital_a_after_an_adjective_is_the_letter(mission):
+    assert meaning(mission)[0] == "build the letter A"
+
+
+def test_a_bare_thing_that_is_no_glyph_is_not_built():
+    spec = parse_mission("the biggest cake you can bake")
+    assert spec.goal is None and spec.clarification
+
+
+PART_COLOURS = [("make {p} of the {g} {c}", "{m} in {c}"), ("paint {p} of the {g} {c}", "{m} in {c}"),
+                ("{p} of the {g} in {c}", "{m} in {c}")]
+T_OR_L = [("T", "the top bar", "the top bar"), ("T", "the stem", "the stem"), ("L", "the foot", "the bottom bar"),
+          ("L", "the stem", "the stem")]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(PART_COLOURS), st.sampled_from(T_OR_L), st.sampled_from(["red", "blue"]))
+def test_a_part_named_with_its_glyph_takes_the_colour(form, part, colour):
+    said, means = form
+    letter, p, m = part
+    mission = said.format(p=p, g=letter, c=colour)
+    assert meaning(mission) == [f"build the letter {letter}", means.format(m=m, c=colour)], mission
+
+
+@pytest.mark.parametrize("rest", ["the rest red", "everything else red", "the rest in red"])
+def test_the_rest_of_a_coloured_part_is_every_other_cell(rest):
+    spec = parse_mission(f"the foot of the L in blue, {rest}")
+    assert spec.meaning() == ["build the letter L", "the bottom bar in blue", "everything but the bottom bar in red"]
+    grounded = ground(spec, default_world())  # 3 blue and 4 red of the 6 and 6: no colour runs short
+    colours = _colour_of_cells(spec, grounded.target)
+    foot = select_cells(spec.blocks[0].selector, grounded.target)
+    assert foot and all(colours[c] == "blue" for c in foot)
+    assert all(colours[c] == "red" for c in set(grounded.target.cells) - foot)
+
+
+CORRECTIONS = ["{a} does the stem... I mean the foot", "{a} places the stem, sorry, I mean the foot",
+               "{a} does the stem, I mean the foot", "{a} handles the stem, or rather the foot"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(CORRECTIONS), st.sampled_from(sorted(AGENTS)), st.data())
+def test_i_mean_replaces_the_part_just_said(form, kind, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    mission = f"Build an L: {form.format(a=agent)}"
+    assert meaning(mission) == ["build the letter L", f"the {kind} places the bottom bar"], mission
+
+
+@pytest.mark.parametrize("mission,means", [
+    ("Build an L; the robot places the corners, or rather the person", ["the human places the corners"]),
+    ("Build an L in red, I mean blue", ["all blocks in blue"]),
+    ("F: the person puts down the foot of the stem... I mean the bottom of the letter, and the arm does the top arm",
+     ["the human places the bottom row", "the robot places the top bar"]),
+    ("Build an E. I mean it, the robot does the stem.", ["the robot places the stem"])])
+def test_i_mean_replaces_the_agent_or_colour_and_i_mean_it_replaces_nothing(mission, means):
+    assert meaning(mission)[1:] == means
+
+
+OUT_OF_IT = ["{a} stays out of it", "{a} keeps out of this one", "keep {a} out of it", "{a} should stay out of it"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(OUT_OF_IT), st.sampled_from(sorted(AGENTS)), st.sampled_from(JOINS[:3]), st.data())
+def test_an_agent_out_of_it_leaves_everything_to_the_other(form, kind, join, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    other = "robot" if kind == "human" else "human"
+    mission = f"Build an H{join}{form.format(a=agent)}"
+    assert meaning(mission) == ["build the letter H", f"only the {other} places blocks"], mission
+
+
+def test_out_of_a_part_is_an_exclusion():
+    assert meaning("Build an L; keep the robot out of the top row")[1] == "the robot never places the top row"
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.sampled_from([1, 2, 3]), st.sampled_from(["can only do", "may only place"]),
+       st.data())
+def test_a_bare_count_after_only_is_a_limit_not_a_digit(kind, n, verb, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    other = data.draw(st.sampled_from(AGENTS["robot" if kind == "human" else "human"]))
+    mission = f"{agent} {verb} {n}, {other} does the rest. Build an I."
+    block = "block" if n == 1 else "blocks"
+    assert meaning(mission) == ["build the letter I", f"the {kind} places at most {n} {block}"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from([2, 3, 4]), st.sampled_from([2, 3, 4]), st.sampled_from([" blocks", ""]))
+def test_a_second_limit_elided_after_the_first_is_kept(n, m, unit):
+    spec = parse_mission(f"Build an F and limit the arm to {n} blocks and the human to {m}{unit}")
+    assert sorted((r.agent_kind, r.max_blocks) for r in spec.rules) == [("human", m), ("manipulator", n)]
+
+
+def test_two_limits_the_glyph_cannot_meet_are_refused():
+    from planner_service.errors import InfeasibleMission, InvalidMission
+
+    spec = parse_mission("build an F and limit the arm to three blocks and the human to three")
+    with pytest.raises((InfeasibleMission, InvalidMission)):
+        ground(spec, default_world())
+
+
+@pytest.mark.parametrize("letter,part", [("L", "all the corners"), ("H", "the corners")])
+def test_parts_after_a_limit_are_the_same_agents_and_can_contradict_it(letter, part):
+    from planner_service.errors import InfeasibleMission, InvalidMission
+
+    spec = parse_mission(f"Build an {letter}; the person places at most 2 blocks and {part}")
+    assert spec.meaning()[1:] == ["the human places at most 2 blocks", "the human places the corners"]
+    with pytest.raises((InfeasibleMission, InvalidMission)):
+        ground(spec, default_world())
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.sampled_from([("one block", 1), ("two blocks", 2), ("3 blocks", 3)]),
+       st.data())
+def test_n_blocks_for_an_agent_is_a_limit(kind, count, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    said, n = count
+    block = "block" if n == 1 else "blocks"
+    assert meaning(f"Build a T; {said} for {agent}") == ["build the letter T", f"the {kind} places at most {n} {block}"]
+
+
+DURATIONS = [("one and a half minutes", 90), ("a minute and a half", 90), ("half a minute", 30),
+             ("two and a half minutes", 150), ("an hour and a quarter", 4500), ("three quarters of a minute", 45),
+             ("a quarter of an hour", 900), ("2 and a half minutes", 150), ("one minute and a quarter", 75)]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(DURATIONS), st.sampled_from(["within", "in under", "in less than"]),
+       st.sampled_from(GOALS))
+def test_a_duration_with_a_fraction(duration, prep, goal):
+    said, seconds = duration
+    mission = f"{goal[0]} {prep} {said}"
+    assert meaning(mission) == [f"build the letter {goal[1]}", f"everything done within {seconds} s"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.sampled_from([("T", "the top bar", "the stem"), ("L", "the stem", "the foot"),
+                                                        ("H", "the legs", "the crossbar")]),
+       st.sampled_from(["red", "blue"]), st.data())
+def test_a_colour_after_parts_an_agent_was_given_is_asked_back(kind, glyph, colour, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    letter, a, b = glyph
+    asked = question(f"Build a {letter}, {agent} does {a} and {b} in {colour}")
+    assert asked.startswith(f"Do you mean only {b} in {colour}")
+
+
+@pytest.mark.parametrize("mission,means", [
+    ("Build a T in red, the robot does the top bar and the stem",
+     ["all blocks in red", "the robot places the top bar and the stem"]),
+    ("Build a T, the robot does the stem in red", ["the stem in red", "the robot places the stem"]),
+    ("Build an L; the stem and the foot in blue", ["the stem and the bottom bar in blue"])])
+def test_a_colour_that_attaches_one_way_is_not_asked(mission, means):
+    assert meaning(mission)[1:] == means
