@@ -48,7 +48,8 @@ _CLAUSE_RULES = (corrections.correction, who.team, amounts.separation, amounts.d
 
 document("goal", "goal", "build / make / draw / assemble / create / spell / write ... a letter, digit or word; "
          "'I want an L-shaped figure', 'could you build an X for me?', 'the letters H and I', 'H and I side by "
-         "side', 'build the whole L'",
+         "side', 'build the whole L'; with no verb, a capital letter opening the message with what describes it "
+         "('T in under a minute'), or after an adjective ('red X in the corner', 'the biggest T you can do')",
          "that letter, digit or word (lower case is drawn as capitals, at most 16 characters)",
          Example("Build the letter L within the grid", ("build the letter L",), ignored=("within the grid",)),
          Example("Could you build an X for me?", ("build the letter X",)),
@@ -63,7 +64,10 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("I'd like one T", ("build the letter T",)),
          Example("One H please", ("build the letter H",), ignored=("please",)),
          Example("so build us an A please", ("build the letter A",), ignored=("please",)),
-         Example("The whole E has to be finished in 100 seconds", ("build the letter E", "everything done within 100 s")))
+         Example("The whole E has to be finished in 100 seconds", ("build the letter E", "everything done within 100 s")),
+         Example("red X in the bottom left corner", ("build the letter X", "anchored bottom left", "all blocks in red")),
+         Example("the biggest T you can do, red only", ("build the letter T", "all blocks in red"), ignored=()),
+         Example("T in under a minute", ("build the letter T", "everything done within 60 s")))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
          "with me'), an adverb ('honestly'), an intensifier ('teeny tiny', 'right at the top')",
@@ -78,7 +82,11 @@ document("filler", "filler", "please, thanks, pls, could you, out of blocks on t
          Example("Build an E. My daughter is learning her alphabet.", ("build the letter E",)),
          Example("My son's name starts with a K, please build a K", ("build the letter K",)),
          Example("Build an L, you choose the colour", ("build the letter L",), ignored=("you choose the colour",)),
-         Example("Build an L. Thanking you in advance.", ("build the letter L",), ignored=("Thanking you in advance",)))
+         Example("Build an L. Thanking you in advance.", ("build the letter L",), ignored=("Thanking you in advance",)),
+         Example("ok so my daughter loves the letter U and I promised her one... can we build a U? thx",
+                 ("build the letter U",)),
+         Example("As part of today's lesson on shapes I would like my class to watch you build the letter O",
+                 ("build the letter O",)))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
          "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),

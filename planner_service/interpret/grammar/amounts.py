@@ -24,12 +24,16 @@ def _is_deadline_word(item: Item) -> bool:
 
 
 @rule("deadline", "time", "within 30 seconds, in under 2 minutes, finish within a minute, everything must be done "
-      "within 45 s, a deadline of 90 seconds, the stem within 20 seconds",
+      "within 45 s, a deadline of 90 seconds, the stem within 20 seconds, one and a half minutes, a minute and a "
+      "half, half a minute, an hour and a quarter, three quarters of a minute",
       "every block (or those of the part) is placed by then; a number without a unit is asked back",
       Example("Build an L within 2 minutes", ("build the letter L", "everything done within 120 s")),
       Example("Build an L; everything must be done within 30 seconds", ("build the letter L", "everything done within 30 s")),
       Example("Build an L and finish within a minute", ("build the letter L", "everything done within 60 s")),
       Example("Build a T; the stem must be done within 20 s", ("build the letter T", "the stem done within 20 s")),
+      Example("Build the O within one and a half minutes", ("build the letter O", "everything done within 90 s")),
+      Example("Build an H within an hour and a quarter", ("build the letter H", "everything done within 4500 s")),
+      Example("Build a T within three quarters of a minute", ("build the letter T", "everything done within 45 s")),
       Example("Build an L within 30", asks="Within 30 what"),
       needs=(Duration, Count))
 def deadline(clause: Clause, r: Reading) -> None:

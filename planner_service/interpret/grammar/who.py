@@ -260,8 +260,10 @@ def _subject_of_goal(pred: Predicate) -> bool:
       "at most one block placed by the person, fewer than half of the blocks, the robot and the human may each place at "
       "most 3, neither the robot nor the person more than 5, don't make the human place more than two, nobody may "
       "place any blocks, with zero blocks placed by the robot, keep the person to 3 blocks or fewer, with the person placing "
-      "no blocks at all, the robot does nothing",
-      "agents of that kind (or that agent) place at most N blocks in total; fewer than half of the blocks is the "
+      "no blocks at all, the robot does nothing, the person can only do 2, limit the arm to 3 and the human to 3, one "
+      "block for the robot, at most 2 blocks and all the corners",
+      "agents of that kind (or that agent) place at most N blocks in total (parts named after the limit are that "
+      "agent's too, and then 'the rest' for another agent adds no rule); fewer than half of the blocks is the "
       "other kind placing most of them; another share of the blocks is asked back as a number (the glyph's size, "
       "and so its blocks, is picked later)",
       Example("Build the letter E; the human places at most 2 blocks",
@@ -296,6 +298,13 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the letter T", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
       Example("Build an L and keep the person to 3 blocks or fewer", ("build the letter L", "the human places at most 3 blocks")),
       Example("Build an O with the person placing no blocks at all", ("build the letter O", "only the robot places blocks")),
+      Example("the person can only do 2, the robot does the rest. Build an I.",
+              ("build the letter I", "the human places at most 2 blocks")),
+      Example("Build an F and limit the arm to 3 blocks and the human to 3",
+              ("build the letter F", "the robot places at most 3 blocks", "the human places at most 3 blocks")),
+      Example("Build a T; one block for the robot", ("build the letter T", "the robot places at most 1 block")),
+      Example("Build an L; the person places at most 2 blocks and all the corners",
+              ("build the letter L", "the human places at most 2 blocks", "the human places the corners")),
       needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
