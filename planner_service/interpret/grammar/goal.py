@@ -108,12 +108,22 @@ def _letters(words: list[Word], i: int) -> tuple[str, int]:
     while j < len(words) and (words[j].is_letter or (words[j].upper and len(words[j].norm) == 1)):
         text += _caps(words[j].text)
         k = j + 1
-        if k < len(words) and words[k].concept is C.AND and k + 1 < len(words) and words[k + 1].is_letter:
+        if k < len(words) and words[k].concept is C.AND and k + 1 < len(words) and words[k + 1].is_letter \
+                and _lone(words, k + 1):
             j = k + 1
             continue
         j = k
         break
     return text, j
+
+
+def _lone(words: list[Word], i: int) -> bool:
+    """A letter that cannot be the word 'I' or 'a' starting a statement: "H and I", "H and I side by side",
+    but not "the letter U and I promised her one"."""
+    if words[i].norm not in ("a", "i"):
+        return True
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    return nxt is None or nxt.is_mark or nxt.concept in (C.JOINED, C.FILLER)
 
 
 def _digits_after_noun(words: list[Word], j: int) -> str | None:
@@ -220,6 +230,8 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         k = j + 1
         if k < len(words) and not words[k].used and words[k].concept in _COUNTED:
             return None, []  # "build three blocks", "make one L": a count
+        if words[i].concept is C.DO and not any(x.concept is C.DET for x in words[i + 1:j]) and _agent_does(words, i):
+            return None, []  # "the person can only do 2", "the robot places 3": how many, not the digit
         if isinstance(w.value, int) and w.value >= 0 and (w.kind == "number" or w.value <= 9) and " " not in w.norm:
             return str(w.value), [*verb, w]
         return None, []
@@ -234,6 +246,14 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             end += 1
         found.problems.append(" ".join(x.text for x in words[i:end]))
     return None, []
+
+
+def _agent_does(words: list[Word], i: int) -> bool:
+    """Is the verb at i said of an agent ("the person can only do", "the robot may place")?"""
+    k = i - 1
+    while k >= max(0, i - 4) and words[k].concept in (C.MODAL, C.ONLY, C.BE, C.FILLER, C.STOP) and not words[k].is_mark:
+        k -= 1
+    return k >= 0 and words[k].concept in (C.HUMAN, C.ROBOT)
 
 
 def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
@@ -288,17 +308,28 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
 
 # what may follow a glyph that opens a message as its noun phrase: "T in the top left", "T out of blue
 # blocks", "T with the robot", "T built by the person", "T, all of it red"
-_AFTER_HEAD = (C.PREP, C.AWAY, C.WITH, C.COLOUR, C.BY, C.ONLY, C.PASSIVE, C.BUILD, C.BIG, C.SMALL, C.TALL)
+_AFTER_HEAD = (C.PREP, C.AWAY, C.WITH, C.COLOUR, C.BY, C.ONLY, C.PASSIVE, C.BUILD, C.BIG, C.SMALL, C.TALL, C.WITHIN)
+_ADJECTIVES = (C.BIG, C.SMALL, C.TALL, C.COLOUR)
 
 
 def _heads_message(words: list[Word], i: int) -> bool:
     """A capital letter (not the words 'A' or 'I') opening the message or a sentence, followed by what
-    describes it: the letter is the goal, said as a noun phrase with no verb."""
+    describes it, or after an adjective that opens it ("red X in the corner", "the biggest T you can do",
+    "largest L possible"): the letter is the goal, said as a noun phrase with no verb."""
     w = words[i]
-    prev = words[i - 1] if i > 0 else None
+    if not w.upper:
+        return False
+    k = i - 1
+    while k >= max(0, i - 4) and words[k].concept in _ADJECTIVES and not words[k].is_mark:
+        k -= 1  # "red", "the biggest", "largest", "small blue"
+    described = k < i - 1
+    if w.norm in ("a", "i") and not described:
+        return False  # the article, or the person talking; "the smallest A" is the letter
+    if described and k >= 0 and words[k].norm == "the":
+        k -= 1
+    opens = k < 0 or words[k].is_mark and words[k].norm in SEPARATORS
     nxt = words[i + 1] if i + 1 < len(words) else None
-    return (w.upper and w.norm not in ("a", "i") and (prev is None or prev.is_mark and prev.norm in SEPARATORS)
-            and nxt is not None and not nxt.is_mark and nxt.concept in _AFTER_HEAD)
+    return opens and (described or nxt is not None and not nxt.is_mark and nxt.concept in _AFTER_HEAD)
 
 
 def find_goal(words: list[Word]) -> GoalFinding:

@@ -91,6 +91,7 @@ class C(StrEnum):
     TEAM = "team"          # team, crew
     JOIN = "join"          # take part, participate, work together: every agent named has a share of the work
     IDLE = "idle"          # watches, observes, supervises, stands by: the agent places nothing
+    CORRECT = "correct"    # I mean, or rather: what follows replaces what was just said
     AND = "and"
     OR = "or"
     PREP = "prep"          # in, at, on, to, towards, near
@@ -188,7 +189,7 @@ _WORDS: dict[C, list[str]] = {
     C.CROSS: ["cross"],
     C.REST: ["rest", "others", "remainder", "remaining", "leftover", "leftovers"],
     C.BIG: ["big", "bigger", "biggest", "large", "larger", "largest", "huge", "giant", "enormous", "tall",
-            "taller", "maximal"],
+            "taller", "tallest", "maximal"],
     C.SMALL: ["small", "smaller", "smallest", "tiny", "little", "mini", "miniature", "compact", "minimal", "short"],
     C.TALL: ["tall", "high", "height", "high", "rows"],
     C.SCALE: ["scale", "scaled", "magnification", "zoom"],
@@ -239,7 +240,7 @@ _WORDS: dict[C, list[str]] = {
         "everyone", "everybody", "someone", "somebody", "anyone", "agent", "agents", "capital", "uppercase",
         "upper-case", "block-letter", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
-        "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified",
+        "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified", "sorry", "oops", "whoops",
     ],
     C.STOP: ["as", "so", "than", "up", "down", "about", "which", "who", "whom", "what", "where", "there", "here",
              "also", "still", "even", "yet", "own", "way", "such", "other", "another", "same", "both", "either",
@@ -316,6 +317,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
     "stand by": (C.IDLE, None), "stands by": (C.IDLE, None), "look on": (C.IDLE, None),
     "looks on": (C.IDLE, None), "sit out": (C.IDLE, None), "sits out": (C.IDLE, None),
+    "i mean": (C.CORRECT, None), "i meant": (C.CORRECT, None), "or rather": (C.CORRECT, None),
+    "i mean to say": (C.CORRECT, None), "i should say": (C.CORRECT, None), "i should have said": (C.CORRECT, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
     "work together": (C.JOIN, None), "working together": (C.JOIN, None), "team up": (C.JOIN, None),
     "join in": (C.JOIN, None), "pitch in": (C.JOIN, None), "have a go": (C.JOIN, None),
@@ -358,7 +361,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "one after the other": (C.SWEEP, "top_to_bottom"), "one after another": (C.SWEEP, "top_to_bottom"),
     "in that order": (C.SWEEP, "as_listed"), "in this order": (C.SWEEP, "as_listed"),
     "in that sequence": (C.SWEEP, "as_listed"), "one by one in that order": (C.SWEEP, "as_listed"),
-    "and a half": (C.NUMBER, 0.5),
+    "and a half": (C.NUMBER, 0.5), "and a quarter": (C.NUMBER, 0.25), "and three quarters": (C.NUMBER, 0.75),
     "from top to bottom": (C.SWEEP, "top_to_bottom"), "top to bottom": (C.SWEEP, "top_to_bottom"),
     "from the top down": (C.SWEEP, "top_to_bottom"), "top down": (C.SWEEP, "top_to_bottom"),
     "top-down": (C.SWEEP, "top_to_bottom"), "downwards": (C.SWEEP, "top_to_bottom"),
@@ -460,7 +463,11 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "no one": (C.NEG, None), "not even": (C.NEG, None),
     "a single": (C.NUMBER, 1), "just one": (C.NUMBER, 1), "one single": (C.NUMBER, 1),
     "a couple of": (C.NUMBER, 2), "a pair of": (C.NUMBER, 2), "a dozen": (C.NUMBER, 12),
-    "half a": (C.NUMBER, 0.5), "half an": (C.NUMBER, 0.5),
+    "half a": (C.NUMBER, 0.5), "half an": (C.NUMBER, 0.5), "half of a": (C.NUMBER, 0.5), "half of an": (C.NUMBER, 0.5),
+    # "a quarter of an hour", "three quarters of a minute": a fraction of the unit that follows
+    "a quarter of a": (C.NUMBER, 0.25), "a quarter of an": (C.NUMBER, 0.25), "quarter of an": (C.NUMBER, 0.25),
+    "quarter of a": (C.NUMBER, 0.25), "three quarters of a": (C.NUMBER, 0.75),
+    "three quarters of an": (C.NUMBER, 0.75), "three-quarters of a": (C.NUMBER, 0.75),
 }.items()}
 
 

@@ -57,7 +57,8 @@ def team(clause: Clause, r: Reading) -> None:
 
 
 @rule("only-kind", "who", "only the robot, the robot alone, robot only, by hand, without the human, "
-      "no human involvement, the robot does everything, the robot builds the L",
+      "no human involvement, the robot does everything, the robot builds the L, the arm stays out of it, keep the "
+      "robot out of this one",
       "every block is placed by that kind (or agent)",
       Example("Build the letter E using only the robot", ("build the letter E", "only the robot places blocks")),
       Example("Build an E, robot arm only", ("build the letter E", "only the robot places blocks")),
@@ -73,6 +74,9 @@ def team(clause: Clause, r: Reading) -> None:
       Example("A T made by the person", ("build the letter T", "only the human places blocks")),
       Example("The human shouldn't place a single block. Build an X.", ("build the letter X",
                                                                         "only the robot places blocks")),
+      Example("Only the people build the O, the arm stays out of it", ("build the letter O",
+                                                                      "only the human places blocks")),
+      Example("Build an L; keep the robot out of it", ("build the letter L", "only the human places blocks")),
       needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -86,6 +90,12 @@ def only_kind(clause: Clause, r: Reading) -> None:
         idle = predicate(items, i + 1, (C.IDLE,))
         if idle.verb is not None and not idle.neg:
             _not_at_all(r, item, *idle.words)  # "the human just watches": the other kind places every block
+            continue
+        stays = predicate(items, i + 1, (C.KEEP,))
+        out = _out_of_it(items, stays.end) if stays.verb is not None and not stays.neg else []
+        if out or is_(before, C.KEEP) and (out := _out_of_it(items, i + 1)):
+            # "the arm stays out of it", "keep the robot out of this one": the other kind does everything
+            _not_at_all(r, item, *(stays.words if stays.verb is not None else [before]), *out)
             continue
         pred = predicate(items, i + 1, (C.DO, C.BUILD, C.USE, C.HELP))
         after = items[pred.end] if pred.end < len(items) else None
@@ -121,6 +131,25 @@ def only_kind(clause: Clause, r: Reading) -> None:
             elif (_only_before(items, i) or _alone_after(items, i + 1)) and not _names_parts(items, pred):
                 verb = pred.words if pred.verb is not None else []
                 _whole(r, item, *lead, *verb, *_alone_after(items, i + 1))
+
+
+def _out_of_it(items: list[Item], j: int) -> list[Item]:
+    """'out of it', 'out of this one', 'clear of the whole thing': out of the whole job (the words; [] if
+    not: 'out of the top row' names a part)."""
+    if not (is_(items[j] if j < len(items) else None, C.AWAY) and items[j].norm in ("out", "clear")):
+        return []
+    nxt = items[j + 1] if j + 1 < len(items) else None
+    if isinstance(nxt, GlyphRef):
+        return [items[j], nxt]  # "out of it", "out of the letter"
+    if not is_(nxt, C.OF) or j + 2 >= len(items):
+        return []
+    what = items[j + 2]
+    if is_(what, C.PRON) and what.norm in ("it", "this", "that") or _everything(what) and not is_(what, C.NEG):
+        return [items[j], nxt, what]
+    if is_(what, C.DET) and what.norm == "this" and j + 3 < len(items) and isinstance(items[j + 3], Count) \
+            and items[j + 3].value == 1 and items[j + 3].noun is None:
+        return [items[j], nxt, what, items[j + 3]]  # "out of this one"
+    return []
 
 
 def _built_by(items: list[Item], i: int) -> list[Item]:
@@ -231,8 +260,10 @@ def _subject_of_goal(pred: Predicate) -> bool:
       "at most one block placed by the person, fewer than half of the blocks, the robot and the human may each place at "
       "most 3, neither the robot nor the person more than 5, don't make the human place more than two, nobody may "
       "place any blocks, with zero blocks placed by the robot, keep the person to 3 blocks or fewer, with the person placing "
-      "no blocks at all, the robot does nothing",
-      "agents of that kind (or that agent) place at most N blocks in total; a share of the blocks ('at most half', "
+      "no blocks at all, the robot does nothing, the person can only do 2, limit the arm to 3 and the human to 3, one "
+      "block for the robot, at most 2 blocks and all the corners, limit the robot to half of the blocks",
+      "agents of that kind (or that agent) place at most N blocks in total (parts named after the limit are that "
+      "agent's too, and then 'the rest' for another agent adds no rule); a share of the blocks ('at most half', "
       "'fewer than a third', 'at least 40%') is a share rule, counted on the glyph's blocks once grounding has "
       "picked its size; fewer than half of the blocks is the other kind placing most of them, and more than or at "
       "least a share is the other kind's share of the rest",
@@ -274,6 +305,13 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the letter T", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
       Example("Build an L and keep the person to 3 blocks or fewer", ("build the letter L", "the human places at most 3 blocks")),
       Example("Build an O with the person placing no blocks at all", ("build the letter O", "only the robot places blocks")),
+      Example("the person can only do 2, the robot does the rest. Build an I.",
+              ("build the letter I", "the human places at most 2 blocks")),
+      Example("Build an F and limit the arm to 3 blocks and the human to 3",
+              ("build the letter F", "the robot places at most 3 blocks", "the human places at most 3 blocks")),
+      Example("Build a T; one block for the robot", ("build the letter T", "the robot places at most 1 block")),
+      Example("Build an L; the person places at most 2 blocks and all the corners",
+              ("build the letter L", "the human places at most 2 blocks", "the human places the corners")),
       needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -320,13 +358,11 @@ def limit(clause: Clause, r: Reading) -> None:
                 continue
             if item.concept is C.ONLY:
                 continue
-            agent = items[i + 1] if i + 1 < len(items) else None
-            share = _share_of_blocks(items, i + 3) if i + 3 < len(items) else None
-            if share is not None and isinstance(agent, Agent) and is_(items[i + 2], C.PREP, C.WITH):
-                _add_share(r, agent, item, share[0], False, [item, *items[i + 2:share[1] + 1]])  # "limit the robot to half"
-            elif isinstance(agent, Agent) and i + 3 < len(items) and is_(items[i + 2], C.PREP, C.WITH) \
-                    and isinstance(items[i + 3], Count):
-                _cap(r, agent, items[i + 3], fewer=False, words=[item, items[i + 2], *_limit_after(items, i + 4)])
+            _limit_to(r, items, i + 1, [item])
+        elif isinstance(item, Count) and item.noun == "blocks" and not item.used and i + 2 < len(items) \
+                and is_(items[i + 1], C.FOR) and isinstance(items[i + 2], Agent) and not items[i + 2].used:
+            # "one block for the robot", "two blocks for the person and the rest for the robot": a limit
+            _cap(r, items[i + 2], item, fewer=False, words=[items[i + 1]])
         elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
                 and isinstance(items[i + 3], Count) and items[i + 3].noun in ("blocks", None) \
                 and isinstance(items[i + 2], Word) and items[i + 2].norm in _KEEP_TO:
@@ -336,6 +372,27 @@ def limit(clause: Clause, r: Reading) -> None:
 
 
 _KEEP_TO = ("to", "at", "within", "under", "below")
+
+
+def _limit_to(r: Reading, items: list[Item], k: int, words: list[Item]) -> None:
+    """'limit the robot to 3 blocks' (or 'to half of the blocks'), and the limits elided after it: '... and
+    the human to three'."""
+    limit_word = words[0]
+    while k + 2 < len(items) and isinstance(items[k], Agent) and is_(items[k + 1], C.PREP, C.WITH):
+        share = _share_of_blocks(items, k + 2)
+        if share is not None:
+            _add_share(r, items[k], limit_word, share[0], False, [*words, *items[k + 1:share[1] + 1]])
+            k = share[1] + 1
+        elif isinstance(items[k + 2], Count) and items[k + 2].noun in ("blocks", None):
+            after = _limit_after(items, k + 3)
+            _cap(r, items[k], items[k + 2], fewer=False, words=[*words, items[k + 1], *after])
+            k += 3 + len(after)
+        else:
+            return
+        if not (k + 1 < len(items) and is_(items[k], C.AND)):
+            return
+        words = [items[k]]
+        k += 1
 
 
 def _limit_after(items: list[Item], k: int) -> list[Item]:
@@ -452,11 +509,26 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         if word.value == "more" and not neg:
             return
         _cap(r, item, count, fewer=word.concept is C.FEWER, words=[*_let_before(items, i), *pred.words, word])
+        _and_parts(r, items, j + 2, item)
     elif (pred.verb is not None or pred.label) and not pred.neg and isinstance(word, Count) \
-            and word.noun in ("blocks", None if pred.label else "blocks"):
-        tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]  # "3 blocks at most", "Robot: 4 max"
+            and word.noun in ("blocks", None if pred.label or pred.only else "blocks"):
+        # "3 blocks at most", "Robot: 4 max", "the person can only do 2"
+        tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]
         if tail or pred.verb is not None:
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+            _and_parts(r, items, j + 1 + len(tail), item)
+
+
+def _and_parts(r: Reading, items: list[Item], k: int, agent: Agent) -> None:
+    """'the person places at most 2 blocks and all the corners': the parts after the limit are the
+    same agent's too."""
+    if not (k + 1 < len(items) and is_(items[k], C.AND) and items[k].norm != ","):
+        return
+    parts, _ = parts_at(items, k + 1)
+    if parts and not any(p.rest or _blocks(p) for p in parts):
+        selector = r.selector(parts)
+        if selector is not None:
+            r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, items[k], *parts)
 
 
 def _blocks(item: Item | None) -> bool:
@@ -707,6 +779,9 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     parts, end = parts_at(items, j)
     if not parts:
         return False
+    if _rest_of_limit(r, parts, agent):
+        r.claim(agent, *words, *parts)
+        return True
     if end < len(items) and is_(items[end], C.ONLY) and items[end].norm == "only":
         only, words = True, [*words, items[end]]
     selector = r.selector(parts)
@@ -724,6 +799,14 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     else:
         r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, *words, *parts)
     return True
+
+
+def _rest_of_limit(r: Reading, parts: list[Part], agent: Item) -> bool:
+    """'the person can only do 2, the robot does the rest': with no part named before, the rest is what
+    another agent's limit leaves, which says no rule more (not 'the robot places every block')."""
+    return isinstance(agent, Agent) and all(p.rest for p in parts) and not r.mentioned and any(
+        isinstance(x, MaxBlocksRule) and (x.agent_kind, x.agent) != (agent.kind if agent.id is None else None, agent.id)
+        for x in r.rules)
 
 
 def _nothing_else(items: list[Item], end: int) -> list[Item]:
@@ -794,6 +877,9 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
             or (is_(items[k], C.LIMIT) and items[k].norm == "up to" and any(is_(x, C.BE) for x in seen))):
         agent, marker = items[k + 1], [items[k]]  # "... by the person", "... goes to the human"
     else:
+        return
+    if _rest_of_limit(r, parts, agent):
+        r.claim(*parts, *seen, *marker, agent)
         return
     selector = r.selector(parts)
     if selector is not None:
