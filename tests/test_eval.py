@@ -13,7 +13,7 @@ from planner_service.cli import main, world_from_args
 from planner_service.domain.glyphs import text_cells
 from planner_service.errors import CorpusError, WorldError
 from planner_service.evaluation.harness import DEFAULT_CORPUS, EvalReport, evaluate, load_corpus, quantile
-from planner_service.evaluation.rules import glyph_problems
+from planner_service.evaluation.rules import glyph_problems, select
 from planner_service.interpret.llm.testing import ScriptedModel
 
 FAST = ["--time-limit", "2", "--workers", "2", "--seed", "0"]  # word-HI runs to the limit; 2 s is plenty
@@ -122,3 +122,11 @@ def test_the_judge_leaves_font_and_scale_to_the_planner_but_not_the_shape(font, 
         if scale > 1:  # a square short is no longer drawn at that scale, nor at one cell per square
             assert glyph_problems(ch, cells - {min(cells)}), (ch, font, scale)
     assert glyph_problems("HI", set(text_cells("HI", font, scale))) == []
+
+
+def test_the_judges_centre_column_is_the_stem_at_any_scale():
+    # an odd width has one middle column; a T at scale 2 is 6 wide, its stem the two middle ones
+    for scale, columns in ((1, {1}), (2, {2, 3}), (3, {4})):
+        cells = set(text_cells("T", "3x5", scale))
+        stem = select("center_column", cells)
+        assert {c for c, _ in stem} == columns and {r for _, r in stem} == {r for _, r in cells}

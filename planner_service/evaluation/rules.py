@@ -26,9 +26,8 @@ def select(name: str, cells: set[Cell]) -> set[Cell]:
         return {x for x in cells if x[1] == r1}
     if name == "left_column":
         return {x for x in cells if x[0] == c0}
-    if name == "center_column":
-        assert (c1 - c0) % 2 == 0, "center_column needs an odd width"
-        return {x for x in cells if x[0] == (c0 + c1) // 2}
+    if name == "center_column":  # two columns wide when the glyph is drawn at an even scale
+        return {x for x in cells if x[0] in ((c0 + c1) // 2, (c0 + c1 + 1) // 2)}
     if name == "corners":
         return cells & {(c0, r0), (c1, r0), (c0, r1), (c1, r1)}
     raise ValueError(f"unknown selector {name!r}")
