@@ -31,16 +31,18 @@ from planner_service.interpret.llm import OfflineModel
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "bench" / "results"
+CORPUS_DIR = ROOT / "bench" / "corpus"
+
+
+def _held_out_number(path: Path) -> int:
+    return int(path.stem.removeprefix("heldout") or 1)
+
+
+# Every held-out file in the order it was written (heldout.jsonl first, then heldout2 ... heldoutN).
 CORPORA = {
-    "dev (bench/corpus/phrasings.jsonl)": ROOT / "bench" / "corpus" / "phrasings.jsonl",
-    "held-out 1 (bench/corpus/heldout.jsonl)": ROOT / "bench" / "corpus" / "heldout.jsonl",
-    "held-out 2 (bench/corpus/heldout2.jsonl)": ROOT / "bench" / "corpus" / "heldout2.jsonl",
-    "held-out 3 (bench/corpus/heldout3.jsonl)": ROOT / "bench" / "corpus" / "heldout3.jsonl",
-    "held-out 4 (bench/corpus/heldout4.jsonl)": ROOT / "bench" / "corpus" / "heldout4.jsonl",
-    "held-out 5 (bench/corpus/heldout5.jsonl)": ROOT / "bench" / "corpus" / "heldout5.jsonl",
-    "held-out 6 (bench/corpus/heldout6.jsonl)": ROOT / "bench" / "corpus" / "heldout6.jsonl",
-    "held-out 7 (bench/corpus/heldout7.jsonl)": ROOT / "bench" / "corpus" / "heldout7.jsonl",
-    "held-out 8 (bench/corpus/heldout8.jsonl)": ROOT / "bench" / "corpus" / "heldout8.jsonl",
+    "dev (bench/corpus/phrasings.jsonl)": CORPUS_DIR / "phrasings.jsonl",
+    **{f"held-out {_held_out_number(p)} (bench/corpus/{p.name})": p
+       for p in sorted(CORPUS_DIR.glob("heldout*.jsonl"), key=_held_out_number)},
     "public (missions/public.jsonl)": DEFAULT_CORPUS,
 }
 MISSION = "Build the letter L; the human places the corners, then the stem before the foot, within 60 seconds. "
