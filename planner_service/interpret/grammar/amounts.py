@@ -19,7 +19,8 @@ _SKIP_BACK = (C.DET, C.FILLER, C.STOP, C.ALL, C.BE, C.MODAL, C.PASSIVE, C.DO, C.
 
 
 def _is_deadline_word(item: Item) -> bool:
-    return is_(item, *_DEADLINE_WORDS) or (is_(item, C.PREP) and item.norm == "in") or \
+    # "inside one minute", "inside of 90 seconds": 'inside' before a time says 'within'
+    return is_(item, *_DEADLINE_WORDS) or (is_(item, C.PREP) and item.norm in ("in", "inside")) or \
         (isinstance(item, Word) and item.norm in ("deadline", "time limit of", "time limit") and not item.used)
 
 
@@ -34,6 +35,7 @@ def _is_deadline_word(item: Item) -> bool:
       Example("Build the O within one and a half minutes", ("build the letter O", "everything done within 90 s")),
       Example("Build an H within an hour and a quarter", ("build the letter H", "everything done within 4500 s")),
       Example("Build a T within three quarters of a minute", ("build the letter T", "everything done within 45 s")),
+      Example("Build a T, all done inside one minute", ("build the letter T", "everything done within 60 s")),
       Example("Build an L within 30", asks="Within 30 what"),
       needs=(Duration, Count))
 def deadline(clause: Clause, r: Reading) -> None:
@@ -61,7 +63,7 @@ def deadline(clause: Clause, r: Reading) -> None:
             r.add(DeadlineRule(within_s=round(item.seconds, 3), selector=selector), *parts, *scope_words, *verb,
                   *items[j:i], item)
         elif isinstance(item, Count) and item.noun is None and not item.used and i > 0 \
-                and is_(items[i - 1], C.WITHIN):
+                and (is_(items[i - 1], C.WITHIN) or is_(items[i - 1], C.PREP) and items[i - 1].norm == "inside"):
             n = r.source(item)
             r.ask(f"Within {n} what: seconds or minutes? For example 'within {n} seconds'.")
             r.claim(items[i - 1], item)

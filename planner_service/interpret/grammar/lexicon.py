@@ -568,11 +568,12 @@ def closest(word: str) -> str | None:
                 continue  # four letters: "robt" is the robot and "fomr" form, but "bake" is not "make"
             if dist > 1 and candidate[0] != word[0]:
                 continue  # two edits and another first letter is another word: "trouble" is not "double"
-            # the fewest edits first; among those, the most letters in common ("leter" is a letter, not later)
-            key = (int(dist), -fuzz.ratio(word, candidate), candidate)
+            # the fewest edits first; among those, two neighbouring letters swapped, the commonest slip ("eigth"
+            # is eight, not eighth); then the most letters in common ("leter" is a letter, not later)
+            key = (int(dist), not _swapped(word, candidate), -fuzz.ratio(word, candidate), candidate)
             if best is None or key < best:
                 best = key
-    return best[2] if best else None
+    return best[3] if best else None
 
 
 def _swapped(a: str, b: str) -> bool:

@@ -214,6 +214,28 @@ def _phrases(words: list[Word], text: str) -> list[Word]:
     return out
 
 
+_COMPARATIVES = frozenset({"more", "less", "fewer", "longer", "shorter", "bigger", "larger", "smaller", "later",
+                           "earlier", "rather", "other"})
+
+
+def _than(words: list[Word]) -> None:
+    """'more then 3 blocks': 'then' right after a comparative is the common slip for 'than'; 'first the top bar
+    and than the stem': 'than' after 'and' or a comma, with no comparative to follow, is 'then' (each said so)."""
+    for prev, w in zip(words, words[1:]):
+        if w.read_as is not None:
+            continue
+        if w.norm == "then" and (prev.read_as or prev.norm) in _COMPARATIVES:
+            _read_as(w, "than")
+        elif w.norm == "than" and prev.norm in ("and", ","):
+            _read_as(w, "then")
+
+
+def _read_as(w: Word, meant: str) -> None:
+    entry = lookup(meant)
+    w.norm = w.read_as = meant
+    w.concept, w.value = entry if entry is not None else (C.STOP, None)
+
+
 def tokenise(text: str) -> list[Word]:
     """The mission as normalised, classified words, phrases merged."""
     words = _join(_raw(text), text)
@@ -223,6 +245,7 @@ def tokenise(text: str) -> list[Word]:
     budget = [MAX_FUZZY]
     for w in words:
         _classify(w, budget)
+    _than(words)
     out = _phrases(_numbers(words), text)
     for i, w in enumerate(out):
         w.pos = i
