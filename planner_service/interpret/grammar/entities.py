@@ -216,6 +216,8 @@ def _part_word(part: Part, words: list[Word], j: int, n: int, goal_text: str | N
     if c is C.TALL and w.norm in ("tall", "high") and not part.named and nxt is not None and nxt.concept is C.PART:
         part.orient = "vertical"  # "the tall part": the upright one, not the glyph's size
         return 1
+    if c is C.REST and part.head is not None:
+        return 0  # "blue top bar rest in red": the rest after a part's noun is a part of its own
     if c in (C.POS, C.CORNER_POS, C.ORIENT, C.CROSS, C.REST) or (w.norm == "other" and nxt is not None
                                                                and nxt.concept is C.PART):
         if c is C.POS:

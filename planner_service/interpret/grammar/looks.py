@@ -95,7 +95,7 @@ def colour(clause: Clause, r: Reading) -> None:
                 _paint(r, selector, item, *items[i + 1:on], *parts, *_lead(items, i))
             continue
         if isinstance(nxt, Part) and not nxt.used and not _bare(nxt):
-            parts, _ = parts_at(items, after)
+            parts = _before_rest(parts_at(items, after)[0])
             selector = r.selector(parts)
             if selector is not None:
                 _paint(r, selector, item, *items[i + 1:after], *parts, items[i - 1] if i > 0 and is_(items[i - 1],
@@ -111,7 +111,7 @@ def colour(clause: Clause, r: Reading) -> None:
             while back >= 0 and is_(items[back], C.BE, C.MODAL) and i - back <= 5:
                 back -= 1
         if back >= 0 and isinstance(items[back], Part) and not items[back].all and not _bare(items[back]):
-            parts = parts_ending_at(items, back, reuse=True)
+            parts = _from_rest(parts_ending_at(items, back, reuse=True))
             if len(parts) > 1 and parts[-1].used:
                 # "the robot does the top bar and the stem in red": the stem in red, or both?
                 r.ask(f"Do you mean only {r.source(parts[-1])} in {item.colour}, or {r.source(*parts)} in "
@@ -125,9 +125,22 @@ def colour(clause: Clause, r: Reading) -> None:
         _paint(r, Selector(), item, prep, *_lead(items, i), *_tail(items, i + 1))
 
 
+def _before_rest(parts: list[Part]) -> list[Part]:
+    """'blue corners and everything else in red': the rest is never coloured with the parts it is the rest of."""
+    k = next((k for k, p in enumerate(parts) if p.rest), len(parts))
+    return parts[:k] or parts[:1]
+
+
+def _from_rest(parts: list[Part]) -> list[Part]:
+    """'... and everything else in red': the colour after a rest is the rest's alone."""
+    k = next((k for k in range(len(parts) - 1, -1, -1) if parts[k].rest), 0)
+    return parts[k:]
+
+
 def _bare(part: Part) -> bool:
-    """'blocks', 'the cells': a part that names no part."""
-    return part.head in ("cell", None) and not (part.pos or part.orient or part.corner or part.cells or part.rest
+    """'blocks', 'the cells', 'blue ones (for the bottom row)': a part that names no part."""
+    ones = part.head == "part" and all(w.norm in ("one", "ones") or w.concept is C.DET for w in part.words)
+    return (part.head in ("cell", None) or ones) and not (part.pos or part.orient or part.corner or part.cells or part.rest
                                                 or part.letter or part.of_letter)
 
 
