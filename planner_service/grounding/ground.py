@@ -524,6 +524,21 @@ def _sources(world: World, agents: list[Agent], by_colour: bool) -> list[tuple[c
     return out
 
 
+def _rule_selectors(rule) -> list[Selector]:
+    return {
+        AssignRule: lambda r: [r.selector],
+        OrderRule: lambda r: [r.first, r.then_selector()],
+        DeadlineRule: lambda r: [r.selector],
+        SequenceRule: lambda r: [s.selector for s in r.steps],
+    }.get(type(rule), lambda r: [])(rule)
+
+
+def _parts_drawn(spec: MissionSpec, target: Target) -> bool:
+    """Does every part the rules and colours name select some cell of this drawing?"""
+    selectors = [sel for rule in spec.rules for sel in _rule_selectors(rule)] + [b.selector for b in spec.blocks]
+    return all(select_cells(sel, target) for sel in selectors)
+
+
 def ground(spec: MissionSpec, world: World, *, estimates: EstimateTable | None = None) -> Grounded:
     if spec.goal is None:
         if spec.clarification:
@@ -534,7 +549,12 @@ def ground(spec: MissionSpec, world: World, *, estimates: EstimateTable | None =
     cap = _Capability(world, estimates)
     supply = Supply(world, agents)
 
+    drawn: dict[tuple[str, int], bool] = {}
+
     def acceptable(t: Target) -> bool:
+        # "the four corners" of an O: a font whose drawing lacks a part a rule names is no choice
+        if not drawn.setdefault((t.font, t.scale), _parts_drawn(spec, t)):
+            return False
         # Who can place each cell is worked out once per position, for all three checks.
         placers, colour = _placers(spec, cap, agents, t)
         can = {cell: placers(cell) for cell in t.cells}
@@ -551,13 +571,7 @@ def ground(spec: MissionSpec, world: World, *, estimates: EstimateTable | None =
                             acceptable=lambda t: _servable(spec, cap, agents, t))
 
     for rule in spec.rules:
-        selectors = {
-            AssignRule: lambda r: [r.selector],
-            OrderRule: lambda r: [r.first, r.then_selector()],
-            DeadlineRule: lambda r: [r.selector],
-            SequenceRule: lambda r: [s.selector for s in r.steps],
-        }.get(type(rule), lambda r: [])(rule)
-        for sel in selectors:
+        for sel in _rule_selectors(rule):
             if not select_cells(sel, target):
                 raise InvalidMission(f"'{rule.describe()}': {sel.describe()} selects no cell of {target.describe().split(' in the ')[0]}")
     for block_rule in spec.blocks:

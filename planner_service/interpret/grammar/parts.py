@@ -44,8 +44,8 @@ def _has(text: str, kind: str) -> bool:
 
 
 @lru_cache(maxsize=256)
-def _pieces_of(text: str, selector_json: str) -> int:
-    letters = glyphs.letter_cells(text, "5x7", 1)
+def _pieces_of(text: str, selector_json: str, font: str = "5x7") -> int:
+    letters = glyphs.letter_cells(text, font, 1)
     cells = tuple(c for letter in letters for c in letter)
     target = Target(cells, tuple(frozenset(x) for x in letters), text)
     left = set(select_cells(Selector.model_validate_json(selector_json), target))
@@ -62,18 +62,27 @@ def _pieces_of(text: str, selector_json: str) -> int:
     return pieces
 
 
+_FONTS = ("3x5", "5x7")  # the 5x7 last: its count is the one a question names
+
+
 def check_count(part: Part, selector: Selector, text: str | None) -> None:
     """'two corners' of an L (which has three), 'one blue corner': a count that picks some of the
     pieces a part names is asked back (which ones?), never read as all of them."""
     if part.count is None or text is None or selector.negate or selector.also:
         return  # "the two corners at the top": the words say which ones
     try:
-        pieces = _pieces_of(text, selector.model_dump_json())
+        drawn = [_pieces_of(text, selector.model_dump_json(), font) for font in _FONTS]
     except glyphs.GlyphError:
         return
+    # "the four corners" of an O: square in the 3x5 font, round (none) in the 5x7. A count that is all the
+    # pieces in every font that has some is all of them; grounding then picks a font where the part exists.
+    some = {n for n in drawn if n}
+    if some == {part.count}:
+        return
+    pieces = drawn[-1] or max(drawn)
     noun = (part.head or "part").replace("_", " ")
     example = f", for example 'the top left {noun}'" if noun == "corner" else ""
-    if not pieces:  # none in the 5x7 drawing (an O's round corners); the size picked later may have some
+    if not pieces:  # none in any drawing; the size picked later may have some
         raise Ambiguous(f"Which {noun}{'s' if part.count != 1 else ''} do you mean? Say which "
                         f"{'one' if part.count == 1 else part.count}{example}.")
     if pieces != part.count:
