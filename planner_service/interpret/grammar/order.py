@@ -46,7 +46,11 @@ def _parts_before(items: list[Item], i: int) -> tuple[list[Part], list[Item]]:
 def _parts_after(items: list[Item], i: int) -> tuple[list[Part], int, list[Item]]:
     if i < len(items) and isinstance(items[i], Word) and items[i].is_mark and items[i].norm == ",":
         i += 1  # "First, lay the foot": the comma after an opening order word
-    j = skip(items, i, C.DO, C.BUILD, C.PRON, C.DET, C.FILLER, C.STOP, C.WITH, C.BY, limit=4)
+    # "before you start on the I", "first is top row": a subject, a verb of starting or a copula before the part
+    j = i
+    while j < min(len(items), i + 5) and (is_(items[j], C.DO, C.BUILD, C.PRON, C.DET, C.FILLER, C.STOP, C.WITH, C.BY,
+                                               C.BEGIN, C.BE) or is_(items[j], C.PREP) and items[j].norm == "on"):
+        j += 1
     between = [x for x in items[i:j] if isinstance(x, Word)]
     parts, end = parts_at(items, j)
     return parts, end, between
@@ -224,6 +228,8 @@ def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
     at = next((k for k in range(i - 1, max(-1, i - 6 * LOOK), -1) if items[k] is left[0]), None) if left else None
     lead = _negated_at(items, at) if at is not None else []  # (a bounded look back: linear in the clause)
     negated = bool(lead) or any(is_(x, C.NEG) for x in between)
+    # "finish the H before ...", "do the stem before ...": the verb of the first part
+    verb = [items[at - 1]] if at and not lead and is_(items[at - 1], C.END, C.DO, C.BUILD) else []
     if word.norm == "until" and not negated:
         return
     j = i + 1
@@ -239,7 +245,7 @@ def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
         a, b = r.selector(left), r.selector(right)
         if a is not None and b is not None:
             first, then = (a, b) if (word.concept is C.BEFORE) != negated else (b, a)
-            r.add(OrderRule(first=first, then=then), *lead, *left, *between, word, *after_words, *right)
+            r.add(OrderRule(first=first, then=then), *verb, *lead, *left, *between, word, *after_words, *right)
     elif right and word.concept is C.AFTER and i == leading:
         r.pending_after = right  # "After the stem, the foot": the next clause says what follows
         r.claim(word, *after_words, *right)
@@ -308,7 +314,9 @@ def _ending(r: Reading, items: list[Item], i: int) -> None:
             parts, _, between = _parts_after(items, j + 1)
             if parts:
                 _last(r, parts, word, items[j], *between)
-        return
+                return
+        if word.norm != "end":
+            return  # "finish", "complete": a verb; "the end" is a time, as 'last' is
     parts, between = _parts_before(items, i)
     if parts:
         _last(r, parts, *between, word)
@@ -318,11 +326,17 @@ def _ending(r: Reading, items: list[Item], i: int) -> None:
         if parts:
             _last(r, parts, word, *between)
             return
-    if i > 0 and isinstance(items[i - 1], Word) and items[i - 1].norm in ("for", "until", "till"):
-        parts, between = _parts_before(items, i - 1)
-        verb = [x for x in items[max(0, i - LOOK):i] if is_(x, C.GIVE)]
+    # "leave the stem for last", "save the foot for the very end", "the corners at the end"
+    k = i - 1
+    while k > 0 and is_(items[k], C.DET, C.FILLER) and i - k <= 3:
+        k -= 1
+    if k > 0 and k < i and isinstance(items[k], Word) and (items[k].norm in ("for", "until", "till")
+                                                           or items[k].norm == "at" and word.concept is C.END):
+        parts, between = _parts_before(items, k)
+        verb = [x for x in items[max(0, k - LOOK):k] if is_(x, C.GIVE, C.KEEP) or is_(x, C.UNKNOWN)
+                and x.norm in ("save", "saving", "saves", "reserve", "hold")]
         if parts:
-            _last(r, parts, *between, *verb, items[i - 1], word)
+            _last(r, parts, *between, *verb, *items[k:i], word)
 
 
 def _sweep(r: Reading, items: list[Item], i: int) -> None:
