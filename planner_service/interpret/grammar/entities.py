@@ -153,6 +153,7 @@ def _glyph_tail(words: list[Word], i: int, goal_text: str | None) -> int:
 
 
 _QUANTIFIERS = ("no", "each", "every", "neither", "any", "all")
+_POSSESSIVES = ("its", "their", "his", "her", "your")
 
 
 def _agent(words: list[Word], i: int) -> tuple[Agent, int] | None:
@@ -160,6 +161,9 @@ def _agent(words: list[Word], i: int) -> tuple[Agent, int] | None:
     if w.concept is C.HUMAN and w.value == "by_hand":
         return Agent([w], kind="human", by_hand=True, only=True), i + 1
     if w.concept not in (C.HUMAN, C.ROBOT, C.ME) or w.used:
+        return None
+    if w.norm in ("hand", "hands") and i > 0 and words[i - 1].norm in _POSSESSIVES:
+        w.concept = words[i - 1].concept = C.FILLER  # "the robot keeps its hands off": its own, not a person
         return None
     if w.norm in ("worker", "workers") and i > 0 and words[i - 1].norm in _QUANTIFIERS:
         return None  # "no worker places more than 5", "each worker": any agent, a person or an arm

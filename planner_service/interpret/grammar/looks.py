@@ -342,6 +342,10 @@ def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:
     """'the robot and the person should both take part', 'everyone pitches in': a share of the work for
     each kind of agent, which the workload-balance term of the objective gives (the spec has no rule
     for a least share). A negated one ("the human shouldn't take part") is not this."""
+    want = next((k for k in range(i - 1, max(-1, i - LOOK), -1) if is_(items[k], C.WANT)), None)
+    if want is not None and want + 1 < i and not isinstance(items[want + 1], Agent) \
+            and not (is_(items[want + 1], C.PREP) and items[want + 1].norm == "to"):
+        return  # "I don't want the kitchen involved": what is wanted out is no agent ("I don't want to be": me)
     agents = [x for x in items if isinstance(x, Agent) and not x.used]
     near = items[max(0, i - LOOK):i + 3]
     neg = [x for x in near if is_(x, C.NEG)]

@@ -104,6 +104,8 @@ def only_kind(clause: Clause, r: Reading) -> None:
             _not_at_all(r, item, *without, *_help_words(items, i + 1))
         elif is_(before, C.USE) and i > 1 and is_(items[i - 2], C.NEG):
             _not_at_all(r, item, items[i - 2], before)
+        elif unwanted := _unwanted(items, i):
+            _not_at_all(r, item, *unwanted)  # "I don't want the human involved (at all)"
         elif by_goal := _built_by(items, i):
             _whole(r, item, *by_goal, *_alone_after(items, i + 1))  # "a T built by the robot", "make an L by the person"
         elif is_(items[i + 1] if i + 1 < len(items) else None, C.AWAY) and is_(before, C.GIVE):
@@ -131,6 +133,22 @@ def only_kind(clause: Clause, r: Reading) -> None:
             elif (_only_before(items, i) or _alone_after(items, i + 1)) and not _names_parts(items, pred):
                 verb = pred.words if pred.verb is not None else []
                 _whole(r, item, *lead, *verb, *_alone_after(items, i + 1))
+
+
+def _unwanted(items: list[Item], i: int) -> list[Item]:
+    """'(I) don't want the human involved', 'I do not want the robot helping': the words, or []."""
+    if not (i > 1 and is_(items[i - 1], C.WANT) and is_(items[i - 2], C.NEG)):
+        return []
+    j = skip(items, i + 1, C.PREP, C.BE, limit=2)  # "to be involved", "to help"
+    if not (j < len(items) and is_(items[j], C.USE, C.HELP)):
+        return []
+    k = i - 3
+    do = [items[k]] if k >= 0 and is_(items[k], C.DO) and items[k].norm in ("do", "does", "did") else []
+    k -= len(do)
+    me = [items[k]] if k >= 0 and isinstance(items[k], Agent) and items[k].me else []
+    tail = [x for x in items[j + 1:j + 3] if is_(x, C.FILLER) or is_(x, C.PREP) and x.norm == "in"
+            or isinstance(x, GlyphRef)]  # "at all", "in it"
+    return [*me, *do, items[i - 2], items[i - 1], *items[i + 1:j + 1], *tail]
 
 
 def _out_of_it(items: list[Item], j: int) -> list[Item]:
@@ -682,7 +700,7 @@ def _never_after(r: Reading, items: list[Item], j: int, agent: Agent, words: lis
         k = skip(items, j, C.FILLER, C.STOP, limit=2)
         if not (k < len(items) and is_(items[k], C.AWAY, C.FROM)):
             return
-        words = [*words, items[k]]
+        words = [*words, *items[j:k + 1]]  # "keep its hands off"
         k += 1
         if k < len(items) and is_(items[k], C.FROM, C.OF):
             words.append(items[k])
