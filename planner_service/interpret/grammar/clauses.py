@@ -178,6 +178,7 @@ LABEL_MARKS = frozenset(":-–—")
 
 
 _AUX = (C.MODAL, C.BE, C.FILLER, C.STOP)
+_GETS_TO = frozenset({"get", "gets", "got", "has", "have", "had", "needs", "need", "wants", "want"})
 
 
 def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Predicate:
@@ -194,12 +195,20 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
         item = items[j]
         if not isinstance(item, Word) or item.is_mark:
             break
+        if item.norm in _GETS_TO and j + 2 < len(items) and is_(items[j + 1], C.PREP) and items[j + 1].norm == "to" \
+                and is_(items[j + 2], *verbs):
+            seen += [item, items[j + 1]]  # "the robot gets to place just one": the verb is the next one
+            j += 2
+            continue
         if item.concept in verbs and (not item.used or item.concept is C.BUILD or _verb_of_goal(items, j)):
             seen.append(item)
             j += 1
             # "take care of", "work on", "puts down": a verb's particle
+            # "puts in the crossbar": 'in' before a part (before a place it says where: "works in the top left")
             if j < len(items) and (is_(items[j], C.PREP) and items[j].norm in ("on", "with", "to")
-                                   or is_(items[j], C.STOP) and items[j].norm == "down"):
+                                   or is_(items[j], C.STOP) and items[j].norm == "down"
+                                   or is_(items[j], C.PREP) and items[j].norm == "in" and j + 1 < len(items)
+                                   and isinstance(items[j + 1], Part)):
                 seen.append(items[j])
                 j += 1
             return Predicate(neg, only, item, seen, j, label)

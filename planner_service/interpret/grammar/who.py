@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Selector, ShareRule
 
-from .clauses import Clause, Predicate, is_, parts_at, predicate, skip
+from .clauses import LOOK, Clause, Predicate, is_, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
 from .lexicon import C
 from .reading import Reading
@@ -130,9 +130,18 @@ def only_kind(clause: Clause, r: Reading) -> None:
             elif pred.verb is not None and pred.neg and pred.verb.concept in (C.HELP, C.USE) and (
                     after is None or is_(after, C.FILLER, C.STOP)):
                 _not_at_all(r, item, *pred.words)  # "the robot doesn't help"
-            elif (_only_before(items, i) or _alone_after(items, i + 1)) and not _names_parts(items, pred):
+            elif (_only_before(items, i) or (alone := _alone_after(items, i + 1) or _goal_alone(items, pred))) \
+                    and not _names_parts(items, pred):
                 verb = pred.words if pred.verb is not None else []
-                _whole(r, item, *lead, *verb, *_alone_after(items, i + 1))
+                _whole(r, item, *lead, *verb, *_alone_after(items, i + 1), *alone)
+
+
+def _goal_alone(items: list[Item], pred: Predicate) -> list[Item]:
+    """'have the person handle the number 7 alone': 'alone' after the goal that the agent's verb takes."""
+    if pred.verb is None or pred.neg or not (pred.end < len(items) and isinstance(items[pred.end], Word)
+                                             and items[pred.end].used):
+        return []
+    return _alone_after(items, pred.end)
 
 
 def _unwanted(items: list[Item], i: int) -> list[Item]:
@@ -780,6 +789,14 @@ def assign(clause: Clause, r: Reading) -> None:
                 if _assign_parts(r, items, pred.end, item, pred.words, only=False):
                     r.last_assign = (item, False)
                 continue
+            on = items[pred.end] if pred.end < len(items) else None
+            if pred.verb is None and not pred.neg and is_(on, C.PREP) and on.norm == "on" and not item.me \
+                    and (is_(before, C.WANT) or r.last_assign is not None):
+                # "I want the arm on the H, and the person on the I": an agent put on a part is given it
+                if _assign_parts(r, items, pred.end + 1, item, [*([before] if is_(before, C.WANT) else []), on],
+                                 only=False):
+                    r.last_assign = (item, False)
+                    continue
             if pred.verb is None and r.last_assign is not None and not item.me:
                 # "... and the person the K": the verb is the previous one's
                 _, only = r.last_assign
@@ -885,6 +902,9 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
             and (items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER) or items[k].norm in _GOES_TO):
         seen.append(items[k])
         k += 1
+    if k + 1 < len(items) and is_(items[k], C.BUILD) and isinstance(items[k + 1], Agent):
+        seen.append(items[k])  # "the rest make the robot": the object first, as some write it
+        k += 1
     if k >= len(items):
         return
     if _possessive(items[k]) and _job_after(items, k + 1) and any(is_(x, C.BE) for x in seen):
@@ -894,6 +914,9 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
             or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in _GOES_TO for x in seen))
             or (is_(items[k], C.LIMIT) and items[k].norm == "up to" and any(is_(x, C.BE) for x in seen))):
         agent, marker = items[k + 1], [items[k]]  # "... by the person", "... goes to the human"
+    elif isinstance(items[k], Agent) and seen and all(is_(x, C.DO, C.BUILD, C.MODAL) for x in seen) \
+            and any(is_(x, C.DO, C.BUILD) for x in seen) and _ends_clause(items, k + 1):
+        agent, marker = items[k], []  # "the rest make the robot", "the top bar does the person": the agent last
     else:
         return
     if _rest_of_limit(r, parts, agent):
@@ -903,3 +926,9 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
     if selector is not None:
         r.add(AssignRule(**agent.who(), selector=selector, mode="only"), *parts, *seen, *marker, agent)
         r.last_assign = (agent, False)
+
+
+def _ends_clause(items: list[Item], k: int) -> bool:
+    """Nothing but filler and marks from k to the end of the clause."""
+    return all(isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP)) for x in items[k:k + LOOK]) \
+        and len(items) - k <= LOOK
