@@ -91,6 +91,12 @@ document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon"
          "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),
                  read_as={"Buidl": "build", "lettr": "letter", "robto": "robot"}),
+         Example("Make the leter C, the robot shoud not place more then 3 bloks",
+                 ("build the letter C", "the robot places at most 3 blocks"),
+                 read_as={"leter": "letter", "shoud": "should", "more then": "more than", "bloks": "blocks"}),
+         Example("Build the leter T, first the top bar and than the stem",
+                 ("build the letter T", "the top bar before the stem"), read_as={"leter": "letter", "and than": "and then"}),
+         Example("can you build the digit eigth", ("build the digit 8",), read_as={"eigth": "eight"}),
          Example("Bake a cake", refuses="I can't understand 'Bake a cake'"))
 document("numbers", "numbers", "the number nine, a zero, at most two blocks, the three bars",
          "number words are numbers; after 'number' or a building verb a number is a digit to build, followed by "
@@ -116,6 +122,7 @@ document("parts", "parts", "the stem, the bar, the crossbar (a T's top bar, an H
                  ("build the letter L", "the robot places the stem", "the human places everything but the stem")),
          Example("Build an E; the robot places the bar", asks="The E has 3 bars"),
          Example("Build an L; the human places two corners", asks="Which corners do you mean? The L has 3 corners"),
+         Example("Build the letter O; the robot places the four corners", ("build the letter O", "the robot places the corners")),
          Example("Build an X with a blue corner", asks="Which corner do you mean? The X has 4 corners"))
 document("questions", "questions", "build a letter, build something nice, can you help?, build; and anything that "
          "could be read two ways: two things to build, a number without its unit, two colours without parts, a "

@@ -51,6 +51,12 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       Example("Build a T, the robot does the stem in red", ("build the letter T", "the stem in red",
                                                             "the robot places the stem")),
       Example("Build a T, the robot does the top bar and the stem in red", asks="Do you mean only the stem in red"),
+      Example("Build an L with blue corners and everything else in red",
+              ("build the letter L", "the corners in blue", "everything but the corners in red")),
+      Example("build a t blue top bar rest in red", ("build the letter T", "the top bar in blue",
+                                                      "everything but the top bar in red")),
+      Example("Make an E, red blocks for the top row and blue ones for the bottom row",
+              ("build the letter E", "the top row in red", "the bottom row in blue")),
       needs=(Colour,))
 def colour(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -159,8 +165,8 @@ def _lead(items: list[Item], i: int) -> list[Item]:
 def _tail(items: list[Item], i: int) -> list[Item]:
     out: list[Item] = []
     j = i
-    while j < len(items) and j < i + 3 and (isinstance(items[j], Part) and items[j].head == "cell" and not items[j].pos
-                                            or is_(items[j], C.ONLY)):
+    while j < len(items) and j < i + 3 and (isinstance(items[j], Part) and (items[j].head == "cell" and not items[j].pos
+                                                                            or _bare(items[j])) or is_(items[j], C.ONLY)):
         out.append(items[j])
         j += 1
     return out

@@ -77,6 +77,9 @@ def team(clause: Clause, r: Reading) -> None:
       Example("Only the people build the O, the arm stays out of it", ("build the letter O",
                                                                       "only the human places blocks")),
       Example("Build an L; keep the robot out of it", ("build the letter L", "only the human places blocks")),
+      Example("okay build an L and I don't want the human involved at all", ("build the letter L",
+                                                                           "only the robot places blocks")),
+      Example("have the person handle the number 7 alone", ("build the digit 7", "only the human places blocks")),
       needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -130,10 +133,10 @@ def only_kind(clause: Clause, r: Reading) -> None:
             elif pred.verb is not None and pred.neg and pred.verb.concept in (C.HELP, C.USE) and (
                     after is None or is_(after, C.FILLER, C.STOP)):
                 _not_at_all(r, item, *pred.words)  # "the robot doesn't help"
-            elif (_only_before(items, i) or (alone := _alone_after(items, i + 1) or _goal_alone(items, pred))) \
+            elif (_only_before(items, i) or _alone_after(items, i + 1) or _goal_alone(items, pred)) \
                     and not _names_parts(items, pred):
                 verb = pred.words if pred.verb is not None else []
-                _whole(r, item, *lead, *verb, *_alone_after(items, i + 1), *alone)
+                _whole(r, item, *lead, *verb, *(_alone_after(items, i + 1) or _goal_alone(items, pred)))
 
 
 def _goal_alone(items: list[Item], pred: Predicate) -> list[Item]:
@@ -300,6 +303,7 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the letter E", "the robot places at most 3 blocks")),
       Example("Build an E, limit the person to two blocks", ("build the letter E", "the human places at most 2 blocks")),
       Example("Build an L, the human may place only one", ("build the letter L", "the human places at most 1 block")),
+      Example("The robot gets to place just one block. Build a C.", ("build the letter C", "the robot places at most 1 block")),
       Example("Build an L; the human should not place more than 2 blocks",
               ("build the letter L", "the human places at most 2 blocks")),
       Example("Build an H; the robot places fewer than 5 blocks",
@@ -671,6 +675,8 @@ def most(clause: Clause, r: Reading) -> None:
       Example("Build an L; don't let the robot touch the foot", ("build the letter L", "the robot never places the bottom bar")),
       Example("Make an L, robot doesn't touch the bottom row", ("build the letter L", "the robot never places the bottom row")),
       Example("Build an L; the robot places no corners", ("build the letter L", "the robot never places the corners")),
+      Example("Make an H; the robot must keep its hands off the corners", ("build the letter H",
+                                                                         "the robot never places the corners")),
       Example("Build an L; the human places none of the corners", ("build the letter L", "the human never places the corners")),
       Example("Build a T; the stem should not be placed by the person", ("build the letter T", "the human never places the stem")),
       needs=(Agent,))
@@ -762,6 +768,12 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       Example("Build a T; the stem is the person's job", ("build the letter T", "the human places the stem")),
       Example("Build an L; the stem goes to the robot", ("build the letter L", "the robot places the stem")),
       Example("T: the stem is for the human", ("build the letter T", "the human places the stem")),
+      Example("Spell HI. I want the arm on the H, and the person on the I.",
+              ("build the word HI", "the robot places letter 1", "the human places letter 2")),
+      Example("Build a T, the top bar is for the human and the rest make the robot",
+              ("build the letter T", "the human places the top bar", "the robot places everything but the top bar")),
+      Example("I'd like an H where the person puts in the crossbar and the robot does everything else",
+              ("build the letter H", "the human places the middle bar", "the robot places everything but the middle bar")),
       Example("I'll do the corners of the L myself, the robot does the rest",
               ("build the letter L", "the human places the corners", "the robot places everything but the corners")),
       needs=(Agent, C.GIVE))
