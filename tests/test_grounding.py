@@ -151,8 +151,9 @@ def test_validation_messages():
         grounded("Build a T. Place the top bar before the stem; place the stem before the top bar")
     with pytest.raises(InvalidMission, match=r"nobody can place a block at cell \[0, 0\]"):
         ground(MissionSpec(goal=CellsGoal(cells=[(0, 0), (7, 7)])), default_world(humans=1, robots=0))
+    # a part that no font draws (an O's corners exist in the 3x5 font, which grounding then picks)
     with pytest.raises(InvalidMission, match="selects no cell"):
-        grounded("Build an O; the human places the corners", default_world(blocks=20))
+        grounded("Build an L; the human places cell (0, 0)", default_world(blocks=20))
 
 
 def test_rule_against_reach_is_explained_in_words():

@@ -231,8 +231,8 @@ def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
     at = next((k for k in range(i - 1, max(-1, i - 6 * LOOK), -1) if items[k] is left[0]), None) if left else None
     lead = _negated_at(items, at) if at is not None else []  # (a bounded look back: linear in the clause)
     negated = bool(lead) or any(is_(x, C.NEG) for x in between)
-    # "finish the H before ...", "do the stem before ...": the verb of the first part
-    verb = [items[at - 1]] if at and not lead and is_(items[at - 1], C.END, C.DO, C.BUILD) else []
+    # "finish the H before ...": the verb of the first part
+    verb = [items[at - 1]] if at and not lead and is_(items[at - 1], C.END) else []
     if word.norm == "until" and not negated:
         return
     j = i + 1
