@@ -51,6 +51,12 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       Example("Build a T, the robot does the stem in red", ("build the letter T", "the stem in red",
                                                             "the robot places the stem")),
       Example("Build a T, the robot does the top bar and the stem in red", asks="Do you mean only the stem in red"),
+      Example("Build an L with blue corners and everything else in red",
+              ("build the letter L", "the corners in blue", "everything but the corners in red")),
+      Example("build a t blue top bar rest in red", ("build the letter T", "the top bar in blue",
+                                                      "everything but the top bar in red")),
+      Example("Make an E, red blocks for the top row and blue ones for the bottom row",
+              ("build the letter E", "the top row in red", "the bottom row in blue")),
       needs=(Colour,))
 def colour(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -95,7 +101,7 @@ def colour(clause: Clause, r: Reading) -> None:
                 _paint(r, selector, item, *items[i + 1:on], *parts, *_lead(items, i))
             continue
         if isinstance(nxt, Part) and not nxt.used and not _bare(nxt):
-            parts, _ = parts_at(items, after)
+            parts = _before_rest(parts_at(items, after)[0])
             selector = r.selector(parts)
             if selector is not None:
                 _paint(r, selector, item, *items[i + 1:after], *parts, items[i - 1] if i > 0 and is_(items[i - 1],
@@ -111,7 +117,7 @@ def colour(clause: Clause, r: Reading) -> None:
             while back >= 0 and is_(items[back], C.BE, C.MODAL) and i - back <= 5:
                 back -= 1
         if back >= 0 and isinstance(items[back], Part) and not items[back].all and not _bare(items[back]):
-            parts = parts_ending_at(items, back, reuse=True)
+            parts = _from_rest(parts_ending_at(items, back, reuse=True))
             if len(parts) > 1 and parts[-1].used:
                 # "the robot does the top bar and the stem in red": the stem in red, or both?
                 r.ask(f"Do you mean only {r.source(parts[-1])} in {item.colour}, or {r.source(*parts)} in "
@@ -125,9 +131,22 @@ def colour(clause: Clause, r: Reading) -> None:
         _paint(r, Selector(), item, prep, *_lead(items, i), *_tail(items, i + 1))
 
 
+def _before_rest(parts: list[Part]) -> list[Part]:
+    """'blue corners and everything else in red': the rest is never coloured with the parts it is the rest of."""
+    k = next((k for k, p in enumerate(parts) if p.rest), len(parts))
+    return parts[:k] or parts[:1]
+
+
+def _from_rest(parts: list[Part]) -> list[Part]:
+    """'... and everything else in red': the colour after a rest is the rest's alone."""
+    k = next((k for k in range(len(parts) - 1, -1, -1) if parts[k].rest), 0)
+    return parts[k:]
+
+
 def _bare(part: Part) -> bool:
-    """'blocks', 'the cells': a part that names no part."""
-    return part.head in ("cell", None) and not (part.pos or part.orient or part.corner or part.cells or part.rest
+    """'blocks', 'the cells', 'blue ones (for the bottom row)': a part that names no part."""
+    ones = part.head == "part" and all(w.norm in ("one", "ones") or w.concept is C.DET for w in part.words)
+    return (part.head in ("cell", None) or ones) and not (part.pos or part.orient or part.corner or part.cells or part.rest
                                                 or part.letter or part.of_letter)
 
 
@@ -146,8 +165,8 @@ def _lead(items: list[Item], i: int) -> list[Item]:
 def _tail(items: list[Item], i: int) -> list[Item]:
     out: list[Item] = []
     j = i
-    while j < len(items) and j < i + 3 and (isinstance(items[j], Part) and items[j].head == "cell" and not items[j].pos
-                                            or is_(items[j], C.ONLY)):
+    while j < len(items) and j < i + 3 and (isinstance(items[j], Part) and (items[j].head == "cell" and not items[j].pos
+                                                                            or _bare(items[j])) or is_(items[j], C.ONLY)):
         out.append(items[j])
         j += 1
     return out
@@ -329,6 +348,10 @@ def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:
     """'the robot and the person should both take part', 'everyone pitches in': a share of the work for
     each kind of agent, which the workload-balance term of the objective gives (the spec has no rule
     for a least share). A negated one ("the human shouldn't take part") is not this."""
+    want = next((k for k in range(i - 1, max(-1, i - LOOK), -1) if is_(items[k], C.WANT)), None)
+    if want is not None and want + 1 < i and not isinstance(items[want + 1], Agent) \
+            and not (is_(items[want + 1], C.PREP) and items[want + 1].norm == "to"):
+        return  # "I don't want the kitchen involved": what is wanted out is no agent ("I don't want to be": me)
     agents = [x for x in items if isinstance(x, Agent) and not x.used]
     near = items[max(0, i - LOOK):i + 3]
     neg = [x for x in near if is_(x, C.NEG)]

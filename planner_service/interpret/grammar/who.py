@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Selector, ShareRule
 
-from .clauses import Clause, Predicate, is_, parts_at, predicate, skip
+from .clauses import LOOK, Clause, Predicate, is_, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
 from .lexicon import C
 from .reading import Reading
@@ -77,6 +77,9 @@ def team(clause: Clause, r: Reading) -> None:
       Example("Only the people build the O, the arm stays out of it", ("build the letter O",
                                                                       "only the human places blocks")),
       Example("Build an L; keep the robot out of it", ("build the letter L", "only the human places blocks")),
+      Example("okay build an L and I don't want the human involved at all", ("build the letter L",
+                                                                           "only the robot places blocks")),
+      Example("have the person handle the number 7 alone", ("build the digit 7", "only the human places blocks")),
       needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -104,6 +107,8 @@ def only_kind(clause: Clause, r: Reading) -> None:
             _not_at_all(r, item, *without, *_help_words(items, i + 1))
         elif is_(before, C.USE) and i > 1 and is_(items[i - 2], C.NEG):
             _not_at_all(r, item, items[i - 2], before)
+        elif unwanted := _unwanted(items, i):
+            _not_at_all(r, item, *unwanted)  # "I don't want the human involved (at all)"
         elif by_goal := _built_by(items, i):
             _whole(r, item, *by_goal, *_alone_after(items, i + 1))  # "a T built by the robot", "make an L by the person"
         elif is_(items[i + 1] if i + 1 < len(items) else None, C.AWAY) and is_(before, C.GIVE):
@@ -128,9 +133,34 @@ def only_kind(clause: Clause, r: Reading) -> None:
             elif pred.verb is not None and pred.neg and pred.verb.concept in (C.HELP, C.USE) and (
                     after is None or is_(after, C.FILLER, C.STOP)):
                 _not_at_all(r, item, *pred.words)  # "the robot doesn't help"
-            elif (_only_before(items, i) or _alone_after(items, i + 1)) and not _names_parts(items, pred):
+            elif (_only_before(items, i) or _alone_after(items, i + 1) or _goal_alone(items, pred)) \
+                    and not _names_parts(items, pred):
                 verb = pred.words if pred.verb is not None else []
-                _whole(r, item, *lead, *verb, *_alone_after(items, i + 1))
+                _whole(r, item, *lead, *verb, *(_alone_after(items, i + 1) or _goal_alone(items, pred)))
+
+
+def _goal_alone(items: list[Item], pred: Predicate) -> list[Item]:
+    """'have the person handle the number 7 alone': 'alone' after the goal that the agent's verb takes."""
+    if pred.verb is None or pred.neg or not (pred.end < len(items) and isinstance(items[pred.end], Word)
+                                             and items[pred.end].used):
+        return []
+    return _alone_after(items, pred.end)
+
+
+def _unwanted(items: list[Item], i: int) -> list[Item]:
+    """'(I) don't want the human involved', 'I do not want the robot helping': the words, or []."""
+    if not (i > 1 and is_(items[i - 1], C.WANT) and is_(items[i - 2], C.NEG)):
+        return []
+    j = skip(items, i + 1, C.PREP, C.BE, limit=2)  # "to be involved", "to help"
+    if not (j < len(items) and is_(items[j], C.USE, C.HELP)):
+        return []
+    k = i - 3
+    do = [items[k]] if k >= 0 and is_(items[k], C.DO) and items[k].norm in ("do", "does", "did") else []
+    k -= len(do)
+    me = [items[k]] if k >= 0 and isinstance(items[k], Agent) and items[k].me else []
+    tail = [x for x in items[j + 1:j + 3] if is_(x, C.FILLER) or is_(x, C.PREP) and x.norm == "in"
+            or isinstance(x, GlyphRef)]  # "at all", "in it"
+    return [*me, *do, items[i - 2], items[i - 1], *items[i + 1:j + 1], *tail]
 
 
 def _out_of_it(items: list[Item], j: int) -> list[Item]:
@@ -273,6 +303,7 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the letter E", "the robot places at most 3 blocks")),
       Example("Build an E, limit the person to two blocks", ("build the letter E", "the human places at most 2 blocks")),
       Example("Build an L, the human may place only one", ("build the letter L", "the human places at most 1 block")),
+      Example("The robot gets to place just one block. Build a C.", ("build the letter C", "the robot places at most 1 block")),
       Example("Build an L; the human should not place more than 2 blocks",
               ("build the letter L", "the human places at most 2 blocks")),
       Example("Build an H; the robot places fewer than 5 blocks",
@@ -644,6 +675,8 @@ def most(clause: Clause, r: Reading) -> None:
       Example("Build an L; don't let the robot touch the foot", ("build the letter L", "the robot never places the bottom bar")),
       Example("Make an L, robot doesn't touch the bottom row", ("build the letter L", "the robot never places the bottom row")),
       Example("Build an L; the robot places no corners", ("build the letter L", "the robot never places the corners")),
+      Example("Make an H; the robot must keep its hands off the corners", ("build the letter H",
+                                                                         "the robot never places the corners")),
       Example("Build an L; the human places none of the corners", ("build the letter L", "the human never places the corners")),
       Example("Build a T; the stem should not be placed by the person", ("build the letter T", "the human never places the stem")),
       needs=(Agent,))
@@ -682,7 +715,7 @@ def _never_after(r: Reading, items: list[Item], j: int, agent: Agent, words: lis
         k = skip(items, j, C.FILLER, C.STOP, limit=2)
         if not (k < len(items) and is_(items[k], C.AWAY, C.FROM)):
             return
-        words = [*words, items[k]]
+        words = [*words, *items[j:k + 1]]  # "keep its hands off"
         k += 1
         if k < len(items) and is_(items[k], C.FROM, C.OF):
             words.append(items[k])
@@ -735,6 +768,12 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       Example("Build a T; the stem is the person's job", ("build the letter T", "the human places the stem")),
       Example("Build an L; the stem goes to the robot", ("build the letter L", "the robot places the stem")),
       Example("T: the stem is for the human", ("build the letter T", "the human places the stem")),
+      Example("Spell HI. I want the arm on the H, and the person on the I.",
+              ("build the word HI", "the robot places letter 1", "the human places letter 2")),
+      Example("Build a T, the top bar is for the human and the rest make the robot",
+              ("build the letter T", "the human places the top bar", "the robot places everything but the top bar")),
+      Example("I'd like an H where the person puts in the crossbar and the robot does everything else",
+              ("build the letter H", "the human places the middle bar", "the robot places everything but the middle bar")),
       Example("I'll do the corners of the L myself, the robot does the rest",
               ("build the letter L", "the human places the corners", "the robot places everything but the corners")),
       needs=(Agent, C.GIVE))
@@ -762,6 +801,14 @@ def assign(clause: Clause, r: Reading) -> None:
                 if _assign_parts(r, items, pred.end, item, pred.words, only=False):
                     r.last_assign = (item, False)
                 continue
+            on = items[pred.end] if pred.end < len(items) else None
+            if pred.verb is None and not pred.neg and is_(on, C.PREP) and on.norm == "on" and not item.me \
+                    and (is_(before, C.WANT) or r.last_assign is not None):
+                # "I want the arm on the H, and the person on the I": an agent put on a part is given it
+                if _assign_parts(r, items, pred.end + 1, item, [*([before] if is_(before, C.WANT) else []), on],
+                                 only=False):
+                    r.last_assign = (item, False)
+                    continue
             if pred.verb is None and r.last_assign is not None and not item.me:
                 # "... and the person the K": the verb is the previous one's
                 _, only = r.last_assign
@@ -867,6 +914,9 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
             and (items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER) or items[k].norm in _GOES_TO):
         seen.append(items[k])
         k += 1
+    if k + 1 < len(items) and is_(items[k], C.BUILD) and isinstance(items[k + 1], Agent):
+        seen.append(items[k])  # "the rest make the robot": the object first, as some write it
+        k += 1
     if k >= len(items):
         return
     if _possessive(items[k]) and _job_after(items, k + 1) and any(is_(x, C.BE) for x in seen):
@@ -876,6 +926,9 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
             or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in _GOES_TO for x in seen))
             or (is_(items[k], C.LIMIT) and items[k].norm == "up to" and any(is_(x, C.BE) for x in seen))):
         agent, marker = items[k + 1], [items[k]]  # "... by the person", "... goes to the human"
+    elif isinstance(items[k], Agent) and seen and all(is_(x, C.DO, C.BUILD, C.MODAL) for x in seen) \
+            and any(is_(x, C.DO, C.BUILD) for x in seen) and _ends_clause(items, k + 1):
+        agent, marker = items[k], []  # "the rest make the robot", "the top bar does the person": the agent last
     else:
         return
     if _rest_of_limit(r, parts, agent):
@@ -885,3 +938,9 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
     if selector is not None:
         r.add(AssignRule(**agent.who(), selector=selector, mode="only"), *parts, *seen, *marker, agent)
         r.last_assign = (agent, False)
+
+
+def _ends_clause(items: list[Item], k: int) -> bool:
+    """Nothing but filler and marks from k to the end of the clause."""
+    return all(isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP)) for x in items[k:k + LOOK]) \
+        and len(items) - k <= LOOK
