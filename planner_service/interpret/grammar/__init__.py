@@ -23,8 +23,10 @@ from planner_service.domain.spec import MAX_MISSION_CHARS, BlockRule, GlyphGoal,
 from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnderstood
 
 from . import amounts, corrections, looks, order, who
-from .clauses import Clause, split_clauses
+from .clauses import Clause, span_text, split_clauses
+from .context import background
 from .entities import Agent, Part, chunk
+from .lexicon import C
 from .goal import MAX_TEXT, WHAT, find_goal
 from .reading import Reading
 from .table import RULES, Example, document
@@ -43,7 +45,7 @@ _DRAWABLE = set("ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-+!?. ")
 
 # The clause rules, in the order they run: the more specific relation first, so that "the human
 # places at most 2 blocks" is a limit before it could be read as an assignment.
-_CLAUSE_RULES = (corrections.correction, who.team, amounts.separation, amounts.deadline, who.limit, who.most, who.exclusion,
+_CLAUSE_RULES = (corrections.correction, who.team, looks.together, amounts.separation, amounts.deadline, who.limit, who.most, who.exclusion,
                  who.only_kind, who.assign, order.order, looks.colour, looks.size, looks.anchor, looks.objective)
 
 document("goal", "goal", "build / make / draw / assemble / create / spell / write ... a letter, digit or word; "
@@ -87,6 +89,29 @@ document("filler", "filler", "please, thanks, pls, could you, out of blocks on t
                  ("build the letter U",)),
          Example("As part of today's lesson on shapes I would like my class to watch you build the letter O",
                  ("build the letter O",)))
+document("context", "filler", "the story, reasons and introductions around a request: a sentence or clause in the past "
+         "('When we did this last time, the foot got knocked over'), a reason ('because the stem went down first', 'since "
+         "the foot is the reference'), a time ('next week', 'on Saturday', 'for the next half hour'), a statement about "
+         "someone who is not an agent ('It's my daughter's birthday', 'this is Marta from the front office'), a sign-off "
+         "('Best regards, Marta'), a wish about the result ('I'd love a photo of it')",
+         "ignored and listed, before the goal and the rules read anything: a part, an agent or an order word in it makes "
+         "no rule ('the stem went down first' in a story is no order); a request stays a request wherever it is (an "
+         "imperative, 'can you', 'I'd like', 'I was wondering whether ... spell'), and a plan outside the domain ('we "
+         "would bake a cake') or a request for one is refused; a wish that says 'rather' is read as a rule when it is "
+         "one, else listed",
+         Example("Hello, this is Marta from the front office. Please build an H. Best regards, Marta",
+                 ("build the letter H",), ignored=("Hello", "this is Marta from the front office", "Please",
+                                                   "Best regards", "Marta")),
+         Example("Last time the crossbar fell over because the stem went first. Build a T, the top bar first",
+                 ("build the letter T", "the top bar first"),
+                 ignored=("Last time the crossbar fell over", "because the stem went first")),
+         Example("Everyone is in a briefing for the next half hour. Build an H with the robot only",
+                 ("build the letter H", "only the robot places blocks"),
+                 ignored=("Everyone is in a briefing for the next half hour",)),
+         Example("I'd rather the robot stayed away from the top row. Build an E",
+                 ("build the letter E", "the robot never places the top row")),
+         Example("It's my son's birthday on Saturday. Bake a cake.", refuses="I can't understand 'Bake a cake'"),
+         Example("I promised the kids we would bake a cake. Build an L.", refuses="I can't understand"))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
          "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),
@@ -132,7 +157,11 @@ document("questions", "questions", "build a letter, build something nice, can yo
                  asks="150% of the blocks is not a share I can plan"),
          Example("Spell HELLO; the robot places the L", asks="HELLO has 2 Ls"),
          Example("Spell a word for me", asks="Which word"),
-         Example("Build a letter of your choice", asks="Which letter"))
+         Example("Build a letter of your choice", asks="Which letter"),
+         Example("can you bulid me a letter?", asks="Which letter"),
+         Example("Spell a word for the visitors", asks="Which word"),
+         Example("Surprise me with the blocks", asks="What should I build"),
+         Example("hi, I've got a job for you, are you free?", asks="What should I build"))
 document("refusals", "refusals", "bake a chocolate cake, build an L and make coffee, fly to the moon, build an L and "
          "then clean the kitchen (an unrelated request after 'and' or 'then' is never dropped silently)",
          "'I can't understand ...', naming the words, and what I can do (error kind not_understood); numbers out "
@@ -164,6 +193,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     """Everything the grammar understands of a text (a mission, or a follow-up to a mission whose
     goal is `context_text`)."""
     words = tokenise(text)[:MAX_WORDS]
+    told = background(words)  # the story, reasons and greetings around the request: listed, never read
     found = find_goal(words)
     r = Reading(text, words, goal_text=found.text or context_text)
     r.goal_found = found
@@ -176,6 +206,9 @@ def read(text: str, context_text: str | None = None) -> Reading:
     r.problems += [f"I can't understand '{p}'" for p in found.problems]
     if found.question:
         r.ask(found.question)
+        if found.text is None:
+            for w in found.asked:  # "can you build me a letter?": understood, as a question
+                w.used = True
     clauses: list[Clause] = split_clauses(chunk(words, r.goal_text), text)
     for clause in clauses:
         present = {type(x) for x in clause.items} | {x.concept for x in clause.items if isinstance(x, Word)}
@@ -195,8 +228,22 @@ def read(text: str, context_text: str | None = None) -> Reading:
     order.join_orders(r)
     _any_worker(clauses, r)
     ignored, read_as = r.leftovers(clauses)
-    r.ignored, r.read_as = ignored, read_as
+    said = [(seg[0].start, span_text(text, _trimmed(seg))) for seg in told if _trimmed(seg)]
+    cursor = 0
+    for phrase in ignored:  # in the order of the text, as the leftovers are
+        at = text.find(phrase, cursor)
+        cursor = at + len(phrase) if at >= 0 else cursor
+        said.append((at, phrase))
+    r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), read_as
     return r
+
+
+def _trimmed(segment: list[Word]) -> list[Word]:
+    """A context segment without the joints around it ("and", "so")."""
+    words = [w for w in segment if not w.is_mark]
+    while words and words[0].concept in (C.AND, C.STOP):
+        words.pop(0)
+    return words
 
 
 _ANY_AGENT = ("worker", "workers")  # a person or an arm: said of one agent, which of them is meant?

@@ -41,6 +41,7 @@ class GoalFinding:
     problems: list[str] = field(default_factory=list)  # "make coffee": a verb whose object is unknown
     too_long: str | None = None
     verbs: list[Word] = field(default_factory=list)    # the building verbs (the subject of one builds it)
+    asked: list[Word] = field(default_factory=list)    # "build me a letter": the words the question is about
 
 
 def _caps(text: str) -> str:
@@ -151,7 +152,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         return None, []
     if j >= len(words):
         if noun.concept in WHICH and not found.question:
-            found.question = WHICH[noun.concept]
+            found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
         return None, []
     w = words[j]
     if prev is not None and (prev.norm in _POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
@@ -176,7 +177,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     if noun.concept in WHICH and not found.question and (w.is_mark or w.concept in (C.FILLER, C.VAGUE, C.STOP,
                                                                                      C.WITH, C.PREP, C.AND,
                                                                                      *_NOT_A_WORD)):
-        found.question = WHICH[noun.concept]
+        found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
     return None, []
 
 
@@ -219,6 +220,7 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
     if w.concept in (C.LETTER, C.DIGIT, C.WORD) or w.concept is C.VAGUE:
         if w.concept is C.VAGUE and not found.question:
             found.question = WHICH[C.WORD] if verb[0].concept is C.SPELL else WHAT
+            found.asked = [*verb, w]
         return None, []  # "build the letter L": the noun rule reads it
     if w.kind == "quote":
         return str(w.value).upper(), [*verb, w]

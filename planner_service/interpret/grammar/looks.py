@@ -169,9 +169,10 @@ def size(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(items):
         if isinstance(item, Word) and not item.used:
             nxt = items[i + 1] if i + 1 < len(items) else None
-            if item.concept in (C.SMALL, C.BIG) and any(isinstance(x, Word) and x.concept in (C.EFFORT, C.FAST, C.TIRED)
+            if item.concept in (C.SMALL, C.BIG) and any(isinstance(x, Word) and x.concept in (C.EFFORT, C.FAST, C.TIRED,
+                                                                                        C.BALANCE)
                                                         for x in (nxt, *items[max(0, i - 3):i])):
-                continue  # "minimal effort", "big hurry", "keep the makespan minimal": not the glyph's size
+                continue  # "minimal effort", "big hurry", "keep its share small": not the glyph's size
             if item.concept is C.SMALL:
                 r.size["size"] = "smallest"
                 r.claim(item, *_size_tail(items, i + 1))
@@ -318,11 +319,45 @@ def objective(clause: Clause, r: Reading) -> None:
         elif item.concept in (C.SPARE, C.TIRED, C.EFFORT):
             r.objective["effort"] = 3.0
             r.claim(item, *_effort_words(items, i))
-        elif item.concept is C.BALANCE:
-            r.objective["balance"] = 1.0
+        elif item.concept is C.BALANCE and not is_(items[i + 1] if i + 1 < len(items) else None, C.SMALL, C.BIG):
+            r.objective["balance"] = 1.0  # (but "keep its share small" is no even split: left ignored)
             r.claim(item, *_effort_words(items, i))
         elif item.concept is C.JOIN or (item.concept is C.USE and item.norm == "involved"):
             _everyone_takes_part(r, items, i)
+
+
+_TOGETHER = ("together", "jointly", "both")
+
+
+@rule("together", "objective", "the robot and the person build the U together; could the arm and the human both "
+      "make an H; as a team",
+      "two kinds of agent named as the subject of building, together: both take part (the workload-balance term, "
+      "as 'both take part')",
+      Example("I'd like the robot and the person to build the letter U together", ("build the letter U",
+                                                                                   "balance the work")),
+      Example("Could the arm and the human build an H as a team?", ("build the letter H", "balance the work")),
+      needs=(Agent,))
+def together(clause: Clause, r: Reading) -> None:
+    items = clause.items
+    word = [x for x in items if isinstance(x, Word) and not x.used and x.norm in _TOGETHER]
+    for k, x in enumerate(items[:-2]):  # "as a team"
+        if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
+                and items[k + 2].concept is C.TEAM and not items[k + 2].used:
+            word += items[k:k + 3]
+    if not word or any(is_(x, C.NEG, C.WITHOUT) for x in items):
+        return
+    for k in range(len(items) - 2):
+        a, joint, b = items[k:k + 3]
+        if not (isinstance(a, Agent) and isinstance(b, Agent) and is_(joint, C.AND) and not a.used and not b.used
+                and a.kind and b.kind and a.kind != b.kind and a.id is None and b.id is None):
+            continue
+        verb = next((x for x in items[k + 3:k + 3 + LOOK] if isinstance(x, Word)
+                     and x.concept in (C.BUILD, C.SPELL, C.DO, C.JOIN)), None)
+        if verb is None:
+            return
+        r.objective["balance"] = 1.0
+        r.claim(a, joint, b, *word, *[x for x in items[k + 3:k + 5] if is_(x, C.PREP, C.MODAL) and x.norm != ","])
+        return
 
 
 def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:

@@ -25,6 +25,7 @@ from planner_service.domain.spec import (
 )
 
 from .clauses import Clause, span_text, words_of
+from .context import plans_elsewhere
 from .entities import Agent, Item, Part
 from .lexicon import C
 from .parts import Ambiguous, check_count, resolve
@@ -175,10 +176,11 @@ class Reading:
             _imperatives(clause)
             free = clause.free_words()
             unknown = [w for w in free if _unknown(w)]
-            if unknown and not clause.has_meaning() and not (self.goal_text and self._social(clause)):
+            if unknown and not clause.has_meaning() and not ((self.goal_text or _said_something(clause))
+                                                             and self._social(clause)):
                 self.problems.append(clause.text)
                 continue
-            if _attempted_rule(clause) and not self.questions:
+            if _attempted_rule(clause) and not self.questions and not _preference(clause):
                 self.problems.append(_from_agent(self.text, clause))
                 continue
             self._dangling(clause)
@@ -205,8 +207,8 @@ class Reading:
         kitchen"), and a verb with an unknown object is a request of its own ("Bake a cake"): neither
         is social."""
         words = [w for item in clause.items for w in words_of(item) if not w.is_mark]
-        if not words:
-            return False
+        if not words or plans_elsewhere(words):
+            return False  # "I promised the kids we would bake a cake": a plan outside the domain, said as a story
         before = self.words[words[0].pos - 1] if words[0].pos > 0 else None
         if before is not None and not before.is_mark and before.concept in (C.AND, C.THEN):
             return False  # "..., and make coffee"
@@ -214,7 +216,9 @@ class Reading:
         for i, w in enumerate(words):
             if w.concept in (C.AND, C.THEN) and not w.is_mark and i == 0:
                 return False
-            subject = subject or (i > 0 and words[i - 1].concept in _SUBJECTS and words[i - 1].norm != "you")
+            subject = subject or (i > 0 and words[i - 1].concept in _SUBJECTS and words[i - 1].norm != "you") \
+                or (w.concept is C.BE and not verb_seen and any(x.concept in (C.HUMAN, C.ROBOT) for x in words[:i]))
+            # ("the person at the table is new": an agent is the subject of a statement about them)
             if i > 0 and words[i - 1].norm in _POSSESSIVES and w.concept in (C.FILLER, C.UNKNOWN) and not verb_seen:
                 subject = True  # "My daughter is learning ...", "Our kids love ...": a noun, the statement's subject
             elif w.concept in (C.BUILD, C.SPELL, C.WANT) and not w.used:
@@ -226,6 +230,10 @@ class Reading:
             elif _unknown(w):
                 if verb_seen:
                     return False  # "make coffee", "fly to the moon", "please bake a cake"
+                if i > 0 and (words[i - 1].concept in (C.DET, C.FOR, C.PREP, C.OF) or _unknown(words[i - 1])
+                              and i > 1 and words[i - 2].concept in (C.DET, C.FOR, C.PREP, C.OF)):
+                    continue  # "For the school newsletter": a noun of a phrase, not a verb
+
                 # the first word of a statement with no subject is its verb ("Bake a cake", "water the plants")
                 verb_seen = not subject
         return True
@@ -253,6 +261,13 @@ class Reading:
                 verb_at = None  # "take it easy": the verb's object is the pronoun
 
 
+def _said_something(clause: Clause) -> bool:
+    """A clause with a word we know besides its unknown ones ("are you free?"): beside no goal it asks what to
+    build; one made of unknown words only ("xyzzy plugh") is not understood."""
+    return any(not w.is_mark and w.concept not in (C.UNKNOWN, C.STOP) and not w.read_as
+               for item in clause.items for w in words_of(item))
+
+
 def _request_after_and(words: list[Word], i: int) -> int:
     """The start of a request of its own that ends at words[i]: a free 'and' or 'then' at most three
     free words before it ("and then clean the", "and also water the", "and also go to the"); 0 if none."""
@@ -276,6 +291,12 @@ def _attempted_rule(clause: Clause) -> bool:
                                                                                            C.KEEP):
             return True
     return False
+
+
+def _preference(clause: Clause) -> bool:
+    """'I'd rather the arm stayed away from the front edge': a wish the rules could not read is listed as
+    ignored (a person can see it was not planned), never refused as a rule misread nor made into another."""
+    return any(isinstance(x, Word) and x.norm in ("rather", "prefer", "preferably") for x in clause.items)
 
 
 def _from_agent(text: str, clause: Clause) -> str:

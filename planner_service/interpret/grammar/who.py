@@ -124,6 +124,9 @@ def only_kind(clause: Clause, r: Reading) -> None:
                 _not_at_all(r, item, *lead, *pred.words, after, *tail)  # "the robot does nothing", "places none"
             elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and _everything(after) \
                     and not is_(after, C.NEG):
+                if lead and is_(lead[0], C.LET) and i > 1 and is_(items[i - 2], C.NEG):
+                    _not_at_all(r, item, items[i - 2], *lead, *pred.words, after)  # "don't let the human do anything"
+                    continue
                 _whole(r, item, *lead, *pred.words, after, *_alone_after(items, pred.end + 1))
             elif pred.verb is not None and pred.neg and pred.verb.concept in (C.HELP, C.USE) and (
                     after is None or is_(after, C.FILLER, C.STOP)):

@@ -1,0 +1,162 @@
+"""Context: the sentences and clauses around a request that say why, when or who is writing, not what to
+do ("We're testing the arm today, so: ...", "When we did this last time, the foot got knocked over.",
+"since the foot is the reference", "this is Marta from the front office").
+
+Read before the goal and the rules, in one pass over the words: the mission is cut into segments (at the
+sentence marks, commas, 'because', 'since', 'while', 'so', and 'and' before a new subject), and a segment
+that is not a request is context when it tells a story (a verb in the past: 'did', 'was', 'got', 'has
+been', 'looked'), gives a reason ('because', 'since' ...), sets a time ('last time', 'next week', 'this
+morning', 'on Saturday'), or is a statement whose subject is not an agent of the mission ('It's my
+daughter's birthday', 'Everyone is in the briefing', 'this is Marta'). Its words are claimed, so nothing
+in it makes a goal or a rule ("the stem went down first" in a story of last time is no order), and it is
+listed as ignored. A request stays a request wherever it is: an imperative, 'can you', 'I'd like',
+'let's', 'please ...', and a statement of a plan outside the domain ("we would bake a cake").
+"""
+
+from __future__ import annotations
+
+from .lexicon import C
+from .tokens import SEPARATORS, Word
+
+__all__ = ["background", "plans_elsewhere"]
+
+_OPENERS = frozenset({"because", "since", "cause", "'cause", "coz"})   # a reason: never a request
+_CUTS = frozenset({"because", "since", "while", "so", "but", "cause", "'cause", "coz"})
+_SUBJECTS = frozenset({"we", "we're", "we've", "we'd", "we'll", "they", "they're", "they've", "he", "she", "he's",
+                       "she's", "it", "it's", "this", "that's", "there's", "here's", "everyone", "everybody", "i'm",
+                       "i've", "i"})
+_PAST = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
+                   "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago"})
+_TIMES = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",
+                    "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
+                    "earlier", "lately", "recently", "soon"})
+_TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time", "next week", "all morning"
+_REQUEST_OPENERS = (C.BUILD, C.SPELL, C.DO, C.GIVE, C.LET, C.KEEP, C.USE, C.BEGIN, C.END, C.WANT, C.OPTIMISE,
+                    C.SPARE, C.BALANCE, C.FIRST, C.THEN, C.LAST, C.ONLY, C.NEG, C.LIMIT, C.WITHIN, C.COLOUR)
+_SKIPPED = (C.FILLER, C.AND, C.STOP, C.THEN)  # "so", "and then", "now", "please", "ok" before a segment's verb
+_POLITE = frozenset({"wondering", "wonder", "hoping", "possible"})
+_PREFER = frozenset({"rather", "prefer", "preferably"})  # "I'd rather the arm stayed away": a wish, read as one
+
+
+def background(words: list[Word]) -> list[list[Word]]:
+    """The segments of the mission that are context (their words are claimed here), in order."""
+    found: list[list[Word]] = []
+    for segment in _segments(words):
+        if _is_context(segment):
+            for w in segment:
+                w.used = True
+            found.append(segment)
+    return found
+
+
+def _segments(words: list[Word]) -> list[list[Word]]:
+    out: list[list[Word]] = []
+    current: list[Word] = []
+    for i, w in enumerate(words):
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        cut = w.is_mark and (w.norm in SEPARATORS or w.norm == ",") or w.norm in _CUTS and bool(current) \
+            or (w.concept is C.AND and not w.is_mark and nxt is not None and nxt.norm in _SUBJECTS and bool(current))
+        if cut:
+            if current:
+                out.append(current)
+            current = [] if w.is_mark else [w]
+            continue
+        current.append(w)
+    if current:
+        out.append(current)
+    return out
+
+
+def _is_context(segment: list[Word]) -> bool:
+    content = [w for w in segment if not w.is_mark]
+    if not content or any(w.norm in _PREFER for w in content) or plans_elsewhere(content):
+        return False
+    if content[0].norm in _OPENERS:
+        return True  # "because the stem went down first", "since the foot is the reference"
+    if _is_request(content):
+        return False
+    story = any(_past(content, k) for k in range(len(content)))
+    told = story or any(_time(content, k) for k in range(len(content)))
+    while content and content[0].concept in (C.AND, C.STOP) and content[0].norm not in _SUBJECTS:
+        content = content[1:]  # "and it works fine again": the statement after its joint
+    return told or bool(content) and _statement(content)
+
+
+def _is_request(content: list[Word]) -> bool:
+    """An imperative, 'can you ...', 'I'd like ...', 'let's ...': what is asked for is read by the rules."""
+    k = 0
+    while k < len(content) and content[k].concept in _SKIPPED and content[k].norm not in _SUBJECTS:
+        k += 1
+    if k == len(content):
+        return False
+    first = content[k]
+    if _time(content, k):
+        return False  # "Last time the crossbar fell over": a time, not an order word
+    if first.concept in _REQUEST_OPENERS or first.concept in (C.MODAL, C.HELP) or first.norm in ("let's", "lets"):
+        return True
+    if any(w.concept is C.WANT for w in content):
+        return True  # "I'd like ...", "we need ..."
+    if any(w.concept in (C.BUILD, C.SPELL) for w in content) \
+            and any(w.concept is C.MODAL or w.norm in _POLITE for w in content):
+        return True  # "I was wondering whether it would be possible to spell HI": a request, said politely
+    after = content[k + 1] if k + 1 < len(content) else None
+    # an unknown first word before an object is a verb: "bake a cake", "water the plants"
+    return first.concept is C.UNKNOWN and after is not None and after.concept in (C.DET, C.ME, C.PRON) \
+        and after.norm not in _SUBJECTS
+
+
+def _past(content: list[Word], k: int) -> bool:
+    w = content[k]
+    if w.norm in _PAST:
+        return True
+    if w.norm in ("been",) and k > 0 and content[k - 1].norm in ("has", "have", "had", "'s", "'ve", "'d"):
+        return True  # "has been", "we've been"
+    before = content[k - 1] if k > 0 else None
+    # "the last F looked crooked": a verb in -ed right after its subject (not after 'is' or 'to': a passive rule)
+    if w.norm.endswith("ed") and before is not None and (before.concept in (C.HUMAN, C.ROBOT)
+                                                         or before.norm in _SUBJECTS):
+        return True  # "the robot placed the corners", "we built it": told of an agent, not asked of one
+    return w.norm.endswith("ed") and w.concept is C.UNKNOWN and before is not None \
+        and before.concept not in (C.BE, C.MODAL, C.PREP, C.DET) and not before.is_mark
+
+
+def _time(content: list[Word], k: int) -> bool:
+    w = content[k]
+    if w.norm in _TIMES:
+        return True
+    nxt = content[k + 1] if k + 1 < len(content) else None
+    after = content[k + 2] if k + 2 < len(content) else None
+    # "last time", "next week", "for the next half hour", "all morning": a time of the story, no deadline
+    return w.norm in _TIME_OPENERS and nxt is not None and (
+        nxt.norm == "time" and w.norm == "last"
+        or w.norm == "next" and (nxt.concept is C.UNIT_TIME or after is not None and after.concept is C.UNIT_TIME))
+
+
+def _statement(content: list[Word]) -> bool:
+    """A statement about someone or something that is not an agent of the mission: a pronoun, a name or
+    someone's noun as the subject, then its verb ("It's my daughter's birthday", "this is Marta",
+    "Tomasz has been ..."); with no word that says who places what, in what order, or how."""
+    first = content[0]
+    nxt = content[1] if len(content) > 1 else None
+    subject = first.norm in _SUBJECTS and first.norm != "i" and nxt is not None and not nxt.is_mark \
+        or first.norm in ("my", "our", "his", "her", "their") \
+        or first.upper is False and first.text[:1].isupper() and first.concept is C.UNKNOWN and nxt is not None \
+        and (nxt.concept in (C.BE, C.MODAL) or nxt.norm in ("has", "have"))
+    if not subject:
+        return False
+    return not any(w.concept in _SAYS_HOW for w in content)
+
+
+_SAYS_HOW = (C.HUMAN, C.ROBOT, C.PART, C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.MOST, C.WITHIN, C.APART, C.ONLY,
+             C.FIRST, C.LAST, C.BEFORE, C.AFTER, C.TIRED, C.EFFORT, C.SPARE, C.IDLE, C.FAST, C.BALANCE, C.JOIN,
+             C.BUILD, C.SPELL, C.GIVE, C.WANT, C.LETTER, C.DIGIT, C.WORD)
+
+
+def plans_elsewhere(content: list[Word]) -> bool:
+    """'I promised the kids we would bake a cake': a plan to do something outside the domain, in any tense,
+    is never dropped as context (the rules refuse it)."""
+    for k in range(len(content) - 2):
+        if content[k].concept is C.MODAL and content[k + 1].concept is C.UNKNOWN \
+                and content[k + 2].concept in (C.DET, C.UNKNOWN) and content[k + 1].norm not in ("work",):
+            return True
+    return False
