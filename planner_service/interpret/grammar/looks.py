@@ -352,7 +352,7 @@ def together(clause: Clause, r: Reading) -> None:
                 and a.kind and b.kind and a.kind != b.kind and a.id is None and b.id is None):
             continue
         verb = next((x for x in items[k + 3:k + 3 + LOOK] if isinstance(x, Word)
-                     and x.concept in (C.BUILD, C.SPELL, C.DO, C.JOIN)), None)
+                     and x.concept in (C.BUILD, C.SPELL, C.JOIN)), None)  # (both *place* at most 2: a limit)
         if verb is None:
             return
         r.objective["balance"] = 1.0

@@ -262,10 +262,14 @@ class Reading:
 
 
 def _said_something(clause: Clause) -> bool:
-    """A clause with a word we know besides its unknown ones ("are you free?"): beside no goal it asks what to
-    build; one made of unknown words only ("xyzzy plugh") is not understood."""
-    return any(not w.is_mark and w.concept not in (C.UNKNOWN, C.STOP) and not w.read_as
-               for item in clause.items for w in words_of(item))
+    """A yes-or-no question to us, or an offer of work ("are you free?", "do you have a minute?"): beside no goal
+    it asks what to build. A question for facts we do not have ("What is the weather like?") or words we do
+    not know at all ("xyzzy plugh") are not understood."""
+    words = [w for item in clause.items for w in words_of(item) if not w.is_mark]
+    return any(w.norm in ("you", "u", "ya") for w in words) and not any(w.norm in _WH for w in words)
+
+
+_WH = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")
 
 
 def _request_after_and(words: list[Word], i: int) -> int:
