@@ -114,10 +114,16 @@ def _past(content: list[Word], k: int) -> bool:
     before = content[k - 1] if k > 0 else None
     # "the last F looked crooked": a verb in -ed right after its subject (not after 'is' or 'to': a passive rule)
     if w.norm.endswith("ed") and before is not None and (before.concept in (C.HUMAN, C.ROBOT)
-                                                         or before.norm in _SUBJECTS):
+                                                         or before.norm in _SUBJECTS and not _named_letter(content, k - 1)):
         return True  # "the robot placed the corners", "we built it": told of an agent, not asked of one
     return w.norm.endswith("ed") and w.concept is C.UNKNOWN and before is not None \
         and before.concept not in (C.BE, C.MODAL, C.PREP, C.DET) and not before.is_mark
+
+
+def _named_letter(content: list[Word], k: int) -> bool:
+    """'letter i finished inside 60 s', 'an i built by the robot': a lone 'i' after a letter noun or an
+    article is the letter I, not the person talking."""
+    return content[k].is_letter and k > 0 and (content[k - 1].concept is C.LETTER or content[k - 1].norm in ("an", "the"))
 
 
 def _time(content: list[Word], k: int) -> bool:

@@ -2,7 +2,8 @@
 several words map to one concept.
 
 A word missing from the lexicon is compared with the lexicon's words of four letters or more
-(rapidfuzz, optimal string alignment distance): a four-letter word only by a swap of two letters
+(rapidfuzz, optimal string alignment distance): a three-letter word only as a colour or side with its
+last letter left off ("blu"), a four-letter word only by a swap of two letters
 or a missing letter, five and six letters by one edit, longer words by two if the first letter is
 right ("trouble" is not "double"). Nothing else is corrected, so "bake a cake" stays two unknown
 words and is refused.
@@ -562,6 +563,8 @@ def phrase_starts(word: str) -> int:
 def closest(word: str) -> str | None:
     """The lexicon word a typo most likely stands for, or None when none is close enough."""
     n = len(word)
+    if n == 3 and word.isalpha() and word not in _PHRASE_WORDS:
+        return _last_letter_dropped(word)
     if n < 4 or n > 20 or not word.isalpha() or word in _PHRASE_WORDS:
         return None
     # the budget goes by the stem: an inflection is not a typo's room ("learning" is not "leaving")
@@ -581,6 +584,17 @@ def closest(word: str) -> str | None:
             if best is None or key < best:
                 best = key
     return best[3] if best else None
+
+
+def _last_letter_dropped(word: str) -> str | None:
+    """Three letters: only a colour or a side of four letters with its last letter left off, when no other
+    word of four or five letters starts so ("blu" is blue, "lef" left; "gre" could be grey or green, and
+    "man" or "bee" are words of their own: they stay unknown)."""
+    found = [w for n in (4, 5) for w in _BY_LENGTH.get(n, ()) if w.startswith(word)]
+    found = [w for w in found if not (w.endswith("s") and w[:-1] in found)]  # "blues" is blue too
+    if len(found) == 1 and len(found[0]) == 4 and _LEXICON[found[0]][0] in (C.COLOUR, C.POS):
+        return found[0]
+    return None
 
 
 def _swapped(a: str, b: str) -> bool:
