@@ -85,6 +85,9 @@ class Part(_Entity):
                     or self.letter or self.of_letter)
 
 
+_WHOSE = ("its", "the", "their", "his", "her", "these", "those")
+
+
 @dataclass(eq=False, slots=True)
 class Count(_Entity):
     value: float = 0
@@ -425,6 +428,9 @@ def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:
             noun, k = "blocks", k + (2 if nxt.norm == "of" and _free(words, k + 1) and words[k + 1].norm == "them" else 1)
             if nxt.norm == "of" and k == j + 1 + 0:
                 noun, k = None, j
+                if _free(words, j + 2) and words[j + 1].norm in _WHOSE and words[j + 2].concept is C.PART \
+                        and words[j + 2].value == "cell":
+                    noun, k = "blocks", j + 3  # "four of its blocks", "two of the blocks": of the glyph's
         else:
             k = j
     return Count(words[i:k], value=w.value, noun=noun), k

@@ -255,4 +255,7 @@ def tokenise(text: str) -> list[Word]:
         elif w.norm in ("right", "just", "smack") and i + 1 < len(out) and out[i + 1].norm in _PLACE_PREPS \
                 and i + 2 < len(out) and out[i + 2].concept is C.DET:
             w.concept = C.FILLER  # "right at the top", "just in the middle": exactly there, not the right side
+        elif w.norm == "over" and i + 1 < len(out) and out[i + 1].concept is C.NUMBER and out[i + 1].kind != "cell" \
+                and not (i + 2 < len(out) and out[i + 2].concept is C.UNIT_TIME):
+            w.concept, w.value = C.LIMIT, "more"  # "over four blocks": more than four (not "over 30 s")
     return out

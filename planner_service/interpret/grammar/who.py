@@ -545,10 +545,10 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         _cap(r, item, count, fewer=word.concept is C.FEWER, words=[*_let_before(items, i), *pred.words, word])
         _and_parts(r, items, j + 2, item)
     elif (pred.verb is not None or pred.label) and not pred.neg and isinstance(word, Count) \
-            and word.noun in ("blocks", None if pred.label or pred.only else "blocks"):
-        # "3 blocks at most", "Robot: 4 max", "the person can only do 2"
-        tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]
-        if tail or pred.verb is not None:
+            and word.noun in ("blocks", None):
+        # "3 blocks at most", "Robot: 4 max", "the person can only do 2", "the robot does 2 at most"
+        tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT) and x.value != "more"]
+        if (tail or pred.verb is not None) and (word.noun == "blocks" or pred.label or pred.only or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
             _and_parts(r, items, j + 1 + len(tail), item)
 
