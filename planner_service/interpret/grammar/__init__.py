@@ -28,6 +28,7 @@ from .context import background
 from .entities import Agent, Part, chunk
 from .lexicon import C
 from .goal import MAX_TEXT, WHAT, find_goal
+from .pronouns import resolve_agents
 from .reading import Reading
 from .table import RULES, Example, document
 from .tokens import Word, tokenise
@@ -201,8 +202,11 @@ def read(text: str, context_text: str | None = None) -> Reading:
     goal is `context_text`)."""
     words = tokenise(text)[:MAX_WORDS]
     told = background(words)  # the story, reasons and greetings around the request: listed, never read
+    unresolved = resolve_agents(words)  # "build an H without it": the agent named before
     found = find_goal(words)
     r = Reading(text, words, goal_text=found.text or context_text)
+    for question in unresolved:
+        r.ask(question)
     r.goal_found = found
     if found.too_long is not None:
         r.invalid.append(f"I can build at most {MAX_TEXT} characters; '{found.too_long}' has "
@@ -231,6 +235,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
         # a clause that only names parts ("the top bar, then the stem") is what a following 'then' follows
         named = [x for x in clause.items if isinstance(x, Part)]
         r.previous_parts = named if named and not clause.has_meaning() else []
+        r.named_parts = named or r.named_parts  # what 'those' in a later clause stands for
     order.close_chain(r)
     order.join_orders(r)
     _any_worker(clauses, r)

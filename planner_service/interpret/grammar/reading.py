@@ -70,6 +70,7 @@ class Reading:
     chain_open: bool = False           # the last clause left an order open ("first the stem,")
     pending_after: list[Part] | None = None
     previous_parts: list[Part] = field(default_factory=list)  # a clause that only named parts ("top bar,")
+    named_parts: list[Part] = field(default_factory=list)  # the parts the last clause naming parts named
     last_assign: tuple | None = None   # (who, mode) of the last assignment, for "and the person the K"
     goal_found: object = None          # goal.GoalFinding
     ignored: list[str] = field(default_factory=list)

@@ -827,6 +827,8 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     if j < len(items) and is_(items[j], C.ONLY) and items[j].norm in ("only", "just"):
         only, words, j = True, [*words, items[j]], j + 1
     parts, end = parts_at(items, j)
+    if not parts and _stands_for_parts(items, j) and r.named_parts:
+        parts, end, words = r.named_parts, j + 1, [*words, items[j]]  # "the person can do those"
     if not parts:
         return False
     if _rest_of_limit(r, parts, agent):
@@ -849,6 +851,17 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     else:
         r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, *words, *parts)
     return True
+
+
+_FOR_PARTS = ("those", "these", "them", "that")
+
+
+def _stands_for_parts(items: list[Item], j: int) -> bool:
+    """'those', 'them', 'that' as the object, at the end of its clause: the parts named before."""
+    w = items[j] if j < len(items) else None
+    nxt = items[j + 1] if j + 1 < len(items) else None
+    return isinstance(w, Word) and not w.used and w.norm in _FOR_PARTS \
+        and (nxt is None or isinstance(nxt, Word) and (nxt.is_mark or nxt.concept in (C.FILLER, C.AND)))
 
 
 def _rest_of_limit(r: Reading, parts: list[Part], agent: Item) -> bool:
