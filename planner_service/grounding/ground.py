@@ -128,13 +128,15 @@ def _check_references(spec: MissionSpec, world: World, agents: list[Agent]) -> N
 
 def _check_colour_clash(spec: MissionSpec, target: Target) -> None:
     """Two parts given different colours that share cells ("red corners and a blue bottom row": the
-    bottom corners): which colour those cells get is the person's call, so it is asked back. The
+    bottom corners): which colour those cells get is the person's call, so it is asked back, unless one
+    part runs through the cell and the other ends there (a T's top bar and its stem: the top bar's). The
     whole glyph's colour and 'the rest' give way to a part by design; they never clash."""
     named = [(b, select_cells(b.selector, target)) for b in spec.blocks
              if not (b.selector.kind == "all" and not b.selector.also) and not b.selector.negate]
     for k, (a, cells_a) in enumerate(named):
         for b, cells_b in named[k + 1:]:
-            shared = cells_a & cells_b
+            # a cell one part runs through and the other ends at is the first's, as in assignment
+            shared = {c for c in cells_a & cells_b if _through(c, cells_a) == _through(c, cells_b)}
             if shared and a.color != b.color:
                 them = "they" if len(shared) > 1 else "it"
                 raise ClarificationNeeded(
@@ -146,9 +148,15 @@ def _colour_of_cells(spec: MissionSpec, target: Target) -> dict[Cell, str | None
     colour: dict[Cell, str | None] = {c: None for c in target.cells}
     # The whole-target colour first, then the specific ones: "in red with blue corners".
     ordered = sorted(spec.blocks, key=lambda r: r.selector.kind != "all" or r.selector.negate)
+    through: set[Cell] = set()  # cells a coloured part runs through: one that ends there does not recolour them
     for rule in ordered:
-        for cell in select_cells(rule.selector, target):
-            colour[cell] = rule.color
+        cells = select_cells(rule.selector, target)
+        named = not (rule.selector.kind == "all" and not rule.selector.also) and not rule.selector.negate
+        for cell in cells:
+            if not (named and cell in through and not _through(cell, cells)):
+                colour[cell] = rule.color
+        if named:
+            through |= {c for c in cells if _through(c, cells)}
     return colour
 
 

@@ -40,6 +40,7 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
                                                                "all blocks in blue")),
       Example("Build an L using only red blocks", ("build the letter L", "all blocks in red")),
       Example("Build an L in red and blue", asks="Which blocks should be red"),
+      Example("Build an H with the corners red and blue", asks="Which blocks should be red and which blue"),
       Example("Build an L with red at the top", asks="Do you mean"),
       Example("Build an H, red on the left", asks="Do you mean the left of the H in red"),
       Example("Build the L with red blocks on the left", asks="Do you mean the left of the L in red"),
@@ -106,6 +107,14 @@ def colour(clause: Clause, r: Reading) -> None:
             if selector is not None:
                 _paint(r, selector, item, *items[i + 1:after], *parts, items[i - 1] if i > 0 and is_(items[i - 1],
                                                                                                     C.WITH) else None)
+            continue
+        if i > 1 and is_(items[i - 1], C.AND) and isinstance(items[i - 2], Colour) and items[i - 2].used \
+                and items[i - 2].colour != item.colour:
+            # "the corners red and blue": two colours on one part, split how?
+            first = items[i - 2].colour
+            r.ask(f"Which blocks should be {first} and which {item.colour}? For example 'the top corners {first} "
+                  f"and the bottom corners {item.colour}'.")
+            r.claim(item, items[i - 1])
             continue
         back = i - 1
         while back >= 0 and is_(items[back], C.BE, C.MODAL, C.FILLER, C.DET) and i - back <= 3:
