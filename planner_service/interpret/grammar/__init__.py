@@ -123,6 +123,10 @@ document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon"
          Example("Build the leter T, first the top bar and than the stem",
                  ("build the letter T", "the top bar before the stem"), read_as={"leter": "letter", "and than": "and then"}),
          Example("can you build the digit eigth", ("build the digit 8",), read_as={"eigth": "eight"}),
+         Example("Only use blu blocks. Build the number 7.", ("build the digit 7", "all blocks in blue"),
+                 read_as={"blu": "blue"}),
+         Example("letter i finished inside 60 seconds pls", ("build the letter I", "everything done within 60 s"),
+                 ignored=("pls",)),
          Example("Bake a cake", refuses="I can't understand 'Bake a cake'"))
 document("numbers", "numbers", "the number nine, a zero, at most two blocks, the three bars",
          "number words are numbers; after 'number' or a building verb a number is a digit to build, followed by "

@@ -80,6 +80,10 @@ def team(clause: Clause, r: Reading) -> None:
       Example("okay build an L and I don't want the human involved at all", ("build the letter L",
                                                                            "only the robot places blocks")),
       Example("have the person handle the number 7 alone", ("build the digit 7", "only the human places blocks")),
+      Example("The arm is being serviced this afternoon, so build an H without it.",
+              ("build the letter H", "only the human places blocks"), ignored=("The arm is being serviced this afternoon",),
+              read_as={"it": "the arm"}),
+      Example("Build an L without it.", asks="Who do you mean by 'it'"),
       needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -346,6 +350,9 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build a T; one block for the robot", ("build the letter T", "the robot places at most 1 block")),
       Example("Build an L; the person places at most 2 blocks and all the corners",
               ("build the letter L", "the human places at most 2 blocks", "the human places the corners")),
+      Example("I want an X where the robot does 2 at most", ("build the letter X", "the robot places at most 2 blocks")),
+      Example("Build a T, and the robot shouldn't place over four of its blocks.",
+              ("build the letter T", "the robot places at most 4 blocks")),
       needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -779,6 +786,10 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
               ("build the letter H", "the human places the middle bar", "the robot places everything but the middle bar")),
       Example("I'll do the corners of the L myself, the robot does the rest",
               ("build the letter L", "the human places the corners", "the robot places everything but the corners")),
+      Example("The arm is better at long straight runs, so let it do the stem of the L.",
+              ("build the letter L", "the robot places the stem"), read_as={"it": "the arm"}),
+      Example("Build an L, keep the robot's hands off the bottom row, the person can do those",
+              ("build the letter L", "the robot never places the bottom row", "the human places the bottom row")),
       needs=(Agent, C.GIVE))
 def assign(clause: Clause, r: Reading) -> None:
     items = clause.items
