@@ -2,10 +2,10 @@
 several words map to one concept.
 
 A word missing from the lexicon is compared with the lexicon's words of four letters or more
-(rapidfuzz, optimal string alignment distance): a three-letter word only as a colour or side with its
-last letter left off ("blu"), a four-letter word only by a swap of two letters
+(rapidfuzz, optimal string alignment distance): a four-letter word only by a swap of two letters
 or a missing letter, five and six letters by one edit, longer words by two if the first letter is
-right ("trouble" is not "double"). Nothing else is corrected, so "bake a cake" stays two unknown
+right ("trouble" is not "double"); a three-letter word only as a colour with its last letter left off,
+where a colour is expected ("blu blocks"). Nothing else is corrected, so "bake a cake" stays two unknown
 words and is refused.
 """
 
@@ -16,7 +16,8 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "COLOURS", "Entry", "PHRASES", "UNIT_LETTERS", "closest", "lookup", "phrase_starts"]
+__all__ = ["C", "COLOURS", "Entry", "PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup",
+           "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
 UNIT_LETTERS = {"s": 1.0, "m": 60.0, "h": 3600.0, "ms": 0.001}
@@ -563,8 +564,6 @@ def phrase_starts(word: str) -> int:
 def closest(word: str) -> str | None:
     """The lexicon word a typo most likely stands for, or None when none is close enough."""
     n = len(word)
-    if n == 3 and word.isalpha() and word not in _PHRASE_WORDS:
-        return _last_letter_dropped(word)
     if n < 4 or n > 20 or not word.isalpha() or word in _PHRASE_WORDS:
         return None
     # the budget goes by the stem: an inflection is not a typo's room ("learning" is not "leaving")
@@ -586,13 +585,15 @@ def closest(word: str) -> str | None:
     return best[3] if best else None
 
 
-def _last_letter_dropped(word: str) -> str | None:
-    """Three letters: only a colour or a side of four letters with its last letter left off, when no other
-    word of four or five letters starts so ("blu" is blue, "lef" left; "gre" could be grey or green, and
-    "man" or "bee" are words of their own: they stay unknown)."""
+def last_letter_dropped(word: str) -> str | None:
+    """Three letters: the colour of four letters it is with its last letter left off, when no other word of
+    four or five letters starts so ("blu" is blue; "gre" could be grey or green). The tokens ask it only where
+    a colour is expected ("blu blocks", "in blu"), so "a pin" stays a pin."""
+    if len(word) != 3 or not word.isalpha() or word in _PHRASE_WORDS:
+        return None
     found = [w for n in (4, 5) for w in _BY_LENGTH.get(n, ()) if w.startswith(word)]
     found = [w for w in found if not (w.endswith("s") and w[:-1] in found)]  # "blues" is blue too
-    if len(found) == 1 and len(found[0]) == 4 and _LEXICON[found[0]][0] in (C.COLOUR, C.POS):
+    if len(found) == 1 and len(found[0]) == 4 and _LEXICON[found[0]][0] is C.COLOUR:
         return found[0]
     return None
 

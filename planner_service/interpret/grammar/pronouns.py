@@ -70,7 +70,7 @@ def resolve_agents(words: list[Word]) -> list[str]:
             if w.concept is C.HUMAN:
                 last_person = w
             continue
-        if w.concept is not C.PRON or w.used or w.norm not in _FOR_ANY | _FOR_PERSON or not _agent_slot(words, i):
+        if w.used or w.norm not in _FOR_ANY | _FOR_PERSON or not _agent_slot(words, i):
             continue
         meant = last_person if w.norm in _FOR_PERSON else last
         if meant is None:

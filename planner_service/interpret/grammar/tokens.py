@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from .lexicon import NUMBER_WORDS, PHRASES, C, closest, lookup, phrase_starts
+from .lexicon import NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
 
 __all__ = ["MAX_FUZZY", "Word", "tokenise"]
 
@@ -236,6 +236,14 @@ def _read_as(w: Word, meant: str) -> None:
     w.concept, w.value = entry if entry is not None else (C.STOP, None)
 
 
+def _colour_expected(words: list[Word], i: int) -> bool:
+    """Before the blocks ('blu blocks', 'blu ones') or after 'in' at the end of a clause ('a T in blu')."""
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    prev = words[i - 1] if i > 0 else None
+    return nxt is not None and nxt.norm in ("blocks", "block", "ones", "bricks", "cubes") \
+        or prev is not None and prev.norm == "in" and (nxt is None or nxt.is_mark)
+
+
 def tokenise(text: str) -> list[Word]:
     """The mission as normalised, classified words, phrases merged."""
     words = _join(_raw(text), text)
@@ -258,4 +266,7 @@ def tokenise(text: str) -> list[Word]:
         elif w.norm == "over" and i + 1 < len(out) and out[i + 1].concept is C.NUMBER and out[i + 1].kind != "cell" \
                 and not (i + 2 < len(out) and out[i + 2].concept is C.UNIT_TIME):
             w.concept, w.value = C.LIMIT, "more"  # "over four blocks": more than four (not "over 30 s")
+        elif w.concept is C.UNKNOWN and len(w.norm) == 3 and _colour_expected(out, i) \
+                and (meant := last_letter_dropped(w.norm)) is not None:
+            _read_as(w, meant)  # "only use blu blocks", "a T in blu"
     return out
