@@ -28,6 +28,7 @@ from .context import background
 from .entities import Agent, Part, chunk
 from .lexicon import C
 from .goal import MAX_TEXT, WHAT, find_goal
+from .pronouns import resolve_agents
 from .reading import Reading
 from .table import RULES, Example, document
 from .tokens import Word, tokenise
@@ -122,6 +123,10 @@ document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon"
          Example("Build the leter T, first the top bar and than the stem",
                  ("build the letter T", "the top bar before the stem"), read_as={"leter": "letter", "and than": "and then"}),
          Example("can you build the digit eigth", ("build the digit 8",), read_as={"eigth": "eight"}),
+         Example("Only use blu blocks. Build the number 7.", ("build the digit 7", "all blocks in blue"),
+                 read_as={"blu": "blue"}),
+         Example("letter i finished inside 60 seconds pls", ("build the letter I", "everything done within 60 s"),
+                 ignored=("pls",)),
          Example("Bake a cake", refuses="I can't understand 'Bake a cake'"))
 document("numbers", "numbers", "the number nine, a zero, at most two blocks, the three bars",
          "number words are numbers; after 'number' or a building verb a number is a digit to build, followed by "
@@ -201,8 +206,11 @@ def read(text: str, context_text: str | None = None) -> Reading:
     goal is `context_text`)."""
     words = tokenise(text)[:MAX_WORDS]
     told = background(words)  # the story, reasons and greetings around the request: listed, never read
+    unresolved = resolve_agents(words)  # "build an H without it": the agent named before
     found = find_goal(words)
     r = Reading(text, words, goal_text=found.text or context_text)
+    for question in unresolved:
+        r.ask(question)
     r.goal_found = found
     if found.too_long is not None:
         r.invalid.append(f"I can build at most {MAX_TEXT} characters; '{found.too_long}' has "
@@ -231,6 +239,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
         # a clause that only names parts ("the top bar, then the stem") is what a following 'then' follows
         named = [x for x in clause.items if isinstance(x, Part)]
         r.previous_parts = named if named and not clause.has_meaning() else []
+        r.named_parts = named or r.named_parts  # what 'those' in a later clause stands for
     order.close_chain(r)
     order.join_orders(r)
     _any_worker(clauses, r)

@@ -80,6 +80,10 @@ def team(clause: Clause, r: Reading) -> None:
       Example("okay build an L and I don't want the human involved at all", ("build the letter L",
                                                                            "only the robot places blocks")),
       Example("have the person handle the number 7 alone", ("build the digit 7", "only the human places blocks")),
+      Example("The arm is being serviced this afternoon, so build an H without it.",
+              ("build the letter H", "only the human places blocks"), ignored=("The arm is being serviced this afternoon",),
+              read_as={"it": "the arm"}),
+      Example("Build an L without it.", asks="Who do you mean by 'it'"),
       needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -346,6 +350,9 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build a T; one block for the robot", ("build the letter T", "the robot places at most 1 block")),
       Example("Build an L; the person places at most 2 blocks and all the corners",
               ("build the letter L", "the human places at most 2 blocks", "the human places the corners")),
+      Example("I want an X where the robot does 2 at most", ("build the letter X", "the robot places at most 2 blocks")),
+      Example("Build a T, and the robot shouldn't place over four of its blocks.",
+              ("build the letter T", "the robot places at most 4 blocks")),
       needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -545,10 +552,10 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         _cap(r, item, count, fewer=word.concept is C.FEWER, words=[*_let_before(items, i), *pred.words, word])
         _and_parts(r, items, j + 2, item)
     elif (pred.verb is not None or pred.label) and not pred.neg and isinstance(word, Count) \
-            and word.noun in ("blocks", None if pred.label or pred.only else "blocks"):
-        # "3 blocks at most", "Robot: 4 max", "the person can only do 2"
-        tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT)]
-        if tail or pred.verb is not None:
+            and word.noun in ("blocks", None):
+        # "3 blocks at most", "Robot: 4 max", "the person can only do 2", "the robot does 2 at most"
+        tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT) and x.value != "more"]
+        if (tail or pred.verb is not None) and (word.noun == "blocks" or pred.label or pred.only or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
             _and_parts(r, items, j + 1 + len(tail), item)
 
@@ -779,6 +786,10 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
               ("build the letter H", "the human places the middle bar", "the robot places everything but the middle bar")),
       Example("I'll do the corners of the L myself, the robot does the rest",
               ("build the letter L", "the human places the corners", "the robot places everything but the corners")),
+      Example("The arm is better at long straight runs, so let it do the stem of the L.",
+              ("build the letter L", "the robot places the stem"), read_as={"it": "the arm"}),
+      Example("Build an L, keep the robot's hands off the bottom row, the person can do those",
+              ("build the letter L", "the robot never places the bottom row", "the human places the bottom row")),
       needs=(Agent, C.GIVE))
 def assign(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -827,6 +838,8 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     if j < len(items) and is_(items[j], C.ONLY) and items[j].norm in ("only", "just"):
         only, words, j = True, [*words, items[j]], j + 1
     parts, end = parts_at(items, j)
+    if not parts and _stands_for_parts(items, j) and r.named_parts:
+        parts, end, words = r.named_parts, j + 1, [*words, items[j]]  # "the person can do those"
     if not parts:
         return False
     if _rest_of_limit(r, parts, agent):
@@ -849,6 +862,17 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     else:
         r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, *words, *parts)
     return True
+
+
+_FOR_PARTS = ("those", "these", "them", "that")
+
+
+def _stands_for_parts(items: list[Item], j: int) -> bool:
+    """'those', 'them', 'that' as the object, at the end of its clause: the parts named before."""
+    w = items[j] if j < len(items) else None
+    nxt = items[j + 1] if j + 1 < len(items) else None
+    return isinstance(w, Word) and not w.used and w.norm in _FOR_PARTS \
+        and (nxt is None or isinstance(nxt, Word) and (nxt.is_mark or nxt.concept in (C.FILLER, C.AND)))
 
 
 def _rest_of_limit(r: Reading, parts: list[Part], agent: Item) -> bool:
