@@ -1,3 +1,4 @@
+import json
 import math
 from statistics import NormalDist
 
@@ -227,3 +228,20 @@ def test_only_the_slowest_blocks_are_estimated_and_the_figures_are_the_same():
                 compared += 1
                 skipped += len(blocks) - len(kept)
     assert compared > 20 and skipped > compared  # most blocks are never estimated
+
+
+def test_a_cell_both_sides_of_an_order_share_goes_with_the_part_that_runs_through_it(capsys):
+    """'legs first, then the bar': an H's junctions are the legs' (they run through them), so the whole
+    legs come before the bar's own cell; an L's corner, where both parts end, is ordered against neither."""
+    from planner_service.cli import main
+
+    def orders(mission: str) -> list[tuple[set, set]]:
+        assert main(["plan", mission, "--time-limit", "2", "--workers", "2", "--seed", "0", "--json"]) == 0
+        out = json.loads(capsys.readouterr().out)
+        return [(set(c["first"]), set(c["then"])) for c in out["problem"]["constraints"] if c["kind"] == "order"]
+
+    legs = orders("Build an H, the legs first, then the bar")
+    assert sorted(len(a) for a, _ in legs) == [5, 5] and all(b == {"place_3_3"} for _, b in legs)
+    assert all(not (a & b) for a, b in legs)
+    (stem, foot), = orders("Build an L; the stem before the foot")
+    assert not (stem & foot) and len(stem | foot) == len(stem) + len(foot) < 11  # the corner is free

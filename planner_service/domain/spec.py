@@ -249,7 +249,8 @@ class AssignRule(_WhoRule):
 
 
 class OrderRule(_Rule):
-    """Every cell of `first` minus `then` is placed before any cell of `then` minus `first`.
+    """Every cell of `first` minus `then` is placed before any cell of `then` minus `first`; a cell
+    both share goes with the side whose part runs through it (an H's legs, not its crossbar).
     Without `then`, everything else comes after `first`."""
 
     type: Literal["order"] = "order"

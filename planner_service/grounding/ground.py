@@ -463,7 +463,14 @@ def order_cells(rule: OrderRule, target: Target) -> list[tuple[set[Cell], set[Ce
     union, the corners would be on both sides and ordered against nothing."""
     firsts = list({frozenset(a): a for a in _each_part(rule.first, target)}.values())  # a part named twice once
     thens = list({frozenset(b): b for b in _each_part(rule.then_selector(), target)}.values())
-    return [(a, b) for a in firsts for b in thens]
+    # A cell both sides share goes with the side whose part runs through it, as in assignment: "the
+    # legs first, then the bar" puts an H's junctions with the legs. Where both end there (an L's
+    # corner), it is ordered against neither.
+    shared = set().union(*firsts) & set().union(*thens)
+    to_first = {c for c in shared if any(_through(c, a) for a in firsts) and not any(_through(c, b) for b in thens)}
+    to_then = {c for c in shared if any(_through(c, b) for b in thens) and not any(_through(c, a) for a in firsts)}
+    return [((a - b - to_then) | (a & b & to_first), (b - a - to_first) | (a & b & to_then))
+            for a in firsts for b in thens]
 
 
 def _order_pairs(spec: MissionSpec, target: Target):
