@@ -915,7 +915,7 @@ def _give(r: Reading, items: list[Item], i: int) -> None:
 
 _JOBS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsibilities", "duty", "duties", "business",
          "remit", "part")
-_GOES_TO = ("goes", "belongs", "belong", "falls", "up")
+_GOES_TO = ("goes", "go", "belongs", "belong", "falls", "fall", "up")
 
 
 def _possessive(agent: Item | None) -> bool:
