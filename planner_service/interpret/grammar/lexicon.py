@@ -257,7 +257,7 @@ _PARTS: dict[str, str] = {
     **{w: "bar" for w in _plural("bar", "stroke", "line", "beam")},
     **{w: "crossbar" for w in _plural("crossbar", "cross-bar", "crossstroke")},
     **{w: "stem" for w in _plural("stem", "spine", "trunk", "upright", "post", "pole", "stalk", "mast", "shaft")},
-    **{w: "leg" for w in _plural("leg")},
+    **{w: "leg" for w in _plural("leg")}, "uprights": "leg",  # an H's two uprights are its legs, not one stem
     "foot": "foot", "feet": "foot", "base": "foot", "bases": "foot",
     **{w: "arm" for w in ("arm", "arms", "branch", "branches")},
     **{w: "row" for w in _plural("row")},
@@ -543,10 +543,12 @@ _PHRASE_HEADS: dict[str, int] = {}
 for _phrase in PHRASES:
     _PHRASE_HEADS[_phrase[0]] = max(_PHRASE_HEADS.get(_phrase[0], 0), len(_phrase))
 
-# Fuzzy candidates: content words of four letters or more, grouped by length.
+# Fuzzy candidates: content words of four letters or more, grouped by length; of the grammar words only
+# those a rule turns on ("from the top dwon" is the top-to-bottom sweep).
+_FUZZY_STOPS = frozenset({"down"})
 _BY_LENGTH: dict[int, list[str]] = {}
 for _word, (_concept, _) in _LEXICON.items():
-    if len(_word) >= 4 and _word.isalpha() and _concept not in (C.STOP,):
+    if len(_word) >= 4 and _word.isalpha() and (_concept is not C.STOP or _word in _FUZZY_STOPS):
         _BY_LENGTH.setdefault(len(_word), []).append(_word)
 
 
