@@ -309,8 +309,9 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
 
 
 # what may follow a glyph that opens a message as its noun phrase: "T in the top left", "T out of blue
-# blocks", "T with the robot", "T built by the person", "T, all of it red"
-_AFTER_HEAD = (C.PREP, C.AWAY, C.WITH, C.COLOUR, C.BY, C.ONLY, C.PASSIVE, C.BUILD, C.BIG, C.SMALL, C.TALL, C.WITHIN)
+# blocks", "T with the robot", "T built by the person", "T, all of it red", "T in the middle"
+_AFTER_HEAD = (C.PREP, C.AWAY, C.WITH, C.COLOUR, C.BY, C.ONLY, C.PASSIVE, C.BUILD, C.BIG, C.SMALL, C.TALL, C.WITHIN,
+               C.CENTRED)
 _ADJECTIVES = (C.BIG, C.SMALL, C.TALL, C.COLOUR)
 
 
