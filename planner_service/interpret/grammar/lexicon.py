@@ -448,7 +448,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "for me": (C.FILLER, None), "for us": (C.FILLER, None), "right now": (C.FILLER, None),
     "right away": (C.FILLER, None), "out of blocks": (C.FILLER, None), "with blocks": (C.FILLER, None),
     "with the blocks": (C.FILLER, None), "using blocks": (C.FILLER, None), "using the blocks": (C.FILLER, None),
-    "on the table": (C.FILLER, None), "on the grid": (C.FILLER, None), "in the grid": (C.FILLER, None),
+    "on the table": (C.FILLER, None), "on the grid": (C.FILLER, None), "any size": (C.FILLER, None), "whatever size": (C.FILLER, None), "in the grid": (C.FILLER, None),
     "within the grid": (C.FILLER, None), "on the board": (C.FILLER, None), "onto the grid": (C.FILLER, None),
     "inside the grid": (C.FILLER, None), "into the grid": (C.FILLER, None), "on the table grid": (C.FILLER, None),
     "let me know": (C.FILLER, None), "when you are done": (C.FILLER, None), "when you're done": (C.FILLER, None),

@@ -45,6 +45,7 @@ RANGES = {
     "cell": (0, MAX_INDEX, "a cell coordinate"),
 }
 _SUBJECTS = (C.ME, C.PRON, C.TEAM, C.NEG)  # a statement about someone, or a "no ...": not an imperative
+_VAGUE_GOAL = (C.LETTER, C.DIGIT, C.WORD)  # "a letter", "a digit", "a word": the goal asked back
 _QUIET = (C.STOP, C.DET, C.AND, C.OR, C.OF, C.PREP, C.FOR, C.BY, C.WITH, C.FROM, C.PRON, C.BE, C.MODAL, C.ME)
 
 
@@ -328,8 +329,9 @@ def _unknown(w: Word) -> bool:
     (not one letter off) counts as unknown too: 'weather' is not 'whether'."""
     if w.used or w.is_mark or w.is_letter:
         return False  # a lone letter is a glyph named again, or asked about
-    if w.read_as is not None:
-        return w.concept not in (C.FILLER, C.STOP) or distance.OSA.distance(w.text.lower(), w.read_as) > 1
+    if w.read_as is not None:  # one edit off a word that only names what to build leaves it asked ("a leter")
+        return w.concept not in (C.FILLER, C.STOP, *_VAGUE_GOAL) and not (w.concept is C.PART and w.value == "cell") \
+            or distance.OSA.distance(w.text.lower(), w.read_as) > 1
     return w.concept is C.UNKNOWN
 
 
