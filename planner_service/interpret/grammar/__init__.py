@@ -70,7 +70,8 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("The whole E has to be finished in 100 seconds", ("build the letter E", "everything done within 100 s")),
          Example("red X in the bottom left corner", ("build the letter X", "anchored bottom left", "all blocks in red")),
          Example("the biggest T you can do, red only", ("build the letter T", "all blocks in red"), ignored=()),
-         Example("T in under a minute", ("build the letter T", "everything done within 60 s")))
+         Example("T in under a minute", ("build the letter T", "everything done within 60 s")),
+         Example("T in the middle pls", ("build the letter T", "centred"), ignored=("pls",)))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
          "with me'), an adverb ('honestly'), an intensifier ('teeny tiny', 'right at the top')",
@@ -123,6 +124,8 @@ document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon"
          Example("Build the leter T, first the top bar and than the stem",
                  ("build the letter T", "the top bar before the stem"), read_as={"leter": "letter", "and than": "and then"}),
          Example("can you build the digit eigth", ("build the digit 8",), read_as={"eigth": "eight"}),
+         Example("build the T from the top dwon", ("build the letter T", "in order: everything top to bottom"),
+                 read_as={"from the top dwon": "from the top down"}),
          Example("Only use blu blocks. Build the number 7.", ("build the digit 7", "all blocks in blue"),
                  read_as={"blu": "blue"}),
          Example("letter i finished inside 60 seconds pls", ("build the letter I", "everything done within 60 s"),
@@ -153,7 +156,10 @@ document("parts", "parts", "the stem, the bar, the crossbar (a T's top bar, an H
          Example("Build an E; the robot places the bar", asks="The E has 3 bars"),
          Example("Build an L; the human places two corners", asks="Which corners do you mean? The L has 3 corners"),
          Example("Build the letter O; the robot places the four corners", ("build the letter O", "the robot places the corners")),
-         Example("Build an X with a blue corner", asks="Which corner do you mean? The X has 4 corners"))
+         Example("Build an X with a blue corner", asks="Which corner do you mean? The X has 4 corners"),
+         Example("H please, person does the two uprights", ("build the letter H", "the human places the vertical strokes"),
+                 ignored=("please",)),
+         Example("H: both uprights before the crossbar", ("build the letter H", "the vertical strokes before the middle bar")))
 document("questions", "questions", "build a letter, build something nice, can you help?, build; and anything that "
          "could be read two ways: two things to build, a number without its unit, two colours without parts, a "
          "colour that could be a part or a place ('red on the left'), 'the corner', the bar of an E, two of the L's "
@@ -173,6 +179,9 @@ document("questions", "questions", "build a letter, build something nice, can yo
          Example("can you bulid me a letter?", asks="Which letter"),
          Example("Spell a word for the visitors", asks="Which word"),
          Example("Surprise me with the blocks", asks="What should I build"),
+         Example("put some blokcs on the grid", asks="What should I build"),
+         Example("i want to make a leter but im not sure which one", asks="What should I build"),
+         Example("Build a digit, any size", asks="Which digit should I build"),
          Example("hi, I've got a job for you, are you free?", asks="What should I build"))
 document("refusals", "refusals", "bake a chocolate cake, build an L and make coffee, fly to the moon, build an L and "
          "then clean the kitchen (an unrelated request after 'and' or 'then' is never dropped silently)",

@@ -777,6 +777,8 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       Example("Build a T. The robot's task: the top bar", ("build the letter T", "the robot places the top bar")),
       Example("Build a T; the stem is the person's job", ("build the letter T", "the human places the stem")),
       Example("Build an L; the stem goes to the robot", ("build the letter L", "the robot places the stem")),
+      Example("Build the E; the three bars go to the robot", ("build the letter E",
+                                                               "the robot places the horizontal strokes")),
       Example("T: the stem is for the human", ("build the letter T", "the human places the stem")),
       Example("Spell HI. I want the arm on the H, and the person on the I.",
               ("build the word HI", "the robot places letter 1", "the human places letter 2")),
