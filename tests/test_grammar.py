@@ -526,7 +526,8 @@ def _answer(text: str) -> str:
     try:
         spec = parse_mission(text)
     except MissionError as exc:
-        assert exc.message and "Traceback" not in exc.message
+        # a Python traceback, not the word: the message may quote a text that says "Traceback"
+        assert exc.message and "Traceback (most recent call last)" not in exc.message.replace(text, "")
         return exc.kind
     assert isinstance(spec, MissionSpec)
     return "plan" if spec.goal is not None else "clarification"
