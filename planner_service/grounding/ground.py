@@ -278,18 +278,24 @@ def _servable(spec: MissionSpec, cap: _Capability, agents: list[Agent], target: 
     return all(placers(cell) for cell in target.cells)
 
 
+_LIMIT_RULES = (MaxBlocksRule, ShareRule, MostRule)
+
+
+def _rule_cap(rule: MaxBlocksRule | ShareRule | MostRule, agents: list[Agent], target: Target) -> tuple[list[str], int]:
+    """The agents a limit rule caps, and how many blocks they may place together: a share is counted
+    on this glyph's blocks, and 'most of the blocks' caps the others below half."""
+    if isinstance(rule, MostRule):
+        return [a.id for a in agents if not _matches(rule, a)], (len(target.cells) - 1) // 2
+    n = rule.max_blocks if isinstance(rule, MaxBlocksRule) else rule.max_blocks(len(target.cells))
+    return [a.id for a in agents if _matches(rule, a)], n
+
+
 def _limits(spec: MissionSpec, agents: list[Agent], target: Target) -> list[tuple[frozenset[str], int]]:
     """Every cap on how many blocks a group of agents places: the rules' limits ('at most N', 'at
     most half of the blocks', the others' share under 'most of the blocks') and the agents' own
     preferences."""
-    caps = []
-    for rule in spec.rules:
-        if isinstance(rule, MaxBlocksRule):
-            caps.append((frozenset(a.id for a in agents if _matches(rule, a)), rule.max_blocks))
-        elif isinstance(rule, ShareRule):
-            caps.append((frozenset(a.id for a in agents if _matches(rule, a)), rule.max_blocks(len(target.cells))))
-        elif isinstance(rule, MostRule):
-            caps.append((frozenset(a.id for a in agents if not _matches(rule, a)), (len(target.cells) - 1) // 2))
+    caps = [(frozenset(ids), n) for ids, n in (_rule_cap(r, agents, target) for r in spec.rules
+                                               if isinstance(r, _LIMIT_RULES))]
     caps += [(frozenset({a.id}), a.preferences.max_tasks) for a in agents if a.preferences.max_tasks is not None]
     return [(ids, n) for ids, n in caps if ids]
 
@@ -326,7 +332,7 @@ def _check_limits(spec: MissionSpec, cap: _Capability, agents: list[Agent], targ
     can = {cell: placers(cell) for cell in target.cells}
     if _limits_hold(spec, agents, target, can):
         return
-    rules = [_limit_words(r, target) for r in spec.rules if isinstance(r, (MaxBlocksRule, ShareRule, MostRule))]
+    rules = [_limit_words(r, target) for r in spec.rules if isinstance(r, _LIMIT_RULES)]
     caps = _limits(spec, agents, target)
     what = target.describe().split(" in the ")[0]
     worst = max(caps, key=lambda c: sum(1 for who in can.values() if who <= c[0]) - c[1])
@@ -839,14 +845,8 @@ def _assemble(spec, world, agents, target, candidates: Candidates, sources, note
             groups = [sorted(map(task_id, sorted(g, key=lambda c: (c[1], c[0])))) for g in sequence_groups(rule, target)]
             for k, (a, b) in enumerate(zip(groups, groups[1:]), start=1):
                 constraints.append(cp.Order(id=f"{cid}_{k}", description=f"{text} (step {k})", first=a, then=b))
-        elif isinstance(rule, MostRule):
-            others = [a.id for a in agents if not _matches(rule, a)]
-            if others:
-                constraints.append(cp.MaxTasks(id=cid, description=text, agent_ids=others,
-                                               max_tasks=(len(target.cells) - 1) // 2))
-        elif isinstance(rule, (MaxBlocksRule, ShareRule)):
-            ids = [a.id for a in agents if _matches(rule, a)]
-            n = rule.max_blocks if isinstance(rule, MaxBlocksRule) else rule.max_blocks(len(target.cells))
+        elif isinstance(rule, _LIMIT_RULES):
+            ids, n = _rule_cap(rule, agents, target)
             if ids:
                 constraints.append(cp.MaxTasks(id=cid, description=_limit_words(rule, target), agent_ids=ids,
                                                max_tasks=n))
