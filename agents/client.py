@@ -13,7 +13,9 @@ A real robot bridge or a person's tablet subclasses `AgentClient` and implements
 
 The base class declares the liveliness token, serves the profile (and estimates), receives task
 assignments in order, reports accepted / started / done / failed events, and publishes the block's
-pose after each placement. docs/protocol.md describes the same protocol for other languages.
+pose after each placement. It speaks protocol version 3 (and 2 to a planner that speaks only
+that: set `planner_versions` from the world layout). docs/protocol.md describes the same protocol
+for other languages.
 """
 
 from __future__ import annotations
@@ -36,12 +38,15 @@ from .protocol import (
     ClearAssignment,
     EstimateReply,
     EstimateRequest,
+    FailureCode,
     Keys,
+    SUPPORTED_VERSIONS,
     SimFault,
     TaskAssignment,
     TaskCancel,
     TaskEvent,
     TaskProgress,
+    common_version,
     decode,
     encode,
 )
@@ -58,6 +63,7 @@ log = logging.getLogger("tessera.agent")
 class Outcome:
     ok: bool
     reason: str = ""
+    code: FailureCode | None = None  # what kind of failure, when it is one (None: other)
     block_position_m: tuple[float, float, float] | None = None
     block_quaternion_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     cell: tuple[int, int] | None = None
@@ -68,8 +74,10 @@ class Outcome:
 class AgentClient:
     def __init__(self, bus: Bus, profile: AgentProfile):
         self.bus = bus
-        self.profile = profile
+        # This class speaks every version it lists, whatever the subclass built its profile with.
+        self.profile = profile.model_copy(update={"protocol_versions": list(SUPPORTED_VERSIONS)})
         self.agent_id = profile.agent_id
+        self.planner_versions: list[str] = list(SUPPORTED_VERSIONS)  # what the planner speaks (its world layout)
         self._queue: queue.Queue[Assignment] = queue.Queue()
         self._cancelled: set[tuple[str, str]] = set()
         # Every task this agent finished, so that a repeated assignment (a planner that restarted
@@ -119,9 +127,9 @@ class AgentClient:
     # --- the protocol ---------------------------------------------------------------------------
 
     def start(self) -> None:
-        self._handles.append(self.bus.serve(Keys.profile(self.agent_id), lambda _: encode(self.profile)))
+        self._handles.append(self.bus.serve(Keys.profile(self.agent_id), lambda _: encode(self.profile, self.speaks)))
         self._handles.append(self.bus.serve(Keys.estimate(self.agent_id), self._on_estimate))
-        self._handles.append(self.bus.serve(Keys.progress(self.agent_id), lambda _: encode(self.progress())))
+        self._handles.append(self.bus.serve(Keys.progress(self.agent_id), lambda _: encode(self.progress(), self.speaks)))
         self._handles.append(self.bus.subscribe(Keys.tasks(self.agent_id), self._on_task))
         self._handles.append(self.bus.subscribe(Keys.BLOCKS_ALL, self._on_block))
         self._handles.append(self.bus.subscribe(Keys.faults(self.agent_id), self._on_fault))
@@ -133,17 +141,19 @@ class AgentClient:
             request = decode(payload)
             assert isinstance(request, EstimateRequest)
         except (ValidationError, AssertionError):
-            return encode(EstimateReply(agent_id=self.agent_id, feasible=False, duration_s=0, reason="bad request"))
+            return encode(EstimateReply(agent_id=self.agent_id, feasible=False, duration_s=0, reason="bad request"),
+                          self.speaks)
         try:
-            return encode(self.estimate(request))
+            return encode(self.estimate(request), self.speaks)
         except Exception as exc:  # a failing estimate is no estimate: the planner keeps its own model
             return encode(EstimateReply(agent_id=self.agent_id, feasible=True, duration_s=0,
-                                        reason=f"no estimate ({type(exc).__name__}: {exc})"))
+                                        reason=f"no estimate ({type(exc).__name__}: {exc})"), self.speaks)
 
     def _on_task(self, key: str, payload: bytes) -> None:
         message = receive(key, payload, (TaskAssignment, ClearAssignment, TaskCancel), self.drops)
         if isinstance(message, TaskCancel):
-            self._cancelled.add((message.mission_id, message.task_id))
+            if message.agent_id == self.agent_id:
+                self._cancelled.add((message.mission_id, message.task_id))
         elif isinstance(message, (TaskAssignment, ClearAssignment)) and message.agent_id == self.agent_id:
             key = (message.mission_id, message.task_id)
             with self._state:
@@ -160,7 +170,7 @@ class AgentClient:
     def _report_again(self, task: Assignment, done: TaskProgress) -> None:
         if done.block_pose is not None:
             self.bus.publish(Keys.block(done.block_id), encode(done.block_pose))
-        self.event(task, "done" if done.ok else "failed", done.reason)
+        self.event(task, "done" if done.ok else "failed", done.reason, done.code)
 
     def progress(self) -> AgentProgress:
         with self._state:
@@ -182,18 +192,24 @@ class AgentClient:
         if fault is not None and fault.agent_id == self.agent_id:
             self.on_fault(fault)
 
-    def event(self, task: Assignment, kind: str, reason: str = "") -> None:
+    @property
+    def speaks(self) -> str:
+        """The version this agent speaks to the planner: the highest both know."""
+        return common_version(self.planner_versions)
+
+    def event(self, task: Assignment, kind: str, reason: str = "", code: FailureCode | None = None) -> None:
         self.bus.publish(
             Keys.events(task.mission_id, self.agent_id),
             encode(TaskEvent(mission_id=task.mission_id, task_id=task.task_id, agent_id=self.agent_id, event=kind,
-                             sim_time_s=self.sim_time_s(), wall_time_s=time.time(), reason=reason)),
+                             sim_time_s=self.sim_time_s(), wall_time_s=time.time(), reason=reason,
+                             code=code if kind == "failed" else None), self.speaks),
         )
 
     def publish_state(self, hand_position_m: tuple[float, float, float]) -> None:
         self.bus.publish(
             Keys.state(self.agent_id),
             encode(AgentState(agent_id=self.agent_id, sim_time_s=self.sim_time_s(), hand_position_m=hand_position_m,
-                              task_id=self.current_task)),
+                              task_id=self.current_task), self.speaks),
         )
 
     def publish_block(self, block_id: str, outcome: Outcome) -> BlockPose | None:
@@ -202,7 +218,7 @@ class AgentClient:
         pose = BlockPose(block_id=block_id, position_m=outcome.block_position_m,
                          quaternion_wxyz=outcome.block_quaternion_wxyz, moved_by=self.agent_id,
                          cell=outcome.cell, sim_time_s=outcome.sim_time_s)
-        self.bus.publish(Keys.block(block_id), encode(pose))
+        self.bus.publish(Keys.block(block_id), encode(pose, self.speaks))
         return pose
 
     def run(self, stop: threading.Event) -> None:
@@ -220,24 +236,26 @@ class AgentClient:
                         self._queued.remove(key)
                     if key in self._cancelled:
                         self._finished[key] = TaskProgress(mission_id=key[0], task_id=key[1], block_id=task.block_id,
-                                                           ok=False, reason="cancelled")
+                                                           ok=False, reason="cancelled", code=FailureCode.CANCELLED)
                     else:
                         self.current_task, self._current_key = task.task_id, key
                 if key in self._cancelled:
-                    self.event(task, "failed", "cancelled")
+                    self.event(task, "failed", "cancelled", FailureCode.CANCELLED)
                     continue
                 self.event(task, "started")
                 try:
                     outcome = self.execute(task)
                 except Exception as exc:  # a crash in one task is reported, not fatal to the worker
-                    outcome = Outcome(ok=False, reason=f"{type(exc).__name__}: {exc}")
+                    outcome = Outcome(ok=False, reason=f"{type(exc).__name__}: {exc}", code=FailureCode.ERROR)
                 pose = self.publish_block(task.block_id, outcome)
                 with self._state:
                     runs = self._finished[key].runs + 1 if key in self._finished else 1
+                    code = None if outcome.ok else (outcome.code or FailureCode.OTHER)
                     self._finished[key] = TaskProgress(mission_id=key[0], task_id=key[1], block_id=task.block_id,
-                                                       ok=outcome.ok, reason=outcome.reason, block_pose=pose, runs=runs)
+                                                       ok=outcome.ok, reason=outcome.reason, code=code,
+                                                       block_pose=pose, runs=runs)
                     self.current_task, self._current_key = None, None
-                self.event(task, "done" if outcome.ok else "failed", outcome.reason)
+                self.event(task, "done" if outcome.ok else "failed", outcome.reason, code)
         finally:
             self.close()
 

@@ -15,7 +15,7 @@ import time
 
 from .bus import Bus
 from .client import AgentClient, Assignment, Outcome
-from .protocol import AgentProfile, ClearAssignment, SimFault
+from .protocol import AgentProfile, ClearAssignment, FailureCode, SimFault
 
 __all__ = ["InstantAgent"]
 
@@ -48,7 +48,7 @@ class InstantAgent(AgentClient):
         if self.drop_next:  # the block falls back where it lay
             self.drop_next = False
             x, y = task.block_position_m
-            return Outcome(ok=False, reason=f"block {task.block_id} slipped (injected fault)",
+            return Outcome(ok=False, reason=f"block {task.block_id} slipped (injected fault)", code=FailureCode.GRASP_FAILED,
                            block_position_m=(x, y, self.block_size_m / 2), sim_time_s=self.clock_s)
         self.done.append(task.task_id)
         if isinstance(task, ClearAssignment):

@@ -1,20 +1,36 @@
 """The Zenoh protocol: every key expression and every payload, in one place.
 
-Payloads are JSON objects of the pydantic models below; each carries `schema_version`, and unknown
-fields are refused, so a peer written against docs/protocol.md fails loudly rather than silently.
+Payloads are JSON objects of the pydantic models below, each with its `schema_version`.
 
-Version 2 puts the sending agent in the events key (`tessera/missions/{mission}/events/{agent}`),
-so that the router's access rules (agents/access_control.py) can give each agent its own key.
+Versions (docs/protocol.md, "Versions"):
+- 2 put the sending agent in the events key (`tessera/missions/{mission}/events/{agent}`), so that
+  the router's access rules (agents/access_control.py) can give each agent its own key.
+- 3 is the versioning itself: an agent lists the versions it speaks in its `agent_profile`, and the
+  planner speaks the highest one both know to it (`encode(message, version)` writes a message as
+  an older version reads it); a field added as optional (marked `since` below) does not bump the
+  version, and a reader ignores the fields it does not know (`decode`, `read`). Version 3 added the
+  failure `code` of a task event, the live table in the world layout, and the revision's plan time.
+
+Code that builds a message still gets an error for a field that does not exist: only reading
+from the bus is lenient. Ids that end up in key expressions (agents, blocks, missions) are checked
+against `ID_PATTERN`; task ids go through `TaskRef`, the one codec of a task's identity.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, Union
+import json
+import re
+from dataclasses import dataclass, replace
+from enum import StrEnum
+from typing import Annotated, Any, Literal, TypeVar, Union
 
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationInfo, field_validator, model_validator
 
 __all__ = [
+    "BLOCK_ID_PATTERN",
+    "ID_PATTERN",
     "PROTOCOL_VERSION",
+    "SUPPORTED_VERSIONS",
     "AgentProfile",
     "AgentProgress",
     "AgentState",
@@ -22,7 +38,9 @@ __all__ = [
     "ClearAssignment",
     "EstimateReply",
     "EstimateRequest",
+    "FailureCode",
     "Keys",
+    "LayoutRequest",
     "LayoutAgent",
     "LayoutBlock",
     "LayoutStock",
@@ -36,14 +54,22 @@ __all__ = [
     "TaskEvent",
     "TaskMessage",
     "TaskProgress",
+    "TaskRef",
     "Therblig",
     "WorldLayout",
+    "common_version",
     "decode",
     "encode",
     "json_schemas",
+    "read",
 ]
 
-PROTOCOL_VERSION = "2"
+PROTOCOL_VERSION = "3"                 # what this code writes unless told to speak an older version
+SUPPORTED_VERSIONS = ("2", "3")        # what it can write; it reads these and any later one
+# Agents, blocks and missions name chunks of key expressions: no '/', no Zenoh wildcards or '$'.
+ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
+# A block id has no '-': in a task id, `clear_{block}-{round}` must read one way only.
+BLOCK_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_]{0,63}$"
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -125,16 +151,128 @@ class Keys:
         return parts[4] if ok else ""
 
 
+_READING = "tessera_reading"  # validation context: a message read from the bus or the log
+_SINCE_3 = {"since": "3"}     # a field added in version 3: left out when speaking version 2
+
+
+def common_version(theirs: list[str] | tuple[str, ...] | None) -> str:
+    """The highest version both this code and a peer speak. A peer that lists none speaks 2 (its
+    profile predates the list); one that lists only later versions gets this code's latest."""
+    spoken = {int(v) for v in (theirs or ("2",)) if v.isdigit()}
+    both = spoken & {int(v) for v in SUPPORTED_VERSIONS}
+    return str(max(both)) if both else PROTOCOL_VERSION
+
+
 class _Message(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    schema_version: Literal["2"] = PROTOCOL_VERSION
+    # Unknown fields are ignored when a message is read from the bus (a later version may have
+    # added them) and refused when code builds one (a misspelt field must not vanish).
+    model_config = ConfigDict(extra="ignore")
+    schema_version: str = Field(PROTOCOL_VERSION, pattern=r"^[0-9]+$")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_unknown_fields(cls, data: Any, info: ValidationInfo) -> Any:
+        if isinstance(data, dict) and not (info.context or {}).get(_READING):
+            unknown = sorted(set(data) - set(cls.model_fields))
+            if unknown:
+                raise ValueError(f"{cls.__name__} has no field {', '.join(map(repr, unknown))}")
+        return data
+
+    @field_validator("schema_version")
+    @classmethod
+    def _spoken(cls, version: str) -> str:
+        if int(version) < 2:
+            raise ValueError(f"protocol {version} is not spoken: version 2 moved the task events to "
+                             "tessera/missions/{mission}/events/{agent} (docs/protocol.md)")
+        return version
+
+
+Id = Annotated[str, Field(pattern=ID_PATTERN, description="an id that is a chunk of key expressions")]
+BlockId = Annotated[str, Field(pattern=BLOCK_ID_PATTERN, description="a block's id: a chunk of key expressions, no '-'")]
+
+
+class FailureCode(StrEnum):
+    """Why a task failed, for the planner to act on; the event's `reason` says it for people."""
+
+    CANCELLED = "cancelled"        # withdrawn before it started (a task_cancel): no failure of the work
+    OUT_OF_REACH = "out_of_reach"  # the block or the place is beyond this agent: not given to it again
+    GRASP_FAILED = "grasp_failed"  # the block slipped or fell on the way: worth another try
+    NOT_FOUND = "not_found"        # the block is not where the assignment says, or not lying flat
+    BLOCKED = "blocked"            # the place is taken by another block
+    MISPLACED = "misplaced"        # the block came to rest somewhere else than asked
+    UNFIT = "unfit"                # this agent cannot handle such a block (too wide, too heavy): not again
+    DECLINED = "declined"          # the agent (a person) said no
+    ERROR = "error"                # the agent's own software failed
+    OTHER = "other"                # anything else, and every failure of an agent that sends no code
+
+
+@dataclass(frozen=True)
+class TaskRef:
+    """A task's identity, and its one wire codec: `place_{col}_{row}` puts a block on a cell,
+    `clear_{block}` takes a block off a cell it should not be on; `-{round}` is the round-th task
+    of that kind for the same cell or block in a mission (a cell emptied after it was placed is
+    placed again), and `.{attempt}` the attempt-th time the task goes out to an agent (a retry, or
+    another agent after a repair), so that an agent never takes a new attempt for one it finished.
+    Nothing else reads meaning out of a task id."""
+
+    kind: Literal["place", "clear"]
+    cell: tuple[int, int] | None = None  # place: the target cell
+    block: str | None = None             # clear: the block
+    round: int = 1
+    attempt: int = 1
+
+    _WIRE = re.compile(r"^(?:place_(?P<col>[0-9]+)_(?P<row>[0-9]+)|clear_(?P<block>[A-Za-z0-9][A-Za-z0-9_]*))"
+                       r"(?:-(?P<round>[1-9][0-9]*))?(?:\.(?P<attempt>[1-9][0-9]*))?$")
+
+    @classmethod
+    def place(cls, cell: tuple[int, int], round: int = 1) -> TaskRef:
+        return cls("place", (int(cell[0]), int(cell[1])), None, round)
+
+    @classmethod
+    def clear(cls, block: str, round: int = 1) -> TaskRef:
+        return cls("clear", None, block, round)
+
+    @classmethod
+    def parse(cls, wire: str) -> TaskRef:
+        """The TaskRef a wire id stands for; ValueError for a string that is not one."""
+        m = cls._WIRE.match(wire)
+        if m is None:
+            raise ValueError(f"{wire!r} is not a task id (place_COL_ROW or clear_BLOCK, then -ROUND, .ATTEMPT)")
+        round_, attempt = int(m["round"] or 1), int(m["attempt"] or 1)
+        if m["block"] is not None:
+            return cls("clear", None, m["block"], round_, attempt)
+        return cls("place", (int(m["col"]), int(m["row"])), None, round_, attempt)
+
+    @classmethod
+    def parse_or_none(cls, wire: str) -> TaskRef | None:
+        try:
+            return cls.parse(wire)
+        except ValueError:
+            return None
+
+    @property
+    def task_id(self) -> str:
+        """The id of the task in the plan, whatever the attempt."""
+        base = f"place_{self.cell[0]}_{self.cell[1]}" if self.kind == "place" else f"clear_{self.block}"
+        return base if self.round == 1 else f"{base}-{self.round}"
+
+    @property
+    def wire(self) -> str:
+        """What goes out to the agent, and comes back in its events."""
+        return self.task_id if self.attempt == 1 else f"{self.task_id}.{self.attempt}"
+
+    def next_attempt(self) -> TaskRef:
+        return replace(self, attempt=self.attempt + 1)
+
+    def next_round(self) -> TaskRef:
+        return replace(self, round=self.round + 1, attempt=1)
 
 
 # --- the world, as the planner serves it ---------------------------------------------------------
 
 class LayoutBlock(_Message):
     type: Literal["layout_block"] = "layout_block"
-    id: str
+    id: BlockId
     color: str
     position_m: Vec2
     size_m: float = 0.04
@@ -143,7 +281,7 @@ class LayoutBlock(_Message):
 
 class LayoutStock(_Message):
     type: Literal["layout_stock"] = "layout_stock"
-    id: str
+    id: Id
     center_m: Vec2
     size_m: Vec2
 
@@ -152,7 +290,7 @@ class LayoutAgent(_Message):
     """An agent as the world describes it; `model` holds the kinematics or the human timing model."""
 
     type: Literal["layout_agent"] = "layout_agent"
-    id: str
+    id: Id
     kind: Literal["human", "manipulator"]
     base_m: Vec2
     home_m: Vec2
@@ -172,6 +310,19 @@ class WorldLayout(_Message):
     blocks: list[LayoutBlock]
     stocks: list[LayoutStock]
     agents: list[LayoutAgent]
+    protocol_versions: list[str] = Field(["2"], json_schema_extra=_SINCE_3,
+                                         description="the versions the planner speaks")
+    table: list[BlockPose] = Field([], json_schema_extra=_SINCE_3, description=(
+        "where every block is now, as the planner's live table has it (a worker that joins late starts "
+        "from there); `blocks` keeps the world's stock positions"))
+
+
+class LayoutRequest(_Message):
+    """The payload of a query of tessera/world/layout from an agent that speaks version 3 or later
+    (an empty query gets the version 2 layout)."""
+
+    type: Literal["layout_request"] = "layout_request"
+    protocol_versions: list[str] = list(SUPPORTED_VERSIONS)
 
 
 # --- agents -------------------------------------------------------------------------------------
@@ -180,7 +331,7 @@ class AgentProfile(_Message):
     """Answered by the queryable tessera/agents/{agent}/profile: what the agent is and can do."""
 
     type: Literal["agent_profile"] = "agent_profile"
-    agent_id: str
+    agent_id: Id
     kind: Literal["human", "manipulator"]
     name: str = ""
     skills: list[str] = ["pick_place"]
@@ -189,13 +340,15 @@ class AgentProfile(_Message):
     payload_kg: float
     speed: float = Field(1.0, description="real-time factor the worker runs at; 0 means as fast as it can")
     simulated: bool = True
+    protocol_versions: list[str] = Field(["2"], json_schema_extra=_SINCE_3, description=(
+        "the versions the agent speaks; the planner speaks the highest one it knows too (none listed: 2)"))
 
 
 class AgentState(_Message):
     """Published on tessera/agents/{agent}/state while working, a few times a second."""
 
     type: Literal["agent_state"] = "agent_state"
-    agent_id: str
+    agent_id: Id
     sim_time_s: float
     hand_position_m: Vec3
     task_id: str | None = None
@@ -214,10 +367,10 @@ class TaskAssignment(_Message):
     """Planner -> agent on tessera/agents/{agent}/tasks: place block `block_id` on `cell`."""
 
     type: Literal["task_assignment"] = "task_assignment"
-    mission_id: str
+    mission_id: Id
     task_id: str
-    agent_id: str
-    block_id: str
+    agent_id: Id
+    block_id: BlockId
     block_position_m: Vec2
     cell: tuple[int, int]
     cell_position_m: Vec2
@@ -228,9 +381,9 @@ class TaskAssignment(_Message):
 
 class TaskCancel(_Message):
     type: Literal["task_cancel"] = "task_cancel"
-    mission_id: str
+    mission_id: Id
     task_id: str
-    agent_id: str
+    agent_id: Id
     reason: str = ""
 
 
@@ -239,10 +392,10 @@ class ClearAssignment(_Message):
     cell it should not be on) and put it down at `destination_m`, a free slot of stock `stock_id`."""
 
     type: Literal["clear_assignment"] = "clear_assignment"
-    mission_id: str
+    mission_id: Id
     task_id: str
-    agent_id: str
-    block_id: str
+    agent_id: Id
+    block_id: BlockId
     block_position_m: Vec2
     destination_m: Vec2
     stock_id: str
@@ -258,20 +411,32 @@ class TaskEvent(_Message):
     """Agent -> planner on tessera/missions/{mission}/events/{agent}, `agent` being `agent_id`."""
 
     type: Literal["task_event"] = "task_event"
-    mission_id: str
+    mission_id: Id
     task_id: str
-    agent_id: str
+    agent_id: Id
     event: Literal["accepted", "started", "done", "failed"]
     sim_time_s: float = 0.0
     wall_time_s: float = 0.0
     reason: str = ""
+    code: FailureCode | None = Field(None, json_schema_extra=_SINCE_3,
+                                     description="why it failed (with event 'failed'); `reason` says it in words")
+
+    @property
+    def failure(self) -> FailureCode | None:
+        """The failure's code. An agent that speaks version 2 sends none, and says a withdrawn task
+        with the reason "cancelled", the word that version documents."""
+        if self.event != "failed":
+            return None
+        if self.code is not None:
+            return self.code
+        return FailureCode.CANCELLED if self.reason == "cancelled" else FailureCode.OTHER
 
 
 class BlockPose(_Message):
     """Published on tessera/world/blocks/{block} after every move of that block."""
 
     type: Literal["block_pose"] = "block_pose"
-    block_id: str
+    block_id: BlockId
     position_m: Vec3
     quaternion_wxyz: Quat
     moved_by: str
@@ -292,6 +457,12 @@ class Replan(_Message):
     handled_in_s: float = Field(0.0, description="from the observation reaching the planner to the new assignments sent")
     tasks_changed: int = 0
     detail: str = Field("", description="the deviation in words")
+    plan_time_s: float | None = Field(None, json_schema_extra=_SINCE_3, description=(
+        "plan seconds at which the revision takes effect: no waiting task of it starts earlier"))
+    objective_before: float | None = Field(None, json_schema_extra=_SINCE_3,
+                                           description="the plan's objective before the repair")
+    objective_after: float | None = Field(None, json_schema_extra=_SINCE_3,
+                                          description="the plan's objective after it (the problem's weights)")
 
 
 class PlannedTask(_Message):
@@ -314,8 +485,8 @@ class PlanUpdate(_Message):
     """Planner -> all on tessera/missions/{mission}/plan after every repair: the whole plan in force."""
 
     type: Literal["plan_update"] = "plan_update"
-    mission_id: str
-    revision: int = Field(ge=1, description="1 for the first repair, then counting up")
+    mission_id: Id
+    revision: int = Field(ge=1, description="1 for the first repair, then counting up by one, across restarts")
     replan: Replan
     tasks: list[PlannedTask]
 
@@ -325,18 +496,19 @@ class SimFault(_Message):
     `factor` times as long) or drop (the next grasp fails and the block falls)."""
 
     type: Literal["sim_fault"] = "sim_fault"
-    agent_id: str
+    agent_id: Id
     kind: Literal["slow", "drop"]
     factor: float = Field(1.0, gt=0)
 
 
 class TaskProgress(_Message):
     type: Literal["task_progress"] = "task_progress"
-    mission_id: str
+    mission_id: Id
     task_id: str
-    block_id: str
+    block_id: BlockId
     ok: bool
     reason: str = ""
+    code: FailureCode | None = Field(None, json_schema_extra=_SINCE_3, description="why it failed, when it did")
     block_pose: BlockPose | None = None
     runs: int = Field(1, description="how many times the agent executed it (a correct planner never makes this 2)")
 
@@ -346,7 +518,7 @@ class AgentProgress(_Message):
     doing, so that a restarted planner learns what happened while it was away."""
 
     type: Literal["agent_progress"] = "agent_progress"
-    agent_id: str
+    agent_id: Id
     finished: list[TaskProgress] = []
     current: str | None = Field(None, description="'{mission_id}/{task_id}' of the task in hand")
     queued: list[str] = []
@@ -362,38 +534,67 @@ class EstimateRequest(_Message):
 
 class EstimateReply(_Message):
     type: Literal["estimate_reply"] = "estimate_reply"
-    agent_id: str
+    agent_id: Id
     feasible: bool
     duration_s: float
     reason: str = ""
 
 
-Message = Annotated[
-    Union[
-        WorldLayout, AgentProfile, AgentState, TaskAssignment, ClearAssignment, TaskCancel, TaskEvent, BlockPose,
-        EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault,
-    ],
-    Field(discriminator="type"),
-]
+_MESSAGES = (WorldLayout, LayoutRequest, AgentProfile, AgentState, TaskAssignment, ClearAssignment, TaskCancel,
+             TaskEvent, BlockPose, EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault)
+_SINCE_3_MESSAGES = (LayoutRequest,)
+Message = Annotated[Union[_MESSAGES], Field(discriminator="type")]
 _MESSAGE = TypeAdapter(Message)
+M = TypeVar("M", bound=BaseModel)
 
 
-def encode(message: BaseModel) -> bytes:
-    return message.model_dump_json().encode()
+def encode(message: BaseModel, version: str = PROTOCOL_VERSION) -> bytes:
+    """The message as a peer speaking `version` reads it: the fields added after that version left
+    out, and `schema_version` that version, in every part of it."""
+    if version == PROTOCOL_VERSION:
+        return message.model_dump_json().encode()
+    if int(version) < 3 and isinstance(message, _SINCE_3_MESSAGES):
+        raise ValueError(f"a {message.type} is not a message of protocol {version}")
+    return json.dumps(_as_version(message, message.model_dump(mode="json"), int(version)),
+                      separators=(",", ":")).encode()
+
+
+def _as_version(message: BaseModel, data: dict, version: int) -> dict:
+    for name, field in type(message).model_fields.items():
+        extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
+        if int(extra.get("since", 0)) > version:
+            data.pop(name, None)
+            continue
+        value = getattr(message, name)
+        parts = value if isinstance(value, (list, tuple)) else [value]
+        dumped = data[name] if isinstance(value, (list, tuple)) else [data[name]]
+        for part, part_data in zip(parts, dumped):
+            if isinstance(part, BaseModel):
+                _as_version(part, part_data, version)
+    if "schema_version" in data:
+        data["schema_version"] = str(version)
+    return data
 
 
 def decode(payload: bytes | str) -> BaseModel:
-    """Any protocol message; raises pydantic.ValidationError for anything else."""
-    return _MESSAGE.validate_json(payload)
+    """Any protocol message, read as the bus delivers it (fields of a later version ignored);
+    raises pydantic.ValidationError for anything else."""
+    return _MESSAGE.validate_json(payload, context={_READING: True})
+
+
+def read(model: type[M], payload: bytes | str | dict) -> M:
+    """A payload from the bus, or one stored in a log, as `model`, read leniently like `decode`."""
+    if isinstance(payload, dict):
+        return model.model_validate(payload, context={_READING: True})
+    return model.model_validate_json(payload, context={_READING: True})
 
 
 def json_schemas() -> dict[str, Any]:
     """The JSON Schema of every payload, keyed by its `type`."""
-    models = [WorldLayout, AgentProfile, AgentState, TaskAssignment, ClearAssignment, TaskCancel, TaskEvent, BlockPose,
-              EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault]
     return {
         "protocol_version": PROTOCOL_VERSION,
-        "messages": {m.model_fields["type"].default: m.model_json_schema() for m in models},
+        "supported_versions": list(SUPPORTED_VERSIONS),
+        "messages": {m.model_fields["type"].default: m.model_json_schema() for m in _MESSAGES},
         "keys": {
             "tessera/agents/{agent}/alive": "liveliness token of a live agent",
             "tessera/agents/{agent}/profile": "queryable -> agent_profile",
@@ -405,7 +606,7 @@ def json_schemas() -> dict[str, Any]:
             "tessera/world/blocks/{block}": "whoever moved the block (its agent, or the observer) -> all: block_pose",
             "tessera/missions/{mission}/plan": "planner -> all: plan_update after every repair",
             "tessera/sim/faults/{agent}": "tests -> simulated worker: sim_fault (slow, drop); simulation only",
-            "tessera/world/layout": "queryable on the planner -> world_layout",
+            "tessera/world/layout": "queryable on the planner: (layout_request | nothing) -> world_layout",
             "tessera/planner/alive": "liveliness token of the planner (workers stop when it is gone for long)",
         },
     }

@@ -17,7 +17,7 @@ from sim.scene import TableSim
 
 from .client import AgentClient, Assignment, Outcome
 from .pacing import Pacer
-from .protocol import BlockPose, ClearAssignment, Keys, SimFault, WorldLayout
+from .protocol import BlockPose, ClearAssignment, FailureCode, Keys, SimFault, WorldLayout
 from .world_source import sim_world
 
 __all__ = ["SimulatedAgent"]
@@ -29,6 +29,10 @@ IDLE_STEP_S = 0.01
 class SimulatedAgent(AgentClient):
     def setup_sim(self, layout: WorldLayout, speed: float) -> None:
         self.sim = TableSim(sim_world(layout), self.agent_id)
+        self.planner_versions = list(layout.protocol_versions)
+        for pose in layout.table:  # a worker that joins late starts from where the blocks are now
+            if pose.block_id in self.sim.block_ids:
+                self.sim.set_block_pose(pose.block_id, pose.position_m, pose.quaternion_wxyz)
         self._mirrors: deque[BlockPose] = deque()
         self._mirror_lock = threading.Lock()
         self.pacer = Pacer(speed, tick=lambda: self.publish_state(tuple(self.hand_position())))
@@ -88,7 +92,8 @@ class SimulatedAgent(AgentClient):
     @staticmethod
     def outcome(result, sim_time_s: float) -> Outcome:
         return Outcome(
-            ok=result.ok, reason=result.reason, block_position_m=tuple(result.position),
+            ok=result.ok, reason=result.reason, code=None if result.failure is None else FailureCode(result.failure.value),
+            block_position_m=tuple(result.position),
             block_quaternion_wxyz=tuple(result.quaternion), cell=result.cell, duration_s=result.duration_s,
             sim_time_s=sim_time_s,
         )

@@ -12,7 +12,7 @@ from sim.world import AgentSpec, BlockSpec, SimWorld, StockSpec
 
 from .bus import Bus
 from .errors import WorldUnavailableError
-from .protocol import Keys, WorldLayout
+from .protocol import Keys, LayoutRequest, WorldLayout, encode, read
 
 __all__ = ["fetch_world_layout", "load_world_layout", "sim_world"]
 
@@ -33,9 +33,10 @@ def fetch_world_layout(bus: Bus, timeout_s: float = 20.0, stop=None) -> WorldLay
     """Ask the planner for the world, retrying until it answers (it may still be starting)."""
     deadline = time.monotonic() + timeout_s
     while True:
-        for reply in bus.query(Keys.LAYOUT, timeout_s=1.0):
+        # Asked in version 3, a planner that speaks it answers with the live table too.
+        for reply in bus.query(Keys.LAYOUT, encode(LayoutRequest()), timeout_s=1.0):
             try:
-                return WorldLayout.model_validate_json(reply)
+                return read(WorldLayout, reply)
             except ValidationError as exc:
                 raise WorldUnavailableError(f"the planner's world layout is invalid: {exc.errors()[0]['msg']}") from None
         if time.monotonic() > deadline or (stop is not None and stop.is_set()):
@@ -45,7 +46,7 @@ def fetch_world_layout(bus: Bus, timeout_s: float = 20.0, stop=None) -> WorldLay
 
 def load_world_layout(path: str | Path) -> WorldLayout:
     try:
-        return WorldLayout.model_validate_json(Path(path).read_text())
+        return read(WorldLayout, Path(path).read_text())
     except OSError as exc:
         raise WorldUnavailableError(f"cannot read {path}: {exc.strerror or exc}") from None
     except ValidationError as exc:

@@ -36,7 +36,7 @@ import numpy as np
 from .errors import AgentKindError, SimWorldError, UnknownObjectError
 from .kinematics import ArmIK, down_quat, min_jerk, trapezoid, trapezoid_duration_s, wrap_angle, yaw_of_quat
 from .world import AgentSpec
-from .results import PlaceResult, place_result
+from .results import Failure, PlaceResult, place_result
 from .target import Target
 from .scene import TableSim
 
@@ -276,8 +276,8 @@ class ArmController:
             self._track(qs, None, on_step)
 
     # -- the task ----------------------------------------------------------------------------------
-    def _result(self, ok, reason, block_id, phases, cell=None) -> PlaceResult:
-        return place_result(self.sim, ok, reason, block_id, phases, cell)
+    def _result(self, ok, reason, block_id, phases, cell=None, failure: Failure | None = None) -> PlaceResult:
+        return place_result(self.sim, ok, reason, block_id, phases, cell, failure)
 
     def _reach_problem(self, what: str, xy) -> str | None:
         agent: AgentSpec = self.agent
@@ -300,31 +300,31 @@ class ArmController:
         """Put the block down at a point of the table (a stock slot, say), square to the grid."""
         return self._transfer(block_id, Target.of_point(xy), on_step, drop)
 
-    def _refusal(self, block_id: str, target: Target) -> str | None:
+    def _refusal(self, block_id: str, target: Target) -> tuple[Failure, str] | None:
         """Why the task cannot even start, or None."""
         sim, world = self.sim, self.sim.world
         if block_id not in sim.block_ids:
-            return f"there is no block {block_id!r}"
+            return Failure.NOT_FOUND, f"there is no block {block_id!r}"
         if target.cell is not None and not world.contains(target.cell):
-            return f"{target.name} is outside the {world.cols}x{world.rows} grid"
+            return Failure.BLOCKED, f"{target.name} is outside the {world.cols}x{world.rows} grid"
         spec = sim.block_spec(block_id)
         if 2 * OPEN_HALF_GAP_M - spec.size_m < 0.004:
-            return f"block {block_id} ({spec.size_m * 100:.1f} cm) is too wide for the gripper"
+            return Failure.UNFIT, f"block {block_id} ({spec.size_m * 100:.1f} cm) is too wide for the gripper"
         if not sim.block_resting(block_id, UPRIGHT_TOLERANCE_DEG):
-            return f"block {block_id} is not lying flat on the table"
+            return Failure.NOT_FOUND, f"block {block_id} is not lying flat on the table"
         (bx, by, _), _ = sim.block_pose(block_id)
         for problem in (self._reach_problem(f"block {block_id}", (bx, by)), self._reach_problem(target.name, target.xy)):
             if problem:
-                return problem
+                return Failure.OUT_OF_REACH, problem
         if (other := target.occupied_by(sim, block_id)) is not None:
-            return f"{target.name} is already occupied by block {other}"
+            return Failure.BLOCKED, f"{target.name} is already occupied by block {other}"
         return None
 
     def _transfer(self, block_id: str, target: Target, on_step, drop: bool) -> PlaceResult:
         sim, name = self.sim, self.agent.id
         phases: dict[str, float] = {}
         if (refusal := self._refusal(block_id, target)) is not None:
-            return self._result(False, refusal, block_id, phases)
+            return self._result(False, refusal[1], block_id, phases, failure=refusal[0])
         spec = sim.block_spec(block_id)
         (bx, by, bz), _ = sim.block_pose(block_id)
         cx, cy = target.xy
@@ -343,11 +343,12 @@ class ArmController:
                 ik = self.kin.solve(pos, down_quat(yaw), q, max_iterations=200)
                 if not ik.ok:
                     return self._result(False, f"{what} is out of reach for {name} (no IK solution, "
-                                               f"{ik.pos_error_m * 100:.1f} cm off)", block_id, phases)
+                                               f"{ik.pos_error_m * 100:.1f} cm off)", block_id, phases,
+                                        failure=Failure.OUT_OF_REACH)
                 q = ik.q
         # 2. Execute.
         t0 = sim.time_s
-        reason = ""
+        reason, failure = "", None
 
         def mark(phase: str) -> None:
             nonlocal t0
@@ -362,7 +363,7 @@ class ArmController:
             self.home(on_step)
             mark("return")
             return self._result(False, f"block {block_id} is out of reach for {name} (IK failed on the way)",
-                                block_id, phases)
+                                block_id, phases, failure=Failure.OUT_OF_REACH)
         # Grasp: close past contact, then hold.
         contact = OPEN_HALF_GAP_M - spec.size_m / 2
         squeeze = min(contact + SQUEEZE_M, FINGER_MAX_M)
@@ -381,7 +382,7 @@ class ArmController:
         grip = self._ee()
         lifted = lz - bz > approach * 0.6 and math.hypot(lx - grip[0], ly - grip[1]) < 0.015
         if not lifted:
-            reason = f"block {block_id} slipped out of the gripper while lifting"
+            reason, failure = f"block {block_id} slipped out of the gripper while lifting", Failure.GRASP_FAILED
         else:
             # Put the block (not the grip point) on the target: compensate how it sits in the jaws.
             offset_tool = self._tool_offset(np.array([lx, ly, lz]))
@@ -394,9 +395,10 @@ class ArmController:
             above_cell = place + (0, 0, approach)
             if not (self._move(above_cell, place_yaw, vmax * self.timing["loaded_speed_factor"], on_step)
                     and self._move(place, place_yaw, vz, on_step, settle=True)):
-                reason = f"{target.name} is out of reach for {name} (IK failed on the way)"
+                reason, failure = f"{target.name} is out of reach for {name} (IK failed on the way)", Failure.OUT_OF_REACH
             elif self._pads_touching(block_id) == 0 and not welded:
                 reason = f"block {block_id} fell out of the gripper while moving to {target.name}"
+                failure = Failure.GRASP_FAILED
         mark("transport_loaded")
         # Release.
         if welded:
@@ -408,7 +410,7 @@ class ArmController:
         mark("release")
         self.home(on_step)
         mark("return")
-        return self._judge(block_id, target, phases, reason)
+        return self._judge(block_id, target, phases, reason, failure)
 
     def _open(self, duration_s: float, on_step) -> None:
         """Open the fingers (0.2 s ramp) and hold them open for the rest of `duration_s`."""
@@ -428,15 +430,15 @@ class ArmController:
         (x, y, _), _ = self.sim.block_pose(block_id)
         cell = self.sim.world.cell_of((x, y)) if resting else None
         return self._result(False, f"block {block_id} slipped out of the gripper (injected fault)", block_id,
-                            phases, cell)
+                            phases, cell, Failure.GRASP_FAILED)
 
-    def _judge(self, block_id: str, target: Target, phases, reason: str) -> PlaceResult:
+    def _judge(self, block_id: str, target: Target, phases, reason: str, failure: Failure | None) -> PlaceResult:
         sim = self.sim
         (x, y, _), _ = sim.block_pose(block_id)
         resting = sim.block_resting(block_id, UPRIGHT_TOLERANCE_DEG)
         ended = sim.world.cell_of((x, y), POSITION_TOLERANCE_M) if resting else None
         if reason:
-            return self._result(False, reason, block_id, phases, ended)
+            return self._result(False, reason, block_id, phases, ended, failure)
         ok, why = target.judge(sim, block_id, resting, POSITION_TOLERANCE_M)
         return self._result(ok, why, block_id, phases, ended)
 

@@ -31,7 +31,7 @@ import numpy as np
 
 from .errors import AgentKindError, TaskError, UnknownObjectError
 from .kinematics import min_jerk, wrap_angle
-from .results import PHASES, PlaceResult, place_result
+from .results import PHASES, Failure, PlaceResult, place_result
 from .scene import HAND_HOME_Z_M, TableSim
 from .target import Target
 
@@ -131,8 +131,8 @@ class HandController:
     def _weld(self, block_id: str, on: bool) -> None:
         self.sim.weld(f"{self.agent.id}/carry_{block_id}", self._body, block_id, on)
 
-    def _result(self, ok, reason, block_id, phases, cell=None) -> PlaceResult:
-        return place_result(self.sim, ok, reason, block_id, phases, cell)
+    def _result(self, ok, reason, block_id, phases, cell=None, failure: Failure | None = None) -> PlaceResult:
+        return place_result(self.sim, ok, reason, block_id, phases, cell, failure)
 
     @staticmethod
     def _durations(durations_s: Mapping[str, float]) -> dict[str, float]:
@@ -159,22 +159,22 @@ class HandController:
         """Put the block down at a point of the table (a stock slot, say), square to the grid."""
         return self._transfer(block_id, Target.of_point(xy), durations_s, on_step, drop)
 
-    def _refusal(self, block_id: str, target: Target) -> str | None:
+    def _refusal(self, block_id: str, target: Target) -> tuple[Failure, str] | None:
         sim, world, agent = self.sim, self.sim.world, self.agent
         if block_id not in sim.block_ids:
-            return f"there is no block {block_id!r}"
+            return Failure.NOT_FOUND, f"there is no block {block_id!r}"
         if target.cell is not None and not world.contains(target.cell):
-            return f"{target.name} is outside the {world.cols}x{world.rows} grid"
+            return Failure.BLOCKED, f"{target.name} is outside the {world.cols}x{world.rows} grid"
         if not sim.block_resting(block_id, UPRIGHT_TOLERANCE_DEG):
-            return f"block {block_id} is not lying flat on the table"
+            return Failure.NOT_FOUND, f"block {block_id} is not lying flat on the table"
         (bx, by, _), _ = sim.block_pose(block_id)
         for what, xy in ((f"block {block_id}", (bx, by)), (target.name, target.xy)):
             distance = math.dist(agent.base_m, xy)
             if distance > agent.reach_m + 1e-9:
-                return (f"{what} is out of reach for {agent.id} ({distance:.3f} m from the shoulder, "
-                        f"reach {agent.reach_m:.3f} m)")
+                return Failure.OUT_OF_REACH, (f"{what} is out of reach for {agent.id} ({distance:.3f} m from the "
+                                              f"shoulder, reach {agent.reach_m:.3f} m)")
         if (other := target.occupied_by(sim, block_id)) is not None:
-            return f"{target.name} is already occupied by block {other}"
+            return Failure.BLOCKED, f"{target.name} is already occupied by block {other}"
         return None
 
     def _transfer(self, block_id: str, target: Target, durations_s: Mapping[str, float], on_step,
@@ -182,7 +182,7 @@ class HandController:
         durations = self._durations(durations_s)
         sim, world = self.sim, self.sim.world
         if (refusal := self._refusal(block_id, target)) is not None:
-            return self._result(False, refusal, block_id, {})
+            return self._result(False, refusal[1], block_id, {}, failure=refusal[0])
         spec = sim.block_spec(block_id)
         (bx, by, bz), _ = sim.block_pose(block_id)
         cx, cy = target.xy
@@ -258,4 +258,4 @@ class HandController:
         (x, y, _), _ = self.sim.block_pose(block_id)
         cell = self.sim.world.cell_of((x, y)) if resting else None
         return self._result(False, f"block {block_id} slipped out of {self.agent.id}'s hand (injected fault)",
-                            block_id, phases, cell)
+                            block_id, phases, cell, Failure.GRASP_FAILED)

@@ -19,10 +19,16 @@ from agents.protocol import (
     PROTOCOL_VERSION,
     AgentProfile,
     BlockPose,
+    FailureCode,
     Keys,
+    LayoutRequest,
+    PlanUpdate,
+    Replan,
     TaskAssignment,
     TaskEvent,
+    TaskRef,
     Therblig,
+    common_version,
     decode,
     encode,
     json_schemas,
@@ -59,12 +65,59 @@ def test_round_trip_of_every_message():
         assert decode(payload) == m
 
 
-def test_unknown_fields_and_versions_are_refused():
+def test_readers_ignore_unknown_fields_but_code_cannot_invent_them():
+    """Version 3: a field a later version adds is ignored on reading; code that builds a message with a
+    field that does not exist is refused; protocol 1 (the old events key) is not spoken."""
     data = json.loads(encode(TaskEvent(mission_id="m", task_id="t", agent_id="a", event="started")))
+    read_back = decode(json.dumps({**data, "colour": "red", "schema_version": "4"}))
+    assert isinstance(read_back, TaskEvent) and read_back.event == "started" and not hasattr(read_back, "colour")
+    with pytest.raises(ValidationError, match="no field 'colour'"):
+        TaskEvent(mission_id="m", task_id="t", agent_id="a", event="started", colour="red")
     with pytest.raises(ValidationError):
-        decode(json.dumps({**data, "colour": "red"}))
-    with pytest.raises(ValidationError):
-        decode(json.dumps({**data, "schema_version": "99"}))
+        decode(json.dumps({**data, "schema_version": "1"}))
+    with pytest.raises(ValidationError):  # an id that would break a key expression
+        decode(json.dumps({**data, "agent_id": "r1/../h1"}))
+
+
+def test_a_version_2_peer_gets_version_2_messages():
+    """The planner speaks the highest version both sides list; to a version 2 agent it writes
+    schema_version 2 everywhere and leaves out the fields version 3 added."""
+    event = TaskEvent(mission_id="m", task_id="place_1_2", agent_id="r1", event="failed", reason="slipped",
+                      code=FailureCode.GRASP_FAILED)
+    v2 = json.loads(encode(event, "2"))
+    assert v2["schema_version"] == "2" and "code" not in v2 and v2["reason"] == "slipped"
+    assert decode(encode(event)).failure is FailureCode.GRASP_FAILED
+    assert decode(json.dumps(v2)).failure is FailureCode.OTHER  # version 2 has no code
+    cancelled = decode(json.dumps({**v2, "reason": "cancelled"}))
+    assert cancelled.failure is FailureCode.CANCELLED  # the word version 2 documents
+    update = PlanUpdate(mission_id="m", revision=1, tasks=[], replan=Replan(
+        at_s=1, reason="late", decision="shift", makespan_before_s=1, makespan_after_s=2, plan_time_s=1.5))
+    nested = json.loads(encode(update, "2"))
+    assert nested["replan"]["schema_version"] == "2" and "plan_time_s" not in nested["replan"]
+    assert common_version(None) == "2" and common_version(["2", "3"]) == "3" and common_version(["2", "3", "7"]) == "3"
+    with pytest.raises(ValueError):
+        encode(LayoutRequest(), "2")  # a version 3 message has no version 2 form
+
+
+@pytest.mark.parametrize("wire,kind,cell,block,round_,attempt", [
+    ("place_3_6", "place", (3, 6), None, 1, 1),
+    ("place_3_6-2", "place", (3, 6), None, 2, 1),
+    ("place_10_0-2.3", "place", (10, 0), None, 2, 3),
+    ("clear_b07", "clear", None, "b07", 1, 1),
+    ("clear_b_07-3.2", "clear", None, "b_07", 3, 2),
+])
+def test_a_task_ref_has_one_wire_form(wire, kind, cell, block, round_, attempt):
+    ref = TaskRef.parse(wire)
+    assert (ref.kind, ref.cell, ref.block, ref.round, ref.attempt) == (kind, cell, block, round_, attempt)
+    assert ref.wire == wire and TaskRef.parse(ref.next_attempt().wire).attempt == attempt + 1
+    assert TaskRef.parse(ref.next_round().wire) == TaskRef(kind, cell, block, round_ + 1, 1)
+
+
+@pytest.mark.parametrize("wire", ["place_3", "place_a_b", "clear_", "clear_b-1-2", "place_1_2.0", "t1", "place_1_2.x"])
+def test_a_string_that_is_no_task_ref_is_refused(wire):
+    with pytest.raises(ValueError):
+        TaskRef.parse(wire)
+    assert TaskRef.parse_or_none(wire) is None
 
 
 def test_schema_export_covers_every_message_and_key():

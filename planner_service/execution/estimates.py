@@ -17,7 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pydantic import ValidationError
 
 from agents.bus import Bus
-from agents.protocol import EstimateReply, EstimateRequest, Keys, encode
+from agents.protocol import EstimateReply, EstimateRequest, Keys, encode, read
 from planner_service.grounding.estimates import AgentEstimate, EstimateQuery, EstimateTable
 
 __all__ = ["ESTIMATE_TIMEOUT_S", "EstimateGatherer"]
@@ -63,7 +63,7 @@ class EstimateGatherer:
             return None
         for payload in replies:
             try:
-                reply = EstimateReply.model_validate_json(payload)
+                reply = read(EstimateReply, payload)
             except ValidationError:
                 continue
             if reply.agent_id != query.agent_id or not math.isfinite(reply.duration_s):

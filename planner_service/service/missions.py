@@ -26,7 +26,7 @@ from pydantic import ValidationError
 import cp_models as cp
 from agents.bus import Bus
 from agents.inbound import DropLog, receive
-from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, TaskEvent
+from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, TaskEvent, read
 from planner_service.domain.status import ExecutionOutcome, MissionStatus, TaskStatus
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
@@ -134,7 +134,7 @@ class MissionManager:
     def _profile(self, agent_id: str) -> AgentProfile | None:
         for reply in self.bus.query(Keys.profile(agent_id), timeout_s=1.0):
             try:
-                return AgentProfile.model_validate_json(reply)
+                return read(AgentProfile, reply)
             except ValidationError:
                 continue
         return None
@@ -391,4 +391,4 @@ class MissionManager:
 def _stored(kind, data: dict):
     """A message read back from the log, perhaps stored in protocol 1: the payloads are the same but
     for the version, and for the log's own bookkeeping fields."""
-    return kind.model_validate({k: v for k, v in data.items() if k not in ("seq", "kind", "schema_version")})
+    return read(kind, {k: v for k, v in data.items() if k not in ("seq", "kind", "schema_version")})
