@@ -210,12 +210,12 @@ def test_an_order_against_two_parts_orders_each_of_them():
 def test_only_the_slowest_blocks_are_estimated_and_the_figures_are_the_same():
     # Grounding estimates, per (task, agent, source), only the blocks no other block of the source
     # beats on every distance: the largest duration and effort must be those over all blocks.
-    from planner_service.grounding.ground import _SlowestBlocks, _sources
+    from planner_service.grounding.options import SlowestBlocks, sources
 
     world = default_world(cols=16, rows=16, blocks=90, humans=2, robots=2)
-    slowest = _SlowestBlocks()
+    slowest = SlowestBlocks()
     compared = skipped = 0
-    for source, blocks, reach in _sources(world, list(world.agents), by_colour=False):
+    for source, blocks, reach in sources(list(world.blocks), list(world.agents), by_colour=False):
         for agent in (a for a in world.agents if a.id in reach):
             for cell in [(0, 0), (5, 9), (15, 15), (8, 3), (12, 14)]:
                 point = world.grid.cell_center_m(cell)

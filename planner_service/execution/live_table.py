@@ -1,26 +1,24 @@
 """The one live model of the table in the planner: where every block is, as the block poses say.
 
 It is fed only by `block_pose` messages (from the agents, a person's tablet or the table's sensing)
-and starts from the world's stock positions. The dispatcher, the repair, the verification and the
-next mission all read it: completion is judged from where the blocks really are, not from what the
-agents say they did.
+and starts from the world's stock positions. It outlives a mission: the dispatcher, the repairs,
+the verification, the next mission's grounding, `GET /v1/world` and the world layout served to
+the workers all read it, and none keeps its own copy. Whoever plans takes a `snapshot()` (a
+`TableState`, versioned: `version` counts the poses it took). Completion is judged from where the
+blocks really are, not from what the agents say they did; the geometry is domain/table.py's.
 """
 
 from __future__ import annotations
 
-import math
 import threading
 from dataclasses import dataclass
 
 from agents.protocol import BlockPose
+from planner_service.domain import table as geometry
+from planner_service.domain.table import TableState
 from planner_service.domain.world import Block, Cell, Point, World
 
 __all__ = ["LiveTable", "Verification", "cells_phrase"]
-
-UPRIGHT_TOLERANCE_DEG = 15.0
-TABLE_TOLERANCE_M = 0.015  # a block resting on the table has its centre within this of half its size
-SLOT_CLEARANCE_M = 0.03    # a stock slot is free when no block's centre is this close to it
-STOCK_MARGIN_M = 0.02      # a block this far outside a stock area's rectangle still lies in it
 
 
 @dataclass(frozen=True)
@@ -32,15 +30,6 @@ class Verification:
     unexpected: list[Cell]
     stacked: list[Cell]
     message: str
-
-
-def _tilt_deg(q: tuple[float, float, float, float]) -> float:
-    """Angle between the block's z axis and the world's, from a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q
-    norm = math.sqrt(w * w + x * x + y * y + z * z) or 1.0
-    w, x, y, z = w / norm, x / norm, y / norm, z / norm
-    zz = 1 - 2 * (x * x + y * y)
-    return math.degrees(math.acos(max(-1.0, min(1.0, zz))))
 
 
 def _row_major(cells) -> list[Cell]:
@@ -57,6 +46,7 @@ class LiveTable:
         self.world = world
         self._blocks: dict[str, Block] = {b.id: b for b in world.blocks}
         self._lock = threading.RLock()
+        self.version = 0  # poses taken since it was built
         self.poses: dict[str, BlockPose] = {}
         for b in world.blocks:  # every block where the world says it starts, until a pose says otherwise
             self.poses[b.id] = BlockPose(block_id=b.id, position_m=(b.position_m[0], b.position_m[1], b.size_m / 2),
@@ -65,7 +55,15 @@ class LiveTable:
 
     def copy(self) -> LiveTable:
         with self._lock:
-            return LiveTable(self.world, dict(self.poses))
+            twin = LiveTable(self.world, dict(self.poses))
+            twin.version = self.version
+            return twin
+
+    def snapshot(self) -> TableState:
+        """Where every block is now, as plain data, with the version it was taken at."""
+        with self._lock:
+            return TableState.from_poses(self.world, {b: (p.position_m, p.quaternion_wxyz) for b, p in self.poses.items()},
+                                         self.version)
 
     def update(self, pose: BlockPose) -> BlockPose | None:
         """Record a pose; the block's previous pose, or None for a block the world does not have."""
@@ -74,6 +72,7 @@ class LiveTable:
                 return None
             previous = self.poses[pose.block_id]
             self.poses[pose.block_id] = pose
+            self.version += 1
             return previous
 
     # --- where a block is ---------------------------------------------------------------------
@@ -84,9 +83,8 @@ class LiveTable:
 
     def resting(self, pose: BlockPose) -> bool:
         """Flat on the table: centre at half its size above it, upright within the tolerance."""
-        size = self._blocks[pose.block_id].size_m if pose.block_id in self._blocks else 0.04
-        return (abs(pose.position_m[2] - size / 2) <= TABLE_TOLERANCE_M
-                and _tilt_deg(pose.quaternion_wxyz) <= UPRIGHT_TOLERANCE_DEG)
+        block = self._blocks.get(pose.block_id) or Block(id=pose.block_id, stock="", position_m=(0.0, 0.0))
+        return geometry.resting(block, pose.position_m, pose.quaternion_wxyz)
 
     def cell_of_pose(self, pose: BlockPose) -> Cell | None:
         """The cell a block rests on, upright and flat on the table, or None."""
@@ -114,19 +112,13 @@ class LiveTable:
 
     def stock_of(self, block_id: str) -> str | None:
         """The stock area the block lies in, if any."""
-        x, y = self.xy(block_id)
-        for stock in self.world.stocks:
-            (cx, cy), (w, d) = stock.center_m, stock.size_m
-            if abs(x - cx) <= w / 2 + STOCK_MARGIN_M and abs(y - cy) <= d / 2 + STOCK_MARGIN_M:
-                return stock.id
-        return None
+        return geometry.stock_of(self.world, self.xy(block_id))
 
     def free_slots(self, taken: list[Point] = ()) -> list[tuple[str, Point]]:
         """Stock slots (where the world's blocks start) with no block on them and not in `taken`."""
         with self._lock:
             centres = [pose.position_m[:2] for pose in self.poses.values()] + list(taken)
-        return [(b.stock, b.position_m) for b in self.world.blocks
-                if all(math.dist(b.position_m, c) > SLOT_CLEARANCE_M for c in centres)]
+        return geometry.free_slots(self.world, centres)
 
     # --- the verdict --------------------------------------------------------------------------
 

@@ -1,4 +1,5 @@
-"""Block supply: can every target cell get its own block, of the right colour, from a stock that an
+"""Block supply: can every target cell still to fill get its own block, of the right colour, from
+where the blocks are (table_plan.py: free ones where they lie, cleared ones at their slot), that an
 agent allowed to place that cell can reach? A max flow from cells through interchangeable block
 groups answers it; when the answer is no, the reason is said physically ("the arm reaches only the
 15 blocks of its stock; the word HI needs 28"), not only by the rule that led there.
@@ -11,7 +12,6 @@ from collections.abc import Callable
 
 from ortools.graph.python import max_flow
 
-from planner_service.domain.targets import Target
 from planner_service.domain.world import Agent, Block, Cell, World
 
 __all__ = ["Supply", "shortfall"]
@@ -23,13 +23,13 @@ Placers = Callable[[Cell], set[str]]
 
 
 class Supply:
-    """The blocks of a world, grouped by colour and by the agents that can fetch them."""
+    """The blocks a mission may take, grouped by colour and by the agents that can fetch them."""
 
-    def __init__(self, world: World, agents: list[Agent]):
+    def __init__(self, world: World, agents: list[Agent], blocks: list[Block]):
         self.world = world
         self.agents = {a.id: a for a in agents}
         groups: dict[tuple[str, frozenset[str]], list[Block]] = defaultdict(list)
-        for b in world.blocks:
+        for b in blocks:
             fetch = frozenset(a.id for a in agents if a.reaches(b.position_m) and b.mass_kg <= a.payload_kg)
             if fetch:
                 groups[(b.color, fetch)].append(b)
@@ -39,10 +39,10 @@ class Supply:
         return [b for (c, fetch), blocks in self.groups if fetch & placers and (colour is None or c == colour)
                 for b in blocks]
 
-    def enough(self, target: Target, placers: Placers, colour: dict[Cell, str | None]) -> bool:
-        """Can every cell of the target get its own block?"""
+    def enough(self, cells: list[Cell], placers: Placers, colour: dict[Cell, str | None]) -> bool:
+        """Can every one of these cells get its own block?"""
         flow = max_flow.SimpleMaxFlow()
-        cells = list(target.cells)
+        cells = list(cells)
         sink = len(cells) + len(self.groups) + 1
         for i, cell in enumerate(cells, start=1):
             flow.add_arc_with_capacity(0, i, 1)
@@ -55,14 +55,14 @@ class Supply:
         return flow.solve(0, sink) == flow.OPTIMAL and flow.optimal_flow() == len(cells)
 
 
-def shortfall(supply: Supply, target: Target, placers: Placers, colour: dict[Cell, str | None],
+def shortfall(supply: Supply, cells: list[Cell], placers: Placers, colour: dict[Cell, str | None],
               what: str) -> str:
     """Why the blocks do not go round, in physical terms: who reaches how many, and how many are needed."""
     allowed: set[str] = set()
-    for cell in target.cells:
+    for cell in cells:
         allowed |= placers(cell)
-    colours = sorted({c for c in colour.values() if c})
-    needed = len(target.cells)
+    colours = sorted({colour[c] for c in cells if colour.get(c)})
+    needed = len(cells)
     agents = [supply.agents[a] for a in sorted(allowed) if a in supply.agents]
     if not agents:
         return f"no agent is allowed to place {what}"
@@ -76,7 +76,7 @@ def shortfall(supply: Supply, target: Target, placers: Placers, colour: dict[Cel
     parts = []
     for c in colours or [None]:
         usable = supply.usable(allowed, c)
-        need = sum(1 for v in colour.values() if v == c) if c else needed
+        need = sum(1 for cell in cells if colour.get(cell) == c) if c else needed
         if len(usable) >= need:
             continue
         own = {f"stock_{a.id}" for a in agents}
