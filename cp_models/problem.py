@@ -3,8 +3,9 @@
 A problem is a set of tasks. Each task is done exactly once, by one of its *options*: an agent, the
 source its material comes from (a group of interchangeable blocks, or none), a fixed duration and an
 effort cost. Hard structure (one option per task, one task at a time per agent, source capacity,
-precedences) always holds. Everything a mission asks for on top of that is a *named constraint*
-with an id and a sentence, so that an infeasible mission can be explained in words.
+precedences, a source's `available_after` task) always holds. Everything a mission asks for on top
+of that is a *named constraint* with an id and a sentence, so that an infeasible mission can be
+explained in words.
 
 Times are integer milliseconds; effort is integer milli-points of ergonomic strain (`effort_millipoints`;
 the Schedule reports the total in points).
@@ -52,6 +53,9 @@ class Source(_Data):
     id: str = Field(min_length=1)
     zone: str | None = Field(None, description="area the source lies in, for exclusive-zone rules")
     block_ids: list[str] = Field(min_length=1, description="nearest first: assigned in start order")
+    available_after: str | None = Field(
+        None, description="a task id: no block of this source may be taken before that task has ended (a block "
+                          "cleared off a wrong cell back to a stock is placed again only after its clear)")
 
 
 class Option(_Data):
@@ -175,6 +179,7 @@ class SchedulingProblem(_Data):
                     errors.append(f"task {task.id}: unknown agent {option.agent_id!r}")
                 if option.source_id is not None and option.source_id not in sources:
                     errors.append(f"task {task.id}: unknown source {option.source_id!r}")
+        errors += _waits_resolve(self, tasks)
         for p in self.precedences:
             for ref in (p.before, p.after):
                 if ref not in tasks:
@@ -201,6 +206,25 @@ class SchedulingProblem(_Data):
 
     def task(self, task_id: str) -> Task:
         return next(t for t in self.tasks if t.id == task_id)
+
+    def source_waits(self) -> dict[str, str]:
+        """Source id -> the task its blocks wait for, for the sources that have one."""
+        return {s.id: s.available_after for s in self.sources if s.available_after is not None}
+
+
+def _waits_resolve(problem: SchedulingProblem, tasks: set[str]) -> list[str]:
+    """A source waits for a task of this problem, and not for one that draws from the source itself
+    (that option would wait for its own end)."""
+    errors = []
+    draws = {(t.id, o.source_id) for t in problem.tasks for o in t.options if o.source_id is not None}
+    for s in problem.sources:
+        if s.available_after is None:
+            continue
+        if s.available_after not in tasks:
+            errors.append(f"source {s.id}: available_after names unknown task {s.available_after!r}")
+        elif (s.available_after, s.id) in draws:
+            errors.append(f"source {s.id}: available_after task {s.available_after!r} draws from the source itself")
+    return errors
 
 
 def _unique(what: str, ids: list[str], errors: list[str]) -> set[str]:
