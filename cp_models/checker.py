@@ -152,6 +152,24 @@ def _check_precedences(f: _Facts) -> list[str]:
     ]
 
 
+def _check_source_waits(f: _Facts) -> list[str]:
+    """A block of a source that is available only after a task (a block cleared back to a stock)
+    is taken no earlier than that task's end."""
+    errors = []
+    sources = f.sources
+    for tid, a in f.by_task.items():
+        source = sources.get(a.get("source_id"))
+        after = source.get("available_after") if source is not None else None
+        if after is None:
+            continue
+        if after not in f.span:
+            errors.append(f"source {source['id']} is available after {after}, which is not a task of the schedule")
+        elif f.span[after][1] > f.span[tid][0] + _TOL_MS:
+            errors.append(f"task {tid} takes a block of source {source['id']} at {f.span[tid][0]} ms, "
+                          f"before {after} ends at {f.span[after][1]} ms")
+    return errors
+
+
 # --- named constraints: one function per kind ------------------------------------------------------
 
 def _check_allowed_agents(c: dict, f: _Facts, name: str) -> list[str]:
@@ -280,6 +298,7 @@ def check_schedule(problem: Mapping | Any, schedule: Mapping | Any) -> list[str]
     errors += _check_times(facts) + _check_cells(facts) + _check_blocks(facts)
     if errors:
         return errors
-    for rule in (_check_one_task_at_a_time, _check_precedences, _check_named_constraints, _check_makespan, _check_objective):
+    for rule in (_check_one_task_at_a_time, _check_precedences, _check_source_waits, _check_named_constraints,
+                 _check_makespan, _check_objective):
         errors += rule(facts)
     return errors

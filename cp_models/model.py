@@ -2,9 +2,10 @@
 data -> variables -> constraints -> objective (-> hint).
 
 Each task has a start and an end, and one optional fixed-size interval per option (agent, source);
-exactly one is present. Durations do not depend on the order of an agent's tasks: agents start and
-end every task at their home pose, which is exactly how the workers move, so no circuit constraint
-is needed (see the README's "Scheduling model").
+exactly one is present. An option whose source is `available_after` a task starts after that task
+ends (a precedence enforced by the option's presence). Durations do not depend on the order of an
+agent's tasks: agents start and end every task at their home pose, which is exactly how the workers
+move, so no circuit constraint is needed (see the README's "Scheduling model").
 
 With `guarded=True` every named constraint is switched by its own assumption literal, so that an
 infeasible problem yields the set of constraints that conflict (see explain.py).
@@ -292,6 +293,19 @@ class _Builder:
         for p in self.data.problem.precedences:
             self.model.add(self.end[p.before] <= self.start[p.after])
 
+    def add_source_waits(self) -> None:
+        """A block of a source with `available_after` is taken only once that task has ended: a
+        precedence that holds only when the task draws from the source."""
+        d = self.data
+        for source in d.problem.sources:
+            if source.available_after is None:
+                continue
+            cleared = self.end[source.available_after]
+            for task_id, k in d.by_source[source.id]:
+                constraint = self.model.add(cleared <= self.start[task_id])
+                if len(d.task_by_id[task_id].options) > 1:
+                    constraint.only_enforce_if(self.presence[task_id, k])
+
     def add_workload_bounds(self) -> None:
         """Redundant, and measured to matter (bench/): no agent works longer than the makespan, nor
         the team longer than all of its working members; and the makespan is at least a simple bound."""
@@ -484,6 +498,7 @@ def build_model(
     builder.add_no_overlap_per_agent()
     builder.add_block_supply()
     builder.add_precedences()
+    builder.add_source_waits()
     builder.add_workload_bounds()
     for c in problem.constraints:
         builder.add_named(c)
