@@ -41,8 +41,8 @@ def left_shift(problem: SchedulingProblem, choices: dict[str, Choice]) -> dict[s
 
     CP-SAT only cares about the objective, so tasks off the critical path may idle for no reason.
     Tasks are taken in start order and pulled left past nothing they conflict with (same agent,
-    same exclusive zone, a separation partner of the other kind, a predecessor), so every
-    constraint still holds and no task starts later than before.
+    same exclusive zone, a separation partner of the other kind, a predecessor, the task its
+    source waits for), so every constraint still holds and no task starts later than before.
     """
     kind = {a.id: a.kind for a in problem.agents}
     zone_of = {s.id: s.zone for s in problem.sources}
@@ -62,6 +62,8 @@ def left_shift(problem: SchedulingProblem, choices: dict[str, Choice]) -> dict[s
             for x, y in c.pairs:
                 partners[x].append((y, c.kinds))
                 partners[y].append((x, c.kinds))
+
+    waits = problem.source_waits()
 
     def zone(choice: Choice) -> str | None:
         z = zone_of.get(choice.option.source_id) if choice.option.source_id else None
@@ -84,6 +86,10 @@ def left_shift(problem: SchedulingProblem, choices: dict[str, Choice]) -> dict[s
                 pair = {kind[c.option.agent_id], kind[done[other].option.agent_id]}
                 if (pair == {k0, k1}) if k0 != k1 else pair == {k0}:
                     earliest = max(earliest, done[other].end_ms)
+        cleared = waits.get(c.option.source_id) if c.option.source_id is not None else None
+        if cleared is not None:
+            # Not yet shifted only when both are zero-length at one instant: then stay put.
+            earliest = max(earliest, done[cleared].end_ms if cleared in done else c.start_ms)
         shifted = Choice(option=c.option, start_ms=min(c.start_ms, earliest))
         done[tid] = shifted
         last_of_agent[c.option.agent_id] = shifted.end_ms

@@ -1,9 +1,10 @@
 """Greedy list scheduling: the baseline, the solver's warm start, and the fallback.
 
-A serial schedule-generation scheme: take tasks in a priority order that respects precedences, and
-give each the option (agent, source) that finishes earliest, inserted into the first gap where its
-agent, its zone and its separation partners are free. Several priority rules are tried and the best
-complete schedule is kept. It honours every constraint except deadlines, which it can only hope for.
+A serial schedule-generation scheme: take tasks in a priority order that respects precedences (and
+takes a task before those that may draw from a source waiting for it), and give each the option
+(agent, source) that finishes earliest, inserted into the first gap where its agent, its zone and
+its separation partners are free. Several priority rules are tried and the best complete schedule
+is kept. It honours every constraint except deadlines, which it can only hope for.
 """
 
 from __future__ import annotations
@@ -68,6 +69,25 @@ def _topological(problem: SchedulingProblem, succ: dict[str, set[str]]) -> list[
     return order if len(order) == len(indeg) else None
 
 
+def _ordering(problem: SchedulingProblem, succ: dict[str, set[str]],
+              waits: dict[str, str]) -> tuple[dict[str, set[str]], list[str]] | None:
+    """Which tasks each task is taken before, and a topological order of them: the hard successors,
+    and every task that may draw from a source waiting for it, so that an option from that source
+    is open when its task is taken. When those extra edges close a cycle, the hard ones alone: an
+    option that waits is then open only if its task happens to be scheduled first."""
+    if waits:
+        taken_after: dict[str, set[str]] = defaultdict(set, {t: set(ss) for t, ss in succ.items()})
+        for t in problem.tasks:
+            for o in t.options:
+                if o.source_id in waits:
+                    taken_after[waits[o.source_id]].add(t.id)
+        order = _topological(problem, taken_after)
+        if order is not None:
+            return taken_after, order
+    order = _topological(problem, succ)
+    return (succ, order) if order is not None else None
+
+
 PriorityRule = Callable[[SchedulingProblem, dict[str, int]], dict[str, tuple]]
 
 PRIORITY_RULES: dict[str, PriorityRule] = {
@@ -124,10 +144,12 @@ def greedy_choices(
     """One serial schedule, or None when the rule paints itself into a corner. With flow_sources,
     each task's source is fixed beforehand by a min-cost flow over the block supply."""
     succ = _successors(problem)
-    order = _topological(problem, succ)
-    if order is None:
+    waits = problem.source_waits()
+    ordering = _ordering(problem, succ, waits)
+    if ordering is None:
         return None
-    tail = _tails(problem, succ, order)
+    taken_after, order = ordering
+    tail = _tails(problem, taken_after, order)
     priority = PRIORITY_RULES[rule](problem, tail)
 
     allowed: dict[str, set[str]] = {}
@@ -160,7 +182,7 @@ def greedy_choices(
     done: dict[str, Choice] = {}
     tasks = {t.id: t for t in problem.tasks}
     preds_left = defaultdict(int)
-    for ss in succ.values():
+    for ss in taken_after.values():
         for s in ss:
             preds_left[s] += 1
     ready_at: dict[str, int] = defaultdict(int)
@@ -181,6 +203,8 @@ def greedy_choices(
             return False
         if o.source_id is not None and remaining[o.source_id] <= 0:
             return False
+        if o.source_id in waits and waits[o.source_id] not in done:
+            return False
         return all(not (o.agent_id in agents and cap_used[i] >= limit) for i, (agents, limit) in enumerate(caps))
 
     while heap:
@@ -198,7 +222,8 @@ def greedy_choices(
                     pair = {kind[o.agent_id], kind[done[other].option.agent_id]}
                     if pair == {k0, k1} if k0 != k1 else pair == {k0}:
                         blocking.append((done[other].start_ms, done[other].end_ms))
-            start = _earliest_gap(sorted(blocking), ready_at[tid], o.duration_ms)
+            ready = ready_at[tid] if o.source_id not in waits else max(ready_at[tid], done[waits[o.source_id]].end_ms)
+            start = _earliest_gap(sorted(blocking), ready, o.duration_ms)
             w = problem.objective
             score = (w.time_weight * (start + o.duration_ms) + w.effort_weight * o.effort_millipoints, start, o.agent_id)
             if best is None or score < best[0]:
@@ -219,6 +244,7 @@ def greedy_choices(
                 cap_used[i] += 1
         for s in succ.get(tid, ()):
             ready_at[s] = max(ready_at[s], choice.end_ms)
+        for s in taken_after.get(tid, ()):
             preds_left[s] -= 1
             if preds_left[s] == 0:
                 heapq.heappush(heap, (priority[s], s))
