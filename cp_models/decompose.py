@@ -5,11 +5,12 @@ two halves are easy. First the assignment: the workload relaxation (bounds.py) l
 tasks with one whole option; those keep it, and a small CP-SAT model places the split ones, every
 agent's and every exclusive zone's load within a common bound C, within the block supply and the
 mission's allowed-agent and max-task rules, minimising the objective with C for the makespan.
-Then the sequence. When nothing but agents and stock zones orders the tasks, each agent does its
-tasks of one zone in one go, and the (agent, zone) blocks make a small open-shop model that CP-SAT
-solves to the end: on the stock-zone benchmarks its makespan is the assignment's C. Otherwise the
-problem restricted to the chosen options (one per task), every other rule included, is an easier
-CP-SAT model, started from the greedy schedule of those options.
+Then the sequence. When nothing but agents and stock zones orders the tasks (a source that waits
+for a task does), each agent does its tasks of one zone in one go, and the (agent, zone) blocks
+make a small open-shop model that CP-SAT solves to the end: on the stock-zone benchmarks its
+makespan is the assignment's C. Otherwise the problem restricted to the chosen options (one per
+task), every other rule included, is an easier CP-SAT model, started from the greedy schedule of
+those options.
 """
 
 from __future__ import annotations
@@ -42,7 +43,8 @@ WHOLE = 1 - 1e-6  # an LP share this close to 1 is a whole option
 
 def worth_decomposing(problem: SchedulingProblem) -> bool:
     options = sum(len(t.options) for t in problem.tasks)
-    unordered = not problem.precedences and not any(isinstance(c, Order) for c in problem.constraints)
+    unordered = (not problem.precedences and not problem.source_waits()
+                 and not any(isinstance(c, Order) for c in problem.constraints))
     return options > DECOMPOSE_ABOVE_OPTIONS or (unordered and options > DECOMPOSE_UNORDERED_ABOVE_OPTIONS)
 
 
@@ -199,8 +201,10 @@ def restrict(problem: SchedulingProblem, assignment: dict[str, int]) -> Scheduli
 
 
 def _blocks_suffice(problem: SchedulingProblem) -> bool:
-    """No rule ties tasks together in time beyond their agent and their stock zone."""
-    return not problem.precedences and all(isinstance(c, (AllowedAgents, MaxTasks, ExclusiveZones)) for c in problem.constraints)
+    """No rule ties tasks together in time beyond their agent and their stock zone (a source that
+    waits for a task is such a tie: the blocks model knows nothing of it)."""
+    return (not problem.precedences and not problem.source_waits()
+            and all(isinstance(c, (AllowedAgents, MaxTasks, ExclusiveZones)) for c in problem.constraints))
 
 
 def _sequence_in_blocks(problem: SchedulingProblem, assignment: dict[str, int], budget: Budget, dtime: float,

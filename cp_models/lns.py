@@ -68,6 +68,7 @@ class Lns:
         self._preds: dict[str, set[str]] = defaultdict(set)
         for p in problem.precedences:
             self._preds[p.after].add(p.before)
+        self._waits = problem.source_waits()
         exclusive = exclusive_zone_sets(problem)
         self._zone_of = {s.id: s.zone for s in problem.sources if s.zone is not None and (exclusive is None or s.zone in exclusive)}
 
@@ -123,7 +124,7 @@ class Lns:
 
     def _critical_neighbourhood(self, rng: random.Random, incumbent: dict[str, Choice], size: float) -> set[str]:
         """A chain of tasks that sets the makespan, each ending when the next starts on the same
-        agent, zone or precedence, and tasks drawn at random to make up the size."""
+        agent, zone, precedence or waiting source, and tasks drawn at random to make up the size."""
         shifted = left_shift(self.built.problem, incumbent)
         by_end: dict[int, list[str]] = defaultdict(list)
         for task_id, c in shifted.items():
@@ -145,6 +146,8 @@ class Lns:
     def _linked(self, a: Choice, b: Choice, a_id: str, b_id: str) -> bool:
         if a.option.agent_id == b.option.agent_id or a_id in self._preds.get(b_id, ()):
             return True
+        if b.option.source_id is not None and self._waits.get(b.option.source_id) == a_id:
+            return True  # b takes a block that a put back
         za, zb = self._zone(a), self._zone(b)
         return za is not None and za == zb
 
