@@ -41,7 +41,9 @@ class InstantAgent(AgentClient):
             self.drop_next = True
 
     def execute(self, task: Assignment) -> Outcome:
-        took = task.planned_duration_s * self.slow_factor
+        # The planner's model of the task (its therbligs), not the time the plan gives it: a plan that
+        # already allows for a slow agent must not make the agent slower still.
+        took = (sum(t.mean_s for t in task.therbligs) or task.planned_duration_s) * self.slow_factor
         self.clock_s += took
         if self.speed > 0:
             time.sleep(took / self.speed)

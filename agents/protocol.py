@@ -70,9 +70,11 @@ SUPPORTED_VERSIONS = ("2", "3")        # what it can write; it reads these and a
 ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
 # A block id has no '-': in a task id, `clear_{block}-{round}` must read one way only.
 BLOCK_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_]{0,63}$"
-Vec2 = tuple[float, float]
-Vec3 = tuple[float, float, float]
-Quat = tuple[float, float, float, float]
+# Positions and turns are numbers: NaN and infinity are no place on a table (JSON has neither).
+Real = Annotated[float, Field(allow_inf_nan=False)]
+Vec2 = tuple[Real, Real]
+Vec3 = tuple[Real, Real, Real]
+Quat = tuple[Real, Real, Real, Real]
 
 
 class Keys:
@@ -479,6 +481,11 @@ class PlannedTask(_Message):
     planned_end_s: float
     status: Literal["waiting", "released", "accepted", "started", "done", "failed", "cancelled"]
     attempt: int = Field(1, ge=1, description="the task goes to its agent as task_id, then task_id.2, .3 ... when redone")
+    source_id: str | None = Field(None, json_schema_extra=_SINCE_3,
+                                  description="the group of interchangeable blocks it draws from")
+    booked_s: float | None = Field(None, json_schema_extra=_SINCE_3,
+                                   description="the duration booked for its agent, before any pace")
+    stock_id: str | None = Field(None, json_schema_extra=_SINCE_3, description="clear: the stock its block goes to")
 
 
 class PlanUpdate(_Message):

@@ -29,7 +29,9 @@ from agents.instant import InstantAgent
 from planner_service.domain.spec import CellsGoal, MissionSpec, ObjectiveWeights
 from planner_service.domain.world import World, default_world
 from planner_service.execution.dispatcher import Dispatcher
-from planner_service.execution.faults import FaultInjector, parse_fault
+from agents.faults import FaultInjector, parse_fault
+from planner_service.execution.run_view import fault_hook
+from planner_service.execution.world_layout import world_layout
 from planner_service.execution.stored_plan import StoredPlan
 from planner_service.grounding import ground
 from planner_service.pipeline import plan
@@ -95,8 +97,9 @@ def _instant_run(stored: StoredPlan, faults: list[str]):
         agents[agent_id].close()  # its liveliness token drops at once, as when a process dies
         return True
 
-    injector = FaultInjector(InMemoryBus(hub), [parse_fault(f) for f in faults], kill=kill)
-    report = Dispatcher(InMemoryBus(hub), stored, speed=0, hooks=[injector], repair_parameters=REPAIR_PARAMS,
+    injector = FaultInjector(InMemoryBus(hub), [parse_fault(f) for f in faults], kill=kill,
+                             layout=world_layout(result.world if hasattr(result, 'world') else world))
+    report = Dispatcher(InMemoryBus(hub), stored, speed=0, hooks=[fault_hook(injector)], repair_parameters=REPAIR_PARAMS,
                         deadline_s=600).run(wait_for_agents_s=10)
     for stop in stops.values():
         stop.set()

@@ -317,6 +317,9 @@ def solve(problem: SchedulingProblem, parameters: SolveParameters | None = None,
     `warm_start`, a schedule of the same tasks (the plan being repaired), is an incumbent too when
     it covers every task with one of its options."""
     parameters = parameters or SolveParameters()
+    if not problem.tasks:  # nothing to do (the table already shows the target): proven at once
+        return Schedule(status=SolveStatus.OPTIMAL, parameters=parameters, reproducible=parameters.reproducible,
+                        message="there is no task to schedule")
     budget = Budget(parameters)
     found, built = _search(problem, budget, hint, warm_start)
     if found.status == cp_model.INFEASIBLE:

@@ -1,5 +1,7 @@
 """The planning pipeline: mission text -> interpretation -> SchedulingProblem -> checked Schedule.
 
+With a `table` (the live table's snapshot), the mission is planned for the blocks where they are:
+cells already filled need no task, blocks in the way are cleared first (grounding/table_plan.py).
 With an `estimator` (the live agents, asked over the bus), the interpreted spec is grounded again
 with what the agents answer about their options before it is solved (grounding/consult.py)."""
 
@@ -10,6 +12,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import cp_models as cp
+from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import InfeasibleMission, MissionError, PlanningTimeout
 from planner_service.grounding import Estimator, ground_with_estimates
@@ -38,6 +41,18 @@ class PlanResult:
     def target_cells(self) -> list[tuple[int, int]]:
         return list(self.target.cells)
 
+    @property
+    def clears(self) -> list[dict]:
+        """The blocks taken off the grid first, each with the stock slot it goes to."""
+        table = self.interpretation.grounded.table
+        return [c.to_json() for c in table.clears] if table else []
+
+    @property
+    def kept(self) -> list[tuple[int, int]]:
+        """The target cells that already hold their block."""
+        table = self.interpretation.grounded.table
+        return sorted(table.kept, key=lambda c: (c[1], c[0])) if table else []
+
     def to_json(self) -> dict[str, Any]:
         """The `tessera plan --json` contract."""
         schedule = self.schedule.model_dump(mode="json")
@@ -51,6 +66,8 @@ class PlanResult:
                        "scale": self.target.scale, "offset": list(self.target.offset), "size": list(self.target.size)},
             "world": self.world.model_dump(mode="json"),
             "target_cells": [list(c) for c in self.target.cells],
+            "kept_cells": [list(c) for c in self.kept],
+            "clears": self.clears,
             "schedule": schedule,
             "problem": self.problem.model_dump(mode="json"),
         }
@@ -64,9 +81,11 @@ async def plan_async(
     parameters: cp.SolveParameters | None = None,
     max_repairs: int = MAX_REPAIRS,
     estimator: Estimator | None = None,
+    table: TableState | None = None,
 ) -> PlanResult:
     model = model or OfflineModel()
-    interpretation = await _consult(await interpret(mission, world, model, max_repairs=max_repairs), world, estimator)
+    interpretation = await _consult(await interpret(mission, world, model, max_repairs=max_repairs, table=table),
+                                    world, estimator, table)
     parameters = parameters or cp.SolveParameters()
     # CP-SAT releases the GIL; a thread keeps an event loop (the service's) responsive meanwhile.
     schedule = await asyncio.to_thread(cp.solve, interpretation.grounded.problem, parameters)
@@ -77,13 +96,13 @@ async def plan_async(
         if getattr(model, "deterministic", False) or interpretation.infeasibility_rounds:
             raise infeasible
         try:
-            interpretation = await revise(interpretation, world, model, infeasible, max_repairs=max_repairs)
+            interpretation = await revise(interpretation, world, model, infeasible, max_repairs=max_repairs, table=table)
         except MissionError as exc:
             # The model stood by its spec, or its new answer is unusable: the first verdict stands.
             if exc is infeasible:
                 raise
             raise infeasible from exc
-        interpretation = await _consult(interpretation, world, estimator)
+        interpretation = await _consult(interpretation, world, estimator, table)
         schedule = await asyncio.to_thread(cp.solve, interpretation.grounded.problem, parameters)
     if schedule.status == cp.SolveStatus.INFEASIBLE:
         raise _infeasible(schedule)
@@ -97,11 +116,12 @@ async def plan_async(
     return PlanResult(interpretation=interpretation, world=world, schedule=schedule)
 
 
-async def _consult(interpretation: Interpretation, world: World, estimator: Estimator | None) -> Interpretation:
+async def _consult(interpretation: Interpretation, world: World, estimator: Estimator | None,
+                   table: TableState | None) -> Interpretation:
     """The interpretation grounded again with the agents' answers (the bus is slow: a thread)."""
     if estimator is None:
         return interpretation
-    grounded = await asyncio.to_thread(ground_with_estimates, interpretation.spec, world, estimator)
+    grounded = await asyncio.to_thread(ground_with_estimates, interpretation.spec, world, estimator, table)
     return replace(interpretation, grounded=grounded)
 
 
@@ -113,5 +133,5 @@ def _infeasible(schedule: cp.Schedule) -> InfeasibleMission:
 
 
 def plan(mission: str, world: World, *, model: ChatModel | None = None, parameters: cp.SolveParameters | None = None,
-         estimator: Estimator | None = None) -> PlanResult:
-    return asyncio.run(plan_async(mission, world, model=model, parameters=parameters, estimator=estimator))
+         estimator: Estimator | None = None, table: TableState | None = None) -> PlanResult:
+    return asyncio.run(plan_async(mission, world, model=model, parameters=parameters, estimator=estimator, table=table))

@@ -9,6 +9,7 @@ from rich.table import Table
 from rich.text import Text
 
 import cp_models as cp
+from agents.protocol import TaskRef
 from planner_service.domain.world import World
 from planner_service.pipeline import PlanResult
 
@@ -171,18 +172,33 @@ def describe_plan(result: PlanResult) -> str:
     """What will be built, who does what, and how long it takes, in plain words."""
     s = result.schedule
     cells: dict[str, list[tuple[int, int]]] = defaultdict(list)
+    clears: dict[str, int] = defaultdict(int)
     for a in sorted(s.assignments, key=lambda a: a.start_s):
-        cells[a.agent_id].append(tuple(a.cell))
+        ref = TaskRef.parse_or_none(a.task_id)
+        if ref is not None and ref.kind == "clear":
+            clears[a.agent_id] += 1
+        else:
+            cells[a.agent_id].append(tuple(a.cell))
     parts = []
     for agent in result.world.agents:
-        if agent.id not in cells:
+        if agent.id not in cells and agent.id not in clears:
             continue
         who = f"{agent.id} ({'the person' if agent.kind == 'human' else 'the arm'})"
-        shown = ", ".join(f"[{c}, {r}]" for c, r in cells[agent.id][:6]) + (" ..." if len(cells[agent.id]) > 6 else "")
-        parts.append(f"{who} places {len(cells[agent.id])} block{'s' if len(cells[agent.id]) != 1 else ''} ({shown})")
+        mine = cells.get(agent.id, [])
+        shown = ", ".join(f"[{c}, {r}]" for c, r in mine[:6]) + (" ..." if len(mine) > 6 else "")
+        doing = [f"places {len(mine)} block{'s' if len(mine) != 1 else ''} ({shown})"] if mine else []
+        if clears.get(agent.id):
+            n = clears[agent.id]
+            doing.append(f"clears {n} block{'s' if n != 1 else ''} off the grid")
+        parts.append(f"{who} {' and '.join(doing)}")
     proof = "proven optimal" if s.status.value == "OPTIMAL" else f"within {s.gap:.0%} of optimal"
     rules = "; ".join(r.describe() for r in result.interpretation.spec.rules)
-    text = f"I'll build {result.target.describe()}. " + "; ".join(parts) + "."
+    text = f"I'll build {result.target.describe()}. "
+    table = result.interpretation.grounded.table
+    if table is not None and not table.untouched:
+        what = result.target.describe().split(" in the ")[0]
+        text += table.describe(what)[0].upper() + table.describe(what)[1:] + ". "
+    text += "; ".join(parts) + "." if parts else "Nothing is left to do: the table already shows it."
     if rules:
         text += f" Rules: {rules}."
     text += f" It takes {s.makespan_s:.1f} s ({proof})."

@@ -1,34 +1,26 @@
-"""The decisions of the closed loop, without a bus: Lippi's shift-or-reallocate rule on both sides
-of the threshold, the shifted plan it compares, and what a repair keeps fixed."""
+"""The decisions of the closed loop, without a bus: Lippi's rule as the paper states it (the shifted
+plan against the last optimised plan, by the problem's objective), paces that never compound, what
+a repair keeps fixed and when its result still fits, the task state machine, and the checker that
+every revision passes."""
 
 from __future__ import annotations
 
 import pytest
 
 import cp_models as cp
-from planner_service.domain.status import RepairDecision, TaskStatus
+from planner_service.domain.status import RepairReason, TaskStatus
 from planner_service.domain.world import default_world
 from planner_service.execution.adaptation import Adaptation
+from planner_service.execution.clock import PlanClock
 from planner_service.execution.live_table import LiveTable
-from planner_service.execution.plan_state import PlanState, shift_or_reallocate
-from planner_service.execution.repair import Impossible, RepairContext, repair
+from planner_service.execution.plan_state import PlanState
+from planner_service.execution.repairs import Impossible, RepairContext, RepairRequest, compute, snapshot, still_valid
+from planner_service.execution.revision_check import check_revision
+from planner_service.execution.tasks import IllegalTransition
 from planner_service.pipeline import plan
 
 PARAMS = cp.SolveParameters(time_limit_s=5, workers=2, seed=0)
 REPAIR = cp.SolveParameters(time_limit_s=1, workers=2, seed=0)
-
-
-@pytest.mark.parametrize("shifted,threshold,decision", [
-    (100.0, 0.1, RepairDecision.SHIFT),
-    (109.9, 0.1, RepairDecision.SHIFT),
-    (110.0, 0.1, RepairDecision.SHIFT),        # exactly (1 + threshold): still a shift
-    (110.1, 0.1, RepairDecision.REALLOCATE),
-    (150.0, 0.5, RepairDecision.SHIFT),
-    (150.1, 0.5, RepairDecision.REALLOCATE),
-    (100.1, 0.0, RepairDecision.REALLOCATE),   # threshold 0: any growth re-allocates
-])
-def test_lippis_rule(shifted, threshold, decision):
-    assert shift_or_reallocate(100.0, shifted, threshold) == decision
 
 
 @pytest.fixture(scope="module")
@@ -38,70 +30,116 @@ def lab():
 
 
 def start(world, result, threshold: float) -> Adaptation:
-    state = PlanState.from_schedule(result.problem, result.schedule)
+    state = PlanState.from_schedule(result.problem, result.schedule, PlanClock(0))
     adaptation = Adaptation(RepairContext(world, result.problem, REPAIR), state, LiveTable(world),
                             list(result.target_cells), threshold=threshold, clock=lambda: 0.0)
     adaptation.available = {a.id for a in world.agents}
     return adaptation
 
 
-def finish_first_task_of(adaptation: Adaptation, agent: str, factor: float):
-    """The agent's first task done, `factor` times its planned duration: (record, time it took)."""
-    record = next(r for r in adaptation.state.ordered() if r.agent_id == agent)
-    took = record.planned_duration_s * factor
-    record.status, record.plan_start_s = TaskStatus.DONE, record.planned_start_s
-    record.plan_end_s = record.planned_start_s + took
+def finish_next_task_of(a: Adaptation, agent: str, factor: float):
+    """The agent's next task run and done, taking `factor` times its booking: (record, time it took)."""
+    state = a.state
+    record = next(r for r in state.ordered() if r.agent_id == agent and r.status == TaskStatus.WAITING)
+    took = record.booked_s * factor
+    state.move(record, TaskStatus.RELEASED)
+    state.move(record, TaskStatus.STARTED)
+    record.plan_start_s = max([state.agent_free_s(agent)] + [state.records[d].plan_end_s or 0.0
+                                                              for d in state.after.get(record.task_id, ())])
+    record.plan_end_s = record.plan_start_s + took
+    state.move(record, TaskStatus.DONE)
     return record, took
 
 
-def shifted_ratio(world, result, agent: str, factor: float) -> float:
-    """How much longer the plan gets if it keeps its allocation with that agent this much slower."""
-    a = start(world, result, 0.1)
-    record, _ = finish_first_task_of(a, agent, factor)
-    _, makespan = a.state.predict({agent: factor})
-    return makespan / a.state.makespan_s
-
-
-@pytest.mark.parametrize("side", ["within", "beyond"])
-def test_a_late_person_shifts_within_the_threshold_and_reallocates_beyond(lab, side):
-    world, result = lab
-    ratio = shifted_ratio(world, result, "h1", 3.0)
-    assert ratio > 1.05  # a threefold slower person really delays the plan
-    threshold = ratio - 1 + (0.02 if side == "within" else -0.02)
-    a = start(world, result, threshold)
-    before = {r.task_id: (r.agent_id, r.planned_start_s) for r in a.state.records.values()}
-    record, took = finish_first_task_of(a, "h1", 3.0)
-    change = a.task_done(record, took)
-    (replan,) = change.replans
-    assert replan.reason == "late" and change.impossible is None
-    agents_now = {r.task_id: r.agent_id for r in a.state.records.values()}
-    if side == "within":
-        assert replan.decision == "shift"
-        assert agents_now == {t: agent for t, (agent, _) in before.items()}      # same allocation
-        assert replan.makespan_after_s == pytest.approx(ratio * replan.makespan_before_s, rel=1e-3)
-        later = [r for r in a.state.unfinished() if r.agent_id == "h1"]
-        assert all(r.planned_start_s >= before[r.task_id][1] - 1e-9 for r in later)  # times only move later
-    else:
-        assert replan.decision == "reallocate"
-        assert sum(a == "h1" for a in agents_now.values()) < sum(a == "h1" for a, _ in before.values())
-        assert replan.makespan_after_s < ratio * replan.makespan_before_s
-    assert a.state.paces["h1"] == pytest.approx(3.0)
+def solve_request(a: Adaptation, request: RepairRequest):
+    job = snapshot(a.ctx, a.state, a.table.snapshot(), a.available, (request,))
+    return job, compute(job, dict(a.ctx.lost))
 
 
 def test_a_task_a_little_late_changes_nothing(lab):
     world, result = lab
     a = start(world, result, 0.1)
-    record, took = finish_first_task_of(a, "r1", 1.1)  # within the lateness tolerance
-    assert a.task_done(record, took).replans == [] and a.state.replans == []
+    record, took = finish_next_task_of(a, "r1", 1.1)  # within the lateness tolerance
+    change = a.task_done(record, took)
+    assert change.replans == [] and change.repair is None and a.state.replans == []
+
+
+def test_pace_is_each_tasks_time_over_its_own_booking_and_never_compounds(lab):
+    """An agent steadily 1.5 times slow is predicted at 1.5, however many shifts there were."""
+    world, result = lab
+    a = start(world, result, 10.0)  # a threshold nothing reaches: every late task is a shift
+    for _ in range(4):
+        record, took = finish_next_task_of(a, "h1", 1.5)
+        a.task_done(record, took)
+        assert a.state.pace("h1") == pytest.approx(1.5)
+    waiting = [r for r in a.state.unfinished() if r.agent_id == "h1"]
+    assert waiting and all(r.planned_duration_s == pytest.approx(1.5 * r.booked_s, abs=2e-3) for r in waiting)
+    assert all(r.reason == "late" and r.decision == "shift" for r in a.state.replans)
+
+
+def test_the_threshold_is_against_the_last_optimised_plan_not_the_last_shift(lab):
+    """Lippi: a series of small shifts, each within the threshold of the plan before it, adds up; once
+    the shifted plan is beyond (1 + threshold) x the last optimised plan, it is re-allocated (a
+    baseline that moved with every shift would never have re-allocated)."""
+    world, result = lab
+    threshold = 0.25
+    a = start(world, result, threshold)
+    baseline = a.state.baseline
+    decisions, steps = [], []
+    for factor in (1.2, 1.3, 1.45, 1.6, 1.8, 2.0):  # a person getting slower and slower
+        record, took = finish_next_task_of(a, "h1", factor)
+        before = a.state.objective()
+        change = a.task_done(record, took)
+        steps.append(a.state.objective() / before)
+        decisions.append("reallocate" if change.repair else (change.replans[0].decision if change.replans else "-"))
+        if change.repair:
+            break
+        assert a.state.objective() <= (1 + threshold) * baseline + 1e-6
+    assert decisions[-1] == "reallocate" and decisions.count("shift") >= 1, decisions
+    assert a.state.objective() > (1 + threshold) * baseline
+    assert all(step <= 1 + threshold for step in steps), steps  # no single step was beyond it
+    assert a.state.baseline == baseline  # a shift is no optimised plan
+
+
+def test_beyond_the_threshold_the_better_of_shift_and_reallocation_is_kept(lab):
+    world, result = lab
+    a = start(world, result, 0.0)
+    record, took = finish_next_task_of(a, "h1", 3.0)
+    change = a.task_done(record, took)
+    assert change.repair is not None and change.repair.compare_with_shift and change.replans == []
+    shifted = a.state.objective()
+    before = sum(1 for r in a.state.unfinished() if r.agent_id == "h1")
+    job, outcome = solve_request(a, change.repair)
+    assert not isinstance(outcome, Impossible) and still_valid(job, a.state, a.available, outcome)
+    (replan,) = a.repaired(job, outcome, 0.05).replans
+    assert replan.decision == "reallocate" and replan.objective_after < shifted
+    assert sum(1 for r in a.state.unfinished() if r.agent_id == "h1") < before  # the slow person does less
+    assert a.state.baseline == pytest.approx(a.state.objective())
+    assert not check_revision(a.state)
+
+
+def test_the_objective_is_the_problems_with_effort_and_balance(lab):
+    world, result = lab
+    weighted = result.problem.model_copy(update={"objective": cp.Objective(time_weight=1, effort_weight=2,
+                                                                           balance_weight=0.5)})
+    state = PlanState.from_schedule(weighted, result.schedule, PlanClock(0))
+    spans = state.spans()
+    loads = {}
+    for r in state.records.values():
+        loads[r.agent_id] = loads.get(r.agent_id, 0.0) + spans[r.task_id][1] - spans[r.task_id][0]
+    effort = sum(r.effort_millipoints for r in state.records.values()) / 1000
+    expected = max(e for _, e in spans.values()) + 2 * effort + 0.5 * (max(loads.values()) - min(loads.values()))
+    assert effort > 0 and state.objective() == pytest.approx(expected)
 
 
 def test_a_repair_keeps_done_and_running_tasks_and_starts_from_now(lab):
     world, result = lab
     a = start(world, result, 0.1)
-    done, _ = finish_first_task_of(a, "r1", 1.0)
+    done, _ = finish_next_task_of(a, "r1", 1.0)
     running = next(r for r in a.state.ordered() if r.agent_id == "h1")
-    running.status, running.plan_start_s = TaskStatus.STARTED, running.planned_start_s
-    outcome = repair(a.ctx, a.state, a.table, {"r1", "h1"})
+    a.state.move(running, TaskStatus.STARTED)
+    running.plan_start_s = running.planned_start_s
+    job, outcome = solve_request(a, RepairRequest(RepairReason.FEEDBACK, "test"))
     assert not isinstance(outcome, Impossible)
     ids = {t.id for t in outcome.problem.tasks}
     assert done.task_id not in ids and running.task_id in ids
@@ -111,16 +149,61 @@ def test_a_repair_keeps_done_and_running_tasks_and_starts_from_now(lab):
     assert outcome.offset_s == pytest.approx(a.state.now_s())
 
 
+def test_a_repair_no_longer_fits_once_a_task_it_planned_went_elsewhere(lab):
+    world, result = lab
+    a = start(world, result, 0.1)
+    job, outcome = solve_request(a, RepairRequest(RepairReason.FEEDBACK, "test"))
+    given = {x.task_id: x.agent_id for x in outcome.schedule.assignments}
+    assert still_valid(job, a.state, a.available, outcome)
+    # A waiting task sent since, exactly as the repair has it: the team kept working along the repair.
+    same = next(r for r in a.state.ready() if given[r.task_id] == r.agent_id)
+    a.state.move(same, TaskStatus.RELEASED)
+    assert still_valid(job, a.state, a.available, outcome)
+    # One sent to another agent than the repair gives it: the repair is computed again.
+    other = next(r for r in a.state.unfinished() if r.status == TaskStatus.WAITING)
+    other.agent_id = "h1" if given[other.task_id] == "r1" else "r1"
+    a.state.move(other, TaskStatus.RELEASED)
+    assert not still_valid(job, a.state, a.available, outcome)
+
+
 def test_without_the_arm_the_repair_names_the_cells_only_it_reaches(lab):
     world, result = lab
     a = start(world, result, 0.1)
-    a.ctx.lost["r1"] = "disappeared"
-    outcome = repair(a.ctx, a.state, a.table, {"h1"})
+    change = a.agent_lost("r1", "disappeared")
+    assert change.repair is not None and change.repair.reason == RepairReason.AGENT_LOST
+    _, outcome = solve_request(a, change.repair)
     assert isinstance(outcome, Impossible)
     assert outcome.message.startswith("cannot finish: cell")
     assert "reachable only by r1, which disappeared" in outcome.message
     top = [c for c in result.target_cells if c[1] == 0]
     assert top and all(tuple(c) in outcome.cells for c in top)
+
+
+def test_the_task_state_machine_refuses_what_it_does_not_have(lab):
+    world, result = lab
+    a = start(world, result, 0.1)
+    record = a.state.ordered()[0]
+    a.state.move(record, TaskStatus.RELEASED)
+    a.state.move(record, TaskStatus.WAITING)  # taken back: a new attempt, under a new wire id
+    assert record.attempt == 2 and record.wire_id.endswith(".2")
+    a.state.move(record, TaskStatus.RELEASED)
+    a.state.move(record, TaskStatus.WAITING, resend=True)  # its message was lost: the same one again
+    assert record.attempt == 2
+    a.state.move(record, TaskStatus.DONE)
+    with pytest.raises(IllegalTransition):
+        a.state.move(record, TaskStatus.WAITING)
+    with pytest.raises(IllegalTransition):
+        a.state.move(record, TaskStatus.STARTED)
+
+
+def test_the_revision_checker_catches_a_double_booking(lab):
+    world, result = lab
+    a = start(world, result, 0.1)
+    assert check_revision(a.state) == []
+    first, second = [r for r in a.state.ordered() if r.agent_id == "r1"][:2]
+    second.planned_start_s, second.planned_end_s = first.planned_start_s, first.planned_start_s + second.booked_s
+    problems = check_revision(a.state)
+    assert any("r1" in p and "at the same time" in p for p in problems), problems
 
 
 def test_the_warm_start_is_the_plan_in_force(lab):

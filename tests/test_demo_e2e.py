@@ -54,7 +54,9 @@ def test_killing_the_only_arm_ends_at_once_naming_the_cells_nobody_left_reaches(
     code, out, err = demo(tmp_path, "--fault", "kill:r1@0s")
     assert code == 2 and out["verified"] is False and out["outcome"] == "impossible", (out.get("message"), err[-2000:])
     assert out["message"] == "cannot finish: cell [1, 0] is reachable only by r1, which disappeared"
-    assert out["faults"] == [{"spec": "kill:r1@0s", "at_s": out["faults"][0]["at_s"], "applied": True, "note": "killed r1"}]
+    (fault,) = out["faults"]
+    assert fault["spec"] == "kill:r1@0s" and fault["applied"] and fault["note"] == "killed r1"
+    assert fault["waited_for"] == "" and fault["due_s"] == fault["at_s"]  # it had nothing to wait for
     # It stopped at once: the person's work was withdrawn, not carried on to the deadline.
     statuses = {t["status"] for t in out["tasks"]}
     assert "cancelled" in statuses and statuses <= {"done", "cancelled", "failed"}
@@ -113,4 +115,4 @@ def test_an_independent_zenoh_client_sees_the_whole_run(tmp_path):
     assert seen["misfiled_events"] == 0
     assert {t["block_id"] for t in result["tasks"]} <= set(seen["blocks"])
     assert seen["non_json"] == 0
-    assert seen["versions"] == ["2"], "protocol version 2 on every payload (docs/protocol.md)"
+    assert seen["versions"] == ["3"], "protocol version 3 on every payload: both sides speak it (docs/protocol.md)"

@@ -17,7 +17,9 @@ from agents.protocol import BlockPose, Keys, TaskAssignment, TaskEvent, decode, 
 from planner_service.domain.status import ExecutionOutcome, TaskKind, TaskStatus
 from planner_service.domain.world import default_world
 from planner_service.execution.dispatcher import Dispatcher
-from planner_service.execution.faults import FaultInjector, parse_fault
+from agents.faults import FaultInjector, parse_fault
+from planner_service.execution.run_view import fault_hook
+from planner_service.execution.world_layout import world_layout
 from planner_service.execution.live_table import LiveTable
 from planner_service.pipeline import plan
 
@@ -35,13 +37,14 @@ class Run:
 
 
 def run(mission=L, world=None, *, faults=(), fail=(), misplace=None, result=None, table=None, threshold=0.1,
-        deadline_s=None, on_start=None) -> Run:
+        deadline_s=None, on_start=None, speed=0.0) -> Run:
     """`on_start(bus, mission_id, result)`: what an outsider publishes once the run has begun."""
     world = world or default_world()
     result = result or plan(mission, world, parameters=PARAMS)
     hub = InMemoryBus.Hub()
     stops = {a.id: threading.Event() for a in world.agents}
-    workers = {a.id: ScriptedAgent(InMemoryBus(hub), a.id, a.kind, fail=fail, misplace=misplace) for a in world.agents}
+    workers = {a.id: ScriptedAgent(InMemoryBus(hub), a.id, a.kind, fail=fail, misplace=misplace, speed=speed)
+               for a in world.agents}
     for agent_id, worker in workers.items():
         threading.Thread(target=worker.run, args=(stops[agent_id],), daemon=True).start()
 
@@ -53,8 +56,9 @@ def run(mission=L, world=None, *, faults=(), fail=(), misplace=None, result=None
     planner = InMemoryBus(hub)
     plans = []
     planner.subscribe(Keys.PLANS_ALL, lambda k, p: plans.append(decode(p)))
-    injector = FaultInjector(InMemoryBus(hub), [parse_fault(f) for f in faults], kill=kill)
-    dispatcher = Dispatcher(planner, result, speed=0, deadline_s=deadline_s, hooks=[injector], table=table,
+    injector = FaultInjector(InMemoryBus(hub), [parse_fault(f) for f in faults], kill=kill,
+                             layout=world_layout(result.world if hasattr(result, 'world') else world))
+    dispatcher = Dispatcher(planner, result, speed=speed, deadline_s=deadline_s, hooks=[fault_hook(injector)], table=table,
                             replan_threshold=threshold,
                             on_start=on_start and (lambda: on_start(InMemoryBus(hub), dispatcher.mission_id, result)))
     report = dispatcher.run(wait_for_agents_s=5)
@@ -108,7 +112,7 @@ def test_a_failed_task_is_retried_once_on_the_same_agent():
     assert r.report.ok, r.report.message
     assert reasons(r) == [("task_failed", "shift")]
     record = next(t for t in r.report.tasks if t.task_id == victim.task_id)
-    assert record.agent_id == victim.agent_id and record.attempt == 2 and record.failures[0][1] == "gripper jammed"
+    assert record.agent_id == victim.agent_id and record.attempt == 2 and record.failures[0].reason == "gripper jammed"
     assert f"{victim.task_id}.2" in r.workers[victim.agent_id].done
 
 
@@ -157,7 +161,8 @@ def test_a_slow_person_gets_fewer_tasks_through_a_reallocation():
     world = default_world()
     result = plan(L, world, parameters=PARAMS)
     planned = sum(1 for a in result.schedule.assignments if a.agent_id == "h1")
-    r = run(result=result, faults=["slow:h1:3@1done"])
+    # Paced agents (20 times real time): the team keeps working while the re-allocation is solved.
+    r = run(result=result, faults=["slow:h1:3@1done"], speed=20)
     assert r.report.ok, r.report.message
     assert ("late", "reallocate") in reasons(r)
     assert sum(1 for t in r.report.tasks if t.agent_id == "h1" and t.status == TaskStatus.DONE) < planned

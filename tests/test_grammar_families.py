@@ -13,7 +13,7 @@ from planner_service.domain.world import default_world
 from planner_service.errors import NotUnderstood
 from planner_service.domain.targets import select_cells
 from planner_service.grounding import ground
-from planner_service.grounding.ground import _colour_of_cells, assigned_cells
+from planner_service.grounding.rules import assigned_cells, colour_of_cells as _colour_of_cells
 from planner_service.interpret.grammar import parse_mission
 from readings import meaning, question
 

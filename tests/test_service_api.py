@@ -262,8 +262,10 @@ def start_team(hub, world, stop, **kwargs):
     return workers
 
 
-def run_to_end(client, conversation, message):
+def run_to_end(client, conversation, message, replies=None):
     r = client.post("/v1/chat", json={"message": message, "conversation_id": conversation}).json()
+    if replies is not None:
+        replies.append(r)
     mission = r["mission_id"]
     client.post("/v1/chat", json={"message": "go", "conversation_id": conversation})
     for _ in range(400):
@@ -275,23 +277,28 @@ def run_to_end(client, conversation, message):
 
 
 def test_three_missions_in_a_row_on_the_same_workers_each_end_verified(tmp_path, team):
+    """Each mission is planned for the table the one before left: the blocks on its cells stay, the
+    others are cleared first, the reply says so, and no execution starts with a repair."""
     hub, world, _ = team
     with make_client(tmp_path, hub, world) as client:
         wait_ready(client)
         conversation = client.post("/v1/chat", json={"message": "status"}).json()["conversation_id"]
-        for mission in ("Build the letter L within the grid", "Build the letter T", "Build the digit 7"):
-            view = run_to_end(client, conversation, mission)
+        manager = client.app.state.manager
+        on_grid: set = set()
+        for mission in ("Build the letter L within the grid", "Build the letter T", "Build the letter I"):
+            replies = []
+            view = run_to_end(client, conversation, mission, replies)
             assert view["status"] == "done" and view["message"].startswith("verified"), (mission, view["message"])
-            manager = client.app.state.manager
+            plan, reply = replies[0]["plan"], replies[0]["reply"]
+            target = set(map(tuple, plan["target_cells"]))
+            assert set(map(tuple, plan["kept_cells"])) == target & on_grid
+            assert {tuple(c["cell"]) for c in plan["clears"]} == on_grid - target
+            if plan["kept_cells"]:
+                assert f"{len(plan['kept_cells'])} blocks already stand where" in reply, reply
+            assert not any(r["reason"] == "cell_changed" for r in view["replans"]), view["replans"]
             assert sorted(manager.table.occupied()) == sorted(map(tuple, view["target_cells"]))
-        # The 7 started from the T as it stood: what it kept stayed, the rest was cleared or moved.
-        assert {t["kind"] for t in view["tasks"]} <= {"place", "clear"} and view["replans"]
-        assert view["replans"][0]["reason"] == "cell_changed"
-        # ... and it was repaired from the table as it stood, before any of its tasks was done.
-        log = client.app.state.manager.store.events(view["id"])
-        first_update = next(i for i, e in enumerate(log) if e["kind"] == "plan_update")
-        first_done = next(i for i, e in enumerate(log) if e["kind"] == "task" and e["event"] == "done")
-        assert first_update < first_done, log[:first_done + 1]
+            on_grid = set(manager.table.occupied())
+        assert {t["kind"] for t in view["tasks"]} == {"place", "clear"}  # the I cleared what the T had extra
 
 
 def test_a_repair_is_stored_streamed_and_shown(tmp_path):

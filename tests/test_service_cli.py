@@ -18,7 +18,7 @@ from fastapi.testclient import TestClient
 
 from agents.bus import InMemoryBus
 from planner_service.domain.world import default_world
-from planner_service.execution.worker_pool import pool_workers, spawn_workers, stop_workers
+from planner_service.service.worker_pool import pool_workers, spawn_workers, stop_workers
 from planner_service.service.app import create_app
 from planner_service.service.route import ServiceRoute
 from planner_service.settings import Settings

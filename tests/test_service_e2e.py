@@ -96,15 +96,17 @@ def test_a_mission_from_chat_to_done(tmp_path):
         view = wait_status(base, mission)
         assert view["status"] == "done" and "verified" in view["message"]
         assert view["progress"]["done"] == 11
-        # Two more missions on the same workers and the same table: each starts from the table as it
-        # is (blocks on its cells stay, the others are moved or cleared) and ends verified.
+        # Two more missions on the same workers and the same table: each is planned for the table as
+        # it is (blocks on its cells stay, the others are cleared first) and ends verified, with no
+        # repair at its start.
         conversation = r["conversation_id"]
         for text in ("Build the letter T", "Build the digit 7"):
             r = httpx.post(f"{base}/v1/chat", json={"message": text, "conversation_id": conversation}, timeout=30).json()
+            assert r["plan"]["clears"] or r["plan"]["kept_cells"], r["reply"]
             assert httpx.post(f"{base}/v1/missions/{r['mission_id']}/execute", timeout=10).status_code == 202
             view = wait_status(base, r["mission_id"], timeout_s=240)
             assert view["status"] == "done" and view["message"].startswith("verified"), (text, view["message"])
-            assert view["replans"][0]["reason"] == "cell_changed"
+            assert not any(p["reason"] == "cell_changed" for p in view["replans"]), view["replans"]
             assert all(t["status"] in ("done", "cancelled") for t in view["tasks"])
 
 

@@ -64,7 +64,7 @@ def add_parser(sub, settings: Settings) -> None:
 
 
 def fault(value: str):
-    from planner_service.execution.faults import parse_fault
+    from agents.faults import parse_fault
 
     try:
         return parse_fault(value)
@@ -73,7 +73,7 @@ def fault(value: str):
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    from planner_service.execution.demo import (  # MuJoCo and Zenoh: only when asked for
+    from planner_service.cli.demo_run import (  # MuJoCo and Zenoh: only when asked for
         DEFAULT_REPLAN_THRESHOLD,
         run_demo,
     )

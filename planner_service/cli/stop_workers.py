@@ -32,7 +32,7 @@ def add_parser(sub, settings: Settings) -> None:
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    from planner_service.execution.worker_pool import stop_pool_workers
+    from planner_service.service.worker_pool import stop_pool_workers
 
     logs = (args.db or args.settings.db_path).parent / "worker-logs"
     stopped = stop_pool_workers(logs)

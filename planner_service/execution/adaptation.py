@@ -1,20 +1,25 @@
 """Online adaptation: what to do when execution departs from the plan.
 
 Each deviation is handled here, without the bus: the dispatcher reports what it saw (a task done
-late, a failure, an agent gone, the table changed, a person's feedback) and carries out the
-`Change` it gets back (withdraw what was sent, publish the repaired plan, or stop because the rest
-cannot be done). The rules:
+late, a failure, an agent gone, the table changed, a person's feedback, a repair computed) and
+carries out the `Change` it gets back: withdraw what was sent, publish the revised plan, ask for a
+re-allocation (computed off the loop, repairs.py), or stop because the rest cannot be done.
 
-- late: Lippi's threshold. Shift the remaining times while the shifted makespan stays within
-  (1 + threshold) of the plan in force; otherwise re-allocate, the late agent's durations scaled by
-  how slow it was.
-- task failed: retry once on the same agent; then re-allocate without it.
-- agent lost: its tasks go to the others; a task it held is redone unless its block arrived.
-- cell changed (FlexHRC's takeover, the LTL paper's dis1/dis2): a target cell someone else filled
-  needs no task; an emptied target cell gets a new place task; a block on a cell outside the
-  target gets a clear task back to a stock.
-- block moved: a waiting task whose block is gone takes another one, or is re-planned.
-- feedback: the remaining work is re-planned under the mission's new rules.
+- late (Lippi's rule, as the paper states it): the *shifted* plan keeps the allocation and the
+  order and moves the times, each agent's remaining tasks lasting their booking times its pace.
+  While its objective stays within (1 + threshold) of the objective of the last *optimised* plan
+  (the first plan, or the last re-allocation; never the last shift), the shift is the revision.
+  Beyond it, the remaining work is re-allocated with the same paces, and the better of the two by
+  the problem's own objective (time, effort and balance weights) is kept.
+- task failed: retried once on the same agent (a shift); a second failure there, or one that says
+  the task is beyond that agent (out of reach), re-allocates it without that agent.
+- agent lost: its tasks are withdrawn and re-allocated; a task it held is redone unless its block
+  arrived.
+- table changed (FlexHRC's takeover, the LTL paper's dis1/dis2), read the way grounding reads a
+  table (grounding/table_plan.py): a target cell someone else filled needs no task; an emptied
+  one gets a new place task; a block on a cell where it does not belong gets a clear task back to
+  a stock; a waiting task whose block is gone takes another of its source, or is re-allocated.
+- feedback: the remaining work is re-allocated under the mission's new rules and objective.
 """
 
 from __future__ import annotations
@@ -24,32 +29,36 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import cp_models as cp
-from agents.protocol import Replan
+from agents.protocol import FailureCode, Replan, TaskRef
 from planner_service.domain.status import RepairDecision, RepairReason, TaskKind, TaskStatus
 from planner_service.domain.world import Cell
+from planner_service.grounding.table_plan import plan_table
 
 from .live_table import LiveTable, cells_phrase
-from .plan_state import ACTIVE, LATE_TOLERANCE, OPEN, PlanState, TaskRecord, shift_or_reallocate
-from .repair import Impossible, RepairContext, Repaired, excluded_agents, is_frozen, reachable_blocks, repair
+from .plan_state import LATE_TOLERANCE, PlanState
+from .repairs import Impossible, RepairContext, RepairJob, Repaired, RepairRequest, excluded_agents, is_frozen
+from .tasks import ACTIVE, FINISHED, OPEN, Failure, TaskRecord
 
 __all__ = ["Adaptation", "Change"]
 
 
 @dataclass
 class Change:
-    """What the dispatcher must do after a deviation: publish these repairs, withdraw these sent
-    assignments, or stop because the rest is impossible."""
+    """What the dispatcher must do after a deviation: withdraw these sent assignments, publish these
+    revisions (already applied to the plan state), compute this re-allocation, or stop."""
 
     replans: list[Replan] = field(default_factory=list)
     withdraw: list[tuple[str, str]] = field(default_factory=list)  # (agent, wire id) of sent tasks to cancel
     impossible: Impossible | None = None
+    repair: RepairRequest | None = None
 
     @classmethod
     def of(cls, replan: Replan, withdraw: list[tuple[str, str]] | None = None) -> Change:
         return cls([replan], withdraw or [])
 
     def merge(self, other: Change) -> Change:
-        return Change(self.replans + other.replans, self.withdraw + other.withdraw, self.impossible or other.impossible)
+        return Change(self.replans + other.replans, self.withdraw + other.withdraw, self.impossible or other.impossible,
+                      self.repair or other.repair)
 
 
 class Adaptation:
@@ -60,49 +69,41 @@ class Adaptation:
         self.threshold = threshold
         self.clock = clock            # the mission clock, for the replan log
         self.available: set[str] = set()
-        self.extra_sources: set[str] = set()  # blocks on stray cells that place tasks take directly
-
-    def usable_blocks(self) -> set[str]:
-        """Blocks a place task may take: those lying free, and the strays chosen to go straight to a
-        target cell (while they are still on a cell outside the target)."""
-        self.extra_sources = {b for b in self.extra_sources
-                              if (cell := self.table.cell_of(b)) is not None and cell not in self.target}
-        return set(self.table.free_blocks()) | self.extra_sources
 
     # --- the deviations ---------------------------------------------------------------------
 
     def task_done(self, record: TaskRecord, took_s: float) -> Change:
         """A task finished in `took_s` plan seconds: is its agent late enough to act on?"""
-        planned = record.planned_duration_s
-        if planned <= 0 or took_s <= planned * (1 + LATE_TOLERANCE):
+        booked = record.booked_s
+        if booked <= 0 or took_s <= booked * (1 + LATE_TOLERANCE):
             return Change()
-        ratio = took_s / planned
-        agent = record.agent_id
-        _, shifted = self.state.predict({agent: ratio})
-        before = self.state.makespan_s
-        self.state.paces[agent] *= ratio
-        if shifted <= before + 1e-6:
+        state = self.state
+        objective_before = state.objective()
+        times, shifted = state.predict()
+        objective_shifted = state.objective(times)
+        if objective_shifted <= objective_before + 1e-6:
             return Change()  # the plan's slack absorbs it
-        detail = f"{agent} took {took_s:.1f} s for {record.task_id} (planned {planned:.1f} s, {ratio:.2f}x)"
-        if shift_or_reallocate(before, shifted, self.threshold) == RepairDecision.SHIFT:
-            changed = sum(1 for r in self.state.unfinished() if r.agent_id == agent)
-            return self._shift(RepairReason.LATE, detail, changed, slower={agent: ratio})
-        return self._reallocate(RepairReason.LATE, detail)
+        before = state.makespan_s
+        state.apply(times, shifted)
+        detail = f"{record.agent_id} took {took_s:.1f} s for {record.task_id} (booked {booked:.1f} s, {took_s / booked:.2f}x)"
+        if objective_shifted <= (1 + self.threshold) * state.baseline + 1e-6:
+            changed = sum(1 for r in state.unfinished() if r.agent_id == record.agent_id)
+            return Change.of(state.log(self.clock(), RepairReason.LATE, RepairDecision.SHIFT, before,
+                                       objective_before=objective_before, changed=changed, detail=detail))
+        beyond = (f"; the shifted plan's objective {objective_shifted:.1f} is beyond (1 + {self.threshold:g}) x "
+                  f"{state.baseline:.1f}, the last optimised plan's")
+        return Change(repair=RepairRequest(RepairReason.LATE, detail + beyond, compare_with_shift=True))
 
-    def task_failed(self, record: TaskRecord, agent: str, reason: str) -> Change:
-        record.failures.append((agent, reason))
-        record.attempt += 1
-        record.status = TaskStatus.WAITING
+    def task_failed(self, record: TaskRecord, agent: str, code: FailureCode, reason: str) -> Change:
+        record.failures.append(Failure(agent, code, reason))
         record.reason = reason
-        change = Change()
+        self.state.move(record, TaskStatus.WAITING)
         detail = f"{record.task_id} ({record.label}) failed on {agent}: {reason}"
         if agent in excluded_agents(record):
-            change = self._reallocate(RepairReason.TASK_FAILED, detail)
+            change = Change(repair=RepairRequest(RepairReason.TASK_FAILED, detail))
         else:
             change = self._shift(RepairReason.TASK_FAILED, detail + "; retried once on the same agent", 1)
-        if change.impossible is None:
-            change = change.merge(self.table_changed(f"after {record.task_id} failed"))
-        return change
+        return change.merge(self.table_changed(f"after {record.task_id} failed"))
 
     def agent_lost(self, agent: str, how: str) -> Change:
         if agent in self.ctx.lost:
@@ -114,19 +115,19 @@ class Adaptation:
             return Change()
         withdraw = [(agent, r.wire_id) for r in pending if r.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED)]
         for record in pending:
-            if record.status == TaskStatus.STARTED:
-                if record.kind == TaskKind.PLACE and self.table.cell_of(record.block_id) == record.cell:
-                    record.status, record.plan_end_s = TaskStatus.DONE, self.state.now_s()  # only the 'done' was lost
-                else:
-                    record.status, record.attempt = TaskStatus.WAITING, record.attempt + 1
-        change = self._reallocate(RepairReason.AGENT_LOST, f"{agent} {how} with {len(pending)} task(s) not done")
-        change.withdraw = withdraw + change.withdraw
-        return change
+            if record.status == TaskStatus.STARTED and record.kind == TaskKind.PLACE \
+                    and self.table.cell_of(record.block_id) == record.cell:
+                record.plan_end_s = self.state.now_s()  # only the 'done' was lost
+                self.state.move(record, TaskStatus.DONE)
+            elif record.status in ACTIVE:
+                self.state.move(record, TaskStatus.WAITING)
+        return Change(withdraw=withdraw, repair=RepairRequest(
+            RepairReason.AGENT_LOST, f"{agent} {how} with {len(pending)} task(s) not done"))
 
     def feedback(self, problem: cp.SchedulingProblem, text: str) -> Change:
         """A follow-up while the mission runs: its rules and objective apply to what is left."""
         self.ctx.rebase(problem)
-        return self._reallocate(RepairReason.FEEDBACK, text)
+        return Change(repair=RepairRequest(RepairReason.FEEDBACK, text))
 
     def table_changed(self, detail: str = "") -> Change:
         """Compare the table with the plan and act on the difference (see the module's rules)."""
@@ -144,92 +145,73 @@ class Adaptation:
         reason = RepairReason.CELL_CHANGED if (cancelled or added) else RepairReason.BLOCK_MOVED
         text = "; ".join(([detail] if detail else []) + words)
         withdraw = [(r.agent_id, r.wire_id) for r in cancelled if r.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED)]
-        for record in swapped:
-            if record.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED):
-                withdraw.append((record.agent_id, record.wire_id))
-                record.status, record.attempt = TaskStatus.WAITING, record.attempt + 1
         for record in cancelled:
-            record.status = TaskStatus.CANCELLED
+            self.state.move(record, TaskStatus.CANCELLED)
         if solve:
-            change = self._reallocate(reason, text)
-        else:
-            change = self._shift(reason, text, len(cancelled) + len(swapped))
+            return Change(withdraw=withdraw, repair=RepairRequest(reason, text))
+        change = self._shift(reason, text, len(cancelled) + len(swapped))
         change.withdraw = withdraw + change.withdraw
         return change
 
     # --- the table against the plan ---------------------------------------------------------
 
+    def _colours(self) -> dict[Cell, str | None]:
+        out: dict[Cell, str | None] = {}
+        for cell in self.target:
+            colours = self.ctx.colours.get(TaskRef.place(cell).task_id)
+            out[cell] = next(iter(colours)) if colours and len(colours) == 1 else None
+        return out
+
     def _reconcile(self) -> tuple[list[TaskRecord], list[TaskRecord], list[TaskRecord], bool]:
-        """(tasks to cancel, tasks added, tasks given another block, whether a solve is needed)."""
-        self.usable_blocks()  # forget strays that are no longer strays
-        occupied = self.table.occupied()
-        unfinished = self.state.unfinished()
-        moving = {r.block_id for r in unfinished if r.status in ACTIVE}  # sent: their agents may be moving them
-        cancelled: list[TaskRecord] = []
-        added: list[TaskRecord] = []
+        """(tasks to cancel, tasks added, tasks given another block, whether a re-allocation is needed)."""
+        state = self.state
+        unfinished = state.unfinished()
+        moving = {r.block_id for r in unfinished if r.status in ACTIVE and r.block_id}  # in agents' hands
+        clearing = {r.block_id: r for r in unfinished if r.kind == TaskKind.CLEAR}
+        table = self.table.snapshot()
+        team = [a for a in self.ctx.team() if a.id in self.available]
+        taken = [r.destination_m for r in clearing.values() if r.destination_m]
+        plan = plan_table(self.ctx.world, table, self.target, self._colours(), team, busy=moving | set(clearing),
+                          taken_slots=taken)
+        cancelled, added = [], []
         for cell in self.target:
             places = [r for r in unfinished if r.kind == TaskKind.PLACE and r.cell == cell]
-            if occupied.get(cell):  # filled: by someone else, unless it is a sent task's own block arriving
+            if cell in plan.kept:  # filled: by someone else, unless it is a sent task's own block arriving
                 cancelled += [r for r in places if r.status in OPEN
-                              and not (r.status in ACTIVE and r.block_id in occupied[cell])]
-            elif not places:
-                added.append(self._new_record(f"place_{cell[0]}_{cell[1]}", TaskKind.PLACE, cell, ""))
-        waiting = [r for r in unfinished if r.kind == TaskKind.PLACE and r.status == TaskStatus.WAITING
-                   and r not in cancelled]
-        lying_free = set(self.table.free_blocks())
-        # The blocks tasks count on: sent tasks', clears', and waiting tasks' where those still are usable.
-        counted_on = {r.block_id for r in unfinished if r.block_id and r not in cancelled
-                      and r not in waiting}
-        counted_on |= {r.block_id for r in waiting if r.block_id in lying_free or r.block_id in self.extra_sources}
-        # Strays already chosen to serve a waiting place task stay sources; the others are decided again.
-        self.extra_sources &= {r.block_id for r in waiting}
-        strays = []
-        for cell, blocks in occupied.items():
-            extra = blocks if cell not in self.target else sorted(blocks, key=self._placed_first)[1:]
-            strays += [(b, cell) for b in extra if b not in counted_on]
-        demand = len(waiting) + sum(1 for r in added if r.kind == TaskKind.PLACE)
-        free = [b for b in self.table.free_blocks() if b not in moving and b not in counted_on - {r.block_id for r in waiting}]
-        supply = len(reachable_blocks(self.ctx, self.table, free + sorted(self.extra_sources), self.available))
-        # Too few blocks off the grid: the strays farthest from a free stock slot go straight to the
-        # empty target cells instead of back to a stock.
-        short = min(len(strays), max(0, demand - supply))
-        strays.sort(key=lambda bc: self._nearest_slot_m(bc[0]))
-        for block_id, cell in strays[:len(strays) - short]:
-            added.append(self._new_record(f"clear_{block_id}", TaskKind.CLEAR, cell, block_id))
-        chosen = {block_id for block_id, _ in strays[len(strays) - short:]}
-        self.extra_sources |= chosen
-        swapped, solve = self._swap_blocks(waiting, free)
+                              and not (r.status in ACTIVE and r.block_id == plan.kept[cell])]
+            elif cell in plan.cells and not places and not any(cell in table.on_cells() and b in moving
+                                                               for b in table.on_cells().get(cell, ())):
+                added.append(self._new(TaskRef.place(cell), cell, "", clearing.get(plan.before.get(cell, ""))))
+        for clear in plan.clears:
+            record = self._new(TaskRef.clear(clear.block_id), clear.cell, clear.block_id, None)
+            record.destination_m, record.stock_id = clear.destination_m, clear.stock_id
+            added.append(record)
+        cleared_by = {r.block_id: r.task_id for r in added if r.kind == TaskKind.CLEAR}
         for record in added:
-            self.state.records[record.task_id] = record
-        return cancelled, added, swapped, solve or bool(added) or bool(chosen)
+            if record.kind == TaskKind.PLACE:
+                wrong = [b for b in table.on_cells().get(record.cell, ()) if b in cleared_by]
+                record.after = cleared_by[wrong[0]] if wrong else record.after
+            state.add(record)
+        waiting = [r for r in state.unfinished() if r.kind == TaskKind.PLACE and r.status == TaskStatus.WAITING
+                   and r.assigned and r not in cancelled]
+        swapped, stuck = self._swap_blocks(waiting, set(table.free()) - moving, set(clearing))
+        return cancelled, added, swapped, stuck or bool(added)
 
-    def _placed_first(self, block_id: str) -> tuple[int, str]:
-        """A done task's block keeps its cell; the others there are the extra ones."""
-        placed = {r.block_id for r in self.state.records.values() if r.status == TaskStatus.DONE and r.kind == TaskKind.PLACE}
-        return (0 if block_id in placed else 1, block_id)
-
-    def _nearest_slot_m(self, block_id: str) -> float:
-        xy = self.table.xy(block_id)
-        return min((math.dist(xy, slot) for _, slot in self.table.free_slots()), default=math.inf)
-
-    def _swap_blocks(self, live: list[TaskRecord], free: list[str]) -> tuple[list[TaskRecord], bool]:
-        """Place tasks not yet started whose block is gone (or promised twice) take a free block of
-        the same colour that their agent reaches; (the tasks that swapped, whether some could not)."""
+    def _swap_blocks(self, waiting: list[TaskRecord], free: set[str], clearing: set[str]) -> tuple[list[TaskRecord], bool]:
+        """Place tasks not yet sent whose block is gone (or promised twice) take a free block of the
+        same source (interchangeable by definition); (the tasks that swapped, whether some could not)."""
+        sources = {s.id: s for s in self.state.problem.sources}
         taken: set[str] = set()
         swapped, stuck = [], False
-        world_blocks = {b.id: b for b in self.ctx.world.blocks}
-        for record in live:
-            if record.kind != TaskKind.PLACE or record.status != TaskStatus.WAITING or not record.agent_id:
-                continue  # a task already sent is its agent's now: if its block is really gone, it reports so
-            usable = record.block_id in free or record.block_id in self.extra_sources
+        for record in waiting:
+            usable = record.block_id in free or record.block_id in clearing  # a cleared block comes free
             if usable and record.block_id not in taken:
                 taken.add(record.block_id)
                 continue
-            agent = self.ctx.world.agent(record.agent_id)
-            colours = self.ctx.colours_for(record)
+            source = sources.get(record.source_id or "")
             reserved = self.state.reserved_blocks(besides=record)
-            candidates = [b for b in free if b not in taken and b not in reserved
-                          and world_blocks[b].color in colours and agent is not None and agent.reaches(self.table.xy(b))]
+            candidates = [b for b in (source.block_ids if source else []) if b in free and b not in taken
+                          and b not in reserved]
             if not candidates:
                 stuck = True
                 continue
@@ -239,61 +221,83 @@ class Adaptation:
             swapped.append(record)
         return swapped, stuck
 
-    def _new_record(self, base: str, kind: TaskKind, cell: Cell | None, block_id: str) -> TaskRecord:
-        task_id, k = base, 1
-        while task_id in self.state.records:
-            k += 1
-            task_id = f"{base}-{k}"
+    def _new(self, ref: TaskRef, cell: Cell, block_id: str, after: TaskRecord | None) -> TaskRecord:
         now = self.state.now_s()
-        return TaskRecord(task_id, kind, "", block_id, cell, now, now)
+        return TaskRecord(self.state.next_ref(ref), "", block_id, cell, now, now, 0.0,
+                          after=after.task_id if after is not None else None)
 
-    # --- repairs ----------------------------------------------------------------------------
+    # --- revisions --------------------------------------------------------------------------
 
-    def _shift(self, reason: RepairReason, detail: str, changed: int, slower: dict[str, float] | None = None) -> Change:
-        """Keep the allocation and the order; move the times (the agents in `slower` that much slower)."""
-        before = self.state.makespan_s
-        self.state.refresh()
-        times, after = self.state.predict(slower)
-        self.state.apply(times)
-        self.state.makespan_s = after
-        return Change.of(self.state.log(self.clock(), reason, RepairDecision.SHIFT, before, after, changed=changed,
-                                        detail=detail))
+    def _shift(self, reason: RepairReason, detail: str, changed: int) -> Change:
+        """Keep the allocation and the order; move the times."""
+        state = self.state
+        before, objective_before = state.makespan_s, state.objective()
+        state.refresh()
+        times, after = state.predict()
+        state.apply(times, after)
+        return Change.of(state.log(self.clock(), reason, RepairDecision.SHIFT, before, objective_before=objective_before,
+                                   changed=changed, detail=detail))
 
-    def _reallocate(self, reason: RepairReason, detail: str) -> Change:
-        before = self.state.makespan_s
-        self.usable_blocks()
-        outcome = repair(self.ctx, self.state, self.table, self.available, extra_sources=self.extra_sources)
-        if isinstance(outcome, Impossible):
-            return Change(impossible=outcome)
-        withdraw, changed = self._apply(outcome)
-        times, after = self.state.predict()
-        self.state.apply(times)
-        self.state.makespan_s = after
-        replan = self.state.log(self.clock(), reason, RepairDecision.REALLOCATE, before, after,
-                                solve_time_s=outcome.schedule.solve_time_s, changed=changed, detail=detail)
-        return Change.of(replan, withdraw)
+    def repaired(self, job: RepairJob, repaired: Repaired, solve_time_s: float) -> Change:
+        """Apply a re-allocation that still fits the plan in force; for a late agent, only if it
+        beats the shifted plan (Lippi)."""
+        state = self.state
+        before, objective_before = state.makespan_s, state.objective()
+        detail = job.detail
+        if any(r.compare_with_shift for r in job.requests):
+            state.refresh()
+            times, shifted = state.predict()
+            state.apply(times, shifted)
+            objective_shifted = state.objective()
+            saved = state.save()
+            withdraw, changed = self.apply_repair(job, repaired)
+            objective_reallocated = state.objective()
+            if objective_reallocated >= objective_shifted - 1e-6:
+                state.restore(saved)
+                return Change.of(state.log(
+                    self.clock(), job.reason, RepairDecision.SHIFT, before, objective_before=objective_before,
+                    solve_time_s=solve_time_s, detail=f"{detail}; re-allocating gives {objective_reallocated:.1f}, "
+                    f"no better than the shift's {objective_shifted:.1f}: kept the shift"))
+            detail += f"; re-allocated: {objective_reallocated:.1f} against the shift's {objective_shifted:.1f}"
+        else:
+            withdraw, changed = self.apply_repair(job, repaired)
+        state.baseline = state.objective()
+        how = " (greedy)" if repaired.greedy else ""
+        return Change.of(state.log(self.clock(), job.reason, RepairDecision.REALLOCATE, before,
+                                   objective_before=objective_before, solve_time_s=solve_time_s, changed=changed,
+                                   detail=detail + how), withdraw)
 
-    def _apply(self, repaired: Repaired) -> tuple[list[tuple[str, str]], int]:
+    def apply_repair(self, job: RepairJob, repaired: Repaired) -> tuple[list[tuple[str, str]], int]:
         """Give every task the repair could change its new agent, block and times; withdraw those
         that had gone to an agent now lost. Blocks of a source are interchangeable: they are handed
         out nearest first, in start order, as the schedule's assembly does."""
+        state = self.state
         pools = {s.id: list(s.block_ids) for s in repaired.problem.sources}
+        options = {(t.id, o.agent_id, o.source_id): o for t in repaired.problem.tasks for o in t.options}
         withdraw, changed = [], 0
         for a in sorted(repaired.schedule.assignments, key=lambda a: (a.start_s, a.task_id)):
-            record = self.state.records[a.task_id]
-            if is_frozen(record, self.available):
-                continue
+            record = state.records[a.task_id]
+            if record.status in FINISHED or is_frozen(record, self.available):
+                continue  # under way, sent along the repair since, or no longer needed
             block = record.block_id
             if record.kind == TaskKind.PLACE:
-                block = pools[a.source_id].pop(0) if pools.get(a.source_id) else a.block_id
+                block = pools[a.source_id].pop(0) if pools.get(a.source_id) else a.block_id or ""
             if (record.agent_id, record.block_id) != (a.agent_id, block):
                 changed += 1
                 if record.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED):
                     withdraw.append((record.agent_id, record.wire_id))
-                    record.status, record.attempt = TaskStatus.WAITING, record.attempt + 1
+                    state.move(record, TaskStatus.WAITING)
+            option = options[(a.task_id, a.agent_id, a.source_id)]
             record.agent_id, record.block_id, record.source_id = a.agent_id, block, a.source_id
+            record.booked_s = repaired.booked_s.get((a.task_id, a.agent_id, a.source_id), option.duration_ms / 1000)
+            record.effort_millipoints = option.effort_millipoints
             record.planned_start_s = repaired.offset_s + a.start_s
             record.planned_end_s = repaired.offset_s + a.end_s
-        self.state.problem = repaired.problem
-        self.state.refresh()
+            if a.task_id in job.destinations:
+                record.stock_id, record.destination_m = job.destinations[a.task_id]
+        state.problem = repaired.problem
+        state.bump()
+        state.refresh()
+        times, after = state.predict()
+        state.apply(times, after)
         return withdraw, changed

@@ -1,24 +1,23 @@
-"""The dispatcher: releases each task to its agent over the bus when it is safe, watches the
-execution, and repairs the plan while the team keeps working, until the table is verified or
-nobody left can finish it.
+"""The dispatcher: the closed loop of one mission. It releases each task to its agent over the bus
+when it is safe (release.py), follows the events (acknowledgements.py), repairs the plan while the
+team keeps working (adaptation.py decides, repairs.py computes off the loop), and ends when the
+table is verified or nobody left can finish it.
 
-A task is released when everything it must follow is done: its precedences and order rules, the
-agent's previous task, and every task it conflicts with (same stock zone, or a neighbouring cell
-worked by the other kind of agent) that the plan put earlier. Planned times are advisory: a late
-task delays its successors, and when the delay matters the plan is shifted or re-allocated
-(`adaptation`). The table is judged from the blocks' poses (`live_table`); every repair is logged,
-published as a `plan_update` and handed to `on_plan`. The run never hangs: it ends at once when the
-remaining work cannot be done, and at a deadline otherwise. A router outage is not an agent lost:
-the run waits it out and catches up (`link_watch`). What arrives that the run cannot use (a
-malformed message, an event about a task that is not its sender's) is logged and dropped; it
-never moves the mission.
+One thread, this loop, owns the plan in force; everything else reaches it through the inbox
+(inbox.py): the bus's callbacks, its owner (cancel, feedback, shutdown) and the repair worker.
+Every revision passes the independent checker before anything is sent (revision_check.py), is
+numbered on from the last one persisted, and is published in order. Planned times are advisory: a
+late task delays its successors, and when the delay matters the plan is shifted or re-allocated.
+The run never hangs: it ends at once when the remaining work cannot be done, and at a deadline
+otherwise. A router outage is not an agent lost: the run waits it out and catches up
+(link_watch.py, resume.py). What arrives that the run cannot use is logged and dropped; it never
+moves the mission. An unexpected exception withdraws every task sent, is logged with its
+traceback, and fails the mission with the reason.
 """
 
 from __future__ import annotations
 
 import logging
-import math
-import queue
 import time
 import uuid
 from collections.abc import Callable
@@ -28,92 +27,56 @@ from typing import Protocol
 import cp_models as cp
 from agents.bus import Bus
 from agents.inbound import DropLog, receive
-from agents.protocol import (
-    AgentProgress,
-    BlockPose,
-    ClearAssignment,
-    Keys,
-    PlanUpdate,
-    Replan,
-    TaskAssignment,
-    TaskCancel,
-    TaskEvent,
-    Therblig,
-    encode,
-)
-from planner_service.domain.durations import estimate_task
-from planner_service.domain.status import ExecutionOutcome, TaskKind, TaskStatus
+from agents.protocol import AgentProgress, BlockPose, Keys, PlanUpdate, Replan, TaskEvent, TaskRef, encode
+from planner_service.domain.status import ExecutionOutcome, RepairReason, TaskStatus
 from planner_service.domain.world import World
 
+from . import acknowledgements, release, resume
 from .adaptation import Adaptation, Change
-from .link_watch import Link, LinkWatch, ask_progress
+from .clock import PlanClock
+from .inbox import (
+    AgentAlive,
+    CancelRequested,
+    EventReceived,
+    FeedbackReceived,
+    Inbox,
+    InboxItem,
+    PoseReceived,
+    ProfileReceived,
+    RepairFinished,
+    ShutdownRequested,
+)
+from .link_watch import Link, LinkWatch
 from .live_table import LiveTable, Verification
-from .plan_state import ACTIVE, PlanState, TaskRecord
-from .repair import REPAIR_TIME_LIMIT_S, RepairContext
+from .plan_state import PlanState
+from .repairs import (
+    MAX_RECOMPUTES,
+    REPAIR_TIME_LIMIT_S,
+    Impossible,
+    RepairContext,
+    RepairJob,
+    RepairRequest,
+    RepairWorker,
+    compute,
+    snapshot,
+    still_valid,
+)
+from .revision_check import check_revision
+from .tasks import ACTIVE, OPEN, TaskRecord
+from .versions import AgentVersions
 
 __all__ = ["DEFAULT_REPLAN_THRESHOLD", "Dispatcher", "ExecutablePlan", "ExecutionReport", "TaskRecord",
            "new_mission_id"]
 
 DEFAULT_REPLAN_THRESHOLD = 0.1
-RESEND_AFTER_S = 5.0
-MAX_SENDS = 3            # an assignment never acknowledged after this many sends counts as refused
 FINAL_REPAIR_ROUNDS = 3  # repairs allowed after every task ended but the table did not verify
-MAX_SWAPS_IN_A_ROW = 3   # a block found gone at release time is replaced at most this often in one go
 TEAM_GRACE_S = 3.0       # how long a mission waits for team members it has no work for yet
-CONFIRM_WITHIN_S = 1.0   # a 'done' whose block's pose has not shown it in place by then is a failure
 log = logging.getLogger("tessera.dispatcher")
-
-
-# --- what arrives in the dispatcher's inbox (from the bus's threads and from its owner) -------------
-
-
-@dataclass(frozen=True)
-class AgentAlive:
-    agent_id: str
-    alive: bool
-    at: float = field(default_factory=time.monotonic, compare=False)  # when it reached the planner
-
-
-@dataclass(frozen=True)
-class EventReceived:
-    event: TaskEvent
-    sender: str  # the {agent} of its key, which the router's access rules vouch for
-    at: float = field(default_factory=time.monotonic, compare=False)  # when it reached the planner
-
-
-@dataclass(frozen=True)
-class PoseReceived:
-    pose: BlockPose
-    at: float = field(default_factory=time.monotonic, compare=False)  # when it reached the planner
-
-
-@dataclass(frozen=True)
-class CancelRequested:
-    reason: str
-
-
-@dataclass(frozen=True)
-class FeedbackReceived:
-    problem: cp.SchedulingProblem
-    text: str
-    at: float = field(default_factory=time.monotonic, compare=False)  # when it reached the planner
-
-
-@dataclass(frozen=True)
-class ShutdownRequested:
-    pass
-
-
-def _received(item) -> float:
-    return getattr(item, "at", None) or time.monotonic()
-
-
-InboxItem = AgentAlive | EventReceived | PoseReceived | CancelRequested | FeedbackReceived | ShutdownRequested
 
 
 class ExecutablePlan(Protocol):
     """What the dispatcher needs of a plan: a PlanResult has it, and so has a plan read back from
-    a file or the store."""
+    a file or the store (`clears`: the stock slot grounding chose for each clear task)."""
 
     world: World
     problem: cp.SchedulingProblem
@@ -138,6 +101,8 @@ class ExecutionReport:
     event_log: list[TaskEvent] = field(default_factory=list)
     replans: list[Replan] = field(default_factory=list)
     executed_makespan_s: float = 0.0  # plan seconds, by the agents' own clocks: comparable with the plan's
+    revisions_failed_check: int = 0   # revisions the checker refused (a bug each: the greedy repair stood in)
+    blocked_s: list[float] = field(default_factory=list)  # how long the loop took per item it handled
 
     @property
     def ok(self) -> bool:
@@ -175,37 +140,42 @@ class Dispatcher:
         self.result = result
         self.world: World = result.world
         self.mission_id = mission_id or new_mission_id()
-        # Mission clock in plan seconds: wall time times the workers' real-time factor.
-        self.speed = speed if speed > 0 else 1.0
-        self.paced = speed > 0
+        self.clock = PlanClock(speed)
+        self.paced = self.clock.paced
+        self.speed = self.clock.speed
         self.deadline_s = deadline_s or (60.0 + 3.0 * result.schedule.makespan_s / self.speed)
         self._fixed_deadline = deadline_s is not None
         self.on_update = on_update or (lambda d: None)
         # Beyond liveliness: the caller may know more (a worker process that exited, say): agent -> how.
         self.health = health or (lambda: {})
-        # Persistence hooks: every task event, block pose and repaired plan, as it happens.
+        # Persistence hooks: every task event, block pose and revised plan, as it happens.
         self.on_event = on_event or (lambda e: None)
         self.on_pose = on_pose or (lambda p: None)
         self.on_plan = on_plan or (lambda u: None)
         self.on_start = on_start or (lambda: None)
         self.hooks = hooks or []
         self.table = table if table is not None else LiveTable(self.world)
-        self.state = PlanState.from_schedule(result.problem, result.schedule)
+        clears = {c["task_id"]: c for c in getattr(result, "clears", None) or []}
+        self.state = PlanState.from_schedule(result.problem, result.schedule, self.clock, clears)
         parameters = repair_parameters or cp.SolveParameters(time_limit_s=REPAIR_TIME_LIMIT_S, workers=2, seed=0)
         self.adaptation = Adaptation(RepairContext(self.world, result.problem, parameters), self.state, self.table,
                                      list(result.target_cells), threshold=replan_threshold, clock=self.now)
-        self.inbox: queue.Queue[InboxItem] = queue.Queue()
+        self.inbox = Inbox()
+        self.versions = AgentVersions(bus)
         self.event_log: list[TaskEvent] = []
         self.cancelled = False
-        self.t0 = time.monotonic()
+        self.revisions_failed_check = 0
+        self.blocked_s: list[float] = []
         self._alive: set[str] = set()
         self._started = False
-        self._sending = False
-        self._swaps = 0
-        self._unconfirmed: dict[str, tuple[float, float]] = {}  # task id -> (wall deadline, seconds it took)
-        self._observed_at: float | None = None  # when the deviation being handled reached the planner
+        self._requests: list[RepairRequest] = []
+        self._in_flight: RepairJob | None = None
+        self._table_check: str | None = None  # a reason to compare the table with the plan, after this item
+        self._observed_at: float | None = None
         self.drops = DropLog(log)  # what arrived that the run cannot use, said and counted
         self.link = LinkWatch(bus.connected)
+        self._worker: RepairWorker | None = None
+        self._last_update: PlanUpdate | None = None
 
     @property
     def records(self) -> dict[str, TaskRecord]:
@@ -216,7 +186,8 @@ class Dispatcher:
         return self.state.replans
 
     def now(self) -> float:
-        return (time.monotonic() - self.t0) * self.speed
+        """The mission clock (plan seconds when paced; wall seconds flat out)."""
+        return self.clock.mission_s()
 
     # --- the bus's side (any thread) --------------------------------------------------------------
 
@@ -239,6 +210,12 @@ class Dispatcher:
     def _on_alive(self, key: str, alive: bool) -> None:
         self.inbox.put(AgentAlive(Keys.agent_of(key), alive))
 
+    def _on_profile(self, agent_id: str, versions: tuple[str, ...]) -> None:
+        self.inbox.put(ProfileReceived(agent_id, versions))
+
+    def _on_repaired(self, job: RepairJob, result, solve_time_s: float) -> None:
+        self.inbox.put(RepairFinished((job, result, solve_time_s)))
+
     def cancel(self, reason: str = "cancelled") -> None:
         """Thread-safe: stop releasing tasks; agents drop the ones they have not started."""
         self.inbox.put(CancelRequested(reason))
@@ -252,62 +229,10 @@ class Dispatcher:
         mission re-planned with a person's follow-up, such as "I'm tired")."""
         self.inbox.put(FeedbackReceived(problem, text))
 
-    # --- picking up after a restart -----------------------------------------------------------
-
     def resume(self, events: list[TaskEvent], poses: list[BlockPose], progress: list[AgentProgress],
                plan: PlanUpdate | None = None) -> None:
-        """Pick up a mission a previous run left executing: the last repaired plan, what the event
-        log says, corrected by what the agents report (events sent while the planner was down are
-        lost on the bus)."""
-        if plan is not None:
-            self._restore(plan)
-        for pose in poses:
-            self.table.update(pose)
-        for event in events:
-            record = self.state.by_wire(event.task_id)
-            if record is None:
-                continue
-            self.event_log.append(event)
-            if event.event == "done":
-                record.status = TaskStatus.DONE
-            elif event.event == "started" and record.status != TaskStatus.DONE:
-                record.status = TaskStatus.STARTED
-            elif event.event == "accepted" and record.status in (TaskStatus.WAITING, TaskStatus.RELEASED):
-                record.status = TaskStatus.ACCEPTED
-        for report in progress:
-            for finished in report.finished:
-                record = self.state.by_wire(finished.task_id)
-                if finished.mission_id != self.mission_id or record is None or not finished.ok:
-                    continue
-                record.status = TaskStatus.DONE
-                if finished.block_pose is not None:
-                    self.table.update(finished.block_pose)
-                    self.on_pose(finished.block_pose)
-                self.on_event(TaskEvent(mission_id=self.mission_id, task_id=finished.task_id,
-                                        agent_id=report.agent_id, event="done"))
-            in_hand = {report.current, *report.queued} - {None}
-            for record in self.records.values():
-                if record.agent_id == report.agent_id and record.status in (TaskStatus.ACCEPTED, TaskStatus.STARTED):
-                    if f"{self.mission_id}/{record.wire_id}" not in in_hand:
-                        record.status = TaskStatus.WAITING  # the assignment was lost: send it again
-        reporting = {p.agent_id for p in progress}
-        for record in self.records.values():
-            if record.status in (TaskStatus.ACCEPTED, TaskStatus.STARTED) and record.agent_id not in reporting:
-                record.status = TaskStatus.WAITING
-        self.state.refresh()
-
-    def _restore(self, plan: PlanUpdate) -> None:
-        for task in plan.tasks:
-            record = self.records.get(task.task_id) or TaskRecord(task.task_id, TaskKind(task.kind), task.agent_id,
-                                                                  task.block_id, None, 0.0, 0.0)
-            record.agent_id, record.block_id, record.attempt = task.agent_id, task.block_id, task.attempt
-            record.cell = tuple(task.cell) if task.cell else None
-            record.destination_m = tuple(task.destination_m) if task.destination_m else None
-            record.planned_start_s, record.planned_end_s = task.planned_start_s, task.planned_end_s
-            record.status = TaskStatus(task.status) if task.status in ("done", "cancelled") else TaskStatus.WAITING
-            self.records[task.task_id] = record
-        self.state.replans[:] = [plan.replan]
-        self.state.makespan_s = plan.replan.makespan_after_s
+        """Pick up a mission a previous run left executing (resume.py)."""
+        resume.resume(self, events, poses, progress, plan)
 
     # --- the run --------------------------------------------------------------------------------
 
@@ -317,12 +242,19 @@ class Dispatcher:
             self.bus.subscribe(Keys.BLOCKS_ALL, self._on_block),
             self.bus.watch_liveliness(Keys.ALIVE_ALL, self._on_alive),
         ]
+        self._worker = RepairWorker(self._on_repaired, self.adaptation.ctx.lost)
         try:
             self._wait_for_agents(wait_for_agents_s)
             return self._execute()
         except _Stop as stop:
             return stop.report
+        except Exception as exc:  # a bug: nothing sent may run on unsupervised, and the reason is said
+            log.exception("mission %s: the dispatcher failed", self.mission_id)
+            self._withdraw("the planner failed")
+            self._end_unfinished()
+            return self._report(ExecutionOutcome.FAILED, f"internal error: {type(exc).__name__}: {exc}", None)
         finally:
+            self._worker.close()
             for h in handles:
                 h.close()
 
@@ -336,7 +268,8 @@ class Dispatcher:
         while True:
             if needed <= self._alive:
                 grace = grace or min(deadline, time.monotonic() + TEAM_GRACE_S)
-                if team <= self._alive or time.monotonic() >= grace:
+                # The whole team, and the versions the agents with work speak (asked as they came alive).
+                if (team <= self._alive and needed <= self.versions.known()) or time.monotonic() >= grace:
                     return
             dead = {agent: how for agent, how in self.health().items() if agent in needed}
             if dead:
@@ -345,77 +278,87 @@ class Dispatcher:
             if time.monotonic() > deadline:
                 missing = ", ".join(sorted(needed - self._alive))
                 self._fail(f"agents {missing} never came alive on the bus within {wait_s:g} s")
-            if (item := self._next()) is not None:
+            if (item := self.inbox.get()) is not None:
                 self._handle(item)
 
     def _execute(self) -> ExecutionReport:
         self._started = True
-        self.t0 = time.monotonic()
+        self.clock.start()
         self.adaptation.available = set(self._alive)
         self.on_start()
-        # A mission starts from the table as it is: cells already filled, strays to clear, blocks gone.
-        self._carry_out(self.adaptation.table_changed("the table differs from the plan's world"))
-        self._release_ready()
+        # A mission starts from the table as it is: the plan was made for it, so normally nothing
+        # differs; if a block moved since it was planned, the plan is repaired now.
+        self.carry_out(self.adaptation.table_changed("the table changed since the plan was made"))
+        self._release()
         last_resend, final_rounds = time.monotonic(), 0
         while True:
             self._observed_at = time.monotonic()  # what the loop itself notices, it notices now
             if time.monotonic() - last_resend > 1.0:
                 last_resend = time.monotonic()
-                self._resend_unacknowledged()
-            self._check_unconfirmed()
+                acknowledgements.resend_unacknowledged(self)
+            acknowledgements.settle_dones(self)
             for agent, how in self.health().items():
                 if agent not in self.adaptation.ctx.lost:
-                    self._carry_out(self.adaptation.agent_lost(agent, how))
+                    self.carry_out(self.adaptation.agent_lost(agent, how))
             self._watch_link()
-            if not self.state.unfinished():
-                self._drain_poses(0.3)
-                if self.state.unfinished():
-                    continue  # a late pose changed the table and a repair added work
-                verification = self.table.verify(self.adaptation.target)
-                if verification.verified:
-                    return self._report(ExecutionOutcome.VERIFIED, verification.message, verification)
-                change = self.adaptation.table_changed(verification.message) if final_rounds < FINAL_REPAIR_ROUNDS else Change()
-                final_rounds += 1
-                if not change.replans and change.impossible is None:
-                    return self._report(ExecutionOutcome.NOT_VERIFIED, verification.message, verification)
-                self._carry_out(change)
+            self._after_item()
+            if not self.state.unfinished() and self._in_flight is None and not self._requests:
+                final_rounds = self._finish(final_rounds)
                 continue
-            if time.monotonic() - self.t0 > self.deadline_s:
+            if time.monotonic() - self.clock.t0 > self.deadline_s:
                 left = len(self.state.unfinished())
                 self._fail(f"the mission passed its deadline of {self.deadline_s:.0f} s with {left} tasks not done")
-            if (item := self._next()) is not None:
+            if (item := self.inbox.get()) is not None:
+                started = time.perf_counter()
                 self._handle(item)
+                self._after_item()
+                self.blocked_s.append(time.perf_counter() - started)
             for hook in self.hooks:
                 hook(self)
 
-    def _next(self, timeout_s: float = 0.1) -> InboxItem | None:
-        try:
-            return self.inbox.get(timeout=timeout_s)
-        except queue.Empty:
-            return None
+    def _finish(self, final_rounds: int) -> int:
+        """Every task ended: judge the table (a late pose may still change it), or repair it."""
+        deadline = time.monotonic() + 0.3
+        while time.monotonic() < deadline:
+            if isinstance(item := self.inbox.get(0.05), PoseReceived):
+                self._handle(item)
+        self._after_item()
+        if self.state.unfinished() or self._in_flight is not None or self._requests:
+            return final_rounds  # a late pose changed the table and a repair added work
+        verification = self.table.verify(self.adaptation.target)
+        if verification.verified:
+            raise _Stop(self._report(ExecutionOutcome.VERIFIED, verification.message, verification))
+        change = self.adaptation.table_changed(verification.message) if final_rounds < FINAL_REPAIR_ROUNDS else Change()
+        if not change.replans and change.impossible is None and change.repair is None:
+            raise _Stop(self._report(ExecutionOutcome.NOT_VERIFIED, verification.message, verification))
+        self.carry_out(change)
+        return final_rounds + 1
 
     def _handle(self, item: InboxItem) -> None:
         """Everything that arrives, in one place."""
-        self._observed_at = _received(item)
+        self._observed_at = item.at
         match item:
-            case PoseReceived(pose):
-                self.table.update(pose)
-                self.on_pose(pose)
-                self._check_unconfirmed(pose.block_id)
-                if self._started and not self._explained(pose):
-                    who = "the table's sensing" if pose.moved_by == Keys.OBSERVER else pose.moved_by
-                    self._carry_out(self.adaptation.table_changed(f"block {pose.block_id} moved by {who}"))
+            case PoseReceived():
+                self.take_pose(item)
             case AgentAlive(agent, up):
                 (self._alive.add if up else self._alive.discard)(agent)
                 # A drop is judged in _watch_link, once it is clear whether the agent or the router went away.
                 (self.link.agent_up if up else self.link.agent_down)(agent)
+                if up:
+                    self.versions.ask(agent, self._on_profile)
+                else:
+                    self.versions.forget(agent)
                 if self._started and up:
                     self.adaptation.available.add(agent)
                     self.adaptation.ctx.lost.pop(agent, None)
+            case ProfileReceived(agent, versions):
+                self.versions.learned(agent, versions)
             case EventReceived(event, sender) if self._started and self._from_task_agent(event, sender):
-                self._on_task_event(event)
+                self._on_task_event(event, item.at)
             case FeedbackReceived(problem, text) if self._started:
-                self._carry_out(self.adaptation.feedback(problem, text))
+                self.carry_out(self.adaptation.feedback(problem, text))
+            case RepairFinished(result):
+                self._repair_finished(*result)
             case CancelRequested(reason):
                 self._cancel(reason)
             case ShutdownRequested():
@@ -423,39 +366,38 @@ class Dispatcher:
                                          "the planner is stopping; the mission resumes at its next start", None))
         self.on_update(self)
 
+    def take_pose(self, item: PoseReceived) -> None:
+        pose = item.pose
+        self.table.update(pose)
+        self.on_pose(pose)
+        if self._started and not self._explained(pose):
+            who = "the table's sensing" if pose.moved_by == Keys.OBSERVER else pose.moved_by
+            self._table_check = self._table_check or f"block {pose.block_id} moved by {who}"
+
+    def _after_item(self) -> None:
+        """What an item set in motion: the table compared with the plan, the tasks now ready sent."""
+        if self._table_check is not None:
+            reason, self._table_check = self._table_check, None
+            self.carry_out(self.adaptation.table_changed(reason))
+        self._release()
+
     def _watch_link(self) -> None:
         """Agents whose token dropped, told apart from a router outage, which the run waits out and
         then catches up on (link_watch.py)."""
-        needed = {r.agent_id for r in self.state.unfinished()}
+        needed = {r.agent_id for r in self.state.unfinished() if r.assigned}
         verdict = self.link.poll(missing=needed - self._alive)
         if verdict.state is Link.GAVE_UP:
             self._fail(verdict.message)
         if verdict.state is Link.RECONNECTED:
-            self._catch_up(sorted(needed))
+            resume.catch_up(self, sorted(needed))
         for agent in verdict.lost:
             if agent in needed and agent not in self.adaptation.ctx.lost:
-                self._carry_out(self.adaptation.agent_lost(agent, "disappeared"))
-
-    def _catch_up(self, agents: list[str]) -> None:
-        """After a router outage: what the agents did while nobody heard them (their progress), as a
-        restarted planner does, then on with the work."""
-        reports = ask_progress(self.bus, agents)
-        self.resume([], [], reports)
-        lasted = self.link.recovered()
-        log.warning("mission %s: the Zenoh router was away for %.1f s; resumed from the progress of %s",
-                    self.mission_id, lasted, ", ".join(r.agent_id for r in reports) or "no agent")
-        self._release_ready()
+                self.carry_out(self.adaptation.agent_lost(agent, "disappeared"))
 
     def _explained(self, pose: BlockPose) -> bool:
         """A pose its task explains: that task's agent moving that task's block."""
         return any(r.block_id == pose.block_id and r.agent_id == pose.moved_by
-                   and r.status in (*ACTIVE, TaskStatus.DONE, TaskStatus.FAILED) for r in self.records.values())
-
-    def _drain_poses(self, seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            if isinstance(item := self._next(0.05), PoseReceived):
-                self._handle(item)
+                   and r.status in (*ACTIVE, TaskStatus.DONE) for r in self.records.values())
 
     # --- task events ------------------------------------------------------------------------
 
@@ -466,179 +408,176 @@ class Dispatcher:
         record = self.state.by_wire(event.task_id)
         if record is not None and event.mission_id == self.mission_id and sender == event.agent_id == record.agent_id:
             return True
+        ref = TaskRef.parse_or_none(event.task_id)
+        if record is None and event.mission_id == self.mission_id and ref is not None and ref.task_id in self.records:
+            return False  # another attempt's: that attempt was taken back, nothing to say
         self.drops.drop(Keys.events(self.mission_id, sender or "?"),
                         f"an event with agent_id {event.agent_id!r} about a task that is not the sender's",
                         example=f"{event.event} of {event.task_id!r} in mission {event.mission_id!r}")
         return False
 
-    def _on_task_event(self, event: TaskEvent) -> None:
+    def _on_task_event(self, event: TaskEvent, at: float) -> None:
         record = self.state.by_wire(event.task_id)
-        if record is None or event.agent_id != record.agent_id:
-            return  # another attempt's, or not from the task's own agent
         self.event_log.append(event)
         self.on_event(event)
         if event.event == "accepted":
             if record.status == TaskStatus.RELEASED:
-                record.status = TaskStatus.ACCEPTED
+                self.state.move(record, TaskStatus.ACCEPTED)
         elif event.event == "started" and record.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED):
-            record.status, record.started_s, record.sim_started_s = TaskStatus.STARTED, self.now(), event.sim_time_s
-            deps = [self.records[d].plan_end_s or 0.0 for d in self.state.after.get(record.task_id, ())]
-            record.plan_start_s = max([self.state.agent_free_s(record.agent_id), *deps])
+            self.state.move(record, TaskStatus.STARTED)
+            record.started_s, record.sim_started_s = self.clock.mission_s(at), event.sim_time_s
+            record.plan_start_s = self._plan_start(record, at)
         elif event.event == "done" and record.status in ACTIVE:
-            self._done(record, event)
-        elif event.event == "failed" and record.status in ACTIVE and event.reason != "cancelled":
-            record.ended_s = self.now()
-            record.plan_end_s = (record.plan_start_s or self.state.now_s()) + self._took(record, event)
-            self._carry_out(self.adaptation.task_failed(record, event.agent_id, event.reason))
+            self._done(record, event, at)
+        elif event.event == "failed" and record.status in ACTIVE and event.failure.value != "cancelled":
+            record.ended_s = self.clock.mission_s(at)
+            self.carry_out(self.adaptation.task_failed(record, event.agent_id, event.failure, event.reason))
 
-    def _took(self, record: TaskRecord, event: TaskEvent) -> float:
-        """How long the task really took, in plan seconds: the agent's own clock when it has one."""
+    def _plan_start(self, record: TaskRecord, at: float) -> float:
+        if self.paced:
+            return round(self.clock.mission_s(at), 3)
+        deps = [self.records[d].plan_end_s or 0.0 for d in self.state.after.get(record.task_id, ())]
+        return round(max([self.state.agent_free_s(record.agent_id), *deps]), 3)
+
+    def _took(self, record: TaskRecord, event: TaskEvent, at: float) -> float:
+        """How long the task really took, in plan seconds: from the arrivals of its events when paced,
+        by the agent's own clock flat out."""
+        if self.paced and record.plan_start_s is not None:
+            return max(0.0, self.clock.mission_s(at) - record.plan_start_s)
         if record.sim_started_s is not None and event.sim_time_s > record.sim_started_s:
             return event.sim_time_s - record.sim_started_s
-        if self.paced and record.started_s is not None:
-            return self.now() - record.started_s
-        return record.planned_duration_s
+        return record.booked_s
 
-    def _landed(self, record: TaskRecord) -> bool:
-        """Is the task's block where the task puts it, as the table sees it?"""
-        landed = self.table.cell_of(record.block_id)
-        return landed == (record.cell if record.kind == TaskKind.PLACE else None)
+    def _done(self, record: TaskRecord, event: TaskEvent, at: float) -> None:
+        if record.plan_start_s is None:  # its 'started' was lost
+            record.plan_start_s = self._plan_start(record, at) if not self.paced else round(
+                self.clock.mission_s(at) - record.booked_s, 3)
+        took = self._took(record, event, at)
+        record.ended_s = self.clock.mission_s(at)
+        record.plan_end_s = round(record.plan_start_s + took, 3)
+        record.done_at, record.done_took_s = at, took
+        if acknowledgements.landed(self, record):
+            self.confirm(record)
+        # else: the block's pose may come a moment later (acknowledgements.settle_dones)
 
-    def _done(self, record: TaskRecord, event: TaskEvent) -> None:
-        took = self._took(record, event)
-        record.ended_s = self.now()
-        record.plan_start_s = record.plan_start_s if record.plan_start_s is not None else self.state.now_s()
-        record.plan_end_s = record.plan_start_s + took
-        if not self._landed(record):
-            # The block's pose travels on another key than the event, and may come a moment later.
-            self._unconfirmed[record.task_id] = (time.monotonic() + CONFIRM_WITHIN_S, took)
+    def confirm(self, record: TaskRecord) -> None:
+        took, record.done_at = record.done_took_s or record.booked_s, None
+        self.state.move(record, TaskStatus.DONE)
+        self.carry_out(self.adaptation.task_done(record, took))
+
+    # --- repairs ------------------------------------------------------------------------------
+
+    def _request(self, request: RepairRequest) -> None:
+        self._requests.append(request)
+        if self._in_flight is None:
+            self._start_repair(0)
+
+    def _start_repair(self, attempt: int) -> None:
+        requests, self._requests = tuple(self._requests), []
+        job = snapshot(self.adaptation.ctx, self.state, self.table.snapshot(), self.adaptation.available, requests,
+                       attempt)
+        if attempt > MAX_RECOMPUTES:  # the plan kept moving under it: the greedy repair, here, where nothing moves
+            started = time.perf_counter()
+            self._apply_repair(job, compute(job, dict(self.adaptation.ctx.lost), greedy=True),
+                               time.perf_counter() - started)
             return
-        self._confirm(record, took)
+        self._in_flight = job
+        self._worker.submit(job)
 
-    def _confirm(self, record: TaskRecord, took: float) -> None:
-        self._unconfirmed.pop(record.task_id, None)
-        record.status = TaskStatus.DONE
-        self._carry_out(self.adaptation.task_done(record, took))
-        self._release_ready()
+    def _repair_finished(self, job: RepairJob, result, solve_time_s: float) -> None:
+        self._in_flight = None
+        if still_valid(job, self.state, self.adaptation.available, result):
+            self._apply_repair(job, result, solve_time_s)
+        else:
+            log.info("mission %s: a repair (%s) no longer fits the plan in force; computed again (attempt %d)",
+                     self.mission_id, job.reason.value, job.attempt + 1)
+            self._requests = list(job.requests) + self._requests
+            self._start_repair(job.attempt + 1)
+            return
+        if self._requests and self._in_flight is None:
+            self._start_repair(0)
 
-    def _check_unconfirmed(self, block_id: str | None = None) -> None:
-        """Done tasks waiting for their block's pose: confirmed when it shows them right, failed when
-        it has not within CONFIRM_WITHIN_S."""
-        for task_id, (deadline, took) in list(self._unconfirmed.items()):
-            record = self.records[task_id]
-            if record.status not in ACTIVE:
-                self._unconfirmed.pop(task_id, None)
-            elif self._landed(record):
-                self._confirm(record, took)
-            elif time.monotonic() > deadline and block_id is None:
-                self._unconfirmed.pop(task_id, None)
-                landed = self.table.cell_of(record.block_id)
-                where = f"on [{landed[0]}, {landed[1]}]" if landed else "on no cell"
-                self._carry_out(self.adaptation.task_failed(
-                    record, record.agent_id, f"reported done, but block {record.block_id} is {where}"))
+    def _apply_repair(self, job: RepairJob, result, solve_time_s: float) -> None:
+        if isinstance(result, Impossible):
+            self.carry_out(Change(impossible=result))
+            return
+        self._observed_at = job.taken_at
+        self.carry_out(self.adaptation.repaired(job, result, solve_time_s))
 
     # --- acting ---------------------------------------------------------------------------------
 
-    def _carry_out(self, change: Change) -> None:
+    def carry_out(self, change: Change) -> None:
         for agent, wire_id in change.withdraw:
-            self.bus.publish(Keys.tasks(agent), encode(TaskCancel(mission_id=self.mission_id, task_id=wire_id,
-                                                                   agent_id=agent, reason="re-planned")))
+            release.withdraw(self, agent, wire_id, "re-planned")
         if change.impossible is not None:
             self._withdraw("the remaining work cannot be finished")
-            for record in self.state.with_status(TaskStatus.WAITING, TaskStatus.RELEASED, TaskStatus.ACCEPTED):
+            for record in self.state.with_status(*OPEN):
                 if record.cell in change.impossible.cells:
-                    record.status = TaskStatus.FAILED  # what cannot be done; the rest is withdrawn
+                    self.state.move(record, TaskStatus.FAILED)  # what cannot be done; the rest is withdrawn
             self._end_unfinished()
             raise _Stop(self._report(ExecutionOutcome.IMPOSSIBLE, change.impossible.message, None))
-        self._release_ready()  # the new assignments first, then the news of the repair
-        handled_in_s = time.monotonic() - (self._observed_at or time.monotonic())
+        if change.replans:
+            self._check_before_sending()
+        self._release()  # the new assignments first, then the news of the repair
         for replan in change.replans:
-            replan.handled_in_s = round(handled_in_s, 4)
-            update = PlanUpdate(mission_id=self.mission_id, revision=self.state.replans.index(replan) + 1,
-                                replan=replan, tasks=self.state.planned_tasks())
-            self.bus.publish(Keys.plan(self.mission_id), encode(update))
-            self.on_plan(update)
+            self._publish(replan)
+        if change.repair is not None:
+            self._request(change.repair)
         if change.replans and not self._fixed_deadline:  # a longer plan deserves a later deadline
-            elapsed = time.monotonic() - self.t0
-            self.deadline_s = max(self.deadline_s, elapsed + 60.0 + 3.0 * self.state.makespan_s / self.speed)
+            self.deadline_s = max(self.deadline_s, self.clock.wall_s() + 60.0 + 3.0 * self.state.makespan_s / self.speed)
 
-    def _release_ready(self) -> None:
-        if not self._started or self._sending:
+    def _check_before_sending(self) -> None:
+        """A revision the independent checker refuses is a bug: logged, counted, and replaced by the
+        greedy repair of the same state; if even that fails, the mission fails with the reason."""
+        errors = check_revision(self.state)
+        if not errors:
             return
-        self._sending = True  # a repair below releases again when it is done: no re-entry meanwhile
-        gone = None
-        try:
-            usable = self.adaptation.usable_blocks()
-            for record in self.state.ready():
-                if record.agent_id not in self.adaptation.available:
-                    continue
-                if record.kind == TaskKind.PLACE and record.block_id not in usable:
-                    gone = record  # its block left since the plan was made: another block, or a repair
-                    break
-                message = self._assignment(record)
-                if message is None:
-                    continue
-                record.status, record.released_s = TaskStatus.RELEASED, self.now()
-                record.sent_at, record.sends = time.monotonic(), 1
-                self.bus.publish(Keys.tasks(record.agent_id), encode(message))
-        finally:
-            self._sending = False
-        if gone is not None and self._swaps < MAX_SWAPS_IN_A_ROW:
-            self._swaps += 1
-            try:
-                self._carry_out(self.adaptation.table_changed(f"block {gone.block_id} of {gone.task_id} is no longer free"))
-            finally:
-                self._swaps -= 1
+        self.revisions_failed_check += 1
+        log.error("mission %s: revision refused by the checker: %s", self.mission_id, "; ".join(errors[:5]))
+        reason = RepairReason(self.state.replans[-1].reason) if self.state.replans else RepairReason.CELL_CHANGED
+        job = snapshot(self.adaptation.ctx, self.state, self.table.snapshot(), self.adaptation.available,
+                       (RepairRequest(reason, "the checker refused the revision"),))
+        result = compute(job, dict(self.adaptation.ctx.lost), greedy=True)
+        if isinstance(result, Impossible):
+            self._fail(f"a revision failed the schedule checker ({errors[0]}), and no greedy repair exists: {result.message}")
+        self.adaptation.apply_repair(job, result)
+        errors = check_revision(self.state)
+        if errors:
+            self._fail(f"a revision failed the schedule checker, and so did the greedy repair: {errors[0]} "
+                       "(a bug; please report it)")
 
-    def _assignment(self, record: TaskRecord) -> TaskAssignment | ClearAssignment | None:
-        """The message for a task about to go, with the block where the table says it is now."""
-        agent = self.world.agent(record.agent_id)
-        block_xy = self.table.xy(record.block_id)
-        common = dict(mission_id=self.mission_id, task_id=record.wire_id, agent_id=record.agent_id,
-                      block_id=record.block_id, block_position_m=block_xy, planned_start_s=record.planned_start_s,
-                      planned_duration_s=record.planned_duration_s)
-        if record.kind == TaskKind.CLEAR:
-            taken = [r.destination_m for r in self.records.values() if r.status in ACTIVE and r.destination_m]
-            slots = [(stock, xy) for stock, xy in self.table.free_slots(taken) if agent.reaches(xy)]
-            if not slots:
-                return None
-            record.stock_id, record.destination_m = min(slots, key=lambda s: math.dist(s[1], block_xy))
-            estimate = estimate_task(agent, block_xy, record.destination_m)
-            return ClearAssignment(**common, destination_m=record.destination_m, stock_id=record.stock_id,
-                                   therbligs=_therbligs(estimate))
-        cell_xy = self.world.grid.cell_center_m(record.cell)
-        estimate = estimate_task(agent, block_xy, cell_xy)
-        return TaskAssignment(**common, cell=record.cell, cell_position_m=cell_xy, therbligs=_therbligs(estimate))
+    def _publish(self, replan: Replan) -> None:
+        handled_in_s = time.monotonic() - (self._observed_at or time.monotonic())
+        replan.handled_in_s = round(handled_in_s, 4)
+        self.state.revision += 1
+        update = PlanUpdate(mission_id=self.mission_id, revision=self.state.revision, replan=replan,
+                            tasks=self.state.planned_tasks())
+        team = [a.id for a in self.state.team]
+        self.on_plan(update)  # stored first: a restart then numbers on from it, whether it went out or not
+        self.bus.publish(Keys.plan(self.mission_id), encode(update, self.versions.lowest(team)))
+        self._last_update = update
 
-    def _resend_unacknowledged(self) -> None:
-        """Messages sent while a client reconnects are lost (STACK-NOTES): an assignment nobody
-        accepted goes out again; after MAX_SENDS it counts as refused. Agents ignore repeats."""
-        now = time.monotonic()
-        for record in self.state.with_status(TaskStatus.RELEASED):
-            if record.sent_at is None or now - record.sent_at <= RESEND_AFTER_S:
-                continue
-            if record.sends >= MAX_SENDS:
-                self._withdraw_one(record)
-                self._carry_out(self.adaptation.task_failed(
-                    record, record.agent_id, f"never acknowledged the assignment ({record.sends} sends)"))
-                continue
-            message = self._assignment(record)
-            if message is not None:
-                record.sent_at, record.sends = now, record.sends + 1
-                self.bus.publish(Keys.tasks(record.agent_id), encode(message))
+    def republish(self) -> None:
+        """The plan in force again, under the revision it went out with (readers take a repeat as one)."""
+        if self._last_update is not None:
+            team = [a.id for a in self.state.team]
+            self.bus.publish(Keys.plan(self.mission_id), encode(self._last_update, self.versions.lowest(team)))
 
-    def _withdraw_one(self, record: TaskRecord, reason: str = "withdrawn") -> None:
-        self.bus.publish(Keys.tasks(record.agent_id), encode(TaskCancel(
-            mission_id=self.mission_id, task_id=record.wire_id, agent_id=record.agent_id, reason=reason)))
+    def _release(self) -> None:
+        if not self._started:
+            return
+        gone = release.release_ready(self)
+        if gone is not None:
+            self._table_check = self._table_check or f"block {gone.block_id} of {gone.task_id} is no longer free"
 
     def _withdraw(self, reason: str) -> None:
         """Cancel what was sent and not started: an agent must not carry on with a dead mission."""
         for record in self.state.with_status(TaskStatus.RELEASED, TaskStatus.ACCEPTED):
-            self._withdraw_one(record, reason)
+            release.withdraw(self, record.agent_id, record.wire_id, reason)
 
     def _end_unfinished(self) -> None:
-        for record in self.state.with_status(TaskStatus.WAITING, TaskStatus.RELEASED, TaskStatus.ACCEPTED):
-            record.status = TaskStatus.CANCELLED
+        for record in self.state.with_status(*OPEN):
+            self.state.move(record, TaskStatus.CANCELLED)
 
     def _fail(self, message: str) -> None:
         self._withdraw(message)
@@ -661,9 +600,8 @@ class Dispatcher:
             mission_id=self.mission_id, outcome=outcome, message=message, verification=verification,
             tasks=self.state.ordered(), planned_makespan_s=self.result.schedule.makespan_s,
             actual_makespan_s=max(ends, default=0.0), events=len(self.event_log), event_log=list(self.event_log),
-            replans=list(self.state.replans), executed_makespan_s=self.state.now_s(),
+            replans=list(self.state.replans), executed_makespan_s=self.state.now_s() if not self.paced else max(
+                [r.plan_end_s for r in self.records.values() if r.plan_end_s is not None], default=0.0),
+            revisions_failed_check=self.revisions_failed_check, blocked_s=list(self.blocked_s),
         )
 
-
-def _therbligs(estimate) -> list[Therblig]:
-    return [Therblig(name=n, mean_s=m, sigma_s=sd) for n, m, sd in estimate.therbligs]

@@ -3,7 +3,7 @@ dispatcher needs to execute it, with the world it was made for."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -22,6 +22,7 @@ class StoredPlan:
     problem: cp.SchedulingProblem
     schedule: cp.Schedule
     target_cells: list[tuple[int, int]]
+    clears: list[dict] = field(default_factory=list)  # the blocks cleared first, each with its stock slot
 
     @classmethod
     def from_json(cls, data: dict) -> StoredPlan:
@@ -30,6 +31,7 @@ class StoredPlan:
             problem=cp.SchedulingProblem.model_validate(data["problem"]),
             schedule=cp.Schedule.model_validate(data["schedule"]),
             target_cells=[tuple(c) for c in data["target_cells"]],
+            clears=list(data.get("clears") or []),
         )
 
 

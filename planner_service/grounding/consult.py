@@ -10,6 +10,7 @@ so an agent that does not answer costs one time-out, not one per round.
 from __future__ import annotations
 
 from planner_service.domain.spec import MissionSpec
+from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 
 from .estimates import EstimateTable, Estimator
@@ -20,15 +21,16 @@ __all__ = ["MAX_ROUNDS", "ground_with_estimates"]
 MAX_ROUNDS = 4
 
 
-def ground_with_estimates(spec: MissionSpec, world: World, estimator: Estimator) -> Grounded:
-    table = EstimateTable()
+def ground_with_estimates(spec: MissionSpec, world: World, estimator: Estimator,
+                          table: TableState | None = None) -> Grounded:
+    answers = EstimateTable()
     asked: set[tuple] = set()
-    grounded = ground(spec, world, estimates=table)
+    grounded = ground(spec, world, estimates=answers, table=table)
     for _ in range(MAX_ROUNDS):
         new = list({q.key: q for q in grounded.estimate_queries if q.key not in asked}.values())
         if not new:
             break
         asked.update(q.key for q in new)
-        table = table.merged(estimator(new))
-        grounded = ground(spec, world, estimates=table)
+        answers = answers.merged(estimator(new))
+        grounded = ground(spec, world, estimates=answers, table=table)
     return grounded

@@ -52,9 +52,8 @@ def sources(blocks: list[Block], agents: list[Agent], *, by_colour: bool,
         members.sort(key=lambda b: (math.dist(b.position_m, origin_m), b.id))
         suffix = f"_{colour}" if colour else ""
         sid = f"{stock}{suffix}_{'_'.join(sorted(reach))}" + (f"_after_{waits_for}" if waits_for else "")
-        waits = {"available_after": waits_for} if waits_for else {}
         out.append((cp.Source(id=sid, zone=None if stock == "loose" else stock, block_ids=[b.id for b in members],
-                              **waits), members, reach))
+                              available_after=waits_for), members, reach))
     return out
 
 

@@ -20,6 +20,7 @@ from pydantic import ValidationError
 
 import prompts
 from planner_service.domain.spec import MAX_MISSION_CHARS, MissionSpec
+from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import ClarificationNeeded, InfeasibleMission, InvalidMission, MissionError, NotUnderstood
 from planner_service.grounding import Grounded, ground
@@ -76,12 +77,15 @@ def _read(completion: Completion) -> tuple[MissionSpec | None, list[str]]:
         return None, cut + _schema_errors(exc)
 
 
-async def interpret(mission: str, world: World, model: ChatModel, *, max_repairs: int = MAX_REPAIRS) -> Interpretation:
+async def interpret(mission: str, world: World, model: ChatModel, *, max_repairs: int = MAX_REPAIRS,
+                    table: TableState | None = None) -> Interpretation:
+    """The mission read by `model` and grounded for `world` (with `table`, where its blocks are now)."""
     if not mission or not mission.strip():
         raise NotUnderstood("The mission is empty; tell me what to build, for example 'Build the letter L'.")
     if len(mission) > MAX_MISSION_CHARS:
         raise too_long(mission)
-    return await _converse(mission, world, model, mission_messages(mission, world), max_repairs=max_repairs)
+    return await _converse(mission, world, model, mission_messages(mission, world), max_repairs=max_repairs,
+                           table=table)
 
 
 async def revise(
@@ -91,6 +95,7 @@ async def revise(
     infeasible: InfeasibleMission,
     *,
     max_repairs: int = MAX_REPAIRS,
+    table: TableState | None = None,
 ) -> Interpretation:
     """The infeasibility round: the model sees why its spec cannot be planned and answers again.
     Raises `infeasible` itself when the model stands by its spec."""
@@ -99,6 +104,7 @@ async def revise(
     return await _converse(
         interpretation.mission, world, model, messages, max_repairs=max_repairs, attempts=interpretation.attempts,
         standing=(interpretation.spec, infeasible), infeasibility_rounds=interpretation.infeasibility_rounds + 1,
+        table=table,
     )
 
 
@@ -112,6 +118,7 @@ async def _converse(
     attempts: int = 0,
     standing: tuple[MissionSpec, InfeasibleMission] | None = None,
     infeasibility_rounds: int = 0,
+    table: TableState | None = None,
 ) -> Interpretation:
     schema = spec_schema()
     deterministic = getattr(model, "deterministic", False)
@@ -137,7 +144,7 @@ async def _converse(
             if spec.goal is None and spec.clarification:
                 raise ClarificationNeeded(spec.clarification)
             try:
-                grounded = ground(spec, world)
+                grounded = ground(spec, world, table=table)
             except InvalidMission as exc:
                 problems, semantic = [exc.message], exc
             except InfeasibleMission as exc:

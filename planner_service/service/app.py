@@ -19,11 +19,10 @@ from fastapi import FastAPI
 import cp_models as cp
 from agents.bus import Bus
 from agents.errors import AgentsError
-from agents.protocol import Keys, encode
+from agents.protocol import Keys
 from planner_service.domain.world import World, default_world, load_world
 from planner_service.execution.planner_bus import open_planner_bus, worker_passwords
-from planner_service.execution.worker_pool import running_worker, spawn_workers, stop_workers
-from planner_service.execution.world_layout import world_layout
+from planner_service.execution.world_layout import layout_server
 from planner_service.interpret.llm import make_model
 from planner_service.settings import Settings
 
@@ -35,6 +34,7 @@ from .missions import MissionManager
 from .offload import Offload
 from .routes import agents, chat, console, docs, health, missions, world as world_routes
 from .store import Store
+from .worker_pool import running_worker, spawn_workers, stop_workers
 
 __all__ = ["Running", "create_app"]
 
@@ -72,8 +72,6 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
             the_bus.close()
         store.close()
         raise
-    the_bus.serve(Keys.LAYOUT, lambda _: encode(world_layout(the_world)))
-    the_bus.declare_token(Keys.PLANNER_ALIVE)
     parameters = cp.SolveParameters(time_limit_s=settings.time_limit_s, workers=settings.workers, seed=settings.seed)
     offload = Offload(settings.offload_workers)
     # Reading, then CP-SAT within its own limit, then a margin for moving the plan between processes.
@@ -83,6 +81,9 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
                              speed=settings.worker_speed, max_repairs=settings.llm.max_repairs,
                              keep_missions=settings.keep_missions, replan_threshold=settings.replan_threshold)
     manager.start()
+    # The world, and the live table: a worker that joins late starts from where the blocks are.
+    the_bus.serve(Keys.LAYOUT, layout_server(the_world, manager.table))
+    the_bus.declare_token(Keys.PLANNER_ALIVE)
     running = Running(store, the_bus, manager, the_world, endpoint, offload)
     _report(running, settings)
     if settings.spawn_workers:

@@ -11,6 +11,7 @@ from pydantic import ValidationError
 
 import cp_models as cp
 from planner_service.domain.spec import MissionSpec
+from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import InvalidMission, NotUnderstood
 from planner_service.grounding.consult import MAX_ROUNDS
@@ -117,13 +118,14 @@ class KnownEstimates:
 
 
 def plan_mission(text: str, world: World, parameters: cp.SolveParameters, reading: Reading, adapter: str,
-                 max_repairs: int, estimates: KnownEstimates | None = None) -> tuple[PlanResult, dict]:
+                 max_repairs: int, estimates: KnownEstimates | None = None,
+                 table: TableState | None = None) -> tuple[PlanResult, dict]:
     """Plan from a Reading's answer: grounding and CP-SAT (within its time limit); the result and its
     JSON (made here, not on the service's event loop)."""
     model: ChatModel = AnsweredModel(reading.answer, adapter, reading.deterministic)
     try:
         result = asyncio.run(plan_async(text, world, model=model, parameters=parameters, max_repairs=max_repairs,
-                                        estimator=estimates))
+                                        estimator=estimates, table=table))
     except ValidationError as exc:
         raise _out_of_range(exc) from None
     return result, result.to_json()

@@ -28,6 +28,7 @@ from agents.bus import Bus
 from agents.inbound import DropLog, receive
 from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, TaskEvent, read
 from planner_service.domain.status import ExecutionOutcome, MissionStatus, TaskStatus
+from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
 from planner_service.execution.dispatcher import DEFAULT_REPLAN_THRESHOLD, Dispatcher, new_mission_id
@@ -179,6 +180,7 @@ class MissionManager:
         and objective re-plan its remaining work (its log records the repair). Nothing here blocks
         the event loop."""
         world, note = await asyncio.to_thread(self.live_world)  # Zenoh queries
+        table = self.table.snapshot()  # the mission is planned for the blocks where they are now
         adapter = self.model_factory()
         with self._lock:
             gatherer = self._estimates.get(replace or "") or EstimateGatherer(self.bus)
@@ -186,10 +188,10 @@ class MissionManager:
         asking = bool(self.alive() & {a.id for a in world.agents})
         if reading is not None and reading.answer is not None:
             result, plan_json = await self._plan_offloaded(text, world, reading, adapter.name,
-                                                           gatherer if asking else None)
+                                                           gatherer if asking else None, table)
         else:  # a language model: waiting on its server, bounded by the adapter's own timeouts
             result = await plan_async(text, world, model=adapter, parameters=self.parameters,
-                                      max_repairs=self.max_repairs, estimator=gatherer if asking else None)
+                                      max_repairs=self.max_repairs, estimator=gatherer if asking else None, table=table)
             plan_json = await asyncio.to_thread(result.to_json)
         with self._lock:
             running = self._active.get(replace) if replace else None
@@ -205,7 +207,7 @@ class MissionManager:
         return mission_id, result, note, plan_json
 
     async def _plan_offloaded(self, text: str, world: World, reading: Reading, adapter: str,
-                              gatherer: EstimateGatherer | None) -> tuple[PlanResult, dict]:
+                              gatherer: EstimateGatherer | None, table: TableState) -> tuple[PlanResult, dict]:
         """Grounding and CP-SAT: CPU work, in a worker process, within the budget. That process
         cannot reach the bus: the questions it has for the agents come back (EstimatesNeeded), are
         asked here, and it plans again with the answers, for as many rounds as grounding asks."""
@@ -213,7 +215,7 @@ class MissionManager:
         while True:
             try:
                 return await self.offload.run(self.plan_budget_s, "planning this mission", plan_mission, text, world,
-                                              self.parameters, reading, adapter, self.max_repairs, known)
+                                              self.parameters, reading, adapter, self.max_repairs, known, table)
             except EstimatesNeeded as need:
                 answers = await asyncio.to_thread(gatherer, need.queries)
                 known = known.answered(need.queries, answers)

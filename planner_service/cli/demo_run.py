@@ -27,23 +27,30 @@ from rich.table import Table
 import cp_models as cp
 from agents.bus import Bus, ZenohBus
 from agents.errors import BusError
-from agents.protocol import Keys, encode
+from agents.faults import FaultInjector, FaultRecord, FaultSpec
+from agents.protocol import Keys
 from agents.recorder import MissionRecorder, render_snapshot
 from planner_service.domain.status import TaskStatus
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
+from planner_service.execution.dispatcher import (
+    DEFAULT_REPLAN_THRESHOLD,
+    Dispatcher,
+    ExecutablePlan,
+    ExecutionReport,
+    new_mission_id,
+)
+from planner_service.execution.estimates import EstimateGatherer
+from planner_service.execution.live_table import LiveTable
+from planner_service.execution.run_view import fault_hook
+from planner_service.execution.stored_plan import StoredPlan
+from planner_service.execution.world_layout import layout_server, world_layout
 from planner_service.interpret.interpreter import interpret
 from planner_service.interpret.llm import OfflineModel
 from planner_service.pipeline import plan
 from planner_service.render import plan_view, schedule_view
+from planner_service.service.worker_pool import spawn_workers, stop_workers
 from sim.errors import SimError
-
-from .dispatcher import DEFAULT_REPLAN_THRESHOLD, Dispatcher, ExecutablePlan, ExecutionReport, new_mission_id
-from .estimates import EstimateGatherer
-from .faults import FaultInjector, FaultRecord, FaultSpec
-from .stored_plan import StoredPlan
-from .worker_pool import spawn_workers, stop_workers
-from .world_layout import world_layout
 
 __all__ = ["DEFAULT_REPLAN_THRESHOLD", "DemoError", "DemoResult", "run_demo"]
 
@@ -82,6 +89,7 @@ class DemoResult:
             "planned_makespan_s": self.report.planned_makespan_s,
             "actual_makespan_s": round(self.report.actual_makespan_s, 3),
             "executed_makespan_s": round(self.report.executed_makespan_s, 3),
+            "revisions_failed_check": self.report.revisions_failed_check,
             "wall_time_s": round(self.wall_time_s, 2),
             "recording": str(self.recording),
             "snapshot": str(self.snapshot) if self.snapshot else None,
@@ -227,6 +235,7 @@ def run_demo(
     team = _team(mission, saved_plan, world)
     out_dir.mkdir(parents=True, exist_ok=True)
     layout = world_layout(world)
+    table = LiveTable(world)
     mission_id = new_mission_id()
     try:
         bus = ZenohBus(listen=listen)
@@ -235,7 +244,7 @@ def run_demo(
     procs: dict[str, subprocess.Popen] = {}
     recorder = observer = None
     try:
-        bus.serve(Keys.LAYOUT, lambda _: encode(layout))
+        bus.serve(Keys.LAYOUT, layout_server(world, table))
         bus.declare_token(Keys.PLANNER_ALIVE)
         procs = spawn_workers([a for a in world.agents if a.id in team], listen, speed, seed, out_dir / "logs",
                               die_with_parent=True)
@@ -265,13 +274,13 @@ def run_demo(
 
         # The table's sensing, and the people's tablets: a peer of its own, as they would be.
         observer = ZenohBus(connect=listen)
-        injector = FaultInjector(observer, list(faults), kill=kill)
+        injector = FaultInjector(observer, list(faults), kill=kill, layout=layout)
         recorder = MissionRecorder(bus, layout, out_dir / "recording.rrd", mission_id=mission_id, speed=speed)
         progress, update = _progress_view(result.schedule, sorted(team))
         rows = [(a.agent_id, a.task_id, a.start_s, a.end_s) for a in result.schedule.assignments]
         # The recording's clock starts with the dispatcher's, once every agent is alive.
         dispatcher = Dispatcher(bus, result, mission_id=mission_id, speed=speed, on_update=update, health=health,
-                                on_start=lambda: recorder.start(rows), hooks=[injector],
+                                on_start=lambda: recorder.start(rows), hooks=[fault_hook(injector)], table=table,
                                 replan_threshold=replan_threshold,
                                 repair_parameters=_repair_parameters(parameters))
         if quiet:
@@ -320,8 +329,7 @@ def _print_outcome(console: Console, demo: DemoResult) -> None:
     if report.replans:
         console.print(_replan_table(report))
     for fault in demo.faults:
-        console.print(f"fault {fault.spec}: {'applied' if fault.applied else 'not applied'}"
-                      f"{' at ' + format(fault.at_s, '.1f') + ' s' if fault.at_s is not None else ''} ({escape(fault.note)})")
+        console.print(escape(fault.describe()))
     style = "bold green" if demo.verified else "bold red"
     unit = "plan seconds" if demo.time_unit == "plan_s" else "wall seconds"
     console.print(f"[{style}]{'VERIFIED' if demo.verified else 'NOT VERIFIED'}[/{style}]: {escape(report.message)}")
