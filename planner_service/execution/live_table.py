@@ -4,6 +4,9 @@ It is fed only by `block_pose` messages (from the agents, a person's tablet or t
 and starts from the world's stock positions. The dispatcher, the repair, the verification and the
 next mission all read it: completion is judged from where the blocks really are, not from what the
 agents say they did.
+
+`version` counts the poses the table has taken (it starts where the caller says, so that a table
+restored from storage goes on counting): a reader holding a copy tells fresh from stale by it.
 """
 
 from __future__ import annotations
@@ -53,8 +56,9 @@ def cells_phrase(cells, limit: int = 6) -> str:
 
 
 class LiveTable:
-    def __init__(self, world: World, poses: dict[str, BlockPose] | None = None):
+    def __init__(self, world: World, poses: dict[str, BlockPose] | None = None, *, version: int = 0):
         self.world = world
+        self.version = version
         self._blocks: dict[str, Block] = {b.id: b for b in world.blocks}
         self._lock = threading.RLock()
         self.poses: dict[str, BlockPose] = {}
@@ -64,8 +68,9 @@ class LiveTable:
         self.poses.update({k: v for k, v in (poses or {}).items() if k in self._blocks})
 
     def copy(self) -> LiveTable:
+        """A snapshot: the poses and the version they make, taken together."""
         with self._lock:
-            return LiveTable(self.world, dict(self.poses))
+            return LiveTable(self.world, dict(self.poses), version=self.version)
 
     def update(self, pose: BlockPose) -> BlockPose | None:
         """Record a pose; the block's previous pose, or None for a block the world does not have."""
@@ -74,6 +79,7 @@ class LiveTable:
                 return None
             previous = self.poses[pose.block_id]
             self.poses[pose.block_id] = pose
+            self.version += 1
             return previous
 
     # --- where a block is ---------------------------------------------------------------------
