@@ -71,6 +71,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     import uvicorn  # the web stack: only when asked for
 
     from planner_service.service.app import create_app
+    from planner_service.service.store import Store, StoreError
 
     overrides = {
         "host": args.host, "port": args.port, "db_path": args.db, "world_file": args.world,
@@ -94,6 +95,11 @@ def run(args: argparse.Namespace, console: Console) -> int:
         except CredentialsError as exc:
             print(f"cannot serve: {exc}", file=sys.stderr)
             return EXIT_CANNOT
+    try:  # a database this version cannot use is a clear error now, not a failed start (this migrates it)
+        Store(settings.db_path).close()
+    except StoreError as exc:
+        print(f"cannot serve: {exc}", file=sys.stderr)
+        return EXIT_CANNOT
     uvicorn.run(create_app(settings, world=the_world), host=settings.host, port=settings.port,
                 log_config=log_config(), log_level="info", access_log=True)
     return EXIT_OK

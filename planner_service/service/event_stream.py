@@ -7,7 +7,9 @@ goes out exactly once, in order, however notifications and history overlap. Noth
 stream sleeps until the manager tells it something (sse-starlette sends the keep-alive pings).
 
 Events: one per log entry, named by its kind (`task`, and any kind the log gains, e.g.
-`plan_update`), with `id` its sequence number; `pose` for a block's last known pose; and last
+`plan_update`), with `id` its sequence number; `pose` for a block's pose (on connect, the table's
+pose of each block this mission moved last; then each pose as the mission's dispatcher takes it;
+the whole table, mission or not, is the world's stream, world_stream.py); and last
 `status` with `{"status", "message"}` once the mission has ended. A client that reconnects with
 `Last-Event-ID` gets the log from there on, not again from the start.
 """
@@ -44,8 +46,8 @@ async def mission_events(manager: MissionManager, store: Store, mission_id: str,
     try:
         for event in await logged_since():
             yield event
-        for pose in (await asyncio.to_thread(store.poses, mission_id)).values():
-            yield {"event": "pose", "data": json.dumps(pose)}
+        for stored in (await asyncio.to_thread(store.table_poses, mission_id)).values():
+            yield {"event": "pose", "data": json.dumps(stored.pose)}
         row = await asyncio.to_thread(store.mission, mission_id)
         if row is None or row.status.terminal:
             for event in await logged_since():

@@ -5,15 +5,22 @@ on one thread per world (one mission at a time); every task event and block pose
 as it arrives, so a restarted service resumes an executing mission from the log, corrected by what
 the agents report about the time it was away, and never has a task done twice.
 
+The live table (`table`) outlives the missions: it is loaded from the store at start, and every
+pose the service accepts goes to the store as it arrives, whether a mission executes (its
+dispatcher updates the table, and says so through `on_pose`) or none does (the manager updates it).
+
 Listeners (the SSE streams) are told of everything as it happens: `{"kind": "logged", "seq"}` when
 the log gained an entry (read it from the store: the log is the source), `{"kind": "pose", ...}`
 for a block's new pose, and `{"kind": "status", "status", "message"}` when the status changed.
+The table's listeners (`listen_table`) get `{"kind": "table", "version"}` after each pose the
+table took: the table is the source, read it then.
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
+import math
 import queue
 import threading
 import time
@@ -41,7 +48,7 @@ from planner_service.pipeline import PlanResult, plan_async
 
 from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission
 from .offload import Offload
-from .store import MissionRow, Store
+from .store import MissionRow, Store, TablePose
 
 __all__ = ["MissionManager", "MissionStateError", "UnknownMission"]
 
@@ -62,11 +69,13 @@ class MissionManager:
                  offload: Offload, plan_budget_s: float, speed: float = 1.0, max_repairs: int = MAX_REPAIRS,
                  keep_missions: int | None = None, replan_threshold: float | None = None):
         self.store, self.bus, self.world = store, bus, world
-        # One live table for every mission on these workers: each starts from the table as it is.
-        self.table = LiveTable(world)
+        self.drops = DropLog(log)
+        # One live table for every mission on these workers, and between them: each starts from the
+        # table as it is, as it was stored last if the service restarted meanwhile.
+        stored = store.table_poses()
+        self.table = LiveTable(world, self._stored_poses(stored), version=max((p.version for p in stored.values()), default=0))
         self.replan_threshold = next(t for t in (replan_threshold, world.replan_threshold, DEFAULT_REPLAN_THRESHOLD)
                                      if t is not None)
-        self.drops = DropLog(log)
         self.model_factory = model_factory
         self.parameters = parameters
         self.offload, self.plan_budget_s = offload, plan_budget_s
@@ -78,6 +87,7 @@ class MissionManager:
         self._alive: set[str] = set()
         self._lock = threading.Lock()
         self._listeners: dict[str, list[tuple[asyncio.AbstractEventLoop, asyncio.Queue]]] = defaultdict(list)
+        self._table_listeners: list[tuple[asyncio.AbstractEventLoop, asyncio.Queue]] = []
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._execute_loop, daemon=True, name="missions")
         self._watch = None
@@ -93,9 +103,6 @@ class MissionManager:
             self._queue.put((row.id, True))
         for row in self.store.missions(MissionStatus.QUEUED):
             self._queue.put((row.id, False))
-        for row in self.store.missions():  # the table as the log last saw it, then as the bus reports it
-            for pose in self.store.poses(row.id).values():
-                self.table.update(_stored(BlockPose, pose))
         self._poses = self.bus.subscribe(Keys.BLOCKS_ALL, self._on_pose)
         self._thread.start()
 
@@ -112,10 +119,47 @@ class MissionManager:
 
     def _on_pose(self, key: str, payload: bytes) -> None:
         pose = receive(key, payload, BlockPose, self.drops)
+        if pose is None:
+            return
         with self._lock:
             executing = bool(self._active)
-        if pose is not None and not executing:  # while a mission runs, its dispatcher keeps the table
+        if executing:  # while a mission runs, its dispatcher keeps the table (and tells on_pose)
+            return
+        if key != Keys.block(pose.block_id) or pose.block_id not in self.table.poses:
+            self.drops.drop(key, "a pose of a block that is not a block of the world or not this key's",
+                            pose.block_id)
+        elif self._possible(key, pose):
             self.table.update(pose)
+            self._keep_pose(pose.block_id, None)
+
+    def _possible(self, key: str, pose: BlockPose) -> bool:
+        """A pose is a claim: one that no table can hold (NaN, infinity) is dropped, never stored."""
+        if all(math.isfinite(v) for v in (*pose.position_m, *pose.quaternion_wxyz)):
+            return True
+        self.drops.drop(key, "a pose that is not finite", pose.block_id)
+        return False
+
+    def _keep_pose(self, block_id: str, mission_id: str | None) -> None:
+        """The table took a pose of this block: store it, with the version it made, and tell the
+        table's listeners. From a snapshot, so that the pose and its version go together."""
+        snapshot = self.table.copy()
+        pose = snapshot.poses[block_id]
+        self.store.set_table_pose(pose.model_dump(mode="json"), mission_id=mission_id, version=snapshot.version)
+        self._notify_table({"kind": "table", "version": snapshot.version})
+
+    def _stored_poses(self, stored: dict[str, TablePose]) -> dict[str, BlockPose]:
+        """The store's poses that this world and protocol can use; another is left in the store."""
+        poses = {}
+        for block_id, row in stored.items():
+            try:
+                pose = _stored(BlockPose, row.pose)
+            except ValidationError as exc:
+                log.warning("the stored pose of block %s cannot be read (%s): left out of the table",
+                            block_id, exc.errors()[0]["msg"])
+                continue
+            if self._possible(Keys.block(block_id), pose):
+                poses[block_id] = pose
+        return poses
 
     def _on_alive(self, key: str, up: bool) -> None:
         agent = Keys.agent_of(key)
@@ -291,10 +335,10 @@ class MissionManager:
             data = event.model_dump(mode="json")
             self._log(mission_id, "task", data, task_id=event.task_id, agent_id=event.agent_id, event=event.event)
 
-        def on_pose(pose: BlockPose) -> None:
-            data = pose.model_dump(mode="json")
-            self.store.set_pose(mission_id, pose.block_id, data)
-            self._notify(mission_id, {"kind": "pose", **data})
+        def on_pose(pose: BlockPose) -> None:  # the dispatcher has put it on the table already
+            if self._possible(Keys.block(pose.block_id), pose):
+                self._keep_pose(pose.block_id, mission_id)
+                self._notify(mission_id, {"kind": "pose", **pose.model_dump(mode="json")})
 
         def on_plan(update: PlanUpdate) -> None:
             data = update.model_dump(mode="json")
@@ -309,7 +353,7 @@ class MissionManager:
             log_entries = self.store.events(mission_id)
             events = [_stored(TaskEvent, e) for e in log_entries if e["kind"] == "task"]
             updates = [_stored(PlanUpdate, e) for e in log_entries if e["kind"] == "plan_update"]
-            poses = [_stored(BlockPose, p) for p in self.store.poses(mission_id).values()]
+            poses = list(self._stored_poses(self.store.table_poses()).values())
             dispatcher.resume(events, poses, self._progress(plan), updates[-1] if updates else None)
         with self._lock:
             self._active[mission_id] = dispatcher
@@ -367,6 +411,17 @@ class MissionManager:
         with self._lock:
             self._listeners[mission_id] = [(loop, x) for loop, x in self._listeners[mission_id] if x is not q]
 
+    def listen_table(self) -> asyncio.Queue:
+        """Told after each pose the table took, mission or not."""
+        q: asyncio.Queue = asyncio.Queue()
+        with self._lock:
+            self._table_listeners.append((asyncio.get_running_loop(), q))
+        return q
+
+    def unlisten_table(self, q: asyncio.Queue) -> None:
+        with self._lock:
+            self._table_listeners = [(loop, x) for loop, x in self._table_listeners if x is not q]
+
     def _log(self, mission_id: str, kind: str, payload: dict, **keys: str) -> int | None:
         """Append to the mission's event log and tell the listeners; None if it was logged already."""
         seq = self.store.append_event(mission_id, kind, payload, **keys)
@@ -381,11 +436,20 @@ class MissionManager:
     def _notify(self, mission_id: str, item: dict) -> None:
         with self._lock:
             targets = list(self._listeners.get(mission_id, ()))
-        for loop, q in targets:
-            try:
-                loop.call_soon_threadsafe(q.put_nowait, item)
-            except RuntimeError:  # that loop is gone
-                pass
+        _deliver(targets, item)
+
+    def _notify_table(self, item: dict) -> None:
+        with self._lock:
+            targets = list(self._table_listeners)
+        _deliver(targets, item)
+
+
+def _deliver(targets: list[tuple[asyncio.AbstractEventLoop, asyncio.Queue]], item: dict) -> None:
+    for loop, q in targets:
+        try:
+            loop.call_soon_threadsafe(q.put_nowait, item)
+        except RuntimeError:  # that loop is gone
+            pass
 
 
 def _stored(kind, data: dict):

@@ -1,8 +1,13 @@
 """Persistence: one SQLite file in WAL mode.
 
 Conversations and their messages, missions with their spec, plan and status, an append-only event
-log (each task event stored exactly once, whatever the bus delivers twice), and the last reported
-pose of every block. A restarted service reads everything back from here.
+log (each task event stored exactly once, whatever the bus delivers twice), and the table: the last
+accepted pose of every block, whatever mission (or none) moved it, kept as long as the table
+stands, not as long as a mission. A restarted service reads everything back from here.
+
+The schema has a version (`PRAGMA user_version`). Opening a database of an older version migrates
+it in one transaction, so a crash half-way leaves it as it was; a database of a newer Tessera is
+refused, not guessed at.
 """
 
 from __future__ import annotations
@@ -16,8 +21,12 @@ from pathlib import Path
 from typing import Any
 
 from planner_service.domain.status import MissionStatus
+from planner_service.errors import TesseraError
 
-__all__ = ["MissionRow", "Store"]
+__all__ = ["SCHEMA_VERSION", "MissionRow", "Store", "StoreError", "TablePose"]
+
+# 0: no version (poses in block_poses, one set per mission); 1: the table outlives missions (table_poses).
+SCHEMA_VERSION = 1
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS conversations (
@@ -56,13 +65,32 @@ CREATE TABLE IF NOT EXISTS events (
 );
 CREATE UNIQUE INDEX IF NOT EXISTS events_once ON events(mission_id, kind, task_id, agent_id, event)
     WHERE kind = 'task';
-CREATE TABLE IF NOT EXISTS block_poses (
-    mission_id TEXT NOT NULL,
-    block_id TEXT NOT NULL,
+CREATE TABLE IF NOT EXISTS table_poses (
+    block_id TEXT PRIMARY KEY,
     pose TEXT NOT NULL,
-    PRIMARY KEY (mission_id, block_id)
+    moved_by TEXT,
+    mission_id TEXT,
+    version INTEGER NOT NULL DEFAULT 0,
+    updated REAL NOT NULL
 );
 """
+
+
+class StoreError(TesseraError):
+    """A database this Tessera cannot use: not SQLite, or written by a newer version."""
+
+
+@dataclass(frozen=True)
+class TablePose:
+    """A block's last accepted pose (a BlockPose's JSON), who moved it, under which mission (None:
+    outside any), and the table's version once it held."""
+
+    block_id: str
+    pose: dict
+    moved_by: str | None
+    mission_id: str | None
+    version: int
+    updated: float
 
 
 @dataclass(frozen=True)
@@ -86,9 +114,38 @@ class Store:
         self._lock = threading.RLock()
         self._db = sqlite3.connect(str(path), check_same_thread=False, isolation_level=None)
         self._db.row_factory = sqlite3.Row
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA synchronous=NORMAL")
-        self._db.executescript(SCHEMA)
+        try:
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=NORMAL")
+            self._migrate()
+        except sqlite3.DatabaseError as exc:
+            self._db.close()
+            raise StoreError(f"cannot use the database {path}: {exc}") from None
+        except StoreError:
+            self._db.close()
+            raise
+
+    def _migrate(self) -> None:
+        """Bring the schema to SCHEMA_VERSION, all of it or nothing. IMMEDIATE: a second service
+        opening the same file waits, then finds it migrated."""
+        db = self._db
+        db.execute("BEGIN IMMEDIATE")
+        try:
+            version = db.execute("PRAGMA user_version").fetchone()[0]
+            if version > SCHEMA_VERSION:
+                raise StoreError(f"the database {self.path} has schema version {version}, newer than this "
+                                 f"Tessera's ({SCHEMA_VERSION}): use the Tessera that wrote it, or another --db")
+            if version < SCHEMA_VERSION:
+                # executescript would commit the transaction first: one statement at a time instead.
+                for statement in filter(str.strip, SCHEMA.split(";")):
+                    db.execute(statement)
+                if _has_table(db, "block_poses"):
+                    _poses_per_mission_to_table(db)
+                db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+        except BaseException:
+            db.execute("ROLLBACK")
+            raise
+        db.execute("COMMIT")
 
     def close(self) -> None:
         with self._lock:
@@ -165,7 +222,8 @@ class Store:
 
     def prune(self, keep: int) -> int:
         """Keep the newest `keep` missions (and any queued or executing one): the others go, with
-        their event log and poses. Returns how many went."""
+        their event log. The table stays as it stands: blocks do not move back when the mission
+        that moved them is forgotten. Returns how many went."""
         with self._lock:
             old = [r["id"] for r in self._db.execute(
                 "SELECT id FROM missions WHERE status NOT IN (?, ?) AND id NOT IN "
@@ -173,7 +231,7 @@ class Store:
                 (MissionStatus.QUEUED, MissionStatus.EXECUTING, keep)).fetchall()]
             self._db.execute("BEGIN")
             try:
-                for table in ("events", "block_poses", "missions"):
+                for table in ("events", "missions"):
                     column = "id" if table == "missions" else "mission_id"
                     self._db.executemany(f"DELETE FROM {table} WHERE {column} = ?", [(m,) for m in old])
             except BaseException:
@@ -207,10 +265,44 @@ class Store:
                           (mission_id, after)).fetchall()
         return [{"seq": r["seq"], "kind": r["kind"], **json.loads(r["payload"])} for r in rows]
 
-    def set_pose(self, mission_id: str, block_id: str, pose: dict) -> None:
-        self._exec("INSERT OR REPLACE INTO block_poses(mission_id, block_id, pose) VALUES (?, ?, ?)",
-                   (mission_id, block_id, json.dumps(pose)))
+    # --- the table ------------------------------------------------------------------------------
 
-    def poses(self, mission_id: str) -> dict[str, dict]:
-        rows = self._exec("SELECT block_id, pose FROM block_poses WHERE mission_id = ?", (mission_id,)).fetchall()
-        return {r["block_id"]: json.loads(r["pose"]) for r in rows}
+    def set_table_pose(self, pose: dict, *, mission_id: str | None, version: int) -> None:
+        """A block's new pose (a BlockPose's JSON), accepted at table version `version`, under
+        `mission_id` (None: no mission was executing)."""
+        self._exec(
+            "INSERT OR REPLACE INTO table_poses(block_id, pose, moved_by, mission_id, version, updated) "
+            "VALUES (?, ?, ?, ?, ?, ?)",
+            (pose["block_id"], json.dumps(pose), pose.get("moved_by"), mission_id, version, time.time()),
+        )
+
+    def table_poses(self, mission_id: str | None = None) -> dict[str, TablePose]:
+        """Every block's last pose, by block id; with `mission_id`, only those that mission moved last."""
+        if mission_id is None:
+            rows = self._exec("SELECT * FROM table_poses ORDER BY block_id").fetchall()
+        else:
+            rows = self._exec("SELECT * FROM table_poses WHERE mission_id = ? ORDER BY block_id",
+                              (mission_id,)).fetchall()
+        return {r["block_id"]: TablePose(r["block_id"], json.loads(r["pose"]), r["moved_by"], r["mission_id"],
+                                         r["version"], r["updated"]) for r in rows}
+
+
+def _has_table(db: sqlite3.Connection, name: str) -> bool:
+    return db.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (name,)).fetchone() is not None
+
+
+def _poses_per_mission_to_table(db: sqlite3.Connection) -> None:
+    """Schema 0 to 1: each block's pose as the mission updated most recently stored it (a mission
+    since deleted counts as the oldest) becomes the table's; then block_poses goes."""
+    rows = db.execute(
+        "SELECT p.block_id, p.pose, p.mission_id, m.updated FROM block_poses p LEFT JOIN missions m ON m.id = p.mission_id "
+        "ORDER BY m.updated IS NOT NULL, m.updated, m.rowid").fetchall()
+    latest = {r["block_id"]: r for r in rows}  # ordered oldest first: the last row of a block wins
+    for block_id, r in latest.items():
+        try:
+            moved_by = json.loads(r["pose"]).get("moved_by")
+        except (ValueError, AttributeError):  # kept as it was stored, read or not
+            moved_by = None
+        db.execute("INSERT OR REPLACE INTO table_poses(block_id, pose, moved_by, mission_id, version, updated) "
+                   "VALUES (?, ?, ?, ?, 0, ?)", (block_id, r["pose"], moved_by, r["mission_id"], r["updated"] or 0.0))
+    db.execute("DROP TABLE block_poses")
