@@ -23,7 +23,9 @@ TOKEN = "schema-token"
 # which tests/test_service_api.py checks).
 APP = create_app(Settings(db_path=_DB, time_limit_s=2, api_token=TOKEN, max_message_bytes=1 << 20),
                  bus=InMemoryBus(InMemoryBus.Hub()), world=default_world())
-schema = schemathesis.openapi.from_asgi("/openapi.json", APP)
+# The world's event stream never ends (it is the table, live): an answer schemathesis would wait
+# for forever. tests/test_world_table.py reads it.
+schema = schemathesis.openapi.from_asgi("/openapi.json", APP).exclude(path="/v1/world/events")
 
 
 @pytest.fixture(scope="module", autouse=True)

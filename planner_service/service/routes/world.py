@@ -1,27 +1,49 @@
-"""`GET /v1/world`: the table the service plans for (grid, blocks, stocks, agents), as the
-protocol's WorldLayout that the workers simulate, and the clock of its workers."""
+"""The world: `GET /v1/world`, the table the service plans for (grid, blocks, stocks, agents, as
+the protocol's WorldLayout that the workers simulate), the clock of its workers, and the table as
+it stands (every block where the live table puts it); `GET /v1/world/events`, the table live."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter, Depends, Request
+from pydantic import BaseModel, ConfigDict, Field
+from sse_starlette.sse import EventSourceResponse
 
+from agents.protocol import WorldLayout
 from planner_service.execution.world_layout import world_layout
 
-from ..deps import authorize, known_query, settings_of
+from ..deps import authorize, known_query, manager_of, settings_of
 from ..http_errors import ERROR_RESPONSES
+from ..missions import MissionManager
 from ..route import ServiceRoute
+from ..table_view import TableView, table_view
+from ..world_stream import table_events
 
-__all__ = ["router"]
+__all__ = ["WorldView", "router"]
 
 router = APIRouter(tags=["world"], route_class=ServiceRoute,
                    dependencies=[Depends(authorize), Depends(known_query)], responses=ERROR_RESPONSES)
 
+STREAM = {200: {"description": "SSE: `table` (a TableView) once, then `pose` (a BlockMoved) for each block that moves",
+                "content": {"text/event-stream": {"schema": {"type": "string"}}}}}
 
-@router.get("/v1/world")
-async def world(request: Request, settings=Depends(settings_of)):
-    return {
-        "layout": world_layout(request.app.state.world).model_dump(mode="json"),
-        # Actual task times are the workers' clock: wall seconds times this factor (0: flat out,
-        # and then plain wall seconds).
-        "worker_speed": settings.worker_speed,
-    }
+
+class WorldView(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    layout: WorldLayout = Field(description="the configured world: where the blocks start, not where they are")
+    worker_speed: float = Field(description="actual task times are the workers' clock: wall seconds times this "
+                                            "factor (0: flat out, and then plain wall seconds)")
+    table: TableView = Field(description="the table as it stands: every block where its last accepted pose puts it")
+
+
+@router.get("/v1/world", response_model=WorldView)
+async def world(request: Request, settings=Depends(settings_of),
+                manager: MissionManager = Depends(manager_of)) -> WorldView:
+    return WorldView(layout=world_layout(request.app.state.world), worker_speed=settings.worker_speed,
+                     table=table_view(manager.table.copy()))
+
+
+@router.get("/v1/world/events", response_class=EventSourceResponse, responses=STREAM)
+async def world_events(manager: MissionManager = Depends(manager_of)):
+    """SSE: the table once, then every pose the table takes, whether a mission executes or not."""
+    return EventSourceResponse(table_events(manager), ping=15)
