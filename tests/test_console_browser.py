@@ -2,7 +2,9 @@
 setup`; browsers are never downloaded) against a real `tessera serve --spawn-workers` on loopback,
 with workers flat out. Every request the page makes is checked to stay on 127.0.0.1, and the page
 must log no error. A re-plan is a real repair: a failed grasp injected through the documented
-simulation-only key, on the service's own Zenoh router.
+simulation-only key, on the service's own Zenoh router. The table outlives the missions: a fresh
+page draws the built L where the service's table has it, a pose from the table's sensing (a raw
+Zenoh client) is drawn live, and planning a second mission resets nothing.
 
 TESSERA_SCREENSHOTS=docs pytest tests/test_console_browser.py  also writes docs/console-*.png (workers at
 speed 4 then).
@@ -220,25 +222,113 @@ def test_execute_fills_the_grid_to_11_of_11_and_the_mission_ends_done(console):
         page.screenshot(path=str(Path(SHOTS) / "console-done.png"), full_page=True)
 
 
-def send_sim_fault(endpoint: str, fault: dict) -> None:
-    """One `sim_fault`, as docs/protocol.md has tests send it: a raw Zenoh client session on the
-    service's loopback router publishing on `tessera/sim/faults/{agent}` (no Tessera code). The put
-    waits until the worker's subscriber is matched: sent before, it would reach nobody."""
+def put_raw(endpoint: str, key: str, message: dict) -> None:
+    """One message, as docs/protocol.md has outside clients send it: a raw Zenoh client session on
+    the service's loopback router (no Tessera code). The put waits until a subscriber is matched:
+    sent before, it would reach nobody."""
     conf = zenoh.Config()
     conf.insert_json5("mode", '"client"')
     conf.insert_json5("connect/endpoints", json.dumps([endpoint]))
     conf.insert_json5("scouting/multicast/enabled", "false")
     with zenoh.open(conf) as session:
-        publisher = session.declare_publisher(f"tessera/sim/faults/{fault['agent_id']}")
+        publisher = session.declare_publisher(key)
         try:
             deadline = time.monotonic() + 60
             while not publisher.matching_status.matching:
-                assert time.monotonic() < deadline, f"nobody subscribes to the faults of {fault['agent_id']}"
+                assert time.monotonic() < deadline, f"nobody subscribes to {key}"
                 time.sleep(0.05)
-            publisher.put(json.dumps(fault))
+            publisher.put(json.dumps(message))
             time.sleep(0.5)  # let the put leave before the session closes
         finally:
             publisher.undeclare()
+
+
+def send_sim_fault(endpoint: str, fault: dict) -> None:
+    """One `sim_fault` on `tessera/sim/faults/{agent}`, the documented simulation-only key."""
+    put_raw(endpoint, f"tessera/sim/faults/{fault['agent_id']}", fault)
+
+
+# --- the table outlives missions: a fresh page, a pose from the table's sensing, a second mission ---
+
+L_CELLS = {(1, r) for r in range(7)} | {(c, 6) for c in range(1, 6)}
+DRAWN = """els => els.map(e => ({id: e.dataset.blockId, x_m: Number(e.dataset.xM), y_m: Number(e.dataset.yM),
+  cell: e.dataset.cell, stock: e.dataset.stock,
+  cx_mm: Number(e.getAttribute("x")) + Number(e.getAttribute("width")) / 2,
+  cy_mm: Number(e.getAttribute("y")) + Number(e.getAttribute("height")) / 2}))"""
+
+
+def drawn_blocks(page: Page) -> dict[str, dict]:
+    """Each block as the page drew it: its rect's centre (SVG millimetres, y pointing down) and data."""
+    return {b["id"]: b for b in page.eval_on_selector_all("[data-testid=grid] [data-testid=block]", DRAWN)}
+
+
+def world_table(base: str) -> dict:
+    return httpx.get(f"{base}/v1/world", timeout=10).json()["table"]
+
+
+def assert_drawn_as(page: Page, table: dict) -> None:
+    """Every block drawn where the service's table has it, on the cell (or in the stock) it says."""
+    page.wait_for_function(f"Number(document.querySelector('[data-testid=grid]').dataset.tableVersion) >= {table['version']}",
+                           timeout=10_000)
+    drawn = drawn_blocks(page)
+    assert set(drawn) == {b["id"] for b in table["blocks"]}
+    for b in table["blocks"]:
+        x, y = b["position_m"][:2]
+        d = drawn[b["id"]]
+        assert (d["x_m"], d["y_m"]) == pytest.approx((x, y), abs=1e-9), b
+        assert (d["cx_mm"], d["cy_mm"]) == pytest.approx((x * 1000, -y * 1000), abs=1e-6), b
+        assert d["cell"] == (",".join(map(str, b["cell"])) if b["cell"] else "") and d["stock"] == (b["stock"] or "")
+    held = {(int(c.get_attribute("data-col")), int(c.get_attribute("data-row")))
+            for c in page.locator('[data-testid=cell]:not([data-block=""])').all()}
+    assert held == {tuple(b["cell"]) for b in table["blocks"] if b["cell"]}
+
+
+def test_a_fresh_page_draws_the_built_L_where_the_table_has_it_not_in_the_stocks(service, browser):
+    table = world_table(service.base)
+    on_cells = {b["id"]: tuple(b["cell"]) for b in table["blocks"] if b["cell"]}
+    assert set(on_cells.values()) == L_CELLS, "the first mission built the L"
+    start = {b["id"]: b["position_m"] for b in httpx.get(f"{service.base}/v1/world", timeout=10).json()["layout"]["blocks"]}
+    with console_page(browser, service.base) as fresh:
+        page = fresh.page
+        page.wait_for_selector("body[data-ready=true]", timeout=20_000)
+        assert_drawn_as(page, table)
+        drawn = drawn_blocks(page)
+        assert all((drawn[b]["x_m"], drawn[b]["y_m"]) != tuple(start[b]) for b in on_cells), "none where it started"
+        assert sum(bool(d["stock"]) for d in drawn.values()) == len(drawn) - 11
+        if SHOTS:
+            page.screenshot(path=str(Path(SHOTS) / "console-table.png"), full_page=True)
+
+
+def test_a_block_moved_by_the_tables_sensing_is_drawn_live_and_on_a_fresh_page(service, console, browser):
+    page = console.page  # open since the L was built: it follows the table, no mission runs now
+    world = httpx.get(f"{service.base}/v1/world", timeout=10).json()
+    table, g = world["table"], world["layout"]
+    block = next(b for b in table["blocks"] if b["stock"])
+    x = g["origin_m"][0] + (6 - (g["cols"] - 1) / 2) * g["cell_pitch_m"]  # the centre of cell [6, 1], off the L
+    y = g["origin_m"][1] + ((g["rows"] - 1) / 2 - 1) * g["cell_pitch_m"]
+    put_raw(service.zenoh_endpoint, f"tessera/world/blocks/{block['id']}",
+            {"schema_version": "2", "type": "block_pose", "block_id": block["id"], "position_m": [x, y, 0.02],
+             "quaternion_wxyz": [1.0, 0.0, 0.0, 0.0], "moved_by": "observer"})
+    page.wait_for_selector(f'[data-testid=block][data-block-id="{block["id"]}"][data-cell="6,1"]', timeout=10_000)
+    moved = world_table(service.base)
+    assert moved["version"] > table["version"]
+    assert next(b for b in moved["blocks"] if b["id"] == block["id"])["moved_by"] == "observer"
+    assert_drawn_as(page, moved)
+    with console_page(browser, service.base) as fresh:
+        fresh.page.wait_for_selector("body[data-ready=true]", timeout=20_000)
+        assert_drawn_as(fresh.page, moved)
+
+
+def test_planning_a_second_mission_leaves_the_table_drawn_as_it_stands(service, console):
+    page = console.page
+    table = world_table(service.base)
+    page.fill("[data-testid=chat-input]", "Build the letter T")
+    page.click("[data-testid=chat-send]")
+    page.wait_for_function("document.querySelector('[data-testid=mission-status]').textContent.endsWith(': planned')",
+                           timeout=60_000)
+    page.wait_for_timeout(500)  # the new mission's stream has opened and sent what it had
+    assert_drawn_as(page, table)
+    assert count(page, '[data-testid=cell][data-target=true]') > 0, "the T's cells are marked"
 
 
 def attr(page: Page, selector: str, name: str) -> list[str]:

@@ -1,6 +1,6 @@
 // The Tessera console: chat, the table, the Gantt chart, agents and missions, all from the HTTP API
-// (the same endpoints any client uses) and the mission's SSE stream. Plain JavaScript, no build
-// step, nothing loaded from outside this service.
+// (the same endpoints any client uses), the world's SSE stream (the table, live, mission or not)
+// and the mission's. Plain JavaScript, no build step, nothing loaded from outside this service.
 
 const SVG = "http://www.w3.org/2000/svg";
 const $ = (id) => document.getElementById(id);
@@ -13,7 +13,12 @@ const state = {
   missionId: null,
   view: null,            // GET /v1/missions/{id}
   events: [],            // the mission's logged events, in order
-  poses: {},             // block id -> last BlockPose
+  // The table as the service's live table has it (GET /v1/world's `table`, then the world's stream):
+  // block id -> {id, color, position_m, quaternion_wxyz, moved_by, cell, stock}. It outlives
+  // missions, so selecting a mission never resets it.
+  table: {},
+  tableVersion: null,
+  worldStream: null,     // AbortController of the world's stream
   alive: new Map(),      // agent id -> /v1/agents entry
   stream: null,          // AbortController of the open event stream
   refreshTimer: null,
@@ -89,20 +94,14 @@ function cellCenter(col, row) {
           g.origin_m[1] + ((g.rows - 1) / 2 - row) * g.cell_pitch_m];
 }
 
-function cellAt(x, y) {
-  const g = state.layout;
-  const col = Math.round((x - g.origin_m[0]) / g.cell_pitch_m + (g.cols - 1) / 2);
-  const row = Math.round((g.rows - 1) / 2 - (y - g.origin_m[1]) / g.cell_pitch_m);
-  if (col < 0 || row < 0 || col >= g.cols || row >= g.rows) return null;
-  const [cx, cy] = cellCenter(col, row);
-  const half = g.cell_pitch_m / 2;
-  return Math.abs(x - cx) < half && Math.abs(y - cy) < half ? [col, row] : null;
-}
-
-function blockPositions() {
+function tableBlocks() {
+  // A block the table does not list (none should be missing) is drawn where the world starts it.
   const out = {};
-  for (const b of state.layout.blocks) out[b.id] = b.position_m;
-  for (const [id, pose] of Object.entries(state.poses)) out[id] = pose.position_m.slice(0, 2);
+  for (const b of state.layout.blocks) {
+    const known = state.table[b.id];
+    out[b.id] = known ? { xy: known.position_m.slice(0, 2), cell: known.cell, stock: known.stock }
+      : { xy: b.position_m, cell: null, stock: null };
+  }
   return out;
 }
 
@@ -131,10 +130,9 @@ function drawGrid() {
     text(svg, s.center_m[0] * MM, -(s.center_m[1] - s.size_m[1] / 2) * MM + 30, s.id, { class: "axis", "text-anchor": "middle" });
   }
   const targets = new Set((state.view?.target_cells || []).map(([c, r]) => `${c},${r}`));
-  const positions = blockPositions();
-  const onCell = {};
-  for (const [id, [x, y]] of Object.entries(positions)) {
-    const cell = cellAt(x, y);
+  const blocks = tableBlocks();
+  const onCell = {};  // the cell a block is on, as the planner judges it (upright, flat, near the centre)
+  for (const [id, { cell }] of Object.entries(blocks)) {
     if (cell) onCell[`${cell[0]},${cell[1]}`] ??= id;
   }
   for (let row = 0; row < g.rows; row++) {
@@ -157,12 +155,15 @@ function drawGrid() {
   }
   const colours = Object.fromEntries(g.blocks.map((b) => [b.id, b.color]));
   const sizes = Object.fromEntries(g.blocks.map((b) => [b.id, b.size_m * MM]));
-  for (const [id, [x, y]] of Object.entries(positions)) {
+  for (const [id, { xy: [x, y], cell, stock }] of Object.entries(blocks)) {
     const size = sizes[id] || pitch / 2;
     const block = el("rect", { class: "block", x: x * MM - size / 2, y: -y * MM - size / 2, width: size, height: size,
-                               fill: colours[id] || "#888", "data-block-id": id }, svg);
-    el("title", {}, block).textContent = id;
+                               fill: colours[id] || "#888", "data-testid": "block", "data-block-id": id,
+                               "data-x-m": x, "data-y-m": y, "data-cell": cell ? cell.join(",") : "",
+                               "data-stock": stock || "" }, svg);
+    el("title", {}, block).textContent = `${id}${cell ? ` on [${cell.join(", ")}]` : stock ? ` in ${stock}` : ""}`;
   }
+  svg.dataset.tableVersion = state.tableVersion ?? "";
   for (const a of g.agents) {
     const up = state.alive.has(a.id);
     el("circle", { class: up ? "agent" : "agent down", cx: a.base_m[0] * MM, cy: -a.base_m[1] * MM, r: pitch * 0.35 }, svg);
@@ -503,11 +504,7 @@ async function refreshMission() {
 }
 
 function onStreamEvent(name, data) {
-  if (name === "pose") {
-    state.poses[data.block_id] = data;
-    drawGrid();
-    return;
-  }
+  if (name === "pose") return; // the world's stream has every pose already, mission or not
   if (name !== "status") state.events.push(data);
   logEvent(name, data);
   if (name === "status" || name === "plan_update") refreshMission();
@@ -521,7 +518,6 @@ async function selectMission(id) {
   if (state.stream) state.stream.abort();
   state.missionId = id;
   state.events = [];
-  state.poses = {};
   $("event-log").replaceChildren();
   await refreshMission();
   const controller = new AbortController();
@@ -559,6 +555,37 @@ async function missionAction(action) {
     $("mission-message").textContent = err.message;
   }
   refreshMission();
+}
+
+// --- the table, live ----------------------------------------------------------------------------------
+// The world's stream sends the whole table on connect, then each block that moves: a reconnect
+// (the service restarted, say) starts from the table again, so nothing is missed.
+
+function setTable(table) {
+  state.table = Object.fromEntries(table.blocks.map((b) => [b.id, b]));
+  state.tableVersion = table.version;
+}
+
+function onWorldEvent(name, data) {
+  if (name === "table") setTable(data);
+  else if (name === "pose") {
+    state.table[data.block.id] = data.block;
+    state.tableVersion = data.version;
+  } else return;
+  drawGrid();
+}
+
+async function followTable() {
+  for (let wait = 1000; ; wait = Math.min(wait * 2, 10000)) {
+    const controller = new AbortController();
+    state.worldStream = controller;
+    try {
+      await streamEvents("/v1/world/events", (name, data) => { wait = 1000; onWorldEvent(name, data); }, controller.signal);
+    } catch (err) {
+      if (err.name === "AbortError") return;
+    }
+    await new Promise((resolve) => setTimeout(resolve, wait));
+  }
 }
 
 // --- chat ------------------------------------------------------------------------------------------
@@ -617,10 +644,12 @@ async function start() {
     const world = await api("/v1/world");
     state.layout = world.layout;
     state.speed = world.worker_speed;
+    setTable(world.table);
   } catch (err) {
     $("service-state").textContent = `service: ${err.message}`;
     return;
   }
+  followTable();
   await refreshAgents();
   await refreshMissionList();
   drawGantt();
