@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import asyncio
 import logging
-import math
 import queue
 import threading
 import time
@@ -49,6 +48,7 @@ from planner_service.pipeline import PlanResult, plan_async
 from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission
 from .offload import Offload
 from .store import MissionRow, Store, TablePose
+from .table_view import finite
 
 __all__ = ["MissionManager", "MissionStateError", "UnknownMission"]
 
@@ -73,7 +73,8 @@ class MissionManager:
         # One live table for every mission on these workers, and between them: each starts from the
         # table as it is, as it was stored last if the service restarted meanwhile.
         stored = store.table_poses()
-        self.table = LiveTable(world, self._stored_poses(stored), version=max((p.version for p in stored.values()), default=0))
+        self.table = LiveTable(world, self._stored_poses(stored),
+                               version=max((p.version for p in stored.values()), default=0))
         self.replan_threshold = next(t for t in (replan_threshold, world.replan_threshold, DEFAULT_REPLAN_THRESHOLD)
                                      if t is not None)
         self.model_factory = model_factory
@@ -134,7 +135,7 @@ class MissionManager:
 
     def _possible(self, key: str, pose: BlockPose) -> bool:
         """A pose is a claim: one that no table can hold (NaN, infinity) is dropped, never stored."""
-        if all(math.isfinite(v) for v in (*pose.position_m, *pose.quaternion_wxyz)):
+        if finite(pose):
             return True
         self.drops.drop(key, "a pose that is not finite", pose.block_id)
         return False
