@@ -4,8 +4,11 @@ It is fed only by `block_pose` messages (from the agents, a person's tablet or t
 and starts from the world's stock positions. It outlives a mission: the dispatcher, the repairs,
 the verification, the next mission's grounding, `GET /v1/world` and the world layout served to
 the workers all read it, and none keeps its own copy. Whoever plans takes a `snapshot()` (a
-`TableState`, versioned: `version` counts the poses it took). Completion is judged from where the
-blocks really are, not from what the agents say they did; the geometry is domain/table.py's.
+`TableState`). Completion is judged from where the blocks really are, not from what the agents say
+they did; the geometry is domain/table.py's.
+
+`version` counts the poses the table has taken (it starts where the caller says, so that a table
+restored from storage goes on counting): a reader holding a copy tells fresh from stale by it.
 """
 
 from __future__ import annotations
@@ -42,11 +45,11 @@ def cells_phrase(cells, limit: int = 6) -> str:
 
 
 class LiveTable:
-    def __init__(self, world: World, poses: dict[str, BlockPose] | None = None):
+    def __init__(self, world: World, poses: dict[str, BlockPose] | None = None, *, version: int = 0):
         self.world = world
+        self.version = version
         self._blocks: dict[str, Block] = {b.id: b for b in world.blocks}
         self._lock = threading.RLock()
-        self.version = 0  # poses taken since it was built
         self.poses: dict[str, BlockPose] = {}
         for b in world.blocks:  # every block where the world says it starts, until a pose says otherwise
             self.poses[b.id] = BlockPose(block_id=b.id, position_m=(b.position_m[0], b.position_m[1], b.size_m / 2),
@@ -54,10 +57,9 @@ class LiveTable:
         self.poses.update({k: v for k, v in (poses or {}).items() if k in self._blocks})
 
     def copy(self) -> LiveTable:
+        """A snapshot: the poses and the version they make, taken together."""
         with self._lock:
-            twin = LiveTable(self.world, dict(self.poses))
-            twin.version = self.version
-            return twin
+            return LiveTable(self.world, dict(self.poses), version=self.version)
 
     def snapshot(self) -> TableState:
         """Where every block is now, as plain data, with the version it was taken at."""
