@@ -1,4 +1,4 @@
-"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|all]`: run the
+"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|all]`: run the
 benchmarks, write bench/results/.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
 
@@ -23,7 +23,7 @@ import cp_models as cp
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "bench" / "results"
-KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt")
+KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak")
 
 console = Console()
 
@@ -92,7 +92,12 @@ def _run(which: set[str], args: argparse.Namespace, results: dict) -> None:
     if "adapt" in which:
         from bench.adapt import bench_adapt
 
-        results["adapt"] = bench_adapt(RESULTS, scenarios=args.scenarios, latency_runs=args.latency_runs, seed=args.seed)
+        results["adapt"] = bench_adapt(RESULTS, scenarios=args.scenarios or 30, latency_runs=args.latency_runs,
+                                       seed=args.seed)
+    if "soak" in which:
+        from bench.soak import DEFAULT_SCENARIOS, bench_soak
+
+        results["soak"] = bench_soak(RESULTS, scenarios=args.scenarios or DEFAULT_SCENARIOS, seed=args.seed)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -111,7 +116,9 @@ def main(argv: list[str] | None = None) -> None:
                         help="wall-clock cap of the reproducible solves (default 600 s: see above)")
     parser.add_argument("--repeat", type=int, default=2, help="runs of each reproducible solve (default 2)")
     parser.add_argument("--no-plain", action="store_true", help="skip the plain FJSP reference model")
-    parser.add_argument("--scenarios", type=int, default=30, help="adapt: random fault scenarios (default 30)")
+    parser.add_argument("--scenarios", type=int, default=None,
+                        help="adapt: random fault scenarios (default 30); soak: scenarios in all (default 110: "
+                             "100 demo runs, 5 service restarts, 5 router outages)")
     parser.add_argument("--latency-runs", type=int, default=10, help="adapt: in-process runs per world (default 10)")
     args = parser.parse_args(argv)
     which = set(KINDS) if "all" in args.which else set(args.which)

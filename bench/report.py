@@ -160,8 +160,15 @@ def _adapt(data: dict) -> list[str]:
     return markdown(data)
 
 
+def _soak(data: dict) -> list[str]:
+    from bench.soak import markdown
+
+    return markdown(data)
+
+
 SECTIONS = {"latency": _latency, "big_plan": _big_plan, "scaling": _scaling, "big": _big, "fjsp": _fjsp,
-            "sim": _sim, "demo": _demo, "estimates": _estimates, "security": _security, "adapt": _adapt}
+            "sim": _sim, "demo": _demo, "estimates": _estimates, "security": _security, "adapt": _adapt,
+            "soak": _soak}
 
 
 def write_markdown(results: dict) -> str:
