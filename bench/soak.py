@@ -41,7 +41,8 @@ import httpx
 
 from bench.plan_observer import BusObserver
 
-__all__ = ["DEFAULT_SCENARIOS", "Scenario", "bench_soak", "markdown", "plan_scenarios", "run_soak"]
+__all__ = ["DEFAULT_SCENARIOS", "Scenario", "Service", "bench_soak", "free_port", "markdown", "observe", "plan_scenarios",
+           "run_soak", "sim_fault"]
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIOS = 110        # 100 demo runs, 5 service restarts, 5 router outages
@@ -156,7 +157,7 @@ def plan_scenarios(n: int, seed: int, *, services: tuple[str, ...] | None = None
 
 # --- processes -----------------------------------------------------------------------------------
 
-def _free_port() -> int:
+def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
@@ -193,7 +194,7 @@ def _end(proc: subprocess.Popen | None, grace_s: float = 20.0) -> None:
         proc.wait(timeout=10)
 
 
-def _observe(endpoint: str, alive: Callable[[], bool]) -> BusObserver | None:
+def observe(endpoint: str, alive: Callable[[], bool]) -> BusObserver | None:
     try:
         observer = BusObserver(endpoint, open_timeout_s=90.0, alive=alive)
     except TimeoutError:
@@ -215,14 +216,14 @@ def _impossible_is_right(out: dict) -> bool:
 
 
 def run_demo(sc: Scenario, workdir: Path) -> dict:
-    port = _free_port()
+    port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     run_dir = workdir / f"{sc.kind}-{sc.index:03d}"
     args = ["demo", sc.mission, "--speed", "max", "--json", "--time-limit", TIME_LIMIT_S, "--out", str(run_dir / "out"),
             "--zenoh-listen", endpoint, *WORLD_FLAGS, *(x for f in sc.faults for x in ("--fault", f))]
     t0 = time.monotonic()
     proc = _spawn(args, run_dir / "stderr.log", stdout=run_dir / "stdout.json")
-    observer = _observe(endpoint, lambda: proc.poll() is None)
+    observer = observe(endpoint, lambda: proc.poll() is None)
     hung = False
     try:
         proc.wait(timeout=max(1.0, DEMO_LIMIT_S - (time.monotonic() - t0)))
@@ -267,12 +268,12 @@ def _demo_row(sc: Scenario, out: dict, seen: dict | None, wall: float, hung: boo
 
 # --- the service ----------------------------------------------------------------------------------
 
-class _Service:
+class Service:
     """`tessera serve --spawn-workers` on a database of its own; started again with the same
     arguments after a kill -9."""
 
     def __init__(self, run_dir: Path, zenoh: list[str]):
-        self.run_dir, self.port = run_dir, _free_port()
+        self.run_dir, self.port = run_dir, free_port()
         self.db = run_dir / "tessera.db"
         self.args = ["serve", "--spawn-workers", "--db", str(self.db), "--port", str(self.port), *zenoh,
                      "--worker-speed", "max", *WORLD_FLAGS]
@@ -336,7 +337,7 @@ class _Service:
                        cwd=ROOT, env=ENV, capture_output=True, timeout=60)
 
 
-def _sim_fault(agent: str, kind: str = "drop") -> dict:
+def sim_fault(agent: str, kind: str = "drop") -> dict:
     return {"schema_version": "2", "type": "sim_fault", "agent_id": agent, "kind": kind, "factor": 1.0}
 
 
@@ -378,14 +379,14 @@ def _service_row(sc: Scenario, view: dict | None, seen: dict | None, runs: dict,
 
 def run_restart(sc: Scenario, workdir: Path) -> dict:
     run_dir = workdir / f"{sc.kind}-{sc.index:03d}"
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
-    service = _Service(run_dir, ["--zenoh-listen", endpoint])
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    service = Service(run_dir, ["--zenoh-listen", endpoint])
     rng = random.Random(f"soak:{sc.seed}:{sc.index}:run")
     t0 = time.monotonic()
     observer, view, runs, extra = None, None, {}, {}
     try:
         service.start()
-        observer = _observe(endpoint, service.alive)
+        observer = observe(endpoint, service.alive)
         if observer is None or not service.wait_ready():
             return _service_row(sc, None, None, {}, time.monotonic() - t0, {"error": "the service never became ready"})
         observer.fetch_layout()
@@ -403,7 +404,7 @@ def run_restart(sc: Scenario, workdir: Path) -> dict:
         t_go = time.monotonic()
         if sc.drop_before:
             arm = extra["drop_to"] = _busy_arm(chat["plan"], rng)
-            observer.publish(f"tessera/sim/faults/{arm}", _sim_fault(arm))
+            observer.publish(f"tessera/sim/faults/{arm}", sim_fault(arm))
         triggered = service.wait_for(enough, mission_box["id"])
         service.kill9()
         extra.update(killed_after_done=done[0], kill_triggered=triggered, kill_at_s=round(time.monotonic() - t_go, 2),
@@ -424,15 +425,15 @@ def run_restart(sc: Scenario, workdir: Path) -> dict:
 
 def run_outage(sc: Scenario, workdir: Path) -> dict:
     run_dir = workdir / f"{sc.kind}-{sc.index:03d}"
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
     router_args = ["router", "--listen", endpoint]
     routers = [_spawn(router_args, run_dir / "router-1.log")]
-    service = _Service(run_dir, ["--zenoh-connect", endpoint])
+    service = Service(run_dir, ["--zenoh-connect", endpoint])
     rng = random.Random(f"soak:{sc.seed}:{sc.index}:run")
     t0 = time.monotonic()
     observer, view, runs, extra = None, None, {}, {}
     try:
-        observer = _observe(endpoint, lambda: routers[0].poll() is None)
+        observer = observe(endpoint, lambda: routers[0].poll() is None)
         service.start()
         if observer is None or not service.wait_ready():
             return _service_row(sc, None, None, {}, time.monotonic() - t0, {"error": "the service never became ready"})
@@ -451,7 +452,7 @@ def run_outage(sc: Scenario, workdir: Path) -> dict:
         mission_box["id"], chat = service.chat_and_go(sc.mission)
         t_go = time.monotonic()
         arm = _busy_arm(chat["plan"], rng)
-        observer.publish(f"tessera/sim/faults/{arm}", _sim_fault(arm))
+        observer.publish(f"tessera/sim/faults/{arm}", sim_fault(arm))
         extra["drop_to"] = arm
         extra["outage_triggered"] = service.wait_for(killed, mission_box["id"])
         if extra["outage_triggered"]:
