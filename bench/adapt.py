@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import json
+import os
 import random
 import socket
 import statistics
@@ -85,10 +86,13 @@ def _latency_faults(stored: StoredPlan, rng: random.Random) -> list[str]:
     return faults
 
 
+PACE = 20.0  # the instant agents take each task's time at 20 times real time: the team works while a repair is solved
+
+
 def _instant_run(stored: StoredPlan, faults: list[str]):
     hub = InMemoryBus.Hub()
     stops = {a.id: threading.Event() for a in stored.world.agents}
-    agents = {a.id: InstantAgent(InMemoryBus(hub), a.id, a.kind) for a in stored.world.agents}
+    agents = {a.id: InstantAgent(InMemoryBus(hub), a.id, a.kind, speed=PACE) for a in stored.world.agents}
     for agent_id, agent in agents.items():
         threading.Thread(target=agent.run, args=(stops[agent_id],), daemon=True).start()
 
@@ -98,9 +102,9 @@ def _instant_run(stored: StoredPlan, faults: list[str]):
         return True
 
     injector = FaultInjector(InMemoryBus(hub), [parse_fault(f) for f in faults], kill=kill,
-                             layout=world_layout(result.world if hasattr(result, 'world') else world))
-    report = Dispatcher(InMemoryBus(hub), stored, speed=0, hooks=[fault_hook(injector)], repair_parameters=REPAIR_PARAMS,
-                        deadline_s=600).run(wait_for_agents_s=10)
+                             layout=world_layout(stored.world))
+    report = Dispatcher(InMemoryBus(hub), stored, speed=PACE, hooks=[fault_hook(injector)],
+                        repair_parameters=REPAIR_PARAMS, deadline_s=600).run(wait_for_agents_s=10)
     for stop in stops.values():
         stop.set()
     return report
@@ -111,10 +115,13 @@ def latency(runs: int, seed: int) -> dict:
     for name, make in (("L (11 tasks, 2 agents)", _l_plan), ("100 tasks, 6 agents", _hundred_task_plan)):
         stored = make()
         samples: dict[str, list[float]] = {"shift": [], "reallocate": []}
-        solves, outcomes = [], []
+        solves, outcomes, blocked, refused, loads = [], [], [], 0, []
         for i in range(runs):
             report = _instant_run(stored, _latency_faults(stored, random.Random(seed + i)))
             outcomes.append(report.outcome.value)
+            blocked += report.blocked_s
+            refused += report.revisions_failed_check
+            loads.append(os.getloadavg()[0])
             for r in report.replans:
                 samples[r.decision].append(r.handled_in_s)
                 if r.decision == "reallocate":
@@ -128,6 +135,12 @@ def latency(runs: int, seed: int) -> dict:
                            "solve_p50_s": _percentile(solves, 0.5), "solve_p99_s": _percentile(solves, 0.99)},
             "shift": {"n": len(samples["shift"]), "p50_s": _percentile(samples["shift"], 0.5),
                       "p99_s": _percentile(samples["shift"], 0.99)},
+            # How long the dispatcher's loop was busy with one inbox item (an event, a pose, a repair's
+            # result): the repairs themselves are solved off it.
+            "blocked_per_item": {"n": len(blocked), "p50_s": _percentile(blocked, 0.5), "p99_s": _percentile(blocked, 0.99),
+                                 "max_s": max(blocked, default=None)},
+            "revisions_failed_check": refused,
+            "load_average_1min": {"min": min(loads), "max": max(loads)},
             "plan_makespan_s": stored.schedule.makespan_s,
         }
     return out

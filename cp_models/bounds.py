@@ -90,7 +90,8 @@ class _WorkloadLp:
                 most.SetCoefficient(self.most, -1)
                 least.SetCoefficient(self.least, -1)
                 spread[a.id] = (most, least)
-        caps = [(set(r.agent_ids), solver.Constraint(0, r.max_tasks)) for r in problem.constraints if isinstance(r, MaxTasks)]
+        caps = [(set(r.agent_ids), solver.Constraint(0, r.max_tasks), r) for r in problem.constraints
+                if isinstance(r, MaxTasks)]
         supply = {s.id: solver.Constraint(0, len(s.block_ids), f"supply[{s.id}]") for s in problem.sources}
         self.x: dict[tuple[str, int], pywraplp.Variable] = {}
         self.servable = True
@@ -107,8 +108,8 @@ class _WorkloadLp:
                     zone = zone_of[o.source_id]
                     if zone is not None and (exclusive is None or zone in exclusive):
                         load_row("zone", zone).SetCoefficient(var, o.duration_ms)
-                for agents, row in caps:
-                    if o.agent_id in agents:
+                for agents, row, rule in caps:
+                    if o.agent_id in agents and rule.counts(t.id):
                         row.SetCoefficient(var, 1)
                 for row in spread.get(o.agent_id, ()):
                     row.SetCoefficient(var, o.duration_ms)

@@ -179,7 +179,9 @@ def _check_allowed_agents(c: dict, f: _Facts, name: str) -> list[str]:
 
 
 def _check_max_tasks(c: dict, f: _Facts, name: str) -> list[str]:
-    count = sum(1 for a in f.by_task.values() if a["agent_id"] in set(c["agent_ids"]))
+    counted = None if c.get("task_ids") is None else set(c["task_ids"])
+    count = sum(1 for tid, a in f.by_task.items() if a["agent_id"] in set(c["agent_ids"])
+                and (counted is None or tid in counted))
     return [f"{name}: {count} tasks, at most {c['max_tasks']} allowed"] if count > c["max_tasks"] else []
 
 

@@ -77,7 +77,7 @@ def _assignment_model(problem: SchedulingProblem, free: dict[str, list[int]], fi
                 x[t.id, k] = lit
                 literals.append(lit)
             load["agent", o.agent_id].append((o.duration_ms, lit))
-            count_of_agent[o.agent_id].append(lit)
+            count_of_agent[o.agent_id].append((t.id, lit))
             if o.source_id is not None:
                 count_of_source[o.source_id].append(lit)
                 zone = zone_of[o.source_id]
@@ -95,7 +95,8 @@ def _assignment_model(problem: SchedulingProblem, free: dict[str, list[int]], fi
             model.add(sum(count_of_source[s.id]) <= len(s.block_ids))
     for rule in problem.constraints:
         if isinstance(rule, MaxTasks):
-            model.add(sum(lit for a in dict.fromkeys(rule.agent_ids) for lit in count_of_agent[a]) <= rule.max_tasks)
+            model.add(sum(lit for a in dict.fromkeys(rule.agent_ids) for tid, lit in count_of_agent[a]
+                          if rule.counts(tid)) <= rule.max_tasks)
     w = problem.objective
     objective = round(w.time_weight * 1000) * c + round(w.effort_weight * 1000) * sum(e * lit for e, lit in effort if e)
     if w.balance_weight > 0 and len(problem.agents) > 1:
@@ -189,7 +190,7 @@ def _within_caps(problem: SchedulingProblem, assignment: dict[str, int]) -> bool
     for rule in problem.constraints:
         if isinstance(rule, MaxTasks):
             agents = set(rule.agent_ids)
-            if sum(a in agents for a in agent_of.values()) > rule.max_tasks:
+            if sum(a in agents and rule.counts(t) for t, a in agent_of.items()) > rule.max_tasks:
                 return False
     return True
 

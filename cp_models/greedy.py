@@ -153,7 +153,7 @@ def greedy_choices(
     priority = PRIORITY_RULES[rule](problem, tail)
 
     allowed: dict[str, set[str]] = {}
-    caps: list[tuple[set[str], int]] = []
+    caps: list[tuple[set[str], int, MaxTasks]] = []
     zones_exclusive: set[str] | None = set()
     separations: dict[str, list[tuple[str, str, str]]] = defaultdict(list)
     for c in problem.constraints:
@@ -161,7 +161,7 @@ def greedy_choices(
             for tid in c.task_ids:
                 allowed[tid] = allowed.get(tid, set(c.agent_ids)) & set(c.agent_ids)
         elif isinstance(c, MaxTasks):
-            caps.append((set(c.agent_ids), c.max_tasks))
+            caps.append((set(c.agent_ids), c.max_tasks, c))
         elif isinstance(c, ExclusiveZones):
             if c.zones is None or zones_exclusive is None:
                 zones_exclusive = None
@@ -205,7 +205,8 @@ def greedy_choices(
             return False
         if o.source_id in waits and waits[o.source_id] not in done:
             return False
-        return all(not (o.agent_id in agents and cap_used[i] >= limit) for i, (agents, limit) in enumerate(caps))
+        return all(not (o.agent_id in agents and rule.counts(tid) and cap_used[i] >= limit)
+                   for i, (agents, limit, rule) in enumerate(caps))
 
     while heap:
         _, tid = heapq.heappop(heap)
@@ -239,8 +240,8 @@ def greedy_choices(
             zone = source_zone[o.source_id]
             if exclusive(zone):
                 zone_busy[zone].append((choice.start_ms, choice.end_ms))
-        for i, (agents, _) in enumerate(caps):
-            if o.agent_id in agents:
+        for i, (agents, _, rule) in enumerate(caps):
+            if o.agent_id in agents and rule.counts(tid):
                 cap_used[i] += 1
         for s in succ.get(tid, ()):
             ready_at[s] = max(ready_at[s], choice.end_ms)

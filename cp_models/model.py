@@ -386,7 +386,7 @@ class _Builder:
                     self.model.add(self.presence[tid, k] == 0).only_enforce_if(enforce)
 
     def add_max_tasks(self, c: MaxTasks, lit, enforce: list) -> None:
-        keys = [key for a in dict.fromkeys(c.agent_ids) for key in self.data.by_agent[a]]
+        keys = [key for a in dict.fromkeys(c.agent_ids) for key in self.data.by_agent[a] if c.counts(key[0])]
         self.model.add(sum(self.presence[key] for key in keys) <= c.max_tasks).only_enforce_if(enforce)
 
     def add_order(self, c: Order, lit, enforce: list) -> None:

@@ -95,11 +95,16 @@ class AllowedAgents(_Named):
 
 
 class MaxTasks(_Named):
-    """These agents together do at most `max_tasks` tasks."""
+    """These agents together do at most `max_tasks` tasks (of `task_ids`, when given: "the person
+    places at most 2 blocks" counts placements, not the clears that take stray blocks away)."""
 
     kind: Literal["max_tasks"] = "max_tasks"
     agent_ids: list[str]
     max_tasks: int = Field(ge=0)
+    task_ids: list[str] | None = Field(None, description="only these tasks count (None: every task)")
+
+    def counts(self, task_id: str) -> bool:
+        return self.task_ids is None or task_id in self.task_ids
 
 
 class Order(_Named):
@@ -190,7 +195,7 @@ class SchedulingProblem(_Data):
             if isinstance(c, AllowedAgents):
                 refs, agent_refs = c.task_ids, c.agent_ids
             elif isinstance(c, MaxTasks):
-                agent_refs = c.agent_ids
+                refs, agent_refs = c.task_ids or [], c.agent_ids
             elif isinstance(c, Order):
                 refs = c.first + c.then
             elif isinstance(c, Deadline):

@@ -29,27 +29,39 @@ def _who(world: World, agent_id: str) -> str:
     return f"{agent_id} ({'person' if agent.kind == 'human' else 'arm'})"
 
 
+def _is_clear(task_id: str) -> bool:
+    ref = TaskRef.parse_or_none(task_id)
+    return ref is not None and ref.kind == "clear"
+
+
 def summary_line(result: PlanResult) -> Text:
     s = result.schedule
     counts = defaultdict(int)
+    clears = defaultdict(int)
     for a in s.assignments:
-        counts[a.agent_id] += 1
-    who = ", ".join(f"{_who(result.world, a)} {n}" for a, n in sorted(counts.items()))
-    idle = [a.id for a in result.world.agents if a.id not in counts]
+        (clears if _is_clear(a.task_id) else counts)[a.agent_id] += 1
+    who = ", ".join(f"{_who(result.world, a)} {counts[a]}" + (f" (and {clears[a]} to clear)" if clears[a] else "")
+                    for a in sorted(set(counts) | set(clears)))
+    idle = [a.id for a in result.world.agents if a.id not in counts and a.id not in clears]
     if idle:
         who += f"; idle: {', '.join(idle)}"
     t = result.target
     line = Text()
     line.append("Plan: ", style="bold")
     line.append(f"{t.describe()}. ")
-    line.append(f"{len(t.cells)} blocks by {who}. ")
+    placed = sum(counts.values())
+    line.append(f"{len(t.cells)} blocks" + (f", {placed} to place," if placed != len(t.cells) else "") + f" by {who}. ")
     line.append(f"Makespan {s.makespan_s:.1f} s, {s.status.value}.", style="bold")
     return line
 
 
 def grid_view(result: PlanResult) -> Text:
     grid = result.world.grid
-    by_cell = {tuple(a.cell): a.agent_id for a in result.schedule.assignments if a.cell is not None}
+    places = [a for a in result.schedule.assignments if a.cell is not None
+              and (ref := TaskRef.parse_or_none(a.task_id)) is not None and ref.kind == "place"]
+    by_cell = {tuple(a.cell): a.agent_id for a in places}
+    cleared = {tuple(c["cell"]) for c in result.clears}
+    kept = set(result.kept)
     styles = _styles([a.id for a in result.world.agents])
     width = max(2, max((len(a) for a in by_cell.values()), default=2))
     text = Text()
@@ -61,10 +73,16 @@ def grid_view(result: PlanResult) -> Text:
             text.append(" ")
             if agent:
                 text.append(f"{agent:>{width}}", style=styles.get(agent, "bold"))
+            elif (c, r) in kept:
+                text.append(f"{'ok':>{width}}", style="green")
+            elif (c, r) in cleared:
+                text.append(f"{'x':>{width}}", style="red")
             else:
                 text.append(f"{'·':>{width}}", style="dim")
         text.append("\n")
     text.append("   cells are [col, row]; row 0 is the top row, seen from the front of the table", style="dim")
+    if kept or cleared:
+        text.append("\n   ok: its block already stands there; x: its block is taken back to a stock first", style="dim")
     return text
 
 
@@ -77,6 +95,9 @@ def allocation_table(result: PlanResult) -> Table:
         table.add_column(name, justify=justify)
     for i, a in enumerate(sorted(result.schedule.assignments, key=lambda a: (a.start_s, a.agent_id)), start=1):
         block = f"{a.block_id} {colours.get(a.block_id, '')}".strip() if a.block_id else "-"
+        if _is_clear(a.task_id):
+            ref = TaskRef.parse(a.task_id)
+            block = f"clear {ref.block} {colours.get(ref.block, '')}".strip()
         cell = f"[{a.cell[0]}, {a.cell[1]}]" if a.cell else a.task_id
         table.add_row(
             str(i), cell, Text(_who(result.world, a.agent_id), style=styles.get(a.agent_id, "")), block,
@@ -148,8 +169,11 @@ def plan_view(result: PlanResult) -> Group:
         f"effort {result.schedule.effort_points:.1f} points",
         style="dim",
     )
+    table = result.interpretation.grounded.table
+    on_table = [] if table is None or table.untouched else [
+        Text("The table: " + table.describe(result.target.describe().split(" in the ")[0]) + ".")]
     return Group(
-        summary_line(result), Text(), grid_view(result), Text(), allocation_table(result), Text(),
+        summary_line(result), *on_table, Text(), grid_view(result), Text(), allocation_table(result), Text(),
         Text("Gantt", style="italic"), gantt(result.schedule, agents), Text(), status_line(result.schedule), footer,
     )
 

@@ -215,3 +215,21 @@ def test_the_warm_start_is_the_plan_in_force(lab):
     assert cp.warm_start_choices(result.problem, partial) is None  # only a complete hint is given
     again = cp.solve(result.problem, REPAIR, warm_start=result.schedule)
     assert again.has_solution and again.makespan_s <= result.schedule.makespan_s + 1e-6
+
+
+def test_a_late_agent_and_a_lost_one_in_one_repair_is_a_reallocation_whatever_the_shift_costs(lab):
+    """Lippi's comparison is for a plan that is merely late: with a lost agent in the same repair the
+    shift cannot stand (it leaves work with nobody), so the re-allocation is applied."""
+    world = default_world(robots=2)
+    result = plan("Build the letter L within the grid", world, parameters=PARAMS)
+    a = start(world, result, 0.0)
+    record, took = finish_next_task_of(a, "h1", 3.0)
+    late = a.task_done(record, took).repair
+    lost = a.agent_lost("r2", "disappeared").repair
+    assert late.compare_with_shift and not lost.compare_with_shift
+    job = snapshot(a.ctx, a.state, a.table.snapshot(), a.available, (late, lost))
+    outcome = compute(job, dict(a.ctx.lost))
+    (replan,) = a.repaired(job, outcome, 0.05).replans
+    assert replan.decision == "reallocate"
+    assert not any(r.agent_id == "r2" for r in a.state.unfinished())
+    assert not check_revision(a.state)

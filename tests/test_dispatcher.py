@@ -57,7 +57,7 @@ def run(mission=L, world=None, *, faults=(), fail=(), misplace=None, result=None
     plans = []
     planner.subscribe(Keys.PLANS_ALL, lambda k, p: plans.append(decode(p)))
     injector = FaultInjector(InMemoryBus(hub), [parse_fault(f) for f in faults], kill=kill,
-                             layout=world_layout(result.world if hasattr(result, 'world') else world))
+                             layout=world_layout(result.world))
     dispatcher = Dispatcher(planner, result, speed=speed, deadline_s=deadline_s, hooks=[fault_hook(injector)], table=table,
                             replan_threshold=threshold,
                             on_start=on_start and (lambda: on_start(InMemoryBus(hub), dispatcher.mission_id, result)))

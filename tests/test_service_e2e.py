@@ -78,36 +78,50 @@ def wait_status(base, mission, timeout_s=120):
     raise AssertionError(f"mission {mission} did not finish: {view}")
 
 
-def test_a_mission_from_chat_to_done(tmp_path):
+def run_through_the_stream(base, mission) -> list[dict]:
+    assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202
+    events = []
+    with httpx.stream("GET", f"{base}/v1/missions/{mission}/events", timeout=240) as stream:
+        for line in stream.iter_lines():
+            if line.startswith("data:"):
+                events.append(json.loads(line[5:]))
+                if "status" in events[-1] and events[-1].get("kind") is None:
+                    break
+    return events
+
+
+def actual_makespan_s(events, speed: float) -> float:
+    """From the first task event to the last done, by the agents' own wall clocks, in plan seconds."""
+    tasks = [e for e in events if e.get("type") == "task_event"]
+    return (max(e["wall_time_s"] for e in tasks if e["event"] == "done") - min(e["wall_time_s"] for e in tasks)) * speed
+
+
+def test_three_missions_from_the_chat_each_planned_for_the_table_the_last_one_left(tmp_path):
+    """One world, one clock: three missions in a row through /v1/chat on the same spawned workers.
+    Each reply's plan accounts for the blocks already on the table (it keeps those on its cells and
+    clears the others first, and says so), no execution starts with a repair, and each actual
+    makespan is within 25% of the promise (worker speed 4: plan seconds are wall seconds x 4)."""
     with service(tmp_path) as (proc, base, port, zport):
         wait_ready(base)
-        r = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter L within the grid"}, timeout=30).json()
-        mission = r["mission_id"]
-        assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202
-        events = []
-        with httpx.stream("GET", f"{base}/v1/missions/{mission}/events", timeout=120) as stream:
-            for line in stream.iter_lines():
-                if line.startswith("data:"):
-                    events.append(json.loads(line[5:]))
-                    if "status" in events[-1] and events[-1].get("kind") is None:
-                        break
-        assert events[-1]["status"] == "done"
-        assert sum(e.get("event") == "done" for e in events) == 11
-        view = wait_status(base, mission)
-        assert view["status"] == "done" and "verified" in view["message"]
-        assert view["progress"]["done"] == 11
-        # Two more missions on the same workers and the same table: each is planned for the table as
-        # it is (blocks on its cells stay, the others are cleared first) and ends verified, with no
-        # repair at its start.
-        conversation = r["conversation_id"]
-        for text in ("Build the letter T", "Build the digit 7"):
-            r = httpx.post(f"{base}/v1/chat", json={"message": text, "conversation_id": conversation}, timeout=30).json()
-            assert r["plan"]["clears"] or r["plan"]["kept_cells"], r["reply"]
-            assert httpx.post(f"{base}/v1/missions/{r['mission_id']}/execute", timeout=10).status_code == 202
-            view = wait_status(base, r["mission_id"], timeout_s=240)
+        conversation, on_grid = None, set()
+        for text in ("Build the letter L within the grid", "Build the letter T", "Build the digit 7"):
+            r = httpx.post(f"{base}/v1/chat", json={"message": text, "conversation_id": conversation}, timeout=60).json()
+            conversation, mission, plan = r["conversation_id"], r["mission_id"], r["plan"]
+            target = set(map(tuple, plan["target_cells"]))
+            assert set(map(tuple, plan["kept_cells"])) == target & on_grid, (text, r["reply"])
+            assert {tuple(c["cell"]) for c in plan["clears"]} == on_grid - target, (text, r["reply"])
+            if plan["kept_cells"]:
+                assert "already stand where" in r["reply"], r["reply"]
+            events = run_through_the_stream(base, mission)
+            assert events[-1]["status"] == "done", (text, events[-1])
+            view = wait_status(base, mission)
             assert view["status"] == "done" and view["message"].startswith("verified"), (text, view["message"])
-            assert not any(p["reason"] == "cell_changed" for p in view["replans"]), view["replans"]
-            assert all(t["status"] in ("done", "cancelled") for t in view["tasks"])
+            assert not any(p["reason"] == "cell_changed" for p in view["replans"]), (text, view["replans"])
+            promise, actual = plan["schedule"]["makespan_s"], actual_makespan_s(events, 4.0)
+            assert abs(actual - promise) <= 0.25 * promise, (text, promise, actual)
+            table = httpx.get(f"{base}/v1/world", timeout=5).json()["table"]
+            on_grid = {tuple(b["cell"]) for b in table["blocks"] if b["cell"]}
+            assert on_grid == target  # GET /v1/world's table: where the blocks are, not the configured layout
 
 
 def progress(zport) -> dict[str, AgentProgress]:

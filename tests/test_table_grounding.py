@@ -4,6 +4,7 @@ block again only after its clear; executed on that table, the plan needs no repa
 
 from __future__ import annotations
 
+import json
 import threading
 
 import pytest
@@ -126,3 +127,37 @@ def test_executed_on_that_table_the_plan_needs_no_repair_at_the_start(after_t):
     assert sorted(report.verification.final_cells) == sorted(tuple(c) for c in result.target_cells)
     cleared = {c["block_id"] for c in result.clears}
     assert all(table.cell_of(b) is None or table.cell_of(b) in result.target_cells for b in cleared)
+
+
+def test_the_cli_plans_for_the_table_a_service_stored(tmp_path, capsys):
+    """`tessera plan --db PATH` reads the live table the service keeps (its table_poses), so the
+    CLI's plan of a new mission agrees with the chat's."""
+    from planner_service.cli import main
+    from planner_service.service.store import Store
+
+    world = default_world()
+    store = Store(tmp_path / "tessera.db")
+    for version, pose in enumerate(built(world, "Build the letter T").values(), start=1):
+        store.set_table_pose(pose.model_dump(mode="json"), mission_id="m-1", version=version)
+    store.close()
+    assert main(["plan", "Build the letter I", "--db", str(tmp_path / "tessera.db"), "--time-limit", "5",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["kept_cells"]) == 9 and len(out["clears"]) == 2
+    assert main(["plan", "Build the letter I", "--time-limit", "5", "--json"]) == 0  # no --db: an empty table
+    assert json.loads(capsys.readouterr().out)["kept_cells"] == []
+    assert main(["plan", "Build the letter I", "--db", str(tmp_path / "nothing.db")]) == 2
+    assert "there is no database" in capsys.readouterr().out
+
+
+def test_a_limit_on_placements_does_not_count_the_clears(after_t):
+    """'the human places at most 1 block': the clears that take stray blocks away are no placements."""
+    world, table = after_t
+    result = plan("Build the letter I; the human places at most 1 block", world, parameters=PARAMS,
+                  table=table.snapshot())
+    (limit,) = [c for c in result.problem.constraints if isinstance(c, cp.MaxTasks)]
+    clears = {c["task_id"] for c in result.clears}
+    assert clears and limit.task_ids is not None and not clears & set(limit.task_ids)
+    human = [a for a in result.schedule.assignments if a.agent_id == "h1"]
+    assert sum(1 for a in human if a.task_id not in clears) <= 1
+    assert not cp.check_schedule(result.problem, result.schedule)

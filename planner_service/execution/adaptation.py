@@ -147,6 +147,7 @@ class Adaptation:
         withdraw = [(r.agent_id, r.wire_id) for r in cancelled if r.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED)]
         for record in cancelled:
             self.state.move(record, TaskStatus.CANCELLED)
+        self.state.refresh()
         if solve:
             return Change(withdraw=withdraw, repair=RepairRequest(reason, text))
         change = self._shift(reason, text, len(cancelled) + len(swapped))
@@ -244,7 +245,9 @@ class Adaptation:
         state = self.state
         before, objective_before = state.makespan_s, state.objective()
         detail = job.detail
-        if any(r.compare_with_shift for r in job.requests):
+        # Only a plan that is merely late may keep its shift: a lost agent, a task nobody has or a
+        # task its agent may not have again needs the re-allocation whatever it costs.
+        if all(r.compare_with_shift for r in job.requests) and self._shift_can_stand():
             state.refresh()
             times, shifted = state.predict()
             state.apply(times, shifted)
@@ -266,6 +269,10 @@ class Adaptation:
         return Change.of(state.log(self.clock(), job.reason, RepairDecision.REALLOCATE, before,
                                    objective_before=objective_before, solve_time_s=solve_time_s, changed=changed,
                                    detail=detail + how), withdraw)
+
+    def _shift_can_stand(self) -> bool:
+        return all(r.assigned and r.agent_id in self.available and r.agent_id not in excluded_agents(r)
+                   for r in self.state.unfinished())
 
     def apply_repair(self, job: RepairJob, repaired: Repaired) -> tuple[list[tuple[str, str]], int]:
         """Give every task the repair could change its new agent, block and times; withdraw those

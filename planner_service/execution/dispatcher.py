@@ -21,7 +21,7 @@ import logging
 import time
 import uuid
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import cp_models as cp
@@ -468,6 +468,8 @@ class Dispatcher:
     # --- repairs ------------------------------------------------------------------------------
 
     def _request(self, request: RepairRequest) -> None:
+        if request.observed_at is None:
+            request = replace(request, observed_at=self._observed_at or time.monotonic())
         self._requests.append(request)
         if self._in_flight is None:
             self._start_repair(0)
@@ -501,7 +503,7 @@ class Dispatcher:
         if isinstance(result, Impossible):
             self.carry_out(Change(impossible=result))
             return
-        self._observed_at = job.taken_at
+        self._observed_at = job.observed_at
         self.carry_out(self.adaptation.repaired(job, result, solve_time_s))
 
     # --- acting ---------------------------------------------------------------------------------

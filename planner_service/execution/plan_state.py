@@ -226,9 +226,10 @@ class PlanState:
         self.after = dict(after)
 
     def ready(self) -> list[TaskRecord]:
-        """Waiting tasks with an agent whose every dependency is done."""
+        """Waiting tasks with an agent whose every dependency is done (or no longer part of the plan)."""
         return [r for r in self.with_status(TaskStatus.WAITING)
-                if r.assigned and all(self.records[d].status == TaskStatus.DONE for d in self.after.get(r.task_id, ()))]
+                if r.assigned and all(self.records[d].status in (TaskStatus.DONE, TaskStatus.CANCELLED)
+                                      for d in self.after.get(r.task_id, ()))]
 
     # --- predicted times --------------------------------------------------------------------
 

@@ -97,6 +97,7 @@ class RepairRequest:
     reason: RepairReason
     detail: str
     compare_with_shift: bool = False  # Lippi: keep the better of this re-allocation and the shifted plan
+    observed_at: float | None = field(default=None, compare=False)  # when the deviation reached the planner
 
 
 @dataclass(frozen=True)
@@ -115,6 +116,11 @@ class RepairJob:
     @property
     def reason(self) -> RepairReason:
         return self.requests[0].reason
+
+    @property
+    def observed_at(self) -> float:
+        """When the first deviation it answers reached the planner (time.monotonic())."""
+        return min((r.observed_at for r in self.requests if r.observed_at is not None), default=self.taken_at)
 
     @property
     def detail(self) -> str:
@@ -175,11 +181,8 @@ def snapshot(ctx: RepairContext, state: PlanState, table: TableState, available:
             record.task_id, record.kind.value, record.cell, record.block_id if record.kind == TaskKind.CLEAR else "",
             ctx.colours_for(record) if record.kind == TaskKind.PLACE else None, frozenset(excluded_agents(record)),
             destination, after))
-    done_by: dict[str, int] = defaultdict(int)
-    for r in state.with_status(TaskStatus.DONE):
-        done_by[r.agent_id] += 1
-    work = RemainingWork(ctx.world, ctx.base, frozenset(available), table, tuple(pending), tuple(busy), paces,
-                         dict(done_by), now)
+    done = tuple((r.task_id, r.agent_id) for r in state.with_status(TaskStatus.DONE))
+    work = RemainingWork(ctx.world, ctx.base, frozenset(available), table, tuple(pending), tuple(busy), paces, done, now)
     current = {r.task_id: (r.agent_id, r.block_id, r.planned_start_s) for r in state.unfinished()}
     return RepairJob(requests, state.version, frozenset(p.task_id for p in pending), frozenset(available), work,
                      current, destinations, ctx.parameters, attempt)

@@ -143,7 +143,9 @@ def build_problem(spec: MissionSpec, cap: Capability, agents: list[Agent], targe
     if cap.estimates is not None:
         notes += duration_notes(agents, booked_from, _declines(agents, cap.estimates), cap.estimates.timeout_s)
     present = {t.id for t in tasks}
-    constraints = _zones_and_separation(spec, agents, tasks) + _rule_constraints(spec, agents, target, present)
+    # A limit on how many blocks an agent places counts placements, not the clears (when there are any).
+    places = None if not plan.clears else [t.id for t in tasks if t.id not in {c.task_id for c in plan.clears}]
+    constraints = _zones_and_separation(spec, agents, tasks) + _rule_constraints(spec, agents, target, present, places)
     used = {o.source_id for t in tasks for o in t.options if o.source_id}
     return cp.SchedulingProblem(
         name=target.describe(),
@@ -210,7 +212,8 @@ def _zones_and_separation(spec: MissionSpec, agents: list[Agent], tasks: list[cp
     return constraints
 
 
-def _rule_constraints(spec: MissionSpec, agents: list[Agent], target: Target, present: set[str]) -> list:
+def _rule_constraints(spec: MissionSpec, agents: list[Agent], target: Target, present: set[str],
+                      places: list[str] | None) -> list:
     """The mission's rules and the agents' preferences, over the tasks there are (a cell already
     filled has none)."""
     def ids(cells) -> list[str]:
@@ -239,21 +242,22 @@ def _rule_constraints(spec: MissionSpec, agents: list[Agent], target: Target, pr
             agent_ids, n = rule_cap(rule, agents, target)
             if agent_ids:
                 constraints.append(cp.MaxTasks(id=cid, description=limit_words(rule, target), agent_ids=agent_ids,
-                                               max_tasks=n))
+                                               max_tasks=n, task_ids=places))
         elif isinstance(rule, DeadlineRule):
             if deadline_ids := ids(select_cells(rule.selector, target)):
                 constraints.append(cp.Deadline(id=cid, description=text, task_ids=deadline_ids,
                                                deadline_ms=round(rule.within_s * 1000)))
-    return constraints + _preference_constraints(spec, agents, target, present)
+    return constraints + _preference_constraints(spec, agents, target, present, places)
 
 
-def _preference_constraints(spec: MissionSpec, agents: list[Agent], target: Target, present: set[str]) -> list:
+def _preference_constraints(spec: MissionSpec, agents: list[Agent], target: Target, present: set[str],
+                            places: list[str] | None) -> list:
     constraints: list = []
     _, allowed_by_pref = allowed_agents(MissionSpec(goal=spec.goal), target, agents, None)
     for agent in agents:
         if agent.preferences.max_tasks is not None:
             constraints.append(cp.MaxTasks(
-                id=f"pref_{agent.id}_max", agent_ids=[agent.id], max_tasks=agent.preferences.max_tasks,
+                id=f"pref_{agent.id}_max", agent_ids=[agent.id], max_tasks=agent.preferences.max_tasks, task_ids=places,
                 description=f"{agent.id} prefers to place at most {agent.preferences.max_tasks} blocks"))
         avoided = [c for c in target.cells if agent.id not in allowed_by_pref[c] and task_id(c) in present]
         if avoided:

@@ -72,7 +72,7 @@ class RemainingWork:
     pending: tuple[PendingTask, ...]
     busy: tuple[BusyTask, ...]
     paces: Mapping[str, float] = field(default_factory=dict)  # observed time / booked time, >= 1
-    done_by: Mapping[str, int] = field(default_factory=dict)  # tasks each agent finished
+    done: tuple[tuple[str, str], ...] = ()                     # (task, agent) of every task done
     now_s: float = 0.0
 
 
@@ -200,9 +200,11 @@ class _Builder:
                 out.append(c)
             elif isinstance(c, cp.MaxTasks):
                 ids = [a for a in c.agent_ids if a in agent_ids]
-                if ids:
-                    left = max(0, c.max_tasks - sum(work.done_by.get(a, 0) for a in c.agent_ids))
-                    out.append(c.model_copy(update={"agent_ids": ids, "max_tasks": left}))
+                if ids:  # what the limit counts, less what its agents already did of it
+                    did = sum(1 for t, a in work.done if a in c.agent_ids and c.counts(base_id(t)))
+                    counted = None if c.task_ids is None else [t for t in sorted(present) if c.counts(base_id(t))]
+                    out.append(c.model_copy(update={"agent_ids": ids, "max_tasks": max(0, c.max_tasks - did),
+                                                    "task_ids": counted}))
             elif isinstance(c, cp.Order):
                 first, then = mapped(c.first), mapped(c.then)
                 if set(first) - set(then) and set(then) - set(first):
