@@ -107,6 +107,7 @@ class HumanWorker(SimulatedAgent):
                                             drop=drop)
         else:
             result = self.hand.pick_and_place(task.block_id, tuple(task.cell), durations, on_step=self.on_step, drop=drop)
+        self.report_what_blocks(task, result)
         return self.outcome(result, self.sim.time_s)
 
 

@@ -76,6 +76,7 @@ class ManipulatorWorker(SimulatedAgent):
             result = self.arm.pick_and_put(task.block_id, tuple(task.destination_m), on_step=self.on_step, drop=drop)
         else:
             result = self.arm.pick_and_place(task.block_id, tuple(task.cell), on_step=self.on_step, drop=drop)
+        self.report_what_blocks(task, result)
         if self.slow_factor > 1.0:  # a slowed arm (a reduced-speed mode, say) loses the time at home
             self.idle((self.slow_factor - 1.0) * result.duration_s)
         return self.outcome(result, self.sim.time_s)

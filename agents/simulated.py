@@ -89,6 +89,18 @@ class SimulatedAgent(AgentClient):
             self.sim.step(max(1, round(IDLE_STEP_S / self.sim.model.opt.timestep)))
             self.on_step(self.sim.time_s)
 
+    def report_what_blocks(self, task: Assignment, result) -> None:
+        """A place this agent found taken: it says by which block, as its own scene has it (its
+        sensing). The planner may not know: a block that came to rest there without a task moving
+        it (one that fell off another, say) has no pose on the bus yet."""
+        if result.failure is None or result.failure.value != "blocked" or self.is_clear(task):
+            return
+        for block_id in self.sim.block_ids:
+            (x, y, z), quaternion = self.sim.block_pose(block_id)
+            if block_id != task.block_id and self.sim.world.cell_of((x, y)) == tuple(task.cell):
+                self.publish_block(block_id, Outcome(ok=True, block_position_m=(x, y, z), block_quaternion_wxyz=quaternion,
+                                                     cell=tuple(task.cell), sim_time_s=self.sim.time_s))
+
     @staticmethod
     def outcome(result, sim_time_s: float) -> Outcome:
         return Outcome(

@@ -232,3 +232,14 @@ def test_the_protocol_document_covers_every_key_and_message():
         assert f"`{key}`" in doc, f"docs/protocol.md does not describe {key}"
     for message in schemas["messages"]:
         assert f"`{message}`" in doc, f"docs/protocol.md does not describe the {message} message"
+
+
+def test_the_worlds_ids_are_the_protocols_key_safe_ids():
+    from agents.protocol import BLOCK_ID_PATTERN, ID_PATTERN
+    from planner_service.domain import world
+
+    assert world.BLOCK_ID_PATTERN == BLOCK_ID_PATTERN and world.STOCK_ID_PATTERN == ID_PATTERN
+    with pytest.raises(ValidationError):
+        world.Block(id="b-1", stock="s", position_m=(0, 0))  # '-' would make clear_b-1-2 ambiguous
+    with pytest.raises(ValidationError):
+        world.StockArea(id="a/b", side="human", center_m=(0, 0), size_m=(0.1, 0.1))

@@ -210,3 +210,33 @@ def test_an_injected_slowdown_multiplies_the_time_a_task_takes(kind, agent_id, b
     # The arm idles twice its working time at home; the person's every step takes three times as long
     # (the booked time is the person's 90% quantile, so three means take about 2.4 times it).
     assert rig.took(task.task_id) > 2.2 * task.planned_duration_s
+
+
+def test_a_worker_that_joins_late_starts_from_the_live_table():
+    """The planner's tessera/world/layout serves the live table too (protocol 3): a worker that
+    joins after blocks were moved puts them where they are, not back in the stocks; an agent that
+    asks in version 2 (an empty query) gets the version 2 layout, stock positions only."""
+    from agents.protocol import LayoutRequest, WorldLayout, read
+    from agents.world_source import fetch_world_layout
+    from planner_service.execution.live_table import LiveTable
+    from planner_service.execution.world_layout import layout_server
+
+    world = default_world()
+    table = LiveTable(world)
+    moved = world.blocks[0]
+    x, y = world.grid.cell_center_m((3, 4))
+    table.update(BlockPose(block_id=moved.id, position_m=(x, y, moved.size_m / 2), quaternion_wxyz=(1, 0, 0, 0),
+                           moved_by="observer", cell=(3, 4)))
+    hub = InMemoryBus.Hub()
+    planner, worker_bus = InMemoryBus(hub), InMemoryBus(hub)
+    planner.serve(Keys.LAYOUT, layout_server(world, table))
+    layout = fetch_world_layout(worker_bus)
+    assert layout.schema_version == "3" and [p.block_id for p in layout.table] == [moved.id]
+    worker = HumanWorker(worker_bus, layout, "h1")
+    position, _ = worker.sim.block_pose(moved.id)
+    assert math.dist(position[:2], (x, y)) < 1e-6  # where the table has it, not its stock slot
+    untouched = world.blocks[1]
+    assert math.dist(worker.sim.block_pose(untouched.id)[0][:2], untouched.position_m) < 1e-6
+    old = read(WorldLayout, planner_reply := worker_bus.query(Keys.LAYOUT)[0])
+    assert old.schema_version == "2" and b'"table"' not in planner_reply
+    assert encode(LayoutRequest(), "3")  # what a version 3 agent asks with

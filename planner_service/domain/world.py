@@ -77,15 +77,21 @@ class Grid(_Model):
         return (self.cols * self.cell_pitch_m, self.rows * self.cell_pitch_m)
 
 
+# Ids that become chunks of Zenoh keys (agents/protocol.py's ID_PATTERN and BLOCK_ID_PATTERN; a
+# test holds them equal): no '/', no wildcard; a block's has no '-', which its task ids use.
+STOCK_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
+BLOCK_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_]{0,63}$"
+
+
 class StockArea(_Model):
-    id: str
+    id: str = Field(pattern=STOCK_ID_PATTERN)
     side: AgentKind = Field(description="whose side of the table it is on")
     center_m: Point
     size_m: Point
 
 
 class Block(_Model):
-    id: str
+    id: str = Field(pattern=BLOCK_ID_PATTERN)
     color: str = "red"
     stock: str = Field(description="id of the stock area it starts in")
     position_m: Point

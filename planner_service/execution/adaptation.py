@@ -99,11 +99,16 @@ class Adaptation:
         record.reason = reason
         self.state.move(record, TaskStatus.WAITING)
         detail = f"{record.task_id} ({record.label}) failed on {agent}: {reason}"
+        # The table first (the block may have landed somewhere, or someone filled the cell meanwhile),
+        # so that one revision says it all and shows the plan as it then is.
+        seen = self.table_changed(detail, reason=RepairReason.TASK_FAILED)
+        if record.status == TaskStatus.CANCELLED:
+            return seen  # its cell is filled: nothing to redo
         if agent in excluded_agents(record):
-            change = Change(repair=RepairRequest(RepairReason.TASK_FAILED, detail))
-        else:
-            change = self._shift(RepairReason.TASK_FAILED, detail + "; retried once on the same agent", 1)
-        return change.merge(self.table_changed(f"after {record.task_id} failed"))
+            return seen.merge(Change(repair=RepairRequest(RepairReason.TASK_FAILED, detail)))
+        if seen.replans or seen.repair:
+            return seen  # that revision already has the retry in it
+        return self._shift(RepairReason.TASK_FAILED, detail + "; retried once on the same agent", 1)
 
     def agent_lost(self, agent: str, how: str) -> Change:
         if agent in self.ctx.lost:
@@ -129,8 +134,9 @@ class Adaptation:
         self.ctx.rebase(problem)
         return Change(repair=RepairRequest(RepairReason.FEEDBACK, text))
 
-    def table_changed(self, detail: str = "") -> Change:
-        """Compare the table with the plan and act on the difference (see the module's rules)."""
+    def table_changed(self, detail: str = "", *, reason: RepairReason | None = None) -> Change:
+        """Compare the table with the plan and act on the difference (see the module's rules);
+        `reason`: what led to the comparison, if not the table itself."""
         cancelled, added, swapped, solve = self._reconcile()
         if not (cancelled or added or swapped or solve):
             return Change()
@@ -142,7 +148,7 @@ class Adaptation:
             words.append("new tasks " + ", ".join(f"{r.task_id} ({r.label})" for r in added))
         if swapped:
             words.append("other blocks for " + ", ".join(r.task_id for r in swapped))
-        reason = RepairReason.CELL_CHANGED if (cancelled or added) else RepairReason.BLOCK_MOVED
+        reason = reason or (RepairReason.CELL_CHANGED if (cancelled or added) else RepairReason.BLOCK_MOVED)
         text = "; ".join(([detail] if detail else []) + words)
         withdraw = [(r.agent_id, r.wire_id) for r in cancelled if r.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED)]
         for record in cancelled:

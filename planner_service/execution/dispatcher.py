@@ -320,7 +320,7 @@ class Dispatcher:
         """Every task ended: judge the table (a late pose may still change it), or repair it."""
         deadline = time.monotonic() + 0.3
         while time.monotonic() < deadline:
-            if isinstance(item := self.inbox.get(0.05), PoseReceived):
+            if (item := self.inbox.get(0.05)) is not None:
                 self._handle(item)
         self._after_item()
         if self.state.unfinished() or self._in_flight is not None or self._requests:
@@ -554,7 +554,7 @@ class Dispatcher:
         self.state.revision += 1
         update = PlanUpdate(mission_id=self.mission_id, revision=self.state.revision, replan=replan,
                             tasks=self.state.planned_tasks())
-        team = [a.id for a in self.state.team]
+        team = [a.id for a in self.state.team if a.id in self._alive]  # what every agent still there reads
         self.on_plan(update)  # stored first: a restart then numbers on from it, whether it went out or not
         self.bus.publish(Keys.plan(self.mission_id), encode(update, self.versions.lowest(team)))
         self._last_update = update
@@ -562,7 +562,7 @@ class Dispatcher:
     def republish(self) -> None:
         """The plan in force again, under the revision it went out with (readers take a repeat as one)."""
         if self._last_update is not None:
-            team = [a.id for a in self.state.team]
+            team = [a.id for a in self.state.team if a.id in self._alive]
             self.bus.publish(Keys.plan(self.mission_id), encode(self._last_update, self.versions.lowest(team)))
 
     def _release(self) -> None:

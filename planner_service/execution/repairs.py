@@ -29,7 +29,14 @@ from agents.protocol import FailureCode
 from planner_service.domain.status import RepairReason, TaskKind, TaskStatus
 from planner_service.domain.table import TableState
 from planner_service.domain.world import PICK_AND_PLACE, Agent, Cell, World
-from planner_service.grounding.remaining import BusyTask, PendingTask, RemainingWork, base_id, ground_remaining
+from planner_service.grounding.remaining import (
+    BusyTask,
+    PendingTask,
+    RemainingWork,
+    allowed_by_rules,
+    base_id,
+    ground_remaining,
+)
 
 from .live_table import cells_phrase
 from .plan_state import PlanState
@@ -283,7 +290,7 @@ def explain_impossible(job: RepairJob, unplaceable: dict[str, str], lost: dict[s
         point = grid.cell_center_m(task.cell)
         capable = {a.id for a in team if PICK_AND_PLACE in a.skills and a.reaches(point)}
         gone = sorted(capable - work.available)
-        allowed = _allowed_ids(work.base, task_id)
+        allowed = allowed_by_rules(work.base, task_id)
         if capable and capable <= set(lost) | (capable - work.available):
             why = " and ".join(f"{a}, which {lost.get(a, 'is not connected')}" for a in gone)
             reasons[f"reachable only by {why}"].append(task.cell)
@@ -301,14 +308,6 @@ def explain_impossible(job: RepairJob, unplaceable: dict[str, str], lost: dict[s
                      else f"{word} {joined}: {why}")
     return Impossible("cannot finish: " + ("; ".join(parts) or "nobody left can do the remaining work"),
                       sorted({c for cs in reasons.values() for c in cs}))
-
-
-def _allowed_ids(base: cp.SchedulingProblem, task_id: str) -> set[str] | None:
-    allowed: set[str] | None = None
-    for c in base.constraints:
-        if isinstance(c, cp.AllowedAgents) and base_id(task_id) in c.task_ids:
-            allowed = set(c.agent_ids) if allowed is None else allowed & set(c.agent_ids)
-    return allowed
 
 
 class RepairWorker:

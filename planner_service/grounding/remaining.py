@@ -27,7 +27,8 @@ from .options import SlowestBlocks, clear_options, duration_ms, place_estimate, 
 from .rules import fmt_cell
 from .table_plan import LOOSE, Clear
 
-__all__ = ["BusyTask", "PendingTask", "RemainingProblem", "RemainingWork", "base_id", "ground_remaining"]
+__all__ = ["BusyTask", "PendingTask", "RemainingProblem", "RemainingWork", "allowed_by_rules", "base_id",
+           "ground_remaining"]
 
 
 def base_id(task_id: str) -> str:
@@ -83,7 +84,7 @@ class RemainingProblem:
     unplaceable: dict[str, str]                          # task id -> why it has no option
 
 
-def _allowed(base: cp.SchedulingProblem, task_id: str) -> set[str] | None:
+def allowed_by_rules(base: cp.SchedulingProblem, task_id: str) -> set[str] | None:
     """The agents the mission's rules allow for this task (None: any)."""
     allowed: set[str] | None = None
     for c in base.constraints:
@@ -139,7 +140,7 @@ class _Builder:
 
     def place_options(self, task: PendingTask, found) -> list[cp.Option]:
         point = self.work.world.grid.cell_center_m(task.cell)
-        allowed = _allowed(self.work.base, task.task_id)
+        allowed = allowed_by_rules(self.work.base, task.task_id)
         colours = task.colours or self._every
         options = []
         for agent in self.agents:
