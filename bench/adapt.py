@@ -252,7 +252,9 @@ def bench_adapt(results: Path, *, scenarios: int = 30, latency_runs: int = 10, s
 
 
 def _ms(x: float | None) -> str:
-    return "-" if x is None else f"{x * 1000:.0f} ms"
+    if x is None:
+        return "-"
+    return f"{x * 1000:.1f} ms" if x < 0.01 else f"{x * 1000:.0f} ms"
 
 
 def _pct(x: float | None) -> str:
@@ -263,16 +265,22 @@ def markdown(r: dict) -> list[str]:
     p = r["repair_parameters"]
     lines = ["## Closed loop (`python -m bench adapt`)", "",
              f"Repairs: CP-SAT {p['time_limit_s']:g} s, {p['workers']} workers, seed {p['seed']}, warm-started from the "
-             "plan in force; greedy fallback. Latency is each repair's `handled_in_s`: from the deviation reaching the "
-             "planner to the new assignments sent (in-process, instant agents; the faults: a placed block removed, a "
-             "stray added, a person slowed 3x, a dropped grasp, an arm killed when there are two or more).", "",
-             "| world | runs | repairs | p50 | p99 | reallocations p50 / p99 | their solve p50 / p99 | shifts p50 / p99 | outcomes |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "plan in force, computed off the dispatcher's loop on a snapshot; greedy fallback. Latency is each "
+             "repair's `handled_in_s`: from the deviation reaching the planner to the revision sent (in-process, "
+             f"instant agents paced at {PACE:g} times real time, so the team works while a repair is solved; the "
+             "faults: a placed block removed, a stray added, a person slowed 3x, a dropped grasp, an arm killed when "
+             "there are two or more). *Blocked* is how long the loop was busy with one inbox item (an event, a pose, "
+             "a repair's result to check and apply): the goal is p99 <= 50 ms at a load average up to 2.", "",
+             "| world | runs | repairs | p50 | p99 | reallocations p50 / p99 | their solve p50 / p99 | shifts p50 / p99 | "
+             "blocked per item p50 / p99 / max | refused by the checker | load (1 min) | outcomes |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, row in r["latency"].items():
-        ra, sh = row["reallocate"], row["shift"]
+        ra, sh, bl, load = row["reallocate"], row["shift"], row["blocked_per_item"], row["load_average_1min"]
         lines.append(f"| {name} | {row['runs']} | {row['repairs']} | {_ms(row['p50_s'])} | {_ms(row['p99_s'])} | "
                      f"{_ms(ra['p50_s'])} / {_ms(ra['p99_s'])} ({ra['n']}) | {_ms(ra['solve_p50_s'])} / {_ms(ra['solve_p99_s'])} | "
-                     f"{_ms(sh['p50_s'])} / {_ms(sh['p99_s'])} ({sh['n']}) | {row['outcomes']} |")
+                     f"{_ms(sh['p50_s'])} / {_ms(sh['p99_s'])} ({sh['n']}) | "
+                     f"{_ms(bl['p50_s'])} / {_ms(bl['p99_s'])} / {_ms(bl['max_s'])} ({bl['n']}) | "
+                     f"{row['revisions_failed_check']} | {load['min']:.1f}-{load['max']:.1f} | {row['outcomes']} |")
     rec = r["recovery"]
     m = rec["makespan_vs_fault_free"]
     lines += ["", f"Recovery over {rec['scenarios']} seeded random fault scenarios (`tessera demo --speed max`, real "
