@@ -201,9 +201,8 @@ def test_a_stray_block_is_cleared_back_to_a_stock():
     assert r.report.ok, r.report.message
     stray = r.faults[0].note.split()[1]
     clears = [t for t in r.report.tasks if t.kind == TaskKind.CLEAR]
-    # Back to a stock, or (when the stocks ran short at that moment) straight onto a target cell.
-    used = [t for t in r.report.tasks if t.kind == TaskKind.PLACE and t.block_id == stray and t.status == TaskStatus.DONE]
-    assert [(c.block_id, c.cell, c.status) for c in clears] == [(stray, (6, 1), TaskStatus.DONE)] or used
+    # Back to a stock (where it may be placed again, once its clear has ended).
+    assert [(c.block_id, c.cell, c.status) for c in clears] == [(stray, (6, 1), TaskStatus.DONE)]
     assert (6, 1) not in r.report.verification.final_cells
 
 
@@ -296,3 +295,49 @@ def test_malformed_and_unknown_messages_are_dropped_and_never_fail_the_run():
     r = run(on_start=junk)
     assert r.report.outcome == ExecutionOutcome.VERIFIED, r.report.message
     assert not [e for e in r.report.event_log if e.reason == "forged"]
+
+
+def test_a_remove_that_must_wait_says_what_it_waited_for():
+    """`remove:C,R@0done` of a cell the plan fills later: due at once, applied when the cell is
+    filled, and the record says so (the demo prints it and puts it in its JSON)."""
+    result = plan(L, default_world(), parameters=PARAMS)
+    last = max(result.schedule.assignments, key=lambda a: a.start_s)
+    r = run(result=result, faults=[f"remove:{last.cell[0]},{last.cell[1]}@0done"])
+    assert r.report.ok, r.report.message
+    (fault,) = r.faults
+    assert fault.applied and fault.due_s is not None and fault.at_s >= fault.due_s
+    assert fault.waited_for.startswith(f"[{last.cell[0]}, {last.cell[1]}] was filled"), fault.waited_for
+    assert "waited until" in fault.describe()
+
+
+def test_an_unexpected_error_withdraws_what_was_sent_and_fails_with_the_reason(caplog):
+    """A bug inside the loop must not leave sent tasks running unsupervised: they are withdrawn,
+    the traceback is logged, and the mission fails saying why."""
+    calls = []
+
+    def broken(d):
+        calls.append(1)
+        done = sum(t.status == TaskStatus.DONE for t in d.records.values())
+        if done >= 2 and any(t.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED) for t in d.records.values()):
+            raise RuntimeError("a bug in a hook")
+
+    world = default_world()
+    result = plan(L, world, parameters=PARAMS)
+    hub = InMemoryBus.Hub()
+    stop = threading.Event()
+    for a in world.agents:
+        threading.Thread(target=ScriptedAgent(InMemoryBus(hub), a.id, a.kind, speed=2).run, args=(stop,),
+                         daemon=True).start()
+    cancels = []
+    watcher = InMemoryBus(hub)
+    watcher.subscribe(Keys.TASKS_ALL, lambda k, p: cancels.append(decode(p)) if b"task_cancel" in p else None)
+    try:
+        report = Dispatcher(InMemoryBus(hub), result, speed=2, hooks=[broken]).run(wait_for_agents_s=5)
+    finally:
+        stop.set()
+    hub.drain()
+    assert report.outcome == ExecutionOutcome.FAILED
+    assert report.message == "internal error: RuntimeError: a bug in a hook"
+    assert cancels and all(c.reason == "the planner failed" for c in cancels)
+    assert "Traceback" in caplog.text and "a bug in a hook" in caplog.text
+    assert all(t.status in (TaskStatus.DONE, TaskStatus.STARTED, TaskStatus.CANCELLED) for t in report.tasks)
