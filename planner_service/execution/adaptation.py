@@ -285,12 +285,15 @@ class Adaptation:
         that had gone to an agent now lost. Blocks of a source are interchangeable: they are handed
         out nearest first, in start order, as the schedule's assembly does."""
         state = self.state
-        pools = {s.id: list(s.block_ids) for s in repaired.problem.sources}
+        kept = [state.records[a.task_id] for a in repaired.schedule.assignments
+                if state.records[a.task_id].status in FINISHED or is_frozen(state.records[a.task_id], self.available)]
+        held = {r.block_id for r in kept}  # blocks of tasks under way, or sent along the repair since
+        pools = {s.id: [b for b in s.block_ids if b not in held] for s in repaired.problem.sources}
         options = {(t.id, o.agent_id, o.source_id): o for t in repaired.problem.tasks for o in t.options}
         withdraw, changed = [], 0
         for a in sorted(repaired.schedule.assignments, key=lambda a: (a.start_s, a.task_id)):
             record = state.records[a.task_id]
-            if record.status in FINISHED or is_frozen(record, self.available):
+            if record in kept:
                 continue  # under way, sent along the repair since, or no longer needed
             block = record.block_id
             if record.kind == TaskKind.PLACE:

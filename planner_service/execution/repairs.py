@@ -207,6 +207,7 @@ def still_valid(job: RepairJob, state: PlanState, available: set[str], result: R
     if not {a.agent_id for a in result.schedule.assignments} <= set(available):
         return False
     given = {a.task_id: a for a in result.schedule.assignments}
+    went: list[str] = []  # tasks that went out since, along the repair: they keep their blocks
     for task_id in job.waiting:
         record = state.records[task_id]
         if record.stamp <= job.version or record.status == TaskStatus.CANCELLED:
@@ -216,7 +217,19 @@ def still_valid(job: RepairJob, state: PlanState, available: set[str], result: R
         if given[task_id].agent_id != record.agent_id or (record.kind == TaskKind.PLACE and not _same_block(
                 result, given[task_id], record.block_id)):
             return False
-    return True
+        went.append(task_id)
+    return _blocks_go_round(result, state, went)
+
+
+def _blocks_go_round(result: Repaired, state: PlanState, went: list[str]) -> bool:
+    """The blocks those tasks took are no longer the repair's to hand out: each source must still
+    hold a block for every other task that draws from it."""
+    held = {state.records[t].block_id for t in went}
+    needs: dict[str, int] = defaultdict(int)
+    for a in result.schedule.assignments:
+        if a.task_id not in went and a.source_id is not None and state.records[a.task_id].kind == TaskKind.PLACE:
+            needs[a.source_id] += 1
+    return all(len([b for b in s.block_ids if b not in held]) >= needs[s.id] for s in result.problem.sources)
 
 
 def _same_block(result: Repaired, assignment: cp.Assignment, block_id: str) -> bool:
