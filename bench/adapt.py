@@ -275,12 +275,15 @@ def markdown(r: dict) -> list[str]:
              "blocked per item p50 / p99 / max | refused by the checker | load (1 min) | outcomes |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, row in r["latency"].items():
-        ra, sh, bl, load = row["reallocate"], row["shift"], row["blocked_per_item"], row["load_average_1min"]
+        ra, sh = row["reallocate"], row["shift"]
+        # Results written before the loop measured itself have no such figures.
+        bl = row.get("blocked_per_item", {"p50_s": None, "p99_s": None, "max_s": None, "n": 0})
+        load = row.get("load_average_1min", {"min": float("nan"), "max": float("nan")})
         lines.append(f"| {name} | {row['runs']} | {row['repairs']} | {_ms(row['p50_s'])} | {_ms(row['p99_s'])} | "
                      f"{_ms(ra['p50_s'])} / {_ms(ra['p99_s'])} ({ra['n']}) | {_ms(ra['solve_p50_s'])} / {_ms(ra['solve_p99_s'])} | "
                      f"{_ms(sh['p50_s'])} / {_ms(sh['p99_s'])} ({sh['n']}) | "
                      f"{_ms(bl['p50_s'])} / {_ms(bl['p99_s'])} / {_ms(bl['max_s'])} ({bl['n']}) | "
-                     f"{row['revisions_failed_check']} | {load['min']:.1f}-{load['max']:.1f} | {row['outcomes']} |")
+                     f"{row.get('revisions_failed_check', '-')} | {load['min']:.1f}-{load['max']:.1f} | {row['outcomes']} |")
     rec = r["recovery"]
     m = rec["makespan_vs_fault_free"]
     lines += ["", f"Recovery over {rec['scenarios']} seeded random fault scenarios (`tessera demo --speed max`, real "

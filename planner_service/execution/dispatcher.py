@@ -547,6 +547,10 @@ class Dispatcher:
         if errors:
             self._fail(f"a revision failed the schedule checker, and so did the greedy repair: {errors[0]} "
                        "(a bug; please report it)")
+        replan = self.state.replans[-1]  # it goes out as the plan it now is
+        replan.makespan_after_s, replan.plan_time_s = round(self.state.makespan_s, 3), self.state.predicted_at
+        replan.objective_after = round(self.state.objective(), 4)
+        replan.detail += "; the checker refused the repair, the greedy repair stood in"
 
     def _publish(self, replan: Replan) -> None:
         handled_in_s = time.monotonic() - (self._observed_at or time.monotonic())
