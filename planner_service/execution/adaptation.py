@@ -92,7 +92,8 @@ class Adaptation:
                                        objective_before=objective_before, changed=changed, detail=detail))
         beyond = (f"; the shifted plan's objective {objective_shifted:.1f} is beyond (1 + {self.threshold:g}) x "
                   f"{state.baseline:.1f}, the last optimised plan's")
-        return Change(repair=RepairRequest(RepairReason.LATE, detail + beyond, compare_with_shift=True))
+        return Change(repair=RepairRequest(RepairReason.LATE, detail + beyond, compare_with_shift=True,
+                                           agent=record.agent_id))
 
     def task_failed(self, record: TaskRecord, agent: str, code: FailureCode, reason: str) -> Change:
         record.failures.append(Failure(agent, code, reason))
@@ -296,17 +297,20 @@ class Adaptation:
             if record in kept:
                 continue  # under way, sent along the repair since, or no longer needed
             block = record.block_id
-            if record.kind == TaskKind.PLACE:
+            if record.task_id in job.committed:  # kept as planned: its agent, block and source
+                a = a.model_copy(update={"source_id": record.source_id})
+            elif record.kind == TaskKind.PLACE:
                 block = pools[a.source_id].pop(0) if pools.get(a.source_id) else a.block_id or ""
             if (record.agent_id, record.block_id) != (a.agent_id, block):
                 changed += 1
                 if record.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED):
                     withdraw.append((record.agent_id, record.wire_id))
                     state.move(record, TaskStatus.WAITING)
-            option = options[(a.task_id, a.agent_id, a.source_id)]
+            if record.task_id not in job.committed:
+                option = options[(a.task_id, a.agent_id, a.source_id)]
+                record.booked_s = repaired.booked_s.get((a.task_id, a.agent_id, a.source_id), option.duration_ms / 1000)
+                record.effort_millipoints = option.effort_millipoints
             record.agent_id, record.block_id, record.source_id = a.agent_id, block, a.source_id
-            record.booked_s = repaired.booked_s.get((a.task_id, a.agent_id, a.source_id), option.duration_ms / 1000)
-            record.effort_millipoints = option.effort_millipoints
             record.planned_start_s = repaired.offset_s + a.start_s
             record.planned_end_s = repaired.offset_s + a.end_s
             if a.task_id in job.destinations:

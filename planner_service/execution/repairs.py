@@ -104,6 +104,7 @@ class RepairRequest:
     reason: RepairReason
     detail: str
     compare_with_shift: bool = False  # Lippi: keep the better of this re-allocation and the shifted plan
+    agent: str | None = None          # the agent it is about (a late one): its next task is not kept as planned
     observed_at: float | None = field(default=None, compare=False)  # when the deviation reached the planner
 
 
@@ -118,6 +119,7 @@ class RepairJob:
     destinations: dict[str, tuple[str, tuple[float, float]]]  # clear -> (stock, slot) chosen for it here
     parameters: cp.SolveParameters
     attempt: int = 0
+    committed: frozenset[str] = frozenset()  # each agent's next task, kept as planned (see `snapshot`)
     taken_at: float = field(default_factory=time.monotonic)
 
     @property
@@ -162,15 +164,33 @@ def _destination(ctx: RepairContext, table: TableState, record: TaskRecord, avai
     return min(slots, key=lambda s: (math.dist(s[1], xy), s[1])) if slots else None
 
 
+def _next_tasks(state: PlanState, table: TableState, available: set[str], requests: tuple[RepairRequest, ...]) -> set[str]:
+    """Each available agent's next waiting task, while it can go out as planned (its agent may have
+    it, its block lies where the task takes it): it is likely to go out while the repair is being
+    solved, so the repair keeps it as it is (a rolling horizon of one task), and what the team does
+    meanwhile does not make the repair stale."""
+    if any(r.reason == RepairReason.FEEDBACK for r in requests):
+        return set()  # a follow-up re-plans everything left, under its own rules
+    about = {r.agent for r in requests if r.agent}  # a late agent's work is what is to be moved
+    free = set(table.free())
+    nxt: dict[str, TaskRecord] = {}
+    for record in state.with_status(TaskStatus.WAITING):
+        if record.assigned and record.agent_id in available and record.agent_id not in nxt and record.agent_id not in about:
+            nxt[record.agent_id] = record
+    return {r.task_id for r in nxt.values() if r.agent_id not in excluded_agents(r) and (
+        r.block_id in free if r.kind == TaskKind.PLACE else table.spots[r.block_id].cell is not None)}
+
+
 def snapshot(ctx: RepairContext, state: PlanState, table: TableState, available: set[str],
-             requests: tuple[RepairRequest, ...], attempt: int = 0) -> RepairJob:
+             requests: tuple[RepairRequest, ...], attempt: int = 0, *, commit_next: bool = True) -> RepairJob:
     """Everything a repair needs, copied on the loop: it must not read the live state off it."""
     now = state.now_s()
     paces = state.paces()
     pending, busy, destinations = [], [], {}
+    committed = _next_tasks(state, table, available, requests) if commit_next else set()
     taken = [r.destination_m for r in state.unfinished() if r.kind == TaskKind.CLEAR and r.destination_m]
     for record in state.unfinished():
-        if is_frozen(record, available):
+        if is_frozen(record, available) or record.task_id in committed:
             remaining = (max(0.05, record.planned_end_s - max(now, record.planned_start_s))
                          if record.status == TaskStatus.STARTED else record.booked_s * paces.get(record.agent_id, 1.0))
             clear_to = (record.stock_id, record.destination_m) if record.destination_m else None
@@ -192,7 +212,7 @@ def snapshot(ctx: RepairContext, state: PlanState, table: TableState, available:
     work = RemainingWork(ctx.world, ctx.base, frozenset(available), table, tuple(pending), tuple(busy), paces, done, now)
     current = {r.task_id: (r.agent_id, r.block_id, r.planned_start_s) for r in state.unfinished()}
     return RepairJob(requests, state.version, frozenset(p.task_id for p in pending), frozenset(available), work,
-                     current, destinations, ctx.parameters, attempt)
+                     current, destinations, ctx.parameters, attempt, frozenset(committed))
 
 
 def still_valid(job: RepairJob, state: PlanState, available: set[str], result: Repaired | Impossible) -> bool:
@@ -218,6 +238,11 @@ def still_valid(job: RepairJob, state: PlanState, available: set[str], result: R
                 result, given[task_id], record.block_id)):
             return False
         went.append(task_id)
+    for task_id in job.committed:  # kept as planned: still as planned?
+        record = state.records[task_id]
+        if record.stamp > job.version and (record.status in (TaskStatus.WAITING, TaskStatus.FAILED)
+                                           or (record.agent_id, record.block_id) != job.current[task_id][:2]):
+            return False
     return _blocks_go_round(result, state, went)
 
 
