@@ -477,7 +477,7 @@ class Dispatcher:
     def _start_repair(self, attempt: int) -> None:
         requests, self._requests = tuple(self._requests), []
         job = snapshot(self.adaptation.ctx, self.state, self.table.snapshot(), self.adaptation.available, requests,
-                       attempt)
+                       attempt, lookahead_s=self._lookahead_s(attempt))
         if attempt > MAX_RECOMPUTES:  # the plan kept moving under it: the greedy repair, here, where nothing moves
             started = time.perf_counter()
             self._apply_repair(job, compute(job, dict(self.adaptation.ctx.lost), greedy=True),
@@ -485,6 +485,13 @@ class Dispatcher:
             return
         self._in_flight = job
         self._worker.submit(job)
+
+    def _lookahead_s(self, attempt: int) -> float:
+        """Plan seconds that pass while a repair is solved: its limit times the plan's rate (the speed
+        when paced; flat out, the plan seconds the team got through per wall second so far)."""
+        limit = self.adaptation.ctx.parameters.time_limit_s / 2 ** attempt
+        rate = self.speed if self.paced else max(1.0, self.state.now_s() / max(self.clock.wall_s(), 1e-3))
+        return limit * rate
 
     def _repair_finished(self, job: RepairJob, result, solve_time_s: float) -> None:
         self._in_flight = None

@@ -164,30 +164,40 @@ def _destination(ctx: RepairContext, table: TableState, record: TaskRecord, avai
     return min(slots, key=lambda s: (math.dist(s[1], xy), s[1])) if slots else None
 
 
-def _next_tasks(state: PlanState, table: TableState, available: set[str], requests: tuple[RepairRequest, ...]) -> set[str]:
-    """Each available agent's next waiting task, while it can go out as planned (its agent may have
-    it, its block lies where the task takes it): it is likely to go out while the repair is being
-    solved, so the repair keeps it as it is (a rolling horizon of one task), and what the team does
-    meanwhile does not make the repair stale."""
+def _next_tasks(state: PlanState, table: TableState, available: set[str], requests: tuple[RepairRequest, ...],
+                lookahead_s: float) -> set[str]:
+    """The waiting tasks the team will have started by the time the repair is solved: each
+    available agent's next one, and those planned to start within `lookahead_s` plan seconds, while
+    they can go out as planned (the agent may have them, their blocks lie where they take them).
+    The repair keeps them as they are (a rolling horizon), so what the team does meanwhile does not
+    make it stale. Not for a follow-up (it re-plans everything under its own rules), nor a late
+    agent's (its work is what is to be moved)."""
     if any(r.reason == RepairReason.FEEDBACK for r in requests):
-        return set()  # a follow-up re-plans everything left, under its own rules
-    about = {r.agent for r in requests if r.agent}  # a late agent's work is what is to be moved
+        return set()
+    about = {r.agent for r in requests if r.agent}
     free = set(table.free())
-    nxt: dict[str, TaskRecord] = {}
-    for record in state.with_status(TaskStatus.WAITING):
-        if record.assigned and record.agent_id in available and record.agent_id not in nxt and record.agent_id not in about:
-            nxt[record.agent_id] = record
-    return {r.task_id for r in nxt.values() if r.agent_id not in excluded_agents(r) and (
-        r.block_id in free if r.kind == TaskKind.PLACE else table.spots[r.block_id].cell is not None)}
+    horizon = state.now_s() + lookahead_s
+    kept: set[str] = set()
+    for agent in sorted(available - about):
+        for n, record in enumerate(r for r in state.with_status(TaskStatus.WAITING) if r.agent_id == agent):
+            releasable = agent not in excluded_agents(record) and (
+                record.block_id in free if record.kind == TaskKind.PLACE else table.spots[record.block_id].cell is not None)
+            if not releasable or (n > 0 and record.planned_start_s > horizon):
+                break  # the agent's tasks in order: the next one, then those within the horizon
+            kept.add(record.task_id)
+    return kept
 
 
 def snapshot(ctx: RepairContext, state: PlanState, table: TableState, available: set[str],
-             requests: tuple[RepairRequest, ...], attempt: int = 0, *, commit_next: bool = True) -> RepairJob:
+             requests: tuple[RepairRequest, ...], attempt: int = 0, *, commit_next: bool = True,
+             lookahead_s: float = 0.0) -> RepairJob:
     """Everything a repair needs, copied on the loop: it must not read the live state off it."""
     now = state.now_s()
     paces = state.paces()
     pending, busy, destinations = [], [], {}
-    committed = _next_tasks(state, table, available, requests) if commit_next else set()
+    committed = _next_tasks(state, table, available, requests, lookahead_s) if commit_next else set()
+    # Each attempt after a stale one gets a shorter limit: the plan moves on while it is solved.
+    parameters = ctx.parameters.model_copy(update={"time_limit_s": max(0.2, ctx.parameters.time_limit_s / 2 ** attempt)})
     taken = [r.destination_m for r in state.unfinished() if r.kind == TaskKind.CLEAR and r.destination_m]
     for record in state.unfinished():
         if is_frozen(record, available) or record.task_id in committed:
@@ -212,7 +222,7 @@ def snapshot(ctx: RepairContext, state: PlanState, table: TableState, available:
     work = RemainingWork(ctx.world, ctx.base, frozenset(available), table, tuple(pending), tuple(busy), paces, done, now)
     current = {r.task_id: (r.agent_id, r.block_id, r.planned_start_s) for r in state.unfinished()}
     return RepairJob(requests, state.version, frozenset(p.task_id for p in pending), frozenset(available), work,
-                     current, destinations, ctx.parameters, attempt, frozenset(committed))
+                     current, destinations, parameters, attempt, frozenset(committed))
 
 
 def still_valid(job: RepairJob, state: PlanState, available: set[str], result: Repaired | Impossible) -> bool:
