@@ -373,8 +373,9 @@ def test_a_failed_grasp_is_repaired_and_the_console_draws_the_replan(browser, tm
         assert task["attempt"] == 2 and task["status"] == "done"
         planned_bar = page.locator(f'[data-testid=gantt-bar][data-kind=planned][data-task-id="{failed[0]}"]')
         assert planned_bar.get_attribute("data-attempt") == "2"
+        first_bar = next(a for a in view["schedule"]["assignments"] if a["task_id"] == failed[0])
         assert page.locator(f'#gantt .superseded[data-task-id="{failed[0]}"]').count() == 1, \
-            "the failed task's first planned bar, moved by the repair, is drawn dashed"
+            ("the failed task's first planned bar, moved by the repair, is drawn dashed", first_bar, task, view["replans"])
         done = sum(t["status"] == "done" for t in view["tasks"])
         assert count(page, "[data-testid=gantt-bar][data-kind=actual][data-result=done]") == done >= 11
 

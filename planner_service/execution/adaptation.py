@@ -303,6 +303,8 @@ class Adaptation:
                 block = pools[a.source_id].pop(0) if pools.get(a.source_id) else a.block_id or ""
             if (record.agent_id, record.block_id) != (a.agent_id, block):
                 changed += 1
+                if record.agent_id != a.agent_id:
+                    record.plan_end_s = None  # a failed attempt's end was its old agent's time, not the new one's
                 if record.status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED):
                     withdraw.append((record.agent_id, record.wire_id))
                     state.move(record, TaskStatus.WAITING)

@@ -431,6 +431,9 @@ class Dispatcher:
             self._done(record, event, at)
         elif event.event == "failed" and record.status in ACTIVE and event.failure.value != "cancelled":
             record.ended_s = self.clock.mission_s(at)
+            # The failed attempt took its agent's time: the retry starts after it, not where it began.
+            start = record.plan_start_s if record.plan_start_s is not None else self._plan_start(record, at)
+            record.plan_end_s = round(start + self._took(record, event, at), 3)
             self.carry_out(self.adaptation.task_failed(record, event.agent_id, event.failure, event.reason))
 
     def _plan_start(self, record: TaskRecord, at: float) -> float:
