@@ -22,7 +22,7 @@ from pydantic import ValidationError
 from planner_service.domain.spec import MAX_MISSION_CHARS, BlockRule, GlyphGoal, MissionSpec, ObjectiveWeights, Rule
 from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnderstood
 
-from . import amounts, corrections, looks, order, who
+from . import amounts, corrections, looks, order, who  # noqa: F401 (they register their rules)
 from .clauses import Clause, span_text, split_clauses
 from .context import background
 from .entities import Agent, Part, chunk
@@ -30,7 +30,7 @@ from .lexicon import C
 from .goal import MAX_TEXT, WHAT, find_goal
 from .pronouns import resolve_agents
 from .reading import Reading
-from .table import RULES, Example, document
+from .table import RULES, Example, clause_rules, document
 from .tokens import Word, tokenise
 
 __all__ = ["CAPABILITIES", "Fragment", "RULES", "Reading", "parse_fragment", "parse_mission", "read", "too_long"]
@@ -44,10 +44,7 @@ CAPABILITIES = (
 MAX_WORDS = 4000  # past this many words a text is not a mission; the rest is not read
 _DRAWABLE = set("ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-+!?. ")
 
-# The clause rules, in the order they run: the more specific relation first, so that "the human
-# places at most 2 blocks" is a limit before it could be read as an assignment.
-_CLAUSE_RULES = (corrections.correction, who.team, looks.together, amounts.separation, amounts.deadline, who.limit, who.most, who.exclusion,
-                 who.only_kind, who.assign, order.order, looks.colour, looks.size, looks.anchor, looks.objective)
+_CLAUSE_RULES = clause_rules()  # each rule's priority is in its registration (@rule)
 
 document("goal", "goal", "build / make / draw / assemble / create / spell / write ... a letter, digit or word; "
          "'I want an L-shaped figure', 'could you build an X for me?', 'the letters H and I', 'H and I side by "

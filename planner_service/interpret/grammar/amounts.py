@@ -37,7 +37,7 @@ def _is_deadline_word(item: Item) -> bool:
       Example("Build a T within three quarters of a minute", ("build the letter T", "everything done within 45 s")),
       Example("Build a T, all done inside one minute", ("build the letter T", "everything done within 60 s")),
       Example("Build an L within 30", asks="Within 30 what"),
-      needs=(Duration, Count))
+      priority=50, needs=(Duration, Count))
 def deadline(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -103,7 +103,7 @@ def _scope(items: list[Item], j: int) -> tuple[list[Part], list[Item]]:
               ("build the letter H", "a person and an arm never work within 3 cells of each other")),
       Example("Build an H with a safety distance of 2 cells",
               ("build the letter H", "a person and an arm never work within 2 cells of each other")),
-      needs=(Count, Agent, C.APART))
+      priority=40, needs=(Count, Agent, C.APART))
 def separation(clause: Clause, r: Reading) -> None:
     items = clause.items
     agents = [x for x in items if isinstance(x, Agent) and not x.used]

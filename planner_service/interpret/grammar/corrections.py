@@ -28,7 +28,7 @@ __all__ = ["correction"]
               ("build the letter L", "the human places the corners")),
       Example("Build an L in red, I mean blue", ("build the letter L", "all blocks in blue")),
       Example("Build an E. I mean it, the robot does the stem.", ("build the letter E", "the robot places the stem")),
-      needs=(C.CORRECT,))
+      priority=10, needs=(C.CORRECT,))
 def correction(clause: Clause, r: Reading) -> None:
     items = clause.items
     start = skip(items, 0, C.FILLER, C.STOP, C.AND, C.NEG, limit=3)  # "sorry,", "no,", "and"

@@ -101,8 +101,10 @@ def _escape(text: str) -> str:
 
 
 def _rule(r: GrammarRule) -> list[str]:
-    lines = [f"### {r.name}", "", f"You say: {r.says}.", "", f"It means: {r.does}.", "",
-             "| example | understood |", "|---|---|"]
+    lines = [f"### {r.name}", "", f"You say: {r.says}.", "", f"It means: {r.does}.", ""]
+    if r.priority is not None:
+        lines += [f"Priority {r.priority}: it reads a clause after the rules of lower priority have claimed their words.", ""]
+    lines += ["| example | understood |", "|---|---|"]
     lines += [f"| `{_escape(e.mission)}` | {_escape(_meaning(e))} |" for e in r.examples]
     return lines + [""]
 

@@ -58,7 +58,7 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
                                                       "everything but the top bar in red")),
       Example("Make an E, red blocks for the top row and blue ones for the bottom row",
               ("build the letter E", "the top row in red", "the bottom row in blue")),
-      needs=(Colour,))
+      priority=120, needs=(Colour,))
 def colour(clause: Clause, r: Reading) -> None:
     items = clause.items
     colours = [x for x in items if isinstance(x, Colour) and not x.used]
@@ -191,7 +191,7 @@ def _tail(items: list[Item], i: int) -> list[Item]:
       Example("Build a T at scale 2", ("build the letter T", "at scale 2")),
       Example("Build a T in the 3x5 font", ("build the letter T", "in the 3x5 font")),
       Example("Build an L as big as possible", ("build the letter L",)),
-      needs=(C.SMALL, C.BIG, C.TALL, C.FONT, C.SCALE, C.TIMES))
+      priority=130, needs=(C.SMALL, C.BIG, C.TALL, C.FONT, C.SCALE, C.TIMES))
 def size(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -271,7 +271,7 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an L touching the top edge of the grid", ("build the letter L", "anchored top")),
       Example("Build a T at the very top of the grid", ("build the letter T", "anchored top")),
       Example("Build an L on the far left", ("build the letter L", "anchored left")),
-      needs=(Place,))
+      priority=140, needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):
         if isinstance(item, Place) and not item.used:
@@ -326,7 +326,7 @@ def _offset_lead(items: list[Item], i: int) -> list[Item]:
       Example("Build an L; neither the robot nor the human takes part",
               ("build the letter L", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
       Example("Build an O, the robot and the person should both take part", ("build the letter O", "balance the work")),
-      needs=(C.FAST, C.SPARE, C.TIRED, C.EFFORT, C.BALANCE, C.OPTIMISE, C.JOIN, C.USE))
+      priority=150, needs=(C.FAST, C.SPARE, C.TIRED, C.EFFORT, C.BALANCE, C.OPTIMISE, C.JOIN, C.USE))
 def objective(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -364,7 +364,7 @@ _TOGETHER = ("together", "jointly", "both")
       Example("I'd like the robot and the person to build the letter U together", ("build the letter U",
                                                                                    "balance the work")),
       Example("Could the arm and the human build an H as a team?", ("build the letter H", "balance the work")),
-      needs=(Agent,))
+      priority=30, needs=(Agent,))
 def together(clause: Clause, r: Reading) -> None:
     items = clause.items
     word = [x for x in items if isinstance(x, Word) and not x.used and x.norm in _TOGETHER]

@@ -157,7 +157,7 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
       Example("Build an L; the corner blocks go in before anything else", ("build the letter L", "the corners first")),
       Example("Build the letter E. First the vertical bar, then the top and bottom bars.",
               ("build the letter E", "the vertical strokes before the top bar and the bottom bar")),
-      needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, OPEN_ORDER))
+      priority=110, needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, OPEN_ORDER))
 def order(clause: Clause, r: Reading) -> None:
     items = clause.items
     if r.pending_after is not None:

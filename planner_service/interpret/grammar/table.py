@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-__all__ = ["CLASSES", "Example", "GrammarRule", "RULES", "rule"]
+__all__ = ["CLASSES", "Example", "GrammarRule", "RULES", "clause_rules", "document", "rule"]
 
 # The classes of requests (issue 11); tessera eval reports accuracy per class too.
 CLASSES = {
@@ -77,23 +77,35 @@ class GrammarRule:
     does: str                        # what it means for the plan
     examples: tuple[Example, ...]
     run: Callable | None = field(default=None, compare=False)
+    priority: int | None = None      # clause rules run in ascending priority; None: not a clause rule
 
 
 RULES: list[GrammarRule] = []
 
 
-def rule(name: str, cls: str, says: str, does: str, *examples: Example, needs: tuple = ()):
-    """Register a clause rule with its documentation. `needs`: word concepts and entity types of
-    which a clause must hold at least one for the rule to have anything to read (none: always)."""
+def rule(name: str, cls: str, says: str, does: str, *examples: Example, priority: int, needs: tuple = ()):
+    """Register a clause rule with its documentation. `priority`: where it runs among the clause rules
+    (lowest first; the more specific relation first, so that "the human places at most 2 blocks" is a
+    limit before it could be read as an assignment); two rules may not share one. `needs`: word concepts
+    and entity types of which a clause must hold at least one for the rule to have anything to read
+    (none: always)."""
     if cls not in CLASSES:
         raise ValueError(f"unknown class {cls}")
+    taken = [r.name for r in RULES if r.priority == priority]
+    if taken:
+        raise ValueError(f"rule {name}: priority {priority} is {taken[0]}'s already")
 
     def register(fn):
         fn.needs = frozenset(needs)
-        RULES.append(GrammarRule(name, cls, says, does, tuple(examples), fn))
+        RULES.append(GrammarRule(name, cls, says, does, tuple(examples), fn, priority))
         return fn
 
     return register
+
+
+def clause_rules() -> tuple[Callable, ...]:
+    """The clause rules in the order they run."""
+    return tuple(r.run for r in sorted((r for r in RULES if r.priority is not None), key=lambda r: r.priority))
 
 
 def document(name: str, cls: str, says: str, does: str, *examples: Example) -> None:

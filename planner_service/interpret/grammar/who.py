@@ -39,7 +39,7 @@ def _not_at_all(r: Reading, agent: Agent, *items: Item | None) -> None:
       Example("Build a U with two robots and one person", ("build the letter U", "with 1 person and 2 arms")),
       Example("Make an L using 2 arms", ("build the letter L", "with 2 arms")),
       Example("Build a U with the two robots only", ("build the letter U", "only the robot places blocks", "with 2 arms")),
-      needs=(Count,))
+      priority=20, needs=(Count,))
 def team(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -84,7 +84,7 @@ def team(clause: Clause, r: Reading) -> None:
               ("build the letter H", "only the human places blocks"), ignored=("The arm is being serviced this afternoon",),
               read_as={"it": "the arm"}),
       Example("Build an L without it.", asks="Who do you mean by 'it'"),
-      needs=(Agent,))
+      priority=90, needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -353,7 +353,7 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("I want an X where the robot does 2 at most", ("build the letter X", "the robot places at most 2 blocks")),
       Example("Build a T, and the robot shouldn't place over four of its blocks.",
               ("build the letter T", "the robot places at most 4 blocks")),
-      needs=(Agent, C.NEG, Count))
+      priority=60, needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -660,7 +660,7 @@ def _cap(r: Reading, agent: Agent, count: Count, *, fewer: bool, words: list[Ite
       "that kind (or agent) places more than half of the blocks",
       Example("Build an H; the robot does most of the work", ("build the letter H", "the robot places most of the blocks")),
       Example("Build an H, mostly the robot", ("build the letter H", "the robot places most of the blocks")),
-      needs=(Agent,))
+      priority=70, needs=(Agent,))
 def most(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -689,7 +689,7 @@ def most(clause: Clause, r: Reading) -> None:
                                                                          "the robot never places the corners")),
       Example("Build an L; the human places none of the corners", ("build the letter L", "the human never places the corners")),
       Example("Build a T; the stem should not be placed by the person", ("build the letter T", "the human never places the stem")),
-      needs=(Agent,))
+      priority=80, needs=(Agent,))
 def exclusion(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -792,7 +792,7 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
               ("build the letter L", "the robot places the stem"), read_as={"it": "the arm"}),
       Example("Build an L, keep the robot's hands off the bottom row, the person can do those",
               ("build the letter L", "the robot never places the bottom row", "the human places the bottom row")),
-      needs=(Agent, C.GIVE))
+      priority=100, needs=(Agent, C.GIVE))
 def assign(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
