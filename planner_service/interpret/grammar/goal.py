@@ -50,6 +50,11 @@ def _caps(text: str) -> str:
     return "".join(c.upper() if len(c.upper()) == 1 else c for c in text)
 
 
+def _glyphs(w: Word) -> str:
+    """What a word names to build: a letter said by its name is that letter ("el": L)."""
+    return w.said or _caps(w.text)
+
+
 def _next(words: list[Word], i: int, skip: tuple[C, ...] = _SKIP_BEFORE_OBJECT) -> int:
     """The index of the next word at or after i that carries content (len(words) if none)."""
     n = len(words)
@@ -107,7 +112,7 @@ def _letters(words: list[Word], i: int) -> tuple[str, int]:
     """'H and I', 'H, I' after 'the letters': the letters in order and the index after them."""
     text, j = "", i
     while j < len(words) and (words[j].is_letter or (words[j].upper and len(words[j].norm) == 1)):
-        text += _caps(words[j].text)
+        text += _glyphs(words[j])
         k = j + 1
         if k < len(words) and words[k].concept is C.AND and k + 1 < len(words) and words[k + 1].is_letter \
                 and _lone(words, k + 1):
@@ -165,7 +170,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
             text, end = _letters(words, j)
             return text, [*noun_and_verb, *words[j:end]]
         if w.upper and w.norm.isalnum() and noun.norm.endswith("s"):
-            return _caps(w.text), [*noun_and_verb, w]
+            return _glyphs(w), [*noun_and_verb, w]
     elif noun.concept is C.DIGIT:
         digits = _digits_after_noun(words, j)
         if digits is not None:
@@ -173,7 +178,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     elif noun.concept is C.WORD and not w.is_mark and w.concept not in (C.VAGUE, C.DET, C.OF, *_NOT_A_WORD) \
             and (w.upper or not (prev is not None and prev.norm in ("a", "an") and w.concept is not C.UNKNOWN)):
         # "spell the word hello", "a word HI"; but "spell a word for me" names no word
-        return _caps(w.text), [*noun_and_verb, w]
+        return _glyphs(w), [*noun_and_verb, w]
     if noun.concept in WHICH and not found.question and (w.is_mark or w.concept in (C.FILLER, C.VAGUE, C.STOP,
                                                                                      C.WITH, C.PREP, C.AND,
                                                                                      *_NOT_A_WORD)):
@@ -225,9 +230,9 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
     if w.kind == "quote":
         return str(w.value).upper(), [*verb, w]
     if verb[0].concept is C.SPELL and not w.is_mark and w.kind in ("word", "number"):
-        return _caps(w.text), [*verb, w]
+        return _glyphs(w), [*verb, w]
     if _glyph_token(words, j):
-        return _caps(w.text), [*verb, w, *_shape_after(words, j + 1)]
+        return _glyphs(w), [*verb, w, *_shape_after(words, j + 1)]
     if w.concept is C.NUMBER and w.kind != "cell":
         k = j + 1
         if k < len(words) and not words[k].used and words[k].concept in _COUNTED:
@@ -238,7 +243,7 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             return str(w.value), [*verb, w]
         return None, []
     if w.upper and len(w.norm) > 1 and w.norm.isalnum() and w.concept in (C.UNKNOWN, C.FILLER):
-        return _caps(w.text), [*verb, w]
+        return _glyphs(w), [*verb, w]
     typo_for_a_thing = w.read_as is not None and words[j - 1].norm in ("a", "an") \
         and w.concept not in (C.LETTER, C.DIGIT, C.WORD, C.VAGUE, C.HUMAN, C.ROBOT)
     if verb[0].concept in (C.BUILD, C.SPELL) and (w.concept is C.UNKNOWN or typo_for_a_thing):
@@ -291,20 +296,20 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
         k -= 1  # "a big K", "a nice red T", "the whole E"
     whole = k >= 0 and words[k].norm == "the" and all(x.norm in _WHOLE for x in words[k + 1:i])
     if k >= 0 and k < i - 1 and (words[k].norm in ("an", "a") or whole):
-        return _caps(w.text), [words[k], *(x for x in words[k + 1:i] if x.norm in _WHOLE), w,
+        return _glyphs(w), [words[k], *(x for x in words[k + 1:i] if x.norm in _WHOLE), w,
                                *_shape_after(words, i + 1)]
     if prev is not None and (prev.norm in ("an", "a", "the") or w.upper and prev.concept is C.NUMBER
                              and prev.value == 1 and prev.kind == "word"):
-        return _caps(w.text), [prev, w, *_shape_after(words, i + 1)]  # "an H", "One H please"
+        return _glyphs(w), [prev, w, *_shape_after(words, i + 1)]  # "an H", "One H please"
     if prev is not None and prev.concept is C.AND and prev.norm != "," and i > 1 and _glyph_token(words, i - 2):
         # "H and I": a second letter named like the first (a lone "I" or "A" only at the end of the clause)
         nxt = words[i + 1] if i + 1 < len(words) else None
         if w.norm not in ("a", "i") or nxt is None or nxt.is_mark or nxt.concept in (C.JOINED, C.FILLER):
-            return _caps(w.text), [prev, w]
+            return _glyphs(w), [prev, w]
     alone = (prev is None or prev.is_mark) and (i + 1 >= len(words) or words[i + 1].is_mark
                                                  or words[i + 1].concept in (C.FILLER, C.SHAPE))
     if alone and w.upper or _heads_message(words, i):
-        return _caps(w.text), [w]
+        return _glyphs(w), [w]
     return None, []
 
 
@@ -399,7 +404,7 @@ def _joined(found: GoalFinding, named: list[tuple[str, list[Word]]], joined: lis
     """'Build H and I side by side': the things named, in the order named, make one word."""
     first: dict[str, tuple[int, list[Word]]] = {}
     for text, claim in named:
-        at = next((x.pos for x in claim if _caps(x.text) == text), claim[-1].pos)
+        at = next((x.pos for x in claim if _glyphs(x) == text), claim[-1].pos)
         if text not in first or at < first[text][0]:
             first[text] = (at, claim)
     ordered = sorted(first.items(), key=lambda kv: kv[1][0])

@@ -16,8 +16,8 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "COLOURS", "Entry", "PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup",
-           "phrase_starts"]
+__all__ = ["C", "COLOURS", "Entry", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "SIGNS", "SPOKEN_MARKS",
+           "STATEMENT_MARKS", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
 UNIT_LETTERS = {"s": 1.0, "m": 60.0, "h": 3600.0, "ms": 0.001}
@@ -112,6 +112,34 @@ class C(StrEnum):
 
 
 Entry = tuple[C, object]
+
+# Dictation: punctuation said as words, as dictation software writes it ("build an L comma robot only full
+# stop"), and the marks they stand for. A spaced slash or arrow between fragments ("person: 2 / robot: 3")
+# ends a statement as a full stop does.
+SPOKEN_MARKS: dict[tuple[str, ...], str] = {
+    ("comma",): ",", ("full", "stop"): ".", ("fullstop",): ".", ("full-stop",): ".", ("new", "line"): ".",
+    ("newline",): ".", ("new", "paragraph"): ".", ("next", "line"): ".", ("question", "mark"): "?",
+    ("exclamation", "mark"): "!", ("exclamation", "point"): "!", ("colon",): ":", ("semicolon",): ";",
+    ("semi", "colon"): ";", ("dot",): ".",
+}
+STATEMENT_MARKS = frozenset({"/", "->", "→", "|", "=>"})
+# Comparison signs written for a limit ("robot <= 4 blocks", "human ≤ 3"), and the words they say.
+SIGNS: dict[str, str] = {"<=": "at most", "=<": "at most", "≤": "at most", "<": "fewer than", ">=": "at least",
+                         "≥": "at least", ">": "more than"}
+
+# The English names of the letters, as people say them and dictation writes them ("the letter el", "spell
+# aitch eye"). The names that are also everyday words ("you", "see", "oh") are read as letters only where a
+# letter is expected: after 'letter', in what is spelt, or in a run of letter names.
+LETTER_NAMES: dict[str, str] = {
+    "ay": "A", "bee": "B", "cee": "C", "see": "C", "sea": "C", "dee": "D", "ee": "E", "eff": "F", "ef": "F",
+    "gee": "G", "aitch": "H", "haitch": "H", "eye": "I", "jay": "J", "kay": "K", "el": "L", "ell": "L", "em": "M",
+    "en": "N", "oh": "O", "pee": "P", "pea": "P", "cue": "Q", "queue": "Q", "ar": "R", "are": "R", "ess": "S",
+    "tee": "T", "tea": "T", "you": "U", "yoo": "U", "vee": "V", "double-you": "W", "doubleyou": "W",
+    "double-u": "W", "ex": "X", "why": "Y", "wye": "Y", "zed": "Z", "zee": "Z",
+}
+# Names nobody uses for anything else here: a letter wherever they stand ("build an aitch", "eff, ...").
+PLAIN_LETTER_NAMES = frozenset({"aitch", "haitch", "eff", "el", "ell", "ess", "zed", "double-you", "doubleyou",
+                                "double-u", "wye", "cee", "dee", "vee", "ay", "tee", "ex", "em", "en", "ar"})
 
 
 def _verb(*bases: str) -> list[str]:

@@ -11,11 +11,12 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
 
-from .lexicon import NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
+from . import spoken
+from .lexicon import LETTER_NAMES, NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
+from .word import Word
 
-__all__ = ["MAX_FUZZY", "Word", "tokenise"]
+__all__ = ["MAX_FUZZY", "SEPARATORS", "Word", "tokenise"]
 
 _RAW = re.compile(r"[^\W_]+(?:['’][^\W_]+)*|\S")
 _UNIT_SUFFIX = re.compile(r"(\d+)(s|sec|secs|seconds|m|min|mins|minutes|h|hrs|hours|ms)")
@@ -24,27 +25,6 @@ SEPARATORS = frozenset(".;!?\n:")
 MAX_FUZZY = 200  # typo look-ups per mission: a long junk text is not worth more
 HUGE = 10**30
 _PLACE_PREPS = frozenset({"at", "in", "on", "against", "along", "by", "next", "into", "onto", "across"})
-
-
-@dataclass(eq=False, slots=True)  # compared by identity: two "the" are two words
-class Word:
-    text: str                     # as typed
-    norm: str                     # lower case, normalised
-    concept: C
-    value: object = None
-    start: int = 0                # character span in the mission
-    end: int = 0
-    kind: str = "word"            # word | number | cell | quote | mark
-    read_as: str | None = None    # the lexicon word a typo was read as
-    upper: bool = False           # typed in capitals
-    used: bool = False
-    pos: int = 0                  # index in the mission's words
-    is_mark: bool = field(init=False)    # a punctuation mark
-    is_letter: bool = field(init=False)  # a lone letter ("L", "a")
-
-    def __post_init__(self) -> None:
-        self.is_mark = self.kind == "mark"
-        self.is_letter = self.kind == "word" and len(self.norm) == 1 and self.norm.isalpha()
 
 
 def _raw(text: str) -> list[Word]:
@@ -102,7 +82,7 @@ def _join(words: list[Word], text: str) -> list[Word]:
         if not w.is_mark and i + 2 < n and words[i + 1].norm in ("-", "−") and not words[i + 2].is_mark \
                 and _adjacent(w, words[i + 1]) and _adjacent(words[i + 1], words[i + 2]):
             joined = f"{w.norm}-{words[i + 2].norm}"
-            if lookup(joined) is not None or (joined,) in PHRASES:
+            if lookup(joined) is not None or (joined,) in PHRASES or joined in LETTER_NAMES:
                 out.append(Word(text[w.start:words[i + 2].end], joined, C.UNKNOWN, None, w.start, words[i + 2].end))
                 i += 3
                 continue
@@ -158,6 +138,8 @@ def _classify(w: Word, budget: list[int]) -> None:
         w.concept, w.value = C.FONT, norm
         return
     entry = lookup(norm)
+    if entry is None and norm in LETTER_NAMES:
+        return  # a letter said by its name ("aitch") is no typo: `spoken.letters` reads it where a letter fits
     if entry is None and norm.endswith(("'s", "s'")) and len(norm) > 3:
         entry = lookup(norm[:-2])  # the robot's, the robots'
     if entry is None and budget[0] > 0 and not w.is_letter:
@@ -246,7 +228,7 @@ def _colour_expected(words: list[Word], i: int) -> bool:
 
 def tokenise(text: str) -> list[Word]:
     """The mission as normalised, classified words, phrases merged."""
-    words = _join(_raw(text), text)
+    words = _join(spoken.marks(_raw(text), text), text)
     if text.isupper():
         for w in words:
             w.upper = False  # a mission in capitals says nothing by its capitals
@@ -254,7 +236,7 @@ def tokenise(text: str) -> list[Word]:
     for w in words:
         _classify(w, budget)
     _than(words)
-    out = _phrases(_numbers(words), text)
+    out = spoken.letters(_phrases(_numbers(words), text), text)
     for i, w in enumerate(out):
         w.pos = i
         if w.concept is C.UNKNOWN and w.kind == "word" and not w.is_letter and i + 1 < len(out) \

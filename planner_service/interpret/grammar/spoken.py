@@ -1,0 +1,125 @@
+"""Spoken and written forms that stand for something else: punctuation said as words ("comma", "full stop",
+"new line", as dictation software writes them), comparison signs for a limit ("robot <= 4 blocks"), a slash or
+an arrow between fragments ("person: 2 / robot: 3"), and letters said by their English names ("the letter el",
+"spell aitch eye", "build an aitch").
+
+Two passes of the tokeniser, each one pass over the words: `marks` before the words are looked up (a said
+mark becomes the mark; a sign becomes the words it says), `letters` after (a letter name where a letter is
+expected becomes that letter, and the plan says so: "read 'el' as 'L'"). The word lists are the lexicon's
+(SPOKEN_MARKS, SIGNS, STATEMENT_MARKS, LETTER_NAMES).
+"""
+
+from __future__ import annotations
+
+from .lexicon import LETTER_NAMES, PHRASES, PLAIN_LETTER_NAMES, SIGNS, SPOKEN_MARKS, STATEMENT_MARKS, C
+from .word import Word
+
+__all__ = ["letters", "marks"]
+
+_LONGEST = max(len(k) for k in SPOKEN_MARKS)
+_PAIRS = {("<", "="): "<=", ("=", "<"): "=<", (">", "="): ">=", ("-", ">"): "->", ("=", ">"): "=>"}
+
+
+def _mark(text: str, norm: str, start: int, end: int) -> Word:
+    return Word(text, norm, C.STOP, start=start, end=end, kind="mark")
+
+
+def marks(words: list[Word], text: str) -> list[Word]:
+    """Said punctuation as marks, signs as the words they say, a spaced slash or arrow as a full stop."""
+    out: list[Word] = []
+    i, n = 0, len(words)
+    while i < n:
+        w = words[i]
+        nxt = words[i + 1] if i + 1 < n else None
+        if w.is_mark and nxt is not None and nxt.is_mark and w.end == nxt.start and (w.norm, nxt.norm) in _PAIRS:
+            w = _mark(text[w.start:nxt.end], _PAIRS[(w.norm, nxt.norm)], w.start, nxt.end)
+            i += 1
+        if w.is_mark and w.norm in SIGNS:
+            concept, value = PHRASES[tuple(SIGNS[w.norm].split())]
+            out.append(Word(w.text, SIGNS[w.norm], concept, value, w.start, w.end, kind="sign"))
+            i += 1
+            continue
+        if w.is_mark and w.norm in STATEMENT_MARKS and _spaced(text, w):
+            out.append(_mark(w.text, ".", w.start, w.end))
+            i += 1
+            continue
+        said = _said_mark(words, i)
+        if said:
+            length, mark = said
+            out.append(_mark(text[w.start:words[i + length - 1].end], mark, w.start, words[i + length - 1].end))
+            i += length
+            continue
+        out.append(w)
+        i += 1
+    return out
+
+
+def _spaced(text: str, w: Word) -> bool:
+    return (w.start == 0 or text[w.start - 1].isspace()) and (w.end >= len(text) or text[w.end].isspace())
+
+
+def _said_mark(words: list[Word], i: int) -> tuple[int, str] | None:
+    for length in range(min(_LONGEST, len(words) - i), 0, -1):
+        key = tuple(w.norm for w in words[i:i + length])
+        if key in SPOKEN_MARKS and not any(w.is_mark for w in words[i:i + length]):
+            if key == ("dot",) and not (i + 1 == len(words) or words[i + 1].is_mark):
+                continue  # "dot" is a full stop only at the end of what was said
+            return length, SPOKEN_MARKS[key]
+    return None
+
+
+def _letter_word(first: Word, last: Word, text: str, glyphs: str) -> Word:
+    w = Word(text[first.start:last.end], glyphs.lower(), C.UNKNOWN, None, first.start, last.end, read_as=glyphs,
+             upper=True)
+    w.said = glyphs
+    return w
+
+
+def _expects_letter(out: list[Word]) -> bool:
+    """After 'letter' or 'letters' (and an article), after 'spell', or after a letter name and 'and' ("the
+    letters aitch and eye"): a letter is what comes."""
+    k = len(out) - 1
+    if k > 0 and out[k].concept is C.AND and out[k - 1].said:
+        return True
+    while k >= 0 and out[k].concept is C.DET and not out[k].is_mark:
+        k -= 1
+    return k >= 0 and not out[k].is_mark and (out[k].concept is C.LETTER or out[k].concept is C.SPELL)
+
+
+def letters(words: list[Word], text: str) -> list[Word]:
+    """Letter names read as the letters they name, where a letter is expected; a run of names after 'spell'
+    is one word ("spell aitch eye" is HI)."""
+    out: list[Word] = []
+    i, n = 0, len(words)
+    while i < n:
+        w = words[i]
+        name = _name(w)
+        if name is None or not (_expects_letter(out) or _plain(words, i)):
+            out.append(w)
+            i += 1
+            continue
+        j, glyphs = i + 1, LETTER_NAMES[name]
+        spelling = bool(out) and out[-1].concept is C.SPELL or len(out) > 1 and out[-2].concept is C.SPELL
+        while spelling and j < n and _name(words[j]) is not None:
+            glyphs += LETTER_NAMES[_name(words[j])]
+            j += 1
+        out.append(_letter_word(w, words[j - 1], text, glyphs))
+        i = j
+    return out
+
+
+def _name(w: Word) -> str | None:
+    said = w.text.lower().replace("’", "'")
+    return said if w.kind == "word" and said in LETTER_NAMES else None
+
+
+def _plain(words: list[Word], i: int) -> bool:
+    """A name nobody uses for anything else, after an article or standing alone before a mark ('eff, the
+    human does the top bar'), or one of a run joined by 'and' ('aitch and eye')."""
+    w = words[i]
+    if _name(w) not in PLAIN_LETTER_NAMES:
+        return False
+    prev = words[i - 1] if i > 0 else None
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    return prev is None or prev.is_mark or prev.norm in ("a", "an", "the", "and", "one") or nxt is None \
+        or nxt.is_mark or prev.concept in (C.BUILD, C.WANT, C.FILLER)

@@ -1,0 +1,72 @@
+"""Spoken forms, as dictation software writes them and as people say them: punctuation said as words
+("comma", "full stop", "new line", "question mark"), letters said by their English names ("the letter el",
+"spell aitch eye"), comparison signs for limits ("robot <= 4 blocks") and a slash between fragments."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner_service.interpret.grammar import parse_mission
+from planner_service.interpret.grammar.lexicon import LETTER_NAMES, PLAIN_LETTER_NAMES
+from readings import meaning
+
+# a letter name that is also an everyday word is read as a letter only where a letter is expected
+NAMES = sorted(LETTER_NAMES.items())
+PLAIN = sorted((n, g) for n, g in LETTER_NAMES.items() if n in PLAIN_LETTER_NAMES)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(NAMES), st.sampled_from(["build the letter {n}", "the letter {n} please", "letter {n}",
+                                                "could you make the letter {n}?", "I'd like the capital letter {n}"]))
+def test_a_letter_said_by_its_name_after_letter(name, phrasing):
+    spoken, glyph = name
+    spec = parse_mission(phrasing.format(n=spoken))
+    assert spec.meaning() == [f"build the letter {glyph}"], phrasing
+    assert spec.read_as == {spoken: glyph}
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(PLAIN), st.sampled_from(["build an {n}", "make a {n} please", "{n}, robot only"]))
+def test_a_name_nobody_uses_otherwise_is_a_letter_anywhere(name, phrasing):
+    spoken, glyph = name
+    assert meaning(phrasing.format(n=spoken))[0] == f"build the letter {glyph}"
+
+
+@pytest.mark.parametrize("mission, word", [("spell aitch eye", "HI"), ("spell see ay tee", "CAT"),
+                                           ("spell oh kay", "OK"), ("the letters aitch and eye", "HI")])
+def test_names_in_a_row_spell_a_word(mission, word):
+    assert meaning(mission) == [f"build the word {word}"]
+
+
+def test_everyday_words_stay_words_where_no_letter_is_expected():
+    spec = parse_mission("could you build a T for me? see you")
+    assert spec.meaning() == ["build the letter T"]
+    assert meaning("Build an L, I want to see it") == ["build the letter L"]
+
+
+@pytest.mark.parametrize("said, mission", [
+    ("comma", "build the letter el comma stem first then the foot"),
+    ("full stop", "please build the letter el full stop the person places the bottom row first full stop"),
+    ("new line", "hey there new line build the letter el with the robot only"),
+])
+def test_dictated_punctuation_cuts_statements(said, mission):
+    assert meaning(mission)[0] == "build the letter L", said
+
+
+def test_dictated_punctuation_ends_a_statement_as_the_mark_does():
+    assert meaning("the human places at most two blocks full stop build the letter tee") == \
+        meaning("the human places at most two blocks. build the letter T")
+    assert meaning("eff comma the human does the top bar full stop") == ["build the letter F",
+                                                                          "the human places the top bar"]
+
+
+@pytest.mark.parametrize("sign, means", [("<=", "at most 4"), ("≤", "at most 4"), ("<", "at most 3")])
+def test_a_comparison_sign_is_a_limit(sign, means):
+    assert meaning(f"robot {sign} 4 blocks. T") == ["build the letter T", f"the robot places {means} blocks"]
+
+
+def test_a_spaced_slash_separates_fragments():
+    assert meaning("person up to 5 blocks / robot up to 6 / build the O") == [
+        "build the letter O", "the human places at most 5 blocks", "the robot places at most 6 blocks"]
