@@ -248,6 +248,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
         r.named_parts = named or r.named_parts  # what 'those' in a later clause stands for
     order.close_chain(r)
     order.join_orders(r)
+    _avoided(r)
     _any_worker(clauses, r)
     ignored, read_as = r.leftovers(clauses)
     said = [(seg[0].start, span_text(text, _trimmed(seg))) for seg in told if _trimmed(seg)]
@@ -258,6 +259,15 @@ def read(text: str, context_text: str | None = None) -> Reading:
         said.append((at, phrase))
     r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), read_as
     return r
+
+
+def _avoided(r: Reading) -> None:
+    """'on the left, not in the middle': a place said not to be the glyph's is read beside the one it is; alone,
+    or against it, it is asked back."""
+    for where, said in r.avoided:
+        if r.size.get("anchor") in (None, where):
+            r.ask(f"Where should the {r.goal_text or 'glyph'} go? '{said}' says only where it should not; say where, "
+                  "for example 'in the top left corner' or 'on the left'.")
 
 
 def _trimmed(segment: list[Word]) -> list[Word]:

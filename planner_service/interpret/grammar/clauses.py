@@ -242,4 +242,7 @@ def is_label(items: list[Item], i: int) -> bool:
     if k > 0 and isinstance(items[k], Word) and not items[k].used and items[k].norm in _LABEL_NOUNS \
             and isinstance(items[k - 1], Agent) and any(w.norm.endswith(("'s", "s'")) for w in items[k - 1].words):
         k -= 1  # "the robot's task:"
+    elif k > 0 and isinstance(items[k], Word) and not items[k].used and items[k].concept is C.LIMIT \
+            and items[k].value is None and isinstance(items[k - 1], Agent):
+        k -= 1  # "person cap:", "robot max:": the agent's limit, labelled
     return isinstance(items[k], Agent) and (k == 0 or (isinstance(items[k - 1], Word) and items[k - 1].is_mark))

@@ -104,6 +104,7 @@ class Place(_Entity):
     anchor: str | None = None
     offset: tuple[int, int] | None = None
     vague: str | None = None     # "the corner", "the side": which one?
+    grid: bool = False           # "of the grid", "the grid's": a place on the grid, never a side of the glyph
 
 
 @dataclass(eq=False, slots=True)
@@ -304,8 +305,28 @@ def _place_anchor(words: list[Word], j: int) -> tuple[str | None, str | None, in
             return ("center" if "middle" in pair else None), None, j + 2
         return ("center" if first == "middle" else first), None, j + 1
     if _is(words, j, C.PART) and words[j].value in ("corner", "side") and not words[j].norm.endswith("s"):
+        k = j + 1 + (1 if _is(words, j + 1, C.PREP, C.OF) else 0)
+        k += 1 if _is(words, k, C.DET) else 0
+        if words[j].value == "corner" and _is(words, k, C.CORNER_POS):
+            return words[k].value, None, k + 1  # "in the corner down left", "the corner at the bottom right"
         return None, words[j].value, j  # "in the corner": which one? ("on the corners" are a part)
+    if _is(words, j, C.FIRST, C.LAST, C.ORDINAL) and _is(words, j + 1, C.PART) \
+            and words[j + 1].value in ("column", "row") and _of_surface(words, j + 2):
+        last = words[j].concept is C.LAST or words[j].value == -1
+        if words[j].concept is C.ORDINAL and words[j].value not in (0, -1):
+            return None, None, j  # "the third column of the grid": a cell offset, not a side
+        side = {("column", False): "left", ("column", True): "right", ("row", False): "top",
+                ("row", True): "bottom"}[(words[j + 1].value, last)]
+        return side, None, j + 1  # "the very first column of the grid": its left side
     return None, None, j
+
+
+def _of_surface(words: list[Word], j: int) -> bool:
+    """'of the grid', 'from the table', 'on the board' at j."""
+    if not _is(words, j, C.OF, C.FROM, C.PREP):
+        return False
+    k = j + 1 + (1 if _is(words, j + 1, C.DET) else 0)
+    return _free(words, k) and words[k].norm in _SURFACES
 
 
 def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int] | None:
@@ -316,8 +337,10 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         j += 1 if _is(words, j, C.DET) else 0
         end = j + 1 if _free(words, j) and words[j].norm in _SURFACES else i + 1
         return Place(words[i:end], anchor="center"), end
-    if w.concept is C.CORNER_POS and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(")):
-        return _bare_place(words, i)
+    if w.concept in (C.CORNER_POS, C.POS) and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(.!?")):
+        found = _bare_place(words, i)
+        if found is not None or w.concept is C.CORNER_POS:
+            return found
     if _edge_verb(words, i):
         return _edge_place(words, i)
     if w.norm not in _PLACE_PREPS and w.norm not in ("starting", "from"):
@@ -330,26 +353,30 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
     if w.norm in ("starting", "from"):
         return None
     j += 1 if _is(words, j, C.DET) else 0
+    grid = _free(words, j) and words[j].norm.removesuffix("'s") in _SURFACES and words[j].norm.endswith("'s")
+    j += 1 if grid else 0  # "along the grid's bottom edge"
     k = j
     while k < j + 2 and _free(words, k) and words[k].norm in _INTENSIFIERS and (
-            _is(words, k + 1, C.POS, C.CORNER_POS) or _free(words, k + 1) and words[k + 1].norm in _INTENSIFIERS):
+            _is(words, k + 1, C.POS, C.CORNER_POS, C.FIRST, C.LAST, C.ORDINAL)
+            or _free(words, k + 1) and words[k + 1].norm in _INTENSIFIERS):
         k += 1  # "at the very top", "on the far left", "in the very far top left": exactly there
     anchor, vague, j = _place_anchor(words, k)
     if anchor is None and vague is None:
         return None
-    if _is(words, j, C.PART) and words[j].value not in _PLACE_NOUNS | {"cell"}:
-        return None  # "in the top row", "on the left bar": a part of the letter
-    if _is(words, j, C.PART) and words[j].value in _PLACE_NOUNS | {"cell"}:
+    edge = _is(words, j, C.PART) and words[j].value in ("row", "column") and _of_surface(words, j + 1)
+    if _is(words, j, C.PART) and words[j].value not in _PLACE_NOUNS | {"cell"} and not edge:
+        return None  # "in the top row", "on the left bar": a part of the letter ("the top row of the grid" is not)
+    if _is(words, j, C.PART) and words[j].value in _PLACE_NOUNS | {"cell"} | {"row", "column"}:
         if words[j].value == "corner" and anchor in ("top", "bottom", "left", "right"):
             anchor, vague = None, "corner"  # "in the top corner": left or right?
         j += 1
-    if _is(words, j, C.OF):
+    if _is(words, j, C.OF, C.FROM):
         k = j + 1 + (1 if _is(words, j + 1, C.DET) else 0)
         if _free(words, k) and words[k].norm in _SURFACES:
-            j = k + 1
+            j, grid = k + 1, True
         elif _glyph_tail(words, j, goal_text):
             return None  # "at the top of the L" is a part of the letter
-    return Place(words[i:j], anchor=anchor, vague=vague), j
+    return Place(words[i:j], anchor=anchor, vague=vague, grid=grid), j
 
 
 # "touching the top edge", "flush with the bottom edge", "lined up with the left side": the glyph
@@ -380,16 +407,25 @@ def _edge_place(words: list[Word], i: int) -> tuple[Place, int] | None:
 
 
 def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:
-    """'Build an H in blue, top left': a corner of the grid said on its own, as the whole statement."""
+    """'Build an H in blue, top left', 'top half of the grid', 'where: bottom edge': a corner or a side of the grid
+    said on its own, as the whole statement."""
     j = i + 1
-    if _is(words, j, C.PART) and words[j].value in ("corner", "side"):
+    anchor = words[i].value
+    if words[i].concept is C.POS:
+        if not (_is(words, j, C.PART) and words[j].value in ("side", "half")):
+            return None  # "top, then bottom": parts
+        anchor = "center" if anchor == "middle" else anchor
+    if _is(words, j, C.PART) and words[j].value in ("corner", "side", "half"):
         j += 1
-    if _is(words, j, C.OF) and _is(words, j + 2 if _is(words, j + 1, C.DET) else j + 1, C.FILLER):
+    if _is(words, j, C.OF, C.FROM) and _is(words, j + 2 if _is(words, j + 1, C.DET) else j + 1, C.FILLER):
         k = j + 2 if _is(words, j + 1, C.DET) else j + 1
         j = k + 1 if words[k].norm in _SURFACES else j
-    if j < len(words) and not (words[j].is_mark and words[j].norm in ".;!?,)\n"):
+    end = j
+    while end < len(words) and end < j + 2 and _is(words, end, C.FILLER) and words[end].norm not in _SURFACES:
+        end += 1  # "top left corner pls."
+    if end < len(words) and not (words[end].is_mark and words[end].norm in ".;!?,)\n-"):
         return None  # "top left corner first": a part
-    return Place(words[i:j], anchor=words[i].value), j
+    return Place(words[i:j], anchor=anchor, grid=True), j
 
 
 def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:
@@ -475,6 +511,9 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
             tail = _glyph_tail(words, i, goal_text)
             if tail:
                 found = GlyphRef(words[i:i + tail]), i + tail
+        if found is None and w.is_letter and goal_text and w.norm.upper() in goal_text and _free(words, i + 1) \
+                and words[i + 1].norm == "'s":
+            found = GlyphRef(words[i:i + 2]), i + 2  # "the T's bar": the goal named again, as its owner
         if found is None:
             items.append(w)
             i += 1
@@ -484,7 +523,7 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
                 and items[-1].concept is C.DET:
             entity.words.insert(0, items.pop())  # "the robot": the article belongs to the agent
         if isinstance(entity, Place) and entity.anchor in ("top", "bottom", "left", "right") and items \
-                and isinstance(items[-1], Part) and not items[-1].all:
+                and isinstance(items[-1], Part) and not items[-1].all and not entity.grid:
             items[-1].pos.append(entity.anchor)  # "the corners at the top": a part, not a place
             items[-1].words += entity.words
         elif isinstance(entity, Part) and len(items) > 1 and isinstance(items[-2], Part) and _bare(items[-2]) \

@@ -159,6 +159,9 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         if noun.concept in WHICH and not found.question:
             found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
         return None, []
+    if noun.concept is C.WORD and j + 1 < len(words) and (words[j].is_mark and words[j].norm == ":"
+                                                          or words[j].norm == "is"):
+        j += 1  # "spell my name: ANA", "the word is HI"
     w = words[j]
     if prev is not None and (prev.norm in _POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
         return None, []  # "her name starts with an E": someone's name, not a word to spell
@@ -171,6 +174,8 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
             return text, [*noun_and_verb, *words[j:end]]
         if w.upper and w.norm.isalnum() and noun.norm.endswith("s"):
             return _glyphs(w), [*noun_and_verb, w]
+        if w.kind == "number" and isinstance(w.value, int) and 0 <= w.value <= 9:
+            return str(w.value), [*noun_and_verb, w]  # "letter 7": a digit, whatever its noun
     elif noun.concept is C.DIGIT:
         digits = _digits_after_noun(words, j)
         if digits is not None:
@@ -230,6 +235,9 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
     if w.kind == "quote":
         return str(w.value).upper(), [*verb, w]
     if verb[0].concept is C.SPELL and not w.is_mark and w.kind in ("word", "number"):
+        run = _capitals_after(words, j)
+        if len(run) > 1:  # "Spell HI YO": every word typed in capitals is spelt, a space between words
+            return " ".join(_glyphs(x) for x in run), [*verb, *run]
         return _glyphs(w), [*verb, w]
     if _glyph_token(words, j):
         return _glyphs(w), [*verb, w, *_shape_after(words, j + 1)]
@@ -255,6 +263,16 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
     return None, []
 
 
+def _capitals_after(words: list[Word], j: int) -> list[Word]:
+    """The words typed in capitals from j on, one after the other ("HI YO")."""
+    run: list[Word] = []
+    while j < len(words) and words[j].upper and words[j].kind == "word" and words[j].norm.isalnum() \
+            and len(run) < MAX_TEXT:
+        run.append(words[j])
+        j += 1
+    return run
+
+
 def _agent_does(words: list[Word], i: int) -> bool:
     """Is the verb at i said of an agent ("the person can only do", "the robot may place")?"""
     k = i - 1
@@ -278,8 +296,20 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     if k >= 0 and words[k].norm in ("a", "an"):
         return str(w.value), [words[k], w]
     prev = words[i - 1] if i > 0 else None
+    if _after_a_limit(words, i):
+        return None, []  # "H (person cap: 4)", "robot max 5 ... make that 2": how many, not what
     alone = (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark or nxt.concept is C.FILLER)
-    return (str(w.value), [w]) if alone and w.kind == "number" else (None, [])
+    opens = (prev is None or prev.is_mark and prev.norm in SEPARATORS) and nxt is not None and not nxt.is_mark \
+        and nxt.concept in _AFTER_HEAD  # "7 at the top, robot alone": a digit as the goal's noun phrase
+    return (str(w.value), [w]) if (alone or opens) and w.kind == "number" else (None, [])
+
+
+def _after_a_limit(words: list[Word], i: int) -> bool:
+    """A number after a limit word or an agent's label, marks between ("cap: 4", "human max 4 - no, 3")."""
+    k = i - 1
+    while k >= 0 and (words[k].is_mark or words[k].concept in (C.FILLER, C.STOP, C.CORRECT, C.NEG)) and k >= i - 5:
+        k -= 1
+    return k >= 0 and not words[k].is_mark and words[k].concept in (C.LIMIT, C.FEWER, C.ATLEAST, C.HUMAN, C.ROBOT)
 
 
 def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
@@ -340,9 +370,45 @@ def _heads_message(words: list[Word], i: int) -> bool:
     return opens and (described or nxt is not None and not nxt.is_mark and nxt.concept in _AFTER_HEAD)
 
 
+def _counted_glyph(words: list[Word], i: int) -> tuple[str, int, list[Word]] | None:
+    """'two Ls', '2 T', 'a pair of Hs', 'three L's': a count of one glyph (the glyph, the count, the words)."""
+    w = words[i]
+    if not (w.concept is C.NUMBER and isinstance(w.value, int) and 2 <= w.value <= MAX_TEXT and w.kind != "cell"):
+        return None
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    if nxt is None or nxt.used or nxt.kind != "word":
+        return None
+    if len(nxt.text) == 2 and nxt.text[0].isupper() and nxt.text[0].isalpha() and nxt.text[1] == "s":
+        return nxt.text[0], w.value, [w, nxt]  # "two Ls"
+    if nxt.is_letter and nxt.upper and nxt.norm not in ("a", "i"):
+        after = words[i + 2] if i + 2 < len(words) else None
+        tail = [after] if after is not None and after.norm == "'s" else []
+        return nxt.text.upper(), w.value, [w, nxt, *tail]  # "2 T please", "three L's"
+    return None
+
+
+def _counted_question(words: list[Word], found: GoalFinding) -> bool:
+    """Several of one glyph are one word of that letter again and again, or one of them: asked back."""
+    for i in range(len(words)):
+        counted = _counted_glyph(words, i)
+        if counted is not None:
+            glyph, n, claim = counted
+            article = "an" if glyph in "AEFHILMNORSX" else "a"
+            said = " ".join(x.text for x in claim).replace(" 's", "'s")
+            found.question = (f"'{said}': do you mean {n} {glyph}s side by side, as the word {glyph * n}, or one "
+                              f"{glyph}? Say 'Spell {glyph * n}' or 'Build {article} {glyph}'.")
+            found.asked = claim
+            for x in claim:
+                x.used = True
+            return True
+    return False
+
+
 def find_goal(words: list[Word]) -> GoalFinding:
     """The goal of the mission; its words are marked used."""
     found = GoalFinding()
+    if _counted_question(words, found):
+        return found
     strong: list[tuple[str, list[Word]]] = []
     weak: list[tuple[str, list[Word]]] = []
     for i, w in enumerate(words):

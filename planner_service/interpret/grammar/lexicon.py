@@ -16,7 +16,7 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "COLOURS", "Entry", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["C", "COLOURS", "Entry", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
@@ -126,6 +126,10 @@ STATEMENT_MARKS = frozenset({"/", "->", "→", "|", "=>"})
 # Comparison signs written for a limit ("robot <= 4 blocks", "human ≤ 3"), and the words they say.
 SIGNS: dict[str, str] = {"<=": "at most", "=<": "at most", "≤": "at most", "<": "fewer than", ">=": "at least",
                          "≥": "at least", ">": "more than"}
+
+# What a part of the glyph does where it is ("its bar should lie on the top row of the grid").
+POSTURES = frozenset({"lie", "lies", "lay", "sit", "sits", "stand", "stands", "rest", "rests", "run", "runs",
+                      "go", "goes", "be", "end", "ends", "touch", "touches"})
 
 # The English names of the letters, as people say them and dictation writes them ("the letter el", "spell
 # aitch eye"). The names that are also everyday words ("you", "see", "oh") are read as letters only where a
@@ -411,6 +415,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "top right": (C.CORNER_POS, "top_right"), "top-right": (C.CORNER_POS, "top_right"),
     "upper right": (C.CORNER_POS, "top_right"), "right top": (C.CORNER_POS, "top_right"),
     "bottom left": (C.CORNER_POS, "bottom_left"), "bottom-left": (C.CORNER_POS, "bottom_left"),
+    "down left": (C.CORNER_POS, "bottom_left"), "down right": (C.CORNER_POS, "bottom_right"),
+    "up left": (C.CORNER_POS, "top_left"), "up right": (C.CORNER_POS, "top_right"),
     "lower left": (C.CORNER_POS, "bottom_left"), "left bottom": (C.CORNER_POS, "bottom_left"),
     "bottom right": (C.CORNER_POS, "bottom_right"), "bottom-right": (C.CORNER_POS, "bottom_right"),
     "lower right": (C.CORNER_POS, "bottom_right"), "right bottom": (C.CORNER_POS, "bottom_right"),

@@ -6,7 +6,7 @@ from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Se
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import C
+from .lexicon import POSTURES, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -275,6 +275,13 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):
         if isinstance(item, Place) and not item.used:
+            if i > 0 and is_(clause.items[i - 1], C.NEG) and item.anchor is not None:
+                # "not in the middle": where it should not go; said beside a place, it says nothing more
+                r.avoided.append((item.anchor, r.source(clause.items[i - 1], item)))
+                r.claim(clause.items[i - 1], item)
+                continue
+            if item.grid:
+                r.claim(*_placed_part(clause.items, i))  # "with its stem in the first column of the grid"
             if item.vague == "corner":
                 r.ask("Which corner: top left, top right, bottom left or bottom right?")
             elif item.vague == "side":
@@ -294,6 +301,23 @@ def anchor(clause: Clause, r: Reading) -> None:
             else:
                 r.size["anchor"] = item.anchor
             r.claim(item)
+
+
+def _placed_part(items: list[Item], i: int) -> list[Item]:
+    """A part of the glyph said to lie at a place of the grid ("with its stem in the first column of the grid",
+    "the T's bar should lie on the top row of the grid", "its foot along the bottom edge"): the glyph goes
+    there, and the part's words are the place's."""
+    k, verbs = i - 1, []
+    while k >= 0 and k >= i - 4 and isinstance(items[k], Word) and not items[k].used and (
+            items[k].concept in (C.BE, C.MODAL) or items[k].norm in POSTURES):
+        verbs.append(items[k])
+        k -= 1
+    if k < 0 or not isinstance(items[k], Part) or items[k].used or items[k].all or items[k].rest:
+        return []
+    before = items[k - 1] if k > 0 else None
+    owned = any(w.norm in ("its", "the") for w in items[k].words[:1]) or is_(before, C.WITH) \
+        or isinstance(before, GlyphRef) or isinstance(before, Word) and before.norm == "'s"  # "the T's bar"
+    return [items[k], *verbs, *([before] if isinstance(before, Word) and before.norm == "'s" else [])] if owned else []
 
 
 def _offset_lead(items: list[Item], i: int) -> list[Item]:

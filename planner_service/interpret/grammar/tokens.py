@@ -33,6 +33,10 @@ def _raw(text: str) -> list[Word]:
         s = m.group(0)
         if len(s) == 1 and not s.isalnum():
             out.append(Word(s, s, C.STOP, start=m.start(), end=m.end(), kind="mark"))
+        elif len(s) == 3 and s[0].isupper() and s[1:].lower() in ("'s", "’s"):
+            # "the T's bar": the letter, and its 's
+            out.append(Word(s[0], s[0].lower(), C.UNKNOWN, start=m.start(), end=m.start() + 1, upper=True))
+            out.append(Word(s[1:], "'s", C.UNKNOWN, start=m.start() + 1, end=m.end()))
         else:
             norm = s.lower().replace("’", "'")
             out.append(Word(s, norm, C.UNKNOWN, start=m.start(), end=m.end(), upper=s.isupper()))
@@ -142,7 +146,7 @@ def _classify(w: Word, budget: list[int]) -> None:
         return  # a letter said by its name ("aitch") is no typo: `spoken.letters` reads it where a letter fits
     if entry is None and norm.endswith(("'s", "s'")) and len(norm) > 3:
         entry = lookup(norm[:-2])  # the robot's, the robots'
-    if entry is None and budget[0] > 0 and not w.is_letter:
+    if entry is None and budget[0] > 0 and not w.is_letter and not w.upper:  # "WORLD" in capitals: a word to spell
         budget[0] -= 1
         typo = closest(norm)
         if typo is not None:

@@ -540,6 +540,9 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         # "the person placing no blocks (at all)", "the robot places zero blocks": the other kind does everything
         _not_at_all(r, item, *_let_before(items, i), *pred.words, word, *([nxt] if is_(word, C.NEG) else []))
         return
+    if _no_limit(items, pred.end):
+        r.claim(item, *pred.words, *items[pred.end:pred.end + 1])  # "robot: no limit": said, and no rule
+        return
     if is_(word, C.NEG) and not pred.neg:
         neg, j = True, j + 1
         word = items[j] if j < len(items) else None
@@ -555,9 +558,20 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
             and word.noun in ("blocks", None):
         # "3 blocks at most", "Robot: 4 max", "the person can only do 2", "the robot does 2 at most"
         tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT) and x.value != "more"]
-        if (tail or pred.verb is not None) and (word.noun == "blocks" or pred.label or pred.only or tail):
+        # a label says the limit with its count: "Person: 2 blocks", "person cap: 4" (not "Robot: 4", a part?)
+        labelled = pred.label and (word.noun == "blocks" or any(isinstance(x, Word) and x.concept is C.LIMIT
+                                                                 for x in pred.words))
+        if (tail or pred.verb is not None or labelled) and (word.noun == "blocks" or pred.label or pred.only or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
             _and_parts(r, items, j + 1 + len(tail), item)
+
+
+def _no_limit(items: list[Item], k: int) -> bool:
+    """'no limit', 'no max', 'unlimited' where the predicate ended (its 'no' taken as its negation)."""
+    w = items[k] if k < len(items) else None
+    before = items[k - 1] if k > 0 else None
+    return is_(w, C.LIMIT) and w.value is None and isinstance(before, Word) and before.norm == "no" \
+        or isinstance(w, Word) and not w.used and w.norm in ("unlimited", "unrestricted", "uncapped")
 
 
 def _and_parts(r: Reading, items: list[Item], k: int, agent: Agent) -> None:

@@ -1,0 +1,46 @@
+"""What to build when a mission names several glyphs or a count of one: 'two Ls' asked back (the word LL,
+or one L?), every word in capitals after 'spell' ("Spell HI YO"), a word after 'my name:', a digit named as a
+'letter', a digit opening the message as its noun phrase, and a number after a limit that is no goal."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from readings import meaning, question
+
+COUNTS = {"two": 2, "2": 2, "three": 3, "a pair of": 2, "a couple of": 2}
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(COUNTS)), st.sampled_from("LTHEUX"), st.sampled_from(["{s}", "{s}'s", "{s}"]),
+       st.sampled_from(["make {c} {g}", "build {c} {g} please", "{c} {g} please", "could you do {c} {g}?"]))
+def test_a_count_of_one_glyph_is_asked_back(count, glyph, plural, phrasing):
+    said = plural.format(s=glyph + "s") if plural == "{s}" else plural.format(s=glyph)
+    mission = phrasing.format(c=count, g=said)
+    n = COUNTS[count]
+    assert f"as the word {glyph * n}, or one {glyph}?" in question(mission), mission
+
+
+def test_a_count_of_agents_is_no_count_of_glyphs():
+    assert meaning("Build an L with two robots") == ["build the letter L", "with 2 arms"]
+
+
+@pytest.mark.parametrize("mission, word", [("Spell HI YO", "HI YO"), ("spell CAT", "CAT"),
+                                           ("spell my name: ANA", "ANA"), ("Spell HELLO WORLD", "HELLO WORLD")])
+def test_words_in_capitals_after_spell(mission, word):
+    assert meaning(mission) == [f"build the word {word}"]
+
+
+def test_spell_stops_at_the_first_word_not_in_capitals():
+    assert meaning("Spell HI please") == ["build the word HI"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("arm: 0 blocks. letter 7", ["build the digit 7", "the robot places at most 0 blocks"]),
+    ("7 at the top, robot alone", ["build the digit 7", "anchored top", "only the robot places blocks"]),
+    ("H (person cap: 4)", ["build the letter H", "the human places at most 4 blocks"]),
+])
+def test_numbers_as_goals_and_as_limits(mission, means):
+    assert meaning(mission) == means
