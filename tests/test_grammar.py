@@ -420,8 +420,6 @@ def test_vague_or_ambiguous_missions_are_asked_back(mission, asks):
     ("Build an L and fly to the moon", "fly to the moon"),
     ("Build an L and then dance", "dance"),
     ("Build an L made of cheese", "made of cheese"),
-    ("Build an L and the robot places the dragon", "the robot places the dragon"),
-    ("Build an L, the robot places the first three blocks of the stem", "the robot places the first three blocks of the stem"),
     ("asdf qwer", "asdf qwer"),
     ("DROP TABLE missions;", "DROP TABLE missions"),
 ])
@@ -429,6 +427,15 @@ def test_what_cannot_be_done_is_refused_naming_the_words(mission, shown):
     with pytest.raises(NotUnderstood) as err:
         parse_mission(mission)
     assert err.value.message.startswith(f"I can't understand '{shown}'; I can build")
+
+
+@pytest.mark.parametrize("mission, shown", [
+    ("Build an L and the robot places the dragon", "the robot places the dragon"),
+    ("Build an L, the robot places the first three blocks of the stem", "the robot places the first three blocks of the stem"),
+])
+def test_what_cannot_be_read_of_an_agent_is_asked_back_quoting_it(mission, shown):
+    # an agent in it: never refused as noise nor planned past (issue 20), a question that quotes the words
+    assert question(mission).startswith(f"I'm not sure what '{shown}' asks of the plan. Did you mean")
 
 
 def test_words_that_cannot_be_drawn_are_named():

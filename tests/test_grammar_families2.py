@@ -30,11 +30,14 @@ def test_someone_not_wanted_involved_leaves_everything_to_the_other(goal, join, 
     assert meaning(mission) == [f"build the letter {goal[1]}", f"only the {OTHER[kind]} places blocks"], mission
 
 
-@pytest.mark.parametrize("mission", ["Build an L and I don't want the kitchen involved",
-                                     "Build an L and I don't want the human to wait"])
-def test_something_else_not_wanted_is_no_rule(mission):
-    spec = parse_mission(mission)
-    assert spec.meaning() == ["build the letter L"] and spec.ignored, mission  # listed, never a rule
+def test_something_else_not_wanted_is_no_rule():
+    spec = parse_mission("Build an L and I don't want the kitchen involved")
+    assert spec.meaning() == ["build the letter L"] and spec.ignored  # listed, never a rule
+
+
+def test_something_not_wanted_of_an_agent_is_asked_back():
+    # "the human to wait" speaks of an agent: asked back, quoting it (issue 20), neither dropped nor a rule
+    assert "'don't want the human to wait'" in question("Build an L and I don't want the human to wait")
 
 
 HANDS_OFF = ["{a} must keep {p} hands off {x}", "{a} keeps {p} hands off {x}", "{a} should keep {p} hands off {x}"]

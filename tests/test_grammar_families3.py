@@ -68,7 +68,7 @@ def test_a_pronoun_with_no_agent_before_is_asked_not_guessed(mission):
 
 
 @pytest.mark.parametrize("mission", ["Build an L and have it done in 30 seconds", "Make an H and let it be red",
-                                     "Build an L with the robot, then the person does it"])
+                                     "Build an L, then the person does it"])
 def test_a_pronoun_for_the_glyph_stays_the_glyph(mission):
     spec = parse_mission(mission)
     assert spec.goal is not None and "it" not in spec.read_as, mission

@@ -27,6 +27,7 @@ from .clauses import Clause, span_text, split_clauses
 from .context import background
 from .entities import Agent, Part, chunk
 from .lexicon import C
+from .meaning import unclaimed_meaning
 from .goal import MAX_TEXT, WHAT, find_goal
 from .pronouns import resolve_agents
 from .reading import Reading
@@ -250,13 +251,10 @@ def read(text: str, context_text: str | None = None) -> Reading:
     order.join_orders(r)
     _avoided(r)
     _any_worker(clauses, r)
-    ignored, read_as = r.leftovers(clauses)
+    runs, read_as = r.leftovers(clauses)
+    unclaimed_meaning(r, runs)  # a run that says something of the mission is asked back, never planned past
     said = [(seg[0].start, span_text(text, _trimmed(seg))) for seg in told if _trimmed(seg)]
-    cursor = 0
-    for phrase in ignored:  # in the order of the text, as the leftovers are
-        at = text.find(phrase, cursor)
-        cursor = at + len(phrase) if at >= 0 else cursor
-        said.append((at, phrase))
+    said += [(run[0].start, span_text(text, run)) for run in runs]
     r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), read_as
     return r
 

@@ -89,10 +89,16 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         return False
     if item.is_mark and item.norm == ":" and is_label(items, i):
         return False  # "Robot: the stem", "The robot's task: the stem": a label, not the end of a statement
+    if item.is_mark and item.norm == ":" and i > 0 and isinstance(items[i - 1], Word) \
+            and items[i - 1].concept is C.WITHIN and (i == 1 or isinstance(items[i - 2], Word) and items[i - 2].is_mark):
+        return False  # "Deadline: 150 seconds", "Time limit: 2 minutes": the heading of what follows
     if item.is_mark and item.norm in SEPARATORS:
         return True
     if item.norm in _BREAKS and not item.used:
         after = items[i + 1] if i + 1 < len(items) else None
+        before = items[i - 1] if i > 0 else None
+        if item.norm == "but" and isinstance(before, Word) and before.norm in ("nothing", "none", "anything"):
+            return False  # "places nothing but the top bar": only it
         return not (isinstance(after, Word) and after.concept is C.ONLY and after.value == "else")  # "but nothing else"
     if item.is_mark and item.norm == ",":
         before = items[i - 1] if i > 0 else None

@@ -391,6 +391,7 @@ _TOGETHER = ("together", "jointly", "both")
       priority=30, needs=(Agent,))
 def together(clause: Clause, r: Reading) -> None:
     items = clause.items
+    _with_both(r, items)
     word = [x for x in items if isinstance(x, Word) and not x.used and x.norm in _TOGETHER]
     for k, x in enumerate(items[:-2]):  # "as a team"
         if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
@@ -409,6 +410,21 @@ def together(clause: Clause, r: Reading) -> None:
             return
         r.objective["balance"] = 1.0
         r.claim(a, joint, b, *word, *[x for x in items[k + 3:k + 5] if is_(x, C.PREP, C.MODAL) and x.norm != ","])
+        return
+
+
+def _with_both(r: Reading, items: list[Item]) -> None:
+    """'Build an X with the robot and the human', 'with both the arm and the person': two kinds of agent named
+    as the goal's company, with nothing more said of them, both take part (the workload-balance term)."""
+    for k in range(1, len(items) - 2):
+        a, joint, b = items[k:k + 3]
+        if not (is_(items[k - 1], C.WITH) and isinstance(a, Agent) and is_(joint, C.AND) and isinstance(b, Agent)
+                and not a.used and not b.used and a.kind and b.kind and a.kind != b.kind):
+            continue
+        after = items[k + 3] if k + 3 < len(items) else None
+        if after is None or isinstance(after, Word) and (after.is_mark or after.concept in (C.FILLER, C.STOP)):
+            r.objective["balance"] = 1.0
+            r.claim(items[k - 1], a, joint, b)
         return
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 from planner_service.domain.spec import OrderRule, Selector, SequenceRule, SequenceStep
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, skip
-from .entities import Item, Part
+from .entities import Agent, Item, Part
 from .lexicon import C
 from .reading import Reading
 from .table import Example, rule
@@ -157,7 +157,8 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
       Example("Build an L; the corner blocks go in before anything else", ("build the letter L", "the corners first")),
       Example("Build the letter E. First the vertical bar, then the top and bottom bars.",
               ("build the letter E", "the vertical strokes before the top bar and the bottom bar")),
-      priority=110, needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, OPEN_ORDER))
+      priority=110, needs=(C.BEFORE, C.AFTER, C.ONCE, C.FIRST, C.BEGIN, C.THEN, C.LAST, C.END, C.SWEEP, C.FROM,
+                           OPEN_ORDER))
 def order(clause: Clause, r: Reading) -> None:
     items = clause.items
     if r.pending_after is not None:
@@ -201,12 +202,15 @@ def order(clause: Clause, r: Reading) -> None:
             _ending(r, items, i)
         elif c is C.SWEEP:
             _sweep(r, items, i)
+        elif c is C.FROM:
+            _from_end(r, items, i)
     if r.chain and not _mentions_order(items):
         close_chain(r)
 
 
 def _mentions_order(items: list[Item]) -> bool:
-    return any(isinstance(x, Word) and x.used and x.concept in (C.FIRST, C.THEN, C.BEGIN, C.SWEEP) for x in items)
+    return any(isinstance(x, Word) and x.used and (x.concept in (C.FIRST, C.THEN, C.BEGIN, C.SWEEP)
+                                                   or x.concept is C.AFTER and x.norm == "after") for x in items)
 
 
 _LEAD = (C.NEG, C.DO, C.BEGIN, C.MODAL, C.FILLER, C.STOP, C.BE)
@@ -230,10 +234,25 @@ def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
     left, between = _parts_before(items, i)
     at = next((k for k in range(i - 1, max(-1, i - 6 * LOOK), -1) if items[k] is left[0]), None) if left else None
     lead = _negated_at(items, at) if at is not None else []  # (a bounded look back: linear in the clause)
+    k = at - 1 if at is not None else -1
+    while k >= 0 and k >= (at or 0) - 5 and isinstance(items[k], Word) and not items[k].used \
+            and items[k].concept in _LEAD:
+        k -= 1
+    # "the robot must not place the foot before the stem": an order for everyone holds for that agent too
+    subject = [items[k]] if lead and k >= 0 and isinstance(items[k], Agent) and not items[k].used else []
     negated = bool(lead) or any(is_(x, C.NEG) for x in between)
     # "finish the H before ...": the verb of the first part
     verb = [items[at - 1]] if at and not lead and is_(items[at - 1], C.END) else []
     if word.norm == "until" and not negated:
+        return
+    if word.concept is C.AFTER and word.norm in ("afterwards", "afterward", "later", "after") and _postfix(r, items, i):
+        return
+    nxt = items[i + 1] if i + 1 < len(items) else None
+    if word.norm == "after" and r.chain and is_(nxt, C.PRON, C.DET) and nxt.norm in ("it", "that", "this", "them"):
+        right, _, after_words = _parts_after(items, i + 2)  # "after it the bars": the next step of the order
+        step = _step(r, right, None) if right else None
+        if step is not None:
+            _extend(r, step, word, nxt, *after_words, *right)
         return
     j = i + 1
     if word.norm.startswith("wait"):  # "the stem waits for the top bar", "must wait until the bar is done"
@@ -248,7 +267,8 @@ def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
         a, b = r.selector(left), r.selector(right)
         if a is not None and b is not None:
             first, then = (a, b) if (word.concept is C.BEFORE) != negated else (b, a)
-            r.add(OrderRule(first=first, then=then), *verb, *lead, *left, *between, word, *after_words, *right)
+            r.add(OrderRule(first=first, then=then), *subject, *verb, *lead, *left, *between, word, *after_words,
+                  *right)
     elif right and word.concept is C.AFTER and i == leading:
         r.pending_after = right  # "After the stem, the foot": the next clause says what follows
         r.claim(word, *after_words, *right)
@@ -279,11 +299,26 @@ def _first(r: Reading, items: list[Item], i: int) -> None:
             _extend(r, step)
 
 
+def _postfix(r: Reading, items: list[Item], i: int) -> bool:
+    """'stem first, top bar after that', 'the foot later', 'the rest afterwards': the next step of an open
+    order, said after its part at the end of the statement."""
+    if not r.chain or any(not (isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP)))
+                          for x in items[i + 1:]):
+        return False
+    parts, between = _parts_before(items, i)
+    step = _step(r, parts, None) if parts else None
+    if step is None:
+        return False
+    _extend(r, step, *parts, *between, items[i])
+    return True
+
+
 def _then(r: Reading, items: list[Item], i: int) -> None:
     word = items[i]
     parts, end, between = _parts_after(items, i + 1)
     sweep = _sweep_after(items, end)
     if not parts and sweep is None:
+        _postfix(r, items, i)
         return
     if not r.chain:
         left, left_between = _parts_before(items, i)
@@ -360,13 +395,18 @@ def _sweep(r: Reading, items: list[Item], i: int) -> None:
     # "row by row from the top": the start says the direction
     j = skip(items, i + 1, C.FILLER, C.STOP, limit=2)
     if j + 1 < len(items) and is_(items[j], C.FROM, C.BEGIN) and isinstance(items[j + 1], Part) \
-            and items[j + 1].pos and not items[j + 1].head:
+            and items[j + 1].pos and items[j + 1].head in (None, "part"):  # "from the top (one)"
         start = items[j + 1].pos[0]
         direction = {"top": "top_to_bottom", "bottom": "bottom_to_top", "left": "left_to_right",
                      "right": "right_to_left"}.get(start)
         if direction is not None:
             word.value = direction
             between = [*between, items[j], items[j + 1]]
+    if not parts and r.chain and r.chain[-1].sweep is None and r.chain[-1].selector != Selector():
+        # "after it the bars, going down from the top one": the step just said, swept
+        r.chain[-1] = r.chain[-1].model_copy(update={"sweep": word.value})
+        r.claim(*between, word)
+        return
     step = _step(r, parts, word)
     if step is None:
         return
@@ -374,6 +414,34 @@ def _sweep(r: Reading, items: list[Item], i: int) -> None:
         _extend(r, step, *parts, *between, word)
     else:
         r.add(SequenceRule(steps=[step]), *parts, *between, word)
+
+
+_UPWARDS = {"up": ("bottom", "bottom_to_top"), "upwards": ("bottom", "bottom_to_top"),
+            "down": ("top", "top_to_bottom"), "downwards": ("top", "top_to_bottom")}
+
+
+def _from_end(r: Reading, items: list[Item], i: int) -> None:
+    """'from the bottom of the stem up', 'from the top of the E down': a part (or the glyph) swept from one
+    end to the other."""
+    end = items[i + 1] if i + 1 < len(items) else None
+    if not (isinstance(end, Part) and not end.used and len(end.pos) == 1 and end.head in (None, "part")):
+        return
+    k = i + 2
+    of = [items[k]] if k < len(items) and is_(items[k], C.OF) else []
+    what = items[k + 1] if of and k + 1 < len(items) and isinstance(items[k + 1], Part) else None
+    k += 2 if what is not None else 0
+    way = items[k] if k < len(items) and isinstance(items[k], Word) and not items[k].used else None
+    if way is None or way.norm not in _UPWARDS or _UPWARDS[way.norm][0] != end.pos[0]:
+        return
+    sweep = Word(way.text, way.norm, C.SWEEP, _UPWARDS[way.norm][1])
+    step = _step(r, [what] if what is not None else [], sweep)
+    if step is None:
+        return
+    words = [items[i], end, *of, *([what] if what is not None else []), way]
+    if r.chain:
+        _extend(r, step, *words)
+    else:
+        _start(r, step, *words)
 
 
 def join_orders(r: Reading) -> None:

@@ -172,8 +172,8 @@ class Reading:
 
     # -- what is left over -------------------------------------------------------------------------
 
-    def leftovers(self, clauses: list[Clause]) -> tuple[list[str], dict[str, str]]:
-        """The ignored phrases and the typos read as lexicon words; unknown words that cannot be
+    def leftovers(self, clauses: list[Clause]) -> tuple[list[list[Word]], dict[str, str]]:
+        """The ignored runs of words and the typos read as lexicon words; unknown words that cannot be
         ignored become problems."""
         for clause in clauses:
             _imperatives(clause)
@@ -187,7 +187,7 @@ class Reading:
                 self.problems.append(_from_agent(self.text, clause))
                 continue
             self._dangling(clause)
-        ignored: list[str] = []
+        ignored: list[list[Word]] = []
         run: list[Word] = []
         for w in self.words + [Word("", "", C.STOP, kind="mark", used=True)]:
             if not w.used and not w.is_mark:
@@ -198,10 +198,10 @@ class Reading:
             while run and run[-1].concept in _QUIET:
                 run.pop()
             if run and any(x.concept not in _QUIET for x in run):
-                ignored.append(span_text(self.text, run))
+                ignored.append(run)
             run = []
         read_as = {w.text: w.read_as for w in self.words if w.used and w.read_as and w.text.lower() != w.read_as}
-        return list(dict.fromkeys(ignored)), read_as
+        return ignored, read_as
 
     def _social(self, clause: Clause) -> bool:
         """A statement of its own that asks for nothing: no request verb with an object we do not know

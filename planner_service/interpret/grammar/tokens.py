@@ -246,9 +246,13 @@ def tokenise(text: str) -> list[Word]:
         if w.concept is C.UNKNOWN and w.kind == "word" and not w.is_letter and i + 1 < len(out) \
                 and out[i + 1].concept in (C.BIG, C.SMALL):
             w.concept = C.FILLER  # an intensifier of a size: "teeny tiny", "super big", "itsy small"
-        elif w.norm in ("right", "just", "smack") and i + 1 < len(out) and out[i + 1].norm in _PLACE_PREPS \
-                and i + 2 < len(out) and out[i + 2].concept is C.DET:
-            w.concept = C.FILLER  # "right at the top", "just in the middle": exactly there, not the right side
+        elif w.norm in ("right", "just", "smack") and i + 1 < len(out) and (
+                out[i + 1].norm in _PLACE_PREPS and i + 2 < len(out) and out[i + 2].concept is C.DET
+                or out[i + 1].concept is C.CENTRED):
+            w.concept = C.FILLER  # "right at the top", "right in the middle": exactly there, not the right side
+        elif w.norm in ("right", "alright", "okay", "ok") and (i == 0 or out[i - 1].is_mark) and i + 1 < len(out) \
+                and (out[i + 1].is_mark or out[i + 1].norm in ("then", "so", "let's", "lets")):
+            w.concept = C.FILLER  # "Right, let's get going", "Right then": a word that opens talk, no side
         elif w.norm == "over" and i + 1 < len(out) and out[i + 1].concept is C.NUMBER and out[i + 1].kind != "cell" \
                 and not (i + 2 < len(out) and out[i + 2].concept is C.UNIT_TIME):
             w.concept, w.value = C.LIMIT, "more"  # "over four blocks": more than four (not "over 30 s")

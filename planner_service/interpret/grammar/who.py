@@ -96,7 +96,9 @@ def only_kind(clause: Clause, r: Reading) -> None:
         before = items[i - 1] if i > 0 else None
         idle = predicate(items, i + 1, (C.IDLE,))
         if idle.verb is not None and not idle.neg:
-            _not_at_all(r, item, *idle.words)  # "the human just watches": the other kind places every block
+            watched = items[idle.end] if idle.end < len(items) else None  # "the human watches the robot"
+            seen = [watched] if isinstance(watched, Agent) and not watched.used and watched.kind != item.kind else []
+            _not_at_all(r, item, *idle.words, *seen)  # "the human just watches": the other kind places every block
             continue
         stays = predicate(items, i + 1, (C.KEEP,))
         out = _out_of_it(items, stays.end) if stays.verb is not None and not stays.neg else []
@@ -123,6 +125,10 @@ def only_kind(clause: Clause, r: Reading) -> None:
                 _whole(r, item, *lead, *pred.words, *_alone_after(items, pred.end))
             elif pred.verb is not None and pred.neg and _everything(after):
                 _not_at_all(r, item, *pred.words, after)
+            elif pred.verb is not None and is_(after, C.NEG) and after.norm in ("nothing", "none") \
+                    and pred.end + 1 < len(items) and isinstance(items[pred.end + 1], Word) \
+                    and items[pred.end + 1].norm in ("but", "except", "besides"):
+                continue  # "places nothing but the top bar": an assignment of that part alone (assign)
             elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and is_(after, C.NEG) \
                     and after.norm in ("nothing", "none"):
                 of = items[pred.end + 1:pred.end + 3]  # "none of the blocks"
@@ -377,6 +383,8 @@ def limit(clause: Clause, r: Reading) -> None:
             continue
         elif (is_(item, C.NEG) and item.norm in _NOBODY or _anyone(items, i)) and _nobody_places(r, items, i):
             continue
+        elif is_(item, C.ATLEAST) and _some_of_us(r, items, i):
+            continue
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
             count = items[i + 1] if i + 1 < len(items) else None
@@ -496,6 +504,9 @@ def _anyone(items: list[Item], i: int) -> list[Item]:
         return [*out, items[j], items[j + 1]]  # "neither of them"
     if j < len(items) and isinstance(items[j], Word) and not items[j].used and items[j].norm in _AGENT_NOUNS:
         return [*out, items[j]]
+    if j < len(items) and isinstance(items[j], Count) and not items[j].used and items[j].noun is None \
+            and [w.norm for w in items[j].words] == ["one"]:
+        return [*out, items[j]]  # "each one max 6 blocks"
     return []
 
 
@@ -508,8 +519,10 @@ def _nobody_places(r: Reading, items: list[Item], i: int) -> bool:
     j = skip(items, pred.end, C.DET, C.FILLER, C.STOP, limit=2)
     what = items[j] if j < len(items) else None
     count = items[j + 1] if j + 1 < len(items) else None
-    if pred.verb is not None and is_(what, C.LIMIT, C.FEWER) and isinstance(count, Count) \
-            and count.noun in ("blocks", None) and negated == (what.value == "more"):
+    if isinstance(what, Count) and is_(count, C.LIMIT) and count.value in (None, "after") and not negated:
+        what, count = count, what  # "each of them places 6 blocks max": the limit after its count
+    if (pred.verb is not None or subject[0].concept is C.ALL) and is_(what, C.LIMIT, C.FEWER) \
+            and isinstance(count, Count) and count.noun in ("blocks", None) and negated == (what.value == "more"):
         value = count.value - 1 if what.concept is C.FEWER else count.value
         if not r.number(value, "blocks", r.source(count)):
             count.claim()
@@ -524,6 +537,23 @@ def _nobody_places(r: Reading, items: list[Item], i: int) -> bool:
         return False
     for kind in ("human", "manipulator"):
         r.add(MaxBlocksRule(agent_kind=kind, max_blocks=0), *subject, *pred.words, *items[pred.end:j + 1])
+    return True
+
+
+def _some_of_us(r: Reading, items: list[Item], i: int) -> bool:
+    """'at least two of you should place blocks', 'at least 2 of them take part': more than one agent places
+    blocks, which the workload-balance term gives (as 'both take part'; the spec has no least share)."""
+    count = items[i + 1] if i + 1 < len(items) else None
+    of, who = (items[i + 2] if i + 2 < len(items) else None), (items[i + 3] if i + 3 < len(items) else None)
+    if not (isinstance(count, Count) and count.noun is None and count.value >= 2 and is_(of, C.OF)
+            and is_(who, C.PRON) and who.norm in ("you", "them", "us")):
+        return False
+    pred = predicate(items, i + 4, (C.DO, C.JOIN, C.HELP, C.USE))
+    if pred.verb is None or pred.neg:
+        return False
+    tail = [x for x in items[pred.end:pred.end + 1] if isinstance(x, Part) and x.head == "cell" and not x.named_beyond_cells]
+    r.objective["balance"] = 1.0
+    r.claim(items[i], count, of, who, *pred.words, *tail)
     return True
 
 
@@ -546,6 +576,10 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
     if is_(word, C.NEG) and not pred.neg:
         neg, j = True, j + 1
         word = items[j] if j < len(items) else None
+    if is_(word, C.LIMIT) and word.norm in ("limited", "capped", "restricted") and j + 1 < len(items) \
+            and is_(items[j + 1], C.PREP) and items[j + 1].norm in ("to", "at"):
+        pred.words.append(items[j + 1])  # "the robot is limited to six blocks": a limit said as a passive
+        items = [*items[:j + 1], *items[j + 2:]]
     count = items[j + 1] if j + 1 < len(items) else None
     if is_(word, C.LIMIT, C.FEWER, C.ATLEAST) and _share(r, item, word, items, j + 1, [*pred.words], neg):
         return
@@ -839,9 +873,9 @@ def assign(clause: Clause, r: Reading) -> None:
                                  only=False):
                     r.last_assign = (item, False)
                     continue
-            if pred.verb is None and r.last_assign is not None and not item.me:
-                # "... and the person the K": the verb is the previous one's
-                _, only = r.last_assign
+            if pred.verb is None and not item.me and (r.last_assign is not None or _limited(r)):
+                # "... and the person the K": the verb is the previous one's; "arm max 5, person the rest"
+                only = r.last_assign[1] if r.last_assign is not None else False
                 _assign_parts(r, items, i + 1, item, [], only=only)
         elif is_(item, C.GIVE) and item.norm not in ("save", "saves", "saved", "saving", "left"):
             _give(r, items, i)
@@ -850,9 +884,13 @@ def assign(clause: Clause, r: Reading) -> None:
 
 
 def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: list[Item], *, only: bool) -> bool:
-    """'places the corners', 'places only the corners', 'places the corners only' (nothing else)."""
+    """'places the corners', 'places only the corners', 'places the corners only', 'places nothing but the
+    corners' (nothing else)."""
     if j < len(items) and is_(items[j], C.ONLY) and items[j].norm in ("only", "just"):
         only, words, j = True, [*words, items[j]], j + 1
+    elif j + 1 < len(items) and is_(items[j], C.NEG) and items[j].norm in ("nothing", "none") \
+            and isinstance(items[j + 1], Word) and items[j + 1].norm in ("but", "except", "besides"):
+        only, words, j = True, [*words, items[j], items[j + 1]], j + 2
     parts, end = parts_at(items, j)
     if not parts and _stands_for_parts(items, j) and r.named_parts:
         parts, end, words = r.named_parts, j + 1, [*words, items[j]]  # "the person can do those"
@@ -889,6 +927,10 @@ def _stands_for_parts(items: list[Item], j: int) -> bool:
     nxt = items[j + 1] if j + 1 < len(items) else None
     return isinstance(w, Word) and not w.used and w.norm in _FOR_PARTS \
         and (nxt is None or isinstance(nxt, Word) and (nxt.is_mark or nxt.concept in (C.FILLER, C.AND)))
+
+
+def _limited(r: Reading) -> bool:
+    return any(isinstance(x, MaxBlocksRule) for x in r.rules)
 
 
 def _rest_of_limit(r: Reading, parts: list[Part], agent: Item) -> bool:
@@ -962,8 +1004,9 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
         k += 1
     if k >= len(items):
         return
-    if _possessive(items[k]) and _job_after(items, k + 1) and any(is_(x, C.BE) for x in seen):
-        agent, marker = items[k], _job_after(items, k + 1)  # "the stem is the person's job"
+    if _possessive(items[k]) and (_job_after(items, k + 1) or _ends_clause(items, k + 1)) \
+            and any(is_(x, C.BE) for x in seen):
+        agent, marker = items[k], _job_after(items, k + 1)  # "the stem is the person's (job)"
     elif k + 1 < len(items) and isinstance(items[k + 1], Agent) and (
             is_(items[k], C.BY) or (is_(items[k], C.FOR) and all(is_(x, C.BE, C.MODAL, C.ONLY) for x in seen))
             or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in _GOES_TO for x in seen))
@@ -972,6 +1015,8 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
     elif isinstance(items[k], Agent) and seen and all(is_(x, C.DO, C.BUILD, C.MODAL) for x in seen) \
             and any(is_(x, C.DO, C.BUILD) for x in seen) and _ends_clause(items, k + 1):
         agent, marker = items[k], []  # "the rest make the robot", "the top bar does the person": the agent last
+    elif isinstance(items[k], Agent) and not seen and r.last_assign is not None and _ends_clause(items, k + 1):
+        agent, marker = items[k], []  # "the bottom part make the human, the rest the robot": the verb elided
     else:
         return
     if _rest_of_limit(r, parts, agent):

@@ -1,0 +1,228 @@
+"""Never plan past a word that means something (issue 20).
+
+What no rule claimed is either filler (greetings, thanks, stories, 'please'), which is ignored and listed,
+or a span that says something of the mission: its agents, its blocks and parts, colours, places on the grid,
+glyphs, counts, timing, an order, a limit, a negation or a correction. Such a span is never ignored in
+silence and never planned past: the answer is a question back that quotes it and offers the readings the
+grammar can do ("Did you mean to limit the person to 3 blocks?"). The same holds for a span the grammar
+refused as not understood: when it speaks of the mission ("let Maria do the corners", "a mirrored L"), it is
+asked back, not refused. The story around a request (context.py) is exempt: a number, a negation or a time in
+a story about people who are not agents is no rule.
+
+Which words carry meaning is data: `ABOUT` maps what a span can be about to the lexicon's concepts.
+"""
+
+from __future__ import annotations
+
+from .lexicon import C
+from .reading import Reading
+from .word import Word
+
+__all__ = ["ABOUT", "about", "unclaimed_meaning"]
+
+# What a span can be about, and the concepts that say it.
+ABOUT: dict[str, tuple[C, ...]] = {
+    "agent": (C.HUMAN, C.ROBOT),
+    "part": (C.PART, C.CROSS, C.REST),
+    "colour": (C.COLOUR,),
+    "place": (C.POS, C.CORNER_POS, C.CENTRED),
+    "count": (C.NUMBER,),
+    "time": (C.UNIT_TIME, C.WITHIN),
+    "order": (C.BEFORE, C.AFTER, C.FIRST, C.THEN, C.LAST, C.BEGIN, C.END, C.ONCE, C.SWEEP),
+    "limit": (C.LIMIT, C.FEWER, C.ATLEAST, C.MOST),
+    "negation": (C.NEG, C.WITHOUT),
+    "correction": (C.CORRECT,),
+}
+_CONCEPTS = {c: what for what, concepts in ABOUT.items() for c in concepts}
+_ANY_PART = ("cell", "part")  # "blocks", "pieces": the glyph's blocks, no part of it named
+_GLYPH_PRONOUNS = ("it", "them")  # "make it glow": the glyph, after a verb that makes it
+
+
+# What a span may say on its own and still ask for nothing: a count ("just a quick one"), a negation ("nothing
+# fancy", "no rush"), an order or a time word ("whenever you're ready", "before I go"), a limit word, or a part
+# ("I'd like the ends to stand out"). Each of them means something for the mission only beside another.
+_WEAK = frozenset({"count", "negation", "order", "time", "limit", "part"})
+
+
+def about(words: list[Word], goal_text: str | None = None, every: list[Word] | None = None,
+          strict: bool = True) -> dict[str, Word]:
+    """What the words speak of, each with the first word that says it; {} when they ask for nothing. `every`:
+    the mission's words, to look before the span. Not `strict` (of a span refused as not understood): a word
+    read as a typo, or a word in capitals, says nothing on its own ("DROP TABLE missions")."""
+    found: dict[str, Word] = {}
+    for i, w in enumerate(words):
+        if w.used or w.is_mark:
+            continue
+        what = _CONCEPTS.get(w.concept)
+        before = every[w.pos - 1] if every is not None and w.pos > 0 else words[i - 1] if i > 0 else None
+        if what == "agent" and before is not None and before.norm == "about":
+            what = None  # "a poem about robots": what it is about, no agent of the mission
+        if w.read_as is not None and not w.said and not strict:
+            what = None  # "cook dinner": 'dinner' is no 'inner'; a typo's reading alone is no evidence
+            what = "count" if i > 0 and words[i - 1].concept is C.NUMBER else None  # "4 blocks": a count of them
+        if what == "count" and (w.norm in ("one", "ones") or goal_text and str(w.value) == goal_text):
+            what = None  # "the last one", "just a quick one"; "Seven." said of the goal 7
+        if w.said or (w.upper and w.kind == "word" and w.norm.isalnum() and w.concept is C.UNKNOWN
+                      and (len(w.norm) > 1 and strict or len(w.norm) == 1 and w.norm not in "ai")):
+            # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
+            what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
+        after = words[i + 1] if i + 1 < len(words) else None
+        if w.norm in _GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
+                and after.concept in (C.UNKNOWN, C.COLOUR):
+            what = "glyph"  # "make it glow", "paint it gold": the glyph, changed ("make it nice" asks nothing)
+        if what is not None and what not in found:
+            found[what] = w
+    if set(found) <= _WEAK and not (_strong_pairs(set(found))):
+        return {}
+    return found
+
+
+def _strong_pairs(what: set[str]) -> bool:
+    """Weak on their own, meaning something together: a count of blocks or of time, a part with an order, a
+    limit or a negation ("the rest, not the corners"), a limit with its count."""
+    return bool({"count", "time"} <= what or {"count", "limit"} <= what or "part" in what and what & {
+        "order", "limit", "negation", "count"})
+
+
+def _agent(w: Word) -> str:
+    said = w.text.lower()
+    return said if said.startswith(("the ", "my ", "our ")) or w.norm[:1] in "rh" and w.norm[1:].isdigit() \
+        else f"the {said}"
+
+
+def _readings(found: dict[str, Word], r: Reading) -> list[str]:
+    """What the span could ask that the grammar can do, most specific first."""
+    glyph = r.goal_text or "glyph"
+    out: list[str] = []
+    agent = _agent(found["agent"]) if "agent" in found else None
+    n = found["count"].value if "count" in found else None
+    n = int(n) if isinstance(n, float) and n == int(n) else n
+    if agent and n is not None and "time" not in found:
+        out.append(f"to limit {agent} to {n} block{'s' if n != 1 else ''} ('{agent} places at most {n} blocks')")
+    if agent and "part" in found:
+        out.append(f"that {agent} places the {found['part'].text.lower()} ('{agent} places the "
+                   f"{found['part'].text.lower()}')")
+    if agent and "negation" in found and n is None:
+        out.append(f"that {agent} places no blocks ('without {agent}')")
+    if agent and not out:
+        out.append(f"that only {agent} places blocks ('only {agent}'), or a part for {agent} ('{agent} places "
+                   "the corners')")
+    if "time" in found and n is not None:
+        out.append(f"a time limit ('within {n} {found['time'].text.lower()}')")
+    if "colour" in found:
+        out.append(f"blocks of that colour ('all in {found['colour'].norm}', 'the corners in {found['colour'].norm}')")
+    if "place" in found:
+        out.append(f"a place on the grid for the {glyph} ('in the top left corner', 'on the left')")
+    if "order" in found or "limit" in found and not agent:
+        out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
+                   "3 blocks')")
+    if "glyph" in found:
+        shown = found["glyph"].said or found["glyph"].text
+        out.append(f"to build {shown} ('Spell {shown}')" if found["glyph"].norm not in _GLYPH_PRONOUNS else
+                   f"the {glyph} as I build it, from the blocks as they are")
+    if n is not None and not out:
+        out.append(f"a number of blocks for someone ('the human places at most {n} blocks') or a time ('within "
+                   f"{n} seconds')")
+    if "correction" in found:
+        out.append("to take back what you said before it")
+    return out or ["one of the rules I can read ('only the robot', 'the human places the corners')"]
+
+
+def _question(span: str, found: dict[str, Word], r: Reading) -> str:
+    readings = _readings(found, r)
+    shown = span if len(span) <= 80 else span[:77] + "..."
+    return (f"I'm not sure what '{shown}' asks of the plan. Did you mean {' or '.join(readings[:2])}? Say it in "
+            "other words, or leave it out.")
+
+
+def _words_of(r: Reading, span: str) -> list[Word]:
+    at = r.text.find(span)
+    if at < 0:
+        return []
+    return [w for w in r.words if at <= w.start and w.end <= at + len(span)]
+
+
+def _sentence(r: Reading, run: list[Word]) -> list[Word]:
+    """The words of the run's sentence, from its start (after the last full stop, '?', '!' or ';') to the run's end."""
+    k = run[0].pos
+    while k > 0 and not (r.words[k - 1].is_mark and r.words[k - 1].norm in ".;!?\n"):
+        k -= 1
+    return [w for w in r.words[k:run[-1].pos + 1] if not w.is_mark]
+
+
+_ASKING = (C.DO, C.GIVE, C.KEEP, C.LET, C.USE, C.BUILD, C.PASSIVE, C.WANT)
+
+
+def _story(r: Reading, run: list[Word]) -> bool:
+    """A statement that tells rather than asks, with nothing in it a rule could take (a count of blocks, a colour,
+    a limit, a correction): its subject someone who is not an agent ("Two of us are at the table today", "we
+    finally have both the arm and the new operator set up", "my students are learning how robots and people
+    share work"), a greeting that names the team ("yo robot + human team"), a team said as it is ("two people and
+    a robot today"), or an agent described, not asked anything ("the arm is a bit slow after the update", "the
+    person at the table is new"). Context (context.py) claimed most stories before; these name what the mission
+    names."""
+    if any(w.concept in (C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.CORRECT) or w.concept is C.NUMBER
+           and w.norm not in ("one", "two", "2") for w in run):
+        return False
+    content = [w for w in _sentence(r, run) if w.concept not in (C.FILLER, C.STOP, C.AND, C.THEN) or w.norm in _GREETINGS]
+    if not content:
+        return False
+    first = content[0]
+    nxt = content[1] if len(content) > 1 else None
+    if first.norm in _GREETINGS:
+        return True
+    if first.norm in _TELLERS or first.norm in _OWNERS or first.concept is C.NUMBER and nxt is not None and (
+            nxt.concept in (C.OF, C.HUMAN, C.ROBOT)):
+        # a statement of the writer's or the team's, not a request ("we need ..." asks, so does "they should place")
+        return not any(w.concept is C.WANT or w.concept is C.MODAL for w in content)
+    k = 1 if first.concept in (C.HUMAN, C.ROBOT) else 2 if nxt is not None and first.concept is C.DET and \
+        nxt.concept in (C.HUMAN, C.ROBOT) else 0
+    if not k:
+        return False
+    rest = content[k:]
+    j = 0
+    while j < len(rest) and j < 4 and rest[j].concept in (C.PREP, C.DET, C.UNKNOWN, C.OF):
+        j += 1  # "the person at the table is new"
+    return j < len(rest) and (rest[j].concept is C.BE or rest[j].norm in ("has", "had", "have", "seems", "looks")) \
+        and not any(w.concept in (*_ASKING, C.NEG) and not w.used for w in rest[j + 1:])
+
+
+_GREETINGS = frozenset({"yo", "hey", "hi", "hello", "hiya", "dear", "morning", "evening", "greetings"})
+_TELLERS = frozenset({"we", "we're", "we've", "we'd", "they", "they're", "they've", "i'm", "i've", "he", "she",
+                      "he's", "she's", "everyone", "everybody", "it's", "there's", "here's"})
+_OWNERS = frozenset({"my", "our", "his", "her", "their"})
+
+
+def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
+    """Ask back the first unclaimed run (or refused span) that speaks of the mission."""
+    for problem in list(r.problems):
+        found = about(_words_of(r, problem), r.goal_text, r.words, strict=False)
+        if found:
+            r.problems.remove(problem)
+            r.ask(_question(problem, found, r))
+    for run in runs if r.goal_text is not None else []:  # with no goal, what to build is asked first
+        if _wish(r, run):
+            continue
+        for piece in _pieces(run):
+            found = about(piece, r.goal_text, r.words)
+            if found and not _story(r, piece):
+                r.ask(_question(r.text[run[0].start:run[-1].end], found, r))
+                return
+
+
+def _pieces(run: list[Word]) -> list[list[Word]]:
+    """A run cut at its 'and's: each statement of it judged on its own ("the arm is due for maintenance and we
+    want ...")."""
+    out: list[list[Word]] = [[]]
+    for w in run:
+        if w.concept is C.AND and not w.is_mark and w.norm == "and" and out[-1]:
+            out.append([])
+        else:
+            out[-1].append(w)
+    return [p for p in out if p]
+
+
+def _wish(r: Reading, run: list[Word]) -> bool:
+    """'I'd rather the arm stayed away from the front edge': a preference the rules cannot read is listed, a
+    wish the plan may miss (it says so by listing it), not a request planned past."""
+    return any(w.norm in ("rather", "prefer", "preferably", "ideally") for w in _sentence(r, run))
