@@ -44,7 +44,7 @@ def test_context_around_a_request_is_listed_and_makes_no_rule(story, request, si
     assert first_words.split()[-1] in shown, (mission, spec.ignored)  # listed, not dropped silently
 
 
-REASONS = ["since the operator is busy with a delivery", "because the stem went down first last time",
+REASONS = ["since the foot is the reference", "because the stem went down first last time",
            "as we did it this way yesterday"]
 
 
@@ -53,6 +53,12 @@ REASONS = ["since the operator is busy with a delivery", "because the stem went 
 def test_a_reason_clause_makes_no_rule(reason, request):
     mission = f"{request[0]}, {reason}."
     assert meaning(mission) == request[1], mission
+
+
+def test_a_reason_that_an_agent_cannot_work_is_read():
+    # issue 20: an agent said to be unavailable is never dropped as a story
+    assert meaning("Build an L, since the operator is busy with a delivery.") == [
+        "build the letter L", "only the robot places blocks"]
 
 
 REFUSED = ["Please bake a cake.", "Bake a cake for the visitors.", "Can you water the plants?",

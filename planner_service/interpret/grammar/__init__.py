@@ -19,7 +19,16 @@ from dataclasses import dataclass
 
 from pydantic import ValidationError
 
-from planner_service.domain.spec import MAX_MISSION_CHARS, BlockRule, GlyphGoal, MissionSpec, ObjectiveWeights, Rule
+from planner_service.domain.spec import (
+    MAX_MISSION_CHARS,
+    AssignRule,
+    BlockRule,
+    GlyphGoal,
+    MissionSpec,
+    ObjectiveWeights,
+    Rule,
+    Selector,
+)
 from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnderstood
 
 from . import amounts, corrections, looks, order, who  # noqa: F401 (they register their rules)
@@ -112,6 +121,18 @@ document("context", "filler", "the story, reasons and introductions around a req
                  ("build the letter E", "the robot never places the top row")),
          Example("It's my son's birthday on Saturday. Bake a cake.", refuses="I can't understand 'Bake a cake'"),
          Example("I promised the kids we would bake a cake. Build an L.", refuses="I can't understand"))
+document("unavailable", "who", "an agent that cannot work today, in the words people use for a machine or a person: "
+         "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
+         "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'",
+         "the other kind places every block (an agent named by its id never does); said of the past ('was serviced "
+         "yesterday and works fine again') or the future ('is due for maintenance'), no rule",
+         Example("the arm is broken today. build an L", ("build the letter L", "only the human places blocks")),
+         Example("arm offline. C pls", ("build the letter C", "only the human places blocks"), ignored=("pls",)),
+         Example("Sam (the person who usually works next to the arm) is off sick today. Build an H please.",
+                 ("build the letter H", "only the robot places blocks")),
+         Example("the person is away and the robot is limited to 5 blocks; build an L",
+                 ("build the letter L", "only the robot places blocks", "the robot places at most 5 blocks")),
+         Example("Our robot was serviced yesterday and it works fine again. Build an L.", ("build the letter L",)))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
          "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),
@@ -212,7 +233,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     """Everything the grammar understands of a text (a mission, or a follow-up to a mission whose
     goal is `context_text`)."""
     words = tokenise(text)[:MAX_WORDS]
-    told = background(words)  # the story, reasons and greetings around the request: listed, never read
+    told, out_today = background(words)  # the story, reasons and greetings around the request: listed, never read
     unresolved = resolve_agents(words)  # "build an H without it": the agent named before
     found = find_goal(words)
     r = Reading(text, words, goal_text=found.text or context_text)
@@ -231,6 +252,8 @@ def read(text: str, context_text: str | None = None) -> Reading:
         if found.text is None:
             for w in found.asked:  # "can you build me a letter?": understood, as a question
                 w.used = True
+    for agent, segment in out_today:  # "the arm is broken today": the other kind places every block
+        _cannot_work(r, agent, segment)
     clauses: list[Clause] = split_clauses(chunk(words, r.goal_text), text)
     for clause in clauses:
         present = {type(x) for x in clause.items} | {x.concept for x in clause.items if isinstance(x, Word)}
@@ -257,6 +280,15 @@ def read(text: str, context_text: str | None = None) -> Reading:
     said += [(run[0].start, span_text(text, run)) for run in runs]
     r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), read_as
     return r
+
+
+def _cannot_work(r: Reading, agent: Word, segment: list[Word]) -> None:
+    source = span_text(r.text, _trimmed(segment))
+    if isinstance(agent.value, str):  # "r1 is broken": that agent never places a block
+        r.add(AssignRule(agent=agent.value, selector=Selector(), mode="never"), source=source)
+    else:
+        other = "manipulator" if agent.concept is C.HUMAN else "human"
+        r.add(AssignRule(agent_kind=other, selector=Selector(), mode="only"), source=source)
 
 
 def _avoided(r: Reading) -> None:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from .lexicon import C
 from .tokens import SEPARATORS, Word
+from .unavailable import unavailable
 
 __all__ = ["background", "plans_elsewhere"]
 
@@ -38,15 +39,22 @@ _POLITE = frozenset({"wondering", "wonder", "hoping", "possible"})
 _PREFER = frozenset({"rather", "prefer", "preferably"})  # "I'd rather the arm stayed away": a wish, read as one
 
 
-def background(words: list[Word]) -> list[list[Word]]:
-    """The segments of the mission that are context (their words are claimed here), in order."""
+def background(words: list[Word]) -> tuple[list[list[Word]], list[tuple[Word, list[Word]]]]:
+    """The segments of the mission that are context (their words are claimed here), in order; and those that
+    say an agent cannot work today (the agent, the segment: a rule for the reading, their words claimed too)."""
     found: list[list[Word]] = []
+    out_today: list[tuple[Word, list[Word]]] = []
     for segment in _segments(words):
-        if _is_context(segment):
-            for w in segment:
-                w.used = True
+        agent = unavailable(segment)
+        if agent is not None:
+            out_today.append((agent, segment))
+        elif not _is_context(segment):
+            continue
+        else:
             found.append(segment)
-    return found
+        for w in segment:
+            w.used = True
+    return found, out_today
 
 
 def _segments(words: list[Word]) -> list[list[Word]]:
@@ -54,8 +62,11 @@ def _segments(words: list[Word]) -> list[list[Word]]:
     current: list[Word] = []
     for i, w in enumerate(words):
         nxt = words[i + 1] if i + 1 < len(words) else None
+        after = words[i + 2] if i + 2 < len(words) else None
         cut = w.is_mark and (w.norm in SEPARATORS or w.norm == ",") or w.norm in _CUTS and bool(current) \
-            or (w.concept is C.AND and not w.is_mark and nxt is not None and nxt.norm in _SUBJECTS and bool(current))
+            or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
+                nxt.norm in _SUBJECTS or nxt.concept is C.DET and after is not None
+                and after.concept in (C.HUMAN, C.ROBOT)))  # "the person is away and the robot is limited to 5"
         if cut:
             if current:
                 out.append(current)

@@ -17,7 +17,7 @@ from functools import lru_cache
 from rapidfuzz import distance, fuzz, process
 
 __all__ = ["C", "COLOURS", "Entry", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
-           "STATEMENT_MARKS", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
+           "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
 UNIT_LETTERS = {"s": 1.0, "m": 60.0, "h": 3600.0, "ms": 0.001}
@@ -126,6 +126,24 @@ STATEMENT_MARKS = frozenset({"/", "->", "→", "|", "=>"})
 # Comparison signs written for a limit ("robot <= 4 blocks", "human ≤ 3"), and the words they say.
 SIGNS: dict[str, str] = {"<=": "at most", "=<": "at most", "≤": "at most", "<": "fewer than", ">=": "at least",
                          "≥": "at least", ">": "more than"}
+
+# An agent that cannot work today (unavailable.py): words that say it wherever they stand, words that say it
+# after 'is' or 'has' ("the person is away", "the arm is down"), and phrases.
+UNAVAILABLE = frozenset({
+    "broken", "offline", "unavailable", "sick", "ill", "unwell", "absent", "faulty", "jammed", "crashed", "snapped",
+    "busy", "recalibrated", "recalibrating", "calibrating", "serviced", "servicing", "repaired", "repairing",
+    "maintenance", "unplugged", "disconnected", "overheated", "overheating", "malfunctioning", "defective",
+    "injured", "hurt", "stuck", "dead",
+})
+UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
+UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
+    "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",
+    "out of order", "out of service", "out of action", "in the shop", "in repair", "under repair",
+    "on holiday", "on vacation", "on leave", "off sick", "out sick", "went home", "gone home", "has left",
+    "can't come", "cannot come", "can not come", "couldn't come", "not coming", "isn't coming", "won't be in",
+    "not here", "isn't here", "not in today", "not available", "isn't available", "day off", "off today",
+    "not feeling well", "at the offsite", "at a conference", "called in sick", "down for",
+))
 
 # What a part of the glyph does where it is ("its bar should lie on the top row of the grid").
 POSTURES = frozenset({"lie", "lies", "lay", "sit", "sits", "stand", "stands", "rest", "rests", "run", "runs",
@@ -575,6 +593,8 @@ def _build() -> dict[str, Entry]:
         candidates.setdefault(word, set()).add(entry)
     for word, n in NUMBER_WORDS.items():
         candidates.setdefault(word, set()).add((C.NUMBER, n))
+    for word in UNAVAILABLE:  # known words, never typos of others ("offline" is no "outline")
+        candidates.setdefault(word, {(C.FILLER, None)})
     undecided = sorted(w for w, entries in candidates.items() if len(entries) > 1 and w not in _AMBIGUOUS)
     if undecided:
         raise ValueError(f"lexicon words with two meanings, to decide in _AMBIGUOUS: {undecided}")

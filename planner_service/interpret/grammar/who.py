@@ -81,8 +81,7 @@ def team(clause: Clause, r: Reading) -> None:
                                                                            "only the robot places blocks")),
       Example("have the person handle the number 7 alone", ("build the digit 7", "only the human places blocks")),
       Example("The arm is being serviced this afternoon, so build an H without it.",
-              ("build the letter H", "only the human places blocks"), ignored=("The arm is being serviced this afternoon",),
-              read_as={"it": "the arm"}),
+              ("build the letter H", "only the human places blocks"), ignored=(), read_as={"it": "the arm"}),
       Example("Build an L without it.", asks="Who do you mean by 'it'"),
       priority=90, needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:

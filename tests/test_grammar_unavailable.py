@@ -1,0 +1,53 @@
+"""An agent that cannot work today, in the words people use for a machine or a person: the other kind places
+every block (never a story dropped in silence); said of the past or the future, it makes no rule."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from readings import meaning
+
+ROBOTS = ["the robot", "the arm", "our robot arm", "the cobot", "robot"]
+HUMANS = ["the person", "the human", "our operator", "the human operator", "person"]
+MACHINE_DOWN = ["is broken today", "is down for maintenance", "is in the shop", "offline", "is not working",
+                "is out of order", "is being recalibrated", "is unavailable", "crashed this morning"]
+PERSON_OUT = ["is off sick today", "is on holiday this week", "went home sick", "can't come in today", "is away",
+              "is busy", "is not here today", "called in sick"]
+GOALS = [("build an L", "L"), ("E please", "E"), ("letter T", "T")]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(ROBOTS), st.sampled_from(MACHINE_DOWN), st.sampled_from(GOALS), st.booleans())
+def test_a_machine_that_cannot_work_leaves_the_people(robot, state, goal, first):
+    said = f"{robot} {state}"
+    mission = f"{said}. {goal[0]}" if first else f"{goal[0]}. {said[0].upper()}{said[1:]}."
+    assert meaning(mission) == [f"build the letter {goal[1]}", "only the human places blocks"], mission
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(HUMANS), st.sampled_from(PERSON_OUT), st.sampled_from(GOALS), st.booleans())
+def test_a_person_who_cannot_work_leaves_the_machines(person, state, goal, first):
+    said = f"{person} {state}"
+    mission = f"{said}. {goal[0]}" if first else f"{goal[0]}. {said[0].upper()}{said[1:]}."
+    assert meaning(mission) == [f"build the letter {goal[1]}", "only the robot places blocks"], mission
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Sam (the person who usually works next to the arm) is off sick today. Build an H please.",
+     ["build the letter H", "only the robot places blocks"]),
+    ("the gripper on the arm snapped this morning. X please", ["build the letter X", "only the human places blocks"]),
+    ("the person is away and the robot is limited to 5 blocks; build an L",
+     ["build the letter L", "only the robot places blocks", "the robot places at most 5 blocks"]),
+])
+def test_who_cannot_work_is_the_subject(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["Our robot was serviced yesterday and it works fine again. Build an L.",
+                                     "The arm is due for maintenance next week. Build an L.",
+                                     "Build an L and keep the human away from the top"])
+def test_the_past_the_future_and_requests_make_no_unavailability(mission):
+    assert "only the human places blocks" not in meaning(mission)
+    assert "only the robot places blocks" not in meaning(mission)
