@@ -23,6 +23,7 @@ from planner_service.domain.spec import (
     MAX_MISSION_CHARS,
     AssignRule,
     BlockRule,
+    DeadlineRule,
     GlyphGoal,
     MissionSpec,
     ObjectiveWeights,
@@ -33,6 +34,8 @@ from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnder
 
 from . import amounts, corrections, looks, order, who  # noqa: F401 (they register their rules)
 from .clauses import Clause, span_text, split_clauses
+from .clock import QUESTION as CLOCK_QUESTION
+from .clock import clock_times
 from .context import background
 from .entities import Agent, Part, chunk
 from .lexicon import C
@@ -133,6 +136,15 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          Example("the person is away and the robot is limited to 5 blocks; build an L",
                  ("build the letter L", "only the robot places blocks", "the robot places at most 5 blocks")),
          Example("Our robot was serviced yesterday and it works fine again. Build an L.", ("build the letter L",)))
+document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
+         "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'",
+         "the planner has a mission clock, which starts when the plan does, not a wall clock: asked back, offering a "
+         "duration; beside a duration ('within 90 seconds') the duration is the deadline and the clock time is listed",
+         Example("Build an L by 5pm", asks="'by 5pm' is a time on the clock"),
+         Example("need a T before lunch pls", asks="'before lunch' is a time on the clock"),
+         Example("We have visitors at noon. Build an L before lunch, within 90 seconds.",
+                 ("build the letter L", "everything done within 90 s"),
+                 ignored=("We have visitors at noon", "before lunch")))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
          "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),
@@ -233,6 +245,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     """Everything the grammar understands of a text (a mission, or a follow-up to a mission whose
     goal is `context_text`)."""
     words = tokenise(text)[:MAX_WORDS]
+    on_the_clock = clock_times(words)  # "by 5pm": no deadline the mission clock can keep
     told, out_today = background(words)  # the story, reasons and greetings around the request: listed, never read
     unresolved = resolve_agents(words)  # "build an H without it": the agent named before
     found = find_goal(words)
@@ -273,10 +286,14 @@ def read(text: str, context_text: str | None = None) -> Reading:
     order.close_chain(r)
     order.join_orders(r)
     _avoided(r)
+    if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
+        r.ask(CLOCK_QUESTION.format(said=span_text(text, on_the_clock[0])))
     _any_worker(clauses, r)
     runs, read_as = r.leftovers(clauses)
     unclaimed_meaning(r, runs)  # a run that says something of the mission is asked back, never planned past
+    in_stories = {w.pos for seg in told for w in seg}
     said = [(seg[0].start, span_text(text, _trimmed(seg))) for seg in told if _trimmed(seg)]
+    said += [(seg[0].start, span_text(text, seg)) for seg in on_the_clock if seg[0].pos not in in_stories]
     said += [(run[0].start, span_text(text, run)) for run in runs]
     r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), read_as
     return r

@@ -16,7 +16,7 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "COLOURS", "Entry", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["C", "CLOCK_PREPS", "CLOCK_WORDS", "COLOURS", "Entry", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
@@ -144,6 +144,15 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "not here", "isn't here", "not in today", "not available", "isn't available", "day off", "off today",
     "not feeling well", "at the offsite", "at a conference", "called in sick", "down for",
 ))
+
+# Times on the wall clock and dates (clock.py): a deadline the mission clock cannot keep ("by 5pm", "before
+# lunch"), said after one of CLOCK_PREPS.
+CLOCK_PREPS = frozenset({"by", "before", "until", "till", "til", "no later than", "not later than"})
+CLOCK_WORDS = frozenset({
+    "noon", "midday", "midnight", "lunch", "lunchtime", "breakfast", "dinner", "supper", "tonight", "tomorrow",
+    "eod", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "weekend", "meeting",
+    "o'clock", "oclock", "pm", "am", "visitors", "class", "shift", "closing", "lesson",
+})
 
 # What a part of the glyph does where it is ("its bar should lie on the top row of the grid").
 POSTURES = frozenset({"lie", "lies", "lay", "sit", "sits", "stand", "stands", "rest", "rests", "run", "runs",
@@ -593,7 +602,10 @@ def _build() -> dict[str, Entry]:
         candidates.setdefault(word, set()).add(entry)
     for word, n in NUMBER_WORDS.items():
         candidates.setdefault(word, set()).add((C.NUMBER, n))
-    for word in UNAVAILABLE:  # known words, never typos of others ("offline" is no "outline")
+    # known words, never typos of others ("offline" is no "outline", "lunch" no "launch"); the everyday nouns of
+    # CLOCK_WORDS stay unknown, so that "and book a meeting room" is still a request of its own
+    for word in UNAVAILABLE | (CLOCK_WORDS - {"meeting", "class", "visitors", "lesson", "shift", "closing", "dinner",
+                                              "breakfast", "supper", "weekend"}):
         candidates.setdefault(word, {(C.FILLER, None)})
     undecided = sorted(w for w, entries in candidates.items() if len(entries) > 1 and w not in _AMBIGUOUS)
     if undecided:
