@@ -43,6 +43,7 @@ from .meaning import unclaimed_meaning
 from .goal import MAX_TEXT, WHAT, find_goal
 from .pronouns import resolve_agents
 from .reading import Reading
+from .retract import retract
 from .table import RULES, Example, clause_rules, document
 from .tokens import Word, tokenise
 
@@ -244,7 +245,7 @@ def too_long(text: str) -> NotUnderstood:
 def read(text: str, context_text: str | None = None) -> Reading:
     """Everything the grammar understands of a text (a mission, or a follow-up to a mission whose
     goal is `context_text`)."""
-    words = tokenise(text)[:MAX_WORDS]
+    words, corrected = retract(tokenise(text)[:MAX_WORDS], text)  # "a T, no wait, an L": the last request wins
     on_the_clock = clock_times(words)  # "by 5pm": no deadline the mission clock can keep
     told, out_today = background(words)  # the story, reasons and greetings around the request: listed, never read
     unresolved = resolve_agents(words)  # "build an H without it": the agent named before
@@ -295,7 +296,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     said = [(seg[0].start, span_text(text, _trimmed(seg))) for seg in told if _trimmed(seg)]
     said += [(seg[0].start, span_text(text, seg)) for seg in on_the_clock if seg[0].pos not in in_stories]
     said += [(run[0].start, span_text(text, run)) for run in runs]
-    r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), read_as
+    r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), {**corrected, **read_as}
     return r
 
 

@@ -166,7 +166,7 @@ def _statement(content: list[Word]) -> bool:
 
 _SAYS_HOW = (C.HUMAN, C.ROBOT, C.PART, C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.MOST, C.WITHIN, C.APART, C.ONLY,
              C.FIRST, C.LAST, C.BEFORE, C.AFTER, C.TIRED, C.EFFORT, C.SPARE, C.IDLE, C.FAST, C.BALANCE, C.JOIN,
-             C.BUILD, C.SPELL, C.GIVE, C.WANT, C.LETTER, C.DIGIT, C.WORD)
+             C.BUILD, C.SPELL, C.GIVE, C.WANT, C.LETTER, C.DIGIT, C.WORD, C.HELP)
 
 
 def plans_elsewhere(content: list[Word]) -> bool:

@@ -16,10 +16,13 @@ from .table import Example, rule
 __all__ = ["correction"]
 
 
-@rule("correction", "parts", "I mean, I meant, or rather, sorry I mean: 'the robot does the stem... I mean the "
-      "foot', 'the person places the stem, sorry, I mean the top bar', 'the robot does the corners, or rather the "
-      "person'",
-      "what follows replaces the part, the agent or the colour of the rule said just before; 'I mean it' replaces nothing",
+@rule("correction", "parts", "I mean, I meant, or rather, sorry I mean, no wait, scratch that, correction, I was "
+      "wrong, make that, actually: 'the robot does the stem... I mean the foot', 'build a T, no wait, an L', 'human max "
+      "4 - no sorry, 3', 'in the top left, I mean top right', 'a 7 in red... scratch that, make it blue', 'the person "
+      "alone builds the T.. hmm no, let both of them work on it', 'forget the colour'",
+      "the last request wins: what follows replaces the glyph, number, colour, place, agent or part of the same kind "
+      "said just before (retract.py, before anything else reads the words), or the whole statement before it but for "
+      "what it builds; the answer says it read the correction; 'I mean it' replaces nothing",
       Example("Build an L: the robot does the stem... I mean the foot", ("build the letter L",
                                                                          "the robot places the bottom bar")),
       Example("Build a T, the person places the stem, sorry, I mean the top bar",
@@ -28,6 +31,14 @@ __all__ = ["correction"]
               ("build the letter L", "the human places the corners")),
       Example("Build an L in red, I mean blue", ("build the letter L", "all blocks in blue")),
       Example("Build an E. I mean it, the robot does the stem.", ("build the letter E", "the robot places the stem")),
+      Example("build a T, no wait, an L", ("build the letter L",), read_as={"T, no wait, an L": "L"}),
+      Example("T. human max 4 - no sorry, 3", ("build the letter T", "the human places at most 3 blocks")),
+      Example("put the H in the top left, I mean top right", ("build the letter H", "anchored top right"),
+              read_as={"top left, I mean top right": "top right"}),
+      Example("a 7 in red... scratch that, make it blue", ("build the digit 7", "all blocks in blue")),
+      Example("the person alone builds the T.. hmm no, let both of them work on it",
+              ("build the letter T", "balance the work")),
+      Example("Make an L in blue. Nah, forget the colour.", ("build the letter L",)),
       priority=10, needs=(C.CORRECT,))
 def correction(clause: Clause, r: Reading) -> None:
     items = clause.items

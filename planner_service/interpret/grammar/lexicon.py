@@ -381,6 +381,14 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "stand by": (C.IDLE, None), "stands by": (C.IDLE, None), "look on": (C.IDLE, None),
     "looks on": (C.IDLE, None), "sit out": (C.IDLE, None), "sits out": (C.IDLE, None),
     "i mean": (C.CORRECT, None), "i meant": (C.CORRECT, None), "or rather": (C.CORRECT, None),
+    # taking back what was just said, in the words people use (corrections.py): the last request wins
+    "no wait": (C.CORRECT, None), "wait no": (C.CORRECT, None), "no sorry": (C.CORRECT, None),
+    "sorry no": (C.CORRECT, None), "scratch that": (C.CORRECT, None), "strike that": (C.CORRECT, None),
+    "correction": (C.CORRECT, None), "i was wrong": (C.CORRECT, None), "my mistake": (C.CORRECT, None),
+    "my bad": (C.CORRECT, None), "hmm no": (C.CORRECT, None), "nah": (C.CORRECT, None),
+    "actually no": (C.CORRECT, None), "no actually": (C.CORRECT, None), "make that": (C.CORRECT, None),
+    "change that to": (C.CORRECT, None), "on second thought": (C.CORRECT, None),
+    "on second thoughts": (C.CORRECT, None), "let me rephrase": (C.CORRECT, None),
     "i mean it": (C.FILLER, None), "i really mean it": (C.FILLER, None),  # emphasis: it takes nothing back
     # what is left to us, said of a part or of the rest: no rule ("the rest doesn't matter")
     "doesn't matter": (C.FILLER, None), "does not matter": (C.FILLER, None), "don't matter": (C.FILLER, None),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Selector
 
-from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, skip
+from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
 from .lexicon import POSTURES, C
 from .reading import Reading
@@ -388,10 +388,11 @@ _TOGETHER = ("together", "jointly", "both")
       Example("I'd like the robot and the person to build the letter U together", ("build the letter U",
                                                                                    "balance the work")),
       Example("Could the arm and the human build an H as a team?", ("build the letter H", "balance the work")),
-      priority=30, needs=(Agent,))
+      priority=30, needs=(Agent, C.ALL, C.FILLER))
 def together(clause: Clause, r: Reading) -> None:
     items = clause.items
     _with_both(r, items)
+    _all_of_them(r, items)
     word = [x for x in items if isinstance(x, Word) and not x.used and x.norm in _TOGETHER]
     for k, x in enumerate(items[:-2]):  # "as a team"
         if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
@@ -410,6 +411,33 @@ def together(clause: Clause, r: Reading) -> None:
             return
         r.objective["balance"] = 1.0
         r.claim(a, joint, b, *word, *[x for x in items[k + 3:k + 5] if is_(x, C.PREP, C.MODAL) and x.norm != ","])
+        return
+
+
+_EVERYONE = ("both", "everyone", "everybody", "all")
+
+
+def _all_of_them(r: Reading, items: list[Item]) -> None:
+    """'let both of them work on it', 'everyone should help', 'the two of them build it': every agent takes part
+    (the workload-balance term, as 'both take part'), said without naming a kind."""
+    for k, x in enumerate(items):
+        if not (isinstance(x, Word) and not x.used and x.norm in _EVERYONE):
+            continue
+        j = k + 1
+        if j + 1 < len(items) and is_(items[j], C.OF) and is_(items[j + 1], C.PRON) \
+                and items[j + 1].norm in ("them", "you", "us"):
+            j += 2
+        elif x.norm in ("both", "all"):
+            continue  # "both corners", "all blocks": no agents
+        pred = predicate(items, j, (C.DO, C.BUILD, C.JOIN, C.HELP, C.USE))
+        rest = items[pred.end:]
+        if pred.verb is None or pred.neg or any(not (isinstance(y, (GlyphRef, Count)) or isinstance(y, Word) and (
+                y.used or y.is_mark or y.concept in (C.FILLER, C.STOP, C.PRON, C.PREP))) for y in rest[:3]):
+            continue
+        r.objective["balance"] = 1.0
+        lead = [items[k - 1]] if k > 0 and is_(items[k - 1], C.LET) else []
+        r.claim(*lead, *items[k:pred.end], *[y for y in rest[:3] if isinstance(y, Word) and (
+            y.concept is C.PRON or y.concept is C.PREP and y.norm == "on")])
         return
 
 

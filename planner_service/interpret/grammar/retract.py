@@ -1,0 +1,184 @@
+"""Taking back what was just said, in the words people use: "build a T, no wait, an L", "E please, or rather an F",
+"human max 4 - no sorry, 3", "in the top left, I mean top right", "a 7 in red... scratch that, make it blue",
+"I want the letter E. Sorry, I was wrong, I want the letter H", "L: foot first. no, stem first", "Build the L
+with the robot only. Actually make it the person, not the robot", "Make an L in blue. Nah, forget the colour".
+
+One pass over the words, before anything reads them: the last request wins. After a correction (the lexicon's
+C.CORRECT phrases; 'no,', 'sorry,' and 'actually' at the start of a statement), the first thing said is a glyph,
+a number, a colour, a place, an agent or a part; the last thing of the same kind said before the correction is
+replaced by it, and the correction's words are dropped ("I want the letter", "make it", "make that": they say
+nothing more; "not the robot" repeats what was taken back). 'forget the colour' takes the colour back. What was
+replaced is said, as a reading ("read 'top left, I mean top right' as 'top right'"). With nothing of that kind
+before, nothing is taken back.
+"""
+
+from __future__ import annotations
+
+from .lexicon import C
+from .word import Word
+
+__all__ = ["retract"]
+
+_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
+_PREAMBLE = (C.FILLER, C.STOP, C.DET, C.LETTER, C.DIGIT, C.WANT, C.BUILD, C.PRON, C.ME, C.BE, C.AND, C.CORRECT)
+_FORGET = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})
+_BACK = 12  # how far back the thing taken back may be
+
+
+def _kind(words: list[Word], i: int) -> tuple[str, int] | None:
+    """What is said at i, and where it ends: a glyph, a number, a colour, a place, an agent or a part."""
+    w = words[i]
+    if w.said or w.is_letter and (w.upper or i > 0 and words[i - 1].norm in ("a", "an", "the", "letter")):
+        return "glyph", i + 1
+    if w.concept is C.NUMBER and w.kind != "cell":
+        return "number", i + 1
+    if w.concept is C.COLOUR:
+        return "colour", i + 1
+    if w.concept is C.CORNER_POS or w.concept is C.CENTRED:
+        return "place", i + 1
+    if w.concept in (C.HUMAN, C.ROBOT):
+        return "agent", i + 1
+    j = i
+    while j < len(words) and j < i + 3 and words[j].concept in (C.POS, C.ORIENT, C.ORDINAL):
+        j += 1
+    if j < len(words) and words[j].concept is C.PART and words[j].value not in ("cell", "part"):
+        return "part", j + 1
+    if j > i and words[i].concept is C.POS:
+        return "place", j
+    return None
+
+
+def _marker(words: list[Word], i: int) -> int:
+    """How many words at i take back what was said before (0: none)."""
+    w = words[i]
+    if w.concept is C.CORRECT and not w.is_mark:
+        return 1
+    prev = words[i - 1] if i > 0 else None
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    opens = prev is None or prev.is_mark
+    if w.norm in _OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm == ",":
+        return 2  # "... no, stem first", "... sorry, 3"
+    if w.norm == "actually" and opens and i > 0:
+        return 1  # "Actually make it the person"
+    return 0
+
+
+def _before(words: list[Word], start: int, kind: str) -> tuple[int, int] | None:
+    """The last thing of that kind said before start (its first and end index)."""
+    for k in range(start - 1, max(-1, start - _BACK), -1):
+        found = _kind(words, k)
+        if found is not None and found[0] == kind and found[1] <= start:
+            first = k
+            while kind in ("part", "place") and first > 0 and words[first - 1].concept in (C.POS, C.ORIENT, C.ORDINAL):
+                first -= 1
+            return first, found[1]
+    return None
+
+
+def _text(text: str, words: list[Word]) -> str:
+    shown = [w for w in words if not w.is_mark]
+    return text[shown[0].start:shown[-1].end] if shown else ""
+
+
+def _forget_colour(words: list[Word], i: int, j: int) -> tuple[list[Word], int] | None:
+    """'forget the colour', 'never mind the blue': the colour said before is taken back (the words left, and
+    where what took it back ends)."""
+    k = j
+    while k < len(words) and k < j + 2 and (words[k].concept in (C.FILLER, C.STOP) or words[k].is_mark):
+        k += 1
+    if not (k + 2 < len(words) + 1 and k < len(words) and words[k].norm in _FORGET):
+        return None
+    m = k + 1 + (1 if k + 1 < len(words) and words[k + 1].concept is C.DET else 0)
+    if m >= len(words) or not (words[m].norm in ("colour", "color", "colours", "colors") or words[m].concept is C.COLOUR):
+        return None
+    old = _before(words, i, "colour")
+    if old is None:
+        return None
+    first = old[0] - (1 if old[0] > 0 and words[old[0] - 1].norm in ("in", "with") else 0)
+    return [*words[:first], *words[old[1]:i], *words[m + 1:]], m + 1
+
+
+def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
+    """The words with every correction applied, and what each correction was read as."""
+    read: dict[str, str] = {}
+    i = 0
+    while i < len(words):
+        length = _marker(words, i)
+        if not length:
+            i += 1
+            continue
+        forgotten = _forget_colour(words, i, i + length)
+        if forgotten is not None:
+            read[_text(text, words[i:forgotten[1]])] = "no colour"
+            words = forgotten[0]
+            continue
+        statement = _statement_after(words, i, i + length)
+        if statement is not None:
+            read[_text(text, words[statement[0]:statement[1]])] = _text(text, words[i + length:statement[2]])
+            words = statement[3]
+            continue
+        j = i + length
+        while j < len(words) and (words[j].is_mark or words[j].concept in _PREAMBLE) and not _kind(words, j):
+            j += 1
+        found = _kind(words, j) if j < len(words) else None
+        old = _before(words, i, found[0]) if found is not None else None
+        if found is None or old is None:
+            i += length
+            continue
+        new = words[j:found[1]]
+        tail = found[1]
+        said_after = [w.norm for w in words[old[1]:i] if not w.is_mark]
+        rest = [w.norm for w in words[tail:tail + len(said_after)]]
+        if said_after and rest == said_after:
+            tail += len(said_after)  # "foot first. no, stem first": what followed is said again
+        if tail + 1 < len(words) and words[tail].is_mark and words[tail].norm == ",":
+            tail += 1
+        if tail < len(words) and words[tail].concept is C.NEG and _before(words[:tail + 4], tail + 4, found[0]):
+            tail = min(len(words), _skip_to(words, tail, found[0]))  # ", not the robot": what was taken back
+        read[_text(text, words[old[0]:found[1]])] = _text(text, new)
+        words = [*words[:old[0]], *new, *words[old[1]:i], *words[tail:]]
+        i = old[0] + len(new)
+    for k, w in enumerate(words):
+        w.pos = k
+    return words, read
+
+
+_SAYS = (C.LET, C.DO, C.GIVE, C.KEEP, C.USE, C.ONLY)  # a statement of its own after the correction
+
+
+def _statement_after(words: list[Word], i: int, j: int) -> tuple[int, int, int, list[Word]] | None:
+    """'the person alone builds the T.. hmm no, let both of them work on it': a statement after the correction
+    takes back the statement before it, but for what it builds (the first and last index of what was taken
+    back, the end of the new statement, and the words left)."""
+    k = j
+    while k < len(words) and words[k].is_mark:
+        k += 1
+    if not (k < len(words) and words[k].concept in _SAYS):
+        return None
+    start = i
+    while start > 0 and words[start - 1].is_mark:
+        start -= 1  # "the T.. hmm": the marks between
+    first = start
+    while first > 0 and not (words[first - 1].is_mark and words[first - 1].norm in ".;!?"):
+        first -= 1
+    said = words[first:start]
+    if not any(w.concept in (C.HUMAN, C.ROBOT, C.PART, C.COLOUR, C.NUMBER) for w in said):
+        return None
+    kept = [w for n, w in enumerate(said) if _kind(said, n) is not None and _kind(said, n)[0] == "glyph"
+            or n + 1 < len(said) and said[n].concept is C.DET and _kind(said, n + 1) is not None
+            and _kind(said, n + 1)[0] == "glyph"]
+    if not kept:
+        return None
+    end = k
+    while end < len(words) and not (words[end].is_mark and words[end].norm in ".;!?"):
+        end += 1
+    return first, i, end, [*words[:first], *kept, *[w for w in words[start:i] if w.is_mark], *words[k:]]
+
+
+def _skip_to(words: list[Word], k: int, kind: str) -> int:
+    """The index after the thing of that kind at most three words after k ("not the robot")."""
+    for m in range(k + 1, min(len(words), k + 4)):
+        found = _kind(words, m)
+        if found is not None and found[0] == kind:
+            return found[1]
+    return k

@@ -1,0 +1,57 @@
+"""Self-corrections in the words people use to take back what they just said: the last request wins, whatever
+was corrected (the glyph, a number, a colour, a place, an agent, a part, a whole statement), and the answer says
+it read the correction."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner_service.interpret.grammar import parse_mission
+
+MARKERS = ["no wait,", "wait no,", "sorry,", "I mean", "or rather", "scratch that,", "correction:", "no sorry,",
+           "actually no,", "my mistake,", "hmm no,"]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(MARKERS), st.sampled_from([("T", "L"), ("E", "F"), ("H", "U"), ("X", "O")]),
+       st.sampled_from(["build a {a}, {m} an {b}", "I want the letter {a}. {M} I want the letter {b}.",
+                        "{a} please, {m} {b}"]))
+def test_the_glyph_said_last_is_built(marker, glyphs, phrasing):
+    a, b = glyphs
+    mission = phrasing.format(a=a, b=b, m=marker, M=marker[0].upper() + marker[1:])
+    spec = parse_mission(mission)
+    assert spec.meaning() == [f"build the letter {b}"], mission
+    assert any(v.endswith(b) for v in spec.read_as.values()), (mission, spec.read_as)  # said, not silent
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(MARKERS), st.sampled_from([(4, 3), (5, 2), (2, 1)]),
+       st.sampled_from(["T. human max {a} - {m} {b}", "robot max {a} blocks, {m} make that {b}. letter T"]))
+def test_the_number_said_last_is_the_limit(marker, numbers, phrasing):
+    a, b = numbers
+    spec = parse_mission(phrasing.format(a=a, b=b, m=marker))
+    assert spec.meaning()[1].endswith(f"places at most {b} block{'s' if b != 1 else ''}"), spec.meaning()
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("put the H in the top left, I mean top right", ["build the letter H", "anchored top right"]),
+    ("a 7 in red... scratch that, make it blue", ["build the digit 7", "all blocks in blue"]),
+    ("L: foot first. no, stem first", ["build the letter L", "the stem first"]),
+    ("Build the L with the robot only. Actually make it the person, not the robot.",
+     ["build the letter L", "only the human places blocks"]),
+    ("the person alone builds the T.. hmm no, let both of them work on it", ["build the letter T", "balance the work"]),
+    ("Make an L in blue. Nah, forget the colour, any blocks are fine.", ["build the letter L"]),
+    ("build the letter tee comma correction comma the letter eye", ["build the letter I"]),
+])
+def test_each_kind_of_thing_can_be_taken_back(mission, means):
+    spec = parse_mission(mission)
+    assert spec.meaning() == means, mission
+    assert spec.read_as, mission
+
+
+@pytest.mark.parametrize("mission", ["No, build an L", "Sorry, build an L please", "Actually, build an L"])
+def test_with_nothing_said_before_nothing_is_taken_back(mission):
+    spec = parse_mission(mission)
+    assert spec.meaning() == ["build the letter L"] and not spec.read_as, mission
