@@ -252,6 +252,8 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         return None, []
     if w.upper and len(w.norm) > 1 and w.norm.isalnum() and w.concept in (C.UNKNOWN, C.FILLER):
         return _glyphs(w), [*verb, w]
+    if w.norm in ("more", "fewer", "less", "most", "twice", "half"):
+        return None, []  # "the robot must make more blocks than the human": how many, compared (compare.py)
     typo_for_a_thing = w.read_as is not None and words[j - 1].norm in ("a", "an") \
         and w.concept not in (C.LETTER, C.DIGIT, C.WORD, C.VAGUE, C.HUMAN, C.ROBOT)
     if verb[0].concept in (C.BUILD, C.SPELL) and (w.concept is C.UNKNOWN or typo_for_a_thing):

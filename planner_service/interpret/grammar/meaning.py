@@ -59,6 +59,7 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             what = None  # "a poem about robots": what it is about, no agent of the mission
         if w.read_as is not None and not w.said and not strict:
             what = None  # "cook dinner": 'dinner' is no 'inner'; a typo's reading alone is no evidence
+        if what == "part" and w.value in _ANY_PART:
             what = "count" if i > 0 and words[i - 1].concept is C.NUMBER else None  # "4 blocks": a count of them
         if what == "count" and (w.norm in ("one", "ones") or goal_text and str(w.value) == goal_text):
             what = None  # "the last one", "just a quick one"; "Seven." said of the goal 7
@@ -97,6 +98,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     agent = _agent(found["agent"]) if "agent" in found else None
     n = found["count"].value if "count" in found else None
     n = int(n) if isinstance(n, float) and n == int(n) else n
+    if agent and "order" in found:
+        out.append(f"an order of the parts each agent places (I order parts, not agents: '{agent} places the stem "
+                   "first, then the other agent the rest')")
     if agent and n is not None and "time" not in found:
         out.append(f"to limit {agent} to {n} block{'s' if n != 1 else ''} ('{agent} places at most {n} blocks')")
     if agent and "part" in found:
@@ -113,7 +117,7 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
         out.append(f"blocks of that colour ('all in {found['colour'].norm}', 'the corners in {found['colour'].norm}')")
     if "place" in found:
         out.append(f"a place on the grid for the {glyph} ('in the top left corner', 'on the left')")
-    if "order" in found or "limit" in found and not agent:
+    if ("order" in found or "limit" in found) and not agent:
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
     if "glyph" in found:
@@ -131,7 +135,7 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
 def _question(span: str, found: dict[str, Word], r: Reading) -> str:
     readings = _readings(found, r)
     shown = span if len(span) <= 80 else span[:77] + "..."
-    return (f"I'm not sure what '{shown}' asks of the plan. Did you mean {' or '.join(readings[:2])}? Say it in "
+    return (f"I'm not sure what '{shown}' asks of the plan. Did you mean {', or '.join(readings[:2])}? Say it in "
             "other words, or leave it out.")
 
 

@@ -207,10 +207,13 @@ _COMPARATIVES = frozenset({"more", "less", "fewer", "longer", "shorter", "bigger
 def _than(words: list[Word]) -> None:
     """'more then 3 blocks': 'then' right after a comparative is the common slip for 'than'; 'first the top bar
     and than the stem': 'than' after 'and' or a comma, with no comparative to follow, is 'then' (each said so)."""
-    for prev, w in zip(words, words[1:]):
+    for k, (prev, w) in enumerate(zip(words, words[1:])):
         if w.read_as is not None:
             continue
-        if w.norm == "then" and (prev.read_as or prev.norm) in _COMPARATIVES:
+        before = words[k - 1] if k > 0 else None  # "more blocks then human": the comparative two words back
+        if w.norm == "then" and ((prev.read_as or prev.norm) in _COMPARATIVES or before is not None
+                                 and (before.read_as or before.norm) in ("more", "fewer", "less")
+                                 and prev.norm in ("blocks", "of", "cubes", "bricks", "pieces")):
             _read_as(w, "than")
         elif w.norm == "than" and prev.norm in ("and", ","):
             _read_as(w, "then")

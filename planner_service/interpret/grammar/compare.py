@@ -1,0 +1,144 @@
+"""Comparisons and shares between the two kinds of agent: "the robot places more than the person", "the arm
+does less than the person", "the person should do at least as many blocks as the robot", "the robot places
+twice as many blocks as the person", "robot half as many as the person", "robot and human the same number of
+blocks".
+
+With the two kinds, each is a share of the glyph's blocks (counted by grounding once it has picked the size):
+A more than B is A placing most of them; A at least as many as B is B placing at most half; A k times as many
+as B is B placing at most 1/(k+1); A half as many as B is A placing at most a third; the same number is each at
+most half. Said of agents named by id (the world may have others), the shares would not be exact: asked back.
+"""
+
+from __future__ import annotations
+
+from planner_service.domain.spec import MostRule, ShareRule
+
+from .clauses import LOOK, Clause, is_, predicate
+from .entities import Agent, Count, Item, Part
+from .lexicon import C
+from .reading import Reading
+from .table import Example, rule
+from .tokens import Word
+
+__all__ = ["comparison"]
+
+
+def _words(item: Item) -> list[Word]:
+    return [item] if isinstance(item, Word) else item.words
+
+
+def _norms(items: list[Item]) -> list[str]:
+    return [w.norm for x in items for w in _words(x)]
+
+
+def _factor(items: list[Item]) -> float | None:
+    """'twice', 'three times', 'half' before 'as many': how many times the other's blocks."""
+    for k, x in enumerate(items):
+        if isinstance(x, Word) and x.concept is C.TIMES:
+            return float(x.value)
+        if isinstance(x, Count) and x.noun is None and k + 1 < len(items) and "times" in _norms(items[k + 1:k + 2]):
+            return float(x.value)
+        if isinstance(x, Part) and x.head == "half" or isinstance(x, Word) and x.norm == "half":
+            return 0.5
+    return None
+
+
+def _relation(between: list[Item]) -> tuple[str, float] | None:
+    """What the words between the two agents say: ('more' | 'fewer' | 'at_least' | 'at_most' | 'same', factor)."""
+    norms = _norms(between)
+    concepts = {w.concept for x in between for w in _words(x)}
+    if "than" in norms or "more than" in norms or C.FEWER in concepts:
+        if "more than" in norms or "more" in norms:
+            return "more", 1.0
+        if C.FEWER in concepts or "less" in norms or "fewer" in norms:
+            return "fewer", 1.0
+        return None
+    if norms.count("as") >= 1 and ("many" in norms or "much" in norms) or "same" in norms:
+        factor = _factor(between)
+        if C.ATLEAST in concepts or factor is not None and factor > 1:
+            return "at_least", factor or 1.0
+        if C.LIMIT in concepts or factor is not None and factor < 1:
+            return "at_most", factor or 1.0
+        return "same", 1.0
+    return None
+
+
+def _share(r: Reading, kind: str, share: float, *items: Item | None) -> None:
+    r.add(ShareRule(agent_kind=kind, max_share=share, strict=False), *items)
+
+
+@rule("comparison", "limits", "the robot places more than the person, the arm does less than the person, the person "
+      "should do at least as many blocks as the robot, the robot places twice as many blocks as the person, three "
+      "times as many, robot half as many as the person, robot and human the same number of blocks",
+      "a share of the glyph's blocks for the two kinds: more than the other is most of the blocks, at least as many "
+      "as the other leaves the other at most half, k times as many leaves the other at most 1/(k+1), half as many is "
+      "at most a third, the same number is each at most half; said of agents named by id it is asked back",
+      Example("the robot places more than the person. L", ("build the letter L", "the robot places most of the blocks")),
+      Example("X: arm does less than the person", ("build the letter X", "the human places most of the blocks")),
+      Example("the person should do at least as many blocks as the robot, build an H",
+              ("build the letter H", "the robot places at most half of the blocks")),
+      Example("O, and the robot places twice as many blocks as the person",
+              ("build the letter O", "the human places at most a third of the blocks")),
+      Example("letter I. robot half as many as the person pls",
+              ("build the letter I", "the robot places at most a third of the blocks")),
+      Example("robot and human the same number of blocks. build an O",
+              ("build the letter O", "the robot places at most half of the blocks",
+               "the human places at most half of the blocks")),
+      priority=55, needs=(Agent,))
+def comparison(clause: Clause, r: Reading) -> None:
+    items = clause.items
+    for i, a in enumerate(items):
+        if not (isinstance(a, Agent) and not a.used):
+            continue
+        if i + 2 < len(items) and is_(items[i + 1], C.AND) and isinstance(items[i + 2], Agent):
+            _same_of_both(r, items, i)
+            return
+        pred = predicate(items, i + 1, (C.DO, C.BUILD))
+        k = next((k for k in range(pred.end, min(len(items), pred.end + LOOK)) if isinstance(items[k], Agent)), None)
+        if k is None:
+            continue
+        b, between = items[k], items[pred.end:k]
+        relation = _relation(between)
+        if relation is None or b.used or any(isinstance(x, Part) and x.head not in ("cell", "half") for x in between):
+            continue
+        if a.kind == b.kind or a.id or b.id:
+            r.ask("I can compare the human's blocks with the robot's; say a number for one agent, for example "
+                  "'the robot places at most 4 blocks'.")
+            r.claim(a, *pred.words, *between, b)
+            return
+        how, factor = relation
+        said = (a, *pred.words, *between, b)
+        if how in ("more", "fewer") and any(isinstance(x, Count) for x in between):
+            r.ask(f"I can't plan '{r.source(*said)}' as a difference of blocks; I can plan that one agent places most "
+                  "of them ('the robot places most of the blocks') or a number for one agent ('the human places at "
+                  "most 3 blocks').")
+            r.claim(*said)
+            return
+        if how == "more":
+            r.add(MostRule(agent_kind=a.kind), *said)
+        elif how == "fewer":
+            r.add(MostRule(agent_kind=b.kind), *said)
+        elif how == "at_least":
+            _share(r, b.kind, 1 / (factor + 1), *said)  # A >= k B: B is at most 1/(k+1) of the blocks
+        elif how == "at_most":
+            _share(r, a.kind, factor / (factor + 1), *said)  # A <= B/2: A is at most a third
+        else:
+            _share(r, a.kind, 0.5, *said)
+            _share(r, b.kind, 0.5, *said)
+        return
+
+
+def _same_of_both(r: Reading, items: list[Item], i: int) -> None:
+    """'robot and human the same number of blocks', 'the robot and the person place as many as each other'."""
+    a, b = items[i], items[i + 2]
+    tail = items[i + 3:i + 3 + LOOK]
+    norms = _norms(tail)
+    if not ("same" in norms or "each other" in " ".join(norms) or "equally" in norms) or a.kind == b.kind \
+            or a.id or b.id:
+        return
+    end = max(k for k, x in enumerate(tail) if isinstance(x, Word) and x.norm in ("same", "number", "amount", "other",
+                                                                                   "equally", "of")
+              or isinstance(x, Part) and x.head == "cell") + 1
+    said = (a, items[i + 1], b, *[x for x in tail[:end]])
+    _share(r, a.kind, 0.5, *said)
+    _share(r, b.kind, 0.5, *said)

@@ -1,0 +1,49 @@
+"""Comparisons and shares between the two kinds of agent ('more than', 'fewer than', 'at least as many as',
+'twice as many', 'half as many', 'the same number'): each a share of the glyph's blocks."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from readings import meaning, question
+
+AGENTS = {"robot": ["the robot", "the arm", "robot"], "human": ["the person", "the human", "human"]}
+OTHER = {"robot": "human", "human": "robot"}
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.data(), st.sampled_from(["places more than", "does more than",
+                                                                    "must make more blocks than",
+                                                                    "should place more blocks then"]))
+def test_more_than_the_other_is_most_of_the_blocks(kind, data, says):
+    a, b = data.draw(st.sampled_from(AGENTS[kind])), data.draw(st.sampled_from(AGENTS[OTHER[kind]]))
+    assert meaning(f"Build an L; {a} {says} {b}") == ["build the letter L", f"the {kind} places most of the blocks"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.data(), st.sampled_from(["does less than", "places fewer blocks than",
+                                                                    "places fewer than"]))
+def test_fewer_than_the_other_leaves_the_other_most(kind, data, says):
+    a, b = data.draw(st.sampled_from(AGENTS[kind])), data.draw(st.sampled_from(AGENTS[OTHER[kind]]))
+    assert meaning(f"Build an L; {a} {says} {b}") == ["build the letter L", f"the {OTHER[kind]} places most of the blocks"]
+
+
+@pytest.mark.parametrize("says, whose, share", [
+    ("at least as many blocks as", "other", "half"), ("twice as many blocks as", "other", "a third"),
+    ("at least three times as many blocks as", "other", "a quarter"), ("half as many as", "self", "a third"),
+])
+def test_as_many_as(says, whose, share):
+    who = "human" if whose == "other" else "robot"
+    assert meaning(f"Build an O; the robot places {says} the person") == [
+        "build the letter O", f"the {who} places at most {share} of the blocks"]
+
+
+def test_the_same_number_is_each_at_most_half():
+    assert meaning("robot and human the same number of blocks. build an O") == [
+        "build the letter O", "the robot places at most half of the blocks", "the human places at most half of the blocks"]
+
+
+def test_a_difference_of_blocks_is_asked_back():
+    assert "as a difference of blocks" in question("the robot places 3 more blocks than the human. L")
