@@ -19,7 +19,7 @@ from .lexicon import C
 from .tokens import SEPARATORS, Word
 from .unavailable import unavailable
 
-__all__ = ["background", "plans_elsewhere"]
+__all__ = ["background", "past", "plans_elsewhere"]
 
 _OPENERS = frozenset({"because", "since", "cause", "'cause", "coz"})   # a reason: never a request
 _CUTS = frozenset({"because", "since", "while", "so", "but", "cause", "'cause", "coz"})
@@ -36,7 +36,8 @@ _REQUEST_OPENERS = (C.BUILD, C.SPELL, C.DO, C.GIVE, C.LET, C.KEEP, C.USE, C.BEGI
                     C.SPARE, C.BALANCE, C.FIRST, C.THEN, C.LAST, C.ONLY, C.NEG, C.LIMIT, C.WITHIN, C.COLOUR)
 _SKIPPED = (C.FILLER, C.AND, C.STOP, C.THEN)  # "so", "and then", "now", "please", "ok" before a segment's verb
 _POLITE = frozenset({"wondering", "wonder", "hoping", "possible"})
-_PREFER = frozenset({"rather", "prefer", "preferably"})  # "I'd rather the arm stayed away": a wish, read as one
+_PREFER = frozenset({"rather", "prefer", "preferably"})
+_WISHES = frozenset({"hope", "hoping", "trust", "guess", "bet", "reckon", "imagine"})  # "I'd rather the arm stayed away": a wish, read as one
 
 
 def background(words: list[Word]) -> tuple[list[list[Word]], list[tuple[Word, list[Word]]]]:
@@ -84,6 +85,9 @@ def _is_context(segment: list[Word]) -> bool:
         return False
     if content[0].norm in _OPENERS:
         return True  # "because the stem went down first", "since the foot is the reference"
+    wish = content[1:] if content[0].norm in ("i", "we") and len(content) > 1 else content
+    if wish[0].norm in _WISHES and not any(w.concept in (C.BUILD, C.SPELL, C.WANT, C.HUMAN, C.ROBOT) for w in wish):
+        return True  # "Hope your day is going well", "I trust you slept well": a wish, no request
     if _is_request(content):
         return False
     story = any(_past(content, k) for k in range(len(content)))
@@ -102,7 +106,10 @@ def _is_request(content: list[Word]) -> bool:
         return False
     first = content[k]
     if _time(content, k):
-        return False  # "Last time the crossbar fell over": a time, not an order word
+        rest = content[k + 2:] if k + 1 < len(content) and content[k + 1].concept is not C.FILLER else content[k + 1:]
+        # "Last time the crossbar fell over": a time, not an order word; "This week let's try an E": a request
+        return bool(rest) and rest[0].concept in (C.BUILD, C.SPELL, C.WANT) or bool(rest) and rest[0].norm in (
+            "let's", "lets")
     if first.concept in _REQUEST_OPENERS or first.concept in (C.MODAL, C.HELP) or first.norm in ("let's", "lets"):
         return True
     if any(w.concept is C.WANT for w in content):
@@ -120,6 +127,10 @@ def _past(content: list[Word], k: int) -> bool:
     w = content[k]
     if w.norm in _PAST:
         return True
+    nxt = content[k + 1] if k + 1 < len(content) else None
+    if w.norm == "left" and k > 0 and nxt is not None and nxt.concept is C.DET \
+            and content[k - 1].concept in (C.UNKNOWN, C.FILLER, C.PRON):
+        return True  # "the students left the grid a mess": the verb, not the side
     if w.norm in ("been",) and k > 0 and content[k - 1].norm in ("has", "have", "had", "'s", "'ve", "'d"):
         return True  # "has been", "we've been"
     before = content[k - 1] if k > 0 else None
@@ -129,6 +140,12 @@ def _past(content: list[Word], k: int) -> bool:
         return True  # "the robot placed the corners", "we built it": told of an agent, not asked of one
     return w.norm.endswith("ed") and w.concept is C.UNKNOWN and before is not None \
         and before.concept not in (C.BE, C.MODAL, C.PREP, C.DET) and not before.is_mark
+
+
+def past(words: list[Word]) -> bool:
+    """Is a verb of these words in the past ("the demo went great", "we built an H")?"""
+    content = [w for w in words if not w.is_mark]
+    return any(_past(content, k) for k in range(len(content)))
 
 
 def _named_letter(content: list[Word], k: int) -> bool:
@@ -145,7 +162,7 @@ def _time(content: list[Word], k: int) -> bool:
     after = content[k + 2] if k + 2 < len(content) else None
     # "last time", "next week", "for the next half hour", "all morning": a time of the story, no deadline
     return w.norm in _TIME_OPENERS and nxt is not None and (
-        nxt.norm == "time" and w.norm == "last"
+        nxt.norm == "time" and w.norm == "last" or nxt.norm in _TIMES and w.norm in ("last", "this", "next")
         or w.norm == "next" and (nxt.concept is C.UNIT_TIME or after is not None and after.concept is C.UNIT_TIME))
 
 

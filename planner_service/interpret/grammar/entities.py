@@ -86,6 +86,8 @@ class Part(_Entity):
 
 
 _WHOSE = ("its", "the", "their", "his", "her", "these", "those")
+_LENGTHS = {"tall": "vertical", "high": "vertical", "long": "vertical", "longer": "vertical", "longest": "vertical",
+            "short": "horizontal", "shorter": "horizontal", "shortest": "horizontal"}
 
 
 @dataclass(eq=False, slots=True)
@@ -221,8 +223,11 @@ def _part_word(part: Part, words: list[Word], j: int, n: int, goal_text: str | N
             return 0
         part.ordinal = -1 if c is C.LAST else (0 if c is C.FIRST else w.value)
         return 1
-    if c is C.TALL and w.norm in ("tall", "high") and not part.named and nxt is not None and nxt.concept is C.PART:
-        part.orient = "vertical"  # "the tall part": the upright one, not the glyph's size
+    if c in (C.TALL, C.SMALL, C.BIG, C.UNKNOWN) and w.norm in _LENGTHS and not part.named and nxt is not None \
+            and nxt.concept is C.PART and nxt.value not in ("cell", "half"):
+        # "the tall part", "the long part", "the short bar": every glyph is taller than wide, so its long strokes
+        # are the upright ones, not the glyph's size
+        part.orient = _LENGTHS[w.norm]
         return 1
     if c is C.REST and part.head is not None:
         return 0  # "blue top bar rest in red": the rest after a part's noun is a part of its own

@@ -212,6 +212,9 @@ def _verb_before(words: list[Word], i: int) -> list[Word]:
 def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, list[Word]]:
     """The goal after a building verb at i: build an H, make a 7, spell hello, build "OK"."""
     verb = words[i]
+    if verb.norm == "like" and i > 0 and not (words[i - 1].concept in (C.ME, C.PRON, C.MODAL, C.STOP, C.NEG)
+                                              or words[i - 1].norm in ("'d", "d", "would", "i'd", "we'd")):
+        return None, []  # "a 7 like the one on my whiteboard": 'like' compares, it asks for nothing
     start = i + 1
     if start + 1 < len(words) and words[start].norm in _RECIPIENTS and words[start + 1].concept is C.DET:
         start += 1  # "build us an A", "make him a T": whom it is for, then the goal

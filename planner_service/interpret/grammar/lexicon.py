@@ -16,7 +16,7 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "CLOCK_PREPS", "CLOCK_WORDS", "COLOURS", "Entry", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["C", "CLOCK_PREPS", "CLOCK_WORDS", "COLOURS", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
@@ -153,6 +153,11 @@ CLOCK_WORDS = frozenset({
     "eod", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "weekend", "meeting",
     "o'clock", "oclock", "pm", "am", "visitors", "class", "shift", "closing", "lesson",
 })
+
+# Units of length the grid is not measured in ("2 cm between the blocks"): asked back, offering cells.
+LENGTH_UNITS = frozenset({"cm", "mm", "centimetre", "centimetres", "centimeter", "centimeters", "millimetre",
+                          "millimetres", "millimeter", "millimeters", "inch", "inches", "metre", "metres", "meter",
+                          "meters", "ft"})
 
 # What a part of the glyph does where it is ("its bar should lie on the top row of the grid").
 POSTURES = frozenset({"lie", "lies", "lay", "sit", "sits", "stand", "stands", "rest", "rests", "run", "runs",
@@ -502,7 +507,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "i want to see": (C.WANT, None), "i'd like to have": (C.WANT, None), "i want to have": (C.WANT, None),
     "i'd like to get": (C.WANT, None), "we'd love": (C.WANT, None), "i'd love to have": (C.WANT, None),
     "how about": (C.WANT, None), "what about": (C.WANT, None), "let's have": (C.WANT, None),
-    "let's see": (C.WANT, None), "can i get": (C.WANT, None), "can i have": (C.WANT, None),
+    "let's see": (C.WANT, None), "let's try": (C.WANT, None), "lets try": (C.WANT, None),
+    "let's do": (C.WANT, None), "let's go with": (C.WANT, None), "let's make": (C.BUILD, None), "can i get": (C.WANT, None), "can i have": (C.WANT, None),
     "could i get": (C.WANT, None), "could i have": (C.WANT, None), "let's go with": (C.WANT, None),
     "go for": (C.WANT, None), "i'm after": (C.WANT, None), "looking for": (C.WANT, None),
     "spell out": (C.SPELL, None),

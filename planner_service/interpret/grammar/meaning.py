@@ -14,7 +14,9 @@ Which words carry meaning is data: `ABOUT` maps what a span can be about to the 
 
 from __future__ import annotations
 
-from .lexicon import C
+from .lexicon import LENGTH_UNITS, C
+from .clauses import span_text
+from .context import past
 from .reading import Reading
 from .word import Word
 
@@ -68,6 +70,7 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
         after = words[i + 1] if i + 1 < len(words) else None
+        what = _unknown_kind(w, every or words, goal_text) or what
         if w.norm in _GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
                 and after.concept in (C.UNKNOWN, C.COLOUR):
             what = "glyph"  # "make it glow", "paint it gold": the glyph, changed ("make it nice" asks nothing)
@@ -76,6 +79,45 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
     if set(found) <= _WEAK and not (_strong_pairs(set(found))):
         return {}
     return found
+
+
+def _is_goal(w: Word | None, goal_text: str | None) -> bool:
+    """The goal's own word (with no goal found, a capital letter: "T upside down")."""
+    if w is None or not (w.is_letter or w.upper or w.said is not None or w.concept is C.NUMBER):
+        return False
+    if goal_text is None:
+        return w.is_letter and w.upper
+    return w.used and (w.said or w.text.upper()) == goal_text
+
+
+def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | None:
+    """What an unknown word says by where it stands: a way to draw the glyph ("make the L hollow", "an H in
+    cursive", "a mirrored L", "T upside down"), a name where an agent goes ("let Maria do the corners"), a unit of
+    length after a number ("2 cm"), another build referred to ("like the one on my whiteboard"), or which of the
+    agents ("the third robot")."""
+    prev = every[w.pos - 1] if 0 < w.pos <= len(every) else None
+    prev2 = every[w.pos - 2] if 1 < w.pos <= len(every) else None
+    nxt = every[w.pos + 1] if w.pos + 1 < len(every) else None
+    if w.concept is C.ORDINAL and nxt is not None and nxt.concept in (C.HUMAN, C.ROBOT):
+        return "which"
+    if w.norm in ("one", "ones") and prev is not None and prev.norm == "the" and prev2 is not None \
+            and prev2.norm in ("like", "as"):
+        return "reference"
+    if not (w.concept is C.UNKNOWN or w.concept is C.FILLER and w.value == "ly") or w.read_as is not None or w.is_letter:
+        return None  # (an unknown word ending in -ly, "sparkly", is read as an adverb: unknown still)
+    if w.norm in LENGTH_UNITS and prev is not None and prev.concept is C.NUMBER:
+        return "unit"
+    if w.text[:1].isupper() and not w.upper and prev is not None and not prev.is_mark and (
+            nxt is not None and nxt.concept in (C.DO, C.PASSIVE, C.MODAL) or prev.concept in (C.LET, C.WITH, C.BY)
+            or nxt is not None and nxt.concept is C.FROM):
+        return "name"  # "let Maria do the corners", "Kevin from accounting does the foot"
+    if nxt is not None and nxt.concept in (C.ME, C.PRON, C.DET):
+        return None  # "an X fro me", "a lesson for us": no way of drawing the glyph
+    if _is_goal(prev, goal_text) or prev is not None and prev.norm in ("in", "as") and _is_goal(prev2, goal_text) \
+            or _is_goal(nxt, goal_text) or nxt is not None and nxt.is_letter and nxt.upper and nxt.norm not in "ai" \
+            and prev is not None and prev.concept in (C.DET, C.BUILD):
+        return "style"  # "make the L hollow", "an H in cursive", "a mirrored L", "T upside down"
+    return None
 
 
 def _strong_pairs(what: set[str]) -> bool:
@@ -93,8 +135,17 @@ def _agent(w: Word) -> str:
 
 def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     """What the span could ask that the grammar can do, most specific first."""
-    glyph = r.goal_text or "glyph"
+    glyph = r.goal_text or next((w.said or w.text for w in r.words if w.is_letter and w.upper), None) or "glyph"
     out: list[str] = []
+    if "style" in found:
+        out.append(f"the {glyph} as I draw it ('Build the {glyph}': upright, in my font, from whole blocks; I can't "
+                   f"make it '{found['style'].text}')")
+    elif "reference" in found:
+        out.append(f"the {glyph} as I draw it ('Build the {glyph}': I can't see the one you mean)")
+    if "unit" in found:
+        out.append("a number of cells ('2 cells between them', since I measure the grid in cells)")
+    if "which" in found:
+        out.append("an agent by its id ('r1 places the top bar')")
     agent = _agent(found["agent"]) if "agent" in found else None
     n = found["count"].value if "count" in found else None
     n = int(n) if isinstance(n, float) and n == int(n) else n
@@ -120,9 +171,10 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if ("order" in found or "limit" in found) and not agent:
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
-    if "glyph" in found:
+    if "glyph" in found and not {"style", "reference"} & set(found):
         shown = found["glyph"].said or found["glyph"].text
-        out.append(f"to build {shown} ('Spell {shown}')" if found["glyph"].norm not in _GLYPH_PRONOUNS else
+        ask = f"'Build the letter {shown}'" if len(shown) == 1 else f"'Spell {shown}'"
+        out.append(f"to build {shown} ({ask})" if found["glyph"].norm not in _GLYPH_PRONOUNS else
                    f"the {glyph} as I build it, from the blocks as they are")
     if n is not None and not out:
         out.append(f"a number of blocks for someone ('the human places at most {n} blocks') or a time ('within "
@@ -133,6 +185,10 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
 
 
 def _question(span: str, found: dict[str, Word], r: Reading) -> str:
+    if "name" in found:
+        name = found["name"].text
+        return (f"Who is '{name}' in '{span}': the human or the robot? Say it as one of them, for example 'the human "
+                "does the corners'.")
     readings = _readings(found, r)
     shown = span if len(span) <= 80 else span[:77] + "..."
     return (f"I'm not sure what '{shown}' asks of the plan. Did you mean {', or '.join(readings[:2])}? Say it in "
@@ -140,6 +196,8 @@ def _question(span: str, found: dict[str, Word], r: Reading) -> str:
 
 
 def _words_of(r: Reading, span: str) -> list[Word]:
+    if span.startswith("I can't understand '") and span.endswith("'"):
+        span = span[len("I can't understand '"):-1]
     at = r.text.find(span)
     if at < 0:
         return []
@@ -173,8 +231,8 @@ def _story(r: Reading, run: list[Word]) -> bool:
         return False
     first = content[0]
     nxt = content[1] if len(content) > 1 else None
-    if first.norm in _GREETINGS:
-        return True
+    if first.norm in _GREETINGS or past(run):
+        return True  # a greeting, or what happened ("the last group of students left the grid a mess")
     if first.norm in _TELLERS or first.norm in _OWNERS or first.concept is C.NUMBER and nxt is not None and (
             nxt.concept in (C.OF, C.HUMAN, C.ROBOT)):
         # a statement of the writer's or the team's, not a request ("we need ..." asks, so does "they should place")
@@ -200,10 +258,11 @@ _OWNERS = frozenset({"my", "our", "his", "her", "their"})
 def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
     """Ask back the first unclaimed run (or refused span) that speaks of the mission."""
     for problem in list(r.problems):
-        found = about(_words_of(r, problem), r.goal_text, r.words, strict=False)
+        words = _words_of(r, problem)
+        found = about(words, r.goal_text, r.words, strict=False)
         if found:
             r.problems.remove(problem)
-            r.ask(_question(problem, found, r))
+            r.ask(_question(span_text(r.text, words) or problem, found, r))
     for run in runs if r.goal_text is not None else []:  # with no goal, what to build is asked first
         if _wish(r, run):
             continue

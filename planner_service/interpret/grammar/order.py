@@ -269,6 +269,10 @@ def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
             first, then = (a, b) if (word.concept is C.BEFORE) != negated else (b, a)
             r.add(OrderRule(first=first, then=then), *subject, *verb, *lead, *left, *between, word, *after_words,
                   *right)
+    elif right and word.concept is C.AFTER and i == leading and r.chain and word.norm in ("after", "afterwards"):
+        step = _step(r, right, None)  # "first the long part, after the short part": the next step
+        if step is not None:
+            _extend(r, step, word, *after_words, *right)
     elif right and word.concept is C.AFTER and i == leading:
         r.pending_after = right  # "After the stem, the foot": the next clause says what follows
         r.claim(word, *after_words, *right)

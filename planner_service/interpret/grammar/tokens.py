@@ -153,7 +153,7 @@ def _classify(w: Word, budget: list[int]) -> None:
             # the rules read the word meant; the typed text stays for what was understood
             entry, w.read_as, w.norm = lookup(typo), typo, typo
     if entry is None and len(norm) >= 6 and norm.endswith("ly") and not norm.endswith("ply") and norm.isalpha():
-        entry = (C.FILLER, None)  # an adverb of attitude or manner ("honestly", "seriously"): it asks for nothing
+        entry = (C.FILLER, "ly")  # an adverb of attitude or manner ("honestly", "seriously"): it asks for nothing
     if entry is not None:
         w.concept, w.value = entry
 

@@ -54,6 +54,14 @@ def team(clause: Clause, r: Reading) -> None:
                 # "with the two robots only": that kind places every block
                 r.add(AssignRule(agent_kind=item.noun, selector=Selector(), mode="only"), after)
             r.claim(item, before if is_(before, C.WITH, C.USE, C.ONLY) else None)
+            joint = items[i + 1] if i + 1 < len(items) else None
+            other = items[i + 2] if i + 2 < len(items) else None
+            if item.words[0].norm in ("both", "all") and is_(joint, C.AND) and isinstance(other, Agent) \
+                    and not other.used and other.kind != item.noun and other.id is None:
+                # "with both arms and the person": every agent named takes part (the workload-balance term)
+                r.team.setdefault(other.kind, 1)
+                r.objective["balance"] = 1.0
+                r.claim(joint, other)
 
 
 @rule("only-kind", "who", "only the robot, the robot alone, robot only, by hand, without the human, "
@@ -200,6 +208,8 @@ def _built_by(items: list[Item], i: int) -> list[Item]:
     if i < 1 or not is_(items[i - 1], C.BY):
         return []
     k = i - 2
+    if k >= 1 and is_(items[k], C.ONLY) and items[k].norm in ("only", "just", "solely"):
+        k -= 1  # "built only by the human"
     if k >= 0 and isinstance(items[k], Word) and items[k].concept in (C.BUILD, C.PASSIVE) and not items[k].is_mark:
         k -= 1  # the participle: "built", "made", "done" (the goal may have taken it: "T built")
         if k < 0:
@@ -866,7 +876,7 @@ def assign(clause: Clause, r: Reading) -> None:
                 continue
             on = items[pred.end] if pred.end < len(items) else None
             if pred.verb is None and not pred.neg and is_(on, C.PREP) and on.norm == "on" and not item.me \
-                    and (is_(before, C.WANT) or r.last_assign is not None):
+                    and (is_(before, C.WANT, C.WITH) or r.last_assign is not None):
                 # "I want the arm on the H, and the person on the I": an agent put on a part is given it
                 if _assign_parts(r, items, pred.end + 1, item, [*([before] if is_(before, C.WANT) else []), on],
                                  only=False):
