@@ -13,7 +13,7 @@ from agents.protocol import TaskRef
 from planner_service.domain.world import World
 from planner_service.pipeline import PlanResult
 
-__all__ = ["describe_plan", "plan_view", "schedule_view"]
+__all__ = ["describe_plan", "plan_view", "schedule_view", "understood_view"]
 
 _STYLES = ("bold cyan", "bold magenta", "bold green", "bold yellow", "bold blue", "bold red")
 
@@ -161,6 +161,22 @@ def status_line(schedule: cp.Schedule) -> Text:
     return text
 
 
+def understood_view(result: PlanResult) -> Text:
+    """What the mission was read as, the typos and corrections read, and what was ignored: the lines the chat
+    shows, so that a misread is never silent (issue 20)."""
+    spec = result.interpretation.spec
+    text = Text()
+    text.append("Understood: ", style="bold")
+    text.append("; ".join(spec.meaning()))
+    if spec.read_as:
+        text.append("\nRead as: ", style="bold")
+        text.append(", ".join(f"'{typed}' as '{meant}'" for typed, meant in spec.read_as.items()))
+    if spec.ignored:
+        text.append("\nIgnored: ", style="bold")
+        text.append(", ".join(f"'{w}'" for w in spec.ignored))
+    return text
+
+
 def plan_view(result: PlanResult) -> Group:
     agents = [a.id for a in result.world.agents]
     interp = result.interpretation
@@ -173,8 +189,9 @@ def plan_view(result: PlanResult) -> Group:
     on_table = [] if table is None or table.untouched else [
         Text("The table: " + table.describe(result.target.describe().split(" in the ")[0]) + ".")]
     return Group(
-        summary_line(result), *on_table, Text(), grid_view(result), Text(), allocation_table(result), Text(),
-        Text("Gantt", style="italic"), gantt(result.schedule, agents), Text(), status_line(result.schedule), footer,
+        summary_line(result), understood_view(result), *on_table, Text(), grid_view(result), Text(),
+        allocation_table(result), Text(), Text("Gantt", style="italic"), gantt(result.schedule, agents), Text(),
+        status_line(result.schedule), footer,
     )
 
 

@@ -200,3 +200,19 @@ def test_late_by_is_only_shown_when_planned_and_actual_share_a_clock():
     assert "-58.0" in shown("plan_s")  # 2 s against 60 s, both plan seconds: early by 58
     wall = shown("wall_s")
     assert "-58.0" not in wall and "no 'late by'" in wall
+
+
+def test_plan_prints_what_it_understood_read_and_ignored(capsys):
+    # issue 20: the plain CLI shows what the chat shows, so a misread is never silent
+    code, out, _ = run(capsys, "plan", "Hi! Build the leter L in the top left, I mean top right, please", *FAST)
+    assert code == 0
+    assert "Understood: build the letter L; anchored top right" in out
+    assert "Read as: 'top left, I mean top right' as 'top right', 'leter' as 'letter'" in out
+    assert "Ignored: 'Hi', 'please'" in out
+
+
+def test_plan_asks_back_a_span_it_cannot_read(capsys):
+    code, out, err = run(capsys, "plan", "Spell HI, the robot zorbs 3 blocks", *FAST)
+    said = " ".join((out + err).split())
+    assert code != 0
+    assert "'the robot zorbs 3 blocks'" in said and "Did you mean to limit the robot to 3 blocks" in said

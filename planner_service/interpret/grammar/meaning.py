@@ -269,7 +269,9 @@ def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
         for piece in _pieces(run):
             found = about(piece, r.goal_text, r.words)
             if found and not _story(r, piece):
-                r.ask(_question(r.text[run[0].start:run[-1].end], found, r))
+                first = r.words[run[0].pos - 1] if run[0].pos > 0 else None
+                start = first.start if first is not None and not first.used and first.concept is C.DET else run[0].start
+                r.ask(_question(r.text[start:run[-1].end], found, r))  # "the robot zorbs ...", with its article
                 return
 
 
