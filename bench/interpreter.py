@@ -5,7 +5,8 @@ Writes bench/results/interpreter.json and bench/results/interpreter.md:
   `read` (which reads the whole text, even past the 2000 characters a mission may have) on 20 kB
   texts of several kinds, on 2 kB missions, on `"me  " * 14 + "x"`, and on thousands of random texts;
 - accuracy of `tessera eval --adapter offline` on the corpora in bench/corpus/ and the public one,
-  overall and per class (solver: explicit time limit, workers and seed).
+  overall and per class (solver: explicit time limit, workers and seed), and per family how each case was
+  answered: planned as meant, asked back, refused, planned otherwise, or planned past a meaning-bearing span.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from planner_service.cli.options import world_from_args
 from planner_service.errors import MissionError
 from planner_service.evaluation.harness import DEFAULT_CORPUS, evaluate, load_corpus
 from planner_service.interpret.grammar import parse_mission, read
+from planner_service.interpret.grammar.meaning import meaningful
 from planner_service.interpret.grammar.lexicon import PHRASES
 from planner_service.interpret.llm import OfflineModel
 
@@ -125,16 +127,44 @@ def bench_latency(runs: int = 10, fuzz: int = 3000, seed: int = 0) -> dict:
     }
 
 
+OUTCOMES = ("meant", "asked", "refused", "planned_otherwise", "planned_past")
+
+
+def outcome(case, result) -> str:
+    """How a case was answered (issue 20): planned as meant; asked back; refused; planned otherwise (a plan, not as
+    meant); or planned past a meaning-bearing span: a plan where a question or a refusal was expected, or a plan
+    that lists as ignored a span speaking of the mission (the offline grammar's own test of meaning, meaning.py)."""
+    if result.exit_code != 0:
+        return "asked" if result.error_kind == "clarification" else "refused"
+    if case.expect.get("clarify") or case.expect.get("feasible") is False or _ignores_meaning(case.mission):
+        return "planned_past"
+    return "meant" if result.passed else "planned_otherwise"
+
+
+def _ignores_meaning(mission: str) -> bool:
+    try:
+        return bool(meaningful(read(mission.strip())))
+    except Exception:  # a text the grammar cannot read at all planned nothing past it
+        return False
+
+
 def bench_accuracy(time_limit_s: float, workers: int, seed: int) -> dict:
     params = cp.SolveParameters(time_limit_s=time_limit_s, workers=workers, seed=seed)
     out = {"parameters": params.model_dump(), "corpora": {}}
     for name, path in CORPORA.items():
-        report = asyncio.run(evaluate(load_corpus(path), OfflineModel(), world_for=world_from_args, parameters=params,
+        cases = load_corpus(path)
+        report = asyncio.run(evaluate(cases, OfflineModel(), world_for=world_from_args, parameters=params,
                                       corpus=str(path)))
         s = report.summary
+        families: dict[str, dict[str, int]] = {}
+        for case, result in zip(cases, report.cases):
+            counts = families.setdefault(result.cls, dict.fromkeys(OUTCOMES, 0))
+            counts[outcome(case, result)] += 1
         out["corpora"][name] = {
             "cases": s.cases, "passed": s.passed, "accuracy": s.accuracy,
             "classes": {c: {"cases": v.cases, "passed": v.passed, "accuracy": v.accuracy} for c, v in s.classes.items()},
+            "families": dict(sorted(families.items())),
+            "planned_past": sum(f["planned_past"] for f in families.values()),
             "failed": [{"id": c.id, "mission": c.mission, "problems": c.problems} for c in report.cases if not c.passed],
         }
     return out
@@ -164,6 +194,15 @@ def markdown(results: dict) -> str:
     for name, c in acc["corpora"].items():
         per = ", ".join(f"{k} {v['passed']}/{v['cases']}" for k, v in c["classes"].items())
         lines.append(f"| {name} | {c['cases']} | {c['accuracy']:.1%} | {per} |")
+    lines += ["", "### How each family was answered", "",
+              "Planned as meant, asked back, refused, planned otherwise (a plan, not as meant), and planned past a "
+              "meaning-bearing span (a plan where a question or a refusal was expected, or a plan that lists as "
+              "ignored a span that speaks of the mission): the last is 0 when the interpreter never plans past a "
+              "word that means something (issue 20).", "",
+              "| corpus | planned past | per family: meant / asked / refused / otherwise / past |", "|---|---|---|"]
+    for name, c in acc["corpora"].items():
+        per = ", ".join(f"{k} {'/'.join(str(v[o]) for o in OUTCOMES)}" for k, v in c.get("families", {}).items())
+        lines.append(f"| {name} | {c.get('planned_past', '')} | {per} |")
     for name, c in acc["corpora"].items():
         for fail in c["failed"]:
             lines.append(f"- failed in {name}: `{fail['mission']}`: {'; '.join(fail['problems'])[:200]}")

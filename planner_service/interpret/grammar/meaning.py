@@ -20,7 +20,7 @@ from .context import past
 from .reading import Reading
 from .word import Word
 
-__all__ = ["ABOUT", "about", "unclaimed_meaning"]
+__all__ = ["ABOUT", "about", "meaningful", "unclaimed_meaning"]
 
 # What a span can be about, and the concepts that say it.
 ABOUT: dict[str, tuple[C, ...]] = {
@@ -291,3 +291,15 @@ def _wish(r: Reading, run: list[Word]) -> bool:
     """'I'd rather the arm stayed away from the front edge': a preference the rules cannot read is listed, a
     wish the plan may miss (it says so by listing it), not a request planned past."""
     return any(w.norm in ("rather", "prefer", "preferably", "ideally") for w in _sentence(r, run))
+
+
+def meaningful(r: Reading) -> list[str]:
+    """The spans a reading lists as ignored that speak of the mission (what the benchmark counts as planned
+    past: none, when the gate holds)."""
+    out = []
+    for phrase in r.ignored:
+        words = _words_of(r, phrase)
+        if words and not _wish(r, words) and any(about(p, r.goal_text, r.words) and not _story(r, p)
+                                                 for p in _pieces(words)):
+            out.append(phrase)
+    return out
