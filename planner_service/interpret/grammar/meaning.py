@@ -111,6 +111,11 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
             nxt is not None and nxt.concept in (C.DO, C.PASSIVE, C.MODAL) or prev.concept in (C.LET, C.WITH, C.BY)
             or nxt is not None and nxt.concept is C.FROM):
         return "name"  # "let Maria do the corners", "Kevin from accounting does the foot"
+    target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
+    if w.concept is C.UNKNOWN and target is not None and target.used and target.concept in (
+            C.PART, C.HUMAN, C.ROBOT, C.COLOUR, C.CORNER_POS, C.POS, C.ORIENT, C.CROSS) \
+            and (prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL)):
+        return "verb"  # "Frobnicate the corners red": a verb I do not know, acting on what the rules read
     if nxt is not None and nxt.concept in (C.ME, C.PRON, C.DET):
         return None  # "an X fro me", "a lesson for us": no way of drawing the glyph
     if _is_goal(prev, goal_text) or prev is not None and prev.norm in ("in", "as") and _is_goal(prev2, goal_text) \
@@ -142,6 +147,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
                    f"make it '{found['style'].text}')")
     elif "reference" in found:
         out.append(f"the {glyph} as I draw it ('Build the {glyph}': I can't see the one you mean)")
+    if "verb" in found:
+        out.append(f"to place them, the one thing I do with blocks ('the robot places the corners'; I don't know "
+                   f"'{found['verb'].text}')")
     if "unit" in found:
         out.append("a number of cells ('2 cells between them', since I measure the grid in cells)")
     if "which" in found:
@@ -269,10 +277,19 @@ def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
         for piece in _pieces(run):
             found = about(piece, r.goal_text, r.words)
             if found and not _story(r, piece):
-                first = r.words[run[0].pos - 1] if run[0].pos > 0 else None
-                start = first.start if first is not None and not first.used and first.concept is C.DET else run[0].start
-                r.ask(_question(r.text[start:run[-1].end], found, r))  # "the robot zorbs ...", with its article
+                r.ask(_question(_quoted(r, run, found), found, r))
                 return
+
+
+def _quoted(r: Reading, run: list[Word], found: dict[str, Word]) -> str:
+    """The words to quote: the run with its article, to the end of its statement ("the robot zorbs on the
+    left")."""
+    first = r.words[run[0].pos - 1] if run[0].pos > 0 else None
+    start = first.start if first is not None and not first.used and first.concept is C.DET else run[0].start
+    end = run[-1].pos
+    while end + 1 < len(r.words) and not (r.words[end + 1].is_mark and r.words[end + 1].norm in ".;!?,"):
+        end += 1  # to the end of its statement: "the robot zorbs on the left", "frobnicate the corners red"
+    return r.text[start:r.words[end].end]
 
 
 def _pieces(run: list[Word]) -> list[list[Word]]:

@@ -1,0 +1,69 @@
+"""Never plan past a word that means something (issue 20), as a property both ways over generated sentences:
+a span the grammar does not know that speaks of the mission's agents, blocks, colours, places, counts or
+timing, put into a known request, makes the answer a question that quotes it, never a plan; filler or a story
+from the lexicon's context words, put into the same request, leaves the plan as it was."""
+
+from __future__ import annotations
+
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from planner_service.interpret.grammar import parse_mission
+from planner_service.interpret.grammar.lexicon import COLOURS, LETTER_NAMES, closest, lookup
+
+REQUESTS = ["Build an L", "Build a T; the robot places the top bar", "Build an H with the robot only",
+            "Build an E in red", "Build an L within 2 minutes", "Spell HI", "Build the letter U in the top left corner",
+            "Build an F; the human places at most 3 blocks"]
+AGENTS = ["the robot", "the arm", "the person", "the human", "the operator", "the robot arm"]
+PARTS = ["the corners", "the stem", "the top bar", "the bottom row", "the left column"]
+PLACES = ["on the left", "at the top", "in the bottom right corner"]
+# the lexicon's filler and context words: greetings, thanks, politeness, a story in the past about people
+FILLER = ["Thanks!", "Cheers.", "No rush.", "Hello there!", "Have a good one.", "Thank you so much.",
+          "Hope your day is going well.", "Many thanks in advance.", "Good morning!"]
+STORIES = ["My daughter went to the museum yesterday.", "Last week we tried this with the kids.",
+           "It's my son's birthday on Saturday.", "Our team had a long meeting this morning.",
+           "We did this last time and it looked great.", "Tomasz has been on his feet all morning."]
+
+_LETTERS = "bcdfgklmnprstvz"
+_VOWELS = "aeiou"
+
+
+@st.composite
+def unknown_word(draw) -> str:
+    """A word the lexicon does not know and no typo of one ('zorbs', 'vempel')."""
+    shape = draw(st.lists(st.sampled_from(["c", "v"]), min_size=5, max_size=7))
+    word = "".join(draw(st.sampled_from(_LETTERS if k == "c" else _VOWELS)) for k in shape) + "s"
+    assume(lookup(word) is None and lookup(word[:-1]) is None and closest(word) is None
+           and closest(word[:-1]) is None and word not in LETTER_NAMES)
+    return word
+
+
+@st.composite
+def meaning_span(draw) -> str:
+    """A span that speaks of the mission, with a verb the grammar does not know."""
+    verb = draw(unknown_word())
+    agent, part = draw(st.sampled_from(AGENTS)), draw(st.sampled_from(PARTS))
+    n = draw(st.integers(min_value=1, max_value=9))
+    return draw(st.sampled_from([
+        f"{agent} {verb} {n} blocks", f"{agent} {verb} {part}", f"{verb} {part} {draw(st.sampled_from(COLOURS[:4]))}",
+        f"{agent} {verb} {draw(st.sampled_from(PLACES))}", f"{verb} it {n} seconds", f"{agent} {verb} {n} times",
+    ]))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from(REQUESTS), meaning_span(), st.sampled_from(["{r}. {s}.", "{s}. {r}.", "{r}, {s}"]))
+def test_a_meaning_bearing_span_it_does_not_know_is_asked_back_never_planned(request, span, where):
+    mission = where.format(r=request, s=span[0].upper() + span[1:] if where.startswith("{s}") else span)
+    spec = parse_mission(mission)
+    assert spec.goal is None and spec.clarification, f"{mission!r} was planned: {spec.understood()}"
+    assert span.split()[-1] in spec.clarification, (mission, spec.clarification)  # it quotes the span
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from(REQUESTS), st.sampled_from(FILLER + STORIES), st.booleans())
+def test_filler_or_a_story_leaves_the_plan_as_it_was(request, said, before):
+    plain = parse_mission(request)
+    mission = f"{said} {request}." if before else f"{request}. {said}"
+    spec = parse_mission(mission)
+    assert spec.goal is not None, f"{mission!r} asked back: {spec.clarification}"
+    assert spec.meaning() == plain.meaning(), mission
