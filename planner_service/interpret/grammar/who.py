@@ -3,6 +3,8 @@ must not touch, limits on how many blocks an agent places, and who does most of 
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Selector, ShareRule
 
 from .clauses import LOOK, Clause, Predicate, is_, parts_at, predicate, skip
@@ -95,68 +97,175 @@ def team(clause: Clause, r: Reading) -> None:
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
-        if not isinstance(item, Agent) or item.used:
-            continue
-        if item.by_hand:
-            _whole(r, item)
-            continue
-        before = items[i - 1] if i > 0 else None
-        idle = predicate(items, i + 1, (C.IDLE,))
-        if idle.verb is not None and not idle.neg:
-            watched = items[idle.end] if idle.end < len(items) else None  # "the human watches the robot"
-            seen = [watched] if isinstance(watched, Agent) and not watched.used and watched.kind != item.kind else []
-            _not_at_all(r, item, *idle.words, *seen)  # "the human just watches": the other kind places every block
-            continue
-        stays = predicate(items, i + 1, (C.KEEP,))
-        out = _out_of_it(items, stays.end) if stays.verb is not None and not stays.neg else []
-        if out or is_(before, C.KEEP) and (out := _out_of_it(items, i + 1)):
-            # "the arm stays out of it", "keep the robot out of this one": the other kind does everything
-            _not_at_all(r, item, *(stays.words if stays.verb is not None else [before]), *out)
-            continue
-        pred = predicate(items, i + 1, (C.DO, C.BUILD, C.USE, C.HELP))
-        after = items[pred.end] if pred.end < len(items) else None
-        without = _without_before(items, i)
-        if without:
-            _not_at_all(r, item, *without, *_help_words(items, i + 1))
-        elif is_(before, C.USE) and i > 1 and is_(items[i - 2], C.NEG):
-            _not_at_all(r, item, items[i - 2], before)
-        elif unwanted := _unwanted(items, i):
-            _not_at_all(r, item, *unwanted)  # "I don't want the human involved (at all)"
-        elif by_goal := _built_by(items, i):
-            _whole(r, item, *by_goal, *_alone_after(items, i + 1))  # "a T built by the robot", "make an L by the person"
-        elif is_(items[i + 1] if i + 1 < len(items) else None, C.AWAY) and is_(before, C.GIVE):
-            _not_at_all(r, item, before, items[i + 1])  # "leave the robot out"
-        else:
-            lead = _only_before(items, i) or _let_before(items, i)
-            if _subject_of_goal(pred):
-                _whole(r, item, *lead, *pred.words, *_alone_after(items, pred.end))
-            elif pred.verb is not None and pred.neg and _everything(after):
-                _not_at_all(r, item, *pred.words, after)
-            elif pred.verb is not None and is_(after, C.NEG) and after.norm in ("nothing", "none") \
-                    and pred.end + 1 < len(items) and isinstance(items[pred.end + 1], Word) \
-                    and items[pred.end + 1].norm in ("but", "except", "besides"):
-                continue  # "places nothing but the top bar": an assignment of that part alone (assign)
-            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and is_(after, C.NEG) \
-                    and after.norm in ("nothing", "none"):
-                of = items[pred.end + 1:pred.end + 3]  # "none of the blocks"
-                tail = of if len(of) == 2 and is_(of[0], C.OF) and _blocks(of[1]) else []
-                if len(of) == 2 and is_(of[0], C.OF) and isinstance(of[1], Part) and not tail:
-                    _never_after(r, items, pred.end + 2, item, [*pred.words, after, of[0]])  # "none of the corners"
-                    continue
-                _not_at_all(r, item, *lead, *pred.words, after, *tail)  # "the robot does nothing", "places none"
-            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and _everything(after) \
-                    and not is_(after, C.NEG):
-                if lead and is_(lead[0], C.LET) and i > 1 and is_(items[i - 2], C.NEG):
-                    _not_at_all(r, item, items[i - 2], *lead, *pred.words, after)  # "don't let the human do anything"
-                    continue
-                _whole(r, item, *lead, *pred.words, after, *_alone_after(items, pred.end + 1))
-            elif pred.verb is not None and pred.neg and pred.verb.concept in (C.HELP, C.USE) and (
-                    after is None or is_(after, C.FILLER, C.STOP)):
-                _not_at_all(r, item, *pred.words)  # "the robot doesn't help"
-            elif (_only_before(items, i) or _alone_after(items, i + 1) or _goal_alone(items, pred)) \
-                    and not _names_parts(items, pred):
-                verb = pred.words if pred.verb is not None else []
-                _whole(r, item, *lead, *verb, *(_alone_after(items, i + 1) or _goal_alone(items, pred)))
+        if isinstance(item, Agent) and not item.used:
+            said = _Said(items, i, item)
+            any(form(said, r) for form in _ONE_KIND)  # the first form the words take says it
+
+
+@dataclass
+class _Said:
+    """An agent of a clause and the words around it, as the forms of 'one kind does everything' read them."""
+
+    items: list[Item]
+    i: int
+    agent: Agent
+    before: Item | None = field(init=False)
+    pred: Predicate = field(init=False)
+    after: Item | None = field(init=False)
+    lead: list[Item] = field(init=False)
+
+    def __post_init__(self) -> None:
+        items, i = self.items, self.i
+        self.before = items[i - 1] if i > 0 else None
+        self.pred = predicate(items, i + 1, (C.DO, C.BUILD, C.USE, C.HELP))
+        self.after = items[self.pred.end] if self.pred.end < len(items) else None
+        self.lead = _only_before(items, i) or _let_before(items, i)
+
+    @property
+    def acts(self) -> bool:
+        """A verb of doing or building after the agent ("does", "builds", "places")."""
+        return self.pred.verb is not None and self.pred.verb.concept in (C.DO, C.BUILD)
+
+
+def _by_hand(s: _Said, r: Reading) -> bool:
+    """'by hand', 'manually'."""
+    if s.agent.by_hand:
+        _whole(r, s.agent)
+    return s.agent.by_hand
+
+
+def _idle(s: _Said, r: Reading) -> bool:
+    """'the human just watches (the robot)': the other kind places every block."""
+    idle = predicate(s.items, s.i + 1, (C.IDLE,))
+    if idle.verb is None or idle.neg:
+        return False
+    watched = s.items[idle.end] if idle.end < len(s.items) else None
+    seen = [watched] if isinstance(watched, Agent) and not watched.used and watched.kind != s.agent.kind else []
+    _not_at_all(r, s.agent, *idle.words, *seen)
+    return True
+
+
+def _stays_out(s: _Said, r: Reading) -> bool:
+    """'the arm stays out of it', 'keep the robot out of this one': the other kind does everything."""
+    stays = predicate(s.items, s.i + 1, (C.KEEP,))
+    out = _out_of_it(s.items, stays.end) if stays.verb is not None and not stays.neg else []
+    if out or is_(s.before, C.KEEP) and (out := _out_of_it(s.items, s.i + 1)):
+        _not_at_all(r, s.agent, *(stays.words if stays.verb is not None else [s.before]), *out)
+        return True
+    return False
+
+
+def _without(s: _Said, r: Reading) -> bool:
+    """'without the robot', 'no human involvement', 'with no help from the arm'."""
+    without = _without_before(s.items, s.i)
+    if without:
+        _not_at_all(r, s.agent, *without, *_help_words(s.items, s.i + 1))
+    return bool(without)
+
+
+def _not_used(s: _Said, r: Reading) -> bool:
+    """'don't use the robot'."""
+    if is_(s.before, C.USE) and s.i > 1 and is_(s.items[s.i - 2], C.NEG):
+        _not_at_all(r, s.agent, s.items[s.i - 2], s.before)
+        return True
+    return False
+
+
+def _not_wanted(s: _Said, r: Reading) -> bool:
+    """'I don't want the human involved (at all)'."""
+    unwanted = _unwanted(s.items, s.i)
+    if unwanted:
+        _not_at_all(r, s.agent, *unwanted)
+    return bool(unwanted)
+
+
+def _by_the_agent(s: _Said, r: Reading) -> bool:
+    """'a T built by the robot', 'make an L by the person'."""
+    by_goal = _built_by(s.items, s.i)
+    if by_goal:
+        _whole(r, s.agent, *by_goal, *_alone_after(s.items, s.i + 1))
+    return bool(by_goal)
+
+
+def _left_out(s: _Said, r: Reading) -> bool:
+    """'leave the robot out'."""
+    nxt = s.items[s.i + 1] if s.i + 1 < len(s.items) else None
+    if is_(nxt, C.AWAY) and is_(s.before, C.GIVE):
+        _not_at_all(r, s.agent, s.before, nxt)
+        return True
+    return False
+
+
+def _builds_the_goal(s: _Said, r: Reading) -> bool:
+    """'the robot should build an L', 'let the robot build an L': the subject of the goal's verb."""
+    if _subject_of_goal(s.pred):
+        _whole(r, s.agent, *s.lead, *s.pred.words, *_alone_after(s.items, s.pred.end))
+        return True
+    return False
+
+
+def _does_not_do_anything(s: _Said, r: Reading) -> bool:
+    """'the robot should not do anything'."""
+    if s.pred.verb is not None and s.pred.neg and _everything(s.after):
+        _not_at_all(r, s.agent, *s.pred.words, s.after)
+        return True
+    return False
+
+
+def _nothing_but(s: _Said, r: Reading) -> bool:
+    """'places nothing but the top bar': an assignment of that part alone, which assign reads."""
+    k = s.pred.end + 1
+    return s.pred.verb is not None and is_(s.after, C.NEG) and s.after.norm in ("nothing", "none") \
+        and k < len(s.items) and isinstance(s.items[k], Word) and s.items[k].norm in ("but", "except", "besides")
+
+
+def _does_nothing(s: _Said, r: Reading) -> bool:
+    """'the robot does nothing', 'places none (of the blocks)'; 'none of the corners' is an exclusion."""
+    if not (s.acts and is_(s.after, C.NEG) and s.after.norm in ("nothing", "none")):
+        return False
+    end = s.pred.end
+    of = s.items[end + 1:end + 3]
+    tail = of if len(of) == 2 and is_(of[0], C.OF) and _blocks(of[1]) else []
+    if len(of) == 2 and is_(of[0], C.OF) and isinstance(of[1], Part) and not tail:
+        _never_after(r, s.items, end + 2, s.agent, [*s.pred.words, s.after, of[0]])
+    else:
+        _not_at_all(r, s.agent, *s.lead, *s.pred.words, s.after, *tail)
+    return True
+
+
+def _does_everything(s: _Said, r: Reading) -> bool:
+    """'let the person do everything'; 'don't let the human do anything' is the other kind's."""
+    if not (s.acts and _everything(s.after) and not is_(s.after, C.NEG)):
+        return False
+    if s.lead and is_(s.lead[0], C.LET) and s.i > 1 and is_(s.items[s.i - 2], C.NEG):
+        _not_at_all(r, s.agent, s.items[s.i - 2], *s.lead, *s.pred.words, s.after)
+    else:
+        _whole(r, s.agent, *s.lead, *s.pred.words, s.after, *_alone_after(s.items, s.pred.end + 1))
+    return True
+
+
+def _does_not_help(s: _Said, r: Reading) -> bool:
+    """'the robot doesn't help'."""
+    if s.pred.verb is not None and s.pred.neg and s.pred.verb.concept in (C.HELP, C.USE) and (
+            s.after is None or is_(s.after, C.FILLER, C.STOP)):
+        _not_at_all(r, s.agent, *s.pred.words)
+        return True
+    return False
+
+
+def _alone(s: _Said, r: Reading) -> bool:
+    """'only the robot', 'the robot alone', 'robot only', 'handle the number 7 alone'."""
+    alone = _alone_after(s.items, s.i + 1) or _goal_alone(s.items, s.pred)
+    if (_only_before(s.items, s.i) or alone) and not _names_parts(s.items, s.pred):
+        _whole(r, s.agent, *s.lead, *(s.pred.words if s.pred.verb is not None else []), *alone)
+        return True
+    return False
+
+
+# The forms of "one kind does everything", as data: tried in this order, the first that fits reads the agent.
+_ONE_KIND = (_by_hand, _idle, _stays_out, _without, _not_used, _not_wanted, _by_the_agent, _left_out,
+             _builds_the_goal, _does_not_do_anything, _nothing_but, _does_nothing, _does_everything, _does_not_help,
+             _alone)
 
 
 def _goal_alone(items: list[Item], pred: Predicate) -> list[Item]:
