@@ -8,14 +8,13 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from .entities import Agent, GlyphRef, Item, Part
-from .lexicon import C
+from .lexicon import C, CLAUSE_BREAKS, GETS_TO, LABEL_NOUNS
 from .tokens import SEPARATORS, Word
 
 __all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "parts_at", "parts_ending_at", "predicate", "skip", "span_text", "split_clauses",
            "words_of"]
 
 LOOK = 12  # how far a rule looks for the other end of a relation
-_BREAKS = {"but", "while", "whereas", "although", "though", "however", "otherwise"}
 _VERBS = (C.DO, C.PASSIVE, C.GIVE, C.LET)
 _STARTERS = (C.LET, C.KEEP, C.NEG, C.BUILD, C.SPELL, C.GIVE)
 
@@ -94,7 +93,7 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         return False  # "Deadline: 150 seconds", "Time limit: 2 minutes": the heading of what follows
     if item.is_mark and item.norm in SEPARATORS:
         return True
-    if item.norm in _BREAKS and not item.used:
+    if item.norm in CLAUSE_BREAKS and not item.used:
         after = items[i + 1] if i + 1 < len(items) else None
         before = items[i - 1] if i > 0 else None
         if item.norm == "but" and isinstance(before, Word) and before.norm in ("nothing", "none", "anything"):
@@ -144,7 +143,7 @@ def split_clauses(items: list[Item], text: str) -> list[Clause]:
             if current:
                 clauses.append(_clause(current, text))
             current, verb_seen, part_seen = [], False, False
-            if isinstance(item, Word) and (item.concept is C.AND or item.norm in _BREAKS):
+            if isinstance(item, Word) and (item.concept is C.AND or item.norm in CLAUSE_BREAKS):
                 item.used = True  # a joint between statements, not a word to report
             continue
         current.append(item)
@@ -184,7 +183,6 @@ LABEL_MARKS = frozenset(":-–—")
 
 
 _AUX = (C.MODAL, C.BE, C.FILLER, C.STOP)
-_GETS_TO = frozenset({"get", "gets", "got", "has", "have", "had", "needs", "need", "wants", "want"})
 
 
 def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Predicate:
@@ -201,7 +199,7 @@ def predicate(items: list[Item], i: int, verbs: tuple[C, ...] = (C.DO,)) -> Pred
         item = items[j]
         if not isinstance(item, Word) or item.is_mark:
             break
-        if item.norm in _GETS_TO and j + 2 < len(items) and is_(items[j + 1], C.PREP) and items[j + 1].norm == "to" \
+        if item.norm in GETS_TO and j + 2 < len(items) and is_(items[j + 1], C.PREP) and items[j + 1].norm == "to" \
                 and is_(items[j + 2], *verbs):
             seen += [item, items[j + 1]]  # "the robot gets to place just one": the verb is the next one
             j += 2
@@ -236,8 +234,6 @@ def _verb_of_goal(items: list[Item], j: int) -> bool:
     nxt = items[j + 1] if j + 1 < len(items) else None
     return items[j].concept is C.DO and isinstance(nxt, Word) and nxt.used and not nxt.is_mark
 
-_LABEL_NOUNS = ("task", "tasks", "job", "jobs", "work", "duty", "duties", "responsibility", "share")
-
 
 def is_label(items: list[Item], i: int) -> bool:
     """Is items[i] the mark after an agent that labels a statement ("Robot: the stem", "Person - at most 2",
@@ -245,7 +241,7 @@ def is_label(items: list[Item], i: int) -> bool:
     if not (0 < i < len(items) and isinstance(items[i], Word) and items[i].is_mark and items[i].norm in LABEL_MARKS):
         return False
     k = i - 1
-    if k > 0 and isinstance(items[k], Word) and not items[k].used and items[k].norm in _LABEL_NOUNS \
+    if k > 0 and isinstance(items[k], Word) and not items[k].used and items[k].norm in LABEL_NOUNS \
             and isinstance(items[k - 1], Agent) and any(w.norm.endswith(("'s", "s'")) for w in items[k - 1].words):
         k -= 1  # "the robot's task:"
     elif k > 0 and isinstance(items[k], Word) and not items[k].used and items[k].concept is C.LIMIT \

@@ -15,29 +15,26 @@ listed as ignored. A request stays a request wherever it is: an imperative, 'can
 
 from __future__ import annotations
 
-from .lexicon import C
+from .lexicon import (
+    C,
+    PAST_WORDS,
+    POLITE_WORDS,
+    PREFER_WORDS,
+    REASON_OPENERS,
+    SEGMENT_CUTS,
+    STORY_SUBJECTS,
+    TIME_OPENERS,
+    TIME_WORDS,
+    WISH_VERBS,
+)
 from .tokens import SEPARATORS, Word
 from .unavailable import unavailable
 
 __all__ = ["background", "past", "plans_elsewhere"]
 
-_OPENERS = frozenset({"because", "since", "cause", "'cause", "coz"})   # a reason: never a request
-_CUTS = frozenset({"because", "since", "while", "so", "but", "cause", "'cause", "coz"})
-_SUBJECTS = frozenset({"we", "we're", "we've", "we'd", "we'll", "they", "they're", "they've", "he", "she", "he's",
-                       "she's", "it", "it's", "this", "that's", "there's", "here's", "everyone", "everybody", "i'm",
-                       "i've", "i"})
-_PAST = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
-                   "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago"})
-_TIMES = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",
-                    "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
-                    "earlier", "lately", "recently", "soon"})
-_TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time", "next week", "all morning"
 _REQUEST_OPENERS = (C.BUILD, C.SPELL, C.DO, C.GIVE, C.LET, C.KEEP, C.USE, C.BEGIN, C.END, C.WANT, C.OPTIMISE,
                     C.SPARE, C.BALANCE, C.FIRST, C.THEN, C.LAST, C.ONLY, C.NEG, C.LIMIT, C.WITHIN, C.COLOUR)
 _SKIPPED = (C.FILLER, C.AND, C.STOP, C.THEN)  # "so", "and then", "now", "please", "ok" before a segment's verb
-_POLITE = frozenset({"wondering", "wonder", "hoping", "possible"})
-_PREFER = frozenset({"rather", "prefer", "preferably"})
-_WISHES = frozenset({"hope", "hoping", "trust", "guess", "bet", "reckon", "imagine"})  # "I'd rather the arm stayed away": a wish, read as one
 
 
 def background(words: list[Word]) -> tuple[list[list[Word]], list[tuple[Word, list[Word]]]]:
@@ -64,9 +61,9 @@ def _segments(words: list[Word]) -> list[list[Word]]:
     for i, w in enumerate(words):
         nxt = words[i + 1] if i + 1 < len(words) else None
         after = words[i + 2] if i + 2 < len(words) else None
-        cut = w.is_mark and (w.norm in SEPARATORS or w.norm == ",") or w.norm in _CUTS and bool(current) \
+        cut = w.is_mark and (w.norm in SEPARATORS or w.norm == ",") or w.norm in SEGMENT_CUTS and bool(current) \
             or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
-                nxt.norm in _SUBJECTS or nxt.concept is C.DET and after is not None
+                nxt.norm in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
                 and after.concept in (C.HUMAN, C.ROBOT)))  # "the person is away and the robot is limited to 5"
         if cut:
             if current:
@@ -81,18 +78,18 @@ def _segments(words: list[Word]) -> list[list[Word]]:
 
 def _is_context(segment: list[Word]) -> bool:
     content = [w for w in segment if not w.is_mark]
-    if not content or any(w.norm in _PREFER for w in content) or plans_elsewhere(content):
+    if not content or any(w.norm in PREFER_WORDS for w in content) or plans_elsewhere(content):
         return False
-    if content[0].norm in _OPENERS:
+    if content[0].norm in REASON_OPENERS:
         return True  # "because the stem went down first", "since the foot is the reference"
     wish = content[1:] if content[0].norm in ("i", "we") and len(content) > 1 else content
-    if wish[0].norm in _WISHES and not any(w.concept in (C.BUILD, C.SPELL, C.WANT, C.HUMAN, C.ROBOT) for w in wish):
+    if wish[0].norm in WISH_VERBS and not any(w.concept in (C.BUILD, C.SPELL, C.WANT, C.HUMAN, C.ROBOT) for w in wish):
         return True  # "Hope your day is going well", "I trust you slept well": a wish, no request
     if _is_request(content):
         return False
     story = any(_past(content, k) for k in range(len(content)))
     told = story or any(_time(content, k) for k in range(len(content)))
-    while content and content[0].concept in (C.AND, C.STOP) and content[0].norm not in _SUBJECTS:
+    while content and content[0].concept in (C.AND, C.STOP) and content[0].norm not in STORY_SUBJECTS:
         content = content[1:]  # "and it works fine again": the statement after its joint
     return told or bool(content) and _statement(content)
 
@@ -100,7 +97,7 @@ def _is_context(segment: list[Word]) -> bool:
 def _is_request(content: list[Word]) -> bool:
     """An imperative, 'can you ...', 'I'd like ...', 'let's ...': what is asked for is read by the rules."""
     k = 0
-    while k < len(content) and content[k].concept in _SKIPPED and content[k].norm not in _SUBJECTS:
+    while k < len(content) and content[k].concept in _SKIPPED and content[k].norm not in STORY_SUBJECTS:
         k += 1
     if k == len(content):
         return False
@@ -115,17 +112,17 @@ def _is_request(content: list[Word]) -> bool:
     if any(w.concept is C.WANT for w in content):
         return True  # "I'd like ...", "we need ..."
     if any(w.concept in (C.BUILD, C.SPELL) for w in content) \
-            and any(w.concept is C.MODAL or w.norm in _POLITE for w in content):
+            and any(w.concept is C.MODAL or w.norm in POLITE_WORDS for w in content):
         return True  # "I was wondering whether it would be possible to spell HI": a request, said politely
     after = content[k + 1] if k + 1 < len(content) else None
     # an unknown first word before an object is a verb: "bake a cake", "water the plants"
     return first.concept is C.UNKNOWN and after is not None and after.concept in (C.DET, C.ME, C.PRON) \
-        and after.norm not in _SUBJECTS
+        and after.norm not in STORY_SUBJECTS
 
 
 def _past(content: list[Word], k: int) -> bool:
     w = content[k]
-    if w.norm in _PAST:
+    if w.norm in PAST_WORDS:
         return True
     nxt = content[k + 1] if k + 1 < len(content) else None
     if w.norm == "left" and k > 0 and nxt is not None and nxt.concept is C.DET \
@@ -136,7 +133,7 @@ def _past(content: list[Word], k: int) -> bool:
     before = content[k - 1] if k > 0 else None
     # "the last F looked crooked": a verb in -ed right after its subject (not after 'is' or 'to': a passive rule)
     if w.norm.endswith("ed") and before is not None and (before.concept in (C.HUMAN, C.ROBOT)
-                                                         or before.norm in _SUBJECTS and not _named_letter(content, k - 1)):
+                                                         or before.norm in STORY_SUBJECTS and not _named_letter(content, k - 1)):
         return True  # "the robot placed the corners", "we built it": told of an agent, not asked of one
     return w.norm.endswith("ed") and w.concept is C.UNKNOWN and before is not None \
         and before.concept not in (C.BE, C.MODAL, C.PREP, C.DET) and not before.is_mark
@@ -156,13 +153,13 @@ def _named_letter(content: list[Word], k: int) -> bool:
 
 def _time(content: list[Word], k: int) -> bool:
     w = content[k]
-    if w.norm in _TIMES:
+    if w.norm in TIME_WORDS:
         return True
     nxt = content[k + 1] if k + 1 < len(content) else None
     after = content[k + 2] if k + 2 < len(content) else None
     # "last time", "next week", "for the next half hour", "all morning": a time of the story, no deadline
-    return w.norm in _TIME_OPENERS and nxt is not None and (
-        nxt.norm == "time" and w.norm == "last" or nxt.norm in _TIMES and w.norm in ("last", "this", "next")
+    return w.norm in TIME_OPENERS and nxt is not None and (
+        nxt.norm == "time" and w.norm == "last" or nxt.norm in TIME_WORDS and w.norm in ("last", "this", "next")
         or w.norm == "next" and (nxt.concept is C.UNIT_TIME or after is not None and after.concept is C.UNIT_TIME))
 
 
@@ -172,7 +169,7 @@ def _statement(content: list[Word]) -> bool:
     "Tomasz has been ..."); with no word that says who places what, in what order, or how."""
     first = content[0]
     nxt = content[1] if len(content) > 1 else None
-    subject = first.norm in _SUBJECTS and first.norm != "i" and nxt is not None and not nxt.is_mark \
+    subject = first.norm in STORY_SUBJECTS and first.norm != "i" and nxt is not None and not nxt.is_mark \
         or first.norm in ("my", "our", "his", "her", "their") \
         or first.upper is False and first.text[:1].isupper() and first.concept is C.UNKNOWN and nxt is not None \
         and (nxt.concept in (C.BE, C.MODAL) or nxt.norm in ("has", "have"))

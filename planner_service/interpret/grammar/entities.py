@@ -15,7 +15,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import UNIT_LETTERS, C
+from .lexicon import (
+    C,
+    EDGE_ADJECTIVES,
+    EDGE_VERBS,
+    INTENSIFIERS,
+    LENGTHS,
+    OWN_POSSESSIVES,
+    PLACE_PREPOSITIONS,
+    QUANTIFIERS,
+    SURFACES,
+    UNIT_LETTERS,
+    WHOSE,
+)
 from .tokens import Word
 
 __all__ = ["Agent", "Colour", "Count", "Duration", "GlyphRef", "Item", "Part", "Place", "chunk"]
@@ -85,11 +97,6 @@ class Part(_Entity):
                     or self.letter or self.of_letter)
 
 
-_WHOSE = ("its", "the", "their", "his", "her", "these", "those")
-_LENGTHS = {"tall": "vertical", "high": "vertical", "long": "vertical", "longer": "vertical", "longest": "vertical",
-            "short": "horizontal", "shorter": "horizontal", "shortest": "horizontal"}
-
-
 @dataclass(eq=False, slots=True)
 class Count(_Entity):
     value: float = 0
@@ -121,10 +128,7 @@ class GlyphRef(_Entity):
 
 Item = Word | Agent | Part | Count | Duration | Place | Colour | GlyphRef
 
-_PLACE_PREPS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along", "against"}
-_INTENSIFIERS = {"very", "far", "extreme", "absolute", "utmost", "exact", "outermost", "furthest", "farthest"}
 _PLACE_NOUNS = {"corner", "side", "part", "half"}
-_SURFACES = {"grid", "table", "board", "field", "workspace", "tabletop", "area", "mat", "surface"}
 _GLYPH_NOUNS = (C.LETTER, C.DIGIT, C.WORD, C.SHAPE)
 _COUNT_NOUNS = {"cell": "blocks", "part": "blocks"}
 
@@ -158,20 +162,16 @@ def _glyph_tail(words: list[Word], i: int, goal_text: str | None) -> int:
     return 0
 
 
-_QUANTIFIERS = ("no", "each", "every", "neither", "any", "all")
-_POSSESSIVES = ("its", "their", "his", "her", "your")
-
-
 def _agent(words: list[Word], i: int) -> tuple[Agent, int] | None:
     w = words[i]
     if w.concept is C.HUMAN and w.value == "by_hand":
         return Agent([w], kind="human", by_hand=True, only=True), i + 1
     if w.concept not in (C.HUMAN, C.ROBOT, C.ME) or w.used:
         return None
-    if w.norm in ("hand", "hands") and i > 0 and words[i - 1].norm in _POSSESSIVES:
+    if w.norm in ("hand", "hands") and i > 0 and words[i - 1].norm in OWN_POSSESSIVES:
         w.concept = words[i - 1].concept = C.FILLER  # "the robot keeps its hands off": its own, not a person
         return None
-    if w.norm in ("worker", "workers") and i > 0 and words[i - 1].norm in _QUANTIFIERS:
+    if w.norm in ("worker", "workers") and i > 0 and words[i - 1].norm in QUANTIFIERS:
         return None  # "no worker places more than 5", "each worker": any agent, a person or an arm
     kind = "human" if w.concept in (C.HUMAN, C.ME) else "manipulator"
     agent_id = w.value if isinstance(w.value, str) else None
@@ -223,11 +223,11 @@ def _part_word(part: Part, words: list[Word], j: int, n: int, goal_text: str | N
             return 0
         part.ordinal = -1 if c is C.LAST else (0 if c is C.FIRST else w.value)
         return 1
-    if c in (C.TALL, C.SMALL, C.BIG, C.UNKNOWN) and w.norm in _LENGTHS and not part.named and nxt is not None \
+    if c in (C.TALL, C.SMALL, C.BIG, C.UNKNOWN) and w.norm in LENGTHS and not part.named and nxt is not None \
             and nxt.concept is C.PART and nxt.value not in ("cell", "half"):
         # "the tall part", "the long part", "the short bar": every glyph is taller than wide, so its long strokes
         # are the upright ones, not the glyph's size
-        part.orient = _LENGTHS[w.norm]
+        part.orient = LENGTHS[w.norm]
         return 1
     if c is C.REST and part.head is not None:
         return 0  # "blue top bar rest in red": the rest after a part's noun is a part of its own
@@ -331,7 +331,7 @@ def _of_surface(words: list[Word], j: int) -> bool:
     if not _is(words, j, C.OF, C.FROM, C.PREP):
         return False
     k = j + 1 + (1 if _is(words, j + 1, C.DET) else 0)
-    return _free(words, k) and words[k].norm in _SURFACES
+    return _free(words, k) and words[k].norm in SURFACES
 
 
 def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int] | None:
@@ -340,7 +340,7 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
     if w.concept is C.CENTRED:
         j = i + 1 + (1 if _is(words, i + 1, C.OF) else 0)
         j += 1 if _is(words, j, C.DET) else 0
-        end = j + 1 if _free(words, j) and words[j].norm in _SURFACES else i + 1
+        end = j + 1 if _free(words, j) and words[j].norm in SURFACES else i + 1
         return Place(words[i:end], anchor="center"), end
     if w.concept in (C.CORNER_POS, C.POS) and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(.!?")):
         found = _bare_place(words, i)
@@ -348,7 +348,7 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
             return found
     if _edge_verb(words, i):
         return _edge_place(words, i)
-    if w.norm not in _PLACE_PREPS and w.norm not in ("starting", "from"):
+    if w.norm not in PLACE_PREPOSITIONS and w.norm not in ("starting", "from"):
         return None
     j = i + 1
     if _free(words, j) and words[j].kind == "word" and words[j].norm in ("cell", "position", "cells", "coordinates"):
@@ -358,12 +358,12 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
     if w.norm in ("starting", "from"):
         return None
     j += 1 if _is(words, j, C.DET) else 0
-    grid = _free(words, j) and words[j].norm.removesuffix("'s") in _SURFACES and words[j].norm.endswith("'s")
+    grid = _free(words, j) and words[j].norm.removesuffix("'s") in SURFACES and words[j].norm.endswith("'s")
     j += 1 if grid else 0  # "along the grid's bottom edge"
     k = j
-    while k < j + 2 and _free(words, k) and words[k].norm in _INTENSIFIERS and (
+    while k < j + 2 and _free(words, k) and words[k].norm in INTENSIFIERS and (
             _is(words, k + 1, C.POS, C.CORNER_POS, C.FIRST, C.LAST, C.ORDINAL)
-            or _free(words, k + 1) and words[k + 1].norm in _INTENSIFIERS):
+            or _free(words, k + 1) and words[k + 1].norm in INTENSIFIERS):
         k += 1  # "at the very top", "on the far left", "in the very far top left": exactly there
     anchor, vague, j = _place_anchor(words, k)
     if anchor is None and vague is None:
@@ -377,7 +377,7 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         j += 1
     if _is(words, j, C.OF, C.FROM):
         k = j + 1 + (1 if _is(words, j + 1, C.DET) else 0)
-        if _free(words, k) and words[k].norm in _SURFACES:
+        if _free(words, k) and words[k].norm in SURFACES:
             j, grid = k + 1, True
         elif _glyph_tail(words, j, goal_text):
             return None  # "at the top of the L" is a part of the letter
@@ -387,15 +387,13 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
 # "touching the top edge", "flush with the bottom edge", "lined up with the left side": the glyph
 # against that side of the grid; said with a verb, only an edge, side or border named makes it a place
 # ("don't let the robot touch the top" is about the letter's top)
-_EDGE_VERBS = {"touching", "touches", "touch", "hugging", "hugs", "meeting", "meets", "reaching", "reaches"}
-_EDGE_ADJECTIVES = {"flush", "aligned", "level", "even", "lined"}
 
 
 def _edge_verb(words: list[Word], i: int) -> bool:
     w = words[i]
-    if w.norm in _EDGE_VERBS:
+    if w.norm in EDGE_VERBS:
         return True
-    return w.norm == "with" and i > 0 and words[i - 1].norm in _EDGE_ADJECTIVES | {"up"}
+    return w.norm == "with" and i > 0 and words[i - 1].norm in EDGE_ADJECTIVES | {"up"}
 
 
 def _edge_place(words: list[Word], i: int) -> tuple[Place, int] | None:
@@ -406,7 +404,7 @@ def _edge_place(words: list[Word], i: int) -> tuple[Place, int] | None:
     j += 1
     if _is(words, j, C.OF):
         k = j + 1 + (1 if _is(words, j + 1, C.DET) else 0)
-        if _free(words, k) and words[k].norm in _SURFACES:
+        if _free(words, k) and words[k].norm in SURFACES:
             j = k + 1
     return Place(words[i:j], anchor=anchor), j
 
@@ -424,9 +422,9 @@ def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:
         j += 1
     if _is(words, j, C.OF, C.FROM) and _is(words, j + 2 if _is(words, j + 1, C.DET) else j + 1, C.FILLER):
         k = j + 2 if _is(words, j + 1, C.DET) else j + 1
-        j = k + 1 if words[k].norm in _SURFACES else j
+        j = k + 1 if words[k].norm in SURFACES else j
     end = j
-    while end < len(words) and end < j + 2 and _is(words, end, C.FILLER) and words[end].norm not in _SURFACES:
+    while end < len(words) and end < j + 2 and _is(words, end, C.FILLER) and words[end].norm not in SURFACES:
         end += 1  # "top left corner pls."
     if end < len(words) and not (words[end].is_mark and words[end].norm in ".;!?,)\n-"):
         return None  # "top left corner first": a part
@@ -469,7 +467,7 @@ def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:
             noun, k = "blocks", k + (2 if nxt.norm == "of" and _free(words, k + 1) and words[k + 1].norm == "them" else 1)
             if nxt.norm == "of" and k == j + 1 + 0:
                 noun, k = None, j
-                if _free(words, j + 2) and words[j + 1].norm in _WHOSE and words[j + 2].concept is C.PART \
+                if _free(words, j + 2) and words[j + 1].norm in WHOSE and words[j + 2].concept is C.PART \
                         and words[j + 2].value == "cell":
                     noun, k = "blocks", j + 3  # "four of its blocks", "two of the blocks": of the glyph's
         else:

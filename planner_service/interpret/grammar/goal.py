@@ -11,13 +11,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import C
+from .lexicon import C, CAPITAL_WORDS, MADE_WORDS, NAME_POSSESSIVES, RECIPIENTS, WHOLE_WORDS
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
 
 _SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE)
-_RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
 _COUNTED = (C.PART, C.HUMAN, C.ROBOT, C.UNIT_CELL, C.UNIT_TIME, C.POS, C.ORIENT, C.CROSS, C.LETTER, C.DIGIT)
 MAX_TEXT = 16
 WHAT = ("What should I build? I can build a letter (A-Z), a digit (0-9) or a short word, "
@@ -58,7 +57,7 @@ def _glyphs(w: Word) -> str:
 def _next(words: list[Word], i: int, skip: tuple[C, ...] = _SKIP_BEFORE_OBJECT) -> int:
     """The index of the next word at or after i that carries content (len(words) if none)."""
     n = len(words)
-    while i < n and not words[i].is_mark and (words[i].concept in skip or words[i].norm in _WHOLE) \
+    while i < n and not words[i].is_mark and (words[i].concept in skip or words[i].norm in WHOLE_WORDS) \
             and not _glyph_token(words, i) \
             and not (words[i].upper and len(words[i].norm) > 1 and words[i].concept is C.FILLER):
         i += 1
@@ -80,13 +79,8 @@ def _glyph_token(words: list[Word], i: int) -> bool:
     return w.upper and (nxt is None or nxt.is_mark or nxt.concept in (C.FILLER, C.WITH, C.PREP, C.FOR, C.AND))
 
 
-_CAPITAL = ("capital", "uppercase", "upper-case", "block-letter")
 # "build the whole L", "the entire letter T": the goal, not a part of it
-_WHOLE = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
-          "the whole shape")
 _NOT_A_WORD = (C.FOR, C.BY, C.ME, C.MODAL, C.BE, C.PRON)  # "a word for me", "a word that ...": no word named
-_POSSESSIVES = ("my", "our", "her", "his", "their", "your")
-_MADE = ("built", "made", "drawn", "assembled", "formed", "laid")
 
 
 def _lets(words: list[Word], i: int) -> list[Word]:
@@ -97,7 +91,7 @@ def _shape_after(words: list[Word], i: int) -> list[Word]:
     """'-shaped figure', 'shape', 'built': words that only say the goal is a shape to make."""
     out = []
     while i < len(words) and len(out) < 3 and (words[i].concept in (C.SHAPE, C.VAGUE) or (
-            words[i].norm in _MADE and not (i + 1 < len(words) and words[i + 1].concept in (C.OF, C.AWAY)))) \
+            words[i].norm in MADE_WORDS and not (i + 1 < len(words) and words[i + 1].concept in (C.OF, C.AWAY)))) \
             and not words[i].used:
         out.append(words[i])
         i += 1
@@ -146,7 +140,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     noun = words[i]
     prev = words[i - 1] if i > 0 else None
     if prev is not None and (prev.concept in (C.ORDINAL, C.FIRST, C.LAST, C.ALL) or prev.norm in ("each", "every")) \
-            and prev.norm not in _WHOLE:
+            and prev.norm not in WHOLE_WORDS:
         return None, []  # "the first letter", "each letter": a part of a word
     j = i + 1
     if j < len(words) and words[j].norm in ("called", "named", "of") and noun.concept is not C.DIGIT:
@@ -163,7 +157,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
                                                           or words[j].norm == "is"):
         j += 1  # "spell my name: ANA", "the word is HI"
     w = words[j]
-    if prev is not None and (prev.norm in _POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
+    if prev is not None and (prev.norm in NAME_POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
         return None, []  # "her name starts with an E": someone's name, not a word to spell
     noun_and_verb = [*_verb_before(words, i), noun]
     if w.kind == "quote":
@@ -196,7 +190,7 @@ def _whole_after(words: list[Word], i: int) -> bool:
     j = i + 1
     while j < len(words) and j < i + 4 and words[j].norm in ("the", "of", "care"):
         j += 1
-    return j < len(words) and words[j].norm in _WHOLE
+    return j < len(words) and words[j].norm in WHOLE_WORDS
 
 
 def _verb_before(words: list[Word], i: int) -> list[Word]:
@@ -216,7 +210,7 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
                                               or words[i - 1].norm in ("'d", "d", "would", "i'd", "we'd")):
         return None, []  # "a 7 like the one on my whiteboard": 'like' compares, it asks for nothing
     start = i + 1
-    if start + 1 < len(words) and words[start].norm in _RECIPIENTS and words[start + 1].concept is C.DET:
+    if start + 1 < len(words) and words[start].norm in RECIPIENTS and words[start + 1].concept is C.DET:
         start += 1  # "build us an A", "make him a T": whom it is for, then the goal
     j = _next(words, start, (C.DET, C.ME, C.AWAY) if verb.concept is C.SPELL else _SKIP_BEFORE_OBJECT)
     if _end_of_clause(words, j):
@@ -226,10 +220,10 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         j += 1  # "I'd like one T", "build a single 7": the count of the glyph, not the digit 1
     w = words[j]
     # with its article, and the words that only say "a capital": "build me a capital"
-    verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in _CAPITAL
-                                      or (x.pos == i + 1 and x.norm in _RECIPIENTS)
+    verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in CAPITAL_WORDS
+                                      or (x.pos == i + 1 and x.norm in RECIPIENTS)
                                       or (x.concept is C.NUMBER and x.value == 1)
-                                      or x.norm in _WHOLE)]
+                                      or x.norm in WHOLE_WORDS)]
     if w.concept in (C.LETTER, C.DIGIT, C.WORD) or w.concept is C.VAGUE:
         if w.concept is C.VAGUE and not found.question:
             found.question = WHICH[C.WORD] if verb[0].concept is C.SPELL else WHAT
@@ -327,11 +321,11 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     prev = words[i - 1] if i > 0 else None
     k = i - 1
     while k >= max(0, i - 3) and (words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR, C.FILLER)
-                                  or words[k].norm in _WHOLE) and not words[k].is_mark:
+                                  or words[k].norm in WHOLE_WORDS) and not words[k].is_mark:
         k -= 1  # "a big K", "a nice red T", "the whole E"
-    whole = k >= 0 and words[k].norm == "the" and all(x.norm in _WHOLE for x in words[k + 1:i])
+    whole = k >= 0 and words[k].norm == "the" and all(x.norm in WHOLE_WORDS for x in words[k + 1:i])
     if k >= 0 and k < i - 1 and (words[k].norm in ("an", "a") or whole):
-        return _glyphs(w), [words[k], *(x for x in words[k + 1:i] if x.norm in _WHOLE), w,
+        return _glyphs(w), [words[k], *(x for x in words[k + 1:i] if x.norm in WHOLE_WORDS), w,
                                *_shape_after(words, i + 1)]
     if prev is not None and (prev.norm in ("an", "a", "the") or w.upper and prev.concept is C.NUMBER
                              and prev.value == 1 and prev.kind == "word"):

@@ -700,3 +700,69 @@ def _swapped(a: str, b: str) -> bool:
         return False
     diff = [i for i in range(len(a)) if a[i] != b[i]]
     return len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]
+
+
+# Word sets the rules read (moved here from the rules, so that what words a rule turns on is the lexicon's
+# to say): each named for what the words are, with the rule that reads it.
+
+STORY_OWNERS = frozenset({"my", "our", "his", "her", "their"})  # (meaning.py)
+TELLERS = frozenset({"we", "we're", "we've", "we'd", "they", "they're", "they've", "i'm", "i've", "he", "she",
+                     "he's", "she's", "everyone", "everybody", "it's", "there's", "here's"})
+GREETINGS = frozenset({"yo", "hey", "hi", "hello", "hiya", "dear", "morning", "evening", "greetings"})
+GLYPH_PRONOUNS = ("it", "them")  # "make it glow": the glyph, after a verb that makes it
+STATE_VERBS = frozenset({"is", "are", "was", "'s", "'re", "be", "been", "being", "has", "have", "had", "got", "gone"})
+NOT_TODAY = frozenset({"due", "scheduled", "tomorrow", "later", "soon", "will", "going", "was", "were", "yesterday", "ago",
+                       "fixed", "again", "last"})  # not today's state: it will be, or it was and is no more
+FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
+TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
+WISH_VERBS = frozenset({"hope", "hoping", "trust", "guess", "bet", "reckon", "imagine"})  # "I'd rather the arm stayed away": a wish, read as one
+PREFER_WORDS = frozenset({"rather", "prefer", "preferably"})  # (context.py)
+POLITE_WORDS = frozenset({"wondering", "wonder", "hoping", "possible"})  # (context.py)
+TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time", "next week", "all morning"
+TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",
+                        "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
+                        "earlier", "lately", "recently", "soon"})
+PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
+                        "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago"})
+STORY_SUBJECTS = frozenset({"we", "we're", "we've", "we'd", "we'll", "they", "they're", "they've", "he", "she", "he's",
+                            "she's", "it", "it's", "this", "that's", "there's", "here's", "everyone", "everybody", "i'm",
+                            "i've", "i"})
+SEGMENT_CUTS = frozenset({"because", "since", "while", "so", "but", "cause", "'cause", "coz"})  # (context.py)
+REASON_OPENERS = frozenset({"because", "since", "cause", "'cause", "coz"})   # a reason: never a request
+GOES_TO = ("goes", "go", "belongs", "belong", "falls", "fall", "up")  # (who.py)
+JOB_NOUNS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsibilities", "duty", "duties", "business",
+             "remit", "part")
+PART_PRONOUNS = ("those", "these", "them", "that")  # (who.py)
+AGENT_NOUNS = ("agent", "agents", "worker", "workers", "one", "of them", "of us", "member", "participant")
+NOBODY = ("nobody", "none", "no one", "no-one", "noone")  # (who.py)
+KEEP_TO = ("to", "at", "within", "under", "below")  # (who.py)
+EDGE_ADJECTIVES = {"flush", "aligned", "level", "even", "lined"}  # (entities.py)
+EDGE_VERBS = {"touching", "touches", "touch", "hugging", "hugs", "meeting", "meets", "reaching", "reaches"}
+OWN_POSSESSIVES = ("its", "their", "his", "her", "your")  # (entities.py)
+QUANTIFIERS = ("no", "each", "every", "neither", "any", "all")  # (entities.py)
+SURFACES = {"grid", "table", "board", "field", "workspace", "tabletop", "area", "mat", "surface"}  # (entities.py)
+INTENSIFIERS = {"very", "far", "extreme", "absolute", "utmost", "exact", "outermost", "furthest", "farthest"}
+PLACE_PREPOSITIONS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along", "against"}
+LENGTHS = {"tall": "vertical", "high": "vertical", "long": "vertical", "longer": "vertical", "longest": "vertical",
+           "short": "horizontal", "shorter": "horizontal", "shortest": "horizontal"}
+WHOSE = ("its", "the", "their", "his", "her", "these", "those")  # (entities.py)
+LABEL_NOUNS = ("task", "tasks", "job", "jobs", "work", "duty", "duties", "responsibility", "share")  # (clauses.py)
+GETS_TO = frozenset({"get", "gets", "got", "has", "have", "had", "needs", "need", "wants", "want"})  # (clauses.py)
+CLAUSE_BREAKS = {"but", "while", "whereas", "although", "though", "however", "otherwise"}  # (clauses.py)
+MADE_WORDS = ("built", "made", "drawn", "assembled", "formed", "laid")  # (goal.py)
+NAME_POSSESSIVES = ("my", "our", "her", "his", "their", "your")  # (goal.py)
+WHOLE_WORDS = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
+               "the whole shape")
+CAPITAL_WORDS = ("capital", "uppercase", "upper-case", "block-letter")  # (goal.py)
+RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
+WH_WORDS = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")  # (reading.py)
+SUBJECT_POSSESSIVES = ("my", "our", "her", "his", "their")  # "my daughter ...": a noun after one is a subject
+OWNERS = frozenset({"its", "their", "his", "her", "your", "my", "our"})  # (pronouns.py)
+SUBJECT_PRONOUNS = frozenset({"it", "they", "he", "she"})  # (pronouns.py)
+PRONOUNS_FOR_PERSON = frozenset({"him", "her", "he", "she"})  # (pronouns.py)
+PRONOUNS_FOR_ANY = frozenset({"it", "them", "they"})  # (pronouns.py)
+TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
+EVERYONE_WORDS = ("both", "everyone", "everybody", "all")  # (looks.py)
+TOGETHER_WORDS = ("together", "jointly", "both")  # (looks.py)
+GOES_WORDS = ("goes", "go", "comes", "come", "placed", "done", "built", "happens", "to", "has", "have", "had", "need",
+              "needs", "got", "in", "down", "get", "gets", "put", "laid", "set", "installed")  # "go in", "get put down"

@@ -6,7 +6,7 @@ from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Se
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import POSTURES, C
+from .lexicon import C, EVERYONE_WORDS, POSTURES, TIME_NOUNS, TOGETHER_WORDS
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -364,7 +364,7 @@ def objective(clause: Clause, r: Reading) -> None:
         elif item.concept is C.OPTIMISE:
             j = skip(items, i + 1, C.DET, C.FOR, C.STOP, C.PREP, limit=3)
             target = items[j] if j < len(items) else None
-            if isinstance(target, Word) and not target.used and target.norm in _TIME_NOUNS:
+            if isinstance(target, Word) and not target.used and target.norm in TIME_NOUNS:
                 # "minimise the time it takes", "optimise for total time"
                 r.objective.update(time=1.0, effort=0.0, balance=0.0)
                 r.claim(item, *items[i + 1:j], target, *_time_tail(items, j + 1))
@@ -376,9 +376,6 @@ def objective(clause: Clause, r: Reading) -> None:
             r.claim(item, *_effort_words(items, i))
         elif item.concept is C.JOIN or (item.concept is C.USE and item.norm == "involved"):
             _everyone_takes_part(r, items, i)
-
-
-_TOGETHER = ("together", "jointly", "both")
 
 
 @rule("together", "objective", "the robot and the person build the U together; could the arm and the human both "
@@ -393,7 +390,7 @@ def together(clause: Clause, r: Reading) -> None:
     items = clause.items
     _with_both(r, items)
     _all_of_them(r, items)
-    word = [x for x in items if isinstance(x, Word) and not x.used and x.norm in _TOGETHER]
+    word = [x for x in items if isinstance(x, Word) and not x.used and x.norm in TOGETHER_WORDS]
     for k, x in enumerate(items[:-2]):  # "as a team"
         if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
                 and items[k + 2].concept is C.TEAM and not items[k + 2].used:
@@ -414,14 +411,11 @@ def together(clause: Clause, r: Reading) -> None:
         return
 
 
-_EVERYONE = ("both", "everyone", "everybody", "all")
-
-
 def _all_of_them(r: Reading, items: list[Item]) -> None:
     """'let both of them work on it', 'everyone should help', 'the two of them build it': every agent takes part
     (the workload-balance term, as 'both take part'), said without naming a kind."""
     for k, x in enumerate(items):
-        if not (isinstance(x, Word) and not x.used and x.norm in _EVERYONE):
+        if not (isinstance(x, Word) and not x.used and x.norm in EVERYONE_WORDS):
             continue
         j = k + 1
         if j + 1 < len(items) and is_(items[j], C.OF) and is_(items[j + 1], C.PRON) \
@@ -492,9 +486,6 @@ def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:
             *[x for x in near if is_(x, C.AND, C.MODAL, C.BE, C.DET) and not (isinstance(x, Word) and x.is_mark)])
 
 
-_TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
-
-
 def _optimise_before(items: list[Item], i: int) -> list[Item]:
     """'optimise for speed', 'prioritise speed', 'speed is the priority': the verb that says it matters."""
     out = [x for x in items[max(0, i - 3):i] if is_(x, C.OPTIMISE, C.FOR, C.DET) or (is_(x, C.PREP) and x.norm == "on")]
@@ -523,7 +514,7 @@ def _time_tail(items: list[Item], i: int) -> list[Item]:
     """'... the total build time it takes': the words that only say which time."""
     out: list[Item] = []
     for x in items[i:i + 4]:
-        if isinstance(x, Word) and not x.used and (x.norm in _TIME_NOUNS or x.norm in (
+        if isinstance(x, Word) and not x.used and (x.norm in TIME_NOUNS or x.norm in (
                 "it", "takes", "take", "taken", "needed", "required", "spent", "of", "the")):
             out.append(x)
             continue

@@ -14,7 +14,7 @@ Which words carry meaning is data: `ABOUT` maps what a span can be about to the 
 
 from __future__ import annotations
 
-from .lexicon import LENGTH_UNITS, C
+from .lexicon import C, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, TELLERS
 from .clauses import span_text
 from .context import past
 from .reading import Reading
@@ -37,7 +37,6 @@ ABOUT: dict[str, tuple[C, ...]] = {
 }
 _CONCEPTS = {c: what for what, concepts in ABOUT.items() for c in concepts}
 _ANY_PART = ("cell", "part")  # "blocks", "pieces": the glyph's blocks, no part of it named
-_GLYPH_PRONOUNS = ("it", "them")  # "make it glow": the glyph, after a verb that makes it
 
 
 # What a span may say on its own and still ask for nothing: a count ("just a quick one"), a negation ("nothing
@@ -71,7 +70,7 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
         after = words[i + 1] if i + 1 < len(words) else None
         what = _unknown_kind(w, every or words, goal_text) or what
-        if w.norm in _GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
+        if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
                 and after.concept in (C.UNKNOWN, C.COLOUR):
             what = "glyph"  # "make it glow", "paint it gold": the glyph, changed ("make it nice" asks nothing)
         if what is not None and what not in found:
@@ -182,7 +181,7 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if "glyph" in found and not {"style", "reference"} & set(found):
         shown = found["glyph"].said or found["glyph"].text
         ask = f"'Build the letter {shown}'" if len(shown) == 1 else f"'Spell {shown}'"
-        out.append(f"to build {shown} ({ask})" if found["glyph"].norm not in _GLYPH_PRONOUNS else
+        out.append(f"to build {shown} ({ask})" if found["glyph"].norm not in GLYPH_PRONOUNS else
                    f"the {glyph} as I build it, from the blocks as they are")
     if n is not None and not out:
         out.append(f"a number of blocks for someone ('the human places at most {n} blocks') or a time ('within "
@@ -234,14 +233,14 @@ def _story(r: Reading, run: list[Word]) -> bool:
     if any(w.concept in (C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.CORRECT) or w.concept is C.NUMBER
            and w.norm not in ("one", "two", "2") for w in run):
         return False
-    content = [w for w in _sentence(r, run) if w.concept not in (C.FILLER, C.STOP, C.AND, C.THEN) or w.norm in _GREETINGS]
+    content = [w for w in _sentence(r, run) if w.concept not in (C.FILLER, C.STOP, C.AND, C.THEN) or w.norm in GREETINGS]
     if not content:
         return False
     first = content[0]
     nxt = content[1] if len(content) > 1 else None
-    if first.norm in _GREETINGS or past(run):
+    if first.norm in GREETINGS or past(run):
         return True  # a greeting, or what happened ("the last group of students left the grid a mess")
-    if first.norm in _TELLERS or first.norm in _OWNERS or first.concept is C.NUMBER and nxt is not None and (
+    if first.norm in TELLERS or first.norm in STORY_OWNERS or first.concept is C.NUMBER and nxt is not None and (
             nxt.concept in (C.OF, C.HUMAN, C.ROBOT)):
         # a statement of the writer's or the team's, not a request ("we need ..." asks, so does "they should place")
         return not any(w.concept is C.WANT or w.concept is C.MODAL for w in content)
@@ -255,12 +254,6 @@ def _story(r: Reading, run: list[Word]) -> bool:
         j += 1  # "the person at the table is new"
     return j < len(rest) and (rest[j].concept is C.BE or rest[j].norm in ("has", "had", "have", "seems", "looks")) \
         and not any(w.concept in (*_ASKING, C.NEG) and not w.used for w in rest[j + 1:])
-
-
-_GREETINGS = frozenset({"yo", "hey", "hi", "hello", "hiya", "dear", "morning", "evening", "greetings"})
-_TELLERS = frozenset({"we", "we're", "we've", "we'd", "they", "they're", "they've", "i'm", "i've", "he", "she",
-                      "he's", "she's", "everyone", "everybody", "it's", "there's", "here's"})
-_OWNERS = frozenset({"my", "our", "his", "her", "their"})
 
 
 def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:

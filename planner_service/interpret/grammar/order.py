@@ -14,7 +14,7 @@ from planner_service.domain.spec import OrderRule, Selector, SequenceRule, Seque
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, skip
 from .entities import Agent, Item, Part
-from .lexicon import C
+from .lexicon import C, GOES_WORDS
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -24,8 +24,6 @@ __all__ = ["OPEN_ORDER", "close_chain", "join_orders", "order"]
 OPEN_ORDER = "open order"  # a clause follows an order still open ("first the stem," ... "then the foot")
 
 _BETWEEN = (C.MODAL, C.BE, C.PASSIVE, C.DO, C.FILLER, C.STOP, C.NEG, C.ONLY, C.END, C.BEGIN)
-_GOES = ("goes", "go", "comes", "come", "placed", "done", "built", "happens", "to", "has", "have", "had", "need",
-         "needs", "got", "in", "down", "get", "gets", "put", "laid", "set", "installed")  # "go in", "get put down"
 
 
 def _parts_before(items: list[Item], i: int) -> tuple[list[Part], list[Item]]:
@@ -34,7 +32,7 @@ def _parts_before(items: list[Item], i: int) -> tuple[list[Part], list[Item]]:
     between: list[Item] = []
     stop = max(-1, i - LOOK)
     while j > stop and isinstance(items[j], Word) and not items[j].is_mark \
-            and (items[j].concept in _BETWEEN or items[j].norm in _GOES) and not items[j].used:
+            and (items[j].concept in _BETWEEN or items[j].norm in GOES_WORDS) and not items[j].used:
         between.append(items[j])
         j -= 1
     if j <= stop or not isinstance(items[j], Part):

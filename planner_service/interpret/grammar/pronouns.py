@@ -14,15 +14,10 @@ clause named (who.assign).
 
 from __future__ import annotations
 
-from .lexicon import C
+from .lexicon import C, OWNERS, PRONOUNS_FOR_ANY, PRONOUNS_FOR_PERSON, SUBJECT_PRONOUNS
 from .tokens import Word
 
 __all__ = ["resolve_agents"]
-
-_FOR_ANY = frozenset({"it", "them", "they"})
-_FOR_PERSON = frozenset({"him", "her", "he", "she"})
-_SUBJECT = frozenset({"it", "they", "he", "she"})
-_OWNERS = frozenset({"its", "their", "his", "her", "your", "my", "our"})
 
 
 def _is_agent(words: list[Word], i: int) -> bool:
@@ -30,7 +25,7 @@ def _is_agent(words: list[Word], i: int) -> bool:
     if w.concept not in (C.HUMAN, C.ROBOT) or w.is_mark:
         return False
     prev = words[i - 1] if i > 0 else None
-    if w.norm in ("hand", "hands") and prev is not None and (prev.norm in _OWNERS or prev.norm.endswith("'s")):
+    if w.norm in ("hand", "hands") and prev is not None and (prev.norm in OWNERS or prev.norm.endswith("'s")):
         return False  # "the robot's hands": the robot's own
     return not (w.norm in ("arm", "arms") and (prev is not None and prev.concept in (C.POS, C.ORIENT, C.NUMBER,
                                                                                      C.ORDINAL, C.ALL, C.CROSS)
@@ -54,7 +49,7 @@ def _agent_slot(words: list[Word], i: int) -> bool:
         return True
     if prev is not None and prev.concept is C.LET and _doing(words, i + 1):
         return True
-    return words[i].norm in _SUBJECT and (prev is None or prev.is_mark or prev.concept in (C.AND, C.STOP)) \
+    return words[i].norm in SUBJECT_PRONOUNS and (prev is None or prev.is_mark or prev.concept in (C.AND, C.STOP)) \
         and _doing(words, i + 1)
 
 
@@ -70,9 +65,9 @@ def resolve_agents(words: list[Word]) -> list[str]:
             if w.concept is C.HUMAN:
                 last_person = w
             continue
-        if w.used or w.norm not in _FOR_ANY | _FOR_PERSON or not _agent_slot(words, i):
+        if w.used or w.norm not in PRONOUNS_FOR_ANY | PRONOUNS_FOR_PERSON or not _agent_slot(words, i):
             continue
-        meant = last_person if w.norm in _FOR_PERSON else last
+        meant = last_person if w.norm in PRONOUNS_FOR_PERSON else last
         if meant is None:
             if words[i - 1].concept is C.WITHOUT if i > 0 else False:
                 questions.append(f"Who do you mean by '{w.text}': the human or the robot?")

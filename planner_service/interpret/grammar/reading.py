@@ -27,7 +27,7 @@ from planner_service.domain.spec import (
 from .clauses import Clause, span_text, words_of
 from .context import plans_elsewhere
 from .entities import Agent, Item, Part
-from .lexicon import C
+from .lexicon import C, SUBJECT_POSSESSIVES, WH_WORDS
 from .parts import Ambiguous, check_count, resolve
 from .tokens import Word
 
@@ -47,9 +47,6 @@ RANGES = {
 _SUBJECTS = (C.ME, C.PRON, C.TEAM, C.NEG)  # a statement about someone, or a "no ...": not an imperative
 _VAGUE_GOAL = (C.LETTER, C.DIGIT, C.WORD)  # "a letter", "a digit", "a word": the goal asked back
 _QUIET = (C.STOP, C.DET, C.AND, C.OR, C.OF, C.PREP, C.FOR, C.BY, C.WITH, C.FROM, C.PRON, C.BE, C.MODAL, C.ME)
-
-
-_POSSESSIVES = ("my", "our", "her", "his", "their")  # "my daughter ...": a noun after one is a subject
 
 
 @dataclass
@@ -222,7 +219,7 @@ class Reading:
             subject = subject or (i > 0 and words[i - 1].concept in _SUBJECTS and words[i - 1].norm != "you") \
                 or (w.concept is C.BE and not verb_seen and any(x.concept in (C.HUMAN, C.ROBOT) for x in words[:i]))
             # ("the person at the table is new": an agent is the subject of a statement about them)
-            if i > 0 and words[i - 1].norm in _POSSESSIVES and w.concept in (C.FILLER, C.UNKNOWN) and not verb_seen:
+            if i > 0 and words[i - 1].norm in SUBJECT_POSSESSIVES and w.concept in (C.FILLER, C.UNKNOWN) and not verb_seen:
                 subject = True  # "My daughter is learning ...", "Our kids love ...": a noun, the statement's subject
             elif w.concept in (C.BUILD, C.SPELL, C.WANT) and not w.used:
                 verb_seen = True
@@ -269,10 +266,7 @@ def _said_something(clause: Clause) -> bool:
     it asks what to build. A question for facts we do not have ("What is the weather like?") or words we do
     not know at all ("xyzzy plugh") are not understood."""
     words = [w for item in clause.items for w in words_of(item) if not w.is_mark]
-    return any(w.norm in ("you", "u", "ya") for w in words) and not any(w.norm in _WH for w in words)
-
-
-_WH = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")
+    return any(w.norm in ("you", "u", "ya") for w in words) and not any(w.norm in WH_WORDS for w in words)
 
 
 def _request_after_and(words: list[Word], i: int) -> int:

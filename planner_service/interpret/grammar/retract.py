@@ -14,14 +14,12 @@ before, nothing is taken back.
 
 from __future__ import annotations
 
-from .lexicon import C
+from .lexicon import C, FORGET_WORDS, TAKE_BACK_OPENERS
 from .word import Word
 
 __all__ = ["retract"]
 
-_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
 _PREAMBLE = (C.FILLER, C.STOP, C.DET, C.LETTER, C.DIGIT, C.WANT, C.BUILD, C.PRON, C.ME, C.BE, C.AND, C.CORRECT)
-_FORGET = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})
 _BACK = 12  # how far back the thing taken back may be
 
 
@@ -56,7 +54,7 @@ def _marker(words: list[Word], i: int) -> int:
     prev = words[i - 1] if i > 0 else None
     nxt = words[i + 1] if i + 1 < len(words) else None
     opens = prev is None or prev.is_mark
-    if w.norm in _OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm == ",":
+    if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm == ",":
         return 2  # "... no, stem first", "... sorry, 3"
     if w.norm == "actually" and opens and i > 0:
         return 1  # "Actually make it the person"
@@ -86,7 +84,7 @@ def _forget_colour(words: list[Word], i: int, j: int) -> tuple[list[Word], int] 
     k = j
     while k < len(words) and k < j + 2 and (words[k].concept in (C.FILLER, C.STOP) or words[k].is_mark):
         k += 1
-    if not (k + 2 < len(words) + 1 and k < len(words) and words[k].norm in _FORGET):
+    if not (k + 2 < len(words) + 1 and k < len(words) and words[k].norm in FORGET_WORDS):
         return None
     m = k + 1 + (1 if k + 1 < len(words) and words[k + 1].concept is C.DET else 0)
     if m >= len(words) or not (words[m].norm in ("colour", "color", "colours", "colors") or words[m].concept is C.COLOUR):

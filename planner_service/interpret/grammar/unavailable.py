@@ -10,16 +10,13 @@ lexicon's (UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES); one pass ove
 
 from __future__ import annotations
 
-from .lexicon import UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES, C
+from .lexicon import C, NOT_TODAY, STATE_VERBS, UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES
 from .word import Word
 
 __all__ = ["unavailable"]
 
 _LONGEST = max(len(p) for p in UNAVAILABLE_PHRASES)
-_LATER = frozenset({"due", "scheduled", "tomorrow", "later", "soon", "will", "going", "was", "were", "yesterday", "ago",
-                    "fixed", "again", "last"})  # not today's state: it will be, or it was and is no more
 _ASKS = (C.BUILD, C.SPELL, C.KEEP, C.GIVE, C.LIMIT, C.WITHOUT)
-_BE = frozenset({"is", "are", "was", "'s", "'re", "be", "been", "being", "has", "have", "had", "got", "gone"})
 
 
 def _agent(words: list[Word], i: int) -> bool:
@@ -40,14 +37,14 @@ def _says_unavailable(words: list[Word], k: int) -> int:
     if w.norm in UNAVAILABLE:
         return 1
     before = words[k - 1] if k > 0 else None
-    return 1 if w.norm in UNAVAILABLE_AFTER_BE and before is not None and before.norm in _BE else 0
+    return 1 if w.norm in UNAVAILABLE_AFTER_BE and before is not None and before.norm in STATE_VERBS else 0
 
 
 def unavailable(segment: list[Word]) -> Word | None:
     """The agent a segment says cannot work today (its first agent, the subject), or None."""
     words = [w for w in segment if not w.is_mark]
     first = next((i for i in range(len(words)) if _agent(words, i)), None)
-    if first is None or any(w.norm in _LATER or w.concept in _ASKS and not w.used for w in words):
+    if first is None or any(w.norm in NOT_TODAY or w.concept in _ASKS and not w.used for w in words):
         return None
     if any(w.concept is C.LET and k + 1 < len(words) and (words[k + 1].concept in (C.DET, C.HUMAN, C.ROBOT, C.PRON))
            for k, w in enumerate(words)):

@@ -9,7 +9,7 @@ from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Sel
 
 from .clauses import LOOK, Clause, Predicate, is_, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
-from .lexicon import C
+from .lexicon import C, AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -499,7 +499,7 @@ def limit(clause: Clause, r: Reading) -> None:
               or is_(item, C.NEG) and item.norm == "no" and i + 1 < len(items) and isinstance(items[i + 1], Part)
               and items[i + 1].head == "cell" and not items[i + 1].named_beyond_cells) and _none_by(r, items, i):
             continue
-        elif (is_(item, C.NEG) and item.norm in _NOBODY or _anyone(items, i)) and _nobody_places(r, items, i):
+        elif (is_(item, C.NEG) and item.norm in NOBODY or _anyone(items, i)) and _nobody_places(r, items, i):
             continue
         elif is_(item, C.ATLEAST) and _some_of_us(r, items, i):
             continue
@@ -532,13 +532,10 @@ def limit(clause: Clause, r: Reading) -> None:
             _cap(r, items[i + 2], item, fewer=False, words=[items[i + 1]])
         elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
                 and isinstance(items[i + 3], Count) and items[i + 3].noun in ("blocks", None) \
-                and isinstance(items[i + 2], Word) and items[i + 2].norm in _KEEP_TO:
+                and isinstance(items[i + 2], Word) and items[i + 2].norm in KEEP_TO:
             # "keep the person to 3 blocks or fewer", "hold the robot under 4 blocks"
             _cap(r, items[i + 1], items[i + 3], fewer=items[i + 2].norm in ("under", "below"),
                  words=[item, items[i + 2], *_limit_after(items, i + 4)])
-
-
-_KEEP_TO = ("to", "at", "within", "under", "below")
 
 
 def _limit_to(r: Reading, items: list[Item], k: int, words: list[Item]) -> None:
@@ -565,9 +562,6 @@ def _limit_to(r: Reading, items: list[Item], k: int, words: list[Item]) -> None:
 def _limit_after(items: list[Item], k: int) -> list[Item]:
     """'or fewer', 'or less' after a number of blocks."""
     return [items[k]] if k < len(items) and is_(items[k], C.LIMIT) and items[k].value == "after" else []
-
-
-_NOBODY = ("nobody", "none", "no one", "no-one", "noone")
 
 
 def _coordinated(items: list[Item], i: int) -> tuple[list[Agent], int]:
@@ -608,9 +602,6 @@ def _each_after(items: list[Item], k: int) -> list[Item]:
     return [x for x in items[k + 1:k + 4] if isinstance(x, Word) and not x.used and x.norm in ("each", "both")]
 
 
-_AGENT_NOUNS = ("agent", "agents", "worker", "workers", "one", "of them", "of us", "member", "participant")
-
-
 def _anyone(items: list[Item], i: int) -> list[Item]:
     """'neither agent', 'no worker', 'each agent', 'neither of them': every agent, said without naming a kind."""
     if not (is_(items[i], C.NEG) and items[i].norm in ("neither", "no") or is_(items[i], C.ALL) and items[i].norm in (
@@ -620,7 +611,7 @@ def _anyone(items: list[Item], i: int) -> list[Item]:
     j = i + 1
     if j < len(items) and is_(items[j], C.OF) and j + 1 < len(items) and is_(items[j + 1], C.PRON):
         return [*out, items[j], items[j + 1]]  # "neither of them"
-    if j < len(items) and isinstance(items[j], Word) and not items[j].used and items[j].norm in _AGENT_NOUNS:
+    if j < len(items) and isinstance(items[j], Word) and not items[j].used and items[j].norm in AGENT_NOUNS:
         return [*out, items[j]]
     if j < len(items) and isinstance(items[j], Count) and not items[j].used and items[j].noun is None \
             and [w.norm for w in items[j].words] == ["one"]:
@@ -978,7 +969,7 @@ def assign(clause: Clause, r: Reading) -> None:
                 if _assign_parts(r, items, pred.end, item, words, only=bool(pred.only)):
                     r.last_assign = (item, bool(pred.only))
                     continue
-            if pred.verb is None and _possessive(item) and any(x.norm in _JOBS for x in pred.words):
+            if pred.verb is None and _possessive(item) and any(x.norm in JOB_NOUNS for x in pred.words):
                 # "the person's job is the stem"
                 if _assign_parts(r, items, pred.end, item, pred.words, only=False):
                     r.last_assign = (item, False)
@@ -1036,14 +1027,11 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     return True
 
 
-_FOR_PARTS = ("those", "these", "them", "that")
-
-
 def _stands_for_parts(items: list[Item], j: int) -> bool:
     """'those', 'them', 'that' as the object, at the end of its clause: the parts named before."""
     w = items[j] if j < len(items) else None
     nxt = items[j + 1] if j + 1 < len(items) else None
-    return isinstance(w, Word) and not w.used and w.norm in _FOR_PARTS \
+    return isinstance(w, Word) and not w.used and w.norm in PART_PRONOUNS \
         and (nxt is None or isinstance(nxt, Word) and (nxt.is_mark or nxt.concept in (C.FILLER, C.AND)))
 
 
@@ -1089,11 +1077,6 @@ def _give(r: Reading, items: list[Item], i: int) -> None:
             r.add(AssignRule(**items[k + 1].who(), selector=selector, mode="only"), verb, *parts, items[k], items[k + 1])
 
 
-_JOBS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsibilities", "duty", "duties", "business",
-         "remit", "part")
-_GOES_TO = ("goes", "go", "belongs", "belong", "falls", "fall", "up")
-
-
 def _possessive(agent: Item | None) -> bool:
     """'the person's', 'the robots'': an agent that owns what follows."""
     return isinstance(agent, Agent) and any(w.norm.endswith(("'s", "s'")) for w in agent.words)
@@ -1102,7 +1085,7 @@ def _possessive(agent: Item | None) -> bool:
 def _job_after(items: list[Item], k: int) -> list[Item]:
     """'job', 'task', 'responsibility' after a possessive agent ("the person's job")."""
     return [items[k]] if k < len(items) and isinstance(items[k], Word) and not items[k].used \
-        and items[k].norm in _JOBS else []
+        and items[k].norm in JOB_NOUNS else []
 
 
 def _passive(r: Reading, items: list[Item], i: int) -> None:
@@ -1114,7 +1097,7 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
     k = j
     seen: list[Item] = []
     while k < len(items) and k < j + 6 and isinstance(items[k], Word) and not items[k].used \
-            and (items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER) or items[k].norm in _GOES_TO):
+            and (items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER) or items[k].norm in GOES_TO):
         seen.append(items[k])
         k += 1
     if k + 1 < len(items) and is_(items[k], C.BUILD) and isinstance(items[k + 1], Agent):
@@ -1127,7 +1110,7 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
         agent, marker = items[k], _job_after(items, k + 1)  # "the stem is the person's (job)"
     elif k + 1 < len(items) and isinstance(items[k + 1], Agent) and (
             is_(items[k], C.BY) or (is_(items[k], C.FOR) and all(is_(x, C.BE, C.MODAL, C.ONLY) for x in seen))
-            or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in _GOES_TO for x in seen))
+            or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in GOES_TO for x in seen))
             or (is_(items[k], C.LIMIT) and items[k].norm == "up to" and any(is_(x, C.BE) for x in seen))):
         agent, marker = items[k + 1], [items[k]]  # "... by the person", "... goes to the human"
     elif isinstance(items[k], Agent) and seen and all(is_(x, C.DO, C.BUILD, C.MODAL) for x in seen) \
