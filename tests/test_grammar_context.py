@@ -131,3 +131,180 @@ def test_a_vague_opener_beside_a_goal_is_no_question():
 def test_words_we_do_not_know_are_still_not_understood(mission):
     with pytest.raises(NotUnderstood):
         parse_mission(mission)
+
+
+GOALS = [("Build an L", "L"), ("Make a T", "T"), ("Could you build an E", "E"), ("I'd like an H", "H"),
+         ("Assemble the letter F", "F")]
+
+
+SOCIAL = ["No pressure, take your time.", "Good luck everyone!", "I'm new here, so bear with me.", "Have a nice day!",
+          "We've had a busy week.", "Best of luck!", "No rush, take it easy.", "Hope you're well."]
+
+
+ERRANDS = ["Bake a cake.", "Please bake a cake.", "Do the dishes.", "Water the plants.", "Fly to the moon.",
+           "Walk the dog."]
+
+
+AGENTS = {"human": ["the human", "the person", "the operator"], "robot": ["the robot", "the arm", "the robot arm"]}
+
+
+OTHER = {"human": "robot", "robot": "human"}
+
+
+GOALS_R10 = [("Build an L", "L"), ("Make a T", "T"), ("okay build an E", "E"), ("I'd like an H", "H")]
+
+
+JOINS = [", and ", " and ", ". ", "; "]
+
+
+ROBOTS = ["the robot", "the arm", "the robot arm"]
+
+
+HUMANS = ["the human", "the person", "the operator"]
+
+
+KIND = {"robot": ROBOTS, "human": HUMANS}
+
+
+STORIES_R11 = ["{a} is being serviced this afternoon, so", "{a} is broken today, so", "{a} is busy.",
+           "{A} has a meeting at noon; please"]
+
+
+GOALS_R11 = [("build an H", "H"), ("make a T", "T"), ("build an L", "L")]
+
+
+def _cap(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+L_PARTS = {"the stem": "the stem", "the foot": "the bottom bar", "the corners": "the corners"}
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from([" and then ", " and also ", ", then ", " and after that "]),
+       st.sampled_from(["clean the kitchen", "water the plants", "go to the shop", "order a pizza",
+                        "wash the dishes", "book a meeting room", "walk the dog"]))
+def test_an_unrelated_extra_request_is_refused(goal, join, extra):
+    with pytest.raises(NotUnderstood) as err:
+        parse_mission(f"{goal[0]}{join}{extra}")
+    assert extra.split()[-1] in err.value.message and "I can build" in err.value.message
+
+
+@pytest.mark.parametrize("mission", ["Build an L and thanks heaps", "Build an L and make it nice for the kids",
+                                     "Build an L and then the robot does the stem"])
+def test_a_polite_or_meaningful_tail_is_not_an_extra_request(mission):
+    assert parse_mission(mission).goal is not None
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from(SOCIAL), st.booleans())
+def test_a_social_sentence_beside_a_request_is_ignored_and_listed(goal, social, before):
+    mission = f"{social} {goal[0]}." if before else f"{goal[0]}. {social}"
+    spec = parse_mission(mission)
+    assert spec.meaning() == [f"build the letter {goal[1]}"], mission
+    assert spec.ignored, mission  # said as ignored, so a misread can be caught
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from(ERRANDS))
+def test_a_request_of_its_own_beside_the_goal_is_still_refused(goal, errand):
+    with pytest.raises(NotUnderstood):
+        parse_mission(f"{goal[0]}. {errand}")
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.sampled_from(["whenever you get a sec", "when you get a second", "if you have a minute", "when you have a sec"]),
+       st.sampled_from(GOALS))
+def test_a_time_without_a_number_in_a_social_phrase_is_no_deadline(social, goal):
+    opener, letter = goal
+    assert meaning(f"{social}, {opener.lower()}") == [f"build the letter {letter}"]
+    assert meaning(f"{opener}, you get 30 seconds")[1] == "everything done within 30 s"
+
+
+@pytest.mark.parametrize("story", ["My daughter is learning her alphabet.", "Our kids are studying letters today.",
+                                   "Her name starts with that letter.", "Thanking you in advance.",
+                                   "You choose the colours.", "The colour is up to you."])
+def test_a_story_or_a_free_choice_beside_a_request_asks_for_nothing(story):
+    assert meaning(f"Build an E. {story}") == ["build the letter E"]
+
+
+STORIES_AROUND = ["ok so my daughter is obsessed with the letter {g} and I promised her we'd see one... can we just build a {g}? thx",
+                  "so my son is really into the letter {g} and I told him we'd see one, can you make a {g}? ty",
+                  "As part of today's lesson on shapes I would like my class to watch you build the letter {g}. Thank you so much.",
+                  "For our open day I would like the visitors to watch you build the letter {g}. Many thanks."]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(STORIES_AROUND), st.sampled_from("BEHKLOTUZ"))
+def test_a_story_around_a_request_asks_for_nothing_more(story, letter):
+    assert meaning(story.format(g=letter)) == [f"build the letter {letter}"], story
+
+
+@pytest.mark.parametrize("mission", ["As part of the lesson I promised the kids we would bake a cake. Build an L.",
+                                     "my daughter loves the letter A and I promised her one, so please wash the car"])
+def test_a_story_with_a_request_of_its_own_is_refused(mission):
+    with pytest.raises(NotUnderstood):
+        parse_mission(mission)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(GOALS_R10), st.sampled_from(JOINS), st.sampled_from(sorted(AGENTS)), st.data())
+def test_someone_not_wanted_involved_leaves_everything_to_the_other(goal, join, kind, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    form = data.draw(st.sampled_from(["I don't want {a} involved at all", "I do not want {a} involved",
+                                      "I don't want {a} to help", "I don't want {a} involved in it"]))
+    mission = f"{goal[0]}{join}{form.format(a=agent)}"
+    assert meaning(mission) == [f"build the letter {goal[1]}", f"only the {OTHER[kind]} places blocks"], mission
+
+
+def test_something_else_not_wanted_is_no_rule():
+    spec = parse_mission("Build an L and I don't want the kitchen involved")
+    assert spec.meaning() == ["build the letter L"] and spec.ignored  # listed, never a rule
+
+
+def test_something_not_wanted_of_an_agent_is_asked_back():
+    # "the human to wait" speaks of an agent: asked back, quoting it (issue 20), neither dropped nor a rule
+    assert "'don't want the human to wait'" in question("Build an L and I don't want the human to wait")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(KIND)), st.sampled_from(STORIES_R11), st.sampled_from(GOALS_R11), st.data())
+def test_without_a_pronoun_is_without_the_agent_named_before(kind, story, goal, data):
+    agent = data.draw(st.sampled_from(KIND[kind]))
+    pronoun = data.draw(st.sampled_from(["it", "them"] if kind == "robot" else ["them", "him", "her"]))
+    mission = f"{story.format(a=_cap(agent), A=_cap(agent))} {goal[0]} without {pronoun}."
+    spec = parse_mission(mission)
+    assert spec.meaning() == [f"build the letter {goal[1]}", f"only the {OTHER[kind]} places blocks"], mission
+    assert spec.read_as == {pronoun: agent}, mission  # the pronoun is said as who it stood for
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(KIND)), st.sampled_from(sorted(L_PARTS)), st.sampled_from(["let", "have"]), st.data())
+def test_let_a_pronoun_do_a_part_gives_it_to_the_agent_named_before(kind, part, let, data):
+    agent = data.draw(st.sampled_from(KIND[kind]))
+    pronoun = data.draw(st.sampled_from(["it", "them"] if kind == "robot" else ["them", "her"]))
+    mission = f"{_cap(agent)} is good at this, so {let} {pronoun} do {part} of the L."
+    assert meaning(mission) == ["build the letter L", f"the {kind} places {L_PARTS[part]}"], mission
+
+
+@pytest.mark.parametrize("mission", ["Build an L without it.", "Make a T without them"])
+def test_a_pronoun_with_no_agent_before_is_asked_not_guessed(mission):
+    assert "Who do you mean" in question(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build an L and have it done in 30 seconds", "Make an H and let it be red",
+                                     "Build an L, then the person does it"])
+def test_a_pronoun_for_the_glyph_stays_the_glyph(mission):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and "it" not in spec.read_as, mission
+
+
+def test_something_unrelated_in_the_middle_is_still_refused():
+    with pytest.raises(NotUnderstood):
+        parse_mission("put a cake in the middle")
+
+
+@pytest.mark.parametrize("mission", ["Build a digit, any size, and bake a cake", "build a leter and bake a cake"])
+def test_a_vague_goal_with_an_unrelated_request_is_refused(mission):
+    with pytest.raises(NotUnderstood):
+        parse_mission(mission)

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner_service.interpret.grammar import parse_mission
+from readings import meaning
 
 MARKERS = ["no wait,", "wait no,", "sorry,", "I mean", "or rather", "scratch that,", "correction:", "no sorry,",
            "actually no,", "my mistake,", "hmm no,"]
@@ -55,3 +56,29 @@ def test_each_kind_of_thing_can_be_taken_back(mission, means):
 def test_with_nothing_said_before_nothing_is_taken_back(mission):
     spec = parse_mission(mission)
     assert spec.meaning() == ["build the letter L"] and not spec.read_as, mission
+
+
+AGENTS = {"human": ["the human", "the person", "the operator", "the coworker"],
+          "robot": ["the robot", "the arm", "the robot arm", "the cobot"]}
+
+
+CORRECTIONS = ["{a} does the stem... I mean the foot", "{a} places the stem, sorry, I mean the foot",
+               "{a} does the stem, I mean the foot", "{a} handles the stem, or rather the foot"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(CORRECTIONS), st.sampled_from(sorted(AGENTS)), st.data())
+def test_i_mean_replaces_the_part_just_said(form, kind, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    mission = f"Build an L: {form.format(a=agent)}"
+    assert meaning(mission) == ["build the letter L", f"the {kind} places the bottom bar"], mission
+
+
+@pytest.mark.parametrize("mission,means", [
+    ("Build an L; the robot places the corners, or rather the person", ["the human places the corners"]),
+    ("Build an L in red, I mean blue", ["all blocks in blue"]),
+    ("F: the person puts down the foot of the stem... I mean the bottom of the letter, and the arm does the top arm",
+     ["the human places the bottom row", "the robot places the top bar"]),
+    ("Build an E. I mean it, the robot does the stem.", ["the robot places the stem"])])
+def test_i_mean_replaces_the_agent_or_colour_and_i_mean_it_replaces_nothing(mission, means):
+    assert meaning(mission)[1:] == means

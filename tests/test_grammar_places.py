@@ -9,6 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from readings import meaning, question
+from planner_service.domain.world import default_world
+from planner_service.grounding import ground
+from planner_service.interpret.grammar import parse_mission
 
 SIDES = {"top": "anchored top", "bottom": "anchored bottom", "left": "anchored left", "right": "anchored right"}
 CORNERS = {"top left": "anchored top left", "top right": "anchored top right", "bottom left": "anchored bottom left",
@@ -65,3 +68,93 @@ def test_a_place_said_not_to_be_the_glyphs():
     assert meaning("Please make the letter E on left side from the grid, not in middle.") == [
         "build the letter E", "anchored left"]
     assert question("Build an L, not in the middle").startswith("Where should the L go? 'not in the middle'")
+
+
+GOALS = [("Build an L", "L"), ("Make a T", "T"), ("Could you build an E", "E"), ("I'd like an H", "H"),
+         ("Assemble the letter F", "F")]
+
+
+AGENTS = {"human": ["the human", "the person", "the operator"], "robot": ["the robot", "the arm", "the robot arm"]}
+
+
+OTHER = {"human": "robot", "robot": "human"}
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from(["top left", "top-right", "bottom left corner", "bottom right",
+                                                "top left corner of the grid"]),
+       st.sampled_from(["", " in red"]))
+def test_a_corner_said_on_its_own_places_the_glyph(goal, corner, colour):
+    mission = f"{goal[0]}{colour}, {corner}"
+    anchor = corner.replace("-", " ").replace(" corner of the grid", "").replace(" corner", "")
+    assert f"anchored {anchor}" in meaning(mission), mission
+
+
+@pytest.mark.parametrize("edge", ["flush against the right edge", "up against the right wall", "pushed to the right",
+                                  "aligned to the right", "against the right side"])
+def test_a_glyph_against_an_edge(edge):
+    assert meaning(f"Build an L {edge}") == ["build the letter L", "anchored right"]
+
+
+@pytest.mark.parametrize("where,means", [("right at the top", "anchored top"), ("right in the middle", "centred"),
+                                         ("just at the bottom", "anchored bottom")])
+def test_an_intensified_place_is_the_place(where, means):
+    spec = parse_mission(f"Build a T {where} of the grid")
+    assert spec.meaning() == ["build the letter T", means]
+
+
+@pytest.mark.parametrize("said", ["touching the top edge", "touching the top edge of the grid", "flush with the top edge",
+                                  "lined up with the top side", "hugging the top edge"])
+def test_the_glyph_against_an_edge_said_with_a_verb_is_anchored(said):
+    assert meaning(f"Build an L {said}") == ["build the letter L", "anchored top"]
+
+
+def test_touching_a_part_is_no_place():
+    assert meaning("Build an L; don't let the robot touch the top") == ["build the letter L",
+                                                                         "the robot never places the top row"]
+
+
+@pytest.mark.parametrize("where,means", [("at the very top", "anchored top"), ("on the far left", "anchored left"),
+                                         ("all the way at the bottom", "anchored bottom"),
+                                         ("in the very far top right corner", "anchored top right"),
+                                         ("at the extreme bottom", "anchored bottom"),
+                                         ("right at the very top", "anchored top")])
+def test_an_intensified_place_is_the_place_whatever_the_intensifier(where, means):
+    assert meaning(f"Build a T {where} of the grid") == ["build the letter T", means]
+
+
+def test_the_person_alone_at_the_very_top_is_refused_with_the_reach():
+    from planner_service.errors import InfeasibleMission
+
+    spec = parse_mission("The person builds an E by themselves at the very top of the grid")
+    assert spec.meaning() == ["build the letter E", "anchored top", "only the human places blocks"]
+    with pytest.raises(InfeasibleMission):
+        ground(spec, default_world())
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.data(), st.sampled_from(["I want", "I'd like"]))
+def test_an_agent_put_on_a_letter_of_the_word_places_it(kind, data, want):
+    first = data.draw(st.sampled_from(AGENTS[kind]))
+    second = data.draw(st.sampled_from(AGENTS[OTHER[kind]]))
+    mission = f"Spell HI. {want} {first} on the H, and {second} on the I."
+    assert meaning(mission) == ["build the word HI", f"the {kind} places letter 1",
+                                f"the {OTHER[kind]} places letter 2"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.data(), st.sampled_from(["have", "let"]),
+       st.sampled_from([("the number 7", "digit 7"), ("the letter L", "letter L"), ("the whole T", "letter T")]))
+def test_an_agent_handling_the_goal_alone_places_every_block(kind, data, verb, goal):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    mission = f"{verb} {agent} handle {goal[0]} alone"
+    assert meaning(mission) == [f"build the {goal[1]}", f"only the {kind} places blocks"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from("TLXHEFU"), st.sampled_from(["in the middle", "in the centre", "in the center", "centred"]),
+       st.sampled_from(["", " pls", " please"]))
+def test_a_bare_glyph_in_the_middle(glyph, place, filler):
+    spec = parse_mission(f"{glyph} {place}{filler}")
+    assert spec.goal is not None and spec.goal.text == glyph
+    assert "centred" in spec.meaning()

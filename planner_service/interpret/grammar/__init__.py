@@ -2,13 +2,19 @@
 linear time (no backtracking: each stage is one pass over the words with bounded look-ahead).
 
   tokens    the mission as words: lower case, number words, cell pairs, typos matched to the lexicon
+            (spoken: dictated punctuation, letter names, signs; word: one word)
+  retract   self-corrections: what a correction takes back is replaced, the last request wins
+  clock     times on the wall clock ("by 5pm"): asked back, the planner keeps a mission clock
+  context   the story around the request (unavailable: an agent that cannot work today is a rule)
   goal      which letter, digit or word to build
   entities  agents, parts, counts, durations, places, colours
   clauses   where one statement ends and the next begins
-  rules     (who, order, amounts, looks) relations: assignment, exclusion, limit, order, deadline,
-            separation, colour, size, anchor, objective, team; each registered in the rule table
-            with its documentation and examples (table.py; docs/grammar.md is generated from it)
+  rules     (who, compare, order, amounts, looks, corrections) relations: assignment, exclusion, limit,
+            comparison, order, deadline, separation, colour, size, anchor, objective, team; each registered
+            in the rule table with its priority, documentation and examples (table.py; docs/grammar.md is
+            generated from it)
   reading   what was understood, what was ignored, and what makes the mission not understood
+  meaning   a span left over that speaks of the mission: asked back, never planned past
 
 Documented in docs/grammar.md.
 """

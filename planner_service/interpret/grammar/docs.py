@@ -40,6 +40,10 @@ How it reads a mission:
    lexicon's words with rapidfuzz (a swap or one missing letter for four-letter words, one edit
    for five or six letters, two for longer ones that start with the right letter), and the plan
    says so ("read 'robto' as 'robot'"). Nothing else is corrected: "bake a cake" stays unknown.
+   Spoken forms are read as what they stand for: punctuation said as words ("comma", "full stop"),
+   letters said by their names where a letter is expected ("the letter el"), signs ("robot <= 4").
+   A self-correction ("a T, no wait, an L") replaces what it takes back before anything else reads
+   the words, and the plan says so; a time on the wall clock ("by 5pm") is asked back.
 2. **Goal.** The letter, digit or word to build, from a building verb or a noun ("the letter L",
    "the number nine", "spell hello"). A number followed by its noun is a count ("the three bars",
    "two robots"), never a digit.
@@ -48,10 +52,16 @@ How it reads a mission:
 4. **Relations.** The mission is cut into clauses (at `.`, `;`, commas that do not separate a list,
    "but", and an "and" that starts a new statement). In each clause the rules below run in order,
    each one claiming the words that say its relation.
-5. **What is left.** Words no rule claimed are filler ("please", "within the grid"): they are
-   ignored and listed under `understood` in `tessera plan --json` and in the chat reply. An unknown
-   word in a clause that says nothing else, or where a verb expects its object ("make coffee"),
-   makes the mission not understood. Anything that could be read two ways is asked back.
+5. **What is left.** Words no rule claimed are either filler or a story ("please", "within the
+   grid", "Hope your day is going well", "my daughter loves the letter M"): they are ignored and
+   listed under `understood` in `tessera plan` (plain and `--json`) and in the chat reply. Or they
+   speak of the mission, of its agents, blocks, parts, colours, places, glyphs, counts, timing, or
+   take back what came before: then the answer is a question that quotes them and offers the
+   readings the grammar can do ("Did you mean to limit the robot to 3 blocks?"); a plan never goes
+   past them (`grammar/meaning.py`; a number, a negation or a time in a story about people who are
+   not agents does not count). An unknown word in a clause that says nothing else, or where a verb
+   expects its object ("make coffee"), makes the mission not understood. Anything that could be
+   read two ways is asked back.
 
 Cells are `[col, row]`: col 0 is the leftmost column, row 0 the top row as seen from the front of
 the table. Selectors are taken relative to the bounding box of the glyph's cells.

@@ -1,0 +1,183 @@
+"""The offline grammar on what to build and how big: a glyph opening the message or after an adjective, letters
+named side by side, one glyph counted, things left unnamed asked back, sizes and durations."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+import pytest
+
+from planner_service.interpret.grammar import parse_mission
+from readings import meaning, question
+
+
+GOALS = [("Build an L", "L"), ("Make a T", "T"), ("Could you build an E", "E"), ("I'd like an H", "H"),
+         ("Assemble the letter F", "F")]
+
+JOINS = ["; ", ". ", ", ", " and "]
+
+FAST_FORMS = ["minimise the time it takes", "optimize for speed", "as quickly as you can", "minimize makespan",
+              "in the shortest time", "focus on speed", "speed is the priority", "reduce the total build time",
+              "keep the makespan minimal", "in as little time as possible", "as early as possible",
+              "optimise for the shortest time", "prioritise speed", "minimise the overall duration"]
+
+BARE = [("{c} {g} in the bottom left corner", ["anchored bottom left", "all blocks in {c}"]),
+        ("the biggest {g} you can do, {c} only", ["all blocks in {c}"]),
+        ("largest {g} possible using only {c} blocks", ["all blocks in {c}"]),
+        ("the tallest {g} you can make with the {c} ones", ["all blocks in {c}"]),
+        ("the smallest {g} you can do", ["as small as fits"]),
+        ("{g} in under a minute", ["everything done within 60 s"])]
+
+DURATIONS = [("one and a half minutes", 90), ("a minute and a half", 90), ("half a minute", 30),
+             ("two and a half minutes", 150), ("an hour and a quarter", 4500), ("three quarters of a minute", 45),
+             ("a quarter of an hour", 900), ("2 and a half minutes", 150), ("one minute and a quarter", 75)]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from(JOINS), st.sampled_from(FAST_FORMS))
+def test_time_as_the_objective_in_any_phrasing(goal, join, form):
+    mission = f"{goal[0]}{join}{form}"
+    assert meaning(mission) == [f"build the letter {goal[1]}", "as fast as possible"], mission
+    assert not [w for w in parse_mission(mission).ignored if w in form], mission  # every word of it understood
+
+
+@pytest.mark.parametrize("mission,asks", [
+    ("Build an L with one blue corner", "Which corner do you mean? The L has 3 corners"),
+    ("Build an L with two red corners", "Which corners do you mean? The L has 3 corners"),
+    ("Build an L; the human places two corners", "Which corners do you mean?"),
+    ("Build an E; the robot places two bars", "Which bars do you mean? The E has 3 bars"),
+    ("Build an F; the human places the three bars", "Which bars do you mean? The F has 2 bars"),
+    ("Build an H, red on the left", "Do you mean the left of the H in red, or all of it in red"),
+    ("Build an L, blue at the bottom", "Do you mean the bottom of the L in blue"),
+    ("Build a T with green at the top", "Do you mean the top of the T in green"),
+    ("Build a U with blue in the bottom left corner", "Do you mean the bottom left corner of the U in blue"),
+])
+def test_what_could_be_read_two_ways_is_asked_back(mission, asks):
+    assert question(mission).startswith(asks)
+
+
+@pytest.mark.parametrize("mission,means", [
+    ("Build an E; the human places the three bars", ["build the letter E", "the human places the horizontal strokes"]),
+    ("Build an H; the robot places the two legs", ["build the letter H", "the robot places the vertical strokes"]),
+    ("Build an L in red on the left", ["build the letter L", "anchored left", "all blocks in red"]),
+    ("Build a 3 in the bottom right corner in blue", ["build the digit 3", "anchored bottom right",
+                                                      "all blocks in blue"]),
+    ("Build an L; the human places fewer than half of the blocks", ["build the letter L",
+                                                                    "the robot places most of the blocks"]),
+])
+def test_what_says_which_is_not_asked(mission, means):
+    assert meaning(mission) == means
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from([("H", "I"), ("O", "K"), ("A", "B")]), st.sampled_from(["{x} and {y}", "an {x} and an {y}"]),
+       st.sampled_from(["side by side", "next to each other", "beside each other", "next to one another"]),
+       st.sampled_from(["Build", "Put", "Make"]))
+def test_letters_named_side_by_side_are_one_word(pair, named, joined, verb):
+    x, y = pair
+    article = "an" if x in "AHO" else "a"
+    mission = f"{verb} {named.format(x=x, y=y).replace('an ' + x, article + ' ' + x)} {joined}"
+    mission = mission.replace("an B", "a B").replace("an K", "a K")
+    assert meaning(mission) == [f"build the word {x}{y}"], mission
+
+
+def test_letters_named_together_without_saying_so_are_asked_back():
+    assert question("Build H and I").startswith("I build one thing at a time: the letter H or the letter I?")
+    assert meaning("Build an L and I want it red") == ["build the letter L", "all blocks in red"]
+
+
+@pytest.mark.parametrize("said", ["a teeny tiny", "a super tiny", "an extra small", "an ultra small"])
+def test_an_intensified_size_is_the_size(said):
+    spec = parse_mission(f"make {said} T")
+    assert spec.meaning() == ["build the letter T", "as small as fits"]
+
+
+@pytest.mark.parametrize("mission", ["Spell a word for me", "Spell a word for us", "Build a letter of your choice",
+                                     "Could you spell a word of your choosing?"])
+def test_a_thing_to_build_left_unnamed_is_asked_back(mission):
+    assert question(mission).startswith("Which")
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from("BCDEFHKLNPTUXZ"),
+       st.sampled_from([("in the top left corner", "anchored top left"), ("at the bottom of the grid", "anchored bottom"),
+                        ("out of red blocks", "all blocks in red"), ("with the robot only", "only the robot places blocks"),
+                        ("in blue", "all blocks in blue")]))
+def test_a_glyph_opening_the_message_is_the_goal(letter, said):
+    words, means = said
+    assert meaning(f"{letter} {words}") == [f"build the letter {letter}", means]
+
+
+@pytest.mark.parametrize("mission", ["Build the letters H and I", "Build the letter H and I",
+                                     "Build the letters H and I side by side"])
+def test_letters_named_with_and_are_still_a_word(mission):
+    assert meaning(mission) == ["build the word HI"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(BARE), st.sampled_from("CEHLTXZ"), st.sampled_from(["red", "blue"]))
+def test_a_glyph_after_an_adjective_with_no_verb_is_the_goal(form, letter, colour):
+    said, means = form
+    mission = said.format(g=letter, c=colour)
+    assert meaning(mission) == [f"build the letter {letter}", *(m.format(c=colour) for m in means)], mission
+    assert not parse_mission(mission).ignored, mission  # 'you can do', 'possible' say the size
+
+
+@pytest.mark.parametrize("mission", ["the smallest A you can do", "red A in the top left corner"])
+def test_a_capital_a_after_an_adjective_is_the_letter(mission):
+    assert meaning(mission)[0] == "build the letter A"
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(DURATIONS), st.sampled_from(["within", "in under", "in less than"]),
+       st.sampled_from(GOALS))
+def test_a_duration_with_a_fraction(duration, prep, goal):
+    said, seconds = duration
+    mission = f"{goal[0]} {prep} {said}"
+    assert meaning(mission) == [f"build the letter {goal[1]}", f"everything done within {seconds} s"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["inside", "inside of", "within"]), st.sampled_from([("one minute", 60), ("90 seconds", 90),
+                                                                          ("2 minutes", 120), ("a minute", 60)]),
+       st.sampled_from(["build a T, all done {w} {t}", "letter T finished {w} {t} pls", "make a T {w} {t}"]))
+def test_inside_a_time_is_a_deadline(word, time, form):
+    mission = form.format(w=word, t=time[0])
+    assert meaning(mission) == ["build the letter T", f"everything done within {time[1]} s"], mission
+
+
+def test_inside_the_grid_is_no_deadline():
+    assert meaning("Build an L inside the grid") == ["build the letter L"]
+    assert "Within 30 what" in question("Build an L inside 30")
+
+
+@pytest.mark.parametrize("mission,means", [
+    ("Build the leter T, first the top bar and than the stem", "the top bar before the stem"),
+    ("Build an L, the stem first, than the foot", "the stem before the bottom bar")])
+def test_than_for_then_after_and_or_a_comma(mission, means):
+    assert means in meaning(mission)
+
+
+@pytest.mark.parametrize("typed,digit", [("eigth", "8"), ("sevn", "7"), ("fuor", "4"), ("nien", "9"), ("thre", "3")])
+def test_misspelt_number_words_after_digit(typed, digit):
+    assert meaning(f"can you build the digit {typed}") == [f"build the digit {digit}"]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.sampled_from(["finished", "done", "completed", "built"]), st.sampled_from([30, 60, 90]),
+       st.sampled_from(["letter i", "the letter i", "letter i,"]))
+def test_a_lower_case_i_after_letter_is_the_letter(verb, seconds, head):
+    mission = f"{head} {verb} within {seconds} seconds pls"
+    assert meaning(mission) == ["build the letter I", f"everything done within {seconds} s"], mission
+
+
+@pytest.mark.parametrize("mission, start", [
+    ("put some blokcs on the grid", "What should I build"),
+    ("place some blokcs on the grid", "What should I build"),
+    ("i want to make a leter but im not sure which one", "What should I build"),
+    ("I'd like to build a leter, not sure which", "Which letter should I build"),
+    ("Build a digit, any size", "Which digit should I build"),
+    ("Build a letter, whatever size", "Which letter should I build"),
+])
+def test_vague_goals_with_typos_or_any_size_are_asked_back(mission, start):
+    assert question(mission).startswith(start)

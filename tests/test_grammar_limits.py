@@ -1,0 +1,261 @@
+"""The offline grammar on limits: labels and passives, limits said of several agents or of every agent, negated
+causatives, counts before or after their limit, 'N blocks for an agent', limits the glyph cannot meet refused
+with the count."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+import pytest
+
+from planner_service.domain.world import default_world
+from planner_service.grounding import ground
+from planner_service.interpret.grammar import parse_mission
+from readings import meaning, question
+
+
+AGENTS = {"human": ["the human", "the person", "the operator", "the coworker"],
+          "robot": ["the robot", "the arm", "the robot arm", "the cobot"]}
+
+LIMIT_FORMS = ["{A}: max {n} blocks", "{A}: at most {n}", "{A} - no more than {n} blocks", "{A} – {n} blocks max",
+               "at most {n} blocks placed by {a}", "no more than {n} blocks should be done by {a}",
+               "a maximum of {n} blocks may be placed by {a}"]
+
+EACH_FORMS = ["{a} and {b} may each place at most {n} blocks", "neither {a} nor {b} should place more than {n} blocks",
+              "{a} and {b} should both place no more than {n} blocks", "{a} and {b} can each place up to {n} blocks"]
+
+AGENTS_R10 = {"human": ["the human", "the person", "the operator"], "robot": ["the robot", "the arm", "the robot arm"]}
+
+ROBOTS = ["the robot", "the arm", "the robot arm"]
+
+HUMANS = ["the human", "the person", "the operator"]
+
+KIND = {"robot": ROBOTS, "human": HUMANS}
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(LIMIT_FORMS), st.sampled_from(sorted(AGENTS)), st.sampled_from([1, 2, 3, 4]), st.data())
+def test_limits_as_labels_and_in_the_passive(form, kind, n, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    word = data.draw(st.sampled_from([str(n), ["one", "two", "three", "four"][n - 1]]))
+    mission = f"Build an E. {form.format(A=agent.capitalize(), a=agent, n=word)}"
+    block = "block" if n == 1 else "blocks"
+    assert meaning(mission) == ["build the letter E", f"the {kind} places at most {n} {block}"], mission
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(EACH_FORMS), st.sampled_from(AGENTS["robot"]), st.sampled_from(AGENTS["human"]),
+       st.sampled_from([2, 3, 5]), st.booleans())
+def test_a_limit_for_two_agents_applies_to_each(form, robot, human, n, robot_first):
+    a, b = (robot, human) if robot_first else (human, robot)
+    mission = f"Build an E; {form.format(a=a, b=b, n=n)}"
+    assert sorted(meaning(mission)) == sorted(["build the letter E", f"the human places at most {n} blocks",
+                                               f"the robot places at most {n} blocks"]), mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["Don't make {a} place more than {n}", "don't let {a} place more than {n} blocks",
+                        "do not have {a} place more than {n} blocks"]),
+       st.sampled_from(sorted(AGENTS)), st.sampled_from([1, 2, 4]), st.data())
+def test_a_negated_causative_is_a_limit(form, kind, n, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    mission = f"Build an I. {form.format(a=agent, n=n).capitalize()}."
+    who = "the human" if kind == "human" else "the robot"
+    assert meaning(mission) == ["build the letter I", f"{who} places at most {n} block{'s' if n != 1 else ''}"], mission
+
+
+@pytest.mark.parametrize("said", ["with zero blocks placed by {a}", "with no blocks placed by {a}"])
+@pytest.mark.parametrize("kind", sorted(AGENTS))
+def test_no_blocks_placed_by_an_agent_leaves_it_all_to_the_other(said, kind):
+    other = "robot" if kind == "human" else "human"
+    for agent in AGENTS[kind]:
+        mission = f"Build an O {said.format(a=agent)}"
+        assert meaning(mission) == ["build the letter O", f"only the {other} places blocks"], mission
+
+
+@pytest.mark.parametrize("mission", ["Build a T but nobody may place any blocks", "Build an L; no one should place a single block",
+                                     "Build a T; the robot and the human may each place at most 3 blocks"])
+def test_limits_that_leave_too_few_blocks_are_refused_with_the_count(mission):
+    from planner_service.errors import InfeasibleMission
+
+    with pytest.raises(InfeasibleMission, match=r"needs \d+ blocks; the limits let the agents place at most \d+"):
+        ground(parse_mission(mission), default_world())
+
+
+@pytest.mark.parametrize("goal", ["T", "7", "L", "E", "2"])
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_a_limit_on_the_arm_moves_the_glyph_to_where_it_can_hold(goal, n):
+    """The arm cannot reach some rows: the glyph goes where no more than n cells are the arm's alone."""
+    from planner_service.errors import InfeasibleMission
+
+    world = default_world()
+    spec = parse_mission(f"Build the {'number' if goal.isdigit() else 'letter'} {goal}; the robot places at most {n} blocks")
+    try:
+        grounded = ground(spec, world)
+    except InfeasibleMission as exc:
+        assert "can be placed only by" in exc.message  # no position works: said with the count
+        return
+    humans = [a for a in world.agents if a.kind == "human"]
+    only_robot = [c for c in grounded.target.cells if not any(a.reaches(world.grid.cell_center_m(c)) for a in humans)]
+    assert len(only_robot) <= n
+
+
+@pytest.mark.parametrize("count", ["one", "a single"])
+def test_one_glyph_counts_the_glyph(count):
+    assert meaning(f"I'd like {count} T, built by the robot only")[:2] == ["build the letter T",
+                                                                           "only the robot places blocks"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["Nobody places more than {n} blocks", "neither agent may place more than {n} blocks",
+                        "each agent places at most {n} blocks", "no one should place more than {n} blocks",
+                        "neither of them may place more than {n}"]), st.integers(1, 9))
+def test_a_limit_said_of_every_agent_caps_each_kind(form, n):
+    blocks = "block" if n == 1 else "blocks"
+    assert meaning(f"Build an H. {form.format(n=n)}.") == [
+        "build the letter H", f"the human places at most {n} {blocks}", f"the robot places at most {n} {blocks}"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from([("keep {a} to {n} blocks or fewer", 0), ("keep {a} to {n} blocks", 0),
+                        ("limit {a} to {n} blocks or less", 0), ("{a} places {n} blocks or fewer", 0),
+                        ("keep {a} under {n} blocks", 1), ("hold {a} below {n} blocks", 1)]),
+       st.sampled_from(sorted(AGENTS)), st.sampled_from([3, 4, 5]), st.data())
+def test_a_limit_kept_to_a_number(form, kind, n, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    who = "robot" if kind == "robot" else "human"
+    mission = f"Build an L and {form[0].format(a=agent, n=n)}"
+    assert meaning(mission) == ["build the letter L", f"the {who} places at most {n - form[1]} blocks"], mission
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["with {a} placing no blocks at all", "with {a} placing zero blocks", "; {a} places no blocks",
+                        "; {a} should place no blocks whatsoever", "; {a} places none of the blocks",
+                        "; {a} does nothing"]),
+       st.sampled_from(sorted(AGENTS)), st.data())
+def test_an_agent_placing_no_blocks_leaves_everything_to_the_other(form, kind, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    other = "human" if kind == "robot" else "robot"
+    mission = f"Build an O {form.format(a=agent)}"
+    assert meaning(mission) == ["build the letter O", f"only the {other} places blocks"], mission
+
+
+@pytest.mark.parametrize("mission", ["Build an L; neither the robot nor the human takes part",
+                                     "Build an L but nobody takes part", "Build an L; no one should join in"])
+def test_nobody_taking_part_is_refused(mission):
+    from planner_service.errors import InfeasibleMission
+
+    spec = parse_mission(mission)
+    assert spec.meaning() == ["build the letter L", "the human places at most 0 blocks",
+                              "the robot places at most 0 blocks"]
+    with pytest.raises(InfeasibleMission):
+        ground(spec, default_world())
+
+
+@pytest.mark.parametrize("said", ["the worker", "a worker", "the workers"])
+def test_a_worker_is_any_agent_so_a_rule_for_one_is_asked_back(said):
+    spec = parse_mission(f"Build a T; {said} places the top bar")
+    assert spec.clarification and "the human or the robot" in spec.clarification
+
+
+@pytest.mark.parametrize("quantifier", ["No worker places more than", "Each worker places at most"])
+def test_a_limit_said_of_every_worker_holds_for_every_agent(quantifier):
+    spec = parse_mission(f"Build an L. {quantifier} 4 blocks.")
+    assert sorted((r.agent_kind, r.max_blocks) for r in spec.rules) == [("human", 4), ("manipulator", 4)]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.sampled_from([1, 2, 3]), st.sampled_from(["can only do", "may only place"]),
+       st.data())
+def test_a_bare_count_after_only_is_a_limit_not_a_digit(kind, n, verb, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    other = data.draw(st.sampled_from(AGENTS["robot" if kind == "human" else "human"]))
+    mission = f"{agent} {verb} {n}, {other} does the rest. Build an I."
+    block = "block" if n == 1 else "blocks"
+    assert meaning(mission) == ["build the letter I", f"the {kind} places at most {n} {block}"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from([2, 3, 4]), st.sampled_from([2, 3, 4]), st.sampled_from([" blocks", ""]))
+def test_a_second_limit_elided_after_the_first_is_kept(n, m, unit):
+    spec = parse_mission(f"Build an F and limit the arm to {n} blocks and the human to {m}{unit}")
+    assert sorted((r.agent_kind, r.max_blocks) for r in spec.rules) == [("human", m), ("manipulator", n)]
+
+
+def test_two_limits_the_glyph_cannot_meet_are_refused():
+    from planner_service.errors import InfeasibleMission, InvalidMission
+
+    spec = parse_mission("build an F and limit the arm to three blocks and the human to three")
+    with pytest.raises((InfeasibleMission, InvalidMission)):
+        ground(spec, default_world())
+
+
+@pytest.mark.parametrize("letter,part", [("L", "all the corners"), ("H", "the corners")])
+def test_parts_after_a_limit_are_the_same_agents_and_can_contradict_it(letter, part):
+    from planner_service.errors import InfeasibleMission, InvalidMission
+
+    spec = parse_mission(f"Build an {letter}; the person places at most 2 blocks and {part}")
+    assert spec.meaning()[1:] == ["the human places at most 2 blocks", "the human places the corners"]
+    with pytest.raises((InfeasibleMission, InvalidMission)):
+        ground(spec, default_world())
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.sampled_from([("one block", 1), ("two blocks", 2), ("3 blocks", 3)]),
+       st.data())
+def test_n_blocks_for_an_agent_is_a_limit(kind, count, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    said, n = count
+    block = "block" if n == 1 else "blocks"
+    assert meaning(f"Build a T; {said} for {agent}") == ["build the letter T", f"the {kind} places at most {n} {block}"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS_R10)), st.data(), st.sampled_from([(1, "one block"), (2, "two blocks"),
+                                                                    (3, "3 blocks")]),
+       st.sampled_from(["gets to place just", "gets to place only", "has to place at most"]))
+def test_an_agent_who_gets_to_place_n_blocks(kind, data, count, form):
+    agent = data.draw(st.sampled_from(AGENTS_R10[kind]))
+    mission = f"{agent.capitalize()} {form} {count[1]}. Build a C."
+    block = "block" if count[0] == 1 else "blocks"
+    assert meaning(mission) == ["build the letter C", f"the {kind} places at most {count[0]} {block}"], mission
+
+
+@pytest.mark.parametrize("mission,asks", [("Build an O; the robot places two corners", "The O has 4 corners"),
+                                          ("Build an L; the human places two corners", "The L has 3 corners")])
+def test_a_count_that_is_not_all_the_corners_is_still_asked_back(mission, asks):
+    assert asks in question(mission)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(AGENTS_R10)), st.sampled_from(["shoud not", "should not", "shuold not"]),
+       st.sampled_from(["more then", "more than"]), st.sampled_from(["bloks", "blocks", "blcoks"]),
+       st.sampled_from([2, 3, 4]))
+def test_typos_of_small_words_in_a_limit(kind, should, than, blocks, n):
+    agent = AGENTS_R10[kind][0]
+    mission = f"Make the leter C, {agent} {should} place {than} {n} {blocks}"
+    assert meaning(mission) == ["build the letter C", f"the {kind} places at most {n} blocks"], mission
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(KIND)), st.integers(1, 5), st.sampled_from(["does", "places", "puts down"]),
+       st.sampled_from(["where", ",", " and"]), st.data())
+def test_a_count_with_at_most_after_it_is_a_limit(kind, n, verb, join, data):
+    agent = data.draw(st.sampled_from(KIND[kind]))
+    mission = f"I want an X{join if join == ',' else ' ' + join.strip()} {agent} {verb} {n} at most"
+    assert meaning(mission) == ["build the letter X", f"the {kind} places at most {n} block{'s' * (n > 1)}"], mission
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(KIND)), st.sampled_from([(2, "two"), (3, "three"), (4, "four"), (4, "4")]),
+       st.sampled_from(["shouldn't place", "must not place", "may not place", "should not do"]),
+       st.sampled_from(["of its blocks", "blocks", "of the blocks"]), st.data())
+def test_over_n_under_a_negation_is_at_most_n(kind, count, verb, tail, data):
+    agent = data.draw(st.sampled_from(KIND[kind]))
+    mission = f"Build a T, and {agent} {verb} over {count[1]} {tail}."
+    assert meaning(mission) == ["build the letter T", f"the {kind} places at most {count[0]} blocks"], mission
+
+
+def test_over_before_a_time_is_no_limit():
+    assert "places at most" not in " ".join(parse_mission("Build an L, the robot does the corners, done in over 30 "
+                                                          "seconds is fine").meaning() or [""])

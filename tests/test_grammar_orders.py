@@ -1,0 +1,108 @@
+"""The offline grammar on orders: negated orders, an order word opening a sentence, orders after phrasal verbs,
+orders said as a place in time, an order said of a part an agent places, sweeps."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+import pytest
+
+from readings import meaning
+
+
+JOINS = ["; ", ". ", ", ", " and "]
+
+NEGATED_ORDERS = ["don't start {b} until {a} is finished", "do not begin {b} until {a} is complete",
+                  "{b} must not come before {a}", "never place {b} before {a}", "{b} can't start until {a} is done",
+                  "don't place {b} before {a} is done", "don't do {a} after {b}"]
+
+T_PARTS = [("the top bar", "the top bar"), ("the stem", "the stem"), ("the crossbar", "the top bar"),
+           ("the vertical stroke", "the vertical strokes")]
+
+OPENERS = [("First, lay down {p}.", "first"), ("Before anything else, place {p}.", "first"),
+           ("To begin with, {p}.", "first"), ("Finally, {p}.", "last"), ("Last of all, place {p}.", "last")]
+
+AGENTS = {"human": ["the human", "the person", "the operator", "the coworker"],
+          "robot": ["the robot", "the arm", "the robot arm", "the cobot"]}
+
+AGENTS_R10 = {"human": ["the human", "the person", "the operator"], "robot": ["the robot", "the arm", "the robot arm"]}
+
+OTHER = {"human": "robot", "robot": "human"}
+
+ROWS = [("top row", "the top row"), ("bottom row", "the bottom row"), ("the left column", "the left column")]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(NEGATED_ORDERS), st.sampled_from(T_PARTS), st.sampled_from(T_PARTS),
+       st.sampled_from(JOINS[:3]))
+def test_a_negated_order_is_the_other_way_round(form, a, b, join):
+    if a[1] == b[1]:
+        return
+    mission = f"Build a T{join}{form.format(a=a[0], b=b[0])}"
+    assert meaning(mission) == ["build the letter T", f"{a[1]} before {b[1]}"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(OPENERS), st.sampled_from([("the bottom row", "the bottom row"), ("the stem", "the stem"),
+                                                  ("the foot", "the bottom bar")]))
+def test_an_order_word_opening_a_sentence_before_a_comma(opener, part):
+    form, where = opener
+    mission = f"Build an L. {form.format(p=part[0])}"
+    assert meaning(mission) == ["build the letter L", f"{part[1]} {where}"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.sampled_from([("first", "the stem first"), ("last", "the stem last")]),
+       st.sampled_from(["does", "places", "handles"]), st.data())
+def test_an_order_said_of_a_part_an_agent_places(kind, when, verb, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    who = "robot" if kind == "robot" else "human"
+    mission = f"Build an L; {agent} {verb} the stem {when[0]}"
+    assert meaning(mission) == ["build the letter L", f"the {who} places the stem", when[1]], mission
+
+
+@pytest.mark.parametrize("mission,means", [("Build an L; the corner blocks go in before anything else", "the corners first"),
+                                           ("Build an L; the corners get put down first", "the corners first"),
+                                           ("Build an L; the stem goes in last", "the stem last")])
+def test_an_order_after_a_phrasal_verb(mission, means):
+    assert meaning(mission) == ["build the letter L", means]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(AGENTS_R10)), st.data(), st.sampled_from(["make", "does", "do", "builds"]))
+def test_the_rest_before_its_verb_and_agent(kind, data, verb):
+    first = data.draw(st.sampled_from(AGENTS_R10[kind]))
+    second = data.draw(st.sampled_from([a for a in AGENTS_R10[OTHER[kind]] if a != "the arm"]))  # "does the arm": a part
+    mission = f"Build letter T, the top bar is for {first} and the rest {verb} {second}"
+    assert meaning(mission) == ["build the letter T", f"the {kind} places the top bar",
+                                f"the {OTHER[kind]} places everything but the top bar"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(ROWS), st.sampled_from(ROWS), st.sampled_from(["C", "E"]))
+def test_first_is_x_last_is_y(a, b, letter):
+    if a == b:
+        return
+    mission = f"Make {letter}. First is {a[0]}, last is {b[0]}."
+    assert meaning(mission) == [f"build the letter {letter}", f"{a[1]} before {b[1]}"], mission
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.sampled_from([("H", "I", 1, 2), ("I", "H", 2, 1)]), st.sampled_from(["finish", "do", "build"]),
+       st.sampled_from(["you start on", "you start", "starting on", "you begin"]))
+def test_one_letter_finished_before_the_other_is_started(pair, verb, start):
+    mission = f"so um spell HI and {verb} the {pair[0]} before {start} the {pair[1]}"
+    assert f"letter {pair[2]} before letter {pair[3]}" in meaning(mission), mission
+
+
+@pytest.mark.parametrize("mission", ["H: both uprights before the crossbar",
+                                     "Build an H with the two uprights first, then the crossbar",
+                                     "H, the uprights before the middle bar"])
+def test_uprights_before_the_crossbar(mission):
+    assert meaning(mission) == ["build the letter H", "the vertical strokes before the middle bar"]
+
+
+@pytest.mark.parametrize("glyph", ["T", "L", "E"])
+@pytest.mark.parametrize("sweep", ["from the top dwon", "from the top down"])
+def test_top_dwon_is_the_top_to_bottom_sweep(glyph, sweep):
+    assert meaning(f"build the {glyph} {sweep}") == [f"build the letter {glyph}", "in order: everything top to bottom"]

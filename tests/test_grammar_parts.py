@@ -1,0 +1,109 @@
+"""The offline grammar on parts of letters: shared cells, a letter's one bar, one of several parts, a part and
+nothing else, an H's uprights."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+import pytest
+
+from planner_service.domain.world import default_world
+from planner_service.errors import ClarificationNeeded
+from planner_service.grounding import ground
+from planner_service.interpret.grammar import parse_mission
+from readings import meaning, question
+
+
+AGENTS = {"human": ["the human", "the person", "the operator", "the coworker"],
+          "robot": ["the robot", "the arm", "the robot arm", "the cobot"]}
+
+L_PARTS = {"the corners": "the corners", "the foot": "the bottom bar", "the stem": "the stem"}
+
+LAST_FORMS = ["leave {p} for the very end", "leave {p} for last", "save {p} for the end", "{p} goes at the end",
+              "leave {p} until the end"]
+
+ROBOTS = ["the robot", "the arm", "the robot arm"]
+
+HUMANS = ["the human", "the person", "the operator"]
+
+AGENTS_R12 = [(a, "robot") for a in ROBOTS] + [(a, "human") for a in HUMANS]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["{a} places the bottom row and nothing else", "{a} places the bottom row, nothing more",
+                        "{a} does the bottom row but nothing else", "{a} handles the bottom row and no other part"]),
+       st.sampled_from(sorted(AGENTS)), st.data())
+def test_a_part_and_nothing_else_is_that_part_only(form, kind, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    who = "robot" if kind == "robot" else "human"
+    mission = f"Build a U; {form.format(a=agent)}"
+    assert meaning(mission) == ["build the letter U", f"the {who} places the bottom row",
+                                f"the {who} places nothing but the bottom row"], mission
+
+
+@pytest.mark.parametrize("mission,means", [("Build an L; the robot places no corners", "the robot never places the corners"),
+                                           ("Build an L; the human places none of the corners",
+                                            "the human never places the corners")])
+def test_no_part_or_none_of_a_part_is_an_exclusion(mission, means):
+    assert meaning(mission) == ["build the letter L", means]
+
+
+@pytest.mark.parametrize("mission,pieces", [("Build an X with a blue corner", "The X has 4 corners"),
+                                            ("Build an E with a red corner", "The E has 4 corners"),
+                                            ("Build an L; the robot places a corner", "The L has 3 corners"),
+                                            ("Build an E with a blue bar", "The E has 3 bars")])
+def test_one_of_several_parts_is_asked_back(mission, pieces):
+    assert pieces in question(mission)
+
+
+@pytest.mark.parametrize("mission,means", [("Build an L with a red stem", "the stem in red"),
+                                           ("Build a T with a blue bar", "the top bar in blue")])
+def test_one_of_a_single_part_is_that_part(mission, means):
+    assert meaning(mission)[1] == means
+
+
+@pytest.mark.parametrize("letter,bar", [("H", "middle bar"), ("T", "top bar"), ("L", "bottom bar"), ("4", "middle bar")])
+def test_a_letters_one_bar_is_named_where_it_lies(letter, bar):
+    noun = "number" if letter.isdigit() else "letter"
+    assert meaning(f"Build the {noun} {letter}; the robot places the bar")[1] == f"the robot places the {bar}"
+
+
+def test_a_bare_thing_that_is_no_glyph_is_not_built():
+    spec = parse_mission("the biggest cake you can bake")
+    assert spec.goal is None and spec.clarification
+
+
+def test_out_of_a_part_is_an_exclusion():
+    assert meaning("Build an L; keep the robot out of the top row")[1] == "the robot never places the top row"
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(LAST_FORMS), st.sampled_from(sorted(L_PARTS)), st.sampled_from([" and ", ", ", ". "]))
+def test_a_part_left_for_the_end_goes_last(form, part, join):
+    mission = f"Build an L{join}{form.format(p=part)}"
+    assert meaning(mission) == ["build the letter L", f"{L_PARTS[part]} last"], mission
+
+
+@pytest.mark.parametrize("blocks", [12, 30])
+def test_the_four_corners_of_an_o_are_all_of_them_in_a_font_that_has_corners(blocks):
+    spec = parse_mission("Build the letter O; the robot places the four corners")
+    assert spec.meaning() == ["build the letter O", "the robot places the corners"]
+    grounded = ground(spec, default_world(blocks=blocks))
+    assert grounded.target.font == "3x5"  # the 5x7 O is round: no corners to place
+
+
+def test_two_parts_meeting_at_a_corner_are_still_asked_back():
+    with pytest.raises(ClarificationNeeded):
+        ground(parse_mission("Build an L with a red stem and a blue foot"), default_world(blocks=20))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(AGENTS_R12), st.sampled_from(["the two uprights", "both uprights", "the uprights"]),
+       st.sampled_from(["does", "places", "builds"]))
+def test_an_h_s_uprights_are_its_vertical_strokes(agent, parts, verb):
+    mission = f"H please, {agent[0]} {verb} {parts}"
+    assert meaning(mission) == ["build the letter H", f"the {agent[1]} places the vertical strokes"], mission
+
+
+def test_one_upright_is_still_the_stem():
+    assert meaning("T: the human places the upright") == ["build the letter T", "the human places the stem"]

@@ -1,0 +1,204 @@
+"""The offline grammar on who does what: jobs, agents out of it or looking on, taking part, an agent handling the
+whole glyph, hands kept off a part, parts going to an agent."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+import pytest
+
+from planner_service.domain.targets import select_cells
+from planner_service.domain.world import default_world
+from planner_service.grounding import ground
+from planner_service.grounding.rules import assigned_cells
+from planner_service.interpret.grammar import parse_mission
+from readings import meaning
+
+
+JOINS = ["; ", ". ", ", ", " and "]
+
+AGENTS = {"human": ["the human", "the person", "the operator", "the coworker"],
+          "robot": ["the robot", "the arm", "the robot arm", "the cobot"]}
+
+JOB_FORMS = ["{p} is {a}'s job", "{p} is {a}'s task", "{p} are {a}'s responsibility", "{a}'s job is {p}",
+             "{p} goes to {a}", "{p} belongs to {a}", "{p} is up to {a}"]
+
+PARTS = {"the stem": "the stem", "the corners": "the corners", "the foot": "the bottom bar",
+         "the top row": "the top row"}
+
+OUT_OF_IT = ["{a} stays out of it", "{a} keeps out of this one", "keep {a} out of it", "{a} should stay out of it"]
+
+AGENTS_R10 = {"human": ["the human", "the person", "the operator"], "robot": ["the robot", "the arm", "the robot arm"]}
+
+HANDS_OFF = ["{a} must keep {p} hands off {x}", "{a} keeps {p} hands off {x}", "{a} should keep {p} hands off {x}"]
+
+L_PARTS = {"the corners": "the corners", "the foot": "the bottom bar", "the stem": "the stem"}
+
+OTHER = {"human": "robot", "robot": "human"}
+
+ROBOTS = ["the robot", "the arm", "the robot arm"]
+
+HUMANS = ["the human", "the person", "the operator"]
+
+KIND = {"robot": ROBOTS, "human": HUMANS}
+
+L_PARTS_R11 = {"the stem": "the stem", "the foot": "the bottom bar", "the corners": "the corners"}
+
+AGENTS_R12 = [(a, "robot") for a in ROBOTS] + [(a, "human") for a in HUMANS]
+
+# (letter, the plural part as said, the part as the meaning says it)
+PLURAL_PARTS = [("H", "the corners", "the corners"), ("E", "the three bars", "the horizontal strokes"),
+                ("H", "the legs", "the vertical strokes"), ("O", "the corners", "the corners")]
+
+def _cap(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(JOB_FORMS), st.sampled_from(sorted(AGENTS)), st.sampled_from(sorted(PARTS)),
+       st.sampled_from(JOINS[:3]), st.data())
+def test_whose_job_a_part_is(form, kind, part, join, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    mission = f"Build an L{join}{form.format(p=part, a=agent)}"
+    assert meaning(mission) == ["build the letter L", f"the {kind} places {PARTS[part]}"], mission
+
+
+@pytest.mark.parametrize("mission,means", [
+    ("Have the person build the whole L", ["build the letter L", "only the human places blocks"]),
+    ("Let the robot make the entire T", ["build the letter T", "only the robot places blocks"]),
+    ("Build the whole letter F", ["build the letter F"]),
+    ("I'll do the corners of the L myself, the robot does the rest",
+     ["build the letter L", "the human places the corners", "the robot places everything but the corners"]),
+    ("Build a T; I'll place the stem", ["build the letter T", "the human places the stem"]),
+    ("If it's not too much trouble, I'd like a capital U", ["build the letter U"]),
+    ("ok so i want an L and the robot should do the tall part and the human the bottom part",
+     ["build the letter L", "the robot places the vertical strokes", "the human places the bottom row"]),
+])
+def test_more_phrasings_of_who_and_what(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission,junction_to", [
+    ("Build an H: the robot places the crossbar, the person both legs", "human"),  # the legs run through it
+    ("Build an H: the person places both legs, the robot the crossbar", "human"),
+    ("Build a T; the robot places the stem and the person the crossbar", "human"),  # the T's bar runs through
+    ("Build an L; the robot places the stem and the person the foot", "manipulator"),  # both end there: first named
+    ("Build an L; the person places the foot and the robot the stem", "human"),
+])
+def test_a_shared_cell_goes_to_the_part_that_runs_through_it(mission, junction_to):
+    spec = parse_mission(mission)
+    target = ground(spec, default_world()).target
+    bound = assigned_cells(spec, target)
+    (a, cells_a), (b, cells_b) = bound
+    shared = select_cells(a.selector, target) & select_cells(b.selector, target)
+    assert shared and not cells_a & cells_b, mission
+    owner = a if shared <= cells_a else b
+    assert shared <= (cells_a if owner is a else cells_b) and owner.agent_kind == junction_to, mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["{a} and {b} should both take part", "both {a} and {b} should be involved",
+                        "with {a} and {b} working together", "{a} and {b} should work together"]),
+       st.sampled_from(AGENTS["robot"]), st.sampled_from(AGENTS["human"]))
+def test_both_taking_part_is_the_balanced_workload(form, robot, human):
+    mission = f"Build an O, {form.format(a=robot, b=human)}"
+    assert meaning(mission) == ["build the letter O", "balance the work"], mission
+
+
+@pytest.mark.parametrize("kind", sorted(AGENTS))
+def test_an_agent_that_should_not_take_part_leaves_it_to_the_other(kind):
+    other = "robot" if kind == "human" else "human"
+    for agent in AGENTS[kind]:
+        assert meaning(f"Build an O; {agent} shouldn't take part") == ["build the letter O", f"only the {other} places blocks"]
+
+
+@pytest.mark.parametrize("mission", ["The whole E has to be finished in 100 seconds",
+                                     "The entire E must be done within 100 seconds"])
+def test_the_whole_glyph_as_the_subject_is_the_goal(mission):
+    assert meaning(mission) == ["build the letter E", "everything done within 100 s"]
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.sampled_from(["have {a} handle the whole L", "let {a} do the whole L",
+                                                          "{a} should take care of the entire L"]))
+def test_an_agent_handling_the_whole_glyph_does_it_alone(kind, form):
+    agent = AGENTS[kind][0]
+    who = "the robot" if kind == "robot" else "the human"
+    assert meaning(form.format(a=agent)) == ["build the letter L", f"only {who} places blocks"]
+
+
+@pytest.mark.parametrize("kind", sorted(AGENTS))
+@pytest.mark.parametrize("verb", ["just watches", "observes", "only supervises", "stands by"])
+def test_an_agent_that_looks_on_leaves_the_blocks_to_the_other(kind, verb):
+    other = "the human" if kind == "robot" else "the robot"
+    assert meaning(f"Build an L; {AGENTS[kind][1]} {verb}") == ["build the letter L", f"only {other} places blocks"]
+    assert meaning(f"Build an L; {AGENTS[kind][0]} shouldn't place a single block") == [
+        "build the letter L", f"only {other} places blocks"]
+
+
+def test_the_stem_named_alone_is_its_whole_column():
+    spec = parse_mission("T: the stem is for the human")
+    assert spec.meaning() == ["build the letter T", "the human places the stem"]
+    problem = ground(spec, default_world())
+    target = problem.target
+    column = {c for c in target.cells if c[0] == min(x for x, _ in target.cells) + 2}
+    (rule, cells), = assigned_cells(spec, target)
+    assert cells == column  # the junction with the top bar too
+
+
+@pytest.mark.parametrize("label", ["The robot's task:", "Robot's job:", "The robot's responsibility:"])
+def test_a_label_with_a_job_noun(label):
+    assert meaning(f"Build a T. {label} the top bar. The person's job: the rest.") == [
+        "build the letter T", "the robot places the top bar", "the human places everything but the top bar"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(OUT_OF_IT), st.sampled_from(sorted(AGENTS)), st.sampled_from(JOINS[:3]), st.data())
+def test_an_agent_out_of_it_leaves_everything_to_the_other(form, kind, join, data):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    other = "robot" if kind == "human" else "human"
+    mission = f"Build an H{join}{form.format(a=agent)}"
+    assert meaning(mission) == ["build the letter H", f"only the {other} places blocks"], mission
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(HANDS_OFF), st.sampled_from(sorted(AGENTS_R10)), st.sampled_from(sorted(L_PARTS)),
+       st.sampled_from(["its", "their"]), st.data())
+def test_hands_kept_off_a_part_are_the_agents_own(form, kind, part, possessive, data):
+    agent = data.draw(st.sampled_from(AGENTS_R10[kind]))
+    mission = f"Build an L; {form.format(a=agent, p=possessive, x=part)}"
+    assert meaning(mission) == ["build the letter L", f"the {kind} never places {L_PARTS[part]}"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS_R10)), st.data(), st.sampled_from(["puts in", "places", "does"]))
+def test_an_agent_puts_in_a_part(kind, data, verb):
+    first = data.draw(st.sampled_from(AGENTS_R10[kind]))
+    second = data.draw(st.sampled_from(AGENTS_R10[OTHER[kind]]))
+    mission = f"I'd like an H where {first} {verb} the crossbar and {second} does everything else"
+    assert meaning(mission) == ["build the letter H", f"the {kind} places the middle bar",
+                                f"the {OTHER[kind]} places everything but the middle bar"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(KIND)), st.sampled_from(sorted(L_PARTS_R11)), st.sampled_from(["those", "that", "them"]),
+       st.sampled_from(["can do", "will do", "should place"]), st.data())
+def test_those_after_a_part_kept_from_one_agent_go_to_the_other(kind, part, pronoun, verb, data):
+    kept = data.draw(st.sampled_from(KIND[OTHER[kind]]))
+    doer = data.draw(st.sampled_from(KIND[kind]))
+    mission = f"Build an L, but keep {kept} off {part}, {doer} {verb} {pronoun}."
+    assert meaning(mission) == ["build the letter L", f"the {OTHER[kind]} never places {L_PARTS_R11[part]}",
+                                f"the {kind} places {L_PARTS_R11[part]}"], mission
+
+
+def test_i_as_the_person_talking_is_still_context():
+    spec = parse_mission("Yesterday I finished an L. Build a T")
+    assert spec.meaning() == ["build the letter T"] and spec.ignored
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(AGENTS_R12), st.sampled_from(PLURAL_PARTS), st.sampled_from(["go", "fall", "belong"]),
+       st.sampled_from(["Build the {g}; ", "Build an {g}. ", "{g} please, "]))
+def test_plural_parts_go_to_an_agent(agent, part, verb, opening):
+    mission = f"{opening.format(g=part[0])}{_cap(part[1])} {verb} to {agent[0]}"
+    assert meaning(mission) == [f"build the letter {part[0]}", f"the {agent[1]} places {part[2]}"], mission
