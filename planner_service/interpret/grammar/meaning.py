@@ -214,11 +214,12 @@ def _words_of(r: Reading, span: str) -> list[Word]:
 def _sentence(r: Reading, run: list[Word]) -> list[Word]:
     """The words of the run's sentence, from its start (after the last full stop, '?', '!' or ';') to the run's end."""
     k = run[0].pos
-    while k > 0 and not (r.words[k - 1].is_mark and r.words[k - 1].norm in ".;!?\n"):
-        k -= 1
+    while k > 0 and k > run[0].pos - _SENTENCE and not (r.words[k - 1].is_mark and r.words[k - 1].norm in ".;!?\n"):
+        k -= 1  # (a bounded look back: linear in the mission)
     return [w for w in r.words[k:run[-1].pos + 1] if not w.is_mark]
 
 
+_SENTENCE = 40  # how far back a run's sentence may start
 _ASKING = (C.DO, C.GIVE, C.KEEP, C.LET, C.USE, C.BUILD, C.PASSIVE, C.WANT)
 
 
