@@ -38,6 +38,8 @@ def test_the_number_said_last_is_the_limit(marker, numbers, phrasing):
 
 @pytest.mark.parametrize("mission, means", [
     ("put the H in the top left, I mean top right", ["build the letter H", "anchored top right"]),
+    ("Build an L in the top left, no wait, in the bottom right", ["build the letter L", "anchored bottom right"]),
+    ("Build an L on the left, sorry, on the right", ["build the letter L", "anchored right"]),
     ("a 7 in red... scratch that, make it blue", ["build the digit 7", "all blocks in blue"]),
     ("L: foot first. no, stem first", ["build the letter L", "the stem first"]),
     ("Build the L with the robot only. Actually make it the person, not the robot.",

@@ -19,7 +19,8 @@ from .word import Word
 
 __all__ = ["retract"]
 
-_PREAMBLE = (C.FILLER, C.STOP, C.DET, C.LETTER, C.DIGIT, C.WANT, C.BUILD, C.PRON, C.ME, C.BE, C.AND, C.CORRECT)
+_PREAMBLE = (C.FILLER, C.STOP, C.DET, C.LETTER, C.DIGIT, C.WANT, C.BUILD, C.PRON, C.ME, C.BE, C.AND, C.CORRECT,
+             C.PREP)  # "no wait, in the bottom right": the words before what replaces
 _BACK = 12  # how far back the thing taken back may be
 
 
