@@ -2,13 +2,19 @@
 linear time (no backtracking: each stage is one pass over the words with bounded look-ahead).
 
   tokens    the mission as words: lower case, number words, cell pairs, typos matched to the lexicon
+            (spoken: dictated punctuation, letter names, signs; word: one word)
+  retract   self-corrections: what a correction takes back is replaced, the last request wins
+  clock     times on the wall clock ("by 5pm"): asked back, the planner keeps a mission clock
+  context   the story around the request (unavailable: an agent that cannot work today is a rule)
   goal      which letter, digit or word to build
   entities  agents, parts, counts, durations, places, colours
   clauses   where one statement ends and the next begins
-  rules     (who, order, amounts, looks) relations: assignment, exclusion, limit, order, deadline,
-            separation, colour, size, anchor, objective, team; each registered in the rule table
-            with its documentation and examples (table.py; docs/grammar.md is generated from it)
+  rules     (who, compare, order, amounts, looks, corrections) relations: assignment, exclusion, limit,
+            comparison, order, deadline, separation, colour, size, anchor, objective, team; each registered
+            in the rule table with its priority, documentation and examples (table.py; docs/grammar.md is
+            generated from it)
   reading   what was understood, what was ignored, and what makes the mission not understood
+  meaning   a span left over that speaks of the mission: asked back, never planned past
 
 Documented in docs/grammar.md.
 """
@@ -19,18 +25,32 @@ from dataclasses import dataclass
 
 from pydantic import ValidationError
 
-from planner_service.domain.spec import MAX_MISSION_CHARS, BlockRule, GlyphGoal, MissionSpec, ObjectiveWeights, Rule
+from planner_service.domain.spec import (
+    MAX_MISSION_CHARS,
+    AssignRule,
+    BlockRule,
+    DeadlineRule,
+    GlyphGoal,
+    MissionSpec,
+    ObjectiveWeights,
+    Rule,
+    Selector,
+)
 from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnderstood
 
-from . import amounts, corrections, looks, order, who
+from . import amounts, compare, corrections, looks, order, who  # noqa: F401 (they register their rules)
 from .clauses import Clause, span_text, split_clauses
+from .clock import QUESTION as CLOCK_QUESTION
+from .clock import clock_times
 from .context import background
 from .entities import Agent, Part, chunk
 from .lexicon import C
+from .meaning import unclaimed_meaning
 from .goal import MAX_TEXT, WHAT, find_goal
 from .pronouns import resolve_agents
 from .reading import Reading
-from .table import RULES, Example, document
+from .retract import retract
+from .table import RULES, Example, clause_rules, document
 from .tokens import Word, tokenise
 
 __all__ = ["CAPABILITIES", "Fragment", "RULES", "Reading", "parse_fragment", "parse_mission", "read", "too_long"]
@@ -44,10 +64,7 @@ CAPABILITIES = (
 MAX_WORDS = 4000  # past this many words a text is not a mission; the rest is not read
 _DRAWABLE = set("ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-+!?. ")
 
-# The clause rules, in the order they run: the more specific relation first, so that "the human
-# places at most 2 blocks" is a limit before it could be read as an assignment.
-_CLAUSE_RULES = (corrections.correction, who.team, looks.together, amounts.separation, amounts.deadline, who.limit, who.most, who.exclusion,
-                 who.only_kind, who.assign, order.order, looks.colour, looks.size, looks.anchor, looks.objective)
+_CLAUSE_RULES = clause_rules()  # each rule's priority is in its registration (@rule)
 
 document("goal", "goal", "build / make / draw / assemble / create / spell / write ... a letter, digit or word; "
          "'I want an L-shaped figure', 'could you build an X for me?', 'the letters H and I', 'H and I side by "
@@ -114,6 +131,27 @@ document("context", "filler", "the story, reasons and introductions around a req
                  ("build the letter E", "the robot never places the top row")),
          Example("It's my son's birthday on Saturday. Bake a cake.", refuses="I can't understand 'Bake a cake'"),
          Example("I promised the kids we would bake a cake. Build an L.", refuses="I can't understand"))
+document("unavailable", "who", "an agent that cannot work today, in the words people use for a machine or a person: "
+         "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
+         "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'",
+         "the other kind places every block (an agent named by its id never does); said of the past ('was serviced "
+         "yesterday and works fine again') or the future ('is due for maintenance'), no rule",
+         Example("the arm is broken today. build an L", ("build the letter L", "only the human places blocks")),
+         Example("arm offline. C pls", ("build the letter C", "only the human places blocks"), ignored=("pls",)),
+         Example("Sam (the person who usually works next to the arm) is off sick today. Build an H please.",
+                 ("build the letter H", "only the robot places blocks")),
+         Example("the person is away and the robot is limited to 5 blocks; build an L",
+                 ("build the letter L", "only the robot places blocks", "the robot places at most 5 blocks")),
+         Example("Our robot was serviced yesterday and it works fine again. Build an L.", ("build the letter L",)))
+document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
+         "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'",
+         "the planner has a mission clock, which starts when the plan does, not a wall clock: asked back, offering a "
+         "duration; beside a duration ('within 90 seconds') the duration is the deadline and the clock time is listed",
+         Example("Build an L by 5pm", asks="'by 5pm' is a time on the clock"),
+         Example("need a T before lunch pls", asks="'before lunch' is a time on the clock"),
+         Example("We have visitors at noon. Build an L before lunch, within 90 seconds.",
+                 ("build the letter L", "everything done within 90 s"),
+                 ignored=("We have visitors at noon", "before lunch")))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
          "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),
@@ -213,8 +251,9 @@ def too_long(text: str) -> NotUnderstood:
 def read(text: str, context_text: str | None = None) -> Reading:
     """Everything the grammar understands of a text (a mission, or a follow-up to a mission whose
     goal is `context_text`)."""
-    words = tokenise(text)[:MAX_WORDS]
-    told = background(words)  # the story, reasons and greetings around the request: listed, never read
+    words, corrected = retract(tokenise(text)[:MAX_WORDS], text)  # "a T, no wait, an L": the last request wins
+    on_the_clock = clock_times(words)  # "by 5pm": no deadline the mission clock can keep
+    told, out_today = background(words)  # the story, reasons and greetings around the request: listed, never read
     unresolved = resolve_agents(words)  # "build an H without it": the agent named before
     found = find_goal(words)
     r = Reading(text, words, goal_text=found.text or context_text)
@@ -233,6 +272,8 @@ def read(text: str, context_text: str | None = None) -> Reading:
         if found.text is None:
             for w in found.asked:  # "can you build me a letter?": understood, as a question
                 w.used = True
+    for agent, segment in out_today:  # "the arm is broken today": the other kind places every block
+        _cannot_work(r, agent, segment)
     clauses: list[Clause] = split_clauses(chunk(words, r.goal_text), text)
     for clause in clauses:
         present = {type(x) for x in clause.items} | {x.concept for x in clause.items if isinstance(x, Word)}
@@ -251,16 +292,36 @@ def read(text: str, context_text: str | None = None) -> Reading:
         r.named_parts = named or r.named_parts  # what 'those' in a later clause stands for
     order.close_chain(r)
     order.join_orders(r)
+    _avoided(r)
+    if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
+        r.ask(CLOCK_QUESTION.format(said=span_text(text, on_the_clock[0])))
     _any_worker(clauses, r)
-    ignored, read_as = r.leftovers(clauses)
+    runs, read_as = r.leftovers(clauses)
+    unclaimed_meaning(r, runs)  # a run that says something of the mission is asked back, never planned past
+    in_stories = {w.pos for seg in told for w in seg}
     said = [(seg[0].start, span_text(text, _trimmed(seg))) for seg in told if _trimmed(seg)]
-    cursor = 0
-    for phrase in ignored:  # in the order of the text, as the leftovers are
-        at = text.find(phrase, cursor)
-        cursor = at + len(phrase) if at >= 0 else cursor
-        said.append((at, phrase))
-    r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), read_as
+    said += [(seg[0].start, span_text(text, seg)) for seg in on_the_clock if seg[0].pos not in in_stories]
+    said += [(run[0].start, span_text(text, run)) for run in runs]
+    r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), {**corrected, **read_as}
     return r
+
+
+def _cannot_work(r: Reading, agent: Word, segment: list[Word]) -> None:
+    source = span_text(r.text, _trimmed(segment))
+    if isinstance(agent.value, str):  # "r1 is broken": that agent never places a block
+        r.add(AssignRule(agent=agent.value, selector=Selector(), mode="never"), source=source)
+    else:
+        other = "manipulator" if agent.concept is C.HUMAN else "human"
+        r.add(AssignRule(agent_kind=other, selector=Selector(), mode="only"), source=source)
+
+
+def _avoided(r: Reading) -> None:
+    """'on the left, not in the middle': a place said not to be the glyph's is read beside the one it is; alone,
+    or against it, it is asked back."""
+    for where, said in r.avoided:
+        if r.size.get("anchor") in (None, where):
+            r.ask(f"Where should the {r.goal_text or 'glyph'} go? '{said}' says only where it should not; say where, "
+                  "for example 'in the top left corner' or 'on the left'.")
 
 
 def _trimmed(segment: list[Word]) -> list[Word]:

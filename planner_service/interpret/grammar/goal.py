@@ -11,13 +11,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import C
+from .lexicon import C, CAPITAL_WORDS, MADE_WORDS, NAME_POSSESSIVES, RECIPIENTS, WHOLE_WORDS
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
 
 _SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE)
-_RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
 _COUNTED = (C.PART, C.HUMAN, C.ROBOT, C.UNIT_CELL, C.UNIT_TIME, C.POS, C.ORIENT, C.CROSS, C.LETTER, C.DIGIT)
 MAX_TEXT = 16
 WHAT = ("What should I build? I can build a letter (A-Z), a digit (0-9) or a short word, "
@@ -50,10 +49,15 @@ def _caps(text: str) -> str:
     return "".join(c.upper() if len(c.upper()) == 1 else c for c in text)
 
 
+def _glyphs(w: Word) -> str:
+    """What a word names to build: a letter said by its name is that letter ("el": L)."""
+    return w.said or _caps(w.text)
+
+
 def _next(words: list[Word], i: int, skip: tuple[C, ...] = _SKIP_BEFORE_OBJECT) -> int:
     """The index of the next word at or after i that carries content (len(words) if none)."""
     n = len(words)
-    while i < n and not words[i].is_mark and (words[i].concept in skip or words[i].norm in _WHOLE) \
+    while i < n and not words[i].is_mark and (words[i].concept in skip or words[i].norm in WHOLE_WORDS) \
             and not _glyph_token(words, i) \
             and not (words[i].upper and len(words[i].norm) > 1 and words[i].concept is C.FILLER):
         i += 1
@@ -75,13 +79,8 @@ def _glyph_token(words: list[Word], i: int) -> bool:
     return w.upper and (nxt is None or nxt.is_mark or nxt.concept in (C.FILLER, C.WITH, C.PREP, C.FOR, C.AND))
 
 
-_CAPITAL = ("capital", "uppercase", "upper-case", "block-letter")
 # "build the whole L", "the entire letter T": the goal, not a part of it
-_WHOLE = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
-          "the whole shape")
 _NOT_A_WORD = (C.FOR, C.BY, C.ME, C.MODAL, C.BE, C.PRON)  # "a word for me", "a word that ...": no word named
-_POSSESSIVES = ("my", "our", "her", "his", "their", "your")
-_MADE = ("built", "made", "drawn", "assembled", "formed", "laid")
 
 
 def _lets(words: list[Word], i: int) -> list[Word]:
@@ -92,7 +91,7 @@ def _shape_after(words: list[Word], i: int) -> list[Word]:
     """'-shaped figure', 'shape', 'built': words that only say the goal is a shape to make."""
     out = []
     while i < len(words) and len(out) < 3 and (words[i].concept in (C.SHAPE, C.VAGUE) or (
-            words[i].norm in _MADE and not (i + 1 < len(words) and words[i + 1].concept in (C.OF, C.AWAY)))) \
+            words[i].norm in MADE_WORDS and not (i + 1 < len(words) and words[i + 1].concept in (C.OF, C.AWAY)))) \
             and not words[i].used:
         out.append(words[i])
         i += 1
@@ -107,7 +106,7 @@ def _letters(words: list[Word], i: int) -> tuple[str, int]:
     """'H and I', 'H, I' after 'the letters': the letters in order and the index after them."""
     text, j = "", i
     while j < len(words) and (words[j].is_letter or (words[j].upper and len(words[j].norm) == 1)):
-        text += _caps(words[j].text)
+        text += _glyphs(words[j])
         k = j + 1
         if k < len(words) and words[k].concept is C.AND and k + 1 < len(words) and words[k + 1].is_letter \
                 and _lone(words, k + 1):
@@ -141,7 +140,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     noun = words[i]
     prev = words[i - 1] if i > 0 else None
     if prev is not None and (prev.concept in (C.ORDINAL, C.FIRST, C.LAST, C.ALL) or prev.norm in ("each", "every")) \
-            and prev.norm not in _WHOLE:
+            and prev.norm not in WHOLE_WORDS:
         return None, []  # "the first letter", "each letter": a part of a word
     j = i + 1
     if j < len(words) and words[j].norm in ("called", "named", "of") and noun.concept is not C.DIGIT:
@@ -154,8 +153,11 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         if noun.concept in WHICH and not found.question:
             found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
         return None, []
+    if noun.concept is C.WORD and j + 1 < len(words) and (words[j].is_mark and words[j].norm == ":"
+                                                          or words[j].norm == "is"):
+        j += 1  # "spell my name: ANA", "the word is HI"
     w = words[j]
-    if prev is not None and (prev.norm in _POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
+    if prev is not None and (prev.norm in NAME_POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
         return None, []  # "her name starts with an E": someone's name, not a word to spell
     noun_and_verb = [*_verb_before(words, i), noun]
     if w.kind == "quote":
@@ -165,7 +167,9 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
             text, end = _letters(words, j)
             return text, [*noun_and_verb, *words[j:end]]
         if w.upper and w.norm.isalnum() and noun.norm.endswith("s"):
-            return _caps(w.text), [*noun_and_verb, w]
+            return _glyphs(w), [*noun_and_verb, w]
+        if w.kind == "number" and isinstance(w.value, int) and 0 <= w.value <= 9:
+            return str(w.value), [*noun_and_verb, w]  # "letter 7": a digit, whatever its noun
     elif noun.concept is C.DIGIT:
         digits = _digits_after_noun(words, j)
         if digits is not None:
@@ -173,7 +177,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     elif noun.concept is C.WORD and not w.is_mark and w.concept not in (C.VAGUE, C.DET, C.OF, *_NOT_A_WORD) \
             and (w.upper or not (prev is not None and prev.norm in ("a", "an") and w.concept is not C.UNKNOWN)):
         # "spell the word hello", "a word HI"; but "spell a word for me" names no word
-        return _caps(w.text), [*noun_and_verb, w]
+        return _glyphs(w), [*noun_and_verb, w]
     if noun.concept in WHICH and not found.question and (w.is_mark or w.concept in (C.FILLER, C.VAGUE, C.STOP,
                                                                                      C.WITH, C.PREP, C.AND,
                                                                                      *_NOT_A_WORD)):
@@ -186,7 +190,7 @@ def _whole_after(words: list[Word], i: int) -> bool:
     j = i + 1
     while j < len(words) and j < i + 4 and words[j].norm in ("the", "of", "care"):
         j += 1
-    return j < len(words) and words[j].norm in _WHOLE
+    return j < len(words) and words[j].norm in WHOLE_WORDS
 
 
 def _verb_before(words: list[Word], i: int) -> list[Word]:
@@ -202,8 +206,11 @@ def _verb_before(words: list[Word], i: int) -> list[Word]:
 def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, list[Word]]:
     """The goal after a building verb at i: build an H, make a 7, spell hello, build "OK"."""
     verb = words[i]
+    if verb.norm == "like" and i > 0 and not (words[i - 1].concept in (C.ME, C.PRON, C.MODAL, C.STOP, C.NEG)
+                                              or words[i - 1].norm in ("'d", "d", "would", "i'd", "we'd")):
+        return None, []  # "a 7 like the one on my whiteboard": 'like' compares, it asks for nothing
     start = i + 1
-    if start + 1 < len(words) and words[start].norm in _RECIPIENTS and words[start + 1].concept is C.DET:
+    if start + 1 < len(words) and words[start].norm in RECIPIENTS and words[start + 1].concept is C.DET:
         start += 1  # "build us an A", "make him a T": whom it is for, then the goal
     j = _next(words, start, (C.DET, C.ME, C.AWAY) if verb.concept is C.SPELL else _SKIP_BEFORE_OBJECT)
     if _end_of_clause(words, j):
@@ -213,10 +220,10 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         j += 1  # "I'd like one T", "build a single 7": the count of the glyph, not the digit 1
     w = words[j]
     # with its article, and the words that only say "a capital": "build me a capital"
-    verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in _CAPITAL
-                                      or (x.pos == i + 1 and x.norm in _RECIPIENTS)
+    verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in CAPITAL_WORDS
+                                      or (x.pos == i + 1 and x.norm in RECIPIENTS)
                                       or (x.concept is C.NUMBER and x.value == 1)
-                                      or x.norm in _WHOLE)]
+                                      or x.norm in WHOLE_WORDS)]
     if w.concept in (C.LETTER, C.DIGIT, C.WORD) or w.concept is C.VAGUE:
         if w.concept is C.VAGUE and not found.question:
             found.question = WHICH[C.WORD] if verb[0].concept is C.SPELL else WHAT
@@ -225,9 +232,12 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
     if w.kind == "quote":
         return str(w.value).upper(), [*verb, w]
     if verb[0].concept is C.SPELL and not w.is_mark and w.kind in ("word", "number"):
-        return _caps(w.text), [*verb, w]
+        run = _capitals_after(words, j)
+        if len(run) > 1:  # "Spell HI YO": every word typed in capitals is spelt, a space between words
+            return " ".join(_glyphs(x) for x in run), [*verb, *run]
+        return _glyphs(w), [*verb, w]
     if _glyph_token(words, j):
-        return _caps(w.text), [*verb, w, *_shape_after(words, j + 1)]
+        return _glyphs(w), [*verb, w, *_shape_after(words, j + 1)]
     if w.concept is C.NUMBER and w.kind != "cell":
         k = j + 1
         if k < len(words) and not words[k].used and words[k].concept in _COUNTED:
@@ -238,7 +248,9 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             return str(w.value), [*verb, w]
         return None, []
     if w.upper and len(w.norm) > 1 and w.norm.isalnum() and w.concept in (C.UNKNOWN, C.FILLER):
-        return _caps(w.text), [*verb, w]
+        return _glyphs(w), [*verb, w]
+    if w.norm in ("more", "fewer", "less", "most", "twice", "half"):
+        return None, []  # "the robot must make more blocks than the human": how many, compared (compare.py)
     typo_for_a_thing = w.read_as is not None and words[j - 1].norm in ("a", "an") \
         and w.concept not in (C.LETTER, C.DIGIT, C.WORD, C.VAGUE, C.HUMAN, C.ROBOT)
     if verb[0].concept in (C.BUILD, C.SPELL) and (w.concept is C.UNKNOWN or typo_for_a_thing):
@@ -248,6 +260,16 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             end += 1
         found.problems.append(" ".join(x.text for x in words[i:end]))
     return None, []
+
+
+def _capitals_after(words: list[Word], j: int) -> list[Word]:
+    """The words typed in capitals from j on, one after the other ("HI YO")."""
+    run: list[Word] = []
+    while j < len(words) and words[j].upper and words[j].kind == "word" and words[j].norm.isalnum() \
+            and len(run) < MAX_TEXT:
+        run.append(words[j])
+        j += 1
+    return run
 
 
 def _agent_does(words: list[Word], i: int) -> bool:
@@ -273,8 +295,20 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     if k >= 0 and words[k].norm in ("a", "an"):
         return str(w.value), [words[k], w]
     prev = words[i - 1] if i > 0 else None
+    if _after_a_limit(words, i):
+        return None, []  # "H (person cap: 4)", "robot max 5 ... make that 2": how many, not what
     alone = (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark or nxt.concept is C.FILLER)
-    return (str(w.value), [w]) if alone and w.kind == "number" else (None, [])
+    opens = (prev is None or prev.is_mark and prev.norm in SEPARATORS) and nxt is not None and not nxt.is_mark \
+        and nxt.concept in _AFTER_HEAD  # "7 at the top, robot alone": a digit as the goal's noun phrase
+    return (str(w.value), [w]) if (alone or opens) and w.kind == "number" else (None, [])
+
+
+def _after_a_limit(words: list[Word], i: int) -> bool:
+    """A number after a limit word or an agent's label, marks between ("cap: 4", "human max 4 - no, 3")."""
+    k = i - 1
+    while k >= 0 and (words[k].is_mark or words[k].concept in (C.FILLER, C.STOP, C.CORRECT, C.NEG)) and k >= i - 5:
+        k -= 1
+    return k >= 0 and not words[k].is_mark and words[k].concept in (C.LIMIT, C.FEWER, C.ATLEAST, C.HUMAN, C.ROBOT)
 
 
 def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
@@ -287,24 +321,24 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     prev = words[i - 1] if i > 0 else None
     k = i - 1
     while k >= max(0, i - 3) and (words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR, C.FILLER)
-                                  or words[k].norm in _WHOLE) and not words[k].is_mark:
+                                  or words[k].norm in WHOLE_WORDS) and not words[k].is_mark:
         k -= 1  # "a big K", "a nice red T", "the whole E"
-    whole = k >= 0 and words[k].norm == "the" and all(x.norm in _WHOLE for x in words[k + 1:i])
+    whole = k >= 0 and words[k].norm == "the" and all(x.norm in WHOLE_WORDS for x in words[k + 1:i])
     if k >= 0 and k < i - 1 and (words[k].norm in ("an", "a") or whole):
-        return _caps(w.text), [words[k], *(x for x in words[k + 1:i] if x.norm in _WHOLE), w,
+        return _glyphs(w), [words[k], *(x for x in words[k + 1:i] if x.norm in WHOLE_WORDS), w,
                                *_shape_after(words, i + 1)]
     if prev is not None and (prev.norm in ("an", "a", "the") or w.upper and prev.concept is C.NUMBER
                              and prev.value == 1 and prev.kind == "word"):
-        return _caps(w.text), [prev, w, *_shape_after(words, i + 1)]  # "an H", "One H please"
+        return _glyphs(w), [prev, w, *_shape_after(words, i + 1)]  # "an H", "One H please"
     if prev is not None and prev.concept is C.AND and prev.norm != "," and i > 1 and _glyph_token(words, i - 2):
         # "H and I": a second letter named like the first (a lone "I" or "A" only at the end of the clause)
         nxt = words[i + 1] if i + 1 < len(words) else None
         if w.norm not in ("a", "i") or nxt is None or nxt.is_mark or nxt.concept in (C.JOINED, C.FILLER):
-            return _caps(w.text), [prev, w]
+            return _glyphs(w), [prev, w]
     alone = (prev is None or prev.is_mark) and (i + 1 >= len(words) or words[i + 1].is_mark
                                                  or words[i + 1].concept in (C.FILLER, C.SHAPE))
     if alone and w.upper or _heads_message(words, i):
-        return _caps(w.text), [w]
+        return _glyphs(w), [w]
     return None, []
 
 
@@ -335,9 +369,45 @@ def _heads_message(words: list[Word], i: int) -> bool:
     return opens and (described or nxt is not None and not nxt.is_mark and nxt.concept in _AFTER_HEAD)
 
 
+def _counted_glyph(words: list[Word], i: int) -> tuple[str, int, list[Word]] | None:
+    """'two Ls', '2 T', 'a pair of Hs', 'three L's': a count of one glyph (the glyph, the count, the words)."""
+    w = words[i]
+    if not (w.concept is C.NUMBER and isinstance(w.value, int) and 2 <= w.value <= MAX_TEXT and w.kind != "cell"):
+        return None
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    if nxt is None or nxt.used or nxt.kind != "word":
+        return None
+    if len(nxt.text) == 2 and nxt.text[0].isupper() and nxt.text[0].isalpha() and nxt.text[1] == "s":
+        return nxt.text[0], w.value, [w, nxt]  # "two Ls"
+    if nxt.is_letter and nxt.upper and nxt.norm not in ("a", "i"):
+        after = words[i + 2] if i + 2 < len(words) else None
+        tail = [after] if after is not None and after.norm == "'s" else []
+        return nxt.text.upper(), w.value, [w, nxt, *tail]  # "2 T please", "three L's"
+    return None
+
+
+def _counted_question(words: list[Word], found: GoalFinding) -> bool:
+    """Several of one glyph are one word of that letter again and again, or one of them: asked back."""
+    for i in range(len(words)):
+        counted = _counted_glyph(words, i)
+        if counted is not None:
+            glyph, n, claim = counted
+            article = "an" if glyph in "AEFHILMNORSX" else "a"
+            said = " ".join(x.text for x in claim).replace(" 's", "'s")
+            found.question = (f"'{said}': do you mean {n} {glyph}s side by side, as the word {glyph * n}, or one "
+                              f"{glyph}? Say 'Spell {glyph * n}' or 'Build {article} {glyph}'.")
+            found.asked = claim
+            for x in claim:
+                x.used = True
+            return True
+    return False
+
+
 def find_goal(words: list[Word]) -> GoalFinding:
     """The goal of the mission; its words are marked used."""
     found = GoalFinding()
+    if _counted_question(words, found):
+        return found
     strong: list[tuple[str, list[Word]]] = []
     weak: list[tuple[str, list[Word]]] = []
     for i, w in enumerate(words):
@@ -399,7 +469,7 @@ def _joined(found: GoalFinding, named: list[tuple[str, list[Word]]], joined: lis
     """'Build H and I side by side': the things named, in the order named, make one word."""
     first: dict[str, tuple[int, list[Word]]] = {}
     for text, claim in named:
-        at = next((x.pos for x in claim if _caps(x.text) == text), claim[-1].pos)
+        at = next((x.pos for x in claim if _glyphs(x) == text), claim[-1].pos)
         if text not in first or at < first[text][0]:
             first[text] = (at, claim)
     ordered = sorted(first.items(), key=lambda kv: kv[1][0])

@@ -16,8 +16,8 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "COLOURS", "Entry", "PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup",
-           "phrase_starts"]
+__all__ = ["C", "CLOCK_PREPS", "CLOCK_WORDS", "COLOURS", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+           "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
 UNIT_LETTERS = {"s": 1.0, "m": 60.0, "h": 3600.0, "ms": 0.001}
@@ -112,6 +112,70 @@ class C(StrEnum):
 
 
 Entry = tuple[C, object]
+
+# Dictation: punctuation said as words, as dictation software writes it ("build an L comma robot only full
+# stop"), and the marks they stand for. A spaced slash or arrow between fragments ("person: 2 / robot: 3")
+# ends a statement as a full stop does.
+SPOKEN_MARKS: dict[tuple[str, ...], str] = {
+    ("comma",): ",", ("full", "stop"): ".", ("fullstop",): ".", ("full-stop",): ".", ("new", "line"): ".",
+    ("newline",): ".", ("new", "paragraph"): ".", ("next", "line"): ".", ("question", "mark"): "?",
+    ("exclamation", "mark"): "!", ("exclamation", "point"): "!", ("colon",): ":", ("semicolon",): ";",
+    ("semi", "colon"): ";", ("dot",): ".",
+}
+STATEMENT_MARKS = frozenset({"/", "->", "→", "|", "=>"})
+# Comparison signs written for a limit ("robot <= 4 blocks", "human ≤ 3"), and the words they say.
+SIGNS: dict[str, str] = {"<=": "at most", "=<": "at most", "≤": "at most", "<": "fewer than", ">=": "at least",
+                         "≥": "at least", ">": "more than"}
+
+# An agent that cannot work today (unavailable.py): words that say it wherever they stand, words that say it
+# after 'is' or 'has' ("the person is away", "the arm is down"), and phrases.
+UNAVAILABLE = frozenset({
+    "broken", "offline", "unavailable", "sick", "ill", "unwell", "absent", "faulty", "jammed", "crashed", "snapped",
+    "busy", "recalibrated", "recalibrating", "calibrating", "serviced", "servicing", "repaired", "repairing",
+    "maintenance", "unplugged", "disconnected", "overheated", "overheating", "malfunctioning", "defective",
+    "injured", "hurt", "stuck", "dead",
+})
+UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
+UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
+    "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",
+    "out of order", "out of service", "out of action", "in the shop", "in repair", "under repair",
+    "on holiday", "on vacation", "on leave", "off sick", "out sick", "went home", "gone home", "has left",
+    "can't come", "cannot come", "can not come", "couldn't come", "not coming", "isn't coming", "won't be in",
+    "not here", "isn't here", "not in today", "not available", "isn't available", "day off", "off today",
+    "not feeling well", "at the offsite", "at a conference", "called in sick", "down for",
+))
+
+# Times on the wall clock and dates (clock.py): a deadline the mission clock cannot keep ("by 5pm", "before
+# lunch"), said after one of CLOCK_PREPS.
+CLOCK_PREPS = frozenset({"by", "before", "until", "till", "til", "no later than", "not later than"})
+CLOCK_WORDS = frozenset({
+    "noon", "midday", "midnight", "lunch", "lunchtime", "breakfast", "dinner", "supper", "tonight", "tomorrow",
+    "eod", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "weekend", "meeting",
+    "o'clock", "oclock", "pm", "am", "visitors", "class", "shift", "closing", "lesson",
+})
+
+# Units of length the grid is not measured in ("2 cm between the blocks"): asked back, offering cells.
+LENGTH_UNITS = frozenset({"cm", "mm", "centimetre", "centimetres", "centimeter", "centimeters", "millimetre",
+                          "millimetres", "millimeter", "millimeters", "inch", "inches", "metre", "metres", "meter",
+                          "meters", "ft"})
+
+# What a part of the glyph does where it is ("its bar should lie on the top row of the grid").
+POSTURES = frozenset({"lie", "lies", "lay", "sit", "sits", "stand", "stands", "rest", "rests", "run", "runs",
+                      "go", "goes", "be", "end", "ends", "touch", "touches"})
+
+# The English names of the letters, as people say them and dictation writes them ("the letter el", "spell
+# aitch eye"). The names that are also everyday words ("you", "see", "oh") are read as letters only where a
+# letter is expected: after 'letter', in what is spelt, or in a run of letter names.
+LETTER_NAMES: dict[str, str] = {
+    "ay": "A", "bee": "B", "cee": "C", "see": "C", "sea": "C", "dee": "D", "ee": "E", "eff": "F", "ef": "F",
+    "gee": "G", "aitch": "H", "haitch": "H", "eye": "I", "jay": "J", "kay": "K", "el": "L", "ell": "L", "em": "M",
+    "en": "N", "oh": "O", "pee": "P", "pea": "P", "cue": "Q", "queue": "Q", "ar": "R", "are": "R", "ess": "S",
+    "tee": "T", "tea": "T", "you": "U", "yoo": "U", "vee": "V", "double-you": "W", "doubleyou": "W",
+    "double-u": "W", "ex": "X", "why": "Y", "wye": "Y", "zed": "Z", "zee": "Z",
+}
+# Names nobody uses for anything else here: a letter wherever they stand ("build an aitch", "eff, ...").
+PLAIN_LETTER_NAMES = frozenset({"aitch", "haitch", "eff", "el", "ell", "ess", "zed", "double-you", "doubleyou",
+                                "double-u", "wye", "cee", "dee", "vee", "ay", "tee", "ex", "em", "en", "ar"})
 
 
 def _verb(*bases: str) -> list[str]:
@@ -322,6 +386,23 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "stand by": (C.IDLE, None), "stands by": (C.IDLE, None), "look on": (C.IDLE, None),
     "looks on": (C.IDLE, None), "sit out": (C.IDLE, None), "sits out": (C.IDLE, None),
     "i mean": (C.CORRECT, None), "i meant": (C.CORRECT, None), "or rather": (C.CORRECT, None),
+    # taking back what was just said, in the words people use (corrections.py): the last request wins
+    "no wait": (C.CORRECT, None), "wait no": (C.CORRECT, None), "no sorry": (C.CORRECT, None),
+    "sorry no": (C.CORRECT, None), "scratch that": (C.CORRECT, None), "strike that": (C.CORRECT, None),
+    "correction": (C.CORRECT, None), "i was wrong": (C.CORRECT, None), "my mistake": (C.CORRECT, None),
+    "my bad": (C.CORRECT, None), "hmm no": (C.CORRECT, None), "nah": (C.CORRECT, None),
+    "actually no": (C.CORRECT, None), "no actually": (C.CORRECT, None), "make that": (C.CORRECT, None),
+    "change that to": (C.CORRECT, None), "on second thought": (C.CORRECT, None),
+    "on second thoughts": (C.CORRECT, None), "let me rephrase": (C.CORRECT, None),
+    "i mean it": (C.FILLER, None), "i really mean it": (C.FILLER, None),  # emphasis: it takes nothing back
+    # what is left to us, said of a part or of the rest: no rule ("the rest doesn't matter")
+    "doesn't matter": (C.FILLER, None), "does not matter": (C.FILLER, None), "don't matter": (C.FILLER, None),
+    "is fine": (C.FILLER, None), "are fine": (C.FILLER, None), "is up to you": (C.FILLER, None),
+    "are up to you": (C.FILLER, None), "don't care": (C.FILLER, None), "do not care": (C.FILLER, None),
+    "no rush": (C.FILLER, None), "no hurry": (C.FILLER, None), "no pressure": (C.FILLER, None),
+    "no worries": (C.FILLER, None), "no problem": (C.FILLER, None), "nothing fancy": (C.FILLER, None),
+    "long story short": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
+    "have a good day": (C.FILLER, None), "long day": (C.FILLER, None), "busy day": (C.FILLER, None),
     "i mean to say": (C.CORRECT, None), "i should say": (C.CORRECT, None), "i should have said": (C.CORRECT, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
     "work together": (C.JOIN, None), "working together": (C.JOIN, None), "team up": (C.JOIN, None),
@@ -349,6 +430,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "in under": (C.WITHIN, None), "in less than": (C.WITHIN, None), "in no more than": (C.WITHIN, None),
     "in at most": (C.WITHIN, None), "no longer than": (C.WITHIN, None), "not longer than": (C.WITHIN, None),
     "longer than": (C.WITHIN, None), "any longer than": (C.WITHIN, None),
+    "no later than": (C.WITHIN, None), "not later than": (C.WITHIN, None), "from now": (C.FILLER, None),
     "time limit": (C.WITHIN, None), "time limit of": (C.WITHIN, None), "deadline of": (C.WITHIN, None),
     "in fewer than": (C.WITHIN, None), "under": (C.WITHIN, None), "not exceeding": (C.WITHIN, None),
     "prior to": (C.BEFORE, None), "ahead of": (C.BEFORE, None), "earlier than": (C.BEFORE, None),
@@ -369,6 +451,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "from top to bottom": (C.SWEEP, "top_to_bottom"), "top to bottom": (C.SWEEP, "top_to_bottom"),
     "from the top down": (C.SWEEP, "top_to_bottom"), "top down": (C.SWEEP, "top_to_bottom"),
     "top-down": (C.SWEEP, "top_to_bottom"), "downwards": (C.SWEEP, "top_to_bottom"),
+    "going down": (C.SWEEP, "top_to_bottom"), "working down": (C.SWEEP, "top_to_bottom"),
+    "going up": (C.SWEEP, "bottom_to_top"), "working up": (C.SWEEP, "bottom_to_top"),
     "from the top to the bottom": (C.SWEEP, "top_to_bottom"), "row by row": (C.SWEEP, "top_to_bottom"),
     "from bottom to top": (C.SWEEP, "bottom_to_top"), "bottom to top": (C.SWEEP, "bottom_to_top"),
     "from the bottom up": (C.SWEEP, "bottom_to_top"), "bottom up": (C.SWEEP, "bottom_to_top"),
@@ -383,6 +467,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "top right": (C.CORNER_POS, "top_right"), "top-right": (C.CORNER_POS, "top_right"),
     "upper right": (C.CORNER_POS, "top_right"), "right top": (C.CORNER_POS, "top_right"),
     "bottom left": (C.CORNER_POS, "bottom_left"), "bottom-left": (C.CORNER_POS, "bottom_left"),
+    "down left": (C.CORNER_POS, "bottom_left"), "down right": (C.CORNER_POS, "bottom_right"),
+    "up left": (C.CORNER_POS, "top_left"), "up right": (C.CORNER_POS, "top_right"),
     "lower left": (C.CORNER_POS, "bottom_left"), "left bottom": (C.CORNER_POS, "bottom_left"),
     "bottom right": (C.CORNER_POS, "bottom_right"), "bottom-right": (C.CORNER_POS, "bottom_right"),
     "lower right": (C.CORNER_POS, "bottom_right"), "right bottom": (C.CORNER_POS, "bottom_right"),
@@ -410,6 +496,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "responsible for": (C.DO, None), "in charge of": (C.DO, None), "deal with": (C.DO, None),
     "deals with": (C.DO, None), "look after": (C.DO, None), "looks after": (C.DO, None),
     "go near": (C.DO, None), "come near": (C.DO, None), "lay down": (C.DO, None), "put down": (C.DO, None),
+    "pick up": (C.DO, None), "picks up": (C.DO, None), "help with": (C.DO, None), "helps with": (C.DO, None),
+    "assist with": (C.DO, None), "take over": (C.DO, None), "takes over": (C.DO, None),
     "put together": (C.BUILD, None), "lay out": (C.BUILD, None), "set up": (C.BUILD, None),
     "give me": (C.WANT, None), "show me": (C.WANT, None), "get me": (C.WANT, None), "make me": (C.BUILD, None),
     "build me": (C.BUILD, None), "i want": (C.WANT, None), "i need": (C.WANT, None), "i'd like": (C.WANT, None),
@@ -419,7 +507,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "i want to see": (C.WANT, None), "i'd like to have": (C.WANT, None), "i want to have": (C.WANT, None),
     "i'd like to get": (C.WANT, None), "we'd love": (C.WANT, None), "i'd love to have": (C.WANT, None),
     "how about": (C.WANT, None), "what about": (C.WANT, None), "let's have": (C.WANT, None),
-    "let's see": (C.WANT, None), "can i get": (C.WANT, None), "can i have": (C.WANT, None),
+    "let's see": (C.WANT, None), "let's try": (C.WANT, None), "lets try": (C.WANT, None),
+    "let's do": (C.WANT, None), "let's go with": (C.WANT, None), "let's make": (C.BUILD, None), "can i get": (C.WANT, None), "can i have": (C.WANT, None),
     "could i get": (C.WANT, None), "could i have": (C.WANT, None), "let's go with": (C.WANT, None),
     "go for": (C.WANT, None), "i'm after": (C.WANT, None), "looking for": (C.WANT, None),
     "spell out": (C.SPELL, None),
@@ -527,6 +616,11 @@ def _build() -> dict[str, Entry]:
         candidates.setdefault(word, set()).add(entry)
     for word, n in NUMBER_WORDS.items():
         candidates.setdefault(word, set()).add((C.NUMBER, n))
+    # known words, never typos of others ("offline" is no "outline", "lunch" no "launch"); the everyday nouns of
+    # CLOCK_WORDS stay unknown, so that "and book a meeting room" is still a request of its own
+    for word in UNAVAILABLE | (CLOCK_WORDS - {"meeting", "class", "visitors", "lesson", "shift", "closing", "dinner",
+                                              "breakfast", "supper", "weekend"}):
+        candidates.setdefault(word, {(C.FILLER, None)})
     undecided = sorted(w for w, entries in candidates.items() if len(entries) > 1 and w not in _AMBIGUOUS)
     if undecided:
         raise ValueError(f"lexicon words with two meanings, to decide in _AMBIGUOUS: {undecided}")
@@ -606,3 +700,69 @@ def _swapped(a: str, b: str) -> bool:
         return False
     diff = [i for i in range(len(a)) if a[i] != b[i]]
     return len(diff) == 2 and diff[1] == diff[0] + 1 and a[diff[0]] == b[diff[1]] and a[diff[1]] == b[diff[0]]
+
+
+# Word sets the rules read (moved here from the rules, so that what words a rule turns on is the lexicon's
+# to say): each named for what the words are, with the rule that reads it.
+
+STORY_OWNERS = frozenset({"my", "our", "his", "her", "their"})  # (meaning.py)
+TELLERS = frozenset({"we", "we're", "we've", "we'd", "they", "they're", "they've", "i'm", "i've", "he", "she",
+                     "he's", "she's", "everyone", "everybody", "it's", "there's", "here's"})
+GREETINGS = frozenset({"yo", "hey", "hi", "hello", "hiya", "dear", "morning", "evening", "greetings"})
+GLYPH_PRONOUNS = ("it", "them")  # "make it glow": the glyph, after a verb that makes it
+STATE_VERBS = frozenset({"is", "are", "was", "'s", "'re", "be", "been", "being", "has", "have", "had", "got", "gone"})
+NOT_TODAY = frozenset({"due", "scheduled", "tomorrow", "later", "soon", "will", "going", "was", "were", "yesterday", "ago",
+                       "fixed", "again", "last"})  # not today's state: it will be, or it was and is no more
+FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
+TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
+WISH_VERBS = frozenset({"hope", "hoping", "trust", "guess", "bet", "reckon", "imagine"})  # "I'd rather the arm stayed away": a wish, read as one
+PREFER_WORDS = frozenset({"rather", "prefer", "preferably"})  # (context.py)
+POLITE_WORDS = frozenset({"wondering", "wonder", "hoping", "possible"})  # (context.py)
+TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time", "next week", "all morning"
+TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",
+                        "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
+                        "earlier", "lately", "recently", "soon"})
+PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
+                        "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago"})
+STORY_SUBJECTS = frozenset({"we", "we're", "we've", "we'd", "we'll", "they", "they're", "they've", "he", "she", "he's",
+                            "she's", "it", "it's", "this", "that's", "there's", "here's", "everyone", "everybody", "i'm",
+                            "i've", "i"})
+SEGMENT_CUTS = frozenset({"because", "since", "while", "so", "but", "cause", "'cause", "coz"})  # (context.py)
+REASON_OPENERS = frozenset({"because", "since", "cause", "'cause", "coz"})   # a reason: never a request
+GOES_TO = ("goes", "go", "belongs", "belong", "falls", "fall", "up")  # (who.py)
+JOB_NOUNS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsibilities", "duty", "duties", "business",
+             "remit", "part")
+PART_PRONOUNS = ("those", "these", "them", "that")  # (who.py)
+AGENT_NOUNS = ("agent", "agents", "worker", "workers", "one", "of them", "of us", "member", "participant")
+NOBODY = ("nobody", "none", "no one", "no-one", "noone")  # (who.py)
+KEEP_TO = ("to", "at", "within", "under", "below")  # (who.py)
+EDGE_ADJECTIVES = {"flush", "aligned", "level", "even", "lined"}  # (entities.py)
+EDGE_VERBS = {"touching", "touches", "touch", "hugging", "hugs", "meeting", "meets", "reaching", "reaches"}
+OWN_POSSESSIVES = ("its", "their", "his", "her", "your")  # (entities.py)
+QUANTIFIERS = ("no", "each", "every", "neither", "any", "all")  # (entities.py)
+SURFACES = {"grid", "table", "board", "field", "workspace", "tabletop", "area", "mat", "surface"}  # (entities.py)
+INTENSIFIERS = {"very", "far", "extreme", "absolute", "utmost", "exact", "outermost", "furthest", "farthest"}
+PLACE_PREPOSITIONS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along", "against"}
+LENGTHS = {"tall": "vertical", "high": "vertical", "long": "vertical", "longer": "vertical", "longest": "vertical",
+           "short": "horizontal", "shorter": "horizontal", "shortest": "horizontal"}
+WHOSE = ("its", "the", "their", "his", "her", "these", "those")  # (entities.py)
+LABEL_NOUNS = ("task", "tasks", "job", "jobs", "work", "duty", "duties", "responsibility", "share")  # (clauses.py)
+GETS_TO = frozenset({"get", "gets", "got", "has", "have", "had", "needs", "need", "wants", "want"})  # (clauses.py)
+CLAUSE_BREAKS = {"but", "while", "whereas", "although", "though", "however", "otherwise"}  # (clauses.py)
+MADE_WORDS = ("built", "made", "drawn", "assembled", "formed", "laid")  # (goal.py)
+NAME_POSSESSIVES = ("my", "our", "her", "his", "their", "your")  # (goal.py)
+WHOLE_WORDS = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
+               "the whole shape")
+CAPITAL_WORDS = ("capital", "uppercase", "upper-case", "block-letter")  # (goal.py)
+RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
+WH_WORDS = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")  # (reading.py)
+SUBJECT_POSSESSIVES = ("my", "our", "her", "his", "their")  # "my daughter ...": a noun after one is a subject
+OWNERS = frozenset({"its", "their", "his", "her", "your", "my", "our"})  # (pronouns.py)
+SUBJECT_PRONOUNS = frozenset({"it", "they", "he", "she"})  # (pronouns.py)
+PRONOUNS_FOR_PERSON = frozenset({"him", "her", "he", "she"})  # (pronouns.py)
+PRONOUNS_FOR_ANY = frozenset({"it", "them", "they"})  # (pronouns.py)
+TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
+EVERYONE_WORDS = ("both", "everyone", "everybody", "all")  # (looks.py)
+TOGETHER_WORDS = ("together", "jointly", "both")  # (looks.py)
+GOES_WORDS = ("goes", "go", "comes", "come", "placed", "done", "built", "happens", "to", "has", "have", "had", "need",
+              "needs", "got", "in", "down", "get", "gets", "put", "laid", "set", "installed")  # "go in", "get put down"

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Selector
 
-from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, skip
+from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import C
+from .lexicon import C, EVERYONE_WORDS, POSTURES, TIME_NOUNS, TOGETHER_WORDS
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -58,7 +58,7 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
                                                       "everything but the top bar in red")),
       Example("Make an E, red blocks for the top row and blue ones for the bottom row",
               ("build the letter E", "the top row in red", "the bottom row in blue")),
-      needs=(Colour,))
+      priority=120, needs=(Colour,))
 def colour(clause: Clause, r: Reading) -> None:
     items = clause.items
     colours = [x for x in items if isinstance(x, Colour) and not x.used]
@@ -191,7 +191,7 @@ def _tail(items: list[Item], i: int) -> list[Item]:
       Example("Build a T at scale 2", ("build the letter T", "at scale 2")),
       Example("Build a T in the 3x5 font", ("build the letter T", "in the 3x5 font")),
       Example("Build an L as big as possible", ("build the letter L",)),
-      needs=(C.SMALL, C.BIG, C.TALL, C.FONT, C.SCALE, C.TIMES))
+      priority=130, needs=(C.SMALL, C.BIG, C.TALL, C.FONT, C.SCALE, C.TIMES))
 def size(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -271,10 +271,17 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an L touching the top edge of the grid", ("build the letter L", "anchored top")),
       Example("Build a T at the very top of the grid", ("build the letter T", "anchored top")),
       Example("Build an L on the far left", ("build the letter L", "anchored left")),
-      needs=(Place,))
+      priority=140, needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):
         if isinstance(item, Place) and not item.used:
+            if i > 0 and is_(clause.items[i - 1], C.NEG) and item.anchor is not None:
+                # "not in the middle": where it should not go; said beside a place, it says nothing more
+                r.avoided.append((item.anchor, r.source(clause.items[i - 1], item)))
+                r.claim(clause.items[i - 1], item)
+                continue
+            if item.grid:
+                r.claim(*_placed_part(clause.items, i))  # "with its stem in the first column of the grid"
             if item.vague == "corner":
                 r.ask("Which corner: top left, top right, bottom left or bottom right?")
             elif item.vague == "side":
@@ -294,6 +301,23 @@ def anchor(clause: Clause, r: Reading) -> None:
             else:
                 r.size["anchor"] = item.anchor
             r.claim(item)
+
+
+def _placed_part(items: list[Item], i: int) -> list[Item]:
+    """A part of the glyph said to lie at a place of the grid ("with its stem in the first column of the grid",
+    "the T's bar should lie on the top row of the grid", "its foot along the bottom edge"): the glyph goes
+    there, and the part's words are the place's."""
+    k, verbs = i - 1, []
+    while k >= 0 and k >= i - 4 and isinstance(items[k], Word) and not items[k].used and (
+            items[k].concept in (C.BE, C.MODAL) or items[k].norm in POSTURES):
+        verbs.append(items[k])
+        k -= 1
+    if k < 0 or not isinstance(items[k], Part) or items[k].used or items[k].all or items[k].rest:
+        return []
+    before = items[k - 1] if k > 0 else None
+    owned = any(w.norm in ("its", "the") for w in items[k].words[:1]) or is_(before, C.WITH) \
+        or isinstance(before, GlyphRef) or isinstance(before, Word) and before.norm == "'s"  # "the T's bar"
+    return [items[k], *verbs, *([before] if isinstance(before, Word) and before.norm == "'s" else [])] if owned else []
 
 
 def _offset_lead(items: list[Item], i: int) -> list[Item]:
@@ -326,7 +350,7 @@ def _offset_lead(items: list[Item], i: int) -> list[Item]:
       Example("Build an L; neither the robot nor the human takes part",
               ("build the letter L", "the human places at most 0 blocks", "the robot places at most 0 blocks")),
       Example("Build an O, the robot and the person should both take part", ("build the letter O", "balance the work")),
-      needs=(C.FAST, C.SPARE, C.TIRED, C.EFFORT, C.BALANCE, C.OPTIMISE, C.JOIN, C.USE))
+      priority=150, needs=(C.FAST, C.SPARE, C.TIRED, C.EFFORT, C.BALANCE, C.OPTIMISE, C.JOIN, C.USE))
 def objective(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -340,7 +364,7 @@ def objective(clause: Clause, r: Reading) -> None:
         elif item.concept is C.OPTIMISE:
             j = skip(items, i + 1, C.DET, C.FOR, C.STOP, C.PREP, limit=3)
             target = items[j] if j < len(items) else None
-            if isinstance(target, Word) and not target.used and target.norm in _TIME_NOUNS:
+            if isinstance(target, Word) and not target.used and target.norm in TIME_NOUNS:
                 # "minimise the time it takes", "optimise for total time"
                 r.objective.update(time=1.0, effort=0.0, balance=0.0)
                 r.claim(item, *items[i + 1:j], target, *_time_tail(items, j + 1))
@@ -354,9 +378,6 @@ def objective(clause: Clause, r: Reading) -> None:
             _everyone_takes_part(r, items, i)
 
 
-_TOGETHER = ("together", "jointly", "both")
-
-
 @rule("together", "objective", "the robot and the person build the U together; could the arm and the human both "
       "make an H; as a team",
       "two kinds of agent named as the subject of building, together: both take part (the workload-balance term, "
@@ -364,10 +385,12 @@ _TOGETHER = ("together", "jointly", "both")
       Example("I'd like the robot and the person to build the letter U together", ("build the letter U",
                                                                                    "balance the work")),
       Example("Could the arm and the human build an H as a team?", ("build the letter H", "balance the work")),
-      needs=(Agent,))
+      priority=30, needs=(Agent, C.ALL, C.FILLER))
 def together(clause: Clause, r: Reading) -> None:
     items = clause.items
-    word = [x for x in items if isinstance(x, Word) and not x.used and x.norm in _TOGETHER]
+    _with_both(r, items)
+    _all_of_them(r, items)
+    word = [x for x in items if isinstance(x, Word) and not x.used and x.norm in TOGETHER_WORDS]
     for k, x in enumerate(items[:-2]):  # "as a team"
         if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
                 and items[k + 2].concept is C.TEAM and not items[k + 2].used:
@@ -385,6 +408,45 @@ def together(clause: Clause, r: Reading) -> None:
             return
         r.objective["balance"] = 1.0
         r.claim(a, joint, b, *word, *[x for x in items[k + 3:k + 5] if is_(x, C.PREP, C.MODAL) and x.norm != ","])
+        return
+
+
+def _all_of_them(r: Reading, items: list[Item]) -> None:
+    """'let both of them work on it', 'everyone should help', 'the two of them build it': every agent takes part
+    (the workload-balance term, as 'both take part'), said without naming a kind."""
+    for k, x in enumerate(items):
+        if not (isinstance(x, Word) and not x.used and x.norm in EVERYONE_WORDS):
+            continue
+        j = k + 1
+        if j + 1 < len(items) and is_(items[j], C.OF) and is_(items[j + 1], C.PRON) \
+                and items[j + 1].norm in ("them", "you", "us"):
+            j += 2
+        elif x.norm in ("both", "all"):
+            continue  # "both corners", "all blocks": no agents
+        pred = predicate(items, j, (C.DO, C.BUILD, C.JOIN, C.HELP, C.USE))
+        rest = items[pred.end:]
+        if pred.verb is None or pred.neg or any(not (isinstance(y, (GlyphRef, Count)) or isinstance(y, Word) and (
+                y.used or y.is_mark or y.concept in (C.FILLER, C.STOP, C.PRON, C.PREP))) for y in rest[:3]):
+            continue
+        r.objective["balance"] = 1.0
+        lead = [items[k - 1]] if k > 0 and is_(items[k - 1], C.LET) else []
+        r.claim(*lead, *items[k:pred.end], *[y for y in rest[:3] if isinstance(y, Word) and (
+            y.concept is C.PRON or y.concept is C.PREP and y.norm == "on")])
+        return
+
+
+def _with_both(r: Reading, items: list[Item]) -> None:
+    """'Build an X with the robot and the human', 'with both the arm and the person': two kinds of agent named
+    as the goal's company, with nothing more said of them, both take part (the workload-balance term)."""
+    for k in range(1, len(items) - 2):
+        a, joint, b = items[k:k + 3]
+        if not (is_(items[k - 1], C.WITH) and isinstance(a, Agent) and is_(joint, C.AND) and isinstance(b, Agent)
+                and not a.used and not b.used and a.kind and b.kind and a.kind != b.kind):
+            continue
+        after = items[k + 3] if k + 3 < len(items) else None
+        if after is None or isinstance(after, Word) and (after.is_mark or after.concept in (C.FILLER, C.STOP)):
+            r.objective["balance"] = 1.0
+            r.claim(items[k - 1], a, joint, b)
         return
 
 
@@ -424,9 +486,6 @@ def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:
             *[x for x in near if is_(x, C.AND, C.MODAL, C.BE, C.DET) and not (isinstance(x, Word) and x.is_mark)])
 
 
-_TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
-
-
 def _optimise_before(items: list[Item], i: int) -> list[Item]:
     """'optimise for speed', 'prioritise speed', 'speed is the priority': the verb that says it matters."""
     out = [x for x in items[max(0, i - 3):i] if is_(x, C.OPTIMISE, C.FOR, C.DET) or (is_(x, C.PREP) and x.norm == "on")]
@@ -455,7 +514,7 @@ def _time_tail(items: list[Item], i: int) -> list[Item]:
     """'... the total build time it takes': the words that only say which time."""
     out: list[Item] = []
     for x in items[i:i + 4]:
-        if isinstance(x, Word) and not x.used and (x.norm in _TIME_NOUNS or x.norm in (
+        if isinstance(x, Word) and not x.used and (x.norm in TIME_NOUNS or x.norm in (
                 "it", "takes", "take", "taken", "needed", "required", "spent", "of", "the")):
             out.append(x)
             continue

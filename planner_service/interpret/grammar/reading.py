@@ -27,7 +27,7 @@ from planner_service.domain.spec import (
 from .clauses import Clause, span_text, words_of
 from .context import plans_elsewhere
 from .entities import Agent, Item, Part
-from .lexicon import C
+from .lexicon import C, SUBJECT_POSSESSIVES, WH_WORDS
 from .parts import Ambiguous, check_count, resolve
 from .tokens import Word
 
@@ -47,9 +47,6 @@ RANGES = {
 _SUBJECTS = (C.ME, C.PRON, C.TEAM, C.NEG)  # a statement about someone, or a "no ...": not an imperative
 _VAGUE_GOAL = (C.LETTER, C.DIGIT, C.WORD)  # "a letter", "a digit", "a word": the goal asked back
 _QUIET = (C.STOP, C.DET, C.AND, C.OR, C.OF, C.PREP, C.FOR, C.BY, C.WITH, C.FROM, C.PRON, C.BE, C.MODAL, C.ME)
-
-
-_POSSESSIVES = ("my", "our", "her", "his", "their")  # "my daughter ...": a noun after one is a subject
 
 
 @dataclass
@@ -78,6 +75,7 @@ class Reading:
     read_as: dict[str, str] = field(default_factory=dict)
     rule_keys: set[str] = field(default_factory=set)  # the rules so far, without their words: each once
     last_said: list[tuple[str, int]] = field(default_factory=list)  # ("rules" | "blocks", index): the last clause's
+    avoided: list[tuple[str, str]] = field(default_factory=list)  # (anchor, words): "not in the middle"
 
     # -- what the rules call -----------------------------------------------------------------------
 
@@ -171,8 +169,8 @@ class Reading:
 
     # -- what is left over -------------------------------------------------------------------------
 
-    def leftovers(self, clauses: list[Clause]) -> tuple[list[str], dict[str, str]]:
-        """The ignored phrases and the typos read as lexicon words; unknown words that cannot be
+    def leftovers(self, clauses: list[Clause]) -> tuple[list[list[Word]], dict[str, str]]:
+        """The ignored runs of words and the typos read as lexicon words; unknown words that cannot be
         ignored become problems."""
         for clause in clauses:
             _imperatives(clause)
@@ -186,7 +184,7 @@ class Reading:
                 self.problems.append(_from_agent(self.text, clause))
                 continue
             self._dangling(clause)
-        ignored: list[str] = []
+        ignored: list[list[Word]] = []
         run: list[Word] = []
         for w in self.words + [Word("", "", C.STOP, kind="mark", used=True)]:
             if not w.used and not w.is_mark:
@@ -197,10 +195,10 @@ class Reading:
             while run and run[-1].concept in _QUIET:
                 run.pop()
             if run and any(x.concept not in _QUIET for x in run):
-                ignored.append(span_text(self.text, run))
+                ignored.append(run)
             run = []
         read_as = {w.text: w.read_as for w in self.words if w.used and w.read_as and w.text.lower() != w.read_as}
-        return list(dict.fromkeys(ignored)), read_as
+        return ignored, read_as
 
     def _social(self, clause: Clause) -> bool:
         """A statement of its own that asks for nothing: no request verb with an object we do not know
@@ -221,7 +219,7 @@ class Reading:
             subject = subject or (i > 0 and words[i - 1].concept in _SUBJECTS and words[i - 1].norm != "you") \
                 or (w.concept is C.BE and not verb_seen and any(x.concept in (C.HUMAN, C.ROBOT) for x in words[:i]))
             # ("the person at the table is new": an agent is the subject of a statement about them)
-            if i > 0 and words[i - 1].norm in _POSSESSIVES and w.concept in (C.FILLER, C.UNKNOWN) and not verb_seen:
+            if i > 0 and words[i - 1].norm in SUBJECT_POSSESSIVES and w.concept in (C.FILLER, C.UNKNOWN) and not verb_seen:
                 subject = True  # "My daughter is learning ...", "Our kids love ...": a noun, the statement's subject
             elif w.concept in (C.BUILD, C.SPELL, C.WANT) and not w.used:
                 verb_seen = True
@@ -268,10 +266,7 @@ def _said_something(clause: Clause) -> bool:
     it asks what to build. A question for facts we do not have ("What is the weather like?") or words we do
     not know at all ("xyzzy plugh") are not understood."""
     words = [w for item in clause.items for w in words_of(item) if not w.is_mark]
-    return any(w.norm in ("you", "u", "ya") for w in words) and not any(w.norm in _WH for w in words)
-
-
-_WH = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")
+    return any(w.norm in ("you", "u", "ya") for w in words) and not any(w.norm in WH_WORDS for w in words)
 
 
 def _request_after_and(words: list[Word], i: int) -> int:

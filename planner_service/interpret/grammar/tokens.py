@@ -11,11 +11,12 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
 
-from .lexicon import NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
+from . import spoken
+from .lexicon import LETTER_NAMES, NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
+from .word import Word
 
-__all__ = ["MAX_FUZZY", "Word", "tokenise"]
+__all__ = ["MAX_FUZZY", "SEPARATORS", "Word", "tokenise"]
 
 _RAW = re.compile(r"[^\W_]+(?:['’][^\W_]+)*|\S")
 _UNIT_SUFFIX = re.compile(r"(\d+)(s|sec|secs|seconds|m|min|mins|minutes|h|hrs|hours|ms)")
@@ -26,33 +27,16 @@ HUGE = 10**30
 _PLACE_PREPS = frozenset({"at", "in", "on", "against", "along", "by", "next", "into", "onto", "across"})
 
 
-@dataclass(eq=False, slots=True)  # compared by identity: two "the" are two words
-class Word:
-    text: str                     # as typed
-    norm: str                     # lower case, normalised
-    concept: C
-    value: object = None
-    start: int = 0                # character span in the mission
-    end: int = 0
-    kind: str = "word"            # word | number | cell | quote | mark
-    read_as: str | None = None    # the lexicon word a typo was read as
-    upper: bool = False           # typed in capitals
-    used: bool = False
-    pos: int = 0                  # index in the mission's words
-    is_mark: bool = field(init=False)    # a punctuation mark
-    is_letter: bool = field(init=False)  # a lone letter ("L", "a")
-
-    def __post_init__(self) -> None:
-        self.is_mark = self.kind == "mark"
-        self.is_letter = self.kind == "word" and len(self.norm) == 1 and self.norm.isalpha()
-
-
 def _raw(text: str) -> list[Word]:
     out = []
     for m in _RAW.finditer(text):
         s = m.group(0)
         if len(s) == 1 and not s.isalnum():
             out.append(Word(s, s, C.STOP, start=m.start(), end=m.end(), kind="mark"))
+        elif len(s) == 3 and s[0].isupper() and s[1:].lower() in ("'s", "’s"):
+            # "the T's bar": the letter, and its 's
+            out.append(Word(s[0], s[0].lower(), C.UNKNOWN, start=m.start(), end=m.start() + 1, upper=True))
+            out.append(Word(s[1:], "'s", C.UNKNOWN, start=m.start() + 1, end=m.end()))
         else:
             norm = s.lower().replace("’", "'")
             out.append(Word(s, norm, C.UNKNOWN, start=m.start(), end=m.end(), upper=s.isupper()))
@@ -102,7 +86,7 @@ def _join(words: list[Word], text: str) -> list[Word]:
         if not w.is_mark and i + 2 < n and words[i + 1].norm in ("-", "−") and not words[i + 2].is_mark \
                 and _adjacent(w, words[i + 1]) and _adjacent(words[i + 1], words[i + 2]):
             joined = f"{w.norm}-{words[i + 2].norm}"
-            if lookup(joined) is not None or (joined,) in PHRASES:
+            if lookup(joined) is not None or (joined,) in PHRASES or joined in LETTER_NAMES:
                 out.append(Word(text[w.start:words[i + 2].end], joined, C.UNKNOWN, None, w.start, words[i + 2].end))
                 i += 3
                 continue
@@ -158,16 +142,18 @@ def _classify(w: Word, budget: list[int]) -> None:
         w.concept, w.value = C.FONT, norm
         return
     entry = lookup(norm)
+    if entry is None and norm in LETTER_NAMES:
+        return  # a letter said by its name ("aitch") is no typo: `spoken.letters` reads it where a letter fits
     if entry is None and norm.endswith(("'s", "s'")) and len(norm) > 3:
         entry = lookup(norm[:-2])  # the robot's, the robots'
-    if entry is None and budget[0] > 0 and not w.is_letter:
+    if entry is None and budget[0] > 0 and not w.is_letter and not w.upper:  # "WORLD" in capitals: a word to spell
         budget[0] -= 1
         typo = closest(norm)
         if typo is not None:
             # the rules read the word meant; the typed text stays for what was understood
             entry, w.read_as, w.norm = lookup(typo), typo, typo
     if entry is None and len(norm) >= 6 and norm.endswith("ly") and not norm.endswith("ply") and norm.isalpha():
-        entry = (C.FILLER, None)  # an adverb of attitude or manner ("honestly", "seriously"): it asks for nothing
+        entry = (C.FILLER, "ly")  # an adverb of attitude or manner ("honestly", "seriously"): it asks for nothing
     if entry is not None:
         w.concept, w.value = entry
 
@@ -221,10 +207,13 @@ _COMPARATIVES = frozenset({"more", "less", "fewer", "longer", "shorter", "bigger
 def _than(words: list[Word]) -> None:
     """'more then 3 blocks': 'then' right after a comparative is the common slip for 'than'; 'first the top bar
     and than the stem': 'than' after 'and' or a comma, with no comparative to follow, is 'then' (each said so)."""
-    for prev, w in zip(words, words[1:]):
+    for k, (prev, w) in enumerate(zip(words, words[1:])):
         if w.read_as is not None:
             continue
-        if w.norm == "then" and (prev.read_as or prev.norm) in _COMPARATIVES:
+        before = words[k - 1] if k > 0 else None  # "more blocks then human": the comparative two words back
+        if w.norm == "then" and ((prev.read_as or prev.norm) in _COMPARATIVES or before is not None
+                                 and (before.read_as or before.norm) in ("more", "fewer", "less")
+                                 and prev.norm in ("blocks", "of", "cubes", "bricks", "pieces")):
             _read_as(w, "than")
         elif w.norm == "than" and prev.norm in ("and", ","):
             _read_as(w, "then")
@@ -246,7 +235,7 @@ def _colour_expected(words: list[Word], i: int) -> bool:
 
 def tokenise(text: str) -> list[Word]:
     """The mission as normalised, classified words, phrases merged."""
-    words = _join(_raw(text), text)
+    words = _join(spoken.marks(_raw(text), text), text)
     if text.isupper():
         for w in words:
             w.upper = False  # a mission in capitals says nothing by its capitals
@@ -254,15 +243,19 @@ def tokenise(text: str) -> list[Word]:
     for w in words:
         _classify(w, budget)
     _than(words)
-    out = _phrases(_numbers(words), text)
+    out = spoken.letters(_phrases(_numbers(words), text), text)
     for i, w in enumerate(out):
         w.pos = i
         if w.concept is C.UNKNOWN and w.kind == "word" and not w.is_letter and i + 1 < len(out) \
                 and out[i + 1].concept in (C.BIG, C.SMALL):
             w.concept = C.FILLER  # an intensifier of a size: "teeny tiny", "super big", "itsy small"
-        elif w.norm in ("right", "just", "smack") and i + 1 < len(out) and out[i + 1].norm in _PLACE_PREPS \
-                and i + 2 < len(out) and out[i + 2].concept is C.DET:
-            w.concept = C.FILLER  # "right at the top", "just in the middle": exactly there, not the right side
+        elif w.norm in ("right", "just", "smack") and i + 1 < len(out) and (
+                out[i + 1].norm in _PLACE_PREPS and i + 2 < len(out) and out[i + 2].concept is C.DET
+                or out[i + 1].concept is C.CENTRED):
+            w.concept = C.FILLER  # "right at the top", "right in the middle": exactly there, not the right side
+        elif w.norm in ("right", "alright", "okay", "ok") and (i == 0 or out[i - 1].is_mark) and i + 1 < len(out) \
+                and (out[i + 1].is_mark or out[i + 1].norm in ("then", "so", "let's", "lets")):
+            w.concept = C.FILLER  # "Right, let's get going", "Right then": a word that opens talk, no side
         elif w.norm == "over" and i + 1 < len(out) and out[i + 1].concept is C.NUMBER and out[i + 1].kind != "cell" \
                 and not (i + 2 < len(out) and out[i + 2].concept is C.UNIT_TIME):
             w.concept, w.value = C.LIMIT, "more"  # "over four blocks": more than four (not "over 30 s")

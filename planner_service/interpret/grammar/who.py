@@ -3,11 +3,13 @@ must not touch, limits on how many blocks an agent places, and who does most of 
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Selector, ShareRule
 
 from .clauses import LOOK, Clause, Predicate, is_, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
-from .lexicon import C
+from .lexicon import C, AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -39,7 +41,7 @@ def _not_at_all(r: Reading, agent: Agent, *items: Item | None) -> None:
       Example("Build a U with two robots and one person", ("build the letter U", "with 1 person and 2 arms")),
       Example("Make an L using 2 arms", ("build the letter L", "with 2 arms")),
       Example("Build a U with the two robots only", ("build the letter U", "only the robot places blocks", "with 2 arms")),
-      needs=(Count,))
+      priority=20, needs=(Count,))
 def team(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -54,6 +56,14 @@ def team(clause: Clause, r: Reading) -> None:
                 # "with the two robots only": that kind places every block
                 r.add(AssignRule(agent_kind=item.noun, selector=Selector(), mode="only"), after)
             r.claim(item, before if is_(before, C.WITH, C.USE, C.ONLY) else None)
+            joint = items[i + 1] if i + 1 < len(items) else None
+            other = items[i + 2] if i + 2 < len(items) else None
+            if item.words[0].norm in ("both", "all") and is_(joint, C.AND) and isinstance(other, Agent) \
+                    and not other.used and other.kind != item.noun and other.id is None:
+                # "with both arms and the person": every agent named takes part (the workload-balance term)
+                r.team.setdefault(other.kind, 1)
+                r.objective["balance"] = 1.0
+                r.claim(joint, other)
 
 
 @rule("only-kind", "who", "only the robot, the robot alone, robot only, by hand, without the human, "
@@ -81,69 +91,181 @@ def team(clause: Clause, r: Reading) -> None:
                                                                            "only the robot places blocks")),
       Example("have the person handle the number 7 alone", ("build the digit 7", "only the human places blocks")),
       Example("The arm is being serviced this afternoon, so build an H without it.",
-              ("build the letter H", "only the human places blocks"), ignored=("The arm is being serviced this afternoon",),
-              read_as={"it": "the arm"}),
+              ("build the letter H", "only the human places blocks"), ignored=(), read_as={"it": "the arm"}),
       Example("Build an L without it.", asks="Who do you mean by 'it'"),
-      needs=(Agent,))
+      priority=90, needs=(Agent,))
 def only_kind(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
-        if not isinstance(item, Agent) or item.used:
-            continue
-        if item.by_hand:
-            _whole(r, item)
-            continue
-        before = items[i - 1] if i > 0 else None
-        idle = predicate(items, i + 1, (C.IDLE,))
-        if idle.verb is not None and not idle.neg:
-            _not_at_all(r, item, *idle.words)  # "the human just watches": the other kind places every block
-            continue
-        stays = predicate(items, i + 1, (C.KEEP,))
-        out = _out_of_it(items, stays.end) if stays.verb is not None and not stays.neg else []
-        if out or is_(before, C.KEEP) and (out := _out_of_it(items, i + 1)):
-            # "the arm stays out of it", "keep the robot out of this one": the other kind does everything
-            _not_at_all(r, item, *(stays.words if stays.verb is not None else [before]), *out)
-            continue
-        pred = predicate(items, i + 1, (C.DO, C.BUILD, C.USE, C.HELP))
-        after = items[pred.end] if pred.end < len(items) else None
-        without = _without_before(items, i)
-        if without:
-            _not_at_all(r, item, *without, *_help_words(items, i + 1))
-        elif is_(before, C.USE) and i > 1 and is_(items[i - 2], C.NEG):
-            _not_at_all(r, item, items[i - 2], before)
-        elif unwanted := _unwanted(items, i):
-            _not_at_all(r, item, *unwanted)  # "I don't want the human involved (at all)"
-        elif by_goal := _built_by(items, i):
-            _whole(r, item, *by_goal, *_alone_after(items, i + 1))  # "a T built by the robot", "make an L by the person"
-        elif is_(items[i + 1] if i + 1 < len(items) else None, C.AWAY) and is_(before, C.GIVE):
-            _not_at_all(r, item, before, items[i + 1])  # "leave the robot out"
-        else:
-            lead = _only_before(items, i) or _let_before(items, i)
-            if _subject_of_goal(pred):
-                _whole(r, item, *lead, *pred.words, *_alone_after(items, pred.end))
-            elif pred.verb is not None and pred.neg and _everything(after):
-                _not_at_all(r, item, *pred.words, after)
-            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and is_(after, C.NEG) \
-                    and after.norm in ("nothing", "none"):
-                of = items[pred.end + 1:pred.end + 3]  # "none of the blocks"
-                tail = of if len(of) == 2 and is_(of[0], C.OF) and _blocks(of[1]) else []
-                if len(of) == 2 and is_(of[0], C.OF) and isinstance(of[1], Part) and not tail:
-                    _never_after(r, items, pred.end + 2, item, [*pred.words, after, of[0]])  # "none of the corners"
-                    continue
-                _not_at_all(r, item, *lead, *pred.words, after, *tail)  # "the robot does nothing", "places none"
-            elif pred.verb is not None and pred.verb.concept in (C.DO, C.BUILD) and _everything(after) \
-                    and not is_(after, C.NEG):
-                if lead and is_(lead[0], C.LET) and i > 1 and is_(items[i - 2], C.NEG):
-                    _not_at_all(r, item, items[i - 2], *lead, *pred.words, after)  # "don't let the human do anything"
-                    continue
-                _whole(r, item, *lead, *pred.words, after, *_alone_after(items, pred.end + 1))
-            elif pred.verb is not None and pred.neg and pred.verb.concept in (C.HELP, C.USE) and (
-                    after is None or is_(after, C.FILLER, C.STOP)):
-                _not_at_all(r, item, *pred.words)  # "the robot doesn't help"
-            elif (_only_before(items, i) or _alone_after(items, i + 1) or _goal_alone(items, pred)) \
-                    and not _names_parts(items, pred):
-                verb = pred.words if pred.verb is not None else []
-                _whole(r, item, *lead, *verb, *(_alone_after(items, i + 1) or _goal_alone(items, pred)))
+        if isinstance(item, Agent) and not item.used:
+            said = _Said(items, i, item)
+            any(form(said, r) for form in _ONE_KIND)  # the first form the words take says it
+
+
+@dataclass
+class _Said:
+    """An agent of a clause and the words around it, as the forms of 'one kind does everything' read them."""
+
+    items: list[Item]
+    i: int
+    agent: Agent
+    before: Item | None = field(init=False)
+    pred: Predicate = field(init=False)
+    after: Item | None = field(init=False)
+    lead: list[Item] = field(init=False)
+
+    def __post_init__(self) -> None:
+        items, i = self.items, self.i
+        self.before = items[i - 1] if i > 0 else None
+        self.pred = predicate(items, i + 1, (C.DO, C.BUILD, C.USE, C.HELP))
+        self.after = items[self.pred.end] if self.pred.end < len(items) else None
+        self.lead = _only_before(items, i) or _let_before(items, i)
+
+    @property
+    def acts(self) -> bool:
+        """A verb of doing or building after the agent ("does", "builds", "places")."""
+        return self.pred.verb is not None and self.pred.verb.concept in (C.DO, C.BUILD)
+
+
+def _by_hand(s: _Said, r: Reading) -> bool:
+    """'by hand', 'manually'."""
+    if s.agent.by_hand:
+        _whole(r, s.agent)
+    return s.agent.by_hand
+
+
+def _idle(s: _Said, r: Reading) -> bool:
+    """'the human just watches (the robot)': the other kind places every block."""
+    idle = predicate(s.items, s.i + 1, (C.IDLE,))
+    if idle.verb is None or idle.neg:
+        return False
+    watched = s.items[idle.end] if idle.end < len(s.items) else None
+    seen = [watched] if isinstance(watched, Agent) and not watched.used and watched.kind != s.agent.kind else []
+    _not_at_all(r, s.agent, *idle.words, *seen)
+    return True
+
+
+def _stays_out(s: _Said, r: Reading) -> bool:
+    """'the arm stays out of it', 'keep the robot out of this one': the other kind does everything."""
+    stays = predicate(s.items, s.i + 1, (C.KEEP,))
+    out = _out_of_it(s.items, stays.end) if stays.verb is not None and not stays.neg else []
+    if out or is_(s.before, C.KEEP) and (out := _out_of_it(s.items, s.i + 1)):
+        _not_at_all(r, s.agent, *(stays.words if stays.verb is not None else [s.before]), *out)
+        return True
+    return False
+
+
+def _without(s: _Said, r: Reading) -> bool:
+    """'without the robot', 'no human involvement', 'with no help from the arm'."""
+    without = _without_before(s.items, s.i)
+    if without:
+        _not_at_all(r, s.agent, *without, *_help_words(s.items, s.i + 1))
+    return bool(without)
+
+
+def _not_used(s: _Said, r: Reading) -> bool:
+    """'don't use the robot'."""
+    if is_(s.before, C.USE) and s.i > 1 and is_(s.items[s.i - 2], C.NEG):
+        _not_at_all(r, s.agent, s.items[s.i - 2], s.before)
+        return True
+    return False
+
+
+def _not_wanted(s: _Said, r: Reading) -> bool:
+    """'I don't want the human involved (at all)'."""
+    unwanted = _unwanted(s.items, s.i)
+    if unwanted:
+        _not_at_all(r, s.agent, *unwanted)
+    return bool(unwanted)
+
+
+def _by_the_agent(s: _Said, r: Reading) -> bool:
+    """'a T built by the robot', 'make an L by the person'."""
+    by_goal = _built_by(s.items, s.i)
+    if by_goal:
+        _whole(r, s.agent, *by_goal, *_alone_after(s.items, s.i + 1))
+    return bool(by_goal)
+
+
+def _left_out(s: _Said, r: Reading) -> bool:
+    """'leave the robot out'."""
+    nxt = s.items[s.i + 1] if s.i + 1 < len(s.items) else None
+    if is_(nxt, C.AWAY) and is_(s.before, C.GIVE):
+        _not_at_all(r, s.agent, s.before, nxt)
+        return True
+    return False
+
+
+def _builds_the_goal(s: _Said, r: Reading) -> bool:
+    """'the robot should build an L', 'let the robot build an L': the subject of the goal's verb."""
+    if _subject_of_goal(s.pred):
+        _whole(r, s.agent, *s.lead, *s.pred.words, *_alone_after(s.items, s.pred.end))
+        return True
+    return False
+
+
+def _does_not_do_anything(s: _Said, r: Reading) -> bool:
+    """'the robot should not do anything'."""
+    if s.pred.verb is not None and s.pred.neg and _everything(s.after):
+        _not_at_all(r, s.agent, *s.pred.words, s.after)
+        return True
+    return False
+
+
+def _nothing_but(s: _Said, r: Reading) -> bool:
+    """'places nothing but the top bar': an assignment of that part alone, which assign reads."""
+    k = s.pred.end + 1
+    return s.pred.verb is not None and is_(s.after, C.NEG) and s.after.norm in ("nothing", "none") \
+        and k < len(s.items) and isinstance(s.items[k], Word) and s.items[k].norm in ("but", "except", "besides")
+
+
+def _does_nothing(s: _Said, r: Reading) -> bool:
+    """'the robot does nothing', 'places none (of the blocks)'; 'none of the corners' is an exclusion."""
+    if not (s.acts and is_(s.after, C.NEG) and s.after.norm in ("nothing", "none")):
+        return False
+    end = s.pred.end
+    of = s.items[end + 1:end + 3]
+    tail = of if len(of) == 2 and is_(of[0], C.OF) and _blocks(of[1]) else []
+    if len(of) == 2 and is_(of[0], C.OF) and isinstance(of[1], Part) and not tail:
+        _never_after(r, s.items, end + 2, s.agent, [*s.pred.words, s.after, of[0]])
+    else:
+        _not_at_all(r, s.agent, *s.lead, *s.pred.words, s.after, *tail)
+    return True
+
+
+def _does_everything(s: _Said, r: Reading) -> bool:
+    """'let the person do everything'; 'don't let the human do anything' is the other kind's."""
+    if not (s.acts and _everything(s.after) and not is_(s.after, C.NEG)):
+        return False
+    if s.lead and is_(s.lead[0], C.LET) and s.i > 1 and is_(s.items[s.i - 2], C.NEG):
+        _not_at_all(r, s.agent, s.items[s.i - 2], *s.lead, *s.pred.words, s.after)
+    else:
+        _whole(r, s.agent, *s.lead, *s.pred.words, s.after, *_alone_after(s.items, s.pred.end + 1))
+    return True
+
+
+def _does_not_help(s: _Said, r: Reading) -> bool:
+    """'the robot doesn't help'."""
+    if s.pred.verb is not None and s.pred.neg and s.pred.verb.concept in (C.HELP, C.USE) and (
+            s.after is None or is_(s.after, C.FILLER, C.STOP)):
+        _not_at_all(r, s.agent, *s.pred.words)
+        return True
+    return False
+
+
+def _alone(s: _Said, r: Reading) -> bool:
+    """'only the robot', 'the robot alone', 'robot only', 'handle the number 7 alone'."""
+    alone = _alone_after(s.items, s.i + 1) or _goal_alone(s.items, s.pred)
+    if (_only_before(s.items, s.i) or alone) and not _names_parts(s.items, s.pred):
+        _whole(r, s.agent, *s.lead, *(s.pred.words if s.pred.verb is not None else []), *alone)
+        return True
+    return False
+
+
+# The forms of "one kind does everything", as data: tried in this order, the first that fits reads the agent.
+_ONE_KIND = (_by_hand, _idle, _stays_out, _without, _not_used, _not_wanted, _by_the_agent, _left_out,
+             _builds_the_goal, _does_not_do_anything, _nothing_but, _does_nothing, _does_everything, _does_not_help,
+             _alone)
 
 
 def _goal_alone(items: list[Item], pred: Predicate) -> list[Item]:
@@ -195,6 +317,8 @@ def _built_by(items: list[Item], i: int) -> list[Item]:
     if i < 1 or not is_(items[i - 1], C.BY):
         return []
     k = i - 2
+    if k >= 1 and is_(items[k], C.ONLY) and items[k].norm in ("only", "just", "solely"):
+        k -= 1  # "built only by the human"
     if k >= 0 and isinstance(items[k], Word) and items[k].concept in (C.BUILD, C.PASSIVE) and not items[k].is_mark:
         k -= 1  # the participle: "built", "made", "done" (the goal may have taken it: "T built")
         if k < 0:
@@ -353,7 +477,7 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("I want an X where the robot does 2 at most", ("build the letter X", "the robot places at most 2 blocks")),
       Example("Build a T, and the robot shouldn't place over four of its blocks.",
               ("build the letter T", "the robot places at most 4 blocks")),
-      needs=(Agent, C.NEG, Count))
+      priority=60, needs=(Agent, C.NEG, Count))
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -375,7 +499,9 @@ def limit(clause: Clause, r: Reading) -> None:
               or is_(item, C.NEG) and item.norm == "no" and i + 1 < len(items) and isinstance(items[i + 1], Part)
               and items[i + 1].head == "cell" and not items[i + 1].named_beyond_cells) and _none_by(r, items, i):
             continue
-        elif (is_(item, C.NEG) and item.norm in _NOBODY or _anyone(items, i)) and _nobody_places(r, items, i):
+        elif (is_(item, C.NEG) and item.norm in NOBODY or _anyone(items, i)) and _nobody_places(r, items, i):
+            continue
+        elif is_(item, C.ATLEAST) and _some_of_us(r, items, i):
             continue
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
@@ -406,13 +532,10 @@ def limit(clause: Clause, r: Reading) -> None:
             _cap(r, items[i + 2], item, fewer=False, words=[items[i + 1]])
         elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
                 and isinstance(items[i + 3], Count) and items[i + 3].noun in ("blocks", None) \
-                and isinstance(items[i + 2], Word) and items[i + 2].norm in _KEEP_TO:
+                and isinstance(items[i + 2], Word) and items[i + 2].norm in KEEP_TO:
             # "keep the person to 3 blocks or fewer", "hold the robot under 4 blocks"
             _cap(r, items[i + 1], items[i + 3], fewer=items[i + 2].norm in ("under", "below"),
                  words=[item, items[i + 2], *_limit_after(items, i + 4)])
-
-
-_KEEP_TO = ("to", "at", "within", "under", "below")
 
 
 def _limit_to(r: Reading, items: list[Item], k: int, words: list[Item]) -> None:
@@ -439,9 +562,6 @@ def _limit_to(r: Reading, items: list[Item], k: int, words: list[Item]) -> None:
 def _limit_after(items: list[Item], k: int) -> list[Item]:
     """'or fewer', 'or less' after a number of blocks."""
     return [items[k]] if k < len(items) and is_(items[k], C.LIMIT) and items[k].value == "after" else []
-
-
-_NOBODY = ("nobody", "none", "no one", "no-one", "noone")
 
 
 def _coordinated(items: list[Item], i: int) -> tuple[list[Agent], int]:
@@ -482,9 +602,6 @@ def _each_after(items: list[Item], k: int) -> list[Item]:
     return [x for x in items[k + 1:k + 4] if isinstance(x, Word) and not x.used and x.norm in ("each", "both")]
 
 
-_AGENT_NOUNS = ("agent", "agents", "worker", "workers", "one", "of them", "of us", "member", "participant")
-
-
 def _anyone(items: list[Item], i: int) -> list[Item]:
     """'neither agent', 'no worker', 'each agent', 'neither of them': every agent, said without naming a kind."""
     if not (is_(items[i], C.NEG) and items[i].norm in ("neither", "no") or is_(items[i], C.ALL) and items[i].norm in (
@@ -494,8 +611,11 @@ def _anyone(items: list[Item], i: int) -> list[Item]:
     j = i + 1
     if j < len(items) and is_(items[j], C.OF) and j + 1 < len(items) and is_(items[j + 1], C.PRON):
         return [*out, items[j], items[j + 1]]  # "neither of them"
-    if j < len(items) and isinstance(items[j], Word) and not items[j].used and items[j].norm in _AGENT_NOUNS:
+    if j < len(items) and isinstance(items[j], Word) and not items[j].used and items[j].norm in AGENT_NOUNS:
         return [*out, items[j]]
+    if j < len(items) and isinstance(items[j], Count) and not items[j].used and items[j].noun is None \
+            and [w.norm for w in items[j].words] == ["one"]:
+        return [*out, items[j]]  # "each one max 6 blocks"
     return []
 
 
@@ -508,8 +628,10 @@ def _nobody_places(r: Reading, items: list[Item], i: int) -> bool:
     j = skip(items, pred.end, C.DET, C.FILLER, C.STOP, limit=2)
     what = items[j] if j < len(items) else None
     count = items[j + 1] if j + 1 < len(items) else None
-    if pred.verb is not None and is_(what, C.LIMIT, C.FEWER) and isinstance(count, Count) \
-            and count.noun in ("blocks", None) and negated == (what.value == "more"):
+    if isinstance(what, Count) and is_(count, C.LIMIT) and count.value in (None, "after") and not negated:
+        what, count = count, what  # "each of them places 6 blocks max": the limit after its count
+    if (pred.verb is not None or subject[0].concept is C.ALL) and is_(what, C.LIMIT, C.FEWER) \
+            and isinstance(count, Count) and count.noun in ("blocks", None) and negated == (what.value == "more"):
         value = count.value - 1 if what.concept is C.FEWER else count.value
         if not r.number(value, "blocks", r.source(count)):
             count.claim()
@@ -527,6 +649,23 @@ def _nobody_places(r: Reading, items: list[Item], i: int) -> bool:
     return True
 
 
+def _some_of_us(r: Reading, items: list[Item], i: int) -> bool:
+    """'at least two of you should place blocks', 'at least 2 of them take part': more than one agent places
+    blocks, which the workload-balance term gives (as 'both take part'; the spec has no least share)."""
+    count = items[i + 1] if i + 1 < len(items) else None
+    of, who = (items[i + 2] if i + 2 < len(items) else None), (items[i + 3] if i + 3 < len(items) else None)
+    if not (isinstance(count, Count) and count.noun is None and count.value >= 2 and is_(of, C.OF)
+            and is_(who, C.PRON) and who.norm in ("you", "them", "us")):
+        return False
+    pred = predicate(items, i + 4, (C.DO, C.JOIN, C.HELP, C.USE))
+    if pred.verb is None or pred.neg:
+        return False
+    tail = [x for x in items[pred.end:pred.end + 1] if isinstance(x, Part) and x.head == "cell" and not x.named_beyond_cells]
+    r.objective["balance"] = 1.0
+    r.claim(items[i], count, of, who, *pred.words, *tail)
+    return True
+
+
 def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) -> None:
     """A limit said after the agent at i ("the human places at most 2 blocks", "the robot: max 3")."""
     item = items[i]
@@ -540,9 +679,16 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         # "the person placing no blocks (at all)", "the robot places zero blocks": the other kind does everything
         _not_at_all(r, item, *_let_before(items, i), *pred.words, word, *([nxt] if is_(word, C.NEG) else []))
         return
+    if _no_limit(items, pred.end):
+        r.claim(item, *pred.words, *items[pred.end:pred.end + 1])  # "robot: no limit": said, and no rule
+        return
     if is_(word, C.NEG) and not pred.neg:
         neg, j = True, j + 1
         word = items[j] if j < len(items) else None
+    if is_(word, C.LIMIT) and word.norm in ("limited", "capped", "restricted") and j + 1 < len(items) \
+            and is_(items[j + 1], C.PREP) and items[j + 1].norm in ("to", "at"):
+        pred.words.append(items[j + 1])  # "the robot is limited to six blocks": a limit said as a passive
+        items = [*items[:j + 1], *items[j + 2:]]
     count = items[j + 1] if j + 1 < len(items) else None
     if is_(word, C.LIMIT, C.FEWER, C.ATLEAST) and _share(r, item, word, items, j + 1, [*pred.words], neg):
         return
@@ -555,9 +701,20 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
             and word.noun in ("blocks", None):
         # "3 blocks at most", "Robot: 4 max", "the person can only do 2", "the robot does 2 at most"
         tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT) and x.value != "more"]
-        if (tail or pred.verb is not None) and (word.noun == "blocks" or pred.label or pred.only or tail):
+        # a label says the limit with its count: "Person: 2 blocks", "person cap: 4" (not "Robot: 4", a part?)
+        labelled = pred.label and (word.noun == "blocks" or any(isinstance(x, Word) and x.concept is C.LIMIT
+                                                                 for x in pred.words))
+        if (tail or pred.verb is not None or labelled) and (word.noun == "blocks" or pred.label or pred.only or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
             _and_parts(r, items, j + 1 + len(tail), item)
+
+
+def _no_limit(items: list[Item], k: int) -> bool:
+    """'no limit', 'no max', 'unlimited' where the predicate ended (its 'no' taken as its negation)."""
+    w = items[k] if k < len(items) else None
+    before = items[k - 1] if k > 0 else None
+    return is_(w, C.LIMIT) and w.value is None and isinstance(before, Word) and before.norm == "no" \
+        or isinstance(w, Word) and not w.used and w.norm in ("unlimited", "unrestricted", "uncapped")
 
 
 def _and_parts(r: Reading, items: list[Item], k: int, agent: Agent) -> None:
@@ -660,7 +817,7 @@ def _cap(r: Reading, agent: Agent, count: Count, *, fewer: bool, words: list[Ite
       "that kind (or agent) places more than half of the blocks",
       Example("Build an H; the robot does most of the work", ("build the letter H", "the robot places most of the blocks")),
       Example("Build an H, mostly the robot", ("build the letter H", "the robot places most of the blocks")),
-      needs=(Agent,))
+      priority=70, needs=(Agent,))
 def most(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -689,7 +846,7 @@ def most(clause: Clause, r: Reading) -> None:
                                                                          "the robot never places the corners")),
       Example("Build an L; the human places none of the corners", ("build the letter L", "the human never places the corners")),
       Example("Build a T; the stem should not be placed by the person", ("build the letter T", "the human never places the stem")),
-      needs=(Agent,))
+      priority=80, needs=(Agent,))
 def exclusion(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -792,7 +949,7 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
               ("build the letter L", "the robot places the stem"), read_as={"it": "the arm"}),
       Example("Build an L, keep the robot's hands off the bottom row, the person can do those",
               ("build the letter L", "the robot never places the bottom row", "the human places the bottom row")),
-      needs=(Agent, C.GIVE))
+      priority=100, needs=(Agent, C.GIVE))
 def assign(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -812,22 +969,22 @@ def assign(clause: Clause, r: Reading) -> None:
                 if _assign_parts(r, items, pred.end, item, words, only=bool(pred.only)):
                     r.last_assign = (item, bool(pred.only))
                     continue
-            if pred.verb is None and _possessive(item) and any(x.norm in _JOBS for x in pred.words):
+            if pred.verb is None and _possessive(item) and any(x.norm in JOB_NOUNS for x in pred.words):
                 # "the person's job is the stem"
                 if _assign_parts(r, items, pred.end, item, pred.words, only=False):
                     r.last_assign = (item, False)
                 continue
             on = items[pred.end] if pred.end < len(items) else None
             if pred.verb is None and not pred.neg and is_(on, C.PREP) and on.norm == "on" and not item.me \
-                    and (is_(before, C.WANT) or r.last_assign is not None):
+                    and (is_(before, C.WANT, C.WITH) or r.last_assign is not None):
                 # "I want the arm on the H, and the person on the I": an agent put on a part is given it
                 if _assign_parts(r, items, pred.end + 1, item, [*([before] if is_(before, C.WANT) else []), on],
                                  only=False):
                     r.last_assign = (item, False)
                     continue
-            if pred.verb is None and r.last_assign is not None and not item.me:
-                # "... and the person the K": the verb is the previous one's
-                _, only = r.last_assign
+            if pred.verb is None and not item.me and (r.last_assign is not None or _limited(r)):
+                # "... and the person the K": the verb is the previous one's; "arm max 5, person the rest"
+                only = r.last_assign[1] if r.last_assign is not None else False
                 _assign_parts(r, items, i + 1, item, [], only=only)
         elif is_(item, C.GIVE) and item.norm not in ("save", "saves", "saved", "saving", "left"):
             _give(r, items, i)
@@ -836,9 +993,13 @@ def assign(clause: Clause, r: Reading) -> None:
 
 
 def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: list[Item], *, only: bool) -> bool:
-    """'places the corners', 'places only the corners', 'places the corners only' (nothing else)."""
+    """'places the corners', 'places only the corners', 'places the corners only', 'places nothing but the
+    corners' (nothing else)."""
     if j < len(items) and is_(items[j], C.ONLY) and items[j].norm in ("only", "just"):
         only, words, j = True, [*words, items[j]], j + 1
+    elif j + 1 < len(items) and is_(items[j], C.NEG) and items[j].norm in ("nothing", "none") \
+            and isinstance(items[j + 1], Word) and items[j + 1].norm in ("but", "except", "besides"):
+        only, words, j = True, [*words, items[j], items[j + 1]], j + 2
     parts, end = parts_at(items, j)
     if not parts and _stands_for_parts(items, j) and r.named_parts:
         parts, end, words = r.named_parts, j + 1, [*words, items[j]]  # "the person can do those"
@@ -866,15 +1027,16 @@ def _assign_parts(r: Reading, items: list[Item], j: int, agent: Agent, words: li
     return True
 
 
-_FOR_PARTS = ("those", "these", "them", "that")
-
-
 def _stands_for_parts(items: list[Item], j: int) -> bool:
     """'those', 'them', 'that' as the object, at the end of its clause: the parts named before."""
     w = items[j] if j < len(items) else None
     nxt = items[j + 1] if j + 1 < len(items) else None
-    return isinstance(w, Word) and not w.used and w.norm in _FOR_PARTS \
+    return isinstance(w, Word) and not w.used and w.norm in PART_PRONOUNS \
         and (nxt is None or isinstance(nxt, Word) and (nxt.is_mark or nxt.concept in (C.FILLER, C.AND)))
+
+
+def _limited(r: Reading) -> bool:
+    return any(isinstance(x, MaxBlocksRule) for x in r.rules)
 
 
 def _rest_of_limit(r: Reading, parts: list[Part], agent: Item) -> bool:
@@ -915,11 +1077,6 @@ def _give(r: Reading, items: list[Item], i: int) -> None:
             r.add(AssignRule(**items[k + 1].who(), selector=selector, mode="only"), verb, *parts, items[k], items[k + 1])
 
 
-_JOBS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsibilities", "duty", "duties", "business",
-         "remit", "part")
-_GOES_TO = ("goes", "go", "belongs", "belong", "falls", "fall", "up")
-
-
 def _possessive(agent: Item | None) -> bool:
     """'the person's', 'the robots'': an agent that owns what follows."""
     return isinstance(agent, Agent) and any(w.norm.endswith(("'s", "s'")) for w in agent.words)
@@ -928,7 +1085,7 @@ def _possessive(agent: Item | None) -> bool:
 def _job_after(items: list[Item], k: int) -> list[Item]:
     """'job', 'task', 'responsibility' after a possessive agent ("the person's job")."""
     return [items[k]] if k < len(items) and isinstance(items[k], Word) and not items[k].used \
-        and items[k].norm in _JOBS else []
+        and items[k].norm in JOB_NOUNS else []
 
 
 def _passive(r: Reading, items: list[Item], i: int) -> None:
@@ -940,7 +1097,7 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
     k = j
     seen: list[Item] = []
     while k < len(items) and k < j + 6 and isinstance(items[k], Word) and not items[k].used \
-            and (items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER) or items[k].norm in _GOES_TO):
+            and (items[k].concept in (C.MODAL, C.BE, C.PASSIVE, C.DO, C.ONLY, C.FILLER) or items[k].norm in GOES_TO):
         seen.append(items[k])
         k += 1
     if k + 1 < len(items) and is_(items[k], C.BUILD) and isinstance(items[k + 1], Agent):
@@ -948,16 +1105,19 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
         k += 1
     if k >= len(items):
         return
-    if _possessive(items[k]) and _job_after(items, k + 1) and any(is_(x, C.BE) for x in seen):
-        agent, marker = items[k], _job_after(items, k + 1)  # "the stem is the person's job"
+    if _possessive(items[k]) and (_job_after(items, k + 1) or _ends_clause(items, k + 1)) \
+            and any(is_(x, C.BE) for x in seen):
+        agent, marker = items[k], _job_after(items, k + 1)  # "the stem is the person's (job)"
     elif k + 1 < len(items) and isinstance(items[k + 1], Agent) and (
             is_(items[k], C.BY) or (is_(items[k], C.FOR) and all(is_(x, C.BE, C.MODAL, C.ONLY) for x in seen))
-            or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in _GOES_TO for x in seen))
+            or (is_(items[k], C.PREP) and items[k].norm == "to" and any(x.norm in GOES_TO for x in seen))
             or (is_(items[k], C.LIMIT) and items[k].norm == "up to" and any(is_(x, C.BE) for x in seen))):
         agent, marker = items[k + 1], [items[k]]  # "... by the person", "... goes to the human"
     elif isinstance(items[k], Agent) and seen and all(is_(x, C.DO, C.BUILD, C.MODAL) for x in seen) \
             and any(is_(x, C.DO, C.BUILD) for x in seen) and _ends_clause(items, k + 1):
         agent, marker = items[k], []  # "the rest make the robot", "the top bar does the person": the agent last
+    elif isinstance(items[k], Agent) and not seen and r.last_assign is not None and _ends_clause(items, k + 1):
+        agent, marker = items[k], []  # "the bottom part make the human, the rest the robot": the verb elided
     else:
         return
     if _rest_of_limit(r, parts, agent):

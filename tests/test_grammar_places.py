@@ -1,0 +1,160 @@
+"""Where the glyph goes on the grid, in every form people write it: an edge, a side, a half, a corner, the
+first or last column or row of the grid, with or without 'please' or a comma, before or after the glyph, a
+part of the glyph said to lie there, and a place said not to be the glyph's."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from readings import meaning, question
+from planner_service.domain.world import default_world
+from planner_service.grounding import ground
+from planner_service.interpret.grammar import parse_mission
+
+SIDES = {"top": "anchored top", "bottom": "anchored bottom", "left": "anchored left", "right": "anchored right"}
+CORNERS = {"top left": "anchored top left", "top right": "anchored top right", "bottom left": "anchored bottom left",
+           "bottom right": "anchored bottom right", "lower right": "anchored bottom right",
+           "upper left": "anchored top left", "down left": "anchored bottom left"}
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(sorted(SIDES)), st.sampled_from(["edge", "side", "half"]),
+       st.sampled_from(["", " of the grid", " of the table"]), st.sampled_from(["", " pls", " please"]),
+       st.sampled_from(["{p}. letter L", "{p}, an L", "{p} - L", "Build an L, {p}"]))
+def test_a_side_of_the_grid_on_its_own(side, noun, of, filler, phrasing):
+    place = f"{side} {noun}{of}{filler}"
+    assert meaning(phrasing.format(p=place)) == ["build the letter L", SIDES[side]], phrasing.format(p=place)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(SIDES)), st.sampled_from(["on the {s} edge", "along the {s} edge", "on the {s} side",
+                                                        "along the grid's {s} edge", "in the {s} half of the grid",
+                                                        "on {s} side of grid", "on the very {s}"]),
+       st.booleans())
+def test_a_side_with_a_preposition_before_or_after_the_glyph(side, place, before):
+    where = place.format(s=side)
+    mission = f"{where}, build a T" if before else f"Build a T {where}"
+    assert meaning(mission) == ["build the letter T", SIDES[side]], mission
+
+
+@pytest.mark.parametrize("corner", sorted(CORNERS))
+@pytest.mark.parametrize("phrasing", ["{c} corner pls. letter L", "L in the {c} corner", "In the corner {c} I want a L."])
+def test_corners(corner, phrasing):
+    assert meaning(phrasing.format(c=corner)) == ["build the letter L", CORNERS[corner]]
+
+
+@pytest.mark.parametrize("ordinal, line, means", [("first", "column", "anchored left"), ("last", "column", "anchored right"),
+                                                  ("first", "row", "anchored top"), ("last", "row", "anchored bottom")])
+def test_the_first_or_last_column_or_row_of_the_grid_is_its_side(ordinal, line, means):
+    assert meaning(f"Build an H in the very {ordinal} {line} of the grid") == ["build the letter H", means]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("E please, with its stem in the very first column of the grid", ["build the letter E", "anchored left"]),
+    ("the T's bar should lie on the top row of the grid", ["build the letter T", "anchored top"]),
+    ("build an L with its foot along the grid's bottom edge", ["build the letter L", "anchored bottom"]),
+])
+def test_a_part_of_the_glyph_said_to_lie_at_a_place_of_the_grid(mission, means):
+    assert meaning(mission) == means
+
+
+def test_the_top_row_of_the_letter_is_still_a_part():
+    assert meaning("Build a T, the robot places the top row") == ["build the letter T", "the robot places the top row"]
+
+
+def test_a_place_said_not_to_be_the_glyphs():
+    assert meaning("Please make the letter E on left side from the grid, not in middle.") == [
+        "build the letter E", "anchored left"]
+    assert question("Build an L, not in the middle").startswith("Where should the L go? 'not in the middle'")
+
+
+GOALS = [("Build an L", "L"), ("Make a T", "T"), ("Could you build an E", "E"), ("I'd like an H", "H"),
+         ("Assemble the letter F", "F")]
+
+
+AGENTS = {"human": ["the human", "the person", "the operator"], "robot": ["the robot", "the arm", "the robot arm"]}
+
+
+OTHER = {"human": "robot", "robot": "human"}
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(GOALS), st.sampled_from(["top left", "top-right", "bottom left corner", "bottom right",
+                                                "top left corner of the grid"]),
+       st.sampled_from(["", " in red"]))
+def test_a_corner_said_on_its_own_places_the_glyph(goal, corner, colour):
+    mission = f"{goal[0]}{colour}, {corner}"
+    anchor = corner.replace("-", " ").replace(" corner of the grid", "").replace(" corner", "")
+    assert f"anchored {anchor}" in meaning(mission), mission
+
+
+@pytest.mark.parametrize("edge", ["flush against the right edge", "up against the right wall", "pushed to the right",
+                                  "aligned to the right", "against the right side"])
+def test_a_glyph_against_an_edge(edge):
+    assert meaning(f"Build an L {edge}") == ["build the letter L", "anchored right"]
+
+
+@pytest.mark.parametrize("where,means", [("right at the top", "anchored top"), ("right in the middle", "centred"),
+                                         ("just at the bottom", "anchored bottom")])
+def test_an_intensified_place_is_the_place(where, means):
+    spec = parse_mission(f"Build a T {where} of the grid")
+    assert spec.meaning() == ["build the letter T", means]
+
+
+@pytest.mark.parametrize("said", ["touching the top edge", "touching the top edge of the grid", "flush with the top edge",
+                                  "lined up with the top side", "hugging the top edge"])
+def test_the_glyph_against_an_edge_said_with_a_verb_is_anchored(said):
+    assert meaning(f"Build an L {said}") == ["build the letter L", "anchored top"]
+
+
+def test_touching_a_part_is_no_place():
+    assert meaning("Build an L; don't let the robot touch the top") == ["build the letter L",
+                                                                         "the robot never places the top row"]
+
+
+@pytest.mark.parametrize("where,means", [("at the very top", "anchored top"), ("on the far left", "anchored left"),
+                                         ("all the way at the bottom", "anchored bottom"),
+                                         ("in the very far top right corner", "anchored top right"),
+                                         ("at the extreme bottom", "anchored bottom"),
+                                         ("right at the very top", "anchored top")])
+def test_an_intensified_place_is_the_place_whatever_the_intensifier(where, means):
+    assert meaning(f"Build a T {where} of the grid") == ["build the letter T", means]
+
+
+def test_the_person_alone_at_the_very_top_is_refused_with_the_reach():
+    from planner_service.errors import InfeasibleMission
+
+    spec = parse_mission("The person builds an E by themselves at the very top of the grid")
+    assert spec.meaning() == ["build the letter E", "anchored top", "only the human places blocks"]
+    with pytest.raises(InfeasibleMission):
+        ground(spec, default_world())
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.data(), st.sampled_from(["I want", "I'd like"]))
+def test_an_agent_put_on_a_letter_of_the_word_places_it(kind, data, want):
+    first = data.draw(st.sampled_from(AGENTS[kind]))
+    second = data.draw(st.sampled_from(AGENTS[OTHER[kind]]))
+    mission = f"Spell HI. {want} {first} on the H, and {second} on the I."
+    assert meaning(mission) == ["build the word HI", f"the {kind} places letter 1",
+                                f"the {OTHER[kind]} places letter 2"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.data(), st.sampled_from(["have", "let"]),
+       st.sampled_from([("the number 7", "digit 7"), ("the letter L", "letter L"), ("the whole T", "letter T")]))
+def test_an_agent_handling_the_goal_alone_places_every_block(kind, data, verb, goal):
+    agent = data.draw(st.sampled_from(AGENTS[kind]))
+    mission = f"{verb} {agent} handle {goal[0]} alone"
+    assert meaning(mission) == [f"build the {goal[1]}", f"only the {kind} places blocks"], mission
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from("TLXHEFU"), st.sampled_from(["in the middle", "in the centre", "in the center", "centred"]),
+       st.sampled_from(["", " pls", " please"]))
+def test_a_bare_glyph_in_the_middle(glyph, place, filler):
+    spec = parse_mission(f"{glyph} {place}{filler}")
+    assert spec.goal is not None and spec.goal.text == glyph
+    assert "centred" in spec.meaning()
