@@ -306,6 +306,8 @@ class Service:
 
     def chat_and_go(self, mission: str) -> tuple[str, dict]:
         first = httpx.post(f"{self.base}/v1/chat", json={"message": mission}, timeout=60).json()
+        if "mission_id" not in first:  # the chat planned nothing (a refusal, or planning over its budget)
+            raise NotPlanned(first.get("reply", str(first)))
         go = httpx.post(f"{self.base}/v1/chat", json={"message": "go", "conversation_id": first["conversation_id"]},
                         timeout=60).json()
         return first["mission_id"], {"plan": first.get("plan") or {}, "go_reply": go.get("reply", "")}
@@ -362,6 +364,14 @@ def _runs(observer: BusObserver, mission: str) -> dict:
     return {"agents_answered": answered, "finished": len(finished), "ran_twice": twice}
 
 
+class NotPlanned(Exception):
+    """The chat answered the mission without a plan; the scenario is a row of its own, not a crash of the soak."""
+
+
+def _not_planned_row(sc: Scenario, reply: str, wall: float) -> dict:
+    return _service_row(sc, {"status": "not_planned", "message": f"the chat planned nothing: {reply}"}, None, {}, wall, {})
+
+
 def _service_row(sc: Scenario, view: dict | None, seen: dict | None, runs: dict, wall: float, extra: dict) -> dict:
     status = view.get("status") if view else None
     message = view.get("message", "") if view else "the mission had not ended within the limit"
@@ -400,7 +410,10 @@ def run_restart(sc: Scenario, workdir: Path) -> dict:
                     enough.set()
 
         observer.hooks.append(count)
-        mission_box["id"], chat = service.chat_and_go(sc.mission)
+        try:
+            mission_box["id"], chat = service.chat_and_go(sc.mission)
+        except NotPlanned as refused:
+            return _not_planned_row(sc, str(refused), time.monotonic() - t0)
         t_go = time.monotonic()
         if sc.drop_before:
             arm = extra["drop_to"] = _busy_arm(chat["plan"], rng)
@@ -449,7 +462,10 @@ def run_outage(sc: Scenario, workdir: Path) -> dict:
                 mission_box["revisions_at_kill"] = observer.checker.revisions
 
         observer.hooks.append(kill_router)
-        mission_box["id"], chat = service.chat_and_go(sc.mission)
+        try:
+            mission_box["id"], chat = service.chat_and_go(sc.mission)
+        except NotPlanned as refused:
+            return _not_planned_row(sc, str(refused), time.monotonic() - t0)
         t_go = time.monotonic()
         arm = _busy_arm(chat["plan"], rng)
         observer.publish(f"tessera/sim/faults/{arm}", sim_fault(arm))
