@@ -368,8 +368,9 @@ class NotPlanned(Exception):
     """The chat answered the mission without a plan; the scenario is a row of its own, not a crash of the soak."""
 
 
-def _not_planned_row(sc: Scenario, reply: str, wall: float) -> dict:
-    return _service_row(sc, {"status": "not_planned", "message": f"the chat planned nothing: {reply}"}, None, {}, wall, {})
+def _not_planned_row(sc: Scenario, reply: str, observer, wall: float) -> dict:
+    view = {"status": "not_planned", "message": f"the chat planned nothing: {reply}"}
+    return _service_row(sc, view, observer.summary(), {}, wall, {})
 
 
 def _service_row(sc: Scenario, view: dict | None, seen: dict | None, runs: dict, wall: float, extra: dict) -> dict:
@@ -413,7 +414,7 @@ def run_restart(sc: Scenario, workdir: Path) -> dict:
         try:
             mission_box["id"], chat = service.chat_and_go(sc.mission)
         except NotPlanned as refused:
-            return _not_planned_row(sc, str(refused), time.monotonic() - t0)
+            return _not_planned_row(sc, str(refused), observer, time.monotonic() - t0)
         t_go = time.monotonic()
         if sc.drop_before:
             arm = extra["drop_to"] = _busy_arm(chat["plan"], rng)
@@ -465,7 +466,7 @@ def run_outage(sc: Scenario, workdir: Path) -> dict:
         try:
             mission_box["id"], chat = service.chat_and_go(sc.mission)
         except NotPlanned as refused:
-            return _not_planned_row(sc, str(refused), time.monotonic() - t0)
+            return _not_planned_row(sc, str(refused), observer, time.monotonic() - t0)
         t_go = time.monotonic()
         arm = _busy_arm(chat["plan"], rng)
         observer.publish(f"tessera/sim/faults/{arm}", sim_fault(arm))

@@ -20,7 +20,8 @@ def test_five_soak_scenarios_end_well_and_every_revision_passes_the_observer(tmp
     result = run_soak(5, SEED, baseline=False, services=("restart", "outage"), workdir=tmp_path, log=lambda line: None)
     rows = result["rows"]
     assert len(rows) == 5 and {r["kind"] for r in rows} == {"demo", "restart", "outage"}
-    assert all(r["observer"] is not None for r in rows), "the observer joined every run's router"
+    assert all(r["observer"] is not None for r in rows), \
+        f"the observer joined every run's router: {[(_what(r), r['outcome'], r['message']) for r in rows]}"
 
     # Every finding at once: a run can fail several checks, and each says something different.
     problems = [(r, p) for r in rows for p in r["observer"]["problems"]]
