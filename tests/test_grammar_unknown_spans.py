@@ -54,3 +54,60 @@ def test_context_never_makes_a_request_refused(mission, means):
 @pytest.mark.parametrize("mission", ["Bulid an X fro me?", "Build an L. Thanks a lot for the lesson I gave."])
 def test_no_style_in_a_word_for_someone(mission):
     assert meaning(mission)[0].startswith("build the letter")
+
+
+DRAWN = ["mirrored", "flipped", "rotated", "in italics", "upside-down", "with a shadow", "diagonally", "slanted",
+         "in 3D", "reversed"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(DRAWN), st.sampled_from("LTHEF"), st.sampled_from(["Build an {g}, {s}.", "make the {g} {s} please",
+                                                                          "{g} {s}", "Put an {g} on the grid, {s}"]))
+def test_a_way_of_drawing_said_anywhere_is_asked_back(style, glyph, phrasing):
+    """A word of the lexicon's DRAWING_STYLES, wherever it stands in a span no rule read, is asked back quoting it."""
+    asked = question(phrasing.format(g=glyph, s=style))
+    assert f"the {glyph} as I draw it" in asked and style.split()[-1].lower() in asked.lower(), asked
+
+
+VERBS = ["glue", "tape", "nail", "stack", "wobble", "weld", "bolt"]
+OBJECTS = ["the blocks", "the corners", "the stem", "the top bar"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(VERBS), st.sampled_from(OBJECTS), st.sampled_from(["Build an L and {v} {o} together.",
+                                                                          "Build a T but {v} {o} a little",
+                                                                          "Make an H. Then {v} {o}."]))
+def test_a_verb_it_does_not_know_on_the_blocks_is_asked_back_not_refused(verb, thing, phrasing):
+    """An unknown verb acting on the mission's blocks or parts says something of the mission: a question that
+    quotes it (never a plan, never 'I can't understand')."""
+    asked = question(phrasing.format(v=verb, o=thing))
+    assert f"'{verb}'" in asked, asked
+
+
+@pytest.mark.parametrize("mission, verb", [("Build a C and then photograph it for the newsletter.", "photograph"),
+                                           ("Make an H, then laminate it", "laminate"),
+                                           ("Spell HI and then frame it", "frame")])
+def test_what_is_done_to_the_glyph_after_building_is_asked_back(mission, verb):
+    assert f"I can't '{verb}' it" in question(mission)
+
+
+@pytest.mark.parametrize("mission, name", [("Build an H; Pedro will place the corners.", "Pedro"),
+                                           ("Build a T. Ana does the stem.", "Ana"),
+                                           ("Build an O. Tom is off today.", "Tom"),
+                                           ("Lucia is on holiday this week. Build an E.", "Lucia")])
+def test_a_name_opening_its_statement_where_an_agent_goes_is_asked_back(mission, name):
+    """A person not in the team, doing a part or away today, is asked about: who is it, the human or the robot?"""
+    assert question(mission).startswith(f"Who is '{name}' in '")
+
+
+@pytest.mark.parametrize("typed", ["purpose", "stack", "train", "control", "tower", "water"])
+def test_an_everyday_english_word_is_no_typo_of_a_lexicon_word(typed):
+    from planner_service.interpret.grammar.lexicon import closest
+    assert closest(typed) is None
+
+
+@pytest.mark.parametrize("typed, meant", [("bloks", "blocks"), ("robto", "robot"), ("leter", "letter"),
+                                          ("gird", "grid"), ("missions", "mission"), ("broke", "broken")])
+def test_slips_and_inflections_are_still_read_as_the_lexicon_word(typed, meant):
+    from planner_service.interpret.grammar.lexicon import closest
+    assert closest(typed) == meant

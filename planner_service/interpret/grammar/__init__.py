@@ -308,7 +308,10 @@ def read(text: str, context_text: str | None = None) -> Reading:
 
 def _cannot_work(r: Reading, agent: Word, segment: list[Word]) -> None:
     source = span_text(r.text, _trimmed(segment))
-    if isinstance(agent.value, str):  # "r1 is broken": that agent never places a block
+    if agent.concept not in (C.HUMAN, C.ROBOT):  # "Tom is off today": who is Tom?
+        r.ask(f"Who is '{agent.text}' in '{source}': the human or the robot? Say it as one of them, for example "
+              "'the robot is off today'.")
+    elif isinstance(agent.value, str):  # "r1 is broken": that agent never places a block
         r.add(AssignRule(agent=agent.value, selector=Selector(), mode="never"), source=source)
     else:
         other = "manipulator" if agent.concept is C.HUMAN else "human"

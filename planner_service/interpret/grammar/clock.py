@@ -4,35 +4,40 @@ of day", "before my meeting at 14:00").
 The planner has a mission clock, which starts when the plan does, not a wall clock: such a time is never a
 deadline it can keep, and never dropped in silence. Said beside a duration ("... by then. Everything has to be
 finished within 90 seconds"), the duration is the plan's deadline and the clock time is listed; said alone, it is
-asked back, offering a duration instead. One pass over the words, before the context and the goal read them;
-the words are the lexicon's (CLOCK_WORDS, CLOCK_PREPS).
+asked back, offering a duration instead. After 'at', 'for' or 'around' only a time that can be nothing else
+counts ("ready at 14:30", "for 3pm"); an hour with a part of the day is one ("by 3 this afternoon"). A clock time in
+a sentence that asks nothing ("Quick one before I leave for the weekend.", "We have visitors at 14:00.") or tells
+what happened ("I only got in at 10am") is the story's, left to the context. One pass over the words, before the context and the goal read them; the words are
+the lexicon's (CLOCK_WORDS, CLOCK_PREPS, LOOSE_CLOCK_PREPS, DAY_PARTS).
 """
 
 from __future__ import annotations
 
 import re
 
-from .lexicon import CLOCK_PREPS, CLOCK_WORDS, C
+from .lexicon import CLOCK_PREPS, CLOCK_WORDS, DAY_PARTS, LOOSE_CLOCK_PREPS, STORY_SUBJECTS, C
+from .context import past
 from .word import Word
 
-__all__ = ["QUESTION", "clock_times"]
+__all__ = ["QUESTION", "clock_times", "on_the_clock"]
 
 _AM_PM = re.compile(r"\d{1,2}(?:[:.]\d{2})?(?:am|pm|a\.m|p\.m)")
 _REACH = 6  # how far after 'by', 'before' or 'until' a clock time may be said
 
 
-def _clock_word(words: list[Word], k: int) -> int:
-    """How many words at k say a time of day or a date (0: none)."""
+def _clock_word(words: list[Word], k: int, strict: bool = False) -> int:
+    """How many words at k say a time of day or a date (0: none); `strict`: only a time that can be nothing else
+    (an hour on the clock, not 'lunch' or 'the weekend')."""
     w = words[k]
     nxt = words[k + 1] if k + 1 < len(words) else None
     after = words[k + 2] if k + 2 < len(words) else None
-    if w.norm in CLOCK_WORDS or _AM_PM.fullmatch(w.norm):
+    if _AM_PM.fullmatch(w.norm) or w.kind == "hour" or w.norm in CLOCK_WORDS and not strict:
         return 1
+    if w.concept is C.NUMBER and nxt is not None and (nxt.norm in DAY_PARTS or nxt.norm == "this" and after is not None
+                                                     and after.norm in DAY_PARTS):
+        return 2 if nxt.norm in DAY_PARTS else 3  # "by 3 this afternoon", "by 10 tomorrow"
     if w.concept is C.NUMBER and nxt is not None and nxt.norm in ("pm", "am", "o'clock", "oclock", "p", "a"):
         return 2  # "5 pm", "3 o'clock"
-    if w.concept is C.NUMBER and nxt is not None and nxt.is_mark and nxt.norm == ":" and after is not None \
-            and after.concept is C.NUMBER and w.end == nxt.start and nxt.end == after.start:
-        return 3  # "14:00"
     if w.norm in ("half", "quarter") and nxt is not None and nxt.norm in ("past", "to"):
         return 2  # "half past ten"
     if w.norm == "end" and nxt is not None and nxt.norm == "of":
@@ -40,26 +45,61 @@ def _clock_word(words: list[Word], k: int) -> int:
     return 0
 
 
+def on_the_clock(w: Word) -> bool:
+    """A word that is an hour on the clock wherever it stands ('14:30', '5pm')."""
+    return w.kind == "hour" or bool(_AM_PM.fullmatch(w.norm))
+
+
 def clock_times(words: list[Word]) -> list[list[Word]]:
     """The spans that set a time on the wall clock ('by 5pm'), their words claimed."""
     spans: list[list[Word]] = []
     for i, w in enumerate(words):
-        if w.used or w.is_mark or w.norm not in CLOCK_PREPS:
+        loose = w.norm in LOOSE_CLOCK_PREPS
+        if w.used or w.is_mark or not (w.norm in CLOCK_PREPS or loose):
             continue
-        for k in range(i + 1, min(len(words), i + 1 + _REACH)):
+        for k in range(i + 1, min(len(words), i + 1 + (_LOOSE_REACH if loose else _REACH))):
             x = words[k]
-            length = _clock_word(words, k)
-            if not length and (x.is_mark and x.norm in ".;!?," or x.concept in (C.PART, C.HUMAN, C.ROBOT)
-                               and x.value != "cell"):
-                break  # "before the stem", "by the robot": no time
+            length = _clock_word(words, k, strict=loose)
+            if not length and (x.is_mark and x.norm in ".;!?," or x.concept in (C.PART, C.HUMAN, C.ROBOT, C.POS,
+                                                                                 C.CORNER_POS) and x.value != "cell"):
+                break  # "before the stem", "by the robot", "at the top": no time
             if length:
                 end = _end(words, k + length)
                 span = words[i:end]
-                for x in span:
-                    x.used = True
-                spans.append(span)
+                if _asks(words, span):
+                    for x in span:
+                        x.used = True
+                    spans.append(span)
                 break
     return spans
+
+
+_LOOSE_REACH = 3  # "at about 3pm", "around 14:30"
+_ASKING = (C.BUILD, C.SPELL, C.WANT, C.DO, C.PASSIVE, C.LET, C.MODAL, C.HUMAN, C.ROBOT, C.LETTER, C.DIGIT, C.WORD,
+           C.END)
+
+
+def _asks(words: list[Word], span: list[Word]) -> bool:
+    """Does the sentence around the span ask for something (a verb of building or doing, an agent, the glyph)? A
+    sentence that asks nothing tells ("Quick one before I leave for the weekend", "We have visitors at 14:00")."""
+    first, last = span[0].pos, span[-1].pos
+    while first > 0 and not (words[first - 1].is_mark and words[first - 1].norm in ".;!?\n"):
+        first -= 1
+    while last + 1 < len(words) and not (words[last + 1].is_mark and words[last + 1].norm in ".;!?\n"):
+        last += 1
+    inside = {x.pos for x in span}
+    if past(words[first:last + 1]):
+        return False  # "I only got in at 10am": what happened, no time for the plan
+    return any(x.pos not in inside and (x.concept in _ASKING and not _told(words, x.pos)
+                                        or x.upper and x.is_letter and x.norm not in "ai")
+               for x in words[first:last + 1])
+
+
+def _told(words: list[Word], k: int) -> bool:
+    """A verb said of the writer or the people around ('we have visitors', 'I leave'): it tells, it asks nothing."""
+    prev = words[k - 1] if k > 0 else None
+    return words[k].concept in (C.LET, C.DO, C.GIVE) and prev is not None and (prev.norm in STORY_SUBJECTS
+                                                                               or prev.concept is C.ME)
 
 
 def _end(words: list[Word], end: int) -> int:

@@ -136,7 +136,8 @@ def _past(content: list[Word], k: int) -> bool:
                                                          or before.norm in STORY_SUBJECTS and not _named_letter(content, k - 1)):
         return True  # "the robot placed the corners", "we built it": told of an agent, not asked of one
     return w.norm.endswith("ed") and w.concept is C.UNKNOWN and before is not None \
-        and before.concept not in (C.BE, C.MODAL, C.PREP, C.DET) and not before.is_mark
+        and before.concept not in (C.BE, C.MODAL, C.PREP, C.DET) and not before.is_mark \
+        and not (before.is_letter and before.upper)  # "L mirrored": the glyph, described
 
 
 def past(words: list[Word]) -> bool:

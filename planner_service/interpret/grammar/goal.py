@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import C, CAPITAL_WORDS, MADE_WORDS, NAME_POSSESSIVES, RECIPIENTS, WHOLE_WORDS
+from .lexicon import C, CAPITAL_WORDS, DRAWING_STYLES, MADE_WORDS, NAME_POSSESSIVES, RECIPIENTS, WHOLE_WORDS
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
@@ -57,7 +57,8 @@ def _glyphs(w: Word) -> str:
 def _next(words: list[Word], i: int, skip: tuple[C, ...] = _SKIP_BEFORE_OBJECT) -> int:
     """The index of the next word at or after i that carries content (len(words) if none)."""
     n = len(words)
-    while i < n and not words[i].is_mark and (words[i].concept in skip or words[i].norm in WHOLE_WORDS) \
+    while i < n and not words[i].is_mark and (words[i].concept in skip or words[i].norm in WHOLE_WORDS
+                                              or words[i].norm in DRAWING_STYLES) \
             and not _glyph_token(words, i) \
             and not (words[i].upper and len(words[i].norm) > 1 and words[i].concept is C.FILLER):
         i += 1
@@ -366,7 +367,8 @@ def _heads_message(words: list[Word], i: int) -> bool:
         k -= 1
     opens = k < 0 or words[k].is_mark and words[k].norm in SEPARATORS
     nxt = words[i + 1] if i + 1 < len(words) else None
-    return opens and (described or nxt is not None and not nxt.is_mark and nxt.concept in _AFTER_HEAD)
+    return opens and (described or nxt is not None and not nxt.is_mark and (nxt.concept in _AFTER_HEAD
+                                                                            or nxt.norm in DRAWING_STYLES))
 
 
 def _counted_glyph(words: list[Word], i: int) -> tuple[str, int, list[Word]] | None:

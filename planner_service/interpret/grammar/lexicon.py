@@ -16,7 +16,7 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "CLOCK_PREPS", "CLOCK_WORDS", "COLOURS", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["C", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
@@ -148,6 +148,11 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
 # Times on the wall clock and dates (clock.py): a deadline the mission clock cannot keep ("by 5pm", "before
 # lunch"), said after one of CLOCK_PREPS.
 CLOCK_PREPS = frozenset({"by", "before", "until", "till", "til", "no later than", "not later than"})
+# After these only a time that can be nothing else ("ready at 14:30", "for 3pm", "around 4 o'clock"): "at noon" in
+# "we have visitors at noon" is the story's.
+LOOSE_CLOCK_PREPS = frozenset({"at", "around", "for", "about", "from"})
+# Parts of a day after an hour ("by 3 this afternoon", "by 10 tomorrow", "at 4 in the afternoon").
+DAY_PARTS = frozenset({"morning", "afternoon", "evening", "tonight", "today", "tomorrow"})
 CLOCK_WORDS = frozenset({
     "noon", "midday", "midnight", "lunch", "lunchtime", "breakfast", "dinner", "supper", "tonight", "tomorrow",
     "eod", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "weekend", "meeting",
@@ -158,6 +163,17 @@ CLOCK_WORDS = frozenset({
 LENGTH_UNITS = frozenset({"cm", "mm", "centimetre", "centimetres", "centimeter", "centimeters", "millimetre",
                           "millimetres", "millimeter", "millimeters", "inch", "inches", "metre", "metres", "meter",
                           "meters", "ft"})
+
+# Ways of drawing or finishing the glyph that the planner cannot do: it lays whole blocks flat, upright, in its
+# own font ("an F, mirrored", "lay it diagonally across the grid", "with a drop shadow", "in italics"). Said
+# anywhere in a span no rule read, the span is asked back quoting it (meaning.py).
+DRAWING_STYLES = frozenset({
+    "mirrored", "mirror", "mirror-image", "flipped", "reversed", "backwards", "backward", "rotated", "sideways",
+    "diagonal", "diagonally", "slanted", "slanting", "tilted", "skewed", "italic", "italics", "cursive", "bold",
+    "hollow", "outlined", "upside", "shadow", "shadows", "shadowed", "shading", "3d", "embossed", "raised", "inverted",
+    "upside-down", "curved", "curvy", "wavy", "wobbly", "glowing", "sparkly", "serif", "serifs", "underlined",
+    "strikethrough", "zigzag",
+})
 
 # What a part of the glyph does where it is ("its bar should lie on the top row of the grid").
 POSTURES = frozenset({"lie", "lies", "lay", "sit", "sits", "stand", "stands", "rest", "rests", "run", "runs",
@@ -279,7 +295,7 @@ _WORDS: dict[C, list[str]] = {
     C.AND: ["and", "plus", "&", "as well as"],
     C.OR: ["or"],
     C.PREP: ["in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "inside", "along", "beside",
-             "around", "against"],
+             "around", "against", "across"],
     C.OF: ["of"],
     C.FOR: ["for"],
     C.BY: ["by"],
@@ -678,7 +694,42 @@ def closest(word: str) -> str | None:
             key = (int(dist), not _swapped(word, candidate), -fuzz.ratio(word, candidate), candidate)
             if best is None or key < best:
                 best = key
+    if best is not None and _everyday(word) and not _inflection(word, best[3]):
+        return None  # "on purpose" is no "purple", "stack" no "stalk", "the late request" no "later"
     return best[3] if best else None
+
+
+# A word this common in written English is a word of its own, not a slip for a lexicon word (pyspellchecker's
+# English word frequencies: "purpose" 39585, "stack" 10855; the slips people make, "bloks", "robto", "leter",
+# are not there, and a rare real word typed for a lexicon one, "gird" for grid (252), is still read as a slip).
+EVERYDAY_FREQUENCY = 1000
+_SUFFIXES = ("", "s", "es", "d", "ed", "ing", "ly", "er", "est", "n", "en")
+
+
+@lru_cache(maxsize=1)
+def _frequencies():
+    from spellchecker import WordFrequency  # loaded on the first unknown word, not at import
+
+    frequencies = WordFrequency()
+    frequencies.load_dictionary(_english_dictionary())
+    return frequencies
+
+
+def _english_dictionary() -> str:
+    from importlib.resources import files
+
+    return str(files("spellchecker") / "resources" / "en.json.gz")
+
+
+def _everyday(word: str) -> bool:
+    return _frequencies()[word] >= EVERYDAY_FREQUENCY
+
+
+def _inflection(word: str, candidate: str) -> bool:
+    """Another form of the same word ("loves" of love, "missions" of mission, "broke" of broken): read as it."""
+    stems = {word[:len(word) - len(x)] for x in _SUFFIXES if word.endswith(x) and len(word) - len(x) >= 3}
+    return any(candidate[:len(candidate) - len(x)] in stems for x in _SUFFIXES if candidate.endswith(x)) \
+        or candidate.startswith(word) and len(candidate) - len(word) <= 2
 
 
 def last_letter_dropped(word: str) -> str | None:

@@ -14,8 +14,10 @@ Which words carry meaning is data: `ABOUT` maps what a span can be about to the 
 
 from __future__ import annotations
 
-from .lexicon import C, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, TELLERS
+from .lexicon import C, CLAUSE_BREAKS, DRAWING_STYLES, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, TELLERS
 from .clauses import span_text
+from .clock import QUESTION as CLOCK_QUESTION
+from .clock import on_the_clock
 from .context import past
 from .reading import Reading
 from .word import Word
@@ -70,6 +72,8 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
         after = words[i + 1] if i + 1 < len(words) else None
         what = _unknown_kind(w, every or words, goal_text) or what
+        if on_the_clock(w):
+            what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
         if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
                 and after.concept in (C.UNKNOWN, C.COLOUR):
             what = "glyph"  # "make it glow", "paint it gold": the glyph, changed ("make it nice" asks nothing)
@@ -102,6 +106,16 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
     if w.norm in ("one", "ones") and prev is not None and prev.norm == "the" and prev2 is not None \
             and prev2.norm in ("like", "as"):
         return "reference"
+    if w.norm in DRAWING_STYLES:
+        return "style"  # "an F, mirrored", "lay it diagonally", "with a drop shadow": wherever it stands
+    target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
+    opens = prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL) \
+        or prev.norm in CLAUSE_BREAKS
+    if opens and w.read_as is None and not w.is_letter and w.concept in (C.UNKNOWN, C.FILLER) and " " not in w.norm \
+            and target is not None \
+            and (target.norm in GLYPH_PRONOUNS and nxt is target or _is_goal(target, goal_text)) \
+            and prev is not None and (prev.concept in (C.AND, C.THEN) or prev.norm in CLAUSE_BREAKS):
+        return "done"  # "and then photograph it", "but laminate the T": done to the glyph, which I only build
     if not (w.concept is C.UNKNOWN or w.concept is C.FILLER and w.value == "ly") or w.read_as is not None or w.is_letter:
         return None  # (an unknown word ending in -ly, "sparkly", is read as an adverb: unknown still)
     if w.norm in LENGTH_UNITS and prev is not None and prev.concept is C.NUMBER:
@@ -110,11 +124,14 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
             nxt is not None and nxt.concept in (C.DO, C.PASSIVE, C.MODAL) or prev.concept in (C.LET, C.WITH, C.BY)
             or nxt is not None and nxt.concept is C.FROM):
         return "name"  # "let Maria do the corners", "Kevin from accounting does the foot"
-    target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
-    if w.concept is C.UNKNOWN and target is not None and target.used and target.concept in (
-            C.PART, C.HUMAN, C.ROBOT, C.COLOUR, C.CORNER_POS, C.POS, C.ORIENT, C.CROSS) \
-            and (prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL)):
-        return "verb"  # "Frobnicate the corners red": a verb I do not know, acting on what the rules read
+    after = every[w.pos + 2] if w.pos + 2 < len(every) else None
+    if w.text[:1].isupper() and not w.upper and (prev is None or prev.is_mark) and nxt is not None and (
+            nxt.concept in (C.DO, C.PASSIVE) or nxt.concept is C.MODAL and after is not None and after.concept is C.DO):
+        return "name"  # "Pedro will place the corners", "Ana does the stem": a name, opening its statement
+    if w.concept is C.UNKNOWN and target is not None and target.concept in (
+            C.PART, C.HUMAN, C.ROBOT, C.COLOUR, C.CORNER_POS, C.POS, C.ORIENT, C.CROSS) and opens:
+        return "verb"  # "Frobnicate the corners red", "glue the blocks together", "but wobble the stem": a verb I do
+        # not know, acting on the mission's blocks, parts or agents
     if nxt is not None and nxt.concept in (C.ME, C.PRON, C.DET):
         return None  # "an X fro me", "a lesson for us": no way of drawing the glyph
     if _is_goal(prev, goal_text) or prev is not None and prev.norm in ("in", "as") and _is_goal(prev2, goal_text) \
@@ -146,6 +163,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
                    f"make it '{found['style'].text}')")
     elif "reference" in found:
         out.append(f"the {glyph} as I draw it ('Build the {glyph}': I can't see the one you mean)")
+    if "done" in found:
+        out.append(f"the {glyph} as I build it, from blocks on the grid (I only place blocks; I can't "
+                   f"'{found['done'].text}' it)")
     if "verb" in found:
         out.append(f"to place them, the one thing I do with blocks ('the robot places the corners'; I don't know "
                    f"'{found['verb'].text}')")
@@ -175,7 +195,7 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
         out.append(f"blocks of that colour ('all in {found['colour'].norm}', 'the corners in {found['colour'].norm}')")
     if "place" in found:
         out.append(f"a place on the grid for the {glyph} ('in the top left corner', 'on the left')")
-    if ("order" in found or "limit" in found) and not agent:
+    if ("order" in found or "limit" in found) and not agent and not {"done", "verb"} & set(found):
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
     if "glyph" in found and not {"style", "reference"} & set(found):
@@ -196,6 +216,8 @@ def _question(span: str, found: dict[str, Word], r: Reading) -> str:
         name = found["name"].text
         return (f"Who is '{name}' in '{span}': the human or the robot? Say it as one of them, for example 'the human "
                 "does the corners'.")
+    if "clock" in found:
+        return CLOCK_QUESTION.format(said=span)
     readings = _readings(found, r)
     shown = span if len(span) <= 80 else span[:77] + "..."
     return (f"I'm not sure what '{shown}' asks of the plan. Did you mean {', or '.join(readings[:2])}? Say it in "

@@ -93,6 +93,12 @@ def _join(words: list[Word], text: str) -> list[Word]:
             out.append(w)  # "L-shaped": the hyphen only joins two words
             i += 2
             continue
+        if _is_int(w) and i + 2 < n and words[i + 1].norm == ":" and _is_int(words[i + 2]) and len(w.norm) <= 2 \
+                and len(words[i + 2].norm) == 2 and _adjacent(w, words[i + 1]) and _adjacent(words[i + 1], words[i + 2]):
+            hour = text[w.start:words[i + 2].end]  # "14:30": an hour on the clock, one word (clock.py reads it)
+            out.append(Word(hour, hour, C.UNKNOWN, None, w.start, words[i + 2].end, "hour"))
+            i += 3
+            continue
         if _is_int(w) and i + 2 < n and words[i + 1].norm in (".", ",") and _is_int(words[i + 2]) \
                 and _adjacent(w, words[i + 1]) and _adjacent(words[i + 1], words[i + 2]) \
                 and (words[i + 1].norm == "." or len(words[i + 2].norm) == 3):

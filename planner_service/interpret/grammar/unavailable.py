@@ -40,10 +40,25 @@ def _says_unavailable(words: list[Word], k: int) -> int:
     return 1 if w.norm in UNAVAILABLE_AFTER_BE and before is not None and before.norm in STATE_VERBS else 0
 
 
+def _name(words: list[Word]) -> int | None:
+    """'Tom is off today': a name opening the statement, where its agent would be (who is Tom? asked back)."""
+    k = 0
+    while k < len(words) and words[k].concept in (C.AND, C.STOP, C.FILLER) and not words[k].text[:1].isupper():
+        k += 1
+    w = words[k] if k < len(words) else None
+    if w is not None and w.concept is C.UNKNOWN and w.text[:1].isupper() and not w.upper and w.read_as is None \
+            and not w.is_letter and k + 1 < len(words) and words[k + 1].norm in STATE_VERBS:
+        return k
+    return None
+
+
 def unavailable(segment: list[Word]) -> Word | None:
-    """The agent a segment says cannot work today (its first agent, the subject), or None."""
+    """The agent a segment says cannot work today (its first agent, the subject), or None; a name where the agent
+    would be ('Tom is off today': no agent of the mission, asked back) is returned as it is."""
     words = [w for w in segment if not w.is_mark]
     first = next((i for i in range(len(words)) if _agent(words, i)), None)
+    if first is None:
+        first = _name(words)
     if first is None or any(w.norm in NOT_TODAY or w.concept in _ASKS and not w.used for w in words):
         return None
     if any(w.concept is C.LET and k + 1 < len(words) and (words[k + 1].concept in (C.DET, C.HUMAN, C.ROBOT, C.PRON))
