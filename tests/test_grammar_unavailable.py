@@ -51,3 +51,16 @@ def test_who_cannot_work_is_the_subject(mission, means):
 def test_the_past_the_future_and_requests_make_no_unavailability(mission):
     assert "only the human places blocks" not in meaning(mission)
     assert "only the robot places blocks" not in meaning(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("The human has a sprained wrist, so keep them out of it: build a 7.", ["build the digit 7", "only the robot places blocks"]),
+    ("our operator has an injury today. T please", ["build the letter T", "only the robot places blocks"]),
+    ("The arm has a jammed gripper. Build an L", ["build the letter L", "only the human places blocks"]),
+    ("the robot wont work today (firmware update). letter I", ["build the letter I", "only the human places blocks"]),
+    ("the arm isnt working, build an E", ["build the letter E", "only the human places blocks"]),
+    ("the person cant come in today. H please", ["build the letter H", "only the robot places blocks"]),
+    ("Robot is rebooting (software update). Make an L", ["build the letter L", "only the human places blocks"]),
+])
+def test_injuries_updates_and_contractions_typed_without_apostrophes(mission, means):
+    assert meaning(mission) == means

@@ -202,3 +202,16 @@ def test_i_as_the_person_talking_is_still_context():
 def test_plural_parts_go_to_an_agent(agent, part, verb, opening):
     mission = f"{opening.format(g=part[0])}{_cap(part[1])} {verb} to {agent[0]}"
     assert meaning(mission) == [f"build the letter {part[0]}", f"the {agent[1]} places {part[2]}"], mission
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Human he is tired today, give him maximum two blocks. Build T.",
+     ["build the letter T", "the human places at most 2 blocks", "spare the human (effort weighs 3)"]),
+    ("The robot it is slow today, give it the stem. Build a T", ["build the letter T", "the robot places the stem"]),
+    ("Build an L. The person is new, so keep her away from it.", ["build the letter L", "only the robot places blocks"]),
+    ("Build a T; the person is great, give her the top bar", ["build the letter T", "the human places the top bar"]),
+])
+def test_a_pronoun_after_keep_or_give_is_the_agent_named_before(mission, means):
+    """'keep them out of it', 'give him two blocks': the pronoun stands where only an agent can, so it is the last
+    agent named; an agent said again as a pronoun ('Human he is tired') is one subject."""
+    assert meaning(mission) == means

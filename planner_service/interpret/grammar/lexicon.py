@@ -16,7 +16,7 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["C", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
@@ -133,7 +133,7 @@ UNAVAILABLE = frozenset({
     "broken", "offline", "unavailable", "sick", "ill", "unwell", "absent", "faulty", "jammed", "crashed", "snapped",
     "busy", "recalibrated", "recalibrating", "calibrating", "serviced", "servicing", "repaired", "repairing",
     "maintenance", "unplugged", "disconnected", "overheated", "overheating", "malfunctioning", "defective",
-    "injured", "hurt", "stuck", "dead",
+    "injured", "hurt", "stuck", "dead", "sprained", "sprain", "injury", "bruised", "aching", "rebooting", "updating",
 })
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
@@ -144,6 +144,14 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "not here", "isn't here", "not in today", "not available", "isn't available", "day off", "off today",
     "not feeling well", "at the offsite", "at a conference", "called in sick", "down for",
 ))
+
+# Contractions typed without their apostrophe, read as typed with it ("the robot wont work today").
+CONTRACTIONS = {
+    "wont": "won't", "cant": "can't", "dont": "don't", "doesnt": "doesn't", "isnt": "isn't", "arent": "aren't",
+    "wasnt": "wasn't", "werent": "weren't", "shouldnt": "shouldn't", "mustnt": "mustn't", "wouldnt": "wouldn't",
+    "couldnt": "couldn't", "didnt": "didn't", "havent": "haven't", "hasnt": "hasn't", "ive": "i've",
+    "youre": "you're", "theyre": "they're", "thats": "that's", "whats": "what's", "its'": "it's",
+}
 
 # Times on the wall clock and dates (clock.py): a deadline the mission clock cannot keep ("by 5pm", "before
 # lunch"), said after one of CLOCK_PREPS.

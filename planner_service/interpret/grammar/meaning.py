@@ -14,7 +14,7 @@ Which words carry meaning is data: `ABOUT` maps what a span can be about to the 
 
 from __future__ import annotations
 
-from .lexicon import C, CLAUSE_BREAKS, DRAWING_STYLES, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, TELLERS
+from .lexicon import C, CLAUSE_BREAKS, DRAWING_STYLES, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, SUBJECT_PRONOUNS, TELLERS
 from .clauses import span_text
 from .clock import QUESTION as CLOCK_QUESTION
 from .clock import on_the_clock
@@ -36,6 +36,7 @@ ABOUT: dict[str, tuple[C, ...]] = {
     "limit": (C.LIMIT, C.FEWER, C.ATLEAST, C.MOST),
     "negation": (C.NEG, C.WITHOUT),
     "correction": (C.CORRECT,),
+    "assign": (C.GIVE,),
 }
 _CONCEPTS = {c: what for what, concepts in ABOUT.items() for c in concepts}
 _ANY_PART = ("cell", "part")  # "blocks", "pieces": the glyph's blocks, no part of it named
@@ -44,7 +45,7 @@ _ANY_PART = ("cell", "part")  # "blocks", "pieces": the glyph's blocks, no part 
 # What a span may say on its own and still ask for nothing: a count ("just a quick one"), a negation ("nothing
 # fancy", "no rush"), an order or a time word ("whenever you're ready", "before I go"), a limit word, or a part
 # ("I'd like the ends to stand out"). Each of them means something for the mission only beside another.
-_WEAK = frozenset({"count", "negation", "order", "time", "limit", "part"})
+_WEAK = frozenset({"count", "negation", "order", "time", "limit", "part", "assign"})
 
 
 def about(words: list[Word], goal_text: str | None = None, every: list[Word] | None = None,
@@ -143,9 +144,9 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
 
 def _strong_pairs(what: set[str]) -> bool:
     """Weak on their own, meaning something together: a count of blocks or of time, a part with an order, a
-    limit or a negation ("the rest, not the corners"), a limit with its count."""
+    limit, a negation or a verb that gives it to someone ("give it the stem") ("the rest, not the corners"), a limit with its count."""
     return bool({"count", "time"} <= what or {"count", "limit"} <= what or "part" in what and what & {
-        "order", "limit", "negation", "count"})
+        "order", "limit", "negation", "count", "assign"})
 
 
 def _agent(w: Word) -> str:
@@ -233,12 +234,17 @@ def _words_of(r: Reading, span: str) -> list[Word]:
     return [w for w in r.words if at <= w.start and w.end <= at + len(span)]
 
 
-def _sentence(r: Reading, run: list[Word]) -> list[Word]:
-    """The words of the run's sentence, from its start (after the last full stop, '?', '!' or ';') to the run's end."""
+def _sentence(r: Reading, run: list[Word], to_its_end: bool = False) -> list[Word]:
+    """The words of the run's sentence, from its start (after the last full stop, '?', '!' or ';') to the run's end
+    (`to_its_end`: to the end of its statement, the next mark)."""
     k = run[0].pos
     while k > 0 and k > run[0].pos - _SENTENCE and not (r.words[k - 1].is_mark and r.words[k - 1].norm in ".;!?\n"):
         k -= 1  # (a bounded look back: linear in the mission)
-    return [w for w in r.words[k:run[-1].pos + 1] if not w.is_mark]
+    end = run[-1].pos
+    while to_its_end and end + 1 < len(r.words) and end < run[-1].pos + _SENTENCE and not r.words[end + 1].is_mark \
+            and r.words[end + 1].concept is not C.AND and r.words[end + 1].norm not in CLAUSE_BREAKS:
+        end += 1  # "Human he is tired today": the statement the agent opens
+    return [w for w in r.words[k:end + 1] if not w.is_mark]
 
 
 _SENTENCE = 40  # how far back a run's sentence may start
@@ -256,7 +262,8 @@ def _story(r: Reading, run: list[Word]) -> bool:
     if any(w.concept in (C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.CORRECT) or w.concept is C.NUMBER
            and w.norm not in ("one", "two", "2") for w in run):
         return False
-    content = [w for w in _sentence(r, run) if w.concept not in (C.FILLER, C.STOP, C.AND, C.THEN) or w.norm in GREETINGS]
+    content = [w for w in _sentence(r, run, to_its_end=True)
+               if w.concept not in (C.FILLER, C.STOP, C.AND, C.THEN) or w.norm in GREETINGS]
     if not content:
         return False
     first = content[0]
@@ -271,6 +278,8 @@ def _story(r: Reading, run: list[Word]) -> bool:
         nxt.concept in (C.HUMAN, C.ROBOT) else 0
     if not k:
         return False
+    if k < len(content) and content[k].norm in SUBJECT_PRONOUNS:
+        k += 1  # "Human he is tired today": the subject said again, as some languages do
     rest = content[k:]
     j = 0
     while j < len(rest) and j < 4 and rest[j].concept in (C.PREP, C.DET, C.UNKNOWN, C.OF):

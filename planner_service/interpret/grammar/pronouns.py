@@ -49,6 +49,15 @@ def _agent_slot(words: list[Word], i: int) -> bool:
         return True
     if prev is not None and prev.concept is C.LET and _doing(words, i + 1):
         return True
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    after = words[i + 2] if i + 2 < len(words) else None
+    if prev is not None and prev.concept is C.GIVE and nxt is not None and nxt.concept is C.DET and after is not None \
+            and after.concept is C.PART:
+        return True  # "give it the stem"
+    if words[i].norm != "it" and prev is not None and nxt is not None and (
+            prev.concept is C.KEEP and nxt.concept is C.AWAY  # "keep them out of it", "keep him away"
+            or prev.concept is C.GIVE and nxt.concept in (C.LIMIT, C.NUMBER, C.DET, C.ONLY)):  # "give him max two"
+        return True
     return words[i].norm in SUBJECT_PRONOUNS and (prev is None or prev.is_mark or prev.concept in (C.AND, C.STOP)) \
         and _doing(words, i + 1)
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 
 from . import spoken
-from .lexicon import LETTER_NAMES, NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
+from .lexicon import CONTRACTIONS, LETTER_NAMES, NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
 from .word import Word
 
 __all__ = ["MAX_FUZZY", "SEPARATORS", "Word", "tokenise"]
@@ -147,6 +147,8 @@ def _classify(w: Word, budget: list[int]) -> None:
     if norm in ("3x5", "5x7"):
         w.concept, w.value = C.FONT, norm
         return
+    if norm in CONTRACTIONS:
+        norm = w.norm = CONTRACTIONS[norm]  # "wont" is "won't"
     entry = lookup(norm)
     if entry is None and norm in LETTER_NAMES:
         return  # a letter said by its name ("aitch") is no typo: `spoken.letters` reads it where a letter fits

@@ -62,6 +62,7 @@ def unavailable(segment: list[Word]) -> Word | None:
     if first is None or any(w.norm in NOT_TODAY or w.concept in _ASKS and not w.used for w in words):
         return None
     if any(w.concept is C.LET and k + 1 < len(words) and (words[k + 1].concept in (C.DET, C.HUMAN, C.ROBOT, C.PRON))
+           and not (w.norm in ("has", "have", "had") and k > 0 and _agent(words, k - 1))  # "the human has a sprain"
            for k, w in enumerate(words)):
         return None  # "let the robot rest": a request (but "the person we have at the table" says who)
     if any(_says_unavailable(words, k) for k in range(first + 1, len(words))):

@@ -293,14 +293,15 @@ def _unwanted(items: list[Item], i: int) -> list[Item]:
 
 
 def _out_of_it(items: list[Item], j: int) -> list[Item]:
-    """'out of it', 'out of this one', 'clear of the whole thing': out of the whole job (the words; [] if
-    not: 'out of the top row' names a part)."""
-    if not (is_(items[j] if j < len(items) else None, C.AWAY) and items[j].norm in ("out", "clear")):
+    """'out of it', 'out of this one', 'clear of the whole thing', 'away from it': out of the whole job (the words;
+    [] if not: 'out of the top row', 'away from the top' name a part)."""
+    if not (is_(items[j] if j < len(items) else None, C.AWAY) and items[j].norm in ("out", "clear", "away")):
         return []
     nxt = items[j + 1] if j + 1 < len(items) else None
     if isinstance(nxt, GlyphRef):
         return [items[j], nxt]  # "out of it", "out of the letter"
-    if not is_(nxt, C.OF) or j + 2 >= len(items):
+    if not (is_(nxt, C.OF) and items[j].norm != "away" or is_(nxt, C.FROM) and items[j].norm == "away") \
+            or j + 2 >= len(items):
         return []
     what = items[j + 2]
     if is_(what, C.PRON) and what.norm in ("it", "this", "that") or _everything(what) and not is_(what, C.NEG):
