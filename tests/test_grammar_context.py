@@ -308,3 +308,22 @@ def test_something_unrelated_in_the_middle_is_still_refused():
 def test_a_vague_goal_with_an_unrelated_request_is_refused(mission):
     with pytest.raises(NotUnderstood):
         parse_mission(mission)
+
+
+APOLOGIES_AND_ASIDES = ["Sorry for the rambling!", "Apologies for the late request.", "Sorry again.",
+                        "(Writing this from my phone on the bus, sorry for any typos.)", "(long story)",
+                        "Pardon the short notice.", "Three meetings and no coffee.", "Long day, two calls and no lunch.",
+                        "Our state-of-the-art lab opened last year.", "Excuse my English."]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.sampled_from(REQUESTS), st.sampled_from(APOLOGIES_AND_ASIDES), st.booleans())
+def test_an_apology_an_aside_or_a_phrase_with_no_verb_never_breaks_a_request(request, said, first):
+    """An apology opening a statement, an aside in parentheses with no word of the mission, and a noun phrase with
+    no verb ('three meetings and no coffee') ask nothing: listed, and the request is read as it is."""
+    mission = f"{said} {request[0]}." if first else f"{request[0]}. {said}"
+    assert meaning(mission) == request[1], mission
+
+
+def test_an_aside_that_names_the_mission_is_read():
+    assert meaning("H (person cap: 4)") == ["build the letter H", "the human places at most 4 blocks"]

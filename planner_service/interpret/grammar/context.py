@@ -16,6 +16,7 @@ listed as ignored. A request stays a request wherever it is: an imperative, 'can
 from __future__ import annotations
 
 from .lexicon import (
+    APOLOGIES,
     C,
     PAST_WORDS,
     POLITE_WORDS,
@@ -42,17 +43,44 @@ def background(words: list[Word]) -> tuple[list[list[Word]], list[tuple[Word, li
     say an agent cannot work today (the agent, the segment: a rule for the reading, their words claimed too)."""
     found: list[list[Word]] = []
     out_today: list[tuple[Word, list[Word]]] = []
+    aside = _in_parentheses(words)
     for segment in _segments(words):
         agent = unavailable(segment)
         if agent is not None:
             out_today.append((agent, segment))
-        elif not _is_context(segment):
+        elif not (_is_context(segment) or all(id(w) in aside for w in segment) and _aside(segment)):
             continue
         else:
             found.append(segment)
         for w in segment:
             w.used = True
     return found, out_today
+
+
+def _in_parentheses(words: list[Word]) -> set[int]:
+    """The words said inside parentheses (their ids)."""
+    inside: set[int] = set()
+    depth = 0
+    for w in words:
+        if w.is_mark and w.norm == "(":
+            depth += 1
+        elif w.is_mark and w.norm == ")":
+            depth = max(0, depth - 1)
+        if depth or w.is_mark and w.norm == ")":
+            inside.add(id(w))
+    return inside
+
+
+_MISSION_WORDS = (C.HUMAN, C.ROBOT, C.PART, C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.MOST, C.WITHIN, C.UNIT_TIME,
+                  C.POS, C.CORNER_POS, C.CENTRED, C.ONLY, C.FIRST, C.LAST, C.BEFORE, C.AFTER, C.APART, C.CORRECT,
+                  C.NUMBER)
+
+
+def _aside(segment: list[Word]) -> bool:
+    """'(Writing this from my phone on the train, sorry for any typos)': said in parentheses with no word of the
+    mission's agents, parts, colours, places, limits or order, an aside (but '(person cap: 4)' is a rule)."""
+    return not any(w.concept in _MISSION_WORDS and w.value != "cell" or w.upper and w.is_letter and w.norm not in "ai"
+                   for w in segment)
 
 
 def _segments(words: list[Word]) -> list[list[Word]]:
@@ -82,6 +110,9 @@ def _is_context(segment: list[Word]) -> bool:
         return False
     if content[0].norm in REASON_OPENERS:
         return True  # "because the stem went down first", "since the foot is the reference"
+    opener = next((w for w in content if w.concept not in (C.AND, C.STOP)), content[0])
+    if opener.norm in APOLOGIES:
+        return True  # "sorry for the rambling", "Apologies for the late request", "and sorry again"
     wish = content[1:] if content[0].norm in ("i", "we") and len(content) > 1 else content
     if wish[0].norm in WISH_VERBS and not any(w.concept in (C.BUILD, C.SPELL, C.WANT, C.HUMAN, C.ROBOT) for w in wish):
         return True  # "Hope your day is going well", "I trust you slept well": a wish, no request

@@ -737,7 +737,7 @@ def _inflection(word: str, candidate: str) -> bool:
     """Another form of the same word ("loves" of love, "missions" of mission, "broke" of broken): read as it."""
     stems = {word[:len(word) - len(x)] for x in _SUFFIXES if word.endswith(x) and len(word) - len(x) >= 3}
     return any(candidate[:len(candidate) - len(x)] in stems for x in _SUFFIXES if candidate.endswith(x)) \
-        or candidate.startswith(word) and len(candidate) - len(word) <= 2
+        or candidate.startswith(word) and candidate[len(word):] in ("s", "es", "d", "ed", "n", "en", "ly", "ing")
 
 
 def last_letter_dropped(word: str) -> str | None:
@@ -776,6 +776,8 @@ FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nev
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
 WISH_VERBS = frozenset({"hope", "hoping", "trust", "guess", "bet", "reckon", "imagine"})  # "I'd rather the arm stayed away": a wish, read as one
 PREFER_WORDS = frozenset({"rather", "prefer", "preferably"})  # (context.py)
+# An apology opening a statement ("sorry for the rambling", "Apologies for the late request"): it asks nothing.
+APOLOGIES = frozenset({"sorry", "apologies", "apology", "apologise", "apologize", "pardon", "excuse"})
 POLITE_WORDS = frozenset({"wondering", "wonder", "hoping", "possible"})  # (context.py)
 TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time", "next week", "all morning"
 TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",

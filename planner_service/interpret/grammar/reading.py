@@ -27,7 +27,7 @@ from planner_service.domain.spec import (
 from .clauses import Clause, span_text, words_of
 from .context import plans_elsewhere
 from .entities import Agent, Item, Part
-from .lexicon import C, SUBJECT_POSSESSIVES, WH_WORDS
+from .lexicon import C, QUANTIFIERS, SUBJECT_POSSESSIVES, WH_WORDS
 from .parts import Ambiguous, check_count, resolve
 from .tokens import Word
 
@@ -46,6 +46,7 @@ RANGES = {
 }
 _SUBJECTS = (C.ME, C.PRON, C.TEAM, C.NEG)  # a statement about someone, or a "no ...": not an imperative
 _VAGUE_GOAL = (C.LETTER, C.DIGIT, C.WORD)  # "a letter", "a digit", "a word": the goal asked back
+_BEFORE_NOUN = (C.DET, C.FOR, C.PREP, C.OF, C.NUMBER)  # what a noun follows, not a verb
 _QUIET = (C.STOP, C.DET, C.AND, C.OR, C.OF, C.PREP, C.FOR, C.BY, C.WITH, C.FROM, C.PRON, C.BE, C.MODAL, C.ME)
 
 
@@ -230,9 +231,9 @@ class Reading:
             elif _unknown(w):
                 if verb_seen:
                     return False  # "make coffee", "fly to the moon", "please bake a cake"
-                if i > 0 and (words[i - 1].concept in (C.DET, C.FOR, C.PREP, C.OF) or _unknown(words[i - 1])
-                              and i > 1 and words[i - 2].concept in (C.DET, C.FOR, C.PREP, C.OF)):
-                    continue  # "For the school newsletter": a noun of a phrase, not a verb
+                if i > 0 and (words[i - 1].concept in _BEFORE_NOUN or words[i - 1].norm in QUANTIFIERS
+                              or _unknown(words[i - 1]) and i > 1 and words[i - 2].concept in _BEFORE_NOUN):
+                    continue  # "For the school newsletter", "three meetings and no coffee": a noun, not a verb
 
                 # the first word of a statement with no subject is its verb ("Bake a cake", "water the plants")
                 verb_seen = not subject

@@ -83,6 +83,14 @@ def _join(words: list[Word], text: str) -> list[Word]:
                             "number"))
             i += 2
             continue
+        chain = _hyphen_chain(words, i)
+        if chain > 3 and lookup("-".join(x.norm for x in words[i:i + chain:2])) is None:
+            # "five-a-side", "state-of-the-art": three words or more joined by hyphens are one word of their own
+            joined = "-".join(x.norm for x in words[i:i + chain:2])
+            out.append(Word(text[w.start:words[i + chain - 1].end], joined, C.UNKNOWN, None, w.start,
+                            words[i + chain - 1].end))
+            i += chain
+            continue
         if not w.is_mark and i + 2 < n and words[i + 1].norm in ("-", "−") and not words[i + 2].is_mark \
                 and _adjacent(w, words[i + 1]) and _adjacent(words[i + 1], words[i + 2]):
             joined = f"{w.norm}-{words[i + 2].norm}"
@@ -120,6 +128,15 @@ def _join(words: list[Word], text: str) -> list[Word]:
         out.append(w)
         i += 1
     return out
+
+
+def _hyphen_chain(words: list[Word], i: int) -> int:
+    """How many tokens from i make words joined by hyphens, with no space ("five - a - side": 5; 1 if none)."""
+    k = i
+    while k + 2 < len(words) and k < i + 12 and not words[k].is_mark and words[k + 1].norm in ("-", "−") \
+            and not words[k + 2].is_mark and _adjacent(words[k], words[k + 1]) and _adjacent(words[k + 1], words[k + 2]):
+        k += 2
+    return k - i + 1
 
 
 def _is_int(w: Word) -> bool:
