@@ -84,3 +84,34 @@ def test_i_mean_replaces_the_part_just_said(form, kind, data):
     ("Build an E. I mean it, the robot does the stem.", ["the robot places the stem"])])
 def test_i_mean_replaces_the_agent_or_colour_and_i_mean_it_replaces_nothing(mission, means):
     assert meaning(mission)[1:] == means
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from([("C", "O"), ("T", "L"), ("E", "F")]),
+       st.sampled_from(["Build a {a}. Wait, not a {a}, an {b}.", "Build a {a}. No, not a {a} but an {b}.",
+                        "{a} please. Hmm, not the {a}, the {b}."]))
+def test_not_what_was_said_but_another_replaces_it(glyphs, phrasing):
+    """'not X, Y' after X was said: X is taken back and Y built (said in read-as)."""
+    a, b = glyphs
+    spec = parse_mission(phrasing.format(a=a, b=b))
+    assert spec.meaning() == [f"build the letter {b}"] and spec.read_as
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Make the L red. No, not red but blue.", ["build the letter L", "all blocks in blue"]),
+    ("Use only the arm for the X. Hmm, on second thought, let the human do it by herself.",
+     ["build the letter X", "only the human places blocks"]),
+    ("The person places the corners of the L. I take that back, the robot places the corners.",
+     ["build the letter L", "the robot places the corners"]),
+    ("Build an H with the robot only. I changed my mind, the human does it all.",
+     ["build the letter H", "only the human places blocks"]),
+])
+def test_a_whole_statement_taken_back_in_other_words(mission, means):
+    """'on second thought', 'I take that back', 'I changed my mind': the statement before is taken back, but for
+    what it builds, and the statement after is read (its subject may come before its verb)."""
+    assert meaning(mission) == means
+
+
+def test_a_not_no_rule_read_before_what_a_rule_read_is_asked_back():
+    from readings import question
+    assert "the opposite of what I read" in question("Build an L, not in red")

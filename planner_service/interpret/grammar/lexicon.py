@@ -418,6 +418,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "actually no": (C.CORRECT, None), "no actually": (C.CORRECT, None), "make that": (C.CORRECT, None),
     "change that to": (C.CORRECT, None), "on second thought": (C.CORRECT, None),
     "on second thoughts": (C.CORRECT, None), "let me rephrase": (C.CORRECT, None),
+    "i take that back": (C.CORRECT, None), "take that back": (C.CORRECT, None), "i take it back": (C.CORRECT, None),
+    "changed my mind": (C.CORRECT, None), "i changed my mind": (C.CORRECT, None), "i've changed my mind": (C.CORRECT, None),
+    "change of plan": (C.CORRECT, None), "change of plans": (C.CORRECT, None), "thinking about it": (C.CORRECT, None),
     "i mean it": (C.FILLER, None), "i really mean it": (C.FILLER, None),  # emphasis: it takes nothing back
     # what is left to us, said of a part or of the rest: no rule ("the rest doesn't matter")
     "doesn't matter": (C.FILLER, None), "does not matter": (C.FILLER, None), "don't matter": (C.FILLER, None),

@@ -75,6 +75,8 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
         what = _unknown_kind(w, every or words, goal_text) or what
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
+        if w.concept is C.NEG and _negates_a_reading(w, every or words):
+            what = "negated"  # "Build an L, not in red": a 'not' no rule read, before what a rule read
         if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
                 and after.concept in (C.UNKNOWN, C.COLOUR):
             what = "glyph"  # "make it glow", "paint it gold": the glyph, changed ("make it nice" asks nothing)
@@ -83,6 +85,18 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
     if set(found) <= _WEAK and not (_strong_pairs(set(found))):
         return {}
     return found
+
+
+_NEGATED = (C.COLOUR, C.PART, C.HUMAN, C.ROBOT, C.POS, C.CORNER_POS, C.CENTRED)
+
+
+def _negates_a_reading(w: Word, every: list[Word]) -> bool:
+    """A 'not' right before words a rule read ("not in red", "not the corners"): the rule may be the opposite of
+    what was meant."""
+    k = w.pos + 1
+    while k < len(every) and k <= w.pos + 3 and every[k].concept in (C.DET, C.PREP) and not every[k].is_mark:
+        k += 1
+    return k < len(every) and every[k].used and every[k].concept in _NEGATED and every[k].value != "cell"
 
 
 def _is_goal(w: Word | None, goal_text: str | None) -> bool:
@@ -209,6 +223,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
                    f"{n} seconds')")
     if "correction" in found:
         out.append("to take back what you said before it")
+    if "negated" in found:
+        out.append(f"the opposite of what I read there (I read it without the '{found['negated'].text}'; say what "
+                   "you want instead, for example 'all in blue' or 'the robot never places the corners')")
     return out or ["one of the rules I can read ('only the robot', 'the human places the corners')"]
 
 

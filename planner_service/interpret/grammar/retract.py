@@ -97,11 +97,61 @@ def _forget_colour(words: list[Word], i: int, j: int) -> tuple[list[Word], int] 
     return [*words[:first], *words[old[1]:i], *words[m + 1:]], m + 1
 
 
+def _skip(words: list[Word], j: int) -> int:
+    while j < len(words) and (words[j].is_mark or words[j].concept in _PREAMBLE) and not _kind(words, j):
+        j += 1
+    return j
+
+
+def _not_but(words: list[Word], i: int) -> tuple[int, int, int] | None:
+    """'not a C, an O', 'not red but blue': a thing taken back and, of the same kind, what replaces it (where what
+    is taken back starts and ends, and where what replaces it ends); None if the words at i say no such thing."""
+    if words[i].concept is not C.NEG or words[i].norm not in ("not", "no"):
+        return None
+    j = _skip(words, i + 1)
+    taken = _kind(words, j) if j < len(words) and j <= i + 3 else None
+    if taken is None:
+        return None
+    k = taken[1]
+    if k < len(words) and words[k].is_mark and words[k].norm == ",":
+        k += 1
+    if k < len(words) and words[k].norm in ("but", "rather", "instead"):
+        k += 1
+    m = _skip(words, k)
+    new = _kind(words, m) if m < len(words) and m <= k + 2 else None
+    if new is None or new[0] != taken[0] or _text_of(words[j:taken[1]]) == _text_of(words[m:new[1]]):
+        return None
+    return j, taken[1], m
+
+
+def _text_of(words: list[Word]) -> str:
+    return " ".join(w.norm for w in words if not w.is_mark)
+
+
+def _replaced(words: list[Word], i: int, text: str, read: dict[str, str]) -> list[Word] | None:
+    """'Build a C. Wait, not a C, an O': the thing said before and taken back by 'not' is replaced by what follows
+    it (the words left; None when nothing the same was said before)."""
+    found = _not_but(words, i)
+    if found is None:
+        return None
+    j, taken_end, m = found
+    kind, new_end = _kind(words, m)
+    old = _before(words, i, kind)
+    if old is None or _text_of(words[old[0]:old[1]])[-1:] != _text_of(words[j:taken_end])[-1:]:
+        return None
+    read[_text(text, words[old[0]:new_end])] = _text(text, words[m:new_end])
+    return [*words[:old[0]], *words[m:new_end], *words[old[1]:i], *words[new_end:]]
+
+
 def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
     """The words with every correction applied, and what each correction was read as."""
     read: dict[str, str] = {}
     i = 0
     while i < len(words):
+        replaced = _replaced(words, i, text, read)
+        if replaced is not None:
+            words = replaced
+            continue
         length = _marker(words, i)
         if not length:
             i += 1
@@ -152,11 +202,16 @@ def _statement_after(words: list[Word], i: int, j: int) -> tuple[int, int, int, 
     k = j
     while k < len(words) and words[k].is_mark:
         k += 1
-    if not (k < len(words) and words[k].concept in _SAYS):
+    subject = k
+    while subject < len(words) and subject < k + 3 and words[subject].concept in (C.DET, C.HUMAN, C.ROBOT):
+        subject += 1  # "I take that back, the robot places the corners": the statement's subject, then its verb
+    if not (k < len(words) and words[k].concept in _SAYS
+            or subject > k and subject < len(words) and words[subject].concept in (*_SAYS, C.MODAL)
+            and any(w.concept in (C.HUMAN, C.ROBOT) for w in words[k:subject])):
         return None
     start = i
-    while start > 0 and words[start - 1].is_mark:
-        start -= 1  # "the T.. hmm": the marks between
+    while start > 0 and (words[start - 1].is_mark or words[start - 1].concept is C.FILLER):
+        start -= 1  # "the T.. hmm": the marks and the hesitation between
     first = start
     while first > 0 and not (words[first - 1].is_mark and words[first - 1].norm in ".;!?"):
         first -= 1
@@ -171,7 +226,7 @@ def _statement_after(words: list[Word], i: int, j: int) -> tuple[int, int, int, 
     end = k
     while end < len(words) and not (words[end].is_mark and words[end].norm in ".;!?"):
         end += 1
-    return first, i, end, [*words[:first], *kept, *[w for w in words[start:i] if w.is_mark], *words[k:]]
+    return first, start, end, [*words[:first], *kept, *[w for w in words[start:i] if w.is_mark], *words[k:]]
 
 
 def _skip_to(words: list[Word], k: int, kind: str) -> int:
