@@ -47,3 +47,32 @@ def test_the_same_number_is_each_at_most_half():
 
 def test_a_difference_of_blocks_is_asked_back():
     assert "as a difference of blocks" in question("the robot places 3 more blocks than the human. L")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.data(), st.sampled_from(["must not place more blocks than",
+                                                                    "should not do more than", "shouldn't place more than",
+                                                                    "places no more blocks than"]))
+def test_not_more_than_the_other_is_at_most_half(kind, data, says):
+    """A comparison said with 'not' is the other way round: not more than the other is at most as many."""
+    a, b = data.draw(st.sampled_from(AGENTS[kind])), data.draw(st.sampled_from(AGENTS[OTHER[kind]]))
+    assert meaning(f"Build an X; {a} {says} {b}") == ["build the letter X",
+                                                      f"the {kind} places at most half of the blocks"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(AGENTS)), st.data(), st.sampled_from(["places no fewer blocks than",
+                                                                    "must not place fewer blocks than",
+                                                                    "should not do less than"]))
+def test_no_fewer_than_the_other_leaves_the_other_at_most_half(kind, data, says):
+    a, b = data.draw(st.sampled_from(AGENTS[kind])), data.draw(st.sampled_from(AGENTS[OTHER[kind]]))
+    assert meaning(f"Build an I; {a} {says} {b}") == ["build the letter I",
+                                                      f"the {OTHER[kind]} places at most half of the blocks"]
+
+
+@pytest.mark.parametrize("mission", ["Build a T; the robot and the human should split the blocks as evenly as they can.",
+                                     "the arm and the person divide the work equally, build a T",
+                                     "Build a T using both the person and the robot.",
+                                     "Build a T with both the robot and the human"])
+def test_two_kinds_sharing_the_work_is_the_balanced_workload(mission):
+    assert meaning(mission) == ["build the letter T", "balance the work"]

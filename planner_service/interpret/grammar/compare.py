@@ -6,7 +6,9 @@ blocks".
 With the two kinds, each is a share of the glyph's blocks (counted by grounding once it has picked the size):
 A more than B is A placing most of them; A at least as many as B is B placing at most half; A k times as many
 as B is B placing at most 1/(k+1); A half as many as B is A placing at most a third; the same number is each at
-most half. Said of agents named by id (the world may have others), the shares would not be exact: asked back.
+most half. A comparison said with 'not' or 'no' is the other way round: not more than B is at most as many as B, no
+fewer than B at least as many. Said of agents named by id (the world may have others), the shares would not be
+exact: asked back.
 """
 
 from __future__ import annotations
@@ -81,6 +83,10 @@ def _share(r: Reading, kind: str, share: float, *items: Item | None) -> None:
               ("build the letter O", "the human places at most a third of the blocks")),
       Example("letter I. robot half as many as the person pls",
               ("build the letter I", "the robot places at most a third of the blocks")),
+      Example("The human must not place more blocks than the robot. Letter X.",
+              ("build the letter X", "the human places at most half of the blocks")),
+      Example("Build an I; the person places no fewer blocks than the arm.",
+              ("build the letter I", "the robot places at most half of the blocks")),
       Example("robot and human the same number of blocks. build an O",
               ("build the letter O", "the robot places at most half of the blocks",
                "the human places at most half of the blocks")),
@@ -108,6 +114,9 @@ def comparison(clause: Clause, r: Reading) -> None:
             return
         how, factor = relation
         said = (a, *pred.words, *between, b)
+        if how in ("more", "fewer") and (pred.neg or any(is_(x, C.NEG) for x in between)):
+            # "must not place more blocks than the robot": at most as many; "no fewer blocks than": at least as many
+            how = "at_most" if how == "more" else "at_least"
         if how in ("more", "fewer") and any(isinstance(x, Count) for x in between):
             r.ask(f"I can't plan '{r.source(*said)}' as a difference of blocks; I can plan that one agent places most "
                   "of them ('the robot places most of the blocks') or a number for one agent ('the human places at "

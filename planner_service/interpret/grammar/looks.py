@@ -395,7 +395,8 @@ def together(clause: Clause, r: Reading) -> None:
         if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
                 and items[k + 2].concept is C.TEAM and not items[k + 2].used:
             word += items[k:k + 3]
-    if not word or any(is_(x, C.NEG, C.WITHOUT) for x in items):
+    split = any(isinstance(x, Word) and not x.used and x.concept is C.BALANCE for x in items)
+    if not (word or split) or any(is_(x, C.NEG, C.WITHOUT) for x in items):
         return
     for k in range(len(items) - 2):
         a, joint, b = items[k:k + 3]
@@ -403,9 +404,11 @@ def together(clause: Clause, r: Reading) -> None:
                 and a.kind and b.kind and a.kind != b.kind and a.id is None and b.id is None):
             continue
         verb = next((x for x in items[k + 3:k + 3 + LOOK] if isinstance(x, Word)
-                     and x.concept in (C.BUILD, C.SPELL, C.JOIN)), None)  # (both *place* at most 2: a limit)
+                     and x.concept in (C.BUILD, C.SPELL, C.JOIN, C.BALANCE)), None)  # (both *place* at most 2: a limit)
         if verb is None:
             return
+        if verb.concept is C.BALANCE:  # "the robot and the human should split the blocks as evenly as they can"
+            word = [verb]
         r.objective["balance"] = 1.0
         r.claim(a, joint, b, *word, *[x for x in items[k + 3:k + 5] if is_(x, C.PREP, C.MODAL) and x.norm != ","])
         return
@@ -440,13 +443,14 @@ def _with_both(r: Reading, items: list[Item]) -> None:
     as the goal's company, with nothing more said of them, both take part (the workload-balance term)."""
     for k in range(1, len(items) - 2):
         a, joint, b = items[k:k + 3]
-        if not (is_(items[k - 1], C.WITH) and isinstance(a, Agent) and is_(joint, C.AND) and isinstance(b, Agent)
+        both = [items[k - 1]] if k > 1 and is_(items[k - 1], C.ALL) and items[k - 1].norm == "both" else []
+        if not (is_(items[k - 1 - len(both)], C.WITH, C.USE) and isinstance(a, Agent) and is_(joint, C.AND) and isinstance(b, Agent)
                 and not a.used and not b.used and a.kind and b.kind and a.kind != b.kind):
             continue
         after = items[k + 3] if k + 3 < len(items) else None
         if after is None or isinstance(after, Word) and (after.is_mark or after.concept in (C.FILLER, C.STOP)):
             r.objective["balance"] = 1.0
-            r.claim(items[k - 1], a, joint, b)
+            r.claim(items[k - 1 - len(both)], *both, a, joint, b)  # "using both the person and the robot"
         return
 
 
