@@ -70,3 +70,15 @@ def test_a_comparison_sign_is_a_limit(sign, means):
 def test_a_spaced_slash_separates_fragments():
     assert meaning("person up to 5 blocks / robot up to 6 / build the O") == [
         "build the letter O", "the human places at most 5 blocks", "the robot places at most 6 blocks"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("build the letter el period", ["build the letter L"]),
+    ("Build an H period The robot does the legs period", ["build the letter H", "the robot places the vertical strokes"]),
+    ("build a cee on the right hand side", ["build the letter C", "anchored right"]),
+    ("an L on the left-hand side please", ["build the letter L", "anchored left"]),
+])
+def test_dictated_period_and_the_hand_side(mission, means):
+    """'period' is dictation's full stop (only at the end of what is said: 'a period of 2 minutes' is a time), and
+    'the right hand side' is a side, not a person's hand."""
+    assert meaning(mission) == means

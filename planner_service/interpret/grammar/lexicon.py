@@ -120,7 +120,7 @@ SPOKEN_MARKS: dict[tuple[str, ...], str] = {
     ("comma",): ",", ("full", "stop"): ".", ("fullstop",): ".", ("full-stop",): ".", ("new", "line"): ".",
     ("newline",): ".", ("new", "paragraph"): ".", ("next", "line"): ".", ("question", "mark"): "?",
     ("exclamation", "mark"): "!", ("exclamation", "point"): "!", ("colon",): ":", ("semicolon",): ";",
-    ("semi", "colon"): ";", ("dot",): ".",
+    ("semi", "colon"): ";", ("dot",): ".", ("period",): ".",
 }
 STATEMENT_MARKS = frozenset({"/", "->", "→", "|", "=>"})
 # Comparison signs written for a limit ("robot <= 4 blocks", "human ≤ 3"), and the words they say.
@@ -547,6 +547,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "will you": (C.FILLER, None), "would you mind": (C.FILLER, None), "i want you to": (C.FILLER, None),
     "i'd like you to": (C.FILLER, None), "i would like you to": (C.FILLER, None), "go ahead and": (C.FILLER, None),
     "make sure": (C.FILLER, None), "make sure that": (C.FILLER, None), "be sure to": (C.FILLER, None),
+    # "the right hand side": a side, not a person's hand
+    "right hand side": (C.POS, "right"), "left hand side": (C.POS, "left"), "right hand": (C.POS, "right"),
+    "left hand": (C.POS, "left"),
     "if you can": (C.FILLER, None), "if possible": (C.FILLER, None), "if you don't mind": (C.FILLER, None),
     "when you can": (C.FILLER, None), "when you get a chance": (C.FILLER, None), "thank you": (C.FILLER, None),
     # a free choice left to us: no rule ("you choose the colours", "the size is up to you")

@@ -62,8 +62,9 @@ def _said_mark(words: list[Word], i: int) -> tuple[int, str] | None:
     for length in range(min(_LONGEST, len(words) - i), 0, -1):
         key = tuple(w.norm for w in words[i:i + length])
         if key in SPOKEN_MARKS and not any(w.is_mark for w in words[i:i + length]):
-            if key == ("dot",) and not (i + 1 == len(words) or words[i + 1].is_mark):
-                continue  # "dot" is a full stop only at the end of what was said
+            if key in (("dot",), ("period",)) and not (i + 1 == len(words) or words[i + 1].is_mark
+                                                       or words[i + 1].text[:1].isupper()):
+                continue  # "dot", "period": a full stop only at the end of what was said ("a period of 2 minutes")
             return length, SPOKEN_MARKS[key]
     return None
 
