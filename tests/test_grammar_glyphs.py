@@ -44,3 +44,37 @@ def test_spell_stops_at_the_first_word_not_in_capitals():
 ])
 def test_numbers_as_goals_and_as_limits(mission, means):
     assert meaning(mission) == means
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from([("two", 2), ("three", 3), ("2", 2)]), st.sampled_from("LTHEI"),
+       st.sampled_from(["next to each other", "side by side", "in a row"]),
+       st.sampled_from(["Build {n} {g}s {j}.", "{n} {g}'s {j} please", "make {n} {g}'s {j}"]))
+def test_several_of_one_glyph_side_by_side_is_the_word(count, glyph, joined, phrasing):
+    """A count of one glyph said side by side is that letter again and again, as a word; said alone it is asked
+    back ('make two Ls': the word LL, or one L?)."""
+    said, n = count
+    if glyph == "I" and "{g}s" in phrasing:
+        phrasing = phrasing.replace("{g}s", "{g}'s")  # 'Is' is a word
+    assert meaning(phrasing.format(n=said, g=glyph, j=joined)) == [f"build the word {glyph * n}"]
+
+
+@pytest.mark.parametrize("mission", ["Two sevens please", "make two Ls", "three T's please"])
+def test_several_of_one_glyph_alone_is_asked_back(mission):
+    assert "side by side, as the word" in question(mission)
+
+
+@pytest.mark.parametrize("mission, word", [("Spell the word IT.", "IT"), ("write the word NO", "NO"),
+                                           ("Write the two words HI and LO.", "HI LO"),
+                                           ("Spell the words OK, GO and UP", "OK GO UP")])
+def test_the_words_named_in_capitals_are_spelt_whatever_they_mean(mission, word):
+    assert meaning(mission) == [f"build the word {word}"]
+
+
+@pytest.mark.parametrize("mission, word", [("build a T and then an L to its right", "TL"),
+                                           ("Build an H, then an I next to it", "HI"),
+                                           ("make an O and a K beside it", "OK"),
+                                           ("Build an H, then an I to the left of it", "IH"),
+                                           ("an E and an F on its left", "FE")])
+def test_a_second_glyph_put_beside_the_first_makes_one_word(mission, word):
+    assert meaning(mission) == [f"build the word {word}"]

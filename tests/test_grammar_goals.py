@@ -181,3 +181,43 @@ def test_a_lower_case_i_after_letter_is_the_letter(verb, seconds, head):
 ])
 def test_vague_goals_with_typos_or_any_size_are_asked_back(mission, start):
     assert question(mission).startswith(start)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from("HTLEF"), st.sampled_from([("top left", "anchored top left"), ("asap", "as fast as possible"),
+                                                  ("bottom right pls", "anchored bottom right"),
+                                                  ("w/o the robot", "only the human places blocks"),
+                                                  ("robot only", "only the robot places blocks")]))
+def test_a_glyph_heading_a_fragment_is_the_goal(glyph, tail):
+    """Chat fragments: a capital letter opening the message before a place, a speed, a 'w/' or 'w/o', is the goal."""
+    said, means = tail
+    assert meaning(f"{glyph} {said}") == [f"build the letter {glyph}", means]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("T pls, top bar 1st", ["build the letter T", "the top bar first"]),
+    ("T. stem: human. bar: robot.", ["build the letter T", "the human places the stem", "the robot places the top bar"]),
+    ("H; legs - robot; crossbar - human", ["build the letter H", "the robot places the vertical strokes",
+                                           "the human places the middle bar"]),
+    ("X w/ both arms", ["build the letter X", "with 2 arms"]),
+])
+def test_fragments_label_parts_and_orders(mission, means):
+    """'top bar 1st' is an order; 'stem: human' labels who places a part."""
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Please you build for me the letter H, only with the robot.", ["build the letter H", "only the robot places blocks"]),
+    ("I want that the human makes the bottom row and robot the rest of T.",
+     ["build the letter T", "the human places the bottom row", "the robot places everything but the bottom row"]),
+    ("For the letter T, first you put the line on the top, after the line in the middle.",
+     ["build the letter T", "the top bar before the centre column"]),
+    ("Control that the human places not more than the half. Letter L.",
+     ["build the letter L", "the human places at most half of the blocks"]),
+    ("Ensure that the robot does maximum the third. Build an E.",
+     ["build the letter E", "the robot places at most a third of the blocks"]),
+])
+def test_english_as_written_by_non_native_speakers(mission, means):
+    """'only with the robot', 'the rest of T' (no article), 'the line in the middle' of a T (its stem), 'control
+    that' (see to it that), 'not more than the half' (of the blocks)."""
+    assert meaning(mission) == means

@@ -11,7 +11,7 @@ from .entities import Agent, GlyphRef, Item, Part
 from .lexicon import C, CLAUSE_BREAKS, GETS_TO, LABEL_NOUNS
 from .tokens import SEPARATORS, Word
 
-__all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "parts_at", "parts_ending_at", "predicate", "skip", "span_text", "split_clauses",
+__all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "is_part_label", "parts_at", "parts_ending_at", "predicate", "skip", "span_text", "split_clauses",
            "words_of"]
 
 LOOK = 12  # how far a rule looks for the other end of a relation
@@ -86,8 +86,8 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
     item = items[i]
     if not isinstance(item, Word):
         return False
-    if item.is_mark and item.norm == ":" and is_label(items, i):
-        return False  # "Robot: the stem", "The robot's task: the stem": a label, not the end of a statement
+    if item.is_mark and item.norm == ":" and (is_label(items, i) or is_part_label(items, i)):
+        return False  # "Robot: the stem", "The robot's task: the stem", "stem: human": a label, not the end of a statement
     if item.is_mark and item.norm == ":" and i > 0 and isinstance(items[i - 1], Word) \
             and items[i - 1].concept is C.WITHIN and (i == 1 or isinstance(items[i - 2], Word) and items[i - 2].is_mark):
         return False  # "Deadline: 150 seconds", "Time limit: 2 minutes": the heading of what follows
@@ -233,6 +233,15 @@ def _verb_of_goal(items: list[Item], j: int) -> bool:
     """'let the robot do the whole L': a verb of doing that the goal claimed with its object."""
     nxt = items[j + 1] if j + 1 < len(items) else None
     return items[j].concept is C.DO and isinstance(nxt, Word) and nxt.used and not nxt.is_mark
+
+
+def is_part_label(items: list[Item], i: int) -> bool:
+    """Is items[i] the mark after a part that labels who places it ("stem: human", "top bar - robot")?"""
+    if not (0 < i < len(items) - 1 and isinstance(items[i], Word) and items[i].is_mark and items[i].norm in LABEL_MARKS):
+        return False
+    opens = i == 1 or isinstance(items[i - 2], Word) and items[i - 2].is_mark
+    ends = i + 2 >= len(items) or isinstance(items[i + 2], Word) and items[i + 2].is_mark
+    return isinstance(items[i - 1], Part) and opens and isinstance(items[i + 1], Agent) and ends
 
 
 def is_label(items: list[Item], i: int) -> bool:

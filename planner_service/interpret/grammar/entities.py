@@ -342,7 +342,10 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         j += 1 if _is(words, j, C.DET) else 0
         end = j + 1 if _free(words, j) and words[j].norm in SURFACES else i + 1
         return Place(words[i:end], anchor="center"), end
-    if w.concept in (C.CORNER_POS, C.POS) and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(.!?")):
+    after_glyph = i > 0 and words[i - 1].used and (words[i - 1].is_letter and words[i - 1].upper
+                                                   or words[i - 1].said is not None)  # "H top left"
+    if w.concept in (C.CORNER_POS, C.POS) and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(.!?")
+                                               or after_glyph):
         found = _bare_place(words, i)
         if found is not None or w.concept is C.CORNER_POS:
             return found
@@ -525,9 +528,11 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
         if isinstance(entity, Agent) and items and isinstance(items[-1], Word) and not items[-1].used \
                 and items[-1].concept is C.DET:
             entity.words.insert(0, items.pop())  # "the robot": the article belongs to the agent
-        if isinstance(entity, Place) and entity.anchor in ("top", "bottom", "left", "right") and items \
-                and isinstance(items[-1], Part) and not items[-1].all and not entity.grid:
-            items[-1].pos.append(entity.anchor)  # "the corners at the top": a part, not a place
+        if isinstance(entity, Place) and (entity.anchor in ("top", "bottom", "left", "right") or entity.anchor ==
+                                          "center" and items and isinstance(items[-1], Part) and items[-1].head == "bar") \
+                and items and isinstance(items[-1], Part) and not items[-1].all and not entity.grid:
+            # "the corners at the top": a part, not a place; "the line in the middle": the middle one
+            items[-1].pos.append("middle" if entity.anchor == "center" else entity.anchor)
             items[-1].words += entity.words
         elif isinstance(entity, Part) and len(items) > 1 and isinstance(items[-2], Part) and _bare(items[-2]) \
                 and isinstance(items[-1], Word) and items[-1].concept in (C.PREP, C.OF):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import C, CAPITAL_WORDS, DRAWING_STYLES, MADE_WORDS, NAME_POSSESSIVES, RECIPIENTS, WHOLE_WORDS
+from .lexicon import C, CAPITAL_WORDS, DRAWING_STYLES, MADE_WORDS, NUMBER_WORDS, NAME_POSSESSIVES, RECIPIENTS, WHOLE_WORDS
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
@@ -175,15 +175,36 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         digits = _digits_after_noun(words, j)
         if digits is not None:
             return digits, [*noun_and_verb, w]
-    elif noun.concept is C.WORD and not w.is_mark and w.concept not in (C.VAGUE, C.DET, C.OF, *_NOT_A_WORD) \
+    elif noun.concept is C.WORD and not w.is_mark and noun.norm.endswith("s") and len(run := _words_listed(words, j)) > 1:
+        # "the two words HI and LO": each word, a space between
+        return " ".join(_glyphs(x) for x in run if not x.concept is C.AND), [*noun_and_verb, *run]
+    elif noun.concept is C.WORD and not w.is_mark and (w.concept not in (C.VAGUE, C.DET, C.OF, *_NOT_A_WORD)
+                                                       or w.upper and len(w.norm) > 1 and w.kind == "word") \
             and (w.upper or not (prev is not None and prev.norm in ("a", "an") and w.concept is not C.UNKNOWN)):
-        # "spell the word hello", "a word HI"; but "spell a word for me" names no word
+        # "spell the word hello", "a word HI", "the word IT"; but "spell a word for me" names no word
         return _glyphs(w), [*noun_and_verb, w]
     if noun.concept in WHICH and not found.question and (w.is_mark or w.concept in (C.FILLER, C.VAGUE, C.STOP,
                                                                                      C.WITH, C.PREP, C.AND,
                                                                                      *_NOT_A_WORD)):
         found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
     return None, []
+
+
+def _words_listed(words: list[Word], j: int) -> list[Word]:
+    """'HI and LO', 'HI, LO and OK': words typed in capitals, listed (the 'and's between included)."""
+    run: list[Word] = []
+    while j < len(words) and len(run) < 2 * MAX_TEXT:
+        w = words[j]
+        if w.upper and w.kind == "word" and w.norm.isalnum() and len(w.norm) > 1 or w.kind == "quote":
+            run.append(w)
+        elif w.concept is C.AND and run and not run[-1].concept is C.AND:
+            run.append(w)
+        else:
+            break
+        j += 1
+    while run and run[-1].concept is C.AND:
+        run.pop()
+    return run
 
 
 def _whole_after(words: list[Word], i: int) -> bool:
@@ -197,8 +218,9 @@ def _whole_after(words: list[Word], i: int) -> bool:
 def _verb_before(words: list[Word], i: int) -> list[Word]:
     """The building verb (and article) before a noun: "build the letter", "I want a digit"."""
     j = i - 1
-    while j >= max(0, i - 4) and words[j].concept in _SKIP_BEFORE_OBJECT and not words[j].is_mark:
-        j -= 1
+    while j >= max(0, i - 4) and (words[j].concept in _SKIP_BEFORE_OBJECT or words[j].concept is C.NUMBER
+                                  and words[i].norm.endswith("s")) and not words[j].is_mark:
+        j -= 1  # (and the count of a plural noun: "write the two words")
     if j >= 0 and (words[j].concept in (C.BUILD, C.SPELL, C.WANT) or words[j].norm == "form") and not words[j].used:
         return words[j:i]
     return [w for w in words[max(0, j + 1):i] if w.concept is C.DET]
@@ -232,6 +254,8 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         return None, []  # "build the letter L": the noun rule reads it
     if w.kind == "quote":
         return str(w.value).upper(), [*verb, w]
+    if w.concept is C.NUMBER and j + 1 < len(words) and words[j + 1].concept in (C.LETTER, C.DIGIT, C.WORD):
+        return None, []  # "write the two words HI and LO": the noun rule reads them
     if verb[0].concept is C.SPELL and not w.is_mark and w.kind in ("word", "number"):
         run = _capitals_after(words, j)
         if len(run) > 1:  # "Spell HI YO": every word typed in capitals is spelt, a space between words
@@ -338,15 +362,18 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
             return _glyphs(w), [prev, w]
     alone = (prev is None or prev.is_mark) and (i + 1 >= len(words) or words[i + 1].is_mark
                                                  or words[i + 1].concept in (C.FILLER, C.SHAPE))
-    if alone and w.upper or _heads_message(words, i):
+    owned = prev is not None and prev.concept is C.OF and i > 1 and words[i - 2].concept in (C.PART, C.REST, C.POS) \
+        and w.upper and w.norm not in ("a", "i")  # "the rest of T", "the top of L": the goal, named as the parts' owner
+    if alone and w.upper or owned or _heads_message(words, i):
         return _glyphs(w), [w]
     return None, []
 
 
 # what may follow a glyph that opens a message as its noun phrase: "T in the top left", "T out of blue
 # blocks", "T with the robot", "T built by the person", "T, all of it red", "T in the middle"
-_AFTER_HEAD = (C.PREP, C.AWAY, C.WITH, C.COLOUR, C.BY, C.ONLY, C.PASSIVE, C.BUILD, C.BIG, C.SMALL, C.TALL, C.WITHIN,
-               C.CENTRED)
+_AFTER_HEAD = (C.PREP, C.AWAY, C.WITH, C.WITHOUT, C.COLOUR, C.BY, C.ONLY, C.PASSIVE, C.BUILD, C.BIG, C.SMALL, C.TALL,
+               C.WITHIN, C.CENTRED, C.CORNER_POS, C.POS, C.FAST, C.HUMAN, C.ROBOT)
+# ... "H top left", "C asap", "X w/ both arms", "T top bar first", "H robot only"
 _ADJECTIVES = (C.BIG, C.SMALL, C.TALL, C.COLOUR)
 
 
@@ -381,19 +408,29 @@ def _counted_glyph(words: list[Word], i: int) -> tuple[str, int, list[Word]] | N
         return None
     if len(nxt.text) == 2 and nxt.text[0].isupper() and nxt.text[0].isalpha() and nxt.text[1] == "s":
         return nxt.text[0], w.value, [w, nxt]  # "two Ls"
-    if nxt.is_letter and nxt.upper and nxt.norm not in ("a", "i"):
-        after = words[i + 2] if i + 2 < len(words) else None
+    after = words[i + 2] if i + 2 < len(words) else None
+    if nxt.is_letter and nxt.upper and (nxt.norm not in ("a", "i") or after is not None and after.norm == "'s"):
         tail = [after] if after is not None and after.norm == "'s" else []
-        return nxt.text.upper(), w.value, [w, nxt, *tail]  # "2 T please", "three L's"
+        return nxt.text.upper(), w.value, [w, nxt, *tail]  # "2 T please", "three L's", "three I's"
+    digit = NUMBER_WORDS.get(nxt.text.lower().removesuffix("s")) if nxt.text.lower().endswith("s") else None
+    if isinstance(digit, int) and 0 <= digit <= 9:
+        return str(digit), w.value, [w, nxt]  # "two sevens"
     return None
 
 
 def _counted_question(words: list[Word], found: GoalFinding) -> bool:
-    """Several of one glyph are one word of that letter again and again, or one of them: asked back."""
+    """Several of one glyph are one word of that letter again and again, or one of them: asked back; said side by
+    side ("two Ls next to each other", "three I's in a row"), the word."""
+    joined = [w for w in words if w.concept is C.JOINED and not w.used]
     for i in range(len(words)):
         counted = _counted_glyph(words, i)
         if counted is not None:
             glyph, n, claim = counted
+            if joined:
+                found.text = glyph * n
+                for x in [*_verb_before(words, i), *claim, *joined]:
+                    x.used = True
+                return True
             article = "an" if glyph in "AEFHILMNORSX" else "a"
             said = " ".join(x.text for x in claim).replace(" 's", "'s")
             found.question = (f"'{said}': do you mean {n} {glyph}s side by side, as the word {glyph * n}, or one "
@@ -442,6 +479,14 @@ def find_goal(words: list[Word]) -> GoalFinding:
                   and (claim[0].norm in ("a", "an") or claim[0].concept is C.AND)]
         texts = list(dict.fromkeys(texts))
     joined = [w for w in words if w.concept is C.JOINED and not w.used]
+    beside = _beside(words, [c for c in [*strong, *weak] if c[0] in texts]) if len(texts) == 2 else None
+    if beside is not None:  # "a T and then an L to its right": one word, in the order they stand
+        side, said = beside
+        named = [c for c in [*strong, *weak] if c[0] in texts]
+        found = _joined(found, named, said)
+        if side == "left" and found.text is not None:
+            found.text = found.text[::-1] if len(texts[0]) == len(texts[1]) == 1 else found.text
+        return found
     if len(texts) > 1 and joined:
         return _joined(found, [c for c in [*strong, *weak] if c[0] in texts], joined)
     if len(texts) > 1 and strong:
@@ -465,6 +510,25 @@ def find_goal(words: list[Word]) -> GoalFinding:
         found.text = text
         found.question = None
     return found
+
+
+def _beside(words: list[Word], named: list[tuple[str, list[Word]]]) -> tuple[str, list[Word]] | None:
+    """'an L to its right', 'an L to the left of it', 'an L next to it', 'an L beside it': the second glyph put
+    beside the first (the side, 'right' for next to it, and the words)."""
+    if not named:
+        return None
+    j = max(x.pos for _, claim in named for x in claim) + 1
+    said = words[j:j + 5]
+    norms = [w.norm for w in said]
+    for k, n in enumerate(norms[:2]):
+        rest = norms[k:]
+        if rest[:3] in (["to", "its", "right"], ["on", "its", "right"], ["to", "its", "left"], ["on", "its", "left"]):
+            return rest[2], said[k:k + 3]
+        if rest[:5] in (["to", "the", "right", "of", "it"], ["to", "the", "left", "of", "it"]):
+            return rest[2], said[k:k + 5]
+        if rest[:2] in (["beside", "it"], ["after", "it"]) or rest[:3] == ["next", "to", "it"]:
+            return "right", said[k:k + (3 if rest[0] == "next" else 2)]
+    return None
 
 
 def _joined(found: GoalFinding, named: list[tuple[str, list[Word]]], joined: list[Word]) -> GoalFinding:

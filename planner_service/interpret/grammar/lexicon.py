@@ -248,7 +248,7 @@ _WORDS: dict[C, list[str]] = {
     C.NEG: ["not", "never", "no", "don't", "dont", "doesn't", "doesnt", "didn't", "shouldn't", "shouldnt", "mustn't",
             "mustnt", "can't", "cant", "cannot", "won't", "wont", "isn't", "isnt", "aren't", "arent", "wouldn't",
             "nobody", "none", "neither", "nor", "nothing", "n't"],
-    C.WITHOUT: ["without", "excluding", "except", "minus"],
+    C.WITHOUT: ["without", "excluding", "except", "minus", "w/o"],
     C.ONLY: ["only", "just", "solely", "exclusively", "alone", "itself", "himself", "herself", "themselves",
              "single-handedly", "unassisted", "entirely"],
     C.ALL: ["everything", "all", "whole", "entire", "every", "each", "both", "complete", "everybody"],
@@ -307,7 +307,7 @@ _WORDS: dict[C, list[str]] = {
     C.OF: ["of"],
     C.FOR: ["for"],
     C.BY: ["by"],
-    C.WITH: ["with", "using", "via", "through"],
+    C.WITH: ["with", "using", "via", "through", "w/"],
     C.FROM: ["from"],
     C.DET: ["the", "a", "an", "this", "that", "these", "those", "its", "their", "his", "her", "your", "my", "our",
             "some", "any", "teh", "hte", "th"],
@@ -377,7 +377,7 @@ _VALUES: dict[str, Entry] = {
     **{w: (C.TIMES, 3) for w in ("triple", "thrice", "tripled")},
     **{w: (C.ORDINAL, i) for i, w in enumerate(("first", "second", "third", "fourth", "fifth", "sixth", "seventh",
                                                  "eighth", "ninth", "tenth"))},
-    "1st": (C.ORDINAL, 0), "2nd": (C.ORDINAL, 1), "3rd": (C.ORDINAL, 2), "4th": (C.ORDINAL, 3),
+    "1st": (C.FIRST, None), "2nd": (C.ORDINAL, 1), "3rd": (C.ORDINAL, 2), "4th": (C.ORDINAL, 3),
     "5th": (C.ORDINAL, 4), "last": (C.ORDINAL, -1),
 }
 
@@ -547,6 +547,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "will you": (C.FILLER, None), "would you mind": (C.FILLER, None), "i want you to": (C.FILLER, None),
     "i'd like you to": (C.FILLER, None), "i would like you to": (C.FILLER, None), "go ahead and": (C.FILLER, None),
     "make sure": (C.FILLER, None), "make sure that": (C.FILLER, None), "be sure to": (C.FILLER, None),
+    # "Control that the human places ...": what follows is the request, said as something to see to
+    "ensure that": (C.FILLER, None), "see to it that": (C.FILLER, None), "control that": (C.FILLER, None),
+    "check that": (C.FILLER, None), "take care that": (C.FILLER, None), "pay attention that": (C.FILLER, None),
     # "the right hand side": a side, not a person's hand
     "right hand side": (C.POS, "right"), "left hand side": (C.POS, "left"), "right hand": (C.POS, "right"),
     "left hand": (C.POS, "left"),

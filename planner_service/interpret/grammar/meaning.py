@@ -80,8 +80,8 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
         if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
                 and after.concept in (C.UNKNOWN, C.COLOUR):
             what = "glyph"  # "make it glow", "paint it gold": the glyph, changed ("make it nice" asks nothing)
-        if what is not None and what not in found:
-            found[what] = w
+        if what is not None and (what not in found or what == "time" and w.concept is C.UNIT_TIME):
+            found[what] = w  # (of a time, its unit is what a reading names: "within 2 minutes")
     if set(found) <= _WEAK and not (_strong_pairs(set(found))):
         return {}
     return found

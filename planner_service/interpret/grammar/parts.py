@@ -114,6 +114,9 @@ def _union(kinds: list[str]) -> Selector:
 
 
 def _bar(part: Part, text: str | None) -> Selector:
+    if part.pos and part.pos[0] == "middle" and text is not None and len(text) == 1 and not _has(text, "middle_bar") \
+            and _same(text, "stem", "center_column"):
+        return _one("center_column")  # "the line in the middle" of a T: no bar lies there, its stem does
     if part.pos and part.pos[0] in _BAR:
         return _one(_BAR[part.pos[0]])
     if part.plural:

@@ -54,7 +54,7 @@ def _join(words: list[Word], text: str) -> list[Word]:
     while i < n:
         w = words[i]
         nxt = words[i + 1] if i + 1 < n else None
-        if not w.is_mark and not w.norm[0].isdigit() and (nxt is None or nxt.norm not in ("-", "−")):
+        if not w.is_mark and not w.norm[0].isdigit() and (nxt is None or nxt.norm not in ("-", "−", "/")):
             out.append(w)  # the common case: a plain word
             i += 1
             continue
@@ -82,6 +82,12 @@ def _join(words: list[Word], text: str) -> list[Word]:
             out.append(Word(w.text + number.text, "-" + number.norm, C.NUMBER, -_int(number), w.start, number.end,
                             "number"))
             i += 2
+            continue
+        if w.norm == "w" and nxt is not None and nxt.norm == "/" and _adjacent(w, nxt):
+            o = words[i + 2] if i + 2 < n and words[i + 2].norm == "o" and _adjacent(nxt, words[i + 2]) else None
+            last = o or nxt  # "w/ both arms", "w/o the robot": chat for 'with' and 'without'
+            out.append(Word(text[w.start:last.end], "w/o" if o else "w/", C.UNKNOWN, None, w.start, last.end))
+            i += 3 if o else 2
             continue
         chain = _hyphen_chain(words, i)
         if chain > 3 and lookup("-".join(x.norm for x in words[i:i + chain:2])) is None:

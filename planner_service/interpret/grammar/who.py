@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Selector, ShareRule
 
-from .clauses import LOOK, Clause, Predicate, is_, parts_at, predicate, skip
+from .clauses import LOOK, Clause, Predicate, is_, is_part_label, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
 from .lexicon import C, AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS
 from .reading import Reading
@@ -333,10 +333,10 @@ def _built_by(items: list[Item], i: int) -> list[Item]:
 
 
 def _only_before(items: list[Item], i: int) -> list[Item]:
-    """'only', 'using only', 'with just' before an agent."""
+    """'only', 'using only', 'with just', 'only with' before an agent."""
     k = i - 1
-    if k > 0 and is_(items[k], C.USE):
-        k -= 1  # "only use the robot"
+    if k > 0 and is_(items[k], C.USE) or k > 0 and is_(items[k], C.WITH, C.BY) and is_(items[k - 1], C.ONLY):
+        k -= 1  # "only use the robot", "only with the robot", "only by the person"
     if k >= 0 and is_(items[k], C.ONLY) and items[k].norm in ("only", "just", "solely", "exclusively"):
         if k > 0 and is_(items[k - 1], C.WITH, C.USE, C.BY):
             k -= 1
@@ -771,6 +771,8 @@ def _share_of_blocks(items: list[Item], j: int) -> tuple[float, int] | None:
     if isinstance(whole, Part) and whole.head == "cell" and not whole.named_beyond_cells \
             or is_(whole, C.PRON) or isinstance(whole, Word) and whole.norm in ("work", "it"):
         return share, n
+    if n == k + 1 and (whole is None or isinstance(whole, Word) and whole.is_mark):
+        return share, k  # "places not more than the half", "at most a third": of the blocks, said by the limit
     return None
 
 
@@ -1119,6 +1121,8 @@ def _passive(r: Reading, items: list[Item], i: int) -> None:
         agent, marker = items[k], []  # "the rest make the robot", "the top bar does the person": the agent last
     elif isinstance(items[k], Agent) and not seen and r.last_assign is not None and _ends_clause(items, k + 1):
         agent, marker = items[k], []  # "the bottom part make the human, the rest the robot": the verb elided
+    elif not seen and is_part_label(items, k):
+        agent, marker = items[k + 1], [items[k]]  # "stem: human. bar: robot."
     else:
         return
     if _rest_of_limit(r, parts, agent):
