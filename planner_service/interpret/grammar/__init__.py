@@ -88,7 +88,11 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("red X in the bottom left corner", ("build the letter X", "anchored bottom left", "all blocks in red")),
          Example("the biggest T you can do, red only", ("build the letter T", "all blocks in red"), ignored=()),
          Example("T in under a minute", ("build the letter T", "everything done within 60 s")),
-         Example("T in the middle pls", ("build the letter T", "centred"), ignored=("pls",)))
+         Example("T in the middle pls", ("build the letter T", "centred"), ignored=("pls",)),
+         Example("H top left", ("build the letter H", "anchored top left")),
+         Example("Build two Ls next to each other", ("build the word LL",)),
+         Example("build a T and then an L to its right", ("build the word TL",)),
+         Example("Write the two words HI and LO", ("build the word HI LO",)))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
          "with me'), an adverb ('honestly'), an intensifier ('teeny tiny', 'right at the top')",
@@ -130,7 +134,10 @@ document("context", "filler", "the story, reasons and introductions around a req
          Example("I'd rather the robot stayed away from the top row. Build an E",
                  ("build the letter E", "the robot never places the top row")),
          Example("It's my son's birthday on Saturday. Bake a cake.", refuses="I can't understand 'Bake a cake'"),
-         Example("I promised the kids we would bake a cake. Build an L.", refuses="I can't understand"))
+         Example("I promised the kids we would bake a cake. Build an L.", refuses="I can't understand"),
+         Example("Apologies for the late request. Build an O. (Typing on my phone, sorry for any typos.)",
+                 ("build the letter O",)),
+         Example("Long day, three meetings and no coffee. Build an L.", ("build the letter L",)))
 document("unavailable", "who", "an agent that cannot work today, in the words people use for a machine or a person: "
          "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
          "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'",
@@ -142,12 +149,22 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
                  ("build the letter H", "only the robot places blocks")),
          Example("the person is away and the robot is limited to 5 blocks; build an L",
                  ("build the letter L", "only the robot places blocks", "the robot places at most 5 blocks")),
-         Example("Our robot was serviced yesterday and it works fine again. Build an L.", ("build the letter L",)))
+         Example("Our robot was serviced yesterday and it works fine again. Build an L.", ("build the letter L",)),
+         Example("the robot wont work today (firmware update). letter I",
+                 ("build the letter I", "only the human places blocks")),
+         Example("Build an O. Tom is off today.", asks="Who is 'Tom' in 'Tom is off today'"))
 document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
-         "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'",
+         "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'; an hour after "
+         "'at', 'for' or 'around' ('ready at 14:30'), or with a part of the day ('by 3 this afternoon'); an hour on "
+         "its own ('14:30 latest')",
          "the planner has a mission clock, which starts when the plan does, not a wall clock: asked back, offering a "
-         "duration; beside a duration ('within 90 seconds') the duration is the deadline and the clock time is listed",
+         "duration; beside a duration ('within 90 seconds') the duration is the deadline and the clock time is listed; "
+         "in a sentence that asks nothing or tells the past ('Quick one before I leave for the weekend', 'I only got "
+         "in at 10am') it is the story's, listed",
          Example("Build an L by 5pm", asks="'by 5pm' is a time on the clock"),
+         Example("I need an H ready at 14:30", asks="'at 14:30' is a time on the clock"),
+         Example("build a T by 3 this afternoon", asks="'by 3 this afternoon' is a time on the clock"),
+         Example("Quick one before I leave for the weekend. Build an X.", ("build the letter X",)),
          Example("need a T before lunch pls", asks="'before lunch' is a time on the clock"),
          Example("We have visitors at noon. Build an L before lunch, within 90 seconds.",
                  ("build the letter L", "everything done within 90 s"),

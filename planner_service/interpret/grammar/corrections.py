@@ -39,6 +39,9 @@ __all__ = ["correction"]
       Example("the person alone builds the T.. hmm no, let both of them work on it",
               ("build the letter T", "balance the work")),
       Example("Make an L in blue. Nah, forget the colour.", ("build the letter L",)),
+      Example("Build a C. Wait, not a C, an O.", ("build the letter O",)),
+      Example("The person places the corners of the L. I take that back, the robot places the corners.",
+              ("build the letter L", "the robot places the corners")),
       priority=10, needs=(C.CORRECT,))
 def correction(clause: Clause, r: Reading) -> None:
     items = clause.items

@@ -59,9 +59,13 @@ How it reads a mission:
    take back what came before: then the answer is a question that quotes them and offers the
    readings the grammar can do ("Did you mean to limit the robot to 3 blocks?"); a plan never goes
    past them (`grammar/meaning.py`; a number, a negation or a time in a story about people who are
-   not agents does not count). An unknown word in a clause that says nothing else, or where a verb
-   expects its object ("make coffee"), makes the mission not understood. Anything that could be
-   read two ways is asked back.
+   not agents does not count). So are what the planner cannot do with the glyph or its blocks,
+   said anywhere ("an F, mirrored", "with a drop shadow", "glue the blocks together", "and then
+   photograph it"), a person who is not in the team ("Pedro will place the corners", "Tom is off
+   today") and an unclaimed "not" before what a rule read ("an L, not in red"). An unknown word in a
+   clause that says nothing else, or where a verb expects its object ("make coffee"), makes the
+   mission not understood. Anything that could be read two ways is asked back. A word of everyday
+   English ("on purpose", "stack") is a word of its own, never read as a typo of a lexicon word.
 
 Cells are `[col, row]`: col 0 is the leftmost column, row 0 the top row as seen from the front of
 the table. Selectors are taken relative to the bounding box of the glyph's cells.
