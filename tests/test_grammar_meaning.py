@@ -67,3 +67,31 @@ def test_filler_or_a_story_leaves_the_plan_as_it_was(request, said, before):
     spec = parse_mission(mission)
     assert spec.goal is not None, f"{mission!r} asked back: {spec.clarification}"
     assert spec.meaning() == plain.meaning(), mission
+
+
+NAMES = ["Pedro", "Ana", "Kofi", "Marta", "Tom"]
+
+
+@st.composite
+def cannot_be_done(draw) -> tuple[str, str]:
+    """A span of what the planner cannot do, said of the mission: how the glyph is drawn, a person not in the team,
+    a time on the wall clock (the span, and a word the question must quote)."""
+    from planner_service.interpret.grammar.lexicon import DRAWING_STYLES
+    style = draw(st.sampled_from(sorted(w for w in DRAWING_STYLES if w.isalpha())))
+    name, part = draw(st.sampled_from(NAMES)), draw(st.sampled_from(PARTS))
+    hour = draw(st.sampled_from(["14:30", "9:15", "3pm", "11am"]))
+    return draw(st.sampled_from([
+        (f"make it {style}", style), (f"{style}, if you can", style), (f"{name} will place {part}", name),
+        (f"{name} is off today", name), (f"ready at {hour}", hour), (f"done for {hour}", hour),
+    ]))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from(REQUESTS), cannot_be_done(), st.sampled_from(["{r}. {s}.", "{s}. {r}.", "{r}, {s}"]))
+def test_what_cannot_be_done_said_of_the_mission_is_asked_back(request, said, where):
+    span, quoted = said
+    assume(not (quoted[0].isdigit() and "within" in request))  # beside a duration, the clock time is listed
+    mission = where.format(r=request, s=span[0].upper() + span[1:] if where.startswith("{s}") else span)
+    spec = parse_mission(mission)
+    assert spec.goal is None and spec.clarification, f"{mission!r} was planned: {spec.understood()}"
+    assert quoted.lower() in spec.clarification.lower(), (mission, spec.clarification)

@@ -18,6 +18,7 @@ from __future__ import annotations
 from .lexicon import (
     APOLOGIES,
     C,
+    DRAWING_STYLES,
     PAST_WORDS,
     POLITE_WORDS,
     PREFER_WORDS,
@@ -162,6 +163,8 @@ def _past(content: list[Word], k: int) -> bool:
     if w.norm in ("been",) and k > 0 and content[k - 1].norm in ("has", "have", "had", "'s", "'ve", "'d"):
         return True  # "has been", "we've been"
     before = content[k - 1] if k > 0 else None
+    if w.norm in DRAWING_STYLES or k > 1 and content[k - 2].concept is C.BUILD:
+        return False  # "make it curved", "an F, mirrored": how the glyph looks, no verb in the past
     # "the last F looked crooked": a verb in -ed right after its subject (not after 'is' or 'to': a passive rule)
     if w.norm.endswith("ed") and before is not None and (before.concept in (C.HUMAN, C.ROBOT)
                                                          or before.norm in STORY_SUBJECTS and not _named_letter(content, k - 1)):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 
 from . import spoken
-from .lexicon import CONTRACTIONS, LETTER_NAMES, NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
+from .lexicon import CONTRACTIONS, DRAWING_STYLES, LETTER_NAMES, NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
 from .word import Word
 
 __all__ = ["MAX_FUZZY", "SEPARATORS", "Word", "tokenise"]
@@ -177,7 +177,8 @@ def _classify(w: Word, budget: list[int]) -> None:
         return  # a letter said by its name ("aitch") is no typo: `spoken.letters` reads it where a letter fits
     if entry is None and norm.endswith(("'s", "s'")) and len(norm) > 3:
         entry = lookup(norm[:-2])  # the robot's, the robots'
-    if entry is None and budget[0] > 0 and not w.is_letter and not w.upper:  # "WORLD" in capitals: a word to spell
+    if entry is None and budget[0] > 0 and not w.is_letter and not w.upper and norm not in DRAWING_STYLES:
+        # ("WORLD" in capitals: a word to spell; "outlined", a way of drawing the glyph, is no slip for 'outline')
         budget[0] -= 1
         typo = closest(norm)
         if typo is not None:
