@@ -177,7 +177,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
             return digits, [*noun_and_verb, w]
     elif noun.concept is C.WORD and not w.is_mark and noun.norm.endswith("s") and len(run := _words_listed(words, j)) > 1:
         # "the two words HI and LO": each word, a space between
-        return " ".join(_glyphs(x) for x in run if not x.concept is C.AND), [*noun_and_verb, *run]
+        return " ".join(_glyphs(x) for x in run if x.concept is not C.AND), [*noun_and_verb, *run]
     elif noun.concept is C.WORD and not w.is_mark and (w.concept not in (C.VAGUE, C.DET, C.OF, *_NOT_A_WORD)
                                                        or w.upper and len(w.norm) > 1 and w.kind == "word") \
             and (w.upper or not (prev is not None and prev.norm in ("a", "an") and w.concept is not C.UNKNOWN)):
@@ -197,7 +197,7 @@ def _words_listed(words: list[Word], j: int) -> list[Word]:
         w = words[j]
         if w.upper and w.kind == "word" and w.norm.isalnum() and len(w.norm) > 1 or w.kind == "quote":
             run.append(w)
-        elif w.concept is C.AND and run and not run[-1].concept is C.AND:
+        elif w.concept is C.AND and run and run[-1].concept is not C.AND:
             run.append(w)
         else:
             break
@@ -520,7 +520,7 @@ def _beside(words: list[Word], named: list[tuple[str, list[Word]]]) -> tuple[str
     j = max(x.pos for _, claim in named for x in claim) + 1
     said = words[j:j + 5]
     norms = [w.norm for w in said]
-    for k, n in enumerate(norms[:2]):
+    for k in range(min(2, len(norms))):
         rest = norms[k:]
         if rest[:3] in (["to", "its", "right"], ["on", "its", "right"], ["to", "its", "left"], ["on", "its", "left"]):
             return rest[2], said[k:k + 3]
