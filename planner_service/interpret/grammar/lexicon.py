@@ -16,7 +16,7 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "CLOCK_PREPS", "CLOCK_WORDS", "COLOURS", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["C", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
@@ -120,7 +120,7 @@ SPOKEN_MARKS: dict[tuple[str, ...], str] = {
     ("comma",): ",", ("full", "stop"): ".", ("fullstop",): ".", ("full-stop",): ".", ("new", "line"): ".",
     ("newline",): ".", ("new", "paragraph"): ".", ("next", "line"): ".", ("question", "mark"): "?",
     ("exclamation", "mark"): "!", ("exclamation", "point"): "!", ("colon",): ":", ("semicolon",): ";",
-    ("semi", "colon"): ";", ("dot",): ".",
+    ("semi", "colon"): ";", ("dot",): ".", ("period",): ".",
 }
 STATEMENT_MARKS = frozenset({"/", "->", "→", "|", "=>"})
 # Comparison signs written for a limit ("robot <= 4 blocks", "human ≤ 3"), and the words they say.
@@ -133,7 +133,7 @@ UNAVAILABLE = frozenset({
     "broken", "offline", "unavailable", "sick", "ill", "unwell", "absent", "faulty", "jammed", "crashed", "snapped",
     "busy", "recalibrated", "recalibrating", "calibrating", "serviced", "servicing", "repaired", "repairing",
     "maintenance", "unplugged", "disconnected", "overheated", "overheating", "malfunctioning", "defective",
-    "injured", "hurt", "stuck", "dead",
+    "injured", "hurt", "stuck", "dead", "sprained", "sprain", "injury", "bruised", "aching", "rebooting", "updating",
 })
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
@@ -145,9 +145,22 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "not feeling well", "at the offsite", "at a conference", "called in sick", "down for",
 ))
 
+# Contractions typed without their apostrophe, read as typed with it ("the robot wont work today").
+CONTRACTIONS = {
+    "wont": "won't", "cant": "can't", "dont": "don't", "doesnt": "doesn't", "isnt": "isn't", "arent": "aren't",
+    "wasnt": "wasn't", "werent": "weren't", "shouldnt": "shouldn't", "mustnt": "mustn't", "wouldnt": "wouldn't",
+    "couldnt": "couldn't", "didnt": "didn't", "havent": "haven't", "hasnt": "hasn't", "ive": "i've",
+    "youre": "you're", "theyre": "they're", "thats": "that's", "whats": "what's", "its'": "it's",
+}
+
 # Times on the wall clock and dates (clock.py): a deadline the mission clock cannot keep ("by 5pm", "before
 # lunch"), said after one of CLOCK_PREPS.
 CLOCK_PREPS = frozenset({"by", "before", "until", "till", "til", "no later than", "not later than"})
+# After these only a time that can be nothing else ("ready at 14:30", "for 3pm", "around 4 o'clock"): "at noon" in
+# "we have visitors at noon" is the story's.
+LOOSE_CLOCK_PREPS = frozenset({"at", "around", "for", "about", "from"})
+# Parts of a day after an hour ("by 3 this afternoon", "by 10 tomorrow", "at 4 in the afternoon").
+DAY_PARTS = frozenset({"morning", "afternoon", "evening", "tonight", "today", "tomorrow"})
 CLOCK_WORDS = frozenset({
     "noon", "midday", "midnight", "lunch", "lunchtime", "breakfast", "dinner", "supper", "tonight", "tomorrow",
     "eod", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "weekend", "meeting",
@@ -158,6 +171,17 @@ CLOCK_WORDS = frozenset({
 LENGTH_UNITS = frozenset({"cm", "mm", "centimetre", "centimetres", "centimeter", "centimeters", "millimetre",
                           "millimetres", "millimeter", "millimeters", "inch", "inches", "metre", "metres", "meter",
                           "meters", "ft"})
+
+# Ways of drawing or finishing the glyph that the planner cannot do: it lays whole blocks flat, upright, in its
+# own font ("an F, mirrored", "lay it diagonally across the grid", "with a drop shadow", "in italics"). Said
+# anywhere in a span no rule read, the span is asked back quoting it (meaning.py).
+DRAWING_STYLES = frozenset({
+    "mirrored", "mirror", "mirror-image", "flipped", "reversed", "backwards", "backward", "rotated", "sideways",
+    "diagonal", "diagonally", "slanted", "slanting", "tilted", "skewed", "italic", "italics", "cursive", "bold",
+    "hollow", "outlined", "upside", "shadow", "shadows", "shadowed", "shading", "3d", "embossed", "raised", "inverted",
+    "upside-down", "curved", "curvy", "wavy", "wobbly", "glowing", "sparkly", "serif", "serifs", "underlined",
+    "strikethrough", "zigzag",
+})
 
 # What a part of the glyph does where it is ("its bar should lie on the top row of the grid").
 POSTURES = frozenset({"lie", "lies", "lay", "sit", "sits", "stand", "stands", "rest", "rests", "run", "runs",
@@ -224,7 +248,7 @@ _WORDS: dict[C, list[str]] = {
     C.NEG: ["not", "never", "no", "don't", "dont", "doesn't", "doesnt", "didn't", "shouldn't", "shouldnt", "mustn't",
             "mustnt", "can't", "cant", "cannot", "won't", "wont", "isn't", "isnt", "aren't", "arent", "wouldn't",
             "nobody", "none", "neither", "nor", "nothing", "n't"],
-    C.WITHOUT: ["without", "excluding", "except", "minus"],
+    C.WITHOUT: ["without", "excluding", "except", "minus", "w/o"],
     C.ONLY: ["only", "just", "solely", "exclusively", "alone", "itself", "himself", "herself", "themselves",
              "single-handedly", "unassisted", "entirely"],
     C.ALL: ["everything", "all", "whole", "entire", "every", "each", "both", "complete", "everybody"],
@@ -279,11 +303,11 @@ _WORDS: dict[C, list[str]] = {
     C.AND: ["and", "plus", "&", "as well as"],
     C.OR: ["or"],
     C.PREP: ["in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "inside", "along", "beside",
-             "around", "against"],
+             "around", "against", "across"],
     C.OF: ["of"],
     C.FOR: ["for"],
     C.BY: ["by"],
-    C.WITH: ["with", "using", "via", "through"],
+    C.WITH: ["with", "using", "via", "through", "w/"],
     C.FROM: ["from"],
     C.DET: ["the", "a", "an", "this", "that", "these", "those", "its", "their", "his", "her", "your", "my", "our",
             "some", "any", "teh", "hte", "th"],
@@ -353,7 +377,7 @@ _VALUES: dict[str, Entry] = {
     **{w: (C.TIMES, 3) for w in ("triple", "thrice", "tripled")},
     **{w: (C.ORDINAL, i) for i, w in enumerate(("first", "second", "third", "fourth", "fifth", "sixth", "seventh",
                                                  "eighth", "ninth", "tenth"))},
-    "1st": (C.ORDINAL, 0), "2nd": (C.ORDINAL, 1), "3rd": (C.ORDINAL, 2), "4th": (C.ORDINAL, 3),
+    "1st": (C.FIRST, None), "2nd": (C.ORDINAL, 1), "3rd": (C.ORDINAL, 2), "4th": (C.ORDINAL, 3),
     "5th": (C.ORDINAL, 4), "last": (C.ORDINAL, -1),
 }
 
@@ -394,6 +418,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "actually no": (C.CORRECT, None), "no actually": (C.CORRECT, None), "make that": (C.CORRECT, None),
     "change that to": (C.CORRECT, None), "on second thought": (C.CORRECT, None),
     "on second thoughts": (C.CORRECT, None), "let me rephrase": (C.CORRECT, None),
+    "i take that back": (C.CORRECT, None), "take that back": (C.CORRECT, None), "i take it back": (C.CORRECT, None),
+    "changed my mind": (C.CORRECT, None), "i changed my mind": (C.CORRECT, None), "i've changed my mind": (C.CORRECT, None),
+    "change of plan": (C.CORRECT, None), "change of plans": (C.CORRECT, None), "thinking about it": (C.CORRECT, None),
     "i mean it": (C.FILLER, None), "i really mean it": (C.FILLER, None),  # emphasis: it takes nothing back
     # what is left to us, said of a part or of the rest: no rule ("the rest doesn't matter")
     "doesn't matter": (C.FILLER, None), "does not matter": (C.FILLER, None), "don't matter": (C.FILLER, None),
@@ -520,6 +547,12 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "will you": (C.FILLER, None), "would you mind": (C.FILLER, None), "i want you to": (C.FILLER, None),
     "i'd like you to": (C.FILLER, None), "i would like you to": (C.FILLER, None), "go ahead and": (C.FILLER, None),
     "make sure": (C.FILLER, None), "make sure that": (C.FILLER, None), "be sure to": (C.FILLER, None),
+    # "Control that the human places ...": what follows is the request, said as something to see to
+    "ensure that": (C.FILLER, None), "see to it that": (C.FILLER, None), "control that": (C.FILLER, None),
+    "check that": (C.FILLER, None), "take care that": (C.FILLER, None), "pay attention that": (C.FILLER, None),
+    # "the right hand side": a side, not a person's hand
+    "right hand side": (C.POS, "right"), "left hand side": (C.POS, "left"), "right hand": (C.POS, "right"),
+    "left hand": (C.POS, "left"),
     "if you can": (C.FILLER, None), "if possible": (C.FILLER, None), "if you don't mind": (C.FILLER, None),
     "when you can": (C.FILLER, None), "when you get a chance": (C.FILLER, None), "thank you": (C.FILLER, None),
     # a free choice left to us: no rule ("you choose the colours", "the size is up to you")
@@ -678,7 +711,42 @@ def closest(word: str) -> str | None:
             key = (int(dist), not _swapped(word, candidate), -fuzz.ratio(word, candidate), candidate)
             if best is None or key < best:
                 best = key
+    if best is not None and _everyday(word) and not _inflection(word, best[3]):
+        return None  # "on purpose" is no "purple", "stack" no "stalk", "the late request" no "later"
     return best[3] if best else None
+
+
+# A word this common in written English is a word of its own, not a slip for a lexicon word (pyspellchecker's
+# English word frequencies: "purpose" 39585, "stack" 10855; the slips people make, "bloks", "robto", "leter",
+# are not there, and a rare real word typed for a lexicon one, "gird" for grid (252), is still read as a slip).
+EVERYDAY_FREQUENCY = 1000
+_SUFFIXES = ("", "s", "es", "d", "ed", "ing", "ly", "er", "est", "n", "en")
+
+
+@lru_cache(maxsize=1)
+def _frequencies():
+    from spellchecker import WordFrequency  # loaded on the first unknown word, not at import
+
+    frequencies = WordFrequency()
+    frequencies.load_dictionary(_english_dictionary())
+    return frequencies
+
+
+def _english_dictionary() -> str:
+    from importlib.resources import files
+
+    return str(files("spellchecker") / "resources" / "en.json.gz")
+
+
+def _everyday(word: str) -> bool:
+    return _frequencies()[word] >= EVERYDAY_FREQUENCY
+
+
+def _inflection(word: str, candidate: str) -> bool:
+    """Another form of the same word ("loves" of love, "missions" of mission, "broke" of broken): read as it."""
+    stems = {word[:len(word) - len(x)] for x in _SUFFIXES if word.endswith(x) and len(word) - len(x) >= 3}
+    return any(candidate[:len(candidate) - len(x)] in stems for x in _SUFFIXES if candidate.endswith(x)) \
+        or candidate.startswith(word) and candidate[len(word):] in ("s", "es", "d", "ed", "n", "en", "ly", "ing")
 
 
 def last_letter_dropped(word: str) -> str | None:
@@ -717,6 +785,8 @@ FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nev
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
 WISH_VERBS = frozenset({"hope", "hoping", "trust", "guess", "bet", "reckon", "imagine"})  # "I'd rather the arm stayed away": a wish, read as one
 PREFER_WORDS = frozenset({"rather", "prefer", "preferably"})  # (context.py)
+# An apology opening a statement ("sorry for the rambling", "Apologies for the late request"): it asks nothing.
+APOLOGIES = frozenset({"sorry", "apologies", "apology", "apologise", "apologize", "pardon", "excuse"})
 POLITE_WORDS = frozenset({"wondering", "wonder", "hoping", "possible"})  # (context.py)
 TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time", "next week", "all morning"
 TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",

@@ -14,8 +14,10 @@ Which words carry meaning is data: `ABOUT` maps what a span can be about to the 
 
 from __future__ import annotations
 
-from .lexicon import C, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, TELLERS
+from .lexicon import C, CLAUSE_BREAKS, DRAWING_STYLES, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, SUBJECT_PRONOUNS, TELLERS
 from .clauses import span_text
+from .clock import QUESTION as CLOCK_QUESTION
+from .clock import on_the_clock
 from .context import past
 from .reading import Reading
 from .word import Word
@@ -34,6 +36,7 @@ ABOUT: dict[str, tuple[C, ...]] = {
     "limit": (C.LIMIT, C.FEWER, C.ATLEAST, C.MOST),
     "negation": (C.NEG, C.WITHOUT),
     "correction": (C.CORRECT,),
+    "assign": (C.GIVE,),
 }
 _CONCEPTS = {c: what for what, concepts in ABOUT.items() for c in concepts}
 _ANY_PART = ("cell", "part")  # "blocks", "pieces": the glyph's blocks, no part of it named
@@ -42,7 +45,7 @@ _ANY_PART = ("cell", "part")  # "blocks", "pieces": the glyph's blocks, no part 
 # What a span may say on its own and still ask for nothing: a count ("just a quick one"), a negation ("nothing
 # fancy", "no rush"), an order or a time word ("whenever you're ready", "before I go"), a limit word, or a part
 # ("I'd like the ends to stand out"). Each of them means something for the mission only beside another.
-_WEAK = frozenset({"count", "negation", "order", "time", "limit", "part"})
+_WEAK = frozenset({"count", "negation", "order", "time", "limit", "part", "assign"})
 
 
 def about(words: list[Word], goal_text: str | None = None, every: list[Word] | None = None,
@@ -70,14 +73,30 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
         after = words[i + 1] if i + 1 < len(words) else None
         what = _unknown_kind(w, every or words, goal_text) or what
+        if on_the_clock(w):
+            what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
+        if w.concept is C.NEG and _negates_a_reading(w, every or words):
+            what = "negated"  # "Build an L, not in red": a 'not' no rule read, before what a rule read
         if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
                 and after.concept in (C.UNKNOWN, C.COLOUR):
             what = "glyph"  # "make it glow", "paint it gold": the glyph, changed ("make it nice" asks nothing)
-        if what is not None and what not in found:
-            found[what] = w
+        if what is not None and (what not in found or what == "time" and w.concept is C.UNIT_TIME):
+            found[what] = w  # (of a time, its unit is what a reading names: "within 2 minutes")
     if set(found) <= _WEAK and not (_strong_pairs(set(found))):
         return {}
     return found
+
+
+_NEGATED = (C.COLOUR, C.PART, C.HUMAN, C.ROBOT, C.POS, C.CORNER_POS, C.CENTRED)
+
+
+def _negates_a_reading(w: Word, every: list[Word]) -> bool:
+    """A 'not' right before words a rule read ("not in red", "not the corners"): the rule may be the opposite of
+    what was meant."""
+    k = w.pos + 1
+    while k < len(every) and k <= w.pos + 3 and every[k].concept in (C.DET, C.PREP) and not every[k].is_mark:
+        k += 1
+    return k < len(every) and every[k].used and every[k].concept in _NEGATED and every[k].value != "cell"
 
 
 def _is_goal(w: Word | None, goal_text: str | None) -> bool:
@@ -102,6 +121,16 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
     if w.norm in ("one", "ones") and prev is not None and prev.norm == "the" and prev2 is not None \
             and prev2.norm in ("like", "as"):
         return "reference"
+    if w.norm in DRAWING_STYLES:
+        return "style"  # "an F, mirrored", "lay it diagonally", "with a drop shadow": wherever it stands
+    target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
+    opens = prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL) \
+        or prev.norm in CLAUSE_BREAKS
+    if opens and w.read_as is None and not w.is_letter and w.concept in (C.UNKNOWN, C.FILLER) and " " not in w.norm \
+            and target is not None \
+            and (target.norm in GLYPH_PRONOUNS and nxt is target or _is_goal(target, goal_text)) \
+            and prev is not None and (prev.concept in (C.AND, C.THEN) or prev.norm in CLAUSE_BREAKS):
+        return "done"  # "and then photograph it", "but laminate the T": done to the glyph, which I only build
     if not (w.concept is C.UNKNOWN or w.concept is C.FILLER and w.value == "ly") or w.read_as is not None or w.is_letter:
         return None  # (an unknown word ending in -ly, "sparkly", is read as an adverb: unknown still)
     if w.norm in LENGTH_UNITS and prev is not None and prev.concept is C.NUMBER:
@@ -110,11 +139,14 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
             nxt is not None and nxt.concept in (C.DO, C.PASSIVE, C.MODAL) or prev.concept in (C.LET, C.WITH, C.BY)
             or nxt is not None and nxt.concept is C.FROM):
         return "name"  # "let Maria do the corners", "Kevin from accounting does the foot"
-    target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
-    if w.concept is C.UNKNOWN and target is not None and target.used and target.concept in (
-            C.PART, C.HUMAN, C.ROBOT, C.COLOUR, C.CORNER_POS, C.POS, C.ORIENT, C.CROSS) \
-            and (prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL)):
-        return "verb"  # "Frobnicate the corners red": a verb I do not know, acting on what the rules read
+    after = every[w.pos + 2] if w.pos + 2 < len(every) else None
+    if w.text[:1].isupper() and not w.upper and (prev is None or prev.is_mark) and nxt is not None and (
+            nxt.concept in (C.DO, C.PASSIVE) or nxt.concept is C.MODAL and after is not None and after.concept is C.DO):
+        return "name"  # "Pedro will place the corners", "Ana does the stem": a name, opening its statement
+    if w.concept is C.UNKNOWN and target is not None and target.concept in (
+            C.PART, C.HUMAN, C.ROBOT, C.COLOUR, C.CORNER_POS, C.POS, C.ORIENT, C.CROSS) and opens:
+        return "verb"  # "Frobnicate the corners red", "glue the blocks together", "but wobble the stem": a verb I do
+        # not know, acting on the mission's blocks, parts or agents
     if nxt is not None and nxt.concept in (C.ME, C.PRON, C.DET):
         return None  # "an X fro me", "a lesson for us": no way of drawing the glyph
     if _is_goal(prev, goal_text) or prev is not None and prev.norm in ("in", "as") and _is_goal(prev2, goal_text) \
@@ -126,9 +158,9 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
 
 def _strong_pairs(what: set[str]) -> bool:
     """Weak on their own, meaning something together: a count of blocks or of time, a part with an order, a
-    limit or a negation ("the rest, not the corners"), a limit with its count."""
+    limit, a negation or a verb that gives it to someone ("give it the stem") ("the rest, not the corners"), a limit with its count."""
     return bool({"count", "time"} <= what or {"count", "limit"} <= what or "part" in what and what & {
-        "order", "limit", "negation", "count"})
+        "order", "limit", "negation", "count", "assign"})
 
 
 def _agent(w: Word) -> str:
@@ -146,6 +178,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
                    f"make it '{found['style'].text}')")
     elif "reference" in found:
         out.append(f"the {glyph} as I draw it ('Build the {glyph}': I can't see the one you mean)")
+    if "done" in found:
+        out.append(f"the {glyph} as I build it, from blocks on the grid (I only place blocks; I can't "
+                   f"'{found['done'].text}' it)")
     if "verb" in found:
         out.append(f"to place them, the one thing I do with blocks ('the robot places the corners'; I don't know "
                    f"'{found['verb'].text}')")
@@ -175,7 +210,7 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
         out.append(f"blocks of that colour ('all in {found['colour'].norm}', 'the corners in {found['colour'].norm}')")
     if "place" in found:
         out.append(f"a place on the grid for the {glyph} ('in the top left corner', 'on the left')")
-    if ("order" in found or "limit" in found) and not agent:
+    if ("order" in found or "limit" in found) and not agent and not {"done", "verb"} & set(found):
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
     if "glyph" in found and not {"style", "reference"} & set(found):
@@ -188,6 +223,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
                    f"{n} seconds')")
     if "correction" in found:
         out.append("to take back what you said before it")
+    if "negated" in found:
+        out.append(f"the opposite of what I read there (I read it without the '{found['negated'].text}'; say what "
+                   "you want instead, for example 'all in blue' or 'the robot never places the corners')")
     return out or ["one of the rules I can read ('only the robot', 'the human places the corners')"]
 
 
@@ -196,6 +234,8 @@ def _question(span: str, found: dict[str, Word], r: Reading) -> str:
         name = found["name"].text
         return (f"Who is '{name}' in '{span}': the human or the robot? Say it as one of them, for example 'the human "
                 "does the corners'.")
+    if "clock" in found:
+        return CLOCK_QUESTION.format(said=span)
     readings = _readings(found, r)
     shown = span if len(span) <= 80 else span[:77] + "..."
     return (f"I'm not sure what '{shown}' asks of the plan. Did you mean {', or '.join(readings[:2])}? Say it in "
@@ -211,12 +251,17 @@ def _words_of(r: Reading, span: str) -> list[Word]:
     return [w for w in r.words if at <= w.start and w.end <= at + len(span)]
 
 
-def _sentence(r: Reading, run: list[Word]) -> list[Word]:
-    """The words of the run's sentence, from its start (after the last full stop, '?', '!' or ';') to the run's end."""
+def _sentence(r: Reading, run: list[Word], to_its_end: bool = False) -> list[Word]:
+    """The words of the run's sentence, from its start (after the last full stop, '?', '!' or ';') to the run's end
+    (`to_its_end`: to the end of its statement, the next mark)."""
     k = run[0].pos
     while k > 0 and k > run[0].pos - _SENTENCE and not (r.words[k - 1].is_mark and r.words[k - 1].norm in ".;!?\n"):
         k -= 1  # (a bounded look back: linear in the mission)
-    return [w for w in r.words[k:run[-1].pos + 1] if not w.is_mark]
+    end = run[-1].pos
+    while to_its_end and end + 1 < len(r.words) and end < run[-1].pos + _SENTENCE and not r.words[end + 1].is_mark \
+            and r.words[end + 1].concept is not C.AND and r.words[end + 1].norm not in CLAUSE_BREAKS:
+        end += 1  # "Human he is tired today": the statement the agent opens
+    return [w for w in r.words[k:end + 1] if not w.is_mark]
 
 
 _SENTENCE = 40  # how far back a run's sentence may start
@@ -234,7 +279,8 @@ def _story(r: Reading, run: list[Word]) -> bool:
     if any(w.concept in (C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.CORRECT) or w.concept is C.NUMBER
            and w.norm not in ("one", "two", "2") for w in run):
         return False
-    content = [w for w in _sentence(r, run) if w.concept not in (C.FILLER, C.STOP, C.AND, C.THEN) or w.norm in GREETINGS]
+    content = [w for w in _sentence(r, run, to_its_end=True)
+               if w.concept not in (C.FILLER, C.STOP, C.AND, C.THEN) or w.norm in GREETINGS]
     if not content:
         return False
     first = content[0]
@@ -249,6 +295,8 @@ def _story(r: Reading, run: list[Word]) -> bool:
         nxt.concept in (C.HUMAN, C.ROBOT) else 0
     if not k:
         return False
+    if k < len(content) and content[k].norm in SUBJECT_PRONOUNS:
+        k += 1  # "Human he is tired today": the subject said again, as some languages do
     rest = content[k:]
     j = 0
     while j < len(rest) and j < 4 and rest[j].concept in (C.PREP, C.DET, C.UNKNOWN, C.OF):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 
 from . import spoken
-from .lexicon import LETTER_NAMES, NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
+from .lexicon import CONTRACTIONS, DRAWING_STYLES, LETTER_NAMES, NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
 from .word import Word
 
 __all__ = ["MAX_FUZZY", "SEPARATORS", "Word", "tokenise"]
@@ -54,7 +54,7 @@ def _join(words: list[Word], text: str) -> list[Word]:
     while i < n:
         w = words[i]
         nxt = words[i + 1] if i + 1 < n else None
-        if not w.is_mark and not w.norm[0].isdigit() and (nxt is None or nxt.norm not in ("-", "−")):
+        if not w.is_mark and not w.norm[0].isdigit() and (nxt is None or nxt.norm not in ("-", "−", "/")):
             out.append(w)  # the common case: a plain word
             i += 1
             continue
@@ -83,6 +83,20 @@ def _join(words: list[Word], text: str) -> list[Word]:
                             "number"))
             i += 2
             continue
+        if w.norm == "w" and nxt is not None and nxt.norm == "/" and _adjacent(w, nxt):
+            o = words[i + 2] if i + 2 < n and words[i + 2].norm == "o" and _adjacent(nxt, words[i + 2]) else None
+            last = o or nxt  # "w/ both arms", "w/o the robot": chat for 'with' and 'without'
+            out.append(Word(text[w.start:last.end], "w/o" if o else "w/", C.UNKNOWN, None, w.start, last.end))
+            i += 3 if o else 2
+            continue
+        chain = _hyphen_chain(words, i)
+        if chain > 3 and lookup("-".join(x.norm for x in words[i:i + chain:2])) is None:
+            # "five-a-side", "state-of-the-art": three words or more joined by hyphens are one word of their own
+            joined = "-".join(x.norm for x in words[i:i + chain:2])
+            out.append(Word(text[w.start:words[i + chain - 1].end], joined, C.UNKNOWN, None, w.start,
+                            words[i + chain - 1].end))
+            i += chain
+            continue
         if not w.is_mark and i + 2 < n and words[i + 1].norm in ("-", "−") and not words[i + 2].is_mark \
                 and _adjacent(w, words[i + 1]) and _adjacent(words[i + 1], words[i + 2]):
             joined = f"{w.norm}-{words[i + 2].norm}"
@@ -92,6 +106,12 @@ def _join(words: list[Word], text: str) -> list[Word]:
                 continue
             out.append(w)  # "L-shaped": the hyphen only joins two words
             i += 2
+            continue
+        if _is_int(w) and i + 2 < n and words[i + 1].norm == ":" and _is_int(words[i + 2]) and len(w.norm) <= 2 \
+                and len(words[i + 2].norm) == 2 and _adjacent(w, words[i + 1]) and _adjacent(words[i + 1], words[i + 2]):
+            hour = text[w.start:words[i + 2].end]  # "14:30": an hour on the clock, one word (clock.py reads it)
+            out.append(Word(hour, hour, C.UNKNOWN, None, w.start, words[i + 2].end, "hour"))
+            i += 3
             continue
         if _is_int(w) and i + 2 < n and words[i + 1].norm in (".", ",") and _is_int(words[i + 2]) \
                 and _adjacent(w, words[i + 1]) and _adjacent(words[i + 1], words[i + 2]) \
@@ -114,6 +134,15 @@ def _join(words: list[Word], text: str) -> list[Word]:
         out.append(w)
         i += 1
     return out
+
+
+def _hyphen_chain(words: list[Word], i: int) -> int:
+    """How many tokens from i make words joined by hyphens, with no space ("five - a - side": 5; 1 if none)."""
+    k = i
+    while k + 2 < len(words) and k < i + 12 and not words[k].is_mark and words[k + 1].norm in ("-", "−") \
+            and not words[k + 2].is_mark and _adjacent(words[k], words[k + 1]) and _adjacent(words[k + 1], words[k + 2]):
+        k += 2
+    return k - i + 1
 
 
 def _is_int(w: Word) -> bool:
@@ -141,12 +170,15 @@ def _classify(w: Word, budget: list[int]) -> None:
     if norm in ("3x5", "5x7"):
         w.concept, w.value = C.FONT, norm
         return
+    if norm in CONTRACTIONS:
+        norm = w.norm = CONTRACTIONS[norm]  # "wont" is "won't"
     entry = lookup(norm)
     if entry is None and norm in LETTER_NAMES:
         return  # a letter said by its name ("aitch") is no typo: `spoken.letters` reads it where a letter fits
     if entry is None and norm.endswith(("'s", "s'")) and len(norm) > 3:
         entry = lookup(norm[:-2])  # the robot's, the robots'
-    if entry is None and budget[0] > 0 and not w.is_letter and not w.upper:  # "WORLD" in capitals: a word to spell
+    if entry is None and budget[0] > 0 and not w.is_letter and not w.upper and norm not in DRAWING_STYLES:
+        # ("WORLD" in capitals: a word to spell; "outlined", a way of drawing the glyph, is no slip for 'outline')
         budget[0] -= 1
         typo = closest(norm)
         if typo is not None:
