@@ -17,10 +17,9 @@ from __future__ import annotations
 
 from collections import defaultdict
 
-from ortools.sat.python import cp_model
-
 from .assemble import Choice
 from .bounds import WorkloadBound, exclusive_zone_sets
+from .cp_sat import cp_model
 from .greedy import best_greedy_choices
 from .model import build_model
 from .problem import AllowedAgents, ExclusiveZones, MaxTasks, Option, Order, SchedulingProblem

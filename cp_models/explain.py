@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import time
 
-from ortools.sat.python import cp_model
-
+from .cp_sat import cp_model
 from .model import build_model
 from .problem import AllowedAgents, SchedulingProblem
 from .schedule import Conflict, SolveParameters

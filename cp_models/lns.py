@@ -19,10 +19,9 @@ import random
 from collections import defaultdict
 from dataclasses import dataclass
 
-from ortools.sat.python import cp_model
-
 from .assemble import Choice, left_shift
 from .bounds import exclusive_zone_sets
+from .cp_sat import cp_model
 from .model import BuiltModel
 from .search import Budget, Stop, configure
 

@@ -19,9 +19,8 @@ from dataclasses import dataclass, field
 from functools import cached_property, reduce
 from math import gcd
 
-from ortools.sat.python import cp_model
-
 from .assemble import Choice
+from .cp_sat import cp_model
 from .problem import (
     AllowedAgents,
     Deadline,

@@ -25,9 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ortools.sat.python import cp_model
-
 from .assemble import Choice
+from .cp_sat import cp_model
 from .model import BuiltModel
 from .search import Budget, configure, run_cp_sat
 

@@ -21,9 +21,8 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-from ortools.sat.python import cp_model
-
 from .assemble import Choice
+from .cp_sat import cp_model
 from .model import BuiltModel
 from .schedule import SolveParameters
 

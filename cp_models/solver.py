@@ -41,11 +41,10 @@ from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
-from ortools.sat.python import cp_model
-
 from .assemble import Choice, assemble_schedule, left_shift, objective_value
 from .bounds import chain_bound_ms, relaxations
 from .checker import check_schedule
+from .cp_sat import cp_model
 from .decompose import DECOMPOSE_ABOVE_OPTIONS, decompose, worth_decomposing
 from .errors import ScheduleInvalidError
 from .explain import explain_infeasibility

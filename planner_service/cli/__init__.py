@@ -1,8 +1,11 @@
 """`tessera`: the command line. Parsing and presentation only; the work happens in the pipeline.
 
-One module per command (`plan`, `interpret`, `solve`, `evaluate` for eval, `demo`, `worker`, `serve`,
-`stop_workers` for stop-workers, `router`, `protocol`), each with `add_parser(sub, settings)` and `run(args, console) -> exit code`;
-`options` holds the flags they share and `session` the LLM adapter of one command.
+`parsers` holds every command's flags, help and examples (with `flags`, the ones they share); one
+module per command (`plan`, `interpret`, `solve`, `evaluate` for eval, `demo`, `worker`, `serve`,
+`stop_workers` for stop-workers, `router`, `protocol`) has `run(args, console) -> exit code` and is
+imported only when its command runs, so that `--help` and a bad flag answer at once; `options`
+builds what the flags say (world, solver parameters, LLM settings), `session` the LLM adapter of
+one command, `output` the exit codes and the JSON printer.
 
 Exit codes: 0 done; 2 the mission or input cannot be planned (the message says why); 1 a bug.
 """
@@ -13,21 +16,27 @@ import argparse
 import os
 import sys
 import traceback
+from typing import TYPE_CHECKING
 
 from pydantic import ValidationError
-from rich.console import Console
-from rich.markup import escape
 
-import cp_models as cp
-from planner_service.errors import AdapterError, MissionError, TesseraError
 from planner_service.settings import Settings
 
-from . import demo, evaluate, interpret, plan, protocol, router, serve, solve, stop_workers, worker
-from .options import EXIT_BUG, EXIT_CANNOT, emit_json, world_from_args
+from .output import EXIT_BUG, EXIT_CANNOT, emit_json
+from .parsers import COMMANDS, PLAN_EXAMPLES
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 __all__ = ["build_parser", "main", "world_from_args"]
 
-COMMANDS = (plan, interpret, solve, evaluate, demo, worker, serve, stop_workers, router, protocol)
+
+def __getattr__(name: str):
+    if name == "world_from_args":  # the worlds of the corpus's `args` (tessera eval, bench)
+        from .options import world_from_args
+
+        return world_from_args
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def build_parser(settings: Settings) -> argparse.ArgumentParser:
@@ -35,11 +44,11 @@ def build_parser(settings: Settings) -> argparse.ArgumentParser:
         prog="tessera",
         description="Plan missions for teams of people and robot arms that build letters out of blocks.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog=plan.EXAMPLES,
+        epilog=PLAN_EXAMPLES,
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
-        command.add_parser(sub, settings)
+        command(sub, settings)
     return parser
 
 
@@ -70,7 +79,12 @@ def _json_usage_errors(parser: argparse.ArgumentParser) -> None:
 
 def _report(exc: BaseException, as_json: bool, console: Console) -> int:
     """Every way a command can end badly, as the contract's words (or JSON) and exit code."""
-    if isinstance(exc, cp.FjspFormatError):
+    from rich.markup import escape
+
+    from cp_models.errors import FjspFormatError
+    from planner_service.errors import AdapterError, MissionError, TesseraError
+
+    if isinstance(exc, FjspFormatError):
         if as_json:
             emit_json({"error": {"kind": "invalid", "message": str(exc)}})
         else:
@@ -110,11 +124,17 @@ def main(argv: list[str] | None = None) -> int:
     if "--json" in argv_list:
         _json_usage_errors(parser)
     args = parser.parse_args(argv_list)
+    # Only now, with the flags read, the presentation and the command itself.
+    from rich.console import Console
+
     # Piped output gets a fixed, roomy width instead of the 80 columns rich assumes.
     console = Console(highlight=False, width=None if sys.stdout.isatty() else 110)
+    as_json = getattr(args, "json", False)
     try:
-        return args.run(args, console)
+        # __import__ (not importlib.import_module) so that `python -X importtime` lists the command.
+        command = __import__(f"{__name__}.{args.command_module}", fromlist=["run"])
+        return command.run(args, console)
     except KeyboardInterrupt:
         return 130
     except Exception as exc:
-        return _report(exc, getattr(args, "json", False), console)
+        return _report(exc, as_json, console)

@@ -12,47 +12,13 @@ from rich.markup import escape
 from rich.table import Table
 
 from planner_service.errors import WorldError
-from planner_service.evaluation.harness import DEFAULT_CORPUS, EvalReport, evaluate, load_corpus
-from planner_service.settings import Settings
+from planner_service.evaluation.harness import EvalReport, evaluate, load_corpus
 
-from .options import (
-    EXIT_CANNOT,
-    EXIT_OK,
-    add_command,
-    add_llm_flags,
-    add_solver_flags,
-    emit_json,
-    parameters,
-    world_from_args,
-)
+from .options import parameters, world_from_args
+from .output import EXIT_CANNOT, EXIT_OK, emit_json
 from .session import AdapterSession
 
-__all__ = ["EXAMPLES", "add_parser", "run"]
-
-EXAMPLES = """examples:
-  tessera eval                                   # the offline grammar on the public mission corpus
-  tessera eval --adapter openai --llm-base-url http://127.0.0.1:8000/v1 --llm-model qwen2.5-7b-instruct
-  tessera eval --adapter ollama --llm-model llama3.1 --record cassettes/ --output results.json
-  tessera eval --adapter replay --cassettes cassettes/ --case L-default --case H
-"""
-
-
-def add_parser(sub, settings: Settings) -> None:
-    p = add_command(sub, "eval", help="score an adapter on a mission corpus",
-                    description="Plan every mission of a corpus with an adapter, judge each plan by the corpus "
-                                   "README's rules, and report pass/fail per case, accuracy, LLM latency, repair "
-                                   "rounds and tokens. The results are also written to a JSON file.",
-                    examples=EXAMPLES)
-    p.add_argument("--corpus", type=Path, default=DEFAULT_CORPUS, metavar="FILE",
-                   help="JSONL corpus (default: the public corpus, ../shared/missions/public.jsonl or its vendored copy)")
-    p.add_argument("--case", action="append", metavar="ID", help="only this case (repeatable)")
-    p.add_argument("--output", type=Path, metavar="FILE",
-                   help="results JSON (default eval-results/ADAPTER-TIMESTAMP.json)")
-    p.add_argument("--fail-under", type=float, metavar="PCT", help="exit 2 if the accuracy is below PCT percent")
-    add_solver_flags(p, settings)
-    add_llm_flags(p, settings)
-    p.add_argument("--json", action="store_true", help="print the results JSON instead of the table")
-    p.set_defaults(run=run)
+__all__ = ["report_view", "run"]
 
 
 def run(args: argparse.Namespace, console: Console) -> int:

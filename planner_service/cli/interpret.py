@@ -7,26 +7,11 @@ import argparse
 from rich.console import Console
 
 from planner_service.interpret.interpreter import interpret
-from planner_service.settings import Settings
 
-from .options import EXIT_OK, LLM_EXAMPLES, add_command, add_mission_args, emit_json
+from .output import EXIT_OK, emit_json
 from .session import with_mission_adapter
 
-__all__ = ["EXAMPLES", "add_parser", "run"]
-
-EXAMPLES = """examples:
-  tessera interpret "Build the letter L; the human places the corner blocks" --json
-  tessera interpret "Keep the human away from the top and build a T"
-"""
-
-
-def add_parser(sub, settings: Settings) -> None:
-    p = add_command(sub, "interpret", help="print the MissionSpec the interpreter makes of a mission",
-                    description="Interpret MISSION and print the MissionSpec, validated against the world.",
-                    examples=EXAMPLES + LLM_EXAMPLES)
-    add_mission_args(p, settings, solver=False)
-    p.add_argument("--json", action="store_true", help="print the MissionSpec as JSON")
-    p.set_defaults(run=run)
+__all__ = ["run"]
 
 
 def run(args: argparse.Namespace, console: Console) -> int:

@@ -4,58 +4,26 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
+import uvicorn
 from rich.console import Console
+from uvicorn.config import LOGGING_CONFIG
 
 from agents.credentials import load_users
 from agents.errors import CredentialsError
 from planner_service.domain.world import default_world, load_world
 from planner_service.execution.planner_bus import worker_passwords
-from planner_service.settings import Settings
+from planner_service.service.app import create_app
+from planner_service.service.store import Store, StoreError
 
-from .options import EXIT_CANNOT, EXIT_OK, add_command, add_world_flags, speed, world
+from .options import world
+from .output import EXIT_CANNOT, EXIT_OK
 
-__all__ = ["EXAMPLES", "add_parser", "log_config", "run"]
-
-EXAMPLES = """examples:
-  tessera serve --spawn-workers                       # router, service and a simulated team on 127.0.0.1:8000
-  tessera serve --spawn-workers --grid 12x8 --blocks 30 --robots 2
-  TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db
-  tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447
-  tessera stop-workers                                # stop the workers this service spawned
-  tessera serve --spawn-workers --zenoh-users secrets/zenoh-users   # only users in the file, under access rules
-"""
-
-
-def add_parser(sub, settings: Settings) -> None:
-    p = add_command(sub, "serve", help="run the HTTP service (console, chat, missions, agents)",
-                    description="Run the HTTP service: the web console at /, chat and OpenAI-compatible chat "
-                                "completions, missions as resources with SSE events, live agents from Zenoh. "
-                                "Settings also come from TESSERA_* environment variables.",
-                    examples=EXAMPLES)
-    p.add_argument("--host", default=None, help=f"bind address (default {settings.host})")
-    p.add_argument("--port", type=int, default=None, help=f"port (default {settings.port})")
-    zenoh = p.add_mutually_exclusive_group()
-    zenoh.add_argument("--zenoh-listen", default=None, metavar="EP",
-                       help=f"run a router here (default {settings.zenoh_listen})")
-    zenoh.add_argument("--zenoh-connect", default=None, metavar="EP", help="connect to an external router instead")
-    p.add_argument("--zenoh-users", type=Path, default=None, metavar="FILE",
-                   help="Zenoh users (user:password per line; tessera router --new-users writes one): the router "
-                        "admits only them, under the world's access rules; with --zenoh-connect the service joins "
-                        "as 'planner'")
-    p.add_argument("--db", type=Path, default=None, metavar="PATH", help=f"SQLite file (default {settings.db_path})")
-    p.add_argument("--spawn-workers", action="store_true", default=None, help="start one simulated worker per agent")
-    p.add_argument("--worker-speed", type=speed, default=None, metavar="X",
-                   help="spawned workers' real-time factor, or 'max'")
-    add_world_flags(p)
-    p.set_defaults(run=run)
+__all__ = ["log_config", "run"]
 
 
 def log_config() -> dict:
     """uvicorn's logging, plus an access log and Tessera's own lines, all on stderr."""
-    from uvicorn.config import LOGGING_CONFIG
-
     config = {**LOGGING_CONFIG, "loggers": dict(LOGGING_CONFIG["loggers"])}
     config["formatters"] = {**LOGGING_CONFIG["formatters"],
                             "tessera": {"format": "%(asctime)s %(levelname)s %(name)s: %(message)s"}}
@@ -68,11 +36,6 @@ def log_config() -> dict:
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    import uvicorn  # the web stack: only when asked for
-
-    from planner_service.service.app import create_app
-    from planner_service.service.store import Store, StoreError
-
     overrides = {
         "host": args.host, "port": args.port, "db_path": args.db, "world_file": args.world,
         "spawn_workers": args.spawn_workers, "worker_speed": args.worker_speed, "zenoh_users": args.zenoh_users,

@@ -13,7 +13,6 @@ from planner_service.domain.world import World
 from planner_service.errors import AdapterConfigError
 from planner_service.interpret.llm import ADAPTERS, aclose, make_model
 from planner_service.interpret.llm.cassette import Cassette, cassette_name
-from planner_service.interpret.llm.recording import RecordingTransport
 from planner_service.interpret.llm.settings import DEFAULT_BASE_URLS
 
 from .options import llm_settings, world
@@ -32,6 +31,8 @@ class AdapterSession:
             if self.adapter not in ("openai", "ollama"):
                 raise AdapterConfigError("--record saves what an openai or ollama server answers; "
                                          f"the {self.adapter} adapter has no server")
+            from planner_service.interpret.llm.recording import RecordingTransport  # httpx: only to record
+
             secret = self.llm.api_key.get_secret_value() if self.llm.api_key else None
             self.recorder = RecordingTransport(secret=secret)
         self.model = make_model(self.adapter, self.llm, transport=self.recorder)

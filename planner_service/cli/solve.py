@@ -12,30 +12,11 @@ import cp_models as cp
 from planner_service.domain.files import invalid_fields, read_json
 from planner_service.errors import WorldError
 from planner_service.render import schedule_view
-from planner_service.settings import Settings
 
-from .options import EXIT_CANNOT, EXIT_OK, add_command, add_solver_flags, emit_json, parameters
+from .options import parameters
+from .output import EXIT_CANNOT, EXIT_OK, emit_json
 
-__all__ = ["EXAMPLES", "add_parser", "load_problem", "run"]
-
-EXAMPLES = """examples:
-  tessera plan "Build the letter L" --json > plan.json && tessera solve plan.json
-  tessera solve problem.json --time-limit 30 --json
-  tessera solve problem.json --time-limit 10 --fast        # not reproducible: CP-SAT's parallel portfolio
-  tessera solve --fjsp planner_service/data/shared/benchmarks/fjsp/brandimarte/mk01.fjs --time-limit 10 --workers 2
-"""
-
-
-def add_parser(sub, settings: Settings) -> None:
-    p = add_command(sub, "solve", help="schedule a saved SchedulingProblem or an FJSP instance",
-                    description="Solve PROBLEM.json (a SchedulingProblem, or a plan JSON with one inside) "
-                                   "or a flexible job-shop file.",
-                    examples=EXAMPLES)
-    p.add_argument("problem", nargs="?", metavar="PROBLEM.json", help="problem file")
-    p.add_argument("--fjsp", metavar="FILE", help="a Brandimarte-format .fjs instance instead")
-    add_solver_flags(p, settings)
-    p.add_argument("--json", action="store_true", help="print {\"schedule\": ...} as JSON")
-    p.set_defaults(run=run)
+__all__ = ["load_problem", "run"]
 
 
 def load_problem(path: Path) -> cp.SchedulingProblem:

@@ -8,32 +8,17 @@ users are never touched, even when they share a router.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from rich.console import Console
 
-from planner_service.settings import Settings
+from planner_service.service.worker_pool import stop_pool_workers
 
-from .options import EXIT_OK, emit_json
+from .output import EXIT_OK, emit_json
 
-__all__ = ["add_parser", "run"]
-
-
-def add_parser(sub, settings: Settings) -> None:
-    p = sub.add_parser("stop-workers", help="stop the workers a `tessera serve --spawn-workers` started",
-                       description="Stop the simulated workers spawned by the service that uses this database "
-                                   "(its pool is worker-logs/ beside it). Other workers are left alone.",
-                       formatter_class=argparse.RawDescriptionHelpFormatter,
-                       epilog="examples:\n  tessera stop-workers\n  tessera stop-workers --db var/other.db --json\n")
-    p.add_argument("--db", type=Path, default=None, metavar="PATH",
-                   help=f"the service's SQLite file (default {settings.db_path})")
-    p.add_argument("--json", action="store_true", help="print what was stopped as JSON")
-    p.set_defaults(run=run, settings=settings)
+__all__ = ["run"]
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    from planner_service.service.worker_pool import stop_pool_workers
-
     logs = (args.db or args.settings.db_path).parent / "worker-logs"
     stopped = stop_pool_workers(logs)
     if args.json:

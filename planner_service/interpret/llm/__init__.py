@@ -4,20 +4,23 @@
 - `openai`: any OpenAI-compatible chat-completions server (OpenAI, vLLM, llama.cpp, LM Studio, Ollama's /v1);
 - `ollama`: Ollama's native /api/chat;
 - `replay`: recorded cassettes of either, served with no network.
+
+The adapters are loaded on first use (PEP 562): reading the settings (`tessera --help` does) costs
+no httpx and no grammar, and `make_model("offline")` no httpx.
 """
 
 from __future__ import annotations
 
-import httpx
+from typing import TYPE_CHECKING
 
 from planner_service.errors import AdapterConfigError
 
-from .base import ChatModel, Completion, Message
-from .offline import OfflineModel
-from .ollama_chat import OllamaChatModel
-from .openai_chat import OpenAIChatModel
-from .provider import HTTPProvider
-from .settings import DEFAULT_BASE_URLS, LLMSettings
+from .settings import ADAPTERS, DEFAULT_BASE_URLS, LLMSettings
+
+if TYPE_CHECKING:
+    import httpx
+
+    from .base import ChatModel
 
 __all__ = [
     "ADAPTERS",
@@ -33,7 +36,24 @@ __all__ = [
     "make_model",
 ]
 
-ADAPTERS = ("offline", "openai", "ollama", "replay")
+# Each name loaded on first use, and the module of this package that defines it.
+_WHERE = {
+    "ChatModel": "base", "Completion": "base", "Message": "base",
+    "OfflineModel": "offline",
+    "OllamaChatModel": "ollama_chat",
+    "OpenAIChatModel": "openai_chat",
+    "HTTPProvider": "provider",
+}
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    # __import__, not importlib.import_module: `python -X importtime` lists only the former.
+    value = getattr(__import__(f"{__name__}.{module}", fromlist=[name]), name)
+    globals()[name] = value
+    return value
 
 
 def make_model(
@@ -47,6 +67,8 @@ def make_model(
     if name not in ADAPTERS:
         raise ValueError(f"unknown adapter {name!r}; available: {', '.join(ADAPTERS)}")
     if name == "offline":
+        from .offline import OfflineModel
+
         return OfflineModel()
     settings = settings if settings is not None else LLMSettings()
     if name == "replay":
@@ -59,6 +81,12 @@ def make_model(
                            max_tokens=settings.max_tokens, temperature=settings.temperature, seed=settings.seed)
     if not settings.model:
         raise AdapterConfigError(f"the {name} adapter needs a model name: give --llm-model NAME or set TESSERA_LLM_MODEL")
+    import httpx
+
+    from .ollama_chat import OllamaChatModel
+    from .openai_chat import OpenAIChatModel
+    from .provider import HTTPProvider
+
     base_url = settings.base_url or DEFAULT_BASE_URLS[name]
     try:
         url = httpx.URL(base_url)

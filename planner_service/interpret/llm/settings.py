@@ -11,7 +11,9 @@ from pathlib import Path
 from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-__all__ = ["DEFAULT_BASE_URLS", "LLMSettings"]
+__all__ = ["ADAPTERS", "DEFAULT_BASE_URLS", "LLMSettings"]
+
+ADAPTERS = ("offline", "openai", "ollama", "replay")
 
 # Used when no base URL is given. Everything else (vLLM, llama.cpp, LM Studio, Ollama's /v1) is
 # the same `openai` adapter with its own base URL.

@@ -1,0 +1,261 @@
+"""Every command's flags, help and examples: the whole argument grammar of `tessera`, and nothing
+that runs a command. Each command names the module of planner_service.cli that runs it
+(`run(args, console) -> exit code`), imported only when that command is dispatched, so that
+`tessera --help`, `tessera plan --help` or a bad flag never import OR-Tools, the grammar, MuJoCo,
+Zenoh or the web stack (tests/test_startup.py checks it)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from planner_service.shared_data import MISSIONS
+
+from .flags import (
+    DEFAULT_ENDPOINT,
+    LLM_EXAMPLES,
+    add_command,
+    add_llm_flags,
+    add_mission_args,
+    add_solver_flags,
+    add_world_flags,
+    fault,
+    non_negative_number,
+    speed,
+)
+
+if TYPE_CHECKING:
+    from planner_service.settings import Settings
+
+__all__ = ["COMMANDS", "DEFAULT_MISSION", "PLAN_EXAMPLES"]
+
+DEFAULT_MISSION = "Build the letter L within the grid"
+
+PLAN_EXAMPLES = """examples:
+  tessera plan "Build the letter L within the grid"
+  tessera plan "Build the letter E using only the robot" --json
+  tessera plan "Spell HI" --grid 12x8 --blocks 30
+  tessera plan "Build the letter U" --robots 2 --humans 1 --blocks 20
+  tessera plan "Build a T. Place the top bar before the stem." --time-limit 5 --workers 2 --seed 1
+  tessera plan "Build an L" --world my_lab.yaml
+  tessera plan "Build the letter T" --db var/tessera.db   # for the table as the service left it
+"""
+
+
+def plan(sub, settings: Settings) -> None:
+    p = add_command(sub, "plan", "plan", help="interpret a mission and print the optimal team plan",
+                    description="Interpret MISSION, allocate and schedule its tasks, and print the plan.",
+                    examples=PLAN_EXAMPLES + LLM_EXAMPLES)
+    add_mission_args(p, settings)
+    p.add_argument("--json", action="store_true", help="print one JSON object (the documented contract)")
+    p.add_argument("--db", type=Path, default=None, metavar="PATH",
+                   help="plan for the table this service database holds (where its blocks stand now): blocks on "
+                        "the target's cells stay, others are cleared first; without it, every block is in its stock")
+
+
+INTERPRET_EXAMPLES = """examples:
+  tessera interpret "Build the letter L; the human places the corner blocks" --json
+  tessera interpret "Keep the human away from the top and build a T"
+"""
+
+
+def interpret(sub, settings: Settings) -> None:
+    p = add_command(sub, "interpret", "interpret", help="print the MissionSpec the interpreter makes of a mission",
+                    description="Interpret MISSION and print the MissionSpec, validated against the world.",
+                    examples=INTERPRET_EXAMPLES + LLM_EXAMPLES)
+    add_mission_args(p, settings, solver=False)
+    p.add_argument("--json", action="store_true", help="print the MissionSpec as JSON")
+
+
+SOLVE_EXAMPLES = """examples:
+  tessera plan "Build the letter L" --json > plan.json && tessera solve plan.json
+  tessera solve problem.json --time-limit 30 --json
+  tessera solve problem.json --time-limit 10 --fast        # not reproducible: CP-SAT's parallel portfolio
+  tessera solve --fjsp planner_service/data/shared/benchmarks/fjsp/brandimarte/mk01.fjs --time-limit 10 --workers 2
+"""
+
+
+def solve(sub, settings: Settings) -> None:
+    p = add_command(sub, "solve", "solve", help="schedule a saved SchedulingProblem or an FJSP instance",
+                    description="Solve PROBLEM.json (a SchedulingProblem, or a plan JSON with one inside) "
+                                   "or a flexible job-shop file.",
+                    examples=SOLVE_EXAMPLES)
+    p.add_argument("problem", nargs="?", metavar="PROBLEM.json", help="problem file")
+    p.add_argument("--fjsp", metavar="FILE", help="a Brandimarte-format .fjs instance instead")
+    add_solver_flags(p, settings)
+    p.add_argument("--json", action="store_true", help="print {\"schedule\": ...} as JSON")
+
+
+EVAL_EXAMPLES = """examples:
+  tessera eval                                   # the offline grammar on the public mission corpus
+  tessera eval --adapter openai --llm-base-url http://127.0.0.1:8000/v1 --llm-model qwen2.5-7b-instruct
+  tessera eval --adapter ollama --llm-model llama3.1 --record cassettes/ --output results.json
+  tessera eval --adapter replay --cassettes cassettes/ --case L-default --case H
+"""
+
+
+def evaluate(sub, settings: Settings) -> None:
+    p = add_command(sub, "eval", "evaluate", help="score an adapter on a mission corpus",
+                    description="Plan every mission of a corpus with an adapter, judge each plan by the corpus "
+                                   "README's rules, and report pass/fail per case, accuracy, LLM latency, repair "
+                                   "rounds and tokens. The results are also written to a JSON file.",
+                    examples=EVAL_EXAMPLES)
+    p.add_argument("--corpus", type=Path, default=MISSIONS, metavar="FILE",
+                   help="JSONL corpus (default: the public corpus, ../shared/missions/public.jsonl or its vendored copy)")
+    p.add_argument("--case", action="append", metavar="ID", help="only this case (repeatable)")
+    p.add_argument("--output", type=Path, metavar="FILE",
+                   help="results JSON (default eval-results/ADAPTER-TIMESTAMP.json)")
+    p.add_argument("--fail-under", type=float, metavar="PCT", help="exit 2 if the accuracy is below PCT percent")
+    add_solver_flags(p, settings)
+    add_llm_flags(p, settings)
+    p.add_argument("--json", action="store_true", help="print the results JSON instead of the table")
+
+
+DEMO_EXAMPLES = """examples:
+  tessera demo                                   # builds "Build the letter L within the grid"
+  tessera demo "Build the letter E using only the robot" --speed max --out out/e
+  tessera demo "Spell HI" --grid 12x8 --blocks 30 --json
+  tessera demo --robots 2 --fault kill:r1@3done        # r2 takes over r1's cells
+  tessera plan --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,0@2done
+"""
+
+
+def demo(sub, settings: Settings) -> None:
+    p = add_command(sub, "demo", "demo", help="plan a mission and build it with simulated workers over Zenoh",
+                    description="Plan MISSION, start a Zenoh router, spawn one simulated worker process per agent, "
+                                   "dispatch the plan, verify the table and write a rerun recording and a PNG.",
+                    examples=DEMO_EXAMPLES)
+    p.add_argument("mission", nargs="?", default=None, help="the mission in plain words (default: build the letter L)")
+    p.add_argument("--plan", type=Path, metavar="PLAN.json", dest="plan_file",
+                   help="execute a plan saved by `tessera plan --json` (it carries its world) instead of planning")
+    p.add_argument("--fault", action="append", type=fault, default=[], metavar="SPEC",
+                   help="inject a fault, KIND:ARGS@WHEN (repeatable): kill:AGENT, slow:AGENT:FACTOR, drop:AGENT, "
+                        "remove:COL,ROW, takeover:AGENT:COL,ROW, add:COL,ROW; WHEN is Ns or Ndone")
+    p.add_argument("--replan-threshold", type=non_negative_number, default=None, metavar="F",
+                   help="shift the plan while its makespan stays within (1 + F) of the plan's, else re-allocate "
+                        "(default: TESSERA_REPLAN_THRESHOLD, else the world's, else 0.1)")
+    add_world_flags(p)
+    add_solver_flags(p, settings)
+    p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
+                   help="where recording.rrd and final.png go (default out/)")
+    p.add_argument("--speed", type=speed, default=2.0, metavar="X",
+                   help="real-time factor of the workers, or 'max' (default 2)")
+    p.add_argument("--zenoh-listen", default=DEFAULT_ENDPOINT, metavar="EP",
+                   help=f"router endpoint (default {DEFAULT_ENDPOINT})")
+    p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
+    p.set_defaults(settings=settings)
+
+
+WORKER_EXAMPLES = """examples:
+  tessera worker manipulator --id r1 --zenoh-connect tcp/127.0.0.1:7447 --speed 2
+  tessera worker human --id h1 --interactive
+  tessera worker manipulator --id r1 --body slow-arm.json   # {"reach_m": 0.62, "model": {"max_speed_m_s": 0.4}}
+  tessera worker manipulator --id r1 --zenoh-user r1 --zenoh-password-file secrets/zenoh-r1
+  TESSERA_ZENOH_PASSWORD=... tessera worker human --id h1 --zenoh-user h1
+"""
+
+
+def worker(sub, settings: Settings) -> None:
+    p = add_command(sub, "worker", "worker", help="run one simulated agent connected over Zenoh",
+                    description="Run a simulated arm or person. It takes the world from the planner "
+                                   "(tessera/world/layout) unless --world gives a layout file.",
+                    examples=WORKER_EXAMPLES)
+    p.add_argument("kind", choices=["manipulator", "human"])
+    p.add_argument("--id", required=True, help="agent id, as in the world (r1, h1, ...)")
+    p.add_argument("--zenoh-connect", default=DEFAULT_ENDPOINT, metavar="EP",
+                   help=f"router to join (default {DEFAULT_ENDPOINT})")
+    p.add_argument("--speed", type=speed, default=1.0, metavar="X", help="real-time factor, or 'max' (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="seed of a simulated person's durations")
+    p.add_argument("--interactive", action="store_true", help="a real person confirms each step (human workers)")
+    p.add_argument("--world", metavar="FILE", help="a WorldLayout JSON file instead of asking the planner")
+    p.add_argument("--body", metavar="FILE",
+                   help="this agent's own reach, payload and motion model (JSON), over the world's: a shorter or "
+                        "slower arm; its profile and estimates then tell the planner")
+    p.add_argument("--zenoh-user", metavar="USER",
+                   help="join a router that wants credentials (tessera serve/router --zenoh-users) as USER, "
+                        "normally the agent's id")
+    p.add_argument("--zenoh-password-file", metavar="FILE",
+                   help="USER's password, the file's first line (default: $TESSERA_ZENOH_PASSWORD; never on the "
+                        "command line, where ps shows it)")
+
+
+SERVE_EXAMPLES = """examples:
+  tessera serve --spawn-workers                       # router, service and a simulated team on 127.0.0.1:8000
+  tessera serve --spawn-workers --grid 12x8 --blocks 30 --robots 2
+  TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db
+  tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447
+  tessera stop-workers                                # stop the workers this service spawned
+  tessera serve --spawn-workers --zenoh-users secrets/zenoh-users   # only users in the file, under access rules
+"""
+
+
+def serve(sub, settings: Settings) -> None:
+    p = add_command(sub, "serve", "serve", help="run the HTTP service (console, chat, missions, agents)",
+                    description="Run the HTTP service: the web console at /, chat and OpenAI-compatible chat "
+                                "completions, missions as resources with SSE events, live agents from Zenoh. "
+                                "Settings also come from TESSERA_* environment variables.",
+                    examples=SERVE_EXAMPLES)
+    p.add_argument("--host", default=None, help=f"bind address (default {settings.host})")
+    p.add_argument("--port", type=int, default=None, help=f"port (default {settings.port})")
+    zenoh = p.add_mutually_exclusive_group()
+    zenoh.add_argument("--zenoh-listen", default=None, metavar="EP",
+                       help=f"run a router here (default {settings.zenoh_listen})")
+    zenoh.add_argument("--zenoh-connect", default=None, metavar="EP", help="connect to an external router instead")
+    p.add_argument("--zenoh-users", type=Path, default=None, metavar="FILE",
+                   help="Zenoh users (user:password per line; tessera router --new-users writes one): the router "
+                        "admits only them, under the world's access rules; with --zenoh-connect the service joins "
+                        "as 'planner'")
+    p.add_argument("--db", type=Path, default=None, metavar="PATH", help=f"SQLite file (default {settings.db_path})")
+    p.add_argument("--spawn-workers", action="store_true", default=None, help="start one simulated worker per agent")
+    p.add_argument("--worker-speed", type=speed, default=None, metavar="X",
+                   help="spawned workers' real-time factor, or 'max'")
+    add_world_flags(p)
+
+
+def stop_workers(sub, settings: Settings) -> None:
+    p = add_command(sub, "stop-workers", "stop_workers", help="stop the workers a `tessera serve --spawn-workers` started",
+                    description="Stop the simulated workers spawned by the service that uses this database "
+                                "(its pool is worker-logs/ beside it). Other workers are left alone.",
+                    examples="examples:\n  tessera stop-workers\n  tessera stop-workers --db var/other.db --json\n")
+    p.add_argument("--db", type=Path, default=None, metavar="PATH",
+                   help=f"the service's SQLite file (default {settings.db_path})")
+    p.add_argument("--json", action="store_true", help="print what was stopped as JSON")
+    p.set_defaults(settings=settings)
+
+
+ROUTER_EXAMPLES = """examples:
+  tessera router --listen tcp/127.0.0.1:7447                            # open: anyone may join
+  tessera router --new-users secrets/                                   # a password per user of the world
+  tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users
+  tessera serve --zenoh-connect tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users --spawn-workers
+  tessera router --print-access-control > acl.json                      # the rules, for zenohd's config
+  tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem"
+"""
+
+
+def router(sub, settings: Settings) -> None:
+    p = add_command(sub, "router", "router", help="run a Zenoh router (for tests and small deployments)",
+                    description="Run a Zenoh router. With --zenoh-users it admits only sessions with credentials "
+                                "from that file (Zenoh's usrpwd format, user:password per line) and enforces the "
+                                "world's access rules: who may write what (docs/protocol.md).",
+                    examples=ROUTER_EXAMPLES)
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--listen", metavar="EP", help="endpoint to route on, e.g. tcp/127.0.0.1:7447")
+    what.add_argument("--print-access-control", action="store_true",
+                      help="print the access rules of the world as JSON (zenohd's access_control section) and exit")
+    what.add_argument("--new-users", metavar="DIR",
+                      help="write DIR/zenoh-users, one DIR/zenoh-<user> password file per user of the world and "
+                           "DIR/zenoh-planner-users (the planner's line alone), with random passwords, and exit")
+    p.add_argument("--zenoh-users", metavar="FILE", help="users file: only these users may join, under the rules")
+    add_world_flags(p)
+
+
+def protocol(sub, settings: Settings) -> None:
+    p = add_command(sub, "protocol", "protocol", help="the Zenoh protocol's JSON Schema",
+                    description="Print the JSON Schema of every payload and the key expressions (docs/protocol.md).",
+                    examples="examples:\n  tessera protocol --schema > protocol.schema.json\n")
+    p.add_argument("--schema", action="store_true", required=True, help="print the JSON Schema")
+
+
+# In the order `tessera --help` lists them.
+COMMANDS = (plan, interpret, solve, evaluate, demo, worker, serve, stop_workers, router, protocol)
