@@ -21,7 +21,7 @@ _WHERE = {
     "greedy_choices": "greedy", "greedy_schedule": "greedy",
     **dict.fromkeys(("Agent", "AllowedAgents", "Constraint", "Deadline", "ExclusiveZones", "MaxTasks", "Objective",
                      "Option", "Order", "Precedence", "SchedulingProblem", "Separation", "Source", "Task"), "problem"),
-    **dict.fromkeys(("Assignment", "Conflict", "Schedule", "SolveParameters", "SolveStatus"),
+    **dict.fromkeys(("Assignment", "Conflict", "Schedule", "SolveParameters", "SolveStatus", "StopReason"),
                     "schedule"),
     "solve": "solver",
     "warm_start_choices": "warm_start",

@@ -23,7 +23,7 @@ from .cp_sat import cp_model
 from .greedy import best_greedy_choices
 from .model import build_model
 from .problem import AllowedAgents, ExclusiveZones, MaxTasks, Option, Order, SchedulingProblem
-from .search import DTIME_PER_S, Budget, configure, run_cp_sat
+from .search import DTIME_PER_S, Budget, configure, run_cp_sat, solve_within
 
 __all__ = ["DECOMPOSE_ABOVE_OPTIONS", "DECOMPOSE_UNORDERED_ABOVE_OPTIONS", "assign", "decompose", "restrict", "worth_decomposing"]
 
@@ -170,14 +170,14 @@ def assign(problem: SchedulingProblem, relaxation: WorkloadBound, budget: Budget
         workers = 1 if budget.reproducible else budget.parameters.workers
         configure(solver, budget, dtime=dtime if budget.reproducible else None, workers=workers, size=len(x),
                   wall_s=None if budget.reproducible else dtime / ASSIGNMENT_DTIME_PER_S)
-        status = solver.solve(model)
+        status, _ = solve_within(solver, model, budget)
+        if status is None:
+            break  # past the deadline
         budget.charge(solver.deterministic_time / ASSIGNMENT_DTIME_PER_S)
         if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             out = dict(attempt_fixed)
             out.update({task_id: k for (task_id, k), lit in x.items() if solver.boolean_value(lit)})
             return out
-        if status == cp_model.UNKNOWN and budget.reproducible and solver.deterministic_time < dtime * 0.999:
-            budget.note_wall_stop()
         if rounded is not None and _within_caps(problem, rounded):
             return rounded
     return None
@@ -250,7 +250,9 @@ def _sequence_in_blocks(problem: SchedulingProblem, assignment: dict[str, int], 
     model.minimize(makespan)
     solver = cp_model.CpSolver()
     configure(solver, budget, dtime=dtime, size=len(pieces))
-    status = solver.solve(model)
+    status, _ = solve_within(solver, model, budget)
+    if status is None:
+        return None  # past the deadline
     budget.charge(solver.deterministic_time / DTIME_PER_S)
     if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         return None
@@ -267,6 +269,9 @@ def _sequence(problem: SchedulingProblem, assignment: dict[str, int], budget: Bu
     """The tasks in time, each on its assigned option: in blocks when nothing but agents and zones
     orders them, else the whole model restricted to the chosen options, from its greedy schedule."""
     dtime = seconds * DTIME_PER_S
+    if budget.wall_left() <= 0:
+        budget.note_wall_stop()
+        return None  # past the deadline: no sequence, and no model built for nothing
     if _blocks_suffice(problem):
         candidates = [_sequence_in_blocks(problem, assignment, budget, dtime / 2, parts) for parts in (1, 2)]
         found = [c for c in candidates if c is not None]

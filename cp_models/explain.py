@@ -7,13 +7,11 @@ dropping any one member makes the rest satisfiable, so each reported constraint 
 
 from __future__ import annotations
 
-import time
-
 from .cp_sat import cp_model
 from .model import build_model
 from .problem import AllowedAgents, SchedulingProblem
 from .schedule import Conflict, SolveParameters
-from .search import DTIME_PER_S, wall_limit_s
+from .search import DTIME_PER_S, Budget, solve_within, wall_limit_s
 
 __all__ = ["explain_infeasibility"]
 
@@ -31,10 +29,13 @@ def _unservable(problem: SchedulingProblem) -> list[Conflict] | None:
     return None
 
 
-def explain_infeasibility(problem: SchedulingProblem, parameters: SolveParameters) -> list[Conflict] | None:
+def explain_infeasibility(problem: SchedulingProblem, parameters: SolveParameters, *,
+                          budget: Budget | None = None) -> list[Conflict] | None:
     """The conflicting named constraints; [] if the problem is infeasible without any of them;
-    None if infeasibility could not be shown within the time limit."""
-    deadline = time.perf_counter() + wall_limit_s(parameters)
+    None if infeasibility could not be shown within the time limit. Within `budget`'s deadline
+    when given (the solve's, whose time it shares), else within the parameters' own; a solve the
+    clock stops is noted in the budget (the answer then depends on the machine)."""
+    budget = budget if budget is not None else Budget(parameters)
     built = build_model(problem, guarded=True)
     by_lit = {lit.index: cid for cid, lit in built.assumptions.items()}
     descriptions = {c.id: c.description for c in problem.constraints}
@@ -44,11 +45,9 @@ def explain_infeasibility(problem: SchedulingProblem, parameters: SolveParameter
         built.model.add_assumptions([built.assumptions[c] for c in active])
         solver = cp_model.CpSolver()
         # The whole explanation shares one time limit; no single solve may eat all of it.
-        remaining = deadline - time.perf_counter()
-        if remaining <= 0.01:
-            return None, []
         share = max(1.0, parameters.time_limit_s / 4)
-        solver.parameters.max_time_in_seconds = min(remaining, share * wall_limit_s(parameters) / parameters.time_limit_s)
+        solver.parameters.max_time_in_seconds = max(0.01, min(budget.wall_left(),
+                                                              share * wall_limit_s(parameters) / parameters.time_limit_s))
         solver.parameters.random_seed = parameters.seed
         if parameters.reproducible:
             # One thread and a deterministic limit: the same conflict every time (search.py).
@@ -58,7 +57,7 @@ def explain_infeasibility(problem: SchedulingProblem, parameters: SolveParameter
             solver.parameters.num_workers = parameters.workers
         # Feasibility is all we ask: stop at the first solution.
         solver.parameters.stop_after_first_solution = True
-        status = solver.solve(built.model)
+        status, _ = solve_within(solver, built.model, budget)
         if status == cp_model.INFEASIBLE:
             core = [by_lit[i] for i in solver.sufficient_assumptions_for_infeasibility() if i in by_lit]
             return True, core

@@ -83,8 +83,7 @@ class Lns:
         round_cost = ROUND_DTIME_FIXED + ROUND_DTIME_PER_OPTION * self._options
         while used < work and not self.stop.is_set() and (self.target is None or objective > self.target):
             if self.budget.wall_left() <= 0:
-                if self.budget.reproducible:
-                    self.budget.note_wall_stop()
+                self.budget.note_wall_stop()
                 break
             kind = rounds % len(NEIGHBOURHOODS)
             rounds += 1

@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["Assignment", "Conflict", "Schedule", "SolveParameters", "SolveStatus"]
+__all__ = ["Assignment", "Conflict", "Schedule", "SolveParameters", "SolveStatus", "StopReason"]
 
 
 class SolveStatus(str, Enum):
@@ -22,6 +22,17 @@ class SolveStatus(str, Enum):
     MODEL_INVALID = "MODEL_INVALID"
 
 
+class StopReason(str, Enum):
+    """What ended the search. proof: it proved its answer (optimal, or infeasible) before any limit.
+    work_limit: the reproducible mode's deterministic work budget ran out; a rerun gives the same
+    schedule. time_limit: the wall clock (`time_limit_s`, or `wall_limit_s`) ended it; in the
+    reproducible mode the schedule then says `reproducible: false`."""
+
+    PROOF = "proof"
+    WORK_LIMIT = "work_limit"
+    TIME_LIMIT = "time_limit"
+
+
 class _Result(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_by_name=True, validate_by_alias=True, serialize_by_alias=True)
 
@@ -29,15 +40,20 @@ class _Result(BaseModel):
 class SolveParameters(_Result):
     """Always explicit.
 
+    `time_limit_s` bounds the solve's wall time in both modes: it ends within the limit plus a
+    small margin (search.py: WALL_MARGIN_S), however loaded the machine. `wall_limit_s` moves
+    that wall-clock stop elsewhere (the benchmarks lift it, to get deterministic figures).
+
     reproducible (the default): the same problem, parameters and seed give the same schedule on
     the same machine. Every search is single-threaded CP-SAT stopped by deterministic work
     (CP-SAT's deterministic time), `workers` independent searches run side by side and share
-    nothing, and `time_limit_s` sets the work budget, calibrated to take about that long on an
-    idle 2-core machine; a solve stops sooner only when it proves optimality (solver.py). A wall-clock safety net (`wall_limit_s`, by default twice the limit plus
-    2 s) stops a search on an overloaded machine; the schedule then says `reproducible: false`.
+    nothing, and `time_limit_s` also sets the work budget, calibrated to fit in the limit on an
+    idle 2-core machine; a solve stops sooner only when it proves optimality (solver.py). When
+    the machine is too loaded for the work to fit, the wall clock stops the search and the
+    schedule says `stopped_by: time_limit` and `reproducible: false`.
 
-    reproducible=False: CP-SAT's parallel portfolio on the wall clock, `time_limit_s` a hard
-    limit; its threads race, so two runs may differ.
+    reproducible=False: CP-SAT's parallel portfolio on the wall clock; its threads race, so two
+    runs may differ.
     """
 
     time_limit_s: float = Field(10.0, gt=0)
@@ -45,7 +61,7 @@ class SolveParameters(_Result):
     seed: int = 0
     reproducible: bool = True
     wall_limit_s: float | None = Field(
-        None, gt=0, description="the wall-clock cap; None: the time limit, or when reproducible twice it plus 2 s")
+        None, gt=0, description="the wall-clock stop; None: the time limit")
 
 
 class Assignment(_Result):
@@ -78,6 +94,9 @@ class Schedule(_Result):
     solve_time_s: float = 0.0
     first_solution_s: float | None = Field(None, description="time from the start of the solve to the first valid schedule")
     reproducible: bool = Field(False, description="stopped by deterministic criteria only: a rerun gives this schedule")
+    stopped_by: StopReason | None = Field(
+        None, description="what ended the search: proof, work_limit (deterministic) or time_limit (the wall "
+                          "clock); None in plans saved before this field")
     # Points, where the problem's options carry milli-points. The JSON name stays "effort" (the
     # documented `tessera plan --json` contract); Python code says which unit it holds.
     effort_points: float = Field(0.0, alias="effort", description="total effort of the chosen options, points")

@@ -10,9 +10,16 @@ side that share nothing; what they return is a fixed function of their results (
 The work budget: DTIME_PER_S deterministic seconds per second of time limit and per search. On
 this machine one deterministic second of these models costs about ten seconds of CPU (measured:
 a 10 s solve at 0.2 used 41 s of CPU on mk06 and mk10; at 0.1, 18-20 s and 11 s of wall time), so
-a reproducible 2-worker solve takes about its time limit when the machine is idle. A wall-clock
-safety net stops it at WALL_SAFETY times the limit plus WALL_GRACE_S on a loaded machine (or at
-the explicit `wall_limit_s`), and the schedule then says it is not reproducible.
+a reproducible 2-worker solve does its work in about its time limit when the machine is idle.
+
+The time limit is also a wall-clock stop, in both modes: every CP-SAT solve of a solve() gets the
+time left before the solve's deadline (`Budget.deadline`: its start plus the time limit, or the
+explicit `wall_limit_s`), none starts after it, and the Python loops between them (the
+neighbourhood search's rounds, the prover's phases) check it. What runs after the stop is the
+assembly and the independent check of the best schedule: the solve ends within WALL_MARGIN_S of
+its deadline (bench/results: `python -m bench startup`). A search the clock stopped before its
+work budget ran out says so (`Budget.stopped_by_wall`), and in the reproducible mode the
+schedule then says `stopped_by: time_limit` and `reproducible: false`.
 """
 
 from __future__ import annotations
@@ -26,11 +33,14 @@ from .cp_sat import cp_model
 from .model import BuiltModel
 from .schedule import SolveParameters
 
-__all__ = ["DTIME_PER_S", "IGNORED_SUBSOLVERS", "WALL_GRACE_S", "WALL_SAFETY", "Budget", "Run", "Stop", "configure", "run_cp_sat",
-           "wall_limit_s"]
+__all__ = ["DTIME_PER_S", "IGNORED_SUBSOLVERS", "WALL_MARGIN_S", "Budget", "Run", "Stop", "configure", "run_cp_sat",
+           "solve_within", "wall_limit_s"]
 
 DTIME_PER_S = 0.1
-WALL_SAFETY, WALL_GRACE_S = 2.0, 2.0
+# How far past its deadline a solve may end: the assembly and the independent check of the best
+# schedule after the stop, and CP-SAT's own reaction to its time limit (measured on problems of up
+# to a few thousand options; bench/results, `python -m bench startup`).
+WALL_MARGIN_S = 0.5
 
 # Measured on Brandimarte mk01-mk10 with 2 workers (bench/, and the lab notes in the README): of
 # CP-SAT's LNS workers only scheduling_intervals_lns pays on these models; the others take turns on
@@ -45,11 +55,8 @@ BIG_MODEL_OPTIONS = 2000  # above this, symmetry detection eats the budget too (
 
 
 def wall_limit_s(parameters: SolveParameters) -> float:
-    if parameters.wall_limit_s is not None:
-        return parameters.wall_limit_s
-    if parameters.reproducible:
-        return WALL_SAFETY * parameters.time_limit_s + WALL_GRACE_S
-    return parameters.time_limit_s
+    """Seconds of wall clock a solve may take: the time limit, unless `wall_limit_s` says otherwise."""
+    return parameters.time_limit_s if parameters.wall_limit_s is None else parameters.wall_limit_s
 
 
 @dataclass
@@ -58,7 +65,7 @@ class Budget:
 
     parameters: SolveParameters
     started: float = field(default_factory=time.perf_counter)
-    stopped_by_wall: bool = False  # set when a search ran out of wall clock before its work budget
+    stopped_by_wall: bool = False  # set when the wall clock stopped a search before its work budget (or its proof)
     charged_s: float = 0.0         # work done so far by the steps that report it (see charge)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -97,7 +104,7 @@ def configure(solver: cp_model.CpSolver, budget: Budget, *, dtime: float | None,
     p = solver.parameters
     p.num_workers = workers
     p.random_seed = budget.parameters.seed + seed_offset
-    p.max_time_in_seconds = max(0.01, budget.wall_left() if wall_s is None else wall_s)
+    p.max_time_in_seconds = max(0.01, budget.wall_left() if wall_s is None else min(wall_s, budget.wall_left()))
     if dtime is not None:
         p.max_deterministic_time = max(0.001, dtime)
     p.cp_model_probing_level = 0
@@ -132,25 +139,40 @@ class _FirstSolution(cp_model.CpSolverSolutionCallback):
             self._on_first = None
 
 
+def solve_within(solver: cp_model.CpSolver, model: cp_model.CpModel, budget: Budget, *, callback=None,
+                 interrupted: threading.Event | None = None) -> tuple[int | None, bool]:
+    """Every CP-SAT solve of a solve(): (its status, whether the wall clock stopped it). None starts
+    once the deadline has passed (loading a big model into CP-SAT alone takes a while): its status
+    is then None. A stop by the clock before the deterministic limit is noted in the budget.
+    `interrupted` is set by whoever calls solver.stop_search(): that stop is on purpose."""
+    if budget.wall_left() <= 0:
+        budget.note_wall_stop()
+        return None, True
+    dtime_limit = solver.parameters.max_deterministic_time
+    status = solver.solve(model, callback) if callback is not None else solver.solve(model)
+    first_asked = status == cp_model.FEASIBLE and solver.parameters.stop_after_first_solution
+    wall_stop = (status in (cp_model.FEASIBLE, cp_model.UNKNOWN) and not first_asked
+                 and solver.deterministic_time < dtime_limit * 0.999
+                 and not (interrupted is not None and interrupted.is_set()))
+    if wall_stop:
+        budget.note_wall_stop()
+    return status, wall_stop
+
+
 def run_cp_sat(built: BuiltModel, model: cp_model.CpModel, solver: cp_model.CpSolver, budget: Budget,
                on_first_solution=None, interrupted: threading.Event | None = None) -> Run:
-    """Solve `model` (the built model or a copy of it with more constraints) and read the result.
-    `interrupted` is set by whoever calls solver.stop_search(): that stop is on purpose."""
-    dtime_limit = solver.parameters.max_deterministic_time
+    """Solve `model` (the built model or a copy of it with more constraints) and read the result."""
     callback = _FirstSolution(on_first_solution) if on_first_solution is not None else None
-    status = solver.solve(model, callback) if callback is not None else solver.solve(model)
+    status, wall_stop = solve_within(solver, model, budget, callback=callback, interrupted=interrupted)
+    if status is None:
+        return Run(status=cp_model.UNKNOWN, choices=None, objective=None, bound=0.0, dtime=0.0, stopped_by_wall=True)
     has = status in (cp_model.OPTIMAL, cp_model.FEASIBLE)
-    dtime = solver.deterministic_time
-    wall_stop = (status in (cp_model.FEASIBLE, cp_model.UNKNOWN) and dtime < dtime_limit * 0.999
-                 and not (interrupted is not None and interrupted.is_set()))
-    if wall_stop and budget.reproducible:
-        budget.note_wall_stop()
     return Run(
         status=status,
         choices=built.choices(solver) if has else None,
         objective=round(solver.objective_value) if has else None,
         bound=solver.best_objective_bound,
-        dtime=dtime,
+        dtime=solver.deterministic_time,
         stopped_by_wall=wall_stop,
     )
 

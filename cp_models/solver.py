@@ -29,9 +29,10 @@ clock. The answer is chosen by a rule that reads trajectories, never which finis
      thread may end sooner at the LP's bound), and the best objective wins, ties going to this
      thread's searches, then to the other threads in a fixed order.
 The sequence on this thread is the same whatever the number of workers, so a schedule it proves
-is the same for any `workers`. The wall-clock safety net (search.py) is the one exception: a
-search it stops says so, and the schedule says `reproducible: false` unless a proof under (a)
-decided it (a prover phase cut by the clock proves nothing).
+is the same for any `workers`. The wall clock (search.py: the time limit is a hard stop) is the
+one exception: a search it stops says so, and the schedule says `stopped_by: time_limit` and
+`reproducible: false` unless a proof under (a) decided it (a prover phase cut by the clock proves
+nothing). `stopped_by` says what ended the search: a proof, the work budget, or the clock.
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ from .greedy import best_greedy_choices
 from .lns import Lns
 from .model import OBJECTIVE_SCALE, BuiltModel, build_model
 from .problem import SchedulingProblem
-from .schedule import Schedule, SolveParameters, SolveStatus
+from .schedule import Schedule, SolveParameters, SolveStatus, StopReason
 from .prover import PROVE_SHARE, Proof, prove
 from .search import DTIME_PER_S, Budget, Run, Stop, configure
 from .warm_start import warm_start_choices
@@ -288,6 +289,9 @@ def _search(problem: SchedulingProblem, budget: Budget, hint: bool | None,
             work -= (budget.charged_s - charged) * DTIME_PER_S
             if options > DECOMPOSE_ABOVE_OPTIONS or work < POLISH_MIN_DTIME:
                 return found, None
+    if budget.wall_left() <= 0:
+        budget.note_wall_stop()  # the setup took the whole time: building the model would only overrun it
+        return found, None
     if hint is None:
         hint = options > HINT_ABOVE_OPTIONS
     # A repair's plan is always the hint (CP-SAT repairs what of it no longer holds).
@@ -318,7 +322,7 @@ def solve(problem: SchedulingProblem, parameters: SolveParameters | None = None,
     parameters = parameters or SolveParameters()
     if not problem.tasks:  # nothing to do (the table already shows the target): proven at once
         return Schedule(status=SolveStatus.OPTIMAL, parameters=parameters, reproducible=parameters.reproducible,
-                        message="there is no task to schedule")
+                        stopped_by=StopReason.PROOF, message="there is no task to schedule")
     budget = Budget(parameters)
     found, built = _search(problem, budget, hint, warm_start)
     if found.status == cp_model.INFEASIBLE:
@@ -330,6 +334,7 @@ def solve(problem: SchedulingProblem, parameters: SolveParameters | None = None,
         schedule = Schedule(status=SolveStatus.TIMEOUT, solve_time_s=budget.elapsed(), bound=found.objective_bound,
                             makespan_bound_s=found.makespan_bound_ms / 1000, parameters=parameters,
                             reproducible=budget.reproducible and not budget.stopped_by_wall,
+                            stopped_by=_stopped_by(found, budget),
                             message=f"no schedule found within {parameters.time_limit_s:g} s")
     else:
         schedule = _assemble(problem, found, budget)
@@ -348,7 +353,7 @@ def _assemble(problem: SchedulingProblem, found: _Search, budget: Budget) -> Sch
     message = ""
     if greedy_fallback and not found.proven:
         message = "CP-SAT found no better schedule in the time limit; this is the greedy schedule"
-    return assemble_schedule(
+    schedule = assemble_schedule(
         problem,
         left_shift(problem, best.choices),
         status=SolveStatus.OPTIMAL if found.proven else SolveStatus.FEASIBLE,
@@ -361,19 +366,30 @@ def _assemble(problem: SchedulingProblem, found: _Search, budget: Budget) -> Sch
         first_solution_s=found.first_solution_s,
         reproducible=budget.reproducible and (found.proof_decides or not budget.stopped_by_wall),
     )
+    return schedule.model_copy(update={"stopped_by": _stopped_by(found, budget)})
+
+
+def _stopped_by(found: _Search, budget: Budget) -> StopReason:
+    """What ended the search: a proof the rule takes (or a proven answer no clock cut short), else
+    the wall clock if it stopped any search, else the work budget. --fast knows no work budget."""
+    if found.proof_decides or (found.proven and not budget.stopped_by_wall):
+        return StopReason.PROOF
+    if budget.stopped_by_wall or not budget.reproducible:
+        return StopReason.TIME_LIMIT
+    return StopReason.WORK_LIMIT
 
 
 def _infeasible(problem: SchedulingProblem, parameters: SolveParameters, budget: Budget) -> Schedule:
-    # The explanation shares the solve's time limit: an infeasible mission takes no longer.
-    left = max(1.0, parameters.time_limit_s - budget.elapsed())
-    conflicts = explain_infeasibility(problem, parameters.model_copy(update={"time_limit_s": left}))
+    # The explanation shares the solve's budget and deadline: an infeasible mission takes no longer.
+    conflicts = explain_infeasibility(problem, parameters, budget=budget)
     return Schedule(
         status=SolveStatus.INFEASIBLE,
         solve_time_s=budget.elapsed(),
         parameters=parameters,
         conflicts=conflicts or [],
         message=_infeasible_message(conflicts),
-        reproducible=parameters.reproducible,
+        reproducible=parameters.reproducible and not budget.stopped_by_wall,
+        stopped_by=StopReason.PROOF,  # infeasibility is proven; a clock-cut explanation says so above
     )
 
 

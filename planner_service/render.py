@@ -156,9 +156,20 @@ def status_line(schedule: cp.Schedule) -> Text:
         f" · solve time {schedule.solve_time_s:.2f} s"
         f" (time limit {p.time_limit_s:g} s, {p.workers} workers, seed {p.seed}; {schedule.solution_source})"
     )
+    if schedule.stopped_by is not None:
+        text.append(f" · {_ended_by(schedule)}", style="yellow" if not schedule.reproducible and p.reproducible else "")
     if schedule.message:
         text.append(f"\n{schedule.message}", style="yellow")
     return text
+
+
+def _ended_by(schedule: cp.Schedule) -> str:
+    """Which bound ended the search, and what that means for a rerun."""
+    if schedule.stopped_by == cp.StopReason.PROOF:
+        return "ended by proof"
+    if schedule.stopped_by == cp.StopReason.WORK_LIMIT:
+        return "ended by the work limit (reproducible)"
+    return "ended by the time limit" + (": not reproducible" if schedule.parameters.reproducible else "")
 
 
 def understood_view(result: PlanResult) -> Text:

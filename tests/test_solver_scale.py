@@ -61,14 +61,13 @@ def test_tessera_solve_is_reproducible_across_processes(tmp_path):
     ("Spell OK", ["--grid", "14x9", "--blocks", "40", "--humans", "2", "--robots", "2"], "0.5"),
 ])
 def test_tessera_plan_is_reproducible_across_processes(mission, flags, limit):
-    argv = ["plan", mission, *flags, "--time-limit", limit, "--workers", "2", "--seed", "0"]
+    # The wall-clock stop lifted (--wall-limit), as the benchmarks do: the clock never decides.
+    argv = ["plan", mission, *flags, "--time-limit", limit, "--workers", "2", "--seed", "0", "--wall-limit", "300"]
     first, second = (tessera(*argv, hash_seed=h) for h in ("3", "4"))
     assert cp.check_schedule(first["problem"], first["schedule"]) == []
     assert first["problem"] == second["problem"]
-    if not (first["schedule"]["reproducible"] and second["schedule"]["reproducible"]):
-        # `tessera plan` keeps the default wall-clock cap (twice the limit plus 2 s); a machine
-        # more than about four times slower than idle stops the search by the clock, and says so.
-        pytest.skip("the wall-clock safety net stopped a run: the machine is overloaded")
+    assert first["schedule"]["reproducible"] and second["schedule"]["reproducible"]
+    assert first["schedule"]["stopped_by"] == second["schedule"]["stopped_by"] != "time_limit"
     assert assignments(first["schedule"]) == assignments(second["schedule"])
     assert first["schedule"]["makespan_s"] == second["schedule"]["makespan_s"]
 

@@ -44,7 +44,8 @@ def run(args: argparse.Namespace, console: Console) -> int:
     if args.json:
         data = schedule.model_dump(mode="json")
         if args.fjsp:
-            data = {k: data[k] for k in ("status", "makespan_s", "bound", "gap", "solve_time_s", "parameters")}
+            data = {k: data[k] for k in ("status", "makespan_s", "bound", "gap", "solve_time_s", "reproducible", "stopped_by",
+                                         "parameters")}
             data["assignments"] = cp.fjsp_assignments(schedule)
         emit_json({"schedule": data})
     else:
