@@ -1,7 +1,7 @@
 """`tessera worker manipulator|human --id ID`: one simulated agent, connected over Zenoh.
 
 zenoh-python style: `main(...)` does the work with a session opened as a context manager; the
-argument parsing lives in planner_service/cli/worker.py (and under __main__ here, for `python -m`).
+argument parsing lives in planner_service/cli/parsers.py (and under __main__ here, for `python -m`).
 """
 
 from __future__ import annotations

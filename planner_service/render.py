@@ -9,7 +9,7 @@ from rich.table import Table
 from rich.text import Text
 
 import cp_models as cp
-from agents.protocol import TaskRef
+from agents.task_ref import TaskRef
 from planner_service.domain.world import World
 from planner_service.pipeline import PlanResult
 

@@ -21,7 +21,8 @@ HEAVY = ("ortools", "pandas", "numpy", "mujoco", "zenoh", "rerun", "httpx", "fas
 # `tessera plan` plans: OR-Tools and the grammar, but no simulation, messaging, web stack or
 # network adapter, and not pandas (cp_models/cp_sat.py).
 NOT_FOR_PLANNING = ("pandas", "pyarrow", "mujoco", "zenoh", "rerun", "httpx", "fastapi", "uvicorn", "starlette",
-                    "sim", "PIL", "pebble", "planner_service.service", "planner_service.execution.dispatcher",
+                    "sim", "PIL", "pebble", "agents.protocol", "planner_service.service",
+                    "planner_service.execution.dispatcher",
                     "planner_service.interpret.llm.openai_chat", "planner_service.interpret.llm.ollama_chat")
 _LINE = re.compile(r"^import time:\s+\d+ \|\s+\d+ \|\s*(\S+)$")
 

@@ -19,7 +19,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import cp_models as cp
-from agents.protocol import TaskRef
+from agents.task_ref import TaskRef
 from planner_service.domain.table import TableState
 from planner_service.domain.world import PICK_AND_PLACE, Block, Cell, Point, World
 

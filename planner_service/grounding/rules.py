@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 
-from agents.protocol import TaskRef
+from agents.task_ref import TaskRef
 from planner_service.domain.spec import (
     AssignRule,
     DeadlineRule,

@@ -20,7 +20,7 @@ import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
-from agents.protocol import TaskRef
+from agents.task_ref import TaskRef
 from planner_service.domain.table import TableState
 from planner_service.domain.world import PICK_AND_PLACE, Agent, Block, Cell, Point, World
 
