@@ -23,10 +23,11 @@ class SolveStatus(str, Enum):
 
 
 class StopReason(str, Enum):
-    """What ended the search. proof: it proved its answer (optimal, or infeasible) before any limit.
-    work_limit: the reproducible mode's deterministic work budget ran out; a rerun gives the same
-    schedule. time_limit: the wall clock (`time_limit_s`, or `wall_limit_s`) ended it; in the
-    reproducible mode the schedule then says `reproducible: false`."""
+    """What ended the search. proof: the answer is proven (optimal, or infeasible), and no clock cut
+    a search short before that. work_limit: the reproducible mode's deterministic work budget ran
+    out; a rerun gives the same schedule. time_limit: the wall clock (`time_limit_s`, or
+    `wall_limit_s`) stopped a search; in the reproducible mode the schedule then says
+    `reproducible: false`."""
 
     PROOF = "proof"
     WORK_LIMIT = "work_limit"

@@ -389,7 +389,9 @@ def _infeasible(problem: SchedulingProblem, parameters: SolveParameters, budget:
         conflicts=conflicts or [],
         message=_infeasible_message(conflicts),
         reproducible=parameters.reproducible and not budget.stopped_by_wall,
-        stopped_by=StopReason.PROOF,  # infeasibility is proven; a clock-cut explanation says so above
+        # Infeasibility is proven; if the clock cut the explanation short, its conflicts may be missing
+        # and the schedule is not reproducible.
+        stopped_by=StopReason.PROOF,
     )
 
 
