@@ -15,6 +15,7 @@ from planner_service.domain.world import default_world, load_world
 from planner_service.execution.planner_bus import worker_passwords
 from planner_service.service.app import create_app
 from planner_service.service.store import Store, StoreError
+from planner_service.settings import Settings
 
 from .options import world
 from .output import EXIT_CANNOT, EXIT_OK
