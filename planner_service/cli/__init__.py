@@ -116,6 +116,10 @@ def _report(exc: BaseException, as_json: bool, console: Console) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv_list = sys.argv[1:] if argv is None else list(argv)
+    # Nothing here multiplies matrices big enough for BLAS threads, and OpenBLAS starting one per core
+    # when numpy loads (OR-Tools' cp_model imports it) cost 60-80 ms of every plan's start. A value
+    # the user set stands; spawned workers inherit it (their MuJoCo math is small too).
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
         settings = Settings()
     except ValidationError as exc:
