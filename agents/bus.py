@@ -14,7 +14,7 @@ import queue
 import re
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -42,6 +42,7 @@ class Bus(Protocol):
     def alive(self, key_expr: str, timeout_s: float = 1.0) -> list[str]: ...
     def serve(self, key: str, handler: QueryHandler) -> Handle: ...
     def query(self, key: str, payload: bytes = b"", timeout_s: float = 2.0) -> list[bytes]: ...
+    def query_each(self, queries: Sequence[tuple[str, bytes]], timeout_s: float = 2.0) -> list[list[bytes]]: ...
     def connected(self) -> bool: ...
     def close(self) -> None: ...
 
@@ -166,6 +167,9 @@ class InMemoryBus:
             handlers = [h for k, h in self.hub.queryables.items() if _intersects(key, k)]
         return [h(payload) for h in handlers]
 
+    def query_each(self, queries: Sequence[tuple[str, bytes]], timeout_s: float = 2.0) -> list[list[bytes]]:
+        return [self.query(key, payload, timeout_s) for key, payload in queries]
+
     def connected(self) -> bool:
         return True  # one process: there is no router to lose
 
@@ -280,6 +284,18 @@ class ZenohBus:
     def query(self, key: str, payload: bytes = b"", timeout_s: float = 2.0) -> list[bytes]:
         replies = self.session.get(key, payload=payload or None, timeout=timeout_s)
         return [r.ok.payload.to_bytes() for r in replies if r.ok is not None]
+
+    def query_each(self, queries: Sequence[tuple[str, bytes]], timeout_s: float = 2.0) -> list[list[bytes]]:
+        """Each query's replies, in order. Every query goes out before any reply is read, so all of
+        them wait together: the whole call takes at most `timeout_s`, not `timeout_s` per query
+        (a query zenoh refuses to send has no replies)."""
+        pending = []
+        for key, payload in queries:
+            try:
+                pending.append(self.session.get(key, payload=payload or None, timeout=timeout_s))
+            except Exception:  # zenoh's ZError: a malformed key, a closed session
+                pending.append(())
+        return [[r.ok.payload.to_bytes() for r in replies if r.ok is not None] for replies in pending]
 
     def connected(self) -> bool:
         """A router is its own bus; a client is connected while it has a router (it reconnects by

@@ -28,7 +28,7 @@ from agents.protocol import Keys, encode
 from planner_service.domain.durations import estimate_task
 from planner_service.domain.world import World, default_world
 from planner_service.cli.demo_run import run_demo
-from planner_service.execution.estimates import EstimateGatherer
+from planner_service.execution.estimates import EstimateGatherer, EstimateScope
 from planner_service.service.worker_pool import spawn_workers, stop_workers
 from planner_service.execution.world_layout import world_layout
 from planner_service.grounding import ground_with_estimates
@@ -134,14 +134,15 @@ def gathering(name: str, mission: str, world: World) -> dict:
                 raise SystemExit(f"bench estimates: the workers never came alive ({sorted(alive)})")
             runs = []
             for when in ("cold", "warm"):
-                gatherer = EstimateGatherer(bus)
+                gatherer = EstimateGatherer(bus)  # a new one: nothing kept from the cold run
                 rounds = []
+                scope = EstimateScope.of(world)
 
-                def asking(queries, gatherer=gatherer, rounds=rounds):
-                    table = gatherer(queries)
-                    rounds.append({"asked": gatherer.last_asked, "answered": gatherer.last_answered,
-                                   "seconds": round(gatherer.last_gather_s, 3)})
-                    return table
+                def asking(queries, gatherer=gatherer, rounds=rounds, scope=scope):
+                    gathered = gatherer.gather(scope, queries)
+                    rounds.append({"asked": gathered.asked, "answered": gathered.answered,
+                                   "seconds": round(gathered.seconds, 3)})
+                    return gathered.table
 
                 t0 = time.perf_counter()
                 grounded = ground_with_estimates(spec, world, asking)

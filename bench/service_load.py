@@ -1,7 +1,9 @@
 """`python -m bench.service_load`: the HTTP service under load, on loopback, bounded.
 
-It starts `tessera serve` (no workers: this measures reading and planning) on free 127.0.0.1 ports
-with a fresh database, then:
+It starts `tessera serve --spawn-workers` (one simulated worker process per agent of the world, so
+every plan asks the connected team for its estimates first, as in use; `--no-workers` for reading
+and planning alone) on free 127.0.0.1 ports with a fresh database, waits until every agent is
+connected, then:
 
 1. sends N concurrent first messages (`POST /v1/chat`, each a new conversation: the L, or with
    --varied 13 letters in turn), while a prober asks `/healthz` every 50 ms;
@@ -117,9 +119,36 @@ async def _phase(client: httpx.AsyncClient, messages: list[str], concurrent: boo
     return list(answers), health
 
 
-async def _run(base: str, n: int, varied: bool, server_pid: int) -> dict:
+def _wait_ready(base: str, server: subprocess.Popen, agents: bool, timeout_s: float = 90.0) -> list[str]:
+    """Wait for /readyz, and with agents until every agent of the world is connected; their ids."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            r = httpx.get(f"{base}/readyz", timeout=1)
+            if r.status_code == 200:
+                connected = r.json()["agents"]
+                world = [a["id"] for a in httpx.get(f"{base}/v1/world", timeout=5).json()["layout"]["agents"]]
+                if not agents or set(world) <= set(connected):
+                    return connected
+        except httpx.HTTPError:
+            pass
+        if time.monotonic() > deadline or server.poll() is not None:
+            raise SystemExit("the service did not start" + (" with its workers connected" if agents else ""))
+        time.sleep(0.2)
+
+
+WARM_UPS = {
+    # Read, not planned: the worker processes have run, and the service has planned nothing, so
+    # every first message meets empty memories (no estimate kept, no plan): the hardest case.
+    "read": ["status", "hello"],
+    # The L planned twice first: what the service knows after its first missions.
+    "plan": ["Build the letter L"] * 2,
+}
+
+
+async def _run(base: str, n: int, varied: bool, server_pid: int, warm: str) -> dict:
     async with httpx.AsyncClient(base_url=base, limits=httpx.Limits(max_connections=n + 8)) as client:
-        await _phase(client, ["Build the letter L"] * 2, concurrent=False)  # warm: imports, worker processes
+        await _phase(client, WARM_UPS[warm], concurrent=False)
         firsts = ([f"Build the letter {LETTERS[i % len(LETTERS)]}" for i in range(n)] if varied
                   else ["Build the letter L within the grid"] * n)
         t0, cpu0 = time.perf_counter(), _tree_cpu_s(server_pid)
@@ -152,10 +181,18 @@ def main() -> None:
                         help="13 different letters in turn, not the L 50 times (each letter takes its own solve time)")
     parser.add_argument("--solver-workers", type=int, default=2, help="CP-SAT search workers per solve (default 2)")
     parser.add_argument("--offload-workers", type=int, default=2, help="the service's worker processes (default 2)")
+    parser.add_argument("--warm", choices=sorted(WARM_UPS), default="read",
+                        help="before the load: 'read' two messages that plan nothing (default: the service "
+                             "knows no estimate and no plan yet), or 'plan' the L twice")
+    parser.add_argument("--server-log", type=Path, default=None, help="keep the service's log (stderr) in this file")
+    parser.add_argument("--no-workers", action="store_true",
+                        help="no spawned workers: nobody to ask for estimates (reading and planning alone)")
     parser.add_argument("--output", type=Path, default=None,
                         help="results JSON (default bench/results/service_load.json, or service_load_varied.json)")
     args = parser.parse_args()
-    args.output = args.output or RESULTS / ("service_load_varied.json" if args.varied else "service_load.json")
+    stem = "service_load" + ("_varied" if args.varied else "") + ("_no_workers" if args.no_workers else "")
+    args.output = args.output or RESULTS / f"{stem}.json"
+    load_before = os.getloadavg()
     port, zport = _free_port(), _free_port()
     db = Path(tempfile.mkdtemp(prefix="tessera-load-")) / "tessera.db"
     env = {**os.environ, "PYTHONPATH": str(ROOT), "TESSERA_TIME_LIMIT_S": str(args.time_limit),
@@ -163,21 +200,13 @@ def main() -> None:
            "TESSERA_OFFLOAD_WORKERS": str(args.offload_workers)}
     server = subprocess.Popen(
         [sys.executable, "-m", "planner_service.cli", "serve", "--host", "127.0.0.1", "--port", str(port),
-         "--zenoh-listen", f"tcp/127.0.0.1:{zport}", "--db", str(db)],
-        env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+         "--zenoh-listen", f"tcp/127.0.0.1:{zport}", "--db", str(db), *([] if args.no_workers else ["--spawn-workers"])],
+        env=env, cwd=ROOT, stdout=subprocess.DEVNULL,
+        stderr=open(args.server_log, "w") if args.server_log else subprocess.DEVNULL)
     base = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.monotonic() + 60
-        while True:
-            try:
-                if httpx.get(f"{base}/healthz", timeout=1).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            if time.monotonic() > deadline or server.poll() is not None:
-                raise SystemExit("the service did not start")
-            time.sleep(0.2)
-        figures = asyncio.run(asyncio.wait_for(_run(base, args.concurrent, args.varied, server.pid), timeout=300))
+        connected = _wait_ready(base, server, agents=not args.no_workers)
+        figures = asyncio.run(asyncio.wait_for(_run(base, args.concurrent, args.varied, server.pid, args.warm), timeout=300))
     finally:
         server.send_signal(signal.SIGTERM)
         try:
@@ -187,8 +216,10 @@ def main() -> None:
     result = {
         "command": f"python -m bench.service_load --concurrent {args.concurrent} --time-limit {args.time_limit:g} "
                    f"--solver-workers {args.solver_workers} --offload-workers {args.offload_workers}"
-                   + (" --varied" if args.varied else ""),
-        "load_average_before": os.getloadavg(),
+                   + (" --varied" if args.varied else "") + (" --no-workers" if args.no_workers else "")
+                   + f" --warm {args.warm}",
+        "load_average_before": load_before, "load_average_after": os.getloadavg(),
+        "agents_connected": connected,
         "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
         "solver": {"time_limit_s": args.time_limit, "workers": args.solver_workers, "seed": 0},
         "offload_workers": args.offload_workers,

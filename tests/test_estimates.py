@@ -18,7 +18,7 @@ from planner_service.domain.durations import estimate_task
 from planner_service.domain.spec import AssignRule, CellsGoal, MissionSpec, Selector
 from planner_service.domain.world import default_world
 from planner_service.errors import InfeasibleMission, InvalidMission
-from planner_service.execution.estimates import EstimateGatherer
+from planner_service.execution.estimates import EstimateGatherer, EstimateScope
 from planner_service.execution.world_layout import world_layout
 from planner_service.grounding import AgentEstimate, EstimateTable, ground, ground_with_estimates
 from planner_service.interpret.grammar import parse_mission
@@ -141,7 +141,8 @@ def test_the_gatherer_asks_in_parallel_caches_per_mission_and_ignores_bad_replie
     agent_bus.serve(Keys.estimate("r1"), r1)
     agent_bus.serve(Keys.estimate("h1"), lambda p: encode(EstimateReply(agent_id="r2", feasible=True, duration_s=1.0)))
     gatherer = EstimateGatherer(planner)
-    grounded = ground_with_estimates(parse_mission(L), world, gatherer)
+    scope = EstimateScope.of(world)
+    grounded = ground_with_estimates(parse_mission(L), world, gatherer.estimator(scope))
     r1_options = [o for t in grounded.problem.tasks for o in t.options if o.agent_id == "r1"]
     assert {o.duration_ms for o in r1_options} == {3000}
     assert len(seen) == len(r1_options) == len({(r.block_position_m, r.cell_position_m) for r in seen})
@@ -152,10 +153,10 @@ def test_the_gatherer_asks_in_parallel_caches_per_mission_and_ignores_bad_replie
     assert any(n.startswith("durations of h1:") and "built-in" in n for n in grounded.problem.notes)
     # The same mission planned again asks nothing new; a disconnected agent is asked anew.
     before = len(seen)
-    ground_with_estimates(parse_mission(L), world, gatherer)
+    ground_with_estimates(parse_mission(L), world, gatherer.estimator(scope))
     assert len(seen) == before
     gatherer.forget("r1")
-    ground_with_estimates(parse_mission(L), world, gatherer)
+    ground_with_estimates(parse_mission(L), world, gatherer.estimator(scope))
     assert len(seen) == 2 * before
 
 

@@ -40,7 +40,7 @@ from planner_service.execution.dispatcher import (
     ExecutionReport,
     new_mission_id,
 )
-from planner_service.execution.estimates import EstimateGatherer
+from planner_service.execution.estimates import EstimateGatherer, EstimateScope
 from planner_service.execution.live_table import LiveTable
 from planner_service.execution.run_view import fault_hook
 from planner_service.execution.stored_plan import StoredPlan
@@ -206,7 +206,8 @@ def _obtain_plan(mission: str, saved_plan: StoredPlan | None, world: World, para
         if not quiet:
             console.print(schedule_view(saved_plan.problem, saved_plan.schedule))
         return saved_plan
-    result = plan(mission, world, parameters=parameters, estimator=EstimateGatherer(bus))
+    estimator = EstimateGatherer(bus).estimator(EstimateScope.of(world))
+    result = plan(mission, world, parameters=parameters, estimator=estimator)
     if not quiet:
         console.print(plan_view(result))
         for note in result.problem.notes:

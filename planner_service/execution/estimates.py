@@ -1,77 +1,222 @@
-"""Asking the live agents, over the bus, what they think of the options grounding gives them.
+"""Asking the live agents, over the bus, what they think of the options grounding gives them; and
+keeping what they said.
 
-One `estimate_request` per (agent, source, cell) on `tessera/agents/{agent}/estimate`, all in
-parallel, each waiting at most `timeout_s` (0.5 s) for its answer. Answers are kept for the
-mission (`EstimateGatherer` is made once per mission), so planning it again, or a follow-up,
-asks only what it has not heard; an agent's answers are forgotten when it disconnects, since a
-worker that comes back may be another arm. Grounding gets the answers as a plain EstimateTable.
+One `estimate_request` per (agent, source, cell) on `tessera/agents/{agent}/estimate`. All the
+questions of a round go out at once and the round waits at most `timeout_s` (the protocol's 0.5 s)
+for all of them together: an agent that never answers costs one time-out per round, not one per
+question. An agent that left questions unanswered is reported `silent`, so that its planning does
+not wait on it again in a later round.
+
+Answers are kept for as long as they hold, across missions: one gatherer serves the whole
+service. An answer depends on the agent as it is now, the table, and the two positions of its
+question, so it is kept under
+- the agent's *session*: forgotten when its liveliness token drops or comes up (whoever comes back
+  under that id may be another arm, with another body);
+- the fingerprint of the agent's *scope* (EstimateScope): the table's layout (grid, stock areas,
+  blocks, the agent's own place, reach and motion model in it) and the profile the agent reports;
+  a changed table, or a profile that changed, asks again;
+- the question's block and cell positions (EstimateQuery.key): a block that moved is a new question.
+
+Questions that are being asked already (another mission, planned at the same time, needs the same
+answer) are not asked twice: the second asker waits for the first one's answer, within its own
+time-out. Grounding gets the answers as a plain EstimateTable.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from collections import OrderedDict
+from collections.abc import Iterable, Mapping
+from concurrent.futures import Future
+from concurrent.futures import TimeoutError as FutureTimeout
+from dataclasses import dataclass, field
 
 from pydantic import ValidationError
 
 from agents.bus import Bus
-from agents.protocol import EstimateReply, EstimateRequest, Keys, encode, read
-from planner_service.grounding.estimates import AgentEstimate, EstimateQuery, EstimateTable
+from agents.protocol import AgentProfile, EstimateReply, EstimateRequest, Keys, encode, read
+from planner_service.domain.world import World
+from planner_service.grounding.estimates import AgentEstimate, EstimateQuery, EstimateTable, Estimator
 
-__all__ = ["ESTIMATE_TIMEOUT_S", "EstimateGatherer"]
+from .world_layout import world_layout
+
+__all__ = ["ESTIMATE_TIMEOUT_S", "EstimateGatherer", "EstimateScope", "Gathered"]
 
 ESTIMATE_TIMEOUT_S = 0.5
-MAX_PARALLEL = 32
+MAX_KEPT = 50_000  # answers kept (the oldest go first): a few hundred per table and team in practice
+
+
+@dataclass(frozen=True)
+class EstimateScope:
+    """What each agent's answers depend on besides the question: a fingerprint per agent id."""
+
+    fingerprints: Mapping[str, str]
+
+    @classmethod
+    def of(cls, world: World, profiles: Mapping[str, AgentProfile | None] | None = None) -> EstimateScope:
+        """The scope of planning on `world` with these profiles (agent id -> the profile it reported,
+        None when it did not answer)."""
+        layout = world_layout(world).model_dump(mode="json", exclude={"table", "agents", "protocol_versions"})
+        shared = json.dumps(layout, sort_keys=True)
+        prints = {}
+        for agent in world_layout(world).agents:
+            profile = (profiles or {}).get(agent.id)
+            own = json.dumps([agent.model_dump(mode="json"), profile.model_dump(mode="json") if profile else None],
+                             sort_keys=True)
+            prints[agent.id] = hashlib.sha256(f"{shared}\n{own}".encode()).hexdigest()[:16]
+        return cls(prints)
+
+
+@dataclass(frozen=True)
+class Gathered:
+    """One round's outcome: the answers (asked now, or kept), and who stayed silent."""
+
+    table: EstimateTable
+    asked: int = 0  # questions sent in this round (not kept, not being asked by another round)
+    answered: int = 0  # of those, answered in time
+    silent: frozenset[str] = frozenset()  # agents with a question of this round unanswered
+    seconds: float = 0.0
+
+
+@dataclass
+class _Pending:
+    future: Future = field(default_factory=Future)
+    deadline: float = 0.0
 
 
 class EstimateGatherer:
-    """Callable as grounding's `Estimator`: queries in, the table of every answer so far out."""
+    """The service's memory of what the agents said, and the one way to ask them more."""
 
-    def __init__(self, bus: Bus, *, timeout_s: float = ESTIMATE_TIMEOUT_S, parallel: int = MAX_PARALLEL):
-        self.bus, self.timeout_s, self.parallel = bus, timeout_s, parallel
-        self._answers: dict[tuple, AgentEstimate] = {}
+    def __init__(self, bus: Bus, *, timeout_s: float = ESTIMATE_TIMEOUT_S, max_kept: int = MAX_KEPT):
+        self.bus, self.timeout_s, self.max_kept = bus, timeout_s, max_kept
+        self._answers: OrderedDict[tuple, AgentEstimate] = OrderedDict()
+        self._pending: dict[tuple, _Pending] = {}
+        self._sessions: dict[str, int] = {}  # agent id -> how many times its liveliness changed
         self._lock = threading.Lock()
-        # What the last call cost: for the bench and for notes.
-        self.last_asked = 0
-        self.last_answered = 0
-        self.last_gather_s = 0.0
+        self.last = Gathered(EstimateTable(timeout_s=timeout_s))  # the last round: for the bench and for notes
 
-    def __call__(self, queries: list[EstimateQuery]) -> EstimateTable:
-        with self._lock:
-            fresh = list({q.key: q for q in queries if q.key not in self._answers}.values())
-        started = time.perf_counter()
-        answered: dict[tuple, AgentEstimate] = {}
-        if fresh:
-            with ThreadPoolExecutor(max_workers=min(self.parallel, len(fresh)), thread_name_prefix="estimate") as pool:
-                for query, answer in zip(fresh, pool.map(self._ask, fresh)):
-                    if answer is not None:
-                        answered[query.key] = answer
-        with self._lock:
-            self._answers.update(answered)
-            self.last_asked, self.last_answered = len(fresh), len(answered)
-            self.last_gather_s = time.perf_counter() - started
-            known = {q.key: self._answers[q.key] for q in queries if q.key in self._answers}
-        return EstimateTable(known, timeout_s=self.timeout_s)
+    def _key(self, scope: EstimateScope, query: EstimateQuery) -> tuple:
+        agent = query.agent_id
+        return (self._sessions.get(agent, 0), scope.fingerprints.get(agent, ""), *query.key)
 
-    def _ask(self, query: EstimateQuery) -> AgentEstimate | None:
-        request = EstimateRequest(block_position_m=query.block_position_m, cell_position_m=query.cell_position_m)
-        try:
-            replies = self.bus.query(Keys.estimate(query.agent_id), encode(request), timeout_s=self.timeout_s)
-        except Exception:  # a bus that fails to ask is no answer: the built-in model stands
-            return None
-        for payload in replies:
+    def known(self, scope: EstimateScope) -> EstimateTable:
+        """Every kept answer that holds in this scope (to hand to a planning that cannot ask)."""
+        with self._lock:
+            found = {key[2:]: answer for key, answer in self._answers.items()
+                     if key[0] == self._sessions.get(key[2], 0) and key[1] == scope.fingerprints.get(key[2], "")}
+        return EstimateTable(found, timeout_s=self.timeout_s)
+
+    def estimator(self, scope: EstimateScope, silent: Iterable[str] = ()) -> Estimator:
+        """Grounding's Estimator for one planning in this scope: it asks what is not kept, and
+        does not ask again an agent that stayed silent earlier in that planning (`silent`: before
+        its first round)."""
+        silent = set(silent)
+
+        def ask(queries: list[EstimateQuery]) -> EstimateTable:
+            gathered = self.gather(scope, queries, skip=silent)
+            silent.update(gathered.silent)
+            return gathered.table
+
+        return ask
+
+    def gather(self, scope: EstimateScope, queries: Iterable[EstimateQuery],
+               skip: Iterable[str] = ()) -> Gathered:
+        """Answers to `queries`: kept ones at once, the others asked now, all at once, waiting at most
+        `timeout_s`. Agents in `skip` are not asked (they stayed silent earlier in this planning)."""
+        started = time.monotonic()
+        deadline = started + self.timeout_s
+        skipped = set(skip)
+        mine: list[tuple[EstimateQuery, tuple, _Pending]] = []
+        theirs: list[tuple[EstimateQuery, _Pending]] = []
+        found: dict[tuple, AgentEstimate] = {}
+        with self._lock:
+            sessions = dict(self._sessions)
+            for query in {q.key: q for q in queries}.values():
+                key = self._key(scope, query)
+                if key in self._answers:
+                    found[query.key] = self._answers[key]
+                    self._answers.move_to_end(key)
+                elif query.agent_id in skipped:
+                    continue
+                elif key in self._pending:
+                    theirs.append((query, self._pending[key]))
+                else:
+                    pending = self._pending[key] = _Pending(deadline=deadline)
+                    mine.append((query, key, pending))
+        answers = self._ask([q for q, _, _ in mine])
+        silent: set[str] = set()
+        with self._lock:
+            for (query, key, pending), answer in zip(mine, answers):
+                self._pending.pop(key, None)
+                # An answer from a session that ended meanwhile is not kept: it may be another agent's.
+                if answer is not None and self._sessions.get(query.agent_id, 0) == sessions.get(query.agent_id, 0):
+                    self._answers[key] = answer
+                pending.future.set_result(answer)
+            while len(self._answers) > self.max_kept:
+                self._answers.popitem(last=False)
+        for (query, _, _), answer in zip(mine, answers):
+            if answer is None:
+                silent.add(query.agent_id)
+            else:
+                found[query.key] = answer
+        for query, pending in theirs:  # asked by another round, before this one: it ends sooner
             try:
-                reply = read(EstimateReply, payload)
-            except ValidationError:
-                continue
-            if reply.agent_id != query.agent_id or not math.isfinite(reply.duration_s):
-                continue
-            return AgentEstimate(feasible=reply.feasible, duration_s=max(0.0, reply.duration_s), reason=reply.reason)
-        return None
+                answer = pending.future.result(timeout=max(0.0, min(pending.deadline, deadline) - time.monotonic()) + 0.05)
+            except FutureTimeout:
+                answer = None
+            if answer is None:
+                silent.add(query.agent_id)
+            else:
+                found[query.key] = answer
+        gathered = Gathered(EstimateTable(found, timeout_s=self.timeout_s), asked=len(mine),
+                            answered=sum(a is not None for a in answers), silent=frozenset(silent),
+                            seconds=time.monotonic() - started)
+        self.last = gathered
+        return gathered
+
+    def _ask(self, queries: list[EstimateQuery]) -> list[AgentEstimate | None]:
+        if not queries:
+            return []
+        requests = [(Keys.estimate(q.agent_id),
+                     encode(EstimateRequest(block_position_m=q.block_position_m, cell_position_m=q.cell_position_m)))
+                    for q in queries]
+        try:
+            replies = self.bus.query_each(requests, timeout_s=self.timeout_s)
+        except Exception:  # a bus that fails to ask is no answer: the built-in model stands
+            return [None] * len(queries)
+        return [_answer(q, r) for q, r in zip(queries, replies)]
 
     def forget(self, agent_id: str) -> None:
-        """Drop an agent's answers (it disconnected; whoever comes back under its id is asked anew)."""
+        """The agent's liveliness changed (it left, or came back: perhaps another arm under its id):
+        its answers no longer hold, and an answer from its old session arriving now is not kept."""
         with self._lock:
-            self._answers = {k: v for k, v in self._answers.items() if k[0] != agent_id}
+            session = self._sessions.get(agent_id, 0)
+            self._sessions[agent_id] = session + 1
+            for key in [k for k in self._answers if k[2] == agent_id]:
+                del self._answers[key]
+
+    def sessions(self, agent_ids: Iterable[str]) -> tuple[tuple[str, int], ...]:
+        """Which session of each agent the kept answers are from: it changes when its liveliness does."""
+        with self._lock:
+            return tuple((a, self._sessions.get(a, 0)) for a in sorted(agent_ids))
+
+    def kept(self) -> int:
+        with self._lock:
+            return len(self._answers)
+
+
+def _answer(query: EstimateQuery, payloads: list[bytes]) -> AgentEstimate | None:
+    """The first valid reply from the agent asked (one from another id, or malformed, is none)."""
+    for payload in payloads:
+        try:
+            reply = read(EstimateReply, payload)
+        except ValidationError:
+            continue
+        if reply.agent_id != query.agent_id or not math.isfinite(reply.duration_s):
+            continue
+        return AgentEstimate(feasible=reply.feasible, duration_s=max(0.0, reply.duration_s), reason=reply.reason)
+    return None

@@ -109,6 +109,11 @@ class KnownEstimates:
     def answered(self, queries: list[EstimateQuery], answers: EstimateTable) -> KnownEstimates:
         return KnownEstimates(self.table.merged(answers), self.asked | {q.key for q in queries}, self.rounds + 1)
 
+    def with_kept(self, kept: EstimateTable) -> KnownEstimates:
+        """With the answers the service keeps (from other missions, or this one's other rounds):
+        they are known before grounding asks, so they cost no round."""
+        return KnownEstimates(kept.merged(self.table), self.asked | frozenset(kept.answers), self.rounds)
+
     def __call__(self, queries: list[EstimateQuery]) -> EstimateTable:
         fresh = list({q.key: q for q in queries if q.key not in self.asked}.values())
         if fresh and self.rounds < MAX_ROUNDS:

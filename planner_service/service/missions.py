@@ -19,12 +19,15 @@ table took: the table is the source, read it then.
 from __future__ import annotations
 
 import asyncio
+import hashlib
+import json
 import logging
 import queue
 import threading
 import time
 import uuid
 from collections import defaultdict
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from pydantic import ValidationError
@@ -38,22 +41,25 @@ from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
 from planner_service.execution.dispatcher import DEFAULT_REPLAN_THRESHOLD, Dispatcher, new_mission_id
-from planner_service.execution.estimates import EstimateGatherer
+from planner_service.execution.estimates import ESTIMATE_TIMEOUT_S, EstimateGatherer, EstimateScope
 from planner_service.execution.link_watch import ask_progress
 from planner_service.execution.live_table import LiveTable
 from planner_service.execution.progress import mission_tasks
 from planner_service.execution.stored_plan import StoredPlan
+from planner_service.grounding.consult import MAX_ROUNDS
 from planner_service.interpret.interpreter import MAX_REPAIRS
 from planner_service.pipeline import PlanResult, plan_async
 
 from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission
-from .offload import Offload
+from .offload import Offload, Priority
+from .plan_memo import PlanMemo
 from .store import MissionRow, Store, TablePose
 from .table_view import finite
 
 __all__ = ["MissionManager", "MissionStateError", "UnknownMission"]
 
 log = logging.getLogger("tessera.missions")
+PROFILE_TIMEOUT_S = 1.0  # listing the agents (GET /v1/agents); planning waits ESTIMATE_TIMEOUT_S at most
 
 
 class MissionStateError(TesseraError):
@@ -93,8 +99,13 @@ class MissionManager:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._execute_loop, daemon=True, name="missions")
         self._watch = None
-        # The live agents' estimates, asked once per mission (a re-plan of it asks only what is new).
-        self._estimates: dict[str, EstimateGatherer] = {}
+        # The live agents' estimates, asked once and kept for every mission while they hold
+        # (execution/estimates.py says what they are kept under).
+        self.estimates = EstimateGatherer(bus)
+        # Rounds of questions wait on the agents (at most 0.5 s), in threads of their own: never
+        # behind the store's work in the event loop's default executor, nor holding it up.
+        self._asking = ThreadPoolExecutor(max_workers=32, thread_name_prefix="estimates")
+        self._memo: PlanMemo[tuple[PlanResult, dict]] = PlanMemo()
 
     # --- lifecycle ------------------------------------------------------------------------------
 
@@ -115,6 +126,7 @@ class MissionManager:
         for dispatcher in active:
             dispatcher.shutdown()
         self._thread.join(timeout=10)
+        self._asking.shutdown(wait=False, cancel_futures=True)
         if self._watch is not None:
             self._watch.close()
             self._poses.close()
@@ -167,9 +179,7 @@ class MissionManager:
         agent = Keys.agent_of(key)
         with self._lock:
             (self._alive.add if up else self._alive.discard)(agent)
-            gatherers = list(self._estimates.values()) if not up else []
-        for gatherer in gatherers:  # whoever comes back under that id may be another arm
-            gatherer.forget(agent)
+        self.estimates.forget(agent)  # whoever comes back under that id may be another arm
 
     # --- the live team ----------------------------------------------------------------------------
 
@@ -177,42 +187,41 @@ class MissionManager:
         with self._lock:
             return set(self._alive)
 
-    def _profile(self, agent_id: str) -> AgentProfile | None:
-        for reply in self.bus.query(Keys.profile(agent_id), timeout_s=1.0):
-            try:
-                return read(AgentProfile, reply)
-            except ValidationError:
-                continue
-        return None
+    def _profiles(self, agent_ids: list[str], timeout_s: float = PROFILE_TIMEOUT_S) -> dict[str, AgentProfile | None]:
+        """Each agent's profile (None when it gave none in time), all asked at once."""
+        answers = self.bus.query_each([(Keys.profile(a), b"") for a in agent_ids], timeout_s=timeout_s)
+        return {agent: _first_profile(replies) for agent, replies in zip(agent_ids, answers)}
 
     def profiles(self) -> dict[str, Any]:
         """The world's agents alive now, with their profiles; and, apart, any other id holding a
         liveliness token: not an agent of this world, never planned with, never asked anything."""
         alive = self.alive()
         known = {a.id for a in self.world.agents}
-        agents = []
-        for agent in sorted(alive & known):
-            profile = self._profile(agent)
-            agents.append({"id": agent, "in_world": True, "profile": profile.model_dump(mode="json") if profile else None})
+        profiles = self._profiles(sorted(alive & known))
+        agents = [{"id": agent, "in_world": True, "profile": profile.model_dump(mode="json") if profile else None}
+                  for agent, profile in profiles.items()]
         return {"agents": agents, "unknown": sorted(alive - known)}
 
-    def live_world(self) -> tuple[World, str]:
-        """The world restricted to the agents alive now, with their reported reach and payload."""
+    def live_world(self) -> tuple[World, str, dict[str, AgentProfile | None]]:
+        """The world restricted to the agents alive now, with their reported reach and payload; a
+        note on the team; and the profiles they reported (None: no profile within 0.5 s, the
+        longest planning waits on an agent)."""
         alive = self.alive() & {a.id for a in self.world.agents}
         if not alive:
-            return self.world, "no agent of the world is connected; the plan assumes its whole team"
+            return self.world, "no agent of the world is connected; the plan assumes its whole team", {}
+        profiles = self._profiles([a.id for a in self.world.agents if a.id in alive], ESTIMATE_TIMEOUT_S)
         agents = []
         for agent in self.world.agents:
             if agent.id not in alive:
                 continue
-            profile = self._profile(agent.id)
+            profile = profiles[agent.id]
             if profile is not None:
                 agent = agent.model_copy(update={"reach_m": profile.reach_m, "payload_kg": profile.payload_kg})
             agents.append(agent)
         missing = sorted({a.id for a in self.world.agents} - alive)
         note = f"planned with the connected agents {', '.join(sorted(alive))}" + (
             f" ({', '.join(missing)} not connected)" if missing else "")
-        return self.world.model_copy(update={"agents": agents}), note
+        return self.world.model_copy(update={"agents": agents}), note, profiles
 
     # --- planning -------------------------------------------------------------------------------
 
@@ -224,19 +233,21 @@ class MissionManager:
         still in status planned under the same id; for a mission executing now, the new plan's rules
         and objective re-plan its remaining work (its log records the repair). Nothing here blocks
         the event loop."""
-        world, note = await asyncio.to_thread(self.live_world)  # Zenoh queries
+        world, note, profiles = await asyncio.to_thread(self.live_world)  # Zenoh queries
         table = self.table.snapshot()  # the mission is planned for the blocks where they are now
         adapter = self.model_factory()
-        with self._lock:
-            gatherer = self._estimates.get(replace or "") or EstimateGatherer(self.bus)
-        # Before allocating, the connected agents say what they can do and how long it takes.
-        asking = bool(self.alive() & {a.id for a in world.agents})
+        # Before allocating, the connected agents say what they can do and how long it takes; one
+        # that gave no profile in time is not waited on again for its estimates.
+        scope = EstimateScope.of(world, profiles) if profiles else None
+        silent = frozenset(agent for agent, profile in profiles.items() if profile is None)
         if reading is not None and reading.answer is not None:
-            result, plan_json = await self._plan_offloaded(text, world, reading, adapter.name,
-                                                           gatherer if asking else None, table)
+            key = self._plan_key(text, world, reading, adapter.name, scope, table)
+            result, plan_json = await self._memo.plan(
+                key, lambda: self._plan_offloaded(text, world, reading, adapter.name, scope, table, silent))
         else:  # a language model: waiting on its server, bounded by the adapter's own timeouts
             result = await plan_async(text, world, model=adapter, parameters=self.parameters,
-                                      max_repairs=self.max_repairs, estimator=gatherer if asking else None, table=table)
+                                      max_repairs=self.max_repairs, table=table,
+                                      estimator=self.estimates.estimator(scope, silent) if scope else None)
             plan_json = await asyncio.to_thread(result.to_json)
         with self._lock:
             running = self._active.get(replace) if replace else None
@@ -244,26 +255,55 @@ class MissionManager:
             running.feedback(result.problem, text)
             return replace, result, "re-planning what is left with that", plan_json
         mission_id = await asyncio.to_thread(self._keep_plan, text, conversation_id, plan_json, replace)
-        if asking:  # the agents' answers, for a re-plan of this mission; a bounded cache
-            with self._lock:
-                self._estimates[mission_id] = gatherer
-                while len(self._estimates) > 64:  # missions planned long ago are not re-planned
-                    self._estimates.pop(next(iter(self._estimates)))
         return mission_id, result, note, plan_json
 
+    def _plan_key(self, text: str, world: World, reading: Reading, adapter: str, scope: EstimateScope | None,
+                  table: TableState) -> str:
+        """Everything a plan made from this reading depends on (plan_memo.py)."""
+        agents = [a.id for a in world.agents]
+        inputs = [text, reading.intent, reading.new_mission, reading.answer, reading.deterministic, adapter,
+                  self.max_repairs, world.model_dump(mode="json"), self.parameters.model_dump(mode="json"),
+                  table.version, repr(sorted(table.spots.items())),
+                  sorted(scope.fingerprints.items()) if scope else None, self.estimates.sessions(agents)]
+        return hashlib.sha256(json.dumps(inputs, sort_keys=True, default=repr).encode()).hexdigest()
+
     async def _plan_offloaded(self, text: str, world: World, reading: Reading, adapter: str,
-                              gatherer: EstimateGatherer | None, table: TableState) -> tuple[PlanResult, dict]:
+                              scope: EstimateScope | None, table: TableState,
+                              silent: frozenset[str] = frozenset()) -> tuple[tuple[PlanResult, dict], bool]:
         """Grounding and CP-SAT: CPU work, in a worker process, within the budget. That process
-        cannot reach the bus: the questions it has for the agents come back (EstimatesNeeded), are
-        asked here, and it plans again with the answers, for as many rounds as grounding asks."""
-        known = KnownEstimates() if gatherer is not None else None
+        cannot reach the bus: it starts with the answers kept already, the questions it has beyond
+        them come back (EstimatesNeeded), are asked here, and it plans again with the answers, for
+        as many rounds as grounding asks. An agent silent in one round is not asked in the next.
+        Returns the plan and its JSON, and whether a new planning would make it again (kept by
+        the memo, plan_memo.py)."""
+        known = KnownEstimates() if scope is not None else None
+
+        def arguments() -> tuple:
+            estimates = known.with_kept(self.estimates.known(scope)) if known is not None else None
+            return text, world, self._solver_now(), reading, adapter, self.max_repairs, estimates, table
+
         while True:
             try:
-                return await self.offload.run(self.plan_budget_s, "planning this mission", plan_mission, text, world,
-                                              self.parameters, reading, adapter, self.max_repairs, known, table)
+                result, plan_json = await self.offload.run_when_free(
+                    self.plan_budget_s, "planning this mission", plan_mission, arguments, priority=Priority.PLANNING)
+                schedule = result.schedule
+                again = (schedule.status == cp.SolveStatus.OPTIMAL and schedule.reproducible and not silent
+                         and (known is None or known.rounds < MAX_ROUNDS))
+                return (result, plan_json), again
             except EstimatesNeeded as need:
-                answers = await asyncio.to_thread(gatherer, need.queries)
-                known = known.answered(need.queries, answers)
+                gathered = await asyncio.get_running_loop().run_in_executor(
+                    self._asking, self.estimates.gather, scope, need.queries, silent)
+                silent |= gathered.silent
+                known = known.answered(need.queries, gathered.table)
+
+    def _solver_now(self) -> cp.SolveParameters:
+        """The solver's parameters for a plan starting now: under load (other plans want the cores
+        too), no more CP-SAT workers than its share of the cores, so that plans side by side do
+        not thrash. A proven schedule is the same for any number of workers (cp_models/solver.py);
+        the plan records the parameters it was made with."""
+        workers = min(self.parameters.workers, self.offload.threads_per_call())
+        return self.parameters if workers == self.parameters.workers else self.parameters.model_copy(
+            update={"workers": workers})
 
     def _keep_plan(self, text: str, conversation_id: str | None, plan_json: dict, replace: str | None) -> str:
         if replace and (row := self.store.mission(replace)) and row.status == MissionStatus.PLANNED:
@@ -453,6 +493,15 @@ def _deliver(targets: list[tuple[asyncio.AbstractEventLoop, asyncio.Queue]], ite
             loop.call_soon_threadsafe(q.put_nowait, item)
         except RuntimeError:  # that loop is gone
             pass
+
+
+def _first_profile(replies: list[bytes]) -> AgentProfile | None:
+    for reply in replies:
+        try:
+            return read(AgentProfile, reply)
+        except ValidationError:
+            continue
+    return None
 
 
 def _stored(kind, data: dict):
