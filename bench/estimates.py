@@ -8,8 +8,9 @@ with) and with the planner's kinematic model (domain/durations.py). For the pers
 the mean of the model it samples from, and the built-in figure the chance-constrained booking.
 
 Gathering: worker processes are started on a fresh router, and the time to ask them about every
-option of the mission is measured, cold (the first question the workers hear) and warm (a second
-mission: the workers' caches are full, only the bus remains).
+option of the mission is measured, cold (the first question the workers hear), warm (a second
+mission asking again: the workers' caches are full, only the bus remains) and kept (a third
+mission on the planner's gatherer, which keeps the answers: nothing is asked).
 """
 
 from __future__ import annotations
@@ -133,10 +134,13 @@ def gathering(name: str, mission: str, world: World) -> dict:
             if not ready.wait(60):
                 raise SystemExit(f"bench estimates: the workers never came alive ({sorted(alive)})")
             runs = []
-            for when in ("cold", "warm"):
-                gatherer = EstimateGatherer(bus)  # a new one: nothing kept from the cold run
+            scope = EstimateScope.of(world)
+            # cold: the workers' first questions; warm: a new gatherer (nothing kept), the workers'
+            # own caches full; kept: another mission on the warm gatherer, which keeps the answers.
+            gatherers = {"cold": EstimateGatherer(bus), "warm": EstimateGatherer(bus)}
+            gatherers["kept"] = gatherers["warm"]
+            for when, gatherer in gatherers.items():
                 rounds = []
-                scope = EstimateScope.of(world)
 
                 def asking(queries, gatherer=gatherer, rounds=rounds, scope=scope):
                     gathered = gatherer.gather(scope, queries)
@@ -197,7 +201,7 @@ def markdown(r: dict) -> list[str]:
               f"{o['estimate']['p90_s']:.3f} s; kinematic model median {o['built_in']['median_s']:.3f} s, p90 "
               f"{o['built_in']['p90_s']:.3f} s (it underestimates by {-o['built_in']['mean_signed_s']:.3f} s on average).",
               "", "Gathering every option's estimate from live worker processes (one `estimate_request` per "
-              "(agent, source, cell), in parallel, 0.5 s time-out each):", "",
+              "(agent, source, cell), all at once, 0.5 s time-out for the round; *kept*: a second mission, the answers kept):", "",
               "| mission | when | options | asked | answered | rounds | gather s | grounding + gather s |",
               "|---|---|---|---|---|---|---|---|"]
     for g in r["gathering"]:

@@ -5,12 +5,16 @@ every plan asks the connected team for its estimates first, as in use; `--no-wor
 and planning alone) on free 127.0.0.1 ports with a fresh database, waits until every agent is
 connected, then:
 
+0. warms up: by default two messages that are read and plan nothing, so that the first messages
+   meet a service that has kept no estimate and no plan yet (`--warm plan`: the L planned twice);
 1. sends N concurrent first messages (`POST /v1/chat`, each a new conversation: the L, or with
    --varied 13 letters in turn), while a prober asks `/healthz` every 50 ms;
 2. sends the hostile messages of issue 14 one after the other, the prober still running.
 
-It writes each request's status and latency, the quantiles, and the machine to
-bench/results/service_load.json (service_load_varied.json with --varied). Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
+It writes each request's status and latency, the quantiles, the service's CPU (its worker
+processes and the agents' included), the load average before and after, and the machine to
+bench/results/service_load.json (service_load_varied.json with --varied, ..._no_workers.json with
+--no-workers). Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
 """
 
 from __future__ import annotations

@@ -60,10 +60,11 @@ class EstimateScope:
     def of(cls, world: World, profiles: Mapping[str, AgentProfile | None] | None = None) -> EstimateScope:
         """The scope of planning on `world` with these profiles (agent id -> the profile it reported,
         None when it did not answer)."""
-        layout = world_layout(world).model_dump(mode="json", exclude={"table", "agents", "protocol_versions"})
-        shared = json.dumps(layout, sort_keys=True)
+        layout = world_layout(world)
+        shared = json.dumps(layout.model_dump(mode="json", exclude={"table", "agents", "protocol_versions"}),
+                            sort_keys=True)
         prints = {}
-        for agent in world_layout(world).agents:
+        for agent in layout.agents:
             profile = (profiles or {}).get(agent.id)
             own = json.dumps([agent.model_dump(mode="json"), profile.model_dump(mode="json") if profile else None],
                              sort_keys=True)
