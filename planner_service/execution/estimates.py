@@ -130,35 +130,13 @@ class EstimateGatherer:
         `timeout_s`. Agents in `skip` are not asked (they stayed silent earlier in this planning)."""
         started = time.monotonic()
         deadline = started + self.timeout_s
-        skipped = set(skip)
-        mine: list[tuple[EstimateQuery, tuple, _Pending]] = []
-        theirs: list[tuple[EstimateQuery, _Pending]] = []
-        found: dict[tuple, AgentEstimate] = {}
-        with self._lock:
-            sessions = dict(self._sessions)
-            for query in {q.key: q for q in queries}.values():
-                key = self._key(scope, query)
-                if key in self._answers:
-                    found[query.key] = self._answers[key]
-                    self._answers.move_to_end(key)
-                elif query.agent_id in skipped:
-                    continue
-                elif key in self._pending:
-                    theirs.append((query, self._pending[key]))
-                else:
-                    pending = self._pending[key] = _Pending(deadline=deadline)
-                    mine.append((query, key, pending))
-        answers = self._ask([q for q, _, _ in mine])
+        found, mine, theirs, sessions = self._claim(scope, queries, set(skip), deadline)
+        answers: list[AgentEstimate | None] = [None] * len(mine)
+        try:
+            answers = self._ask([query for query, _, _ in mine])
+        finally:  # whatever happens, the questions claimed are settled: nobody waits on them forever
+            self._settle(mine, answers, sessions)
         silent: set[str] = set()
-        with self._lock:
-            for (query, key, pending), answer in zip(mine, answers):
-                self._pending.pop(key, None)
-                # An answer from a session that ended meanwhile is not kept: it may be another agent's.
-                if answer is not None and self._sessions.get(query.agent_id, 0) == sessions.get(query.agent_id, 0):
-                    self._answers[key] = answer
-                pending.future.set_result(answer)
-            while len(self._answers) > self.max_kept:
-                self._answers.popitem(last=False)
         for (query, _, _), answer in zip(mine, answers):
             if answer is None:
                 silent.add(query.agent_id)
@@ -178,6 +156,40 @@ class EstimateGatherer:
                             seconds=time.monotonic() - started)
         self.last = gathered
         return gathered
+
+    def _claim(self, scope: EstimateScope, queries: Iterable[EstimateQuery], skipped: set[str], deadline: float):
+        """Sort the questions: answered already (found), to ask now (mine: claimed, so that another
+        round waits for them rather than asking them again), or being asked by another round."""
+        found: dict[tuple, AgentEstimate] = {}
+        mine: list[tuple[EstimateQuery, tuple, _Pending]] = []
+        theirs: list[tuple[EstimateQuery, _Pending]] = []
+        with self._lock:
+            for query in {q.key: q for q in queries}.values():
+                key = self._key(scope, query)
+                if key in self._answers:
+                    found[query.key] = self._answers[key]
+                    self._answers.move_to_end(key)
+                elif query.agent_id in skipped:
+                    continue
+                elif key in self._pending:
+                    theirs.append((query, self._pending[key]))
+                else:
+                    pending = self._pending[key] = _Pending(deadline=deadline)
+                    mine.append((query, key, pending))
+            return found, mine, theirs, dict(self._sessions)
+
+    def _settle(self, mine: list[tuple[EstimateQuery, tuple, _Pending]], answers: list[AgentEstimate | None],
+                sessions: dict[str, int]) -> None:
+        """Keep the answers, and hand them to the rounds waiting for them."""
+        with self._lock:
+            for (query, key, pending), answer in zip(mine, answers):
+                self._pending.pop(key, None)
+                # An answer from a session that ended meanwhile is not kept: it may be another agent's.
+                if answer is not None and self._sessions.get(query.agent_id, 0) == sessions.get(query.agent_id, 0):
+                    self._answers[key] = answer
+                pending.future.set_result(answer)
+            while len(self._answers) > self.max_kept:
+                self._answers.popitem(last=False)
 
     def _ask(self, queries: list[EstimateQuery]) -> list[AgentEstimate | None]:
         if not queries:
