@@ -8,8 +8,9 @@ with) and with the planner's kinematic model (domain/durations.py). For the pers
 the mean of the model it samples from, and the built-in figure the chance-constrained booking.
 
 Gathering: worker processes are started on a fresh router, and the time to ask them about every
-option of the mission is measured, cold (the first question the workers hear) and warm (a second
-mission: the workers' caches are full, only the bus remains).
+option of the mission is measured, cold (the first question the workers hear), warm (a second
+mission asking again: the workers' caches are full, only the bus remains) and kept (a third
+mission on the planner's gatherer, which keeps the answers: nothing is asked).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from agents.protocol import Keys, encode
 from planner_service.domain.durations import estimate_task
 from planner_service.domain.world import World, default_world
 from planner_service.cli.demo_run import run_demo
-from planner_service.execution.estimates import EstimateGatherer
+from planner_service.execution.estimates import EstimateGatherer, EstimateScope
 from planner_service.service.worker_pool import spawn_workers, stop_workers
 from planner_service.execution.world_layout import world_layout
 from planner_service.grounding import ground_with_estimates
@@ -133,15 +134,19 @@ def gathering(name: str, mission: str, world: World) -> dict:
             if not ready.wait(60):
                 raise SystemExit(f"bench estimates: the workers never came alive ({sorted(alive)})")
             runs = []
-            for when in ("cold", "warm"):
-                gatherer = EstimateGatherer(bus)
+            scope = EstimateScope.of(world)
+            # cold: the workers' first questions; warm: a new gatherer (nothing kept), the workers'
+            # own caches full; kept: another mission on the warm gatherer, which keeps the answers.
+            gatherers = {"cold": EstimateGatherer(bus), "warm": EstimateGatherer(bus)}
+            gatherers["kept"] = gatherers["warm"]
+            for when, gatherer in gatherers.items():
                 rounds = []
 
-                def asking(queries, gatherer=gatherer, rounds=rounds):
-                    table = gatherer(queries)
-                    rounds.append({"asked": gatherer.last_asked, "answered": gatherer.last_answered,
-                                   "seconds": round(gatherer.last_gather_s, 3)})
-                    return table
+                def asking(queries, gatherer=gatherer, rounds=rounds, scope=scope):
+                    gathered = gatherer.gather(scope, queries)
+                    rounds.append({"asked": gathered.asked, "answered": gathered.answered,
+                                   "seconds": round(gathered.seconds, 3)})
+                    return gathered.table
 
                 t0 = time.perf_counter()
                 grounded = ground_with_estimates(spec, world, asking)
@@ -196,7 +201,7 @@ def markdown(r: dict) -> list[str]:
               f"{o['estimate']['p90_s']:.3f} s; kinematic model median {o['built_in']['median_s']:.3f} s, p90 "
               f"{o['built_in']['p90_s']:.3f} s (it underestimates by {-o['built_in']['mean_signed_s']:.3f} s on average).",
               "", "Gathering every option's estimate from live worker processes (one `estimate_request` per "
-              "(agent, source, cell), in parallel, 0.5 s time-out each):", "",
+              "(agent, source, cell), all at once, 0.5 s time-out for the round; *kept*: a second mission, the answers kept):", "",
               "| mission | when | options | asked | answered | rounds | gather s | grounding + gather s |",
               "|---|---|---|---|---|---|---|---|"]
     for g in r["gathering"]:
