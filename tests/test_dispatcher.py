@@ -37,8 +37,9 @@ class Run:
 
 
 def run(mission=L, world=None, *, faults=(), fail=(), misplace=None, result=None, table=None, threshold=0.1,
-        deadline_s=None, on_start=None, speed=0.0) -> Run:
-    """`on_start(bus, mission_id, result)`: what an outsider publishes once the run has begun."""
+        deadline_s=None, on_start=None, speed=0.0, before_run=None) -> Run:
+    """`on_start(bus, mission_id, result)`: what an outsider publishes once the run has begun;
+    `before_run(dispatcher)`: what its owner does before the run begins."""
     world = world or default_world()
     result = result or plan(mission, world, parameters=PARAMS)
     hub = InMemoryBus.Hub()
@@ -61,6 +62,8 @@ def run(mission=L, world=None, *, faults=(), fail=(), misplace=None, result=None
     dispatcher = Dispatcher(planner, result, speed=speed, deadline_s=deadline_s, hooks=[fault_hook(injector)], table=table,
                             replan_threshold=threshold,
                             on_start=on_start and (lambda: on_start(InMemoryBus(hub), dispatcher.mission_id, result)))
+    if before_run is not None:
+        before_run(dispatcher)
     report = dispatcher.run(wait_for_agents_s=5)
     for stop in stops.values():
         stop.set()
@@ -210,6 +213,32 @@ def test_a_dropped_block_is_picked_again():
     r = run(faults=["drop:r1@1done"])
     assert r.report.ok, r.report.message
     assert ("task_failed", "shift") in reasons(r)
+
+
+def test_a_follow_up_before_the_run_starts_is_applied_at_its_start_and_answered():
+    # Sent while the dispatcher still waits for its agents: kept, not dropped, and its repair's
+    # revision is the answer, saying who lost and who gained tasks.
+    robot_only = plan(f"{L}. only the robot", default_world(), parameters=PARAMS).problem
+    answers = []
+    r = run(before_run=lambda d: answers.append(d.feedback(robot_only, "'only the robot'")), speed=8.0)
+    assert r.report.outcome == ExecutionOutcome.VERIFIED, r.report.message
+    answer = answers[0].result(timeout=1)
+    assert (answer.reason, answer.decision) == ("feedback", "reallocate") and answer in r.report.replans
+    assert answer.detail.startswith("'only the robot': h1 ") and "r1 takes" in answer.detail, answer.detail
+    assert answer.detail.endswith(f"makespan {answer.makespan_before_s:.1f} → {answer.makespan_after_s:.1f} s")
+
+
+def test_a_follow_up_is_answered_even_when_the_run_ends_without_its_repair():
+    robot_only = plan(f"{L}. only the robot", default_world(), parameters=PARAMS).problem
+    answers = []
+
+    def cancel_first(d):
+        d.cancel("cancelled by the test")
+        answers.append(d.feedback(robot_only, "'only the robot'"))
+
+    r = run(before_run=cancel_first)
+    assert r.report.outcome == ExecutionOutcome.CANCELLED
+    assert answers[0].result(timeout=1) == "the mission ended before the rest of its work was re-planned"
 
 
 def test_every_repair_is_published_as_a_plan_update():

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 
 import cp_models as cp
@@ -37,6 +38,7 @@ from planner_service.grounding.table_plan import plan_table
 from .live_table import LiveTable, cells_phrase
 from .plan_state import LATE_TOLERANCE, PlanState
 from .repairs import Impossible, RepairContext, RepairJob, Repaired, RepairRequest, excluded_agents, is_frozen
+from .share_change import Shares, describe_change
 from .tasks import ACTIVE, FINISHED, OPEN, Failure, TaskRecord
 
 __all__ = ["Adaptation", "Change"]
@@ -130,10 +132,11 @@ class Adaptation:
         return Change(withdraw=withdraw, repair=RepairRequest(
             RepairReason.AGENT_LOST, f"{agent} {how} with {len(pending)} task(s) not done"))
 
-    def feedback(self, problem: cp.SchedulingProblem, text: str) -> Change:
-        """A follow-up while the mission runs: its rules and objective apply to what is left."""
+    def feedback(self, problem: cp.SchedulingProblem, text: str, answer: Future[Replan | str] | None = None) -> Change:
+        """A follow-up while the mission runs: its rules and objective apply to what is left;
+        `answer` is told what the repair changed."""
         self.ctx.rebase(problem)
-        return Change(repair=RepairRequest(RepairReason.FEEDBACK, text))
+        return Change(repair=RepairRequest(RepairReason.FEEDBACK, text, answer=answer))
 
     def table_changed(self, detail: str = "", *, reason: RepairReason | None = None) -> Change:
         """Compare the table with the plan and act on the difference (see the module's rules);
@@ -251,6 +254,7 @@ class Adaptation:
         beats the shifted plan (Lippi)."""
         state = self.state
         before, objective_before = state.makespan_s, state.objective()
+        shares_before = Shares.of(state.unfinished())
         detail = job.detail
         # Only a plan that is merely late may keep its shift: a lost agent, a task nobody has or a
         # task its agent may not have again needs the re-allocation whatever it costs.
@@ -273,9 +277,11 @@ class Adaptation:
             withdraw, changed = self.apply_repair(job, repaired)
         state.baseline = state.objective()
         how = " (greedy)" if repaired.greedy else ""
+        # What changed, beside why: who lost and who gained tasks, and the makespan.
+        what = describe_change(shares_before, Shares.of(state.unfinished()), before, state.makespan_s)
         return Change.of(state.log(self.clock(), job.reason, RepairDecision.REALLOCATE, before,
                                    objective_before=objective_before, solve_time_s=solve_time_s, changed=changed,
-                                   detail=detail + how), withdraw)
+                                   detail=f"{detail}{how}: {what}"), withdraw)
 
     def _shift_can_stand(self) -> bool:
         return all(r.assigned and r.agent_id in self.available and r.agent_id not in excluded_agents(r)

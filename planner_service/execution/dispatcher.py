@@ -18,9 +18,11 @@ traceback, and fails the mission with the reason.
 from __future__ import annotations
 
 import logging
+import threading
 import time
 import uuid
 from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
@@ -176,6 +178,9 @@ class Dispatcher:
         self.link = LinkWatch(bus.connected)
         self._worker: RepairWorker | None = None
         self._last_update: PlanUpdate | None = None
+        self._answers: list[Future] = []          # follow-ups waiting for their repair's words
+        self._answers_lock = threading.Lock()
+        self._early_feedback: list[FeedbackReceived] = []  # arrived before the run started: applied at its start
 
     @property
     def records(self) -> dict[str, TaskRecord]:
@@ -224,10 +229,15 @@ class Dispatcher:
         """Thread-safe: the planner is stopping; the run ends now and the mission stays resumable."""
         self.inbox.put(ShutdownRequested())
 
-    def feedback(self, problem: cp.SchedulingProblem, text: str) -> None:
+    def feedback(self, problem: cp.SchedulingProblem, text: str) -> Future[Replan | str]:
         """Thread-safe: re-plan the remaining work under this problem's rules and objective (the
-        mission re-planned with a person's follow-up, such as "I'm tired")."""
-        self.inbox.put(FeedbackReceived(problem, text))
+        mission re-planned with a person's follow-up, such as "I'm tired"; `text` says it, and what
+        it was read as). The future gets the repair's Replan once applied, or why there is none."""
+        item = FeedbackReceived(problem, text)
+        with self._answers_lock:
+            self._answers.append(item.answer)
+        self.inbox.put(item)
+        return item.answer
 
     def resume(self, events: list[TaskEvent], poses: list[BlockPose], progress: list[AgentProgress],
                plan: PlanUpdate | None = None) -> None:
@@ -257,6 +267,10 @@ class Dispatcher:
             self._worker.close()
             for h in handles:
                 h.close()
+            with self._answers_lock:
+                for answer in self._answers:
+                    if not answer.done():
+                        answer.set_result("the mission ended before the rest of its work was re-planned")
 
     def _wait_for_agents(self, wait_s: float) -> None:
         """Until every agent with work is alive; then a moment more for the rest of the team, whom
@@ -289,6 +303,8 @@ class Dispatcher:
         # A mission starts from the table as it is: the plan was made for it, so normally nothing
         # differs; if a block moved since it was planned, the plan is repaired now.
         self.carry_out(self.adaptation.table_changed("the table changed since the plan was made"))
+        for early in self._early_feedback:
+            self.carry_out(self.adaptation.feedback(early.problem, early.text, early.answer))
         self._release()
         last_resend, final_rounds = time.monotonic(), 0
         while True:
@@ -355,8 +371,10 @@ class Dispatcher:
                 self.versions.learned(agent, versions)
             case EventReceived(event, sender) if self._started and self._from_task_agent(event, sender):
                 self._on_task_event(event, item.at)
-            case FeedbackReceived(problem, text) if self._started:
-                self.carry_out(self.adaptation.feedback(problem, text))
+            case FeedbackReceived(problem, text, answer) if self._started:
+                self.carry_out(self.adaptation.feedback(problem, text, answer))
+            case FeedbackReceived():
+                self._early_feedback.append(item)
             case RepairFinished(result):
                 self._repair_finished(*result)
             case CancelRequested(reason):
@@ -510,11 +528,16 @@ class Dispatcher:
             self._start_repair(0)
 
     def _apply_repair(self, job: RepairJob, result, solve_time_s: float) -> None:
+        answers = [r.answer for r in job.requests if r.answer is not None]
         if isinstance(result, Impossible):
+            for answer in answers:
+                answer.set_result(result.message)
             self.carry_out(Change(impossible=result))
             return
         self._observed_at = job.observed_at
         self.carry_out(self.adaptation.repaired(job, result, solve_time_s))
+        for answer in answers:  # the revision as it went out, checked and published
+            answer.set_result(self.state.replans[-1])
 
     # --- acting ---------------------------------------------------------------------------------
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -64,7 +65,8 @@ class CancelRequested:
 @dataclass(frozen=True)
 class FeedbackReceived:
     problem: cp.SchedulingProblem
-    text: str
+    text: str                         # the follow-up as said, and what it was read as
+    answer: Future = field(default_factory=Future, compare=False)  # the repair's Replan, or why there is none
     at: float = field(default_factory=_now, compare=False)
 
 

@@ -22,10 +22,11 @@ import threading
 import time
 from collections import defaultdict
 from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import dataclass, field
 
 import cp_models as cp
-from agents.protocol import FailureCode
+from agents.protocol import FailureCode, Replan
 from planner_service.domain.status import RepairReason, TaskKind, TaskStatus
 from planner_service.domain.table import TableState
 from planner_service.domain.world import PICK_AND_PLACE, Agent, Cell, World
@@ -106,6 +107,9 @@ class RepairRequest:
     compare_with_shift: bool = False  # Lippi: keep the better of this re-allocation and the shifted plan
     agent: str | None = None          # the agent it is about (a late one): its next task is not kept as planned
     observed_at: float | None = field(default=None, compare=False)  # when the deviation reached the planner
+    # Who waits for the repair's words (a person's follow-up in the chat): given the Replan once it
+    # is applied, or a sentence saying why there is none.
+    answer: Future[Replan | str] | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)

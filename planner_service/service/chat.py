@@ -17,7 +17,7 @@ from planner_service.errors import AdapterError, MissionError
 from planner_service.render import describe_plan
 
 from .cpu_tasks import Reading, read_message
-from .missions import MissionManager, MissionStateError
+from .missions import FollowUpRepair, MissionManager, MissionStateError
 from .offload import Offload
 from .store import Store
 
@@ -90,14 +90,15 @@ class ChatService:
             else:  # a follow-up: the offline grammar merged it; a language model reads it all again
                 replace = current if row.status in (MissionStatus.PLANNED, MissionStatus.EXECUTING) else None
                 mission_id, result, note, plan_json = await self.manager.plan(
-                    f"{row.text}. {message}", conversation_id=conversation, reading=reading, replace=replace)
+                    f"{row.text}. {message}", conversation_id=conversation, reading=reading, replace=replace,
+                    follow_up=message)
         except (MissionError, AdapterError) as exc:  # the mission's problem, or the LLM server's: said in words
             kept = f" The current mission ({current}) is unchanged." if current else ""
             text = exc.message if exc.message.endswith((".", "?", "!")) else exc.message + "."
             return ChatReply(conversation, text + kept, current, error=exc.to_json()["error"])
         await asyncio.to_thread(self.store.set_current_mission, conversation, mission_id)
-        if note.startswith("re-planning"):
-            return ChatReply(conversation, f"Mission {mission_id} is under way: {note} ('{message}'). "
+        if isinstance(note, FollowUpRepair):
+            return ChatReply(conversation, f"Mission {mission_id} is under way. {repair_words(note)} "
                              f"Follow it at /v1/missions/{mission_id}/events.", mission_id, status="executing")
         text = f"{describe_plan(result)} I understood: {'; '.join(result.interpretation.spec.understood())}."
         if note.startswith("no agent"):
@@ -128,6 +129,16 @@ class ChatService:
         if view["message"]:
             text += f" {view['message']}"
         return text
+
+
+def repair_words(repair: FollowUpRepair) -> str:
+    """What a follow-up to a running mission changed, and why: the repair's own detail."""
+    answer = repair.answer
+    if answer is None:
+        return f"Re-planning what is left after {repair.said}; the repair is still being computed."
+    if isinstance(answer, str):
+        return f"After {repair.said}, nothing was re-planned: {answer}."
+    return f"{answer.detail[0].upper()}{answer.detail[1:]}."
 
 
 def _size(plan: dict | None) -> tuple[str, int] | None:

@@ -19,12 +19,14 @@ table took: the table is the source, read it then.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import logging
 import queue
 import threading
 import time
 import uuid
 from collections import defaultdict
+from dataclasses import dataclass
 from typing import Any
 
 from pydantic import ValidationError
@@ -32,7 +34,8 @@ from pydantic import ValidationError
 import cp_models as cp
 from agents.bus import Bus
 from agents.inbound import DropLog, receive
-from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, TaskEvent, read
+from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, Replan, TaskEvent, read
+from planner_service.domain.spec import MissionSpec
 from planner_service.domain.status import ExecutionOutcome, MissionStatus, TaskStatus
 from planner_service.domain.table import TableState
 from planner_service.domain.world import World
@@ -51,9 +54,28 @@ from .offload import Offload
 from .store import MissionRow, Store, TablePose
 from .table_view import finite
 
-__all__ = ["MissionManager", "MissionStateError", "UnknownMission"]
+__all__ = ["FEEDBACK_ANSWER_S", "FollowUpRepair", "MissionManager", "MissionStateError", "UnknownMission"]
 
 log = logging.getLogger("tessera.missions")
+# How long a follow-up to a running mission waits for its repair's words: a repair takes at most
+# its 1 s limit halved on each of MAX_RECOMPUTES recomputes, then the greedy one, plus the loop's turn.
+FEEDBACK_ANSWER_S = 10.0
+
+
+@dataclass(frozen=True)
+class FollowUpRepair:
+    """A follow-up to a mission that executes: what it said and was read as, and the repair's
+    revision (its detail says what changed), or why there is none, or None if it is not made yet."""
+
+    said: str
+    answer: Replan | str | None
+
+
+async def _within(answer: concurrent.futures.Future, timeout_s: float) -> Replan | str | None:
+    try:
+        return await asyncio.wait_for(asyncio.shield(asyncio.wrap_future(answer)), timeout_s)
+    except TimeoutError:
+        return None
 
 
 class MissionStateError(TesseraError):
@@ -217,13 +239,14 @@ class MissionManager:
     # --- planning -------------------------------------------------------------------------------
 
     async def plan(self, text: str, *, conversation_id: str | None = None, reading: Reading | None = None,
-                   replace: str | None = None) -> tuple[str, PlanResult, str, dict]:
-        """Plan a mission: its id, the plan, a note on the team, and the plan's JSON. Raises
-        MissionError (nothing is stored then). `reading` carries the interpreter's answer when it
-        was made already (offline); otherwise the adapter is asked. `replace` re-plans a mission
-        still in status planned under the same id; for a mission executing now, the new plan's rules
-        and objective re-plan its remaining work (its log records the repair). Nothing here blocks
-        the event loop."""
+                   replace: str | None = None, follow_up: str | None = None) -> tuple[str, PlanResult, str | FollowUpRepair, dict]:
+        """Plan a mission: its id, the plan, a note on the team (or, for a mission executing now,
+        what its repair changed), and the plan's JSON. Raises MissionError (nothing is stored then).
+        `reading` carries the interpreter's answer when it was made already (offline); otherwise
+        the adapter is asked. `replace` re-plans a mission still in status planned under the same
+        id; for a mission executing now, the new plan's rules and objective re-plan its remaining
+        work (its log records the repair, said as `follow_up`, the words that asked for it). Nothing
+        here blocks the event loop."""
         world, note = await asyncio.to_thread(self.live_world)  # Zenoh queries
         table = self.table.snapshot()  # the mission is planned for the blocks where they are now
         adapter = self.model_factory()
@@ -241,8 +264,9 @@ class MissionManager:
         with self._lock:
             running = self._active.get(replace) if replace else None
         if running is not None:  # a follow-up while it executes: the rest of the work is re-planned with it
-            running.feedback(result.problem, text)
-            return replace, result, "re-planning what is left with that", plan_json
+            said = await asyncio.to_thread(self._said, replace, follow_up or text, result)
+            answer = await _within(running.feedback(result.problem, said), FEEDBACK_ANSWER_S)
+            return replace, result, FollowUpRepair(said, answer), plan_json
         mission_id = await asyncio.to_thread(self._keep_plan, text, conversation_id, plan_json, replace)
         if asking:  # the agents' answers, for a re-plan of this mission; a bounded cache
             with self._lock:
@@ -250,6 +274,13 @@ class MissionManager:
                 while len(self._estimates) > 64:  # missions planned long ago are not re-planned
                     self._estimates.pop(next(iter(self._estimates)))
         return mission_id, result, note, plan_json
+
+    def _said(self, mission_id: str, words: str, result: PlanResult) -> str:
+        """The follow-up and what it adds to the mission as it stood: the why of its repair."""
+        row = self.store.mission(mission_id)
+        before = MissionSpec.model_validate(row.spec).meaning() if row and row.spec else []
+        added = [m for m in result.interpretation.spec.meaning() if m not in before]
+        return f"'{words}'" + (f", read as {'; '.join(added)}" if added else "")
 
     async def _plan_offloaded(self, text: str, world: World, reading: Reading, adapter: str,
                               gatherer: EstimateGatherer | None, table: TableState) -> tuple[PlanResult, dict]:
