@@ -13,6 +13,7 @@ from fastapi.testclient import TestClient
 from scripted import ScriptedAgent
 from agents.bus import InMemoryBus
 from agents.instant import InstantAgent
+from planner_service import package_version
 from planner_service.domain.world import default_world
 from planner_service.service.app import create_app
 from planner_service.settings import Settings
@@ -53,6 +54,17 @@ def test_health_readiness_models(tmp_path, team):
         agents = client.get("/v1/agents").json()["agents"]
         assert {a["id"] for a in agents} == {"h1", "r1"} and all(a["profile"]["kind"] for a in agents)
         assert client.get("/docs").status_code == 200
+
+
+def test_the_console_page_carries_the_package_version_and_a_favicon(tmp_path, team):
+    hub, world, _ = team
+    with make_client(tmp_path, hub, world) as client:
+        page = client.get("/").text
+        assert 'data-testid="version"' in page and f">v{package_version()}<" in page and "{{" not in page
+        assert 'rel="icon" href="/console/favicon.svg"' in page
+        icon = client.get("/console/favicon.svg")
+        assert icon.status_code == 200 and icon.headers["content-type"].startswith("image/svg+xml")
+        assert client.get("/openapi.json").json()["info"]["version"] == package_version()
 
 
 def test_chat_plans_edits_and_executes(tmp_path, team):
@@ -349,5 +361,47 @@ def test_feedback_while_executing_replans_what_is_left(tmp_path):
             repaired = next(u for u in updates if u["replan"]["reason"] == "feedback")
             waiting = [t for t in repaired["tasks"] if t["status"] == "waiting"]
             assert waiting and all(t["agent_id"] == "r1" for t in waiting)  # the rest went to the robot
+    finally:
+        stop.set()
+
+
+def test_im_tired_while_executing_says_what_changed_and_why(tmp_path):
+    """The reply and the repair's detail say who lost and gained how many of the tasks left, and
+    the makespan before and after, from the plans themselves; not the mission's text again."""
+    hub, world, stop = InMemoryBus.Hub(), default_world(), threading.Event()
+    start_team(hub, world, stop, speed=8.0)
+    try:
+        with make_client(tmp_path, hub, world) as client:
+            wait_ready(client)
+            r = client.post("/v1/chat", json={"message": "Build the letter L within the grid"}).json()
+            conversation, mission = r["conversation_id"], r["mission_id"]
+            client.post("/v1/chat", json={"message": "go", "conversation_id": conversation})
+            for _ in range(200):
+                if client.get(f"/v1/missions/{mission}").json()["progress"]["done"] >= 2:
+                    break
+                time.sleep(0.05)
+            reply = client.post("/v1/chat", json={"message": "I'm tired", "conversation_id": conversation}).json()
+            assert reply["status"] == "executing", reply["reply"]
+            for _ in range(600):
+                view = client.get(f"/v1/missions/{mission}").json()
+                if view["status"] in ("done", "failed"):
+                    break
+                time.sleep(0.05)
+            assert view["status"] == "done", view["message"]
+            repair = next(p for p in view["replans"] if p["reason"] == "feedback")
+            detail = repair["detail"]
+            assert detail.startswith("'I'm tired', read as spare the human"), detail
+            assert "Build the letter" not in detail
+            makespan = f"makespan {repair['makespan_before_s']:.1f} → {repair['makespan_after_s']:.1f} s"
+            assert detail.endswith(makespan) and repair["makespan_after_s"] > repair["makespan_before_s"]
+            # The plan the repair published: everything not yet started is the arm's now.
+            events = client.get(f"/v1/missions/{mission}/events").text.splitlines()
+            updates = [json.loads(line[5:]) for line in events if line.startswith("data:") and '"plan_update"' in line]
+            published = next(u for u in updates if u["replan"]["reason"] == "feedback")
+            left = [t for t in published["tasks"] if t["status"] in ("waiting", "released", "accepted")]
+            assert left and {t["agent_id"] for t in left} == {"r1"}
+            assert "h1 places no more blocks" in detail and f"(all {len(left)} left)" in detail
+            assert reply["reply"] == (f"Mission {mission} is under way. {detail[0].upper()}{detail[1:]}. "
+                                      f"Follow it at /v1/missions/{mission}/events.")
     finally:
         stop.set()

@@ -20,6 +20,7 @@ import cp_models as cp
 from agents.bus import Bus
 from agents.errors import AgentsError
 from agents.protocol import Keys
+from planner_service import package_version
 from planner_service.domain.world import World, default_world, load_world
 from planner_service.execution.planner_bus import open_planner_bus, worker_passwords
 from planner_service.execution.world_layout import layout_server
@@ -139,7 +140,7 @@ def create_app(settings: Settings | None = None, *, bus: Bus | None = None, worl
                 running.bus.close()
             running.store.close()
 
-    app = FastAPI(title="Tessera", version="0.1.0", lifespan=lifespan, docs_url=None, redoc_url=None,
+    app = FastAPI(title="Tessera", version=package_version(), lifespan=lifespan, docs_url=None, redoc_url=None,
                   description="Mission planning for teams of people and robot arms. The console is at `/`.")
     app.state.ready = False
     app.state.settings = settings

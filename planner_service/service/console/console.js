@@ -105,29 +105,58 @@ function tableBlocks() {
   return out;
 }
 
-function drawGrid() {
-  const svg = $("grid");
-  svg.replaceChildren();
-  const g = state.layout;
-  if (!g) return;
-  const pitch = g.cell_pitch_m * MM;
-  const points = [];
-  for (const s of g.stocks) {
-    points.push([s.center_m[0] - s.size_m[0] / 2, s.center_m[1] - s.size_m[1] / 2],
-                [s.center_m[0] + s.size_m[0] / 2, s.center_m[1] + s.size_m[1] / 2]);
-  }
-  for (const a of g.agents) points.push(a.base_m);
-  points.push(cellCenter(0, 0), cellCenter(g.cols - 1, g.rows - 1));
-  const xs = points.map((p) => p[0] * MM);
-  const ys = points.map((p) => -p[1] * MM);
-  const pad = pitch * 1.2;
-  const x0 = Math.min(...xs) - pad, y0 = Math.min(...ys) - pad;
-  svg.setAttribute("viewBox", `${x0} ${y0} ${Math.max(...xs) - x0 + pad} ${Math.max(...ys) - y0 + pad}`);
+// Labels are laid out for the size the page shows them at: the table's drawing is in millimetres
+// and scaled to its panel, so each label's size in millimetres is chosen for LABEL_PX on screen
+// (and the Gantt chart is drawn in screen pixels). Nothing is readable only when zoomed.
+const LABEL_PX = 12;
 
+function screenScale(svg) {
+  // Screen pixels per user unit, as the browser lays the SVG out now.
+  const m = svg.getScreenCTM();
+  return m && m.a > 0 ? m.a : 1;
+}
+
+function overlaps(a, b, gap = 0) {
+  return a.x < b.x + b.width + gap && b.x < a.x + a.width + gap && a.y < b.y + b.height + gap && b.y < a.y + a.height + gap;
+}
+
+function rowLabels(svg, g, font, obstacles) {
+  // The row numbers beside the grid, in the first place where none of them touches a stock tray,
+  // an agent or its label: just left of the grid, or centred in the gap between the grid and what
+  // stands beside it; the same on the right; or else left of everything.
+  const pitch = g.cell_pitch_m * MM;
+  const left = cellCenter(0, 0)[0] * MM - pitch / 2, right = cellCenter(g.cols - 1, 0)[0] * MM + pitch / 2;
+  const top = -cellCenter(0, 0)[1] * MM - pitch / 2, bottom = top + g.rows * pitch;
+  const beside = obstacles.filter((o) => o.y < bottom && o.y + o.height > top);
+  const leftGap = Math.max(-Infinity, ...beside.filter((o) => o.x + o.width <= left).map((o) => o.x + o.width));
+  const rightGap = Math.min(Infinity, ...beside.filter((o) => o.x >= right).map((o) => o.x));
+  const sides = [[left - font * 0.3, "end"], [(leftGap + left) / 2, "middle"], [right + font * 0.3, "start"],
+                 [(right + rightGap) / 2, "middle"], [Math.min(...obstacles.map((o) => o.x)) - font * 0.3, "end"]]
+    .filter(([x]) => Number.isFinite(x));
+  for (const [i, [x, anchor]] of sides.entries()) {
+    const nodes = [];
+    for (let row = 0; row < g.rows; row++) {
+      const [, cy] = cellCenter(0, row);
+      nodes.push(text(svg, x, -cy * MM + font * 0.35, row,
+                      { class: "axis row-axis", "text-anchor": anchor, "data-testid": "grid-label" }));
+    }
+    const clear = nodes.every((n) => !obstacles.some((o) => overlaps(n.getBBox(), o, font * 0.12)));
+    if (clear || i === sides.length - 1) return;
+    nodes.forEach((n) => n.remove());
+  }
+}
+
+function drawTable(svg, font) {
+  // Everything on the table, with labels `font` user units (millimetres) high.
+  const g = state.layout;
+  const pitch = g.cell_pitch_m * MM;
+  const obstacles = [];  // what the row numbers must keep clear of, in user units
   for (const s of g.stocks) {
-    el("rect", { class: "stock", x: (s.center_m[0] - s.size_m[0] / 2) * MM, y: -(s.center_m[1] + s.size_m[1] / 2) * MM,
-                 width: s.size_m[0] * MM, height: s.size_m[1] * MM }, svg);
-    text(svg, s.center_m[0] * MM, -(s.center_m[1] - s.size_m[1] / 2) * MM + 30, s.id, { class: "axis", "text-anchor": "middle" });
+    const tray = el("rect", { class: "stock", x: (s.center_m[0] - s.size_m[0] / 2) * MM, y: -(s.center_m[1] + s.size_m[1] / 2) * MM,
+                              width: s.size_m[0] * MM, height: s.size_m[1] * MM, "data-testid": "stock", "data-stock-id": s.id }, svg);
+    const label = text(svg, s.center_m[0] * MM, -(s.center_m[1] - s.size_m[1] / 2) * MM + font * 1.05, s.id,
+                       { class: "axis", "text-anchor": "middle", "data-testid": "grid-label" });
+    obstacles.push(tray.getBBox(), label.getBBox());
   }
   const targets = new Set((state.view?.target_cells || []).map(([c, r]) => `${c},${r}`));
   const blocks = tableBlocks();
@@ -147,11 +176,8 @@ function drawGrid() {
   }
   for (let col = 0; col < g.cols; col++) {
     const [cx, cy] = cellCenter(col, 0);
-    text(svg, cx * MM, -cy * MM - pitch * 0.65, col, { class: "axis", "text-anchor": "middle" });
-  }
-  for (let row = 0; row < g.rows; row++) {
-    const [cx, cy] = cellCenter(0, row);
-    text(svg, cx * MM - pitch * 0.75, -cy * MM + 5, row, { class: "axis", "text-anchor": "end" });
+    text(svg, cx * MM, -cy * MM - pitch / 2 - font * 0.3, col,
+         { class: "axis", "text-anchor": "middle", "data-testid": "grid-label" });
   }
   const colours = Object.fromEntries(g.blocks.map((b) => [b.id, b.color]));
   const sizes = Object.fromEntries(g.blocks.map((b) => [b.id, b.size_m * MM]));
@@ -163,12 +189,51 @@ function drawGrid() {
                                "data-stock": stock || "" }, svg);
     el("title", {}, block).textContent = `${id}${cell ? ` on [${cell.join(", ")}]` : stock ? ` in ${stock}` : ""}`;
   }
-  svg.dataset.tableVersion = state.tableVersion ?? "";
   for (const a of g.agents) {
     const up = state.alive.has(a.id);
-    el("circle", { class: up ? "agent" : "agent down", cx: a.base_m[0] * MM, cy: -a.base_m[1] * MM, r: pitch * 0.35 }, svg);
-    text(svg, a.base_m[0] * MM + pitch * 0.45, -a.base_m[1] * MM + 7, `${a.id} (${a.kind === "human" ? "person" : "arm"})`);
+    const dot = el("circle", { class: up ? "agent" : "agent down", cx: a.base_m[0] * MM, cy: -a.base_m[1] * MM, r: pitch * 0.35 }, svg);
+    const label = text(svg, a.base_m[0] * MM + pitch * 0.45, -a.base_m[1] * MM + font * 0.35,
+                       `${a.id} (${a.kind === "human" ? "person" : "arm"})`, { class: "agent-label", "data-testid": "grid-label" });
+    obstacles.push(dot.getBBox(), label.getBBox());
   }
+  rowLabels(svg, g, font, obstacles);
+  return { targets, onCell };
+}
+
+function drawGrid() {
+  const svg = $("grid");
+  svg.replaceChildren();
+  const g = state.layout;
+  if (!g) return;
+  // First fit the drawing without its labels, then size the labels for the scale that gives, fit
+  // the drawing with them, and again until the scale holds (the labels' room changes it a little).
+  const pitch = g.cell_pitch_m * MM;
+  const points = [];
+  for (const s of g.stocks) {
+    points.push([s.center_m[0] - s.size_m[0] / 2, s.center_m[1] - s.size_m[1] / 2],
+                [s.center_m[0] + s.size_m[0] / 2, s.center_m[1] + s.size_m[1] / 2]);
+  }
+  for (const a of g.agents) points.push(a.base_m);
+  points.push(cellCenter(0, 0), cellCenter(g.cols - 1, g.rows - 1));
+  const xs = points.map((p) => p[0] * MM);
+  const ys = points.map((p) => -p[1] * MM);
+  const pad = pitch * 1.2;
+  const x0 = Math.min(...xs) - pad, y0 = Math.min(...ys) - pad;
+  svg.setAttribute("viewBox", `${x0} ${y0} ${Math.max(...xs) - x0 + pad} ${Math.max(...ys) - y0 + pad}`);
+  let drawn = null;
+  for (let pass = 0; pass < 4; pass++) {
+    const scale = screenScale(svg);
+    const font = LABEL_PX / scale;
+    svg.replaceChildren();
+    svg.style.fontSize = `${font}px`;
+    drawn = drawTable(svg, font);
+    const box = svg.getBBox();
+    const margin = font * 0.4;
+    svg.setAttribute("viewBox", `${box.x - margin} ${box.y - margin} ${box.width + 2 * margin} ${box.height + 2 * margin}`);
+    if (Math.abs(screenScale(svg) - scale) < scale * 0.01) break;
+  }
+  svg.dataset.tableVersion = state.tableVersion ?? "";
+  const { targets, onCell } = drawn;
   const filled = [...targets].filter((k) => onCell[k]).length;
   $("grid-count").textContent = targets.size ? `${filled}/${targets.size} target cells hold a block` : "";
 }
@@ -288,6 +353,14 @@ function ganttBar(svg, x, t, kind, y, h, cls, title) {
   return node;
 }
 
+function textWidth(svg, content, cls) {
+  // The width a label takes on screen (the Gantt chart is drawn in screen pixels).
+  const probe = text(svg, 0, 0, content, { class: cls });
+  const width = probe.getComputedTextLength();
+  probe.remove();
+  return width;
+}
+
 function drawAgentRow(svg, x, y, rowH, agent, { current, superseded, actual, byTask }) {
   const half = rowH / 2 - 4;
   for (const t of superseded.filter((s) => s.agent_id === agent)) {
@@ -301,10 +374,14 @@ function drawAgentRow(svg, x, y, rowH, agent, { current, superseded, actual, byT
                           `bar-planned${t.kind === "clear" ? " clear" : ""}`,
                           `${t.task_id} ${taskLabel(t)}${t.attempt > 1 ? ` (attempt ${t.attempt})` : ""} ${t.status}`);
     node.dataset.status = t.status;
+    // A label only where it fits inside its bar: bars of one agent never overlap, so neither do labels.
+    const room = x(t.end) - x(t.start) - 4;
     const label = taskLabel(t);
-    const fits = (words) => x(t.end) - x(t.start) > words.length * 5 + 4;
-    const shown = fits(label) ? label : t.kind === "clear" && fits("clear") ? "clear" : "";
-    if (shown) text(svg, (x(t.start) + x(t.end)) / 2, y + rowH / 4 + 3, shown, { class: "bar-label", "text-anchor": "middle" });
+    const shown = [label, t.kind === "clear" ? "clear" : null].find((w) => w && textWidth(svg, w, "bar-label") <= room);
+    if (shown) {
+      text(svg, (x(t.start) + x(t.end)) / 2, y + 2 + half / 2, shown,
+           { class: "bar-label", "text-anchor": "middle", "dominant-baseline": "central", "data-testid": "gantt-label" });
+    }
   }
   for (const r of actual.filter((s) => s.agent_id === agent)) {
     const task = byTask.get(r.task_id);
@@ -315,26 +392,59 @@ function drawAgentRow(svg, x, y, rowH, agent, { current, superseded, actual, byT
   }
 }
 
-function drawRepairMarkers(svg, x, span, top, bottom, right) {
-  repairs().forEach((r, i) => {
-    const at = Number(r.at_s);
-    if (!Number.isFinite(at)) return;
-    const px = x(Math.min(at, span));
-    const g = el("g", { class: "replan", "data-testid": "gantt-replan", "data-revision": i + 1, "data-reason": r.reason,
-                        "data-decision": r.decision, "data-at-s": at }, svg);
-    el("line", { class: "replan-line", x1: px, x2: px, y1: top - 14 - (i % 2) * 11, y2: bottom }, g);
-    const nearEnd = px > right - 110;
-    text(g, nearEnd ? px - 3 : px + 3, top - 6 - (i % 2) * 11, `re-plan ${i + 1}: ${r.reason}, ${r.decision}`,
-         { class: "replan-label", "text-anchor": nearEnd ? "end" : "start" });
-    el("title", {}, g).textContent = `${describeRepair(r, i)}${r.detail ? "\n" + r.detail : ""}`;
-  });
+const MARKER_LANES = 3;   // rows of re-plan labels above the chart before the labels get shorter
+const LANE_PX = 16;
+
+function markerLayout(svg, marks, right) {
+  // Each re-plan's label in the first row (lane) where it overlaps no other: right of its marker,
+  // or left of it near the chart's right edge. When more than MARKER_LANES rows would be needed,
+  // the labels get shorter ("re-plan 2: late", then "2"); the whole story is in each marker's
+  // title and in the missions panel.
+  const forms = [(m) => `re-plan ${m.n}: ${m.r.reason}, ${m.r.decision}`, (m) => `re-plan ${m.n}: ${m.r.reason}`,
+                 (m) => `${m.n}`];
+  let placed = [];
+  for (const [f, form] of forms.entries()) {
+    const lanes = [];
+    placed = marks.map((m) => {
+      const words = form(m);
+      const w = textWidth(svg, words, "replan-label");
+      const end = m.px + 3 + w <= right;
+      const span = end ? [m.px + 3, m.px + 3 + w] : [m.px - 3 - w, m.px - 3];
+      let lane = lanes.findIndex((taken) => taken.every(([a, b]) => span[1] + 4 <= a || b + 4 <= span[0]));
+      if (lane < 0) lane = lanes.push([]) - 1;
+      lanes[lane].push(span);
+      return { ...m, words, lane, x: end ? span[0] : span[1], anchor: end ? "start" : "end" };
+    });
+    if (lanes.length <= MARKER_LANES || f === forms.length - 1) return { placed, lanes: lanes.length };
+  }
+  return { placed, lanes: 0 };
+}
+
+function drawRepairMarkers(svg, placed, lanes, top, bottom) {
+  // The first lane is the highest: a later marker's line, starting in a lower lane, stays clear of
+  // the labels above it; and every line is drawn before any label, whose halo covers what crosses it.
+  const baseline = (m) => top - 8 - (lanes - 1 - m.lane) * LANE_PX;
+  const story = (m) => `${describeRepair(m.r, m.n - 1)}${m.r.detail ? "\n" + m.r.detail : ""}`;
+  for (const m of placed) {
+    const g = el("g", { class: "replan", "data-testid": "gantt-replan", "data-revision": m.n, "data-reason": m.r.reason,
+                        "data-decision": m.r.decision, "data-at-s": m.at }, svg);
+    el("line", { class: "replan-line", x1: m.px, x2: m.px, y1: baseline(m) - 11, y2: bottom }, g);
+    el("title", {}, g).textContent = story(m);
+  }
+  for (const m of placed) {
+    const g = el("g", {}, svg);
+    el("title", {}, g).textContent = story(m);
+    text(g, m.x, baseline(m), m.words, { class: "replan-label", "text-anchor": m.anchor, "data-testid": "gantt-label",
+                                         "data-revision": m.n });
+  }
 }
 
 function drawGantt() {
   const svg = $("gantt");
   svg.replaceChildren();
+  const width = Math.max(320, Math.floor(svg.getBoundingClientRect().width));  // 1 user unit = 1 screen pixel
   if (!state.view?.schedule) {
-    svg.setAttribute("viewBox", "0 0 600 40");
+    svg.setAttribute("viewBox", `0 0 ${width} 40`);
     text(svg, 10, 24, "no plan yet", { class: "tick" });
     return;
   }
@@ -349,21 +459,29 @@ function drawGantt() {
                               ...inForce.map((t) => t.agent_id), ...actual.map((r) => r.agent_id)])];
   const span = Math.max(1, state.view.schedule.makespan_s || 0, ...inForce.map((t) => t.end), ...actual.map((r) => r.end),
                         ...repairs().map((r) => Number(r.at_s) || 0));
-  const left = 48, width = 560, rowH = 44, top = 32;
-  const x = (t) => left + (t / span) * width;
+  // In screen pixels: room on the left for the agents' names, on the right for half the last tick's label.
+  const ticks = [0, 1, 2, 3, 4].map((i) => (span * i) / 4);
+  const tickText = (t) => `${t.toFixed(1)} s`;
+  const left = Math.ceil(Math.max(24, ...agents.map((a) => textWidth(svg, a, "row-label"))) + 12);
+  const right = width - Math.ceil(textWidth(svg, tickText(span), "tick") / 2 + 4);
+  const x = (t) => left + (t / span) * (right - left);
+  const marks = repairs().map((r, i) => ({ r, n: i + 1, at: Number(r.at_s) }))
+    .filter((m) => Number.isFinite(m.at)).map((m) => ({ ...m, px: x(Math.min(m.at, span)) }));
+  const { placed, lanes } = markerLayout(svg, marks, width);
+  const rowH = 44, top = 10 + lanes * LANE_PX;
   const bottom = top + agents.length * rowH;
-  svg.setAttribute("viewBox", `0 0 ${left + width + 12} ${bottom + 24}`);
-  for (let i = 0; i <= 4; i++) {
-    const t = (span * i) / 4;
+  svg.setAttribute("viewBox", `0 0 ${width} ${bottom + 24}`);
+  for (const t of ticks) {
     el("line", { class: "gridline", x1: x(t), x2: x(t), y1: top - 4, y2: bottom }, svg);
-    text(svg, x(t), bottom + 14, `${t.toFixed(1)} s`, { class: "tick", "text-anchor": "middle" });
+    text(svg, x(t), bottom + 16, tickText(t), { class: "tick", "text-anchor": "middle", "data-testid": "gantt-label" });
   }
   agents.forEach((agent, i) => {
     const y = top + i * rowH;
-    text(svg, left - 6, y + rowH / 2 + 4, agent, { class: "row-label", "text-anchor": "end" });
+    text(svg, left - 8, y + rowH / 2, agent,
+         { class: "row-label", "text-anchor": "end", "dominant-baseline": "central", "data-testid": "gantt-label" });
     drawAgentRow(svg, x, y, rowH, agent, { current, superseded, actual, byTask });
   });
-  drawRepairMarkers(svg, x, span, top, bottom, left + width);
+  drawRepairMarkers(svg, placed, lanes, top, bottom);
   $("gantt-clock").textContent = actual.length && state.speed <= 0
     ? "(planned in plan seconds; actual and re-plans in wall seconds: the workers run flat out)" : "(plan seconds)";
 }
@@ -626,6 +744,23 @@ async function send(event) {
   }
 }
 
+function redrawOnResize() {
+  // Labels are sized for the width the drawings have on screen: a panel that changes width is
+  // drawn again, on the next frame (not inside the observer's own delivery).
+  const widths = new Map();
+  const draw = { "table-panel": drawGrid, "gantt-panel": drawGantt };
+  const observer = new ResizeObserver((entries) => {
+    for (const entry of entries) {
+      const w = Math.round(entry.contentRect.width);
+      if (widths.get(entry.target.id) === w) continue;
+      const first = !widths.has(entry.target.id);
+      widths.set(entry.target.id, w);
+      if (!first) requestAnimationFrame(draw[entry.target.id]);
+    }
+  });
+  Object.keys(draw).forEach((id) => observer.observe($(id)));
+}
+
 // --- start ---------------------------------------------------------------------------------------
 
 async function start() {
@@ -654,6 +789,7 @@ async function start() {
   await refreshMissionList();
   drawGantt();
   setInterval(refreshAgents, 2000);
+  redrawOnResize();
   document.body.dataset.ready = "true";
 }
 

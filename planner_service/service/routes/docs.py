@@ -27,7 +27,7 @@ async def swagger():
     return get_swagger_ui_html(
         openapi_url="/openapi.json", title="Tessera API",
         swagger_js_url=f"{PREFIX}/swagger-ui-bundle.js", swagger_css_url=f"{PREFIX}/swagger-ui.css",
-        swagger_favicon_url=f"{PREFIX}/favicon.png",
+        swagger_favicon_url="/console/favicon.svg",
         # No validator badge: it would send the schema to an outside validator.
         swagger_ui_parameters={"validatorUrl": None},
     )
@@ -36,7 +36,7 @@ async def swagger():
 @router.get("/redoc")
 async def redoc():
     return get_redoc_html(openapi_url="/openapi.json", title="Tessera API", redoc_js_url=f"{PREFIX}/redoc.standalone.js",
-                          redoc_favicon_url=f"{PREFIX}/favicon.png", with_google_fonts=False)
+                          redoc_favicon_url="/console/favicon.svg", with_google_fonts=False)
 
 
 @cache
