@@ -8,7 +8,7 @@ SPEED  ?= 2
 PORT   ?= 8000
 ZENOH  ?= tcp/127.0.0.1:7447
 
-.PHONY: setup test demo plan serve stop-workers bench gl-libs browser clean
+.PHONY: setup test demo plan serve stop-workers bench screenshots gl-libs browser clean
 
 setup: $(STAMP)
 
@@ -63,6 +63,11 @@ stop-workers: setup
 
 bench: setup
 	$(BIN)/python -m bench
+
+# The console's screenshots in docs/, from a served mission (offline, spawned workers).
+screenshots: setup
+	@test -x /usr/bin/chromium || $(MAKE) --no-print-directory browser
+	$(BIN)/python docs/screenshots.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis *.egg-info out

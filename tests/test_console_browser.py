@@ -1,95 +1,37 @@
 """The web console in a real browser: Playwright driving Debian's Chromium (installed by `make
 setup`; browsers are never downloaded) against a real `tessera serve --spawn-workers` on loopback,
-with workers flat out. Every request the page makes is checked to stay on 127.0.0.1, and the page
-must log no error. A re-plan is a real repair: a failed grasp injected through the documented
-simulation-only key, on the service's own Zenoh router. The table outlives the missions: a fresh
-page draws the built L where the service's table has it, a pose from the table's sensing (a raw
-Zenoh client) is drawn live, and planning a second mission resets nothing.
+with workers flat out (console_driver.py). Every request the page makes is checked to stay on
+127.0.0.1, and the page must log no error. A re-plan is a real repair: failed grasps injected
+through the documented simulation-only key, on the service's own Zenoh router. The table outlives
+the missions: a fresh page draws the built L where the service's table has it, a pose from the
+table's sensing (a raw Zenoh client) is drawn live, and planning a second mission resets nothing.
+Every label of the table and of the Gantt chart is at least 11 px on screen, inside its drawing,
+and covers no other label, no tray and not the grid (console_driver.label_problems).
 
-TESSERA_SCREENSHOTS=docs pytest tests/test_console_browser.py  also writes docs/console-*.png (workers at
-speed 4 then).
+The screenshots in docs/ are written by `python docs/screenshots.py`, with the same helpers.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import signal
-import subprocess
-import sys
-import time
-from collections.abc import Iterator
-from contextlib import contextmanager
-from dataclasses import dataclass
-from pathlib import Path
-from urllib.parse import urlsplit
-
 import httpx
 import pytest
-import zenoh
-from conftest import ROOT
-from playwright.sync_api import Page, sync_playwright
+from console_driver import (
+    MISSION,
+    Watched,
+    chromium,
+    console_page,
+    count,
+    drop_next_grasp,
+    label_problems,
+    labels_inside,
+    plan_the_L,
+    put_raw,
+    serving,
+    wait_until_done,
+)
+from playwright.sync_api import Page
 
-CHROMIUM = "/usr/bin/chromium"
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run"]
-MISSION = "Build the letter L within the grid"
-SHOTS = os.environ.get("TESSERA_SCREENSHOTS")
-SPEED = "4" if SHOTS else "max"  # screenshots at a speed where the actual bars have a length worth seeing
-MISSION_RUN_MS = 180_000  # a whole mission on a loaded 2-core machine, with room to spare
-
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@dataclass(frozen=True)
-class Served:
-    base: str    # the HTTP API and the console
-    db: Path
-    zenoh_endpoint: str  # the service's own Zenoh router
-
-
-@contextmanager
-def serving(directory: Path) -> Iterator[Served]:
-    """`tessera serve --spawn-workers` on free loopback ports, ready with both agents; stopped after,
-    workers included."""
-    db = directory / "tessera.db"
-    port, zport = free_port(), free_port()
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
-           "TESSERA_TIME_LIMIT_S": "5"}
-    served = Served(f"http://127.0.0.1:{port}", db, f"tcp/127.0.0.1:{zport}")
-    log = open(directory / "serve.log", "w")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "planner_service.cli", "serve", "--spawn-workers", "--worker-speed", SPEED,
-         "--host", "127.0.0.1", "--port", str(port), "--zenoh-listen", served.zenoh_endpoint, "--db", str(db)],
-        env=env, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
-    try:
-        deadline = time.monotonic() + 90
-        while True:
-            assert proc.poll() is None, (directory / "serve.log").read_text()
-            try:
-                ready = httpx.get(f"{served.base}/readyz", timeout=2)
-                if ready.status_code == 200 and {"h1", "r1"} <= set(ready.json()["agents"]):
-                    break
-            except httpx.HTTPError:
-                pass
-            assert time.monotonic() < deadline, "the service never became ready with its agents"
-            time.sleep(0.3)
-        yield served
-    finally:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-        subprocess.run([sys.executable, "-m", "planner_service.cli", "stop-workers", "--db", str(db)], env=env,
-                       cwd=ROOT, capture_output=True, timeout=30)
-        log.close()
+from planner_service import package_version
 
 
 @pytest.fixture(scope="module")
@@ -100,54 +42,8 @@ def service(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def browser():
-    assert Path(CHROMIUM).exists(), "Debian's Chromium is missing: `make setup` installs it (apt-get install chromium)"
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+    with chromium() as browser:
         yield browser
-        browser.close()
-
-
-class Watched:
-    """A page, with every request it made and every error it logged."""
-
-    def __init__(self, page: Page):
-        self.page, self.requests, self.errors = page, [], []
-        page.on("request", lambda r: self.requests.append(r.url))
-        # With the URL it is about: "Failed to load resource" alone does not say which.
-        page.on("console", lambda m: self.errors.append(f"{m.text} ({m.location.get('url', '')})")
-                if m.type == "error" else None)
-        page.on("pageerror", lambda e: self.errors.append(str(e)))
-
-        def local_only(route):
-            # Refused, not just counted: the page must work without anything from elsewhere.
-            if _is_local(route.request.url):
-                route.continue_()
-            else:
-                route.abort()
-
-        page.route("**/*", local_only)
-
-    def outside(self) -> list[str]:
-        return [u for u in self.requests if not _is_local(u)]
-
-
-def _is_local(url: str) -> bool:
-    parts = urlsplit(url[5:] if url.startswith("blob:") else url)
-    return parts.scheme == "data" or parts.hostname == "127.0.0.1"
-
-
-@contextmanager
-def console_page(browser, base: str) -> Iterator[Watched]:
-    """The console in a new page; at the end, no request may have left 127.0.0.1 and no error logged."""
-    page = browser.new_page(viewport={"width": 1500, "height": 1000})
-    try:
-        watched = Watched(page)
-        page.goto(f"{base}/")
-        yield watched
-        assert watched.outside() == [], "requests left 127.0.0.1"
-        assert watched.errors == [], "the console logged errors"
-    finally:
-        page.close()
 
 
 @pytest.fixture(scope="module")
@@ -156,8 +52,10 @@ def console(service, browser):
         yield watched
 
 
-def count(page: Page, selector: str) -> int:
-    return page.locator(selector).count()
+def assert_labels_readable(page: Page) -> None:
+    """At least 11 px on screen, none over another label, a tray or the grid, none cut off."""
+    assert label_problems(page) == []
+    assert labels_inside(page, "grid") == [] and labels_inside(page, "gantt") == [], "a label is cut off at an edge"
 
 
 def test_the_console_shows_both_agents_alive(console):
@@ -167,22 +65,10 @@ def test_the_console_shows_both_agents_alive(console):
     assert count(page, "[data-testid=agents] [data-testid=agent]") == 2
     assert count(page, "[data-testid=grid] [data-testid=cell]") == 64
     assert count(page, '[data-testid=cell][data-target=true]') == 0, "no mission yet, no target"
-
-
-def plan_the_L(page: Page) -> str:
-    """Chat the L; its id once the Gantt shows its 11 planned bars."""
-    page.fill("[data-testid=chat-input]", MISSION)
-    page.click("[data-testid=chat-send]")
-    page.wait_for_function("document.querySelectorAll('[data-testid=gantt-bar][data-kind=planned]').length === 11",
-                           timeout=60_000)
-    return page.inner_text("[data-testid=mission-status]").split(":")[0]
-
-
-def wait_until_done(page: Page) -> None:
-    """Until the mission has ended (a failure is not waited out), which must be done."""
-    ended = "/: (done|failed|cancelled)$/.test(document.querySelector('[data-testid=mission-status]').textContent)"
-    page.wait_for_function(ended, timeout=MISSION_RUN_MS)
-    assert page.inner_text("[data-testid=mission-status]").endswith(": done"), page.inner_text("#mission-message")
+    assert_labels_readable(page)  # the trays beside the grid leave every row number readable
+    assert page.inner_text("[data-testid=version]") == f"v{package_version()}"
+    icon = page.eval_on_selector("link[rel=icon]", "l => l.href")
+    assert httpx.get(icon, timeout=10).headers["content-type"].startswith("image/svg+xml")
 
 
 def test_a_chat_plans_the_L_with_11_target_cells_and_11_planned_bars(console):
@@ -201,8 +87,7 @@ def test_a_chat_plans_the_L_with_11_target_cells_and_11_planned_bars(console):
     assert len({b.get_attribute("data-task-id") for b in bars}) == 11
     assert count(page, '[data-testid=gantt-bar][data-kind=actual]') == 0
     assert count(page, '[data-testid=cell][data-target=true]:not([data-block=""])') == 0
-    if SHOTS:
-        page.screenshot(path=str(Path(SHOTS) / "console-planned.png"), full_page=True)
+    assert_labels_readable(page)
 
 
 def test_execute_fills_the_grid_to_11_of_11_and_the_mission_ends_done(console):
@@ -218,34 +103,7 @@ def test_execute_fills_the_grid_to_11_of_11_and_the_mission_ends_done(console):
     page.wait_for_function("document.querySelectorAll('[data-testid=gantt-bar][data-kind=actual]').length === 11",
                            timeout=10_000)
     assert count(page, "#event-log li") >= 3 * 11 + 1
-    if SHOTS:
-        page.screenshot(path=str(Path(SHOTS) / "console-done.png"), full_page=True)
-
-
-def put_raw(endpoint: str, key: str, message: dict) -> None:
-    """One message, as docs/protocol.md has outside clients send it: a raw Zenoh client session on
-    the service's loopback router (no Tessera code). The put waits until a subscriber is matched:
-    sent before, it would reach nobody."""
-    conf = zenoh.Config()
-    conf.insert_json5("mode", '"client"')
-    conf.insert_json5("connect/endpoints", json.dumps([endpoint]))
-    conf.insert_json5("scouting/multicast/enabled", "false")
-    with zenoh.open(conf) as session:
-        publisher = session.declare_publisher(key)
-        try:
-            deadline = time.monotonic() + 60
-            while not publisher.matching_status.matching:
-                assert time.monotonic() < deadline, f"nobody subscribes to {key}"
-                time.sleep(0.05)
-            publisher.put(json.dumps(message))
-            time.sleep(0.5)  # let the put leave before the session closes
-        finally:
-            publisher.undeclare()
-
-
-def send_sim_fault(endpoint: str, fault: dict) -> None:
-    """One `sim_fault` on `tessera/sim/faults/{agent}`, the documented simulation-only key."""
-    put_raw(endpoint, f"tessera/sim/faults/{fault['agent_id']}", fault)
+    assert_labels_readable(page)
 
 
 # --- the table outlives missions: a fresh page, a pose from the table's sensing, a second mission ---
@@ -295,8 +153,6 @@ def test_a_fresh_page_draws_the_built_L_where_the_table_has_it_not_in_the_stocks
         drawn = drawn_blocks(page)
         assert all((drawn[b]["x_m"], drawn[b]["y_m"]) != tuple(start[b]) for b in on_cells), "none where it started"
         assert sum(bool(d["stock"]) for d in drawn.values()) == len(drawn) - 11
-        if SHOTS:
-            page.screenshot(path=str(Path(SHOTS) / "console-table.png"), full_page=True)
 
 
 def test_a_block_moved_by_the_tables_sensing_is_drawn_live_and_on_a_fresh_page(service, console, browser):
@@ -335,57 +191,68 @@ def attr(page: Page, selector: str, name: str) -> list[str]:
     return [node.get_attribute(name) for node in page.locator(selector).all()]
 
 
-def test_a_failed_grasp_is_repaired_and_the_console_draws_the_replan(browser, tmp_path):
+def attr(page: Page, selector: str, name: str) -> list[str]:
+    return [node.get_attribute(name) for node in page.locator(selector).all()]
+
+
+def test_two_failed_grasps_are_repaired_and_the_console_draws_both_replans(browser, tmp_path):
     # Its own service: the first one's table holds the built L already, where another L has nothing
-    # to do. r1's next grasp fails (the block slips back down); the planner repairs the plan and
-    # retries the task under a new id; the console draws it all from the API and the event stream.
+    # to do. The first grasps of r1 and of h1 fail (the block slips back down): two repairs close
+    # together; the planner retries each task under a new id; the console draws it all from the API
+    # and the event stream, with the two markers' labels apart.
     with serving(tmp_path) as served, console_page(browser, served.base) as console:
         page = console.page
-        page.wait_for_selector('[data-testid=agent][data-agent-id=r1][data-alive=true]', timeout=20_000)
+        for agent in ("r1", "h1"):
+            page.wait_for_selector(f'[data-testid=agent][data-agent-id={agent}][data-alive=true]', timeout=20_000)
         mission = plan_the_L(page)
-        send_sim_fault(served.zenoh_endpoint, {"schema_version": "2", "type": "sim_fault", "agent_id": "r1", "kind": "drop",
-                                      "factor": 1.0})
+        for agent in ("r1", "h1"):
+            drop_next_grasp(served.zenoh_endpoint, agent)
         page.click("[data-testid=execute]")
         wait_until_done(page)
-        page.wait_for_selector("[data-testid=replans] [data-testid=replan][data-reason=task_failed]", timeout=20_000)
+        page.wait_for_function("document.querySelectorAll('[data-testid=replans] [data-testid=replan]"
+                               "[data-reason=task_failed]').length >= 2", timeout=20_000)
         view = httpx.get(f"{served.base}/v1/missions/{mission}", timeout=10).json()
         assert view["status"] == "done" and view["progress"]["done"] == view["progress"]["total"] == 11, view["message"]
-        first = view["replans"][0]
-        assert first["reason"] == "task_failed", view["replans"]
+        assert [r["reason"] for r in view["replans"]][:2] == ["task_failed", "task_failed"], view["replans"]
 
         # The missions panel: one line per repair, with its reason, decision and makespans.
         lines = page.locator("[data-testid=replans] [data-testid=replan]")
         assert lines.count() == len(view["replans"])
-        line = lines.nth(0).inner_text()
-        assert f"task_failed → {first['decision']}" in line and "makespan" in line and first["detail"] in line
+        for i, repair in enumerate(view["replans"]):
+            line = lines.nth(i).inner_text()
+            assert f"{repair['reason']} → {repair['decision']}" in line and "makespan" in line and repair["detail"] in line
 
-        # The Gantt: a marker per repair, the plan in force, the retried task's actual bar.
+        # The Gantt: a marker per repair, the plan in force, each failed task's retry.
         assert attr(page, "[data-testid=gantt-replan]", "data-reason") == [r["reason"] for r in view["replans"]]
         assert attr(page, "[data-testid=gantt-replan]", "data-decision") == [r["decision"] for r in view["replans"]]
         in_force = {(t["task_id"], t["agent_id"]) for t in view["tasks"] if t["status"] != "cancelled"}
         bars = page.locator("[data-testid=gantt-bar][data-kind=planned]").all()
         assert {(b.get_attribute("data-task-id"), b.get_attribute("data-agent-id")) for b in bars} == in_force
         failed = attr(page, "[data-testid=gantt-bar][data-kind=actual][data-result=failed]", "data-task-id")
-        assert len(failed) == 1 and "." not in failed[0], "the failed attempt is the task's first"
-        retried = page.locator(f'[data-testid=gantt-bar][data-kind=actual][data-task-id="{failed[0]}.2"]')
-        assert retried.count() == 1 and retried.get_attribute("data-result") == "done"
-        task = next(t for t in view["tasks"] if t["task_id"] == failed[0])
-        assert task["attempt"] == 2 and task["status"] == "done"
-        planned_bar = page.locator(f'[data-testid=gantt-bar][data-kind=planned][data-task-id="{failed[0]}"]')
-        assert planned_bar.get_attribute("data-attempt") == "2"
-        first_bar = next(a for a in view["schedule"]["assignments"] if a["task_id"] == failed[0])
-        assert page.locator(f'#gantt .superseded[data-task-id="{failed[0]}"]').count() == 1, \
-            ("the failed task's first planned bar, moved by the repair, is drawn dashed", first_bar, task, view["replans"])
+        assert len(failed) == 2 and not any("." in f for f in failed), "each failed attempt is its task's first"
+        for task_id in failed:
+            retried = page.locator(f'[data-testid=gantt-bar][data-kind=actual][data-task-id="{task_id}.2"]')
+            assert retried.count() == 1 and retried.get_attribute("data-result") == "done"
+            task = next(t for t in view["tasks"] if t["task_id"] == task_id)
+            assert task["attempt"] == 2 and task["status"] == "done"
+            planned_bar = page.locator(f'[data-testid=gantt-bar][data-kind=planned][data-task-id="{task_id}"]')
+            assert planned_bar.get_attribute("data-attempt") == "2"
+            assert page.locator(f'#gantt .superseded[data-task-id="{task_id}"]').count() == 1, \
+                ("the failed task's first planned bar, moved by the repair, is drawn dashed", task, view["replans"])
         done = sum(t["status"] == "done" for t in view["tasks"])
         assert count(page, "[data-testid=gantt-bar][data-kind=actual][data-result=done]") == done >= 11
+
+        # The two markers are close: on one line, their labels would overlap. They do not.
+        marks = page.eval_on_selector_all("#gantt [data-testid=gantt-replan] line", "ls => ls.map(l => Number(l.getAttribute('x1')))")
+        widths = page.eval_on_selector_all("#gantt .replan-label", "ts => ts.map(t => t.getComputedTextLength())")
+        assert abs(marks[1] - marks[0]) < widths[0], (marks, widths)
+        assert_labels_readable(page)
 
         # The table: the L built all the same.
         assert "11/11" in page.inner_text("#grid-count")
         assert count(page, '[data-testid=cell][data-target=true]:not([data-block=""])') == 11
         assert count(page, '[data-testid=cell][data-target=false]:not([data-block=""])') == 0
         assert page.locator("#event-log li[data-kind=plan_update]").first.inner_text().startswith("re-plan 1: task_failed")
-        if SHOTS:
-            page.screenshot(path=str(Path(SHOTS) / "console-replan.png"), full_page=True)
 
 
 def test_cancel_stops_a_planned_mission(console):
