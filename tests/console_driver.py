@@ -201,7 +201,7 @@ _LABELS = """() => {
   const cells = [...document.querySelectorAll("#grid [data-testid=cell]")].map(box);
   const x0 = Math.min(...cells.map((c) => c.x)), y0 = Math.min(...cells.map((c) => c.y));
   const grid = {x: x0, y: y0, w: Math.max(...cells.map((c) => c.x + c.w)) - x0, h: Math.max(...cells.map((c) => c.y + c.h)) - y0};
-  const trays = [...document.querySelectorAll("#grid [data-testid=stock]")].map((s) => ({what: `tray ${s.dataset.stockId}`, box: box(s)}));
+  const trays = [...document.querySelectorAll("#grid rect.stock")].map((s, i) => ({what: `tray ${s.dataset.stockId || i}`, box: box(s)}));
   return {labels, obstacles: [{what: "the grid's cells", box: grid}, ...trays]};
 }"""
 
