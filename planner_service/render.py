@@ -162,18 +162,14 @@ def status_line(schedule: cp.Schedule) -> Text:
 
 
 def understood_view(result: PlanResult) -> Text:
-    """What the mission was read as, the typos and corrections read, and what was ignored: the lines the chat
-    shows, so that a misread is never silent (issue 20)."""
+    """What the mission was read as, then the typos and corrections read and the words ignored: the
+    chat's words (MissionSpec.understood), one per line, so that a misread is never silent (issue 20)."""
     spec = result.interpretation.spec
     text = Text()
     text.append("Understood: ", style="bold")
     text.append("; ".join(spec.meaning()))
-    if spec.read_as:
-        text.append("\nRead as: ", style="bold")
-        text.append(", ".join(f"'{typed}' as '{meant}'" for typed, meant in spec.read_as.items()))
-    if spec.ignored:
-        text.append("\nIgnored: ", style="bold")
-        text.append(", ".join(f"'{w}'" for w in spec.ignored))
+    for note in spec.reading_notes():
+        text.append("\n" + note[0].upper() + note[1:])
     return text
 
 

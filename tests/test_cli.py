@@ -152,6 +152,21 @@ def test_solve_fjsp_contract(capsys):
     assert s["makespan_s"] == max(r["end_s"] for r in s["assignments"]) >= 40
 
 
+def test_solve_recognises_an_fjsp_file_without_the_flag(capsys, tmp_path):
+    # issue 22: `tessera solve mk01.fjs` said "is not JSON: Extra data"
+    code, out, _ = run(capsys, "solve", str(FJSP_DIR / "mk01.fjs"), *FAST, "--json")
+    assert code == 0 and json.loads(out)["schedule"]["makespan_s"] >= 40
+    renamed = tmp_path / "mk01.txt"  # not by its name: by its text, which reads as an FJSP file
+    renamed.write_text((FJSP_DIR / "mk01.fjs").read_text())
+    code, out, _ = run(capsys, "solve", str(renamed), *FAST, "--json")
+    assert code == 0 and {"job", "op", "machine"} <= set(json.loads(out)["schedule"]["assignments"][0])
+    garbled = tmp_path / "problem.json"
+    garbled.write_text("10 6\n6 2 1 5 3 4\n")  # neither JSON nor a whole FJSP file: the hint says what else
+    code, out, _ = run(capsys, "solve", str(garbled), *FAST)
+    said = " ".join(out.split())  # rich wraps the line
+    assert code == 2 and "is not JSON" in said and "a flexible job-shop (.fjs) file goes with --fjsp FILE" in said
+
+
 def test_console_script_never_prints_a_traceback():
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     for argv in (["plan", "Bake a cake"], ["plan", "x" * 20000, "--json"], ["solve", "--fjsp", "/nonexistent.fjs"]):
@@ -207,8 +222,8 @@ def test_plan_prints_what_it_understood_read_and_ignored(capsys):
     code, out, _ = run(capsys, "plan", "Hi! Build the leter L in the top left, I mean top right, please", *FAST)
     assert code == 0
     assert "Understood: build the letter L; anchored top right" in out
-    assert "Read as: 'top left, I mean top right' as 'top right', 'leter' as 'letter'" in out
-    assert "Ignored: 'Hi', 'please'" in out
+    assert "Read 'top left, I mean top right' as 'top right', 'leter' as 'letter'" in out
+    assert "Ignored 'Hi', 'please'" in out
 
 
 def test_plan_asks_back_a_span_it_cannot_read(capsys):

@@ -33,7 +33,7 @@ EXAMPLES = """examples:
   tessera demo "Build the letter E using only the robot" --speed max --out out/e
   tessera demo "Spell HI" --grid 12x8 --blocks 30 --json
   tessera demo --robots 2 --fault kill:r1@3done        # r2 takes over r1's cells
-  tessera plan --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,0@2done
+  tessera plan "Build the letter L" --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,2@2done
 """
 
 

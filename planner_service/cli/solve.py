@@ -16,7 +16,7 @@ from planner_service.settings import Settings
 
 from .options import EXIT_CANNOT, EXIT_OK, add_command, add_solver_flags, emit_json, parameters
 
-__all__ = ["EXAMPLES", "add_parser", "load_problem", "run"]
+__all__ = ["EXAMPLES", "add_parser", "is_fjsp_file", "load_problem", "run"]
 
 EXAMPLES = """examples:
   tessera plan "Build the letter L" --json > plan.json && tessera solve plan.json
@@ -31,7 +31,8 @@ def add_parser(sub, settings: Settings) -> None:
                     description="Solve PROBLEM.json (a SchedulingProblem, or a plan JSON with one inside) "
                                    "or a flexible job-shop file.",
                     examples=EXAMPLES)
-    p.add_argument("problem", nargs="?", metavar="PROBLEM.json", help="problem file")
+    p.add_argument("problem", nargs="?", metavar="PROBLEM.json",
+                   help="problem file (a .fjs file, or a file that reads as one, is solved as with --fjsp)")
     p.add_argument("--fjsp", metavar="FILE", help="a Brandimarte-format .fjs instance instead")
     add_solver_flags(p, settings)
     p.add_argument("--json", action="store_true", help="print {\"schedule\": ...} as JSON")
@@ -39,7 +40,7 @@ def add_parser(sub, settings: Settings) -> None:
 
 
 def load_problem(path: Path) -> cp.SchedulingProblem:
-    data = read_json(path, "problem file")
+    data = read_json(path, "problem file", hint="; a flexible job-shop (.fjs) file goes with --fjsp FILE")
     if isinstance(data, dict) and "problem" in data and "tasks" not in data:
         data = data["problem"]
     try:
@@ -48,10 +49,30 @@ def load_problem(path: Path) -> cp.SchedulingProblem:
         raise WorldError(f"{path} is not a valid SchedulingProblem: {invalid_fields(exc, 'problem')}") from None
 
 
+def is_fjsp_file(path: Path) -> bool:
+    """A flexible job-shop file given where a PROBLEM.json goes: by its `.fjs` name, or by text that
+    is not JSON but reads as one (Brandimarte's files are plain numbers)."""
+    if path.suffix.lower() == ".fjs":
+        return True
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError):
+        return False
+    if text.lstrip().startswith(("{", "[")):
+        return False
+    try:
+        cp.parse_fjsp(text, name=path.stem)
+    except cp.FjspFormatError:
+        return False
+    return True
+
+
 def run(args: argparse.Namespace, console: Console) -> int:
     if bool(args.problem) == bool(args.fjsp):
         raise WorldError("give either PROBLEM.json or --fjsp FILE")
     the_parameters = parameters(args)
+    if args.problem and is_fjsp_file(Path(args.problem)):
+        args.fjsp, args.problem = args.problem, None  # the format is known: no need to say --fjsp
     if args.fjsp:
         try:
             problem = cp.to_problem(cp.read_fjsp(args.fjsp))

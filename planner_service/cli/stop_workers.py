@@ -14,17 +14,16 @@ from rich.console import Console
 
 from planner_service.settings import Settings
 
-from .options import EXIT_OK, emit_json
+from .options import EXIT_OK, add_command, emit_json
 
 __all__ = ["add_parser", "run"]
 
 
 def add_parser(sub, settings: Settings) -> None:
-    p = sub.add_parser("stop-workers", help="stop the workers a `tessera serve --spawn-workers` started",
-                       description="Stop the simulated workers spawned by the service that uses this database "
-                                   "(its pool is worker-logs/ beside it). Other workers are left alone.",
-                       formatter_class=argparse.RawDescriptionHelpFormatter,
-                       epilog="examples:\n  tessera stop-workers\n  tessera stop-workers --db var/other.db --json\n")
+    p = add_command(sub, "stop-workers", help="stop the workers a `tessera serve --spawn-workers` started",
+                    description="Stop the simulated workers spawned by the service that uses this database "
+                                "(its pool is worker-logs/ beside it). Other workers are left alone.",
+                    examples="examples:\n  tessera stop-workers\n  tessera stop-workers --db var/other.db --json\n")
     p.add_argument("--db", type=Path, default=None, metavar="PATH",
                    help=f"the service's SQLite file (default {settings.db_path})")
     p.add_argument("--json", action="store_true", help="print what was stopped as JSON")

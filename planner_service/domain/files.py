@@ -13,15 +13,16 @@ from planner_service.errors import WorldError
 __all__ = ["invalid_fields", "read_json"]
 
 
-def read_json(path: str | Path, what: str) -> Any:
-    """The file's JSON; `what` names the file in the error ("plan file", say)."""
+def read_json(path: str | Path, what: str, hint: str = "") -> Any:
+    """The file's JSON; `what` names the file in the error ("plan file", say), and `hint` follows
+    the error of a file that is not JSON (what else it may be)."""
     path = Path(path)
     try:
         return json.loads(path.read_text())
     except OSError as exc:
         raise WorldError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
     except json.JSONDecodeError as exc:
-        raise WorldError(f"{what} {path} is not JSON: {exc}") from None
+        raise WorldError(f"{what} {path} is not JSON: {exc}{hint}") from None
 
 
 def invalid_fields(exc: ValidationError, root: str, most: int = 5) -> str:

@@ -37,7 +37,7 @@ __all__ = [
     "Sweep",
 ]
 
-SPEC_VERSION = "1"
+SPEC_VERSION: Literal["1"] = "1"
 
 Cell = tuple[int, int]
 AgentKind = Literal["human", "manipulator"]
@@ -135,7 +135,7 @@ class SelectorPart(_Spec):
         if self.kind == "column":
             return f"column {self.index}"
         if self.kind == "letter":
-            return f"letter {self.index + 1}"
+            return f"letter {(self.index or 0) + 1}"
         if self.kind == "cells":
             return "cells " + ", ".join(f"[{c}, {r}]" for c, r in self.cells or [])
         return _NAMES[self.kind]
@@ -217,7 +217,7 @@ class _WhoRule(_Rule):
     agent_kind: AgentKind | None = Field(None, description="a kind of agent")
 
     @model_validator(mode="after")
-    def _one_who(self):
+    def _one_who(self) -> _WhoRule:
         if (self.agent is None) == (self.agent_kind is None):
             raise ValueError("give exactly one of agent and agent_kind")
         return self
@@ -414,11 +414,17 @@ class MissionSpec(_Spec):
             out.append(f"with {team}")
         return out
 
-    def understood(self) -> list[str]:
-        """The meaning, then the words that were ignored and the typos that were corrected."""
-        out = self.meaning()
+    def reading_notes(self) -> list[str]:
+        """How the words were read beyond their meaning: the typos and corrections read as other
+        words, then the words ignored ("read 'robto' as 'robot'", "ignored 'please'")."""
+        out = []
         if self.read_as:
             out.append("read " + ", ".join(f"'{typo}' as '{word}'" for typo, word in self.read_as.items()))
         if self.ignored:
             out.append("ignored " + ", ".join(f"'{w}'" for w in self.ignored))
         return out
+
+    def understood(self) -> list[str]:
+        """The meaning, then the reading notes: what `tessera plan --json`, the chat and the CLI's
+        "Understood" lines all show."""
+        return self.meaning() + self.reading_notes()
