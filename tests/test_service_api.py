@@ -109,15 +109,30 @@ def test_bigger_on_a_roomy_grid(tmp_path):
         assert r["plan"]["target"]["size"][1] > before[1]
 
 
-def test_execute_needs_the_agents_and_queued_missions_cancel(tmp_path):
+def test_smaller_than_the_smallest_says_so(tmp_path):
+    # issue 22: the same plan again, with no word, read as if "smaller" had been ignored
     hub = InMemoryBus.Hub()
     with make_client(tmp_path, hub, default_world()) as client:
+        r = client.post("/v1/chat", json={"message": "Build a small T"}).json()
+        assert (r["plan"]["target"]["font"], r["plan"]["target"]["scale"]) == ("3x5", 1)
+        conversation, mission = r["conversation_id"], r["mission_id"]
+        r = client.post("/v1/chat", json={"message": "make it smaller", "conversation_id": conversation}).json()
+        assert "already the smallest there is (the 3x5 font at scale 1)" in r["reply"], r["reply"]
+        assert f"The current mission ({mission}) is unchanged" in r["reply"] and r["error"]["kind"] == "invalid"
+
+
+def test_execute_needs_the_agents_and_queued_missions_cancel(tmp_path):
+    hub = InMemoryBus.Hub()
+    with make_client(tmp_path, hub, default_world(), zenoh_listen="tcp/0.0.0.0:7461", worker_speed=2) as client:
         r = client.post("/v1/chat", json={"message": "Build the letter L"}).json()
         assert "no agent of the world is connected" in r["reply"]
         response = client.post(f"/v1/missions/{r['mission_id']}/execute")
         assert response.status_code == 409
         assert "not connected" in response.json()["error"]["message"]
-        assert "tessera worker" in response.json()["error"]["message"]
+        # issue 22: the exact command for this service, its router and speed, not the default 7447
+        for kind, agent in (("human", "h1"), ("manipulator", "r1")):
+            command = f"tessera worker {kind} --id {agent} --zenoh-connect tcp/127.0.0.1:7461 --speed 2"
+            assert command in response.json()["error"]["message"], response.json()
         assert client.post(f"/v1/missions/{r['mission_id']}/cancel").json()["message"] == "cancelled"
         assert client.get(f"/v1/missions/{r['mission_id']}").json()["status"] == "cancelled"
         assert client.get("/v1/missions/m-nope").status_code == 404
@@ -127,6 +142,9 @@ def test_auth_limits_and_errors(tmp_path):
     hub = InMemoryBus.Hub()
     with make_client(tmp_path, hub, default_world(), api_token="s3cret", max_message_bytes=1024) as client:
         assert client.get("/healthz").status_code == 200
+        # /readyz answers anyone, with the count of agents alive; their ids only with the token
+        assert client.get("/readyz").json() == {"status": "ready", "agents_alive": 0}
+        assert client.get("/readyz", headers={"Authorization": "Bearer s3cret"}).json()["agents"] == []
         for headers in ({}, {"Authorization": "Bearer wrong"}):
             response = client.post("/v1/chat", json={"message": "Build an L"}, headers=headers)
             assert response.status_code == 401 and response.json()["error"]["kind"] == "unauthorized"
@@ -299,6 +317,13 @@ def test_three_missions_in_a_row_on_the_same_workers_each_end_verified(tmp_path,
             assert sorted(manager.table.occupied()) == sorted(map(tuple, view["target_cells"]))
             on_grid = set(manager.table.occupied())
         assert {t["kind"] for t in view["tasks"]} == {"place", "clear"}  # the I cleared what the T had extra
+        # issue 22: the status counts the blocks placed and the blocks cleared apart
+        places = sum(t["kind"] == "place" for t in view["tasks"])
+        clears = sum(t["kind"] == "clear" for t in view["tasks"])
+        assert view["progress"]["places"] == {"done": places, "total": places}
+        assert view["progress"]["clears"] == {"done": clears, "total": clears}
+        status = client.post("/v1/chat", json={"message": "status", "conversation_id": conversation}).json()["reply"]
+        assert f"{places} of {places} blocks placed, {clears} of {clears} cleared" in status, status
 
 
 def test_a_repair_is_stored_streamed_and_shown(tmp_path):

@@ -77,6 +77,27 @@ def test_serve_refuses_world_flags_that_cannot_work(tmp_path):
     assert "Traceback" not in out.stdout + out.stderr
 
 
+def test_serve_on_a_taken_port_says_so_in_one_line_and_starts_nothing(tmp_path):
+    # issue 22: it announced "HTTP on ...", then the bind error, then a multiprocessing traceback, exit 3
+    import socket
+
+    for taken_flag in ("--port", "--zenoh-listen"):
+        with socket.socket() as taken:
+            taken.bind(("127.0.0.1", 0))
+            taken.listen()
+            port = taken.getsockname()[1]
+            ports = {"--port": str(port if taken_flag == "--port" else free_port()),
+                     "--zenoh-listen": f"tcp/127.0.0.1:{port if taken_flag == '--zenoh-listen' else free_port()}"}
+            out = subprocess.run([sys.executable, "-m", "planner_service.cli", "serve", "--spawn-workers",
+                                  *(x for kv in ports.items() for x in kv), "--db", str(tmp_path / "t.db")],
+                                 env=ENV, cwd=ROOT, capture_output=True, text=True, timeout=60)
+        said = (out.stdout + out.stderr).strip()
+        assert out.returncode == 2, said
+        assert said.startswith("cannot serve:") and len(said.splitlines()) == 1, said
+        assert str(port) in said and taken_flag in said and "HTTP on" not in said
+    assert not (tmp_path / "worker-logs").exists(), "no worker was spawned"
+
+
 def test_a_5xx_is_logged_with_its_traceback_and_the_client_gets_json_only(tmp_path, caplog):
     app = create_app(Settings(db_path=tmp_path / "t.db"), bus=InMemoryBus(InMemoryBus.Hub()), world=default_world())
     broken = APIRouter(route_class=ServiceRoute)

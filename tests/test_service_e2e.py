@@ -35,15 +35,23 @@ def start(db, port, zport, speed="4"):
     )
 
 
-def wait_ready(base, agents=("h1", "r1"), timeout_s=60):
-    deadline = time.monotonic() + timeout_s
+def wait_ready(base, agents=("h1", "r1"), timeout_s=60) -> list[dict]:
+    """Until /readyz says ready, which with --spawn-workers means the spawned team is alive (issue
+    22: it said ready with `agents: []` while the workers were still starting). The 503s seen."""
+    deadline, starting = time.monotonic() + timeout_s, []
     while time.monotonic() < deadline:
         try:
             r = httpx.get(f"{base}/readyz", timeout=2)
-            if r.status_code == 200 and set(agents) <= set(r.json()["agents"]):
-                return
         except httpx.HTTPError:
-            pass
+            time.sleep(0.3)
+            continue
+        if r.status_code == 200:
+            assert set(agents) <= set(r.json()["agents"]) and r.json()["agents_missing"] == 0, r.json()
+            return starting
+        starting.append(r.json())
+        if "agents_missing" in starting[-1]:  # the service is up, its team is not yet
+            missing = starting[-1]["missing"]
+            assert starting[-1]["agents_missing"] == len(missing) >= 1 and set(missing) <= set(agents), starting[-1]
         time.sleep(0.3)
     raise AssertionError("the service never became ready with its agents")
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import re
+import socket
 import sys
 from pathlib import Path
 
@@ -100,6 +102,48 @@ def run(args: argparse.Namespace, console: Console) -> int:
     except StoreError as exc:
         print(f"cannot serve: {exc}", file=sys.stderr)
         return EXIT_CANNOT
-    uvicorn.run(create_app(settings, world=the_world), host=settings.host, port=settings.port,
-                log_config=log_config(), log_level="info", access_log=True)
-    return EXIT_OK
+    # The ports first, before anything is announced or started: one line, not a traceback, when one
+    # is taken. The HTTP socket bound here is the one uvicorn serves on, so nothing can take it between.
+    try:
+        sock = bind_http(settings.host, settings.port)
+    except OSError as exc:
+        print(f"cannot serve: {settings.host}:{settings.port} is not free for HTTP ({exc.strerror or exc}); "
+              "is another service running? choose another with --port", file=sys.stderr)
+        return EXIT_CANNOT
+    taken = None if settings.zenoh_connect else router_port_taken(settings.zenoh_listen)
+    if taken:
+        sock.close()
+        print(f"cannot serve: the Zenoh router endpoint {settings.zenoh_listen} is not free ({taken}); is another "
+              "service or demo running? choose another with --zenoh-listen", file=sys.stderr)
+        return EXIT_CANNOT
+    config = uvicorn.Config(create_app(settings, world=the_world), host=settings.host, port=settings.port,
+                            log_config=log_config(), log_level="info", access_log=True)
+    server = uvicorn.Server(config)
+    server.run(sockets=[sock])
+    return EXIT_OK if server.started else EXIT_CANNOT
+
+
+def bind_http(host: str, port: int) -> socket.socket:
+    """A listening-ready socket on host:port, as uvicorn would bind it; OSError if it is taken."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn does: a port in TIME_WAIT is free
+    try:
+        sock.bind((host, port))
+    except OSError:
+        sock.close()
+        raise
+    return sock
+
+
+def router_port_taken(endpoint: str | None) -> str | None:
+    """Why the router cannot listen on this tcp/tls endpoint ("Address already in use"), or None."""
+    match = re.fullmatch(r"(?:tcp|tls)/(.+):(\d+)(?:#.*)?", endpoint or "")
+    if match is None:
+        return None
+    host = match.group(1).strip("[]")
+    try:
+        bind_http(host, int(match.group(2))).close()
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None

@@ -17,7 +17,7 @@ from . import glyphs
 from .spec import CellsGoal, GlyphGoal, Goal, Selector, SelectorPart
 from .world import Cell, World
 
-__all__ = ["Target", "place_goal", "select_cells"]
+__all__ = ["Target", "glyph_name", "place_goal", "select_cells"]
 
 
 @dataclass(frozen=True)
@@ -35,7 +35,7 @@ class Target:
         n = len(self.cells)
         if self.text is None:
             return f"{n} given cell{'s' if n != 1 else ''}"
-        what = _what(self.text)
+        what = glyph_name(self.text)
         c0, r0 = self.offset
         cols, rows = self.size
         return (
@@ -44,7 +44,8 @@ class Target:
         )
 
 
-def _what(text: str) -> str:
+def glyph_name(text: str) -> str:
+    """"the letter L", "the digit 4", "the word HI": what a message calls this text."""
     if len(text) == 1:
         return f"the {'digit' if text.isdigit() else 'letter' if text.isalpha() else 'sign'} {text}"
     return f"the word {text}" if " " not in text else f"the text '{text}'"
@@ -70,13 +71,13 @@ def place_goal(goal: Goal, world: World, acceptable: Callable[[Target], bool] | 
     """The target, or InvalidMission saying why it cannot be drawn on this world."""
     grid = world.grid
     if isinstance(goal, CellsGoal):
-        outside = [c for c in goal.cells if not grid.contains(tuple(c))]
+        outside = [c for c in goal.cells if not grid.contains((c[0], c[1]))]
         if outside:
             raise InvalidMission(
                 f"cell {_cell(outside[0])} is outside the {grid.cols}x{grid.rows} grid "
                 f"(cols 0-{grid.cols - 1}, rows 0-{grid.rows - 1})"
             )
-        cells = tuple(sorted({tuple(c) for c in goal.cells}, key=lambda c: (c[1], c[0])))
+        cells = tuple(sorted({(c[0], c[1]) for c in goal.cells}, key=lambda c: (c[1], c[0])))
         _enough_blocks(len(cells), "these cells", world)
         return Target(cells=cells, letters=(frozenset(cells),), placement="as given")
 
@@ -88,19 +89,19 @@ def place_goal(goal: Goal, world: World, acceptable: Callable[[Target], bool] | 
     except glyphs.UnknownCharacterError as exc:
         raise InvalidMission(f"I can't draw {', '.join(repr(c) for c in exc.chars)}; I can draw A-Z, 0-9 and - + ! ? .") from None
     if not candidates:
-        raise InvalidMission(f"no font draws {_what(text)} {goal.height_cells} cells tall; heights 5, 7, 10, 14, ... are possible")
+        raise InvalidMission(f"no font draws {glyph_name(text)} {goal.height_cells} cells tall; heights 5, 7, 10, 14, ... are possible")
     fitting = [fs for fs in candidates if sizes[fs][0] <= grid.cols and sizes[fs][1] <= grid.rows]
     if not fitting:
         smallest = min(candidates, key=lambda fs: sizes[fs][0] * sizes[fs][1])
         cols, rows = sizes[smallest]
         raise InvalidMission(
-            f"{_what(text)} is too big for the {grid.cols}x{grid.rows} grid: even the smallest "
+            f"{glyph_name(text)} is too big for the {grid.cols}x{grid.rows} grid: even the smallest "
             f"({smallest[0]} font, scale {smallest[1]}) needs {cols}x{rows} cells"
         )
     enough = [fs for fs in fitting if counts[fs] <= len(world.blocks)]
     if not enough:
         fewest = min(fitting, key=lambda fs: counts[fs])
-        _enough_blocks(counts[fewest], _what(text), world, smallest=True)
+        _enough_blocks(counts[fewest], glyph_name(text), world, smallest=True)
 
     chosen: Target | None = None
     for font, scale in enough:
@@ -108,7 +109,7 @@ def place_goal(goal: Goal, world: World, acceptable: Callable[[Target], bool] | 
         cols, rows = sizes[font, scale]
         free_cols, free_rows = grid.cols - cols, grid.rows - rows
         if goal.offset is not None:
-            offsets = [tuple(goal.offset)]
+            offsets = [(goal.offset[0], goal.offset[1])]
             how = f"top-left at {_cell(goal.offset)}"
         elif goal.anchor is not None:
             offsets = [_anchor_offset(goal.anchor, free_cols, free_rows)]
@@ -131,7 +132,7 @@ def place_goal(goal: Goal, world: World, acceptable: Callable[[Target], bool] | 
                 outside = [c for c in cells if not grid.contains(c)]
                 if outside:
                     raise InvalidMission(
-                        f"placed at {_cell(goal.offset)}, {_what(text)} runs off the "
+                        f"placed at {_cell(goal.offset)}, {glyph_name(text)} runs off the "
                         f"{grid.cols}x{grid.rows} grid at cell {_cell(outside[0])}"
                     )
             chosen = chosen or target
@@ -230,13 +231,14 @@ def _select(selector: SelectorPart, target: Target) -> set[Cell]:
     if kind == "all":
         return cells
     if kind == "cells":
-        return {tuple(c) for c in selector.cells or []} & cells
+        return {(c[0], c[1]) for c in selector.cells or []} & cells
     if kind == "row":
         return {c for c in cells if c[1] == selector.index}
     if kind == "column":
         return {c for c in cells if c[0] == selector.index}
     if kind == "letter":
-        return set(target.letters[selector.index]) if selector.index < len(target.letters) else set()
+        index = selector.index or 0  # a letter selector always has its index (validated)
+        return set(target.letters[index]) if index < len(target.letters) else set()
     c0, c1 = min(c for c, _ in cells), max(c for c, _ in cells)
     r0, r1 = min(r for _, r in cells), max(r for _, r in cells)
     if kind == "top_row":

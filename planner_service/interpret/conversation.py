@@ -12,6 +12,8 @@ import re
 
 from planner_service.domain import glyphs
 from planner_service.domain.spec import AssignRule, BlockRule, GlyphGoal, MissionSpec, ObjectiveWeights
+from planner_service.domain.targets import glyph_name
+from planner_service.errors import InvalidMission
 
 from .grammar import Fragment, parse_fragment
 
@@ -70,7 +72,8 @@ def _sizes(text: str) -> list[tuple[str, int]]:
 
 
 def merge_followup(spec: MissionSpec, message: str, current_size: tuple[str, int] | None = None) -> MissionSpec:
-    """The current mission edited by a follow-up; NotUnderstood if the follow-up makes no sense.
+    """The current mission edited by a follow-up; NotUnderstood if the follow-up makes no sense,
+    InvalidMission if it asks for a size past the smallest or the largest there is.
     `current_size` is the (font, scale) the current plan chose, for "bigger" and "smaller"."""
     step, rest = size_step(message)
     m = _NOW_A.match(rest)
@@ -91,8 +94,10 @@ def merge_followup(spec: MissionSpec, message: str, current_size: tuple[str, int
             taller = [fs for fs in sizes if glyphs.FONTS[fs[0]].height * fs[1] > height]
             shorter = [fs for fs in sizes if glyphs.FONTS[fs[0]].height * fs[1] < height]
             pick = (taller[0] if taller else None) if step > 0 else (shorter[-1] if shorter else None)
-            if pick is None:
-                pick = here
+            if pick is None:  # the same plan again would say nothing: say why nothing changes
+                extreme = "largest" if step > 0 else "smallest"
+                raise InvalidMission(f"{glyph_name(goal.text)[0].upper()}{glyph_name(goal.text)[1:]} is already "
+                                     f"the {extreme} there is (the {here[0]} font at scale {here[1]})")
             goal = goal.model_copy(update={"font": pick[0], "scale": pick[1], "height_cells": None})
     rules = list(spec.rules)
     for rule in fragment.rules:

@@ -53,6 +53,7 @@ class Running:
     zenoh: str
     offload: Offload
     workers: dict[str, Popen] = field(default_factory=dict)
+    team: frozenset[str] = frozenset()  # with --spawn-workers, the agents that must be alive for /readyz
 
 
 def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
@@ -79,7 +80,8 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
     manager = MissionManager(store, the_bus, the_world, model_factory=lambda: make_model(settings.adapter, settings.llm),
                              parameters=parameters, offload=offload, plan_budget_s=plan_budget_s,
                              speed=settings.worker_speed, max_repairs=settings.llm.max_repairs,
-                             keep_missions=settings.keep_missions, replan_threshold=settings.replan_threshold)
+                             keep_missions=settings.keep_missions, replan_threshold=settings.replan_threshold,
+                             worker_connect=_reachable(endpoint), worker_credentials=settings.zenoh_users is not None)
     manager.start()
     # The world, and the live table: a worker that joins late starts from where the blocks are.
     the_bus.serve(Keys.LAYOUT, layout_server(the_world, manager.table))
@@ -95,8 +97,15 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
         running.workers = spawn_workers(missing, endpoint, settings.worker_speed, settings.seed, logs,
                                         passwords=passwords)
         survivors = {a.id: running_worker(endpoint, a.id) for a in the_world.agents if a not in missing}
+        running.team = frozenset(a.id for a in the_world.agents)
         _report_workers(running.workers, survivors, logs, settings)
     return running
+
+
+def _reachable(endpoint: str) -> str:
+    """The endpoint a worker on this machine connects to: a router listening on every address
+    (0.0.0.0, [::]) is reached on loopback."""
+    return endpoint.replace("/0.0.0.0:", "/127.0.0.1:").replace("/[::]:", "/[::1]:")
 
 
 def _report(running: Running, settings: Settings) -> None:

@@ -110,7 +110,7 @@ class ChatService:
             if intent == "execute":
                 state = self.manager.execute(mission_id)
                 view = self.manager.view(mission_id)
-                text = (f"Building mission {mission_id} ({state}): {view['progress']['total']} blocks. "
+                text = (f"Building mission {mission_id} ({state}): {_work(view['progress'], done=False)}. "
                         f"Follow it at /v1/missions/{mission_id}/events, or ask 'status'.")
             elif intent == "cancel":
                 text = f"Mission {mission_id}: {self.manager.cancel(mission_id)}."
@@ -123,11 +123,23 @@ class ChatService:
     def status_text(self, mission_id: str) -> str:
         view = self.manager.view(mission_id)
         p = view["progress"]
-        agents = ", ".join(f"{a} {v['done']}/{v['total']}" for a, v in sorted(p["agents"].items()))
-        text = f"Mission {mission_id} is {view['status']}: {p['done']} of {p['total']} blocks placed ({agents})."
+        agents = ", ".join(f"{a} {v['done']}/{v['total']} tasks" for a, v in sorted(p["agents"].items()))
+        text = f"Mission {mission_id} is {view['status']}: {_work(p, done=True)} ({agents})."
         if view["message"]:
             text += f" {view['message']}"
         return text
+
+
+def _work(progress: dict, *, done: bool) -> str:
+    """The blocks to place and the blocks to clear, apart: "3 of 9 blocks placed, 1 of 5 cleared"
+    (done), "9 blocks to place and 5 to clear" (not yet)."""
+    places, clears = progress["places"], progress["clears"]
+    plural = "" if places["total"] == 1 else "s"
+    if not done:
+        text = f"{places['total']} block{plural} to place"
+        return text + (f" and {clears['total']} to clear first" if clears["total"] else "")
+    text = f"{places['done']} of {places['total']} block{plural} placed"
+    return text + (f", {clears['done']} of {clears['total']} cleared" if clears["total"] else "")
 
 
 def _size(plan: dict | None) -> tuple[str, int] | None:

@@ -68,8 +68,11 @@ class UnknownMission(TesseraError):
 class MissionManager:
     def __init__(self, store: Store, bus: Bus, world: World, *, model_factory, parameters: cp.SolveParameters,
                  offload: Offload, plan_budget_s: float, speed: float = 1.0, max_repairs: int = MAX_REPAIRS,
-                 keep_missions: int | None = None, replan_threshold: float | None = None):
+                 keep_missions: int | None = None, replan_threshold: float | None = None,
+                 worker_connect: str = "tcp/127.0.0.1:7447", worker_credentials: bool = False):
         self.store, self.bus, self.world = store, bus, world
+        # How a worker joins this service's router, for the command that execute's 409 prints.
+        self.worker_connect, self.worker_credentials = worker_connect, worker_credentials
         self.drops = DropLog(log)
         # One live table for every mission on these workers, and between them: each starts from the
         # table as it is, as it was stored last if the service restarted meanwhile.
@@ -287,7 +290,7 @@ class MissionManager:
         missing = sorted(needed - self.alive())
         if missing:
             kinds = {a["id"]: a["kind"] for a in row.plan["world"]["agents"]}
-            how = "; ".join(f"tessera worker {kinds.get(a, 'manipulator')} --id {a}" for a in missing)
+            how = "; ".join(self.worker_command(kinds.get(a, "manipulator"), a) for a in missing)
             raise MissionStateError(
                 f"the plan needs {', '.join(missing)}, which {'is' if len(missing) == 1 else 'are'} not connected "
                 f"(connected: {', '.join(sorted(self.alive())) or 'none'}); start {'it' if len(missing) == 1 else 'them'} with: {how}"
@@ -380,6 +383,16 @@ class MissionManager:
             time.sleep(0.2)
         return ask_progress(self.bus, sorted(agents))
 
+    def worker_command(self, kind: str, agent_id: str) -> str:
+        """The exact command that starts a simulated worker for this service: its router, its speed
+        (the dispatcher converts wall time to plan time with it) and, with credentials, its user."""
+        command = f"tessera worker {kind} --id {agent_id} --zenoh-connect {self.worker_connect}"
+        if self.speed != 1.0:
+            command += f" --speed {'max' if self.speed <= 0 else f'{self.speed:g}'}"
+        if self.worker_credentials:
+            command += f" --zenoh-user {agent_id} (its password in TESSERA_ZENOH_PASSWORD)"
+        return command
+
     # --- reading -------------------------------------------------------------------------------
 
     def view(self, mission_id: str) -> dict[str, Any]:
@@ -390,16 +403,24 @@ class MissionManager:
         tasks = mission_tasks(row.plan["schedule"]["assignments"] if row.plan else [], updates, events,
                               ended=row.status.terminal)
         per_agent: dict[str, dict[str, int]] = defaultdict(lambda: {"done": 0, "total": 0})
+        # Places build the target; clears take stray blocks off it first: counted apart, so that "9 of
+        # 9 blocks placed" is never read off 14 tasks.
+        per_kind: dict[str, dict[str, int]] = {"place": {"done": 0, "total": 0}, "clear": {"done": 0, "total": 0}}
         for t in tasks:
             if t["status"] != TaskStatus.CANCELLED:
+                done = t["status"] == TaskStatus.DONE
                 per_agent[t["agent_id"]]["total"] += 1
-                per_agent[t["agent_id"]]["done"] += t["status"] == TaskStatus.DONE
+                per_agent[t["agent_id"]]["done"] += done
+                kind = per_kind["clear" if t["kind"] == "clear" else "place"]
+                kind["total"] += 1
+                kind["done"] += done
         return {
             "id": row.id, "conversation_id": row.conversation_id, "mission": row.text, "status": row.status,
             "message": row.message, "spec": row.spec, "schedule": row.plan["schedule"] if row.plan else None,
             "target_cells": row.plan["target_cells"] if row.plan else [],
             "progress": {"done": sum(a["done"] for a in per_agent.values()),
-                         "total": sum(a["total"] for a in per_agent.values()), "agents": dict(per_agent)},
+                         "total": sum(a["total"] for a in per_agent.values()), "agents": dict(per_agent),
+                         "places": per_kind["place"], "clears": per_kind["clear"]},
             "replans": [u["replan"] for u in updates], "tasks": tasks,
             "events": len(events), "created": row.created, "updated": row.updated,
         }

@@ -5,8 +5,8 @@ from __future__ import annotations
 from fastapi import APIRouter, Depends, Request
 from fastapi.responses import JSONResponse
 
-from ..deps import known_query
-from ..http_errors import error_responses
+from ..deps import check_token, known_query
+from ..http_errors import ApiError, error_responses
 from ..route import ServiceRoute
 
 __all__ = ["router"]
@@ -20,9 +20,29 @@ async def healthz():
     return {"status": "ok"}
 
 
-@router.get("/readyz", responses={503: {"description": "still starting"}})
+@router.get("/readyz", responses={503: {"description": "still starting: the Zenoh session and store, or (with "
+                                                     "--spawn-workers) the spawned team"}})
 async def readyz(request: Request):
-    if not request.app.state.ready:
+    """Ready: the store and the Zenoh session are up and, with --spawn-workers, every agent of the
+    spawned team is alive. Agent ids only with the API token (when the service has one); the
+    counts for anyone, so that a health check can say what it waits for."""
+    state = request.app.state
+    if not state.ready:
         return JSONResponse({"status": "starting"}, status_code=503)
-    world = {a.id for a in request.app.state.world.agents}  # a token for another id is no agent of ours
-    return {"status": "ready", "agents": sorted(request.app.state.manager.alive() & world)}
+    world = {a.id for a in state.world.agents}  # a token for another id is no agent of ours
+    alive = state.manager.alive() & world
+    missing = sorted(state.running.team - alive)
+    body: dict = {"status": "starting" if missing else "ready", "agents_alive": len(alive)}
+    if state.running.team:
+        body["agents_missing"] = len(missing)
+        body["message"] = (f"waiting for {len(missing)} of the {len(state.running.team)} spawned agents" if missing
+                           else "the spawned team is alive")
+    try:
+        check_token(request)
+    except ApiError:
+        pass  # who is connected is for the token's holders
+    else:
+        body["agents"] = sorted(alive)
+        if state.running.team:
+            body["missing"] = missing
+    return JSONResponse(body, status_code=503 if missing else 200)
