@@ -1,1 +1,2 @@
-"""Benchmarks: figures go to bench/results/*.json and bench/results/README.md, never into tests."""
+"""Benchmarks: figures go to result files, never into tests: bench/results/ (tracked, what the README
+quotes) with --save, else eval-results/bench/ (bench/results_dir.py)."""

@@ -1,5 +1,6 @@
-"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|all]`: run the
-benchmarks, write bench/results/.
+"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|all] [--save]`:
+run the benchmarks and write their figures: to bench/results/ (tracked, what the README quotes) only
+with --save, else to eval-results/bench/; the last line says where.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
 
 Every solve states its parameters (time limit, workers, seed, reproducibility, wall cap); the
@@ -20,9 +21,9 @@ from pathlib import Path
 from rich.console import Console
 
 import cp_models as cp
+from bench.results_dir import add_save_flag, results_dir
 
 ROOT = Path(__file__).resolve().parent.parent
-RESULTS = ROOT / "bench" / "results"
 KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak")
 
 console = Console()
@@ -53,7 +54,7 @@ def _generate(argv: list[str]) -> None:
                   f"(solve it with: tessera solve {args.output})")
 
 
-def _run(which: set[str], args: argparse.Namespace, results: dict) -> None:
+def _run(which: set[str], args: argparse.Namespace, results: dict, folder: Path) -> None:
     parameters = cp.SolveParameters(time_limit_s=args.time_limit, workers=args.workers, seed=args.seed,
                                     wall_limit_s=args.wall_limit)
     if "latency" in which:
@@ -80,7 +81,7 @@ def _run(which: set[str], args: argparse.Namespace, results: dict) -> None:
     if "demo" in which:
         from bench.sim_demo import bench_demo
 
-        results["demo"] = bench_demo()
+        results["demo"] = bench_demo(folder)
     if "estimates" in which:
         from bench.estimates import bench_estimates
 
@@ -92,12 +93,12 @@ def _run(which: set[str], args: argparse.Namespace, results: dict) -> None:
     if "adapt" in which:
         from bench.adapt import bench_adapt
 
-        results["adapt"] = bench_adapt(RESULTS, scenarios=args.scenarios or 30, latency_runs=args.latency_runs,
+        results["adapt"] = bench_adapt(folder, scenarios=args.scenarios or 30, latency_runs=args.latency_runs,
                                        seed=args.seed)
     if "soak" in which:
         from bench.soak import DEFAULT_SCENARIOS, bench_soak
 
-        results["soak"] = bench_soak(RESULTS, scenarios=args.scenarios or DEFAULT_SCENARIOS, seed=args.seed)
+        results["soak"] = bench_soak(folder, scenarios=args.scenarios or DEFAULT_SCENARIOS, seed=args.seed)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -120,22 +121,24 @@ def main(argv: list[str] | None = None) -> None:
                         help="adapt: random fault scenarios (default 30); soak: scenarios in all (default 110: "
                              "100 demo runs, 5 service restarts, 5 router outages)")
     parser.add_argument("--latency-runs", type=int, default=10, help="adapt: in-process runs per world (default 10)")
+    add_save_flag(parser)
     args = parser.parse_args(argv)
     which = set(KINDS) if "all" in args.which else set(args.which)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    summary_path = RESULTS / "summary.json"
+    folder = results_dir(args.save)
+    summary_path = folder / "summary.json"
     results = json.loads(summary_path.read_text()) if summary_path.exists() else {}
-    results["machine"] = _machine()  # every section below was measured on it (run `make bench` to refresh all)
-    _run(which, args, results)
+    results["machine"] = _machine()  # every section below was measured on it (run them all to refresh all)
+    _run(which, args, results, folder)
     for key in ("big_plan", *KINDS):
         if key in results:
-            (RESULTS / f"{key}.json").write_text(json.dumps(results[key], indent=2) + "\n")
+            (folder / f"{key}.json").write_text(json.dumps(results[key], indent=2) + "\n")
     summary_path.write_text(json.dumps(results, indent=2) + "\n")
     from bench.report import write_markdown
 
     markdown = write_markdown(results)
-    (RESULTS / "README.md").write_text(markdown)
+    (folder / "README.md").write_text(markdown)
     console.print(markdown)
+    console.print(f"figures written to {folder}/" + ("" if args.save else " (--save writes them to bench/results/)"))
 
 
 if __name__ == "__main__":

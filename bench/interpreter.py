@@ -1,6 +1,6 @@
 """`python -m bench.interpreter`: how fast and how right the offline interpreter is.
 
-Writes bench/results/interpreter.json and bench/results/interpreter.md:
+Writes interpreter.json and interpreter.md (to bench/results/ with --save, else to eval-results/bench/):
 - latency of `parse_mission` (what the interpreter and the chat call) and of the parser's core
   `read` (which reads the whole text, even past the 2000 characters a mission may have) on 20 kB
   texts of several kinds, on 2 kB missions, on `"me  " * 14 + "x"`, and on thousands of random texts;
@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 import cp_models as cp
+from bench.results_dir import add_save_flag, results_dir
 from planner_service.cli.options import world_from_args
 from planner_service.errors import MissionError
 from planner_service.evaluation.harness import DEFAULT_CORPUS, evaluate, load_corpus
@@ -32,7 +33,6 @@ from planner_service.interpret.grammar.lexicon import PHRASES
 from planner_service.interpret.llm import OfflineModel
 
 ROOT = Path(__file__).resolve().parent.parent
-RESULTS = ROOT / "bench" / "results"
 CORPUS_DIR = ROOT / "bench" / "corpus"
 
 
@@ -216,13 +216,15 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--fuzz", type=int, default=3000, help="random texts for the worst-case latency (default 3000)")
+    add_save_flag(parser)
     args = parser.parse_args()
     results = {"machine": _machine(), "latency": bench_latency(fuzz=args.fuzz, seed=args.seed),
                "accuracy": bench_accuracy(args.time_limit, args.workers, args.seed)}
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "interpreter.json").write_text(json.dumps(results, indent=2) + "\n")
-    (RESULTS / "interpreter.md").write_text(markdown(results))
+    folder = results_dir(args.save)
+    (folder / "interpreter.json").write_text(json.dumps(results, indent=2) + "\n")
+    (folder / "interpreter.md").write_text(markdown(results))
     print(markdown(results))
+    print(f"figures written to {folder}/" + ("" if args.save else " (--save writes them to bench/results/)"))
 
 
 if __name__ == "__main__":

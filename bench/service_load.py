@@ -7,8 +7,8 @@ with a fresh database, then:
    --varied 13 letters in turn), while a prober asks `/healthz` every 50 ms;
 2. sends the hostile messages of issue 14 one after the other, the prober still running.
 
-It writes each request's status and latency, the quantiles, and the machine to
-bench/results/service_load.json (service_load_varied.json with --varied). Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
+It writes each request's status and latency, the quantiles, and the machine to service_load.json
+(service_load_varied.json with --varied), in bench/results/ with --save, else in eval-results/bench/. Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
 """
 
 from __future__ import annotations
@@ -29,8 +29,9 @@ from pathlib import Path
 
 import httpx
 
+from bench.results_dir import add_save_flag, results_dir
+
 ROOT = Path(__file__).resolve().parent.parent
-RESULTS = ROOT / "bench" / "results"
 LETTERS = "LTEHUCFIJOPSZ"
 HOSTILE = [
     "me  " * 14 + "x",
@@ -153,9 +154,12 @@ def main() -> None:
     parser.add_argument("--solver-workers", type=int, default=2, help="CP-SAT search workers per solve (default 2)")
     parser.add_argument("--offload-workers", type=int, default=2, help="the service's worker processes (default 2)")
     parser.add_argument("--output", type=Path, default=None,
-                        help="results JSON (default bench/results/service_load.json, or service_load_varied.json)")
+                        help="results JSON (default service_load.json, or service_load_varied.json, in the folder "
+                             "--save chooses)")
+    add_save_flag(parser)
     args = parser.parse_args()
-    args.output = args.output or RESULTS / ("service_load_varied.json" if args.varied else "service_load.json")
+    args.output = args.output or results_dir(args.save) / (
+        "service_load_varied.json" if args.varied else "service_load.json")
     port, zport = _free_port(), _free_port()
     db = Path(tempfile.mkdtemp(prefix="tessera-load-")) / "tessera.db"
     env = {**os.environ, "PYTHONPATH": str(ROOT), "TESSERA_TIME_LIMIT_S": str(args.time_limit),
@@ -197,6 +201,7 @@ def main() -> None:
     }
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"figures written to {args.output}")
     c = figures["concurrent_first_messages"]
     print(f"{c['n']} concurrent first messages: p50 {c['latency']['p50_s']} s, p99 {c['latency']['p99_s']} s, "
           f"max {c['latency']['max_s']} s; /healthz max {c['healthz']['max_s']} s; statuses {c['statuses']}; "

@@ -11,7 +11,6 @@ from planner_service.domain.world import default_world
 __all__ = ["bench_demo", "bench_sim"]
 
 ROOT = Path(__file__).resolve().parent.parent
-RESULTS = ROOT / "bench" / "results"
 MISSION = "Build the letter L within the grid"
 
 
@@ -46,7 +45,7 @@ def bench_sim() -> dict:
     return {"rows": rows}
 
 
-def bench_demo() -> dict:
+def bench_demo(folder: Path) -> dict:
     """Wall time of `tessera demo` for the default L: as `make demo` runs it (speed 2) and flat out."""
     import subprocess
     import sys
@@ -56,7 +55,7 @@ def bench_demo() -> dict:
         t0 = time.perf_counter()
         proc = subprocess.run(
             [sys.executable, "-m", "planner_service.cli", "demo", MISSION, "--speed", speed, "--json",
-             "--out", str(RESULTS / "demo-run"), "--zenoh-listen", "tcp/127.0.0.1:17999"],
+             "--out", str(folder / "demo-run"), "--zenoh-listen", "tcp/127.0.0.1:17999"],
             capture_output=True, text=True, cwd=ROOT, timeout=600,
         )
         wall = time.perf_counter() - t0
