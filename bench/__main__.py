@@ -138,7 +138,8 @@ def main(argv: list[str] | None = None) -> None:
     markdown = write_markdown(results)
     (folder / "README.md").write_text(markdown)
     console.print(markdown)
-    console.print(f"figures written to {folder}/" + ("" if args.save else " (--save writes them to bench/results/)"))
+    # print, not rich: a path is never wrapped
+    print(f"figures written to {folder}/" + ("" if args.save else " (--save writes them to bench/results/)"))
 
 
 if __name__ == "__main__":
