@@ -8,18 +8,25 @@ SPEED  ?= 2
 PORT   ?= 8000
 ZENOH  ?= tcp/127.0.0.1:7447
 
-.PHONY: setup test demo plan serve stop-workers bench gl-libs browser clean
+.PHONY: setup test lint types demo plan serve stop-workers bench gl-libs browser clean
 
 setup: $(STAMP)
 
 # Re-install only when the dependency list changes; the editable install picks up code edits by itself.
+# pip's own lines (and any warnings about this machine's package locations) go to $(SETUP_LOG);
+# the terminal gets the progress and the result, and the log's tail if pip fails.
+SETUP_LOG := $(VENV)/setup.log
+
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "Python >= 3.11 is required")'
-	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	@test -x $(BIN)/python || { echo "setup: creating $(VENV)"; $(PYTHON) -m venv $(VENV); }
+	@echo "setup: installing tessera with every extra and the test tools (about 1.1 GB; pip's output: $(SETUP_LOG))"
+	@$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[all,test]' > $(SETUP_LOG) 2>&1 || \
+	  { tail -n 25 $(SETUP_LOG); echo "setup: pip failed; the whole log is $(SETUP_LOG)"; exit 1; }
 	@$(BIN)/python -c "$$GL_CHECK" 2>/dev/null || $(MAKE) --no-print-directory gl-libs
 	@test -x /usr/bin/chromium || $(MAKE) --no-print-directory browser
 	@touch $(STAMP)
+	@$(BIN)/python -c "import importlib.metadata as m; print(f'setup: done: tessera {m.version(\"tessera\")} and {len(list(m.distributions()))} packages in $(VENV)')"
 
 # Offscreen rendering (the demo's snapshot) needs libEGL or libOSMesa; a bare Debian may lack both.
 define GL_CHECK
@@ -45,9 +52,17 @@ browser:
 	  $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq chromium >/dev/null; \
 	else echo "please install Chromium at /usr/bin/chromium"; fi
 
-test: setup
+# The gates first (seconds), then the suite: ruff (pyproject.toml [tool.ruff]) and mypy, strict on
+# the domain ([tool.mypy]).
+test: setup lint types
 	@test -x /usr/bin/chromium || $(MAKE) --no-print-directory browser
 	$(BIN)/python -m pytest -q
+
+lint: setup
+	$(BIN)/python -m ruff check .
+
+types: setup
+	$(BIN)/python -m mypy
 
 demo: setup
 	$(BIN)/tessera demo "$(MISSION)" --speed $(SPEED) --zenoh-listen $(ZENOH)
@@ -61,8 +76,10 @@ serve: setup
 stop-workers: setup
 	$(BIN)/tessera stop-workers
 
+# Figures go to eval-results/bench/; `make bench SAVE=1` writes the tracked bench/results/ that the
+# README quotes.
 bench: setup
-	$(BIN)/python -m bench
+	$(BIN)/python -m bench $(if $(SAVE),--save)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis *.egg-info out

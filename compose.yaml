@@ -16,11 +16,22 @@
 # value are passed through from your shell only when set there. Compose-only knobs, not Tessera
 # settings: HTTP_PORT, ZENOH_PORT, ZENOH_VERSION, ZENOH_LOG.
 
-# One image for the service and the workers, built from the Dockerfile.
-x-tessera-image: &tessera-image
+# Two images from the one Dockerfile, each with the extras of pyproject.toml it needs: the service
+# (the web stack, no MuJoCo, no rerun-sdk) and the workers (MuJoCo and offscreen GL, no web stack).
+x-service-image: &service-image
   build:
     context: .
-  image: tessera:local
+    args:
+      EXTRAS: service
+  image: tessera-service:local
+  init: true
+
+x-worker-image: &worker-image
+  build:
+    context: .
+    args:
+      EXTRAS: sim
+  image: tessera-worker:local
   init: true
 
 services:
@@ -51,7 +62,7 @@ services:
       start_period: 5s
 
   service:
-    <<: *tessera-image
+    <<: *service-image
     restart: unless-stopped
     command: ["tessera", "serve", "--host", "0.0.0.0", "--port", "8000",
               "--zenoh-connect", "tcp/zenoh:7447", "--zenoh-users", "/run/secrets/zenoh-planner-users",
@@ -91,7 +102,7 @@ services:
       start_period: 30s
 
   worker-r1:
-    <<: *tessera-image
+    <<: *worker-image
     # The default lab world's arm (planner_service.domain.world.default_world: r1 manipulator, h1 human).
     command: ["tessera", "worker", "manipulator", "--id", "r1",
               "--zenoh-connect", "tcp/zenoh:7447", "--speed", "${TESSERA_WORKER_SPEED:-1}",
@@ -113,7 +124,7 @@ services:
       start_period: 30s
 
   worker-h1:
-    <<: *tessera-image
+    <<: *worker-image
     # The simulated person: step durations drawn, seeded, from the plan's normal model.
     command: ["tessera", "worker", "human", "--id", "h1",
               "--zenoh-connect", "tcp/zenoh:7447", "--speed", "${TESSERA_WORKER_SPEED:-1}", "--seed", "0",

@@ -4,8 +4,6 @@ real wire format of each provider (checked against the official clients in test_
 - FakeServer(wire="openai"|"ollama", replies=[...]): serves scripted replies in order, the last
   one forever, and records every request. A reply is an Answer, a Status (an error answer in the
   provider's own error shape), or a Hang (no answer at all until the server stops).
-- MockLLM: the third-party `mockllm` package's OpenAI-compatible server (nobody here wrote it),
-  run by uvicorn on loopback with a small ASGI wrapper that records the requests it gets.
 """
 
 from __future__ import annotations
@@ -26,7 +24,6 @@ __all__ = [
     "Answer",
     "FakeServer",
     "Hang",
-    "MockLLM",
     "Request",
     "Status",
     "fast_settings",
@@ -209,98 +206,6 @@ class FakeServer:
             "usage": {"prompt_tokens": prompt_tokens, "completion_tokens": completion_tokens,
                       "total_tokens": prompt_tokens + completion_tokens},
         }
-
-
-class _RecordingASGI:
-    """Passes requests to an ASGI app unchanged and keeps a copy of each HTTP request."""
-
-    def __init__(self, app):
-        self.app = app
-        self.requests: list[Request] = []
-
-    async def __call__(self, scope, receive, send):
-        if scope["type"] != "http":
-            return await self.app(scope, receive, send)
-        body, more = b"", True
-        while more:
-            message = await receive()
-            body += message.get("body", b"")
-            more = message.get("more_body", False)
-        headers = {k.decode().lower(): v.decode() for k, v in scope["headers"]}
-        try:
-            parsed = json.loads(body) if body else None
-        except ValueError:
-            parsed = body.decode("utf-8", errors="replace")
-        self.requests.append(Request(scope["method"], scope["path"], headers, parsed))
-        replayed = False
-
-        async def replay():
-            nonlocal replayed
-            if not replayed:
-                replayed = True
-                return {"type": "http.request", "body": body, "more_body": False}
-            return await receive()
-
-        await self.app(scope, replay, send)
-
-
-class MockLLM:
-    """mockllm's server: answers `responses[last user message]`, else `default`.
-
-    Ask it for a model name tiktoken does not know (such as "m"): mockllm counts tokens with
-    tiktoken, which would otherwise try to download an encoding."""
-
-    def __init__(self, directory: Path, responses: dict[str, str], default: str):
-        import yaml
-
-        self.file = directory / "responses.yml"
-        self.file.write_text(yaml.safe_dump({"responses": responses, "defaults": {"unknown_response": default},
-                                             "settings": {"lag_enabled": False}}))
-        self._server = None
-        self._thread: threading.Thread | None = None
-        self._saved_env: str | None = None
-        self.port = 0
-
-    @property
-    def base_url(self) -> str:
-        return f"http://127.0.0.1:{self.port}/v1"
-
-    @property
-    def requests(self) -> list[Request]:
-        return self._app.requests
-
-    def __enter__(self) -> MockLLM:
-        import socket
-
-        import uvicorn
-        from mockllm.server import app
-
-        # mockllm reads its responses file from this variable when its app starts.
-        self._saved_env = os.environ.get("MOCKLLM_RESPONSES_FILE")
-        os.environ["MOCKLLM_RESPONSES_FILE"] = str(self.file)
-        self._app = _RecordingASGI(app)
-        sock = socket.socket()
-        sock.bind(("127.0.0.1", 0))
-        self.port = sock.getsockname()[1]
-        config = uvicorn.Config(self._app, log_level="warning", lifespan="on", access_log=False)
-        self._server = uvicorn.Server(config)
-        self._thread = threading.Thread(target=self._server.run, kwargs={"sockets": [sock]}, daemon=True)
-        self._thread.start()
-        deadline = time.monotonic() + 10
-        while not self._server.started:
-            if time.monotonic() > deadline or not self._thread.is_alive():
-                raise RuntimeError("mockllm did not start")
-            time.sleep(0.02)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        assert self._server is not None and self._thread is not None
-        self._server.should_exit = True
-        self._thread.join(timeout=5)
-        if self._saved_env is None:
-            os.environ.pop("MOCKLLM_RESPONSES_FILE", None)
-        else:
-            os.environ["MOCKLLM_RESPONSES_FILE"] = self._saved_env
 
 
 # --- shared by the adapter tests ----------------------------------------------------------------

@@ -218,8 +218,29 @@ def test_every_image_is_pinned():
 @pytest.mark.parametrize("name", TESSERA_SERVICES)
 def test_service_commands_parse_with_the_tessera_cli(name):
     service = load_compose()["services"][name]
-    assert "build" in service and service["image"] == "tessera:local", f"{name} should run the image built here"
+    image = "tessera-service:local" if name == "service" else "tessera-worker:local"
+    assert "build" in service and service["image"] == image, f"{name} should run the image built here"
     parse_tessera(command_of(service), f"compose service {name}")
+
+
+def test_two_images_each_with_only_the_extras_it_needs():
+    """Issue 22: the service's image carries neither MuJoCo nor rerun-sdk, the workers' no web stack."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docker_requirements", ROOT / "docker" / "requirements.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    requirements = module.requirements
+    services = load_compose()["services"]
+    extras = {name: services[name]["build"]["args"]["EXTRAS"] for name in TESSERA_SERVICES}
+    assert extras == {"service": "service", "worker-r1": "sim", "worker-h1": "sim"}
+    names = {image: {re.split(r"[<>=\[ ]", r)[0] for r in requirements(extra.split(","), ROOT / "pyproject.toml")}
+             for image, extra in (("service", "service"), ("workers", "sim"), ("all", "all"))}
+    assert {"fastapi", "uvicorn"} <= names["service"] and not {"mujoco", "rerun-sdk", "pillow"} & names["service"]
+    assert "mujoco" in names["workers"] and not {"fastapi", "uvicorn", "rerun-sdk"} & names["workers"]
+    assert {"fastapi", "mujoco", "rerun-sdk"} <= names["all"]
+    dockerfile = DOCKERFILE.read_text()
+    assert "ARG EXTRAS=all" in dockerfile and 'requirements.py "$EXTRAS"' in dockerfile
 
 
 @pytest.mark.parametrize("name", TESSERA_SERVICES)

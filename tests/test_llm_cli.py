@@ -107,6 +107,29 @@ def test_record_then_replay_offline(capsys, tmp_path, monkeypatch):
     assert replayed["target_cells"] == recorded["target_cells"]
 
 
+def test_plan_recovers_from_an_answer_without_json_with_one_repair(capsys, monkeypatch):
+    """Through `tessera plan --adapter openai`: the mission gets prose without JSON, the repair request
+    (which carries the feedback) gets the spec, and the plan comes from exactly that one repair round."""
+    monkeypatch.setenv("TESSERA_LLM_API_KEY", "sk-fake-key")
+    prose = "Sure! I would be glad to help you build an L."
+    with FakeServer("openai", [Answer(prose), Answer(f"```json\n{GOOD_L}\n```")]) as server:
+        code, out, _ = run(capsys, "plan", MISSION, *llm(server), *FAST, "--json")
+        requests = server.chat_requests
+    plan = json.loads(out)
+    assert code == 0 and plan["adapter"] == "openai" and plan["target"]["text"] == "L", plan
+    first, repair = requests
+    for request in (first, repair):
+        assert request.path == "/v1/chat/completions" and request.headers["authorization"] == "Bearer sk-fake-key"
+        assert request.body["model"] == "m" and request.body["temperature"] == 0
+        assert request.body["response_format"]["type"] == "json_schema"
+        assert request.body["response_format"]["json_schema"]["strict"] is True
+        assert request.body["messages"][0]["role"] == "system"
+    assert first.body["messages"][-1] == {"role": "user", "content": f"MISSION: {MISSION}"}
+    assert repair.body["messages"][-2] == {"role": "assistant", "content": prose}
+    feedback = repair.body["messages"][-1]["content"]
+    assert "cannot be used" in feedback and "holds no JSON object" in feedback
+
+
 def test_replay_of_a_different_conversation_fails_loudly(capsys, tmp_path):
     with FakeServer("openai", [Answer(GOOD_L)]) as server:
         run(capsys, "interpret", MISSION, *llm(server), "--record", str(tmp_path))

@@ -68,8 +68,30 @@ def _json_usage_errors(parser: argparse.ArgumentParser) -> None:
             sub.error = error  # type: ignore[method-assign]
 
 
+# The extra (pyproject.toml) that brings each optional module: a planner-only install has none.
+EXTRA_OF = {"mujoco": "sim", "PIL": "sim", "rerun": "record", "fastapi": "service", "uvicorn": "service",
+            "sse_starlette": "service", "pebble": "service", "fastapi_offline": "service"}
+
+
+def _missing_extra(exc: BaseException) -> str | None:
+    """'this needs the sim extra ...' for an optional module that is not installed, else None."""
+    if not isinstance(exc, ModuleNotFoundError) or exc.name is None:
+        return None
+    extra = EXTRA_OF.get(exc.name.split(".")[0])
+    if extra is None:
+        return None
+    return (f"this command needs the '{extra}' extra ({exc.name} is not installed): "
+            f"pip install 'tessera[{extra}]' (or 'tessera[all]'; `make setup` installs everything)")
+
+
 def _report(exc: BaseException, as_json: bool, console: Console) -> int:
     """Every way a command can end badly, as the contract's words (or JSON) and exit code."""
+    if (missing := _missing_extra(exc)) is not None:
+        if as_json:
+            emit_json({"error": {"kind": "invalid", "message": missing}})
+        else:
+            print(missing, file=sys.stderr)
+        return EXIT_CANNOT
     if isinstance(exc, cp.FjspFormatError):
         if as_json:
             emit_json({"error": {"kind": "invalid", "message": str(exc)}})

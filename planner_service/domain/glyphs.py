@@ -62,7 +62,7 @@ class UnknownCharacterError(GlyphError):
         # Deduplicate but keep first-seen order so the message mirrors the input.
         self.chars = tuple(dict.fromkeys(chars))
         self.font = font
-        known = FONTS[font].glyphs if font in FONTS else SUPPORTED_CHARACTERS
+        known = FONTS[font].glyphs if font is not None and font in FONTS else SUPPORTED_CHARACTERS
         listed = ", ".join(repr(c) for c in self.chars)
         noun = "glyph" if len(self.chars) == 1 else "glyphs"
         where = f" in font {font!r}" if font is not None else ""
@@ -70,7 +70,7 @@ class UnknownCharacterError(GlyphError):
             f"no {noun} for {listed}{where}; supported: {_describe(known)}"
         )
 
-    def __reduce__(self):  # the default would call __init__(message) and break
+    def __reduce__(self) -> tuple[type[GlyphError], tuple[tuple[str, ...], str | None]]:  # not __init__(message)
         return (type(self), (self.chars, self.font))
 
 

@@ -340,13 +340,9 @@ def default_world(cols: int = 8, rows: int = 8, blocks: int = 12, humans: int = 
         # An agent always reaches its own stock.
         reach = max([_reach(grid, base, far_row)] + [math.dist(base, p) + 0.005 for p in own])
         toward_table = -0.05 if kind == "manipulator" else 0.08
-        common = dict(
-            id=agent_id, kind=kind, base_m=base, home_m=(base[0], round(base[1] + toward_table, 4)),
-            reach_m=round(reach, 4),
-        )
-        if kind == "manipulator":
-            agents.append(Agent(name=f"arm {agent_id[1:]}", payload_kg=3.0, **common))
-        else:
-            agents.append(Agent(name=f"person {agent_id[1:]}", payload_kg=5.0, **common))
+        arm = kind == "manipulator"
+        agents.append(Agent(id=agent_id, kind=kind, name=f"{'arm' if arm else 'person'} {agent_id[1:]}",
+                            payload_kg=3.0 if arm else 5.0, base_m=base,
+                            home_m=(base[0], round(base[1] + toward_table, 4)), reach_m=round(reach, 4)))
 
     return World(name="lab", grid=grid, stocks=stocks, blocks=block_list, agents=agents)
