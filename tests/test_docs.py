@@ -1,4 +1,7 @@
-"""docs/grammar.md is generated from the rule table, and every example in it means what it says."""
+"""The docs: docs/grammar.md is generated from the rule table and every example in it means what it
+says; every path the README and docs/*.md name exists."""
+
+import re
 
 import pytest
 from conftest import ROOT
@@ -32,3 +35,51 @@ def test_a_wrong_documented_meaning_is_caught():
     assert Example("Build an L", asks="Which").problems(parse_mission)
     assert Example("Build an L", refuses="cake").problems(parse_mission)
     assert Example("Build an L, please", ("build the letter L",), ignored=()).problems(parse_mission)
+
+
+# --- every repository path the README and docs/*.md name exists (issue 22: docs/architecture.md
+# pointed at execution/monitor.py and interpret/grammar.py long after they were gone) ---------------
+
+_EXTENSIONS = (".py", ".md", ".json", ".jsonl", ".json5", ".yaml", ".yml", ".xml", ".toml", ".fjs", ".png", ".js",
+               ".css", ".html")
+# Names of the user's own files and of what commands write, which the docs name as examples.
+_NOT_IN_THE_REPOSITORY = {"PLAN.json", "problem.json", "plan.json", "l.json", "out/final.png", "arm.json",
+                          "docker/secrets/", "results.json", "my_lab.yaml", "acl.json", "slow-arm.json"}
+
+
+def _named_paths(text: str) -> set[str]:
+    """What a document names as a path: link targets, and the words of code spans that look like a
+    path of this repository (a top-level folder of it, or a file name with a known extension)."""
+    top = {p.name for p in ROOT.iterdir()} - {".git", ".venv"}
+    found = set(re.findall(r"\]\(([^)#\s]+)", text))
+    for span in re.findall(r"`([^`\n]+)`", text):
+        found |= set(re.split(r"[\s,;()]+", span))
+    out = set()
+    for word in found:
+        word = word.strip(".:")
+        if not word or word.startswith(("http", "../", "/", "~", "$", "-")) or re.search(r"[*{}<>\[\]=:@|\"'?]", word):
+            continue
+        if ("/" in word and word.split("/")[0] in top) or word.endswith(_EXTENSIONS):
+            out.add(word)
+    return out
+
+
+@pytest.mark.parametrize("doc", ["README.md", *sorted(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md"))])
+def test_every_path_the_docs_name_exists(doc):
+    files = {p.name for p in ROOT.rglob("*") if ".git" not in p.parts and ".venv" not in p.parts}
+    bases = (ROOT, ROOT / "planner_service", (ROOT / doc).parent)
+    missing = []
+    for path in sorted(_named_paths((ROOT / doc).read_text()) - _NOT_IN_THE_REPOSITORY):
+        if "/" in path.rstrip("/"):
+            exists = any((base / path).exists() for base in bases)
+        else:  # a bare file name, in a list under its folder: it must be somewhere in the repository
+            exists = path.rstrip("/") in files or any((base / path).exists() for base in bases)
+        if not exists:
+            missing.append(path)
+    assert not missing, f"{doc} names paths that do not exist: {missing}"
+
+
+def test_the_path_check_sees_a_stale_path():
+    assert {"execution/monitor.py", "interpret/grammar.py"} <= _named_paths(
+        "see `execution/monitor.py` and [the grammar](interpret/grammar.py)")
+    assert not (ROOT / "planner_service" / "execution" / "monitor.py").exists()

@@ -58,7 +58,7 @@ How it reads a mission:
    speak of the mission, of its agents, blocks, parts, colours, places, glyphs, counts, timing, or
    take back what came before: then the answer is a question that quotes them and offers the
    readings the grammar can do ("Did you mean to limit the robot to 3 blocks?"); a plan never goes
-   past them (`grammar/meaning.py`; a number, a negation or a time in a story about people who are
+   past them (`interpret/grammar/meaning.py`; a number, a negation or a time in a story about people who are
    not agents does not count). An unknown word in a clause that says nothing else, or where a verb
    expects its object ("make coffee"), makes the mission not understood. Anything that could be
    read two ways is asked back.

@@ -1,0 +1,244 @@
+"""Every example that a `--help` shows, and every README command block marked runnable, is run
+(issue 22: the example in `tessera demo --help` failed, and nothing had ever run it).
+
+How each example runs is said here, per example line:
+- run: as written, in a fresh folder, with three changes only: demos at `--speed max` on a free
+  router port, a 2 s solver limit where the example sets none, and paths of this repository made
+  absolute;
+- a fixture: an example that needs an LLM server, a user's file or a service's database runs
+  against one made here (`FIXTURES`): a loopback fake LLM in the provider's real wire format
+  (tests/llm_servers.py), the sample world file tests/fixtures/my_lab.yaml, a SQLite database the
+  service's own Store created, a problem file `tessera plan --json` wrote;
+- parsed only (`PARSED_ONLY`): an example that runs until it is stopped (a server, a router, a
+  worker waiting for its tasks) is parsed by the real parser, and the reason is given.
+A new example that fits none of these fails `test_every_example_is_accounted_for` until it is
+placed. README blocks: a fenced block right after `<!-- runnable -->` (every command exits 0) or
+`<!-- runnable: exit 2 -->` (every command is refused with exit 2, in words); `$ ` marks the
+commands when the block also shows output.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from conftest import ROOT
+from e2e import ENV, free_endpoint
+from llm_servers import GOOD_L, Answer, FakeServer
+
+from planner_service.cli import build_parser, main
+from planner_service.settings import Settings
+
+TESSERA = [sys.executable, "-m", "planner_service.cli"]
+FIXTURE_DIR = Path(__file__).resolve().parent / "fixtures"
+
+# Examples that never end by themselves: parsed by the real parser, not run.
+PARSED_ONLY = {
+    "tessera worker manipulator --id r1 --zenoh-connect tcp/127.0.0.1:7447 --speed 2":
+        "a worker waits for tasks until stopped; tests/test_workers.py runs workers against a router",
+    "tessera worker human --id h1 --interactive": "waits for a person at the terminal",
+    "tessera worker manipulator --id r1 --body slow-arm.json": "a worker runs until stopped (test_estimates_e2e.py)",
+    "tessera worker manipulator --id r1 --zenoh-user r1 --zenoh-password-file secrets/zenoh-r1":
+        "a worker runs until stopped; tests/test_zenoh_hardening_e2e.py joins with credentials",
+    "TESSERA_ZENOH_PASSWORD=... tessera worker human --id h1 --zenoh-user h1": "a worker runs until stopped",
+    "tessera serve --spawn-workers": "a server: tests/test_service_e2e.py starts it",
+    "tessera serve --spawn-workers --grid 12x8 --blocks 30 --robots 2": "a server, runs until stopped",
+    "TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db": "a server, runs until stopped",
+    "tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447": "a server, and the compose network's router",
+    "tessera serve --spawn-workers --zenoh-users secrets/zenoh-users": "a server, runs until stopped",
+    "tessera serve --zenoh-connect tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users --spawn-workers":
+        "a server, runs until stopped",
+    "tessera router --listen tcp/127.0.0.1:7447": "a router, runs until stopped (tests/test_zenoh_access.py)",
+    "tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users": "a router, runs until stopped",
+    'tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem"':
+        "a router, and a certificate of the user's",
+}
+
+# Examples that need something from outside the repository, and what stands in for it.
+FIXTURES = {
+    'tessera plan "Build an L" --world my_lab.yaml': "world file",
+    'tessera plan "Build the letter T" --db var/tessera.db': "service database",
+    'tessera plan "Build the letter L" --adapter openai --llm-base-url http://127.0.0.1:8000/v1 --llm-model m':
+        "openai server",
+    'tessera plan "Build the letter L" --adapter ollama --llm-model llama3.1 --record cassettes/': "ollama server",
+    'tessera plan "Build the letter L" --adapter replay --cassettes cassettes/': "the cassettes recorded above",
+    "tessera eval --adapter openai --llm-base-url http://127.0.0.1:8000/v1 --llm-model qwen2.5-7b-instruct":
+        "openai server",
+    "tessera eval --adapter ollama --llm-model llama3.1 --record cassettes/ --output results.json": "ollama server",
+    "tessera eval --adapter replay --cassettes cassettes/ --case L-default --case H": "the cassettes recorded above",
+    "tessera solve problem.json --time-limit 30 --json": "problem file",
+    "tessera solve problem.json --time-limit 10 --fast": "problem file",
+}
+
+
+def help_examples() -> dict[str, list[str]]:
+    """Each command's `--help` examples, as printed (comments dropped), in their order."""
+    parser = build_parser(Settings())
+    sub = next(a for a in parser._actions if a.choices and "plan" in a.choices)
+    out: dict[str, list[str]] = {}
+    for name, command in sub.choices.items():
+        lines = [line.split("  # ")[0].strip() for line in (command.epilog or "").splitlines()]
+        out[name] = [line for line in lines if line.startswith("tessera ") or re.match(r"[A-Z_]+=\S* tessera ", line)]
+    top = [line.split("  # ")[0].strip() for line in (parser.epilog or "").splitlines()]
+    assert {line for line in top if line.startswith("tessera ")} <= set(out["plan"]), "the top-level examples are plan's"
+    return out
+
+
+def commands(line: str) -> Iterator[tuple[dict[str, str], list[str], str | None]]:
+    """The commands of one example line: (environment, argv after `tessera`, file stdout goes to)."""
+    words = shlex.split(line, comments=True)
+    while words:
+        cut = words.index("&&") if "&&" in words else len(words)
+        one, words = words[:cut], words[cut + 1:]
+        env = {}
+        while "=" in one[0] and one[0] != "tessera":
+            key, value = one.pop(0).split("=", 1)
+            env[key] = value
+        assert one[0] == "tessera", line
+        argv, out = one[1:], None
+        if ">" in argv:
+            at = argv.index(">")
+            argv, out = argv[:at] + argv[at + 2:], argv[at + 1]
+        yield env, argv, out
+
+
+def prepared(argv: list[str]) -> list[str]:
+    """The changes every run makes: paths of this repository made absolute, demos flat out on a free
+    port, and a short solver limit unless the example sets one."""
+    argv = [str(ROOT / a) if "/" in a and not a.startswith(("-", "tcp/", "http")) and (ROOT / a).exists() else a
+            for a in argv]
+    if argv[0] == "demo":
+        if "--speed" in argv:
+            argv[argv.index("--speed") + 1] = "max"
+        else:
+            argv += ["--speed", "max"]
+        argv += ["--zenoh-listen", free_endpoint()]
+    if argv[0] in ("plan", "solve", "demo", "eval") and "--time-limit" not in argv:
+        argv += ["--time-limit", "2"]
+    return argv
+
+
+class Runner:
+    """Runs commands in one folder, in order (a later example may read what an earlier one wrote)."""
+
+    def __init__(self, folder: Path, capsys, monkeypatch):
+        self.folder, self.capsys, self.monkeypatch = folder, capsys, monkeypatch
+        monkeypatch.chdir(folder)
+
+    def run(self, line: str, *, expect: int = 0, env: dict[str, str] | None = None,
+            rewrite: dict[str, str] | None = None) -> str:
+        said = []
+        for extra_env, argv, out in commands(line):
+            argv = prepared([(rewrite or {}).get(a, a) for a in argv])
+            code, stdout, stderr = self._one(argv, {**extra_env, **(env or {})})
+            assert "Traceback" not in stdout + stderr, (line, stderr[-3000:])
+            assert code == expect, f"{line!r} ({argv}) exited {code}:\n{stdout[-2000:]}\n{stderr[-2000:]}"
+            if out is not None:
+                (self.folder / out).write_text(stdout)
+            said.append(stdout + stderr)
+        return "\n".join(said)
+
+    def _one(self, argv: list[str], env: dict[str, str]) -> tuple[int, str, str]:
+        if argv[0] == "demo":  # a router and worker processes: its own process, as a user runs it
+            proc = subprocess.run([*TESSERA, *argv], capture_output=True, text=True, cwd=self.folder,
+                                  env={**ENV, **env}, timeout=240)
+            return proc.returncode, proc.stdout, proc.stderr
+        with self.monkeypatch.context() as m:
+            for key, value in env.items():
+                m.setenv(key, value)
+            self.capsys.readouterr()
+            code = main(argv)
+            captured = self.capsys.readouterr()
+        return code, captured.out, captured.err
+
+
+def parse_only(line: str) -> None:
+    parser = build_parser(Settings())
+    for _, argv, _ in commands(line):
+        args = parser.parse_args(argv)
+        assert callable(args.run)
+
+
+@contextlib.contextmanager
+def fixtures(folder: Path) -> Iterator[dict]:
+    """What the FIXTURES examples need: fake LLM servers on loopback, a world file, a service's database
+    and a problem file, made in `folder`."""
+    from planner_service.service.store import Store
+
+    shutil.copy(FIXTURE_DIR / "my_lab.yaml", folder / "my_lab.yaml")
+    (folder / "var").mkdir()
+    Store(folder / "var" / "tessera.db").close()  # what `tessera serve --db var/tessera.db` leaves
+    with FakeServer("openai", [Answer(f"```json\n{GOOD_L}\n```")]) as openai, \
+            FakeServer("ollama", [Answer(GOOD_L)]) as ollama:
+        yield {"openai": openai, "ollama": ollama}
+
+
+def test_every_example_is_accounted_for():
+    shown = {line for lines in help_examples().values() for line in lines}
+    assert shown >= set(PARSED_ONLY) | set(FIXTURES), (set(PARSED_ONLY) | set(FIXTURES)) - shown
+    assert len(shown) >= 30  # every command has examples
+
+
+@pytest.mark.parametrize("command", sorted(help_examples()))
+def test_help_examples_run(command, tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("TESSERA_LLM_MAX_RETRIES", "0")
+    monkeypatch.setenv("TESSERA_LLM_API_KEY", "sk-fake-for-the-example")
+    runner = Runner(tmp_path, capsys, monkeypatch)
+    with fixtures(tmp_path) as servers:
+        for line in help_examples()[command]:
+            if line in PARSED_ONLY:
+                parse_only(line)
+                continue
+            if "problem.json" in line and not (tmp_path / "problem.json").exists():
+                plan = runner.run('tessera plan "Build the letter L" --json')
+                (tmp_path / "problem.json").write_text(json.dumps(json.loads(plan)["problem"]))
+            server = {"openai server": servers["openai"], "ollama server": servers["ollama"]}.get(FIXTURES.get(line))
+            env = {"TESSERA_LLM_BASE_URL": server.base_url} if server is not None else {}
+            said = runner.run(line, env=env, rewrite={"http://127.0.0.1:8000/v1": servers["openai"].base_url})
+            if server is not None:
+                assert server.chat_requests, f"{line!r} never asked its server"
+            if line == "tessera demo":  # what the mission was read as, as `tessera plan` shows it
+                assert "Understood: build the letter L" in said and "VERIFIED" in said
+
+
+def readme_blocks() -> list[tuple[int, list[str]]]:
+    """(expected exit code, commands) of each README block marked runnable."""
+    text = (ROOT / "README.md").read_text()
+    blocks = []
+    for m in re.finditer(r"<!-- runnable(?:: exit (\d))? -->\n```[a-z]*\n(.*?)```", text, re.S):
+        lines = [line for line in m.group(2).splitlines() if line.strip()]
+        if any(line.startswith("$ ") for line in lines):
+            lines = [line[2:] for line in lines if line.startswith("$ ")]
+        blocks.append((int(m.group(1) or 0), lines))
+    return blocks
+
+
+def test_the_readme_marks_its_offline_blocks_runnable():
+    blocks = readme_blocks()
+    assert len(blocks) >= 2 and sum(len(lines) for _, lines in blocks) >= 8, blocks
+    assert {code for code, _ in blocks} == {0, 2}
+
+
+@pytest.mark.parametrize("number", range(len(readme_blocks())))
+def test_readme_runnable_blocks(number, tmp_path, capsys, monkeypatch):
+    expect, lines = readme_blocks()[number]
+    runner = Runner(tmp_path, capsys, monkeypatch)
+    for line in lines:
+        said = runner.run(line, expect=expect)
+        if expect == 2:
+            assert re.search(r"Cannot plan:|Question:|\"error\"", said), said
+
+
+def test_the_sample_world_file_is_the_lab():
+    from planner_service.domain.world import default_world, load_world
+
+    assert load_world(FIXTURE_DIR / "my_lab.yaml") == default_world()
+
