@@ -4,11 +4,13 @@
 from __future__ import annotations
 
 import json
+import re
 import threading
 import time
 
 import openai
 import pytest
+from conftest import ROOT
 from fastapi.testclient import TestClient
 from scripted import ScriptedAgent
 from agents.bus import InMemoryBus
@@ -342,6 +344,12 @@ def test_a_repair_is_stored_streamed_and_shown(tmp_path):
             events = client.get(f"/v1/missions/{view['id']}/events")
             kinds = [line[7:] for line in events.text.splitlines() if line.startswith("event:")]
             assert "plan_update" in kinds
+            # issue 22: the README's `curl .../events | grep -m1 PATTERN` printed a whole plan_update (its
+            # tasks have a "status"); its pattern now finds the end of the mission
+            pattern = re.search(r"/events \| grep -m1 '([^']+)'", (ROOT / "README.md").read_text())[1]
+            first = next(line for line in events.text.splitlines() if re.search(pattern, line))
+            assert json.loads(first[5:]) == {"status": "done", "message": view["message"]}
+            assert any('"status"' in line for line in events.text.splitlines()[:events.text.splitlines().index(first)])
     finally:
         stop.set()
 
