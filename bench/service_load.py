@@ -13,8 +13,8 @@ connected, then:
 
 It writes each request's status and latency, the quantiles, the service's CPU (its worker
 processes and the agents' included), the load average before and after, and the machine to
-bench/results/service_load.json (service_load_varied.json with --varied, ..._no_workers.json with
---no-workers). Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
+service_load.json (service_load_varied.json with --varied, ..._no_workers.json with
+--no-workers), in bench/results/ with --save, else in eval-results/bench/. Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
 """
 
 from __future__ import annotations
@@ -35,8 +35,9 @@ from pathlib import Path
 
 import httpx
 
+from bench.results_dir import add_save_flag, results_dir
+
 ROOT = Path(__file__).resolve().parent.parent
-RESULTS = ROOT / "bench" / "results"
 LETTERS = "LTEHUCFIJOPSZ"
 HOSTILE = [
     "me  " * 14 + "x",
@@ -192,10 +193,12 @@ def main() -> None:
     parser.add_argument("--no-workers", action="store_true",
                         help="no spawned workers: nobody to ask for estimates (reading and planning alone)")
     parser.add_argument("--output", type=Path, default=None,
-                        help="results JSON (default bench/results/service_load.json, or service_load_varied.json)")
+                        help="results JSON (default service_load.json, or service_load_varied.json, in the folder "
+                             "--save chooses)")
+    add_save_flag(parser)
     args = parser.parse_args()
     stem = "service_load" + ("_varied" if args.varied else "") + ("_no_workers" if args.no_workers else "")
-    args.output = args.output or RESULTS / f"{stem}.json"
+    args.output = args.output or results_dir(args.save) / f"{stem}.json"
     load_before = os.getloadavg()
     port, zport = _free_port(), _free_port()
     db = Path(tempfile.mkdtemp(prefix="tessera-load-")) / "tessera.db"
@@ -232,6 +235,7 @@ def main() -> None:
     }
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"figures written to {args.output}")
     c = figures["concurrent_first_messages"]
     print(f"{c['n']} concurrent first messages: p50 {c['latency']['p50_s']} s, p99 {c['latency']['p99_s']} s, "
           f"max {c['latency']['max_s']} s; /healthz max {c['healthz']['max_s']} s; statuses {c['statuses']}; "

@@ -80,7 +80,8 @@ def solve(sub, settings: Settings) -> None:
                     description="Solve PROBLEM.json (a SchedulingProblem, or a plan JSON with one inside) "
                                    "or a flexible job-shop file.",
                     examples=SOLVE_EXAMPLES)
-    p.add_argument("problem", nargs="?", metavar="PROBLEM.json", help="problem file")
+    p.add_argument("problem", nargs="?", metavar="PROBLEM.json",
+                   help="problem file (a .fjs file, or a file that reads as one, is solved as with --fjsp)")
     p.add_argument("--fjsp", metavar="FILE", help="a Brandimarte-format .fjs instance instead")
     add_solver_flags(p, settings)
     p.add_argument("--json", action="store_true", help="print {\"schedule\": ...} as JSON")
@@ -116,7 +117,7 @@ DEMO_EXAMPLES = """examples:
   tessera demo "Build the letter E using only the robot" --speed max --out out/e
   tessera demo "Spell HI" --grid 12x8 --blocks 30 --json
   tessera demo --robots 2 --fault kill:r1@3done        # r2 takes over r1's cells
-  tessera plan --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,0@2done
+  tessera plan "Build the letter L" --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,2@2done
 """
 
 

@@ -16,11 +16,11 @@ from planner_service.render import schedule_view
 from .options import parameters
 from .output import EXIT_CANNOT, EXIT_OK, emit_json
 
-__all__ = ["load_problem", "run"]
+__all__ = ["is_fjsp_file", "load_problem", "run"]
 
 
 def load_problem(path: Path) -> cp.SchedulingProblem:
-    data = read_json(path, "problem file")
+    data = read_json(path, "problem file", hint="; a flexible job-shop (.fjs) file goes with --fjsp FILE")
     if isinstance(data, dict) and "problem" in data and "tasks" not in data:
         data = data["problem"]
     try:
@@ -29,10 +29,30 @@ def load_problem(path: Path) -> cp.SchedulingProblem:
         raise WorldError(f"{path} is not a valid SchedulingProblem: {invalid_fields(exc, 'problem')}") from None
 
 
+def is_fjsp_file(path: Path) -> bool:
+    """A flexible job-shop file given where a PROBLEM.json goes: by its `.fjs` name, or by text that
+    is not JSON but reads as one (Brandimarte's files are plain numbers)."""
+    if path.suffix.lower() == ".fjs":
+        return True
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError):
+        return False
+    if text.lstrip().startswith(("{", "[")):
+        return False
+    try:
+        cp.parse_fjsp(text, name=path.stem)
+    except cp.FjspFormatError:
+        return False
+    return True
+
+
 def run(args: argparse.Namespace, console: Console) -> int:
     if bool(args.problem) == bool(args.fjsp):
         raise WorldError("give either PROBLEM.json or --fjsp FILE")
     the_parameters = parameters(args)
+    if args.problem and is_fjsp_file(Path(args.problem)):
+        args.fjsp, args.problem = args.problem, None  # the format is known: no need to say --fjsp
     if args.fjsp:
         try:
             problem = cp.to_problem(cp.read_fjsp(args.fjsp))
