@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 from ortools.linear_solver import pywraplp
 
-from .problem import AllowedAgents, ExclusiveZones, MaxTasks, SchedulingProblem
+from .conflicts import conflict_graph
+from .problem import AllowedAgents, MaxTasks, SchedulingProblem, exclusive_zone_sets
 
 __all__ = ["WorkloadBound", "chain_bound_ms", "makespan_lower_bound_ms", "relaxations", "workload_relaxation"]
 
@@ -34,17 +35,6 @@ class WorkloadBound:
     @property
     def bound_ms(self) -> int:
         return int(self.bound)
-
-
-def exclusive_zone_sets(problem: SchedulingProblem) -> set[str] | None:
-    """The zones under an exclusive-zones rule: None means every zone, an empty set none."""
-    zones: set[str] = set()
-    for c in problem.constraints:
-        if isinstance(c, ExclusiveZones):
-            if c.zones is None:
-                return None
-            zones |= set(c.zones)
-    return zones
 
 
 def _disallowed(problem: SchedulingProblem) -> set[tuple[str, str]]:
@@ -93,7 +83,16 @@ class _WorkloadLp:
         caps = [(set(r.agent_ids), solver.Constraint(0, r.max_tasks), r) for r in problem.constraints
                 if isinstance(r, MaxTasks)]
         supply = {s.id: solver.Constraint(0, len(s.block_ids), f"supply[{s.id}]") for s in problem.sources}
+        # Tasks that never overlap (conflicts.py): a clique's work fits in C, and so does a task's
+        # own work with what one agent or one zone does on the tasks it conflicts with.
+        graph = conflict_graph(problem)
+        cliques_of: dict[str, list[str]] = defaultdict(list)
+        for c_key, clique in enumerate(graph.cliques):
+            for tid in clique:
+                cliques_of[tid].append(str(c_key))
+        neighbours = graph.neighbours()
         self.x: dict[tuple[str, int], pywraplp.Variable] = {}
+        own: dict[str, list[tuple[pywraplp.Variable, int]]] = defaultdict(list)
         self.servable = True
         for t in problem.tasks:
             one = solver.Constraint(1, 1, f"one[{t.id}]")
@@ -108,12 +107,26 @@ class _WorkloadLp:
                     zone = zone_of[o.source_id]
                     if zone is not None and (exclusive is None or zone in exclusive):
                         load_row("zone", zone).SetCoefficient(var, o.duration_ms)
+                for c_key in cliques_of.get(t.id, ()):
+                    load_row("clique", c_key).SetCoefficient(var, o.duration_ms)
+                resources = [f"agent:{o.agent_id}"]
+                if o.source_id is not None and (zone := zone_of[o.source_id]) is not None and (exclusive is None or zone in exclusive):
+                    resources.append(f"zone:{zone}")
+                for v in neighbours.get(t.id, ()):
+                    for r in resources:
+                        load_row("near", f"{v},{r}").SetCoefficient(var, o.duration_ms)
+                own[t.id].append((var, o.duration_ms))
                 for agents, row, rule in caps:
                     if o.agent_id in agents and rule.counts(t.id):
                         row.SetCoefficient(var, 1)
                 for row in spread.get(o.agent_id, ()):
                     row.SetCoefficient(var, o.duration_ms)
             self.servable = self.servable and any((t.id, k) in self.x for k in range(len(t.options)))
+        # A task's own work counts in each of its neighbourhood's rows (built above, per resource).
+        for (kind, name), row in rows.items():
+            if kind == "near":
+                for var, duration in own[name.split(",", 1)[0]]:
+                    row.SetCoefficient(var, duration)
         # Measured on the 1000 x 20 stock-zone problem: half the time of the default initial basis.
         solver.SetSolverSpecificParametersAsString("initial_basis: MAROS")
 

@@ -7,8 +7,24 @@ ends (a precedence enforced by the option's presence). Durations do not depend o
 agent's tasks: agents start and end every task at their home pose, which is exactly how the workers
 move, so no circuit constraint is needed (see the README's "Scheduling model").
 
+What makes small missions provable at once (issue 21; figures in bench/results/latency_corpus.json):
+- tasks that never overlap whatever their options (a separation pair with one person and one arm)
+  are one no-overlap of always-present task intervals per clique of the conflict graph
+  (conflicts.py), not a pair of optional intervals per kind: CP-SAT's energetic reasoning then
+  sees a clique's work end to end;
+- each such interval's size is a linear function of the chosen option, so that the LP reads its
+  energy in terms of the assignment;
+- a task and what one agent or one zone does on the tasks it conflicts with fit in the makespan
+  (neighbour loads), the bound that proves an H's centre, which touches every other cell;
+- interchangeable agents (symmetry.py) are told apart, one schedule of each equivalent set left;
+- when order rules cut the tasks into phases, each phase's own optimum bounds its share of the
+  objective (phases.py).
+None of these changes the objective or what is feasible: the optimum is the same.
+
 With `guarded=True` every named constraint is switched by its own assumption literal, so that an
-infeasible problem yields the set of constraints that conflict (see explain.py).
+infeasible problem yields the set of constraints that conflict (see explain.py); the conflict
+graph, the neighbour loads, the symmetry rule and the phase bounds are then left out, since each
+reads named constraints that the explanation switches off.
 """
 
 from __future__ import annotations
@@ -22,6 +38,9 @@ from math import gcd
 from ortools.sat.python import cp_model
 
 from .assemble import Choice
+from .conflicts import ConflictGraph, clique_cover, conflict_graph
+from .phases import PhaseBounds
+from .symmetry import interchangeable_agents
 from .problem import (
     AllowedAgents,
     Deadline,
@@ -32,6 +51,7 @@ from .problem import (
     SchedulingProblem,
     Separation,
     Task,
+    exclusive_zone_sets,
 )
 
 __all__ = ["OBJECTIVE_SCALE", "BuiltModel", "ModelData", "build_model", "model_data"]
@@ -63,6 +83,8 @@ class BuiltModel:
     objective: cp_model.LinearExprT = 0
     weights: tuple[int, int, int] = (0, 0, 0)  # integer (time per tick, effort per milli-point, balance per tick)
     horizon_ticks: int = 0
+    agent_classes: list[list[str]] = field(default_factory=list)  # interchangeable agents the model tells apart
+    conflict_cliques: int = 0  # no-overlaps of tasks that never overlap whatever their options
 
     def choices(self, solver: cp_model.CpSolver) -> dict[str, Choice]:
         out = {}
@@ -230,6 +252,8 @@ class _Builder:
         self.busy: dict[str, cp_model.IntVar] = {}
         self._kind_presence: dict[tuple[str, str], cp_model.IntVar] = {}
         self._size: dict[str, cp_model.IntVar] = {}
+        # Unguarded only: a conflict may come from a rule the explanation switches off.
+        self.conflicts = ConflictGraph() if guarded else conflict_graph(data.problem)
 
     # --- variables ----------------------------------------------------------------------------
 
@@ -321,6 +345,63 @@ class _Builder:
             model.add(sum(self.busy[a] for a in used) <= len(used) * self.makespan)
         model.add(self.makespan >= _lower_bound(d, len(used)))
 
+    def add_conflict_cliques(self) -> None:
+        """Tasks that never overlap, whatever their options (conflicts.py): one no-overlap of
+        always-present task intervals per clique of the conflict graph."""
+        self.built.conflict_cliques = len(self.conflicts.cliques)
+        for k, clique in enumerate(self.conflicts.cliques):
+            self.model.add_no_overlap(self.task_interval(t, None, f"clique[{k},{t}]") for t in clique)
+
+    def resources_of(self) -> dict[OptionKey, list[str]]:
+        """Option -> what its work occupies so that no other work there overlaps it: its agent, and
+        its stock zone when an exclusive-zones rule covers it (read only when the zones are not
+        switched by an assumption)."""
+        d = self.data
+        exclusive = exclusive_zone_sets(d.problem)
+        out: dict[OptionKey, list[str]] = {}
+        for t in d.tasks:
+            for k, o in enumerate(t.options):
+                zone = d.zone_of.get(o.source_id) if o.source_id is not None else None
+                exclusive_zone = zone is not None and (exclusive is None or zone in exclusive)
+                out[t.id, k] = [f"agent:{o.agent_id}"] + ([f"zone:{zone}"] if exclusive_zone else [])
+        return out
+
+    def add_neighbour_loads(self) -> None:
+        """Redundant, and measured to matter (the inner seven cells of an H, 2 agents: proven in a
+        thousandth of a deterministic second with it, not within one without): a task and the work
+        one agent, or one stock zone, does on the tasks it conflicts with never overlap, so
+        together they fit in the makespan."""
+        d, model = self.data, self.model
+        neighbours = self.conflicts.neighbours()
+        if not neighbours:
+            return
+        resources = self.resources_of()
+        index = {t.id: i for i, t in enumerate(d.tasks)}
+        for t in d.tasks:
+            near: dict[str, list[OptionKey]] = defaultdict(list)
+            for u in sorted(neighbours.get(t.id, ()), key=index.__getitem__):
+                for k in range(len(d.task_by_id[u].options)):
+                    for r in resources[u, k]:
+                        near[r].append((u, k))
+            own = d.workload([(t.id, k) for k in range(len(t.options))], self.presence)
+            for keys in near.values():
+                if len({u for u, _ in keys}) > 1:  # one neighbour alone is a clique's business
+                    model.add(own + d.workload(keys, self.presence) <= self.makespan)
+
+    def add_agent_symmetry_breaking(self) -> None:
+        """Of interchangeable agents (symmetry.py), a later one does a task only if the one before
+        it does an earlier task: one schedule of each set of equivalent ones is left."""
+        if self.guarded:
+            return
+        d, model = self.data, self.model
+        self.built.agent_classes = interchangeable_agents(d.problem)
+        for ids in self.built.agent_classes:
+            does = {a: [sum(self.presence[t.id, k] for k, o in enumerate(t.options) if o.agent_id == a) for t in d.tasks]
+                    for a in ids}
+            for before, after in zip(ids, ids[1:]):
+                for i in range(len(d.tasks)):
+                    model.add(does[after][i] <= sum(does[before][:i]))
+
     # --- helpers of the named constraints -----------------------------------------------------
 
     def guard(self, constraint_id: str) -> cp_model.IntVar | None:
@@ -351,15 +432,22 @@ class _Builder:
             self.derived.append((lit, lambda ch, t=task_id, k=kind: int(d.kind_of[ch[t].option.agent_id] == k)))
         return self._kind_presence[task_id, kind]
 
-    def task_interval(self, task_id: str, lit: cp_model.IntVar, name: str) -> cp_model.IntervalVar:
-        """The task's span, whatever its option, present when `lit` is."""
+    def task_interval(self, task_id: str, lit: cp_model.IntVar | None, name: str) -> cp_model.IntervalVar:
+        """The task's span, whatever its option, present when `lit` is (always, with None)."""
         d = self.data
         if task_id not in self._size:
             lengths = [d.dur[task_id, k] for k in range(len(d.task_by_id[task_id].options))]
             size = self.model.new_int_var(min(lengths), max(lengths), f"size[{task_id}]")
             self.derived.append((size, lambda ch, t=task_id: ch[t].option.duration_ms // d.tick))
             self.model.add(size == self.end[task_id] - self.start[task_id])
+            if len(lengths) > 1:
+                # Redundant, and measured to matter (the conflict cliques' proofs take a quarter of the
+                # deterministic time with it): the size as a linear function of the chosen option, so
+                # that the LP sees each interval's energy in terms of the assignment.
+                self.model.add(size == sum(dur * self.presence[task_id, k] for k, dur in enumerate(lengths)))
             self._size[task_id] = size
+        if lit is None:
+            return self.model.new_interval_var(self.start[task_id], self._size[task_id], self.end[task_id], name)
         return self.model.new_optional_interval_var(self.start[task_id], self._size[task_id], self.end[task_id], lit, name)
 
     # --- named constraints: one method per kind -----------------------------------------------
@@ -445,7 +533,10 @@ class _Builder:
     def add_separation(self, c: Separation, lit, enforce: list) -> None:
         """For each pair, the two tasks never overlap when done by the two kinds."""
         k0, k1 = c.kinds
-        for x_id, y_id in c.pairs:
+        pairs = [(x, y) for x, y in c.pairs if x != y and not self.conflicts.covers(x, y)]  # cliques hold those apart
+        if lit is None:
+            return self._separation_cliques(pairs, {k0, k1})
+        for x_id, y_id in pairs:
             for a_kind, b_kind in dict.fromkeys([(k0, k1), (k1, k0)]):
                 a_lit, b_lit = self.done_by_kind(x_id, a_kind), self.done_by_kind(y_id, b_kind)
                 if a_lit is None or b_lit is None:
@@ -454,6 +545,46 @@ class _Builder:
                     self.task_interval(x_id, self.present_if(a_lit, lit, f"s[{c.id},{x_id},{a_kind}]"), f"sep[{x_id},{a_kind}]"),
                     self.task_interval(y_id, self.present_if(b_lit, lit, f"s[{c.id},{y_id},{b_kind}]"), f"sep[{y_id},{b_kind}]"),
                 ])
+
+    def _separation_cliques(self, pairs: list[tuple[str, str]], kinds: set[str]) -> None:
+        """The same rule, by cliques of its pairs: for a clique and two agents of the two kinds,
+        the clique's tasks that either agent does never overlap (the same agent's never do, and
+        the two agents' are kept apart pair by pair)."""
+        d, model = self.data, self.model
+        index = {t.id: i for i, t in enumerate(d.tasks)}
+        ordered = sorted({tuple(sorted(p, key=index.__getitem__)) for p in pairs}, key=lambda p: (index[p[0]], index[p[1]]))
+        agents = [a for a in d.problem.agents if a.kind in kinds]
+        couples = [(a, b) for i, a in enumerate(agents) for b in agents[i + 1:] if {a.kind, b.kind} == kinds]
+        for clique in clique_cover(index, ordered, set(ordered)):
+            for a, b in couples:
+                keys = [(t, k) for t in clique for k, o in enumerate(d.task_by_id[t].options) if o.agent_id in (a.id, b.id)]
+                if len({t for t, _ in keys}) > 1:
+                    model.add_no_overlap(self.interval[key] for key in keys)
+
+    def add_phase_bounds(self, phases: PhaseBounds | None) -> None:
+        """Each phase's share of the objective is at least what the phase alone can do (phases.py):
+        a barrier between consecutive phases (implied by the order rules, which put every task of
+        a phase before every task of the next), and the phase's time between its barriers plus its
+        effort, in the objective's units, at least its bound."""
+        if phases is None or self.guarded:
+            return
+        d, model = self.data, self.model
+        time_w, effort_w, _ = self.built.weights
+        barriers: list = [0]
+        for k, (early, late) in enumerate(zip(phases.phases, phases.phases[1:])):
+            b = model.new_int_var(0, d.horizon, f"phase_barrier[{k}]")
+            self.derived.append((b, lambda ch, ids=early.task_ids: max(ch[t].end_ms for t in ids) // d.tick))
+            for t in early.task_ids:
+                model.add(self.end[t] <= b)
+            for t in late.task_ids:
+                model.add(b <= self.start[t])
+            barriers.append(b)
+        barriers.append(self.makespan)
+        for k, (phase, bound) in enumerate(zip(phases.phases, phases.bounds)):
+            if bound:
+                effort = sum(o.effort_millipoints * self.presence[t, j] for t in phase.task_ids
+                             for j, o in enumerate(d.task_by_id[t].options) if o.effort_millipoints)
+                model.add(time_w * (barriers[k + 1] - barriers[k]) + effort_w * effort >= bound)
 
     # --- objective ----------------------------------------------------------------------------
 
@@ -491,6 +622,7 @@ def build_model(
     *,
     guarded: bool = False,
     hint: dict[str, Choice] | None = None,
+    phases: PhaseBounds | None = None,
 ) -> BuiltModel:
     builder = _Builder(model_data(problem), guarded)
     built = builder.add_variables()
@@ -500,9 +632,13 @@ def build_model(
     builder.add_precedences()
     builder.add_source_waits()
     builder.add_workload_bounds()
+    builder.add_conflict_cliques()
+    builder.add_agent_symmetry_breaking()
+    builder.add_neighbour_loads()
     for c in problem.constraints:
         builder.add_named(c)
     builder.set_objective()
+    builder.add_phase_bounds(phases)
     if guarded:
         built.model.add_assumptions(list(built.assumptions.values()))
     if hint:

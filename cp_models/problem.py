@@ -33,6 +33,7 @@ __all__ = [
     "Separation",
     "Source",
     "Task",
+    "exclusive_zone_sets",
 ]
 
 SCHEMA_VERSION = "1"
@@ -215,6 +216,18 @@ class SchedulingProblem(_Data):
     def source_waits(self) -> dict[str, str]:
         """Source id -> the task its blocks wait for, for the sources that have one."""
         return {s.id: s.available_after for s in self.sources if s.available_after is not None}
+
+
+def exclusive_zone_sets(problem: SchedulingProblem) -> set[str] | None:
+    """The zones under an exclusive-zones rule: None means every zone, an empty set none."""
+    zones: set[str] = set()
+    for c in problem.constraints:
+        if isinstance(c, ExclusiveZones):
+            if c.zones is None:
+                return None
+            zones |= set(c.zones)
+    return zones
+
 
 
 def _waits_resolve(problem: SchedulingProblem, tasks: set[str]) -> list[str]:

@@ -15,8 +15,15 @@ the search's work budget and each with the bound proven so far added as a constr
 as soon as a phase proves optimality, or the bound reaches the best solution so far (the
 incumbent it was given or a phase's), which is then optimal. Over the small missions and four
 seeds this order proved 106 of 108 runs, 93 within 0.04 deterministic s; core for 0.1 then
-max_lp proved 107, but only 85 that fast. Each phase is stopped by
-deterministic time only and nothing reaches it from other threads, so its result (proof or not,
+max_lp proved 107, but only 85 that fast.
+
+Each phase is also told the incumbent's objective as an upper bound (objective < incumbent): a
+phase that finds that infeasible has proved the incumbent optimal, and until then every solution
+it meets is an improvement. Measured on 12 of the corpus missions that were slow to prove: with
+their optimum as that bound, max_lp proves them within 0.04 deterministic s on average; without
+it, from scratch, it failed on 5 of 24 runs within 0.5 (issue 21, before the model's neighbour loads).
+
+Each phase is stopped by deterministic time only and nothing reaches it from other threads, so its result (proof or not,
 solution, bound) is a fixed function of the model, the incumbent, the budget and the seed.
 """
 
@@ -31,13 +38,24 @@ from .assemble import Choice
 from .model import BuiltModel
 from .search import Budget, configure, run_cp_sat
 
-__all__ = ["PHASES", "PROVE_SHARE", "Proof", "prove"]
+__all__ = ["CLIQUE_PHASES", "PHASES", "PROVE_SHARE", "Proof", "prove"]
 
 # (name, share of the search's work budget, parameters): core first, it is the cheaper on most.
 PHASES = (
     ("core", 0.03, {"optimize_with_core": True}),
     ("max_lp", 0.25, {"linearization_level": 2}),
     ("core", 0.07, {"optimize_with_core": True}),
+)
+# On models with conflict cliques (model.py: a person and an arm kept apart) core measured weak
+# (it failed to prove the letters H, A, L, T, E, C within 0.3 deterministic s, where max_lp takes
+# 0.005) and the cliques' LP strong: max_lp first, then CP-SAT's default search. Over 23 of the
+# slowest corpus missions and three seeds this proved 20, 21 and 21 within the prover's share,
+# against 16, 17 and 18 in the order above; the 10 plain letters took 0.11 deterministic s in all
+# instead of 0.40. Without cliques (Brandimarte, several agents of a kind) the order above stays:
+# on 14 missions with three or more agents it proved 11, this one 9.
+CLIQUE_PHASES = (
+    ("max_lp", 0.05, {"linearization_level": 2}),
+    ("default", 0.30, {}),
 )
 PROVE_SHARE = sum(share for _, share, _ in PHASES)
 
@@ -65,11 +83,14 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
     choices = incumbent
     objective = built.objective_of(incumbent) if incumbent else None
     bound, used, ran = 0, 0.0, []
-    for name, share, settings in PHASES:
+    for name, share, settings in CLIQUE_PHASES if built.conflict_cliques else PHASES:
         ran.append(name)
         model = built.model.clone()
         if bound:
             model.add(built.objective >= bound)
+        cut = objective is not None
+        if cut:
+            model.add(built.objective <= objective - 1)
         solver = cp_model.CpSolver()
         configure(solver, budget, dtime=work * share / PROVE_SHARE, seed_offset=seed_offset,
                   size=sum(len(o) for o in built.task_options.values()))
@@ -83,6 +104,8 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
             bound = max(bound, math.ceil(run.bound - 1e-6))
         if run.stopped_by_wall:
             break  # the clock cut this phase: what it found is no proof the rule may take
+        if cut and run.status == cp_model.INFEASIBLE:
+            return Proof(True, choices, objective, objective, used, tuple(ran))
         if run.status == cp_model.OPTIMAL or (objective is not None and objective <= bound):
             return Proof(True, choices, objective, max(bound, objective), used, tuple(ran))
         if run.status in (cp_model.INFEASIBLE, cp_model.MODEL_INVALID):

@@ -54,8 +54,10 @@ from .lns import Lns
 from .model import OBJECTIVE_SCALE, BuiltModel, build_model
 from .problem import SchedulingProblem
 from .schedule import Schedule, SolveParameters, SolveStatus
+from .phases import PhaseBounds, order_phases, phase_bounds
 from .prover import PROVE_SHARE, Proof, prove
 from .search import DTIME_PER_S, Budget, Run, Stop, configure
+from .symmetry import canonical
 from .warm_start import warm_start_choices
 
 __all__ = ["solve"]
@@ -74,6 +76,10 @@ FULL_SEARCH_SHARE = 0.5
 SETUP_DTIME_PER_OPTION = 1e-5
 PROVER_SEED_OFFSET = 500  # apart from the neighbourhood searches' (1000 x i)
 POLISH_MIN_DTIME = 0.05  # less left after a decomposition is not worth building the whole model
+# Of the searches' work, the share the phases get (together) when order rules cut the tasks into
+# phases; above this many options the phases are not solved apart (they are big problems then).
+PHASE_SHARE = 0.2
+PHASES_MAX_OPTIONS = 2000
 
 
 @dataclass
@@ -98,9 +104,11 @@ class _Search:
 
 
 def _candidate(problem: SchedulingProblem, choices: dict[str, Choice] | None, source: str) -> _Candidate | None:
-    """A complete set of choices the checker accepts, or None."""
+    """A complete set of choices the checker accepts, or None; interchangeable agents named as the
+    model's symmetry rule wants (symmetry.py), so that the searches can start from it."""
     if choices is None or len(choices) != len(problem.tasks):
         return None
+    choices = canonical(problem, choices)
     drawn = Counter(c.option.source_id for c in choices.values() if c.option.source_id is not None)
     if any(drawn[s.id] > len(s.block_ids) for s in problem.sources):
         return None  # more tasks than blocks from one source (a repaired plan's hint may ask that)
@@ -270,6 +278,10 @@ def _search(problem: SchedulingProblem, budget: Budget, hint: bool | None,
     elif _pure_makespan(problem):
         found.objective_bound = problem.objective.time_weight * found.makespan_bound_ms / 1000
     work = budget.work - SETUP_DTIME_PER_OPTION * options
+    # An infeasible LP means an infeasible problem: its phases would only be explained twice.
+    phases = _phase_bounds(problem, budget, found, work) if makespan_lp is not None else None
+    if phases is not None:
+        work *= 1 - PHASE_SHARE
     if worth_decomposing(problem) and makespan_lp is not None:
         # The decomposition may use the whole budget. What it leaves polishes a mid-sized problem's
         # schedule with the whole model (at 100 x 6 stock zones it stops 3.1% above the LP bound);
@@ -292,8 +304,8 @@ def _search(problem: SchedulingProblem, budget: Budget, hint: bool | None,
     if hint is None:
         hint = options > HINT_ABOVE_OPTIONS
     # A repair's plan is always the hint (CP-SAT repairs what of it no longer holds).
-    chosen = warm_choices if warm_choices is not None else (found.best.choices if hint and found.best else None)
-    built = build_model(problem, hint=chosen)
+    chosen = canonical(problem, warm_choices) if warm_choices is not None else (found.best.choices if hint and found.best else None)
+    built = build_model(problem, hint=chosen, phases=phases)
     log.debug("model built at %.3f s", budget.elapsed())
     searches = _Searches(problem, built, budget, found, max(0.01, work))
     if budget.reproducible:
@@ -302,6 +314,25 @@ def _search(problem: SchedulingProblem, budget: Budget, hint: bool | None,
         searches.fast()
     log.debug("search done at %.3f s: %s", budget.elapsed(), found.notes)
     return found, built
+
+
+def _phase_bounds(problem: SchedulingProblem, budget: Budget, found: _Search, work: float) -> PhaseBounds | None:
+    """When order rules cut the tasks into phases (phases.py), each phase solved alone on this
+    thread: a bound on the objective, and the phases' schedules together as a candidate."""
+    phases = order_phases(problem) if sum(len(t.options) for t in problem.tasks) <= PHASES_MAX_OPTIONS else None
+    if not phases:
+        return None
+    p = budget.parameters
+    limit = work / DTIME_PER_S * PHASE_SHARE / len(phases)
+    sub = SolveParameters(time_limit_s=limit, workers=1, seed=p.seed, reproducible=p.reproducible,
+                          wall_limit_s=max(0.01, budget.wall_left()))
+    result = phase_bounds(problem, phases, solve, sub, OBJECTIVE_SCALE)
+    if not result.reproducible:
+        budget.note_wall_stop()  # the clock cut a phase's solve: what came of it is no fixed function
+    found.objective_bound = max(found.objective_bound, result.total / OBJECTIVE_SCALE)
+    found.best = _better(found.best, _candidate(problem, result.choices, "cp_sat"))
+    log.debug("phases done at %.3f s: bounds %s", budget.elapsed(), result.bounds)
+    return result
 
 
 def solve(problem: SchedulingProblem, parameters: SolveParameters | None = None, *, hint: bool | None = None,
