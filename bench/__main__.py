@@ -59,8 +59,13 @@ def _run(which: set[str], args: argparse.Namespace, results: dict) -> None:
     if "latency" in which:
         from bench.latency import bench_big_plan, bench_latency
 
+        from bench.latency_corpus import bench_corpus
+
         results["latency"] = bench_latency(parameters)
         results["big_plan"] = bench_big_plan(parameters, runs=args.repeat)
+        # The corpus row measures the defaults users get: no lifted wall cap.
+        results["latency_corpus"] = bench_corpus(parameters.model_copy(update={"wall_limit_s": None}),
+                                                 sample_every=args.corpus_sample_every)
     if "scaling" in which:
         from bench.scaling import bench_scaling
 
@@ -119,6 +124,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scenarios", type=int, default=None,
                         help="adapt: random fault scenarios (default 30); soak: scenarios in all (default 110: "
                              "100 demo runs, 5 service restarts, 5 router outages)")
+    parser.add_argument("--corpus-sample-every", type=int, default=12, metavar="K",
+                        help="latency: every K-th planned corpus mission in a fresh process (default 12)")
     parser.add_argument("--latency-runs", type=int, default=10, help="adapt: in-process runs per world (default 10)")
     args = parser.parse_args(argv)
     which = set(KINDS) if "all" in args.which else set(args.which)
@@ -127,7 +134,7 @@ def main(argv: list[str] | None = None) -> None:
     results = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     results["machine"] = _machine()  # every section below was measured on it (run `make bench` to refresh all)
     _run(which, args, results)
-    for key in ("big_plan", *KINDS):
+    for key in ("big_plan", "latency_corpus", *KINDS):
         if key in results:
             (RESULTS / f"{key}.json").write_text(json.dumps(results[key], indent=2) + "\n")
     summary_path.write_text(json.dumps(results, indent=2) + "\n")

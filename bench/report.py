@@ -54,6 +54,42 @@ def _big_plan(r: dict) -> list[str]:
     return lines
 
 
+def _latency_corpus(r: dict) -> list[str]:
+    def row(name: str, summary: dict, unit: str) -> str:
+        return (f"| {name} | {summary['with_plan']} | {summary['p50_s']} | {summary['p95_s']} | {summary['max_s']} | "
+                f"{summary['over_1_5_s']} / {summary['over_3_s']} | {_pct(summary['proven_share'])} "
+                f"({summary['proven_optimal']}) | {summary['gap_over_1pct']} | {_pct(summary['worst_gap'])} |")
+
+    fresh = r["fresh"]
+    load = r["load_average"]
+    unproven = r["in_process"]["done_when"]["unproven"]
+    lines = [
+        "## Planning latency over the corpora (`python -m bench latency`)", "",
+        f"Every planned mission of the public corpus and of bench/corpus ({r['planned_cases']} cases whose "
+        f"expectation is a plan; {len(r['not_planned'])} of them got no plan: {', '.join(x['id'] for x in r['not_planned']) or '-'}), "
+        f"with their world flags and {_params(r['parameters'])} (the defaults). In-process: every mission, "
+        f"interpretation and grounding then `cp_models.solve`; its {r['distinct_problems']} distinct "
+        "problems are solved once each (a default solve is reproducible) and counted for every mission "
+        f"that grounds to them. Fresh process: {fresh['sample']}, `tessera plan MISSION ARGS --json`, wall "
+        "time from launch to exit, imports included. Done-when: missions of at most "
+        f"{r['done_when']['max_tasks']} tasks and {r['done_when']['max_agents']} agents. Load average "
+        f"(1, 5, 15 min) before {load['before']}, after the in-process part {load['after_in_process']}, "
+        f"after {load['after']}.", "",
+        "| population | plans | p50 s | p95 s | max s | over 1.5 s / 3 s | proven optimal | gap > 1% | worst gap |",
+        "|---|---|---|---|---|---|---|---|---|",
+        row("in-process solve, all", r["in_process"]["all"], "solve"),
+        row("in-process solve, Done-when", r["in_process"]["done_when"], "solve"),
+        row("fresh-process wall, sample", fresh["all"], "wall"),
+        row("fresh-process wall, sample, Done-when", fresh["done_when"], "wall"),
+        row("fresh-process solve, sample, Done-when", fresh["done_when_solve"], "solve"),
+        "",
+        f"Every schedule valid (independent checker): {r['in_process']['all_valid']}. Unproven missions "
+        f"(in-process, Done-when, {len(unproven)}): {', '.join(unproven[:40]) or '-'}"
+        f"{' ...' if len(unproven) > 40 else ''}.", "",
+    ]
+    return lines
+
+
 def _scaling(r: dict) -> list[str]:
     lines = [
         "## Scaling (`python -m bench scaling`)", "",
@@ -166,7 +202,7 @@ def _soak(data: dict) -> list[str]:
     return markdown(data)
 
 
-SECTIONS = {"latency": _latency, "big_plan": _big_plan, "scaling": _scaling, "big": _big, "fjsp": _fjsp,
+SECTIONS = {"latency": _latency, "big_plan": _big_plan, "latency_corpus": _latency_corpus, "scaling": _scaling, "big": _big, "fjsp": _fjsp,
             "sim": _sim, "demo": _demo, "estimates": _estimates, "security": _security, "adapt": _adapt,
             "soak": _soak}
 
