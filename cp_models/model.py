@@ -580,6 +580,17 @@ class _Builder:
                 model.add(b <= self.start[t])
             barriers.append(b)
         barriers.append(self.makespan)
+        # Redundant: each agent's and each zone's work in a phase fits between its barriers
+        # (measured: "E please, going from top to bottom" proven in 2.3 s with it, not in 10 without).
+        resources = self.resources_of()
+        for k, phase in enumerate(phases.phases):
+            per: dict[str, list[OptionKey]] = defaultdict(list)
+            for t in phase.task_ids:
+                for j in range(len(d.task_by_id[t].options)):
+                    for r in resources[t, j]:
+                        per[r].append((t, j))
+            for keys in per.values():
+                model.add(d.workload(keys, self.presence) <= barriers[k + 1] - barriers[k])
         for k, (phase, bound) in enumerate(zip(phases.phases, phases.bounds)):
             if bound:
                 effort = sum(o.effort_millipoints * self.presence[t, j] for t in phase.task_ids
