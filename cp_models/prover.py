@@ -1,4 +1,4 @@
-"""A search that proves: single-threaded CP-SAT configured for lower bounds, in two phases.
+"""A search that proves: single-threaded CP-SAT configured for lower bounds, in phases.
 
 The full search (CP-SAT's default single-threaded search) finds good schedules but proves slowly:
 on the letter H it improves its objective one tick at a time and needs 0.26 deterministic seconds
