@@ -488,7 +488,7 @@ class EstimateReply(_Message):
 _MESSAGES = (WorldLayout, LayoutRequest, AgentProfile, AgentState, TaskAssignment, ClearAssignment, TaskCancel,
              TaskEvent, BlockPose, EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault)
 _SINCE_3_MESSAGES = (LayoutRequest,)
-Message = Annotated[Union[_MESSAGES], Field(discriminator="type")]
+Message = Annotated[Union[_MESSAGES], Field(discriminator="type")]  # noqa: UP007 (a Union over the tuple: | cannot spell it)
 _MESSAGE = TypeAdapter(Message)
 M = TypeVar("M", bound=BaseModel)
 

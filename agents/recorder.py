@@ -79,7 +79,7 @@ class MissionRecorder:
                       static=True)
         for b in lay.blocks:
             self._block(b.id, (b.position_m[0], b.position_m[1], b.size_m / 2), at=0.0)
-        for agent, task, start, end in sorted(plan_rows, key=lambda r: r[2]):
+        for agent, _task, start, end in sorted(plan_rows, key=lambda r: r[2]):
             self._log(f"timeline/{agent}/planned", rr.Scalars(1.0), at=start)
             self._log(f"timeline/{agent}/planned", rr.Scalars(0.0), at=end)
         for a in lay.agents:

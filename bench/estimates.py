@@ -62,7 +62,9 @@ def _errors(pairs: list[tuple[float, float]]) -> dict:
         return {}
     absolute = sorted(abs(e - a) for e, a in pairs)
     relative = sorted(abs(e - a) / a for e, a in pairs)
-    p90 = lambda xs: xs[0] if len(xs) == 1 else statistics.quantiles(xs, n=10, method="inclusive")[-1]
+    def p90(xs: list[float]) -> float:
+        return xs[0] if len(xs) == 1 else statistics.quantiles(xs, n=10, method="inclusive")[-1]
+
     return {"median_s": round(statistics.median(absolute), 3), "p90_s": round(p90(absolute), 3),
             "median_rel": round(statistics.median(relative), 4), "p90_rel": round(p90(relative), 4),
             "mean_signed_s": round(statistics.fmean(e - a for e, a in pairs), 3)}

@@ -14,7 +14,8 @@ connected, then:
 It writes each request's status and latency, the quantiles, the service's CPU (its worker
 processes and the agents' included), the load average before and after, and the machine to
 service_load.json (service_load_varied.json with --varied, ..._no_workers.json with
---no-workers), in bench/results/ with --save, else in eval-results/bench/. Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
+--no-workers), in bench/results/ with --save, else in eval-results/bench/.
+Goal on 2 cores: chat p99 <= 3 s for 50, /healthz <= 0.5 s.
 """
 
 from __future__ import annotations

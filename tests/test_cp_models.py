@@ -88,7 +88,9 @@ def test_allowed_agents_and_max_tasks():
 def test_zones_and_separation_forbid_overlap():
     sources = [Source(id="s1", zone="stock", block_ids=["x1", "x2"]), Source(id="s2", zone="stock", block_ids=["y1", "y2"])]
     agents = [Agent(id="h", kind="human"), Agent(id="r", kind="manipulator")]
-    tasks = [Task(id=f"t{i}", cell=(i, 0), options=[Option(agent_id=a, source_id=src, duration_ms=1000) for a in "hr" for src in ("s1", "s2")]) for i in range(4)]
+    tasks = [Task(id=f"t{i}", cell=(i, 0),
+                  options=[Option(agent_id=a, source_id=src, duration_ms=1000) for a in "hr" for src in ("s1", "s2")])
+             for i in range(4)]
     zoned = SchedulingProblem(agents=agents, sources=sources, tasks=tasks,
                               constraints=[ExclusiveZones(id="z", description="one at a time in the stock")])
     s = cp.solve(zoned, PARAMS)

@@ -105,7 +105,9 @@ def test_unanswered_and_zero_durations_keep_the_built_in_model():
 def test_a_declined_cell_nobody_else_reaches_is_explained_with_the_agents_reason():
     world = default_world()
     reason = "IK does not converge for the cell [1, 0]"
-    rule = lambda q: AgentEstimate(False, 0.0, reason) if tuple(q.cell) == (1, 0) else AgentEstimate(True, 5.0)
+    def rule(q):
+        return AgentEstimate(False, 0.0, reason) if tuple(q.cell) == (1, 0) else AgentEstimate(True, 5.0)
+
     spec = MissionSpec(goal=CellsGoal(cells=[(1, 0), (1, 1)]))
     with pytest.raises(InvalidMission) as info:
         ground_with_estimates(spec, world, answering(rule))
@@ -115,7 +117,9 @@ def test_a_declined_cell_nobody_else_reaches_is_explained_with_the_agents_reason
 
 def test_a_rule_that_needs_a_declined_agent_names_both():
     world = default_world()
-    rule = lambda q: AgentEstimate(False, 0.0, "the gripper is broken") if q.agent_id == "r1" else AgentEstimate(True, 4.0)
+    def rule(q):
+        return AgentEstimate(False, 0.0, "the gripper is broken") if q.agent_id == "r1" else AgentEstimate(True, 4.0)
+
     spec = MissionSpec(goal=CellsGoal(cells=[(2, 5), (3, 5)]),
                        rules=[AssignRule(agent_kind="manipulator", selector=Selector(kind="cells", cells=[(2, 5)]))])
     with pytest.raises(InfeasibleMission) as info:

@@ -50,8 +50,6 @@ def test_a_colour_with_a_part_after_a_preposition_colours_that_part(form, colour
 @pytest.mark.parametrize("mission", ["Build an O with red corners and a blue bottom row",
                                      "Build an L with a red stem and a blue bottom row"])
 def test_two_colours_on_shared_cells_are_asked_back(mission):
-    from planner_service.errors import ClarificationNeeded
-
     with pytest.raises(ClarificationNeeded, match="which colour should"):
         ground(parse_mission(mission), default_world())
 

@@ -12,7 +12,6 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 from test_sim_world import default_layout, wide_layout  # noqa: E402
 
-import sim  # noqa: F401  (first: it picks the offscreen GL backend before mujoco is imported)
 from sim import RenderError, TableSim, UnknownObjectError, scene_xml  # noqa: E402
 from sim.scene import ARM_XML, arm_link_scale  # noqa: E402
 

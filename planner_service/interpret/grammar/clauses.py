@@ -11,8 +11,8 @@ from .entities import Agent, GlyphRef, Item, Part
 from .lexicon import C, CLAUSE_BREAKS, GETS_TO, LABEL_NOUNS
 from .tokens import SEPARATORS, Word
 
-__all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "is_part_label", "parts_at", "parts_ending_at", "predicate", "skip", "span_text", "split_clauses",
-           "words_of"]
+__all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "is_part_label", "parts_at", "parts_ending_at",
+           "predicate", "skip", "span_text", "split_clauses", "words_of"]
 
 LOOK = 12  # how far a rule looks for the other end of a relation
 _VERBS = (C.DO, C.PASSIVE, C.GIVE, C.LET)
