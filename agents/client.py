@@ -31,6 +31,7 @@ from pydantic import ValidationError
 from .bus import Bus
 from .inbound import DropLog, receive
 from .protocol import (
+    SUPPORTED_VERSIONS,
     AgentProfile,
     AgentProgress,
     AgentState,
@@ -40,7 +41,6 @@ from .protocol import (
     EstimateRequest,
     FailureCode,
     Keys,
-    SUPPORTED_VERSIONS,
     SimFault,
     TaskAssignment,
     TaskCancel,

@@ -344,7 +344,7 @@ class ClearAssignment(_Message):
     therbligs: list[Therblig] = []
 
 
-TaskMessage = Annotated[Union[TaskAssignment, ClearAssignment, TaskCancel], Field(discriminator="type")]
+TaskMessage = Annotated[TaskAssignment | ClearAssignment | TaskCancel, Field(discriminator="type")]
 
 
 class TaskEvent(_Message):

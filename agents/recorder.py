@@ -18,8 +18,8 @@ from pydantic import ValidationError
 from sim.scene import TableSim
 
 from .bus import Bus
-from .world_source import sim_world
 from .protocol import AgentState, BlockPose, ClearAssignment, Keys, PlanUpdate, TaskAssignment, TaskEvent, WorldLayout, decode
+from .world_source import sim_world
 
 __all__ = ["MissionRecorder", "render_snapshot"]
 

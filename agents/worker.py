@@ -16,11 +16,11 @@ from .bus import ZenohBus
 from .credentials import Credentials, read_password
 from .errors import AgentsError, CredentialsError
 from .human import HumanWorker, terminal_confirm
-from .world_source import fetch_world_layout, load_world_layout
 from .manipulator import ManipulatorWorker
 from .pacing import parse_speed
 from .protocol import Keys
 from .stopping import stop_on_signals
+from .world_source import fetch_world_layout, load_world_layout
 
 __all__ = ["DEFAULT_ENDPOINT", "ORPHAN_TIMEOUT_S", "main"]
 

@@ -59,7 +59,6 @@ def _run(which: set[str], args: argparse.Namespace, results: dict, folder: Path)
                                     wall_limit_s=args.wall_limit)
     if "latency" in which:
         from bench.latency import bench_big_plan, bench_latency
-
         from bench.latency_corpus import bench_corpus
 
         results["latency"] = bench_latency(parameters)

@@ -26,14 +26,14 @@ from pathlib import Path
 
 import cp_models as cp
 from agents.bus import InMemoryBus
+from agents.faults import FaultInjector, parse_fault
 from agents.instant import InstantAgent
 from planner_service.domain.spec import CellsGoal, MissionSpec, ObjectiveWeights
 from planner_service.domain.world import World, default_world
 from planner_service.execution.dispatcher import Dispatcher
-from agents.faults import FaultInjector, parse_fault
 from planner_service.execution.run_view import fault_hook
-from planner_service.execution.world_layout import world_layout
 from planner_service.execution.stored_plan import StoredPlan
+from planner_service.execution.world_layout import world_layout
 from planner_service.grounding import ground
 from planner_service.pipeline import plan
 

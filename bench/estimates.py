@@ -24,16 +24,16 @@ from pathlib import Path
 
 import cp_models as cp
 from agents.bus import ZenohBus
-from agents.world_source import sim_world
 from agents.protocol import Keys, encode
+from agents.world_source import sim_world
+from planner_service.cli.demo_run import run_demo
 from planner_service.domain.durations import estimate_task
 from planner_service.domain.world import World, default_world
-from planner_service.cli.demo_run import run_demo
 from planner_service.execution.estimates import EstimateGatherer, EstimateScope
-from planner_service.service.worker_pool import spawn_workers, stop_workers
 from planner_service.execution.world_layout import world_layout
 from planner_service.grounding import ground_with_estimates
 from planner_service.interpret.grammar import parse_mission
+from planner_service.service.worker_pool import spawn_workers, stop_workers
 from sim.arm import ArmController
 from sim.estimate import ArmEstimator
 from sim.scene import TableSim

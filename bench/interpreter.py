@@ -28,8 +28,8 @@ from planner_service.cli.options import world_from_args
 from planner_service.errors import MissionError
 from planner_service.evaluation.harness import DEFAULT_CORPUS, evaluate, load_corpus
 from planner_service.interpret.grammar import parse_mission, read
-from planner_service.interpret.grammar.meaning import meaningful
 from planner_service.interpret.grammar.lexicon import PHRASES
+from planner_service.interpret.grammar.meaning import meaningful
 from planner_service.interpret.llm import OfflineModel
 
 ROOT = Path(__file__).resolve().parent.parent

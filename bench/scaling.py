@@ -111,7 +111,6 @@ def _tessera_solve(path: Path, *flags: str) -> dict:
     and its own peak memory."""
     import subprocess
     import sys
-
     import threading
 
     tessera = str(Path(sys.executable).with_name("tessera"))

@@ -10,7 +10,6 @@ never pays for it.
 
 from __future__ import annotations
 
-
 # Each public name and the module of this package that defines it.
 _WHERE = {
     "check_schedule": "checker",

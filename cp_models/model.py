@@ -36,10 +36,9 @@ from functools import cached_property, reduce
 from math import gcd
 
 from .assemble import Choice
-from .cp_sat import cp_model
 from .conflicts import ConflictGraph, clique_cover, conflict_graph
+from .cp_sat import cp_model
 from .phases import PhaseBounds
-from .symmetry import interchangeable_agents
 from .problem import (
     AllowedAgents,
     Deadline,
@@ -52,6 +51,7 @@ from .problem import (
     Task,
     exclusive_zone_sets,
 )
+from .symmetry import interchangeable_agents
 
 __all__ = ["OBJECTIVE_SCALE", "BuiltModel", "ModelData", "build_model", "model_data"]
 

@@ -2,7 +2,8 @@
 group's own optimum bounds its share of the objective.
 
 "Build an H, the corners last" has two phases: the seven inner cells, then the four corners; "legs
-first, then the bar" two as well (both legs, then the bar); "row by row" has one per row. No task of a phase may start before every task of the phase before has
+first, then the bar" two as well (both legs, then the bar); "row by row" has one per row. No task of a phase
+may start before every task of the phase before has
 ended, so the makespan is at least the sum of the phases' spans, and the objective (time weight *
 makespan + effort weight * effort) at least the sum over the phases of time weight * span + effort
 weight * the phase's effort. Each phase alone is a smaller problem of the same kind, and a

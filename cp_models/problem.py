@@ -13,7 +13,7 @@ the Schedule reports the total in points).
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import AliasChoices, BaseModel, ConfigDict, Field, model_validator
 
@@ -144,7 +144,7 @@ class Separation(_Named):
 
 
 Constraint = Annotated[
-    Union[AllowedAgents, MaxTasks, Order, Deadline, ExclusiveZones, Separation],
+    AllowedAgents | MaxTasks | Order | Deadline | ExclusiveZones | Separation,
     Field(discriminator="kind"),
 ]
 

@@ -52,10 +52,10 @@ from .explain import explain_infeasibility
 from .greedy import best_greedy_choices
 from .lns import Lns
 from .model import OBJECTIVE_SCALE, BuiltModel, build_model
-from .problem import SchedulingProblem
-from .schedule import Schedule, SolveParameters, SolveStatus, StopReason
 from .phases import PhaseBounds, order_phases, phase_bounds
+from .problem import SchedulingProblem
 from .prover import PROVE_SHARE, Proof, prove
+from .schedule import Schedule, SolveParameters, SolveStatus, StopReason
 from .search import DTIME_PER_S, Budget, Run, Stop, configure
 from .symmetry import canonical
 from .warm_start import warm_start_choices

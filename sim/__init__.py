@@ -14,11 +14,11 @@ from ._gl import choose_gl_backend
 choose_gl_backend()  # before the first `import mujoco`
 
 from .arm import ArmController  # noqa: E402
-from .errors import AgentKindError, SimWorldError, RenderError, SimError, TaskError, UnknownObjectError  # noqa: E402
+from .errors import AgentKindError, RenderError, SimError, SimWorldError, TaskError, UnknownObjectError  # noqa: E402
 from .hand import HandController  # noqa: E402
-from .world import AgentSpec, BlockSpec, StockSpec, SimWorld  # noqa: E402
 from .results import PHASES, PlaceResult  # noqa: E402
 from .scene import TableSim, scene_xml  # noqa: E402
+from .world import AgentSpec, BlockSpec, SimWorld, StockSpec  # noqa: E402
 
 __all__ = [
     "PHASES",

@@ -35,10 +35,10 @@ import numpy as np
 
 from .errors import AgentKindError, SimWorldError, UnknownObjectError
 from .kinematics import ArmIK, down_quat, min_jerk, trapezoid, trapezoid_duration_s, wrap_angle, yaw_of_quat
-from .world import AgentSpec
 from .results import Failure, PlaceResult, place_result
-from .target import Target
 from .scene import TableSim
+from .target import Target
+from .world import AgentSpec
 
 __all__ = ["ARM_TIMING", "ArmController", "PlaceResult"]
 

@@ -466,7 +466,7 @@ class TableSim:
             renderer.close()
         self._renderers.clear()
 
-    def __enter__(self) -> "TableSim":
+    def __enter__(self) -> TableSim:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -11,11 +11,11 @@ from __future__ import annotations
 import json
 import os
 import threading
-import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
-from typing import Any, Callable, Literal
+from typing import Any, Literal
 
 __all__ = [
     "GOOD_L",

@@ -200,8 +200,8 @@ def test_late_by_is_only_shown_when_planned_and_actual_share_a_clock():
 
     from rich.console import Console
 
-    from planner_service.domain.status import TaskStatus
     from planner_service.cli.demo_run import comparison_table
+    from planner_service.domain.status import TaskStatus
 
     task = SimpleNamespace(task_id="place_1_0", agent_id="r1", cell=(1, 0), planned_start_s=0.0, planned_end_s=60.0,
                            started_s=0.5, ended_s=2.0, status=TaskStatus.DONE)

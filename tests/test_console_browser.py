@@ -191,10 +191,6 @@ def attr(page: Page, selector: str, name: str) -> list[str]:
     return [node.get_attribute(name) for node in page.locator(selector).all()]
 
 
-def attr(page: Page, selector: str, name: str) -> list[str]:
-    return [node.get_attribute(name) for node in page.locator(selector).all()]
-
-
 def test_two_failed_grasps_are_repaired_and_the_console_draws_both_replans(browser, tmp_path):
     # Its own service: the first one's table holds the built L already, where another L has nothing
     # to do. The first grasps of r1 and of h1 fail (the block slips back down): two repairs close

@@ -13,14 +13,14 @@ from scripted import ScriptedAgent
 
 import cp_models as cp
 from agents.bus import InMemoryBus
+from agents.faults import FaultInjector, parse_fault
 from agents.protocol import BlockPose, Keys, TaskAssignment, TaskEvent, decode, encode
 from planner_service.domain.status import ExecutionOutcome, TaskKind, TaskStatus
 from planner_service.domain.world import default_world
 from planner_service.execution.dispatcher import Dispatcher
-from agents.faults import FaultInjector, parse_fault
+from planner_service.execution.live_table import LiveTable
 from planner_service.execution.run_view import fault_hook
 from planner_service.execution.world_layout import world_layout
-from planner_service.execution.live_table import LiveTable
 from planner_service.pipeline import plan
 
 PARAMS = cp.SolveParameters(time_limit_s=5, workers=2, seed=0)

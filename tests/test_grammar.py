@@ -11,12 +11,11 @@ from datetime import timedelta
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from readings import meaning, question
 
 from planner_service.domain.spec import AssignRule, MissionSpec, OrderRule, SequenceRule
 from planner_service.errors import ClarificationNeeded, InvalidMission, MissionError, NotUnderstood
 from planner_service.interpret.grammar import parse_fragment, parse_mission, read
-from readings import meaning, question
-
 
 # --- every class, in phrasings of our own ---------------------------------------------------------
 

@@ -7,9 +7,9 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from readings import meaning, question
 
 from planner_service.interpret.grammar import parse_mission
-from readings import meaning, question
 
 TIMES = ["5pm", "5 pm", "3 o'clock", "noon", "lunch", "tomorrow", "monday", "half past ten", "end of day", "14:00",
          "four thirty pm", "my meeting at 14:00", "the weekend", "midnight"]

@@ -3,9 +3,10 @@ rest of a coloured part, a colour after parts an agent was given."""
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-import pytest
+from readings import meaning, question
 
 from planner_service.domain.targets import select_cells
 from planner_service.domain.world import default_world
@@ -13,8 +14,6 @@ from planner_service.errors import ClarificationNeeded
 from planner_service.grounding import ground
 from planner_service.grounding.rules import colour_of_cells as _colour_of_cells
 from planner_service.interpret.grammar import parse_mission
-from readings import meaning, question
-
 
 PART_COLOURS = [("make {p} of the {g} {c}", "{m} in {c}"), ("paint {p} of the {g} {c}", "{m} in {c}"),
                 ("{p} of the {g} in {c}", "{m} in {c}")]

@@ -6,7 +6,6 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from readings import meaning, question
 
 AGENTS = {"robot": ["the robot", "the arm", "robot"], "human": ["the person", "the human", "human"]}

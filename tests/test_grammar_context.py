@@ -7,10 +7,10 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from readings import meaning, question
 
 from planner_service.errors import NotUnderstood
 from planner_service.interpret.grammar import parse_mission
-from readings import meaning, question
 
 REQUESTS = [("Build an L", ["build the letter L"]),
             ("Build a T; the human places the top bar", ["build the letter T", "the human places the top bar"]),

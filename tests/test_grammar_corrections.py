@@ -7,9 +7,9 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from readings import meaning
 
 from planner_service.interpret.grammar import parse_mission
-from readings import meaning
 
 MARKERS = ["no wait,", "wait no,", "sorry,", "I mean", "or rather", "scratch that,", "correction:", "no sorry,",
            "actually no,", "my mistake,", "hmm no,"]

@@ -7,7 +7,6 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from readings import meaning, question
 
 COUNTS = {"two": 2, "2": 2, "three": 3, "a pair of": 2, "a couple of": 2}

@@ -3,13 +3,12 @@ named side by side, one glyph counted, things left unnamed asked back, sizes and
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-import pytest
-
-from planner_service.interpret.grammar import parse_mission
 from readings import meaning, question
 
+from planner_service.interpret.grammar import parse_mission
 
 GOALS = [("Build an L", "L"), ("Make a T", "T"), ("Could you build an E", "E"), ("I'd like an H", "H"),
          ("Assemble the letter F", "F")]

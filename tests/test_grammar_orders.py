@@ -3,12 +3,10 @@ orders said as a place in time, an order said of a part an agent places, sweeps.
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-import pytest
-
 from readings import meaning
-
 
 JOINS = ["; ", ". ", ", ", " and "]
 

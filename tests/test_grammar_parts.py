@@ -3,16 +3,15 @@ nothing else, an H's uprights."""
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-import pytest
+from readings import meaning, question
 
 from planner_service.domain.world import default_world
 from planner_service.errors import ClarificationNeeded
 from planner_service.grounding import ground
 from planner_service.interpret.grammar import parse_mission
-from readings import meaning, question
-
 
 AGENTS = {"human": ["the human", "the person", "the operator", "the coworker"],
           "robot": ["the robot", "the arm", "the robot arm", "the cobot"]}

@@ -7,8 +7,8 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from readings import meaning, question
+
 from planner_service.domain.world import default_world
 from planner_service.grounding import ground
 from planner_service.interpret.grammar import parse_mission

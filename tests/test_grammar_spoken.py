@@ -7,10 +7,10 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from readings import meaning
 
 from planner_service.interpret.grammar import parse_mission
 from planner_service.interpret.grammar.lexicon import LETTER_NAMES, PLAIN_LETTER_NAMES
-from readings import meaning
 
 # a letter name that is also an everyday word is read as a letter only where a letter is expected
 NAMES = sorted(LETTER_NAMES.items())

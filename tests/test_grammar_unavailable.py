@@ -6,7 +6,6 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from readings import meaning
 
 ROBOTS = ["the robot", "the arm", "our robot arm", "the cobot", "robot"]

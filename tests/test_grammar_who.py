@@ -3,17 +3,16 @@ whole glyph, hands kept off a part, parts going to an agent."""
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-import pytest
+from readings import meaning
 
 from planner_service.domain.targets import select_cells
 from planner_service.domain.world import default_world
 from planner_service.grounding import ground
 from planner_service.grounding.rules import assigned_cells
 from planner_service.interpret.grammar import parse_mission
-from readings import meaning
-
 
 JOINS = ["; ", ". ", ", ", " and "]
 

@@ -13,6 +13,7 @@ import pytest
 from conftest import ROOT
 from fastapi.testclient import TestClient
 from scripted import ScriptedAgent
+
 from agents.bus import InMemoryBus
 from agents.instant import InstantAgent
 from planner_service import package_version

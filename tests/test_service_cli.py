@@ -9,7 +9,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import httpx
 from conftest import ROOT
@@ -18,9 +17,9 @@ from fastapi.testclient import TestClient
 
 from agents.bus import InMemoryBus
 from planner_service.domain.world import default_world
-from planner_service.service.worker_pool import pool_workers, spawn_workers, stop_workers
 from planner_service.service.app import create_app
 from planner_service.service.route import ServiceRoute
+from planner_service.service.worker_pool import pool_workers, spawn_workers, stop_workers
 from planner_service.settings import Settings
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),

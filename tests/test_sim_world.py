@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from sim.errors import SimWorldError, SimError, UnknownObjectError
-from sim.world import AgentSpec, BlockSpec, StockSpec, SimWorld
+from sim.errors import SimError, SimWorldError, UnknownObjectError
+from sim.world import AgentSpec, BlockSpec, SimWorld, StockSpec
 
 DEFAULT_BLOCKS = (
     ("b01", "red", -0.38, 0.10), ("b02", "red", 0.38, -0.10), ("b03", "blue", -0.38, 0.04),

@@ -6,7 +6,6 @@ It tests the truth of the closed loop, not a wish: what it finds is what the pla
 
 from __future__ import annotations
 
-
 from bench.soak import run_soak
 
 SEED = 0

@@ -8,7 +8,7 @@ resolves. The JSON schema of this model is what LLM adapters are shown (prompts/
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -197,7 +197,7 @@ class CellsGoal(_Spec):
     cells: list[Cell] = Field(min_length=1)
 
 
-Goal = Annotated[Union[GlyphGoal, CellsGoal], Field(discriminator="type")]
+Goal = Annotated[GlyphGoal | CellsGoal, Field(discriminator="type")]
 
 
 class BlockRule(_Spec):
@@ -357,7 +357,7 @@ class SeparationRule(_Rule):
 
 
 Rule = Annotated[
-    Union[AssignRule, OrderRule, SequenceRule, MaxBlocksRule, ShareRule, MostRule, DeadlineRule, SeparationRule],
+    AssignRule | OrderRule | SequenceRule | MaxBlocksRule | ShareRule | MostRule | DeadlineRule | SeparationRule,
     Field(discriminator="type"),
 ]
 

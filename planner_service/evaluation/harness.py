@@ -14,7 +14,7 @@ import json
 import math
 import time
 from collections.abc import Callable, Sequence
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -193,7 +193,7 @@ async def evaluate(
     in_prompt_ids = {e.get("id") for e in examples}
     in_prompt_missions = {e["mission"].strip().lower() for e in examples}
     metered = MeteredModel(model)
-    started_at = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    started_at = datetime.now(UTC).isoformat(timespec="seconds")
     started = time.perf_counter()
     results = []
     for case in cases:

@@ -37,7 +37,7 @@ from planner_service.grounding.table_plan import plan_table
 
 from .live_table import LiveTable, cells_phrase
 from .plan_state import LATE_TOLERANCE, PlanState
-from .repairs import Impossible, RepairContext, RepairJob, Repaired, RepairRequest, excluded_agents, is_frozen
+from .repairs import Impossible, RepairContext, Repaired, RepairJob, RepairRequest, excluded_agents, is_frozen
 from .share_change import Shares, describe_change
 from .tasks import ACTIVE, FINISHED, OPEN, Failure, TaskRecord
 

@@ -33,7 +33,8 @@ from .http_errors import install_error_handlers
 from .limits import BodyLimit
 from .missions import MissionManager
 from .offload import Offload
-from .routes import agents, chat, console, docs, health, missions, world as world_routes
+from .routes import agents, chat, console, docs, health, missions
+from .routes import world as world_routes
 from .store import Store
 from .worker_pool import running_worker, spawn_workers, stop_workers
 

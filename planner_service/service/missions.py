@@ -19,9 +19,9 @@ table took: the table is the source, read it then.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import hashlib
 import json
-import concurrent.futures
 import logging
 import queue
 import threading

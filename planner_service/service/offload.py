@@ -26,8 +26,8 @@ import itertools
 import logging
 import multiprocessing
 import os
-from concurrent.futures.process import BrokenProcessPool
 from collections.abc import Callable
+from concurrent.futures.process import BrokenProcessPool
 from enum import IntEnum
 from typing import Any, TypeVar
 

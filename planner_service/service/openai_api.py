@@ -30,7 +30,7 @@ from sse_starlette.sse import EventSourceResponse
 
 from .chat import ChatService
 from .cpu_tasks import replay_turns
-from .deps import authorize, known_query, chat_of
+from .deps import authorize, chat_of, known_query
 from .http_errors import ApiError, error_responses, openai_error
 from .route import ServiceRoute
 from .store import Store

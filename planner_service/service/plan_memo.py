@@ -11,7 +11,8 @@ The key says everything the plan depends on (MissionManager builds it): the agen
 covered by their sessions and scopes (execution/estimates.py), so an agent that reconnects or
 reports another profile changes the key. What is kept for later requests is only what a new
 planning could not better: a schedule proven optimal by a reproducible solve (not one the wall
-clock stopped), planned while every agent it asked answered (an agent silent then may answer now). Requests that arrive while the first is being planned share its outcome whatever it
+clock stopped), planned while every agent it asked answered (an agent silent then may answer now). Requests
+that arrive while the first is being planned share its outcome whatever it
 is, a refusal included (they would have been planned at the same moment, with the same inputs);
 if that planning is cancelled (its client left), the next of them plans in its place.
 """

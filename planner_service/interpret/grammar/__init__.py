@@ -44,9 +44,9 @@ from .clock import QUESTION as CLOCK_QUESTION
 from .clock import clock_times
 from .context import background
 from .entities import Agent, Part, chunk
+from .goal import MAX_TEXT, WHAT, find_goal
 from .lexicon import C
 from .meaning import unclaimed_meaning
-from .goal import MAX_TEXT, WHAT, find_goal
 from .pronouns import resolve_agents
 from .reading import Reading
 from .retract import retract

@@ -8,7 +8,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from .entities import Agent, GlyphRef, Item, Part
-from .lexicon import C, CLAUSE_BREAKS, GETS_TO, LABEL_NOUNS
+from .lexicon import CLAUSE_BREAKS, GETS_TO, LABEL_NOUNS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "is_part_label", "parts_at", "parts_ending_at",

@@ -7,7 +7,8 @@ finished within 90 seconds"), the duration is the plan's deadline and the clock 
 asked back, offering a duration instead. After 'at', 'for' or 'around' only a time that can be nothing else
 counts ("ready at 14:30", "for 3pm"); an hour with a part of the day is one ("by 3 this afternoon"). A clock time in
 a sentence that asks nothing ("Quick one before I leave for the weekend.", "We have visitors at 14:00.") or tells
-what happened ("I only got in at 10am") is the story's, left to the context. One pass over the words, before the context and the goal read them; the words are
+what happened ("I only got in at 10am") is the story's, left to the context. One pass over the words, before
+the context and the goal read them; the words are
 the lexicon's (CLOCK_WORDS, CLOCK_PREPS, LOOSE_CLOCK_PREPS, DAY_PARTS).
 """
 
@@ -15,8 +16,8 @@ from __future__ import annotations
 
 import re
 
-from .lexicon import CLOCK_PREPS, CLOCK_WORDS, DAY_PARTS, LOOSE_CLOCK_PREPS, STORY_SUBJECTS, C
 from .context import past
+from .lexicon import CLOCK_PREPS, CLOCK_WORDS, DAY_PARTS, LOOSE_CLOCK_PREPS, STORY_SUBJECTS, C
 from .word import Word
 
 __all__ = ["QUESTION", "clock_times", "on_the_clock"]

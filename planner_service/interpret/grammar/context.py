@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from .lexicon import (
     APOLOGIES,
-    C,
     DRAWING_STYLES,
     PAST_WORDS,
     POLITE_WORDS,
@@ -28,6 +27,7 @@ from .lexicon import (
     TIME_OPENERS,
     TIME_WORDS,
     WISH_VERBS,
+    C,
 )
 from .tokens import SEPARATORS, Word
 from .unavailable import unavailable

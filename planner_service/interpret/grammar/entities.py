@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .lexicon import (
-    C,
     EDGE_ADJECTIVES,
     EDGE_VERBS,
     INTENSIFIERS,
@@ -27,6 +26,7 @@ from .lexicon import (
     SURFACES,
     UNIT_LETTERS,
     WHOSE,
+    C,
 )
 from .tokens import Word
 

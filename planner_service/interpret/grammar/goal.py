@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import C, CAPITAL_WORDS, DRAWING_STYLES, MADE_WORDS, NUMBER_WORDS, NAME_POSSESSIVES, RECIPIENTS, WHOLE_WORDS
+from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, WHOLE_WORDS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]

@@ -6,7 +6,7 @@ from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Se
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import C, EVERYONE_WORDS, POSTURES, TIME_NOUNS, TOGETHER_WORDS
+from .lexicon import EVERYONE_WORDS, POSTURES, TIME_NOUNS, TOGETHER_WORDS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word

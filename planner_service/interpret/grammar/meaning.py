@@ -14,11 +14,11 @@ Which words carry meaning is data: `ABOUT` maps what a span can be about to the 
 
 from __future__ import annotations
 
-from .lexicon import C, CLAUSE_BREAKS, DRAWING_STYLES, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, SUBJECT_PRONOUNS, TELLERS
 from .clauses import span_text
 from .clock import QUESTION as CLOCK_QUESTION
 from .clock import on_the_clock
 from .context import past
+from .lexicon import CLAUSE_BREAKS, DRAWING_STYLES, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, SUBJECT_PRONOUNS, TELLERS, C
 from .reading import Reading
 from .word import Word
 

@@ -14,7 +14,7 @@ from planner_service.domain.spec import OrderRule, Selector, SequenceRule, Seque
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, skip
 from .entities import Agent, Item, Part
-from .lexicon import C, GOES_WORDS
+from .lexicon import GOES_WORDS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word

@@ -14,7 +14,7 @@ clause named (who.assign).
 
 from __future__ import annotations
 
-from .lexicon import C, OWNERS, PRONOUNS_FOR_ANY, PRONOUNS_FOR_PERSON, SUBJECT_PRONOUNS
+from .lexicon import OWNERS, PRONOUNS_FOR_ANY, PRONOUNS_FOR_PERSON, SUBJECT_PRONOUNS, C
 from .tokens import Word
 
 __all__ = ["resolve_agents"]

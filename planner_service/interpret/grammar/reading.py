@@ -27,7 +27,7 @@ from planner_service.domain.spec import (
 from .clauses import Clause, span_text, words_of
 from .context import plans_elsewhere
 from .entities import Agent, Item, Part
-from .lexicon import C, QUANTIFIERS, SUBJECT_POSSESSIVES, WH_WORDS
+from .lexicon import QUANTIFIERS, SUBJECT_POSSESSIVES, WH_WORDS, C
 from .parts import Ambiguous, check_count, resolve
 from .tokens import Word
 

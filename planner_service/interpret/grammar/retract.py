@@ -14,7 +14,7 @@ before, nothing is taken back.
 
 from __future__ import annotations
 
-from .lexicon import C, FORGET_WORDS, TAKE_BACK_OPENERS
+from .lexicon import FORGET_WORDS, TAKE_BACK_OPENERS, C
 from .word import Word
 
 __all__ = ["retract"]

@@ -10,7 +10,7 @@ lexicon's (UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES); one pass ove
 
 from __future__ import annotations
 
-from .lexicon import C, NOT_TODAY, STATE_VERBS, UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES
+from .lexicon import NOT_TODAY, STATE_VERBS, UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES, C
 from .word import Word
 
 __all__ = ["unavailable"]

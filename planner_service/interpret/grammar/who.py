@@ -9,7 +9,7 @@ from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Sel
 
 from .clauses import LOOK, Clause, Predicate, is_, is_part_label, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
-from .lexicon import C, AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS
+from .lexicon import AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word

@@ -10,8 +10,8 @@ from fastapi import APIRouter, Depends
 
 from ..deps import authorize, known_query, manager_of
 from ..http_errors import ERROR_RESPONSES
-from ..route import ServiceRoute
 from ..missions import MissionManager
+from ..route import ServiceRoute
 
 __all__ = ["router"]
 

@@ -14,8 +14,8 @@ from planner_service.domain.status import MissionStatus
 from ..deps import authorize, known_query, manager_of, store_of
 from ..event_stream import mission_events
 from ..http_errors import ERROR_RESPONSES, ApiError, error_responses
-from ..route import ServiceRoute
 from ..missions import MissionManager, MissionStateError, UnknownMission
+from ..route import ServiceRoute
 from ..store import Store
 
 __all__ = ["router"]
