@@ -142,8 +142,10 @@ def test_a_misplaced_block_is_redone_and_the_stray_cleared():
 
 
 def test_killing_the_only_arm_ends_at_once_naming_the_cells_only_it_reaches():
-    r = run(faults=["kill:r1@2done"])
-    assert r.report.outcome == ExecutionOutcome.IMPOSSIBLE
+    # Paced, and killed during its first task: whichever optimal order the solver picks, r1 has the
+    # row-0 cell still to place.
+    r = run(faults=["kill:r1@0.5s"], speed=1)
+    assert r.report.outcome == ExecutionOutcome.IMPOSSIBLE, r.report.message
     message = r.report.message
     assert "reachable only by r1, which disappeared" in message and "[1, 0]" in message
     assert any(t.status == TaskStatus.FAILED and t.cell[1] == 0 for t in r.report.tasks)

@@ -20,6 +20,7 @@ commands when the block also shows output.
 from __future__ import annotations
 
 import contextlib
+import importlib
 import json
 import re
 import shlex
@@ -164,7 +165,8 @@ def parse_only(line: str) -> None:
     parser = build_parser(Settings())
     for _, argv, _ in commands(line):
         args = parser.parse_args(argv)
-        assert callable(args.run)
+        command = importlib.import_module(f"planner_service.cli.{args.command_module}")
+        assert callable(command.run)
 
 
 @contextlib.contextmanager

@@ -79,8 +79,9 @@ def test_plan_json_and_text_say_what_ended_the_search(capsys):
     assert main(["plan", "Build the letter L", "--json"]) == 0
     schedule = json.loads(capsys.readouterr().out)["schedule"]
     assert schedule["stopped_by"] == "proof" and schedule["reproducible"] is True
-    assert main(["plan", "Build an X; keep the person at least 2 cells from the robot", "--time-limit", "10",
-                 "--wall-limit", "0.2"]) == 0
+    # Too big to prove in 0.2 s (the small missions are proven at once now: issue 21).
+    assert main(["plan", "Spell HELLO", "--grid", "24x8", "--blocks", "60", "--robots", "2", "--humans", "2",
+                 "--time-limit", "10", "--wall-limit", "0.2"]) == 0
     assert "ended by the time limit: not reproducible" in capsys.readouterr().out
     assert main(["solve", "--fjsp", str(MK10), "--time-limit", "0.3", "--fast", "--json"]) == 0
     schedule = json.loads(capsys.readouterr().out)["schedule"]
