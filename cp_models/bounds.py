@@ -90,7 +90,9 @@ class _WorkloadLp:
         for c_key, clique in enumerate(graph.cliques):
             for tid in clique:
                 cliques_of[tid].append(str(c_key))
-        neighbours = graph.neighbours()
+        # In the problem's order: set order changes from process to process (string hashing).
+        index = {t.id: i for i, t in enumerate(problem.tasks)}
+        neighbours = {t: sorted(near, key=index.__getitem__) for t, near in graph.neighbours().items()}
         self.x: dict[tuple[str, int], pywraplp.Variable] = {}
         own: dict[str, list[tuple[pywraplp.Variable, int]]] = defaultdict(list)
         self.servable = True
