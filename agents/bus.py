@@ -28,6 +28,7 @@ __all__ = ["Bus", "BusError", "Handle", "InMemoryBus", "ZenohBus", "zenoh_config
 Callback = Callable[[str, bytes], None]
 LivelinessCallback = Callable[[str, bool], None]
 QueryHandler = Callable[[bytes], bytes]
+RepliesCallback = Callable[[list[bytes]], None]
 
 
 class Handle(Protocol):
@@ -43,6 +44,7 @@ class Bus(Protocol):
     def serve(self, key: str, handler: QueryHandler) -> Handle: ...
     def query(self, key: str, payload: bytes = b"", timeout_s: float = 2.0) -> list[bytes]: ...
     def query_each(self, queries: Sequence[tuple[str, bytes]], timeout_s: float = 2.0) -> list[list[bytes]]: ...
+    def query_nowait(self, key: str, payload: bytes, on_done: RepliesCallback, timeout_s: float = 2.0) -> None: ...
     def connected(self) -> bool: ...
     def close(self) -> None: ...
 
@@ -170,6 +172,9 @@ class InMemoryBus:
     def query_each(self, queries: Sequence[tuple[str, bytes]], timeout_s: float = 2.0) -> list[list[bytes]]:
         return [self.query(key, payload, timeout_s) for key, payload in queries]
 
+    def query_nowait(self, key: str, payload: bytes, on_done: RepliesCallback, timeout_s: float = 2.0) -> None:
+        on_done(self.query(key, payload, timeout_s))  # one process: the handlers answer at once
+
     def connected(self) -> bool:
         return True  # one process: there is no router to lose
 
@@ -296,6 +301,27 @@ class ZenohBus:
             except Exception:  # zenoh's ZError: a malformed key, a closed session
                 pending.append(())
         return [[r.ok.payload.to_bytes() for r in replies if r.ok is not None] for replies in pending]
+
+    def query_nowait(self, key: str, payload: bytes, on_done: RepliesCallback, timeout_s: float = 2.0) -> None:
+        """Send a query and return at once: `on_done(replies)` is called once, on zenoh's thread,
+        when the query has ended (every queryable answered, or `timeout_s` passed). It must be
+        quick. A query zenoh refuses to send ends at once, with no replies."""
+        replies: list[bytes] = []
+        ended = threading.Event()
+
+        def on_reply(reply) -> None:
+            if reply.ok is not None:
+                replies.append(reply.ok.payload.to_bytes())
+
+        def on_end() -> None:
+            if not ended.is_set():  # once, however zenoh lets go of the handler
+                ended.set()
+                on_done(replies)
+
+        try:
+            self.session.get(key, zenoh.handlers.Callback(on_reply, on_end), payload=payload or None, timeout=timeout_s)
+        except Exception:  # zenoh's ZError: a malformed key, a closed session
+            on_end()
 
     def connected(self) -> bool:
         """A router is its own bus; a client is connected while it has a router (it reconnects by

@@ -177,7 +177,7 @@ def test_an_agent_that_never_answers_costs_one_time_out_and_is_not_waited_on_aga
     with silent_agent(endpoint, planner, "r1") as silent, \
             agent_session(endpoint, planner, world.agent("h1"), duration_s=4.0) as h1:
         held = silent.estimates
-        gatherer = EstimateGatherer(planner)
+        gatherer = EstimateGatherer(planner, answer_window_s=1.5)
         scope = EstimateScope.of(world, profiles(planner, "h1"))
         started = time.monotonic()
         gathered = gatherer.gather(scope, queries)
@@ -185,27 +185,46 @@ def test_an_agent_that_never_answers_costs_one_time_out_and_is_not_waited_on_aga
         assert len(held) == len(r1_queries)  # every question went out, none was answered
         assert gathered.silent == {"r1"}
         assert gathered.answered == len(h1.asked) == len(queries) - len(r1_queries)
-        # The round ended when the time-out did: about 0.5 s (loosely, for a loaded machine).
+        # The round ended when its time-out did: about 0.5 s (loosely, for a loaded machine).
         assert ESTIMATE_TIMEOUT_S - 0.05 <= waited < ESTIMATE_TIMEOUT_S + 0.4
 
         # The same planning's next round does not ask r1 again, and so does not wait on it.
-        estimator = gatherer.estimator(scope)
-        estimator(r1_queries[:5])
-        asked = len(held)
+        estimator = gatherer.estimator(scope, silent=["r1"])
         t0 = time.monotonic()
         estimator(r1_queries)
-        assert len(held) == asked and time.monotonic() - t0 < ESTIMATE_TIMEOUT_S / 2
-        # A planning started while another one waits on the same questions shares that wait.
+        assert len(held) == len(r1_queries) and time.monotonic() - t0 < ESTIMATE_TIMEOUT_S / 2
+        # Plannings started while the questions are still open wait for them (0.5 s at most), and
+        # do not ask them again.
         results: list = []
         threads = [threading.Thread(target=lambda: results.append(gatherer.gather(scope, r1_queries)))
                    for _ in range(2)]
-        held.clear()
         for t in threads:
             t.start()
         for t in threads:
             t.join(5)
-        assert len(held) == len(r1_queries)  # asked once, for both
-        assert all(r.silent == {"r1"} for r in results) and sum(r.asked for r in results) == len(r1_queries)
+        assert len(held) == len(r1_queries)
+        assert all(r.silent == {"r1"} and r.asked == 0 for r in results)
+        assert all(r.seconds < ESTIMATE_TIMEOUT_S + 0.4 for r in results)
+        # Once they closed unanswered (answer_window_s), the next planning asks again.
+        time.sleep(1.6)
+        again = gatherer.gather(scope, r1_queries)
+        assert again.asked == len(r1_queries) and len(held) == 2 * len(r1_queries)
+
+
+def test_an_answer_later_than_the_round_is_kept_for_the_next_planning(router):
+    endpoint, planner = router
+    world = default_world()
+    query = next(q for q in ground(parse_mission(L), world, estimates=EstimateTable()).estimate_queries
+                 if q.agent_id == "r1")
+    with agent_session(endpoint, planner, world.agent("r1"), duration_s=3.0, delay_s=0.8) as r1:
+        gatherer = EstimateGatherer(planner)
+        scope = EstimateScope.of(world, profiles(planner, "r1"))
+        first = gatherer.gather(scope, [query])
+        assert first.silent == {"r1"} and not first.table.answers  # the round did not wait for it
+        wait_until(lambda: gatherer.kept() == 1, "the late answer was not kept", timeout_s=5.0)
+        second = gatherer.gather(scope, [query])
+        assert second.asked == 0 and second.table.get(query).duration_s == 3.0
+        assert len(r1.asked) == 1
 
 
 def test_the_questions_of_a_round_go_out_at_once(router):

@@ -5,7 +5,9 @@ One `estimate_request` per (agent, source, cell) on `tessera/agents/{agent}/esti
 questions of a round go out at once and the round waits at most `timeout_s` (the protocol's 0.5 s)
 for all of them together: an agent that never answers costs one time-out per round, not one per
 question. An agent that left questions unanswered is reported `silent`, so that its planning does
-not wait on it again in a later round.
+not wait on it again in a later round. A question stays open longer than the round waits
+(`answer_window_s`, 5 s): an agent slower than that (an arm working through 80 questions of a
+cold start one after another) is not lost, its late answers are kept for the next plan.
 
 Answers are kept for as long as they hold, across missions: one gatherer serves the whole
 service. An answer depends on the agent as it is now, the table, and the two positions of its
@@ -47,6 +49,7 @@ from .world_layout import world_layout
 __all__ = ["ESTIMATE_TIMEOUT_S", "EstimateGatherer", "EstimateScope", "Gathered"]
 
 ESTIMATE_TIMEOUT_S = 0.5
+ANSWER_WINDOW_S = 5.0  # how long a question stays open: a late answer is kept for the next plan
 MAX_KEPT = 50_000  # answers kept (the oldest go first): a few hundred per table and team in practice
 
 
@@ -83,17 +86,21 @@ class Gathered:
     seconds: float = 0.0
 
 
-@dataclass
+@dataclass(eq=False)
 class _Pending:
+    """A question being asked: its answer to come, and the session of the agent asked."""
+
+    session: int
     future: Future = field(default_factory=Future)
-    deadline: float = 0.0
 
 
 class EstimateGatherer:
     """The service's memory of what the agents said, and the one way to ask them more."""
 
-    def __init__(self, bus: Bus, *, timeout_s: float = ESTIMATE_TIMEOUT_S, max_kept: int = MAX_KEPT):
+    def __init__(self, bus: Bus, *, timeout_s: float = ESTIMATE_TIMEOUT_S, answer_window_s: float = ANSWER_WINDOW_S,
+                 max_kept: int = MAX_KEPT):
         self.bus, self.timeout_s, self.max_kept = bus, timeout_s, max_kept
+        self.answer_window_s = max(answer_window_s, timeout_s)
         self._answers: OrderedDict[tuple, AgentEstimate] = OrderedDict()
         self._pending: dict[tuple, _Pending] = {}
         self._sessions: dict[str, int] = {}  # agent id -> how many times its liveliness changed
@@ -130,34 +137,29 @@ class EstimateGatherer:
         `timeout_s`. Agents in `skip` are not asked (they stayed silent earlier in this planning)."""
         started = time.monotonic()
         deadline = started + self.timeout_s
-        found, mine, theirs, sessions = self._claim(scope, queries, set(skip), deadline)
-        answers: list[AgentEstimate | None] = [None] * len(mine)
-        try:
-            answers = self._ask([query for query, _, _ in mine])
-        finally:  # whatever happens, the questions claimed are settled: nobody waits on them forever
-            self._settle(mine, answers, sessions)
+        found, mine, theirs = self._claim(scope, queries, set(skip))
+        for query, key, pending in mine:
+            self._send(query, key, pending)
         silent: set[str] = set()
-        for (query, _, _), answer in zip(mine, answers):
-            if answer is None:
-                silent.add(query.agent_id)
-            else:
-                found[query.key] = answer
-        for query, pending in theirs:  # asked by another round, before this one: it ends sooner
+        answered = 0
+        # This round's questions, and those another round asked first: all waited for until this
+        # round's deadline, no longer.
+        for query, pending, own in [(q, p, True) for q, _, p in mine] + [(q, p, False) for q, p in theirs]:
             try:
-                answer = pending.future.result(timeout=max(0.0, min(pending.deadline, deadline) - time.monotonic()) + 0.05)
-            except FutureTimeout:
+                answer = pending.future.result(timeout=max(0.0, deadline - time.monotonic()))
+            except FutureTimeout:  # still open: the answer, if it comes, is kept for the next plan
                 answer = None
             if answer is None:
                 silent.add(query.agent_id)
             else:
                 found[query.key] = answer
-        gathered = Gathered(EstimateTable(found, timeout_s=self.timeout_s), asked=len(mine),
-                            answered=sum(a is not None for a in answers), silent=frozenset(silent),
-                            seconds=time.monotonic() - started)
+                answered += own
+        gathered = Gathered(EstimateTable(found, timeout_s=self.timeout_s), asked=len(mine), answered=answered,
+                            silent=frozenset(silent), seconds=time.monotonic() - started)
         self.last = gathered
         return gathered
 
-    def _claim(self, scope: EstimateScope, queries: Iterable[EstimateQuery], skipped: set[str], deadline: float):
+    def _claim(self, scope: EstimateScope, queries: Iterable[EstimateQuery], skipped: set[str]):
         """Sort the questions: answered already (found), to ask now (mine: claimed, so that another
         round waits for them rather than asking them again), or being asked by another round."""
         found: dict[tuple, AgentEstimate] = {}
@@ -174,34 +176,33 @@ class EstimateGatherer:
                 elif key in self._pending:
                     theirs.append((query, self._pending[key]))
                 else:
-                    pending = self._pending[key] = _Pending(deadline=deadline)
+                    pending = self._pending[key] = _Pending(session=self._sessions.get(query.agent_id, 0))
                     mine.append((query, key, pending))
-            return found, mine, theirs, dict(self._sessions)
+        return found, mine, theirs
 
-    def _settle(self, mine: list[tuple[EstimateQuery, tuple, _Pending]], answers: list[AgentEstimate | None],
-                sessions: dict[str, int]) -> None:
-        """Keep the answers, and hand them to the rounds waiting for them."""
-        with self._lock:
-            for (query, key, pending), answer in zip(mine, answers):
-                self._pending.pop(key, None)
-                # An answer from a session that ended meanwhile is not kept: it may be another agent's.
-                if answer is not None and self._sessions.get(query.agent_id, 0) == sessions.get(query.agent_id, 0):
-                    self._answers[key] = answer
-                pending.future.set_result(answer)
-            while len(self._answers) > self.max_kept:
-                self._answers.popitem(last=False)
-
-    def _ask(self, queries: list[EstimateQuery]) -> list[AgentEstimate | None]:
-        if not queries:
-            return []
-        requests = [(Keys.estimate(q.agent_id),
-                     encode(EstimateRequest(block_position_m=q.block_position_m, cell_position_m=q.cell_position_m)))
-                    for q in queries]
+    def _send(self, query: EstimateQuery, key: tuple, pending: _Pending) -> None:
+        request = EstimateRequest(block_position_m=query.block_position_m, cell_position_m=query.cell_position_m)
         try:
-            replies = self.bus.query_each(requests, timeout_s=self.timeout_s)
+            self.bus.query_nowait(Keys.estimate(query.agent_id), encode(request),
+                                  lambda replies: self._settle(query, key, pending, replies),
+                                  timeout_s=self.answer_window_s)
         except Exception:  # a bus that fails to ask is no answer: the built-in model stands
-            return [None] * len(queries)
-        return [_answer(q, r) for q, r in zip(queries, replies)]
+            self._settle(query, key, pending, [])
+
+    def _settle(self, query: EstimateQuery, key: tuple, pending: _Pending, replies: list[bytes]) -> None:
+        """The question ended (on the bus's thread): keep its answer, and hand it to the rounds
+        waiting for it."""
+        answer = _answer(query, replies)
+        with self._lock:
+            if self._pending.get(key) is pending:
+                del self._pending[key]
+            # An answer from a session that ended meanwhile is not kept: it may be another agent's.
+            if answer is not None and self._sessions.get(query.agent_id, 0) == pending.session:
+                self._answers[key] = answer
+                while len(self._answers) > self.max_kept:
+                    self._answers.popitem(last=False)
+        if not pending.future.done():
+            pending.future.set_result(answer)
 
     def forget(self, agent_id: str) -> None:
         """The agent's liveliness changed (it left, or came back: perhaps another arm under its id):
