@@ -1,12 +1,13 @@
-"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|all]`: run the
-benchmarks, write bench/results/.
+"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|all]`: run
+the benchmarks, write bench/results/.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
 
 Every solve states its parameters (time limit, workers, seed, reproducibility, wall cap); the
 results files record them and the machine, so a figure can be reproduced with the command
-printed beside it. The solver's benchmarks lift the wall-clock safety net (--wall-limit, default
+printed beside it. The solver's benchmarks lift the wall-clock stop (--wall-limit, default
 600 s): on a shared machine a reproducible solve may then take longer than its limit, but it
 gives the same figures however loaded the machine is; wall and CPU time are reported beside them.
+`startup` measures the time limit itself as users get it (no --wall-limit).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import cp_models as cp
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "bench" / "results"
-KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak")
+KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup")
 
 console = Console()
 
@@ -94,6 +95,10 @@ def _run(which: set[str], args: argparse.Namespace, results: dict) -> None:
 
         results["adapt"] = bench_adapt(RESULTS, scenarios=args.scenarios or 30, latency_runs=args.latency_runs,
                                        seed=args.seed)
+    if "startup" in which:
+        from bench.startup import bench_startup
+
+        results["startup"] = bench_startup(runs=args.startup_runs, limit_runs=args.limit_runs, limit_s=args.time_limit)
     if "soak" in which:
         from bench.soak import DEFAULT_SCENARIOS, bench_soak
 
@@ -113,13 +118,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=2, help="CP-SAT workers (default 2)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--wall-limit", type=float, default=600.0,
-                        help="wall-clock cap of the reproducible solves (default 600 s: see above)")
+                        help="wall-clock stop of the reproducible solves (default 600 s: see above)")
     parser.add_argument("--repeat", type=int, default=2, help="runs of each reproducible solve (default 2)")
     parser.add_argument("--no-plain", action="store_true", help="skip the plain FJSP reference model")
     parser.add_argument("--scenarios", type=int, default=None,
                         help="adapt: random fault scenarios (default 30); soak: scenarios in all (default 110: "
                              "100 demo runs, 5 service restarts, 5 router outages)")
     parser.add_argument("--latency-runs", type=int, default=10, help="adapt: in-process runs per world (default 10)")
+    parser.add_argument("--startup-runs", type=int, default=7, help="startup: fresh processes per figure (default 7)")
+    parser.add_argument("--limit-runs", type=int, default=3,
+                        help="startup: fresh processes per time-limit row (default 3)")
     args = parser.parse_args(argv)
     which = set(KINDS) if "all" in args.which else set(args.which)
     RESULTS.mkdir(parents=True, exist_ok=True)

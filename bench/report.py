@@ -166,9 +166,15 @@ def _soak(data: dict) -> list[str]:
     return markdown(data)
 
 
+def _startup(data: dict) -> list[str]:
+    from bench.startup import markdown
+
+    return markdown(data)
+
+
 SECTIONS = {"latency": _latency, "big_plan": _big_plan, "scaling": _scaling, "big": _big, "fjsp": _fjsp,
             "sim": _sim, "demo": _demo, "estimates": _estimates, "security": _security, "adapt": _adapt,
-            "soak": _soak}
+            "soak": _soak, "startup": _startup}
 
 
 def write_markdown(results: dict) -> str:
