@@ -42,7 +42,7 @@ class SolveParameters(_Result):
     """Always explicit.
 
     `time_limit_s` bounds the solve's wall time in both modes: it ends within the limit plus a
-    small margin (search.py: WALL_MARGIN_S), however loaded the machine. `wall_limit_s` moves
+    small margin (search.py: WALL_MARGIN_S), on a loaded machine too. `wall_limit_s` moves
     that wall-clock stop elsewhere (the benchmarks lift it, to get deterministic figures).
 
     reproducible (the default): the same problem, parameters and seed give the same schedule on

@@ -38,8 +38,9 @@ __all__ = ["DTIME_PER_S", "IGNORED_SUBSOLVERS", "WALL_MARGIN_S", "Budget", "Run"
 
 DTIME_PER_S = 0.1
 # How far past its deadline a solve may end: the assembly and the independent check of the best
-# schedule after the stop, and CP-SAT's own reaction to its time limit (measured on problems of up
-# to a few thousand options; bench/results, `python -m bench startup`).
+# schedule after the stop, and CP-SAT's own reaction to its time limit (measured: 10 s limits ended
+# within 10.05 s at loads up to 4-5, bench/results: `python -m bench startup`). The setup before the
+# first CP-SAT solve (greedy schedule, LP bound) is not cut: on 1000 x 20 it alone can take a second.
 WALL_MARGIN_S = 0.5
 
 # Measured on Brandimarte mk01-mk10 with 2 workers (bench/, and the lab notes in the README): of
