@@ -105,10 +105,17 @@ def test_a_block_taken_away_by_an_outside_client_is_placed_again(tmp_path):
     slots = {b.id: list(b.position_m) for b in default_world().blocks}
     code, out, err, did = run_with_outside(tmp_path, "remove", slots)
     assert code == 0 and out["verified"], (out.get("message"), err[-3000:])
-    assert ("cell_changed", "reallocate") in replans(out)
+    reasons = replans(out)
     cell = did["cell"]
     placed = [t for t in out["tasks"] if t["cell"] == cell and t["kind"] == "place" and t["status"] == "done"]
-    assert len(placed) == 2 and placed[1]["task_id"].endswith("-2")
+    if ("cell_changed", "reallocate") in reasons:  # taken away after its "done": placed again, a second round
+        assert len(placed) == 2 and placed[1]["task_id"].endswith("-2")
+    else:
+        # On a loaded machine the pose of the block taken away can reach the planner before the agent's
+        # "done": the placement itself is then failed and retried. Either way the cell is built again
+        # (verified, above) through a repair.
+        assert any(reason == "task_failed" for reason, _ in reasons), reasons
+        assert placed, out["tasks"]
 
 
 def test_a_takeover_of_the_arms_last_cell_from_a_saved_plan_ends_verified_with_one_block_there(tmp_path):

@@ -260,6 +260,8 @@ def test_cancel_stops_a_planned_mission(console):
     page.click("[data-testid=cancel]")
     page.wait_for_function("document.querySelector('[data-testid=mission-status]').textContent.includes('cancelled')",
                            timeout=10_000)
+    # The status text and the buttons are drawn from one update, but not in one frame: wait for both.
+    page.wait_for_function("document.querySelector('[data-testid=execute]').disabled", timeout=10_000)
     assert page.locator("[data-testid=execute]").is_disabled()
 
 
