@@ -105,7 +105,6 @@ class EstimateGatherer:
         self._pending: dict[tuple, _Pending] = {}
         self._sessions: dict[str, int] = {}  # agent id -> how many times its liveliness changed
         self._lock = threading.Lock()
-        self.last = Gathered(EstimateTable(timeout_s=timeout_s))  # the last round: for the bench and for notes
 
     def _key(self, scope: EstimateScope, query: EstimateQuery) -> tuple:
         agent = query.agent_id
@@ -154,10 +153,8 @@ class EstimateGatherer:
             else:
                 found[query.key] = answer
                 answered += own
-        gathered = Gathered(EstimateTable(found, timeout_s=self.timeout_s), asked=len(mine), answered=answered,
-                            silent=frozenset(silent), seconds=time.monotonic() - started)
-        self.last = gathered
-        return gathered
+        return Gathered(EstimateTable(found, timeout_s=self.timeout_s), asked=len(mine), answered=answered,
+                        silent=frozenset(silent), seconds=time.monotonic() - started)
 
     def _claim(self, scope: EstimateScope, queries: Iterable[EstimateQuery], skipped: set[str]):
         """Sort the questions: answered already (found), to ask now (mine: claimed, so that another
