@@ -418,7 +418,6 @@ def test_vague_or_ambiguous_missions_are_asked_back(mission, asks):
     ("make me a sandwich", "make me a sandwich"),
     ("Build an L and fly to the moon", "fly to the moon"),
     ("Build an L and then dance", "dance"),
-    ("Build an L made of cheese", "made of cheese"),
     ("asdf qwer", "asdf qwer"),
     ("DROP TABLE missions;", "DROP TABLE missions"),
 ])
@@ -426,6 +425,13 @@ def test_what_cannot_be_done_is_refused_naming_the_words(mission, shown):
     with pytest.raises(NotUnderstood) as err:
         parse_mission(mission)
     assert err.value.message.startswith(f"I can't understand '{shown}'; I can build")
+
+
+def test_a_glyph_of_another_material_is_asked_back_quoting_it():
+    """Round 16: a material that is not blocks is a span with meaning for the goal, so the answer
+    quotes it and offers the reading the planner can do, rather than refusing the whole request."""
+    spec = parse_mission("Build an L made of cheese")
+    assert spec.goal is None and "'made of cheese'" in spec.clarification and "blocks only" in spec.clarification
 
 
 @pytest.mark.parametrize("mission, shown", [

@@ -66,3 +66,37 @@ def test_an_hour_said_on_its_own_is_asked_back():
 ])
 def test_a_clock_time_in_a_sentence_that_asks_nothing_is_the_story(mission, goal):
     assert meaning(mission)[0] == goal
+
+
+DAYS = ["tomorrow", "on Monday", "on Thursday", "tomorrow afternoon", "this evening", "next week", "next Tuesday"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(DAYS), st.sampled_from(["Make an H {d}", "could you spell OK {d}?", "{d}, build a T please",
+                                               "an L {d} please", "I need a 4 {d}"]))
+def test_a_day_to_come_said_of_the_building_is_asked_back(day, phrasing):
+    """No 'by' or 'until' before it, the day is still no time the mission clock can keep: the building starts when
+    the plan runs, so a duration is offered, never a plan that drops the day."""
+    asked = question(phrasing.format(d=day))
+    assert asked.lower().startswith(f"'{day.lower()}' is a day or a time to come") and "within 10 minutes" in asked
+
+
+@pytest.mark.parametrize("mission", ["My sister's wedding is on Saturday. Build an L.",
+                                     "We had a great demo on Friday. Build an E.",
+                                     "For my class demo tomorrow I need the letter C.",
+                                     "The arm is serviced this afternoon, so build an H without it"])
+def test_a_day_in_the_story_or_of_someones_event_is_no_time_for_the_plan(mission):
+    assert parse_mission(mission).goal is not None
+
+
+@pytest.mark.parametrize("date", ["by 3 March", "by the 21st of June", "before October 5", "until 1 Jan",
+                                  "on 14 February", "in August", "by Christmas"])
+def test_a_day_of_the_calendar_said_of_the_building_is_asked_back(date):
+    # issue 20 round 16: a date is no time on the mission's clock; never planned past
+    asked = question(f"Build a K {date}, the robot only")
+    assert date.split()[-1].lower() in asked.lower() and "duration" in asked
+
+
+def test_may_and_march_without_a_day_number_are_no_date():
+    assert meaning("You may build a K") == ["build the letter K"]
+    assert meaning("It's my birthday on 3 May. Build an F.") == ["build the letter F"]  # the story's date

@@ -75,3 +75,25 @@ def test_no_fewer_than_the_other_leaves_the_other_at_most_half(kind, data, says)
                                      "Build a T with both the robot and the human"])
 def test_two_kinds_sharing_the_work_is_the_balanced_workload(mission):
     assert meaning(mission) == ["build the letter T", "balance the work"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an O and share the blocks evenly between the robot and the human.",
+     ["build the letter O", "balance the work"]),
+    ("the person should place more pieces than the arm, build an H",
+     ["build the letter H", "the human places most of the blocks"]),
+])
+def test_shares_said_between_two_agents_and_of_pieces(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("tolerance", ["give or take one", "give or take a block", "more or less"])
+def test_an_even_split_with_a_tolerance_balances_the_work(tolerance):
+    # issue 20 round 16: an odd glyph has no exact even split; 'give or take one' asks for balance, not halves
+    assert meaning(f"Build a 5; the arm and the person place the same number of blocks, {tolerance}") == [
+        "build the digit 5", "balance the work"]
+
+
+def test_an_even_split_without_a_tolerance_is_each_at_most_half():
+    assert meaning("Build a 5; the arm and the person place the same number of blocks") == [
+        "build the digit 5", "the robot places at most half of the blocks", "the human places at most half of the blocks"]

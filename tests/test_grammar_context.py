@@ -327,3 +327,46 @@ def test_an_apology_an_aside_or_a_phrase_with_no_verb_never_breaks_a_request(req
 
 def test_an_aside_that_names_the_mission_is_read():
     assert meaning("H (person cap: 4)") == ["build the letter H", "the human places at most 4 blocks"]
+
+
+@pytest.mark.parametrize("mission, glyph", [
+    ("The vending machine is broken again. Build an L.", "L"),
+    ("A colleague from the lab is visiting this week. Build an O.", "O"),
+    ("My niece always asks what the arm can do. Build a K.", "K"),
+    ("Marketing wants something for the lobby. Build an M.", "M"),
+])
+def test_a_story_that_names_the_teams_words_makes_no_rule(mission, glyph):
+    """Another machine ('the vending machine'), a visitor who is not an agent, a question reported ('what the arm
+    can do'), what someone else wants said vaguely: the request is elsewhere, and no agent is ruled out."""
+    spec = parse_mission(mission)
+    assert spec.meaning() == [f"build the letter {glyph}"], spec.clarification
+
+
+@pytest.mark.parametrize("pleasantry", ["Per favore", "Merci beaucoup", "Muchas gracias", "Danke schön",
+                                        "S'il te plaît", "por favor"])
+def test_please_and_thanks_in_another_language_are_pleasantries(pleasantry):
+    # issue 20 round 16: a visitor's 'por favor' asks for nothing; it is no refusal
+    assert meaning(f"{pleasantry}, build an E and the human places at most 2 blocks") == [
+        "build the letter E", "the human places at most 2 blocks"]
+    assert meaning(f"Make an X with the arm solo. {pleasantry}.") == ["build the letter X", "only the robot places blocks"]
+
+
+@pytest.mark.parametrize("story", ["My aunt worked 25 years at a brick works", "Our teacher spent 3 years stacking bricks",
+                                   "Her father ran a tile shop for 12 years"])
+def test_a_story_of_someone_s_working_life_makes_no_rule(story):
+    # a number and a block word in a story of the past are no count and no rule
+    assert meaning(f"{story}. Build an F.") == ["build the letter F"]
+
+
+@pytest.mark.parametrize("intro", ["Site manager here.", "Night supervisor speaking:", "Lab tech here -"])
+def test_a_writer_introduced_by_their_role_is_context(intro):
+    # issue 20 round 16: "Shift lead here:" says who writes, never refused
+    assert meaning(f"{intro} build an F, robot only") == ["build the letter F", "only the robot places blocks"]
+
+
+@pytest.mark.parametrize("letter", [
+    "Dear team, I am writing to ask for the letter K, built by the human only. Kind regards, Prof. Ibsen",
+    "To whom it may concern: we are writing to request a K placed by the person only. Regards, Mrs. Ito"])
+def test_a_formal_letter_s_opening_and_titled_sign_off_are_read_around_the_request(letter):
+    # issue 20 round 16: 'writing to request' is no word to spell, and 'Dr.' ends no sentence
+    assert meaning(letter) == ["build the letter K", "only the human places blocks"]

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from readings import meaning
+from readings import meaning, question
 
 from planner_service.interpret.grammar import parse_mission
 
@@ -115,3 +115,48 @@ def test_a_whole_statement_taken_back_in_other_words(mission, means):
 def test_a_not_no_rule_read_before_what_a_rule_read_is_asked_back():
     from readings import question
     assert "the opposite of what I read" in question("Build an L, not in red")
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an L, the robot places at most 4 blocks. Correction: at most 3.",
+     ["build the letter L", "the robot places at most 3 blocks"]),
+    ("Make an E with the robot, um, I mean without the robot", ["build the letter E", "only the human places blocks"]),
+    ("Spell NO. Hmm, no, just an N.", ["build the letter N"]),
+    ("Build a T with the person only. Let me correct that: only the robot.",
+     ["build the letter T", "only the robot places blocks"]),
+    ("Build an H and begin with the legs. To rephrase: begin with the bar.", ["build the letter H", "the middle bar first"]),
+])
+def test_corrections_in_more_words_the_last_request_wins(mission, means):
+    """A limit said again with its new number, who takes part said whole ('with' / 'without'), a word spelt taken
+    back for a letter, a statement taken back by one that opens with 'only' or an order word."""
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["Make a P... actually, not sure yet", "Build an F, I'm unsure",
+                                     "Spell OK, or, hmm, not sure which", "Build a Z. Undecided."])
+def test_a_request_the_writer_has_not_settled_is_asked_back(mission):
+    # issue 20 round 16: 'I'm not sure yet' is never planned on a guess
+    assert "decided" in question(mission)
+
+
+def test_not_sure_about_something_else_is_no_question():
+    assert meaning("I'm not sure this will work, but build an L") == ["build the letter L"]
+
+
+@pytest.mark.parametrize("mission, meant", [
+    ("Spell GO, I mean OK", ["build the word OK"]),
+    ("Build the letter K. On second thought, make it a 9.", ["build the digit 9"]),
+    ("Make a 2. Actually, make it an 8", ["build the digit 8"]),
+    ("Build a 6. Sorry, a 3", ["build the digit 3"]),
+    ("Build an X on the right, er, make that the top", ["build the letter X", "anchored top"]),
+    ("Build an F; the robot places at most 3 blocks, sorry, I meant the human places at most 3",
+     ["build the letter F", "the human places at most 3 blocks"])])
+def test_a_correction_that_says_the_whole_thing_again_replaces_it(mission, meant):
+    # issue 20 round 16: a word spelt, a digit built, a bare place or a statement said again after 'I mean'
+    assert meaning(mission) == meant
+
+
+@pytest.mark.parametrize("mission, glyph", [("Oops - not the Q, I want the O", "build the letter O"),
+                                            ("not an M but an N", "build the letter N")])
+def test_a_glyph_said_not_to_be_built_before_the_one_meant(mission, glyph):
+    assert meaning(mission) == [glyph]

@@ -77,3 +77,12 @@ def test_the_words_named_in_capitals_are_spelt_whatever_they_mean(mission, word)
                                            ("an E and an F on its left", "FE")])
 def test_a_second_glyph_put_beside_the_first_makes_one_word(mission, word):
     assert meaning(mission) == [f"build the word {word}"]
+
+
+@pytest.mark.parametrize("mission, means", [("Build an I (the letter, not the number one)", "build the letter I"),
+                                            ("make a 0 (the digit, not the letter O)", "build the digit 0"),
+                                            ("an O (the letter) please", "build the letter O"),
+                                            ("Build an O (the digit)", "build the digit 0"),
+                                            ("Build a 1 (the letter)", "build the letter I")])
+def test_an_aside_that_says_the_glyphs_kind_confirms_it_or_makes_it_its_lookalike(mission, means):
+    assert meaning(mission)[0] == means

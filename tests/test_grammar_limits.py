@@ -258,3 +258,32 @@ def test_over_n_under_a_negation_is_at_most_n(kind, count, verb, tail, data):
 def test_over_before_a_time_is_no_limit():
     assert "places at most" not in " ".join(parse_mission("Build an L, the robot does the corners, done in over 30 "
                                                           "seconds is fine").meaning() or [""])
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("max robot=2. letter: H", ["build the letter H", "the robot places at most 2 blocks"]),
+    ("E, 90 s max", ["build the letter E", "everything done within 90 s"]),
+    ("build H, the robot must place not more of 3 blocks", ["build the letter H", "the robot places at most 3 blocks"]),
+])
+def test_limits_as_signs_after_a_time_and_as_non_native_speakers_say_them(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, limit", [
+    ("Letter P. Cap: human 3 blocks", "the human places at most 3 blocks"),
+    ("Max - arm 5 blocks. Build an H", "the robot places at most 5 blocks"),
+    ("Build a U, person 2 blocks max", "the human places at most 2 blocks")])
+def test_an_agent_and_a_count_under_a_limit_header_or_before_max_is_a_limit(mission, limit):
+    # issue 20 round 16: 'Limit: robot 4 blocks' says the limit in its header
+    assert limit in meaning(mission)
+
+
+def test_an_agent_and_a_count_with_nothing_that_says_a_limit_is_asked_back():
+    assert "at most 4 blocks" in question("Letter J. robot 4 blocks")
+
+
+@pytest.mark.parametrize("mission, limit", [
+    ("Build an E, the robot keeps it below 5 blocks", "the robot places at most 4 blocks"),
+    ("Build an E; the person keeps to 3 blocks", "the human places at most 3 blocks")])
+def test_an_agent_that_keeps_its_own_count_under_a_number_is_limited(mission, limit):
+    assert limit in meaning(mission)

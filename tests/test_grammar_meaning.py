@@ -22,7 +22,9 @@ FILLER = ["Thanks!", "Cheers.", "No rush.", "Hello there!", "Have a good one.", 
           "Hope your day is going well.", "Many thanks in advance.", "Good morning!"]
 STORIES = ["My daughter went to the museum yesterday.", "Last week we tried this with the kids.",
            "It's my son's birthday on Saturday.", "Our team had a long meeting this morning.",
-           "We did this last time and it looked great.", "Tomasz has been on his feet all morning."]
+           "We did this last time and it looked great.", "Tomasz has been on his feet all morning.",
+           "The coffee machine is broken again.", "A colleague from accounting is visiting today.",
+           "My niece keeps asking what the robot can do.", "My sister's wedding is on Saturday."]
 
 _LETTERS = "bcdfgklmnprstvz"
 _VOWELS = "aeiou"
@@ -47,6 +49,7 @@ def meaning_span(draw) -> str:
     return draw(st.sampled_from([
         f"{agent} {verb} {n} blocks", f"{agent} {verb} {part}", f"{verb} {part} {draw(st.sampled_from(COLOURS[:4]))}",
         f"{agent} {verb} {draw(st.sampled_from(PLACES))}", f"{verb} it {n} seconds", f"{agent} {verb} {n} times",
+        f"use the {verb} to move the blocks", f"with the blocks {verb[:-1]}ed",  # a tool the team lacks; the blocks described
     ]))
 
 

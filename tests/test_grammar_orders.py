@@ -104,3 +104,13 @@ def test_uprights_before_the_crossbar(mission):
 @pytest.mark.parametrize("sweep", ["from the top dwon", "from the top down"])
 def test_top_dwon_is_the_top_to_bottom_sweep(glyph, sweep):
     assert meaning(f"build the {glyph} {sweep}") == [f"build the letter {glyph}", "in order: everything top to bottom"]
+
+
+@pytest.mark.parametrize("mission, sweep", [
+    ("Build an H from the top row down", "top to bottom"),
+    ("Make a U from the bottom edge upwards", "bottom to top"),
+    ("Build an E from the left column across", "left to right"),
+    ("Spell HI from the right side to the left", "right to left")])
+def test_a_sweep_that_names_the_row_or_column_it_starts_from(mission, sweep):
+    # issue 20 round 16: "from the bottom row up" is an order, not a place
+    assert f"in order: everything {sweep}" in meaning(mission)

@@ -106,3 +106,11 @@ def test_an_h_s_uprights_are_its_vertical_strokes(agent, parts, verb):
 
 def test_one_upright_is_still_the_stem():
     assert meaning("T: the human places the upright") == ["build the letter T", "the human places the stem"]
+
+
+def test_up_and_down_before_a_parts_noun_say_where_it_lies():
+    """'the up part', 'the down line', as non-native speakers say the top and the bottom."""
+    assert meaning("Build letter L. First make the down part, after the rest.") == [
+        "build the letter L", "the bottom row before everything but the bottom row"]
+    assert meaning("For the letter U, the person makes the down line") == [
+        "build the letter U", "the human places the bottom bar"]

@@ -158,3 +158,42 @@ def test_a_bare_glyph_in_the_middle(glyph, place, filler):
     spec = parse_mission(f"{glyph} {place}{filler}")
     assert spec.goal is not None and spec.goal.text == glyph
     assert "centred" in spec.meaning()
+
+
+@pytest.mark.parametrize("mission, glyph", [("Please center a T", "the letter T"),
+                                            ("center the number 8 on the table", "the digit 8"),
+                                            ("could you centre an E and make it blue", "the letter E")])
+def test_centre_said_as_a_verb_places_the_glyph_in_the_middle(mission, glyph):
+    assert meaning(mission)[:2] == [f"build {glyph}", "centred"]
+
+
+def test_the_centre_as_a_part_is_still_a_part():
+    assert meaning("the centre of the T in red") == ["build the letter T", "the centre column in red"]
+
+
+@pytest.mark.parametrize("mission", ["Build an E anywhere except in the top left corner",
+                                     "make an X anywhere but in a corner", "build an L, not in the bottom right corner"])
+def test_a_place_avoided_alone_leaves_the_glyph_centred(mission):
+    """Without a place the glyph is centred; a place said only as where not to go keeps that, said as 'centred'
+    (the centre avoided alone is still asked: "not in the middle", above)."""
+    assert meaning(mission)[1] == "centred"
+
+
+def test_right_next_to_it_puts_the_second_glyph_beside_the_first():
+    assert meaning("Build an O. Also build a K right next to it.") == ["build the word OK"]
+
+
+@pytest.mark.parametrize("mission, anchored", [
+    ("letter: H; placement: top", "anchored top"),
+    ("F / left / arm only", "anchored left"),
+    ("- digit: 5\n- middle\n- human only", "centred"),
+    ("location: right; letter: K", "anchored right")])
+def test_a_lone_side_word_as_a_list_item_or_a_place_label_s_value_is_the_glyph_s_place(mission, anchored):
+    # issue 20 round 16: a fragment list says where with one word; it is the place, not a part to ask about
+    assert anchored in meaning(mission)
+
+
+def test_a_lone_side_word_in_an_order_is_still_a_part():
+    assert meaning("Build an L: top, then bottom") == ["build the letter L", "the top row before the bottom row"]
+    # two side words in a row are parts in some order, never a place: asked back, not anchored
+    assert "top" in question("Build an E; order: top / bottom")

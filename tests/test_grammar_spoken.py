@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from readings import meaning
+from readings import meaning, question
 
 from planner_service.interpret.grammar import parse_mission
 from planner_service.interpret.grammar.lexicon import LETTER_NAMES, PLAIN_LETTER_NAMES
@@ -82,3 +82,26 @@ def test_dictated_period_and_the_hand_side(mission, means):
     """'period' is dictation's full stop (only at the end of what is said: 'a period of 2 minutes' is a time), and
     'the right hand side' is a side, not a person's hand."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, glyph", [("make me a kay", "K"), ("draw a bee, please", "B"),
+                                            ("build a cue comma quickly", "Q"), ("build an oh", "O")])
+def test_a_letter_name_after_a_building_verb_and_its_article_is_the_letter(mission, glyph):
+    """What is built is a glyph, so a name that is also an everyday word ('bee', 'cue', 'oh') is a letter there."""
+    assert meaning(mission)[0] == f"build the letter {glyph}"
+
+
+def test_two_letter_names_joined_by_or_are_two_readings_asked_back():
+    # issue 20 round 16: "the letter jay or kay": two letters offered, one built at a time
+    asked = question("build the letter jay or kay")
+    assert "K" in asked
+
+
+@pytest.mark.parametrize("mission, meant", [
+    ("Build a T in the _bottom left_ corner", ["build the letter T", "anchored bottom left"]),
+    ("**Make an E** with the `robot only`", ["build the letter E", "only the robot places blocks"]),
+    ("Build an X *in blue*", ["build the letter X", "all blocks in blue"]),
+    ("* letter: K\n* human only", ["build the letter K", "only the human places blocks"])])
+def test_markdown_emphasis_is_read_as_the_words_it_marks(mission, meant):
+    # issue 20 round 16: a chat's *emphasis* inside a place or a rule is no question
+    assert meaning(mission) == meant

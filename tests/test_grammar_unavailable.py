@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from readings import meaning
+from readings import meaning, question
 
 ROBOTS = ["the robot", "the arm", "our robot arm", "the cobot", "robot"]
 HUMANS = ["the person", "the human", "our operator", "the human operator", "person"]
@@ -63,3 +63,24 @@ def test_the_past_the_future_and_requests_make_no_unavailability(mission):
 ])
 def test_injuries_updates_and_contractions_typed_without_apostrophes(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("The person cannot work today. Build an A.", ["build the letter A", "only the robot places blocks"]),
+    ("the arm can't be used this morning, build an L", ["build the letter L", "only the human places blocks"]),
+])
+def test_an_agent_that_cannot_work_in_more_words(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("said", ["is turned off", "is powered down", "has been shut down", "is out of battery"])
+def test_a_machine_without_power_cannot_work(said):
+    # issue 20 round 16: "the robot is switched off" says the robot places nothing
+    assert meaning(f"Build a Y; the arm {said}.") == ["build the letter Y", "only the human places blocks"]
+
+
+def test_a_name_said_absent_beside_one_kind_alone_needs_no_answer():
+    # who Priya is changes nothing when the mission says the robot builds alone
+    assert meaning("Priya is off sick, so only the arm builds the E.") == ["build the letter E",
+                                                                           "only the robot places blocks"]
+    assert "Who is 'Priya'" in question("Priya is off sick. Build an E.")

@@ -110,3 +110,37 @@ def test_an_everyday_english_word_is_no_typo_of_a_lexicon_word(typed):
 def test_slips_and_inflections_are_still_read_as_the_lexicon_word(typed, meant):
     from planner_service.interpret.grammar.lexicon import closest
     assert closest(typed) == meant
+
+
+@pytest.mark.parametrize("mission, said", [
+    ("Use the drone to carry the blocks and build a T", "I have no 'drone'"),
+    ("Build an E with the bricks glued together", "I don't know 'glued'"),
+    ("Build an O and text me a picture of it", "I can't 'text' it"),
+    ("Build a T and spray the cubes green", "I don't know 'spray'"),
+    ("Make an L, with the blocks piled three high", "I don't know 'piled'"),
+])
+def test_what_cannot_be_done_with_the_blocks_is_asked_back(mission, said):
+    """A tool the team does not have, a verb said of the blocks (after 'to', or describing them), a change to the
+    blocks themselves, something done with the glyph after it is built: asked back quoting it, never planned past."""
+    assert said in question(mission)
+
+
+@pytest.mark.parametrize("mission, material", [
+    ("Make an E out of paper cups", "paper"), ("Build a T made of cardboard, the robot only", "cardboard"),
+    ("Build a 5 out of the old wooden beams", "wooden"), ("Assemble an X from popsicle sticks", "popsicle")])
+def test_a_material_that_is_not_blocks_is_asked_back(mission, material):
+    # issue 20 round 16: I build with blocks only; never planned past
+    asked = question(mission)
+    assert material in asked and "blocks only" in asked
+
+
+@pytest.mark.parametrize("mission", ["Build an X out of wooden blocks", "Make an H out of bricks",
+                                     "Build a T out of the red blocks", "Build an L from the top down"])
+def test_blocks_said_as_the_material_are_no_question(mission):
+    assert meaning(mission)[0].startswith("build the")
+
+
+@pytest.mark.parametrize("doer", ["the parrot", "the janitor", "my neighbour"])
+def test_a_doer_who_is_no_agent_is_asked_back(doer):
+    asked = question(f"Let {doer} place the blocks of a K")
+    assert doer.split()[-1] in asked and "human or the robot" in asked

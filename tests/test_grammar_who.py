@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from readings import meaning
+from readings import meaning, question
 
 from planner_service.domain.targets import select_cells
 from planner_service.domain.world import default_world
@@ -214,3 +214,43 @@ def test_a_pronoun_after_keep_or_give_is_the_agent_named_before(mission, means):
     """'keep them out of it', 'give him two blocks': the pronoun stands where only an agent can, so it is the last
     agent named; an agent said again as a pronoun ('Human he is tired') is one subject."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("T, stem → person, rest → robot", ["build the letter T", "the human places the stem",
+                                        "the robot places everything but the stem"]),
+    ("L, foot = robot", ["build the letter L", "the robot places the bottom bar"]),
+    ("T top bar: robot", ["build the letter T", "the robot places the top bar"]),
+    ("the robot it doesn't touch the up line, letter T", ["build the letter T", "the robot never places the top bar"]),
+    ("Build an L, but not with the person.", ["build the letter L", "only the robot places blocks"]),
+    ("Build a T. ONLY. THE. ROBOT.", ["build the letter T", "only the robot places blocks"]),
+])
+def test_who_places_what_in_fragments_signs_and_emphasis(mission, means):
+    """An arrow or '=' between a part and an agent is a label, a label may follow the glyph, the subject said twice
+    ('the robot it'), 'not with' is 'without', one word a sentence is one statement."""
+    assert meaning(mission) == means
+
+
+def test_an_agent_that_opens_a_fragment_on_a_part_is_given_it():
+    # issue 20 round 16: "T, arm on the top bar": the arm places the top bar; "the robot on the left" is still asked
+    assert meaning("Build an H. The person on the crossbar.") == ["build the letter H", "the human places the middle bar"]
+    assert "the robot on the left" in question("Build a T, the robot on the left")
+
+
+@pytest.mark.parametrize("mission, meant", [
+    ("The human builds alone the H", ["build the letter H", "only the human places blocks"]),
+    ("I want that the arm makes solo the number 4", ["build the digit 4", "only the robot places blocks"]),
+    ("Build an O, the robot put the corners and the human the other",
+     ["build the letter O", "the robot places the corners", "the human places everything but the corners"])])
+def test_word_orders_of_other_languages_are_read(mission, meant):
+    # issue 20 round 16: 'makes alone the T', 'the robot the other' (the rest)
+    assert meaning(mission) == meant
+
+
+@pytest.mark.parametrize("mission, meant", [
+    ("Make an H using just the two robots", ["build the letter H", "only the robot places blocks", "with 2 arms"]),
+    ("Build an E with just the two people", ["build the letter E", "only the human places blocks", "with 2 people"]),
+    ("Build a T with the two robots and only one person", ["build the letter T", "with 1 person and 2 arms"])])
+def test_only_before_the_team_named_is_that_kind_alone(mission, meant):
+    # issue 20 round 16: 'using only the two robots' was read as the team alone, the person still placing
+    assert meaning(mission) == meant

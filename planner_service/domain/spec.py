@@ -75,10 +75,13 @@ MAX_BLOCKS = 4096  # the cells of the largest grid (64 x 64)
 MAX_DEADLINE_S = 86_400.0  # a day
 MAX_INDEX = 63
 MAX_MISSION_CHARS = 2000  # a mission is a sentence or two; a longer text is refused before it is read
+MAX_WEIGHT = 100.0  # an objective weight; the grammar gives at most 3
 
 
 class _Spec(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # No NaN or infinity anywhere in a spec, whoever wrote it (the grammar, an LLM's JSON, which
+    # json.loads reads NaN and Infinity in): "input should be a finite number", fed back to the LLM.
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 _NAMES = {
@@ -365,9 +368,10 @@ Rule = Annotated[
 class ObjectiveWeights(_Spec):
     """objective = time * makespan_s + effort * human effort points + balance * workload spread_s"""
 
-    time: float = Field(1.0, ge=0)
-    effort: float = Field(0.5, ge=0)
-    balance: float = Field(0.0, ge=0)
+    # Bounded: the solver's objective is integer (weight x 1000 x milliseconds), and 1e308 overflows it.
+    time: float = Field(1.0, ge=0, le=MAX_WEIGHT)
+    effort: float = Field(0.5, ge=0, le=MAX_WEIGHT)
+    balance: float = Field(0.0, ge=0, le=MAX_WEIGHT)
 
     def describe(self) -> list[str]:
         out = []

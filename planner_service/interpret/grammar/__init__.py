@@ -40,8 +40,8 @@ from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnder
 
 from . import amounts, compare, corrections, looks, order, who  # noqa: F401 (they register their rules)
 from .clauses import Clause, span_text, split_clauses
-from .clock import QUESTION as CLOCK_QUESTION
 from .clock import clock_times
+from .clock import question as clock_question
 from .context import background
 from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, find_goal
@@ -83,6 +83,7 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("T out of the blue blocks only", ("build the letter T", "all blocks in blue")),
          Example("I'd like one T", ("build the letter T",)),
          Example("One H please", ("build the letter H",), ignored=("please",)),
+         Example("Por favor, build an H", ("build the letter H",), ignored=("Por favor",)),
          Example("so build us an A please", ("build the letter A",), ignored=("please",)),
          Example("The whole E has to be finished in 100 seconds", ("build the letter E", "everything done within 100 s")),
          Example("red X in the bottom left corner", ("build the letter X", "anchored bottom left", "all blocks in red")),
@@ -116,7 +117,12 @@ document("context", "filler", "the story, reasons and introductions around a req
          "('When we did this last time, the foot got knocked over'), a reason ('because the stem went down first', 'since "
          "the foot is the reference'), a time ('next week', 'on Saturday', 'for the next half hour'), a statement about "
          "someone who is not an agent ('It's my daughter's birthday', 'this is Marta from the front office'), a sign-off "
-         "('Best regards, Marta'), a wish about the result ('I'd love a photo of it')",
+         "('Best regards, Marta'), a wish about the result ('I'd love a photo of it'), another machine ('the coffee "
+         "machine is broken'), a visitor who is not an agent ('a colleague from accounting is visiting'), a question "
+         "reported ('he asks what the robot can do'), what someone else wants said vaguely ('the poster team wants "
+         "something built'), a role intro ('Shift lead here:'), a formal letter's opening and titled sign-off ('I am "
+         "writing to request ...', 'Kind regards, Dr. Okafor'), a story of someone's working life ('my grandfather "
+         "worked 40 years in a brick factory')",
          "ignored and listed, before the goal and the rules read anything: a part, an agent or an order word in it makes "
          "no rule ('the stem went down first' in a story is no order); a request stays a request wherever it is (an "
          "imperative, 'can you', 'I'd like', 'I was wondering whether ... spell'), and a plan outside the domain ('we "
@@ -137,7 +143,10 @@ document("context", "filler", "the story, reasons and introductions around a req
          Example("I promised the kids we would bake a cake. Build an L.", refuses="I can't understand"),
          Example("Apologies for the late request. Build an O. (Typing on my phone, sorry for any typos.)",
                  ("build the letter O",)),
-         Example("Long day, three meetings and no coffee. Build an L.", ("build the letter L",)))
+         Example("Long day, three meetings and no coffee. Build an L.", ("build the letter L",)),
+         Example("A colleague from the lab is visiting this week. Build an O.", ("build the letter O",)),
+         Example("My niece always asks what the arm can do. Build a K.", ("build the letter K",)),
+         Example("Marketing wants something for the lobby. Build an M.", ("build the letter M",)))
 document("unavailable", "who", "an agent that cannot work today, in the words people use for a machine or a person: "
          "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
          "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'",
@@ -152,11 +161,17 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          Example("Our robot was serviced yesterday and it works fine again. Build an L.", ("build the letter L",)),
          Example("the robot wont work today (firmware update). letter I",
                  ("build the letter I", "only the human places blocks")),
-         Example("Build an O. Tom is off today.", asks="Who is 'Tom' in 'Tom is off today'"))
+         Example("The person cannot work today. Build an A.", ("build the letter A", "only the robot places blocks")),
+         Example("The coffee machine is broken again. Build an L.", ("build the letter L",)),
+         Example("Build an O. Tom is off today.", asks="Who is 'Tom' in 'Tom is off today'"),
+         Example("Site manager here: build an F, robot only", ("build the letter F", "only the robot places blocks")),
+         Example("Priya is off sick, so only the arm builds the E.", ("build the letter E", "only the robot places blocks")))
 document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
          "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'; an hour after "
          "'at', 'for' or 'around' ('ready at 14:30'), or with a part of the day ('by 3 this afternoon'); an hour on "
-         "its own ('14:30 latest')",
+         "its own ('14:30 latest'); a day to come said of the building with no 'by' ('Build a 1 on Friday', 'the letter C "
+         "tomorrow morning', 'an L this evening'); a day of the calendar ('by 24 December', 'on the 3rd of May', 'in "
+         "June', 'by Christmas')",
          "the planner has a mission clock, which starts when the plan does, not a wall clock: asked back, offering a "
          "duration; beside a duration ('within 90 seconds') the duration is the deadline and the clock time is listed; "
          "in a sentence that asks nothing or tells the past ('Quick one before I leave for the weekend', 'I only got "
@@ -166,6 +181,9 @@ document("clock", "time", "a time on the wall clock or a date after 'by', 'befor
          Example("build a T by 3 this afternoon", asks="'by 3 this afternoon' is a time on the clock"),
          Example("Quick one before I leave for the weekend. Build an X.", ("build the letter X",)),
          Example("need a T before lunch pls", asks="'before lunch' is a time on the clock"),
+         Example("Make an H on Monday", asks="'on Monday' is a day or a time to come"),
+         Example("Build a K by 3 March", asks="'by 3 March' is a time on the clock"),
+         Example("My sister's wedding is on Saturday. Build an L.", ("build the letter L",)),
          Example("We have visitors at noon. Build an L before lunch, within 90 seconds.",
                  ("build the letter L", "everything done within 90 s"),
                  ignored=("We have visitors at noon", "before lunch")))
@@ -289,8 +307,10 @@ def read(text: str, context_text: str | None = None) -> Reading:
         if found.text is None:
             for w in found.asked:  # "can you build me a letter?": understood, as a question
                 w.used = True
+    absent_names = [(a, seg) for a, seg in out_today if a.concept not in (C.HUMAN, C.ROBOT)]  # "Tom is off today"
     for agent, segment in out_today:  # "the arm is broken today": the other kind places every block
-        _cannot_work(r, agent, segment)
+        if (agent, segment) not in absent_names:
+            _cannot_work(r, agent, segment)
     clauses: list[Clause] = split_clauses(chunk(words, r.goal_text), text)
     for clause in clauses:
         present = {type(x) for x in clause.items} | {x.concept for x in clause.items if isinstance(x, Word)}
@@ -309,9 +329,14 @@ def read(text: str, context_text: str | None = None) -> Reading:
         r.named_parts = named or r.named_parts  # what 'those' in a later clause stands for
     order.close_chain(r)
     order.join_orders(r)
+    for agent, segment in absent_names:
+        if _one_kind_alone(r) and _so_follows(words, segment):
+            told.append(segment)  # "Mark is on holiday, so the robot builds it alone": who Mark is changes nothing
+        else:
+            _cannot_work(r, agent, segment)
     _avoided(r)
     if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
-        r.ask(CLOCK_QUESTION.format(said=span_text(text, on_the_clock[0])))
+        r.ask(clock_question(on_the_clock[0], span_text(text, on_the_clock[0])))
     _any_worker(clauses, r)
     runs, read_as = r.leftovers(clauses)
     unclaimed_meaning(r, runs)  # a run that says something of the mission is asked back, never planned past
@@ -321,6 +346,21 @@ def read(text: str, context_text: str | None = None) -> Reading:
     said += [(run[0].start, span_text(text, run)) for run in runs]
     r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), {**corrected, **read_as}
     return r
+
+
+def _so_follows(words: list[Word], segment: list[Word]) -> bool:
+    """'Mark is on holiday, so ...': the statement after the absence is its consequence (without 'so', 'Pedro is
+    off today' beside 'the robot only' may be the robot's name, and is asked back)."""
+    k = segment[-1].pos + 1
+    while k < len(words) and words[k].is_mark:
+        k += 1
+    return k < len(words) and words[k].norm in ("so", "therefore", "hence", "thus", "which means")
+
+
+def _one_kind_alone(r: Reading) -> bool:
+    """Does a rule the mission says outright give every block to one kind ('the robot builds the 7 alone')?"""
+    return any(isinstance(x, AssignRule) and x.mode == "only" and x.agent_kind is not None and x.agent is None
+               and x.selector == Selector() for x in r.rules)
 
 
 def _cannot_work(r: Reading, agent: Word, segment: list[Word]) -> None:
@@ -337,9 +377,12 @@ def _cannot_work(r: Reading, agent: Word, segment: list[Word]) -> None:
 
 def _avoided(r: Reading) -> None:
     """'on the left, not in the middle': a place said not to be the glyph's is read beside the one it is; alone,
-    or against it, it is asked back."""
+    the glyph goes where it goes without a place, centred ('anywhere but in a corner'), unless that is the place
+    avoided; against the place said, or the centre avoided alone, it is asked back."""
     for where, said in r.avoided:
-        if r.size.get("anchor") in (None, where):
+        if r.size.get("anchor") is None and where != "center" and "offset" not in r.size:
+            r.size["anchor"] = "center"  # the default placement, said so: centred exactly, no corner nor side
+        elif r.size.get("anchor") in (None, where):
             r.ask(f"Where should the {r.goal_text or 'glyph'} go? '{said}' says only where it should not; say where, "
                   "for example 'in the top left corner' or 'on the left'.")
 

@@ -37,6 +37,7 @@ def _is_deadline_word(item: Item) -> bool:
       Example("Build a T within three quarters of a minute", ("build the letter T", "everything done within 45 s")),
       Example("Build a T, all done inside one minute", ("build the letter T", "everything done within 60 s")),
       Example("Build an L within 30", asks="Within 30 what"),
+      Example("T, 90 seconds tops", ("build the letter T", "everything done within 90 s")),
       priority=50, needs=(Duration, Count))
 def deadline(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -46,6 +47,12 @@ def deadline(clause: Clause, r: Reading) -> None:
             while j >= max(0, i - 3) and is_(items[j], C.DET, C.FILLER, C.STOP, C.ATLEAST, C.BE, C.OF) \
                     and not _is_deadline_word(items[j]):
                 j -= 1
+            after = items[i + 1] if i + 1 < len(items) else None
+            if (j < 0 or not _is_deadline_word(items[j])) and _limit_after(item, after):
+                # "C, 2 min max", "90 seconds tops": a limit word after the time says 'within' it
+                if r.number(item.seconds, "deadline", r.source(item), whole=False):
+                    r.add(DeadlineRule(within_s=round(item.seconds, 3), selector=Selector()), item, after)
+                continue
             if j < 0 or not _is_deadline_word(items[j]) or _social_time(items, j, item):
                 continue
             verb = []  # "it must not take longer than", "finish in"
@@ -67,6 +74,13 @@ def deadline(clause: Clause, r: Reading) -> None:
             n = r.source(item)
             r.ask(f"Within {n} what: seconds or minutes? For example 'within {n} seconds'.")
             r.claim(items[i - 1], item)
+
+
+def _limit_after(duration: Duration, after: Item | None) -> bool:
+    """A time with its number, then 'max', 'maximum', 'tops' or 'at most' ("2 min max")."""
+    numbered = any(w.concept is C.NUMBER for w in duration.words)
+    return numbered and isinstance(after, Word) and not after.used and after.concept is C.LIMIT \
+        and after.norm in ("max", "maximum", "tops", "at most", "most")
 
 
 def _social_time(items: list[Item], j: int, duration: Duration) -> bool:

@@ -239,9 +239,15 @@ def is_part_label(items: list[Item], i: int) -> bool:
     """Is items[i] the mark after a part that labels who places it ("stem: human", "top bar - robot")?"""
     if not (0 < i < len(items) - 1 and isinstance(items[i], Word) and items[i].is_mark and items[i].norm in LABEL_MARKS):
         return False
-    opens = i == 1 or isinstance(items[i - 2], Word) and items[i - 2].is_mark
+    opens = i == 1 or isinstance(items[i - 2], Word) and items[i - 2].is_mark or i == 2 and _the_glyph(items[0])
     ends = i + 2 >= len(items) or isinstance(items[i + 2], Word) and items[i + 2].is_mark
     return isinstance(items[i - 1], Part) and opens and isinstance(items[i + 1], Agent) and ends
+
+
+def _the_glyph(item: Item) -> bool:
+    """The glyph, named first ("X bottom row: person": the fragment's part is the X's)."""
+    return isinstance(item, GlyphRef) or isinstance(item, Word) and item.used and (item.is_letter and item.upper
+                                                                                   or item.said is not None)
 
 
 def is_label(items: list[Item], i: int) -> bool:

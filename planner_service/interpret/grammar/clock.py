@@ -7,7 +7,8 @@ finished within 90 seconds"), the duration is the plan's deadline and the clock 
 asked back, offering a duration instead. After 'at', 'for' or 'around' only a time that can be nothing else
 counts ("ready at 14:30", "for 3pm"); an hour with a part of the day is one ("by 3 this afternoon"). A clock time in
 a sentence that asks nothing ("Quick one before I leave for the weekend.", "We have visitors at 14:00.") or tells
-what happened ("I only got in at 10am") is the story's, left to the context. One pass over the words, before
+what happened ("I only got in at 10am") is the story's, left to the context. A day to come said of the building
+("Build a 1 on Friday", "the letter C tomorrow morning") is asked back the same way. One pass over the words, before
 the context and the goal read them; the words are
 the lexicon's (CLOCK_WORDS, CLOCK_PREPS, LOOSE_CLOCK_PREPS, DAY_PARTS).
 """
@@ -17,12 +18,26 @@ from __future__ import annotations
 import re
 
 from .context import past
-from .lexicon import CLOCK_PREPS, CLOCK_WORDS, DAY_PARTS, LOOSE_CLOCK_PREPS, STORY_SUBJECTS, C
+from .lexicon import (
+    CLAUSE_BREAKS,
+    CLOCK_PREPS,
+    CLOCK_WORDS,
+    DAY_PARTS,
+    FUTURE_DAYS,
+    LATER_OPENERS,
+    LOOSE_CLOCK_PREPS,
+    MONTHS,
+    NAME_POSSESSIVES,
+    SEGMENT_CUTS,
+    STORY_SUBJECTS,
+    C,
+)
 from .word import Word
 
-__all__ = ["QUESTION", "clock_times", "on_the_clock"]
+__all__ = ["DATE_QUESTION", "QUESTION", "clock_times", "on_the_clock", "question"]
 
 _AM_PM = re.compile(r"\d{1,2}(?:[:.]\d{2})?(?:am|pm|a\.m|p\.m)")
+_DAY_ORDINAL = re.compile(r"\d{1,2}(?:st|nd|rd|th)")
 _REACH = 6  # how far after 'by', 'before' or 'until' a clock time may be said
 
 
@@ -43,6 +58,24 @@ def _clock_word(words: list[Word], k: int, strict: bool = False) -> int:
         return 2  # "half past ten"
     if w.norm == "end" and nxt is not None and nxt.norm == "of":
         return 2  # "end of day"
+    return _date(w, nxt, after)
+
+
+def _day_number(w: Word | None) -> bool:
+    return w is not None and (w.concept is C.NUMBER and isinstance(w.value, int) and 1 <= w.value <= 31
+                              or bool(_DAY_ORDINAL.fullmatch(w.norm)))
+
+
+def _date(w: Word, nxt: Word | None, after: Word | None) -> int:
+    """How many words at w say a day of the calendar: '24 December', '24th of December', 'December 24', 'June'."""
+    if _day_number(w) and nxt is not None and nxt.norm in MONTHS:
+        return 2
+    if _day_number(w) and nxt is not None and nxt.norm == "of" and after is not None and after.norm in MONTHS:
+        return 3
+    if w.norm in MONTHS:
+        if _day_number(nxt):
+            return 2
+        return 1 if w.norm not in ("may", "march", "mar") else 0
     return 0
 
 
@@ -72,7 +105,81 @@ def clock_times(words: list[Word]) -> list[list[Word]]:
                         x.used = True
                     spans.append(span)
                 break
+    return spans + _days_to_come(words)
+
+
+def _day_to_come(words: list[Word], i: int) -> int:
+    """How many words at i name a day to come ('tomorrow', 'on Friday', 'tomorrow morning', 'this afternoon',
+    'next week'; 0: none)."""
+    w = words[i]
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    if w.norm in ("on", "for", "this", "next") and nxt is not None and nxt.norm in FUTURE_DAYS \
+            and nxt.norm != "tonight" or w.norm in LATER_OPENERS and nxt is not None and nxt.norm in LATER_OPENERS[w.norm]:
+        after = words[i + 2] if i + 2 < len(words) else None
+        return 3 if after is not None and after.norm in DAY_PARTS and nxt.norm in FUTURE_DAYS else 2
+    if w.norm in ("on", "for", "in") and nxt is not None:
+        k = i + 2 if nxt.norm == "the" else i + 1  # "on the 3rd of May"
+        at = [words[n] if n < len(words) else None for n in (k, k + 1, k + 2)]
+        if at[0] is not None and (date := _date(at[0], at[1], at[2])):
+            return k - i + date  # "Build a 1 on 24 December", "an E in June"
+    if w.norm in FUTURE_DAYS:
+        return 2 if nxt is not None and nxt.norm in DAY_PARTS and nxt.norm not in ("today", "tomorrow") else 1
+    return 0
+
+
+def _days_to_come(words: list[Word]) -> list[list[Word]]:
+    """A day to come said in the statement that asks for the building ('Build a 1 on Friday', 'the letter C
+    tomorrow morning'): the planner starts the mission when the plan is made, so no date is a time it can keep. In
+    a statement of its own ('The arm is being serviced this afternoon, so ...', 'It's my son's birthday on
+    Saturday') it is the story's."""
+    spans: list[list[Word]] = []
+    i = 0
+    while i < len(words):
+        length = 0 if words[i].used or words[i].is_mark else _day_to_come(words, i)
+        if length and _builds(words, i, i + length):
+            span = words[i:i + length]
+            for x in span:
+                x.used = True
+            spans.append(span)
+        i += max(1, length)
     return spans
+
+
+def _builds(words: list[Word], start: int, end: int) -> bool:
+    """Does the statement around words[start:end] (to the marks, 'so', 'but' around it; a day that opens it, to
+    the next) ask for the building?"""
+    first, last = start, end - 1
+    while first > 0 and not _cut(words[first - 1]):
+        first -= 1
+    while last + 1 < len(words) and not _cut(words[last + 1]):
+        last += 1
+    if first == start and last + 2 < len(words) and words[last + 1].norm == ",":
+        last += 1  # "Tomorrow, build an L": the day opens the statement it is said of
+        while last + 1 < len(words) and not _cut(words[last + 1]):
+            last += 1
+    around = words[first:last + 1]
+    if past(around) or _owned(words, first, start):
+        return False
+    return any(x.concept in (C.BUILD, C.SPELL) and not _told(words, x.pos) or x.is_letter and x.upper
+               and x.norm not in "ai" or x.concept is C.WANT
+               and any(y.is_letter and y.upper or y.concept in (C.LETTER, C.DIGIT) or y.concept is C.NUMBER
+                       and words[y.pos - 1].norm in ("a", "an", "the") for y in words[x.pos + 1:x.pos + 4])
+               for x in around)  # ("I need an L tomorrow"; "we want to go easy on it this afternoon" tells)
+
+
+def _owned(words: list[Word], first: int, start: int) -> bool:
+    """'my class demo tomorrow', 'my daughter's birthday on Saturday': the day of someone's event, the story's."""
+    for k in range(start - 1, max(first - 1, start - 5), -1):
+        w = words[k]
+        if w.norm in NAME_POSSESSIVES or w.norm.endswith("'s") and k < start - 1:
+            return True
+        if w.is_mark or w.concept not in (C.UNKNOWN, C.FILLER, C.ORDINAL, C.NUMBER):
+            return False
+    return False
+
+
+def _cut(w: Word) -> bool:
+    return w.is_mark and w.norm in ".;!?,:\n" or w.norm in SEGMENT_CUTS or w.norm in CLAUSE_BREAKS
 
 
 _LOOSE_REACH = 3  # "at about 3pm", "around 14:30"
@@ -117,5 +224,16 @@ def _end(words: list[Word], end: int) -> int:
     return end
 
 
+def question(span: list[Word], said: str) -> str:
+    """The question back for a time on the clock ('by 5pm', 'by tomorrow'), or for a day to come said with no 'by'
+    ('on Friday', 'tomorrow morning')."""
+    if span[0].norm not in CLOCK_PREPS and not any(w.concept is C.NUMBER or on_the_clock(w) for w in span):
+        return DATE_QUESTION.format(said=said)
+    return QUESTION.format(said=said)
+
+
+DATE_QUESTION = ("'{said}' is a day or a time to come, and I plan on the mission's own clock, which starts when the plan "
+                 "does: the building starts as soon as you run the plan. How long may it take? Say a duration "
+                 "instead, for example 'within 10 minutes', and run the plan when you want it built.")
 QUESTION = ("'{said}' is a time on the clock, and I plan on the mission's own clock, which starts when the plan "
             "does. How long may the building take? Say a duration instead, for example 'within 10 minutes'.")

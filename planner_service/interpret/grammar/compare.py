@@ -74,7 +74,8 @@ def _share(r: Reading, kind: str, share: float, *items: Item | None) -> None:
       "times as many, robot half as many as the person, robot and human the same number of blocks",
       "a share of the glyph's blocks for the two kinds: more than the other is most of the blocks, at least as many "
       "as the other leaves the other at most half, k times as many leaves the other at most 1/(k+1), half as many is "
-      "at most a third, the same number is each at most half; said of agents named by id it is asked back",
+      "at most a third, the same number is each at most half (with a tolerance, 'give or take one', 'more or less': the "
+      "work balanced); said of agents named by id it is asked back",
       Example("the robot places more than the person. L", ("build the letter L", "the robot places most of the blocks")),
       Example("X: arm does less than the person", ("build the letter X", "the human places most of the blocks")),
       Example("the person should do at least as many blocks as the robot, build an H",
@@ -87,6 +88,10 @@ def _share(r: Reading, kind: str, share: float, *items: Item | None) -> None:
               ("build the letter X", "the human places at most half of the blocks")),
       Example("Build an I; the person places no fewer blocks than the arm.",
               ("build the letter I", "the robot places at most half of the blocks")),
+      Example("the person should place more pieces than the arm, build an H",
+              ("build the letter H", "the human places most of the blocks")),
+      Example("Build a 7; the robot and the human place the same number of blocks, give or take one",
+              ("build the digit 7", "balance the work")),
       Example("robot and human the same number of blocks. build an O",
               ("build the letter O", "the robot places at most half of the blocks",
                "the human places at most half of the blocks")),
@@ -105,7 +110,7 @@ def comparison(clause: Clause, r: Reading) -> None:
             continue
         b, between = items[k], items[pred.end:k]
         relation = _relation(between)
-        if relation is None or b.used or any(isinstance(x, Part) and x.head not in ("cell", "half") for x in between):
+        if relation is None or b.used or any(isinstance(x, Part) and x.head not in ("cell", "half", "part") for x in between):
             continue
         if a.kind == b.kind or a.id or b.id:
             r.ask("I can compare the human's blocks with the robot's; say a number for one agent, for example "
@@ -149,5 +154,35 @@ def _same_of_both(r: Reading, items: list[Item], i: int) -> None:
                                                                                    "equally", "of")
               or isinstance(x, Part) and x.head == "cell") + 1
     said = (a, items[i + 1], b, *[x for x in tail[:end]])
+    loose = _tolerance(r, said)
+    if loose:
+        # "the same number of blocks, give or take one": no exact split (an odd count has none), the work balanced
+        r.objective["balance"] = 1.0
+        r.claim(*said, *loose)
+        return
     _share(r, a.kind, 0.5, *said)
     _share(r, b.kind, 0.5, *said)
+
+
+def _tolerance(r: Reading, said: tuple[Item, ...]) -> list[Word]:
+    """The words of a tolerance said in the same sentence as an even split ('give or take one', 'roughly the same',
+    'more or less'), with the count it allows ('one', 'a block'); [] when none is said."""
+    first = min(x.words[0].pos if not isinstance(x, Word) else x.pos for x in said)
+    last = max(x.words[-1].pos if not isinstance(x, Word) else x.pos for x in said)
+    k = first
+    while k > 0 and not (r.words[k - 1].is_mark and r.words[k - 1].norm in ".;!?"):
+        k -= 1
+    end = last
+    while end + 1 < len(r.words) and not (r.words[end + 1].is_mark and r.words[end + 1].norm in ".;!?"):
+        end += 1
+    for n in range(k, end + 1):
+        w = r.words[n]
+        if w.concept is C.FILLER and w.value == "tolerance" and not w.used:
+            out = [w]
+            m = n + 1
+            while m < len(r.words) and m <= n + 3 and (r.words[m].concept in (C.NUMBER, C.DET) or r.words[m].value in (
+                    "cell", "part")) and not r.words[m].is_mark:
+                out.append(r.words[m])  # "give or take one", "give or take a block"
+                m += 1
+            return out
+    return []

@@ -26,13 +26,16 @@ from .lexicon import (
     STORY_SUBJECTS,
     TIME_OPENERS,
     TIME_WORDS,
+    UNDECIDED,
+    UNDECIDED_AFTER,
     WISH_VERBS,
+    WRITERS,
     C,
 )
 from .tokens import SEPARATORS, Word
 from .unavailable import unavailable
 
-__all__ = ["background", "past", "plans_elsewhere"]
+__all__ = ["background", "past", "plans_elsewhere", "undecided"]
 
 _REQUEST_OPENERS = (C.BUILD, C.SPELL, C.DO, C.GIVE, C.LET, C.KEEP, C.USE, C.BEGIN, C.END, C.WANT, C.OPTIMISE,
                     C.SPARE, C.BALANCE, C.FIRST, C.THEN, C.LAST, C.ONLY, C.NEG, C.LIMIT, C.WITHIN, C.COLOUR)
@@ -46,6 +49,8 @@ def background(words: list[Word]) -> tuple[list[list[Word]], list[tuple[Word, li
     out_today: list[tuple[Word, list[Word]]] = []
     aside = _in_parentheses(words)
     for segment in _segments(words):
+        if all(w.used or w.is_mark for w in segment):
+            continue  # read before (a clock time, an aside that says the glyph's kind): no story
         agent = unavailable(segment)
         if agent is not None:
             out_today.append((agent, segment))
@@ -107,8 +112,9 @@ def _segments(words: list[Word]) -> list[list[Word]]:
 
 def _is_context(segment: list[Word]) -> bool:
     content = [w for w in segment if not w.is_mark]
-    if not content or any(w.norm in PREFER_WORDS for w in content) or plans_elsewhere(content):
-        return False
+    if not content or any(w.norm in PREFER_WORDS for w in content) or plans_elsewhere(content) \
+            or any(undecided(w, segment) for w in content):
+        return False  # ("I'm not sure yet": the request is not settled, which the meaning gate asks back)
     if content[0].norm in REASON_OPENERS:
         return True  # "because the stem went down first", "since the foot is the reference"
     opener = next((w for w in content if w.concept not in (C.AND, C.STOP)), content[0])
@@ -117,13 +123,51 @@ def _is_context(segment: list[Word]) -> bool:
     wish = content[1:] if content[0].norm in ("i", "we") and len(content) > 1 else content
     if wish[0].norm in WISH_VERBS and not any(w.concept in (C.BUILD, C.SPELL, C.WANT, C.HUMAN, C.ROBOT) for w in wish):
         return True  # "Hope your day is going well", "I trust you slept well": a wish, no request
+    if _wanted_by_others(content):
+        return True  # "the poster team wants something built": what they want, said as a story; the request follows
     if _is_request(content):
         return False
+    if _introduction(content):
+        return True  # "Shift lead here:", "Night supervisor speaking."
     story = any(_past(content, k) for k in range(len(content)))
     told = story or any(_time(content, k) for k in range(len(content)))
     while content and content[0].concept in (C.AND, C.STOP) and content[0].norm not in STORY_SUBJECTS:
         content = content[1:]  # "and it works fine again": the statement after its joint
     return told or bool(content) and _statement(content)
+
+
+def undecided(w: Word, words: list[Word]) -> bool:
+    """'I'm not sure which', 'not sure yet', 'unsure', 'can't decide': the writer says the request is not settled
+    ('not sure how this works' is about something else). `words`: the words around w, indexed by their `pos` when
+    they are the mission's, else by their place in the list."""
+    if w.norm in UNDECIDED:
+        return True
+    k = w.pos if 0 <= w.pos < len(words) and words[w.pos] is w else next((n for n, x in enumerate(words) if x is w), -1)
+    nxt = words[k + 1] if 0 <= k < len(words) - 1 else None
+    after = words[k + 2] if 0 <= k < len(words) - 2 else None
+    return w.concept is C.NEG and nxt is not None and nxt.norm in ("sure", "decided", "certain") \
+        and (after is None or after.is_mark or after.norm in UNDECIDED_AFTER)
+
+
+def _introduction(content: list[Word]) -> bool:
+    """'Shift lead here', 'Night supervisor speaking', 'Lab manager, here': who writes, by their role, in a few words
+    of no concept of the mission."""
+    last = content[-1]
+    role = content[:-1]
+    return last.norm in ("here", "speaking") and 0 < len(role) <= 3 and all(
+        w.concept in (C.UNKNOWN, C.FILLER, C.DET, C.AND) and not w.is_letter and w.read_as is None for w in role) \
+        and any(w.concept is C.UNKNOWN for w in role)
+
+
+def _wanted_by_others(content: list[Word]) -> bool:
+    """'the poster team wants something built on the table to show visitors': someone else (not the writer, not
+    us) wants something said only vaguely; the request that says what is elsewhere."""
+    k = next((n for n, w in enumerate(content) if w.concept is C.WANT), None)
+    if k is None or k == 0 or content[k].norm.split()[0] in WRITERS:
+        return False  # ("I'd like something colourful" is the writer's)
+    subject = [w for w in content[:k] if w.concept not in (C.AND, C.STOP, C.DET)]
+    return bool(subject) and not any(w.norm in WRITERS or w.concept in (C.HUMAN, C.ROBOT, C.MODAL) for w in subject) \
+        and any(w.concept is C.VAGUE for w in content[k + 1:k + 3])
 
 
 def _is_request(content: list[Word]) -> bool:
@@ -169,9 +213,12 @@ def _past(content: list[Word], k: int) -> bool:
     if w.norm.endswith("ed") and before is not None and (before.concept in (C.HUMAN, C.ROBOT)
                                                          or before.norm in STORY_SUBJECTS and not _named_letter(content, k - 1)):
         return True  # "the robot placed the corners", "we built it": told of an agent, not asked of one
+    # "L mirrored": the glyph, described; "with the blocks stacked", "the bricks glued": the blocks described
     return w.norm.endswith("ed") and w.concept is C.UNKNOWN and before is not None \
         and before.concept not in (C.BE, C.MODAL, C.PREP, C.DET) and not before.is_mark \
-        and not (before.is_letter and before.upper)  # "L mirrored": the glyph, described
+        and not any(x.concept is C.WITH or x.norm.startswith("with ") for x in content[max(0, k - 3):k]) \
+        and not (before.concept is C.PART and before.value == "cell") \
+        and not (before.is_letter and before.upper)
 
 
 def past(words: list[Word]) -> bool:

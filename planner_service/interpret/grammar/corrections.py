@@ -19,7 +19,8 @@ __all__ = ["correction"]
 @rule("correction", "parts", "I mean, I meant, or rather, sorry I mean, no wait, scratch that, correction, I was "
       "wrong, make that, actually: 'the robot does the stem... I mean the foot', 'build a T, no wait, an L', 'human max "
       "4 - no sorry, 3', 'in the top left, I mean top right', 'a 7 in red... scratch that, make it blue', 'the person "
-      "alone builds the T.. hmm no, let both of them work on it', 'forget the colour'",
+      "alone builds the T.. hmm no, let both of them work on it', 'forget the colour', 'let me change that: only the "
+      "robot', 'scratch that: at most 2', 'with the human, er, I mean without the human', 'Wait, no, just an I'",
       "the last request wins: what follows replaces the glyph, number, colour, place, agent or part of the same kind "
       "said just before (retract.py, before anything else reads the words), or the whole statement before it but for "
       "what it builds; the answer says it read the correction; 'I mean it' replaces nothing",
@@ -38,6 +39,12 @@ __all__ = ["correction"]
       Example("a 7 in red... scratch that, make it blue", ("build the digit 7", "all blocks in blue")),
       Example("the person alone builds the T.. hmm no, let both of them work on it",
               ("build the letter T", "balance the work")),
+      Example("Build an H, human at most 4 blocks. Correction: at most 3.",
+              ("build the letter H", "the human places at most 3 blocks")),
+      Example("build an O with the robot, um, I mean without the robot",
+              ("build the letter O", "only the human places blocks")),
+      Example("Only the robot builds the T. Let me change that: only the person.",
+              ("build the letter T", "only the human places blocks")),
       Example("Make an L in blue. Nah, forget the colour.", ("build the letter L",)),
       Example("Build a C. Wait, not a C, an O.", ("build the letter O",)),
       Example("The person places the corners of the L. I take that back, the robot places the corners.",

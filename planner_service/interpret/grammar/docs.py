@@ -61,7 +61,9 @@ How it reads a mission:
    past them (`interpret/grammar/meaning.py`; a number, a negation or a time in a story about people who are
    not agents does not count). So are what the planner cannot do with the glyph or its blocks,
    said anywhere ("an F, mirrored", "with a drop shadow", "glue the blocks together", "and then
-   photograph it"), a person who is not in the team ("Pedro will place the corners", "Tom is off
+   photograph it", "with the blocks stacked two high", "paint the blocks yellow", "send me a photo of
+   it"), a tool or machine the team does not have ("use the forklift to bring the blocks over"), a
+   person who is not in the team ("Pedro will place the corners", "Tom is off
    today") and an unclaimed "not" before what a rule read ("an L, not in red"). An unknown word in a
    clause that says nothing else, or where a verb expects its object ("make coffee"), makes the
    mission not understood. Anything that could be read two ways is asked back. A word of everyday
@@ -79,7 +81,8 @@ word HI needs 20".
 Every number a mission carries is checked against a sane range, and a number outside it is an
 `invalid` mission that says the range: blocks 0-4096, deadlines above 0 s and up to 86400 s,
 separations 1-16 cells, teams up to 64 agents of each kind, heights 1-64 cells, scales 1-8, and
-at most 16 characters to build.
+at most 16 characters to build. "1e3" is a number (1000), and so are "1e308", "NaN" and "infinity",
+which no range holds: "scale NaN" is an invalid mission that says so, never a plan at the default.
 """
 
 

@@ -21,6 +21,7 @@ from .lexicon import (
     INTENSIFIERS,
     LENGTHS,
     OWN_POSSESSIVES,
+    PLACE_LABELS,
     PLACE_PREPOSITIONS,
     QUANTIFIERS,
     SURFACES,
@@ -418,7 +419,7 @@ def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:
     j = i + 1
     anchor = words[i].value
     if words[i].concept is C.POS:
-        if not (_is(words, j, C.PART) and words[j].value in ("side", "half")):
+        if not (_is(words, j, C.PART) and words[j].value in ("side", "half") or _listed_place(words, i)):
             return None  # "top, then bottom": parts
         anchor = "center" if anchor == "middle" else anchor
     if _is(words, j, C.PART) and words[j].value in ("corner", "side", "half"):
@@ -432,6 +433,22 @@ def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:
     if end < len(words) and not (words[end].is_mark and words[end].norm in ".;!?,)\n-"):
         return None  # "top left corner first": a part
     return Place(words[i:j], anchor=anchor, grid=True), j
+
+
+def _listed_place(words: list[Word], i: int) -> bool:
+    """'7 / centre / person: 2 max', '- centre' as a list item, 'where: bottom': a lone side or middle word that is
+    a whole item of a list or the value of a place label, the glyph's place on the grid ('top, then bottom' and
+    'order: top; bottom' are parts)."""
+    before = words[i - 1] if i > 0 else None
+    glyph = before is not None and before.used and (before.is_letter and before.upper or before.said is not None)
+    if before is None or not glyph and (not before.is_mark or before.norm not in ".;:-"):
+        return False  # ("a T in the middle, make that the bottom": the T, then the place that replaced the middle)
+    if before.norm == ":" and not (i > 1 and words[i - 2].norm in PLACE_LABELS):
+        return False
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    after = words[i + 2] if i + 2 < len(words) else None
+    return nxt is None or nxt.is_mark and nxt.norm in (".;!?-," if glyph else ".;!?-") and not (
+        after is not None and after.concept in (C.POS, C.CORNER_POS, C.THEN, C.FIRST, C.LAST, C.BEFORE, C.AFTER))
 
 
 def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:

@@ -16,7 +16,8 @@ from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
 
-_SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE)
+_SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE,
+                      C.ONLY)  # ("the robot makes alone the letter T": the word order of some languages)
 _COUNTED = (C.PART, C.HUMAN, C.ROBOT, C.UNIT_CELL, C.UNIT_TIME, C.POS, C.ORIENT, C.CROSS, C.LETTER, C.DIGIT)
 MAX_TEXT = 16
 WHAT = ("What should I build? I can build a letter (A-Z), a digit (0-9) or a short word, "

@@ -16,11 +16,14 @@ from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["C", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["BLOCK_NOUNS", "C", "CANNOT_STAND_ALONE", "CENTRE_VERBS", "CHANGE_VERBS", "GOES_TO_SIGNS", "LOOKALIKES", "MACHINE_ADJECTIVES", "OTHER_MACHINES", "UP_DOWN", "WRITERS", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "FUTURE_DAYS", "LATER_OPENERS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
 UNIT_LETTERS = {"s": 1.0, "m": 60.0, "h": 3600.0, "ms": 0.001}
+
+
+TITLES = ("dr", "prof", "mr", "mrs", "mx")  # before a name; their full stop ends no sentence (tokens.py)
 
 
 class C(StrEnum):
@@ -143,6 +146,11 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "can't come", "cannot come", "can not come", "couldn't come", "not coming", "isn't coming", "won't be in",
     "not here", "isn't here", "not in today", "not available", "isn't available", "day off", "off today",
     "not feeling well", "at the offsite", "at a conference", "called in sick", "down for",
+    "can't work", "cannot work", "can not work", "can't be used", "cannot be used", "unable to work",
+    "not able to work", "isn't able to work", "can't move", "cannot move", "can't do anything",
+    # a machine without power: "the robot is switched off", "the arm is powered down"
+    "switched off", "turned off", "powered off", "powered down", "shut down", "shut off", "not switched on",
+    "not turned on", "not powered", "not plugged in", "out of battery", "out of power",
 ))
 
 # Contractions typed without their apostrophe, read as typed with it ("the robot wont work today").
@@ -161,7 +169,19 @@ CLOCK_PREPS = frozenset({"by", "before", "until", "till", "til", "no later than"
 LOOSE_CLOCK_PREPS = frozenset({"at", "around", "for", "about", "from"})
 # Parts of a day after an hour ("by 3 this afternoon", "by 10 tomorrow", "at 4 in the afternoon").
 DAY_PARTS = frozenset({"morning", "afternoon", "evening", "tonight", "today", "tomorrow"})
+# A day to come, said of the building without 'by' or 'until' ("build a 1 on Friday", "the letter C tomorrow
+# morning", "an L this afternoon", "next week"): a date on the calendar, no duration on the mission's clock.
+FUTURE_DAYS = frozenset({"tomorrow", "tonight", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday",
+                         "sunday", "tues", "thurs", "fri"})
+LATER_OPENERS = {"this": frozenset({"morning", "afternoon", "evening"}),
+                 "next": frozenset({"week", "month", "morning", "afternoon", "evening"}) | FUTURE_DAYS - {"tonight"}}
+# Months of the calendar ("by 24 December", "by the 3rd of May", "by March 1"): a date, no time on the mission's
+# clock; 'may' and 'march' count only beside a day's number (else a modal, a verb)
+MONTHS = frozenset({"january", "february", "march", "april", "may", "june", "july", "august", "september", "october",
+                    "november", "december", "jan", "feb", "mar", "apr", "jun", "jul", "aug", "sep", "sept", "oct",
+                    "nov", "dec"})
 CLOCK_WORDS = frozenset({
+    "christmas", "xmas", "easter", "new year", "new year's", "halloween",
     "noon", "midday", "midnight", "lunch", "lunchtime", "breakfast", "dinner", "supper", "tonight", "tomorrow",
     "eod", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "weekend", "meeting",
     "o'clock", "oclock", "pm", "am", "visitors", "class", "shift", "closing", "lesson",
@@ -249,7 +269,7 @@ _WORDS: dict[C, list[str]] = {
             "mustnt", "can't", "cant", "cannot", "won't", "wont", "isn't", "isnt", "aren't", "arent", "wouldn't",
             "nobody", "none", "neither", "nor", "nothing", "n't"],
     C.WITHOUT: ["without", "excluding", "except", "minus", "w/o"],
-    C.ONLY: ["only", "just", "solely", "exclusively", "alone", "itself", "himself", "herself", "themselves",
+    C.ONLY: ["only", "just", "solely", "exclusively", "alone", "solo", "itself", "himself", "herself", "themselves",
              "single-handedly", "unassisted", "entirely"],
     C.ALL: ["everything", "all", "whole", "entire", "every", "each", "both", "complete", "everybody"],
     C.DO: [*_verb("place", "handle", "touch", "fill", "cover", "position", "set", "manage", "own", "move", "carry",
@@ -322,7 +342,7 @@ _WORDS: dict[C, list[str]] = {
         "guys", "together", "block", "blocks", "brick", "bricks", "cube", "cubes", "tile", "tiles", "grid",
         "table", "tabletop", "board", "field", "workspace", "workbench", "surface", "mat", "area", "available",
         "appreciate", "appreciated", "love", "happy", "glad", "gonna", "wanna", "alright", "yes", "yeah", "yep",
-        "hmm", "um", "uh", "oh", "wow", "again", "also", "too", "job", "task", "tasks", "work", "now", "today",
+        "hmm", "um", "uh", "er", "erm", "uhm", "umm", "hm", "oh", "wow", "again", "also", "too", "job", "task", "tasks", "work", "now", "today",
         "soon", "real", "lot", "bunch", "try", "attempt", "able", "possible", "if", "whether", "chance", "moment",
         "while", "meanwhile", "so", "then", "dear", "sir", "madam", "boss", "hiya", "greetings", "morning",
         "afternoon", "evening", "there", "here", "kind", "enough", "right", "away", "go", "ahead", "let's", "lets",
@@ -332,6 +352,8 @@ _WORDS: dict[C, list[str]] = {
         "regards", "sincerely", "colourful", "colorful", "bright", "cheerful", "photo", "photos", "photograph", "snapshot", "result", "outcome", "see",
         "upper-case", "block-letter", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
+        *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
+        "merci", "gracias", "grazie", "danke", "bitte", "obrigado", "obrigada", "prego", "tack", "arigato",
         "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified", "sorry", "oops", "whoops",
     ],
     C.STOP: ["as", "so", "than", "up", "down", "about", "which", "who", "whom", "what", "where", "there", "here",
@@ -420,6 +442,10 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "on second thoughts": (C.CORRECT, None), "let me rephrase": (C.CORRECT, None),
     "i take that back": (C.CORRECT, None), "take that back": (C.CORRECT, None), "i take it back": (C.CORRECT, None),
     "changed my mind": (C.CORRECT, None), "i changed my mind": (C.CORRECT, None), "i've changed my mind": (C.CORRECT, None),
+    "let me change that": (C.CORRECT, None), "let me correct that": (C.CORRECT, None),
+    "let me correct myself": (C.CORRECT, None), "correcting myself": (C.CORRECT, None),
+    "let me try again": (C.CORRECT, None), "to rephrase": (C.CORRECT, None), "i'll rephrase": (C.CORRECT, None),
+    "rephrasing": (C.CORRECT, None), "let me say that again": (C.CORRECT, None), "change that": (C.CORRECT, None),
     "change of plan": (C.CORRECT, None), "change of plans": (C.CORRECT, None), "thinking about it": (C.CORRECT, None),
     "i mean it": (C.FILLER, None), "i really mean it": (C.FILLER, None),  # emphasis: it takes nothing back
     # what is left to us, said of a part or of the rest: no rule ("the rest doesn't matter")
@@ -485,6 +511,14 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "from the bottom up": (C.SWEEP, "bottom_to_top"), "bottom up": (C.SWEEP, "bottom_to_top"),
     "bottom-up": (C.SWEEP, "bottom_to_top"), "upwards": (C.SWEEP, "bottom_to_top"),
     "from the bottom to the top": (C.SWEEP, "bottom_to_top"),
+    # the edge row or column named where the sweep starts: "from the bottom row up", "from the left column across"
+    **{f"from the {start} {line} {way}": (C.SWEEP, sweep)
+       for start, lines, ways, sweep in (
+           ("bottom", ("row", "line", "edge", "layer"), ("up", "upwards", "to the top"), "bottom_to_top"),
+           ("top", ("row", "line", "edge", "layer"), ("down", "downwards", "to the bottom"), "top_to_bottom"),
+           ("left", ("column", "side", "edge"), ("to the right", "across", "rightwards"), "left_to_right"),
+           ("right", ("column", "side", "edge"), ("to the left", "across", "leftwards"), "right_to_left"))
+       for line in lines for way in ways},
     "from left to right": (C.SWEEP, "left_to_right"), "left to right": (C.SWEEP, "left_to_right"),
     "column by column": (C.SWEEP, "left_to_right"), "from the left to the right": (C.SWEEP, "left_to_right"),
     "from right to left": (C.SWEEP, "right_to_left"), "right to left": (C.SWEEP, "right_to_left"),
@@ -566,6 +600,14 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "do me a favour": (C.FILLER, None), "do us a favour": (C.FILLER, None), "do me a favor": (C.FILLER, None),
     "do the favor": (C.FILLER, None), "stand out": (C.FILLER, None), "stands out": (C.FILLER, None),
     "much appreciated": (C.FILLER, None),
+    # a tolerance: "the same number of blocks, give or take one" (compare.py reads it beside an even split)
+    "give or take": (C.FILLER, "tolerance"), "more or less": (C.FILLER, "tolerance"),
+    "roughly": (C.FILLER, "tolerance"), "approximately": (C.FILLER, "tolerance"),
+    # please and thank you in the languages a visitor may slip into: a pleasantry, never a request
+    **{p: (C.FILLER, None) for p in ("por favor", "s'il vous plaît", "s'il vous plait", "s'il te plaît",
+                                     "s'il te plait", "per favore", "bitte schön", "bitte sehr", "danke schön",
+                                     "danke sehr", "merci beaucoup", "muchas gracias", "mille grazie",
+                                     "muito obrigado", "muito obrigada", "dank je", "dank u", "tack så mycket")},
     "at all times": (C.FILLER, None), "all the time": (C.FILLER, None), "the whole time": (C.FILLER, None),
     "for me": (C.FILLER, None), "for us": (C.FILLER, None), "right now": (C.FILLER, None),
     "right away": (C.FILLER, None), "out of blocks": (C.FILLER, None), "with blocks": (C.FILLER, None),
@@ -591,7 +633,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "cross bar": (C.PART, "crossbar"), "cross stroke": (C.PART, "crossbar"), "cross-bar": (C.PART, "crossbar"),
     "vertical bar": (C.PART, "vertical_bar"), "horizontal bar": (C.PART, "horizontal_bar"),
     "as well as": (C.AND, None), "along with": (C.AND, None), "together with": (C.AND, None),
-    "not even": (C.NEG, None),
+    "anywhere but": (C.NEG, None), "anywhere except": (C.NEG, None), "anywhere other than": (C.NEG, None),
+    "not even": (C.NEG, None), "not with": (C.WITHOUT, None),  # "an L, but not with the robot"
     "a single": (C.NUMBER, 1), "just one": (C.NUMBER, 1), "one single": (C.NUMBER, 1),
     "a couple of": (C.NUMBER, 2), "a pair of": (C.NUMBER, 2), "a dozen": (C.NUMBER, 12),
     "half a": (C.NUMBER, 0.5), "half an": (C.NUMBER, 0.5), "half of a": (C.NUMBER, 0.5), "half of an": (C.NUMBER, 0.5),
@@ -777,6 +820,18 @@ STORY_OWNERS = frozenset({"my", "our", "his", "her", "their"})  # (meaning.py)
 TELLERS = frozenset({"we", "we're", "we've", "we'd", "they", "they're", "they've", "i'm", "i've", "he", "she",
                      "he's", "she's", "everyone", "everybody", "it's", "there's", "here's"})
 GREETINGS = frozenset({"yo", "hey", "hi", "hello", "hiya", "dear", "morning", "evening", "greetings"})
+# Verbs that change the blocks themselves ("paint the blocks yellow"): the planner places blocks as they are.
+CHANGE_VERBS = frozenset({"paint", "repaint", "spray", "spraypaint", "dye", "varnish", "coat"})
+BLOCK_NOUNS = frozenset({"blocks", "block", "cubes", "cube", "bricks", "brick", "pieces", "tiles"})
+# Words the fifteenth round's families turn on (tokens.py, spoken.py, context.py).
+OTHER_MACHINES = frozenset({"machine", "machines"})  # after a noun of its own ("the coffee machine"), not the arm
+MACHINE_ADJECTIVES = frozenset({"new", "old", "other", "second", "first", "big", "small", "little", "only"})
+CENTRE_VERBS = frozenset({"centre", "center"})  # said as a verb ("Centre a K"), the glyph is placed in the middle
+UP_DOWN = {"up": "top", "down": "bottom"}  # before a part's noun ("the up part", "the down line"): where it lies
+GOES_TO_SIGNS = frozenset({"→", "->", "=>", "⇒", "="})  # between a part and an agent: a label ("corners → human")
+LOOKALIKES = {"o": "0", "0": "O", "i": "1", "1": "I"}  # a letter and a digit drawn alike ("an O (the digit)")
+WRITERS = frozenset({"i", "i'd", "we", "we'd", "me", "us", "you", "you'd", "let's", "lets"})  # who writes, or is asked
+CANNOT_STAND_ALONE = frozenset({"the", "a", "an", "only", "just", "no", "not", "with", "by", "of"})  # no sentence alone
 GLYPH_PRONOUNS = ("it", "them")  # "make it glow": the glyph, after a verb that makes it
 STATE_VERBS = frozenset({"is", "are", "was", "'s", "'re", "be", "been", "being", "has", "have", "had", "got", "gone"})
 NOT_TODAY = frozenset({"due", "scheduled", "tomorrow", "later", "soon", "will", "going", "was", "were", "yesterday", "ago",
@@ -792,8 +847,14 @@ TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time
 TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",
                         "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
                         "earlier", "lately", "recently", "soon"})
+# The writer has not settled what to ask (meaning.py): asked back, never planned on a guess
+UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "can't decide", "cannot decide", "haven't decided",
+                       "not decided", "torn between"})
+UNDECIDED_AFTER = frozenset({"which", "yet", "whether", "if", "what", "about", "between", "one", "now", "anymore"})
+PLACE_LABELS = frozenset({"where", "place", "position", "location", "placement", "spot", "anchor", "positioning"})
 PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
-                        "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago"})
+                        "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago",
+                        "worked", "spent", "lived", "grew", "taught", "retired", "served", "ran"})
 STORY_SUBJECTS = frozenset({"we", "we're", "we've", "we'd", "we'll", "they", "they're", "they've", "he", "she", "he's",
                             "she's", "it", "it's", "this", "that's", "there's", "here's", "everyone", "everybody", "i'm",
                             "i've", "i"})

@@ -257,9 +257,12 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
 
 @rule("anchor", "size", "in the middle, in the top left corner, at the bottom right, on the left, at the top, at "
       "cell [2, 1], with its top left corner at (2, 1), against the right edge, ', top left' said on its own, "
-      "intensified: at the very top, on the far left, all the way at the bottom, right at the top",
+      "intensified: at the very top, on the far left, all the way at the bottom, right at the top; a lone side word as a "
+      "list item or a place label's value ('7 / centre / ...', 'where: bottom'); 'centre' as a verb "
+      "('Centre a K on the board'); a place avoided ('anywhere but in a corner', 'not in the top left')",
       "the glyph is placed there exactly; without a placement it is centred, and moved to the nearest position "
-      "where every cell can be placed under the rules; 'in the corner' is asked back (which one?)",
+      "where every cell can be placed under the rules; 'in the corner' is asked back (which one?); a place avoided alone "
+      "leaves the glyph centred, said so, unless the centre is what is avoided (then asked back)",
       Example("Build the letter T in the middle of the grid", ("build the letter T", "centred")),
       Example("Build a small T in the top left corner", ("build the letter T", "as small as fits", "anchored top left")),
       Example("Build an L on the left", ("build the letter L", "anchored left")),
@@ -271,13 +274,17 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an L touching the top edge of the grid", ("build the letter L", "anchored top")),
       Example("Build a T at the very top of the grid", ("build the letter T", "anchored top")),
       Example("Build an L on the far left", ("build the letter L", "anchored left")),
+      Example("Please center a T", ("build the letter T", "centred"), ignored=("Please",)),
+      Example("Build an E anywhere except in the top left corner", ("build the letter E", "centred")),
+      Example("letter: H; where: bottom", ("build the letter H", "anchored bottom")),
+      Example("F / left / robot only", ("build the letter F", "anchored left", "only the robot places blocks")),
       priority=140, needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):
         if isinstance(item, Place) and not item.used:
-            if i > 0 and is_(clause.items[i - 1], C.NEG) and item.anchor is not None:
+            if i > 0 and is_(clause.items[i - 1], C.NEG) and (item.anchor is not None or item.vague == "corner"):
                 # "not in the middle": where it should not go; said beside a place, it says nothing more
-                r.avoided.append((item.anchor, r.source(clause.items[i - 1], item)))
+                r.avoided.append((item.anchor or "corner", r.source(clause.items[i - 1], item)))
                 r.claim(clause.items[i - 1], item)
                 continue
             if item.grid:
@@ -379,12 +386,14 @@ def objective(clause: Clause, r: Reading) -> None:
 
 
 @rule("together", "objective", "the robot and the person build the U together; could the arm and the human both "
-      "make an H; as a team",
+      "make an H; as a team; split the blocks evenly between the person and the robot",
       "two kinds of agent named as the subject of building, together: both take part (the workload-balance term, "
       "as 'both take part')",
       Example("I'd like the robot and the person to build the letter U together", ("build the letter U",
                                                                                    "balance the work")),
       Example("Could the arm and the human build an H as a team?", ("build the letter H", "balance the work")),
+      Example("Build an O and split the blocks evenly between the robot and the human",
+              ("build the letter O", "balance the work")),
       priority=30, needs=(Agent, C.ALL, C.FILLER))
 def together(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -403,6 +412,12 @@ def together(clause: Clause, r: Reading) -> None:
         if not (isinstance(a, Agent) and isinstance(b, Agent) and is_(joint, C.AND) and not a.used and not b.used
                 and a.kind and b.kind and a.kind != b.kind and a.id is None and b.id is None):
             continue
+        if split and k > 0 and is_(items[k - 1], C.BETWEEN):
+            # "split the blocks evenly between the person and the robot": both, balanced
+            r.objective["balance"] = 1.0
+            r.claim(items[k - 1], a, joint, b, *[x for x in items[:k - 1] if is_(x, C.BALANCE, C.DET)
+                                                  or isinstance(x, Part) and x.head == "cell"])
+            return
         verb = next((x for x in items[k + 3:k + 3 + LOOK] if isinstance(x, Word)
                      and x.concept in (C.BUILD, C.SPELL, C.JOIN, C.BALANCE)), None)  # (both *place* at most 2: a limit)
         if verb is None:

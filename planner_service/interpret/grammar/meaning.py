@@ -17,8 +17,20 @@ from __future__ import annotations
 from .clauses import span_text
 from .clock import QUESTION as CLOCK_QUESTION
 from .clock import on_the_clock
-from .context import past
-from .lexicon import CLAUSE_BREAKS, DRAWING_STYLES, GLYPH_PRONOUNS, GREETINGS, LENGTH_UNITS, STORY_OWNERS, SUBJECT_PRONOUNS, TELLERS, C
+from .context import past, undecided
+from .lexicon import (
+    BLOCK_NOUNS,
+    CLAUSE_BREAKS,
+    DRAWING_STYLES,
+    GLYPH_PRONOUNS,
+    GREETINGS,
+    LENGTH_UNITS,
+    STORY_OWNERS,
+    SUBJECT_PRONOUNS,
+    TELLERS,
+    WH_WORDS,
+    C,
+)
 from .reading import Reading
 from .word import Word
 
@@ -75,7 +87,9 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
         what = _unknown_kind(w, every or words, goal_text) or what
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
-        if w.concept is C.NEG and _negates_a_reading(w, every or words):
+        if undecided(w, every or words):
+            what = "undecided"  # "Build an L, or no, maybe... I'm not sure yet": what to plan is not settled
+        elif w.concept is C.NEG and _negates_a_reading(w, every or words):
             what = "negated"  # "Build an L, not in red": a 'not' no rule read, before what a rule read
         if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
                 and after.concept in (C.UNKNOWN, C.COLOUR):
@@ -125,7 +139,21 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
         return "style"  # "an F, mirrored", "lay it diagonally", "with a drop shadow": wherever it stands
     target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
     opens = prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL) \
-        or prev.norm in CLAUSE_BREAKS
+        or prev.norm in CLAUSE_BREAKS or prev.norm == "to" and w.concept is C.UNKNOWN  # "to bring the blocks over"
+    if _material(w, every, goal_text):
+        return "material"  # "out of wooden planks", "made of paper", "an L from cardboard": I build with blocks only
+    if w.concept is C.UNKNOWN and w.read_as is None and prev is not None and prev.concept is C.DET and not w.is_letter \
+            and prev2 is not None and prev2.concept is C.LET and nxt is not None and nxt.concept in (C.DO, C.BUILD):
+        return "name"  # "have the dog place the blocks", "let the intern build a T": a doer who is no agent of mine
+    if w.concept is C.UNKNOWN and w.read_as is None and prev is not None and prev.concept is C.DET \
+            and prev2 is not None and prev2.concept is C.USE and not w.is_letter:
+        return "tool"  # "Use the forklift to ...": a machine or tool the team does not have
+    if w.concept is C.UNKNOWN and w.read_as is None and w.norm.endswith(("ed", "ing")) and prev is not None \
+            and (prev.concept is C.PART or prev.norm.rsplit(" ", 1)[-1] in BLOCK_NOUNS) and not w.is_letter:
+        return "verb"  # "with the blocks stacked two high", "the corners glued": done to the blocks
+    if (w.concept is C.UNKNOWN or nxt is not None and nxt.concept is C.ME) and w.read_as is None and prev is not None \
+            and prev.concept in (C.AND, C.THEN) and not prev.is_mark and not w.is_mark and _of_the_glyph(w, every):
+        return "done"  # "and send me a photo of it by email": done with the glyph, which I only build
     if opens and w.read_as is None and not w.is_letter and w.concept in (C.UNKNOWN, C.FILLER) and " " not in w.norm \
             and target is not None \
             and (target.norm in GLYPH_PRONOUNS and nxt is target or _is_goal(target, goal_text)) \
@@ -156,11 +184,49 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
     return None
 
 
+def _material(w: Word, every: list[Word], goal_text: str | None) -> bool:
+    """Is w the material the glyph is said to be made of: the word after 'out of', 'made of', 'built from', or
+    after 'from' right after the glyph ('an L from cardboard'), when it is no word of mine (not 'blocks', a colour
+    or a count; 'wooden blocks' are blocks)?"""
+    if w.is_mark or w.is_letter or not (w.concept is C.UNKNOWN or w.read_as is not None):
+        return False
+    k = w.pos - 1
+    if k > 0 and every[k].concept is C.DET:
+        k -= 1  # "out of the cardboard"
+    opener, before = (every[k] if k >= 0 else None), (every[k - 1] if k > 0 else None)
+    if opener is None or before is None:
+        return False
+    opens = opener.concept is C.OF and (before.concept is C.AWAY and before.norm == "out" or before.concept is C.BUILD) \
+        or opener.concept is C.FROM and (before.concept is C.BUILD or _is_goal(before, goal_text))
+    after = every[w.pos + 1] if w.pos + 1 < len(every) else None
+    return opens and not (after is not None and after.norm.rsplit(" ", 1)[-1] in BLOCK_NOUNS)
+
+
+def _of_the_glyph(w: Word, every: list[Word]) -> bool:
+    """Does the statement a verb opens speak of the glyph built ('send me a photo of it', 'tell me when it is
+    done')? Up to its end, at most 6 words on."""
+    for k in range(w.pos + 1, min(len(every), w.pos + 7)):
+        x = every[k]
+        if x.is_mark or x.concept in (C.AND, C.THEN):
+            return False
+        if x.norm in GLYPH_PRONOUNS and k > w.pos + 1:
+            return True
+    return False
+
+
 def _strong_pairs(what: set[str]) -> bool:
     """Weak on their own, meaning something together: a count of blocks or of time, a part with an order, a
     limit, a negation or a verb that gives it to someone ("give it the stem") ("the rest, not the corners"), a limit with its count."""
     return bool({"count", "time"} <= what or {"count", "limit"} <= what or "part" in what and what & {
         "order", "limit", "negation", "count", "assign"})
+
+
+def _material_said(w: Word, r: Reading) -> str:
+    """The material's words, to the end of its statement ('wooden planks')."""
+    k = end = w.pos
+    while end + 1 < len(r.words) and end < k + 3 and not r.words[end + 1].is_mark and not r.words[end + 1].used:
+        end += 1
+    return span_text(r.text, r.words[k:end + 1]) if k < len(r.words) else w.text
 
 
 def _agent(w: Word) -> str:
@@ -181,6 +247,14 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if "done" in found:
         out.append(f"the {glyph} as I build it, from blocks on the grid (I only place blocks; I can't "
                    f"'{found['done'].text}' it)")
+    if "material" in found:
+        out.append(f"the {glyph} built from the blocks on the table (I build with blocks only; I have no "
+                   f"'{_material_said(found['material'], r)}')")
+    if "undecided" in found:
+        out.append(f"to build the {glyph} as I read it ('Build the {glyph}'), or to wait until you have decided (say "
+                   "what to build when you know)")
+    if "tool" in found:
+        out.append(f"the team I have, the robot and the human ('only the robot'; I have no '{found['tool'].text}')")
     if "verb" in found:
         out.append(f"to place them, the one thing I do with blocks ('the robot places the corners'; I don't know "
                    f"'{found['verb'].text}')")
@@ -279,8 +353,8 @@ def _story(r: Reading, run: list[Word]) -> bool:
     if any(w.concept in (C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.CORRECT) or w.concept is C.NUMBER
            and w.norm not in ("one", "two", "2") for w in run):
         return False
-    content = [w for w in _sentence(r, run, to_its_end=True)
-               if w.concept not in (C.FILLER, C.STOP, C.AND, C.THEN) or w.norm in GREETINGS]
+    sentence = _sentence(r, run, to_its_end=True)
+    content = [w for w in sentence if w.concept not in (C.FILLER, C.STOP, C.AND, C.THEN) or w.norm in GREETINGS]
     if not content:
         return False
     first = content[0]
@@ -289,8 +363,9 @@ def _story(r: Reading, run: list[Word]) -> bool:
         return True  # a greeting, or what happened ("the last group of students left the grid a mess")
     if first.norm in TELLERS or first.norm in STORY_OWNERS or first.concept is C.NUMBER and nxt is not None and (
             nxt.concept in (C.OF, C.HUMAN, C.ROBOT)):
-        # a statement of the writer's or the team's, not a request ("we need ..." asks, so does "they should place")
-        return not any(w.concept is C.WANT or w.concept is C.MODAL for w in content)
+        # a statement of the writer's or the team's, not a request ("we need ..." asks, so does "they should place");
+        # a modal in a question reported ("he keeps asking what the robot can do") asks nothing of us
+        return not any(w.concept is C.WANT or w.concept is C.MODAL for w in _before_wh(sentence))
     k = 1 if first.concept in (C.HUMAN, C.ROBOT) else 2 if nxt is not None and first.concept is C.DET and \
         nxt.concept in (C.HUMAN, C.ROBOT) else 0
     if not k:
@@ -299,10 +374,16 @@ def _story(r: Reading, run: list[Word]) -> bool:
         k += 1  # "Human he is tired today": the subject said again, as some languages do
     rest = content[k:]
     j = 0
-    while j < len(rest) and j < 4 and rest[j].concept in (C.PREP, C.DET, C.UNKNOWN, C.OF):
-        j += 1  # "the person at the table is new"
+    while j < len(rest) and j < 4 and rest[j].concept in (C.PREP, C.DET, C.UNKNOWN, C.OF, C.FROM):
+        j += 1  # "the person at the table is new", "a colleague from accounting is visiting"
     return j < len(rest) and (rest[j].concept is C.BE or rest[j].norm in ("has", "had", "have", "seems", "looks")) \
         and not any(w.concept in (*_ASKING, C.NEG) and not w.used for w in rest[j + 1:])
+
+
+def _before_wh(content: list[Word]) -> list[Word]:
+    """The words before a question word ('he keeps asking what the robot can do': what follows is reported)."""
+    k = next((n for n, w in enumerate(content) if n > 0 and w.norm in WH_WORDS), len(content))
+    return content[:k]
 
 
 def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
@@ -329,8 +410,10 @@ def _quoted(r: Reading, run: list[Word], found: dict[str, Word]) -> str:
     first = r.words[run[0].pos - 1] if run[0].pos > 0 else None
     start = first.start if first is not None and not first.used and first.concept is C.DET else run[0].start
     end = run[-1].pos
-    while end + 1 < len(r.words) and not (r.words[end + 1].is_mark and r.words[end + 1].norm in ".;!?,"):
-        end += 1  # to the end of its statement: "the robot zorbs on the left", "frobnicate the corners red"
+    while end + 1 < len(r.words) and not (r.words[end + 1].is_mark and r.words[end + 1].norm in ".;!?,") \
+            and not (r.words[end + 1].concept is C.AND and end + 2 < len(r.words) and r.words[end + 2].used):
+        end += 1  # to the end of its statement: "the robot zorbs on the left", "frobnicate the corners red" (not the
+        # request read after an 'and': "use the forklift to bring the blocks over and build an E")
     return r.text[start:r.words[end].end]
 
 

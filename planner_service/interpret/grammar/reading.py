@@ -46,7 +46,7 @@ RANGES = {
 }
 _SUBJECTS = (C.ME, C.PRON, C.TEAM, C.NEG)  # a statement about someone, or a "no ...": not an imperative
 _VAGUE_GOAL = (C.LETTER, C.DIGIT, C.WORD)  # "a letter", "a digit", "a word": the goal asked back
-_BEFORE_NOUN = (C.DET, C.FOR, C.PREP, C.OF, C.NUMBER)  # what a noun follows, not a verb
+_BEFORE_NOUN = (C.DET, C.FOR, C.PREP, C.OF, C.FROM, C.NUMBER)  # what a noun follows, not a verb ("from accounting")
 _QUIET = (C.STOP, C.DET, C.AND, C.OR, C.OF, C.PREP, C.FOR, C.BY, C.WITH, C.FROM, C.PRON, C.BE, C.MODAL, C.ME)
 
 
@@ -285,9 +285,11 @@ def _request_after_and(words: list[Word], i: int) -> int:
 def _attempted_rule(clause: Clause) -> bool:
     """An agent and a verb that no rule took: a rule about who does what that was not understood
     ("the robot places the first three blocks of the stem"), not filler to drop."""
-    agent_seen = False
+    agent_seen = reported = False
     for item in clause.items:
-        if isinstance(item, Agent) and not item.used and not item.me:
+        if isinstance(item, Word) and item.norm in WH_WORDS and not agent_seen:
+            reported = True  # "he keeps asking what the robot can do": a question reported, no rule said
+        elif isinstance(item, Agent) and not item.used and not item.me and not reported:
             agent_seen = True
         elif agent_seen and isinstance(item, Word) and not item.used and item.concept in (C.DO, C.PASSIVE, C.GIVE,
                                                                                            C.KEEP):

@@ -27,14 +27,26 @@ _BACK = 12  # how far back the thing taken back may be
 def _kind(words: list[Word], i: int) -> tuple[str, int] | None:
     """What is said at i, and where it ends: a glyph, a number, a colour, a place, an agent or a part."""
     w = words[i]
-    if w.said or w.is_letter and (w.upper or i > 0 and words[i - 1].norm in ("a", "an", "the", "letter")):
+    after_article = i > 0 and words[i - 1].norm in ("a", "an", "the", "letter")
+    if w.said or w.is_letter and (w.upper and w.concept is not C.ME or after_article):  # ('I' the writer is no glyph)
         return "glyph", i + 1
+    if w.upper and w.norm.isalnum() and i > 0 and (words[i - 1].concept in (C.SPELL, C.WORD)
+                                                   or words[i - 1].concept is C.CORRECT and len(w.norm) > 1):
+        return "glyph", i + 1  # "Spell HI. Wait, no, just an I": the word spelt; "Spell NO, I mean ON"
+    if w.concept is C.NUMBER and w.kind != "cell" and isinstance(w.value, int) and 0 <= w.value <= 9 and i > 1 \
+            and words[i - 1].norm in ("a", "an") and words[i - 2].concept in (C.PRON, C.BUILD):
+        return "glyph", i + 1  # "On second thought, make it a 4": the digit built instead
     if w.concept is C.NUMBER and w.kind != "cell":
         return "number", i + 1
     if w.concept is C.COLOUR:
         return "colour", i + 1
     if w.concept is C.CORNER_POS or w.concept is C.CENTRED:
         return "place", i + 1
+    if w.concept in (C.WITH, C.WITHOUT) and not w.is_mark:
+        k = i + 1 + (1 if i + 1 < len(words) and words[i + 1].concept is C.ONLY else 0)
+        k += 1 if k < len(words) and words[k].concept is C.DET else 0
+        if k < len(words) and words[k].concept in (C.HUMAN, C.ROBOT):
+            return "company", k + 1  # "with the human, er, I mean without the human": who takes part, said whole
     if w.concept in (C.HUMAN, C.ROBOT):
         return "agent", i + 1
     j = i
@@ -45,6 +57,17 @@ def _kind(words: list[Word], i: int) -> tuple[str, int] | None:
     if j > i and words[i].concept is C.POS:
         return "place", j
     return None
+
+
+_LIMITS = (C.LIMIT, C.MOST, C.FEWER, C.ATLEAST)  # "scratch that: at most 2": the kind of limit, said again
+
+
+def _hesitation(words: list[Word], i: int) -> bool:
+    """'Wait, no, just an I': an opener said again, or 'just' before what replaces."""
+    w = words[i]
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    return w.norm in TAKE_BACK_OPENERS and nxt is not None and nxt.norm == "," or w.norm == "just" \
+        and nxt is not None and nxt.concept is C.DET
 
 
 def _marker(words: list[Word], i: int) -> int:
@@ -118,7 +141,7 @@ def _not_but(words: list[Word], i: int) -> tuple[int, int, int] | None:
     if k < len(words) and words[k].norm in ("but", "rather", "instead"):
         k += 1
     m = _skip(words, k)
-    new = _kind(words, m) if m < len(words) and m <= k + 2 else None
+    new = _kind(words, m) if m < len(words) and m <= k + 3 else None  # (", I want the R")
     if new is None or new[0] != taken[0] or _text_of(words[j:taken[1]]) == _text_of(words[m:new[1]]):
         return None
     return j, taken[1], m
@@ -137,6 +160,10 @@ def _replaced(words: list[Word], i: int, text: str, read: dict[str, str]) -> lis
     j, taken_end, m = found
     kind, new_end = _kind(words, m)
     old = _before(words, i, kind)
+    if old is None and kind == "glyph":
+        # "Sorry, not the P, I want the R": a glyph said not to be built, with none said before: what follows it is
+        read[_text(text, words[i:new_end])] = _text(text, words[m:new_end])
+        return [*words[:i], *words[m:]]
     if old is None or _text_of(words[old[0]:old[1]])[-1:] != _text_of(words[j:taken_end])[-1:]:
         return None
     read[_text(text, words[old[0]:new_end])] = _text(text, words[m:new_end])
@@ -166,20 +193,27 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
             read[_text(text, words[statement[0]:statement[1]])] = _text(text, words[i + length:statement[2]])
             words = statement[3]
             continue
-        j = i + length
-        while j < len(words) and (words[j].is_mark or words[j].concept in _PREAMBLE) and not _kind(words, j):
+        j, limit = i + length, None
+        while j < len(words) and (words[j].is_mark or words[j].concept in _PREAMBLE or _hesitation(words, j)
+                                  or words[j].concept in _LIMITS) and not _kind(words, j):
+            limit = j if words[j].concept in _LIMITS and limit is None else limit
             j += 1
         found = _kind(words, j) if j < len(words) else None
         old = _before(words, i, found[0]) if found is not None else None
+        if found is not None and old is None and words[j].concept is C.NUMBER and found[0] in ("glyph", "number"):
+            # "Build the digit 7. Actually, make it a 1", "Build a 3. Sorry, a 5": a digit, built or counted
+            old = _before(words, i, "number" if found[0] == "glyph" else "glyph")
+            old = old if old is not None and words[old[0]].concept is C.NUMBER else None
         if found is None or old is None:
             i += length
             continue
+        if limit is not None and found[0] == "number":
+            # "at most 5 blocks. Scratch that: at most 2": the limit said again with its number replaces both
+            old = (old[0] - 1 if old[0] > 0 and words[old[0] - 1].concept in _LIMITS else old[0], old[1])
+            j = limit
         new = words[j:found[1]]
         tail = found[1]
-        said_after = [w.norm for w in words[old[1]:i] if not w.is_mark]
-        rest = [w.norm for w in words[tail:tail + len(said_after)]]
-        if said_after and rest == said_after:
-            tail += len(said_after)  # "foot first. no, stem first": what followed is said again
+        tail = _said_again(words, old[1], i, tail)  # "foot first. no, stem first": what followed is said again
         if tail + 1 < len(words) and words[tail].is_mark and words[tail].norm == ",":
             tail += 1
         if tail < len(words) and words[tail].concept is C.NEG and _before(words[:tail + 4], tail + 4, found[0]):
@@ -192,7 +226,8 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
     return words, read
 
 
-_SAYS = (C.LET, C.DO, C.GIVE, C.KEEP, C.USE, C.ONLY)  # a statement of its own after the correction
+_SAYS = (C.LET, C.DO, C.GIVE, C.KEEP, C.USE, C.ONLY, C.BEGIN, C.FIRST)  # a statement of its own after the correction
+# ("let me rephrase: start with the top bar")
 
 
 def _statement_after(words: list[Word], i: int, j: int) -> tuple[int, int, int, list[Word]] | None:
@@ -227,6 +262,18 @@ def _statement_after(words: list[Word], i: int, j: int) -> tuple[int, int, int, 
     while end < len(words) and not (words[end].is_mark and words[end].norm in ".;!?"):
         end += 1
     return first, start, end, [*words[:first], *kept, *[w for w in words[start:i] if w.is_mark], *words[k:]]
+
+
+def _said_again(words: list[Word], start: int, i: int, tail: int) -> int:
+    """Past what followed the thing taken back (words[start:i]) when it is said again after what replaces it, whole
+    or to its statement's end ("the human places at most 2 blocks - sorry, I meant the robot places at most 2")."""
+    said = [w.norm for w in words[start:i] if not w.is_mark and w.concept is not C.FILLER]
+    k = tail
+    while k < len(words) and k - tail < len(said) and words[k].norm == said[k - tail]:
+        k += 1
+    matched = k - tail
+    ends = k == len(words) or words[k].is_mark and words[k].norm in ".;!?"
+    return k if said and (matched == len(said) or matched >= 2 and ends) else tail
 
 
 def _skip_to(words: list[Word], k: int, kind: str) -> int:

@@ -11,10 +11,10 @@ expected becomes that letter, and the plan says so: "read 'el' as 'L'"). The wor
 
 from __future__ import annotations
 
-from .lexicon import LETTER_NAMES, PHRASES, PLAIN_LETTER_NAMES, SIGNS, SPOKEN_MARKS, STATEMENT_MARKS, C
+from .lexicon import CANNOT_STAND_ALONE, LETTER_NAMES, PHRASES, PLAIN_LETTER_NAMES, SIGNS, SPOKEN_MARKS, STATEMENT_MARKS, C
 from .word import Word
 
-__all__ = ["letters", "marks"]
+__all__ = ["emphasis", "letters", "markdown", "marks"]
 
 _LONGEST = max(len(k) for k in SPOKEN_MARKS)
 _PAIRS = {("<", "="): "<=", ("=", "<"): "=<", (">", "="): ">=", ("-", ">"): "->", ("=", ">"): "=>"}
@@ -54,6 +54,54 @@ def marks(words: list[Word], text: str) -> list[Word]:
     return out
 
 
+_EMPHASIS_MARKS = frozenset("*_`~")
+
+
+def markdown(words: list[Word]) -> list[Word]:
+    """'in the *top left* corner', '**Build the letter L**', '`robot only`': the marks of emphasis a chat or an
+    editor writes, touching a word on one side only, go; the words are read as if said plainly ('* item' at the
+    start of a line, spaced on both sides, stays a mark)."""
+    out: list[Word] = []
+    n = len(words)
+    for i, w in enumerate(words):
+        if w.is_mark and w.norm in _EMPHASIS_MARKS:
+            j = i
+            while j > 0 and words[j - 1].is_mark and words[j - 1].norm == w.norm and words[j - 1].end == words[j].start:
+                j -= 1
+            k = i
+            while k + 1 < n and words[k + 1].is_mark and words[k + 1].norm == w.norm and words[k].end == words[k + 1].start:
+                k += 1
+            before = words[j - 1] if j > 0 else None
+            after = words[k + 1] if k + 1 < n else None
+            touches_before = before is not None and not before.is_mark and before.end == words[j].start
+            touches_after = after is not None and not after.is_mark and words[k].end == after.start
+            if touches_before != touches_after:
+                continue  # emphasis around words
+        out.append(w)
+    return out
+
+
+def emphasis(words: list[Word]) -> list[Word]:
+    """'ONLY. THE. PERSON.': one word a sentence, three or more in a row, is one statement said with emphasis
+    when one of them cannot be a sentence of its own (an article, 'only', 'not'); the marks between go."""
+    out: list[Word] = []
+    i, n = 0, len(words)
+    while i < n:
+        j = i
+        while j + 1 < n and not words[j].is_mark and words[j + 1].is_mark and words[j + 1].norm in ".!" \
+                and (j == 0 or words[j - 1].is_mark):
+            j += 2  # a word and its mark, after a mark
+        run = words[i:j:2]
+        if len(run) >= 3 and any(w.norm in CANNOT_STAND_ALONE for w in run):
+            out += run
+            out.append(words[j - 1])  # the last mark ends the statement
+            i = j
+            continue
+        out.append(words[i])
+        i += 1
+    return out
+
+
 def _spaced(text: str, w: Word) -> bool:
     return (w.start == 0 or text[w.start - 1].isspace()) and (w.end >= len(text) or text[w.end].isspace())
 
@@ -77,11 +125,18 @@ def _letter_word(first: Word, last: Word, text: str, glyphs: str) -> Word:
 
 
 def _expects_letter(out: list[Word]) -> bool:
-    """After 'letter' or 'letters' (and an article), after 'spell', or after a letter name and 'and' ("the
-    letters aitch and eye"): a letter is what comes."""
+    """After 'letter' or 'letters' (and an article), after 'spell', after a letter name and 'and' or 'or' ("the
+    letters aitch and eye", "the letter bee or dee"), or after a building verb and 'a' or 'an' ("build an ee", "make me a jay": what is
+    built is a glyph, so the name is a letter's): a letter is what comes."""
     k = len(out) - 1
-    if k > 0 and out[k].concept is C.AND and out[k - 1].said:
-        return True
+    if k > 0 and (out[k].concept is C.AND or out[k].concept is C.OR) and not out[k].is_mark and out[k - 1].said:
+        return True  # "aitch and eye", "bee or dee": a second letter named, joined to the first
+    if k > 0 and out[k].norm in ("a", "an") and not out[k].is_mark:
+        j = k - 1
+        if j > 0 and out[j].concept is C.ME:
+            j -= 1  # "make me a jay"
+        if out[j].concept is C.BUILD and not out[j].is_mark:
+            return True
     while k >= 0 and out[k].concept is C.DET and not out[k].is_mark:
         k -= 1
     return k >= 0 and not out[k].is_mark and (out[k].concept is C.LETTER or out[k].concept is C.SPELL)

@@ -13,7 +13,28 @@ from __future__ import annotations
 import re
 
 from . import spoken
-from .lexicon import CONTRACTIONS, DRAWING_STYLES, LETTER_NAMES, NUMBER_WORDS, PHRASES, C, closest, last_letter_dropped, lookup, phrase_starts
+from .lexicon import (
+    BLOCK_NOUNS,
+    CENTRE_VERBS,
+    CHANGE_VERBS,
+    CONTRACTIONS,
+    DRAWING_STYLES,
+    GOES_TO_SIGNS,
+    LETTER_NAMES,
+    LOOKALIKES,
+    MACHINE_ADJECTIVES,
+    NUMBER_WORDS,
+    OTHER_MACHINES,
+    PHRASES,
+    PLACE_LABELS,
+    TITLES,
+    UP_DOWN,
+    C,
+    closest,
+    last_letter_dropped,
+    lookup,
+    phrase_starts,
+)
 from .word import Word
 
 __all__ = ["MAX_FUZZY", "SEPARATORS", "Word", "tokenise"]
@@ -24,13 +45,19 @@ _QUOTES = {'"': '"', "“": "”", "'": "'", "‘": "’", "«": "»"}
 SEPARATORS = frozenset(".;!?\n:")
 MAX_FUZZY = 200  # typo look-ups per mission: a long junk text is not worth more
 HUGE = 10**30
+# Numbers no range holds, read as numbers so that the range check says so ("a scale must be from 1
+# to 8; the mission says '1e308'") rather than leaving the words ignored and the plan at its default.
+_SCIENTIFIC = re.compile(r"\d{1,30}e\d{1,6}")
+_NOT_FINITE = frozenset({"nan", "inf", "infinity"})
 _PLACE_PREPS = frozenset({"at", "in", "on", "against", "along", "by", "next", "into", "onto", "across"})
 
 
 def _raw(text: str) -> list[Word]:
-    out = []
+    out: list[Word] = []
     for m in _RAW.finditer(text):
         s = m.group(0)
+        if s == "." and out and out[-1].norm in TITLES and out[-1].end == m.start():
+            continue  # "Dr. Okafor": the title's full stop, no end of a sentence
         if len(s) == 1 and not s.isalnum():
             out.append(Word(s, s, C.STOP, start=m.start(), end=m.end(), kind="mark"))
         elif len(s) == 3 and s[0].isupper() and s[1:].lower() in ("'s", "’s"):
@@ -154,6 +181,14 @@ def _int(w: Word) -> int:
     return int(digits) if len(digits) <= 30 else HUGE
 
 
+def _beyond_plain(norm: str) -> int:
+    """'1e3' is 1000; '1e308', 'nan' and 'inf' are HUGE: outside every range, said with the mission's words."""
+    if norm in _NOT_FINITE:
+        return HUGE
+    mantissa, exponent = norm.split("e")
+    return int(mantissa) * 10 ** int(exponent) if len(mantissa.lstrip("0")) + int(exponent) <= 30 else HUGE
+
+
 def _classify(w: Word, budget: list[int]) -> None:
     """Concept and value of one word: the lexicon, an agent id, a font, an ordinal, or a typo."""
     if w.kind != "word":
@@ -163,6 +198,9 @@ def _classify(w: Word, budget: list[int]) -> None:
     norm = w.norm
     if norm.isdigit() and norm.isascii():
         w.kind, w.concept, w.value = "number", C.NUMBER, _int(w)
+        return
+    if _SCIENTIFIC.fullmatch(norm) or norm in _NOT_FINITE:
+        w.kind, w.concept, w.value = "number", C.NUMBER, _beyond_plain(norm)
         return
     if re.fullmatch(r"[rh]\d{1,3}", norm):
         w.concept, w.value = (C.ROBOT if norm[0] == "r" else C.HUMAN), norm
@@ -249,6 +287,9 @@ def _than(words: list[Word]) -> None:
             _read_as(w, "than")
         elif w.norm == "than" and prev.norm in ("and", ","):
             _read_as(w, "then")
+        elif w.norm == "of" and (prev.read_as or prev.norm) in ("more", "less", "fewer") and k + 2 < len(words) \
+                and words[k + 2].concept is C.NUMBER:
+            _read_as(w, "than")  # "not more of 4 blocks": 'than', as other languages say it
 
 
 def _read_as(w: Word, meant: str) -> None:
@@ -265,9 +306,31 @@ def _colour_expected(words: list[Word], i: int) -> bool:
         or prev is not None and prev.norm == "in" and (nxt is None or nxt.is_mark)
 
 
+def _sign_between(words: list[Word], i: int) -> Word:
+    """An arrow or '=' between a part and an agent is a label ('corners → human' is 'corners: human'); between an
+    agent and a number after a limit word it is the limit ('limit human=3', 'max robot = 4': at most 3)."""
+    w, prev, nxt = words[i], words[i - 1], words[i + 1]
+    nxt_agent = nxt.concept in (C.HUMAN, C.ROBOT) or nxt.concept is C.DET and i + 2 < len(words) \
+        and words[i + 2].concept in (C.HUMAN, C.ROBOT)
+    if prev.concept in (C.PART, C.REST) and nxt_agent:
+        return Word(w.text, ":", C.STOP, start=w.start, end=w.end, kind="mark", pos=i)
+    limited = any(x.concept is C.LIMIT and not x.is_mark for x in words[max(0, i - 3):i - 1])
+    if prev.concept in (C.HUMAN, C.ROBOT) and nxt.concept is C.NUMBER and nxt.kind != "cell" and limited:
+        concept, value = PHRASES[("at", "most")]
+        return Word(w.text, "at most", concept, value, w.start, w.end, kind="sign", pos=i)
+    return w
+
+
+def _opens(words: list[Word], i: int) -> bool:
+    """Does the word at i open a statement (its verb, as an imperative): first, after a mark, 'and', 'please' or
+    'could you'?"""
+    prev = words[i - 1] if i > 0 else None
+    return prev is None or prev.is_mark or prev.concept in (C.AND, C.FILLER) or prev.norm in ("you", "then")
+
+
 def tokenise(text: str) -> list[Word]:
     """The mission as normalised, classified words, phrases merged."""
-    words = _join(spoken.marks(_raw(text), text), text)
+    words = _join(spoken.marks(spoken.emphasis(spoken.markdown(_raw(text))), text), text)
     if text.isupper():
         for w in words:
             w.upper = False  # a mission in capitals says nothing by its capitals
@@ -282,16 +345,75 @@ def tokenise(text: str) -> list[Word]:
                 and out[i + 1].concept in (C.BIG, C.SMALL):
             w.concept = C.FILLER  # an intensifier of a size: "teeny tiny", "super big", "itsy small"
         elif w.norm in ("right", "just", "smack") and i + 1 < len(out) and (
-                out[i + 1].norm in _PLACE_PREPS and i + 2 < len(out) and out[i + 2].concept is C.DET
+                out[i + 1].norm in _PLACE_PREPS and i + 2 < len(out) and (out[i + 2].concept is C.DET
+                                                                          or out[i + 1].norm == "next"
+                                                                          and out[i + 2].norm == "to")
                 or out[i + 1].concept is C.CENTRED):
             w.concept = C.FILLER  # "right at the top", "right in the middle": exactly there, not the right side
         elif w.norm in ("right", "alright", "okay", "ok") and (i == 0 or out[i - 1].is_mark) and i + 1 < len(out) \
-                and (out[i + 1].is_mark or out[i + 1].norm in ("then", "so", "let's", "lets")):
+                and (out[i + 1].is_mark or out[i + 1].norm in ("then", "so", "let's", "lets")) \
+                and not (i > 1 and out[i - 1].norm == ":" and out[i - 2].norm in PLACE_LABELS):  # "where: right"
             w.concept = C.FILLER  # "Right, let's get going", "Right then": a word that opens talk, no side
+        elif w.concept is C.SPELL and w.norm in ("write", "writing", "wrote") and i + 2 < len(out) \
+                and out[i + 1].norm == "to" and out[i + 2].kind == "word" and not out[i + 2].is_letter \
+                and not out[i + 2].upper and out[i + 2].said is None \
+                and out[i + 2].concept not in (C.DET, C.LETTER, C.WORD, C.DIGIT, C.NUMBER, C.SPELL):
+            w.concept = C.FILLER  # "I am writing to request the letter T", "writing to ask you ...": a letter's opening
+        elif w.norm == "other" and i > 1 and out[i - 1].norm == "the" and out[i - 2].concept in (C.HUMAN, C.ROBOT) \
+                and (i + 1 == len(out) or out[i + 1].is_mark):
+            w.concept = C.REST  # "the human the corners and the robot the other": the rest, said as in some languages
+        elif w.norm in CENTRE_VERBS and w.concept is C.POS and _opens(out, i) and i + 1 < len(out) and (
+                out[i + 1].concept in (C.DET, C.LETTER, C.DIGIT, C.WORD) or out[i + 1].is_letter and out[i + 1].upper):
+            w.concept, w.value = C.CENTRED, None  # "Centre a K on the board", "could you center the letter Z": a verb
+        elif w.norm in OTHER_MACHINES and w.concept is C.ROBOT and i > 1 and out[i - 1].concept is C.UNKNOWN \
+                and out[i - 1].kind == "word" and not out[i - 1].is_letter and out[i - 1].read_as is None \
+                and out[i - 2].concept is C.DET and out[i - 1].norm not in MACHINE_ADJECTIVES:
+            w.concept, w.value = C.FILLER, None  # "the coffee machine is broken": another machine, not the arm
+        elif w.is_mark and w.text in GOES_TO_SIGNS and 0 < i < len(out) - 1:
+            out[i] = _sign_between(out, i)  # "corners → human", "bottom row = person", "limit human=3"
+        elif w.norm in UP_DOWN and w.concept is C.STOP and i + 1 < len(out) and out[i + 1].concept is C.PART \
+                and out[i + 1].value in ("part", "bar", "row", "side", "half") and i > 0 and out[i - 1].concept is C.DET:
+            w.concept, w.value = C.POS, UP_DOWN[w.norm]  # "the up part", "the down line": the top, the bottom
+        elif w.concept in (C.PRON, C.ME) and w.norm in ("he", "she", "it", "they") and i > 0 \
+                and out[i - 1].concept in (C.HUMAN, C.ROBOT) and i + 1 < len(out) and not out[i + 1].is_mark:
+            w.concept = C.FILLER  # "the human he don't touch ...": the subject said again, as some languages do
+        elif w.norm in CHANGE_VERBS and i + 2 < len(out) and out[i + 1].concept is C.DET \
+                and out[i + 2].norm in BLOCK_NOUNS:
+            w.concept, w.value = C.UNKNOWN, None  # "paint the blocks yellow": the blocks changed, not a glyph drawn
         elif w.norm == "over" and i + 1 < len(out) and out[i + 1].concept is C.NUMBER and out[i + 1].kind != "cell" \
                 and not (i + 2 < len(out) and out[i + 2].concept is C.UNIT_TIME):
             w.concept, w.value = C.LIMIT, "more"  # "over four blocks": more than four (not "over 30 s")
         elif w.concept is C.UNKNOWN and len(w.norm) == 3 and _colour_expected(out, i) \
                 and (meant := last_letter_dropped(w.norm)) is not None:
             _read_as(w, meant)  # "only use blu blocks", "a T in blu"
+    _glyph_kind_said(out)
     return out
+
+
+def _glyph_kind_said(words: list[Word]) -> None:
+    """'an O (the letter, not the digit zero)': an aside right after a glyph that says which kind of glyph it is,
+    and which it is not, confirms it; its words are claimed. Said of the other kind, it makes the glyph its
+    lookalike ('an O (the digit)' is 0, 'a 1 (the letter)' is I); with no lookalike it is left to the goal."""
+    for i, w in enumerate(words[:-1]):
+        if not (words[i + 1].is_mark and words[i + 1].norm == "(" and (w.is_letter and w.upper or w.concept is C.NUMBER)):
+            continue
+        end = next((k for k in range(i + 2, min(len(words), i + 12)) if words[k].is_mark and words[k].norm == ")"), None)
+        if end is None:
+            continue
+        inside = words[i + 2:end]
+        if not all(x.concept in (C.DET, C.LETTER, C.DIGIT, C.AND, C.STOP, C.NEG, C.NUMBER) or x.is_letter
+                   for x in inside):
+            continue
+        said = next((x.concept for k, x in enumerate(inside) if x.concept in (C.LETTER, C.DIGIT)
+                     and not any(y.concept is C.NEG for y in inside[max(0, k - 2):k])), None)
+        if said is not None and said is not (C.LETTER if w.is_letter else C.DIGIT):
+            other = LOOKALIKES.get(w.norm if w.is_letter else str(w.value))
+            if other is None:
+                continue  # "a T (the digit)": no digit looks so; left for the goal to ask
+            words[i] = w = Word(w.text, other.lower(), C.NUMBER, int(other), w.start, w.end, kind="number", pos=i) \
+                if other.isdigit() else Word(w.text, other.lower(), C.UNKNOWN, None, w.start, w.end, upper=True, pos=i)
+            w.read_as = other  # "an O (the digit)": the digit 0, said so
+            w.said = None if other.isdigit() else other
+        if said is not None:
+            for x in words[i + 1:end + 1]:
+                x.concept, x.used = C.FILLER, True

@@ -55,6 +55,10 @@ def team(clause: Clause, r: Reading) -> None:
             if is_(after, C.ONLY) and after.norm in ("only", "alone") and not after.used:
                 # "with the two robots only": that kind places every block
                 r.add(AssignRule(agent_kind=item.noun, selector=Selector(), mode="only"), after)
+            elif (only := _only_the(items, i)) is not None:
+                # "using only the two robots", "with just the two people": that kind places every block ('only one
+                # person' counts the team)
+                r.add(AssignRule(agent_kind=item.noun, selector=Selector(), mode="only"), *only)
             r.claim(item, before if is_(before, C.WITH, C.USE, C.ONLY) else None)
             joint = items[i + 1] if i + 1 < len(items) else None
             other = items[i + 2] if i + 2 < len(items) else None
@@ -64,6 +68,18 @@ def team(clause: Clause, r: Reading) -> None:
                 r.team.setdefault(other.kind, 1)
                 r.objective["balance"] = 1.0
                 r.claim(joint, other)
+
+
+def _only_the(items: list[Item], i: int) -> list[Item] | None:
+    """'only the two robots' before the team's count at i: the words that say it (with 'using' or 'with' before)."""
+    k = i - 1
+    the = items[k] if k >= 0 and is_(items[k], C.DET) and items[k].norm == "the" else None
+    k -= 1 if the is not None else 0
+    only = items[k] if k >= 0 and is_(items[k], C.ONLY) and items[k].norm in ("only", "just", "solely") else None
+    if the is None or only is None or only.used:
+        return None
+    lead = items[k - 1] if k > 0 and is_(items[k - 1], C.WITH, C.USE) else None
+    return [x for x in (lead, only, the) if x is not None]
 
 
 @rule("only-kind", "who", "only the robot, the robot alone, robot only, by hand, without the human, "
@@ -423,7 +439,8 @@ def _subject_of_goal(pred: Predicate) -> bool:
       "most 3, neither the robot nor the person more than 5, don't make the human place more than two, nobody may "
       "place any blocks, with zero blocks placed by the robot, keep the person to 3 blocks or fewer, with the person placing "
       "no blocks at all, the robot does nothing, the person can only do 2, limit the arm to 3 and the human to 3, one "
-      "block for the robot, at most 2 blocks and all the corners, limit the robot to half of the blocks",
+      "block for the robot, at most 2 blocks and all the corners, limit the robot to half of the blocks, limit human=3, "
+      "not more of 4 blocks",
       "agents of that kind (or that agent) place at most N blocks in total (parts named after the limit are that "
       "agent's too, and then 'the rest' for another agent adds no rule); a share of the blocks ('at most half', "
       "'fewer than a third', 'at least 40%') is a share rule, counted on the glyph's blocks once grounding has "
@@ -458,6 +475,9 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build an I. Don't make the human place more than two.",
               ("build the letter I", "the human places at most 2 blocks")),
       Example("Build an O with zero blocks placed by the robot", ("build the letter O", "only the human places blocks")),
+      Example("limit human=3. letter: L", ("build the letter L", "the human places at most 3 blocks")),
+      Example("Make me the number 7, the human must do not more of 4 blocks",
+              ("build the digit 7", "the human places at most 4 blocks")),
       Example("Build an L. Nobody places more than 4 blocks.",
               ("build the letter L", "the human places at most 4 blocks", "the robot places at most 4 blocks")),
       Example("Build a T where neither agent may place more than 2 blocks",
@@ -482,7 +502,11 @@ def _subject_of_goal(pred: Predicate) -> bool:
 def limit(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
-        if isinstance(item, Agent) and not item.used:
+        if isinstance(item, Agent) and not item.used and is_(items[i + 1] if i + 1 < len(items) else None, C.KEEP) \
+                and (k := _kept_under(items, i + 2)) is not None:
+            # "human keeps it under 4 blocks", "the robot keeps to 3 blocks": the agent keeps its own count
+            _cap(r, item, items[k + 1], fewer=items[k].norm in ("under", "below"), words=[*items[i + 1:k + 1]])
+        elif isinstance(item, Agent) and not item.used:
             group, last = _coordinated(items, i)
             before = len(r.rules)
             neg_words = _neg_before(items, i) or _neither_word(items, i)
@@ -537,6 +561,15 @@ def limit(clause: Clause, r: Reading) -> None:
             # "keep the person to 3 blocks or fewer", "hold the robot under 4 blocks"
             _cap(r, items[i + 1], items[i + 3], fewer=items[i + 2].norm in ("under", "below"),
                  words=[item, items[i + 2], *_limit_after(items, i + 4)])
+
+
+def _kept_under(items: list[Item], k: int) -> int | None:
+    """Where the 'under' of 'keeps (it) under 4 blocks' is, after 'keeps', when a count of blocks follows it."""
+    if k < len(items) and is_(items[k], C.PRON) and items[k].norm in ("it", "that", "things"):
+        k += 1
+    ok = k + 1 < len(items) and isinstance(items[k], Word) and items[k].norm in KEEP_TO \
+        and isinstance(items[k + 1], Count) and items[k + 1].noun in ("blocks", None) and not items[k + 1].used
+    return k if ok else None
 
 
 def _limit_to(r: Reading, items: list[Item], k: int, words: list[Item]) -> None:
@@ -698,16 +731,35 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
             return
         _cap(r, item, count, fewer=word.concept is C.FEWER, words=[*_let_before(items, i), *pred.words, word])
         _and_parts(r, items, j + 2, item)
-    elif (pred.verb is not None or pred.label) and not pred.neg and isinstance(word, Count) \
-            and word.noun in ("blocks", None):
-        # "3 blocks at most", "Robot: 4 max", "the person can only do 2", "the robot does 2 at most"
+    elif (pred.verb is not None or pred.label or _limit_next(items, j) or _under_limit_header(r, item)) \
+            and not pred.neg and isinstance(word, Count) and word.noun in ("blocks", None):
+        # "3 blocks at most", "Robot: 4 max", "the person can only do 2", "the robot does 2 at most", "robot 4 blocks
+        # max", "Limit: robot 4 blocks"
         tail = [x for x in items[j + 1:j + 2] if is_(x, C.LIMIT) and x.value != "more"]
+        headed = _under_limit_header(r, item)
         # a label says the limit with its count: "Person: 2 blocks", "person cap: 4" (not "Robot: 4", a part?)
         labelled = pred.label and (word.noun == "blocks" or any(isinstance(x, Word) and x.concept is C.LIMIT
                                                                  for x in pred.words))
-        if (tail or pred.verb is not None or labelled) and (word.noun == "blocks" or pred.label or pred.only or tail):
+        if (tail or pred.verb is not None or labelled or headed) and (word.noun == "blocks" or pred.label or pred.only
+                                                                    or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
             _and_parts(r, items, j + 1 + len(tail), item)
+
+
+def _limit_next(items: list[Item], j: int) -> bool:
+    """'robot 4 blocks max': a limit word right after the count."""
+    nxt = items[j + 1] if j + 1 < len(items) else None
+    return j < len(items) and isinstance(items[j], Count) and items[j].noun == "blocks" and is_(nxt, C.LIMIT) and nxt.value != "more"
+
+
+def _under_limit_header(r: Reading, agent: Agent) -> bool:
+    """'Limit: robot 4 blocks', 'Max - human 2 blocks': the statement is the value of a limit word said as its
+    header, alone before a colon or a dash at the start of a statement."""
+    k = agent.words[0].pos
+    if k < 2 or not (r.words[k - 1].is_mark and r.words[k - 1].norm in ":-"):
+        return False
+    header = r.words[k - 2]
+    return header.concept is C.LIMIT and header.value != "more" and (k < 3 or r.words[k - 3].is_mark)
 
 
 def _no_limit(items: list[Item], k: int) -> bool:
@@ -917,7 +969,8 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
 
 @rule("assign", "who", "the human places the corners, let the robot do the stem, the corners are placed by the "
       "person, give the corners to h1, the robot does the O and the person the K, the human should only do the "
-      "bottom row, the robot places the bottom row and nothing else, The robot's task: the top bar",
+      "bottom row, the robot places the bottom row and nothing else, The robot's task: the top bar; as a label or with an "
+      "arrow or '=' between the part and the agent ('corners → human', 'X bottom row = person')",
       "those cells are placed by that kind (or agent) only; 'only do X' keeps the agent out of everything else, and "
       "'X and nothing else' says both. "
       "Parts given to different agents may share cells: a shared cell goes to the part that names it more "
@@ -940,6 +993,10 @@ def _never_passive(r: Reading, items: list[Item], i: int) -> None:
       Example("Build the E; the three bars go to the robot", ("build the letter E",
                                                                "the robot places the horizontal strokes")),
       Example("T: the stem is for the human", ("build the letter T", "the human places the stem")),
+      Example("H, corners → human, rest → robot",
+              ("build the letter H", "the human places the corners", "the robot places everything but the corners")),
+      Example("X bottom row = person", ("build the letter X", "the human places the bottom row")),
+      Example("For the letter U, the person make the down line", ("build the letter U", "the human places the bottom bar")),
       Example("Spell HI. I want the arm on the H, and the person on the I.",
               ("build the word HI", "the robot places letter 1", "the human places letter 2")),
       Example("Build a T, the top bar is for the human and the rest make the robot",
@@ -979,8 +1036,9 @@ def assign(clause: Clause, r: Reading) -> None:
                 continue
             on = items[pred.end] if pred.end < len(items) else None
             if pred.verb is None and not pred.neg and is_(on, C.PREP) and on.norm == "on" and not item.me \
-                    and (is_(before, C.WANT, C.WITH) or r.last_assign is not None):
-                # "I want the arm on the H, and the person on the I": an agent put on a part is given it
+                    and (is_(before, C.WANT, C.WITH) or r.last_assign is not None or before is None):
+                # "I want the arm on the H, and the person on the I": an agent put on a part is given it; so is one
+                # that opens its statement ("T, arm on the top bar, ...")
                 if _assign_parts(r, items, pred.end + 1, item, [*([before] if is_(before, C.WANT) else []), on],
                                  only=False):
                     r.last_assign = (item, False)
