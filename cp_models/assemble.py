@@ -7,7 +7,7 @@ from collections import defaultdict
 from dataclasses import dataclass
 
 from .problem import ExclusiveZones, Option, Order, SchedulingProblem, Separation
-from .schedule import Assignment, Schedule, SolveParameters, SolveStatus
+from .schedule import Assignment, Schedule, SolutionSource, SolveParameters, SolveStatus
 
 __all__ = ["Choice", "assemble_schedule", "left_shift", "objective_value"]
 
@@ -26,7 +26,7 @@ def objective_value(problem: SchedulingProblem, choices: dict[str, Choice]) -> t
     """(objective, makespan_s, effort points) of a complete set of choices."""
     makespan_ms = max((c.end_ms for c in choices.values()), default=0)
     effort_points = sum(c.option.effort_millipoints for c in choices.values()) / 1000
-    busy = defaultdict(int)
+    busy: dict[str, int] = defaultdict(int)
     for c in choices.values():
         busy[c.option.agent_id] += c.option.duration_ms
     loads = [busy[a.id] for a in problem.agents]
@@ -51,17 +51,17 @@ def left_shift(problem: SchedulingProblem, choices: dict[str, Choice]) -> dict[s
     before: dict[str, set[str]] = defaultdict(set)
     for p in problem.precedences:
         before[p.after].add(p.before)
-    for c in problem.constraints:
-        if isinstance(c, Order):
-            first, then = c.strict_sets()
+    for rule in problem.constraints:
+        if isinstance(rule, Order):
+            first, then = rule.strict_sets()
             for t in then:
                 before[t] |= first
     partners: dict[str, list[tuple[str, tuple[str, str]]]] = defaultdict(list)
-    for c in problem.constraints:
-        if isinstance(c, Separation):
-            for x, y in c.pairs:
-                partners[x].append((y, c.kinds))
-                partners[y].append((x, c.kinds))
+    for rule in problem.constraints:
+        if isinstance(rule, Separation):
+            for x, y in rule.pairs:
+                partners[x].append((y, rule.kinds))
+                partners[y].append((x, rule.kinds))
 
     waits = problem.source_waits()
 
@@ -106,7 +106,7 @@ def assemble_schedule(
     bound: float,
     solve_time_s: float,
     parameters: SolveParameters,
-    solution_source: str,
+    solution_source: SolutionSource,
     message: str = "",
     makespan_bound_ms: int = 0,
     first_solution_s: float | None = None,

@@ -19,7 +19,7 @@ from ortools.linear_solver import pywraplp
 from .conflicts import conflict_graph
 from .problem import AllowedAgents, MaxTasks, SchedulingProblem, exclusive_zone_sets
 
-__all__ = ["WorkloadBound", "chain_bound_ms", "makespan_lower_bound_ms", "relaxations", "workload_relaxation"]
+__all__ = ["WorkloadBound", "chain_bound_ms", "exclusive_zone_sets", "makespan_lower_bound_ms", "relaxations", "workload_relaxation"]
 
 # GLOP's answer is exact up to its tolerances; shave a little so the bound stays a bound.
 _SAFETY = 1e-6
@@ -109,8 +109,8 @@ class _WorkloadLp:
                     zone = zone_of[o.source_id]
                     if zone is not None and (exclusive is None or zone in exclusive):
                         load_row("zone", zone).SetCoefficient(var, o.duration_ms)
-                for c_key in cliques_of.get(t.id, ()):
-                    load_row("clique", c_key).SetCoefficient(var, o.duration_ms)
+                for clique_key in cliques_of.get(t.id, ()):
+                    load_row("clique", clique_key).SetCoefficient(var, o.duration_ms)
                 resources = [f"agent:{o.agent_id}"]
                 if o.source_id is not None and (zone := zone_of[o.source_id]) is not None and (exclusive is None or zone in exclusive):
                     resources.append(f"zone:{zone}")

@@ -16,6 +16,8 @@ from typing import Any, NamedTuple
 
 __all__ = ["check_schedule"]
 
+Json = dict[str, Any]  # the checker reads problems and schedules as their JSON, not the models
+
 _TOL_MS = 1  # start/end are printed in seconds with millisecond precision
 
 
@@ -31,26 +33,26 @@ def _overlap(a: tuple[int, int], b: tuple[int, int]) -> bool:
     return a[0] < b[1] - _TOL_MS and b[0] < a[1] - _TOL_MS
 
 
-def _effort_millipoints(option: Mapping) -> int:
+def _effort_millipoints(option: Mapping[str, Any]) -> int:
     # A problem saved before the field was renamed calls it "effort" (also milli-points).
-    return option.get("effort_millipoints", option.get("effort", 0))
+    return int(option.get("effort_millipoints", option.get("effort", 0)))
 
 
 class _Facts(NamedTuple):
     """The problem and the schedule, indexed: what every rule reads."""
 
-    problem: dict
-    schedule: dict
-    by_task: dict[str, dict]
+    problem: Json
+    schedule: Json
+    by_task: dict[str, Json]
     span: dict[str, tuple[int, int]]
-    chosen: dict[str, dict]
+    chosen: dict[str, Json]
 
     @property
     def agent_kind(self) -> dict[str, str]:
         return {a["id"]: a["kind"] for a in self.problem["agents"]}
 
     @property
-    def sources(self) -> dict[str, dict]:
+    def sources(self) -> dict[str, Json]:
         return {src["id"]: src for src in self.problem.get("sources", [])}
 
     def kind_of(self, tid: str) -> str:
@@ -59,10 +61,10 @@ class _Facts(NamedTuple):
 
 # --- the assignments themselves ----------------------------------------------------------------
 
-def _check_each_task_once(p: dict, s: dict) -> tuple[dict[str, dict], list[str]]:
+def _check_each_task_once(p: Json, s: Json) -> tuple[dict[str, Json], list[str]]:
     errors: list[str] = []
     tasks = {t["id"] for t in p["tasks"]}
-    by_task: dict[str, dict] = {}
+    by_task: dict[str, Json] = {}
     for a in s.get("assignments", []):
         if a["task_id"] in by_task:
             errors.append(f"task {a['task_id']} is assigned twice")
@@ -72,7 +74,7 @@ def _check_each_task_once(p: dict, s: dict) -> tuple[dict[str, dict], list[str]]
     return by_task, errors
 
 
-def _check_options(p: dict, by_task: dict[str, dict]) -> tuple[dict[str, dict], list[str]]:
+def _check_options(p: Json, by_task: dict[str, Json]) -> tuple[dict[str, Json], list[str]]:
     """Each assignment is one of its task's options (agent and source)."""
     tasks = {t["id"]: t for t in p["tasks"]}
     chosen, errors = {}, []
@@ -115,7 +117,9 @@ def _check_cells(f: _Facts) -> list[str]:
 
 def _check_blocks(f: _Facts) -> list[str]:
     """Each block comes from the task's source and serves one task only."""
-    errors, used, sources = [], {}, f.sources
+    errors: list[str] = []
+    used: dict[Any, str] = {}  # a block id, or None for an assignment that names none
+    sources = f.sources
     for tid, a in f.by_task.items():
         if a.get("source_id") is None or tid not in f.chosen:
             continue
@@ -158,10 +162,10 @@ def _check_source_waits(f: _Facts) -> list[str]:
     errors = []
     sources = f.sources
     for tid, a in f.by_task.items():
-        source = sources.get(a.get("source_id"))
-        after = source.get("available_after") if source is not None else None
-        if after is None:
+        source = sources.get(a.get("source_id") or "")
+        if source is None or source.get("available_after") is None:
             continue
+        after = source["available_after"]
         if after not in f.span:
             errors.append(f"source {source['id']} is available after {after}, which is not a task of the schedule")
         elif f.span[after][1] > f.span[tid][0] + _TOL_MS:
@@ -172,20 +176,20 @@ def _check_source_waits(f: _Facts) -> list[str]:
 
 # --- named constraints: one function per kind ------------------------------------------------------
 
-def _check_allowed_agents(c: dict, f: _Facts, name: str) -> list[str]:
+def _check_allowed_agents(c: Json, f: _Facts, name: str) -> list[str]:
     allowed = set(c["agent_ids"])
     return [f"{name}: task {tid} is done by {f.by_task[tid]['agent_id']}"
             for tid in c["task_ids"] if f.by_task[tid]["agent_id"] not in allowed]
 
 
-def _check_max_tasks(c: dict, f: _Facts, name: str) -> list[str]:
+def _check_max_tasks(c: Json, f: _Facts, name: str) -> list[str]:
     counted = None if c.get("task_ids") is None else set(c["task_ids"])
     count = sum(1 for tid, a in f.by_task.items() if a["agent_id"] in set(c["agent_ids"])
                 and (counted is None or tid in counted))
     return [f"{name}: {count} tasks, at most {c['max_tasks']} allowed"] if count > c["max_tasks"] else []
 
 
-def _check_order(c: dict, f: _Facts, name: str) -> list[str]:
+def _check_order(c: Json, f: _Facts, name: str) -> list[str]:
     first = set(c["first"]) - set(c["then"])
     then = set(c["then"]) - set(c["first"])
     if not (first and then):
@@ -197,12 +201,12 @@ def _check_order(c: dict, f: _Facts, name: str) -> list[str]:
     return []
 
 
-def _check_deadline(c: dict, f: _Facts, name: str) -> list[str]:
+def _check_deadline(c: Json, f: _Facts, name: str) -> list[str]:
     return [f"{name}: task {tid} ends at {f.span[tid][1]} ms"
             for tid in c["task_ids"] if f.span[tid][1] > c["deadline_ms"] + _TOL_MS]
 
 
-def _check_exclusive_zones(c: dict, f: _Facts, name: str) -> list[str]:
+def _check_exclusive_zones(c: Json, f: _Facts, name: str) -> list[str]:
     wanted = None if c.get("zones") is None else set(c["zones"])
     sources = f.sources
     in_zone: dict[str, list[str]] = defaultdict(list)
@@ -225,7 +229,7 @@ def _check_exclusive_zones(c: dict, f: _Facts, name: str) -> list[str]:
     return errors
 
 
-def _check_separation(c: dict, f: _Facts, name: str) -> list[str]:
+def _check_separation(c: Json, f: _Facts, name: str) -> list[str]:
     k0, k1 = c["kinds"]
     errors = []
     for x, y in c["pairs"]:
@@ -236,7 +240,7 @@ def _check_separation(c: dict, f: _Facts, name: str) -> list[str]:
     return errors
 
 
-_NAMED_RULES: dict[str, Callable[[dict, _Facts, str], list[str]]] = {
+_NAMED_RULES: dict[str, Callable[[Json, _Facts, str], list[str]]] = {
     "allowed_agents": _check_allowed_agents,
     "max_tasks": _check_max_tasks,
     "order": _check_order,
@@ -287,7 +291,7 @@ def _check_objective(f: _Facts) -> list[str]:
     return []
 
 
-def check_schedule(problem: Mapping | Any, schedule: Mapping | Any) -> list[str]:
+def check_schedule(problem: Mapping[str, Any] | Any, schedule: Mapping[str, Any] | Any) -> list[str]:
     """Every violated rule, in words. Also checks the reported makespan and objective."""
     p, s = _dump(problem), _dump(schedule)
     by_task, errors = _check_each_task_once(p, s)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import sys
 import types
+from typing import TYPE_CHECKING, Any
 
 __all__ = ["cp_model"]
 
@@ -27,8 +28,8 @@ _MODULE = "ortools.sat.python.cp_model"
 class _PandasOnFirstUse:
     """Stands for the pandas module; the first attribute read imports it."""
 
-    def __getattr__(self, name: str):
-        import pandas
+    def __getattr__(self, name: str) -> Any:
+        import pandas  # type: ignore[import-untyped]  # no stubs: only ever read through getattr
 
         return getattr(pandas, name)
 
@@ -43,8 +44,8 @@ def _without_pandas() -> types.ModuleType:
     if _MODULE in sys.modules or "pandas" in sys.modules:
         return _imported()  # already paid for: nothing to save
     stand_in = types.ModuleType("pandas", "a stand-in while cp_model is imported (cp_models/cp_sat.py)")
-    stand_in.Index = type("Index", (), {})
-    stand_in.Series = type("Series", (), {})
+    stand_in.Index = type("Index", (), {})  # type: ignore[attr-defined]
+    stand_in.Series = type("Series", (), {})  # type: ignore[attr-defined]
     sys.modules["pandas"] = stand_in
     try:
         module = _imported()
@@ -56,8 +57,11 @@ def _without_pandas() -> types.ModuleType:
             del sys.modules["pandas"]
     if module is None:
         return _imported()
-    module.pd = _PandasOnFirstUse()
+    module.pd = _PandasOnFirstUse()  # type: ignore[attr-defined]
     return module
 
 
-cp_model = _without_pandas()
+if TYPE_CHECKING:  # the type checker reads OR-Tools' own annotations
+    from ortools.sat.python import cp_model
+else:
+    cp_model = _without_pandas()

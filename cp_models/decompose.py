@@ -57,24 +57,30 @@ def _allowed_options(problem: SchedulingProblem) -> dict[str, list[int]]:
     return {t.id: [k for k, o in enumerate(t.options) if (t.id, o.agent_id) not in banned] for t in problem.tasks}
 
 
-def _assignment_model(problem: SchedulingProblem, free: dict[str, list[int]], fixed: dict[str, int]):
+Literal = int | cp_model.IntVar  # an option's literal, or 1 for a fixed task's option
+
+
+def _assignment_model(problem: SchedulingProblem, free: dict[str, list[int]],
+                      fixed: dict[str, int]) -> tuple[cp_model.CpModel, dict[tuple[str, int], cp_model.IntVar]]:
     """CP-SAT over the free tasks' options; the fixed tasks count as constants in every load."""
     model = cp_model.CpModel()
     zone_of = {s.id: s.zone for s in problem.sources}
     exclusive = exclusive_zone_sets(problem)
-    load: dict[tuple[str, str], list] = defaultdict(list)  # ("agent"|"zone", id) -> [(duration, literal or 1)]
-    count_of_source: dict[str, list] = defaultdict(list)
-    count_of_agent: dict[str, list] = defaultdict(list)
-    effort: list = []
+    load: dict[tuple[str, str], list[tuple[int, Literal]]] = defaultdict(list)  # ("agent"|"zone", id) -> [(duration, literal)]
+    count_of_source: dict[str, list[Literal]] = defaultdict(list)
+    count_of_agent: dict[str, list[tuple[str, Literal]]] = defaultdict(list)
+    effort: list[tuple[int, Literal]] = []
     x: dict[tuple[str, int], cp_model.IntVar] = {}
     for t in problem.tasks:
-        literals = []
-        for k in free.get(t.id, [fixed.get(t.id)]):
+        literals: list[cp_model.IntVar] = []
+        for k in free[t.id] if t.id in free else [fixed[t.id]]:
             o = t.options[k]
-            lit = 1 if t.id in fixed else model.new_bool_var(f"x[{t.id},{k}]")
+            lit: Literal = 1
             if t.id not in fixed:
-                x[t.id, k] = lit
-                literals.append(lit)
+                var = model.new_bool_var(f"x[{t.id},{k}]")
+                x[t.id, k] = var
+                literals.append(var)
+                lit = var
             load["agent", o.agent_id].append((o.duration_ms, lit))
             count_of_agent[o.agent_id].append((t.id, lit))
             if o.source_id is not None:
@@ -119,7 +125,7 @@ def _round(problem: SchedulingProblem, relaxation: WorkloadBound, fixed: dict[st
     supply = {s.id: len(s.block_ids) for s in problem.sources}
     load: dict[str, int] = defaultdict(int)
 
-    def resources(o) -> list[str]:
+    def resources(o: Option) -> list[str]:
         zone = zone_of.get(o.source_id) if o.source_id is not None else None
         exclusive_zone = zone is not None and (exclusive is None or zone in exclusive)
         return [f"agent:{o.agent_id}"] + ([f"zone:{zone}"] if exclusive_zone else [])
@@ -135,7 +141,7 @@ def _round(problem: SchedulingProblem, relaxation: WorkloadBound, fixed: dict[st
     for t in problem.tasks:
         if t.id in fixed:
             continue
-        usable = [k for k in allowed[t.id] if t.options[k].source_id is None or supply[t.options[k].source_id] > 0]
+        usable = [k for k in allowed[t.id] if (source := t.options[k].source_id) is None or supply[source] > 0]
         if not usable:
             return None
         k = min(usable, key=lambda k: (max(load[r] for r in resources(t.options[k])) + t.options[k].duration_ms,
@@ -223,12 +229,14 @@ def _sequence_in_blocks(problem: SchedulingProblem, assignment: dict[str, int], 
     model = cp_model.CpModel()
     horizon = sum(o.duration_ms for t in problem.tasks for o in [t.options[assignment[t.id]]])
     makespan = model.new_int_var(0, horizon, "makespan")
-    on: dict[str, list] = defaultdict(list)
+    on: dict[str, list[cp_model.IntervalVar]] = defaultdict(list)
     pieces: list[tuple[cp_model.IntVar, list[tuple[str, Option]]]] = []
     for (agent, zone), tasks in per_pair.items():
         # Cut the pair's tasks into `parts` runs of about equal length.
         total = sum(o.duration_ms for _, o in tasks)
-        runs, run, done = [], [], 0
+        runs: list[list[tuple[str, Option]]] = []
+        run: list[tuple[str, Option]] = []
+        done = 0
         for task_id, o in tasks:
             run.append((task_id, o))
             done += o.duration_ms

@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from .errors import FjspFormatError
 from .problem import Agent, Option, Precedence, SchedulingProblem, Task
@@ -101,10 +102,13 @@ def to_problem(instance: FjspInstance) -> SchedulingProblem:
 _ID = re.compile(r"j(\d+)o(\d+)")
 
 
-def fjsp_assignments(schedule: Schedule) -> list[dict]:
+def fjsp_assignments(schedule: Schedule) -> list[dict[str, Any]]:
     """The contract's FJSP rows: 0-based job, op and machine, times in the file's units."""
     rows = []
     for a in schedule.assignments:
-        j, o = map(int, _ID.fullmatch(a.task_id).groups())
+        match = _ID.fullmatch(a.task_id)
+        if match is None:
+            raise ValueError(f"task {a.task_id!r} is not an FJSP operation (jJoO)")
+        j, o = map(int, match.groups())
         rows.append({"job": j, "op": o, "machine": int(a.agent_id[1:]), "start_s": a.start_s, "end_s": a.end_s})
     return sorted(rows, key=lambda r: (r["job"], r["op"]))

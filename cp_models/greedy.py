@@ -88,7 +88,7 @@ def _ordering(problem: SchedulingProblem, succ: dict[str, set[str]],
     return (succ, order) if order is not None else None
 
 
-PriorityRule = Callable[[SchedulingProblem, dict[str, int]], dict[str, tuple]]
+PriorityRule = Callable[[SchedulingProblem, dict[str, int]], dict[str, tuple[int | str, ...]]]
 
 PRIORITY_RULES: dict[str, PriorityRule] = {
     # Longest remaining path first: keeps the critical chain moving.
@@ -181,7 +181,7 @@ def greedy_choices(
     zone_busy: dict[str, list[tuple[int, int]]] = defaultdict(list)
     done: dict[str, Choice] = {}
     tasks = {t.id: t for t in problem.tasks}
-    preds_left = defaultdict(int)
+    preds_left: dict[str, int] = defaultdict(int)
     for ss in taken_after.values():
         for s in ss:
             preds_left[s] += 1
@@ -205,18 +205,18 @@ def greedy_choices(
             return False
         if o.source_id in waits and waits[o.source_id] not in done:
             return False
-        return all(not (o.agent_id in agents and rule.counts(tid) and cap_used[i] >= limit)
-                   for i, (agents, limit, rule) in enumerate(caps))
+        return all(not (o.agent_id in agents and cap.counts(tid) and cap_used[i] >= limit)
+                   for i, (agents, limit, cap) in enumerate(caps))
 
     while heap:
         _, tid = heapq.heappop(heap)
-        best: tuple[tuple, Choice] | None = None
+        best: tuple[tuple[float, int, str], Choice] | None = None
         for o in tasks[tid].options:
             if not usable(o, tid):
                 continue
             blocking = list(agent_busy[o.agent_id])
             zone = source_zone.get(o.source_id) if o.source_id else None
-            if exclusive(zone):
+            if zone is not None and exclusive(zone):
                 blocking += zone_busy[zone]
             for other, k0, k1 in separations.get(tid, ()):
                 if other in done:
@@ -238,10 +238,10 @@ def greedy_choices(
         if o.source_id is not None:
             remaining[o.source_id] -= 1
             zone = source_zone[o.source_id]
-            if exclusive(zone):
+            if zone is not None and exclusive(zone):
                 zone_busy[zone].append((choice.start_ms, choice.end_ms))
-        for i, (agents, _, rule) in enumerate(caps):
-            if o.agent_id in agents and rule.counts(tid):
+        for i, (agents, _limit, cap) in enumerate(caps):
+            if o.agent_id in agents and cap.counts(tid):
                 cap_used[i] += 1
         for s in succ.get(tid, ()):
             ready_at[s] = max(ready_at[s], choice.end_ms)

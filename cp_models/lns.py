@@ -96,7 +96,7 @@ class Lns:
             if run is None:
                 break
             used += run.dtime + round_cost
-            if run.objective is not None and run.objective < objective:
+            if run.objective is not None and run.choices is not None and run.objective < objective:
                 best, objective, improvements = run.choices, run.objective, improvements + 1
             # Each kind adapts its own size, as CP-SAT's own LNS does.
             if run.status in (cp_model.OPTIMAL, cp_model.INFEASIBLE):

@@ -41,6 +41,7 @@ from .cp_sat import cp_model
 from .phases import PhaseBounds
 from .problem import (
     AllowedAgents,
+    Constraint,
     Deadline,
     ExclusiveZones,
     MaxTasks,
@@ -114,7 +115,7 @@ class BuiltModel:
         """Replace the hint of the model (or of a copy of it) by these choices; complete choices
         hint every variable."""
         model, tick = model if model is not None else self.model, self.tick_ms
-        model.clear_hints()
+        model.clear_hints()  # type: ignore[no-untyped-call]  # (OR-Tools leaves it unannotated)
         for t in self.problem.tasks:
             choice = choices.get(t.id)
             if choice is None:
@@ -155,7 +156,7 @@ class ModelData:
     def tasks(self) -> list[Task]:
         return self.problem.tasks
 
-    def workload(self, keys: list[OptionKey], presence: dict[OptionKey, cp_model.IntVar]) -> cp_model.LinearExpr:
+    def workload(self, keys: list[OptionKey], presence: dict[OptionKey, cp_model.IntVar]) -> cp_model.LinearExpr | int:
         return sum(self.dur[key] * presence[key] for key in keys)
 
 
@@ -337,7 +338,7 @@ class _Builder:
         for a in d.problem.agents:
             self.busy[a.id] = model.new_int_var(0, d.horizon, f"busy[{a.id}]")
             self.derived.append((self.busy[a.id], lambda ch, a=a.id: sum(
-                c.option.duration_ms for c in ch.values() if c.option.agent_id == a) // d.tick))
+                c.option.duration_ms for c in ch.values() if c.option.agent_id == a) // d.tick))  # type: ignore[misc]  # defaults bind the loop variables
             model.add(self.busy[a.id] == d.workload(d.by_agent[a.id], self.presence))
             model.add(self.busy[a.id] <= self.makespan)
         if used:
@@ -428,7 +429,7 @@ class _Builder:
             lit = self.model.new_bool_var(f"by_kind[{task_id},{kind}]")
             self.model.add(lit == sum(self.presence[key] for key in keys))
             self._kind_presence[task_id, kind] = lit
-            self.derived.append((lit, lambda ch, t=task_id, k=kind: int(d.kind_of[ch[t].option.agent_id] == k)))
+            self.derived.append((lit, lambda ch, t=task_id, k=kind: int(d.kind_of[ch[t].option.agent_id] == k)))  # type: ignore[misc]  # defaults bind the loop variables
         return self._kind_presence[task_id, kind]
 
     def task_interval(self, task_id: str, lit: cp_model.IntVar | None, name: str) -> cp_model.IntervalVar:
@@ -437,7 +438,7 @@ class _Builder:
         if task_id not in self._size:
             lengths = [d.dur[task_id, k] for k in range(len(d.task_by_id[task_id].options))]
             size = self.model.new_int_var(min(lengths), max(lengths), f"size[{task_id}]")
-            self.derived.append((size, lambda ch, t=task_id: ch[t].option.duration_ms // d.tick))
+            self.derived.append((size, lambda ch, t=task_id: ch[t].option.duration_ms // d.tick))  # type: ignore[misc]  # defaults bind the loop variables
             self.model.add(size == self.end[task_id] - self.start[task_id])
             if len(lengths) > 1:
                 # Redundant, and measured to matter (the conflict cliques' proofs take a quarter of the
@@ -451,10 +452,10 @@ class _Builder:
 
     # --- named constraints: one method per kind -----------------------------------------------
 
-    def add_named(self, c) -> None:
+    def add_named(self, c: Constraint) -> None:
         lit = self.guard(c.id)
         enforce = [lit] if lit is not None else []
-        adders = {
+        adders: dict[type, Callable[..., None]] = {
             AllowedAgents: self.add_allowed_agents,
             MaxTasks: self.add_max_tasks,
             Order: self.add_order,
@@ -464,7 +465,7 @@ class _Builder:
         }
         adders[type(c)](c, lit, enforce)
 
-    def add_allowed_agents(self, c: AllowedAgents, lit, enforce: list) -> None:
+    def add_allowed_agents(self, c: AllowedAgents, lit: cp_model.IntVar | None, enforce: list[cp_model.IntVar]) -> None:
         """Must/never assignment: options of agents outside the allowed set are off."""
         allowed = set(c.agent_ids)
         for tid in c.task_ids:
@@ -472,11 +473,11 @@ class _Builder:
                 if o.agent_id not in allowed:
                     self.model.add(self.presence[tid, k] == 0).only_enforce_if(enforce)
 
-    def add_max_tasks(self, c: MaxTasks, lit, enforce: list) -> None:
+    def add_max_tasks(self, c: MaxTasks, lit: cp_model.IntVar | None, enforce: list[cp_model.IntVar]) -> None:
         keys = [key for a in dict.fromkeys(c.agent_ids) for key in self.data.by_agent[a] if c.counts(key[0])]
         self.model.add(sum(self.presence[key] for key in keys) <= c.max_tasks).only_enforce_if(enforce)
 
-    def add_order(self, c: Order, lit, enforce: list) -> None:
+    def add_order(self, c: Order, lit: cp_model.IntVar | None, enforce: list[cp_model.IntVar]) -> None:
         """All of `first` ends before a barrier time, all of `then` starts after it."""
         d, model = self.data, self.model
         first_set, then_set = c.strict_sets()
@@ -484,7 +485,7 @@ class _Builder:
         if not (first and then):
             return
         barrier = model.new_int_var(0, d.horizon, f"barrier[{c.id}]")
-        self.derived.append((barrier, lambda ch, f=first: max(ch[t].end_ms for t in f) // d.tick))
+        self.derived.append((barrier, lambda ch, f=first: max(ch[t].end_ms for t in f) // d.tick))  # type: ignore[misc]  # defaults bind the loop variables
         for tid in first:
             model.add(self.end[tid] <= barrier).only_enforce_if(enforce)
         for tid in then:
@@ -498,11 +499,11 @@ class _Builder:
             if after:
                 model.add(d.workload(after, self.presence) <= self.makespan - barrier).only_enforce_if(enforce)
 
-    def add_deadline(self, c: Deadline, lit, enforce: list) -> None:
+    def add_deadline(self, c: Deadline, lit: cp_model.IntVar | None, enforce: list[cp_model.IntVar]) -> None:
         for tid in c.task_ids:
             self.model.add(self.end[tid] * self.data.tick <= c.deadline_ms).only_enforce_if(enforce)
 
-    def add_exclusive_zones(self, c: ExclusiveZones, lit, enforce: list) -> None:
+    def add_exclusive_zones(self, c: ExclusiveZones, lit: cp_model.IntVar | None, enforce: list[cp_model.IntVar]) -> None:
         d, model = self.data, self.model
         wanted = None if c.zones is None else set(c.zones)
         in_zone: dict[str, list[OptionKey]] = defaultdict(list)
@@ -524,12 +525,12 @@ class _Builder:
                     spans.append(self.interval[task_keys[0]])
                     continue
                 uses = model.new_bool_var(f"uses[{zone},{tid}]")
-                self.derived.append((uses, lambda ch, t=tid, z=zone: int(d.zone_of.get(ch[t].option.source_id) == z)))
+                self.derived.append((uses, lambda ch, t=tid, z=zone: int(d.zone_of.get(ch[t].option.source_id) == z)))  # type: ignore[misc]  # defaults bind the loop variables
                 model.add(uses == sum(self.presence[key] for key in task_keys))
                 spans.append(self.task_interval(tid, self.present_if(uses, lit, f"z[{c.id},{tid}]"), f"zone[{zone},{tid}]"))
             model.add_no_overlap(spans)
 
-    def add_separation(self, c: Separation, lit, enforce: list) -> None:
+    def add_separation(self, c: Separation, lit: cp_model.IntVar | None, enforce: list[cp_model.IntVar]) -> None:
         """For each pair, the two tasks never overlap when done by the two kinds."""
         k0, k1 = c.kinds
         pairs = [(x, y) for x, y in c.pairs if x != y and not self.conflicts.covers(x, y)]  # cliques hold those apart
@@ -551,7 +552,7 @@ class _Builder:
         the two agents' are kept apart pair by pair)."""
         d, model = self.data, self.model
         index = {t.id: i for i, t in enumerate(d.tasks)}
-        ordered = sorted({tuple(sorted(p, key=index.__getitem__)) for p in pairs}, key=lambda p: (index[p[0]], index[p[1]]))
+        ordered = sorted({(x, y) if index[x] <= index[y] else (y, x) for x, y in pairs}, key=lambda p: (index[p[0]], index[p[1]]))
         agents = [a for a in d.problem.agents if a.kind in kinds]
         couples = [(a, b) for i, a in enumerate(agents) for b in agents[i + 1:] if {a.kind, b.kind} == kinds]
         for clique in clique_cover(index, ordered, set(ordered)):
@@ -569,10 +570,10 @@ class _Builder:
             return
         d, model = self.data, self.model
         time_w, effort_w, _ = self.built.weights
-        barriers: list = [0]
+        barriers: list[int | cp_model.IntVar] = [0]
         for k, (early, late) in enumerate(zip(phases.phases, phases.phases[1:])):
             b = model.new_int_var(0, d.horizon, f"phase_barrier[{k}]")
-            self.derived.append((b, lambda ch, ids=early.task_ids: max(ch[t].end_ms for t in ids) // d.tick))
+            self.derived.append((b, lambda ch, ids=early.task_ids: max(ch[t].end_ms for t in ids) // d.tick))  # type: ignore[misc]  # defaults bind the loop variables
             for t in early.task_ids:
                 model.add(self.end[t] <= b)
             for t in late.task_ids:

@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from .assemble import Choice
-from .problem import AllowedAgents, ExclusiveZones, Order, SchedulingProblem, Separation
+from .problem import AllowedAgents, Constraint, ExclusiveZones, Order, SchedulingProblem, Separation
 from .schedule import Schedule, SolveParameters
 
 __all__ = ["Phase", "PhaseBounds", "order_phases", "phase_bounds", "phase_problem"]
@@ -81,7 +81,7 @@ def _ancestors(task: str, before: dict[str, set[str]]) -> set[str]:
 def phase_problem(problem: SchedulingProblem, phase: Phase) -> SchedulingProblem:
     """The phase alone, relaxed as the module docstring says."""
     ids = set(phase.task_ids)
-    constraints = []
+    constraints: list[Constraint] = []
     for c in problem.constraints:
         if isinstance(c, AllowedAgents) and (kept := [t for t in c.task_ids if t in ids]):
             constraints.append(c.model_copy(update={"task_ids": kept}))
@@ -118,7 +118,9 @@ def phase_bounds(problem: SchedulingProblem, phases: list[Phase], solve: Callabl
                  parameters: SolveParameters, scale: int) -> PhaseBounds:
     """Solve each phase alone with `parameters` (single-threaded, reproducible); `scale` converts
     a schedule's objective to the model's integer units."""
-    bounds, choices, offset_ms, reproducible = [], {}, 0, True
+    bounds: list[int] = []
+    choices: dict[str, Choice] | None = {}
+    offset_ms, reproducible = 0, True
     for phase in phases:
         sub = phase_problem(problem, phase)
         schedule = solve(sub, parameters)

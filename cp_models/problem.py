@@ -64,8 +64,9 @@ class Option(_Data):
     source_id: str | None = None
     duration_ms: int = Field(ge=0)
     # Integer for CP-SAT. Problems saved before the rename call it "effort" (same unit), still read.
-    effort_millipoints: int = Field(
-        0, ge=0, validation_alias=AliasChoices("effort_millipoints", "effort"),
+    # The plugin flags every AliasChoices; the field's own name is the first choice, so it is set by name too.
+    effort_millipoints: int = Field(  # type: ignore[pydantic-alias]
+        default=0, ge=0, validation_alias=AliasChoices("effort_millipoints", "effort"),
         description="ergonomic strain, milli-points (1000 = one point of the objective's effort term)",
     )
 

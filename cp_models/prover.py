@@ -37,10 +37,12 @@ from .cp_sat import cp_model
 from .model import BuiltModel
 from .search import Budget, configure, run_cp_sat
 
-__all__ = ["CLIQUE_PHASES", "PHASES", "PROVE_SHARE", "Proof", "prove"]
+__all__ = ["CLIQUE_PHASES", "PHASES", "PROVE_SHARE", "RELAXED", "TWO_AGENT_CLIQUE_PHASES", "Proof", "prove", "relaxation"]
 
 # (name, share of the search's work budget, parameters): core first, it is the cheaper on most.
-PHASES = (
+Phase = tuple[str, float, dict[str, bool | int]]  # a name, its share of the work, CP-SAT parameters
+
+PHASES: tuple[Phase, ...] = (
     ("core", 0.03, {"optimize_with_core": True}),
     ("max_lp", 0.25, {"linearization_level": 2}),
     ("core", 0.07, {"optimize_with_core": True}),
@@ -52,9 +54,31 @@ PHASES = (
 # against 16, 17 and 18 in the order above; the 10 plain letters took 0.11 deterministic s in all
 # instead of 0.40. Without cliques (Brandimarte, several agents of a kind) the order above stays:
 # on 14 missions with three or more agents it proved 11, this one 9.
-CLIQUE_PHASES = (
+#
+# Then, on those models, a phase on the *relaxation* (`relaxed`): the model with every no-overlap
+# left out (agents, zones, cliques), so only the assignment is left, with the loads that must fit
+# in the makespan (agents', zones', neighbours'), the block supply and the objective. Its optimum is
+# a lower bound on the whole model's, and on the missions that were slow to prove it is the optimum
+# itself: what is hard there is not the order of the tasks but splitting them between the agents
+# and the stock zones so that the loads balance, a partition of millisecond durations (the red H
+# with 12 blocks: the relaxation's optimum 42.1385 is the optimum; its LP says 40.40). Without the
+# intervals CP-SAT proves that split sooner, and with its bound the default phase, the full search
+# and the neighbourhood searches stop as soon as they reach it.
+# It runs last, when the incumbent is the best of the phases before: the relaxation then only has
+# to show that nothing beats it. Measured over the 71 distinct corpus problems of up to 30 blocks
+# that were unproven or slower than 1 s (default solve: 10 s, 2 workers, seed 0, the wall clock
+# lifted so that only deterministic work decides): 36 proven and 12 gaps over 1% with it, 32 and
+# 17 without. On every mission it applied to, three agents or more, it cost more proofs than it
+# gave (3 lost, 1 gained: the default phase's share is smaller), so there the phases stay as they were.
+CLIQUE_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
     ("default", 0.30, {}),
+)
+RELAXED = "relaxed"
+TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
+    ("max_lp", 0.05, {"linearization_level": 2}),
+    ("default", 0.20, {}),
+    (RELAXED, 0.10, {"linearization_level": 2}),
 )
 PROVE_SHARE = sum(share for _, share, _ in PHASES)
 
@@ -82,13 +106,14 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
     choices = incumbent
     objective = built.objective_of(incumbent) if incumbent else None
     bound, used, ran = 0, 0.0, []
-    for name, share, settings in CLIQUE_PHASES if built.conflict_cliques else PHASES:
+    for name, share, settings in _phases(built):
         ran.append(name)
-        model = built.model.clone()
+        relaxed = name == RELAXED
+        model = relaxation(built.model) if relaxed else built.model.clone()
         if bound:
             model.add(built.objective >= bound)
         cut = objective is not None
-        if cut:
+        if objective is not None:
             model.add(built.objective <= objective - 1)
         solver = cp_model.CpSolver()
         configure(solver, budget, dtime=work * share / PROVE_SHARE, seed_offset=seed_offset,
@@ -97,16 +122,38 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
             setattr(solver.parameters, key, value)
         run = run_cp_sat(built, model, solver, budget)
         used += run.dtime
-        if run.objective is not None and (objective is None or run.objective < objective):
+        # A solution of the relaxation is no schedule: only its bound counts.
+        if not relaxed and run.objective is not None and (objective is None or run.objective < objective):
             choices, objective = run.choices, run.objective
         if run.status in (cp_model.OPTIMAL, cp_model.FEASIBLE, cp_model.UNKNOWN):
             bound = max(bound, math.ceil(run.bound - 1e-6))
         if run.stopped_by_wall:
             break  # the clock cut this phase: what it found is no proof the rule may take
-        if cut and run.status == cp_model.INFEASIBLE:
+        # (With `cut`, the incumbent is there: this phase could only have improved it.)
+        if cut and objective is not None and run.status == cp_model.INFEASIBLE:
             return Proof(True, choices, objective, objective, used, tuple(ran))
+        if relaxed:
+            if objective is not None and objective <= bound:
+                return Proof(True, choices, objective, objective, used, tuple(ran))
+            continue
         if run.status == cp_model.OPTIMAL or (objective is not None and objective <= bound):
-            return Proof(True, choices, objective, max(bound, objective), used, tuple(ran))
+            return Proof(True, choices, objective, bound if objective is None else max(bound, objective), used, tuple(ran))
         if run.status in (cp_model.INFEASIBLE, cp_model.MODEL_INVALID):
             break  # the full search says what is wrong with the problem
     return Proof(False, choices, objective, bound, used, tuple(ran))
+
+
+def _phases(built: BuiltModel) -> tuple[Phase, ...]:
+    if not built.conflict_cliques:
+        return PHASES
+    return TWO_AGENT_CLIQUE_PHASES if len(built.problem.agents) == 2 else CLIQUE_PHASES
+
+
+def relaxation(model: cp_model.CpModel) -> cp_model.CpModel:
+    """A copy of the model without its no-overlaps: every schedule of the model is a solution of
+    it, so its optimum (and any bound CP-SAT proves on it) bounds the model's objective."""
+    relaxed = model.clone()
+    for constraint in relaxed.proto.constraints:
+        if constraint.has_no_overlap():
+            constraint.clear_no_overlap()
+    return relaxed

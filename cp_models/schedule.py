@@ -7,7 +7,9 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["Assignment", "Conflict", "Schedule", "SolveParameters", "SolveStatus", "StopReason"]
+__all__ = ["Assignment", "Conflict", "Schedule", "SolutionSource", "SolveParameters", "SolveStatus", "StopReason"]
+
+SolutionSource = Literal["cp_sat", "greedy", "none"]  # who found the schedule
 
 
 class SolveStatus(str, Enum):
@@ -101,7 +103,7 @@ class Schedule(_Result):
     # Points, where the problem's options carry milli-points. The JSON name stays "effort" (the
     # documented `tessera plan --json` contract); Python code says which unit it holds.
     effort_points: float = Field(0.0, alias="effort", description="total effort of the chosen options, points")
-    solution_source: Literal["cp_sat", "greedy", "none"] = "none"
+    solution_source: SolutionSource = "none"
     parameters: SolveParameters = SolveParameters()
     assignments: list[Assignment] = []
     conflicts: list[Conflict] = Field([], description="for INFEASIBLE: a smallest conflicting set")

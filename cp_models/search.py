@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from .assemble import Choice
@@ -119,7 +120,7 @@ def configure(solver: cp_model.CpSolver, budget: Budget, *, dtime: float | None,
 class Run:
     """What one CP-SAT solve of a built model returned."""
 
-    status: int
+    status: cp_model.CpSolverStatus
     choices: dict[str, Choice] | None
     objective: int | None  # the model's integer objective
     bound: float
@@ -130,7 +131,7 @@ class Run:
 class _FirstSolution(cp_model.CpSolverSolutionCallback):
     """Notes when the first solution arrives (it only reads: the search is unchanged)."""
 
-    def __init__(self, on_first):
+    def __init__(self, on_first: Callable[[], None] | None) -> None:
         super().__init__()
         self._on_first = on_first
 
@@ -140,8 +141,9 @@ class _FirstSolution(cp_model.CpSolverSolutionCallback):
             self._on_first = None
 
 
-def solve_within(solver: cp_model.CpSolver, model: cp_model.CpModel, budget: Budget, *, callback=None,
-                 interrupted: threading.Event | None = None) -> tuple[int | None, bool]:
+def solve_within(solver: cp_model.CpSolver, model: cp_model.CpModel, budget: Budget, *,
+                 callback: cp_model.CpSolverSolutionCallback | None = None,
+                 interrupted: threading.Event | None = None) -> tuple[cp_model.CpSolverStatus | None, bool]:
     """Every CP-SAT solve of a solve(): (its status, whether the wall clock stopped it). None starts
     once the deadline has passed (loading a big model into CP-SAT alone takes a while): its status
     is then None. A stop by the clock before the deterministic limit is noted in the budget.
@@ -161,7 +163,7 @@ def solve_within(solver: cp_model.CpSolver, model: cp_model.CpModel, budget: Bud
 
 
 def run_cp_sat(built: BuiltModel, model: cp_model.CpModel, solver: cp_model.CpSolver, budget: Budget,
-               on_first_solution=None, interrupted: threading.Event | None = None) -> Run:
+               on_first_solution: Callable[[], None] | None = None, interrupted: threading.Event | None = None) -> Run:
     """Solve `model` (the built model or a copy of it with more constraints) and read the result."""
     callback = _FirstSolution(on_first_solution) if on_first_solution is not None else None
     status, wall_stop = solve_within(solver, model, budget, callback=callback, interrupted=interrupted)
@@ -197,7 +199,7 @@ class Stop:
                 solver.stop_search()
 
     def run(self, built: BuiltModel, model: cp_model.CpModel, solver: cp_model.CpSolver, budget: Budget,
-            on_first_solution=None) -> Run | None:
+            on_first_solution: Callable[[], None] | None = None) -> Run | None:
         """run_cp_sat under this stop; None if it was already interrupted."""
         with self._lock:
             if self.event.is_set():

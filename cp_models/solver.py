@@ -50,12 +50,12 @@ from .decompose import DECOMPOSE_ABOVE_OPTIONS, decompose, worth_decomposing
 from .errors import ScheduleInvalidError
 from .explain import explain_infeasibility
 from .greedy import best_greedy_choices
-from .lns import Lns
+from .lns import Lns, LnsResult
 from .model import OBJECTIVE_SCALE, BuiltModel, build_model
 from .phases import PhaseBounds, order_phases, phase_bounds
 from .problem import SchedulingProblem
-from .prover import PROVE_SHARE, Proof, prove
-from .schedule import Schedule, SolveParameters, SolveStatus, StopReason
+from .prover import PROVE_SHARE, RELAXED, Proof, prove
+from .schedule import Conflict, Schedule, SolutionSource, SolveParameters, SolveStatus, StopReason
 from .search import DTIME_PER_S, Budget, Run, Stop, configure
 from .symmetry import canonical
 from .warm_start import warm_start_choices
@@ -86,7 +86,7 @@ PHASES_MAX_OPTIONS = 2000
 class _Candidate:
     choices: dict[str, Choice]
     objective: float
-    source: str  # "cp_sat" | "greedy"
+    source: SolutionSource  # "cp_sat" | "greedy"
 
 
 @dataclass
@@ -94,7 +94,7 @@ class _Search:
     """What the searches found: the best candidate, the full search's verdict, the bounds."""
 
     best: _Candidate | None
-    status: int = cp_model.UNKNOWN      # the full search's status (UNKNOWN if it did not run)
+    status: cp_model.CpSolverStatus = cp_model.UNKNOWN  # the full search's status (UNKNOWN if it did not run)
     proven: bool = False                # the best candidate is optimal
     proof_decides: bool = False  # ... by a proof the rule takes at once, whose answer never depends on timing
     objective_bound: float = 0.0        # in reported units
@@ -103,7 +103,7 @@ class _Search:
     notes: list[str] = field(default_factory=list)
 
 
-def _candidate(problem: SchedulingProblem, choices: dict[str, Choice] | None, source: str) -> _Candidate | None:
+def _candidate(problem: SchedulingProblem, choices: dict[str, Choice] | None, source: SolutionSource) -> _Candidate | None:
     """A complete set of choices the checker accepts, or None; interchangeable agents named as the
     model's symmetry rule wants (symmetry.py), so that the searches can start from it."""
     if choices is None or len(choices) != len(problem.tasks):
@@ -149,11 +149,17 @@ class _Searches:
         if self.found.first_solution_s is None:
             self.found.first_solution_s = self.budget.elapsed()
 
-    def full(self, work: float | None, workers: int = 1, stop: Stop | None = None) -> Run | None:
-        """CP-SAT's default search on the whole model; None if `stop` came before it started."""
+    def full(self, work: float | None, workers: int = 1, stop: Stop | None = None, bound: int = 0) -> Run | None:
+        """CP-SAT's default search on the whole model; None if `stop` came before it started. With
+        a proven lower `bound` on the objective (the prover's), told to the model: the search then
+        ends, proven, as soon as it reaches it."""
         solver = cp_model.CpSolver()
         configure(solver, self.budget, dtime=work, workers=workers, size=self.options)
-        run = (stop or Stop()).run(self.built, self.built.model, solver, self.budget, on_first_solution=self._on_first)
+        model = self.built.model
+        if bound > 0:
+            model = model.clone()
+            model.add(self.built.objective >= bound)
+        run = (stop or Stop()).run(self.built, model, solver, self.budget, on_first_solution=self._on_first)
         if run is not None:
             log.debug("full search done at %.3f s: status %s, objective %s, %.3f deterministic s",
                       self.budget.elapsed(), run.status, run.objective, run.dtime)
@@ -169,7 +175,9 @@ class _Searches:
             ticks = -(-int(bound) // time_weight)
             found.makespan_bound_ms = max(found.makespan_bound_ms, ticks * self.built.tick_ms)
 
-    def _take_full(self, run: Run) -> None:
+    def _take_full(self, run: Run | None) -> None:
+        if run is None:  # its stop came before it started: nothing found, nothing to take
+            return
         found = self.found
         found.status = run.status
         if run.status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
@@ -225,7 +233,7 @@ class _Searches:
         if not self.found.proven:
             self._take_lns(own + results)
 
-    def _this_thread(self, incumbent: _Candidate, target: int | None) -> list:
+    def _this_thread(self, incumbent: _Candidate, target: int | None) -> list[tuple[Lns, LnsResult]]:
         """The prover, then the full search, then a neighbourhood search from the better of their
         solutions and the incumbent, each stopping the sequence when it proves optimality. Returns
         the neighbourhood search's result for the rule, or nothing if a proof came first."""
@@ -233,18 +241,22 @@ class _Searches:
         self._take_proof(proof)
         if self.found.proven:
             return []
-        self._take_full(self.full(self.work * FULL_SEARCH_SHARE))
+        # The relaxation's bound (prover.py) is often the optimum itself: told to the full search,
+        # it ends the search as soon as a schedule reaches it. Elsewhere the search is as it was.
+        bound = proof.bound if RELAXED in proof.phases else 0
+        self._take_full(self.full(self.work * FULL_SEARCH_SHARE, bound=bound))
         if self.found.proven:
             return []
         last = self._lns(self.budget.parameters.workers - 1, _max_target(target, proof.bound), Stop())
-        result = last.run(self.found.best.choices, self.work * (1 - PROVE_SHARE - FULL_SEARCH_SHARE))
+        best = self.found.best or incumbent  # never None past the incumbent: the fallback only tells the checker so
+        result = last.run(best.choices, self.work * (1 - PROVE_SHARE - FULL_SEARCH_SHARE))
         if last.target is not None and result.objective <= last.target:
             # A proof on this thread: the rule takes it before the other threads' results.
             self._take_lns([(last, result)])
             return []
         return [(last, result)]
 
-    def _take_lns(self, results) -> None:
+    def _take_lns(self, results: list[tuple[Lns, LnsResult]]) -> None:
         for chain, result in results:
             if result.improvements:
                 self.found.best = _better(self.found.best, _candidate(self.problem, result.choices, "cp_sat"))
@@ -378,6 +390,8 @@ def solve(problem: SchedulingProblem, parameters: SolveParameters | None = None,
 
 def _assemble(problem: SchedulingProblem, found: _Search, budget: Budget) -> Schedule:
     best = found.best
+    if best is None:
+        raise ValueError("no schedule to assemble")  # solve() reports a timeout before this
     if best.objective <= found.objective_bound + 1e-9:
         found.proven = True  # it meets a lower bound
     greedy_fallback = best.source == "greedy" and found.status not in (cp_model.OPTIMAL, cp_model.FEASIBLE)
@@ -426,7 +440,7 @@ def _infeasible(problem: SchedulingProblem, parameters: SolveParameters, budget:
     )
 
 
-def _infeasible_message(conflicts) -> str:
+def _infeasible_message(conflicts: list[Conflict] | None) -> str:
     if conflicts is None:
         return "the problem has no schedule, but the conflicting rules could not be isolated in time"
     if not conflicts:

@@ -27,7 +27,11 @@ from .problem import AllowedAgents, MaxTasks, Option, SchedulingProblem
 __all__ = ["canonical", "interchangeable_agents"]
 
 
-def _signature(problem: SchedulingProblem, agent_id: str) -> tuple:
+# An agent's kind, its options per task (source, duration, effort) and the named rules that name it.
+_Signature = tuple[str, tuple[tuple[tuple[str, int, int], ...], ...], tuple[bool, ...]]
+
+
+def _signature(problem: SchedulingProblem, agent_id: str) -> _Signature:
     kind = next(a.kind for a in problem.agents if a.id == agent_id)
     options = tuple(tuple(sorted((o.source_id or "", o.duration_ms, o.effort_millipoints)
                                  for o in t.options if o.agent_id == agent_id)) for t in problem.tasks)
@@ -37,7 +41,7 @@ def _signature(problem: SchedulingProblem, agent_id: str) -> tuple:
 
 def interchangeable_agents(problem: SchedulingProblem) -> list[list[str]]:
     """The classes of two or more interchangeable agents, each in the problem's agent order."""
-    classes: dict[tuple, list[str]] = defaultdict(list)
+    classes: dict[_Signature, list[str]] = defaultdict(list)
     for a in problem.agents:
         classes[_signature(problem, a.id)].append(a.id)
     return [ids for signature, ids in classes.items() if len(ids) > 1 and any(signature[1])]

@@ -7,9 +7,11 @@ import pytest
 from conftest import FJSP_DIR
 
 import cp_models as cp
+from cp_models.cp_sat import cp_model
 from cp_models.model import OBJECTIVE_SCALE, build_model
-from cp_models.prover import PROVE_SHARE, prove
+from cp_models.prover import PROVE_SHARE, RELAXED, TWO_AGENT_CLIQUE_PHASES, prove, relaxation
 from cp_models.search import DTIME_PER_S, Budget
+from planner_service.cli.options import world_from_args
 from planner_service.domain.world import default_world
 from planner_service.grounding import ground
 from planner_service.interpret.grammar import parse_mission
@@ -69,3 +71,36 @@ def test_brandimarte_mk05_is_proven_where_the_full_search_alone_stopped_at_173()
     proof = prove(built, Budget(cp.SolveParameters(time_limit_s=10, **GENEROUS)), work=1.0)
     assert proof.proven and max(c.end_ms for c in proof.choices.values()) == 172_000  # the best known
     assert proof.dtime <= 0.05
+
+
+def u_with_20_blocks() -> cp.SchedulingProblem:
+    # The corpus's "Create a U shape" --blocks 20 (phrasings.jsonl, goal-12): 15 cells, an arm and a
+    # person, two stock zones of 10 blocks; unproven with a 1.07% gap before the relaxation phase.
+    return ground(parse_mission("Create a U shape"), world_from_args(["--blocks", "20"])).problem
+
+
+def test_the_assignment_relaxation_of_a_U_is_a_lower_bound_that_meets_its_optimum():
+    # What makes the U hard is splitting the cells between the agents and the zones, not ordering
+    # them: without any no-overlap the model's optimum is the same, and CP-SAT proves it alone.
+    problem = u_with_20_blocks()
+    built = build_model(problem)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers, solver.parameters.random_seed = 1, 0
+    solver.parameters.max_deterministic_time, solver.parameters.linearization_level = 2.0, 2
+    assert solver.solve(relaxation(built.model)) == cp_model.OPTIMAL
+    schedule = cp.solve(problem, cp.SolveParameters(time_limit_s=10, workers=2, seed=0, **GENEROUS))
+    assert schedule.status == cp.SolveStatus.OPTIMAL and cp.check_schedule(problem, schedule) == []
+    assert round(solver.objective_value) == round(schedule.objective * OBJECTIVE_SCALE)
+    assert built.model.proto.constraints != relaxation(built.model).proto.constraints  # the copy, not the model, lost them
+
+
+def test_a_two_agent_mission_the_relaxation_proves_has_the_same_schedule_every_time():
+    problem = u_with_20_blocks()
+    built = build_model(problem)
+    assert RELAXED in [name for name, _, _ in TWO_AGENT_CLIQUE_PHASES] and built.conflict_cliques
+    parameters = cp.SolveParameters(time_limit_s=10, workers=2, seed=0, **GENEROUS)
+    first, second = cp.solve(problem, parameters), cp.solve(problem, parameters)
+    for schedule in (first, second):
+        assert schedule.status == cp.SolveStatus.OPTIMAL and schedule.reproducible and schedule.gap == 0
+        assert schedule.stopped_by == cp.StopReason.PROOF and cp.check_schedule(problem, schedule) == []
+    assert assignments(first) == assignments(second)
