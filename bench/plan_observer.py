@@ -301,7 +301,7 @@ class BusObserver:
             self.session.declare_subscriber("tessera/missions/*/plan", self._on_plan),
             self.session.declare_subscriber("tessera/missions/*/events/*", self._on_event),
             self.session.declare_subscriber("tessera/world/blocks/*", self._on_pose),
-            self.session.liveliness().declare_subscriber("tessera/agents/*/alive", self._on_alive),
+            self.session.liveliness().declare_subscriber("tessera/agents/*/alive/**", self._on_alive),
         ]
         self._stop = threading.Event()
         self._watch = threading.Thread(target=self._watch_link, daemon=True, name="observer-link")
