@@ -8,8 +8,9 @@
 # store open) -> the workers (they fetch the world layout from the service over Zenoh).
 #
 # The router admits only the users of docker/secrets/zenoh-users and enforces who may write what
-# (docs/protocol.md); each container gets only its own credentials, as Docker secrets. Make them
-# once, before the first `up`:   tessera router --new-users docker/secrets   (docs/compose.md)
+# (docs/protocol.md); each container gets only its own credentials, as Docker secrets, and the
+# service its API token too. Make them once, before the first `up`:
+#   tessera router --new-users docker/secrets   (docs/compose.md)
 #
 # Settings come from the environment (TESSERA_*, the names of planner_service/settings.py and
 # planner_service/interpret/llm/settings.py), or from a .env file beside this one. Variables listed without a
@@ -70,9 +71,11 @@ services:
     secrets:
       # The service joins as the user planner: a users file holding just that line.
       - zenoh-planner-users
+      # The HTTP API's bearer token. The service listens on every interface of its container, so it
+      # refuses to start without a token and a users file (README, "Secure by default").
+      - tessera-api-token
     environment:
-      # Bearer token of the HTTP API; the API is open when it is unset.
-      TESSERA_API_TOKEN:
+      TESSERA_API_TOKEN_FILE: /run/secrets/tessera-api-token
       # Interpreter: offline (the grammar, no network) unless you choose an LLM adapter.
       TESSERA_ADAPTER: ${TESSERA_ADAPTER:-offline}
       TESSERA_LLM_BASE_URL:
@@ -179,8 +182,8 @@ volumes:
   tessera-data:
   ollama-models:
 
-# Zenoh credentials, from files that `tessera router --new-users docker/secrets` writes (git and the
-# image leave docker/secrets/ out). Each container sees only its own, at /run/secrets/<name>.
+# Zenoh credentials and the API token, from files that `tessera router --new-users docker/secrets`
+# writes (git and the image leave docker/secrets/ out). Each container sees only its own, at /run/secrets/<name>.
 secrets:
   zenoh-users:
     file: ./docker/secrets/zenoh-users
@@ -190,3 +193,5 @@ secrets:
     file: ./docker/secrets/zenoh-r1
   zenoh-h1:
     file: ./docker/secrets/zenoh-h1
+  tessera-api-token:
+    file: ./docker/secrets/tessera-api-token

@@ -46,10 +46,10 @@ def _rule(rule_id: str, messages: list[str], keys: list[str], flows: tuple[str, 
     return {"id": rule_id, "messages": messages, "flows": list(flows), "permission": "allow", "key_exprs": keys}
 
 
-def _writes(user: str, puts: list[str], token: str | None = None, serves: list[str] | None = None) -> list[dict]:
+def _writes(user: str, puts: list[str], tokens: list[str] | None = None, serves: list[str] | None = None) -> list[dict]:
     rules = [_rule(f"{user}-puts", ["put"], puts)] if puts else []
-    if token:
-        rules.append(_rule(f"{user}-presence", ["liveliness_token"], [token]))
+    if tokens:
+        rules.append(_rule(f"{user}-presence", ["liveliness_token"], tokens))
     if serves:
         rules.append(_rule(f"{user}-answers", ["declare_queryable", "reply"], serves))
     return rules
@@ -60,8 +60,8 @@ def access_control(layout: WorldLayout) -> dict[str, Any]:
     everyone = users_of(layout)
     blocks = [b.id for b in layout.blocks]
     per_user: dict[str, list[dict]] = {
-        PLANNER: _writes(PLANNER, ["tessera/agents/*/tasks", "tessera/missions/*/plan"],
-                         token=Keys.PLANNER_ALIVE, serves=[Keys.LAYOUT]),
+        PLANNER: _writes(PLANNER, [Keys.tasks("*"), Keys.tasks("*", "*"), "tessera/missions/*/plan"],
+                         tokens=[Keys.PLANNER_ALIVE], serves=[Keys.LAYOUT]),
         OBSERVER: _writes(OBSERVER, [Keys.block(b) for b in blocks]),
     }
     for agent in layout.agents:
@@ -69,7 +69,7 @@ def access_control(layout: WorldLayout) -> dict[str, Any]:
         per_user[agent.id] = _writes(
             agent.id,
             [Keys.events("*", agent.id), Keys.state(agent.id), *(Keys.block(b) for b in movable)],
-            token=Keys.alive(agent.id),
+            tokens=[Keys.alive(agent.id), Keys.alive(agent.id, "*")],  # protocol 3's bare token, 4's per session
             serves=[Keys.profile(agent.id), Keys.estimate(agent.id), Keys.progress(agent.id)],
         )
     shared = [_rule("everyone-reads", _READ, ["tessera/**"], ("ingress", "egress")),

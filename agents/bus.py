@@ -14,6 +14,7 @@ import queue
 import re
 import threading
 import time
+import uuid
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Protocol
@@ -36,6 +37,10 @@ class Handle(Protocol):
 
 
 class Bus(Protocol):
+    # This session's id, unique on the bus: an agent's liveliness token and tasks key carry it
+    # (protocol 4), so that two processes claiming one agent id are told apart.
+    session_id: str
+
     def publish(self, key: str, payload: bytes) -> None: ...
     def subscribe(self, key_expr: str, callback: Callback) -> Handle: ...
     def declare_token(self, key: str) -> Handle: ...
@@ -93,6 +98,7 @@ class InMemoryBus:
 
     def __init__(self, hub: InMemoryBus.Hub | None = None):
         self.hub = hub or InMemoryBus.Hub()
+        self.session_id = uuid.uuid4().hex[:16]
         self._handles: list[_Closer] = []
 
     def _keep(self, handle: _Closer) -> _Closer:
@@ -247,6 +253,7 @@ class ZenohBus:
                 if listen or time.monotonic() > deadline or (stop is not None and stop.is_set()):
                     raise BusError(f"cannot open a zenoh session on {self.endpoint}{who}: {_plain(exc)}") from None
                 time.sleep(0.2)
+        self.session_id = str(self.session.zid())
         self._handles: list[_Closer] = []
         self._lock = threading.Lock()
 

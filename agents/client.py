@@ -13,9 +13,11 @@ A real robot bridge or a person's tablet subclasses `AgentClient` and implements
 
 The base class declares the liveliness token, serves the profile (and estimates), receives task
 assignments in order, reports accepted / started / done / failed events, and publishes the block's
-pose after each placement. It speaks protocol version 3 (and 2 to a planner that speaks only
-that: set `planner_versions` from the world layout). docs/protocol.md describes the same protocol
-for other languages.
+pose after each placement. It speaks protocol version 4 (and 3 or 2 to a planner that speaks only
+those: set `planner_versions` from the world layout). In version 4 its liveliness token and its tasks
+key carry its bus session: when another session already holds the agent's id, the planner refuses
+this one (`session_refused`), and `run` returns with `refused` saying why. docs/protocol.md describes
+the same protocol for other languages.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from .protocol import (
     EstimateRequest,
     FailureCode,
     Keys,
+    SessionRefused,
     SimFault,
     TaskAssignment,
     TaskCancel,
@@ -91,6 +94,8 @@ class AgentClient:
         self.current_task: str | None = None
         self._current_key: tuple[str, str] | None = None
         self.drops = DropLog(log)  # what arrived that this agent could not use
+        self.refused: SessionRefused | None = None  # the planner gives this id's work to another session
+        self._refused = threading.Event()
 
     # --- what subclasses provide ----------------------------------------------------------------
 
@@ -130,11 +135,17 @@ class AgentClient:
         self._handles.append(self.bus.serve(Keys.profile(self.agent_id), lambda _: encode(self.profile, self.speaks)))
         self._handles.append(self.bus.serve(Keys.estimate(self.agent_id), self._on_estimate))
         self._handles.append(self.bus.serve(Keys.progress(self.agent_id), lambda _: encode(self.progress(), self.speaks)))
-        self._handles.append(self.bus.subscribe(Keys.tasks(self.agent_id), self._on_task))
+        self._handles.append(self.bus.subscribe(Keys.tasks(self.agent_id, self.session), self._on_task))
         self._handles.append(self.bus.subscribe(Keys.BLOCKS_ALL, self._on_block))
         self._handles.append(self.bus.subscribe(Keys.faults(self.agent_id), self._on_fault))
         # The token last: once the planner sees us alive, everything it may ask is being served.
-        self._handles.append(self.bus.declare_token(Keys.alive(self.agent_id)))
+        self._handles.append(self.bus.declare_token(Keys.alive(self.agent_id, self.session)))
+
+    @property
+    def session(self) -> str:
+        """The session chunk of this agent's keys: its bus session to a planner of protocol 4,
+        none (the bare keys) to an older one."""
+        return self.bus.session_id if int(self.speaks) >= 4 else ""
 
     def _on_estimate(self, payload: bytes) -> bytes:
         try:
@@ -150,8 +161,13 @@ class AgentClient:
                                         reason=f"no estimate ({type(exc).__name__}: {exc})"), self.speaks)
 
     def _on_task(self, key: str, payload: bytes) -> None:
-        message = receive(key, payload, (TaskAssignment, ClearAssignment, TaskCancel), self.drops)
-        if isinstance(message, TaskCancel):
+        message = receive(key, payload, (TaskAssignment, ClearAssignment, TaskCancel, SessionRefused), self.drops)
+        if isinstance(message, SessionRefused):
+            if message.agent_id == self.agent_id and message.session == self.session:
+                log.warning("agent %s: refused by the planner: %s", self.agent_id, message.reason)
+                self.refused = message
+                self._refused.set()
+        elif isinstance(message, TaskCancel):
             if message.agent_id == self.agent_id:
                 self._cancelled.add((message.mission_id, message.task_id))
         elif isinstance(message, (TaskAssignment, ClearAssignment)) and message.agent_id == self.agent_id:
@@ -225,7 +241,7 @@ class AgentClient:
         """Work through assignments in the order they arrive until `stop` is set."""
         self.start()
         try:
-            while not stop.is_set():
+            while not stop.is_set() and not self._refused.is_set():
                 try:
                     task = self._queue.get(timeout=0.1)
                 except queue.Empty:

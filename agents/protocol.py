@@ -10,6 +10,11 @@ Versions (docs/protocol.md, "Versions"):
   an older version reads it); a field added as optional (marked `since` below) does not bump the
   version, and a reader ignores the fields it does not know (`decode`, `read`). Version 3 added the
   failure `code` of a task event, the live table in the world layout, and the revision's plan time.
+- 4 put the agent's session in its liveliness token (`tessera/agents/{agent}/alive/{session}`) and in
+  the key its tasks come on (`tessera/agents/{agent}/sessions/{session}/tasks`): two processes that
+  claim one agent id are two sessions, the planner gives work to one of them only and tells the
+  other, on its own tasks key, that it is refused (`session_refused`). An agent of version 3 or 2
+  (a bare `.../alive` token) is still given its tasks on `tessera/agents/{agent}/tasks`.
 
 Code that builds a message still gets an error for a field that does not exist: only reading
 from the bus is lenient. Ids that end up in key expressions (agents, blocks, missions) are checked
@@ -31,6 +36,7 @@ __all__ = [
     "ID_PATTERN",
     "PROTOCOL_VERSION",
     "SUPPORTED_VERSIONS",
+    "SessionRefused",
     "AgentProfile",
     "AgentProgress",
     "AgentState",
@@ -64,8 +70,8 @@ __all__ = [
     "read",
 ]
 
-PROTOCOL_VERSION = "3"                 # what this code writes unless told to speak an older version
-SUPPORTED_VERSIONS = ("2", "3")        # what it can write; it reads these and any later one
+PROTOCOL_VERSION = "4"                 # what this code writes unless told to speak an older version
+SUPPORTED_VERSIONS = ("2", "3", "4")   # what it can write; it reads these and any later one
 # Agents, blocks and missions name chunks of key expressions: no '/', no Zenoh wildcards or '$'.
 ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
 # A block id has no '-': in a task id, `clear_{block}-{round}` must read one way only.
@@ -81,8 +87,8 @@ class Keys:
     """Key expressions. `{agent}`, `{mission}` and `{block}` are ids without slashes."""
 
     ROOT = "tessera"
-    ALIVE_ALL = "tessera/agents/*/alive"
-    TASKS_ALL = "tessera/agents/*/tasks"
+    ALIVE_ALL = "tessera/agents/*/alive/**"  # protocol 4's session tokens, and an older agent's bare one
+    TASKS_ALL = "tessera/agents/*/**/tasks"  # every agent's tasks key, bare or its session's
     STATE_ALL = "tessera/agents/*/state"
     BLOCKS_ALL = "tessera/world/blocks/*"
     EVENTS_ALL = "tessera/missions/*/events/*"
@@ -92,16 +98,24 @@ class Keys:
     OBSERVER = "observer"  # the `moved_by` of the table's own sensing (a camera, or a test's fault injector)
 
     @staticmethod
-    def alive(agent: str) -> str:
-        return f"tessera/agents/{agent}/alive"
+    def alive(agent: str, session: str = "") -> str:
+        """The agent's liveliness token: with its session (protocol 4), or bare (an older agent)."""
+        return f"tessera/agents/{agent}/alive/{session}" if session else f"tessera/agents/{agent}/alive"
+
+    @staticmethod
+    def alive_any(agent: str) -> str:
+        """Every liveliness token of one agent id, whichever version declared it."""
+        return f"tessera/agents/{agent}/alive/**"
 
     @staticmethod
     def profile(agent: str) -> str:
         return f"tessera/agents/{agent}/profile"
 
     @staticmethod
-    def tasks(agent: str) -> str:
-        return f"tessera/agents/{agent}/tasks"
+    def tasks(agent: str, session: str = "") -> str:
+        """Where the planner sends an agent's work: to the one session it gave the agent's id to
+        (protocol 4), or to an older agent's bare key."""
+        return f"tessera/agents/{agent}/sessions/{session}/tasks" if session else f"tessera/agents/{agent}/tasks"
 
     @staticmethod
     def estimate(agent: str) -> str:
@@ -143,6 +157,12 @@ class Keys:
         """The {agent} chunk of a tessera/agents/{agent}/... key."""
         parts = key.split("/")
         return parts[2] if len(parts) > 2 and parts[:2] == ["tessera", "agents"] else ""
+
+    @staticmethod
+    def session_of(key: str) -> str:
+        """The {session} chunk of a tessera/agents/{agent}/alive/{session} token; "" for a bare one."""
+        parts = key.split("/")
+        return parts[4] if len(parts) == 5 and parts[:2] == ["tessera", "agents"] and parts[3] == "alive" else ""
 
     @staticmethod
     def sender_of(key: str) -> str:
@@ -347,6 +367,17 @@ class ClearAssignment(_Message):
 TaskMessage = Annotated[TaskAssignment | ClearAssignment | TaskCancel, Field(discriminator="type")]
 
 
+class SessionRefused(_Message):
+    """Planner -> a second session claiming an agent id, on that session's own tasks key: it gets no
+    work while another session holds the id. A worker that reads it stops, saying why."""
+
+    type: Literal["session_refused"] = "session_refused"
+    agent_id: Id
+    session: Id = Field(description="the refused session (the key's {session} chunk)")
+    held_by: str = Field(description="the session the planner gives this agent's work to ('': an agent of protocol 2 or 3)")
+    reason: str
+
+
 class TaskEvent(_Message):
     """Agent -> planner on tessera/missions/{mission}/events/{agent}, `agent` being `agent_id`."""
 
@@ -486,8 +517,8 @@ class EstimateReply(_Message):
 
 
 _MESSAGES = (WorldLayout, LayoutRequest, AgentProfile, AgentState, TaskAssignment, ClearAssignment, TaskCancel,
-             TaskEvent, BlockPose, EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault)
-_SINCE_3_MESSAGES = (LayoutRequest,)
+             TaskEvent, BlockPose, EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault, SessionRefused)
+_MESSAGE_SINCE: dict[type[BaseModel], int] = {LayoutRequest: 3, SessionRefused: 4}  # messages a version added
 Message = Annotated[Union[_MESSAGES], Field(discriminator="type")]  # noqa: UP007 (a Union over the tuple: | cannot spell it)
 _MESSAGE = TypeAdapter(Message)
 M = TypeVar("M", bound=BaseModel)
@@ -498,8 +529,8 @@ def encode(message: BaseModel, version: str = PROTOCOL_VERSION) -> bytes:
     out, and `schema_version` that version, in every part of it."""
     if version == PROTOCOL_VERSION:
         return message.model_dump_json().encode()
-    if int(version) < 3 and isinstance(message, _SINCE_3_MESSAGES):
-        raise ValueError(f"a {message.type} is not a message of protocol {version}")
+    if int(version) < _MESSAGE_SINCE.get(type(message), 2):
+        raise ValueError(f"a {getattr(message, 'type', type(message).__name__)} is not a message of protocol {version}")
     return json.dumps(_as_version(message, message.model_dump(mode="json"), int(version)),
                       separators=(",", ":")).encode()
 
@@ -541,9 +572,12 @@ def json_schemas() -> dict[str, Any]:
         "supported_versions": list(SUPPORTED_VERSIONS),
         "messages": {m.model_fields["type"].default: m.model_json_schema() for m in _MESSAGES},
         "keys": {
-            "tessera/agents/{agent}/alive": "liveliness token of a live agent",
+            "tessera/agents/{agent}/alive/{session}": "liveliness token of a live agent's session (protocol 4)",
+            "tessera/agents/{agent}/alive": "liveliness token of a live agent of protocol 2 or 3",
             "tessera/agents/{agent}/profile": "queryable -> agent_profile",
-            "tessera/agents/{agent}/tasks": "planner -> agent: task_assignment | clear_assignment | task_cancel",
+            "tessera/agents/{agent}/sessions/{session}/tasks": (
+                "planner -> the agent's session: task_assignment | clear_assignment | task_cancel | session_refused"),
+            "tessera/agents/{agent}/tasks": "planner -> an agent of protocol 2 or 3: task_assignment | clear_assignment | task_cancel",
             "tessera/agents/{agent}/estimate": "queryable: estimate_request -> estimate_reply",
             "tessera/agents/{agent}/progress": "queryable -> agent_progress (tasks finished, in hand, queued)",
             "tessera/agents/{agent}/state": "agent -> all: agent_state",

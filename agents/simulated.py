@@ -31,7 +31,7 @@ class SimulatedAgent(AgentClient):
         self.sim = TableSim(sim_world(layout), self.agent_id)
         self.planner_versions = list(layout.protocol_versions)
         for pose in layout.table:  # a worker that joins late starts from where the blocks are now
-            if pose.block_id in self.sim.block_ids:
+            if pose.block_id in self.sim.block_ids and self.sim.holds(pose.block_id, pose.position_m):
                 self.sim.set_block_pose(pose.block_id, pose.position_m, pose.quaternion_wxyz)
         self._mirrors: deque[BlockPose] = deque()
         self._mirror_lock = threading.Lock()
@@ -49,6 +49,11 @@ class SimulatedAgent(AgentClient):
         if pose.block_id not in self.sim.block_ids:
             # Mirroring it would fail the task in hand: a block the table does not have is not a move.
             self.drops.drop(Keys.block(pose.block_id), f"block {pose.block_id} is not on this table")
+            return
+        if not self.sim.holds(pose.block_id, pose.position_m):
+            # Teleporting a block to 1e308, or under the table, would wreck this scene's physics.
+            self.drops.drop(Keys.block(pose.block_id), "a pose off this table (docs/protocol.md: what the planner believes)",
+                            f"block {pose.block_id} at {list(pose.position_m)}")
             return
         with self._mirror_lock:
             self._mirrors.append(pose)

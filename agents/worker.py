@@ -73,6 +73,9 @@ def main(kind: str, agent_id: str, *, connect: str = DEFAULT_ENDPOINT, speed: fl
                 worker = HumanWorker(bus, layout, agent_id, speed=speed, seed=seed,
                                      confirm=terminal_confirm if interactive else None)
             worker.run(stop)
+            if worker.refused is not None:  # another process is this agent: one of them is enough
+                print(f"worker {agent_id}: stopped: {worker.refused.reason}", file=sys.stderr)
+                return 2
     except (AgentsError, ValueError) as exc:
         print(f"worker {agent_id}: {exc}", file=sys.stderr)
         return 2

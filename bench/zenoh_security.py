@@ -8,6 +8,11 @@
   agents that take 0.4 s per task (no MuJoCo), each a client; after 3 tasks the router closes for
   `outage_s`, then listens again. The mission's wall time is compared with the same run without an
   outage, and the outage as the dispatcher saw it (tokens lost to catch-up done).
+- A duplicate agent (issue 23): a second session claiming h1 once the first holds it, either an
+  agent that stops when refused or one that ignores the refusal and would do any work it is sent.
+  The mission that follows must be verified with no task run twice and none sent to the duplicate.
+- Poisoned and forged block poses in the middle of a mission, and the mission after it
+  (bench/pose_attacks.py).
 """
 
 from __future__ import annotations
@@ -26,12 +31,15 @@ from agents.client import Outcome
 from agents.credentials import Credentials, new_users, write_users
 from agents.errors import BusError
 from agents.instant import InstantAgent
-from agents.protocol import Keys
-from planner_service.domain.status import TaskStatus
+from agents.protocol import Keys, SessionRefused, TaskAssignment, decode
 from planner_service.domain.world import default_world
 from planner_service.execution.dispatcher import Dispatcher
+from planner_service.execution.sessions import AgentSessions
 from planner_service.execution.world_layout import world_layout
 from planner_service.pipeline import plan
+
+from .pose_attacks import bench_pose_attacks, markdown_rows
+from .team import after_done, running_team
 
 __all__ = ["bench_security", "markdown"]
 
@@ -95,40 +103,74 @@ def _mission(outage_s: float | None) -> dict:
     result = plan(MISSION, world, parameters=cp.SolveParameters(time_limit_s=5, workers=2, seed=0))
     endpoint = _endpoint()
     router = [ZenohBus(listen=endpoint)]
-    stop = threading.Event()
-    buses = [ZenohBus(connect=endpoint) for _ in world.agents]
-    agents = [_SteadyAgent(bus, a.id, a.kind) for bus, a in zip(buses, world.agents)]
-    threads = [threading.Thread(target=a.run, args=(stop,), daemon=True) for a in agents]
-    for t in threads:
-        t.start()
 
-    def blip(dispatcher: Dispatcher) -> None:
-        while sum(r.status == TaskStatus.DONE for r in dispatcher.records.values()) < 3:
-            time.sleep(0.02)
+    def blip() -> None:
         router[0].close()
         time.sleep(outage_s)
         router[0] = ZenohBus(listen=endpoint)
 
     try:
-        with ZenohBus(connect=endpoint) as bus:
+        with running_team(endpoint, world, _SteadyAgent) as agents, ZenohBus(connect=endpoint) as bus:
             dispatcher = Dispatcher(bus, result, speed=0, deadline_s=180)
             if outage_s is not None:
-                threading.Thread(target=blip, args=(dispatcher,), daemon=True).start()
+                after_done(dispatcher, 3, blip)
             t0 = time.monotonic()
             report = dispatcher.run(wait_for_agents_s=10)
             wall = time.monotonic() - t0
     finally:
-        stop.set()
-        for t in threads:
-            t.join(timeout=5)
-        for b in buses:
-            b.close()
         router[0].close()
     runs = [task for a in agents for task in a.done]
     return {"outage_s": outage_s, "outcome": report.outcome.value, "wall_s": round(wall, 2),
             "outages_seen": dispatcher.link.outages, "outage_seen_s": [round(x, 2) for x in dispatcher.link.lasted_s],
             "tasks": len(result.schedule.assignments),
             "tasks_run": len(runs), "tasks_run_twice": len(runs) - len(set(runs))}
+
+
+def _wait(condition, timeout_s: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not condition() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return bool(condition())
+
+
+def _duplicate(stubborn: bool) -> dict:
+    """A second h1 joins once the first holds the id; then the mission runs."""
+    world = default_world()
+    result = plan(MISSION, world, parameters=cp.SolveParameters(time_limit_s=5, workers=2, seed=0))
+    endpoint = _endpoint()
+    stop = threading.Event()  # the duplicate's
+    with ZenohBus(listen=endpoint) as router, ZenohBus(connect=endpoint) as duplicate_bus, \
+            running_team(endpoint, world, InstantAgent) as agents:
+        sessions = AgentSessions(router).start()
+        _wait(lambda: sessions.alive() == {a.id for a in world.agents})
+        heard: list = []
+        thread = None
+        if stubborn:  # listens on its own session's key and on the bare one, and never stops
+            for key in (Keys.tasks("h1", duplicate_bus.session_id), Keys.tasks("h1")):
+                duplicate_bus.subscribe(key, lambda k, p: heard.append(decode(p)))
+            duplicate_bus.declare_token(Keys.alive("h1", duplicate_bus.session_id))
+            _wait(lambda: any(isinstance(m, SessionRefused) for m in heard))
+            duplicate = None
+        else:
+            duplicate = InstantAgent(duplicate_bus, "h1", "human")
+            thread = threading.Thread(target=duplicate.run, args=(stop,), daemon=True)
+            thread.start()
+            _wait(lambda: duplicate.refused is not None)
+        try:
+            t0 = time.monotonic()
+            report = Dispatcher(router, result, speed=0, deadline_s=120, sessions=sessions).run(wait_for_agents_s=10)
+            wall = time.monotonic() - t0
+        finally:
+            stop.set()
+            if thread is not None:
+                thread.join(timeout=5)
+            sessions.close()
+    runs = [task for a in agents for task in a.done] + (list(duplicate.done) if duplicate else [])
+    given = [m for m in heard if isinstance(m, TaskAssignment)] + (list(duplicate.done) if duplicate else [])
+    return {"duplicate": "ignores its refusal" if stubborn else "stops when refused",
+            "refused": sessions.refused.get("h1", 0), "duplicate_stopped": duplicate is not None and duplicate.refused is not None,
+            "tasks_to_duplicate": len(given), "outcome": report.outcome.value, "wall_s": round(wall, 2),
+            "tasks": len(result.schedule.assignments), "tasks_run": len(runs), "tasks_run_twice": len(runs) - len(set(runs))}
 
 
 def bench_security(round_trips: int = 2000, outage_s: float = 3.0) -> dict:
@@ -142,8 +184,10 @@ def bench_security(round_trips: int = 2000, outage_s: float = 3.0) -> dict:
                    "users and rules": _round_trips(secured, as_users, round_trips)}
         sessions = _sessions(secured, as_users["r1"])
     missions = [_mission(None), _mission(outage_s)]
+    duplicates = [_duplicate(stubborn=False), _duplicate(stubborn=True)]
     return {"mission": MISSION, "latency": latency, "sessions": sessions, "missions": missions,
-            "rules": len(access_control(layout)["rules"])}
+            "duplicates": duplicates, "rules": len(access_control(layout)["rules"]),
+            "pose_attacks": bench_pose_attacks(_endpoint(), _SteadyAgent)}
 
 
 def markdown(r: dict) -> list[str]:
@@ -167,4 +211,15 @@ def markdown(r: dict) -> list[str]:
         seen = ", ".join(f"{x:.1f} s" for x in m["outage_seen_s"]) or "none"
         lines.append(f"| {outage} | {m['outcome']} | {m['wall_s']:.1f} | {m['outages_seen']} ({seen}) | "
                      f"{m['tasks_run']} / {m['tasks']} | {m['tasks_run_twice']} |")
-    return lines + [""]
+    if r.get("duplicates"):
+        lines += ["", "A duplicate agent: a second session claiming h1 once the first holds the id (protocol 4, "
+                  "docs/protocol.md \"One session per agent\"), then the same mission with instant agents:", "",
+                  "| duplicate | refused | stopped | tasks sent to it | outcome | tasks run / planned | run twice |",
+                  "|---|---|---|---|---|---|---|"]
+        for d in r["duplicates"]:
+            lines.append(f"| {d['duplicate']} | {d['refused']} | {d['duplicate_stopped']} | {d['tasks_to_duplicate']} | "
+                         f"{d['outcome']} | {d['tasks_run']} / {d['tasks']} | {d['tasks_run_twice']} |")
+    lines.append("")
+    if r.get("pose_attacks"):  # results saved before the pose attacks have none
+        lines += markdown_rows(r["pose_attacks"])
+    return lines

@@ -37,14 +37,14 @@ def check_alive(agent_id: str, endpoint: str, timeout_s: float, user: str | None
     from agents.errors import AgentsError
     from agents.protocol import Keys
 
-    key = Keys.alive(agent_id)
+    key = Keys.alive_any(agent_id)
     try:
         credentials = Credentials(user, read_password(password_file)) if user else None
         with ZenohBus(connect=endpoint, open_timeout_s=timeout_s, credentials=credentials) as bus:
             found = bus.alive(key, timeout_s=timeout_s)
     except AgentsError as exc:
         return False, str(exc)
-    return (key in found), (f"{key} is alive" if key in found else f"no liveliness token {key} on {endpoint}")
+    return bool(found), (f"{found[0]} is alive" if found else f"no liveliness token {key} on {endpoint}")
 
 
 def main(argv: list[str] | None = None) -> int:

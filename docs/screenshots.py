@@ -32,6 +32,7 @@ from console_driver import (  # noqa: E402  (the tests' own browser helpers)
     labels_inside,
     plan_the_L,
     serving,
+    wait_for,
     wait_until_done,
 )
 
@@ -60,8 +61,8 @@ def planned_and_done(browser, directory: Path, out: Path) -> None:
         shoot(watched, out / "console-planned.png")
         watched.page.click("[data-testid=execute]")
         wait_until_done(watched.page)
-        watched.page.wait_for_function(
-            "document.querySelectorAll('[data-testid=gantt-bar][data-kind=actual]').length === 11", timeout=20_000)
+        wait_for(watched.page, "document.querySelectorAll('[data-testid=gantt-bar][data-kind=actual]').length === 11",
+                 timeout=20_000)
         shoot(watched, out / "console-done.png")
 
 
@@ -73,8 +74,7 @@ def two_close_repairs(browser, directory: Path, out: Path) -> None:
             drop_next_grasp(served.zenoh_endpoint, agent)
         watched.page.click("[data-testid=execute]")
         wait_until_done(watched.page)
-        watched.page.wait_for_function("document.querySelectorAll('[data-testid=gantt-replan]').length >= 2",
-                                       timeout=20_000)
+        wait_for(watched.page, "document.querySelectorAll('[data-testid=gantt-replan]').length >= 2", timeout=20_000)
         shoot(watched, out / "console-replan.png")
 
 

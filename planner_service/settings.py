@@ -27,6 +27,9 @@ class Settings(BaseSettings):
     port: int = Field(8000, ge=0, le=65535, description="HTTP port")
     db_path: Path = Field(Path("var/tessera.db"), description="SQLite file (WAL)")
     api_token: SecretStr | None = Field(None, description="when set, every endpoint but health needs 'Authorization: Bearer <token>'")
+    api_token_file: Path | None = Field(None, description="or a file whose first line is the token (a Docker secret)")
+    insecure: bool = Field(False, description="serve on a host other machines reach without an API token or a Zenoh "
+                           "users file (refused otherwise), with a warning at start")
     zenoh_listen: str | None = Field("tcp/127.0.0.1:7447", description="run a Zenoh router listening here")
     zenoh_connect: str | None = Field(None, description="or connect to an external router (zenohd) here")
     zenoh_users: Path | None = Field(None, description="Zenoh users file (user:password per line): its own router "
@@ -35,7 +38,12 @@ class Settings(BaseSettings):
     world_file: Path | None = Field(None, description="world YAML/JSON; default: the lab")
     spawn_workers: bool = Field(False, description="start one simulated worker process per agent")
     worker_speed: float = Field(1.0, ge=0, description="real-time factor of spawned workers (0: as fast as possible)")
+    spawn_grace_s: float = Field(3.0, ge=0, le=60, description="on an existing database, how long to wait for a "
+                                 "previous run's workers (or hand-started ones) to reconnect before spawning any")
     max_message_bytes: int = Field(8192, ge=256, description="largest request body")
+    max_replayed_turns: int = Field(16, ge=1, le=1000, description="an OpenAI history never seen is rebuilt by "
+                                    "replaying at most this many mission turns (its last new mission on, before the "
+                                    "new message); more is refused (422)")
     read_budget_s: float = Field(2.0, gt=0, le=60, description="longest a chat message may take to be read (interpreted)")
     offload_workers: int = Field(2, ge=1, le=16, description="worker processes for reading messages and planning")
     keep_missions: int | None = Field(1000, ge=1, description="missions kept (the newest); older ones are deleted")

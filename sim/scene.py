@@ -46,6 +46,7 @@ ARM_XML = Path(__file__).resolve().parent / "assets" / "arm.xml"
 TIMESTEP_S = 0.002
 HAND_HOME_Z_M = 0.15          # a person's hand rests this high above the table
 TABLE_THICKNESS_M = 0.04
+MAX_MIRROR_HEIGHT_M = 2.0     # no block of a mirrored pose is higher above the table than this
 TILE_Z_M = 0.0004             # visual tiles float this much above the collision surface
 BLOCK_FRICTION = (1.2, 0.02, 0.0001)
 
@@ -392,6 +393,17 @@ class TableSim:
         self.data.qpos[qadr + 3:qadr + 7] = quat
         self.data.qvel[dadr:dadr + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
+
+    def holds(self, block_id: str, position) -> bool:
+        """Could this block's centre be at `position` in this scene: finite, above the table top's
+        rectangle, not sunk into it, and no higher than MAX_MIRROR_HEIGHT_M? A pose that is not
+        (1e308, under the table) would wreck the physics if mirrored."""
+        spec = self._block(block_id)[0]
+        if len(position) != 3 or not all(math.isfinite(float(v)) for v in position):
+            return False
+        x0, x1, y0, y1 = _bounds(self.world)
+        x, y, z = (float(v) for v in position)
+        return x0 <= x <= x1 and y0 <= y <= y1 and spec.size_m / 2 - 0.015 <= z <= MAX_MIRROR_HEIGHT_M
 
     def block_tilt_deg(self, block_id: str) -> float:
         """Angle between the vertical and the nearest of the cube's face axes (0 = lying flat)."""

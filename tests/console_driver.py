@@ -135,9 +135,20 @@ def console_page(browser: Browser, base: str) -> Iterator[Watched]:
         page.goto(f"{base}/")
         yield watched
         assert watched.outside() == [], "requests left 127.0.0.1"
-        assert watched.errors == [], "the console logged errors"
+        assert watched.errors == [], f"the console logged errors: {watched.errors}"
     finally:
         page.close()
+
+
+def wait_for(page: Page, expression: str, timeout: float) -> None:
+    """Until `expression` is true in the page, `timeout` in ms. Polled from here through
+    page.evaluate: the console's Content-Security-Policy has no 'unsafe-eval', and Playwright's own
+    wait_for_function polls with an eval inside the page, which the policy refuses (as it should)."""
+    deadline = time.monotonic() + timeout / 1000
+    while not page.evaluate(expression):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"not true within {timeout / 1000:g} s: {expression}")
+        page.wait_for_timeout(100)
 
 
 def count(page: Page, selector: str) -> int:
@@ -148,15 +159,15 @@ def plan_the_L(page: Page) -> str:
     """Chat the L; its id once the Gantt shows its 11 planned bars."""
     page.fill("[data-testid=chat-input]", MISSION)
     page.click("[data-testid=chat-send]")
-    page.wait_for_function("document.querySelectorAll('[data-testid=gantt-bar][data-kind=planned]').length === 11",
-                           timeout=60_000)
+    wait_for(page, "document.querySelectorAll('[data-testid=gantt-bar][data-kind=planned]').length === 11",
+             timeout=60_000)
     return page.inner_text("[data-testid=mission-status]").split(":")[0]
 
 
 def wait_until_done(page: Page) -> None:
     """Until the mission has ended (a failure is not waited out), which must be done."""
     ended = "/: (done|failed|cancelled)$/.test(document.querySelector('[data-testid=mission-status]').textContent)"
-    page.wait_for_function(ended, timeout=MISSION_RUN_MS)
+    wait_for(page, ended, timeout=MISSION_RUN_MS)
     assert page.inner_text("[data-testid=mission-status]").endswith(": done"), page.inner_text("#mission-message")
 
 

@@ -395,9 +395,11 @@ def secrets_made_by_tessera(tmp_path) -> Path:
     from agents.credentials import new_users, write_users
     from planner_service.domain.world import default_world
     from planner_service.execution.world_layout import world_layout
+    from planner_service.service.exposure import write_api_token
 
     users = new_users(users_of(world_layout(default_world())))
     write_users(tmp_path / "secrets", users, own_dictionary=[PLANNER])
+    write_api_token(tmp_path / "secrets")
     return tmp_path / "secrets"
 
 
@@ -460,8 +462,16 @@ def test_each_container_gets_only_its_own_credentials_as_secrets(tmp_path):
         assert source.parent == (ROOT / "docker" / "secrets").resolve(), f"secret {name} lives in docker/secrets/"
         assert (made / source.name).exists(), f"`tessera router --new-users` does not write {source.name}"
     service = parse_tessera(command_of(services["service"]), "service")
-    assert services["service"]["secrets"] == ["zenoh-planner-users"]
+    assert services["service"]["secrets"] == ["zenoh-planner-users", "tessera-api-token"]
     assert str(service.zenoh_users) == "/run/secrets/zenoh-planner-users"
+    # Issue 23: on 0.0.0.0 the service starts only with an API token and a users file; both are secrets.
+    from planner_service.service.exposure import api_token, what_is_open
+
+    token_file = services["service"]["environment"]["TESSERA_API_TOKEN_FILE"]
+    assert token_file == "/run/secrets/tessera-api-token" and "TESSERA_API_TOKEN" not in services["service"]["environment"]
+    as_run = Settings(host=service.host, zenoh_users=made / "zenoh-planner-users", api_token_file=made / "tessera-api-token",
+                      zenoh_connect=service.zenoh_connect, zenoh_listen=None)
+    assert not service.insecure and what_is_open(as_run, api_token(as_run)) == []
     from agents.credentials import load_users
 
     assert set(load_users(made / "zenoh-planner-users")) == {"planner"}, "the service holds no agent's password"

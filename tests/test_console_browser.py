@@ -27,6 +27,7 @@ from console_driver import (
     plan_the_L,
     put_raw,
     serving,
+    wait_for,
     wait_until_done,
 )
 from playwright.sync_api import Page
@@ -94,14 +95,13 @@ def test_execute_fills_the_grid_to_11_of_11_and_the_mission_ends_done(console):
     page = console.page
     page.click("[data-testid=execute]")
     wait_until_done(page)
-    page.wait_for_function(
-        "document.querySelectorAll('[data-testid=cell][data-target=true]:not([data-block=\"\"])').length === 11",
-        timeout=10_000)
+    wait_for(page, "document.querySelectorAll('[data-testid=cell][data-target=true]:not([data-block=\"\"])').length === 11",
+             timeout=10_000)
     assert count(page, '[data-testid=cell][data-target=false]:not([data-block=""])') == 0, "no block off the letter"
     blocks = [c.get_attribute("data-block") for c in page.locator('[data-testid=cell][data-target=true]').all()]
     assert len(set(blocks)) == 11, "each target cell holds its own block"
-    page.wait_for_function("document.querySelectorAll('[data-testid=gantt-bar][data-kind=actual]').length === 11",
-                           timeout=10_000)
+    wait_for(page, "document.querySelectorAll('[data-testid=gantt-bar][data-kind=actual]').length === 11",
+             timeout=10_000)
     assert count(page, "#event-log li") >= 3 * 11 + 1
     assert_labels_readable(page)
 
@@ -126,8 +126,8 @@ def world_table(base: str) -> dict:
 
 def assert_drawn_as(page: Page, table: dict) -> None:
     """Every block drawn where the service's table has it, on the cell (or in the stock) it says."""
-    page.wait_for_function(f"Number(document.querySelector('[data-testid=grid]').dataset.tableVersion) >= {table['version']}",
-                           timeout=10_000)
+    wait_for(page, f"Number(document.querySelector('[data-testid=grid]').dataset.tableVersion) >= {table['version']}",
+             timeout=10_000)
     drawn = drawn_blocks(page)
     assert set(drawn) == {b["id"] for b in table["blocks"]}
     for b in table["blocks"]:
@@ -180,8 +180,8 @@ def test_planning_a_second_mission_leaves_the_table_drawn_as_it_stands(service, 
     table = world_table(service.base)
     page.fill("[data-testid=chat-input]", "Build the letter T")
     page.click("[data-testid=chat-send]")
-    page.wait_for_function("document.querySelector('[data-testid=mission-status]').textContent.endsWith(': planned')",
-                           timeout=60_000)
+    wait_for(page, "document.querySelector('[data-testid=mission-status]').textContent.endsWith(': planned')",
+             timeout=60_000)
     page.wait_for_timeout(500)  # the new mission's stream has opened and sent what it had
     assert_drawn_as(page, table)
     assert count(page, '[data-testid=cell][data-target=true]') > 0, "the T's cells are marked"
@@ -205,8 +205,8 @@ def test_two_failed_grasps_are_repaired_and_the_console_draws_both_replans(brows
             drop_next_grasp(served.zenoh_endpoint, agent)
         page.click("[data-testid=execute]")
         wait_until_done(page)
-        page.wait_for_function("document.querySelectorAll('[data-testid=replans] [data-testid=replan]"
-                               "[data-reason=task_failed]').length >= 2", timeout=20_000)
+        wait_for(page, "document.querySelectorAll('[data-testid=replans] [data-testid=replan]"
+                 "[data-reason=task_failed]').length >= 2", timeout=20_000)
         view = httpx.get(f"{served.base}/v1/missions/{mission}", timeout=10).json()
         assert view["status"] == "done" and view["progress"]["done"] == view["progress"]["total"] == 11, view["message"]
         assert [r["reason"] for r in view["replans"]][:2] == ["task_failed", "task_failed"], view["replans"]
@@ -255,13 +255,13 @@ def test_cancel_stops_a_planned_mission(console):
     page = console.page
     page.fill("[data-testid=chat-input]", "Build the letter T")
     page.click("[data-testid=chat-send]")
-    page.wait_for_function("document.querySelector('[data-testid=mission-status]').textContent.includes('planned')",
-                           timeout=30_000)
+    wait_for(page, "document.querySelector('[data-testid=mission-status]').textContent.includes('planned')",
+             timeout=30_000)
     page.click("[data-testid=cancel]")
-    page.wait_for_function("document.querySelector('[data-testid=mission-status]').textContent.includes('cancelled')",
-                           timeout=10_000)
+    wait_for(page, "document.querySelector('[data-testid=mission-status]').textContent.includes('cancelled')",
+             timeout=10_000)
     # The status text and the buttons are drawn from one update, but not in one frame: wait for both.
-    page.wait_for_function("document.querySelector('[data-testid=execute]').disabled", timeout=10_000)
+    wait_for(page, "document.querySelector('[data-testid=execute]').disabled", timeout=10_000)
     assert page.locator("[data-testid=execute]").is_disabled()
 
 

@@ -92,7 +92,7 @@ def on_alive(sample):
         seen["alive"].add(str(sample.key_expr).split("/")[2])
 with session:
     sub = session.declare_subscriber("tessera/**", on_sample)
-    live = session.liveliness().declare_subscriber("tessera/agents/*/alive", on_alive, history=True)
+    live = session.liveliness().declare_subscriber("tessera/agents/*/alive/**", on_alive, history=True)
     time.sleep(float(sys.argv[2]))
     sub.undeclare(); live.undeclare()
 print(json.dumps({k: sorted(v) if isinstance(v, set) else v for k, v in seen.items()}))
@@ -115,4 +115,4 @@ def test_an_independent_zenoh_client_sees_the_whole_run(tmp_path):
     assert seen["misfiled_events"] == 0
     assert {t["block_id"] for t in result["tasks"]} <= set(seen["blocks"])
     assert seen["non_json"] == 0
-    assert seen["versions"] == ["3"], "protocol version 3 on every payload: both sides speak it (docs/protocol.md)"
+    assert seen["versions"] == ["4"], "protocol version 4 on every payload: both sides speak it (docs/protocol.md)"

@@ -66,7 +66,7 @@ def agent_session(endpoint: str, planner: ZenohBus, agent, **answer):
         client = RecordingAgent(bus, agent, **answer)
         client.start()
         try:
-            wait_until(lambda: planner.alive(Keys.alive(agent.id)), f"{agent.id} never came alive")
+            wait_until(lambda: planner.alive(Keys.alive_any(agent.id)), f"{agent.id} never came alive")
             yield client
         finally:
             client.close()
@@ -97,7 +97,7 @@ def silent_agent(endpoint: str, planner: ZenohBus, agent_id: str, profile: Agent
                    session.declare_queryable(Keys.profile(agent_id), on_profile),
                    session.liveliness().declare_token(Keys.alive(agent_id))]
         try:
-            wait_until(lambda: planner.alive(Keys.alive(agent_id)), f"{agent_id} never came alive")
+            wait_until(lambda: planner.alive(Keys.alive_any(agent_id)), f"{agent_id} never came alive")
             yield held
         finally:
             held.estimates.clear()

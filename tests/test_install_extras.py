@@ -81,6 +81,7 @@ def test_plan_for_a_services_database_needs_no_extra_either(tmp_path):
 
 @pytest.mark.parametrize("argv, extra", [
     (["demo", "--speed", "max", "--time-limit", "2"], "sim"),
+    (["demo", "--fault", "kill:r1@0s"], "sim"),  # read while the flags are parsed
     (["worker", "human", "--id", "h1"], "sim"),
     (["serve", "--port", "1"], "service"),
 ])

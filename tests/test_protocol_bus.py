@@ -95,6 +95,7 @@ def test_a_version_2_peer_gets_version_2_messages():
     nested = json.loads(encode(update, "2"))
     assert nested["replan"]["schema_version"] == "2" and "plan_time_s" not in nested["replan"]
     assert common_version(None) == "2" and common_version(["2", "3"]) == "3" and common_version(["2", "3", "7"]) == "3"
+    assert common_version(["2", "3", "4", "7"]) == "4"
     with pytest.raises(ValueError):
         encode(LayoutRequest(), "2")  # a version 3 message has no version 2 form
 

@@ -56,6 +56,7 @@ def test_health_readiness_models(tmp_path, team):
         assert client.get("/v1/models").json()["data"][0]["id"] == "tessera"
         agents = client.get("/v1/agents").json()["agents"]
         assert {a["id"] for a in agents} == {"h1", "r1"} and all(a["profile"]["kind"] for a in agents)
+        assert all(a["session"] and a["sessions_refused"] == 0 for a in agents), agents  # protocol 4 workers
         assert client.get("/docs").status_code == 200
 
 

@@ -70,6 +70,7 @@ def old_database(path) -> None:
     """Three missions that each moved some blocks, the one updated last being m2 (not the newest)."""
     db = sqlite3.connect(path)
     db.executescript(OLD_SCHEMA)
+    db.execute("INSERT INTO conversations(id, created) VALUES ('c-old', 1.0)")
     for mission, created, updated in (("m1", 10.0, 100.0), ("m2", 20.0, 300.0), ("m3", 30.0, 200.0)):
         db.execute("INSERT INTO missions(id, text, status, created, updated) VALUES (?, 'Build an L', 'done', ?, ?)",
                    (mission, created, updated))
@@ -112,9 +113,10 @@ def test_an_old_database_is_migrated_to_one_table_keeping_each_blocks_latest_pos
         "b01": ("m2", 0.2, "h1"), "b02": ("m3", 0.5, "observer"), "b03": ("m1", 0.6, "h1")}
     assert poses["b01"].updated == 300.0 and poses["b01"].pose == pose("b01", 0.2, "h1")
     assert "block_poses" not in tables(path) and "table_poses" in tables(path)
-    assert user_version(path) == SCHEMA_VERSION == 1
+    assert user_version(path) == SCHEMA_VERSION == 2
     # Everything else is as it was.
     store = Store(path)
+    assert store.conversation_owners(["c-old"]) == {"c-old": None}, "an older conversation: anyone with its id"
     assert [m.id for m in store.missions()] == ["m1", "m2", "m3"]
     assert all(len(store.events(m)) == 1 for m in ("m1", "m2", "m3"))
     store.close()
@@ -190,3 +192,20 @@ def test_a_database_this_version_cannot_use_is_a_clear_error(tmp_path):
     junk.write_bytes(b"not a database, just bytes " * 100)
     with pytest.raises(StoreError, match="file is not a database"):
         Store(junk)
+
+
+def test_a_version_1_database_gets_conversation_owners(tmp_path):
+    path = tmp_path / "v1.db"
+    store = Store(path)
+    store.ensure_conversation("c-1")
+    store.close()
+    db = sqlite3.connect(path)
+    db.execute("ALTER TABLE conversations DROP COLUMN owner")
+    db.execute("PRAGMA user_version = 1")
+    db.commit()
+    db.close()
+    store = Store(path)
+    store.ensure_conversation("c-2", "caller-a")
+    assert store.conversation_owners(["c-1", "c-2", "c-none"]) == {"c-1": None, "c-2": "caller-a"}
+    store.close()
+    assert user_version(path) == SCHEMA_VERSION

@@ -108,14 +108,14 @@ def test_a_worker_places_a_block_and_reports_it(kind, agent_id, block_id, cell):
     thread = threading.Thread(target=worker.run, args=(stop,), daemon=True)
     thread.start()
     deadline = time.monotonic() + 10
-    while planner.alive(Keys.alive(agent_id)) == [] and time.monotonic() < deadline:
+    while planner.alive(Keys.alive_any(agent_id)) == [] and time.monotonic() < deadline:
         time.sleep(0.01)
     profile = planner.query(Keys.profile(agent_id))
     assert decode(profile[0]).kind == kind
     # A valid pose of a block this table does not have (it failed the next task, issue 14): ignored.
     planner.publish(Keys.block("b99"), encode(BlockPose(block_id="b99", position_m=(0.0, 0.0, 0.02),
                                                         quaternion_wxyz=(1, 0, 0, 0), moved_by="observer")))
-    planner.publish(Keys.tasks(agent_id), encode(assignment(world, agent_id, block_id, cell)))
+    planner.publish(Keys.tasks(agent_id, worker.session), encode(assignment(world, agent_id, block_id, cell)))
     deadline = time.monotonic() + 60
     while not any(isinstance(e, TaskEvent) and e.event in ("done", "failed") for e in events) and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -146,7 +146,7 @@ class Rig:
     def __enter__(self) -> Rig:
         self.thread.start()
         deadline = time.monotonic() + 10
-        while self.planner.alive(Keys.alive(self.agent_id)) == [] and time.monotonic() < deadline:
+        while self.planner.alive(Keys.alive_any(self.agent_id)) == [] and time.monotonic() < deadline:
             time.sleep(0.01)
         return self
 
@@ -156,7 +156,7 @@ class Rig:
 
     def send(self, message, *, ended: int = 1) -> list[TaskEvent]:
         """Publish a task (or a fault) and wait until `ended` tasks have ended."""
-        key = Keys.faults(self.agent_id) if isinstance(message, SimFault) else Keys.tasks(self.agent_id)
+        key = Keys.faults(self.agent_id) if isinstance(message, SimFault) else Keys.tasks(self.agent_id, self.worker.session)
         self.planner.publish(key, encode(message))
         deadline = time.monotonic() + 60
         while sum(e.event in ("done", "failed") for e in self.events) < ended and time.monotonic() < deadline:
@@ -231,7 +231,7 @@ def test_a_worker_that_joins_late_starts_from_the_live_table():
     planner, worker_bus = InMemoryBus(hub), InMemoryBus(hub)
     planner.serve(Keys.LAYOUT, layout_server(world, table))
     layout = fetch_world_layout(worker_bus)
-    assert layout.schema_version == "3" and [p.block_id for p in layout.table] == [moved.id]
+    assert layout.schema_version == "4" and [p.block_id for p in layout.table] == [moved.id]
     worker = HumanWorker(worker_bus, layout, "h1")
     position, _ = worker.sim.block_pose(moved.id)
     assert math.dist(position[:2], (x, y)) < 1e-6  # where the table has it, not its stock slot

@@ -8,15 +8,14 @@ from __future__ import annotations
 
 import json
 import math
-import socket
 import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
 import httpx
-import uvicorn
 import zenoh
+from e2e import free_port, uvicorn_serving
 
 from agents.bus import ZenohBus
 from agents.instant import InstantAgent
@@ -29,31 +28,13 @@ WORLD = default_world()
 TILTED = (math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0)  # on its side: 90 degrees about x
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @contextmanager
 def serving(db, zport: int, **settings) -> Iterator[str]:
     """The service (its own Zenoh router on `zport`) under uvicorn in a thread; its base URL."""
     app = create_app(Settings(db_path=db, zenoh_listen=f"tcp/127.0.0.1:{zport}", zenoh_connect=None, time_limit_s=2,
                               offload_workers=1, **settings))
-    port = free_port()
-    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning",
-                                           timeout_graceful_shutdown=5))
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + 60
-    while not server.started:
-        assert thread.is_alive() and time.monotonic() < deadline, "the service did not start"
-        time.sleep(0.05)
-    try:
-        yield f"http://127.0.0.1:{port}"
-    finally:
-        server.should_exit = True
-        thread.join(timeout=30)
+    with uvicorn_serving(app) as base:
+        yield base
 
 
 @contextmanager

@@ -179,7 +179,11 @@ def test_the_rules_are_generated_from_the_world():
     h1_blocks = {k for k in rules["h1-puts"]["key_exprs"] if "blocks" in k}
     assert len(h1_blocks) < len(world.blocks), "in this world h1 cannot reach every block"
     assert {k.rsplit("/", 1)[1] for k in rules["observer-puts"]["key_exprs"]} == {b.id for b in world.blocks}
-    assert rules["planner-puts"]["key_exprs"] == ["tessera/agents/*/tasks", "tessera/missions/*/plan"]
+    assert rules["planner-puts"]["key_exprs"] == ["tessera/agents/*/tasks", "tessera/agents/*/sessions/*/tasks",
+                                                  "tessera/missions/*/plan"]
+    for agent in world.agents:  # protocol 3's bare token and 4's per session, no other agent's
+        assert rules[f"{agent.id}-presence"]["key_exprs"] == [f"tessera/agents/{agent.id}/alive",
+                                                             f"tessera/agents/{agent.id}/alive/*"]
     ingress = [k for r in acl["rules"] if "ingress" in r["flows"] and set(r["messages"]) & {"put", "reply"}
                for k in r["key_exprs"]]
     assert not [k for k in ingress if "**" in k], "no user writes a whole subtree"

@@ -100,7 +100,11 @@ def speed(value: str) -> float:
 
 def fault(value: str):
     """`tessera demo --fault SPEC`: read only when the flag is given (agents.faults speaks Zenoh)."""
-    from agents.faults import parse_fault
+    try:  # at parse time, outside the command's own error handling: a missing extra is said here
+        from agents.faults import parse_fault
+    except ModuleNotFoundError as exc:
+        raise argparse.ArgumentTypeError(f"--fault needs the 'sim' extra ({exc.name} is not installed): "
+                                         "pip install 'tessera[sim]'") from None
 
     try:
         return parse_fault(value)

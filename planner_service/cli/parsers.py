@@ -184,7 +184,8 @@ SERVE_EXAMPLES = """examples:
   tessera serve --spawn-workers                       # router, service and a simulated team on 127.0.0.1:8000
   tessera serve --spawn-workers --grid 12x8 --blocks 30 --robots 2
   TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db
-  tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447
+  TESSERA_API_TOKEN_FILE=keys/tessera-api-token tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447 --zenoh-users keys/zenoh-planner-users
+  tessera serve --host 0.0.0.0 --insecure             # open to the network on purpose: warned at start
   tessera stop-workers                                # stop the workers this service spawned
   tessera serve --spawn-workers --zenoh-users secrets/zenoh-users   # only users in the file, under access rules
 """
@@ -207,6 +208,9 @@ def serve(sub, settings: Settings) -> None:
                         "admits only them, under the world's access rules; with --zenoh-connect the service joins "
                         "as 'planner'")
     p.add_argument("--db", type=Path, default=None, metavar="PATH", help=f"SQLite file (default {settings.db_path})")
+    p.add_argument("--insecure", action="store_true", default=None,
+                   help="serve on a non-loopback --host without an API token or a Zenoh users file (refused "
+                        "otherwise); a warning says what is open at start")
     p.add_argument("--spawn-workers", action="store_true", default=None, help="start one simulated worker per agent")
     p.add_argument("--worker-speed", type=speed, default=None, metavar="X",
                    help="spawned workers' real-time factor, or 'max'")
@@ -246,7 +250,8 @@ def router(sub, settings: Settings) -> None:
                       help="print the access rules of the world as JSON (zenohd's access_control section) and exit")
     what.add_argument("--new-users", metavar="DIR",
                       help="write DIR/zenoh-users, one DIR/zenoh-<user> password file per user of the world and "
-                           "DIR/zenoh-planner-users (the planner's line alone), with random passwords, and exit")
+                           "DIR/zenoh-planner-users (the planner's line alone), with random passwords, and "
+                           "DIR/tessera-api-token (the HTTP API's token), and exit")
     p.add_argument("--zenoh-users", metavar="FILE", help="users file: only these users may join, under the rules")
     add_world_flags(p)
 

@@ -12,6 +12,7 @@ from agents.credentials import load_users, new_users, write_users
 from agents.errors import AgentsError
 from agents.router import run_router
 from planner_service.execution.world_layout import world_layout
+from planner_service.service.exposure import ExposureError, write_api_token
 
 from .options import world
 from .output import EXIT_CANNOT, EXIT_OK, emit_json
@@ -28,6 +29,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
         if args.new_users:
             for path in write_users(args.new_users, new_users(users_of(layout)), own_dictionary=[PLANNER]):
                 console.print(f"wrote {path}")
+            console.print(f"wrote {write_api_token(args.new_users)} (the service's API token)")
             return EXIT_OK
         access = None
         if args.zenoh_users:
@@ -40,7 +42,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
         who = "users of " + args.zenoh_users if args.zenoh_users else "anyone"
         run_router(args.listen, users_file=args.zenoh_users, access=access,
                    on_ready=lambda: console.print(f"routing on {args.listen} for {who}; Ctrl-C stops"))
-    except AgentsError as exc:
+    except (AgentsError, ExposureError) as exc:
         print(f"router: {exc}", file=sys.stderr)
         return EXIT_CANNOT
     return EXIT_OK

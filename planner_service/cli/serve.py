@@ -16,6 +16,7 @@ from agents.errors import CredentialsError
 from planner_service.domain.world import default_world, load_world
 from planner_service.execution.planner_bus import worker_passwords
 from planner_service.service.app import create_app
+from planner_service.service.exposure import ExposureError, api_token, what_is_open
 from planner_service.service.store import Store, StoreError
 from planner_service.settings import Settings
 
@@ -42,6 +43,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     overrides = {
         "host": args.host, "port": args.port, "db_path": args.db, "world_file": args.world,
         "spawn_workers": args.spawn_workers, "worker_speed": args.worker_speed, "zenoh_users": args.zenoh_users,
+        "insecure": args.insecure,
     }
     if args.zenoh_connect:
         overrides.update(zenoh_connect=args.zenoh_connect, zenoh_listen=None)
@@ -53,6 +55,15 @@ def run(args: argparse.Namespace, console: Console) -> int:
     the_world = world(args) if flagged else None  # a bad file or size is a clear error now, not a failed start
     if the_world is None and settings.world_file is not None:
         the_world = load_world(settings.world_file)
+    try:
+        token = api_token(settings)
+    except ExposureError as exc:
+        print(f"cannot serve: {exc}", file=sys.stderr)
+        return EXIT_CANNOT
+    if (open_parts := what_is_open(settings, token)) and not settings.insecure:
+        print(f"cannot serve: {'; and '.join(open_parts)}. Give them, or pass --insecure to serve open anyway "
+              "(README, 'Secure by default')", file=sys.stderr)
+        return EXIT_CANNOT
     if settings.zenoh_users is not None:
         try:
             users = load_users(settings.zenoh_users)
@@ -61,8 +72,10 @@ def run(args: argparse.Namespace, console: Console) -> int:
         except CredentialsError as exc:
             print(f"cannot serve: {exc}", file=sys.stderr)
             return EXIT_CANNOT
-    try:  # a database this version cannot use is a clear error now, not a failed start (this migrates it)
-        Store(settings.db_path).close()
+    # A database this version cannot use (damaged, unopenable, newer, or another service's: its
+    # lock is taken and let go here) is a clear error now, not a failed start. This migrates it.
+    try:
+        Store(settings.db_path, exclusive=True).close()
     except StoreError as exc:
         print(f"cannot serve: {exc}", file=sys.stderr)
         return EXIT_CANNOT

@@ -51,6 +51,7 @@ from .inbox import (
 from .link_watch import Link, LinkWatch
 from .live_table import LiveTable, Verification
 from .plan_state import PlanState
+from .pose_gate import PoseGate
 from .repairs import (
     MAX_RECOMPUTES,
     REPAIR_TIME_LIMIT_S,
@@ -64,6 +65,7 @@ from .repairs import (
     still_valid,
 )
 from .revision_check import check_revision
+from .sessions import AgentSessions
 from .tasks import ACTIVE, OPEN, TaskRecord
 from .versions import AgentVersions
 
@@ -137,8 +139,13 @@ class Dispatcher:
         on_plan: Callable[[PlanUpdate], None] | None = None,
         on_start: Callable[[], None] | None = None,
         hooks: list[Callable[[Dispatcher], None]] | None = None,
+        gate: PoseGate | None = None,
+        sessions: AgentSessions | None = None,
     ):
         self.bus = bus
+        # Which session holds each agent id: the service's, shared by its missions; else this run's own.
+        self.sessions = sessions if sessions is not None else AgentSessions(bus)
+        self._own_sessions = sessions is None
         self.result = result
         self.world: World = result.world
         self.mission_id = mission_id or new_mission_id()
@@ -175,6 +182,8 @@ class Dispatcher:
         self._table_check: str | None = None  # a reason to compare the table with the plan, after this item
         self._observed_at: float | None = None
         self.drops = DropLog(log)  # what arrived that the run cannot use, said and counted
+        # Poses pass it before the table takes them: its owner's (counted with every run's), or its own.
+        self.gate = gate or PoseGate(self.world, log, self.drops)
         self.link = LinkWatch(bus.connected)
         self._worker: RepairWorker | None = None
         self._last_update: PlanUpdate | None = None
@@ -201,19 +210,13 @@ class Dispatcher:
             self.inbox.put(EventReceived(event, Keys.sender_of(key)))
 
     def _on_block(self, key: str, payload: bytes) -> None:
-        if (pose := receive(key, payload, BlockPose, self.drops)) is not None and self._known_block(key, pose):
+        """Only a pose the world can hold, of one of its blocks, on its key (pose_gate.py): another
+        would stand on a cell and fail the verification of a table that is right, or poison the plan."""
+        if (pose := self.gate.receive(key, payload)) is not None:
             self.inbox.put(PoseReceived(pose))
 
-    def _known_block(self, key: str, pose: BlockPose) -> bool:
-        """A pose counts only for a block of the world: another would stand on a cell and fail the
-        verification of a table that is right."""
-        if key == Keys.block(pose.block_id) and any(b.id == pose.block_id for b in self.world.blocks):
-            return True
-        self.drops.drop(key, f"a pose of block {pose.block_id!r}, which is not a block of the world or not this key's")
-        return False
-
-    def _on_alive(self, key: str, alive: bool) -> None:
-        self.inbox.put(AgentAlive(Keys.agent_of(key), alive))
+    def _on_alive(self, agent: str, alive: bool) -> None:
+        self.inbox.put(AgentAlive(agent, alive))
 
     def _on_profile(self, agent_id: str, versions: tuple[str, ...]) -> None:
         self.inbox.put(ProfileReceived(agent_id, versions))
@@ -250,8 +253,10 @@ class Dispatcher:
         handles = [
             self.bus.subscribe(Keys.mission_events(self.mission_id), self._on_event),
             self.bus.subscribe(Keys.BLOCKS_ALL, self._on_block),
-            self.bus.watch_liveliness(Keys.ALIVE_ALL, self._on_alive),
         ]
+        if self._own_sessions:
+            self.sessions.start()
+        unlisten = self.sessions.listen(self._on_alive)
         self._worker = RepairWorker(self._on_repaired, self.adaptation.ctx.lost)
         try:
             self._wait_for_agents(wait_for_agents_s)
@@ -265,8 +270,11 @@ class Dispatcher:
             return self._report(ExecutionOutcome.FAILED, f"internal error: {type(exc).__name__}: {exc}", None)
         finally:
             self._worker.close()
+            unlisten()
             for h in handles:
                 h.close()
+            if self._own_sessions:
+                self.sessions.close()
             with self._answers_lock:
                 for answer in self._answers:
                     if not answer.done():
@@ -338,6 +346,10 @@ class Dispatcher:
         while time.monotonic() < deadline:
             if (item := self.inbox.get(0.05)) is not None:
                 self._handle(item)
+                # The hooks see the late pose too: a fault due once a cell is filled (the demo's
+                # `remove`) may strike the last cell, as it would on a real table.
+                for hook in self.hooks:
+                    hook(self)
         self._after_item()
         if self.state.unfinished() or self._in_flight is not None or self._requests:
             return final_rounds  # a late pose changed the table and a repair added work
@@ -386,7 +398,8 @@ class Dispatcher:
 
     def take_pose(self, item: PoseReceived) -> None:
         pose = item.pose
-        self.table.update(pose)
+        if self.table.update(pose) is None:
+            return  # not a pose this world can hold (the gate said why): nothing changed
         self.on_pose(pose)
         if self._started and not self._explained(pose):
             who = "the table's sensing" if pose.moved_by == Keys.OBSERVER else pose.moved_by

@@ -7,6 +7,11 @@ the workers all read it, and none keeps its own copy. Whoever plans takes a `sna
 `TableState`). Completion is judged from where the blocks really are, not from what the agents say
 they did; the geometry is domain/table.py's.
 
+It holds only poses the world can hold (domain/poses.py): `update` refuses any other, whoever
+offers it, so that no path (the bus, a worker's progress report, the store) can put NaN or a block
+a kilometre away on the table. The bus's poses are checked, logged and counted before they get here
+(execution/pose_gate.py); this is the last line.
+
 `version` counts the poses the table has taken (it starts where the caller says, so that a table
 restored from storage goes on counting): a reader holding a copy tells fresh from stale by it.
 """
@@ -18,6 +23,7 @@ from dataclasses import dataclass
 
 from agents.protocol import BlockPose
 from planner_service.domain import table as geometry
+from planner_service.domain.poses import impossible
 from planner_service.domain.table import TableState
 from planner_service.domain.world import Block, Cell, Point, World
 
@@ -54,12 +60,14 @@ class LiveTable:
         for b in world.blocks:  # every block where the world says it starts, until a pose says otherwise
             self.poses[b.id] = BlockPose(block_id=b.id, position_m=(b.position_m[0], b.position_m[1], b.size_m / 2),
                                          quaternion_wxyz=(1.0, 0.0, 0.0, 0.0), moved_by="world")
-        self.poses.update({k: v for k, v in (poses or {}).items() if k in self._blocks})
+        self.poses.update({k: v for k, v in (poses or {}).items() if k == v.block_id and self.possible(v)})
 
     def copy(self) -> LiveTable:
         """A snapshot: the poses and the version they make, taken together."""
         with self._lock:
-            return LiveTable(self.world, dict(self.poses), version=self.version)
+            copy = LiveTable(self.world, version=self.version)
+            copy.poses = dict(self.poses)  # checked when they came in
+            return copy
 
     def snapshot(self) -> TableState:
         """Where every block is now, as plain data, with the version it was taken at."""
@@ -67,10 +75,15 @@ class LiveTable:
             return TableState.from_poses(self.world, {b: (p.position_m, p.quaternion_wxyz) for b, p in self.poses.items()},
                                          self.version)
 
+    def possible(self, pose: BlockPose) -> bool:
+        """A pose of a block of this world that the world can hold (domain/poses.py)."""
+        return impossible(self.world, pose.block_id, pose.position_m, pose.quaternion_wxyz, pose.sim_time_s) is None
+
     def update(self, pose: BlockPose) -> BlockPose | None:
-        """Record a pose; the block's previous pose, or None for a block the world does not have."""
+        """Record a pose; the block's previous pose, or None (nothing recorded) for a block the world
+        does not have or a pose it cannot hold."""
         with self._lock:
-            if pose.block_id not in self._blocks:
+            if not self.possible(pose):
                 return None
             previous = self.poses[pose.block_id]
             self.poses[pose.block_id] = pose

@@ -11,7 +11,7 @@ import math
 import time
 from typing import TYPE_CHECKING
 
-from agents.protocol import ClearAssignment, Keys, TaskAssignment, TaskCancel, Therblig, encode
+from agents.protocol import ClearAssignment, TaskAssignment, TaskCancel, Therblig, encode
 from planner_service.domain.durations import estimate_task
 from planner_service.domain.status import TaskKind, TaskStatus
 
@@ -43,7 +43,7 @@ def release_ready(d: Dispatcher) -> TaskRecord | None:
 
 
 def send(d: Dispatcher, agent_id: str, message) -> None:
-    d.bus.publish(Keys.tasks(agent_id), encode(message, d.versions.of(agent_id)))
+    d.bus.publish(d.sessions.tasks_key(agent_id), encode(message, d.versions.of(agent_id)))
 
 
 def withdraw(d: Dispatcher, agent_id: str, wire_id: str, reason: str) -> None:

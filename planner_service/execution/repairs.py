@@ -320,7 +320,7 @@ def compute(job: RepairJob, ctx_lost: dict[str, str], *, greedy: bool = False) -
         cells = sorted({t.cell for t in job.work.pending if t.cell})
         supply = sum(len(s.block_ids) for s in problem.sources)
         if places > supply:
-            return Impossible(f"only {supply} usable block{'s' if supply != 1 else ''} are left for {places} cells", cells)
+            return Impossible(f"only {supply} usable block{'s are' if supply != 1 else ' is'} left for {places} cells", cells)
         return Impossible(f"the remaining work has no schedule: {schedule.message}", cells)
     return Repaired(problem, schedule, job.work.now_s, remaining.booked_s, greedy=greedy)
 

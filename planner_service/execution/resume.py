@@ -65,7 +65,7 @@ def _from_progress(d: Dispatcher, progress: list[AgentProgress]) -> None:
             record.plan_start_s = record.plan_start_s if record.plan_start_s is not None else record.planned_start_s
             record.plan_end_s = record.planned_end_s
             d.state.move(record, TaskStatus.DONE)
-            if finished.block_pose is not None:
+            if finished.block_pose is not None and d.gate.admit(None, finished.block_pose):
                 d.table.update(finished.block_pose)
                 d.on_pose(finished.block_pose)
             d.on_event(TaskEvent(mission_id=d.mission_id, task_id=finished.task_id, agent_id=report.agent_id,

@@ -10,6 +10,8 @@ the simulated workers when asked.
 from __future__ import annotations
 
 import logging
+import time
+from collections.abc import Callable
 from contextlib import asynccontextmanager
 from dataclasses import dataclass, field
 from subprocess import Popen
@@ -29,6 +31,8 @@ from planner_service.settings import Settings
 
 from . import openai_api
 from .chat import ChatService
+from .exposure import api_token, what_is_open
+from .headers import SecurityHeaders
 from .http_errors import install_error_handlers
 from .limits import BodyLimit
 from .missions import MissionManager
@@ -59,7 +63,8 @@ class Running:
 
 
 def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
-    store = Store(settings.db_path)
+    restarted = settings.db_path.exists()  # a previous run's workers may be reconnecting
+    store = Store(settings.db_path, exclusive=True)  # one service per database: a second refuses
     the_world = world or (load_world(settings.world_file) if settings.world_file else default_world())
     endpoint = settings.zenoh_connect or settings.zenoh_listen or DEFAULT_ROUTER
     the_bus, users = bus, None
@@ -92,16 +97,27 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
     _report(running, settings)
     if settings.spawn_workers:
         # Workers a previous run started (and that outlived it) reconnect to this router by
-        # themselves: only agents without a live worker process get one, so no agent runs twice
-        # however slowly the survivors reconnect.
+        # themselves, and so do workers started by hand, whatever endpoint they were given: no agent
+        # gets a process while a worker process of ours runs for it, and, on a restart, none before
+        # the grace period has passed without it (clients reconnect about 1.5 s after a router comes
+        # back). A second session that still claims an agent is refused (execution/sessions.py).
         logs = settings.db_path.parent / "worker-logs"
-        missing = [a for a in the_world.agents if a.id not in manager.alive() and running_worker(endpoint, a.id) is None]
+        candidates = [a for a in the_world.agents if running_worker(endpoint, a.id) is None]
+        if restarted and candidates:
+            _wait_for(lambda: all(a.id in manager.alive() for a in candidates), settings.spawn_grace_s)
+        missing = [a for a in candidates if a.id not in manager.alive()]
         running.workers = spawn_workers(missing, endpoint, settings.worker_speed, settings.seed, logs,
                                         passwords=passwords)
         survivors = {a.id: running_worker(endpoint, a.id) for a in the_world.agents if a not in missing}
         running.team = frozenset(a.id for a in the_world.agents)
         _report_workers(running.workers, survivors, logs, settings)
     return running
+
+
+def _wait_for(done: Callable[[], bool], timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not done() and time.monotonic() < deadline:
+        time.sleep(0.05)
 
 
 def _reachable(endpoint: str) -> str:
@@ -116,6 +132,8 @@ def _report(running: Running, settings: Settings) -> None:
     log.info("HTTP on %s: console %s/, API docs %s/docs; database %s", base, base, base, settings.db_path)
     how = "connected to the router at" if settings.zenoh_connect else "Zenoh router listening on"
     log.info("%s %s; world: %s", how, running.zenoh, running.world.describe())
+    for part in what_is_open(settings, api_token(settings)):  # served open on purpose (--insecure): said loudly
+        log.warning("INSECURE (--insecure): %s", part)
 
 
 def _report_workers(spawned: dict[str, Popen], survivors: dict[str, int | None], logs, settings: Settings) -> None:
@@ -154,8 +172,9 @@ def create_app(settings: Settings | None = None, *, bus: Bus | None = None, worl
                   description="Mission planning for teams of people and robot arms. The console is at `/`.")
     app.state.ready = False
     app.state.settings = settings
-    app.state.token = settings.api_token.get_secret_value() if settings.api_token else None
+    app.state.token = api_token(settings)
     app.add_middleware(BodyLimit, max_bytes=settings.max_message_bytes)
+    app.add_middleware(SecurityHeaders)
     install_error_handlers(app)
     for router in (health.router, chat.router, openai_api.router, missions.router, agents.router,
                    world_routes.router, console.router, docs.router):

@@ -7,7 +7,7 @@ Shared by `POST /v1/chat` (conversations kept server-side) and the OpenAI-compat
 from __future__ import annotations
 
 import asyncio
-import uuid
+import secrets
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,7 +27,8 @@ NO_MISSION = "There is no mission in this conversation yet; tell me what to buil
 
 
 def new_conversation_id() -> str:
-    return "c-" + uuid.uuid4().hex[:10]
+    """128 random bits: without an API token the id is the conversation's key (routes/chat.py)."""
+    return "c-" + secrets.token_hex(16)
 
 
 @dataclass
@@ -61,15 +62,16 @@ class ChatService:
         self.manager, self.store, self.offload, self.adapter = manager, store, offload, adapter
         self.read_budget_s = read_budget_s
 
-    async def handle(self, message: str, conversation_id: str | None = None) -> ChatReply:
+    async def handle(self, message: str, conversation_id: str | None = None, *, owner: str | None = None) -> ChatReply:
+        """One turn; a new conversation belongs to `owner` (the caller, deps.caller_of)."""
         conversation = conversation_id or new_conversation_id()
-        await asyncio.to_thread(self._note, conversation, "user", message, None)
+        await asyncio.to_thread(self._note, conversation, "user", message, None, owner)
         reply = await self._answer(conversation, message)
-        await asyncio.to_thread(self._note, conversation, "assistant", reply.reply, reply.mission_id)
+        await asyncio.to_thread(self._note, conversation, "assistant", reply.reply, reply.mission_id, owner)
         return reply
 
-    def _note(self, conversation: str, role: str, text: str, mission_id: str | None) -> None:
-        self.store.ensure_conversation(conversation)
+    def _note(self, conversation: str, role: str, text: str, mission_id: str | None, owner: str | None) -> None:
+        self.store.ensure_conversation(conversation, owner)
         self.store.add_message(conversation, role, text, mission_id)
 
     async def _answer(self, conversation: str, message: str) -> ChatReply:

@@ -3,6 +3,7 @@ the parts the lifespan built (store, mission manager, chat)."""
 
 from __future__ import annotations
 
+import hashlib
 import hmac
 
 from fastapi import Depends, Request
@@ -15,7 +16,7 @@ from .http_errors import ApiError
 from .missions import MissionManager
 from .store import Store
 
-__all__ = ["authorize", "chat_of", "check_token", "known_query", "manager_of", "settings_of", "store_of"]
+__all__ = ["authorize", "caller_of", "chat_of", "check_token", "known_query", "manager_of", "settings_of", "store_of"]
 
 # auto_error=False: a missing or malformed header is our own 401 in our own shape, not FastAPI's 403.
 # The scheme is matched case-insensitively ("bearer" is as good as "Bearer", RFC 7235).
@@ -32,6 +33,14 @@ def check_token(request: Request) -> None:
     if scheme.lower() != "bearer" or not hmac.compare_digest(given.strip().encode(), token.encode()):
         raise ApiError(401, "unauthorized", "missing or wrong API token: send 'Authorization: Bearer <token>'",
                        headers={"WWW-Authenticate": "Bearer"})
+
+
+def caller_of(request: Request, user: str | None) -> str:
+    """Who is asking, as a short hash: the API token they sent and the `user` they named (OpenAI's
+    field). Conversations belong to the caller that started them. Without a token, `user` tells
+    callers apart but proves nothing: there, a conversation's id is its key (routes/chat.py)."""
+    token = request.headers.get("authorization", "").partition(" ")[2].strip()  # whatever the scheme's case
+    return hashlib.sha256(f"{token}\x1e{user or ''}".encode()).hexdigest()[:12]
 
 
 def authorize(request: Request, credentials: HTTPAuthorizationCredentials | None = Depends(_bearer)) -> None:

@@ -7,6 +7,7 @@ the URL (route.py). A 5xx is logged with its traceback on stderr; the client get
 
 ApiError(status, kind, message)   raised by routes and dependencies
 BodyTooLarge                      raised while the body is read (limits.py): a 413
+StoreFull (store.py)              a write found the disk full: a 507 with the store's words
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, ConfigDict
 from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from .store import StoreFull
 
 __all__ = [
     "ApiError",
@@ -62,13 +65,15 @@ def service_error(status: int, kind: str, message: str, headers: Mapping[str, st
 
 
 _OPENAI_CODES = {401: "invalid_api_key", 413: "request_too_large", 422: "invalid_request", 404: "not_found"}
+# Kinds that are OpenAI's own codes, kept as they are, with the request field they are about.
+_OPENAI_OWN_CODES = {"model_not_found": "model", "context_length_exceeded": "messages"}
 
 
 def openai_error(status: int, kind: str, message: str, headers: Mapping[str, str] | None = None) -> JSONResponse:
     error_type = ("authentication_error" if status == 401 else
                   "server_error" if status >= 500 else "invalid_request_error")
-    code = kind if kind == "model_not_found" else _OPENAI_CODES.get(status, kind)
-    body = {"error": {"message": message, "type": error_type, "param": None, "code": code}}
+    code = kind if kind in _OPENAI_OWN_CODES else _OPENAI_CODES.get(status, kind)
+    body = {"error": {"message": message, "type": error_type, "param": _OPENAI_OWN_CODES.get(kind), "code": code}}
     return JSONResponse(body, status_code=status, headers=headers)
 
 
@@ -91,6 +96,9 @@ def to_response(exc: Exception, shape: ErrorShape, request: Request) -> JSONResp
     if isinstance(exc, StarletteHTTPException) and exc.status_code == 400 and exc.__cause__ is not None:
         # FastAPI's "error parsing the body" (bytes that are not UTF-8, say): the body is not valid JSON.
         return shape(422, "invalid_request", f"the request body is not valid JSON: {type(exc.__cause__).__name__}", None)
+    if isinstance(exc, StoreFull):  # the operator's to fix, and said in words: not a 500 with a traceback
+        log.error("%s %s: %s", request.method, request.url.path, exc)
+        return shape(507, "insufficient_storage", str(exc), None)
     if isinstance(exc, StarletteHTTPException):
         # 405 carries Allow, 401 WWW-Authenticate: the headers go out with the JSON.
         return shape(exc.status_code, "http", str(exc.detail), exc.headers)
@@ -135,10 +143,12 @@ _MEANING = {
     409: "the mission cannot do that now (already running, ended, or its agents are not connected)",
     413: "the request body is over the limit (TESSERA_MAX_MESSAGE_BYTES)",
     422: "the request is not valid: the message says which field and why",
+    499: "the client closed the connection before the answer: its work was stopped (nobody reads this)",
+    507: "the service's database cannot be written: its disk is full (nothing stored is lost)",
 }
 
 
-def error_responses(*codes: int, openai: bool = False, always: tuple[int, ...] = (401, 413, 422),
+def error_responses(*codes: int, openai: bool = False, always: tuple[int, ...] = (401, 413, 422, 507),
                     **meanings: str) -> dict[int | str, dict[str, Any]]:
     """The OpenAPI entries of these error statuses and of `always`'s, in the router's shape;
     `meanings` (as `e404="..."`) says what a status means on one route."""

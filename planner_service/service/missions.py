@@ -36,8 +36,9 @@ from pydantic import ValidationError
 
 import cp_models as cp
 from agents.bus import Bus
-from agents.inbound import DropLog, receive
+from agents.inbound import DropLog
 from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, Replan, TaskEvent, read
+from planner_service.domain.poses import impossible
 from planner_service.domain.spec import MissionSpec
 from planner_service.domain.status import ExecutionOutcome, MissionStatus, TaskStatus
 from planner_service.domain.table import TableState
@@ -47,7 +48,9 @@ from planner_service.execution.dispatcher import DEFAULT_REPLAN_THRESHOLD, Dispa
 from planner_service.execution.estimates import ESTIMATE_TIMEOUT_S, EstimateGatherer, EstimateScope
 from planner_service.execution.link_watch import ask_progress
 from planner_service.execution.live_table import LiveTable
+from planner_service.execution.pose_gate import WRONG_KEY, PoseGate
 from planner_service.execution.progress import mission_tasks
+from planner_service.execution.sessions import AgentSessions
 from planner_service.execution.stored_plan import StoredPlan
 from planner_service.grounding.consult import MAX_ROUNDS
 from planner_service.interpret.interpreter import MAX_REPAIRS
@@ -57,7 +60,6 @@ from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission
 from .offload import Offload, Priority
 from .plan_memo import PlanMemo
 from .store import MissionRow, Store, TablePose
-from .table_view import finite
 
 __all__ = ["FEEDBACK_ANSWER_S", "FollowUpRepair", "MissionManager", "MissionStateError", "UnknownMission"]
 
@@ -102,10 +104,12 @@ class MissionManager:
         # How a worker joins this service's router, for the command that execute's 409 prints.
         self.worker_connect, self.worker_credentials = worker_connect, worker_credentials
         self.drops = DropLog(log)
+        # Every pose from the bus passes it, mission or not (execution/pose_gate.py): counted per sender.
+        self.gate = PoseGate(world, log, self.drops)
         # One live table for every mission on these workers, and between them: each starts from the
         # table as it is, as it was stored last if the service restarted meanwhile.
         stored = store.table_poses()
-        self.table = LiveTable(world, self._stored_poses(stored),
+        self.table = LiveTable(world, self._heal(stored),
                                version=max((p.version for p in stored.values()), default=0))
         self.replan_threshold = next(t for t in (replan_threshold, world.replan_threshold, DEFAULT_REPLAN_THRESHOLD)
                                      if t is not None)
@@ -124,6 +128,9 @@ class MissionManager:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._execute_loop, daemon=True, name="missions")
         self._watch = None
+        # Which session holds each agent id, one for every mission: a second process claiming an
+        # id is refused, and the missions send work to the holder only.
+        self.sessions = AgentSessions(bus)
         # The live agents' estimates, asked once and kept for every mission while they hold
         # (execution/estimates.py says what they are kept under).
         self.estimates = EstimateGatherer(bus)
@@ -135,7 +142,7 @@ class MissionManager:
     # --- lifecycle ------------------------------------------------------------------------------
 
     def start(self) -> None:
-        self._watch = self.bus.watch_liveliness(Keys.ALIVE_ALL, self._on_alive)
+        self._watch = self.sessions.start().listen(self._on_alive)
         # Missions a previous run left executing resume first, in their order; queued ones follow.
         for row in self.store.missions(MissionStatus.EXECUTING):
             self._queue.put((row.id, True))
@@ -153,30 +160,18 @@ class MissionManager:
         self._thread.join(timeout=10)
         self._asking.shutdown(wait=False, cancel_futures=True)
         if self._watch is not None:
-            self._watch.close()
+            self._watch()
+            self.sessions.close()
             self._poses.close()
 
     def _on_pose(self, key: str, payload: bytes) -> None:
-        pose = receive(key, payload, BlockPose, self.drops)
-        if pose is None:
-            return
         with self._lock:
             executing = bool(self._active)
         if executing:  # while a mission runs, its dispatcher keeps the table (and tells on_pose)
             return
-        if key != Keys.block(pose.block_id) or pose.block_id not in self.table.poses:
-            self.drops.drop(key, "a pose of a block that is not a block of the world or not this key's",
-                            pose.block_id)
-        elif self._possible(key, pose):
-            self.table.update(pose)
+        # A pose is a claim: one the world cannot hold is dropped, counted, never stored.
+        if (pose := self.gate.receive(key, payload)) is not None and self.table.update(pose) is not None:
             self._keep_pose(pose.block_id, None)
-
-    def _possible(self, key: str, pose: BlockPose) -> bool:
-        """A pose is a claim: one that no table can hold (NaN, infinity) is dropped, never stored."""
-        if finite(pose):
-            return True
-        self.drops.drop(key, "a pose that is not finite", pose.block_id)
-        return False
 
     def _keep_pose(self, block_id: str, mission_id: str | None) -> None:
         """The table took a pose of this block: store it, with the version it made, and tell the
@@ -187,21 +182,38 @@ class MissionManager:
         self._notify_table({"kind": "table", "version": snapshot.version})
 
     def _stored_poses(self, stored: dict[str, TablePose]) -> dict[str, BlockPose]:
-        """The store's poses that this world and protocol can use; another is left in the store."""
-        poses = {}
+        """The store's poses that this world and protocol can read and the world can hold."""
+        return {block_id: pose for block_id, (pose, why) in self._read_stored(stored).items() if why is None}
+
+    def _read_stored(self, stored: dict[str, TablePose]) -> dict[str, tuple[BlockPose | None, str | None]]:
+        """Each stored pose, read, and why the table cannot take it (None: it can)."""
+        out: dict[str, tuple[BlockPose | None, str | None]] = {}
         for block_id, row in stored.items():
             try:
                 pose = _stored(BlockPose, row.pose)
             except ValidationError as exc:
-                log.warning("the stored pose of block %s cannot be read (%s): left out of the table",
-                            block_id, exc.errors()[0]["msg"])
+                out[block_id] = (None, f"unreadable: {exc.errors()[0]['msg']}")
                 continue
-            if self._possible(Keys.block(block_id), pose):
-                poses[block_id] = pose
-        return poses
+            why = WRONG_KEY if pose.block_id != block_id else impossible(
+                self.world, pose.block_id, pose.position_m, pose.quaternion_wxyz, pose.sim_time_s)
+            out[block_id] = (pose, why)
+        return out
 
-    def _on_alive(self, key: str, up: bool) -> None:
-        agent = Keys.agent_of(key)
+    def _heal(self, stored: dict[str, TablePose]) -> dict[str, BlockPose]:
+        """At start: the stored poses the table can take. Those it cannot (NaN, a block off the
+        table, one the world does not have: stored by an older Tessera, or by hand) go from the
+        store, said in one line with how many; the table has those blocks at their stock slots."""
+        read = self._read_stored(stored)
+        bad = {block_id: why for block_id, (_, why) in read.items() if why is not None}
+        if bad:
+            self.store.delete_table_poses(sorted(bad))
+            reasons = "; ".join(f"{b}: {why}" for b, why in sorted(bad.items())[:5]) + ("; ..." if len(bad) > 5 else "")
+            log.warning("the store held %d block pose%s this world cannot hold, dropped from it and the table "
+                        "(those blocks count as at their stock slots until a pose says otherwise): %s",
+                        len(bad), "" if len(bad) == 1 else "s", reasons)
+        return {block_id: pose for block_id, (pose, why) in read.items() if why is None and pose is not None}
+
+    def _on_alive(self, agent: str, up: bool) -> None:
         with self._lock:
             (self._alive.add if up else self._alive.discard)(agent)
         self.estimates.forget(agent)  # whoever comes back under that id may be another arm
@@ -223,9 +235,12 @@ class MissionManager:
         alive = self.alive()
         known = {a.id for a in self.world.agents}
         profiles = self._profiles(sorted(alive & known))
-        agents = [{"id": agent, "in_world": True, "profile": profile.model_dump(mode="json") if profile else None}
+        # `session`: the Zenoh session the agent's work goes to ("" for an agent of protocol 2 or 3);
+        # `sessions_refused`: other sessions that claimed the id while it was held (one process too many).
+        agents = [{"id": agent, "in_world": True, "profile": profile.model_dump(mode="json") if profile else None,
+                   "session": self.sessions.holder(agent), "sessions_refused": self.sessions.refused.get(agent, 0)}
                   for agent, profile in profiles.items()]
-        return {"agents": agents, "unknown": sorted(alive - known)}
+        return {"agents": agents, "unknown": sorted(alive - known), "refused_poses": self.gate.refused()}
 
     def live_world(self) -> tuple[World, str, dict[str, AgentProfile | None]]:
         """The world restricted to the agents alive now, with their reported reach and payload; a
@@ -411,10 +426,9 @@ class MissionManager:
             data = event.model_dump(mode="json")
             self._log(mission_id, "task", data, task_id=event.task_id, agent_id=event.agent_id, event=event.event)
 
-        def on_pose(pose: BlockPose) -> None:  # the dispatcher has put it on the table already
-            if self._possible(Keys.block(pose.block_id), pose):
-                self._keep_pose(pose.block_id, mission_id)
-                self._notify(mission_id, {"kind": "pose", **pose.model_dump(mode="json")})
+        def on_pose(pose: BlockPose) -> None:  # the dispatcher has put it on the table already (it was possible)
+            self._keep_pose(pose.block_id, mission_id)
+            self._notify(mission_id, {"kind": "pose", **pose.model_dump(mode="json")})
 
         def on_plan(update: PlanUpdate) -> None:
             data = update.model_dump(mode="json")
@@ -422,9 +436,10 @@ class MissionManager:
             self._log(mission_id, "plan_update", data, event=f"revision {update.revision} {uuid.uuid4().hex[:8]}")
 
         dispatcher = Dispatcher(self.bus, plan, mission_id=mission_id, speed=self.speed, on_event=on_event,
-                                on_pose=on_pose, on_plan=on_plan, table=self.table,
+                                on_pose=on_pose, on_plan=on_plan, table=self.table, gate=self.gate,
                                 replan_threshold=self.replan_threshold,
-                                repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}))
+                                repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}),
+                                sessions=self.sessions)
         if resuming:
             log_entries = self.store.events(mission_id)
             events = [_stored(TaskEvent, e) for e in log_entries if e["kind"] == "task"]

@@ -96,6 +96,7 @@ class Offload:
         self._workers = workers
         self._pool = self._new_pool()
         self._gate = _Gate(workers)
+        self.stopped = 0  # calls cancelled while scheduled or running (their clients left): the worker stopped
 
     def threads_per_call(self) -> int:
         """The CPU threads a call starting now may use without oversubscribing the machine: the
@@ -127,8 +128,14 @@ class Offload:
         for attempt in (1, 2):
             try:
                 future = self._pool.schedule(function, args=args, timeout=budget_s)
-                # Cancelling the wrapper (a client gone) cancels the task, which stops its worker.
-                return await asyncio.wrap_future(future)
+                try:
+                    return await asyncio.wrap_future(future)
+                except asyncio.CancelledError:
+                    # Cancelling the wrapper (a client gone) cancels the task, which stops its worker.
+                    if future.cancelled():
+                        self.stopped += 1
+                        log.info("%s: stopped, its request was cancelled (the worker process is replaced)", what)
+                    raise
             except (TimeoutError, concurrent.futures.TimeoutError):
                 raise WorkTimedOut(f"{what} took longer than its {budget_s:g} s budget and was stopped; "
                                    "try a shorter or simpler message") from None

@@ -16,7 +16,6 @@ conversations, and one never continues another's.
 from __future__ import annotations
 
 import asyncio
-import hashlib
 import json
 import re
 import time
@@ -28,9 +27,12 @@ from fastapi import APIRouter, Depends, Request
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 from sse_starlette.sse import EventSourceResponse
 
+from planner_service.settings import Settings
+
 from .chat import ChatService
 from .cpu_tasks import replay_turns
-from .deps import authorize, chat_of, known_query
+from .deps import authorize, caller_of, chat_of, known_query, settings_of
+from .disconnect import unless_disconnected
 from .http_errors import ApiError, error_responses, openai_error
 from .route import ServiceRoute
 from .store import Store
@@ -85,12 +87,6 @@ def _tokens(text: str) -> int:
     return max(1, len(text.split()))
 
 
-def _caller(request: Request, user: str | None) -> str:
-    """Who is asking, as a short hash: the API token they sent and the `user` they named."""
-    token = request.headers.get("authorization", "").partition(" ")[2].strip()  # whatever the scheme's case
-    return hashlib.sha256(f"{token}\x1e{user or ''}".encode()).hexdigest()[:12]
-
-
 def _continued(store: Store, messages: list[ChatMessage], caller: str) -> str | None:
     """The caller's conversation that the history's last answer belongs to, if any."""
     for message in reversed(messages):
@@ -104,17 +100,23 @@ def _continued(store: Store, messages: list[ChatMessage], caller: str) -> str | 
     return None
 
 
-async def _reply(chat: ChatService, body: CompletionRequest, caller: str) -> tuple[str, dict[str, Any]]:
+async def _reply(chat: ChatService, body: CompletionRequest, caller: str, max_turns: int) -> tuple[str, dict[str, Any]]:
     users = [m.text() for m in body.messages if m.role == "user"]
     if not users:
         return "Send a user message with a mission, for example 'Build the letter L within the grid'.", {}
     conversation = await asyncio.to_thread(_continued, chat.store, body.messages, caller)
     if conversation is None:
-        conversation = f"oa-{caller}-{uuid.uuid4().hex[:10]}"
         turns = await chat.offload.run(chat.read_budget_s, "reading the history", replay_turns, users[:-1])
+        if len(turns) > max_turns:  # each turn is a plan: refused before the first
+            raise ApiError(422, "context_length_exceeded", (
+                f"this history is new to Tessera and rebuilding it would replay {len(turns)} mission turns; the "
+                f"limit is {max_turns} (TESSERA_MAX_REPLAYED_TURNS). Keep Tessera's answers in the history (they "
+                "name their mission, and the conversation then goes on from the last message alone), or start "
+                "from the mission's last new request"))
+        conversation = f"oa-{caller}-{uuid.uuid4().hex[:10]}"
         for text in turns:
-            await chat.handle(text, conversation)
-    reply = await chat.handle(users[-1], conversation)
+            await chat.handle(text, conversation, owner=caller)
+    reply = await chat.handle(users[-1], conversation, owner=caller)
     extra: dict[str, Any] = {"conversation_id": conversation}
     text = reply.reply
     if reply.mission_id:
@@ -139,11 +141,17 @@ async def models():
     return {"object": "list", "data": [{"id": MODEL_ID, "object": "model", "created": 0, "owned_by": "tessera"}]}
 
 
-@router.post("/v1/chat/completions", responses=error_responses(404, openai=True, e404="no such model"))
-async def completions(body: CompletionRequest, request: Request, chat: ChatService = Depends(chat_of)):
+@router.post("/v1/chat/completions", responses=error_responses(
+    404, openai=True, e404="no such model", e422="the request is not valid, or (`context_length_exceeded`) a history "
+    "new to Tessera would replay more mission turns than TESSERA_MAX_REPLAYED_TURNS"))
+async def completions(body: CompletionRequest, request: Request, chat: ChatService = Depends(chat_of),
+                      settings: Settings = Depends(settings_of)):
     if body.model != MODEL_ID:
         raise ApiError(404, "model_not_found", f"the model '{body.model}' does not exist; use '{MODEL_ID}'")
-    text, extra = await _reply(chat, body, _caller(request, body.user))
+    # Streamed or not, the answer is made before the first byte goes out: a client that leaves
+    # meanwhile stops its planning (disconnect.py).
+    text, extra = await unless_disconnected(
+        request, _reply(chat, body, caller_of(request, body.user), settings.max_replayed_turns), "answering this request")
     completion_id = "chatcmpl-" + uuid.uuid4().hex[:24]
     created = int(time.time())
     prompt_tokens = sum(_tokens(m.text()) for m in body.messages)

@@ -8,14 +8,34 @@ stands, not as long as a mission. A restarted service reads everything back from
 The schema has a version (`PRAGMA user_version`). Opening a database of an older version migrates
 it in one transaction, so a crash half-way leaves it as it was; a database of a newer Tessera is
 refused, not guessed at.
+
+It fails safe, in one line that names the file, never with a traceback:
+- a path that cannot be opened or created (a read-only mount, a directory, no permission):
+  StoreError, with the operating system's reason;
+- a damaged file: `PRAGMA quick_check` at every open, and StoreError with SQLite's first finding
+  (a damaged database is never served, so nothing more is written to it);
+- a full disk on a write: StoreFull (the HTTP service answers it with 507 and these words); the
+  write is rolled back by SQLite, and nothing stored before is lost;
+- `Store(path, exclusive=True)` (what `tessera serve` opens) takes an exclusive lock on a lock
+  file beside the database (`<db>.lock`, with `flock`): a second service on the same file gets
+  StoreLocked, naming the file and the pid that holds it (two Stores of one file in one process
+  share the lock). The kernel lets go of the lock when its
+  process ends, however it ends (kill -9 included), so a crash never leaves a stale lock. A lock
+  file rather than SQLite's `locking_mode=EXCLUSIVE`: that would also lock out the readers that
+  may share the file (`tessera plan --db`), and only from the first write on. flock holds on a
+  local disk; over NFS it may not, and a database on NFS is not one SQLite supports anyway.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
 import sqlite3
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,16 +43,18 @@ from typing import Any
 from planner_service.domain.status import MissionStatus
 from planner_service.errors import TesseraError
 
-__all__ = ["SCHEMA_VERSION", "MissionRow", "Store", "StoreError", "TablePose"]
+__all__ = ["SCHEMA_VERSION", "MissionRow", "Store", "StoreError", "StoreFull", "StoreLocked", "TablePose", "lock_path"]
 
-# 0: no version (poses in block_poses, one set per mission); 1: the table outlives missions (table_poses).
-SCHEMA_VERSION = 1
+# 0: no version (poses in block_poses, one set per mission); 1: the table outlives missions (table_poses);
+# 2: conversations have an owner (the caller that started them; NULL: older, anyone with the id).
+SCHEMA_VERSION = 2
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS conversations (
     id TEXT PRIMARY KEY,
     created REAL NOT NULL,
-    current_mission TEXT
+    current_mission TEXT,
+    owner TEXT
 );
 CREATE TABLE IF NOT EXISTS messages (
     seq INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -77,7 +99,26 @@ CREATE TABLE IF NOT EXISTS table_poses (
 
 
 class StoreError(TesseraError):
-    """A database this Tessera cannot use: not SQLite, or written by a newer version."""
+    """A database this Tessera cannot use: one that cannot be opened, not SQLite, damaged, or
+    written by a newer version. The message is one line that names the file.
+
+    StoreError
+     +-- StoreLocked   another service holds the database's lock
+     +-- StoreFull     a write found the disk full
+    """
+
+
+class StoreLocked(StoreError):
+    pass
+
+
+class StoreFull(StoreError):
+    pass
+
+
+def lock_path(db_path: str | Path) -> Path:
+    """The lock file a service holds beside its database."""
+    return Path(f"{db_path}.lock")
 
 
 @dataclass(frozen=True)
@@ -107,23 +148,52 @@ class MissionRow:
 
 
 class Store:
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, *, exclusive: bool = False):
         self.path = Path(path)
-        if str(path) != ":memory:":
-            self.path.parent.mkdir(parents=True, exist_ok=True)
         self._lock = threading.RLock()
-        self._db = sqlite3.connect(str(path), check_same_thread=False, isolation_level=None)
+        self._held: Path | None = None  # the lock this Store holds (exclusive)
+        memory = str(path) == ":memory:"
+        try:
+            if not memory:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+            if exclusive and not memory:
+                self._held = _take_lock(self.path)
+            self._db = sqlite3.connect(str(path), check_same_thread=False, isolation_level=None)
+        except OSError as exc:
+            self._unlock()
+            raise StoreError(f"cannot open the database {path}: {exc.strerror or exc}"
+                             f"{f' ({exc.filename})' if exc.filename and str(exc.filename) != str(path) else ''}") from None
+        except sqlite3.Error as exc:
+            self._unlock()
+            raise StoreError(f"cannot open the database {path}: {exc}") from None
         self._db.row_factory = sqlite3.Row
         try:
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=NORMAL")
+            self._check()
             self._migrate()
         except sqlite3.DatabaseError as exc:
             self._db.close()
+            self._unlock()
             raise StoreError(f"cannot use the database {path}: {exc}") from None
         except StoreError:
             self._db.close()
+            self._unlock()
             raise
+
+    def _check(self) -> None:
+        """`PRAGMA quick_check`: the pages, indexes and records well formed (not the slower
+        integrity_check's cross-checks); a damaged database is refused with SQLite's first finding."""
+        findings = [row[0] for row in self._db.execute("PRAGMA quick_check(5)").fetchall()]
+        if findings != ["ok"]:
+            raise StoreError(f"the database {self.path} is damaged (PRAGMA quick_check: {findings[0]}"
+                             f"{f'; and {len(findings) - 1} more findings' if len(findings) > 1 else ''}): "
+                             "restore it from a backup, or start with another --db")
+
+    def _unlock(self) -> None:
+        if self._held is not None:
+            _let_go(self._held)
+            self._held = None
 
     def _migrate(self) -> None:
         """Bring the schema to SCHEMA_VERSION, all of it or nothing. IMMEDIATE: a second service
@@ -141,6 +211,8 @@ class Store:
                     db.execute(statement)
                 if _has_table(db, "block_poses"):
                     _poses_per_mission_to_table(db)
+                if "owner" not in {row[1] for row in db.execute("PRAGMA table_info(conversations)")}:
+                    db.execute("ALTER TABLE conversations ADD COLUMN owner TEXT")  # older ones: no owner
                 db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
         except BaseException:
             db.execute("ROLLBACK")
@@ -150,18 +222,38 @@ class Store:
     def close(self) -> None:
         with self._lock:
             self._db.close()
+            self._unlock()
 
     def _exec(self, sql: str, args: tuple = ()) -> sqlite3.Cursor:
-        with self._lock:
+        with self._lock, self._writing():
             return self._db.execute(sql, args)
+
+    @contextmanager
+    def _writing(self) -> Iterator[None]:
+        """A write that finds the disk full raises StoreFull, in words (SQLite rolled it back)."""
+        try:
+            yield
+        except sqlite3.OperationalError as exc:
+            if getattr(exc, "sqlite_errorcode", None) != sqlite3.SQLITE_FULL:
+                raise
+            raise StoreFull(f"the database {self.path} cannot be written: its disk is full ({exc}); nothing stored "
+                            "is lost, but nothing new is kept until space is freed") from None
 
     # --- conversations ------------------------------------------------------------------------
 
-    def ensure_conversation(self, conversation_id: str) -> None:
-        self._exec("INSERT OR IGNORE INTO conversations(id, created) VALUES (?, ?)", (conversation_id, time.time()))
+    def ensure_conversation(self, conversation_id: str, owner: str | None = None) -> None:
+        """The conversation, made now if new, owned by `owner` (its first caller) for good."""
+        self._exec("INSERT OR IGNORE INTO conversations(id, created, owner) VALUES (?, ?, ?)",
+                   (conversation_id, time.time(), owner))
 
     def conversation_exists(self, conversation_id: str) -> bool:
         return self._exec("SELECT 1 FROM conversations WHERE id = ?", (conversation_id,)).fetchone() is not None
+
+    def conversation_owners(self, conversation_ids: list[str]) -> dict[str, str | None]:
+        """The owner of each of these conversations that exists (None: made before owners were kept)."""
+        marks = ",".join("?" * len(conversation_ids))
+        rows = self._exec(f"SELECT id, owner FROM conversations WHERE id IN ({marks})", tuple(conversation_ids)).fetchall()
+        return {row["id"]: row["owner"] for row in rows}
 
     def add_message(self, conversation_id: str, role: str, content: str, mission_id: str | None = None) -> None:
         self._exec(
@@ -224,7 +316,7 @@ class Store:
         """Keep the newest `keep` missions (and any queued or executing one): the others go, with
         their event log. The table stays as it stands: blocks do not move back when the mission
         that moved them is forgotten. Returns how many went."""
-        with self._lock:
+        with self._lock, self._writing():
             old = [r["id"] for r in self._db.execute(
                 "SELECT id FROM missions WHERE status NOT IN (?, ?) AND id NOT IN "
                 "(SELECT id FROM missions ORDER BY created DESC, rowid DESC LIMIT ?)",
@@ -276,6 +368,11 @@ class Store:
             (pose["block_id"], json.dumps(pose), pose.get("moved_by"), mission_id, version, time.time()),
         )
 
+    def delete_table_poses(self, block_ids: list[str]) -> None:
+        """Forget these blocks' poses (ones the world cannot hold): each is then where the world starts it."""
+        with self._lock, self._writing():
+            self._db.executemany("DELETE FROM table_poses WHERE block_id = ?", [(b,) for b in block_ids])
+
     def table_poses(self, mission_id: str | None = None) -> dict[str, TablePose]:
         """Every block's last pose, by block id; with `mission_id`, only those that mission moved last."""
         if mission_id is None:
@@ -306,3 +403,44 @@ def _poses_per_mission_to_table(db: sqlite3.Connection) -> None:
         db.execute("INSERT OR REPLACE INTO table_poses(block_id, pose, moved_by, mission_id, version, updated) "
                    "VALUES (?, ?, ?, ?, 0, ?)", (block_id, r["pose"], moved_by, r["mission_id"], r["updated"] or 0.0))
     db.execute("DROP TABLE block_poses")
+
+
+# This process's locks: path -> (descriptor, holders). A second Store of the same file in one
+# process (an app whose lifespan runs twice, as tests do) shares the lock; flock would refuse it.
+_HELD: dict[Path, tuple[int, int]] = {}
+_HELD_LOCK = threading.Lock()
+
+
+def _take_lock(db_path: Path) -> Path:
+    """An exclusive, non-blocking flock on `<db>.lock`, with this process's pid written in it;
+    StoreLocked, naming the holder, when another process has it. Returns the key to let go of."""
+    path = lock_path(db_path).resolve()
+    with _HELD_LOCK:
+        if path in _HELD:
+            fd, holders = _HELD[path]
+            _HELD[path] = (fd, holders + 1)
+            return path
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise StoreLocked(f"the database {db_path} is in use by another Tessera service (pid {holder}, lock "
+                              f"{lock_path(db_path)}): stop it, or give this one another --db") from None
+        except OSError:
+            os.close(fd)
+            raise
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        _HELD[path] = (fd, 1)
+        return path
+
+
+def _let_go(path: Path) -> None:
+    with _HELD_LOCK:
+        fd, holders = _HELD.pop(path)
+        if holders > 1:
+            _HELD[path] = (fd, holders - 1)
+        else:
+            os.close(fd)  # closing the descriptor lets go of the flock

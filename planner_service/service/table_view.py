@@ -8,15 +8,12 @@ and the poses go together.
 
 from __future__ import annotations
 
-import math
-
 from pydantic import BaseModel, ConfigDict, Field
 
-from agents.protocol import BlockPose
 from planner_service.domain.world import Block
 from planner_service.execution.live_table import LiveTable
 
-__all__ = ["BlockMoved", "TableBlock", "TableView", "block_view", "finite", "table_view"]
+__all__ = ["BlockMoved", "TableBlock", "TableView", "block_view", "table_view"]
 
 
 class _View(BaseModel):
@@ -46,11 +43,6 @@ class BlockMoved(_View):
     block: TableBlock
 
 
-def finite(pose: BlockPose) -> bool:
-    """No NaN, no infinity: a pose a table can hold and JSON can carry."""
-    return all(math.isfinite(v) for v in (*pose.position_m, *pose.quaternion_wxyz))
-
-
 def block_view(table: LiveTable, block_id: str) -> TableBlock | None:
     """One block of the snapshot `table` (None for a block the world does not have)."""
     block = next((b for b in table.world.blocks if b.id == block_id), None)
@@ -59,15 +51,11 @@ def block_view(table: LiveTable, block_id: str) -> TableBlock | None:
 
 def table_view(table: LiveTable) -> TableView:
     """Every block of the snapshot `table`, in the world's order."""
-    blocks = [_view(table, b) for b in table.world.blocks]
-    return TableView(version=table.version, blocks=[b for b in blocks if b is not None])
+    return TableView(version=table.version, blocks=[_view(table, b) for b in table.world.blocks])
 
 
-def _view(table: LiveTable, block: Block) -> TableBlock | None:
-    """None for a pose no JSON can carry (NaN, infinity): the service refuses those, but a running
-    mission's dispatcher takes poses itself, and the answer must not fail on one."""
+def _view(table: LiveTable, block: Block) -> TableBlock:
+    """Every number finite: the live table takes no other pose (domain/poses.py)."""
     pose = table.poses[block.id]
-    if not finite(pose):
-        return None
     return TableBlock(id=block.id, color=block.color, position_m=pose.position_m, quaternion_wxyz=pose.quaternion_wxyz,
                       moved_by=pose.moved_by, cell=table.cell_of(block.id), stock=table.stock_of(block.id))

@@ -14,6 +14,7 @@ from fastapi.staticfiles import StaticFiles
 
 from planner_service import package_version
 
+from ..headers import CONSOLE_CSP
 from ..route import ServiceRoute
 
 __all__ = ["ASSETS", "assets", "router"]
@@ -33,7 +34,7 @@ def _page() -> str:
 
 @router.get("/")
 async def console():
-    return HTMLResponse(_page())
+    return HTMLResponse(_page(), headers={"Content-Security-Policy": CONSOLE_CSP})
 
 
 def assets() -> StaticFiles:
