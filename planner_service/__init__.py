@@ -5,9 +5,7 @@ console's header and the API reference show it."""
 
 from __future__ import annotations
 
-import tomllib
 from functools import cache
-from importlib import metadata
 from pathlib import Path
 
 __all__ = ["package_version"]
@@ -17,6 +15,10 @@ _PYPROJECT = Path(__file__).resolve().parent.parent / "pyproject.toml"
 
 @cache
 def package_version() -> str:
+    # Imported here: `tessera --help` needs neither, and importlib.metadata alone is 20 ms of its start.
+    import tomllib
+    from importlib import metadata
+
     try:
         return metadata.version("tessera")
     except metadata.PackageNotFoundError:  # run from a checkout that was never installed

@@ -48,6 +48,14 @@ def test_help_imports_nothing_heavy(argv):
     assert loaded(imported(*argv), HEAVY) == []
 
 
+@pytest.mark.parametrize("argv", [["--help"], ["-h"]])
+def test_the_list_of_commands_imports_not_even_the_settings(argv):
+    """`tessera --help` builds no command's flags, so it reads no settings: pydantic and
+    pydantic-settings were most of its start-up (bench/startup.py has the times)."""
+    assert loaded(imported(*argv), ("pydantic", "pydantic_settings", "planner_service.settings", "rich",
+                                    "importlib.metadata")) == []
+
+
 @pytest.mark.parametrize("argv", [["plan", "--workers", "x", "Build an L"], ["plan", "--json", "--grid", "9"],
                                   ["no-such-command"], []])
 def test_a_bad_flag_imports_nothing_heavy(argv):

@@ -18,15 +18,14 @@ import sys
 import traceback
 from typing import TYPE_CHECKING
 
-from pydantic import ValidationError
-
-from planner_service.settings import Settings
-
+from .commands import COMMAND_HELP, DESCRIPTION, PLAN_EXAMPLES
 from .output import EXIT_BUG, EXIT_CANNOT, emit_json
-from .parsers import COMMANDS, PLAN_EXAMPLES
 
 if TYPE_CHECKING:
+    from pydantic import ValidationError
     from rich.console import Console
+
+    from planner_service.settings import Settings
 
 __all__ = ["build_parser", "main", "world_from_args"]
 
@@ -39,17 +38,32 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+def _top_parser() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction]:
+    parser = argparse.ArgumentParser(prog="tessera", description=DESCRIPTION, epilog=PLAN_EXAMPLES,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    return parser, parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+
 def build_parser(settings: Settings) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="tessera",
-        description="Plan missions for teams of people and robot arms that build letters out of blocks.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog=PLAN_EXAMPLES,
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    from .parsers import COMMANDS
+
+    parser, sub = _top_parser()
     for command in COMMANDS:
         command(sub, settings)
     return parser
+
+
+def _overview_parser() -> argparse.ArgumentParser:
+    """The list of commands alone, the same as build_parser's top level, without any command's flags."""
+    parser, sub = _top_parser()
+    for name, help in COMMAND_HELP.items():
+        sub.add_parser(name, help=help)
+    return parser
+
+
+def _names_no_command(argv: list[str]) -> bool:
+    """`tessera`, `tessera --help`: no word that is not a flag, so no command to build the flags of."""
+    return all(arg.startswith("-") for arg in argv)
 
 
 def _settings_error(exc: ValidationError, argv: list[str]) -> int:
@@ -142,6 +156,15 @@ def main(argv: list[str] | None = None) -> int:
     # when numpy loads (OR-Tools' cp_model imports it) cost 60-80 ms of every plan's start. A value
     # the user set stands; spawned workers inherit it (their MuJoCo math is small too).
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if _names_no_command(argv_list):
+        overview = _overview_parser()
+        if "--json" in argv_list:
+            _json_usage_errors(overview)
+        overview.parse_args(argv_list)  # prints the help, or says a command is needed: either way it exits
+    from pydantic import ValidationError
+
+    from planner_service.settings import Settings
+
     try:
         settings = Settings()
     except ValidationError as exc:

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 from planner_service.shared_data import MISSIONS
 
+from .commands import COMMAND_HELP, PLAN_EXAMPLES
 from .flags import (
     DEFAULT_ENDPOINT,
     LLM_EXAMPLES,
@@ -31,19 +32,10 @@ __all__ = ["COMMANDS", "DEFAULT_MISSION", "PLAN_EXAMPLES"]
 
 DEFAULT_MISSION = "Build the letter L within the grid"
 
-PLAN_EXAMPLES = """examples:
-  tessera plan "Build the letter L within the grid"
-  tessera plan "Build the letter E using only the robot" --json
-  tessera plan "Spell HI" --grid 12x8 --blocks 30
-  tessera plan "Build the letter U" --robots 2 --humans 1 --blocks 20
-  tessera plan "Build a T. Place the top bar before the stem." --time-limit 5 --workers 2 --seed 1
-  tessera plan "Build an L" --world my_lab.yaml
-  tessera plan "Build the letter T" --db var/tessera.db   # for the table as the service left it
-"""
 
 
 def plan(sub, settings: Settings) -> None:
-    p = add_command(sub, "plan", "plan", help="interpret a mission and print the optimal team plan",
+    p = add_command(sub, "plan", "plan", help=COMMAND_HELP["plan"],
                     description="Interpret MISSION, allocate and schedule its tasks, and print the plan.",
                     examples=PLAN_EXAMPLES + LLM_EXAMPLES)
     add_mission_args(p, settings)
@@ -60,7 +52,7 @@ INTERPRET_EXAMPLES = """examples:
 
 
 def interpret(sub, settings: Settings) -> None:
-    p = add_command(sub, "interpret", "interpret", help="print the MissionSpec the interpreter makes of a mission",
+    p = add_command(sub, "interpret", "interpret", help=COMMAND_HELP["interpret"],
                     description="Interpret MISSION and print the MissionSpec, validated against the world.",
                     examples=INTERPRET_EXAMPLES + LLM_EXAMPLES)
     add_mission_args(p, settings, solver=False)
@@ -76,7 +68,7 @@ SOLVE_EXAMPLES = """examples:
 
 
 def solve(sub, settings: Settings) -> None:
-    p = add_command(sub, "solve", "solve", help="schedule a saved SchedulingProblem or an FJSP instance",
+    p = add_command(sub, "solve", "solve", help=COMMAND_HELP["solve"],
                     description="Solve PROBLEM.json (a SchedulingProblem, or a plan JSON with one inside) "
                                    "or a flexible job-shop file.",
                     examples=SOLVE_EXAMPLES)
@@ -96,7 +88,7 @@ EVAL_EXAMPLES = """examples:
 
 
 def evaluate(sub, settings: Settings) -> None:
-    p = add_command(sub, "eval", "evaluate", help="score an adapter on a mission corpus",
+    p = add_command(sub, "eval", "evaluate", help=COMMAND_HELP["eval"],
                     description="Plan every mission of a corpus with an adapter, judge each plan by the corpus "
                                    "README's rules, and report pass/fail per case, accuracy, LLM latency, repair "
                                    "rounds and tokens. The results are also written to a JSON file.",
@@ -122,7 +114,7 @@ DEMO_EXAMPLES = """examples:
 
 
 def demo(sub, settings: Settings) -> None:
-    p = add_command(sub, "demo", "demo", help="plan a mission and build it with simulated workers over Zenoh",
+    p = add_command(sub, "demo", "demo", help=COMMAND_HELP["demo"],
                     description="Plan MISSION, start a Zenoh router, spawn one simulated worker process per agent, "
                                    "dispatch the plan, verify the table and write a rerun recording and a PNG.",
                     examples=DEMO_EXAMPLES)
@@ -157,7 +149,7 @@ WORKER_EXAMPLES = """examples:
 
 
 def worker(sub, settings: Settings) -> None:
-    p = add_command(sub, "worker", "worker", help="run one simulated agent connected over Zenoh",
+    p = add_command(sub, "worker", "worker", help=COMMAND_HELP["worker"],
                     description="Run a simulated arm or person. It takes the world from the planner "
                                    "(tessera/world/layout) unless --world gives a layout file.",
                     examples=WORKER_EXAMPLES)
@@ -192,7 +184,7 @@ SERVE_EXAMPLES = """examples:
 
 
 def serve(sub, settings: Settings) -> None:
-    p = add_command(sub, "serve", "serve", help="run the HTTP service (console, chat, missions, agents)",
+    p = add_command(sub, "serve", "serve", help=COMMAND_HELP["serve"],
                     description="Run the HTTP service: the web console at /, chat and OpenAI-compatible chat "
                                 "completions, missions as resources with SSE events, live agents from Zenoh. "
                                 "Settings also come from TESSERA_* environment variables.",
@@ -218,7 +210,7 @@ def serve(sub, settings: Settings) -> None:
 
 
 def stop_workers(sub, settings: Settings) -> None:
-    p = add_command(sub, "stop-workers", "stop_workers", help="stop the workers a `tessera serve --spawn-workers` started",
+    p = add_command(sub, "stop-workers", "stop_workers", help=COMMAND_HELP["stop-workers"],
                     description="Stop the simulated workers spawned by the service that uses this database "
                                 "(its pool is worker-logs/ beside it). Other workers are left alone.",
                     examples="examples:\n  tessera stop-workers\n  tessera stop-workers --db var/other.db --json\n")
@@ -239,7 +231,7 @@ ROUTER_EXAMPLES = """examples:
 
 
 def router(sub, settings: Settings) -> None:
-    p = add_command(sub, "router", "router", help="run a Zenoh router (for tests and small deployments)",
+    p = add_command(sub, "router", "router", help=COMMAND_HELP["router"],
                     description="Run a Zenoh router. With --zenoh-users it admits only sessions with credentials "
                                 "from that file (Zenoh's usrpwd format, user:password per line) and enforces the "
                                 "world's access rules: who may write what (docs/protocol.md).",
@@ -257,7 +249,7 @@ def router(sub, settings: Settings) -> None:
 
 
 def protocol(sub, settings: Settings) -> None:
-    p = add_command(sub, "protocol", "protocol", help="the Zenoh protocol's JSON Schema",
+    p = add_command(sub, "protocol", "protocol", help=COMMAND_HELP["protocol"],
                     description="Print the JSON Schema of every payload and the key expressions (docs/protocol.md).",
                     examples="examples:\n  tessera protocol --schema > protocol.schema.json\n")
     p.add_argument("--schema", action="store_true", required=True, help="print the JSON Schema")
