@@ -37,6 +37,13 @@ __all__ = [
 ]
 
 SCHEMA_VERSION = "1"
+# CP-SAT's model is integer, 64 bits: a duration, an effort or a weight past these would overflow the
+# objective's sum (or be rounded to nothing) instead of being refused with words. Far above any mission:
+# a task of 11.6 days, a deadline of 31 years; only the weights' ratios matter.
+MAX_DURATION_MS = 10**9
+MAX_DEADLINE_MS = 10**12
+MAX_EFFORT_MILLIPOINTS = 10**9
+MAX_WEIGHT = 1e6
 
 
 class _Data(BaseModel):
@@ -62,11 +69,11 @@ class Source(_Data):
 class Option(_Data):
     agent_id: str
     source_id: str | None = None
-    duration_ms: int = Field(ge=0)
+    duration_ms: int = Field(ge=0, le=MAX_DURATION_MS)
     # Integer for CP-SAT. Problems saved before the rename call it "effort" (same unit), still read.
     # The plugin flags every AliasChoices; the field's own name is the first choice, so it is set by name too.
     effort_millipoints: int = Field(  # type: ignore[pydantic-alias]
-        default=0, ge=0, validation_alias=AliasChoices("effort_millipoints", "effort"),
+        default=0, ge=0, le=MAX_EFFORT_MILLIPOINTS, validation_alias=AliasChoices("effort_millipoints", "effort"),
         description="ergonomic strain, milli-points (1000 = one point of the objective's effort term)",
     )
 
@@ -125,7 +132,7 @@ class Order(_Named):
 class Deadline(_Named):
     kind: Literal["deadline"] = "deadline"
     task_ids: list[str]
-    deadline_ms: int = Field(ge=0)
+    deadline_ms: int = Field(ge=0, le=MAX_DEADLINE_MS)
 
 
 class ExclusiveZones(_Named):
@@ -154,9 +161,9 @@ class Objective(_Data):
     """objective = time_weight * makespan_s + effort_weight * effort_points + balance_weight * imbalance_s,
     where imbalance is the busiest agent's working time minus the least busy one's."""
 
-    time_weight: float = Field(1.0, ge=0)
-    effort_weight: float = Field(0.0, ge=0)
-    balance_weight: float = Field(0.0, ge=0)
+    time_weight: float = Field(1.0, ge=0, le=MAX_WEIGHT)
+    effort_weight: float = Field(0.0, ge=0, le=MAX_WEIGHT)
+    balance_weight: float = Field(0.0, ge=0, le=MAX_WEIGHT)
 
 
 class SchedulingProblem(_Data):

@@ -116,6 +116,26 @@ def test_bad_flags_and_files(capsys, tmp_path):
     assert code == 2 and "not a valid SchedulingProblem" in json.loads(out)["error"]["message"]
 
 
+@pytest.mark.parametrize(("path", "value"), [(("objective", "effort_weight"), 1e308),
+                                           (("objective", "time_weight"), float("inf")),
+                                           (("tasks", 0, "options", 0, "duration_ms"), 10**30)])
+def test_solve_refuses_numbers_the_integer_model_cannot_hold(capsys, tmp_path, path, value):
+    """A weight of 1e308 or a duration of 10**30 overflowed CP-SAT's 64-bit objective: an internal
+    error; now it is refused, saying which field and its bound."""
+    code, out, _ = run(capsys, "plan", "Build the letter L", *FAST, "--json")
+    problem = json.loads(out)["problem"]
+    *parents, last = path
+    node = problem
+    for key in parents:
+        node = node[key]
+    node[last] = value
+    (tmp_path / "p.json").write_text(json.dumps(problem))
+    code, out, _ = run(capsys, "solve", str(tmp_path / "p.json"), *FAST, "--json")
+    message = json.loads(out)["error"]["message"]
+    assert code == 2 and "not a valid SchedulingProblem" in message and str(last) in message
+    assert "less than or equal to" in message
+
+
 def test_interpret_prints_the_spec(capsys):
     code, out, _ = run(capsys, "interpret", "Build the letter L; the human places the corner blocks", "--json")
     spec = json.loads(out)
