@@ -61,8 +61,10 @@ PARSED_ONLY = {
         "a server, runs until stopped",
     "tessera router --listen tcp/127.0.0.1:7447": "a router, runs until stopped (tests/test_zenoh_access.py)",
     "tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users": "a router, runs until stopped",
-    'tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem"':
-        "a router, and a certificate of the user's",
+    'tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem" '
+    '--zenoh-users secrets/zenoh-users': "a router, and a certificate of the user's",
+    "tessera router --listen tcp/0.0.0.0:7447 --insecure":
+        "a router open to the network (tests/test_exposure.py runs it on a held port)",
 }
 
 # Examples that need something from outside the repository, and what stands in for it.

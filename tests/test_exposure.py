@@ -104,3 +104,29 @@ def test_the_new_users_command_writes_the_api_token_too(tmp_path):
     assert out.returncode == 0, out.stderr
     token = (tmp_path / "s" / "tessera-api-token").read_text().strip()
     assert len(token) == 32 and api_token(Settings(api_token_file=tmp_path / "s" / "tessera-api-token")) == token
+
+
+def router(*flags: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "planner_service.cli", "router", *flags], capture_output=True,
+                          text=True, cwd=ROOT, env=ENV, timeout=60)
+
+
+def test_a_router_on_every_interface_without_users_is_refused_in_one_line():
+    """`tessera router --listen tcp/0.0.0.0:7447` routed for anyone in silence; like `serve`, it now
+    refuses before it binds anything."""
+    out = router("--listen", "tcp/0.0.0.0:7447")
+    assert out.returncode == 2, out
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("router: cannot route: the Zenoh router listens on tcp/0.0.0.0:7447")
+    assert "--zenoh-users" in lines[0] and "--insecure" in lines[0]
+
+
+def test_an_insecure_router_warns_then_binds():
+    # Held on loopback, the port makes the bind on 0.0.0.0 fail after the warning: nothing listened.
+    with socket.socket() as held:
+        held.bind(("127.0.0.1", 0))
+        held.listen()
+        port = held.getsockname()[1]
+        out = router("--listen", f"tcp/0.0.0.0:{port}", "--insecure")
+    assert f"WARNING: the Zenoh router listens on tcp/0.0.0.0:{port} with no users file" in out.stdout, out
+    assert out.returncode == 2 and out.stderr.startswith("router: "), out

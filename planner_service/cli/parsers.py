@@ -226,7 +226,8 @@ ROUTER_EXAMPLES = """examples:
   tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users
   tessera serve --zenoh-connect tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users --spawn-workers
   tessera router --print-access-control > acl.json                      # the rules, for zenohd's config
-  tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem"
+  tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem" --zenoh-users secrets/zenoh-users
+  tessera router --listen tcp/0.0.0.0:7447 --insecure                   # open to the network on purpose: warned
 """
 
 
@@ -244,7 +245,11 @@ def router(sub, settings: Settings) -> None:
                       help="write DIR/zenoh-users, one DIR/zenoh-<user> password file per user of the world and "
                            "DIR/zenoh-planner-users (the planner's line alone), with random passwords, and "
                            "DIR/tessera-api-token (the HTTP API's token), and exit")
-    p.add_argument("--zenoh-users", metavar="FILE", help="users file: only these users may join, under the rules")
+    p.add_argument("--zenoh-users", metavar="FILE", help="users file: only these users may join, under the rules; "
+                                                           "required to listen on an address other machines reach")
+    p.add_argument("--insecure", action="store_true",
+                   help="listen on an address other machines reach without a users file (refused otherwise), "
+                        "with a warning at start")
     add_world_flags(p)
 
 

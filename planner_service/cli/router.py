@@ -12,7 +12,7 @@ from agents.credentials import load_users, new_users, write_users
 from agents.errors import AgentsError
 from agents.router import run_router
 from planner_service.execution.world_layout import world_layout
-from planner_service.service.exposure import ExposureError, write_api_token
+from planner_service.service.exposure import ExposureError, open_router, write_api_token
 
 from .options import world
 from .output import EXIT_CANNOT, EXIT_OK, emit_json
@@ -31,6 +31,12 @@ def run(args: argparse.Namespace, console: Console) -> int:
                 console.print(f"wrote {path}")
             console.print(f"wrote {write_api_token(args.new_users)} (the service's API token)")
             return EXIT_OK
+        if exposed := open_router(args.listen, args.zenoh_users):
+            if not args.insecure:
+                print(f"router: cannot route: {exposed}. Give --zenoh-users FILE (`tessera router --new-users DIR` "
+                      "writes one), or pass --insecure to route open anyway", file=sys.stderr)
+                return EXIT_CANNOT
+            console.print(f"[bold red]WARNING: {exposed}[/bold red] (--insecure)")
         access = None
         if args.zenoh_users:
             users = load_users(args.zenoh_users)  # a bad file is a clear error, not zenoh's "invalid format"

@@ -17,7 +17,8 @@ from pathlib import Path
 from planner_service.errors import TesseraError
 from planner_service.settings import Settings
 
-__all__ = ["API_TOKEN_FILE", "ExposureError", "api_token", "is_loopback", "what_is_open", "write_api_token"]
+__all__ = ["API_TOKEN_FILE", "ExposureError", "api_token", "is_loopback", "open_router", "what_is_open",
+           "write_api_token"]
 
 
 API_TOKEN_FILE = "tessera-api-token"  # the name `tessera router --new-users DIR` writes it under
@@ -72,12 +73,19 @@ def what_is_open(settings: Settings, token: str | None) -> list[str]:
         if settings.zenoh_users is None:
             open_parts.append("the Zenoh plane has no users file (--zenoh-users): anyone who reaches the router "
                               "can command the agents")
-    else:
-        router_host = None if settings.zenoh_connect else _endpoint_host(settings.zenoh_listen)
-        if router_host is not None and not is_loopback(router_host) and settings.zenoh_users is None:
-            open_parts.append(f"the Zenoh router listens on {settings.zenoh_listen} with no users file "
-                              "(--zenoh-users): anyone who reaches it can command the agents")
+    elif not settings.zenoh_connect and (router := open_router(settings.zenoh_listen, settings.zenoh_users)):
+        open_parts.append(router)
     return open_parts
+
+
+def open_router(listen: str | None, users_file: Path | str | None) -> str | None:
+    """In words, why a router listening on LISTEN with no users file is open to other machines; None
+    when it is not (a users file, or loopback only)."""
+    host = _endpoint_host(listen)
+    if users_file is not None or host is None or is_loopback(host):
+        return None
+    return (f"the Zenoh router listens on {listen} with no users file (--zenoh-users): anyone who reaches it "
+            "can command the agents")
 
 
 def write_api_token(directory: str | Path) -> Path:
