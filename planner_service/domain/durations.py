@@ -5,7 +5,9 @@ home (another transport empty) that makes every task start and end at the same p
 Robots: a kinematic estimate, trapezoidal velocity profiles for the horizontal moves plus the
 vertical approach and retreat at each end. People: each therblig is normally distributed and the
 plan books the chance-constrained duration mean + sigma * Phi^-1(p_min) of the whole task
-(Lippi et al.), so a person finishes within it with probability p_min.
+(Lippi et al.), so a person finishes within it with probability p_min. A person with a learned model
+(duration_model.py, set on the agent from a store) that has seen them books mean * exp of the p_min
+quantile of its posterior predictive instead; mean and sigma stay the world model's.
 """
 
 from __future__ import annotations
@@ -71,11 +73,15 @@ def _human(agent: Agent, block: Point, cell: Point) -> TaskEstimate:
     )
     mean = sum(m for _, m, _ in parts)
     sigma = math.sqrt(sum(s * s for _, _, s in parts))
-    duration = mean + sigma * NormalDist().inv_cdf(timing.p_min)
+    learned = agent.duration_model
+    if learned is not None and learned.learned:
+        booked = learned.booked_s(mean, timing.p_min)
+    else:
+        booked = max(mean + sigma * NormalDist().inv_cdf(timing.p_min), mean)
     travel = math.dist(home, block) + math.dist(block, cell)
     overreach = sum(max(0.0, math.dist(agent.base_m, p) - effort_model.comfortable_reach_m) for p in (block, cell))
     effort = effort_model.per_task + effort_model.per_m * travel + effort_model.overreach_per_m * overreach
-    return TaskEstimate(max(duration, mean), mean, sigma, effort, parts)
+    return TaskEstimate(booked, mean, sigma, effort, parts)
 
 
 def estimate_task(agent: Agent, block: Point, cell: Point) -> TaskEstimate:

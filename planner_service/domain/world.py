@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
 
 from planner_service.errors import WorldError
 
@@ -161,6 +162,14 @@ class Agent(_Model):
     timing: HumanTiming | None = None
     effort: EffortModel | None = None
     preferences: Preferences = Preferences()
+    # A person's learned duration model (domain/duration_model.py's DurationModel), set from a store
+    # by World.with_duration_models: never part of the world's file, schema or wire form.
+    _duration_model: Any = PrivateAttr(None)
+
+    @property
+    def duration_model(self) -> Any:
+        """The learned DurationModel that books this person's tasks, or None: the world's model."""
+        return self._duration_model
 
     @model_validator(mode="after")
     def _models_match_kind(self) -> Agent:
@@ -205,6 +214,20 @@ class World(_Model):
 
     def agent(self, agent_id: str) -> Agent | None:
         return next((a for a in self.agents if a.id == agent_id), None)
+
+    def with_duration_models(self, models: Mapping[str, Any]) -> World:
+        """A copy whose people book their tasks with these learned models (agent id -> the
+        DurationModel); people without one, and arms, keep the world's model."""
+        out = self.model_copy(deep=True)
+        for agent in out.agents:
+            model = models.get(agent.id)
+            if agent.kind == "human" and model is not None:
+                agent._duration_model = model
+        return out
+
+    def duration_models(self) -> dict[str, Any]:
+        """The learned models its people book with, by agent id."""
+        return {a.id: a.duration_model for a in self.agents if a.duration_model is not None}
 
     def agents_of(self, kind: str) -> list[Agent]:
         return [a for a in self.agents if a.kind == kind]

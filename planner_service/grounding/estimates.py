@@ -11,7 +11,10 @@ How an answer is used (docs/protocol.md says the same to agent writers):
 - a manipulator's `duration_s > 0` is the duration booked;
 - a person's `duration_s > 0` is their mean: the plan books it plus the chance margin
   sigma * Phi^-1(p_min) of the planner's model of that person, as for the built-in mean;
-- `duration_s` 0, or no answer in time, leaves the built-in model's duration (domain/durations.py).
+- `duration_s` 0, or no answer in time, leaves the built-in model's duration (domain/durations.py);
+- a person whose learned model (domain/duration_model.py) has seen them books its posterior's p_min
+  quantile whatever they answer about the duration (their observed times supersede their own
+  estimate; `feasible: false` still removes the option): 'learned'.
 """
 
 from __future__ import annotations
@@ -88,7 +91,10 @@ Estimator = Callable[[list[EstimateQuery]], EstimateTable]
 
 
 def booked_duration_s(agent: Agent, built_in: TaskEstimate, answer: AgentEstimate | None) -> tuple[float, str]:
-    """The duration an option books, and where it came from: 'estimate' or 'built-in'."""
+    """The duration an option books, and where it came from: 'estimate', 'learned' or 'built-in'."""
+    learned = agent.duration_model
+    if agent.kind == "human" and learned is not None and learned.learned:
+        return built_in.duration_s, "learned"
     if answer is None or not answer.feasible or not answer.duration_s > 0 or answer.duration_s == float("inf"):
         return built_in.duration_s, "built-in"
     if agent.kind == "human":
@@ -108,12 +114,17 @@ def duration_notes(agents: Iterable[Agent], used: Iterable[tuple[str, str]], dec
     notes = []
     for agent in agents:
         own, model = counts[(agent.id, "estimate")], counts[(agent.id, "built-in")]
-        if not own and not model and not refusals[agent.id]:
+        learned = counts[(agent.id, "learned")]
+        if not own and not model and not learned and not refusals[agent.id]:
             continue
         parts = []
         if own:
             what = "its mean plus the chance margin" if agent.kind == "human" else "its duration"
             parts.append(f"{own} option{'s' if own != 1 else ''} from {agent.id}'s own estimate ({what})")
+        if learned:
+            seen = len(agent.duration_model.observations) if agent.duration_model is not None else 0
+            parts.append(f"{learned} option{'s' if learned != 1 else ''} from {agent.id}'s learned model "
+                         f"({seen} task{'s' if seen != 1 else ''} observed)")
         if model:
             parts.append(f"{model} from the built-in model (no duration from {agent.id} within {timeout_s:g} s)")
         notes.append(f"durations of {agent.id}: " + "; ".join(parts) if parts else f"durations of {agent.id}: none booked")

@@ -142,6 +142,8 @@ def build_problem(spec: MissionSpec, cap: Capability, agents: list[Agent], targe
     tasks += _clear_tasks(plan, world, agents)
     if cap.estimates is not None:
         notes += duration_notes(agents, booked_from, _declines(agents, cap.estimates), cap.estimates.timeout_s)
+    elif any(origin == "learned" for _, origin in booked_from):  # a store's learned models, no agents asked
+        notes += duration_notes(agents, [b for b in booked_from if b[1] == "learned"], [], 0.0)
     present = {t.id for t in tasks}
     # A limit on how many blocks an agent places counts placements, not the clears (when there are any).
     places = None if not plan.clears else [t.id for t in tasks if t.id not in {c.task_id for c in plan.clears}]
