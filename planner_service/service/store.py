@@ -3,7 +3,10 @@
 Conversations and their messages, missions with their spec, plan and status, an append-only event
 log (each task event stored exactly once, whatever the bus delivers twice), and the table: the last
 accepted pose of every block, whatever mission (or none) moved it, kept as long as the table
-stands, not as long as a mission. A restarted service reads everything back from here.
+stands, not as long as a mission; and every task a person finished, with how long it took and the
+world model's mean for it (`duration_observations`), from which their learned duration model is
+rebuilt (domain/duration_model.py), kept across missions until `tessera agents reset`. A restarted
+service reads everything back from here.
 
 The schema has a version (`PRAGMA user_version`). Opening a database of an older version migrates
 it in one transaction, so a crash half-way leaves it as it was; a database of a newer Tessera is
@@ -43,11 +46,12 @@ from typing import Any
 from planner_service.domain.status import MissionStatus
 from planner_service.errors import TesseraError
 
-__all__ = ["SCHEMA_VERSION", "MissionRow", "Store", "StoreError", "StoreFull", "StoreLocked", "TablePose", "lock_path"]
+__all__ = ["SCHEMA_VERSION", "DurationRow", "MissionRow", "Store", "StoreError", "StoreFull", "StoreLocked", "TablePose", "lock_path"]
 
 # 0: no version (poses in block_poses, one set per mission); 1: the table outlives missions (table_poses);
-# 2: conversations have an owner (the caller that started them; NULL: older, anyone with the id).
-SCHEMA_VERSION = 2
+# 2: conversations have an owner (the caller that started them; NULL: older, anyone with the id);
+# 3: people's observed task durations (duration_observations), for their learned duration models.
+SCHEMA_VERSION = 3
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS conversations (
@@ -95,6 +99,18 @@ CREATE TABLE IF NOT EXISTS table_poses (
     version INTEGER NOT NULL DEFAULT 0,
     updated REAL NOT NULL
 );
+CREATE TABLE IF NOT EXISTS duration_observations (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    agent_id TEXT NOT NULL,
+    mission_id TEXT NOT NULL DEFAULT '',
+    task_id TEXT NOT NULL DEFAULT '',
+    took_s REAL NOT NULL,
+    mean_s REAL NOT NULL,
+    start_s REAL,
+    end_s REAL,
+    created REAL NOT NULL
+);
+CREATE UNIQUE INDEX IF NOT EXISTS duration_once ON duration_observations(agent_id, mission_id, task_id);
 """
 
 
@@ -145,6 +161,21 @@ class MissionRow:
     plan: dict | None
     created: float
     updated: float
+
+
+@dataclass(frozen=True)
+class DurationRow:
+    """One task a person finished: how long it took, the world model's mean for it, and when it
+    started and ended on its mission's plan clock (None: not known)."""
+
+    agent_id: str
+    mission_id: str
+    task_id: str
+    took_s: float
+    mean_s: float
+    start_s: float | None
+    end_s: float | None
+    created: float
 
 
 class Store:
@@ -382,6 +413,32 @@ class Store:
                               (mission_id,)).fetchall()
         return {r["block_id"]: TablePose(r["block_id"], json.loads(r["pose"]), r["moved_by"], r["mission_id"],
                                          r["version"], r["updated"]) for r in rows}
+
+    # --- people's durations ---------------------------------------------------------------------
+
+    def add_duration(self, agent_id: str, took_s: float, mean_s: float, *, mission_id: str = "", task_id: str = "",
+                     start_s: float | None = None, end_s: float | None = None) -> bool:
+        """Keep one observed task duration; False if this (agent, mission, task) was already kept
+        (a resumed mission reports its done tasks again)."""
+        cur = self._exec(
+            "INSERT OR IGNORE INTO duration_observations(agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, "
+            "created) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+            (agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, time.time()))
+        return bool(cur.rowcount)
+
+    def durations(self, agent_id: str | None = None) -> list[DurationRow]:
+        """The observed durations, oldest first; of one agent, or of everyone."""
+        if agent_id is None:
+            rows = self._exec("SELECT * FROM duration_observations ORDER BY seq").fetchall()
+        else:
+            rows = self._exec("SELECT * FROM duration_observations WHERE agent_id = ? ORDER BY seq",
+                              (agent_id,)).fetchall()
+        return [DurationRow(r["agent_id"], r["mission_id"], r["task_id"], r["took_s"], r["mean_s"], r["start_s"],
+                            r["end_s"], r["created"]) for r in rows]
+
+    def reset_durations(self, agent_id: str) -> int:
+        """Forget what was observed of this agent (its model is the world's again); how many went."""
+        return self._exec("DELETE FROM duration_observations WHERE agent_id = ?", (agent_id,)).rowcount
 
 
 def _has_table(db: sqlite3.Connection, name: str) -> bool:

@@ -1,0 +1,58 @@
+"""The people a store has seen: their learned duration models, rebuilt from the store's observed
+durations on the world's model (domain/duration_model.py), and the view of one agent that
+`GET /v1/agents/{id}` and `tessera agents show` give.
+
+An observation is kept only for a person of the world (an arm's durations are its kinematic
+estimate, re-checked by simulation, not learned here). The model is rebuilt from the world's prior
+and every observation in order on each read: a store keeps what was seen, never a posterior that a
+changed world model would leave stale.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from planner_service.domain.duration_model import DurationModel, Observation
+from planner_service.domain.world import Agent, World
+
+from .store import Store
+
+__all__ = ["agent_view", "duration_models", "learned_world", "model_of"]
+
+
+def model_of(agent: Agent, store: Store | None) -> DurationModel | None:
+    """A person's model: the world's prior, updated by what the store saw of them; None for an arm."""
+    if agent.kind != "human" or agent.timing is None:
+        return None
+    rows = store.durations(agent.id) if store is not None else []
+    return DurationModel.from_timing(agent.timing, [Observation(r.took_s, r.mean_s) for r in rows])
+
+
+def duration_models(store: Store, world: World) -> dict[str, DurationModel]:
+    """Every person's model, by agent id."""
+    out = {}
+    for agent in world.agents:
+        model = model_of(agent, store)
+        if model is not None:
+            out[agent.id] = model
+    return out
+
+
+def learned_world(world: World, store: Store) -> World:
+    """The world whose people book with what the store learned of them."""
+    return world.with_duration_models(duration_models(store, world))
+
+
+def agent_view(world: World, store: Store | None, agent_id: str) -> dict[str, Any] | None:
+    """`{"id", "kind", "model": {"prior", "posterior", "observations", ...}, "preferences": []}`, or
+    None if the world has no such agent."""
+    agent = world.agent(agent_id)
+    if agent is None:
+        return None
+    model = model_of(agent, store)
+    if model is None:
+        shown: dict[str, Any] = {"kind": "kinematic estimate (not learned)", "prior": None, "posterior": None,
+                                 "observations": 0}
+    else:
+        shown = model.to_json()
+    return {"id": agent.id, "kind": agent.kind, "model": shown, "preferences": []}
