@@ -17,6 +17,16 @@ from .parsers import DEFAULT_MISSION
 __all__ = ["run"]
 
 
+def _store(path):
+    """A service database (made if new): the people book with what it learned, and it learns more."""
+    from planner_service.service.store import Store, StoreError
+
+    try:
+        return Store(path)
+    except StoreError as exc:
+        raise WorldError(str(exc)) from None
+
+
 def run(args: argparse.Namespace, console: Console) -> int:
     saved = None
     if args.plan_file is not None:
@@ -29,9 +39,14 @@ def run(args: argparse.Namespace, console: Console) -> int:
     the_world = saved.world if saved else world(args)
     threshold = next(t for t in (args.replan_threshold, args.settings.replan_threshold, the_world.replan_threshold,
                                  DEFAULT_REPLAN_THRESHOLD) if t is not None)
-    demo = run_demo(args.mission or DEFAULT_MISSION, the_world, out_dir=args.out, speed=args.speed,
-                    listen=args.zenoh_listen, parameters=parameters(args), seed=args.seed, console=console,
-                    quiet=args.json, saved_plan=saved, faults=args.fault, replan_threshold=threshold)
+    store = _store(args.db) if args.db is not None else None
+    try:
+        demo = run_demo(args.mission or DEFAULT_MISSION, the_world, out_dir=args.out, speed=args.speed,
+                        listen=args.zenoh_listen, parameters=parameters(args), seed=args.seed, console=console,
+                        quiet=args.json, saved_plan=saved, faults=args.fault, replan_threshold=threshold, store=store)
+    finally:
+        if store is not None:
+            store.close()
     if args.json:
         emit_json(demo.to_json())
     return EXIT_OK if demo.verified else EXIT_CANNOT

@@ -49,6 +49,8 @@ from planner_service.interpret.interpreter import interpret
 from planner_service.interpret.llm import OfflineModel
 from planner_service.pipeline import plan
 from planner_service.render import plan_view, schedule_view
+from planner_service.service.people import keep_observation, learned_world
+from planner_service.service.store import Store
 from planner_service.service.worker_pool import spawn_workers, stop_workers
 from sim.errors import SimError
 
@@ -229,10 +231,15 @@ def run_demo(
     saved_plan: StoredPlan | None = None,
     faults: list[FaultSpec] = (),
     replan_threshold: float = DEFAULT_REPLAN_THRESHOLD,
+    store: Store | None = None,
 ) -> DemoResult:
+    """`store`: a service database whose learned durations the people book with (service/people.py),
+    and which keeps every task a person finishes here, for the next plan."""
     started = time.monotonic()
     console = console or Console()
     world = saved_plan.world if saved_plan is not None else world
+    if store is not None:
+        world = learned_world(world, store)
     team = _team(mission, saved_plan, world)
     out_dir.mkdir(parents=True, exist_ok=True)
     layout = world_layout(world)
@@ -283,7 +290,9 @@ def run_demo(
         dispatcher = Dispatcher(bus, result, mission_id=mission_id, speed=speed, on_update=update, health=health,
                                 on_start=lambda: recorder.start(rows), hooks=[fault_hook(injector)], table=table,
                                 replan_threshold=replan_threshold,
-                                repair_parameters=_repair_parameters(parameters))
+                                repair_parameters=_repair_parameters(parameters),
+                                on_done=None if store is None else lambda record, took_s: keep_observation(
+                                    store, world, mission_id, record, took_s))
         if quiet:
             report = dispatcher.run()
         else:

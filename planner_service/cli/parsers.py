@@ -50,7 +50,8 @@ def plan(sub, settings: Settings) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object (the documented contract)")
     p.add_argument("--db", type=Path, default=None, metavar="PATH",
                    help="plan for the table this service database holds (where its blocks stand now): blocks on "
-                        "the target's cells stay, others are cleared first; without it, every block is in its stock")
+                        "the target's cells stay, others are cleared first; without it, every block is in its stock; "
+                        "its people book with what it learned of their durations (`tessera agents show`)")
 
 
 INTERPRET_EXAMPLES = """examples:
@@ -118,6 +119,7 @@ DEMO_EXAMPLES = """examples:
   tessera demo "Spell HI" --grid 12x8 --blocks 30 --json
   tessera demo --robots 2 --fault kill:r1@3done        # r2 takes over r1's cells
   tessera plan "Build the letter L" --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,2@2done
+  tessera demo --db var/people.db --fault slow:h1:1.4@0s   # h1's times are kept; the next --db demo books them
 """
 
 
@@ -143,6 +145,9 @@ def demo(sub, settings: Settings) -> None:
                    help="real-time factor of the workers, or 'max' (default 2)")
     p.add_argument("--zenoh-listen", default=DEFAULT_ENDPOINT, metavar="EP",
                    help=f"router endpoint (default {DEFAULT_ENDPOINT})")
+    p.add_argument("--db", type=Path, default=None, metavar="PATH",
+                   help="a service database (made if new): the people book with the durations it learned of them, "
+                        "and every task they finish here is kept in it (`tessera agents show`); without it, the priors")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(settings=settings)
 
@@ -263,5 +268,26 @@ def protocol(sub, settings: Settings) -> None:
     p.add_argument("--schema", action="store_true", required=True, help="print the JSON Schema")
 
 
+AGENTS_EXAMPLES = """examples:
+  tessera agents show h1 --db var/tessera.db          # h1's learned duration model and preferences
+  tessera agents show h1 --db var/tessera.db --json   # what GET /v1/agents/h1 answers
+  tessera agents reset h1 --db var/tessera.db         # forget what was observed of h1 (the world's model again)
+"""
+
+
+def agents(sub, settings: Settings) -> None:
+    p = add_command(sub, "agents", "agents", help="show or reset what a service database learned of an agent",
+                    description="Show an agent of the world with its learned duration model (prior, posterior, "
+                                   "observations) from a service database, or reset it to the world's model.",
+                    examples=AGENTS_EXAMPLES)
+    p.add_argument("action", choices=["show", "reset"], help="show the agent, or forget what was observed of it")
+    p.add_argument("agent_id", metavar="ID", help="agent id, as in the world (h1, r1, ...)")
+    p.add_argument("--db", type=Path, default=None, metavar="PATH",
+                   help=f"the service's SQLite file (default {settings.db_path})")
+    add_world_flags(p)
+    p.add_argument("--json", action="store_true", help="print the agent as GET /v1/agents/{id} does")
+    p.set_defaults(settings=settings)
+
+
 # In the order `tessera --help` lists them.
-COMMANDS = (plan, interpret, solve, evaluate, demo, worker, serve, stop_workers, router, protocol)
+COMMANDS = (plan, interpret, solve, evaluate, demo, worker, serve, stop_workers, agents, router, protocol)

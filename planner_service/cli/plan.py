@@ -1,5 +1,6 @@
 """`tessera plan MISSION`: interpret, ground, solve, check, and print the team plan; with `--db`, for
-the table a service's database has (the blocks where they stand), not for an empty table."""
+the table a service's database has (the blocks where they stand), not for an empty table, and with
+the people's durations it learned (service/people.py), not the world's priors."""
 
 from __future__ import annotations
 
@@ -19,10 +20,12 @@ __all__ = ["run", "stored_table"]
 
 
 def stored_table(path: Path, the_world):
-    """The live table as a service stored it, for this world; a WorldError says why it cannot be read."""
+    """The live table as a service stored it, for this world, and the world with what it learned of
+    its people; a WorldError says why it cannot be read."""
     from agents.protocol import BlockPose, read
     from planner_service.errors import WorldError
     from planner_service.execution.live_table import LiveTable
+    from planner_service.service.people import learned_world
     from planner_service.service.store import Store, StoreError
 
     if not path.exists():
@@ -38,17 +41,18 @@ def stored_table(path: Path, the_world):
                 table.update(read(BlockPose, {k: v for k, v in row.pose.items() if k not in ("schema_version",)}))
             except ValueError:
                 continue  # a pose this world cannot hold: the service keeps such poses out of its table too
-        return table.snapshot()
+        return table.snapshot(), learned_world(the_world, store)
     finally:
         store.close()
 
 
 def run(args: argparse.Namespace, console: Console) -> int:
-    table = None
+    table, learned = None, None
     if args.db is not None:
-        table = stored_table(args.db, world(args))
+        table, learned = stored_table(args.db, world(args))
     result = with_mission_adapter(args, lambda model, the_world, max_repairs: plan_async(
-        args.mission, the_world, model=model, parameters=parameters(args), max_repairs=max_repairs, table=table))
+        args.mission, learned or the_world, model=model, parameters=parameters(args), max_repairs=max_repairs,
+        table=table))
     if args.json:
         emit_json(result.to_json())
     else:

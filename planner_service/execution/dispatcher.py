@@ -137,6 +137,7 @@ class Dispatcher:
         on_event: Callable[[TaskEvent], None] | None = None,
         on_pose: Callable[[BlockPose], None] | None = None,
         on_plan: Callable[[PlanUpdate], None] | None = None,
+        on_done: Callable[[TaskRecord, float], None] | None = None,
         on_start: Callable[[], None] | None = None,
         hooks: list[Callable[[Dispatcher], None]] | None = None,
         gate: PoseGate | None = None,
@@ -161,6 +162,8 @@ class Dispatcher:
         self.on_event = on_event or (lambda e: None)
         self.on_pose = on_pose or (lambda p: None)
         self.on_plan = on_plan or (lambda u: None)
+        # A task confirmed done, with the plan seconds it took: a person's learned model keeps it.
+        self.on_done = on_done or (lambda r, took: None)
         self.on_start = on_start or (lambda: None)
         self.hooks = hooks or []
         self.table = table if table is not None else LiveTable(self.world)
@@ -483,6 +486,9 @@ class Dispatcher:
         return record.booked_s
 
     def _done(self, record: TaskRecord, event: TaskEvent, at: float) -> None:
+        # Whether its time was seen, not stood in for by its booking (a person's learned model keeps only those).
+        record.took_seen = record.plan_start_s is not None if self.paced else (
+            record.sim_started_s is not None and event.sim_time_s > record.sim_started_s)
         if record.plan_start_s is None:  # its 'started' was lost
             record.plan_start_s = self._plan_start(record, at) if not self.paced else round(
                 self.clock.mission_s(at) - record.booked_s, 3)
@@ -497,6 +503,7 @@ class Dispatcher:
     def confirm(self, record: TaskRecord) -> None:
         took, record.done_at = record.done_took_s or record.booked_s, None
         self.state.move(record, TaskStatus.DONE)
+        self.on_done(record, took)
         self.carry_out(self.adaptation.task_done(record, took))
 
     # --- repairs ------------------------------------------------------------------------------

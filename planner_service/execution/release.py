@@ -63,10 +63,12 @@ def assignment(d: Dispatcher, record: TaskRecord) -> TaskAssignment | ClearAssig
             return None
         record.stock_id, record.destination_m = destination
         estimate = estimate_task(agent, block_xy, record.destination_m)
+        record.mean_s = estimate.mean_s
         return ClearAssignment(**common, destination_m=record.destination_m, stock_id=record.stock_id,
                                therbligs=_therbligs(estimate))
     cell_xy = d.world.grid.cell_center_m(record.cell)
     estimate = estimate_task(agent, block_xy, cell_xy)
+    record.mean_s = estimate.mean_s  # from where the block lies now: what the agent is asked to do
     return TaskAssignment(**common, cell=record.cell, cell_position_m=cell_xy, therbligs=_therbligs(estimate))
 
 

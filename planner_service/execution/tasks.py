@@ -79,6 +79,8 @@ class TaskRecord:
     plan_end_s: float | None = None
     done_at: float | None = None     # wall clock a 'done' arrived that the table has not confirmed yet
     done_took_s: float | None = None
+    took_seen: bool = False          # done_took_s was observed, not its booking standing in for a lost event
+    mean_s: float | None = None      # the world model's mean for it as last sent (a person's learned model's yardstick)
 
     @property
     def task_id(self) -> str:
@@ -131,4 +133,5 @@ def transition(record: TaskRecord, to: TaskStatus, stamp: int, *, resend: bool =
         record.sent_at, record.sends, record.released_s = None, 0, None
         record.started_s = record.sim_started_s = record.plan_start_s = None
         record.done_at = record.done_took_s = None
+        record.took_seen = False
     record.status, record.stamp = to, stamp

@@ -58,6 +58,7 @@ from planner_service.pipeline import PlanResult, plan_async
 
 from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission
 from .offload import Offload, Priority
+from .people import keep_observation, learned_world
 from .plan_memo import PlanMemo
 from .store import MissionRow, Store, TablePose
 
@@ -275,6 +276,8 @@ class MissionManager:
         work (its log records the repair, said as `follow_up`, the words that asked for it). Nothing
         here blocks the event loop."""
         world, note, profiles = await asyncio.to_thread(self.live_world)  # Zenoh queries
+        # Its people book with what the store learned of them (service/people.py): SQLite, off the loop.
+        world = await asyncio.to_thread(learned_world, world, self.store)
         table = self.table.snapshot()  # the mission is planned for the blocks where they are now
         adapter = self.model_factory()
         # Before allocating, the connected agents say what they can do and how long it takes; one
@@ -306,7 +309,9 @@ class MissionManager:
         inputs = [text, reading.intent, reading.new_mission, reading.answer, reading.deterministic, adapter,
                   self.max_repairs, world.model_dump(mode="json"), self.parameters.model_dump(mode="json"),
                   table.version, repr(sorted(table.spots.items())),
-                  sorted(scope.fingerprints.items()) if scope else None, self.estimates.sessions(agents)]
+                  sorted(scope.fingerprints.items()) if scope else None, self.estimates.sessions(agents),
+                  # not in the world's dump: a person's learned model changes their bookings, not the world
+                  sorted((a, m.to_json()) for a, m in world.duration_models().items())]
         return hashlib.sha256(json.dumps(inputs, sort_keys=True, default=repr).encode()).hexdigest()
     def _said(self, mission_id: str, words: str, result: PlanResult) -> str:
         """The follow-up and what it adds to the mission as it stood: the why of its repair."""
@@ -435,8 +440,11 @@ class MissionManager:
             # The log keeps each task event once; every plan update is a new entry.
             self._log(mission_id, "plan_update", data, event=f"revision {update.revision} {uuid.uuid4().hex[:8]}")
 
+        def on_done(record, took_s: float) -> None:
+            keep_observation(self.store, plan.world, mission_id, record, took_s)
+
         dispatcher = Dispatcher(self.bus, plan, mission_id=mission_id, speed=self.speed, on_event=on_event,
-                                on_pose=on_pose, on_plan=on_plan, table=self.table, gate=self.gate,
+                                on_pose=on_pose, on_plan=on_plan, on_done=on_done, table=self.table, gate=self.gate,
                                 replan_threshold=self.replan_threshold,
                                 repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}),
                                 sessions=self.sessions)

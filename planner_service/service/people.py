@@ -10,14 +10,31 @@ changed world model would leave stale.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from planner_service.domain.duration_model import DurationModel, Observation
 from planner_service.domain.world import Agent, World
 
 from .store import Store
 
-__all__ = ["agent_view", "duration_models", "learned_world", "model_of"]
+if TYPE_CHECKING:
+    from planner_service.execution.tasks import TaskRecord
+
+__all__ = ["agent_view", "duration_models", "keep_observation", "learned_world", "model_of"]
+
+
+def keep_observation(store: Store, world: World, mission_id: str, record: TaskRecord, took_s: float) -> bool:
+    """A task confirmed done: keep how long it took, if a person of the world did it and its time
+    is one they were seen to take (a task done while the service was away, or whose 'done' stood for
+    its booking, says nothing of their pace). False when nothing was kept."""
+    agent = world.agent(record.agent_id)
+    if agent is None or agent.kind != "human" or record.mean_s is None or not record.took_seen:
+        return False
+    observation = Observation(took_s, record.mean_s)
+    if not observation.usable:
+        return False
+    return store.add_duration(agent.id, took_s, record.mean_s, mission_id=mission_id, task_id=record.wire_id,
+                              start_s=record.plan_start_s, end_s=record.plan_end_s)
 
 
 def model_of(agent: Agent, store: Store | None) -> DurationModel | None:

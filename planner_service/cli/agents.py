@@ -1,0 +1,72 @@
+"""`tessera agents show|reset ID --db PATH`: an agent of the world with what a service's database
+learned of it (service/people.py: the same view as `GET /v1/agents/{id}`), or that learning
+forgotten, so that the agent books with the world's model again."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from rich.console import Console
+
+from .options import world
+from .output import EXIT_OK, emit_json
+
+__all__ = ["run"]
+
+
+def run(args: argparse.Namespace, console: Console) -> int:
+    from planner_service.errors import WorldError
+    from planner_service.service.people import agent_view
+    from planner_service.service.store import Store, StoreError
+
+    the_world = world(args)
+    path = args.db or args.settings.db_path
+    if the_world.agent(args.agent_id) is None:
+        raise WorldError(f"no agent {args.agent_id} in the world (its agents: {', '.join(a.id for a in the_world.agents)})")
+    if not path.exists():
+        raise WorldError(f"there is no database {path} (a service's, from `tessera serve --db PATH`)")
+    try:
+        store = Store(path)
+    except StoreError as exc:
+        raise WorldError(str(exc)) from None
+    try:
+        if args.action == "reset":
+            forgot = store.reset_durations(args.agent_id)
+        view = agent_view(the_world, store, args.agent_id)
+    finally:
+        store.close()
+    assert view is not None  # the agent is in the world (checked above)
+    if args.action == "reset":
+        if args.json:
+            emit_json({"reset": args.agent_id, "observations_forgotten": forgot, "agent": view})
+        else:
+            console.print(f"{args.agent_id}: forgot {forgot} observed task{'s' if forgot != 1 else ''}; "
+                          "its tasks book with the world's model again")
+        return EXIT_OK
+    if args.json:
+        emit_json(view)
+    else:
+        console.print(_words(view))
+    return EXIT_OK
+
+
+def _words(view: dict) -> str:
+    model = view["model"]
+    lines = [f"{view['id']} ({view['kind']})"]
+    if model["posterior"] is None:
+        lines.append(f"  durations: {model['kind']}")
+    else:
+        prior, post = model["prior"], model["posterior"]
+        lines.append(f"  durations: {model['kind']}")
+        lines.append(f"  observed tasks: {model['observations']}")
+        lines.append(f"  pace (median over the world's mean): {model['pace']:.2f}x"
+                     f"  (prior {math.exp(prior['mu']):.2f}x)")
+        spread = math.sqrt(post["beta"] / (post["alpha"] - 1)) if post["alpha"] > 1 else math.inf
+        lines.append(f"  spread (sigma of log-duration): {spread:.3f}")
+        booked = model["booked_factor"]
+        lines.append(f"  booked at p_min {model['p_min']:g}: "
+                     + (f"{booked:.2f}x the world's mean" if booked is not None else "the world's model (nothing observed)"))
+    prefs = view["preferences"]
+    lines.append("  preferences: " + ("; ".join(str(p) for p in prefs) if prefs else "none"))
+    return "\n".join(lines)
