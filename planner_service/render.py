@@ -250,4 +250,10 @@ def describe_plan(result: PlanResult) -> str:
     if rules:
         text += f" Rules: {rules}."
     text += f" It takes {s.makespan_s:.1f} s ({proof})."
+    for agent in result.world.agents:  # a person booked from their learned model: said, with what it learned
+        model = agent.duration_model
+        if (agent.id in cells or agent.id in clears) and model is not None and model.learned:
+            seen = len(model.observations)
+            text += (f" {agent.id}'s tasks are booked from {seen} task{'s' if seen != 1 else ''} observed of them "
+                     f"({model.pace():.2f}x the model's times, {model.booked_factor():.2f}x at p_min {model.p_min:g}).")
     return text

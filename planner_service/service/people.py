@@ -20,7 +20,12 @@ from .store import Store
 if TYPE_CHECKING:
     from planner_service.execution.tasks import TaskRecord
 
-__all__ = ["agent_view", "duration_models", "keep_observation", "learned_world", "model_of"]
+__all__ = ["PLAUSIBLE_RATIO", "agent_view", "duration_models", "keep_observation", "learned_world", "model_of"]
+
+# A task's time over the world model's mean that a person can take. Beyond it the time is not theirs
+# (a 'done' confirmed long after, events of a worker whose clock the service does not share): kept
+# out, since one such value in a log-normal model moves the posterior more than a mission of true ones.
+PLAUSIBLE_RATIO = (0.25, 4.0)
 
 
 def keep_observation(store: Store, world: World, mission_id: str, record: TaskRecord, took_s: float) -> bool:
@@ -31,7 +36,7 @@ def keep_observation(store: Store, world: World, mission_id: str, record: TaskRe
     if agent is None or agent.kind != "human" or record.mean_s is None or not record.took_seen:
         return False
     observation = Observation(took_s, record.mean_s)
-    if not observation.usable:
+    if not observation.usable or not PLAUSIBLE_RATIO[0] <= took_s / record.mean_s <= PLAUSIBLE_RATIO[1]:
         return False
     return store.add_duration(agent.id, took_s, record.mean_s, mission_id=mission_id, task_id=record.wire_id,
                               start_s=record.plan_start_s, end_s=record.plan_end_s)
