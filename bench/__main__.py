@@ -1,4 +1,4 @@
-"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|all] [--save]`:
+"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|all] [--save]`:
 run the benchmarks and write their figures: to bench/results/ (tracked, what the README quotes) only
 with --save, else to eval-results/bench/; the last line says where.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
@@ -25,7 +25,7 @@ import cp_models as cp
 from bench.results_dir import add_save_flag, results_dir
 
 ROOT = Path(__file__).resolve().parent.parent
-KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup")
+KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup", "people")
 
 console = Console()
 
@@ -104,6 +104,10 @@ def _run(which: set[str], args: argparse.Namespace, results: dict, folder: Path)
         from bench.startup import bench_startup
 
         results["startup"] = bench_startup(runs=args.startup_runs, limit_runs=args.limit_runs, limit_s=args.time_limit)
+    if "people" in which:
+        from bench.people import bench_people
+
+        results["people"] = bench_people(seeds=args.seeds, time_limit_s=min(args.time_limit, 2.0))
     if "soak" in which:
         from bench.soak import DEFAULT_SCENARIOS, bench_soak
 
@@ -132,6 +136,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--corpus-sample-every", type=int, default=12, metavar="K",
                         help="latency: every K-th planned corpus mission in a fresh process (default 12)")
     parser.add_argument("--latency-runs", type=int, default=10, help="adapt: in-process runs per world (default 10)")
+    parser.add_argument("--seeds", type=int, default=5, help="people: seeds, each a sequence of missions (default 5)")
     add_save_flag(parser)
     parser.add_argument("--startup-runs", type=int, default=7, help="startup: fresh processes per figure (default 7)")
     parser.add_argument("--limit-runs", type=int, default=3,

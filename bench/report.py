@@ -196,6 +196,12 @@ def _adapt(data: dict) -> list[str]:
     return markdown(data)
 
 
+def _people(data: dict) -> list[str]:
+    from bench.people import markdown
+
+    return markdown(data)
+
+
 def _soak(data: dict) -> list[str]:
     from bench.soak import markdown
 
@@ -210,7 +216,7 @@ def _startup(data: dict) -> list[str]:
 
 SECTIONS = {"latency": _latency, "big_plan": _big_plan, "latency_corpus": _latency_corpus, "scaling": _scaling, "big": _big, "fjsp": _fjsp,
             "sim": _sim, "demo": _demo, "estimates": _estimates, "security": _security, "adapt": _adapt,
-            "soak": _soak, "startup": _startup}
+            "soak": _soak, "startup": _startup, "people": _people}
 
 
 def write_markdown(results: dict) -> str:
