@@ -62,32 +62,41 @@ def _oracle(world: World) -> World:
     return world.with_duration_models({"h1": DurationModel(prior, person.timing.p_min, (Observation(PACE, 1.0),))})
 
 
-def _mission(text: str, world: World, planner: str, store: Store | None, rng: random.Random,
-             parameters: cp.SolveParameters) -> dict:
-    planned_world = {"fixed": lambda: world, "oracle": lambda: _oracle(world),
-                     "learned": lambda: learned_world(world, store)}[planner]()
+def _mission(text: str, world: World, planner: str, store: Store | None, rng: random.Random, parameters: cp.SolveParameters) -> dict:
+    planned_world = {"fixed": lambda: world, "oracle": lambda: _oracle(world), "learned": lambda: learned_world(world, store)}[planner]()
     result = plan(text, planned_world, parameters=parameters)
     hub, stop = InMemoryBus.Hub(), threading.Event()
-    agents = [NoisyPerson(InMemoryBus(hub), a.id, a.kind, rng=rng) if a.kind == "human"
-              else InstantAgent(InMemoryBus(hub), a.id, a.kind) for a in world.agents]
+    agents = [
+        NoisyPerson(InMemoryBus(hub), a.id, a.kind, rng=rng) if a.kind == "human" else InstantAgent(InMemoryBus(hub), a.id, a.kind)
+        for a in world.agents
+    ]
     for agent in agents:
         threading.Thread(target=agent.run, args=(stop,), daemon=True).start()
     mission_id = f"m-{rng.getrandbits(32):08x}"
     on_done = (lambda record, took_s: keep_observation(store, world, mission_id, record, took_s)) if store else None
     try:
-        report = Dispatcher(InMemoryBus(hub), result, mission_id=mission_id, speed=0, deadline_s=600,
-                            on_done=on_done,
-                            repair_parameters=cp.SolveParameters(time_limit_s=1.0, workers=2, seed=0)).run(
-            wait_for_agents_s=10)
+        report = Dispatcher(
+            InMemoryBus(hub),
+            result,
+            mission_id=mission_id,
+            speed=0,
+            deadline_s=600,
+            on_done=on_done,
+            repair_parameters=cp.SolveParameters(time_limit_s=1.0, workers=2, seed=0),
+        ).run(wait_for_agents_s=10)
     finally:
         stop.set()
     person = [r for r in report.tasks if r.agent_id == "h1" and r.done_took_s is not None]
     planned, executed = result.schedule.makespan_s, report.executed_makespan_s
-    return {"ok": report.ok, "planned_s": planned, "executed_s": executed,
-            "error": abs(executed - planned) / planned if planned else 0.0,
-            "late": sum(1 for r in report.replans if r.reason == "late"),
-            "person_tasks": len(person),
-            "within": sum(1 for r in person if r.done_took_s <= r.booked_s + 1e-6) / len(person) if person else None}
+    return {
+        "ok": report.ok,
+        "planned_s": planned,
+        "executed_s": executed,
+        "error": abs(executed - planned) / planned if planned else 0.0,
+        "late": sum(1 for r in report.replans if r.reason == "late"),
+        "person_tasks": len(person),
+        "within": sum(1 for r in person if r.done_took_s <= r.booked_s + 1e-6) / len(person) if person else None,
+    }
 
 
 def bench_people(seeds: int = 5, time_limit_s: float = 2.0) -> dict:
@@ -111,29 +120,48 @@ def bench_people(seeds: int = 5, time_limit_s: float = 2.0) -> dict:
         for i, text in enumerate(MISSIONS):
             column = [seq[i] for seq in runs[planner]]
             within = [m["within"] for m in column if m["within"] is not None]
-            rows.append({"mission": i + 1, "text": text, "error": statistics.mean(m["error"] for m in column),
-                         "late": statistics.mean(m["late"] for m in column),
-                         "within": statistics.mean(within) if within else None,
-                         "makespan_s": statistics.mean(m["executed_s"] for m in column),
-                         "person_tasks": statistics.mean(m["person_tasks"] for m in column),
-                         "verified": sum(m["ok"] for m in column)})
+            rows.append(
+                {
+                    "mission": i + 1,
+                    "text": text,
+                    "error": statistics.mean(m["error"] for m in column),
+                    "late": statistics.mean(m["late"] for m in column),
+                    "within": statistics.mean(within) if within else None,
+                    "makespan_s": statistics.mean(m["executed_s"] for m in column),
+                    "person_tasks": statistics.mean(m["person_tasks"] for m in column),
+                    "verified": sum(m["ok"] for m in column),
+                }
+            )
         table[planner] = rows
-    return {"seeds": seeds, "pace": PACE, "sigma": SIGMA, "p_min": world.agent("h1").timing.p_min,
-            "world": WORLD_KW, "time_limit_s": time_limit_s, "missions": list(MISSIONS), "table": table,
-            "wall_s": time.perf_counter() - started,
-            "command": f"python -m bench people --seeds {seeds} --time-limit {time_limit_s:g}"}
+    return {
+        "seeds": seeds,
+        "pace": PACE,
+        "sigma": SIGMA,
+        "p_min": world.agent("h1").timing.p_min,
+        "world": WORLD_KW,
+        "time_limit_s": time_limit_s,
+        "missions": list(MISSIONS),
+        "table": table,
+        "wall_s": time.perf_counter() - started,
+        "command": f"python -m bench people --seeds {seeds} --time-limit {time_limit_s:g}",
+    }
 
 
 def markdown(r: dict) -> list[str]:
-    lines = [f"## People: a person {r['pace']}x slower than modelled (log-sigma {r['sigma']}), "
-             f"{r['seeds']} seeds x {len(r['missions'])} missions",
-             "", f"`{r['command']}`; means over the seeds; p_min {r['p_min']:g}; no fatigue modelled yet.", "",
-             "| mission | planner | makespan error | late repairs | h1 within booking | h1 tasks | executed makespan (s) | verified |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"## People: a person {r['pace']}x slower than modelled (log-sigma {r['sigma']}), {r['seeds']} seeds x {len(r['missions'])} missions",
+        "",
+        f"`{r['command']}`; means over the seeds; p_min {r['p_min']:g}; no fatigue modelled yet.",
+        "",
+        "| mission | planner | makespan error | late repairs | h1 within booking | h1 tasks | executed makespan (s) | verified |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for i in range(len(r["missions"])):
         for planner in PLANNERS:
             row = r["table"][planner][i]
             within = "-" if row["within"] is None else f"{row['within']:.0%}"
-            lines.append(f"| {row['mission']} | {planner} | {row['error']:.1%} | {row['late']:.1f} | {within} | "
-                         f"{row['person_tasks']:.1f} | {row['makespan_s']:.1f} | {row['verified']}/{r['seeds']} |")
+            lines.append(
+                f"| {row['mission']} | {planner} | {row['error']:.1%} | {row['late']:.1f} | {within} | "
+                f"{row['person_tasks']:.1f} | {row['makespan_s']:.1f} | {row['verified']}/{r['seeds']} |"
+            )
     return lines

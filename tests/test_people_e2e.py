@@ -13,8 +13,7 @@ from e2e import ENV, TESSERA, demo
 
 
 def agents(*args: str) -> dict:
-    proc = subprocess.run([*TESSERA, "agents", *args, "--json"], capture_output=True, text=True, env=ENV, cwd=ROOT,
-                          timeout=60)
+    proc = subprocess.run([*TESSERA, "agents", *args, "--json"], capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
 
@@ -37,7 +36,8 @@ def test_the_next_demo_books_a_slow_persons_learned_times(tmp_path):
     assert any("h1's learned model" in n for n in second["notes"]), second["notes"]
     assert second["planned_makespan_s"] > 1.15 * first["planned_makespan_s"]  # the promise is kept ...
     assert abs(second["executed_makespan_s"] - second["planned_makespan_s"]) < abs(
-        first["executed_makespan_s"] - first["planned_makespan_s"])  # ... closer than the priors' was
+        first["executed_makespan_s"] - first["planned_makespan_s"]
+    )  # ... closer than the priors' was
     assert not any(r["reason"] == "late" for r in second["replans"]), second["replans"]
 
     reset = agents("reset", "h1", "--db", db)

@@ -41,8 +41,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
         if args.json:
             emit_json({"reset": args.agent_id, "observations_forgotten": forgot, "agent": view})
         else:
-            console.print(f"{args.agent_id}: forgot {forgot} observed task{'s' if forgot != 1 else ''}; "
-                          "its tasks book with the world's model again")
+            console.print(f"{args.agent_id}: forgot {forgot} observed task{'s' if forgot != 1 else ''}; its tasks book with the world's model again")
         return EXIT_OK
     if args.json:
         emit_json(view)
@@ -60,13 +59,14 @@ def _words(view: dict) -> str:
         prior, post = model["prior"], model["posterior"]
         lines.append(f"  durations: {model['kind']}")
         lines.append(f"  observed tasks: {model['observations']}")
-        lines.append(f"  pace (median over the world's mean): {model['pace']:.2f}x"
-                     f"  (prior {math.exp(prior['mu']):.2f}x)")
+        lines.append(f"  pace (median over the world's mean): {model['pace']:.2f}x  (prior {math.exp(prior['mu']):.2f}x)")
         spread = math.sqrt(post["beta"] / (post["alpha"] - 1)) if post["alpha"] > 1 else math.inf
         lines.append(f"  spread (sigma of log-duration): {spread:.3f}")
         booked = model["booked_factor"]
-        lines.append(f"  booked at p_min {model['p_min']:g}: "
-                     + (f"{booked:.2f}x the world's mean" if booked is not None else "the world's model (nothing observed)"))
+        lines.append(
+            f"  booked at p_min {model['p_min']:g}: "
+            + (f"{booked:.2f}x the world's mean" if booked is not None else "the world's model (nothing observed)")
+        )
     prefs = view["preferences"]
     lines.append("  preferences: " + ("; ".join(str(p) for p in prefs) if prefs else "none"))
     return "\n".join(lines)

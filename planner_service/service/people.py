@@ -38,8 +38,9 @@ def keep_observation(store: Store, world: World, mission_id: str, record: TaskRe
     observation = Observation(took_s, record.mean_s)
     if not observation.usable or not PLAUSIBLE_RATIO[0] <= took_s / record.mean_s <= PLAUSIBLE_RATIO[1]:
         return False
-    return store.add_duration(agent.id, took_s, record.mean_s, mission_id=mission_id, task_id=record.wire_id,
-                              start_s=record.plan_start_s, end_s=record.plan_end_s)
+    return store.add_duration(
+        agent.id, took_s, record.mean_s, mission_id=mission_id, task_id=record.wire_id, start_s=record.plan_start_s, end_s=record.plan_end_s
+    )
 
 
 def model_of(agent: Agent, store: Store | None) -> DurationModel | None:
@@ -73,8 +74,7 @@ def agent_view(world: World, store: Store | None, agent_id: str) -> dict[str, An
         return None
     model = model_of(agent, store)
     if model is None:
-        shown: dict[str, Any] = {"kind": "kinematic estimate (not learned)", "prior": None, "posterior": None,
-                                 "observations": 0}
+        shown: dict[str, Any] = {"kind": "kinematic estimate (not learned)", "prior": None, "posterior": None, "observations": 0}
     else:
         shown = model.to_json()
     return {"id": agent.id, "kind": agent.kind, "model": shown, "preferences": []}

@@ -19,8 +19,7 @@ from ..route import ServiceRoute
 
 __all__ = ["router"]
 
-router = APIRouter(tags=["agents"], route_class=ServiceRoute,
-                   dependencies=[Depends(authorize), Depends(known_query)], responses=ERROR_RESPONSES)
+router = APIRouter(tags=["agents"], route_class=ServiceRoute, dependencies=[Depends(authorize), Depends(known_query)], responses=ERROR_RESPONSES)
 
 
 @router.get("/v1/agents")
