@@ -83,3 +83,15 @@ def test_the_path_check_sees_a_stale_path():
     assert {"execution/monitor.py", "interpret/grammar.py"} <= _named_paths(
         "see `execution/monitor.py` and [the grammar](interpret/grammar.py)")
     assert not (ROOT / "planner_service" / "execution" / "monitor.py").exists()
+
+
+def test_the_readme_make_demo_output_shows_what_the_mission_was_read_as():
+    """`tessera demo` prints the "Understood" lines as `tessera plan` does (issue 22); the README's
+    `make demo` excerpt shows them for the Makefile's mission, as the offline interpreter reads it."""
+    mission = re.search(r"^MISSION \?= (.+)$", (ROOT / "Makefile").read_text(), re.M)[1]
+    spec = parse_mission(mission)
+    lines = [f"Understood: {'; '.join(spec.meaning())}", *(n[0].upper() + n[1:] for n in spec.reading_notes())]
+    text = (ROOT / "README.md").read_text()
+    excerpt = re.search(r"```\n\$ make demo\n(.*?)```", text, re.S)[1]
+    assert f'`tessera demo "{mission}" --speed 2`' in text
+    assert "\n".join(lines) in excerpt, lines
