@@ -95,3 +95,18 @@ def test_the_readme_make_demo_output_shows_what_the_mission_was_read_as():
     excerpt = re.search(r"```\n\$ make demo\n(.*?)```", text, re.S)[1]
     assert f'`tessera demo "{mission}" --speed 2`' in text
     assert "\n".join(lines) in excerpt, lines
+
+
+def test_the_readme_limits_name_the_commands_that_have_wall_limit_and_fast():
+    """Issue 22: the Limits section said only `tessera solve` had them, when `plan` had both too."""
+    from planner_service.cli import build_parser
+    from planner_service.settings import Settings
+
+    parser = build_parser(Settings())
+    sub = next(a for a in parser._actions if a.choices and "plan" in a.choices)
+    having = {name for name, command in sub.choices.items()
+              if {"--wall-limit", "--fast"} <= {o for a in command._actions for o in a.option_strings}}
+    limits = (ROOT / "README.md").read_text().split("## Limits, for now")[1]
+    said = re.search(r"`--wall-limit` and `--fast` are there on (`tessera \w+`(?:, `\w+`)* and `\w+`)", " ".join(limits.split()))
+    assert said, "the Limits section says which commands have --wall-limit and --fast"
+    assert set(re.findall(r"`(?:tessera )?(\w+)`", said[1])) == having == {"plan", "solve", "demo", "eval"}
