@@ -23,6 +23,7 @@ from .lexicon import (
     PREFER_WORDS,
     REASON_OPENERS,
     SEGMENT_CUTS,
+    STATE_VERBS,
     STORY_SUBJECTS,
     TIME_OPENERS,
     TIME_WORDS,
@@ -33,7 +34,7 @@ from .lexicon import (
     C,
 )
 from .tokens import SEPARATORS, Word
-from .unavailable import unavailable
+from .unavailable import also_out, unavailable
 
 __all__ = ["background", "past", "plans_elsewhere", "undecided"]
 
@@ -48,12 +49,15 @@ def background(words: list[Word]) -> tuple[list[list[Word]], list[tuple[Word, li
     found: list[list[Word]] = []
     out_today: list[tuple[Word, list[Word]]] = []
     aside = _in_parentheses(words)
-    for segment in _segments(words):
+    previous_out = False
+    for segment in _with_appositions(words, _segments(words)):
         if all(w.used or w.is_mark for w in segment):
             continue  # read before (a clock time, an aside that says the glyph's kind): no story
-        agent = unavailable(segment)
-        if agent is not None:
-            out_today.append((agent, segment))
+        agents = unavailable(segment)
+        also = also_out(segment) if previous_out and not agents else None  # "... and so is the person"
+        previous_out = bool(agents) or also is not None
+        if agents or also is not None:
+            out_today += [(agent, segment) for agent in agents or [also]]
         elif not (_is_context(segment) or all(id(w) in aside for w in segment) and _aside(segment)):
             continue
         else:
@@ -61,6 +65,35 @@ def background(words: list[Word]) -> tuple[list[list[Word]], list[tuple[Word, li
         for w in segment:
             w.used = True
     return found, out_today
+
+
+def _with_appositions(words: list[Word], segments: list[list[Word]]) -> list[list[Word]]:
+    """'Maria, our operator, is off sick', 'Dave, who works beside the arm, is on holiday': a segment that opens with
+    its verb continues the subject said before it between commas; joined to it when together they say that someone
+    cannot work today."""
+    out: list[list[Word]] = []
+    for segment in segments:
+        content = [w for w in segment if not w.is_mark]
+        joined = None
+        if content and content[0].norm in STATE_VERBS | {"can't", "cannot", "won't"} and out:
+            for back in (2, 1):
+                before = out[-back:]
+                if len(before) == back and all(_after_comma(words, seg) for seg in [*before[1:], segment]) \
+                        and sum(len(seg) for seg in before) <= 12 and unavailable([*sum(before, []), *segment]):
+                    joined = back
+                    break
+        if joined:
+            merged = [w for seg in out[-joined:] for w in seg] + segment
+            del out[-joined:]
+            out.append(merged)
+        else:
+            out.append(segment)
+    return out
+
+
+def _after_comma(words: list[Word], segment: list[Word]) -> bool:
+    k = segment[0].pos - 1 if segment else -1
+    return 0 <= k < len(words) and words[k] is not segment[0] and words[k].norm == ","
 
 
 def _in_parentheses(words: list[Word]) -> set[int]:
@@ -95,10 +128,11 @@ def _segments(words: list[Word]) -> list[list[Word]]:
     for i, w in enumerate(words):
         nxt = words[i + 1] if i + 1 < len(words) else None
         after = words[i + 2] if i + 2 < len(words) else None
-        cut = w.is_mark and (w.norm in SEPARATORS or w.norm == ",") or w.norm in SEGMENT_CUTS and bool(current) \
+        cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–")) or w.norm in SEGMENT_CUTS and bool(current) \
             or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
                 nxt.norm in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
-                and after.concept in (C.HUMAN, C.ROBOT)))  # "the person is away and the robot is limited to 5"
+                and after.concept in (C.HUMAN, C.ROBOT))  # "the person is away and the robot is limited to 5"
+                and current[0].norm not in ("both", "neither", "either"))  # ("both the robot and the person are off")
         if cut:
             if current:
                 out.append(current)

@@ -1,7 +1,8 @@
 """An agent that cannot work today, in the words people use for a machine or a person: "the arm is broken
 today", "arm offline", "the robot is down for maintenance", "the gripper on the arm snapped this morning",
 "our human operator just went home sick", "the person is on holiday this week", "Sam (the person who works
-next to the arm) is off sick".
+next to the arm) is off sick", "Dave, who normally works beside the arm, is on holiday", "Nobody's at the table
+today", "the robot is unavailable and so is the person".
 
 Read with the context (context.py), before the goal and the rules: such a statement is no story to drop but a
 rule, the other kind places every block (an agent named by its id never does). The words that say it are the
@@ -10,10 +11,10 @@ lexicon's (UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES); one pass ove
 
 from __future__ import annotations
 
-from .lexicon import NOT_TODAY, STATE_VERBS, UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES, C
+from .lexicon import NOBODY, NOT_TODAY, STATE_VERBS, UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES, C
 from .word import Word
 
-__all__ = ["unavailable"]
+__all__ = ["also_out", "unavailable"]
 
 _LONGEST = max(len(p) for p in UNAVAILABLE_PHRASES)
 _ASKS = (C.BUILD, C.SPELL, C.KEEP, C.GIVE, C.LIMIT, C.WITHOUT)
@@ -52,19 +53,118 @@ def _name(words: list[Word]) -> int | None:
     return None
 
 
-def unavailable(segment: list[Word]) -> Word | None:
-    """The agent a segment says cannot work today (its first agent, the subject), or None; a name where the agent
-    would be ('Tom is off today': no agent of the mission, asked back) is returned as it is."""
+def _person(said: Word) -> Word:
+    """A person of the mission standing for words that say one without naming the kind ('nobody', 'Dave, who works
+    beside the arm')."""
+    return Word(said.text, "person", C.HUMAN, start=said.start, end=said.end)
+
+
+_PRESENT = frozenset({"here", "around", "present", "available", "free", "in", "at", "today", "working", "about"})
+_SAYS_WHO_PLACES = (C.PART, C.LIMIT, C.MOST, C.FEWER, C.ATLEAST, C.NUMBER, C.COLOUR)
+
+
+def _nobody_present(words: list[Word]) -> Word | None:
+    """'Nobody's at the table today', 'there is no one here', 'no one can come in today': no person works today."""
+    k = 0
+    while k < len(words) and (words[k].concept in (C.AND, C.STOP, C.FILLER) or words[k].norm in ("there", "there's")
+                              or words[k].concept is C.BE):
+        k += 1
+    if k >= len(words) or not (words[k].norm in NOBODY or words[k].norm in ("nobody's", "no-one's", "noone's")):
+        return None
+    rest = words[k + 1:]
+    if rest and rest[0].norm in ("else", "but", "except") or any(w.concept in _SAYS_WHO_PLACES for w in rest):
+        return None  # "and nobody else", "nobody places the top row": who places, a rule
+    if any(w.norm in _PRESENT for w in rest) or any(_says_unavailable(rest, n) for n in range(len(rest))) \
+            or any(w.norm in ("come", "coming", "work", "help", "staff", "staffing") for w in rest):
+        return words[k]
+    return None
+
+
+def _described(words: list[Word]) -> tuple[Word, int] | None:
+    """'Dave, who normally works beside the arm, is on holiday': a name, then who they are; the agent the
+    description says (a person who works beside the arm is a person), and where the statement's verb is."""
+    if len(words) < 4 or not (words[0].concept is C.UNKNOWN and words[0].text[:1].isupper() and not words[0].is_letter
+                              and words[1].norm in ("who", "whom", "that")):
+        return None
+    verb = next((n for n in range(2, len(words)) if words[n].norm in STATE_VERBS | {"can't", "cannot", "won't"}
+                 and n > 2), None)
+    if verb is None:
+        return None
+    said = words[2:verb]
+    if said and said[0].norm in ("is", "'s") and len(said) > 1:  # "Rex, who is our arm, is broken": what Rex is
+        named = next((w for w in said[1:] if _agent(said, said.index(w))), None)
+        if named is not None:
+            return named, verb
+    human = next((w for w in said if w.concept is C.HUMAN), None)
+    if human is not None:
+        return human, verb
+    if any(w.concept is C.ROBOT for w in said):
+        return _person(words[0]), verb  # who works beside, with or at the arm: a person
+    return None
+
+
+def unavailable(segment: list[Word]) -> list[Word]:
+    """The agents a segment says cannot work today (its subject, 'the robot and the person' both), or none; a name
+    where the agent would be ('Tom is off today': no agent of the mission, asked back) is returned as it is."""
     words = [w for w in segment if not w.is_mark]
+    if any(w.norm in NOT_TODAY or w.concept in _ASKS and not w.used for w in words):
+        return []
+    nobody = _nobody_present(words)
+    if nobody is not None:
+        return [_person(nobody)]
+    described = _described(words)
+    first: int | None
+    if described is not None:
+        agent, verb = described
+        return [agent] if any(_says_unavailable(words, k) for k in range(verb, len(words))) else []
     first = next((i for i in range(len(words)) if _agent(words, i)), None)
     if first is None:
         first = _name(words)
-    if first is None or any(w.norm in NOT_TODAY or w.concept in _ASKS and not w.used for w in words):
-        return None
+    if first is None:
+        return []
     if any(w.concept is C.LET and k + 1 < len(words) and (words[k + 1].concept in (C.DET, C.HUMAN, C.ROBOT, C.PRON))
            and not (w.norm in ("has", "have", "had") and k > 0 and _agent(words, k - 1))  # "the human has a sprain"
            for k, w in enumerate(words)):
-        return None  # "let the robot rest": a request (but "the person we have at the table" says who)
+        return []  # "let the robot rest": a request (but "the person we have at the table" says who)
     if any(_says_unavailable(words, k) for k in range(first + 1, len(words))):
-        return words[first]
-    return None
+        return [words[first], *_and_agents(words, first)]
+    return []
+
+
+def _and_agents(words: list[Word], first: int) -> list[Word]:
+    """'the robot and the person are both off': the agents joined to the subject, of another kind."""
+    k = first + 1
+    out: list[Word] = []
+    while k + 1 < len(words) and words[k].norm in ("and", "&", "nor"):
+        k += 1
+        while k < len(words) and words[k].concept is C.DET:
+            k += 1
+        if k < len(words) and _agent(words, k):
+            if words[k].concept is not words[first].concept:
+                out.append(words[k])
+            k += 1
+        else:
+            break
+    return out
+
+
+_ALSO = ("too", "also", "as well", "either", "neither")
+
+
+def also_out(segment: list[Word]) -> Word | None:
+    """'... and so is the person', 'the human too', 'as is the arm', 'neither is the person': after a statement that
+    an agent cannot work, another agent said in the same state (the agent), else None."""
+    words = [w for w in segment if not w.is_mark]
+    while words and words[0].concept in (C.AND, C.STOP) and words[0].norm not in ("so", "as", "neither", "nor"):
+        words = words[1:]
+    if not words or any(w.concept in _ASKS or w.concept in _SAYS_WHO_PLACES for w in words):
+        return None
+    k = next((i for i in range(len(words)) if _agent(words, i)), None)
+    if k is None:
+        return None
+    head = [w.norm for w in words[:k] if w.concept is not C.DET]
+    tail = [w.norm for w in words[k + 1:]]
+    echo = len(head) >= 2 and head[0] in ("so", "as", "neither", "nor") and head[-1] in STATE_VERBS | {
+        "does", "do", "can", "can't", "is", "are"} and len(head) <= 3
+    alone = not head and " ".join(t for t in tail if t not in STATE_VERBS) in _ALSO
+    return words[k] if echo or alone else None
