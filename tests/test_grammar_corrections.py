@@ -160,3 +160,32 @@ def test_a_correction_that_says_the_whole_thing_again_replaces_it(mission, meant
                                             ("not an M but an N", "build the letter N")])
 def test_a_glyph_said_not_to_be_built_before_the_one_meant(mission, glyph):
     assert meaning(mission) == [glyph]
+
+
+@pytest.mark.parametrize("mission, meant", [
+    ("Build the number 7, I mean the letter T", ["build the letter T"]),
+    ("make the letter O. sorry, the digit 0", ["build the digit 0"]),
+    ("Build the digit 5, no wait, the letter S", ["build the letter S"])])
+def test_a_glyph_of_another_kind_replaces_the_one_said(mission, meant):
+    # issue 20 round 17: a digit taken back for a letter (and the other way round), each said with its kind
+    assert meaning(mission) == meant
+
+
+@pytest.mark.parametrize("mission, meant", [
+    ("Build a 3 with the robot only. no: the human only", ["build the digit 3", "only the human places blocks"]),
+    ("Make a V with the person only. Hmm, sorry: the robot only", ["build the letter V", "only the robot places blocks"])])
+def test_a_correction_opened_with_a_colon(mission, meant):
+    # issue 20 round 17: 'no:' takes back like 'no,'
+    assert meaning(mission) == meant
+
+
+@pytest.mark.parametrize("mission, meant", [
+    ("Build an E, the middle bar after the stem. hmm, no, reverse that: the stem after the middle bar",
+     ["build the letter E", "the middle bar before the stem"]),
+    ("The stem first, then the bar; sorry, vice versa: the bar first. Build a T.", ["build the letter T", "the top bar first"]),
+    ("Build an L with the foot first, then the stem. Sorry, the other way round.",
+     ["build the letter L", "the stem before the bottom bar"]),
+    ("L: the stem before the foot... no wait, the other way around", ["build the letter L", "the bottom bar before the stem"])])
+def test_an_order_said_the_other_way_round(mission, meant):
+    # issue 20 round 17: 'the other way round' takes back the order before it; alone, its two parts swap
+    assert meaning(mission) == meant

@@ -838,6 +838,12 @@ NOT_TODAY = frozenset({"due", "scheduled", "tomorrow", "later", "soon", "will", 
                        "fixed", "again", "last"})  # not today's state: it will be, or it was and is no more
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
+# After a correction, words that say the order just said is to be reversed ("no, the other way round"): with the
+# order said again after them, the statement before is taken back; alone, its two parts swap places (retract.py).
+REVERSAL_PHRASES = (("the", "other", "way", "round"), ("the", "other", "way", "around"), ("other", "way", "round"),
+                    ("other", "way", "around"), ("the", "other", "way"), ("vice", "versa"), ("the", "reverse"),
+                    ("the", "opposite"), ("reverse", "it"), ("reverse", "that"), ("swap", "them"), ("swap", "it"),
+                    ("swap", "that"), ("flip", "it"), ("flip", "that"), ("reversed",), ("backwards",))
 WISH_VERBS = frozenset({"hope", "hoping", "trust", "guess", "bet", "reckon", "imagine"})  # "I'd rather the arm stayed away": a wish, read as one
 PREFER_WORDS = frozenset({"rather", "prefer", "preferably"})  # (context.py)
 # An apology opening a statement ("sorry for the rambling", "Apologies for the late request"): it asks nothing.

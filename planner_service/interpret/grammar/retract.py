@@ -14,7 +14,7 @@ before, nothing is taken back.
 
 from __future__ import annotations
 
-from .lexicon import FORGET_WORDS, TAKE_BACK_OPENERS, C
+from .lexicon import FORGET_WORDS, REVERSAL_PHRASES, TAKE_BACK_OPENERS, C
 from .word import Word
 
 __all__ = ["retract"]
@@ -36,6 +36,9 @@ def _kind(words: list[Word], i: int) -> tuple[str, int] | None:
     if w.concept is C.NUMBER and w.kind != "cell" and isinstance(w.value, int) and 0 <= w.value <= 9 and i > 1 \
             and words[i - 1].norm in ("a", "an") and words[i - 2].concept in (C.PRON, C.BUILD):
         return "glyph", i + 1  # "On second thought, make it a 4": the digit built instead
+    if w.concept is C.NUMBER and w.kind != "cell" and isinstance(w.value, int) and 0 <= w.value <= 9 and i > 0 \
+            and words[i - 1].concept is C.DIGIT:
+        return "glyph", i + 1  # "the digit 1, or rather the letter I": the digit is the glyph
     if w.concept is C.NUMBER and w.kind != "cell":
         return "number", i + 1
     if w.concept is C.COLOUR:
@@ -59,6 +62,7 @@ def _kind(words: list[Word], i: int) -> tuple[str, int] | None:
     return None
 
 
+_GLYPH_KINDS = (C.LETTER, C.DIGIT, C.WORD)  # "the letter", "the digit", "the number", "the word"
 _LIMITS = (C.LIMIT, C.MOST, C.FEWER, C.ATLEAST)  # "scratch that: at most 2": the kind of limit, said again
 
 
@@ -66,7 +70,7 @@ def _hesitation(words: list[Word], i: int) -> bool:
     """'Wait, no, just an I': an opener said again, or 'just' before what replaces."""
     w = words[i]
     nxt = words[i + 1] if i + 1 < len(words) else None
-    return w.norm in TAKE_BACK_OPENERS and nxt is not None and nxt.norm == "," or w.norm == "just" \
+    return w.norm in TAKE_BACK_OPENERS and nxt is not None and nxt.norm in (",", ":") or w.norm == "just" \
         and nxt is not None and nxt.concept is C.DET
 
 
@@ -78,8 +82,8 @@ def _marker(words: list[Word], i: int) -> int:
     prev = words[i - 1] if i > 0 else None
     nxt = words[i + 1] if i + 1 < len(words) else None
     opens = prev is None or prev.is_mark
-    if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm == ",":
-        return 2  # "... no, stem first", "... sorry, 3"
+    if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm in (",", ":"):
+        return 2  # "... no, stem first", "... sorry, 3", "Hmm, no: the person only"
     if w.norm == "actually" and opens and i > 0:
         return 1  # "Actually make it the person"
     return 0
@@ -188,6 +192,10 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
             read[_text(text, words[i:forgotten[1]])] = "no colour"
             words = forgotten[0]
             continue
+        reversed_ = _reversal(words, i, i + length, text, read)
+        if reversed_ is not None:
+            words, i = reversed_
+            continue
         statement = _statement_after(words, i, i + length)
         if statement is not None:
             read[_text(text, words[statement[0]:statement[1]])] = _text(text, words[i + length:statement[2]])
@@ -211,6 +219,13 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
             # "at most 5 blocks. Scratch that: at most 2": the limit said again with its number replaces both
             old = (old[0] - 1 if old[0] > 0 and words[old[0] - 1].concept in _LIMITS else old[0], old[1])
             j = limit
+        if found[0] == "glyph":
+            # "the digit 1, or rather the letter I": the kind of glyph is said again with it, and replaces the old one
+            while j > i + length and words[j - 1].concept in _GLYPH_KINDS:
+                j -= 1
+            if any(w.concept in _GLYPH_KINDS for w in words[j:found[1]]):
+                while old[0] > 0 and words[old[0] - 1].concept in _GLYPH_KINDS:
+                    old = (old[0] - 1, old[1])
         new = words[j:found[1]]
         tail = found[1]
         tail = _said_again(words, old[1], i, tail)  # "foot first. no, stem first": what followed is said again
@@ -224,6 +239,61 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
     for k, w in enumerate(words):
         w.pos = k
     return words, read
+
+
+_ORDER_WORDS = (C.FIRST, C.THEN, C.LAST, C.BEFORE, C.AFTER)
+
+
+def _reversal_length(words: list[Word], k: int) -> int:
+    """How many words at k say 'the other way round' ('vice versa', 'swap them'), 0: none."""
+    norms = [w.norm for w in words[k:k + 4]]
+    return next((len(p) for p in REVERSAL_PHRASES if tuple(norms[:len(p)]) == p), 0)
+
+
+def _reversal(words: list[Word], i: int, j: int, text: str, read: dict[str, str]) -> tuple[list[Word], int] | None:
+    """'Bottom row first, then the top row - no, the other way round: top row first': the order said before the
+    correction is taken back, and the order said after it stands; with none said after it ('... no, vice versa'),
+    the two parts of the order before swap places. The words left and where to go on reading; None when the words
+    after the correction say no reversal or no order was said before."""
+    k = j
+    while k < len(words) and (words[k].is_mark or words[k].concept is C.FILLER):
+        k += 1
+    length = _reversal_length(words, k)
+    if not length:
+        return None
+    start = i
+    while start > 0 and (words[start - 1].is_mark or words[start - 1].concept is C.FILLER):
+        start -= 1
+    first = start
+    while first > 0 and not (words[first - 1].is_mark and words[first - 1].norm in ".;!?"):
+        first -= 1
+    said = words[first:start]
+    if not any(w.concept in _ORDER_WORDS for w in said):
+        return None
+    m = k + length
+    while m < len(words) and words[m].is_mark and words[m].norm not in ".;!?":
+        m += 1
+    end = m
+    while end < len(words) and not (words[end].is_mark and words[end].norm in ".;!?"):
+        end += 1
+    if any(w.concept in _ORDER_WORDS for w in words[m:end]):  # the order said again: it replaces the one before
+        read[_text(text, words[first:m])] = _text(text, words[m:end])
+        kept = _glyphs(said)  # "Build an E, the middle bar after the stem. no, reverse that: ...": the E stays
+        return [*words[:first], *kept, *([said[-1]] if kept and said[-1].is_mark else []), *words[m:]], first + len(kept)
+    parts = [(n, _kind(said, n)) for n in range(len(said))]
+    spans = []
+    for n, found in parts:
+        if found is not None and found[0] == "part" and not any(a <= n < b for a, b in spans):
+            a = n
+            while a > 0 and said[a - 1].concept in (C.POS, C.ORIENT, C.ORDINAL):
+                a -= 1
+            spans.append((a, found[1]))
+    if len(spans) != 2 or m != end:
+        return None
+    (a1, b1), (a2, b2) = spans
+    swapped = [*said[:a1], *said[a2:b2], *said[b1:a2], *said[a1:b1], *said[b2:]]
+    read[_text(text, words[first:m])] = _text(text, said[a2:b2]) + " and " + _text(text, said[a1:b1]) + " swapped"
+    return [*words[:first], *swapped, *words[m:]], first + len(swapped)
 
 
 _SAYS = (C.LET, C.DO, C.GIVE, C.KEEP, C.USE, C.ONLY, C.BEGIN, C.FIRST)  # a statement of its own after the correction
@@ -253,15 +323,20 @@ def _statement_after(words: list[Word], i: int, j: int) -> tuple[int, int, int, 
     said = words[first:start]
     if not any(w.concept in (C.HUMAN, C.ROBOT, C.PART, C.COLOUR, C.NUMBER) for w in said):
         return None
-    kept = [w for n, w in enumerate(said) if _kind(said, n) is not None and _kind(said, n)[0] == "glyph"
-            or n + 1 < len(said) and said[n].concept is C.DET and _kind(said, n + 1) is not None
-            and _kind(said, n + 1)[0] == "glyph"]
+    kept = _glyphs(said)
     if not kept:
         return None
     end = k
     while end < len(words) and not (words[end].is_mark and words[end].norm in ".;!?"):
         end += 1
     return first, start, end, [*words[:first], *kept, *[w for w in words[start:i] if w.is_mark], *words[k:]]
+
+
+def _glyphs(said: list[Word]) -> list[Word]:
+    """The glyph said in a statement taken back, with its article: what it builds stays."""
+    return [w for n, w in enumerate(said) if _kind(said, n) is not None and _kind(said, n)[0] == "glyph"
+            or n + 1 < len(said) and said[n].concept is C.DET and _kind(said, n + 1) is not None
+            and _kind(said, n + 1)[0] == "glyph"]
 
 
 def _said_again(words: list[Word], start: int, i: int, tail: int) -> int:
