@@ -137,6 +137,7 @@ UNAVAILABLE = frozenset({
     "busy", "recalibrated", "recalibrating", "calibrating", "serviced", "servicing", "repaired", "repairing",
     "maintenance", "unplugged", "disconnected", "overheated", "overheating", "malfunctioning", "defective",
     "injured", "hurt", "stuck", "dead", "sprained", "sprain", "injury", "bruised", "aching", "rebooting", "updating",
+    "fault", "faults", "malfunction", "malfunctioned", "glitching", "glitched", "breakdown", "e-stopped",
 })
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
@@ -151,6 +152,10 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     # a machine without power: "the robot is switched off", "the arm is powered down"
     "switched off", "turned off", "powered off", "powered down", "shut down", "shut off", "not switched on",
     "not turned on", "not powered", "not plugged in", "out of battery", "out of power",
+    # a fault said as something the agent has: "the manipulator has a fault", "the arm is having issues"
+    "has a problem", "has problems", "has an issue", "has issues", "having issues", "having problems",
+    "has an error", "in an error state", "in error", "throwing errors", "broke down", "has broken down",
+    "has a flat battery", "has a bad back", "has the flu", "has a cold", "has covid",
 ))
 
 # Contractions typed without their apostrophe, read as typed with it ("the robot wont work today").
@@ -822,6 +827,10 @@ TELLERS = frozenset({"we", "we're", "we've", "we'd", "they", "they're", "they've
 GREETINGS = frozenset({"yo", "hey", "hi", "hello", "hiya", "dear", "morning", "evening", "greetings"})
 # Verbs that change the blocks themselves ("paint the blocks yellow"): the planner places blocks as they are.
 CHANGE_VERBS = frozenset({"paint", "repaint", "spray", "spraypaint", "dye", "varnish", "coat"})
+# The room around the grid, which no agent changes ("Move the table to the other side of the room") (meaning.py).
+ROOM_OBJECTS = frozenset({"table", "tables", "room", "chair", "chairs", "desk", "desks", "furniture", "wall", "walls",
+                          "door", "doors", "window", "windows", "lights", "light", "floor", "camera", "cameras"})
+BRICK_BRANDS = frozenset({"lego", "duplo", "jenga", "megabloks", "k'nex", "knex"})  # other bricks than the team's (meaning.py)
 BLOCK_NOUNS = frozenset({"blocks", "block", "cubes", "cube", "bricks", "brick", "pieces", "tiles"})
 # Words the fifteenth round's families turn on (tokens.py, spoken.py, context.py).
 OTHER_MACHINES = frozenset({"machine", "machines"})  # after a noun of its own ("the coffee machine"), not the arm

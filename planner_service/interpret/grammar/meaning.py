@@ -20,11 +20,13 @@ from .clock import on_the_clock
 from .context import past, undecided
 from .lexicon import (
     BLOCK_NOUNS,
+    BRICK_BRANDS,
     CLAUSE_BREAKS,
     DRAWING_STYLES,
     GLYPH_PRONOUNS,
     GREETINGS,
     LENGTH_UNITS,
+    ROOM_OBJECTS,
     STORY_OWNERS,
     SUBJECT_PRONOUNS,
     TELLERS,
@@ -140,6 +142,9 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
     target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
     opens = prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL) \
         or prev.norm in CLAUSE_BREAKS or prev.norm == "to" and w.concept is C.UNKNOWN  # "to bring the blocks over"
+    if (opens or prev is not None and prev.concept is C.FIRST) and w.concept in (C.DO, C.UNKNOWN, C.FILLER) and not w.used and not w.upper and w.read_as is None and target is not None \
+            and target.norm in ROOM_OBJECTS and (nxt is target or nxt is not None and nxt.concept is C.DET):
+        return "world"  # "Move the table to the other side of the room", "open the window": done to the room
     if _material(w, every, goal_text):
         return "material"  # "out of wooden planks", "made of paper", "an L from cardboard": I build with blocks only
     if w.concept is C.UNKNOWN and w.read_as is None and prev is not None and prev.concept is C.DET and not w.is_letter \
@@ -199,7 +204,9 @@ def _material(w: Word, every: list[Word], goal_text: str | None) -> bool:
     opens = opener.concept is C.OF and (before.concept is C.AWAY and before.norm == "out" or before.concept is C.BUILD) \
         or opener.concept is C.FROM and (before.concept is C.BUILD or _is_goal(before, goal_text))
     after = every[w.pos + 1] if w.pos + 1 < len(every) else None
-    return opens and not (after is not None and after.norm.rsplit(" ", 1)[-1] in BLOCK_NOUNS)
+    # 'wooden blocks' are blocks; a name before them is another kind of brick ('Lego bricks', 'Duplo blocks')
+    named = w.text[:1].isupper() and not w.upper or w.norm in BRICK_BRANDS
+    return opens and not (after is not None and after.norm.rsplit(" ", 1)[-1] in BLOCK_NOUNS and not named)
 
 
 def _of_the_glyph(w: Word, every: list[Word]) -> bool:
@@ -219,6 +226,12 @@ def _strong_pairs(what: set[str]) -> bool:
     limit, a negation or a verb that gives it to someone ("give it the stem") ("the rest, not the corners"), a limit with its count."""
     return bool({"count", "time"} <= what or {"count", "limit"} <= what or "part" in what and what & {
         "order", "limit", "negation", "count", "assign"})
+
+
+def _target(w: Word, r: Reading) -> str:
+    """What a verb acts on ('the table' after 'move')."""
+    k = w.pos + 1 + (1 if w.pos + 1 < len(r.words) and r.words[w.pos + 1].concept is C.DET else 0)
+    return r.words[k].text if k < len(r.words) else "room"
 
 
 def _material_said(w: Word, r: Reading) -> str:
@@ -247,6 +260,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if "done" in found:
         out.append(f"the {glyph} as I build it, from blocks on the grid (I only place blocks; I can't "
                    f"'{found['done'].text}' it)")
+    if "world" in found:
+        out.append(f"the {glyph} built on the grid as it stands (I only place blocks; I can't "
+                   f"{found['world'].text.lower()} the {_target(found['world'], r)})")
     if "material" in found:
         out.append(f"the {glyph} built from the blocks on the table (I build with blocks only; I have no "
                    f"'{_material_said(found['material'], r)}')")

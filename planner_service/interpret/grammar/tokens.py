@@ -386,8 +386,48 @@ def tokenise(text: str) -> list[Word]:
         elif w.concept is C.UNKNOWN and len(w.norm) == 3 and _colour_expected(out, i) \
                 and (meant := last_letter_dropped(w.norm)) is not None:
             _read_as(w, meant)  # "only use blu blocks", "a T in blu"
+    out = _up_and_down_as_places(out)
     _glyph_kind_said(out)
     return out
+
+
+_SIDES = {"left": "x", "right": "x", "top": "y", "bottom": "y"}
+
+
+def _up_and_down_as_places(words: list[Word]) -> list[Word]:
+    """'in the down of the grid', 'in the corner left of down', 'down left', 'at the up': 'up' and 'down' said
+    as nouns of a place, as some languages do, are the top and the bottom; 'left of bottom' is the corner both say
+    (the 'of' between two sides of another axis dropped)."""
+    for i, w in enumerate(words):
+        if w.norm not in UP_DOWN or w.concept is not C.STOP:
+            continue
+        prev = words[i - 1] if i > 0 else None
+        prev2 = words[i - 2] if i > 1 else None
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        after_place = prev is not None and prev.concept is C.DET and prev2 is not None and prev2.norm in _PLACE_PREPS \
+            and (nxt is None or nxt.is_mark or nxt.concept in (C.OF, C.AND, C.FILLER))  # "in the down (of the grid)"
+        of_a_side = prev is not None and prev.concept is C.OF and prev2 is not None and prev2.concept is C.POS \
+            and _SIDES.get(str(prev2.value)) == "x"  # "left of down"
+        beside_a_side = any(x is not None and x.concept is C.POS and _SIDES.get(str(x.value)) == "x" for x in (prev, nxt)) \
+            and prev is not None and (prev.concept in (C.DET, C.POS) or prev.norm in _PLACE_PREPS)  # "in the down left"
+        if after_place or of_a_side or beside_a_side:
+            w.concept, w.value = C.POS, UP_DOWN[w.norm]
+    out = [w for i, w in enumerate(words) if not (
+        w.concept is C.OF and 0 < i < len(words) - 1 and words[i - 1].concept is C.POS and words[i + 1].concept is C.POS
+        and {_SIDES.get(str(words[i - 1].value)), _SIDES.get(str(words[i + 1].value))} == {"x", "y"})]
+    merged: list[Word] = []
+    for w in out:  # "left down", "left (of) down": the corner both sides say
+        last = merged[-1] if merged else None
+        if last is not None and last.concept is C.POS and w.concept is C.POS \
+                and {_SIDES.get(str(last.value)), _SIDES.get(str(w.value))} == {"x", "y"}:
+            y, x = (last, w) if _SIDES.get(str(last.value)) == "y" else (w, last)
+            merged[-1] = Word(f"{last.text} {w.text}" if w.start > last.end else last.text + w.text,
+                              f"{last.norm} {w.norm}", C.CORNER_POS, f"{y.value}_{x.value}", start=last.start, end=w.end)
+        else:
+            merged.append(w)
+    for i, w in enumerate(merged):
+        w.pos = i
+    return merged
 
 
 def _glyph_kind_said(words: list[Word]) -> None:
