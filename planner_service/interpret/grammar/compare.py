@@ -109,6 +109,8 @@ def comparison(clause: Clause, r: Reading) -> None:
         if k is None:
             continue
         b, between = items[k], items[pred.end:k]
+        if any(is_(x, C.AND) for x in between):
+            continue  # "the robot won't place more than 5 blocks and the human ...": the other agent says its own
         relation = _relation(between)
         if relation is None or b.used or any(isinstance(x, Part) and x.head not in ("cell", "half", "part") for x in between):
             continue

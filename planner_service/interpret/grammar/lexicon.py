@@ -139,6 +139,12 @@ UNAVAILABLE = frozenset({
     "injured", "hurt", "stuck", "dead", "sprained", "sprain", "injury", "bruised", "aching", "rebooting", "updating",
     "fault", "faults", "malfunction", "malfunctioned", "glitching", "glitched", "breakdown", "e-stopped",
 })
+# An agent with no part in the work, after a 'not' that ends its statement: "the robot is not needed", "human not
+# touch", "the person isn't required today" (unavailable.py); what may follow it and say nothing more.
+NOT_NEEDED = frozenset({"need", "needed", "required", "require", "necessary", "wanted", "touch", "touching", "help",
+                        "helping", "involved", "participate", "participating", "used", "use", "work", "working"})
+NOT_NEEDED_TAIL = frozenset({"it", "them", "anything", "at", "all", "today", "this", "time", "here", "now", "for",
+                             "please", "pls", "ok", "okay"})
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
     "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",

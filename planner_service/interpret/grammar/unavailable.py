@@ -11,7 +11,7 @@ lexicon's (UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES); one pass ove
 
 from __future__ import annotations
 
-from .lexicon import NOBODY, NOT_TODAY, STATE_VERBS, UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES, C
+from .lexicon import NOBODY, NOT_NEEDED, NOT_NEEDED_TAIL, NOT_TODAY, STATE_VERBS, UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES, C
 from .word import Word
 
 __all__ = ["also_out", "unavailable"]
@@ -126,9 +126,23 @@ def unavailable(segment: list[Word]) -> list[Word]:
            and not (w.norm in ("has", "have", "had") and k > 0 and _agent(words, k - 1))  # "the human has a sprain"
            for k, w in enumerate(words)):
         return []  # "let the robot rest": a request (but "the person we have at the table" says who)
-    if any(_says_unavailable(words, k) for k in range(first + 1, len(words))):
+    if any(_says_unavailable(words, k) for k in range(first + 1, len(words))) or _not_needed(words, first):
         return [words[first], *_and_agents(words, first)]
     return []
+
+
+def _not_needed(words: list[Word], first: int) -> bool:
+    """'the robot is not needed', 'the robot is not need', 'human not touch', 'the person isn't required': the
+    agent has no part in the work, said to end its statement (not 'the human does not touch the corners': a rule)."""
+    k = first + 1
+    while k < len(words) and (words[k].concept in (C.BE, C.DO, C.MODAL) or words[k].norm in STATE_VERBS) \
+            and words[k].concept is not C.NEG:
+        k += 1
+    if k >= len(words) or words[k].concept is not C.NEG or words[k].norm not in ("not", "isn't", "aren't", "don't",
+                                                                                  "doesn't", "no", "never"):
+        return False
+    rest = [w for w in words[k + 1:] if w.concept not in (C.FILLER, C.STOP) and w.norm not in NOT_NEEDED_TAIL]
+    return len(rest) == 1 and rest[0].norm in NOT_NEEDED
 
 
 def _and_agents(words: list[Word], first: int) -> list[Word]:

@@ -726,6 +726,13 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
     count = items[j + 1] if j + 1 < len(items) else None
     if is_(word, C.LIMIT, C.FEWER, C.ATLEAST) and _share(r, item, word, items, j + 1, [*pred.words], neg):
         return
+    exact = _share_of_blocks(items, j) if pred.verb is not None and not neg and not isinstance(word, Count) else None
+    if exact is not None and 0 < exact[0] < 1 and _other(item) is not None:
+        # "the human does a third of it", "the robot places half the blocks": that share, the other kind the rest
+        r.claim(item, *pred.words, *items[j:exact[1] + 1])
+        r.add(ShareRule(**item.who(), max_share=exact[0], strict=False), item, *pred.words, *items[j:exact[1] + 1])
+        r.add(ShareRule(**_other(item), max_share=1 - exact[0], strict=False), item, *pred.words, *items[j:exact[1] + 1])
+        return
     if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
         if word.value == "more" and not neg:
             return
@@ -820,8 +827,8 @@ def _share_of_blocks(items: list[Item], j: int) -> tuple[float, int] | None:
     n = k + 1 + is_(items[k + 1] if k + 1 < len(items) else None, C.OF)
     n = skip(items, n, C.DET, limit=1)
     whole = items[n] if n < len(items) else None
-    if isinstance(whole, Part) and whole.head == "cell" and not whole.named_beyond_cells \
-            or is_(whole, C.PRON) or isinstance(whole, Word) and whole.norm in ("work", "it"):
+    if isinstance(whole, Part) and whole.head == "cell" and not whole.named_beyond_cells or isinstance(whole, GlyphRef) \
+            or is_(whole, C.PRON) or isinstance(whole, Word) and whole.norm in ("work", "it"):  # ("a third of it")
         return share, n
     if n == k + 1 and (whole is None or isinstance(whole, Word) and whole.is_mark):
         return share, k  # "places not more than the half", "at most a third": of the blocks, said by the limit
@@ -1097,15 +1104,15 @@ def _stands_for_parts(items: list[Item], j: int) -> bool:
 
 
 def _limited(r: Reading) -> bool:
-    return any(isinstance(x, MaxBlocksRule) for x in r.rules)
+    return any(isinstance(x, (MaxBlocksRule, ShareRule)) for x in r.rules)
 
 
 def _rest_of_limit(r: Reading, parts: list[Part], agent: Item) -> bool:
     """'the person can only do 2, the robot does the rest': with no part named before, the rest is what
     another agent's limit leaves, which says no rule more (not 'the robot places every block')."""
     return isinstance(agent, Agent) and all(p.rest for p in parts) and not r.mentioned and any(
-        isinstance(x, MaxBlocksRule) and (x.agent_kind, x.agent) != (agent.kind if agent.id is None else None, agent.id)
-        for x in r.rules)
+        isinstance(x, (MaxBlocksRule, ShareRule)) and (x.agent_kind, x.agent) != (agent.kind if agent.id is None else None, agent.id)
+        for x in r.rules)  # ("the human does a third of it, the robot the rest": the share's rest)
 
 
 def _nothing_else(items: list[Item], end: int) -> list[Item]:
