@@ -97,3 +97,19 @@ def test_an_even_split_with_a_tolerance_balances_the_work(tolerance):
 def test_an_even_split_without_a_tolerance_is_each_at_most_half():
     assert meaning("Build a 5; the arm and the person place the same number of blocks") == [
         "build the digit 5", "the robot places at most half of the blocks", "the human places at most half of the blocks"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Make a T; the person does half of it and the arm the rest",
+     ["build the letter T", "the human places at most half of the blocks", "the robot places at most half of the blocks"]),
+    ("Build an H, the robot does a quarter of the work, the human the rest",
+     ["build the letter H", "the robot places at most a quarter of the blocks", "the human places at most three quarters of the blocks"]),
+])
+def test_a_share_said_without_a_limit_word_is_that_share(mission, means):
+    # issue 20 round 17: 'the human does a third of it, the robot the rest'
+    assert meaning(mission) == means
+
+
+def test_a_limit_with_more_than_does_not_compare_with_the_next_agent():
+    assert meaning("Build an F; the arm won't do more than 3 blocks and the person must not do more than 6") == [
+        "build the letter F", "the robot places at most 3 blocks", "the human places at most 6 blocks"]

@@ -370,3 +370,21 @@ def test_a_writer_introduced_by_their_role_is_context(intro):
 def test_a_formal_letter_s_opening_and_titled_sign_off_are_read_around_the_request(letter):
     # issue 20 round 16: 'writing to request' is no word to spell, and 'Dr.' ends no sentence
     assert meaning(letter) == ["build the letter K", "only the human places blocks"]
+
+
+@pytest.mark.parametrize("mission", [
+    "Hello,\nwe're writing from the robotics club. Build a P.\nThanks,\nJo\nSent from my iPad",
+    "I am writing regarding the open day. Please build a P.",
+])
+def test_a_letter_opening_and_a_mail_footer_ask_nothing(mission):
+    # issue 20 round 17: 'I am writing on behalf of the lab', 'Sent from my phone'
+    assert meaning(mission) == ["build the letter P"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Letter: K\nWhere: top left\nRobot max: 2", ["build the letter K", "anchored top left", "the robot places at most 2 blocks"]),
+    ("shape: 7\nposition: centre", ["build the digit 7", "centred"]),
+])
+def test_a_form_filled_in_line_by_line(mission, means):
+    # issue 20 round 17: a line written as a label and its value is a statement of its own
+    assert meaning(mission) == means

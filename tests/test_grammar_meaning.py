@@ -98,3 +98,16 @@ def test_what_cannot_be_done_said_of_the_mission_is_asked_back(request, said, wh
     spec = parse_mission(mission)
     assert spec.goal is None and spec.clarification, f"{mission!r} was planned: {spec.understood()}"
     assert quoted.lower() in spec.clarification.lower(), (mission, spec.clarification)
+
+
+def test_the_room_changed_is_asked_back():
+    # issue 20 round 17: 'Move the table to the other side of the room' is no filler to plan past
+    for mission in ("Open the window, then build a V", "first tidy the room and make an A"):
+        spec = parse_mission(mission)
+        assert spec.goal is None and "I only place blocks" in (spec.clarification or ""), mission
+
+
+def test_bricks_of_a_brand_are_another_material():
+    spec = parse_mission("make a W out of Duplo blocks")
+    assert spec.goal is None and "I build with blocks only" in (spec.clarification or "")
+    assert parse_mission("make a W out of plastic blocks").goal is not None

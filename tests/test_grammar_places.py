@@ -197,3 +197,18 @@ def test_a_lone_side_word_in_an_order_is_still_a_part():
     assert meaning("Build an L: top, then bottom") == ["build the letter L", "the top row before the bottom row"]
     # two side words in a row are parts in some order, never a place: asked back, not anchored
     assert "top" in question("Build an E; order: top / bottom")
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Make the letter J in the down of the board", ["build the letter J", "anchored bottom"]),
+    ("build a 5 at the up", ["build the digit 5", "anchored top"]),
+    ("Put the letter Y in the corner right of down", ["build the letter Y", "anchored bottom right"]),
+    ("an S in the up left please", ["build the letter S", "anchored top left"]),
+])
+def test_up_and_down_said_as_the_names_of_places(mission, means):
+    # issue 20 round 17: 'in the down of the grid', 'the corner left of down', as some languages say it
+    assert meaning(mission) == means
+
+
+def test_a_glyph_put_down_is_no_place():
+    assert "anchored bottom" not in meaning("Build the T from the top down")

@@ -84,3 +84,29 @@ def test_a_name_said_absent_beside_one_kind_alone_needs_no_answer():
     assert meaning("Priya is off sick, so only the arm builds the E.") == ["build the letter E",
                                                                            "only the robot places blocks"]
     assert "Who is 'Priya'" in question("Priya is off sick. Build an E.")
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build a K. The cobot has an issue this morning.", ["build the letter K", "only the human places blocks"]),
+    ("our arm is having problems, make a 4", ["build the digit 4", "only the human places blocks"]),
+    ("The robot broke down. Build an N.", ["build the letter N", "only the human places blocks"]),
+    ("the operator has a cold today; build a W", ["build the letter W", "only the robot places blocks"]),
+])
+def test_a_fault_or_an_illness_said_as_something_the_agent_has(mission, means):
+    # issue 20 round 17: "the manipulator has a fault" is no story to drop
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an M, the arm isn't needed today", ["build the letter M", "only the human places blocks"]),
+    ("make a Z; person not required", ["build the letter Z", "only the robot places blocks"]),
+    ("Build a 2, robot no touch please", ["build the digit 2", "only the human places blocks"]),
+    ("the human is not involved at all. Build an E", ["build the letter E", "only the robot places blocks"]),
+])
+def test_an_agent_said_to_have_no_part_in_the_work(mission, means):
+    # issue 20 round 17: 'the robot is not need', 'human not touch', as non-native speakers write it
+    assert meaning(mission) == means
+
+
+def test_not_touching_a_part_is_no_unavailability():
+    assert "only the robot places blocks" not in meaning("Build a T; the human must not touch the top bar")

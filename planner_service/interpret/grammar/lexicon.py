@@ -611,6 +611,10 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "do me a favour": (C.FILLER, None), "do us a favour": (C.FILLER, None), "do me a favor": (C.FILLER, None),
     "do the favor": (C.FILLER, None), "stand out": (C.FILLER, None), "stands out": (C.FILLER, None),
     "much appreciated": (C.FILLER, None),
+    # a mail program's footer ("Sent from my phone", "Sent from my iPhone")
+    **{f"sent {via} {whose} {device}": (C.FILLER, None) for via in ("from", "via", "with") for whose in ("my", "a")
+       for device in ("phone", "iphone", "ipad", "android", "mobile", "tablet", "laptop", "smartphone", "samsung",
+                      "blackberry", "galaxy")},
     # a tolerance: "the same number of blocks, give or take one" (compare.py reads it beside an even split)
     "give or take": (C.FILLER, "tolerance"), "more or less": (C.FILLER, "tolerance"),
     "roughly": (C.FILLER, "tolerance"), "approximately": (C.FILLER, "tolerance"),

@@ -52,10 +52,37 @@ _NOT_FINITE = frozenset({"nan", "inf", "infinity"})
 _PLACE_PREPS = frozenset({"at", "in", "on", "against", "along", "by", "next", "into", "onto", "across"})
 
 
+_WRITING_FROM = frozenset({"on", "from", "because", "regarding", "about", "as", "with"})  # a letter's opening
+# A line that opens with a capitalised word starts a statement of its own ("Dr. Okafor\nSent from my phone"); not a
+# lone capital, which may be the glyph ("build the letter\nL").
+_NEW_LINE_STATEMENT = re.compile(r"[ \t]*[A-Z][a-z]+\b")
+_LABEL_LINE = re.compile(r"^[ \t]*[^\W\d_][\w '-]{0,24}:", re.MULTILINE)  # "glyph: T", "human max: 3"
+
+
+def _label_breaks(text: str) -> list[int]:
+    """Where a line break ends a statement: before or after a line written as a label and its value ('glyph: T',
+    'anchor: bottom right'), as a form is filled in (a break inside a sentence that wraps is none)."""
+    labels = {m.start() for m in _LABEL_LINE.finditer(text)}
+    starts = [0] + [k + 1 for k, ch in enumerate(text) if ch == "\n"]
+    out = []
+    for n, start in enumerate(starts[1:], 1):
+        line_start = starts[n - 1]
+        this = any(line_start <= x < start for x in labels)
+        nxt = any(start <= x < (starts[n + 1] if n + 1 < len(starts) else len(text) + 1) for x in labels)
+        if this or nxt or _NEW_LINE_STATEMENT.match(text, start) and not text[:start - 1].rstrip()[-1:] in ",":
+            out.append(start - 1)
+    return out
+
+
 def _raw(text: str) -> list[Word]:
     out: list[Word] = []
+    breaks = _label_breaks(text) if "\n" in text else []
     for m in _RAW.finditer(text):
         s = m.group(0)
+        while breaks and breaks[0] < m.start():
+            k = breaks.pop(0)
+            if out and not out[-1].is_mark:
+                out.append(Word("\n", "\n", C.STOP, start=k, end=k + 1, kind="mark"))
         if s == "." and out and out[-1].norm in TITLES and out[-1].end == m.start():
             continue  # "Dr. Okafor": the title's full stop, no end of a sentence
         if len(s) == 1 and not s.isalnum():
@@ -359,6 +386,11 @@ def tokenise(text: str) -> list[Word]:
                 and not out[i + 2].upper and out[i + 2].said is None \
                 and out[i + 2].concept not in (C.DET, C.LETTER, C.WORD, C.DIGIT, C.NUMBER, C.SPELL):
             w.concept = C.FILLER  # "I am writing to request the letter T", "writing to ask you ...": a letter's opening
+        elif w.concept is C.SPELL and w.norm in ("writing", "wrote") and i > 0 \
+                and (out[i - 1].concept is C.BE or out[i - 1].norm in ("i'm", "we're", "i", "we")) \
+                and i + 2 < len(out) and out[i + 1].norm in _WRITING_FROM and not out[i + 2].is_letter \
+                and out[i + 2].concept not in (C.LETTER, C.WORD, C.DIGIT, C.NUMBER, C.SPELL) and out[i + 2].said is None:
+            w.concept = C.FILLER  # "I am writing on behalf of the lab", "we're writing from the front office"
         elif w.norm == "other" and i > 1 and out[i - 1].norm == "the" and out[i - 2].concept in (C.HUMAN, C.ROBOT) \
                 and (i + 1 == len(out) or out[i + 1].is_mark):
             w.concept = C.REST  # "the human the corners and the robot the other": the rest, said as in some languages
