@@ -142,7 +142,7 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
     target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
     opens = prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL) \
         or prev.norm in CLAUSE_BREAKS or prev.norm == "to" and w.concept is C.UNKNOWN  # "to bring the blocks over"
-    if (opens or prev is not None and prev.concept is C.FIRST) and w.concept in (C.DO, C.UNKNOWN, C.FILLER) and not w.used and not w.upper and w.read_as is None and target is not None \
+    if (opens or prev is not None and prev.concept is C.FIRST) and w.concept in (C.DO, C.UNKNOWN, C.FILLER, C.BEGIN) and not w.used and not w.upper and w.read_as is None and target is not None \
             and target.norm in ROOM_OBJECTS and (nxt is target or nxt is not None and nxt.concept is C.DET):
         return "world"  # "Move the table to the other side of the room", "open the window": done to the room
     if _material(w, every, goal_text):
