@@ -254,3 +254,14 @@ def test_word_orders_of_other_languages_are_read(mission, meant):
 def test_only_before_the_team_named_is_that_kind_alone(mission, meant):
     # issue 20 round 16: 'using only the two robots' was read as the team alone, the person still placing
     assert meaning(mission) == meant
+
+
+@pytest.mark.parametrize("mission", ["Make a Y with both agents", "Build a Y; both agents must help",
+                                     "it is necessary that both agents work. Build a Y", "Y please, both the agents work on it"])
+def test_the_team_said_as_a_whole_takes_part(mission):
+    # issue 20 round 17: 'both agents', said of the team rather than of a kind, is both taking part
+    assert meaning(mission) == ["build the letter Y", "balance the work"]
+
+
+def test_the_two_agents_said_of_an_unknown_verb_is_asked_back():
+    assert "both of them take part" in question("Build a Y, the two agents cooperate nicely")

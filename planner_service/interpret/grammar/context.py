@@ -25,6 +25,7 @@ from .lexicon import (
     SEGMENT_CUTS,
     STATE_VERBS,
     STORY_SUBJECTS,
+    TEAM_NOUNS,
     TIME_OPENERS,
     TIME_WORDS,
     UNDECIDED,
@@ -144,11 +145,21 @@ def _segments(words: list[Word]) -> list[list[Word]]:
     return out
 
 
+def _the_team(content: list[Word]) -> bool:
+    """'both agents', 'the two workers', 'all the agents': the mission's team, said as a whole."""
+    return any(w.norm in TEAM_NOUNS and k > 0 and (content[k - 1].norm in ("both", "all", "two", "2")
+                                                   or content[k - 1].concept is C.DET and k > 1
+                                                   and content[k - 2].norm in ("both", "all"))
+               for k, w in enumerate(content))
+
+
 def _is_context(segment: list[Word]) -> bool:
     content = [w for w in segment if not w.is_mark]
     if not content or any(w.norm in PREFER_WORDS for w in content) or plans_elsewhere(content) \
             or any(undecided(w, segment) for w in content):
         return False  # ("I'm not sure yet": the request is not settled, which the meaning gate asks back)
+    if _the_team(content):
+        return False  # "it is necessary that both agents work": said of the mission's team, no story
     if content[0].norm in REASON_OPENERS:
         return True  # "because the stem went down first", "since the foot is the reference"
     opener = next((w for w in content if w.concept not in (C.AND, C.STOP)), content[0])

@@ -6,7 +6,7 @@ from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Se
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import EVERYONE_WORDS, POSTURES, TIME_NOUNS, TOGETHER_WORDS, C
+from .lexicon import EVERYONE_WORDS, POSTURES, TEAM_NOUNS, TIME_NOUNS, TOGETHER_WORDS, WORK_VERBS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -439,17 +439,34 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
         if j + 1 < len(items) and is_(items[j], C.OF) and is_(items[j + 1], C.PRON) \
                 and items[j + 1].norm in ("them", "you", "us"):
             j += 2
+        elif (n := skip(items, j, C.DET, limit=1)) < len(items) and isinstance(items[n], Word) \
+                and items[n].norm in TEAM_NOUNS:
+            j = n + 1  # "both agents", "all the agents" (said of the team, not of a kind)
         elif x.norm in ("both", "all"):
             continue  # "both corners", "all blocks": no agents
+        company = k > 0 and is_(items[k - 1], C.WITH, C.USE) and j > k + 1 \
+            and (j == len(items) or isinstance(items[j], Word) and (items[j].is_mark or items[j].concept is C.FILLER))
+        if company:  # "Build an O with both agents", "using both of you": the team as the goal's company
+            r.objective["balance"] = 1.0
+            r.claim(items[k - 1], *items[k:j])
+            return
         pred = predicate(items, j, (C.DO, C.BUILD, C.JOIN, C.HELP, C.USE))
+        m = skip(items, j, C.MODAL, C.BE, limit=2)
+        if pred.verb is None and j > k + 1 and m < len(items) and isinstance(items[m], Word) \
+                and items[m].norm in WORK_VERBS:
+            # "both agents work", "both of you must work": 'work' said as the verb it is here
+            pred = predicate(items, j)
+            pred.end, pred.verb, pred.words = m + 1, items[m], [*items[j:m + 1]]
         rest = items[pred.end:]
         if pred.verb is None or pred.neg or any(not (isinstance(y, (GlyphRef, Count)) or isinstance(y, Word) and (
-                y.used or y.is_mark or y.concept in (C.FILLER, C.STOP, C.PRON, C.PREP))) for y in rest[:3]):
+                y.used or y.is_mark or y.concept in (C.FILLER, C.STOP, C.PRON, C.PREP))
+                or isinstance(y, Part) and y.head == "cell" and not y.named_beyond_cells) for y in rest[:3]):
             continue
         r.objective["balance"] = 1.0
         lead = [items[k - 1]] if k > 0 and is_(items[k - 1], C.LET) else []
         r.claim(*lead, *items[k:pred.end], *[y for y in rest[:3] if isinstance(y, Word) and (
-            y.concept is C.PRON or y.concept is C.PREP and y.norm == "on")])
+            y.concept is C.PRON or y.concept is C.PREP and y.norm == "on" or y.concept is C.FILLER)
+            or isinstance(y, Part) and y.head == "cell"])
         return
 
 

@@ -29,6 +29,7 @@ from .lexicon import (
     ROOM_OBJECTS,
     STORY_OWNERS,
     SUBJECT_PRONOUNS,
+    TEAM_NOUNS,
     TELLERS,
     WH_WORDS,
     C,
@@ -86,6 +87,8 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
         after = words[i + 1] if i + 1 < len(words) else None
+        if w.norm in TEAM_NOUNS and i > 0 and words[i - 1].norm in ("both", "all", "two", "2", "the"):
+            what = "team"  # "the two agents work together": the mission's team, said as a whole
         what = _unknown_kind(w, every or words, goal_text) or what
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
@@ -142,7 +145,8 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
     target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
     opens = prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL) \
         or prev.norm in CLAUSE_BREAKS or prev.norm == "to" and w.concept is C.UNKNOWN  # "to bring the blocks over"
-    if (opens or prev is not None and prev.concept is C.FIRST) and w.concept in (C.DO, C.UNKNOWN, C.FILLER, C.BEGIN) and not w.used and not w.upper and w.read_as is None and target is not None \
+    if (opens or prev is not None and prev.concept is C.FIRST) and w.concept in (C.DO, C.UNKNOWN, C.FILLER, C.BEGIN) \
+            and not w.used and not w.upper and w.read_as is None and target is not None \
             and target.norm in ROOM_OBJECTS and (nxt is target or nxt is not None and nxt.concept is C.DET):
         return "world"  # "Move the table to the other side of the room", "open the window": done to the room
     if _material(w, every, goal_text):
@@ -276,6 +280,8 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
                    f"'{found['verb'].text}')")
     if "unit" in found:
         out.append("a number of cells ('2 cells between them', since I measure the grid in cells)")
+    if "team" in found:
+        out.append("that both of them take part, the work balanced between them ('both of them work on it')")
     if "which" in found:
         out.append("an agent by its id ('r1 places the top bar')")
     agent = _agent(found["agent"]) if "agent" in found else None

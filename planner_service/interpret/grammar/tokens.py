@@ -69,7 +69,7 @@ def _label_breaks(text: str) -> list[int]:
         line_start = starts[n - 1]
         this = any(line_start <= x < start for x in labels)
         nxt = any(start <= x < (starts[n + 1] if n + 1 < len(starts) else len(text) + 1) for x in labels)
-        if this or nxt or _NEW_LINE_STATEMENT.match(text, start) and not text[:start - 1].rstrip()[-1:] in ",":
+        if this or nxt or _NEW_LINE_STATEMENT.match(text, start) and text[:start - 1].rstrip()[-1:] not in ",":
             out.append(start - 1)
     return out
 
