@@ -146,7 +146,9 @@ document("context", "filler", "the story, reasons and introductions around a req
          Example("Long day, three meetings and no coffee. Build an L.", ("build the letter L",)),
          Example("A colleague from the lab is visiting this week. Build an O.", ("build the letter O",)),
          Example("My niece always asks what the arm can do. Build a K.", ("build the letter K",)),
-         Example("Marketing wants something for the lobby. Build an M.", ("build the letter M",)))
+         Example("Marketing wants something for the lobby. Build an M.", ("build the letter M",)),
+         Example("I am writing on behalf of the lab. Build a U.\nSent from my phone", ("build the letter U",),
+                 ignored=("writing on behalf of the lab", "Sent from my phone")))
 document("unavailable", "who", "an agent that cannot work today, in the words people use for a machine or a person: "
          "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
          "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'",
@@ -165,7 +167,9 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          Example("The coffee machine is broken again. Build an L.", ("build the letter L",)),
          Example("Build an O. Tom is off today.", asks="Who is 'Tom' in 'Tom is off today'"),
          Example("Site manager here: build an F, robot only", ("build the letter F", "only the robot places blocks")),
-         Example("Priya is off sick, so only the arm builds the E.", ("build the letter E", "only the robot places blocks")))
+         Example("Priya is off sick, so only the arm builds the E.", ("build the letter E", "only the robot places blocks")),
+         Example("The manipulator has a fault. Build a 4.", ("build the digit 4", "only the human places blocks")),
+         Example("Build an X, the robot is not need.", ("build the letter X", "only the human places blocks")))
 document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
          "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'; an hour after "
          "'at', 'for' or 'around' ('ready at 14:30'), or with a part of the day ('by 3 this afternoon'); an hour on "

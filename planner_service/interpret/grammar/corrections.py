@@ -49,6 +49,9 @@ __all__ = ["correction"]
       Example("Build a C. Wait, not a C, an O.", ("build the letter O",)),
       Example("The person places the corners of the L. I take that back, the robot places the corners.",
               ("build the letter L", "the robot places the corners")),
+      Example("Build the number 7, I mean the letter T", ("build the letter T",)),
+      Example("Build an L with the foot first, then the stem. Sorry, the other way round.",
+              ("build the letter L", "the stem before the bottom bar")),
       priority=10, needs=(C.CORRECT,))
 def correction(clause: Clause, r: Reading) -> None:
     items = clause.items

@@ -258,7 +258,9 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
 @rule("anchor", "size", "in the middle, in the top left corner, at the bottom right, on the left, at the top, at "
       "cell [2, 1], with its top left corner at (2, 1), against the right edge, ', top left' said on its own, "
       "intensified: at the very top, on the far left, all the way at the bottom, right at the top; a lone side word as a "
-      "list item or a place label's value ('7 / centre / ...', 'where: bottom'); 'centre' as a verb "
+      "list item or a place label's value ('7 / centre / ...', 'where: bottom'), or a line of a form ('glyph: T' and "
+      "'anchor: bottom right' on lines of their own); 'up' and 'down' as the names of places ('in the down of the "
+      "grid', 'the corner left of down'); 'centre' as a verb "
       "('Centre a K on the board'); a place avoided ('anywhere but in a corner', 'not in the top left')",
       "the glyph is placed there exactly; without a placement it is centred, and moved to the nearest position "
       "where every cell can be placed under the rules; 'in the corner' is asked back (which one?); a place avoided alone "
@@ -278,6 +280,8 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an E anywhere except in the top left corner", ("build the letter E", "centred")),
       Example("letter: H; where: bottom", ("build the letter H", "anchored bottom")),
       Example("F / left / robot only", ("build the letter F", "anchored left", "only the robot places blocks")),
+      Example("glyph: T\nanchor: bottom right", ("build the letter T", "anchored bottom right"), ignored=("glyph", "anchor")),
+      Example("Build the letter L in the corner left of down", ("build the letter L", "anchored bottom left")),
       priority=140, needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):
