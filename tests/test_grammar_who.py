@@ -263,5 +263,14 @@ def test_the_team_said_as_a_whole_takes_part(mission):
     assert meaning(mission) == ["build the letter Y", "balance the work"]
 
 
-def test_the_two_agents_said_of_an_unknown_verb_is_asked_back():
-    assert "both of them take part" in question("Build a Y, the two agents cooperate nicely")
+def test_the_team_said_with_a_word_of_no_rule_is_asked_back():
+    assert "both of them take part" in question("Build a Y with all agents, said nicely")
+
+
+@pytest.mark.parametrize("mission", ["Make a Y using the two agents", "Y / both agents", "Build a Y; everyone in the team places some blocks"])
+def test_the_team_as_the_goals_company_or_a_list_item(mission):
+    assert meaning(mission) == ["build the letter Y", "balance the work"]
+
+
+def test_the_team_as_a_subject_says_no_rule():
+    assert meaning("I was hoping the team could build a Y today") == ["build the letter Y"]

@@ -437,22 +437,31 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
     """'let both of them work on it', 'everyone should help', 'the two of them build it': every agent takes part
     (the workload-balance term, as 'both take part'), said without naming a kind."""
     for k, x in enumerate(items):
-        if not (isinstance(x, Word) and not x.used and x.norm in EVERYONE_WORDS):
+        two = isinstance(x, Count) and x.value == 2 and not x.used and _team_noun(items, k + 1)  # "two agents"
+        if not (isinstance(x, Word) and not x.used and x.norm in EVERYONE_WORDS or two):
             continue
         j = k + 1
         if j + 1 < len(items) and is_(items[j], C.OF) and is_(items[j + 1], C.PRON) \
                 and items[j + 1].norm in ("them", "you", "us"):
             j += 2
+        elif is_(items[j] if j < len(items) else None, C.OF) and (n := skip(items, j + 1, C.DET, limit=1)) < len(items) \
+                and isinstance(items[n], Count) and items[n].value == 2 and _team_noun(items, n + 1):
+            j = n + 2  # "both of the two agents"
+        elif j + 2 < len(items) and is_(items[j], C.PREP) and items[j].norm in ("on", "in", "of") \
+                and is_(items[j + 1], C.DET) and isinstance(items[j + 2], Word) and items[j + 2].norm == "team":
+            j += 3  # "everyone on the team"
         elif (n := skip(items, j, C.DET, limit=1)) < len(items) and isinstance(items[n], Word) \
                 and items[n].norm in TEAM_NOUNS:
             j = n + 1  # "both agents", "all the agents" (said of the team, not of a kind)
         elif x.norm in ("both", "all"):
             continue  # "both corners", "all blocks": no agents
-        company = k > 0 and is_(items[k - 1], C.WITH, C.USE) and j > k + 1 \
-            and (j == len(items) or isinstance(items[j], Word) and (items[j].is_mark or items[j].concept is C.FILLER))
-        if company:  # "Build an O with both agents", "using both of you": the team as the goal's company
+        alone = j == len(items) or isinstance(items[j], Word) and (items[j].is_mark or items[j].concept is C.FILLER)
+        b = k - 1 if k > 0 and is_(items[k - 1], C.DET) else k  # ("with the two agents")
+        lead = items[b - 1:k] if b > 0 and is_(items[b - 1], C.WITH, C.USE) else []
+        company = j > k + 1 and alone and (bool(lead) or k == 0 and isinstance(x, Word) and x.norm != "all")
+        if company:  # "Build an O with both agents", "using the two agents", "7 / 90s / both agents": the team takes part
             r.objective["balance"] = 1.0
-            r.claim(items[k - 1], *items[k:j])
+            r.claim(*lead, *items[k:j])
             return
         pred = predicate(items, j, (C.DO, C.BUILD, C.JOIN, C.HELP, C.USE))
         m = skip(items, j, C.MODAL, C.BE, limit=2)
@@ -472,6 +481,10 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
             y.concept is C.PRON or y.concept is C.PREP and y.norm == "on" or y.concept is C.FILLER)
             or isinstance(y, Part) and y.head == "cell"])
         return
+
+
+def _team_noun(items: list[Item], k: int) -> bool:
+    return k < len(items) and isinstance(items[k], Word) and items[k].norm in TEAM_NOUNS
 
 
 def _with_both(r: Reading, items: list[Item]) -> None:
