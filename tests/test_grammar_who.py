@@ -254,3 +254,23 @@ def test_word_orders_of_other_languages_are_read(mission, meant):
 def test_only_before_the_team_named_is_that_kind_alone(mission, meant):
     # issue 20 round 16: 'using only the two robots' was read as the team alone, the person still placing
     assert meaning(mission) == meant
+
+
+@pytest.mark.parametrize("mission", ["Make a Y with both agents", "Build a Y; both agents must help",
+                                     "it is necessary that both agents work. Build a Y", "Y please, both the agents work on it"])
+def test_the_team_said_as_a_whole_takes_part(mission):
+    # issue 20 round 17: 'both agents', said of the team rather than of a kind, is both taking part
+    assert meaning(mission) == ["build the letter Y", "balance the work"]
+
+
+def test_the_team_said_with_a_word_of_no_rule_is_asked_back():
+    assert "both of them take part" in question("Build a Y with all agents, said nicely")
+
+
+@pytest.mark.parametrize("mission", ["Make a Y using the two agents", "Y / both agents", "Build a Y; everyone in the team places some blocks"])
+def test_the_team_as_the_goals_company_or_a_list_item(mission):
+    assert meaning(mission) == ["build the letter Y", "balance the work"]
+
+
+def test_the_team_as_a_subject_says_no_rule():
+    assert meaning("I was hoping the team could build a Y today") == ["build the letter Y"]

@@ -137,7 +137,14 @@ UNAVAILABLE = frozenset({
     "busy", "recalibrated", "recalibrating", "calibrating", "serviced", "servicing", "repaired", "repairing",
     "maintenance", "unplugged", "disconnected", "overheated", "overheating", "malfunctioning", "defective",
     "injured", "hurt", "stuck", "dead", "sprained", "sprain", "injury", "bruised", "aching", "rebooting", "updating",
+    "fault", "faults", "malfunction", "malfunctioned", "glitching", "glitched", "breakdown", "e-stopped",
 })
+# An agent with no part in the work, after a 'not' that ends its statement: "the robot is not needed", "human not
+# touch", "the person isn't required today" (unavailable.py); what may follow it and say nothing more.
+NOT_NEEDED = frozenset({"need", "needed", "required", "require", "necessary", "wanted", "touch", "touching", "help",
+                        "helping", "involved", "participate", "participating", "used", "use", "work", "working"})
+NOT_NEEDED_TAIL = frozenset({"it", "them", "anything", "at", "all", "today", "this", "time", "here", "now", "for",
+                             "please", "pls", "ok", "okay"})
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
     "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",
@@ -151,6 +158,10 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     # a machine without power: "the robot is switched off", "the arm is powered down"
     "switched off", "turned off", "powered off", "powered down", "shut down", "shut off", "not switched on",
     "not turned on", "not powered", "not plugged in", "out of battery", "out of power",
+    # a fault said as something the agent has: "the manipulator has a fault", "the arm is having issues"
+    "has a problem", "has problems", "has an issue", "has issues", "having issues", "having problems",
+    "has an error", "in an error state", "in error", "throwing errors", "broke down", "has broken down",
+    "has a flat battery", "has a bad back", "has the flu", "has a cold", "has covid",
 ))
 
 # Contractions typed without their apostrophe, read as typed with it ("the robot wont work today").
@@ -600,6 +611,10 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "do me a favour": (C.FILLER, None), "do us a favour": (C.FILLER, None), "do me a favor": (C.FILLER, None),
     "do the favor": (C.FILLER, None), "stand out": (C.FILLER, None), "stands out": (C.FILLER, None),
     "much appreciated": (C.FILLER, None),
+    # a mail program's footer ("Sent from my phone", "Sent from my iPhone")
+    **{f"sent {via} {whose} {device}": (C.FILLER, None) for via in ("from", "via", "with") for whose in ("my", "a")
+       for device in ("phone", "iphone", "ipad", "android", "mobile", "tablet", "laptop", "smartphone", "samsung",
+                      "blackberry", "galaxy")},
     # a tolerance: "the same number of blocks, give or take one" (compare.py reads it beside an even split)
     "give or take": (C.FILLER, "tolerance"), "more or less": (C.FILLER, "tolerance"),
     "roughly": (C.FILLER, "tolerance"), "approximately": (C.FILLER, "tolerance"),
@@ -822,6 +837,10 @@ TELLERS = frozenset({"we", "we're", "we've", "we'd", "they", "they're", "they've
 GREETINGS = frozenset({"yo", "hey", "hi", "hello", "hiya", "dear", "morning", "evening", "greetings"})
 # Verbs that change the blocks themselves ("paint the blocks yellow"): the planner places blocks as they are.
 CHANGE_VERBS = frozenset({"paint", "repaint", "spray", "spraypaint", "dye", "varnish", "coat"})
+# The room around the grid, which no agent changes ("Move the table to the other side of the room") (meaning.py).
+ROOM_OBJECTS = frozenset({"table", "tables", "room", "chair", "chairs", "desk", "desks", "furniture", "wall", "walls",
+                          "door", "doors", "window", "windows", "lights", "light", "floor", "camera", "cameras"})
+BRICK_BRANDS = frozenset({"lego", "duplo", "jenga", "megabloks", "k'nex", "knex"})  # other bricks than the team's (meaning.py)
 BLOCK_NOUNS = frozenset({"blocks", "block", "cubes", "cube", "bricks", "brick", "pieces", "tiles"})
 # Words the fifteenth round's families turn on (tokens.py, spoken.py, context.py).
 OTHER_MACHINES = frozenset({"machine", "machines"})  # after a noun of its own ("the coffee machine"), not the arm
@@ -838,6 +857,12 @@ NOT_TODAY = frozenset({"due", "scheduled", "tomorrow", "later", "soon", "will", 
                        "fixed", "again", "last"})  # not today's state: it will be, or it was and is no more
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
+# After a correction, words that say the order just said is to be reversed ("no, the other way round"): with the
+# order said again after them, the statement before is taken back; alone, its two parts swap places (retract.py).
+REVERSAL_PHRASES = (("the", "other", "way", "round"), ("the", "other", "way", "around"), ("other", "way", "round"),
+                    ("other", "way", "around"), ("the", "other", "way"), ("vice", "versa"), ("the", "reverse"),
+                    ("the", "opposite"), ("reverse", "it"), ("reverse", "that"), ("swap", "them"), ("swap", "it"),
+                    ("swap", "that"), ("flip", "it"), ("flip", "that"), ("reversed",), ("backwards",))
 WISH_VERBS = frozenset({"hope", "hoping", "trust", "guess", "bet", "reckon", "imagine"})  # "I'd rather the arm stayed away": a wish, read as one
 PREFER_WORDS = frozenset({"rather", "prefer", "preferably"})  # (context.py)
 # An apology opening a statement ("sorry for the rambling", "Apologies for the late request"): it asks nothing.
@@ -893,6 +918,8 @@ SUBJECT_PRONOUNS = frozenset({"it", "they", "he", "she"})  # (pronouns.py)
 PRONOUNS_FOR_PERSON = frozenset({"him", "her", "he", "she"})  # (pronouns.py)
 PRONOUNS_FOR_ANY = frozenset({"it", "them", "they"})  # (pronouns.py)
 TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
+TEAM_NOUNS = ("agents", "workers", "members", "participants")  # "both agents" (looks.py)
+WORK_VERBS = ("work", "works", "working", "contribute", "contributes", "participate", "participates", "help", "helps")
 EVERYONE_WORDS = ("both", "everyone", "everybody", "all")  # (looks.py)
 TOGETHER_WORDS = ("together", "jointly", "both")  # (looks.py)
 GOES_WORDS = ("goes", "go", "comes", "come", "placed", "done", "built", "happens", "to", "has", "have", "had", "need",

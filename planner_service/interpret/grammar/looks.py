@@ -6,7 +6,7 @@ from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Se
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import EVERYONE_WORDS, POSTURES, TIME_NOUNS, TOGETHER_WORDS, C
+from .lexicon import EVERYONE_WORDS, POSTURES, TEAM_NOUNS, TIME_NOUNS, TOGETHER_WORDS, WORK_VERBS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -258,7 +258,9 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
 @rule("anchor", "size", "in the middle, in the top left corner, at the bottom right, on the left, at the top, at "
       "cell [2, 1], with its top left corner at (2, 1), against the right edge, ', top left' said on its own, "
       "intensified: at the very top, on the far left, all the way at the bottom, right at the top; a lone side word as a "
-      "list item or a place label's value ('7 / centre / ...', 'where: bottom'); 'centre' as a verb "
+      "list item or a place label's value ('7 / centre / ...', 'where: bottom'), or a line of a form ('glyph: T' and "
+      "'anchor: bottom right' on lines of their own); 'up' and 'down' as the names of places ('in the down of the "
+      "grid', 'the corner left of down'); 'centre' as a verb "
       "('Centre a K on the board'); a place avoided ('anywhere but in a corner', 'not in the top left')",
       "the glyph is placed there exactly; without a placement it is centred, and moved to the nearest position "
       "where every cell can be placed under the rules; 'in the corner' is asked back (which one?); a place avoided alone "
@@ -278,6 +280,8 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an E anywhere except in the top left corner", ("build the letter E", "centred")),
       Example("letter: H; where: bottom", ("build the letter H", "anchored bottom")),
       Example("F / left / robot only", ("build the letter F", "anchored left", "only the robot places blocks")),
+      Example("glyph: T\nanchor: bottom right", ("build the letter T", "anchored bottom right"), ignored=("glyph", "anchor")),
+      Example("Build the letter L in the corner left of down", ("build the letter L", "anchored bottom left")),
       priority=140, needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):
@@ -433,24 +437,54 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
     """'let both of them work on it', 'everyone should help', 'the two of them build it': every agent takes part
     (the workload-balance term, as 'both take part'), said without naming a kind."""
     for k, x in enumerate(items):
-        if not (isinstance(x, Word) and not x.used and x.norm in EVERYONE_WORDS):
+        two = isinstance(x, Count) and x.value == 2 and not x.used and _team_noun(items, k + 1)  # "two agents"
+        if not (isinstance(x, Word) and not x.used and x.norm in EVERYONE_WORDS or two):
             continue
         j = k + 1
         if j + 1 < len(items) and is_(items[j], C.OF) and is_(items[j + 1], C.PRON) \
                 and items[j + 1].norm in ("them", "you", "us"):
             j += 2
+        elif is_(items[j] if j < len(items) else None, C.OF) and (n := skip(items, j + 1, C.DET, limit=1)) < len(items) \
+                and isinstance(items[n], Count) and items[n].value == 2 and _team_noun(items, n + 1):
+            j = n + 2  # "both of the two agents"
+        elif j + 2 < len(items) and is_(items[j], C.PREP) and items[j].norm in ("on", "in", "of") \
+                and is_(items[j + 1], C.DET) and isinstance(items[j + 2], Word) and items[j + 2].norm == "team":
+            j += 3  # "everyone on the team"
+        elif (n := skip(items, j, C.DET, limit=1)) < len(items) and isinstance(items[n], Word) \
+                and items[n].norm in TEAM_NOUNS:
+            j = n + 1  # "both agents", "all the agents" (said of the team, not of a kind)
         elif x.norm in ("both", "all"):
             continue  # "both corners", "all blocks": no agents
+        alone = j == len(items) or isinstance(items[j], Word) and (items[j].is_mark or items[j].concept is C.FILLER)
+        b = k - 1 if k > 0 and is_(items[k - 1], C.DET) else k  # ("with the two agents")
+        lead = items[b - 1:k] if b > 0 and is_(items[b - 1], C.WITH, C.USE) else []
+        company = j > k + 1 and alone and (bool(lead) or k == 0 and isinstance(x, Word) and x.norm != "all")
+        if company:  # "Build an O with both agents", "using the two agents", "7 / 90s / both agents": the team takes part
+            r.objective["balance"] = 1.0
+            r.claim(*lead, *items[k:j])
+            return
         pred = predicate(items, j, (C.DO, C.BUILD, C.JOIN, C.HELP, C.USE))
+        m = skip(items, j, C.MODAL, C.BE, limit=2)
+        if pred.verb is None and j > k + 1 and m < len(items) and isinstance(items[m], Word) \
+                and items[m].norm in WORK_VERBS:
+            # "both agents work", "both of you must work": 'work' said as the verb it is here
+            pred = predicate(items, j)
+            pred.end, pred.verb, pred.words = m + 1, items[m], [*items[j:m + 1]]
         rest = items[pred.end:]
         if pred.verb is None or pred.neg or any(not (isinstance(y, (GlyphRef, Count)) or isinstance(y, Word) and (
-                y.used or y.is_mark or y.concept in (C.FILLER, C.STOP, C.PRON, C.PREP))) for y in rest[:3]):
+                y.used or y.is_mark or y.concept in (C.FILLER, C.STOP, C.PRON, C.PREP))
+                or isinstance(y, Part) and y.head == "cell" and not y.named_beyond_cells) for y in rest[:3]):
             continue
         r.objective["balance"] = 1.0
         lead = [items[k - 1]] if k > 0 and is_(items[k - 1], C.LET) else []
         r.claim(*lead, *items[k:pred.end], *[y for y in rest[:3] if isinstance(y, Word) and (
-            y.concept is C.PRON or y.concept is C.PREP and y.norm == "on")])
+            y.concept is C.PRON or y.concept is C.PREP and y.norm == "on" or y.concept is C.FILLER)
+            or isinstance(y, Part) and y.head == "cell"])
         return
+
+
+def _team_noun(items: list[Item], k: int) -> bool:
+    return k < len(items) and isinstance(items[k], Word) and items[k].norm in TEAM_NOUNS
 
 
 def _with_both(r: Reading, items: list[Item]) -> None:

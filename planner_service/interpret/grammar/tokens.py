@@ -52,10 +52,37 @@ _NOT_FINITE = frozenset({"nan", "inf", "infinity"})
 _PLACE_PREPS = frozenset({"at", "in", "on", "against", "along", "by", "next", "into", "onto", "across"})
 
 
+_WRITING_FROM = frozenset({"on", "from", "because", "regarding", "about", "as", "with"})  # a letter's opening
+# A line that opens with a capitalised word starts a statement of its own ("Dr. Okafor\nSent from my phone"); not a
+# lone capital, which may be the glyph ("build the letter\nL").
+_NEW_LINE_STATEMENT = re.compile(r"[ \t]*[A-Z][a-z]+\b")
+_LABEL_LINE = re.compile(r"^[ \t]*[^\W\d_][\w '-]{0,24}:", re.MULTILINE)  # "glyph: T", "human max: 3"
+
+
+def _label_breaks(text: str) -> list[int]:
+    """Where a line break ends a statement: before or after a line written as a label and its value ('glyph: T',
+    'anchor: bottom right'), as a form is filled in (a break inside a sentence that wraps is none)."""
+    labels = {m.start() for m in _LABEL_LINE.finditer(text)}
+    starts = [0] + [k + 1 for k, ch in enumerate(text) if ch == "\n"]
+    out = []
+    for n, start in enumerate(starts[1:], 1):
+        line_start = starts[n - 1]
+        this = any(line_start <= x < start for x in labels)
+        nxt = any(start <= x < (starts[n + 1] if n + 1 < len(starts) else len(text) + 1) for x in labels)
+        if this or nxt or _NEW_LINE_STATEMENT.match(text, start) and text[:start - 1].rstrip()[-1:] not in ",":
+            out.append(start - 1)
+    return out
+
+
 def _raw(text: str) -> list[Word]:
     out: list[Word] = []
+    breaks = _label_breaks(text) if "\n" in text else []
     for m in _RAW.finditer(text):
         s = m.group(0)
+        while breaks and breaks[0] < m.start():
+            k = breaks.pop(0)
+            if out and not out[-1].is_mark:
+                out.append(Word("\n", "\n", C.STOP, start=k, end=k + 1, kind="mark"))
         if s == "." and out and out[-1].norm in TITLES and out[-1].end == m.start():
             continue  # "Dr. Okafor": the title's full stop, no end of a sentence
         if len(s) == 1 and not s.isalnum():
@@ -359,6 +386,11 @@ def tokenise(text: str) -> list[Word]:
                 and not out[i + 2].upper and out[i + 2].said is None \
                 and out[i + 2].concept not in (C.DET, C.LETTER, C.WORD, C.DIGIT, C.NUMBER, C.SPELL):
             w.concept = C.FILLER  # "I am writing to request the letter T", "writing to ask you ...": a letter's opening
+        elif w.concept is C.SPELL and w.norm in ("writing", "wrote") and i > 0 \
+                and (out[i - 1].concept is C.BE or out[i - 1].norm in ("i'm", "we're", "i", "we")) \
+                and i + 2 < len(out) and out[i + 1].norm in _WRITING_FROM and not out[i + 2].is_letter \
+                and out[i + 2].concept not in (C.LETTER, C.WORD, C.DIGIT, C.NUMBER, C.SPELL) and out[i + 2].said is None:
+            w.concept = C.FILLER  # "I am writing on behalf of the lab", "we're writing from the front office"
         elif w.norm == "other" and i > 1 and out[i - 1].norm == "the" and out[i - 2].concept in (C.HUMAN, C.ROBOT) \
                 and (i + 1 == len(out) or out[i + 1].is_mark):
             w.concept = C.REST  # "the human the corners and the robot the other": the rest, said as in some languages
@@ -386,8 +418,48 @@ def tokenise(text: str) -> list[Word]:
         elif w.concept is C.UNKNOWN and len(w.norm) == 3 and _colour_expected(out, i) \
                 and (meant := last_letter_dropped(w.norm)) is not None:
             _read_as(w, meant)  # "only use blu blocks", "a T in blu"
+    out = _up_and_down_as_places(out)
     _glyph_kind_said(out)
     return out
+
+
+_SIDES = {"left": "x", "right": "x", "top": "y", "bottom": "y"}
+
+
+def _up_and_down_as_places(words: list[Word]) -> list[Word]:
+    """'in the down of the grid', 'in the corner left of down', 'down left', 'at the up': 'up' and 'down' said
+    as nouns of a place, as some languages do, are the top and the bottom; 'left of bottom' is the corner both say
+    (the 'of' between two sides of another axis dropped)."""
+    for i, w in enumerate(words):
+        if w.norm not in UP_DOWN or w.concept is not C.STOP:
+            continue
+        prev = words[i - 1] if i > 0 else None
+        prev2 = words[i - 2] if i > 1 else None
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        after_place = prev is not None and prev.concept is C.DET and prev2 is not None and prev2.norm in _PLACE_PREPS \
+            and (nxt is None or nxt.is_mark or nxt.concept in (C.OF, C.AND, C.FILLER))  # "in the down (of the grid)"
+        of_a_side = prev is not None and prev.concept is C.OF and prev2 is not None and prev2.concept is C.POS \
+            and _SIDES.get(str(prev2.value)) == "x"  # "left of down"
+        beside_a_side = any(x is not None and x.concept is C.POS and _SIDES.get(str(x.value)) == "x" for x in (prev, nxt)) \
+            and prev is not None and (prev.concept in (C.DET, C.POS) or prev.norm in _PLACE_PREPS)  # "in the down left"
+        if after_place or of_a_side or beside_a_side:
+            w.concept, w.value = C.POS, UP_DOWN[w.norm]
+    out = [w for i, w in enumerate(words) if not (
+        w.concept is C.OF and 0 < i < len(words) - 1 and words[i - 1].concept is C.POS and words[i + 1].concept is C.POS
+        and {_SIDES.get(str(words[i - 1].value)), _SIDES.get(str(words[i + 1].value))} == {"x", "y"})]
+    merged: list[Word] = []
+    for w in out:  # "left down", "left (of) down": the corner both sides say
+        last = merged[-1] if merged else None
+        if last is not None and last.concept is C.POS and w.concept is C.POS \
+                and {_SIDES.get(str(last.value)), _SIDES.get(str(w.value))} == {"x", "y"}:
+            y, x = (last, w) if _SIDES.get(str(last.value)) == "y" else (w, last)
+            merged[-1] = Word(f"{last.text} {w.text}" if w.start > last.end else last.text + w.text,
+                              f"{last.norm} {w.norm}", C.CORNER_POS, f"{y.value}_{x.value}", start=last.start, end=w.end)
+        else:
+            merged.append(w)
+    for i, w in enumerate(merged):
+        w.pos = i
+    return merged
 
 
 def _glyph_kind_said(words: list[Word]) -> None:
