@@ -252,6 +252,8 @@ class _Builder:
         self.busy: dict[str, cp_model.IntVar] = {}
         self._kind_presence: dict[tuple[str, str], cp_model.IntVar] = {}
         self._size: dict[str, cp_model.IntVar] = {}
+        # Order rules' barriers, with the tasks that start after each and end before each.
+        self.barriers: dict[str, tuple[cp_model.IntVar, list[str], list[str]]] = {}
         # Unguarded only: a conflict may come from a rule the explanation switches off.
         self.conflicts = ConflictGraph() if guarded else conflict_graph(data.problem)
 
@@ -485,6 +487,8 @@ class _Builder:
         if not (first and then):
             return
         barrier = model.new_int_var(0, d.horizon, f"barrier[{c.id}]")
+        if lit is None:
+            self.barriers[c.id] = (barrier, first, then)
         self.derived.append((barrier, lambda ch, f=first: max(ch[t].end_ms for t in f) // d.tick))  # type: ignore[misc]  # defaults bind the loop variables
         for tid in first:
             model.add(self.end[tid] <= barrier).only_enforce_if(enforce)
@@ -498,6 +502,50 @@ class _Builder:
                 model.add(d.workload(before, self.presence) <= barrier).only_enforce_if(enforce)
             if after:
                 model.add(d.workload(after, self.presence) <= self.makespan - barrier).only_enforce_if(enforce)
+
+    def add_window_loads(self) -> None:
+        """Redundant, and measured to matter on the missions with order rules that leave some tasks
+        free (issue 21: "an E, the left column first, then the top row, then the bottom row", where
+        the middle row is free, so there are no phases): a task's window runs from the barrier of
+        each order rule it follows to the barrier of each it precedes (or from 0, or to the
+        makespan). The tasks of a window that never overlap one another (a clique of the conflict
+        graph), and one agent's or one zone's work on them, fit between its two ends; the per-rule
+        agent shares of add_order are the windows with one open end. The relaxation's bound on that
+        E rose from 40.65 to 44.46 (optimum 46.17) with it."""
+        if not self.barriers or self.guarded:
+            return
+        d, model = self.data, self.model
+        after: dict[str, list[str]] = defaultdict(list)
+        before: dict[str, list[str]] = defaultdict(list)
+        for rule, (_, first, then) in self.barriers.items():
+            for task_id in first:
+                before[task_id].append(rule)
+            for task_id in then:
+                after[task_id].append(rule)
+        windows: dict[tuple[str | None, str | None], list[str]] = defaultdict(list)
+        for task in d.tasks:
+            for low in [*after[task.id], None]:
+                for high in [*before[task.id], None]:
+                    if low is not None or high is not None:
+                        windows[low, high].append(task.id)
+        resources = self.resources_of()
+        for (low, high), task_ids in windows.items():
+            span = (self.makespan if high is None else self.barriers[high][0]) - (0 if low is None else self.barriers[low][0])
+            inside = set(task_ids)
+            for clique in self.conflicts.cliques:
+                members = [t for t in clique if t in inside]
+                if len(members) > 1:
+                    model.add(sum(d.dur[t, k] * self.presence[t, k] for t in members
+                                  for k in range(len(d.task_by_id[t].options))) <= span)
+            if low is None or high is None:
+                continue  # one open end: add_order's shares
+            per: dict[str, list[OptionKey]] = defaultdict(list)
+            for t in task_ids:
+                for k in range(len(d.task_by_id[t].options)):
+                    for r in resources[t, k]:
+                        per[r].append((t, k))
+            for keys in per.values():
+                model.add(d.workload(keys, self.presence) <= span)
 
     def add_deadline(self, c: Deadline, lit: cp_model.IntVar | None, enforce: list[cp_model.IntVar]) -> None:
         for tid in c.task_ids:
@@ -648,6 +696,7 @@ def build_model(
     builder.add_neighbour_loads()
     for c in problem.constraints:
         builder.add_named(c)
+    builder.add_window_loads()
     builder.set_objective()
     builder.add_phase_bounds(phases)
     if guarded:

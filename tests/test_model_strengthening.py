@@ -217,3 +217,43 @@ def test_orders_that_leave_tasks_free_make_no_phases():
     problem = letter("Build an E, top bar, then the middle, then the bottom one")
     assert any(isinstance(c, cp.Order) for c in problem.constraints)
     assert order_phases(problem) is None
+
+
+@st.composite
+def chained_orders(draw) -> cp.SchedulingProblem:
+    """A separated problem with two chained order rules (a, then b, then c) and some tasks in no
+    step: windows bounded by two barriers, and free tasks, as in "an E: the left column first,
+    then the top row, then the bottom row"."""
+    problem = draw(separated())
+    ids = [t.id for t in problem.tasks]
+    assume(len(ids) >= 4)
+    steps = draw(st.lists(st.sampled_from([0, 1, 2, None]), min_size=len(ids), max_size=len(ids)))
+    groups = [[t for t, s in zip(ids, steps) if s == k] for k in range(3)]
+    assume(all(groups))
+    constraints = [c for c in problem.constraints if not isinstance(c, cp.Order)]
+    constraints += [cp.Order(id=f"step{k}", description="in order", first=groups[k], then=groups[k + 1]) for k in range(2)]
+    return problem.model_copy(update={"constraints": constraints})
+
+
+@SAME_OPTIMUM
+@given(chained_orders())
+def test_window_loads_keep_the_optimum(problem):
+    expected = reference(problem)
+    assume(expected is not None)
+    assert optimum(build_model(problem)) == expected
+
+
+def test_window_loads_raise_the_relaxation_of_an_E_in_steps():
+    # The middle row is in no step, so there are no phases; the relaxation (no no-overlaps) was
+    # 40.65 without the window loads, 44.46 with them (the optimum is 46.17).
+    from cp_models.prover import relaxation
+
+    problem = letter("Build an E: the left column first, then the top row, then the bottom row")
+    assert order_phases(problem) is None
+    built = build_model(problem)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.linearization_level = 2
+    solver.parameters.max_deterministic_time = 1.0
+    assert solver.solve(relaxation(built.model)) == cp_model.OPTIMAL
+    assert solver.objective_value / OBJECTIVE_SCALE > 44
