@@ -511,7 +511,12 @@ class _Builder:
         makespan). The tasks of a window that never overlap one another (a clique of the conflict
         graph), and one agent's or one zone's work on them, fit between its two ends; the per-rule
         agent shares of add_order are the windows with one open end. The relaxation's bound on that
-        E rose from 40.65 to 44.46 (optimum 46.17) with it."""
+        E rose from 40.65 to 44.46 (optimum 46.17) with it, and the gap after the default solve fell
+        from 10.9% to 3.7%. Left out when the order rules cut the tasks into phases, where the phase
+        bounds hold those tasks: with both, "H, then I" ended 4.3% from its bound after the default
+        budget (0.95% without); with the windows closed at both ends only, "an E row by row" was
+        proven in 0.2 s (0.54% from the bound before) but "E please, going from top to bottom" (3
+        missions) was no longer proven."""
         if not self.barriers or self.guarded:
             return
         d, model = self.data, self.model
@@ -696,7 +701,8 @@ def build_model(
     builder.add_neighbour_loads()
     for c in problem.constraints:
         builder.add_named(c)
-    builder.add_window_loads()
+    if phases is None:  # the phase bounds hold wholly ordered tasks (see add_window_loads)
+        builder.add_window_loads()
     builder.set_objective()
     builder.add_phase_bounds(phases)
     if guarded:

@@ -77,8 +77,8 @@ CLIQUE_PHASES: tuple[Phase, ...] = (
 RELAXED = "relaxed"
 TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
-    (RELAXED, 0.15, {"linearization_level": 2}),
-    ("default", 0.15, {}),
+    ("default", 0.20, {}),
+    (RELAXED, 0.10, {"linearization_level": 2}),
 )
 PROVE_SHARE = sum(share for _, share, _ in PHASES)
 
@@ -112,10 +112,8 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
         model = relaxation(built.model) if relaxed else built.model.clone()
         if bound:
             model.add(built.objective >= bound)
-        # The relaxation is not told the incumbent (see above: its optimum bounds the model's
-        # whatever the incumbent is worth, and it is found sooner without the cut).
-        cut = objective is not None and not relaxed
-        if cut and objective is not None:
+        cut = objective is not None
+        if objective is not None:
             model.add(built.objective <= objective - 1)
         solver = cp_model.CpSolver()
         configure(solver, budget, dtime=work * share / PROVE_SHARE, seed_offset=seed_offset,
