@@ -49,4 +49,6 @@ def run(args: argparse.Namespace, console: Console) -> int:
             store.close()
     if args.json:
         emit_json(demo.to_json())
-    return EXIT_OK if demo.verified else EXIT_CANNOT
+    # A rule broken on the trace fails the run as surely as a wrong table (trace_monitor).
+    rules_ok = demo.rules is None or demo.rules.ok
+    return EXIT_OK if demo.verified and rules_ok else EXIT_CANNOT

@@ -52,6 +52,7 @@ from planner_service.render import plan_view, schedule_view
 from planner_service.service.people import keep_observation, learned_world
 from planner_service.service.store import Store
 from planner_service.service.worker_pool import spawn_workers, stop_workers
+from planner_service.trace_monitor import Verdict, judge, trace_from_run
 from sim.errors import SimError
 
 __all__ = ["DEFAULT_REPLAN_THRESHOLD", "DemoError", "DemoResult", "run_demo"]
@@ -74,6 +75,8 @@ class DemoResult:
     # flat out ('max') there is no such factor, and they are plain wall seconds.
     time_unit: str = "plan_s"
     notes: list[str] = field(default_factory=list)
+    rules: Verdict | None = None  # the mission's rules checked again on the trace (trace_monitor)
+    trace: Path | None = None
 
     @property
     def verified(self) -> bool:
@@ -101,6 +104,8 @@ class DemoResult:
             "notes": self.notes,
             "replans": [r.model_dump(mode="json", exclude={"schema_version", "type"}) for r in self.report.replans],
             "faults": [f.to_json() for f in self.faults],
+            "rules": self.rules.to_json() if self.rules is not None else None,
+            "trace": str(self.trace) if self.trace else None,
             "tasks": [
                 {"task_id": r.task_id, "kind": r.kind.value, "agent_id": r.agent_id, "block_id": r.block_id,
                  "cell": list(r.cell) if r.cell else None,
@@ -314,7 +319,9 @@ def run_demo(
         if observer is not None:
             observer.close()
         bus.close()
+    trace = trace_from_run(report, result, spec=_spec_of(result), letters=_letters_of(result))
     demo = DemoResult(
+        rules=judge(trace), trace=trace.save(out_dir / "trace.json"),
         report=report, recording=out_dir / "recording.rrd", snapshot=snapshot, plan=result,
         faults=injector.finish(), time_unit="plan_s" if speed > 0 else "wall_s",
         notes=list(result.problem.notes) + ([snapshot_problem] if snapshot_problem else []),
@@ -325,6 +332,18 @@ def run_demo(
     if not quiet:
         _print_outcome(console, demo)
     return demo
+
+
+def _spec_of(plan: ExecutablePlan):
+    """The mission's spec, when the plan was made here (a saved plan keeps none: then only the
+    planner's safety rules are checked on the trace)."""
+    interpretation = getattr(plan, "interpretation", None)
+    return interpretation.spec if interpretation is not None else None
+
+
+def _letters_of(plan: ExecutablePlan) -> list:
+    target = getattr(plan, "target", None)
+    return [sorted(letter) for letter in target.letters] if target is not None else []
 
 
 def _repair_parameters(parameters: cp.SolveParameters | None) -> cp.SolveParameters:
@@ -340,6 +359,12 @@ def _print_outcome(console: Console, demo: DemoResult) -> None:
         console.print(_replan_table(report))
     for fault in demo.faults:
         console.print(escape(fault.describe()))
+    if demo.rules is not None:
+        for v in demo.rules.violations:
+            console.print(f"[bold red]RULE VIOLATED[/bold red]: {escape(v.describe())}")
+        if demo.rules.ok:
+            console.print(f"rules checked on the trace: {demo.rules.monitors} monitors over {demo.rules.steps} steps, "
+                          "no violation")
     style = "bold green" if demo.verified else "bold red"
     unit = "plan seconds" if demo.time_unit == "plan_s" else "wall seconds"
     console.print(f"[{style}]{'VERIFIED' if demo.verified else 'NOT VERIFIED'}[/{style}]: {escape(report.message)}")

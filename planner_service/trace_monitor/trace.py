@@ -1,0 +1,107 @@
+"""What really happened in a mission, as plain data the judge reads: who started, finished or
+failed which task at which cell, with which block from which stock, and when.
+
+Two clocks, because they answer different questions:
+- `t_s`, the mission clock at the event's *arrival* at the planner: the real order of things, so
+  "were two agents at work at once" is read on it;
+- `plan_s`, plan seconds (the schedule's clock): paced, the same clock; flat out (`--speed max`),
+  the agents' own clocks, which is what a deadline means there (PlanClock's docstring).
+
+A trace is self-contained (the spec, the target, the team, the stocks), so that a recorded one
+is judged again offline, and a mutated copy proves the monitors can fail (bench trace_monitor).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from planner_service.domain.spec import MissionSpec
+
+__all__ = ["TRACE_VERSION", "Trace", "TraceStep", "TraceTask", "trace_from_run"]
+
+TRACE_VERSION: Literal["1"] = "1"
+Cell = tuple[int, int]
+EventName = Literal["started", "done", "failed"]
+
+
+class _Data(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class TraceTask(_Data):
+    """A piece of planned work: placing a block at a target cell, or clearing one off a cell."""
+
+    task_id: str
+    kind: Literal["place", "clear"]
+    cell: Cell
+
+
+class TraceStep(_Data):
+    event: EventName
+    task_id: str
+    kind: Literal["place", "clear"]
+    agent_id: str
+    cell: Cell
+    block_id: str = ""
+    stock_id: str | None = Field(None, description="the stock area its block came from (place)")
+    t_s: float = Field(description="mission clock at the event's arrival: the real order")
+    plan_s: float = Field(description="plan seconds: what a deadline is measured on")
+
+
+class Trace(_Data):
+    schema_version: Literal["1"] = TRACE_VERSION
+    mission_id: str = ""
+    spec: MissionSpec | None = Field(None, description="None for a saved plan: then only the safety rules")
+    target_cells: list[Cell]
+    letters: list[list[Cell]] = Field([], description="the target's cells letter by letter")
+    agents: dict[str, Literal["human", "manipulator"]]
+    tasks: list[TraceTask]
+    steps: list[TraceStep]
+    ended: bool = Field(True, description="the mission is over: what was never done is now late")
+
+    def save(self, path: Path) -> Path:
+        path.write_text(self.model_dump_json(indent=1))
+        return path
+
+    @classmethod
+    def load(cls, path: Path) -> Trace:
+        return cls.model_validate(json.loads(path.read_text()))
+
+
+def _order(step: TraceStep) -> tuple[float, int]:
+    # At one instant an end goes before a start: the dispatcher releases a task only once the one
+    # it waits for is reported done, so a tie is an end followed by a start, never an overlap.
+    return step.t_s, 0 if step.event != "started" else 1
+
+
+def trace_from_run(report, plan, spec: MissionSpec | None = None, letters=()) -> Trace:
+    """The trace of a finished run: `report` an ExecutionReport, `plan` what the dispatcher ran (its
+    world, problem and target). Read from the task records: each attempt's start and end as the
+    planner heard them (an attempt that failed and was handed on keeps only its last agent: a
+    limit of the records, said in docs/trace_monitor.md)."""
+    tasks, steps = [], []
+    for r in report.tasks:
+        if r.cell is None:
+            continue
+        kind = "place" if r.kind.value == "place" else "clear"
+        tasks.append(TraceTask(task_id=r.task_id, kind=kind, cell=tuple(r.cell)))
+        if r.started_s is None or not r.agent_id:
+            continue
+        common = dict(task_id=r.task_id, kind=kind, agent_id=r.agent_id, cell=tuple(r.cell), block_id=r.block_id,
+                      stock_id=r.stock_id if kind == "place" else None)
+        start_plan = r.plan_start_s if r.plan_start_s is not None else r.started_s
+        steps.append(TraceStep(event="started", t_s=r.started_s, plan_s=start_plan, **common))
+        if r.ended_s is not None and r.status.value in ("done", "failed"):
+            end_plan = r.plan_end_s if r.plan_end_s is not None else r.ended_s
+            steps.append(TraceStep(event=r.status.value, t_s=r.ended_s, plan_s=end_plan, **common))
+    steps.sort(key=_order)
+    stock_of = {b.id: b.stock for b in plan.world.blocks}
+    steps = [s if s.stock_id or s.kind != "place" else s.model_copy(update={"stock_id": stock_of.get(s.block_id)})
+             for s in steps]
+    return Trace(mission_id=report.mission_id, spec=spec, target_cells=[tuple(c) for c in plan.target_cells],
+                 letters=[sorted(letter) for letter in letters],
+                 agents={a.id: a.kind for a in plan.world.agents}, tasks=tasks, steps=steps)
