@@ -51,9 +51,11 @@ class Verdict:
 def _valuations(trace: Trace, names: Names, counters: dict[str, frozenset[str]]) -> list[dict]:
     """Each step's atoms and numbers, then the mission's end (when it is over)."""
     placed: dict[str, set] = {c: set() for c in counters}
+    # reelay keeps an atom's last value when a step leaves it out: every step must name them all.
+    quiet = dict.fromkeys(names.atoms(), False)
     out = []
     for k, s in enumerate(trace.steps):
-        v: dict = {"time": k, "t": float(s.plan_s), "end": False}
+        v: dict = {**quiet, "time": k, "t": float(s.plan_s), "end": False}
         if s.event == "started":
             v[names.started(s.task_id)] = v[names.started(s.task_id, s.agent_id)] = True
         else:
@@ -67,7 +69,7 @@ def _valuations(trace: Trace, names: Names, counters: dict[str, frozenset[str]])
         out.append(v)
     if trace.ended:
         last = trace.steps[-1].plan_s if trace.steps else 0.0
-        out.append({"time": len(out), "t": float(last), "end": True, **{c: len(x) for c, x in placed.items()}})
+        out.append({**quiet, "time": len(out), "t": float(last), "end": True, **{c: len(x) for c, x in placed.items()}})
     return out
 
 

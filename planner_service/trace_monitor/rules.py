@@ -48,6 +48,15 @@ class Names:
                                                               | {s.task_id for s in trace.steps}))}
         self.agent = {a: f"A{i}" for i, a in enumerate(sorted(set(trace.agents) | {s.agent_id for s in trace.steps}))}
 
+    def atoms(self) -> list[str]:
+        """Every event atom there can be in this trace."""
+        out = []
+        for t in self.task:
+            out += [self.started(t), self.done(t)]
+            for a in self.agent:
+                out += [self.started(t, a), self.done(t, a), self.ended(t, a)]
+        return out
+
     def started(self, task: str, agent: str | None = None) -> str:
         return f"s_{self.task[task]}" + (f"_{self.agent[agent]}" if agent else "")
 
