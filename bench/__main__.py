@@ -1,4 +1,4 @@
-"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|all] [--save]`:
+"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|trace_monitor|all] [--save]`:
 run the benchmarks and write their figures: to bench/results/ (tracked, what the README quotes) only
 with --save, else to eval-results/bench/; the last line says where.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
@@ -25,7 +25,7 @@ import cp_models as cp
 from bench.results_dir import add_save_flag, results_dir
 
 ROOT = Path(__file__).resolve().parent.parent
-KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup", "people")
+KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup", "people", "trace_monitor")
 
 console = Console()
 
@@ -108,6 +108,10 @@ def _run(which: set[str], args: argparse.Namespace, results: dict, folder: Path)
         from bench.people import bench_people
 
         results["people"] = bench_people(seeds=args.seeds, time_limit_s=min(args.time_limit, 2.0))
+    if "trace_monitor" in which:
+        from bench.trace_monitor import bench_trace_monitor
+
+        results["trace_monitor"] = bench_trace_monitor(folder)
     if "soak" in which:
         from bench.soak import DEFAULT_SCENARIOS, bench_soak
 

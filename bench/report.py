@@ -202,6 +202,12 @@ def _people(data: dict) -> list[str]:
     return markdown(data)
 
 
+def _trace_monitor(data: dict) -> list[str]:
+    from bench.trace_monitor import markdown
+
+    return markdown(data)
+
+
 def _soak(data: dict) -> list[str]:
     from bench.soak import markdown
 
@@ -216,7 +222,8 @@ def _startup(data: dict) -> list[str]:
 
 SECTIONS = {"latency": _latency, "big_plan": _big_plan, "latency_corpus": _latency_corpus, "scaling": _scaling, "big": _big, "fjsp": _fjsp,
             "sim": _sim, "demo": _demo, "estimates": _estimates, "security": _security, "adapt": _adapt,
-            "soak": _soak, "startup": _startup, "people": _people}
+            "soak": _soak, "startup": _startup, "people": _people,
+            "trace_monitor": _trace_monitor}
 
 
 def write_markdown(results: dict) -> str:
