@@ -55,6 +55,7 @@ from planner_service.execution.stored_plan import StoredPlan
 from planner_service.grounding.consult import MAX_ROUNDS
 from planner_service.interpret.interpreter import MAX_REPAIRS
 from planner_service.pipeline import PlanResult, plan_async
+from planner_service.trace_monitor import judge, trace_from_run
 
 from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission
 from .offload import Offload, Priority
@@ -464,9 +465,18 @@ class MissionManager:
                 self._active.pop(mission_id, None)
         if report.outcome == ExecutionOutcome.SHUTDOWN:
             return  # the service is stopping: the mission stays executing and resumes next start
+        self._judge_trace(row, plan, report)
         status = MissionStatus.DONE if report.ok else (
             MissionStatus.CANCELLED if report.outcome == ExecutionOutcome.CANCELLED else MissionStatus.FAILED)
         self._set_status(mission_id, status, report.message)
+
+    def _judge_trace(self, row: MissionRow, plan: StoredPlan, report) -> None:
+        """The mission's rules checked again on what happened (trace_monitor): each violation an
+        event `rule_violation` on the mission's stream, before its final status."""
+        spec = MissionSpec.model_validate(row.spec) if row.spec else None
+        verdict = judge(trace_from_run(report, plan, spec=spec))
+        for k, violation in enumerate(verdict.violations):
+            self._log(row.id, "rule_violation", violation.to_json(), event=f"rule {k}")
 
     def _progress(self, plan: StoredPlan) -> list[AgentProgress]:
         deadline = time.monotonic() + 10.0

@@ -188,9 +188,17 @@ def _assign_cells(spec: MissionSpec, cells: set[Cell], letters: list[set[Cell]],
     return [(r, cells_of[id(r)] - contested if r.mode == "only" else cells_of[id(r)]) for r in rules]
 
 
+def _one_letter(spec: MissionSpec, cells: set[Cell]) -> list[set[Cell]]:
+    """A trace that does not say how its target splits into letters (a stored plan keeps only the
+    cells): one glyph is its one letter; for a longer text the letter-wise selectors select nothing,
+    so the judge leaves those rules unchecked rather than guess."""
+    text = getattr(spec.goal, "text", None)
+    return [cells] if text is None or len(text) == 1 else []
+
+
 def _mission(spec: MissionSpec, trace: Trace, names: Names) -> list[RuleMonitor]:
     cells = {tuple(c) for c in trace.target_cells}
-    letters = [{tuple(c) for c in letter} for letter in trace.letters] or [cells]
+    letters = [{tuple(c) for c in letter} for letter in trace.letters] or _one_letter(spec, cells)
     places = _places(trace)
     kinds = trace.agents
     out: list[RuleMonitor] = []

@@ -71,5 +71,7 @@ def _part(part: SelectorPart, cells: set[Cell], letters: list[set[Cell]]) -> set
 def _glyph_part(part: SelectorPart, cells: set[Cell], letters: list[set[Cell]]) -> set[Cell]:
     from planner_service.domain.targets import Target, select_cells
 
-    target = Target(cells=tuple(sorted(cells)), letters=tuple(frozenset(x) for x in letters or [cells]))
+    if not letters:
+        return set()  # how the text splits into letters is unknown: nothing is claimed
+    target = Target(cells=tuple(sorted(cells)), letters=tuple(frozenset(x) for x in letters))
     return select_cells(Selector(kind=part.kind), target)
