@@ -589,6 +589,7 @@ function logEvent(name, data) {
   const what = name === "task" ? `${data.agent_id} ${data.event} ${data.task_id}${data.reason ? " (" + data.reason + ")" : ""}`
     : name === "status" ? `mission ${data.status}${data.message ? ": " + data.message : ""}`
     : name === "plan_update" ? describeUpdate(data)
+    : name === "rule_violation" ? `RULE BROKEN: ${data.message}`
     : `${name} ${JSON.stringify(data).slice(0, 160)}`;
   li.textContent = what;
   li.dataset.kind = name;
