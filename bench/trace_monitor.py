@@ -27,14 +27,27 @@ def _plans(case: dict) -> bool:
 
 
 def _demo(case: dict, out: Path, port: int) -> dict:
-    command = [sys.executable, "-m", "planner_service.cli", "demo", case["mission"], *case.get("args", []),
-               "--speed", "max", "--json", "--out", str(out), "--zenoh-listen", f"tcp/127.0.0.1:{port}",
-               "--time-limit", "5"]
+    command = [
+        sys.executable,
+        "-m",
+        "planner_service.cli",
+        "demo",
+        case["mission"],
+        *case.get("args", []),
+        "--speed",
+        "max",
+        "--json",
+        "--out",
+        str(out),
+        "--zenoh-listen",
+        f"tcp/127.0.0.1:{port}",
+        "--time-limit",
+        "5",
+    ]
     t0 = time.perf_counter()
     proc = subprocess.run(command, capture_output=True, text=True, cwd=ROOT, timeout=600)
     data = json.loads(proc.stdout) if proc.stdout.strip().startswith("{") else {}
-    return {"exit": proc.returncode, "wall_s": round(time.perf_counter() - t0, 2), "data": data,
-            "stderr": proc.stderr[-400:] if not data else ""}
+    return {"exit": proc.returncode, "wall_s": round(time.perf_counter() - t0, 2), "data": data, "stderr": proc.stderr[-400:] if not data else ""}
 
 
 def _mutations(trace_path: Path) -> dict:
@@ -64,9 +77,16 @@ def bench_trace_monitor(folder: Path, port: int = 17_811) -> dict:
         run = _demo(case, folder / "trace-runs" / case["id"], port + k)
         data = run["data"]
         rules = data.get("rules") or {}
-        row = {"id": case["id"], "verified": data.get("verified"), "exit": run["exit"], "wall_s": run["wall_s"],
-               "monitors": rules.get("monitors"), "steps": rules.get("steps"), "kinds": rules.get("kinds", {}),
-               "violations": [v["message"] for v in rules.get("violations", [])]}
+        row = {
+            "id": case["id"],
+            "verified": data.get("verified"),
+            "exit": run["exit"],
+            "wall_s": run["wall_s"],
+            "monitors": rules.get("monitors"),
+            "steps": rules.get("steps"),
+            "kinds": rules.get("kinds", {}),
+            "violations": [v["message"] for v in rules.get("violations", [])],
+        }
         if data.get("trace"):
             row["mutations"] = _mutations(Path(data["trace"]))
         elif run["stderr"]:
@@ -90,15 +110,20 @@ def bench_trace_monitor(folder: Path, port: int = 17_811) -> dict:
 
 def markdown(r: dict) -> list[str]:
     lines = [
-        "## The mission's rules on the trace (`python -m bench trace_monitor`)", "",
+        "## The mission's rules on the trace (`python -m bench trace_monitor`)",
+        "",
         f"{r['missions']} public-corpus missions that plan, each built by `tessera demo --speed max`, its trace "
         f"judged by {r['monitors']} reelay monitors in all: **{r['violations']} violations** (goal 0), "
         f"{r['verified']} verified. Mutation check (each recorded trace broken on purpose; caught / missed / "
-        f"not applicable): " + "; ".join(f"{name} {t.get('caught', 0)}/{t.get('missed', 0) + t.get('false alarm', 0)}"
-                                         f"/{t.get('n/a', 0)}" for name, t in r["mutations"].items()) + ".", "",
-        "| mission | verified | monitors | violations | wall |", "|---|---|---|---|---|",
+        f"not applicable): "
+        + "; ".join(
+            f"{name} {t.get('caught', 0)}/{t.get('missed', 0) + t.get('false alarm', 0)}/{t.get('n/a', 0)}" for name, t in r["mutations"].items()
+        )
+        + ".",
+        "",
+        "| mission | verified | monitors | violations | wall |",
+        "|---|---|---|---|---|",
     ]
     for row in r["rows"]:
-        lines.append(f"| {row['id']} | {row['verified']} | {row['monitors']} | {len(row['violations'])} | "
-                     f"{row['wall_s']} s |")
+        lines.append(f"| {row['id']} | {row['verified']} | {row['monitors']} | {len(row['violations'])} | {row['wall_s']} s |")
     return [*lines, ""]

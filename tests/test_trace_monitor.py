@@ -25,13 +25,17 @@ def _trace(spec: MissionSpec | None, works: list[tuple], agents: dict | None = N
     """`works`: (agent, cell, start_s, end_s[, stock]) of each placement; t_s and plan_s the same clock."""
     steps = []
     for agent, cell, start, end, *stock in works:
-        common = dict(task_id=f"place_{cell[0]}_{cell[1]}", kind="place", agent_id=agent, cell=cell,
-                      stock_id=stock[0] if stock else f"stock_{agent}")
+        common = dict(task_id=f"place_{cell[0]}_{cell[1]}", kind="place", agent_id=agent, cell=cell, stock_id=stock[0] if stock else f"stock_{agent}")
         steps.append(TraceStep(event="started", t_s=start, plan_s=start, **common))
         steps.append(TraceStep(event="done", t_s=end, plan_s=end, **common))
     steps.sort(key=lambda s: (s.t_s, s.event == "started"))
-    return Trace(spec=spec, target_cells=L, agents=agents or TEAM, steps=steps,
-                 tasks=[TraceTask(task_id=f"place_{c[0]}_{c[1]}", kind="place", cell=c) for c in cells])
+    return Trace(
+        spec=spec,
+        target_cells=L,
+        agents=agents or TEAM,
+        steps=steps,
+        tasks=[TraceTask(task_id=f"place_{c[0]}_{c[1]}", kind="place", cell=c) for c in cells],
+    )
 
 
 def _serial(order: list[tuple], agent_of=lambda c: "r1") -> list[tuple]:
@@ -72,16 +76,19 @@ def test_only_and_never_kept_and_broken():
     assert _kinds(_trace(never, _serial(L))) == ["assign"]
 
 
-@pytest.mark.parametrize("rule,cap", [
-    ({"type": "max_blocks", "agent_kind": "human", "max_blocks": 2}, 2),
-    ({"type": "share", "agent": "h1", "max_share": 0.5}, 3),       # at most half of 7
-    ({"type": "most", "agent_kind": "manipulator"}, 3),             # the others below half: 3 of 7
-])
+@pytest.mark.parametrize(
+    "rule,cap",
+    [
+        ({"type": "max_blocks", "agent_kind": "human", "max_blocks": 2}, 2),
+        ({"type": "share", "agent": "h1", "max_share": 0.5}, 3),  # at most half of 7
+        ({"type": "most", "agent_kind": "manipulator"}, 3),  # the others below half: 3 of 7
+    ],
+)
 def test_limits_kept_and_broken(rule, cap):
     spec = _spec(rule)
     person = set(L[:cap])
     assert _kinds(_trace(spec, _serial(L, lambda c: "h1" if c in person else "r1"))) == []
-    one_more = set(L[:cap + 1])
+    one_more = set(L[: cap + 1])
     broken = judge(_trace(spec, _serial(L, lambda c: "h1" if c in one_more else "r1")))
     assert [v.kind for v in broken.violations] == ["limit"]
     assert broken.violations[0].subject.endswith(f"at most {cap}")
@@ -89,7 +96,7 @@ def test_limits_kept_and_broken(rule, cap):
 
 def test_deadline_kept_late_and_never():
     spec = _spec({"type": "deadline", "within_s": 7.0})
-    assert _kinds(_trace(spec, _serial(L))) == []          # the last ends at 6.9 s
+    assert _kinds(_trace(spec, _serial(L))) == []  # the last ends at 6.9 s
     late = _serial(L)
     late[-1] = ("r1", L[-1], 6.0, 7.5)
     assert _kinds(_trace(spec, late)) == ["deadline"]
@@ -117,8 +124,7 @@ def test_one_agent_at_a_time_in_a_stock_area():
 
 def test_a_trace_reads_back_and_every_mutation_is_caught(tmp_path):
     # Two agents at work at once, never on neighbouring cells nor in one stock area.
-    works = [("h1", (1, 0), 0.0, 1.0, "a"), ("r1", (3, 4), 0.2, 1.2, "b"), ("h1", (1, 1), 1.0, 2.0, "a"),
-             ("r1", (2, 4), 1.2, 2.2, "b")]
+    works = [("h1", (1, 0), 0.0, 1.0, "a"), ("r1", (3, 4), 0.2, 1.2, "b"), ("h1", (1, 1), 1.0, 2.0, "a"), ("r1", (2, 4), 1.2, 2.2, "b")]
     trace = Trace.load(_trace(_spec(), works, cells=[w[1] for w in works]).save(tmp_path / "trace.json"))
     assert judge(trace).ok
     for name, (mutate, kind) in MUTATIONS.items():

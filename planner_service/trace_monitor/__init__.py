@@ -14,5 +14,4 @@ from .judge import Verdict, Violation, judge
 from .rules import RuleMonitor, compile_rules
 from .trace import Trace, TraceStep, TraceTask, trace_from_run
 
-__all__ = ["RuleMonitor", "Trace", "TraceStep", "TraceTask", "Verdict", "Violation", "compile_rules", "judge",
-           "trace_from_run"]
+__all__ = ["RuleMonitor", "Trace", "TraceStep", "TraceTask", "Verdict", "Violation", "compile_rules", "judge", "trace_from_run"]

@@ -18,18 +18,25 @@ class Violation:
     kind: str
     rule: str
     subject: str
-    step: int            # index into the trace's steps; len(steps) is the mission's end
+    step: int  # index into the trace's steps; len(steps) is the mission's end
     t_s: float
     plan_s: float
-    event: str           # what happened there, in words
+    event: str  # what happened there, in words
 
     def describe(self) -> str:
         return f"{self.rule} ({self.subject}): broken when {self.event}"
 
     def to_json(self) -> dict:
-        return {"kind": self.kind, "rule": self.rule, "subject": self.subject, "step": self.step,
-                "t_s": round(self.t_s, 3), "plan_s": round(self.plan_s, 3), "event": self.event,
-                "message": self.describe()}
+        return {
+            "kind": self.kind,
+            "rule": self.rule,
+            "subject": self.subject,
+            "step": self.step,
+            "t_s": round(self.t_s, 3),
+            "plan_s": round(self.plan_s, 3),
+            "event": self.event,
+            "message": self.describe(),
+        }
 
 
 @dataclass(frozen=True)
@@ -44,8 +51,13 @@ class Verdict:
         return not self.violations
 
     def to_json(self) -> dict:
-        return {"ok": self.ok, "monitors": self.monitors, "steps": self.steps, "kinds": self.kinds,
-                "violations": [v.to_json() for v in self.violations]}
+        return {
+            "ok": self.ok,
+            "monitors": self.monitors,
+            "steps": self.steps,
+            "kinds": self.kinds,
+            "violations": [v.to_json() for v in self.violations],
+        }
 
 
 def _valuations(trace: Trace, names: Names, counters: dict[str, frozenset[str]]) -> list[dict]:
@@ -77,8 +89,7 @@ def _event(trace: Trace, k: int) -> str:
     if k >= len(trace.steps):
         return "the mission ended"
     s: TraceStep = trace.steps[k]
-    return (f"{s.agent_id} {s.event} {s.task_id} at [{s.cell[0]}, {s.cell[1]}]"
-            f" (t {s.t_s:.3f} s, plan {s.plan_s:.2f} s)")
+    return f"{s.agent_id} {s.event} {s.task_id} at [{s.cell[0]}, {s.cell[1]}] (t {s.t_s:.3f} s, plan {s.plan_s:.2f} s)"
 
 
 def judge(trace: Trace, monitors: list[RuleMonitor] | None = None) -> Verdict:
@@ -93,9 +104,17 @@ def judge(trace: Trace, monitors: list[RuleMonitor] | None = None) -> Verdict:
         for k, v in enumerate(steps):
             if not monitor.update(v)["value"]:
                 s = trace.steps[k] if k < len(trace.steps) else None
-                violations.append(Violation(kind=m.kind, rule=m.rule, subject=m.subject, step=k,
-                                            t_s=s.t_s if s else (trace.steps[-1].t_s if trace.steps else 0.0),
-                                            plan_s=v["t"], event=_event(trace, k)))
+                violations.append(
+                    Violation(
+                        kind=m.kind,
+                        rule=m.rule,
+                        subject=m.subject,
+                        step=k,
+                        t_s=s.t_s if s else (trace.steps[-1].t_s if trace.steps else 0.0),
+                        plan_s=v["t"],
+                        event=_event(trace, k),
+                    )
+                )
                 break
     kinds: dict[str, int] = {}
     for m in monitors:

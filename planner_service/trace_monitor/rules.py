@@ -44,8 +44,7 @@ class Names:
     """Atom names: reelay identifiers, so tasks and agents become T<i> and A<i>."""
 
     def __init__(self, trace: Trace):
-        self.task = {t: f"T{i}" for i, t in enumerate(sorted({x.task_id for x in trace.tasks}
-                                                              | {s.task_id for s in trace.steps}))}
+        self.task = {t: f"T{i}" for i, t in enumerate(sorted({x.task_id for x in trace.tasks} | {s.task_id for s in trace.steps}))}
         self.agent = {a: f"A{i}" for i, a in enumerate(sorted(set(trace.agents) | {s.agent_id for s in trace.steps}))}
 
     def atoms(self) -> list[str]:
@@ -105,6 +104,7 @@ def compile_rules(trace: Trace) -> list[RuleMonitor]:
 
 # --- the planner's safety rules ---------------------------------------------------------------
 
+
 def _works(trace: Trace) -> list[tuple[str, str, Cell, str | None]]:
     """(task, agent, cell, stock) of every attempt the trace saw start."""
     return list(dict.fromkeys((s.task_id, s.agent_id, s.cell, s.stock_id) for s in trace.steps if s.event == "started"))
@@ -118,11 +118,9 @@ def _safety(trace: Trace, names: Names) -> list[RuleMonitor]:
     out: list[RuleMonitor] = []
     works = _works(trace)
     kinds = trace.agents
-    separation = next((r for r in reversed(trace.spec.rules) if isinstance(r, SeparationRule)), None) \
-        if trace.spec is not None else None
+    separation = next((r for r in reversed(trace.spec.rules) if isinstance(r, SeparationRule)), None) if trace.spec is not None else None
     radius = separation.min_cells if separation else DEFAULT_SEPARATION_CELLS
-    words = separation.describe() if separation else \
-        "a person and an arm never work on the same or adjacent cells at the same time"
+    words = separation.describe() if separation else "a person and an arm never work on the same or adjacent cells at the same time"
     if {"human", "manipulator"} <= set(kinds.values()):
         for x, y in combinations(works, 2):
             if {kinds.get(x[1]), kinds.get(y[1])} != {"human", "manipulator"}:
@@ -132,12 +130,19 @@ def _safety(trace: Trace, names: Names) -> list[RuleMonitor]:
     if len(kinds) > 1:
         for x, y in combinations(works, 2):
             if x[1] != y[1] and x[3] is not None and x[3] == y[3]:
-                out.append(RuleMonitor("stock_zone", "one agent at a time in each stock area",
-                                       f"{x[0]} ({x[1]}) and {y[0]} ({y[1]}) in stock {x[3]}", _apart(names, x, y)))
+                out.append(
+                    RuleMonitor(
+                        "stock_zone",
+                        "one agent at a time in each stock area",
+                        f"{x[0]} ({x[1]}) and {y[0]} ({y[1]}) in stock {x[3]}",
+                        _apart(names, x, y),
+                    )
+                )
     return out
 
 
 # --- the mission's rules ----------------------------------------------------------------------
+
 
 def _who(rule, kinds: dict[str, str]) -> set[str]:
     return {a for a, k in kinds.items() if (a == rule.agent if rule.agent is not None else k == rule.agent_kind)}
@@ -152,8 +157,7 @@ def _before(names: Names, places: dict[Cell, str], first: set[Cell], then: set[C
     """One (subject, formula) per cell of `then`: it starts only once every cell of `first` is done."""
     first = {c for c in first if c in places}
     need = _conj([f"once{{{names.done(places[c])}}}" for c in sorted(first)])
-    return [(f"{_cell(c)} after {len(first)} cell(s)", f"{{{names.started(places[c])}}} -> ({need})")
-            for c in sorted(then) if c in places and first]
+    return [(f"{_cell(c)} after {len(first)} cell(s)", f"{{{names.started(places[c])}}} -> ({need})") for c in sorted(then) if c in places and first]
 
 
 def _sequence_groups(rule: SequenceRule, cells: set[Cell], letters: list[set[Cell]]) -> list[set[Cell]]:
@@ -208,8 +212,7 @@ def _mission(spec: MissionSpec, trace: Trace, names: Names) -> list[RuleMonitor]
         for c in sorted(bound):
             if c in places and barred:
                 bad = _disj([f"{{{names.done(places[c], a)}}}" for a in sorted(barred)])
-                out.append(RuleMonitor("assign", rule.describe(), f"{_cell(c)} not by {', '.join(sorted(barred))}",
-                                       f"not ({bad})"))
+                out.append(RuleMonitor("assign", rule.describe(), f"{_cell(c)} not by {', '.join(sorted(barred))}", f"not ({bad})"))
     for i, rule in enumerate(spec.rules):
         if isinstance(rule, OrderRule):
             first, then = select(rule.first, cells, letters), select(rule.then_selector(), cells, letters)
@@ -228,12 +231,25 @@ def _mission(spec: MissionSpec, trace: Trace, names: Names) -> list[RuleMonitor]
                 cap = rule.max_blocks if isinstance(rule, MaxBlocksRule) else rule.max_blocks(len(cells))
             if group:
                 counter = f"n_G{i}"
-                out.append(RuleMonitor("limit", rule.describe(), f"{', '.join(sorted(group))} place at most {cap}",
-                                       f"{{{counter} <= {cap}}}", {counter: frozenset(group)}))
+                out.append(
+                    RuleMonitor(
+                        "limit",
+                        rule.describe(),
+                        f"{', '.join(sorted(group))} place at most {cap}",
+                        f"{{{counter} <= {cap}}}",
+                        {counter: frozenset(group)},
+                    )
+                )
         elif isinstance(rule, DeadlineRule):
             for c in sorted(select(rule.selector, cells, letters)):
                 if c in places:
                     d = names.done(places[c])
-                    out.append(RuleMonitor("deadline", rule.describe(), f"{_cell(c)} by {rule.within_s:g} s",
-                                           f"({{{d}}} -> {{t <= {rule.within_s}}}) and ({{end}} -> once{{{d}}})"))
+                    out.append(
+                        RuleMonitor(
+                            "deadline",
+                            rule.describe(),
+                            f"{_cell(c)} by {rule.within_s:g} s",
+                            f"({{{d}}} -> {{t <= {rule.within_s}}}) and ({{end}} -> once{{{d}}})",
+                        )
+                    )
     return out

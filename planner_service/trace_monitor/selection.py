@@ -47,8 +47,7 @@ def _part(part: SelectorPart, cells: set[Cell], letters: list[set[Cell]]) -> set
         return set(letters[i]) if i < len(letters) else set()
     c0, c1 = min(c for c, _ in cells), max(c for c, _ in cells)
     r0, r1 = min(r for _, r in cells), max(r for _, r in cells)
-    corner = {"top_left_corner": (c0, r0), "top_right_corner": (c1, r0), "bottom_left_corner": (c0, r1),
-              "bottom_right_corner": (c1, r1)}
+    corner = {"top_left_corner": (c0, r0), "top_right_corner": (c1, r0), "bottom_left_corner": (c0, r1), "bottom_right_corner": (c1, r1)}
     tests = {
         "top_row": lambda x: x[1] == r0,
         "bottom_row": lambda x: x[1] == r1,

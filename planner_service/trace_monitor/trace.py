@@ -91,8 +91,14 @@ def trace_from_run(report, plan, spec: MissionSpec | None = None, letters=()) ->
         tasks.append(TraceTask(task_id=r.task_id, kind=kind, cell=tuple(r.cell)))
         if r.started_s is None or not r.agent_id:
             continue
-        common = dict(task_id=r.task_id, kind=kind, agent_id=r.agent_id, cell=tuple(r.cell), block_id=r.block_id,
-                      stock_id=r.stock_id if kind == "place" else None)
+        common = dict(
+            task_id=r.task_id,
+            kind=kind,
+            agent_id=r.agent_id,
+            cell=tuple(r.cell),
+            block_id=r.block_id,
+            stock_id=r.stock_id if kind == "place" else None,
+        )
         start_plan = r.plan_start_s if r.plan_start_s is not None else r.started_s
         steps.append(TraceStep(event="started", t_s=r.started_s, plan_s=start_plan, **common))
         if r.ended_s is not None and r.status.value in ("done", "failed"):
@@ -100,8 +106,13 @@ def trace_from_run(report, plan, spec: MissionSpec | None = None, letters=()) ->
             steps.append(TraceStep(event=r.status.value, t_s=r.ended_s, plan_s=end_plan, **common))
     steps.sort(key=_order)
     stock_of = {b.id: b.stock for b in plan.world.blocks}
-    steps = [s if s.stock_id or s.kind != "place" else s.model_copy(update={"stock_id": stock_of.get(s.block_id)})
-             for s in steps]
-    return Trace(mission_id=report.mission_id, spec=spec, target_cells=[tuple(c) for c in plan.target_cells],
-                 letters=[sorted(letter) for letter in letters],
-                 agents={a.id: a.kind for a in plan.world.agents}, tasks=tasks, steps=steps)
+    steps = [s if s.stock_id or s.kind != "place" else s.model_copy(update={"stock_id": stock_of.get(s.block_id)}) for s in steps]
+    return Trace(
+        mission_id=report.mission_id,
+        spec=spec,
+        target_cells=[tuple(c) for c in plan.target_cells],
+        letters=[sorted(letter) for letter in letters],
+        agents={a.id: a.kind for a in plan.world.agents},
+        tasks=tasks,
+        steps=steps,
+    )
