@@ -122,6 +122,8 @@ def test_three_missions_from_the_chat_each_planned_for_the_table_the_last_one_le
                 assert "already stand where" in r["reply"], r["reply"]
             events = run_through_the_stream(base, mission)
             assert events[-1]["status"] == "done", (text, events[-1])
+            # The mission's rules and the planner's safety rules, judged again on the trace (trace_monitor).
+            assert not [e for e in events if e.get("kind") == "rule_violation"], (text, events)
             view = wait_status(base, mission)
             assert view["status"] == "done" and view["message"].startswith("verified"), (text, view["message"])
             assert not any(p["reason"] == "cell_changed" for p in view["replans"]), (text, view["replans"])
