@@ -78,33 +78,66 @@ def _order(step: TraceStep) -> tuple[float, int]:
     return step.t_s, 0 if step.event != "started" else 1
 
 
-def trace_from_run(report, plan, spec: MissionSpec | None = None, letters=()) -> Trace:
-    """The trace of a finished run: `report` an ExecutionReport, `plan` what the dispatcher ran (its
-    world, problem and target). Read from the task records: each attempt's start and end as the
-    planner heard them (an attempt that failed and was handed on keeps only its last agent: a
-    limit of the records, said in docs/trace_monitor.md)."""
-    tasks, steps = [], []
-    for r in report.tasks:
-        if r.cell is None:
-            continue
-        kind = "place" if r.kind.value == "place" else "clear"
-        tasks.append(TraceTask(task_id=r.task_id, kind=kind, cell=tuple(r.cell)))
+def _kind(record) -> Literal["place", "clear"]:
+    return "place" if record.kind.value == "place" else "clear"
+
+
+def _step(record, event: EventName, agent_id: str, t_s: float, plan_s: float) -> TraceStep:
+    kind = _kind(record)
+    return TraceStep(
+        event=event,
+        task_id=record.task_id,
+        kind=kind,
+        agent_id=agent_id,
+        cell=tuple(record.cell),
+        block_id=record.block_id,
+        stock_id=record.stock_id if kind == "place" else None,
+        t_s=t_s,
+        plan_s=plan_s,
+    )
+
+
+def _from_records(records: list) -> list[TraceStep]:
+    """Each task's last attempt, from its record's times."""
+    steps = []
+    for r in records:
         if r.started_s is None or not r.agent_id:
             continue
-        common = dict(
-            task_id=r.task_id,
-            kind=kind,
-            agent_id=r.agent_id,
-            cell=tuple(r.cell),
-            block_id=r.block_id,
-            stock_id=r.stock_id if kind == "place" else None,
-        )
-        start_plan = r.plan_start_s if r.plan_start_s is not None else r.started_s
-        steps.append(TraceStep(event="started", t_s=r.started_s, plan_s=start_plan, **common))
+        steps.append(_step(r, "started", r.agent_id, r.started_s, r.plan_start_s if r.plan_start_s is not None else r.started_s))
         if r.ended_s is not None and r.status.value in ("done", "failed"):
-            end_plan = r.plan_end_s if r.plan_end_s is not None else r.ended_s
-            steps.append(TraceStep(event=r.status.value, t_s=r.ended_s, plan_s=end_plan, **common))
-    steps.sort(key=_order)
+            steps.append(_step(r, r.status.value, r.agent_id, r.ended_s, r.plan_end_s if r.plan_end_s is not None else r.ended_s))
+    return sorted(steps, key=_order)
+
+
+def _from_events(events: list, records: dict) -> list[TraceStep]:
+    """Every attempt, in the order the planner took its events (the event log), failed and
+    withdrawn ones included. The records time only each task's last attempt: an earlier one's
+    events take the time of the step before them (their order is exact, their time a lower bound)."""
+    from agents.task_ref import TaskRef
+
+    steps: list[TraceStep] = []
+    t_s = plan_s = 0.0
+    for e in events:
+        ref = TaskRef.parse_or_none(e.task_id)
+        record = records.get(ref.task_id) if ref is not None else None
+        if record is None or record.cell is None or e.event == "accepted":
+            continue
+        last = ref.attempt == record.ref.attempt and e.agent_id == record.agent_id
+        if last and e.event == "started" and record.started_s is not None:
+            t_s, plan_s = record.started_s, record.plan_start_s if record.plan_start_s is not None else record.started_s
+        elif last and e.event != "started" and record.ended_s is not None:
+            t_s, plan_s = record.ended_s, record.plan_end_s if record.plan_end_s is not None else record.ended_s
+        steps.append(_step(record, e.event, e.agent_id, t_s, plan_s))
+    return steps
+
+
+def trace_from_run(report, plan, spec: MissionSpec | None = None, letters=()) -> Trace:
+    """The trace of a finished run: `report` an ExecutionReport, `plan` what the dispatcher ran (its
+    world, problem and target). Read from the run's event log (every attempt, in the order the
+    planner took them), or, when it has none, from the task records (each task's last attempt)."""
+    tasks = [TraceTask(task_id=r.task_id, kind=_kind(r), cell=tuple(r.cell)) for r in report.tasks if r.cell is not None]
+    records = {r.task_id: r for r in report.tasks}
+    steps = _from_events(report.event_log, records) if report.event_log else _from_records(report.tasks)
     stock_of = {b.id: b.stock for b in plan.world.blocks}
     steps = [s if s.stock_id or s.kind != "place" else s.model_copy(update={"stock_id": stock_of.get(s.block_id)}) for s in steps]
     return Trace(
