@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from planner_service.domain.spec import (
     AssignRule,
+    CellsGoal,
     DeadlineRule,
     MaxBlocksRule,
     MissionSpec,
@@ -28,7 +29,7 @@ Mutation = tuple[Trace, Trace]  # (the trace with the added rule, unbroken; the 
 
 
 def with_rule(trace: Trace, rule) -> Trace:
-    spec = trace.spec or MissionSpec(goal={"type": "cells", "cells": [list(c) for c in trace.target_cells]})
+    spec = trace.spec or MissionSpec(goal=CellsGoal(cells=list(trace.target_cells)))
     return trace.model_copy(update={"spec": spec.model_copy(update={"rules": [*spec.rules, rule]})})
 
 
@@ -54,7 +55,7 @@ def broken_order(trace: Trace) -> Mutation | None:
         return None
     rule = OrderRule(first=Selector(kind="cells", cells=[first.cell]), then=Selector(kind="cells", cells=[last.cell]))
     kept = with_rule(trace, rule)
-    times = {s.task_id: [] for s in trace.steps}
+    times: dict[str, list[tuple[float, float]]] = {s.task_id: [] for s in trace.steps}
     for s in trace.steps:
         times[s.task_id].append((s.t_s, s.plan_s))
     swap = {first.task_id: last.task_id, last.task_id: first.task_id}

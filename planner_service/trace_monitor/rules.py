@@ -16,6 +16,7 @@ it does not import grounding or cp_models, whose reading of the same rules it is
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from itertools import combinations
 
@@ -144,7 +145,7 @@ def _safety(trace: Trace, names: Names) -> list[RuleMonitor]:
 # --- the mission's rules ----------------------------------------------------------------------
 
 
-def _who(rule, kinds: dict[str, str]) -> set[str]:
+def _who(rule, kinds: Mapping[str, str]) -> set[str]:
     return {a for a, k in kinds.items() if (a == rule.agent if rule.agent is not None else k == rule.agent_kind)}
 
 
@@ -177,7 +178,7 @@ def _sequence_groups(rule: SequenceRule, cells: set[Cell], letters: list[set[Cel
     return [g for g in groups if g]
 
 
-def _assign_cells(spec: MissionSpec, cells: set[Cell], letters: list[set[Cell]], kinds: dict[str, str]):
+def _assign_cells(spec: MissionSpec, cells: set[Cell], letters: list[set[Cell]], kinds: Mapping[str, str]):
     """Each assign rule with the cells the judge holds it to. Where two 'only' rules for different
     agents claim one cell (a T's junction), the planner decides by how precisely each names it; the
     judge does not second-guess that and checks such a cell against neither."""
@@ -201,8 +202,8 @@ def _one_letter(spec: MissionSpec, cells: set[Cell]) -> list[set[Cell]]:
 
 
 def _mission(spec: MissionSpec, trace: Trace, names: Names) -> list[RuleMonitor]:
-    cells = {tuple(c) for c in trace.target_cells}
-    letters = [{tuple(c) for c in letter} for letter in trace.letters] or _one_letter(spec, cells)
+    cells: set[Cell] = {(c[0], c[1]) for c in trace.target_cells}
+    letters: list[set[Cell]] = [{(c[0], c[1]) for c in letter} for letter in trace.letters] or _one_letter(spec, cells)
     places = _places(trace)
     kinds = trace.agents
     out: list[RuleMonitor] = []

@@ -120,7 +120,7 @@ def _from_events(events: list, records: dict) -> list[TraceStep]:
     for e in events:
         ref = TaskRef.parse_or_none(e.task_id)
         record = records.get(ref.task_id) if ref is not None else None
-        if record is None or record.cell is None or e.event == "accepted":
+        if ref is None or record is None or record.cell is None or e.event == "accepted":
             continue
         last = ref.attempt == record.ref.attempt and e.agent_id == record.agent_id
         if last and e.event == "started" and record.started_s is not None:
