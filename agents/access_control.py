@@ -9,8 +9,12 @@ what it may do, and deny everything else (docs/protocol.md, "Who may write what"
   (`tessera/missions/*/plan`), serves the layout and holds `tessera/planner/alive`;
 - each agent writes only its own: events on `tessera/missions/*/events/{agent}`, its state, its
   liveliness token, and the answers of its profile, estimate and progress queryables;
-- agents write the poses of the blocks they can move, the world's blocks within their reach;
-- `observer` (the table's sensing) writes the pose of any block of the world.
+- agents write the poses of the blocks they can move, the world's blocks within their reach, under
+  their own id only (`tessera/world/blocks/{block}/{agent}`, protocol 5), and on the bare key of
+  protocol 4 (`tessera/world/blocks/{block}`), which names no sender: the planner takes a pose there
+  as a claim to confirm, never outright;
+- `observer` (the table's sensing) writes the pose of any block of the world under its own id
+  (`tessera/world/blocks/{block}/observer`) and answers `tessera/world/sensing` with the whole table.
 
 Nobody writes a pose for a block the world does not have. The rules are fixed when the router
 starts, so a block key cannot follow which agent a mission gives the block to: the dispatcher
@@ -62,13 +66,14 @@ def access_control(layout: WorldLayout) -> dict[str, Any]:
     per_user: dict[str, list[dict]] = {
         PLANNER: _writes(PLANNER, [Keys.tasks("*"), Keys.tasks("*", "*"), "tessera/missions/*/plan"],
                          tokens=[Keys.PLANNER_ALIVE], serves=[Keys.LAYOUT]),
-        OBSERVER: _writes(OBSERVER, [Keys.block(b) for b in blocks]),
+        OBSERVER: _writes(OBSERVER, [Keys.block(b, OBSERVER) for b in blocks], serves=[Keys.SENSING]),
     }
     for agent in layout.agents:
         movable = [b.id for b in layout.blocks if math.dist(agent.base_m, b.position_m) <= agent.reach_m + 1e-9]
         per_user[agent.id] = _writes(
             agent.id,
-            [Keys.events("*", agent.id), Keys.state(agent.id), *(Keys.block(b) for b in movable)],
+            [Keys.events("*", agent.id), Keys.state(agent.id), *(Keys.block(b, agent.id) for b in movable),
+             *(Keys.block(b) for b in movable)],  # protocol 4's bare key: heard only as an unconfirmed claim
             tokens=[Keys.alive(agent.id), Keys.alive(agent.id, "*")],  # protocol 3's bare token, 4's per session
             serves=[Keys.profile(agent.id), Keys.estimate(agent.id), Keys.progress(agent.id)],
         )

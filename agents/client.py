@@ -13,8 +13,9 @@ A real robot bridge or a person's tablet subclasses `AgentClient` and implements
 
 The base class declares the liveliness token, serves the profile (and estimates), receives task
 assignments in order, reports accepted / started / done / failed events, and publishes the block's
-pose after each placement. It speaks protocol version 4 (and 3 or 2 to a planner that speaks only
-those: set `planner_versions` from the world layout). In version 4 its liveliness token and its tasks
+pose after each placement (protocol 5: on `tessera/world/blocks/{block}/{agent}`). It speaks protocol
+version 5 (and 4, 3 or 2 to a planner that speaks only those: set `planner_versions` from the world
+layout). In version 4 its liveliness token and its tasks
 key carry its bus session: when another session already holds the agent's id, the planner refuses
 this one (`session_refused`), and `run` returns with `refused` saying why. docs/protocol.md describes
 the same protocol for other languages.
@@ -185,7 +186,7 @@ class AgentClient:
 
     def _report_again(self, task: Assignment, done: TaskProgress) -> None:
         if done.block_pose is not None:
-            self.bus.publish(Keys.block(done.block_id), encode(done.block_pose))
+            self.bus.publish(self.pose_key(done.block_id), encode(done.block_pose, self.speaks))
         self.event(task, "done" if done.ok else "failed", done.reason, done.code)
 
     def progress(self) -> AgentProgress:
@@ -234,8 +235,13 @@ class AgentClient:
         pose = BlockPose(block_id=block_id, position_m=outcome.block_position_m,
                          quaternion_wxyz=outcome.block_quaternion_wxyz, moved_by=self.agent_id,
                          cell=outcome.cell, sim_time_s=outcome.sim_time_s)
-        self.bus.publish(Keys.block(block_id), encode(pose, self.speaks))
+        self.bus.publish(self.pose_key(block_id), encode(pose, self.speaks))
         return pose
+
+    def pose_key(self, block_id: str) -> str:
+        """Where this agent reports a block's pose: under its own id to a planner of protocol 5 (the
+        router lets it write only that segment), on the bare key to an older one."""
+        return Keys.block(block_id, self.agent_id if int(self.speaks) >= 5 else "")
 
     def run(self, stop: threading.Event) -> None:
         """Work through assignments in the order they arrive until `stop` is set."""

@@ -180,7 +180,8 @@ class FaultInjector:
         return self._add(spec, run)
 
     def _put(self, block_id: str, xy, moved_by: str, cell: Cell | None) -> None:
-        self.bus.publish(Keys.block(block_id), encode(BlockPose(
+        # What happened on the table, as its sensing sees it: on the observer's key, naming who moved it.
+        self.bus.publish(Keys.block(block_id, Keys.OBSERVER), encode(BlockPose(
             block_id=block_id, position_m=(xy[0], xy[1], self.sizes[block_id] / 2), quaternion_wxyz=(1.0, 0.0, 0.0, 0.0),
             moved_by=moved_by, cell=cell, sim_time_s=0.0)))
 

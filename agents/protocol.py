@@ -15,6 +15,13 @@ Versions (docs/protocol.md, "Versions"):
   claim one agent id are two sessions, the planner gives work to one of them only and tells the
   other, on its own tasks key, that it is refused (`session_refused`). An agent of version 3 or 2
   (a bare `.../alive` token) is still given its tasks on `tessera/agents/{agent}/tasks`.
+- 5 put the sender in the key of a block's pose (`tessera/world/blocks/{block}/{sender}`), so that
+  the router's access rules let each user write only its own segment, and added the table's
+  sensing: the `observer` publishes what it senses on `tessera/world/blocks/{block}/observer` and
+  answers `tessera/world/sensing` with the whole table (`sensed_table`). The planner takes a pose
+  outright from the sensing, or from the agent whose task moves that block; any other pose is a
+  claim it confirms against the sensing first. A pose on the bare key of version 4 has no sender
+  anyone vouches for: it is such a claim too.
 
 Code that builds a message still gets an error for a field that does not exist: only reading
 from the bus is lenient. Ids that end up in key expressions (agents, blocks, missions) are checked
@@ -37,6 +44,7 @@ __all__ = [
     "PROTOCOL_VERSION",
     "SUPPORTED_VERSIONS",
     "SessionRefused",
+    "SensedTable",
     "AgentProfile",
     "AgentProgress",
     "AgentState",
@@ -70,8 +78,8 @@ __all__ = [
     "read",
 ]
 
-PROTOCOL_VERSION = "4"                 # what this code writes unless told to speak an older version
-SUPPORTED_VERSIONS = ("2", "3", "4")   # what it can write; it reads these and any later one
+PROTOCOL_VERSION = "5"                 # what this code writes unless told to speak an older version
+SUPPORTED_VERSIONS = ("2", "3", "4", "5") # what it can write; it reads these and any later one
 # Agents, blocks and missions name chunks of key expressions: no '/', no Zenoh wildcards or '$'.
 ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
 # A block id has no '-': in a task id, `clear_{block}-{round}` must read one way only.
@@ -90,7 +98,8 @@ class Keys:
     ALIVE_ALL = "tessera/agents/*/alive/**"  # protocol 4's session tokens, and an older agent's bare one
     TASKS_ALL = "tessera/agents/*/**/tasks"  # every agent's tasks key, bare or its session's
     STATE_ALL = "tessera/agents/*/state"
-    BLOCKS_ALL = "tessera/world/blocks/*"
+    BLOCKS_ALL = "tessera/world/blocks/**"  # protocol 5's poses with their sender, and an older agent's bare ones
+    SENSING = "tessera/world/sensing"       # queryable on the table's sensing: the whole table it senses
     EVENTS_ALL = "tessera/missions/*/events/*"
     PLANS_ALL = "tessera/missions/*/plan"
     LAYOUT = "tessera/world/layout"
@@ -140,8 +149,18 @@ class Keys:
         return f"tessera/missions/{mission}/events/*"
 
     @staticmethod
-    def block(block: str) -> str:
-        return f"tessera/world/blocks/{block}"
+    def block(block: str, sender: str = "") -> str:
+        """Where `sender` publishes a pose of `block` (protocol 5), or the bare key of an older agent."""
+        return f"tessera/world/blocks/{block}/{sender}" if sender else f"tessera/world/blocks/{block}"
+
+    @staticmethod
+    def pose_key_of(key: str) -> tuple[str, str] | None:
+        """The (block, sender) of a pose's key: sender "" on the bare key of protocol 4 and older
+        (nobody vouches for who sent it); None for a key that is no pose's."""
+        parts = key.split("/")
+        if parts[:3] != ["tessera", "world", "blocks"] or len(parts) not in (4, 5) or not all(parts[3:]):
+            return None
+        return parts[3], parts[4] if len(parts) == 5 else ""
 
     @staticmethod
     def plan(mission: str) -> str:
@@ -415,6 +434,15 @@ class BlockPose(_Message):
     sim_time_s: float = 0.0
 
 
+class SensedTable(_Message):
+    """The reply of tessera/world/sensing (protocol 5): every block's pose as the table's sensing
+    has it now (`moved_by` "observer", or whom it saw move the block)."""
+
+    type: Literal["sensed_table"] = "sensed_table"
+    poses: list[BlockPose]
+    sim_time_s: float = 0.0
+
+
 class Replan(_Message):
     """One repair of a running plan: why, what was decided, and what it cost."""
 
@@ -517,8 +545,9 @@ class EstimateReply(_Message):
 
 
 _MESSAGES = (WorldLayout, LayoutRequest, AgentProfile, AgentState, TaskAssignment, ClearAssignment, TaskCancel,
-             TaskEvent, BlockPose, EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault, SessionRefused)
-_MESSAGE_SINCE: dict[type[BaseModel], int] = {LayoutRequest: 3, SessionRefused: 4}  # messages a version added
+             TaskEvent, BlockPose, EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault, SessionRefused,
+             SensedTable)
+_MESSAGE_SINCE: dict[type[BaseModel], int] = {LayoutRequest: 3, SessionRefused: 4, SensedTable: 5}  # messages a version added
 Message = Annotated[Union[_MESSAGES], Field(discriminator="type")]  # noqa: UP007 (a Union over the tuple: | cannot spell it)
 _MESSAGE = TypeAdapter(Message)
 M = TypeVar("M", bound=BaseModel)
@@ -582,7 +611,10 @@ def json_schemas() -> dict[str, Any]:
             "tessera/agents/{agent}/progress": "queryable -> agent_progress (tasks finished, in hand, queued)",
             "tessera/agents/{agent}/state": "agent -> all: agent_state",
             "tessera/missions/{mission}/events/{agent}": "agent -> planner: task_event about its own tasks",
-            "tessera/world/blocks/{block}": "whoever moved the block (its agent, or the observer) -> all: block_pose",
+            "tessera/world/blocks/{block}/{sender}": (
+                "the sender (the agent that moved the block, or the observer) -> all: block_pose (protocol 5)"),
+            "tessera/world/blocks/{block}": "an agent of protocol 4 or older -> all: block_pose, a claim from an unknown sender",
+            "tessera/world/sensing": "queryable on the table's sensing (the observer) -> sensed_table (protocol 5)",
             "tessera/missions/{mission}/plan": "planner -> all: plan_update after every repair",
             "tessera/sim/faults/{agent}": "tests -> simulated worker: sim_fault (slow, drop); simulation only",
             "tessera/world/layout": "queryable on the planner: (layout_request | nothing) -> world_layout",

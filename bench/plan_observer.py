@@ -6,7 +6,7 @@ payloads are plain JSON, read with `json`; the protocol's documented fields are 
 
 `PlanChecker` is the pure part (fed dicts, unit-tested on hand-made updates); `BusObserver` is a
 Zenoh client session of its own that feeds it what it hears on
-`tessera/missions/*/plan`, `tessera/missions/*/events/*` and `tessera/world/blocks/*`.
+`tessera/missions/*/plan`, `tessera/missions/*/events/*` and `tessera/world/blocks/**`.
 
 Checks of every plan_update, per mission:
 - revisions strictly increase by 1 in the order received (a gap is excused only when the observer
@@ -300,7 +300,7 @@ class BusObserver:
         self._handles = [
             self.session.declare_subscriber("tessera/missions/*/plan", self._on_plan),
             self.session.declare_subscriber("tessera/missions/*/events/*", self._on_event),
-            self.session.declare_subscriber("tessera/world/blocks/*", self._on_pose),
+            self.session.declare_subscriber("tessera/world/blocks/**", self._on_pose),
             self.session.liveliness().declare_subscriber("tessera/agents/*/alive/**", self._on_alive),
         ]
         self._stop = threading.Event()

@@ -73,7 +73,7 @@ def pose(block, xy, moved_by, cell):
     return json.dumps({"schema_version": "2", "type": "block_pose", "block_id": block, "position_m": [xy[0], xy[1], 0.02],
                        "quaternion_wxyz": [1, 0, 0, 0], "moved_by": moved_by, "cell": cell})
 with session:
-    sub = session.declare_subscriber("tessera/world/blocks/*", on_pose)
+    sub = session.declare_subscriber("tessera/world/blocks/**", on_pose)
     done = None
     while done is None and time.monotonic() < deadline:
         time.sleep(0.005)
@@ -81,11 +81,12 @@ with session:
         if mode == "remove" and placed:
             # A person takes the first block placed back to where it came from.
             block, cell = placed[0]["block_id"], placed[0]["cell"]
-            session.put(f"tessera/world/blocks/{block}", pose(block, arg[block], "observer", None))
+            session.put(f"tessera/world/blocks/{block}/observer", pose(block, arg[block], "observer", None))
             done = {"removed": block, "cell": cell}
         elif mode == "takeover" and placed:
-            # Once the team is at work, the person puts the spare block on the arm's last cell.
-            session.put(f"tessera/world/blocks/{arg['block']}", pose(arg["block"], arg["xy"], "h1", arg["cell"]))
+            # Once the team is at work, the person puts the spare block on the arm's last cell: the
+            # table's sensing sees it (protocol 5: its key, naming who moved the block).
+            session.put(f"tessera/world/blocks/{arg['block']}/observer", pose(arg["block"], arg["xy"], "h1", arg["cell"]))
             done = {"took_over": arg["cell"], "block": arg["block"]}
     time.sleep(0.5)
     sub.undeclare()

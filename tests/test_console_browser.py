@@ -162,7 +162,7 @@ def test_a_block_moved_by_the_tables_sensing_is_drawn_live_and_on_a_fresh_page(s
     block = next(b for b in table["blocks"] if b["stock"])
     x = g["origin_m"][0] + (6 - (g["cols"] - 1) / 2) * g["cell_pitch_m"]  # the centre of cell [6, 1], off the L
     y = g["origin_m"][1] + ((g["rows"] - 1) / 2 - 1) * g["cell_pitch_m"]
-    put_raw(service.zenoh_endpoint, f"tessera/world/blocks/{block['id']}",
+    put_raw(service.zenoh_endpoint, f"tessera/world/blocks/{block['id']}/observer",
             {"schema_version": "2", "type": "block_pose", "block_id": block["id"], "position_m": [x, y, 0.02],
              "quaternion_wxyz": [1.0, 0.0, 0.0, 0.0], "moved_by": "observer"})
     page.wait_for_selector(f'[data-testid=block][data-block-id="{block["id"]}"][data-cell="6,1"]', timeout=10_000)

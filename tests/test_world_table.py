@@ -108,13 +108,13 @@ def test_the_table_is_what_the_bus_reports_outside_missions_and_outlives_a_resta
             assert name == "table" and table == world["table"]
             # What the table must not take: junk, a pose that is not finite, a block the world does
             # not have, a pose of one block on another's key.
-            put("tessera/world/blocks/b03", b"{not json")
-            put("tessera/world/blocks/b03", block_pose("b03", (float("nan"), 0.0, 0.02)))
-            put("tessera/world/blocks/b99", block_pose("b99", on_cell(0, 0)))
-            put("tessera/world/blocks/b05", block_pose("b04", on_cell(0, 0)))
+            put("tessera/world/blocks/b03/observer", b"{not json")
+            put("tessera/world/blocks/b03/observer", block_pose("b03", (float("nan"), 0.0, 0.02)))
+            put("tessera/world/blocks/b99/observer", block_pose("b99", on_cell(0, 0)))
+            put("tessera/world/blocks/b05/observer", block_pose("b04", on_cell(0, 0)))
             # Two moves the table's sensing saw: b01 onto [2, 3]; b02 knocked over on [4, 4].
-            put("tessera/world/blocks/b01", block_pose("b01", on_cell(2, 3)))
-            put("tessera/world/blocks/b02", block_pose("b02", on_cell(4, 4), TILTED))
+            put("tessera/world/blocks/b01/observer", block_pose("b01", on_cell(2, 3)))
+            put("tessera/world/blocks/b02/observer", block_pose("b02", on_cell(4, 4), TILTED))
             moved = []
             for name, data in events:
                 assert name == "pose", (name, data)

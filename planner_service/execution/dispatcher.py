@@ -35,10 +35,12 @@ from planner_service.domain.world import World
 
 from . import acknowledgements, release, resume
 from .adaptation import Adaptation, Change
+from .claims import MAX_CONTRADICTED, Claims, Judged, Verdict, agrees
 from .clock import PlanClock
 from .inbox import (
     AgentAlive,
     CancelRequested,
+    ClaimJudged,
     EventReceived,
     FeedbackReceived,
     Inbox,
@@ -51,7 +53,7 @@ from .inbox import (
 from .link_watch import Link, LinkWatch
 from .live_table import LiveTable, Verification
 from .plan_state import PlanState
-from .pose_gate import PoseGate
+from .pose_gate import Heard, PoseGate
 from .repairs import (
     MAX_RECOMPUTES,
     REPAIR_TIME_LIMIT_S,
@@ -107,6 +109,7 @@ class ExecutionReport:
     executed_makespan_s: float = 0.0  # plan seconds, by the agents' own clocks: comparable with the plan's
     revisions_failed_check: int = 0   # revisions the checker refused (a bug each: the greedy repair stood in)
     blocked_s: list[float] = field(default_factory=list)  # how long the loop took per item it handled
+    quarantined: dict[str, str] = field(default_factory=dict)  # agent -> why the mission went on without it
 
     @property
     def ok(self) -> bool:
@@ -141,6 +144,8 @@ class Dispatcher:
         hooks: list[Callable[[Dispatcher], None]] | None = None,
         gate: PoseGate | None = None,
         sessions: AgentSessions | None = None,
+        claims: Claims | None = None,
+        on_quarantine: Callable[[str, str], None] | None = None,
     ):
         self.bus = bus
         # Which session holds each agent id: the service's, shared by its missions; else this run's own.
@@ -184,6 +189,12 @@ class Dispatcher:
         self.drops = DropLog(log)  # what arrived that the run cannot use, said and counted
         # Poses pass it before the table takes them: its owner's (counted with every run's), or its own.
         self.gate = gate or PoseGate(self.world, log, self.drops)
+        # Poses that are claims are confirmed against the table's sensing first (claims.py).
+        self.claims = claims or Claims(bus, log, self.drops)
+        self.on_quarantine = on_quarantine or (lambda agent, reason: None)
+        self.given: set[tuple[str, str]] = set()       # (agent, block) of every assignment sent in this mission
+        self.contradicted: dict[str, int] = {}         # agent -> its claims the sensing contradicted, this mission
+        self.quarantined: dict[str, str] = {}          # agent -> why the mission goes on without it
         self.link = LinkWatch(bus.connected)
         self._worker: RepairWorker | None = None
         self._last_update: PlanUpdate | None = None
@@ -212,8 +223,8 @@ class Dispatcher:
     def _on_block(self, key: str, payload: bytes) -> None:
         """Only a pose the world can hold, of one of its blocks, on its key (pose_gate.py): another
         would stand on a cell and fail the verification of a table that is right, or poison the plan."""
-        if (pose := self.gate.receive(key, payload)) is not None:
-            self.inbox.put(PoseReceived(pose))
+        if (heard := self.gate.receive(key, payload)) is not None:
+            self.inbox.put(PoseReceived(heard.pose, heard.sender))
 
     def _on_alive(self, agent: str, alive: bool) -> None:
         self.inbox.put(AgentAlive(agent, alive))
@@ -308,6 +319,8 @@ class Dispatcher:
         self.clock.start()
         self.adaptation.available = set(self._alive)
         self.on_start()
+        for agent, reason in self.quarantined.items():  # quarantined while the run waited for its team
+            self.carry_out(self.adaptation.agent_lost(agent, f"was quarantined: {reason}"))
         # A mission starts from the table as it is: the plan was made for it, so normally nothing
         # differs; if a block moved since it was planned, the plan is repaired now.
         self.carry_out(self.adaptation.table_changed("the table changed since the plan was made"))
@@ -368,6 +381,8 @@ class Dispatcher:
         match item:
             case PoseReceived():
                 self.take_pose(item)
+            case ClaimJudged(judged):
+                self._judged(judged)
             case AgentAlive(agent, up):
                 (self._alive.add if up else self._alive.discard)(agent)
                 # A drop is judged in _watch_link, once it is clear whether the agent or the router went away.
@@ -376,7 +391,7 @@ class Dispatcher:
                     self.versions.ask(agent, self._on_profile)
                 else:
                     self.versions.forget(agent)
-                if self._started and up:
+                if self._started and up and agent not in self.quarantined:
                     self.adaptation.available.add(agent)
                     self.adaptation.ctx.lost.pop(agent, None)
             case ProfileReceived(agent, versions):
@@ -398,6 +413,10 @@ class Dispatcher:
 
     def take_pose(self, item: PoseReceived) -> None:
         pose = item.pose
+        if item.sender is not None and item.sender != Keys.OBSERVER and not self._own(pose, item.sender):
+            # A claim: not on the table until the sensing confirms it (claims.py).
+            self.claims.judge(Heard(pose, item.sender), lambda judged: self.inbox.put(ClaimJudged(judged)))
+            return
         if self.table.update(pose) is None:
             return  # not a pose this world can hold (the gate said why): nothing changed
         self.on_pose(pose)
@@ -424,6 +443,41 @@ class Dispatcher:
         for agent in verdict.lost:
             if agent in needed and agent not in self.adaptation.ctx.lost:
                 self.carry_out(self.adaptation.agent_lost(agent, "disappeared"))
+
+    def _own(self, pose: BlockPose, sender: str) -> bool:
+        """A pose from the agent whose own task moves that block (sent to it, or done by it)."""
+        return bool(sender) and any(r.block_id == pose.block_id and r.agent_id == sender
+                                    and r.status in (*ACTIVE, TaskStatus.DONE) for r in self.records.values())
+
+    def _judged(self, judged: Judged) -> None:
+        """The sensing's word on a claim: its pose is the truth, taken if the table differs; a
+        contradicted claim counts against its sender, and a confirmed move of a block the sender was
+        never given quarantines it at once."""
+        sensed, block = judged.sensed, judged.claim.block_id
+        moved = sensed is not None and not agrees(self.table.poses[block], sensed)
+        if sensed is not None and moved:
+            self.take_pose(PoseReceived(sensed))
+        agent = judged.sender
+        if not agent or agent == Keys.OBSERVER or agent not in {a.id for a in self.state.team}:
+            return
+        if judged.verdict is Verdict.CONTRADICTED:
+            self.contradicted[agent] = count = self.contradicted.get(agent, 0) + 1
+            if count > MAX_CONTRADICTED:
+                self.quarantine(agent, f"{count} of its block poses were contradicted by the table's sensing "
+                                       f"(the last: block {block})")
+        elif judged.verdict is Verdict.CONFIRMED and moved and (agent, block) not in self.given:
+            self.quarantine(agent, f"it moved block {block}, which it was never given")
+
+    def quarantine(self, agent: str, reason: str) -> None:
+        """The mission goes on without this agent, as without one that left (its work re-planned to
+        the others), and says why on its stream; the agent is not given work again in this mission."""
+        if agent in self.quarantined:
+            return
+        self.quarantined[agent] = reason
+        log.warning("mission %s: agent %s quarantined: %s", self.mission_id, agent, reason)
+        self.on_quarantine(agent, reason)
+        if self._started:  # else the run starts without it (_execute)
+            self.carry_out(self.adaptation.agent_lost(agent, f"was quarantined: {reason}"))
 
     def _explained(self, pose: BlockPose) -> bool:
         """A pose its task explains: that task's agent moving that task's block."""
@@ -655,5 +709,6 @@ class Dispatcher:
             replans=list(self.state.replans), executed_makespan_s=self.state.now_s() if not self.paced else max(
                 [r.plan_end_s for r in self.records.values() if r.plan_end_s is not None], default=0.0),
             revisions_failed_check=self.revisions_failed_check, blocked_s=list(self.blocked_s),
+            quarantined=dict(self.quarantined),
         )
 

@@ -19,8 +19,10 @@ from typing import Any
 import cp_models as cp
 from agents.protocol import BlockPose, TaskEvent
 
-__all__ = ["AgentAlive", "CancelRequested", "EventReceived", "FeedbackReceived", "Inbox", "InboxItem", "PoseReceived",
-           "ProfileReceived", "RepairFinished", "ShutdownRequested"]
+from .claims import Judged
+
+__all__ = ["AgentAlive", "CancelRequested", "ClaimJudged", "EventReceived", "FeedbackReceived", "Inbox", "InboxItem",
+           "PoseReceived", "ProfileReceived", "RepairFinished", "ShutdownRequested"]
 
 
 def _now() -> float:
@@ -53,6 +55,15 @@ class EventReceived:
 @dataclass(frozen=True)
 class PoseReceived:
     pose: BlockPose
+    sender: str | None = None  # the key's sender from the bus ("" on a bare key); None: not from the bus
+    at: float = field(default_factory=_now, compare=False)
+
+
+@dataclass(frozen=True)
+class ClaimJudged:
+    """A claim the sensing was asked about, with its verdict (claims.py)."""
+
+    judged: Judged
     at: float = field(default_factory=_now, compare=False)
 
 
@@ -83,7 +94,7 @@ class RepairFinished:
     at: float = field(default_factory=_now, compare=False)
 
 
-InboxItem = (AgentAlive | ProfileReceived | EventReceived | PoseReceived | CancelRequested | FeedbackReceived
+InboxItem = (AgentAlive | ProfileReceived | EventReceived | PoseReceived | ClaimJudged | CancelRequested | FeedbackReceived
              | ShutdownRequested | RepairFinished)
 
 

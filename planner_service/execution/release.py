@@ -43,6 +43,8 @@ def release_ready(d: Dispatcher) -> TaskRecord | None:
 
 
 def send(d: Dispatcher, agent_id: str, message) -> None:
+    if isinstance(message, (TaskAssignment, ClearAssignment)):
+        d.given.add((agent_id, message.block_id))  # a block this agent was given, in this mission
     d.bus.publish(d.sessions.tasks_key(agent_id), encode(message, d.versions.of(agent_id)))
 
 

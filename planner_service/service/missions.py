@@ -44,6 +44,7 @@ from planner_service.domain.status import ExecutionOutcome, MissionStatus, TaskS
 from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
+from planner_service.execution.claims import SENSING_TIMEOUT_S, Claims, Judged, agrees, sensed_table
 from planner_service.execution.dispatcher import DEFAULT_REPLAN_THRESHOLD, Dispatcher, new_mission_id
 from planner_service.execution.estimates import ESTIMATE_TIMEOUT_S, EstimateGatherer, EstimateScope
 from planner_service.execution.link_watch import ask_progress
@@ -61,7 +62,7 @@ from .offload import Offload, Priority
 from .plan_memo import PlanMemo
 from .store import MissionRow, Store, TablePose
 
-__all__ = ["FEEDBACK_ANSWER_S", "FollowUpRepair", "MissionManager", "MissionStateError", "UnknownMission"]
+__all__ = ["FEEDBACK_ANSWER_S", "FollowUpRepair", "MissionManager", "MissionStateError", "NoSensing", "UnknownMission"]
 
 log = logging.getLogger("tessera.missions")
 PROFILE_TIMEOUT_S = 1.0  # listing the agents (GET /v1/agents); planning waits ESTIMATE_TIMEOUT_S at most
@@ -90,6 +91,10 @@ class MissionStateError(TesseraError):
     """The mission exists but cannot do that now (execute a running mission, say)."""
 
 
+class NoSensing(TesseraError):
+    """The table's sensing did not answer (no `tessera observer` on the bus, or none in time)."""
+
+
 class UnknownMission(TesseraError):
     """No mission has this id (never planned, or removed by the retention setting). Its own
     class, not a KeyError, so that a bug's KeyError is never answered as a missing mission."""
@@ -106,6 +111,8 @@ class MissionManager:
         self.drops = DropLog(log)
         # Every pose from the bus passes it, mission or not (execution/pose_gate.py): counted per sender.
         self.gate = PoseGate(world, log, self.drops)
+        # Poses that are claims, confirmed against the table's sensing first (execution/claims.py).
+        self.claims = Claims(bus, log, self.drops)
         # One live table for every mission on these workers, and between them: each starts from the
         # table as it is, as it was stored last if the service restarted meanwhile.
         stored = store.table_poses()
@@ -169,9 +176,51 @@ class MissionManager:
             executing = bool(self._active)
         if executing:  # while a mission runs, its dispatcher keeps the table (and tells on_pose)
             return
-        # A pose is a claim: one the world cannot hold is dropped, counted, never stored.
-        if (pose := self.gate.receive(key, payload)) is not None and self.table.update(pose) is not None:
-            self._keep_pose(pose.block_id, None)
+        # One the world cannot hold is dropped, counted, never stored; the sensing's is taken; any
+        # other is a claim, taken only as the sensing has it (execution/claims.py).
+        if (heard := self.gate.receive(key, payload)) is None:
+            return
+        if heard.sender == Keys.OBSERVER:
+            self._take_sensed(heard.pose)
+        else:
+            self.claims.judge(heard, self._on_judged)
+
+    def _on_judged(self, judged: Judged) -> None:
+        with self._lock:
+            executing = bool(self._active)
+        if judged.sensed is not None and not executing:
+            self._take_sensed(judged.sensed)
+
+    def _take_sensed(self, pose: BlockPose) -> bool:
+        """The sensing's pose of a block onto the table (and the store) if it differs from the table's."""
+        if agrees(self.table.poses[pose.block_id], pose):
+            return False
+        if self.table.update(pose) is None:
+            return False
+        self._keep_pose(pose.block_id, None)
+        return True
+
+    def reset_table(self) -> dict[str, Any]:
+        """Read the whole table again from the sensing's queryable (tessera/world/sensing): every
+        block as the sensing has it. Refused while a mission executes (its dispatcher keeps the
+        table then); NoSensing when no sensing answers."""
+        with self._lock:
+            if self._active:
+                raise MissionStateError(f"mission {next(iter(self._active))} is executing: reset the table when it has ended")
+        table = sensed_table(self.bus.query(Keys.SENSING, b"", timeout_s=2 * SENSING_TIMEOUT_S))
+        if table is None:
+            raise NoSensing(f"no sensing answered {Keys.SENSING} within {2 * SENSING_TIMEOUT_S:g} s: is "
+                            "`tessera observer` running on this bus?")
+        changed, refused = [], []
+        for pose in table.poses:
+            if not self.gate.admit(Keys.block(pose.block_id, Keys.OBSERVER), pose, Keys.OBSERVER):
+                refused.append(pose.block_id)
+            elif self._take_sensed(pose):
+                changed.append(pose.block_id)
+        log.info("table reset from the sensing: %d block(s) sensed, %d changed%s", len(table.poses), len(changed),
+                 f", {len(refused)} refused" if refused else "")
+        return {"sensed": len(table.poses), "changed": sorted(changed), "refused": sorted(refused),
+                "version": self.table.copy().version}
 
     def _keep_pose(self, block_id: str, mission_id: str | None) -> None:
         """The table took a pose of this block: store it, with the version it made, and tell the
@@ -240,7 +289,8 @@ class MissionManager:
         agents = [{"id": agent, "in_world": True, "profile": profile.model_dump(mode="json") if profile else None,
                    "session": self.sessions.holder(agent), "sessions_refused": self.sessions.refused.get(agent, 0)}
                   for agent, profile in profiles.items()]
-        return {"agents": agents, "unknown": sorted(alive - known), "refused_poses": self.gate.refused()}
+        return {"agents": agents, "unknown": sorted(alive - known), "refused_poses": self.gate.refused(),
+                "claims": self.claims.counts()}
 
     def live_world(self) -> tuple[World, str, dict[str, AgentProfile | None]]:
         """The world restricted to the agents alive now, with their reported reach and payload; a
@@ -435,8 +485,13 @@ class MissionManager:
             # The log keeps each task event once; every plan update is a new entry.
             self._log(mission_id, "plan_update", data, event=f"revision {update.revision} {uuid.uuid4().hex[:8]}")
 
+        def on_quarantine(agent: str, reason: str) -> None:  # on the mission's stream, as a `quarantine` event
+            self._log(mission_id, "quarantine", {"agent_id": agent, "reason": reason}, agent_id=agent,
+                      event=f"quarantine {uuid.uuid4().hex[:8]}")
+
         dispatcher = Dispatcher(self.bus, plan, mission_id=mission_id, speed=self.speed, on_event=on_event,
                                 on_pose=on_pose, on_plan=on_plan, table=self.table, gate=self.gate,
+                                claims=self.claims, on_quarantine=on_quarantine,
                                 replan_threshold=self.replan_threshold,
                                 repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}),
                                 sessions=self.sessions)
