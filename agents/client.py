@@ -93,6 +93,7 @@ class AgentClient:
         self._state = threading.Lock()
         self._handles: list = []
         self.current_task: str | None = None
+        self.current_block: str | None = None  # the block of the task in hand
         self._current_key: tuple[str, str] | None = None
         self.drops = DropLog(log)  # what arrived that this agent could not use
         self.refused: SessionRefused | None = None  # the planner gives this id's work to another session
@@ -261,6 +262,7 @@ class AgentClient:
                                                            ok=False, reason="cancelled", code=FailureCode.CANCELLED)
                     else:
                         self.current_task, self._current_key = task.task_id, key
+                        self.current_block = task.block_id
                 if key in self._cancelled:
                     self.event(task, "failed", "cancelled", FailureCode.CANCELLED)
                     continue
@@ -277,6 +279,7 @@ class AgentClient:
                                                        ok=outcome.ok, reason=outcome.reason, code=code,
                                                        block_pose=pose, runs=runs)
                     self.current_task, self._current_key = None, None
+                    self.current_block = None
                 self.event(task, "done" if outcome.ok else "failed", outcome.reason, code)
         finally:
             self.close()

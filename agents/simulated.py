@@ -55,6 +55,11 @@ class SimulatedAgent(AgentClient):
             self.drops.drop(Keys.block(pose.block_id), "a pose off this table (docs/protocol.md: what the planner believes)",
                             f"block {pose.block_id} at {list(pose.position_m)}")
             return
+        if pose.block_id == self.current_block:
+            # The block in this agent's hand: only its hand moves it (a forged pose would pull it out
+            # of the grasp); where it ends up, this agent reports.
+            self.drops.drop(Keys.block(pose.block_id), "a pose of the block in this agent's hand")
+            return
         with self._mirror_lock:
             self._mirrors.append(pose)
 

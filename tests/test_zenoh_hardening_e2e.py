@@ -63,7 +63,7 @@ def stop_workers_of(endpoint: str) -> None:
     """The worker processes the service spawned for this endpoint (by pid; they outlive a crash)."""
     for proc in psutil.process_iter(["cmdline"]):
         cmdline = proc.info["cmdline"] or []
-        if "agents.worker" in cmdline and endpoint in cmdline:
+        if ("agents.worker" in cmdline or "agents.observer" in cmdline) and endpoint in cmdline:
             try:
                 proc.kill()
             except psutil.NoSuchProcess:

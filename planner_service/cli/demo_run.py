@@ -49,7 +49,7 @@ from planner_service.interpret.interpreter import interpret
 from planner_service.interpret.llm import OfflineModel
 from planner_service.pipeline import plan
 from planner_service.render import plan_view, schedule_view
-from planner_service.service.worker_pool import spawn_workers, stop_workers
+from planner_service.service.worker_pool import OBSERVER, spawn_observer, spawn_workers, stop_workers
 from sim.errors import SimError
 
 __all__ = ["DEFAULT_REPLAN_THRESHOLD", "DemoError", "DemoResult", "run_demo"]
@@ -249,6 +249,8 @@ def run_demo(
         bus.declare_token(Keys.PLANNER_ALIVE)
         procs = spawn_workers([a for a in world.agents if a.id in team], listen, speed, seed, out_dir / "logs",
                               die_with_parent=True)
+        # The table's sensing: claims are confirmed against it (agents/observer.py).
+        procs[OBSERVER] = spawn_observer(listen, out_dir / "logs", die_with_parent=True)
         killed: set[str] = set()
 
         def kill(agent_id: str) -> bool:
@@ -263,7 +265,7 @@ def run_demo(
             """Workers whose process ended: lost agents (a kill the faults asked for included)."""
             lost = {}
             for agent_id, p in procs.items():
-                if p.poll() is None:
+                if agent_id == OBSERVER or p.poll() is None:  # the sensing is no agent: claims wait unconfirmed
                     continue
                 log = out_dir / "logs" / f"{agent_id}.log"
                 lost[agent_id] = "disappeared" if agent_id in killed else \

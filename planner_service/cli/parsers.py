@@ -256,6 +256,32 @@ def router(sub, settings: Settings) -> None:
     add_world_flags(p)
 
 
+def world(sub, settings: Settings) -> None:
+    p = add_command(sub, "world", "world", help="reset a running service's table from the table's sensing",
+                    description="Ask a running `tessera serve` to read its whole table again from the table's sensing "
+                                "(the observer's tessera/world/sensing): POST /v1/world/reset, with the API token of "
+                                "TESSERA_API_TOKEN or TESSERA_API_TOKEN_FILE.",
+                    examples="examples:\n  tessera world reset\n  tessera world reset --url http://10.0.0.5:8000 --json\n")
+    p.add_argument("action", choices=["reset"], help="reset: the table as the sensing has it")
+    p.add_argument("--url", default="http://127.0.0.1:8000", help="the service (default http://127.0.0.1:8000)")
+    p.add_argument("--json", action="store_true", help="print the service's answer as JSON")
+    p.set_defaults(settings=settings)
+
+
+def observer(sub, settings: Settings) -> None:
+    p = add_command(sub, "observer", "observer", help="run the simulation's table sensing",
+                    description="Run the table's sensing for a simulation (agents/observer.py): it publishes the true "
+                                "poses as the `observer` and answers tessera/world/sensing with the whole table. "
+                                "`tessera demo` and `tessera serve --spawn-workers` start one.",
+                    examples="examples:\n  tessera observer --zenoh-connect tcp/127.0.0.1:7447\n"
+                             "  TESSERA_ZENOH_PASSWORD=... tessera observer --zenoh-user observer\n")
+    p.add_argument("--zenoh-connect", default=DEFAULT_ENDPOINT, metavar="EP",
+                   help=f"router to join (default {DEFAULT_ENDPOINT})")
+    p.add_argument("--period", type=float, default=2.0, metavar="S", help="seconds between whole-table publications (2)")
+    p.add_argument("--zenoh-user", metavar="USER", help="join a router that wants credentials as USER (observer)")
+    p.add_argument("--zenoh-password-file", metavar="FILE", help="USER's password (default: $TESSERA_ZENOH_PASSWORD)")
+
+
 def protocol(sub, settings: Settings) -> None:
     p = add_command(sub, "protocol", "protocol", help="the Zenoh protocol's JSON Schema",
                     description="Print the JSON Schema of every payload and the key expressions (docs/protocol.md).",
@@ -264,4 +290,4 @@ def protocol(sub, settings: Settings) -> None:
 
 
 # In the order `tessera --help` lists them.
-COMMANDS = (plan, interpret, solve, evaluate, demo, worker, serve, stop_workers, router, protocol)
+COMMANDS = (plan, interpret, solve, evaluate, demo, worker, observer, serve, stop_workers, world, router, protocol)

@@ -413,7 +413,10 @@ class Dispatcher:
 
     def take_pose(self, item: PoseReceived) -> None:
         pose = item.pose
-        if item.sender is not None and item.sender != Keys.OBSERVER and not self._own(pose, item.sender):
+        if item.sender == Keys.OBSERVER and agrees(self.table.poses[pose.block_id], pose):
+            return  # the sensing's periodic word on a block the table has right: no new version, no repair lost
+        if item.sender is not None and item.sender != Keys.OBSERVER and not self._own(pose, item.sender) \
+                and not self._own_older(pose, item.sender):
             # A claim: not on the table until the sensing confirms it (claims.py).
             self.claims.judge(Heard(pose, item.sender), lambda judged: self.inbox.put(ClaimJudged(judged)))
             return
@@ -448,6 +451,11 @@ class Dispatcher:
         """A pose from the agent whose own task moves that block (sent to it, or done by it)."""
         return bool(sender) and any(r.block_id == pose.block_id and r.agent_id == sender
                                     and r.status in (*ACTIVE, TaskStatus.DONE) for r in self.records.values())
+
+    def _own_older(self, pose: BlockPose, sender: str) -> bool:
+        """A pose on protocol 4's bare key (no sender in it) from an agent that speaks no later
+        version, about its own task's block: taken as version 4 took it, so an older agent works on."""
+        return sender == "" and int(self.versions.of(pose.moved_by)) < 5 and self._own(pose, pose.moved_by)
 
     def _judged(self, judged: Judged) -> None:
         """The sensing's word on a claim: its pose is the truth, taken if the table differs; a

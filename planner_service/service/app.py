@@ -20,6 +20,7 @@ from fastapi import FastAPI
 
 import cp_models as cp
 from agents.bus import Bus
+from agents.credentials import Credentials
 from agents.errors import AgentsError
 from agents.protocol import Keys
 from planner_service import package_version
@@ -40,7 +41,7 @@ from .offload import Offload
 from .routes import agents, chat, console, docs, health, missions
 from .routes import world as world_routes
 from .store import Store
-from .worker_pool import running_worker, spawn_workers, stop_workers
+from .worker_pool import OBSERVER, running_worker, spawn_observer, spawn_workers, stop_workers
 
 __all__ = ["Running", "create_app"]
 
@@ -67,7 +68,7 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
     store = Store(settings.db_path, exclusive=True)  # one service per database: a second refuses
     the_world = world or (load_world(settings.world_file) if settings.world_file else default_world())
     endpoint = settings.zenoh_connect or settings.zenoh_listen or DEFAULT_ROUTER
-    the_bus, users = bus, None
+    the_bus, users, observer_password = bus, None, None
     try:
         if the_bus is None:
             the_bus, users = open_planner_bus(the_world, listen=endpoint, connect=settings.zenoh_connect,
@@ -75,6 +76,8 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
         # Each agent a worker may be spawned for needs credentials: known now, before anything starts.
         passwords = (worker_passwords(users, the_world.agents, f"Zenoh users file {settings.zenoh_users}")
                      if settings.spawn_workers else None)
+        observer_password = (Credentials.of(users, OBSERVER, f"Zenoh users file {settings.zenoh_users}").password
+                             if settings.spawn_workers and users is not None else None)
     except AgentsError:
         if the_bus is not None and the_bus is not bus:
             the_bus.close()
@@ -108,6 +111,9 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
         missing = [a for a in candidates if a.id not in manager.alive()]
         running.workers = spawn_workers(missing, endpoint, settings.worker_speed, settings.seed, logs,
                                         passwords=passwords)
+        # The simulation's table sensing (agents/observer.py), unless one of ours still runs.
+        if running_worker(endpoint, OBSERVER) is None:
+            running.workers[OBSERVER] = spawn_observer(endpoint, logs, password=observer_password)
         survivors = {a.id: running_worker(endpoint, a.id) for a in the_world.agents if a not in missing}
         running.team = frozenset(a.id for a in the_world.agents)
         _report_workers(running.workers, survivors, logs, settings)

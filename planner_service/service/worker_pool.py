@@ -21,10 +21,12 @@ import psutil
 from agents.credentials import PASSWORD_ENV
 from planner_service.domain.world import Agent
 
-__all__ = ["POOL_VARIABLE", "pool_workers", "running_worker", "spawn_workers", "stop_pool_workers", "stop_workers"]
+__all__ = ["OBSERVER", "POOL_VARIABLE", "pool_workers", "running_worker", "spawn_observer", "spawn_workers",
+           "stop_pool_workers", "stop_workers"]
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 POOL_VARIABLE = "TESSERA_WORKER_POOL"
+OBSERVER = "observer"  # the table's sensing (agents/observer.py): in the pool under this id, beside the agents
 
 
 def _die_with_parent() -> None:
@@ -44,11 +46,13 @@ def _command(agent: Agent, endpoint: str, speed: float, seed: int, user: bool) -
 
 
 def _workers() -> Iterable[tuple[psutil.Process, dict[str, str]]]:
-    """Every live `agents.worker` process, with its flags."""
+    """Every live `agents.worker` process, with its flags, and every `agents.observer` (as `--id observer`)."""
     for proc in psutil.process_iter(["cmdline"]):
         cmdline = proc.info["cmdline"] or []
         if "agents.worker" in cmdline:
             yield proc, dict(zip(cmdline, cmdline[1:]))
+        elif "agents.observer" in cmdline:
+            yield proc, {**dict(zip(cmdline, cmdline[1:])), "--id": OBSERVER}
 
 
 def pool_workers(logs: Path) -> dict[str, psutil.Process]:
@@ -73,6 +77,26 @@ def running_worker(endpoint: str, agent_id: str) -> int | None:
     return None
 
 
+def _environment(logs: Path) -> dict[str, str]:
+    base = {k: v for k, v in os.environ.items() if k != PASSWORD_ENV}
+    base["PYTHONPATH"] = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    base[POOL_VARIABLE] = str(logs.resolve())
+    return base
+
+
+def spawn_observer(endpoint: str, logs: Path, *, die_with_parent: bool = False,
+                   password: str | None = None) -> subprocess.Popen:
+    """The simulation's sensing (`python -m agents.observer`), logging to logs/observer.log; with
+    `password`, it joins as the Zenoh user `observer`."""
+    logs.mkdir(parents=True, exist_ok=True)
+    env = {**_environment(logs), **({PASSWORD_ENV: password} if password is not None else {})}
+    command = [sys.executable, "-m", "agents.observer", "--zenoh-connect", endpoint,
+               *(["--zenoh-user", OBSERVER] if password is not None else [])]
+    with open(logs / f"{OBSERVER}.log", "a") as log:
+        return subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                preexec_fn=_die_with_parent if die_with_parent else None)
+
+
 def spawn_workers(agents: Iterable[Agent], endpoint: str, speed: float, seed: int, logs: Path, *,
                   die_with_parent: bool = False, passwords: Mapping[str, str] | None = None) -> dict[str, subprocess.Popen]:
     """One process per agent, logging to logs/{agent}.log. The demo's workers die with it; the
@@ -80,9 +104,7 @@ def spawn_workers(agents: Iterable[Agent], endpoint: str, speed: float, seed: in
     (`running_worker`) and resumes their work. With `passwords` (agent id -> password), each
     joins as the Zenoh user of its own id."""
     logs.mkdir(parents=True, exist_ok=True)
-    base = {k: v for k, v in os.environ.items() if k != PASSWORD_ENV}
-    base["PYTHONPATH"] = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
-    base[POOL_VARIABLE] = str(logs.resolve())
+    base = _environment(logs)
     procs = {}
     for i, agent in enumerate(agents):
         env = {**base, PASSWORD_ENV: passwords[agent.id]} if passwords is not None else base
