@@ -32,6 +32,7 @@ from agents.inbound import DropLog, receive
 from agents.protocol import AgentProgress, BlockPose, Keys, PlanUpdate, Replan, TaskEvent, TaskRef, encode
 from planner_service.domain.status import ExecutionOutcome, RepairReason, TaskStatus
 from planner_service.domain.world import World
+from planner_service.errors import TesseraError
 
 from . import acknowledgements, release, resume
 from .adaptation import Adaptation, Change
@@ -275,10 +276,15 @@ class Dispatcher:
         except _Stop as stop:
             return stop.report
         except Exception as exc:  # a bug: nothing sent may run on unsupervised, and the reason is said
-            log.exception("mission %s: the dispatcher failed", self.mission_id)
+            if isinstance(exc, TesseraError):  # said in words by whoever raised it (a full disk: the store)
+                log.error("mission %s: stopped: %s", self.mission_id, exc)
+                message = f"stopped: {exc}"
+            else:
+                log.exception("mission %s: the dispatcher failed", self.mission_id)
+                message = f"internal error: {type(exc).__name__}: {exc}"
             self._withdraw("the planner failed")
             self._end_unfinished()
-            return self._report(ExecutionOutcome.FAILED, f"internal error: {type(exc).__name__}: {exc}", None)
+            return self._report(ExecutionOutcome.FAILED, message, None)
         finally:
             self._worker.close()
             unlisten()

@@ -60,7 +60,7 @@ from planner_service.pipeline import PlanResult, plan_async
 from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission
 from .offload import Offload, Priority
 from .plan_memo import PlanMemo
-from .store import MissionRow, Store, TablePose
+from .store import MissionRow, Store, StoreFull, TablePose
 
 __all__ = ["FEEDBACK_ANSWER_S", "FollowUpRepair", "MissionManager", "MissionStateError", "NoSensing", "UnknownMission"]
 
@@ -465,8 +465,19 @@ class MissionManager:
                 continue
             try:
                 self._run(row, resuming)
+            except StoreFull as exc:  # the operator's to fix, said in words (the HTTP answer is a 507)
+                self._fail_in_words(mission_id, f"stopped: {exc}")
             except Exception as exc:  # never lose the thread: the mission fails with the reason
-                self._set_status(mission_id, MissionStatus.FAILED, f"internal error: {type(exc).__name__}: {exc}")
+                self._fail_in_words(mission_id, f"internal error: {type(exc).__name__}: {exc}")
+
+    def _fail_in_words(self, mission_id: str, message: str) -> None:
+        """The mission failed: stored if the disk lets it, and told to its listeners either way, so
+        that neither a full disk nor a bug takes the mission thread with it."""
+        try:
+            self._set_status(mission_id, MissionStatus.FAILED, message)
+        except StoreFull as exc:
+            log.error("mission %s failed (%s); its status could not be stored: %s", mission_id, message, exc)
+            self._notify(mission_id, {"kind": "status", "status": MissionStatus.FAILED, "message": message})
 
     def _run(self, row: MissionRow, resuming: bool) -> None:
         plan = StoredPlan.from_json(row.plan)
