@@ -52,7 +52,7 @@ __all__ = ["SENSING_PERIOD_S", "SETTLE_S", "SimulatedSensing", "main"]
 log = logging.getLogger("tessera.observer")
 
 SENSING_PERIOD_S = 2.0  # the whole table, published this often (0.5 Hz): a heal for a lost message, not a feed
-SETTLE_S = 1.0          # a block that moved this recently is not re-published: its mover's report may be in flight
+SETTLE_S = 1.0  # a block that moved this recently is not re-published: its mover's report may be in flight
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
 
@@ -72,16 +72,22 @@ class SimulatedSensing:
         self.drops = DropLog(log)
         self.blocks = {b.id: b for b in layout.blocks}
         self.poses: dict[str, BlockPose] = {
-            b.id: BlockPose(block_id=b.id, position_m=(b.position_m[0], b.position_m[1], b.size_m / 2),
-                            quaternion_wxyz=(1.0, 0.0, 0.0, 0.0), moved_by=Keys.OBSERVER) for b in layout.blocks}
+            b.id: BlockPose(
+                block_id=b.id,
+                position_m=(b.position_m[0], b.position_m[1], b.size_m / 2),
+                quaternion_wxyz=(1.0, 0.0, 0.0, 0.0),
+                moved_by=Keys.OBSERVER,
+            )
+            for b in layout.blocks
+        }
         for pose in layout.table:  # where the blocks are now, as the workers' scenes start too
             if pose.block_id in self.poses:
                 self.poses[pose.block_id] = pose
-        self.given: dict[str, str] = {}         # block -> the agent whose task moves it, latest first
-        self.held: dict[str, _Held] = {}        # block -> the task holding it, until done or failed
-        self.moved_at: dict[str, float] = {}    # block -> monotonic time of its last move
-        self.published: set[bytes] = set()      # our own payloads, not to be taken back as the simulation's
-        self.disbelieved = 0                    # poses this sensing did not believe
+        self.given: dict[str, str] = {}  # block -> the agent whose task moves it, latest first
+        self.held: dict[str, _Held] = {}  # block -> the task holding it, until done or failed
+        self.moved_at: dict[str, float] = {}  # block -> monotonic time of its last move
+        self.published: set[bytes] = set()  # our own payloads, not to be taken back as the simulation's
+        self.disbelieved = 0  # poses this sensing did not believe
         self._lock = threading.Lock()
         self._handles: list = []
 
@@ -110,8 +116,7 @@ class SimulatedSensing:
     def publish_table(self) -> int:
         now = time.monotonic()
         with self._lock:
-            poses = [p for b, p in sorted(self.poses.items())
-                     if b not in self.held and now - self.moved_at.get(b, -SETTLE_S) >= SETTLE_S]
+            poses = [p for b, p in sorted(self.poses.items()) if b not in self.held and now - self.moved_at.get(b, -SETTLE_S) >= SETTLE_S]
         for pose in poses:
             self._publish(pose)
         return len(poses)
@@ -169,13 +174,20 @@ class SimulatedSensing:
                 return
             self.disbelieved += 1
             truth = self.poses[pose.block_id]
-        self.drops.drop(key, "a pose the table's sensing does not see (it says where the block is)",
-                        f"block {pose.block_id} at {list(pose.position_m)}")
+        self.drops.drop(
+            key, "a pose the table's sensing does not see (it says where the block is)", f"block {pose.block_id} at {list(pose.position_m)}"
+        )
         self._publish(truth)  # the workers mirror every pose: the truth puts the block back in their scenes
 
 
-def main(*, connect: str = DEFAULT_ENDPOINT, period_s: float = SENSING_PERIOD_S, zenoh_user: str | None = None,
-         password_file: str | None = None, stop: threading.Event | None = None) -> int:
+def main(
+    *,
+    connect: str = DEFAULT_ENDPOINT,
+    period_s: float = SENSING_PERIOD_S,
+    zenoh_user: str | None = None,
+    password_file: str | None = None,
+    stop: threading.Event | None = None,
+) -> int:
     """Run the simulation's sensing until stopped. With `zenoh_user` (normally `observer`), the
     session presents it with the password from `password_file` or $TESSERA_ZENOH_PASSWORD."""
     stop = stop_on_signals(stop)
@@ -189,8 +201,7 @@ def main(*, connect: str = DEFAULT_ENDPOINT, period_s: float = SENSING_PERIOD_S,
             from .worker import ORPHAN_TIMEOUT_S, _watch_planner  # here: the worker's imports are heavy (MuJoCo)
 
             _watch_planner(bus, stop, ORPHAN_TIMEOUT_S)  # gone with the planner, as its workers are
-            log.info("the table's sensing: %d blocks, the whole table every %g s on %s", len(sensing.poses),
-                     period_s, Keys.block("*", Keys.OBSERVER))
+            log.info("the table's sensing: %d blocks, the whole table every %g s on %s", len(sensing.poses), period_s, Keys.block("*", Keys.OBSERVER))
             try:
                 sensing.run(stop)
             finally:

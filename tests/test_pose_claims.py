@@ -80,16 +80,14 @@ def test_a_claim_is_taken_only_as_the_sensing_has_it_and_a_reset_rereads_the_sen
                 runner.join(timeout=5)
                 x, y, z = on_cell(4, 4)
                 with sensing._lock:
-                    sensing.poses["b04"] = BlockPose(block_id="b04", position_m=(x, y, z),
-                                                     quaternion_wxyz=(1.0, 0.0, 0.0, 0.0), moved_by="observer")
+                    sensing.poses["b04"] = BlockPose(block_id="b04", position_m=(x, y, z), quaternion_wxyz=(1.0, 0.0, 0.0, 0.0), moved_by="observer")
                     sensing.published.clear()
                 r = httpx.post(f"{base}/v1/world/reset", timeout=10)
                 assert r.status_code == 200, r.text
                 assert r.json()["sensed"] == len(start) and "b04" in r.json()["changed"], r.json()
                 assert table_of(base)["b04"]["cell"] == [4, 4]
                 # The CLI says the same, and now nothing differs.
-                out = subprocess.run([*TESSERA, "world", "reset", "--url", base, "--json"], env=ENV, capture_output=True,
-                                     text=True, timeout=60)
+                out = subprocess.run([*TESSERA, "world", "reset", "--url", base, "--json"], env=ENV, capture_output=True, text=True, timeout=60)
                 assert out.returncode == 0, out.stdout + out.stderr
                 assert json.loads(out.stdout)["changed"] == []
             finally:

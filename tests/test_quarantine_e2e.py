@@ -28,8 +28,11 @@ WORLD = default_world()
 def observer_processes(endpoint: str) -> list[list[str]]:
     import psutil
 
-    return [p.info["cmdline"] for p in psutil.process_iter(["cmdline"])
-            if "agents.observer" in (p.info["cmdline"] or []) and endpoint in p.info["cmdline"]]
+    return [
+        p.info["cmdline"]
+        for p in psutil.process_iter(["cmdline"])
+        if "agents.observer" in (p.info["cmdline"] or []) and endpoint in p.info["cmdline"]
+    ]
 
 
 def on_cell(cell) -> tuple[float, float, float]:
@@ -50,8 +53,10 @@ def test_under_a_users_file_an_agent_whose_claims_the_sensing_contradicts_is_qua
         wait_ready(base, proc)
         (observer,) = observer_processes(endpoint)
         assert dict(zip(observer, observer[1:])).get("--zenoh-user") == "observer"
-        with ZenohBus(connect=endpoint, credentials=Credentials("h1", passwords["h1"])) as h1, \
-                ZenohBus(connect=endpoint, credentials=Credentials("r1", passwords["r1"])) as listener:
+        with (
+            ZenohBus(connect=endpoint, credentials=Credentials("h1", passwords["h1"])) as h1,
+            ZenohBus(connect=endpoint, credentials=Credentials("r1", passwords["r1"])) as listener,
+        ):
             # The sensing answers (h1 may query), with every block.
             deadline = time.monotonic() + 30
             while not (replies := h1.query(Keys.SENSING, timeout_s=1)):
@@ -74,13 +79,15 @@ def test_under_a_users_file_an_agent_whose_claims_the_sensing_contradicts_is_qua
             given_h1 = {a["block_id"] for a in planned["schedule"]["assignments"] if a["agent_id"] == "h1"}
             cells = [a["cell"] for a in planned["schedule"]["assignments"]]
             reach = next(a for a in WORLD.agents if a.id == "h1")
-            forged = [b.id for b in WORLD.blocks if b.id not in given_h1
-                      and math.dist(reach.base_m, b.position_m) <= reach.reach_m][:4]
+            forged = [b.id for b in WORLD.blocks if b.id not in given_h1 and math.dist(reach.base_m, b.position_m) <= reach.reach_m][:4]
             assert len(forged) == 4, forged
             for block, cell in zip(forged, cells):
-                h1.publish(Keys.block(block, "h1"), encode(BlockPose(
-                    block_id=block, position_m=on_cell(cell), quaternion_wxyz=(1.0, 0.0, 0.0, 0.0), moved_by="h1",
-                    cell=tuple(cell))))
+                h1.publish(
+                    Keys.block(block, "h1"),
+                    encode(
+                        BlockPose(block_id=block, position_m=on_cell(cell), quaternion_wxyz=(1.0, 0.0, 0.0, 0.0), moved_by="h1", cell=tuple(cell))
+                    ),
+                )
                 time.sleep(0.2)
             final = wait_until(base, mission, lambda v: v["status"] in ("done", "failed", "cancelled"), 240)
             assert final["status"] == "done" and "verified" in final["message"], final["message"]

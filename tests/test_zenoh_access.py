@@ -123,6 +123,9 @@ def test_an_agent_writes_only_its_own_events_and_the_planner_only_tasks(secured)
     refused_then_allowed(heard, h1, [Keys.events("m-1", "r1"), Keys.state("r1"), Keys.block("b99"),
                                      "tessera/missions/m-1/events"], marker=Keys.events("m-1", "h1"))
     refused_then_allowed(r1_tasks, h1, [Keys.tasks("r1")], marker=Keys.block("b02"))
+    # Protocol 5: h1 writes a pose under its own name only, never under r1's or the sensing's.
+    refused_then_allowed(r1_tasks, h1, [Keys.block("b01", "r1"), Keys.block("b01", OBSERVER)],
+                         marker=Keys.block("b01", "h1"))
     # The rightful writers of the same keys are heard.
     r1.publish(Keys.events("m-1", "r1"), b"real")
     r1.publish(Keys.state("r1"), b"real")
@@ -141,8 +144,12 @@ def test_the_observer_writes_block_poses_only(secured):
     heard = Inbox()
     planner.subscribe("tessera/**", heard)
     time.sleep(0.3)
-    refused_then_allowed(heard, observer, [Keys.events("m-1", "r1"), Keys.tasks("r1"), Keys.block("b99")],
-                         marker=Keys.block("b07"))
+    # Protocol 5: the observer writes poses under its own name only, and answers the sensing's queryable.
+    refused_then_allowed(heard, observer, [Keys.events("m-1", "r1"), Keys.tasks("r1"), Keys.block("b99", OBSERVER),
+                                           Keys.block("b07", "r1"), Keys.block("b07")],
+                         marker=Keys.block("b07", OBSERVER))
+    observer.serve(Keys.SENSING, lambda _: b"the table")
+    assert wait_for(lambda: planner.query(Keys.SENSING, timeout_s=1) == [b"the table"])
 
 
 def test_nobody_can_fake_another_agents_presence_or_answers(secured):
@@ -173,12 +180,15 @@ def test_the_rules_are_generated_from_the_world():
         puts = rules[f"{agent.id}-puts"]
         assert puts["flows"] == ["ingress"] and puts["messages"] == ["put"]
         assert Keys.events("*", agent.id) in puts["key_exprs"] and Keys.state(agent.id) in puts["key_exprs"]
-        movable = {k.rsplit("/", 1)[1] for k in puts["key_exprs"] if k.startswith("tessera/world/blocks/")}
-        assert movable == {b.id for b in world.blocks if agent.reaches(b.position_m)}
+        movable = {b.id for b in world.blocks if agent.reaches(b.position_m)}
+        poses = {k for k in puts["key_exprs"] if k.startswith("tessera/world/blocks/")}
+        # Its own sender segment (protocol 5) and protocol 4's bare key, for each block within reach.
+        assert poses == {Keys.block(b, agent.id) for b in movable} | {Keys.block(b) for b in movable}
         assert policies[f"user:{agent.id}"]["subjects"] == [f"user:{agent.id}"]
-    h1_blocks = {k for k in rules["h1-puts"]["key_exprs"] if "blocks" in k}
+    h1_blocks = {k for k in rules["h1-puts"]["key_exprs"] if k.startswith("tessera/world/blocks/") and k.endswith("/h1")}
     assert len(h1_blocks) < len(world.blocks), "in this world h1 cannot reach every block"
-    assert {k.rsplit("/", 1)[1] for k in rules["observer-puts"]["key_exprs"]} == {b.id for b in world.blocks}
+    assert set(rules["observer-puts"]["key_exprs"]) == {Keys.block(b.id, OBSERVER) for b in world.blocks}
+    assert rules["observer-answers"]["key_exprs"] == [Keys.SENSING]
     assert rules["planner-puts"]["key_exprs"] == ["tessera/agents/*/tasks", "tessera/agents/*/sessions/*/tasks",
                                                   "tessera/missions/*/plan"]
     for agent in world.agents:  # protocol 3's bare token and 4's per session, no other agent's

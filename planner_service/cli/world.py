@@ -33,6 +33,8 @@ def run(args: argparse.Namespace, console: Console) -> int:
         emit_json(body)
     else:
         changed = ", ".join(body["changed"]) or "none"
-        console.print(f"table reset from the sensing: {body['sensed']} blocks sensed; moved on the table: {changed}"
-                      + (f"; refused: {', '.join(body['refused'])}" if body["refused"] else ""))
+        console.print(
+            f"table reset from the sensing: {body['sensed']} blocks sensed; moved on the table: {changed}"
+            + (f"; refused: {', '.join(body['refused'])}" if body["refused"] else "")
+        )
     return EXIT_OK

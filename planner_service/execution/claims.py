@@ -37,13 +37,12 @@ from agents.protocol import BlockPose, Keys, SensedTable, read
 
 from .pose_gate import MAX_SENDERS, OTHER_SENDERS, SENDER_CHARS, Heard
 
-__all__ = ["CONFIRM_M", "CONFIRM_TURN_DEG", "Claims", "Judged", "MAX_CONTRADICTED", "SENSING_TIMEOUT_S", "UNKNOWN_SENDER",
-           "Verdict", "sensed_table"]
+__all__ = ["CONFIRM_M", "CONFIRM_TURN_DEG", "Claims", "Judged", "MAX_CONTRADICTED", "SENSING_TIMEOUT_S", "UNKNOWN_SENDER", "Verdict", "sensed_table"]
 
-CONFIRM_M = 0.02            # half a block: where the sensing and a true claim may differ (a block settling)
-CONFIRM_TURN_DEG = 15.0     # the same tolerance as "upright" (domain/table.py)
-SENSING_TIMEOUT_S = 1.0     # how long a claim waits for the sensing's answer
-MAX_CONTRADICTED = 3        # contradicted claims an agent may make in a mission; one more and it is quarantined
+CONFIRM_M = 0.02  # half a block: where the sensing and a true claim may differ (a block settling)
+CONFIRM_TURN_DEG = 15.0  # the same tolerance as "upright" (domain/table.py)
+SENSING_TIMEOUT_S = 1.0  # how long a claim waits for the sensing's answer
+MAX_CONTRADICTED = 3  # contradicted claims an agent may make in a mission; one more and it is quarantined
 UNKNOWN_SENDER = "(unknown sender)"  # a claim on protocol 4's bare key, counted under this name
 
 
@@ -56,16 +55,15 @@ class Verdict(StrEnum):
 @dataclass(frozen=True)
 class Judged:
     claim: BlockPose
-    sender: str                 # "" on a bare key
+    sender: str  # "" on a bare key
     verdict: Verdict
-    sensed: BlockPose | None    # the sensing's pose of the block (None: no sensing answered)
+    sensed: BlockPose | None  # the sensing's pose of the block (None: no sensing answered)
 
 
 def agrees(claim: BlockPose, sensed: BlockPose) -> bool:
     """The claim and the sensing put the block in the same place, turned alike."""
     turn = abs(sum(a * b for a, b in zip(claim.quaternion_wxyz, sensed.quaternion_wxyz)))
-    return (math.dist(claim.position_m, sensed.position_m) <= CONFIRM_M
-            and turn >= math.cos(math.radians(CONFIRM_TURN_DEG) / 2))
+    return math.dist(claim.position_m, sensed.position_m) <= CONFIRM_M and turn >= math.cos(math.radians(CONFIRM_TURN_DEG) / 2)
 
 
 def sensed_table(replies: list[bytes]) -> SensedTable | None:
@@ -87,6 +85,7 @@ class Claims:
 
     def judge(self, heard: Heard, on_judged: Callable[[Judged], None]) -> None:
         """Ask the sensing about the claim; `on_judged(verdict)` once it answered or timed out."""
+
         def answered(replies: list[bytes]) -> None:
             on_judged(self.verdict(heard, sensed_table(replies)))
 
@@ -101,11 +100,16 @@ class Claims:
             verdict = Verdict.CONFIRMED if agrees(claim, sensed) else Verdict.CONTRADICTED
         self._count(heard.sender or UNKNOWN_SENDER, verdict)
         if verdict is not Verdict.CONFIRMED:
-            why = "the table's sensing has it elsewhere" if verdict is Verdict.CONTRADICTED else \
-                f"no sensing answered {Keys.SENSING} within {SENSING_TIMEOUT_S:g} s"
-            self.drops.drop(Keys.block(claim.block_id, heard.sender),
-                            f"a claim not taken ({verdict.value}: {why})",
-                            f"block {claim.block_id!r} at {list(claim.position_m)} by {claim.moved_by[:SENDER_CHARS]!r}")
+            why = (
+                "the table's sensing has it elsewhere"
+                if verdict is Verdict.CONTRADICTED
+                else f"no sensing answered {Keys.SENSING} within {SENSING_TIMEOUT_S:g} s"
+            )
+            self.drops.drop(
+                Keys.block(claim.block_id, heard.sender),
+                f"a claim not taken ({verdict.value}: {why})",
+                f"block {claim.block_id!r} at {list(claim.position_m)} by {claim.moved_by[:SENDER_CHARS]!r}",
+            )
         return Judged(claim, heard.sender, verdict, sensed)
 
     def _count(self, sender: str, verdict: Verdict) -> None:
