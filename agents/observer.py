@@ -146,7 +146,7 @@ class SimulatedSensing:
 
     def _on_event(self, key: str, payload: bytes) -> None:
         event = receive(key, payload, TaskEvent, self.drops)
-        if event is None or event.status not in ("done", "failed"):
+        if event is None or event.event not in ("done", "failed"):
             return
         with self._lock:
             for block, held in list(self.held.items()):

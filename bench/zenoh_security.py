@@ -11,8 +11,9 @@
 - A duplicate agent (issue 23): a second session claiming h1 once the first holds it, either an
   agent that stops when refused or one that ignores the refusal and would do any work it is sent.
   The mission that follows must be verified with no task run twice and none sent to the duplicate.
-- Poisoned and forged block poses in the middle of a mission, and the mission after it
-  (bench/pose_attacks.py).
+- Poisoned and forged block poses in the middle of a mission, against the table's sensing, and
+  the mission after it (bench/pose_attacks.py).
+- Amplification: how much work one HTTP request can ask for (bench/amplification.py).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from planner_service.execution.sessions import AgentSessions
 from planner_service.execution.world_layout import world_layout
 from planner_service.pipeline import plan
 
+from . import amplification
 from .pose_attacks import bench_pose_attacks, markdown_rows
 from .team import after_done, running_team
 
@@ -169,7 +171,8 @@ def _duplicate(stubborn: bool) -> dict:
     given = [m for m in heard if isinstance(m, TaskAssignment)] + (list(duplicate.done) if duplicate else [])
     return {"duplicate": "ignores its refusal" if stubborn else "stops when refused",
             "refused": sessions.refused.get("h1", 0), "duplicate_stopped": duplicate is not None and duplicate.refused is not None,
-            "tasks_to_duplicate": len(given), "outcome": report.outcome.value, "wall_s": round(wall, 2),
+            "tasks_to_duplicate": len(given), "outcome": report.outcome.value,
+            "verified": report.ok and "verified" in report.message, "wall_s": round(wall, 2),
             "tasks": len(result.schedule.assignments), "tasks_run": len(runs), "tasks_run_twice": len(runs) - len(set(runs))}
 
 
@@ -187,7 +190,8 @@ def bench_security(round_trips: int = 2000, outage_s: float = 3.0) -> dict:
     duplicates = [_duplicate(stubborn=False), _duplicate(stubborn=True)]
     return {"mission": MISSION, "latency": latency, "sessions": sessions, "missions": missions,
             "duplicates": duplicates, "rules": len(access_control(layout)["rules"]),
-            "pose_attacks": bench_pose_attacks(_endpoint(), _SteadyAgent)}
+            "pose_attacks": bench_pose_attacks(_endpoint(), _SteadyAgent),
+            "amplification": amplification.bench_amplification()}
 
 
 def markdown(r: dict) -> list[str]:
@@ -218,8 +222,11 @@ def markdown(r: dict) -> list[str]:
                   "|---|---|---|---|---|---|---|"]
         for d in r["duplicates"]:
             lines.append(f"| {d['duplicate']} | {d['refused']} | {d['duplicate_stopped']} | {d['tasks_to_duplicate']} | "
-                         f"{d['outcome']} | {d['tasks_run']} / {d['tasks']} | {d['tasks_run_twice']} |")
+                         f"{d['outcome']}{', verified' if d.get('verified') else ''} | {d['tasks_run']} / {d['tasks']} | "
+                         f"{d['tasks_run_twice']} |")
     lines.append("")
     if r.get("pose_attacks"):  # results saved before the pose attacks have none
         lines += markdown_rows(r["pose_attacks"])
+    if r.get("amplification"):
+        lines += amplification.markdown_rows(r["amplification"])
     return lines
