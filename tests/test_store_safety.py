@@ -217,3 +217,58 @@ def test_a_second_service_on_the_same_database_refuses_in_one_line_and_a_killed_
         wait_up(f"http://127.0.0.1:{second_args[second_args.index('--port') + 1]}", second)
     finally:
         stop(second)
+
+
+@needs_namespace
+def test_a_full_disk_in_a_mission_thread_fails_the_mission_in_words_and_keeps_the_service(tmp_path):
+    """The disk fills while a mission executes (its events cannot be logged): the mission stops,
+    failed with the store's words, not an internal error; the HTTP answers meanwhile are 507s; once
+    there is room, the failure is stored and the service plans and executes again."""
+    mount = tmp_path / "small"
+    mount.mkdir()
+    port, zport = free_port(), free_port()
+    endpoint = f"tcp/127.0.0.1:{zport}"
+    command = [*TESSERA, "serve", "--port", str(port), "--db", str(mount / "tessera.db"), "--zenoh-listen", endpoint]
+    proc = subprocess.Popen(in_namespace(f"mount -t tmpfs -o size=2m tmpfs {mount}", command), env=ENV, cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    base = f"http://127.0.0.1:{port}"
+    workers = []
+    try:
+        wait_up(base, proc)
+        # Workers outside the service's namespace: their logs are not on the full disk.
+        for kind, agent in (("manipulator", "r1"), ("human", "h1")):
+            workers.append(subprocess.Popen([sys.executable, "-m", "agents.worker", kind, "--id", agent,
+                                             "--zenoh-connect", endpoint, "--speed", "2"], env=ENV, cwd=ROOT,
+                                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        deadline = time.monotonic() + 90
+        while {"r1", "h1"} - {a["id"] for a in httpx.get(f"{base}/v1/agents", timeout=10).json()["agents"]
+                             if a.get("profile")}:
+            assert time.monotonic() < deadline, "the workers never joined"
+            time.sleep(0.5)
+        mission = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter L within the grid"},
+                             timeout=60).json()["mission_id"]
+        assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202
+        while httpx.get(f"{base}/v1/missions/{mission}", timeout=10).json()["progress"]["done"] < 1:
+            assert time.monotonic() < deadline + 60, "the mission never got going"
+            time.sleep(0.3)
+        subprocess.run(["nsenter", "-t", str(proc.pid), "-m", "sh", "-c", f"dd if=/dev/zero of={mount}/filler bs=64k"],
+                       capture_output=True, check=False)
+        r = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter T"}, timeout=60)
+        assert r.status_code == 507 and "disk is full" in r.json()["error"]["message"], r.text
+        time.sleep(8)  # the mission's next events find the disk full
+        subprocess.run(["nsenter", "-t", str(proc.pid), "-m", "rm", f"{mount}/filler"], check=True)
+        deadline = time.monotonic() + 30
+        while (view := httpx.get(f"{base}/v1/missions/{mission}", timeout=10).json())["status"] != "failed":
+            assert time.monotonic() < deadline, view["status"]
+            time.sleep(0.5)
+        assert "disk is full" in view["message"] and "internal error" not in view["message"], view["message"]
+        again = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter T"}, timeout=60)
+        assert again.status_code == 200, again.text
+    finally:
+        for w in workers:
+            w.terminate()
+        for w in workers:
+            w.wait(timeout=20)
+        stop(proc)
+    err = proc.stderr.read() if proc.stderr else ""
+    assert "Traceback" not in err, err[-3000:]

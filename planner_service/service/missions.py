@@ -65,6 +65,7 @@ from .store import MissionRow, Store, StoreFull, TablePose
 __all__ = ["FEEDBACK_ANSWER_S", "FollowUpRepair", "MissionManager", "MissionStateError", "NoSensing", "UnknownMission"]
 
 log = logging.getLogger("tessera.missions")
+STATUS_RETRY_S = 2.0     # how often a mission's final status is tried again on a full disk
 PROFILE_TIMEOUT_S = 1.0  # listing the agents (GET /v1/agents); planning waits ESTIMATE_TIMEOUT_S at most
 # How long a follow-up to a running mission waits for its repair's words: a repair takes at most
 # its 1 s limit halved on each of MAX_RECOMPUTES recomputes, then the greedy one, plus the loop's turn.
@@ -476,8 +477,21 @@ class MissionManager:
         try:
             self._set_status(mission_id, MissionStatus.FAILED, message)
         except StoreFull as exc:
-            log.error("mission %s failed (%s); its status could not be stored: %s", mission_id, message, exc)
+            log.error("mission %s failed (%s); its status is stored once the disk has room: %s", mission_id, message, exc)
             self._notify(mission_id, {"kind": "status", "status": MissionStatus.FAILED, "message": message})
+            threading.Thread(target=self._store_status_later, args=(mission_id, message), daemon=True,
+                             name=f"status-{mission_id}").start()
+
+    def _store_status_later(self, mission_id: str, message: str) -> None:
+        """Until the disk has room again (or the service stops): the mission then reads failed, in
+        words, rather than executing for ever."""
+        while not self._stop.wait(STATUS_RETRY_S):
+            try:
+                self.store.set_status(mission_id, MissionStatus.FAILED, message)
+            except StoreFull:
+                continue
+            log.info("mission %s: its failure is stored now", mission_id)
+            return
 
     def _run(self, row: MissionRow, resuming: bool) -> None:
         plan = StoredPlan.from_json(row.plan)
