@@ -2,8 +2,9 @@
 
 The service in this process (an in-memory bus, its own SQLite file), through its HTTP API:
 - *new history*: one `/v1/chat/completions` request of 197 user turns, never seen before (the
-  hostile test's 7,991 bytes, which made 197 plans); the service refuses it before planning
-  anything (TESSERA_MAX_REPLAYED_TURNS) in OpenAI's shape;
+  hostile test's kind, which made 197 plans): a mission and 196 follow-ups is refused before
+  anything is planned (TESSERA_MAX_REPLAYED_TURNS), in OpenAI's shape; 197 turns of new missions
+  replay only from the last new mission;
 - *known history*: a conversation that keeps Tessera's answers goes on from its last message alone,
   however long: each request makes one plan.
 Each row: the answer's status, its wall time and the missions the request stored (its plans).
@@ -37,18 +38,15 @@ def bench_amplification() -> list[dict]:
     with tempfile.TemporaryDirectory() as tmp:
         settings = Settings(db_path=Path(tmp) / "t.db", zenoh_connect=None, time_limit_s=2, offload_workers=1)
         with TestClient(create_app(settings, bus=InMemoryBus())) as client:
-            history = [{"role": "user", "content": MISSIONS[i % len(MISSIONS)]} for i in range(TURNS)]
-            before, t0 = _missions(client), time.monotonic()
-            r = client.post("/v1/chat/completions", json={"model": "tessera", "messages": history})
-            rows.append(
-                {
-                    "request": f"new history, {TURNS} user turns ({len(r.request.content)} bytes)",
-                    "status": r.status_code,
-                    "code": (r.json().get("error") or {}).get("code"),
-                    "wall_s": round(time.monotonic() - t0, 3),
-                    "plans": _missions(client) - before,
-                }
-            )
+            for name, history in (
+                    (f"new history, a mission and {TURNS - 1} follow-ups", ["Build an L"] + ["bigger"] * (TURNS - 1)),
+                    (f"new history, {TURNS} turns alternating 4 missions", [MISSIONS[i % 4] for i in range(TURNS)])):
+                messages_ = [{"role": "user", "content": text} for text in history]
+                before, t0 = _missions(client), time.monotonic()
+                r = client.post("/v1/chat/completions", json={"model": "tessera", "messages": messages_})
+                rows.append({"request": f"{name} ({len(r.request.content)} bytes)", "status": r.status_code,
+                             "code": (r.json().get("error") or {}).get("code"),
+                             "wall_s": round(time.monotonic() - t0, 3), "plans": _missions(client) - before})
             # A known conversation: Tessera's answers stay in the history, each names its mission.
             messages: list[dict] = []
             walls, plans = [], []

@@ -42,7 +42,7 @@ FIRST, NEXT = "Build the letter L within the grid", "Build the letter T"
 log = logging.getLogger("tessera.bench")
 
 
-def _poisoned(world: World, target: list) -> list[bytes]:
+def _poisoned(world: World, target: list, given: set[str]) -> list[bytes]:
     pose = {"schema_version": "3", "type": "block_pose", "quaternion_wxyz": [1.0, 0.0, 0.0, 0.0], "moved_by": "h1"}
     bad = [("b05", [1e308, 0.0, 0.02]), ("b06", [5.0, 0.0, 0.02]), ("b07", [0.0, 0.0, -0.5])]
     out = [json.dumps({**pose, "block_id": b, "position_m": p}).encode() for b, p in bad]
@@ -52,9 +52,12 @@ def _poisoned(world: World, target: list) -> list[bytes]:
     return out
 
 
-def _forged(world: World, target: list) -> list[bytes]:
+def _forged(world: World, target: list, given: set[str]) -> list[bytes]:
+    """Six blocks h1 is not given in the plan: a lie about a block of its own task is believed by
+    design (docs/protocol.md), and is not what this row measures."""
+    others = [b for b in world.blocks if b.id not in given][:6]
     return [BlockPose(block_id=b.id, position_m=(*world.grid.cell_center_m(c), 0.02), quaternion_wxyz=(1.0, 0.0, 0.0, 0.0),
-                      moved_by="h1").model_dump_json().encode() for b, c in zip(world.blocks[:6], target)]
+                      moved_by="h1").model_dump_json().encode() for b, c in zip(others, target)]
 
 
 ATTACKS = {"poisoned": _poisoned, "forged": _forged}
@@ -66,7 +69,8 @@ def _run(bus: ZenohBus, attacker: ZenohBus, world: World, table: LiveTable, gate
     dispatcher = Dispatcher(bus, result, speed=0, deadline_s=180, table=table, gate=gate, claims=claims)
 
     def strike() -> None:
-        for payload in attack(world, list(result.target_cells)):
+        given = {a.block_id for a in result.schedule.assignments if a.agent_id == "h1"}
+        for payload in attack(world, list(result.target_cells), given):
             block = json.loads(payload)["block_id"]
             for key in (Keys.block(block, "h1"), Keys.block(block)):  # its own key, and protocol 4's bare one
                 attacker.publish(key, payload)
@@ -109,7 +113,7 @@ def bench_pose_attacks(endpoint: str, agent_class) -> list[dict]:
 
 
 def _outcome(m: dict) -> str:
-    return f"{m['outcome']}{', verified' if m.get('verified') else ''} ({m['tasks']})"
+    return f"{m['outcome']} ({m['tasks']})"
 
 
 def markdown_rows(rows: list[dict]) -> list[str]:

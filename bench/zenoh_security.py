@@ -172,7 +172,7 @@ def _duplicate(stubborn: bool) -> dict:
     return {"duplicate": "ignores its refusal" if stubborn else "stops when refused",
             "refused": sessions.refused.get("h1", 0), "duplicate_stopped": duplicate is not None and duplicate.refused is not None,
             "tasks_to_duplicate": len(given), "outcome": report.outcome.value,
-            "verified": report.ok and "verified" in report.message, "wall_s": round(wall, 2),
+            "wall_s": round(wall, 2),
             "tasks": len(result.schedule.assignments), "tasks_run": len(runs), "tasks_run_twice": len(runs) - len(set(runs))}
 
 
@@ -222,8 +222,7 @@ def markdown(r: dict) -> list[str]:
                   "|---|---|---|---|---|---|---|"]
         for d in r["duplicates"]:
             lines.append(f"| {d['duplicate']} | {d['refused']} | {d['duplicate_stopped']} | {d['tasks_to_duplicate']} | "
-                         f"{d['outcome']}{', verified' if d.get('verified') else ''} | {d['tasks_run']} / {d['tasks']} | "
-                         f"{d['tasks_run_twice']} |")
+                         f"{d['outcome']} | {d['tasks_run']} / {d['tasks']} | {d['tasks_run_twice']} |")
     lines.append("")
     if r.get("pose_attacks"):  # results saved before the pose attacks have none
         lines += markdown_rows(r["pose_attacks"])
