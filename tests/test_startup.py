@@ -91,3 +91,16 @@ print(solver.values(xs).tolist())
                           env={**os.environ, "PYTHONPATH": str(ROOT)}, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout) == [4, 4, 4]
+
+
+def test_the_list_of_commands_is_every_command_the_cli_has():
+    """`tessera --help` lists COMMAND_HELP without building the flags: a command added to the parsers
+    and not to that list would be missing from the overview."""
+    from planner_service.cli import build_parser
+    from planner_service.cli.commands import COMMAND_HELP
+    from planner_service.settings import Settings
+
+    parser = build_parser(Settings())
+    sub = next(a for a in parser._actions if a.dest == "command")
+    full = {choice.dest: choice.help for choice in sub._choices_actions}
+    assert full == COMMAND_HELP

@@ -18,8 +18,11 @@ COMMAND_HELP = {
     "eval": "score an adapter on a mission corpus",
     "demo": "plan a mission and build it with simulated workers over Zenoh",
     "worker": "run one simulated agent connected over Zenoh",
+    "observer": "run the simulation's table sensing",
     "serve": "run the HTTP service (console, chat, missions, agents)",
     "stop-workers": "stop the workers a `tessera serve --spawn-workers` started",
+    "agents": "show or reset what a service database learned of an agent",
+    "world": "reset a running service's table from the table's sensing",
     "router": "run a Zenoh router (for tests and small deployments)",
     "protocol": "the Zenoh protocol's JSON Schema",
 }

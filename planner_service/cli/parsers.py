@@ -258,6 +258,32 @@ def router(sub, settings: Settings) -> None:
     add_world_flags(p)
 
 
+def world(sub, settings: Settings) -> None:
+    p = add_command(sub, "world", "world", help=COMMAND_HELP["world"],
+                    description="Ask a running `tessera serve` to read its whole table again from the table's sensing "
+                                "(the observer's tessera/world/sensing): POST /v1/world/reset, with the API token of "
+                                "TESSERA_API_TOKEN or TESSERA_API_TOKEN_FILE.",
+                    examples="examples:\n  tessera world reset\n  tessera world reset --url http://10.0.0.5:8000 --json\n")
+    p.add_argument("action", choices=["reset"], help="reset: the table as the sensing has it")
+    p.add_argument("--url", default="http://127.0.0.1:8000", help="the service (default http://127.0.0.1:8000)")
+    p.add_argument("--json", action="store_true", help="print the service's answer as JSON")
+    p.set_defaults(settings=settings)
+
+
+def observer(sub, settings: Settings) -> None:
+    p = add_command(sub, "observer", "observer", help=COMMAND_HELP["observer"],
+                    description="Run the table's sensing for a simulation (agents/observer.py): it publishes the true "
+                                "poses as the `observer` and answers tessera/world/sensing with the whole table. "
+                                "`tessera demo` and `tessera serve --spawn-workers` start one.",
+                    examples="examples:\n  tessera observer --zenoh-connect tcp/127.0.0.1:7447\n"
+                             "  TESSERA_ZENOH_PASSWORD=... tessera observer --zenoh-user observer\n")
+    p.add_argument("--zenoh-connect", default=DEFAULT_ENDPOINT, metavar="EP",
+                   help=f"router to join (default {DEFAULT_ENDPOINT})")
+    p.add_argument("--period", type=float, default=2.0, metavar="S", help="seconds between whole-table publications (2)")
+    p.add_argument("--zenoh-user", metavar="USER", help="join a router that wants credentials as USER (observer)")
+    p.add_argument("--zenoh-password-file", metavar="FILE", help="USER's password (default: $TESSERA_ZENOH_PASSWORD)")
+
+
 def protocol(sub, settings: Settings) -> None:
     p = add_command(sub, "protocol", "protocol", help=COMMAND_HELP["protocol"],
                     description="Print the JSON Schema of every payload and the key expressions (docs/protocol.md).",
@@ -273,7 +299,7 @@ AGENTS_EXAMPLES = """examples:
 
 
 def agents(sub, settings: Settings) -> None:
-    p = add_command(sub, "agents", "agents", help="show or reset what a service database learned of an agent",
+    p = add_command(sub, "agents", "agents", help=COMMAND_HELP["agents"],
                     description="Show an agent of the world with its learned duration model (prior, posterior, "
                                    "observations) from a service database, or reset it to the world's model.",
                     examples=AGENTS_EXAMPLES)
@@ -287,4 +313,4 @@ def agents(sub, settings: Settings) -> None:
 
 
 # In the order `tessera --help` lists them.
-COMMANDS = (plan, interpret, solve, evaluate, demo, worker, serve, stop_workers, agents, router, protocol)
+COMMANDS = (plan, interpret, solve, evaluate, demo, worker, observer, serve, stop_workers, agents, world, router, protocol)
