@@ -140,3 +140,29 @@ def test_a_real_demo_breaks_no_rule(tmp_path):
     assert rules["ok"] and rules["violations"] == [], rules["violations"]
     assert rules["kinds"].get("order", 0) > 0 and rules["kinds"].get("separation", 0) > 0
     assert Trace.load(Path(out["trace"])).steps
+
+
+def test_a_lost_agents_unfinished_task_ends_at_its_loss():
+    """A killed arm never reports the end of the task it held: without an end it looked busy for the
+    rest of the run, and the person's work beside it after the repair was a false violation."""
+    from planner_service.trace_monitor.trace import _end_abandoned
+
+    def step(event, task, agent, cell, t):
+        return TraceStep(event=event, task_id=task, kind="place", agent_id=agent, cell=cell, stock_id=f"stock_{agent}", t_s=t, plan_s=t)
+
+    steps = [
+        step("started", "place_1_0", "r1", (1, 0), 0.0),  # r1 dies holding it
+        step("started", "place_1_1", "h1", (1, 1), 2.0),  # beside it, after the repair at 1.0
+        step("done", "place_1_1", "h1", (1, 1), 3.0),
+        step("started", "place_1_0", "h1", (1, 0), 3.1),
+        step("done", "place_1_0", "h1", (1, 0), 4.0),
+    ]
+    base = _trace(None, [])
+
+    def kinds(lost_at):
+        trace = base.model_copy(update={"steps": _end_abandoned(steps, lost_at)})
+        return _kinds(trace)
+
+    assert kinds([1.0]) == []
+    assert kinds([2.5]) == ["separation"]  # the person reached in while the arm still held the cell
+    assert "failed" in [s.event for s in _end_abandoned(steps, [1.0]) if s.agent_id == "r1"]

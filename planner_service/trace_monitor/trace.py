@@ -109,6 +109,40 @@ def _from_records(records: list) -> list[TraceStep]:
     return sorted(steps, key=_order)
 
 
+def _end_abandoned(steps: list[TraceStep], lost_at_s: list[float]) -> list[TraceStep]:
+    """End the attempts an agent never finished because the planner took them back: a lost agent
+    sends no end for the task it held, and without one it would look busy for the rest of the run
+    (beside every cell and in its stock area). Such an attempt ends, as failed, at the first
+    `agent_lost` repair after the agent's last word, or when the task is started again, if sooner."""
+    last_word: dict[str, float] = {}
+    for step in steps:
+        last_word[step.agent_id] = step.t_s
+    lost_at = {agent: next((t for t in sorted(lost_at_s) if t >= heard), None) for agent, heard in last_word.items()}
+    open_attempts: dict[tuple[str, str], TraceStep] = {}
+    out: list[TraceStep] = []
+
+    def end(key: tuple[str, str], t_s: float, plan_s: float) -> None:
+        out.append(open_attempts.pop(key).model_copy(update={"event": "failed", "t_s": t_s, "plan_s": plan_s}))
+
+    def end_lost(until_s: float) -> None:
+        for key, begun in sorted(open_attempts.items(), key=lambda kv: lost_at[kv[1].agent_id] or 0.0):
+            t = lost_at[begun.agent_id]
+            if t is not None and t <= until_s:
+                end(key, t, begun.plan_s)
+
+    for step in steps:
+        end_lost(step.t_s)
+        if step.event == "started":
+            for key in [k for k in open_attempts if k[0] == step.task_id and k[1] != step.agent_id]:
+                end(key, step.t_s, step.plan_s)
+            open_attempts[(step.task_id, step.agent_id)] = step
+        else:
+            open_attempts.pop((step.task_id, step.agent_id), None)
+        out.append(step)
+    end_lost(float("inf"))
+    return out
+
+
 def _from_events(events: list, records: dict) -> list[TraceStep]:
     """Every attempt, in the order the planner took its events (the event log), failed and
     withdrawn ones included. The records time only each task's last attempt: an earlier one's
@@ -138,6 +172,7 @@ def trace_from_run(report, plan, spec: MissionSpec | None = None, letters=()) ->
     tasks = [TraceTask(task_id=r.task_id, kind=_kind(r), cell=tuple(r.cell)) for r in report.tasks if r.cell is not None]
     records = {r.task_id: r for r in report.tasks}
     steps = _from_events(report.event_log, records) if report.event_log else _from_records(report.tasks)
+    steps = _end_abandoned(steps, [r.at_s for r in report.replans if r.reason == "agent_lost"])
     stock_of = {b.id: b.stock for b in plan.world.blocks}
     steps = [s if s.stock_id or s.kind != "place" else s.model_copy(update={"stock_id": stock_of.get(s.block_id)}) for s in steps]
     return Trace(
