@@ -144,3 +144,31 @@ def test_blocks_said_as_the_material_are_no_question(mission):
 def test_a_doer_who_is_no_agent_is_asked_back(doer):
     asked = question(f"Let {doer} place the blocks of a K")
     assert doer.split()[-1] in asked and "human or the robot" in asked
+
+
+# The eighteenth round: drawing, not building, is asked back, never planned past (a surface drawn on, a tool that
+# draws, a verb of paint with no colour nor blocks), and so are blocks of a kind the world lacks and a doer with an
+# adjective before the noun ('the new intern').
+@pytest.mark.parametrize("mission, says", [
+    ("Sketch a K onto a sheet of paper.", "can't draw on the 'sheet'"),
+    ("put an E on the blackboard please", "can't draw on the 'blackboard'"),
+    ("Make an F using a thick pen", "I have no 'pen'"),
+    ("write an O in chalk", "I have no 'chalk'"),
+    ("Could you paint an A for me?", "I can't 'paint' it"),
+    ("an X out of magnetic cubes", "magnetic cubes"),
+    ("Build a U with transparent bricks", "transparent bricks"),
+])
+def test_drawing_or_other_blocks_is_asked_back(mission, says):
+    assert says in question(mission)
+
+
+@pytest.mark.parametrize("mission, name", [("Let our summer student build a T", "student"),
+                                           ("have the old janitor place the blocks for an L", "janitor")])
+def test_a_doer_after_adjectives_is_asked_back(mission, name):
+    assert question(mission).startswith(f"Who is '{name}' in '")
+
+
+@pytest.mark.parametrize("mission, means", [("paint the stem of the T blue", "in blue"),
+                                            ("Draw a Z with the blocks", "build the letter Z")])
+def test_paint_with_a_colour_or_blocks_still_builds(mission, means):
+    assert any(means in m for m in meaning(mission))

@@ -842,6 +842,19 @@ ROOM_OBJECTS = frozenset({"table", "tables", "room", "chair", "chairs", "desk", 
                           "door", "doors", "window", "windows", "lights", "light", "floor", "camera", "cameras"})
 BRICK_BRANDS = frozenset({"lego", "duplo", "jenga", "megabloks", "k'nex", "knex"})  # other bricks than the team's (meaning.py)
 BLOCK_NOUNS = frozenset({"blocks", "block", "cubes", "cube", "bricks", "brick", "pieces", "tiles"})
+# Surfaces one draws on, not the grid the blocks are laid on ("on the whiteboard", "onto a sheet of paper"): after
+# 'on'/'onto', the glyph would be drawn, not built (meaning.py asks it back).
+DRAWING_SURFACES = frozenset({"whiteboard", "whiteboards", "blackboard", "chalkboard", "paper", "canvas", "easel",
+                              "poster", "sheet", "page", "notebook", "napkin", "fridge", "ceiling", "screen", "wall",
+                              "walls", "floor", "window", "door", "pavement", "sidewalk"})
+# Tools that draw or write ("with a marker", "using chalk"): the team places blocks, it holds no pen.
+DRAWING_TOOLS = frozenset({"marker", "markers", "pen", "pens", "pencil", "pencils", "brush", "brushes", "paintbrush",
+                           "chalk", "crayon", "crayons", "sharpie", "felt-tip", "ink", "spraycan", "stencil", "stamp"})
+# What blocks could be but the team's are not ("glow-in-the-dark blocks", "magnetic cubes"): said before a block
+# noun, another kind of block than the world has (meaning.py asks it back, as a material).
+BLOCK_PROPERTIES = frozenset({"glow-in-the-dark", "glow", "luminous", "fluorescent", "neon", "transparent",
+                              "translucent", "magnetic", "metallic", "metal", "glass", "glittery",
+                              "glitter", "light-up", "led", "foam", "rubber", "inflatable", "edible", "chocolate"})
 # Words the fifteenth round's families turn on (tokens.py, spoken.py, context.py).
 OTHER_MACHINES = frozenset({"machine", "machines"})  # after a noun of its own ("the coffee machine"), not the arm
 MACHINE_ADJECTIVES = frozenset({"new", "old", "other", "second", "first", "big", "small", "little", "only"})

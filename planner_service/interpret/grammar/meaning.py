@@ -20,9 +20,13 @@ from .clock import on_the_clock
 from .context import past, undecided
 from .lexicon import (
     BLOCK_NOUNS,
+    BLOCK_PROPERTIES,
     BRICK_BRANDS,
+    CHANGE_VERBS,
     CLAUSE_BREAKS,
     DRAWING_STYLES,
+    DRAWING_SURFACES,
+    DRAWING_TOOLS,
     GLYPH_PRONOUNS,
     GREETINGS,
     LENGTH_UNITS,
@@ -149,11 +153,20 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
             and not w.used and not w.upper and w.read_as is None and target is not None \
             and target.norm in ROOM_OBJECTS and (nxt is target or nxt is not None and nxt.concept is C.DET):
         return "world"  # "Move the table to the other side of the room", "open the window": done to the room
+    if w.norm in DRAWING_SURFACES and _after(every, w.pos, ("on", "onto", "across")):
+        return "surface"  # "on the whiteboard", "onto a sheet of paper": drawn there, not built on the grid
+    if w.norm in DRAWING_TOOLS and _after(every, w.pos, ("with", "using", "in", "by")):
+        return "drawtool"  # "with a marker", "in chalk": a tool that draws, where the team places blocks
+    if w.norm in BLOCK_PROPERTIES and nxt is not None and nxt.norm.rsplit(" ", 1)[-1] in BLOCK_NOUNS:
+        return "material"  # "glow-in-the-dark blocks", "magnetic cubes": blocks of a kind the world has not
     if _material(w, every, goal_text):
         return "material"  # "out of wooden planks", "made of paper", "an L from cardboard": I build with blocks only
     if w.concept is C.UNKNOWN and w.read_as is None and prev is not None and prev.concept is C.DET and not w.is_letter \
             and prev2 is not None and prev2.concept is C.LET and nxt is not None and nxt.concept in (C.DO, C.BUILD):
         return "name"  # "have the dog place the blocks", "let the intern build a T": a doer who is no agent of mine
+    if w.concept is C.UNKNOWN and w.read_as is None and not w.is_letter and nxt is not None \
+            and nxt.concept in (C.DO, C.BUILD) and _let_the(every, w.pos):
+        return "name"  # "have the new intern build the I", "let our summer student place it": adjectives between
     if w.concept is C.UNKNOWN and w.read_as is None and prev is not None and prev.concept is C.DET \
             and prev2 is not None and prev2.concept is C.USE and not w.is_letter:
         return "tool"  # "Use the forklift to ...": a machine or tool the team does not have
@@ -191,6 +204,26 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
             and prev is not None and prev.concept in (C.DET, C.BUILD):
         return "style"  # "make the L hollow", "an H in cursive", "a mirrored L", "T upside down"
     return None
+
+
+def _after(every: list[Word], k: int, preps: tuple[str, ...]) -> bool:
+    """Does the word at k follow one of `preps`, with at most an article and an adjective between ("on the
+    whiteboard", "with a thick marker")?"""
+    j = k - 1
+    if j > 0 and every[j].concept is C.UNKNOWN and not every[j].is_mark and every[j - 1].concept is C.DET:
+        j -= 1  # "a thick marker"
+    if j >= 0 and every[j].concept is C.DET:
+        j -= 1
+    return j >= 0 and every[j].norm in preps and not every[j].is_mark
+
+
+def _let_the(every: list[Word], k: int) -> bool:
+    """Does the word at k follow 'have'/'let' and an article, with up to two unknown adjectives between ('have the
+    new intern', 'let my summer student')?"""
+    j = k - 1
+    while j >= 0 and j >= k - 2 and every[j].concept is C.UNKNOWN and not every[j].is_mark:
+        j -= 1
+    return j > 0 and every[j].concept in (C.DET, C.PRON) and every[j - 1].concept is C.LET
 
 
 def _material(w: Word, every: list[Word], goal_text: str | None) -> bool:
@@ -273,6 +306,14 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if "undecided" in found:
         out.append(f"to build the {glyph} as I read it ('Build the {glyph}'), or to wait until you have decided (say "
                    "what to build when you know)")
+    if "surface" in found:
+        out.append(f"the {glyph} built from blocks on the grid (I place blocks on the grid; I can't draw on the "
+                   f"'{found['surface'].text}')")
+    if "drawtool" in found:
+        out.append(f"the {glyph} built from blocks on the grid (I place blocks; I have no '{found['drawtool'].text}')")
+    if "painted" in found:
+        out.append(f"the {glyph} built from the blocks as they are ('Build the {glyph}'; I place blocks, I can't "
+                   f"'{found['painted'].text.lower()}' it)")
     if "tool" in found:
         out.append(f"the team I have, the robot and the human ('only the robot'; I have no '{found['tool'].text}')")
     if "verb" in found:
@@ -416,6 +457,10 @@ def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
         if found:
             r.problems.remove(problem)
             r.ask(_question(span_text(r.text, words) or problem, found, r))
+    painted = _painted(r)
+    if painted is not None:
+        r.ask(_question(_quoted(r, [painted], {"painted": painted}), {"painted": painted}, r))
+        return
     for run in runs if r.goal_text is not None else []:  # with no goal, what to build is asked first
         if _wish(r, run):
             continue
@@ -424,6 +469,18 @@ def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
             if found and not _story(r, piece):
                 r.ask(_question(_quoted(r, run, found), found, r))
                 return
+
+
+def _painted(r: Reading) -> Word | None:
+    """'Paint the letter T on the table': a verb that changes or coats (lexicon CHANGE_VERBS) read as the build,
+    with no colour and no blocks said anywhere, asks for paint, not blocks ('paint the foot red' is a colour,
+    'paint an S with the blocks' is blocks)."""
+    if r.goal_text is None:
+        return None
+    verb = next((w for w in r.words if w.concept is C.BUILD and w.norm in CHANGE_VERBS), None)
+    if verb is None or any(w.concept is C.COLOUR or w.norm.rsplit(" ", 1)[-1] in BLOCK_NOUNS for w in r.words):
+        return None
+    return verb
 
 
 def _quoted(r: Reading, run: list[Word], found: dict[str, Word]) -> str:
