@@ -43,7 +43,7 @@ def test_a_wrong_documented_meaning_is_caught():
 _EXTENSIONS = (".py", ".md", ".json", ".jsonl", ".json5", ".yaml", ".yml", ".xml", ".toml", ".fjs", ".png", ".js",
                ".css", ".html")
 # Names of the user's own files and of what commands write, which the docs name as examples.
-_NOT_IN_THE_REPOSITORY = {"PLAN.json", "problem.json", "plan.json", "l.json", "out/final.png", "arm.json",
+_NOT_IN_THE_REPOSITORY = {"PLAN.json", "problem.json", "plan.json", "l.json", "out/final.png", "out/trace.json", "arm.json",
                           "docker/secrets/", "docker/secrets/tessera-api-token", "results.json", "my_lab.yaml", "acl.json", "slow-arm.json"}
 
 

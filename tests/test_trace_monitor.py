@@ -166,3 +166,18 @@ def test_a_lost_agents_unfinished_task_ends_at_its_loss():
     assert kinds([1.0]) == []
     assert kinds([2.5]) == ["separation"]  # the person reached in while the arm still held the cell
     assert "failed" in [s.event for s in _end_abandoned(steps, [1.0]) if s.agent_id == "r1"]
+
+
+def test_a_cleared_block_is_taken_from_where_it_was_cleared_to():
+    """A stray block cleared into the person's stock area and then placed by the person is work in
+    that area, not in the stock the world first gave the block (a false alarm beside the arm)."""
+    from planner_service.trace_monitor.trace import _where_blocks_came_from
+
+    def step(event, task, kind, agent, block, t):
+        return TraceStep(event=event, task_id=task, kind=kind, agent_id=agent, cell=(6, 1), block_id=block, t_s=t, plan_s=t)
+
+    steps = [step("started", "clear_b07", "clear", "r1", "b07", 0.0), step("done", "clear_b07", "clear", "r1", "b07", 1.0),
+             step("started", "place_3_6", "place", "h1", "b07", 2.0), step("done", "place_3_6", "place", "h1", "b07", 3.0),
+             step("started", "place_3_6-2", "place", "h1", "b07", 4.0)]  # knocked off and placed again
+    out = _where_blocks_came_from(steps, {"b07": "stock_r1"}, {"clear_b07": "stock_h1"})
+    assert [s.stock_id for s in out if s.kind == "place"] == ["stock_h1", "stock_h1", None]

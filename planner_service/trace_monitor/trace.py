@@ -109,6 +109,29 @@ def _from_records(records: list) -> list[TraceStep]:
     return sorted(steps, key=_order)
 
 
+def _where_blocks_came_from(steps: list[TraceStep], stock_of: dict[str, str | None],
+                            cleared_to: dict[str, str | None]) -> list[TraceStep]:
+    """The stock area each placement took its block from, followed along the run: a block starts in
+    the world's stock; a clear puts it in the stock area it was cleared to; a block that was placed
+    once and is placed again was moved by something the trace does not see (a hand, a fault), so
+    where it lay is unknown and no stock rule is judged on it (never a false alarm)."""
+    stock = dict(stock_of)
+    placed: set[str] = set()
+    out = []
+    for step in steps:
+        if step.kind == "clear":
+            if step.event == "done" and step.block_id:
+                stock[step.block_id] = cleared_to.get(step.task_id)
+            out.append(step)
+            continue
+        if not step.stock_id:
+            step = step.model_copy(update={"stock_id": None if step.block_id in placed else stock.get(step.block_id)})
+        if step.event == "done":
+            placed.add(step.block_id)
+        out.append(step)
+    return out
+
+
 def _end_abandoned(steps: list[TraceStep], lost_at_s: list[float]) -> list[TraceStep]:
     """End the attempts an agent never finished because the planner took them back: a lost agent
     sends no end for the task it held, and without one it would look busy for the rest of the run
@@ -173,8 +196,8 @@ def trace_from_run(report, plan, spec: MissionSpec | None = None, letters=()) ->
     records = {r.task_id: r for r in report.tasks}
     steps = _from_events(report.event_log, records) if report.event_log else _from_records(report.tasks)
     steps = _end_abandoned(steps, [r.at_s for r in report.replans if r.reason == "agent_lost"])
-    stock_of = {b.id: b.stock for b in plan.world.blocks}
-    steps = [s if s.stock_id or s.kind != "place" else s.model_copy(update={"stock_id": stock_of.get(s.block_id)}) for s in steps]
+    cleared_to = {r.task_id: r.stock_id for r in report.tasks if _kind(r) == "clear"}
+    steps = _where_blocks_came_from(steps, {b.id: b.stock for b in plan.world.blocks}, cleared_to)
     return Trace(
         mission_id=report.mission_id,
         spec=spec,
