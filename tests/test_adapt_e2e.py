@@ -27,7 +27,7 @@ def done_by(out: dict, agent: str) -> int:
 
 def test_killing_one_of_two_arms_after_three_tasks_still_ends_verified(tmp_path):
     code, out, err = demo(tmp_path, "--robots", "2", "--fault", "kill:r1@3done")
-    assert code == 0 and out["verified"], (out.get("message"), err[-3000:])
+    assert code == 0 and out["verified"], (out.get("message"), (out.get("rules") or {}).get("violations"), err[-3000:])
     assert ("agent_lost", "reallocate") in replans(out)
     assert out["faults"][0]["applied"] and out["faults"][0]["note"] == "killed r1"
     lost = next(r for r in out["replans"] if r["reason"] == "agent_lost")
@@ -41,7 +41,7 @@ def test_a_person_three_times_slower_gets_fewer_tasks_through_a_reallocation(tmp
                                         capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=120).stdout)
     planned_h1 = sum(a["agent_id"] == "h1" for a in planned["schedule"]["assignments"])
     code, out, err = demo(tmp_path, "--fault", "slow:h1:3@1done")
-    assert code == 0 and out["verified"], (out.get("message"), err[-3000:])
+    assert code == 0 and out["verified"], (out.get("message"), (out.get("rules") or {}).get("violations"), err[-3000:])
     assert ("late", "reallocate") in replans(out)
     assert done_by(out, "h1") < planned_h1
 
@@ -49,7 +49,7 @@ def test_a_person_three_times_slower_gets_fewer_tasks_through_a_reallocation(tmp
 def test_a_failed_grasp_and_stray_and_removed_blocks_still_end_verified(tmp_path):
     code, out, err = demo(tmp_path, "--fault", "drop:r1@1done", "--fault", "add:6,1@2done",
                           "--fault", "remove:1,3@5done")
-    assert code == 0 and out["verified"], (out.get("message"), err[-3000:])
+    assert code == 0 and out["verified"], (out.get("message"), (out.get("rules") or {}).get("violations"), err[-3000:])
     assert all(f["applied"] for f in out["faults"]), out["faults"]
     reasons = {r for r, _ in replans(out)}
     assert {"task_failed", "cell_changed"} <= reasons
@@ -105,7 +105,7 @@ def run_with_outside(tmp_path, mode: str, arg: dict, *demo_args: str) -> tuple[i
 def test_a_block_taken_away_by_an_outside_client_is_placed_again(tmp_path):
     slots = {b.id: list(b.position_m) for b in default_world().blocks}
     code, out, err, did = run_with_outside(tmp_path, "remove", slots)
-    assert code == 0 and out["verified"], (out.get("message"), err[-3000:])
+    assert code == 0 and out["verified"], (out.get("message"), (out.get("rules") or {}).get("violations"), err[-3000:])
     reasons = replans(out)
     cell = did["cell"]
     placed = [t for t in out["tasks"] if t["cell"] == cell and t["kind"] == "place" and t["status"] == "done"]
@@ -132,7 +132,7 @@ def test_a_takeover_of_the_arms_last_cell_from_a_saved_plan_ends_verified_with_o
     xy = world.grid.cell_center_m(tuple(last["cell"]))
     code, out, err, did = run_with_outside(tmp_path, "takeover", {"block": spare, "cell": last["cell"], "xy": list(xy)},
                                            "--plan", str(plan_file))
-    assert code == 0 and out["verified"], (out.get("message"), err[-3000:])
+    assert code == 0 and out["verified"], (out.get("message"), (out.get("rules") or {}).get("violations"), err[-3000:])
     task = next(t for t in out["tasks"] if t["task_id"] == last["task_id"])
     assert task["status"] == "cancelled", out["replans"]
     assert ("cell_changed", "shift") in replans(out)
