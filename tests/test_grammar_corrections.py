@@ -54,6 +54,20 @@ def test_each_kind_of_thing_can_be_taken_back(mission, means):
     assert spec.read_as, mission
 
 
+@pytest.mark.parametrize("mission, means", [
+    ("the human alone builds the L. Wait, no, let the robot do it.", ["build the letter L", "only the robot places blocks"]),
+    ("Build a T in red. Sorry, no, make it blue.", ["build the letter T", "all blocks in blue"]),
+    ("Build an L in the top left, oops, no, in the bottom right", ["build the letter L", "anchored bottom right"]),
+    ("only the person places blocks for the E.. hmm, wait, let both of them work on it",
+     ["build the letter E", "balance the work"]),
+])
+def test_openers_said_one_after_another_are_one_correction(mission, means):
+    # "wait, no," is one correction, as "wait no," is: the statement after it still replaces the one before
+    spec = parse_mission(mission)
+    assert spec.meaning() == means, mission
+    assert spec.read_as and not spec.ignored, mission
+
+
 @pytest.mark.parametrize("mission", ["No, build an L", "Sorry, build an L please", "Actually, build an L"])
 def test_with_nothing_said_before_nothing_is_taken_back(mission):
     spec = parse_mission(mission)

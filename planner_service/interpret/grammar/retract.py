@@ -83,7 +83,11 @@ def _marker(words: list[Word], i: int) -> int:
     nxt = words[i + 1] if i + 1 < len(words) else None
     opens = prev is None or prev.is_mark
     if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm in (",", ":"):
-        return 2  # "... no, stem first", "... sorry, 3", "Hmm, no: the person only"
+        length = 2  # "... no, stem first", "... sorry, 3", "Hmm, no: the person only"
+        while i + length + 1 < len(words) and words[i + length].norm in TAKE_BACK_OPENERS \
+                and words[i + length + 1].is_mark and words[i + length + 1].norm in (",", ":"):
+            length += 2  # "... wait, no, let both work": the openers said one after another are one correction
+        return length
     if w.norm == "actually" and opens and i > 0:
         return 1  # "Actually make it the person"
     return 0
