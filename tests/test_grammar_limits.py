@@ -287,3 +287,10 @@ def test_an_agent_and_a_count_with_nothing_that_says_a_limit_is_asked_back():
     ("Build an E; the person keeps to 3 blocks", "the human places at most 3 blocks")])
 def test_an_agent_that_keeps_its_own_count_under_a_number_is_limited(mission, limit):
     assert limit in meaning(mission)
+
+
+@pytest.mark.parametrize("mission, seconds", [("7 / 90s", 90), ("H. 2 minutes.", 120), ("T / 45 s / robot only", 45),
+                                              ("Build an L, 30 seconds", 30)])
+def test_a_time_said_as_a_fragment_of_its_own_is_the_time_limit(mission, seconds):
+    spec = parse_mission(mission)
+    assert f"everything done within {seconds} s" in spec.meaning() and not spec.ignored, mission

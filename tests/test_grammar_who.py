@@ -274,3 +274,15 @@ def test_the_team_as_the_goals_company_or_a_list_item(mission):
 
 def test_the_team_as_a_subject_says_no_rule():
     assert meaning("I was hoping the team could build a Y today") == ["build the letter Y"]
+
+
+@pytest.mark.parametrize("mission", [
+    "Build an H, let all of them work on it.",
+    "Build the T; all of them should help.",
+    "Build the E, let them both build it",
+    "Build an L, let them both work on it.",
+])
+def test_every_agent_said_as_a_pronoun_takes_part(mission):
+    # "all of them work on it" is the team, as "both agents work" is: never a part of the glyph, never planned past
+    spec = parse_mission(mission)
+    assert spec.meaning()[1:] == ["balance the work"] and not spec.ignored, mission

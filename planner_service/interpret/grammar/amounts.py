@@ -38,6 +38,7 @@ def _is_deadline_word(item: Item) -> bool:
       Example("Build a T, all done inside one minute", ("build the letter T", "everything done within 60 s")),
       Example("Build an L within 30", asks="Within 30 what"),
       Example("T, 90 seconds tops", ("build the letter T", "everything done within 90 s")),
+      Example("7 / 90s / both agents", ("build the digit 7", "everything done within 90 s", "balance the work")),
       priority=50, needs=(Duration, Count))
 def deadline(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -48,6 +49,11 @@ def deadline(clause: Clause, r: Reading) -> None:
                     and not _is_deadline_word(items[j]):
                 j -= 1
             after = items[i + 1] if i + 1 < len(items) else None
+            if (j < 0 or not _is_deadline_word(items[j])) and _alone(items, item):
+                # "7 / 90s / both agents", "H. 2 minutes.": a time said as a fragment of its own is the time limit
+                if r.number(item.seconds, "deadline", r.source(item), whole=False):
+                    r.add(DeadlineRule(within_s=round(item.seconds, 3), selector=Selector()), item)
+                continue
             if (j < 0 or not _is_deadline_word(items[j])) and _limit_after(item, after):
                 # "C, 2 min max", "90 seconds tops": a limit word after the time says 'within' it
                 if r.number(item.seconds, "deadline", r.source(item), whole=False):
@@ -74,6 +80,13 @@ def deadline(clause: Clause, r: Reading) -> None:
             n = r.source(item)
             r.ask(f"Within {n} what: seconds or minutes? For example 'within {n} seconds'.")
             r.claim(items[i - 1], item)
+
+
+def _alone(items: list[Item], duration: Duration) -> bool:
+    """A time with its number and nothing else in its clause but marks ("/ 90s /"): a label, not a story."""
+    numbered = any(w.concept is C.NUMBER for w in duration.words)
+    return numbered and all(x is duration or isinstance(x, Word) and (x.is_mark or x.concept is C.STOP)
+                            for x in items)
 
 
 def _limit_after(duration: Duration, after: Item | None) -> bool:

@@ -27,6 +27,7 @@ from .lexicon import (
     SURFACES,
     UNIT_LETTERS,
     WHOSE,
+    WORK_VERBS,
     C,
 )
 from .tokens import Word
@@ -273,8 +274,26 @@ def _part_word(part: Part, words: list[Word], j: int, n: int, goal_text: str | N
     return 0
 
 
+def _everyone(words: list[Word], i: int) -> bool:
+    """'all of them work on it', 'all of you should help': the agents, each taking part, not every part of the
+    glyph (a verb of doing or a modal follows; 'place all of them' has the parts after its verb)."""
+    norms = [w.norm for w in words[i:i + 3]]
+    if norms[:1] == ["all of them"]:
+        end = i + 1  # (one phrase in the lexicon)
+    elif norms[:2] == ["all", "of"] and len(norms) == 3 and norms[2] in ("them", "you", "us"):
+        end = i + 3
+    else:
+        return False
+    if end >= len(words):
+        return False
+    after = words[end]
+    return after.concept in (C.MODAL, C.DO, C.BUILD, C.HELP, C.JOIN) or after.norm.split(" ")[0] in WORK_VERBS
+
+
 def _part(words: list[Word], i: int, goal_text: str | None) -> tuple[Part, int] | None:
     """A part phrase at i: [det|all|count|ordinal]* [pos|orient|cross|rest]* [noun [index]]* [of the L]."""
+    if _everyone(words, i):
+        return None
     part = Part([])
     j, n = i, min(len(words), i + WINDOW)
     while j < n and not words[j].used and part.letter is None and not (part.all and part.words

@@ -933,7 +933,7 @@ PRONOUNS_FOR_ANY = frozenset({"it", "them", "they"})  # (pronouns.py)
 TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
 TEAM_NOUNS = ("agents", "workers", "members", "participants")  # "both agents" (looks.py)
 WORK_VERBS = ("work", "works", "working", "contribute", "contributes", "participate", "participates", "help", "helps")
-EVERYONE_WORDS = ("both", "everyone", "everybody", "all")  # (looks.py)
+EVERYONE_WORDS = ("both", "everyone", "everybody", "all", "all of them")  # (looks.py)
 TOGETHER_WORDS = ("together", "jointly", "both")  # (looks.py)
 GOES_WORDS = ("goes", "go", "comes", "come", "placed", "done", "built", "happens", "to", "has", "have", "had", "need",
               "needs", "got", "in", "down", "get", "gets", "put", "laid", "set", "installed")  # "go in", "get put down"

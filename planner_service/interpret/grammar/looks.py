@@ -441,7 +441,10 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
         if not (isinstance(x, Word) and not x.used and x.norm in EVERYONE_WORDS or two):
             continue
         j = k + 1
-        if j + 1 < len(items) and is_(items[j], C.OF) and is_(items[j + 1], C.PRON) \
+        phrase = isinstance(x, Word) and x.norm == "all of them"
+        if phrase:
+            pass  # (one phrase in the lexicon: "all of them work on it")
+        elif j + 1 < len(items) and is_(items[j], C.OF) and is_(items[j + 1], C.PRON) \
                 and items[j + 1].norm in ("them", "you", "us"):
             j += 2
         elif is_(items[j] if j < len(items) else None, C.OF) and (n := skip(items, j + 1, C.DET, limit=1)) < len(items) \
@@ -453,19 +456,20 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
         elif (n := skip(items, j, C.DET, limit=1)) < len(items) and isinstance(items[n], Word) \
                 and items[n].norm in TEAM_NOUNS:
             j = n + 1  # "both agents", "all the agents" (said of the team, not of a kind)
-        elif x.norm in ("both", "all"):
-            continue  # "both corners", "all blocks": no agents
+        elif isinstance(x, Word) and x.norm in ("both", "all") and not _after_them(items, k):
+            continue  # "both corners", "all blocks": no agents (but "let them both build it", "you all help")
         alone = j == len(items) or isinstance(items[j], Word) and (items[j].is_mark or items[j].concept is C.FILLER)
         b = k - 1 if k > 0 and is_(items[k - 1], C.DET) else k  # ("with the two agents")
         lead = items[b - 1:k] if b > 0 and is_(items[b - 1], C.WITH, C.USE) else []
-        company = j > k + 1 and alone and (bool(lead) or k == 0 and isinstance(x, Word) and x.norm != "all")
+        said = j > k + 1 or phrase
+        company = said and alone and (bool(lead) or k == 0 and isinstance(x, Word) and x.norm != "all")
         if company:  # "Build an O with both agents", "using the two agents", "7 / 90s / both agents": the team takes part
             r.objective["balance"] = 1.0
             r.claim(*lead, *items[k:j])
             return
         pred = predicate(items, j, (C.DO, C.BUILD, C.JOIN, C.HELP, C.USE))
         m = skip(items, j, C.MODAL, C.BE, limit=2)
-        if pred.verb is None and j > k + 1 and m < len(items) and isinstance(items[m], Word) \
+        if pred.verb is None and said and m < len(items) and isinstance(items[m], Word) \
                 and items[m].norm in WORK_VERBS:
             # "both agents work", "both of you must work": 'work' said as the verb it is here
             pred = predicate(items, j)
@@ -476,11 +480,18 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
                 or isinstance(y, Part) and y.head == "cell" and not y.named_beyond_cells) for y in rest[:3]):
             continue
         r.objective["balance"] = 1.0
-        lead = [items[k - 1]] if k > 0 and is_(items[k - 1], C.LET) else []
+        b = k - 1 if _after_them(items, k) else k
+        lead = [items[b - 1]] if b > 0 and is_(items[b - 1], C.LET) else []
+        lead += items[b:k]
         r.claim(*lead, *items[k:pred.end], *[y for y in rest[:3] if isinstance(y, Word) and (
             y.concept is C.PRON or y.concept is C.PREP and y.norm == "on" or y.concept is C.FILLER)
             or isinstance(y, Part) and y.head == "cell"])
         return
+
+
+def _after_them(items: list[Item], k: int) -> bool:
+    """'them both', 'you all': the quantifier after the pronoun for the agents."""
+    return k > 0 and is_(items[k - 1], C.PRON) and items[k - 1].norm in ("them", "you", "us")
 
 
 def _team_noun(items: list[Item], k: int) -> bool:
