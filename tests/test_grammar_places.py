@@ -212,3 +212,10 @@ def test_up_and_down_said_as_the_names_of_places(mission, means):
 
 def test_a_glyph_put_down_is_no_place():
     assert "anchored bottom" not in meaning("Build the T from the top down")
+
+
+@pytest.mark.parametrize("mission, anchor", [("Is possible to make the number 7 in the high right corner?", "top right"),
+                                             ("Build an L in the low left corner", "bottom left"),
+                                             ("put a T high left please", "top left")])
+def test_high_and_low_before_a_side_are_the_top_and_the_bottom(mission, anchor):
+    assert f"anchored {anchor}" in parse_mission(mission).meaning(), mission

@@ -424,6 +424,7 @@ def tokenise(text: str) -> list[Word]:
 
 
 _SIDES = {"left": "x", "right": "x", "top": "y", "bottom": "y"}
+_HIGH_LOW = {"high": "top", "higher": "top", "low": "bottom", "lower": "bottom"}  # before a side: the row said
 
 
 def _up_and_down_as_places(words: list[Word]) -> list[Word]:
@@ -431,6 +432,10 @@ def _up_and_down_as_places(words: list[Word]) -> list[Word]:
     as nouns of a place, as some languages do, are the top and the bottom; 'left of bottom' is the corner both say
     (the 'of' between two sides of another axis dropped)."""
     for i, w in enumerate(words):
+        if w.norm in _HIGH_LOW and i + 1 < len(words) and words[i + 1].concept is C.POS \
+                and _SIDES.get(str(words[i + 1].value)) == "x":
+            w.concept, w.value = C.POS, _HIGH_LOW[w.norm]  # "the high right corner", "low left": the top, the bottom
+            continue
         if w.norm not in UP_DOWN or w.concept is not C.STOP:
             continue
         prev = words[i - 1] if i > 0 else None
