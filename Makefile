@@ -56,7 +56,7 @@ browser:
 # the domain and cp_models ([tool.mypy]).
 test: setup lint types
 	@test -x /usr/bin/chromium || $(MAKE) --no-print-directory browser
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=30
 
 lint: setup
 	$(BIN)/python -m ruff check .

@@ -43,6 +43,11 @@ FIXTURE_DIR = Path(__file__).resolve().parent / "fixtures"
 
 # Examples that never end by themselves: parsed by the real parser, not run.
 PARSED_ONLY = {
+    "tessera observer --zenoh-connect tcp/127.0.0.1:7447":
+        "the sensing runs until stopped, on a router; tests/test_pose_claims.py and test_quarantine_e2e.py run it",
+    "TESSERA_ZENOH_PASSWORD=... tessera observer --zenoh-user observer": "a router that wants credentials",
+    "tessera world reset": "needs a running service and its sensing (tests/test_pose_claims.py)",
+    "tessera world reset --url http://10.0.0.5:8000 --json": "a service on another machine",
     "tessera worker manipulator --id r1 --zenoh-connect tcp/127.0.0.1:7447 --speed 2":
         "a worker waits for tasks until stopped; tests/test_workers.py runs workers against a router",
     "tessera worker human --id h1 --interactive": "waits for a person at the terminal",

@@ -11,6 +11,7 @@ import pytest
 import schemathesis
 from fastapi.testclient import TestClient
 from hypothesis import HealthCheck, settings
+from schemathesis.checks import not_a_server_error
 
 from agents.bus import InMemoryBus
 from planner_service.domain.world import default_world
@@ -38,4 +39,7 @@ def running():
 @settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
 def test_the_api_keeps_to_its_schema(case):
     # With the token: schemathesis also checks that leaving it out, or sending a wrong one, is a 401.
-    case.call_and_validate(headers={"Authorization": f"Bearer {TOKEN}"})
+    # The table's reset reads the table's sensing, which this in-memory bus has none of: its 503 says so
+    # by design (tests/test_pose_claims.py holds it, and the reset with a sensing); every other check holds.
+    excluded = [not_a_server_error] if case.path == "/v1/world/reset" else None
+    case.call_and_validate(headers={"Authorization": f"Bearer {TOKEN}"}, excluded_checks=excluded)
