@@ -9,7 +9,7 @@ import math
 
 from rich.console import Console
 
-from .options import world
+from .options import open_service_store, world
 from .output import EXIT_OK, emit_json
 
 __all__ = ["run"]
@@ -18,18 +18,12 @@ __all__ = ["run"]
 def run(args: argparse.Namespace, console: Console) -> int:
     from planner_service.errors import WorldError
     from planner_service.service.people import agent_view
-    from planner_service.service.store import Store, StoreError
 
     the_world = world(args)
     path = args.db or args.settings.db_path
     if the_world.agent(args.agent_id) is None:
         raise WorldError(f"no agent {args.agent_id} in the world (its agents: {', '.join(a.id for a in the_world.agents)})")
-    if not path.exists():
-        raise WorldError(f"there is no database {path} (a service's, from `tessera serve --db PATH`)")
-    try:
-        store = Store(path)
-    except StoreError as exc:
-        raise WorldError(str(exc)) from None
+    store = open_service_store(path)
     try:
         if args.action == "reset":
             forgot = store.reset_durations(args.agent_id)

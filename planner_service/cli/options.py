@@ -13,7 +13,7 @@ from planner_service.interpret.llm.settings import LLMSettings
 
 from .flags import add_world_flags
 
-__all__ = ["llm_settings", "parameters", "world", "world_from_args"]
+__all__ = ["llm_settings", "open_service_store", "parameters", "world", "world_from_args"]
 
 
 def llm_settings(args: argparse.Namespace) -> LLMSettings:
@@ -61,3 +61,16 @@ def parameters(args: argparse.Namespace) -> cp.SolveParameters:
                                   reproducible=not args.fast, wall_limit_s=args.wall_limit)
     except ValidationError as exc:
         raise WorldError("solver parameters: " + "; ".join(e["msg"] for e in exc.errors())) from None
+
+
+def open_service_store(path):
+    """A service's SQLite store, opened for a CLI command (`plan --db`, `agents`): a missing or
+    unreadable file is a WorldError in one line, never a new empty database."""
+    from planner_service.service.store import Store, StoreError
+
+    if not path.exists():
+        raise WorldError(f"there is no database {path} (a service's, from `tessera serve --db PATH`)")
+    try:
+        return Store(path)
+    except StoreError as exc:
+        raise WorldError(str(exc)) from None

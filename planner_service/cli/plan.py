@@ -12,7 +12,7 @@ from rich.console import Console
 from planner_service.pipeline import plan_async
 from planner_service.render import plan_view
 
-from .options import parameters, world
+from .options import open_service_store, parameters, world
 from .output import EXIT_OK, emit_json
 from .session import with_mission_adapter
 
@@ -23,17 +23,10 @@ def stored_table(path: Path, the_world):
     """The live table as a service stored it, for this world, and the world with what it learned of
     its people; a WorldError says why it cannot be read."""
     from agents.protocol import BlockPose, read
-    from planner_service.errors import WorldError
     from planner_service.execution.live_table import LiveTable
     from planner_service.service.people import learned_world
-    from planner_service.service.store import Store, StoreError
 
-    if not path.exists():
-        raise WorldError(f"there is no database {path} (a service's, from `tessera serve --db PATH`)")
-    try:
-        store = Store(path)
-    except StoreError as exc:
-        raise WorldError(str(exc)) from None
+    store = open_service_store(path)
     try:
         table = LiveTable(the_world)
         for row in store.table_poses().values():
