@@ -59,6 +59,7 @@ class PlanResult:
         return {
             "mission": self.interpretation.mission,
             "adapter": self.interpretation.adapter,
+            "model": self.interpretation.model,
             "prompt_version": self.interpretation.prompt_version,
             "spec": self.interpretation.spec.model_dump(mode="json"),
             "understood": self.interpretation.spec.understood(),

@@ -93,7 +93,7 @@ def _json_usage_errors(parser: argparse.ArgumentParser) -> None:
 
 # The extra (pyproject.toml) that brings each optional module: a planner-only install has none.
 EXTRA_OF = {"mujoco": "sim", "PIL": "sim", "rerun": "record", "fastapi": "service", "uvicorn": "service",
-            "sse_starlette": "service", "pebble": "service", "fastapi_offline": "service"}
+            "sse_starlette": "service", "pebble": "service", "fastapi_offline": "service", "llama_cpp": "local-llm"}
 
 
 def _missing_extra(exc: BaseException) -> str | None:
@@ -103,6 +103,9 @@ def _missing_extra(exc: BaseException) -> str | None:
     extra = EXTRA_OF.get(exc.name.split(".")[0])
     if extra is None:
         return None
+    if extra == "local-llm":  # not in `all`: a build of its own
+        return (f"this command needs the 'local-llm' extra ({exc.name} is not installed): "
+                "`make setup-llm`, or pip install 'tessera[local-llm]'")
     return (f"this command needs the '{extra}' extra ({exc.name} is not installed): "
             f"pip install 'tessera[{extra}]' (or 'tessera[all]'; `make setup` installs everything)")
 

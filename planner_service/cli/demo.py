@@ -10,9 +10,12 @@ from planner_service.cli.demo_run import DEFAULT_REPLAN_THRESHOLD, run_demo
 from planner_service.errors import WorldError
 from planner_service.execution.stored_plan import load_plan
 
+from planner_service.interpret.llm.cassette import cassette_name
+
 from .options import parameters, world
 from .output import EXIT_CANNOT, EXIT_OK, emit_json
 from .parsers import DEFAULT_MISSION
+from .session import AdapterSession
 
 __all__ = ["run"]
 
@@ -39,14 +42,21 @@ def run(args: argparse.Namespace, console: Console) -> int:
     the_world = saved.world if saved else world(args)
     threshold = next(t for t in (args.replan_threshold, args.settings.replan_threshold, the_world.replan_threshold,
                                  DEFAULT_REPLAN_THRESHOLD) if t is not None)
+    mission = args.mission or DEFAULT_MISSION
+    # The adapter that reads the mission (a saved plan needs none): with --adapter local, the shipped model.
+    session = AdapterSession(args) if saved is None else None
     store = _store(args.db) if args.db is not None else None
     try:
-        demo = run_demo(args.mission or DEFAULT_MISSION, the_world, out_dir=args.out, speed=args.speed,
+        demo = run_demo(mission, the_world, out_dir=args.out, speed=args.speed,
                         listen=args.zenoh_listen, parameters=parameters(args), seed=args.seed, console=console,
-                        quiet=args.json, saved_plan=saved, faults=args.fault, replan_threshold=threshold, store=store)
+                        quiet=args.json, saved_plan=saved, faults=args.fault, replan_threshold=threshold, store=store,
+                        model=session.model if session is not None else None)
     finally:
         if store is not None:
             store.close()
+        if session is not None:
+            session.close()
+            session.save(cassette_name(mission, suffix=the_world.model_dump_json()), mission)
     if args.json:
         emit_json(demo.to_json())
     # A rule broken on the trace fails the run as surely as a wrong table (trace_monitor).

@@ -47,6 +47,7 @@ from planner_service.execution.stored_plan import StoredPlan
 from planner_service.execution.world_layout import layout_server, world_layout
 from planner_service.interpret.interpreter import interpret
 from planner_service.interpret.llm import OfflineModel
+from planner_service.interpret.llm.base import ChatModel
 from planner_service.pipeline import plan
 from planner_service.render import plan_view, schedule_view
 from planner_service.service.people import keep_observation, learned_world
@@ -176,12 +177,12 @@ def _replan_table(report: ExecutionReport) -> Table:
     return table
 
 
-def _team(mission: str, saved_plan: StoredPlan | None, world: World) -> set[str]:
+def _team(mission: str, saved_plan: StoredPlan | None, world: World, model: ChatModel) -> set[str]:
     """Who gets a worker: the plan's team, working or not (a repair may need the idle ones). A
     mission this world cannot serve fails here, before anything is started."""
     if saved_plan is not None:
         return {a.id for a in saved_plan.problem.agents}
-    return {a.id for a in asyncio.run(interpret(mission, world, OfflineModel())).grounded.agents}
+    return {a.id for a in asyncio.run(interpret(mission, world, model)).grounded.agents}
 
 
 def _await_agents(bus: Bus, agent_ids: set[str], health, timeout_s: float = 30.0) -> set[str]:
@@ -206,7 +207,7 @@ def _await_agents(bus: Bus, agent_ids: set[str], health, timeout_s: float = 30.0
 
 
 def _obtain_plan(mission: str, saved_plan: StoredPlan | None, world: World, parameters: cp.SolveParameters | None,
-                 bus: Bus, console: Console, quiet: bool) -> ExecutablePlan:
+                 bus: Bus, console: Console, quiet: bool, model: ChatModel) -> ExecutablePlan:
     """The saved plan, or the mission planned with what the workers say about their options:
     simulated durations and feasibility."""
     if saved_plan is not None:
@@ -214,7 +215,7 @@ def _obtain_plan(mission: str, saved_plan: StoredPlan | None, world: World, para
             console.print(schedule_view(saved_plan.problem, saved_plan.schedule))
         return saved_plan
     estimator = EstimateGatherer(bus).estimator(EstimateScope.of(world))
-    result = plan(mission, world, parameters=parameters, estimator=estimator)
+    result = plan(mission, world, model=model, parameters=parameters, estimator=estimator)
     if not quiet:
         console.print(plan_view(result))
         for note in result.problem.notes:
@@ -237,15 +238,18 @@ def run_demo(
     faults: list[FaultSpec] = (),
     replan_threshold: float = DEFAULT_REPLAN_THRESHOLD,
     store: Store | None = None,
+    model: ChatModel | None = None,
 ) -> DemoResult:
     """`store`: a service database whose learned durations the people book with (service/people.py),
-    and which keeps every task a person finishes here, for the next plan."""
+    and which keeps every task a person finishes here, for the next plan. `model` reads the mission
+    (default: the offline grammar)."""
+    model = model or OfflineModel()
     started = time.monotonic()
     console = console or Console()
     world = saved_plan.world if saved_plan is not None else world
     if store is not None:
         world = learned_world(world, store)
-    team = _team(mission, saved_plan, world)
+    team = _team(mission, saved_plan, world, model)
     out_dir.mkdir(parents=True, exist_ok=True)
     layout = world_layout(world)
     table = LiveTable(world)
@@ -285,7 +289,7 @@ def run_demo(
             return lost
 
         _await_agents(bus, team, health)
-        result = _obtain_plan(mission, saved_plan, world, parameters, bus, console, quiet)
+        result = _obtain_plan(mission, saved_plan, world, parameters, bus, console, quiet, model)
 
         # The table's sensing, and the people's tablets: a peer of its own, as they would be.
         observer = ZenohBus(connect=listen)

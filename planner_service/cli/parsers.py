@@ -85,6 +85,7 @@ EVAL_EXAMPLES = """examples:
   tessera eval --adapter openai --llm-base-url http://127.0.0.1:8000/v1 --llm-model qwen2.5-7b-instruct
   tessera eval --adapter ollama --llm-model llama3.1 --record cassettes/ --output results.json
   tessera eval --adapter replay --cassettes cassettes/ --case L-default --case H
+  tessera eval --adapter local --corpus bench/corpus/heldout18.jsonl   # the shipped SmolLM2 (make setup-llm)
 """
 
 
@@ -112,6 +113,7 @@ DEMO_EXAMPLES = """examples:
   tessera demo --robots 2 --fault kill:r1@3done        # r2 takes over r1's cells
   tessera plan "Build the letter L" --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,2@2done
   tessera demo --db var/people.db --fault slow:h1:1.4@0s   # h1's times are kept; the next --db demo books them
+  tessera demo "Build the letter T" --adapter local        # read by the shipped SmolLM2 (make setup-llm)
 """
 
 
@@ -131,6 +133,7 @@ def demo(sub, settings: Settings) -> None:
                         "(default: TESSERA_REPLAN_THRESHOLD, else the world's, else 0.1)")
     add_world_flags(p)
     add_solver_flags(p, settings)
+    add_llm_flags(p, settings)
     p.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
                    help="where recording.rrd and final.png go (default out/)")
     p.add_argument("--speed", type=speed, default=2.0, metavar="X",
@@ -185,6 +188,7 @@ SERVE_EXAMPLES = """examples:
   tessera serve --host 0.0.0.0 --insecure             # open to the network on purpose: warned at start
   tessera stop-workers                                # stop the workers this service spawned
   tessera serve --spawn-workers --zenoh-users secrets/zenoh-users   # only users in the file, under access rules
+  tessera serve --spawn-workers --adapter local       # chat read by the shipped SmolLM2 (make setup-llm)
 """
 
 
@@ -212,6 +216,7 @@ def serve(sub, settings: Settings) -> None:
     p.add_argument("--worker-speed", type=speed, default=None, metavar="X",
                    help="spawned workers' real-time factor, or 'max'")
     add_world_flags(p)
+    add_llm_flags(p, settings, record=False)
 
 
 def stop_workers(sub, settings: Settings) -> None:

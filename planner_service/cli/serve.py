@@ -20,7 +20,7 @@ from planner_service.service.exposure import ExposureError, api_token, what_is_o
 from planner_service.service.store import Store, StoreError
 from planner_service.settings import Settings
 
-from .options import world
+from .options import llm_settings, world
 from .output import EXIT_CANNOT, EXIT_OK
 
 __all__ = ["log_config", "run"]
@@ -50,6 +50,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     elif args.zenoh_listen:
         overrides.update(zenoh_listen=args.zenoh_listen, zenoh_connect=None)
     settings = Settings(**{k: v for k, v in overrides.items() if v is not None})
+    settings = settings.model_copy(update={"adapter": args.adapter, "llm": llm_settings(args)})
     # The world flags of `tessera plan`; without any, the world file of the settings or the lab.
     flagged = args.world or any(getattr(args, f) is not None for f in ("grid", "blocks", "humans", "robots", "p_min"))
     the_world = world(args) if flagged else None  # a bad file or size is a clear error now, not a failed start
@@ -93,6 +94,19 @@ def run(args: argparse.Namespace, console: Console) -> int:
         print(f"cannot serve: the Zenoh router endpoint {settings.zenoh_listen} is not free ({taken}); is another "
               "service or demo running? choose another with --zenoh-listen", file=sys.stderr)
         return EXIT_CANNOT
+    if settings.adapter == "local":
+        # The llama.cpp server starts now, not on the first chat message: a missing extra or a model
+        # that does not load is said at start, and every mission's adapter then talks to this one.
+        from planner_service.errors import AdapterError
+        from planner_service.interpret.llm import make_model
+
+        try:
+            local = make_model("local", settings.llm)
+        except AdapterError as exc:
+            sock.close()
+            print(f"cannot serve: {exc.message}", file=sys.stderr)
+            return EXIT_CANNOT
+        print(f"local model {local.server.model.describe()} on {local.server.base_url}", file=sys.stderr)  # type: ignore[attr-defined]
     config = uvicorn.Config(create_app(settings, world=the_world), host=settings.host, port=settings.port,
                             log_config=log_config(), log_level="info", access_log=True)
     server = uvicorn.Server(config)

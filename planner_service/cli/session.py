@@ -28,8 +28,8 @@ class AdapterSession:
         self.llm = llm_settings(args)
         self.recorder = None
         if self.llm.record_dir is not None:
-            if self.adapter not in ("openai", "ollama"):
-                raise AdapterConfigError("--record saves what an openai or ollama server answers; "
+            if self.adapter not in ("openai", "ollama", "local"):
+                raise AdapterConfigError("--record saves what an openai, ollama or local server answers; "
                                          f"the {self.adapter} adapter has no server")
             from planner_service.interpret.llm.recording import RecordingTransport  # httpx: only to record
 
@@ -40,6 +40,9 @@ class AdapterSession:
     @property
     def base_url(self) -> str:
         """The server this session talks to ("" for the offline and replay adapters)."""
+        server = getattr(self.model, "server", None)  # the local adapter's, started or connected to
+        if server is not None:
+            return server.base_url
         if self.llm.base_url:
             return self.llm.base_url
         return DEFAULT_BASE_URLS[self.adapter] if self.adapter in ("openai", "ollama") else ""
@@ -51,6 +54,10 @@ class AdapterSession:
             finally:
                 await aclose(self.model)
         return asyncio.run(go())
+
+    def close(self) -> None:
+        """Close the adapter's connections (after work done outside `run`, as the demo's)."""
+        asyncio.run(aclose(self.model))
 
     def run_mission(self, mission: str, world: World, work):
         """`run`, then save what was recorded under a name made from the mission and the world."""
@@ -66,12 +73,20 @@ class AdapterSession:
         interactions = self.recorder.take()
         if not interactions:
             return None
-        cassette = Cassette(provider=self.adapter, base_url=self.llm.base_url or DEFAULT_BASE_URLS[self.adapter],
-                            model=self.llm.model or "", prompt_version=prompts.PROMPT_VERSION, mission=mission,
-                            interactions=interactions)
+        cassette = Cassette(provider=self.adapter, base_url=self.base_url, model=getattr(self.model, "model", "") or "",
+                            prompt_version=prompts.PROMPT_VERSION, mission=mission, interactions=interactions,
+                            note=_recorded_note(self.model))
         path = cassette.save(self.llm.record_dir / name)
         print(f"recorded {len(interactions)} exchange{'s' if len(interactions) != 1 else ''} in {path}", file=sys.stderr)
         return path
+
+
+def _recorded_note(model) -> str:
+    server = getattr(model, "server", None)
+    if server is None:
+        return ""
+    return (f"recorded from the real model {server.model.describe()} on llama-cpp-python's server, "
+            f"n_ctx {server.context_tokens}, max_tokens {model.max_tokens}")
 
 
 def with_mission_adapter(args: argparse.Namespace, work):

@@ -45,6 +45,8 @@ class Interpretation:
     attempts: int
     messages: tuple[Message, ...] = ()  # the conversation, ending with the accepted answer
     infeasibility_rounds: int = 0
+    model: str = ""  # the model that gave the accepted answer, as its server names it
+    notes: tuple[str, ...] = ()  # how the reading came about, when that is worth saying
 
 
 def _schema_errors(exc: ValidationError) -> list[str]:
@@ -158,7 +160,7 @@ async def _converse(
             else:
                 messages = [*messages, Message("assistant", completion.content)]
                 return Interpretation(mission, spec, grounded, model.name, prompts.PROMPT_VERSION, attempts,
-                                      tuple(messages), infeasibility_rounds)
+                                      tuple(messages), infeasibility_rounds, model=completion.model)
         messages = [*messages, Message("assistant", completion.content), repair_message(problems)]
     if standing is not None:
         raise standing[1]

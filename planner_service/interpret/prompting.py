@@ -15,8 +15,12 @@ from planner_service.domain.world import World
 
 from .llm.base import Message
 
-__all__ = ["PromptTemplate", "infeasible_message", "mission_messages", "render", "repair_message", "spec_schema",
-           "world_summary"]
+__all__ = ["SCHEMA_LEFT_OUT", "PromptTemplate", "infeasible_message", "mission_messages", "render", "repair_message",
+           "schema_text", "spec_schema", "world_summary"]
+
+# What stands in the system prompt for the schema when a small context has no room for it
+# (prompt_fit.py): the server's constrained decoder holds the answer to the schema anyway.
+SCHEMA_LEFT_OUT = "(left out to fit the model's context; the answer is decoded under it)"
 
 
 class PromptTemplate(string.Template):
@@ -119,9 +123,14 @@ def world_summary(world: World) -> str:
     return "\n".join(lines)
 
 
+@functools.cache
+def schema_text() -> str:
+    """The schema as the system prompt shows it: compact JSON without titles."""
+    return json.dumps(_without_titles(prompts.schema()), separators=(",", ":"), sort_keys=True)
+
+
 def mission_messages(mission: str, world: World) -> list[Message]:
-    system = render("system.md", world=world_summary(world),
-                    schema=json.dumps(_without_titles(prompts.schema()), separators=(",", ":"), sort_keys=True))
+    system = render("system.md", world=world_summary(world), schema=schema_text())
     messages = [Message("system", system)]
     for example in prompts.examples():
         messages.append(Message("user", f"MISSION: {example['mission']}"))

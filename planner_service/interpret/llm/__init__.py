@@ -3,7 +3,8 @@
 - `offline`: the deterministic grammar (no network);
 - `openai`: any OpenAI-compatible chat-completions server (OpenAI, vLLM, llama.cpp, LM Studio, Ollama's /v1);
 - `ollama`: Ollama's native /api/chat;
-- `replay`: recorded cassettes of either, served with no network.
+- `replay`: recorded cassettes of either, served with no network;
+- `local`: the model the `local-llm` extra ships, on a llama.cpp server this process starts on loopback.
 
 The adapters are loaded on first use (PEP 562): reading the settings (`tessera --help` does) costs
 no httpx and no grammar, and `make_model("offline")` no httpx.
@@ -28,6 +29,7 @@ __all__ = [
     "Completion",
     "HTTPProvider",
     "LLMSettings",
+    "LocalModel",
     "Message",
     "OfflineModel",
     "OllamaChatModel",
@@ -43,6 +45,7 @@ _WHERE = {
     "OllamaChatModel": "ollama_chat",
     "OpenAIChatModel": "openai_chat",
     "HTTPProvider": "provider",
+    "LocalModel": "local",
 }
 
 
@@ -79,6 +82,14 @@ def make_model(
                 "the replay adapter needs cassettes: give --cassettes PATH or set TESSERA_LLM_CASSETTES")
         return ReplayModel(CassettePool.load(settings.cassettes), max_retries=settings.max_retries,
                            max_tokens=settings.max_tokens, temperature=settings.temperature, seed=settings.seed)
+    if name == "local":
+        from .local import LocalModel
+        from .local_server import local_server
+
+        server = local_server(base_url=settings.base_url, context_tokens=settings.context_tokens,
+                              threads=settings.local_threads, start_timeout_s=settings.local_start_timeout_s)
+        return LocalModel(server, max_tokens=settings.local_max_tokens, temperature=settings.temperature,
+                          seed=settings.seed, timeout_s=settings.timeout_s, transport=transport)
     if not settings.model:
         raise AdapterConfigError(f"the {name} adapter needs a model name: give --llm-model NAME or set TESSERA_LLM_MODEL")
     import httpx

@@ -65,7 +65,8 @@ class Interaction(_Model):
 
 class Cassette(_Model):
     format: Literal["tessera-cassette/1"] = FORMAT
-    provider: Literal["openai", "ollama"]
+    # "local": the local adapter's llama.cpp server, in the OpenAI wire format with its own output form.
+    provider: Literal["openai", "ollama", "local"]
     origin: Literal["recorded", "hand-made"] = "recorded"
     note: str = ""
     base_url: str

@@ -20,6 +20,7 @@ from planner_service.errors import CassetteError
 
 from .base import Completion, Message
 from .cassette import Cassette, Interaction, load_cassettes
+from .http_model import HTTPChatModel
 from .ollama_chat import OllamaChatModel
 from .openai_chat import OpenAIChatModel
 from .provider import HTTPProvider
@@ -127,7 +128,13 @@ class ReplayModel:
         # so replay with the max_retries of the recording (the default, 2, unless you changed it).
         provider = HTTPProvider(pool.base_url, transport=ReplayTransport(pool), max_retries=max_retries, backoff_s=0.0,
                                 label=f"{pool.provider} (replayed)")
-        adapter = OpenAIChatModel if pool.provider == "openai" else OllamaChatModel
+        adapter: type[HTTPChatModel]
+        if pool.provider == "local":
+            from .local import LocalChat
+
+            adapter = LocalChat
+        else:
+            adapter = OpenAIChatModel if pool.provider == "openai" else OllamaChatModel
         self.inner = adapter(pool.model, provider, max_tokens=max_tokens, temperature=temperature, seed=seed,
                              name=pool.provider)
 

@@ -13,7 +13,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 
 __all__ = ["ADAPTERS", "DEFAULT_BASE_URLS", "LLMSettings"]
 
-ADAPTERS = ("offline", "openai", "ollama", "replay")
+ADAPTERS = ("offline", "openai", "ollama", "replay", "local")
 
 # Used when no base URL is given. Everything else (vLLM, llama.cpp, LM Studio, Ollama's /v1) is
 # the same `openai` adapter with its own base URL.
@@ -40,3 +40,9 @@ class LLMSettings(BaseSettings):
     max_repairs: int = Field(3, ge=0, le=10, description="repair rounds after an unusable answer")
     record_dir: Path | None = Field(None, description="save request/response cassettes here")
     cassettes: Path | None = Field(None, description="the replay adapter's cassette file or folder")
+    # The local adapter (the `local-llm` extra: the shipped SmolLM2 on a llama.cpp server on loopback).
+    context_tokens: int = Field(2048, ge=512, le=8192, description="the local adapter's context window (its server's "
+                                "n_ctx; SmolLM2 was trained to 8192): prompt and answer must fit in it")
+    local_max_tokens: int = Field(512, ge=16, description="the local adapter's longest answer, in tokens (always sent)")
+    local_threads: int | None = Field(None, ge=1, description="the local server's CPU threads (default: the cores, at most 4)")
+    local_start_timeout_s: float = Field(120.0, gt=0, description="the longest wait for the local server to load its model")
