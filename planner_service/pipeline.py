@@ -16,6 +16,7 @@ from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import InfeasibleMission, MissionError, PlanningTimeout
 from planner_service.grounding import Estimator, ground_with_estimates
+from planner_service.interpret.assisted import AssistedModel
 from planner_service.interpret.interpreter import MAX_REPAIRS, Interpretation, interpret, revise
 from planner_service.interpret.llm import OfflineModel
 from planner_service.interpret.llm.base import ChatModel
@@ -60,6 +61,7 @@ class PlanResult:
             "mission": self.interpretation.mission,
             "adapter": self.interpretation.adapter,
             "model": self.interpretation.model,
+            "notes": list(self.interpretation.notes),
             "prompt_version": self.interpretation.prompt_version,
             "spec": self.interpretation.spec.model_dump(mode="json"),
             "understood": self.interpretation.spec.understood(),
@@ -94,10 +96,11 @@ async def plan_async(
         infeasible = _infeasible(schedule)
         # One repair round with CP-SAT's explanation, in case the model misread the mission. Not for a
         # deterministic adapter (it would answer the same), nor after the interpreter's own round.
-        if getattr(model, "deterministic", False) or interpretation.infeasibility_rounds:
+        reader = _reader(model, interpretation)
+        if getattr(reader, "deterministic", False) or interpretation.infeasibility_rounds:
             raise infeasible
         try:
-            interpretation = await revise(interpretation, world, model, infeasible, max_repairs=max_repairs, table=table)
+            interpretation = await revise(interpretation, world, reader, infeasible, max_repairs=max_repairs, table=table)
         except MissionError as exc:
             # The model stood by its spec, or its new answer is unusable: the first verdict stands.
             if exc is infeasible:
@@ -115,6 +118,13 @@ async def plan_async(
     if schedule.status == cp.SolveStatus.MODEL_INVALID:
         raise InfeasibleMission(f"the scheduling model was rejected: {schedule.message}")
     return PlanResult(interpretation=interpretation, world=world, schedule=schedule)
+
+
+def _reader(model: ChatModel, interpretation: Interpretation) -> ChatModel:
+    """The adapter that read the mission: of a grammar-and-model pair, the one whose reading was used."""
+    if isinstance(model, AssistedModel):
+        return model.helper if interpretation.adapter == model.helper.name else model.primary
+    return model
 
 
 async def _consult(interpretation: Interpretation, world: World, estimator: Estimator | None,

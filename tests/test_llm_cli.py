@@ -141,7 +141,7 @@ def test_replay_of_a_different_conversation_fails_loudly(capsys, tmp_path):
 
 def test_record_needs_a_network_adapter(capsys, tmp_path):
     code, out, _ = run(capsys, "plan", MISSION, "--record", str(tmp_path), "--json")
-    assert code == 2 and "--record saves what an openai or ollama server answers" in json.loads(out)["error"]["message"]
+    assert code == 2 and "--record saves what an openai, ollama or local server answers" in json.loads(out)["error"]["message"]
 
 
 def test_eval_runs_unchanged_against_an_endpoint(capsys, tmp_path):
@@ -201,4 +201,4 @@ def test_bad_environment_settings_are_clean_errors(capsys, monkeypatch):
     monkeypatch.setenv("TESSERA_ADAPTER", "gpt-9")
     code, out, _ = run(capsys, "plan", MISSION, "--json")
     assert code == 2 and json.loads(out)["error"] == {"kind": "adapter", "message": (
-        "unknown adapter 'gpt-9'; available: offline, openai, ollama, replay")}
+        "unknown adapter 'gpt-9'; available: offline, openai, ollama, replay, local")}

@@ -9,7 +9,6 @@ from rich.console import Console
 from planner_service.cli.demo_run import DEFAULT_REPLAN_THRESHOLD, run_demo
 from planner_service.errors import WorldError
 from planner_service.execution.stored_plan import load_plan
-
 from planner_service.interpret.llm.cassette import cassette_name
 
 from .options import parameters, world

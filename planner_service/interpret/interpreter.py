@@ -14,7 +14,7 @@ why, and either corrects a misreading or stands by its spec, which makes the mis
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from pydantic import ValidationError
 
@@ -22,9 +22,17 @@ import prompts
 from planner_service.domain.spec import MAX_MISSION_CHARS, MissionSpec
 from planner_service.domain.table import TableState
 from planner_service.domain.world import World
-from planner_service.errors import ClarificationNeeded, InfeasibleMission, InvalidMission, MissionError, NotUnderstood
+from planner_service.errors import (
+    AdapterError,
+    ClarificationNeeded,
+    InfeasibleMission,
+    InvalidMission,
+    MissionError,
+    NotUnderstood,
+)
 from planner_service.grounding import Grounded, ground
 
+from .assisted import AssistedModel, disagreement
 from .grammar import too_long
 from .llm.answers import AnswerError, drop_nulls, extract_json
 from .llm.base import ChatModel, Completion, Message
@@ -86,8 +94,35 @@ async def interpret(mission: str, world: World, model: ChatModel, *, max_repairs
         raise NotUnderstood("The mission is empty; tell me what to build, for example 'Build the letter L'.")
     if len(mission) > MAX_MISSION_CHARS:
         raise too_long(mission)
+    if isinstance(model, AssistedModel):
+        return await _assisted(mission, world, model, max_repairs=max_repairs, table=table)
     return await _converse(mission, world, model, mission_messages(mission, world), max_repairs=max_repairs,
                            table=table)
+
+
+async def _assisted(mission: str, world: World, pair: AssistedModel, *, max_repairs: int,
+                    table: TableState | None) -> Interpretation:
+    """The grammar first; the model when the grammar asks back or cannot read it (assisted.py)."""
+    messages = mission_messages(mission, world)
+    try:
+        first = await _converse(mission, world, pair.primary, messages, max_repairs=max_repairs, table=table)
+    except (ClarificationNeeded, NotUnderstood) as asked:
+        try:
+            helped = await _converse(mission, world, pair.helper, messages, max_repairs=max_repairs, table=table)
+        except (MissionError, AdapterError):
+            raise asked from None  # the model could not read it either: the grammar's words stand
+        how = "asked back" if isinstance(asked, ClarificationNeeded) else "could not read it"
+        note = f"the grammar {how} ({asked.message}); the {pair.helper.name} model's reading is used"
+        return replace(helped, notes=(*helped.notes, note))
+    if not pair.cross_check:
+        return first
+    try:
+        other = await _converse(mission, world, pair.helper, messages, max_repairs=max_repairs, table=table)
+    except (MissionError, AdapterError) as exc:
+        message = exc.message if isinstance(exc, AdapterError) else str(exc)
+        return replace(first, notes=(*first.notes, f"the {pair.helper.name} model could not read it: {message}"))
+    note = disagreement(first.spec, other.spec, pair.helper.name)
+    return replace(first, notes=(*first.notes, note)) if note else first
 
 
 async def revise(
@@ -103,11 +138,12 @@ async def revise(
     Raises `infeasible` itself when the model stands by its spec."""
     feedback = infeasible_message(infeasible.message, infeasible.details.get("conflicts") or [])
     messages = [*interpretation.messages, feedback]
-    return await _converse(
+    revised = await _converse(
         interpretation.mission, world, model, messages, max_repairs=max_repairs, attempts=interpretation.attempts,
         standing=(interpretation.spec, infeasible), infeasibility_rounds=interpretation.infeasibility_rounds + 1,
         table=table,
     )
+    return replace(revised, notes=interpretation.notes)
 
 
 async def _converse(

@@ -23,10 +23,10 @@ from planner_service.errors import AdapterProtocolError
 
 from ..prompt_fit import Fitted, fit
 from .base import Completion, Message
+from .decoding_schema import decoding_schema
 from .local_server import LocalServer
 from .openai_chat import OpenAIChatModel
 from .provider import HTTPProvider
-from .strict_schema import strict_schema
 
 __all__ = ["CHAT_TOKENS_PER_MESSAGE", "LocalChat", "LocalModel"]
 
@@ -41,13 +41,13 @@ _MARGIN = 8
 class LocalChat(OpenAIChatModel):
     """The openai adapter, asking llama-cpp-python for its own schema-constrained form."""
 
-    MODES = ("json_schema_llama", "json_schema", "json_object", "text")
+    MODES = ("json_schema_llama", "json_object", "text")
 
     def request_body(self, messages: Sequence[Message], response_schema: dict[str, Any] | None) -> dict[str, Any]:
         if self.mode != "json_schema_llama" or response_schema is None:
             return super().request_body(messages, response_schema)
         body = super().request_body(messages, None)
-        body["response_format"] = {"type": "json_object", "schema": strict_schema(response_schema)}
+        body["response_format"] = {"type": "json_object", "schema": decoding_schema(response_schema)}
         return body
 
 

@@ -102,7 +102,10 @@ class LocalServer:
                  threads: int | None = None, start_timeout_s: float = 120.0):
         self.model = model
         self.context_tokens = context_tokens
-        self.threads = threads or max(1, min(4, os.cpu_count() or 1))
+        # Half the cores, at most 4: on a 2-core machine shared with other work one thread is faster
+        # than two (97 against 81 tokens a second, constrained; bench/results/local_llm.md), since
+        # llama.cpp's threads wait for each other at every layer.
+        self.threads = threads or max(1, min(4, (os.cpu_count() or 2) // 2))
         self.start_timeout_s = start_timeout_s
         self.process: subprocess.Popen | None = None
         self.log_path: Path | None = None
