@@ -2,6 +2,8 @@
 run the benchmarks and write their figures: to bench/results/ (tracked, what the README quotes) only
 with --save, else to eval-results/bench/; the last line says where.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
+`python -m bench local_llm [--save]`: the shipped local model through `tessera eval` (bench/local_llm.py; it needs
+`make setup-llm`, so `all` leaves it out).
 
 Every solve states its parameters (time limit, workers, seed, reproducibility, wall cap); the
 results files record them and the machine, so a figure can be reproduced with the command
@@ -124,6 +126,10 @@ def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["generate"]:
         return _generate(argv[1:])
+    if argv[:1] == ["local_llm"]:
+        from bench.local_llm import main as local_llm
+
+        return local_llm(argv[1:])
     parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("which", nargs="*", default=["all"], choices=["all", *KINDS])

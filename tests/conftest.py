@@ -1,58 +1,25 @@
-"""Shared test setup. The guard below refuses every connection that leaves this machine, so no
-test can reach a real LLM (or anything else outside) by accident; servers in tests use 127.0.0.1."""
+"""Shared test setup. The guard (outside_network.py) refuses every connection that leaves this machine,
+so no test can reach a real LLM (or anything else outside) by accident; servers in tests use 127.0.0.1,
+the real llama.cpp server of test_local_llm.py too."""
 
 from __future__ import annotations
 
-import ipaddress
 import json
-import socket
 from pathlib import Path
 
 import pytest
+from outside_network import OutsideNetworkRefused, allow, refuse  # noqa: F401  (OutsideNetworkRefused: test_network_guard)
 
 from planner_service.shared_data import FJSP_DIR, MISSIONS, SHARED  # noqa: F401  (used by the tests)
 
 ROOT = Path(__file__).resolve().parent.parent
 
-_real_connect = socket.socket.connect
-_real_connect_ex = socket.socket.connect_ex
-
-
-def _is_local(address) -> bool:
-    if not isinstance(address, tuple):  # AF_UNIX paths
-        return True
-    host = address[0]
-    if host in ("localhost", ""):
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
-
-
-class OutsideNetworkRefused(RuntimeError):
-    pass
-
-
-def _guarded_connect(self, address):
-    if not _is_local(address):
-        raise OutsideNetworkRefused(f"tests may not connect to {address!r}: real LLM and network calls are refused")
-    return _real_connect(self, address)
-
-
-def _guarded_connect_ex(self, address):
-    if not _is_local(address):
-        raise OutsideNetworkRefused(f"tests may not connect to {address!r}: real LLM and network calls are refused")
-    return _real_connect_ex(self, address)
-
 
 @pytest.fixture(autouse=True, scope="session")
 def refuse_outside_network():
-    socket.socket.connect = _guarded_connect
-    socket.socket.connect_ex = _guarded_connect_ex
+    refuse()
     yield
-    socket.socket.connect = _real_connect
-    socket.socket.connect_ex = _real_connect_ex
+    allow()
 
 
 def load_missions() -> list[dict]:

@@ -80,7 +80,8 @@ def report_view(report: EvalReport) -> Group:
         f"accuracy {s.accuracy:.1%} ({s.passed}/{s.cases})"
         + (f"; held out (not marked *, not a prompt example) {s.held_out_accuracy:.1%} of {s.held_out_cases}"
            if s.held_out_accuracy is not None else ""),
-        f"LLM calls {s.llm_calls}; latency median {s.llm_latency_s.median:.3f} s, p90 {s.llm_latency_s.p90:.3f} s"
+        f"LLM calls {s.llm_calls}; latency median {s.llm_latency_s.median:.3f} s, p90 {s.llm_latency_s.p90:.3f} s, "
+        f"p95 {s.llm_latency_s.p95:.3f} s"
         if s.llm_latency_s else "LLM calls 0",
         "per class: " + ", ".join(f"{c} {v.accuracy:.0%} ({v.passed}/{v.cases})" for c, v in s.classes.items()),
         f"repair rounds {s.repairs} (in {s.cases_repaired} cases); tokens {s.input_tokens} in, {s.output_tokens} out",

@@ -14,6 +14,7 @@ import json
 import math
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,7 @@ import cp_models as cp
 import prompts
 from planner_service.domain.world import World
 from planner_service.errors import AdapterError, CorpusError, MissionError, TesseraError
+from planner_service.interpret.assisted import AssistedModel
 from planner_service.interpret.interpreter import MAX_REPAIRS
 from planner_service.interpret.llm.base import ChatModel
 from planner_service.interpret.llm.metered import MeteredModel
@@ -93,11 +95,14 @@ class CaseResult(_Model):
     output_tokens: int = 0
     llm_latency_s: list[float] = Field([], description="each model call's wall time")
     duration_s: float = 0.0
+    read_by: str | None = Field(None, description="the adapter whose reading was planned (of a grammar+model pair, which)")
+    notes: list[str] = Field([], description="the plan's notes on how the mission was read")
 
 
 class Quantiles(_Model):
     median: float
     p90: float
+    p95: float = 0.0
 
 
 class ClassSummary(_Model):
@@ -192,7 +197,13 @@ async def evaluate(
     examples = prompts.examples()
     in_prompt_ids = {e.get("id") for e in examples}
     in_prompt_missions = {e["mission"].strip().lower() for e in examples}
-    metered = MeteredModel(model)
+    # Of a grammar+model pair, the model's calls are the ones worth timing (the grammar answers in ms).
+    if isinstance(model, AssistedModel):
+        metered = MeteredModel(model.helper)
+        runner: ChatModel = replace(model, helper=metered)
+    else:
+        metered = MeteredModel(model)
+        runner = metered
     started_at = datetime.now(UTC).isoformat(timespec="seconds")
     started = time.perf_counter()
     results = []
@@ -203,7 +214,7 @@ async def evaluate(
         except TesseraError as exc:
             code, output = 2, {"error": {"kind": "invalid", "message": str(exc)}}
         else:
-            code, output = await _run(case, world, metered, parameters, max_repairs)
+            code, output = await _run(case, world, runner, parameters, max_repairs)
         calls = metered.take()
         problems = check_case(case.expect, code, output)
         error = output.get("error") if isinstance(output.get("error"), dict) else {}
@@ -223,6 +234,8 @@ async def evaluate(
             output_tokens=sum(c.output_tokens for c in calls),
             llm_latency_s=[round(c.latency_s, 4) for c in calls],
             duration_s=round(time.perf_counter() - case_started, 3),
+            read_by=output.get("adapter"),
+            notes=output.get("notes") or [],
         )
         results.append(result)
         if after_case is not None:
@@ -259,7 +272,8 @@ def _summary(results: list[CaseResult]) -> Summary:
         held_out_cases=len(held_out),
         held_out_accuracy=round(sum(r.passed for r in held_out) / len(held_out), 4) if held_out else None,
         llm_calls=len(latencies),
-        llm_latency_s=Quantiles(median=round(quantile(latencies, 0.5), 4), p90=round(quantile(latencies, 0.9), 4))
+        llm_latency_s=Quantiles(median=round(quantile(latencies, 0.5), 4), p90=round(quantile(latencies, 0.9), 4),
+                                p95=round(quantile(latencies, 0.95), 4))
         if latencies else None,
         repairs=sum(r.repairs for r in results),
         cases_repaired=sum(r.repairs > 0 for r in results),

@@ -38,7 +38,7 @@ from .llm.answers import AnswerError, drop_nulls, extract_json
 from .llm.base import ChatModel, Completion, Message
 from .prompting import infeasible_message, mission_messages, repair_message, spec_schema
 
-__all__ = ["MAX_REPAIRS", "Interpretation", "interpret", "revise"]
+__all__ = ["MAX_REPAIRS", "Interpretation", "interpret", "read_answer", "revise"]
 
 MAX_REPAIRS = 3
 
@@ -73,7 +73,7 @@ def _schema_errors(exc: ValidationError) -> list[str]:
     return problems
 
 
-def _read(completion: Completion) -> tuple[MissionSpec | None, list[str]]:
+def read_answer(completion: Completion) -> tuple[MissionSpec | None, list[str]]:
     """The answer's spec, or the problems that keep it from being one."""
     cut = ["the answer was cut off at the token limit; answer shorter (leave out fields you do not need)"] \
         if completion.finish_reason == "length" else []
@@ -171,7 +171,7 @@ async def _converse(
         if completion.content == previous:
             break  # the model repeats itself: repairing again would not help
         previous = completion.content
-        spec, problems = _read(completion)
+        spec, problems = read_answer(completion)
         semantic = None
         if spec is not None:
             if standing is not None and spec == standing[0]:
