@@ -23,7 +23,7 @@ from typing import Any
 
 __all__ = ["decoding_schema"]
 
-MAX_STRING = 120  # characters: a rule's `source`, a question back, an unsupported message
+MAX_STRING = 200  # characters: a rule's `source`, a question back, an unsupported message (prompts/examples.json's longest: 134)
 MAX_ITEMS = 6  # rules, colours, selector parts, ignored words
 MAX_CELLS = 64  # explicit cells of a goal or a selector
 MAX_ENUM_INTEGERS = 65  # a bounded integer with at most this many values is spelled out
