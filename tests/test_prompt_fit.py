@@ -79,7 +79,7 @@ def test_the_decoding_schema_admits_the_few_shot_answers_and_tags_are_required()
     schema = decoding_schema(spec_schema())
     validator = jsonschema_rs.validator_for(schema)
     for example in prompts.examples():
-        answer = {"schema_version": "1", **example["spec"]}
+        answer = example["spec"]
         assert validator.is_valid(answer), (example["id"], list(validator.iter_errors(answer))[:2])
     assert not validator.is_valid({"schema_version": "1", "goal": {"text": "L"}}), "a goal's type must be written"
     assert not validator.is_valid({"schema_version": "1", "goal": {"type": "glyph", "text": "L"},

@@ -85,7 +85,7 @@ EVAL_EXAMPLES = """examples:
   tessera eval --adapter openai --llm-base-url http://127.0.0.1:8000/v1 --llm-model qwen2.5-7b-instruct
   tessera eval --adapter ollama --llm-model llama3.1 --record cassettes/ --output results.json
   tessera eval --adapter replay --cassettes cassettes/ --case L-default --case H
-  tessera eval --adapter local --corpus bench/corpus/heldout18.jsonl   # the shipped SmolLM2 (make setup-llm)
+  tessera eval --adapter local --case L-default   # the shipped SmolLM2 (make setup-llm); bench: python -m bench local_llm
 """
 
 

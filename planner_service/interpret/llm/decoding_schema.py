@@ -62,7 +62,9 @@ def _node(node: Any, name: str) -> Any:
     if "properties" in node:
         # A tag (a rule's or a goal's `type`, a one-value literal with a default) must be written:
         # the discriminated unions of MissionSpec read it.
-        tags = [k for k, v in node["properties"].items() if isinstance(v, dict) and "const" in v]
+        # (Not `schema_version`: forced first, it opened every answer unlike the examples, and the model
+        # closed the object right after it.)
+        tags = [k for k, v in node["properties"].items() if isinstance(v, dict) and "const" in v and k != "schema_version"]
         node["required"] = [*node.get("required", []), *(t for t in tags if t not in node.get("required", []))]
         node["properties"] = {k: _node(v, k) for k, v in node["properties"].items()}
         node.setdefault("additionalProperties", False)
