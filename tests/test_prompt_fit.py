@@ -89,3 +89,15 @@ def test_the_decoding_schema_admits_the_few_shot_answers_and_tags_are_required()
                                    "ignored": ["a"] * (MAX_ITEMS + 1)})
     # Whatever it admits, pydantic still decides: a valid decoding is a MissionSpec or a validation error.
     MissionSpec.model_validate({"schema_version": "1", "goal": {"type": "glyph", "text": "L"}})
+
+
+def test_a_rule_names_its_agent_by_id_or_by_kind_never_both_nor_neither():
+    validator = jsonschema_rs.validator_for(decoding_schema(spec_schema()))
+
+    def rule(**who):
+        return {"goal": {"type": "glyph", "text": "E"}, "rules": [{"type": "max_blocks", "max_blocks": 2, **who}]}
+
+    assert validator.is_valid(rule(agent_kind="human")) and validator.is_valid(rule(agent="h1"))
+    assert not validator.is_valid(rule(agent="h1", agent_kind="human"))
+    assert not validator.is_valid(rule())
+    assert not validator.is_valid(rule(agent_kind=None))

@@ -13,6 +13,10 @@ about that grammar matter for a small model, measured with SmolLM2-135M (bench/r
   ("index": 13897456). So strings and arrays get lengths, and a small bounded integer becomes the
   list of its values.
 
+- A rule names its agent by id or by kind, exactly one of the two (spec.py's `_WhoRule`); the schema
+  cannot say so, and the model's most common first mistake on the public corpus was to give both or
+  neither, which no repair round fixed. Such an object becomes two alternatives, one with each.
+
 pydantic still validates the answer in full: this only keeps the decoder within reach of it.
 """
 
@@ -28,6 +32,7 @@ MAX_ITEMS = 6  # rules, colours, selector parts, ignored words
 MAX_CELLS = 64  # explicit cells of a goal or a selector
 MAX_ENUM_INTEGERS = 65  # a bounded integer with at most this many values is spelled out
 _DROPPED = ("title", "default", "description", "discriminator", "examples")
+_EXACTLY_ONE = ("agent", "agent_kind")  # spec.py: _WhoRule._one_who
 
 
 def decoding_schema(schema: dict[str, Any]) -> dict[str, Any]:
@@ -38,6 +43,20 @@ def decoding_schema(schema: dict[str, Any]) -> dict[str, Any]:
     if defs:
         out["$defs"] = {name: _node(d, name) for name, d in defs.items()}
     return out
+
+
+def _with_only(node: dict[str, Any], keep: str, name: str) -> dict[str, Any]:
+    """The object with `keep` required and not null, and the others of _EXACTLY_ONE left out."""
+    variant = copy.deepcopy(node)
+    for other in _EXACTLY_ONE:
+        if other != keep:
+            variant["properties"].pop(other)
+    kept = variant["properties"][keep]
+    options = [o for o in kept.get("anyOf", [kept]) if o.get("type") != "null"]
+    variant["properties"][keep] = options[0] if len(options) == 1 else {"anyOf": options}
+    variant["required"] = [*variant.get("required", []), keep]
+    variant["required"] = [r for r in variant["required"] if r in variant["properties"]]
+    return _node(variant, name)
 
 
 def _node(node: Any, name: str) -> Any:
@@ -59,6 +78,8 @@ def _node(node: Any, name: str) -> Any:
     for key in ("items", "additionalProperties"):
         if isinstance(node.get(key), dict):
             node[key] = _node(node[key], name)
+    if "properties" in node and all(k in node["properties"] for k in _EXACTLY_ONE):
+        return {"anyOf": [_with_only(node, keep, name) for keep in _EXACTLY_ONE]}
     if "properties" in node:
         # A tag (a rule's or a goal's `type`, a one-value literal with a default) must be written:
         # the discriminated unions of MissionSpec read it.
@@ -66,7 +87,10 @@ def _node(node: Any, name: str) -> Any:
         # closed the object right after it.)
         tags = [k for k, v in node["properties"].items() if isinstance(v, dict) and "const" in v and k != "schema_version"]
         node["required"] = [*node.get("required", []), *(t for t in tags if t not in node.get("required", []))]
-        node["properties"] = {k: _node(v, k) for k, v in node["properties"].items()}
+        # Tags first: llama.cpp writes required properties in the order given, and every example
+        # answer opens with its "type".
+        ordered = sorted(node["properties"].items(), key=lambda kv: kv[0] not in tags)
+        node["properties"] = {k: _node(v, k) for k, v in ordered}
         node.setdefault("additionalProperties", False)
     kind = node.get("type")
     if kind == "integer" and "minimum" in node and "maximum" in node \

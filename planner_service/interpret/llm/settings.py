@@ -43,6 +43,6 @@ class LLMSettings(BaseSettings):
     # The local adapter (the `local-llm` extra: the shipped SmolLM2 on a llama.cpp server on loopback).
     context_tokens: int = Field(2048, ge=512, le=8192, description="the local adapter's context window (its server's "
                                 "n_ctx; SmolLM2 was trained to 8192): prompt and answer must fit in it")
-    local_max_tokens: int = Field(512, ge=16, description="the local adapter's longest answer, in tokens (always sent)")
+    local_max_tokens: int = Field(384, ge=16, description="the local adapter's longest answer, in tokens (always sent)")
     local_threads: int | None = Field(None, ge=1, description="the local server's CPU threads (default: the cores, at most 4)")
     local_start_timeout_s: float = Field(120.0, gt=0, description="the longest wait for the local server to load its model")
