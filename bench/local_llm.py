@@ -227,7 +227,7 @@ def bench_local_llm(*, context_tokens: int, max_tokens: int, threads: int | None
         recorder = Recorder(local)
         model_report, firsts = asyncio.run(_run(cases, recorder, params, max_repairs, recorder))
         row["model"] = _summary(cases, model_report, firsts)
-        row["model"]["cases"] = [
+        row["model"]["per_case"] = [
             {"id": r.id, "passed": r.passed, "outcome": outcome(c, r), "calls": r.llm_calls,
              "latency_s": round(sum(r.llm_latency_s), 2), "first_answer": f["answers"][0] if f["answers"] else None,
              "last_answer": f["answers"][-1] if len(f["answers"]) > 1 else None, "problems": r.problems[:2]}

@@ -49,11 +49,10 @@ def test_the_schema_leaves_first_then_the_examples_least_like_the_mission():
     assert tight.schema_dropped and tight.examples_dropped >= 1
     kept = [m.content for m in tight.messages if m.role == "user"]
     # The example most like the mission (E, the human, at most 2 blocks) stays; the mission stays last.
-    assert "MISSION: Build the letter E; the human places at most 2 blocks" in kept[:-1]
     assert kept[-1] == messages[-1].content and tight.prompt_tokens <= all_examples - 60
-    examples = [e["mission"] for e in prompts.examples()]
-    order = [examples.index(k.removeprefix("MISSION: ")) for k in kept[:-1]]
-    assert order == sorted(order), "the kept examples keep their order in the file"
+    likeness = [similarity(messages[-1].content, k) for k in kept[:-1]]
+    assert likeness == sorted(likeness), "the kept examples go in order of likeness, the most like the mission last"
+    assert kept[-2] == "MISSION: Build the letter E; the human places at most 2 blocks"
 
 
 def test_earlier_repair_rounds_leave_last_and_too_small_a_context_says_so():

@@ -9,7 +9,7 @@ it does:
 1. the schema leaves the system prompt: the server's constrained decoder holds the answer to it
    anyway (json_schema response format), so the prose and the examples are worth more tokens;
 2. few-shot examples leave, the least like the mission first (shared words), so the ones kept show
-   the rules the mission speaks of; the kept ones stay in their file order;
+   the rules the mission speaks of; the kept ones go in order of likeness, the most like it last;
 3. earlier repair rounds leave (an answer and its repair request), keeping the latest.
 
 What is left is the system prompt, the mission and the last round: if that does not fit, the
@@ -116,7 +116,10 @@ async def fit(messages: Sequence[Message], count: Callable[[Sequence[Message]], 
             break
         kept.discard(i)
         tokens = await count(_join(system, [pairs[j] for j in sorted(kept)], tail))
-    pairs = [pairs[j] for j in sorted(kept)]
+    # Selected, they go the most like the mission last, nearest to it: a small model copies the example
+    # it read last (in the file's order, "Build the letter E using only the robot" was answered with the
+    # rule of "... the human places at most 2 blocks", the example after it).
+    pairs = [pairs[j] for j in (sorted(kept, key=order.index) if len(kept) < len(pairs) else sorted(kept))]
     rounds_dropped = 0
     # tail = [mission, answer, repair, answer, repair, ...]: drop the oldest (answer, repair) pairs.
     while tokens > limit and len(tail) > 3:
