@@ -95,3 +95,37 @@ def test_bad_cassette_paths_and_files_are_cassette_errors(tmp_path):
     mixed = [(p, Cassette.load(p)) for p in CASSETTES]
     with pytest.raises(CassetteError, match="mix providers"):
         CassettePool(mixed)
+
+
+# The real model's answers (tests/cassettes/local/: SmolLM2-135M-Instruct on llama.cpp, recorded by
+# `tessera eval --adapter local --record tests/cassettes/local --case ...`), and what that run planned
+# (tests/fixtures/local_llm_recorded.json): replayed, the same answers must give the same results.
+LOCAL_CASSETTES = Path(__file__).parent / "cassettes" / "local"
+LOCAL_RECORDED = Path(__file__).parent / "fixtures" / "local_llm_recorded.json"
+
+
+def test_the_local_cassettes_are_recordings_of_the_real_model():
+    cassettes = load_cassettes(LOCAL_CASSETTES)
+    assert len(cassettes) == len(json.loads(LOCAL_RECORDED.read_text())["cases"])
+    for path, cassette in cassettes:
+        assert cassette.provider == "local" and cassette.origin == "recorded", path.name
+        assert cassette.model == "SmolLM2-135M-Instruct.Q4_1" and cassette.note.startswith("recorded from the real model")
+        for interaction in cassette.interactions:
+            body = interaction.request.body
+            assert body["max_tokens"] == 384 and body["response_format"]["type"] == "json_object"
+            assert "schema" in body["response_format"] and interaction.response.status_code == 200
+
+
+def test_the_real_models_answers_replay_to_what_it_planned(capsys, tmp_path, no_network):
+    from planner_service.cli import main
+
+    recorded = json.loads(LOCAL_RECORDED.read_text())["cases"]
+    cases = [arg for case in recorded for arg in ("--case", case["id"])]
+    code = main(["eval", "--adapter", "replay", "--cassettes", str(LOCAL_CASSETTES), *cases, "--time-limit", "5",
+                 "--workers", "2", "--json", "--output", str(tmp_path / "replayed.json")])
+    captured = capsys.readouterr()
+    assert code == 0 and "never asked for" not in captured.err, captured.err
+    replayed = {c["id"]: c for c in json.loads(captured.out)["cases"]}
+    for want in recorded:
+        got = replayed[want["id"]]
+        assert {k: got[k] for k in want} == want, want["id"]

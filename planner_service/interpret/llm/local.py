@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import httpx
@@ -92,7 +93,10 @@ class LocalModel:
     async def complete(self, messages: Sequence[Message], *, response_schema: dict[str, Any] | None = None) -> Completion:
         fitted = await fit(messages, self.count, self.context_tokens, self.max_tokens)
         self.fits.append(fitted)
-        return await self.inner.complete(fitted.messages, response_schema=response_schema)
+        completion = await self.inner.complete(fitted.messages, response_schema=response_schema)
+        # The server's name for its model (its alias), whatever the answer carries (llama-cpp-python
+        # may put the file's path there).
+        return replace(completion, model=self.model)
 
     async def aclose(self) -> None:
         await self.inner.aclose()

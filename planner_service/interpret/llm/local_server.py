@@ -110,6 +110,7 @@ class LocalServer:
         self.process: subprocess.Popen | None = None
         self.log_path: Path | None = None
         self.started_s = 0.0  # how long the start took (0 when connected to a running server)
+        self._model_id: str | None = None
         if base_url:
             url = httpx.URL(base_url)
             if url.scheme != "http" or not url.host or not _is_loopback(url.host):
@@ -128,12 +129,14 @@ class LocalServer:
         return f"http://{self.host}:{self.port}"
 
     def model_id(self) -> str:
-        """The name the server gives its model: the shipped file's, or a running server's own."""
-        try:
-            data = httpx.get(f"{self.base_url}/models", timeout=5.0).json()
-            return str(data["data"][0]["id"])
-        except (httpx.HTTPError, ValueError, KeyError, IndexError, TypeError):
-            return self.model.name
+        """The name the server gives its model: the shipped file's, or a running server's own (asked once)."""
+        if self._model_id is None:
+            try:
+                data = httpx.get(f"{self.base_url}/models", timeout=5.0).json()
+                self._model_id = str(data["data"][0]["id"])
+            except (httpx.HTTPError, ValueError, KeyError, IndexError, TypeError):
+                return self.model.name
+        return self._model_id
 
     @property
     def owned(self) -> bool:
@@ -174,7 +177,7 @@ class LocalServer:
             raise AdapterConfigError(f"the local adapter needs llama-cpp-python's server, which is not installed: {_INSTALL}")
         if not self.port:
             self.port = _free_port(self.host)
-        log = tempfile.NamedTemporaryFile(prefix="tessera-llama-", suffix=".log", delete=False)  # noqa: SIM115
+        log = tempfile.NamedTemporaryFile(prefix="tessera-llama-", suffix=".log", delete=False)
         self.log_path = Path(log.name)
         # Offline by construction: the model is a local file; nothing may reach for a hub.
         env = {**os.environ, "HF_HUB_OFFLINE": "1", "TRANSFORMERS_OFFLINE": "1"}
