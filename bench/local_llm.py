@@ -288,6 +288,13 @@ def markdown(r: dict) -> str:
     ]
     for n_ctx, f in t["fits"].items():
         lines.append(f"| {n_ctx} | {f['prompt_tokens']} | {f['kept']} |")
+    lines += ["", "## In short", ""]
+    for name, c in r["corpora"].items():
+        g, mo, pair = c["grammar"], c["model"], c["grammar_then_model"]
+        verdict = "beats both alone" if pair["passed"] > max(g["passed"], mo["passed"]) else "does not beat the better of the two"
+        lines.append(f"- {name}: the model plans {mo['passed']}/{mo['cases']} as expected ({_pct(mo['accuracy'])}), "
+                     f"{(g['accuracy'] - mo['accuracy']) * 100:.1f} points below the grammar's {g['passed']}/{g['cases']}; "
+                     f"the grammar then the model {pair['passed']}/{pair['cases']}, which {verdict}.")
     lines += ["", "## Accuracy, repairs and latency", "",
               "`tessera eval` (the corpus rules of planner_service/evaluation/rules.py) with "
               f"{r['parameters']['solver']}. *First answer valid*: the model's first answer parses and validates "
@@ -336,6 +343,11 @@ def markdown(r: dict) -> str:
             f"{a['same_meaning']}; of the {a['disagreed']} that differed, the grammar was right and the model wrong in "
             f"{a['grammar_right_model_wrong']}, the model right and the grammar wrong in {a['model_right_grammar_wrong']}.")
     return "\n".join(lines) + "\n"
+
+
+def rewrite_markdown(folder) -> None:
+    """local_llm.md again from local_llm.json (after a change to the report, without running the model)."""
+    (Path(folder) / "local_llm.md").write_text(markdown(json.loads((Path(folder) / "local_llm.json").read_text())))
 
 
 def main(argv: list[str] | None = None) -> None:
