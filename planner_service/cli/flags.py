@@ -28,7 +28,7 @@ LLM adapters (settings also from TESSERA_LLM_*; the key only from TESSERA_LLM_AP
   tessera plan "Build the letter L" --adapter openai --llm-base-url http://127.0.0.1:8000/v1 --llm-model m
   tessera plan "Build the letter L" --adapter ollama --llm-model llama3.1 --record cassettes/
   tessera plan "Build the letter L" --adapter replay --cassettes cassettes/
-  tessera plan "Build the letter L" --adapter local --json     # the shipped SmolLM2 (make setup-llm), offline
+  tessera plan "Build the letter L within the grid" --adapter local --json   # the shipped SmolLM2 (make setup-llm)
 """
 
 

@@ -113,7 +113,7 @@ DEMO_EXAMPLES = """examples:
   tessera demo --robots 2 --fault kill:r1@3done        # r2 takes over r1's cells
   tessera plan "Build the letter L" --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,2@2done
   tessera demo --db var/people.db --fault slow:h1:1.4@0s   # h1's times are kept; the next --db demo books them
-  tessera demo "Build the letter T" --adapter local        # read by the shipped SmolLM2 (make setup-llm)
+  tessera demo "Build the letter L within the grid" --adapter local   # read by the shipped SmolLM2 (make setup-llm)
 """
 
 

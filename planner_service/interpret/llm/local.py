@@ -42,7 +42,7 @@ _MARGIN = 8
 class LocalChat(OpenAIChatModel):
     """The openai adapter, asking llama-cpp-python for its own schema-constrained form."""
 
-    MODES = ("json_schema_llama", "json_object", "text")
+    MODES: tuple[str, ...] = ("json_schema_llama", "json_object", "text")
 
     def request_body(self, messages: Sequence[Message], response_schema: dict[str, Any] | None) -> dict[str, Any]:
         if self.mode != "json_schema_llama" or response_schema is None:
