@@ -110,3 +110,30 @@ def test_an_agent_said_to_have_no_part_in_the_work(mission, means):
 
 def test_not_touching_a_part_is_no_unavailability():
     assert "only the robot places blocks" not in meaning("Build a T; the human must not touch the top bar")
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build a V; the arm will not be available this afternoon.", ["build the letter V", "only the human places blocks"]),
+    ("our operator won't be around today. Make a P", ["build the letter P", "only the robot places blocks"]),
+    ("The person won't be here today, so build an N", ["build the letter N", "only the robot places blocks"]),
+    ("make a 5, the cobot will be offline today", ["build the digit 5", "only the human places blocks"]),
+    ("The human can't make it today. K please", ["build the letter K", "only the robot places blocks"]),
+])
+def test_an_absence_said_in_the_future_of_today(mission, means):
+    # issue 20 round 19: "won't be available today" is today's state, not a story of the future
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("The arm is out of order till Friday. Build a J.", ["build the letter J", "only the human places blocks"]),
+    ("the person is on leave until next week, could you make a W?", ["build the letter W", "only the robot places blocks"]),
+    ("Robot broken until 4pm; build an E please", ["build the letter E", "only the human places blocks"]),
+])
+def test_an_absence_until_a_time_is_no_deadline(mission, means):
+    # issue 20 round 19: "offline until tomorrow" says when the agent is back, not when the plan must end
+    assert meaning(mission) == means
+
+
+def test_a_time_said_of_the_building_is_still_asked_beside_an_absence():
+    assert "'by 5pm' is a time on the clock" in question("The robot is off until Monday. Build an L by 5pm.")
+    assert "'by 3pm' is a time on the clock" in question("the person is working, build a T by 3pm")

@@ -32,6 +32,7 @@ from .lexicon import (
     STORY_SUBJECTS,
     C,
 )
+from .unavailable import until_span
 from .word import Word
 
 __all__ = ["DATE_QUESTION", "QUESTION", "clock_times", "on_the_clock", "question"]
@@ -100,7 +101,7 @@ def clock_times(words: list[Word]) -> list[list[Word]]:
             if length:
                 end = _end(words, k + length)
                 span = words[i:end]
-                if _asks(words, span):
+                if _asks(words, span) and not _absence_ends(words, span):
                     for x in span:
                         x.used = True
                     spans.append(span)
@@ -127,6 +128,17 @@ def _day_to_come(words: list[Word], i: int) -> int:
     return 0
 
 
+def _absence_ends(words: list[Word], span: list[Word]) -> bool:
+    """'The robot is offline until tomorrow', 'the person is away till 3pm': the time is when an agent that cannot
+    work comes back (unavailable.py), not a time for the plan."""
+    first, last = span[0].pos, span[-1].pos
+    while first > 0 and not _cut(words[first - 1]):
+        first -= 1
+    while last + 1 < len(words) and not _cut(words[last + 1]):
+        last += 1
+    return span[0] in until_span(words[first:last + 1])
+
+
 def _days_to_come(words: list[Word]) -> list[list[Word]]:
     """A day to come said in the statement that asks for the building ('Build a 1 on Friday', 'the letter C
     tomorrow morning'): the planner starts the mission when the plan is made, so no date is a time it can keep. In
@@ -136,7 +148,7 @@ def _days_to_come(words: list[Word]) -> list[list[Word]]:
     i = 0
     while i < len(words):
         length = 0 if words[i].used or words[i].is_mark else _day_to_come(words, i)
-        if length and _builds(words, i, i + length):
+        if length and _builds(words, i, i + length) and not _absence_ends(words, words[i:i + length]):
             span = words[i:i + length]
             for x in span:
                 x.used = True

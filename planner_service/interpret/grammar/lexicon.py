@@ -162,6 +162,12 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "has a problem", "has problems", "has an issue", "has issues", "having issues", "having problems",
     "has an error", "in an error state", "in error", "throwing errors", "broke down", "has broken down",
     "has a flat battery", "has a bad back", "has the flu", "has a cold", "has covid",
+    # said of today in the future tense: "the robot won't be available today", "the person will not be around"
+    "won't be available", "will not be available", "not be available", "won't be around", "will not be around",
+    "not be around", "isn't around", "not around", "won't be here", "will not be here", "not be here",
+    "won't be working", "will not be working", "not be working", "won't be able to work", "will not be able to work",
+    "not be able to work", "won't be able to help", "can't make it", "cannot make it", "won't make it",
+    "can't be here", "cannot be here", "can't be there", "won't be there", "not be in",
 ))
 
 # Contractions typed without their apostrophe, read as typed with it ("the robot wont work today").
@@ -868,6 +874,12 @@ GLYPH_PRONOUNS = ("it", "them")  # "make it glow": the glyph, after a verb that 
 STATE_VERBS = frozenset({"is", "are", "was", "'s", "'re", "be", "been", "being", "has", "have", "had", "got", "gone"})
 NOT_TODAY = frozenset({"due", "scheduled", "tomorrow", "later", "soon", "will", "going", "was", "were", "yesterday", "ago",
                        "fixed", "again", "last"})  # not today's state: it will be, or it was and is no more
+# ... unless today is said outright ("the arm will be offline today"): then 'will' and 'going' say today's state
+TODAY_WORDS = frozenset({"today", "now", "tonight", "currently", "atm"})  # also "this morning", "this afternoon"
+FUTURE_MODALS = frozenset({"will", "going"})
+# An absence said to last until a time ("offline until tomorrow", "away till Monday", "off for the rest of the day"):
+# the time is when it ends, so the agent is out now; what follows them is no deadline and no day to come.
+UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
 # After a correction, words that say the order just said is to be reversed ("no, the other way round"): with the

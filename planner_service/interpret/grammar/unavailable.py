@@ -11,10 +11,23 @@ lexicon's (UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES); one pass ove
 
 from __future__ import annotations
 
-from .lexicon import NOBODY, NOT_NEEDED, NOT_NEEDED_TAIL, NOT_TODAY, STATE_VERBS, UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES, C
+from .lexicon import (
+    FUTURE_MODALS,
+    NOBODY,
+    NOT_NEEDED,
+    NOT_NEEDED_TAIL,
+    NOT_TODAY,
+    STATE_VERBS,
+    TODAY_WORDS,
+    UNAVAILABLE,
+    UNAVAILABLE_AFTER_BE,
+    UNAVAILABLE_PHRASES,
+    UNTIL_WORDS,
+    C,
+)
 from .word import Word
 
-__all__ = ["also_out", "unavailable"]
+__all__ = ["also_out", "unavailable", "until_span"]
 
 _LONGEST = max(len(p) for p in UNAVAILABLE_PHRASES)
 _ASKS = (C.BUILD, C.SPELL, C.KEEP, C.GIVE, C.LIMIT, C.WITHOUT)
@@ -106,8 +119,11 @@ def _described(words: list[Word]) -> tuple[Word, int] | None:
 def unavailable(segment: list[Word]) -> list[Word]:
     """The agents a segment says cannot work today (its subject, 'the robot and the person' both), or none; a name
     where the agent would be ('Tom is off today': no agent of the mission, asked back) is returned as it is."""
-    words = [w for w in segment if not w.is_mark]
-    if any(w.norm in NOT_TODAY or w.concept in _ASKS and not w.used for w in words):
+    words = _to_until([w for w in segment if not w.is_mark])
+    today = _today(words)
+    said = {n + m for n in range(len(words)) for m in range(_says_unavailable(words, n))}  # ("on leave": no 'leave')
+    if any(w.norm in NOT_TODAY and not (today and w.norm in FUTURE_MODALS)
+           or w.concept in _ASKS and not w.used and n not in said for n, w in enumerate(words)):
         return []
     nobody = _nobody_present(words)
     if nobody is not None:
@@ -129,6 +145,29 @@ def unavailable(segment: list[Word]) -> list[Word]:
     if any(_says_unavailable(words, k) for k in range(first + 1, len(words))) or _not_needed(words, first):
         return [words[first], *_and_agents(words, first)]
     return []
+
+
+def _to_until(words: list[Word]) -> list[Word]:
+    """The words before an 'until' that says when the absence ends ('offline until tomorrow', 'away till Monday'):
+    the agent is out now, and the day it comes back says nothing of today."""
+    k = next((n for n, w in enumerate(words) if w.norm in UNTIL_WORDS and n > 0), None)
+    return words if k is None or not any(_says_unavailable(words[:k], n) for n in range(k)) else words[:k]
+
+
+def until_span(words: list[Word]) -> list[Word]:
+    """The words from an 'until' that ends a statement that an agent cannot work ('The robot is offline until
+    tomorrow'): when the absence ends, no time of the plan (clock.py leaves them to the context)."""
+    k = next((n for n, w in enumerate(words) if w.norm in UNTIL_WORDS and n > 0), None)
+    if k is None or len(_to_until(words)) == len(words) or not unavailable(words):
+        return []
+    return words[k:]
+
+
+def _today(words: list[Word]) -> bool:
+    """Is today said outright ('today', 'now', 'this morning'): 'the arm will be offline today' is today's state."""
+    return any(w.norm in TODAY_WORDS or w.norm == "this" and k + 1 < len(words)
+               and words[k + 1].norm in ("morning", "afternoon", "evening")
+               for k, w in enumerate(words))
 
 
 def _not_needed(words: list[Word], first: int) -> bool:
