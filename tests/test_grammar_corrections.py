@@ -203,3 +203,38 @@ def test_a_correction_opened_with_a_colon(mission, meant):
 def test_an_order_said_the_other_way_round(mission, meant):
     # issue 20 round 17: 'the other way round' takes back the order before it; alone, its two parts swap
     assert meaning(mission) == meant
+
+
+@pytest.mark.parametrize("mission, place", [
+    ("Build an O in the centre — correction, in the top right corner.", "anchored top right"),
+    ("Make a T at the top left - sorry, at the bottom right corner", "anchored bottom right"),
+    ("Put an H in the middle, I mean in the bottom left corner", "anchored bottom left"),
+    ("Build an E in the top left corner, or rather in the top right corner", "anchored top right"),
+])
+def test_a_place_said_again_whole_with_its_noun_replaces_the_place(mission, place):
+    # issue 20 round 19: "— correction, in the top right corner" is the place, its preposition and noun with it
+    spec = parse_mission(mission)
+    assert spec.meaning()[1:] == [place] and not spec.ignored, (mission, spec.understood())
+    assert spec.read_as, mission
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build the letter H at the bottom of the grid. Forget the bottom, put it at the top.",
+     ["build the letter H", "anchored top"]),
+    ("Make an X in the top left. Never mind the top left, put it in the bottom right.",
+     ["build the letter X", "anchored bottom right"]),
+    ("An E on the left. Ignore the position, in the middle.", ["build the letter E", "centred"]),
+    ("Build a T in red. Forget the red, make it green.", ["build the letter T", "all blocks in green"]),
+    ("Build an L in the top right. Forget about the top right.", ["build the letter L"]),
+])
+def test_forgetting_the_place_or_colour_said_takes_it_back(mission, means):
+    # issue 20 round 19: 'forget the bottom', 'never mind the top left', 'ignore the position', with or without what
+    # replaces it: the last request wins, and the reading says what was taken back
+    spec = parse_mission(mission)
+    assert spec.meaning() == means and not spec.ignored, (mission, spec.understood())
+    assert spec.read_as, mission
+
+
+@pytest.mark.parametrize("mission", ["Build an H at the top. Forget the bottom.", "Build an H at the top. Forget the bottom row."])
+def test_forgetting_what_was_never_said_takes_nothing_back_and_is_asked(mission):
+    assert "I'm not sure what" in question(mission)

@@ -220,3 +220,36 @@ def test_english_as_written_by_non_native_speakers(mission, means):
     """'only with the robot', 'the rest of T' (no article), 'the line in the middle' of a T (its stem), 'control
     that' (see to it that), 'not more than the half' (of the blocks)."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Put it in the top left, scratch that, bottom left. The letter is H.", ["build the letter H", "anchored bottom left"]),
+    ("In the middle please. The letter should be a K.", ["build the letter K", "centred"]),
+    ("Red blocks, top right. The digit will be 4.", ["build the digit 4", "anchored top right", "all blocks in red"]),
+    ("the letter is going to be an E, robot only", ["build the letter E", "only the robot places blocks"]),
+    ("The word is OK, in blue", ["build the word OK", "all blocks in blue"]),
+])
+def test_the_glyph_named_in_a_statement_after_its_place(mission, means):
+    # issue 20 round 19: "The letter is H" names the goal, wherever it stands; what was said of 'it' before is its
+    spec = parse_mission(mission)
+    assert spec.meaning() == means, (mission, spec.understood())
+    assert all(w not in ("Put", "letter", "digit") for w in spec.ignored), spec.ignored
+
+
+def test_a_letter_described_but_not_named_is_asked():
+    assert question("The letter is a nice one").startswith("Which letter")
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Spell HI and place them both in red", ["build the word HI", "all blocks in red"]),
+    ("Build an L, and put it all in blue please", ["build the letter L", "all blocks in blue"]),
+    ("Build a T and do it in green", ["build the letter T", "all blocks in green"]),
+    ("Make an H and make them all yellow", ["build the letter H", "all blocks in yellow"]),
+    ("Spell GO, put them both at the bottom", ["build the word GO", "anchored bottom"]),
+    ("Build an A and set it in the middle", ["build the letter A", "centred"]),
+])
+def test_a_verb_of_the_glyph_said_as_a_pronoun_is_part_of_its_place_or_colour(mission, means):
+    # issue 20 round 19: "place them both in red": 'place' says where or in what the glyph is built, never ignored
+    spec = parse_mission(mission)
+    assert spec.meaning() == means, (mission, spec.understood())
+    assert [w for w in spec.ignored if w.lower() not in ("please",)] == [], spec.ignored

@@ -155,9 +155,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         if noun.concept in WHICH and not found.question:
             found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
         return None, []
-    if noun.concept is C.WORD and j + 1 < len(words) and (words[j].is_mark and words[j].norm == ":"
-                                                          or words[j].norm == "is"):
-        j += 1  # "spell my name: ANA", "the word is HI"
+    j = _named_as(words, j, noun)  # "spell my name: ANA", "the word is HI", "The letter is H", "the digit will be 7"
     w = words[j]
     if prev is not None and (prev.norm in NAME_POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
         return None, []  # "her name starts with an E": someone's name, not a word to spell
@@ -189,6 +187,31 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
                                                                                      *_NOT_A_WORD)):
         found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
     return None, []
+
+
+_NAMED_AS = (("is",), ("'s",), ("will", "be"), ("should", "be"), ("must", "be"), ("shall", "be"), ("would", "be"),
+             ("is", "going", "to", "be"), ("=",))
+
+
+def _named_as(words: list[Word], j: int, noun: Word) -> int:
+    """Past the words that say what the noun is ("the letter is H", "The letter should be H", "the word: HI"): where
+    the glyph named then stands (j itself when none; a letter or a digit is named so only when one follows)."""
+    if j + 1 >= len(words):
+        return j
+    if words[j].is_mark and words[j].norm == ":" and noun.concept is C.WORD:
+        return j + 1
+    for said in _NAMED_AS:
+        k = j + len(said)
+        if tuple(w.norm for w in words[j:k]) != said:
+            continue
+        if k + 1 < len(words) and words[k].norm in ("a", "an"):
+            k += 1  # "The letter should be a K"
+        w = words[k] if k < len(words) else None
+        if w is not None and (noun.concept is C.WORD and w.norm not in ("a", "an") or w.is_letter
+                              or w.upper and len(w.norm) == 1 or w.said is not None or w.kind == "quote"
+                              or noun.concept is C.DIGIT and w.concept is C.NUMBER):
+            return k
+    return j
 
 
 def _words_listed(words: list[Word], j: int) -> list[Word]:

@@ -26,7 +26,7 @@ from planner_service.domain.spec import (
 
 from .clauses import Clause, span_text, words_of
 from .context import plans_elsewhere
-from .entities import Agent, Item, Part
+from .entities import Agent, Colour, Item, Part, Place
 from .lexicon import QUANTIFIERS, SUBJECT_POSSESSIVES, WH_WORDS, C
 from .parts import Ambiguous, check_count, resolve
 from .tokens import Word
@@ -310,9 +310,59 @@ def _from_agent(text: str, clause: Clause) -> str:
     return span_text(text, words[start:])
 
 
+_GLYPH_PRONOUNS = ("it", "them")
+_BOTH = ("both", "all")  # "place them both in red", "put it all in blue"
+
+
+def _of_the_glyph(items: list, i: int) -> None:
+    """'put it in the top left', 'place them both in red', 'do it in green', 'set it all in blue': a verb that opens
+    its statement, then the glyph said as a pronoun, then a place or a colour a rule read: the verb and the pronoun
+    say where or in what the glyph is built, part of that rule (said of an agent, "the robot places it", it is
+    the agent's rule's)."""
+    verb = items[i]
+    prev = items[i - 1] if i > 0 else None
+    if not (prev is None or isinstance(prev, Word) and (prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER)
+                                                        or prev.concept is C.MODAL or prev.norm in ("you", "u"))):
+        return
+    said = [verb]
+    j = i + 1
+    if j < len(items) and isinstance(items[j], Part) and " ".join(w.norm for w in items[j].words) in (
+            "it all", "them all", "all of it", "all of them"):
+        said.append(items[j])  # "put it all in blue": 'it all' read as the whole glyph
+        j += 1
+    elif j + 2 < len(items) and _said(items[j], _BOTH) and _said(items[j + 1], ("of",)) \
+            and _said(items[j + 2], _GLYPH_PRONOUNS):
+        said += items[j:j + 3]  # "make both of them red"
+        j += 3
+    elif j < len(items) and _said(items[j], _GLYPH_PRONOUNS):
+        said.append(items[j])
+        j += 1
+        if j < len(items) and _said(items[j], _BOTH):
+            said.append(items[j])  # "place them both in red", "make them all green"
+            j += 1
+    else:
+        return
+    while j < len(items) and isinstance(items[j], Word) and items[j].concept in (C.PREP, C.DET) and not items[j].is_mark:
+        said.append(items[j])
+        j += 1
+    if j < len(items) and isinstance(items[j], (Place, Colour)) and items[j].used:
+        for x in said:
+            for w in words_of(x):
+                w.used = True
+
+
+def _said(item, norms: tuple[str, ...]) -> bool:
+    """Is the item one word (or a part of one word) of these?"""
+    return isinstance(item, (Word, Part)) and len(words_of(item)) == 1 and words_of(item)[0].norm in norms \
+        and not (isinstance(item, Word) and item.is_mark)
+
+
 def _imperatives(clause: Clause) -> None:
     """'Place the top bar before the stem': the verb of a part a rule took is part of that rule."""
     items = clause.items
+    for i, item in enumerate(items[:-1]):
+        if isinstance(item, Word) and not item.used and item.concept in (C.DO, C.BUILD) and not item.is_mark:
+            _of_the_glyph(items, i)
     for i, item in enumerate(items[:-1]):
         if isinstance(item, Word) and not item.used and item.concept in (C.DO, C.BUILD, C.GIVE) and not item.is_mark:
             j = i + 1

@@ -110,22 +110,58 @@ def _text(text: str, words: list[Word]) -> str:
     return text[shown[0].start:shown[-1].end] if shown else ""
 
 
-def _forget_colour(words: list[Word], i: int, j: int) -> tuple[list[Word], int] | None:
-    """'forget the colour', 'never mind the blue': the colour said before is taken back (the words left, and
-    where what took it back ends)."""
+_COLOUR_NOUNS = ("colour", "color", "colours", "colors")
+_PLACE_WORDS = ("place", "position", "location", "placement", "spot")  # "forget the position": the place said
+
+
+def _forget(words: list[Word], i: int, j: int) -> tuple[list[Word], int, str] | None:
+    """'forget the colour', 'never mind the blue', 'Forget the bottom, put it at the top', 'ignore the top left': the
+    colour or the place said before is taken back (the words left, where what took it back ends, and what it was read
+    as); what is said after it, if anything, is read as said."""
     k = j
     while k < len(words) and k < j + 2 and (words[k].concept in (C.FILLER, C.STOP) or words[k].is_mark):
         k += 1
-    if not (k + 2 < len(words) + 1 and k < len(words) and words[k].norm in FORGET_WORDS):
+    said_by = _forgetting(words, k)
+    if not said_by:
         return None
-    m = k + 1 + (1 if k + 1 < len(words) and words[k + 1].concept is C.DET else 0)
-    if m >= len(words) or not (words[m].norm in ("colour", "color", "colours", "colors") or words[m].concept is C.COLOUR):
+    m = k + said_by + (1 if k + said_by < len(words) and words[k + said_by].norm == "about" else 0)
+    m += 1 if m < len(words) and words[m].concept is C.DET else 0
+    if m >= len(words):
         return None
-    old = _before(words, i, "colour")
-    if old is None:
+    said = _kind(words, m)
+    kind = "colour" if words[m].norm in _COLOUR_NOUNS else "place" if words[m].norm in _PLACE_WORDS \
+        else said[0] if said is not None and said[0] in ("colour", "place") else None
+    if kind is None:
         return None
-    first = old[0] - (1 if old[0] > 0 and words[old[0] - 1].norm in ("in", "with") else 0)
-    return [*words[:first], *words[old[1]:i], *words[m + 1:]], m + 1
+    old = _before(words, i, kind)
+    if old is None or said is not None and said[0] == kind \
+            and _text_of(words[m:said[1]]) != _text_of(words[old[0]:old[1]]):
+        return None  # "at the top. Forget the bottom": not what was said
+    first, last = old
+    if kind == "colour":
+        first -= 1 if first > 0 and words[first - 1].norm in ("in", "with") else 0
+    else:
+        while first > 0 and words[first - 1].concept in (C.DET, C.PREP) and not words[first - 1].is_mark:
+            first -= 1  # "at the bottom of the grid": the place with its preposition and what it is of
+        if last < len(words) and words[last].concept is C.PART and words[last].value in _PLACE_NOUNS:
+            last += 1
+        if last + 1 < len(words) and words[last].concept is C.OF:
+            last += 2 + (1 if last + 2 < len(words) and words[last + 1].concept is C.DET else 0) - 1
+            last += 1 if last < len(words) and words[last].concept is C.FILLER else 0
+    end = m + (said[1] - m if said is not None and said[0] == kind else 1)
+    if kind == "place" and end < len(words) and words[end].concept is C.PART and words[end].value in _PLACE_NOUNS:
+        end += 1
+    reading = "no colour" if kind == "colour" else "not " + " ".join(w.text for w in words[first:last] if not w.is_mark)
+    return [*words[:first], *words[last:i], *words[end:]], end, reading
+
+
+def _forgetting(words: list[Word], k: int) -> int:
+    """How many words at k say to forget what was said ('forget', 'ignore', 'never mind'; 0: none)."""
+    if k >= len(words):
+        return 0
+    if words[k].norm in FORGET_WORDS:
+        return 1
+    return 2 if words[k].norm == "never" and k + 1 < len(words) and words[k + 1].norm == "mind" else 0
 
 
 def _skip(words: list[Word], j: int) -> int:
@@ -188,12 +224,18 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
             words = replaced
             continue
         length = _marker(words, i)
+        if not length and _forgetting(words, i) and i > 0 and words[i - 1].is_mark:
+            forgotten = _forget(words, i, i)  # "Forget the bottom, put it at the top": the forgetting opens its statement
+            if forgotten is not None:
+                read[_text(text, words[i:forgotten[1]])] = forgotten[2]
+                words = forgotten[0]
+                continue
         if not length:
             i += 1
             continue
-        forgotten = _forget_colour(words, i, i + length)
+        forgotten = _forget(words, i, i + length)
         if forgotten is not None:
-            read[_text(text, words[i:forgotten[1]])] = "no colour"
+            read[_text(text, words[i:forgotten[1]])] = forgotten[2]
             words = forgotten[0]
             continue
         reversed_ = _reversal(words, i, i + length, text, read)
@@ -230,6 +272,10 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
             if any(w.concept in _GLYPH_KINDS for w in words[j:found[1]]):
                 while old[0] > 0 and words[old[0] - 1].concept in _GLYPH_KINDS:
                     old = (old[0] - 1, old[1])
+        if found[0] == "place":
+            # "in the centre — correction, in the top right corner": the place said again whole, with its preposition
+            # and its noun, replaces the old one with its own
+            j, found, old = _whole_place(words, i + length, j, found, old)
         new = words[j:found[1]]
         tail = found[1]
         tail = _said_again(words, old[1], i, tail)  # "foot first. no, stem first": what followed is said again
@@ -246,6 +292,25 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
 
 
 _ORDER_WORDS = (C.FIRST, C.THEN, C.LAST, C.BEFORE, C.AFTER)
+_PLACE_NOUNS = ("corner", "side", "half")  # what a place may end with: "the top right corner", "the left side"
+
+
+def _whole_place(words: list[Word], start: int, j: int, found: tuple[str, int],
+                 old: tuple[int, int]) -> tuple[int, tuple[str, int], tuple[int, int]]:
+    """A place said after a correction, whole: from its preposition ("in the top right corner") to its noun; the place
+    taken back then goes with its own preposition and article (where the new place and the old one start and end)."""
+    end = found[1]
+    if end < len(words) and words[end].concept is C.PART and words[end].value in _PLACE_NOUNS:
+        end += 1  # "the top right corner"
+    prep = next((k for k in range(j - 1, start - 1, -1) if words[k].concept is C.PREP and not words[k].is_mark), None)
+    first = old[0]
+    if prep is not None:
+        while first > 0 and words[first - 1].concept in (C.DET, C.PREP) and not words[first - 1].is_mark:
+            first -= 1  # "in the top left": the old place's own preposition goes with it
+    last = old[1]
+    if end > found[1] and last < len(words) and words[last].concept is C.PART and words[last].value in _PLACE_NOUNS:
+        last += 1  # "in the top left corner, I mean in the bottom right corner"
+    return (j if prep is None else prep), (found[0], end), (first, last)
 
 
 def _reversal_length(words: list[Word], k: int) -> int:
