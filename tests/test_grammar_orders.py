@@ -114,3 +114,14 @@ def test_top_dwon_is_the_top_to_bottom_sweep(glyph, sweep):
 def test_a_sweep_that_names_the_row_or_column_it_starts_from(mission, sweep):
     # issue 20 round 16: "from the bottom row up" is an order, not a place
     assert f"in order: everything {sweep}" in meaning(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build the L, begin with the line vertical and after the line horizontal.",
+     ["build the letter L", "the vertical strokes before the horizontal strokes"]),
+    ("Build a T, start with the top bar and after the stem", ["build the letter T", "the top bar before the stem"]),
+    ("Make an L: first the stem and afterwards the foot", ["build the letter L", "the stem before the bottom bar"]),
+])
+def test_after_joined_by_and_is_the_next_step_of_the_order(mission, means):
+    # issue 20 round 19: "begin with X and after Y" is X then Y, as "first X, after Y" is
+    assert meaning(mission) == means

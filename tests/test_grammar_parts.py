@@ -114,3 +114,22 @@ def test_up_and_down_before_a_parts_noun_say_where_it_lies():
         "build the letter L", "the bottom row before everything but the bottom row"]
     assert meaning("For the letter U, the person makes the down line") == [
         "build the letter U", "the human places the bottom bar"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("We need the letter U, the person do the line of the bottom.", ["build the letter U", "the human places the bottom bar"]),
+    ("Build a T; the robot places the bar of the top", ["build the letter T", "the robot places the top bar"]),
+    ("Make an E, the human does the line of the middle", ["build the letter E", "the human places the middle bar"]),
+    ("Build an F but the human not touch the line of the top.", ["build the letter F", "the human never places the top bar"]),
+    ("Build an H, the robot does the lines vertical", ["build the letter H", "the robot places the vertical strokes"]),
+    ("Build a T, the person places the bar horizontal", ["build the letter T", "the human places the horizontal strokes"]),
+])
+def test_a_place_or_a_way_said_after_the_part_noun(mission, means):
+    # issue 20 round 19: 'the line of the bottom', 'the line vertical', as speakers of languages that put the
+    # adjective after the noun write them
+    spec = parse_mission(mission)
+    assert spec.meaning() == means and not spec.ignored, (mission, spec.understood())
+
+
+def test_of_the_top_of_the_grid_is_still_a_place_on_the_grid():
+    assert meaning("Build an L and put the bar at the top of the grid")[:1] == ["build the letter L"]

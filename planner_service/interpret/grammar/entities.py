@@ -290,6 +290,27 @@ def _everyone(words: list[Word], i: int) -> bool:
     return after.concept in (C.MODAL, C.DO, C.BUILD, C.HELP, C.JOIN) or after.norm.split(" ")[0] in WORK_VERBS
 
 
+_LINE_NOUNS = ("bar", "row", "column", "stem", "side")  # what a place or a way said after it describes
+
+
+def _said_after(words: list[Word], j: int, part: Part) -> int:
+    """How many words at j say where or which way the part lies, said after its noun as some languages do: 'the
+    line vertical', 'the bar horizontal' (a way), 'the line of the bottom', 'the row of the top' (a place, 'of the'
+    and a side that is not the start of another part nor of the grid's place); 0: none."""
+    if part.head not in _LINE_NOUNS or part.pos or part.orient or part.corner or part.cross:
+        return 0
+    if _is(words, j, C.ORIENT) and not _is(words, j + 1, C.PART):
+        part.orient = words[j].value  # "the line vertical"
+        return 1
+    if not (_is(words, j, C.OF) and _is(words, j + 1, C.DET) and _is(words, j + 2, C.POS)):
+        return 0
+    k = j + 3
+    if _is(words, k, C.PART) or _is(words, k, C.POS) or _of_surface(words, k) or _is(words, k, C.OF):
+        return 0  # "the bar of the top row", "the line of the top of the grid": another part, a place on the grid
+    part.pos.append(words[j + 2].value)  # "the line of the bottom": the bottom line
+    return 3
+
+
 def _part(words: list[Word], i: int, goal_text: str | None) -> tuple[Part, int] | None:
     """A part phrase at i: [det|all|count|ordinal]* [pos|orient|cross|rest]* [noun [index]]* [of the L]."""
     if _everyone(words, i):
@@ -308,6 +329,10 @@ def _part(words: list[Word], i: int, goal_text: str | None) -> tuple[Part, int] 
     while part.words and part.words[-1].concept is C.DET:
         part.words.pop()
         j -= 1
+    after = _said_after(words, j, part)
+    if after:  # "the line vertical", "the line of the bottom": the place or the way said after the noun
+        part.words += words[j:j + after]
+        j += after
     if part.words and _one_of(part, part.words[0]):
         part.count = 1  # "a corner": one of them, which?
     tail = _glyph_tail(words, j, goal_text)

@@ -267,13 +267,20 @@ def _before_after(r: Reading, items: list[Item], i: int, leading: int) -> None:
             first, then = (a, b) if (word.concept is C.BEFORE) != negated else (b, a)
             r.add(OrderRule(first=first, then=then), *subject, *verb, *lead, *left, *between, word, *after_words,
                   *right)
-    elif right and word.concept is C.AFTER and i == leading and r.chain and word.norm in ("after", "afterwards"):
-        step = _step(r, right, None)  # "first the long part, after the short part": the next step
+    elif right and word.concept is C.AFTER and (i == leading or _joined_on(items, i)) and r.chain \
+            and word.norm in ("after", "afterwards"):
+        # "first the long part, after the short part", "begin with the stem and after the foot": the next step
+        step = _step(r, right, None)
         if step is not None:
-            _extend(r, step, word, *after_words, *right)
+            _extend(r, step, *([items[i - 1]] if i != leading else []), word, *after_words, *right)
     elif right and word.concept is C.AFTER and i == leading:
         r.pending_after = right  # "After the stem, the foot": the next clause says what follows
         r.claim(word, *after_words, *right)
+
+
+def _joined_on(items: list[Item], i: int) -> bool:
+    """'... and after the foot': the word at i follows an 'and' that joins it to the order said before it."""
+    return i > 0 and is_(items[i - 1], C.AND) and not items[i - 1].is_mark and not items[i - 1].used
 
 
 def _first(r: Reading, items: list[Item], i: int) -> None:
