@@ -105,3 +105,30 @@ def test_two_letter_names_joined_by_or_are_two_readings_asked_back():
 def test_markdown_emphasis_is_read_as_the_words_it_marks(mission, meant):
     # issue 20 round 16: a chat's *emphasis* inside a place or a rule is no question
     assert meaning(mission) == meant
+
+
+@pytest.mark.parametrize("mission, meant", [
+    ("**Goal:** H\n**Human max:** 3", ["build the letter H", "the human places at most 3 blocks"]),
+    ("**Target:** the letter T\n**Robot max:** 4", ["build the letter T", "the robot places at most 4 blocks"]),
+    ("- Glyph: 7\n- where: top left", ["build the digit 7", "anchored top left"]),
+    ("## Task: E\n_robot only_", ["build the letter E", "only the robot places blocks"]),
+    ("Letter: K. Robot only.", ["build the letter K", "only the robot places blocks"]),
+])
+def test_a_form_in_markdown_labels_its_lines(mission, meant):
+    # issue 20 round 19: '**Goal:** H' on a line of its own: the label says the goal, the markdown says nothing
+    spec = parse_mission(mission)
+    assert spec.meaning() == meant and not spec.ignored, (mission, spec.understood())
+
+
+def test_a_label_for_the_goal_with_nothing_named_asks_what_to_build():
+    assert question("Goal: something nice").startswith("What should I build")
+
+
+@pytest.mark.parametrize("said, glyph", [("eks", "X"), ("ecks", "X"), ("aych", "H"), ("emm", "M"), ("enn", "N"),
+                                         ("arr", "R"), ("dubya", "W"), ("kyoo", "Q"), ("zedd", "Z")])
+def test_a_letter_name_spelt_as_it_sounds(said, glyph):
+    # issue 20 round 19: dictation and spelling by ear write 'eks' for X, 'aych' for H
+    for mission in (f"build the letter {said} new line the human places at most three blocks", f"make an {said} please"):
+        spec = parse_mission(mission)
+        assert spec.meaning()[0] == f"build the letter {glyph}", (mission, spec.understood())
+        assert spec.read_as.get(said) == glyph, spec.read_as

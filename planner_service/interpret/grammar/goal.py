@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, WHOLE_WORDS, C
+from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, WHOLE_WORDS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
@@ -526,7 +526,7 @@ def find_goal(words: list[Word]) -> GoalFinding:
         for t, claim in chosen:
             if t == text:
                 last = max(x.pos for x in claim)
-                for x in [*claim, *_shape_after(words, last + 1)]:
+                for x in [*claim, *_shape_after(words, last + 1), *_label_before(words, claim)]:
                     x.used = True
         if len(text.replace(" ", "")) > MAX_TEXT:
             found.too_long = text
@@ -574,6 +574,18 @@ def _joined(found: GoalFinding, named: list[tuple[str, list[Word]]], joined: lis
         x.used = True
     found.text, found.question = text, None
     return found
+
+
+def _label_before(words: list[Word], claim: list[Word]) -> list[Word]:
+    """'Goal: H', '**Target:** the letter T', 'Glyph: 7': the label (lexicon GOAL_LABELS) and its colon before the
+    goal's words, as a form or a chat's markdown writes them."""
+    k = min(x.pos for x in claim)
+    while k > 0 and words[k - 1].used and not words[k - 1].is_mark:
+        k -= 1
+    if k > 1 and words[k - 1].is_mark and words[k - 1].norm == ":" and words[k - 2].norm in GOAL_LABELS \
+            and (k == 2 or words[k - 3].is_mark):
+        return words[k - 2:k]
+    return []
 
 
 def _make_it(words: list[Word], i: int) -> list[Word]:

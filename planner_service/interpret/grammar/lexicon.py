@@ -233,10 +233,15 @@ LETTER_NAMES: dict[str, str] = {
     "en": "N", "oh": "O", "pee": "P", "pea": "P", "cue": "Q", "queue": "Q", "ar": "R", "are": "R", "ess": "S",
     "tee": "T", "tea": "T", "you": "U", "yoo": "U", "vee": "V", "double-you": "W", "doubleyou": "W",
     "double-u": "W", "ex": "X", "why": "Y", "wye": "Y", "zed": "Z", "zee": "Z",
+    # as a name sounds, spelt by ear or by dictation ("the letter eks", "an aych", "dubya")
+    "eks": "X", "ecks": "X", "ekks": "X", "aych": "H", "eitch": "H", "aich": "H", "emm": "M", "enn": "N",
+    "arr": "R", "dubya": "W", "dubbya": "W", "kyoo": "Q", "zedd": "Z", "jey": "J", "elle": "L", "yu": "U",
 }
 # Names nobody uses for anything else here: a letter wherever they stand ("build an aitch", "eff, ...").
 PLAIN_LETTER_NAMES = frozenset({"aitch", "haitch", "eff", "el", "ell", "ess", "zed", "double-you", "doubleyou",
-                                "double-u", "wye", "cee", "dee", "vee", "ay", "tee", "ex", "em", "en", "ar"})
+                                "double-u", "wye", "cee", "dee", "vee", "ay", "tee", "ex", "em", "en", "ar",
+                                "eks", "ecks", "ekks", "aych", "eitch", "aich", "emm", "enn", "arr", "dubya",
+                                "dubbya", "kyoo", "zedd"})
 
 
 def _verb(*bases: str) -> list[str]:
@@ -901,6 +906,9 @@ TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "
 UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "can't decide", "cannot decide", "haven't decided",
                        "not decided", "torn between"})
 UNDECIDED_AFTER = frozenset({"which", "yet", "whether", "if", "what", "about", "between", "one", "now", "anymore"})
+# A label before ':' that names what to build ("Goal: H", "**Target:** the letter T", "Glyph: 7") (goal.py)
+GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request", "build", "todo", "to-do", "what",
+                         "letter", "digit", "number", "word", "shape", "character", "objective"})
 PLACE_LABELS = frozenset({"where", "place", "position", "location", "placement", "spot", "anchor", "positioning"})
 PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
                         "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago",

@@ -73,8 +73,10 @@ def markdown(words: list[Word]) -> list[Word]:
                 k += 1
             before = words[j - 1] if j > 0 else None
             after = words[k + 1] if k + 1 < n else None
-            touches_before = before is not None and not before.is_mark and before.end == words[j].start
-            touches_after = after is not None and not after.is_mark and words[k].end == after.start
+            # (a mark between counts as the word it touches: "**Goal:** H", "*robot only*.")
+            touches_before = before is not None and before.norm not in _EMPHASIS_MARKS | {"\n"} \
+                and before.end == words[j].start
+            touches_after = after is not None and after.norm not in _EMPHASIS_MARKS and words[k].end == after.start
             if touches_before != touches_after:
                 continue  # emphasis around words
         out.append(w)

@@ -26,6 +26,7 @@ from .lexicon import (
     NUMBER_WORDS,
     OTHER_MACHINES,
     PHRASES,
+    GOAL_LABELS,
     PLACE_LABELS,
     TITLES,
     UP_DOWN,
@@ -55,8 +56,10 @@ _PLACE_PREPS = frozenset({"at", "in", "on", "against", "along", "by", "next", "i
 _WRITING_FROM = frozenset({"on", "from", "because", "regarding", "about", "as", "with"})  # a letter's opening
 # A line that opens with a capitalised word starts a statement of its own ("Dr. Okafor\nSent from my phone"); not a
 # lone capital, which may be the glyph ("build the letter\nL").
-_NEW_LINE_STATEMENT = re.compile(r"[ \t]*[A-Z][a-z]+\b")
-_LABEL_LINE = re.compile(r"^[ \t]*[^\W\d_][\w '-]{0,24}:", re.MULTILINE)  # "glyph: T", "human max: 3"
+# (after the marks a chat's markdown opens a line with: "**Human max:** 3", "- Glyph: T", "## Goal")
+_LINE_OPENING = r"[ \t]*(?:[*_#>~`-]+[ \t]*)?"
+_NEW_LINE_STATEMENT = re.compile(_LINE_OPENING + r"[A-Z][a-z]+\b")
+_LABEL_LINE = re.compile(r"^" + _LINE_OPENING + r"[^\W\d_][\w '-]{0,24}:", re.MULTILINE)  # "glyph: T", "human max: 3"
 
 
 def _label_breaks(text: str) -> list[int]:
@@ -377,6 +380,9 @@ def tokenise(text: str) -> list[Word]:
                                                                           and out[i + 2].norm == "to")
                 or out[i + 1].concept is C.CENTRED):
             w.concept = C.FILLER  # "right at the top", "right in the middle": exactly there, not the right side
+        elif w.concept is C.UNKNOWN and w.norm in GOAL_LABELS and (i == 0 or out[i - 1].is_mark) \
+                and i + 1 < len(out) and out[i + 1].norm == ":":
+            w.concept = C.FILLER  # "Goal: ...", "Target: ...": a form's label for what to build (goal.py claims it)
         elif w.norm in ("right", "alright", "okay", "ok") and (i == 0 or out[i - 1].is_mark) and i + 1 < len(out) \
                 and (out[i + 1].is_mark or out[i + 1].norm in ("then", "so", "let's", "lets")) \
                 and not (i > 1 and out[i - 1].norm == ":" and out[i - 2].norm in PLACE_LABELS):  # "where: right"
