@@ -388,3 +388,34 @@ def test_a_letter_opening_and_a_mail_footer_ask_nothing(mission):
 def test_a_form_filled_in_line_by_line(mission, means):
     # issue 20 round 17: a line written as a label and its value is a statement of its own
     assert meaning(mission) == means
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(REQUESTS), st.sampled_from([
+    "My son Max is 7 and he loves robots.", "Our daughter Grace is 6.", "My nephew Tom turned 9 yesterday.",
+    "so funny story, my cat knocked over 5 mugs this morning lol.", "true story: my dog ate 3 of my pens haha.",
+    "My niece Ella is 8 and wants to be an engineer."]), st.booleans())
+def test_a_story_with_a_number_or_a_name_that_is_a_word_makes_no_rule(request, story, before):
+    # issue 20 round 19: an age, a count of mugs, 'Max' as a boy's name: the story's, never a limit nor a question
+    said, means = request
+    mission = f"{story} {said}." if before else f"{said}. {story}"
+    assert meaning(mission) == means, mission
+
+
+@pytest.mark.parametrize("sign_off", ["Thanks, Leo", "Cheers, Max", "Best,\nAnna", "thx - Sam", "Kind regards, Jo Smith"])
+def test_a_name_that_signs_off_is_the_writers(sign_off):
+    # issue 20 round 19: the name after 'Thanks,' ends the message; with nothing named to build, what is asked
+    assert meaning(f"Build an H please. {sign_off}") == ["build the letter H"]
+    assert question(f"Could you build something nice? {sign_off}").startswith("What should I build")
+
+
+@pytest.mark.parametrize("mission", ["You can build some letter? Which one you like, I don't know.",
+                                     "Build a letter for me, no idea which", "Make a digit, dunno which"])
+def test_i_dont_know_which_is_asked_back(mission):
+    # issue 20 round 19: "I don't know" says the request is not settled: asked, never refused
+    assert question(mission).startswith("Which")
+
+
+def test_i_dont_know_beside_a_glyph_is_asked_not_planned():
+    assert "decided" in question("Build an L, I don't know, maybe in red")
+    assert meaning("I don't know how this works, but build an L") == ["build the letter L"]

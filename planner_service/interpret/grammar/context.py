@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from .lexicon import (
     APOLOGIES,
+    NOT_KNOWN,
     DRAWING_STYLES,
     PAST_WORDS,
     POLITE_WORDS,
@@ -190,8 +191,10 @@ def undecided(w: Word, words: list[Word]) -> bool:
     k = w.pos if 0 <= w.pos < len(words) and words[w.pos] is w else next((n for n, x in enumerate(words) if x is w), -1)
     nxt = words[k + 1] if 0 <= k < len(words) - 1 else None
     after = words[k + 2] if 0 <= k < len(words) - 2 else None
-    return w.concept is C.NEG and nxt is not None and nxt.norm in ("sure", "decided", "certain") \
-        and (after is None or after.is_mark or after.norm in UNDECIDED_AFTER)
+    if w.concept is C.NEG and nxt is not None and nxt.norm == "idea" and w.norm == "no":
+        return after is None or after.is_mark or after.norm in UNDECIDED_AFTER  # "no idea which"
+    return w.concept is C.NEG and nxt is not None and nxt.norm in NOT_KNOWN and nxt.norm != "idea" \
+        and (after is None or after.is_mark or after.norm in UNDECIDED_AFTER)  # "not sure yet", "I don't know"
 
 
 def _introduction(content: list[Word]) -> bool:

@@ -377,6 +377,8 @@ _WORDS: dict[C, list[str]] = {
         *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
         "merci", "gracias", "grazie", "danke", "bitte", "obrigado", "obrigada", "prego", "tack", "arigato",
         "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified", "sorry", "oops", "whoops",
+        # a story announced or laughed at in a chat ("so funny story, ...", "... lol")
+        "story", "stories", "anecdote", "lol", "lmao", "rofl", "haha", "hahaha", "hehe", "omg",
     ],
     C.STOP: ["as", "so", "than", "up", "down", "about", "which", "who", "whom", "what", "where", "there", "here",
              "also", "still", "even", "yet", "own", "way", "such", "other", "another", "same", "both", "either",
@@ -476,7 +478,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "are up to you": (C.FILLER, None), "don't care": (C.FILLER, None), "do not care": (C.FILLER, None),
     "no rush": (C.FILLER, None), "no hurry": (C.FILLER, None), "no pressure": (C.FILLER, None),
     "no worries": (C.FILLER, None), "no problem": (C.FILLER, None), "nothing fancy": (C.FILLER, None),
-    "long story short": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
+    "long story short": (C.FILLER, None), "funny story": (C.FILLER, None), "true story": (C.FILLER, None),
+    "fun fact": (C.FILLER, None), "quick story": (C.FILLER, None), "story time": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
     "have a good day": (C.FILLER, None), "long day": (C.FILLER, None), "busy day": (C.FILLER, None),
     "i mean to say": (C.CORRECT, None), "i should say": (C.CORRECT, None), "i should have said": (C.CORRECT, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
@@ -903,8 +906,18 @@ TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "
                         "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
                         "earlier", "lately", "recently", "soon"})
 # The writer has not settled what to ask (meaning.py): asked back, never planned on a guess
-UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "can't decide", "cannot decide", "haven't decided",
+UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "dunno", "can't decide", "cannot decide", "haven't decided",
                        "not decided", "torn between"})
+NOT_KNOWN = frozenset({"sure", "decided", "certain", "know", "idea"})  # after a 'not': "I don't know", "no idea"
+# Who a story is about, said with a name after it ("my son Max is 7"): the name is a person of the story, even when
+# it is a word of the lexicon ('Max' is no limit there) (tokens.py)
+KIN_NOUNS = frozenset({"son", "daughter", "kid", "kids", "child", "children", "nephew", "niece", "grandson",
+                       "granddaughter", "grandkid", "brother", "sister", "cousin", "friend", "boy", "girl", "baby",
+                       "toddler", "husband", "wife", "partner", "dog", "cat", "neighbour", "neighbor", "student",
+                       "pupil", "boss", "mum", "mom", "dad", "father", "mother", "uncle", "aunt"})
+# Words that sign a message off; a capitalised name after them and a comma ends the message ("Thanks, Leo")
+SIGN_OFFS = frozenset({"thanks", "thank", "thx", "ty", "cheers", "regards", "best", "best regards", "kind regards",
+                       "warm regards", "sincerely", "love", "yours", "tia", "ta", "bye", "later", "xx", "xoxo"})
 UNDECIDED_AFTER = frozenset({"which", "yet", "whether", "if", "what", "about", "between", "one", "now", "anymore"})
 # A label before ':' that names what to build ("Goal: H", "**Target:** the letter T", "Glyph: 7") (goal.py)
 GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request", "build", "todo", "to-do", "what",

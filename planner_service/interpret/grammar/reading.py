@@ -213,7 +213,7 @@ class Reading:
         before = self.words[words[0].pos - 1] if words[0].pos > 0 else None
         if before is not None and not before.is_mark and before.concept in (C.AND, C.THEN):
             return False  # "..., and make coffee"
-        verb_seen = subject = False
+        verb_seen = subject = someone = False
         for i, w in enumerate(words):
             if w.concept in (C.AND, C.THEN) and not w.is_mark and i == 0:
                 return False
@@ -221,7 +221,9 @@ class Reading:
                 or (w.concept is C.BE and not verb_seen and any(x.concept in (C.HUMAN, C.ROBOT) for x in words[:i]))
             # ("the person at the table is new": an agent is the subject of a statement about them)
             if i > 0 and words[i - 1].norm in SUBJECT_POSSESSIVES and w.concept in (C.FILLER, C.UNKNOWN) and not verb_seen:
-                subject = True  # "My daughter is learning ...", "Our kids love ...": a noun, the statement's subject
+                subject = someone = True  # "My daughter is learning ...", "Our kids love ...": a noun, the subject
+            elif w.concept is C.WANT and not w.used and someone:
+                verb_seen = False  # "my niece wants to be an engineer": what someone else wants, told, not asked
             elif w.concept in (C.BUILD, C.SPELL, C.WANT) and not w.used:
                 verb_seen = True
             elif w.concept in (C.DO, C.GIVE, C.USE) and not w.used:

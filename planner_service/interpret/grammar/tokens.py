@@ -27,7 +27,9 @@ from .lexicon import (
     OTHER_MACHINES,
     PHRASES,
     GOAL_LABELS,
+    KIN_NOUNS,
     PLACE_LABELS,
+    SIGN_OFFS,
     TITLES,
     UP_DOWN,
     C,
@@ -426,7 +428,40 @@ def tokenise(text: str) -> list[Word]:
             _read_as(w, meant)  # "only use blu blocks", "a T in blu"
     out = _up_and_down_as_places(out)
     _glyph_kind_said(out)
+    _names_of_people(out)
     return out
+
+
+_NAME_CONCEPTS = (C.UNKNOWN, C.FILLER, C.LIMIT)  # what a capitalised name may also be ('Max', 'Will', 'Grace')
+
+
+def _a_name(w: Word) -> bool:
+    return w.kind == "word" and len(w.text) > 1 and w.text[:1].isupper() and not w.upper and not w.is_letter \
+        and w.concept in _NAME_CONCEPTS and w.said is None
+
+
+def _names_of_people(words: list[Word]) -> None:
+    """A capitalised name right after a noun for someone of a story ('my son Max is 7', 'our dog Rex'), and the name
+    that signs a message off ('Thanks, Leo', 'Cheers,\nMax'): a person of the story, never a word of the lexicon
+    ('Max' is no limit there) nor a request (lexicon KIN_NOUNS, SIGN_OFFS)."""
+    for i, w in enumerate(words):
+        if i > 0 and words[i - 1].norm in KIN_NOUNS and _a_name(w):
+            w.concept, w.value = C.UNKNOWN, None  # "my son Max": a name
+    last = len(words) - 1
+    while last >= 0 and words[last].is_mark:
+        last -= 1
+    first = last
+    while first > 0 and first > last - 2 and _a_name(words[first - 1]):
+        first -= 1  # "Thanks, Leo Martins"
+    if last < 0 or not _a_name(words[last]) or first < 2:
+        return
+    mark, signed = words[first - 1], words[first - 2]
+    if mark.is_mark and mark.norm in (",", "\n", "-", "—") and not signed.is_mark \
+            and (signed.norm in SIGN_OFFS or signed.norm.split(" ")[-1] in SIGN_OFFS):
+        for w in words[first:last + 1]:
+            w.concept, w.value = C.FILLER, None  # the writer's name, which signs the message off
+        if signed.concept is C.UNKNOWN:
+            signed.concept = C.FILLER  # "Best, Anna"
 
 
 _SIDES = {"left": "x", "right": "x", "top": "y", "bottom": "y"}
