@@ -9,6 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from readings import meaning, question
 
+from planner_service.interpret.grammar import parse_mission
+
 COUNTS = {"two": 2, "2": 2, "three": 3, "a pair of": 2, "a couple of": 2}
 
 
@@ -86,3 +88,39 @@ def test_a_second_glyph_put_beside_the_first_makes_one_word(mission, word):
                                             ("Build a 1 (the letter)", "build the letter I")])
 def test_an_aside_that_says_the_glyphs_kind_confirms_it_or_makes_it_its_lookalike(mission, means):
     assert meaning(mission)[0] == means
+
+
+@pytest.mark.parametrize("mission, text", [
+    ("Build the letter L twice, side by side.", "LL"),
+    ("Build an H three times in a row", "HHH"),
+    ("Make the T 2 times next to each other", "TT"),
+    ("Build an O twice, as one word", "OO"),
+])
+def test_a_glyph_said_again_and_again_side_by_side_is_the_word(mission, text):
+    # issue 20 round 19: 'twice' after the glyph counts it, it is no scale
+    spec = parse_mission(mission)
+    assert spec.goal.text == text and spec.goal.scale is None and not spec.ignored, (mission, spec.understood())
+
+
+@pytest.mark.parametrize("mission", ["Build the letter L twice", "Make an E two times", "Spell HI twice",
+                                     "Build a 7 three times"])
+def test_a_glyph_said_again_and_again_alone_is_asked(mission):
+    # one of it, or that many side by side? never a scale planned past
+    assert "do you mean" in question(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build an L twice as big", "Build a T at twice the size",
+                                     "Make an H three times the size", "Build an L, twice the normal size"])
+def test_twice_as_big_is_still_the_size(mission):
+    assert parse_mission(mission).goal.scale in (2, 3)
+
+
+@pytest.mark.parametrize("mission, text", [("Build the year 2024.", "2024"), ("Could you make the year 1999 in red", "1999"),
+                                           ("Spell the year 2025 please", "2025")])
+def test_a_year_is_its_digits(mission, text):
+    # issue 20 round 19: "the year 2024" names the number to build
+    assert parse_mission(mission).goal.text == text
+
+
+def test_a_year_in_a_story_is_no_goal():
+    assert meaning("Last year we built an L. Build a T") == ["build the letter T"]

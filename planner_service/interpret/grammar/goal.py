@@ -533,7 +533,53 @@ def find_goal(words: list[Word]) -> GoalFinding:
             return found
         found.text = text
         found.question = None
+        _repeated(words, found, next(claim for t, claim in chosen if t == text))
     return found
+
+
+_SIZE_AFTER = ("as", "the", "size", "bigger", "larger", "taller", "smaller", "scale", "scaled", "over")
+
+
+def _repeated(words: list[Word], found: GoalFinding, claim: list[Word]) -> None:
+    """'the letter L twice, side by side', 'an H three times in a row': the glyph said again and again after it is
+    named, the word of it that many times; with no 'side by side', one of it or several is asked, as 'two Ls' is
+    ('twice as big', 'twice the size' are its size, read by the size rule)."""
+    k = max(x.pos for x in claim) + 1
+    while k < len(words) and words[k].used and not words[k].is_mark:
+        k += 1
+    if k >= len(words) or words[k].used:
+        return
+    said = [words[k]]
+    if words[k].concept is C.TIMES and words[k].norm in ("twice", "thrice"):
+        n = int(words[k].value)
+    elif words[k].concept is C.NUMBER and isinstance(words[k].value, int) and 2 <= words[k].value <= MAX_TEXT \
+            and k + 1 < len(words) and words[k + 1].norm in ("times", "x"):
+        n, said = words[k].value, words[k:k + 2]
+    else:
+        return
+    after = words[k + len(said)] if k + len(said) < len(words) else None
+    if after is not None and not after.is_mark and (after.norm in _SIZE_AFTER or after.concept in (C.BIG, C.SMALL,
+                                                                                                   C.TALL, C.SCALE)):
+        return  # "twice as big", "three times the size"
+    glyph = found.text or ""
+    joined = [w for w in words if w.concept is C.JOINED and not w.used]
+    if joined and len(glyph) * n <= MAX_TEXT and " " not in glyph:
+        found.text = glyph * n
+        for x in [*said, *joined]:
+            x.used = True
+        return
+    shown = " ".join(x.text for x in said)
+    if len(glyph) == 1:
+        article = "an" if glyph in "AEFHILMNORSX8" else "a"
+        found.question = (f"'{glyph} {shown}': do you mean {n} {glyph}s side by side, as the word {glyph * n}, or one "
+                          f"{glyph}? Say 'Spell {glyph * n}' or 'Build {article} {glyph}'.")
+    else:
+        found.question = (f"'{glyph} {shown}': do you mean the word {glyph} {n} times, as '{' '.join([glyph] * n)}', or "
+                          f"once? Say 'Spell {' '.join([glyph] * n)}' or 'Spell {glyph}'.")
+    found.text = None
+    found.asked = said
+    for x in said:
+        x.used = True
 
 
 def _beside(words: list[Word], named: list[tuple[str, list[Word]]]) -> tuple[str, list[Word]] | None:

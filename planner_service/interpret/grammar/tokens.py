@@ -409,6 +409,9 @@ def tokenise(text: str) -> list[Word]:
                 and out[i - 1].kind == "word" and not out[i - 1].is_letter and out[i - 1].read_as is None \
                 and out[i - 2].concept is C.DET and out[i - 1].norm not in MACHINE_ADJECTIVES:
             w.concept, w.value = C.FILLER, None  # "the coffee machine is broken": another machine, not the arm
+        elif w.norm in ("year", "years") and i > 0 and out[i - 1].concept is C.DET and i + 1 < len(out) \
+                and out[i + 1].kind == "number" and isinstance(out[i + 1].value, int) and out[i + 1].value >= 0:
+            w.concept = C.DIGIT  # "Build the year 2024": the number named as a year, drawn as its digits
         elif w.is_mark and w.text in GOES_TO_SIGNS and 0 < i < len(out) - 1:
             out[i] = _sign_between(out, i)  # "corners → human", "bottom row = person", "limit human=3"
         elif w.norm in UP_DOWN and w.concept is C.STOP and i + 1 < len(out) and out[i + 1].concept is C.PART \
