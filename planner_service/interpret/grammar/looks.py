@@ -191,7 +191,7 @@ def _tail(items: list[Item], i: int) -> list[Item]:
       Example("Build a T at scale 2", ("build the letter T", "at scale 2")),
       Example("Build a T in the 3x5 font", ("build the letter T", "in the 3x5 font")),
       Example("Build an L as big as possible", ("build the letter L",)),
-      priority=130, needs=(C.SMALL, C.BIG, C.TALL, C.FONT, C.SCALE, C.TIMES))
+      priority=130, needs=(C.SMALL, C.BIG, C.TALL, C.FONT, C.SCALE, C.TIMES, Count))
 def size(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -229,6 +229,26 @@ def size(clause: Clause, r: Reading) -> None:
         elif isinstance(item, Count) and not item.used and item.noun in ("blocks", "cells", None) and i + 1 < len(items) \
                 and is_(items[i + 1], C.TALL) and items[i + 1].norm in ("tall", "high", "height"):
             _height(r, item, items[i + 1])
+        elif isinstance(item, Count) and not item.used and item.noun is None and (said := _times_the_size(items, i)):
+            # "three times the size", "four times as big": the scale, as 'twice as big' is
+            if r.number(item.value, "scale", r.source(item)):
+                r.size["scale"] = int(item.value)
+            r.claim(item, *said)
+
+
+def _times_the_size(items: list[Item], i: int) -> list[Item]:
+    """The words after a count at i that make it a factor of the size ('times the size', 'times as big', 'times
+    bigger'); [] when none."""
+    said = items[i + 1:i + 4]
+    if not said or not is_(said[0], C.UNKNOWN, C.FILLER) or said[0].norm != "times":
+        return []
+    nxt = said[1] if len(said) > 1 else None
+    if is_(nxt, C.BIG, C.TALL):
+        return said[:2]  # "three times bigger"
+    if is_(nxt, C.STOP, C.DET) and nxt.norm in ("as", "the") and len(said) > 2 and (
+            is_(said[2], C.BIG, C.TALL, C.SCALE) or isinstance(said[2], Word) and said[2].norm in ("size", "height")):
+        return said[:3]  # "three times as big", "four times the size"
+    return []
 
 
 def _height(r: Reading, count: Count, *items: Item) -> None:
