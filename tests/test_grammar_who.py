@@ -286,3 +286,33 @@ def test_every_agent_said_as_a_pronoun_takes_part(mission):
     # "all of them work on it" is the team, as "both agents work" is: never a part of the glyph, never planned past
     spec = parse_mission(mission)
     assert spec.meaning()[1:] == ["balance the work"] and not spec.ignored, mission
+
+
+@pytest.mark.parametrize("mission", [
+    "Build an O with both the person and the robot placing blocks.",
+    "Build an O with the robot and the human working on it",
+    "Make an E with both the arm and the person helping",
+    "Build a T with the human and the robot building it",
+    "Can you all help build an H?", "you all help build an H", "Build a 7, and could you both work on it",
+])
+def test_both_named_at_work_take_part(mission):
+    # issue 20 round 19: 'with both the person and the robot placing blocks', 'you all help': every agent has a share
+    spec = parse_mission(mission)
+    assert spec.meaning()[1:] == ["balance the work"] and not spec.ignored, (mission, spec.understood())
+
+
+def test_both_named_with_a_part_each_is_no_share():
+    assert "balance the work" not in (parse_mission("Build an L with the person and the robot placing the corners")
+                                      .understood())
+
+
+@pytest.mark.parametrize("mission, team", [
+    ("Build the letter O with the three robots and the person.", "with 1 person and 3 arms"),
+    ("Build an O with the person and the two robots", "with 1 person and 2 arms"),
+    ("Build an L using 2 arms and a human", "with 1 person and 2 arms"),
+    ("Make a U with the robot and 2 people", "with 2 people and 1 arm"),
+])
+def test_a_team_counted_and_an_agent_named_beside_it(mission, team):
+    # issue 20 round 19: "the three robots and the person": one person beside the count of robots, never asked
+    spec = parse_mission(mission)
+    assert spec.meaning()[1:] == [team] and not spec.ignored, (mission, spec.understood())

@@ -278,6 +278,11 @@ def _everyone(words: list[Word], i: int) -> bool:
     """'all of them work on it', 'all of you should help': the agents, each taking part, not every part of the
     glyph (a verb of doing or a modal follows; 'place all of them' has the parts after its verb)."""
     norms = [w.norm for w in words[i:i + 3]]
+    before = words[i - 1].norm if i > 0 else ""
+    if norms[:1] in (["all"], ["both"]) and (before in ("you", "them", "us") or before.endswith(" you")) \
+            and i + 1 < len(words):
+        after = words[i + 1]  # "you all help", "can you both work on it": the agents addressed, each taking part
+        return after.concept in (C.MODAL, C.DO, C.BUILD, C.HELP, C.JOIN) or after.norm.split(" ")[0] in WORK_VERBS
     if norms[:1] == ["all of them"]:
         end = i + 1  # (one phrase in the lexicon)
     elif norms[:2] == ["all", "of"] and len(norms) == 3 and norms[2] in ("them", "you", "us"):

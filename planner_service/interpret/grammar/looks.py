@@ -511,7 +511,8 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
 
 def _after_them(items: list[Item], k: int) -> bool:
     """'them both', 'you all': the quantifier after the pronoun for the agents."""
-    return k > 0 and is_(items[k - 1], C.PRON) and items[k - 1].norm in ("them", "you", "us")
+    return k > 0 and (is_(items[k - 1], C.PRON) and items[k - 1].norm in ("them", "you", "us")
+                      or is_(items[k - 1], C.FILLER) and items[k - 1].norm.endswith(" you"))  # ("can you all help")
 
 
 def _team_noun(items: list[Item], k: int) -> bool:
@@ -528,10 +529,34 @@ def _with_both(r: Reading, items: list[Item]) -> None:
                 and not a.used and not b.used and a.kind and b.kind and a.kind != b.kind):
             continue
         after = items[k + 3] if k + 3 < len(items) else None
-        if after is None or isinstance(after, Word) and (after.is_mark or after.concept in (C.FILLER, C.STOP)):
+        working = _working(items, k + 3)
+        if after is None or isinstance(after, Word) and (after.is_mark or after.concept in (C.FILLER, C.STOP)) \
+                or working:
+            # "using both the person and the robot", "with both the person and the robot placing blocks"
             r.objective["balance"] = 1.0
-            r.claim(items[k - 1 - len(both)], *both, a, joint, b)  # "using both the person and the robot"
+            r.claim(items[k - 1 - len(both)], *both, a, joint, b, *working)
         return
+
+
+def _working(items: list[Item], k: int) -> list[Item]:
+    """'placing blocks', 'working on it', 'helping', 'building the O': a verb of the work in -ing after the agents
+    named as the goal's company, with nothing more said of what each does; the words, or [] when other words follow
+    (a part, a count: "with the robot placing the corners" is an assignment)."""
+    verb = items[k] if k < len(items) else None
+    if not (isinstance(verb, Word) and not verb.used and verb.norm.split(" ")[0].endswith("ing")
+            and (verb.concept in (C.DO, C.BUILD, C.HELP, C.JOIN, C.USE) or verb.norm.split(" ")[0] in WORK_VERBS)):
+        return []
+    said = [verb]
+    for x in items[k + 1:k + 4]:
+        if isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP)):
+            break
+        if isinstance(x, Part) and x.head == "cell" and not x.named_beyond_cells or isinstance(x, GlyphRef) \
+                or isinstance(x, Word) and (x.concept in (C.PRON, C.DET, C.PREP) and x.norm in ("it", "on", "the", "them")
+                                            or x.used):
+            said.append(x)
+            continue
+        return []  # "placing the corners", "placing at most 3": who does what, another rule
+    return [x for x in said if not (isinstance(x, Word) and x.used)]
 
 
 def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:

@@ -59,15 +59,46 @@ def team(clause: Clause, r: Reading) -> None:
                 # "using only the two robots", "with just the two people": that kind places every block ('only one
                 # person' counts the team)
                 r.add(AssignRule(agent_kind=item.noun, selector=Selector(), mode="only"), *only)
+            led = is_(before, C.WITH, C.USE) or is_(before, C.DET) and i > 1 and is_(items[i - 2], C.WITH, C.USE)
             r.claim(item, before if is_(before, C.WITH, C.USE, C.ONLY) else None)
             joint = items[i + 1] if i + 1 < len(items) else None
             other = items[i + 2] if i + 2 < len(items) else None
-            if item.words[0].norm in ("both", "all") and is_(joint, C.AND) and isinstance(other, Agent) \
-                    and not other.used and other.kind != item.noun and other.id is None:
-                # "with both arms and the person": every agent named takes part (the workload-balance term)
-                r.team.setdefault(other.kind, 1)
-                r.objective["balance"] = 1.0
-                r.claim(joint, other)
+            if is_(joint, C.AND) and isinstance(other, Agent) and not other.used and other.kind != item.noun \
+                    and other.id is None and not other.me:
+                if item.words[0].norm in ("both", "all"):
+                    # "with both arms and the person": every agent named takes part (the workload-balance term)
+                    r.team.setdefault(other.kind, 1)
+                    r.objective["balance"] = 1.0
+                    r.claim(joint, other)
+                elif led:
+                    # "with the three robots and the person": the team, one of the kind named without a count
+                    r.team.setdefault(other.kind, 1)
+                    r.claim(joint, other, *items[max(0, i - 2):i])
+            elif (first := _agent_before(items, i)) is not None and first.kind != item.noun:
+                # "with the person and the three robots"
+                r.team.setdefault(first.kind, 1)
+                r.claim(*items[max(0, _index(items, first) - 2):i])
+
+
+def _index(items: list[Item], x: Item) -> int:
+    return next(k for k, y in enumerate(items) if y is x)
+
+
+def _agent_before(items: list[Item], i: int) -> Agent | None:
+    """'with the person and (the) three robots': an agent with no count named before the team's count at i, after
+    'with' or 'using', joined to it by 'and'; None if none."""
+    k = i - 1
+    if k >= 0 and is_(items[k], C.DET):
+        k -= 1
+    if not (k >= 1 and is_(items[k], C.AND)):
+        return None
+    agent = items[k - 1]
+    if not (isinstance(agent, Agent) and not agent.used and agent.kind and agent.id is None and not agent.me):
+        return None
+    j = k - 2
+    if j >= 0 and is_(items[j], C.DET):
+        j -= 1
+    return agent if j >= 0 and is_(items[j], C.WITH, C.USE) else None
 
 
 def _only_the(items: list[Item], i: int) -> list[Item] | None:
