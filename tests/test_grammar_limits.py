@@ -294,3 +294,23 @@ def test_an_agent_that_keeps_its_own_count_under_a_number_is_limited(mission, li
 def test_a_time_said_as_a_fragment_of_its_own_is_the_time_limit(mission, seconds):
     spec = parse_mission(mission)
     assert f"everything done within {seconds} s" in spec.meaning() and not spec.ignored, mission
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build a U, with the person placing the bottom row and at most 4 blocks in total",
+     ["build the letter U", "the human places at most 4 blocks", "the human places the bottom row"]),
+    ("Build an L, the robot does the corners and no more than 6 blocks",
+     ["build the letter L", "the robot places at most 6 blocks", "the robot places the corners"]),
+    ("Build an E; the human places the stem and fewer than 5 blocks overall",
+     ["build the letter E", "the human places at most 4 blocks", "the human places the stem"]),
+])
+def test_a_limit_joined_to_the_part_an_agent_places(mission, means):
+    # issue 20 round 19: "... placing the bottom row and at most 4 blocks in total": the same agent's limit
+    spec = parse_mission(mission)
+    assert spec.meaning() == means and not spec.ignored, (mission, spec.understood())
+
+
+@pytest.mark.parametrize("tail", ["in total", "overall", "in all", "altogether"])
+def test_in_total_after_a_limit_is_part_of_it(tail):
+    spec = parse_mission(f"Build a U; the person places at most 4 blocks {tail}")
+    assert spec.meaning() == ["build the letter U", "the human places at most 4 blocks"] and not spec.ignored

@@ -125,3 +125,18 @@ def test_a_sweep_that_names_the_row_or_column_it_starts_from(mission, sweep):
 def test_after_joined_by_and_is_the_next_step_of_the_order(mission, means):
     # issue 20 round 19: "begin with X and after Y" is X then Y, as "first X, after Y" is
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an L at the bottom left, the human places the bottom row, vertical stroke first, all done within 5 minutes.",
+     ["build the letter L", "anchored bottom left", "the human places the bottom row", "everything done within 300 s",
+      "the vertical strokes first"]),
+    ("Build an L, the human places the bottom row, the stem first",
+     ["build the letter L", "the human places the bottom row", "the stem first"]),
+    ("Build a T, the robot does the stem, the top bar last",
+     ["build the letter T", "the robot places the stem", "the top bar last"]),
+])
+def test_an_order_after_a_comma_is_its_own_statement(mission, means):
+    # issue 20 round 19: 'the human places the bottom row, vertical stroke first' is no list of two parts for the
+    # human first: the order is a statement of its own
+    assert meaning(mission) == means

@@ -104,9 +104,11 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         after = items[i + 1] if i + 1 < len(items) else None
         # "the stem, the foot": a list; but "blue corners, the rest doesn't matter": a statement of its own
         predicate_after = i + 2 < len(items) and isinstance(items[i + 2], Word) and items[i + 2].concept in (C.NEG,)
+        # "the human places the bottom row, the stem first": an order of its own after a statement with its verb
+        own_order = verb_seen and isinstance(after, Part) and i + 2 < len(items) and is_(items[i + 2], C.FIRST, C.LAST)
         listed = isinstance(before, Part) and (isinstance(after, Part) or isinstance(after, Word)
                                                and after.concept is C.ONLY and after.value == "else") \
-            and not predicate_after  # "the stem, the foot"; "the stem, nothing else"
+            and not predicate_after and not own_order  # "the stem, the foot"; "the stem, nothing else"
         letters = isinstance(before, Word) and isinstance(after, Word) and before.is_letter and after.is_letter
         # "First, lay the foot", "Before anything else, the bottom row": the order word opens this statement
         opener = isinstance(before, Word) and before.concept in (C.FIRST, C.THEN, C.LAST) and not before.used \

@@ -559,6 +559,8 @@ def limit(clause: Clause, r: Reading) -> None:
             continue
         elif is_(item, C.ATLEAST) and _some_of_us(r, items, i):
             continue
+        elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and _and_limit(r, items, i):
+            continue
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
             count = items[i + 1] if i + 1 < len(items) else None
@@ -903,7 +905,50 @@ def _cap(r: Reading, agent: Agent, count: Count, *, fewer: bool, words: list[Ite
     if not r.number(value, "blocks", r.source(count)):
         count.claim()
         return
-    r.add(MaxBlocksRule(**agent.who(), max_blocks=int(value)), agent, *words, count)
+    r.add(MaxBlocksRule(**agent.who(), max_blocks=int(value)), agent, *words, count, *_in_total(r, count))
+
+
+_TOTAL = ("total", "overall", "altogether", "combined")
+
+
+def _in_total(r: Reading, count: Count) -> list[Word]:
+    """'at most 4 blocks in total', '3 blocks overall', 'in all': the limit counts every block of the agent, as a
+    limit does; the words that say so."""
+    k = count.words[-1].pos + 1
+    w = r.words[k] if k < len(r.words) else None
+    nxt = r.words[k + 1] if k + 1 < len(r.words) else None
+    if w is not None and not w.used and w.norm in _TOTAL:
+        return [w]
+    if w is not None and nxt is not None and not w.used and not nxt.used and w.norm == "in" \
+            and nxt.norm in ("total", "all"):
+        return [w, nxt]
+    return []
+
+
+def _and_limit(r: Reading, items: list[Item], i: int) -> bool:
+    """'with the person placing the bottom row and at most 4 blocks in total', 'the robot does the corners and no more
+    than 6 blocks': a limit joined by 'and' to the part an agent places, the same agent's (the part is left to the
+    assignment, which reads it after)."""
+    count = items[i + 1] if i + 1 < len(items) else None
+    if not (isinstance(count, Count) and count.noun in ("blocks", None) and not count.used and i >= 3
+            and is_(items[i - 1], C.AND) and isinstance(items[i - 2], Part) and not items[i - 2].used):
+        return False
+    for k in range(i - 3, max(-1, i - 3 - LOOK), -1):
+        agent = items[k]
+        if isinstance(agent, Agent) and not agent.used:
+            pred = predicate(items, k + 1, (C.DO,))
+            j = skip(items, pred.end, C.DET, limit=1)
+            if pred.verb is None or pred.neg or j != i - 2:
+                return False
+            value = count.value - 1 if items[i].concept is C.FEWER else count.value
+            if r.number(value, "blocks", r.source(count)):
+                tail = _in_total(r, count)
+                r.add(MaxBlocksRule(**agent.who(), max_blocks=int(value)), items[i - 1], items[i], count, *tail,
+                      source=r.source(agent, *pred.words, items[i - 2], items[i], count, *tail))
+            return True
+        if not isinstance(agent, Word) or agent.is_mark:
+            return False
+    return False
 
 
 @rule("most", "who", "the robot does most of the work, mostly the robot",
