@@ -46,6 +46,7 @@ from .context import background
 from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, find_goal
 from .lexicon import C
+from .looks import ON_GRID
 from .meaning import unclaimed_meaning
 from .pronouns import resolve_agents
 from .reading import Reading
@@ -71,7 +72,8 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          "side', 'build the whole L'; with no verb, a capital letter opening the message with what describes it "
          "('T in under a minute'), or after an adjective ('red X in the corner', 'the biggest T you can do')",
          "that letter, digit or word (lower case is drawn as capitals, at most 16 characters)",
-         Example("Build the letter L within the grid", ("build the letter L",), ignored=("within the grid",)),
+         Example("Build the letter L within the grid", ("build the letter L",), ignored=(),
+                 read_as={"within the grid": ON_GRID}),
          Example("Could you build an X for me?", ("build the letter X",)),
          Example("I want an L-shaped figure", ("build the letter L",)),
          Example("Spell HI", ("build the word HI",)),
@@ -348,7 +350,8 @@ def read(text: str, context_text: str | None = None) -> Reading:
     said = [(seg[0].start, span_text(text, _trimmed(seg))) for seg in told if _trimmed(seg)]
     said += [(seg[0].start, span_text(text, seg)) for seg in on_the_clock if seg[0].pos not in in_stories]
     said += [(run[0].start, span_text(text, run)) for run in runs]
-    r.ignored, r.read_as = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0]))), {**corrected, **read_as}
+    r.ignored = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0])))
+    r.read_as = {**corrected, **read_as, **r.said_as}
     return r
 
 

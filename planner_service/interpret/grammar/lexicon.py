@@ -641,9 +641,15 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "for me": (C.FILLER, None), "for us": (C.FILLER, None), "right now": (C.FILLER, None),
     "right away": (C.FILLER, None), "out of blocks": (C.FILLER, None), "with blocks": (C.FILLER, None),
     "with the blocks": (C.FILLER, None), "using blocks": (C.FILLER, None), "using the blocks": (C.FILLER, None),
-    "on the table": (C.FILLER, None), "on the grid": (C.FILLER, None), "any size": (C.FILLER, None), "whatever size": (C.FILLER, None), "in the grid": (C.FILLER, None),
-    "within the grid": (C.FILLER, None), "on the board": (C.FILLER, None), "onto the grid": (C.FILLER, None),
-    "inside the grid": (C.FILLER, None), "into the grid": (C.FILLER, None), "on the table grid": (C.FILLER, None),
+    "any size": (C.FILLER, None), "whatever size": (C.FILLER, None),
+    # the glyph said to be on or inside the grid, where it always is (looks.py: understood, listed as read, no rule)
+    **{f"{where} {the} {surface}": (C.FILLER, "on_grid")
+       for where in ("on", "in", "within", "inside", "onto", "into", "somewhere on", "anywhere on", "somewhere in",
+                     "anywhere in", "somewhere within", "anywhere within", "inside of")
+       for the in ("the", "this", "our", "your")
+       for surface in ("grid", "board", "table", "table grid", "tabletop", "workspace", "mat", "field",
+                       "grid's bounds", "grid bounds", "bounds of the grid", "limits of the grid", "grid area",
+                       "work area")},
     "let me know": (C.FILLER, None), "when you are done": (C.FILLER, None), "when you're done": (C.FILLER, None),
     "when done": (C.FILLER, None), "when finished": (C.FILLER, None), "once you're done": (C.FILLER, None),
     "would be great": (C.FILLER, None), "would be nice": (C.FILLER, None), "that would be great": (C.FILLER, None),

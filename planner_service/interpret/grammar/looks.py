@@ -334,6 +334,33 @@ def anchor(clause: Clause, r: Reading) -> None:
             r.claim(item)
 
 
+ON_GRID = "on the grid, where the glyph always is"
+_BLOCKS_BEFORE = ("blocks", "block", "bricks", "cubes", "pieces", "tiles", "out of blocks", "with blocks",
+                  "with the blocks", "using blocks", "using the blocks")
+
+
+@rule("on-grid", "size", "within the grid, on the table, inside the board, somewhere on the grid",
+      "the glyph is always built on the grid: understood, and said so (read as on the grid), with no rule; said of the "
+      "blocks ('out of blocks on the table') it is where they are, ignored and listed",
+      Example("Build the letter L within the grid", ("build the letter L",), ignored=(),
+              read_as={"within the grid": ON_GRID}),
+      Example("Build a T somewhere on the board", ("build the letter T",), ignored=(),
+              read_as={"somewhere on the board": ON_GRID}),
+      Example("Please build an H out of blocks on the table, thanks", ("build the letter H",),
+              ignored=("Please", "out of blocks on the table", "thanks")),
+      priority=145, needs=(C.FILLER,))
+def on_grid(clause: Clause, r: Reading) -> None:
+    items = clause.items
+    for i, item in enumerate(items):
+        if is_(item, C.FILLER) and item.value == "on_grid":
+            before = next((x for x in reversed(items[:i]) if not (isinstance(x, Word) and x.is_mark)), None)
+            if isinstance(before, Word) and before.norm in _BLOCKS_BEFORE \
+                    or isinstance(before, Part) and before.head == "cell":
+                continue  # "out of blocks on the table": where the blocks are
+            r.claim(item)
+            r.said_as[item.text] = ON_GRID
+
+
 def _placed_part(items: list[Item], i: int) -> list[Item]:
     """A part of the glyph said to lie at a place of the grid ("with its stem in the first column of the grid",
     "the T's bar should lie on the top row of the grid", "its foot along the bottom edge"): the glyph goes

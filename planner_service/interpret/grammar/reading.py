@@ -77,6 +77,7 @@ class Reading:
     rule_keys: set[str] = field(default_factory=set)  # the rules so far, without their words: each once
     last_said: list[tuple[str, int]] = field(default_factory=list)  # ("rules" | "blocks", index): the last clause's
     avoided: list[tuple[str, str]] = field(default_factory=list)  # (anchor, words): "not in the middle"
+    said_as: dict[str, str] = field(default_factory=dict)  # words understood with no rule: "within the grid"
 
     # -- what the rules call -----------------------------------------------------------------------
 
