@@ -45,8 +45,9 @@ def test_the_plan_says_what_was_understood_and_what_was_ignored(capsys):
     code, out = plan(capsys, "Hey, please build the letter L within the grid; the human places the corners, thanks")
     assert code == 0
     assert out["understood"] == ["build the letter L", "the human places the corners",
-                                 "ignored 'Hey', 'please', 'within the grid', 'thanks'"]
-    assert out["spec"]["ignored"] == ["Hey", "please", "within the grid", "thanks"]
+                                 "read 'within the grid' as 'on the grid, where the glyph always is'",
+                                 "ignored 'Hey', 'please', 'thanks'"]
+    assert out["spec"]["ignored"] == ["Hey", "please", "thanks"]  # 'within the grid' is understood (issue 20)
     assert not check_case({"glyph": "L", "kind_for": {"corners": "human"}}, code, out)
 
 

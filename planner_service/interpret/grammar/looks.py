@@ -300,7 +300,7 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an E anywhere except in the top left corner", ("build the letter E", "centred")),
       Example("letter: H; where: bottom", ("build the letter H", "anchored bottom")),
       Example("F / left / robot only", ("build the letter F", "anchored left", "only the robot places blocks")),
-      Example("glyph: T\nanchor: bottom right", ("build the letter T", "anchored bottom right"), ignored=("glyph", "anchor")),
+      Example("glyph: T\nanchor: bottom right", ("build the letter T", "anchored bottom right"), ignored=("anchor",)),
       Example("Build the letter L in the corner left of down", ("build the letter L", "anchored bottom left")),
       priority=140, needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
