@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from .lexicon import (
     APOLOGIES,
-    NOT_KNOWN,
     DRAWING_STYLES,
+    NOT_KNOWN,
     PAST_WORDS,
     POLITE_WORDS,
     PREFER_WORDS,
