@@ -151,7 +151,9 @@ def _to_until(words: list[Word]) -> list[Word]:
     """The words before an 'until' that says when the absence ends ('offline until tomorrow', 'away till Monday'):
     the agent is out now, and the day it comes back says nothing of today."""
     k = next((n for n, w in enumerate(words) if w.norm in UNTIL_WORDS and n > 0), None)
-    return words if k is None or not any(_says_unavailable(words[:k], n) for n in range(k)) else words[:k]
+    if k is None or any(w.concept in (C.PART, C.HUMAN, C.ROBOT, C.END) for w in words[k + 1:]):
+        return words  # "the robot waits until the stem is done": an order, no time it comes back
+    return words[:k] if any(_says_unavailable(words[:k], n) for n in range(k)) else words
 
 
 def until_span(words: list[Word]) -> list[Word]:
