@@ -235,6 +235,7 @@ def test_forgetting_the_place_or_colour_said_takes_it_back(mission, means):
     assert spec.read_as, mission
 
 
-@pytest.mark.parametrize("mission", ["Build an H at the top. Forget the bottom.", "Build an H at the top. Forget the bottom row."])
+@pytest.mark.parametrize("mission", ["Build an H at the top. Forget the bottom.", "Build an H at the top. Forget the bottom row.",
+                                     "Make a T in blue. Never mind the red.", "Make a T. Forget the red."])
 def test_forgetting_what_was_never_said_takes_nothing_back_and_is_asked(mission):
     assert "I'm not sure what" in question(mission)

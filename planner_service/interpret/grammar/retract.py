@@ -136,6 +136,13 @@ def _forget(words: list[Word], i: int, j: int) -> tuple[list[Word], int, str] | 
     old = _before(words, i, kind)
     if old is None or said is not None and said[0] == kind \
             and _text_of(words[m:said[1]]) != _text_of(words[old[0]:old[1]]):
+        if said is not None and said[0] == "colour":
+            # "in blue. Never mind the red": no red was said to take back; the colour is no rule of its own, and the
+            # forgetting, a correction no rule reads, is asked back (meaning.py)
+            for w in words[k:k + said_by]:
+                w.concept = C.CORRECT
+            for w in words[m:said[1]]:
+                w.concept, w.value = C.FILLER, None
         return None  # "at the top. Forget the bottom": not what was said
     first, last = old
     if kind == "colour":
