@@ -162,6 +162,12 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "has a problem", "has problems", "has an issue", "has issues", "having issues", "having problems",
     "has an error", "in an error state", "in error", "throwing errors", "broke down", "has broken down",
     "has a flat battery", "has a bad back", "has the flu", "has a cold", "has covid",
+    # said of today in the future tense: "the robot won't be available today", "the person will not be around"
+    "won't be available", "will not be available", "not be available", "won't be around", "will not be around",
+    "not be around", "isn't around", "not around", "won't be here", "will not be here", "not be here",
+    "won't be working", "will not be working", "not be working", "won't be able to work", "will not be able to work",
+    "not be able to work", "won't be able to help", "can't make it", "cannot make it", "won't make it",
+    "can't be here", "cannot be here", "can't be there", "won't be there", "not be in",
 ))
 
 # Contractions typed without their apostrophe, read as typed with it ("the robot wont work today").
@@ -227,10 +233,15 @@ LETTER_NAMES: dict[str, str] = {
     "en": "N", "oh": "O", "pee": "P", "pea": "P", "cue": "Q", "queue": "Q", "ar": "R", "are": "R", "ess": "S",
     "tee": "T", "tea": "T", "you": "U", "yoo": "U", "vee": "V", "double-you": "W", "doubleyou": "W",
     "double-u": "W", "ex": "X", "why": "Y", "wye": "Y", "zed": "Z", "zee": "Z",
+    # as a name sounds, spelt by ear or by dictation ("the letter eks", "an aych", "dubya")
+    "eks": "X", "ecks": "X", "ekks": "X", "aych": "H", "eitch": "H", "aich": "H", "emm": "M", "enn": "N",
+    "arr": "R", "dubya": "W", "dubbya": "W", "kyoo": "Q", "zedd": "Z", "jey": "J", "elle": "L", "yu": "U",
 }
 # Names nobody uses for anything else here: a letter wherever they stand ("build an aitch", "eff, ...").
 PLAIN_LETTER_NAMES = frozenset({"aitch", "haitch", "eff", "el", "ell", "ess", "zed", "double-you", "doubleyou",
-                                "double-u", "wye", "cee", "dee", "vee", "ay", "tee", "ex", "em", "en", "ar"})
+                                "double-u", "wye", "cee", "dee", "vee", "ay", "tee", "ex", "em", "en", "ar",
+                                "eks", "ecks", "ekks", "aych", "eitch", "aich", "emm", "enn", "arr", "dubya",
+                                "dubbya", "kyoo", "zedd"})
 
 
 def _verb(*bases: str) -> list[str]:
@@ -366,6 +377,8 @@ _WORDS: dict[C, list[str]] = {
         *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
         "merci", "gracias", "grazie", "danke", "bitte", "obrigado", "obrigada", "prego", "tack", "arigato",
         "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified", "sorry", "oops", "whoops",
+        # a story announced or laughed at in a chat ("so funny story, ...", "... lol")
+        "story", "stories", "anecdote", "lol", "lmao", "rofl", "haha", "hahaha", "hehe", "omg",
     ],
     C.STOP: ["as", "so", "than", "up", "down", "about", "which", "who", "whom", "what", "where", "there", "here",
              "also", "still", "even", "yet", "own", "way", "such", "other", "another", "same", "both", "either",
@@ -465,7 +478,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "are up to you": (C.FILLER, None), "don't care": (C.FILLER, None), "do not care": (C.FILLER, None),
     "no rush": (C.FILLER, None), "no hurry": (C.FILLER, None), "no pressure": (C.FILLER, None),
     "no worries": (C.FILLER, None), "no problem": (C.FILLER, None), "nothing fancy": (C.FILLER, None),
-    "long story short": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
+    "long story short": (C.FILLER, None), "funny story": (C.FILLER, None), "true story": (C.FILLER, None),
+    "fun fact": (C.FILLER, None), "quick story": (C.FILLER, None), "story time": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
     "have a good day": (C.FILLER, None), "long day": (C.FILLER, None), "busy day": (C.FILLER, None),
     "i mean to say": (C.CORRECT, None), "i should say": (C.CORRECT, None), "i should have said": (C.CORRECT, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
@@ -627,9 +641,15 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "for me": (C.FILLER, None), "for us": (C.FILLER, None), "right now": (C.FILLER, None),
     "right away": (C.FILLER, None), "out of blocks": (C.FILLER, None), "with blocks": (C.FILLER, None),
     "with the blocks": (C.FILLER, None), "using blocks": (C.FILLER, None), "using the blocks": (C.FILLER, None),
-    "on the table": (C.FILLER, None), "on the grid": (C.FILLER, None), "any size": (C.FILLER, None), "whatever size": (C.FILLER, None), "in the grid": (C.FILLER, None),
-    "within the grid": (C.FILLER, None), "on the board": (C.FILLER, None), "onto the grid": (C.FILLER, None),
-    "inside the grid": (C.FILLER, None), "into the grid": (C.FILLER, None), "on the table grid": (C.FILLER, None),
+    "any size": (C.FILLER, None), "whatever size": (C.FILLER, None),
+    # the glyph said to be on or inside the grid, where it always is (looks.py: understood, listed as read, no rule)
+    **{f"{where} {the} {surface}": (C.FILLER, "on_grid")
+       for where in ("on", "in", "within", "inside", "onto", "into", "somewhere on", "anywhere on", "somewhere in",
+                     "anywhere in", "somewhere within", "anywhere within", "inside of")
+       for the in ("the", "this", "our", "your")
+       for surface in ("grid", "board", "table", "table grid", "tabletop", "workspace", "mat", "field",
+                       "grid's bounds", "grid bounds", "bounds of the grid", "limits of the grid", "grid area",
+                       "work area")},
     "let me know": (C.FILLER, None), "when you are done": (C.FILLER, None), "when you're done": (C.FILLER, None),
     "when done": (C.FILLER, None), "when finished": (C.FILLER, None), "once you're done": (C.FILLER, None),
     "would be great": (C.FILLER, None), "would be nice": (C.FILLER, None), "that would be great": (C.FILLER, None),
@@ -868,6 +888,12 @@ GLYPH_PRONOUNS = ("it", "them")  # "make it glow": the glyph, after a verb that 
 STATE_VERBS = frozenset({"is", "are", "was", "'s", "'re", "be", "been", "being", "has", "have", "had", "got", "gone"})
 NOT_TODAY = frozenset({"due", "scheduled", "tomorrow", "later", "soon", "will", "going", "was", "were", "yesterday", "ago",
                        "fixed", "again", "last"})  # not today's state: it will be, or it was and is no more
+# ... unless today is said outright ("the arm will be offline today"): then 'will' and 'going' say today's state
+TODAY_WORDS = frozenset({"today", "now", "tonight", "currently", "atm"})  # also "this morning", "this afternoon"
+FUTURE_MODALS = frozenset({"will", "going"})
+# An absence said to last until a time ("offline until tomorrow", "away till Monday", "off for the rest of the day"):
+# the time is when it ends, so the agent is out now; what follows them is no deadline and no day to come.
+UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
 # After a correction, words that say the order just said is to be reversed ("no, the other way round"): with the
@@ -886,9 +912,22 @@ TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "
                         "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
                         "earlier", "lately", "recently", "soon"})
 # The writer has not settled what to ask (meaning.py): asked back, never planned on a guess
-UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "can't decide", "cannot decide", "haven't decided",
+UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "dunno", "can't decide", "cannot decide", "haven't decided",
                        "not decided", "torn between"})
+NOT_KNOWN = frozenset({"sure", "decided", "certain", "know", "idea"})  # after a 'not': "I don't know", "no idea"
+# Who a story is about, said with a name after it ("my son Max is 7"): the name is a person of the story, even when
+# it is a word of the lexicon ('Max' is no limit there) (tokens.py)
+KIN_NOUNS = frozenset({"son", "daughter", "kid", "kids", "child", "children", "nephew", "niece", "grandson",
+                       "granddaughter", "grandkid", "brother", "sister", "cousin", "friend", "boy", "girl", "baby",
+                       "toddler", "husband", "wife", "partner", "dog", "cat", "neighbour", "neighbor", "student",
+                       "pupil", "boss", "mum", "mom", "dad", "father", "mother", "uncle", "aunt"})
+# Words that sign a message off; a capitalised name after them and a comma ends the message ("Thanks, Leo")
+SIGN_OFFS = frozenset({"thanks", "thank", "thx", "ty", "cheers", "regards", "best", "best regards", "kind regards",
+                       "warm regards", "sincerely", "love", "yours", "tia", "ta", "bye", "later", "xx", "xoxo"})
 UNDECIDED_AFTER = frozenset({"which", "yet", "whether", "if", "what", "about", "between", "one", "now", "anymore"})
+# A label before ':' that names what to build ("Goal: H", "**Target:** the letter T", "Glyph: 7") (goal.py)
+GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request", "build", "todo", "to-do", "what",
+                         "letter", "digit", "number", "word", "shape", "character", "objective"})
 PLACE_LABELS = frozenset({"where", "place", "position", "location", "placement", "spot", "anchor", "positioning"})
 PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
                         "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago",
