@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--latency-runs", type=int, default=10, help="adapt: in-process runs per world (default 10)")
     parser.add_argument("--seeds", type=int, default=5, help="people: seeds, each a sequence of missions (default 5)")
     add_save_flag(parser)
-    parser.add_argument("--startup-runs", type=int, default=7, help="startup: fresh processes per figure (default 7)")
+    parser.add_argument("--startup-runs", type=int, default=11, help="startup: fresh processes per figure (default 11)")
     parser.add_argument("--limit-runs", type=int, default=3,
                         help="startup: fresh processes per time-limit row (default 3)")
     args = parser.parse_args(argv)

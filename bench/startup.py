@@ -6,7 +6,8 @@
   imports made while the command runs included (the command's module, OR-Tools on first solve).
   `tessera serve` is the CLI and its serve command's module: what it imports before uvicorn starts.
 - Wall time of `tessera --help` and of `tessera plan "Build the letter L" --json`, from launch to
-  exit of a fresh process.
+  exit of a fresh process, and its CPU time (user + sys, the process and its threads): on a shared,
+  loaded machine the wall time is the CPU time stretched by whatever else runs, so both are kept.
 - The time limit as a promise: problems that no proof ends within the limit, each solved in a
   fresh process with `--time-limit S` in both modes (reproducible, and --fast), on the machine as
   it is and with two busy-loop processes beside it (load 2 on these 2 cores): the solve's own
@@ -21,6 +22,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -90,10 +92,17 @@ def top_level_import_ms(args: list[str], baseline: set[str]) -> tuple[float, Cou
     return total / 1000, per_package
 
 
-def _wall_s(argv: list[str]) -> tuple[float, str]:
-    t0 = time.perf_counter()
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _wall_s(argv: list[str]) -> tuple[float, float, str]:
+    """(wall s, CPU s, stdout) of `tessera ARGV` in a fresh process. The CPU time is what the
+    children reaped meanwhile used: this one alone (the busy loops are reaped only at the end)."""
+    cpu0, t0 = _children_cpu_s(), time.perf_counter()
     proc = subprocess.run([TESSERA, *argv], capture_output=True, text=True, env=_env(), cwd=ROOT, timeout=600)
-    return time.perf_counter() - t0, proc.stdout
+    return time.perf_counter() - t0, _children_cpu_s() - cpu0, proc.stdout
 
 
 def _load() -> float:
@@ -120,7 +129,7 @@ def _limited(name: str, argv: list[str], limit_s: float, fast: bool, busy: int, 
     with _busy(busy):
         for _ in range(runs):
             loads.append(_load())
-            wall, out = _wall_s([*argv, *flags])
+            wall, _, out = _wall_s([*argv, *flags])
             schedule = json.loads(out)["schedule"]
             walls.append(wall)
             solves.append(schedule["solve_time_s"])
@@ -137,7 +146,7 @@ def _limited(name: str, argv: list[str], limit_s: float, fast: bool, busy: int, 
     }
 
 
-def bench_startup(runs: int = 7, limit_runs: int = 3, limit_s: float = 10.0) -> dict:
+def bench_startup(runs: int = 11, limit_runs: int = 3, limit_s: float = 10.0) -> dict:
     baseline = {name for _, _, depth, name in _importtime(["-c", "pass"]) if depth == 0}
     subprocess.run([TESSERA, "plan", MISSION, "--json"], capture_output=True, env=_env(), cwd=ROOT, timeout=600)  # bytecode
     imports = []
@@ -158,9 +167,14 @@ def bench_startup(runs: int = 7, limit_runs: int = 3, limit_s: float = 10.0) -> 
     walls = []
     for label, argv in WALLS.items():
         load_before = _load()
-        times = [_wall_s(argv)[0] for _ in range(runs)]
+        times, cpus = [], []
+        for _ in range(runs):
+            wall, cpu, _ = _wall_s(argv)
+            times.append(wall)
+            cpus.append(cpu)
         walls.append({"command": label, "wall_p50_s": round(statistics.median(times), 3),
-                      "wall_max_s": round(max(times), 3), "load_average": [load_before, _load()]})
+                      "wall_max_s": round(max(times), 3), "cpu_p50_s": round(statistics.median(cpus), 3),
+                      "cpu_max_s": round(max(cpus), 3), "load_average": [load_before, _load()]})
     limits = [_limited(name, argv, limit_s, fast, busy, limit_runs)
               for name, argv in LIMITED.items() for fast in (False, True) for busy in (0, 2)] if limit_runs else []
     return {"runs": runs, "limit_runs": limit_runs, "limit_s": limit_s, "cpus": os.cpu_count(),
@@ -178,9 +192,11 @@ def markdown(r: dict) -> list[str]:
         largest = ", ".join(f"{p} {ms:g}" for p, ms in row["largest"])
         lines.append(f"| `{row['command']}` | {row['import_p50_ms']:.0f} ms | {row['import_max_ms']:.0f} ms | {largest} | "
                      f"{row['load_average'][0]}-{row['load_average'][1]} |")
-    lines += ["", "| command | wall p50 | wall max | load average |", "|---|---|---|---|"]
+    lines += ["", "CPU = user + sys of the process and its threads (the wall time on a loaded machine is that stretched).", "",
+              "| command | wall p50 | wall max | CPU p50 | CPU max | load average |", "|---|---|---|---|---|---|"]
     for row in r["walls"]:
-        lines.append(f"| `{row['command']}` | {row['wall_p50_s']:.3f} s | {row['wall_max_s']:.3f} s | "
+        cpu = f"{row['cpu_p50_s']:.3f} s | {row['cpu_max_s']:.3f} s" if "cpu_p50_s" in row else "- | -"  # saved before CPU was
+        lines.append(f"| `{row['command']}` | {row['wall_p50_s']:.3f} s | {row['wall_max_s']:.3f} s | {cpu} | "
                      f"{row['load_average'][0]}-{row['load_average'][1]} |")
     if not r["limits"]:
         return lines + [""]

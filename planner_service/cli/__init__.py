@@ -16,7 +16,7 @@ import argparse
 import os
 import sys
 import traceback
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 from .commands import COMMAND_HELP, DESCRIPTION, PLAN_EXAMPLES
 from .output import EXIT_BUG, EXIT_CANNOT, emit_json
@@ -150,6 +150,25 @@ def _report(exc: BaseException, as_json: bool, console: Console) -> int:
     return EXIT_BUG
 
 
+def _console() -> Console:
+    from rich.console import Console
+
+    # Piped output gets a fixed, roomy width instead of the 80 columns rich assumes.
+    return Console(highlight=False, width=None if sys.stdout.isatty() else 110)
+
+
+class _ConsoleOnFirstUse:
+    """Stands for the command's console; the first attribute read makes it (`_console`)."""
+
+    def __init__(self) -> None:
+        self._made: Console | None = None
+
+    def __getattr__(self, name: str) -> Any:
+        if self._made is None:
+            self._made = _console()
+        return getattr(self._made, name)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv_list = sys.argv[1:] if argv is None else list(argv)
     # Nothing here multiplies matrices big enough for BLAS threads, and OpenBLAS starting one per core
@@ -173,12 +192,11 @@ def main(argv: list[str] | None = None) -> int:
     if "--json" in argv_list:
         _json_usage_errors(parser)
     args = parser.parse_args(argv_list)
-    # Only now, with the flags read, the presentation and the command itself.
-    from rich.console import Console
-
-    # Piped output gets a fixed, roomy width instead of the 80 columns rich assumes.
-    console = Console(highlight=False, width=None if sys.stdout.isatty() else 110)
+    # Only now, with the flags read, the presentation and the command itself. With --json the
+    # command prints its JSON with emit_json and the console at most for a note, so rich (20 ms of
+    # `tessera plan --json`'s start) is imported only if that note comes.
     as_json = getattr(args, "json", False)
+    console = cast("Console", _ConsoleOnFirstUse()) if as_json else _console()
     try:
         # __import__ (not importlib.import_module) so that `python -X importtime` lists the command.
         command = __import__(f"{__name__}.{args.command_module}", fromlist=["run"])

@@ -6,15 +6,16 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-
-from rich.console import Console
+from typing import TYPE_CHECKING
 
 from planner_service.pipeline import plan_async
-from planner_service.render import plan_view
 
 from .options import open_service_store, parameters, world
 from .output import EXIT_OK, emit_json
 from .session import with_mission_adapter
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 __all__ = ["run", "stored_table"]
 
@@ -49,5 +50,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     if args.json:
         emit_json(result.to_json())
     else:
+        from planner_service.render import plan_view  # rich's tables: not for --json
+
         console.print(plan_view(result))
     return EXIT_OK

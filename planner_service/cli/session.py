@@ -12,7 +12,6 @@ import prompts
 from planner_service.domain.world import World
 from planner_service.errors import AdapterConfigError
 from planner_service.interpret.llm import ADAPTERS, aclose, make_model
-from planner_service.interpret.llm.cassette import Cassette, cassette_name
 from planner_service.interpret.llm.settings import DEFAULT_BASE_URLS
 
 from .options import llm_settings, world
@@ -57,7 +56,10 @@ class AdapterSession:
         try:
             return self.run(work)
         finally:
-            self.save(cassette_name(mission, suffix=world.model_dump_json()), mission)
+            if self.recorder is not None:  # the cassettes' module only to record: not on every plan's start
+                from planner_service.interpret.llm.cassette import cassette_name
+
+                self.save(cassette_name(mission, suffix=world.model_dump_json()), mission)
 
     def save(self, name: str, mission: str) -> Path | None:
         """Write what was recorded since the last save to DIR/name; None if nothing was."""
@@ -66,6 +68,8 @@ class AdapterSession:
         interactions = self.recorder.take()
         if not interactions:
             return None
+        from planner_service.interpret.llm.cassette import Cassette
+
         cassette = Cassette(provider=self.adapter, base_url=self.llm.base_url or DEFAULT_BASE_URLS[self.adapter],
                             model=self.llm.model or "", prompt_version=prompts.PROMPT_VERSION, mission=mission,
                             interactions=interactions)

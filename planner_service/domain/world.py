@@ -16,7 +16,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
 
 from planner_service.errors import WorldError
@@ -254,6 +253,8 @@ def load_world(path: str | Path) -> World:
         text = path.read_text()
     except OSError as exc:
         raise WorldError(f"cannot read world file {path}: {exc.strerror or exc}") from None
+    import yaml  # only for a world file: every plan imports this module (10 ms of its start)
+
     try:
         data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:
