@@ -106,3 +106,17 @@ def test_the_list_of_commands_is_every_command_the_cli_has():
     sub = next(a for a in parser._actions if a.dest == "command")
     full = {choice.dest: choice.help for choice in sub._choices_actions}
     assert full == COMMAND_HELP
+
+
+def test_in_process_main_leaves_the_garbage_collector_alone():
+    """A process of its own freezes what start-up made and skips the exit's collections (cli/main);
+    a caller of main(argv) in its own process (these tests, the bench) keeps its collector as it was."""
+    import gc
+
+    from planner_service.cli import main
+
+    frozen = gc.get_freeze_count()
+    with pytest.raises(SystemExit):
+        main(["plan", "--help"])
+    assert main(["plan", "Bake a chocolate cake", "--json"]) == 2  # past start-up, into the command
+    assert gc.isenabled() and gc.get_freeze_count() == frozen

@@ -13,6 +13,7 @@ Exit codes: 0 done; 2 the mission or input cannot be planned (the message says w
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import traceback
@@ -170,7 +171,24 @@ class _ConsoleOnFirstUse:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv_list = sys.argv[1:] if argv is None else list(argv)
+    if argv is not None:  # called in-process (tests, bench): the garbage collector is the caller's business
+        return _main(list(argv), own_process=False)
+    # A process of its own (the `tessera` script, `python -m planner_service.cli`). Start-up makes
+    # some 60,000 objects that live until the exit (modules, classes, pydantic's schemas), and the
+    # cyclic garbage collector kept walking them: about 0.05 s of collections while the modules
+    # load, and 0.15-0.2 s at the exit, where Python's finalization collects the whole heap several
+    # times over (`tessera plan --json`, bench/startup.py). So no collection during start-up, what
+    # it made is frozen (never walked again) before the command runs, and the heap left at the
+    # exit is frozen too: the exit handlers still run and objects are still freed as their counts
+    # drop; only reference cycles still standing at the exit are left to the operating system.
+    gc.disable()
+    try:
+        return _main(sys.argv[1:], own_process=True)
+    finally:
+        gc.freeze()
+
+
+def _main(argv_list: list[str], own_process: bool) -> int:
     # Nothing here multiplies matrices big enough for BLAS threads, and OpenBLAS starting one per core
     # when numpy loads (OR-Tools' cp_model imports it) cost 60-80 ms of every plan's start. A value
     # the user set stands; spawned workers inherit it (their MuJoCo math is small too).
@@ -200,6 +218,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         # __import__ (not importlib.import_module) so that `python -X importtime` lists the command.
         command = __import__(f"{__name__}.{args.command_module}", fromlist=["run"])
+        if own_process:
+            gc.freeze()  # start-up is over (see main)
+            gc.enable()
         return command.run(args, console)
     except KeyboardInterrupt:
         return 130
