@@ -498,8 +498,11 @@ RUNNERS = {"demo": run_demo, "baseline": run_demo, "restart": run_restart, "outa
 
 
 def run_soak(n: int, seed: int, *, baseline: bool = True, services: tuple[str, ...] | None = None,
-             workdir: Path | None = None, keep: bool = False, log: Callable[[str], None] = print) -> dict:
-    scenarios = plan_scenarios(n, seed, services=services)
+             scenario_list: list[Scenario] | None = None, workdir: Path | None = None, keep: bool = False,
+             log: Callable[[str], None] = print) -> dict:
+    """The seeded list of `n` scenarios, or `scenario_list` as given (the smoke test's: a few chosen
+    ones, each kind once)."""
+    scenarios = plan_scenarios(n, seed, services=services) if scenario_list is None else list(scenario_list)
     workdir = Path(workdir or tempfile.mkdtemp(prefix="tessera-soak-"))
     started, rows, baselines = time.monotonic(), [], {}
     for sc in scenarios:

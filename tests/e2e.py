@@ -65,17 +65,30 @@ def demo(tmp_path: Path, *args: str, timeout: float = 180) -> tuple[int, dict, s
 def run_beside(command: list[str], script: str, *script_args: str, timeout: float,
                script_timeout: float) -> tuple[int, str, str, str, str]:
     """Run `command` with an outside client (`python -c script ARGS`) beside it, both to their end:
-    (the command's exit code, its stdout and stderr, the client's stdout and stderr)."""
+    (the command's exit code, its stdout and stderr, the client's stdout and stderr). The client's
+    stdin closes when the command has ended: a client that listens to the whole run stops there
+    (`WAIT_FOR_THE_END`) rather than after a fixed sleep."""
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
-    client = subprocess.Popen([sys.executable, "-c", script, *script_args], stdout=subprocess.PIPE,
+    client = subprocess.Popen([sys.executable, "-c", script, *script_args], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True, env=dict(ENV))
     try:
         out, err = proc.communicate(timeout=timeout)
-        seen, seen_err = client.communicate(timeout=script_timeout)
+        seen, seen_err = client.communicate(input="", timeout=script_timeout)
     finally:
         proc.kill()
         client.kill()
     return proc.returncode, out, err, seen, seen_err
+
+
+# For a client script of run_beside: wait until the command beside it has ended (its stdin closes),
+# or `limit_s` at most. The command's router is gone by then, so nothing more can arrive.
+WAIT_FOR_THE_END = r"""
+import threading
+def wait_for_the_end(limit_s):
+    ended = threading.Event()
+    threading.Thread(target=lambda: (sys.stdin.read(), ended.set()), daemon=True).start()
+    ended.wait(limit_s)
+"""
 
 
 def parse(stdout: str) -> dict:

@@ -159,7 +159,7 @@ def test_a_restarted_service_does_not_spawn_an_agent_a_worker_is_reconnecting_as
 
     port, zport = free_port(), free_port()
     db, base = tmp_path / "tessera.db", f"http://127.0.0.1:{port}"
-    first = start(db, port, zport, speed="4")
+    first = start(db, port, zport, speed="max")
     second = by_hand = None
     try:
         wait_ready(base)
@@ -168,7 +168,7 @@ def test_a_restarted_service_does_not_spawn_an_agent_a_worker_is_reconnecting_as
         subprocess.run(["pkill", "-f", f"agents.worker human --id h1 .*tcp/127.0.0.1:{zport}"], check=False)
         by_hand = worker(f"tcp/localhost:{zport}", "h1")  # no router yet: it retries until one answers
         time.sleep(1)
-        second = start(db, port, zport, speed="4")
+        second = start(db, port, zport, speed="max")
         wait_ready(base)
         mission = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter L"}, timeout=30).json()["mission_id"]
         assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202

@@ -6,8 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pytest
-from e2e import TESSERA, demo, free_endpoint, run_beside
+from e2e import TESSERA, WAIT_FOR_THE_END, demo, free_endpoint, run_beside
 from raw_zenoh import OPEN_SESSION
 
 
@@ -37,17 +36,12 @@ def test_demo_builds_the_l_and_verifies_it(tmp_path):
     assert image.size == (640, 640)
 
 
-@pytest.mark.parametrize("mission,args,count", [
-    ("Build the letter T in the middle of the grid", [], 11),
-    ("Build the letter E using only the robot", [], 11),
-    ("Spell HI", ["--grid", "12x8", "--blocks", "30"], 28),
-])
-def test_demo_builds_other_missions(tmp_path, mission, args, count):
-    code, out, err = demo(tmp_path, mission, *args)
+def test_demo_builds_another_mission(tmp_path):
+    # The E by the robot alone and "Spell HI" on a 12x8 grid are examples of `tessera demo --help`:
+    # tests/test_examples.py runs them and asserts the same of them (DEMO_CHECKS).
+    code, out, err = demo(tmp_path, "Build the letter T in the middle of the grid")
     assert code == 0 and out["verified"], (out.get("message"), err[-2000:])
-    assert len(out["final_cells"]) == count
-    if "only the robot" in mission:
-        assert all(t["agent_id"] == "r1" for t in out["tasks"])
+    assert len(out["final_cells"]) == 11
 
 
 def test_killing_the_only_arm_ends_at_once_naming_the_cells_nobody_left_reaches(tmp_path):
@@ -64,7 +58,7 @@ def test_killing_the_only_arm_ends_at_once_naming_the_cells_nobody_left_reaches(
     assert "Traceback" not in err
 
 
-OBSERVER = OPEN_SESSION + """
+OBSERVER = OPEN_SESSION + WAIT_FOR_THE_END + """
 seen = {"alive": set(), "tasks": {}, "events": 0, "blocks": set(), "non_json": 0, "versions": set(),
         "event_senders": set(), "misfiled_events": 0}
 def on_sample(sample):
@@ -93,7 +87,7 @@ def on_alive(sample):
 with session:
     sub = session.declare_subscriber("tessera/**", on_sample)
     live = session.liveliness().declare_subscriber("tessera/agents/*/alive/**", on_alive, history=True)
-    time.sleep(float(sys.argv[2]))
+    wait_for_the_end(float(sys.argv[2]))  # the whole run: the demo has ended, its router with it
     sub.undeclare(); live.undeclare()
 print(json.dumps({k: sorted(v) if isinstance(v, set) else v for k, v in seen.items()}))
 """
@@ -104,7 +98,7 @@ def test_an_independent_zenoh_client_sees_the_whole_run(tmp_path):
     endpoint = free_endpoint()
     code, demo_out, demo_err, seen_out, seen_err = run_beside(
         [*TESSERA, "demo", "--speed", "4", "--out", str(tmp_path), "--zenoh-listen", endpoint, "--json"],
-        OBSERVER, endpoint, "25", timeout=120, script_timeout=60)
+        OBSERVER, endpoint, "100", timeout=120, script_timeout=60)
     result = json.loads(demo_out)
     assert code == 0 and result["verified"], (result.get("message"), demo_err[-2000:])
     seen = json.loads(seen_out)

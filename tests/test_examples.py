@@ -141,6 +141,7 @@ class Runner:
 
     def __init__(self, folder: Path, capsys, monkeypatch):
         self.folder, self.capsys, self.monkeypatch = folder, capsys, monkeypatch
+        self.stdout = ""  # the last command's
         monkeypatch.chdir(folder)
 
     def run(self, line: str, *, expect: int = 0, env: dict[str, str] | None = None,
@@ -153,6 +154,7 @@ class Runner:
             assert code == expect, f"{line!r} ({argv}) exited {code}:\n{stdout[-2000:]}\n{stderr[-2000:]}"
             if out is not None:
                 (self.folder / out).write_text(stdout)
+            self.stdout = stdout
             said.append(stdout + stderr)
         return "\n".join(said)
 
@@ -168,6 +170,25 @@ class Runner:
             code = main(argv)
             captured = self.capsys.readouterr()
         return code, captured.out, captured.err
+
+
+def _spelled_hi(runner: Runner) -> None:
+    out = json.loads(runner.stdout)
+    assert out["verified"] and len(out["final_cells"]) == 28, out.get("message")
+
+
+def _e_by_the_robot_alone(runner: Runner) -> None:
+    trace = json.loads((runner.folder / "out" / "e" / "trace.json").read_text())  # the run's trace (trace_monitor)
+    assert len(trace["target_cells"]) == 11
+    assert trace["steps"] and {step["agent_id"] for step in trace["steps"]} == {"r1"}, "only the robot works"
+
+
+# Demo examples that are also missions of test_demo_e2e.py: what that file asserted of its own run of
+# the same command is asserted here of the example's run (one demo, not two; exit 0 means verified).
+DEMO_CHECKS = {
+    'tessera demo "Spell HI" --grid 12x8 --blocks 30 --json': _spelled_hi,
+    'tessera demo "Build the letter E using only the robot" --speed max --out out/e': _e_by_the_robot_alone,
+}
 
 
 def parse_only(line: str) -> None:
@@ -194,7 +215,7 @@ def fixtures(folder: Path) -> Iterator[dict]:
 
 def test_every_example_is_accounted_for():
     shown = {line for lines in help_examples().values() for line in lines}
-    assert shown >= set(PARSED_ONLY) | set(FIXTURES), (set(PARSED_ONLY) | set(FIXTURES)) - shown
+    assert shown >= set(PARSED_ONLY) | set(FIXTURES) | set(DEMO_CHECKS), (set(PARSED_ONLY) | set(FIXTURES) | set(DEMO_CHECKS)) - shown
     assert len(shown) >= 30  # every command has examples
 
 
@@ -218,6 +239,8 @@ def test_help_examples_run(command, tmp_path, capsys, monkeypatch):
                 assert server.chat_requests, f"{line!r} never asked its server"
             if line == "tessera demo":  # what the mission was read as, as `tessera plan` shows it
                 assert "Understood: build the letter L" in said and "VERIFIED" in said
+            if line in DEMO_CHECKS:
+                DEMO_CHECKS[line](runner)
 
 
 def readme_blocks() -> list[tuple[int, list[str]]]:

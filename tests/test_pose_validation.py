@@ -198,7 +198,9 @@ def assert_stored_poses_possible(db) -> dict:
 
 def test_poses_no_table_can_hold_are_refused_counted_and_never_stored_with_or_without_a_mission(tmp_path):
     db, zport = tmp_path / "tessera.db", free_port()
-    with serving(db, zport, worker_speed=3.0) as base, team(zport, speed=3.0), observer(zport) as put:
+    # Paced agents (plan seconds 8 times faster than wall seconds): a mission lasts about 3.5 s, long
+    # enough to publish the bad poses while it executes.
+    with serving(db, zport, worker_speed=8.0) as base, team(zport, speed=8.0), observer(zport) as put:
         wait_for_team(base)
         before = httpx.get(f"{base}/v1/world", timeout=10).json()["table"]
         publish_bad(put, "")  # no mission executes: the manager's side

@@ -146,7 +146,7 @@ def progress(zport) -> dict[str, AgentProgress]:
 def test_kill_9_mid_run_then_restart_completes_without_repeating_work(tmp_path):
     port, zport = free_port(), free_port()
     db = tmp_path / "tessera.db"
-    first = start(db, port, zport, speed="1")
+    first = start(db, port, zport, speed="4")
     base = f"http://127.0.0.1:{port}"
     second = None
     try:
@@ -160,7 +160,7 @@ def test_kill_9_mid_run_then_restart_completes_without_repeating_work(tmp_path):
         first.send_signal(signal.SIGKILL)
         first.wait(timeout=10)
         time.sleep(2)  # the workers go on without their router
-        second = start(db, port, zport, speed="1")
+        second = start(db, port, zport, speed="4")
         wait_ready(base)
         view = wait_status(base, mission, timeout_s=150)
         assert view["status"] == "done", view["message"]

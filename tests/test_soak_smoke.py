@@ -1,24 +1,50 @@
-"""Five scenarios of the soak (bench/soak.py), real processes on loopback: three `tessera demo
---speed max` runs with seeded faults, one kill -9 and restart of `tessera serve`, one outage of an
-external router during a repair. Every plan revision is checked by the bench's own observer.
+"""The soak (bench/soak.py) in three scenarios, one of each kind, real processes on loopback: a
+`tessera demo --speed max` run with three seeded faults (a dropped grasp, a slowed person, a killed
+arm), one kill -9 and restart of `tessera serve`, one outage of an external router during a repair.
+Every plan revision is checked by the bench's own observer.
+
+They are the faults and the service scenarios of the seeded list's first five (seed 0), the three
+faults in one run instead of three runs: the five themselves, with their fault-free baselines, are
+`python -m bench soak --scenarios 5` (and the soak proper `python -m bench soak`).
 
 It tests the truth of the closed loop, not a wish: what it finds is what the planner does."""
 
 from __future__ import annotations
 
-from bench.soak import run_soak
+from bench.soak import FAULT_KINDS, MISSIONS, Scenario, plan_scenarios, run_soak
 
 SEED = 0
+L, T = "Build the letter L within the grid", "Build the letter T"
+SCENARIOS = [
+    Scenario(0, "demo", L, faults=("drop:r1@0s", "slow:h1:2@1.5s", "kill:r2@5done"), seed=SEED),
+    Scenario(1, "restart", L, kill_after_done=6, drop_before=True, seed=SEED),
+    Scenario(2, "outage", T, seed=SEED),
+]
 
 
 def _what(row: dict) -> str:
     return f"scenario {row['scenario']} ({row['kind']}, {row['mission']}, {', '.join(row['faults'])})"
 
 
-def test_five_soak_scenarios_end_well_and_every_revision_passes_the_observer(tmp_path):
-    result = run_soak(5, SEED, baseline=False, services=("restart", "outage"), workdir=tmp_path, log=lambda line: None)
+def test_the_seeded_list_has_every_kind_of_scenario_and_cycles_through_every_fault_kind():
+    every = plan_scenarios(110, SEED)
+    assert [sum(s.kind == k for s in every) for k in ("demo", "restart", "outage")] == [100, 5, 5]
+    demos = [s for s in every if s.kind == "demo"]
+    assert {s.mission for s in every} <= set(MISSIONS) and all(1 <= len(s.faults) <= 3 for s in demos)
+    assert [s.faults[0].split(":")[0] for s in demos[:6]] == list(FAULT_KINDS), "each demo starts with the next kind"
+    assert all(2 <= s.kill_after_done < 7 for s in every if s.kind == "restart")
+    chosen = plan_scenarios(5, SEED, services=("restart", "outage"))
+    assert sorted(s.kind for s in chosen) == ["demo", "demo", "demo", "outage", "restart"]
+    # The smoke test's three are the first five's: their faults and their service scenarios.
+    assert {f for s in chosen for f in s.faults} == set(SCENARIOS[0].faults)
+    assert [(s.kind, s.mission, s.kill_after_done, s.drop_before) for s in chosen if s.kind != "demo"] == \
+        [(s.kind, s.mission, s.kill_after_done, s.drop_before) for s in SCENARIOS if s.kind != "demo"]
+
+
+def test_a_demo_a_restart_and_an_outage_end_well_and_every_revision_passes_the_observer(tmp_path):
+    result = run_soak(len(SCENARIOS), SEED, baseline=False, scenario_list=SCENARIOS, workdir=tmp_path, log=lambda line: None)
     rows = result["rows"]
-    assert len(rows) == 5 and {r["kind"] for r in rows} == {"demo", "restart", "outage"}
+    assert len(rows) == 3 and [r["kind"] for r in rows] == ["demo", "restart", "outage"]
     assert all(r["observer"] is not None for r in rows), \
         f"the observer joined every run's router: {[(_what(r), r['outcome'], r['message']) for r in rows]}"
 

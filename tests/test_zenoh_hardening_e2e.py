@@ -158,7 +158,7 @@ def test_with_zenoh_users_forged_events_and_cancels_change_nothing(tmp_path):
     users_file, passwords = make_users(tmp_path)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     zenoh = ["--zenoh-listen", endpoint, "--zenoh-users", str(users_file)]
-    with serving(tmp_path, zenoh, endpoint, speed="2") as (proc, base):
+    with serving(tmp_path, zenoh, endpoint, speed="4") as (proc, base):
         wait_ready(base, proc)
         workers = worker_command_lines(endpoint)
         assert sorted(dict(zip(c, c[1:]))["--zenoh-user"] for c in workers) == ["h1", "r1"]
@@ -200,7 +200,7 @@ def test_a_3_s_router_outage_after_3_tasks_still_ends_done(tmp_path):
     router = start_router(endpoint, users_file)
     try:
         zenoh = ["--zenoh-connect", endpoint, "--zenoh-users", str(users_file)]
-        with serving(tmp_path, zenoh, endpoint, speed="1") as (proc, base):
+        with serving(tmp_path, zenoh, endpoint, speed="4") as (proc, base):
             wait_ready(base, proc)
             mission, planned = start_mission(base)
             wait_until(base, mission, lambda v: v["progress"]["done"] >= 3 or v["status"] != "executing", 120)
