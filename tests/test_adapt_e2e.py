@@ -10,11 +10,27 @@ import json
 import subprocess
 import sys
 
+import pytest
 from conftest import ROOT
 from e2e import ENV, demo, demo_command, free_endpoint, parse, run_beside
 from raw_zenoh import OPEN_SESSION
 
 from planner_service.domain.world import default_world
+
+
+@pytest.fixture(scope="module")
+def saved_plan(tmp_path_factory) -> tuple:
+    """`tessera plan` of the L as `--plan` reads it, made once for the module: (its file, its JSON)."""
+    plan_file = tmp_path_factory.mktemp("plan") / "plan.json"
+    plan = subprocess.run([sys.executable, "-m", "planner_service.cli", "plan", "Build the letter L within the grid",
+                           "--json", "--time-limit", "5"], capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=120)
+    assert plan.returncode == 0, plan.stderr[-2000:]
+    plan_file.write_text(plan.stdout)
+    return plan_file, json.loads(plan.stdout)
+
+
+def first_cell_of(plan: dict, agent: str) -> list[int]:
+    return min((a for a in plan["schedule"]["assignments"] if a["agent_id"] == agent), key=lambda a: a["start_s"])["cell"]
 
 
 def replans(out: dict) -> list[tuple[str, str]]:
@@ -35,22 +51,27 @@ def test_killing_one_of_two_arms_after_three_tasks_still_ends_verified(tmp_path)
     assert done_by(out, "r2") > 0
 
 
-def test_a_person_three_times_slower_gets_fewer_tasks_through_a_reallocation(tmp_path):
-    planned = json.loads(subprocess.run([sys.executable, "-m", "planner_service.cli", "plan",
-                                         "Build the letter L within the grid", "--json", "--time-limit", "5"],
-                                        capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=120).stdout)
-    planned_h1 = sum(a["agent_id"] == "h1" for a in planned["schedule"]["assignments"])
+def test_a_person_three_times_slower_gets_fewer_tasks_through_a_reallocation(tmp_path, saved_plan):
+    planned_h1 = sum(a["agent_id"] == "h1" for a in saved_plan[1]["schedule"]["assignments"])
     code, out, err = demo(tmp_path, "--fault", "slow:h1:3@1done")
     assert code == 0 and out["verified"], (out.get("message"), (out.get("rules") or {}).get("violations"), err[-3000:])
     assert ("late", "reallocate") in replans(out)
     assert done_by(out, "h1") < planned_h1
 
 
-def test_a_failed_grasp_and_stray_and_removed_blocks_still_end_verified(tmp_path):
-    code, out, err = demo(tmp_path, "--fault", "drop:r1@1done", "--fault", "add:6,1@2done",
-                          "--fault", "remove:1,3@5done")
+def test_a_failed_grasp_and_stray_and_removed_blocks_still_end_verified(tmp_path, saved_plan):
+    # The block taken away is on h1's first cell, of a saved plan: filled from the start and untouched by
+    # the other faults (r1's), it is there at the 5th done, and the removal strikes at once. A cell the
+    # run fills last (as [1, 3] could be, after the repairs) would race the run's end: the removal then
+    # waited for it and the run could verify first, the fault never applied.
+    plan_file, plan = saved_plan
+    cell = first_cell_of(plan, "h1")
+    code, out, err = demo(tmp_path, "--plan", str(plan_file), "--fault", "drop:r1@1done", "--fault", "add:6,1@2done",
+                          "--fault", "remove:{},{}@5done".format(*cell))
     assert code == 0 and out["verified"], (out.get("message"), (out.get("rules") or {}).get("violations"), err[-3000:])
     assert all(f["applied"] for f in out["faults"]), out["faults"]
+    removed = out["faults"][2]
+    assert removed["at_s"] == removed["due_s"] and not removed["waited_for"], removed
     reasons = {r for r, _ in replans(out)}
     assert {"task_failed", "cell_changed"} <= reasons
     failed = next(r for r in out["replans"] if r["reason"] == "task_failed")
@@ -59,7 +80,7 @@ def test_a_failed_grasp_and_stray_and_removed_blocks_still_end_verified(tmp_path
     assert sorted(map(tuple, out["final_cells"])) == sorted(map(tuple, out["target_cells"]))
     # The stray on [6, 1] went back to a stock (a clear) or straight onto a target cell.
     assert [6, 1] not in out["final_cells"] and kinds <= {"place", "clear"}
-    again = [t for t in out["tasks"] if t["cell"] == [1, 3] and t["status"] == "done"]
+    again = [t for t in out["tasks"] if t["cell"] == cell and t["status"] == "done"]
     assert len(again) == 2  # placed, taken away, placed again
 
 
@@ -119,12 +140,8 @@ def test_a_block_taken_away_by_an_outside_client_is_placed_again(tmp_path):
         assert placed, out["tasks"]
 
 
-def test_a_takeover_of_the_arms_last_cell_from_a_saved_plan_ends_verified_with_one_block_there(tmp_path):
-    plan_file = tmp_path / "plan.json"
-    plan = subprocess.run([sys.executable, "-m", "planner_service.cli", "plan", "Build the letter L within the grid",
-                           "--json", "--time-limit", "5"], capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=120)
-    plan_file.write_text(plan.stdout)
-    data = json.loads(plan.stdout)
+def test_a_takeover_of_the_arms_last_cell_from_a_saved_plan_ends_verified_with_one_block_there(tmp_path, saved_plan):
+    plan_file, data = saved_plan
     last = max((a for a in data["schedule"]["assignments"] if a["agent_id"] == "r1"), key=lambda a: a["start_s"])
     spare = next(b["id"] for b in data["world"]["blocks"]
                  if b["id"] not in {a["block_id"] for a in data["schedule"]["assignments"]})

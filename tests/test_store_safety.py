@@ -6,12 +6,14 @@ file, never a traceback; a full disk answers 507 in words and loses nothing stor
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
 import sqlite3
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -219,6 +221,26 @@ def test_a_second_service_on_the_same_database_refuses_in_one_line_and_a_killed_
         stop(second)
 
 
+def follow_to_the_end(base: str, mission: str) -> dict:
+    """The mission's SSE stream, read in a thread: its last event, `status`, lands in the dict (with
+    the thread under "thread", to join)."""
+    ended: dict = {}
+
+    def read() -> None:
+        with httpx.stream("GET", f"{base}/v1/missions/{mission}/events", timeout=120) as stream:
+            event = None
+            for line in stream.iter_lines():
+                if line.startswith("event:"):
+                    event = line[6:].strip()
+                elif line.startswith("data:") and event == "status":
+                    ended.update(json.loads(line[5:]))
+                    return
+
+    ended["thread"] = threading.Thread(target=read, daemon=True)
+    ended["thread"].start()
+    return ended
+
+
 @needs_namespace
 def test_a_full_disk_in_a_mission_thread_fails_the_mission_in_words_and_keeps_the_service(tmp_path):
     """The disk fills while a mission executes (its events cannot be logged): the mission stops,
@@ -251,11 +273,15 @@ def test_a_full_disk_in_a_mission_thread_fails_the_mission_in_words_and_keeps_th
         while httpx.get(f"{base}/v1/missions/{mission}", timeout=10).json()["progress"]["done"] < 1:
             assert time.monotonic() < deadline + 60, "the mission never got going"
             time.sleep(0.3)
+        ended = follow_to_the_end(base, mission)  # opened before the disk fills
         subprocess.run(["nsenter", "-t", str(proc.pid), "-m", "sh", "-c", f"dd if=/dev/zero of={mount}/filler bs=64k"],
                        capture_output=True, check=False)
         r = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter T"}, timeout=60)
         assert r.status_code == 507 and "disk is full" in r.json()["error"]["message"], r.text
-        time.sleep(8)  # the mission's next events find the disk full
+        # The mission's next events find the disk full: it stops, and its stream says so in words,
+        # though the failure itself cannot be stored yet.
+        ended["thread"].join(timeout=60)
+        assert ended.get("status") == MissionStatus.FAILED and "disk is full" in ended["message"], ended
         subprocess.run(["nsenter", "-t", str(proc.pid), "-m", "rm", f"{mount}/filler"], check=True)
         deadline = time.monotonic() + 30
         while (view := httpx.get(f"{base}/v1/missions/{mission}", timeout=10).json())["status"] != "failed":
