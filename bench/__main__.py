@@ -1,4 +1,4 @@
-"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|trace_monitor|all] [--save]`:
+"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|trace_monitor|missions_in_a_row|all] [--save]`:
 run the benchmarks and write their figures: to bench/results/ (tracked, what the README quotes) only
 with --save, else to eval-results/bench/; the last line says where.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
@@ -25,7 +25,8 @@ import cp_models as cp
 from bench.results_dir import add_save_flag, results_dir
 
 ROOT = Path(__file__).resolve().parent.parent
-KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup", "people", "trace_monitor")
+KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup", "people", "trace_monitor",
+         "missions_in_a_row")
 
 console = Console()
 
@@ -112,6 +113,10 @@ def _run(which: set[str], args: argparse.Namespace, results: dict, folder: Path)
         from bench.trace_monitor import bench_trace_monitor
 
         results["trace_monitor"] = bench_trace_monitor(folder)
+    if "missions_in_a_row" in which:
+        from bench.missions_in_a_row import bench_missions_in_a_row
+
+        results["missions_in_a_row"] = bench_missions_in_a_row(folder)
     if "soak" in which:
         from bench.soak import DEFAULT_SCENARIOS, bench_soak
 

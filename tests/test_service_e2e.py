@@ -104,15 +104,17 @@ def actual_makespan_s(events, speed: float) -> float:
     return (max(e["wall_time_s"] for e in tasks if e["event"] == "done") - min(e["wall_time_s"] for e in tasks)) * speed
 
 
-def test_three_missions_from_the_chat_each_planned_for_the_table_the_last_one_left(tmp_path):
-    """One world, one clock: three missions in a row through /v1/chat on the same spawned workers.
-    Each reply's plan accounts for the blocks already on the table (it keeps those on its cells and
-    clears the others first, and says so), no execution starts with a repair, and each actual
-    makespan is within 25% of the promise (worker speed 4: plan seconds are wall seconds x 4)."""
+def test_two_missions_from_the_chat_each_planned_for_the_table_the_last_one_left(tmp_path):
+    """One world, one clock: missions in a row through /v1/chat on the same spawned workers, the L
+    and then the T on the L's table. Each reply's plan accounts for the blocks already on the table
+    (it keeps those on its cells and clears the others first, and says so), no execution starts with
+    a repair, and each actual makespan is within 25% of the promise (worker speed 4: plan seconds are
+    wall seconds x 4). A longer row (the digit 7 on the T's table, the L again), with the same checks
+    and its figures: `python -m bench missions_in_a_row`."""
     with service(tmp_path) as (proc, base, port, zport):
         wait_ready(base)
         conversation, on_grid = None, set()
-        for text in ("Build the letter L within the grid", "Build the letter T", "Build the digit 7"):
+        for text in ("Build the letter L within the grid", "Build the letter T"):
             r = httpx.post(f"{base}/v1/chat", json={"message": text, "conversation_id": conversation}, timeout=60).json()
             conversation, mission, plan = r["conversation_id"], r["mission_id"], r["plan"]
             target = set(map(tuple, plan["target_cells"]))
