@@ -41,8 +41,8 @@ import httpx
 
 from bench.plan_observer import BusObserver
 
-__all__ = ["DEFAULT_SCENARIOS", "Scenario", "Service", "bench_soak", "free_port", "markdown", "observe", "plan_scenarios",
-           "run_soak", "sim_fault"]
+__all__ = ["DEFAULT_SCENARIOS", "Scenario", "Service", "agent_runs", "bench_soak", "free_port", "markdown", "observe",
+           "plan_scenarios", "run_soak", "sim_fault"]
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIOS = 110        # 100 demo runs, 5 service restarts, 5 router outages
@@ -349,7 +349,7 @@ def _busy_arm(plan: dict, rng: random.Random) -> str:
     return rng.choice(working or list(ARMS))
 
 
-def _runs(observer: BusObserver, mission: str) -> dict:
+def agent_runs(observer: BusObserver, mission: str) -> dict:
     """What each agent says it did for this mission: every task run once, none done twice."""
     finished, answered = [], []
     for agent in AGENTS:
@@ -427,7 +427,7 @@ def run_restart(sc: Scenario, workdir: Path) -> dict:
         extra["ready_again"] = service.wait_ready()
         view = service.wait_end(mission_box["id"], SERVICE_LIMIT_S - (time.monotonic() - t_go))
         extra["mission_s"] = round(time.monotonic() - t_go, 2)
-        runs = _runs(observer, mission_box["id"])
+        runs = agent_runs(observer, mission_box["id"])
     finally:
         seen = observer.summary() if observer else None
         service.stop()
@@ -480,7 +480,7 @@ def run_outage(sc: Scenario, workdir: Path) -> dict:
             extra["revisions_before_outage"] = mission_box.get("revisions_at_kill")
         view = service.wait_end(mission_box["id"], SERVICE_LIMIT_S - (time.monotonic() - t_go))
         extra["mission_s"] = round(time.monotonic() - t_go, 2)
-        runs = _runs(observer, mission_box["id"])
+        runs = agent_runs(observer, mission_box["id"])
     finally:
         seen = observer.summary() if observer else None
         service.stop()

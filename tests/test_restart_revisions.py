@@ -3,13 +3,15 @@
 Found by the soak's observer (bench/plan_observer.py): two repairs, kill -9, restart, a third
 repair. Real processes on loopback: `tessera serve --spawn-workers` (2 arms, 2 people, workers
 flat out), a `drop` sim_fault to each arm from a peer of the test's own, the observer on the
-service's router."""
+service's router. It is also the suite's soak restart (bench/soak.py's `restart` scenario, with
+repairs on both sides of the kill): every revision passes the observer's checks and no task runs
+twice."""
 
 from __future__ import annotations
 
 import time
 
-from bench.soak import Service, free_port, observe, sim_fault
+from bench.soak import Service, agent_runs, free_port, observe, sim_fault
 
 
 def _drop_each_arm(observer, arms) -> None:
@@ -47,6 +49,8 @@ def test_revisions_go_on_counting_across_a_restart(tmp_path):
         _drop_each_arm(observer, arms)
         view = service.wait_end(mission, 120)
         time.sleep(0.5)  # the last plan_update reaches the observer
+        runs = agent_runs(observer, mission)  # what each agent says it did, asked before the workers stop
+        problems = observer.summary()["problems"]
     finally:
         service.stop()
         if observer is not None:
@@ -56,3 +60,8 @@ def test_revisions_go_on_counting_across_a_restart(tmp_path):
     assert len(heard) >= 3 and revisions == list(range(1, len(heard) + 1)), f"revisions heard in order: {revisions}"
     # Every repair the bus carried is in the mission's record too, and no other.
     assert len(view["replans"]) == len(heard), ([r["at_s"] for r in view["replans"]], heard)
+    # The soak's verdicts on the run: every revision passed the observer's checks (no agent booked
+    # twice, no waiting task before the repair, the makespan right, no false failure), and the agents
+    # that answered ran each task once.
+    assert problems == [], problems
+    assert set(runs["agents_answered"]) >= {"r1", "r2"} and runs["finished"] > 0 and runs["ran_twice"] == [], runs

@@ -1,11 +1,12 @@
-"""The soak (bench/soak.py) in three scenarios, one of each kind, real processes on loopback: a
-`tessera demo --speed max` run with three seeded faults (a dropped grasp, a slowed person, a killed
-arm), one kill -9 and restart of `tessera serve`, one outage of an external router during a repair.
-Every plan revision is checked by the bench's own observer.
+"""The soak (bench/soak.py) in two scenarios, real processes on loopback: a `tessera demo --speed
+max` run with three seeded faults (a dropped grasp, a slowed person, a killed arm), and one outage
+of an external router during a repair. Every plan revision is checked by the bench's own observer.
 
-They are the faults and the service scenarios of the seeded list's first five (seed 0), the three
-faults in one run instead of three runs: the five themselves, with their fault-free baselines, are
-`python -m bench soak --scenarios 5` (and the soak proper `python -m bench soak`).
+They are the faults and the outage of the seeded list's first five (seed 0), the three faults in one
+run instead of three runs; its kill -9 and restart of `tessera serve` is tests/test_restart_revisions.py
+(the soak's own Service and observer, with repairs on both sides of the kill, and these verdicts).
+The five themselves, with their fault-free baselines, are `python -m bench soak --scenarios 5` (and
+the soak proper `python -m bench soak`).
 
 It tests the truth of the closed loop, not a wish: what it finds is what the planner does."""
 
@@ -17,7 +18,6 @@ SEED = 0
 L, T = "Build the letter L within the grid", "Build the letter T"
 SCENARIOS = [
     Scenario(0, "demo", L, faults=("drop:r1@0s", "slow:h1:2@1.5s", "kill:r2@5done"), seed=SEED),
-    Scenario(1, "restart", L, kill_after_done=6, drop_before=True, seed=SEED),
     Scenario(2, "outage", T, seed=SEED),
 ]
 
@@ -35,16 +35,15 @@ def test_the_seeded_list_has_every_kind_of_scenario_and_cycles_through_every_fau
     assert all(2 <= s.kill_after_done < 7 for s in every if s.kind == "restart")
     chosen = plan_scenarios(5, SEED, services=("restart", "outage"))
     assert sorted(s.kind for s in chosen) == ["demo", "demo", "demo", "outage", "restart"]
-    # The smoke test's three are the first five's: their faults and their service scenarios.
+    # The smoke test's two are the first five's: their faults and their outage.
     assert {f for s in chosen for f in s.faults} == set(SCENARIOS[0].faults)
-    assert [(s.kind, s.mission, s.kill_after_done, s.drop_before) for s in chosen if s.kind != "demo"] == \
-        [(s.kind, s.mission, s.kill_after_done, s.drop_before) for s in SCENARIOS if s.kind != "demo"]
+    assert [(s.index, s.mission) for s in chosen if s.kind == "outage"] == [(s.index, s.mission) for s in SCENARIOS[1:]]
 
 
-def test_a_demo_a_restart_and_an_outage_end_well_and_every_revision_passes_the_observer(tmp_path):
+def test_a_demo_and_an_outage_end_well_and_every_revision_passes_the_observer(tmp_path):
     result = run_soak(len(SCENARIOS), SEED, baseline=False, scenario_list=SCENARIOS, workdir=tmp_path, log=lambda line: None)
     rows = result["rows"]
-    assert len(rows) == 3 and [r["kind"] for r in rows] == ["demo", "restart", "outage"]
+    assert [r["kind"] for r in rows] == ["demo", "outage"]
     assert all(r["observer"] is not None for r in rows), \
         f"the observer joined every run's router: {[(_what(r), r['outcome'], r['message']) for r in rows]}"
 
