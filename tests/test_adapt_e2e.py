@@ -7,6 +7,7 @@ table as the blocks' poses show it."""
 from __future__ import annotations
 
 import json
+import shlex
 import subprocess
 import sys
 
@@ -41,9 +42,15 @@ def done_by(out: dict, agent: str) -> int:
     return sum(1 for t in out["tasks"] if t["agent_id"] == agent and t["status"] == "done")
 
 
+# An example of `tessera demo --help`: run here (with --json, to see more of the run than its exit code)
+# for tests/test_examples.py too, which only parses it (RUN_ELSEWHERE).
+KILL_EXAMPLE = "tessera demo --robots 2 --fault kill:r1@3done"
+
+
 def test_killing_one_of_two_arms_after_three_tasks_still_ends_verified(tmp_path):
-    code, out, err = demo(tmp_path, "--robots", "2", "--fault", "kill:r1@3done")
+    code, out, err = demo(tmp_path, *shlex.split(KILL_EXAMPLE)[2:])
     assert code == 0 and out["verified"], (out.get("message"), (out.get("rules") or {}).get("violations"), err[-3000:])
+    assert "Traceback" not in err
     assert ("agent_lost", "reallocate") in replans(out)
     assert out["faults"][0]["applied"] and out["faults"][0]["note"] == "killed r1"
     lost = next(r for r in out["replans"] if r["reason"] == "agent_lost")

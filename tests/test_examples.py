@@ -10,7 +10,10 @@ How each example runs is said here, per example line:
   (tests/llm_servers.py), the sample world file tests/fixtures/my_lab.yaml, a SQLite database the
   service's own Store created, a problem file `tessera plan --json` wrote;
 - parsed only (`PARSED_ONLY`): an example that runs until it is stopped (a server, a router, a
-  worker waiting for its tasks) is parsed by the real parser, and the reason is given.
+  worker waiting for its tasks) is parsed by the real parser, and the reason is given;
+- run elsewhere (`RUN_ELSEWHERE`): a demo that another test runs with the same flags and `--json`,
+  asserting more of the run than its exit code, is parsed here (one demo run, not two); and a demo
+  example that is a case of test_demo_e2e.py has that file's assertions here (`DEMO_CHECKS`).
 A new example that fits none of these fails `test_every_example_is_accounted_for` until it is
 placed. README blocks: a fenced block right after `<!-- runnable -->` (every command exits 0) or
 `<!-- runnable: exit 2 -->` (every command is refused with exit 2, in words); `$ ` marks the
@@ -34,6 +37,7 @@ import pytest
 from conftest import ROOT
 from e2e import ENV, free_endpoint
 from llm_servers import GOOD_L, Answer, FakeServer
+from test_adapt_e2e import KILL_EXAMPLE
 
 from planner_service.cli import build_parser, main
 from planner_service.settings import Settings
@@ -70,6 +74,12 @@ PARSED_ONLY = {
     '--zenoh-users secrets/zenoh-users': "a router, and a certificate of the user's",
     "tessera router --listen tcp/0.0.0.0:7447 --insecure":
         "a router open to the network (tests/test_exposure.py runs it on a held port)",
+}
+
+# Examples another test runs with the same flags and --json (its own --out, router port and solver
+# limit), to assert more of the run than its exit code: parsed here, run there.
+RUN_ELSEWHERE = {
+    KILL_EXAMPLE: "tests/test_adapt_e2e.py::test_killing_one_of_two_arms_after_three_tasks_still_ends_verified",
 }
 
 # Examples that need something from outside the repository, and what stands in for it.
@@ -215,7 +225,8 @@ def fixtures(folder: Path) -> Iterator[dict]:
 
 def test_every_example_is_accounted_for():
     shown = {line for lines in help_examples().values() for line in lines}
-    assert shown >= set(PARSED_ONLY) | set(FIXTURES) | set(DEMO_CHECKS), (set(PARSED_ONLY) | set(FIXTURES) | set(DEMO_CHECKS)) - shown
+    placed = set(PARSED_ONLY) | set(RUN_ELSEWHERE) | set(FIXTURES) | set(DEMO_CHECKS)
+    assert shown >= placed, placed - shown
     assert len(shown) >= 30  # every command has examples
 
 
@@ -226,7 +237,7 @@ def test_help_examples_run(command, tmp_path, capsys, monkeypatch):
     runner = Runner(tmp_path, capsys, monkeypatch)
     with fixtures(tmp_path) as servers:
         for line in help_examples()[command]:
-            if line in PARSED_ONLY:
+            if line in PARSED_ONLY or line in RUN_ELSEWHERE:
                 parse_only(line)
                 continue
             if "problem.json" in line and not (tmp_path / "problem.json").exists():

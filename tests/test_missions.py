@@ -14,10 +14,13 @@ from planner_service.evaluation.rules import check_case
 CASES = load_missions()
 # Enough for every corpus case on 2 cores; figures for longer limits are in bench/.
 SOLVER = ["--time-limit", "5", "--workers", "2", "--seed", "0"]
+# The other phrasings are checked for the kind of plan they give, not its makespan: 2 s plans each of
+# them (the HI runs to its limit), as in tests/test_eval.py.
+PHRASING_SOLVER = ["--time-limit", "2", "--workers", "2", "--seed", "0"]
 
 
-def run_plan(capsys, mission: str, args: list[str]) -> tuple[int, dict]:
-    code = main(["plan", mission, *args, *SOLVER, "--json"])
+def run_plan(capsys, mission: str, args: list[str], solver: list[str] = SOLVER) -> tuple[int, dict]:
+    code = main(["plan", mission, *args, *solver, "--json"])
     out = capsys.readouterr().out
     return code, json.loads(out)
 
@@ -73,6 +76,6 @@ PARAPHRASES = [
 
 @pytest.mark.parametrize("mission,args,expect", PARAPHRASES, ids=[p[0] for p in PARAPHRASES])
 def test_other_phrasings(capsys, mission, args, expect):
-    code, output = run_plan(capsys, mission, args)
+    code, output = run_plan(capsys, mission, args, PHRASING_SOLVER)
     problems = check_case(expect, code, output)
     assert not problems, f"{mission!r}: {problems}"
