@@ -159,6 +159,7 @@ def test_a_restarted_service_does_not_spawn_an_agent_a_worker_is_reconnecting_as
 
     port, zport = free_port(), free_port()
     db, base = tmp_path / "tessera.db", f"http://127.0.0.1:{port}"
+    # Workers flat out: the mission only has to run to its end, on whichever h1 holds the id.
     first = start(db, port, zport, speed="max")
     second = by_hand = None
     try:

@@ -49,6 +49,7 @@ def test_under_a_users_file_an_agent_whose_claims_the_sensing_contradicts_is_qua
     users_file, passwords = make_users(tmp_path)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     zenoh = ["--zenoh-listen", endpoint, "--zenoh-users", str(users_file)]
+    # Workers at 4x: the mission still outlasts the forged claims and h1's quarantine.
     with serving(tmp_path, zenoh, endpoint, speed="4") as (proc, base):
         wait_ready(base, proc)
         (observer,) = observer_processes(endpoint)

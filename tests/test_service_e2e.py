@@ -148,6 +148,8 @@ def progress(zport) -> dict[str, AgentProgress]:
 def test_kill_9_mid_run_then_restart_completes_without_repeating_work(tmp_path):
     port, zport = free_port(), free_port()
     db = tmp_path / "tessera.db"
+    # Workers at 4x: the kill still lands mid-run (3 of 11 done) with tasks under way, which finish
+    # while the service is down, as at 1x.
     first = start(db, port, zport, speed="4")
     base = f"http://127.0.0.1:{port}"
     second = None

@@ -223,21 +223,28 @@ def test_a_second_service_on_the_same_database_refuses_in_one_line_and_a_killed_
 
 def follow_to_the_end(base: str, mission: str) -> dict:
     """The mission's SSE stream, read in a thread: its last event, `status`, lands in the dict (with
-    the thread under "thread", to join)."""
+    the thread under "thread", to join). It returns once the stream is open and has sent the log so
+    far, so that it hears what happens next (a failure that cannot be stored is only told)."""
     ended: dict = {}
+    opened = threading.Event()
 
     def read() -> None:
-        with httpx.stream("GET", f"{base}/v1/missions/{mission}/events", timeout=120) as stream:
-            event = None
-            for line in stream.iter_lines():
-                if line.startswith("event:"):
-                    event = line[6:].strip()
-                elif line.startswith("data:") and event == "status":
-                    ended.update(json.loads(line[5:]))
-                    return
+        try:
+            with httpx.stream("GET", f"{base}/v1/missions/{mission}/events", timeout=120) as stream:
+                event = None
+                for line in stream.iter_lines():
+                    opened.set()
+                    if line.startswith("event:"):
+                        event = line[6:].strip()
+                    elif line.startswith("data:") and event == "status":
+                        ended.update(json.loads(line[5:]))
+                        return
+        finally:
+            opened.set()
 
     ended["thread"] = threading.Thread(target=read, daemon=True)
     ended["thread"].start()
+    assert opened.wait(30), "the mission's stream never opened"
     return ended
 
 

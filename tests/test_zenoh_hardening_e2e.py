@@ -158,6 +158,7 @@ def test_with_zenoh_users_forged_events_and_cancels_change_nothing(tmp_path):
     users_file, passwords = make_users(tmp_path)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     zenoh = ["--zenoh-listen", endpoint, "--zenoh-users", str(users_file)]
+    # Workers at 4x: the mission still outlasts both rounds of forgeries (at its start, after 2 done).
     with serving(tmp_path, zenoh, endpoint, speed="4") as (proc, base):
         wait_ready(base, proc)
         workers = worker_command_lines(endpoint)
@@ -200,6 +201,7 @@ def test_a_3_s_router_outage_after_3_tasks_still_ends_done(tmp_path):
     router = start_router(endpoint, users_file)
     try:
         zenoh = ["--zenoh-connect", endpoint, "--zenoh-users", str(users_file)]
+        # Workers at 4x: most of the mission is still to come when the router goes, as at 1x.
         with serving(tmp_path, zenoh, endpoint, speed="4") as (proc, base):
             wait_ready(base, proc)
             mission, planned = start_mission(base)
