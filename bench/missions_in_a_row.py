@@ -143,7 +143,9 @@ def run_row(missions: tuple[str, ...] = MISSIONS, workdir: Path | None = None) -
 
 
 def bench_missions_in_a_row(folder: Path) -> dict:
-    result = run_row(workdir=Path(tempfile.mkdtemp(prefix="tessera-row-", dir=folder)))
+    """`folder` takes the figures (through __main__); the service's database and logs go to a
+    temporary folder, named in them."""
+    result = run_row()
     return {"command": "python -m bench missions_in_a_row", "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform(),
                         "load_average": list(os.getloadavg())},

@@ -46,6 +46,11 @@ def test_revisions_go_on_counting_across_a_restart(tmp_path):
         service.kill9()
         service.start()
         assert service.wait_ready()
+        # The observer's session reconnects to the new router by itself, maybe after the agents: a
+        # fault it published before would reach nobody. Its query of the layout answers once it is back.
+        deadline = time.monotonic() + 30
+        while observer.fetch_layout(timeout_s=1) is None:
+            assert time.monotonic() < deadline, "the observer never reconnected to the restarted service"
         _drop_each_arm(observer, arms)
         view = service.wait_end(mission, 120)
         time.sleep(0.5)  # the last plan_update reaches the observer
