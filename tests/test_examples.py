@@ -10,7 +10,10 @@ How each example runs is said here, per example line:
   (tests/llm_servers.py), the sample world file tests/fixtures/my_lab.yaml, a SQLite database the
   service's own Store created, a problem file `tessera plan --json` wrote;
 - parsed only (`PARSED_ONLY`): an example that runs until it is stopped (a server, a router, a
-  worker waiting for its tasks) is parsed by the real parser, and the reason is given.
+  worker waiting for its tasks) is parsed by the real parser, and the reason is given;
+- run elsewhere (`RUN_ELSEWHERE`): a demo that another test runs with the same flags and `--json`,
+  asserting more of the run than its exit code, is parsed here (one demo run, not two); and a demo
+  example that is a case of test_demo_e2e.py has that file's assertions here (`DEMO_CHECKS`).
 A new example that fits none of these fails `test_every_example_is_accounted_for` until it is
 placed. README blocks: a fenced block right after `<!-- runnable -->` (every command exits 0) or
 `<!-- runnable: exit 2 -->` (every command is refused with exit 2, in words); `$ ` marks the
@@ -34,6 +37,7 @@ import pytest
 from conftest import ROOT
 from e2e import ENV, free_endpoint
 from llm_servers import GOOD_L, Answer, FakeServer
+from test_adapt_e2e import KILL_EXAMPLE
 
 from planner_service.cli import build_parser, main
 from planner_service.settings import Settings
@@ -70,6 +74,12 @@ PARSED_ONLY = {
     '--zenoh-users secrets/zenoh-users': "a router, and a certificate of the user's",
     "tessera router --listen tcp/0.0.0.0:7447 --insecure":
         "a router open to the network (tests/test_exposure.py runs it on a held port)",
+}
+
+# Examples another test runs with the same flags and --json (its own --out, router port and solver
+# limit), to assert more of the run than its exit code: parsed here, run there.
+RUN_ELSEWHERE = {
+    KILL_EXAMPLE: "tests/test_adapt_e2e.py::test_killing_one_of_two_arms_after_three_tasks_still_ends_verified",
 }
 
 # Examples that need something from outside the repository, and what stands in for it.
@@ -141,6 +151,7 @@ class Runner:
 
     def __init__(self, folder: Path, capsys, monkeypatch):
         self.folder, self.capsys, self.monkeypatch = folder, capsys, monkeypatch
+        self.stdout = ""  # the last command's
         monkeypatch.chdir(folder)
 
     def run(self, line: str, *, expect: int = 0, env: dict[str, str] | None = None,
@@ -153,6 +164,7 @@ class Runner:
             assert code == expect, f"{line!r} ({argv}) exited {code}:\n{stdout[-2000:]}\n{stderr[-2000:]}"
             if out is not None:
                 (self.folder / out).write_text(stdout)
+            self.stdout = stdout
             said.append(stdout + stderr)
         return "\n".join(said)
 
@@ -168,6 +180,25 @@ class Runner:
             code = main(argv)
             captured = self.capsys.readouterr()
         return code, captured.out, captured.err
+
+
+def _spelled_hi(runner: Runner) -> None:
+    out = json.loads(runner.stdout)
+    assert out["verified"] and len(out["final_cells"]) == 28, out.get("message")
+
+
+def _e_by_the_robot_alone(runner: Runner) -> None:
+    trace = json.loads((runner.folder / "out" / "e" / "trace.json").read_text())  # the run's trace (trace_monitor)
+    assert len(trace["target_cells"]) == 11
+    assert trace["steps"] and {step["agent_id"] for step in trace["steps"]} == {"r1"}, "only the robot works"
+
+
+# Demo examples that are also missions of test_demo_e2e.py: what that file asserted of its own run of
+# the same command is asserted here of the example's run (one demo, not two; exit 0 means verified).
+DEMO_CHECKS = {
+    'tessera demo "Spell HI" --grid 12x8 --blocks 30 --json': _spelled_hi,
+    'tessera demo "Build the letter E using only the robot" --speed max --out out/e': _e_by_the_robot_alone,
+}
 
 
 def parse_only(line: str) -> None:
@@ -194,7 +225,8 @@ def fixtures(folder: Path) -> Iterator[dict]:
 
 def test_every_example_is_accounted_for():
     shown = {line for lines in help_examples().values() for line in lines}
-    assert shown >= set(PARSED_ONLY) | set(FIXTURES), (set(PARSED_ONLY) | set(FIXTURES)) - shown
+    placed = set(PARSED_ONLY) | set(RUN_ELSEWHERE) | set(FIXTURES) | set(DEMO_CHECKS)
+    assert shown >= placed, placed - shown
     assert len(shown) >= 30  # every command has examples
 
 
@@ -205,7 +237,7 @@ def test_help_examples_run(command, tmp_path, capsys, monkeypatch):
     runner = Runner(tmp_path, capsys, monkeypatch)
     with fixtures(tmp_path) as servers:
         for line in help_examples()[command]:
-            if line in PARSED_ONLY:
+            if line in PARSED_ONLY or line in RUN_ELSEWHERE:
                 parse_only(line)
                 continue
             if "problem.json" in line and not (tmp_path / "problem.json").exists():
@@ -218,6 +250,8 @@ def test_help_examples_run(command, tmp_path, capsys, monkeypatch):
                 assert server.chat_requests, f"{line!r} never asked its server"
             if line == "tessera demo":  # what the mission was read as, as `tessera plan` shows it
                 assert "Understood: build the letter L" in said and "VERIFIED" in said
+            if line in DEMO_CHECKS:
+                DEMO_CHECKS[line](runner)
 
 
 def readme_blocks() -> list[tuple[int, list[str]]]:
