@@ -126,15 +126,25 @@ class CassetteError(AdapterError):
 
 
 class MissionError(TesseraError):
+    """`spec`: the MissionSpec the mission was read as, when it failed after it was read (grounding
+    or scheduling found it impossible in this world); None when it failed before. `suggestions`:
+    what would make it possible (planner_service/suggestions), best first, each with `to_json()`;
+    set by the pipeline on the refusals that say the mission cannot be done in this world."""
+
     kind = "invalid"
 
     def __init__(self, message: str, **details: Any):
         super().__init__(message)
         self.message = message
         self.details = details
+        self.spec: Any = None
+        self.suggestions: list[Any] = []
 
     def to_json(self) -> dict[str, Any]:
-        return {"error": {"kind": self.kind, "message": self.message, **self.details}}
+        error = {"kind": self.kind, "message": self.message, **self.details}
+        if self.suggestions:
+            error["suggestions"] = [s.to_json() for s in self.suggestions]
+        return {"error": error}
 
 
 class NotUnderstood(MissionError):

@@ -146,8 +146,10 @@ async def _converse(
             try:
                 grounded = ground(spec, world, table=table)
             except InvalidMission as exc:
+                exc.spec = spec  # what the world refuses, for the suggestions (planner_service/suggestions)
                 problems, semantic = [exc.message], exc
             except InfeasibleMission as exc:
+                exc.spec = spec
                 if deterministic or infeasibility_rounds >= 1:
                     raise
                 infeasibility_rounds += 1
