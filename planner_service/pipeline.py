@@ -1,4 +1,5 @@
-"""The planning pipeline: mission text -> interpretation -> SchedulingProblem -> checked Schedule.
+"""The planning pipeline: mission text -> interpretation -> SchedulingProblem -> checked Schedule;
+and, for a mission this world cannot do, the suggestions that can (planner_service/suggestions).
 
 With a `table` (the live table's snapshot), the mission is planned for the blocks where they are:
 cells already filled need no task, blocks in the way are cleared first (grounding/table_plan.py).
@@ -12,6 +13,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import cp_models as cp
+from planner_service import suggestions
 from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import InfeasibleMission, MissionError, PlanningTimeout
@@ -82,15 +84,31 @@ async def plan_async(
     max_repairs: int = MAX_REPAIRS,
     estimator: Estimator | None = None,
     table: TableState | None = None,
+    suggest: bool = True,
 ) -> PlanResult:
+    """The plan; or the MissionError that says why there is none, with `suggestions` when the
+    mission cannot be done in this world (and `suggest`): the nearest missions that plan, each
+    planned here with the same world, table and solver, and what the world lacks."""
+    parameters = parameters or cp.SolveParameters()
+    try:
+        return await _plan(mission, world, model, parameters, max_repairs, estimator, table)
+    except MissionError as exc:
+        if suggest and exc.kind in suggestions.SUGGESTED_KINDS and exc.spec is not None:
+            async def planner(text: str, solver: cp.SolveParameters) -> PlanResult:
+                return await plan_async(text, world, parameters=solver, table=table, suggest=False)
+            exc.suggestions = await suggestions.suggest(exc, world, planner, parameters=parameters, table=table)
+        raise
+
+
+async def _plan(mission: str, world: World, model: ChatModel | None, parameters: cp.SolveParameters,
+                max_repairs: int, estimator: Estimator | None, table: TableState | None) -> PlanResult:
     model = model or OfflineModel()
     interpretation = await _consult(await interpret(mission, world, model, max_repairs=max_repairs, table=table),
                                     world, estimator, table)
-    parameters = parameters or cp.SolveParameters()
     # CP-SAT releases the GIL; a thread keeps an event loop (the service's) responsive meanwhile.
     schedule = await asyncio.to_thread(cp.solve, interpretation.grounded.problem, parameters)
     if schedule.status == cp.SolveStatus.INFEASIBLE:
-        infeasible = _infeasible(schedule)
+        infeasible = _infeasible(schedule, interpretation)
         # One repair round with CP-SAT's explanation, in case the model misread the mission. Not for a
         # deterministic adapter (it would answer the same), nor after the interpreter's own round.
         if getattr(model, "deterministic", False) or interpretation.infeasibility_rounds:
@@ -105,7 +123,7 @@ async def plan_async(
         interpretation = await _consult(interpretation, world, estimator, table)
         schedule = await asyncio.to_thread(cp.solve, interpretation.grounded.problem, parameters)
     if schedule.status == cp.SolveStatus.INFEASIBLE:
-        raise _infeasible(schedule)
+        raise _infeasible(schedule, interpretation)
     if schedule.status == cp.SolveStatus.TIMEOUT:
         raise PlanningTimeout(
             f"no plan was found within the {parameters.time_limit_s:g} s time limit; "
@@ -125,11 +143,13 @@ async def _consult(interpretation: Interpretation, world: World, estimator: Esti
     return replace(interpretation, grounded=grounded)
 
 
-def _infeasible(schedule: cp.Schedule) -> InfeasibleMission:
-    return InfeasibleMission(
+def _infeasible(schedule: cp.Schedule, interpretation: Interpretation) -> InfeasibleMission:
+    error = InfeasibleMission(
         f"no plan can satisfy the mission: {schedule.message}",
         conflicts=[c.description for c in schedule.conflicts],
     )
+    error.spec = interpretation.spec  # the rules CP-SAT's explanation names are this spec's
+    return error
 
 
 def plan(mission: str, world: World, *, model: ChatModel | None = None, parameters: cp.SolveParameters | None = None,

@@ -29,7 +29,7 @@ from planner_service.domain.spec import (
 )
 from planner_service.domain.targets import glyph_name
 
-__all__ = ["goal_words", "mission_text", "part_words", "reads_back"]
+__all__ = ["goal_words", "mission_text", "part_words", "place_words", "reads_back"]
 
 _ANCHORS = {
     "center": "in the middle of the grid",
@@ -84,6 +84,13 @@ def _rest_of(selector: Selector, before: Selector | None) -> bool:
         selector.model_copy(update={"negate": False}) == before
 
 
+def place_words(goal: GlyphGoal) -> str:
+    """'at the bottom of the grid', 'with its top left corner at [2, 1]'; '' when it is left free."""
+    if goal.offset is not None:
+        return f"with its top left corner at [{goal.offset[0]}, {goal.offset[1]}]"
+    return _ANCHORS[goal.anchor] if goal.anchor is not None else ""
+
+
 def goal_words(goal: GlyphGoal) -> str:
     """'Build the letter L 7 cells tall at the top of the grid': the goal with its size and place."""
     text = goal.text
@@ -96,10 +103,8 @@ def goal_words(goal: GlyphGoal) -> str:
         words += " as small as possible"
     if goal.font != "auto":
         words += f" in the {goal.font} font"
-    if goal.offset is not None:
-        words += f" with its top left corner at [{goal.offset[0]}, {goal.offset[1]}]"
-    elif goal.anchor is not None:
-        words += f" {_ANCHORS[goal.anchor]}"
+    if place := place_words(goal):
+        words += f" {place}"
     return words
 
 
