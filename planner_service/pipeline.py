@@ -22,7 +22,7 @@ from planner_service.interpret.interpreter import MAX_REPAIRS, Interpretation, i
 from planner_service.interpret.llm import OfflineModel
 from planner_service.interpret.llm.base import ChatModel
 
-__all__ = ["PlanResult", "plan", "plan_async"]
+__all__ = ["PlanResult", "plan", "plan_async", "suggestions_for"]
 
 
 @dataclass(frozen=True)
@@ -93,11 +93,19 @@ async def plan_async(
     try:
         return await _plan(mission, world, model, parameters, max_repairs, estimator, table)
     except MissionError as exc:
-        if suggest and exc.kind in suggestions.SUGGESTED_KINDS and exc.spec is not None:
-            async def planner(text: str, solver: cp.SolveParameters) -> PlanResult:
-                return await plan_async(text, world, parameters=solver, table=table, suggest=False)
-            exc.suggestions = await suggestions.suggest(exc, world, planner, parameters=parameters, table=table)
+        if suggest:
+            exc.suggestions = await suggestions_for(exc, world, parameters=parameters, table=table)
         raise
+
+
+async def suggestions_for(error: MissionError, world: World, *, parameters: cp.SolveParameters,
+                          table: TableState | None = None) -> list[suggestions.Suggestion]:
+    """What would let a refused mission be done ([] for a refusal not about this world): each
+    suggested mission planned by this pipeline, offline, with the same world, table and solver."""
+    async def planner(text: str, solver: cp.SolveParameters) -> PlanResult:
+        return await plan_async(text, world, parameters=solver, table=table, suggest=False)
+
+    return await suggestions.suggest(error, world, planner, parameters=parameters, table=table)
 
 
 async def _plan(mission: str, world: World, model: ChatModel | None, parameters: cp.SolveParameters,
