@@ -12,8 +12,9 @@ import cp_models as cp
 from agents.task_ref import TaskRef
 from planner_service.domain.world import World
 from planner_service.pipeline import PlanResult
+from planner_service.suggestions import Suggestion
 
-__all__ = ["describe_plan", "plan_view", "schedule_view", "understood_view"]
+__all__ = ["describe_plan", "plan_view", "schedule_view", "suggestion_words", "suggestions_view", "understood_view"]
 
 _STYLES = ("bold cyan", "bold magenta", "bold green", "bold yellow", "bold blue", "bold red")
 
@@ -257,3 +258,44 @@ def describe_plan(result: PlanResult) -> str:
             text += (f" {agent.id}'s tasks are booked from {seen} task{'s' if seen != 1 else ''} observed of them "
                      f"({model.pace():.2f}x the model's times, {model.booked_factor():.2f}x at p_min {model.p_min:g}).")
     return text
+
+
+def _numbered(suggestions: list[Suggestion]) -> list[Suggestion]:
+    """The suggestions with a mission: the ones numbered, the ones a 'yes' or --accept N takes."""
+    return [s for s in suggestions if s.mission is not None]
+
+
+def suggestion_words(suggestions: list[Suggestion]) -> str:
+    """A refusal's suggestions in plain words, for the chat: the missions that plan, numbered, then
+    what the world lacks, then how to take one ('' when there are none)."""
+    missions = _numbered(suggestions)
+    facts = [s.change for s in suggestions if s.mission is None]
+    text = ""
+    if missions:
+        shown = "; ".join(f"{k}. {s.change}: '{s.mission}'" for k, s in enumerate(missions, 1))
+        text += f"I can plan instead: {shown}."
+    if facts:
+        text += f" {'Or the world would need' if missions else 'The world would need'}: {'; '.join(facts)}."
+    if len(missions) == 1:
+        text += " Say 'yes' to plan it."
+    elif missions:
+        text += " Say 'yes' for the first, or 'the second'."
+    return text.strip()
+
+
+def suggestions_view(suggestions: list[Suggestion]) -> Text:
+    """A refusal's suggestions for the terminal: numbered missions (what --accept N takes), then facts."""
+    out = Text()
+    missions = _numbered(suggestions)
+    for k, s in enumerate(missions, 1):
+        out.append(f"  {k}. ", style="bold")
+        out.append(f"{s.change}\n     ")
+        out.append(f'"{s.mission}"\n', style="cyan")
+    facts = [s for s in suggestions if s.mission is None]
+    if facts:
+        out.append("  The world would need:\n" if missions else "  What the world lacks:\n")
+        for s in facts:
+            out.append(f"  - {s.change}\n")
+    if missions:
+        out.append("  Plan one with --accept N", style="dim")
+    return out

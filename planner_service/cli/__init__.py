@@ -132,6 +132,11 @@ def _report(exc: BaseException, as_json: bool, console: Console) -> int:
         else:
             label = "Question" if exc.kind == "clarification" else "Cannot plan"
             console.print(f"[bold]{label}:[/bold] {escape(exc.message)}")
+            if isinstance(exc, MissionError) and exc.suggestions:
+                from planner_service.render import suggestions_view
+
+                console.print("[bold]Suggestions:[/bold]")
+                console.print(suggestions_view(exc.suggestions))
         return EXIT_CANNOT
     if isinstance(exc, TesseraError):
         if as_json:

@@ -35,4 +35,5 @@ PLAN_EXAMPLES = """examples:
   tessera plan "Build a T. Place the top bar before the stem." --time-limit 5 --workers 2 --seed 1
   tessera plan "Build an L" --world my_lab.yaml
   tessera plan "Build the letter T" --db var/tessera.db   # for the table as the service left it
+  tessera plan "Build an L using only red blocks" --accept 1   # refused: plan its first suggestion instead
 """

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 __all__ = [
     "DEFAULT_ENDPOINT", "LLM_EXAMPLES",
     "add_command", "add_llm_flags", "add_mission_args", "add_solver_flags", "add_world_flags", "fault",
-    "non_negative_number", "speed",
+    "non_negative_number", "positive_int", "speed",
 ]
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
@@ -83,6 +83,13 @@ def _probability(value: str) -> float:
     if not 0 < p < 1:
         raise argparse.ArgumentTypeError("must be strictly between 0 and 1")
     return p
+
+
+def positive_int(value: str) -> int:
+    number = _at_least_zero(value, int, "a whole number")
+    if number < 1:
+        raise argparse.ArgumentTypeError("must be 1 or more")
+    return number
 
 
 def _positive(value: str) -> float:

@@ -22,6 +22,7 @@ from .flags import (
     add_world_flags,
     fault,
     non_negative_number,
+    positive_int,
     speed,
 )
 
@@ -44,6 +45,9 @@ def plan(sub, settings: Settings) -> None:
                    help="plan for the table this service database holds (where its blocks stand now): blocks on "
                         "the target's cells stay, others are cleared first; without it, every block is in its stock; "
                         "its people book with what it learned of their durations (`tessera agents show`)")
+    p.add_argument("--accept", type=positive_int, default=None, metavar="N",
+                   help="if the mission cannot be done in this world, plan its N-th suggestion instead (the "
+                        "numbered ones a refusal lists, each planned before it was offered)")
 
 
 INTERPRET_EXAMPLES = """examples:

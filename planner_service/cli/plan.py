@@ -1,6 +1,7 @@
 """`tessera plan MISSION`: interpret, ground, solve, check, and print the team plan; with `--db`, for
 the table a service's database has (the blocks where they stand), not for an empty table, and with
-the people's durations it learned (service/people.py), not the world's priors."""
+the people's durations it learned (service/people.py), not the world's priors. A mission this world
+cannot do is refused with its suggestions; `--accept N` plans the N-th of them instead."""
 
 from __future__ import annotations
 
@@ -8,9 +9,12 @@ import argparse
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 
+from planner_service.errors import MissionError
 from planner_service.pipeline import plan_async
 from planner_service.render import plan_view
+from planner_service.suggestions import Suggestion
 
 from .options import open_service_store, parameters, world
 from .output import EXIT_OK, emit_json
@@ -39,15 +43,48 @@ def stored_table(path: Path, the_world):
         store.close()
 
 
+def _offered(error: MissionError, number: int) -> Suggestion:
+    """The refusal's suggestion `number` (1-based, among those with a mission), or the refusal again,
+    saying that it offers no such suggestion."""
+    offered = [s for s in error.suggestions if isinstance(s, Suggestion) and s.mission is not None]
+    if 1 <= number <= len(offered):
+        return offered[number - 1]
+    which = "no suggestion with a mission" if not offered else \
+        f"{len(offered)} suggestion{'s' if len(offered) != 1 else ''} with a mission"
+    error.message = f"{error.message}; --accept {number} takes none: the refusal offers {which}"
+    raise error
+
+
 def run(args: argparse.Namespace, console: Console) -> int:
     table, learned = None, None
     if args.db is not None:
         table, learned = stored_table(args.db, world(args))
-    result = with_mission_adapter(args, lambda model, the_world, max_repairs: plan_async(
-        args.mission, learned or the_world, model=model, parameters=parameters(args), max_repairs=max_repairs,
-        table=table))
+    taken: list[tuple[Suggestion, MissionError]] = []
+
+    async def work(model, the_world, max_repairs):
+        try:
+            return await plan_async(args.mission, learned or the_world, model=model, parameters=parameters(args),
+                                    max_repairs=max_repairs, table=table)
+        except MissionError as exc:
+            if args.accept is None:
+                raise
+            offer = _offered(exc, args.accept)
+            taken.append((offer, exc))
+            # Its text as it was planned before it was offered: read by the offline grammar.
+            return await plan_async(offer.mission or "", learned or the_world, parameters=parameters(args), table=table)
+
+    result = with_mission_adapter(args, work)
     if args.json:
-        emit_json(result.to_json())
+        data = result.to_json()
+        if taken:
+            offer, refusal = taken[0]
+            data["accepted"] = {"suggestion": args.accept, "change": offer.change, "refused": args.mission,
+                                "error": refusal.to_json()["error"]}
+        emit_json(data)
     else:
+        if taken:
+            offer, refusal = taken[0]
+            console.print(f"[bold]Refused:[/bold] {escape(refusal.message)}\n"
+                          f"[bold]Taking suggestion {args.accept}:[/bold] {escape(offer.change)}")
         console.print(plan_view(result))
     return EXIT_OK

@@ -29,6 +29,7 @@ from planner_service.execution.planner_bus import open_planner_bus, worker_passw
 from planner_service.execution.world_layout import layout_server
 from planner_service.interpret.llm import make_model
 from planner_service.settings import Settings
+from planner_service.suggestions.search import BUDGET_MARGIN_S as SUGGESTIONS_MARGIN_S
 
 from . import openai_api
 from .chat import ChatService
@@ -85,8 +86,10 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
         raise
     parameters = cp.SolveParameters(time_limit_s=settings.time_limit_s, workers=settings.workers, seed=settings.seed)
     offload = Offload(settings.offload_workers)
-    # Reading, then CP-SAT within its own limit, then a margin for moving the plan between processes.
-    plan_budget_s = settings.read_budget_s + settings.time_limit_s + 2.0
+    # Reading, then CP-SAT within its own limit, then, for a mission this world cannot do, the search
+    # for suggestions (the time limit plus its margin, suggestions/search.py), then a margin for
+    # moving the plan between processes.
+    plan_budget_s = settings.read_budget_s + 2 * settings.time_limit_s + SUGGESTIONS_MARGIN_S + 2.0
     manager = MissionManager(store, the_bus, the_world, model_factory=lambda: make_model(settings.adapter, settings.llm),
                              parameters=parameters, offload=offload, plan_budget_s=plan_budget_s,
                              speed=settings.worker_speed, max_repairs=settings.llm.max_repairs,

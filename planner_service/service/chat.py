@@ -1,4 +1,6 @@
-"""The chat: one message in, a reply in plain words out, with the structured plan attached.
+"""The chat: one message in, a reply in plain words out, with the structured plan attached. A
+refusal says what would make the mission possible, and a "yes" to it plans the first suggestion
+(pending.py).
 
 Shared by `POST /v1/chat` (conversations kept server-side) and the OpenAI-compatible
 `/v1/chat/completions` (the conversation is the message history each request carries).
@@ -11,14 +13,18 @@ import secrets
 from dataclasses import dataclass
 from typing import Any
 
+from pydantic import ValidationError
+
 from planner_service.domain.spec import MissionSpec
 from planner_service.domain.status import MissionStatus
 from planner_service.errors import AdapterError, MissionError
-from planner_service.render import describe_plan
+from planner_service.interpret.choice import Choice, read_choice
+from planner_service.render import describe_plan, suggestion_words
 
 from .cpu_tasks import Reading, read_message
 from .missions import FollowUpRepair, MissionManager, MissionStateError
 from .offload import Offload
+from .pending import Pending
 from .store import Store
 
 __all__ = ["ChatReply", "ChatService", "new_conversation_id"]
@@ -39,6 +45,7 @@ class ChatReply:
     plan: dict[str, Any] | None = None
     error: dict[str, Any] | None = None
     status: MissionStatus | None = None
+    pending: Pending | None = None  # what this answer asks and waits on (pending.py); kept, not sent
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"conversation_id": self.conversation_id, "reply": self.reply}
@@ -67,46 +74,98 @@ class ChatService:
         conversation = conversation_id or new_conversation_id()
         await asyncio.to_thread(self._note, conversation, "user", message, None, owner)
         reply = await self._answer(conversation, message)
-        await asyncio.to_thread(self._note, conversation, "assistant", reply.reply, reply.mission_id, owner)
+        await asyncio.to_thread(self._note, conversation, "assistant", reply.reply, reply.mission_id, owner, reply)
         return reply
 
-    def _note(self, conversation: str, role: str, text: str, mission_id: str | None, owner: str | None) -> None:
+    def _note(self, conversation: str, role: str, text: str, mission_id: str | None, owner: str | None,
+              answer: ChatReply | None = None) -> None:
         self.store.ensure_conversation(conversation, owner)
         self.store.add_message(conversation, role, text, mission_id)
+        if answer is not None:  # every answer replaces what is pending: only the last question counts
+            self.store.set_pending(conversation, answer.pending.model_dump(mode="json") if answer.pending else None)
+
+    def _pending(self, conversation: str) -> Pending | None:
+        data = self.store.pending(conversation)
+        try:
+            return Pending.model_validate(data) if data else None
+        except ValidationError:  # kept by another version of Tessera: as good as nothing pending
+            return None
 
     async def _answer(self, conversation: str, message: str) -> ChatReply:
         current = await asyncio.to_thread(self.store.current_mission, conversation)
         row = await asyncio.to_thread(self.store.mission, current) if current else None
+        pending = await asyncio.to_thread(self._pending, conversation)
+        if pending is not None and pending.offers and (choice := read_choice(message, pending.offers)) is not None:
+            return await self._take(conversation, current, pending, choice)
         try:
             reading: Reading = await self.offload.run(
                 self.read_budget_s, "reading the message", read_message, message,
                 MissionSpec.model_validate(row.spec) if row and row.spec else None, _size(row.plan) if row else None,
                 self.adapter == "offline")
-            if reading.intent != "mission":
-                if current is None:
-                    return ChatReply(conversation, NO_MISSION)
-                return await asyncio.to_thread(self._command, conversation, reading.intent, current)
-            if row is None or reading.new_mission:
-                mission_id, result, note, plan_json = await self.manager.plan(
-                    message, conversation_id=conversation, reading=reading)
-            else:  # a follow-up: the offline grammar merged it; a language model reads it all again
-                replace = current if row.status in (MissionStatus.PLANNED, MissionStatus.EXECUTING) else None
-                mission_id, result, note, plan_json = await self.manager.plan(
-                    f"{row.text}. {message}", conversation_id=conversation, reading=reading, replace=replace,
-                    follow_up=message)
+        except (MissionError, AdapterError) as exc:  # a follow-up that cannot apply, said in words
+            return self._refused(conversation, current, exc, message, current)
+        if reading.intent != "mission":
+            if current is None:
+                return ChatReply(conversation, NO_MISSION)
+            return await asyncio.to_thread(self._command, conversation, reading.intent, current)
+        if row is None or reading.new_mission:
+            return await self._plan(conversation, current, message, reading)
+        # a follow-up: the offline grammar merged it; a language model reads it all again
+        replace = current if row.status in (MissionStatus.PLANNED, MissionStatus.EXECUTING) else None
+        return await self._plan(conversation, current, f"{row.text}. {message}", reading, replace=replace,
+                                follow_up=message, follow_up_of=current)
+
+    async def _plan(self, conversation: str, current: str | None, text: str, reading: Reading, *,
+                    replace: str | None = None, follow_up: str | None = None, follow_up_of: str | None = None,
+                    taking: str = "") -> ChatReply:
+        """Plan `text` as `reading` read it, and answer with the plan, or with the refusal and what
+        would make it possible. `taking` opens the answer (the suggestion it takes)."""
+        try:
+            mission_id, result, note, plan_json = await self.manager.plan(
+                text, conversation_id=conversation, reading=reading, replace=replace, follow_up=follow_up)
         except (MissionError, AdapterError) as exc:  # the mission's problem, or the LLM server's: said in words
-            kept = f" The current mission ({current}) is unchanged." if current else ""
-            text = exc.message if exc.message.endswith((".", "?", "!")) else exc.message + "."
-            return ChatReply(conversation, text + kept, current, error=exc.to_json()["error"])
+            return self._refused(conversation, current, exc, follow_up or text, follow_up_of)
         await asyncio.to_thread(self.store.set_current_mission, conversation, mission_id)
         if isinstance(note, FollowUpRepair):
-            return ChatReply(conversation, f"Mission {mission_id} is under way. {repair_words(note)} "
+            return ChatReply(conversation, f"{taking}Mission {mission_id} is under way. {repair_words(note)} "
                              f"Follow it at /v1/missions/{mission_id}/events.", mission_id, status="executing")
-        text = f"{describe_plan(result)} I understood: {'; '.join(result.interpretation.spec.understood())}."
+        text = f"{taking}{describe_plan(result)} I understood: {'; '.join(result.interpretation.spec.understood())}."
         if note.startswith("no agent"):
             text += f" Note: {note}."
         text += " Say 'go' to build it."
         return ChatReply(conversation, text, mission_id, plan=plan_json, status=MissionStatus.PLANNED)
+
+    def _refused(self, conversation: str, current: str | None, exc: MissionError | AdapterError, said: str,
+                 follow_up_of: str | None) -> ChatReply:
+        """The refusal in words, with its suggestions (numbered, left pending for 'yes')."""
+        kept = f" The current mission ({current}) is unchanged." if current else ""
+        text = exc.message if exc.message.endswith((".", "?", "!")) else exc.message + "."
+        pending = None
+        if isinstance(exc, MissionError):
+            if words := suggestion_words(exc.suggestions):
+                text += f" {words}"
+            pending = Pending.after(exc, said, follow_up_of)
+        return ChatReply(conversation, text + kept, current, error=exc.to_json()["error"], pending=pending)
+
+    async def _take(self, conversation: str, current: str | None, pending: Pending, choice: Choice) -> ChatReply:
+        """The answer to an offer: plan the suggestion it takes (its spec, as planned before it was
+        offered), or say which ones there are, or leave them."""
+        kept = f" The current mission ({current}) is unchanged." if current else ""
+        if choice.declined:
+            return ChatReply(conversation, f"Nothing planned. Tell me what to build instead.{kept}", current)
+        if choice.index is None:
+            return ChatReply(conversation, choice.question or "", current, pending=pending)
+        offer = pending.offers[choice.index]
+        assert offer.spec is not None and offer.mission is not None  # Pending keeps only such offers
+        reading = Reading("mission", True, offer.spec.model_dump_json(exclude_none=True), deterministic=True)
+        replace, follow_up = None, None
+        if pending.follow_up_of is not None:
+            row = await asyncio.to_thread(self.store.mission, pending.follow_up_of)
+            if row is not None and row.status in (MissionStatus.PLANNED, MissionStatus.EXECUTING):
+                replace, follow_up = row.id, offer.mission
+        return await self._plan(conversation, current, offer.mission, reading, replace=replace, follow_up=follow_up,
+                                follow_up_of=pending.follow_up_of,
+                                taking=f"Taking suggestion {choice.index + 1} ({offer.change}). ")
 
     def _command(self, conversation: str, intent: str, mission_id: str) -> ChatReply:
         try:

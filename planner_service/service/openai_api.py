@@ -123,6 +123,8 @@ async def _reply(chat: ChatService, body: CompletionRequest, caller: str, max_tu
         extra |= {"mission_id": reply.mission_id, "mission_url": f"/v1/missions/{reply.mission_id}",
                   "status": reply.status}
         text += f"\n\nMission {reply.mission_id}: GET /v1/missions/{reply.mission_id} for the full plan."
+    if reply.error is not None:  # a refusal: its kind, words and suggestions, as /v1/chat gives them
+        extra["error"] = reply.error
     return text, extra
 
 

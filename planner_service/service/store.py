@@ -50,15 +50,17 @@ __all__ = ["SCHEMA_VERSION", "DurationRow", "MissionRow", "Store", "StoreError",
 
 # 0: no version (poses in block_poses, one set per mission); 1: the table outlives missions (table_poses);
 # 2: conversations have an owner (the caller that started them; NULL: older, anyone with the id);
-# 3: people's observed task durations (duration_observations), for their learned duration models.
-SCHEMA_VERSION = 3
+# 3: people's observed task durations (duration_observations), for their learned duration models;
+# 4: a conversation's pending question (`pending`: what its last answer offered, service/pending.py).
+SCHEMA_VERSION = 4
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS conversations (
     id TEXT PRIMARY KEY,
     created REAL NOT NULL,
     current_mission TEXT,
-    owner TEXT
+    owner TEXT,
+    pending TEXT
 );
 CREATE TABLE IF NOT EXISTS messages (
     seq INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -242,8 +244,11 @@ class Store:
                     db.execute(statement)
                 if _has_table(db, "block_poses"):
                     _poses_per_mission_to_table(db)
-                if "owner" not in {row[1] for row in db.execute("PRAGMA table_info(conversations)")}:
+                columns = {row[1] for row in db.execute("PRAGMA table_info(conversations)")}
+                if "owner" not in columns:
                     db.execute("ALTER TABLE conversations ADD COLUMN owner TEXT")  # older ones: no owner
+                if "pending" not in columns:
+                    db.execute("ALTER TABLE conversations ADD COLUMN pending TEXT")  # older ones: nothing pending
                 db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
         except BaseException:
             db.execute("ROLLBACK")
@@ -303,6 +308,16 @@ class Store:
 
     def set_current_mission(self, conversation_id: str, mission_id: str) -> None:
         self._exec("UPDATE conversations SET current_mission = ? WHERE id = ?", (mission_id, conversation_id))
+
+    def pending(self, conversation_id: str) -> dict | None:
+        """What the conversation's last answer offered or asked, waiting on the next message (None: nothing)."""
+        row = self._exec("SELECT pending FROM conversations WHERE id = ?", (conversation_id,)).fetchone()
+        return json.loads(row["pending"]) if row and row["pending"] else None
+
+    def set_pending(self, conversation_id: str, pending: dict | None) -> None:
+        """Replace what the conversation waits on: every answer sets it, so only the last one's counts."""
+        self._exec("UPDATE conversations SET pending = ? WHERE id = ?",
+                   (json.dumps(pending) if pending is not None else None, conversation_id))
 
     # --- missions -------------------------------------------------------------------------------
 

@@ -241,9 +241,10 @@ def _colour(spec: MissionSpec, world: World, index: int) -> list[Relaxation]:
                     blocks.append(BlockRule(selector=part.model_copy(update={"negate": True}), color=second))
                 name = part_words(part)
                 rest_words = f"the rest in {second}" if second else "the rest in any colour"
+                counts = f"{n} {rule.color} and {rest} {second} blocks" if second else \
+                    f"{n} {rule.color} blocks and {rest} of any colour"
                 return (_with_blocks(spec, [*others, *blocks]),
-                        f"{name} in {rule.color} and {rest_words} ({n} {rule.color} blocks) instead of all of it "
-                        f"in {rule.color}")
+                        f"{name} in {rule.color} and {rest_words} ({counts}) instead of all of it in {rule.color}")
             out.append(Relaxation(2, subject, "colour", mixed))
     for colour in sorted(have, key=lambda c: -have[c]):
         if colour == rule.color:
