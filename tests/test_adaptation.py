@@ -177,6 +177,21 @@ def test_without_the_arm_the_repair_names_the_cells_only_it_reaches(lab):
     assert "reachable only by r1, which disappeared" in outcome.message
     top = [c for c in result.target_cells if c[1] == 0]
     assert top and all(tuple(c) in outcome.cells for c in top)
+    # and what would let it finish (issue 27): an agent of the kind that reached them, or the one lost
+    assert outcome.message.endswith("; it would finish with an arm that reaches cell [1, 0] (or r1 back)"), outcome.message
+
+
+def test_without_the_arm_a_robot_only_mission_names_the_arm_it_would_take():
+    world = default_world()
+    result = plan("Build the letter L using only the robot", world, parameters=PARAMS)
+    a = start(world, result, 0.1)
+    change = a.agent_lost("r1", "disappeared")
+    _, outcome = solve_request(a, change.repair)
+    assert isinstance(outcome, Impossible)
+    # Cells the person reaches, but the rules give only to the arm: an arm it would take, not a person.
+    assert "the mission's rules leave nobody left allowed to place them" in outcome.message, outcome.message
+    assert "; it would finish with " in outcome.message and "an arm that reaches" in outcome.message, outcome.message
+    assert "a person" not in outcome.message.split("it would finish with")[1]
 
 
 def test_the_task_state_machine_refuses_what_it_does_not_have(lab):

@@ -53,7 +53,8 @@ def test_demo_builds_other_missions(tmp_path, mission, args, count):
 def test_killing_the_only_arm_ends_at_once_naming_the_cells_nobody_left_reaches(tmp_path):
     code, out, err = demo(tmp_path, "--fault", "kill:r1@0s")
     assert code == 2 and out["verified"] is False and out["outcome"] == "impossible", (out.get("message"), err[-2000:])
-    assert out["message"] == "cannot finish: cell [1, 0] is reachable only by r1, which disappeared"
+    assert out["message"] == ("cannot finish: cell [1, 0] is reachable only by r1, which disappeared; "
+                              "it would finish with an arm that reaches cell [1, 0] (or r1 back)")
     (fault,) = out["faults"]
     assert fault["spec"] == "kill:r1@0s" and fault["applied"] and fault["note"] == "killed r1"
     assert fault["waited_for"] == "" and fault["due_s"] == fault["at_s"]  # it had nothing to wait for

@@ -38,6 +38,7 @@ from planner_service.grounding.remaining import (
     base_id,
     ground_remaining,
 )
+from planner_service.suggestions.additions import agent_words, blocks_words
 
 from .live_table import cells_phrase
 from .plan_state import PlanState
@@ -320,7 +321,8 @@ def compute(job: RepairJob, ctx_lost: dict[str, str], *, greedy: bool = False) -
         cells = sorted({t.cell for t in job.work.pending if t.cell})
         supply = sum(len(s.block_ids) for s in problem.sources)
         if places > supply:
-            return Impossible(f"only {supply} usable block{'s are' if supply != 1 else ' is'} left for {places} cells", cells)
+            return Impossible(f"only {supply} usable block{'s are' if supply != 1 else ' is'} left for {places} cells"
+                              f"{_would_finish([blocks_words(places - supply)])}", cells)
         return Impossible(f"the remaining work has no schedule: {schedule.message}", cells)
     return Repaired(problem, schedule, job.work.now_s, remaining.booked_s, greedy=greedy)
 
@@ -331,7 +333,12 @@ def explain_impossible(job: RepairJob, unplaceable: dict[str, str], lost: dict[s
     grid = work.world.grid
     pending = {t.task_id: t for t in work.pending}
     team = [a for a in work.world.agents if a.id in {x.id for x in work.base.agents}]
+    kind = {a.id: a.kind for a in work.world.agents}
     reasons: dict[str, list[Cell]] = defaultdict(list)
+    # What would let it finish, per reason: the kinds of agent it would take to reach the cells (and
+    # who was there), or the blocks (additions.py words them as a refusal's suggestions do).
+    needs: dict[str, tuple[set[str], str]] = {}
+    blocks: dict[str, set[str]] = defaultdict(set)  # reason -> the colours its cells allow
     for task_id in unplaceable:
         task = pending.get(task_id)
         if task is None:
@@ -346,20 +353,40 @@ def explain_impossible(job: RepairJob, unplaceable: dict[str, str], lost: dict[s
         if capable and capable <= set(lost) | (capable - work.available):
             why = " and ".join(f"{a}, which {lost.get(a, 'is not connected')}" for a in gone)
             reasons[f"reachable only by {why}"].append(task.cell)
+            kinds = {kind[a] for a in (allowed if allowed is not None else gone) if a in kind}
+            needs[f"reachable only by {why}"] = (kinds, f" (or {' or '.join(gone)} back)")
         elif allowed is not None and not (allowed & capable & work.available):
-            reasons["the mission's rules leave nobody left allowed to place them"].append(task.cell)
+            why = "the mission's rules leave nobody left allowed to place them"
+            reasons[why].append(task.cell)
+            needs[why] = ({kind[a] for a in allowed if a in kind}, "")
         elif task.excluded and capable & work.available <= task.excluded:
-            reasons[f"{' and '.join(sorted(task.excluded))} failed there twice and nobody else can place them"].append(task.cell)
+            why = f"{' and '.join(sorted(task.excluded))} failed there twice and nobody else can place them"
+            reasons[why].append(task.cell)
+            needs[why] = (set(), "")
         else:
-            reasons["no block is left that anyone able to place them can reach"].append(task.cell)
-    parts = []
+            why = "no block is left that anyone able to place them can reach"
+            reasons[why].append(task.cell)
+            blocks[why] |= set(task.colours or ())
+    parts, finish = [], []
     for why, cells in reasons.items():
         word = "cells" if len(cells) > 1 else "cell"
         joined = cells_phrase(cells).replace(", [", " and [", 1) if len(cells) == 2 else cells_phrase(cells)
         parts.append(f"{word} {joined} {'are' if len(cells) > 1 else 'is'} {why}" if why.startswith("reachable")
                      else f"{word} {joined}: {why}")
-    return Impossible("cannot finish: " + ("; ".join(parts) or "nobody left can do the remaining work"),
-                      sorted({c for cs in reasons.values() for c in cs}))
+        if why in needs:
+            kinds, who = needs[why]
+            finish.append(agent_words(kinds, cells) + who)
+        elif why in blocks:
+            colours = blocks[why]
+            finish.append(blocks_words(len(cells), next(iter(colours)) if len(colours) == 1 else None,
+                                       " within reach of an agent able to place them"))
+    return Impossible("cannot finish: " + ("; ".join(parts) or "nobody left can do the remaining work")
+                      + _would_finish(finish), sorted({c for cs in reasons.values() for c in cs}))
+
+
+def _would_finish(needs: list[str]) -> str:
+    """'; it would finish with an arm that reaches cell [1, 0] (or r1 back)': what the world lacks."""
+    return f"; it would finish with {' and '.join(needs)}" if needs else ""
 
 
 class RepairWorker:
