@@ -121,9 +121,8 @@ def _agents_lacking(spec: MissionSpec, world: World) -> list[Suggestion]:
                                                        f"(the mission asks for {n}; the world has {have})"))
     wanted: set[AgentKind] = set()
     for rule in spec.rules:
-        kind = getattr(rule, "agent_kind", None)
-        if ((isinstance(rule, AssignRule) and rule.mode == "only") or isinstance(rule, MostRule)) and kind:
-            wanted.add(kind)
+        if ((isinstance(rule, AssignRule) and rule.mode == "only") or isinstance(rule, MostRule)) and rule.agent_kind:
+            wanted.add(rule.agent_kind)
     for kind in sorted(wanted):
         if not world.agents_of(kind) and not any(s.kind == "agent" and _MORE[kind][0] in s.change for s in out):
             out.append(Suggestion(kind="agent", change=f"{_KIND[kind]} (the rules need one; the world has none)"))

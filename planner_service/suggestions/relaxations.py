@@ -23,7 +23,7 @@ alone for limits (grounding checks them), a solve for the time the work takes. T
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -46,7 +46,7 @@ from planner_service.domain.spec import (
     ShareRule,
 )
 from planner_service.domain.targets import Target, select_cells
-from planner_service.domain.world import World
+from planner_service.domain.world import AgentKind, World
 from planner_service.grounding import Grounded
 
 from .suggestion import SuggestionKind
@@ -90,7 +90,7 @@ class Relaxation:
     cost: int
     subject: str
     kind: SuggestionKind
-    make: Callable[[Probe], tuple[MissionSpec, str] | None]
+    make: Made
 
 
 def blamed_rules(spec: MissionSpec, conflicts: Iterable[str]) -> set[int] | None:
@@ -110,6 +110,16 @@ def later_deadline(finish_s: float, now_s: float) -> float:
     then whole minutes; always later than the one asked."""
     step = 5.0 if finish_s < 60 else 10.0 if finish_s < 300 else 60.0
     return min(max(math.ceil(finish_s / step) * step, math.floor(now_s / step) * step + step), MAX_DEADLINE_S)
+
+
+Made = Callable[[Probe], "tuple[MissionSpec, str] | None"]
+
+
+def _given(spec: MissionSpec, change: str) -> Made:
+    """A relaxation that needs no number: the spec and its words, whatever the probe says."""
+    def make(_: Probe) -> tuple[MissionSpec, str] | None:
+        return spec, change
+    return make
 
 
 def _quoted(words: str) -> str:
@@ -193,16 +203,16 @@ def _team(spec: MissionSpec, world: World) -> Relaxation | None:
     team = {k: n for k, n in team.items() if n}
     words = {"human": ("person", "people"), "manipulator": ("arm", "arms")}
 
-    def said(t: dict[str, int]) -> str:
+    def said(t: Mapping[AgentKind, int]) -> str:
         return " and ".join(f"{n} {words[k][0] if n == 1 else words[k][1]}" for k, n in sorted(t.items())) or "the team there is"
 
     relaxed = spec.model_copy(update={"team": team or None})
-    return Relaxation(2, "team", "team", lambda _: (relaxed, f"with {said(team)} instead of {said(dict(spec.team or {}))}"))
+    return Relaxation(2, "team", "team", _given(relaxed, f"with {said(team)} instead of {said(spec.team)}"))
 
 
 def _parts_of(target: Target) -> list[tuple[int, Selector]]:
     """Each named part of the glyph with its cell count, distinct cell sets only, largest first."""
-    seen: set[frozenset] = set()
+    seen: set[frozenset[tuple[int, int]]] = set()
     out = []
     for kind in _PARTS:
         selector = Selector(kind=kind)
@@ -251,11 +261,9 @@ def _colour(spec: MissionSpec, world: World, index: int) -> list[Relaxation]:
             continue
         swapped = _with_blocks(spec, [b if i != index else b.model_copy(update={"color": colour})
                                       for i, b in enumerate(spec.blocks)])
-        out.append(Relaxation(2, subject, "colour",
-                              lambda _, s=swapped, c=colour: (s, f"{what} in {c} instead of {rule.color}")))
+        out.append(Relaxation(2, subject, "colour", _given(swapped, f"{what} in {colour} instead of {rule.color}")))
     dropped = _with_blocks(spec, others)
-    out.append(Relaxation(3, subject, "colour",
-                          lambda _: (dropped, f"gives up {_quoted(rule.describe())}: blocks of any colour")))
+    out.append(Relaxation(3, subject, "colour", _given(dropped, f"gives up {_quoted(rule.describe())}: blocks of any colour")))
     return out
 
 
@@ -299,8 +307,7 @@ def _rule(spec: MissionSpec, world: World, index: int) -> list[Relaxation]:
         looser += [rule.model_copy(update={"max_share": s, "strict": False}) for s in _SHARES
                    if s > rule.max_share + 1e-9]
         for new in looser:
-            out.append(Relaxation(2, subject, "limit",
-                                  lambda _, n=new: (_replace_rule(spec, index, n), instead(n))))
+            out.append(Relaxation(2, subject, "limit", _given(_replace_rule(spec, index, new), instead(new))))
     elif isinstance(rule, DeadlineRule):
         def later(probe: Probe) -> tuple[MissionSpec, str] | None:
             finish = probe.finish_s(_without_rule(spec, index), rule.selector)
@@ -322,11 +329,11 @@ def _rule(spec: MissionSpec, world: World, index: int) -> list[Relaxation]:
         out.append(Relaxation(1, subject, "separation", closer))
     elif isinstance(rule, AssignRule) and rule.mode == "only" and rule.selector == ALL:
         mostly = MostRule(agent=rule.agent, agent_kind=rule.agent_kind)
-        out.append(Relaxation(2, subject, "rule", lambda _: (_replace_rule(spec, index, mostly), instead(mostly))))
+        out.append(Relaxation(2, subject, "rule", _given(_replace_rule(spec, index, mostly), instead(mostly))))
     if isinstance(rule, (AssignRule, OrderRule, SequenceRule, MaxBlocksRule, ShareRule, MostRule, DeadlineRule,
                          SeparationRule)):
         dropped = _without_rule(spec, index)
-        out.append(Relaxation(3, subject, "rule", lambda _: (dropped, f"gives up {said}")))
+        out.append(Relaxation(3, subject, "rule", _given(dropped, f"gives up {said}")))
     return out
 
 

@@ -23,7 +23,7 @@ from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import cp_models as cp
+from cp_models.schedule import Schedule, SolveParameters
 from planner_service.domain.spec import ALL, MissionSpec, Selector
 from planner_service.domain.table import TableState
 from planner_service.domain.targets import select_cells
@@ -52,7 +52,7 @@ SUGGESTED_KINDS = ("infeasible", "invalid")
 
 # Plans a mission text as `tessera plan` would, with these solver parameters (the pipeline's own
 # plan, without suggestions of its own); raises MissionError when it cannot.
-Planner = Callable[[str, cp.SolveParameters], Awaitable["PlanResult"]]
+Planner = Callable[[str, SolveParameters], Awaitable["PlanResult"]]
 
 
 class _Clock:
@@ -69,10 +69,10 @@ class _Probe:
 
     world: World
     table: TableState | None
-    parameters: cp.SolveParameters
+    parameters: SolveParameters
     clock: _Clock
 
-    def solver(self) -> cp.SolveParameters | None:
+    def solver(self) -> SolveParameters | None:
         left = self.clock.left_s()
         if left < MIN_SOLVE_S:
             return None
@@ -85,12 +85,14 @@ class _Probe:
         except MissionError:
             return None
 
-    def _schedule(self, spec: MissionSpec) -> tuple[Grounded, cp.Schedule] | None:
+    def _schedule(self, spec: MissionSpec) -> tuple[Grounded, Schedule] | None:
         grounded = self.grounded(spec)
         parameters = self.solver()
         if grounded is None or parameters is None:
             return None
-        schedule = cp.solve(grounded.problem, parameters)
+        from cp_models.solver import solve  # OR-Tools: imported when a relaxation first needs a solve
+
+        schedule = solve(grounded.problem, parameters)
         return (grounded, schedule) if schedule.has_solution else None
 
     def finish_s(self, spec: MissionSpec, selector: Selector) -> float | None:
@@ -99,10 +101,10 @@ class _Probe:
             return None
         grounded, schedule = solved
         if selector == ALL:
-            return schedule.makespan_s
+            return float(schedule.makespan_s)
         cells = select_cells(selector, grounded.target)
         ends = [a.end_s for a in schedule.assignments if a.cell is not None and tuple(a.cell) in cells]
-        return max(ends) if ends else None
+        return float(max(ends)) if ends else None
 
     def plans(self, spec: MissionSpec) -> bool:
         return self._schedule(spec) is not None
@@ -123,8 +125,9 @@ async def _offer(relaxation: Relaxation, made: tuple[MissionSpec, str], planner:
     read = result.interpretation.spec
     if not reads_back(spec, read):
         return None
+    schedule: Schedule = result.schedule
     return Suggestion(change=change, mission=text, kind=relaxation.kind, spec=read, blocks=len(result.target_cells),
-                      makespan_s=result.schedule.makespan_s)
+                      makespan_s=schedule.makespan_s)
 
 
 async def _search(spec: MissionSpec, world: World, blamed: set[int] | None, planner: Planner, probe: _Probe
@@ -164,7 +167,7 @@ async def _search(spec: MissionSpec, world: World, blamed: set[int] | None, plan
     return offered
 
 
-async def suggest(error: MissionError, world: World, planner: Planner, *, parameters: cp.SolveParameters,
+async def suggest(error: MissionError, world: World, planner: Planner, *, parameters: SolveParameters,
                   table: TableState | None = None, budget_s: float | None = None) -> list[Suggestion]:
     """What would let the refused mission be done, best first: the relaxations that plan (at most
     MAX_RELAXATIONS), then what the world lacks (at most MAX_ADDITIONS). [] for a refusal that is

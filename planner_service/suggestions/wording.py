@@ -12,6 +12,8 @@ back as the spec it was made from.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
+from typing import Any
 
 from planner_service.domain.spec import (
     AssignRule,
@@ -28,6 +30,7 @@ from planner_service.domain.spec import (
     SequenceRule,
 )
 from planner_service.domain.targets import glyph_name
+from planner_service.domain.world import AgentKind
 
 __all__ = ["goal_words", "mission_text", "part_words", "place_words", "reads_back"]
 
@@ -179,7 +182,7 @@ def _objective(objective: ObjectiveWeights) -> str | None:
     return _OBJECTIVES.get((objective.time, objective.effort, objective.balance))
 
 
-def _team(team: dict[str, int]) -> str:
+def _team(team: Mapping[AgentKind, int]) -> str:
     words = {"human": ("person", "people"), "manipulator": ("arm", "arms")}
     parts = [f"{n} {words[k][0] if n == 1 else words[k][1]}" for k, n in sorted(team.items())]
     return "with " + " and ".join(parts)
@@ -204,11 +207,11 @@ def mission_text(spec: MissionSpec) -> str | None:
     if objective:
         clauses.append(objective)
     if spec.team:
-        clauses.append(_team(dict(spec.team)))
+        clauses.append(_team(spec.team))
     return "; ".join([goal_words(spec.goal) + whole, *clauses])
 
 
-def _canonical(spec: MissionSpec) -> dict:
+def _canonical(spec: MissionSpec) -> dict[str, Any]:
     """The spec's meaning: no rule's source words, no reading notes, rules and colours in any
     order, and 'X before the rest' the same as 'X first'."""
     data = spec.model_dump(mode="json", exclude={"ignored", "read_as"})
