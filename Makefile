@@ -53,7 +53,7 @@ browser:
 	else echo "please install Chromium at /usr/bin/chromium"; fi
 
 # The gates first (seconds), then the suite: ruff (pyproject.toml [tool.ruff]) and mypy, strict on
-# the domain and cp_models ([tool.mypy]).
+# the domain, cp_models and the suggestions ([tool.mypy]).
 test: setup lint types
 	@test -x /usr/bin/chromium || $(MAKE) --no-print-directory browser
 	$(BIN)/python -m pytest -q --durations=30
