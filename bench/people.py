@@ -33,7 +33,7 @@ from planner_service.domain.world import World, default_world
 from planner_service.execution.dispatcher import Dispatcher
 from planner_service.pipeline import plan
 from planner_service.service.people import keep_observation, learned_world
-from planner_service.service.store import Store
+from planner_service.service.store import SQLiteStore, Store
 
 __all__ = ["bench_people", "markdown"]
 
@@ -108,7 +108,7 @@ def bench_people(seeds: int = 5, time_limit_s: float = 2.0) -> dict:
         for planner in PLANNERS:
             rng = random.Random(seed)  # the same person's draws for every planner
             with tempfile.TemporaryDirectory() as folder:
-                store = Store(Path(folder) / "people.db") if planner == "learned" else None
+                store = SQLiteStore(Path(folder) / "people.db") if planner == "learned" else None
                 try:
                     runs[planner].append([_mission(text, world, planner, store, rng, parameters) for text in MISSIONS])
                 finally:

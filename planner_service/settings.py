@@ -4,16 +4,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pydantic import Field, SecretStr
+from pydantic import AliasChoices, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from planner_service.interpret.llm.settings import LLMSettings
+from planner_service.store_location import StoreLocation
 
 __all__ = ["Settings"]
 
 
 class Settings(BaseSettings):
-    model_config = SettingsConfigDict(env_prefix="TESSERA_", extra="forbid")
+    # validate_by_name: `Settings(db_path=...)` by the field's name, whatever its environment names.
+    model_config = SettingsConfigDict(env_prefix="TESSERA_", extra="forbid", validate_by_name=True)
 
     adapter: str = Field("offline", description="interpreter adapter")
     time_limit_s: float = Field(10.0, gt=0, description="CP-SAT time limit per solve")
@@ -25,7 +27,12 @@ class Settings(BaseSettings):
     # The service (tessera serve).
     host: str = Field("127.0.0.1", description="HTTP bind address")
     port: int = Field(8000, ge=0, le=65535, description="HTTP port")
-    db_path: Path = Field(Path("var/tessera.db"), description="SQLite file (WAL)")
+    # TESSERA_DB, or TESSERA_DB_PATH as before (TESSERA_DB wins when both are set). Kept as the text
+    # given (a URL's password included); store_location() reads it, and says the password masked.
+    db_path: str = Field("var/tessera.db", validation_alias=AliasChoices("TESSERA_DB", "TESSERA_DB_PATH"),
+                         description="the store: a SQLite file (WAL), or a postgresql:// URL (docs/store.md)")
+    state_dir: Path | None = Field(None, description="where the service keeps its own files (worker-logs/); default: "
+                                   "the SQLite file's folder, or var/postgresql-SERVER-DATABASE/ for a URL")
     api_token: SecretStr | None = Field(None, description="when set, every endpoint but health needs 'Authorization: Bearer <token>'")
     api_token_file: Path | None = Field(None, description="or a file whose first line is the token (a Docker secret)")
     insecure: bool = Field(False, description="serve on a host other machines reach without an API token or a Zenoh "
@@ -49,3 +56,18 @@ class Settings(BaseSettings):
     keep_missions: int | None = Field(1000, ge=1, description="missions kept (the newest); older ones are deleted")
     # Its own prefix, TESSERA_LLM_ (TESSERA_LLM_BASE_URL, ...), rather than a nested TESSERA_LLM__ one.
     llm: LLMSettings = Field(default_factory=LLMSettings, description="network LLM adapters")
+
+    @field_validator("db_path", mode="before")
+    @classmethod
+    def _a_store_location(cls, value: object) -> str:
+        """A path or a postgresql:// URL; any other URL is refused here, never taken for a file."""
+        if not isinstance(value, (str, Path, StoreLocation)):
+            raise ValueError("a SQLite file path or a postgresql:// URL")
+        return StoreLocation.parse(value).text
+
+    def store_location(self) -> StoreLocation:
+        return StoreLocation.parse(self.db_path)
+
+    def store_state_dir(self) -> Path:
+        """The folder of what lives beside the database: the worker pool's logs (worker-logs/)."""
+        return self.state_dir or self.store_location().state_dir()

@@ -57,3 +57,34 @@ def refuse_outside_network():
 
 def load_missions() -> list[dict]:
     return [json.loads(line) for line in MISSIONS.read_text().splitlines() if line.strip()]
+
+
+# --- PostgreSQL (tests/pg_cluster.py): one throwaway cluster per session, a database per test ------
+
+_PG_STARTED: list[float] = []
+
+
+@pytest.fixture(scope="session")
+def postgres_cluster():
+    """A running PostgreSQL cluster of the session's own, started on first use; the tests that need
+    it are skipped, with the reason, only where it cannot be had (no binaries, no psycopg)."""
+    from pg_cluster import Cluster, unavailable
+
+    reason = unavailable()
+    if reason is not None:
+        pytest.skip(reason)
+    cluster = Cluster().start()
+    _PG_STARTED.append(cluster.started_in_s)
+    yield cluster
+    cluster.stop()
+
+
+@pytest.fixture
+def postgres_url(postgres_cluster) -> str:
+    """The URL of a new, empty database on the session's cluster."""
+    return postgres_cluster.create_database()
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _PG_STARTED:
+        terminalreporter.write_line(f"PostgreSQL test cluster: initdb and start took {_PG_STARTED[0]:.2f} s")

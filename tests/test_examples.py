@@ -182,11 +182,11 @@ def parse_only(line: str) -> None:
 def fixtures(folder: Path) -> Iterator[dict]:
     """What the FIXTURES examples need: fake LLM servers on loopback, a world file, a service's database
     and a problem file, made in `folder`."""
-    from planner_service.service.store import Store
+    from planner_service.service.store import SQLiteStore
 
     shutil.copy(FIXTURE_DIR / "my_lab.yaml", folder / "my_lab.yaml")
     (folder / "var").mkdir()
-    Store(folder / "var" / "tessera.db").close()  # what `tessera serve --db var/tessera.db` leaves
+    SQLiteStore(folder / "var" / "tessera.db").close()  # what `tessera serve --db var/tessera.db` leaves
     with FakeServer("openai", [Answer(f"```json\n{GOOD_L}\n```")]) as openai, \
             FakeServer("ollama", [Answer(GOOD_L)]) as ollama:
         yield {"openai": openai, "ollama": ollama}

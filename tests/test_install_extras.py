@@ -72,9 +72,9 @@ def test_the_planner_runs_without_any_extra(tmp_path, argv):
 
 
 def test_plan_for_a_services_database_needs_no_extra_either(tmp_path):
-    from planner_service.service.store import Store
+    from planner_service.service.store import SQLiteStore
 
-    Store(tmp_path / "t.db").close()
+    SQLiteStore(tmp_path / "t.db").close()
     proc = without_extras(tmp_path, "plan", "Build the letter T", "--db", "t.db", "--time-limit", "2")
     assert proc.returncode == 0 and "Understood: build the letter T" in proc.stdout, proc.stderr[-2000:]
 

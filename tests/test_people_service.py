@@ -15,7 +15,7 @@ from agents.bus import InMemoryBus
 from agents.instant import InstantAgent
 from planner_service.domain.world import default_world
 from planner_service.service.app import create_app
-from planner_service.service.store import Store
+from planner_service.service.store import SQLiteStore
 from planner_service.settings import Settings
 
 SLOW = 1.5  # h1 takes 1.5x the world model's mean for every task
@@ -87,7 +87,7 @@ def test_a_slow_persons_tasks_are_learned_booked_next_time_kept_and_reset(tmp_pa
         with client_on(db, hub, world) as client:
             again = client.get("/v1/agents/h1").json()["model"]
             assert again["observations"] == done_by_h1 and again["posterior"] == learned["posterior"]
-        store = Store(db)
+        store = SQLiteStore(db)
         assert store.reset_durations("h1") == done_by_h1
         store.close()
         with client_on(db, hub, world) as client:

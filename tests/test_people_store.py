@@ -9,17 +9,17 @@ import pytest
 
 from planner_service.domain.world import default_world
 from planner_service.service.people import agent_view, duration_models, learned_world
-from planner_service.service.store import SCHEMA_VERSION, Store
+from planner_service.service.store import SCHEMA_VERSION, SQLiteStore
 
 
 def test_durations_are_kept_once_and_survive_a_reopen(tmp_path):
     path = tmp_path / "t.db"
-    store = Store(path)
+    store = SQLiteStore(path)
     assert store.add_duration("h1", 5.0, 3.5, mission_id="m1", task_id="place_1_2", start_s=0.0, end_s=5.0)
     assert not store.add_duration("h1", 5.0, 3.5, mission_id="m1", task_id="place_1_2")  # a resumed mission's repeat
     assert store.add_duration("h1", 4.8, 3.4, mission_id="m2", task_id="place_1_2")
     store.close()
-    store = Store(path)
+    store = SQLiteStore(path)
     rows = store.durations("h1")
     assert [(r.mission_id, r.took_s, r.mean_s) for r in rows] == [("m1", 5.0, 3.5), ("m2", 4.8, 3.4)]
     assert rows[0].start_s == 0.0 and rows[1].start_s is None
@@ -29,7 +29,7 @@ def test_durations_are_kept_once_and_survive_a_reopen(tmp_path):
 
 def test_the_model_is_the_worlds_prior_updated_by_the_store(tmp_path):
     world = default_world()
-    store = Store(tmp_path / "t.db")
+    store = SQLiteStore(tmp_path / "t.db")
     empty = agent_view(world, store, "h1")
     assert empty is not None and empty["model"]["observations"] == 0 and empty["preferences"] == []
     assert empty["model"]["prior"] == empty["model"]["posterior"]
@@ -51,7 +51,7 @@ def test_the_model_is_the_worlds_prior_updated_by_the_store(tmp_path):
 
 def test_a_schema_2_database_gains_the_durations_and_keeps_the_rest(tmp_path):
     path = tmp_path / "v2.db"
-    store = Store(path)
+    store = SQLiteStore(path)
     store.ensure_conversation("c1", "alice")
     store.close()
     db = sqlite3.connect(path)
@@ -59,7 +59,7 @@ def test_a_schema_2_database_gains_the_durations_and_keeps_the_rest(tmp_path):
     db.execute("PRAGMA user_version = 2")
     db.commit()
     db.close()
-    store = Store(path)
+    store = SQLiteStore(path)
     assert store.conversation_owners(["c1"]) == {"c1": "alice"}
     assert store.add_duration("h1", 4.0, 3.5, mission_id="m", task_id="t")
     store.close()

@@ -36,7 +36,7 @@ from planner_service.execution.live_table import LiveTable
 from planner_service.execution.pose_gate import INVALID
 from planner_service.execution.world_layout import world_layout
 from planner_service.pipeline import plan_async
-from planner_service.service.store import Store
+from planner_service.service.store import SQLiteStore
 
 WORLD = default_world()
 NAN, BIG = float("nan"), 1e308
@@ -185,7 +185,7 @@ def plan_and_execute(base: str, text: str = MISSION, during=None) -> dict:
 
 
 def assert_stored_poses_possible(db) -> dict:
-    store = Store(db)
+    store = SQLiteStore(db)
     try:
         stored = store.table_poses()
     finally:
@@ -225,7 +225,7 @@ def test_poses_no_table_can_hold_are_refused_counted_and_never_stored_with_or_wi
 
 
 def seed_bad_rows(db) -> None:
-    store = Store(db)
+    store = SQLiteStore(db)
     good = {"schema_version": "2", "type": "block_pose", "block_id": "b01", "position_m": list(on_cell(0, 0)),
             "quaternion_wxyz": list(UPRIGHT), "moved_by": "observer"}
     store.set_table_pose(good, mission_id=None, version=3)
@@ -244,7 +244,7 @@ def seed_bad_rows(db) -> None:
 def test_a_database_that_holds_impossible_poses_is_healed_at_start_and_the_next_mission_is_verified(tmp_path, caplog):
     db, zport = tmp_path / "tessera.db", free_port()
     seed_bad_rows(db)
-    assert set(Store(db).table_poses()) == {"b01", "b05", "b06", "b07", "b08", "b99", "b10"}
+    assert set(SQLiteStore(db).table_poses()) == {"b01", "b05", "b06", "b07", "b08", "b99", "b10"}
     with caplog.at_level(logging.WARNING, logger="tessera.missions"):
         with serving(db, zport) as base, team(zport):
             healed = [r.getMessage() for r in caplog.records if "this world cannot hold" in r.getMessage()]

@@ -20,7 +20,7 @@ import pytest
 from conftest import ROOT
 
 from planner_service.domain.status import MissionStatus
-from planner_service.service.store import Store, StoreError, StoreLocked, lock_path
+from planner_service.service.store import SQLiteStore, StoreError, StoreLocked, lock_path
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "TESSERA_TIME_LIMIT_S": "2", "TESSERA_OFFLOAD_WORKERS": "1"}
 TESSERA = [sys.executable, "-m", "planner_service.cli"]
@@ -91,7 +91,7 @@ def in_namespace(mounts: str, command: list[str]) -> list[str]:
 
 
 def a_used_database(path: Path) -> None:
-    store = Store(path)
+    store = SQLiteStore(path)
     for i in range(40):  # a few pages of rows
         store.add_mission(f"m-{i:08d}", None, "Build the letter L " + "x" * 400, MissionStatus.DONE, {"n": i}, None)
     store.close()
@@ -116,8 +116,8 @@ def test_a_damaged_database_is_refused_at_start_in_one_line_naming_the_file(tmp_
     line = refused(serve_args(damaged))
     assert line.startswith("cannot serve: ") and str(damaged) in line, line
     with pytest.raises(StoreError, match=str(damaged)):
-        Store(damaged)
-    Store(good).close()  # the original is fine
+        SQLiteStore(damaged)
+    SQLiteStore(good).close()  # the original is fine
 
 
 # --- a path that cannot be opened ----------------------------------------------------------------------
@@ -138,7 +138,7 @@ def test_a_database_on_a_read_only_mount_is_refused_in_one_line_naming_the_path(
     binds = f"mount --bind {data} {mount} && mount -o remount,bind,ro {mount}"
     line = refused(in_namespace(binds, serve_args(mount / "tessera.db")))
     assert line.startswith("cannot serve: ") and str(mount / "tessera.db") in line and "Read-only" in line, line
-    assert Store(data / "tessera.db").missions()[0].id == "m-00000000", "nothing was lost"
+    assert SQLiteStore(data / "tessera.db").missions()[0].id == "m-00000000", "nothing was lost"
 
 
 def test_a_database_path_that_is_a_folder_is_refused_in_one_line(tmp_path):
@@ -203,12 +203,12 @@ def test_a_second_service_on_the_same_database_refuses_in_one_line_and_a_killed_
         line = refused(serve_args(db))
         assert line.startswith("cannot serve: ") and str(db) in line and f"pid {first.pid}" in line, line
         with pytest.raises(StoreLocked):
-            Store(db, exclusive=True)
-        Store(db).close()  # a reader (tessera plan --db) is not locked out
+            SQLiteStore(db, exclusive=True)
+        SQLiteStore(db).close()  # a reader (tessera plan --db) is not locked out
         first.send_signal(signal.SIGKILL)  # a crash: the kernel lets go of the lock
         first.wait(timeout=10)
         assert lock_path(db).exists()
-        Store(db, exclusive=True).close()
+        SQLiteStore(db, exclusive=True).close()
     finally:
         stop(first)
     second_args = serve_args(db)

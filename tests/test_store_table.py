@@ -11,7 +11,7 @@ import sqlite3
 import pytest
 
 from planner_service.domain.status import MissionStatus
-from planner_service.service.store import SCHEMA_VERSION, Store, StoreError
+from planner_service.service.store import SCHEMA_VERSION, SQLiteStore, StoreError
 
 # The schema before the table outlived missions (planner_service/service/store.py, schema version 0),
 # as it was written: databases made by it exist and must open.
@@ -105,7 +105,7 @@ def test_an_old_database_is_migrated_to_one_table_keeping_each_blocks_latest_pos
     path = tmp_path / "old.db"
     old_database(path)
     assert user_version(path) == 0 and "block_poses" in tables(path)
-    store = Store(path)
+    store = SQLiteStore(path)
     poses = store.table_poses()
     store.close()
     # b01: m2 was updated last (300), though m3 is newer; b02: only m1 and m3 moved it, m3 later.
@@ -115,7 +115,7 @@ def test_an_old_database_is_migrated_to_one_table_keeping_each_blocks_latest_pos
     assert "block_poses" not in tables(path) and "table_poses" in tables(path)
     assert user_version(path) == SCHEMA_VERSION == 3 and "duration_observations" in tables(path)
     # Everything else is as it was.
-    store = Store(path)
+    store = SQLiteStore(path)
     assert store.conversation_owners(["c-old"]) == {"c-old": None}, "an older conversation: anyone with its id"
     assert [m.id for m in store.missions()] == ["m1", "m2", "m3"]
     assert all(len(store.events(m)) == 1 for m in ("m1", "m2", "m3"))
@@ -125,14 +125,14 @@ def test_an_old_database_is_migrated_to_one_table_keeping_each_blocks_latest_pos
 def test_a_migrated_database_is_left_alone(tmp_path):
     path = tmp_path / "old.db"
     old_database(path)
-    Store(path).close()
+    SQLiteStore(path).close()
     # Were the migration run again, it would take this stray table for old poses and drop it.
     db = sqlite3.connect(path)
     db.execute("CREATE TABLE block_poses (mission_id TEXT, block_id TEXT, pose TEXT)")
     db.execute("INSERT INTO block_poses VALUES ('m1', 'b09', '{}')")
     db.commit()
     db.close()
-    store = Store(path)
+    store = SQLiteStore(path)
     assert set(store.table_poses()) == {"b01", "b02", "b03"}
     store.close()
     assert "block_poses" in tables(path)
@@ -146,7 +146,7 @@ def test_a_migration_that_fails_leaves_the_database_as_it_was(tmp_path):
     db.commit()
     db.close()
     with pytest.raises(StoreError, match="cannot use the database"):
-        Store(path)
+        SQLiteStore(path)
     assert user_version(path) == 0 and "block_poses" in tables(path)
     db = sqlite3.connect(path)
     assert db.execute("SELECT COUNT(*) FROM block_poses").fetchone()[0] == 6
@@ -156,21 +156,21 @@ def test_a_migration_that_fails_leaves_the_database_as_it_was(tmp_path):
 
 def test_a_fresh_database_starts_at_the_current_version(tmp_path):
     path = tmp_path / "new.db"
-    Store(path).close()
+    SQLiteStore(path).close()
     assert user_version(path) == SCHEMA_VERSION
     assert "table_poses" in tables(path) and "block_poses" not in tables(path)
 
 
 def test_table_poses_outlive_the_store_and_the_missions_that_moved_them(tmp_path):
     path = tmp_path / "t.db"
-    store = Store(path)
+    store = SQLiteStore(path)
     for i in range(3):
         store.add_mission(f"m{i}", None, "Build an L", MissionStatus.DONE, None, None)
     store.set_table_pose(pose("b01", 0.1, "r1"), mission_id="m0", version=1)
     store.set_table_pose(pose("b02", 0.2, "r1"), mission_id="m0", version=2)
     store.set_table_pose(pose("b01", 0.3, "observer"), mission_id=None, version=3)  # moved outside any mission
     store.close()
-    store = Store(path)
+    store = SQLiteStore(path)
     poses = store.table_poses()
     assert {b: (p.pose["position_m"][0], p.moved_by, p.mission_id, p.version) for b, p in poses.items()} == {
         "b01": (0.3, "observer", None, 3), "b02": (0.2, "r1", "m0", 2)}
@@ -186,17 +186,17 @@ def test_a_database_this_version_cannot_use_is_a_clear_error(tmp_path):
     db.execute(f"PRAGMA user_version = {SCHEMA_VERSION + 1}")
     db.close()
     with pytest.raises(StoreError, match=f"schema version {SCHEMA_VERSION + 1}, newer than this Tessera's"):
-        Store(newer)
+        SQLiteStore(newer)
     assert user_version(newer) == SCHEMA_VERSION + 1
     junk = tmp_path / "junk.db"
     junk.write_bytes(b"not a database, just bytes " * 100)
     with pytest.raises(StoreError, match="file is not a database"):
-        Store(junk)
+        SQLiteStore(junk)
 
 
 def test_a_version_1_database_gets_conversation_owners(tmp_path):
     path = tmp_path / "v1.db"
-    store = Store(path)
+    store = SQLiteStore(path)
     store.ensure_conversation("c-1")
     store.close()
     db = sqlite3.connect(path)
@@ -204,7 +204,7 @@ def test_a_version_1_database_gets_conversation_owners(tmp_path):
     db.execute("PRAGMA user_version = 1")
     db.commit()
     db.close()
-    store = Store(path)
+    store = SQLiteStore(path)
     store.ensure_conversation("c-2", "caller-a")
     assert store.conversation_owners(["c-1", "c-2", "c-none"]) == {"c-1": None, "c-2": "caller-a"}
     store.close()

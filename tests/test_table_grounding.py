@@ -133,10 +133,10 @@ def test_the_cli_plans_for_the_table_a_service_stored(tmp_path, capsys):
     """`tessera plan --db PATH` reads the live table the service keeps (its table_poses), so the
     CLI's plan of a new mission agrees with the chat's."""
     from planner_service.cli import main
-    from planner_service.service.store import Store
+    from planner_service.service.store import SQLiteStore
 
     world = default_world()
-    store = Store(tmp_path / "tessera.db")
+    store = SQLiteStore(tmp_path / "tessera.db")
     for version, pose in enumerate(built(world, "Build the letter T").values(), start=1):
         store.set_table_pose(pose.model_dump(mode="json"), mission_id="m-1", version=version)
     store.close()

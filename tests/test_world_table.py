@@ -21,7 +21,7 @@ from agents.bus import ZenohBus
 from agents.instant import InstantAgent
 from planner_service.domain.world import default_world
 from planner_service.service.app import create_app
-from planner_service.service.store import Store
+from planner_service.service.store import SQLiteStore
 from planner_service.settings import Settings
 
 WORLD = default_world()
@@ -139,7 +139,7 @@ def test_the_table_is_what_the_bus_reports_outside_missions_and_outlives_a_resta
             {k: v for k, v in start.items() if k not in ("b01", "b02")}, "the refused poses changed nothing"
         assert world["layout"]["blocks"][0]["position_m"] == layout_xy["b01"], "the layout is still the configured world"
 
-    stored = Store(db).table_poses()
+    stored = SQLiteStore(db).table_poses()
     assert set(stored) == {"b01", "b02"}
     assert (stored["b01"].moved_by, stored["b01"].mission_id) == ("observer", None)
 
@@ -196,7 +196,7 @@ def test_a_mission_moves_the_table_and_the_next_one_starts_from_it(tmp_path):
             stop.set()
             for agent in agents:
                 agent.bus.close()
-    stored = Store(tmp_path / "tessera.db").table_poses(mission)
+    stored = SQLiteStore(tmp_path / "tessera.db").table_poses(mission)
     assert set(stored) == set(on_cells) and all(p.mission_id == mission for p in stored.values())
 
 

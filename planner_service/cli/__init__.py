@@ -2,7 +2,7 @@
 
 `parsers` holds every command's flags, help and examples (with `flags`, the ones they share); one
 module per command (`plan`, `interpret`, `solve`, `evaluate` for eval, `demo`, `worker`, `serve`,
-`stop_workers` for stop-workers, `router`, `protocol`) has `run(args, console) -> exit code` and is
+`stop_workers` for stop-workers, `agents`, `db`, `world`, `router`, `protocol`) has `run(args, console) -> exit code` and is
 imported only when its command runs, so that `--help` and a bad flag answer at once; `options`
 builds what the flags say (world, solver parameters, LLM settings), `session` the LLM adapter of
 one command, `output` the exit codes and the JSON printer.
@@ -68,9 +68,28 @@ def _names_no_command(argv: list[str]) -> bool:
 
 def _settings_error(exc: ValidationError, argv: list[str]) -> int:
     """A TESSERA_* variable that does not parse: say which, without a traceback."""
+    from planner_service.settings import Settings
+    from planner_service.store_location import masked
+
     prefix = "TESSERA_LLM_" if exc.title == "LLMSettings" else "TESSERA_"
+
+    def name(loc: tuple) -> str:
+        joined = "_".join(str(p) for p in loc).upper()
+        if not joined.startswith("TESSERA_"):
+            return prefix + joined
+        # A field with environment names of its own (TESSERA_DB, or TESSERA_DB_PATH): the one that is set.
+        given = {k.upper() for k in os.environ}
+        for field in Settings.model_fields.values():
+            choices = getattr(field.validation_alias, "choices", [])
+            if joined in choices:
+                return next((c for c in choices if isinstance(c, str) and c in given), joined)
+        return joined
+
+    def value(given: object) -> str:  # a database URL's password is never printed
+        return repr(masked(given) if isinstance(given, str) and "://" in given else given)
+
     message = "bad environment setting: " + "; ".join(
-        f"{prefix}{'_'.join(str(p) for p in e['loc']).upper()}={e.get('input')!r}: {e['msg']}" for e in exc.errors()[:3])
+        f"{name(e['loc'])}={value(e.get('input'))}: {e['msg']}" for e in exc.errors()[:3])
     if "--json" in argv:
         emit_json({"error": {"kind": "invalid", "message": message}})
     else:
@@ -93,7 +112,7 @@ def _json_usage_errors(parser: argparse.ArgumentParser) -> None:
 
 # The extra (pyproject.toml) that brings each optional module: a planner-only install has none.
 EXTRA_OF = {"mujoco": "sim", "PIL": "sim", "rerun": "record", "fastapi": "service", "uvicorn": "service",
-            "sse_starlette": "service", "pebble": "service", "fastapi_offline": "service"}
+            "sse_starlette": "service", "pebble": "service", "fastapi_offline": "service", "psycopg": "postgres"}
 
 
 def _missing_extra(exc: BaseException) -> str | None:

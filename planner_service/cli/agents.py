@@ -20,10 +20,10 @@ def run(args: argparse.Namespace, console: Console) -> int:
     from planner_service.service.people import agent_view
 
     the_world = world(args)
-    path = args.db or args.settings.db_path
+    where = args.db or args.settings.store_location()
     if the_world.agent(args.agent_id) is None:
         raise WorldError(f"no agent {args.agent_id} in the world (its agents: {', '.join(a.id for a in the_world.agents)})")
-    store = open_service_store(path)
+    store = open_service_store(where)
     try:
         if args.action == "reset":
             forgot = store.reset_durations(args.agent_id)

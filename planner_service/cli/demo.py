@@ -19,10 +19,10 @@ __all__ = ["run"]
 
 def _store(path):
     """A service database (made if new): the people book with what it learned, and it learns more."""
-    from planner_service.service.store import Store, StoreError
+    from planner_service.service.store import StoreError, open_store
 
     try:
-        return Store(path)
+        return open_store(path)
     except StoreError as exc:
         raise WorldError(str(exc)) from None
 

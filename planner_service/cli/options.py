@@ -63,14 +63,13 @@ def parameters(args: argparse.Namespace) -> cp.SolveParameters:
         raise WorldError("solver parameters: " + "; ".join(e["msg"] for e in exc.errors())) from None
 
 
-def open_service_store(path):
-    """A service's SQLite store, opened for a CLI command (`plan --db`, `agents`): a missing or
-    unreadable file is a WorldError in one line, never a new empty database."""
-    from planner_service.service.store import Store, StoreError
+def open_service_store(where):
+    """A service's store (a SQLite file or a postgresql:// URL), opened for a CLI command (`plan
+    --db`, `agents`): a missing file, a database that holds no store, or one that cannot be read or
+    reached is a WorldError in one line, never a new empty database."""
+    from planner_service.service.store import StoreError, open_store
 
-    if not path.exists():
-        raise WorldError(f"there is no database {path} (a service's, from `tessera serve --db PATH`)")
     try:
-        return Store(path)
+        return open_store(where, create=False)
     except StoreError as exc:
         raise WorldError(str(exc)) from None

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from planner_service.shared_data import MISSIONS
+from planner_service.store_location import store_location
 
 from .commands import COMMAND_HELP, PLAN_EXAMPLES
 from .flags import (
@@ -40,8 +41,9 @@ def plan(sub, settings: Settings) -> None:
                     examples=PLAN_EXAMPLES + LLM_EXAMPLES)
     add_mission_args(p, settings)
     p.add_argument("--json", action="store_true", help="print one JSON object (the documented contract)")
-    p.add_argument("--db", type=Path, default=None, metavar="PATH",
-                   help="plan for the table this service database holds (where its blocks stand now): blocks on "
+    p.add_argument("--db", type=store_location, default=None, metavar="PATH|URL",
+                   help="plan for the table this service database (a SQLite file or a postgresql:// URL) holds "
+                        "(where its blocks stand now): blocks on "
                         "the target's cells stay, others are cleared first; without it, every block is in its stock; "
                         "its people book with what it learned of their durations (`tessera agents show`)")
 
@@ -137,8 +139,9 @@ def demo(sub, settings: Settings) -> None:
                    help="real-time factor of the workers, or 'max' (default 2)")
     p.add_argument("--zenoh-listen", default=DEFAULT_ENDPOINT, metavar="EP",
                    help=f"router endpoint (default {DEFAULT_ENDPOINT})")
-    p.add_argument("--db", type=Path, default=None, metavar="PATH",
-                   help="a service database (made if new): the people book with the durations it learned of them, "
+    p.add_argument("--db", type=store_location, default=None, metavar="PATH|URL",
+                   help="a service database, a SQLite file or a postgresql:// URL (made if new): the people book "
+                        "with the durations it learned of them, "
                         "and every task they finish here is kept in it (`tessera agents show`); without it, the priors")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(settings=settings)
@@ -204,7 +207,12 @@ def serve(sub, settings: Settings) -> None:
                    help="Zenoh users (user:password per line; tessera router --new-users writes one): the router "
                         "admits only them, under the world's access rules; with --zenoh-connect the service joins "
                         "as 'planner'")
-    p.add_argument("--db", type=Path, default=None, metavar="PATH", help=f"SQLite file (default {settings.db_path})")
+    p.add_argument("--db", type=store_location, default=None, metavar="PATH|URL",
+                   help=f"the store: a SQLite file or a postgresql:// URL (default {settings.store_location()}; "
+                        "TESSERA_DB; docs/store.md)")
+    p.add_argument("--state-dir", type=Path, default=None, metavar="DIR",
+                   help="where the service keeps its own files, worker-logs/ (default: beside a SQLite file; for a "
+                        "URL, var/postgresql-SERVER-DATABASE/)")
     p.add_argument("--insecure", action="store_true", default=None,
                    help="serve on a non-loopback --host without an API token or a Zenoh users file (refused "
                         "otherwise); a warning says what is open at start")
@@ -217,10 +225,14 @@ def serve(sub, settings: Settings) -> None:
 def stop_workers(sub, settings: Settings) -> None:
     p = add_command(sub, "stop-workers", "stop_workers", help=COMMAND_HELP["stop-workers"],
                     description="Stop the simulated workers spawned by the service that uses this database "
-                                "(its pool is worker-logs/ beside it). Other workers are left alone.",
-                    examples="examples:\n  tessera stop-workers\n  tessera stop-workers --db var/other.db --json\n")
-    p.add_argument("--db", type=Path, default=None, metavar="PATH",
-                   help=f"the service's SQLite file (default {settings.db_path})")
+                                "(its pool is worker-logs/ beside it, or in the --state-dir it was given). Other "
+                                "workers are left alone. It never connects to the database.",
+                    examples="examples:\n  tessera stop-workers\n  tessera stop-workers --db var/other.db --json\n"
+                             "  tessera stop-workers --db postgresql://tessera@db.example/tessera\n")
+    p.add_argument("--db", type=store_location, default=None, metavar="PATH|URL",
+                   help=f"the service's store, as it was given (default {settings.store_location()})")
+    p.add_argument("--state-dir", type=Path, default=None, metavar="DIR",
+                   help="the --state-dir the service was given, if any")
     p.add_argument("--json", action="store_true", help="print what was stopped as JSON")
     p.set_defaults(settings=settings)
 
@@ -305,12 +317,34 @@ def agents(sub, settings: Settings) -> None:
                     examples=AGENTS_EXAMPLES)
     p.add_argument("action", choices=["show", "reset"], help="show the agent, or forget what was observed of it")
     p.add_argument("agent_id", metavar="ID", help="agent id, as in the world (h1, r1, ...)")
-    p.add_argument("--db", type=Path, default=None, metavar="PATH",
-                   help=f"the service's SQLite file (default {settings.db_path})")
+    p.add_argument("--db", type=store_location, default=None, metavar="PATH|URL",
+                   help=f"the service's store, a SQLite file or a postgresql:// URL (default {settings.store_location()})")
     add_world_flags(p)
     p.add_argument("--json", action="store_true", help="print the agent as GET /v1/agents/{id} does")
     p.set_defaults(settings=settings)
 
 
+DB_EXAMPLES = """examples:
+  tessera db copy --from var/tessera.db --to postgresql://tessera@db.example/tessera   # password: PGPASSWORD or ~/.pgpass
+  tessera db copy --from var/tessera.db --to var/backup.db --json
+"""
+
+
+def db(sub, settings: Settings) -> None:
+    p = add_command(sub, "db", "db", help=COMMAND_HELP["db"],
+                    description="Copy every row of a service's store (conversations, missions, their event logs, the "
+                                "table, people's durations) into a new, empty one: a SQLite file or a postgresql:// "
+                                "URL, either way. Both are held while it copies (stop the service first); a target "
+                                "that holds anything is refused, and nothing is copied (docs/store.md).",
+                    examples=DB_EXAMPLES)
+    p.add_argument("action", choices=["copy"], help="copy: the store at --from into the empty one at --to")
+    p.add_argument("--from", dest="source", type=store_location, required=True, metavar="PATH|URL",
+                   help="the store to copy (a service's, from `tessera serve --db`)")
+    p.add_argument("--to", dest="target", type=store_location, required=True, metavar="PATH|URL",
+                   help="the new store: a file that does not exist yet, or an empty PostgreSQL database")
+    p.add_argument("--json", action="store_true", help="print the rows copied per table as JSON")
+
+
 # In the order `tessera --help` lists them.
-COMMANDS = (plan, interpret, solve, evaluate, demo, worker, observer, serve, stop_workers, agents, world, router, protocol)
+COMMANDS = (plan, interpret, solve, evaluate, demo, worker, observer, serve, stop_workers, agents, db, world, router,
+            protocol)

@@ -5,7 +5,6 @@ the people's durations it learned (service/people.py), not the world's priors.""
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from rich.console import Console
 
@@ -19,14 +18,14 @@ from .session import with_mission_adapter
 __all__ = ["run", "stored_table"]
 
 
-def stored_table(path: Path, the_world):
+def stored_table(where, the_world):
     """The live table as a service stored it, for this world, and the world with what it learned of
     its people; a WorldError says why it cannot be read."""
     from agents.protocol import BlockPose, read
     from planner_service.execution.live_table import LiveTable
     from planner_service.service.people import learned_world
 
-    store = open_service_store(path)
+    store = open_service_store(where)
     try:
         table = LiveTable(the_world)
         for row in store.table_poses().values():

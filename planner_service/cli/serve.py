@@ -17,7 +17,7 @@ from planner_service.domain.world import default_world, load_world
 from planner_service.execution.planner_bus import worker_passwords
 from planner_service.service.app import create_app
 from planner_service.service.exposure import ExposureError, api_token, what_is_open
-from planner_service.service.store import Store, StoreError
+from planner_service.service.store import StoreError, open_store
 from planner_service.settings import Settings
 
 from .options import world
@@ -41,7 +41,7 @@ def log_config() -> dict:
 
 def run(args: argparse.Namespace, console: Console) -> int:
     overrides = {
-        "host": args.host, "port": args.port, "db_path": args.db, "world_file": args.world,
+        "host": args.host, "port": args.port, "db_path": args.db, "state_dir": args.state_dir, "world_file": args.world,
         "spawn_workers": args.spawn_workers, "worker_speed": args.worker_speed, "zenoh_users": args.zenoh_users,
         "insecure": args.insecure,
     }
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     # A database this version cannot use (damaged, unopenable, newer, or another service's: its
     # lock is taken and let go here) is a clear error now, not a failed start. This migrates it.
     try:
-        Store(settings.db_path, exclusive=True).close()
+        open_store(settings.store_location(), exclusive=True).close()
     except StoreError as exc:
         print(f"cannot serve: {exc}", file=sys.stderr)
         return EXIT_CANNOT

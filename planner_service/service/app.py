@@ -40,7 +40,7 @@ from .missions import MissionManager
 from .offload import Offload
 from .routes import agents, chat, console, docs, health, missions
 from .routes import world as world_routes
-from .store import Store
+from .store import Store, open_store
 from .worker_pool import OBSERVER, running_worker, spawn_observer, spawn_workers, stop_workers
 
 __all__ = ["Running", "create_app"]
@@ -64,8 +64,8 @@ class Running:
 
 
 def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
-    restarted = settings.db_path.exists()  # a previous run's workers may be reconnecting
-    store = Store(settings.db_path, exclusive=True)  # one service per database: a second refuses
+    store = open_store(settings.store_location(), exclusive=True)  # one service per database: a second refuses
+    restarted = not store.fresh  # a previous run's workers may be reconnecting
     the_world = world or (load_world(settings.world_file) if settings.world_file else default_world())
     endpoint = settings.zenoh_connect or settings.zenoh_listen or DEFAULT_ROUTER
     the_bus, users, observer_password = bus, None, None
@@ -104,7 +104,7 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
         # gets a process while a worker process of ours runs for it, and, on a restart, none before
         # the grace period has passed without it (clients reconnect about 1.5 s after a router comes
         # back). A second session that still claims an agent is refused (execution/sessions.py).
-        logs = settings.db_path.parent / "worker-logs"
+        logs = settings.store_state_dir() / "worker-logs"
         candidates = [a for a in the_world.agents if running_worker(endpoint, a.id) is None]
         if restarted and candidates:
             _wait_for(lambda: all(a.id in manager.alive() for a in candidates), settings.spawn_grace_s)
@@ -135,7 +135,7 @@ def _reachable(endpoint: str) -> str:
 def _report(running: Running, settings: Settings) -> None:
     """Where the service listens, on start: the first thing an operator needs."""
     base = f"http://{settings.host}:{settings.port}"
-    log.info("HTTP on %s: console %s/, API docs %s/docs; database %s", base, base, base, settings.db_path)
+    log.info("HTTP on %s: console %s/, API docs %s/docs; database %s", base, base, base, settings.store_location())
     how = "connected to the router at" if settings.zenoh_connect else "Zenoh router listening on"
     log.info("%s %s; world: %s", how, running.zenoh, running.world.describe())
     for part in what_is_open(settings, api_token(settings)):  # served open on purpose (--insecure): said loudly
@@ -147,7 +147,13 @@ def _report_workers(spawned: dict[str, Popen], survivors: dict[str, int | None],
         log.info("spawned worker %s (pid %d), log %s", agent, proc.pid, logs / f"{agent}.log")
     for agent, pid in survivors.items():
         log.info("worker %s %s", agent, f"already running (pid {pid})" if pid else "already connected")
-    log.info("stop this service's workers with: tessera stop-workers --db %s", settings.db_path)
+    log.info("stop this service's workers with: tessera stop-workers %s", _stop_workers_flags(settings))
+
+
+def _stop_workers_flags(settings: Settings) -> str:
+    """The flags that find this service's pool again (a URL with its password masked: give it as you did)."""
+    flags = f"--db {settings.store_location()}"
+    return flags + (f" --state-dir {settings.state_dir}" if settings.state_dir is not None else "")
 
 
 def create_app(settings: Settings | None = None, *, bus: Bus | None = None, world: World | None = None) -> FastAPI:

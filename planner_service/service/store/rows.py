@@ -1,0 +1,50 @@
+"""What the store hands back: frozen rows, the same from every backend."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from planner_service.domain.status import MissionStatus
+
+__all__ = ["DurationRow", "MissionRow", "TablePose"]
+
+
+@dataclass(frozen=True)
+class TablePose:
+    """A block's last accepted pose (a BlockPose's JSON), who moved it, under which mission (None:
+    outside any), and the table's version once it held."""
+
+    block_id: str
+    pose: dict
+    moved_by: str | None
+    mission_id: str | None
+    version: int
+    updated: float
+
+
+@dataclass(frozen=True)
+class MissionRow:
+    id: str
+    conversation_id: str | None
+    text: str
+    status: MissionStatus
+    message: str
+    spec: dict | None
+    plan: dict | None
+    created: float
+    updated: float
+
+
+@dataclass(frozen=True)
+class DurationRow:
+    """One task a person finished: how long it took, the world model's mean for it, and when it
+    started and ended on its mission's plan clock (None: not known)."""
+
+    agent_id: str
+    mission_id: str
+    task_id: str
+    took_s: float
+    mean_s: float
+    start_s: float | None
+    end_s: float | None
+    created: float

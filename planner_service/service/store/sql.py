@@ -1,0 +1,264 @@
+"""The store's operations, written once, in the SQL that SQLite and PostgreSQL both speak.
+
+`SqlStore` holds every operation of the Store interface (interface.py) as one SQL text each, with
+`?` for its parameters; a backend gives it five primitives (run a statement for its rows, its first
+row, its row count; run one for many parameter rows; a transaction) and the few statements that
+differ (what an insert's new sequence number is, and the sequences `tessera db copy` carries over).
+So the two backends cannot drift apart in what an operation means, and the contract tests
+(tests/test_store_contract.py) check that each backend's primitives do what they say.
+
+The portable subset: `INSERT ... ON CONFLICT DO NOTHING` (for SQLite's INSERT OR IGNORE) and
+`ON CONFLICT (key) DO UPDATE SET col = excluded.col` (for INSERT OR REPLACE), both SQLite 3.24 on;
+named columns only (SQLite's rows and psycopg's dict rows are both read by name); and `rowid`, the
+missions' insertion order (SQLite's implicit rowid; a column of that name in PostgreSQL).
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import AbstractContextManager
+from typing import Any
+
+from planner_service.domain.status import MissionStatus
+from planner_service.store_location import StoreLocation
+
+from .migrations import SEQUENCES, TABLES
+from .rows import DurationRow, MissionRow, TablePose
+
+__all__ = ["SqlStore"]
+
+Row = Mapping[str, Any]
+
+# Rows read per round trip when a whole table is read out (tessera db copy).
+COPY_BATCH_ROWS = 2000
+
+
+class SqlStore:
+    """The operations; a backend subclasses it with the primitives below."""
+
+    location: StoreLocation
+    fresh: bool
+
+    def __init__(self, location: StoreLocation) -> None:
+        self.location = location
+        self.fresh = False
+        # One connection, used from the service's many threads: one statement (or transaction) at a time.
+        self._lock = threading.RLock()
+
+    # --- what a backend provides -------------------------------------------------------------
+
+    def _rows(self, sql: str, args: Sequence[Any] = ()) -> list[Row]:
+        raise NotImplementedError
+
+    def _run(self, sql: str, args: Sequence[Any] = ()) -> int:
+        """Run a statement; how many rows it changed."""
+        raise NotImplementedError
+
+    def _many(self, sql: str, rows: Iterable[Sequence[Any]]) -> None:
+        raise NotImplementedError
+
+    def _insert_seq(self, sql: str, args: Sequence[Any]) -> int | None:
+        """Run an INSERT ... ON CONFLICT DO NOTHING into a table keyed by `seq`: the new row's seq,
+        or None when nothing was inserted."""
+        raise NotImplementedError
+
+    def _transaction(self) -> AbstractContextManager[None]:
+        """The statements inside, all or none (and no other thread's in between)."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def _one(self, sql: str, args: Sequence[Any] = ()) -> Row | None:
+        rows = self._rows(sql, args)
+        return rows[0] if rows else None
+
+    # --- conversations ------------------------------------------------------------------------
+
+    def ensure_conversation(self, conversation_id: str, owner: str | None = None) -> None:
+        self._run("INSERT INTO conversations(id, created, owner) VALUES (?, ?, ?) ON CONFLICT DO NOTHING",
+                  (conversation_id, time.time(), owner))
+
+    def conversation_exists(self, conversation_id: str) -> bool:
+        return self._one("SELECT 1 AS one FROM conversations WHERE id = ?", (conversation_id,)) is not None
+
+    def conversation_owners(self, conversation_ids: list[str]) -> dict[str, str | None]:
+        if not conversation_ids:  # `IN ()` is not SQL PostgreSQL takes
+            return {}
+        marks = ",".join("?" * len(conversation_ids))
+        rows = self._rows(f"SELECT id, owner FROM conversations WHERE id IN ({marks})", tuple(conversation_ids))
+        return {row["id"]: row["owner"] for row in rows}
+
+    def add_message(self, conversation_id: str, role: str, content: str, mission_id: str | None = None) -> None:
+        self._run("INSERT INTO messages(conversation_id, role, content, mission_id, created) VALUES (?, ?, ?, ?, ?)",
+                  (conversation_id, role, content, mission_id, time.time()))
+
+    def messages(self, conversation_id: str) -> list[dict[str, Any]]:
+        rows = self._rows("SELECT role, content, mission_id FROM messages WHERE conversation_id = ? ORDER BY seq",
+                          (conversation_id,))
+        return [dict(r) for r in rows]
+
+    def current_mission(self, conversation_id: str) -> str | None:
+        row = self._one("SELECT current_mission FROM conversations WHERE id = ?", (conversation_id,))
+        return row["current_mission"] if row else None
+
+    def set_current_mission(self, conversation_id: str, mission_id: str) -> None:
+        self._run("UPDATE conversations SET current_mission = ? WHERE id = ?", (mission_id, conversation_id))
+
+    # --- missions -------------------------------------------------------------------------------
+
+    def add_mission(self, mission_id: str, conversation_id: str | None, text: str, status: MissionStatus,
+                    spec: dict | None, plan: dict | None, message: str = "") -> None:
+        now = time.time()
+        self._run(
+            "INSERT INTO missions(id, conversation_id, text, status, message, spec, plan, created, updated) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (mission_id, conversation_id, text, MissionStatus(status).value, message, json.dumps(spec) if spec else None,
+             json.dumps(plan) if plan else None, now, now),
+        )
+
+    def update_plan(self, mission_id: str, text: str, spec: dict, plan: dict) -> None:
+        self._run("UPDATE missions SET text = ?, spec = ?, plan = ?, updated = ? WHERE id = ?",
+                  (text, json.dumps(spec), json.dumps(plan), time.time(), mission_id))
+
+    def set_status(self, mission_id: str, status: MissionStatus, message: str = "") -> None:
+        self._run("UPDATE missions SET status = ?, message = ?, updated = ? WHERE id = ?",
+                  (MissionStatus(status).value, message, time.time(), mission_id))
+
+    def mission(self, mission_id: str) -> MissionRow | None:
+        row = self._one(f"SELECT {_MISSION} FROM missions WHERE id = ?", (mission_id,))
+        return _mission(row) if row else None
+
+    def missions(self, status: MissionStatus | None = None) -> list[MissionRow]:
+        if status is None:
+            rows = self._rows(f"SELECT {_MISSION} FROM missions ORDER BY created, rowid")
+        else:
+            rows = self._rows(f"SELECT {_MISSION} FROM missions WHERE status = ? ORDER BY created, rowid",
+                              (MissionStatus(status).value,))
+        return [_mission(r) for r in rows]
+
+    def mission_page(self, limit: int, offset: int = 0) -> tuple[list[MissionRow], int]:
+        with self._transaction():  # the page and the count of one state of the store
+            rows = self._rows(f"SELECT {_MISSION} FROM missions ORDER BY created DESC, rowid DESC LIMIT ? OFFSET ?",
+                              (limit, offset))
+            total = self._rows("SELECT COUNT(*) AS n FROM missions")[0]["n"]
+        return [_mission(r) for r in rows], total
+
+    def prune(self, keep: int) -> int:
+        with self._transaction():
+            old = [r["id"] for r in self._rows(
+                "SELECT id FROM missions WHERE status NOT IN (?, ?) AND id NOT IN "
+                "(SELECT id FROM missions ORDER BY created DESC, rowid DESC LIMIT ?)",
+                (MissionStatus.QUEUED.value, MissionStatus.EXECUTING.value, keep))]
+            self._many("DELETE FROM events WHERE mission_id = ?", [(m,) for m in old])
+            self._many("DELETE FROM missions WHERE id = ?", [(m,) for m in old])
+        return len(old)
+
+    # --- the event log --------------------------------------------------------------------------
+
+    def append_event(self, mission_id: str, kind: str, payload: dict, *, task_id: str = "", agent_id: str = "",
+                     event: str = "") -> int | None:
+        return self._insert_seq(
+            "INSERT INTO events(mission_id, kind, task_id, agent_id, event, payload, created) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
+            (mission_id, kind, task_id, agent_id, event, json.dumps(payload), time.time()))
+
+    def events(self, mission_id: str, after: int = 0) -> list[dict[str, Any]]:
+        rows = self._rows("SELECT seq, kind, payload FROM events WHERE mission_id = ? AND seq > ? ORDER BY seq",
+                          (mission_id, after))
+        return [{"seq": r["seq"], "kind": r["kind"], **json.loads(r["payload"])} for r in rows]
+
+    # --- the table ------------------------------------------------------------------------------
+
+    def set_table_pose(self, pose: dict, *, mission_id: str | None, version: int) -> None:
+        """A block's new pose (a BlockPose's JSON), accepted at table version `version`, under
+        `mission_id` (None: no mission was executing)."""
+        self._run(
+            "INSERT INTO table_poses(block_id, pose, moved_by, mission_id, version, updated) VALUES (?, ?, ?, ?, ?, ?) "
+            "ON CONFLICT (block_id) DO UPDATE SET pose = excluded.pose, moved_by = excluded.moved_by, "
+            "mission_id = excluded.mission_id, version = excluded.version, updated = excluded.updated",
+            (pose["block_id"], json.dumps(pose), pose.get("moved_by"), mission_id, version, time.time()))
+
+    def delete_table_poses(self, block_ids: list[str]) -> None:
+        """Forget these blocks' poses (ones the world cannot hold): each is then where the world starts it."""
+        with self._transaction():
+            self._many("DELETE FROM table_poses WHERE block_id = ?", [(b,) for b in block_ids])
+
+    def table_poses(self, mission_id: str | None = None) -> dict[str, TablePose]:
+        """Every block's last pose, by block id; with `mission_id`, only those that mission moved last."""
+        if mission_id is None:
+            rows = self._rows(f"SELECT {_POSE} FROM table_poses ORDER BY block_id")
+        else:
+            rows = self._rows(f"SELECT {_POSE} FROM table_poses WHERE mission_id = ? ORDER BY block_id", (mission_id,))
+        return {r["block_id"]: TablePose(r["block_id"], json.loads(r["pose"]), r["moved_by"], r["mission_id"],
+                                         r["version"], r["updated"]) for r in rows}
+
+    # --- people's durations ---------------------------------------------------------------------
+
+    def add_duration(self, agent_id: str, took_s: float, mean_s: float, *, mission_id: str = "", task_id: str = "",
+                     start_s: float | None = None, end_s: float | None = None) -> bool:
+        return bool(self._run(
+            "INSERT INTO duration_observations(agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, created) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
+            (agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, time.time())))
+
+    def durations(self, agent_id: str | None = None) -> list[DurationRow]:
+        if agent_id is None:
+            rows = self._rows(f"SELECT {_DURATION} FROM duration_observations ORDER BY seq")
+        else:
+            rows = self._rows(f"SELECT {_DURATION} FROM duration_observations WHERE agent_id = ? ORDER BY seq",
+                              (agent_id,))
+        return [DurationRow(r["agent_id"], r["mission_id"], r["task_id"], r["took_s"], r["mean_s"], r["start_s"],
+                            r["end_s"], r["created"]) for r in rows]
+
+    def reset_durations(self, agent_id: str) -> int:
+        return self._run("DELETE FROM duration_observations WHERE agent_id = ?", (agent_id,))
+
+    # --- whole tables, for `tessera db copy` (copy.py) -------------------------------------------
+
+    def row_counts(self) -> dict[str, int]:
+        with self._transaction():
+            return {table: self._rows(f"SELECT COUNT(*) AS n FROM {table}")[0]["n"] for table in TABLES}
+
+    def export_rows(self, table: str) -> Iterator[list[tuple]]:
+        """Every row of `table` (TABLES' columns, in their order), in batches, by its first column."""
+        columns = TABLES[table]
+        key, listed = columns[0], ", ".join(columns)
+        rows = self._rows(f"SELECT {listed} FROM {table} ORDER BY {key} LIMIT ?", (COPY_BATCH_ROWS,))
+        while rows:
+            yield [tuple(r[c] for c in columns) for r in rows]
+            if len(rows) < COPY_BATCH_ROWS:
+                return
+            rows = self._rows(f"SELECT {listed} FROM {table} WHERE {key} > ? ORDER BY {key} LIMIT ?",
+                              (rows[-1][key], COPY_BATCH_ROWS))
+
+    def import_rows(self, table: str, rows: list[tuple]) -> None:
+        """Insert these rows as they are (keys and sequence numbers included); inside a transaction."""
+        columns = TABLES[table]
+        self._many(f"INSERT INTO {table}({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})", rows)
+
+    def sequence(self, table: str) -> int:
+        """The highest number `table`'s sequence (SEQUENCES) has handed out, used or since deleted."""
+        raise NotImplementedError
+
+    def advance_sequence(self, table: str, value: int) -> None:
+        """The next number `table`'s sequence hands out is above `value` (and above every row's)."""
+        raise NotImplementedError
+
+
+assert set(SEQUENCES) <= set(TABLES)
+
+_MISSION = "id, conversation_id, text, status, message, spec, plan, created, updated"
+_POSE = "block_id, pose, moved_by, mission_id, version, updated"
+_DURATION = "agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, created"
+
+
+def _mission(row: Row) -> MissionRow:
+    return MissionRow(
+        id=row["id"], conversation_id=row["conversation_id"], text=row["text"], status=MissionStatus(row["status"]),
+        message=row["message"], spec=json.loads(row["spec"]) if row["spec"] else None,
+        plan=json.loads(row["plan"]) if row["plan"] else None, created=row["created"], updated=row["updated"],
+    )
