@@ -7,7 +7,8 @@ the URL (route.py). A 5xx is logged with its traceback on stderr; the client get
 
 ApiError(status, kind, message)   raised by routes and dependencies
 BodyTooLarge                      raised while the body is read (limits.py): a 413
-StoreFull (store.py)              a write found the disk full: a 507 with the store's words
+StoreFull (store/)                a write found the disk full: a 507 with the store's words
+StoreUnavailable (store/)         the database server went away (PostgreSQL): a 503 with the store's words
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel, ConfigDict
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from .store import StoreFull
+from .store import StoreFull, StoreUnavailable
 
 __all__ = [
     "ApiError",
@@ -99,6 +100,9 @@ def to_response(exc: Exception, shape: ErrorShape, request: Request) -> JSONResp
     if isinstance(exc, StoreFull):  # the operator's to fix, and said in words: not a 500 with a traceback
         log.error("%s %s: %s", request.method, request.url.path, exc)
         return shape(507, "insufficient_storage", str(exc), None)
+    if isinstance(exc, StoreUnavailable):  # the same: the operator's, in words; the client may try again
+        log.error("%s %s: %s", request.method, request.url.path, exc)
+        return shape(503, "store_unavailable", str(exc), {"Retry-After": "2"})
     if isinstance(exc, StarletteHTTPException):
         # 405 carries Allow, 401 WWW-Authenticate: the headers go out with the JSON.
         return shape(exc.status_code, "http", str(exc.detail), exc.headers)
@@ -144,11 +148,12 @@ _MEANING = {
     413: "the request body is over the limit (TESSERA_MAX_MESSAGE_BYTES)",
     422: "the request is not valid: the message says which field and why",
     499: "the client closed the connection before the answer: its work was stopped (nobody reads this)",
+    503: "the service's database cannot be reached now (a PostgreSQL store): nothing stored is lost; try again",
     507: "the service's database cannot be written: its disk is full (nothing stored is lost)",
 }
 
 
-def error_responses(*codes: int, openai: bool = False, always: tuple[int, ...] = (401, 413, 422, 507),
+def error_responses(*codes: int, openai: bool = False, always: tuple[int, ...] = (401, 413, 422, 503, 507),
                     **meanings: str) -> dict[int | str, dict[str, Any]]:
     """The OpenAPI entries of these error statuses and of `always`'s, in the router's shape;
     `meanings` (as `e404="..."`) says what a status means on one route."""

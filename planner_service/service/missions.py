@@ -62,12 +62,15 @@ from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission
 from .offload import Offload, Priority
 from .people import keep_observation, learned_world
 from .plan_memo import PlanMemo
-from .store import MissionRow, Store, StoreFull, TablePose
+from .store import MissionRow, Store, StoreFull, StoreUnavailable, TablePose
 
 __all__ = ["FEEDBACK_ANSWER_S", "FollowUpRepair", "MissionManager", "MissionStateError", "NoSensing", "UnknownMission"]
 
 log = logging.getLogger("tessera.missions")
-STATUS_RETRY_S = 2.0     # how often a mission's final status is tried again on a full disk
+STATUS_RETRY_S = 2.0     # how often a mission's final status is tried again on a full disk (or a database away)
+# A store that cannot take a write now, for a reason of the operator's: a full disk, a database
+# server gone (PostgreSQL). Either way the mission fails in the store's words, never as a bug.
+STORE_DOWN = (StoreFull, StoreUnavailable)
 PROFILE_TIMEOUT_S = 1.0  # listing the agents (GET /v1/agents); planning waits ESTIMATE_TIMEOUT_S at most
 # How long a follow-up to a running mission waits for its repair's words: a repair takes at most
 # its 1 s limit halved on each of MAX_RECOMPUTES recomputes, then the greedy one, plus the loop's turn.
@@ -472,7 +475,7 @@ class MissionManager:
                 continue
             try:
                 self._run(row, resuming)
-            except StoreFull as exc:  # the operator's to fix, said in words (the HTTP answer is a 507)
+            except STORE_DOWN as exc:  # the operator's to fix, said in words (the HTTP answer is a 507 or 503)
                 self._fail_in_words(mission_id, f"stopped: {exc}")
             except Exception as exc:  # never lose the thread: the mission fails with the reason
                 self._fail_in_words(mission_id, f"internal error: {type(exc).__name__}: {exc}")
@@ -482,8 +485,8 @@ class MissionManager:
         that neither a full disk nor a bug takes the mission thread with it."""
         try:
             self._set_status(mission_id, MissionStatus.FAILED, message)
-        except StoreFull as exc:
-            log.error("mission %s failed (%s); its status is stored once the disk has room: %s", mission_id, message, exc)
+        except STORE_DOWN as exc:
+            log.error("mission %s failed (%s); its status is stored once the store takes writes again: %s", mission_id, message, exc)
             self._notify(mission_id, {"kind": "status", "status": MissionStatus.FAILED, "message": message})
             threading.Thread(target=self._store_status_later, args=(mission_id, message), daemon=True,
                              name=f"status-{mission_id}").start()
@@ -494,7 +497,7 @@ class MissionManager:
         while not self._stop.wait(STATUS_RETRY_S):
             try:
                 self.store.set_status(mission_id, MissionStatus.FAILED, message)
-            except StoreFull:
+            except STORE_DOWN:
                 continue
             log.info("mission %s: its failure is stored now", mission_id)
             return

@@ -32,6 +32,8 @@ __all__ = ["SqlStore"]
 
 Row = Mapping[str, Any]
 
+# The wall clock of every row's created/updated (seconds); the contract tests set it to make ties.
+_now = time.time
 # Rows read per round trip when a whole table is read out (tessera db copy).
 COPY_BATCH_ROWS = 2000
 
@@ -80,7 +82,7 @@ class SqlStore:
 
     def ensure_conversation(self, conversation_id: str, owner: str | None = None) -> None:
         self._run("INSERT INTO conversations(id, created, owner) VALUES (?, ?, ?) ON CONFLICT DO NOTHING",
-                  (conversation_id, time.time(), owner))
+                  (conversation_id, _now(), owner))
 
     def conversation_exists(self, conversation_id: str) -> bool:
         return self._one("SELECT 1 AS one FROM conversations WHERE id = ?", (conversation_id,)) is not None
@@ -94,7 +96,7 @@ class SqlStore:
 
     def add_message(self, conversation_id: str, role: str, content: str, mission_id: str | None = None) -> None:
         self._run("INSERT INTO messages(conversation_id, role, content, mission_id, created) VALUES (?, ?, ?, ?, ?)",
-                  (conversation_id, role, content, mission_id, time.time()))
+                  (conversation_id, role, content, mission_id, _now()))
 
     def messages(self, conversation_id: str) -> list[dict[str, Any]]:
         rows = self._rows("SELECT role, content, mission_id FROM messages WHERE conversation_id = ? ORDER BY seq",
@@ -112,7 +114,7 @@ class SqlStore:
 
     def add_mission(self, mission_id: str, conversation_id: str | None, text: str, status: MissionStatus,
                     spec: dict | None, plan: dict | None, message: str = "") -> None:
-        now = time.time()
+        now = _now()
         self._run(
             "INSERT INTO missions(id, conversation_id, text, status, message, spec, plan, created, updated) "
             "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
@@ -122,11 +124,11 @@ class SqlStore:
 
     def update_plan(self, mission_id: str, text: str, spec: dict, plan: dict) -> None:
         self._run("UPDATE missions SET text = ?, spec = ?, plan = ?, updated = ? WHERE id = ?",
-                  (text, json.dumps(spec), json.dumps(plan), time.time(), mission_id))
+                  (text, json.dumps(spec), json.dumps(plan), _now(), mission_id))
 
     def set_status(self, mission_id: str, status: MissionStatus, message: str = "") -> None:
         self._run("UPDATE missions SET status = ?, message = ?, updated = ? WHERE id = ?",
-                  (MissionStatus(status).value, message, time.time(), mission_id))
+                  (MissionStatus(status).value, message, _now(), mission_id))
 
     def mission(self, mission_id: str) -> MissionRow | None:
         row = self._one(f"SELECT {_MISSION} FROM missions WHERE id = ?", (mission_id,))
@@ -164,7 +166,7 @@ class SqlStore:
         return self._insert_seq(
             "INSERT INTO events(mission_id, kind, task_id, agent_id, event, payload, created) "
             "VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
-            (mission_id, kind, task_id, agent_id, event, json.dumps(payload), time.time()))
+            (mission_id, kind, task_id, agent_id, event, json.dumps(payload), _now()))
 
     def events(self, mission_id: str, after: int = 0) -> list[dict[str, Any]]:
         rows = self._rows("SELECT seq, kind, payload FROM events WHERE mission_id = ? AND seq > ? ORDER BY seq",
@@ -180,7 +182,7 @@ class SqlStore:
             "INSERT INTO table_poses(block_id, pose, moved_by, mission_id, version, updated) VALUES (?, ?, ?, ?, ?, ?) "
             "ON CONFLICT (block_id) DO UPDATE SET pose = excluded.pose, moved_by = excluded.moved_by, "
             "mission_id = excluded.mission_id, version = excluded.version, updated = excluded.updated",
-            (pose["block_id"], json.dumps(pose), pose.get("moved_by"), mission_id, version, time.time()))
+            (pose["block_id"], json.dumps(pose), pose.get("moved_by"), mission_id, version, _now()))
 
     def delete_table_poses(self, block_ids: list[str]) -> None:
         """Forget these blocks' poses (ones the world cannot hold): each is then where the world starts it."""
@@ -203,7 +205,7 @@ class SqlStore:
         return bool(self._run(
             "INSERT INTO duration_observations(agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, created) "
             "VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
-            (agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, time.time())))
+            (agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, _now())))
 
     def durations(self, agent_id: str | None = None) -> list[DurationRow]:
         if agent_id is None:
