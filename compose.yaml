@@ -3,6 +3,7 @@
 #
 #   docker compose up -d --build                  # router, service, r1, h1
 #   docker compose --profile llm up -d --build    # the same, plus Ollama and a one-shot model pull
+#   docker compose --profile replicated up -d     # the same, plus PostgreSQL (docs/store.md)
 #
 # Start order, by health: zenoh (its REST admin answers) -> service (/readyz: Zenoh session up and
 # store open) -> the workers (they fetch the world layout from the service over Zenoh).
@@ -178,9 +179,35 @@ services:
       ollama:
         condition: service_healthy
 
+  # PostgreSQL (docker compose --profile replicated ...): the store for more than one service, one
+  # that outlives the host of any of them (docs/store.md). The official image, pinned to the
+  # release the tests run against (PostgreSQL numbers its releases MAJOR.MINOR). It listens on the
+  # compose network only, as the user tessera with the password of docker/secrets/postgres-password;
+  # a service reaches it as --db postgresql://tessera@postgres:5432/tessera with PGPASSWORD set
+  # from that file. Move an existing SQLite store into it with `tessera db copy`.
+  postgres:
+    image: postgres:15.18
+    profiles: ["replicated"]
+    restart: unless-stopped
+    environment:
+      POSTGRES_USER: tessera
+      POSTGRES_DB: tessera
+      POSTGRES_PASSWORD_FILE: /run/secrets/postgres-password
+    secrets:
+      - postgres-password
+    volumes:
+      - postgres-data:/var/lib/postgresql/data
+    healthcheck:
+      test: ["CMD", "pg_isready", "--username", "tessera", "--dbname", "tessera"]
+      interval: 10s
+      timeout: 5s
+      retries: 5
+      start_period: 10s
+
 volumes:
   tessera-data:
   ollama-models:
+  postgres-data:
 
 # Zenoh credentials and the API token, from files that `tessera router --new-users docker/secrets`
 # writes (git and the image leave docker/secrets/ out). Each container sees only its own, at /run/secrets/<name>.
@@ -195,3 +222,5 @@ secrets:
     file: ./docker/secrets/zenoh-h1
   tessera-api-token:
     file: ./docker/secrets/tessera-api-token
+  postgres-password:
+    file: ./docker/secrets/postgres-password

@@ -42,7 +42,7 @@ DOCS = ROOT / "docs" / "compose.md"
 
 ROUTER = "zenoh"  # the router's service name, which is also its host name on the compose network
 TESSERA_SERVICES = ["service", "worker-r1", "worker-h1"]
-ALL_SERVICES = {ROUTER, *TESSERA_SERVICES, "ollama", "ollama-pull"}
+ALL_SERVICES = {ROUTER, *TESSERA_SERVICES, "ollama", "ollama-pull", "postgres"}
 DATA_DIR = "/var/lib/tessera"
 
 
@@ -212,7 +212,9 @@ def test_every_image_is_pinned():
         assert repo and "/" not in tag, f"{name}: image {image!r} has no tag"
         assert tag != "latest", f"{name}: image {image!r} is not pinned"
         if "build" not in service:  # pulled, not built here: a version number
-            assert re.fullmatch(r"v?\d+\.\d+\.\d+.*", tag), f"{name}: {image!r} is not pinned to a release"
+            # PostgreSQL numbers its releases MAJOR.MINOR (15.18); everything else here MAJOR.MINOR.PATCH.
+            release = r"\d+\.\d+" if repo == "postgres" else r"v?\d+\.\d+\.\d+.*"
+            assert re.fullmatch(release, tag), f"{name}: {image!r} is not pinned to a release"
 
 
 @pytest.mark.parametrize("name", TESSERA_SERVICES)
@@ -391,15 +393,9 @@ def test_router_config_is_one_zenoh_accepts():
 
 def secrets_made_by_tessera(tmp_path) -> Path:
     """The files `tessera router --new-users DIR` writes, as an operator makes them before `up`."""
-    from agents.access_control import PLANNER, users_of
-    from agents.credentials import new_users, write_users
-    from planner_service.domain.world import default_world
-    from planner_service.execution.world_layout import world_layout
-    from planner_service.service.exposure import write_api_token
+    from planner_service.cli import main
 
-    users = new_users(users_of(world_layout(default_world())))
-    write_users(tmp_path / "secrets", users, own_dictionary=[PLANNER])
-    write_api_token(tmp_path / "secrets")
+    assert main(["router", "--new-users", str(tmp_path / "secrets")]) == 0
     return tmp_path / "secrets"
 
 
@@ -615,3 +611,24 @@ def test_docs_name_the_pinned_images_and_services():
         assert pinned in text, f"docs/compose.md should name {pinned}"
     for name in services:
         assert f"`{name}`" in text, f"docs/compose.md does not describe the {name} service"
+
+
+def test_postgresql_is_the_official_image_in_the_replicated_profile_only():
+    services = load_compose()["services"]
+    postgres = services["postgres"]
+    assert re.fullmatch(r"postgres:15\.\d+", postgres["image"]), "the official image, PostgreSQL 15 as the tests run"
+    assert postgres["profiles"] == ["replicated"], "a plain `docker compose up` keeps the SQLite store"
+    assert "ports" not in postgres, "on the compose network only"
+    assert postgres["secrets"] == ["postgres-password"]
+    assert postgres["environment"]["POSTGRES_PASSWORD_FILE"] == "/run/secrets/postgres-password"
+    assert "POSTGRES_PASSWORD" not in postgres["environment"] and "POSTGRES_HOST_AUTH_METHOD" not in postgres["environment"]
+    assert postgres["healthcheck"]["test"][:2] == ["CMD", "pg_isready"]
+    assert "postgres-data:/var/lib/postgresql/data" in postgres["volumes"]
+    for name, service in services.items():
+        if name != "postgres":
+            assert "replicated" not in service.get("profiles", []) and "postgres" not in service.get("depends_on", {})
+    from planner_service.store_location import StoreLocation
+
+    user, db = postgres["environment"]["POSTGRES_USER"], postgres["environment"]["POSTGRES_DB"]
+    assert StoreLocation.parse(f"postgresql://{user}@postgres:5432/{db}").is_postgres, "the --db its services give"
+

@@ -70,6 +70,8 @@ PARSED_ONLY = {
     '--zenoh-users secrets/zenoh-users': "a router, and a certificate of the user's",
     "tessera router --listen tcp/0.0.0.0:7447 --insecure":
         "a router open to the network (tests/test_exposure.py runs it on a held port)",
+    "tessera db copy --from var/tessera.db --to postgresql://tessera@db.example/tessera":
+        "a PostgreSQL server of the user's; tests/test_store_copy.py copies into the test cluster",
 }
 
 # Examples that need something from outside the repository, and what stands in for it.
@@ -85,6 +87,7 @@ FIXTURES = {
     "tessera eval --adapter ollama --llm-model llama3.1 --record cassettes/ --output results.json": "ollama server",
     "tessera eval --adapter replay --cassettes cassettes/ --case L-default --case H": "the cassettes recorded above",
     "tessera solve problem.json --time-limit 30 --json": "problem file",
+    "tessera db copy --from var/tessera.db --to var/backup.db --json": "service database",
     "tessera solve problem.json --time-limit 10 --fast": "problem file",
 }
 

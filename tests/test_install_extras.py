@@ -54,6 +54,8 @@ def test_the_core_dependencies_carry_neither_mujoco_nor_rerun_nor_the_web_stack(
     assert any(d.startswith("mujoco") for d in extras["sim"]) and any(d.startswith("rerun-sdk") for d in extras["record"])
     assert any(d.startswith("fastapi") for d in extras["service"])
     assert extras["all"] == ["tessera[service,sim,record]"]
+    assert extras["postgres"] == ["psycopg[binary]>=3.2,<4"] and "tessera[postgres]" in extras["service"], (
+        "every service (and so `make setup`'s all) can use a PostgreSQL store")
     assert "'.[all,test]'" in (ROOT / "Makefile").read_text(), "make setup installs everything for the demo and tests"
 
 
@@ -84,6 +86,9 @@ def test_plan_for_a_services_database_needs_no_extra_either(tmp_path):
     (["demo", "--fault", "kill:r1@0s"], "sim"),  # read while the flags are parsed
     (["worker", "human", "--id", "h1"], "sim"),
     (["serve", "--port", "1"], "service"),
+    # A store on PostgreSQL: psycopg, imported only for a URL (a SQLite --db needs no extra, above).
+    (["plan", "Build an L", "--db", "postgresql://tessera@127.0.0.1:1/tessera"], "postgres"),
+    (["db", "copy", "--from", "postgresql://tessera@127.0.0.1:1/tessera", "--to", "t.db"], "postgres"),
 ])
 def test_a_command_that_needs_an_extra_says_which(tmp_path, argv, extra):
     proc = without_extras(tmp_path, *argv)

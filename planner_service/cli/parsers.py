@@ -261,7 +261,8 @@ def router(sub, settings: Settings) -> None:
     what.add_argument("--new-users", metavar="DIR",
                       help="write DIR/zenoh-users, one DIR/zenoh-<user> password file per user of the world and "
                            "DIR/zenoh-planner-users (the planner's line alone), with random passwords, and "
-                           "DIR/tessera-api-token (the HTTP API's token), and exit")
+                           "DIR/tessera-api-token (the HTTP API's token) and DIR/postgres-password (compose.yaml's "
+                           "PostgreSQL), and exit")
     p.add_argument("--zenoh-users", metavar="FILE", help="users file: only these users may join, under the rules; "
                                                            "required to listen on an address other machines reach")
     p.add_argument("--insecure", action="store_true",

@@ -12,7 +12,7 @@ from agents.credentials import load_users, new_users, write_users
 from agents.errors import AgentsError
 from agents.router import run_router
 from planner_service.execution.world_layout import world_layout
-from planner_service.service.exposure import ExposureError, open_router, write_api_token
+from planner_service.service.exposure import ExposureError, open_router, write_api_token, write_postgres_password
 
 from .options import world
 from .output import EXIT_CANNOT, EXIT_OK, emit_json
@@ -30,6 +30,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
             for path in write_users(args.new_users, new_users(users_of(layout)), own_dictionary=[PLANNER]):
                 console.print(f"wrote {path}")
             console.print(f"wrote {write_api_token(args.new_users)} (the service's API token)")
+            console.print(f"wrote {write_postgres_password(args.new_users)} (compose.yaml's PostgreSQL, profile replicated)")
             return EXIT_OK
         if exposed := open_router(args.listen, args.zenoh_users):
             if not args.insecure:

@@ -17,11 +17,12 @@ from pathlib import Path
 from planner_service.errors import TesseraError
 from planner_service.settings import Settings
 
-__all__ = ["API_TOKEN_FILE", "ExposureError", "api_token", "is_loopback", "open_router", "what_is_open",
-           "write_api_token"]
+__all__ = ["API_TOKEN_FILE", "POSTGRES_PASSWORD_FILE", "ExposureError", "api_token", "is_loopback", "open_router",
+           "what_is_open", "write_api_token", "write_postgres_password"]
 
 
 API_TOKEN_FILE = "tessera-api-token"  # the name `tessera router --new-users DIR` writes it under
+POSTGRES_PASSWORD_FILE = "postgres-password"  # and compose.yaml's PostgreSQL password beside it
 
 
 class ExposureError(TesseraError):
@@ -91,13 +92,22 @@ def open_router(listen: str | None, users_file: Path | str | None) -> str | None
 def write_api_token(directory: str | Path) -> Path:
     """DIR/tessera-api-token: a fresh random token (128 bits), as the Zenoh passwords are written
     beside it (readable by the containers' user, never overwritten)."""
-    path = Path(directory) / API_TOKEN_FILE
+    return _write_secret(Path(directory) / API_TOKEN_FILE, "the API token")
+
+
+def write_postgres_password(directory: str | Path) -> Path:
+    """DIR/postgres-password: the password of compose.yaml's PostgreSQL (profile `replicated`), its
+    official image's POSTGRES_PASSWORD_FILE; random, written once, as the API token is."""
+    return _write_secret(Path(directory) / POSTGRES_PASSWORD_FILE, "the PostgreSQL password")
+
+
+def _write_secret(path: Path, what: str) -> Path:
     if path.exists():
-        raise ExposureError(f"not overwriting the existing API token {path}")
+        raise ExposureError(f"not overwriting the existing {what.removeprefix('the ')} {path}")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(secrets.token_hex(16) + "\n")
         path.chmod(0o644)
     except OSError as exc:
-        raise ExposureError(f"cannot write the API token to {path}: {exc.strerror or exc}") from None
+        raise ExposureError(f"cannot write {what} to {path}: {exc.strerror or exc}") from None
     return path
