@@ -44,7 +44,8 @@ _EXTENSIONS = (".py", ".md", ".json", ".jsonl", ".json5", ".yaml", ".yml", ".xml
                ".css", ".html")
 # Names of the user's own files and of what commands write, which the docs name as examples.
 _NOT_IN_THE_REPOSITORY = {"PLAN.json", "problem.json", "plan.json", "l.json", "out/final.png", "out/trace.json", "arm.json",
-                          "docker/secrets/", "docker/secrets/tessera-api-token", "docker/secrets/postgres-password", "results.json", "my_lab.yaml", "acl.json", "slow-arm.json"}
+                          "docker/secrets/", "docker/secrets/tessera-api-token", "docker/secrets/postgres-password",
+                          "results.json", "my_lab.yaml", "acl.json", "slow-arm.json"}
 
 
 def _named_paths(text: str) -> set[str]:

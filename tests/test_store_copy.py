@@ -91,7 +91,9 @@ def test_a_sqlite_store_is_copied_to_postgresql_whole_and_back(tmp_path, postgre
     back = tmp_path / "back.db"
     code, out, err = copy(capsys, "--from", postgres_url, "--to", str(back))
     assert code == 0, err
-    assert out.startswith("copied postgresql://tessera:***@") and f"to {back}: 2 conversations, 3 messages" in out, out
+    said = " ".join(out.split())  # the console wraps it at the width of a pipe
+    assert said.startswith("copied postgresql://tessera:***@") and said.endswith(
+        f"to {back}: 2 conversations, 3 messages, 4 missions, 13 events, 1 block pose, 2 duration observations"), said
     again = everything(back)
     assert {t: r for t, r in again.items() if t not in ("missions", "events", "messages")} == \
            {t: r for t, r in rows.items() if t not in ("missions", "events", "messages")}

@@ -8,5 +8,6 @@
 - `chat`: a conversation turn: plan, follow-up edit, or command (go, status, cancel).
 - `missions`: missions as resources, planned against the live team, executed one at a time;
   `event_stream`: a mission's SSE stream, driven by the manager's notifications.
-- `store`: SQLite (WAL): conversations, missions, the append-only event log, block poses.
+- `store/`: one store interface, SQLite (WAL; the default) or PostgreSQL: conversations, missions,
+  the append-only event log, block poses, people's durations; migrations; `tessera db copy`.
 """

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from planner_service.store_location import StoreLocation
 
@@ -27,9 +28,13 @@ from .sql import SqlStore
 
 __all__ = ["CopyReport", "copy_store"]
 
-# How each table is said in the report.
-WORDS = {"conversations": "conversations", "messages": "messages", "missions": "missions", "events": "events",
-         "table_poses": "block poses", "duration_observations": "duration observations"}
+# How a row of each table is said in the report.
+WORDS = {"conversations": "conversation", "messages": "message", "missions": "mission", "events": "event",
+         "table_poses": "block pose", "duration_observations": "duration observation"}
+
+
+def _counted(rows: dict[str, int]) -> str:
+    return ", ".join(f"{n} {WORDS[t]}{'' if n == 1 else 's'}" for t, n in rows.items())
 
 
 @dataclass(frozen=True)
@@ -39,10 +44,9 @@ class CopyReport:
     rows: dict[str, int]  # by table, in TABLES' order
 
     def words(self) -> str:
-        counts = ", ".join(f"{n} {WORDS[t]}" for t, n in self.rows.items())
-        return f"copied {self.source} to {self.target}: {counts}"
+        return f"copied {self.source} to {self.target}: {_counted(self.rows)}"
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         return {"source": self.source, "target": self.target, "rows": self.rows}
 
 
@@ -70,8 +74,7 @@ def copy_store(source: str | Path | StoreLocation, target: str | Path | StoreLoc
 def _copy(reader: SqlStore, writer: SqlStore) -> CopyReport:
     held = {t: n for t, n in writer.row_counts().items() if n}
     if held:
-        said = ", ".join(f"{n} {WORDS[t]}" for t, n in held.items())
-        raise StoreError(f"the target {writer.location} is not empty ({said}): a copy goes into a new, empty database "
+        raise StoreError(f"the target {writer.location} is not empty ({_counted(held)}): a copy goes into a new, empty database "
                          "only, so that nothing in one is overwritten or mixed with another; nothing was copied")
     with reader._transaction():  # one state of the source, read whole
         expected = reader.row_counts()

@@ -31,7 +31,7 @@ from contextlib import contextmanager
 from typing import Any
 
 import psycopg
-from psycopg.rows import dict_row
+from psycopg.rows import DictRow, dict_row
 
 from planner_service.store_location import StoreLocation
 
@@ -47,6 +47,8 @@ CONNECT_TIMEOUT_S = 5
 # The advisory locks' keys (pg_advisory_lock(int, int)): this application's, then which lock.
 _LOCK_SPACE = 0x7E55E4A
 _MIGRATING, _SERVING = 1, 2
+
+Connection = psycopg.Connection[DictRow]
 
 
 class PostgresStore(SqlStore):
@@ -78,8 +80,8 @@ class PostgresStore(SqlStore):
         conn = self._conn
         with conn.transaction():
             conn.execute("SELECT pg_advisory_xact_lock(%s, %s)", (_LOCK_SPACE, _MIGRATING))
-            if conn.execute("SELECT to_regclass('schema_version') IS NOT NULL AS known").fetchone()["known"]:
-                version = conn.execute("SELECT COALESCE(MAX(version), 0) AS v FROM schema_version").fetchone()["v"]
+            if _value(conn, "SELECT to_regclass('schema_version') IS NOT NULL AS v"):
+                version = _value(conn, "SELECT COALESCE(MAX(version), 0) AS v FROM schema_version")
             else:
                 version = 0
             if version == 0 and not create:
@@ -108,7 +110,7 @@ class PostgresStore(SqlStore):
     def _rows(self, sql: str, args: Sequence[Any] = ()) -> list[Row]:
         with self._lock, self._calling():
             cur = self._connection().execute(_marks(sql), tuple(args))
-            return cur.fetchall() if cur.description is not None else []
+            return list(cur.fetchall()) if cur.description is not None else []
 
     def _run(self, sql: str, args: Sequence[Any] = ()) -> int:
         with self._lock, self._calling():
@@ -132,7 +134,7 @@ class PostgresStore(SqlStore):
             finally:
                 self._depth -= 1
 
-    def _connection(self) -> psycopg.Connection:
+    def _connection(self) -> Connection:
         """The connection, made again if the server dropped it (never inside a transaction: that
         one is lost with its connection, and its statements fail)."""
         if (self._conn.closed or self._conn.broken) and self._depth == 0:
@@ -183,23 +185,30 @@ def _words(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def _connect(location: StoreLocation) -> psycopg.Connection:
+def _value(conn: Connection, sql: str, args: Sequence[Any] = ()) -> Any:
+    """The column `v` of a statement's one row."""
+    row = conn.execute(sql, tuple(args)).fetchone()
+    assert row is not None, sql
+    return row["v"]
+
+
+def _connect(location: StoreLocation) -> Connection:
     given = psycopg.conninfo.conninfo_to_dict(location.text)
     extra: dict[str, Any] = {}
     if "connect_timeout" not in given:
         extra["connect_timeout"] = CONNECT_TIMEOUT_S
     if "application_name" not in given:  # what a refused second service names as the holder
         extra["application_name"] = f"tessera pid {os.getpid()} on {socket.gethostname()}"[:63]
-    return psycopg.connect(location.text, autocommit=True, row_factory=dict_row, **extra)
+    return psycopg.Connection.connect(location.text, autocommit=True, row_factory=dict_row, **extra)
 
 
 # This process's service locks: (server, port, database) -> (connection, holders). A second
 # exclusive store of one database in one process shares the lock, as SQLite's flock does.
-_HELD: dict[tuple[str, ...], tuple[psycopg.Connection, int]] = {}
+_HELD: dict[tuple[str, ...], tuple[Connection, int]] = {}
 _HELD_LOCK = threading.Lock()
 
 
-def _take_lock(location: StoreLocation, conn: psycopg.Connection) -> tuple[str, ...]:
+def _take_lock(location: StoreLocation, conn: Connection) -> tuple[str, ...]:
     key = (conn.info.host, str(conn.info.port), conn.info.dbname)
     with _HELD_LOCK:
         if key in _HELD:
@@ -208,7 +217,7 @@ def _take_lock(location: StoreLocation, conn: psycopg.Connection) -> tuple[str, 
             return key
         holder = _connect(location)
         try:
-            if holder.execute("SELECT pg_try_advisory_lock(%s, %s) AS got", (_LOCK_SPACE, _SERVING)).fetchone()["got"]:
+            if _value(holder, "SELECT pg_try_advisory_lock(%s, %s) AS v", (_LOCK_SPACE, _SERVING)):
                 _HELD[key] = (holder, 1)
                 return key
             other = holder.execute(

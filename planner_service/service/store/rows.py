@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from planner_service.domain.status import MissionStatus
 
@@ -15,7 +16,7 @@ class TablePose:
     outside any), and the table's version once it held."""
 
     block_id: str
-    pose: dict
+    pose: dict[str, Any]
     moved_by: str | None
     mission_id: str | None
     version: int
@@ -29,8 +30,8 @@ class MissionRow:
     text: str
     status: MissionStatus
     message: str
-    spec: dict | None
-    plan: dict | None
+    spec: dict[str, Any] | None
+    plan: dict[str, Any] | None
     created: float
     updated: float
 

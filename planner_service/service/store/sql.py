@@ -113,7 +113,7 @@ class SqlStore:
     # --- missions -------------------------------------------------------------------------------
 
     def add_mission(self, mission_id: str, conversation_id: str | None, text: str, status: MissionStatus,
-                    spec: dict | None, plan: dict | None, message: str = "") -> None:
+                    spec: dict[str, Any] | None, plan: dict[str, Any] | None, message: str = "") -> None:
         now = _now()
         self._run(
             "INSERT INTO missions(id, conversation_id, text, status, message, spec, plan, created, updated) "
@@ -122,7 +122,7 @@ class SqlStore:
              json.dumps(plan) if plan else None, now, now),
         )
 
-    def update_plan(self, mission_id: str, text: str, spec: dict, plan: dict) -> None:
+    def update_plan(self, mission_id: str, text: str, spec: dict[str, Any], plan: dict[str, Any]) -> None:
         self._run("UPDATE missions SET text = ?, spec = ?, plan = ?, updated = ? WHERE id = ?",
                   (text, json.dumps(spec), json.dumps(plan), _now(), mission_id))
 
@@ -161,7 +161,7 @@ class SqlStore:
 
     # --- the event log --------------------------------------------------------------------------
 
-    def append_event(self, mission_id: str, kind: str, payload: dict, *, task_id: str = "", agent_id: str = "",
+    def append_event(self, mission_id: str, kind: str, payload: dict[str, Any], *, task_id: str = "", agent_id: str = "",
                      event: str = "") -> int | None:
         return self._insert_seq(
             "INSERT INTO events(mission_id, kind, task_id, agent_id, event, payload, created) "
@@ -175,7 +175,7 @@ class SqlStore:
 
     # --- the table ------------------------------------------------------------------------------
 
-    def set_table_pose(self, pose: dict, *, mission_id: str | None, version: int) -> None:
+    def set_table_pose(self, pose: dict[str, Any], *, mission_id: str | None, version: int) -> None:
         """A block's new pose (a BlockPose's JSON), accepted at table version `version`, under
         `mission_id` (None: no mission was executing)."""
         self._run(
@@ -225,7 +225,7 @@ class SqlStore:
         with self._transaction():
             return {table: self._rows(f"SELECT COUNT(*) AS n FROM {table}")[0]["n"] for table in TABLES}
 
-    def export_rows(self, table: str) -> Iterator[list[tuple]]:
+    def export_rows(self, table: str) -> Iterator[list[tuple[Any, ...]]]:
         """Every row of `table` (TABLES' columns, in their order), in batches, by its first column."""
         columns = TABLES[table]
         key, listed = columns[0], ", ".join(columns)
@@ -237,7 +237,7 @@ class SqlStore:
             rows = self._rows(f"SELECT {listed} FROM {table} WHERE {key} > ? ORDER BY {key} LIMIT ?",
                               (rows[-1][key], COPY_BATCH_ROWS))
 
-    def import_rows(self, table: str, rows: list[tuple]) -> None:
+    def import_rows(self, table: str, rows: list[tuple[Any, ...]]) -> None:
         """Insert these rows as they are (keys and sequence numbers included); inside a transaction."""
         columns = TABLES[table]
         self._many(f"INSERT INTO {table}({', '.join(columns)}) VALUES ({', '.join('?' * len(columns))})", rows)
