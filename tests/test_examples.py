@@ -58,6 +58,8 @@ PARSED_ONLY = {
     "tessera serve --spawn-workers": "a server: tests/test_service_e2e.py starts it",
     "tessera serve --spawn-workers --grid 12x8 --blocks 30 --robots 2": "a server, runs until stopped",
     "TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db": "a server, runs until stopped",
+    "PGPASSWORD=... tessera serve --db postgresql://tessera@db.example/tessera":
+        "a server, on a PostgreSQL server of the user's (tests/test_store_service.py serves on the test cluster)",
     "TESSERA_API_TOKEN_FILE=keys/tessera-api-token tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447 "
     "--zenoh-users keys/zenoh-planner-users": "a server, and the compose network's router",
     "tessera serve --host 0.0.0.0 --insecure": "a server open to the network (tests/test_exposure.py runs it)",

@@ -200,3 +200,67 @@ def test_stop_workers_finds_the_pool_of_a_service_on_a_url(capsys, tmp_path, mon
     code, out, err = run(["stop-workers", "--db", url, "--state-dir", str(tmp_path / "state"), "--json"], capsys)
     assert code == 0 and json.loads(out)["logs"] == str(tmp_path / "state" / "worker-logs")
     assert Settings(db_path=url, state_dir=tmp_path / "state").store_state_dir() == tmp_path / "state"
+
+
+# --- a real service process on PostgreSQL --------------------------------------------------------------
+
+
+def test_a_service_on_postgresql_killed_mid_mission_resumes_and_its_workers_live_beside_the_url(postgres_url, tmp_path):
+    """`tessera serve --spawn-workers --db URL` as a real process: kill -9 in the middle of a mission,
+    a new one on the same URL finishes it, every task once; the spawned workers' pool is the URL's
+    folder under var/, where `tessera stop-workers --db URL` finds and stops them."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    import httpx
+    from test_service_e2e import free_port, wait_ready, wait_status
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p), "TESSERA_TIME_LIMIT_S": "5"}
+    port, zport = free_port(), free_port()
+    base = f"http://127.0.0.1:{port}"
+    command = [sys.executable, "-m", "planner_service.cli", "serve", "--spawn-workers", "--port", str(port),
+               "--zenoh-listen", f"tcp/127.0.0.1:{zport}", "--db", postgres_url, "--worker-speed", "4"]
+
+    def start(log: str) -> subprocess.Popen:
+        with open(tmp_path / log, "w") as out:  # a file, not a pipe: the access log must never block the service
+            return subprocess.Popen(command, env=env, cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT)
+
+    pool = tmp_path / Settings(db_path=postgres_url).store_state_dir() / "worker-logs"
+    first, second = start("first.log"), None
+    try:
+        wait_ready(base)
+        assert {p.stem for p in pool.glob("*.log")} >= {"r1", "h1"}, "the workers' logs are in the URL's folder"
+        mission = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter L within the grid"},
+                             timeout=60).json()["mission_id"]
+        assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202
+        wait_for(lambda: httpx.get(f"{base}/v1/missions/{mission}", timeout=5).json()["progress"]["done"] >= 3,
+                 timeout_s=90, step_s=0.2)
+        first.send_signal(signal.SIGKILL)
+        first.wait(timeout=10)
+        second = start("second.log")
+        wait_ready(base)
+        view = wait_status(base, mission, timeout_s=150)
+        assert view["status"] == "done" and "verified" in view["message"], view["message"]
+        events = [json.loads(line[5:]) for line in httpx.get(f"{base}/v1/missions/{mission}/events", timeout=30)
+                  .text.splitlines() if line.startswith("data:")]
+        task_events = [(e["task_id"], e["event"]) for e in events if e.get("kind") == "task"]
+        assert len(task_events) == len(set(task_events)), "every event is in the log exactly once"
+        assert {t for t, e in task_events if e == "done"} == {a["task_id"] for a in view["schedule"]["assignments"]}
+    finally:
+        for proc in (first, second):
+            if proc is not None and proc.poll() is None:
+                proc.send_signal(signal.SIGTERM)
+                try:
+                    proc.wait(timeout=20)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+        stopped = subprocess.run([sys.executable, "-m", "planner_service.cli", "stop-workers", "--db", postgres_url,
+                                  "--json"], env=env, cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    said = (tmp_path / "second.log").read_text()
+    assert "Traceback" not in said and "database postgresql://tessera:***@" in said, said[-3000:]
+    assert "tessera-test-password" not in said + (tmp_path / "first.log").read_text(), "the password is never logged"
+    assert stopped.returncode == 0, stopped.stderr
+    assert {w["agent_id"] for w in json.loads(stopped.stdout)["stopped"]} >= {"r1", "h1"}, stopped.stdout
+    assert json.loads(stopped.stdout)["logs"] == str(pool.relative_to(tmp_path))

@@ -184,6 +184,7 @@ SERVE_EXAMPLES = """examples:
   tessera serve --spawn-workers                       # router, service and a simulated team on 127.0.0.1:8000
   tessera serve --spawn-workers --grid 12x8 --blocks 30 --robots 2
   TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db
+  PGPASSWORD=... tessera serve --db postgresql://tessera@db.example/tessera   # the store on PostgreSQL (docs/store.md)
   TESSERA_API_TOKEN_FILE=keys/tessera-api-token tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447 --zenoh-users keys/zenoh-planner-users
   tessera serve --host 0.0.0.0 --insecure             # open to the network on purpose: warned at start
   tessera stop-workers                                # stop the workers this service spawned
