@@ -32,7 +32,8 @@ DEBIAN_BINDIRS = "/usr/lib/postgresql/*/bin"
 
 
 def bindir() -> Path | None:
-    """The folder with initdb, pg_ctl and postgres (the newest of Debian's, else on PATH)."""
+    """The folder with initdb, pg_ctl and postgres: TESSERA_PG_BINDIR, else the newest of Debian's,
+    else initdb's on PATH."""
     if os.environ.get("TESSERA_PG_BINDIR"):
         return Path(os.environ["TESSERA_PG_BINDIR"])
     for folder in sorted(glob.glob(DEBIAN_BINDIRS), key=lambda d: int(d.split("/")[-2]) if d.split("/")[-2].isdigit() else 0,
@@ -44,8 +45,11 @@ def bindir() -> Path | None:
 
 
 def unavailable() -> str | None:
-    if bindir() is None:
+    folder = bindir()
+    if folder is None:
         return "PostgreSQL's initdb and pg_ctl are not installed (Debian: apt-get install postgresql)"
+    if not all((folder / p).is_file() for p in ("initdb", "pg_ctl", "postgres")):
+        return f"there are no initdb, pg_ctl and postgres in {folder} (TESSERA_PG_BINDIR)"
     try:
         import psycopg  # noqa: F401
     except ModuleNotFoundError:

@@ -151,7 +151,8 @@ def _report_workers(spawned: dict[str, Popen], survivors: dict[str, int | None],
 
 
 def _stop_workers_flags(settings: Settings) -> str:
-    """The flags that find this service's pool again (a URL with its password masked: give it as you did)."""
+    """The flags that find this service's pool again: a URL with its password masked works as it is
+    printed, since the pool's folder is named after the server and the database only."""
     flags = f"--db {settings.store_location()}"
     return flags + (f" --state-dir {settings.state_dir}" if settings.state_dir is not None else "")
 
