@@ -14,6 +14,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -421,3 +422,14 @@ def test_a_server_that_cannot_be_used_is_one_line_naming_it_password_masked(post
         assert time.monotonic() - began < 10
     with pytest.raises(StoreError, match="mysql:// is not a database Tessera can use"):
         open_store("mysql://tessera:secret@127.0.0.1/tessera")
+
+
+def test_a_url_is_never_taken_for_a_file(tmp_path, monkeypatch):
+    from planner_service.service.store import SQLiteStore
+
+    monkeypatch.chdir(tmp_path)
+    for url in ("postgresql://tessera@127.0.0.1:1/tessera", Path("postgresql://tessera@127.0.0.1:1/tessera"),
+                "postgres:tessera", "sqlite:///var/tessera.db"):
+        with pytest.raises(StoreError):
+            SQLiteStore(url)
+    assert list(tmp_path.iterdir()) == []

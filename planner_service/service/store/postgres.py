@@ -53,7 +53,10 @@ Connection = psycopg.Connection[DictRow]
 
 class PostgresStore(SqlStore):
     def __init__(self, url: str | StoreLocation, *, exclusive: bool = False, create: bool = True):
-        location = StoreLocation.parse(url)
+        try:
+            location = StoreLocation.parse(url)
+        except ValueError as exc:
+            raise StoreError(str(exc)) from None
         if not location.is_postgres:
             raise StoreError(f"{location} is not a PostgreSQL URL")
         super().__init__(location)

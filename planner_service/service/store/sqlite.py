@@ -56,7 +56,12 @@ def lock_path(db_path: str | Path) -> Path:
 
 class SQLiteStore(SqlStore):
     def __init__(self, path: str | Path | StoreLocation, *, exclusive: bool = False, create: bool = True):
-        location = StoreLocation.parse(path)
+        try:
+            location = StoreLocation.parse(path)
+        except ValueError as exc:
+            raise StoreError(str(exc)) from None
+        if location.is_postgres:  # never a file named after a URL
+            raise StoreError(f"{location} is a PostgreSQL URL, not a SQLite file: open it with open_store")
         super().__init__(location)
         path = location.text
         self.path = Path(path)
