@@ -55,11 +55,11 @@ class StoreLocation:
             _check_postgres_url(text)
             return cls(text, "postgresql")
         if scheme:
-            raise ValueError(f"{scheme.group(1)}:// is not a database Tessera can use ({masked(text)}): give a SQLite "
-                             "file path, or a postgresql:// URL")
+            raise ValueError(
+                f"{scheme.group(1)}:// is not a database Tessera can use ({masked(text)}): give a SQLite file path, or a postgresql:// URL"
+            )
         if _POSTGRES_PREFIX.match(text):
-            raise ValueError(f"{masked(text)} is not a PostgreSQL URL (they begin postgresql://HOST/DATABASE); a file "
-                             "path cannot begin so either")
+            raise ValueError(f"{masked(text)} is not a PostgreSQL URL (they begin postgresql://HOST/DATABASE); a file path cannot begin so either")
         return cls(text, "sqlite")
 
     @property

@@ -36,8 +36,7 @@ def bindir() -> Path | None:
     else initdb's on PATH."""
     if os.environ.get("TESSERA_PG_BINDIR"):
         return Path(os.environ["TESSERA_PG_BINDIR"])
-    for folder in sorted(glob.glob(DEBIAN_BINDIRS), key=lambda d: int(d.split("/")[-2]) if d.split("/")[-2].isdigit() else 0,
-                         reverse=True):
+    for folder in sorted(glob.glob(DEBIAN_BINDIRS), key=lambda d: int(d.split("/")[-2]) if d.split("/")[-2].isdigit() else 0, reverse=True):
         if all((Path(folder) / p).is_file() for p in ("initdb", "pg_ctl", "postgres")):
             return Path(folder)
     initdb = shutil.which("initdb")
@@ -101,26 +100,39 @@ class Cluster:
 
             user = pwd.getpwnam("postgres")
             os.chown(pwfile, user.pw_uid, user.pw_gid)
-        self._run("initdb", "-D", str(self.data), "-U", USER, f"--pwfile={pwfile}", "-A", "scram-sha-256",
-                  "--auth-local=trust", "-E", "UTF8", "--locale=C", "-N")
-        options = (f"-c listen_addresses=127.0.0.1 -p {self.port} -c unix_socket_directories={self.folder} "
-                   "-c fsync=off -c full_page_writes=off -c synchronous_commit=off -c max_connections=200")
-        self._run("pg_ctl", "-D", str(self.data), "-l", str(self.folder / "server.log"), "-w", "-t", "60",
-                  "-o", options, "start")
+        self._run(
+            "initdb",
+            "-D",
+            str(self.data),
+            "-U",
+            USER,
+            f"--pwfile={pwfile}",
+            "-A",
+            "scram-sha-256",
+            "--auth-local=trust",
+            "-E",
+            "UTF8",
+            "--locale=C",
+            "-N",
+        )
+        options = (
+            f"-c listen_addresses=127.0.0.1 -p {self.port} -c unix_socket_directories={self.folder} "
+            "-c fsync=off -c full_page_writes=off -c synchronous_commit=off -c max_connections=200"
+        )
+        self._run("pg_ctl", "-D", str(self.data), "-l", str(self.folder / "server.log"), "-w", "-t", "60", "-o", options, "start")
         self.started_in_s = time.perf_counter() - began
         return self
 
     def _run(self, program: str, *args: str) -> None:
         assert self.bin is not None
-        done = subprocess.run([*self._as, str(self.bin / program), *args], capture_output=True, text=True, timeout=120,
-                              cwd=self.folder)
+        done = subprocess.run([*self._as, str(self.bin / program), *args], capture_output=True, text=True, timeout=120, cwd=self.folder)
         if done.returncode != 0:
             log = self.folder / "server.log"
-            raise RuntimeError(f"{program} failed ({done.returncode}): {done.stderr.strip()[-2000:]}"
-                               f"{log.read_text()[-2000:] if log.exists() else ''}")
+            raise RuntimeError(
+                f"{program} failed ({done.returncode}): {done.stderr.strip()[-2000:]}{log.read_text()[-2000:] if log.exists() else ''}"
+            )
 
-    def url(self, database: str = "postgres", *, user: str = USER, password: str | None = PASSWORD,
-            port: int | None = None) -> str:
+    def url(self, database: str = "postgres", *, user: str = USER, password: str | None = PASSWORD, port: int | None = None) -> str:
         credentials = f"{user}:{password}" if password is not None else user
         return f"postgresql://{credentials}@127.0.0.1:{port or self.port}/{database}"
 

@@ -66,8 +66,7 @@ def at_version(where: str, version: int) -> None:
         import psycopg
 
         with psycopg.connect(where, autocommit=True) as db:
-            db.execute("CREATE TABLE schema_version (version INTEGER PRIMARY KEY, summary TEXT NOT NULL, "
-                       "applied TIMESTAMPTZ NOT NULL DEFAULT now())")
+            db.execute("CREATE TABLE schema_version (version INTEGER PRIMARY KEY, summary TEXT NOT NULL, applied TIMESTAMPTZ NOT NULL DEFAULT now())")
             for m in MIGRATIONS[:version]:
                 for statement in m.postgresql:
                     db.execute(statement)
@@ -101,7 +100,8 @@ def test_conversations_and_their_messages(store):
     assert store.messages("c1") == [
         {"role": "user", "content": "turn 0 — ünïcode ✓", "mission_id": None},
         {"role": "assistant", "content": "turn 1 — ünïcode ✓", "mission_id": "m1"},
-        {"role": "user", "content": "turn 2 — ünïcode ✓", "mission_id": "m1"}]
+        {"role": "user", "content": "turn 2 — ünïcode ✓", "mission_id": "m1"},
+    ]
     assert store.messages("c2") == []
     assert store.current_mission("c1") is None and store.current_mission("nope") is None
     store.set_current_mission("c1", "m1")
@@ -113,16 +113,20 @@ def test_missions_their_plans_statuses_and_order(store, monkeypatch):
     store.add_mission("m1", "c1", "Build the letter L", MissionStatus.PLANNED, spec, plan)
     store.add_mission("m2", None, "Build the letter T", MissionStatus.QUEUED, None, None, message="waiting")
     row = store.mission("m1")
-    assert (row.id, row.conversation_id, row.text, row.status, row.message) == ("m1", "c1", "Build the letter L",
-                                                                               MissionStatus.PLANNED, "")
+    assert (row.id, row.conversation_id, row.text, row.status, row.message) == ("m1", "c1", "Build the letter L", MissionStatus.PLANNED, "")
     assert row.spec == spec and row.plan == plan and row.created == row.updated
     assert store.mission("m2").spec is None and store.mission("m2").message == "waiting"
     assert store.mission("nope") is None
     store.update_plan("m1", "Build the letter L, slowly", {"v": 2}, {"v": 2})
     store.set_status("m1", MissionStatus.EXECUTING, "running")
     row = store.mission("m1")
-    assert (row.text, row.spec, row.plan, row.status, row.message) == ("Build the letter L, slowly", {"v": 2}, {"v": 2},
-                                                                        MissionStatus.EXECUTING, "running")
+    assert (row.text, row.spec, row.plan, row.status, row.message) == (
+        "Build the letter L, slowly",
+        {"v": 2},
+        {"v": 2},
+        MissionStatus.EXECUTING,
+        "running",
+    )
     assert row.updated >= row.created
     assert [m.id for m in store.missions(MissionStatus.EXECUTING)] == ["m1"]
     assert [m.id for m in store.missions(MissionStatus.DONE)] == []
@@ -138,8 +142,7 @@ def test_missions_their_plans_statuses_and_order(store, monkeypatch):
 
 
 def test_prune_keeps_the_newest_and_the_running_and_never_the_table(store):
-    statuses = [MissionStatus.EXECUTING, MissionStatus.QUEUED, MissionStatus.DONE, MissionStatus.FAILED,
-                MissionStatus.DONE, MissionStatus.PLANNED]
+    statuses = [MissionStatus.EXECUTING, MissionStatus.QUEUED, MissionStatus.DONE, MissionStatus.FAILED, MissionStatus.DONE, MissionStatus.PLANNED]
     for i, status in enumerate(statuses):
         store.add_mission(f"m{i}", None, "Build an L", status, None, None)
         store.append_event(f"m{i}", "status", {"status": status.value})
@@ -171,13 +174,11 @@ def test_the_table_takes_each_blocks_last_pose(store):
     pose = {"block_id": "b01", "position_m": [0.1, -0.2, 0.02], "moved_by": "r1"}
     store.set_table_pose(pose, mission_id="m1", version=1)
     store.set_table_pose({**pose, "block_id": "b02"}, mission_id="m1", version=2)
-    store.set_table_pose({**pose, "position_m": [0.3, 0.3, 0.02], "moved_by": "observer"}, mission_id=None,
-                         version=2**40)
+    store.set_table_pose({**pose, "position_m": [0.3, 0.3, 0.02], "moved_by": "observer"}, mission_id=None, version=2**40)
     poses = store.table_poses()
     assert list(poses) == ["b01", "b02"]
     b01 = poses["b01"]
-    assert (b01.pose["position_m"], b01.moved_by, b01.mission_id, b01.version) == ([0.3, 0.3, 0.02], "observer", None,
-                                                                                   2**40)
+    assert (b01.pose["position_m"], b01.moved_by, b01.mission_id, b01.version) == ([0.3, 0.3, 0.02], "observer", None, 2**40)
     assert set(store.table_poses("m1")) == {"b02"}, "a mission's poses are those it moved last"
     store.delete_table_poses(["b02", "b99"])
     assert set(store.table_poses()) == {"b01"}
@@ -191,7 +192,9 @@ def test_durations_are_kept_once_per_task(store):
     assert store.add_duration("h2", 2.0, 2.5)
     rows = store.durations("h1")
     assert [(r.mission_id, r.task_id, r.took_s, r.mean_s, r.start_s, r.end_s) for r in rows] == [
-        ("m1", "t1", 1 / 3, 3.5, 0.0, 1 / 3), ("m2", "t1", 4.8, 3.4, None, None)], "floats exactly as written"
+        ("m1", "t1", 1 / 3, 3.5, 0.0, 1 / 3),
+        ("m2", "t1", 4.8, 3.4, None, None),
+    ], "floats exactly as written"
     assert [r.agent_id for r in store.durations()] == ["h1", "h1", "h2"]
     assert store.reset_durations("h1") == 2 and store.reset_durations("h1") == 0
     assert [r.agent_id for r in store.durations()] == ["h2"]
@@ -372,8 +375,9 @@ def test_services_opening_a_new_database_at_once_migrate_it_once(where):
         import psycopg
 
         with psycopg.connect(where) as db:
-            assert db.execute("SELECT array_agg(version ORDER BY version) FROM schema_version").fetchone()[0] == list(
-                range(1, SCHEMA_VERSION + 1)), "each migration recorded once"
+            assert db.execute("SELECT array_agg(version ORDER BY version) FROM schema_version").fetchone()[0] == list(range(1, SCHEMA_VERSION + 1)), (
+                "each migration recorded once"
+            )
 
 
 def test_a_reader_never_makes_a_store(where):
@@ -395,8 +399,7 @@ def test_a_dropped_connection_fails_one_call_in_words_and_the_next_connects_agai
     try:
         store.add_mission("m1", None, "Build the letter L", MissionStatus.EXECUTING, None, None)
         with psycopg.connect(postgres_url, autocommit=True) as admin:  # what a server restart does to a session
-            admin.execute("SELECT pg_terminate_backend(pid) FROM pg_stat_activity WHERE datname = current_database() "
-                          "AND pid <> pg_backend_pid()")
+            admin.execute("SELECT pg_terminate_backend(pid) FROM pg_stat_activity WHERE datname = current_database() AND pid <> pg_backend_pid()")
         with pytest.raises(StoreUnavailable) as lost:
             store.append_event("m1", "task", {}, task_id="t1", agent_id="r1", event="done")
         assert "went away" in str(lost.value) and "\n" not in str(lost.value)
@@ -428,8 +431,12 @@ def test_a_url_is_never_taken_for_a_file(tmp_path, monkeypatch):
     from planner_service.service.store import SQLiteStore
 
     monkeypatch.chdir(tmp_path)
-    for url in ("postgresql://tessera@127.0.0.1:1/tessera", Path("postgresql://tessera@127.0.0.1:1/tessera"),
-                "postgres:tessera", "sqlite:///var/tessera.db"):
+    for url in (
+        "postgresql://tessera@127.0.0.1:1/tessera",
+        Path("postgresql://tessera@127.0.0.1:1/tessera"),
+        "postgres:tessera",
+        "sqlite:///var/tessera.db",
+    ):
         with pytest.raises(StoreError):
             SQLiteStore(url)
     assert list(tmp_path.iterdir()) == []

@@ -35,8 +35,7 @@ def a_used_store(path) -> None:
             store.append_event(f"m{i}", "task", {"n": j}, task_id=f"t{j}", agent_id="r1", event="done")
         store.append_event(f"m{i}", "plan_update", {"revision": 1}, event="revision 1")
     store.set_current_mission("c1", "m2")
-    store.set_table_pose({"block_id": "b01", "moved_by": "r1", "position_m": [0.1, 0.2, 0.02]}, mission_id="m1",
-                         version=2**33)
+    store.set_table_pose({"block_id": "b01", "moved_by": "r1", "position_m": [0.1, 0.2, 0.02]}, mission_id="m1", version=2**33)
     store.add_duration("h1", 1 / 7, 3.5, mission_id="m1", task_id="t1", start_s=0.0, end_s=1 / 7)
     store.add_duration("h1", 4.0, 3.5)
     store.add_mission("m9", None, "Build 9", MissionStatus.DONE, None, None)
@@ -68,8 +67,7 @@ def test_a_sqlite_store_is_copied_to_postgresql_whole_and_back(tmp_path, postgre
     code, out, err = copy(capsys, "--from", str(source), "--to", postgres_url, "--json")
     assert code == 0, err
     report = json.loads(out)
-    assert report["rows"] == {"conversations": 2, "messages": 2, "missions": 3, "events": 12, "table_poses": 1,
-                              "duration_observations": 2}
+    assert report["rows"] == {"conversations": 2, "messages": 2, "missions": 3, "events": 12, "table_poses": 1, "duration_observations": 2}
     assert "tessera-test-password" not in out, "the target's password is never printed"
     rows = everything(source)
     assert everything(postgres_url) == rows, "every row as it was: ids, sequence numbers, times, JSON text"
@@ -93,10 +91,12 @@ def test_a_sqlite_store_is_copied_to_postgresql_whole_and_back(tmp_path, postgre
     assert code == 0, err
     said = " ".join(out.split())  # the console wraps it at the width of a pipe
     assert said.startswith("copied postgresql://tessera:***@") and said.endswith(
-        f"to {back}: 2 conversations, 3 messages, 4 missions, 13 events, 1 block pose, 2 duration observations"), said
+        f"to {back}: 2 conversations, 3 messages, 4 missions, 13 events, 1 block pose, 2 duration observations"
+    ), said
     again = everything(back)
-    assert {t: r for t, r in again.items() if t not in ("missions", "events", "messages")} == \
-           {t: r for t, r in rows.items() if t not in ("missions", "events", "messages")}
+    assert {t: r for t, r in again.items() if t not in ("missions", "events", "messages")} == {
+        t: r for t, r in rows.items() if t not in ("missions", "events", "messages")
+    }
     assert again["missions"][:3] == rows["missions"] and again["events"][:12] == rows["events"]
 
 
@@ -116,8 +116,7 @@ def test_a_copy_into_a_store_that_holds_anything_is_refused_and_copies_nothing(t
 def test_a_source_a_service_holds_or_that_is_not_there_is_refused(tmp_path, postgres_url, capsys):
     source = tmp_path / "tessera.db"
     a_used_store(source)
-    holder = subprocess.Popen([sys.executable, "-c", HOLDER, str(source)], env=child_env(), stdout=subprocess.PIPE,
-                              text=True)
+    holder = subprocess.Popen([sys.executable, "-c", HOLDER, str(source)], env=child_env(), stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == "held"
         code, _, err = copy(capsys, "--from", str(source), "--to", postgres_url)

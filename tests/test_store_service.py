@@ -62,11 +62,11 @@ def test_a_mission_executing_when_the_service_stops_resumes_when_it_starts_again
             wait_for(lambda: client.get(f"/v1/missions/{mission}").json()["progress"]["done"] >= 2)
         assert open_store(where).mission(mission).status == MissionStatus.EXECUTING, "left to resume"
         with client_of(where, hub, world) as client:
-            view = wait_for(lambda: (v := client.get(f"/v1/missions/{mission}").json())["status"] in
-                            ("done", "failed", "cancelled") and v, timeout_s=120)
+            view = wait_for(
+                lambda: (v := client.get(f"/v1/missions/{mission}").json())["status"] in ("done", "failed", "cancelled") and v, timeout_s=120
+            )
             assert view["status"] == "done", view["message"]
-            events = [json.loads(line[5:]) for line in client.get(f"/v1/missions/{mission}/events").text.splitlines()
-                      if line.startswith("data:")]
+            events = [json.loads(line[5:]) for line in client.get(f"/v1/missions/{mission}/events").text.splitlines() if line.startswith("data:")]
             r = client.post("/v1/chat", json={"message": "status", "conversation_id": conversation})
             assert r.status_code == 200, "the conversation is there too"
     finally:
@@ -104,8 +104,9 @@ def said_in_words(text: str) -> str:
 
 def a_served_store(where: str) -> None:
     store = open_store(where)
-    store.set_table_pose({"block_id": "b01", "position_m": [0.0, 0.0, 0.02], "quaternion_wxyz": [1, 0, 0, 0],
-                          "moved_by": "r1"}, mission_id=None, version=1)
+    store.set_table_pose(
+        {"block_id": "b01", "position_m": [0.0, 0.0, 0.02], "quaternion_wxyz": [1, 0, 0, 0], "moved_by": "r1"}, mission_id=None, version=1
+    )
     for i in range(4):
         store.add_duration("h1", 6.0, 4.0, mission_id="m1", task_id=f"t{i}")
     store.close()
@@ -134,20 +135,28 @@ def test_a_reader_of_a_database_without_a_store_says_so_and_makes_none(where, ca
 def test_a_database_that_cannot_be_used_is_one_line_and_exit_2(postgres_cluster, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # where a URL taken for a path would make its folder
     serve = ["serve", "--port", "1", "--zenoh-listen", "tcp/127.0.0.1:1"]
-    for url, why in ((postgres_cluster.url(password="wrong-password"), "password authentication failed"),
-                     (postgres_cluster.url(port=1), "Connection refused"),
-                     (postgres_cluster.url("no_such_database"), "does not exist")):
+    for url, why in (
+        (postgres_cluster.url(password="wrong-password"), "password authentication failed"),
+        (postgres_cluster.url(port=1), "Connection refused"),
+        (postgres_cluster.url("no_such_database"), "does not exist"),
+    ):
         code, out, err = run([*serve, "--db", url], capsys)
         said = one_line(out + err)
         assert code == EXIT_CANNOT and said.startswith("cannot serve: cannot open the database postgresql://"), said
         assert why in said and "wrong-password" not in said, said
         code, out, err = run(["agents", "show", "h1", "--db", url], capsys)
         assert code == EXIT_CANNOT and why in said_in_words(out + err)
-    for bad, why in (("mysql://tessera@127.0.0.1/tessera", "mysql:// is not a database Tessera can use"),
-                     ("postgresql:/tessera", "is not a PostgreSQL URL"),
-                     ("postgresql://127.0.0.1:port/tessera", "is not a number")):
-        for argv in ([*serve, "--db", bad], ["plan", "Build an L", "--db", bad], ["stop-workers", "--db", bad],
-                     ["db", "copy", "--from", "a.db", "--to", bad]):
+    for bad, why in (
+        ("mysql://tessera@127.0.0.1/tessera", "mysql:// is not a database Tessera can use"),
+        ("postgresql:/tessera", "is not a PostgreSQL URL"),
+        ("postgresql://127.0.0.1:port/tessera", "is not a number"),
+    ):
+        for argv in (
+            [*serve, "--db", bad],
+            ["plan", "Build an L", "--db", bad],
+            ["stop-workers", "--db", bad],
+            ["db", "copy", "--from", "a.db", "--to", bad],
+        ):
             code, out, err = run_usage(argv, capsys)
             assert code == EXIT_CANNOT and why in err and "Traceback" not in err, (argv, err)
         monkeypatch.setenv("TESSERA_DB", bad)
@@ -220,8 +229,21 @@ def test_a_service_on_postgresql_killed_mid_mission_resumes_and_its_workers_live
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p), "TESSERA_TIME_LIMIT_S": "5"}
     port, zport = free_port(), free_port()
     base = f"http://127.0.0.1:{port}"
-    command = [sys.executable, "-m", "planner_service.cli", "serve", "--spawn-workers", "--port", str(port),
-               "--zenoh-listen", f"tcp/127.0.0.1:{zport}", "--db", postgres_url, "--worker-speed", "4"]
+    command = [
+        sys.executable,
+        "-m",
+        "planner_service.cli",
+        "serve",
+        "--spawn-workers",
+        "--port",
+        str(port),
+        "--zenoh-listen",
+        f"tcp/127.0.0.1:{zport}",
+        "--db",
+        postgres_url,
+        "--worker-speed",
+        "4",
+    ]
 
     def start(log: str) -> subprocess.Popen:
         with open(tmp_path / log, "w") as out:  # a file, not a pipe: the access log must never block the service
@@ -232,19 +254,20 @@ def test_a_service_on_postgresql_killed_mid_mission_resumes_and_its_workers_live
     try:
         wait_ready(base)
         assert {p.stem for p in pool.glob("*.log")} >= {"r1", "h1"}, "the workers' logs are in the URL's folder"
-        mission = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter L within the grid"},
-                             timeout=60).json()["mission_id"]
+        mission = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter L within the grid"}, timeout=60).json()["mission_id"]
         assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202
-        wait_for(lambda: httpx.get(f"{base}/v1/missions/{mission}", timeout=5).json()["progress"]["done"] >= 3,
-                 timeout_s=90, step_s=0.2)
+        wait_for(lambda: httpx.get(f"{base}/v1/missions/{mission}", timeout=5).json()["progress"]["done"] >= 3, timeout_s=90, step_s=0.2)
         first.send_signal(signal.SIGKILL)
         first.wait(timeout=10)
         second = start("second.log")
         wait_ready(base)
         view = wait_status(base, mission, timeout_s=150)
         assert view["status"] == "done" and "verified" in view["message"], view["message"]
-        events = [json.loads(line[5:]) for line in httpx.get(f"{base}/v1/missions/{mission}/events", timeout=30)
-                  .text.splitlines() if line.startswith("data:")]
+        events = [
+            json.loads(line[5:])
+            for line in httpx.get(f"{base}/v1/missions/{mission}/events", timeout=30).text.splitlines()
+            if line.startswith("data:")
+        ]
         task_events = [(e["task_id"], e["event"]) for e in events if e.get("kind") == "task"]
         assert len(task_events) == len(set(task_events)), "every event is in the log exactly once"
         assert {t for t, e in task_events if e == "done"} == {a["task_id"] for a in view["schedule"]["assignments"]}
@@ -256,8 +279,14 @@ def test_a_service_on_postgresql_killed_mid_mission_resumes_and_its_workers_live
                     proc.wait(timeout=20)
                 except subprocess.TimeoutExpired:
                     proc.kill()
-        stopped = subprocess.run([sys.executable, "-m", "planner_service.cli", "stop-workers", "--db", postgres_url,
-                                  "--json"], env=env, cwd=tmp_path, capture_output=True, text=True, timeout=60)
+        stopped = subprocess.run(
+            [sys.executable, "-m", "planner_service.cli", "stop-workers", "--db", postgres_url, "--json"],
+            env=env,
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     said = (tmp_path / "second.log").read_text()
     assert "Traceback" not in said and "database postgresql://tessera:***@" in said, said[-3000:]
     assert "tessera-test-password" not in said + (tmp_path / "first.log").read_text(), "the password is never logged"

@@ -24,8 +24,21 @@ from .migrations import SCHEMA_VERSION
 from .rows import DurationRow, MissionRow, TablePose
 from .sqlite import SQLiteStore, lock_path
 
-__all__ = ["SCHEMA_VERSION", "DurationRow", "MissionRow", "SQLiteStore", "Store", "StoreError", "StoreFull",
-           "StoreLocked", "StoreLocation", "StoreUnavailable", "TablePose", "lock_path", "open_store"]
+__all__ = [
+    "SCHEMA_VERSION",
+    "DurationRow",
+    "MissionRow",
+    "SQLiteStore",
+    "Store",
+    "StoreError",
+    "StoreFull",
+    "StoreLocked",
+    "StoreLocation",
+    "StoreUnavailable",
+    "TablePose",
+    "lock_path",
+    "open_store",
+]
 
 
 def open_store(where: str | Path | StoreLocation, *, exclusive: bool = False, create: bool = True) -> Store:

@@ -29,8 +29,14 @@ from .sql import SqlStore
 __all__ = ["CopyReport", "copy_store"]
 
 # How a row of each table is said in the report.
-WORDS = {"conversations": "conversation", "messages": "message", "missions": "mission", "events": "event",
-         "table_poses": "block pose", "duration_observations": "duration observation"}
+WORDS = {
+    "conversations": "conversation",
+    "messages": "message",
+    "missions": "mission",
+    "events": "event",
+    "table_poses": "block pose",
+    "duration_observations": "duration observation",
+}
 
 
 def _counted(rows: dict[str, int]) -> str:
@@ -74,8 +80,10 @@ def copy_store(source: str | Path | StoreLocation, target: str | Path | StoreLoc
 def _copy(reader: SqlStore, writer: SqlStore) -> CopyReport:
     held = {t: n for t, n in writer.row_counts().items() if n}
     if held:
-        raise StoreError(f"the target {writer.location} is not empty ({_counted(held)}): a copy goes into a new, empty database "
-                         "only, so that nothing in one is overwritten or mixed with another; nothing was copied")
+        raise StoreError(
+            f"the target {writer.location} is not empty ({_counted(held)}): a copy goes into a new, empty database "
+            "only, so that nothing in one is overwritten or mixed with another; nothing was copied"
+        )
     with reader._transaction():  # one state of the source, read whole
         expected = reader.row_counts()
         with writer._transaction():  # all of it, or nothing
@@ -86,8 +94,9 @@ def _copy(reader: SqlStore, writer: SqlStore) -> CopyReport:
                 writer.advance_sequence(table, reader.sequence(table))
             copied = writer.row_counts()
             if copied != expected:
-                raise StoreError(f"the copy into {writer.location} has {copied} rows where the source has {expected}: "
-                                 "rolled back, nothing was copied")
+                raise StoreError(
+                    f"the copy into {writer.location} has {copied} rows where the source has {expected}: rolled back, nothing was copied"
+                )
     return CopyReport(str(reader.location), str(writer.location), copied)
 
 

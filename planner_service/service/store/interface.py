@@ -59,8 +59,16 @@ class Store(Protocol):
     def set_current_mission(self, conversation_id: str, mission_id: str) -> None: ...
 
     # --- missions
-    def add_mission(self, mission_id: str, conversation_id: str | None, text: str, status: MissionStatus,
-                    spec: dict[str, Any] | None, plan: dict[str, Any] | None, message: str = "") -> None: ...
+    def add_mission(
+        self,
+        mission_id: str,
+        conversation_id: str | None,
+        text: str,
+        status: MissionStatus,
+        spec: dict[str, Any] | None,
+        plan: dict[str, Any] | None,
+        message: str = "",
+    ) -> None: ...
 
     def update_plan(self, mission_id: str, text: str, spec: dict[str, Any], plan: dict[str, Any]) -> None: ...
 
@@ -79,8 +87,9 @@ class Store(Protocol):
         the table stays. How many went."""
 
     # --- the event log
-    def append_event(self, mission_id: str, kind: str, payload: dict[str, Any], *, task_id: str = "", agent_id: str = "",
-                     event: str = "") -> int | None:
+    def append_event(
+        self, mission_id: str, kind: str, payload: dict[str, Any], *, task_id: str = "", agent_id: str = "", event: str = ""
+    ) -> int | None:
         """The event's sequence number, or None if this task event was already logged."""
 
     def events(self, mission_id: str, after: int = 0) -> list[dict[str, Any]]: ...
@@ -93,8 +102,17 @@ class Store(Protocol):
     def table_poses(self, mission_id: str | None = None) -> dict[str, TablePose]: ...
 
     # --- people's durations
-    def add_duration(self, agent_id: str, took_s: float, mean_s: float, *, mission_id: str = "", task_id: str = "",
-                     start_s: float | None = None, end_s: float | None = None) -> bool:
+    def add_duration(
+        self,
+        agent_id: str,
+        took_s: float,
+        mean_s: float,
+        *,
+        mission_id: str = "",
+        task_id: str = "",
+        start_s: float | None = None,
+        end_s: float | None = None,
+    ) -> bool:
         """Keep one observed task duration; False if this (agent, mission, task) was already kept."""
 
     def durations(self, agent_id: str | None = None) -> list[DurationRow]: ...

@@ -88,17 +88,17 @@ class PostgresStore(SqlStore):
             else:
                 version = 0
             if version == 0 and not create:
-                raise StoreError(f"the database {self.location} holds no Tessera store (a service's, from "
-                                 "`tessera serve --db URL`)")
+                raise StoreError(f"the database {self.location} holds no Tessera store (a service's, from `tessera serve --db URL`)")
             todo = pending(version, str(self.location))
             if todo and version == 0:
-                conn.execute("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER PRIMARY KEY, "
-                             "summary TEXT NOT NULL, applied TIMESTAMPTZ NOT NULL DEFAULT now())")
+                conn.execute(
+                    "CREATE TABLE IF NOT EXISTS schema_version (version INTEGER PRIMARY KEY, "
+                    "summary TEXT NOT NULL, applied TIMESTAMPTZ NOT NULL DEFAULT now())"
+                )
             for migration in todo:
                 for statement in migration.postgresql:
                     conn.execute(statement)
-                conn.execute("INSERT INTO schema_version(version, summary) VALUES (%s, %s)",
-                             (migration.version, migration.summary))
+                conn.execute("INSERT INTO schema_version(version, summary) VALUES (%s, %s)", (migration.version, migration.summary))
         self.fresh = version == 0
 
     def close(self) -> None:
@@ -144,8 +144,9 @@ class PostgresStore(SqlStore):
             try:
                 self._conn = _connect(self.location)
             except psycopg.OperationalError as exc:
-                raise StoreUnavailable(f"the database {self.location} cannot be reached: {_words(exc)}; nothing "
-                                       "stored is lost, and the next call tries again") from None
+                raise StoreUnavailable(
+                    f"the database {self.location} cannot be reached: {_words(exc)}; nothing stored is lost, and the next call tries again"
+                ) from None
         return self._conn
 
     @contextmanager
@@ -154,11 +155,15 @@ class PostgresStore(SqlStore):
         try:
             yield
         except psycopg.errors.DiskFull as exc:
-            raise StoreFull(f"the database {self.location} cannot be written: its disk is full ({_words(exc)}); "
-                            "nothing stored is lost, but nothing new is kept until space is freed") from None
+            raise StoreFull(
+                f"the database {self.location} cannot be written: its disk is full ({_words(exc)}); "
+                "nothing stored is lost, but nothing new is kept until space is freed"
+            ) from None
         except psycopg.OperationalError as exc:
-            raise StoreUnavailable(f"the database {self.location} went away during a call ({_words(exc)}): its "
-                                   "write was rolled back by the server, and the next call connects again") from None
+            raise StoreUnavailable(
+                f"the database {self.location} went away during a call ({_words(exc)}): its "
+                "write was rolled back by the server, and the next call connects again"
+            ) from None
 
     # --- sequences, for tessera db copy -----------------------------------------------------------
 
@@ -167,7 +172,9 @@ class PostgresStore(SqlStore):
         row = self._one(
             f"SELECT GREATEST(COALESCE(MAX({column}), 0), COALESCE((SELECT last_value FROM pg_sequences WHERE "
             "quote_ident(schemaname) || '.' || quote_ident(sequencename) = pg_get_serial_sequence(?, ?)), 0)) AS n "
-            f"FROM {table}", (table, column))
+            f"FROM {table}",
+            (table, column),
+        )
         return int(row["n"]) if row else 0
 
     def advance_sequence(self, table: str, value: int) -> None:
@@ -227,13 +234,13 @@ def _take_lock(location: StoreLocation, conn: Connection) -> tuple[str, ...]:
                 "SELECT a.pid, a.application_name FROM pg_locks l JOIN pg_stat_activity a ON a.pid = l.pid "
                 "WHERE l.locktype = 'advisory' AND l.granted AND l.classid::bigint = %s AND l.objid::bigint = %s "
                 "AND l.objsubid = 2 AND l.database = (SELECT oid FROM pg_database WHERE datname = current_database())",
-                (_LOCK_SPACE, _SERVING)).fetchone()
+                (_LOCK_SPACE, _SERVING),
+            ).fetchone()
         finally:
             if key not in _HELD:
                 holder.close()
     who = (other["application_name"] or f"server process {other['pid']}") if other else "unknown"
-    raise StoreLocked(f"the database {location} is in use by another Tessera service ({who}): stop it, or give "
-                      "this one another --db")
+    raise StoreLocked(f"the database {location} is in use by another Tessera service ({who}): stop it, or give this one another --db")
 
 
 def _let_go(key: tuple[str, ...]) -> None:

@@ -81,8 +81,7 @@ class SqlStore:
     # --- conversations ------------------------------------------------------------------------
 
     def ensure_conversation(self, conversation_id: str, owner: str | None = None) -> None:
-        self._run("INSERT INTO conversations(id, created, owner) VALUES (?, ?, ?) ON CONFLICT DO NOTHING",
-                  (conversation_id, _now(), owner))
+        self._run("INSERT INTO conversations(id, created, owner) VALUES (?, ?, ?) ON CONFLICT DO NOTHING", (conversation_id, _now(), owner))
 
     def conversation_exists(self, conversation_id: str) -> bool:
         return self._one("SELECT 1 AS one FROM conversations WHERE id = ?", (conversation_id,)) is not None
@@ -95,12 +94,13 @@ class SqlStore:
         return {row["id"]: row["owner"] for row in rows}
 
     def add_message(self, conversation_id: str, role: str, content: str, mission_id: str | None = None) -> None:
-        self._run("INSERT INTO messages(conversation_id, role, content, mission_id, created) VALUES (?, ?, ?, ?, ?)",
-                  (conversation_id, role, content, mission_id, _now()))
+        self._run(
+            "INSERT INTO messages(conversation_id, role, content, mission_id, created) VALUES (?, ?, ?, ?, ?)",
+            (conversation_id, role, content, mission_id, _now()),
+        )
 
     def messages(self, conversation_id: str) -> list[dict[str, Any]]:
-        rows = self._rows("SELECT role, content, mission_id FROM messages WHERE conversation_id = ? ORDER BY seq",
-                          (conversation_id,))
+        rows = self._rows("SELECT role, content, mission_id FROM messages WHERE conversation_id = ? ORDER BY seq", (conversation_id,))
         return [dict(r) for r in rows]
 
     def current_mission(self, conversation_id: str) -> str | None:
@@ -112,23 +112,40 @@ class SqlStore:
 
     # --- missions -------------------------------------------------------------------------------
 
-    def add_mission(self, mission_id: str, conversation_id: str | None, text: str, status: MissionStatus,
-                    spec: dict[str, Any] | None, plan: dict[str, Any] | None, message: str = "") -> None:
+    def add_mission(
+        self,
+        mission_id: str,
+        conversation_id: str | None,
+        text: str,
+        status: MissionStatus,
+        spec: dict[str, Any] | None,
+        plan: dict[str, Any] | None,
+        message: str = "",
+    ) -> None:
         now = _now()
         self._run(
-            "INSERT INTO missions(id, conversation_id, text, status, message, spec, plan, created, updated) "
-            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            (mission_id, conversation_id, text, MissionStatus(status).value, message, json.dumps(spec) if spec else None,
-             json.dumps(plan) if plan else None, now, now),
+            "INSERT INTO missions(id, conversation_id, text, status, message, spec, plan, created, updated) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (
+                mission_id,
+                conversation_id,
+                text,
+                MissionStatus(status).value,
+                message,
+                json.dumps(spec) if spec else None,
+                json.dumps(plan) if plan else None,
+                now,
+                now,
+            ),
         )
 
     def update_plan(self, mission_id: str, text: str, spec: dict[str, Any], plan: dict[str, Any]) -> None:
-        self._run("UPDATE missions SET text = ?, spec = ?, plan = ?, updated = ? WHERE id = ?",
-                  (text, json.dumps(spec), json.dumps(plan), _now(), mission_id))
+        self._run(
+            "UPDATE missions SET text = ?, spec = ?, plan = ?, updated = ? WHERE id = ?",
+            (text, json.dumps(spec), json.dumps(plan), _now(), mission_id),
+        )
 
     def set_status(self, mission_id: str, status: MissionStatus, message: str = "") -> None:
-        self._run("UPDATE missions SET status = ?, message = ?, updated = ? WHERE id = ?",
-                  (MissionStatus(status).value, message, _now(), mission_id))
+        self._run("UPDATE missions SET status = ?, message = ?, updated = ? WHERE id = ?", (MissionStatus(status).value, message, _now(), mission_id))
 
     def mission(self, mission_id: str) -> MissionRow | None:
         row = self._one(f"SELECT {_MISSION} FROM missions WHERE id = ?", (mission_id,))
@@ -138,39 +155,41 @@ class SqlStore:
         if status is None:
             rows = self._rows(f"SELECT {_MISSION} FROM missions ORDER BY created, rowid")
         else:
-            rows = self._rows(f"SELECT {_MISSION} FROM missions WHERE status = ? ORDER BY created, rowid",
-                              (MissionStatus(status).value,))
+            rows = self._rows(f"SELECT {_MISSION} FROM missions WHERE status = ? ORDER BY created, rowid", (MissionStatus(status).value,))
         return [_mission(r) for r in rows]
 
     def mission_page(self, limit: int, offset: int = 0) -> tuple[list[MissionRow], int]:
         with self._transaction():  # the page and the count of one state of the store
-            rows = self._rows(f"SELECT {_MISSION} FROM missions ORDER BY created DESC, rowid DESC LIMIT ? OFFSET ?",
-                              (limit, offset))
+            rows = self._rows(f"SELECT {_MISSION} FROM missions ORDER BY created DESC, rowid DESC LIMIT ? OFFSET ?", (limit, offset))
             total = self._rows("SELECT COUNT(*) AS n FROM missions")[0]["n"]
         return [_mission(r) for r in rows], total
 
     def prune(self, keep: int) -> int:
         with self._transaction():
-            old = [r["id"] for r in self._rows(
-                "SELECT id FROM missions WHERE status NOT IN (?, ?) AND id NOT IN "
-                "(SELECT id FROM missions ORDER BY created DESC, rowid DESC LIMIT ?)",
-                (MissionStatus.QUEUED.value, MissionStatus.EXECUTING.value, keep))]
+            old = [
+                r["id"]
+                for r in self._rows(
+                    "SELECT id FROM missions WHERE status NOT IN (?, ?) AND id NOT IN "
+                    "(SELECT id FROM missions ORDER BY created DESC, rowid DESC LIMIT ?)",
+                    (MissionStatus.QUEUED.value, MissionStatus.EXECUTING.value, keep),
+                )
+            ]
             self._many("DELETE FROM events WHERE mission_id = ?", [(m,) for m in old])
             self._many("DELETE FROM missions WHERE id = ?", [(m,) for m in old])
         return len(old)
 
     # --- the event log --------------------------------------------------------------------------
 
-    def append_event(self, mission_id: str, kind: str, payload: dict[str, Any], *, task_id: str = "", agent_id: str = "",
-                     event: str = "") -> int | None:
+    def append_event(
+        self, mission_id: str, kind: str, payload: dict[str, Any], *, task_id: str = "", agent_id: str = "", event: str = ""
+    ) -> int | None:
         return self._insert_seq(
-            "INSERT INTO events(mission_id, kind, task_id, agent_id, event, payload, created) "
-            "VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
-            (mission_id, kind, task_id, agent_id, event, json.dumps(payload), _now()))
+            "INSERT INTO events(mission_id, kind, task_id, agent_id, event, payload, created) VALUES (?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
+            (mission_id, kind, task_id, agent_id, event, json.dumps(payload), _now()),
+        )
 
     def events(self, mission_id: str, after: int = 0) -> list[dict[str, Any]]:
-        rows = self._rows("SELECT seq, kind, payload FROM events WHERE mission_id = ? AND seq > ? ORDER BY seq",
-                          (mission_id, after))
+        rows = self._rows("SELECT seq, kind, payload FROM events WHERE mission_id = ? AND seq > ? ORDER BY seq", (mission_id, after))
         return [{"seq": r["seq"], "kind": r["kind"], **json.loads(r["payload"])} for r in rows]
 
     # --- the table ------------------------------------------------------------------------------
@@ -182,7 +201,8 @@ class SqlStore:
             "INSERT INTO table_poses(block_id, pose, moved_by, mission_id, version, updated) VALUES (?, ?, ?, ?, ?, ?) "
             "ON CONFLICT (block_id) DO UPDATE SET pose = excluded.pose, moved_by = excluded.moved_by, "
             "mission_id = excluded.mission_id, version = excluded.version, updated = excluded.updated",
-            (pose["block_id"], json.dumps(pose), pose.get("moved_by"), mission_id, version, _now()))
+            (pose["block_id"], json.dumps(pose), pose.get("moved_by"), mission_id, version, _now()),
+        )
 
     def delete_table_poses(self, block_ids: list[str]) -> None:
         """Forget these blocks' poses (ones the world cannot hold): each is then where the world starts it."""
@@ -195,26 +215,39 @@ class SqlStore:
             rows = self._rows(f"SELECT {_POSE} FROM table_poses ORDER BY block_id")
         else:
             rows = self._rows(f"SELECT {_POSE} FROM table_poses WHERE mission_id = ? ORDER BY block_id", (mission_id,))
-        return {r["block_id"]: TablePose(r["block_id"], json.loads(r["pose"]), r["moved_by"], r["mission_id"],
-                                         r["version"], r["updated"]) for r in rows}
+        return {
+            r["block_id"]: TablePose(r["block_id"], json.loads(r["pose"]), r["moved_by"], r["mission_id"], r["version"], r["updated"]) for r in rows
+        }
 
     # --- people's durations ---------------------------------------------------------------------
 
-    def add_duration(self, agent_id: str, took_s: float, mean_s: float, *, mission_id: str = "", task_id: str = "",
-                     start_s: float | None = None, end_s: float | None = None) -> bool:
-        return bool(self._run(
-            "INSERT INTO duration_observations(agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, created) "
-            "VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
-            (agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, _now())))
+    def add_duration(
+        self,
+        agent_id: str,
+        took_s: float,
+        mean_s: float,
+        *,
+        mission_id: str = "",
+        task_id: str = "",
+        start_s: float | None = None,
+        end_s: float | None = None,
+    ) -> bool:
+        return bool(
+            self._run(
+                "INSERT INTO duration_observations(agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, created) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
+                (agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, _now()),
+            )
+        )
 
     def durations(self, agent_id: str | None = None) -> list[DurationRow]:
         if agent_id is None:
             rows = self._rows(f"SELECT {_DURATION} FROM duration_observations ORDER BY seq")
         else:
-            rows = self._rows(f"SELECT {_DURATION} FROM duration_observations WHERE agent_id = ? ORDER BY seq",
-                              (agent_id,))
-        return [DurationRow(r["agent_id"], r["mission_id"], r["task_id"], r["took_s"], r["mean_s"], r["start_s"],
-                            r["end_s"], r["created"]) for r in rows]
+            rows = self._rows(f"SELECT {_DURATION} FROM duration_observations WHERE agent_id = ? ORDER BY seq", (agent_id,))
+        return [
+            DurationRow(r["agent_id"], r["mission_id"], r["task_id"], r["took_s"], r["mean_s"], r["start_s"], r["end_s"], r["created"]) for r in rows
+        ]
 
     def reset_durations(self, agent_id: str) -> int:
         return self._run("DELETE FROM duration_observations WHERE agent_id = ?", (agent_id,))
@@ -234,8 +267,7 @@ class SqlStore:
             yield [tuple(r[c] for c in columns) for r in rows]
             if len(rows) < COPY_BATCH_ROWS:
                 return
-            rows = self._rows(f"SELECT {listed} FROM {table} WHERE {key} > ? ORDER BY {key} LIMIT ?",
-                              (rows[-1][key], COPY_BATCH_ROWS))
+            rows = self._rows(f"SELECT {listed} FROM {table} WHERE {key} > ? ORDER BY {key} LIMIT ?", (rows[-1][key], COPY_BATCH_ROWS))
 
     def import_rows(self, table: str, rows: list[tuple[Any, ...]]) -> None:
         """Insert these rows as they are (keys and sequence numbers included); inside a transaction."""
@@ -260,7 +292,13 @@ _DURATION = "agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, crea
 
 def _mission(row: Row) -> MissionRow:
     return MissionRow(
-        id=row["id"], conversation_id=row["conversation_id"], text=row["text"], status=MissionStatus(row["status"]),
-        message=row["message"], spec=json.loads(row["spec"]) if row["spec"] else None,
-        plan=json.loads(row["plan"]) if row["plan"] else None, created=row["created"], updated=row["updated"],
+        id=row["id"],
+        conversation_id=row["conversation_id"],
+        text=row["text"],
+        status=MissionStatus(row["status"]),
+        message=row["message"],
+        spec=json.loads(row["spec"]) if row["spec"] else None,
+        plan=json.loads(row["plan"]) if row["plan"] else None,
+        created=row["created"],
+        updated=row["updated"],
     )

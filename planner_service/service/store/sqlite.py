@@ -78,8 +78,10 @@ class SQLiteStore(SqlStore):
             self._db = sqlite3.connect(str(path), check_same_thread=False, isolation_level=None)
         except OSError as exc:
             self._unlock()
-            raise StoreError(f"cannot open the database {path}: {exc.strerror or exc}"
-                             f"{f' ({exc.filename})' if exc.filename and str(exc.filename) != str(path) else ''}") from None
+            raise StoreError(
+                f"cannot open the database {path}: {exc.strerror or exc}"
+                f"{f' ({exc.filename})' if exc.filename and str(exc.filename) != str(path) else ''}"
+            ) from None
         except sqlite3.Error as exc:
             self._unlock()
             raise StoreError(f"cannot open the database {path}: {exc}") from None
@@ -103,9 +105,11 @@ class SQLiteStore(SqlStore):
         integrity_check's cross-checks); a damaged database is refused with SQLite's first finding."""
         findings = [row[0] for row in self._db.execute("PRAGMA quick_check(5)").fetchall()]
         if findings != ["ok"]:
-            raise StoreError(f"the database {self.path} is damaged (PRAGMA quick_check: {findings[0]}"
-                             f"{f'; and {len(findings) - 1} more findings' if len(findings) > 1 else ''}): "
-                             "restore it from a backup, or start with another --db")
+            raise StoreError(
+                f"the database {self.path} is damaged (PRAGMA quick_check: {findings[0]}"
+                f"{f'; and {len(findings) - 1} more findings' if len(findings) > 1 else ''}): "
+                "restore it from a backup, or start with another --db"
+            )
 
     def _unlock(self) -> None:
         if self._held is not None:
@@ -179,8 +183,10 @@ class SQLiteStore(SqlStore):
         except sqlite3.OperationalError as exc:
             if getattr(exc, "sqlite_errorcode", None) != sqlite3.SQLITE_FULL:
                 raise
-            raise StoreFull(f"the database {self.path} cannot be written: its disk is full ({exc}); nothing stored "
-                            "is lost, but nothing new is kept until space is freed") from None
+            raise StoreFull(
+                f"the database {self.path} cannot be written: its disk is full ({exc}); nothing stored "
+                "is lost, but nothing new is kept until space is freed"
+            ) from None
 
     # --- sequences, for tessera db copy -----------------------------------------------------------
 
@@ -222,8 +228,10 @@ def _take_lock(db_path: Path) -> Path:
         except BlockingIOError:
             holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
             os.close(fd)
-            raise StoreLocked(f"the database {db_path} is in use by another Tessera service (pid {holder}, lock "
-                              f"{lock_path(db_path)}): stop it, or give this one another --db") from None
+            raise StoreLocked(
+                f"the database {db_path} is in use by another Tessera service (pid {holder}, lock "
+                f"{lock_path(db_path)}): stop it, or give this one another --db"
+            ) from None
         except OSError:
             os.close(fd)
             raise
