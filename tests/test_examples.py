@@ -62,6 +62,8 @@ PARSED_ONLY = {
     "tessera serve --spawn-workers": "a server: tests/test_service_e2e.py starts it",
     "tessera serve --spawn-workers --grid 12x8 --blocks 30 --robots 2": "a server, runs until stopped",
     "TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db": "a server, runs until stopped",
+    "PGPASSWORD=... tessera serve --db postgresql://tessera@db.example/tessera":
+        "a server, on a PostgreSQL server of the user's (tests/test_store_service.py serves on the test cluster)",
     "TESSERA_API_TOKEN_FILE=keys/tessera-api-token tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447 "
     "--zenoh-users keys/zenoh-planner-users": "a server, and the compose network's router",
     "tessera serve --host 0.0.0.0 --insecure": "a server open to the network (tests/test_exposure.py runs it)",
@@ -74,6 +76,8 @@ PARSED_ONLY = {
     '--zenoh-users secrets/zenoh-users': "a router, and a certificate of the user's",
     "tessera router --listen tcp/0.0.0.0:7447 --insecure":
         "a router open to the network (tests/test_exposure.py runs it on a held port)",
+    "tessera db copy --from var/tessera.db --to postgresql://tessera@db.example/tessera":
+        "a PostgreSQL server of the user's; tests/test_store_copy.py copies into the test cluster",
 }
 
 # Examples another test runs with the same flags and --json (its own --out, router port and solver
@@ -95,6 +99,7 @@ FIXTURES = {
     "tessera eval --adapter ollama --llm-model llama3.1 --record cassettes/ --output results.json": "ollama server",
     "tessera eval --adapter replay --cassettes cassettes/ --case L-default --case H": "the cassettes recorded above",
     "tessera solve problem.json --time-limit 30 --json": "problem file",
+    "tessera db copy --from var/tessera.db --to var/backup.db --json": "service database",
     "tessera solve problem.json --time-limit 10 --fast": "problem file",
 }
 
@@ -213,11 +218,11 @@ def parse_only(line: str) -> None:
 def fixtures(folder: Path) -> Iterator[dict]:
     """What the FIXTURES examples need: fake LLM servers on loopback, a world file, a service's database
     and a problem file, made in `folder`."""
-    from planner_service.service.store import Store
+    from planner_service.service.store import SQLiteStore
 
     shutil.copy(FIXTURE_DIR / "my_lab.yaml", folder / "my_lab.yaml")
     (folder / "var").mkdir()
-    Store(folder / "var" / "tessera.db").close()  # what `tessera serve --db var/tessera.db` leaves
+    SQLiteStore(folder / "var" / "tessera.db").close()  # what `tessera serve --db var/tessera.db` leaves
     with FakeServer("openai", [Answer(f"```json\n{GOOD_L}\n```")]) as openai, \
             FakeServer("ollama", [Answer(GOOD_L)]) as ollama:
         yield {"openai": openai, "ollama": ollama}
