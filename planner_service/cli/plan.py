@@ -46,6 +46,8 @@ def stored_table(where, the_world):
 def _offered(error: MissionError, number: int) -> Suggestion:
     """The refusal's suggestion `number` (1-based, among those with a mission), or the refusal again,
     saying that it offers no such suggestion."""
+    from planner_service.suggestions import Suggestion  # here, not at the top: not for the plans that succeed
+
     offered = [s for s in error.suggestions if isinstance(s, Suggestion) and s.mission is not None]
     if 1 <= number <= len(offered):
         return offered[number - 1]
