@@ -6,7 +6,6 @@ cannot do is refused with its suggestions; `--accept N` plans the N-th of them i
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from planner_service.errors import MissionError
@@ -24,14 +23,14 @@ if TYPE_CHECKING:
 __all__ = ["run", "stored_table"]
 
 
-def stored_table(path: Path, the_world):
+def stored_table(where, the_world):
     """The live table as a service stored it, for this world, and the world with what it learned of
     its people; a WorldError says why it cannot be read."""
     from agents.protocol import BlockPose, read
     from planner_service.execution.live_table import LiveTable
     from planner_service.service.people import learned_world
 
-    store = open_service_store(path)
+    store = open_service_store(where)
     try:
         table = LiveTable(the_world)
         for row in store.table_poses().values():
