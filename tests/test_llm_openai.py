@@ -203,7 +203,9 @@ def test_the_strict_schema_sent_accepts_every_example_in_strict_form_and_only_th
     # What goes over the wire is JSON; a JSON Schema validator (not ours) reads it back.
     validator = jsonschema_rs.validator_for(json.loads(json.dumps(strict_schema(spec_schema()))))
     for example in prompts.examples():
-        strict_form = MissionSpec.model_validate(example["spec"]).model_dump(mode="json")  # every field, nulls too
+        # every field, nulls too; strict mode has no open objects, so `read_as` (the grammar's record of how it
+        # read a span, no rule) cannot be said in it and is left empty
+        strict_form = MissionSpec.model_validate(example["spec"]).model_copy(update={"read_as": {}}).model_dump(mode="json")
         assert validator.is_valid(strict_form), (example["mission"], [str(e) for e in validator.iter_errors(strict_form)])
     # The few-shot form leaves optional fields out; strict mode requires every one, so it is refused.
     assert not validator.is_valid(prompts.examples()[0]["spec"])

@@ -108,6 +108,8 @@ def _fill(schema: dict, node: dict, value):
 @pytest.mark.parametrize("example", prompts.examples(), ids=[e["id"] for e in prompts.examples()])
 def test_a_strict_answer_validates_to_the_same_spec(example):
     schema = strict_schema(spec_schema())
-    strict_answer = _fill(schema, schema, MissionSpec.model_validate(example["spec"]).model_dump(mode="json"))
+    # Strict mode has no open objects: `read_as` (how the grammar read a span; no rule) is not said in it.
+    spec = MissionSpec.model_validate(example["spec"]).model_copy(update={"read_as": {}})
+    strict_answer = _fill(schema, schema, spec.model_dump(mode="json"))
     assert set(strict_answer) == set(schema["properties"])
-    assert MissionSpec.model_validate(drop_nulls(strict_answer)) == MissionSpec.model_validate(example["spec"])
+    assert MissionSpec.model_validate(drop_nulls(strict_answer)) == spec
