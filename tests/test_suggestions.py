@@ -269,3 +269,19 @@ def test_plan_prints_the_suggestions_under_the_refusal(capsys):
     assert "Cannot plan: the plan needs 7 red blocks; the world has 6" in out
     assert '1. the bottom row in red' in out and '"Build the letter L; the bottom row in red; the rest in blue"' in out
     assert "- 1 more red block" in out and "--accept N" in out
+
+
+def test_a_language_models_refusal_gets_suggestions_and_yes_asks_it_nothing(tmp_path):
+    from llm_servers import Answer, FakeServer, fast_settings
+
+    red_l = json.dumps({"goal": {"type": "glyph", "text": "L"}, "blocks": [{"color": "red"}]})
+    with FakeServer("openai", [Answer(red_l)]) as server:
+        settings = Settings(db_path=tmp_path / "tessera.db", time_limit_s=2, adapter="openai",
+                            llm=fast_settings(server, max_repairs=0))
+        with TestClient(create_app(settings, bus=InMemoryBus(InMemoryBus.Hub()), world=default_world())) as client:
+            r = client.post("/v1/chat", json={"message": "an L, red please"}).json()
+            assert r["error"]["kind"] == "invalid" and r["error"]["suggestions"], r
+            first = r["error"]["suggestions"][0]
+            r = client.post("/v1/chat", json={"message": "yes", "conversation_id": r["conversation_id"]}).json()
+            assert r["reply"].startswith("Taking suggestion 1") and r["plan"]["mission"] == first["mission"]
+        assert len(server.chat_requests) == 1  # the suggestion was planned as it was offered, not read again

@@ -13,17 +13,18 @@ import cp_models as cp
 from planner_service.domain.spec import MissionSpec
 from planner_service.domain.table import TableState
 from planner_service.domain.world import World
-from planner_service.errors import InvalidMission, NotUnderstood
+from planner_service.errors import InvalidMission, MissionError, NotUnderstood
 from planner_service.grounding.consult import MAX_ROUNDS
 from planner_service.grounding.estimates import EstimateQuery, EstimateTable
 from planner_service.interpret.conversation import classify, merge_followup
 from planner_service.interpret.grammar import parse_mission
 from planner_service.interpret.llm import OfflineModel
 from planner_service.interpret.llm.base import ChatModel, Completion, Message
-from planner_service.pipeline import PlanResult, plan_async
+from planner_service.pipeline import PlanResult, plan_async, suggestions_for
+from planner_service.suggestions import Suggestion
 
 __all__ = ["AnsweredModel", "EstimatesNeeded", "KnownEstimates", "Reading", "plan_mission", "read_message", "replay_turns",
-           "starts_a_new_mission"]
+           "starts_a_new_mission", "suggestions_of"]
 
 _BUILD_VERB = re.compile(r"\b(build|make|spell|draw|assemble|create|write|construct|form)\b", re.IGNORECASE)
 
@@ -134,6 +135,13 @@ def plan_mission(text: str, world: World, parameters: cp.SolveParameters, readin
     except ValidationError as exc:
         raise _out_of_range(exc) from None
     return result, result.to_json()
+
+
+def suggestions_of(error: MissionError, world: World, parameters: cp.SolveParameters,
+                   table: TableState | None = None) -> list[Suggestion]:
+    """A refusal's suggestions (pipeline.suggestions_for), for a mission a language model read: the
+    search plans every suggested text with the offline grammar and CP-SAT, CPU work for a worker."""
+    return asyncio.run(suggestions_for(error, world, parameters=parameters, table=table))
 
 
 def _out_of_range(exc: ValidationError) -> InvalidMission:

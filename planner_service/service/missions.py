@@ -43,7 +43,7 @@ from planner_service.domain.spec import MissionSpec
 from planner_service.domain.status import ExecutionOutcome, MissionStatus, TaskStatus
 from planner_service.domain.table import TableState
 from planner_service.domain.world import World
-from planner_service.errors import TesseraError
+from planner_service.errors import MissionError, TesseraError
 from planner_service.execution.claims import SENSING_TIMEOUT_S, Claims, Judged, agrees, sensed_table
 from planner_service.execution.dispatcher import DEFAULT_REPLAN_THRESHOLD, Dispatcher, new_mission_id
 from planner_service.execution.estimates import ESTIMATE_TIMEOUT_S, EstimateGatherer, EstimateScope
@@ -56,9 +56,10 @@ from planner_service.execution.stored_plan import StoredPlan
 from planner_service.grounding.consult import MAX_ROUNDS
 from planner_service.interpret.interpreter import MAX_REPAIRS
 from planner_service.pipeline import PlanResult, plan_async
+from planner_service.suggestions.search import BUDGET_MARGIN_S as SUGGESTIONS_MARGIN_S
 from planner_service.trace_monitor import judge, trace_from_run
 
-from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission
+from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission, suggestions_of
 from .offload import Offload, Priority
 from .people import keep_observation, learned_world
 from .plan_memo import PlanMemo
@@ -341,9 +342,13 @@ class MissionManager:
             result, plan_json = await self._memo.plan(
                 key, lambda: self._plan_offloaded(text, world, reading, adapter.name, scope, table, silent))
         else:  # a language model: waiting on its server, bounded by the adapter's own timeouts
-            result = await plan_async(text, world, model=adapter, parameters=self.parameters,
-                                      max_repairs=self.max_repairs, table=table,
-                                      estimator=self.estimates.estimator(scope, silent) if scope else None)
+            try:
+                result = await plan_async(text, world, model=adapter, parameters=self.parameters,
+                                          max_repairs=self.max_repairs, table=table, suggest=False,
+                                          estimator=self.estimates.estimator(scope, silent) if scope else None)
+            except MissionError as exc:
+                await self._suggest(exc, world, table)
+                raise
             plan_json = await asyncio.to_thread(result.to_json)
         with self._lock:
             running = self._active.get(replace) if replace else None
@@ -353,6 +358,17 @@ class MissionManager:
             return replace, result, FollowUpRepair(said, answer), plan_json
         mission_id = await asyncio.to_thread(self._keep_plan, text, conversation_id, plan_json, replace)
         return mission_id, result, note, plan_json
+
+    async def _suggest(self, refused: MissionError, world: World, table: TableState) -> None:
+        """The suggestions of a refusal a language model's reading met. They are CPU work (the grammar
+        reads each text, CP-SAT plans it): in a worker process, within the search's own budget, never
+        on the event loop. A search that cannot finish leaves the refusal without them."""
+        try:
+            refused.suggestions = await self.offload.run_when_free(
+                self.parameters.time_limit_s + SUGGESTIONS_MARGIN_S + 2.0, "suggesting what would plan",
+                suggestions_of, lambda: (refused, world, self._solver_now(), table), priority=Priority.PLANNING)
+        except TesseraError as exc:
+            log.warning("no suggestions for a refused mission: %s", exc)
 
     def _plan_key(self, text: str, world: World, reading: Reading, adapter: str, scope: EstimateScope | None,
                   table: TableState) -> str:

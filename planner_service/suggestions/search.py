@@ -72,8 +72,9 @@ class _Probe:
     parameters: SolveParameters
     clock: _Clock
 
-    def solver(self) -> SolveParameters | None:
-        left = self.clock.left_s()
+    def solver(self, share: float = 1.0) -> SolveParameters | None:
+        """The mission's solver parameters with at most `share` of the time left."""
+        left = self.clock.left_s() * share
         if left < MIN_SOLVE_S:
             return None
         return self.parameters.model_copy(update={"time_limit_s": min(self.parameters.time_limit_s, left),
@@ -87,7 +88,8 @@ class _Probe:
 
     def _schedule(self, spec: MissionSpec) -> tuple[Grounded, Schedule] | None:
         grounded = self.grounded(spec)
-        parameters = self.solver()
+        # Half of what is left at most: the relaxed spec is still to be planned before it is offered.
+        parameters = self.solver(share=0.5)
         if grounded is None or parameters is None:
             return None
         from cp_models.solver import solve  # OR-Tools: imported when a relaxation first needs a solve
