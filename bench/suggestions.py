@@ -87,15 +87,16 @@ def _summary(rows: list[dict]) -> dict:
         "in_scope_by_kind": dict(Counter(r["kind"] for r in scope)),
         "without_suggestion": [r["id"] for r in scope if not r["suggestions"]],
         "suggestions": sum(counts),
-        "suggestions_per_case": {"mean": round(statistics.mean(counts), 2) if counts else 0,
-                                 "min": min(counts, default=0), "max": max(counts, default=0),
-                                 "histogram": dict(sorted(Counter(counts).items()))},
+        "suggestions_per_case": {
+            "mean": round(statistics.mean(counts), 2) if counts else 0,
+            "min": min(counts, default=0),
+            "max": max(counts, default=0),
+            "histogram": dict(sorted(Counter(counts).items())),
+        },
         "with_a_mission": sum(1 for r in scope if any("mission" in s for s in r["suggestions"])),
         "missions_offered": len(missions),
-        "missions_not_planning": [(r["id"], s["mission"]) for r in scope for s in r["suggestions"]
-                                  if "mission" in s and not s.get("plans")],
-        "search_s": {"p50": round(quantile(times, 0.5), 3), "p95": round(quantile(times, 0.95), 3),
-                     "max": round(max(times), 3)} if times else None,
+        "missions_not_planning": [(r["id"], s["mission"]) for r in scope for s in r["suggestions"] if "mission" in s and not s.get("plans")],
+        "search_s": {"p50": round(quantile(times, 0.5), 3), "p95": round(quantile(times, 0.95), 3), "max": round(max(times), 3)} if times else None,
     }
 
 
@@ -123,11 +124,14 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     rows = asyncio.run(_sweep(cases, parameters))
     summary = _summary(rows)
-    out = {"command": "python -m bench.suggestions" + (f" --time-limit {args.time_limit:g}" if args.time_limit != 2.0 else ""),
-           "solver": parameters.model_dump(mode="json"),
-           "machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
-                       "load_average_1m": round(os.getloadavg()[0], 2)},
-           "duration_s": round(time.perf_counter() - started, 1), "summary": summary, "cases": rows}
+    out = {
+        "command": "python -m bench.suggestions" + (f" --time-limit {args.time_limit:g}" if args.time_limit != 2.0 else ""),
+        "solver": parameters.model_dump(mode="json"),
+        "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "load_average_1m": round(os.getloadavg()[0], 2)},
+        "duration_s": round(time.perf_counter() - started, 1),
+        "summary": summary,
+        "cases": rows,
+    }
     path = results_dir(args.save) / "suggestions.json"
     path.write_text(json.dumps(out, indent=1) + "\n")
     print(json.dumps(summary, indent=1))

@@ -37,10 +37,25 @@ PARAMS = cp.SolveParameters(time_limit_s=2, workers=2, seed=0)
 # world lacks, reach against "only", an anchor out of reach, a deadline too short, limits that
 # cannot all hold, a limit against an assignment, shares, "most" twice, nobody reaching a place,
 # a size too big, a deadline against "only", two "only" rules.
-SAMPLE = ["too-few-blocks", "too-big", "robot-only-no-robot", "h10-physical-1", "h13-unknown_span-5",
-          "h10-physical-2", "h12-physical-3", "h10-physical-9", "h11-limits-12", "h8-refusals-9",
-          "h17-comparison-10", "h16-comparison-11", "h15-control_world-8", "h12-size-7", "h4-physical-2",
-          "h14-unavailable-9", "h7-physical-7"]
+SAMPLE = [
+    "too-few-blocks",
+    "too-big",
+    "robot-only-no-robot",
+    "h10-physical-1",
+    "h13-unknown_span-5",
+    "h10-physical-2",
+    "h12-physical-3",
+    "h10-physical-9",
+    "h11-limits-12",
+    "h8-refusals-9",
+    "h17-comparison-10",
+    "h16-comparison-11",
+    "h15-control_world-8",
+    "h12-size-7",
+    "h4-physical-2",
+    "h14-unavailable-9",
+    "h7-physical-7",
+]
 
 
 def _cases(ids):
@@ -53,8 +68,7 @@ def test_the_sample_holds_every_refused_case_of_the_public_corpus():
     rows = [asyncio.run(sweep_case(c, PARAMS)) for c in load_corpus(DEFAULT_CORPUS) if c.id in public]
     assert {r["id"] for r in rows if r["in_scope"]} <= set(SAMPLE)
     # The others are not about the world: not understood, or empty. They get no suggestion.
-    assert {r["id"]: r["kind"] for r in rows if not r["in_scope"]} == {"nonsense": "not_understood",
-                                                                       "empty": "not_understood"}
+    assert {r["id"]: r["kind"] for r in rows if not r["in_scope"]} == {"nonsense": "not_understood", "empty": "not_understood"}
     assert all(not r["suggestions"] for r in rows if not r["in_scope"])
 
 
@@ -91,8 +105,7 @@ def test_suggestions_come_least_change_first_and_say_what_they_change():
 
 def test_a_place_out_of_reach_offers_another_place_and_the_agent_it_lacks():
     with pytest.raises(MissionError) as refused:
-        asyncio.run(plan_async("Build an L at the bottom of the grid using only the robot", default_world(),
-                               parameters=PARAMS))
+        asyncio.run(plan_async("Build an L at the bottom of the grid using only the robot", default_world(), parameters=PARAMS))
     kinds = [s.kind for s in refused.value.suggestions]
     assert kinds[0] == "place" and "agent" in kinds
     place = refused.value.suggestions[0]
@@ -120,8 +133,7 @@ def test_mission_texts_read_back_on_the_corpora():
     itself, on the specs of the public corpus and a held-out corpus."""
     from bench.suggestions import CORPORA
 
-    cases = [c for path in CORPORA if path.name in ("public.jsonl", "heldout18.jsonl", "heldout11.jsonl")
-             for c in load_corpus(path)]
+    cases = [c for path in CORPORA if path.name in ("public.jsonl", "heldout18.jsonl", "heldout11.jsonl") for c in load_corpus(path)]
     said = back = 0
     misses = []
     for case in cases:
@@ -140,14 +152,31 @@ def test_mission_texts_read_back_on_the_corpora():
     assert said > 250 and back / said >= 0.98, misses[:5]
 
 
-@pytest.mark.parametrize("message,expected", [
-    ("yes", 0), ("Yes please", 0), ("ok", 0), ("sure!", 0), ("do that", 0), ("the first one", 0),
-    ("do the second", 1), ("the second one please", 1), ("number 2", 1), ("option 2", 1), ("2", 1), ("#2", 1),
-    ("let's go with the last one", 1), ("the smaller one", 1), ("the faster one", 0),
-])
+@pytest.mark.parametrize(
+    "message,expected",
+    [
+        ("yes", 0),
+        ("Yes please", 0),
+        ("ok", 0),
+        ("sure!", 0),
+        ("do that", 0),
+        ("the first one", 0),
+        ("do the second", 1),
+        ("the second one please", 1),
+        ("number 2", 1),
+        ("option 2", 1),
+        ("2", 1),
+        ("#2", 1),
+        ("let's go with the last one", 1),
+        ("the smaller one", 1),
+        ("the faster one", 0),
+    ],
+)
 def test_reading_an_answer_to_an_offer(message, expected):
-    offers = [Suggestion(change="a", mission="Build the letter L", kind="size", blocks=11, makespan_s=20.0),
-              Suggestion(change="b", mission="Build the letter T", kind="size", blocks=7, makespan_s=25.0)]
+    offers = [
+        Suggestion(change="a", mission="Build the letter L", kind="size", blocks=11, makespan_s=20.0),
+        Suggestion(change="b", mission="Build the letter T", kind="size", blocks=7, makespan_s=25.0),
+    ]
     assert read_choice(message, offers) == Choice(expected)
 
 
@@ -161,6 +190,7 @@ def test_what_is_not_an_answer_to_an_offer():
 
 
 # --- the chat and the OpenAI protocol, on the real app -------------------------------------------
+
 
 def _client(tmp_path) -> TestClient:
     settings = Settings(db_path=tmp_path / "tessera.db", time_limit_s=2)
@@ -202,8 +232,9 @@ def test_one_yes_never_means_two_things(tmp_path):
         r = client.post("/v1/chat", json={"message": "yes", "conversation_id": conversation}).json()
         assert "plan" not in r and not r["reply"].startswith("Taking"), r
         # a new refusal, then 'the third' of two: asked which, and the offer stays
-        r = client.post("/v1/chat", json={"message": "Build an E, robot at most 2 blocks and human at most 2 blocks",
-                                          "conversation_id": conversation}).json()
+        r = client.post(
+            "/v1/chat", json={"message": "Build an E, robot at most 2 blocks and human at most 2 blocks", "conversation_id": conversation}
+        ).json()
         second = r["error"]["suggestions"][1]["mission"]
         r = client.post("/v1/chat", json={"message": "the third", "conversation_id": conversation}).json()
         assert r["reply"].startswith("I offered 2 suggestions") and "plan" not in r
@@ -224,6 +255,7 @@ def test_no_declines_the_offer(tmp_path):
 
 def test_the_openai_protocol_takes_the_first_suggestion_on_yes(tmp_path):
     with _client(tmp_path) as client:
+
         def ask(messages):
             r = client.post("/v1/chat/completions", json={"model": "tessera", "messages": messages})
             assert r.status_code == 200, r.text
@@ -234,20 +266,19 @@ def test_the_openai_protocol_takes_the_first_suggestion_on_yes(tmp_path):
         error = first["tessera"]["error"]
         assert error["kind"] == "invalid" and error["suggestions"][0]["mission"] in text
         # stateless: the history carries the refusal; "yes" plans its first suggestion
-        yes = ask([{"role": "user", "content": RED_L}, {"role": "assistant", "content": text},
-                   {"role": "user", "content": "yes"}])
+        yes = ask([{"role": "user", "content": RED_L}, {"role": "assistant", "content": text}, {"role": "user", "content": "yes"}])
         answer = yes["choices"][0]["message"]["content"]
         assert answer.startswith("Taking suggestion 1 (") and yes["tessera"]["status"] == "planned", answer
         mission = client.get(yes["tessera"]["mission_url"]).json()
         assert mission["mission"] == error["suggestions"][0]["mission"]
         # streamed, the last chunk carries the same extra
-        r = client.post("/v1/chat/completions", json={"model": "tessera", "stream": True,
-                                                       "messages": [{"role": "user", "content": RED_L}]})
+        r = client.post("/v1/chat/completions", json={"model": "tessera", "stream": True, "messages": [{"role": "user", "content": RED_L}]})
         chunks = [json.loads(line[6:]) for line in r.text.splitlines() if line.startswith("data: {")]
         assert chunks[-1]["tessera"]["error"]["suggestions"] == error["suggestions"]
 
 
 # --- the command line ----------------------------------------------------------------------------
+
 
 def test_plan_json_lists_the_suggestions_and_accept_plans_one(capsys):
     assert main(["plan", RED_L, "--json", "--time-limit", "2"]) == 2
@@ -267,7 +298,7 @@ def test_plan_prints_the_suggestions_under_the_refusal(capsys):
     assert main(["plan", RED_L, "--time-limit", "2"]) == 2
     out = capsys.readouterr().out
     assert "Cannot plan: the plan needs 7 red blocks; the world has 6" in out
-    assert '1. the bottom row in red' in out and '"Build the letter L; the bottom row in red; the rest in blue"' in out
+    assert "1. the bottom row in red" in out and '"Build the letter L; the bottom row in red; the rest in blue"' in out
     assert "- 1 more red block" in out and "--accept N" in out
 
 
@@ -276,8 +307,7 @@ def test_a_language_models_refusal_gets_suggestions_and_yes_asks_it_nothing(tmp_
 
     red_l = json.dumps({"goal": {"type": "glyph", "text": "L"}, "blocks": [{"color": "red"}]})
     with FakeServer("openai", [Answer(red_l)]) as server:
-        settings = Settings(db_path=tmp_path / "tessera.db", time_limit_s=2, adapter="openai",
-                            llm=fast_settings(server, max_repairs=0))
+        settings = Settings(db_path=tmp_path / "tessera.db", time_limit_s=2, adapter="openai", llm=fast_settings(server, max_repairs=0))
         with TestClient(create_app(settings, bus=InMemoryBus(InMemoryBus.Hub()), world=default_world())) as client:
             r = client.post("/v1/chat", json={"message": "an L, red please"}).json()
             assert r["error"]["kind"] == "invalid" and r["error"]["suggestions"], r

@@ -21,16 +21,62 @@ __all__ = ["Choice", "MAX_WORDS", "Offer", "read_choice"]
 MAX_WORDS = 8
 _YES = {"yes", "yeah", "yep", "yup", "sure", "ok", "okay", "alright", "fine", "great", "perfect", "good"}
 _NO = {"no", "nope", "neither", "none"}
-_FILLER = {"please", "pls", "thanks", "thank", "you", "then", "let's", "lets", "do", "take", "use", "try", "plan",
-           "go", "with", "for", "i'll", "ill", "i", "want", "would", "like", "prefer", "choose", "pick", "build",
-           "that", "it", "sounds", "one", "suggestion", "option", "number", "the", "a", "#", "and", "of", "them"}
-_ORDINALS = {"first": 0, "1st": 0, "second": 1, "2nd": 1, "third": 2, "3rd": 2, "1": 0, "2": 1, "3": 2,
-             "one": 0, "two": 1, "three": 2}
+_FILLER = {
+    "please",
+    "pls",
+    "thanks",
+    "thank",
+    "you",
+    "then",
+    "let's",
+    "lets",
+    "do",
+    "take",
+    "use",
+    "try",
+    "plan",
+    "go",
+    "with",
+    "for",
+    "i'll",
+    "ill",
+    "i",
+    "want",
+    "would",
+    "like",
+    "prefer",
+    "choose",
+    "pick",
+    "build",
+    "that",
+    "it",
+    "sounds",
+    "one",
+    "suggestion",
+    "option",
+    "number",
+    "the",
+    "a",
+    "#",
+    "and",
+    "of",
+    "them",
+}
+_ORDINALS = {"first": 0, "1st": 0, "second": 1, "2nd": 1, "third": 2, "3rd": 2, "1": 0, "2": 1, "3": 2, "one": 0, "two": 1, "three": 2}
 _LAST = {"last", "latter"}
-_COMPARATIVES = {"smaller": ("blocks", min), "smallest": ("blocks", min), "bigger": ("blocks", max),
-                 "biggest": ("blocks", max), "larger": ("blocks", max), "largest": ("blocks", max),
-                 "faster": ("makespan_s", min), "fastest": ("makespan_s", min), "quicker": ("makespan_s", min),
-                 "quickest": ("makespan_s", min), "shorter": ("makespan_s", min)}
+_COMPARATIVES = {
+    "smaller": ("blocks", min),
+    "smallest": ("blocks", min),
+    "bigger": ("blocks", max),
+    "biggest": ("blocks", max),
+    "larger": ("blocks", max),
+    "largest": ("blocks", max),
+    "faster": ("makespan_s", min),
+    "fastest": ("makespan_s", min),
+    "quicker": ("makespan_s", min),
+    "quickest": ("makespan_s", min),
+    "shorter": ("makespan_s", min),
+}
 
 
 class Offer(Protocol):
@@ -79,8 +125,12 @@ def read_choice(message: str, offers: Sequence[Offer]) -> Choice | None:
             target = best(values)
             winners = [i for i, v in enumerate(values) if v == target]
             if len(winners) > 1:
-                picks.append(Choice(question=f"{_ordinal(winners[0]).capitalize()} and {_ordinal(winners[1])} are "
-                                             f"the same there: say which, for example '{_ordinal(winners[0])}'."))
+                picks.append(
+                    Choice(
+                        question=f"{_ordinal(winners[0]).capitalize()} and {_ordinal(winners[1])} are "
+                        f"the same there: say which, for example '{_ordinal(winners[0])}'."
+                    )
+                )
             else:
                 picks.append(Choice(winners[0]))
         elif word in _ORDINALS and not (word == "one" and k > 0):  # "the second one": 'one' is the noun
@@ -96,7 +146,6 @@ def read_choice(message: str, offers: Sequence[Offer]) -> Choice | None:
     pick = picks[0]
     if pick.index is not None and pick.index >= len(offers):
         n = len(offers)
-        which = "one suggestion: say 'yes' to take it" if n == 1 else \
-            f"{n} suggestions: say {', '.join(repr(_ordinal(i)) for i in range(n))}"
+        which = "one suggestion: say 'yes' to take it" if n == 1 else f"{n} suggestions: say {', '.join(repr(_ordinal(i)) for i in range(n))}"
         return Choice(question=f"I offered {which}.")
     return pick

@@ -18,5 +18,17 @@ from .search import MAX_RELAXATIONS, SUGGESTED_KINDS, Planner, suggest
 from .suggestion import Suggestion, SuggestionKind
 from .wording import mission_text, reads_back
 
-__all__ = ["MAX_RELAXATIONS", "SUGGESTED_KINDS", "Planner", "Suggestion", "SuggestionKind", "additions",
-           "agent_words", "blocks_words", "mission_text", "reach_words", "reads_back", "suggest"]
+__all__ = [
+    "MAX_RELAXATIONS",
+    "SUGGESTED_KINDS",
+    "Planner",
+    "Suggestion",
+    "SuggestionKind",
+    "additions",
+    "agent_words",
+    "blocks_words",
+    "mission_text",
+    "reach_words",
+    "reads_back",
+    "suggest",
+]

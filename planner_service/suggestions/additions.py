@@ -35,8 +35,7 @@ def _sizes(goal: GlyphGoal) -> list[tuple[str, int]]:
     """The (font, scale) the goal allows, smallest first."""
     fonts = ["3x5", "5x7"] if goal.font == "auto" else [goal.font]
     scales = [goal.scale] if goal.scale else list(range(1, 9))
-    options = [(f, s) for f in fonts for s in scales
-               if not goal.height_cells or glyphs.FONTS[f].height * s == goal.height_cells]
+    options = [(f, s) for f in fonts for s in scales if not goal.height_cells or glyphs.FONTS[f].height * s == goal.height_cells]
     return sorted(options, key=lambda fs: (glyphs.FONTS[fs[0]].height * fs[1], fs[0]))
 
 
@@ -96,13 +95,17 @@ def _grid_and_count(goal: GlyphGoal, world: World) -> list[Suggestion]:
     if not fitting:
         least = min(sizes, key=lambda fs: dims[fs][0] * dims[fs][1])
         cols, rows = dims[least]
-        out.append(Suggestion(kind="grid", change=f"a grid of at least {cols}x{rows} cells (this one is "
-                                                  f"{grid.cols}x{grid.rows})"))
+        out.append(Suggestion(kind="grid", change=f"a grid of at least {cols}x{rows} cells (this one is {grid.cols}x{grid.rows})"))
         fitting = [least]
     need = min(counts[fs] for fs in fitting)
     if need > len(world.blocks):
-        out.append(Suggestion(kind="blocks", change=blocks_words(need - len(world.blocks)) +
-                              f" (the smallest {glyph_text(goal.text)} needs {need}; the world has {len(world.blocks)})"))
+        out.append(
+            Suggestion(
+                kind="blocks",
+                change=blocks_words(need - len(world.blocks))
+                + f" (the smallest {glyph_text(goal.text)} needs {need}; the world has {len(world.blocks)})",
+            )
+        )
     return out
 
 
@@ -117,8 +120,9 @@ def _agents_lacking(spec: MissionSpec, world: World) -> list[Suggestion]:
         have = len(world.agents_of(kind))
         if n > have:
             one, many = _MORE[kind]
-            out.append(Suggestion(kind="agent", change=f"{n - have} more {one if n - have == 1 else many} "
-                                                       f"(the mission asks for {n}; the world has {have})"))
+            out.append(
+                Suggestion(kind="agent", change=f"{n - have} more {one if n - have == 1 else many} (the mission asks for {n}; the world has {have})")
+            )
     wanted: set[AgentKind] = set()
     for rule in spec.rules:
         if ((isinstance(rule, AssignRule) and rule.mode == "only") or isinstance(rule, MostRule)) and rule.agent_kind:
@@ -139,8 +143,7 @@ def _colours(spec: MissionSpec, world: World, target: Target) -> list[Suggestion
     for c, n in sorted(need.items()):
         have = sum(1 for b in world.blocks if b.color == c)
         if n > have:
-            out.append(Suggestion(kind="blocks", change=blocks_words(n - have, c) + f" (the plan needs {n}; the world "
-                                                                                   f"has {have})"))
+            out.append(Suggestion(kind="blocks", change=blocks_words(n - have, c) + f" (the plan needs {n}; the world has {have})"))
     return out
 
 
@@ -158,8 +161,10 @@ def _reach(spec: MissionSpec, world: World, target: Target) -> list[Suggestion]:
         who = allowed.get(cell, set())
         if who and not any(by_id[a].reaches(point) for a in who):
             lacking[frozenset(who)].append(cell)
-    out = [Suggestion(kind="agent", change=agent_words({by_id[a].kind for a in who}, cells))
-           for who, cells in sorted(lacking.items(), key=lambda kv: sorted(kv[0]))]
+    out = [
+        Suggestion(kind="agent", change=agent_words({by_id[a].kind for a in who}, cells))
+        for who, cells in sorted(lacking.items(), key=lambda kv: sorted(kv[0]))
+    ]
     placers = {frozenset(allowed.get(cell, set())) for cell in target.cells}
     if len(placers) == 1 and not lacking:
         (who,) = placers

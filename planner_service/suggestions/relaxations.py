@@ -56,9 +56,23 @@ __all__ = ["Probe", "Relaxation", "blamed_rules", "later_deadline", "relaxations
 
 # Parts a colour may be narrowed to, each a named selector the grammar reads.
 _PARTS: tuple[SelectorKind, ...] = (
-    "stem", "left_column", "right_column", "center_column", "top_row", "bottom_row", "middle_row",
-    "vertical_strokes", "horizontal_strokes", "top_bar", "middle_bar", "bottom_bar", "corners",
-    "top_half", "bottom_half", "left_half", "right_half",
+    "stem",
+    "left_column",
+    "right_column",
+    "center_column",
+    "top_row",
+    "bottom_row",
+    "middle_row",
+    "vertical_strokes",
+    "horizontal_strokes",
+    "top_bar",
+    "middle_bar",
+    "bottom_bar",
+    "corners",
+    "top_half",
+    "bottom_half",
+    "left_half",
+    "right_half",
 )
 # Shares the grammar says in words, smallest first (spec.ShareRule).
 _SHARES = (1 / 4, 1 / 3, 1 / 2, 2 / 3, 3 / 4)
@@ -117,8 +131,10 @@ Made = Callable[[Probe], "tuple[MissionSpec, str] | None"]
 
 def _given(spec: MissionSpec, change: str) -> Made:
     """A relaxation that needs no number: the spec and its words, whatever the probe says."""
+
     def make(_: Probe) -> tuple[MissionSpec, str] | None:
         return spec, change
+
     return make
 
 
@@ -158,8 +174,7 @@ def _size_words(goal: GlyphGoal) -> str:
 def _size(spec: MissionSpec) -> Relaxation | None:
     """Another size or font: the one grounding picks when the mission leaves it free, said exactly."""
     goal = spec.goal
-    if not isinstance(goal, GlyphGoal) or (goal.font == "auto" and not goal.scale and not goal.height_cells
-                                           and goal.size == "largest"):
+    if not isinstance(goal, GlyphGoal) or (goal.font == "auto" and not goal.scale and not goal.height_cells and goal.size == "largest"):
         return None
 
     def make(probe: Probe) -> tuple[MissionSpec, str] | None:
@@ -168,12 +183,10 @@ def _size(spec: MissionSpec) -> Relaxation | None:
         if grounded is None or grounded.target.font is None or grounded.target.scale is None:
             return None
         target = grounded.target
-        sized = goal.model_copy(update={"font": target.font, "scale": target.scale, "height_cells": None,
-                                        "size": "largest"})
+        sized = goal.model_copy(update={"font": target.font, "scale": target.scale, "height_cells": None, "size": "largest"})
         if sized == goal:
             return None
-        return (spec.model_copy(update={"goal": sized}),
-                f"{target.size[1]} cells tall ({_size_words(sized)}) instead of {_size_words(goal)}")
+        return (spec.model_copy(update={"goal": sized}), f"{target.size[1]} cells tall ({_size_words(sized)}) instead of {_size_words(goal)}")
 
     return Relaxation(1, "goal.size", "size", make)
 
@@ -190,8 +203,7 @@ def _place(spec: MissionSpec) -> Relaxation | None:
         if grounded is None:
             return None
         c, r = grounded.target.offset
-        return relaxed, f"placed where every cell can be reached (its top left corner at [{c}, {r}]) " \
-                        f"instead of {place_words(goal)}"
+        return relaxed, f"placed where every cell can be reached (its top left corner at [{c}, {r}]) instead of {place_words(goal)}"
 
     return Relaxation(1, "goal.place", "place", make)
 
@@ -235,6 +247,7 @@ def _colour(spec: MissionSpec, world: World, index: int) -> list[Relaxation]:
     what = "all of it" if whole else part_words(rule.selector) or rule.selector.describe()
     if whole:
         for rank in range(MIXED_PARTS):
+
             def mixed(probe: Probe, rank: int = rank) -> tuple[MissionSpec, str] | None:
                 grounded = probe.grounded(_with_blocks(spec, others))
                 if grounded is None:
@@ -244,23 +257,23 @@ def _colour(spec: MissionSpec, world: World, index: int) -> list[Relaxation]:
                     return None
                 n, part = fitting[rank]
                 rest = len(grounded.target.cells) - n
-                second = next((c for c, k in sorted(have.items(), key=lambda ck: -ck[1])
-                               if c != rule.color and k >= rest), None)
+                second = next((c for c, k in sorted(have.items(), key=lambda ck: -ck[1]) if c != rule.color and k >= rest), None)
                 blocks = [BlockRule(selector=part, color=rule.color)]
                 if second is not None:
                     blocks.append(BlockRule(selector=part.model_copy(update={"negate": True}), color=second))
                 name = part_words(part)
                 rest_words = f"the rest in {second}" if second else "the rest in any colour"
-                counts = f"{n} {rule.color} and {rest} {second} blocks" if second else \
-                    f"{n} {rule.color} blocks and {rest} of any colour"
-                return (_with_blocks(spec, [*others, *blocks]),
-                        f"{name} in {rule.color} and {rest_words} ({counts}) instead of all of it in {rule.color}")
+                counts = f"{n} {rule.color} and {rest} {second} blocks" if second else f"{n} {rule.color} blocks and {rest} of any colour"
+                return (
+                    _with_blocks(spec, [*others, *blocks]),
+                    f"{name} in {rule.color} and {rest_words} ({counts}) instead of all of it in {rule.color}",
+                )
+
             out.append(Relaxation(2, subject, "colour", mixed))
     for colour in sorted(have, key=lambda c: -have[c]):
         if colour == rule.color:
             continue
-        swapped = _with_blocks(spec, [b if i != index else b.model_copy(update={"color": colour})
-                                      for i, b in enumerate(spec.blocks)])
+        swapped = _with_blocks(spec, [b if i != index else b.model_copy(update={"color": colour}) for i, b in enumerate(spec.blocks)])
         out.append(Relaxation(2, subject, "colour", _given(swapped, f"{what} in {colour} instead of {rule.color}")))
     dropped = _with_blocks(spec, others)
     out.append(Relaxation(3, subject, "colour", _given(dropped, f"gives up {_quoted(rule.describe())}: blocks of any colour")))
@@ -290,48 +303,53 @@ def _rule(spec: MissionSpec, world: World, index: int) -> list[Relaxation]:
         return f"{_quoted(new.describe())} instead of {said}"
 
     if isinstance(rule, MaxBlocksRule):
+
         def loosen(probe: Probe) -> tuple[MissionSpec, str] | None:
             def with_n(n: int) -> MissionSpec:
                 return _replace_rule(spec, index, rule.model_copy(update={"max_blocks": n}))
-            n = _least(rule.max_blocks + 1, max(len(world.blocks), rule.max_blocks + 1),
-                       lambda k: probe.grounded(with_n(k)) is not None)
+
+            n = _least(rule.max_blocks + 1, max(len(world.blocks), rule.max_blocks + 1), lambda k: probe.grounded(with_n(k)) is not None)
             if n is None:
                 return None
             new = rule.model_copy(update={"max_blocks": n})
             return with_n(n), instead(new)
+
         out.append(Relaxation(1, subject, "limit", loosen))
     elif isinstance(rule, ShareRule):
         looser: list[ShareRule] = []
         if rule.strict:
             looser.append(rule.model_copy(update={"strict": False}))
-        looser += [rule.model_copy(update={"max_share": s, "strict": False}) for s in _SHARES
-                   if s > rule.max_share + 1e-9]
+        looser += [rule.model_copy(update={"max_share": s, "strict": False}) for s in _SHARES if s > rule.max_share + 1e-9]
         for new in looser:
             out.append(Relaxation(2, subject, "limit", _given(_replace_rule(spec, index, new), instead(new))))
     elif isinstance(rule, DeadlineRule):
+
         def later(probe: Probe) -> tuple[MissionSpec, str] | None:
             finish = probe.finish_s(_without_rule(spec, index), rule.selector)
             if finish is None:
                 return None
             new = rule.model_copy(update={"within_s": later_deadline(finish, rule.within_s)})
             return _replace_rule(spec, index, new), instead(new)
+
         out.append(Relaxation(1, subject, "deadline", later))
     elif isinstance(rule, SeparationRule) and rule.min_cells > 1:
+
         def closer(probe: Probe) -> tuple[MissionSpec, str] | None:
             def with_n(n: int) -> MissionSpec:
                 return _replace_rule(spec, index, rule.model_copy(update={"min_cells": n}))
+
             # the largest distance that plans: the least of the distances counted down from it
             k = _least(1, rule.min_cells - 1, lambda d: probe.plans(with_n(rule.min_cells - d)))
             if k is None:
                 return None
             new = rule.model_copy(update={"min_cells": rule.min_cells - k})
             return with_n(new.min_cells), instead(new)
+
         out.append(Relaxation(1, subject, "separation", closer))
     elif isinstance(rule, AssignRule) and rule.mode == "only" and rule.selector == ALL:
         mostly = MostRule(agent=rule.agent, agent_kind=rule.agent_kind)
         out.append(Relaxation(2, subject, "rule", _given(_replace_rule(spec, index, mostly), instead(mostly))))
-    if isinstance(rule, (AssignRule, OrderRule, SequenceRule, MaxBlocksRule, ShareRule, MostRule, DeadlineRule,
-                         SeparationRule)):
+    if isinstance(rule, (AssignRule, OrderRule, SequenceRule, MaxBlocksRule, ShareRule, MostRule, DeadlineRule, SeparationRule)):
         dropped = _without_rule(spec, index)
         out.append(Relaxation(3, subject, "rule", _given(dropped, f"gives up {said}")))
     return out

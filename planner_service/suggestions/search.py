@@ -43,9 +43,9 @@ __all__ = ["BUDGET_MARGIN_S", "MAX_ADDITIONS", "MAX_RELAXATIONS", "SUGGESTED_KIN
 
 MAX_RELAXATIONS = 3
 MAX_ADDITIONS = 3
-MAX_PAIRED = 4        # single changes whose relaxed spec is relaxed once more when none plans alone
+MAX_PAIRED = 4  # single changes whose relaxed spec is relaxed once more when none plans alone
 BUDGET_MARGIN_S = 1.0  # the search's budget beyond the mission's own time limit
-MIN_SOLVE_S = 0.05     # a solve with less time than this left is not started
+MIN_SOLVE_S = 0.05  # a solve with less time than this left is not started
 # The refusals that say the mission cannot be done in this world; not a mission not understood,
 # a question back, or a timeout.
 SUGGESTED_KINDS = ("infeasible", "invalid")
@@ -77,8 +77,7 @@ class _Probe:
         left = self.clock.left_s() * share
         if left < MIN_SOLVE_S:
             return None
-        return self.parameters.model_copy(update={"time_limit_s": min(self.parameters.time_limit_s, left),
-                                                  "wall_limit_s": None})
+        return self.parameters.model_copy(update={"time_limit_s": min(self.parameters.time_limit_s, left), "wall_limit_s": None})
 
     def grounded(self, spec: MissionSpec) -> Grounded | None:
         try:
@@ -112,8 +111,7 @@ class _Probe:
         return self._schedule(spec) is not None
 
 
-async def _offer(relaxation: Relaxation, made: tuple[MissionSpec, str], planner: Planner, probe: _Probe
-                 ) -> Suggestion | None:
+async def _offer(relaxation: Relaxation, made: tuple[MissionSpec, str], planner: Planner, probe: _Probe) -> Suggestion | None:
     """The relaxation as a suggestion, if its text reads back as its spec and plans."""
     spec, change = made
     text = mission_text(spec)
@@ -128,12 +126,10 @@ async def _offer(relaxation: Relaxation, made: tuple[MissionSpec, str], planner:
     if not reads_back(spec, read):
         return None
     schedule: Schedule = result.schedule
-    return Suggestion(change=change, mission=text, kind=relaxation.kind, spec=read, blocks=len(result.target_cells),
-                      makespan_s=schedule.makespan_s)
+    return Suggestion(change=change, mission=text, kind=relaxation.kind, spec=read, blocks=len(result.target_cells), makespan_s=schedule.makespan_s)
 
 
-async def _search(spec: MissionSpec, world: World, blamed: set[int] | None, planner: Planner, probe: _Probe
-                  ) -> list[Suggestion]:
+async def _search(spec: MissionSpec, world: World, blamed: set[int] | None, planner: Planner, probe: _Probe) -> list[Suggestion]:
     offered: list[Suggestion] = []
     subjects: set[str] = set()
     tried: list[tuple[Relaxation, tuple[MissionSpec, str]]] = []
@@ -154,8 +150,12 @@ async def _search(spec: MissionSpec, world: World, blamed: set[int] | None, plan
     if offered:
         return offered
     # No single change plans: each of the first few changes, and one more on top of it.
-    pairs = [(first.cost + second.cost, change, second) for first, (relaxed, change) in tried[:MAX_PAIRED]
-             for second in relaxations(relaxed, world, None) if second.subject != first.subject]
+    pairs = [
+        (first.cost + second.cost, change, second)
+        for first, (relaxed, change) in tried[:MAX_PAIRED]
+        for second in relaxations(relaxed, world, None)
+        if second.subject != first.subject
+    ]
     pairs.sort(key=lambda p: p[0])  # stable: among equals, the order of the first changes
     for _, change, second in pairs:
         if offered or probe.clock.left_s() < MIN_SOLVE_S:
@@ -169,8 +169,15 @@ async def _search(spec: MissionSpec, world: World, blamed: set[int] | None, plan
     return offered
 
 
-async def suggest(error: MissionError, world: World, planner: Planner, *, parameters: SolveParameters,
-                  table: TableState | None = None, budget_s: float | None = None) -> list[Suggestion]:
+async def suggest(
+    error: MissionError,
+    world: World,
+    planner: Planner,
+    *,
+    parameters: SolveParameters,
+    table: TableState | None = None,
+    budget_s: float | None = None,
+) -> list[Suggestion]:
     """What would let the refused mission be done, best first: the relaxations that plan (at most
     MAX_RELAXATIONS), then what the world lacks (at most MAX_ADDITIONS). [] for a refusal that is
     not about this world, or one with no spec (the mission was never read)."""

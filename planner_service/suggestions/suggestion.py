@@ -13,9 +13,18 @@ __all__ = ["Suggestion", "SuggestionKind"]
 
 SuggestionKind = Literal[
     # relaxations of the mission
-    "size", "place", "colour", "limit", "deadline", "separation", "team", "rule",
+    "size",
+    "place",
+    "colour",
+    "limit",
+    "deadline",
+    "separation",
+    "team",
+    "rule",
     # additions to the world
-    "blocks", "agent", "grid",
+    "blocks",
+    "agent",
+    "grid",
 ]
 
 

@@ -46,8 +46,12 @@ _ANCHORS = {
     "bottom_right": "in the bottom right corner",
 }
 _ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth")
-_SWEEPS = {"top_to_bottom": "from top to bottom", "bottom_to_top": "from bottom to top",
-           "left_to_right": "from left to right", "right_to_left": "from right to left"}
+_SWEEPS = {
+    "top_to_bottom": "from top to bottom",
+    "bottom_to_top": "from bottom to top",
+    "left_to_right": "from left to right",
+    "right_to_left": "from right to left",
+}
 # The objectives the grammar says in words (docs/grammar.md, "objective"); any other has none.
 _OBJECTIVES = {
     (1.0, 0.5, 0.0): "",
@@ -83,8 +87,7 @@ def _whole(selector: Selector) -> bool:
 
 def _rest_of(selector: Selector, before: Selector | None) -> bool:
     """Is `selector` everything but the part `before` names: what 'the rest' after it means?"""
-    return selector.negate and before is not None and not before.negate and \
-        selector.model_copy(update={"negate": False}) == before
+    return selector.negate and before is not None and not before.negate and selector.model_copy(update={"negate": False}) == before
 
 
 def place_words(goal: GlyphGoal) -> str:
