@@ -132,10 +132,10 @@ def main(argv: list[str] | None = None) -> int:
         "summary": summary,
         "cases": rows,
     }
-    path = results_dir(args.save) / "suggestions.json"
-    path.write_text(json.dumps(out, indent=1) + "\n")
+    folder = results_dir(args.save)
+    (folder / "suggestions.json").write_text(json.dumps(out, indent=1) + "\n")
     print(json.dumps(summary, indent=1))
-    print(f"written to {path}")
+    print(f"figures written to {folder}/" + ("" if args.save else " (--save writes them to bench/results/)"))
     return 1 if summary["without_suggestion"] or summary["missions_not_planning"] else 0
 
 
