@@ -363,8 +363,19 @@ class BusObserver:
                 continue
         return [r for r in out if isinstance(r, dict)]
 
-    def publish(self, key: str, payload: dict) -> None:
-        self.session.put(key, json.dumps(payload))
+    def publish(self, key: str, payload: dict, *, heard_within_s: float = 0.0) -> bool:
+        """Put `payload` on `key`. With `heard_within_s`, first wait (that long at most) until a
+        subscriber matches the key: a put nobody matches is lost, as while the clients of a restarted
+        router reconnect one by one. True if a subscriber matched it."""
+        publisher = self.session.declare_publisher(key)
+        try:
+            deadline = time.monotonic() + heard_within_s
+            while not (matched := publisher.matching_status.matching) and time.monotonic() < deadline:
+                time.sleep(0.02)
+            publisher.put(json.dumps(payload))
+            return matched
+        finally:
+            publisher.undeclare()
 
     def connected(self) -> bool:
         try:

@@ -14,9 +14,10 @@ import time
 from bench.soak import Service, agent_runs, free_port, observe, sim_fault
 
 
-def _drop_each_arm(observer, arms) -> None:
+def _drop_each_arm(observer, arms, heard_within_s: float = 0.0) -> None:
     for arm in arms:
-        observer.publish(f"tessera/sim/faults/{arm}", sim_fault(arm))
+        heard = observer.publish(f"tessera/sim/faults/{arm}", sim_fault(arm), heard_within_s=heard_within_s)
+        assert heard or not heard_within_s, f"{arm}'s worker never came back to the router"
 
 
 def test_revisions_go_on_counting_across_a_restart(tmp_path):
@@ -44,14 +45,17 @@ def test_revisions_go_on_counting_across_a_restart(tmp_path):
             time.sleep(0.02)
         assert [r for r, _ in heard] == [1, 2], heard
         service.kill9()
+        deadline = time.monotonic() + 10
+        while observer.connected():  # the router went with the service: the observer notices first
+            assert time.monotonic() < deadline, "the observer still sees the killed service's router"
+            time.sleep(0.02)
         service.start()
+        # Each drop goes out as soon as its arm's worker (and the observer) are back on the new router,
+        # while the restarted service is still waiting for its team: it strikes the arm's first grasp
+        # after the restart. Sent later, it could come after an arm's last grasp (no third repair);
+        # sent before they are back, it would reach nobody.
+        _drop_each_arm(observer, arms, heard_within_s=60)
         assert service.wait_ready()
-        # The observer's session reconnects to the new router by itself, maybe after the agents: a
-        # fault it published before would reach nobody. Its query of the layout answers once it is back.
-        deadline = time.monotonic() + 30
-        while observer.fetch_layout(timeout_s=1) is None:
-            assert time.monotonic() < deadline, "the observer never reconnected to the restarted service"
-        _drop_each_arm(observer, arms)
         view = service.wait_end(mission, 120)
         time.sleep(0.5)  # the last plan_update reaches the observer
         runs = agent_runs(observer, mission)  # what each agent says it did, asked before the workers stop
