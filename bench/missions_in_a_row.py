@@ -2,8 +2,8 @@
 `tessera serve --spawn-workers` (real worker processes with MuJoCo scenes, its own router on
 loopback, workers at speed 4: plan seconds are wall seconds x 4).
 
-Each mission is checked as tests/test_service_e2e.py checks the first two of them (the L, then the
-T on the L's table): its plan is made for the table the last one left (the blocks already on its
+Each mission is checked as tests/test_service_e2e.py checks its two (a small L, then a small T on
+the L's table): its plan is made for the table the last one left (the blocks already on its
 cells kept, the others cleared first, and the reply says so), it executes to done and verified
 through its SSE stream with no rule broken on the trace and no repair for a changed cell, GET
 /v1/world's table is then its target, and the actual makespan is within 25% of the promise. Here

@@ -198,8 +198,8 @@ def assert_stored_poses_possible(db) -> dict:
 
 def test_poses_no_table_can_hold_are_refused_counted_and_never_stored_with_or_without_a_mission(tmp_path):
     db, zport = tmp_path / "tessera.db", free_port()
-    # Paced agents (plan seconds 8 times faster than wall seconds): a mission lasts about 3.5 s, long
-    # enough to publish the bad poses while it executes.
+    # Paced agents (plan seconds 8 times faster than wall seconds) and small glyphs (7 blocks): a
+    # mission lasts about 2 s, long enough to publish the bad poses while it executes.
     with serving(db, zport, worker_speed=8.0) as base, team(zport, speed=8.0), observer(zport) as put:
         wait_for_team(base)
         before = httpx.get(f"{base}/v1/world", timeout=10).json()["table"]
@@ -207,7 +207,7 @@ def test_poses_no_table_can_hold_are_refused_counted_and_never_stored_with_or_wi
         time.sleep(0.5)
         assert httpx.get(f"{base}/v1/world", timeout=10).json()["table"] == before, "nothing was taken"
         # During a mission: its dispatcher's side. It still ends done and verified.
-        first = plan_and_execute(base, during=lambda: publish_bad(put, "-during"))
+        first = plan_and_execute(base, "Build a small L", during=lambda: publish_bad(put, "-during"))
         assert first["status"] == "done", first["message"]
         assert first["message"].startswith("verified"), first["message"]
         refused = httpx.get(f"{base}/v1/agents", timeout=10).json()["refused_poses"]
@@ -217,7 +217,7 @@ def test_poses_no_table_can_hold_are_refused_counted_and_never_stored_with_or_wi
             assert refused[f"r1{tag}"] == {"below the table top": 1}
         assert refused["(unreadable)"] == {INVALID: 2}
         # The next mission plans on the table the first left, and is verified too.
-        second = plan_and_execute(base, "Build the letter T")
+        second = plan_and_execute(base, "Build a small T")
         assert second["status"] == "done" and second["message"].startswith("verified"), second["message"]
     stored = assert_stored_poses_possible(db)
     assert all(row.moved_by in ("r1", "h1") for row in stored.values()), "only the agents' own moves"

@@ -105,16 +105,17 @@ def actual_makespan_s(events, speed: float) -> float:
 
 
 def test_two_missions_from_the_chat_each_planned_for_the_table_the_last_one_left(tmp_path):
-    """One world, one clock: missions in a row through /v1/chat on the same spawned workers, the L
-    and then the T on the L's table. Each reply's plan accounts for the blocks already on the table
-    (it keeps those on its cells and clears the others first, and says so), no execution starts with
-    a repair, and each actual makespan is within 25% of the promise (worker speed 4: plan seconds are
-    wall seconds x 4). A longer row (the digit 7 on the T's table, the L again), with the same checks
-    and its figures: `python -m bench missions_in_a_row`."""
+    """One world, one clock: missions in a row through /v1/chat on the same spawned workers, a small
+    L (7 blocks) and then a small T on the L's table (2 blocks kept, 5 cleared, 5 placed). Each reply's
+    plan accounts for the blocks already on the table (it keeps those on its cells and clears the
+    others first, and says so), no execution starts with a repair, and each actual makespan is within
+    25% of the promise (worker speed 4: plan seconds are wall seconds x 4). The full-size L, T, digit 7
+    and L again, one after another with the same checks, and their figures: `python -m bench
+    missions_in_a_row`."""
     with service(tmp_path) as (proc, base, port, zport):
         wait_ready(base)
         conversation, on_grid = None, set()
-        for text in ("Build the letter L within the grid", "Build the letter T"):
+        for text in ("Build a small L", "Build a small T"):
             r = httpx.post(f"{base}/v1/chat", json={"message": text, "conversation_id": conversation}, timeout=60).json()
             conversation, mission, plan = r["conversation_id"], r["mission_id"], r["plan"]
             target = set(map(tuple, plan["target_cells"]))
@@ -148,14 +149,14 @@ def progress(zport) -> dict[str, AgentProgress]:
 def test_kill_9_mid_run_then_restart_completes_without_repeating_work(tmp_path):
     port, zport = free_port(), free_port()
     db = tmp_path / "tessera.db"
-    # Workers at 4x: the kill still lands mid-run (3 of 11 done) with tasks under way, which finish
-    # while the service is down, as at 1x.
+    # Workers at 4x, the smallest L (7 blocks): the kill still lands mid-run (3 done) with tasks under
+    # way, which finish while the service is down, as the L's 11 at 1x did.
     first = start(db, port, zport, speed="4")
     base = f"http://127.0.0.1:{port}"
     second = None
     try:
         wait_ready(base)
-        mission = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter L within the grid"}, timeout=30).json()["mission_id"]
+        mission = httpx.post(f"{base}/v1/chat", json={"message": "Build a small L"}, timeout=30).json()["mission_id"]
         assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202
         deadline = time.monotonic() + 60
         while httpx.get(f"{base}/v1/missions/{mission}", timeout=5).json()["progress"]["done"] < 3:
@@ -176,7 +177,8 @@ def test_kill_9_mid_run_then_restart_completes_without_repeating_work(tmp_path):
         assert {t for t, e in task_events if e == "done"} == {a["task_id"] for a in view["schedule"]["assignments"]}
         reports = progress(zport)
         runs = [p.runs for r in reports.values() for p in r.finished if p.mission_id == mission]
-        assert len(runs) == 11 and set(runs) == {1}, f"no task was executed twice: runs {runs}, agents {sorted(reports)}"
+        assert len(runs) == len(view["schedule"]["assignments"]) and set(runs) == {1}, \
+            f"no task was executed twice: runs {runs}, agents {sorted(reports)}"
         blocks = [p.block_id for r in reports.values() for p in r.finished if p.mission_id == mission]
         assert len(blocks) == len(set(blocks)), "no block was placed twice"
         assert len({p.agent_id for p in reports.values()}) == 2

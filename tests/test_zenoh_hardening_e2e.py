@@ -34,7 +34,9 @@ from agents.protocol import AgentProgress, Keys, TaskCancel, TaskEvent, decode, 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
        "TESSERA_TIME_LIMIT_S": "5"}
 TESSERA = [sys.executable, "-m", "planner_service.cli"]
-MISSION = "Build the letter L within the grid"
+# The smallest L (7 blocks): work enough before and after each forgery, outage or quarantine, in
+# two thirds of the L's time.
+MISSION = "Build a small L"
 
 
 def free_port() -> int:
