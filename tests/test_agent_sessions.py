@@ -171,7 +171,7 @@ def test_a_restarted_service_does_not_spawn_an_agent_a_worker_is_reconnecting_as
         time.sleep(1)
         second = start(db, port, zport, speed="max")
         wait_ready(base)
-        mission = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter L"}, timeout=30).json()["mission_id"]
+        mission = httpx.post(f"{base}/v1/chat", json={"message": "Build a small L"}, timeout=30).json()["mission_id"]
         assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202
         view = wait_status(base, mission, timeout_s=150)
         assert view["status"] == "done", view["message"]

@@ -96,8 +96,9 @@ print(json.dumps({k: sorted(v) if isinstance(v, set) else v for k, v in seen.ite
 def test_an_independent_zenoh_client_sees_the_whole_run(tmp_path):
     """Written against docs/protocol.md only: raw zenoh, no Tessera imports."""
     endpoint = free_endpoint()
+    # A small L (7 blocks, both agents at work) at 4x: every kind of message, in two thirds of the L's time.
     code, demo_out, demo_err, seen_out, seen_err = run_beside(
-        [*TESSERA, "demo", "--speed", "4", "--out", str(tmp_path), "--zenoh-listen", endpoint, "--json"],
+        [*TESSERA, "demo", "Build a small L", "--speed", "4", "--out", str(tmp_path), "--zenoh-listen", endpoint, "--json"],
         OBSERVER, endpoint, "100", timeout=120, script_timeout=60)
     result = json.loads(demo_out)
     assert code == 0 and result["verified"], (result.get("message"), demo_err[-2000:])
