@@ -75,7 +75,9 @@ def test_under_a_users_file_an_agent_whose_claims_the_sensing_contradicts_is_qua
             assert Keys.block("b01", "r1") not in heard, "the router let h1 write r1's pose"
             assert Keys.block("b01", "h1") in heard, heard
 
-            mission, planned = start_mission(base)
+            # The whole L, not the small one of the other tests: with 7 cells, h1's claims name r1's
+            # first cells, and r1 (alone once h1 is quarantined) was seen failing one twice.
+            mission, planned = start_mission(base, "Build the letter L within the grid")
             wait_until(base, mission, lambda v: v["status"] == "executing", 30)
             given_h1 = {a["block_id"] for a in planned["schedule"]["assignments"] if a["agent_id"] == "h1"}
             cells = [a["cell"] for a in planned["schedule"]["assignments"]]

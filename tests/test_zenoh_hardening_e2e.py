@@ -34,8 +34,8 @@ from agents.protocol import AgentProgress, Keys, TaskCancel, TaskEvent, decode, 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
        "TESSERA_TIME_LIMIT_S": "5"}
 TESSERA = [sys.executable, "-m", "planner_service.cli"]
-# The smallest L (7 blocks): work enough before and after each forgery, outage or quarantine, in
-# two thirds of the L's time.
+# The smallest L (7 blocks): work enough before and after the forgeries or the outage, in two thirds
+# of the L's time.
 MISSION = "Build a small L"
 
 
@@ -106,8 +106,8 @@ def wait_ready(base: str, proc: subprocess.Popen, timeout_s: float = 90) -> None
     raise AssertionError("the service never became ready with r1 and h1")
 
 
-def start_mission(base: str) -> tuple[str, dict]:
-    plan = httpx.post(f"{base}/v1/chat", json={"message": MISSION}, timeout=60).json()
+def start_mission(base: str, text: str = MISSION) -> tuple[str, dict]:
+    plan = httpx.post(f"{base}/v1/chat", json={"message": text}, timeout=60).json()
     mission = plan["mission_id"]
     assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202
     return mission, httpx.get(f"{base}/v1/missions/{mission}", timeout=5).json()
