@@ -11,6 +11,9 @@ How each example runs is said here, per example line:
   service's own Store created, a problem file `tessera plan --json` wrote;
 - parsed only (`PARSED_ONLY`): an example that runs until it is stopped (a server, a router, a
   worker waiting for its tasks) is parsed by the real parser, and the reason is given;
+- run elsewhere (`RUN_ELSEWHERE`): a demo that another test runs with the same flags and `--json`,
+  asserting more of the run than its exit code, is parsed here (one demo run, not two); and a demo
+  example that is a case of test_demo_e2e.py has that file's assertions here (`DEMO_CHECKS`).
 - the local model (`--adapter local`): run with the real shipped model where the local-llm extra is
   installed (`make setup-llm`, as .ci/run does); where it is not, the command must refuse in words
   (exit 2) and name `make setup-llm`.
@@ -38,6 +41,7 @@ import pytest
 from conftest import ROOT
 from e2e import ENV, free_endpoint
 from llm_servers import GOOD_L, Answer, FakeServer
+from test_adapt_e2e import KILL_EXAMPLE
 
 from planner_service.cli import build_parser, main
 from planner_service.settings import Settings
@@ -70,6 +74,8 @@ PARSED_ONLY = {
     "tessera serve --spawn-workers": "a server: tests/test_service_e2e.py starts it",
     "tessera serve --spawn-workers --grid 12x8 --blocks 30 --robots 2": "a server, runs until stopped",
     "TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db": "a server, runs until stopped",
+    "PGPASSWORD=... tessera serve --db postgresql://tessera@db.example/tessera":
+        "a server, on a PostgreSQL server of the user's (tests/test_store_service.py serves on the test cluster)",
     "TESSERA_API_TOKEN_FILE=keys/tessera-api-token tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447 "
     "--zenoh-users keys/zenoh-planner-users": "a server, and the compose network's router",
     "tessera serve --host 0.0.0.0 --insecure": "a server open to the network (tests/test_exposure.py runs it)",
@@ -83,6 +89,14 @@ PARSED_ONLY = {
     '--zenoh-users secrets/zenoh-users': "a router, and a certificate of the user's",
     "tessera router --listen tcp/0.0.0.0:7447 --insecure":
         "a router open to the network (tests/test_exposure.py runs it on a held port)",
+    "tessera db copy --from var/tessera.db --to postgresql://tessera@db.example/tessera":
+        "a PostgreSQL server of the user's; tests/test_store_copy.py copies into the test cluster",
+}
+
+# Examples another test runs with the same flags and --json (its own --out, router port and solver
+# limit), to assert more of the run than its exit code: parsed here, run there.
+RUN_ELSEWHERE = {
+    KILL_EXAMPLE: "tests/test_adapt_e2e.py::test_killing_one_of_two_arms_after_three_tasks_still_ends_verified",
 }
 
 # Examples that need something from outside the repository, and what stands in for it.
@@ -98,6 +112,7 @@ FIXTURES = {
     "tessera eval --adapter ollama --llm-model llama3.1 --record cassettes/ --output results.json": "ollama server",
     "tessera eval --adapter replay --cassettes cassettes/ --case L-default --case H": "the cassettes recorded above",
     "tessera solve problem.json --time-limit 30 --json": "problem file",
+    "tessera db copy --from var/tessera.db --to var/backup.db --json": "service database",
     "tessera solve problem.json --time-limit 10 --fast": "problem file",
 }
 
@@ -154,6 +169,7 @@ class Runner:
 
     def __init__(self, folder: Path, capsys, monkeypatch):
         self.folder, self.capsys, self.monkeypatch = folder, capsys, monkeypatch
+        self.stdout = ""  # the last command's
         monkeypatch.chdir(folder)
 
     def run(self, line: str, *, expect: int = 0, env: dict[str, str] | None = None,
@@ -166,6 +182,7 @@ class Runner:
             assert code == expect, f"{line!r} ({argv}) exited {code}:\n{stdout[-2000:]}\n{stderr[-2000:]}"
             if out is not None:
                 (self.folder / out).write_text(stdout)
+            self.stdout = stdout
             said.append(stdout + stderr)
         return "\n".join(said)
 
@@ -183,6 +200,25 @@ class Runner:
         return code, captured.out, captured.err
 
 
+def _spelled_hi(runner: Runner) -> None:
+    out = json.loads(runner.stdout)
+    assert out["verified"] and len(out["final_cells"]) == 28, out.get("message")
+
+
+def _e_by_the_robot_alone(runner: Runner) -> None:
+    trace = json.loads((runner.folder / "out" / "e" / "trace.json").read_text())  # the run's trace (trace_monitor)
+    assert len(trace["target_cells"]) == 11
+    assert trace["steps"] and {step["agent_id"] for step in trace["steps"]} == {"r1"}, "only the robot works"
+
+
+# Demo examples that are also missions of test_demo_e2e.py: what that file asserted of its own run of
+# the same command is asserted here of the example's run (one demo, not two; exit 0 means verified).
+DEMO_CHECKS = {
+    'tessera demo "Spell HI" --grid 12x8 --blocks 30 --json': _spelled_hi,
+    'tessera demo "Build the letter E using only the robot" --speed max --out out/e': _e_by_the_robot_alone,
+}
+
+
 def parse_only(line: str) -> None:
     parser = build_parser(Settings())
     for _, argv, _ in commands(line):
@@ -195,11 +231,11 @@ def parse_only(line: str) -> None:
 def fixtures(folder: Path) -> Iterator[dict]:
     """What the FIXTURES examples need: fake LLM servers on loopback, a world file, a service's database
     and a problem file, made in `folder`."""
-    from planner_service.service.store import Store
+    from planner_service.service.store import SQLiteStore
 
     shutil.copy(FIXTURE_DIR / "my_lab.yaml", folder / "my_lab.yaml")
     (folder / "var").mkdir()
-    Store(folder / "var" / "tessera.db").close()  # what `tessera serve --db var/tessera.db` leaves
+    SQLiteStore(folder / "var" / "tessera.db").close()  # what `tessera serve --db var/tessera.db` leaves
     with FakeServer("openai", [Answer(f"```json\n{GOOD_L}\n```")]) as openai, \
             FakeServer("ollama", [Answer(GOOD_L)]) as ollama:
         yield {"openai": openai, "ollama": ollama}
@@ -207,7 +243,8 @@ def fixtures(folder: Path) -> Iterator[dict]:
 
 def test_every_example_is_accounted_for():
     shown = {line for lines in help_examples().values() for line in lines}
-    assert shown >= set(PARSED_ONLY) | set(FIXTURES), (set(PARSED_ONLY) | set(FIXTURES)) - shown
+    placed = set(PARSED_ONLY) | set(RUN_ELSEWHERE) | set(FIXTURES) | set(DEMO_CHECKS)
+    assert shown >= placed, placed - shown
     assert len(shown) >= 30  # every command has examples
 
 
@@ -218,7 +255,7 @@ def test_help_examples_run(command, tmp_path, capsys, monkeypatch):
     runner = Runner(tmp_path, capsys, monkeypatch)
     with fixtures(tmp_path) as servers:
         for line in help_examples()[command]:
-            if line in PARSED_ONLY:
+            if line in PARSED_ONLY or line in RUN_ELSEWHERE:
                 parse_only(line)
                 continue
             if "--adapter local" in line:
@@ -235,6 +272,8 @@ def test_help_examples_run(command, tmp_path, capsys, monkeypatch):
                 assert server.chat_requests, f"{line!r} never asked its server"
             if line == "tessera demo":  # what the mission was read as, as `tessera plan` shows it
                 assert "Understood: build the letter L" in said and "VERIFIED" in said
+            if line in DEMO_CHECKS:
+                DEMO_CHECKS[line](runner)
 
 
 def readme_blocks() -> list[tuple[int, list[str]]]:

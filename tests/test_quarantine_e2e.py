@@ -49,7 +49,8 @@ def test_under_a_users_file_an_agent_whose_claims_the_sensing_contradicts_is_qua
     users_file, passwords = make_users(tmp_path)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     zenoh = ["--zenoh-listen", endpoint, "--zenoh-users", str(users_file)]
-    with serving(tmp_path, zenoh, endpoint, speed="2") as (proc, base):
+    # Workers at 4x: the mission still outlasts the forged claims and h1's quarantine.
+    with serving(tmp_path, zenoh, endpoint, speed="4") as (proc, base):
         wait_ready(base, proc)
         (observer,) = observer_processes(endpoint)
         assert dict(zip(observer, observer[1:])).get("--zenoh-user") == "observer"
@@ -74,7 +75,9 @@ def test_under_a_users_file_an_agent_whose_claims_the_sensing_contradicts_is_qua
             assert Keys.block("b01", "r1") not in heard, "the router let h1 write r1's pose"
             assert Keys.block("b01", "h1") in heard, heard
 
-            mission, planned = start_mission(base)
+            # The whole L, not the small one of the other tests: with 7 cells, h1's claims name r1's
+            # first cells, and r1 (alone once h1 is quarantined) was seen failing one twice.
+            mission, planned = start_mission(base, "Build the letter L within the grid")
             wait_until(base, mission, lambda v: v["status"] == "executing", 30)
             given_h1 = {a["block_id"] for a in planned["schedule"]["assignments"] if a["agent_id"] == "h1"}
             cells = [a["cell"] for a in planned["schedule"]["assignments"]]

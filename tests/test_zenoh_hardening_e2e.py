@@ -34,7 +34,9 @@ from agents.protocol import AgentProgress, Keys, TaskCancel, TaskEvent, decode, 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
        "TESSERA_TIME_LIMIT_S": "5"}
 TESSERA = [sys.executable, "-m", "planner_service.cli"]
-MISSION = "Build the letter L within the grid"
+# The smallest L (7 blocks): work enough before and after the forgeries or the outage, in two thirds
+# of the L's time.
+MISSION = "Build a small L"
 
 
 def free_port() -> int:
@@ -104,8 +106,8 @@ def wait_ready(base: str, proc: subprocess.Popen, timeout_s: float = 90) -> None
     raise AssertionError("the service never became ready with r1 and h1")
 
 
-def start_mission(base: str) -> tuple[str, dict]:
-    plan = httpx.post(f"{base}/v1/chat", json={"message": MISSION}, timeout=60).json()
+def start_mission(base: str, text: str = MISSION) -> tuple[str, dict]:
+    plan = httpx.post(f"{base}/v1/chat", json={"message": text}, timeout=60).json()
     mission = plan["mission_id"]
     assert httpx.post(f"{base}/v1/missions/{mission}/execute", timeout=10).status_code == 202
     return mission, httpx.get(f"{base}/v1/missions/{mission}", timeout=5).json()
@@ -158,7 +160,8 @@ def test_with_zenoh_users_forged_events_and_cancels_change_nothing(tmp_path):
     users_file, passwords = make_users(tmp_path)
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     zenoh = ["--zenoh-listen", endpoint, "--zenoh-users", str(users_file)]
-    with serving(tmp_path, zenoh, endpoint, speed="2") as (proc, base):
+    # Workers at 4x: the mission still outlasts both rounds of forgeries (at its start, after 2 done).
+    with serving(tmp_path, zenoh, endpoint, speed="4") as (proc, base):
         wait_ready(base, proc)
         workers = worker_command_lines(endpoint)
         assert sorted(dict(zip(c, c[1:]))["--zenoh-user"] for c in workers) == ["h1", "r1"]
@@ -200,7 +203,8 @@ def test_a_3_s_router_outage_after_3_tasks_still_ends_done(tmp_path):
     router = start_router(endpoint, users_file)
     try:
         zenoh = ["--zenoh-connect", endpoint, "--zenoh-users", str(users_file)]
-        with serving(tmp_path, zenoh, endpoint, speed="1") as (proc, base):
+        # Workers at 4x: most of the mission is still to come when the router goes, as at 1x.
+        with serving(tmp_path, zenoh, endpoint, speed="4") as (proc, base):
             wait_ready(base, proc)
             mission, planned = start_mission(base)
             wait_until(base, mission, lambda v: v["progress"]["done"] >= 3 or v["status"] != "executing", 120)

@@ -2,7 +2,7 @@
 
 `parsers` holds every command's flags, help and examples (with `flags`, the ones they share); one
 module per command (`plan`, `interpret`, `solve`, `evaluate` for eval, `demo`, `worker`, `serve`,
-`stop_workers` for stop-workers, `router`, `protocol`) has `run(args, console) -> exit code` and is
+`stop_workers` for stop-workers, `agents`, `db`, `world`, `router`, `protocol`) has `run(args, console) -> exit code` and is
 imported only when its command runs, so that `--help` and a bad flag answer at once; `options`
 builds what the flags say (world, solver parameters, LLM settings), `session` the LLM adapter of
 one command, `output` the exit codes and the JSON printer.
@@ -13,10 +13,11 @@ Exit codes: 0 done; 2 the mission or input cannot be planned (the message says w
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import traceback
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 from .commands import COMMAND_HELP, DESCRIPTION, PLAN_EXAMPLES
 from .output import EXIT_BUG, EXIT_CANNOT, emit_json
@@ -68,9 +69,28 @@ def _names_no_command(argv: list[str]) -> bool:
 
 def _settings_error(exc: ValidationError, argv: list[str]) -> int:
     """A TESSERA_* variable that does not parse: say which, without a traceback."""
+    from planner_service.settings import Settings
+    from planner_service.store_location import masked
+
     prefix = "TESSERA_LLM_" if exc.title == "LLMSettings" else "TESSERA_"
+
+    def name(loc: tuple) -> str:
+        joined = "_".join(str(p) for p in loc).upper()
+        if not joined.startswith("TESSERA_"):
+            return prefix + joined
+        # A field with environment names of its own (TESSERA_DB, or TESSERA_DB_PATH): the one that is set.
+        given = {k.upper() for k in os.environ}
+        for field in Settings.model_fields.values():
+            choices = getattr(field.validation_alias, "choices", [])
+            if joined in choices:
+                return next((c for c in choices if isinstance(c, str) and c in given), joined)
+        return joined
+
+    def value(given: object) -> str:  # a database URL's password is never printed
+        return repr(masked(given) if isinstance(given, str) and "://" in given else given)
+
     message = "bad environment setting: " + "; ".join(
-        f"{prefix}{'_'.join(str(p) for p in e['loc']).upper()}={e.get('input')!r}: {e['msg']}" for e in exc.errors()[:3])
+        f"{name(e['loc'])}={value(e.get('input'))}: {e['msg']}" for e in exc.errors()[:3])
     if "--json" in argv:
         emit_json({"error": {"kind": "invalid", "message": message}})
     else:
@@ -93,7 +113,8 @@ def _json_usage_errors(parser: argparse.ArgumentParser) -> None:
 
 # The extra (pyproject.toml) that brings each optional module: a planner-only install has none.
 EXTRA_OF = {"mujoco": "sim", "PIL": "sim", "rerun": "record", "fastapi": "service", "uvicorn": "service",
-            "sse_starlette": "service", "pebble": "service", "fastapi_offline": "service", "llama_cpp": "local-llm"}
+            "sse_starlette": "service", "pebble": "service", "fastapi_offline": "service", "psycopg": "postgres",
+            "llama_cpp": "local-llm"}
 
 
 def _missing_extra(exc: BaseException) -> str | None:
@@ -135,6 +156,11 @@ def _report(exc: BaseException, as_json: bool, console: Console) -> int:
         else:
             label = "Question" if exc.kind == "clarification" else "Cannot plan"
             console.print(f"[bold]{label}:[/bold] {escape(exc.message)}")
+            if isinstance(exc, MissionError) and exc.suggestions:
+                from planner_service.render import suggestions_view
+
+                console.print("[bold]Suggestions:[/bold]")
+                console.print(suggestions_view(exc.suggestions))
         return EXIT_CANNOT
     if isinstance(exc, TesseraError):
         if as_json:
@@ -153,8 +179,44 @@ def _report(exc: BaseException, as_json: bool, console: Console) -> int:
     return EXIT_BUG
 
 
+def _console() -> Console:
+    from rich.console import Console
+
+    # Piped output gets a fixed, roomy width instead of the 80 columns rich assumes.
+    return Console(highlight=False, width=None if sys.stdout.isatty() else 110)
+
+
+class _ConsoleOnFirstUse:
+    """Stands for the command's console; the first attribute read makes it (`_console`)."""
+
+    def __init__(self) -> None:
+        self._made: Console | None = None
+
+    def __getattr__(self, name: str) -> Any:
+        if self._made is None:
+            self._made = _console()
+        return getattr(self._made, name)
+
+
 def main(argv: list[str] | None = None) -> int:
-    argv_list = sys.argv[1:] if argv is None else list(argv)
+    if argv is not None:  # called in-process (tests, bench): the garbage collector is the caller's business
+        return _main(list(argv), own_process=False)
+    # A process of its own (the `tessera` script, `python -m planner_service.cli`). Start-up makes
+    # some 60,000 objects that live until the exit (modules, classes, pydantic's schemas), and the
+    # cyclic garbage collector kept walking them: about 0.05 s of collections while the modules
+    # load, and 0.15-0.2 s at the exit, where Python's finalization collects the whole heap several
+    # times over (`tessera plan --json`, bench/startup.py). So no collection during start-up, what
+    # it made is frozen (never walked again) before the command runs, and the heap left at the
+    # exit is frozen too: the exit handlers still run and objects are still freed as their counts
+    # drop; only reference cycles still standing at the exit are left to the operating system.
+    gc.disable()
+    try:
+        return _main(sys.argv[1:], own_process=True)
+    finally:
+        gc.freeze()
+
+
+def _main(argv_list: list[str], own_process: bool) -> int:
     # Nothing here multiplies matrices big enough for BLAS threads, and OpenBLAS starting one per core
     # when numpy loads (OR-Tools' cp_model imports it) cost 60-80 ms of every plan's start. A value
     # the user set stands; spawned workers inherit it (their MuJoCo math is small too).
@@ -176,15 +238,17 @@ def main(argv: list[str] | None = None) -> int:
     if "--json" in argv_list:
         _json_usage_errors(parser)
     args = parser.parse_args(argv_list)
-    # Only now, with the flags read, the presentation and the command itself.
-    from rich.console import Console
-
-    # Piped output gets a fixed, roomy width instead of the 80 columns rich assumes.
-    console = Console(highlight=False, width=None if sys.stdout.isatty() else 110)
+    # Only now, with the flags read, the presentation and the command itself. With --json the
+    # command prints its JSON with emit_json and the console at most for a note, so rich (20 ms of
+    # `tessera plan --json`'s start) is imported only if that note comes.
     as_json = getattr(args, "json", False)
+    console = cast("Console", _ConsoleOnFirstUse()) if as_json else _console()
     try:
         # __import__ (not importlib.import_module) so that `python -X importtime` lists the command.
         command = __import__(f"{__name__}.{args.command_module}", fromlist=["run"])
+        if own_process:
+            gc.freeze()  # start-up is over (see main)
+            gc.enable()
         return command.run(args, console)
     except KeyboardInterrupt:
         return 130

@@ -29,6 +29,7 @@ from planner_service.execution.planner_bus import open_planner_bus, worker_passw
 from planner_service.execution.world_layout import layout_server
 from planner_service.interpret.llm import make_model
 from planner_service.settings import Settings
+from planner_service.suggestions.search import BUDGET_MARGIN_S as SUGGESTIONS_MARGIN_S
 
 from . import openai_api
 from .chat import ChatService
@@ -40,7 +41,7 @@ from .missions import MissionManager
 from .offload import Offload
 from .routes import agents, chat, console, docs, health, missions
 from .routes import world as world_routes
-from .store import Store
+from .store import Store, open_store
 from .worker_pool import OBSERVER, running_worker, spawn_observer, spawn_workers, stop_workers
 
 __all__ = ["Running", "create_app"]
@@ -64,8 +65,8 @@ class Running:
 
 
 def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
-    restarted = settings.db_path.exists()  # a previous run's workers may be reconnecting
-    store = Store(settings.db_path, exclusive=True)  # one service per database: a second refuses
+    store = open_store(settings.store_location(), exclusive=True)  # one service per database: a second refuses
+    restarted = not store.fresh  # a previous run's workers may be reconnecting
     the_world = world or (load_world(settings.world_file) if settings.world_file else default_world())
     endpoint = settings.zenoh_connect or settings.zenoh_listen or DEFAULT_ROUTER
     the_bus, users, observer_password = bus, None, None
@@ -85,8 +86,10 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
         raise
     parameters = cp.SolveParameters(time_limit_s=settings.time_limit_s, workers=settings.workers, seed=settings.seed)
     offload = Offload(settings.offload_workers)
-    # Reading, then CP-SAT within its own limit, then a margin for moving the plan between processes.
-    plan_budget_s = settings.read_budget_s + settings.time_limit_s + 2.0
+    # Reading, then CP-SAT within its own limit, then, for a mission this world cannot do, the search
+    # for suggestions (the time limit plus its margin, suggestions/search.py), then a margin for
+    # moving the plan between processes.
+    plan_budget_s = settings.read_budget_s + 2 * settings.time_limit_s + SUGGESTIONS_MARGIN_S + 2.0
     manager = MissionManager(store, the_bus, the_world, model_factory=lambda: make_model(settings.adapter, settings.llm),
                              parameters=parameters, offload=offload, plan_budget_s=plan_budget_s,
                              speed=settings.worker_speed, max_repairs=settings.llm.max_repairs,
@@ -104,7 +107,7 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
         # gets a process while a worker process of ours runs for it, and, on a restart, none before
         # the grace period has passed without it (clients reconnect about 1.5 s after a router comes
         # back). A second session that still claims an agent is refused (execution/sessions.py).
-        logs = settings.db_path.parent / "worker-logs"
+        logs = settings.store_state_dir() / "worker-logs"
         candidates = [a for a in the_world.agents if running_worker(endpoint, a.id) is None]
         if restarted and candidates:
             _wait_for(lambda: all(a.id in manager.alive() for a in candidates), settings.spawn_grace_s)
@@ -135,7 +138,7 @@ def _reachable(endpoint: str) -> str:
 def _report(running: Running, settings: Settings) -> None:
     """Where the service listens, on start: the first thing an operator needs."""
     base = f"http://{settings.host}:{settings.port}"
-    log.info("HTTP on %s: console %s/, API docs %s/docs; database %s", base, base, base, settings.db_path)
+    log.info("HTTP on %s: console %s/, API docs %s/docs; database %s", base, base, base, settings.store_location())
     how = "connected to the router at" if settings.zenoh_connect else "Zenoh router listening on"
     log.info("%s %s; world: %s", how, running.zenoh, running.world.describe())
     for part in what_is_open(settings, api_token(settings)):  # served open on purpose (--insecure): said loudly
@@ -147,7 +150,14 @@ def _report_workers(spawned: dict[str, Popen], survivors: dict[str, int | None],
         log.info("spawned worker %s (pid %d), log %s", agent, proc.pid, logs / f"{agent}.log")
     for agent, pid in survivors.items():
         log.info("worker %s %s", agent, f"already running (pid {pid})" if pid else "already connected")
-    log.info("stop this service's workers with: tessera stop-workers --db %s", settings.db_path)
+    log.info("stop this service's workers with: tessera stop-workers %s", _stop_workers_flags(settings))
+
+
+def _stop_workers_flags(settings: Settings) -> str:
+    """The flags that find this service's pool again: a URL with its password masked works as it is
+    printed, since the pool's folder is named after the server and the database only."""
+    flags = f"--db {settings.store_location()}"
+    return flags + (f" --state-dir {settings.state_dir}" if settings.state_dir is not None else "")
 
 
 def create_app(settings: Settings | None = None, *, bus: Bus | None = None, world: World | None = None) -> FastAPI:

@@ -278,6 +278,11 @@ def _everyone(words: list[Word], i: int) -> bool:
     """'all of them work on it', 'all of you should help': the agents, each taking part, not every part of the
     glyph (a verb of doing or a modal follows; 'place all of them' has the parts after its verb)."""
     norms = [w.norm for w in words[i:i + 3]]
+    before = words[i - 1].norm if i > 0 else ""
+    if norms[:1] in (["all"], ["both"]) and (before in ("you", "them", "us") or before.endswith(" you")) \
+            and i + 1 < len(words):
+        after = words[i + 1]  # "you all help", "can you both work on it": the agents addressed, each taking part
+        return after.concept in (C.MODAL, C.DO, C.BUILD, C.HELP, C.JOIN) or after.norm.split(" ")[0] in WORK_VERBS
     if norms[:1] == ["all of them"]:
         end = i + 1  # (one phrase in the lexicon)
     elif norms[:2] == ["all", "of"] and len(norms) == 3 and norms[2] in ("them", "you", "us"):
@@ -288,6 +293,27 @@ def _everyone(words: list[Word], i: int) -> bool:
         return False
     after = words[end]
     return after.concept in (C.MODAL, C.DO, C.BUILD, C.HELP, C.JOIN) or after.norm.split(" ")[0] in WORK_VERBS
+
+
+_LINE_NOUNS = ("bar", "row", "column", "stem", "side")  # what a place or a way said after it describes
+
+
+def _said_after(words: list[Word], j: int, part: Part) -> int:
+    """How many words at j say where or which way the part lies, said after its noun as some languages do: 'the
+    line vertical', 'the bar horizontal' (a way), 'the line of the bottom', 'the row of the top' (a place, 'of the'
+    and a side that is not the start of another part nor of the grid's place); 0: none."""
+    if part.head not in _LINE_NOUNS or part.pos or part.orient or part.corner or part.cross:
+        return 0
+    if _is(words, j, C.ORIENT) and not _is(words, j + 1, C.PART):
+        part.orient = words[j].value  # "the line vertical"
+        return 1
+    if not (_is(words, j, C.OF) and _is(words, j + 1, C.DET) and _is(words, j + 2, C.POS)):
+        return 0
+    k = j + 3
+    if _is(words, k, C.PART) or _is(words, k, C.POS) or _of_surface(words, k) or _is(words, k, C.OF):
+        return 0  # "the bar of the top row", "the line of the top of the grid": another part, a place on the grid
+    part.pos.append(words[j + 2].value)  # "the line of the bottom": the bottom line
+    return 3
 
 
 def _part(words: list[Word], i: int, goal_text: str | None) -> tuple[Part, int] | None:
@@ -308,6 +334,10 @@ def _part(words: list[Word], i: int, goal_text: str | None) -> tuple[Part, int] 
     while part.words and part.words[-1].concept is C.DET:
         part.words.pop()
         j -= 1
+    after = _said_after(words, j, part)
+    if after:  # "the line vertical", "the line of the bottom": the place or the way said after the noun
+        part.words += words[j:j + after]
+        j += after
     if part.words and _one_of(part, part.words[0]):
         part.count = 1  # "a corner": one of them, which?
     tail = _glyph_tail(words, j, goal_text)

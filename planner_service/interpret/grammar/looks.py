@@ -191,7 +191,7 @@ def _tail(items: list[Item], i: int) -> list[Item]:
       Example("Build a T at scale 2", ("build the letter T", "at scale 2")),
       Example("Build a T in the 3x5 font", ("build the letter T", "in the 3x5 font")),
       Example("Build an L as big as possible", ("build the letter L",)),
-      priority=130, needs=(C.SMALL, C.BIG, C.TALL, C.FONT, C.SCALE, C.TIMES))
+      priority=130, needs=(C.SMALL, C.BIG, C.TALL, C.FONT, C.SCALE, C.TIMES, Count))
 def size(clause: Clause, r: Reading) -> None:
     items = clause.items
     for i, item in enumerate(items):
@@ -229,6 +229,26 @@ def size(clause: Clause, r: Reading) -> None:
         elif isinstance(item, Count) and not item.used and item.noun in ("blocks", "cells", None) and i + 1 < len(items) \
                 and is_(items[i + 1], C.TALL) and items[i + 1].norm in ("tall", "high", "height"):
             _height(r, item, items[i + 1])
+        elif isinstance(item, Count) and not item.used and item.noun is None and (said := _times_the_size(items, i)):
+            # "three times the size", "four times as big": the scale, as 'twice as big' is
+            if r.number(item.value, "scale", r.source(item)):
+                r.size["scale"] = int(item.value)
+            r.claim(item, *said)
+
+
+def _times_the_size(items: list[Item], i: int) -> list[Item]:
+    """The words after a count at i that make it a factor of the size ('times the size', 'times as big', 'times
+    bigger'); [] when none."""
+    said = items[i + 1:i + 4]
+    if not said or not is_(said[0], C.UNKNOWN, C.FILLER) or said[0].norm != "times":
+        return []
+    nxt = said[1] if len(said) > 1 else None
+    if is_(nxt, C.BIG, C.TALL):
+        return said[:2]  # "three times bigger"
+    if is_(nxt, C.STOP, C.DET) and nxt.norm in ("as", "the") and len(said) > 2 and (
+            is_(said[2], C.BIG, C.TALL, C.SCALE) or isinstance(said[2], Word) and said[2].norm in ("size", "height")):
+        return said[:3]  # "three times as big", "four times the size"
+    return []
 
 
 def _height(r: Reading, count: Count, *items: Item) -> None:
@@ -280,7 +300,7 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("Build an E anywhere except in the top left corner", ("build the letter E", "centred")),
       Example("letter: H; where: bottom", ("build the letter H", "anchored bottom")),
       Example("F / left / robot only", ("build the letter F", "anchored left", "only the robot places blocks")),
-      Example("glyph: T\nanchor: bottom right", ("build the letter T", "anchored bottom right"), ignored=("glyph", "anchor")),
+      Example("glyph: T\nanchor: bottom right", ("build the letter T", "anchored bottom right"), ignored=("anchor",)),
       Example("Build the letter L in the corner left of down", ("build the letter L", "anchored bottom left")),
       priority=140, needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
@@ -312,6 +332,33 @@ def anchor(clause: Clause, r: Reading) -> None:
             else:
                 r.size["anchor"] = item.anchor
             r.claim(item)
+
+
+ON_GRID = "on the grid, where the glyph always is"
+_BLOCKS_BEFORE = ("blocks", "block", "bricks", "cubes", "pieces", "tiles", "out of blocks", "with blocks",
+                  "with the blocks", "using blocks", "using the blocks")
+
+
+@rule("on-grid", "size", "within the grid, on the table, inside the board, somewhere on the grid",
+      "the glyph is always built on the grid: understood, and said so (read as on the grid), with no rule; said of the "
+      "blocks ('out of blocks on the table') it is where they are, ignored and listed",
+      Example("Build the letter L within the grid", ("build the letter L",), ignored=(),
+              read_as={"within the grid": ON_GRID}),
+      Example("Build a T somewhere on the board", ("build the letter T",), ignored=(),
+              read_as={"somewhere on the board": ON_GRID}),
+      Example("Please build an H out of blocks on the table, thanks", ("build the letter H",),
+              ignored=("Please", "out of blocks on the table", "thanks")),
+      priority=145, needs=(C.FILLER,))
+def on_grid(clause: Clause, r: Reading) -> None:
+    items = clause.items
+    for i, item in enumerate(items):
+        if is_(item, C.FILLER) and item.value == "on_grid":
+            before = next((x for x in reversed(items[:i]) if not (isinstance(x, Word) and x.is_mark)), None)
+            if isinstance(before, Word) and before.norm in _BLOCKS_BEFORE \
+                    or isinstance(before, Part) and before.head == "cell":
+                continue  # "out of blocks on the table": where the blocks are
+            r.claim(item)
+            r.said_as[item.text] = ON_GRID
 
 
 def _placed_part(items: list[Item], i: int) -> list[Item]:
@@ -491,7 +538,8 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
 
 def _after_them(items: list[Item], k: int) -> bool:
     """'them both', 'you all': the quantifier after the pronoun for the agents."""
-    return k > 0 and is_(items[k - 1], C.PRON) and items[k - 1].norm in ("them", "you", "us")
+    return k > 0 and (is_(items[k - 1], C.PRON) and items[k - 1].norm in ("them", "you", "us")
+                      or is_(items[k - 1], C.FILLER) and items[k - 1].norm.endswith(" you"))  # ("can you all help")
 
 
 def _team_noun(items: list[Item], k: int) -> bool:
@@ -508,10 +556,34 @@ def _with_both(r: Reading, items: list[Item]) -> None:
                 and not a.used and not b.used and a.kind and b.kind and a.kind != b.kind):
             continue
         after = items[k + 3] if k + 3 < len(items) else None
-        if after is None or isinstance(after, Word) and (after.is_mark or after.concept in (C.FILLER, C.STOP)):
+        working = _working(items, k + 3)
+        if after is None or isinstance(after, Word) and (after.is_mark or after.concept in (C.FILLER, C.STOP)) \
+                or working:
+            # "using both the person and the robot", "with both the person and the robot placing blocks"
             r.objective["balance"] = 1.0
-            r.claim(items[k - 1 - len(both)], *both, a, joint, b)  # "using both the person and the robot"
+            r.claim(items[k - 1 - len(both)], *both, a, joint, b, *working)
         return
+
+
+def _working(items: list[Item], k: int) -> list[Item]:
+    """'placing blocks', 'working on it', 'helping', 'building the O': a verb of the work in -ing after the agents
+    named as the goal's company, with nothing more said of what each does; the words, or [] when other words follow
+    (a part, a count: "with the robot placing the corners" is an assignment)."""
+    verb = items[k] if k < len(items) else None
+    if not (isinstance(verb, Word) and not verb.used and verb.norm.split(" ")[0].endswith("ing")
+            and (verb.concept in (C.DO, C.BUILD, C.HELP, C.JOIN, C.USE) or verb.norm.split(" ")[0] in WORK_VERBS)):
+        return []
+    said = [verb]
+    for x in items[k + 1:k + 4]:
+        if isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP)):
+            break
+        if isinstance(x, Part) and x.head == "cell" and not x.named_beyond_cells or isinstance(x, GlyphRef) \
+                or isinstance(x, Word) and (x.concept in (C.PRON, C.DET, C.PREP) and x.norm in ("it", "on", "the", "them")
+                                            or x.used):
+            said.append(x)
+            continue
+        return []  # "placing the corners", "placing at most 3": who does what, another rule
+    return [x for x in said if not (isinstance(x, Word) and x.used)]
 
 
 def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:

@@ -19,7 +19,9 @@ from .lexicon import (
     CHANGE_VERBS,
     CONTRACTIONS,
     DRAWING_STYLES,
+    GOAL_LABELS,
     GOES_TO_SIGNS,
+    KIN_NOUNS,
     LETTER_NAMES,
     LOOKALIKES,
     MACHINE_ADJECTIVES,
@@ -27,6 +29,7 @@ from .lexicon import (
     OTHER_MACHINES,
     PHRASES,
     PLACE_LABELS,
+    SIGN_OFFS,
     TITLES,
     UP_DOWN,
     C,
@@ -55,8 +58,10 @@ _PLACE_PREPS = frozenset({"at", "in", "on", "against", "along", "by", "next", "i
 _WRITING_FROM = frozenset({"on", "from", "because", "regarding", "about", "as", "with"})  # a letter's opening
 # A line that opens with a capitalised word starts a statement of its own ("Dr. Okafor\nSent from my phone"); not a
 # lone capital, which may be the glyph ("build the letter\nL").
-_NEW_LINE_STATEMENT = re.compile(r"[ \t]*[A-Z][a-z]+\b")
-_LABEL_LINE = re.compile(r"^[ \t]*[^\W\d_][\w '-]{0,24}:", re.MULTILINE)  # "glyph: T", "human max: 3"
+# (after the marks a chat's markdown opens a line with: "**Human max:** 3", "- Glyph: T", "## Goal")
+_LINE_OPENING = r"[ \t]*(?:[*_#>~`-]+[ \t]*)?"
+_NEW_LINE_STATEMENT = re.compile(_LINE_OPENING + r"[A-Z][a-z]+\b")
+_LABEL_LINE = re.compile(r"^" + _LINE_OPENING + r"[^\W\d_][\w '-]{0,24}:", re.MULTILINE)  # "glyph: T", "human max: 3"
 
 
 def _label_breaks(text: str) -> list[int]:
@@ -377,6 +382,9 @@ def tokenise(text: str) -> list[Word]:
                                                                           and out[i + 2].norm == "to")
                 or out[i + 1].concept is C.CENTRED):
             w.concept = C.FILLER  # "right at the top", "right in the middle": exactly there, not the right side
+        elif w.concept is C.UNKNOWN and w.norm in GOAL_LABELS and (i == 0 or out[i - 1].is_mark) \
+                and i + 1 < len(out) and out[i + 1].norm == ":":
+            w.concept = C.FILLER  # "Goal: ...", "Target: ...": a form's label for what to build (goal.py claims it)
         elif w.norm in ("right", "alright", "okay", "ok") and (i == 0 or out[i - 1].is_mark) and i + 1 < len(out) \
                 and (out[i + 1].is_mark or out[i + 1].norm in ("then", "so", "let's", "lets")) \
                 and not (i > 1 and out[i - 1].norm == ":" and out[i - 2].norm in PLACE_LABELS):  # "where: right"
@@ -401,6 +409,9 @@ def tokenise(text: str) -> list[Word]:
                 and out[i - 1].kind == "word" and not out[i - 1].is_letter and out[i - 1].read_as is None \
                 and out[i - 2].concept is C.DET and out[i - 1].norm not in MACHINE_ADJECTIVES:
             w.concept, w.value = C.FILLER, None  # "the coffee machine is broken": another machine, not the arm
+        elif w.norm in ("year", "years") and i > 0 and out[i - 1].concept is C.DET and i + 1 < len(out) \
+                and out[i + 1].kind == "number" and isinstance(out[i + 1].value, int) and out[i + 1].value >= 0:
+            w.concept = C.DIGIT  # "Build the year 2024": the number named as a year, drawn as its digits
         elif w.is_mark and w.text in GOES_TO_SIGNS and 0 < i < len(out) - 1:
             out[i] = _sign_between(out, i)  # "corners → human", "bottom row = person", "limit human=3"
         elif w.norm in UP_DOWN and w.concept is C.STOP and i + 1 < len(out) and out[i + 1].concept is C.PART \
@@ -420,7 +431,40 @@ def tokenise(text: str) -> list[Word]:
             _read_as(w, meant)  # "only use blu blocks", "a T in blu"
     out = _up_and_down_as_places(out)
     _glyph_kind_said(out)
+    _names_of_people(out)
     return out
+
+
+_NAME_CONCEPTS = (C.UNKNOWN, C.FILLER, C.LIMIT)  # what a capitalised name may also be ('Max', 'Will', 'Grace')
+
+
+def _a_name(w: Word) -> bool:
+    return w.kind == "word" and len(w.text) > 1 and w.text[:1].isupper() and not w.upper and not w.is_letter \
+        and w.concept in _NAME_CONCEPTS and w.said is None
+
+
+def _names_of_people(words: list[Word]) -> None:
+    """A capitalised name right after a noun for someone of a story ('my son Max is 7', 'our dog Rex'), and the name
+    that signs a message off ('Thanks, Leo', 'Cheers,\nMax'): a person of the story, never a word of the lexicon
+    ('Max' is no limit there) nor a request (lexicon KIN_NOUNS, SIGN_OFFS)."""
+    for i, w in enumerate(words):
+        if i > 0 and words[i - 1].norm in KIN_NOUNS and _a_name(w):
+            w.concept, w.value = C.UNKNOWN, None  # "my son Max": a name
+    last = len(words) - 1
+    while last >= 0 and words[last].is_mark:
+        last -= 1
+    first = last
+    while first > 0 and first > last - 2 and _a_name(words[first - 1]):
+        first -= 1  # "Thanks, Leo Martins"
+    if last < 0 or not _a_name(words[last]) or first < 2:
+        return
+    mark, signed = words[first - 1], words[first - 2]
+    if mark.is_mark and mark.norm in (",", "\n", "-", "—") and not signed.is_mark \
+            and (signed.norm in SIGN_OFFS or signed.norm.split(" ")[-1] in SIGN_OFFS):
+        for w in words[first:last + 1]:
+            w.concept, w.value = C.FILLER, None  # the writer's name, which signs the message off
+        if signed.concept is C.UNKNOWN:
+            signed.concept = C.FILLER  # "Best, Anna"
 
 
 _SIDES = {"left": "x", "right": "x", "top": "y", "bottom": "y"}
