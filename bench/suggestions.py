@@ -38,7 +38,7 @@ from planner_service.suggestions import SUGGESTED_KINDS, reads_back
 ROOT = Path(__file__).resolve().parent.parent
 CORPORA = [DEFAULT_CORPUS, *sorted((ROOT / "bench" / "corpus").glob("*.jsonl"))]
 
-__all__ = ["CORPORA", "refused_cases", "sweep_case"]
+__all__ = ["CORPORA", "refused_cases", "summarise", "sweep", "sweep_case"]
 
 
 def refused_cases(corpora: list[Path] = CORPORA) -> list[tuple[str, Case]]:
@@ -75,7 +75,7 @@ async def sweep_case(case: Case, parameters: cp.SolveParameters) -> dict:
     return row
 
 
-def _summary(rows: list[dict]) -> dict:
+def summarise(rows: list[dict]) -> dict:
     scope = [r for r in rows if r["in_scope"]]
     counts = [len(r["suggestions"]) for r in scope]
     missions = [s for r in scope for s in r["suggestions"] if "mission" in s]
@@ -100,15 +100,32 @@ def _summary(rows: list[dict]) -> dict:
     }
 
 
-async def _sweep(cases: list[tuple[str, Case]], parameters: cp.SolveParameters) -> list[dict]:
-    rows = []
-    for corpus, case in cases:
-        row = await sweep_case(case, parameters)
-        rows.append({"corpus": corpus, **row})
+def _sweep_one(item: tuple[str, Case, cp.SolveParameters]) -> dict:
+    corpus, case, parameters = item
+    return {"corpus": corpus, **asyncio.run(sweep_case(case, parameters))}
+
+
+def sweep(cases: list[tuple[str, Case]], parameters: cp.SolveParameters, *, processes: int = 1,
+          progress: bool = False) -> list[dict]:
+    """sweep_case over `cases`, in that order; with processes > 1 in a pool of spawned processes (the
+    cases are independent, and a spawned process shares no solver threads with this one)."""
+    items = [(corpus, case, parameters) for corpus, case in cases]
+    if processes <= 1:
+        rows = map(_sweep_one, items)
+        return [_said(row, progress) for row in rows]
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    with ProcessPoolExecutor(processes, mp_context=get_context("spawn")) as pool:
+        return [_said(row, progress) for row in pool.map(_sweep_one, items, chunksize=4)]
+
+
+def _said(row: dict, progress: bool) -> dict:
+    if progress:
         mark = "-" if not row["in_scope"] else ("ok" if row["suggestions"] else "NONE")
         took = f" in {row['search_s']:.2f} s" if row["in_scope"] else ""
         print(f"{mark:4} {row['id']}: {len(row['suggestions'])} suggestion(s){took}", file=sys.stderr)
-    return rows
+    return row
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -117,13 +134,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--case", action="append", default=[], help="only this case id (repeatable)")
+    parser.add_argument("--processes", type=int, default=1,
+                        help="cases swept at once, each in its own process (default 1: the search times are then one mission's alone)")
     add_save_flag(parser)
     args = parser.parse_args(argv)
     parameters = cp.SolveParameters(time_limit_s=args.time_limit, workers=args.workers, seed=args.seed)
     cases = [(c, case) for c, case in refused_cases() if not args.case or case.id in args.case]
     started = time.perf_counter()
-    rows = asyncio.run(_sweep(cases, parameters))
-    summary = _summary(rows)
+    rows = sweep(cases, parameters, processes=args.processes, progress=True)
+    summary = summarise(rows)
     out = {
         "command": "python -m bench.suggestions" + (f" --time-limit {args.time_limit:g}" if args.time_limit != 2.0 else ""),
         "solver": parameters.model_dump(mode="json"),

@@ -2,7 +2,7 @@
 this world comes with suggestions, every suggested mission plans as offered, and a "yes" takes the
 first, in the chat, in the OpenAI protocol and in `tessera plan --accept N`.
 
-The sweep over every refused case of the corpora is `python -m bench.suggestions` (bench/results/
+The sweep over every refused case of the corpora is test_suggestions_sweep.py (and `python -m bench.suggestions`, bench/results/
 suggestions.json); here a sample that holds one case of every kind of refusal it meets, and the
 public corpus's refused cases, all of them."""
 
