@@ -52,6 +52,27 @@ def postgres_url(postgres_cluster) -> str:
     return postgres_cluster.create_database()
 
 
+# --- the shipped language model (the local-llm extra): one llama.cpp server per session -----------
+
+
+@pytest.fixture(scope="session")
+def local_llm_server():
+    """A llama.cpp server with the shipped SmolLM2 on a free loopback port, shared by the tests that
+    only need a model to answer: one model load, and llama.cpp keeps the evaluated prompt, so the
+    system prompt every mission shares is read once, not once per test. A test of starting and
+    stopping the server starts its own."""
+    import importlib.util
+
+    if importlib.util.find_spec("llama_cpp") is None:
+        pytest.skip("the local-llm extra is not installed: make setup-llm")
+    from planner_service.interpret.llm.local_server import LocalServer, shipped_model
+
+    server = LocalServer(shipped_model())
+    server.start()
+    yield server
+    server.stop()
+
+
 def pytest_terminal_summary(terminalreporter):
     if _PG_STARTED:
         terminalreporter.write_line(f"PostgreSQL test cluster: initdb and start took {_PG_STARTED[0]:.2f} s")

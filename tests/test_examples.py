@@ -97,6 +97,8 @@ PARSED_ONLY = {
 # limit), to assert more of the run than its exit code: parsed here, run there.
 RUN_ELSEWHERE = {
     KILL_EXAMPLE: "tests/test_adapt_e2e.py::test_killing_one_of_two_arms_after_three_tasks_still_ends_verified",
+    'tessera plan "Build the letter L within the grid" --adapter local --json':
+        "tests/test_local_llm.py::test_plan_the_l_with_the_real_model_and_the_server_stops_with_the_command",
 }
 
 # Examples that need something from outside the repository, and what stands in for it.
@@ -249,7 +251,7 @@ def test_every_example_is_accounted_for():
 
 
 @pytest.mark.parametrize("command", sorted(help_examples()))
-def test_help_examples_run(command, tmp_path, capsys, monkeypatch):
+def test_help_examples_run(command, tmp_path, capsys, monkeypatch, request):
     monkeypatch.setenv("TESSERA_LLM_MAX_RETRIES", "0")
     monkeypatch.setenv("TESSERA_LLM_API_KEY", "sk-fake-for-the-example")
     runner = Runner(tmp_path, capsys, monkeypatch)
@@ -259,7 +261,10 @@ def test_help_examples_run(command, tmp_path, capsys, monkeypatch):
                 parse_only(line)
                 continue
             if "--adapter local" in line:
-                said = runner.run(line, expect=0 if LOCAL_EXTRA else 2)
+                # The session's llama.cpp server (conftest.py): starting one per example would load
+                # the model and read the whole prompt again; test_local_llm.py starts its own.
+                env = {"TESSERA_LLM_BASE_URL": request.getfixturevalue("local_llm_server").base_url} if LOCAL_EXTRA else {}
+                said = runner.run(line, env=env, expect=0 if LOCAL_EXTRA else 2)
                 assert LOCAL_EXTRA or "make setup-llm" in said, said
                 continue
             if "problem.json" in line and not (tmp_path / "problem.json").exists():

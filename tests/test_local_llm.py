@@ -25,7 +25,7 @@ import cp_models as cp
 from planner_service.domain.world import default_world
 from planner_service.evaluation.rules import check_case
 from planner_service.interpret.llm import LLMSettings, make_model
-from planner_service.interpret.llm.local_server import LocalServer, shipped_model
+from planner_service.interpret.llm.local_server import shipped_model
 from planner_service.interpret.prompting import mission_messages, spec_schema
 
 try:
@@ -76,20 +76,14 @@ def test_plan_the_l_with_the_real_model_and_the_server_stops_with_the_command():
     assert not listening(port), "the server this command started is stopped when it exits"
 
 
-def test_a_running_server_is_used_and_left_running():
-    server = LocalServer(shipped_model(), base_url=f"http://127.0.0.1:{free_port()}/v1")
-    server.start()
-    try:
-        code, output, err = plan("--llm-base-url", server.base_url)
-        assert code == 0 and output["adapter"] == "local", (output, err[-2000:])
-        assert server.answers(), "a server the command did not start is not its to stop"
-    finally:
-        server.stop()
-    assert not server.answers()
+def test_a_running_server_is_used_and_left_running(local_llm_server):
+    code, output, err = plan("--llm-base-url", local_llm_server.base_url)
+    assert code == 0 and output["adapter"] == "local", (output, err[-2000:])
+    assert local_llm_server.answers(), "a server the command did not start is not its to stop"
 
 
-def test_the_prompt_count_matches_the_servers_and_the_prompt_fits_its_context():
-    model = make_model("local", LLMSettings(context_tokens=2048, timeout_s=300))
+def test_the_prompt_count_matches_the_servers_and_the_prompt_fits_its_context(local_llm_server):
+    model = make_model("local", LLMSettings(context_tokens=2048, timeout_s=300, base_url=local_llm_server.base_url))
 
     async def go():
         try:
@@ -101,10 +95,7 @@ def test_the_prompt_count_matches_the_servers_and_the_prompt_fits_its_context():
         finally:
             await model.aclose()
 
-    try:
-        completion, fitted, counted = asyncio.run(go())
-    finally:
-        model.server.stop()
+    completion, fitted, counted = asyncio.run(go())
     # The estimate errs on the safe side, by a handful of tokens: never under what the server counted.
     assert completion.input_tokens <= counted <= completion.input_tokens + 16, (completion.input_tokens, counted)
     assert fitted.schema_dropped and counted + model.max_tokens <= 2048
