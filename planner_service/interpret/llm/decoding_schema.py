@@ -25,6 +25,8 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+from .strict_schema import spell_out_literal_keys
+
 __all__ = ["decoding_schema"]
 
 MAX_STRING = 200  # characters: a rule's `source`, a question back, an unsupported message (prompts/examples.json's longest: 134)
@@ -65,12 +67,7 @@ def _node(node: Any, name: str) -> Any:
     if not isinstance(node, dict):
         return node
     node = {k: v for k, v in node.items() if k not in _DROPPED}
-    # dict[Literal[...], T] (MissionSpec.team): the converter knows no propertyNames; spell the keys out.
-    names = node.get("propertyNames", {}).get("enum")
-    if node.get("type") == "object" and names and isinstance(node.get("additionalProperties"), dict):
-        value = node.pop("additionalProperties")
-        node.pop("propertyNames")
-        node["properties"] = {n: copy.deepcopy(value) for n in names}
+    if spell_out_literal_keys(node):
         node["additionalProperties"] = False
     for key in ("anyOf", "oneOf", "allOf", "prefixItems"):
         if key in node:

@@ -17,7 +17,7 @@ import copy
 import json
 from typing import Any
 
-__all__ = ["strict_schema"]
+__all__ = ["spell_out_literal_keys", "strict_schema"]
 
 # Keywords strict mode refuses; kept as words in the description so the model still sees them.
 _MOVED_TO_DESCRIPTION = (
@@ -42,6 +42,19 @@ def strict_schema(schema: dict[str, Any]) -> dict[str, Any]:
     if defs:
         result["$defs"] = {name: _node(d) for name, d in defs.items()}
     return result
+
+
+def spell_out_literal_keys(node: dict[str, Any]) -> bool:
+    """dict[Literal[...], T] (MissionSpec.team) is an open object keyed by names, which neither strict
+    mode nor llama.cpp's converter takes: make it an object of those properties (in place). Whether
+    it was one."""
+    names = node.get("propertyNames", {}).get("enum")
+    if not (node.get("type") == "object" and names and isinstance(node.get("additionalProperties"), dict)):
+        return False
+    value = node.pop("additionalProperties")
+    node.pop("propertyNames")
+    node["properties"] = {name: copy.deepcopy(value) for name in names}
+    return True
 
 
 def _allows_null(node: dict[str, Any]) -> bool:
@@ -69,12 +82,7 @@ def _node(node: Any) -> Any:
         return node
     node = {k: v for k, v in node.items() if k not in _DROPPED}
 
-    # dict[Literal[...], T] (MissionSpec.team) is an open object; strict mode wants it spelled out.
-    names = node.get("propertyNames", {}).get("enum")
-    if node.get("type") == "object" and names and isinstance(node.get("additionalProperties"), dict):
-        value = node.pop("additionalProperties")
-        node.pop("propertyNames")
-        node["properties"] = {name: copy.deepcopy(value) for name in names}
+    if spell_out_literal_keys(node):
         node["required"] = []
 
     notes = []
