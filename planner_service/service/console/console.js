@@ -12,6 +12,8 @@ const state = {
   conversation: null,
   missionId: null,
   view: null,            // GET /v1/missions/{id}
+  viewAsked: 0,          // how many mission views were asked for, and the number of the one shown:
+  viewShown: 0,          // answers may come back out of order, and an older one must not draw over a newer
   events: [],            // the mission's logged events, in order
   // The table as the service's live table has it (GET /v1/world's `table`, then the world's stream):
   // block id -> {id, color, position_m, quaternion_wxyz, moved_by, cell, stock}. It outlives
@@ -613,8 +615,15 @@ function scheduleRefresh() {
 
 async function refreshMission() {
   if (!state.missionId) return;
+  const asked = ++state.viewAsked;
+  const id = state.missionId;
   try {
-    state.view = await api(`/v1/missions/${state.missionId}`);
+    const view = await api(`/v1/missions/${id}`);
+    // A stream event's refresh and an action's can cross: a cancel's "cancelled" must not be drawn
+    // over by a "planned" asked for before it, nor another mission's view by the one selected before.
+    if (asked < state.viewShown || id !== state.missionId) return;
+    state.viewShown = asked;
+    state.view = view;
   } catch (err) {
     $("mission-message").textContent = err.message;
   }
