@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from planner_service.domain.spec import DeadlineRule, Selector, SeparationRule
 
-from .clauses import LOOK, Clause, is_, parts_ending_at
+from .clauses import LOOK, Clause, is_, parts_ending_at, words_of
 from .entities import Agent, Count, Duration, Item, Part
-from .lexicon import C
+from .lexicon import BLOCK_NOUNS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -130,7 +130,7 @@ def _scope(items: list[Item], j: int) -> tuple[list[Part], list[Item]]:
               ("build the letter H", "a person and an arm never work within 3 cells of each other")),
       Example("Build an H with a safety distance of 2 cells",
               ("build the letter H", "a person and an arm never work within 2 cells of each other")),
-      priority=40, needs=(Count, Agent, C.APART))
+      priority=40, needs=(Count, Agent, C.APART, C.BETWEEN))
 def separation(clause: Clause, r: Reading) -> None:
     items = clause.items
     agents = [x for x in items if isinstance(x, Agent) and not x.used]
@@ -145,6 +145,9 @@ def separation(clause: Clause, r: Reading) -> None:
     away = [x for x in items if is_(x, C.AWAY, C.FROM)]
     agent_object = _agent_after_from(items)
     apart_pair = any(is_(x, C.PRON) and x.norm == "them" for x in items) and any(is_(x, C.APART) for x in items)
+    if not agents and (spaced := _between_blocks(items)) is not None:
+        _blocks_apart(clause, r, spaced)
+        return
     if not counts and not (agent_object and len(kinds) == 2) and not apart_pair:
         return
     if not (marker or (agent_object and len(kinds) >= 1)):
@@ -162,6 +165,40 @@ def separation(clause: Clause, r: Reading) -> None:
                                                                                        C.LET, C.OF)
               and x.norm != "," or (isinstance(x, Word) and not x.used and x.norm in ("get", "come", "go"))]
     r.add(SeparationRule(min_cells=cells), *agents, *marker, *counts[:1], *away, *keep, *others)
+
+
+def _between_blocks(items: list[Item]) -> int | None:
+    """'a one-cell gap between every two blocks', 'space between the bricks', 'the blocks 2 cells apart': the
+    distance said is between the glyph's own blocks, not between a person and an arm (None: it is not)."""
+    for i, x in enumerate(items):
+        if is_(x, C.BETWEEN, C.APART):
+            near = items[i + 1:i + 1 + LOOK] if is_(x, C.BETWEEN) else items[max(0, i - LOOK):i]
+            if any(isinstance(y, Count) and y.noun == "blocks"
+                   or isinstance(y, Word) and BLOCK_NOUNS & set(y.norm.split())  # "with the blocks"
+                   or isinstance(y, Part) and _only_blocks(y) for y in near):
+                return i
+    return None
+
+
+def _only_blocks(part: Part) -> bool:
+    """'every two blocks', 'the cubes': the blocks themselves, no part of the glyph ('the top blocks')."""
+    return any(w.norm in BLOCK_NOUNS for w in part.words) and all(
+        w.norm in BLOCK_NOUNS or w.concept in (C.DET, C.ALL, C.NUMBER, C.UNIT_CELL) for w in part.words)
+
+
+def _blocks_apart(clause: Clause, r: Reading, at: int) -> None:
+    """The glyph is drawn in the font's cells, each block beside the next: space between its blocks is a shape the
+    planner cannot draw, so it is asked back, quoting the span, never planned past."""
+    items = clause.items
+    start = at
+    while start > 0 and not (isinstance(items[start - 1], Word) and items[start - 1].is_mark):
+        start -= 1
+    span = [x for x in items[start:] if not (isinstance(x, Word) and x.is_mark) and not all(w.used for w in words_of(x))]
+    said = r.source(*span)
+    r.claim(*span)
+    r.ask(f"I can't leave space between the blocks ('{said}'): I draw the glyph in its font, each block in the cell "
+          "beside the next. Did you mean a bigger glyph ('twice as big'), or a distance between the person and the "
+          "robot ('keep 2 cells between the human and the robot')? Say it in other words, or leave it out.")
 
 
 def _agent_after_from(items: list[Item]) -> bool:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from .lexicon import (
     APOLOGIES,
+    BLOCK_NOUNS,
     DRAWING_STYLES,
     NOT_KNOWN,
     PAST_WORDS,
@@ -266,7 +267,8 @@ def _past(content: list[Word], k: int) -> bool:
         and before.concept not in (C.BE, C.MODAL, C.PREP, C.DET) and not before.is_mark \
         and not any(x.concept is C.WITH or x.norm.startswith("with ") for x in content[max(0, k - 3):k]) \
         and not (before.concept is C.PART and before.value == "cell") \
-        and not (before.is_letter and before.upper)
+        and before.norm.rsplit(" ", 1)[-1] not in BLOCK_NOUNS \
+        and not (before.is_letter and before.upper)  # ("every block stacked": the blocks described, as above)
 
 
 def past(words: list[Word]) -> bool:

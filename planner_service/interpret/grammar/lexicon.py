@@ -202,6 +202,10 @@ CLOCK_WORDS = frozenset({
     "noon", "midday", "midnight", "lunch", "lunchtime", "breakfast", "dinner", "supper", "tonight", "tomorrow",
     "eod", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "weekend", "meeting",
     "o'clock", "oclock", "pm", "am", "visitors", "class", "shift", "closing", "lesson",
+    # an event of the day, a time on the wall clock as much as 'lunch' is ("before the coffee break", "by the
+    # stand-up", "until my next call")
+    "break", "standup", "stand-up", "call", "presentation", "appointment", "seminar", "workshop", "briefing",
+    "assembly", "recess", "teatime",
 })
 
 # Units of length the grid is not measured in ("2 cm between the blocks"): asked back, offering cells.
@@ -218,6 +222,8 @@ DRAWING_STYLES = frozenset({
     "hollow", "outlined", "upside", "shadow", "shadows", "shadowed", "shading", "3d", "embossed", "raised", "inverted",
     "upside-down", "curved", "curvy", "wavy", "wobbly", "glowing", "sparkly", "serif", "serifs", "underlined",
     "strikethrough", "zigzag",
+    # filled in, where the font leaves the glyph's inside open ("a solid O", "a filled-in 8", "a thick, chunky A")
+    "solid", "filled", "filled-in", "chunky", "stencil", "dotted", "dashed",
 })
 
 # What a part of the glyph does where it is ("its bar should lie on the top row of the grid").
@@ -860,6 +866,13 @@ CHANGE_VERBS = frozenset({"paint", "repaint", "spray", "spraypaint", "dye", "var
 # The room around the grid, which no agent changes ("Move the table to the other side of the room") (meaning.py).
 ROOM_OBJECTS = frozenset({"table", "tables", "room", "chair", "chairs", "desk", "desks", "furniture", "wall", "walls",
                           "door", "doors", "window", "windows", "lights", "light", "floor", "camera", "cameras"})
+# Undoing the build once it stands ("then take it apart again", "knock it down after", "dismantle the L"): no
+# agent removes a block, so a span that asks it is asked back (meaning.py), never planned past. A verb that undoes
+# on its own, and the verbs that undo with a particle after what they act on ("take it apart", "tear the H down").
+UNDO_VERBS = frozenset({"dismantle", "disassemble", "demolish", "deconstruct", "destroy", "unbuild", "undo", "remove",
+                        "topple", "smash", "wreck", "scatter", "unstack", "disband", "dismount", "unmake"})
+UNDO_PHRASAL = frozenset({"take", "knock", "tear", "pull", "break", "put", "tip", "clear", "pack", "bring", "push"})
+UNDO_PARTICLES = frozenset({"apart", "down", "away", "over", "back", "up", "off"})
 BRICK_BRANDS = frozenset({"lego", "duplo", "jenga", "megabloks", "k'nex", "knex"})  # other bricks than the team's (meaning.py)
 BLOCK_NOUNS = frozenset({"blocks", "block", "cubes", "cube", "bricks", "brick", "pieces", "tiles"})
 # Surfaces one draws on, not the grid the blocks are laid on ("on the whiteboard", "onto a sheet of paper"): after

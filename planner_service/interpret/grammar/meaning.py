@@ -35,6 +35,9 @@ from .lexicon import (
     SUBJECT_PRONOUNS,
     TEAM_NOUNS,
     TELLERS,
+    UNDO_PARTICLES,
+    UNDO_PHRASAL,
+    UNDO_VERBS,
     WH_WORDS,
     C,
 )
@@ -144,6 +147,8 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
     if w.norm in ("one", "ones") and prev is not None and prev.norm == "the" and prev2 is not None \
             and prev2.norm in ("like", "as"):
         return "reference"
+    if _undoes(w, every, goal_text):
+        return "undone"  # "then take it apart again", "knock the L down", "dismantle it": no agent removes a block
     if w.norm in DRAWING_STYLES:
         return "style"  # "an F, mirrored", "lay it diagonally", "with a drop shadow": wherever it stands
     target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
@@ -204,6 +209,33 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
             and prev is not None and prev.concept in (C.DET, C.BUILD):
         return "style"  # "make the L hollow", "an H in cursive", "a mirrored L", "T upside down"
     return None
+
+
+def _undo_end(w: Word, every: list[Word], goal_text: str | None) -> int | None:
+    """Where the span that undoes the build ends ('take it apart', 'knock the L down', 'dismantle it'; None: w
+    undoes nothing). What is undone is the glyph (a pronoun, its word, its name) or its blocks."""
+    if w.is_mark or w.upper or w.read_as is not None or w.norm not in UNDO_VERBS | UNDO_PHRASAL:
+        return None
+    k = w.pos + 1
+    if k < len(every) and every[k].concept is C.DET:
+        k += 1
+    if k < len(every) and every[k].concept is C.LETTER:
+        k += 1  # "knock the letter down"
+    if k >= len(every):
+        return None
+    target = every[k]
+    said = target.norm in GLYPH_PRONOUNS or _is_goal(target, goal_text) or target.is_letter and target.upper \
+        or target.norm.rsplit(" ", 1)[-1] in BLOCK_NOUNS
+    if not said:
+        return None
+    if w.norm in UNDO_VERBS:
+        return k
+    nxt = every[k + 1] if k + 1 < len(every) else None
+    return k + 1 if nxt is not None and not nxt.is_mark and nxt.norm in UNDO_PARTICLES else None
+
+
+def _undoes(w: Word, every: list[Word], goal_text: str | None) -> bool:
+    return _undo_end(w, every, goal_text) is not None
 
 
 def _after(every: list[Word], k: int, preps: tuple[str, ...]) -> bool:
@@ -294,6 +326,11 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
                    f"make it '{found['style'].text}')")
     elif "reference" in found:
         out.append(f"the {glyph} as I draw it ('Build the {glyph}': I can't see the one you mean)")
+    if "undone" in found:
+        w = found["undone"]
+        said = span_text(r.text, r.words[w.pos:(_undo_end(w, r.words, r.goal_text) or w.pos) + 1])
+        out.append(f"the {glyph} built and left standing ('Build the {glyph}': I only place blocks; no one takes them "
+                   f"away again, so I can't '{said}')")
     if "done" in found:
         out.append(f"the {glyph} as I build it, from blocks on the grid (I only place blocks; I can't "
                    f"'{found['done'].text}' it)")
@@ -347,7 +384,7 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
         out.append(f"blocks of that colour ('all in {found['colour'].norm}', 'the corners in {found['colour'].norm}')")
     if "place" in found:
         out.append(f"a place on the grid for the {glyph} ('in the top left corner', 'on the left')")
-    if ("order" in found or "limit" in found) and not agent and not {"done", "verb"} & set(found):
+    if ("order" in found or "limit" in found) and not agent and not {"done", "verb", "undone"} & set(found):
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
     if "glyph" in found and not {"style", "reference"} & set(found):
@@ -383,6 +420,8 @@ def _words_of(r: Reading, span: str) -> list[Word]:
     if span.startswith("I can't understand '") and span.endswith("'"):
         span = span[len("I can't understand '"):-1]
     at = r.text.find(span)
+    if at < 0:  # the refusal quotes a hyphen as a space ("a mirror image F" of "a mirror-image F")
+        at = r.text.replace("-", " ").find(span.replace("-", " "))
     if at < 0:
         return []
     return [w for w in r.words if at <= w.start and w.end <= at + len(span)]
