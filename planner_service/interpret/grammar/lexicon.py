@@ -487,6 +487,18 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "long story short": (C.FILLER, None), "funny story": (C.FILLER, None), "true story": (C.FILLER, None),
     "fun fact": (C.FILLER, None), "quick story": (C.FILLER, None), "story time": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
     "have a good day": (C.FILLER, None), "long day": (C.FILLER, None), "busy day": (C.FILLER, None),
+    # what was just said called wrong, in the words people use for a slip ("that should have been an L", "I got
+    # that backwards", "I mixed them up", "hold on, ..."): a correction, the last request wins
+    "that should have been": (C.CORRECT, None), "it should have been": (C.CORRECT, None),
+    "should have been": (C.CORRECT, None), "that should be": (C.CORRECT, None), "i got that backwards": (C.CORRECT, None),
+    "i got it backwards": (C.CORRECT, None), "got that backwards": (C.CORRECT, None), "i got that wrong": (C.CORRECT, None),
+    "i got it wrong": (C.CORRECT, None), "got that wrong": (C.CORRECT, None), "i mixed that up": (C.CORRECT, None),
+    "i mixed it up": (C.CORRECT, None), "i mixed them up": (C.CORRECT, None), "i mixed up": (C.CORRECT, None),
+    "i had it backwards": (C.CORRECT, None), "i had that backwards": (C.CORRECT, None),
+    "i had that wrong": (C.CORRECT, None), "i had it wrong": (C.CORRECT, None), "that was wrong": (C.CORRECT, None),
+    "that's wrong": (C.CORRECT, None), "that is wrong": (C.CORRECT, None), "hold on": (C.CORRECT, None),
+    "hang on": (C.CORRECT, None), "i misspoke": (C.CORRECT, None), "slip of the tongue": (C.CORRECT, None),
+    "typo": (C.CORRECT, None), "i meant to say": (C.CORRECT, None),
     "i mean to say": (C.CORRECT, None), "i should say": (C.CORRECT, None), "i should have said": (C.CORRECT, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
     "work together": (C.JOIN, None), "working together": (C.JOIN, None), "team up": (C.JOIN, None),

@@ -230,6 +230,10 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
         if replaced is not None:
             words = replaced
             continue
+        after = _said_before_marker(words, i, text, read)
+        if after is not None:
+            words, i = after
+            continue
         length = _marker(words, i)
         if not length and _forgetting(words, i) and i > 0 and words[i - 1].is_mark:
             forgotten = _forget(words, i, i)  # "Forget the bottom, put it at the top": the forgetting opens its statement
@@ -296,6 +300,39 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
     for k, w in enumerate(words):
         w.pos = k
     return words, read
+
+
+_TRAILING = ("i mean", "i meant", "rather", "i should say", "i should have said", "sorry")
+
+
+def _said_before_marker(words: list[Word], i: int, text: str, read: dict[str, str]) -> tuple[list[Word], int] | None:
+    """'in red, er, blue I mean', 'the top left... top right, sorry': the correction said after what replaces,
+    at the end of its statement; what of the same kind was said before is taken back (the words left, and where to
+    go on reading; None if the words at i say no such thing)."""
+    w = words[i]
+    if not (w.concept is C.CORRECT or w.norm == "sorry") or w.is_mark or w.norm not in _TRAILING:
+        return None
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    if nxt is not None and not (nxt.is_mark and nxt.norm in ".;!?,\n"):
+        return None  # "..., I mean blue": said before what replaces, read as such
+    k = i - 1
+    while k >= 0 and words[k].is_mark and words[k].norm == ",":
+        k -= 1
+    noun = k >= 0 and words[k].concept is C.PART and words[k].value == "cell"  # "2 blocks I mean"
+    start = next((n for n in range(k, max(-1, k - 3), -1) if (f := _kind(words, n)) is not None
+                  and f[1] == k + 1 - noun), None)
+    if start is None:
+        return None
+    kind = _kind(words, start)[0]
+    between = start
+    while between > 0 and (words[between - 1].is_mark or words[between - 1].concept in (C.FILLER, C.STOP, C.DET)):
+        between -= 1  # ", er, ": the hesitation before what replaces
+    old = _before(words, between, kind)
+    if old is None or between == start:
+        return None
+    new = words[start:k + 1]
+    read[_text(text, words[old[0]:i + 1])] = _text(text, new)
+    return [*words[:old[0]], *new, *words[old[1]:between], *words[i + 1:]], old[0] + len(new)
 
 
 _ORDER_WORDS = (C.FIRST, C.THEN, C.LAST, C.BEFORE, C.AFTER)
@@ -409,10 +446,13 @@ def _statement_after(words: list[Word], i: int, j: int) -> tuple[int, int, int, 
 
 
 def _glyphs(said: list[Word]) -> list[Word]:
-    """The glyph said in a statement taken back, with its article: what it builds stays."""
-    return [w for n, w in enumerate(said) if _kind(said, n) is not None and _kind(said, n)[0] == "glyph"
-            or n + 1 < len(said) and said[n].concept is C.DET and _kind(said, n + 1) is not None
-            and _kind(said, n + 1)[0] == "glyph"]
+    """The glyph said in a statement taken back, with its article and the verb that builds it ("Only the person
+    should build this O. Correction: only the arm": build this O): what it builds stays."""
+    glyph = [n for n in range(len(said)) if _kind(said, n) is not None and _kind(said, n)[0] == "glyph"]
+    verb = next((n for n in range(glyph[0] - 1, max(-1, glyph[0] - 4), -1) if said[n].concept is C.BUILD), None) \
+        if glyph else None
+    return [w for n, w in enumerate(said) if n in glyph or n == verb
+            or n + 1 < len(said) and said[n].concept is C.DET and n + 1 in glyph]
 
 
 def _said_again(words: list[Word], start: int, i: int, tail: int) -> int:
