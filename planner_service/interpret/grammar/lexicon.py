@@ -302,7 +302,9 @@ _WORDS: dict[C, list[str]] = {
     C.ALL: ["everything", "all", "whole", "entire", "every", "each", "both", "complete", "everybody"],
     C.DO: [*_verb("place", "handle", "touch", "fill", "cover", "position", "set", "manage", "own", "move", "carry",
                   "complete", "lay", "work", "tackle", "finish", "deal"), "put", "puts", "putting", "do", "does",
-           "doing", "did", "done", "take", "takes", "taking", "took", "get", "gets", "getting", "got", "handles"],
+           "doing", "did", "done", "take", "takes", "taking", "took", "get", "gets", "getting", "got", "handles",
+           # 'gets' as non-native English says it: "the robot becomes the corners" (German 'bekommt'), "receives"
+           *_verb("receive"), "becomes"],
     C.PASSIVE: ["placed", "done", "built", "handled", "laid", "put", "made", "taken", "covered", "completed",
                 "positioned", "set", "finished", "assembled", "filled", "built"],
     C.GIVE: [*_verb("give", "leave", "assign", "delegate", "allocate", "entrust", "reserve", "hand", "save"),
@@ -311,7 +313,8 @@ _WORDS: dict[C, list[str]] = {
     C.KEEP: [*_verb("keep", "stay", "remain", "hold", "avoid", "skip"), "kept", "stays"],
     C.AWAY: ["away", "off", "clear", "out", "far"],
     C.USE: [*_verb("use", "involve", "employ", "utilise", "utilize"), "involvement", "help", "assistance"],
-    C.LIMIT: [*_verb("limit", "cap", "restrict"), "max", "maximum", "tops", "most"],
+    C.LIMIT: [*_verb("limit", "cap", "restrict"), "max", "maximum", "tops", "most", "maximally", "maximum of", "max of",
+              "at maximum", "at max"],
     C.FEWER: ["fewer", "less"],
     C.WITHIN: ["within", "deadline", "under"],
     C.APART: ["apart", "distance", "separation", "gap", "margin", "buffer", "clearance", "spacing", "separated",
@@ -457,7 +460,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as big as it fits": (C.BIG, "max"), "as large as fits": (C.BIG, "max"), "as big as fits": (C.BIG, "max"),
     "as big as the blocks allow": (C.BIG, "max"), "as large as the blocks allow": (C.BIG, "max"),
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
-    "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
+    "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "maximal size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
     "stand by": (C.IDLE, None), "stands by": (C.IDLE, None), "look on": (C.IDLE, None),
     "looks on": (C.IDLE, None), "sit out": (C.IDLE, None), "sits out": (C.IDLE, None),
@@ -706,6 +709,7 @@ _AMBIGUOUS: dict[str, Entry] = {
     "all": (C.ALL, None), "both": (C.ALL, None), "each": (C.ALL, None), "whole": (C.ALL, None),
     "everybody": (C.ALL, None), "complete": (C.ALL, None), "one": (C.NUMBER, 1), "itself": (C.ONLY, None),
     "tops": (C.LIMIT, None), "any": (C.DET, None), "this": (C.DET, None), "that": (C.DET, None),
+    "maximal": (C.LIMIT, None),  # "the human makes maximal 3 pieces", as 'maximum' is ('maximal size' is the size)
     # verbs: building, doing (placed, done ... also as passives), finishing, saving for last
     "make": (C.BUILD, None), "made": (C.BUILD, None), "built": (C.BUILD, None), "assembled": (C.BUILD, None),
     "drawing": (C.BUILD, None), "shapes": (C.BUILD, None), "lay": (C.BUILD, None), "lays": (C.BUILD, None),
@@ -904,7 +908,9 @@ BLOCK_PROPERTIES = frozenset({"glow-in-the-dark", "glow", "luminous", "fluoresce
 OTHER_MACHINES = frozenset({"machine", "machines"})  # after a noun of its own ("the coffee machine"), not the arm
 MACHINE_ADJECTIVES = frozenset({"new", "old", "other", "second", "first", "big", "small", "little", "only"})
 CENTRE_VERBS = frozenset({"centre", "center"})  # said as a verb ("Centre a K"), the glyph is placed in the middle
-UP_DOWN = {"up": "top", "down": "bottom"}  # before a part's noun ("the up part", "the down line"): where it lies
+# before a part's noun, after an article ("the up part", "the down line", "the under row", "the over bar"): where it
+# lies, as non-native English says 'top' and 'bottom'
+UP_DOWN = {"up": "top", "down": "bottom", "under": "bottom", "over": "top", "below": "bottom", "above": "top"}
 GOES_TO_SIGNS = frozenset({"→", "->", "=>", "⇒", "="})  # between a part and an agent: a label ("corners → human")
 LOOKALIKES = {"o": "0", "0": "O", "i": "1", "1": "I"}  # a letter and a digit drawn alike ("an O (the digit)")
 WRITERS = frozenset({"i", "i'd", "we", "we'd", "me", "us", "you", "you'd", "let's", "lets"})  # who writes, or is asked

@@ -414,7 +414,7 @@ def tokenise(text: str) -> list[Word]:
             w.concept = C.DIGIT  # "Build the year 2024": the number named as a year, drawn as its digits
         elif w.is_mark and w.text in GOES_TO_SIGNS and 0 < i < len(out) - 1:
             out[i] = _sign_between(out, i)  # "corners → human", "bottom row = person", "limit human=3"
-        elif w.norm in UP_DOWN and w.concept is C.STOP and i + 1 < len(out) and out[i + 1].concept is C.PART \
+        elif w.norm in UP_DOWN and i + 1 < len(out) and out[i + 1].concept is C.PART \
                 and out[i + 1].value in ("part", "bar", "row", "side", "half") and i > 0 and out[i - 1].concept is C.DET:
             w.concept, w.value = C.POS, UP_DOWN[w.norm]  # "the up part", "the down line": the top, the bottom
         elif w.concept in (C.PRON, C.ME) and w.norm in ("he", "she", "it", "they") and i > 0 \

@@ -736,7 +736,8 @@ def _some_of_us(r: Reading, items: list[Item], i: int) -> bool:
 def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) -> None:
     """A limit said after the agent at i ("the human places at most 2 blocks", "the robot: max 3")."""
     item = items[i]
-    pred = predicate(items, i + 1)
+    # "the human makes at most 3 pieces", "the robot builds 4 blocks max": a verb of building says placing here
+    pred = predicate(items, i + 1, (C.DO, C.BUILD))
     j = skip(items, pred.end, C.FILLER, C.STOP, limit=2)
     word = items[j] if j < len(items) else None
     neg = neg or bool(pred.neg)
