@@ -286,6 +286,7 @@ def _joined_on(items: list[Item], i: int) -> bool:
 def _first(r: Reading, items: list[Item], i: int) -> None:
     word = items[i]
     j = i + 1
+    assigned: list[Part] = []
     if word.concept is C.BEGIN:
         if i > 0 and is_(items[i - 1], C.WORD):
             return  # "my son's name starts with a K": what a name is like, a story, not an order
@@ -294,7 +295,16 @@ def _first(r: Reading, items: list[Item], i: int) -> None:
             j += 1
         elif not (j < len(items) and isinstance(items[j], Part)):
             return
-    parts, end, between = _parts_after(items, j)
+    elif j < len(items) and isinstance(items[j], Agent):
+        # "first the robot does the top line, after the rest": the part the agent does is the first step (who does
+        # it is the assignment's)
+        k = j + 1
+        while k < min(len(items), j + 4) and isinstance(items[k], Word) and not items[k].is_mark \
+                and items[k].concept in (C.MODAL, C.DO, C.BE, C.ONLY, C.FILLER):
+            k += 1  # (the verb the assignment read is used by it: still the verb here)
+        if k > j + 1 and k < len(items) and isinstance(items[k], Part):
+            assigned = parts_ending_at(items, k, reuse=True)  # (read by the assignment too)
+    parts, end, between = (assigned, k + 1, []) if assigned else _parts_after(items, j)
     words: list[Item] = [word, *items[i + 1:j], *between]
     if not parts:
         parts, between = _parts_before(items, i)
