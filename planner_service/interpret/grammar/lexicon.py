@@ -691,6 +691,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as well as": (C.AND, None), "along with": (C.AND, None), "together with": (C.AND, None),
     "anywhere but": (C.NEG, None), "anywhere except": (C.NEG, None), "anywhere other than": (C.NEG, None),
     "not even": (C.NEG, None), "not with": (C.WITHOUT, None),  # "an L, but not with the robot"
+    # an agent said not to be needed ("no need for the person", "no call for the arm"): without it
+    "no need for": (C.WITHOUT, None), "no need of": (C.WITHOUT, None), "no use for": (C.WITHOUT, None),
+    "no call for": (C.WITHOUT, None), "no need to involve": (C.WITHOUT, None),
     "a single": (C.NUMBER, 1), "just one": (C.NUMBER, 1), "one single": (C.NUMBER, 1),
     "a couple of": (C.NUMBER, 2), "a pair of": (C.NUMBER, 2), "a dozen": (C.NUMBER, 12),
     "half a": (C.NUMBER, 0.5), "half an": (C.NUMBER, 0.5), "half of a": (C.NUMBER, 0.5), "half of an": (C.NUMBER, 0.5),

@@ -456,13 +456,15 @@ def _names_of_people(words: list[Word]) -> None:
     first = last
     while first > 0 and first > last - 2 and _a_name(words[first - 1]):
         first -= 1  # "Thanks, Leo Martins"
-    if last < 0 or not _a_name(words[last]) or first < 2:
-        return
+    initial = last >= 0 and words[last].is_letter and words[last].upper and words[last].kind == "word"
+    if last < 0 or not (_a_name(words[last]) or initial) or first < 2:
+        return  # ("Best,\nK.": an initial signs off as a name does)
     mark, signed = words[first - 1], words[first - 2]
     if mark.is_mark and mark.norm in (",", "\n", "-", "—") and not signed.is_mark \
             and (signed.norm in SIGN_OFFS or signed.norm.split(" ")[-1] in SIGN_OFFS):
         for w in words[first:last + 1]:
             w.concept, w.value = C.FILLER, None  # the writer's name, which signs the message off
+            w.upper = False  # (an initial is no letter to build)
         if signed.concept is C.UNKNOWN:
             signed.concept = C.FILLER  # "Best, Anna"
 
