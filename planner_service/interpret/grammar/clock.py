@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import re
 
-from .context import past
+from .context import of_a_thing, past
 from .lexicon import (
     CLAUSE_BREAKS,
     CLOCK_PREPS,
@@ -208,6 +208,8 @@ def _asks(words: list[Word], span: list[Word]) -> bool:
     while last + 1 < len(words) and not (words[last + 1].is_mark and words[last + 1].norm in ".;!?\n"):
         last += 1
     inside = {x.pos for x in span}
+    if of_a_thing(words, span[0].pos):
+        return False  # "the fire drill is at 11:00", "the train, which left at 8:15": a thing's time, the story's
     if past(words[first:last + 1]):
         return False  # "I only got in at 10am": what happened, no time for the plan
     return any(x.pos not in inside and (x.concept in _ASKING and not _told(words, x.pos)

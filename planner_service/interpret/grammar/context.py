@@ -39,7 +39,7 @@ from .lexicon import (
 from .tokens import SEPARATORS, Word
 from .unavailable import also_out, unavailable
 
-__all__ = ["background", "past", "plans_elsewhere", "undecided"]
+__all__ = ["background", "of_a_thing", "past", "plans_elsewhere", "things_told", "undecided"]
 
 _REQUEST_OPENERS = (C.BUILD, C.SPELL, C.DO, C.GIVE, C.LET, C.KEEP, C.USE, C.BEGIN, C.END, C.WANT, C.OPTIMISE,
                     C.SPARE, C.BALANCE, C.FIRST, C.THEN, C.LAST, C.ONLY, C.NEG, C.LIMIT, C.WITHIN, C.COLOUR)
@@ -269,6 +269,62 @@ def _past(content: list[Word], k: int) -> bool:
         and not (before.concept is C.PART and before.value == "cell") \
         and before.norm.rsplit(" ", 1)[-1] not in BLOCK_NOUNS \
         and not (before.is_letter and before.upper)  # ("every block stacked": the blocks described, as above)
+
+
+_RELATIVES = ("which", "that", "who")
+_THING_VERBS = (C.BE, C.MODAL, C.PASSIVE)
+# what makes a statement about a thing speak of the mission after all
+_ASKS_OF_US = (C.BUILD, C.SPELL, C.WANT, C.LET, C.HUMAN, C.ROBOT, C.PART, C.COLOUR, C.LETTER, C.DIGIT, C.WORD, C.GIVE,
+               C.LIMIT, C.FEWER, C.ATLEAST, C.CORRECT, C.ONLY)
+
+
+def of_a_thing(words: list[Word], k: int) -> bool:
+    """Is the word at k in a statement about a thing that is no agent of the mission, which asks nothing: a relative
+    clause after such a thing ('the train, which left at 8:15 and is already 20 minutes late') or a statement with
+    such a thing for its subject ('the fire drill is at 11:00 tomorrow', 'the lab will be closed for an hour')? Its
+    number, its time and its clock time are the story's (issue 20: no rule from a story about what is no agent)."""
+    first = k
+    while first > 0 and (not _thing_cut(words[first - 1]) or words[first - 1].concept is C.AND
+                         and words[first].concept in _THING_VERBS):
+        first -= 1  # ("... which left at 8:15 and is already late": the subject before the 'and')
+    last = k
+    while last + 1 < len(words) and not (words[last + 1].is_mark and words[last + 1].norm in ".;!?,\n"
+                                         or words[last + 1].norm in SEGMENT_CUTS):
+        last += 1
+    statement = [w for w in words[first:last + 1] if not w.is_mark]
+    if not statement or any(w.concept in _ASKS_OF_US or w.is_letter and w.upper and w.norm not in "ai"
+                            for w in statement):
+        return False
+    lead = statement[0]
+    if lead.norm in _RELATIVES and first > 1 and words[first - 1].is_mark and words[first - 1].norm == ",":
+        noun = words[first - 2]
+        return noun.concept in (C.UNKNOWN, C.FILLER) and not noun.is_mark and not noun.is_letter
+    j = 1 if lead.concept is C.DET or lead.norm in ("my", "our", "their", "his", "her", "your") else 0
+    if not j:
+        return False
+    n = j
+    while n < len(statement) and n < j + 3 and statement[n].concept is C.UNKNOWN and not statement[n].is_letter:
+        n += 1  # "the fire drill", "our bus"
+    return n > j and n < len(statement) and statement[n].concept in _THING_VERBS
+
+
+def things_told(words: list[Word]) -> list[list[Word]]:
+    """The statements about a thing that is no agent (of_a_thing), their words claimed: the story's, listed."""
+    spans: list[list[Word]] = []
+    for w in words:
+        if w.used or w.is_mark or not of_a_thing(words, w.pos):
+            continue
+        if spans and spans[-1][-1].pos >= w.pos - 2 and all(x.is_mark and x.norm not in ".;!?\n"
+                                                            for x in words[spans[-1][-1].pos + 1:w.pos]):
+            spans[-1].append(w)
+        else:
+            spans.append([w])
+        w.used = True
+    return spans
+
+
+def _thing_cut(w: Word) -> bool:
+    return w.is_mark and w.norm in ".;!?,:\n" or w.concept is C.AND and w.norm == "and" or w.norm in SEGMENT_CUTS
 
 
 def past(words: list[Word]) -> bool:

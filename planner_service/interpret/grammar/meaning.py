@@ -17,7 +17,7 @@ from __future__ import annotations
 from .clauses import span_text
 from .clock import QUESTION as CLOCK_QUESTION
 from .clock import on_the_clock
-from .context import past, undecided
+from .context import of_a_thing, past, undecided
 from .lexicon import (
     BLOCK_NOUNS,
     BLOCK_PROPERTIES,
@@ -77,8 +77,8 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
     read as a typo, or a word in capitals, says nothing on its own ("DROP TABLE missions")."""
     found: dict[str, Word] = {}
     for i, w in enumerate(words):
-        if w.used or w.is_mark:
-            continue
+        if w.used or w.is_mark or every is not None and every[w.pos] is w and of_a_thing(every, w.pos):
+            continue  # ("the train, which left at 8:15 and is 20 minutes late": the story's numbers and times)
         what = _CONCEPTS.get(w.concept)
         before = every[w.pos - 1] if every is not None and w.pos > 0 else words[i - 1] if i > 0 else None
         if what == "agent" and before is not None and before.norm == "about":
