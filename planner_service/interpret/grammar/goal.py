@@ -336,7 +336,13 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
             and " " not in w.norm):
         return None, []  # "a couple of" is a count, not the digit 2
     nxt = words[i + 1] if i + 1 < len(words) else None
-    if nxt is not None and not nxt.used and nxt.concept in _COUNTED:
+    after = words[i + 2] if i + 2 < len(words) else None
+    # "7 🤖 only", "4 robot only": a digit opening the message, then one agent, singular, alone: the goal and who
+    # builds it, no count of agents (seven robots are "7 robots")
+    solo = (i == 0 or words[i - 1].is_mark and words[i - 1].norm in SEPARATORS) and nxt is not None \
+        and nxt.concept in (C.HUMAN, C.ROBOT) and w.value != 1 and not nxt.norm.endswith("s") \
+        and nxt.norm not in ("people", "men", "women", "staff") and after is not None and after.concept is C.ONLY
+    if nxt is not None and not nxt.used and nxt.concept in _COUNTED and not solo:
         return None, []  # "a couple of blocks", "two robots": a count
     k = i - 1
     while k >= max(0, i - 3) and words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR) and not words[k].is_mark:
@@ -346,7 +352,7 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     prev = words[i - 1] if i > 0 else None
     if _after_a_limit(words, i):
         return None, []  # "H (person cap: 4)", "robot max 5 ... make that 2": how many, not what
-    alone = (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark or nxt.concept is C.FILLER)
+    alone = (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark or nxt.concept is C.FILLER) or solo
     opens = (prev is None or prev.is_mark and prev.norm in SEPARATORS) and nxt is not None and not nxt.is_mark \
         and nxt.concept in _AFTER_HEAD  # "7 at the top, robot alone": a digit as the goal's noun phrase
     return (str(w.value), [w]) if (alone or opens) and w.kind == "number" else (None, [])

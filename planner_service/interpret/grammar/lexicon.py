@@ -913,6 +913,9 @@ MACHINE_ADJECTIVES = frozenset({"new", "old", "other", "second", "first", "big",
 CENTRE_VERBS = frozenset({"centre", "center"})  # said as a verb ("Centre a K"), the glyph is placed in the middle
 # before a part's noun, after an article ("the up part", "the down line", "the under row", "the over bar"): where it
 # lies, as non-native English says 'top' and 'bottom'
+# An agent said as an emoji, as chat writes it ("7 🤖 only", "🧑 does the top"): read as its word.
+AGENT_EMOJI = {"🤖": "robot", "🦾": "robot", "🧑": "person", "👤": "person", "🙋": "person", "👷": "person",
+               "👩": "person", "👨": "person", "🧍": "person", "🙂": "person"}
 UP_DOWN = {"up": "top", "down": "bottom", "under": "bottom", "over": "top", "below": "bottom", "above": "top"}
 GOES_TO_SIGNS = frozenset({"→", "->", "=>", "⇒", "="})  # between a part and an agent: a label ("corners → human")
 LOOKALIKES = {"o": "0", "0": "O", "i": "1", "1": "I"}  # a letter and a digit drawn alike ("an O (the digit)")

@@ -14,6 +14,7 @@ import re
 
 from . import spoken
 from .lexicon import (
+    AGENT_EMOJI,
     BLOCK_NOUNS,
     CENTRE_VERBS,
     CHANGE_VERBS,
@@ -90,7 +91,9 @@ def _raw(text: str) -> list[Word]:
                 out.append(Word("\n", "\n", C.STOP, start=k, end=k + 1, kind="mark"))
         if s == "." and out and out[-1].norm in TITLES and out[-1].end == m.start():
             continue  # "Dr. Okafor": the title's full stop, no end of a sentence
-        if len(s) == 1 and not s.isalnum():
+        if s in AGENT_EMOJI:
+            out.append(Word(s, AGENT_EMOJI[s], C.UNKNOWN, start=m.start(), end=m.end()))  # "7 🤖 only": the robot
+        elif len(s) == 1 and not s.isalnum():
             out.append(Word(s, s, C.STOP, start=m.start(), end=m.end(), kind="mark"))
         elif len(s) == 3 and s[0].isupper() and s[1:].lower() in ("'s", "’s"):
             # "the T's bar": the letter, and its 's
