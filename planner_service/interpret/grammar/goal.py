@@ -358,6 +358,13 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     return (str(w.value), [w]) if (alone or opens) and w.kind == "number" else (None, [])
 
 
+def _alone(words: list[Word], i: int) -> bool:
+    """Does the word at i stand alone between marks (or the message's ends)?"""
+    prev = words[i - 1] if i > 0 else None
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    return (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark)
+
+
 def _after_a_limit(words: list[Word], i: int) -> bool:
     """A number after a limit word or an agent's label, marks between ("cap: 4", "human max 4 - no, 3")."""
     k = i - 1
@@ -493,6 +500,8 @@ def find_goal(words: list[Word]) -> GoalFinding:
         if text:
             strong.append((text, claim))
             found.verbs += [x for x in claim if x.concept in (C.BUILD, C.SPELL, C.WANT, C.DO)]
+        elif w.kind == "quote" and _alone(words, i) and w.norm.replace(" ", "").isalnum():
+            weak.append((w.norm.upper(), [w]))  # '"1" – top right – asap', '`O`, 2 agents min': the quoted glyph
         elif w.is_letter or w.upper or w.concept is C.NUMBER:
             text, claim = _weak(words, i)
             if text:

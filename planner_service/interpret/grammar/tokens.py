@@ -415,6 +415,10 @@ def tokenise(text: str) -> list[Word]:
         elif w.norm in ("year", "years") and i > 0 and out[i - 1].concept is C.DET and i + 1 < len(out) \
                 and out[i + 1].kind == "number" and isinstance(out[i + 1].value, int) and out[i + 1].value >= 0:
             w.concept = C.DIGIT  # "Build the year 2024": the number named as a year, drawn as its digits
+        elif w.is_mark and w.norm in ("–", "—") and 0 < i < len(out) - 1 and not _adjacent(out[i - 1], w) \
+                and (out[i + 1].concept in (C.CORNER_POS, C.CENTRED, C.FAST) or out[i - 1].concept in (
+                    C.CORNER_POS, C.CENTRED) or out[i - 1].kind == "quote"):
+            w.norm = ","  # '"1" – top right – asap': a dash between the glyph, its place and its pace, as a comma
         elif w.is_mark and w.text in GOES_TO_SIGNS and 0 < i < len(out) - 1:
             out[i] = _sign_between(out, i)  # "corners → human", "bottom row = person", "limit human=3"
         elif w.norm in UP_DOWN and i + 1 < len(out) and out[i + 1].concept is C.PART \
