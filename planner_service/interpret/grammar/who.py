@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 
 from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Selector, ShareRule
 
-from .clauses import LOOK, Clause, Predicate, is_, is_part_label, parts_at, predicate, skip
+from .clauses import LABEL_MARKS, LOOK, Clause, Predicate, is_, is_part_label, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
-from .lexicon import AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS, C
+from .lexicon import AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS, WHO_LABELS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -111,6 +111,28 @@ def _only_the(items: list[Item], i: int) -> list[Item] | None:
         return None
     lead = items[k - 1] if k > 0 and is_(items[k - 1], C.WITH, C.USE) else None
     return [x for x in (lead, only, the) if x is not None]
+
+
+@rule("who-label", "who", "who: person, agent: robot, builder - the arm, done by: human (a form's label for who "
+      "builds, then one agent alone)",
+      "every block is placed by that kind (or agent)",
+      Example("goal: U | who: person", ("build the letter U", "only the human places blocks")),
+      Example("T\nbuilder: the robot", ("build the letter T", "only the robot places blocks")),
+      priority=85, needs=(Agent,))
+def who_label(clause: Clause, r: Reading) -> None:
+    said = [x for x in clause.items if not (isinstance(x, Word) and (x.is_mark or x.concept is C.FILLER))]
+    if len(said) != 1 or not isinstance(said[0], Agent) or said[0].used:
+        return  # the label's agent stands alone in its statement (a form's field)
+    agent = said[0]
+    k = agent.words[0].pos - 1
+    mark = r.words[k] if k >= 1 else None
+    label = r.words[k - 1] if k >= 1 else None
+    if mark is None or label is None or not mark.is_mark or mark.norm not in LABEL_MARKS \
+            or label.norm not in WHO_LABELS:
+        return
+    label.used = mark.used = True
+    r.add(AssignRule(**agent.who(), selector=Selector(), mode="only"), agent, label, mark,
+          source=r.source(label, agent))
 
 
 @rule("only-kind", "who", "only the robot, the robot alone, robot only, by hand, without the human, "
