@@ -397,6 +397,10 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
         nxt = words[i + 1] if i + 1 < len(words) else None
         if w.norm not in ("a", "i") or nxt is None or nxt.is_mark or nxt.concept in (C.JOINED, C.FILLER):
             return _glyphs(w), [prev, w]
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    if w.upper and prev is not None and prev.norm == "," and i > 1 and _glyph_token(words, i - 2) \
+            and nxt is not None and nxt.concept is C.AND:
+        return _glyphs(w), [w]  # "A, B and C": a letter in the middle of a list of letters
     alone = (prev is None or prev.is_mark) and (i + 1 >= len(words) or words[i + 1].is_mark
                                                  or words[i + 1].concept in (C.FILLER, C.SHAPE))
     owned = prev is not None and prev.concept is C.OF and i > 1 and words[i - 2].concept in (C.PART, C.REST, C.POS) \
@@ -514,8 +518,11 @@ def find_goal(words: list[Word]) -> GoalFinding:
     texts = list(dict.fromkeys(t for t, _ in chosen))
     if len(texts) == 1 and strong:
         # "build an L and a T": a second thing named after the goal, not one of its letters
+        listed = any(claim[0].concept is C.AND for _, claim in weak)  # "A, B and C": a list, its commas too
         texts += [t for t, claim in weak if t not in texts and t not in texts[0]
-                  and (claim[0].norm in ("a", "an") or claim[0].concept is C.AND)]
+                  and (claim[0].norm in ("a", "an") or claim[0].concept is C.AND
+                       or listed and claim[0].pos > 0 and words[claim[0].pos - 1].norm == ","
+                       and len(t) == 1)]
         texts = list(dict.fromkeys(texts))
     joined = [w for w in words if w.concept is C.JOINED and not w.used]
     beside = _beside(words, [c for c in [*strong, *weak] if c[0] in texts]) if len(texts) == 2 else None
@@ -528,6 +535,9 @@ def find_goal(words: list[Word]) -> GoalFinding:
         return found
     if len(texts) > 1 and joined:
         return _joined(found, [c for c in [*strong, *weak] if c[0] in texts], joined)
+    in_sequence = _as_one_word(words, texts) if len(texts) > 1 else []
+    if in_sequence:  # "two letters: an L followed by a T", "a three-letter word: A, B and C": one word
+        return _joined(found, [c for c in [*strong, *weak] if c[0] in texts], in_sequence)
     if len(texts) > 1 and strong:
         # "build the letter L and the letter T": one at a time, or a word?
         found.question = (f"I build one thing at a time: {' or '.join(_what(t) for t in texts)}? "
@@ -614,6 +624,22 @@ def _beside(words: list[Word], named: list[tuple[str, list[Word]]]) -> tuple[str
         if rest[:2] in (["beside", "it"], ["after", "it"]) or rest[:3] == ["next", "to", "it"]:
             return "right", said[k:k + (3 if rest[0] == "next" else 2)]
     return None
+
+
+def _as_one_word(words: list[Word], texts: list[str]) -> list[Word]:
+    """The words that say the glyphs named make one word (none: they do not): a count of letters that is theirs
+    ('two letters: an L and a T', 'the three digits 1, 2 and 3'), or 'followed by' between them ('an L followed by
+    a T', as one reads a word)."""
+    if not all(len(t) == 1 for t in texts):
+        return []
+    for i, w in enumerate(words[:-1]):
+        nxt = words[i + 1]
+        if w.concept is C.NUMBER and w.value == len(texts) and nxt.concept in (C.LETTER, C.DIGIT) \
+                and nxt.norm.endswith("s") and not w.used:
+            verb = [x for x in words[max(0, i - 3):i] if x.concept in (C.BUILD, C.SPELL) and not x.used]
+            return [*verb, w, nxt, *(x for x in words if x.norm == "followed by" and not x.used)]
+    said = [w for w in words if w.norm == "followed by" and not w.used]
+    return said if len(said) == len(texts) - 1 else []
 
 
 def _joined(found: GoalFinding, named: list[tuple[str, list[Word]]], joined: list[Word]) -> GoalFinding:

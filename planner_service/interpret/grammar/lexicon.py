@@ -913,8 +913,8 @@ MACHINE_ADJECTIVES = frozenset({"new", "old", "other", "second", "first", "big",
 CENTRE_VERBS = frozenset({"centre", "center"})  # said as a verb ("Centre a K"), the glyph is placed in the middle
 # before a part's noun, after an article ("the up part", "the down line", "the under row", "the over bar"): where it
 # lies, as non-native English says 'top' and 'bottom'
-# A form's label for who builds ("who: person", "agent: robot", "builder - the arm"): that agent alone (who.py).
-WHO_LABELS = frozenset({"who", "agent", "agents", "builder", "builders", "worker", "by", "done by", "built by",
+# A form's label for who builds ("who: person", "agent: robot", "worker - the arm"): that agent alone (who.py).
+WHO_LABELS = frozenset({"who", "agent", "agents", "worker", "by", "done by", "built by",
                         "placed by", "executor", "operator", "assignee", "assigned to", "resource"})
 # An agent said as an emoji, as chat writes it ("7 🤖 only", "🧑 does the top"): read as its word.
 AGENT_EMOJI = {"🤖": "robot", "🦾": "robot", "🧑": "person", "👤": "person", "🙋": "person", "👷": "person",

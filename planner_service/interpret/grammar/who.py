@@ -113,11 +113,11 @@ def _only_the(items: list[Item], i: int) -> list[Item] | None:
     return [x for x in (lead, only, the) if x is not None]
 
 
-@rule("who-label", "who", "who: person, agent: robot, builder - the arm, done by: human (a form's label for who "
+@rule("who-label", "who", "who: person, agent: robot, worker - the arm, done by: human (a form's label for who "
       "builds, then one agent alone)",
       "every block is placed by that kind (or agent)",
       Example("goal: U | who: person", ("build the letter U", "only the human places blocks")),
-      Example("T\nbuilder: the robot", ("build the letter T", "only the robot places blocks")),
+      Example("T\nagent: the robot", ("build the letter T", "only the robot places blocks")),
       priority=85, needs=(Agent,))
 def who_label(clause: Clause, r: Reading) -> None:
     said = [x for x in clause.items if not (isinstance(x, Word) and (x.is_mark or x.concept is C.FILLER))]
