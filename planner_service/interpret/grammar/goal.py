@@ -352,7 +352,11 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     prev = words[i - 1] if i > 0 else None
     if _after_a_limit(words, i):
         return None, []  # "H (person cap: 4)", "robot max 5 ... make that 2": how many, not what
-    alone = (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark or nxt.concept is C.FILLER) or solo
+    listed = prev is not None and (prev.norm == "," and nxt is not None and nxt.concept is C.AND
+                                   or prev.concept is C.AND and not prev.is_mark) \
+        and i > 1 and words[i - 2].concept is C.NUMBER and words[i - 2].kind == "number"  # "1, 2 and 3"
+    alone = (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark or nxt.concept is C.FILLER) or solo \
+        or listed and (nxt is None or nxt.is_mark or nxt.concept is C.AND)
     opens = (prev is None or prev.is_mark and prev.norm in SEPARATORS) and nxt is not None and not nxt.is_mark \
         and nxt.concept in _AFTER_HEAD  # "7 at the top, robot alone": a digit as the goal's noun phrase
     return (str(w.value), [w]) if (alone or opens) and w.kind == "number" else (None, [])
