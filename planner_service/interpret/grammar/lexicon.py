@@ -481,6 +481,11 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "rephrasing": (C.CORRECT, None), "let me say that again": (C.CORRECT, None), "change that": (C.CORRECT, None),
     "change of plan": (C.CORRECT, None), "change of plans": (C.CORRECT, None), "thinking about it": (C.CORRECT, None),
     "i mean it": (C.FILLER, None), "i really mean it": (C.FILLER, None),  # emphasis: it takes nothing back
+    # the team as it is today, said without naming anyone ("with whatever is left", "whoever is around"): no rule
+    # (an agent out today is a rule of its own, unavailable.py)
+    **{f"{who} {verb}": (C.FILLER, None) for who in ("whatever", "whoever") for verb in (
+        "is left", "'s left", "remains", "is around", "is available", "'s available", "is here", "'s here")},
+    "with what's left of the team": (C.FILLER, None),
     # what is left to us, said of a part or of the rest: no rule ("the rest doesn't matter")
     "doesn't matter": (C.FILLER, None), "does not matter": (C.FILLER, None), "don't matter": (C.FILLER, None),
     "is fine": (C.FILLER, None), "are fine": (C.FILLER, None), "is up to you": (C.FILLER, None),
@@ -526,6 +531,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "a minimum of": (C.ATLEAST, None), "minimum of": (C.ATLEAST, None), "no fewer than": (C.ATLEAST, None),
     "most of": (C.MOST, None), "the majority of": (C.MOST, None), "the bulk of": (C.MOST, None),
     "majority of": (C.MOST, None), "the lion's share of": (C.MOST, None), "most": (C.LIMIT, None),
+    # the share said without what it is of ("the arm doing the majority", "the person does the bulk")
+    "the majority": (C.MOST, None), "the bulk": (C.MOST, None), "the lion's share": (C.MOST, None),
+    "the greater part": (C.MOST, None), "the larger share": (C.MOST, None), "the biggest share": (C.MOST, None),
     "in under": (C.WITHIN, None), "in less than": (C.WITHIN, None), "in no more than": (C.WITHIN, None),
     "in at most": (C.WITHIN, None), "no longer than": (C.WITHIN, None), "not longer than": (C.WITHIN, None),
     "longer than": (C.WITHIN, None), "any longer than": (C.WITHIN, None),

@@ -415,6 +415,14 @@ def tokenise(text: str) -> list[Word]:
         elif w.norm in ("year", "years") and i > 0 and out[i - 1].concept is C.DET and i + 1 < len(out) \
                 and out[i + 1].kind == "number" and isinstance(out[i + 1].value, int) and out[i + 1].value >= 0:
             w.concept = C.DIGIT  # "Build the year 2024": the number named as a year, drawn as its digits
+        elif w.norm == "first" and 1 < i < len(out) - 1 and out[i - 1].norm == "the" \
+                and out[i - 2].norm in ("in", "within", "inside") and (
+                    out[i + 1].concept is C.UNIT_TIME or out[i + 1].concept is C.NUMBER and i + 2 < len(out)
+                    and out[i + 2].concept is C.UNIT_TIME):
+            out[i - 1].concept = w.concept = C.FILLER  # "in the first 20 seconds", "within the first minute": within
+        elif w.norm == "ones" and i > 0 and out[i - 1].concept is C.COLOUR \
+                and any(x.norm in BLOCK_NOUNS for x in out[max(0, i - LOOK_BACK):i]):
+            w.norm, w.concept, w.value = "blocks", C.PART, "cell"  # "red blocks on top and blue ones below": blocks
         elif w.is_mark and w.norm in ("–", "—") and 0 < i < len(out) - 1 and not _adjacent(out[i - 1], w) \
                 and (out[i + 1].concept in (C.CORNER_POS, C.CENTRED, C.FAST) or out[i - 1].concept in (
                     C.CORNER_POS, C.CENTRED) or out[i - 1].kind == "quote"):
@@ -441,6 +449,8 @@ def tokenise(text: str) -> list[Word]:
     _names_of_people(out)
     return out
 
+
+LOOK_BACK = 12  # how far back "blue ones" looks for the blocks it stands for
 
 _NAME_CONCEPTS = (C.UNKNOWN, C.FILLER, C.LIMIT)  # what a capitalised name may also be ('Max', 'Will', 'Grace')
 
