@@ -188,8 +188,30 @@ def _agent(words: list[Word], i: int) -> tuple[Agent, int] | None:
     return Agent(span, kind=kind, id=agent_id, me=w.concept is C.ME), j
 
 
+def _team_arms(words: list[Word], i: int) -> bool:
+    """'with the two arms and the two people', 'using the 3 arms and a person': arms counted beside people after
+    'with' or 'using' are the team's robots, not the letter's arms."""
+    k = i - 1
+    if not (k >= 0 and words[k].concept is C.NUMBER and words[k].kind != "cell"):
+        return False
+    k -= 1
+    if k >= 0 and words[k].concept is C.DET:
+        k -= 1
+    if not (k >= 0 and words[k].concept in (C.WITH, C.USE)):
+        return False
+    j = i + 1
+    if not (j < len(words) and words[j].concept is C.AND and not words[j].is_mark):
+        return False
+    j += 1
+    while j < len(words) and j < i + 4 and (words[j].concept in (C.DET, C.NUMBER) and words[j].kind != "cell"):
+        j += 1
+    return j < len(words) and words[j].concept is C.HUMAN
+
+
 def _part_arm(words: list[Word], i: int) -> bool:
     """Is 'arm' at i a part of the letter ("the arms of the E", "the top arm"), not the robot?"""
+    if _team_arms(words, i):
+        return False
     prev = words[i - 1] if i > 0 else None
     nxt = words[i + 1] if i + 1 < len(words) else None
     if nxt is not None and nxt.concept is C.OF:
@@ -524,7 +546,8 @@ def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:
         k += 1
     if _free(words, k):
         nxt = words[k]
-        if nxt.concept is C.ROBOT and nxt.norm in ("arm", "arms") and i > 0 and words[i - 1].norm == "the":
+        if nxt.concept is C.ROBOT and nxt.norm in ("arm", "arms") and i > 0 and words[i - 1].norm == "the" \
+                and not _team_arms(words, k):
             return None  # "the three arms" of an E: a part
         if nxt.concept is C.HUMAN or (nxt.concept is C.ROBOT):
             noun, k = ("human" if nxt.concept is C.HUMAN else "manipulator"), k + 1
