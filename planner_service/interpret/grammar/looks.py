@@ -470,13 +470,15 @@ def together(clause: Clause, r: Reading) -> None:
                                                   or isinstance(x, Part) and x.head == "cell"])
             return
         verb = next((x for x in items[k + 3:k + 3 + LOOK] if isinstance(x, Word)
-                     and x.concept in (C.BUILD, C.SPELL, C.JOIN, C.BALANCE)), None)  # (both *place* at most 2: a limit)
+                     and (x.concept in (C.BUILD, C.SPELL, C.JOIN, C.BALANCE) or x.norm.split(" ")[0] in WORK_VERBS)),
+                    None)  # (both *place* at most 2: a limit; "both must work on it": they take part)
         if verb is None:
             return
         if verb.concept is C.BALANCE:  # "the robot and the human should split the blocks as evenly as they can"
             word = [verb]
         r.objective["balance"] = 1.0
-        r.claim(a, joint, b, *word, *[x for x in items[k + 3:k + 5] if is_(x, C.PREP, C.MODAL) and x.norm != ","])
+        worked = [verb] if verb.norm.split(" ")[0] in WORK_VERBS else []
+        r.claim(a, joint, b, *word, *worked, *[x for x in items[k + 3:k + 5] if is_(x, C.PREP, C.MODAL) and x.norm != ","])
         return
 
 

@@ -444,7 +444,7 @@ def tokenise(text: str) -> list[Word]:
         elif w.concept is C.UNKNOWN and len(w.norm) == 3 and _colour_expected(out, i) \
                 and (meant := last_letter_dropped(w.norm)) is not None:
             _read_as(w, meant)  # "only use blu blocks", "a T in blu"
-    out = _up_and_down_as_places(out)
+    out = _up_and_down_as_places(_dislocated_subject(out))
     _glyph_kind_said(out)
     _names_of_people(out)
     return out
@@ -453,6 +453,38 @@ def tokenise(text: str) -> list[Word]:
 LOOK_BACK = 12  # how far back "blue ones" looks for the blocks it stands for
 
 _NAME_CONCEPTS = (C.UNKNOWN, C.FILLER, C.LIMIT)  # what a capitalised name may also be ('Max', 'Will', 'Grace')
+
+
+def _dislocated_subject(words: list[Word]) -> list[Word]:
+    """'Robot and human, both must work on it', 'the arm and the person, they do it together': the subject said
+    first, then taken up again by 'both' or 'they', as some languages do; the comma between is no end of a
+    statement (the pronoun is dropped, 'both' kept)."""
+    out: list[Word] = []
+    for i, w in enumerate(words):
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        if w.is_mark and w.norm == "," and nxt is not None and nxt.norm in ("both", "they", "together") \
+                and _two_agents_before(words, i):
+            if nxt.norm == "they":
+                nxt.concept = C.FILLER
+            continue
+        out.append(w)
+    for k, w in enumerate(out):
+        w.pos = k
+    return out
+
+
+def _two_agents_before(words: list[Word], i: int) -> bool:
+    """Do the words before i, back to the statement's start, name two agents joined by 'and' and nothing else?"""
+    k = i - 1
+    kinds = []
+    while k >= 0 and not words[k].is_mark:
+        w = words[k]
+        if w.concept in (C.HUMAN, C.ROBOT):
+            kinds.append(w.concept)
+        elif not (w.concept in (C.DET, C.AND) or w.norm in ("both",)):
+            return False
+        k -= 1
+    return len(set(kinds)) == 2 and len(kinds) == 2
 
 
 def _a_name(w: Word) -> bool:
