@@ -152,18 +152,25 @@ def letters(words: list[Word], text: str) -> list[Word]:
     while i < n:
         w = words[i]
         name = _name(w)
-        if name is None or not (_expects_letter(out) or _plain(words, i)):
+        double = _double_you(words, i)  # "the letter double you", as dictation writes it
+        if not (double and _expects_letter(out)) and (name is None or not (_expects_letter(out) or _plain(words, i))):
             out.append(w)
             i += 1
             continue
-        j, glyphs = i + 1, LETTER_NAMES[name]
+        j, glyphs = (i + 2, "W") if double else (i + 1, LETTER_NAMES[name or ""])
         spelling = bool(out) and out[-1].concept is C.SPELL or len(out) > 1 and out[-2].concept is C.SPELL
-        while spelling and j < n and _name(words[j]) is not None:
-            glyphs += LETTER_NAMES[_name(words[j])]
-            j += 1
+        while spelling and j < n and (_name(words[j]) is not None or _double_you(words, j)):
+            glyphs += "W" if _double_you(words, j) else LETTER_NAMES[_name(words[j]) or ""]
+            j += 2 if _double_you(words, j) else 1
         out.append(_letter_word(w, words[j - 1], text, glyphs))
         i = j
     return out
+
+
+def _double_you(words: list[Word], i: int) -> bool:
+    """'double you', 'double u': the name of W said in two words."""
+    return words[i].kind == "word" and words[i].text.lower() == "double" and i + 1 < len(words) \
+        and words[i + 1].text.lower() in ("you", "u", "yoo", "yu")
 
 
 def _name(w: Word) -> str | None:
