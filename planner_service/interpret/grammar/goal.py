@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, WHOLE_WORDS, C
+from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, TEAM_NOUNS, WHOLE_WORDS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
@@ -342,8 +342,8 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     solo = (i == 0 or words[i - 1].is_mark and words[i - 1].norm in SEPARATORS) and nxt is not None \
         and nxt.concept in (C.HUMAN, C.ROBOT) and w.value != 1 and not nxt.norm.endswith("s") \
         and nxt.norm not in ("people", "men", "women", "staff") and after is not None and after.concept is C.ONLY
-    if nxt is not None and not nxt.used and nxt.concept in _COUNTED and not solo:
-        return None, []  # "a couple of blocks", "two robots": a count
+    if nxt is not None and not nxt.used and (nxt.concept in _COUNTED or nxt.norm in TEAM_NOUNS) and not solo:
+        return None, []  # "a couple of blocks", "two robots", "2 agents min": a count
     k = i - 1
     while k >= max(0, i - 3) and words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR) and not words[k].is_mark:
         k -= 1  # "a blue 7", "a big red 3"

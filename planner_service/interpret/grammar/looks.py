@@ -482,6 +482,21 @@ def together(clause: Clause, r: Reading) -> None:
         return
 
 
+_FLOOR_AFTER = ("min", "minimum", "at least", "or more", "at minimum", "at the least")
+
+
+def _floor_of_agents(items: list[Item], k: int, j: int) -> list[Item] | None:
+    """The words that make the count of agents at k (its noun ending at j) a least number: 'at least two agents',
+    'min 2 agents', '2 agents min', 'two agents or more' (None: it is not one)."""
+    before = items[k - 1] if k > 0 else None
+    after = items[j] if j < len(items) else None
+    if is_(before, C.ATLEAST) or isinstance(before, Word) and not before.used and before.norm in ("min", "minimum"):
+        return [before]
+    if isinstance(after, Word) and not after.used and after.norm in _FLOOR_AFTER:
+        return [after]
+    return None
+
+
 def _all_of_them(r: Reading, items: list[Item]) -> None:
     """'let both of them work on it', 'everyone should help', 'the two of them build it': every agent takes part
     (the workload-balance term, as 'both take part'), said without naming a kind."""
@@ -507,6 +522,11 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
             j = n + 1  # "both agents", "all the agents" (said of the team, not of a kind)
         elif isinstance(x, Word) and x.norm in ("both", "all") and not _after_them(items, k):
             continue  # "both corners", "all blocks": no agents (but "let them both build it", "you all help")
+        floor = _floor_of_agents(items, k, j) if isinstance(x, Count) else None
+        if floor is not None:  # "2 agents min", "at least two agents", "min 2 agents": both take part
+            r.objective["balance"] = 1.0
+            r.claim(*floor, *items[k:j])
+            return
         alone = j == len(items) or isinstance(items[j], Word) and (items[j].is_mark or items[j].concept is C.FILLER)
         b = k - 1 if k > 0 and is_(items[k - 1], C.DET) else k  # ("with the two agents")
         lead = items[b - 1:k] if b > 0 and is_(items[b - 1], C.WITH, C.USE) else []
