@@ -341,8 +341,8 @@ def _named_letter(content: list[Word], k: int) -> bool:
 
 def _time(content: list[Word], k: int) -> bool:
     w = content[k]
-    if w.norm in TIME_WORDS:
-        return True
+    if w.norm in TIME_WORDS or w.norm.removesuffix("'s") in TIME_WORDS - {"tomorrow", "tonight"}:
+        return True  # ("yesterday's T", "last week's demo": a time of the story)
     nxt = content[k + 1] if k + 1 < len(content) else None
     after = content[k + 2] if k + 2 < len(content) else None
     # "last time", "next week", "for the next half hour", "all morning": a time of the story, no deadline

@@ -979,7 +979,8 @@ GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request"
 PLACE_LABELS = frozenset({"where", "place", "position", "location", "placement", "spot", "anchor", "positioning"})
 PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
                         "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago",
-                        "worked", "spent", "lived", "grew", "taught", "retired", "served", "ran"})
+                        "worked", "spent", "lived", "grew", "taught", "retired", "served", "ran",
+                        "took", "lasted"})  # ("yesterday's T took 40 seconds": how long an earlier build took)
 STORY_SUBJECTS = frozenset({"we", "we're", "we've", "we'd", "we'll", "they", "they're", "they've", "he", "she", "he's",
                             "she's", "it", "it's", "this", "that's", "there's", "here's", "everyone", "everybody", "i'm",
                             "i've", "i"})
