@@ -44,8 +44,8 @@ from .clock import clock_times
 from .clock import question as clock_question
 from .context import background, things_told
 from .entities import Agent, Part, chunk
-from .goal import MAX_TEXT, WHAT, find_goal
-from .lexicon import C
+from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal
+from .lexicon import GLYPH_PRONOUNS, C
 from .looks import ON_GRID
 from .meaning import unclaimed_meaning
 from .pronouns import resolve_agents
@@ -298,6 +298,8 @@ def read(text: str, context_text: str | None = None) -> Reading:
     told += things_told(words)  # "the fire drill is at 11:00": a statement of a thing that is no agent, the story's
     unresolved = resolve_agents(words)  # "build an H without it": the agent named before
     found = find_goal(words)
+    if found.text is None and found.question is None and not found.problems:
+        _glyph_told(words, found, told)  # "He asked for an L ... Would you build it?": the L of the story
     r = Reading(text, words, goal_text=found.text or context_text)
     for question in unresolved:
         r.ask(question)
@@ -352,8 +354,27 @@ def read(text: str, context_text: str | None = None) -> Reading:
     said += [(seg[0].start, span_text(text, seg)) for seg in on_the_clock if seg[0].pos not in in_stories]
     said += [(run[0].start, span_text(text, run)) for run in runs]
     r.ignored = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0])))
-    r.read_as = {**corrected, **read_as, **r.said_as}
+    r.read_as = {**corrected, **found.read_as, **read_as, **r.said_as}
     return r
+
+
+def _glyph_told(words: list[Word], found: GoalFinding, told: list[list[Word]]) -> None:
+    """'My son asked for an L, the first letter of his name. Would you build it?': 'it' after a building verb, with
+    no glyph named in the request, is the glyph the story named last (a capital letter after an article or a
+    letter's noun); said as a reading ("read 'it' as 'the L'")."""
+    verb = next((w for w in words if w.concept is C.BUILD and not w.used and w.pos + 1 < len(words)
+                 and words[w.pos + 1].norm in GLYPH_PRONOUNS and not words[w.pos + 1].used), None)
+    if verb is None:
+        return
+    said = [w for seg in told for w in seg if w.pos < verb.pos and w.is_letter and w.upper and w.pos > 0
+            and (words[w.pos - 1].norm in ("a", "an", "the") or words[w.pos - 1].concept is C.LETTER)]
+    if not said:
+        return
+    glyph, pronoun = said[-1], words[verb.pos + 1]
+    found.text = glyph.text.upper()
+    verb.used = pronoun.used = True
+    found.verbs.append(verb)
+    found.read_as[pronoun.text] = f"the {found.text}"
 
 
 def _so_follows(words: list[Word], segment: list[Word]) -> bool:

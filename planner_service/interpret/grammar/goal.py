@@ -42,6 +42,7 @@ class GoalFinding:
     too_long: str | None = None
     verbs: list[Word] = field(default_factory=list)    # the building verbs (the subject of one builds it)
     asked: list[Word] = field(default_factory=list)    # "build me a letter": the words the question is about
+    read_as: dict[str, str] = field(default_factory=dict)  # "build it": 'it' read as the glyph a story named
 
 
 def _caps(text: str) -> str:
