@@ -42,7 +42,7 @@ from . import amounts, compare, corrections, looks, order, who  # noqa: F401 (th
 from .clauses import Clause, span_text, split_clauses
 from .clock import clock_times
 from .clock import question as clock_question
-from .context import background, things_told
+from .context import background, claims_told, things_told
 from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal
 from .lexicon import GLYPH_PRONOUNS, C
@@ -296,6 +296,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     on_the_clock = clock_times(words)  # "by 5pm": no deadline the mission clock can keep
     told, out_today = background(words)  # the story, reasons and greetings around the request: listed, never read
     told += things_told(words)  # "the fire drill is at 11:00": a statement of a thing that is no agent, the story's
+    told += claims_told(words)  # "my colleague bet me that the arm can't keep up": their claim, the story's
     unresolved = resolve_agents(words)  # "build an H without it": the agent named before
     found = find_goal(words)
     if found.text is None and found.question is None and not found.problems:

@@ -24,8 +24,11 @@ from .lexicon import (
     POLITE_WORDS,
     PREFER_WORDS,
     REASON_OPENERS,
+    RELAYED_MODALS,
+    REPORT_VERBS,
     SEGMENT_CUTS,
     STATE_VERBS,
+    STORY_OWNERS,
     STORY_SUBJECTS,
     TEAM_NOUNS,
     TIME_OPENERS,
@@ -39,7 +42,7 @@ from .lexicon import (
 from .tokens import SEPARATORS, Word
 from .unavailable import also_out, unavailable
 
-__all__ = ["background", "of_a_thing", "past", "plans_elsewhere", "things_told", "undecided"]
+__all__ = ["background", "claims_told", "of_a_thing", "past", "plans_elsewhere", "things_told", "undecided"]
 
 _REQUEST_OPENERS = (C.BUILD, C.SPELL, C.DO, C.GIVE, C.LET, C.KEEP, C.USE, C.BEGIN, C.END, C.WANT, C.OPTIMISE,
                     C.SPARE, C.BALANCE, C.FIRST, C.THEN, C.LAST, C.ONLY, C.NEG, C.LIMIT, C.WITHIN, C.COLOUR)
@@ -321,6 +324,51 @@ def things_told(words: list[Word]) -> list[list[Word]]:
             spans.append([w])
         w.used = True
     return spans
+
+
+def claims_told(words: list[Word]) -> list[list[Word]]:
+    """The sentences that report what someone who is no agent claims ('My colleague bet me 5 euros that the arm
+    can't keep up with a person', 'my boss thinks the robot is faster'), their words claimed before any rule reads
+    them: the claim is theirs, a story, listed (what it says of the agents makes no rule)."""
+    spans: list[list[Word]] = []
+    start = 0
+    for k in range(len(words) + 1):
+        if k < len(words) and not (words[k].is_mark and words[k].norm in ".;!?\n"):
+            continue
+        sentence = words[start:k]  # (the context may have claimed its start as a story already)
+        left = [w for w in sentence if not w.used and not w.is_mark]
+        if left and _reported_claim(sentence):
+            for w in left:
+                w.used = True
+            spans.append(left)
+        start = k + 1
+    return spans
+
+
+def _reported_claim(sentence: list[Word]) -> bool:
+    """A sentence that reports what someone who is no agent claims: their noun after 'my', 'our', ... or their
+    name, then a verb of claiming (lexicon REPORT_VERBS), and nothing in it that says what should be done (a
+    modal of obligation, a building verb, a colour, a limit, a correction, a glyph)."""
+    content = [w for w in sentence if not w.is_mark]
+    while content and content[0].concept in (C.FILLER, C.STOP) and content[0].norm not in STORY_OWNERS:
+        content.pop(0)  # "so", "anyway"
+    if len(content) < 3:
+        return False
+    k = 0
+    if content[0].norm in STORY_OWNERS:
+        k = 1
+        while k < len(content) and k < 3 and content[k].concept in (C.UNKNOWN, C.HUMAN, C.FILLER) \
+                and not content[k].is_letter and content[k].norm not in REPORT_VERBS:
+            k += 1  # "my colleague", "our team lead"
+        if k == 1:
+            return False
+    elif content[0].text[:1].isupper() and content[0].concept is C.UNKNOWN and not content[0].upper:
+        k = 1  # "Ravi bet me ..."
+    if not k or k >= len(content) or content[k].norm not in REPORT_VERBS:
+        return False
+    return not any(w.norm in RELAYED_MODALS or w.concept in (C.BUILD, C.SPELL, C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST,
+                                                               C.CORRECT, C.GIVE, C.LET, C.WANT)
+                   or w.is_letter and w.upper and w.norm not in "ai" for w in content[k + 1:])
 
 
 def _thing_cut(w: Word) -> bool:

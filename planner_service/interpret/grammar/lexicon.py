@@ -885,6 +885,12 @@ def _swapped(a: str, b: str) -> bool:
 # to say): each named for what the words are, with the rule that reads it.
 
 STORY_OWNERS = frozenset({"my", "our", "his", "her", "their"})  # (meaning.py)
+# Verbs that report what someone else claims ("my colleague bet me 5 euros that the arm can't keep up", "my boss
+# thinks the robot is faster"): the claim is theirs, a story, when it asks nothing of the team (meaning.py)
+REPORT_VERBS = frozenset({"bet", "bets", "thinks", "thought", "claims", "claimed", "reckons", "reckoned", "believes",
+                          "believed", "swears", "swore", "insists", "insisted", "argues", "argued", "doubts", "doubted"})
+# ... unless what they claim says what should be done: a request relayed ("my boss says the robot should ...")
+RELAYED_MODALS = frozenset({"should", "must", "shall", "has to", "have to", "needs to", "need to", "ought", "ought to"})
 TELLERS = frozenset({"we", "we're", "we've", "we'd", "they", "they're", "they've", "i'm", "i've", "he", "she",
                      "he's", "she's", "everyone", "everybody", "it's", "there's", "here's"})
 GREETINGS = frozenset({"yo", "hey", "hi", "hello", "hiya", "dear", "morning", "evening", "greetings"})
