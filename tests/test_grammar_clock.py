@@ -100,3 +100,31 @@ def test_a_day_of_the_calendar_said_of_the_building_is_asked_back(date):
 def test_may_and_march_without_a_day_number_are_no_date():
     assert meaning("You may build a K") == ["build the letter K"]
     assert meaning("It's my birthday on 3 May. Build an F.") == ["build the letter F"]  # the story's date
+
+
+@pytest.mark.parametrize("mission, said", [
+    # an event of the day is a time on the wall clock, as 'lunch' is
+    ("build a T by the afternoon break", "by the afternoon break"),
+    ("Can you do an H before my next call?", "before my next call"),
+    ("Make an L before the stand-up please", "before the stand-up"),
+    ("Have an E ready before the presentation", "before the presentation"),
+])
+def test_an_event_of_the_day_is_a_time_on_the_clock(mission, said):
+    assert f"'{said}' is a time on the clock" in question(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    # a thing's own time, in a statement about it that asks nothing: the story's
+    ("The meeting room is booked until 3pm. Build a T.", ["build the letter T"]),
+    ("I'm on the ferry, which docks at 14:30 and is always late. Build an E with the robot only.",
+     ["build the letter E", "only the robot places blocks"]),
+    ("Our shuttle bus is due at 17:45 and the canteen will be shut for an hour. Please make a U.",
+     ["build the letter U"]),
+])
+def test_the_time_of_a_thing_that_is_no_agent_is_the_storys(mission, means):
+    assert meaning(mission) == means
+
+
+def test_a_time_said_of_the_building_is_still_asked():
+    assert "'by 5pm' is a time on the clock" in question("Build an L by 5pm")
+    assert "'at 5pm' is a time on the clock" in question("The robot is slow at 5pm. Build an L")

@@ -239,3 +239,27 @@ def test_forgetting_the_place_or_colour_said_takes_it_back(mission, means):
                                      "Make a T in blue. Never mind the red.", "Make a T. Forget the red."])
 def test_forgetting_what_was_never_said_takes_nothing_back_and_is_asked(mission):
     assert "I'm not sure what" in question(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    # what was just said called a slip, in the words people use for one
+    ("Build a T. Whoops, it should have been an H.", ["build the letter H"]),
+    ("Build an L; the human does the foot. Hang on, I got it wrong: the robot does the foot.",
+     ["build the letter L", "the robot places the bottom bar"]),
+    ("Make the letter E with the person. Hold on, the robot should do it instead.",
+     ["build the letter E", "only the robot places blocks"]),
+    # a statement taken back keeps what it builds, with its verb
+    ("The robot alone makes this H. Scratch that: only the person.", ["build the letter H", "only the human places blocks"]),
+    ("Have the arm build an X. Actually no, let the human do it.", ["build the letter X", "only the human places blocks"]),
+    # the correction said after what replaces, at the end of its statement
+    ("Make an H in green, um, yellow I meant", ["build the letter H", "all blocks in yellow"]),
+    ("Build an L in the top left... the bottom right, I mean.", ["build the letter L", "anchored bottom right"]),
+    ("Build an L, the human places at most 3, uh, 2 blocks I mean", ["build the letter L", "the human places at most 2 blocks"]),
+])
+def test_a_slip_and_a_correction_said_after_what_replaces(mission, means):
+    assert meaning(mission) == means
+    assert parse_mission(mission).read_as, mission  # the correction is said
+
+
+def test_i_mean_it_takes_nothing_back():
+    assert meaning("Build an L in red I mean it") == ["build the letter L", "all blocks in red"]

@@ -5,8 +5,10 @@ from the lexicon's context words, put into the same request, leaves the plan as 
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from readings import meaning, question
 
 from planner_service.interpret.grammar import parse_mission
 from planner_service.interpret.grammar.lexicon import COLOURS, LETTER_NAMES, closest, lookup
@@ -111,3 +113,38 @@ def test_bricks_of_a_brand_are_another_material():
     spec = parse_mission("make a W out of Duplo blocks")
     assert spec.goal is None and "I build with blocks only" in (spec.clarification or "")
     assert parse_mission("make a W out of plastic blocks").goal is not None
+
+
+@pytest.mark.parametrize("mission, quoted", [
+    # space left between the glyph's own blocks: a shape the font does not draw
+    ("Make an O with an empty cell between each pair of bricks", "an empty cell between each pair of bricks"),
+    ("Build an H with space between the cubes", "with space between the cubes"),
+    ("Build a T with the blocks 2 cells apart", "with the blocks 2 cells apart"),
+    # undoing the build once it stands: no agent takes a block away
+    ("Make an H and knock it down afterwards", "knock it down"),
+    ("Build a T. After that, dismantle it.", "dismantle it"),
+    ("build an E then put the blocks back", "put the blocks back"),
+    ("Build an X, then tear the X down", "tear the X down"),
+    # a shape or a fill the font does not have
+    ("Build a mirror-image K", "mirror"),
+    ("Build an 8, filled in", "filled in"),
+    ("Make a dotted L", "dotted"),
+    ("Build a solid D please", "solid"),
+    # the blocks described as stacked
+    ("Build a T with each brick piled on another", "each brick piled on another"),
+    ("Make an L, all blocks stacked 3 high", "all blocks stacked 3 high"),
+])
+def test_a_span_it_cannot_honour_is_asked_back_quoting_it(mission, quoted):
+    assert quoted in question(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an H with a safety distance of 2 cells",
+     ["build the letter H", "a person and an arm never work within 2 cells of each other"]),
+    ("Build an L; keep 2 cells between the human and the robot",
+     ["build the letter L", "a person and an arm never work within 2 cells of each other"]),
+    ("Build a T, the robot takes the top bar", ["build the letter T", "the robot places the top bar"]),
+    ("Build an L and put it in the top left", ["build the letter L", "anchored top left"]),
+])
+def test_a_distance_between_agents_and_a_verb_of_placing_still_read(mission, means):
+    assert meaning(mission) == means
