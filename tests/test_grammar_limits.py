@@ -314,3 +314,19 @@ def test_a_limit_joined_to_the_part_an_agent_places(mission, means):
 def test_in_total_after_a_limit_is_part_of_it(tail):
     spec = parse_mission(f"Build a U; the person places at most 4 blocks {tail}")
     assert spec.meaning() == ["build the letter U", "the human places at most 4 blocks"] and not spec.ignored
+
+
+@pytest.mark.parametrize("mission, means", [
+    # a verb of building as the verb of a limit, and 'maximal' as 'maximum'
+    ("Build a L, the human builds at most 3 blocks", ["build the letter L", "the human places at most 3 blocks"]),
+    ("Build a T; the robot makes maximal 2 blocks", ["build the letter T", "the robot places at most 2 blocks"]),
+    ("I want an H and the person make maximal 4 pieces", ["build the letter H", "the human places at most 4 blocks"]),
+])
+def test_a_limit_said_with_a_verb_of_building(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["O, at least 2 agents", "Build an H, min 2 agents", "H, two agents minimum",
+                                     "`T`, 2 agents min"])
+def test_a_least_number_of_agents_makes_both_take_part(mission):
+    assert meaning(mission)[1:] == ["balance the work"]

@@ -140,3 +140,14 @@ def test_an_order_after_a_comma_is_its_own_statement(mission, means):
     # issue 20 round 19: 'the human places the bottom row, vertical stroke first' is no list of two parts for the
     # human first: the order is a statement of its own
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    # 'first' before the agent that places the part: the part is the first step, the agent places it
+    ("Build a T: first the person places the stem, then the rest.",
+     ["build the letter T", "the human places the stem", "the stem before everything but the stem"]),
+    ("Build an H, first the robot does the bar and then the legs",
+     ["build the letter H", "the robot places the middle bar", "the middle bar before the vertical strokes"]),
+])
+def test_first_before_an_agent_orders_the_part_it_places(mission, means):
+    assert meaning(mission) == means

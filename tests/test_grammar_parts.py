@@ -133,3 +133,19 @@ def test_a_place_or_a_way_said_after_the_part_noun(mission, means):
 
 def test_of_the_top_of_the_grid_is_still_a_place_on_the_grid():
     assert meaning("Build an L and put the bar at the top of the grid")[:1] == ["build the letter L"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    # 'under' and 'over' before a part's noun, as non-native English says 'bottom' and 'top'
+    ("Build the U, the person does the under row.", ["build the letter U", "the human places the bottom row"]),
+    ("Build an E; the robot places the over bar", ["build the letter E", "the robot places the top bar"]),
+    # 'becomes' and 'receives' for 'gets' (German 'bekommt')
+    ("Build an L, the arm becomes the foot", ["build the letter L", "the robot places the bottom bar"]),
+    ("Build a T; the person receives the top bar", ["build the letter T", "the human places the top bar"]),
+])
+def test_a_part_said_as_non_native_english_says_it(mission, means):
+    assert meaning(mission) == means
+
+
+def test_under_before_a_time_is_still_a_deadline():
+    assert meaning("Build an L under 2 minutes") == ["build the letter L", "everything done within 120 s"]
