@@ -419,3 +419,30 @@ def test_i_dont_know_which_is_asked_back(mission):
 def test_i_dont_know_beside_a_glyph_is_asked_not_planned():
     assert "decided" in question("Build an L, I don't know, maybe in red")
     assert meaning("I don't know how this works, but build an L") == ["build the letter L"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    # an initial signs a message off as a name does
+    ("Please build an H for the lobby. Thanks, J.", ["build the letter H"]),
+    ("Build an X.\nRegards,\nT", ["build the letter X"]),
+    # a claim someone who is no agent makes: theirs, a story (what it says of the agents makes no rule)
+    ("My boss thinks the robot is faster than a person. Build an L.", ["build the letter L"]),
+    ("Our intern reckons the arm can do 3 blocks a minute. Build a T.", ["build the letter T"]),
+    # how long an earlier build took
+    ("The last H took 50 seconds. Build a T.", ["build the letter T"]),
+    ("Last week's demo took ages. Build an A.", ["build the letter A"]),
+    ("Last week's E lasted 2 minutes. Build an F.", ["build the letter F"]),
+    # an agent not needed
+    ("No need for the arm today, build an H", ["build the letter H", "only the human places blocks"]),
+    ("Build an L, no need to involve the human", ["build the letter L", "only the robot places blocks"]),
+    # the glyph a story named, then asked for as 'it'
+    ("My daughter wanted an A last year. Can you make it in red?", ["build the letter A", "all blocks in red"]),
+])
+def test_the_story_around_a_request_in_other_forms(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["My boss thinks the robot should place the corners. Build an L.",
+                                     "Build a T, we don't need the robot.", "Build the letter. Thanks, J"])
+def test_a_claim_that_asks_something_is_still_asked(mission):
+    assert question(mission)

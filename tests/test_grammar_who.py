@@ -316,3 +316,31 @@ def test_a_team_counted_and_an_agent_named_beside_it(mission, team):
     # issue 20 round 19: "the three robots and the person": one person beside the count of robots, never asked
     spec = parse_mission(mission)
     assert spec.meaning()[1:] == [team] and not spec.ignored, (mission, spec.understood())
+
+
+@pytest.mark.parametrize("mission, means", [
+    # an agent said as an emoji, a digit then one agent alone, a form's label for who builds
+    ("H, 🧑 only", ["build the letter H", "only the human places blocks"]),
+    ("4 robot only", ["build the digit 4", "only the robot places blocks"]),
+    ("8 person alone", ["build the digit 8", "only the human places blocks"]),
+    ("U | agent: robot", ["build the letter U", "only the robot places blocks"]),
+    ("goal: U\nwho: person", ["build the letter U", "only the human places blocks"]),
+    # the subject said first and taken up by 'both' or 'they'; working on it together
+    ("Build an I, robot and human, they both work on it", ["build the letter I", "balance the work"]),
+    ("I need an O. Robot and person both must work on it.", ["build the letter O", "balance the work"]),
+    # the share said without what it is of
+    ("Build an H, the person does the bulk", ["build the letter H", "the human places most of the blocks"]),
+    ("Build an H; the robot does the lion's share", ["build the letter H", "the robot places most of the blocks"]),
+    # the team as it is today, said without naming anyone
+    ("The arm is down today, build an H with whoever is around", ["build the letter H", "only the human places blocks"]),
+    # arms counted beside people are the team's robots
+    ("Build the letter H with the two arms and the person.", ["build the letter H", "with 1 person and 2 arms"]),
+    ("Make a K using the 2 arms and 1 person", ["build the letter K", "with 1 person and 2 arms"]),
+])
+def test_who_builds_said_in_other_forms(mission, means):
+    assert meaning(mission) == means
+
+
+def test_a_count_of_robots_and_the_letters_arms_still_read():
+    assert meaning("Build an E with the three arms in red")[1:] == ["the horizontal strokes in red"]
+    assert meaning("Build a U with two robots and one person") == ["build the letter U", "with 1 person and 2 arms"]

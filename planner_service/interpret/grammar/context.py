@@ -394,8 +394,9 @@ def _time(content: list[Word], k: int) -> bool:
     nxt = content[k + 1] if k + 1 < len(content) else None
     after = content[k + 2] if k + 2 < len(content) else None
     # "last time", "next week", "for the next half hour", "all morning": a time of the story, no deadline
+    said = nxt.norm.removesuffix("'s") if nxt is not None else ""  # ("last week's demo", "last time's L")
     return w.norm in TIME_OPENERS and nxt is not None and (
-        nxt.norm == "time" and w.norm == "last" or nxt.norm in TIME_WORDS and w.norm in ("last", "this", "next")
+        said == "time" and w.norm == "last" or said in TIME_WORDS and w.norm in ("last", "this", "next")
         or w.norm == "next" and (nxt.concept is C.UNIT_TIME or after is not None and after.concept is C.UNIT_TIME))
 
 
