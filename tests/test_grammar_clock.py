@@ -128,3 +128,11 @@ def test_the_time_of_a_thing_that_is_no_agent_is_the_storys(mission, means):
 def test_a_time_said_of_the_building_is_still_asked():
     assert "'by 5pm' is a time on the clock" in question("Build an L by 5pm")
     assert "'at 5pm' is a time on the clock" in question("The robot is slow at 5pm. Build an L")
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an L; the stem within the first 30 seconds", ["build the letter L", "the stem done within 30 s"]),
+    ("Make a T, the top bar in the first minute", ["build the letter T", "the top bar done within 60 s"]),
+])
+def test_in_the_first_n_seconds_is_a_deadline(mission, means):
+    assert meaning(mission) == means

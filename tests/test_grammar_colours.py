@@ -158,3 +158,13 @@ def test_a_colour_with_its_last_letter_left_off_is_that_colour(word, colour, for
 def test_other_three_letter_words_are_not_read_as_colours(mission):
     spec = parse_mission(mission)
     assert not any("blocks in" in m for m in spec.meaning()) and not spec.read_as, mission
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an L with green bricks for the stem and yellow ones for the foot",
+     ["build the letter L", "the stem in green", "the bottom bar in yellow"]),
+    ("Make a T with blue blocks on the top row and red ones on the stem",
+     ["build the letter T", "the top row in blue", "the stem in red"]),
+])
+def test_ones_after_a_colour_are_the_blocks_said_before(mission, means):
+    assert meaning(mission) == means

@@ -124,3 +124,22 @@ def test_a_year_is_its_digits(mission, text):
 
 def test_a_year_in_a_story_is_no_goal():
     assert meaning("Last year we built an L. Build a T") == ["build the letter T"]
+
+
+@pytest.mark.parametrize("mission, goal", [
+    # glyphs named as a list, one after another, or counted as letters: one word, in the order named
+    ("Write X, Y and Z side by side", "XYZ"),
+    ("Build an H followed by an I", "HI"),
+    ("Build two letters: an O and a K", "OK"),
+    ("make three digits: 4, 5 and 6", "456"),
+    # a glyph in quotes, alone
+    ("'H', robot only", "H"),
+    ("\"7\", top right, asap", "7"),
+])
+def test_glyphs_said_as_one_word_or_quoted(mission, goal):
+    assert parse_mission(mission).goal.text == goal
+
+
+def test_two_glyphs_with_nothing_that_joins_them_are_still_asked():
+    assert "one thing at a time" in question("Build an L and a T")
+    assert "one thing at a time" in question("Write X, Y and Z")

@@ -219,3 +219,11 @@ def test_a_glyph_put_down_is_no_place():
                                              ("put a T high left please", "top left")])
 def test_high_and_low_before_a_side_are_the_top_and_the_bottom(mission, anchor):
     assert f"anchored {anchor}" in parse_mission(mission).meaning(), mission
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("\"1\" – top right – asap", ["build the digit 1", "anchored top right", "as fast as possible"]),
+    ("E — bottom left — quickly", ["build the letter E", "anchored bottom left", "as fast as possible"]),
+])
+def test_a_spaced_dash_before_a_place_separates_as_a_comma(mission, means):
+    assert meaning(mission) == means

@@ -132,3 +132,17 @@ def test_a_letter_name_spelt_as_it_sounds(said, glyph):
         spec = parse_mission(mission)
         assert spec.meaning()[0] == f"build the letter {glyph}", (mission, spec.understood())
         assert spec.read_as.get(said) == glyph, spec.read_as
+
+
+@pytest.mark.parametrize("mission, goal", [
+    ("the letter double u please", "W"),
+    ("spell oh double you", "OW"),
+    ("build the letter double you comma quickly period", "W"),
+])
+def test_double_you_said_in_two_words_is_w(mission, goal):
+    spec = parse_mission(mission)
+    assert spec.goal.text == goal and spec.read_as, mission
+
+
+def test_double_before_a_size_is_still_the_size():
+    assert parse_mission("build an L double size").goal.scale == 2

@@ -420,6 +420,8 @@ def tokenise(text: str) -> list[Word]:
                     out[i + 1].concept is C.UNIT_TIME or out[i + 1].concept is C.NUMBER and i + 2 < len(out)
                     and out[i + 2].concept is C.UNIT_TIME):
             out[i - 1].concept = w.concept = C.FILLER  # "in the first 20 seconds", "within the first minute": within
+            if out[i + 1].concept is C.UNIT_TIME:
+                w.concept, w.value = C.NUMBER, 1  # "the first minute": one of them
         elif w.norm == "ones" and i > 0 and out[i - 1].concept is C.COLOUR \
                 and any(x.norm in BLOCK_NOUNS for x in out[max(0, i - LOOK_BACK):i]):
             w.norm, w.concept, w.value = "blocks", C.PART, "cell"  # "red blocks on top and blue ones below": blocks
