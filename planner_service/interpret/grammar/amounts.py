@@ -7,7 +7,7 @@ from planner_service.domain.spec import DeadlineRule, Selector, SeparationRule
 
 from .clauses import LOOK, Clause, is_, parts_ending_at, words_of
 from .entities import Agent, Count, Duration, Item, Part
-from .lexicon import BLOCK_NOUNS, C
+from .lexicon import BLOCK_NOUNS, LENGTH_UNITS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -169,7 +169,10 @@ def separation(clause: Clause, r: Reading) -> None:
 
 def _between_blocks(items: list[Item]) -> int | None:
     """'a one-cell gap between every two blocks', 'space between the bricks', 'the blocks 2 cells apart': the
-    distance said is between the glyph's own blocks, not between a person and an arm (None: it is not)."""
+    distance said is between the glyph's own blocks, not between a person and an arm (None: it is not). A length
+    in a unit the grid is not measured in ('2 cm between the blocks') is asked as such (meaning.py)."""
+    if any(isinstance(x, Word) and x.norm in LENGTH_UNITS for x in items):
+        return None
     for i, x in enumerate(items):
         if is_(x, C.BETWEEN, C.APART):
             near = items[i + 1:i + 1 + LOOK] if is_(x, C.BETWEEN) else items[max(0, i - LOOK):i]
