@@ -176,7 +176,7 @@ def _between_blocks(items: list[Item]) -> int | None:
     for i, x in enumerate(items):
         if is_(x, C.BETWEEN, C.APART):
             near = items[i + 1:i + 1 + LOOK] if is_(x, C.BETWEEN) else items[max(0, i - LOOK):i]
-            if any(isinstance(y, Count) and y.noun == "blocks"
+            if any(isinstance(y, Count) and y.noun == "blocks" and any(w.norm in BLOCK_NOUNS for w in y.words)
                    or isinstance(y, Word) and BLOCK_NOUNS & set(y.norm.split())  # "with the blocks"
                    or isinstance(y, Part) and _only_blocks(y) for y in near):
                 return i

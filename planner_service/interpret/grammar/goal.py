@@ -635,12 +635,13 @@ def _as_one_word(words: list[Word], texts: list[str]) -> list[Word]:
     """The words that say the glyphs named make one word (none: they do not): a count of letters that is theirs
     ('two letters: an L and a T', 'the three digits 1, 2 and 3'), or 'followed by' between them ('an L followed by
     a T', as one reads a word)."""
-    if not all(len(t) == 1 for t in texts):
-        return []
+    if not all(len(t) == 1 for t in texts) or any(w.norm == "or" and not w.used for w in words):
+        return []  # ("an L or a T": one of them, asked)
     for i, w in enumerate(words[:-1]):
         nxt = words[i + 1]
-        if w.concept is C.NUMBER and w.value == len(texts) and nxt.concept in (C.LETTER, C.DIGIT) \
-                and nxt.norm.endswith("s") and not w.used:
+        prev = words[i - 1] if i > 0 else None
+        if w.concept is C.NUMBER and w.value == len(texts) and nxt.norm in ("letters", "digits", "characters") \
+                and not w.used and not (prev is not None and (prev.norm in NAME_POSSESSIVES or prev.norm.endswith("'s"))):
             verb = [x for x in words[max(0, i - 3):i] if x.concept in (C.BUILD, C.SPELL) and not x.used]
             return [*verb, w, nxt, *(x for x in words if x.norm == "followed by" and not x.used)]
     said = [w for w in words if w.norm == "followed by" and not w.used]

@@ -932,7 +932,7 @@ WHO_LABELS = frozenset({"who", "agent", "agents", "worker", "by", "done by", "bu
                         "placed by", "executor", "operator", "assignee", "assigned to", "resource"})
 # An agent said as an emoji, as chat writes it ("7 🤖 only", "🧑 does the top"): read as its word.
 AGENT_EMOJI = {"🤖": "robot", "🦾": "robot", "🧑": "person", "👤": "person", "🙋": "person", "👷": "person",
-               "👩": "person", "👨": "person", "🧍": "person", "🙂": "person"}
+               "👩": "person", "👨": "person", "🧍": "person"}
 UP_DOWN = {"up": "top", "down": "bottom", "under": "bottom", "over": "top", "below": "bottom", "above": "top"}
 GOES_TO_SIGNS = frozenset({"→", "->", "=>", "⇒", "="})  # between a part and an agent: a label ("corners → human")
 LOOKALIKES = {"o": "0", "0": "O", "i": "1", "1": "I"}  # a letter and a digit drawn alike ("an O (the digit)")

@@ -446,6 +446,10 @@ def tokenise(text: str) -> list[Word]:
         elif w.concept is C.UNKNOWN and len(w.norm) == 3 and _colour_expected(out, i) \
                 and (meant := last_letter_dropped(w.norm)) is not None:
             _read_as(w, meant)  # "only use blu blocks", "a T in blu"
+    if any(w.concept in (C.HUMAN, C.ROBOT) and w.text not in AGENT_EMOJI for w in out):
+        for w in out:  # "T, robot only 🤖👍": beside the word it pictures, an emoji is decoration
+            if w.text in AGENT_EMOJI:
+                w.norm, w.concept, w.kind = w.text, C.STOP, "mark"
     out = _up_and_down_as_places(_dislocated_subject(out))
     _glyph_kind_said(out)
     _names_of_people(out)
