@@ -30,7 +30,6 @@ from .lexicon import (
     GLYPH_PRONOUNS,
     GREETINGS,
     LENGTH_UNITS,
-
     ROOM_OBJECTS,
     STORY_OWNERS,
     SUBJECT_PRONOUNS,
