@@ -17,14 +17,18 @@ from __future__ import annotations
 
 from .lexicon import (
     APOLOGIES,
+    BLOCK_NOUNS,
     DRAWING_STYLES,
     NOT_KNOWN,
     PAST_WORDS,
     POLITE_WORDS,
     PREFER_WORDS,
     REASON_OPENERS,
+    RELAYED_MODALS,
+    REPORT_VERBS,
     SEGMENT_CUTS,
     STATE_VERBS,
+    STORY_OWNERS,
     STORY_SUBJECTS,
     TEAM_NOUNS,
     TIME_OPENERS,
@@ -38,7 +42,7 @@ from .lexicon import (
 from .tokens import SEPARATORS, Word
 from .unavailable import also_out, unavailable
 
-__all__ = ["background", "past", "plans_elsewhere", "undecided"]
+__all__ = ["background", "claims_told", "of_a_thing", "past", "plans_elsewhere", "things_told", "undecided"]
 
 _REQUEST_OPENERS = (C.BUILD, C.SPELL, C.DO, C.GIVE, C.LET, C.KEEP, C.USE, C.BEGIN, C.END, C.WANT, C.OPTIMISE,
                     C.SPARE, C.BALANCE, C.FIRST, C.THEN, C.LAST, C.ONLY, C.NEG, C.LIMIT, C.WITHIN, C.COLOUR)
@@ -266,7 +270,109 @@ def _past(content: list[Word], k: int) -> bool:
         and before.concept not in (C.BE, C.MODAL, C.PREP, C.DET) and not before.is_mark \
         and not any(x.concept is C.WITH or x.norm.startswith("with ") for x in content[max(0, k - 3):k]) \
         and not (before.concept is C.PART and before.value == "cell") \
-        and not (before.is_letter and before.upper)
+        and before.norm.rsplit(" ", 1)[-1] not in BLOCK_NOUNS \
+        and not (before.is_letter and before.upper)  # ("every block stacked": the blocks described, as above)
+
+
+_RELATIVES = ("which", "that", "who")
+_THING_VERBS = (C.BE, C.MODAL, C.PASSIVE)
+# what makes a statement about a thing speak of the mission after all
+_ASKS_OF_US = (C.BUILD, C.SPELL, C.WANT, C.LET, C.HUMAN, C.ROBOT, C.PART, C.COLOUR, C.LETTER, C.DIGIT, C.WORD, C.GIVE,
+               C.LIMIT, C.FEWER, C.ATLEAST, C.CORRECT, C.ONLY)
+
+
+def of_a_thing(words: list[Word], k: int) -> bool:
+    """Is the word at k in a statement about a thing that is no agent of the mission, which asks nothing: a relative
+    clause after such a thing ('the train, which left at 8:15 and is already 20 minutes late') or a statement with
+    such a thing for its subject ('the fire drill is at 11:00 tomorrow', 'the lab will be closed for an hour')? Its
+    number, its time and its clock time are the story's (issue 20: no rule from a story about what is no agent)."""
+    first = k
+    while first > 0 and (not _thing_cut(words[first - 1]) or words[first - 1].concept is C.AND
+                         and words[first].concept in _THING_VERBS):
+        first -= 1  # ("... which left at 8:15 and is already late": the subject before the 'and')
+    last = k
+    while last + 1 < len(words) and not (words[last + 1].is_mark and words[last + 1].norm in ".;!?,\n"
+                                         or words[last + 1].norm in SEGMENT_CUTS):
+        last += 1
+    statement = [w for w in words[first:last + 1] if not w.is_mark]
+    if not statement or any(w.concept in _ASKS_OF_US or w.is_letter and w.upper and w.norm not in "ai"
+                            for w in statement):
+        return False
+    lead = statement[0]
+    if lead.norm in _RELATIVES and first > 1 and words[first - 1].is_mark and words[first - 1].norm == ",":
+        noun = words[first - 2]
+        return noun.concept in (C.UNKNOWN, C.FILLER) and not noun.is_mark and not noun.is_letter
+    j = 1 if lead.concept is C.DET or lead.norm in ("my", "our", "their", "his", "her", "your") else 0
+    if not j:
+        return False
+    n = j
+    while n < len(statement) and n < j + 3 and statement[n].concept is C.UNKNOWN and not statement[n].is_letter:
+        n += 1  # "the fire drill", "our bus"
+    return n > j and n < len(statement) and statement[n].concept in _THING_VERBS
+
+
+def things_told(words: list[Word]) -> list[list[Word]]:
+    """The statements about a thing that is no agent (of_a_thing), their words claimed: the story's, listed."""
+    spans: list[list[Word]] = []
+    for w in words:
+        if w.used or w.is_mark or not of_a_thing(words, w.pos):
+            continue
+        if spans and spans[-1][-1].pos >= w.pos - 2 and all(x.is_mark and x.norm not in ".;!?\n"
+                                                            for x in words[spans[-1][-1].pos + 1:w.pos]):
+            spans[-1].append(w)
+        else:
+            spans.append([w])
+        w.used = True
+    return spans
+
+
+def claims_told(words: list[Word]) -> list[list[Word]]:
+    """The sentences that report what someone who is no agent claims ('My colleague bet me 5 euros that the arm
+    can't keep up with a person', 'my boss thinks the robot is faster'), their words claimed before any rule reads
+    them: the claim is theirs, a story, listed (what it says of the agents makes no rule)."""
+    spans: list[list[Word]] = []
+    start = 0
+    for k in range(len(words) + 1):
+        if k < len(words) and not (words[k].is_mark and words[k].norm in ".;!?\n"):
+            continue
+        sentence = words[start:k]  # (the context may have claimed its start as a story already)
+        left = [w for w in sentence if not w.used and not w.is_mark]
+        if left and _reported_claim(sentence):
+            for w in left:
+                w.used = True
+            spans.append(left)
+        start = k + 1
+    return spans
+
+
+def _reported_claim(sentence: list[Word]) -> bool:
+    """A sentence that reports what someone who is no agent claims: their noun after 'my', 'our', ... or their
+    name, then a verb of claiming (lexicon REPORT_VERBS), and nothing in it that says what should be done (a
+    modal of obligation, a building verb, a colour, a limit, a correction, a glyph)."""
+    content = [w for w in sentence if not w.is_mark]
+    while content and content[0].concept in (C.FILLER, C.STOP) and content[0].norm not in STORY_OWNERS:
+        content.pop(0)  # "so", "anyway"
+    if len(content) < 3:
+        return False
+    k = 0
+    if content[0].norm in STORY_OWNERS:
+        k = 1
+        while k < len(content) and k < 3 and content[k].concept in (C.UNKNOWN, C.HUMAN, C.FILLER) \
+                and not content[k].is_letter and content[k].norm not in REPORT_VERBS:
+            k += 1  # "my colleague", "our team lead"
+        if k == 1:
+            return False
+    elif content[0].text[:1].isupper() and content[0].concept is C.UNKNOWN and not content[0].upper:
+        k = 1  # "Ravi bet me ..."
+    if not k or k >= len(content) or content[k].norm not in REPORT_VERBS:
+        return False
+    return not any(w.norm in RELAYED_MODALS or w.concept in (C.BUILD, C.SPELL, C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST,
+                                                               C.CORRECT, C.GIVE, C.LET, C.WANT)
+                   or w.is_letter and w.upper and w.norm not in "ai" for w in content[k + 1:])
+
+
+def _thing_cut(w: Word) -> bool:
+    return w.is_mark and w.norm in ".;!?,:\n" or w.concept is C.AND and w.norm == "and" or w.norm in SEGMENT_CUTS
 
 
 def past(words: list[Word]) -> bool:
@@ -283,13 +389,14 @@ def _named_letter(content: list[Word], k: int) -> bool:
 
 def _time(content: list[Word], k: int) -> bool:
     w = content[k]
-    if w.norm in TIME_WORDS:
-        return True
+    if w.norm in TIME_WORDS or w.norm.removesuffix("'s") in TIME_WORDS - {"tomorrow", "tonight"}:
+        return True  # ("yesterday's T", "last week's demo": a time of the story)
     nxt = content[k + 1] if k + 1 < len(content) else None
     after = content[k + 2] if k + 2 < len(content) else None
     # "last time", "next week", "for the next half hour", "all morning": a time of the story, no deadline
+    said = nxt.norm.removesuffix("'s") if nxt is not None else ""  # ("last week's demo", "last time's L")
     return w.norm in TIME_OPENERS and nxt is not None and (
-        nxt.norm == "time" and w.norm == "last" or nxt.norm in TIME_WORDS and w.norm in ("last", "this", "next")
+        said == "time" and w.norm == "last" or said in TIME_WORDS and w.norm in ("last", "this", "next")
         or w.norm == "next" and (nxt.concept is C.UNIT_TIME or after is not None and after.concept is C.UNIT_TIME))
 
 
