@@ -64,5 +64,5 @@ def test_a_schema_2_database_gains_the_durations_and_keeps_the_rest(tmp_path):
     assert store.add_duration("h1", 4.0, 3.5, mission_id="m", task_id="t")
     store.close()
     db = sqlite3.connect(path)
-    assert db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 3
+    assert db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 4
     db.close()

@@ -436,7 +436,10 @@ def test_im_tired_while_executing_says_what_changed_and_why(tmp_path):
             left = [t for t in published["tasks"] if t["status"] in ("waiting", "released", "accepted")]
             assert left and {t["agent_id"] for t in left} == {"r1"}
             assert "h1 places no more blocks" in detail and f"(all {len(left)} left)" in detail
-            assert reply["reply"] == (f"Mission {mission} is under way. {detail[0].upper()}{detail[1:]}. "
-                                      f"Follow it at /v1/missions/{mission}/events.")
+            # A person's tiredness is their preference for this mission (service/preferences.py), said first.
+            assert reply["reply"] == (f"Noted as h1's preference: spare the human (effort weighs 3), for this mission "
+                                      f"({mission}). Mission {mission} is under way. {detail[0].upper()}{detail[1:]}. "
+                                      "Preferences applied: spare the human (effort weighs 3) (h1's preference, for this "
+                                      f"mission). Follow it at /v1/missions/{mission}/events.")
     finally:
         stop.set()

@@ -113,7 +113,7 @@ def test_an_old_database_is_migrated_to_one_table_keeping_each_blocks_latest_pos
         "b01": ("m2", 0.2, "h1"), "b02": ("m3", 0.5, "observer"), "b03": ("m1", 0.6, "h1")}
     assert poses["b01"].updated == 300.0 and poses["b01"].pose == pose("b01", 0.2, "h1")
     assert "block_poses" not in tables(path) and "table_poses" in tables(path)
-    assert user_version(path) == SCHEMA_VERSION == 3 and "duration_observations" in tables(path)
+    assert user_version(path) == SCHEMA_VERSION == 4 and "preferences" in tables(path)
     # Everything else is as it was.
     store = Store(path)
     assert store.conversation_owners(["c-old"]) == {"c-old": None}, "an older conversation: anyone with its id"

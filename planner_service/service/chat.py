@@ -7,19 +7,26 @@ Shared by `POST /v1/chat` (conversations kept server-side) and the OpenAI-compat
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import secrets
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from planner_service.domain.spec import MissionSpec
 from planner_service.domain.status import MissionStatus
 from planner_service.errors import AdapterError, MissionError
+from planner_service.interpret.preferences import recognise
 from planner_service.render import describe_plan
 
 from .cpu_tasks import Reading, read_message
 from .missions import FollowUpRepair, MissionManager, MissionStateError
 from .offload import Offload
-from .store import Store
+from .preference_desk import PreferenceDesk
+from .preferences import Applied, apply, holding, preferences_words
+from .store import MissionRow, Store
+
+if TYPE_CHECKING:
+    from planner_service.pipeline import PlanResult
 
 __all__ = ["ChatReply", "ChatService", "new_conversation_id"]
 
@@ -53,6 +60,23 @@ class ChatReply:
         return out
 
 
+class _Adjust:
+    """A spec with the preferences put in (service/preferences.py), and what the last one applied."""
+
+    def __init__(self, held: list, winning: frozenset[int]):
+        self.held, self.winning = held, winning
+        self.last = Applied(MissionSpec(clarification="nothing read yet"))
+
+    def __call__(self, what):
+        if isinstance(what, Reading):  # the offline grammar's answer, made already: adjusted here
+            if what.answer is None:
+                return what
+            return dataclasses.replace(what, answer=self(MissionSpec.model_validate_json(what.answer)).model_dump_json(
+                exclude_none=True))
+        self.last = apply(what, self.held, winning=self.winning)
+        return self.last.spec
+
+
 class ChatService:
     """One turn of a conversation. Everything that blocks (SQLite, the mission manager) runs in a
     thread, and reading the message (the grammar) in a worker process within `read_budget_s`."""
@@ -61,12 +85,15 @@ class ChatService:
                  read_budget_s: float = 2.0):
         self.manager, self.store, self.offload, self.adapter = manager, store, offload, adapter
         self.read_budget_s = read_budget_s
+        self.preferences = PreferenceDesk(self)
 
-    async def handle(self, message: str, conversation_id: str | None = None, *, owner: str | None = None) -> ChatReply:
-        """One turn; a new conversation belongs to `owner` (the caller, deps.caller_of)."""
+    async def handle(self, message: str, conversation_id: str | None = None, *, owner: str | None = None,
+                     agent_id: str | None = None) -> ChatReply:
+        """One turn; a new conversation belongs to `owner` (the caller, deps.caller_of). `agent_id`: the
+        person speaking, whom the conversation then speaks for (their preferences: service/preferences.py)."""
         conversation = conversation_id or new_conversation_id()
         await asyncio.to_thread(self._note, conversation, "user", message, None, owner)
-        reply = await self._answer(conversation, message)
+        reply = await self._answer(conversation, message, agent_id)
         await asyncio.to_thread(self._note, conversation, "assistant", reply.reply, reply.mission_id, owner)
         return reply
 
@@ -74,7 +101,16 @@ class ChatService:
         self.store.ensure_conversation(conversation, owner)
         self.store.add_message(conversation, role, text, mission_id)
 
-    async def _answer(self, conversation: str, message: str) -> ChatReply:
+    async def _answer(self, conversation: str, message: str, agent_id: str | None = None) -> ChatReply:
+        people = frozenset(a.id for a in self.manager.world.agents if a.kind == "human")
+        if agent_id is not None:
+            if agent_id not in people:
+                text = f"{agent_id} is not a person of the world (its people: {', '.join(sorted(people)) or 'none'})."
+                return ChatReply(conversation, text, error={"kind": "invalid_mission", "message": text})
+            await asyncio.to_thread(self.store.set_conversation_agent, conversation, agent_id)
+        statement = recognise(message, people)
+        if statement is not None:  # a person's preference, its withdrawal, or who is speaking
+            return await self.preferences.answer(conversation, message, statement)
         current = await asyncio.to_thread(self.store.current_mission, conversation)
         row = await asyncio.to_thread(self.store.mission, current) if current else None
         try:
@@ -87,26 +123,63 @@ class ChatService:
                     return ChatReply(conversation, NO_MISSION)
                 return await asyncio.to_thread(self._command, conversation, reading.intent, current)
             if row is None or reading.new_mission:
-                mission_id, result, note, plan_json = await self.manager.plan(
-                    message, conversation_id=conversation, reading=reading)
-            else:  # a follow-up: the offline grammar merged it; a language model reads it all again
-                replace = current if row.status in (MissionStatus.PLANNED, MissionStatus.EXECUTING) else None
-                mission_id, result, note, plan_json = await self.manager.plan(
-                    f"{row.text}. {message}", conversation_id=conversation, reading=reading, replace=replace,
-                    follow_up=message)
+                return await self.plan_with_preferences(conversation, message, reading, None, message)
+            # a follow-up: the offline grammar merged it; a language model reads it all again
+            return await self.plan_with_preferences(conversation, f"{row.text}. {message}", reading, row, message)
         except (MissionError, AdapterError) as exc:  # the mission's problem, or the LLM server's: said in words
-            kept = f" The current mission ({current}) is unchanged." if current else ""
-            text = exc.message if exc.message.endswith((".", "?", "!")) else exc.message + "."
-            return ChatReply(conversation, text + kept, current, error=exc.to_json()["error"])
-        await asyncio.to_thread(self.store.set_current_mission, conversation, mission_id)
+            return self.refusal(conversation, exc, current)
+
+    def refusal(self, conversation: str, exc: MissionError | AdapterError, current: str | None) -> ChatReply:
+        kept = f" The current mission ({current}) is unchanged." if current else ""
+        text = exc.message if exc.message.endswith((".", "?", "!")) else exc.message + "."
+        return ChatReply(conversation, text + kept, current, error=exc.to_json()["error"])
+
+    async def plan_with_preferences(self, conversation: str, text: str, reading: Reading, row: MissionRow | None,
+                                    said: str, *, winning: frozenset[int] = frozenset(), first: str = "") -> ChatReply:
+        """Plan a new mission (`row` None) or the conversation's mission again, with the preferences
+        of the world's people that hold for it; if they make it impossible, without them, saying why.
+        `winning`: preferences said just now, which replace what the mission said against them;
+        `first`: words the reply starts with. Raises MissionError, AdapterError."""
+        world = self.manager.world
+        held = await asyncio.to_thread(holding, self.store, world, row.id if row else None)
+        adjust = _Adjust(held, winning)
+        try:
+            planned = await self._plan(text, conversation, adjust(reading), row, said, adjust)
+        except MissionError as exc:
+            if not adjust.last.applied:
+                raise
+            bare = _Adjust([], frozenset())
+            planned = await self._plan(text, conversation, bare(reading), row, said, bare)
+            people = sorted({p.agent_id for p in adjust.last.applied})
+            first += (f"{' and '.join(people)}'s preferences could not be applied to this mission, so it was planned "
+                      f"without them: {exc.message.rstrip('.')}. ")
+            adjust = bare
+        mission_id, result, note, plan_json = planned
+        await asyncio.to_thread(self._after_plan, conversation, mission_id, adjust.last)
         if isinstance(note, FollowUpRepair):
-            return ChatReply(conversation, f"Mission {mission_id} is under way. {repair_words(note)} "
-                             f"Follow it at /v1/missions/{mission_id}/events.", mission_id, status="executing")
-        text = f"{describe_plan(result)} I understood: {'; '.join(result.interpretation.spec.understood())}."
+            return ChatReply(conversation, f"{first}Mission {mission_id} is under way. {repair_words(note)}"
+                             f"{preferences_words(adjust.last)} Follow it at /v1/missions/{mission_id}/events.",
+                             mission_id, status="executing")
+        text = f"{first}{describe_plan(result)} I understood: {'; '.join(result.interpretation.spec.understood())}."
+        text += preferences_words(adjust.last)
         if note.startswith("no agent"):
             text += f" Note: {note}."
         text += " Say 'go' to build it."
         return ChatReply(conversation, text, mission_id, plan=plan_json, status=MissionStatus.PLANNED)
+
+    async def _plan(self, text: str, conversation: str, reading: Reading, row: MissionRow | None, said: str,
+                    adjust: _Adjust) -> tuple[str, PlanResult, str | FollowUpRepair, dict]:
+        if row is None:
+            return await self.manager.plan(text, conversation_id=conversation, reading=reading, adjust=adjust)
+        replace = row.id if row.status in (MissionStatus.PLANNED, MissionStatus.EXECUTING) else None
+        return await self.manager.plan(text, conversation_id=conversation, reading=reading, replace=replace,
+                                       follow_up=said, adjust=adjust)
+
+    def _after_plan(self, conversation: str, mission_id: str, applied: Applied) -> None:
+        self.store.set_current_mission(conversation, mission_id)
+        # Preferences for 'the next mission' hold for this one now, and lapse when it ends.
+        self.store.bind_preferences([p.id for p in applied.applied if p.scope == "mission" and p.mission_id is None],
+                                    mission_id)
 
     def _command(self, conversation: str, intent: str, mission_id: str) -> ChatReply:
         try:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import dataclasses
 import hashlib
 import json
 import logging
@@ -28,6 +29,7 @@ import threading
 import time
 import uuid
 from collections import defaultdict
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -55,6 +57,7 @@ from planner_service.execution.sessions import AgentSessions
 from planner_service.execution.stored_plan import StoredPlan
 from planner_service.grounding.consult import MAX_ROUNDS
 from planner_service.interpret.interpreter import MAX_REPAIRS
+from planner_service.interpret.llm.answers import AnswerError, drop_nulls, extract_json
 from planner_service.pipeline import PlanResult, plan_async
 from planner_service.trace_monitor import judge, trace_from_run
 
@@ -88,6 +91,22 @@ async def _within(answer: concurrent.futures.Future, timeout_s: float) -> Replan
         return await asyncio.wait_for(asyncio.shield(asyncio.wrap_future(answer)), timeout_s)
     except TimeoutError:
         return None
+
+
+class AdjustedModel:
+    """A language model whose every answer that is a mission spec is passed through `adjust` (people's
+    preferences put in) before the interpreter validates and grounds it; any other answer as it came."""
+
+    def __init__(self, model, adjust: Callable[[MissionSpec], MissionSpec]):
+        self.model, self.adjust, self.name = model, adjust, model.name
+
+    async def complete(self, messages, *, response_schema=None):
+        completion = await self.model.complete(messages, response_schema=response_schema)
+        try:
+            spec = MissionSpec.model_validate(drop_nulls(extract_json(completion.content)))
+        except (AnswerError, ValidationError):
+            return completion  # the interpreter says what is wrong with it, and asks again
+        return dataclasses.replace(completion, content=self.adjust(spec).model_dump_json(exclude_none=True))
 
 
 class MissionStateError(TesseraError):
@@ -319,11 +338,13 @@ class MissionManager:
     # --- planning -------------------------------------------------------------------------------
 
     async def plan(self, text: str, *, conversation_id: str | None = None, reading: Reading | None = None,
-                   replace: str | None = None, follow_up: str | None = None) -> tuple[str, PlanResult, str | FollowUpRepair, dict]:
+                   replace: str | None = None, follow_up: str | None = None,
+                   adjust: Callable[[MissionSpec], MissionSpec] | None = None) -> tuple[str, PlanResult, str | FollowUpRepair, dict]:
         """Plan a mission: its id, the plan, a note on the team (or, for a mission executing now,
         what its repair changed), and the plan's JSON. Raises MissionError (nothing is stored then).
         `reading` carries the interpreter's answer when it was made already (offline); otherwise
-        the adapter is asked. `replace` re-plans a mission still in status planned under the same
+        the adapter is asked (its spec passed through `adjust`, which puts people's preferences in:
+        service/preferences.py). `replace` re-plans a mission still in status planned under the same
         id; for a mission executing now, the new plan's rules and objective re-plan its remaining
         work (its log records the repair, said as `follow_up`, the words that asked for it). Nothing
         here blocks the event loop."""
@@ -341,6 +362,8 @@ class MissionManager:
             result, plan_json = await self._memo.plan(
                 key, lambda: self._plan_offloaded(text, world, reading, adapter.name, scope, table, silent))
         else:  # a language model: waiting on its server, bounded by the adapter's own timeouts
+            if adjust is not None:
+                adapter = AdjustedModel(adapter, adjust)
             result = await plan_async(text, world, model=adapter, parameters=self.parameters,
                                       max_repairs=self.max_repairs, table=table,
                                       estimator=self.estimates.estimator(scope, silent) if scope else None)

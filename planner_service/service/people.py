@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 from planner_service.domain.duration_model import DurationModel, Observation
 from planner_service.domain.world import Agent, World
 
+from .preferences import view as preferences_view
 from .store import Store
 
 if TYPE_CHECKING:
@@ -67,8 +68,8 @@ def learned_world(world: World, store: Store) -> World:
 
 
 def agent_view(world: World, store: Store | None, agent_id: str) -> dict[str, Any] | None:
-    """`{"id", "kind", "model": {"prior", "posterior", "observations", ...}, "preferences": []}`, or
-    None if the world has no such agent."""
+    """`{"id", "kind", "model": {"prior", "posterior", "observations", ...}, "preferences": [...]}` (the
+    person's preferences that hold: service/preferences.py), or None if the world has no such agent."""
     agent = world.agent(agent_id)
     if agent is None:
         return None
@@ -77,4 +78,5 @@ def agent_view(world: World, store: Store | None, agent_id: str) -> dict[str, An
         shown: dict[str, Any] = {"kind": "kinematic estimate (not learned)", "prior": None, "posterior": None, "observations": 0}
     else:
         shown = model.to_json()
-    return {"id": agent.id, "kind": agent.kind, "model": shown, "preferences": []}
+    return {"id": agent.id, "kind": agent.kind, "model": shown,
+            "preferences": preferences_view(store, agent.id) if agent.kind == "human" else []}

@@ -5,8 +5,9 @@ log (each task event stored exactly once, whatever the bus delivers twice), and 
 accepted pose of every block, whatever mission (or none) moved it, kept as long as the table
 stands, not as long as a mission; and every task a person finished, with how long it took and the
 world model's mean for it (`duration_observations`), from which their learned duration model is
-rebuilt (domain/duration_model.py), kept across missions until `tessera agents reset`. A restarted
-service reads everything back from here.
+rebuilt (domain/duration_model.py), kept across missions until `tessera agents reset`; and the
+preferences people said in the chat (`preferences`, domain/preferences.py), with their scope, kept
+withdrawn too (with when). A restarted service reads everything back from here.
 
 The schema has a version (`PRAGMA user_version`). Opening a database of an older version migrates
 it in one transaction, so a crash half-way leaves it as it was; a database of a newer Tessera is
@@ -46,19 +47,22 @@ from typing import Any
 from planner_service.domain.status import MissionStatus
 from planner_service.errors import TesseraError
 
-__all__ = ["SCHEMA_VERSION", "DurationRow", "MissionRow", "Store", "StoreError", "StoreFull", "StoreLocked", "TablePose", "lock_path"]
+__all__ = ["SCHEMA_VERSION", "DurationRow", "MissionRow", "PreferenceRow", "Store", "StoreError", "StoreFull", "StoreLocked",
+           "TablePose", "lock_path"]
 
 # 0: no version (poses in block_poses, one set per mission); 1: the table outlives missions (table_poses);
 # 2: conversations have an owner (the caller that started them; NULL: older, anyone with the id);
-# 3: people's observed task durations (duration_observations), for their learned duration models.
-SCHEMA_VERSION = 3
+# 3: people's observed task durations (duration_observations), for their learned duration models;
+# 4: people's preferences said in the chat (preferences), and the person a conversation speaks for.
+SCHEMA_VERSION = 4
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS conversations (
     id TEXT PRIMARY KEY,
     created REAL NOT NULL,
     current_mission TEXT,
-    owner TEXT
+    owner TEXT,
+    agent_id TEXT
 );
 CREATE TABLE IF NOT EXISTS messages (
     seq INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -111,6 +115,20 @@ CREATE TABLE IF NOT EXISTS duration_observations (
     created REAL NOT NULL
 );
 CREATE UNIQUE INDEX IF NOT EXISTS duration_once ON duration_observations(agent_id, mission_id, task_id);
+CREATE TABLE IF NOT EXISTS preferences (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    agent_id TEXT NOT NULL,
+    kind TEXT NOT NULL,
+    rule TEXT,
+    effort REAL,
+    words TEXT NOT NULL,
+    scope TEXT NOT NULL,
+    mission_id TEXT,
+    conversation_id TEXT,
+    created REAL NOT NULL,
+    withdrawn REAL
+);
+CREATE INDEX IF NOT EXISTS preferences_of ON preferences(agent_id, withdrawn);
 """
 
 
@@ -178,6 +196,24 @@ class DurationRow:
     created: float
 
 
+@dataclass(frozen=True)
+class PreferenceRow:
+    """A preference a person said (domain/preferences.py reads it): its rule or effort weight as
+    stored, its scope and the mission it holds for, and when it was withdrawn (None: it holds)."""
+
+    id: int
+    agent_id: str
+    kind: str
+    rule: dict | None
+    effort: float | None
+    words: str
+    scope: str
+    mission_id: str | None
+    conversation_id: str | None
+    created: float
+    withdrawn: float | None
+
+
 class Store:
     def __init__(self, path: str | Path, *, exclusive: bool = False):
         self.path = Path(path)
@@ -242,8 +278,11 @@ class Store:
                     db.execute(statement)
                 if _has_table(db, "block_poses"):
                     _poses_per_mission_to_table(db)
-                if "owner" not in {row[1] for row in db.execute("PRAGMA table_info(conversations)")}:
+                columns = {row[1] for row in db.execute("PRAGMA table_info(conversations)")}
+                if "owner" not in columns:
                     db.execute("ALTER TABLE conversations ADD COLUMN owner TEXT")  # older ones: no owner
+                if "agent_id" not in columns:
+                    db.execute("ALTER TABLE conversations ADD COLUMN agent_id TEXT")  # older ones: no one bound
                 db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
         except BaseException:
             db.execute("ROLLBACK")
@@ -439,6 +478,58 @@ class Store:
     def reset_durations(self, agent_id: str) -> int:
         """Forget what was observed of this agent (its model is the world's again); how many went."""
         return self._exec("DELETE FROM duration_observations WHERE agent_id = ?", (agent_id,)).rowcount
+
+    # --- people's preferences -------------------------------------------------------------------
+
+    def conversation_agent(self, conversation_id: str) -> str | None:
+        """The person this conversation speaks for ("I'm h1", or a chat request's agent_id)."""
+        row = self._exec("SELECT agent_id FROM conversations WHERE id = ?", (conversation_id,)).fetchone()
+        return row["agent_id"] if row else None
+
+    def set_conversation_agent(self, conversation_id: str, agent_id: str) -> None:
+        self._exec("UPDATE conversations SET agent_id = ? WHERE id = ?", (agent_id, conversation_id))
+
+    def add_preference(self, agent_id: str, kind: str, words: str, scope: str, *, rule: dict | None = None,
+                       effort: float | None = None, mission_id: str | None = None,
+                       conversation_id: str | None = None) -> PreferenceRow:
+        cur = self._exec(
+            "INSERT INTO preferences(agent_id, kind, rule, effort, words, scope, mission_id, conversation_id, created) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (agent_id, kind, json.dumps(rule) if rule is not None else None, effort, words, scope, mission_id,
+             conversation_id, time.time()))
+        row = self._exec("SELECT * FROM preferences WHERE id = ?", (cur.lastrowid,)).fetchone()
+        return self._preference(row)
+
+    def preferences(self, agent_id: str | None = None, *, withdrawn: bool = False) -> list[PreferenceRow]:
+        """The preferences said, oldest first; of one person or everyone; those withdrawn too if asked."""
+        where, args = [], []
+        if agent_id is not None:
+            where.append("agent_id = ?")
+            args.append(agent_id)
+        if not withdrawn:
+            where.append("withdrawn IS NULL")
+        sql = "SELECT * FROM preferences" + (" WHERE " + " AND ".join(where) if where else "") + " ORDER BY id"
+        return [self._preference(r) for r in self._exec(sql, tuple(args)).fetchall()]
+
+    def withdraw_preferences(self, ids: list[int]) -> int:
+        """Withdraw these preferences (those still holding); how many were."""
+        if not ids:
+            return 0
+        marks = ",".join("?" * len(ids))
+        return self._exec(f"UPDATE preferences SET withdrawn = ? WHERE withdrawn IS NULL AND id IN ({marks})",
+                          (time.time(), *ids)).rowcount
+
+    def bind_preferences(self, ids: list[int], mission_id: str) -> None:
+        """Preferences of scope mission said for the next mission: this is it."""
+        if ids:
+            marks = ",".join("?" * len(ids))
+            self._exec(f"UPDATE preferences SET mission_id = ? WHERE mission_id IS NULL AND id IN ({marks})",
+                       (mission_id, *ids))
+
+    @staticmethod
+    def _preference(r: sqlite3.Row) -> PreferenceRow:
+        return PreferenceRow(r["id"], r["agent_id"], r["kind"], json.loads(r["rule"]) if r["rule"] else None, r["effort"],
+                             r["words"], r["scope"], r["mission_id"], r["conversation_id"], r["created"], r["withdrawn"])
 
 
 def _has_table(db: sqlite3.Connection, name: str) -> bool:

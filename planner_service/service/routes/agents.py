@@ -2,7 +2,11 @@
 lists any other id that holds a liveliness token (a stray or forged one), which the planner ignores.
 `GET /v1/agents/{agent_id}`: one agent of the world, alive or not, with what the store learned of
 it: `{"id", "kind", "model": {"prior", "posterior", "observations", ...}, "preferences"}`
-(service/people.py)."""
+(service/people.py).
+`DELETE /v1/agents/{agent_id}/preferences`: withdraw every preference of that person that holds;
+`DELETE /v1/agents/{agent_id}/preferences/{preference_id}`: that one (service/preferences.py). Both
+answer `{"withdrawn": [...], "agent": {...}}`; a mission planned already keeps what it was planned
+with (the chat's withdrawal plans the conversation's mission again)."""
 
 from __future__ import annotations
 
@@ -15,6 +19,7 @@ from ..deps import authorize, known_query, manager_of
 from ..http_errors import ERROR_RESPONSES, ApiError, error_responses
 from ..missions import MissionManager
 from ..people import agent_view
+from ..preferences import withdraw
 from ..route import ServiceRoute
 
 __all__ = ["router"]
@@ -35,3 +40,33 @@ async def agent(agent_id: str, manager: MissionManager = Depends(manager_of)):
         known = ", ".join(a.id for a in manager.world.agents)
         raise ApiError(404, "not_found", f"no agent {agent_id} in the world (its agents: {known})")
     return view
+
+
+def _person(manager: MissionManager, agent_id: str) -> None:
+    agent = manager.world.agent(agent_id)
+    if agent is None:
+        known = ", ".join(a.id for a in manager.world.agents)
+        raise ApiError(404, "not_found", f"no agent {agent_id} in the world (its agents: {known})")
+    if agent.kind != "human":
+        raise ApiError(404, "not_found", f"{agent_id} is an arm: only people have preferences")
+
+
+def _withdrawn(manager: MissionManager, agent_id: str, ids: list[int] | None) -> dict:
+    gone = withdraw(manager.store, agent_id, ids=ids)
+    return {"withdrawn": [p.to_json() for p in gone], "agent": agent_view(manager.world, manager.store, agent_id)}
+
+
+@router.delete("/v1/agents/{agent_id}/preferences", responses=error_responses(404, e404="no such person in the world"))
+async def forget_preferences(agent_id: str, manager: MissionManager = Depends(manager_of)):
+    _person(manager, agent_id)
+    return await asyncio.to_thread(_withdrawn, manager, agent_id, None)
+
+
+@router.delete("/v1/agents/{agent_id}/preferences/{preference_id}",
+               responses=error_responses(404, e404="no such person, or no such preference of theirs that holds"))
+async def forget_preference(agent_id: str, preference_id: int, manager: MissionManager = Depends(manager_of)):
+    _person(manager, agent_id)
+    answer = await asyncio.to_thread(_withdrawn, manager, agent_id, [preference_id])
+    if not answer["withdrawn"]:
+        raise ApiError(404, "not_found", f"{agent_id} has no preference #{preference_id} that holds")
+    return answer

@@ -33,6 +33,9 @@ class ChatRequest(BaseModel):
     conversation_id: str | None = Field(None, max_length=64)
     user: str | None = Field(None, max_length=256, description="the end user, as OpenAI's `user`: a conversation "
                              "answers only the caller that started it (the API token and this name)")
+    agent_id: str | None = Field(None, max_length=64, pattern=r"^[A-Za-z][A-Za-z0-9_-]*$",
+                                 description="the person of the world who is speaking: the conversation speaks for them "
+                                 "from now on ('I' in 'I'd rather do the corners'), as saying \"I'm h1\" does")
 
 
 def _theirs(store: Store, conversation_id: str, caller: str) -> bool:
@@ -47,7 +50,8 @@ async def chat(body: ChatRequest, request: Request, chat_service: ChatService = 
     # Another caller's conversation is as unknown as one that does not exist: the answer tells nothing.
     if body.conversation_id and not await asyncio.to_thread(_theirs, store, body.conversation_id, caller):
         raise ApiError(404, "not_found", f"no conversation {body.conversation_id}")
-    reply = await unless_disconnected(request, chat_service.handle(body.message, body.conversation_id, owner=caller),
+    reply = await unless_disconnected(request, chat_service.handle(body.message, body.conversation_id, owner=caller,
+                                                                       agent_id=body.agent_id),
                                       "answering this message")
     # Straight to JSON: FastAPI's own encoder would walk the whole plan on the event loop.
     return JSONResponse(reply.to_json())
