@@ -233,3 +233,34 @@ def test_a_schema_3_database_gains_preferences_and_keeps_the_rest(tmp_path):
     db = sqlite3.connect(path)
     assert db.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION == 4
     db.close()
+
+
+def test_tessera_agents_shows_and_forgets_a_persons_preferences(tmp_path):
+    import json
+    import subprocess
+
+    from conftest import ROOT
+    from e2e import ENV, TESSERA
+
+    db = tmp_path / "tessera.db"
+    store = Store(db)
+    kept = [store.add_preference("h1", "part", "I'd rather do the corners", "standing",
+                                 rule={"type": "assign", "agent": "h1", "selector": {"kind": "corners"}}),
+            store.add_preference("h1", "tired", "I'm tired", "mission", effort=3.0)]
+    store.close()
+
+    def agents(*args: str) -> dict:
+        proc = subprocess.run([*TESSERA, "agents", *args, "--db", str(db), "--json"], capture_output=True, text=True,
+                              env=ENV, cwd=ROOT, timeout=60)
+        assert proc.returncode == 0, proc.stderr
+        return json.loads(proc.stdout)
+
+    shown = agents("show", "h1")["preferences"]
+    assert [p["means"] for p in shown] == ["h1 places the corners", "spare the human (effort weighs 3)"]
+    one = agents("forget", "h1", "--preference", str(kept[1].id))
+    assert [p["id"] for p in one["withdrawn"]] == [kept[1].id] and len(one["agent"]["preferences"]) == 1
+    rest = agents("forget", "h1")
+    assert [p["id"] for p in rest["withdrawn"]] == [kept[0].id] and rest["agent"]["preferences"] == []
+    refused = subprocess.run([*TESSERA, "agents", "forget", "r1", "--db", str(db)], capture_output=True, text=True,
+                             env=ENV, cwd=ROOT, timeout=60)
+    assert refused.returncode != 0 and "only people have preferences" in refused.stderr + refused.stdout

@@ -1,6 +1,8 @@
-"""`tessera agents show|reset ID --db PATH`: an agent of the world with what a service's database
-learned of it (service/people.py: the same view as `GET /v1/agents/{id}`), or that learning
-forgotten, so that the agent books with the world's model again."""
+"""`tessera agents show|reset|forget ID --db PATH`: an agent of the world with what a service's
+database learned of it and the preferences it holds (service/people.py: the same view as
+`GET /v1/agents/{id}`); that learning forgotten, so that the agent books with the world's model
+again (reset); or the person's preferences withdrawn, all or `--preference N` (forget, as
+`DELETE /v1/agents/{id}/preferences[/{N}]`)."""
 
 from __future__ import annotations
 
@@ -18,19 +20,35 @@ __all__ = ["run"]
 def run(args: argparse.Namespace, console: Console) -> int:
     from planner_service.errors import WorldError
     from planner_service.service.people import agent_view
+    from planner_service.service.preferences import withdraw
 
     the_world = world(args)
     path = args.db or args.settings.db_path
     if the_world.agent(args.agent_id) is None:
         raise WorldError(f"no agent {args.agent_id} in the world (its agents: {', '.join(a.id for a in the_world.agents)})")
+    if args.action == "forget" and the_world.agent(args.agent_id).kind != "human":
+        raise WorldError(f"{args.agent_id} is an arm: only people have preferences")
+    if args.preference is not None and args.action != "forget":
+        raise WorldError("--preference goes with forget")
     store = open_service_store(path)
     try:
         if args.action == "reset":
             forgot = store.reset_durations(args.agent_id)
+        if args.action == "forget":
+            gone = withdraw(store, args.agent_id, ids=None if args.preference is None else [args.preference])
         view = agent_view(the_world, store, args.agent_id)
     finally:
         store.close()
     assert view is not None  # the agent is in the world (checked above)
+    if args.action == "forget":
+        if args.json:
+            emit_json({"withdrawn": [p.to_json() for p in gone], "agent": view})
+        elif gone:
+            console.print(f"{args.agent_id}: withdrew " + "; ".join(f"#{p.id} {p.means()}" for p in gone))
+        else:
+            console.print(f"{args.agent_id}: no preference {'#' + str(args.preference) + ' ' if args.preference else ''}"
+                          "that holds to withdraw")
+        return EXIT_OK
     if args.action == "reset":
         if args.json:
             emit_json({"reset": args.agent_id, "observations_forgotten": forgot, "agent": view})
@@ -62,5 +80,6 @@ def _words(view: dict) -> str:
             + (f"{booked:.2f}x the world's mean" if booked is not None else "the world's model (nothing observed)")
         )
     prefs = view["preferences"]
-    lines.append("  preferences: " + ("; ".join(str(p) for p in prefs) if prefs else "none"))
+    lines.append("  preferences: " + ("; ".join(f"#{p['id']} {p['means']} ({p['scope_words']}, said: "
+                                                f"'{p['words']}')" for p in prefs) if prefs else "none"))
     return "\n".join(lines)

@@ -21,7 +21,7 @@ COMMAND_HELP = {
     "observer": "run the simulation's table sensing",
     "serve": "run the HTTP service (console, chat, missions, agents)",
     "stop-workers": "stop the workers a `tessera serve --spawn-workers` started",
-    "agents": "show or reset what a service database learned of an agent",
+    "agents": "show or reset what a service database learned of an agent, or withdraw its preferences",
     "world": "reset a running service's table from the table's sensing",
     "router": "run a Zenoh router (for tests and small deployments)",
     "protocol": "the Zenoh protocol's JSON Schema",

@@ -295,19 +295,25 @@ AGENTS_EXAMPLES = """examples:
   tessera agents show h1 --db var/tessera.db          # h1's learned duration model and preferences
   tessera agents show h1 --db var/tessera.db --json   # what GET /v1/agents/h1 answers
   tessera agents reset h1 --db var/tessera.db         # forget what was observed of h1 (the world's model again)
+  tessera agents forget h1 --db var/tessera.db        # withdraw h1's preferences (said in the chat)
+  tessera agents forget h1 --preference 3 --db var/tessera.db   # withdraw h1's preference #3 only
 """
 
 
 def agents(sub, settings: Settings) -> None:
     p = add_command(sub, "agents", "agents", help=COMMAND_HELP["agents"],
                     description="Show an agent of the world with its learned duration model (prior, posterior, "
-                                   "observations) from a service database, or reset it to the world's model.",
+                                   "observations) and its preferences from a service database, reset the model to the "
+                                   "world's, or withdraw the person's preferences.",
                     examples=AGENTS_EXAMPLES)
-    p.add_argument("action", choices=["show", "reset"], help="show the agent, or forget what was observed of it")
+    p.add_argument("action", choices=["show", "reset", "forget"],
+                   help="show the agent, forget what was observed of it (reset), or withdraw its preferences (forget)")
     p.add_argument("agent_id", metavar="ID", help="agent id, as in the world (h1, r1, ...)")
     p.add_argument("--db", type=Path, default=None, metavar="PATH",
                    help=f"the service's SQLite file (default {settings.db_path})")
     add_world_flags(p)
+    p.add_argument("--preference", type=int, default=None, metavar="N",
+                   help="forget: withdraw preference #N only (its id, as `show` lists it)")
     p.add_argument("--json", action="store_true", help="print the agent as GET /v1/agents/{id} does")
     p.set_defaults(settings=settings)
 
