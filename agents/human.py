@@ -5,6 +5,9 @@ planner books against (carried in each task assignment), so the person is someti
 sometimes slower than planned, as people are. In interactive mode a real person confirms each
 step in the terminal instead.
 
+With a fatigue rate (`--fatigue RATE`), every step also takes (1 + RATE x the minutes of recent
+work) as long: the person tires as they work and recovers at rest (agents/fatigue.py).
+
 Asked for an estimate, the person answers the mean of that model for the task (the world's timing
 model of this person: transports take `base + distance / hand speed`); the planner adds its chance
 margin on top, as for any person.
@@ -22,6 +25,7 @@ from sim.hand import HandController
 
 from .bus import Bus
 from .client import Assignment, Outcome
+from .fatigue import Tiring
 from .protocol import AgentProfile, EstimateReply, EstimateRequest, Therblig, WorldLayout
 from .simulated import SimulatedAgent
 
@@ -66,6 +70,7 @@ class HumanWorker(SimulatedAgent):
         speed: float = 1.0,
         seed: int = 0,
         confirm: Callable[[str], None] | None = None,
+        fatigue_per_min: float = 0.0,
     ):
         agent = next((a for a in layout.agents if a.id == agent_id and a.kind == "human"), None)
         if agent is None:
@@ -80,6 +85,8 @@ class HumanWorker(SimulatedAgent):
         self.hand = HandController(self.sim, agent_id)
         self.timing_model, self.home_m = dict(agent.model), tuple(agent.home_m)
         self.samples: list[dict[str, float]] = []
+        # --fatigue RATE: slower by RATE per minute of work, recovering at rest (agents/fatigue.py).
+        self.tiring = Tiring(fatigue_per_min, speed=speed) if fatigue_per_min > 0 else None
 
     def hand_position(self) -> tuple[float, float, float]:
         return tuple(self.hand.ee_position_m)
@@ -93,8 +100,12 @@ class HumanWorker(SimulatedAgent):
                              reason="the mean of the person's therblig model")
 
     def execute(self, task: Assignment) -> Outcome:
-        durations = {phase: t * self.slow_factor for phase, t in sample_durations(task.therbligs, self.rng).items()}
+        tired = self.tiring.start() if self.tiring is not None else 1.0
+        durations = {phase: t * self.slow_factor * tired
+                     for phase, t in sample_durations(task.therbligs, self.rng).items()}
         self.samples.append(durations)
+        if self.tiring is not None:
+            self.tiring.worked(sum(durations.values()))
         clear = self.is_clear(task)
         if self.confirm is not None:
             where = "back to the stock" if clear else f"on cell [{task.cell[0]}, {task.cell[1]}]"

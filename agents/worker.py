@@ -53,7 +53,7 @@ def _watch_planner(bus, stop: threading.Event, timeout_s: float) -> None:
 def main(kind: str, agent_id: str, *, connect: str = DEFAULT_ENDPOINT, speed: float = 1.0, seed: int = 0,
          interactive: bool = False, world: str | None = None, stop: threading.Event | None = None,
          orphan_timeout_s: float = ORPHAN_TIMEOUT_S, body: str | None = None, zenoh_user: str | None = None,
-         password_file: str | None = None) -> int:
+         password_file: str | None = None, fatigue: float = 0.0) -> int:
     """Run one simulated agent until stopped. With `zenoh_user`, the session presents that user and
     the password from `password_file` or $TESSERA_ZENOH_PASSWORD (never from the command line)."""
     stop = stop_on_signals(stop)
@@ -71,7 +71,7 @@ def main(kind: str, agent_id: str, *, connect: str = DEFAULT_ENDPOINT, speed: fl
                 worker = ManipulatorWorker(bus, layout, agent_id, speed=speed)
             else:
                 worker = HumanWorker(bus, layout, agent_id, speed=speed, seed=seed,
-                                     confirm=terminal_confirm if interactive else None)
+                                     confirm=terminal_confirm if interactive else None, fatigue_per_min=fatigue)
             worker.run(stop)
             if worker.refused is not None:  # another process is this agent: one of them is enough
                 print(f"worker {agent_id}: stopped: {worker.refused.reason}", file=sys.stderr)
@@ -94,6 +94,7 @@ if __name__ == "__main__":
     parser.add_argument("--body")
     parser.add_argument("--zenoh-user")
     parser.add_argument("--zenoh-password-file")
+    parser.add_argument("--fatigue", type=float, default=0.0)
     a = parser.parse_args()
     sys.exit(main(a.kind, a.id, connect=a.zenoh_connect, speed=a.speed, seed=a.seed, interactive=a.interactive, world=a.world,
-                  body=a.body, zenoh_user=a.zenoh_user, password_file=a.zenoh_password_file))
+                  body=a.body, zenoh_user=a.zenoh_user, password_file=a.zenoh_password_file, fatigue=a.fatigue))

@@ -1,18 +1,22 @@
 """`python -m bench people`: a slow person over a sequence of missions, planned three ways.
 
 One simulated person (h1) works PACE times slower than the world's model of people, each task's
-time log-normal around that (median PACE x the world model's mean, log-sigma SIGMA); the arm is as
-modelled. Each seed runs MISSIONS missions in a row, each planned and executed (in-process: instant
-agents on an in-memory bus, flat out, the dispatcher's repairs live), by three planners:
+time log-normal around that (median PACE x the world model's mean, log-sigma SIGMA), and tires
+within each mission: a task started carrying D seconds of dose of recent work takes
+(1 + FATIGUE x D / 60) times as long (agents/fatigue.py, `--fatigue FATIGUE`; rested at each
+mission's start). The arm is as modelled. Each seed runs MISSIONS missions in a row, each planned
+and executed (in-process: instant agents on an in-memory bus, flat out, the dispatcher's repairs
+live), by three planners:
 
 - `fixed`: the world's model, as before issue 24 (no store);
-- `learned`: a real SQLite store keeps every task h1 finishes; each plan books its posterior
-  (docs/people.md);
-- `oracle`: a model that knows the true pace and spread (a prior concentrated on them).
+- `learned`: a real SQLite store keeps every task h1 finishes; each plan books its posterior, its
+  fatigue included (docs/people.md);
+- `oracle`: a model that knows the true pace, spread and fatigue rate (a prior concentrated on them).
 
 Per mission: the planned-against-executed makespan error, the `late` repairs, the share of h1's
 tasks that finished within their booking (the goal is p_min), and the executed makespan.
-Not modelled here: fatigue within a mission (issue 24's next part).
+Flat out, the person never rests between tasks (their clock runs only while they work), while the
+planner counts the plan's gaps as rest: its predicted fatigue is a little low, for every planner.
 """
 
 from __future__ import annotations
@@ -38,13 +42,16 @@ from planner_service.service.store import Store
 __all__ = ["bench_people", "markdown"]
 
 PACE, SIGMA = 1.4, 0.15
-MISSIONS = ("Build the letter L", "Build the letter T", "Build the letter E", "Build the letter H", "Build the letter U")
+FATIGUE = 0.1  # slower by 10 % per minute of dose of work
+# Two letters on a 12 x 8 grid: 22 to 28 blocks, about 12 of them the person's with the world's model.
+MISSIONS = ("Build the word LT", "Build the word IT", "Build the word TU", "Build the word HI", "Build the word IH")
 PLANNERS = ("fixed", "learned", "oracle")
-WORLD_KW = {"blocks": 24}
+WORLD_KW = {"cols": 12, "rows": 8, "blocks": 40}
 
 
 class NoisyPerson(InstantAgent):
-    """An instant agent whose every task takes the world model's mean x PACE x a log-normal draw."""
+    """An instant agent whose every task takes the world model's mean x PACE x a log-normal draw,
+    times its fatigue (the InstantAgent's own, `fatigue_per_min`)."""
 
     def __init__(self, *args, rng: random.Random, **kwargs):
         super().__init__(*args, **kwargs)
@@ -59,7 +66,9 @@ def _oracle(world: World) -> World:
     person = world.agent("h1")
     big = 1e5  # a prior worth 100 000 tasks at the true parameters
     prior = NormalInverseGamma(mu=math.log(PACE), kappa=big, alpha=big, beta=SIGMA**2 * (big - 1))
-    return world.with_duration_models({"h1": DurationModel(prior, person.timing.p_min, (Observation(PACE, 1.0),))})
+    # log(1 + FATIGUE d) ~ FATIGUE d for the doses of a mission (a minute or two): the true rate in the filter's terms.
+    model = DurationModel(prior, person.timing.p_min, (Observation(PACE, 1.0),), rate_prior=(FATIGUE, 1e-6))
+    return world.with_duration_models({"h1": model})
 
 
 def _mission(text: str, world: World, planner: str, store: Store | None, rng: random.Random, parameters: cp.SolveParameters) -> dict:
@@ -67,7 +76,8 @@ def _mission(text: str, world: World, planner: str, store: Store | None, rng: ra
     result = plan(text, planned_world, parameters=parameters)
     hub, stop = InMemoryBus.Hub(), threading.Event()
     agents = [
-        NoisyPerson(InMemoryBus(hub), a.id, a.kind, rng=rng) if a.kind == "human" else InstantAgent(InMemoryBus(hub), a.id, a.kind)
+        NoisyPerson(InMemoryBus(hub), a.id, a.kind, rng=rng, fatigue_per_min=FATIGUE) if a.kind == "human"
+        else InstantAgent(InMemoryBus(hub), a.id, a.kind)
         for a in world.agents
     ]
     for agent in agents:
@@ -137,6 +147,7 @@ def bench_people(seeds: int = 5, time_limit_s: float = 2.0) -> dict:
         "seeds": seeds,
         "pace": PACE,
         "sigma": SIGMA,
+        "fatigue_per_min": FATIGUE,
         "p_min": world.agent("h1").timing.p_min,
         "world": WORLD_KW,
         "time_limit_s": time_limit_s,
@@ -149,9 +160,10 @@ def bench_people(seeds: int = 5, time_limit_s: float = 2.0) -> dict:
 
 def markdown(r: dict) -> list[str]:
     lines = [
-        f"## People: a person {r['pace']}x slower than modelled (log-sigma {r['sigma']}), {r['seeds']} seeds x {len(r['missions'])} missions",
+        f"## People: a person {r['pace']}x slower than modelled (log-sigma {r['sigma']}) who tires "
+        f"{r.get('fatigue_per_min', 0):g} per minute of work, {r['seeds']} seeds x {len(r['missions'])} missions",
         "",
-        f"`{r['command']}`; means over the seeds; p_min {r['p_min']:g}; no fatigue modelled yet.",
+        f"`{r['command']}`; means over the seeds; p_min {r['p_min']:g}.",
         "",
         "| mission | planner | makespan error | late repairs | h1 within booking | h1 tasks | executed makespan (s) | verified |",
         "|---|---|---|---|---|---|---|---|",

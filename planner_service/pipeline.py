@@ -3,7 +3,9 @@
 With a `table` (the live table's snapshot), the mission is planned for the blocks where they are:
 cells already filled need no task, blocks in the way are cleared first (grounding/table_plan.py).
 With an `estimator` (the live agents, asked over the bus), the interpreted spec is grounded again
-with what the agents answer about their options before it is solved (grounding/consult.py)."""
+with what the agents answer about their options before it is solved (grounding/consult.py). A
+person whose learned model predicts they tire has their later tasks booked longer, and the plan is
+solved again with those bookings (grounding/fatigue.py)."""
 
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import InfeasibleMission, MissionError, PlanningTimeout
 from planner_service.grounding import Estimator, ground_with_estimates
+from planner_service.grounding.fatigue import pinned, rebook, sequences
 from planner_service.interpret.interpreter import MAX_REPAIRS, Interpretation, interpret, revise
 from planner_service.interpret.llm import OfflineModel
 from planner_service.interpret.llm.base import ChatModel
@@ -113,7 +116,47 @@ async def plan_async(
         )
     if schedule.status == cp.SolveStatus.MODEL_INVALID:
         raise InfeasibleMission(f"the scheduling model was rejected: {schedule.message}")
+    interpretation, schedule = await _with_fatigue(interpretation, world, schedule, parameters)
     return PlanResult(interpretation=interpretation, world=world, schedule=schedule)
+
+
+async def _with_fatigue(interpretation: Interpretation, world: World, schedule: cp.Schedule,
+                        parameters: cp.SolveParameters) -> tuple[Interpretation, cp.Schedule]:
+    """The plan again with a tiring person's later tasks booked longer (grounding/fatigue.py): booked
+    at the doses the rested schedule predicts and solved again, free to re-allocate; if that moved
+    the people's tasks, booked at the doses of the new order and solved with their tasks and order
+    pinned, so that each booking is its task's. Each solve is warm-started, within half the time
+    limit. A solve that finds nothing keeps the plan before it."""
+    rested = interpretation.grounded.problem
+    first = rebook(rested, schedule, world)
+    if first is None:
+        return interpretation, schedule
+    quicker = parameters.model_copy(update={"time_limit_s": max(0.5, parameters.time_limit_s / 2)})
+    free = await asyncio.to_thread(cp.solve, first.problem, quicker, warm_start=schedule)
+    if not free.has_solution:
+        return interpretation, schedule
+    people = set(first.sequences)
+    problem, final = first.problem, free
+    if sequences(free, people) != first.sequences and (second := rebook(rested, free, world)) is not None:
+        held = await asyncio.to_thread(cp.solve, pinned(second.problem, free, people), quicker, warm_start=free)
+        if held.has_solution:
+            problem, final = second.problem, _against(held, schedule, free, rested)
+    return replace(interpretation, grounded=replace(interpretation.grounded, problem=problem)), final
+
+
+def _against(held: cp.Schedule, rested: cp.Schedule, free: cp.Schedule, problem: cp.SchedulingProblem) -> cp.Schedule:
+    """The pinned solve's schedule, as a schedule of the whole re-booked problem: proven for the
+    pinned one only, so feasible, with the rested plan's bounds (every booking and effort is at least
+    the rested one's, so they hold; not the balance term's, which is not monotone)."""
+    bound = rested.bound if problem.objective.balance_weight == 0 else 0.0
+    return held.model_copy(update={
+        "status": cp.SolveStatus.FEASIBLE, "bound": bound,
+        "gap": (held.objective - bound) / held.objective if held.objective > 0 else 0.0,
+        "makespan_bound_s": rested.makespan_bound_s,
+        "makespan_gap": (held.makespan_s - rested.makespan_bound_s) / held.makespan_s if held.makespan_s > 0 else 0.0,
+        "solve_time_s": rested.solve_time_s + free.solve_time_s + held.solve_time_s,
+        "reproducible": rested.reproducible and free.reproducible and held.reproducible,
+        "parameters": rested.parameters})
 
 
 async def _consult(interpretation: Interpretation, world: World, estimator: Estimator | None,

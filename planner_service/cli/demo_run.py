@@ -237,9 +237,11 @@ def run_demo(
     faults: list[FaultSpec] = (),
     replan_threshold: float = DEFAULT_REPLAN_THRESHOLD,
     store: Store | None = None,
+    fatigue: float = 0.0,
 ) -> DemoResult:
     """`store`: a service database whose learned durations the people book with (service/people.py),
-    and which keeps every task a person finishes here, for the next plan."""
+    and which keeps every task a person finishes here, for the next plan. `fatigue`: the simulated
+    people tire at this rate (agents/fatigue.py)."""
     started = time.monotonic()
     console = console or Console()
     world = saved_plan.world if saved_plan is not None else world
@@ -260,7 +262,7 @@ def run_demo(
         bus.serve(Keys.LAYOUT, layout_server(world, table))
         bus.declare_token(Keys.PLANNER_ALIVE)
         procs = spawn_workers([a for a in world.agents if a.id in team], listen, speed, seed, out_dir / "logs",
-                              die_with_parent=True)
+                              die_with_parent=True, fatigue=fatigue)
         # The table's sensing: claims are confirmed against it (agents/observer.py).
         procs[OBSERVER] = spawn_observer(listen, out_dir / "logs", die_with_parent=True)
         killed: set[str] = set()

@@ -140,6 +140,9 @@ def demo(sub, settings: Settings) -> None:
     p.add_argument("--db", type=Path, default=None, metavar="PATH",
                    help="a service database (made if new): the people book with the durations it learned of them, "
                         "and every task they finish here is kept in it (`tessera agents show`); without it, the priors")
+    p.add_argument("--fatigue", type=non_negative_number, default=0.0, metavar="RATE",
+                   help="the simulated people tire: every task takes (1 + RATE x minutes of recent work) as long, "
+                        "recovering at rest (default 0: they never tire)")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(settings=settings)
 
@@ -165,6 +168,9 @@ def worker(sub, settings: Settings) -> None:
     p.add_argument("--speed", type=speed, default=1.0, metavar="X", help="real-time factor, or 'max' (default 1)")
     p.add_argument("--seed", type=int, default=0, help="seed of a simulated person's durations")
     p.add_argument("--interactive", action="store_true", help="a real person confirms each step (human workers)")
+    p.add_argument("--fatigue", type=non_negative_number, default=0.0, metavar="RATE",
+                   help="a simulated person who tires: every task takes (1 + RATE x minutes of recent work) as long, "
+                        "recovering at rest (human workers; default 0)")
     p.add_argument("--world", metavar="FILE", help="a WorldLayout JSON file instead of asking the planner")
     p.add_argument("--body", metavar="FILE",
                    help="this agent's own reach, payload and motion model (JSON), over the world's: a shorter or "

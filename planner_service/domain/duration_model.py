@@ -27,10 +27,31 @@ mean of sigma^2, and mu0 = -sigma_ref^2 / 2 puts the prior's expected duration o
 kappa0 = 1 (the world's guess of a person's pace is worth one task of theirs) and alpha0 = 4 (its
 spread is worth 2 * alpha0 = 8 tasks) let a person's own times take over within a mission.
 
+Fatigue within a mission (fatigue.py): a person's log-ratio drifts with the dose of work they
+carry at the task's start, d in minutes (work adds to it, rest takes it away),
+
+    x = m + r d + eps,   eps ~ Normal(0, sigma^2),
+
+m the log-pace when rested, r the person's fatigue rate per minute of dose. (m, r) is the state
+of a Kalman filter on log-pace whose observation row is h = (1, d); sigma^2 is unknown and learned
+with it, the conjugate normal-inverse-gamma linear regression (West & Harrison 1997, "Bayesian
+Forecasting and Dynamic Models", sec. 4.5: the dynamic linear model with unknown observational
+variance, here with no evolution noise, since m and r are a person's, not a day's):
+
+    prior   (m, r) | sigma^2 ~ Normal(b0, sigma^2 V0),  sigma^2 ~ InvGamma(alpha0, beta0)
+    update  e = x - h.b,  q = 1 + h'Vh,  k = Vh / q
+            b <- b + k e,  V <- V - k k' q,  alpha <- alpha + 1/2,  beta <- beta + e^2 / (2 q)
+    predict x at dose d: Student-t(2 alpha, h.b, sqrt(beta / alpha * (1 + h'Vh)))
+
+b0 = (mu0, r0) and V0 = diag(1 / kappa0, (s_r / sigma_ref)^2): the NIG prior above for m (its
+marginal is exactly NIG(mu, kappa, alpha, beta) with kappa = 1 / V[0][0], which `posterior` shows),
+and the literature's rate r0 with spread s_r for r (fatigue.py). With every dose 0 the filter is the
+NIG update above, step for step.
+
 Until a person has an observation, their booking is the world model's exactly (mean + sigma *
 Phi^-1(p_min), durations.py): a plan without a store, or with a store that has not seen them, books
-as before. Observations are kept as (took_s, mean_s) pairs, so the posterior is always the prior
-updated by them in order (and a reset forgets them).
+as before. Observations are kept as (took_s, mean_s, dose) triples, so the posterior is always the
+prior updated by them in order (and a reset forgets them).
 
 Pure: no I/O, no clock.
 """
@@ -43,10 +64,11 @@ from dataclasses import dataclass, field
 from statistics import NormalDist
 from typing import Any
 
+from .fatigue import PRIOR_RATE_PER_MIN, PRIOR_RATE_SD_PER_MIN, RECOVERY_PER_S, REST_MULTIPLIER
 from .world import HumanTiming
 
 __all__ = ["KAPPA0", "ALPHA0", "REFERENCE_TRANSPORT_M", "DurationModel", "NormalInverseGamma", "Observation",
-           "StudentT", "prior_from_timing"]
+           "PaceFilter", "StudentT", "prior_from_timing"]
 
 KAPPA0 = 1.0
 ALPHA0 = 4.0
@@ -112,11 +134,61 @@ class NormalInverseGamma:
 
 
 @dataclass(frozen=True)
+class PaceFilter:
+    """The Kalman filter on log-pace with a fatigue term (the module's text): state mean b = (m, r),
+    its covariance V in units of sigma^2, and the inverse-gamma (alpha, beta) of sigma^2."""
+
+    b: tuple[float, float]
+    v: tuple[tuple[float, float], tuple[float, float]]
+    alpha: float
+    beta: float
+
+    @classmethod
+    def prior(cls, base: NormalInverseGamma, rate_per_min: float = PRIOR_RATE_PER_MIN,
+              rate_sd_per_min: float = PRIOR_RATE_SD_PER_MIN) -> PaceFilter:
+        # V's rate entry is in units of sigma^2: the prior's expected sigma^2 makes its spread rate_sd.
+        v_rate = rate_sd_per_min**2 / base.expected_variance
+        return cls((base.mu, rate_per_min), ((1 / base.kappa, 0.0), (0.0, v_rate)), base.alpha, base.beta)
+
+    def _hv(self, dose_min: float) -> tuple[float, float]:
+        (a, b), (c, d) = self.v
+        return (a + b * dose_min, c + d * dose_min)  # V h, h = (1, dose)
+
+    def updated(self, x: float, dose_min: float) -> PaceFilter:
+        vh = self._hv(dose_min)
+        q = 1 + vh[0] + dose_min * vh[1]
+        e = x - (self.b[0] + dose_min * self.b[1])
+        k = (vh[0] / q, vh[1] / q)
+        (a, b), (c, d) = self.v
+        return PaceFilter((self.b[0] + k[0] * e, self.b[1] + k[1] * e),
+                          ((a - k[0] * k[0] * q, b - k[0] * k[1] * q), (c - k[1] * k[0] * q, d - k[1] * k[1] * q)),
+                          self.alpha + 0.5, self.beta + e * e / (2 * q))
+
+    def predictive(self, dose_min: float = 0.0) -> StudentT:
+        vh = self._hv(dose_min)
+        spread = 1 + vh[0] + dose_min * vh[1]
+        return StudentT(2 * self.alpha, self.b[0] + dose_min * self.b[1], math.sqrt(self.beta / self.alpha * spread))
+
+    def baseline(self) -> NormalInverseGamma:
+        """The marginal of the rested log-pace m and sigma^2: a NIG."""
+        return NormalInverseGamma(self.b[0], 1 / self.v[0][0], self.alpha, self.beta)
+
+    @property
+    def rate_sd_per_min(self) -> float:
+        """The spread of the fatigue rate's marginal (a Student-t): its scale times sqrt(df / (df - 2))."""
+        scale2 = self.beta / self.alpha * self.v[1][1]
+        df = 2 * self.alpha
+        return math.sqrt(scale2 * df / (df - 2)) if df > 2 else math.inf
+
+
+@dataclass(frozen=True)
 class Observation:
-    """One finished task: how long it took and what the world's model gave as its mean."""
+    """One finished task: how long it took, what the world's model gave as its mean, and the dose
+    of work the person carried when it started, in minutes (fatigue.py; 0: rested)."""
 
     took_s: float
     mean_s: float
+    dose_min: float = 0.0
 
     @property
     def log_ratio(self) -> float:
@@ -124,7 +196,8 @@ class Observation:
 
     @property
     def usable(self) -> bool:
-        return self.took_s > 0 and self.mean_s > 0 and math.isfinite(self.took_s) and math.isfinite(self.mean_s)
+        return (self.took_s > 0 and self.mean_s > 0 and math.isfinite(self.took_s) and math.isfinite(self.mean_s)
+                and math.isfinite(self.dose_min) and self.dose_min >= 0)
 
 
 def reference_cv(timing: HumanTiming) -> float:
@@ -151,12 +224,18 @@ class DurationModel:
     prior: NormalInverseGamma
     p_min: float
     observations: tuple[Observation, ...] = ()
-    posterior: NormalInverseGamma = field(init=False)
+    rate_prior: tuple[float, float] = (PRIOR_RATE_PER_MIN, PRIOR_RATE_SD_PER_MIN)  # the fatigue rate's mean, spread
+    posterior: NormalInverseGamma = field(init=False)  # the rested log-pace's marginal (the filter's)
+    filter: PaceFilter = field(init=False)
 
     def __post_init__(self) -> None:
         kept = tuple(o for o in self.observations if o.usable)
+        state = PaceFilter.prior(self.prior, *self.rate_prior)
+        for o in kept:
+            state = state.updated(o.log_ratio, o.dose_min)
         object.__setattr__(self, "observations", kept)
-        object.__setattr__(self, "posterior", self.prior.updated(o.log_ratio for o in kept))
+        object.__setattr__(self, "filter", state)
+        object.__setattr__(self, "posterior", state.baseline())
 
     @classmethod
     def from_timing(cls, timing: HumanTiming, observations: Iterable[Observation] = ()) -> DurationModel:
@@ -168,18 +247,24 @@ class DurationModel:
         return bool(self.observations)
 
     def observe(self, observation: Observation) -> DurationModel:
-        return DurationModel(self.prior, self.p_min, (*self.observations, observation))
+        return DurationModel(self.prior, self.p_min, (*self.observations, observation), self.rate_prior)
 
-    def booked_factor(self, p_min: float | None = None) -> float:
-        """A task's booking over the world model's mean: exp of the predictive's p_min quantile."""
-        return math.exp(self.posterior.predictive().quantile(self.p_min if p_min is None else p_min))
+    def booked_factor(self, p_min: float | None = None, dose_min: float = 0.0) -> float:
+        """A task's booking over the world model's mean: exp of the predictive's p_min quantile, for
+        a task started carrying `dose_min` minutes of dose (0: rested)."""
+        return math.exp(self.filter.predictive(dose_min).quantile(self.p_min if p_min is None else p_min))
 
-    def booked_s(self, mean_s: float, p_min: float | None = None) -> float:
-        return mean_s * self.booked_factor(p_min)
+    def booked_s(self, mean_s: float, p_min: float | None = None, dose_min: float = 0.0) -> float:
+        return mean_s * self.booked_factor(p_min, dose_min)
 
-    def pace(self) -> float:
-        """The posterior's median duration over the world model's mean, exp(mu_n)."""
-        return math.exp(self.posterior.mu)
+    def pace(self, dose_min: float = 0.0) -> float:
+        """The posterior's median duration over the world model's mean, exp(m + r d): rested by default."""
+        return math.exp(self.filter.b[0] + dose_min * self.filter.b[1])
+
+    @property
+    def fatigue_rate_per_min(self) -> float:
+        """The posterior mean of the fatigue rate r: log-pace per minute of dose."""
+        return self.filter.b[1]
 
     def to_json(self) -> dict[str, Any]:
         """What `GET /v1/agents/{id}` shows as its `model`."""
@@ -193,7 +278,18 @@ class DurationModel:
             "pace": round(self.pace(), 4),
             "booked_factor": round(self.booked_factor(), 4) if self.learned else None,
             "predictive": {"df": predictive.df, "loc": predictive.loc, "scale": predictive.scale},
-            "recent": [{"took_s": round(o.took_s, 3), "mean_s": round(o.mean_s, 3)} for o in self.observations[-10:]],
+            "recent": [{"took_s": round(o.took_s, 3), "mean_s": round(o.mean_s, 3), "dose_min": round(o.dose_min, 3)}
+                       for o in self.observations[-10:]],
+            "fatigue": {
+                "kind": "log-pace drifts by rate x dose (minutes of work, recovering at rest: domain/fatigue.py); "
+                        "a Kalman filter on (rested log-pace, rate)",
+                "rate_per_min": round(self.filter.b[1], 6),
+                "rate_sd_per_min": round(self.filter.rate_sd_per_min, 6),
+                "prior_rate_per_min": self.rate_prior[0],
+                "prior_rate_sd_per_min": self.rate_prior[1],
+                "recovery_per_s": RECOVERY_PER_S,
+                "rest_multiplier": REST_MULTIPLIER,
+            },
         }
 
 

@@ -10,18 +10,21 @@ changed world model would leave stale.
 
 from __future__ import annotations
 
+from collections import defaultdict
 from typing import TYPE_CHECKING, Any
 
 from planner_service.domain.duration_model import DurationModel, Observation
+from planner_service.domain.fatigue import doses
 from planner_service.domain.world import Agent, World
 
 from .preferences import view as preferences_view
-from .store import Store
+from .store import DurationRow, Store
 
 if TYPE_CHECKING:
     from planner_service.execution.tasks import TaskRecord
 
-__all__ = ["PLAUSIBLE_RATIO", "agent_view", "duration_models", "keep_observation", "learned_world", "model_of"]
+__all__ = ["PLAUSIBLE_RATIO", "agent_view", "duration_models", "keep_observation", "learned_world", "model_of",
+           "observations"]
 
 # A task's time over the world model's mean that a person can take. Beyond it the time is not theirs
 # (a 'done' confirmed long after, events of a worker whose clock the service does not share): kept
@@ -44,12 +47,29 @@ def keep_observation(store: Store, world: World, mission_id: str, record: TaskRe
     )
 
 
+def observations(rows: list[DurationRow]) -> list[Observation]:
+    """The store's rows of one person as observations, each with the dose of work they carried when
+    it started (domain/fatigue.py): per mission, in the order the tasks started, from rested at its
+    start; a gap between one task's end and the next one's start is rest. Rows of an older store
+    without start times follow one another at once."""
+    by_mission: dict[str, list[DurationRow]] = defaultdict(list)
+    for row in rows:
+        by_mission[row.mission_id].append(row)
+    out = []
+    for mission_rows in by_mission.values():
+        if all(r.start_s is not None for r in mission_rows):
+            mission_rows = sorted(mission_rows, key=lambda r: r.start_s or 0.0)
+        for row, dose_s in zip(mission_rows, doses((r.start_s, r.took_s) for r in mission_rows), strict=True):
+            out.append(Observation(row.took_s, row.mean_s, dose_s / 60))
+    return out
+
+
 def model_of(agent: Agent, store: Store | None) -> DurationModel | None:
     """A person's model: the world's prior, updated by what the store saw of them; None for an arm."""
     if agent.kind != "human" or agent.timing is None:
         return None
     rows = store.durations(agent.id) if store is not None else []
-    return DurationModel.from_timing(agent.timing, [Observation(r.took_s, r.mean_s) for r in rows])
+    return DurationModel.from_timing(agent.timing, observations(rows))
 
 
 def duration_models(store: Store, world: World) -> dict[str, DurationModel]:

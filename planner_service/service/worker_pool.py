@@ -39,10 +39,11 @@ def _die_with_parent() -> None:
         pass
 
 
-def _command(agent: Agent, endpoint: str, speed: float, seed: int, user: bool) -> list[str]:
+def _command(agent: Agent, endpoint: str, speed: float, seed: int, user: bool, fatigue: float = 0.0) -> list[str]:
     return [sys.executable, "-m", "agents.worker", agent.kind, "--id", agent.id, "--zenoh-connect", endpoint,
             "--speed", "max" if speed <= 0 else str(speed), "--seed", str(seed),
-            *(["--zenoh-user", agent.id] if user else [])]
+            *(["--zenoh-user", agent.id] if user else []),
+            *(["--fatigue", f"{fatigue:g}"] if fatigue > 0 and agent.kind == "human" else [])]
 
 
 def _workers() -> Iterable[tuple[psutil.Process, dict[str, str]]]:
@@ -98,18 +99,20 @@ def spawn_observer(endpoint: str, logs: Path, *, die_with_parent: bool = False,
 
 
 def spawn_workers(agents: Iterable[Agent], endpoint: str, speed: float, seed: int, logs: Path, *,
-                  die_with_parent: bool = False, passwords: Mapping[str, str] | None = None) -> dict[str, subprocess.Popen]:
+                  die_with_parent: bool = False, passwords: Mapping[str, str] | None = None,
+                  fatigue: float = 0.0) -> dict[str, subprocess.Popen]:
     """One process per agent, logging to logs/{agent}.log. The demo's workers die with it; the
     service's outlive a crash of the service on purpose, so that a restarted service finds them
     (`running_worker`) and resumes their work. With `passwords` (agent id -> password), each
-    joins as the Zenoh user of its own id."""
+    joins as the Zenoh user of its own id. `fatigue`: the simulated people tire at this rate
+    (agents/fatigue.py)."""
     logs.mkdir(parents=True, exist_ok=True)
     base = _environment(logs)
     procs = {}
     for i, agent in enumerate(agents):
         env = {**base, PASSWORD_ENV: passwords[agent.id]} if passwords is not None else base
         with open(logs / f"{agent.id}.log", "a") as log:
-            procs[agent.id] = subprocess.Popen(_command(agent, endpoint, speed, seed + i, passwords is not None), stdout=log,
+            procs[agent.id] = subprocess.Popen(_command(agent, endpoint, speed, seed + i, passwords is not None, fatigue), stdout=log,
                                                stderr=subprocess.STDOUT, env=env, start_new_session=True,
                                                preexec_fn=_die_with_parent if die_with_parent else None)
     return procs
