@@ -30,7 +30,8 @@ def test_the_dose_grows_with_work_saturates_and_recovers_at_rest():
     assert after_rest(60.0, 120) < 0.05 * 60  # two minutes of rest take nearly all of it away
     # a gap between tasks is rest; a task without a start follows the last at once
     assert doses([(0.0, 10.0), (10.0, 10.0), (40.0, 10.0)]) == pytest.approx(
-        [0.0, after_work(0, 10), after_rest(after_work(after_work(0, 10), 10), 20)])
+        [0.0, after_work(0, 10), after_rest(after_work(after_work(0, 10), 10), 20)]
+    )
     assert doses([(None, 10.0), (None, 10.0)]) == pytest.approx([0.0, after_work(0, 10)])
 
 
@@ -109,9 +110,14 @@ def test_a_tiring_persons_rate_is_learned_and_books_their_tired_tasks_longer():
 
 
 def test_the_stores_tasks_carry_the_dose_of_the_work_before_them_in_their_mission():
-    rows = [DurationRow("h1", "m1", "t2", 10.0, 8.0, 10.0, 20.0, 2.0), DurationRow("h1", "m1", "t1", 10.0, 8.0, 0.0, 10.0, 1.0),
-            DurationRow("h1", "m1", "t3", 10.0, 8.0, 50.0, 60.0, 3.0), DurationRow("h1", "m2", "t1", 10.0, 8.0, 0.0, 10.0, 4.0),
-            DurationRow("h1", "old", "a", 10.0, 8.0, None, None, 5.0), DurationRow("h1", "old", "b", 10.0, 8.0, None, None, 6.0)]
+    rows = [
+        DurationRow("h1", "m1", "t2", 10.0, 8.0, 10.0, 20.0, 2.0),
+        DurationRow("h1", "m1", "t1", 10.0, 8.0, 0.0, 10.0, 1.0),
+        DurationRow("h1", "m1", "t3", 10.0, 8.0, 50.0, 60.0, 3.0),
+        DurationRow("h1", "m2", "t1", 10.0, 8.0, 0.0, 10.0, 4.0),
+        DurationRow("h1", "old", "a", 10.0, 8.0, None, None, 5.0),
+        DurationRow("h1", "old", "b", 10.0, 8.0, None, None, 6.0),
+    ]
     got = [o.dose_min * 60 for o in observations(rows)]
     one, two = after_work(0, 10), after_work(after_work(0, 10), 10)
     assert got == pytest.approx([0.0, one, after_rest(two, 30), 0.0, 0.0, one])  # m1 by start; m2 rested; old: no rest
@@ -143,8 +149,7 @@ def test_a_plan_books_a_tiring_persons_later_tasks_longer_and_weighs_their_effor
     rested = result.interpretation.grounded  # the problem solved is the re-booked one
     assert rested.problem is result.problem
     # Over the booking of the same option rested (grounding alone): growing along h1's sequence.
-    base = {(t.id, o.agent_id, o.source_id): o for t in ground(result.interpretation.spec, world).problem.tasks
-            for o in t.options}
+    base = {(t.id, o.agent_id, o.source_id): o for t in ground(result.interpretation.spec, world).problem.tasks for o in t.options}
     key = [(a.task_id, "h1", a.source_id) for a in mine]
     grown = [options[k].duration_ms / base[k].duration_ms for k in key]
     strain = [options[k].effort_millipoints / base[k].effort_millipoints for k in key]
@@ -152,8 +157,9 @@ def test_a_plan_books_a_tiring_persons_later_tasks_longer_and_weighs_their_effor
     assert all(b >= a - 0.002 for a, b in zip(grown, grown[1:])), grown
     assert strain[0] == pytest.approx(1.0, abs=0.002) and strain[-1] > 1.05 and strain == sorted(strain), strain
     # a task given to the arm is booked for h1 as if it came after their last
-    arms = [(t.id, "h1", o.source_id) for t in result.problem.tasks for o in t.options
-            if o.agent_id == "h1" and t.id not in {a.task_id for a in mine}]
+    arms = [
+        (t.id, "h1", o.source_id) for t in result.problem.tasks for o in t.options if o.agent_id == "h1" and t.id not in {a.task_id for a in mine}
+    ]
     assert arms and all(options[k].duration_ms >= base[k].duration_ms * grown[-1] * 0.99 for k in arms)
     assert cp.check_schedule(result.problem, result.schedule) == []  # the independent checker, on the bookings it was solved with
     # Without a learned model nothing changes: no second solve, no note.

@@ -98,8 +98,9 @@ def test_a_preference_said_in_the_chat_is_kept_applied_stated_and_withdrawn(tmp_
 
             # Tiredness holds for this mission: said while it is planned, it re-plans it, and lapses when it ends.
             tired = say(client, "I'm tired", conversation)
-            assert tired["reply"].startswith(f"Noted as h1's preference: spare the human (effort weighs 3), for this mission "
-                                             f"({planned['mission_id']})"), tired["reply"]
+            assert tired["reply"].startswith(
+                f"Noted as h1's preference: spare the human (effort weighs 3), for this mission ({planned['mission_id']})"
+            ), tired["reply"]
             assert "spare the human (effort weighs 3)" in tired["plan"]["understood"]
             assert client.get("/v1/agents/h1").json()["preferences"][0]["scope_words"] == f"for mission {planned['mission_id']}"
             assert client.post(f"/v1/missions/{planned['mission_id']}/execute").status_code == 202
@@ -163,26 +164,33 @@ def test_with_several_people_the_chat_asks_who_is_speaking(tmp_path):
         stop.set()
 
 
-@pytest.mark.parametrize("message, expected", [
-    ("I'd rather do the corners", Said("part", "the corners")),
-    ("I prefer the top row from now on", Said("part", "the top row", scope="standing")),
-    ("I'd rather not do the stem today", Said("avoid", "the stem", scope="mission")),
-    ("please give me fewer blocks", Said("fewer")),
-    ("give me at most three blocks", Said("at_most", count=3)),
-    ("Not so close to me!", Said("distance")),
-    ("keep the robot away from me", Said("distance")),
-    ("I'm getting tired", Said("tired")),
-    ("I'm h1, I'd rather do the stem", Said("part", "the stem", speaker="h1")),
-    ("I'm h1", Identify("h1")),
-    ("forget my preferences", Withdraw("all")),
-    ("I'm fine doing the corners again", Withdraw("part", "the corners")),
-    ("I'm not tired any more", Withdraw("tired")),
-    ("you can come closer again", Withdraw("distance")),
-    ("What are my preferences?", Show()),
-    # Missions, follow-ups and commands stay the grammar's.
-    ("Build an L, I'm tired", None), ("the human places the corners", None), ("go", None), ("I'm h9", None),
-    ("Build the letter L", None), ("I'm happy", None),
-])
+@pytest.mark.parametrize(
+    "message, expected",
+    [
+        ("I'd rather do the corners", Said("part", "the corners")),
+        ("I prefer the top row from now on", Said("part", "the top row", scope="standing")),
+        ("I'd rather not do the stem today", Said("avoid", "the stem", scope="mission")),
+        ("please give me fewer blocks", Said("fewer")),
+        ("give me at most three blocks", Said("at_most", count=3)),
+        ("Not so close to me!", Said("distance")),
+        ("keep the robot away from me", Said("distance")),
+        ("I'm getting tired", Said("tired")),
+        ("I'm h1, I'd rather do the stem", Said("part", "the stem", speaker="h1")),
+        ("I'm h1", Identify("h1")),
+        ("forget my preferences", Withdraw("all")),
+        ("I'm fine doing the corners again", Withdraw("part", "the corners")),
+        ("I'm not tired any more", Withdraw("tired")),
+        ("you can come closer again", Withdraw("distance")),
+        ("What are my preferences?", Show()),
+        # Missions, follow-ups and commands stay the grammar's.
+        ("Build an L, I'm tired", None),
+        ("the human places the corners", None),
+        ("go", None),
+        ("I'm h9", None),
+        ("Build the letter L", None),
+        ("I'm happy", None),
+    ],
+)
 def test_what_the_chat_recognises_as_a_persons_statement(message, expected):
     assert recognise(message, {"h1", "h2"}) == expected
 
@@ -244,14 +252,16 @@ def test_tessera_agents_shows_and_forgets_a_persons_preferences(tmp_path):
 
     db = tmp_path / "tessera.db"
     store = Store(db)
-    kept = [store.add_preference("h1", "part", "I'd rather do the corners", "standing",
-                                 rule={"type": "assign", "agent": "h1", "selector": {"kind": "corners"}}),
-            store.add_preference("h1", "tired", "I'm tired", "mission", effort=3.0)]
+    kept = [
+        store.add_preference(
+            "h1", "part", "I'd rather do the corners", "standing", rule={"type": "assign", "agent": "h1", "selector": {"kind": "corners"}}
+        ),
+        store.add_preference("h1", "tired", "I'm tired", "mission", effort=3.0),
+    ]
     store.close()
 
     def agents(*args: str) -> dict:
-        proc = subprocess.run([*TESSERA, "agents", *args, "--db", str(db), "--json"], capture_output=True, text=True,
-                              env=ENV, cwd=ROOT, timeout=60)
+        proc = subprocess.run([*TESSERA, "agents", *args, "--db", str(db), "--json"], capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
         assert proc.returncode == 0, proc.stderr
         return json.loads(proc.stdout)
 
@@ -261,6 +271,5 @@ def test_tessera_agents_shows_and_forgets_a_persons_preferences(tmp_path):
     assert [p["id"] for p in one["withdrawn"]] == [kept[1].id] and len(one["agent"]["preferences"]) == 1
     rest = agents("forget", "h1")
     assert [p["id"] for p in rest["withdrawn"]] == [kept[0].id] and rest["agent"]["preferences"] == []
-    refused = subprocess.run([*TESSERA, "agents", "forget", "r1", "--db", str(db)], capture_output=True, text=True,
-                             env=ENV, cwd=ROOT, timeout=60)
+    refused = subprocess.run([*TESSERA, "agents", "forget", "r1", "--db", str(db)], capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
     assert refused.returncode != 0 and "only people have preferences" in refused.stderr + refused.stdout

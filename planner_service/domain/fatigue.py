@@ -34,13 +34,12 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
-__all__ = ["PRIOR_RATE_PER_MIN", "PRIOR_RATE_SD_PER_MIN", "RECOVERY_PER_S", "REST_MULTIPLIER", "after_rest",
-           "after_work", "doses"]
+__all__ = ["PRIOR_RATE_PER_MIN", "PRIOR_RATE_SD_PER_MIN", "RECOVERY_PER_S", "REST_MULTIPLIER", "after_rest", "after_work", "doses"]
 
 RECOVERY_PER_S = 0.00168  # R, the shoulder's (Frey-Law et al. 2012)
-REST_MULTIPLIER = 15.0    # r, recovery at rest over recovery while working (Looft et al. 2018, 2020)
-FATIGUE_PER_S = 0.00058   # F, the shoulder's (Frey-Law et al. 2012)
-LIGHT_LOAD = 0.15         # L, blocks of a few tens of grams held at arm's length
+REST_MULTIPLIER = 15.0  # r, recovery at rest over recovery while working (Looft et al. 2018, 2020)
+FATIGUE_PER_S = 0.00058  # F, the shoulder's (Frey-Law et al. 2012)
+LIGHT_LOAD = 0.15  # L, blocks of a few tens of grams held at arm's length
 PRIOR_RATE_PER_MIN = 60 * FATIGUE_PER_S * LIGHT_LOAD  # 0.0052: log-pace per minute of dose
 PRIOR_RATE_SD_PER_MIN = 0.05
 

@@ -23,8 +23,14 @@ PreferenceKind = Literal["part", "avoid", "fewer", "at_most", "distance", "tired
 Scope = Literal["mission", "standing"]
 
 # Tiredness passes; a wish about the work lasts until it is taken back.
-DEFAULT_SCOPE: dict[str, Scope] = {"tired": "mission", "part": "standing", "avoid": "standing", "fewer": "standing",
-                                   "at_most": "standing", "distance": "standing"}
+DEFAULT_SCOPE: dict[str, Scope] = {
+    "tired": "mission",
+    "part": "standing",
+    "avoid": "standing",
+    "fewer": "standing",
+    "at_most": "standing",
+    "distance": "standing",
+}
 TIRED_EFFORT = 3.0  # the grammar's "spare the human" (looks.py): what "I'm tired" has always been read as
 # A rule a preference put in a mission's spec says so in its `source`, so that a re-plan can take it out.
 SOURCE_PREFIX = "preference #"
@@ -61,7 +67,15 @@ class Preference(BaseModel):
 
     def to_json(self) -> dict[str, Any]:
         """What `GET /v1/agents/{id}` lists under `preferences` (docs/protocol.md)."""
-        return {"id": self.id, "kind": self.kind, "means": self.means(), "words": self.words, "scope": self.scope,
-                "scope_words": self.scope_words(), "mission_id": self.mission_id,
-                "rule": self.rule.model_dump(mode="json", exclude_none=True) if self.rule is not None else None,
-                "effort": self.effort, "created": self.created}
+        return {
+            "id": self.id,
+            "kind": self.kind,
+            "means": self.means(),
+            "words": self.words,
+            "scope": self.scope,
+            "scope_words": self.scope_words(),
+            "mission_id": self.mission_id,
+            "rule": self.rule.model_dump(mode="json", exclude_none=True) if self.rule is not None else None,
+            "effort": self.effort,
+            "created": self.created,
+        }

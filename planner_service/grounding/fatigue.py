@@ -49,15 +49,17 @@ def sequences(schedule: cp.Schedule, agent_ids: set[str]) -> dict[str, tuple[str
     for a in schedule.assignments:
         if a.agent_id in agent_ids:
             mine[a.agent_id].append(a)
-    return {agent: tuple(a.task_id for a in sorted(mine.get(agent, []), key=lambda a: (a.start_s, a.task_id)))
-            for agent in agent_ids}
+    return {agent: tuple(a.task_id for a in sorted(mine.get(agent, []), key=lambda a: (a.start_s, a.task_id))) for agent in agent_ids}
 
 
 def learned_people(problem: cp.SchedulingProblem, world: World) -> dict:
     """The people of the problem's team with a learned model (their DurationModel, by id)."""
     team = {a.id for a in problem.agents}
-    return {a.id: a.duration_model for a in world.agents
-            if a.id in team and a.kind == "human" and a.duration_model is not None and a.duration_model.learned}
+    return {
+        a.id: a.duration_model
+        for a in world.agents
+        if a.id in team and a.kind == "human" and a.duration_model is not None and a.duration_model.learned
+    }
 
 
 def pinned(problem: cp.SchedulingProblem, schedule: cp.Schedule, people: set[str]) -> cp.SchedulingProblem:
@@ -76,10 +78,17 @@ def pinned(problem: cp.SchedulingProblem, schedule: cp.Schedule, people: set[str
     chains = []
     for agent, order in sequences(schedule, people).items():
         for k, (before, after) in enumerate(zip(order, order[1:]), start=1):
-            chains.append(cp.Order(id=f"fatigue_{agent}_{k}", first=[before], then=[after],
-                                   description=f"{agent}'s tasks in the order their fatigue bookings are for"))
+            chains.append(
+                cp.Order(
+                    id=f"fatigue_{agent}_{k}",
+                    first=[before],
+                    then=[after],
+                    description=f"{agent}'s tasks in the order their fatigue bookings are for",
+                )
+            )
     return cp.SchedulingProblem.model_validate(
-        problem.model_copy(update={"tasks": tasks, "constraints": [*problem.constraints, *chains]}).model_dump())
+        problem.model_copy(update={"tasks": tasks, "constraints": [*problem.constraints, *chains]}).model_dump()
+    )
 
 
 def rebook(base: cp.SchedulingProblem, schedule: cp.Schedule, world: World) -> Rebooked | None:
@@ -104,10 +113,11 @@ def rebook(base: cp.SchedulingProblem, schedule: cp.Schedule, world: World) -> R
             dose_s = after_work(dose_s, mean_s * model.pace(dose_s / 60))  # their predicted time, tiring as they go
             end = a.end_s
         last[agent] = dose_s / 60
-    factors = {agent: {task: max(1.0, model.booked_factor(dose_min=d) / model.booked_factor())
-                       for task, d in doses[agent].items()} for agent, model in models.items()}
-    after_all = {agent: max(1.0, model.booked_factor(dose_min=last[agent]) / model.booked_factor())
-                 for agent, model in models.items()}
+    factors = {
+        agent: {task: max(1.0, model.booked_factor(dose_min=d) / model.booked_factor()) for task, d in doses[agent].items()}
+        for agent, model in models.items()
+    }
+    after_all = {agent: max(1.0, model.booked_factor(dose_min=last[agent]) / model.booked_factor()) for agent, model in models.items()}
     if all(max([after_all[a], *factors[a].values()]) < 1 + MATERIAL for a in models):
         return None
     tasks = []
@@ -121,17 +131,20 @@ def rebook(base: cp.SchedulingProblem, schedule: cp.Schedule, world: World) -> R
             d = doses[o.agent_id].get(task.id, last[o.agent_id])
             factor = factors[o.agent_id].get(task.id, after_all[o.agent_id])
             strain = max(1.0, math.exp(model.fatigue_rate_per_min * d))
-            changed.append(o.model_copy(update={"duration_ms": math.ceil(o.duration_ms * factor),
-                                                "effort_millipoints": round(o.effort_millipoints * strain)}))
+            changed.append(
+                o.model_copy(update={"duration_ms": math.ceil(o.duration_ms * factor), "effort_millipoints": round(o.effort_millipoints * strain)})
+            )
         tasks.append(task.model_copy(update={"options": changed}))
     notes = []
     order = sequences(schedule, set(models))
     for agent, model in models.items():
         grown = [factors[agent][t] for t in order[agent]]
         if grown:
-            notes.append(f"{agent}'s bookings grow with the fatigue predicted at each of their {len(grown)} tasks: "
-                         f"{min(grown):.2f}x to {max(grown):.2f}x the rested booking (learned fatigue rate "
-                         f"{model.fatigue_rate_per_min:.4f} log-pace per minute of work, sd "
-                         f"{model.filter.rate_sd_per_min:.4f})")
+            notes.append(
+                f"{agent}'s bookings grow with the fatigue predicted at each of their {len(grown)} tasks: "
+                f"{min(grown):.2f}x to {max(grown):.2f}x the rested booking (learned fatigue rate "
+                f"{model.fatigue_rate_per_min:.4f} log-pace per minute of work, sd "
+                f"{model.filter.rate_sd_per_min:.4f})"
+            )
     problem = base.model_copy(update={"tasks": tasks, "notes": [*base.notes, *notes]})
     return Rebooked(cp.SchedulingProblem.model_validate(problem.model_dump()), order, tuple(notes))

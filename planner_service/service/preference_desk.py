@@ -44,8 +44,10 @@ class PreferenceDesk:
             await asyncio.to_thread(store.set_conversation_agent, conversation, statement.agent_id)
             mine = await asyncio.to_thread(of_person, store, statement.agent_id)
             held = f" Your preferences: {_listed(mine)}." if mine else " You have no preferences kept."
-            return ChatReply(conversation, f"Noted: you are {statement.agent_id} in this conversation, and what you "
-                             f"say you prefer is kept as {statement.agent_id}'s.{held}")
+            return ChatReply(
+                conversation,
+                f"Noted: you are {statement.agent_id} in this conversation, and what you say you prefer is kept as {statement.agent_id}'s.{held}",
+            )
         if statement.speaker is not None:
             await asyncio.to_thread(store.set_conversation_agent, conversation, statement.speaker)
         bound = statement.speaker or await asyncio.to_thread(store.conversation_agent, conversation)
@@ -54,12 +56,14 @@ class PreferenceDesk:
             people = [a.id for a in world.agents if a.kind == "human"]
             if not people:
                 return ChatReply(conversation, "This world has no people, so there is no one whose preference to keep.")
-            return ChatReply(conversation, f"Who is speaking? This world has {len(people)} people ({', '.join(people)}): "
-                             f"say 'I'm {people[0]}' once, or send agent_id with the message, then say it again.")
+            return ChatReply(
+                conversation,
+                f"Who is speaking? This world has {len(people)} people ({', '.join(people)}): "
+                f"say 'I'm {people[0]}' once, or send agent_id with the message, then say it again.",
+            )
         if isinstance(statement, Show):
             mine = await asyncio.to_thread(of_person, store, agent)
-            return ChatReply(conversation, f"{agent}'s preferences: {_listed(mine)}." if mine
-                             else f"{agent} has no preferences kept.")
+            return ChatReply(conversation, f"{agent}'s preferences: {_listed(mine)}." if mine else f"{agent} has no preferences kept.")
         current = await asyncio.to_thread(store.current_mission, conversation)
         row = await asyncio.to_thread(store.mission, current) if current else None
         live = row if row is not None and row.spec and row.status in (MissionStatus.PLANNED, MissionStatus.EXECUTING) else None
@@ -73,14 +77,23 @@ class PreferenceDesk:
         except (MissionError, AdapterError) as exc:
             return self.chat.refusal(conversation, exc, current)
 
-    async def _said(self, conversation: str, message: str, said: Said, agent: str, live: MissionRow | None,
-                    spec: MissionSpec | None) -> ChatReply:
+    async def _said(self, conversation: str, message: str, said: Said, agent: str, live: MissionRow | None, spec: MissionSpec | None) -> ChatReply:
         from .chat import ChatReply
 
         store = self.chat.store
         rule, effort, scope = preference(said, agent, spec, live.plan if live is not None else None)
-        kept = await asyncio.to_thread(add, store, agent, said, message.strip(), rule, effort, scope,
-                                       mission_id=live.id if live is not None else None, conversation_id=conversation)
+        kept = await asyncio.to_thread(
+            add,
+            store,
+            agent,
+            said,
+            message.strip(),
+            rule,
+            effort,
+            scope,
+            mission_id=live.id if live is not None else None,
+            conversation_id=conversation,
+        )
         if scope == "standing":
             held = f"until you withdraw it ({WITHDRAW_HINT})"
         else:
@@ -90,30 +103,30 @@ class PreferenceDesk:
             return ChatReply(conversation, f"{words} It applies to the next mission planned.")
         reading = Reading("mission", False, spec.model_dump_json(exclude_none=True), deterministic=True)
         try:
-            return await self.chat.plan_with_preferences(conversation, f"{live.text}. {message}", reading, live, message,
-                                                         winning=frozenset({kept.id}), first=f"{words} ")
+            return await self.chat.plan_with_preferences(
+                conversation, f"{live.text}. {message}", reading, live, message, winning=frozenset({kept.id}), first=f"{words} "
+            )
         except (MissionError, AdapterError) as exc:
             reply = self.chat.refusal(conversation, exc, live.id)
             reply.reply = f"{words} It applies from the next mission: {reply.reply}"
             return reply
 
-    async def _withdraw(self, conversation: str, message: str, what: Withdraw, agent: str, live: MissionRow | None,
-                        spec: MissionSpec | None, context: str | None) -> ChatReply:
+    async def _withdraw(
+        self, conversation: str, message: str, what: Withdraw, agent: str, live: MissionRow | None, spec: MissionSpec | None, context: str | None
+    ) -> ChatReply:
         from .chat import ChatReply
 
         gone = await asyncio.to_thread(withdraw, self.chat.store, agent, what, context=context)
         if not gone:
             mine = await asyncio.to_thread(of_person, self.chat.store, agent)
-            return ChatReply(conversation, f"{agent} has no such preference to withdraw"
-                             + (f" (kept: {_listed(mine)})." if mine else "."))
-        words = f"Withdrawn, {agent}'s preference{'s' if len(gone) != 1 else ''}: " + "; ".join(
-            f"{p.means()} (#{p.id})" for p in gone) + "."
+            return ChatReply(conversation, f"{agent} has no such preference to withdraw" + (f" (kept: {_listed(mine)})." if mine else "."))
+        words = f"Withdrawn, {agent}'s preference{'s' if len(gone) != 1 else ''}: " + "; ".join(f"{p.means()} (#{p.id})" for p in gone) + "."
         if live is None or spec is None:
             return ChatReply(conversation, f"{words} The missions planned from now on do without it.")
         bare = without(spec, gone)
         if bare == spec:  # nothing of it was in this mission
-            return ChatReply(conversation, f"{words} The current mission ({live.id}) had none of it; the missions planned "
-                             "from now on do without it.", live.id)
+            return ChatReply(
+                conversation, f"{words} The current mission ({live.id}) had none of it; the missions planned from now on do without it.", live.id
+            )
         reading = Reading("mission", False, bare.model_dump_json(exclude_none=True), deterministic=True)
-        return await self.chat.plan_with_preferences(conversation, f"{live.text}. {message}", reading, live, message,
-                                                     first=f"{words} ")
+        return await self.chat.plan_with_preferences(conversation, f"{live.text}. {message}", reading, live, message, first=f"{words} ")

@@ -57,10 +57,20 @@ class Applied:
 
 
 def _read(row: PreferenceRow) -> Preference:
-    return Preference.model_validate({
-        "id": row.id, "agent_id": row.agent_id, "kind": row.kind, "rule": row.rule, "effort": row.effort,
-        "words": row.words, "scope": row.scope, "mission_id": row.mission_id, "conversation_id": row.conversation_id,
-        "created": row.created})
+    return Preference.model_validate(
+        {
+            "id": row.id,
+            "agent_id": row.agent_id,
+            "kind": row.kind,
+            "rule": row.rule,
+            "effort": row.effort,
+            "words": row.words,
+            "scope": row.scope,
+            "mission_id": row.mission_id,
+            "conversation_id": row.conversation_id,
+            "created": row.created,
+        }
+    )
 
 
 def _lapsed(store: Store, preference: Preference) -> bool:
@@ -147,8 +157,7 @@ def _share(plan: dict | None, agent_id: str) -> tuple[int, int] | None:
     """(blocks this person places, blocks placed) in a plan, if there is one."""
     if not plan or not plan.get("schedule"):
         return None
-    places = [a for a in plan["schedule"].get("assignments", [])
-              if (ref := TaskRef.parse_or_none(a["task_id"])) is None or ref.kind != "clear"]
+    places = [a for a in plan["schedule"].get("assignments", []) if (ref := TaskRef.parse_or_none(a["task_id"])) is None or ref.kind != "clear"]
     return sum(1 for a in places if a["agent_id"] == agent_id), len(places)
 
 
@@ -161,8 +170,10 @@ def _part_rule(agent_id: str, part: str, never: bool, context: str | None) -> Ru
         raise NotUnderstood(f"I can't tell which part '{part}' is: {exc.message}") from None
     rule = rules[0] if len(rules) == 1 else None
     if not isinstance(rule, AssignRule) or rule.agent != agent_id or rule.source != words:
-        raise NotUnderstood(f"I can't tell which part '{part}' is; name it as the grammar does, for example "
-                            "'the corners', 'the top row', 'the stem' or 'the left column'")
+        raise NotUnderstood(
+            f"I can't tell which part '{part}' is; name it as the grammar does, for example "
+            "'the corners', 'the top row', 'the stem' or 'the left column'"
+        )
     return rule
 
 
@@ -195,16 +206,35 @@ def preference(said: Said, agent_id: str, current: MissionSpec | None, plan: dic
     return SeparationRule(min_cells=min(now + 1, 16)), None, scope
 
 
-def add(store: Store, agent_id: str, said: Said, words: str, rule: Rule | None, effort: float | None, scope: Scope,
-        *, mission_id: str | None, conversation_id: str | None) -> Preference:
-    return _read(store.add_preference(agent_id, said.kind, words, scope,
-                                      rule=rule.model_dump(mode="json", exclude_none=True) if rule is not None else None,
-                                      effort=effort, mission_id=mission_id if scope == "mission" else None,
-                                      conversation_id=conversation_id))
+def add(
+    store: Store,
+    agent_id: str,
+    said: Said,
+    words: str,
+    rule: Rule | None,
+    effort: float | None,
+    scope: Scope,
+    *,
+    mission_id: str | None,
+    conversation_id: str | None,
+) -> Preference:
+    return _read(
+        store.add_preference(
+            agent_id,
+            said.kind,
+            words,
+            scope,
+            rule=rule.model_dump(mode="json", exclude_none=True) if rule is not None else None,
+            effort=effort,
+            mission_id=mission_id if scope == "mission" else None,
+            conversation_id=conversation_id,
+        )
+    )
 
 
-def withdraw(store: Store, agent_id: str, what: Withdraw | None = None, *, ids: Iterable[int] | None = None,
-             context: str | None = None) -> list[Preference]:
+def withdraw(
+    store: Store, agent_id: str, what: Withdraw | None = None, *, ids: Iterable[int] | None = None, context: str | None = None
+) -> list[Preference]:
     """Withdraw this person's preferences that hold: all, those `ids`, or those a chat statement
     names (a kind; for a part, the preferences about that part). The ones withdrawn."""
     mine = of_person(store, agent_id)
@@ -229,8 +259,9 @@ def preferences_words(applied: Applied) -> str:
     """What a plan's reply says of the preferences it applied and kept out."""
     text = ""
     if applied.applied:
-        shown = "; ".join(f"{p.means()} ({p.agent_id}'s preference, "
-                          f"{'until withdrawn' if p.scope == 'standing' else 'for this mission'})" for p in applied.applied)
+        shown = "; ".join(
+            f"{p.means()} ({p.agent_id}'s preference, {'until withdrawn' if p.scope == 'standing' else 'for this mission'})" for p in applied.applied
+        )
         text += f" Preferences applied: {shown}."
     if applied.kept_out:
         shown = "; ".join(f"{p.means()} ({p.agent_id}'s preference: {why})" for p, why in applied.kept_out)
