@@ -100,3 +100,32 @@ def test_a_slow_persons_tasks_are_learned_booked_next_time_kept_and_reset(tmp_pa
         assert n_learned < n_prior, (n_learned, n_prior)  # the slow person is given less of the same mission
     finally:
         stop.set()
+
+
+def test_a_tiring_persons_rate_is_learned_and_the_next_plan_books_their_later_tasks_longer(tmp_path):
+    """h1 (an instant agent, paced) slows by 60 % per minute of work: after one mission of h1's alone
+    the model's fatigue rate has moved from the literature's prior (0.005) a good part of the way to it
+    (the prior still weighs: docs/people.md), and
+    the next plan books h1's later tasks longer than their first (the problem's notes say so)."""
+    hub, world, stop = InMemoryBus.Hub(), default_world(), threading.Event()
+    workers = {a.id: InstantAgent(InMemoryBus(hub), a.id, a.kind, speed=SPEED,
+                                  fatigue_per_min=0.6 if a.kind == "human" else 0.0) for a in world.agents}
+    for w in workers.values():
+        threading.Thread(target=w.run, args=(stop,), daemon=True).start()
+    try:
+        with client_on(tmp_path / "tessera.db", hub, world) as client:
+            wait_ready(client)
+            prior = client.get("/v1/agents/h1").json()["model"]["fatigue"]
+            # A minute of h1's work: enough for the fatigue to show (docs/people.md, the prior on the rate).
+            _, view = run(client, "Build the letter E, only the human")
+            assert view["status"] == "done", view["message"]
+            model = client.get("/v1/agents/h1").json()["model"]
+            assert model["observations"] >= 10
+            doses = [o["dose_min"] for o in model["recent"]]
+            assert doses == sorted(doses) and doses[-1] > 0.5, doses  # the dose of the work before each task
+            assert model["fatigue"]["rate_per_min"] > 0.1, (model["fatigue"], model["recent"])  # the prior's: 0.005
+            plan = client.post("/v1/chat", json={"message": "Build the letter T"}).json()["plan"]  # the E stands
+            assert any("h1's bookings grow with the fatigue predicted" in n for n in plan["problem"]["notes"]), \
+                plan["problem"]["notes"]
+    finally:
+        stop.set()

@@ -20,10 +20,11 @@ The constants are the shoulder's, the joint a reach across the table loads most:
 (Frey-Law, Looft & Heitsman 2012, J. Biomech. 45: the optimal recovery rate for the shoulder; its F
 is 0.00058 /s), and r = 15 (Looft & Frey-Law 2020, J. Biomech. 106: r = 15 fits shoulder flexion
 better than 30). The prior on the rate takes L = 0.15 for light blocks held at arm's length:
-60 x 0.00058 x 0.15 = 0.0052 per minute. Its spread, 0.05 per minute, covers what the same paper's
-other joints and other loads give: from the shoulder at 5 % (0.0017) to the ankle (F = 0.00589 /s)
-at 50 % (0.18), an order of magnitude either way, so that a person's own times decide within a
-mission or two.
+60 x 0.00058 x 0.15 = 0.0052 per minute. Its spread, 0.1 per minute, keeps what the same paper's
+other joints and other loads give within two spreads: from the shoulder at 5 % (0.0017) to the
+ankle (F = 0.00589 /s) at 50 % (0.18). In the conjugate filter the rate's prior is worth
+(sigma_ref / 0.1)^2, about one task-minute^2 of spread in the dose (sigma_ref ~ 0.1 is the world
+model's spread of a task): a mission with a minute of the person's work outweighs it.
 
 A mission starts rested (D = 0): missions are minutes apart, and 2 minutes of rest take 98 % of
 the dose away (e^{-15 x 0.00168 x 120}). Pure: no I/O, no clock.
@@ -41,7 +42,7 @@ REST_MULTIPLIER = 15.0  # r, recovery at rest over recovery while working (Looft
 FATIGUE_PER_S = 0.00058  # F, the shoulder's (Frey-Law et al. 2012)
 LIGHT_LOAD = 0.15  # L, blocks of a few tens of grams held at arm's length
 PRIOR_RATE_PER_MIN = 60 * FATIGUE_PER_S * LIGHT_LOAD  # 0.0052: log-pace per minute of dose
-PRIOR_RATE_SD_PER_MIN = 0.05
+PRIOR_RATE_SD_PER_MIN = 0.1
 
 
 def after_work(dose_s: float, work_s: float) -> float:
