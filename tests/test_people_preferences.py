@@ -273,3 +273,20 @@ def test_tessera_agents_shows_and_forgets_a_persons_preferences(tmp_path):
     assert [p["id"] for p in rest["withdrawn"]] == [kept[0].id] and rest["agent"]["preferences"] == []
     refused = subprocess.run([*TESSERA, "agents", "forget", "r1", "--db", str(db)], capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=60)
     assert refused.returncode != 0 and "only people have preferences" in refused.stderr + refused.stdout
+
+
+def test_a_preference_said_twice_is_kept_once(tmp_path):
+    from planner_service.service.preferences import add, of_person
+
+    store = Store(tmp_path / "t.db")
+    try:
+        rule = AssignRule(agent="h1", selector=Selector(kind="corners"))
+        said = Said("part", "the corners")
+        one = add(store, "h1", said, "I'd rather do the corners", rule, None, "standing", mission_id=None, conversation_id="c")
+        two = add(store, "h1", said, "I prefer the corners", rule.model_copy(update={"source": "x"}), None, "standing",
+                  mission_id=None, conversation_id="d")
+        assert one == two and len(of_person(store, "h1")) == 1
+        other = add(store, "h1", said, "for today", rule, None, "mission", mission_id=None, conversation_id="c")
+        assert other.id != one.id and len(of_person(store, "h1")) == 2
+    finally:
+        store.close()

@@ -218,6 +218,15 @@ def add(
     mission_id: str | None,
     conversation_id: str | None,
 ) -> Preference:
+    """Keep a preference; one that holds already for the same person, rule and scope is kept once
+    (said again, or an OpenAI history replayed): that one is the answer."""
+    bound = mission_id if scope == "mission" else None
+    for held in of_person(store, agent_id):
+        same_rule = (held.rule is None and rule is None) or (
+            held.rule is not None and rule is not None and held.rule.model_copy(update={"source": None}) == rule.model_copy(update={"source": None})
+        )
+        if held.kind == said.kind and same_rule and held.effort == effort and held.scope == scope and held.mission_id == bound:
+            return held
     return _read(
         store.add_preference(
             agent_id,
