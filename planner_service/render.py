@@ -255,5 +255,6 @@ def describe_plan(result: PlanResult) -> str:
         if (agent.id in cells or agent.id in clears) and model is not None and model.learned:
             seen = len(model.observations)
             text += (f" {agent.id}'s tasks are booked from {seen} task{'s' if seen != 1 else ''} observed of them "
-                     f"({model.pace():.2f}x the model's times, {model.booked_factor():.2f}x at p_min {model.p_min:g}).")
+                     f"({model.pace():.2f}x the model's times rested, {model.booked_factor():.2f}x at p_min {model.p_min:g}; "
+                     f"tiring {model.fatigue_rate_per_min:.1%} per minute of work, their later tasks booked longer).")
     return text

@@ -74,6 +74,10 @@ def _words(view: dict) -> str:
         lines.append(f"  pace (median over the world's mean): {model['pace']:.2f}x  (prior {math.exp(prior['mu']):.2f}x)")
         spread = math.sqrt(post["beta"] / (post["alpha"] - 1)) if post["alpha"] > 1 else math.inf
         lines.append(f"  spread (sigma of log-duration): {spread:.3f}")
+        fatigue = model.get("fatigue")
+        if fatigue:
+            lines.append(f"  fatigue: {fatigue['rate_per_min']:+.1%} log-pace per minute of work (sd {fatigue['rate_sd_per_min']:.1%}; "
+                         f"prior {fatigue['prior_rate_per_min']:.2%} +- {fatigue['prior_rate_sd_per_min']:.0%}), recovering at rest")
         booked = model["booked_factor"]
         lines.append(
             f"  booked at p_min {model['p_min']:g}: "
