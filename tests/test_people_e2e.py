@@ -43,3 +43,14 @@ def test_the_next_demo_books_a_slow_persons_learned_times(tmp_path):
     reset = agents("reset", "h1", "--db", db)
     assert reset["observations_forgotten"] == h1_tasks(first) + h1_tasks(second)
     assert reset["agent"]["model"]["observations"] == 0
+
+
+def test_a_simulated_person_who_tires_is_learned_from_a_demo(tmp_path):
+    """`tessera demo --fatigue 0.5`: the MuJoCo person slows by 50 % per minute of work; one mission
+    of theirs alone moves the learned fatigue rate well past the literature's prior (0.005)."""
+    db = str(tmp_path / "people.db")
+    code, run, err = demo(tmp_path / "tired", "Build the letter L, only the human", "--db", db, "--fatigue", "0.5")
+    assert code == 0 and run["verified"], err[-2000:]
+    model = agents("show", "h1", "--db", db)["model"]
+    assert model["observations"] == h1_tasks(run) >= 8
+    assert model["fatigue"]["rate_per_min"] > 0.1, model["fatigue"]

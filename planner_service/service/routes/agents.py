@@ -13,7 +13,7 @@ from __future__ import annotations
 import asyncio
 import time
 
-from fastapi import APIRouter, Depends
+from fastapi import APIRouter, Depends, Path
 
 from ..deps import authorize, known_query, manager_of
 from ..http_errors import ERROR_RESPONSES, ApiError, error_responses
@@ -64,7 +64,8 @@ async def forget_preferences(agent_id: str, manager: MissionManager = Depends(ma
 
 @router.delete("/v1/agents/{agent_id}/preferences/{preference_id}",
                responses=error_responses(404, e404="no such person, or no such preference of theirs that holds"))
-async def forget_preference(agent_id: str, preference_id: int, manager: MissionManager = Depends(manager_of)):
+async def forget_preference(agent_id: str, preference_id: int = Path(ge=1, le=2**62, description="its id, as listed"),
+                            manager: MissionManager = Depends(manager_of)):
     _person(manager, agent_id)
     answer = await asyncio.to_thread(_withdrawn, manager, agent_id, [preference_id])
     if not answer["withdrawn"]:
