@@ -205,6 +205,43 @@ def test_durations_are_kept_once_per_task(store):
     assert [r.agent_id for r in store.durations()] == ["h2"]
 
 
+def test_the_person_a_conversation_speaks_for(store):
+    store.ensure_conversation("c1")
+    assert store.conversation_agent("c1") is None and store.conversation_agent("nope") is None
+    store.set_conversation_agent("c1", "h1")
+    store.set_conversation_agent("c1", "h2")  # "I'm h2" later: the last one said
+    assert store.conversation_agent("c1") == "h2"
+    store.set_pending("c1", {"kind": "question"})
+    assert store.conversation_agent("c1") == "h2" and store.pending("c1") == {"kind": "question"}, "apart from what is pending"
+
+
+def test_preferences_are_numbered_kept_withdrawn_with_when_and_bound_once(store, monkeypatch):
+    rule = {"type": "assign", "agent": "h1", "selector": {"kind": "corners"}, "note": "ünïcode ✓"}
+    corners = store.add_preference("h1", "part", "I'd rather do the corners", "standing", rule=rule, conversation_id="c1")
+    tired = store.add_preference("h1", "tired", "I'm tired", "mission", effort=3.0, mission_id="m1")
+    other = store.add_preference("h2", "fewer", "give me fewer blocks", "mission")
+    assert corners.id < tired.id < other.id, "numbers only grow"
+    assert (corners.agent_id, corners.kind, corners.rule, corners.effort, corners.words, corners.scope) == (
+        "h1", "part", rule, None, "I'd rather do the corners", "standing")
+    assert (corners.mission_id, corners.conversation_id, corners.withdrawn) == (None, "c1", None)
+    assert (tired.rule, tired.effort, tired.mission_id) == (None, 3.0, "m1")
+    assert store.preferences("h1") == [corners, tired], "as added, oldest first"
+    assert [p.id for p in store.preferences()] == [corners.id, tired.id, other.id]
+    assert store.preferences("nobody") == []
+    store.bind_preferences([other.id, tired.id], "m2")  # the next mission: only one not bound yet takes it
+    store.bind_preferences([], "m3")
+    assert [p.mission_id for p in store.preferences()] == [None, "m1", "m2"]
+    monkeypatch.setattr(sql_module, "_now", lambda: 2e9)
+    assert store.withdraw_preferences([tired.id, other.id, 10**9]) == 2
+    assert store.withdraw_preferences([tired.id]) == 0, "withdrawn once"
+    assert store.withdraw_preferences([]) == 0
+    assert store.preferences("h1") == [corners] and store.preferences("h2") == []
+    kept = store.preferences(withdrawn=True)
+    assert [(p.id, p.withdrawn) for p in kept] == [(corners.id, None), (tired.id, 2e9), (other.id, 2e9)], "withdrawn, not deleted"
+    again = store.add_preference("h1", "tired", "I'm tired", "mission", effort=3.0)
+    assert again.id > other.id, "a number is never given twice"
+
+
 # --- what a restarted service reads back -------------------------------------------------------------
 
 
@@ -219,6 +256,8 @@ def test_everything_written_is_there_after_a_reopen_and_on_another_connection(wh
     seq = store.append_event("m1", "task", {"event": "started"}, task_id="t1", agent_id="r1", event="started")
     store.set_table_pose({"block_id": "b01", "moved_by": "r1"}, mission_id="m1", version=7)
     store.add_duration("h1", 5.0, 3.5, mission_id="m1", task_id="t2")
+    store.set_conversation_agent("c1", "h1")
+    said = store.add_preference("h1", "tired", "I'm tired", "mission", effort=3.0, mission_id="m1", conversation_id="c1")
     reader = open_store(where, create=False)  # `tessera plan --db` beside the running service
     assert not reader.fresh and [m.id for m in reader.missions(MissionStatus.EXECUTING)] == ["m1"]
     reader.close()
@@ -235,6 +274,7 @@ def test_everything_written_is_there_after_a_reopen_and_on_another_connection(wh
         assert store.append_event("m1", "task", {}, task_id="t1", agent_id="r1", event="done") > seq
         assert store.table_poses()["b01"].version == 7
         assert not store.add_duration("h1", 5.0, 3.5, mission_id="m1", task_id="t2")
+        assert store.conversation_agent("c1") == "h1" and store.preferences("h1") == [said]
     finally:
         store.close()
     assert schema_version(where) == SCHEMA_VERSION
@@ -336,8 +376,13 @@ def test_a_store_of_each_older_version_is_migrated_and_keeps_what_it_held(where,
         assert not store.fresh or version == 0
         if version >= 1:
             assert store.conversation_exists("c-old") and store.conversation_owners(["c-old"]) == {"c-old": None}
+            assert store.pending("c-old") is None and store.conversation_agent("c-old") is None, "nothing pending, no one bound"
+            store.set_conversation_agent("c-old", "h1")
+            assert store.conversation_agent("c-old") == "h1"
         store.ensure_conversation("c-new", "alice")
         assert store.add_duration("h1", 1.0, 1.0, mission_id="m", task_id="t")
+        row = store.add_preference("h1", "tired", "I'm tired", "mission", effort=3.0)
+        assert store.preferences("h1") == [row] and store.withdraw_preferences([row.id]) == 1
     finally:
         store.close()
     assert schema_version(where) == SCHEMA_VERSION

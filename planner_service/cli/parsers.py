@@ -147,6 +147,9 @@ def demo(sub, settings: Settings) -> None:
                    help="a service database, a SQLite file or a postgresql:// URL (made if new): the people book "
                         "with the durations it learned of them, "
                         "and every task they finish here is kept in it (`tessera agents show`); without it, the priors")
+    p.add_argument("--fatigue", type=non_negative_number, default=0.0, metavar="RATE",
+                   help="the simulated people tire: every task takes (1 + RATE x minutes of recent work) as long, "
+                        "recovering at rest (default 0: they never tire)")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(settings=settings)
 
@@ -172,6 +175,9 @@ def worker(sub, settings: Settings) -> None:
     p.add_argument("--speed", type=speed, default=1.0, metavar="X", help="real-time factor, or 'max' (default 1)")
     p.add_argument("--seed", type=int, default=0, help="seed of a simulated person's durations")
     p.add_argument("--interactive", action="store_true", help="a real person confirms each step (human workers)")
+    p.add_argument("--fatigue", type=non_negative_number, default=0.0, metavar="RATE",
+                   help="a simulated person who tires: every task takes (1 + RATE x minutes of recent work) as long, "
+                        "recovering at rest (human workers; default 0)")
     p.add_argument("--world", metavar="FILE", help="a WorldLayout JSON file instead of asking the planner")
     p.add_argument("--body", metavar="FILE",
                    help="this agent's own reach, payload and motion model (JSON), over the world's: a shorter or "
@@ -313,19 +319,25 @@ AGENTS_EXAMPLES = """examples:
   tessera agents show h1 --db var/tessera.db          # h1's learned duration model and preferences
   tessera agents show h1 --db var/tessera.db --json   # what GET /v1/agents/h1 answers
   tessera agents reset h1 --db var/tessera.db         # forget what was observed of h1 (the world's model again)
+  tessera agents forget h1 --db var/tessera.db        # withdraw h1's preferences (said in the chat)
+  tessera agents forget h1 --preference 3 --db var/tessera.db   # withdraw h1's preference #3 only
 """
 
 
 def agents(sub, settings: Settings) -> None:
     p = add_command(sub, "agents", "agents", help=COMMAND_HELP["agents"],
                     description="Show an agent of the world with its learned duration model (prior, posterior, "
-                                   "observations) from a service database, or reset it to the world's model.",
+                                   "observations) and its preferences from a service database, reset the model to the "
+                                   "world's, or withdraw the person's preferences.",
                     examples=AGENTS_EXAMPLES)
-    p.add_argument("action", choices=["show", "reset"], help="show the agent, or forget what was observed of it")
+    p.add_argument("action", choices=["show", "reset", "forget"],
+                   help="show the agent, forget what was observed of it (reset), or withdraw its preferences (forget)")
     p.add_argument("agent_id", metavar="ID", help="agent id, as in the world (h1, r1, ...)")
     p.add_argument("--db", type=store_location, default=None, metavar="PATH|URL",
                    help=f"the service's store, a SQLite file or a postgresql:// URL (default {settings.store_location()})")
     add_world_flags(p)
+    p.add_argument("--preference", type=int, default=None, metavar="N",
+                   help="forget: withdraw preference #N only (its id, as `show` lists it)")
     p.add_argument("--json", action="store_true", help="print the agent as GET /v1/agents/{id} does")
     p.set_defaults(settings=settings)
 

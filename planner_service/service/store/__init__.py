@@ -21,13 +21,14 @@ from planner_service.store_location import StoreLocation
 from .errors import StoreError, StoreFull, StoreLocked, StoreUnavailable
 from .interface import Store
 from .migrations import SCHEMA_VERSION
-from .rows import DurationRow, MissionRow, TablePose
+from .rows import DurationRow, MissionRow, PreferenceRow, TablePose
 from .sqlite import SQLiteStore, lock_path
 
 __all__ = [
     "SCHEMA_VERSION",
     "DurationRow",
     "MissionRow",
+    "PreferenceRow",
     "SQLiteStore",
     "Store",
     "StoreError",

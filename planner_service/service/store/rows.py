@@ -7,7 +7,7 @@ from typing import Any
 
 from planner_service.domain.status import MissionStatus
 
-__all__ = ["DurationRow", "MissionRow", "TablePose"]
+__all__ = ["DurationRow", "MissionRow", "PreferenceRow", "TablePose"]
 
 
 @dataclass(frozen=True)
@@ -49,3 +49,22 @@ class DurationRow:
     start_s: float | None
     end_s: float | None
     created: float
+
+
+@dataclass(frozen=True)
+class PreferenceRow:
+    """A preference a person said (domain/preferences.py reads it): its number (`id`, the table's
+    sequence), its rule or effort weight as stored, its scope and the mission it holds for (None: the
+    next one planned, or any), and when it was withdrawn (None: it holds)."""
+
+    id: int
+    agent_id: str
+    kind: str
+    rule: dict[str, Any] | None
+    effort: float | None
+    words: str
+    scope: str
+    mission_id: str | None
+    conversation_id: str | None
+    created: float
+    withdrawn: float | None
