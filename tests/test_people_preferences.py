@@ -263,3 +263,35 @@ def test_a_preference_said_twice_is_kept_once(tmp_path):
         assert other.id != one.id and len(of_person(store, "h1")) == 2
     finally:
         store.close()
+
+
+def test_a_yes_to_an_offer_plans_it_with_the_preferences_and_a_preference_said_replaces_the_offer(tmp_path):
+    """Issue 24's preferences beside issue 27's pending offers (service/chat.py): the pending offer is
+    read first, a suggestion taken is planned with the preferences that hold, and a person's statement
+    is an answer of its own, which leaves nothing pending: one "yes" never means two things."""
+    with client_on(tmp_path / "tessera.db", InMemoryBus.Hub(), default_world()) as client:
+        noted = say(client, "I'd rather do the corners", agent_id="h1")
+        assert noted["reply"].startswith("Noted as h1's preference: h1 places the corners"), noted["reply"]
+        refused = say(client, "Build an L using only red blocks")
+        conversation = refused["conversation_id"]
+        assert refused["error"]["suggestions"] and "Say 'yes' to plan it." in refused["reply"], refused["reply"]
+        taken = say(client, "yes", conversation)
+        assert taken["reply"].startswith("Taking suggestion 1 ("), taken["reply"]
+        assert taken["status"] == "planned" and "the bottom row in red" in taken["plan"]["understood"]
+        assert "Preferences applied: h1 places the corners (h1's preference, until withdrawn)" in taken["reply"], taken["reply"]
+        assert "h1 places the corners" in taken["plan"]["understood"]
+        # A new refusal offers again; "I'm tired" is the person's preference (the live mission planned
+        # again with it), and it replaces the offer: the "yes" after it takes no suggestion.
+        again = say(client, "Build an L using only red blocks", conversation)
+        assert again["error"]["suggestions"] and again["mission_id"] == taken["mission_id"]
+        tired = say(client, "I'm tired", conversation)
+        assert tired["reply"].startswith(f"Noted as h1's preference: spare the human (effort weighs 3), for this mission ({taken['mission_id']})")
+        assert tired["mission_id"] == taken["mission_id"] and "spare the human (effort weighs 3)" in tired["plan"]["understood"]
+        after = say(client, "yes", conversation)
+        assert not after["reply"].startswith("Taking suggestion"), after["reply"]
+        # A wrong agent_id is the request's fault, not an answer: what was pending stays pending.
+        third = say(client, "Build an L using only red blocks", conversation)
+        assert third["error"]["suggestions"]
+        wrong = say(client, "yes", conversation, agent_id="r1")
+        assert wrong["error"]["kind"] == "invalid_mission" and "r1 is not a person" in wrong["reply"]
+        assert say(client, "yes", conversation)["reply"].startswith("Taking suggestion 1 (")
