@@ -6,7 +6,7 @@ mission, or until withdrawn.
 A preference of scope `mission` holds for the mission it was said in, if one was planned or under
 way in that conversation, else for the next mission planned; it lapses when that mission ends. One
 of scope `standing` holds for every mission until the person withdraws it. Kept in the store
-(service/store.py, table `preferences`); applied to missions by service/preferences.py.
+(service/store/, table `preferences`, schema version 5); applied to missions by service/preferences.py.
 """
 
 from __future__ import annotations

@@ -5,8 +5,9 @@ log (each task event stored exactly once, whatever the bus delivers twice), and 
 accepted pose of every block, whatever mission (or none) moved it, kept as long as the table
 stands, not as long as a mission; and every task a person finished, with how long it took and the
 world model's mean for it (`duration_observations`), from which their learned duration model is
-rebuilt (domain/duration_model.py), kept across missions until `tessera agents reset`. A restarted
-service reads everything back from here. The operations are sql.py's, shared with PostgreSQL.
+rebuilt (domain/duration_model.py), kept across missions until `tessera agents reset`; and the
+preferences people said in the chat (`preferences`, domain/preferences.py), with their scope, kept
+withdrawn too (with when). A restarted service reads everything back from here. The operations are sql.py's, shared with PostgreSQL.
 
 The schema has a version (`PRAGMA user_version`). Opening a database of an older version migrates
 it (migrations.py) in one transaction, so a crash half-way leaves it as it was; a database of a
