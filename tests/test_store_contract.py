@@ -222,7 +222,13 @@ def test_preferences_are_numbered_kept_withdrawn_with_when_and_bound_once(store,
     other = store.add_preference("h2", "fewer", "give me fewer blocks", "mission")
     assert corners.id < tired.id < other.id, "numbers only grow"
     assert (corners.agent_id, corners.kind, corners.rule, corners.effort, corners.words, corners.scope) == (
-        "h1", "part", rule, None, "I'd rather do the corners", "standing")
+        "h1",
+        "part",
+        rule,
+        None,
+        "I'd rather do the corners",
+        "standing",
+    )
     assert (corners.mission_id, corners.conversation_id, corners.withdrawn) == (None, "c1", None)
     assert (tired.rule, tired.effort, tired.mission_id) == (None, 3.0, "m1")
     assert store.preferences("h1") == [corners, tired], "as added, oldest first"

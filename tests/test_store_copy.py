@@ -71,8 +71,15 @@ def test_a_sqlite_store_is_copied_to_postgresql_whole_and_back(tmp_path, postgre
     code, out, err = copy(capsys, "--from", str(source), "--to", postgres_url, "--json")
     assert code == 0, err
     report = json.loads(out)
-    assert report["rows"] == {"conversations": 2, "messages": 2, "missions": 3, "events": 12, "table_poses": 1, "duration_observations": 2,
-                             "preferences": 2}
+    assert report["rows"] == {
+        "conversations": 2,
+        "messages": 2,
+        "missions": 3,
+        "events": 12,
+        "table_poses": 1,
+        "duration_observations": 2,
+        "preferences": 2,
+    }
     assert "tessera-test-password" not in out, "the target's password is never printed"
     rows = everything(source)
     assert everything(postgres_url) == rows, "every row as it was: ids, sequence numbers, times, JSON text"
