@@ -239,10 +239,12 @@ def run_demo(
     replan_threshold: float = DEFAULT_REPLAN_THRESHOLD,
     store: Store | None = None,
     model: ChatModel | None = None,
+    fatigue: float = 0.0,
 ) -> DemoResult:
     """`store`: a service database whose learned durations the people book with (service/people.py),
     and which keeps every task a person finishes here, for the next plan. `model` reads the mission
-    (default: the offline grammar)."""
+    (default: the offline grammar). `fatigue`: the simulated people tire at this rate
+    (agents/fatigue.py)."""
     model = model or OfflineModel()
     started = time.monotonic()
     console = console or Console()
@@ -264,7 +266,7 @@ def run_demo(
         bus.serve(Keys.LAYOUT, layout_server(world, table))
         bus.declare_token(Keys.PLANNER_ALIVE)
         procs = spawn_workers([a for a in world.agents if a.id in team], listen, speed, seed, out_dir / "logs",
-                              die_with_parent=True)
+                              die_with_parent=True, fatigue=fatigue)
         # The table's sensing: claims are confirmed against it (agents/observer.py).
         procs[OBSERVER] = spawn_observer(listen, out_dir / "logs", die_with_parent=True)
         killed: set[str] = set()

@@ -36,6 +36,7 @@ WORDS = {
     "events": "event",
     "table_poses": "block pose",
     "duration_observations": "duration observation",
+    "preferences": "preference",
 }
 
 

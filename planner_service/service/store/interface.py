@@ -7,6 +7,9 @@ What the contract is, beyond the signatures:
   every other event is a new entry; sequence numbers only grow, and `events(after=seq)` is what
   came after;
 - a duration is kept once per (agent, mission, task);
+- a preference is numbered once (its id only grows) and never deleted: withdrawing it stamps when,
+  and only those not withdrawn are listed unless asked; a preference of scope mission is bound to a
+  mission once (the first binding stays);
 - missions are listed oldest first (`missions`) or newest first (`mission_page`), ties in the
   order they were added;
 - `prune` keeps the newest and every queued or executing mission, and never the table;
@@ -28,7 +31,7 @@ from typing import Any, Protocol, runtime_checkable
 from planner_service.domain.status import MissionStatus
 from planner_service.store_location import StoreLocation
 
-from .rows import DurationRow, MissionRow, TablePose
+from .rows import DurationRow, MissionRow, PreferenceRow, TablePose
 
 __all__ = ["Store"]
 
@@ -63,6 +66,11 @@ class Store(Protocol):
 
     def set_pending(self, conversation_id: str, pending: dict[str, Any] | None) -> None:
         """Replace what the conversation waits on: every answer sets it, so only the last one's counts."""
+
+    def conversation_agent(self, conversation_id: str) -> str | None:
+        """The person this conversation speaks for ("I'm h1", or a chat request's agent_id); None: no one said."""
+
+    def set_conversation_agent(self, conversation_id: str, agent_id: str) -> None: ...
 
     # --- missions
     def add_mission(
@@ -124,3 +132,27 @@ class Store(Protocol):
     def durations(self, agent_id: str | None = None) -> list[DurationRow]: ...
 
     def reset_durations(self, agent_id: str) -> int: ...
+
+    # --- people's preferences
+    def add_preference(
+        self,
+        agent_id: str,
+        kind: str,
+        words: str,
+        scope: str,
+        *,
+        rule: dict[str, Any] | None = None,
+        effort: float | None = None,
+        mission_id: str | None = None,
+        conversation_id: str | None = None,
+    ) -> PreferenceRow:
+        """Keep a preference a person said; the row as stored, with its new number."""
+
+    def preferences(self, agent_id: str | None = None, *, withdrawn: bool = False) -> list[PreferenceRow]:
+        """The preferences said, oldest first; of one person or everyone; those withdrawn too if asked."""
+
+    def withdraw_preferences(self, ids: list[int]) -> int:
+        """Withdraw these preferences (those still holding): how many were."""
+
+    def bind_preferences(self, ids: list[int], mission_id: str) -> None:
+        """Preferences of scope mission said for the next mission: this is it (those not bound yet)."""

@@ -26,7 +26,7 @@ from planner_service.domain.status import MissionStatus
 from planner_service.store_location import StoreLocation
 
 from .migrations import SEQUENCES, TABLES
-from .rows import DurationRow, MissionRow, TablePose
+from .rows import DurationRow, MissionRow, PreferenceRow, TablePose
 
 __all__ = ["SqlStore"]
 
@@ -117,6 +117,13 @@ class SqlStore:
     def set_pending(self, conversation_id: str, pending: dict[str, Any] | None) -> None:
         text = json.dumps(pending) if pending is not None else None
         self._run("UPDATE conversations SET pending = ? WHERE id = ?", (text, conversation_id))
+
+    def conversation_agent(self, conversation_id: str) -> str | None:
+        row = self._one("SELECT agent_id FROM conversations WHERE id = ?", (conversation_id,))
+        return row["agent_id"] if row else None
+
+    def set_conversation_agent(self, conversation_id: str, agent_id: str) -> None:
+        self._run("UPDATE conversations SET agent_id = ? WHERE id = ?", (agent_id, conversation_id))
 
     # --- missions -------------------------------------------------------------------------------
 
@@ -260,6 +267,50 @@ class SqlStore:
     def reset_durations(self, agent_id: str) -> int:
         return self._run("DELETE FROM duration_observations WHERE agent_id = ?", (agent_id,))
 
+    # --- people's preferences -------------------------------------------------------------------
+
+    def add_preference(
+        self,
+        agent_id: str,
+        kind: str,
+        words: str,
+        scope: str,
+        *,
+        rule: dict[str, Any] | None = None,
+        effort: float | None = None,
+        mission_id: str | None = None,
+        conversation_id: str | None = None,
+    ) -> PreferenceRow:
+        seq = self._insert_seq(
+            "INSERT INTO preferences(agent_id, kind, rule, effort, words, scope, mission_id, conversation_id, created) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (agent_id, kind, json.dumps(rule) if rule is not None else None, effort, words, scope, mission_id, conversation_id, _now()),
+        )
+        row = self._one(f"SELECT {_PREFERENCE} FROM preferences WHERE seq = ?", (seq,))
+        assert row is not None, "a preference just inserted"
+        return _preference(row)
+
+    def preferences(self, agent_id: str | None = None, *, withdrawn: bool = False) -> list[PreferenceRow]:
+        where, args = [], []
+        if agent_id is not None:
+            where.append("agent_id = ?")
+            args.append(agent_id)
+        if not withdrawn:
+            where.append("withdrawn IS NULL")
+        sql = f"SELECT {_PREFERENCE} FROM preferences" + (" WHERE " + " AND ".join(where) if where else "") + " ORDER BY seq"
+        return [_preference(r) for r in self._rows(sql, tuple(args))]
+
+    def withdraw_preferences(self, ids: list[int]) -> int:
+        if not ids:  # `IN ()` is not SQL PostgreSQL takes
+            return 0
+        marks = ",".join("?" * len(ids))
+        return self._run(f"UPDATE preferences SET withdrawn = ? WHERE withdrawn IS NULL AND seq IN ({marks})", (_now(), *ids))
+
+    def bind_preferences(self, ids: list[int], mission_id: str) -> None:
+        if ids:
+            marks = ",".join("?" * len(ids))
+            self._run(f"UPDATE preferences SET mission_id = ? WHERE mission_id IS NULL AND seq IN ({marks})", (mission_id, *ids))
+
     # --- whole tables, for `tessera db copy` (copy.py) -------------------------------------------
 
     def row_counts(self) -> dict[str, int]:
@@ -296,6 +347,23 @@ assert set(SEQUENCES) <= set(TABLES)
 _MISSION = "id, conversation_id, text, status, message, spec, plan, created, updated"
 _POSE = "block_id, pose, moved_by, mission_id, version, updated"
 _DURATION = "agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, created"
+_PREFERENCE = "seq, agent_id, kind, rule, effort, words, scope, mission_id, conversation_id, created, withdrawn"
+
+
+def _preference(r: Row) -> PreferenceRow:
+    return PreferenceRow(
+        r["seq"],
+        r["agent_id"],
+        r["kind"],
+        json.loads(r["rule"]) if r["rule"] else None,
+        r["effort"],
+        r["words"],
+        r["scope"],
+        r["mission_id"],
+        r["conversation_id"],
+        r["created"],
+        r["withdrawn"],
+    )
 
 
 def _mission(row: Row) -> MissionRow:
