@@ -19,14 +19,16 @@ from pathlib import Path
 from planner_service.store_location import StoreLocation
 
 from .errors import StoreError, StoreFull, StoreLocked, StoreUnavailable
-from .interface import Store
+from .interface import LeaseStore, Store
 from .migrations import SCHEMA_VERSION
-from .rows import DurationRow, MissionRow, TablePose
+from .rows import DurationRow, Lease, MissionRow, TablePose
 from .sqlite import SQLiteStore, lock_path
 
 __all__ = [
     "SCHEMA_VERSION",
     "DurationRow",
+    "Lease",
+    "LeaseStore",
     "MissionRow",
     "SQLiteStore",
     "Store",

@@ -13,12 +13,20 @@ What the contract is, beyond the signatures:
 - everything written is there after close and reopen, on this or another connection;
 - one store may be used from many threads at once (the service's HTTP and mission threads share it).
 
-More than one replica (a later step: issue 26) adds a lease: a table `leases(mission_id, holder,
-epoch, expires)` in a new schema version (migrations.py: one entry, in both dialects), and a second
-Protocol beside this one (`take_lease`, `renew_lease`, `release_lease`, each compare-and-set in one
-statement, the epoch only growing), so that code that only reads and writes missions keeps
-depending on `Store` alone. The exclusive open (`exclusive=True`) is then what a single service
-uses, and the lease what replicas use.
+More than one replica (issue 26) adds the dispatch lease, a second Protocol beside this one
+(`LeaseStore`), so that code that only reads and writes missions keeps depending on `Store` alone.
+The exclusive open (`exclusive=True`) is what a single service uses; the lease what replicas use
+(`tessera serve --replica`). The lease's contract:
+- at most one holder of a mission's lease at any moment of the database's clock: `take_lease`
+  succeeds only on a lease that is free (never taken, let go, or expired), and each is one
+  compare-and-set statement, so two replicas racing for it get one winner;
+- the epoch grows by one at every take and is never handed out again (a lease let go keeps its
+  row and its epoch): a message fenced with it is newer than every earlier holder's;
+- `renew_lease` extends only the holder's own, unexpired lease, of that epoch; once it has
+  expired, even if nobody took it yet, the holder has lost it (it must stop dispatching at once,
+  and take it again, under a new epoch, to go on);
+- the times are the database's clock (PostgreSQL: the server's; SQLite: this machine's), never a
+  replica's own.
 """
 
 from __future__ import annotations
@@ -28,9 +36,9 @@ from typing import Any, Protocol, runtime_checkable
 from planner_service.domain.status import MissionStatus
 from planner_service.store_location import StoreLocation
 
-from .rows import DurationRow, MissionRow, TablePose
+from .rows import DurationRow, Lease, MissionRow, TablePose
 
-__all__ = ["Store"]
+__all__ = ["LeaseStore", "Store"]
 
 
 @runtime_checkable
@@ -124,3 +132,23 @@ class Store(Protocol):
     def durations(self, agent_id: str | None = None) -> list[DurationRow]: ...
 
     def reset_durations(self, agent_id: str) -> int: ...
+
+
+@runtime_checkable
+class LeaseStore(Protocol):
+    """Which replica dispatches a mission (the contract is in this module's docstring)."""
+
+    def take_lease(self, mission_id: str, holder: str, ttl_s: float) -> Lease | None:
+        """The mission's lease for `holder`, for `ttl_s`, under a new epoch; None if another holds it."""
+
+    def renew_lease(self, lease: Lease, ttl_s: float) -> Lease | None:
+        """`lease` extended by `ttl_s` from now; None if it is not held any more (expired, or taken)."""
+
+    def release_lease(self, lease: Lease) -> bool:
+        """Let go of `lease` (its mission ended, or the service stops): another may take it at once."""
+
+    def lease(self, mission_id: str) -> Lease | None:
+        """The mission's lease as it stands (None: never taken)."""
+
+    def clock(self) -> float:
+        """The database's clock, in seconds (what `Lease.expires` is compared with)."""

@@ -24,6 +24,11 @@ The versions:
   3  people's observed task durations (duration_observations)
   4  a conversation's pending question (`pending`: what its last answer offered, service/pending.py;
      NULL in an older store: nothing pending)
+  5  reserved, and empty here: another branch adds people's preferences as 5 (the merge puts that
+     one in its place; a store that recorded this empty 5 has only ever been a test's)
+  6  the dispatch leases (`leases`: which replica dispatches a mission, under which epoch, until
+     when; interface.py's LeaseStore). Not copied by `tessera db copy`: a lease is of running
+     replicas, and a copy is made with none running
 
 The dialects differ only where they must: SQLite's INTEGER PRIMARY KEY AUTOINCREMENT is an
 identity column in PostgreSQL (BY DEFAULT, so that `tessera db copy` keeps every sequence number);
@@ -230,6 +235,27 @@ MIGRATIONS: tuple[Migration, ...] = (
         "a conversation's pending question",
         sqlite=(_conversation_pending,),
         postgresql=("ALTER TABLE conversations ADD COLUMN pending TEXT",),
+    ),
+    Migration(5, "reserved (people's preferences, on another branch)", sqlite=(), postgresql=()),
+    Migration(
+        6,
+        "the dispatch leases",
+        sqlite=(
+            """CREATE TABLE IF NOT EXISTS leases (
+            mission_id TEXT PRIMARY KEY,
+            holder TEXT NOT NULL,
+            epoch INTEGER NOT NULL,
+            expires REAL NOT NULL
+        )""",
+        ),
+        postgresql=(
+            """CREATE TABLE leases (
+            mission_id TEXT PRIMARY KEY,
+            holder TEXT NOT NULL,
+            epoch BIGINT NOT NULL,
+            expires DOUBLE PRECISION NOT NULL
+        )""",
+        ),
     ),
 )
 

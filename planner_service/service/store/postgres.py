@@ -52,6 +52,9 @@ Connection = psycopg.Connection[DictRow]
 
 
 class PostgresStore(SqlStore):
+    # The server's clock: every replica's lease is compared with one clock, whatever its own says.
+    _NOW_SQL = "EXTRACT(EPOCH FROM clock_timestamp())::double precision"
+
     def __init__(self, url: str | StoreLocation, *, exclusive: bool = False, create: bool = True):
         try:
             location = StoreLocation.parse(url)

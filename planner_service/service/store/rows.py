@@ -7,7 +7,7 @@ from typing import Any
 
 from planner_service.domain.status import MissionStatus
 
-__all__ = ["DurationRow", "MissionRow", "TablePose"]
+__all__ = ["DurationRow", "Lease", "MissionRow", "TablePose"]
 
 
 @dataclass(frozen=True)
@@ -49,3 +49,15 @@ class DurationRow:
     start_s: float | None
     end_s: float | None
     created: float
+
+
+@dataclass(frozen=True)
+class Lease:
+    """Who dispatches a mission (interface.py, `LeaseStore`): the replica `holder` ('' once let go),
+    under `epoch` (grows by one at every take, never reused: what the agents fence on), until
+    `expires` (seconds of the database's clock; the holder renews it long before)."""
+
+    mission_id: str
+    holder: str
+    epoch: int
+    expires: float

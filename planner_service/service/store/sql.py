@@ -26,9 +26,9 @@ from planner_service.domain.status import MissionStatus
 from planner_service.store_location import StoreLocation
 
 from .migrations import SEQUENCES, TABLES
-from .rows import DurationRow, MissionRow, TablePose
+from .rows import DurationRow, Lease, MissionRow, TablePose
 
-__all__ = ["SqlStore"]
+__all__ = ["SqlStore", "clock_s"]
 
 Row = Mapping[str, Any]
 
@@ -38,11 +38,20 @@ _now = time.time
 COPY_BATCH_ROWS = 2000
 
 
+def clock_s() -> float:
+    """SQLite's `tessera_now()` (sqlite.py registers it): this process's clock, read through `_now`
+    so that a test that sets the clock sets the leases' too."""
+    return _now()
+
+
 class SqlStore:
     """The operations; a backend subclasses it with the primitives below."""
 
     location: StoreLocation
     fresh: bool
+    # The database's clock in seconds, in SQL: every lease compares and sets against one clock, the
+    # server's (PostgreSQL), not each replica's; SQLite's is this process's (one machine).
+    _NOW_SQL = "tessera_now()"
 
     def __init__(self, location: StoreLocation) -> None:
         self.location = location
@@ -260,6 +269,44 @@ class SqlStore:
     def reset_durations(self, agent_id: str) -> int:
         return self._run("DELETE FROM duration_observations WHERE agent_id = ?", (agent_id,))
 
+    # --- the dispatch leases (interface.py, LeaseStore) -----------------------------------------
+
+    def take_lease(self, mission_id: str, holder: str, ttl_s: float) -> Lease | None:
+        now = self._NOW_SQL
+        row = self._one(
+            f"INSERT INTO leases(mission_id, holder, epoch, expires) VALUES (?, ?, 1, {now} + ?) "
+            "ON CONFLICT (mission_id) DO UPDATE SET holder = excluded.holder, epoch = leases.epoch + 1, "
+            f"expires = excluded.expires WHERE leases.expires < {now} RETURNING mission_id, holder, epoch, expires",
+            (mission_id, holder, ttl_s),
+        )
+        return _lease(row) if row else None
+
+    def renew_lease(self, lease: Lease, ttl_s: float) -> Lease | None:
+        now = self._NOW_SQL
+        row = self._one(
+            f"UPDATE leases SET expires = {now} + ? WHERE mission_id = ? AND holder = ? AND epoch = ? AND expires >= {now} "
+            "RETURNING mission_id, holder, epoch, expires",
+            (ttl_s, lease.mission_id, lease.holder, lease.epoch),
+        )
+        return _lease(row) if row else None
+
+    def release_lease(self, lease: Lease) -> bool:
+        return bool(
+            self._run(
+                "UPDATE leases SET holder = '', expires = 0 WHERE mission_id = ? AND holder = ? AND epoch = ?",
+                (lease.mission_id, lease.holder, lease.epoch),
+            )
+        )
+
+    def lease(self, mission_id: str) -> Lease | None:
+        row = self._one("SELECT mission_id, holder, epoch, expires FROM leases WHERE mission_id = ?", (mission_id,))
+        return _lease(row) if row else None
+
+    def clock(self) -> float:
+        row = self._one(f"SELECT {self._NOW_SQL} AS now")
+        assert row is not None
+        return float(row["now"])
+
     # --- whole tables, for `tessera db copy` (copy.py) -------------------------------------------
 
     def row_counts(self) -> dict[str, int]:
@@ -296,6 +343,10 @@ assert set(SEQUENCES) <= set(TABLES)
 _MISSION = "id, conversation_id, text, status, message, spec, plan, created, updated"
 _POSE = "block_id, pose, moved_by, mission_id, version, updated"
 _DURATION = "agent_id, mission_id, task_id, took_s, mean_s, start_s, end_s, created"
+
+
+def _lease(row: Row) -> Lease:
+    return Lease(row["mission_id"], row["holder"], int(row["epoch"]), float(row["expires"]))
 
 
 def _mission(row: Row) -> MissionRow:

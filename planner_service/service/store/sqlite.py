@@ -44,7 +44,7 @@ from planner_service.store_location import StoreLocation
 
 from .errors import StoreError, StoreFull, StoreLocked
 from .migrations import SEQUENCES, pending
-from .sql import Row, SqlStore
+from .sql import Row, SqlStore, clock_s
 
 __all__ = ["SQLiteStore", "lock_path"]
 
@@ -86,6 +86,7 @@ class SQLiteStore(SqlStore):
             self._unlock()
             raise StoreError(f"cannot open the database {path}: {exc}") from None
         self._db.row_factory = sqlite3.Row
+        self._db.create_function("tessera_now", 0, clock_s)  # the leases' clock (sql.py)
         try:
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=NORMAL")
