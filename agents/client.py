@@ -14,8 +14,9 @@ A real robot bridge or a person's tablet subclasses `AgentClient` and implements
 The base class declares the liveliness token, serves the profile (and estimates), receives task
 assignments in order, reports accepted / started / done / failed events, and publishes the block's
 pose after each placement (protocol 5: on `tessera/world/blocks/{block}/{agent}`). It speaks protocol
-version 5 (and 4, 3 or 2 to a planner that speaks only those: set `planner_versions` from the world
-layout). In version 4 its liveliness token and its tasks
+version 6 (and 5, 4, 3 or 2 to a planner that speaks only those: set `planner_versions` from the world
+layout). In version 6 it fences: an assignment or a cancel whose lease epoch is below the highest it
+has seen for that mission (a replica that lost the lease to another) is ignored. In version 4 its liveliness token and its tasks
 key carry its bus session: when another session already holds the agent's id, the planner refuses
 this one (`session_refused`), and `run` returns with `refused` saying why. docs/protocol.md describes
 the same protocol for other languages.
@@ -88,6 +89,9 @@ class AgentClient:
         # and did not hear the 'done') is answered again without doing the work twice.
         self._finished: dict[tuple[str, str], TaskProgress] = {}
         self._queued: list[tuple[str, str]] = []
+        # The highest dispatch epoch heard per mission (protocol 6): a replica that lost its lease
+        # may still be sending, and its word, under a lower epoch, no longer counts.
+        self._epochs: dict[str, int] = {}
         # Assignments arrive on the bus's threads while the work runs on ours: one lock keeps
         # "queued", "in hand" and "finished" consistent, so a repeat is never taken twice.
         self._state = threading.Lock()
@@ -169,6 +173,8 @@ class AgentClient:
                 log.warning("agent %s: refused by the planner: %s", self.agent_id, message.reason)
                 self.refused = message
                 self._refused.set()
+        elif isinstance(message, (TaskAssignment, ClearAssignment, TaskCancel)) and self._stale(key, message):
+            return
         elif isinstance(message, TaskCancel):
             if message.agent_id == self.agent_id:
                 self._cancelled.add((message.mission_id, message.task_id))
@@ -184,6 +190,26 @@ class AgentClient:
             elif fresh:
                 self.event(message, "accepted")
                 self._queue.put(message)
+
+    def _stale(self, key: str, message: Assignment | TaskCancel) -> bool:
+        """An assignment or a cancel under a lower epoch than the highest heard for its mission: from
+        a replica that lost the mission's lease to another, ignored (and said). One without an epoch
+        (protocol 5 or older, or a service alone) is taken as before."""
+        if message.epoch is None:
+            return False
+        with self._state:
+            highest = self._epochs.get(message.mission_id, 0)
+            if message.epoch >= highest:
+                self._epochs[message.mission_id] = message.epoch
+                return False
+        self.drops.drop(key, f"a {message.type} of a lower epoch than the mission's dispatcher now (a replica that lost its lease)",
+                        example=f"{message.task_id!r} in mission {message.mission_id!r}, epoch {message.epoch} < {highest}")
+        return True
+
+    def epoch(self, mission_id: str) -> int | None:
+        """The highest dispatch epoch heard for this mission (None: none)."""
+        with self._state:
+            return self._epochs.get(mission_id)
 
     def _report_again(self, task: Assignment, done: TaskProgress) -> None:
         if done.block_pose is not None:

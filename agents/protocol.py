@@ -78,8 +78,8 @@ __all__ = [
     "read",
 ]
 
-PROTOCOL_VERSION = "5"                 # what this code writes unless told to speak an older version
-SUPPORTED_VERSIONS = ("2", "3", "4", "5") # what it can write; it reads these and any later one
+PROTOCOL_VERSION = "6"                       # what this code writes unless told to speak an older version
+SUPPORTED_VERSIONS = ("2", "3", "4", "5", "6")  # what it can write; it reads these and any later one
 # Agents, blocks and missions name chunks of key expressions: no '/', no Zenoh wildcards or '$'.
 ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
 # A block id has no '-': in a task id, `clear_{block}-{round}` must read one way only.
@@ -194,6 +194,12 @@ class Keys:
 
 _READING = "tessera_reading"  # validation context: a message read from the bus or the log
 _SINCE_3 = {"since": "3"}     # a field added in version 3: left out when speaking version 2
+_SINCE_6 = {"since": "6"}     # a field added in version 6: left out when speaking 5 or older
+# The dispatch lease's epoch (version 6): which replica's word an assignment or a cancel is. An
+# agent ignores one whose epoch is below the highest it has seen for that mission; none (a planner
+# of version 5 or older, or one service alone): taken as before.
+_EPOCH = dict(json_schema_extra=_SINCE_6, ge=1,
+              description="the dispatch lease's epoch; an agent ignores a message of a lower epoch than it has seen for the mission")
 
 
 def common_version(theirs: list[str] | tuple[str, ...] | None) -> str:
@@ -356,6 +362,7 @@ class TaskAssignment(_Message):
     planned_start_s: float
     planned_duration_s: float
     therbligs: list[Therblig] = []
+    epoch: int | None = Field(None, **_EPOCH)
 
 
 class TaskCancel(_Message):
@@ -364,6 +371,7 @@ class TaskCancel(_Message):
     task_id: str
     agent_id: Id
     reason: str = ""
+    epoch: int | None = Field(None, **_EPOCH)
 
 
 class ClearAssignment(_Message):
@@ -381,6 +389,7 @@ class ClearAssignment(_Message):
     planned_start_s: float
     planned_duration_s: float
     therbligs: list[Therblig] = []
+    epoch: int | None = Field(None, **_EPOCH)
 
 
 TaskMessage = Annotated[TaskAssignment | ClearAssignment | TaskCancel, Field(discriminator="type")]

@@ -111,4 +111,4 @@ def test_an_independent_zenoh_client_sees_the_whole_run(tmp_path):
     assert seen["misfiled_events"] == 0
     assert {t["block_id"] for t in result["tasks"]} <= set(seen["blocks"])
     assert seen["non_json"] == 0
-    assert seen["versions"] == ["5"], "protocol version 5 on every payload: both sides speak it (docs/protocol.md)"
+    assert seen["versions"] == ["6"], "protocol version 6 on every payload: both sides speak it (docs/protocol.md)"

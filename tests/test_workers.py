@@ -231,7 +231,7 @@ def test_a_worker_that_joins_late_starts_from_the_live_table():
     planner, worker_bus = InMemoryBus(hub), InMemoryBus(hub)
     planner.serve(Keys.LAYOUT, layout_server(world, table))
     layout = fetch_world_layout(worker_bus)
-    assert layout.schema_version == "5" and [p.block_id for p in layout.table] == [moved.id]
+    assert layout.schema_version == "6" and [p.block_id for p in layout.table] == [moved.id]
     worker = HumanWorker(worker_bus, layout, "h1")
     position, _ = worker.sim.block_pose(moved.id)
     assert math.dist(position[:2], (x, y)) < 1e-6  # where the table has it, not its stock slot
