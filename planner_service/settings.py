@@ -31,6 +31,10 @@ class Settings(BaseSettings):
     # given (a URL's password included); store_location() reads it, and says the password masked.
     db_path: str = Field("var/tessera.db", validation_alias=AliasChoices("TESSERA_DB", "TESSERA_DB_PATH"),
                          description="the store: a SQLite file (WAL), or a postgresql:// URL (docs/store.md)")
+    replica: bool = Field(False, description="one of several services on this database (PostgreSQL): no service "
+                          "lock; each running mission is dispatched by the replica that holds its lease")
+    lease_ttl_s: float = Field(3.0, gt=0.2, le=60, description="a replica's dispatch lease: how long a dead "
+                               "replica's missions wait before another takes them over")
     state_dir: Path | None = Field(None, description="where the service keeps its own files (worker-logs/); default: "
                                    "the SQLite file's folder, or var/postgresql-SERVER-DATABASE/ for a URL")
     api_token: SecretStr | None = Field(None, description="when set, every endpoint but health needs 'Authorization: Bearer <token>'")

@@ -190,6 +190,7 @@ SERVE_EXAMPLES = """examples:
   TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db
   PGPASSWORD=... tessera serve --db postgresql://tessera@db.example/tessera   # the store on PostgreSQL (docs/store.md)
   TESSERA_API_TOKEN_FILE=keys/tessera-api-token tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447 --zenoh-users keys/zenoh-planner-users
+  tessera serve --replica --db postgresql://tessera@db/tessera --zenoh-connect tcp/zenoh:7447   # one of several replicas
   tessera serve --host 0.0.0.0 --insecure             # open to the network on purpose: warned at start
   tessera stop-workers                                # stop the workers this service spawned
   tessera serve --spawn-workers --zenoh-users secrets/zenoh-users   # only users in the file, under access rules
@@ -222,6 +223,10 @@ def serve(sub, settings: Settings) -> None:
                    help="serve on a non-loopback --host without an API token or a Zenoh users file (refused "
                         "otherwise); a warning says what is open at start")
     p.add_argument("--spawn-workers", action="store_true", default=None, help="start one simulated worker per agent")
+    p.add_argument("--replica", action="store_true", default=None,
+                   help="one of several services on this --db (a postgresql:// URL): any answers HTTP, the one holding "
+                        "a running mission's lease dispatches it, another takes over within seconds if it dies "
+                        "(TESSERA_REPLICA; README, 'Running more than one')")
     p.add_argument("--worker-speed", type=speed, default=None, metavar="X",
                    help="spawned workers' real-time factor, or 'max'")
     add_world_flags(p)

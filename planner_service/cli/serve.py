@@ -43,7 +43,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     overrides = {
         "host": args.host, "port": args.port, "db_path": args.db, "state_dir": args.state_dir, "world_file": args.world,
         "spawn_workers": args.spawn_workers, "worker_speed": args.worker_speed, "zenoh_users": args.zenoh_users,
-        "insecure": args.insecure,
+        "insecure": args.insecure, "replica": args.replica,
     }
     if args.zenoh_connect:
         overrides.update(zenoh_connect=args.zenoh_connect, zenoh_listen=None)
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     # A database this version cannot use (damaged, unopenable, newer, or another service's: its
     # lock is taken and let go here) is a clear error now, not a failed start. This migrates it.
     try:
-        open_store(settings.store_location(), exclusive=True).close()
+        open_store(settings.store_location(), exclusive=not settings.replica).close()
     except StoreError as exc:
         print(f"cannot serve: {exc}", file=sys.stderr)
         return EXIT_CANNOT

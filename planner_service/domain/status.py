@@ -47,6 +47,7 @@ class ExecutionOutcome(StrEnum):
     IMPOSSIBLE = "impossible"      # the agents left cannot finish the remaining work (the message says why)
     CANCELLED = "cancelled"        # cancelled by request
     SHUTDOWN = "shutdown"          # the planner is stopping; the mission resumes at the next start
+    LEASE_LOST = "lease_lost"      # this replica lost the dispatch lease: another one carries the mission on
 
 
 class TaskKind(StrEnum):

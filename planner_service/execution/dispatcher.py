@@ -38,6 +38,7 @@ from . import acknowledgements, release, resume
 from .adaptation import Adaptation, Change
 from .claims import MAX_CONTRADICTED, Claims, Judged, Verdict, agrees
 from .clock import PlanClock
+from .fence import Fence
 from .inbox import (
     AgentAlive,
     CancelRequested,
@@ -46,6 +47,7 @@ from .inbox import (
     FeedbackReceived,
     Inbox,
     InboxItem,
+    LeaseLost,
     PoseReceived,
     ProfileReceived,
     RepairFinished,
@@ -148,8 +150,12 @@ class Dispatcher:
         sessions: AgentSessions | None = None,
         claims: Claims | None = None,
         on_quarantine: Callable[[str, str], None] | None = None,
+        fence: Fence | None = None,
     ):
         self.bus = bus
+        # The dispatch lease of a replica (fence.py): its epoch goes on every assignment and cancel.
+        self.fence = fence
+        self.epoch: int | None = fence.epoch if fence is not None else None
         # Which session holds each agent id: the service's, shared by its missions; else this run's own.
         self.sessions = sessions if sessions is not None else AgentSessions(bus)
         self._own_sessions = sessions is None
@@ -239,6 +245,24 @@ class Dispatcher:
     def _on_repaired(self, job: RepairJob, result, solve_time_s: float) -> None:
         self.inbox.put(RepairFinished((job, result, solve_time_s)))
 
+    def lose_lease(self, why: str) -> None:
+        """Thread-safe: another replica dispatches the mission now; this run sends nothing more."""
+        self.inbox.put(LeaseLost(why))
+
+    def fenced(self) -> bool:
+        """This run's lease is gone: nothing it would send may go out (release.send checks it)."""
+        return self.fence is not None and not self.fence.held()
+
+    def _check_fence(self) -> None:
+        if self.fenced():
+            raise _Stop(self._lost("its dispatch lease expired before it was renewed"))
+
+    def _lost(self, why: str) -> ExecutionReport:
+        """The run ends as it stands: nothing withdrawn, nothing marked, the mission left executing
+        for the replica that holds the lease now (it resumes it from the store and the agents)."""
+        log.warning("mission %s: this replica stops dispatching it (epoch %s): %s", self.mission_id, self.epoch, why)
+        return self._report(ExecutionOutcome.LEASE_LOST, f"another replica dispatches the mission now: {why}", None)
+
     def cancel(self, reason: str = "cancelled") -> None:
         """Thread-safe: stop releasing tasks; agents drop the ones they have not started."""
         self.inbox.put(CancelRequested(reason))
@@ -308,6 +332,7 @@ class Dispatcher:
         deadline = time.monotonic() + wait_s
         grace: float | None = None
         while True:
+            self._check_fence()
             if needed <= self._alive:
                 grace = grace or min(deadline, time.monotonic() + TEAM_GRACE_S)
                 # The whole team, and the versions the agents with work speak (asked as they came alive).
@@ -338,6 +363,7 @@ class Dispatcher:
         self._release()
         last_resend, final_rounds = time.monotonic(), 0
         while True:
+            self._check_fence()
             self._observed_at = time.monotonic()  # what the loop itself notices, it notices now
             if time.monotonic() - last_resend > 1.0:
                 last_resend = time.monotonic()
@@ -415,6 +441,8 @@ class Dispatcher:
                 self._repair_finished(*result)
             case CancelRequested(reason):
                 self._cancel(reason)
+            case LeaseLost(why):
+                raise _Stop(self._lost(why))
             case ShutdownRequested():
                 raise _Stop(self._report(ExecutionOutcome.SHUTDOWN,
                                          "the planner is stopping; the mission resumes at its next start", None))
@@ -680,13 +708,14 @@ class Dispatcher:
         update = PlanUpdate(mission_id=self.mission_id, revision=self.state.revision, replan=replan,
                             tasks=self.state.planned_tasks())
         team = [a.id for a in self.state.team if a.id in self._alive]  # what every agent still there reads
+        self._check_fence()  # a replica that lost the lease neither stores nor sends another revision
         self.on_plan(update)  # stored first: a restart then numbers on from it, whether it went out or not
         self.bus.publish(Keys.plan(self.mission_id), encode(update, self.versions.lowest(team)))
         self._last_update = update
 
     def republish(self) -> None:
         """The plan in force again, under the revision it went out with (readers take a repeat as one)."""
-        if self._last_update is not None:
+        if self._last_update is not None and not self.fenced():
             team = [a.id for a in self.state.team if a.id in self._alive]
             self.bus.publish(Keys.plan(self.mission_id), encode(self._last_update, self.versions.lowest(team)))
 

@@ -22,7 +22,7 @@ from agents.protocol import BlockPose, TaskEvent
 from .claims import Judged
 
 __all__ = ["AgentAlive", "CancelRequested", "ClaimJudged", "EventReceived", "FeedbackReceived", "Inbox", "InboxItem",
-           "PoseReceived", "ProfileReceived", "RepairFinished", "ShutdownRequested"]
+           "LeaseLost", "PoseReceived", "ProfileReceived", "RepairFinished", "ShutdownRequested"]
 
 
 def _now() -> float:
@@ -87,6 +87,14 @@ class ShutdownRequested:
 
 
 @dataclass(frozen=True)
+class LeaseLost:
+    """Another replica dispatches the mission now (its lease expired or was taken): stop at once."""
+
+    why: str
+    at: float = field(default_factory=_now, compare=False)
+
+
+@dataclass(frozen=True)
 class RepairFinished:
     """A repair computed off the loop (repairs.py), back for the loop to apply if it still fits."""
 
@@ -95,7 +103,7 @@ class RepairFinished:
 
 
 InboxItem = (AgentAlive | ProfileReceived | EventReceived | PoseReceived | ClaimJudged | CancelRequested | FeedbackReceived
-             | ShutdownRequested | RepairFinished)
+             | ShutdownRequested | LeaseLost | RepairFinished)
 
 
 class Inbox:

@@ -43,13 +43,15 @@ def release_ready(d: Dispatcher) -> TaskRecord | None:
 
 
 def send(d: Dispatcher, agent_id: str, message) -> None:
+    if d.fenced():  # another replica holds the lease: nothing more from this one (its loop stops next turn)
+        return
     if isinstance(message, (TaskAssignment, ClearAssignment)):
         d.given.add((agent_id, message.block_id))  # a block this agent was given, in this mission
     d.bus.publish(d.sessions.tasks_key(agent_id), encode(message, d.versions.of(agent_id)))
 
 
 def withdraw(d: Dispatcher, agent_id: str, wire_id: str, reason: str) -> None:
-    send(d, agent_id, TaskCancel(mission_id=d.mission_id, task_id=wire_id, agent_id=agent_id, reason=reason))
+    send(d, agent_id, TaskCancel(mission_id=d.mission_id, task_id=wire_id, agent_id=agent_id, reason=reason, epoch=d.epoch))
 
 
 def assignment(d: Dispatcher, record: TaskRecord) -> TaskAssignment | ClearAssignment | None:
@@ -58,7 +60,7 @@ def assignment(d: Dispatcher, record: TaskRecord) -> TaskAssignment | ClearAssig
     block_xy = d.table.xy(record.block_id)
     common = dict(mission_id=d.mission_id, task_id=record.wire_id, agent_id=record.agent_id,
                   block_id=record.block_id, block_position_m=block_xy, planned_start_s=round(record.planned_start_s, 3),
-                  planned_duration_s=round(record.planned_duration_s, 3))
+                  planned_duration_s=round(record.planned_duration_s, 3), epoch=d.epoch)
     if record.kind == TaskKind.CLEAR:
         destination = _destination(d, record, agent, block_xy)
         if destination is None:

@@ -65,7 +65,8 @@ class Running:
 
 
 def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
-    store = open_store(settings.store_location(), exclusive=True)  # one service per database: a second refuses
+    # One service per database (a second refuses), or one of several replicas, under leases.
+    store = open_store(settings.store_location(), exclusive=not settings.replica)
     restarted = not store.fresh  # a previous run's workers may be reconnecting
     the_world = world or (load_world(settings.world_file) if settings.world_file else default_world())
     endpoint = settings.zenoh_connect or settings.zenoh_listen or DEFAULT_ROUTER
@@ -94,7 +95,8 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
                              parameters=parameters, offload=offload, plan_budget_s=plan_budget_s,
                              speed=settings.worker_speed, max_repairs=settings.llm.max_repairs,
                              keep_missions=settings.keep_missions, replan_threshold=settings.replan_threshold,
-                             worker_connect=_reachable(endpoint), worker_credentials=settings.zenoh_users is not None)
+                             worker_connect=_reachable(endpoint), worker_credentials=settings.zenoh_users is not None,
+                             replica=settings.replica, lease_ttl_s=settings.lease_ttl_s)
     manager.start()
     # The world, and the live table: a worker that joins late starts from where the blocks are.
     the_bus.serve(Keys.LAYOUT, layout_server(the_world, manager.table))

@@ -14,6 +14,16 @@ the log gained an entry (read it from the store: the log is the source), `{"kind
 for a block's new pose, and `{"kind": "status", "status", "message"}` when the status changed.
 The table's listeners (`listen_table`) get `{"kind": "table", "version"}` after each pose the
 table took: the table is the source, read it then.
+
+Replicas (`replica=True`, `tessera serve --replica`): several services on one database, each
+answering HTTP for any mission. The missions still run one at a time, oldest first, executing
+before queued; which replica runs the next one is the one that takes its dispatch lease
+(dispatch_lease.py). Every replica tries, every LEASE_POLL_S, the lease of that one mission, so
+when its holder dies the lease expires and another replica takes it and resumes the mission as a
+restarted service does (from the log, the stored table and the agents' progress), under a new
+epoch that fences the old holder's messages off at the agents. While a mission executes anywhere,
+the table is its dispatcher's: the other replicas take no poses from the bus, and read the table
+from the store when they take a mission over.
 """
 
 from __future__ import annotations
@@ -23,7 +33,9 @@ import concurrent.futures
 import hashlib
 import json
 import logging
+import os
 import queue
+import socket
 import threading
 import time
 import uuid
@@ -60,10 +72,11 @@ from planner_service.suggestions.search import BUDGET_MARGIN_S as SUGGESTIONS_MA
 from planner_service.trace_monitor import judge, trace_from_run
 
 from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission, suggestions_of
+from .dispatch_lease import LEASE_TTL_S, DispatchLease
 from .offload import Offload, Priority
 from .people import keep_observation, learned_world
 from .plan_memo import PlanMemo
-from .store import MissionRow, Store, StoreFull, StoreUnavailable, TablePose
+from .store import LeaseStore, MissionRow, Store, StoreError, StoreFull, StoreUnavailable, TablePose
 
 __all__ = ["FEEDBACK_ANSWER_S", "FollowUpRepair", "MissionManager", "MissionStateError", "NoSensing", "UnknownMission"]
 
@@ -76,6 +89,7 @@ PROFILE_TIMEOUT_S = 1.0  # listing the agents (GET /v1/agents); planning waits E
 # How long a follow-up to a running mission waits for its repair's words: a repair takes at most
 # its 1 s limit halved on each of MAX_RECOMPUTES recomputes, then the greedy one, plus the loop's turn.
 FEEDBACK_ANSWER_S = 10.0
+LEASE_POLL_S = 0.5  # how often a replica tries the lease of the mission due next (a takeover's wait, beyond the lease's)
 
 
 @dataclass(frozen=True)
@@ -111,8 +125,15 @@ class MissionManager:
     def __init__(self, store: Store, bus: Bus, world: World, *, model_factory, parameters: cp.SolveParameters,
                  offload: Offload, plan_budget_s: float, speed: float = 1.0, max_repairs: int = MAX_REPAIRS,
                  keep_missions: int | None = None, replan_threshold: float | None = None,
-                 worker_connect: str = "tcp/127.0.0.1:7447", worker_credentials: bool = False):
+                 worker_connect: str = "tcp/127.0.0.1:7447", worker_credentials: bool = False,
+                 replica: bool = False, lease_ttl_s: float = LEASE_TTL_S):
         self.store, self.bus, self.world = store, bus, world
+        # One of several services on this database: missions are run under a dispatch lease.
+        self.replica, self.lease_ttl_s = replica, lease_ttl_s
+        self._executing_somewhere = replica  # until the replica loop has read the store
+        self.holder = f"{socket.gethostname()} pid {os.getpid()} {uuid.uuid4().hex[:6]}"[:120]
+        if replica and not isinstance(store, LeaseStore):
+            raise TypeError(f"a replica needs a store with leases, not {type(store).__name__}")
         # How a worker joins this service's router, for the command that execute's 409 prints.
         self.worker_connect, self.worker_credentials = worker_connect, worker_credentials
         self.drops = DropLog(log)
@@ -158,9 +179,10 @@ class MissionManager:
     def start(self) -> None:
         self._watch = self.sessions.start().listen(self._on_alive)
         # Missions a previous run left executing resume first, in their order; queued ones follow.
-        for row in self.store.missions(MissionStatus.EXECUTING):
+        # (A replica finds them by itself: the next one due, under its lease.)
+        for row in [] if self.replica else self.store.missions(MissionStatus.EXECUTING):
             self._queue.put((row.id, True))
-        for row in self.store.missions(MissionStatus.QUEUED):
+        for row in [] if self.replica else self.store.missions(MissionStatus.QUEUED):
             self._queue.put((row.id, False))
         self._poses = self.bus.subscribe(Keys.BLOCKS_ALL, self._on_pose)
         self._thread.start()
@@ -180,7 +202,7 @@ class MissionManager:
 
     def _on_pose(self, key: str, payload: bytes) -> None:
         with self._lock:
-            executing = bool(self._active)
+            executing = bool(self._active) or self._elsewhere()
         if executing:  # while a mission runs, its dispatcher keeps the table (and tells on_pose)
             return
         # One the world cannot hold is dropped, counted, never stored; the sensing's is taken; any
@@ -194,7 +216,7 @@ class MissionManager:
 
     def _on_judged(self, judged: Judged) -> None:
         with self._lock:
-            executing = bool(self._active)
+            executing = bool(self._active) or self._elsewhere()
         if judged.sensed is not None and not executing:
             self._take_sensed(judged.sensed)
 
@@ -459,7 +481,8 @@ class MissionManager:
         busy = [r.id for r in self.store.missions(MissionStatus.EXECUTING)] + [
             r.id for r in self.store.missions(MissionStatus.QUEUED)]
         self._set_status(mission_id, MissionStatus.QUEUED, f"waiting for {len(busy)} mission(s) before it" if busy else "")
-        self._queue.put((mission_id, False))
+        if not self.replica:  # a replica's loop finds it in the store, as every other replica's does
+            self._queue.put((mission_id, False))
         return "queued behind " + ", ".join(busy) if busy else "queued"
 
     def cancel(self, mission_id: str) -> str:
@@ -471,6 +494,10 @@ class MissionManager:
         if dispatcher is not None:
             dispatcher.cancel("cancelled by request")
             return "cancelling: tasks not yet started are withdrawn"
+        if self.replica and row.status == MissionStatus.EXECUTING:
+            # Dispatched by another replica: it reads the status at its next renewal and withdraws.
+            self._set_status(mission_id, MissionStatus.CANCELLED, "cancelled by request")
+            return "cancelling: the replica that dispatches it withdraws the tasks not yet started"
         self._set_status(mission_id, MissionStatus.CANCELLED, "cancelled before it started")
         return "cancelled"
 
@@ -481,6 +508,9 @@ class MissionManager:
         return row
 
     def _execute_loop(self) -> None:
+        if self.replica:
+            self._replica_loop()
+            return
         while not self._stop.is_set():
             try:
                 mission_id, resuming = self._queue.get(timeout=0.2)
@@ -495,6 +525,48 @@ class MissionManager:
                 self._fail_in_words(mission_id, f"stopped: {exc}")
             except Exception as exc:  # never lose the thread: the mission fails with the reason
                 self._fail_in_words(mission_id, f"internal error: {type(exc).__name__}: {exc}")
+
+    def _replica_loop(self) -> None:
+        """Take the lease of the mission due next (the oldest executing, else the oldest queued) when
+        it is free, and run it; every replica does, so one of them does. A store away is waited out."""
+        while not self._stop.wait(LEASE_POLL_S):
+            try:
+                due = self._due()
+                if due is None:
+                    continue
+                asked = time.monotonic()
+                lease = self.store.take_lease(due.id, self.holder, self.lease_ttl_s)  # type: ignore[attr-defined]
+            except StoreError as exc:
+                self._executing_somewhere = True  # not known: leave the table to whoever may be dispatching
+                log.warning("replica %s: the store did not answer (%s); trying again", self.holder, exc)
+                continue
+            if lease is None:
+                continue  # another replica runs it
+            row = self.store.mission(due.id)
+            if row is None or row.status.terminal:  # it ended between the look and the lease
+                self.store.release_lease(lease)  # type: ignore[attr-defined]
+                continue
+            log.info("replica %s: took the lease of mission %s (epoch %d)%s", self.holder, row.id, lease.epoch,
+                     ", resuming it" if row.status == MissionStatus.EXECUTING else "")
+            try:
+                self._run(row, row.status == MissionStatus.EXECUTING, (lease, asked))
+            except STORE_DOWN as exc:
+                self._fail_in_words(row.id, f"stopped: {exc}")
+            except Exception as exc:
+                self._fail_in_words(row.id, f"internal error: {type(exc).__name__}: {exc}")
+
+    def _due(self) -> MissionRow | None:
+        executing = self.store.missions(MissionStatus.EXECUTING)
+        self._executing_somewhere = bool(executing)
+        if executing:
+            return executing[0]
+        queued = self.store.missions(MissionStatus.QUEUED)
+        return queued[0] if queued else None
+
+    def _elsewhere(self) -> bool:
+        """A replica's: a mission executes, maybe on another replica, whose dispatcher keeps the
+        table (as the replica loop last read the store: no query per pose)."""
+        return self.replica and self._executing_somewhere
 
     def _fail_in_words(self, mission_id: str, message: str) -> None:
         """The mission failed: stored if the disk lets it, and told to its listeners either way, so
@@ -518,8 +590,36 @@ class MissionManager:
             log.info("mission %s: its failure is stored now", mission_id)
             return
 
-    def _run(self, row: MissionRow, resuming: bool) -> None:
+    def _run(self, row: MissionRow, resuming: bool, leased: tuple | None = None) -> None:
         plan = StoredPlan.from_json(row.plan)
+        mission_id = row.id
+        lease = self._hold(mission_id, *leased) if leased is not None else None
+        try:
+            self._dispatch(row, plan, resuming, lease)
+        finally:
+            if lease is not None:
+                lease.release()
+
+    def _hold(self, mission_id: str, lease, asked: float) -> DispatchLease:
+        """The lease as its dispatcher's fence: renewed, and read after each renewal for a cancel
+        asked of another replica."""
+        def lost(why: str) -> None:
+            with self._lock:
+                dispatcher = self._active.get(mission_id)
+            if dispatcher is not None:
+                dispatcher.lose_lease(why)
+
+        def renewed() -> None:
+            row = self.store.mission(mission_id)
+            with self._lock:
+                dispatcher = self._active.get(mission_id)
+            if row is not None and row.status == MissionStatus.CANCELLED and dispatcher is not None:
+                dispatcher.cancel(row.message or "cancelled by request")
+
+        return DispatchLease(self.store, lease, self.lease_ttl_s, asked_at=asked,  # type: ignore[arg-type]
+                             on_lost=lost, on_renewed=renewed)
+
+    def _dispatch(self, row: MissionRow, plan: StoredPlan, resuming: bool, lease: DispatchLease | None) -> None:
         mission_id = row.id
 
         def on_event(event: TaskEvent) -> None:
@@ -547,7 +647,13 @@ class MissionManager:
                                 claims=self.claims, on_quarantine=on_quarantine,
                                 replan_threshold=self.replan_threshold,
                                 repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}),
-                                sessions=self.sessions)
+                                sessions=self.sessions, fence=lease)
+        if lease is not None:  # the table as the replica before this one left it in the store
+            stored = self.store.table_poses()
+            self.table.version = max(self.table.version, max((p.version for p in stored.values()), default=0))
+            for pose in self._stored_poses(stored).values():
+                if self.table.poses.get(pose.block_id) != pose:
+                    self.table.update(pose)
         if resuming:
             log_entries = self.store.events(mission_id)
             events = [_stored(TaskEvent, e) for e in log_entries if e["kind"] == "task"]
@@ -556,14 +662,16 @@ class MissionManager:
             dispatcher.resume(events, poses, self._progress(plan), updates[-1] if updates else None)
         with self._lock:
             self._active[mission_id] = dispatcher
-        self._set_status(mission_id, MissionStatus.EXECUTING, "resumed after a restart" if resuming else "")
+        took_over = "taken over by replica " + self.holder if lease is not None and lease.epoch > 1 else ""
+        self._set_status(mission_id, MissionStatus.EXECUTING, took_over or ("resumed after a restart" if resuming else ""))
         try:
             report = dispatcher.run(wait_for_agents_s=30.0)
         finally:
             with self._lock:
                 self._active.pop(mission_id, None)
-        if report.outcome == ExecutionOutcome.SHUTDOWN:
-            return  # the service is stopping: the mission stays executing and resumes next start
+        if report.outcome in (ExecutionOutcome.SHUTDOWN, ExecutionOutcome.LEASE_LOST):
+            # The service is stopping, or another replica dispatches it now: it stays executing.
+            return
         self._judge_trace(row, plan, report)
         status = MissionStatus.DONE if report.ok else (
             MissionStatus.CANCELLED if report.outcome == ExecutionOutcome.CANCELLED else MissionStatus.FAILED)

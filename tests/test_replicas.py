@@ -1,0 +1,84 @@
+"""Several service replicas on one database (`tessera serve --replica`): any answers HTTP for any
+mission; exactly one dispatches it, under its lease; when that one stops, another takes the lease
+and carries the mission on, every task done once. In-process (FastAPI's TestClient, an in-memory
+bus, paced instant agents in threads), on a real SQLite file and a real PostgreSQL database; the
+kill -9 of a replica process is tests/test_replicas_failover.py."""
+
+from __future__ import annotations
+
+import json
+import threading
+
+import pytest
+from fastapi.testclient import TestClient
+from scripted import ScriptedAgent
+from test_store_service import wait_for
+
+from agents.bus import InMemoryBus
+from planner_service.domain.status import MissionStatus
+from planner_service.domain.world import default_world
+from planner_service.service.app import create_app
+from planner_service.service.store import open_store
+from planner_service.settings import Settings
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def where(request, tmp_path) -> str:
+    if request.param == "sqlite":
+        return str(tmp_path / "tessera.db")
+    return request.getfixturevalue("postgres_url")
+
+
+def replica(where: str, hub, world) -> TestClient:
+    return TestClient(create_app(Settings(db_path=where, time_limit_s=5, replica=True, lease_ttl_s=1.0), bus=InMemoryBus(hub), world=world))
+
+
+def test_a_replica_takes_over_the_mission_of_one_that_stops_and_every_task_is_done_once(where):
+    hub, world, stop = InMemoryBus.Hub(), default_world(), threading.Event()
+    team = [ScriptedAgent(InMemoryBus(hub), a.id, a.kind, speed=8.0) for a in world.agents]
+    for agent in team:
+        threading.Thread(target=agent.run, args=(stop,), daemon=True).start()
+    try:
+        with replica(where, hub, world) as first:
+            second = replica(where, hub, world).__enter__()
+            try:
+                wait_for(lambda: set(first.get("/readyz").json().get("agents", [])) >= {"r1", "h1"})
+                r = first.post("/v1/chat", json={"message": "Build the letter L within the grid"}).json()
+                mission = r["mission_id"]
+                assert first.post(f"/v1/missions/{mission}/execute").status_code == 202
+                wait_for(lambda: second.get(f"/v1/missions/{mission}").json()["progress"]["done"] >= 2)
+                lease = open_store(where).lease(mission)
+                holder = first if first.app.state.running.manager.holder == lease.holder else second
+                other = second if holder is first else first
+                assert lease.epoch == 1 and other.get(f"/v1/missions/{mission}").json()["status"] == "executing"
+            except BaseException:
+                second.__exit__(None, None, None)
+                raise
+        # The holder stops (here: the one entered first, or the second); the other carries on.
+        if holder is second:
+            second.__exit__(None, None, None)
+            other = replica(where, hub, world).__enter__()  # the first has stopped too: a new one
+        try:
+            view = wait_for(lambda: (v := other.get(f"/v1/missions/{mission}").json())["status"] in ("done", "failed", "cancelled") and v,
+                            timeout_s=90)
+            assert view["status"] == "done" and "verified" in view["message"], view["message"]
+            events = [json.loads(line[5:]) for line in other.get(f"/v1/missions/{mission}/events").text.splitlines() if line.startswith("data:")]
+        finally:
+            other.__exit__(None, None, None)
+    finally:
+        stop.set()
+    task_events = [(e["task_id"], e["event"]) for e in events if e.get("kind") == "task"]
+    assert len(task_events) == len(set(task_events)), "every event is in the log once"
+    assigned = {a["task_id"] for a in view["schedule"]["assignments"]}
+    assert {t for t, e in task_events if e == "done"} == assigned
+    done = [t for agent in team for t in agent.done]
+    assert sorted(done) == sorted(assigned), "no task was executed twice, none was left out"
+    assert {agent.epoch(mission) for agent in team if agent.epoch(mission)} == {2}, "the agents heard the new holder's epoch"
+    assert open_store(where).lease(mission).holder == "", "let go when it ended"
+
+
+def test_replicas_need_no_service_lock(where):
+    hub, world = InMemoryBus.Hub(), default_world()
+    with replica(where, hub, world) as one, replica(where, hub, world) as two:
+        assert one.get("/healthz").status_code == two.get("/healthz").status_code == 200
+    assert open_store(where).missions(MissionStatus.EXECUTING) == []
