@@ -4,7 +4,8 @@ simulated worker per agent (`tessera worker`, MuJoCo). The replica that dispatch
 killed with SIGKILL in the middle of it: the other takes the lease once it expires, resumes the
 mission from the stored log, the stored table and the agents' progress, and finishes it verified,
 every task done exactly once (the workers' own count: each finished task ran once). The time from
-the kill until the survivor holds the lease, and until its first task event, is printed."""
+the kill until the survivor holds the lease, and until an agent accepted its first assignment, is
+printed."""
 
 from __future__ import annotations
 
@@ -55,9 +56,9 @@ def test_the_dispatching_replica_killed_mid_mission_another_finishes_it_every_ta
         procs["router"] = cli("router", "--listen", endpoint, log=logs["router"])
         for name, port in zip(("a", "b"), ports):
             procs[name] = cli("serve", "--replica", "--db", postgres_url, "--port", str(port), "--zenoh-connect", endpoint,
-                              "--worker-speed", "4", log=logs[name])
+                              "--worker-speed", "8", log=logs[name])
         for agent, kind in (("r1", "manipulator"), ("h1", "human")):
-            procs[agent] = cli("worker", kind, "--id", agent, "--zenoh-connect", endpoint, "--speed", "4", "--seed", "0",
+            procs[agent] = cli("worker", kind, "--id", agent, "--zenoh-connect", endpoint, "--speed", "8", "--seed", "0",
                                log=logs[agent])
         bases = [f"http://127.0.0.1:{p}" for p in ports]
         for base in bases:
@@ -85,12 +86,14 @@ def test_the_dispatching_replica_killed_mid_mission_another_finishes_it_every_ta
             time.sleep(0.02)
         took_lease_s = time.monotonic() - killed
         assert f" pid {procs[survivor].pid} " in now.holder and now.epoch == lease.epoch + 1
-        while not [e for e in store.events(mission, after=logged) if e["kind"] == "task" and e["wall_time_s"] > time.time() - (time.monotonic() - killed) + took_lease_s]:
+        # The new holder's first message: an assignment the dead one never sent, which an agent accepts
+        # (the log keeps each task's `accepted` once, so a repeat of an old one adds none).
+        while not [e for e in store.events(mission, after=logged) if e["kind"] == "task" and e["event"] == "accepted"]:
             assert time.monotonic() - killed < 30, "the new holder sent nothing"
             time.sleep(0.02)
-        first_event_s = time.monotonic() - killed
+        first_sent_s = time.monotonic() - killed
         print(f"\nfailover: lease taken {took_lease_s:.2f} s after the kill (ttl {LEASE_TTL_S:g} s), "
-              f"first task event under it {first_event_s:.2f} s after")
+              f"the new holder's first assignment accepted {first_sent_s:.2f} s after the kill")
         view = wait_status(base, mission, timeout_s=60)
         assert view["status"] == "done" and "verified" in view["message"], view["message"]
         events = [json.loads(line[5:]) for line in httpx.get(f"{base}/v1/missions/{mission}/events", timeout=30).text.splitlines()
