@@ -82,3 +82,35 @@ def test_replicas_need_no_service_lock(where):
     with replica(where, hub, world) as one, replica(where, hub, world) as two:
         assert one.get("/healthz").status_code == two.get("/healthz").status_code == 200
     assert open_store(where).missions(MissionStatus.EXECUTING) == []
+
+
+def test_any_replicas_stream_is_live_with_what_the_dispatching_one_logs(where):
+    """The stream of a replica that does not dispatch the mission: fed by PostgreSQL's
+    notifications of the other's writes, or on SQLite by reading the log every second."""
+    hub, world, stop = InMemoryBus.Hub(), default_world(), threading.Event()
+    team = [ScriptedAgent(InMemoryBus(hub), a.id, a.kind, speed=8.0) for a in world.agents]
+    for agent in team:
+        threading.Thread(target=agent.run, args=(stop,), daemon=True).start()
+    try:
+        with replica(where, hub, world) as one, replica(where, hub, world) as two:
+            wait_for(lambda: set(one.get("/readyz").json().get("agents", [])) >= {"r1", "h1"})
+            mission = one.post("/v1/chat", json={"message": "Build the letter L within the grid"}).json()["mission_id"]
+            streams = {"one": one, "two": two}
+            assert one.post(f"/v1/missions/{mission}/execute").status_code == 202
+            wait_for(lambda: open_store(where).lease(mission) is not None)
+            holder = open_store(where).lease(mission).holder
+            watcher = next(c for c in streams.values() if c.app.state.running.manager.holder != holder)
+            assert watcher.app.state.running.manager.streams_poll == (not where.startswith("postgresql"))
+            seen: list[dict] = []
+            with watcher.stream("GET", f"/v1/missions/{mission}/events") as r:
+                for line in r.iter_lines():
+                    if line.startswith("data:"):
+                        seen.append(json.loads(line[5:]))
+                        if "status" in seen[-1] and "kind" not in seen[-1]:
+                            break
+            view = watcher.get(f"/v1/missions/{mission}").json()
+    finally:
+        stop.set()
+    assert seen[-1]["status"] == "done", seen[-1]
+    done = {e["task_id"] for e in seen if e.get("kind") == "task" and e["event"] == "done"}
+    assert done == {a["task_id"] for a in view["schedule"]["assignments"]}, "every task's done, live, from the other replica"

@@ -5,6 +5,8 @@ notifications before it reads the history, so nothing falls between the two; a n
 the log grew makes it read the log after the last sequence number it sent, so every logged event
 goes out exactly once, in order, however notifications and history overlap. Nothing polls: the
 stream sleeps until the manager tells it something (sse-starlette sends the keep-alive pings).
+On a replica (`--replica`) the manager also tells it what other replicas stored (PostgreSQL's
+LISTEN/NOTIFY); a replica on SQLite, which has no notifications, reads the log every second.
 
 Events: one per log entry, named by its kind (`task`, and any kind the log gains, e.g.
 `plan_update`), with `id` its sequence number; `pose` for a block's pose (on connect, the table's
@@ -55,7 +57,15 @@ async def mission_events(manager: MissionManager, store: Store, mission_id: str,
             yield final(row.status if row else MissionStatus.FAILED, row.message if row else "the mission is gone")
             return
         while True:
-            item = await live.get()
+            if manager.streams_poll:  # a replica that hears only its own writes: the log read every second
+                try:
+                    item = await asyncio.wait_for(live.get(), 1.0)
+                except TimeoutError:
+                    row = await asyncio.to_thread(store.mission, mission_id)
+                    item = {"kind": "logged", "seq": last + 1} if row is None or not row.status.terminal else {
+                        "kind": "status", "status": row.status, "message": row.message}
+            else:
+                item = await live.get()
             if item["kind"] == "pose":
                 yield {"event": "pose", "data": json.dumps({k: v for k, v in item.items() if k != "kind"})}
             elif item["kind"] == "logged" and item["seq"] > last:

@@ -163,6 +163,7 @@ class MissionManager:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._execute_loop, daemon=True, name="missions")
         self._watch = None
+        self._unwatch = None
         # Which session holds each agent id, one for every mission: a second process claiming an
         # id is refused, and the missions send work to the holder only.
         self.sessions = AgentSessions(bus)
@@ -185,10 +186,35 @@ class MissionManager:
         for row in [] if self.replica else self.store.missions(MissionStatus.QUEUED):
             self._queue.put((row.id, False))
         self._poses = self.bus.subscribe(Keys.BLOCKS_ALL, self._on_pose)
+        # A replica's streams hear what any replica logs (PostgreSQL's notifications, postgres.py);
+        # without them (SQLite) a replica's stream reads the log every second (event_stream.py).
+        watch = getattr(self.store, "watch", None) if self.replica else None
+        self._unwatch = watch(self._on_stored) if watch is not None else None
         self._thread.start()
+
+    @property
+    def streams_poll(self) -> bool:
+        """A replica without the database's notifications: its streams read the log every second."""
+        return self.replica and self._unwatch is None
+
+    def _on_stored(self, mission_id: str, seq: int | None) -> None:
+        """Something another replica (or this one) stored: the mission's listeners are told, as of
+        this replica's own writes."""
+        with self._lock:
+            listened = bool(self._listeners.get(mission_id))
+        if not listened:
+            return
+        if seq is not None:
+            self._notify(mission_id, {"kind": "logged", "seq": seq})
+            return
+        row = self.store.mission(mission_id)
+        if row is not None:
+            self._notify(mission_id, {"kind": "status", "status": row.status, "message": row.message})
 
     def stop(self) -> None:
         self._stop.set()
+        if getattr(self, "_unwatch", None) is not None:
+            self._unwatch()
         with self._lock:
             active = list(self._active.values())
         for dispatcher in active:

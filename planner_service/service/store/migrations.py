@@ -28,7 +28,9 @@ The versions:
      one in its place; a store that recorded this empty 5 has only ever been a test's)
   6  the dispatch leases (`leases`: which replica dispatches a mission, under which epoch, until
      when; interface.py's LeaseStore). Not copied by `tessera db copy`: a lease is of running
-     replicas, and a copy is made with none running
+     replicas, and a copy is made with none running. On PostgreSQL, two triggers notify
+     NOTIFY_CHANNEL of each entry logged and each status changed, which feeds the SSE streams of
+     every replica, whichever wrote it
 
 The dialects differ only where they must: SQLite's INTEGER PRIMARY KEY AUTOINCREMENT is an
 identity column in PostgreSQL (BY DEFAULT, so that `tessera db copy` keeps every sequence number);
@@ -49,9 +51,12 @@ from dataclasses import dataclass
 
 from .errors import StoreError
 
-__all__ = ["MIGRATIONS", "SCHEMA_VERSION", "TABLES", "Migration", "pending"]
+__all__ = ["MIGRATIONS", "NOTIFY_CHANNEL", "SCHEMA_VERSION", "TABLES", "Migration", "pending"]
 
 SqliteStep = str | Callable[[sqlite3.Connection], None]
+# PostgreSQL's channel of the missions' changes (schema 6): "<mission> <seq>" for an entry logged,
+# "<mission> status" for a new status.
+NOTIFY_CHANNEL = "tessera_missions"
 
 
 @dataclass(frozen=True)
@@ -255,6 +260,16 @@ MIGRATIONS: tuple[Migration, ...] = (
             epoch BIGINT NOT NULL,
             expires DOUBLE PRECISION NOT NULL
         )""",
+            # Every replica's SSE streams are fed from the database (postgres.py, `watch`): an entry
+            # logged, or a mission's status changed, is a notification on one channel, whoever wrote it.
+            f"""CREATE FUNCTION tessera_notify_event() RETURNS trigger LANGUAGE plpgsql AS $$
+            BEGIN PERFORM pg_notify('{NOTIFY_CHANNEL}', NEW.mission_id || ' ' || NEW.seq); RETURN NULL; END $$""",
+            "CREATE TRIGGER events_notify AFTER INSERT ON events FOR EACH ROW EXECUTE FUNCTION tessera_notify_event()",
+            f"""CREATE FUNCTION tessera_notify_status() RETURNS trigger LANGUAGE plpgsql AS $$
+            BEGIN PERFORM pg_notify('{NOTIFY_CHANNEL}', NEW.id || ' status'); RETURN NULL; END $$""",
+            "CREATE TRIGGER missions_notify AFTER UPDATE OF status, message ON missions FOR EACH ROW "
+            "WHEN (OLD.status IS DISTINCT FROM NEW.status OR OLD.message IS DISTINCT FROM NEW.message) "
+            "EXECUTE FUNCTION tessera_notify_status()",
         ),
     ),
 )

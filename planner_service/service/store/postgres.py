@@ -23,10 +23,11 @@ ends, however the process ended (kill -9 included), so a crash leaves no stale l
 from __future__ import annotations
 
 import functools
+import logging
 import os
 import socket
 import threading
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
@@ -36,7 +37,7 @@ from psycopg.rows import DictRow, dict_row
 from planner_service.store_location import StoreLocation
 
 from .errors import StoreError, StoreFull, StoreLocked, StoreUnavailable
-from .migrations import SEQUENCES, pending
+from .migrations import NOTIFY_CHANNEL, SEQUENCES, pending
 from .sql import Row, SqlStore
 
 __all__ = ["CONNECT_TIMEOUT_S", "PostgresStore"]
@@ -49,6 +50,7 @@ _LOCK_SPACE = 0x7E55E4A
 _MIGRATING, _SERVING = 1, 2
 
 Connection = psycopg.Connection[DictRow]
+log = logging.getLogger("tessera.store")
 
 
 class PostgresStore(SqlStore):
@@ -167,6 +169,38 @@ class PostgresStore(SqlStore):
                 f"the database {self.location} went away during a call ({_words(exc)}): its "
                 "write was rolled back by the server, and the next call connects again"
             ) from None
+
+    # --- the missions' changes, for every replica's SSE streams -------------------------------
+
+    def watch(self, changed: Callable[[str, int | None], None]) -> Callable[[], None]:
+        """Call `changed(mission_id, seq)` for each entry logged, and `changed(mission_id, None)`
+        for each status set, by any writer of this database (LISTEN on the triggers' channel,
+        migrations.py), on a connection and a thread of their own, connecting again after a drop
+        (what was logged meanwhile is read by the stream's next read after its last seq). Returns
+        the function that stops it."""
+        stop = threading.Event()
+
+        def listen() -> None:
+            while not stop.is_set():
+                try:
+                    with _connect(self.location) as conn:
+                        conn.execute(f"LISTEN {NOTIFY_CHANNEL}")
+                        while not stop.is_set():
+                            for note in conn.notifies(timeout=0.5):
+                                mission_id, _, what = note.payload.rpartition(" ")
+                                changed(mission_id, None if what == "status" else int(what))
+                except psycopg.Error as exc:
+                    log.warning("the database %s: its notifications stopped (%s); listening again", self.location, _words(exc))
+                    stop.wait(1.0)
+
+        thread = threading.Thread(target=listen, daemon=True, name="store-notifications")
+        thread.start()
+
+        def close() -> None:
+            stop.set()
+            thread.join(timeout=2.0)
+
+        return close
 
     # --- sequences, for tessera db copy -----------------------------------------------------------
 
