@@ -16,15 +16,29 @@ from agents.protocol import Keys, TaskAssignment, TaskCancel, TaskEvent, encode,
 
 
 def assignment(task_id: str, epoch: int | None, mission_id: str = "m-fence") -> TaskAssignment:
-    return TaskAssignment(mission_id=mission_id, task_id=task_id, agent_id="r1", block_id="b01", block_position_m=(0.1, 0.2),
-                          cell=(1, 0), cell_position_m=(0.0, 0.3), planned_start_s=0.0, planned_duration_s=1.0, epoch=epoch)
+    return TaskAssignment(
+        mission_id=mission_id,
+        task_id=task_id,
+        agent_id="r1",
+        block_id="b01",
+        block_position_m=(0.1, 0.2),
+        cell=(1, 0),
+        cell_position_m=(0.0, 0.3),
+        planned_start_s=0.0,
+        planned_duration_s=1.0,
+        epoch=epoch,
+    )
 
 
 def test_an_agent_ignores_the_word_of_a_lower_epoch_and_takes_one_without_an_epoch_as_before():
     endpoint = free_endpoint()
     stop = threading.Event()
-    with ZenohBus(listen=endpoint) as router, ZenohBus(connect=endpoint) as agent_bus, ZenohBus(connect=endpoint) as old, \
-            ZenohBus(connect=endpoint) as new:
+    with (
+        ZenohBus(listen=endpoint) as router,
+        ZenohBus(connect=endpoint) as agent_bus,
+        ZenohBus(connect=endpoint) as old,
+        ZenohBus(connect=endpoint) as new,
+    ):
         agent = InstantAgent(agent_bus, "r1", "manipulator")
         heard: list[tuple[str, str]] = []
         events = router.subscribe("tessera/missions/*/events/*", lambda k, p: heard.append((read(TaskEvent, p).task_id, read(TaskEvent, p).event)))

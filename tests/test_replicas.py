@@ -59,8 +59,9 @@ def test_a_replica_takes_over_the_mission_of_one_that_stops_and_every_task_is_do
             second.__exit__(None, None, None)
             other = replica(where, hub, world).__enter__()  # the first has stopped too: a new one
         try:
-            view = wait_for(lambda: (v := other.get(f"/v1/missions/{mission}").json())["status"] in ("done", "failed", "cancelled") and v,
-                            timeout_s=90)
+            view = wait_for(
+                lambda: (v := other.get(f"/v1/missions/{mission}").json())["status"] in ("done", "failed", "cancelled") and v, timeout_s=90
+            )
             assert view["status"] == "done" and "verified" in view["message"], view["message"]
             events = [json.loads(line[5:]) for line in other.get(f"/v1/missions/{mission}/events").text.splitlines() if line.startswith("data:")]
         finally:

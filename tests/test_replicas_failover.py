@@ -43,8 +43,7 @@ def wait_ready(base: str, timeout_s: float = 60) -> None:
 
 
 def cli(*args: str, log) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "planner_service.cli", *args], env=ENV, cwd=ROOT, stdout=log,
-                            stderr=subprocess.STDOUT)
+    return subprocess.Popen([sys.executable, "-m", "planner_service.cli", *args], env=ENV, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
 
 
 def test_the_dispatching_replica_killed_mid_mission_another_finishes_it_every_task_once(postgres_url, tmp_path):
@@ -55,11 +54,11 @@ def test_the_dispatching_replica_killed_mid_mission_another_finishes_it_every_ta
     try:
         procs["router"] = cli("router", "--listen", endpoint, log=logs["router"])
         for name, port in zip(("a", "b"), ports):
-            procs[name] = cli("serve", "--replica", "--db", postgres_url, "--port", str(port), "--zenoh-connect", endpoint,
-                              "--worker-speed", "8", log=logs[name])
+            procs[name] = cli(
+                "serve", "--replica", "--db", postgres_url, "--port", str(port), "--zenoh-connect", endpoint, "--worker-speed", "8", log=logs[name]
+            )
         for agent, kind in (("r1", "manipulator"), ("h1", "human")):
-            procs[agent] = cli("worker", kind, "--id", agent, "--zenoh-connect", endpoint, "--speed", "8", "--seed", "0",
-                               log=logs[agent])
+            procs[agent] = cli("worker", kind, "--id", agent, "--zenoh-connect", endpoint, "--speed", "8", "--seed", "0", log=logs[agent])
         bases = [f"http://127.0.0.1:{p}" for p in ports]
         for base in bases:
             wait_ready(base)
@@ -92,12 +91,17 @@ def test_the_dispatching_replica_killed_mid_mission_another_finishes_it_every_ta
             assert time.monotonic() - killed < 30, "the new holder sent nothing"
             time.sleep(0.02)
         first_sent_s = time.monotonic() - killed
-        print(f"\nfailover: lease taken {took_lease_s:.2f} s after the kill (ttl {LEASE_TTL_S:g} s), "
-              f"the new holder's first assignment accepted {first_sent_s:.2f} s after the kill")
+        print(
+            f"\nfailover: lease taken {took_lease_s:.2f} s after the kill (ttl {LEASE_TTL_S:g} s), "
+            f"the new holder's first assignment accepted {first_sent_s:.2f} s after the kill"
+        )
         view = wait_status(base, mission, timeout_s=60)
         assert view["status"] == "done" and "verified" in view["message"], view["message"]
-        events = [json.loads(line[5:]) for line in httpx.get(f"{base}/v1/missions/{mission}/events", timeout=30).text.splitlines()
-                  if line.startswith("data:")]
+        events = [
+            json.loads(line[5:])
+            for line in httpx.get(f"{base}/v1/missions/{mission}/events", timeout=30).text.splitlines()
+            if line.startswith("data:")
+        ]
         task_events = [(e["task_id"], e["event"]) for e in events if e.get("kind") == "task"]
         assert len(task_events) == len(set(task_events)), "every event is in the log exactly once"
         assigned = {a["task_id"] for a in view["schedule"]["assignments"]}

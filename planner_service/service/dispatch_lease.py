@@ -31,8 +31,16 @@ SAFETY = 0.8
 
 
 class DispatchLease:
-    def __init__(self, store: LeaseStore, lease: Lease, ttl_s: float, *, asked_at: float,
-                 on_lost: Callable[[str], None], on_renewed: Callable[[], None] | None = None):
+    def __init__(
+        self,
+        store: LeaseStore,
+        lease: Lease,
+        ttl_s: float,
+        *,
+        asked_at: float,
+        on_lost: Callable[[str], None],
+        on_renewed: Callable[[], None] | None = None,
+    ):
         self.store, self.ttl_s = store, ttl_s
         self.lease = lease
         self.epoch = lease.epoch
