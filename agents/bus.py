@@ -202,13 +202,16 @@ def _plain(exc: Exception) -> str:
 
 
 def zenoh_config(*, listen: str | None = None, connect: str | None = None, credentials: Credentials | None = None,
-                 users_file: str | Path | None = None, access: dict[str, Any] | None = None):
+                 users_file: str | Path | None = None, access: dict[str, Any] | None = None,
+                 mesh: Sequence[str] = ()):
     """Router mode when listening (the planner), client mode when connecting (workers); no
     multicast scouting, so nothing leaves the endpoints we name.
 
     A router given `users_file` (Zenoh's usrpwd dictionary) admits only sessions with credentials
     from it, and applies `access` (access_control.py) to them. A client presents `credentials`.
     TLS needs nothing here: the endpoint carries it (`tls/host:port#root_ca_certificate_file=...`).
+    A router given `mesh` also connects to those routers (a router per cell, linked: `tessera
+    router --connect`), and keeps trying them, so that the mesh forms in any order of start.
     """
     config = zenoh.Config()
     config.insert_json5("mode", json.dumps("router" if listen else "client"))
@@ -217,6 +220,9 @@ def zenoh_config(*, listen: str | None = None, connect: str | None = None, crede
         config.insert_json5("listen/endpoints", json.dumps([listen]))
     if connect:
         config.insert_json5("connect/endpoints", json.dumps([connect]))
+    if listen and mesh:
+        config.insert_json5("connect/endpoints", json.dumps(list(mesh)))
+        config.insert_json5("connect/timeout_ms", json.dumps({"router": -1}))  # a peer router not up yet: retried for ever
     if users_file is not None:
         config.insert_json5("transport/auth/usrpwd/dictionary_file", json.dumps(str(users_file)))
     if access is not None:
@@ -234,13 +240,16 @@ class ZenohBus:
 
     def __init__(self, *, listen: str | None = None, connect: str | None = None, open_timeout_s: float = 15.0,
                  stop: threading.Event | None = None, credentials: Credentials | None = None,
-                 users_file: str | Path | None = None, access: dict[str, Any] | None = None):
+                 users_file: str | Path | None = None, access: dict[str, Any] | None = None,
+                 mesh: Sequence[str] = ()):
         if bool(listen) == bool(connect):
             raise BusError("give exactly one of listen and connect")
+        if mesh and not listen:
+            raise BusError("only a router (listen) connects to other routers")
         self.endpoint = listen or connect
         self.is_router = bool(listen)
         config = zenoh_config(listen=listen, connect=connect, credentials=credentials, users_file=users_file,
-                              access=access)
+                              access=access, mesh=mesh)
         who = f" as {credentials.user}" if credentials else ""
         deadline = time.monotonic() + open_timeout_s
         while True:

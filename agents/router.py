@@ -10,6 +10,7 @@ the same rules in its config (`tessera router --print-access-control`).
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,11 +21,11 @@ __all__ = ["run_router"]
 
 
 def run_router(listen: str, *, users_file: str | Path | None = None, access: dict[str, Any] | None = None,
-               stop: threading.Event | None = None, on_ready=None) -> None:
-    """Route until `stop` is set (SIGTERM and SIGINT set it when this is the main thread).
-    Raises BusError when it cannot listen on `listen`."""
+               stop: threading.Event | None = None, on_ready=None, mesh: Sequence[str] = ()) -> None:
+    """Route until `stop` is set (SIGTERM and SIGINT set it when this is the main thread), linked
+    to the routers of `mesh`. Raises BusError when it cannot listen on `listen`."""
     stop = stop_on_signals(stop)
-    with ZenohBus(listen=listen, users_file=users_file, access=access):
+    with ZenohBus(listen=listen, users_file=users_file, access=access, mesh=mesh):
         if on_ready is not None:
             on_ready()
         stop.wait()

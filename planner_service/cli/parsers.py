@@ -252,6 +252,7 @@ ROUTER_EXAMPLES = """examples:
   tessera router --new-users secrets/                                   # a password per user of the world
   tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users
   tessera serve --zenoh-connect tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users --spawn-workers
+  tessera router --listen tcp/127.0.0.1:7448 --connect tcp/127.0.0.1:7447   # a second cell's router, linked to the first
   tessera router --print-access-control > acl.json                      # the rules, for zenohd's config
   tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem" --zenoh-users secrets/zenoh-users
   tessera router --listen tcp/0.0.0.0:7447 --insecure                   # open to the network on purpose: warned
@@ -273,6 +274,10 @@ def router(sub, settings: Settings) -> None:
                            "DIR/zenoh-planner-users (the planner's line alone), with random passwords, and "
                            "DIR/tessera-api-token (the HTTP API's token) and DIR/postgres-password (compose.yaml's "
                            "PostgreSQL), and exit")
+    p.add_argument("--connect", metavar="EP", action="append", default=[],
+                   help="another router to link to, as a mesh (a router per cell); repeat it for each; the link is "
+                        "retried until that router answers, so the routers may start in any order (open routers only, "
+                        "for now: not with --zenoh-users)")
     p.add_argument("--zenoh-users", metavar="FILE", help="users file: only these users may join, under the rules; "
                                                            "required to listen on an address other machines reach")
     p.add_argument("--insecure", action="store_true",

@@ -38,6 +38,12 @@ def run(args: argparse.Namespace, console: Console) -> int:
                       "writes one), or pass --insecure to route open anyway", file=sys.stderr)
                 return EXIT_CANNOT
             console.print(f"[bold red]WARNING: {exposed}[/bold red] (--insecure)")
+        mesh = getattr(args, "connect", None) or []
+        if mesh and args.zenoh_users:
+            print("router: --connect with --zenoh-users is not supported yet: a link between routers under access "
+                  "rules needs credentials and rules of its own (issue 26); link open routers on loopback only",
+                  file=sys.stderr)
+            return EXIT_CANNOT
         access = None
         if args.zenoh_users:
             users = load_users(args.zenoh_users)  # a bad file is a clear error, not zenoh's "invalid format"
@@ -47,8 +53,9 @@ def run(args: argparse.Namespace, console: Console) -> int:
             if unknown := sorted(set(users) - set(users_of(layout))):
                 console.print(f"note: {', '.join(unknown)} may join but write nothing: not users of the world")
         who = "users of " + args.zenoh_users if args.zenoh_users else "anyone"
-        run_router(args.listen, users_file=args.zenoh_users, access=access,
-                   on_ready=lambda: console.print(f"routing on {args.listen} for {who}; Ctrl-C stops"))
+        linked = f", linked to {', '.join(mesh)}" if mesh else ""
+        run_router(args.listen, users_file=args.zenoh_users, access=access, mesh=mesh,
+                   on_ready=lambda: console.print(f"routing on {args.listen} for {who}{linked}; Ctrl-C stops"))
     except (AgentsError, ExposureError) as exc:
         print(f"router: {exc}", file=sys.stderr)
         return EXIT_CANNOT
