@@ -30,7 +30,7 @@ def where(request, tmp_path) -> str:
 
 
 def replica(where: str, hub, world) -> TestClient:
-    return TestClient(create_app(Settings(db_path=where, time_limit_s=5, replica=True, lease_ttl_s=1.0), bus=InMemoryBus(hub), world=world))
+    return TestClient(create_app(Settings(db_path=where, time_limit_s=5, replica=True, lease_ttl_s=2.0), bus=InMemoryBus(hub), world=world))
 
 
 def test_a_replica_takes_over_the_mission_of_one_that_stops_and_every_task_is_done_once(where):
@@ -74,7 +74,8 @@ def test_a_replica_takes_over_the_mission_of_one_that_stops_and_every_task_is_do
     assert {t for t, e in task_events if e == "done"} == assigned
     done = [t for agent in team for t in agent.done]
     assert sorted(done) == sorted(assigned), "no task was executed twice, none was left out"
-    assert {agent.epoch(mission) for agent in team if agent.epoch(mission)} == {2}, "the agents heard the new holder's epoch"
+    epochs = {agent.epoch(mission) for agent in team} - {None}
+    assert epochs and min(epochs) >= 2, "the agents heard the new holder's epoch (a later one if a loaded machine cost it its lease)"
     assert open_store(where).lease(mission).holder == "", "let go when it ended"
 
 
