@@ -85,3 +85,54 @@ def test_a_version_5_agent_is_sent_no_epoch():
     message = assignment("place_1_0", 4)
     assert b'"epoch":4' in encode(message) and b"epoch" not in encode(message, "5")
     assert b"epoch" not in encode(TaskCancel(mission_id="m1", task_id="t", agent_id="r1", epoch=4), "5")
+
+
+class Lease:
+    """The Fence a replica's dispatcher runs under (execution/fence.py), dropped by the test."""
+
+    def __init__(self, epoch: int):
+        self.epoch, self.up = epoch, True
+
+    def held(self) -> bool:
+        return self.up
+
+
+def test_a_dispatcher_whose_lease_is_gone_sends_nothing_more_and_withdraws_nothing():
+    from scripted import ScriptedAgent
+
+    import cp_models as cp
+    from agents.bus import InMemoryBus
+    from agents.protocol import decode
+    from planner_service.domain.status import ExecutionOutcome
+    from planner_service.domain.world import default_world
+    from planner_service.execution.dispatcher import Dispatcher
+    from planner_service.pipeline import plan
+
+    world = default_world()
+    result = plan("Build the letter L within the grid", world, parameters=cp.SolveParameters(time_limit_s=5, workers=2, seed=0))
+    hub, stop = InMemoryBus.Hub(), threading.Event()
+    team = [ScriptedAgent(InMemoryBus(hub), a.id, a.kind) for a in world.agents]
+    for agent in team:
+        threading.Thread(target=agent.run, args=(stop,), daemon=True).start()
+    sent: list[object] = []
+    lease = Lease(7)
+    watcher = InMemoryBus(hub)
+    watcher.subscribe(Keys.TASKS_ALL, lambda k, p: sent.append(decode(p)))
+    done: list[str] = []
+    sends_when_dropped: list[int] = []
+
+    def drop_after_two(d) -> None:
+        if len(done) >= 2 and lease.up:
+            lease.up = False
+            sends_when_dropped.append(sum(r.sends for r in d.records.values()))  # every send so far, resends too
+
+    dispatcher = Dispatcher(InMemoryBus(hub), result, on_done=lambda r, took: done.append(r.task_id), hooks=[drop_after_two], fence=lease)
+    try:
+        report = dispatcher.run(wait_for_agents_s=5)
+    finally:
+        stop.set()
+        hub.drain()
+    assert report.outcome == ExecutionOutcome.LEASE_LOST, report.message
+    assert sent and len(sent) == sends_when_dropped[0], "nothing went out once the lease was gone"
+    assert all(m.epoch == 7 for m in sent) and not any(isinstance(m, TaskCancel) for m in sent), "nothing withdrawn"
+    assert len({t for a in team for t in a.done}) < len(result.schedule.assignments), "the rest is left to the new holder"
