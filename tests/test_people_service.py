@@ -123,7 +123,8 @@ def test_a_tiring_persons_rate_is_learned_and_the_next_plan_books_their_later_ta
             assert model["observations"] >= 10
             doses = [o["dose_min"] for o in model["recent"]]
             assert doses == sorted(doses) and doses[-1] > 0.5, doses  # the dose of the work before each task
-            assert model["fatigue"]["rate_per_min"] > 0.1, (model["fatigue"], model["recent"])  # the prior's: 0.005
+            assert prior["rate_per_min"] < 0.01, prior  # the literature's prior: 0.005 per minute
+            assert model["fatigue"]["rate_per_min"] > 0.1, (model["fatigue"], model["recent"])
             plan = client.post("/v1/chat", json={"message": "Build the letter T"}).json()["plan"]  # the E stands
             assert any("h1's bookings grow with the fatigue predicted" in n for n in plan["problem"]["notes"]), \
                 plan["problem"]["notes"]

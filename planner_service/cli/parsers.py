@@ -199,6 +199,7 @@ SERVE_EXAMPLES = """examples:
   TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db
   PGPASSWORD=... tessera serve --db postgresql://tessera@db.example/tessera   # the store on PostgreSQL (docs/store.md)
   TESSERA_API_TOKEN_FILE=keys/tessera-api-token tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447 --zenoh-users keys/zenoh-planner-users
+  tessera serve --replica --db postgresql://tessera@db/tessera --zenoh-connect tcp/zenoh:7447   # one of several replicas
   tessera serve --host 0.0.0.0 --insecure             # open to the network on purpose: warned at start
   tessera stop-workers                                # stop the workers this service spawned
   tessera serve --spawn-workers --zenoh-users secrets/zenoh-users   # only users in the file, under access rules
@@ -232,6 +233,10 @@ def serve(sub, settings: Settings) -> None:
                    help="serve on a non-loopback --host without an API token or a Zenoh users file (refused "
                         "otherwise); a warning says what is open at start")
     p.add_argument("--spawn-workers", action="store_true", default=None, help="start one simulated worker per agent")
+    p.add_argument("--replica", action="store_true", default=None,
+                   help="one of several services on this --db (a postgresql:// URL): any answers HTTP, the one holding "
+                        "a running mission's lease dispatches it, another takes over within seconds if it dies "
+                        "(TESSERA_REPLICA; README, 'Running more than one')")
     p.add_argument("--worker-speed", type=speed, default=None, metavar="X",
                    help="spawned workers' real-time factor, or 'max'")
     add_world_flags(p)
@@ -258,6 +263,7 @@ ROUTER_EXAMPLES = """examples:
   tessera router --new-users secrets/                                   # a password per user of the world
   tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users
   tessera serve --zenoh-connect tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users --spawn-workers
+  tessera router --listen tcp/127.0.0.1:7448 --connect tcp/127.0.0.1:7447   # a second cell's router, linked to the first
   tessera router --print-access-control > acl.json                      # the rules, for zenohd's config
   tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem" --zenoh-users secrets/zenoh-users
   tessera router --listen tcp/0.0.0.0:7447 --insecure                   # open to the network on purpose: warned
@@ -279,6 +285,10 @@ def router(sub, settings: Settings) -> None:
                            "DIR/zenoh-planner-users (the planner's line alone), with random passwords, and "
                            "DIR/tessera-api-token (the HTTP API's token) and DIR/postgres-password (compose.yaml's "
                            "PostgreSQL), and exit")
+    p.add_argument("--connect", metavar="EP", action="append", default=[],
+                   help="another router to link to, as a mesh (a router per cell); repeat it for each; the link is "
+                        "retried until that router answers, so the routers may start in any order (open routers only, "
+                        "for now: not with --zenoh-users)")
     p.add_argument("--zenoh-users", metavar="FILE", help="users file: only these users may join, under the rules; "
                                                            "required to listen on an address other machines reach")
     p.add_argument("--insecure", action="store_true",

@@ -27,6 +27,11 @@ The versions:
   5  people's preferences said in the chat (`preferences`, service/preferences.py: numbered by
      `seq`, withdrawn ones kept with when), and the person a conversation speaks for
      (`conversations.agent_id`; NULL in an older store: no one said)
+  6  the dispatch leases (`leases`: which replica dispatches a mission, under which epoch, until
+     when; interface.py's LeaseStore). Not copied by `tessera db copy`: a lease is of running
+     replicas, and a copy is made with none running. On PostgreSQL, two triggers notify
+     NOTIFY_CHANNEL of each entry logged and each status changed, which feeds the SSE streams of
+     every replica, whichever wrote it
 
 The dialects differ only where they must: SQLite's INTEGER PRIMARY KEY AUTOINCREMENT is an
 identity column in PostgreSQL (BY DEFAULT, so that `tessera db copy` keeps every sequence number);
@@ -47,9 +52,12 @@ from dataclasses import dataclass
 
 from .errors import StoreError
 
-__all__ = ["MIGRATIONS", "SCHEMA_VERSION", "TABLES", "Migration", "pending"]
+__all__ = ["MIGRATIONS", "NOTIFY_CHANNEL", "SCHEMA_VERSION", "TABLES", "Migration", "pending"]
 
 SqliteStep = str | Callable[[sqlite3.Connection], None]
+# PostgreSQL's channel of the missions' changes (schema 6): "<mission> <seq>" for an entry logged,
+# "<mission> status" for a new status.
+NOTIFY_CHANNEL = "tessera_missions"
 
 
 @dataclass(frozen=True)
@@ -275,6 +283,36 @@ MIGRATIONS: tuple[Migration, ...] = (
             withdrawn DOUBLE PRECISION
         )""",
             "CREATE INDEX preferences_of ON preferences(agent_id, withdrawn)",
+        ),
+    ),
+    Migration(
+        6,
+        "the dispatch leases",
+        sqlite=(
+            """CREATE TABLE IF NOT EXISTS leases (
+            mission_id TEXT PRIMARY KEY,
+            holder TEXT NOT NULL,
+            epoch INTEGER NOT NULL,
+            expires REAL NOT NULL
+        )""",
+        ),
+        postgresql=(
+            """CREATE TABLE leases (
+            mission_id TEXT PRIMARY KEY,
+            holder TEXT NOT NULL,
+            epoch BIGINT NOT NULL,
+            expires DOUBLE PRECISION NOT NULL
+        )""",
+            # Every replica's SSE streams are fed from the database (postgres.py, `watch`): an entry
+            # logged, or a mission's status changed, is a notification on one channel, whoever wrote it.
+            f"""CREATE FUNCTION tessera_notify_event() RETURNS trigger LANGUAGE plpgsql AS $$
+            BEGIN PERFORM pg_notify('{NOTIFY_CHANNEL}', NEW.mission_id || ' ' || NEW.seq); RETURN NULL; END $$""",
+            "CREATE TRIGGER events_notify AFTER INSERT ON events FOR EACH ROW EXECUTE FUNCTION tessera_notify_event()",
+            f"""CREATE FUNCTION tessera_notify_status() RETURNS trigger LANGUAGE plpgsql AS $$
+            BEGIN PERFORM pg_notify('{NOTIFY_CHANNEL}', NEW.id || ' status'); RETURN NULL; END $$""",
+            "CREATE TRIGGER missions_notify AFTER UPDATE OF status, message ON missions FOR EACH ROW "
+            "WHEN (OLD.status IS DISTINCT FROM NEW.status OR OLD.message IS DISTINCT FROM NEW.message) "
+            "EXECUTE FUNCTION tessera_notify_status()",
         ),
     ),
 )

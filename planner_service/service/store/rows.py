@@ -7,7 +7,7 @@ from typing import Any
 
 from planner_service.domain.status import MissionStatus
 
-__all__ = ["DurationRow", "MissionRow", "PreferenceRow", "TablePose"]
+__all__ = ["DurationRow", "Lease", "MissionRow", "PreferenceRow", "TablePose"]
 
 
 @dataclass(frozen=True)
@@ -68,3 +68,15 @@ class PreferenceRow:
     conversation_id: str | None
     created: float
     withdrawn: float | None
+
+
+@dataclass(frozen=True)
+class Lease:
+    """Who dispatches a mission (interface.py, `LeaseStore`): the replica `holder` ('' once let go),
+    under `epoch` (grows by one at every take, never reused: what the agents fence on), until
+    `expires` (seconds of the database's clock; the holder renews it long before)."""
+
+    mission_id: str
+    holder: str
+    epoch: int
+    expires: float
