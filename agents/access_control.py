@@ -14,7 +14,10 @@ what it may do, and deny everything else (docs/protocol.md, "Who may write what"
   protocol 4 (`tessera/world/blocks/{block}`), which names no sender: the planner takes a pose there
   as a claim to confirm, never outright;
 - `observer` (the table's sensing) writes the pose of any block of the world under its own id
-  (`tessera/world/blocks/{block}/observer`) and answers `tessera/world/sensing` with the whole table.
+  (`tessera/world/blocks/{block}/observer`) and answers `tessera/world/sensing` with the whole table;
+- each agent writes its own safety pose (`tessera/agents/{agent}/pose`); `safety` (the safety
+  monitor, docs/safety.md) writes the arms' commands (`tessera/safety/{arm}/command`, for each arm
+  of the world), holds `tessera/safety/alive` and answers `tessera/safety/summary`.
 
 Nobody writes a pose for a block the world does not have. The rules are fixed when the router
 starts, so a block key cannot follow which agent a mission gives the block to: the dispatcher
@@ -29,21 +32,22 @@ from typing import Any
 from .errors import CredentialsError
 from .protocol import Keys, WorldLayout
 
-__all__ = ["OBSERVER", "PLANNER", "access_control", "users_of"]
+__all__ = ["OBSERVER", "PLANNER", "SAFETY", "access_control", "users_of"]
 
 PLANNER = "planner"
 OBSERVER = "observer"
+SAFETY = Keys.SAFETY
 
 _READ = ["declare_subscriber", "declare_liveliness_subscriber", "liveliness_query", "query"]
 _DELIVERED = ["put", "delete", "reply", "liveliness_token", "declare_queryable"]
 
 
 def users_of(layout: WorldLayout) -> list[str]:
-    """Every user the rules know: the planner, the observer and each agent of the world."""
+    """Every user the rules know: the planner, the observer, the safety monitor and each agent of the world."""
     agents = [a.id for a in layout.agents]
-    if clash := sorted({PLANNER, OBSERVER} & set(agents)):
+    if clash := sorted({PLANNER, OBSERVER, SAFETY} & set(agents)):
         raise CredentialsError(f"an agent cannot be called {' or '.join(clash)}: that user has its own rights")
-    return [PLANNER, OBSERVER, *agents]
+    return [PLANNER, OBSERVER, SAFETY, *agents]
 
 
 def _rule(rule_id: str, messages: list[str], keys: list[str], flows: tuple[str, ...] = ("ingress",)) -> dict[str, Any]:
@@ -67,12 +71,14 @@ def access_control(layout: WorldLayout) -> dict[str, Any]:
         PLANNER: _writes(PLANNER, [Keys.tasks("*"), Keys.tasks("*", "*"), "tessera/missions/*/plan"],
                          tokens=[Keys.PLANNER_ALIVE], serves=[Keys.LAYOUT]),
         OBSERVER: _writes(OBSERVER, [Keys.block(b, OBSERVER) for b in blocks], serves=[Keys.SENSING]),
+        SAFETY: _writes(SAFETY, [Keys.safety_command(a.id) for a in layout.agents if a.kind == "manipulator"],
+                        tokens=[Keys.SAFETY_ALIVE], serves=[Keys.SAFETY_SUMMARY]),
     }
     for agent in layout.agents:
         movable = [b.id for b in layout.blocks if math.dist(agent.base_m, b.position_m) <= agent.reach_m + 1e-9]
         per_user[agent.id] = _writes(
             agent.id,
-            [Keys.events("*", agent.id), Keys.state(agent.id), *(Keys.block(b, agent.id) for b in movable),
+            [Keys.events("*", agent.id), Keys.state(agent.id), Keys.pose(agent.id), *(Keys.block(b, agent.id) for b in movable),
              *(Keys.block(b) for b in movable)],  # protocol 4's bare key: heard only as an unconfirmed claim
             tokens=[Keys.alive(agent.id), Keys.alive(agent.id, "*")],  # protocol 3's bare token, 4's per session
             serves=[Keys.profile(agent.id), Keys.estimate(agent.id), Keys.progress(agent.id)],

@@ -131,6 +131,10 @@ class AgentClient:
     def sim_time_s(self) -> float:
         return 0.0
 
+    def on_idle(self) -> None:
+        """Called about every 0.1 s while no task is in hand (a simulated person makes an injected
+        intrusion then)."""
+
     # --- the protocol ---------------------------------------------------------------------------
 
     def start(self) -> None:
@@ -252,6 +256,7 @@ class AgentClient:
                 try:
                     task = self._queue.get(timeout=0.1)
                 except queue.Empty:
+                    self.on_idle()
                     continue
                 key = (task.mission_id, task.task_id)
                 with self._state:

@@ -8,9 +8,12 @@
     takeover:AGENT:COL,ROW     the person AGENT puts a stock block on a target cell the plan gave
                                to someone else
     add:COL,ROW                a stray block appears on a cell outside the target
+    intrude:PERSON:COL,ROW     the simulated person PERSON reaches into that cell (an arm's, say: the
+                               safety monitor slows or stops the arm, docs/safety.md), holds a
+                               moment and takes the hand back; it moves no block
 
-WHEN is `Ns` (mission-clock seconds) or `Ndone` (right after the Nth task is done). slow and drop
-reach the simulated worker on its sim-only key `tessera/sim/faults/{agent}`; a person's moves are
+WHEN is `Ns` (mission-clock seconds) or `Ndone` (right after the Nth task is done). slow, drop and
+intrude reach the simulated worker on its sim-only key `tessera/sim/faults/{agent}`; a person's moves are
 published as the `block_pose` the table's sensing (or that person's tablet) would report; kill is
 the caller's (it owns the processes). The injector reads the run through a `RunView` (the
 planner's side implements it: planner_service/execution/run_view.py) and writes only to the bus,
@@ -50,7 +53,7 @@ class RunView(Protocol):
     def reserved_blocks(self) -> set[str]: ...            # blocks some unfinished task counts on
     def place_task(self, cell: Cell) -> tuple[bool, str] | None: ...  # (not started yet, its agent), if any
 
-KINDS = ("kill", "slow", "drop", "remove", "takeover", "add")
+KINDS = ("kill", "slow", "drop", "remove", "takeover", "add", "intrude")
 _CELL = r"(\d+),(\d+)"
 _PATTERNS = {
     "kill": re.compile(r"kill:([A-Za-z][\w-]*)"),
@@ -59,6 +62,7 @@ _PATTERNS = {
     "remove": re.compile(rf"remove:{_CELL}"),
     "takeover": re.compile(rf"takeover:([A-Za-z][\w-]*):{_CELL}"),
     "add": re.compile(rf"add:{_CELL}"),
+    "intrude": re.compile(rf"intrude:([A-Za-z][\w-]*):{_CELL}"),
 }
 _WHEN = re.compile(r"(\d+(?:\.\d+)?)(s|done)")
 
@@ -79,15 +83,15 @@ def parse_fault(text: str) -> FaultSpec:
     what, _, when = text.strip().partition("@")
     kind = what.split(":", 1)[0]
     usage = "expected KIND:ARGS@WHEN, e.g. kill:r1@3done, slow:h1:3@1done, drop:r1@0s, remove:2,3@10s, " \
-            "takeover:h1:4,0@2done, add:6,1@5s"
+            "takeover:h1:4,0@2done, add:6,1@5s, intrude:h1:3,2@4s"
     if kind not in KINDS:
         raise ValueError(f"unknown fault kind {kind!r} in {text!r} (kinds: {', '.join(KINDS)}); {usage}")
     match, timing = _PATTERNS[kind].fullmatch(what), _WHEN.fullmatch(when)
     if match is None or timing is None:
         raise ValueError(f"cannot read the fault {text!r}: {usage}")
     groups = match.groups()
-    agent = groups[0] if kind in ("kill", "slow", "drop", "takeover") else None
-    cell = (int(groups[-2]), int(groups[-1])) if kind in ("remove", "add", "takeover") else None
+    agent = groups[0] if kind in ("kill", "slow", "drop", "takeover", "intrude") else None
+    cell = (int(groups[-2]), int(groups[-1])) if kind in ("remove", "add", "takeover", "intrude") else None
     factor = float(groups[1]) if kind == "slow" else 1.0
     if kind == "slow" and factor <= 0:
         raise ValueError(f"the slow factor in {text!r} must be positive")
@@ -173,6 +177,8 @@ class FaultInjector:
             return True, f"sent {spec.kind} to {spec.agent}"
         if not self.world.contains(spec.cell):
             return False, f"cell [{spec.cell[0]}, {spec.cell[1]}] is outside the grid"
+        if spec.kind == "intrude":
+            return self._intrude(spec)
         if spec.kind == "remove":
             return self._remove(spec, run)
         if spec.kind == "takeover":
@@ -218,6 +224,17 @@ class FaultInjector:
             return False, "no free block to take over with"
         self._put(block, self.world.cell_center_m(cell), spec.agent, cell)
         return True, f"{spec.agent} put block {block} on [{cell[0]}, {cell[1]}] (planned for {task[1]})"
+
+    def _intrude(self, spec: FaultSpec) -> tuple[bool, str]:
+        person = self.agents.get(spec.agent)
+        if person is None or person.kind != "human":
+            return False, f"{spec.agent} is not a person of this world: only a person's hand intrudes"
+        cell = spec.cell
+        self.bus.publish(Keys.faults(spec.agent), encode(SimFault(agent_id=spec.agent, kind="intrude", cell=cell)))
+        xy = self.world.cell_center_m(cell)
+        short = math.dist(person.base_m, xy) - person.reach_m
+        reach = f" (as far as {spec.agent} reaches: {short:.2f} m short of its centre)" if short > 0 else ""
+        return True, f"{spec.agent} reached into [{cell[0]}, {cell[1]}]{reach}"
 
     def _add(self, spec: FaultSpec, run: RunView) -> tuple[bool, str]:
         cell = spec.cell

@@ -92,6 +92,10 @@ class HumanWorker(SimulatedAgent):
         return EstimateReply(agent_id=self.agent_id, feasible=True, duration_s=round(sum(means.values()), 6),
                              reason="the mean of the person's therblig model")
 
+    def intrude(self, cell: tuple[int, int]) -> None:
+        """The `intrude` fault: this person's hand reaches into `cell` and back (sim/hand.py)."""
+        self.hand.reach_into(self.sim.world.cell_center_m(cell), on_step=self.on_step)
+
     def execute(self, task: Assignment) -> Outcome:
         durations = {phase: t * self.slow_factor for phase, t in sample_durations(task.therbligs, self.rng).items()}
         self.samples.append(durations)

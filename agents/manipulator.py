@@ -1,24 +1,33 @@
 """The simulated arm: executes pick-and-place (and clear) tasks in its own MuJoCo scene, and
-answers estimates from the same model (FlexHRC's simulation in the loop: sim/estimate.py)."""
+answers estimates from the same model (FlexHRC's simulation in the loop: sim/estimate.py). Its
+speed follows the safety monitor's command (agents/safety/governor.py: it stops by itself when the
+monitor falls silent), unless it was started without one (`safety=False`, `--no-safety`)."""
 
 from __future__ import annotations
 
 import threading
 import time
 
-from sim.arm import ARM_TIMING, ArmController
+from sim.arm import ARM_TIMING, STOP_TIME_S, ArmController
 from sim.estimate import ArmEstimator
 
 from .bus import Bus
 from .client import Assignment, Outcome
 from .protocol import AgentProfile, EstimateReply, EstimateRequest, WorldLayout
+from .safety.governor import SafetyGovernor
+from .safety.pose_stream import ArmLimits
 from .simulated import SimulatedAgent
 
-__all__ = ["ManipulatorWorker"]
+__all__ = ["POINT_SPEED_FACTOR", "ManipulatorWorker"]
+
+# The arm's paths bound its grip point's speed (max_speed_m_s); the other points of its capsules
+# (the finger tips, the wrist) can be a little faster while it turns. Measured on the default world's
+# tasks at full speed (tests/test_safety.py): the fastest point stays under this times the limit.
+POINT_SPEED_FACTOR = 1.65
 
 
 class ManipulatorWorker(SimulatedAgent):
-    def __init__(self, bus: Bus, layout: WorldLayout, agent_id: str, *, speed: float = 1.0):
+    def __init__(self, bus: Bus, layout: WorldLayout, agent_id: str, *, speed: float = 1.0, safety: bool = True):
         agent = next((a for a in layout.agents if a.id == agent_id and a.kind == "manipulator"), None)
         if agent is None:
             raise ValueError(f"the world has no arm {agent_id!r}")
@@ -28,7 +37,10 @@ class ManipulatorWorker(SimulatedAgent):
         self.setup_sim(layout, speed)
         # The world's motion model of this arm drives the simulated one (the keys the sim knows).
         timing = {k: v for k, v in agent.model.items() if k in ARM_TIMING}
-        self.arm = ArmController(self.sim, agent_id, timing=timing)
+        self.governor = SafetyGovernor(bus, agent_id, enabled=safety)
+        self.arm = ArmController(self.sim, agent_id, timing=timing, governor=self.governor.target, stop_time_s=STOP_TIME_S)
+        self.pose_limits = ArmLimits(max_speed_m_s=round(self.arm.timing["max_speed_m_s"] * POINT_SPEED_FACTOR, 4),
+                                     stop_time_s=STOP_TIME_S)
         # Estimates arrive on the bus's threads, possibly several at once; the estimator has its
         # own MjData, and the lock keeps its caches whole.
         self.estimator = ArmEstimator(self.arm)

@@ -22,6 +22,12 @@ Versions (docs/protocol.md, "Versions"):
   outright from the sensing, or from the agent whose task moves that block; any other pose is a
   claim it confirms against the sensing first. A pose on the bare key of version 4 has no sender
   anyone vouches for: it is such a claim too.
+  Version 5 also carries, as additions (new keys and messages an agent that does not know them
+  may ignore, so no new version), the run-time safety of issue 25: each agent's `safety_pose` on
+  `tessera/agents/{agent}/pose` (an arm's link capsules, a person's hands), the safety monitor's
+  `safety_command` to each arm on `tessera/safety/{arm}/command`, its liveliness token
+  `tessera/safety/alive`, and its `safety_summary` on the queryable `tessera/safety/summary`;
+  `sim_fault` gained the kind `intrude` (with its `cell`).
 
 Code that builds a message still gets an error for a field that does not exist: only reading
 from the bus is lenient. Ids that end up in key expressions (agents, blocks, missions) are checked
@@ -49,6 +55,8 @@ __all__ = [
     "AgentProgress",
     "AgentState",
     "BlockPose",
+    "BodyCapsule",
+    "BodySphere",
     "ClearAssignment",
     "EstimateReply",
     "EstimateRequest",
@@ -62,6 +70,11 @@ __all__ = [
     "PlanUpdate",
     "PlannedTask",
     "Replan",
+    "SafetyCommand",
+    "SafetyMode",
+    "SafetyPose",
+    "SafetySummary",
+    "SafetyTransition",
     "SimFault",
     "TaskAssignment",
     "TaskCancel",
@@ -104,6 +117,11 @@ class Keys:
     PLANS_ALL = "tessera/missions/*/plan"
     LAYOUT = "tessera/world/layout"
     PLANNER_ALIVE = "tessera/planner/alive"
+    POSES_ALL = "tessera/agents/*/pose"                # every agent's safety pose (issue 25)
+    SAFETY_COMMANDS_ALL = "tessera/safety/*/command"   # the safety monitor's command to each arm
+    SAFETY_ALIVE = "tessera/safety/alive"              # the safety monitor's liveliness token
+    SAFETY_SUMMARY = "tessera/safety/summary"          # queryable on the safety monitor: what it measured
+    SAFETY = "safety"  # the safety monitor's Zenoh user
     OBSERVER = "observer"  # the `moved_by` of the table's own sensing (a camera, or a test's fault injector)
 
     @staticmethod
@@ -125,6 +143,16 @@ class Keys:
         """Where the planner sends an agent's work: to the one session it gave the agent's id to
         (protocol 4), or to an older agent's bare key."""
         return f"tessera/agents/{agent}/sessions/{session}/tasks" if session else f"tessera/agents/{agent}/tasks"
+
+    @staticmethod
+    def pose(agent: str) -> str:
+        """Where an agent streams its safety pose (`safety_pose`), 20 times a second or more."""
+        return f"tessera/agents/{agent}/pose"
+
+    @staticmethod
+    def safety_command(arm: str) -> str:
+        """Where the safety monitor commands an arm (`safety_command`): on every change and as its heartbeat."""
+        return f"tessera/safety/{arm}/command"
 
     @staticmethod
     def estimate(agent: str) -> str:
@@ -194,6 +222,7 @@ class Keys:
 
 _READING = "tessera_reading"  # validation context: a message read from the bus or the log
 _SINCE_3 = {"since": "3"}     # a field added in version 3: left out when speaking version 2
+_SINCE_5 = {"since": "5"}     # an addition to version 5 (issue 25): left out when speaking 4 or older
 
 
 def common_version(theirs: list[str] | tuple[str, ...] | None) -> str:
@@ -497,12 +526,133 @@ class PlanUpdate(_Message):
 
 class SimFault(_Message):
     """Tests -> a simulated worker on tessera/sim/faults/{agent}: slow (from now on every task takes
-    `factor` times as long) or drop (the next grasp fails and the block falls)."""
+    `factor` times as long), drop (the next grasp fails and the block falls) or intrude (a simulated
+    person reaches into `cell`, holds there a moment, and takes the hand back)."""
 
     type: Literal["sim_fault"] = "sim_fault"
     agent_id: Id
-    kind: Literal["slow", "drop"]
+    kind: Literal["slow", "drop", "intrude"]
     factor: float = Field(1.0, gt=0)
+    cell: tuple[int, int] | None = Field(None, json_schema_extra=_SINCE_5, description="intrude: the cell reached into")
+
+
+# --- run-time safety (issue 25; docs/safety.md) ---------------------------------------------------
+
+SafetyMode = Literal["full", "reduced", "stop"]
+
+
+class _Part(BaseModel):
+    """A part of a message, kept small (no type, no version of its own), read leniently like one."""
+
+    model_config = ConfigDict(extra="ignore")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_unknown_fields(cls, data: Any, info: ValidationInfo) -> Any:
+        return _Message._no_unknown_fields.__func__(cls, data, info)
+
+
+class BodyCapsule(_Part):
+    """A segment from `a_m` to `b_m` swept by a ball of `radius_m`: one link of an arm."""
+
+    name: str
+    a_m: Vec3
+    b_m: Vec3
+    radius_m: float = Field(ge=0)
+
+
+class BodySphere(_Part):
+    """A ball around a body part: a person's hand."""
+
+    name: str
+    center_m: Vec3
+    radius_m: float = Field(ge=0)
+
+
+class SafetyPose(_Message):
+    """Agent -> the safety monitor on tessera/agents/{agent}/pose, at a steady wall-clock rate (20 Hz
+    or more) while the agent runs: where its body is. An arm sends its link capsules, its tool point
+    and the state of its speed governor; a person sends their hands. Positions are table frame, metres;
+    speeds are metres per second of the agent's own clock (sim seconds for a simulator)."""
+
+    type: Literal["safety_pose"] = "safety_pose"
+    agent_id: Id
+    kind: Literal["human", "manipulator"]
+    seq: int = Field(ge=0, description="counts up by one per pose of this agent's session")
+    wall_time_s: float = Field(description="Unix time the pose was sampled")
+    sim_time_s: float = 0.0
+    time_factor: float = Field(1.0, ge=0, description=(
+        "the agent's seconds per wall-clock second: 1 for a real agent, the worker's speed for a simulator, "
+        "0 for one that runs flat out (no bound on its reaction in its own time exists then)"))
+    capsules: list[BodyCapsule] = Field([], description="an arm's links")
+    hands: list[BodySphere] = Field([], description="a person's hands")
+    tool_m: Vec3 | None = Field(None, description="an arm's tool point")
+    speed_m_s: float = Field(0.0, ge=0, description="the fastest point of the body, as measured")
+    max_speed_m_s: float | None = Field(None, ge=0, description="an arm: the most any of its points moves at full speed")
+    stop_time_s: float | None = Field(None, ge=0, description="an arm: its time to rest from full speed (a linear ramp)")
+    speed_scale: float = Field(1.0, ge=0, le=1, description="an arm: the share of its speed it runs at now")
+    obeying: Literal["full", "reduced", "stop", "silent", "unmonitored"] | None = Field(None, description=(
+        "an arm: the command it follows: the monitor's mode, 'silent' (it heard no command for too long and "
+        "stops by itself) or 'unmonitored' (started with --no-safety)"))
+    command_seq: int | None = Field(None, description="an arm: the seq of the monitor's command it follows")
+
+
+class SafetyCommand(_Message):
+    """The safety monitor -> an arm on tessera/safety/{arm}/command: on every change of mode and as a
+    heartbeat (20 Hz or more). An arm that hears none for 200 ms stops by itself."""
+
+    type: Literal["safety_command"] = "safety_command"
+    arm_id: Id
+    mode: SafetyMode
+    speed_scale: float = Field(ge=0, le=1, description="the share of its full speed the arm may run at: 1, reduced, 0")
+    seq: int = Field(ge=0, description="counts up by one per command of this monitor's session")
+    monitor: str = Field(description="the monitor's session: a new one starts its seq again")
+    wall_time_s: float = Field(description="Unix time the command was decided")
+    separation_m: float | None = Field(None, description="the least separation from a person's hand to this arm")
+    protective_distance_m: float | None = Field(None, description="the separation this arm needs now, for its speed")
+    person: str | None = Field(None, description="the person nearest the arm")
+    reason: str = ""
+
+
+class SafetyTransition(_Part):
+    """One change of an arm's commanded mode, in a `safety_summary`."""
+
+    arm_id: str
+    mode: SafetyMode
+    wall_time_s: float
+    separation_m: float | None = None
+    protective_distance_m: float | None = None
+    person: str | None = None
+    reason: str = ""
+
+
+class SafetySummary(_Message):
+    """The reply of tessera/safety/summary: what the monitor measured since it started. Durations are
+    the agents' own seconds (wall seconds times their time factor: plan seconds for a simulation)."""
+
+    type: Literal["safety_summary"] = "safety_summary"
+    monitor: str
+    since_wall_s: float
+    arms: list[str] = []
+    people: list[str] = []
+    evaluations: int = 0
+    min_separation_m: float | None = None
+    protective_distance_m: float | None = Field(None, description=(
+        "the protective distance at the moment of the least separation, for the arm's speed then"))
+    min_separation_arm: str | None = None
+    min_separation_person: str | None = None
+    min_separation_arm_speed_m_s: float | None = None
+    violations_s: float = Field(0.0, description=(
+        "time with an arm moving while the separation was below the protective distance for its speed"))
+    stops: int = Field(0, description="protective stops commanded")
+    reduced_speed_s: float = 0.0
+    stopped_s: float = 0.0
+    monitor_p50_ms: float | None = Field(None, description="loop latency, a pose in to the commands out, wall ms")
+    monitor_p99_ms: float | None = None
+    monitor_budget_ms: float | None = Field(None, description="what the protective distances assume it takes")
+    monitor_over_budget: int = Field(0, description="poses it took longer than its budget over")
+    pose_age_p99_ms: float | None = Field(None, description="how old poses were on arrival, wall ms (one clock)")
+    transitions: list[SafetyTransition] = []
 
 
 class TaskProgress(_Message):
@@ -546,8 +696,9 @@ class EstimateReply(_Message):
 
 _MESSAGES = (WorldLayout, LayoutRequest, AgentProfile, AgentState, TaskAssignment, ClearAssignment, TaskCancel,
              TaskEvent, BlockPose, EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault, SessionRefused,
-             SensedTable)
-_MESSAGE_SINCE: dict[type[BaseModel], int] = {LayoutRequest: 3, SessionRefused: 4, SensedTable: 5}  # messages a version added
+             SensedTable, SafetyPose, SafetyCommand, SafetySummary)
+_MESSAGE_SINCE: dict[type[BaseModel], int] = {LayoutRequest: 3, SessionRefused: 4, SensedTable: 5,  # messages a version added
+                                              SafetyPose: 5, SafetyCommand: 5, SafetySummary: 5}
 Message = Annotated[Union[_MESSAGES], Field(discriminator="type")]  # noqa: UP007 (a Union over the tuple: | cannot spell it)
 _MESSAGE = TypeAdapter(Message)
 M = TypeVar("M", bound=BaseModel)
@@ -616,7 +767,11 @@ def json_schemas() -> dict[str, Any]:
             "tessera/world/blocks/{block}": "an agent of protocol 4 or older -> all: block_pose, a claim from an unknown sender",
             "tessera/world/sensing": "queryable on the table's sensing (the observer) -> sensed_table (protocol 5)",
             "tessera/missions/{mission}/plan": "planner -> all: plan_update after every repair",
-            "tessera/sim/faults/{agent}": "tests -> simulated worker: sim_fault (slow, drop); simulation only",
+            "tessera/sim/faults/{agent}": "tests -> simulated worker: sim_fault (slow, drop, intrude); simulation only",
+            "tessera/agents/{agent}/pose": "agent -> the safety monitor: safety_pose, 20 Hz or more (an arm's capsules, a person's hands)",
+            "tessera/safety/{arm}/command": "the safety monitor -> the arm: safety_command (full, reduced, stop), also its heartbeat",
+            "tessera/safety/alive": "liveliness token of the safety monitor",
+            "tessera/safety/summary": "queryable on the safety monitor -> safety_summary (what it measured)",
             "tessera/world/layout": "queryable on the planner: (layout_request | nothing) -> world_layout",
             "tessera/planner/alive": "liveliness token of the planner (workers stop when it is gone for long)",
         },

@@ -1,5 +1,6 @@
-"""What the simulated workers share: a MuJoCo table of their own, mirrored moves, pacing, and the
-faults a test can inject (tessera/sim/faults/{agent}).
+"""What the simulated workers share: a MuJoCo table of their own, mirrored moves, pacing, their
+safety pose (tessera/agents/{agent}/pose, docs/safety.md), and the faults a test can inject
+(tessera/sim/faults/{agent}).
 
 MuJoCo data must only be touched by the thread that steps it, while bus callbacks arrive on
 zenoh's threads; so block moves are queued here and applied between steps. A worker mirrors every
@@ -9,18 +10,28 @@ table's sensing), so a pose reported in its own name but made by someone else is
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 from collections import deque
 
+from sim.bodies import ArmBody, HandBody
 from sim.scene import TableSim
 
 from .client import AgentClient, Assignment, Outcome
 from .pacing import Pacer
 from .protocol import BlockPose, ClearAssignment, FailureCode, Keys, SimFault, WorldLayout
+from .safety.governor import SafetyGovernor
+from .safety.pose_stream import ArmLimits, PoseStream
 from .world_source import sim_world
 
-__all__ = ["SimulatedAgent"]
+__all__ = ["SimulatedAgent", "WorkerStopping"]
+
+log = logging.getLogger("tessera.agent")
+
+
+class WorkerStopping(Exception):
+    """The worker was told to stop while its arm was held by the safety monitor: the task is given up."""
 
 MIRROR_TOLERANCE_M = 0.001
 IDLE_STEP_S = 0.01
@@ -38,6 +49,44 @@ class SimulatedAgent(AgentClient):
         self.pacer = Pacer(speed, tick=lambda: self.publish_state(tuple(self.hand_position())))
         self.slow_factor = 1.0   # injected: every task takes this many times as long
         self._drop_next = False  # injected: the next grasp fails
+        self._intrusions: deque[tuple[int, int]] = deque()  # injected: cells a person is to reach into
+        self._intruding = False
+        self.speed = speed
+        self.governor: SafetyGovernor | None = None  # an arm's: the safety monitor's command it obeys
+        self.pose_limits: ArmLimits | None = None    # an arm's: its full speed and stopping time, in its poses
+        self.poses: PoseStream | None = None
+        self._stop_event: threading.Event | None = None
+
+    # --- the safety pose ----------------------------------------------------------------------
+
+    def start(self) -> None:
+        if self.profile.kind == "manipulator":
+            body = ArmBody(self.sim, self.agent_id)
+            self._sample = lambda t: self.poses.sample(t, capsules=body.capsules(), tool=body.tool_m())
+        else:
+            hand = HandBody(self.sim, self.agent_id)
+            self._sample = lambda t: self.poses.sample(t, hands=hand.hands())
+        arm = getattr(self, "arm", None)
+        self.poses = PoseStream(self.bus, self.agent_id, self.profile.kind, time_factor=self.speed,
+                                limits=self.pose_limits,
+                                governor_state=None if self.governor is None else self.governor.state,
+                                scale=None if arm is None else arm.scale_now)
+        self._sample(self.sim.time_s)
+        if self.governor is not None:
+            self.governor.start()
+        self.poses.start()
+        super().start()
+
+    def close(self) -> None:
+        if self.poses is not None:
+            self.poses.close()  # before the bus goes: its thread publishes
+        if self.governor is not None:
+            self.governor.close()
+        super().close()
+
+    def run(self, stop: threading.Event) -> None:
+        self._stop_event = stop
+        super().run(stop)
 
     def hand_position(self) -> tuple[float, float, float]:
         raise NotImplementedError
@@ -69,6 +118,31 @@ class SimulatedAgent(AgentClient):
                 self.slow_factor = fault.factor
             elif fault.kind == "drop":
                 self._drop_next = True
+            elif fault.kind == "intrude" and fault.cell is not None:
+                self._intrusions.append((int(fault.cell[0]), int(fault.cell[1])))
+
+    def intrude(self, cell: tuple[int, int]) -> None:
+        """The `intrude` fault: a person reaches into `cell` (HumanWorker); nothing else can."""
+        log.warning("agent %s: an intrusion into %s is for a person, not a %s", self.agent_id, list(cell), self.profile.kind)
+
+    def _intrude_if_asked(self) -> None:
+        if self._intruding:
+            return  # the reach itself steps the scene: no reach within a reach
+        with self._mirror_lock:
+            cell = self._intrusions.popleft() if self._intrusions else None
+        if cell is None:
+            return
+        self._intruding = True
+        try:
+            self.intrude(cell)
+        finally:
+            self._intruding = False
+
+    def on_idle(self) -> None:
+        """Between tasks: an intrusion asked for is made now (paced like work)."""
+        if self._intrusions:
+            self.pacer.start(self.sim.time_s)
+            self._intrude_if_asked()
 
     def take_drop(self) -> bool:
         """Whether this task's grasp is to fail (once per injected drop)."""
@@ -90,7 +164,14 @@ class SimulatedAgent(AgentClient):
 
     def on_step(self, sim_time_s: float) -> None:
         self.apply_mirrors()
+        if self.poses is not None:
+            self._sample(sim_time_s)
         self.pacer(sim_time_s)
+        self._intrude_if_asked()
+        arm = getattr(self, "arm", None)
+        if self._stop_event is not None and self._stop_event.is_set() and arm is not None and arm.speed_scale == 0.0:
+            # Held by the safety monitor (or stopped by its silence), it might wait for ever: give the task up.
+            raise WorkerStopping(f"{self.agent_id} was stopped while the safety monitor held it")
 
     def idle(self, seconds: float) -> None:
         """Stand still for `seconds` of sim time (paced like work): how a slowed arm loses time."""

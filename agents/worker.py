@@ -53,9 +53,11 @@ def _watch_planner(bus, stop: threading.Event, timeout_s: float) -> None:
 def main(kind: str, agent_id: str, *, connect: str = DEFAULT_ENDPOINT, speed: float = 1.0, seed: int = 0,
          interactive: bool = False, world: str | None = None, stop: threading.Event | None = None,
          orphan_timeout_s: float = ORPHAN_TIMEOUT_S, body: str | None = None, zenoh_user: str | None = None,
-         password_file: str | None = None) -> int:
+         password_file: str | None = None, safety: bool = True) -> int:
     """Run one simulated agent until stopped. With `zenoh_user`, the session presents that user and
-    the password from `password_file` or $TESSERA_ZENOH_PASSWORD (never from the command line)."""
+    the password from `password_file` or $TESSERA_ZENOH_PASSWORD (never from the command line).
+    An arm obeys the safety monitor (`tessera safety`) and stops when it hears none; `safety=False`
+    runs it without one, with a warning."""
     stop = stop_on_signals(stop)
     try:
         own_body = load_body(body) if body else None  # a bad file fails before anything connects
@@ -68,7 +70,7 @@ def main(kind: str, agent_id: str, *, connect: str = DEFAULT_ENDPOINT, speed: fl
                 layout = apply_body(layout, agent_id, own_body)
             _watch_planner(bus, stop, orphan_timeout_s)
             if kind == "manipulator":
-                worker = ManipulatorWorker(bus, layout, agent_id, speed=speed)
+                worker = ManipulatorWorker(bus, layout, agent_id, speed=speed, safety=safety)
             else:
                 worker = HumanWorker(bus, layout, agent_id, speed=speed, seed=seed,
                                      confirm=terminal_confirm if interactive else None)
@@ -94,6 +96,7 @@ if __name__ == "__main__":
     parser.add_argument("--body")
     parser.add_argument("--zenoh-user")
     parser.add_argument("--zenoh-password-file")
+    parser.add_argument("--no-safety", action="store_true")
     a = parser.parse_args()
     sys.exit(main(a.kind, a.id, connect=a.zenoh_connect, speed=a.speed, seed=a.seed, interactive=a.interactive, world=a.world,
-                  body=a.body, zenoh_user=a.zenoh_user, password_file=a.zenoh_password_file))
+                  body=a.body, zenoh_user=a.zenoh_user, password_file=a.zenoh_password_file, safety=not a.no_safety))

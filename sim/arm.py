@@ -20,6 +20,13 @@ setpoint carries a velocity feed-forward, ctrl = q_ref + (kv / kp) * qdot_ref, s
 damping term acts on the velocity error rather than on the velocity itself: a single position
 actuator then behaves as a PD controller kp (q_ref - q) + kv (qdot_ref - qdot).
 
+Speed and separation monitoring (docs/safety.md): the arm runs its paths at a share of their speed,
+`speed_scale`, which follows the target its `governor` returns each control tick (the safety
+monitor's command, or 0 when it has fallen silent) at a bounded rate: from full speed to rest in
+`stop_time_s`, linearly, and back up as fast. A path is followed by its own parameter, so a slowed
+or stopped arm stays on it and resumes where it was; with the scale at 1 the arm moves exactly as
+it would without a governor.
+
 The grasp is pure friction by default: the pads (friction 1.5, condim 4) are driven 5 mm past
 contact, a squeeze of about 3 N per finger. `grasp_assist=True` additionally welds the block to
 the hand while (and only while) both pads touch it; see docs/sim.md.
@@ -65,6 +72,7 @@ POSITION_TOLERANCE_M = 0.015
 UPRIGHT_TOLERANCE_DEG = 15.0
 SETTLE_MAX_S = 0.4
 DROP_LIFT_M = 0.015         # an injected failed grasp lets go this high above where the block lay
+STOP_TIME_S = 0.2           # from full speed to rest (the speed scale's ramp), sim seconds
 
 
 def _timing(agent_id: str, timing: Mapping[str, float] | None) -> dict[str, float]:
@@ -85,7 +93,8 @@ class ArmController:
     for this arm (the motion limits of a slower arm, say)."""
 
     def __init__(self, sim: TableSim, agent_id: str, *, grasp_assist: bool = False,
-                 timing: Mapping[str, float] | None = None):
+                 timing: Mapping[str, float] | None = None, governor: Callable[[], float] | None = None,
+                 stop_time_s: float = STOP_TIME_S):
         agent = sim.world.agent(agent_id)
         if agent.kind != "manipulator":
             raise AgentKindError(f"{agent_id} is a {agent.kind}, not an arm")
@@ -97,6 +106,12 @@ class ArmController:
             raise UnknownObjectError(f"the scene has no arm {agent_id!r} (built for {sim.agent_id!r})") from None
         self.sim, self.agent, self.grasp_assist = sim, agent, grasp_assist
         self.timing = _timing(agent_id, timing)
+        if stop_time_s <= 0:
+            raise SimWorldError(f"the stopping time of {agent_id} must be positive")
+        # The speed governor: the share of its speed the arm may run at, read every control tick.
+        self.governor, self.stop_time_s = governor, stop_time_s
+        self.speed_scale = 1.0  # the share it runs at now, ramping towards the governor's
+        self.tracking = False   # on a path (between two rests)
         self.kin = ArmIK(model, prefix)
         names = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_pitch", "wrist_roll")
         self._act = np.array([model.actuator(prefix + n).id for n in names])
@@ -210,26 +225,56 @@ class ArmController:
         return np.array(qs)
 
     def _track(self, qs, finger_to: float | None = None, on_step=None) -> None:
-        """Follow joint samples qs (every CONTROL_DT_S) and ramp the fingers to finger_to."""
+        """Follow joint samples qs (every CONTROL_DT_S at full speed) and ramp the fingers to
+        finger_to. The path's parameter advances by the speed scale each tick: at 1, one sample a
+        tick; at 0, none (the arm holds where it is on the path)."""
         m, d = self.sim.model, self.sim.data
         substeps = max(1, round(CONTROL_DT_S / m.opt.timestep))
         n = len(qs) - 1
         f0 = self._finger_ref
         f1 = f0 if finger_to is None else finger_to
-        for k in range(n):
-            dq = qs[k + 1] - qs[k]
-            qd = dq / CONTROL_DT_S
-            for s in range(substeps):
-                alpha = (s + 1) / substeps
-                d.ctrl[self._act] = qs[k] + alpha * dq + self._ff * qd
-                d.ctrl[self._fingers] = f0 + (f1 - f0) * min_jerk((k + alpha) / n)
+        if self.governor is not None:  # every path starts at rest, where any lower share holds at once
+            self.speed_scale = min(self.speed_scale, max(0.0, float(self.governor())))
+        self.tracking = True
+        s = 0.0
+        while s < n - 1e-9:
+            s1 = min(float(n), s + self._follow_governor())
+            qa, qb = self._along(qs, s), self._along(qs, s1)
+            qd = (qb - qa) / CONTROL_DT_S
+            for sub in range(substeps):
+                alpha = (sub + 1) / substeps
+                d.ctrl[self._act] = qa + alpha * (qb - qa) + self._ff * qd
+                d.ctrl[self._fingers] = f0 + (f1 - f0) * min_jerk((s + alpha * (s1 - s)) / n)
                 mujoco.mj_step(m, d)
+            s = s1
             if on_step is not None:
                 on_step(float(d.time))
+        self.tracking = False
         d.ctrl[self._act] = qs[-1]
         d.ctrl[self._fingers] = f1
         self._q_ref = np.array(qs[-1], dtype=float)
         self._finger_ref = f1
+
+    def scale_now(self) -> float:
+        """The share of its speed the arm runs at now; at rest, the one it would start its next path at."""
+        if self.tracking or self.governor is None:
+            return self.speed_scale
+        return min(self.speed_scale, max(0.0, float(self.governor())))
+
+    @staticmethod
+    def _along(qs, s: float):
+        """The joint samples interpolated at path parameter s (in samples)."""
+        k = min(int(s), len(qs) - 2)
+        return qs[k] + (s - k) * (qs[k + 1] - qs[k])
+
+    def _follow_governor(self) -> float:
+        """This tick's speed scale: towards the governor's target by at most CONTROL_DT_S / stop_time_s."""
+        if self.governor is None and self.speed_scale == 1.0:
+            return 1.0
+        target = 1.0 if self.governor is None else min(1.0, max(0.0, float(self.governor())))
+        rate = CONTROL_DT_S / self.stop_time_s
+        self.speed_scale += max(-rate, min(rate, target - self.speed_scale))
+        return self.speed_scale
 
     def _hold(self, duration_s: float, on_step=None, until: Callable[[], bool] | None = None) -> None:
         """Hold the current setpoints for duration_s (or until `until()` holds, checked every 10 ms)."""

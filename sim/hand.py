@@ -19,6 +19,12 @@ timed by a minimum-jerk law over the phase's duration along the path's length:
                       neighbours in the stock (2 cm gaps) and on the grid
     release           the weld lets go at the start; the hand holds still while the block settles
     return            straight up from the cell, then home
+
+`reach_into` is no task: the person reaches over a cell that is someone else's (the `intrude`
+fault, for the safety monitor), up to the via height first if the hand is lower, across at
+INTRUSION_HEIGHT_M, a moment's hold, and back the same way to exactly where the hand was; a task
+interrupted by it goes on from there. Its peak speed, INTRUSION_PEAK_SPEED_M_S, is a brisk reach
+under the 1.6 m/s ISO 13855 assumes of a person.
 """
 
 from __future__ import annotations
@@ -35,7 +41,7 @@ from .results import PHASES, Failure, PlaceResult, place_result
 from .scene import HAND_HOME_Z_M, TableSim
 from .target import Target
 
-__all__ = ["MAX_PHASE_S", "HandController", "PlaceResult"]
+__all__ = ["INTRUSION_PEAK_SPEED_M_S", "MAX_PHASE_S", "HandController", "PlaceResult"]
 
 VIA_HEIGHT_M = 0.12          # paths pass this high above the table top
 HAND_ABOVE_BLOCK_M = 0.005   # the palm rests this far above a held block's top face
@@ -45,6 +51,9 @@ UPRIGHT_TOLERANCE_DEG = 15.0
 MAX_PHASE_S = 600.0          # longer phase durations are refused (a task must never hang)
 CALLBACK_DT_S = 0.01
 DROP_LIFT_M = 0.015          # an injected fumble lets go this high above where the block lay
+INTRUSION_HEIGHT_M = 0.10    # an intruding palm passes this high over the cell (a held block clears the others)
+INTRUSION_PEAK_SPEED_M_S = 1.2
+INTRUSION_HOLD_S = 1.0
 
 
 class _RoundedPolyline:
@@ -127,6 +136,28 @@ class HandController:
             self._steps += 1
             if on_step is not None and self._steps % every == 0:
                 on_step(float(d.time))
+
+    def reach_into(self, xy, on_step: Callable[[float], None] | None = None, *,
+                   hold_s: float = INTRUSION_HOLD_S) -> tuple[float, float]:
+        """Reach over `xy` (as far towards it as this person reaches), hold, and come back to where
+        the hand was; returns the point reached over."""
+        start = np.array(self.ee_position_m)
+        base = np.array(self.agent.base_m, dtype=float)
+        offset = np.asarray(xy, dtype=float) - base
+        far = float(np.linalg.norm(offset))
+        reached = base + offset * min(1.0, self.agent.reach_m / far) if far > 1e-9 else base
+        high = max(float(start[2]), INTRUSION_HEIGHT_M)
+        over = np.array([reached[0], reached[1], INTRUSION_HEIGHT_M])
+        path = _RoundedPolyline([start, [start[0], start[1], high], over])
+        # Minimum jerk's peak speed is 1.875 times the mean: keep it at INTRUSION_PEAK_SPEED_M_S.
+        move_s = max(0.2, 1.875 * float(path.cumulative[-1]) / INTRUSION_PEAK_SPEED_M_S)
+        q = self.sim.data.mocap_quat[self._mocap]
+        yaw = 2.0 * math.atan2(float(q[3]), float(q[0]))
+        steps = max(1, round(move_s / self.sim.model.opt.timestep))
+        self._run(steps, lambda u: (path.at(u), yaw), on_step)
+        self._run(max(1, round(hold_s / self.sim.model.opt.timestep)), lambda u: (over, yaw), on_step)
+        self._run(steps, lambda u: (path.at(1.0 - u), yaw), on_step)
+        return float(reached[0]), float(reached[1])
 
     def _weld(self, block_id: str, on: bool) -> None:
         self.sim.weld(f"{self.agent.id}/carry_{block_id}", self._body, block_id, on)

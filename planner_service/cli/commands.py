@@ -19,6 +19,7 @@ COMMAND_HELP = {
     "demo": "plan a mission and build it with simulated workers over Zenoh",
     "worker": "run one simulated agent connected over Zenoh",
     "observer": "run the simulation's table sensing",
+    "safety": "run the safety monitor the arms obey (speed and separation)",
     "serve": "run the HTTP service (console, chat, missions, agents)",
     "stop-workers": "stop the workers a `tessera serve --spawn-workers` started",
     "agents": "show or reset what a service database learned of an agent",

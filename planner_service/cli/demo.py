@@ -43,7 +43,8 @@ def run(args: argparse.Namespace, console: Console) -> int:
     try:
         demo = run_demo(args.mission or DEFAULT_MISSION, the_world, out_dir=args.out, speed=args.speed,
                         listen=args.zenoh_listen, parameters=parameters(args), seed=args.seed, console=console,
-                        quiet=args.json, saved_plan=saved, faults=args.fault, replan_threshold=threshold, store=store)
+                        quiet=args.json, saved_plan=saved, faults=args.fault, replan_threshold=threshold, store=store,
+                        safety=not args.no_safety)
     finally:
         if store is not None:
             store.close()

@@ -4,7 +4,8 @@ process per agent, repairing the plan when faults strike.
 It opens the Zenoh router, serves the world layout, spawns the workers, asks them for their
 estimates and plans with those (FlexHRC's simulation in the loop), dispatches the plan, injects the
 faults asked for, records the run, and verifies the table against the target from the blocks' real
-poses.
+poses. Paced (any speed but 'max'), it also starts the safety monitor (`tessera safety`), which the
+arms obey, and reports what it measured over the run (docs/safety.md).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import cp_models as cp
 from agents.bus import Bus, ZenohBus
 from agents.errors import BusError
 from agents.faults import FaultInjector, FaultRecord, FaultSpec
-from agents.protocol import Keys
+from agents.protocol import Keys, SafetySummary, read
 from agents.recorder import MissionRecorder, render_snapshot
 from planner_service.domain.status import TaskStatus
 from planner_service.domain.world import World
@@ -43,6 +44,7 @@ from planner_service.execution.dispatcher import (
 from planner_service.execution.estimates import EstimateGatherer, EstimateScope
 from planner_service.execution.live_table import LiveTable
 from planner_service.execution.run_view import fault_hook
+from planner_service.execution.safety_watch import SafetyWatch
 from planner_service.execution.stored_plan import StoredPlan
 from planner_service.execution.world_layout import layout_server, world_layout
 from planner_service.interpret.interpreter import interpret
@@ -51,7 +53,15 @@ from planner_service.pipeline import plan
 from planner_service.render import plan_view, schedule_view
 from planner_service.service.people import keep_observation, learned_world
 from planner_service.service.store import Store
-from planner_service.service.worker_pool import OBSERVER, spawn_observer, spawn_workers, stop_workers
+from planner_service.service.worker_pool import (
+    OBSERVER,
+    SAFETY,
+    safety_runs_at,
+    spawn_observer,
+    spawn_safety,
+    spawn_workers,
+    stop_workers,
+)
 from planner_service.trace_monitor import Verdict, judge, trace_from_run
 from sim.errors import SimError
 
@@ -77,6 +87,7 @@ class DemoResult:
     notes: list[str] = field(default_factory=list)
     rules: Verdict | None = None  # the mission's rules checked again on the trace (trace_monitor)
     trace: Path | None = None
+    safety: dict | None = None  # what the safety monitor measured (safety_report), or why there was none
 
     @property
     def verified(self) -> bool:
@@ -105,6 +116,7 @@ class DemoResult:
             "replans": [r.model_dump(mode="json", exclude={"schema_version", "type"}) for r in self.report.replans],
             "faults": [f.to_json() for f in self.faults],
             "rules": self.rules.to_json() if self.rules is not None else None,
+            "safety": self.safety,
             "trace": str(self.trace) if self.trace else None,
             "tasks": [
                 {"task_id": r.task_id, "kind": r.kind.value, "agent_id": r.agent_id, "block_id": r.block_id,
@@ -125,6 +137,7 @@ def _final(status: TaskStatus) -> TaskStatus:
 
 
 def _progress_view(schedule: cp.Schedule, agents: list[str]):
+    """The live view: each agent's task in hand, and an arm's safety mode when it is not full speed."""
     progress = Progress(TextColumn("{task.description:<24}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
     overall = progress.add_task("all agents", total=len(schedule.assignments))
     per_agent = {agent: progress.add_task(f"{agent}", total=0) for agent in agents}
@@ -142,9 +155,12 @@ def _progress_view(schedule: cp.Schedule, agents: list[str]):
             elif r.status == TaskStatus.STARTED:
                 running[r.agent_id] = ("clearing " if r.kind.value == "clear" else "placing ") + (
                     f"[{r.cell[0]}, {r.cell[1]}]" if r.cell else r.block_id)
+        modes = d.safety.modes if d.safety is not None else {}
         for agent, task_id in per_agent.items():
+            mode = modes.get(agent, "full")
+            said = {"reduced": " [yellow]slowed[/yellow]", "stop": " [red]stopped[/red]"}.get(mode, "")
             progress.update(task_id, completed=done[agent], total=total[agent],
-                            description=f"{agent} {running.get(agent, '')}")
+                            description=f"{agent} {running.get(agent, '')}{said}")
         progress.update(overall, completed=sum(done.values()), total=sum(total.values()))
 
     return progress, update
@@ -237,9 +253,11 @@ def run_demo(
     faults: list[FaultSpec] = (),
     replan_threshold: float = DEFAULT_REPLAN_THRESHOLD,
     store: Store | None = None,
+    safety: bool = True,
 ) -> DemoResult:
     """`store`: a service database whose learned durations the people book with (service/people.py),
-    and which keeps every task a person finishes here, for the next plan."""
+    and which keeps every task a person finishes here, for the next plan. `safety`: the arms obey a
+    safety monitor (paced runs only: flat out, nothing bounds a reaction); False runs them without."""
     started = time.monotonic()
     console = console or Console()
     world = saved_plan.world if saved_plan is not None else world
@@ -256,13 +274,17 @@ def run_demo(
         raise DemoError(f"cannot open the Zenoh router on {listen}: {exc} (is another demo running? try --zenoh-listen)") from None
     procs: dict[str, subprocess.Popen] = {}
     recorder = observer = None
+    monitored = safety and safety_runs_at(speed)
+    started_wall: list[float] = []
     try:
         bus.serve(Keys.LAYOUT, layout_server(world, table))
         bus.declare_token(Keys.PLANNER_ALIVE)
         procs = spawn_workers([a for a in world.agents if a.id in team], listen, speed, seed, out_dir / "logs",
-                              die_with_parent=True)
+                              die_with_parent=True, safety=monitored)
         # The table's sensing: claims are confirmed against it (agents/observer.py).
         procs[OBSERVER] = spawn_observer(listen, out_dir / "logs", die_with_parent=True)
+        if monitored:  # speed and separation monitoring: the arms obey it (agents/safety/)
+            procs[SAFETY] = spawn_safety(listen, out_dir / "logs", die_with_parent=True)
         killed: set[str] = set()
 
         def kill(agent_id: str) -> bool:
@@ -277,7 +299,7 @@ def run_demo(
             """Workers whose process ended: lost agents (a kill the faults asked for included)."""
             lost = {}
             for agent_id, p in procs.items():
-                if agent_id == OBSERVER or p.poll() is None:  # the sensing is no agent: claims wait unconfirmed
+                if agent_id in (OBSERVER, SAFETY) or p.poll() is None:  # no agents: claims wait, arms stop
                     continue
                 log = out_dir / "logs" / f"{agent_id}.log"
                 lost[agent_id] = "disappeared" if agent_id in killed else \
@@ -294,8 +316,13 @@ def run_demo(
         progress, update = _progress_view(result.schedule, sorted(team))
         rows = [(a.agent_id, a.task_id, a.start_s, a.end_s) for a in result.schedule.assignments]
         # The recording's clock starts with the dispatcher's, once every agent is alive.
+        def on_start() -> None:
+            started_wall.append(time.time())
+            recorder.start(rows)
+
         dispatcher = Dispatcher(bus, result, mission_id=mission_id, speed=speed, on_update=update, health=health,
-                                on_start=lambda: recorder.start(rows), hooks=[fault_hook(injector)], table=table,
+                                on_start=on_start, hooks=[fault_hook(injector)], table=table,
+                                safety=SafetyWatch(bus) if monitored else None,
                                 replan_threshold=replan_threshold,
                                 repair_parameters=_repair_parameters(parameters),
                                 on_done=None if store is None else lambda record, took_s: keep_observation(
@@ -307,6 +334,7 @@ def run_demo(
                 report = dispatcher.run()
             console.print()
         recorder.note(report.message, error=not report.ok)
+        safety_report = _safety_report(bus, monitored, speed, started_wall[0] if started_wall else time.time(), safety)
         try:
             snapshot = render_snapshot(layout, dispatcher.table.poses, out_dir / "final.png")
         except SimError as exc:  # a missing GL library must not cost the result of a verified build
@@ -323,7 +351,7 @@ def run_demo(
         bus.close()
     trace = trace_from_run(report, result, spec=_spec_of(result), letters=_letters_of(result))
     demo = DemoResult(
-        rules=judge(trace), trace=trace.save(out_dir / "trace.json"),
+        rules=judge(trace), trace=trace.save(out_dir / "trace.json"), safety=safety_report,
         report=report, recording=out_dir / "recording.rrd", snapshot=snapshot, plan=result,
         faults=injector.finish(), time_unit="plan_s" if speed > 0 else "wall_s",
         notes=list(result.problem.notes) + ([snapshot_problem] if snapshot_problem else []),
@@ -334,6 +362,41 @@ def run_demo(
     if not quiet:
         _print_outcome(console, demo)
     return demo
+
+
+def _safety_report(bus: Bus, monitored: bool, speed: float, started_wall_s: float, asked: bool) -> dict:
+    """What the safety monitor measured over the run (its `safety_summary`), in the demo's terms:
+    times of its transitions on the mission clock; or why there is nothing to report."""
+    empty = {"monitored": monitored, "min_separation_m": None, "protective_distance_m": None, "violations_s": None,
+             "stops": None, "reduced_speed_s": None, "monitor_p99_ms": None}
+    if not monitored:
+        why = "--no-safety" if not asked else "the run is flat out (--speed max): nothing bounds a reaction in its time"
+        return {**empty, "note": f"no safety monitor: {why}; the arms ran unmonitored"}
+    replies = bus.query(Keys.SAFETY_SUMMARY, timeout_s=3.0)
+    if not replies:
+        return {**empty, "note": "the safety monitor did not answer at the end of the run (it was gone)"}
+    summary = read(SafetySummary, replies[0])
+    return {
+        "monitored": True,
+        "min_separation_m": summary.min_separation_m,
+        "protective_distance_m": summary.protective_distance_m,
+        "violations_s": summary.violations_s,
+        "stops": summary.stops,
+        "reduced_speed_s": summary.reduced_speed_s,
+        "monitor_p99_ms": summary.monitor_p99_ms,
+        "monitor_p50_ms": summary.monitor_p50_ms,
+        "monitor_over_budget": summary.monitor_over_budget,
+        "pose_age_p99_ms": summary.pose_age_p99_ms,
+        "stopped_s": summary.stopped_s,
+        "min_separation_arm": summary.min_separation_arm,
+        "min_separation_person": summary.min_separation_person,
+        "min_separation_arm_speed_m_s": summary.min_separation_arm_speed_m_s,
+        "evaluations": summary.evaluations,
+        "transitions": [{"arm_id": t.arm_id, "mode": t.mode,
+                         "at_s": round(max(0.0, t.wall_time_s - started_wall_s) * speed, 3),
+                         "separation_m": t.separation_m, "protective_distance_m": t.protective_distance_m,
+                         "person": t.person} for t in summary.transitions if t.wall_time_s >= started_wall_s],
+    }
 
 
 def _spec_of(plan: ExecutablePlan):
@@ -354,6 +417,28 @@ def _repair_parameters(parameters: cp.SolveParameters | None) -> cp.SolveParamet
     return base.model_copy(update={"time_limit_s": min(1.0, base.time_limit_s)})
 
 
+def _print_safety(console: Console, safety: dict | None) -> None:
+    if safety is None:
+        return
+    if safety.get("note"):
+        console.print(f"safety: {escape(safety['note'])}")
+    if safety.get("min_separation_m") is None and safety.get("stops") is None:
+        return
+    words = {"full": "full speed", "reduced": "[yellow]slowed[/yellow]", "stop": "[red]protective stop[/red]"}
+    for t in safety.get("transitions", [])[:40]:
+        near = "" if t["separation_m"] is None else (
+            f" ({t['person']}'s hand {t['separation_m']:.2f} m away, protective distance {t['protective_distance_m']:.2f} m)")
+        console.print(f"  {t['at_s']:6.1f} s  {t['arm_id']}: {words[t['mode']]}{near}")
+    violations = safety["violations_s"] or 0.0
+    style = "bold red" if violations > 0 else "green"
+    minimum = safety["min_separation_m"]
+    console.print(
+        f"[{style}]safety[/{style}]: {safety['stops']} protective stops, {safety['reduced_speed_s']:.1f} s slowed, "
+        f"violations {violations:.2f} s; least separation "
+        + ("-" if minimum is None else f"{minimum:.3f} m (protective distance then {safety['protective_distance_m']:.3f} m)")
+        + f"; monitor latency p99 {safety['monitor_p99_ms']} ms")
+
+
 def _print_outcome(console: Console, demo: DemoResult) -> None:
     report = demo.report
     console.print(comparison_table(report, demo.time_unit))
@@ -361,6 +446,7 @@ def _print_outcome(console: Console, demo: DemoResult) -> None:
         console.print(_replan_table(report))
     for fault in demo.faults:
         console.print(escape(fault.describe()))
+    _print_safety(console, demo.safety)
     if demo.rules is not None:
         for v in demo.rules.violations:
             console.print(f"[bold red]RULE VIOLATED[/bold red]: {escape(v.describe())}")

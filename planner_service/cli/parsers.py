@@ -112,6 +112,7 @@ DEMO_EXAMPLES = """examples:
   tessera demo --robots 2 --fault kill:r1@3done        # r2 takes over r1's cells
   tessera plan "Build the letter L" --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,2@2done
   tessera demo --db var/people.db --fault slow:h1:1.4@0s   # h1's times are kept; the next --db demo books them
+  tessera demo --fault intrude:h1:3,3@4s --json        # h1 reaches in: the safety monitor slows and stops r1
 """
 
 
@@ -125,7 +126,8 @@ def demo(sub, settings: Settings) -> None:
                    help="execute a plan saved by `tessera plan --json` (it carries its world) instead of planning")
     p.add_argument("--fault", action="append", type=fault, default=[], metavar="SPEC",
                    help="inject a fault, KIND:ARGS@WHEN (repeatable): kill:AGENT, slow:AGENT:FACTOR, drop:AGENT, "
-                        "remove:COL,ROW, takeover:AGENT:COL,ROW, add:COL,ROW; WHEN is Ns or Ndone")
+                        "remove:COL,ROW, takeover:AGENT:COL,ROW, add:COL,ROW, intrude:PERSON:COL,ROW (the person's "
+                        "hand reaches into the cell); WHEN is Ns or Ndone")
     p.add_argument("--replan-threshold", type=non_negative_number, default=None, metavar="F",
                    help="shift the plan while its makespan stays within (1 + F) of the plan's, else re-allocate "
                         "(default: TESSERA_REPLAN_THRESHOLD, else the world's, else 0.1)")
@@ -141,6 +143,9 @@ def demo(sub, settings: Settings) -> None:
                    help="a service database (made if new): the people book with the durations it learned of them, "
                         "and every task they finish here is kept in it (`tessera agents show`); without it, the priors")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
+    p.add_argument("--no-safety", action="store_true",
+                   help="run the arms without the safety monitor (`tessera safety`, started otherwise at any speed "
+                        "but 'max'): nothing slows or stops them near a person (docs/safety.md)")
     p.set_defaults(settings=settings)
 
 
@@ -175,6 +180,10 @@ def worker(sub, settings: Settings) -> None:
     p.add_argument("--zenoh-password-file", metavar="FILE",
                    help="USER's password, the file's first line (default: $TESSERA_ZENOH_PASSWORD; never on the "
                         "command line, where ps shows it)")
+    p.add_argument("--no-safety", action="store_true",
+                   help="an arm that runs without the safety monitor (`tessera safety`), with a warning; without "
+                        "this flag an arm obeys the monitor's commands and stops by itself when it hears none "
+                        "for 200 ms (docs/safety.md)")
 
 
 SERVE_EXAMPLES = """examples:
@@ -284,6 +293,24 @@ def observer(sub, settings: Settings) -> None:
     p.add_argument("--zenoh-password-file", metavar="FILE", help="USER's password (default: $TESSERA_ZENOH_PASSWORD)")
 
 
+def safety(sub, settings: Settings) -> None:
+    p = add_command(sub, "safety", "safety", help=COMMAND_HELP["safety"],
+                    description="Run the speed and separation monitor (ISO/TS 15066; agents/safety/, docs/safety.md): it "
+                                "hears every agent's safety pose on tessera/agents/*/pose and commands each arm on "
+                                "tessera/safety/{arm}/command (full, reduced or protective stop), at least 20 times a "
+                                "second; an arm that hears none for 200 ms stops by itself. `tessera demo` and "
+                                "`tessera serve --spawn-workers` start one.",
+                    examples="examples:\n  tessera safety --zenoh-connect tcp/127.0.0.1:7447\n"
+                             "  tessera safety --parameters ssm.json     # {\"reduced_speed_scale\": 0.2}\n"
+                             "  TESSERA_ZENOH_PASSWORD=... tessera safety --zenoh-user safety\n")
+    p.add_argument("--zenoh-connect", default=DEFAULT_ENDPOINT, metavar="EP",
+                   help=f"router to join (default {DEFAULT_ENDPOINT})")
+    p.add_argument("--parameters", metavar="FILE",
+                   help="JSON object of safety parameters over the defaults (docs/safety.md lists them)")
+    p.add_argument("--zenoh-user", metavar="USER", help="join a router that wants credentials as USER (safety)")
+    p.add_argument("--zenoh-password-file", metavar="FILE", help="USER's password (default: $TESSERA_ZENOH_PASSWORD)")
+
+
 def protocol(sub, settings: Settings) -> None:
     p = add_command(sub, "protocol", "protocol", help=COMMAND_HELP["protocol"],
                     description="Print the JSON Schema of every payload and the key expressions (docs/protocol.md).",
@@ -313,4 +340,5 @@ def agents(sub, settings: Settings) -> None:
 
 
 # In the order `tessera --help` lists them.
-COMMANDS = (plan, interpret, solve, evaluate, demo, worker, observer, serve, stop_workers, agents, world, router, protocol)
+COMMANDS = (plan, interpret, solve, evaluate, demo, worker, observer, safety, serve, stop_workers, agents, world, router,
+            protocol)

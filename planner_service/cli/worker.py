@@ -14,4 +14,4 @@ __all__ = ["run"]
 def run(args: argparse.Namespace, console: Console) -> int:
     return worker_main(args.kind, args.id, connect=args.zenoh_connect, speed=args.speed, seed=args.seed,
                        interactive=args.interactive, world=args.world, body=args.body,
-                       zenoh_user=args.zenoh_user, password_file=args.zenoh_password_file)
+                       zenoh_user=args.zenoh_user, password_file=args.zenoh_password_file, safety=not args.no_safety)

@@ -10,7 +10,8 @@ numbered on from the last one persisted, and is published in order. Planned time
 late task delays its successors, and when the delay matters the plan is shifted or re-allocated.
 The run never hangs: it ends at once when the remaining work cannot be done, and at a deadline
 otherwise. A router outage is not an agent lost: the run waits it out and catches up
-(link_watch.py, resume.py). What arrives that the run cannot use is logged and dropped; it never
+(link_watch.py, resume.py). A silent safety monitor stops the arms: the run waits for it, then
+fails saying why (safety_watch.py). What arrives that the run cannot use is logged and dropped; it never
 moves the mission. An unexpected exception withdraws every task sent, is logged with its
 traceback, and fails the mission with the reason.
 """
@@ -68,6 +69,7 @@ from .repairs import (
     still_valid,
 )
 from .revision_check import check_revision
+from .safety_watch import SafetyWatch
 from .sessions import AgentSessions
 from .tasks import ACTIVE, OPEN, TaskRecord
 from .versions import AgentVersions
@@ -148,6 +150,7 @@ class Dispatcher:
         sessions: AgentSessions | None = None,
         claims: Claims | None = None,
         on_quarantine: Callable[[str, str], None] | None = None,
+        safety: SafetyWatch | None = None,
     ):
         self.bus = bus
         # Which session holds each agent id: the service's, shared by its missions; else this run's own.
@@ -196,6 +199,9 @@ class Dispatcher:
         # Poses that are claims are confirmed against the table's sensing first (claims.py).
         self.claims = claims or Claims(bus, log, self.drops)
         self.on_quarantine = on_quarantine or (lambda agent, reason: None)
+        # The safety monitor's heartbeat, when the arms obey one (this run starts and closes the watch).
+        self.safety = safety
+        self._arms = {a.id for a in self.world.agents if a.kind == "manipulator"}
         self.given: set[tuple[str, str]] = set()       # (agent, block) of every assignment sent in this mission
         self.contradicted: dict[str, int] = {}         # agent -> its claims the sensing contradicted, this mission
         self.quarantined: dict[str, str] = {}          # agent -> why the mission goes on without it
@@ -273,6 +279,8 @@ class Dispatcher:
             self.sessions.start()
         unlisten = self.sessions.listen(self._on_alive)
         self._worker = RepairWorker(self._on_repaired, self.adaptation.ctx.lost)
+        if self.safety is not None:
+            self.safety.start()
         try:
             self._wait_for_agents(wait_for_agents_s)
             return self._execute()
@@ -290,6 +298,8 @@ class Dispatcher:
             return self._report(ExecutionOutcome.FAILED, message, None)
         finally:
             self._worker.close()
+            if self.safety is not None:
+                self.safety.close()
             unlisten()
             for h in handles:
                 h.close()
@@ -347,6 +357,7 @@ class Dispatcher:
                 if agent not in self.adaptation.ctx.lost:
                     self.carry_out(self.adaptation.agent_lost(agent, how))
             self._watch_link()
+            self._watch_safety()
             self._after_item()
             if not self.state.unfinished() and self._in_flight is None and not self._requests:
                 final_rounds = self._finish(final_rounds)
@@ -361,6 +372,13 @@ class Dispatcher:
                 self.blocked_s.append(time.perf_counter() - started)
             for hook in self.hooks:
                 hook(self)
+
+    def _watch_safety(self) -> None:
+        if self.safety is None:
+            return
+        why = self.safety.failure(any(r.agent_id in self._arms for r in self.state.unfinished()))
+        if why is not None:
+            self._fail(why)
 
     def _finish(self, final_rounds: int) -> int:
         """Every task ended: judge the table (a late pose may still change it), or repair it."""

@@ -21,12 +21,19 @@ import psutil
 from agents.credentials import PASSWORD_ENV
 from planner_service.domain.world import Agent
 
-__all__ = ["OBSERVER", "POOL_VARIABLE", "pool_workers", "running_worker", "spawn_observer", "spawn_workers",
-           "stop_pool_workers", "stop_workers"]
+__all__ = ["OBSERVER", "POOL_VARIABLE", "SAFETY", "pool_workers", "running_worker", "safety_runs_at", "spawn_observer",
+           "spawn_safety", "spawn_workers", "stop_pool_workers", "stop_workers"]
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 POOL_VARIABLE = "TESSERA_WORKER_POOL"
 OBSERVER = "observer"  # the table's sensing (agents/observer.py): in the pool under this id, beside the agents
+SAFETY = "safety"      # the safety monitor (agents/safety/monitor.py): in the pool under this id too
+
+
+def safety_runs_at(speed: float) -> bool:
+    """Whether a simulation at this real-time factor gets a safety monitor: not flat out (0), where
+    nothing bounds a reaction in the simulation's own time (docs/safety.md)."""
+    return speed > 0
 
 
 def _die_with_parent() -> None:
@@ -39,20 +46,24 @@ def _die_with_parent() -> None:
         pass
 
 
-def _command(agent: Agent, endpoint: str, speed: float, seed: int, user: bool) -> list[str]:
+def _command(agent: Agent, endpoint: str, speed: float, seed: int, user: bool, safety: bool) -> list[str]:
     return [sys.executable, "-m", "agents.worker", agent.kind, "--id", agent.id, "--zenoh-connect", endpoint,
             "--speed", "max" if speed <= 0 else str(speed), "--seed", str(seed),
-            *(["--zenoh-user", agent.id] if user else [])]
+            *(["--zenoh-user", agent.id] if user else []),
+            *(["--no-safety"] if agent.kind == "manipulator" and not safety else [])]
 
 
 def _workers() -> Iterable[tuple[psutil.Process, dict[str, str]]]:
-    """Every live `agents.worker` process, with its flags, and every `agents.observer` (as `--id observer`)."""
+    """Every live `agents.worker` process, with its flags, and every `agents.observer` (as `--id
+    observer`) and `agents.safety` (as `--id safety`)."""
     for proc in psutil.process_iter(["cmdline"]):
         cmdline = proc.info["cmdline"] or []
         if "agents.worker" in cmdline:
             yield proc, dict(zip(cmdline, cmdline[1:]))
         elif "agents.observer" in cmdline:
             yield proc, {**dict(zip(cmdline, cmdline[1:])), "--id": OBSERVER}
+        elif "agents.safety" in cmdline:
+            yield proc, {**dict(zip(cmdline, cmdline[1:])), "--id": SAFETY}
 
 
 def pool_workers(logs: Path) -> dict[str, psutil.Process]:
@@ -97,19 +108,35 @@ def spawn_observer(endpoint: str, logs: Path, *, die_with_parent: bool = False,
                                 preexec_fn=_die_with_parent if die_with_parent else None)
 
 
+def spawn_safety(endpoint: str, logs: Path, *, die_with_parent: bool = False,
+                 password: str | None = None) -> subprocess.Popen:
+    """The safety monitor (`python -m agents.safety`), logging to logs/safety.log; with `password`,
+    it joins as the Zenoh user `safety`."""
+    logs.mkdir(parents=True, exist_ok=True)
+    env = {**_environment(logs), **({PASSWORD_ENV: password} if password is not None else {})}
+    command = [sys.executable, "-m", "agents.safety", "--zenoh-connect", endpoint,
+               *(["--zenoh-user", SAFETY] if password is not None else [])]
+    with open(logs / f"{SAFETY}.log", "a") as log:
+        return subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                preexec_fn=_die_with_parent if die_with_parent else None)
+
+
 def spawn_workers(agents: Iterable[Agent], endpoint: str, speed: float, seed: int, logs: Path, *,
-                  die_with_parent: bool = False, passwords: Mapping[str, str] | None = None) -> dict[str, subprocess.Popen]:
+                  die_with_parent: bool = False, passwords: Mapping[str, str] | None = None,
+                  safety: bool = True) -> dict[str, subprocess.Popen]:
     """One process per agent, logging to logs/{agent}.log. The demo's workers die with it; the
     service's outlive a crash of the service on purpose, so that a restarted service finds them
     (`running_worker`) and resumes their work. With `passwords` (agent id -> password), each
-    joins as the Zenoh user of its own id."""
+    joins as the Zenoh user of its own id. Arms obey the safety monitor unless `safety` is False
+    (`--no-safety`: they run without one, and say so in their logs)."""
     logs.mkdir(parents=True, exist_ok=True)
     base = _environment(logs)
     procs = {}
     for i, agent in enumerate(agents):
         env = {**base, PASSWORD_ENV: passwords[agent.id]} if passwords is not None else base
         with open(logs / f"{agent.id}.log", "a") as log:
-            procs[agent.id] = subprocess.Popen(_command(agent, endpoint, speed, seed + i, passwords is not None), stdout=log,
+            procs[agent.id] = subprocess.Popen(_command(agent, endpoint, speed, seed + i, passwords is not None, safety),
+                                               stdout=log,
                                                stderr=subprocess.STDOUT, env=env, start_new_session=True,
                                                preexec_fn=_die_with_parent if die_with_parent else None)
     return procs
