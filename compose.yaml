@@ -1,7 +1,8 @@
 # Tessera in containers: the Zenoh router, the HTTP service, one arm worker and one simulated person,
-# and (profile "llm") a local Ollama server. How to run it: docs/compose.md.
+# the safety monitor the arm obeys, and (profile "llm") a local Ollama server. How to run it:
+# docs/compose.md.
 #
-#   docker compose up -d --build                  # router, service, r1, h1
+#   docker compose up -d --build                  # router, service, r1, h1, safety
 #   docker compose --profile llm up -d --build    # the same, plus Ollama and a one-shot model pull
 #
 # Start order, by health: zenoh (its REST admin answers) -> service (/readyz: Zenoh session up and
@@ -148,6 +149,30 @@ services:
       retries: 3
       start_period: 30s
 
+  safety:
+    <<: *worker-image
+    # The speed and separation monitor (docs/safety.md): the arm stops by itself 200 ms after it last
+    # heard it, so it runs beside the workers, as its own Zenoh user. It needs no MuJoCo, only the
+    # agents' package, which the workers' image has.
+    command: ["tessera", "safety", "--zenoh-connect", "tcp/zenoh:7447",
+              "--zenoh-user", "safety", "--zenoh-password-file", "/run/secrets/zenoh-safety"]
+    secrets:
+      - zenoh-safety
+    restart: on-failure
+    depends_on:
+      zenoh:
+        condition: service_healthy
+      service:
+        condition: service_healthy
+    healthcheck:
+      # Its liveliness token, tessera/safety/alive, as the arms' planner sees it.
+      test: ["CMD", "tessera-healthcheck", "alive", "safety", "--zenoh-connect", "tcp/zenoh:7447",
+             "--zenoh-user", "safety", "--zenoh-password-file", "/run/secrets/zenoh-safety"]
+      interval: 15s
+      timeout: 10s
+      retries: 3
+      start_period: 30s
+
   # Optional local LLM server (docker compose --profile llm ...). Point Tessera at it with
   # TESSERA_ADAPTER=ollama TESSERA_LLM_BASE_URL=http://ollama:11434 TESSERA_LLM_MODEL=<the model>.
   ollama:
@@ -193,5 +218,7 @@ secrets:
     file: ./docker/secrets/zenoh-r1
   zenoh-h1:
     file: ./docker/secrets/zenoh-h1
+  zenoh-safety:
+    file: ./docker/secrets/zenoh-safety
   tessera-api-token:
     file: ./docker/secrets/tessera-api-token

@@ -1,12 +1,18 @@
-"""One way for a long-running agents process (a worker, a router) to stop: SIGTERM or Ctrl-C set
-an Event the process waits on, so that it leaves its zenoh session cleanly instead of hanging."""
+"""How a long-running agents process (a worker, a router, the sensing, the safety monitor) stops:
+SIGTERM or Ctrl-C set an Event the process waits on, so that it leaves its zenoh session cleanly
+instead of hanging; and, for the processes a planner started, the planner gone for long."""
 
 from __future__ import annotations
 
 import signal
 import threading
+import time
 
-__all__ = ["stop_on_signals"]
+from .protocol import Keys
+
+__all__ = ["ORPHAN_TIMEOUT_S", "stop_on_signals", "watch_planner"]
+
+ORPHAN_TIMEOUT_S = 120.0
 
 
 def stop_on_signals(stop: threading.Event | None = None) -> threading.Event:
@@ -18,3 +24,23 @@ def stop_on_signals(stop: threading.Event | None = None) -> threading.Event:
         except ValueError:  # not the main thread: the caller owns the signals
             pass
     return stop
+
+
+def watch_planner(bus, stop: threading.Event, timeout_s: float = ORPHAN_TIMEOUT_S) -> None:
+    """Set `stop` once the planner that was here has been gone for `timeout_s`: long enough for a
+    restarted service to pick its workers up again, short enough that none lingers for ever."""
+    planners: set[str] = set()
+    gone_since: list[float | None] = [None]
+
+    def on_change(key: str, up: bool) -> None:
+        (planners.add if up else planners.discard)(key)
+        gone_since[0] = None if planners else time.monotonic()
+
+    bus.watch_liveliness(Keys.PLANNER_ALIVE, on_change)
+
+    def loop() -> None:
+        while not stop.wait(1.0):
+            if gone_since[0] is not None and time.monotonic() - gone_since[0] > timeout_s:
+                stop.set()
+
+    threading.Thread(target=loop, daemon=True, name="planner-watch").start()

@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import sys
 import threading
-import time
 
 from .body import apply_body, load_body
 from .bus import ZenohBus
@@ -18,36 +17,13 @@ from .errors import AgentsError, CredentialsError
 from .human import HumanWorker, terminal_confirm
 from .manipulator import ManipulatorWorker
 from .pacing import parse_speed
-from .protocol import Keys
-from .stopping import stop_on_signals
+from .stopping import ORPHAN_TIMEOUT_S, stop_on_signals
+from .stopping import watch_planner as _watch_planner  # its old name here: agents/observer.py imports it
 from .world_source import fetch_world_layout, load_world_layout
 
 __all__ = ["DEFAULT_ENDPOINT", "ORPHAN_TIMEOUT_S", "main"]
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
-
-
-ORPHAN_TIMEOUT_S = 120.0
-
-
-def _watch_planner(bus, stop: threading.Event, timeout_s: float) -> None:
-    """Stop once the planner that was here has been gone for `timeout_s`: long enough for a
-    restarted service to pick its workers up again, short enough that none lingers for ever."""
-    planners: set[str] = set()
-    gone_since = [None]
-
-    def on_change(key: str, up: bool) -> None:
-        (planners.add if up else planners.discard)(key)
-        gone_since[0] = None if planners else time.monotonic()
-
-    bus.watch_liveliness(Keys.PLANNER_ALIVE, on_change)
-
-    def loop() -> None:
-        while not stop.wait(1.0):
-            if gone_since[0] is not None and time.monotonic() - gone_since[0] > timeout_s:
-                stop.set()
-
-    threading.Thread(target=loop, daemon=True, name="planner-watch").start()
 
 
 def main(kind: str, agent_id: str, *, connect: str = DEFAULT_ENDPOINT, speed: float = 1.0, seed: int = 0,

@@ -1,4 +1,4 @@
-"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|trace_monitor|all] [--save]`:
+"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|trace_monitor|safety|all] [--save]`:
 run the benchmarks and write their figures: to bench/results/ (tracked, what the README quotes) only
 with --save, else to eval-results/bench/; the last line says where.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
@@ -25,7 +25,8 @@ import cp_models as cp
 from bench.results_dir import add_save_flag, results_dir
 
 ROOT = Path(__file__).resolve().parent.parent
-KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup", "people", "trace_monitor")
+KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup", "people", "trace_monitor",
+         "safety")
 
 console = Console()
 
@@ -112,6 +113,11 @@ def _run(which: set[str], args: argparse.Namespace, results: dict, folder: Path)
         from bench.trace_monitor import bench_trace_monitor
 
         results["trace_monitor"] = bench_trace_monitor(folder)
+    if "safety" in which:
+        from bench.safety import bench_safety
+
+        results["safety"] = bench_safety(folder, runs=args.scenarios or 50, baseline_runs=args.baseline_runs,
+                                         seed=args.seed, lock=args.lock)
     if "soak" in which:
         from bench.soak import DEFAULT_SCENARIOS, bench_soak
 
@@ -136,7 +142,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-plain", action="store_true", help="skip the plain FJSP reference model")
     parser.add_argument("--scenarios", type=int, default=None,
                         help="adapt: random fault scenarios (default 30); soak: scenarios in all (default 110: "
-                             "100 demo runs, 5 service restarts, 5 router outages)")
+                             "100 demo runs, 5 service restarts, 5 router outages); safety: runs with an intrusion "
+                             "(default 50)")
+    parser.add_argument("--baseline-runs", type=int, default=5,
+                        help="safety: runs without an intrusion, and as many without the monitor (default 5)")
+    parser.add_argument("--lock", metavar="FILE", help="safety: take this file lock (flock) around each demo run")
     parser.add_argument("--corpus-sample-every", type=int, default=12, metavar="K",
                         help="latency: every K-th planned corpus mission in a fresh process (default 12)")
     parser.add_argument("--latency-runs", type=int, default=10, help="adapt: in-process runs per world (default 10)")

@@ -208,6 +208,12 @@ def _trace_monitor(data: dict) -> list[str]:
     return markdown(data)
 
 
+def _safety(data: dict) -> list[str]:
+    from bench.safety import markdown
+
+    return markdown(data)
+
+
 def _soak(data: dict) -> list[str]:
     from bench.soak import markdown
 
@@ -223,7 +229,7 @@ def _startup(data: dict) -> list[str]:
 SECTIONS = {"latency": _latency, "big_plan": _big_plan, "latency_corpus": _latency_corpus, "scaling": _scaling, "big": _big, "fjsp": _fjsp,
             "sim": _sim, "demo": _demo, "estimates": _estimates, "security": _security, "adapt": _adapt,
             "soak": _soak, "startup": _startup, "people": _people,
-            "trace_monitor": _trace_monitor}
+            "trace_monitor": _trace_monitor, "safety": _safety}
 
 
 def write_markdown(results: dict) -> str:

@@ -6,8 +6,9 @@
         since python:*-slim has no curl or wget.
     tessera-healthcheck alive AGENT_ID [--zenoh-connect EP] [--zenoh-user U --zenoh-password-file F] [--timeout S]
         exit 0 when the agent's liveliness token (tessera/agents/AGENT_ID/alive) is on the bus,
-        asked through the router, as the planner sees it (a worker). A router with users wants
-        credentials: the worker's own (the password from F, or $TESSERA_ZENOH_PASSWORD).
+        asked through the router, as the planner sees it (a worker); AGENT_ID `safety` is the
+        safety monitor (its token tessera/safety/alive). A router with users wants credentials:
+        the worker's own (the password from F, or $TESSERA_ZENOH_PASSWORD).
 
 Exit 1 otherwise, with one line on stderr saying why (`docker inspect` shows it).
 """
@@ -37,7 +38,7 @@ def check_alive(agent_id: str, endpoint: str, timeout_s: float, user: str | None
     from agents.errors import AgentsError
     from agents.protocol import Keys
 
-    key = Keys.alive_any(agent_id)
+    key = Keys.SAFETY_ALIVE if agent_id == Keys.SAFETY else Keys.alive_any(agent_id)
     try:
         credentials = Credentials(user, read_password(password_file)) if user else None
         with ZenohBus(connect=endpoint, open_timeout_s=timeout_s, credentials=credentials) as bus:

@@ -41,7 +41,7 @@ HEALTHCHECK = ROOT / "docker" / "healthcheck.py"
 DOCS = ROOT / "docs" / "compose.md"
 
 ROUTER = "zenoh"  # the router's service name, which is also its host name on the compose network
-TESSERA_SERVICES = ["service", "worker-r1", "worker-h1"]
+TESSERA_SERVICES = ["service", "worker-r1", "worker-h1", "safety"]
 ALL_SERVICES = {ROUTER, *TESSERA_SERVICES, "ollama", "ollama-pull"}
 DATA_DIR = "/var/lib/tessera"
 
@@ -233,7 +233,7 @@ def test_two_images_each_with_only_the_extras_it_needs():
     requirements = module.requirements
     services = load_compose()["services"]
     extras = {name: services[name]["build"]["args"]["EXTRAS"] for name in TESSERA_SERVICES}
-    assert extras == {"service": "service", "worker-r1": "sim", "worker-h1": "sim"}
+    assert extras == {"service": "service", "worker-r1": "sim", "worker-h1": "sim", "safety": "sim"}
     names = {image: {re.split(r"[<>=\[ ]", r)[0] for r in requirements(extra.split(","), ROOT / "pyproject.toml")}
              for image, extra in (("service", "service"), ("workers", "sim"), ("all", "all"))}
     assert {"fastapi", "uvicorn"} <= names["service"] and not {"mujoco", "rerun-sdk", "pillow"} & names["service"]

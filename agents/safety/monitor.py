@@ -35,7 +35,7 @@ from ..credentials import Credentials, read_password
 from ..errors import AgentsError, CredentialsError
 from ..inbound import DropLog, receive
 from ..protocol import Keys, SafetyCommand, SafetyPose, SafetySummary, SafetyTransition, encode
-from ..stopping import stop_on_signals
+from ..stopping import stop_on_signals, watch_planner
 from .ssm import ArmState, SsmParameters, decide, judge_reaction_s, reaction_time_s, required_now, separation
 
 __all__ = ["DEFAULT_ENDPOINT", "HEARTBEAT_S", "SafetyMonitor", "arguments", "load_parameters", "main", "run_main"]
@@ -344,9 +344,7 @@ def main(*, connect: str = DEFAULT_ENDPOINT, parameters: str | None = None, zeno
         with ZenohBus(connect=connect, stop=stop, credentials=credentials) as bus:
             monitor = SafetyMonitor(bus, settings)
             monitor.start()
-            from ..worker import ORPHAN_TIMEOUT_S, _watch_planner  # here: the worker's imports are heavy (MuJoCo)
-
-            _watch_planner(bus, stop, ORPHAN_TIMEOUT_S)  # gone with the planner, as its workers are
+            watch_planner(bus, stop)  # gone with the planner, as its workers are
             log.info("safety monitor: poses on %s, commands on %s every %g ms at least", Keys.POSES_ALL,
                      Keys.SAFETY_COMMANDS_ALL, HEARTBEAT_S * 1000)
             try:

@@ -72,7 +72,7 @@ class SsmParameters(BaseModel):
     transport_s: float = Field(0.002, ge=0, description=(
         "wall s for one message through the router, each way (STACK-NOTES: p99 0.55 ms for a round trip; "
         "the monitor reports the poses' age)"))
-    monitor_budget_s: float = Field(0.005, ge=0, description=(
+    monitor_budget_s: float = Field(0.010, ge=0, description=(
         "wall s the monitor may take, a pose in to the commands out (it reports its p99 and every overrun)"))
     arm_tick_s: float = Field(0.010, ge=0, description="the arm's control period, its own s: when it next reads the command")
     # The modes.

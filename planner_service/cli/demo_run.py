@@ -322,7 +322,7 @@ def run_demo(
 
         dispatcher = Dispatcher(bus, result, mission_id=mission_id, speed=speed, on_update=update, health=health,
                                 on_start=on_start, hooks=[fault_hook(injector)], table=table,
-                                safety=SafetyWatch(bus) if monitored else None,
+                                safety=SafetyWatch(bus),
                                 replan_threshold=replan_threshold,
                                 repair_parameters=_repair_parameters(parameters),
                                 on_done=None if store is None else lambda record, took_s: keep_observation(

@@ -112,7 +112,6 @@ DEMO_EXAMPLES = """examples:
   tessera demo --robots 2 --fault kill:r1@3done        # r2 takes over r1's cells
   tessera plan "Build the letter L" --json > l.json && tessera demo --plan l.json --fault takeover:h1:1,2@2done
   tessera demo --db var/people.db --fault slow:h1:1.4@0s   # h1's times are kept; the next --db demo books them
-  tessera demo --fault intrude:h1:3,3@4s --json        # h1 reaches in: the safety monitor slows and stops r1
 """
 
 
@@ -301,7 +300,7 @@ def safety(sub, settings: Settings) -> None:
                                 "second; an arm that hears none for 200 ms stops by itself. `tessera demo` and "
                                 "`tessera serve --spawn-workers` start one.",
                     examples="examples:\n  tessera safety --zenoh-connect tcp/127.0.0.1:7447\n"
-                             "  tessera safety --parameters ssm.json     # {\"reduced_speed_scale\": 0.2}\n"
+                             "  tessera safety --parameters slow-reduced.json   # {\"reduced_speed_scale\": 0.2}\n"
                              "  TESSERA_ZENOH_PASSWORD=... tessera safety --zenoh-user safety\n")
     p.add_argument("--zenoh-connect", default=DEFAULT_ENDPOINT, metavar="EP",
                    help=f"router to join (default {DEFAULT_ENDPOINT})")

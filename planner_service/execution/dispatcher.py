@@ -199,7 +199,7 @@ class Dispatcher:
         # Poses that are claims are confirmed against the table's sensing first (claims.py).
         self.claims = claims or Claims(bus, log, self.drops)
         self.on_quarantine = on_quarantine or (lambda agent, reason: None)
-        # The safety monitor's heartbeat, when the arms obey one (this run starts and closes the watch).
+        # What the arms say of the safety monitor they obey (this run starts and closes the watch).
         self.safety = safety
         self._arms = {a.id for a in self.world.agents if a.kind == "manipulator"}
         self.given: set[tuple[str, str]] = set()       # (agent, block) of every assignment sent in this mission
@@ -376,7 +376,7 @@ class Dispatcher:
     def _watch_safety(self) -> None:
         if self.safety is None:
             return
-        why = self.safety.failure(any(r.agent_id in self._arms for r in self.state.unfinished()))
+        why = self.safety.failure({r.agent_id for r in self.state.unfinished()} & self._arms)
         if why is not None:
             self._fail(why)
 

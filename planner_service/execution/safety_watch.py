@@ -1,13 +1,15 @@
-"""The dispatcher's ear on the safety monitor (docs/safety.md): its commands to the arms, which are
-also its heartbeat (tessera/safety/*/command, at least 20 a second).
+"""The dispatcher's ear on run-time safety (docs/safety.md): the safety monitor's commands to the
+arms (tessera/safety/*/command, at least 20 a second: its heartbeat), and what each arm says in
+its own safety pose it obeys (tessera/agents/*/pose).
 
-An arm that hears no command for 200 ms stops by itself (agents/safety/governor.py); a mission
-whose arms still have work then cannot go on. It waits up to GRACE_S for the monitor to come back
-(a restarted monitor, a router outage), saying so in the log, and then fails with the reason. A
-mission whose arms have nothing left to do is not held by a silent monitor.
+An arm that hears no command for 200 ms stops by itself and says so in its poses ('silent',
+agents/safety/governor.py). A mission with work left for such an arm waits up to GRACE_S for the
+monitor (a restarted monitor, a router outage), saying so in the log, and then fails with the
+reason. An arm that runs without a monitor ('unmonitored', `--no-safety`) or publishes no safety
+pose at all (an agent that predates them) is never waited for: nothing stops it.
 
-It also keeps what the monitor said of each arm (its last mode, and the protective stops it heard
-begin), for the run's report.
+It also keeps each arm's last commanded mode and the protective stops it heard begin, for the
+live view.
 """
 
 from __future__ import annotations
@@ -15,40 +17,40 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 from agents.bus import Bus
 from agents.inbound import DropLog, receive
-from agents.protocol import Keys, SafetyCommand
+from agents.protocol import Keys, SafetyCommand, SafetyPose
 
 __all__ = ["GRACE_S", "SafetyWatch"]
 
 log = logging.getLogger("tessera.dispatcher")
 
-GRACE_S = 10.0   # how long a mission whose arms have work waits for a silent monitor
-SILENT_S = 0.5   # silence this long is said in the log (the arms stopped at 0.2 s)
+GRACE_S = 10.0   # how long a mission waits for the monitor while an arm with work is stopped for want of it
+SAID_S = 0.5     # a silence this long is said in the log once (the arms stopped at 0.2 s)
 
 
 class SafetyWatch:
     def __init__(self, bus: Bus, *, grace_s: float = GRACE_S, clock: Callable[[], float] = time.monotonic):
         self.bus, self.grace_s, self.clock = bus, grace_s, clock
         self.drops = DropLog(log)
-        self.started_at: float | None = None
-        self.heard_at: float | None = None
-        self.modes: dict[str, str] = {}    # arm -> its last commanded mode
-        self.stops: dict[str, int] = {}    # arm -> protective stops heard begin
-        self._said_silent = False
+        self.heard_at: float | None = None          # the monitor's last command
+        self.modes: dict[str, str] = {}             # arm -> its last commanded mode
+        self.stops: dict[str, int] = {}             # arm -> protective stops heard begin
+        self._silent_since: dict[str, float] = {}   # arm -> since when its poses say it hears no monitor
+        self._said: set[str] = set()
         self._lock = threading.Lock()
-        self._handle = None
+        self._handles: list = []
 
     def start(self) -> None:
-        self.started_at = self.clock()
-        self._handle = self.bus.subscribe(Keys.SAFETY_COMMANDS_ALL, self._on_command)
+        self._handles = [self.bus.subscribe(Keys.SAFETY_COMMANDS_ALL, self._on_command),
+                         self.bus.subscribe(Keys.POSES_ALL, self._on_pose)]
 
     def close(self) -> None:
-        if self._handle is not None:
-            self._handle.close()
-            self._handle = None
+        for handle in self._handles:
+            handle.close()
+        self._handles = []
 
     def _on_command(self, key: str, payload: bytes) -> None:
         command = receive(key, payload, SafetyCommand, self.drops)
@@ -60,28 +62,34 @@ class SafetyWatch:
                 self.stops[command.arm_id] = self.stops.get(command.arm_id, 0) + 1
             self.modes[command.arm_id] = command.mode
 
-    def silent_s(self) -> float:
-        """Seconds since the monitor was last heard (since the watch started, if never)."""
+    def _on_pose(self, key: str, payload: bytes) -> None:
+        pose = receive(key, payload, SafetyPose, self.drops)
+        if pose is None or pose.kind != "manipulator" or pose.agent_id != Keys.agent_of(key):
+            return
         with self._lock:
-            last = self.heard_at if self.heard_at is not None else self.started_at
-        return 0.0 if last is None else self.clock() - last
+            if pose.obeying == "silent":
+                self._silent_since.setdefault(pose.agent_id, self.clock())
+            else:
+                self._silent_since.pop(pose.agent_id, None)
 
-    def failure(self, arms_have_work: bool) -> str | None:
-        """Why the mission cannot go on, once the monitor has been silent for `grace_s` while arms
-        have work; None until then."""
-        silent = self.silent_s()
-        if silent < SILENT_S:
-            if self._said_silent:
-                log.info("the safety monitor is heard again")
-            self._said_silent = False
+    def failure(self, arms_with_work: Iterable[str]) -> str | None:
+        """Why the mission cannot go on: an arm with work left has been stopped for want of a
+        monitor for `grace_s`; None until then."""
+        now = self.clock()
+        with self._lock:
+            silent = {arm: now - since for arm, since in self._silent_since.items() if arm in set(arms_with_work)}
+            heard_at = self.heard_at
+        for arm in sorted(self._said - set(silent)):
+            log.info("arm %s hears the safety monitor again", arm)
+            self._said.discard(arm)
+        for arm, for_s in sorted(silent.items()):
+            if for_s >= SAID_S and arm not in self._said:
+                self._said.add(arm)
+                log.warning("arm %s hears no safety monitor and stopped by itself; the mission waits up to %.0f s for it",
+                            arm, self.grace_s)
+        late = sorted(arm for arm, for_s in silent.items() if for_s >= self.grace_s)
+        if not late:
             return None
-        if not self._said_silent:
-            self._said_silent = True
-            log.warning("the safety monitor is silent: the arms stopped by themselves; waiting up to %.0f s for it",
-                        self.grace_s)
-        if not arms_have_work or silent < self.grace_s:
-            return None
-        never = self.heard_at is None
-        return (f"the safety monitor {'was never heard' if never else 'fell silent'}: the arms stopped by themselves "
-                f"200 ms after its last command, and the mission waited {self.grace_s:.0f} s for it "
-                "(is `tessera safety` running on this bus?)")
+        last = "was never heard" if heard_at is None else f"was last heard {now - heard_at:.1f} s ago"
+        return (f"the safety monitor {last}: {', '.join(late)} stopped by itself 200 ms after its last command, "
+                f"and the mission waited {self.grace_s:.0f} s for it (is `tessera safety` running on this bus?)")

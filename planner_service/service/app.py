@@ -41,7 +41,16 @@ from .offload import Offload
 from .routes import agents, chat, console, docs, health, missions
 from .routes import world as world_routes
 from .store import Store
-from .worker_pool import OBSERVER, running_worker, spawn_observer, spawn_workers, stop_workers
+from .worker_pool import (
+    OBSERVER,
+    SAFETY,
+    running_worker,
+    safety_runs_at,
+    spawn_observer,
+    spawn_safety,
+    spawn_workers,
+    stop_workers,
+)
 
 __all__ = ["Running", "create_app"]
 
@@ -68,7 +77,8 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
     store = Store(settings.db_path, exclusive=True)  # one service per database: a second refuses
     the_world = world or (load_world(settings.world_file) if settings.world_file else default_world())
     endpoint = settings.zenoh_connect or settings.zenoh_listen or DEFAULT_ROUTER
-    the_bus, users, observer_password = bus, None, None
+    the_bus, users, observer_password, safety_password = bus, None, None, None
+    monitored = settings.spawn_workers and safety_runs_at(settings.worker_speed)
     try:
         if the_bus is None:
             the_bus, users = open_planner_bus(the_world, listen=endpoint, connect=settings.zenoh_connect,
@@ -78,6 +88,8 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
                      if settings.spawn_workers else None)
         observer_password = (Credentials.of(users, OBSERVER, f"Zenoh users file {settings.zenoh_users}").password
                              if settings.spawn_workers and users is not None else None)
+        safety_password = (Credentials.of(users, SAFETY, f"Zenoh users file {settings.zenoh_users}").password
+                           if monitored and users is not None else None)
     except AgentsError:
         if the_bus is not None and the_bus is not bus:
             the_bus.close()
@@ -110,10 +122,13 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
             _wait_for(lambda: all(a.id in manager.alive() for a in candidates), settings.spawn_grace_s)
         missing = [a for a in candidates if a.id not in manager.alive()]
         running.workers = spawn_workers(missing, endpoint, settings.worker_speed, settings.seed, logs,
-                                        passwords=passwords)
+                                        passwords=passwords, safety=monitored)
         # The simulation's table sensing (agents/observer.py), unless one of ours still runs.
         if running_worker(endpoint, OBSERVER) is None:
             running.workers[OBSERVER] = spawn_observer(endpoint, logs, password=observer_password)
+        # The safety monitor the arms obey (agents/safety/), paced simulations only (docs/safety.md).
+        if monitored and running_worker(endpoint, SAFETY) is None:
+            running.workers[SAFETY] = spawn_safety(endpoint, logs, password=safety_password)
         survivors = {a.id: running_worker(endpoint, a.id) for a in the_world.agents if a not in missing}
         running.team = frozenset(a.id for a in the_world.agents)
         _report_workers(running.workers, survivors, logs, settings)

@@ -51,6 +51,7 @@ from planner_service.execution.link_watch import ask_progress
 from planner_service.execution.live_table import LiveTable
 from planner_service.execution.pose_gate import WRONG_KEY, PoseGate
 from planner_service.execution.progress import mission_tasks
+from planner_service.execution.safety_watch import SafetyWatch
 from planner_service.execution.sessions import AgentSessions
 from planner_service.execution.stored_plan import StoredPlan
 from planner_service.grounding.consult import MAX_ROUNDS
@@ -528,7 +529,7 @@ class MissionManager:
                                 claims=self.claims, on_quarantine=on_quarantine,
                                 replan_threshold=self.replan_threshold,
                                 repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}),
-                                sessions=self.sessions)
+                                sessions=self.sessions, safety=SafetyWatch(self.bus))
         if resuming:
             log_entries = self.store.events(mission_id)
             events = [_stored(TaskEvent, e) for e in log_entries if e["kind"] == "task"]
