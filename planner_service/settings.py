@@ -38,6 +38,8 @@ class Settings(BaseSettings):
     world_file: Path | None = Field(None, description="world YAML/JSON; default: the lab")
     spawn_workers: bool = Field(False, description="start one simulated worker process per agent")
     worker_speed: float = Field(1.0, ge=0, description="real-time factor of spawned workers (0: as fast as possible)")
+    safety: bool = Field(True, description="spawned arms obey a spawned safety monitor (`tessera safety`, docs/safety.md) "
+                         "at any worker speed but 0; false runs them without one, with a warning")
     spawn_grace_s: float = Field(3.0, ge=0, le=60, description="on an existing database, how long to wait for a "
                                  "previous run's workers (or hand-started ones) to reconnect before spawning any")
     max_message_bytes: int = Field(8192, ge=256, description="largest request body")

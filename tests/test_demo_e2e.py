@@ -103,7 +103,8 @@ def test_an_independent_zenoh_client_sees_the_whole_run(tmp_path):
     """Written against docs/protocol.md only: raw zenoh, no Tessera imports."""
     endpoint = free_endpoint()
     code, demo_out, demo_err, seen_out, seen_err = run_beside(
-        [*TESSERA, "demo", "--speed", "4", "--out", str(tmp_path), "--zenoh-listen", endpoint, "--json"],
+        [*TESSERA, "demo", "--speed", "4", "--out", str(tmp_path), "--zenoh-listen", endpoint, "--json",
+         "--no-safety"],  # at speed 4 the safety monitor would hold the arm near the resting hand (docs/safety.md)
         OBSERVER, endpoint, "25", timeout=120, script_timeout=60)
     result = json.loads(demo_out)
     assert code == 0 and result["verified"], (result.get("message"), demo_err[-2000:])

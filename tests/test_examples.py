@@ -46,6 +46,9 @@ PARSED_ONLY = {
     "tessera observer --zenoh-connect tcp/127.0.0.1:7447":
         "the sensing runs until stopped, on a router; tests/test_pose_claims.py and test_quarantine_e2e.py run it",
     "TESSERA_ZENOH_PASSWORD=... tessera observer --zenoh-user observer": "a router that wants credentials",
+    "tessera safety --zenoh-connect tcp/127.0.0.1:7447": "the safety monitor runs until stopped (tests/test_safety_e2e.py)",
+    "tessera safety --parameters slow-reduced.json": "a user's parameters file, and a monitor that runs until stopped",
+    "TESSERA_ZENOH_PASSWORD=... tessera safety --zenoh-user safety": "a router that wants credentials",
     "tessera world reset": "needs a running service and its sensing (tests/test_pose_claims.py)",
     "tessera world reset --url http://10.0.0.5:8000 --json": "a service on another machine",
     "tessera worker manipulator --id r1 --zenoh-connect tcp/127.0.0.1:7447 --speed 2":

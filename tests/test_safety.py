@@ -81,7 +81,7 @@ def test_an_arm_at_full_speed_is_stopped_within_its_full_speed_distance_and_slow
 def test_a_slow_arm_creeps_at_the_share_that_fits_and_stops_only_when_none_does():
     tr = reaction_time_s(P, 2.0)
     slow = ArmState(speed_m_s=0.0, speed_scale=0.2, max_speed_m_s=1.32, stop_time_s=0.2)
-    d = 0.4
+    d = 0.3
     creeping = decide(P, slow, d, tr, "reduced", 0.0)
     share = creeping.speed_scale
     assert creeping.mode == "reduced" and P.min_speed_scale <= share < P.reduced_speed_scale
@@ -159,8 +159,8 @@ def test_the_monitor_stops_an_arm_a_hand_comes_near_lifts_the_stop_when_it_leave
         far = step(-2.0, scale=0.0, obeying="stop")
     time.sleep(P.resume_dwell_s + 0.05)
     assert step(-2.0, scale=0.0, obeying="stop").mode == "reduced"  # the first step up, after the dwell
-    near = step(0.12, speed=0.3, scale=0.3, obeying="reduced")
-    assert near.mode == "stop" and near.separation_m < near.protective_distance_m
+    near = step(-0.22, speed=0.3, scale=0.3, obeying="reduced")  # 0.3 m from the forearm's end
+    assert near.mode == "stop" and near.separation_m == pytest.approx(0.3) and near.separation_m < near.protective_distance_m
     summary = read(SafetySummary, listener.query(Keys.SAFETY_SUMMARY)[0])
     assert summary.stops == 1 and summary.violations_s == 0.0 and summary.arms == ["r1"] and summary.people == ["h1"]
     # Moving on regardless, near the hand: that is a violation, and the judge says so.

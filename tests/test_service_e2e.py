@@ -30,7 +30,8 @@ def free_port() -> int:
 def start(db, port, zport, speed="4"):
     return subprocess.Popen(
         [sys.executable, "-m", "planner_service.cli", "serve", "--spawn-workers", "--port", str(port),
-         "--zenoh-listen", f"tcp/127.0.0.1:{zport}", "--db", str(db), "--worker-speed", speed],
+         "--zenoh-listen", f"tcp/127.0.0.1:{zport}", "--db", str(db), "--worker-speed", speed,
+         "--no-safety"],  # promises kept to 25%: the safety monitor's cost is tests/test_safety_e2e.py's
         env={**ENV, "TESSERA_TIME_LIMIT_S": "5"}, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
     )
 

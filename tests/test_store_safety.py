@@ -238,7 +238,7 @@ def test_a_full_disk_in_a_mission_thread_fails_the_mission_in_words_and_keeps_th
         # Workers outside the service's namespace: their logs are not on the full disk.
         for kind, agent in (("manipulator", "r1"), ("human", "h1")):
             workers.append(subprocess.Popen([sys.executable, "-m", "agents.worker", kind, "--id", agent,
-                                             "--zenoh-connect", endpoint, "--speed", "2"], env=ENV, cwd=ROOT,
+                                             "--zenoh-connect", endpoint, "--speed", "2", "--no-safety"], env=ENV, cwd=ROOT,
                                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         deadline = time.monotonic() + 90
         while {"r1", "h1"} - {a["id"] for a in httpx.get(f"{base}/v1/agents", timeout=10).json()["agents"]

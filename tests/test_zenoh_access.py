@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-from agents.access_control import OBSERVER, PLANNER, access_control, users_of
+from agents.access_control import OBSERVER, PLANNER, SAFETY, access_control, users_of
 from agents.bus import ZenohBus
 from agents.credentials import Credentials, load_users, new_users, parse_users, read_password, write_users
 from agents.errors import BusError, CredentialsError
@@ -150,6 +150,23 @@ def test_the_observer_writes_block_poses_only(secured):
                          marker=Keys.block("b07", OBSERVER))
     observer.serve(Keys.SENSING, lambda _: b"the table")
     assert wait_for(lambda: planner.query(Keys.SENSING, timeout_s=1) == [b"the table"])
+
+
+def test_the_safety_monitor_commands_the_arms_and_each_agent_writes_only_its_own_pose(secured):
+    """Issue 25: `safety` writes the arms' commands and its token, and answers its summary; an agent
+    writes its own safety pose, and no one else's nor a command."""
+    _, join, _, _ = secured
+    planner, safety, h1 = join(PLANNER), join(SAFETY), join("h1")
+    heard = Inbox()
+    planner.subscribe("tessera/**", heard)
+    time.sleep(0.3)
+    refused_then_allowed(heard, h1, [Keys.pose("r1"), Keys.safety_command("r1")], marker=Keys.pose("h1"))
+    refused_then_allowed(heard, safety, [Keys.pose("r1"), Keys.safety_command("h1"), Keys.tasks("r1")],
+                         marker=Keys.safety_command("r1"))
+    safety.declare_token(Keys.SAFETY_ALIVE)
+    safety.serve(Keys.SAFETY_SUMMARY, lambda _: b"the summary")
+    assert wait_for(lambda: planner.alive(Keys.SAFETY_ALIVE) == [Keys.SAFETY_ALIVE])
+    assert wait_for(lambda: planner.query(Keys.SAFETY_SUMMARY, timeout_s=1) == [b"the summary"])
 
 
 def test_nobody_can_fake_another_agents_presence_or_answers(secured):

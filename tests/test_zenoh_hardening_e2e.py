@@ -80,8 +80,9 @@ def worker_command_lines(endpoint: str) -> list[list[str]]:
 @contextmanager
 def serving(tmp_path: Path, zenoh: list[str], endpoint: str, speed: str):
     port = free_port()
+    # Without the safety monitor (issue 25): these runs measure recovery, not speed and separation.
     proc = subprocess.Popen([*TESSERA, "serve", "--spawn-workers", "--port", str(port), "--db", str(tmp_path / "t.db"),
-                             "--worker-speed", speed, *zenoh], env=ENV, cwd=ROOT, stdout=subprocess.PIPE,
+                             "--worker-speed", speed, "--no-safety", *zenoh], env=ENV, cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     try:
         yield proc, f"http://127.0.0.1:{port}"

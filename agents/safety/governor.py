@@ -16,7 +16,7 @@ import threading
 import time
 from collections.abc import Callable
 
-from ..bus import Bus
+from ..bus import Bus, Handle
 from ..inbound import DropLog, receive
 from ..protocol import Keys, SafetyCommand
 
@@ -36,7 +36,7 @@ class SafetyGovernor:
         self._heard: dict[str, tuple[SafetyCommand, float]] = {}  # monitor session -> its last command, when
         self._lock = threading.Lock()
         self._silent = True
-        self._handle = None
+        self._handle: Handle | None = None
 
     def start(self) -> None:
         if self.enabled:

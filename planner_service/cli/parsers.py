@@ -219,6 +219,9 @@ def serve(sub, settings: Settings) -> None:
     p.add_argument("--spawn-workers", action="store_true", default=None, help="start one simulated worker per agent")
     p.add_argument("--worker-speed", type=speed, default=None, metavar="X",
                    help="spawned workers' real-time factor, or 'max'")
+    p.add_argument("--no-safety", action="store_true",
+                   help="spawned arms run without the safety monitor, which --spawn-workers starts otherwise at any "
+                        "worker speed but 'max' (TESSERA_SAFETY=false; docs/safety.md)")
     add_world_flags(p)
 
 

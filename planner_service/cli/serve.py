@@ -43,7 +43,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
     overrides = {
         "host": args.host, "port": args.port, "db_path": args.db, "world_file": args.world,
         "spawn_workers": args.spawn_workers, "worker_speed": args.worker_speed, "zenoh_users": args.zenoh_users,
-        "insecure": args.insecure,
+        "insecure": args.insecure, "safety": False if args.no_safety else None,
     }
     if args.zenoh_connect:
         overrides.update(zenoh_connect=args.zenoh_connect, zenoh_listen=None)

@@ -78,7 +78,7 @@ def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
     the_world = world or (load_world(settings.world_file) if settings.world_file else default_world())
     endpoint = settings.zenoh_connect or settings.zenoh_listen or DEFAULT_ROUTER
     the_bus, users, observer_password, safety_password = bus, None, None, None
-    monitored = settings.spawn_workers and safety_runs_at(settings.worker_speed)
+    monitored = settings.spawn_workers and settings.safety and safety_runs_at(settings.worker_speed)
     try:
         if the_bus is None:
             the_bus, users = open_planner_bus(the_world, listen=endpoint, connect=settings.zenoh_connect,

@@ -1,0 +1,70 @@
+"""Issue 25 end to end: `tessera demo --speed 2` with the safety monitor, real worker processes,
+a real Zenoh router on loopback and real MuJoCo scenes. A person who reaches into the arm's cell
+slows and stops it, with no violation, and the mission verifies; a monitor killed mid-run stops
+the arm by itself within 200 ms (an outside raw-zenoh client watches the commands and the arm's
+own poses), and the mission says why it failed."""
+
+from __future__ import annotations
+
+import json
+
+from e2e import ENV, ROOT, TESSERA, free_endpoint, run_beside
+from raw_zenoh import OPEN_SESSION
+
+# A small table keeps the run short: a 5x5 L of 7 cells, the arm's in column 1.
+SMALL = ["--grid", "5x5", "--blocks", "8", "--time-limit", "2", "--speed", "2", "--json"]
+
+WATCH = OPEN_SESSION + """
+commands, poses = [], []
+def on_command(sample):
+    c = json.loads(sample.payload.to_bytes())
+    commands.append((time.time(), c["mode"]))
+def on_pose(sample):
+    p = json.loads(sample.payload.to_bytes())
+    poses.append((time.time(), p["obeying"], p["speed_m_s"], p["speed_scale"]))
+with session:
+    a = session.declare_subscriber("tessera/safety/r1/command", on_command)
+    b = session.declare_subscriber("tessera/agents/r1/pose", on_pose)
+    time.sleep(float(sys.argv[2]))
+    a.undeclare(); b.undeclare()
+print(json.dumps({"commands": commands, "poses": poses}))
+"""
+
+
+def test_an_intrusion_slows_and_stops_the_arm_with_no_violation_and_the_mission_verifies(tmp_path):
+    import subprocess
+
+    proc = subprocess.run([*TESSERA, "demo", *SMALL, "--fault", "intrude:h1:1,1@3s", "--out", str(tmp_path),
+                           "--zenoh-listen", free_endpoint()], capture_output=True, text=True, env=ENV, cwd=ROOT,
+                          timeout=240)
+    out = json.loads(proc.stdout)
+    assert proc.returncode == 0 and out["verified"], (out.get("message"), proc.stderr[-2000:])
+    safety = out["safety"]
+    assert safety["monitored"] and safety["violations_s"] == 0.0, safety
+    assert safety["min_separation_m"] is not None and safety["protective_distance_m"] is not None
+    assert safety["monitor_p99_ms"] < 20.0, safety  # the issue's goal for the loop latency
+    (fault,) = out["faults"]
+    assert fault["applied"] and fault["note"].startswith("h1 reached into [1, 1]"), fault
+    # While the hand was in, the arm was stopped: a stop began within a second or two of the reach.
+    stops = [t for t in safety["transitions"] if t["mode"] == "stop" and fault["at_s"] - 0.5 <= t["at_s"] <= fault["at_s"] + 3]
+    assert stops and safety["stops"] >= 1, safety["transitions"]
+    assert any(t["mode"] != "stop" and t["at_s"] > stops[0]["at_s"] for t in safety["transitions"]), "the stop was lifted"
+    assert (out["rules"] or {}).get("ok", True), out["rules"]
+
+
+def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(tmp_path):
+    code, stdout, stderr, seen, seen_err = run_beside(
+        [*TESSERA, "demo", *SMALL, "--fault", "kill:safety@2s", "--out", str(tmp_path), "--zenoh-listen", (ep := free_endpoint())],
+        WATCH, ep, "30", timeout=240, script_timeout=90)
+    out = json.loads(stdout)
+    assert code == 2 and not out["verified"] and out["outcome"] == "failed", (out.get("message"), stderr[-2000:])
+    assert "safety monitor" in out["message"] and "r1 stopped by itself" in out["message"], out["message"]
+    assert any(f["spec"] == "kill:safety@2s" and f["applied"] for f in out["faults"]), out["faults"]
+    watched = json.loads(seen)
+    last_command = max(t for t, _ in watched["commands"])
+    after = [(t, obeying, speed, scale) for t, obeying, speed, scale in watched["poses"] if t > last_command]
+    silent = next(t for t, obeying, _, _ in after if obeying == "silent")
+    assert silent - last_command <= 0.2 + 0.05, silent - last_command  # the governor's 200 ms, and a pose period
+    still = next(t for t, _, speed, scale in after if scale == 0.0 and speed < 0.01)
+    # From full speed to rest in 0.2 s of the arm's time: 0.1 s at speed 2.
+    assert still - last_command <= 0.2 + 0.1 + 0.05, still - last_command
