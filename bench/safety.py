@@ -50,14 +50,33 @@ def _arm_cells() -> list[tuple[int, int]]:
 
     result = plan(MISSION, default_world(), parameters=cp.SolveParameters(time_limit_s=5, workers=2, seed=0))
     arms = {a.id for a in result.problem.agents if a.kind == "manipulator"}
-    cells = [tuple(t.cell) for t in result.problem.tasks for a in result.schedule.assignments
-             if a.task_id == t.id and a.agent_id in arms and getattr(t, "cell", None) is not None]
+    cells = [
+        tuple(t.cell)
+        for t in result.problem.tasks
+        for a in result.schedule.assignments
+        if a.task_id == t.id and a.agent_id in arms and getattr(t, "cell", None) is not None
+    ]
     return sorted(set(cells)) or [(1, 1)]
 
 
 def _demo(args: list[str], out: Path, lock: str | None) -> dict:
-    command = [sys.executable, "-m", "planner_service.cli", "demo", MISSION, "--speed", str(SPEED), "--json",
-               "--time-limit", "5", "--out", str(out), "--zenoh-listen", f"tcp/127.0.0.1:{_free_port()}", *args]
+    command = [
+        sys.executable,
+        "-m",
+        "planner_service.cli",
+        "demo",
+        MISSION,
+        "--speed",
+        str(SPEED),
+        "--json",
+        "--time-limit",
+        "5",
+        "--out",
+        str(out),
+        "--zenoh-listen",
+        f"tcp/127.0.0.1:{_free_port()}",
+        *args,
+    ]
     if lock:
         command = ["flock", lock, *command]
     t0 = time.perf_counter()
@@ -73,15 +92,33 @@ def _demo(args: list[str], out: Path, lock: str | None) -> dict:
 def _row(kind: str, seed: int, fault: str | None, data: dict) -> dict:
     safety = data.get("safety") or {}
     return {
-        "kind": kind, "seed": seed, "fault": fault, "verified": bool(data.get("verified")),
+        "kind": kind,
+        "seed": seed,
+        "fault": fault,
+        "verified": bool(data.get("verified")),
         "message": data.get("message", data.get("error", "timeout" if data.get("timeout") else "")),
-        "makespan_s": data.get("actual_makespan_s"), "planned_makespan_s": data.get("planned_makespan_s"),
-        "wall_s": data.get("wall_s"), "replans": len(data.get("replans", [])),
+        "makespan_s": data.get("actual_makespan_s"),
+        "planned_makespan_s": data.get("planned_makespan_s"),
+        "wall_s": data.get("wall_s"),
+        "replans": len(data.get("replans", [])),
         "rules_ok": (data.get("rules") or {}).get("ok"),
         "fault_note": next((f["note"] for f in data.get("faults", [])), ""),
-        **{k: safety.get(k) for k in ("monitored", "violations_s", "min_separation_m", "protective_distance_m",
-                                      "stops", "reduced_speed_s", "stopped_s", "monitor_p50_ms", "monitor_p99_ms",
-                                      "monitor_over_budget", "pose_age_p99_ms")},
+        **{
+            k: safety.get(k)
+            for k in (
+                "monitored",
+                "violations_s",
+                "min_separation_m",
+                "protective_distance_m",
+                "stops",
+                "reduced_speed_s",
+                "stopped_s",
+                "monitor_p50_ms",
+                "monitor_p99_ms",
+                "monitor_over_budget",
+                "pose_age_p99_ms",
+            )
+        },
     }
 
 
@@ -90,8 +127,13 @@ def _spread(values: list[float]) -> dict | None:
     if not values:
         return None
     ordered = sorted(values)
-    return {"n": len(values), "min": round(ordered[0], 3), "p50": round(statistics.median(ordered), 3),
-            "mean": round(statistics.fmean(ordered), 3), "max": round(ordered[-1], 3)}
+    return {
+        "n": len(values),
+        "min": round(ordered[0], 3),
+        "p50": round(statistics.median(ordered), 3),
+        "mean": round(statistics.fmean(ordered), 3),
+        "max": round(ordered[-1], 3),
+    }
 
 
 def bench_safety(folder: Path, *, runs: int = 50, baseline_runs: int = 5, seed: int = 0, lock: str | None = None) -> dict:
@@ -99,8 +141,11 @@ def bench_safety(folder: Path, *, runs: int = 50, baseline_runs: int = 5, seed: 
     cells = _arm_cells()
     work = folder / "safety-runs"
     rows = []
-    plan = [("intrusion", i) for i in range(runs)] + [("no intrusion", i) for i in range(baseline_runs)] + \
-           [("no monitor", i) for i in range(baseline_runs)]
+    plan = (
+        [("intrusion", i) for i in range(runs)]
+        + [("no intrusion", i) for i in range(baseline_runs)]
+        + [("no monitor", i) for i in range(baseline_runs)]
+    )
     for kind, i in plan:
         fault = None
         args = ["--seed", str(seed + i)]
@@ -124,33 +169,50 @@ def summarise(rows: list[dict], cells: list[tuple[int, int]]) -> dict:
     base_mean = statistics.fmean([r["makespan_s"] for r in base if r["makespan_s"]]) if base else None
     bare_mean = statistics.fmean([r["makespan_s"] for r in bare if r["makespan_s"]]) if bare else None
     monitored = [r for r in rows if r["monitored"]]
-    closest = min((r for r in monitored if r["min_separation_m"] is not None), key=lambda r: r["min_separation_m"],
-                  default=None)
+    closest = min((r for r in monitored if r["min_separation_m"] is not None), key=lambda r: r["min_separation_m"], default=None)
     return {
-        "speed": SPEED, "mission": MISSION, "arm_cells": [list(c) for c in cells],
+        "speed": SPEED,
+        "mission": MISSION,
+        "arm_cells": [list(c) for c in cells],
         "runs": {"intrusion": len(intr), "no_intrusion": len(base), "no_monitor": len(bare)},
-        "verified": {"intrusion": sum(r["verified"] for r in intr), "no_intrusion": sum(r["verified"] for r in base),
-                     "no_monitor": sum(r["verified"] for r in bare)},
-        "violations_s": {"total": round(sum(r["violations_s"] or 0.0 for r in monitored), 4),
-                         "runs_with_any": sum(1 for r in monitored if (r["violations_s"] or 0) > 0)},
-        "min_separation": None if closest is None else {
-            "m": closest["min_separation_m"], "protective_distance_m": closest["protective_distance_m"],
-            "run": f"{closest['kind']} seed {closest['seed']}", "fault": closest["fault"]},
+        "verified": {
+            "intrusion": sum(r["verified"] for r in intr),
+            "no_intrusion": sum(r["verified"] for r in base),
+            "no_monitor": sum(r["verified"] for r in bare),
+        },
+        "violations_s": {
+            "total": round(sum(r["violations_s"] or 0.0 for r in monitored), 4),
+            "runs_with_any": sum(1 for r in monitored if (r["violations_s"] or 0) > 0),
+        },
+        "min_separation": None
+        if closest is None
+        else {
+            "m": closest["min_separation_m"],
+            "protective_distance_m": closest["protective_distance_m"],
+            "run": f"{closest['kind']} seed {closest['seed']}",
+            "fault": closest["fault"],
+        },
         "stops_per_run": {"intrusion": _spread([r["stops"] for r in intr]), "no_intrusion": _spread([r["stops"] for r in base])},
-        "reduced_speed_s": {"intrusion": _spread([r["reduced_speed_s"] for r in intr]),
-                            "no_intrusion": _spread([r["reduced_speed_s"] for r in base])},
+        "reduced_speed_s": {
+            "intrusion": _spread([r["reduced_speed_s"] for r in intr]),
+            "no_intrusion": _spread([r["reduced_speed_s"] for r in base]),
+        },
         "stopped_s": {"intrusion": _spread([r["stopped_s"] for r in intr]), "no_intrusion": _spread([r["stopped_s"] for r in base])},
-        "makespan_s": {"intrusion": _spread([r["makespan_s"] for r in intr]), "no_intrusion": _spread([r["makespan_s"] for r in base]),
-                       "no_monitor": _spread([r["makespan_s"] for r in bare]),
-                       "planned": _spread([r["planned_makespan_s"] for r in rows])},
-        "intrusion_cost_s": None if base_mean is None else _spread(
-            [r["makespan_s"] - base_mean for r in intr if r["makespan_s"] is not None]),
+        "makespan_s": {
+            "intrusion": _spread([r["makespan_s"] for r in intr]),
+            "no_intrusion": _spread([r["makespan_s"] for r in base]),
+            "no_monitor": _spread([r["makespan_s"] for r in bare]),
+            "planned": _spread([r["planned_makespan_s"] for r in rows]),
+        },
+        "intrusion_cost_s": None if base_mean is None else _spread([r["makespan_s"] - base_mean for r in intr if r["makespan_s"] is not None]),
         "monitor_cost_s": None if base_mean is None or bare_mean is None else round(base_mean - bare_mean, 3),
-        "monitor_latency_ms": {"p50_median": _spread([r["monitor_p50_ms"] for r in monitored]),
-                               "p99": _spread([r["monitor_p99_ms"] for r in monitored]),
-                               "p99_goal_ms": 20.0,
-                               "over_budget_total": sum(r["monitor_over_budget"] or 0 for r in monitored),
-                               "pose_age_p99": _spread([r["pose_age_p99_ms"] for r in monitored])},
+        "monitor_latency_ms": {
+            "p50_median": _spread([r["monitor_p50_ms"] for r in monitored]),
+            "p99": _spread([r["monitor_p99_ms"] for r in monitored]),
+            "p99_goal_ms": 20.0,
+            "over_budget_total": sum(r["monitor_over_budget"] or 0 for r in monitored),
+            "pose_age_p99": _spread([r["pose_age_p99_ms"] for r in monitored]),
+        },
         "rows": rows,
     }
 
@@ -171,8 +233,7 @@ def markdown(r: dict) -> list[str]:
         f"{r['verified']['no_intrusion']}/{r['runs']['no_intrusion']}, {r['verified']['no_monitor']}/{r['runs']['no_monitor']}.",
         "",
         f"- **violations**: {r['violations_s']['total']} s in all ({r['violations_s']['runs_with_any']} runs with any; goal 0)",
-        f"- least separation: {closest.get('m')} m, the protective distance then {closest.get('protective_distance_m')} m "
-        f"({closest.get('run')})",
+        f"- least separation: {closest.get('m')} m, the protective distance then {closest.get('protective_distance_m')} m ({closest.get('run')})",
         f"- protective stops per run: {span(r['stops_per_run']['intrusion'], '')} with an intrusion, "
         f"{span(r['stops_per_run']['no_intrusion'], '')} without",
         f"- slowed per run: {span(r['reduced_speed_s']['intrusion'])}; stopped: {span(r['stopped_s']['intrusion'])}",

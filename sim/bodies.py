@@ -22,7 +22,7 @@ from .scene import TableSim
 __all__ = ["ARM_CAPSULE_RADII_M", "HAND_RADIUS_M", "ArmBody", "HandBody"]
 
 ARM_CAPSULE_RADII_M = {"column": 0.065, "upper_arm": 0.05, "forearm": 0.042, "hand": 0.05}
-FINGER_TIP_BELOW_GRIP_M = 0.015   # sim/arm.py's TIP_BELOW_GRIP_M: the pads reach this far past the grip site
+FINGER_TIP_BELOW_GRIP_M = 0.015  # sim/arm.py's TIP_BELOW_GRIP_M: the pads reach this far past the grip site
 HAND_RADIUS_M = 0.08
 HAND_CENTRE_IN_BODY_M = (0.0, 0.03, 0.03)
 
@@ -52,10 +52,12 @@ class ArmBody:
         base, shoulder, elbow, wrist, hand = (d.xpos[b] for b in self._bodies)
         tip = d.site_xpos[self._grip] + d.site_xmat[self._grip].reshape(3, 3)[:, 2] * FINGER_TIP_BELOW_GRIP_M
         r = ARM_CAPSULE_RADII_M
-        return [("column", _point(base), _point(shoulder), r["column"]),
-                ("upper_arm", _point(shoulder), _point(elbow), r["upper_arm"]),
-                ("forearm", _point(elbow), _point(wrist), r["forearm"]),
-                ("hand", _point(wrist), _point(tip), r["hand"])]
+        return [
+            ("column", _point(base), _point(shoulder), r["column"]),
+            ("upper_arm", _point(shoulder), _point(elbow), r["upper_arm"]),
+            ("forearm", _point(elbow), _point(wrist), r["forearm"]),
+            ("hand", _point(wrist), _point(tip), r["hand"]),
+        ]
 
 
 class HandBody:

@@ -32,6 +32,7 @@ ARM = ArmState(speed_m_s=0.0, speed_scale=1.0, max_speed_m_s=1.32, stop_time_s=0
 
 # --- the formula ---------------------------------------------------------------------------------
 
+
 def test_protective_distance_is_the_sum_of_its_terms_with_iso_13855s_near_speed():
     s = protective_distance(P, 0.2, 0.05, 0.05)
     assert s.human_speed_m_s == 2.0  # within 0.5 m
@@ -67,6 +68,7 @@ def test_separation_is_between_surfaces_and_zero_when_they_touch():
 
 
 # --- the modes -----------------------------------------------------------------------------------
+
 
 def test_an_arm_at_full_speed_is_stopped_within_its_full_speed_distance_and_slowed_before():
     tr = reaction_time_s(P, 2.0)
@@ -120,15 +122,36 @@ def test_every_parameter_is_named_documented_and_refused_when_unknown():
 
 # --- the monitor and the governor on a bus -------------------------------------------------------
 
+
 def _arm_pose(seq: int, *, x: float = 0.0, speed: float = 0.0, scale: float = 1.0, obeying: str = "full") -> bytes:
-    return encode(SafetyPose(agent_id="r1", kind="manipulator", seq=seq, wall_time_s=time.time(), time_factor=2.0,
-                             capsules=[BodyCapsule(name="forearm", a_m=(x, 0.4, 0.2), b_m=(x, 0.2, 0.1), radius_m=0.04)],
-                             speed_m_s=speed, max_speed_m_s=1.32, stop_time_s=0.2, speed_scale=scale, obeying=obeying))
+    return encode(
+        SafetyPose(
+            agent_id="r1",
+            kind="manipulator",
+            seq=seq,
+            wall_time_s=time.time(),
+            time_factor=2.0,
+            capsules=[BodyCapsule(name="forearm", a_m=(x, 0.4, 0.2), b_m=(x, 0.2, 0.1), radius_m=0.04)],
+            speed_m_s=speed,
+            max_speed_m_s=1.32,
+            stop_time_s=0.2,
+            speed_scale=scale,
+            obeying=obeying,
+        )
+    )
 
 
 def _hand_pose(seq: int, y: float) -> bytes:
-    return encode(SafetyPose(agent_id="h1", kind="human", seq=seq, wall_time_s=time.time(), time_factor=2.0,
-                             hands=[BodySphere(name="hand", center_m=(0.0, y, 0.1), radius_m=0.08)]))
+    return encode(
+        SafetyPose(
+            agent_id="h1",
+            kind="human",
+            seq=seq,
+            wall_time_s=time.time(),
+            time_factor=2.0,
+            hands=[BodySphere(name="hand", center_m=(0.0, y, 0.1), radius_m=0.08)],
+        )
+    )
 
 
 def _commands(bus: InMemoryBus) -> list[SafetyCommand]:
@@ -182,8 +205,10 @@ def test_an_arm_stops_by_itself_200_ms_after_the_last_command_and_obeys_the_stri
     assert governor.state()[1] == "silent" and governor.target() == 0.0  # nothing heard yet: stopped
 
     def command(mode: str, scale: float, seq: int, monitor: str = "m1") -> None:
-        monitors.publish(Keys.safety_command("r1"), encode(SafetyCommand(
-            arm_id="r1", mode=mode, speed_scale=scale, seq=seq, monitor=monitor, wall_time_s=time.time())))
+        monitors.publish(
+            Keys.safety_command("r1"),
+            encode(SafetyCommand(arm_id="r1", mode=mode, speed_scale=scale, seq=seq, monitor=monitor, wall_time_s=time.time())),
+        )
         hub.drain()
 
     command("full", 1.0, 1)
@@ -202,6 +227,7 @@ def test_an_arm_stops_by_itself_200_ms_after_the_last_command_and_obeys_the_stri
 
 # --- the simulated arm ---------------------------------------------------------------------------
 
+
 def test_the_simulated_arm_slows_stops_within_its_stopping_distance_and_resumes_where_it_was():
     from agents.world_source import sim_world
     from planner_service.domain.world import default_world
@@ -219,9 +245,9 @@ def test_the_simulated_arm_slows_stops_within_its_stopping_distance_and_resumes_
     def on_step(t: float) -> None:
         track.append((t, body.tool_m(), arm.speed_scale))
         if 0.6 <= t < 0.61:
-            target[0] = 0.0   # a protective stop, mid-transport
+            target[0] = 0.0  # a protective stop, mid-transport
         elif 1.6 <= t < 1.61:
-            target[0] = 1.0   # lifted
+            target[0] = 1.0  # lifted
 
     result = arm.pick_and_place(sim.block_ids[0], (2, 1), on_step=on_step)
     assert result.ok, result.reason  # it finished the task it was on, from where it was

@@ -14,7 +14,9 @@ from raw_zenoh import OPEN_SESSION
 # A small table keeps the run short: a 5x5 L of 7 cells, the arm's in column 1.
 SMALL = ["--grid", "5x5", "--blocks", "8", "--time-limit", "2", "--speed", "2", "--json"]
 
-WATCH = OPEN_SESSION + """
+WATCH = (
+    OPEN_SESSION
+    + """
 commands, poses = [], []
 def on_command(sample):
     c = json.loads(sample.payload.to_bytes())
@@ -29,14 +31,20 @@ with session:
     a.undeclare(); b.undeclare()
 print(json.dumps({"commands": commands, "poses": poses}))
 """
+)
 
 
 def test_an_intrusion_slows_and_stops_the_arm_with_no_violation_and_the_mission_verifies(tmp_path):
     import subprocess
 
-    proc = subprocess.run([*TESSERA, "demo", *SMALL, "--fault", "intrude:h1:1,1@3s", "--out", str(tmp_path),
-                           "--zenoh-listen", free_endpoint()], capture_output=True, text=True, env=ENV, cwd=ROOT,
-                          timeout=240)
+    proc = subprocess.run(
+        [*TESSERA, "demo", *SMALL, "--fault", "intrude:h1:1,1@3s", "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        cwd=ROOT,
+        timeout=240,
+    )
     out = json.loads(proc.stdout)
     assert proc.returncode == 0 and out["verified"], (out.get("message"), proc.stderr[-2000:])
     safety = out["safety"]
@@ -55,7 +63,12 @@ def test_an_intrusion_slows_and_stops_the_arm_with_no_violation_and_the_mission_
 def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(tmp_path):
     code, stdout, stderr, seen, seen_err = run_beside(
         [*TESSERA, "demo", *SMALL, "--fault", "kill:safety@2s", "--out", str(tmp_path), "--zenoh-listen", (ep := free_endpoint())],
-        WATCH, ep, "30", timeout=240, script_timeout=90)
+        WATCH,
+        ep,
+        "30",
+        timeout=240,
+        script_timeout=90,
+    )
     out = json.loads(stdout)
     assert code == 2 and not out["verified"] and out["outcome"] == "failed", (out.get("message"), stderr[-2000:])
     assert "safety monitor" in out["message"] and "r1 stopped by itself" in out["message"], out["message"]

@@ -28,8 +28,7 @@ SILENCE_S = 0.2  # wall s without a command after which the arm stops by itself
 
 
 class SafetyGovernor:
-    def __init__(self, bus: Bus, arm_id: str, *, enabled: bool = True, silence_s: float = SILENCE_S,
-                 clock: Callable[[], float] = time.monotonic):
+    def __init__(self, bus: Bus, arm_id: str, *, enabled: bool = True, silence_s: float = SILENCE_S, clock: Callable[[], float] = time.monotonic):
         self.bus, self.arm_id, self.enabled = bus, arm_id, enabled
         self.silence_s, self.clock = silence_s, clock
         self.drops = DropLog(log)
@@ -42,8 +41,7 @@ class SafetyGovernor:
         if self.enabled:
             self._handle = self.bus.subscribe(Keys.safety_command(self.arm_id), self._on_command)
         else:
-            log.warning("arm %s runs WITHOUT a safety monitor (--no-safety): nothing slows or stops it near people",
-                        self.arm_id)
+            log.warning("arm %s runs WITHOUT a safety monitor (--no-safety): nothing slows or stops it near people", self.arm_id)
 
     def close(self) -> None:
         if self._handle is not None:
@@ -71,8 +69,7 @@ class SafetyGovernor:
         if silent != self._silent:
             self._silent = silent
             if silent:
-                log.warning("arm %s: no command from the safety monitor for %.0f ms: stopping by itself",
-                            self.arm_id, self.silence_s * 1000)
+                log.warning("arm %s: no command from the safety monitor for %.0f ms: stopping by itself", self.arm_id, self.silence_s * 1000)
             else:
                 log.info("arm %s: the safety monitor is heard", self.arm_id)
         if silent:

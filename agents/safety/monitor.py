@@ -43,11 +43,11 @@ __all__ = ["DEFAULT_ENDPOINT", "HEARTBEAT_S", "SafetyMonitor", "arguments", "loa
 log = logging.getLogger("tessera.safety")
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
-HEARTBEAT_S = 0.05        # wall s: commands go out at least this often (20 Hz), poses or not
-FORGET_AFTER_S = 1.0      # wall s: a body whose agent's token is gone, silent this long, is forgotten
-MAX_STEP_S = 0.1          # wall s: the longest interval one evaluation accounts for (a stall is not time at a mode)
-MAX_TRANSITIONS = 500     # kept in the summary
-MAX_SAMPLES = 200_000     # latencies kept for the percentiles: all of them up to this, then a uniform sample
+HEARTBEAT_S = 0.05  # wall s: commands go out at least this often (20 Hz), poses or not
+FORGET_AFTER_S = 1.0  # wall s: a body whose agent's token is gone, silent this long, is forgotten
+MAX_STEP_S = 0.1  # wall s: the longest interval one evaluation accounts for (a stall is not time at a mode)
+MAX_TRANSITIONS = 500  # kept in the summary
+MAX_SAMPLES = 200_000  # latencies kept for the percentiles: all of them up to this, then a uniform sample
 
 
 @dataclass
@@ -58,7 +58,7 @@ class _Body:
 
 @dataclass
 class _Arm:
-    mode: str = "stop"             # until its first evaluation says otherwise
+    mode: str = "stop"  # until its first evaluation says otherwise
     mode_since: float = 0.0
     clear_since: float | None = None
     stop_sent_at: float | None = None
@@ -82,8 +82,8 @@ class _Measures:
     stopped_s: float = 0.0
     latencies_ms: list[float] = field(default_factory=list)
     ages_ms: list[float] = field(default_factory=list)
-    seen: int = 0            # latencies measured (kept or not)
-    over_budget: int = 0     # of them, longer than the monitor's budget
+    seen: int = 0  # latencies measured (kept or not)
+    over_budget: int = 0  # of them, longer than the monitor's budget
     transitions: list[SafetyTransition] = field(default_factory=list)
 
 
@@ -108,7 +108,7 @@ class SafetyMonitor:
         self.measures = _Measures()
         self._seq = 0
         self._arrivals: list[float] = []  # perf_counter of each pose not yet evaluated
-        self._ages: list[float] = []      # how old each of them was on arrival, wall ms
+        self._ages: list[float] = []  # how old each of them was on arrival, wall ms
         self._sampler = random.Random(0)
         self._lock = threading.Lock()
         self._wake = threading.Event()
@@ -171,8 +171,7 @@ class SafetyMonitor:
             self._last_eval = now
             arms = {a: b for a, b in bodies.items() if b.pose.kind == "manipulator"}
             people = {a: b for a, b in bodies.items() if b.pose.kind == "human"}
-            commands = [self._decide(arm_id, body, people, alive, now, wall, step_s)
-                        for arm_id, body in sorted(arms.items())]
+            commands = [self._decide(arm_id, body, people, alive, now, wall, step_s) for arm_id, body in sorted(arms.items())]
         for command in commands:
             self.bus.publish(Keys.safety_command(command.arm_id), encode(command))
         done = time.perf_counter()
@@ -201,21 +200,22 @@ class SafetyMonitor:
                 del bodies[agent], self.bodies[agent]
                 self.arms.pop(agent, None)
 
-    def _decide(self, arm_id: str, body: _Body, people: dict[str, _Body], alive: set[str], now: float,
-                wall: float, step_s: float) -> SafetyCommand:
+    def _decide(self, arm_id: str, body: _Body, people: dict[str, _Body], alive: set[str], now: float, wall: float, step_s: float) -> SafetyCommand:
         p, pose = self.p, body.pose
         arm = self.arms.setdefault(arm_id, _Arm(mode_since=now))
         factor = max([pose.time_factor, *(b.pose.time_factor for b in people.values())])
-        stale = [a for a, b in ((arm_id, body), *people.items())
-                 if now - b.heard_at > p.pose_timeout_s and a in alive]
-        state = ArmState(speed_m_s=pose.speed_m_s, speed_scale=pose.speed_scale,
-                         max_speed_m_s=pose.max_speed_m_s or 0.0, stop_time_s=pose.stop_time_s or 0.0,
-                         stopping=pose.obeying in ("stop", "silent"))
+        stale = [a for a, b in ((arm_id, body), *people.items()) if now - b.heard_at > p.pose_timeout_s and a in alive]
+        state = ArmState(
+            speed_m_s=pose.speed_m_s,
+            speed_scale=pose.speed_scale,
+            max_speed_m_s=pose.max_speed_m_s or 0.0,
+            stop_time_s=pose.stop_time_s or 0.0,
+            stopping=pose.obeying in ("stop", "silent"),
+        )
         fresh = {a: b for a, b in people.items() if a not in stale}
         nearest = None
         for person, b in sorted(fresh.items()):
-            sep = separation(((h.name, h.center_m, h.radius_m) for h in b.pose.hands),
-                             ((c.name, c.a_m, c.b_m, c.radius_m) for c in pose.capsules))
+            sep = separation(((h.name, h.center_m, h.radius_m) for h in b.pose.hands), ((c.name, c.a_m, c.b_m, c.radius_m) for c in pose.capsules))
             if sep is not None and (nearest is None or sep.distance_m < nearest[1].distance_m):
                 nearest = (person, sep)
         reaction_s = reaction_time_s(p, factor)
@@ -233,22 +233,43 @@ class SafetyMonitor:
             decision = decide(p, state, distance, reaction_s, arm.mode, clear_for)
             arm.clear_since = (arm.clear_since if arm.clear_since is not None else now) if decision.may_rise else None
             mode, scale, protective = decision.mode, decision.speed_scale, decision.stop_m
-            reason = ("no person near" if distance is None else
-                      f"{person}'s {nearest[1].hand} {distance:.3f} m from {arm_id}'s {nearest[1].capsule}; "
-                      f"stop within {decision.stop_m:.3f} m, full speed beyond {decision.full_m:.3f} m")
+            reason = (
+                "no person near"
+                if distance is None
+                else f"{person}'s {nearest[1].hand} {distance:.3f} m from {arm_id}'s {nearest[1].capsule}; "
+                f"stop within {decision.stop_m:.3f} m, full speed beyond {decision.full_m:.3f} m"
+            )
         self._account(arm_id, arm, mode, now, wall, step_s * max(factor, 0.0), distance, protective, person, reason)
         if distance is not None and factor > 0 and pose.max_speed_m_s:
             self._judge(arm_id, arm, pose, state, distance, person, factor, now)
         self._seq += 1
-        arm.last = SafetyCommand(arm_id=arm_id, mode=mode, speed_scale=scale, seq=self._seq,
-                                 monitor=self.bus.session_id, wall_time_s=wall,
-                                 separation_m=None if distance is None else round(distance, 4),
-                                 protective_distance_m=None if protective is None else round(protective, 4),
-                                 person=person, reason=reason)
+        arm.last = SafetyCommand(
+            arm_id=arm_id,
+            mode=mode,
+            speed_scale=scale,
+            seq=self._seq,
+            monitor=self.bus.session_id,
+            wall_time_s=wall,
+            separation_m=None if distance is None else round(distance, 4),
+            protective_distance_m=None if protective is None else round(protective, 4),
+            person=person,
+            reason=reason,
+        )
         return arm.last
 
-    def _account(self, arm_id: str, arm: _Arm, mode: str, now: float, wall: float, own_s: float,
-                 distance: float | None, protective: float | None, person: str | None, reason: str) -> None:
+    def _account(
+        self,
+        arm_id: str,
+        arm: _Arm,
+        mode: str,
+        now: float,
+        wall: float,
+        own_s: float,
+        distance: float | None,
+        protective: float | None,
+        person: str | None,
+        reason: str,
+    ) -> None:
         m = self.measures
         if arm.mode == "reduced":
             m.reduced_s += own_s
@@ -265,14 +286,22 @@ class SafetyMonitor:
         if arm.last is not None or mode != "stop":
             log.info("%s: %s -> %s (%s)", arm_id, arm.mode, mode, reason)
             if len(m.transitions) < MAX_TRANSITIONS:
-                m.transitions.append(SafetyTransition(
-                    arm_id=arm_id, mode=mode, wall_time_s=round(wall, 4), person=person, reason=reason,
-                    separation_m=None if distance is None else round(distance, 4),
-                    protective_distance_m=None if protective is None else round(protective, 4)))
+                m.transitions.append(
+                    SafetyTransition(
+                        arm_id=arm_id,
+                        mode=mode,
+                        wall_time_s=round(wall, 4),
+                        person=person,
+                        reason=reason,
+                        separation_m=None if distance is None else round(distance, 4),
+                        protective_distance_m=None if protective is None else round(protective, 4),
+                    )
+                )
         arm.mode, arm.mode_since, arm.clear_since = mode, now, None  # the next step up waits its own dwell
 
-    def _judge(self, arm_id: str, arm: _Arm, pose: SafetyPose, state: ArmState, distance: float, person: str | None,
-               factor: float, now: float) -> None:
+    def _judge(
+        self, arm_id: str, arm: _Arm, pose: SafetyPose, state: ArmState, distance: float, person: str | None, factor: float, now: float
+    ) -> None:
         """Once per pose of the arm: did it move faster than the separation allowed?"""
         if pose.seq == arm.judged_seq:
             return
@@ -288,8 +317,14 @@ class SafetyMonitor:
         m = self.measures
         if state.speed_m_s > self.p.moving_tolerance_m_s and distance < needed:
             m.violations_s += interval_s * factor
-            log.warning("VIOLATION: %s moving at %.3f m/s with %s %.3f m away, below the %.3f m its speed needs",
-                        arm_id, state.speed_m_s, person, distance, needed)
+            log.warning(
+                "VIOLATION: %s moving at %.3f m/s with %s %.3f m away, below the %.3f m its speed needs",
+                arm_id,
+                state.speed_m_s,
+                person,
+                distance,
+                needed,
+            )
         if m.min_separation_m is None or distance < m.min_separation_m:
             m.min_separation_m, m.protective_distance_m = distance, needed
             m.min_arm, m.min_person, m.min_arm_speed_m_s = arm_id, person, state.speed_m_s
@@ -304,16 +339,24 @@ class SafetyMonitor:
             arms = sorted(self.arms)
             transitions = list(m.transitions)
         return SafetySummary(
-            monitor=self.bus.session_id, since_wall_s=round(m.since_wall_s, 3), arms=arms, people=people,
+            monitor=self.bus.session_id,
+            since_wall_s=round(m.since_wall_s, 3),
+            arms=arms,
+            people=people,
             evaluations=m.evaluations,
             min_separation_m=None if m.min_separation_m is None else round(m.min_separation_m, 4),
             protective_distance_m=None if m.protective_distance_m is None else round(m.protective_distance_m, 4),
-            min_separation_arm=m.min_arm, min_separation_person=m.min_person,
+            min_separation_arm=m.min_arm,
+            min_separation_person=m.min_person,
             min_separation_arm_speed_m_s=None if m.min_arm_speed_m_s is None else round(m.min_arm_speed_m_s, 4),
-            violations_s=round(m.violations_s, 4), stops=m.stops, reduced_speed_s=round(m.reduced_s, 3),
+            violations_s=round(m.violations_s, 4),
+            stops=m.stops,
+            reduced_speed_s=round(m.reduced_s, 3),
             stopped_s=round(m.stopped_s, 3),
-            monitor_p50_ms=_percentile(latencies, 0.5), monitor_p99_ms=_percentile(latencies, 0.99),
-            monitor_over_budget=m.over_budget, monitor_budget_ms=self.p.monitor_budget_s * 1000.0,
+            monitor_p50_ms=_percentile(latencies, 0.5),
+            monitor_p99_ms=_percentile(latencies, 0.99),
+            monitor_over_budget=m.over_budget,
+            monitor_budget_ms=self.p.monitor_budget_s * 1000.0,
             pose_age_p99_ms=_percentile(ages, 0.99),
             transitions=transitions,
         )
@@ -331,8 +374,14 @@ def load_parameters(path: str | Path | None) -> SsmParameters:
         raise AgentsError(f"{path} holds no safety parameters: {str(exc).splitlines()[0]}") from None
 
 
-def main(*, connect: str = DEFAULT_ENDPOINT, parameters: str | None = None, zenoh_user: str | None = None,
-         password_file: str | None = None, stop: threading.Event | None = None) -> int:
+def main(
+    *,
+    connect: str = DEFAULT_ENDPOINT,
+    parameters: str | None = None,
+    zenoh_user: str | None = None,
+    password_file: str | None = None,
+    stop: threading.Event | None = None,
+) -> int:
     """Run the monitor until stopped. With `zenoh_user` (normally `safety`), the session presents it
     with the password from `password_file` or $TESSERA_ZENOH_PASSWORD."""
     stop = stop_on_signals(stop)
@@ -345,8 +394,7 @@ def main(*, connect: str = DEFAULT_ENDPOINT, parameters: str | None = None, zeno
             monitor = SafetyMonitor(bus, settings)
             monitor.start()
             watch_planner(bus, stop)  # gone with the planner, as its workers are
-            log.info("safety monitor: poses on %s, commands on %s every %g ms at least", Keys.POSES_ALL,
-                     Keys.SAFETY_COMMANDS_ALL, HEARTBEAT_S * 1000)
+            log.info("safety monitor: poses on %s, commands on %s every %g ms at least", Keys.POSES_ALL, Keys.SAFETY_COMMANDS_ALL, HEARTBEAT_S * 1000)
             try:
                 monitor.run(stop)
             finally:
@@ -372,5 +420,4 @@ def run_main(argv: list[str] | None = None) -> int:
     """`python -m agents.safety ARGS` (what demo and serve spawn)."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     a = arguments(argv)
-    return main(connect=a.zenoh_connect, parameters=a.parameters, zenoh_user=a.zenoh_user,
-                password_file=a.zenoh_password_file)
+    return main(connect=a.zenoh_connect, parameters=a.parameters, zenoh_user=a.zenoh_user, password_file=a.zenoh_password_file)

@@ -22,8 +22,8 @@ from ..protocol import BodyCapsule, BodySphere, Keys, SafetyPose, encode
 __all__ = ["POSE_PERIOD_S", "ArmLimits", "PoseStream"]
 
 POSE_PERIOD_S = 0.010  # 100 Hz: the monitor's reaction time counts one period (ssm.SsmParameters.pose_period_s)
-IDLE_S = 0.1           # wall s without a sample: the body is at rest
-DIGITS = 4             # 0.1 mm: positions are rounded so a pose stays small
+IDLE_S = 0.1  # wall s without a sample: the body is at rest
+DIGITS = 4  # 0.1 mm: positions are rounded so a pose stays small
 
 Point = tuple[float, float, float]
 
@@ -42,9 +42,18 @@ def _r(p: Sequence[float]) -> Point:
 
 
 class PoseStream:
-    def __init__(self, bus: Bus, agent_id: str, kind: str, *, time_factor: float, period_s: float = POSE_PERIOD_S,
-                 limits: ArmLimits | None = None, governor_state: Callable[[], tuple[float, str, int | None]] | None = None,
-                 scale: Callable[[], float] | None = None):
+    def __init__(
+        self,
+        bus: Bus,
+        agent_id: str,
+        kind: str,
+        *,
+        time_factor: float,
+        period_s: float = POSE_PERIOD_S,
+        limits: ArmLimits | None = None,
+        governor_state: Callable[[], tuple[float, str, int | None]] | None = None,
+        scale: Callable[[], float] | None = None,
+    ):
         self.bus, self.agent_id, self.kind = bus, agent_id, kind
         self.time_factor, self.period_s = time_factor, period_s
         self.limits, self.governor_state, self.scale = limits, governor_state, scale
@@ -70,11 +79,9 @@ class PoseStream:
                 if dt <= 1e-9:
                     speed = self._latest[4]
                 else:
-                    speed = max((math.dist(p, self._points[k]) / dt for k, p in points.items() if k in self._points),
-                                default=0.0)
+                    speed = max((math.dist(p, self._points[k]) / dt for k, p in points.items() if k in self._points), default=0.0)
             self._points = points
-            self._latest = (sim_time_s, list(capsules), list(hands), None if tool is None else _r(tool), speed,
-                            time.monotonic())
+            self._latest = (sim_time_s, list(capsules), list(hands), None if tool is None else _r(tool), speed, time.monotonic())
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._run, daemon=True, name=f"{self.agent_id}-pose")
@@ -103,10 +110,18 @@ class PoseStream:
         if self.scale is not None:
             extra["speed_scale"] = round(min(1.0, max(0.0, self.scale())), 4)
         return SafetyPose(
-            agent_id=self.agent_id, kind=self.kind, seq=self._seq, wall_time_s=round(time.time(), 4),
-            sim_time_s=round(sim_time_s, 4), time_factor=self.time_factor, tool_m=tool, speed_m_s=round(speed, 4),
+            agent_id=self.agent_id,
+            kind=self.kind,
+            seq=self._seq,
+            wall_time_s=round(time.time(), 4),
+            sim_time_s=round(sim_time_s, 4),
+            time_factor=self.time_factor,
+            tool_m=tool,
+            speed_m_s=round(speed, 4),
             capsules=[BodyCapsule(name=n, a_m=_r(a), b_m=_r(b), radius_m=r) for n, a, b, r in capsules],
-            hands=[BodySphere(name=n, center_m=_r(c), radius_m=r) for n, c, r in hands], **extra)
+            hands=[BodySphere(name=n, center_m=_r(c), radius_m=r) for n, c, r in hands],
+            **extra,
+        )
 
     def _run(self) -> None:
         next_at = time.monotonic()

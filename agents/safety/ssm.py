@@ -63,29 +63,40 @@ class SsmParameters(BaseModel):
     human_speed_far_m_s: float = Field(1.6, gt=0, description="v_h beyond it")
     human_speed_switch_m: float = Field(0.5, gt=0, description="ISO 13855's 500 mm")
     # C, Z_d, Z_r.
-    intrusion_distance_m: float = Field(0.048, ge=0, description=(
-        "C: ISO 13855's 8 (d - 14) mm for a detection capability d of 20 mm: a finger past the tracked hand"))
+    intrusion_distance_m: float = Field(
+        0.048, ge=0, description=("C: ISO 13855's 8 (d - 14) mm for a detection capability d of 20 mm: a finger past the tracked hand")
+    )
     person_uncertainty_m: float = Field(0.02, ge=0, description="Z_d: error of a person's tracked hand")
     arm_uncertainty_m: float = Field(0.01, ge=0, description="Z_r: the arm's tracking error and capsule fit")
     # T_r, in its parts: wall-clock ones, then the arm's own tick.
     pose_period_s: float = Field(0.010, gt=0, description="wall s between two poses of an agent (100 Hz)")
-    transport_s: float = Field(0.002, ge=0, description=(
-        "wall s for one message through the router, each way (STACK-NOTES: p99 0.55 ms for a round trip; "
-        "the monitor reports the poses' age)"))
-    monitor_budget_s: float = Field(0.010, ge=0, description=(
-        "wall s the monitor may take, a pose in to the commands out (it reports its p99 and every overrun)"))
+    transport_s: float = Field(
+        0.002,
+        ge=0,
+        description=(
+            "wall s for one message through the router, each way (STACK-NOTES: p99 0.55 ms for a round trip; the monitor reports the poses' age)"
+        ),
+    )
+    monitor_budget_s: float = Field(
+        0.010, ge=0, description=("wall s the monitor may take, a pose in to the commands out (it reports its p99 and every overrun)")
+    )
     arm_tick_s: float = Field(0.010, ge=0, description="the arm's control period, its own s: when it next reads the command")
     # The modes.
-    reduced_speed_scale: float = Field(0.3, gt=0, lt=1, description=(
-        "the most of its full speed an arm runs at reduced speed: 0.24 m/s at the grip point of a 0.8 m/s arm, "
-        "under ISO 10218's 250 mm/s"))
+    reduced_speed_scale: float = Field(
+        0.3,
+        gt=0,
+        lt=1,
+        description=(
+            "the most of its full speed an arm runs at reduced speed: 0.24 m/s at the grip point of a 0.8 m/s arm, under ISO 10218's 250 mm/s"
+        ),
+    )
     min_speed_scale: float = Field(0.05, gt=0, description="a share of full speed below which the arm is stopped")
     scale_step: float = Field(0.05, gt=0, description="reduced shares are commanded in steps of this")
     resume_speed_scale: float = Field(0.1, gt=0, description="a stop is lifted when at least this share fits")
-    warning_margin_m: float = Field(0.15, ge=0, description=(
-        "reduce once a hand is within this of the full-speed distance: the arm slows before it must stop"))
-    creep_margin_m: float = Field(0.05, ge=0, description=(
-        "at reduced speed, the share commanded leaves this much of the separation to spare"))
+    warning_margin_m: float = Field(
+        0.15, ge=0, description=("reduce once a hand is within this of the full-speed distance: the arm slows before it must stop")
+    )
+    creep_margin_m: float = Field(0.05, ge=0, description=("at reduced speed, the share commanded leaves this much of the separation to spare"))
     resume_hysteresis_m: float = Field(0.05, ge=0, description="a mode is lifted only this far beyond where it was set")
     resume_dwell_s: float = Field(0.3, ge=0, description="wall s the way must stay clear before a mode is lifted")
     # The judge, and the poses.
@@ -116,8 +127,15 @@ def protective_distance(p: SsmParameters, arm_speed_m_s: float, reaction_s: floa
     v_r, t_r, t_s = max(0.0, arm_speed_m_s), max(0.0, reaction_s), max(0.0, stop_s)
 
     def with_speed(v_h: float) -> Protective:
-        return Protective(s_h=v_h * (t_r + t_s), s_r=v_r * t_r, s_s=v_r * t_s / 2, c=p.intrusion_distance_m,
-                          z_d=p.person_uncertainty_m, z_r=p.arm_uncertainty_m, human_speed_m_s=v_h)
+        return Protective(
+            s_h=v_h * (t_r + t_s),
+            s_r=v_r * t_r,
+            s_s=v_r * t_s / 2,
+            c=p.intrusion_distance_m,
+            z_d=p.person_uncertainty_m,
+            z_r=p.arm_uncertainty_m,
+            human_speed_m_s=v_h,
+        )
 
     near = with_speed(p.human_speed_near_m_s)
     if near.total_m <= p.human_speed_switch_m:
@@ -126,8 +144,15 @@ def protective_distance(p: SsmParameters, arm_speed_m_s: float, reaction_s: floa
     if far.total_m >= p.human_speed_switch_m:
         return far
     # 1.6 m/s would give less than 500 mm: ISO 13855 keeps 500 mm (the person's share takes the rest).
-    return Protective(s_h=far.s_h + p.human_speed_switch_m - far.total_m, s_r=far.s_r, s_s=far.s_s, c=far.c,
-                      z_d=far.z_d, z_r=far.z_r, human_speed_m_s=p.human_speed_far_m_s)
+    return Protective(
+        s_h=far.s_h + p.human_speed_switch_m - far.total_m,
+        s_r=far.s_r,
+        s_s=far.s_s,
+        c=far.c,
+        z_d=far.z_d,
+        z_r=far.z_r,
+        human_speed_m_s=p.human_speed_far_m_s,
+    )
 
 
 def reaction_time_s(p: SsmParameters, time_factor: float) -> float:
@@ -145,6 +170,7 @@ def judge_reaction_s(p: SsmParameters, time_factor: float) -> float:
 
 
 # --- geometry ------------------------------------------------------------------------------------
+
 
 def segment_distance_m(point: Vec3, a: Vec3, b: Vec3) -> float:
     """The distance from `point` to the segment a-b."""
@@ -177,6 +203,7 @@ def separation(hands: Iterable[tuple[str, Vec3, float]], capsules: Iterable[tupl
 
 
 # --- the modes -----------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class ArmState:
@@ -240,13 +267,12 @@ class Decision:
 
     mode: str
     speed_scale: float
-    stop_m: float        # S_p for what the arm may be doing now: at or below it, a protective stop
-    full_m: float        # S_p at full speed plus the warning margin: beyond it, full speed
-    may_rise: bool       # the way is clear enough for the next mode up (once it stays so for the dwell)
+    stop_m: float  # S_p for what the arm may be doing now: at or below it, a protective stop
+    full_m: float  # S_p at full speed plus the warning margin: beyond it, full speed
+    may_rise: bool  # the way is clear enough for the next mode up (once it stays so for the dwell)
 
 
-def decide(p: SsmParameters, arm: ArmState, separation_m: float | None, reaction_s: float, current: str,
-           clear_for_s: float) -> Decision:
+def decide(p: SsmParameters, arm: ArmState, separation_m: float | None, reaction_s: float, current: str, clear_for_s: float) -> Decision:
     """The mode and speed share to command.
 
     - A protective stop at or below `stop_m`: S_p for the most the arm can be moving at now (its
@@ -281,8 +307,7 @@ def decide(p: SsmParameters, arm: ArmState, separation_m: float | None, reaction
         wanted = "reduced" if share >= p.min_speed_scale else "stop"
         share = share if wanted == "reduced" else 0.0
     if current == "stop":
-        may_rise = separation_m is None or (
-            separation_m > stop_m and reduced_share(p.creep_margin_m + p.resume_hysteresis_m) >= p.resume_speed_scale)
+        may_rise = separation_m is None or (separation_m > stop_m and reduced_share(p.creep_margin_m + p.resume_hysteresis_m) >= p.resume_speed_scale)
     elif current == "reduced":
         may_rise = separation_m is None or separation_m > full_m + p.resume_hysteresis_m
     else:
@@ -300,6 +325,7 @@ def decide(p: SsmParameters, arm: ArmState, separation_m: float | None, reaction
 
 
 # --- the judge -----------------------------------------------------------------------------------
+
 
 def required_now(p: SsmParameters, arm: ArmState, reaction_left_s: float) -> Protective:
     """The separation the arm needs at this moment, for the speed it was measured at: the person's

@@ -14,5 +14,4 @@ __all__ = ["run"]
 
 def run(args: argparse.Namespace, console: Console) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    return safety_main(connect=args.zenoh_connect, parameters=args.parameters, zenoh_user=args.zenoh_user,
-                       password_file=args.zenoh_password_file)
+    return safety_main(connect=args.zenoh_connect, parameters=args.parameters, zenoh_user=args.zenoh_user, password_file=args.zenoh_password_file)

@@ -27,25 +27,24 @@ __all__ = ["GRACE_S", "SafetyWatch"]
 
 log = logging.getLogger("tessera.dispatcher")
 
-GRACE_S = 10.0   # how long a mission waits for the monitor while an arm with work is stopped for want of it
-SAID_S = 0.5     # a silence this long is said in the log once (the arms stopped at 0.2 s)
+GRACE_S = 10.0  # how long a mission waits for the monitor while an arm with work is stopped for want of it
+SAID_S = 0.5  # a silence this long is said in the log once (the arms stopped at 0.2 s)
 
 
 class SafetyWatch:
     def __init__(self, bus: Bus, *, grace_s: float = GRACE_S, clock: Callable[[], float] = time.monotonic):
         self.bus, self.grace_s, self.clock = bus, grace_s, clock
         self.drops = DropLog(log)
-        self.heard_at: float | None = None          # the monitor's last command
-        self.modes: dict[str, str] = {}             # arm -> its last commanded mode
-        self.stops: dict[str, int] = {}             # arm -> protective stops heard begin
-        self._silent_since: dict[str, float] = {}   # arm -> since when its poses say it hears no monitor
+        self.heard_at: float | None = None  # the monitor's last command
+        self.modes: dict[str, str] = {}  # arm -> its last commanded mode
+        self.stops: dict[str, int] = {}  # arm -> protective stops heard begin
+        self._silent_since: dict[str, float] = {}  # arm -> since when its poses say it hears no monitor
         self._said: set[str] = set()
         self._lock = threading.Lock()
         self._handles: list = []
 
     def start(self) -> None:
-        self._handles = [self.bus.subscribe(Keys.SAFETY_COMMANDS_ALL, self._on_command),
-                         self.bus.subscribe(Keys.POSES_ALL, self._on_pose)]
+        self._handles = [self.bus.subscribe(Keys.SAFETY_COMMANDS_ALL, self._on_command), self.bus.subscribe(Keys.POSES_ALL, self._on_pose)]
 
     def close(self) -> None:
         for handle in self._handles:
@@ -85,11 +84,12 @@ class SafetyWatch:
         for arm, for_s in sorted(silent.items()):
             if for_s >= SAID_S and arm not in self._said:
                 self._said.add(arm)
-                log.warning("arm %s hears no safety monitor and stopped by itself; the mission waits up to %.0f s for it",
-                            arm, self.grace_s)
+                log.warning("arm %s hears no safety monitor and stopped by itself; the mission waits up to %.0f s for it", arm, self.grace_s)
         late = sorted(arm for arm, for_s in silent.items() if for_s >= self.grace_s)
         if not late:
             return None
         last = "was never heard" if heard_at is None else f"was last heard {now - heard_at:.1f} s ago"
-        return (f"the safety monitor {last}: {', '.join(late)} stopped by itself 200 ms after its last command, "
-                f"and the mission waited {self.grace_s:.0f} s for it (is `tessera safety` running on this bus?)")
+        return (
+            f"the safety monitor {last}: {', '.join(late)} stopped by itself 200 ms after its last command, "
+            f"and the mission waited {self.grace_s:.0f} s for it (is `tessera safety` running on this bus?)"
+        )
