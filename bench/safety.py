@@ -157,6 +157,8 @@ def bench_safety(folder: Path, *, runs: int = 50, baseline_runs: int = 5, seed: 
             args.append("--no-safety")
         row = _row(kind, seed + i, fault, _demo(args, work / f"{kind.replace(' ', '-')}-{i}", lock))
         rows.append(row)
+        with open(folder / "safety-rows.jsonl", "a") as log:  # kept as it goes: a long benchmark may be cut short
+            log.write(json.dumps(row) + "\n")
         print(json.dumps(row), flush=True)
     return summarise(rows, cells)
 

@@ -92,12 +92,12 @@ class SsmParameters(BaseModel):
     )
     min_speed_scale: float = Field(0.05, gt=0, description="a share of full speed below which the arm is stopped")
     scale_step: float = Field(0.05, gt=0, description="reduced shares are commanded in steps of this")
-    resume_speed_scale: float = Field(0.1, gt=0, description="a stop is lifted when at least this share fits")
+    resume_speed_scale: float = Field(0.05, gt=0, description="a stop is lifted when at least this share fits")
     warning_margin_m: float = Field(
         0.15, ge=0, description=("reduce once a hand is within this of the full-speed distance: the arm slows before it must stop")
     )
-    creep_margin_m: float = Field(0.05, ge=0, description=("at reduced speed, the share commanded leaves this much of the separation to spare"))
-    resume_hysteresis_m: float = Field(0.05, ge=0, description="a mode is lifted only this far beyond where it was set")
+    creep_margin_m: float = Field(0.02, ge=0, description="at reduced speed, the share commanded leaves this much of the separation to spare")
+    resume_hysteresis_m: float = Field(0.03, ge=0, description="a mode is lifted only this far beyond where it was set")
     resume_dwell_s: float = Field(0.3, ge=0, description="wall s the way must stay clear before a mode is lifted")
     # The judge, and the poses.
     moving_tolerance_m_s: float = Field(0.01, ge=0, description="an arm slower than this is at rest")
