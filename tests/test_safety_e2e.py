@@ -11,8 +11,9 @@ import json
 from e2e import ENV, ROOT, TESSERA, free_endpoint, run_beside
 from raw_zenoh import OPEN_SESSION
 
-# A small table keeps the run short: a 5x5 L of 7 cells, the arm's in column 1.
-SMALL = ["--grid", "5x5", "--blocks", "8", "--time-limit", "2", "--speed", "2", "--json"]
+PACED = ["--time-limit", "2", "--speed", "2", "--json"]
+# A small table keeps the run that fails short: a 5x5 L of 7 cells, the arm's in column 1.
+SMALL = ["--grid", "5x5", "--blocks", "8", *PACED]
 
 WATCH = (
     OPEN_SESSION
@@ -38,7 +39,7 @@ def test_an_intrusion_slows_and_stops_the_arm_with_no_violation_and_the_mission_
     import subprocess
 
     proc = subprocess.run(
-        [*TESSERA, "demo", *SMALL, "--fault", "intrude:h1:1,1@3s", "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
+        [*TESSERA, "demo", *PACED, "--fault", "intrude:h1:1,1@3s", "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
         capture_output=True,
         text=True,
         env=ENV,
@@ -65,7 +66,7 @@ def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(t
         [*TESSERA, "demo", *SMALL, "--fault", "kill:safety@2s", "--out", str(tmp_path), "--zenoh-listen", (ep := free_endpoint())],
         WATCH,
         ep,
-        "30",
+        "15",
         timeout=240,
         script_timeout=90,
     )
@@ -81,3 +82,4 @@ def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(t
     still = next(t for t, _, speed, scale in after if scale == 0.0 and speed < 0.01)
     # From full speed to rest in 0.2 s of the arm's time: 0.1 s at speed 2.
     assert still - last_command <= 0.2 + 0.1 + 0.05, still - last_command
+    print(f"last command to 'silent': {(silent - last_command) * 1000:.0f} ms, to rest: {(still - last_command) * 1000:.0f} ms")
