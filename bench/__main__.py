@@ -1,4 +1,5 @@
-"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|trace_monitor|safety|all] [--save]`:
+"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|trace_monitor|
+missions_in_a_row|safety|all] [--save]`:
 run the benchmarks and write their figures: to bench/results/ (tracked, what the README quotes) only
 with --save, else to eval-results/bench/; the last line says where.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
@@ -26,7 +27,7 @@ from bench.results_dir import add_save_flag, results_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup", "people", "trace_monitor",
-         "safety")
+         "missions_in_a_row", "safety")
 
 console = Console()
 
@@ -113,6 +114,10 @@ def _run(which: set[str], args: argparse.Namespace, results: dict, folder: Path)
         from bench.trace_monitor import bench_trace_monitor
 
         results["trace_monitor"] = bench_trace_monitor(folder)
+    if "missions_in_a_row" in which:
+        from bench.missions_in_a_row import bench_missions_in_a_row
+
+        results["missions_in_a_row"] = bench_missions_in_a_row(folder)
     if "safety" in which:
         from bench.safety import bench_safety
 
@@ -152,7 +157,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--latency-runs", type=int, default=10, help="adapt: in-process runs per world (default 10)")
     parser.add_argument("--seeds", type=int, default=5, help="people: seeds, each a sequence of missions (default 5)")
     add_save_flag(parser)
-    parser.add_argument("--startup-runs", type=int, default=7, help="startup: fresh processes per figure (default 7)")
+    parser.add_argument("--startup-runs", type=int, default=11, help="startup: fresh processes per figure (default 11)")
     parser.add_argument("--limit-runs", type=int, default=3,
                         help="startup: fresh processes per time-limit row (default 3)")
     args = parser.parse_args(argv)

@@ -6,12 +6,14 @@ file, never a traceback; a full disk answers 507 in words and loses nothing stor
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
 import sqlite3
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -20,7 +22,7 @@ import pytest
 from conftest import ROOT
 
 from planner_service.domain.status import MissionStatus
-from planner_service.service.store import Store, StoreError, StoreLocked, lock_path
+from planner_service.service.store import SQLiteStore, StoreError, StoreLocked, lock_path
 
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "TESSERA_TIME_LIMIT_S": "2", "TESSERA_OFFLOAD_WORKERS": "1"}
 TESSERA = [sys.executable, "-m", "planner_service.cli"]
@@ -91,7 +93,7 @@ def in_namespace(mounts: str, command: list[str]) -> list[str]:
 
 
 def a_used_database(path: Path) -> None:
-    store = Store(path)
+    store = SQLiteStore(path)
     for i in range(40):  # a few pages of rows
         store.add_mission(f"m-{i:08d}", None, "Build the letter L " + "x" * 400, MissionStatus.DONE, {"n": i}, None)
     store.close()
@@ -116,8 +118,8 @@ def test_a_damaged_database_is_refused_at_start_in_one_line_naming_the_file(tmp_
     line = refused(serve_args(damaged))
     assert line.startswith("cannot serve: ") and str(damaged) in line, line
     with pytest.raises(StoreError, match=str(damaged)):
-        Store(damaged)
-    Store(good).close()  # the original is fine
+        SQLiteStore(damaged)
+    SQLiteStore(good).close()  # the original is fine
 
 
 # --- a path that cannot be opened ----------------------------------------------------------------------
@@ -138,7 +140,7 @@ def test_a_database_on_a_read_only_mount_is_refused_in_one_line_naming_the_path(
     binds = f"mount --bind {data} {mount} && mount -o remount,bind,ro {mount}"
     line = refused(in_namespace(binds, serve_args(mount / "tessera.db")))
     assert line.startswith("cannot serve: ") and str(mount / "tessera.db") in line and "Read-only" in line, line
-    assert Store(data / "tessera.db").missions()[0].id == "m-00000000", "nothing was lost"
+    assert SQLiteStore(data / "tessera.db").missions()[0].id == "m-00000000", "nothing was lost"
 
 
 def test_a_database_path_that_is_a_folder_is_refused_in_one_line(tmp_path):
@@ -203,12 +205,12 @@ def test_a_second_service_on_the_same_database_refuses_in_one_line_and_a_killed_
         line = refused(serve_args(db))
         assert line.startswith("cannot serve: ") and str(db) in line and f"pid {first.pid}" in line, line
         with pytest.raises(StoreLocked):
-            Store(db, exclusive=True)
-        Store(db).close()  # a reader (tessera plan --db) is not locked out
+            SQLiteStore(db, exclusive=True)
+        SQLiteStore(db).close()  # a reader (tessera plan --db) is not locked out
         first.send_signal(signal.SIGKILL)  # a crash: the kernel lets go of the lock
         first.wait(timeout=10)
         assert lock_path(db).exists()
-        Store(db, exclusive=True).close()
+        SQLiteStore(db, exclusive=True).close()
     finally:
         stop(first)
     second_args = serve_args(db)
@@ -217,6 +219,33 @@ def test_a_second_service_on_the_same_database_refuses_in_one_line_and_a_killed_
         wait_up(f"http://127.0.0.1:{second_args[second_args.index('--port') + 1]}", second)
     finally:
         stop(second)
+
+
+def follow_to_the_end(base: str, mission: str) -> dict:
+    """The mission's SSE stream, read in a thread: its last event, `status`, lands in the dict (with
+    the thread under "thread", to join). It returns once the stream is open and has sent the log so
+    far, so that it hears what happens next (a failure that cannot be stored is only told)."""
+    ended: dict = {}
+    opened = threading.Event()
+
+    def read() -> None:
+        try:
+            with httpx.stream("GET", f"{base}/v1/missions/{mission}/events", timeout=120) as stream:
+                event = None
+                for line in stream.iter_lines():
+                    opened.set()
+                    if line.startswith("event:"):
+                        event = line[6:].strip()
+                    elif line.startswith("data:") and event == "status":
+                        ended.update(json.loads(line[5:]))
+                        return
+        finally:
+            opened.set()
+
+    ended["thread"] = threading.Thread(target=read, daemon=True)
+    ended["thread"].start()
+    assert opened.wait(30), "the mission's stream never opened"
+    return ended
 
 
 @needs_namespace
@@ -251,11 +280,15 @@ def test_a_full_disk_in_a_mission_thread_fails_the_mission_in_words_and_keeps_th
         while httpx.get(f"{base}/v1/missions/{mission}", timeout=10).json()["progress"]["done"] < 1:
             assert time.monotonic() < deadline + 60, "the mission never got going"
             time.sleep(0.3)
+        ended = follow_to_the_end(base, mission)  # opened before the disk fills
         subprocess.run(["nsenter", "-t", str(proc.pid), "-m", "sh", "-c", f"dd if=/dev/zero of={mount}/filler bs=64k"],
                        capture_output=True, check=False)
         r = httpx.post(f"{base}/v1/chat", json={"message": "Build the letter T"}, timeout=60)
         assert r.status_code == 507 and "disk is full" in r.json()["error"]["message"], r.text
-        time.sleep(8)  # the mission's next events find the disk full
+        # The mission's next events find the disk full: it stops, and its stream says so in words,
+        # though the failure itself cannot be stored yet.
+        ended["thread"].join(timeout=60)
+        assert ended.get("status") == MissionStatus.FAILED and "disk is full" in ended["message"], ended
         subprocess.run(["nsenter", "-t", str(proc.pid), "-m", "rm", f"{mount}/filler"], check=True)
         deadline = time.monotonic() + 30
         while (view := httpx.get(f"{base}/v1/missions/{mission}", timeout=10).json())["status"] != "failed":

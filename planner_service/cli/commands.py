@@ -23,6 +23,7 @@ COMMAND_HELP = {
     "serve": "run the HTTP service (console, chat, missions, agents)",
     "stop-workers": "stop the workers a `tessera serve --spawn-workers` started",
     "agents": "show or reset what a service database learned of an agent",
+    "db": "copy a service's store into a new one (SQLite to PostgreSQL)",
     "world": "reset a running service's table from the table's sensing",
     "router": "run a Zenoh router (for tests and small deployments)",
     "protocol": "the Zenoh protocol's JSON Schema",
@@ -36,4 +37,5 @@ PLAN_EXAMPLES = """examples:
   tessera plan "Build a T. Place the top bar before the stem." --time-limit 5 --workers 2 --seed 1
   tessera plan "Build an L" --world my_lab.yaml
   tessera plan "Build the letter T" --db var/tessera.db   # for the table as the service left it
+  tessera plan "Build an L using only red blocks" --accept 1   # refused: plan its first suggestion instead
 """

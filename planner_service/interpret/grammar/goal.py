@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, WHOLE_WORDS, C
+from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, WHOLE_WORDS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
@@ -155,9 +155,7 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         if noun.concept in WHICH and not found.question:
             found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
         return None, []
-    if noun.concept is C.WORD and j + 1 < len(words) and (words[j].is_mark and words[j].norm == ":"
-                                                          or words[j].norm == "is"):
-        j += 1  # "spell my name: ANA", "the word is HI"
+    j = _named_as(words, j, noun)  # "spell my name: ANA", "the word is HI", "The letter is H", "the digit will be 7"
     w = words[j]
     if prev is not None and (prev.norm in NAME_POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
         return None, []  # "her name starts with an E": someone's name, not a word to spell
@@ -189,6 +187,31 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
                                                                                      *_NOT_A_WORD)):
         found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
     return None, []
+
+
+_NAMED_AS = (("is",), ("'s",), ("will", "be"), ("should", "be"), ("must", "be"), ("shall", "be"), ("would", "be"),
+             ("is", "going", "to", "be"), ("=",))
+
+
+def _named_as(words: list[Word], j: int, noun: Word) -> int:
+    """Past the words that say what the noun is ("the letter is H", "The letter should be H", "the word: HI"): where
+    the glyph named then stands (j itself when none; a letter or a digit is named so only when one follows)."""
+    if j + 1 >= len(words):
+        return j
+    if words[j].is_mark and words[j].norm == ":" and noun.concept is C.WORD:
+        return j + 1
+    for said in _NAMED_AS:
+        k = j + len(said)
+        if tuple(w.norm for w in words[j:k]) != said:
+            continue
+        if k + 1 < len(words) and words[k].norm in ("a", "an"):
+            k += 1  # "The letter should be a K"
+        w = words[k] if k < len(words) else None
+        if w is not None and (noun.concept is C.WORD and w.norm not in ("a", "an") or w.is_letter
+                              or w.upper and len(w.norm) == 1 or w.said is not None or w.kind == "quote"
+                              or noun.concept is C.DIGIT and w.concept is C.NUMBER):
+            return k
+    return j
 
 
 def _words_listed(words: list[Word], j: int) -> list[Word]:
@@ -503,14 +526,60 @@ def find_goal(words: list[Word]) -> GoalFinding:
         for t, claim in chosen:
             if t == text:
                 last = max(x.pos for x in claim)
-                for x in [*claim, *_shape_after(words, last + 1)]:
+                for x in [*claim, *_shape_after(words, last + 1), *_label_before(words, claim)]:
                     x.used = True
         if len(text.replace(" ", "")) > MAX_TEXT:
             found.too_long = text
             return found
         found.text = text
         found.question = None
+        _repeated(words, found, next(claim for t, claim in chosen if t == text))
     return found
+
+
+_SIZE_AFTER = ("as", "the", "size", "bigger", "larger", "taller", "smaller", "scale", "scaled", "over")
+
+
+def _repeated(words: list[Word], found: GoalFinding, claim: list[Word]) -> None:
+    """'the letter L twice, side by side', 'an H three times in a row': the glyph said again and again after it is
+    named, the word of it that many times; with no 'side by side', one of it or several is asked, as 'two Ls' is
+    ('twice as big', 'twice the size' are its size, read by the size rule)."""
+    k = max(x.pos for x in claim) + 1
+    while k < len(words) and words[k].used and not words[k].is_mark:
+        k += 1
+    if k >= len(words) or words[k].used:
+        return
+    said = [words[k]]
+    if words[k].concept is C.TIMES and words[k].norm in ("twice", "thrice"):
+        n = int(words[k].value)
+    elif words[k].concept is C.NUMBER and isinstance(words[k].value, int) and 2 <= words[k].value <= MAX_TEXT \
+            and k + 1 < len(words) and words[k + 1].norm in ("times", "x"):
+        n, said = words[k].value, words[k:k + 2]
+    else:
+        return
+    after = words[k + len(said)] if k + len(said) < len(words) else None
+    if after is not None and not after.is_mark and (after.norm in _SIZE_AFTER or after.concept in (C.BIG, C.SMALL,
+                                                                                                   C.TALL, C.SCALE)):
+        return  # "twice as big", "three times the size"
+    glyph = found.text or ""
+    joined = [w for w in words if w.concept is C.JOINED and not w.used]
+    if joined and len(glyph) * n <= MAX_TEXT and " " not in glyph:
+        found.text = glyph * n
+        for x in [*said, *joined]:
+            x.used = True
+        return
+    shown = " ".join(x.text for x in said)
+    if len(glyph) == 1:
+        article = "an" if glyph in "AEFHILMNORSX8" else "a"
+        found.question = (f"'{glyph} {shown}': do you mean {n} {glyph}s side by side, as the word {glyph * n}, or one "
+                          f"{glyph}? Say 'Spell {glyph * n}' or 'Build {article} {glyph}'.")
+    else:
+        found.question = (f"'{glyph} {shown}': do you mean the word {glyph} {n} times, as '{' '.join([glyph] * n)}', or "
+                          f"once? Say 'Spell {' '.join([glyph] * n)}' or 'Spell {glyph}'.")
+    found.text = None
+    found.asked = said
+    for x in said:
+        x.used = True
 
 
 def _beside(words: list[Word], named: list[tuple[str, list[Word]]]) -> tuple[str, list[Word]] | None:
@@ -551,6 +620,18 @@ def _joined(found: GoalFinding, named: list[tuple[str, list[Word]]], joined: lis
         x.used = True
     found.text, found.question = text, None
     return found
+
+
+def _label_before(words: list[Word], claim: list[Word]) -> list[Word]:
+    """'Goal: H', '**Target:** the letter T', 'Glyph: 7': the label (lexicon GOAL_LABELS) and its colon before the
+    goal's words, as a form or a chat's markdown writes them."""
+    k = min(x.pos for x in claim)
+    while k > 0 and words[k - 1].used and not words[k - 1].is_mark:
+        k -= 1
+    if k > 1 and words[k - 1].is_mark and words[k - 1].norm == ":" and words[k - 2].norm in GOAL_LABELS \
+            and (k == 2 or words[k - 3].is_mark):
+        return words[k - 2:k]
+    return []
 
 
 def _make_it(words: list[Word], i: int) -> list[Word]:
