@@ -477,7 +477,7 @@ class Replan(_Message):
 
     type: Literal["replan"] = "replan"
     at_s: float = Field(description="mission clock when the deviation was handled")
-    reason: Literal["agent_lost", "task_failed", "late", "cell_changed", "block_moved", "feedback"]
+    reason: Literal["agent_lost", "task_failed", "late", "cell_changed", "block_moved", "feedback", "protective_stop"]
     decision: Literal["shift", "reallocate"]
     makespan_before_s: float
     makespan_after_s: float

@@ -61,6 +61,7 @@ class RepairReason(StrEnum):
     CELL_CHANGED = "cell_changed"  # a block appeared on or left a cell without a task saying so
     BLOCK_MOVED = "block_moved"    # a block a waiting task needs is no longer where it was
     FEEDBACK = "feedback"          # a person's follow-up while the mission runs
+    PROTECTIVE_STOP = "protective_stop"  # the safety monitor held an arm, or a person kept reaching for its cell
 
 
 class RepairDecision(StrEnum):

@@ -132,6 +132,30 @@ class Adaptation:
         return Change(withdraw=withdraw, repair=RepairRequest(
             RepairReason.AGENT_LOST, f"{agent} {how} with {len(pending)} task(s) not done"))
 
+    def protective_stop(self, arm: str, held_s: float, detail: str) -> Change:
+        """The safety monitor held `arm` for `held_s` plan seconds: a delay of the task it had under
+        way (protective_stops.py). The plan is shifted, as for a late task; an arm held with nothing
+        under way is late for its next task by itself (nothing starts before now)."""
+        under_way = [r for r in self.state.unfinished() if r.agent_id == arm and r.status == TaskStatus.STARTED]
+        for record in under_way:
+            record.held_s += held_s
+        changed = sum(1 for r in self.state.unfinished() if r.agent_id == arm)
+        return self._shift(RepairReason.PROTECTIVE_STOP, detail, changed) if changed else Change()
+
+    def contested(self, record: TaskRecord, person: str, detail: str) -> Change:
+        """`person` keeps reaching for `record`'s cell: the task is re-allocated to them, if they can do
+        it (the mission's problem gives them a way to) and it is not under way; else nothing."""
+        if record.status not in OPEN or record.agent_id == person or person in excluded_agents(record):
+            return Change()
+        if not any(o.agent_id == person for t in self.ctx.base.tasks if tuple(getattr(t, "cell", None) or ()) == tuple(record.cell or ())
+                   for o in t.options):
+            return Change()
+        record.excluded |= {a.id for a in self.ctx.team() if a.id != person}
+        withdraw = [(record.agent_id, record.wire_id)] if record.status in ACTIVE and record.agent_id else []
+        if record.status in ACTIVE:
+            self.state.move(record, TaskStatus.WAITING)
+        return Change(withdraw=withdraw, repair=RepairRequest(RepairReason.PROTECTIVE_STOP, f"{detail}: given to {person}"))
+
     def feedback(self, problem: cp.SchedulingProblem, text: str, answer: Future[Replan | str] | None = None) -> Change:
         """A follow-up while the mission runs: its rules and objective apply to what is left;
         `answer` is told what the repair changed."""

@@ -11,8 +11,9 @@ late task delays its successors, and when the delay matters the plan is shifted 
 The run never hangs: it ends at once when the remaining work cannot be done, and at a deadline
 otherwise. A router outage is not an agent lost: the run waits it out and catches up
 (link_watch.py, resume.py). A silent safety monitor stops the arms: the run waits for it, then
-fails saying why (safety_watch.py). What arrives that the run cannot use is logged and dropped; it never
-moves the mission. An unexpected exception withdraws every task sent, is logged with its
+fails saying why (safety_watch.py); a protective stop is a delay, and a cell a person keeps
+reaching for is re-allocated to them (protective_stops.py). What arrives that the run cannot use is
+logged and dropped; it never moves the mission. An unexpected exception withdraws every task sent, is logged with its
 traceback, and fails the mission with the reason.
 """
 
@@ -30,7 +31,7 @@ from typing import Protocol
 import cp_models as cp
 from agents.bus import Bus
 from agents.inbound import DropLog, receive
-from agents.protocol import AgentProgress, BlockPose, Keys, PlanUpdate, Replan, TaskEvent, TaskRef, encode
+from agents.protocol import AgentProgress, BlockPose, Keys, PlanUpdate, Replan, SafetyCommand, TaskEvent, TaskRef, encode
 from planner_service.domain.status import ExecutionOutcome, RepairReason, TaskStatus
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
@@ -56,6 +57,7 @@ from .link_watch import Link, LinkWatch
 from .live_table import LiveTable, Verification
 from .plan_state import PlanState
 from .pose_gate import Heard, PoseGate
+from .protective_stops import ProtectiveStops
 from .repairs import (
     MAX_RECOMPUTES,
     REPAIR_TIME_LIMIT_S,
@@ -151,6 +153,7 @@ class Dispatcher:
         claims: Claims | None = None,
         on_quarantine: Callable[[str, str], None] | None = None,
         safety: SafetyWatch | None = None,
+        on_safety: Callable[[SafetyCommand], None] | None = None,
     ):
         self.bus = bus
         # Which session holds each agent id: the service's, shared by its missions; else this run's own.
@@ -202,6 +205,9 @@ class Dispatcher:
         # What the arms say of the safety monitor they obey (this run starts and closes the watch).
         self.safety = safety
         self._arms = {a.id for a in self.world.agents if a.kind == "manipulator"}
+        # Each change of an arm's mode, as it is heard: a delay, or a cell contested (protective_stops.py).
+        self.on_safety = on_safety or (lambda command: None)
+        self.protective_stops = ProtectiveStops(self.world, self.adaptation, self.state.now_s)
         self.given: set[tuple[str, str]] = set()       # (agent, block) of every assignment sent in this mission
         self.contradicted: dict[str, int] = {}         # agent -> its claims the sensing contradicted, this mission
         self.quarantined: dict[str, str] = {}          # agent -> why the mission goes on without it
@@ -376,6 +382,12 @@ class Dispatcher:
     def _watch_safety(self) -> None:
         if self.safety is None:
             return
+        for command in self.safety.take_changes():
+            self.on_safety(command)
+            hands = self.safety.hands.get(command.person, []) if command.person else []
+            change = self.protective_stops.heard(command, hands)
+            if change.replans or change.repair or change.withdraw:
+                self.carry_out(change)
         why = self.safety.failure({r.agent_id for r in self.state.unfinished()} & self._arms)
         if why is not None:
             self._fail(why)

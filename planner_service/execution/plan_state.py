@@ -246,7 +246,7 @@ class PlanState:
             duration = record.booked_s * paces.get(record.agent_id, 1.0)
             if record.status == TaskStatus.STARTED and record.plan_start_s is not None:
                 start = record.plan_start_s
-                end = max(start + duration, now)  # it is not over yet
+                end = max(start + duration + record.held_s, now)  # it is not over yet; a protective stop held it
             else:
                 deps = [times[d][1] if d in times else ends.get(d, 0.0) for d in self.after.get(record.task_id, ())]
                 start = max([now, self.agent_free_s(record.agent_id), *deps])

@@ -142,9 +142,10 @@ class RepairJob:
 
 
 def excluded_agents(record: TaskRecord) -> set[str]:
-    """Agents that may not have this task again: failed it twice, or said it is beyond them."""
+    """Agents that may not have this task again: failed it twice, said it is beyond them, or lost
+    its cell to a person who kept reaching for it (protective_stops.py)."""
     counts: dict[str, int] = defaultdict(int)
-    out = set()
+    out = set(record.excluded)
     for failure in record.failures:
         counts[failure.agent_id] += 1
         if counts[failure.agent_id] >= 2 or failure.code in (FailureCode.OUT_OF_REACH, FailureCode.UNFIT):

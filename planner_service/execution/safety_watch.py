@@ -9,7 +9,9 @@ reason. An arm that runs without a monitor ('unmonitored', `--no-safety`) or pub
 pose at all (an agent that predates them) is never waited for: nothing stops it.
 
 It also keeps each arm's last commanded mode and the protective stops it heard begin, for the
-live view.
+live view; every change of an arm's mode, for the dispatcher to hear (a protective stop is a delay,
+a cell contested again is re-allocated: dispatcher._watch_safety) and to put on the mission's
+stream; and where each person's hands were last, to tell which cell they reached for.
 """
 
 from __future__ import annotations
@@ -39,6 +41,8 @@ class SafetyWatch:
         self.modes: dict[str, str] = {}  # arm -> its last commanded mode
         self.stops: dict[str, int] = {}  # arm -> protective stops heard begin
         self._silent_since: dict[str, float] = {}  # arm -> since when its poses say it hears no monitor
+        self._changes: list[SafetyCommand] = []  # each command that changed its arm's mode, not yet taken
+        self.hands: dict[str, list[tuple[float, float, float]]] = {}  # person -> their hands' centres, last pose
         self._said: set[str] = set()
         self._lock = threading.Lock()
         self._handles: list = []
@@ -57,13 +61,27 @@ class SafetyWatch:
             return
         with self._lock:
             self.heard_at = self.clock()
-            if command.mode == "stop" and self.modes.get(command.arm_id, "stop") != "stop":
+            before = self.modes.get(command.arm_id)
+            if command.mode == "stop" and (before or "stop") != "stop":
                 self.stops[command.arm_id] = self.stops.get(command.arm_id, 0) + 1
+            # An arm's first command is a stop until the monitor has seen it: not a change worth hearing.
+            if (before is not None and before != command.mode) or (before is None and command.mode != "stop"):
+                self._changes.append(command)
             self.modes[command.arm_id] = command.mode
+
+    def take_changes(self) -> list[SafetyCommand]:
+        """The commands that changed an arm's mode since the last call, in the order heard."""
+        with self._lock:
+            changes, self._changes = self._changes, []
+        return changes
 
     def _on_pose(self, key: str, payload: bytes) -> None:
         pose = receive(key, payload, SafetyPose, self.drops)
-        if pose is None or pose.kind != "manipulator" or pose.agent_id != Keys.agent_of(key):
+        if pose is None or pose.agent_id != Keys.agent_of(key):
+            return
+        if pose.kind == "human":
+            with self._lock:
+                self.hands[pose.agent_id] = [tuple(h.center_m) for h in pose.hands]
             return
         with self._lock:
             if pose.obeying == "silent":

@@ -81,6 +81,8 @@ class TaskRecord:
     done_took_s: float | None = None
     took_seen: bool = False          # done_took_s was observed, not its booking standing in for a lost event
     mean_s: float | None = None      # the world model's mean for it as last sent (a person's learned model's yardstick)
+    held_s: float = 0.0              # plan s its agent was held by protective stops while it was under way
+    excluded: set[str] = field(default_factory=set)  # agents it may not go to again (a cell contested: protective_stops.py)
 
     @property
     def task_id(self) -> str:

@@ -37,7 +37,7 @@ from pydantic import ValidationError
 import cp_models as cp
 from agents.bus import Bus
 from agents.inbound import DropLog
-from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, Replan, TaskEvent, read
+from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, Replan, SafetyCommand, TaskEvent, read
 from planner_service.domain.poses import impossible
 from planner_service.domain.spec import MissionSpec
 from planner_service.domain.status import ExecutionOutcome, MissionStatus, TaskStatus
@@ -543,12 +543,17 @@ class MissionManager:
         def on_done(record, took_s: float) -> None:
             keep_observation(self.store, plan.world, mission_id, record, took_s)
 
+        def on_safety(command: SafetyCommand) -> None:  # an arm slowed, stopped or resumed: a `safety` event
+            data = command.model_dump(mode="json", include={"arm_id", "mode", "speed_scale", "person", "separation_m",
+                                                            "protective_distance_m", "reason"})
+            self._log(mission_id, "safety", data, agent_id=command.arm_id, event=f"safety {uuid.uuid4().hex[:8]}")
+
         dispatcher = Dispatcher(self.bus, plan, mission_id=mission_id, speed=self.speed, on_event=on_event,
                                 on_pose=on_pose, on_plan=on_plan, on_done=on_done, table=self.table, gate=self.gate,
                                 claims=self.claims, on_quarantine=on_quarantine,
                                 replan_threshold=self.replan_threshold,
                                 repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}),
-                                sessions=self.sessions, safety=SafetyWatch(self.bus))
+                                sessions=self.sessions, safety=SafetyWatch(self.bus), on_safety=on_safety)
         if resuming:
             log_entries = self.store.events(mission_id)
             events = [_stored(TaskEvent, e) for e in log_entries if e["kind"] == "task"]

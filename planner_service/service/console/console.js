@@ -590,6 +590,8 @@ function logEvent(name, data) {
     : name === "status" ? `mission ${data.status}${data.message ? ": " + data.message : ""}`
     : name === "plan_update" ? describeUpdate(data)
     : name === "rule_violation" ? `RULE BROKEN: ${data.message}`
+    : name === "safety" ? `${data.arm_id} ${data.mode === "stop" ? "PROTECTIVE STOP" : data.mode === "reduced" ? "slowed" : "full speed"}`
+      + (data.separation_m != null ? ` (${data.person} ${data.separation_m.toFixed(2)} m, needs ${(data.protective_distance_m ?? 0).toFixed(2)} m)` : "")
     : `${name} ${JSON.stringify(data).slice(0, 160)}`;
   li.textContent = what;
   li.dataset.kind = name;

@@ -1,0 +1,124 @@
+"""The planner hears the safety monitor (issue 25), without a bus: a protective stop is a delay that
+shifts the plan, and a cell a person reaches for again is re-allocated to that person."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+import cp_models as cp
+from agents.protocol import SafetyCommand
+from planner_service.domain.status import RepairDecision, RepairReason, TaskStatus
+from planner_service.domain.world import default_world
+from planner_service.execution.adaptation import Adaptation
+from planner_service.execution.clock import PlanClock
+from planner_service.execution.live_table import LiveTable
+from planner_service.execution.plan_state import PlanState
+from planner_service.execution.protective_stops import ProtectiveStops
+from planner_service.execution.repairs import RepairContext, compute, snapshot
+from planner_service.execution.revision_check import check_revision
+from planner_service.pipeline import plan
+
+PARAMS = cp.SolveParameters(time_limit_s=5, workers=2, seed=0)
+REPAIR = cp.SolveParameters(time_limit_s=1, workers=2, seed=0)
+
+
+@pytest.fixture(scope="module")
+def lab():
+    world = default_world()
+    return world, plan("Build the letter L within the grid", world, parameters=PARAMS)
+
+
+class Clock:
+    """The mission clock, moved by hand."""
+
+    def __init__(self) -> None:
+        self.now_s = 0.0
+
+    def __call__(self) -> float:
+        return self.now_s
+
+
+def start(world, result):
+    state = PlanState.from_schedule(result.problem, result.schedule, PlanClock(0))
+    a = Adaptation(RepairContext(world, result.problem, REPAIR), state, LiveTable(world), list(result.target_cells),
+                   threshold=0.1, clock=lambda: 0.0)
+    a.available = {x.id for x in world.agents}
+    clock = Clock()
+    return a, ProtectiveStops(world, a, clock), clock
+
+
+def command(mode: str, person: str | None = "h1", arm: str = "r1") -> SafetyCommand:
+    return SafetyCommand(arm_id=arm, mode=mode, speed_scale={"full": 1.0, "reduced": 0.3, "stop": 0.0}[mode], seq=0,
+                         monitor="m", wall_time_s=time.time(), person=person, separation_m=0.05, protective_distance_m=0.2)
+
+
+def hand_over(world, cell) -> list[tuple[float, float, float]]:
+    x, y = world.grid.cell_center_m(cell)
+    return [(x + 0.01, y - 0.01, 0.05)]
+
+
+def test_a_protective_stop_is_a_delay_of_the_task_under_way_and_shifts_the_plan(lab):
+    world, result = lab
+    a, stops, clock = start(world, result)
+    record = next(r for r in a.state.ordered() if r.agent_id == "r1")
+    a.state.move(record, TaskStatus.RELEASED)
+    a.state.move(record, TaskStatus.STARTED)
+    record.plan_start_s = 0.0
+    before = a.state.makespan_s
+    assert stops.heard(command("stop"), []).replans == []  # the stop begins: nothing known of its length yet
+    clock.now_s = 0.3
+    assert stops.heard(command("reduced"), []).replans == [], "a short halt is absorbed"
+    assert stops.heard(command("stop"), []).replans == []
+    clock.now_s = 4.3
+    change = stops.heard(command("full"), [])
+    (replan,) = change.replans
+    assert replan.reason == RepairReason.PROTECTIVE_STOP and replan.decision == RepairDecision.SHIFT
+    assert "r1 held 4.0 s by a protective stop" in replan.detail
+    assert record.held_s == pytest.approx(4.0)
+    assert record.planned_end_s >= record.booked_s + 4.0 - 1e-3, "the task under way ends later by the time held"
+    assert a.state.makespan_s >= before
+    assert check_revision(a.state) == []
+
+
+def test_a_cell_contested_again_is_re_allocated_to_the_person_who_keeps_reaching_for_it(lab):
+    world, result = lab
+    a, stops, _ = start(world, result)
+    # The arm's last task in the plan (not under way) is the cell the person reaches for.
+    record = [r for r in a.state.ordered() if r.agent_id == "r1" and r.cell is not None][-1]
+    a.state.move(record, TaskStatus.RELEASED)  # already sent: it must be withdrawn from the arm
+    sent = record.wire_id
+    hands = hand_over(world, record.cell)
+    first = stops.heard(command("stop"), hands)
+    assert first.repair is None, "once is not yet a claim on the cell"
+    stops.heard(command("full"), hands)
+    second = stops.heard(command("stop"), hands)
+    assert second.repair is not None and second.repair.reason == RepairReason.PROTECTIVE_STOP
+    assert second.withdraw == [("r1", sent)] and record.status == TaskStatus.WAITING
+    assert "h1 reached for" in second.repair.detail and "given to h1" in second.repair.detail
+    job = snapshot(a.ctx, a.state, a.table.snapshot(), a.available, (second.repair,))
+    change = a.repaired(job, compute(job, dict(a.ctx.lost)), 0.1)
+    (replan,) = change.replans
+    assert replan.reason == RepairReason.PROTECTIVE_STOP and replan.decision == RepairDecision.REALLOCATE
+    moved = next(r for r in a.state.unfinished() if r.cell == record.cell)
+    assert moved.agent_id == "h1", "the cell is the person's now"
+    assert stops.given == [(tuple(record.cell), "h1")]
+    assert check_revision(a.state) == []
+
+
+def test_a_task_under_way_stays_with_the_arm_and_a_stop_with_nobody_near_contests_nothing(lab):
+    world, result = lab
+    a, stops, _ = start(world, result)
+    record = next(r for r in a.state.ordered() if r.agent_id == "r1" and r.cell is not None)
+    a.state.move(record, TaskStatus.RELEASED)
+    a.state.move(record, TaskStatus.STARTED)
+    hands = hand_over(world, record.cell)
+    for _ in range(3):
+        assert stops.heard(command("stop"), hands).repair is None
+        stops.heard(command("full"), hands)
+    assert record.agent_id == "r1" and stops.given == []
+    other = next(r for r in a.state.ordered() if r.agent_id == "r1" and r.status == TaskStatus.WAITING and r.cell is not None)
+    for _ in range(3):
+        assert stops.heard(command("stop", person=None), hand_over(world, other.cell)).repair is None
+        stops.heard(command("full", person=None), [])
