@@ -1,5 +1,6 @@
-"""The planner hears the safety monitor (issue 25), without a bus: a protective stop is a delay that
-shifts the plan, and a cell a person reaches for again is re-allocated to that person."""
+"""The planner hears the safety monitor (issue 25): a protective stop is a delay that shifts the
+plan, and a cell a person reaches for again is re-allocated to that person (without a bus); the
+dispatcher's watch hears each change of an arm's mode once (an in-memory bus)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ import time
 import pytest
 
 import cp_models as cp
-from agents.protocol import SafetyCommand
+from agents.bus import InMemoryBus
+from agents.protocol import BodySphere, Keys, SafetyCommand, SafetyPose, encode
 from planner_service.domain.status import RepairDecision, RepairReason, TaskStatus
 from planner_service.domain.world import default_world
 from planner_service.execution.adaptation import Adaptation
@@ -18,6 +20,7 @@ from planner_service.execution.plan_state import PlanState
 from planner_service.execution.protective_stops import ProtectiveStops
 from planner_service.execution.repairs import RepairContext, compute, snapshot
 from planner_service.execution.revision_check import check_revision
+from planner_service.execution.safety_watch import SafetyWatch
 from planner_service.pipeline import plan
 
 PARAMS = cp.SolveParameters(time_limit_s=5, workers=2, seed=0)
@@ -42,16 +45,24 @@ class Clock:
 
 def start(world, result):
     state = PlanState.from_schedule(result.problem, result.schedule, PlanClock(0))
-    a = Adaptation(RepairContext(world, result.problem, REPAIR), state, LiveTable(world), list(result.target_cells),
-                   threshold=0.1, clock=lambda: 0.0)
+    a = Adaptation(RepairContext(world, result.problem, REPAIR), state, LiveTable(world), list(result.target_cells), threshold=0.1, clock=lambda: 0.0)
     a.available = {x.id for x in world.agents}
     clock = Clock()
     return a, ProtectiveStops(world, a, clock), clock
 
 
 def command(mode: str, person: str | None = "h1", arm: str = "r1") -> SafetyCommand:
-    return SafetyCommand(arm_id=arm, mode=mode, speed_scale={"full": 1.0, "reduced": 0.3, "stop": 0.0}[mode], seq=0,
-                         monitor="m", wall_time_s=time.time(), person=person, separation_m=0.05, protective_distance_m=0.2)
+    return SafetyCommand(
+        arm_id=arm,
+        mode=mode,
+        speed_scale={"full": 1.0, "reduced": 0.3, "stop": 0.0}[mode],
+        seq=0,
+        monitor="m",
+        wall_time_s=time.time(),
+        person=person,
+        separation_m=0.05,
+        protective_distance_m=0.2,
+    )
 
 
 def hand_over(world, cell) -> list[tuple[float, float, float]]:
@@ -122,3 +133,31 @@ def test_a_task_under_way_stays_with_the_arm_and_a_stop_with_nobody_near_contest
     for _ in range(3):
         assert stops.heard(command("stop", person=None), hand_over(world, other.cell)).repair is None
         stops.heard(command("full", person=None), [])
+
+
+def test_the_watch_hands_the_dispatcher_each_change_of_mode_once_and_where_the_hands_were():
+    hub = InMemoryBus.Hub()
+    monitor, arm, person = InMemoryBus(hub), InMemoryBus(hub), InMemoryBus(hub)
+    watch = SafetyWatch(InMemoryBus(hub))
+    watch.start()
+    # An arm's first command is a stop until the monitor sees it: not a change.
+    for mode in ("stop", "reduced", "reduced", "full", "stop", "stop", "full"):
+        monitor.publish(Keys.safety_command("r1"), encode(command(mode)))
+    person.publish(
+        Keys.pose("h1"),
+        encode(
+            SafetyPose(
+                agent_id="h1",
+                kind="human",
+                seq=1,
+                wall_time_s=time.time(),
+                hands=[BodySphere(name="right", center_m=(0.1, 0.2, 0.05), radius_m=0.05)],
+            )
+        ),
+    )
+    arm.publish(Keys.pose("h2"), encode(SafetyPose(agent_id="h1", kind="human", seq=1, wall_time_s=time.time())))  # not its key: dropped
+    hub.drain()
+    assert [c.mode for c in watch.take_changes()] == ["reduced", "full", "stop", "full"]
+    assert watch.take_changes() == [] and watch.stops == {"r1": 1}
+    assert watch.hands == {"h1": [(0.1, 0.2, 0.05)]}
+    watch.close()
