@@ -7,9 +7,13 @@ own poses), and the mission says why it failed."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from e2e import ENV, ROOT, TESSERA, free_endpoint, run_beside
 from raw_zenoh import OPEN_SESSION
+
+from planner_service.trace_monitor import Trace, judge
+from planner_service.trace_monitor.mutations import POSE_MUTATIONS
 
 PACED = ["--time-limit", "2", "--speed", "2", "--json"]
 # A small table keeps the run that fails short: a 5x5 L of 7 cells, the arm's in column 1.
@@ -58,7 +62,15 @@ def test_an_intrusion_slows_and_stops_the_arm_with_no_violation_and_the_mission_
     stops = [t for t in safety["transitions"] if t["mode"] == "stop" and fault["at_s"] - 0.5 <= t["at_s"] <= fault["at_s"] + 3]
     assert stops and safety["stops"] >= 1, safety["transitions"]
     assert any(t["mode"] != "stop" and t["at_s"] > stops[0]["at_s"] for t in safety["transitions"]), "the stop was lifted"
-    assert (out["rules"] or {}).get("ok", True), out["rules"]
+    assert out["rules"]["ok"], out["rules"]["violations"]
+    # The second judge of separation, on the bodies the run recorded (trace_monitor/poses.py), and
+    # the proof it can fail: a hand said to be on the moving arm's link in that recorded trace.
+    assert out["rules"]["kinds"].get("ssm") == 1, out["rules"]["kinds"]
+    trace = Trace.load(Path(out["trace"]))
+    assert {p.agent_id for p in trace.poses} == {"h1", "r1"} and trace.pose_floor_m
+    mutate, kind = POSE_MUTATIONS["intruding_hand"]
+    _, broken = mutate(trace)
+    assert kind in {v.kind for v in judge(broken).violations}
 
 
 def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(tmp_path):

@@ -11,6 +11,7 @@ arms obey, and reports what it measured over the run (docs/safety.md).
 from __future__ import annotations
 
 import asyncio
+import logging
 import os
 import signal
 import subprocess
@@ -29,8 +30,10 @@ import cp_models as cp
 from agents.bus import Bus, ZenohBus
 from agents.errors import BusError
 from agents.faults import FaultInjector, FaultRecord, FaultSpec
+from agents.inbound import DropLog
 from agents.protocol import Keys, SafetySummary, read
 from agents.recorder import MissionRecorder, render_snapshot
+from agents.safety.ssm import SsmParameters
 from planner_service.domain.status import TaskStatus
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
@@ -63,6 +66,7 @@ from planner_service.service.worker_pool import (
     stop_workers,
 )
 from planner_service.trace_monitor import Verdict, judge, trace_from_run
+from planner_service.trace_monitor.pose_recorder import PoseRecorder
 from sim.errors import SimError
 
 __all__ = ["DEFAULT_REPLAN_THRESHOLD", "DemoError", "DemoResult", "run_demo"]
@@ -276,7 +280,11 @@ def run_demo(
     recorder = observer = None
     monitored = safety and safety_runs_at(speed)
     started_wall: list[float] = []
+    # The bodies, for the trace's second judge of separation (trace_monitor/poses.py).
+    bodies = PoseRecorder(bus, DropLog(logging.getLogger("tessera.trace"))) if monitored else None
     try:
+        if bodies is not None:
+            bodies.start()
         bus.serve(Keys.LAYOUT, layout_server(world, table))
         bus.declare_token(Keys.PLANNER_ALIVE)
         procs = spawn_workers([a for a in world.agents if a.id in team], listen, speed, seed, out_dir / "logs",
@@ -343,6 +351,8 @@ def run_demo(
         else:
             snapshot_problem = ""
     finally:
+        if bodies is not None:
+            bodies.close()
         if recorder is not None:
             recorder.close()
         stop_workers(procs)
@@ -350,6 +360,11 @@ def run_demo(
             observer.close()
         bus.close()
     trace = trace_from_run(report, result, spec=_spec_of(result), letters=_letters_of(result))
+    if bodies is not None and started_wall:
+        floor = SsmParameters()  # the monitor runs with its defaults here (spawn_safety passes no file)
+        trace = trace.model_copy(update={
+            "poses": bodies.samples(started_wall[0], speed),
+            "pose_floor_m": floor.intrusion_distance_m + floor.person_uncertainty_m + floor.arm_uncertainty_m})
     demo = DemoResult(
         rules=judge(trace), trace=trace.save(out_dir / "trace.json"), safety=safety_report,
         report=report, recording=out_dir / "recording.rrd", snapshot=snapshot, plan=result,

@@ -1,5 +1,6 @@
 """Run the compiled formulas over a trace with reelay's discrete-time past-time monitors and
-report every formula's first false step as a violation."""
+report every formula's first false step as a violation: the event formulas (rules.py) over the
+task events, and the separation formulas (poses.py, kind `ssm`) over the bodies."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ from dataclasses import dataclass, field
 
 from reelay.discrete_timed_monitor import discrete_timed_monitor
 
+from .poses import pose_monitors, pose_steps
 from .rules import Names, RuleMonitor, compile_rules
 from .trace import Trace, TraceStep
 
@@ -119,4 +121,25 @@ def judge(trace: Trace, monitors: list[RuleMonitor] | None = None) -> Verdict:
     kinds: dict[str, int] = {}
     for m in monitors:
         kinds[m.kind] = kinds.get(m.kind, 0) + 1
-    return Verdict(monitors=len(monitors), steps=len(steps), violations=violations, kinds=kinds)
+    bodies = pose_monitors(trace)
+    if bodies:
+        kinds["ssm"] = len(bodies)
+        violations += _judge_poses(trace, bodies)
+    return Verdict(monitors=len(monitors) + len(bodies), steps=len(steps), violations=violations, kinds=kinds)
+
+
+def _judge_poses(trace: Trace, bodies) -> list[Violation]:
+    steps = pose_steps(trace)
+    out = []
+    for m in bodies:
+        monitor = discrete_timed_monitor(pattern=m.formula, condense=False)
+        for k, (v, t, words) in enumerate(steps):
+            if not monitor.update(v)["value"]:
+                out.append(Violation(
+                    kind="ssm",
+                    rule=f"a moving arm never comes within {trace.pose_floor_m:.3f} m of a person's hand",
+                    subject=f"{m.arm} and {m.person}",
+                    step=k, t_s=t, plan_s=t, event=words,
+                ))
+                break
+    return out

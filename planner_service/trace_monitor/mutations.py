@@ -23,7 +23,7 @@ from planner_service.domain.spec import (
 
 from .trace import Trace, TraceStep
 
-__all__ = ["MUTATIONS", "Mutation", "with_rule"]
+__all__ = ["MUTATIONS", "POSE_MUTATIONS", "Mutation", "with_rule"]
 
 Mutation = tuple[Trace, Trace]  # (the trace with the added rule, unbroken; the same, broken)
 
@@ -149,3 +149,18 @@ MUTATIONS = {
     "neighbour_overlap": (neighbour_overlap, "separation"),
     "shared_stock": (shared_stock, "stock_zone"),
 }
+
+
+def intruding_hand(trace: Trace) -> Mutation | None:
+    """An arm moving, and a person's hand said to be on its first link at that moment."""
+    arm = next((p for p in trace.poses if p.kind == "manipulator" and p.speed_m_s > 0.05 and p.capsules), None)
+    person = next((p for p in trace.poses if p.kind == "human" and p.hands), None)
+    if arm is None or person is None or trace.pose_floor_m is None:
+        return None
+    (a, b, _), (_, radius) = arm.capsules[0], person.hands[0]
+    on_it = person.model_copy(update={"t_s": arm.t_s - 1e-3, "hands": [(tuple((a[i] + b[i]) / 2 for i in range(3)), radius)]})
+    return trace, trace.model_copy(update={"poses": sorted([*trace.poses, on_it], key=lambda p: p.t_s)})
+
+
+# On the bodies (paced runs with the safety monitor only): name -> (what breaks it, the kind reported)
+POSE_MUTATIONS = {"intruding_hand": (intruding_hand, "ssm")}

@@ -7,6 +7,9 @@ Two clocks, because they answer different questions:
 - `plan_s`, plan seconds (the schedule's clock): paced, the same clock; flat out (`--speed max`),
   the agents' own clocks, which is what a deadline means there (PlanClock's docstring).
 
+Paced runs with the safety monitor also keep the bodies (`poses`: each arm's link capsules and
+speed, each person's hands, sampled at POSE_RATE_HZ), judged by poses.py.
+
 A trace is self-contained (the spec, the target, the team, the stocks), so that a recorded one
 is judged again offline, and a mutated copy proves the monitors can fail (bench trace_monitor).
 """
@@ -21,7 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from planner_service.domain.spec import MissionSpec
 
-__all__ = ["TRACE_VERSION", "Trace", "TraceStep", "TraceTask", "trace_from_run"]
+__all__ = ["TRACE_VERSION", "PoseSample", "Trace", "TraceStep", "TraceTask", "trace_from_run"]
 
 TRACE_VERSION: Literal["1"] = "1"
 Cell = tuple[int, int]
@@ -52,6 +55,20 @@ class TraceStep(_Data):
     plan_s: float = Field(description="plan seconds: what a deadline is measured on")
 
 
+Vec3 = tuple[float, float, float]
+
+
+class PoseSample(_Data):
+    """One agent's body at one moment (its `safety_pose`, docs/protocol.md), in the table frame."""
+
+    t_s: float = Field(description="mission clock of the pose's sampling")
+    agent_id: str
+    kind: Literal["human", "manipulator"]
+    speed_m_s: float = Field(0.0, description="an arm: its fastest point, as it measured it")
+    capsules: list[tuple[Vec3, Vec3, float]] = Field([], description="an arm: (a, b, radius) of each link")
+    hands: list[tuple[Vec3, float]] = Field([], description="a person: (centre, radius) of each hand")
+
+
 class Trace(_Data):
     schema_version: Literal["1"] = TRACE_VERSION
     mission_id: str = ""
@@ -62,6 +79,10 @@ class Trace(_Data):
     tasks: list[TraceTask]
     steps: list[TraceStep]
     ended: bool = Field(True, description="the mission is over: what was never done is now late")
+    poses: list[PoseSample] = Field([], description="the bodies, paced runs with the safety monitor only")
+    pose_floor_m: float | None = Field(None, description=(
+        "the separation no moving arm may come under whatever its speed: the monitor's intrusion distance "
+        "and uncertainties (what even a stopped arm needs)"))
 
     def save(self, path: Path) -> Path:
         path.write_text(self.model_dump_json(indent=1))
