@@ -12,11 +12,14 @@ makespan each intrusion cost against the runs without, what the monitor costs at
 `--no-safety`), and the monitor's p50 and p99 latency over the runs (goal p99 <= 20 ms).
 
 `--lock FILE` takes that file lock (flock) around each run, so a shared machine interleaves other
-heavy jobs between runs instead of waiting for the whole benchmark.
+heavy jobs between runs instead of waiting for the whole benchmark; the run's timeout starts once
+the lock is held (a wait for the lock is not a run that hung).
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import random
 import socket
@@ -59,6 +62,16 @@ def _arm_cells() -> list[tuple[int, int]]:
     return sorted(set(cells)) or [(1, 1)]
 
 
+@contextlib.contextmanager
+def _locked(path: str | None):
+    if path is None:
+        yield
+        return
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)  # released when the file closes
+        yield
+
+
 def _demo(args: list[str], out: Path, lock: str | None) -> dict:
     command = [
         sys.executable,
@@ -77,13 +90,12 @@ def _demo(args: list[str], out: Path, lock: str | None) -> dict:
         f"tcp/127.0.0.1:{_free_port()}",
         *args,
     ]
-    if lock:
-        command = ["flock", lock, *command]
-    t0 = time.perf_counter()
-    try:
-        proc = subprocess.run(command, capture_output=True, text=True, cwd=ROOT, timeout=RUN_TIMEOUT_S)
-    except subprocess.TimeoutExpired:
-        return {"timeout": True, "wall_s": RUN_TIMEOUT_S}
+    with _locked(lock):
+        t0 = time.perf_counter()
+        try:
+            proc = subprocess.run(command, capture_output=True, text=True, cwd=ROOT, timeout=RUN_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            return {"timeout": True, "wall_s": RUN_TIMEOUT_S}
     data = json.loads(proc.stdout) if proc.stdout.strip().startswith("{") else {"error": proc.stderr[-600:]}
     data["wall_s"] = round(time.perf_counter() - t0, 2)
     return data
