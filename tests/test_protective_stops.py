@@ -95,7 +95,7 @@ def test_a_protective_stop_is_a_delay_of_the_task_under_way_and_shifts_the_plan(
 
 def test_a_cell_contested_again_is_re_allocated_to_the_person_who_keeps_reaching_for_it(lab):
     world, result = lab
-    a, stops, _ = start(world, result)
+    a, stops, clock = start(world, result)
     # The arm's last task in the plan (not under way) is the cell the person reaches for.
     record = [r for r in a.state.ordered() if r.agent_id == "r1" and r.cell is not None][-1]
     a.state.move(record, TaskStatus.RELEASED)  # already sent: it must be withdrawn from the arm
@@ -103,7 +103,12 @@ def test_a_cell_contested_again_is_re_allocated_to_the_person_who_keeps_reaching
     hands = hand_over(world, record.cell)
     first = stops.heard(command("stop"), hands)
     assert first.repair is None, "once is not yet a claim on the cell"
+    clock.now_s = 1.0
+    stops.heard(command("reduced"), hands)
+    assert stops.heard(command("stop"), hands).repair is None, "a creep and a stop again under the same hand: one reach"
+    clock.now_s = 2.0
     stops.heard(command("full"), hands)
+    clock.now_s = 9.0
     second = stops.heard(command("stop"), hands)
     assert second.repair is not None and second.repair.reason == RepairReason.PROTECTIVE_STOP
     assert second.withdraw == [("r1", sent)] and record.status == TaskStatus.WAITING
@@ -120,17 +125,19 @@ def test_a_cell_contested_again_is_re_allocated_to_the_person_who_keeps_reaching
 
 def test_a_task_under_way_stays_with_the_arm_and_a_stop_with_nobody_near_contests_nothing(lab):
     world, result = lab
-    a, stops, _ = start(world, result)
+    a, stops, clock = start(world, result)
     record = next(r for r in a.state.ordered() if r.agent_id == "r1" and r.cell is not None)
     a.state.move(record, TaskStatus.RELEASED)
     a.state.move(record, TaskStatus.STARTED)
     hands = hand_over(world, record.cell)
     for _ in range(3):
+        clock.now_s += 10.0
         assert stops.heard(command("stop"), hands).repair is None
         stops.heard(command("full"), hands)
     assert record.agent_id == "r1" and stops.given == []
     other = next(r for r in a.state.ordered() if r.agent_id == "r1" and r.status == TaskStatus.WAITING and r.cell is not None)
     for _ in range(3):
+        clock.now_s += 10.0
         assert stops.heard(command("stop", person=None), hand_over(world, other.cell)).repair is None
         stops.heard(command("full", person=None), [])
 
