@@ -101,17 +101,19 @@ def test_a_cell_contested_again_is_re_allocated_to_the_person_who_keeps_reaching
     a.state.move(record, TaskStatus.RELEASED)  # already sent: it must be withdrawn from the arm
     sent = record.wire_id
     hands = hand_over(world, record.cell)
-    first = stops.heard(command("stop"), hands)
-    assert first.repair is None, "once is not yet a claim on the cell"
+    first = stops.heard(command("stop"), far := hand_over(world, (6, 0)))
+    assert first.repair is None and stops.watch({"h1": hands}).repair is None, "once is not yet a claim on the cell"
     clock.now_s = 1.0
     stops.heard(command("reduced"), hands)
     assert stops.heard(command("stop"), hands).repair is None, "a creep and a stop again under the same hand: one reach"
     clock.now_s = 2.0
     stops.heard(command("full"), hands)
+    assert stops.watch({"h1": far}).repair is None  # the hand left: that reach is over
     clock.now_s = 9.0
     second = stops.heard(command("stop"), hands)
     assert second.repair is not None and second.repair.reason == RepairReason.PROTECTIVE_STOP
     assert second.withdraw == [("r1", sent)] and record.status == TaskStatus.WAITING
+    assert stops.contested[("r1", tuple(record.cell), "h1")] == 2
     assert "h1 reached for" in second.repair.detail and "given to h1" in second.repair.detail
     job = snapshot(a.ctx, a.state, a.table.snapshot(), a.available, (second.repair,))
     change = a.repaired(job, compute(job, dict(a.ctx.lost)), 0.1)
@@ -134,12 +136,14 @@ def test_a_task_under_way_stays_with_the_arm_and_a_stop_with_nobody_near_contest
         clock.now_s += 10.0
         assert stops.heard(command("stop"), hands).repair is None
         stops.heard(command("full"), hands)
+        stops.watch({"h1": []})
     assert record.agent_id == "r1" and stops.given == []
     other = next(r for r in a.state.ordered() if r.agent_id == "r1" and r.status == TaskStatus.WAITING and r.cell is not None)
     for _ in range(3):
         clock.now_s += 10.0
         assert stops.heard(command("stop", person=None), hand_over(world, other.cell)).repair is None
         stops.heard(command("full", person=None), [])
+        assert stops.watch({"h1": hand_over(world, other.cell)}).repair is None, "no arm held by h1"
 
 
 def test_the_watch_hands_the_dispatcher_each_change_of_mode_once_and_where_the_hands_were():

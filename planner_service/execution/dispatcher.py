@@ -382,12 +382,15 @@ class Dispatcher:
     def _watch_safety(self) -> None:
         if self.safety is None:
             return
+        hands = self.safety.hands_now()
         for command in self.safety.take_changes():
             self.on_safety(command)
-            hands = self.safety.hands.get(command.person, []) if command.person else []
-            change = self.protective_stops.heard(command, hands)
+            change = self.protective_stops.heard(command, hands.get(command.person, []) if command.person else [])
             if change.replans or change.repair or change.withdraw:
                 self.carry_out(change)
+        change = self.protective_stops.watch(hands)  # a hand that came over a held arm's cell, or left it
+        if change.repair or change.withdraw:
+            self.carry_out(change)
         why = self.safety.failure({r.agent_id for r in self.state.unfinished()} & self._arms)
         if why is not None:
             self._fail(why)

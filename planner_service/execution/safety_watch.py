@@ -69,6 +69,11 @@ class SafetyWatch:
                 self._changes.append(command)
             self.modes[command.arm_id] = command.mode
 
+    def hands_now(self) -> dict[str, list[tuple[float, float, float]]]:
+        """Each person's hands' centres, from their last safety pose."""
+        with self._lock:
+            return dict(self.hands)
+
     def take_changes(self) -> list[SafetyCommand]:
         """The commands that changed an arm's mode since the last call, in the order heard."""
         with self._lock:
