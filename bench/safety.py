@@ -153,11 +153,15 @@ def bench_safety(folder: Path, *, runs: int = 50, baseline_runs: int = 5, seed: 
     cells = _arm_cells()
     work = folder / "safety-runs"
     rows = []
-    plan = (
-        [("intrusion", i) for i in range(runs)]
-        + [("no intrusion", i) for i in range(baseline_runs)]
-        + [("no monitor", i) for i in range(baseline_runs)]
-    )
+    # The baselines spread among the intrusions, so that a benchmark cut short still has some of each.
+    every = max(1, runs // max(1, baseline_runs))
+    plan = []
+    for i in range(runs):
+        if i % every == 0 and i // every < baseline_runs:
+            plan += [("no intrusion", i // every), ("no monitor", i // every)]
+        plan.append(("intrusion", i))
+    done = {(k, i) for k, i in plan}
+    plan += [(k, i) for i in range(baseline_runs) for k in ("no intrusion", "no monitor") if (k, i) not in done]
     for kind, i in plan:
         fault = None
         args = ["--seed", str(seed + i)]
