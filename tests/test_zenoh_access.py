@@ -247,7 +247,7 @@ def test_the_router_command_prints_the_rules_and_writes_users(tmp_path):
     made = subprocess.run([*tessera, "--new-users", str(tmp_path / "s")], capture_output=True, text=True, cwd=ROOT,
                           timeout=60)
     assert made.returncode == 0, made.stderr
-    assert set(load_users(tmp_path / "s" / "zenoh-users")) == {"planner", "observer", "r1", "h1"}
+    assert set(load_users(tmp_path / "s" / "zenoh-users")) == {"planner", "observer", "safety", "r1", "h1"}
     assert load_users(tmp_path / "s" / "zenoh-planner-users") == {"planner": read_password(tmp_path / "s" / "zenoh-planner")}
     bad = tmp_path / "bad-users"
     bad.write_text("# no comments\n")
