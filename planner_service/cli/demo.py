@@ -49,7 +49,8 @@ def run(args: argparse.Namespace, console: Console) -> int:
         demo = run_demo(mission, the_world, out_dir=args.out, speed=args.speed,
                         listen=args.zenoh_listen, parameters=parameters(args), seed=args.seed, console=console,
                         quiet=args.json, saved_plan=saved, faults=args.fault, replan_threshold=threshold, store=store,
-                        model=session.model if session is not None else None, fatigue=args.fatigue)
+                        model=session.model if session is not None else None, fatigue=args.fatigue,
+                        safety=not args.no_safety)
     finally:
         if store is not None:
             store.close()

@@ -10,8 +10,10 @@ numbered on from the last one persisted, and is published in order. Planned time
 late task delays its successors, and when the delay matters the plan is shifted or re-allocated.
 The run never hangs: it ends at once when the remaining work cannot be done, and at a deadline
 otherwise. A router outage is not an agent lost: the run waits it out and catches up
-(link_watch.py, resume.py). What arrives that the run cannot use is logged and dropped; it never
-moves the mission. An unexpected exception withdraws every task sent, is logged with its
+(link_watch.py, resume.py). A silent safety monitor stops the arms: the run waits for it, then
+fails saying why (safety_watch.py); a protective stop is a delay, and a cell a person keeps
+reaching for is re-allocated to them (protective_stops.py). What arrives that the run cannot use is
+logged and dropped; it never moves the mission. An unexpected exception withdraws every task sent, is logged with its
 traceback, and fails the mission with the reason.
 """
 
@@ -29,7 +31,7 @@ from typing import Protocol
 import cp_models as cp
 from agents.bus import Bus
 from agents.inbound import DropLog, receive
-from agents.protocol import AgentProgress, BlockPose, Keys, PlanUpdate, Replan, TaskEvent, TaskRef, encode
+from agents.protocol import AgentProgress, BlockPose, Keys, PlanUpdate, Replan, SafetyCommand, TaskEvent, TaskRef, encode
 from planner_service.domain.status import ExecutionOutcome, RepairReason, TaskStatus
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
@@ -57,6 +59,7 @@ from .link_watch import Link, LinkWatch
 from .live_table import LiveTable, Verification
 from .plan_state import PlanState
 from .pose_gate import Heard, PoseGate
+from .protective_stops import ProtectiveStops
 from .repairs import (
     MAX_RECOMPUTES,
     REPAIR_TIME_LIMIT_S,
@@ -70,6 +73,7 @@ from .repairs import (
     still_valid,
 )
 from .revision_check import check_revision
+from .safety_watch import SafetyWatch
 from .sessions import AgentSessions
 from .tasks import ACTIVE, OPEN, TaskRecord
 from .versions import AgentVersions
@@ -151,6 +155,8 @@ class Dispatcher:
         claims: Claims | None = None,
         on_quarantine: Callable[[str, str], None] | None = None,
         fence: Fence | None = None,
+        safety: SafetyWatch | None = None,
+        on_safety: Callable[[SafetyCommand], None] | None = None,
     ):
         self.bus = bus
         # The dispatch lease of a replica (fence.py): its epoch goes on every assignment and cancel.
@@ -202,6 +208,12 @@ class Dispatcher:
         # Poses that are claims are confirmed against the table's sensing first (claims.py).
         self.claims = claims or Claims(bus, log, self.drops)
         self.on_quarantine = on_quarantine or (lambda agent, reason: None)
+        # What the arms say of the safety monitor they obey (this run starts and closes the watch).
+        self.safety = safety
+        self._arms = {a.id for a in self.world.agents if a.kind == "manipulator"}
+        # Each change of an arm's mode, as it is heard: a delay, or a cell contested (protective_stops.py).
+        self.on_safety = on_safety or (lambda command: None)
+        self.protective_stops = ProtectiveStops(self.world, self.adaptation, self.state.now_s)
         self.given: set[tuple[str, str]] = set()       # (agent, block) of every assignment sent in this mission
         self.contradicted: dict[str, int] = {}         # agent -> its claims the sensing contradicted, this mission
         self.quarantined: dict[str, str] = {}          # agent -> why the mission goes on without it
@@ -297,6 +309,8 @@ class Dispatcher:
             self.sessions.start()
         unlisten = self.sessions.listen(self._on_alive)
         self._worker = RepairWorker(self._on_repaired, self.adaptation.ctx.lost)
+        if self.safety is not None:
+            self.safety.start()
         try:
             self._wait_for_agents(wait_for_agents_s)
             return self._execute()
@@ -314,6 +328,8 @@ class Dispatcher:
             return self._report(ExecutionOutcome.FAILED, message, None)
         finally:
             self._worker.close()
+            if self.safety is not None:
+                self.safety.close()
             unlisten()
             for h in handles:
                 h.close()
@@ -373,6 +389,7 @@ class Dispatcher:
                 if agent not in self.adaptation.ctx.lost:
                     self.carry_out(self.adaptation.agent_lost(agent, how))
             self._watch_link()
+            self._watch_safety()
             self._after_item()
             if not self.state.unfinished() and self._in_flight is None and not self._requests:
                 final_rounds = self._finish(final_rounds)
@@ -387,6 +404,22 @@ class Dispatcher:
                 self.blocked_s.append(time.perf_counter() - started)
             for hook in self.hooks:
                 hook(self)
+
+    def _watch_safety(self) -> None:
+        if self.safety is None:
+            return
+        hands = self.safety.hands_now()
+        for command in self.safety.take_changes():
+            self.on_safety(command)
+            change = self.protective_stops.heard(command, hands.get(command.person, []) if command.person else [])
+            if change.replans or change.repair or change.withdraw:
+                self.carry_out(change)
+        change = self.protective_stops.watch(hands)  # a hand that came over a held arm's cell, or left it
+        if change.repair or change.withdraw:
+            self.carry_out(change)
+        why = self.safety.failure({r.agent_id for r in self.state.unfinished()} & self._arms)
+        if why is not None:
+            self._fail(why)
 
     def _finish(self, final_rounds: int) -> int:
         """Every task ended: judge the table (a late pose may still change it), or repair it."""

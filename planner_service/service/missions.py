@@ -51,7 +51,7 @@ from pydantic import ValidationError
 import cp_models as cp
 from agents.bus import Bus
 from agents.inbound import DropLog
-from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, Replan, TaskEvent, read
+from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, Replan, SafetyCommand, TaskEvent, read
 from planner_service.domain.poses import impossible
 from planner_service.domain.spec import MissionSpec
 from planner_service.domain.status import ExecutionOutcome, MissionStatus, TaskStatus
@@ -65,6 +65,7 @@ from planner_service.execution.link_watch import ask_progress
 from planner_service.execution.live_table import LiveTable
 from planner_service.execution.pose_gate import WRONG_KEY, PoseGate
 from planner_service.execution.progress import mission_tasks
+from planner_service.execution.safety_watch import SafetyWatch
 from planner_service.execution.sessions import AgentSessions
 from planner_service.execution.stored_plan import StoredPlan
 from planner_service.grounding.consult import MAX_ROUNDS
@@ -691,12 +692,18 @@ class MissionManager:
         def on_done(record, took_s: float) -> None:
             keep_observation(self.store, plan.world, mission_id, record, took_s)
 
+        def on_safety(command: SafetyCommand) -> None:  # an arm slowed, stopped or resumed: a `safety` event
+            data = command.model_dump(mode="json", include={"arm_id", "mode", "speed_scale", "person", "separation_m",
+                                                            "protective_distance_m", "reason"})
+            self._log(mission_id, "safety", data, agent_id=command.arm_id, event=f"safety {uuid.uuid4().hex[:8]}")
+
         dispatcher = Dispatcher(self.bus, plan, mission_id=mission_id, speed=self.speed, on_event=on_event,
                                 on_pose=on_pose, on_plan=on_plan, on_done=on_done, table=self.table, gate=self.gate,
                                 claims=self.claims, on_quarantine=on_quarantine,
                                 replan_threshold=self.replan_threshold,
                                 repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}),
-                                sessions=self.sessions, fence=lease)
+                                sessions=self.sessions, fence=lease, safety=SafetyWatch(self.bus),
+                                on_safety=on_safety)
         if lease is not None:  # the table as the replica before this one left it in the store
             stored = self.store.table_poses()
             self.table.version = max(self.table.version, max((p.version for p in stored.values()), default=0))
