@@ -11,7 +11,10 @@ What makes small missions provable at once (issue 21; figures in bench/results/l
 - tasks that never overlap whatever their options (a separation pair with one person and one arm)
   are one no-overlap of always-present task intervals per clique of the conflict graph
   (conflicts.py), not a pair of optional intervals per kind: CP-SAT's energetic reasoning then
-  sees a clique's work end to end;
+  sees a clique's work end to end; a clique of three or more is also a linear load, which the
+  prover's relaxation (no no-overlaps) keeps;
+- the prover's relaxation also gets cardinality loads (add_cardinality_loads): n tasks on an agent
+  or a zone take at least its n shortest durations and its n smallest efforts;
 - each such interval's size is a linear function of the chosen option, so that the LP reads its
   energy in terms of the assignment;
 - a task and what one agent or one zone does on the tasks it conflicts with fit in the makespan
