@@ -1,6 +1,6 @@
 """The prover's relaxation (the model without its no-overlaps, prover.py) keeps what bounds the
 two-agent missions (issue 21): the conflict cliques' work as linear loads, and the cardinality
-loads (model.add_cardinality_loads) that make its partition of durations provable. Neither cuts
+loads (model.add_relaxation_loads) that make its partition of durations provable. Neither cuts
 off a schedule: the optimum stays the same."""
 
 from __future__ import annotations
@@ -11,16 +11,15 @@ from test_model_strengthening import letter, optimum, reference, separated
 from test_properties import problems
 
 from cp_models.conflicts import conflict_graph
-from cp_models.model import OBJECTIVE_SCALE, add_cardinality_loads, build_model
+from cp_models.model import OBJECTIVE_SCALE, add_relaxation_loads, build_model
 from cp_models.prover import relaxation
 
 SAME_OPTIMUM = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-def relaxed_optimum(built, *, cardinality: bool) -> float:
+def relaxed_optimum(built) -> float:
     model = relaxation(built.model)
-    if cardinality:
-        add_cardinality_loads(built, model)
+    add_relaxation_loads(built, model)
     solver = cp_model.CpSolver()
     solver.parameters.num_workers = 1
     solver.parameters.linearization_level = 2
@@ -31,11 +30,11 @@ def relaxed_optimum(built, *, cardinality: bool) -> float:
 
 def test_a_conflict_clique_bounds_the_relaxation_by_its_work():
     # 7 of the L's 11 cells are pairwise within 3 cells: one clique. Without its load as a linear
-    # row the relaxation's optimum was 40.39; the optimum is 43.996.
+    # row (the relaxation drops the no-overlaps) the relaxation's optimum was 40.39; the optimum is 43.996.
     problem = letter("Build an L, and keep the human 3 cells away from the arm")
     built = build_model(problem)
     assert max(len(c) for c in conflict_graph(problem).cliques) == 7
-    assert relaxed_optimum(built, cardinality=False) > 43.5
+    assert relaxed_optimum(built) > 43.5
 
 
 @SAME_OPTIMUM
@@ -44,7 +43,7 @@ def test_cardinality_loads_keep_the_optimum(problem):
     expected = reference(problem)
     assume(expected is not None)
     built = build_model(problem)
-    add_cardinality_loads(built, built.model)
+    add_relaxation_loads(built, built.model)
     assert optimum(built) == expected
 
 
@@ -54,7 +53,7 @@ def test_cardinality_loads_keep_the_optimum_with_people_and_arms_kept_apart(prob
     expected = reference(problem)
     assume(expected is not None)
     built = build_model(problem)
-    add_cardinality_loads(built, built.model)
+    add_relaxation_loads(built, built.model)
     assert optimum(built) == expected
 
 
@@ -66,7 +65,7 @@ def test_cardinality_loads_prove_the_partition_of_an_H():
     built = build_model(problem)
     for seed in (7, 500):
         model = relaxation(built.model)
-        add_cardinality_loads(built, model)
+        add_relaxation_loads(built, model)
         model.add(built.objective <= round(74.9445 * OBJECTIVE_SCALE) - 1)
         solver = cp_model.CpSolver()
         solver.parameters.num_workers = 1
