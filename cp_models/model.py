@@ -11,10 +11,8 @@ What makes small missions provable at once (issue 21; figures in bench/results/l
 - tasks that never overlap whatever their options (a separation pair with one person and one arm)
   are one no-overlap of always-present task intervals per clique of the conflict graph
   (conflicts.py), not a pair of optional intervals per kind: CP-SAT's energetic reasoning then
-  sees a clique's work end to end;
-- the prover's relaxation (no no-overlaps) gets loads of its own (add_relaxation_loads): each
-  clique's work as a linear load, and n tasks on an agent or a zone take at least its n shortest
-  durations and cost at least its n smallest efforts;
+  sees a clique's work end to end; a clique of three or more is also a linear load, which the
+  prover's relaxation (no no-overlaps) keeps;
 - each such interval's size is a linear function of the chosen option, so that the LP reads its
   energy in terms of the assignment;
 - a task and what one agent or one zone does on the tasks it conflicts with fit in the makespan
@@ -57,7 +55,7 @@ from .problem import (
 )
 from .symmetry import interchangeable_agents
 
-__all__ = ["OBJECTIVE_SCALE", "BuiltModel", "ModelData", "add_relaxation_loads", "build_model", "model_data"]
+__all__ = ["OBJECTIVE_SCALE", "BuiltModel", "ModelData", "build_model", "model_data"]
 
 # Integer objective = sum(round(weight * 1000) * term in ms or milli-points); divide by this for
 # the reported objective in seconds and points.
@@ -88,7 +86,6 @@ class BuiltModel:
     horizon_ticks: int = 0
     agent_classes: list[list[str]] = field(default_factory=list)  # interchangeable agents the model tells apart
     conflict_cliques: int = 0  # no-overlaps of tasks that never overlap whatever their options
-    cliques: tuple[tuple[str, ...], ...] = ()  # their tasks (add_relaxation_loads reads them)
 
     def choices(self, solver: cp_model.CpSolver) -> dict[str, Choice]:
         out = {}
@@ -354,10 +351,20 @@ class _Builder:
     def add_conflict_cliques(self) -> None:
         """Tasks that never overlap, whatever their options (conflicts.py): one no-overlap of
         always-present task intervals per clique of the conflict graph."""
+        d = self.data
         self.built.conflict_cliques = len(self.conflicts.cliques)
-        self.built.cliques = self.conflicts.cliques
         for k, clique in enumerate(self.conflicts.cliques):
             self.model.add_no_overlap(self.task_interval(t, None, f"clique[{k},{t}]") for t in clique)
+            # Redundant: the clique's work, done one task after the other, fits in the makespan. The
+            # prover's relaxation (prover.py) drops every no-overlap, and with it this bound unless it
+            # is said as a linear load: "an L, the person 3 cells away from the arm" has a clique of 7
+            # of its 11 cells, and its relaxation's optimum rose from 40.39 to 43.60 (optimum 43.996).
+            # Measured (default solve, wall clock lifted): "Spell HI" (20 corpus missions) proven
+            # optimal at 122.056 (it stopped at 122.223, 0.14% from its bound, before); in the
+            # relaxation only, without this row in the whole model, it was not.
+            if len(clique) > 2:
+                self.model.add(sum(d.dur[t, j] * self.presence[t, j] for t in clique
+                                   for j in range(len(d.task_by_id[t].options))) <= self.makespan)
 
     def resources_of(self) -> dict[OptionKey, list[str]]:
         """Option -> what its work occupies so that no other work there overlaps it: its agent, and
@@ -715,61 +722,3 @@ def build_model(
     if hint:
         built.set_hint(hint)
     return built
-
-
-def add_relaxation_loads(built: BuiltModel, model: cp_model.CpModel) -> None:
-    """Add to `model`, a copy of the built model without its no-overlaps (the prover's relaxation,
-    prover.py), loads that the no-overlaps said and more, each one valid for every schedule:
-
-    - each conflict clique's work fits in the makespan (its tasks run one after the other). The
-      no-overlap said it; without it, "an L, the person 3 cells away from the arm", whose 7 of 11
-      cells are one clique, had a relaxation optimum of 40.39; with it 43.60 (optimum 43.996);
-    - cardinality loads: n tasks on an agent, or on an exclusive stock zone, take at least the n
-      shortest of its tasks' durations, and cost at least the n smallest of their efforts. n is an
-      integer variable and the sum of the n smallest values is convex in n, so the bound is its
-      tangent at every integer. The LP reads the same bound at a fractional n; the gain is in the
-      search, which can now cut and branch on n (a zone drawing 5 or 6 of 11 blocks) where
-      branching on the options one at a time does not tighten the bound. Measured on the
-      relaxation, where the two-agent missions' proofs are hard (a partition of millisecond
-      durations between the agents and the zones), told the optimum as an upper bound, 0.3
-      deterministic s each, seeds 0, 7 and 500, 8 corpus missions that were not proven: 15 proofs
-      of 24 with it, 9 without.
-
-    Both stay out of the whole model: with them there, the full search and the neighbourhood
-    searches took other paths and missed the optimum of "Spell HI" and of "build the number 42"."""
-    d = model_data(built.problem)
-    for clique in built.cliques:
-        if len(clique) > 2:
-            model.add(d.workload([(t, k) for t in clique for k in range(len(d.task_by_id[t].options))],
-                                 built.presence) <= built.makespan)
-    exclusive = exclusive_zone_sets(d.problem)
-    per: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(list))
-    for t in d.tasks:
-        for k, o in enumerate(t.options):
-            if (t.id, k) not in built.presence:
-                continue
-            per[f"agent:{o.agent_id}"][t.id].append(k)
-            zone = d.zone_of.get(o.source_id) if o.source_id is not None else None
-            if zone is not None and (exclusive is None or zone in exclusive):
-                per[f"zone:{zone}"][t.id].append(k)
-    for resource, tasks in per.items():
-        if len(tasks) < 2:
-            continue
-        chosen = [(t, k) for t, ks in tasks.items() for k in ks]
-        count = model.new_int_var(0, len(tasks), f"count[{resource}]")
-        model.add(count == sum(built.presence[key] for key in chosen))
-        durations = sorted(min(d.dur[t, k] for k in ks) for t, ks in tasks.items())
-        _convex_bound(model, d.workload(chosen, built.presence), count, durations)
-        efforts = sorted(min(d.task_by_id[t].options[k].effort_millipoints for k in ks) for t, ks in tasks.items())
-        if resource.startswith("agent:") and any(efforts):
-            effort = sum(d.task_by_id[t].options[k].effort_millipoints * built.presence[t, k] for t, k in chosen)
-            _convex_bound(model, effort, count, efforts)
-
-
-def _convex_bound(model: cp_model.CpModel, total: cp_model.LinearExprT, count: cp_model.IntVar,
-                  ascending: list[int]) -> None:
-    """total >= the sum of the `count` smallest values of `ascending`: its tangent at each integer."""
-    partial = 0
-    for k, value in enumerate(ascending):
-        model.add(total >= partial + value * (count - k))
-        partial += value

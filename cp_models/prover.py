@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 from .assemble import Choice
 from .cp_sat import cp_model
-from .model import BuiltModel, add_relaxation_loads
+from .model import BuiltModel
 from .search import Budget, configure, run_cp_sat
 
 __all__ = ["CLIQUE_PHASES", "PHASES", "PROVE_SHARE", "RELAXED", "TWO_AGENT_CLIQUE_PHASES", "Proof", "prove", "relaxation"]
@@ -110,8 +110,6 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
         ran.append(name)
         relaxed = name == RELAXED
         model = relaxation(built.model) if relaxed else built.model.clone()
-        if relaxed:
-            add_relaxation_loads(built, model)  # model.py: measured to help the relaxation only
         if bound:
             model.add(built.objective >= bound)
         cut = objective is not None
