@@ -352,6 +352,7 @@ class _Builder:
         """Tasks that never overlap, whatever their options (conflicts.py): one no-overlap of
         always-present task intervals per clique of the conflict graph."""
         d = self.data
+        ordered = any(isinstance(c, Order) for c in d.problem.constraints)
         self.built.conflict_cliques = len(self.conflicts.cliques)
         for k, clique in enumerate(self.conflicts.cliques):
             self.model.add_no_overlap(self.task_interval(t, None, f"clique[{k},{t}]") for t in clique)
@@ -361,8 +362,11 @@ class _Builder:
             # of its 11 cells, and its relaxation's optimum rose from 40.39 to 43.60 (optimum 43.996).
             # Measured (default solve, wall clock lifted): "Spell HI" (20 corpus missions) proven
             # optimal at 122.056 (it stopped at 122.223, 0.14% from its bound, before); in the
-            # relaxation only, without this row in the whole model, it was not.
-            if len(clique) > 2:
+            # relaxation only, without this row in the whole model, it was not. Left to the window
+            # loads and the phase bounds when order rules hold (add_window_loads): with both, the
+            # two ordered "Spell HI" missions ended 1.02% and 1.50% from their bounds (0.95%, 1.18%
+            # without).
+            if len(clique) > 2 and not ordered:
                 self.model.add(sum(d.dur[t, j] * self.presence[t, j] for t in clique
                                    for j in range(len(d.task_by_id[t].options))) <= self.makespan)
 
