@@ -57,8 +57,11 @@ def test_the_dispatching_replica_killed_mid_mission_another_finishes_it_every_ta
             procs[name] = cli(
                 "serve", "--replica", "--db", postgres_url, "--port", str(port), "--zenoh-connect", endpoint, "--worker-speed", "8", log=logs[name]
             )
+        # The failover is measured here, not the safety monitor (test_safety_e2e.py): the arm runs
+        # without one, as its --no-safety says in its log.
         for agent, kind in (("r1", "manipulator"), ("h1", "human")):
-            procs[agent] = cli("worker", kind, "--id", agent, "--zenoh-connect", endpoint, "--speed", "8", "--seed", "0", log=logs[agent])
+            procs[agent] = cli("worker", kind, "--id", agent, "--zenoh-connect", endpoint, "--speed", "8", "--seed", "0",
+                               "--no-safety", log=logs[agent])
         bases = [f"http://127.0.0.1:{p}" for p in ports]
         for base in bases:
             wait_ready(base)
