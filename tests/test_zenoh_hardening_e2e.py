@@ -25,7 +25,7 @@ import psutil
 import pytest
 from conftest import ROOT
 
-from agents.access_control import OBSERVER, PLANNER
+from agents.access_control import OBSERVER, PLANNER, SAFETY
 from agents.bus import ZenohBus
 from agents.credentials import Credentials, new_users, write_users
 from agents.errors import BusError
@@ -46,7 +46,7 @@ def free_port() -> int:
 
 
 def make_users(tmp_path: Path) -> tuple[Path, dict[str, str]]:
-    passwords = new_users([PLANNER, OBSERVER, "r1", "h1"])
+    passwords = new_users([PLANNER, OBSERVER, SAFETY, "r1", "h1"])
     return write_users(tmp_path / "secrets", passwords)[0], passwords
 
 
@@ -193,8 +193,12 @@ def test_with_zenoh_users_forged_events_and_cancels_change_nothing(tmp_path):
 def start_router(endpoint: str, users_file: Path) -> subprocess.Popen:
     proc = subprocess.Popen([*TESSERA, "router", "--listen", endpoint, "--zenoh-users", str(users_file)], env=ENV,
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    line = proc.stdout.readline()
-    assert line.startswith("routing on"), line + proc.stdout.read()
+    said = [proc.stdout.readline() for _ in range(1)]
+    while not said[-1].startswith("routing on") and said[-1] and len(said) < 8:  # notes first, if any
+        said.append(proc.stdout.readline())
+    if not said[-1].startswith("routing on"):
+        proc.kill()  # before reading the rest: a live router's output never ends
+        raise AssertionError("".join(said) + proc.stdout.read())
     return proc
 
 
