@@ -176,7 +176,7 @@ def test_the_simulated_workers_answer_from_their_own_models():
     layout = world_layout(world)
     hub = InMemoryBus.Hub()
     planner = InMemoryBus(hub)
-    arm = ManipulatorWorker(InMemoryBus(hub), layout, "r1", speed=0)
+    arm = ManipulatorWorker(InMemoryBus(hub), layout, "r1", speed=0, safety=False)  # no monitor on this bus
     person = HumanWorker(InMemoryBus(hub), layout, "h1", speed=0)
     runs = [start(arm), start(person)]
     try:
