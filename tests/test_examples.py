@@ -87,6 +87,8 @@ PARSED_ONLY = {
     "tessera serve --zenoh-connect tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users --spawn-workers":
         "a server, runs until stopped",
     "tessera router --listen tcp/127.0.0.1:7447": "a router, runs until stopped (tests/test_zenoh_access.py)",
+    "tessera router --listen tcp/127.0.0.1:7448 --connect tcp/127.0.0.1:7447":
+        "a router, runs until stopped (tests/test_router_mesh.py links two)",
     "tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users": "a router, runs until stopped",
     'tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem" '
     '--zenoh-users secrets/zenoh-users': "a router, and a certificate of the user's",
