@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import sys
 import threading
-import time
 
 from .body import apply_body, load_body
 from .bus import ZenohBus
@@ -18,8 +17,8 @@ from .errors import AgentsError, CredentialsError
 from .human import HumanWorker, terminal_confirm
 from .manipulator import ManipulatorWorker
 from .pacing import parse_speed
-from .protocol import Keys
-from .stopping import stop_on_signals
+from .stopping import ORPHAN_TIMEOUT_S, stop_on_signals
+from .stopping import watch_planner as _watch_planner  # its old name here: agents/observer.py imports it
 from .world_source import fetch_world_layout, load_world_layout
 
 __all__ = ["DEFAULT_ENDPOINT", "ORPHAN_TIMEOUT_S", "main"]
@@ -27,35 +26,14 @@ __all__ = ["DEFAULT_ENDPOINT", "ORPHAN_TIMEOUT_S", "main"]
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 
 
-ORPHAN_TIMEOUT_S = 120.0
-
-
-def _watch_planner(bus, stop: threading.Event, timeout_s: float) -> None:
-    """Stop once the planner that was here has been gone for `timeout_s`: long enough for a
-    restarted service to pick its workers up again, short enough that none lingers for ever."""
-    planners: set[str] = set()
-    gone_since = [None]
-
-    def on_change(key: str, up: bool) -> None:
-        (planners.add if up else planners.discard)(key)
-        gone_since[0] = None if planners else time.monotonic()
-
-    bus.watch_liveliness(Keys.PLANNER_ALIVE, on_change)
-
-    def loop() -> None:
-        while not stop.wait(1.0):
-            if gone_since[0] is not None and time.monotonic() - gone_since[0] > timeout_s:
-                stop.set()
-
-    threading.Thread(target=loop, daemon=True, name="planner-watch").start()
-
-
 def main(kind: str, agent_id: str, *, connect: str = DEFAULT_ENDPOINT, speed: float = 1.0, seed: int = 0,
          interactive: bool = False, world: str | None = None, stop: threading.Event | None = None,
          orphan_timeout_s: float = ORPHAN_TIMEOUT_S, body: str | None = None, zenoh_user: str | None = None,
-         password_file: str | None = None) -> int:
+         password_file: str | None = None, fatigue: float = 0.0, safety: bool = True) -> int:
     """Run one simulated agent until stopped. With `zenoh_user`, the session presents that user and
-    the password from `password_file` or $TESSERA_ZENOH_PASSWORD (never from the command line)."""
+    the password from `password_file` or $TESSERA_ZENOH_PASSWORD (never from the command line).
+    An arm obeys the safety monitor (`tessera safety`) and stops when it hears none; `safety=False`
+    runs it without one, with a warning."""
     stop = stop_on_signals(stop)
     try:
         own_body = load_body(body) if body else None  # a bad file fails before anything connects
@@ -68,10 +46,10 @@ def main(kind: str, agent_id: str, *, connect: str = DEFAULT_ENDPOINT, speed: fl
                 layout = apply_body(layout, agent_id, own_body)
             _watch_planner(bus, stop, orphan_timeout_s)
             if kind == "manipulator":
-                worker = ManipulatorWorker(bus, layout, agent_id, speed=speed)
+                worker = ManipulatorWorker(bus, layout, agent_id, speed=speed, safety=safety)
             else:
                 worker = HumanWorker(bus, layout, agent_id, speed=speed, seed=seed,
-                                     confirm=terminal_confirm if interactive else None)
+                                     confirm=terminal_confirm if interactive else None, fatigue_per_min=fatigue)
             worker.run(stop)
             if worker.refused is not None:  # another process is this agent: one of them is enough
                 print(f"worker {agent_id}: stopped: {worker.refused.reason}", file=sys.stderr)
@@ -94,6 +72,9 @@ if __name__ == "__main__":
     parser.add_argument("--body")
     parser.add_argument("--zenoh-user")
     parser.add_argument("--zenoh-password-file")
+    parser.add_argument("--fatigue", type=float, default=0.0)
+    parser.add_argument("--no-safety", action="store_true")
     a = parser.parse_args()
     sys.exit(main(a.kind, a.id, connect=a.zenoh_connect, speed=a.speed, seed=a.seed, interactive=a.interactive, world=a.world,
-                  body=a.body, zenoh_user=a.zenoh_user, password_file=a.zenoh_password_file))
+                  body=a.body, zenoh_user=a.zenoh_user, password_file=a.zenoh_password_file, fatigue=a.fatigue,
+                  safety=not a.no_safety))

@@ -11,7 +11,8 @@ What makes small missions provable at once (issue 21; figures in bench/results/l
 - tasks that never overlap whatever their options (a separation pair with one person and one arm)
   are one no-overlap of always-present task intervals per clique of the conflict graph
   (conflicts.py), not a pair of optional intervals per kind: CP-SAT's energetic reasoning then
-  sees a clique's work end to end;
+  sees a clique's work end to end; a clique of three or more is also a linear load, which the
+  prover's relaxation (no no-overlaps) keeps;
 - each such interval's size is a linear function of the chosen option, so that the LP reads its
   energy in terms of the assignment;
 - a task and what one agent or one zone does on the tasks it conflicts with fit in the makespan
@@ -350,9 +351,24 @@ class _Builder:
     def add_conflict_cliques(self) -> None:
         """Tasks that never overlap, whatever their options (conflicts.py): one no-overlap of
         always-present task intervals per clique of the conflict graph."""
+        d = self.data
+        ordered = any(isinstance(c, Order) for c in d.problem.constraints)
         self.built.conflict_cliques = len(self.conflicts.cliques)
         for k, clique in enumerate(self.conflicts.cliques):
             self.model.add_no_overlap(self.task_interval(t, None, f"clique[{k},{t}]") for t in clique)
+            # Redundant: the clique's work, done one task after the other, fits in the makespan. The
+            # prover's relaxation (prover.py) drops every no-overlap, and with it this bound unless it
+            # is said as a linear load: "an L, the person 3 cells away from the arm" has a clique of 7
+            # of its 11 cells, and its relaxation's optimum rose from 40.39 to 43.60 (optimum 43.996).
+            # Measured (default solve, wall clock lifted): "Spell HI" (20 corpus missions) proven
+            # optimal at 122.056 (it stopped at 122.223, 0.14% from its bound, before); in the
+            # relaxation only, without this row in the whole model, it was not. Left to the window
+            # loads and the phase bounds when order rules hold (add_window_loads): with both, the
+            # two ordered "Spell HI" missions ended 1.02% and 1.50% from their bounds (0.95%, 1.18%
+            # without).
+            if len(clique) > 2 and not ordered:
+                self.model.add(sum(d.dur[t, j] * self.presence[t, j] for t in clique
+                                   for j in range(len(d.task_by_id[t].options))) <= self.makespan)
 
     def resources_of(self) -> dict[OptionKey, list[str]]:
         """Option -> what its work occupies so that no other work there overlaps it: its agent, and

@@ -31,6 +31,10 @@ class Settings(BaseSettings):
     # given (a URL's password included); store_location() reads it, and says the password masked.
     db_path: str = Field("var/tessera.db", validation_alias=AliasChoices("TESSERA_DB", "TESSERA_DB_PATH"),
                          description="the store: a SQLite file (WAL), or a postgresql:// URL (docs/store.md)")
+    replica: bool = Field(False, description="one of several services on this database (PostgreSQL): no service "
+                          "lock; each running mission is dispatched by the replica that holds its lease")
+    lease_ttl_s: float = Field(3.0, gt=0.2, le=60, description="a replica's dispatch lease: how long a dead "
+                               "replica's missions wait before another takes them over")
     state_dir: Path | None = Field(None, description="where the service keeps its own files (worker-logs/); default: "
                                    "the SQLite file's folder, or var/postgresql-SERVER-DATABASE/ for a URL")
     api_token: SecretStr | None = Field(None, description="when set, every endpoint but health needs 'Authorization: Bearer <token>'")
@@ -45,6 +49,8 @@ class Settings(BaseSettings):
     world_file: Path | None = Field(None, description="world YAML/JSON; default: the lab")
     spawn_workers: bool = Field(False, description="start one simulated worker process per agent")
     worker_speed: float = Field(1.0, ge=0, description="real-time factor of spawned workers (0: as fast as possible)")
+    safety: bool = Field(True, description="spawned arms obey a spawned safety monitor (`tessera safety`, docs/safety.md) "
+                         "at any worker speed but 0; false runs them without one, with a warning")
     spawn_grace_s: float = Field(3.0, ge=0, le=60, description="on an existing database, how long to wait for a "
                                  "previous run's workers (or hand-started ones) to reconnect before spawning any")
     max_message_bytes: int = Field(8192, ge=256, description="largest request body")

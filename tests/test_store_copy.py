@@ -38,6 +38,10 @@ def a_used_store(path) -> None:
     store.set_table_pose({"block_id": "b01", "moved_by": "r1", "position_m": [0.1, 0.2, 0.02]}, mission_id="m1", version=2**33)
     store.add_duration("h1", 1 / 7, 3.5, mission_id="m1", task_id="t1", start_s=0.0, end_s=1 / 7)
     store.add_duration("h1", 4.0, 3.5)
+    store.set_conversation_agent("c1", "h1")
+    store.add_preference("h1", "part", "I'd rather do the corners — ✓", "standing", rule={"type": "assign", "agent": "h1"}, conversation_id="c1")
+    tired = store.add_preference("h1", "tired", "I'm tired", "mission", effort=3.0, mission_id="m1")
+    store.withdraw_preferences([tired.id])
     store.add_mission("m9", None, "Build 9", MissionStatus.DONE, None, None)
     store.append_event("m9", "task", {}, task_id="t", agent_id="h1", event="done")
     store.close()
@@ -67,7 +71,15 @@ def test_a_sqlite_store_is_copied_to_postgresql_whole_and_back(tmp_path, postgre
     code, out, err = copy(capsys, "--from", str(source), "--to", postgres_url, "--json")
     assert code == 0, err
     report = json.loads(out)
-    assert report["rows"] == {"conversations": 2, "messages": 2, "missions": 3, "events": 12, "table_poses": 1, "duration_observations": 2}
+    assert report["rows"] == {
+        "conversations": 2,
+        "messages": 2,
+        "missions": 3,
+        "events": 12,
+        "table_poses": 1,
+        "duration_observations": 2,
+        "preferences": 2,
+    }
     assert "tessera-test-password" not in out, "the target's password is never printed"
     rows = everything(source)
     assert everything(postgres_url) == rows, "every row as it was: ids, sequence numbers, times, JSON text"
@@ -76,6 +88,8 @@ def test_a_sqlite_store_is_copied_to_postgresql_whole_and_back(tmp_path, postgre
         assert [m.id for m in target.missions(MissionStatus.EXECUTING)] == ["m1"], "what the service resumes"
         assert target.mission("m0").spec == {"spec": 0, "x": 1 / 3} and target.current_mission("c1") == "m2"
         assert target.table_poses()["b01"].version == 2**33
+        assert target.conversation_agent("c1") == "h1" and [p.kind for p in target.preferences("h1", withdrawn=True)] == ["part", "tired"]
+        assert target.add_preference("h1", "fewer", "fewer", "mission").id == 3, "the preferences' numbers go on"
         # The sequences go on past every number the source handed out (m9's deleted event included).
         highest = max(r[0] for r in rows["events"])
         assert target.append_event("m1", "status", {}) == highest + 2
@@ -91,13 +105,13 @@ def test_a_sqlite_store_is_copied_to_postgresql_whole_and_back(tmp_path, postgre
     assert code == 0, err
     said = " ".join(out.split())  # the console wraps it at the width of a pipe
     assert said.startswith("copied postgresql://tessera:***@") and said.endswith(
-        f"to {back}: 2 conversations, 3 messages, 4 missions, 13 events, 1 block pose, 2 duration observations"
+        f"to {back}: 2 conversations, 3 messages, 4 missions, 13 events, 1 block pose, 2 duration observations, 3 preferences"
     ), said
     again = everything(back)
-    assert {t: r for t, r in again.items() if t not in ("missions", "events", "messages")} == {
-        t: r for t, r in rows.items() if t not in ("missions", "events", "messages")
-    }
+    grown = ("missions", "events", "messages", "preferences")  # what the target was given after the copy
+    assert {t: r for t, r in again.items() if t not in grown} == {t: r for t, r in rows.items() if t not in grown}
     assert again["missions"][:3] == rows["missions"] and again["events"][:12] == rows["events"]
+    assert again["preferences"][:2] == rows["preferences"]
 
 
 def test_a_copy_into_a_store_that_holds_anything_is_refused_and_copies_nothing(tmp_path, postgres_url, capsys):

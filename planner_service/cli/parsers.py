@@ -133,7 +133,8 @@ def demo(sub, settings: Settings) -> None:
                    help="execute a plan saved by `tessera plan --json` (it carries its world) instead of planning")
     p.add_argument("--fault", action="append", type=fault, default=[], metavar="SPEC",
                    help="inject a fault, KIND:ARGS@WHEN (repeatable): kill:AGENT, slow:AGENT:FACTOR, drop:AGENT, "
-                        "remove:COL,ROW, takeover:AGENT:COL,ROW, add:COL,ROW; WHEN is Ns or Ndone")
+                        "remove:COL,ROW, takeover:AGENT:COL,ROW, add:COL,ROW, intrude:PERSON:COL,ROW (the person's "
+                        "hand reaches into the cell); WHEN is Ns or Ndone")
     p.add_argument("--replan-threshold", type=non_negative_number, default=None, metavar="F",
                    help="shift the plan while its makespan stays within (1 + F) of the plan's, else re-allocate "
                         "(default: TESSERA_REPLAN_THRESHOLD, else the world's, else 0.1)")
@@ -150,7 +151,13 @@ def demo(sub, settings: Settings) -> None:
                    help="a service database, a SQLite file or a postgresql:// URL (made if new): the people book "
                         "with the durations it learned of them, "
                         "and every task they finish here is kept in it (`tessera agents show`); without it, the priors")
+    p.add_argument("--fatigue", type=non_negative_number, default=0.0, metavar="RATE",
+                   help="the simulated people tire: every task takes (1 + RATE x minutes of recent work) as long, "
+                        "recovering at rest (default 0: they never tire)")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
+    p.add_argument("--no-safety", action="store_true",
+                   help="run the arms without the safety monitor (`tessera safety`, started otherwise at any speed "
+                        "but 'max'): nothing slows or stops them near a person (docs/safety.md)")
     p.set_defaults(settings=settings)
 
 
@@ -175,6 +182,9 @@ def worker(sub, settings: Settings) -> None:
     p.add_argument("--speed", type=speed, default=1.0, metavar="X", help="real-time factor, or 'max' (default 1)")
     p.add_argument("--seed", type=int, default=0, help="seed of a simulated person's durations")
     p.add_argument("--interactive", action="store_true", help="a real person confirms each step (human workers)")
+    p.add_argument("--fatigue", type=non_negative_number, default=0.0, metavar="RATE",
+                   help="a simulated person who tires: every task takes (1 + RATE x minutes of recent work) as long, "
+                        "recovering at rest (human workers; default 0)")
     p.add_argument("--world", metavar="FILE", help="a WorldLayout JSON file instead of asking the planner")
     p.add_argument("--body", metavar="FILE",
                    help="this agent's own reach, payload and motion model (JSON), over the world's: a shorter or "
@@ -185,6 +195,10 @@ def worker(sub, settings: Settings) -> None:
     p.add_argument("--zenoh-password-file", metavar="FILE",
                    help="USER's password, the file's first line (default: $TESSERA_ZENOH_PASSWORD; never on the "
                         "command line, where ps shows it)")
+    p.add_argument("--no-safety", action="store_true",
+                   help="an arm that runs without the safety monitor (`tessera safety`), with a warning; without "
+                        "this flag an arm obeys the monitor's commands and stops by itself when it hears none "
+                        "for 200 ms (docs/safety.md)")
 
 
 SERVE_EXAMPLES = """examples:
@@ -193,6 +207,7 @@ SERVE_EXAMPLES = """examples:
   TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db
   PGPASSWORD=... tessera serve --db postgresql://tessera@db.example/tessera   # the store on PostgreSQL (docs/store.md)
   TESSERA_API_TOKEN_FILE=keys/tessera-api-token tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447 --zenoh-users keys/zenoh-planner-users
+  tessera serve --replica --db postgresql://tessera@db/tessera --zenoh-connect tcp/zenoh:7447   # one of several replicas
   tessera serve --host 0.0.0.0 --insecure             # open to the network on purpose: warned at start
   tessera stop-workers                                # stop the workers this service spawned
   tessera serve --spawn-workers --zenoh-users secrets/zenoh-users   # only users in the file, under access rules
@@ -226,8 +241,15 @@ def serve(sub, settings: Settings) -> None:
                    help="serve on a non-loopback --host without an API token or a Zenoh users file (refused "
                         "otherwise); a warning says what is open at start")
     p.add_argument("--spawn-workers", action="store_true", default=None, help="start one simulated worker per agent")
+    p.add_argument("--replica", action="store_true", default=None,
+                   help="one of several services on this --db (a postgresql:// URL): any answers HTTP, the one holding "
+                        "a running mission's lease dispatches it, another takes over within seconds if it dies "
+                        "(TESSERA_REPLICA; README, 'Running more than one')")
     p.add_argument("--worker-speed", type=speed, default=None, metavar="X",
                    help="spawned workers' real-time factor, or 'max'")
+    p.add_argument("--no-safety", action="store_true",
+                   help="spawned arms run without the safety monitor, which --spawn-workers starts otherwise at any "
+                        "worker speed but 'max' (TESSERA_SAFETY=false; docs/safety.md)")
     add_world_flags(p)
     add_llm_flags(p, settings, record=False)
 
@@ -252,6 +274,7 @@ ROUTER_EXAMPLES = """examples:
   tessera router --new-users secrets/                                   # a password per user of the world
   tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users
   tessera serve --zenoh-connect tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users --spawn-workers
+  tessera router --listen tcp/127.0.0.1:7448 --connect tcp/127.0.0.1:7447   # a second cell's router, linked to the first
   tessera router --print-access-control > acl.json                      # the rules, for zenohd's config
   tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem" --zenoh-users secrets/zenoh-users
   tessera router --listen tcp/0.0.0.0:7447 --insecure                   # open to the network on purpose: warned
@@ -273,6 +296,10 @@ def router(sub, settings: Settings) -> None:
                            "DIR/zenoh-planner-users (the planner's line alone), with random passwords, and "
                            "DIR/tessera-api-token (the HTTP API's token) and DIR/postgres-password (compose.yaml's "
                            "PostgreSQL), and exit")
+    p.add_argument("--connect", metavar="EP", action="append", default=[],
+                   help="another router to link to, as a mesh (a router per cell); repeat it for each; the link is "
+                        "retried until that router answers, so the routers may start in any order (open routers only, "
+                        "for now: not with --zenoh-users)")
     p.add_argument("--zenoh-users", metavar="FILE", help="users file: only these users may join, under the rules; "
                                                            "required to listen on an address other machines reach")
     p.add_argument("--insecure", action="store_true",
@@ -307,6 +334,24 @@ def observer(sub, settings: Settings) -> None:
     p.add_argument("--zenoh-password-file", metavar="FILE", help="USER's password (default: $TESSERA_ZENOH_PASSWORD)")
 
 
+def safety(sub, settings: Settings) -> None:
+    p = add_command(sub, "safety", "safety", help=COMMAND_HELP["safety"],
+                    description="Run the speed and separation monitor (ISO/TS 15066; agents/safety/, docs/safety.md): it "
+                                "hears every agent's safety pose on tessera/agents/*/pose and commands each arm on "
+                                "tessera/safety/{arm}/command (full, reduced or protective stop), at least 20 times a "
+                                "second; an arm that hears none for 200 ms stops by itself. `tessera demo` and "
+                                "`tessera serve --spawn-workers` start one.",
+                    examples="examples:\n  tessera safety --zenoh-connect tcp/127.0.0.1:7447\n"
+                             "  tessera safety --parameters slow-reduced.json   # {\"reduced_speed_scale\": 0.2}\n"
+                             "  TESSERA_ZENOH_PASSWORD=... tessera safety --zenoh-user safety\n")
+    p.add_argument("--zenoh-connect", default=DEFAULT_ENDPOINT, metavar="EP",
+                   help=f"router to join (default {DEFAULT_ENDPOINT})")
+    p.add_argument("--parameters", metavar="FILE",
+                   help="JSON object of safety parameters over the defaults (docs/safety.md lists them)")
+    p.add_argument("--zenoh-user", metavar="USER", help="join a router that wants credentials as USER (safety)")
+    p.add_argument("--zenoh-password-file", metavar="FILE", help="USER's password (default: $TESSERA_ZENOH_PASSWORD)")
+
+
 def protocol(sub, settings: Settings) -> None:
     p = add_command(sub, "protocol", "protocol", help=COMMAND_HELP["protocol"],
                     description="Print the JSON Schema of every payload and the key expressions (docs/protocol.md).",
@@ -318,19 +363,25 @@ AGENTS_EXAMPLES = """examples:
   tessera agents show h1 --db var/tessera.db          # h1's learned duration model and preferences
   tessera agents show h1 --db var/tessera.db --json   # what GET /v1/agents/h1 answers
   tessera agents reset h1 --db var/tessera.db         # forget what was observed of h1 (the world's model again)
+  tessera agents forget h1 --db var/tessera.db        # withdraw h1's preferences (said in the chat)
+  tessera agents forget h1 --preference 3 --db var/tessera.db   # withdraw h1's preference #3 only
 """
 
 
 def agents(sub, settings: Settings) -> None:
     p = add_command(sub, "agents", "agents", help=COMMAND_HELP["agents"],
                     description="Show an agent of the world with its learned duration model (prior, posterior, "
-                                   "observations) from a service database, or reset it to the world's model.",
+                                   "observations) and its preferences from a service database, reset the model to the "
+                                   "world's, or withdraw the person's preferences.",
                     examples=AGENTS_EXAMPLES)
-    p.add_argument("action", choices=["show", "reset"], help="show the agent, or forget what was observed of it")
+    p.add_argument("action", choices=["show", "reset", "forget"],
+                   help="show the agent, forget what was observed of it (reset), or withdraw its preferences (forget)")
     p.add_argument("agent_id", metavar="ID", help="agent id, as in the world (h1, r1, ...)")
     p.add_argument("--db", type=store_location, default=None, metavar="PATH|URL",
                    help=f"the service's store, a SQLite file or a postgresql:// URL (default {settings.store_location()})")
     add_world_flags(p)
+    p.add_argument("--preference", type=int, default=None, metavar="N",
+                   help="forget: withdraw preference #N only (its id, as `show` lists it)")
     p.add_argument("--json", action="store_true", help="print the agent as GET /v1/agents/{id} does")
     p.set_defaults(settings=settings)
 
@@ -357,5 +408,5 @@ def db(sub, settings: Settings) -> None:
 
 
 # In the order `tessera --help` lists them.
-COMMANDS = (plan, interpret, solve, evaluate, demo, worker, observer, serve, stop_workers, agents, db, world, router,
-            protocol)
+COMMANDS = (plan, interpret, solve, evaluate, demo, worker, observer, safety, serve, stop_workers, agents, db, world,
+            router, protocol)

@@ -47,6 +47,7 @@ class ExecutionOutcome(StrEnum):
     IMPOSSIBLE = "impossible"      # the agents left cannot finish the remaining work (the message says why)
     CANCELLED = "cancelled"        # cancelled by request
     SHUTDOWN = "shutdown"          # the planner is stopping; the mission resumes at the next start
+    LEASE_LOST = "lease_lost"      # this replica lost the dispatch lease: another one carries the mission on
 
 
 class TaskKind(StrEnum):
@@ -61,6 +62,7 @@ class RepairReason(StrEnum):
     CELL_CHANGED = "cell_changed"  # a block appeared on or left a cell without a task saying so
     BLOCK_MOVED = "block_moved"    # a block a waiting task needs is no longer where it was
     FEEDBACK = "feedback"          # a person's follow-up while the mission runs
+    PROTECTIVE_STOP = "protective_stop"  # the safety monitor held an arm, or a person kept reaching for its cell
 
 
 class RepairDecision(StrEnum):

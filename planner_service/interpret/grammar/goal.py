@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, WHOLE_WORDS, C
+from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, TEAM_NOUNS, WHOLE_WORDS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
@@ -42,6 +42,7 @@ class GoalFinding:
     too_long: str | None = None
     verbs: list[Word] = field(default_factory=list)    # the building verbs (the subject of one builds it)
     asked: list[Word] = field(default_factory=list)    # "build me a letter": the words the question is about
+    read_as: dict[str, str] = field(default_factory=dict)  # "build it": 'it' read as the glyph a story named
 
 
 def _caps(text: str) -> str:
@@ -336,8 +337,14 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
             and " " not in w.norm):
         return None, []  # "a couple of" is a count, not the digit 2
     nxt = words[i + 1] if i + 1 < len(words) else None
-    if nxt is not None and not nxt.used and nxt.concept in _COUNTED:
-        return None, []  # "a couple of blocks", "two robots": a count
+    after = words[i + 2] if i + 2 < len(words) else None
+    # "7 🤖 only", "4 robot only": a digit opening the message, then one agent, singular, alone: the goal and who
+    # builds it, no count of agents (seven robots are "7 robots")
+    solo = (i == 0 or words[i - 1].is_mark and words[i - 1].norm in SEPARATORS) and nxt is not None \
+        and nxt.concept in (C.HUMAN, C.ROBOT) and w.value != 1 and not nxt.norm.endswith("s") \
+        and nxt.norm not in ("people", "men", "women", "staff") and after is not None and after.concept is C.ONLY
+    if nxt is not None and not nxt.used and (nxt.concept in _COUNTED or nxt.norm in TEAM_NOUNS) and not solo:
+        return None, []  # "a couple of blocks", "two robots", "2 agents min": a count
     k = i - 1
     while k >= max(0, i - 3) and words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR) and not words[k].is_mark:
         k -= 1  # "a blue 7", "a big red 3"
@@ -346,10 +353,21 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     prev = words[i - 1] if i > 0 else None
     if _after_a_limit(words, i):
         return None, []  # "H (person cap: 4)", "robot max 5 ... make that 2": how many, not what
-    alone = (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark or nxt.concept is C.FILLER)
+    listed = prev is not None and (prev.norm == "," and nxt is not None and nxt.concept is C.AND
+                                   or prev.concept is C.AND and not prev.is_mark) \
+        and i > 1 and words[i - 2].concept is C.NUMBER and words[i - 2].kind == "number"  # "1, 2 and 3"
+    alone = (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark or nxt.concept is C.FILLER) or solo \
+        or listed and (nxt is None or nxt.is_mark or nxt.concept is C.AND)
     opens = (prev is None or prev.is_mark and prev.norm in SEPARATORS) and nxt is not None and not nxt.is_mark \
         and nxt.concept in _AFTER_HEAD  # "7 at the top, robot alone": a digit as the goal's noun phrase
     return (str(w.value), [w]) if (alone or opens) and w.kind == "number" else (None, [])
+
+
+def _alone(words: list[Word], i: int) -> bool:
+    """Does the word at i stand alone between marks (or the message's ends)?"""
+    prev = words[i - 1] if i > 0 else None
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    return (prev is None or prev.is_mark) and (nxt is None or nxt.is_mark)
 
 
 def _after_a_limit(words: list[Word], i: int) -> bool:
@@ -384,6 +402,10 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
         nxt = words[i + 1] if i + 1 < len(words) else None
         if w.norm not in ("a", "i") or nxt is None or nxt.is_mark or nxt.concept in (C.JOINED, C.FILLER):
             return _glyphs(w), [prev, w]
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    if w.upper and prev is not None and prev.norm == "," and i > 1 and _glyph_token(words, i - 2) \
+            and nxt is not None and nxt.concept is C.AND:
+        return _glyphs(w), [w]  # "A, B and C": a letter in the middle of a list of letters
     alone = (prev is None or prev.is_mark) and (i + 1 >= len(words) or words[i + 1].is_mark
                                                  or words[i + 1].concept in (C.FILLER, C.SHAPE))
     owned = prev is not None and prev.concept is C.OF and i > 1 and words[i - 2].concept in (C.PART, C.REST, C.POS) \
@@ -487,6 +509,8 @@ def find_goal(words: list[Word]) -> GoalFinding:
         if text:
             strong.append((text, claim))
             found.verbs += [x for x in claim if x.concept in (C.BUILD, C.SPELL, C.WANT, C.DO)]
+        elif w.kind == "quote" and _alone(words, i) and w.norm.replace(" ", "").isalnum():
+            weak.append((w.norm.upper(), [w]))  # '"1" – top right – asap', '`O`, 2 agents min': the quoted glyph
         elif w.is_letter or w.upper or w.concept is C.NUMBER:
             text, claim = _weak(words, i)
             if text:
@@ -499,8 +523,11 @@ def find_goal(words: list[Word]) -> GoalFinding:
     texts = list(dict.fromkeys(t for t, _ in chosen))
     if len(texts) == 1 and strong:
         # "build an L and a T": a second thing named after the goal, not one of its letters
+        listed = any(claim[0].concept is C.AND for _, claim in weak)  # "A, B and C": a list, its commas too
         texts += [t for t, claim in weak if t not in texts and t not in texts[0]
-                  and (claim[0].norm in ("a", "an") or claim[0].concept is C.AND)]
+                  and (claim[0].norm in ("a", "an") or claim[0].concept is C.AND
+                       or listed and claim[0].pos > 0 and words[claim[0].pos - 1].norm == ","
+                       and len(t) == 1)]
         texts = list(dict.fromkeys(texts))
     joined = [w for w in words if w.concept is C.JOINED and not w.used]
     beside = _beside(words, [c for c in [*strong, *weak] if c[0] in texts]) if len(texts) == 2 else None
@@ -513,6 +540,9 @@ def find_goal(words: list[Word]) -> GoalFinding:
         return found
     if len(texts) > 1 and joined:
         return _joined(found, [c for c in [*strong, *weak] if c[0] in texts], joined)
+    in_sequence = _as_one_word(words, texts) if len(texts) > 1 else []
+    if in_sequence:  # "two letters: an L followed by a T", "a three-letter word: A, B and C": one word
+        return _joined(found, [c for c in [*strong, *weak] if c[0] in texts], in_sequence)
     if len(texts) > 1 and strong:
         # "build the letter L and the letter T": one at a time, or a word?
         found.question = (f"I build one thing at a time: {' or '.join(_what(t) for t in texts)}? "
@@ -599,6 +629,23 @@ def _beside(words: list[Word], named: list[tuple[str, list[Word]]]) -> tuple[str
         if rest[:2] in (["beside", "it"], ["after", "it"]) or rest[:3] == ["next", "to", "it"]:
             return "right", said[k:k + (3 if rest[0] == "next" else 2)]
     return None
+
+
+def _as_one_word(words: list[Word], texts: list[str]) -> list[Word]:
+    """The words that say the glyphs named make one word (none: they do not): a count of letters that is theirs
+    ('two letters: an L and a T', 'the three digits 1, 2 and 3'), or 'followed by' between them ('an L followed by
+    a T', as one reads a word)."""
+    if not all(len(t) == 1 for t in texts) or any(w.norm == "or" and not w.used for w in words):
+        return []  # ("an L or a T": one of them, asked)
+    for i, w in enumerate(words[:-1]):
+        nxt = words[i + 1]
+        prev = words[i - 1] if i > 0 else None
+        if w.concept is C.NUMBER and w.value == len(texts) and nxt.norm in ("letters", "digits", "characters") \
+                and not w.used and not (prev is not None and (prev.norm in NAME_POSSESSIVES or prev.norm.endswith("'s"))):
+            verb = [x for x in words[max(0, i - 3):i] if x.concept in (C.BUILD, C.SPELL) and not x.used]
+            return [*verb, w, nxt, *(x for x in words if x.norm == "followed by" and not x.used)]
+    said = [w for w in words if w.norm == "followed by" and not w.used]
+    return said if len(said) == len(texts) - 1 else []
 
 
 def _joined(found: GoalFinding, named: list[tuple[str, list[Word]]], joined: list[Word]) -> GoalFinding:

@@ -202,6 +202,10 @@ CLOCK_WORDS = frozenset({
     "noon", "midday", "midnight", "lunch", "lunchtime", "breakfast", "dinner", "supper", "tonight", "tomorrow",
     "eod", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday", "weekend", "meeting",
     "o'clock", "oclock", "pm", "am", "visitors", "class", "shift", "closing", "lesson",
+    # an event of the day, a time on the wall clock as much as 'lunch' is ("before the coffee break", "by the
+    # stand-up", "until my next call")
+    "break", "standup", "stand-up", "call", "presentation", "appointment", "seminar", "workshop", "briefing",
+    "assembly", "recess", "teatime",
 })
 
 # Units of length the grid is not measured in ("2 cm between the blocks"): asked back, offering cells.
@@ -218,6 +222,8 @@ DRAWING_STYLES = frozenset({
     "hollow", "outlined", "upside", "shadow", "shadows", "shadowed", "shading", "3d", "embossed", "raised", "inverted",
     "upside-down", "curved", "curvy", "wavy", "wobbly", "glowing", "sparkly", "serif", "serifs", "underlined",
     "strikethrough", "zigzag",
+    # filled in, where the font leaves the glyph's inside open ("a solid O", "a filled-in 8", "a thick, chunky A")
+    "solid", "filled", "filled-in", "chunky", "stencil", "dotted", "dashed",
 })
 
 # What a part of the glyph does where it is ("its bar should lie on the top row of the grid").
@@ -296,7 +302,9 @@ _WORDS: dict[C, list[str]] = {
     C.ALL: ["everything", "all", "whole", "entire", "every", "each", "both", "complete", "everybody"],
     C.DO: [*_verb("place", "handle", "touch", "fill", "cover", "position", "set", "manage", "own", "move", "carry",
                   "complete", "lay", "work", "tackle", "finish", "deal"), "put", "puts", "putting", "do", "does",
-           "doing", "did", "done", "take", "takes", "taking", "took", "get", "gets", "getting", "got", "handles"],
+           "doing", "did", "done", "take", "takes", "taking", "took", "get", "gets", "getting", "got", "handles",
+           # 'gets' as non-native English says it: "the robot becomes the corners" (German 'bekommt'), "receives"
+           *_verb("receive"), "becomes"],
     C.PASSIVE: ["placed", "done", "built", "handled", "laid", "put", "made", "taken", "covered", "completed",
                 "positioned", "set", "finished", "assembled", "filled", "built"],
     C.GIVE: [*_verb("give", "leave", "assign", "delegate", "allocate", "entrust", "reserve", "hand", "save"),
@@ -305,7 +313,8 @@ _WORDS: dict[C, list[str]] = {
     C.KEEP: [*_verb("keep", "stay", "remain", "hold", "avoid", "skip"), "kept", "stays"],
     C.AWAY: ["away", "off", "clear", "out", "far"],
     C.USE: [*_verb("use", "involve", "employ", "utilise", "utilize"), "involvement", "help", "assistance"],
-    C.LIMIT: [*_verb("limit", "cap", "restrict"), "max", "maximum", "tops", "most"],
+    C.LIMIT: [*_verb("limit", "cap", "restrict"), "max", "maximum", "tops", "most", "maximally", "maximum of", "max of",
+              "at maximum", "at max"],
     C.FEWER: ["fewer", "less"],
     C.WITHIN: ["within", "deadline", "under"],
     C.APART: ["apart", "distance", "separation", "gap", "margin", "buffer", "clearance", "spacing", "separated",
@@ -451,7 +460,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as big as it fits": (C.BIG, "max"), "as large as fits": (C.BIG, "max"), "as big as fits": (C.BIG, "max"),
     "as big as the blocks allow": (C.BIG, "max"), "as large as the blocks allow": (C.BIG, "max"),
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
-    "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
+    "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "maximal size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
     "stand by": (C.IDLE, None), "stands by": (C.IDLE, None), "look on": (C.IDLE, None),
     "looks on": (C.IDLE, None), "sit out": (C.IDLE, None), "sits out": (C.IDLE, None),
@@ -472,6 +481,11 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "rephrasing": (C.CORRECT, None), "let me say that again": (C.CORRECT, None), "change that": (C.CORRECT, None),
     "change of plan": (C.CORRECT, None), "change of plans": (C.CORRECT, None), "thinking about it": (C.CORRECT, None),
     "i mean it": (C.FILLER, None), "i really mean it": (C.FILLER, None),  # emphasis: it takes nothing back
+    # the team as it is today, said without naming anyone ("with whatever is left", "whoever is around"): no rule
+    # (an agent out today is a rule of its own, unavailable.py)
+    **{f"{who} {verb}": (C.FILLER, None) for who in ("whatever", "whoever") for verb in (
+        "is left", "'s left", "remains", "is around", "is available", "'s available", "is here", "'s here")},
+    "with what's left of the team": (C.FILLER, None),
     # what is left to us, said of a part or of the rest: no rule ("the rest doesn't matter")
     "doesn't matter": (C.FILLER, None), "does not matter": (C.FILLER, None), "don't matter": (C.FILLER, None),
     "is fine": (C.FILLER, None), "are fine": (C.FILLER, None), "is up to you": (C.FILLER, None),
@@ -481,6 +495,18 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "long story short": (C.FILLER, None), "funny story": (C.FILLER, None), "true story": (C.FILLER, None),
     "fun fact": (C.FILLER, None), "quick story": (C.FILLER, None), "story time": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
     "have a good day": (C.FILLER, None), "long day": (C.FILLER, None), "busy day": (C.FILLER, None),
+    # what was just said called wrong, in the words people use for a slip ("that should have been an L", "I got
+    # that backwards", "I mixed them up", "hold on, ..."): a correction, the last request wins
+    "that should have been": (C.CORRECT, None), "it should have been": (C.CORRECT, None),
+    "should have been": (C.CORRECT, None), "that should be": (C.CORRECT, None), "i got that backwards": (C.CORRECT, None),
+    "i got it backwards": (C.CORRECT, None), "got that backwards": (C.CORRECT, None), "i got that wrong": (C.CORRECT, None),
+    "i got it wrong": (C.CORRECT, None), "got that wrong": (C.CORRECT, None), "i mixed that up": (C.CORRECT, None),
+    "i mixed it up": (C.CORRECT, None), "i mixed them up": (C.CORRECT, None), "i mixed up": (C.CORRECT, None),
+    "i had it backwards": (C.CORRECT, None), "i had that backwards": (C.CORRECT, None),
+    "i had that wrong": (C.CORRECT, None), "i had it wrong": (C.CORRECT, None), "that was wrong": (C.CORRECT, None),
+    "that's wrong": (C.CORRECT, None), "that is wrong": (C.CORRECT, None), "hold on": (C.CORRECT, None),
+    "hang on": (C.CORRECT, None), "i misspoke": (C.CORRECT, None), "slip of the tongue": (C.CORRECT, None),
+    "typo": (C.CORRECT, None), "i meant to say": (C.CORRECT, None),
     "i mean to say": (C.CORRECT, None), "i should say": (C.CORRECT, None), "i should have said": (C.CORRECT, None),
     "take part": (C.JOIN, None), "takes part": (C.JOIN, None), "taking part": (C.JOIN, None),
     "work together": (C.JOIN, None), "working together": (C.JOIN, None), "team up": (C.JOIN, None),
@@ -505,6 +531,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "a minimum of": (C.ATLEAST, None), "minimum of": (C.ATLEAST, None), "no fewer than": (C.ATLEAST, None),
     "most of": (C.MOST, None), "the majority of": (C.MOST, None), "the bulk of": (C.MOST, None),
     "majority of": (C.MOST, None), "the lion's share of": (C.MOST, None), "most": (C.LIMIT, None),
+    # the share said without what it is of ("the arm doing the majority", "the person does the bulk")
+    "the majority": (C.MOST, None), "the bulk": (C.MOST, None), "the lion's share": (C.MOST, None),
+    "the greater part": (C.MOST, None), "the larger share": (C.MOST, None), "the biggest share": (C.MOST, None),
     "in under": (C.WITHIN, None), "in less than": (C.WITHIN, None), "in no more than": (C.WITHIN, None),
     "in at most": (C.WITHIN, None), "no longer than": (C.WITHIN, None), "not longer than": (C.WITHIN, None),
     "longer than": (C.WITHIN, None), "any longer than": (C.WITHIN, None),
@@ -670,6 +699,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as well as": (C.AND, None), "along with": (C.AND, None), "together with": (C.AND, None),
     "anywhere but": (C.NEG, None), "anywhere except": (C.NEG, None), "anywhere other than": (C.NEG, None),
     "not even": (C.NEG, None), "not with": (C.WITHOUT, None),  # "an L, but not with the robot"
+    # an agent said not to be needed ("no need for the person", "no call for the arm"): without it
+    "no need for": (C.WITHOUT, None), "no need of": (C.WITHOUT, None), "no use for": (C.WITHOUT, None),
+    "no call for": (C.WITHOUT, None), "no need to involve": (C.WITHOUT, None),
     "a single": (C.NUMBER, 1), "just one": (C.NUMBER, 1), "one single": (C.NUMBER, 1),
     "a couple of": (C.NUMBER, 2), "a pair of": (C.NUMBER, 2), "a dozen": (C.NUMBER, 12),
     "half a": (C.NUMBER, 0.5), "half an": (C.NUMBER, 0.5), "half of a": (C.NUMBER, 0.5), "half of an": (C.NUMBER, 0.5),
@@ -688,6 +720,7 @@ _AMBIGUOUS: dict[str, Entry] = {
     "all": (C.ALL, None), "both": (C.ALL, None), "each": (C.ALL, None), "whole": (C.ALL, None),
     "everybody": (C.ALL, None), "complete": (C.ALL, None), "one": (C.NUMBER, 1), "itself": (C.ONLY, None),
     "tops": (C.LIMIT, None), "any": (C.DET, None), "this": (C.DET, None), "that": (C.DET, None),
+    "maximal": (C.LIMIT, None),  # "the human makes maximal 3 pieces", as 'maximum' is ('maximal size' is the size)
     # verbs: building, doing (placed, done ... also as passives), finishing, saving for last
     "make": (C.BUILD, None), "made": (C.BUILD, None), "built": (C.BUILD, None), "assembled": (C.BUILD, None),
     "drawing": (C.BUILD, None), "shapes": (C.BUILD, None), "lay": (C.BUILD, None), "lays": (C.BUILD, None),
@@ -852,6 +885,12 @@ def _swapped(a: str, b: str) -> bool:
 # to say): each named for what the words are, with the rule that reads it.
 
 STORY_OWNERS = frozenset({"my", "our", "his", "her", "their"})  # (meaning.py)
+# Verbs that report what someone else claims ("my colleague bet me 5 euros that the arm can't keep up", "my boss
+# thinks the robot is faster"): the claim is theirs, a story, when it asks nothing of the team (meaning.py)
+REPORT_VERBS = frozenset({"bet", "bets", "thinks", "thought", "claims", "claimed", "reckons", "reckoned", "believes",
+                          "believed", "swears", "swore", "insists", "insisted", "argues", "argued", "doubts", "doubted"})
+# ... unless what they claim says what should be done: a request relayed ("my boss says the robot should ...")
+RELAYED_MODALS = frozenset({"should", "must", "shall", "has to", "have to", "needs to", "need to", "ought", "ought to"})
 TELLERS = frozenset({"we", "we're", "we've", "we'd", "they", "they're", "they've", "i'm", "i've", "he", "she",
                      "he's", "she's", "everyone", "everybody", "it's", "there's", "here's"})
 GREETINGS = frozenset({"yo", "hey", "hi", "hello", "hiya", "dear", "morning", "evening", "greetings"})
@@ -860,6 +899,13 @@ CHANGE_VERBS = frozenset({"paint", "repaint", "spray", "spraypaint", "dye", "var
 # The room around the grid, which no agent changes ("Move the table to the other side of the room") (meaning.py).
 ROOM_OBJECTS = frozenset({"table", "tables", "room", "chair", "chairs", "desk", "desks", "furniture", "wall", "walls",
                           "door", "doors", "window", "windows", "lights", "light", "floor", "camera", "cameras"})
+# Undoing the build once it stands ("then take it apart again", "knock it down after", "dismantle the L"): no
+# agent removes a block, so a span that asks it is asked back (meaning.py), never planned past. A verb that undoes
+# on its own, and the verbs that undo with a particle after what they act on ("take it apart", "tear the H down").
+UNDO_VERBS = frozenset({"dismantle", "disassemble", "demolish", "deconstruct", "destroy", "unbuild", "undo", "remove",
+                        "topple", "smash", "wreck", "scatter", "unstack", "disband", "dismount", "unmake"})
+UNDO_PHRASAL = frozenset({"take", "knock", "tear", "pull", "break", "put", "tip", "clear", "pack", "bring", "push"})
+UNDO_PARTICLES = frozenset({"apart", "down", "away", "over", "back", "up", "off"})
 BRICK_BRANDS = frozenset({"lego", "duplo", "jenga", "megabloks", "k'nex", "knex"})  # other bricks than the team's (meaning.py)
 BLOCK_NOUNS = frozenset({"blocks", "block", "cubes", "cube", "bricks", "brick", "pieces", "tiles"})
 # Surfaces one draws on, not the grid the blocks are laid on ("on the whiteboard", "onto a sheet of paper"): after
@@ -879,7 +925,15 @@ BLOCK_PROPERTIES = frozenset({"glow-in-the-dark", "glow", "luminous", "fluoresce
 OTHER_MACHINES = frozenset({"machine", "machines"})  # after a noun of its own ("the coffee machine"), not the arm
 MACHINE_ADJECTIVES = frozenset({"new", "old", "other", "second", "first", "big", "small", "little", "only"})
 CENTRE_VERBS = frozenset({"centre", "center"})  # said as a verb ("Centre a K"), the glyph is placed in the middle
-UP_DOWN = {"up": "top", "down": "bottom"}  # before a part's noun ("the up part", "the down line"): where it lies
+# before a part's noun, after an article ("the up part", "the down line", "the under row", "the over bar"): where it
+# lies, as non-native English says 'top' and 'bottom'
+# A form's label for who builds ("who: person", "agent: robot", "worker - the arm"): that agent alone (who.py).
+WHO_LABELS = frozenset({"who", "agent", "agents", "worker", "by", "done by", "built by",
+                        "placed by", "executor", "operator", "assignee", "assigned to", "resource"})
+# An agent said as an emoji, as chat writes it ("7 🤖 only", "🧑 does the top"): read as its word.
+AGENT_EMOJI = {"🤖": "robot", "🦾": "robot", "🧑": "person", "👤": "person", "🙋": "person", "👷": "person",
+               "👩": "person", "👨": "person", "🧍": "person"}
+UP_DOWN = {"up": "top", "down": "bottom", "under": "bottom", "over": "top", "below": "bottom", "above": "top"}
 GOES_TO_SIGNS = frozenset({"→", "->", "=>", "⇒", "="})  # between a part and an agent: a label ("corners → human")
 LOOKALIKES = {"o": "0", "0": "O", "i": "1", "1": "I"}  # a letter and a digit drawn alike ("an O (the digit)")
 WRITERS = frozenset({"i", "i'd", "we", "we'd", "me", "us", "you", "you'd", "let's", "lets"})  # who writes, or is asked
@@ -931,7 +985,8 @@ GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request"
 PLACE_LABELS = frozenset({"where", "place", "position", "location", "placement", "spot", "anchor", "positioning"})
 PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
                         "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago",
-                        "worked", "spent", "lived", "grew", "taught", "retired", "served", "ran"})
+                        "worked", "spent", "lived", "grew", "taught", "retired", "served", "ran",
+                        "took", "lasted"})  # ("yesterday's T took 40 seconds": how long an earlier build took)
 STORY_SUBJECTS = frozenset({"we", "we're", "we've", "we'd", "we'll", "they", "they're", "they've", "he", "she", "he's",
                             "she's", "it", "it's", "this", "that's", "there's", "here's", "everyone", "everybody", "i'm",
                             "i've", "i"})

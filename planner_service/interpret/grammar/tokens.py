@@ -14,6 +14,7 @@ import re
 
 from . import spoken
 from .lexicon import (
+    AGENT_EMOJI,
     BLOCK_NOUNS,
     CENTRE_VERBS,
     CHANGE_VERBS,
@@ -90,7 +91,9 @@ def _raw(text: str) -> list[Word]:
                 out.append(Word("\n", "\n", C.STOP, start=k, end=k + 1, kind="mark"))
         if s == "." and out and out[-1].norm in TITLES and out[-1].end == m.start():
             continue  # "Dr. Okafor": the title's full stop, no end of a sentence
-        if len(s) == 1 and not s.isalnum():
+        if s in AGENT_EMOJI:
+            out.append(Word(s, AGENT_EMOJI[s], C.UNKNOWN, start=m.start(), end=m.end()))  # "7 🤖 only": the robot
+        elif len(s) == 1 and not s.isalnum():
             out.append(Word(s, s, C.STOP, start=m.start(), end=m.end(), kind="mark"))
         elif len(s) == 3 and s[0].isupper() and s[1:].lower() in ("'s", "’s"):
             # "the T's bar": the letter, and its 's
@@ -412,9 +415,23 @@ def tokenise(text: str) -> list[Word]:
         elif w.norm in ("year", "years") and i > 0 and out[i - 1].concept is C.DET and i + 1 < len(out) \
                 and out[i + 1].kind == "number" and isinstance(out[i + 1].value, int) and out[i + 1].value >= 0:
             w.concept = C.DIGIT  # "Build the year 2024": the number named as a year, drawn as its digits
+        elif w.norm == "first" and 1 < i < len(out) - 1 and out[i - 1].norm == "the" \
+                and out[i - 2].norm in ("in", "within", "inside") and (
+                    out[i + 1].concept is C.UNIT_TIME or out[i + 1].concept is C.NUMBER and i + 2 < len(out)
+                    and out[i + 2].concept is C.UNIT_TIME):
+            out[i - 1].concept = w.concept = C.FILLER  # "in the first 20 seconds", "within the first minute": within
+            if out[i + 1].concept is C.UNIT_TIME:
+                w.concept, w.value = C.NUMBER, 1  # "the first minute": one of them
+        elif w.norm == "ones" and i > 0 and out[i - 1].concept is C.COLOUR \
+                and any(x.norm in BLOCK_NOUNS for x in out[max(0, i - LOOK_BACK):i]):
+            w.norm, w.concept, w.value = "blocks", C.PART, "cell"  # "red blocks on top and blue ones below": blocks
+        elif w.is_mark and w.norm in ("–", "—") and 0 < i < len(out) - 1 and not _adjacent(out[i - 1], w) \
+                and (out[i + 1].concept in (C.CORNER_POS, C.CENTRED, C.FAST) or out[i - 1].concept in (
+                    C.CORNER_POS, C.CENTRED) or out[i - 1].kind == "quote"):
+            w.norm = ","  # '"1" – top right – asap': a dash between the glyph, its place and its pace, as a comma
         elif w.is_mark and w.text in GOES_TO_SIGNS and 0 < i < len(out) - 1:
             out[i] = _sign_between(out, i)  # "corners → human", "bottom row = person", "limit human=3"
-        elif w.norm in UP_DOWN and w.concept is C.STOP and i + 1 < len(out) and out[i + 1].concept is C.PART \
+        elif w.norm in UP_DOWN and i + 1 < len(out) and out[i + 1].concept is C.PART \
                 and out[i + 1].value in ("part", "bar", "row", "side", "half") and i > 0 and out[i - 1].concept is C.DET:
             w.concept, w.value = C.POS, UP_DOWN[w.norm]  # "the up part", "the down line": the top, the bottom
         elif w.concept in (C.PRON, C.ME) and w.norm in ("he", "she", "it", "they") and i > 0 \
@@ -429,13 +446,51 @@ def tokenise(text: str) -> list[Word]:
         elif w.concept is C.UNKNOWN and len(w.norm) == 3 and _colour_expected(out, i) \
                 and (meant := last_letter_dropped(w.norm)) is not None:
             _read_as(w, meant)  # "only use blu blocks", "a T in blu"
-    out = _up_and_down_as_places(out)
+    if any(w.concept in (C.HUMAN, C.ROBOT) and w.text not in AGENT_EMOJI for w in out):
+        for w in out:  # "T, robot only 🤖👍": beside the word it pictures, an emoji is decoration
+            if w.text in AGENT_EMOJI:
+                w.norm, w.concept, w.kind = w.text, C.STOP, "mark"
+    out = _up_and_down_as_places(_dislocated_subject(out))
     _glyph_kind_said(out)
     _names_of_people(out)
     return out
 
 
+LOOK_BACK = 12  # how far back "blue ones" looks for the blocks it stands for
+
 _NAME_CONCEPTS = (C.UNKNOWN, C.FILLER, C.LIMIT)  # what a capitalised name may also be ('Max', 'Will', 'Grace')
+
+
+def _dislocated_subject(words: list[Word]) -> list[Word]:
+    """'Robot and human, both must work on it', 'the arm and the person, they do it together': the subject said
+    first, then taken up again by 'both' or 'they', as some languages do; the comma between is no end of a
+    statement (the pronoun is dropped, 'both' kept)."""
+    out: list[Word] = []
+    for i, w in enumerate(words):
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        if w.is_mark and w.norm == "," and nxt is not None and nxt.norm in ("both", "they", "together") \
+                and _two_agents_before(words, i):
+            if nxt.norm == "they":
+                nxt.concept = C.FILLER
+            continue
+        out.append(w)
+    for k, w in enumerate(out):
+        w.pos = k
+    return out
+
+
+def _two_agents_before(words: list[Word], i: int) -> bool:
+    """Do the words before i, back to the statement's start, name two agents joined by 'and' and nothing else?"""
+    k = i - 1
+    kinds = []
+    while k >= 0 and not words[k].is_mark:
+        w = words[k]
+        if w.concept in (C.HUMAN, C.ROBOT):
+            kinds.append(w.concept)
+        elif not (w.concept in (C.DET, C.AND) or w.norm in ("both",)):
+            return False
+        k -= 1
+    return len(set(kinds)) == 2 and len(kinds) == 2
 
 
 def _a_name(w: Word) -> bool:
@@ -456,13 +511,15 @@ def _names_of_people(words: list[Word]) -> None:
     first = last
     while first > 0 and first > last - 2 and _a_name(words[first - 1]):
         first -= 1  # "Thanks, Leo Martins"
-    if last < 0 or not _a_name(words[last]) or first < 2:
-        return
+    initial = last >= 0 and words[last].is_letter and words[last].upper and words[last].kind == "word"
+    if last < 0 or not (_a_name(words[last]) or initial) or first < 2:
+        return  # ("Best,\nK.": an initial signs off as a name does)
     mark, signed = words[first - 1], words[first - 2]
     if mark.is_mark and mark.norm in (",", "\n", "-", "—") and not signed.is_mark \
             and (signed.norm in SIGN_OFFS or signed.norm.split(" ")[-1] in SIGN_OFFS):
         for w in words[first:last + 1]:
             w.concept, w.value = C.FILLER, None  # the writer's name, which signs the message off
+            w.upper = False  # (an initial is no letter to build)
         if signed.concept is C.UNKNOWN:
             signed.concept = C.FILLER  # "Best, Anna"
 

@@ -7,18 +7,29 @@ What the contract is, beyond the signatures:
   every other event is a new entry; sequence numbers only grow, and `events(after=seq)` is what
   came after;
 - a duration is kept once per (agent, mission, task);
+- a preference is numbered once (its id only grows) and never deleted: withdrawing it stamps when,
+  and only those not withdrawn are listed unless asked; a preference of scope mission is bound to a
+  mission once (the first binding stays);
 - missions are listed oldest first (`missions`) or newest first (`mission_page`), ties in the
   order they were added;
 - `prune` keeps the newest and every queued or executing mission, and never the table;
 - everything written is there after close and reopen, on this or another connection;
 - one store may be used from many threads at once (the service's HTTP and mission threads share it).
 
-More than one replica (a later step: issue 26) adds a lease: a table `leases(mission_id, holder,
-epoch, expires)` in a new schema version (migrations.py: one entry, in both dialects), and a second
-Protocol beside this one (`take_lease`, `renew_lease`, `release_lease`, each compare-and-set in one
-statement, the epoch only growing), so that code that only reads and writes missions keeps
-depending on `Store` alone. The exclusive open (`exclusive=True`) is then what a single service
-uses, and the lease what replicas use.
+More than one replica (issue 26) adds the dispatch lease, a second Protocol beside this one
+(`LeaseStore`), so that code that only reads and writes missions keeps depending on `Store` alone.
+The exclusive open (`exclusive=True`) is what a single service uses; the lease what replicas use
+(`tessera serve --replica`). The lease's contract:
+- at most one holder of a mission's lease at any moment of the database's clock: `take_lease`
+  succeeds only on a lease that is free (never taken, let go, or expired), and each is one
+  compare-and-set statement, so two replicas racing for it get one winner;
+- the epoch grows by one at every take and is never handed out again (a lease let go keeps its
+  row and its epoch): a message fenced with it is newer than every earlier holder's;
+- `renew_lease` extends only the holder's own, unexpired lease, of that epoch; once it has
+  expired, even if nobody took it yet, the holder has lost it (it must stop dispatching at once,
+  and take it again, under a new epoch, to go on);
+- the times are the database's clock (PostgreSQL: the server's; SQLite: this machine's), never a
+  replica's own.
 """
 
 from __future__ import annotations
@@ -28,9 +39,9 @@ from typing import Any, Protocol, runtime_checkable
 from planner_service.domain.status import MissionStatus
 from planner_service.store_location import StoreLocation
 
-from .rows import DurationRow, MissionRow, TablePose
+from .rows import DurationRow, Lease, MissionRow, PreferenceRow, TablePose
 
-__all__ = ["Store"]
+__all__ = ["LeaseStore", "Store"]
 
 
 @runtime_checkable
@@ -63,6 +74,11 @@ class Store(Protocol):
 
     def set_pending(self, conversation_id: str, pending: dict[str, Any] | None) -> None:
         """Replace what the conversation waits on: every answer sets it, so only the last one's counts."""
+
+    def conversation_agent(self, conversation_id: str) -> str | None:
+        """The person this conversation speaks for ("I'm h1", or a chat request's agent_id); None: no one said."""
+
+    def set_conversation_agent(self, conversation_id: str, agent_id: str) -> None: ...
 
     # --- missions
     def add_mission(
@@ -124,3 +140,47 @@ class Store(Protocol):
     def durations(self, agent_id: str | None = None) -> list[DurationRow]: ...
 
     def reset_durations(self, agent_id: str) -> int: ...
+
+    # --- people's preferences
+    def add_preference(
+        self,
+        agent_id: str,
+        kind: str,
+        words: str,
+        scope: str,
+        *,
+        rule: dict[str, Any] | None = None,
+        effort: float | None = None,
+        mission_id: str | None = None,
+        conversation_id: str | None = None,
+    ) -> PreferenceRow:
+        """Keep a preference a person said; the row as stored, with its new number."""
+
+    def preferences(self, agent_id: str | None = None, *, withdrawn: bool = False) -> list[PreferenceRow]:
+        """The preferences said, oldest first; of one person or everyone; those withdrawn too if asked."""
+
+    def withdraw_preferences(self, ids: list[int]) -> int:
+        """Withdraw these preferences (those still holding): how many were."""
+
+    def bind_preferences(self, ids: list[int], mission_id: str) -> None:
+        """Preferences of scope mission said for the next mission: this is it (those not bound yet)."""
+
+
+@runtime_checkable
+class LeaseStore(Protocol):
+    """Which replica dispatches a mission (the contract is in this module's docstring)."""
+
+    def take_lease(self, mission_id: str, holder: str, ttl_s: float) -> Lease | None:
+        """The mission's lease for `holder`, for `ttl_s`, under a new epoch; None if another holds it."""
+
+    def renew_lease(self, lease: Lease, ttl_s: float) -> Lease | None:
+        """`lease` extended by `ttl_s` from now; None if it is not held any more (expired, or taken)."""
+
+    def release_lease(self, lease: Lease) -> bool:
+        """Let go of `lease` (its mission ended, or the service stops): another may take it at once."""
+
+    def lease(self, mission_id: str) -> Lease | None:
+        """The mission's lease as it stands (None: never taken)."""
+
+    def clock(self) -> float:
+        """The database's clock, in seconds (what `Lease.expires` is compared with)."""
