@@ -93,6 +93,14 @@ def assignment(world, agent_id, block_id, cell, mission="m-test"):
                           therbligs=[Therblig(name=n, mean_s=m, sigma_s=s) for n, m, s in est.therbligs])
 
 
+def make_worker(kind: str, bus: InMemoryBus, layout, agent_id: str, *, speed: float):
+    # No safety monitor joins these in-memory buses: an arm that waited for one would stop itself
+    # (agents/safety/governor.py) and fail its task; the monitor's own tests are tests/test_safety*.py.
+    if kind == "manipulator":
+        return ManipulatorWorker(bus, layout, agent_id, speed=speed, safety=False)
+    return HumanWorker(bus, layout, agent_id, speed=speed)
+
+
 @pytest.mark.parametrize("kind,agent_id,block_id,cell", [("manipulator", "r1", "b01", (2, 1)), ("human", "h1", "b02", (5, 6))])
 def test_a_worker_places_a_block_and_reports_it(kind, agent_id, block_id, cell):
     world = default_world()
@@ -102,8 +110,7 @@ def test_a_worker_places_a_block_and_reports_it(kind, agent_id, block_id, cell):
     events, poses = [], []
     planner.subscribe(Keys.mission_events("m-test"), lambda k, p: events.append(decode(p)))
     planner.subscribe(Keys.BLOCKS_ALL, lambda k, p: poses.append(decode(p)))
-    cls = ManipulatorWorker if kind == "manipulator" else HumanWorker
-    worker = cls(InMemoryBus(hub), layout, agent_id, speed=0)
+    worker = make_worker(kind, InMemoryBus(hub), layout, agent_id, speed=0)
     stop = threading.Event()
     thread = threading.Thread(target=worker.run, args=(stop,), daemon=True)
     thread.start()
@@ -138,8 +145,7 @@ class Rig:
         self.events, self.poses = [], []
         self.planner.subscribe(Keys.mission_events("m-test"), lambda k, p: self.events.append(decode(p)))
         self.planner.subscribe(Keys.BLOCKS_ALL, lambda k, p: self.poses.append(decode(p)))
-        cls = ManipulatorWorker if kind == "manipulator" else HumanWorker
-        self.worker = cls(InMemoryBus(self.hub), world_layout(self.world), agent_id, speed=speed)
+        self.worker = make_worker(kind, InMemoryBus(self.hub), world_layout(self.world), agent_id, speed=speed)
         self.agent_id, self.stop = agent_id, threading.Event()
         self.thread = threading.Thread(target=self.worker.run, args=(self.stop,), daemon=True)
 
