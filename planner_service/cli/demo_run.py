@@ -243,6 +243,31 @@ def _obtain_plan(mission: str, saved_plan: StoredPlan | None, world: World, para
     return result
 
 
+class _Processes:
+    """The run's worker processes, as the fault injector kills them and the dispatcher asks after them."""
+
+    def __init__(self, procs: dict[str, subprocess.Popen], logs: Path):
+        self.procs, self.logs, self.killed = procs, logs, set[str]()
+
+    def kill(self, agent_id: str) -> bool:
+        proc = self.procs.get(agent_id)
+        if proc is None or proc.poll() is not None:
+            return False
+        os.kill(proc.pid, signal.SIGKILL)
+        self.killed.add(agent_id)
+        return True
+
+    def health(self) -> dict[str, str]:
+        """Workers whose process ended: lost agents (a kill the faults asked for included)."""
+        lost = {}
+        for agent_id, p in self.procs.items():
+            if agent_id in (OBSERVER, SAFETY) or p.poll() is None:  # no agents: claims wait, arms stop
+                continue
+            lost[agent_id] = "disappeared" if agent_id in self.killed else \
+                f"disappeared (its worker exited with code {p.returncode}; log: {self.logs / f'{agent_id}.log'})"
+        return lost
+
+
 def run_demo(
     mission: str,
     world: World,
@@ -299,33 +324,13 @@ def run_demo(
         procs[OBSERVER] = spawn_observer(listen, out_dir / "logs", die_with_parent=True)
         if monitored:  # speed and separation monitoring: the arms obey it (agents/safety/)
             procs[SAFETY] = spawn_safety(listen, out_dir / "logs", die_with_parent=True)
-        killed: set[str] = set()
-
-        def kill(agent_id: str) -> bool:
-            proc = procs.get(agent_id)
-            if proc is None or proc.poll() is not None:
-                return False
-            os.kill(proc.pid, signal.SIGKILL)
-            killed.add(agent_id)
-            return True
-
-        def health() -> dict[str, str]:
-            """Workers whose process ended: lost agents (a kill the faults asked for included)."""
-            lost = {}
-            for agent_id, p in procs.items():
-                if agent_id in (OBSERVER, SAFETY) or p.poll() is None:  # no agents: claims wait, arms stop
-                    continue
-                log = out_dir / "logs" / f"{agent_id}.log"
-                lost[agent_id] = "disappeared" if agent_id in killed else \
-                    f"disappeared (its worker exited with code {p.returncode}; log: {log})"
-            return lost
-
-        _await_agents(bus, team, health)
+        processes = _Processes(procs, out_dir / "logs")
+        _await_agents(bus, team, processes.health)
         result = _obtain_plan(mission, saved_plan, world, parameters, bus, console, quiet, model)
 
         # The table's sensing, and the people's tablets: a peer of its own, as they would be.
         observer = ZenohBus(connect=listen)
-        injector = FaultInjector(observer, list(faults), kill=kill, layout=layout)
+        injector = FaultInjector(observer, list(faults), kill=processes.kill, layout=layout)
         recorder = MissionRecorder(bus, layout, out_dir / "recording.rrd", mission_id=mission_id, speed=speed)
         progress, update = _progress_view(result.schedule, sorted(team))
         rows = [(a.agent_id, a.task_id, a.start_s, a.end_s) for a in result.schedule.assignments]
@@ -334,7 +339,7 @@ def run_demo(
             started_wall.append(time.time())
             recorder.start(rows)
 
-        dispatcher = Dispatcher(bus, result, mission_id=mission_id, speed=speed, on_update=update, health=health,
+        dispatcher = Dispatcher(bus, result, mission_id=mission_id, speed=speed, on_update=update, health=processes.health,
                                 on_start=on_start, hooks=[fault_hook(injector)], table=table,
                                 safety=SafetyWatch(bus),
                                 replan_threshold=replan_threshold,
@@ -349,13 +354,7 @@ def run_demo(
             console.print()
         recorder.note(report.message, error=not report.ok)
         safety_report = _safety_report(bus, monitored, speed, started_wall[0] if started_wall else time.time(), safety)
-        try:
-            snapshot = render_snapshot(layout, dispatcher.table.poses, out_dir / "final.png")
-        except SimError as exc:  # a missing GL library must not cost the result of a verified build
-            snapshot = None
-            snapshot_problem = f"snapshot skipped: {exc}"
-        else:
-            snapshot_problem = ""
+        snapshot, snapshot_problem = _snapshot(layout, dispatcher.table.poses, out_dir / "final.png")
     finally:
         if bodies is not None:
             bodies.close()
@@ -365,12 +364,7 @@ def run_demo(
         if observer is not None:
             observer.close()
         bus.close()
-    trace = trace_from_run(report, result, spec=_spec_of(result), letters=_letters_of(result))
-    if bodies is not None and started_wall:
-        floor = SsmParameters()  # the monitor runs with its defaults here (spawn_safety passes no file)
-        trace = trace.model_copy(update={
-            "poses": bodies.samples(started_wall[0], speed),
-            "pose_floor_m": floor.intrusion_distance_m + floor.person_uncertainty_m + floor.arm_uncertainty_m})
+    trace = _trace(report, result, bodies.samples(started_wall[0], speed) if bodies is not None and started_wall else None)
     demo = DemoResult(
         rules=judge(trace), trace=trace.save(out_dir / "trace.json"), safety=safety_report,
         report=report, recording=out_dir / "recording.rrd", snapshot=snapshot, plan=result,
@@ -383,6 +377,25 @@ def run_demo(
     if not quiet:
         _print_outcome(console, demo)
     return demo
+
+
+def _snapshot(layout, poses, path: Path) -> tuple[Path | None, str]:
+    """The final picture, or why there is none: a missing GL library must not cost the result of a
+    verified build."""
+    try:
+        return render_snapshot(layout, poses, path), ""
+    except SimError as exc:
+        return None, f"snapshot skipped: {exc}"
+
+
+def _trace(report, result, poses):
+    """What happened, for the second judge; with the bodies' poses when the run was monitored."""
+    trace = trace_from_run(report, result, spec=_spec_of(result), letters=_letters_of(result))
+    if poses is None:
+        return trace
+    floor = SsmParameters()  # the monitor runs with its defaults here (spawn_safety passes no file)
+    return trace.model_copy(update={
+        "poses": poses, "pose_floor_m": floor.intrusion_distance_m + floor.person_uncertainty_m + floor.arm_uncertainty_m})
 
 
 def _safety_report(bus: Bus, monitored: bool, speed: float, started_wall_s: float, asked: bool) -> dict:

@@ -13,8 +13,7 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import secrets
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from pydantic import ValidationError
 
@@ -25,6 +24,7 @@ from planner_service.interpret.choice import Choice, read_choice
 from planner_service.interpret.preferences import recognise
 from planner_service.render import describe_plan, suggestion_words
 
+from .chat_reply import ChatReply
 from .cpu_tasks import Reading, read_message
 from .missions import FollowUpRepair, MissionManager, MissionStateError
 from .offload import Offload
@@ -44,29 +44,6 @@ NO_MISSION = "There is no mission in this conversation yet; tell me what to buil
 def new_conversation_id() -> str:
     """128 random bits: without an API token the id is the conversation's key (routes/chat.py)."""
     return "c-" + secrets.token_hex(16)
-
-
-@dataclass
-class ChatReply:
-    conversation_id: str
-    reply: str
-    mission_id: str | None = None
-    plan: dict[str, Any] | None = None
-    error: dict[str, Any] | None = None
-    status: MissionStatus | None = None
-    pending: Pending | None = None  # what this answer asks and waits on (pending.py); kept, not sent
-
-    def to_json(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"conversation_id": self.conversation_id, "reply": self.reply}
-        if self.mission_id:
-            out["mission_id"] = self.mission_id
-        if self.plan is not None:
-            out["plan"] = self.plan
-        if self.error is not None:
-            out["error"] = self.error
-        if self.status is not None:
-            out["status"] = self.status
-        return out
 
 
 class _Adjust:

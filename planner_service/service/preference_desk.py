@@ -16,12 +16,13 @@ from planner_service.domain.status import MissionStatus
 from planner_service.errors import AdapterError, MissionError
 from planner_service.interpret.preferences import Identify, Said, Show, Statement, Withdraw
 
+from .chat_reply import ChatReply
 from .cpu_tasks import Reading
 from .preferences import add, of_person, person_of, preference, withdraw, without
 from .store import MissionRow
 
 if TYPE_CHECKING:
-    from .chat import ChatReply, ChatService
+    from .chat import ChatService
 
 __all__ = ["PreferenceDesk"]
 
@@ -37,7 +38,6 @@ class PreferenceDesk:
         self.chat = chat
 
     async def answer(self, conversation: str, message: str, statement: Statement) -> ChatReply:
-        from .chat import ChatReply
 
         store, world = self.chat.store, self.chat.manager.world
         if isinstance(statement, Identify):
@@ -79,7 +79,6 @@ class PreferenceDesk:
             return self.chat.refusal(conversation, exc, current, said=message, follow_up_of=live.id if live is not None else None)
 
     async def _said(self, conversation: str, message: str, said: Said, agent: str, live: MissionRow | None, spec: MissionSpec | None) -> ChatReply:
-        from .chat import ChatReply
 
         store = self.chat.store
         rule, effort, scope = preference(said, agent, spec, live.plan if live is not None else None)
@@ -115,7 +114,6 @@ class PreferenceDesk:
     async def _withdraw(
         self, conversation: str, message: str, what: Withdraw, agent: str, live: MissionRow | None, spec: MissionSpec | None, context: str | None
     ) -> ChatReply:
-        from .chat import ChatReply
 
         gone = await asyncio.to_thread(withdraw, self.chat.store, agent, what, context=context)
         if not gone:
