@@ -35,9 +35,10 @@ from dataclasses import dataclass
 from .assemble import Choice
 from .cp_sat import cp_model
 from .model import BuiltModel
-from .search import Budget, configure, run_cp_sat
+from .search import Budget, Run, configure, run_cp_sat
 
-__all__ = ["CLIQUE_PHASES", "PHASES", "PROVE_SHARE", "RELAXED", "TWO_AGENT_CLIQUE_PHASES", "Proof", "prove", "relaxation"]
+__all__ = ["CLIQUE_PHASES", "PHASES", "PROVE_SHARE", "RELAXED", "TWO_AGENT_CLIQUE_PHASES", "Proof", "prove", "relaxation",
+           "sequence"]
 
 # (name, share of the search's work budget, parameters): core first, it is the cheaper on most.
 Phase = tuple[str, float, dict[str, bool | int]]  # a name, its share of the work, CP-SAT parameters
@@ -64,23 +65,35 @@ PHASES: tuple[Phase, ...] = (
 # with 12 blocks: the relaxation's optimum 42.1385 is the optimum; its LP says 40.40). Without the
 # intervals CP-SAT proves that split sooner, and with its bound the default phase, the full search
 # and the neighbourhood searches stop as soon as they reach it.
-# It runs last, when the incumbent is the best of the phases before: the relaxation then only has
-# to show that nothing beats it. Measured over the 71 distinct corpus problems of up to 30 blocks
-# that were unproven or slower than 1 s (default solve: 10 s, 2 workers, seed 0, the wall clock
-# lifted so that only deterministic work decides): 36 proven and 12 gaps over 1% with it, 32 and
-# 17 without. On every mission it applied to, three agents or more, it cost more proofs than it
-# gave (3 lost, 1 gained: the default phase's share is smaller), so there the phases stay as they were.
+# Measured then (71 distinct corpus problems of up to 30 blocks, unproven or slower than 1 s): 36
+# proven and 12 gaps over 1% with it last, 32 and 17 without. On every mission it applied to, three
+# agents or more, it cost more proofs than it gave (3 lost, 1 gained), so there the phases stay.
+#
+# The relaxation's solution is also sequenced (sequence(): the whole model with its assignment
+# fixed), and on these missions that schedule has the relaxation's objective: what the relaxation
+# proves optimal is then the optimum, found and proven in one phase (issue 21: over 7 of the
+# slowest, the relaxation proved its optimum within 0.05-0.3 deterministic s in 6, and all 7
+# assignments were sequenced at that objective in under a thousandth). So the relaxation comes
+# second, with most of the prover's share, twice: once told the incumbent (objective below it),
+# once not, with CP-SAT's default probing (the relaxation has no intervals to probe slowly).
+# Neither is better alone: over 20 of the slowest two-agent problems (bench's hard set, one
+# worker), proven within 0.3 deterministic s in all: 4 with the table before (default phase, then
+# the relaxation, unsequenced), 9 with this one; proven at all: 10 and 12; no gap grew over 1%.
+# The relaxation told the incumbent alone proved 11, each one's work summing up the same.
 CLIQUE_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
     ("default", 0.30, {}),
 )
 RELAXED = "relaxed"
+# A phase's settings are CP-SAT parameters, except `cut`: False leaves the incumbent's bound out.
 TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
-    ("default", 0.20, {}),
-    (RELAXED, 0.10, {"linearization_level": 2}),
+    (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2}),
+    (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2, "cut": False}),
 )
 PROVE_SHARE = sum(share for _, share, _ in PHASES)
+# Of a relaxed phase's work, the share that sequences its assignment (sequence()).
+SEQUENCE_SHARE = 0.1
 
 
 @dataclass(frozen=True)
@@ -112,22 +125,32 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
         model = relaxation(built.model) if relaxed else built.model.clone()
         if bound:
             model.add(built.objective >= bound)
-        cut = objective is not None
-        if objective is not None:
+        settings = dict(settings)
+        cut = objective is not None and bool(settings.pop("cut", True))
+        if cut:
             model.add(built.objective <= objective - 1)
         solver = cp_model.CpSolver()
-        configure(solver, budget, dtime=work * share / PROVE_SHARE, seed_offset=seed_offset,
+        phase_work = work * share / PROVE_SHARE
+        configure(solver, budget, dtime=phase_work * (1 - SEQUENCE_SHARE) if relaxed else phase_work, seed_offset=seed_offset,
                   size=sum(len(o) for o in built.task_options.values()))
         for key, value in settings.items():
             setattr(solver.parameters, key, value)
         run = run_cp_sat(built, model, solver, budget)
         used += run.dtime
-        # A solution of the relaxation is no schedule: only its bound counts.
-        if not relaxed and run.objective is not None and (objective is None or run.objective < objective):
-            choices, objective = run.choices, run.objective
+        found, wall_stop = (run.choices, run.objective), run.stopped_by_wall
+        if relaxed:
+            # A solution of the relaxation is no schedule, but its assignment is usually one's at
+            # the same objective (sequence()); its bound holds for the model, the sequencing's not.
+            found = None, None
+            if run.choices is not None and not wall_stop:
+                sequenced = sequence(built, budget, run.choices, phase_work * SEQUENCE_SHARE, seed_offset)
+                used += sequenced.dtime
+                found, wall_stop = (sequenced.choices, sequenced.objective), sequenced.stopped_by_wall
+        if found[1] is not None and (objective is None or found[1] < objective):
+            choices, objective = found
         if run.status in (cp_model.OPTIMAL, cp_model.FEASIBLE, cp_model.UNKNOWN):
             bound = max(bound, math.ceil(run.bound - 1e-6))
-        if run.stopped_by_wall:
+        if wall_stop:
             break  # the clock cut this phase: what it found is no proof the rule may take
         # (With `cut`, the incumbent is there: this phase could only have improved it.)
         if cut and objective is not None and run.status == cp_model.INFEASIBLE:
@@ -147,6 +170,19 @@ def _phases(built: BuiltModel) -> tuple[Phase, ...]:
     if not built.conflict_cliques:
         return PHASES
     return TWO_AGENT_CLIQUE_PHASES if len(built.problem.agents) == 2 else CLIQUE_PHASES
+
+
+def sequence(built: BuiltModel, budget: Budget, assignment: dict[str, Choice], dtime: float, seed_offset: int) -> Run:
+    """The whole model with every task's option fixed to the one `assignment` chose (a solution
+    of the relaxation, whose start times mean nothing): what is left to find is the order of the
+    tasks, which CP-SAT's default search finds at once on these models."""
+    model = built.model.clone()
+    for task_id, choice in assignment.items():
+        for k, option in enumerate(built.task_options[task_id]):
+            model.add(built.presence[task_id, k] == int(option is choice.option))
+    solver = cp_model.CpSolver()
+    configure(solver, budget, dtime=dtime, seed_offset=seed_offset, size=sum(len(o) for o in built.task_options.values()))
+    return run_cp_sat(built, model, solver, budget)
 
 
 def relaxation(model: cp_model.CpModel) -> cp_model.CpModel:
