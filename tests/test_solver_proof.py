@@ -7,10 +7,13 @@ import pytest
 from conftest import FJSP_DIR
 
 import cp_models as cp
+from cp_models.assemble import assemble_schedule
 from cp_models.cp_sat import cp_model
+from cp_models.greedy import best_greedy_choices
 from cp_models.model import OBJECTIVE_SCALE, build_model
-from cp_models.prover import PROVE_SHARE, RELAXED, TWO_AGENT_CLIQUE_PHASES, prove, relaxation
+from cp_models.prover import PROVE_SHARE, RELAXED, TWO_AGENT_CLIQUE_PHASES, prove, relaxation, sequence
 from cp_models.search import DTIME_PER_S, Budget
+from cp_models.symmetry import canonical
 from planner_service.cli.options import world_from_args
 from planner_service.domain.world import default_world
 from planner_service.grounding import ground
@@ -104,3 +107,34 @@ def test_a_two_agent_mission_the_relaxation_proves_has_the_same_schedule_every_t
         assert schedule.status == cp.SolveStatus.OPTIMAL and schedule.reproducible and schedule.gap == 0
         assert schedule.stopped_by == cp.StopReason.PROOF and cp.check_schedule(problem, schedule) == []
     assert assignments(first) == assignments(second)
+
+
+def test_the_relaxations_assignment_sequenced_is_spell_HIs_optimum_found_and_proven():
+    # "Spell HI" (28 cells, an arm and a person; 22 corpus missions): the relaxation (no
+    # no-overlaps) proves 122.056 optimal, and its assignment, its options fixed in the whole
+    # model (sequence()), is ordered at that objective at once. Before, the relaxation's solution
+    # was thrown away and the search after the prover had to find that schedule (0.9 deterministic
+    # s of this thread's budget, and unproven with one worker).
+    problem = ground(parse_mission("Spell HI"), world_from_args(["--grid", "12x8", "--blocks", "30"])).problem
+    built = build_model(problem)
+    incumbent = canonical(problem, best_greedy_choices(problem))
+    proof = prove(built, Budget(cp.SolveParameters(time_limit_s=10, **GENEROUS)), work=PROVE_SHARE, incumbent=incumbent)
+    assert proof.proven and RELAXED in proof.phases and proof.dtime <= 0.3
+    assert proof.objective == round(122.056 * OBJECTIVE_SCALE) == built.objective_of(proof.choices)
+    schedule = assemble_schedule(problem, proof.choices, status=cp.SolveStatus.OPTIMAL, bound=0.0, solve_time_s=0.0,
+                                 parameters=cp.SolveParameters(), solution_source="cp_sat")
+    assert cp.check_schedule(problem, schedule) == []
+
+
+def test_a_sequenced_assignment_keeps_every_option_the_relaxation_chose():
+    problem = u_with_20_blocks()
+    built = build_model(problem)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers, solver.parameters.max_deterministic_time = 1, 2.0
+    solver.parameters.linearization_level = 2
+    assert solver.solve(relaxation(built.model)) == cp_model.OPTIMAL
+    assignment = built.choices(solver)
+    run = sequence(built, Budget(cp.SolveParameters(time_limit_s=10, **GENEROUS)), assignment, dtime=0.05, seed_offset=0)
+    assert run.choices is not None
+    assert {t: c.option for t, c in run.choices.items()} == {t: c.option for t, c in assignment.items()}
+    assert run.objective == round(solver.objective_value)  # ordered at the relaxation's optimum
