@@ -80,11 +80,15 @@ PHASES: tuple[Phase, ...] = (
 # worker), proven within 0.3 deterministic s in all: 4 with the table before (default phase, then
 # the relaxation, unsequenced), 9 with this one; proven at all: 10 and 12; no gap grew over 1%.
 # The relaxation told the incumbent alone proved 11, each one's work summing up the same.
+# With three agents or more the relaxation, sequenced, now comes last, after half of the default
+# phase's share: over 14 of the slowest such problems (one worker) it proved one more (the T's stem
+# by the arms, the rest by the person) and lost none, in the same work for the others.
+RELAXED = "relaxed"
 CLIQUE_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
-    ("default", 0.30, {}),
+    ("default", 0.15, {}),
+    (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2}),
 )
-RELAXED = "relaxed"
 # A phase's settings are CP-SAT parameters, except `cut`: False leaves the incumbent's bound out.
 TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
