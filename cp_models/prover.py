@@ -37,8 +37,8 @@ from .cp_sat import cp_model
 from .model import BuiltModel
 from .search import Budget, Run, configure, run_cp_sat
 
-__all__ = ["CLIQUE_PHASES", "PHASES", "PROVE_SHARE", "RELAXED", "TWO_AGENT_CLIQUE_PHASES", "Proof", "prove", "relaxation",
-           "sequence"]
+__all__ = ["CLIQUE_PHASES", "CLOSING_PHASES", "CLOSING_SHARE", "PHASES", "PROVE_SHARE", "RELAXED", "TWO_AGENT_CLIQUE_PHASES",
+           "Proof", "prove", "relaxation", "sequence"]
 
 # (name, share of the search's work budget, parameters): core first, it is the cheaper on most.
 Phase = tuple[str, float, dict[str, bool | int]]  # a name, its share of the work, CP-SAT parameters
@@ -95,7 +95,13 @@ TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
     (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2}),
     (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2, "cut": False}),
 )
-PROVE_SHARE = sum(share for _, share, _ in PHASES)
+PROVE_SHARE = sum(share for _, share, _ in PHASES)  # every table's shares sum to it
+# On models with conflict cliques, when the prover has not proven it, the relaxation once more
+# after the full search, told the better incumbent that search found (solver.py): the red I, the T
+# with a red top bar and the U with 20 blocks were proven so, by the relaxation last, before the
+# phases above moved it forward (over the slow set, one worker: 3 of 120 lost without it).
+CLOSING_SHARE = 0.15
+CLOSING_PHASES: tuple[Phase, ...] = ((RELAXED, CLOSING_SHARE, {"linearization_level": 2, "cp_model_probing_level": 2}),)
 # Of a relaxed phase's work, the share that sequences its assignment (sequence()).
 SEQUENCE_SHARE = 0.1
 
@@ -118,12 +124,15 @@ class Proof:
 
 
 def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, Choice] | None = None, *,
-          seed_offset: int = 0) -> Proof:
-    """Run the phases within `work` deterministic seconds in all; never interrupted."""
+          seed_offset: int = 0, phases: tuple[Phase, ...] | None = None, bound: int = 0) -> Proof:
+    """Run the phases (by default the model's table) within `work` deterministic seconds in all,
+    from a proven lower `bound` if one is known; never interrupted."""
     choices = incumbent
     objective = built.objective_of(incumbent) if incumbent else None
-    bound, used, ran = 0, 0.0, []
-    for name, share, settings in _phases(built):
+    used, ran = 0.0, []
+    table = _phases(built) if phases is None else phases
+    total = sum(share for _, share, _ in table)
+    for name, share, settings in table:
         ran.append(name)
         relaxed = name == RELAXED
         model = relaxation(built.model) if relaxed else built.model.clone()
@@ -131,10 +140,10 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
             model.add(built.objective >= bound)
         settings = dict(settings)
         cut = objective is not None and bool(settings.pop("cut", True))
-        if cut:
+        if cut and objective is not None:
             model.add(built.objective <= objective - 1)
         solver = cp_model.CpSolver()
-        phase_work = work * share / PROVE_SHARE
+        phase_work = work * share / total
         configure(solver, budget, dtime=phase_work * (1 - SEQUENCE_SHARE) if relaxed else phase_work, seed_offset=seed_offset,
                   size=sum(len(o) for o in built.task_options.values()))
         for key, value in settings.items():

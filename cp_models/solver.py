@@ -54,7 +54,7 @@ from .lns import Lns, LnsResult
 from .model import OBJECTIVE_SCALE, BuiltModel, build_model
 from .phases import PhaseBounds, order_phases, phase_bounds
 from .problem import SchedulingProblem
-from .prover import PROVE_SHARE, RELAXED, Proof, prove
+from .prover import CLOSING_PHASES, CLOSING_SHARE, PROVE_SHARE, RELAXED, Proof, prove
 from .schedule import Conflict, Schedule, SolutionSource, SolveParameters, SolveStatus, StopReason
 from .search import DTIME_PER_S, Budget, Run, Stop, configure
 from .symmetry import canonical
@@ -244,9 +244,16 @@ class _Searches:
         # The relaxation's bound (prover.py) is often the optimum itself: told to the full search,
         # it ends the search as soon as a schedule reaches it. Elsewhere the search is as it was.
         bound = proof.bound if RELAXED in proof.phases else 0
-        self._take_full(self.full(self.work * FULL_SEARCH_SHARE, bound=bound))
+        closing = self.built.conflict_cliques > 0
+        self._take_full(self.full(self.work * (FULL_SEARCH_SHARE - (CLOSING_SHARE if closing else 0)), bound=bound))
         if self.found.proven:
             return []
+        if closing and self.found.best is not None:
+            proof = prove(self.built, self.budget, self.work * CLOSING_SHARE, self.found.best.choices,
+                          seed_offset=PROVER_SEED_OFFSET, phases=CLOSING_PHASES, bound=proof.bound)
+            self._take_proof(proof)
+            if self.found.proven:
+                return []
         last = self._lns(self.budget.parameters.workers - 1, _max_target(target, proof.bound), Stop())
         best = self.found.best or incumbent  # never None past the incumbent: the fallback only tells the checker so
         result = last.run(best.choices, self.work * (1 - PROVE_SHARE - FULL_SEARCH_SHARE))
