@@ -10,8 +10,9 @@ The steps, in order:
 4. the search on the whole model (search.py), unless the decomposition answered: by default
    reproducible, and then on this thread the prover (prover.py: CP-SAT configured to raise the
    lower bound) for a small share of the budget, the full search (CP-SAT's default
-   single-threaded search) for half, and a neighbourhood search (lns.py) from the best of their
-   solutions for the rest, one after the other; on each other thread a neighbourhood search from
+   single-threaded search) for half (on models with conflict cliques, 0.15 of it goes to the
+   prover's relaxation once more, told the full search's incumbent), and a neighbourhood search
+   (lns.py) from the best of their solutions for the rest, one after the other; on each other thread a neighbourhood search from
    the incumbent. With reproducible=False, CP-SAT's parallel portfolio on the wall clock;
 5. the best schedule found, left-shifted and re-checked by the independent checker.
 
