@@ -12,8 +12,8 @@ The steps, in order:
    lower bound) for a small share of the budget, the full search (CP-SAT's default
    single-threaded search) for half (on models with conflict cliques, 0.15 of it goes to the
    prover's relaxation once more, told the full search's incumbent), and a neighbourhood search
-   (lns.py) from the best of their solutions for the rest, one after the other; on each other thread a neighbourhood search from
-   the incumbent. With reproducible=False, CP-SAT's parallel portfolio on the wall clock;
+   (lns.py) from the best of their solutions for the rest, one after the other; on each other
+   thread a neighbourhood search from the incumbent. With reproducible=False, CP-SAT's parallel portfolio on the wall clock;
 5. the best schedule found, left-shifted and re-checked by the independent checker.
 
 Why a reproducible solve gives the same schedule every time, and still stops at a proof: every
