@@ -97,9 +97,11 @@ TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
 )
 PROVE_SHARE = sum(share for _, share, _ in PHASES)  # every table's shares sum to it
 # On models with conflict cliques, when the prover has not proven it, the relaxation once more
-# after the full search, told the better incumbent that search found (solver.py): the red I, the T
-# with a red top bar and the U with 20 blocks were proven so, by the relaxation last, before the
-# phases above moved it forward (over the slow set, one worker: 3 of 120 lost without it).
+# after the full search, told the better incumbent that search found (solver.py). With the
+# relaxation moved forward above, 3 problems the relaxation last used to prove were lost (the red
+# I, the T with a red top bar, the U with 20 blocks); this closing phase proves the U and one more
+# again, and loses 2 the longer full search proved: 82 of the 131 slow problems proven either way
+# (bench/results/proof_set.json is with it), and test_solver_proof's U needs it.
 CLOSING_SHARE = 0.15
 CLOSING_PHASES: tuple[Phase, ...] = ((RELAXED, CLOSING_SHARE, {"linearization_level": 2, "cp_model_probing_level": 2}),)
 # Of a relaxed phase's work, the share that sequences its assignment (sequence()).
