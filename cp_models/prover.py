@@ -101,7 +101,7 @@ PROVE_SHARE = sum(share for _, share, _ in PHASES)  # every table's shares sum t
 # relaxation moved forward above, 3 problems the relaxation last used to prove were lost (the red
 # I, the T with a red top bar, the U with 20 blocks); this closing phase proves the U and one more
 # again, and loses 2 the longer full search proved: 82 of the 131 slow problems proven either way
-# (bench/results/proof_set.json is with it), and test_solver_proof's U needs it.
+# (bench/results/proof_set.json is with it); without it, that U ended unproven on one worker.
 CLOSING_SHARE = 0.15
 CLOSING_PHASES: tuple[Phase, ...] = ((RELAXED, CLOSING_SHARE, {"linearization_level": 2, "cp_model_probing_level": 2}),)
 # Of a relaxed phase's work, the share that sequences its assignment (sequence()).
