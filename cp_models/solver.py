@@ -10,9 +10,10 @@ The steps, in order:
 4. the search on the whole model (search.py), unless the decomposition answered: by default
    reproducible, and then on this thread the prover (prover.py: CP-SAT configured to raise the
    lower bound) for a small share of the budget, the full search (CP-SAT's default
-   single-threaded search) for half, and a neighbourhood search (lns.py) from the best of their
-   solutions for the rest, one after the other; on each other thread a neighbourhood search from
-   the incumbent. With reproducible=False, CP-SAT's parallel portfolio on the wall clock;
+   single-threaded search) for half (on models with conflict cliques, 0.15 of it goes to the
+   prover's relaxation once more, told the full search's incumbent), and a neighbourhood search
+   (lns.py) from the best of their solutions for the rest, one after the other; on each other
+   thread a neighbourhood search from the incumbent. With reproducible=False, CP-SAT's parallel portfolio on the wall clock;
 5. the best schedule found, left-shifted and re-checked by the independent checker.
 
 Why a reproducible solve gives the same schedule every time, and still stops at a proof: every
@@ -54,7 +55,7 @@ from .lns import Lns, LnsResult
 from .model import OBJECTIVE_SCALE, BuiltModel, build_model
 from .phases import PhaseBounds, order_phases, phase_bounds
 from .problem import SchedulingProblem
-from .prover import PROVE_SHARE, RELAXED, Proof, prove
+from .prover import CLOSING_PHASES, CLOSING_SHARE, PROVE_SHARE, RELAXED, Proof, prove
 from .schedule import Conflict, Schedule, SolutionSource, SolveParameters, SolveStatus, StopReason
 from .search import DTIME_PER_S, Budget, Run, Stop, configure
 from .symmetry import canonical
@@ -244,9 +245,16 @@ class _Searches:
         # The relaxation's bound (prover.py) is often the optimum itself: told to the full search,
         # it ends the search as soon as a schedule reaches it. Elsewhere the search is as it was.
         bound = proof.bound if RELAXED in proof.phases else 0
-        self._take_full(self.full(self.work * FULL_SEARCH_SHARE, bound=bound))
+        closing = self.built.conflict_cliques > 0
+        self._take_full(self.full(self.work * (FULL_SEARCH_SHARE - (CLOSING_SHARE if closing else 0)), bound=bound))
         if self.found.proven:
             return []
+        if closing and self.found.best is not None:
+            proof = prove(self.built, self.budget, self.work * CLOSING_SHARE, self.found.best.choices,
+                          seed_offset=PROVER_SEED_OFFSET, phases=CLOSING_PHASES, bound=proof.bound)
+            self._take_proof(proof)
+            if self.found.proven:
+                return []
         last = self._lns(self.budget.parameters.workers - 1, _max_target(target, proof.bound), Stop())
         best = self.found.best or incumbent  # never None past the incumbent: the fallback only tells the checker so
         result = last.run(best.choices, self.work * (1 - PROVE_SHARE - FULL_SEARCH_SHARE))
