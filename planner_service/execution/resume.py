@@ -28,6 +28,15 @@ log = logging.getLogger("tessera.dispatcher")
 
 def resume(d: Dispatcher, events: list[TaskEvent], poses: list[BlockPose], progress: list[AgentProgress],
            plan: PlanUpdate | None = None) -> None:
+    """A restarted planner's (or a new lease holder's) run, before it starts: the mission as the
+    log, the last revision and the agents have it, and its clock going on from there."""
+    _pick_up(d, events, poses, progress, plan)
+    if d.paced:
+        d.clock.go_on_from(_latest_plan_s(d, plan))
+
+
+def _pick_up(d: Dispatcher, events: list[TaskEvent], poses: list[BlockPose], progress: list[AgentProgress],
+             plan: PlanUpdate | None) -> None:
     if plan is not None:
         _restore(d, plan)
     for pose in poses:
@@ -40,6 +49,17 @@ def resume(d: Dispatcher, events: list[TaskEvent], poses: list[BlockPose], progr
         _replay(d, record, event.event)
     _from_progress(d, progress)
     d.state.refresh()
+
+
+def _latest_plan_s(d: Dispatcher, plan: PlanUpdate | None) -> float:
+    """The latest plan time the picked-up mission holds: its tasks' ends and starts (done ones, and
+    those under way), and the last revision's. The run that wrote them counted plan seconds from its
+    own start; this one's clock starts there, so that nothing it hears is placed before them (a
+    task started now, at plan second 0, would overlap its agent's tasks done before the restart)."""
+    times = [t for r in d.records.values() for t in (r.plan_start_s, r.plan_end_s) if t is not None]
+    if plan is not None:
+        times += [plan.replan.at_s, plan.replan.plan_time_s]
+    return max(times, default=0.0)
 
 
 def _replay(d: Dispatcher, record: TaskRecord, event: str) -> None:
@@ -110,7 +130,7 @@ def catch_up(d: Dispatcher, agents: list[str]) -> None:
     """After a router outage: what the agents did while nobody heard them (their progress), as a
     restarted planner does, then on with the work."""
     reports = ask_progress(d.bus, agents)
-    resume(d, [], [], reports)
+    _pick_up(d, [], [], reports, None)  # the same run, its clock running: nothing to go on from
     in_hand = {item for r in reports for item in (r.current, *r.queued) if item}
     for record in d.state.with_status(TaskStatus.RELEASED):
         if f"{d.mission_id}/{record.wire_id}" not in in_hand:

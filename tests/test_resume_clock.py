@@ -1,0 +1,56 @@
+"""A paced mission picked up again (a restarted planner, a replica that took over the lease) goes
+on from the plan time its log left off at, not from 0.
+
+Found by tests/test_replicas_failover.py without `--no-safety`: the new lease holder's clock began
+at plan second 0, so h1's next task, started after the takeover, began in the plan before the
+tasks h1 had done before it; the first revision after that failed the schedule checker ("agent h1
+does place_1_5 and place_3_6 at the same time"), and so did the greedy repair, which works from the
+same tasks. In-process here: the log of the first run is replayed into a new dispatcher, which
+finishes the mission with paced instant agents on an in-memory bus."""
+
+from __future__ import annotations
+
+from test_dispatcher import L, PARAMS, run
+
+from agents.protocol import BlockPose, TaskEvent
+from planner_service.domain.status import ExecutionOutcome, TaskStatus
+from planner_service.domain.world import default_world
+from planner_service.execution.revision_check import check_revision
+from planner_service.pipeline import plan
+
+SPEED = 8.0
+TOL_S = 0.002
+
+
+def test_a_resumed_paced_mission_goes_on_from_its_log_and_no_agent_does_two_things_at_once():
+    world = default_world()
+    result = plan(L, world, parameters=PARAMS)
+    firsts = sorted((a for a in result.schedule.assignments if a.agent_id == "h1"), key=lambda a: a.start_s)[:2]
+    left_off_s = firsts[-1].end_s
+    resumed = []
+
+    def picked_up(d) -> None:
+        """The first run's log: h1 did its first two tasks, their blocks lie on their cells."""
+        events = [TaskEvent(mission_id=d.mission_id, task_id=d.records[a.task_id].wire_id, agent_id="h1", event=e)
+                  for a in firsts for e in ("accepted", "started", "done")]
+        poses = [BlockPose(block_id=a.block_id, position_m=(*world.grid.cell_center_m(a.cell), 0.02),
+                           quaternion_wxyz=(1.0, 0.0, 0.0, 0.0), moved_by="h1", cell=a.cell) for a in firsts]
+        d.resume(events, poses, [])
+        resumed.append(d)
+
+    r = run(result=result, speed=SPEED, before_run=picked_up)
+    d = resumed[0]
+    assert r.report.outcome == ExecutionOutcome.VERIFIED, r.report.message
+    assert all(d.records[a.task_id].plan_end_s == a.end_s for a in firsts), "the log's tasks keep their times"
+    for agent in {t.agent_id for t in r.report.tasks}:
+        spans = sorted((t.plan_start_s, t.plan_end_s, t.task_id) for t in r.report.tasks
+                       if t.agent_id == agent and t.status == TaskStatus.DONE)
+        for (_, end, first), (start, _, then) in zip(spans, spans[1:]):
+            assert start >= end - TOL_S, f"{agent} does {first} and {then} at the same time"
+    after = [t for t in r.report.tasks if t.status == TaskStatus.DONE and t.task_id not in {a.task_id for a in firsts}]
+    assert after and min(t.plan_start_s for t in after) >= left_off_s - TOL_S, (
+        f"a task started after the restart at plan {min(t.plan_start_s for t in after):.3f} s, "
+        f"before the log's last end {left_off_s:.3f} s")
+    overlaps = [e for e in check_revision(d.state) if "at the same time" in e]
+    assert overlaps == [], overlaps
+    assert r.report.revisions_failed_check == 0
