@@ -1,5 +1,6 @@
 """A paced mission picked up again (a restarted planner, a replica that took over the lease) goes
-on from the plan time its log left off at, not from 0.
+on from the plan time its log left off at, not from 0; after a router outage, what the agents
+finished meanwhile ended by the time it is heard of.
 
 Found by tests/test_replicas_failover.py without `--no-safety`: the new lease holder's clock began
 at plan second 0, so h1's next task, started after the takeover, began in the plan before the
@@ -15,9 +16,12 @@ import time
 import pytest
 from test_dispatcher import PARAMS, L, run
 
-from agents.protocol import BlockPose, Keys, SafetyPose, TaskEvent, encode
+from agents.bus import InMemoryBus
+from agents.protocol import AgentProgress, BlockPose, Keys, SafetyPose, TaskEvent, TaskProgress, encode
 from planner_service.domain.status import ExecutionOutcome, TaskStatus
 from planner_service.domain.world import default_world
+from planner_service.execution.dispatcher import Dispatcher
+from planner_service.execution.resume import catch_up
 from planner_service.execution.revision_check import check_revision
 from planner_service.execution.safety_watch import SafetyWatch
 from planner_service.pipeline import plan
@@ -101,3 +105,23 @@ def test_a_resumed_mission_whose_arm_hears_no_monitor_fails_saying_so(lab):
     assert r.report.outcome == ExecutionOutcome.FAILED
     assert r.report.message.startswith("the safety monitor was never heard: r1 stopped by itself"), r.report.message
     assert r.report.revisions_failed_check == 0
+
+
+def test_a_task_finished_during_a_router_outage_ended_by_the_time_it_is_heard_of(lab):
+    """The same run after a router outage (resume.catch_up): h1 reports done a task the plan has
+    ending later than now. It ended by now (else h1's next task, started now, would overlap it)."""
+    world, result, firsts = lab
+    hub = InMemoryBus.Hub()
+    d = Dispatcher(InMemoryBus(hub), result, speed=SPEED)
+    d.clock.start()
+    record = d.records[firsts[0].task_id]
+    for status in (TaskStatus.RELEASED, TaskStatus.ACCEPTED, TaskStatus.STARTED):
+        d.state.move(record, status)
+    record.plan_start_s = d.now()
+    report = AgentProgress(agent_id="h1", finished=[TaskProgress(mission_id=d.mission_id, task_id=record.wire_id, block_id=record.block_id, ok=True)])
+    h1 = InMemoryBus(hub)
+    h1.serve(Keys.progress("h1"), lambda _: encode(report))
+    assert record.planned_end_s > d.now() + 1.0, "the plan has it ending well after now"
+    catch_up(d, ["h1"])
+    assert record.status == TaskStatus.DONE
+    assert record.plan_start_s <= record.plan_end_s <= d.now()

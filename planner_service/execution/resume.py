@@ -36,7 +36,7 @@ def resume(d: Dispatcher, events: list[TaskEvent], poses: list[BlockPose], progr
 
 
 def _pick_up(d: Dispatcher, events: list[TaskEvent], poses: list[BlockPose], progress: list[AgentProgress],
-             plan: PlanUpdate | None) -> None:
+             plan: PlanUpdate | None, now_s: float | None = None) -> None:
     if plan is not None:
         _restore(d, plan)
     for pose in poses:
@@ -47,7 +47,7 @@ def _pick_up(d: Dispatcher, events: list[TaskEvent], poses: list[BlockPose], pro
             continue
         d.event_log.append(event)
         _replay(d, record, event.event)
-    _from_progress(d, progress)
+    _from_progress(d, progress, now_s)
     d.state.refresh()
 
 
@@ -76,14 +76,18 @@ def _replay(d: Dispatcher, record: TaskRecord, event: str) -> None:
         d.state.move(record, TaskStatus.ACCEPTED)
 
 
-def _from_progress(d: Dispatcher, progress: list[AgentProgress]) -> None:
+def _from_progress(d: Dispatcher, progress: list[AgentProgress], now_s: float | None) -> None:
+    """What the agents report; `now_s`: the plan time now, when the run's clock is running (a
+    catch-up): a task they finished meanwhile ended by then, whatever the plan said (else it would
+    overlap its agent's next task, started now)."""
     for report in progress:
         for finished in report.finished:
             record = d.state.by_wire(finished.task_id)
             if finished.mission_id != d.mission_id or record is None or not finished.ok or record.status in FINISHED:
                 continue
             record.plan_start_s = record.plan_start_s if record.plan_start_s is not None else record.planned_start_s
-            record.plan_end_s = record.planned_end_s
+            record.plan_end_s = record.planned_end_s if now_s is None else min(record.planned_end_s, now_s)
+            record.plan_start_s = min(record.plan_start_s, record.plan_end_s)
             d.state.move(record, TaskStatus.DONE)
             if finished.block_pose is not None and d.gate.admit(None, finished.block_pose):
                 d.table.update(finished.block_pose)
@@ -130,7 +134,8 @@ def catch_up(d: Dispatcher, agents: list[str]) -> None:
     """After a router outage: what the agents did while nobody heard them (their progress), as a
     restarted planner does, then on with the work."""
     reports = ask_progress(d.bus, agents)
-    _pick_up(d, [], [], reports, None)  # the same run, its clock running: nothing to go on from
+    # The same run, its clock running: nothing to go on from, but nothing reported done ends after now.
+    _pick_up(d, [], [], reports, None, d.now() if d.paced else None)
     in_hand = {item for r in reports for item in (r.current, *r.queued) if item}
     for record in d.state.with_status(TaskStatus.RELEASED):
         if f"{d.mission_id}/{record.wire_id}" not in in_hand:
