@@ -5,6 +5,11 @@ the bus); and after a router outage, from what the agents report alone.
 An assignment the agents do not hold any more was lost: it goes out again under the same id (an
 agent ignores a repeat of a task it holds, and answers one it finished with its `done` again), so
 no task is ever done twice.
+
+Plan times stay one clock across the pick-up: a paced mission's clock goes on from the latest plan
+time its log holds (clock.py), and after an outage a task the agents finished meanwhile ended by
+the time it is heard of. Else a task started afterwards would overlap, in the plan, its agent's
+tasks done before it, and the checker would refuse every revision from then on.
 """
 
 from __future__ import annotations
