@@ -26,7 +26,7 @@ def load_missions() -> list[dict]:
     return [json.loads(line) for line in MISSIONS.read_text().splitlines() if line.strip()]
 
 
-# --- PostgreSQL (tests/pg_cluster.py): one throwaway cluster per session, a database per test ------
+# --- PostgreSQL (bench/pg_cluster.py): one throwaway cluster per session, a database per test ------
 
 _PG_STARTED: list[float] = []
 
@@ -35,7 +35,7 @@ _PG_STARTED: list[float] = []
 def postgres_cluster():
     """A running PostgreSQL cluster of the session's own, started on first use; the tests that need
     it are skipped, with the reason, only where it cannot be had (no binaries, no psycopg)."""
-    from pg_cluster import Cluster, unavailable
+    from bench.pg_cluster import Cluster, unavailable
 
     reason = unavailable()
     if reason is not None:

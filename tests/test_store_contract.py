@@ -1,6 +1,6 @@
 """The store's contract (service/store/interface.py), the same tests on both backends: a real
 SQLite file, and a real PostgreSQL database on the session's throwaway cluster (conftest.py,
-tests/pg_cluster.py). Every operation the service uses, what survives a close and reopen (what a
+bench/pg_cluster.py). Every operation the service uses, what survives a close and reopen (what a
 restarted service resumes from), many threads on one store and two connections on one database,
 the exclusive open of a service (a second process refused, a killed holder leaving no lock), the
 schema's versions from each older one, and the errors in one line."""

@@ -1,6 +1,8 @@
-"""A throwaway PostgreSQL cluster for the tests: `initdb` in a temporary folder and `pg_ctl start`
-on a free loopback port (and a Unix socket in that folder), one per test session; a database of
-its own for each test that asks (`create_database`). As root, the server runs as the `postgres`
+"""A throwaway PostgreSQL cluster for the tests and the benches: `initdb` in a temporary folder and
+`pg_ctl start` on a free loopback port (and a Unix socket in that folder), one per test session; a
+database of its own for each test that asks (`create_database`). The failover harness
+(bench/replica_harness.py) starts one inside a network namespace instead: `prefix` runs the programs
+there (`ip netns exec NS`), `listen` gives the namespace's addresses. As root, the server runs as the `postgres`
 user (`runuser`), as PostgreSQL requires; otherwise as the user running the tests.
 
 It is tuned to start fast and to lose everything, as a test cluster may: no fsync, no full-page
@@ -76,20 +78,22 @@ class Cluster:
 
     _names = itertools.count(1)
 
-    def __init__(self) -> None:
+    def __init__(self, *, listen: tuple[str, ...] = ("127.0.0.1",), prefix: tuple[str, ...] = (), port: int | None = None) -> None:
         self.bin = bindir()
         assert self.bin is not None, unavailable()
         self.folder = Path(tempfile.mkdtemp(prefix="tessera-pg-"))
         self.data = self.folder / "data"
-        self.port = _free_port()
+        self.listen = listen
+        # In a namespace of its own the port is free whatever this one's are.
+        self.port = port or _free_port()
         self.started_in_s = 0.0
-        self._as = []
+        self._as: list[str] = list(prefix)
         if os.geteuid() == 0:  # the server refuses to run as root
             import pwd
 
             user = pwd.getpwnam("postgres")
             os.chown(self.folder, user.pw_uid, user.pw_gid)
-            self._as = ["runuser", "-u", "postgres", "--"]
+            self._as += ["runuser", "-u", "postgres", "--"]
 
     def start(self) -> Cluster:
         began = time.perf_counter()
@@ -116,7 +120,7 @@ class Cluster:
             "-N",
         )
         options = (
-            f"-c listen_addresses=127.0.0.1 -p {self.port} -c unix_socket_directories={self.folder} "
+            f"-c listen_addresses={','.join(self.listen)} -p {self.port} -c unix_socket_directories={self.folder} "
             "-c fsync=off -c full_page_writes=off -c synchronous_commit=off -c max_connections=200"
         )
         self._run("pg_ctl", "-D", str(self.data), "-l", str(self.folder / "server.log"), "-w", "-t", "60", "-o", options, "start")
@@ -132,16 +136,19 @@ class Cluster:
                 f"{program} failed ({done.returncode}): {done.stderr.strip()[-2000:]}{log.read_text()[-2000:] if log.exists() else ''}"
             )
 
-    def url(self, database: str = "postgres", *, user: str = USER, password: str | None = PASSWORD, port: int | None = None) -> str:
+    def url(
+        self, database: str = "postgres", *, user: str = USER, password: str | None = PASSWORD, port: int | None = None, host: str | None = None
+    ) -> str:
         credentials = f"{user}:{password}" if password is not None else user
-        return f"postgresql://{credentials}@127.0.0.1:{port or self.port}/{database}"
+        return f"postgresql://{credentials}@{host or self.listen[0]}:{port or self.port}/{database}"
 
     def create_database(self) -> str:
         """A new, empty database, and its URL."""
         import psycopg
 
         name = f"t{next(self._names)}_{os.getpid()}"
-        with psycopg.connect(self.url(), autocommit=True) as admin:
+        # Over the Unix socket (trust): it is reached from any network namespace, as the folder is.
+        with psycopg.connect(host=str(self.folder), port=self.port, user=USER, dbname="postgres", autocommit=True) as admin:
             admin.execute(f'CREATE DATABASE "{name}"')
         return self.url(name)
 
