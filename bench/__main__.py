@@ -1,5 +1,5 @@
-"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|trace_monitor|missions_in_a_row|all] [--save]`:
-run the benchmarks and write their figures: to bench/results/ (tracked, what the README quotes) only
+"""`python -m bench [latency|scaling|big|fjsp|sim|demo|estimates|security|adapt|soak|startup|people|trace_monitor|
+missions_in_a_row|failover|all] [--save]`: run the benchmarks and write their figures: to bench/results/ (tracked, what the README quotes) only
 with --save, else to eval-results/bench/; the last line says where.
 `python -m bench generate --tasks 1000 --agents 20 -o problem.json`: write a stock-zone problem.
 `python -m bench local_llm [--save]`: the shipped local model through `tessera eval` (bench/local_llm.py; it needs
@@ -28,7 +28,7 @@ from bench.results_dir import add_save_flag, results_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 KINDS = ("latency", "scaling", "big", "fjsp", "sim", "demo", "estimates", "security", "adapt", "soak", "startup", "people", "trace_monitor",
-         "missions_in_a_row")
+         "missions_in_a_row", "failover")
 
 console = Console()
 
@@ -119,6 +119,11 @@ def _run(which: set[str], args: argparse.Namespace, results: dict, folder: Path)
         from bench.missions_in_a_row import bench_missions_in_a_row
 
         results["missions_in_a_row"] = bench_missions_in_a_row(folder)
+    if "failover" in which:
+        from bench.failover import bench_failover
+
+        results["failover"] = bench_failover(folder, runs=args.failover_runs, seed=args.seed, netns=args.failover_netns,
+                                             netns_runs=args.failover_netns_runs)
     if "soak" in which:
         from bench.soak import DEFAULT_SCENARIOS, bench_soak
 
@@ -152,6 +157,13 @@ def main(argv: list[str] | None = None) -> None:
                         help="latency: every K-th planned corpus mission in a fresh process (default 12)")
     parser.add_argument("--latency-runs", type=int, default=10, help="adapt: in-process runs per world (default 10)")
     parser.add_argument("--seeds", type=int, default=5, help="people: seeds, each a sequence of missions (default 5)")
+    parser.add_argument("--failover-runs", type=int, default=20,
+                        help="failover: missions whose dispatching replica is killed (default 20)")
+    parser.add_argument("--failover-netns", action="store_true",
+                        help="failover: also the scenarios across network namespaces (root and `ip`: a replica "
+                             "killed, a router link cut, a router restarted)")
+    parser.add_argument("--failover-netns-runs", type=int, default=1, metavar="N",
+                        help="failover --failover-netns: runs of each scenario (default 1)")
     add_save_flag(parser)
     parser.add_argument("--startup-runs", type=int, default=11, help="startup: fresh processes per figure (default 11)")
     parser.add_argument("--limit-runs", type=int, default=3,

@@ -220,6 +220,12 @@ def _missions_in_a_row(data: dict) -> list[str]:
     return markdown(data)
 
 
+def _failover(data: dict) -> list[str]:
+    from bench.failover import markdown
+
+    return markdown(data)
+
+
 def _startup(data: dict) -> list[str]:
     from bench.startup import markdown
 
@@ -229,7 +235,7 @@ def _startup(data: dict) -> list[str]:
 SECTIONS = {"latency": _latency, "big_plan": _big_plan, "latency_corpus": _latency_corpus, "scaling": _scaling, "big": _big, "fjsp": _fjsp,
             "sim": _sim, "demo": _demo, "estimates": _estimates, "security": _security, "adapt": _adapt,
             "soak": _soak, "startup": _startup, "people": _people,
-            "trace_monitor": _trace_monitor, "missions_in_a_row": _missions_in_a_row}
+            "trace_monitor": _trace_monitor, "missions_in_a_row": _missions_in_a_row, "failover": _failover}
 
 
 def write_markdown(results: dict) -> str:
