@@ -302,7 +302,11 @@ def outcome(api: Api, mission: str, ask: Callable[[], list[dict]]) -> dict:
         "checks": checks,
         "failed": [k for k, v in checks.items() if not v],
         "ok": all(checks.values()),
-        "ran": ran if ran != base else None,  # to see what went wrong
+        # To see what went wrong, when something did:
+        "done_not_planned": sorted({t for t, e in task_events if e == "done"} - assigned),
+        "planned_not_done": sorted(assigned - {t for t, e in task_events if e == "done"}),
+        "ran_not_planned": sorted(set(ran) - set(base)),
+        "replans": [f"{p['reason']}/{p['decision']}" for p in view.get("replans", [])],
     }
 
 
