@@ -22,7 +22,9 @@ Scenarios (`SCENARIOS`):
 - cut: the workers' host cut off the bus (its switch port down) for CUT_S seconds mid-mission:
   shorter than Zenoh's link lease, so the links stall and resume, nothing is undeclared;
 - restart: the dispatching replica's own router stopped and started again mid-mission: its session
-  loses its router, an outage the dispatcher rides out (link_watch.py) and catches up after.
+  loses its router, an outage the dispatcher rides out (link_watch.py) and catches up after;
+- restart-cell: the workers' router restarted instead: the dispatcher keeps its own router, and
+  the agents' tokens drop and come back through the mesh.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ HOSTS = {"cell": {BUS: 1}, "a": {BUS: 2, DB: 2}, "b": {BUS: 3, DB: 3}, "db": {DB
 SUBNET = {BUS: "10.233.0", DB: "10.233.1"}
 ROUTER_PORT, HTTP_PORT, PG_PORT = 7447, 8000, 5432
 CUT_S = 3.0
-SCENARIOS = ("kill", "cut", "restart")
+SCENARIOS = ("kill", "cut", "restart", "restart-cell")
 MISSIONS = ("Build the letter L within the grid", "Build the letter T")
 
 
@@ -81,7 +83,9 @@ class FailoverLab:
                 self.net.host(name)
                 for net, last in nets.items():
                     self.net.plug(name, net, f"{SUBNET[net]}.{last}/24")
-            self.cluster = Cluster(listen=(self.address("db", DB),), prefix=tuple(self.net.prefix("db")), port=PG_PORT).start()
+            self.cluster = Cluster(
+                listen=(self.address("db", DB),), prefix=tuple(self.net.prefix("db")), port=PG_PORT, clients=(f"{SUBNET[DB]}.0/24",)
+            ).start()
             self.db = self.cluster.create_database()
             self.deployment = d = Deployment(self.folder, token=self.token)
             cell = d.router("router-cell", self.host("cell"), ROUTER_PORT)
@@ -93,7 +97,7 @@ class FailoverLab:
                 d.worker(agent, kind, self.host("cell"), cell)
             with self.ops():
                 for api in self.apis.values():
-                    wait_ready(api, timeout_s=120)
+                    wait_ready(api, timeout_s=120, alive=d.check_alive)
         except BaseException:
             self.close()
             raise
@@ -140,17 +144,21 @@ class FailoverLab:
             row["took_over"] = d.holder_of(row["holder"])
             d.restart(dispatcher)
             row.update(outcome(self.apis[other], mission, self.progress))
-            wait_ready(self.apis[dispatcher], timeout_s=120)
+            wait_ready(self.apis[dispatcher], timeout_s=120, alive=d.check_alive)
         elif kind == "cut":
             self.net.cut("cell", BUS)
             time.sleep(CUT_S)
             self.net.mend("cell", BUS)
             row["cut_s"] = CUT_S
             row.update(outcome(self.apis[other], mission, self.progress))
-        elif kind == "restart":
-            router = f"router-{dispatcher}"
+        elif kind in ("restart", "restart-cell"):
+            router = f"router-{dispatcher}" if kind == "restart" else "router-cell"
+            routing = d.said(router).count("routing on")
             stopped = time.monotonic()
             d.restart(router)
+            while d.said(router).count("routing on") == routing:  # it says so once it listens
+                d.check_alive()
+                time.sleep(0.02)
             row["router"], row["router_down_s"] = router, round(time.monotonic() - stopped, 2)
             row.update(outcome(self.apis[other], mission, self.progress))
         else:
@@ -189,7 +197,7 @@ def _detail(row: dict) -> str:
         return f"lease after {row['took_lease_s']:.2f} s, first accepted after {row['first_accepted_s']} s"
     if row["scenario"] == "cut":
         return f"the cell's link down {row['cut_s']:g} s"
-    return f"{row['router']} restarted in {row['router_down_s']:.2f} s"
+    return f"{row['router']} routing again {row['router_down_s']:.2f} s after its stop"
 
 
 def markdown(r: dict) -> list[str]:

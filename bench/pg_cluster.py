@@ -78,12 +78,15 @@ class Cluster:
 
     _names = itertools.count(1)
 
-    def __init__(self, *, listen: tuple[str, ...] = ("127.0.0.1",), prefix: tuple[str, ...] = (), port: int | None = None) -> None:
+    def __init__(
+        self, *, listen: tuple[str, ...] = ("127.0.0.1",), prefix: tuple[str, ...] = (), port: int | None = None, clients: tuple[str, ...] = ()
+    ) -> None:
         self.bin = bindir()
         assert self.bin is not None, unavailable()
         self.folder = Path(tempfile.mkdtemp(prefix="tessera-pg-"))
         self.data = self.folder / "data"
         self.listen = listen
+        self.clients = clients  # networks (CIDR) besides loopback whose hosts may sign in, with the password
         # In a namespace of its own the port is free whatever this one's are.
         self.port = port or _free_port()
         self.started_in_s = 0.0
@@ -119,6 +122,8 @@ class Cluster:
             "--locale=C",
             "-N",
         )
+        with open(self.data / "pg_hba.conf", "a") as hba:
+            hba.writelines(f"host all all {network} scram-sha-256\n" for network in self.clients)
         options = (
             f"-c listen_addresses={','.join(self.listen)} -p {self.port} -c unix_socket_directories={self.folder} "
             "-c fsync=off -c full_page_writes=off -c synchronous_commit=off -c max_connections=200"

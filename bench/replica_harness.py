@@ -66,6 +66,7 @@ class Deployment:
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
     _how: dict[str, tuple[Host, tuple[str, ...]]] = field(default_factory=dict)
     _logs: dict[str, Any] = field(default_factory=dict)
+    _stopped: set[str] = field(default_factory=set)  # killed or stopped on purpose
 
     def env(self) -> dict[str, str]:
         env = {**os.environ, "PYTHONPATH": str(ROOT), "TESSERA_TIME_LIMIT_S": "5", "TESSERA_LEASE_TTL_S": f"{self.lease_ttl_s:g}"}
@@ -85,6 +86,7 @@ class Deployment:
             stderr=subprocess.STDOUT,
         )
         self.procs[name] = proc
+        self._stopped.discard(name)
         return proc
 
     def router(self, name: str, host: Host, port: int, connect: tuple[str, ...] = ()) -> str:
@@ -127,6 +129,7 @@ class Deployment:
 
     def kill(self, name: str) -> float:
         """SIGKILL, as a host that dies; the moment it was sent (monotonic)."""
+        self._stopped.add(name)
         self.procs[name].send_signal(signal.SIGKILL)
         killed_at = time.monotonic()
         self.procs[name].wait(timeout=10)
@@ -138,6 +141,7 @@ class Deployment:
         self.start(name, host, *args)
 
     def stop_one(self, name: str, timeout_s: float = 15) -> None:
+        self._stopped.add(name)
         proc = self.procs[name]
         if proc.poll() is None:
             proc.send_signal(signal.SIGTERM)
@@ -146,6 +150,12 @@ class Deployment:
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait(timeout=10)
+
+    def check_alive(self) -> None:
+        """Raises, with its last words, if a process stopped by itself (not one killed here)."""
+        for name, proc in self.procs.items():
+            if proc.poll() is not None and name not in self._stopped:
+                raise AssertionError(f"{name} stopped ({proc.returncode}): {self.said(name)[-1500:]}")
 
     def said(self, name: str) -> str:
         self._logs[name].flush()
@@ -185,10 +195,14 @@ class Api:
         return httpx.post(self.base + path, headers=self.headers, timeout=timeout, **kwargs)
 
 
-def wait_ready(api: Api, timeout_s: float = 90, agents: tuple[str, ...] = tuple(a for a, _ in AGENTS)) -> None:
-    """Until the replica answers ready and sees the agents on the bus."""
+def wait_ready(
+    api: Api, timeout_s: float = 90, agents: tuple[str, ...] = tuple(a for a, _ in AGENTS), alive: Callable[[], None] = lambda: None
+) -> None:
+    """Until the replica answers ready and sees the agents on the bus (`alive()` raises when a
+    process it waits for has stopped)."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
+        alive()
         try:
             r = api.get("/readyz", timeout=2)
             if r.status_code == 200 and set(agents) <= set(r.json().get("agents", [])):
@@ -283,31 +297,36 @@ def outcome(api: Api, mission: str, ask: Callable[[], list[dict]]) -> dict:
     reports = ask()
     events = [json.loads(line[5:]) for line in api.get(f"/v1/missions/{mission}/events", timeout=30).text.splitlines() if line.startswith("data:")]
     task_events = [(e["task_id"], e["event"]) for e in events if e.get("kind") == "task"]
-    assigned = {a["task_id"] for a in view["schedule"]["assignments"]}
+    # A repair may re-issue a task under a new id ("place_1_4.2"): each of the plan's tasks, by its
+    # first id, must be done once, whatever it was called when it was.
+    planned = sorted(_base(a["task_id"]) for a in view["schedule"]["assignments"])
+    logged_done = sorted(_base(t) for t, e in task_events if e == "done")
     finished = [f for r in reports for f in r["finished"] if f["mission_id"] == mission and f["ok"]]
-    base = sorted(t.split(".")[0] for t in assigned)
-    ran = sorted(f["task_id"].split(".")[0] for f in finished)
+    ran = sorted(_base(f["task_id"]) for f in finished)
     checks = {
         "done and verified": view["status"] == "done" and "verified" in view["message"],
         "every event in the log once": len(task_events) == len(set(task_events)),
-        "the tasks done are the plan's": {t for t, e in task_events if e == "done"} == assigned,
-        "the workers ran the plan's tasks": ran == base,
-        "no task run twice": all(f["runs"] == 1 for f in finished),
+        "each planned task done once, by the log": logged_done == planned,
+        "each planned task run once, by the workers": ran == planned and all(f["runs"] == 1 for f in finished),
     }
     return {
         "status": view["status"],
         "message": view["message"],
-        "tasks": len(assigned),
-        "done_twice": sum(f["runs"] - 1 for f in finished if f["runs"] > 1) + len(ran) - len(set(ran)),
+        "tasks": len(planned),
+        # By the workers' own count: a task run more than once, or run again under a repair's new id.
+        "done_twice": sum(f["runs"] - 1 for f in finished) + len(ran) - len(set(ran)),
         "checks": checks,
         "failed": [k for k, v in checks.items() if not v],
         "ok": all(checks.values()),
         # To see what went wrong, when something did:
-        "done_not_planned": sorted({t for t, e in task_events if e == "done"} - assigned),
-        "planned_not_done": sorted(assigned - {t for t, e in task_events if e == "done"}),
-        "ran_not_planned": sorted(set(ran) - set(base)),
+        "ran_twice": sorted({t for t in ran if ran.count(t) > 1}),
+        "not_done": sorted(set(planned) - set(logged_done)),
         "replans": [f"{p['reason']}/{p['decision']}" for p in view.get("replans", [])],
     }
+
+
+def _base(task_id: str) -> str:
+    return task_id.split(".")[0]
 
 
 def _progress_main(endpoint: str, agents: list[str]) -> None:

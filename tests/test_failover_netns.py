@@ -32,7 +32,10 @@ def test_the_dispatching_replica_killed_on_another_host_the_mission_ends_verifie
         finally:
             store.close()
         said = lab.deployment.said(row["took_over"])
-    print(f"\nfailover across namespaces: lease taken {row['took_lease_s']:.2f} s after the kill, first assignment accepted {row['first_accepted_s']} s after")
+    print(
+        f"\nfailover across namespaces: lease taken {row['took_lease_s']:.2f} s after the kill, "
+        f"first assignment accepted {row['first_accepted_s']} s after"
+    )
     assert row["ok"], row
     assert row["took_over"] != row["dispatcher"] and row["lease_epochs"] == 2
     assert "took the lease of mission" in said and "Traceback" not in said, said[-3000:]
