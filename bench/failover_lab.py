@@ -37,11 +37,12 @@ from pathlib import Path
 from bench.netns import Lab, in_netns
 from bench.replica_harness import AGENTS, Api, Deployment, Host, outcome, progress, start_mission, take_over, wait_done, wait_lease, wait_ready
 
-__all__ = ["CUT_S", "SCENARIOS", "FailoverLab", "markdown", "run_scenarios"]
+__all__ = ["CUT_S", "NETWORKS", "SCENARIOS", "FailoverLab", "markdown", "run_scenarios"]
 
 BUS, DB = "bus", "db"
 HOSTS = {"cell": {BUS: 1}, "a": {BUS: 2, DB: 2}, "b": {BUS: 3, DB: 3}, "db": {DB: 1}, "ops": {BUS: 9, DB: 9}}
 SUBNET = {BUS: "10.233.0", DB: "10.233.1"}
+NETWORKS = tuple(f"{prefix}.0/24" for prefix in SUBNET.values())
 ROUTER_PORT, HTTP_PORT, PG_PORT = 7447, 8000, 5432
 CUT_S = 3.0
 SCENARIOS = ("kill", "cut", "restart", "restart-cell")

@@ -8,17 +8,21 @@ with that folder (`guarded_env`)."""
 
 from __future__ import annotations
 
+import contextlib
 import ipaddress
 import os
 import socket
+from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["OutsideNetworkRefused", "allow", "guarded_env", "refuse"]
+__all__ = ["OutsideNetworkRefused", "allow", "guarded_env", "on_this_machine", "refuse"]
 
 TESTS = Path(__file__).resolve().parent
 
 _real_connect = socket.socket.connect
 _real_connect_ex = socket.socket.connect_ex
+# Networks that are on this machine for now: the network namespaces a test made (on_this_machine).
+_here: list[ipaddress.IPv4Network | ipaddress.IPv6Network] = []
 
 
 class OutsideNetworkRefused(RuntimeError):
@@ -32,9 +36,10 @@ def _is_local(address) -> bool:
     if host in ("localhost", ""):
         return True
     try:
-        return ipaddress.ip_address(host).is_loopback
+        ip = ipaddress.ip_address(host)
     except ValueError:
         return False
+    return ip.is_loopback or any(ip in network for network in _here)
 
 
 def _guarded_connect(self, address):
@@ -47,6 +52,19 @@ def _guarded_connect_ex(self, address):
     if not _is_local(address):
         raise OutsideNetworkRefused(f"tests may not connect to {address!r}: real LLM and network calls are refused")
     return _real_connect_ex(self, address)
+
+
+@contextlib.contextmanager
+def on_this_machine(*networks: str) -> Iterator[None]:
+    """NETWORKS count as this machine's for the block: those of network namespaces the test made
+    itself (bench/netns.py), reached nowhere else."""
+    added = [ipaddress.ip_network(n) for n in networks]
+    _here.extend(added)
+    try:
+        yield
+    finally:
+        for network in added:
+            _here.remove(network)
 
 
 def refuse() -> None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import random
 
 import pytest
+from outside_network import on_this_machine
 
 from bench.netns import unavailable as no_namespaces
 from bench.pg_cluster import unavailable as no_postgres
@@ -19,11 +20,12 @@ from bench.pg_cluster import unavailable as no_postgres
 
 @pytest.mark.skipif(bool(no_namespaces() or no_postgres()), reason=str(no_namespaces() or no_postgres()))
 def test_the_dispatching_replica_killed_on_another_host_the_mission_ends_verified_every_task_once(tmp_path):
-    from bench.failover_lab import FailoverLab
+    from bench.failover_lab import NETWORKS, FailoverLab
     from bench.netns import _namespaces
     from planner_service.service.store import open_store
 
-    with FailoverLab(tmp_path) as lab, lab.ops():
+    # The lab's addresses exist only in the namespaces it makes: this machine, for the network guard.
+    with on_this_machine(*NETWORKS), FailoverLab(tmp_path) as lab, lab.ops():
         names = [n for n in _namespaces() if n.startswith(lab.net.name(""))]
         assert len(names) == 6, names  # the switch and the five hosts
         store = open_store(lab.db)
