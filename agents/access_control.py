@@ -14,7 +14,14 @@ what it may do, and deny everything else (docs/protocol.md, "Who may write what"
   protocol 4 (`tessera/world/blocks/{block}`), which names no sender: the planner takes a pose there
   as a claim to confirm, never outright;
 - `observer` (the table's sensing) writes the pose of any block of the world under its own id
-  (`tessera/world/blocks/{block}/observer`) and answers `tessera/world/sensing` with the whole table.
+  (`tessera/world/blocks/{block}/observer`) and answers `tessera/world/sensing` with the whole table;
+- the routers of a mesh (`mesh`: each one's user and password from the users file; `tessera router
+  --connect --zenoh-user`) pass everything on `tessera/**` both ways: a link carries every user's
+  messages, each already held to that user's rules by the router it joined. A link a router
+  opened signs in at the other end under its user; at its own end it has no user (Zenoh's usrpwd
+  authenticates the side that connects), so it is known there by the other router's zid, which
+  `router_zid` derives from that router's name and password: only who knows the password can
+  claim it.
 
 Nobody writes a pose for a block the world does not have. The rules are fixed when the router
 starts, so a block key cannot follow which agent a mission gives the block to: the dispatcher
@@ -23,13 +30,15 @@ checks that per task, for events (the agent in the key and in the event must be 
 
 from __future__ import annotations
 
+import hashlib
 import math
+from collections.abc import Mapping
 from typing import Any
 
 from .errors import CredentialsError
 from .protocol import Keys, WorldLayout
 
-__all__ = ["OBSERVER", "PLANNER", "access_control", "users_of"]
+__all__ = ["OBSERVER", "PLANNER", "access_control", "router_zid", "users_of"]
 
 PLANNER = "planner"
 OBSERVER = "observer"
@@ -59,9 +68,21 @@ def _writes(user: str, puts: list[str], tokens: list[str] | None = None, serves:
     return rules
 
 
-def access_control(layout: WorldLayout) -> dict[str, Any]:
-    """The `access_control` section of a router's Zenoh config for this world: default deny."""
+_EVERYTHING = sorted({*_READ, *_DELIVERED})
+
+
+def router_zid(user: str, password: str) -> str:
+    """The Zenoh id of the mesh's router `user`: 16 bytes of a hash of its name and password."""
+    return hashlib.sha256(f"tessera-router\0{user}\0{password}".encode()).hexdigest()[:32]
+
+
+def access_control(layout: WorldLayout, mesh: Mapping[str, str] | None = None) -> dict[str, Any]:
+    """The `access_control` section of a router's Zenoh config for this world: default deny.
+    `mesh`: the users and passwords of the mesh's routers."""
     everyone = users_of(layout)
+    mesh_users = sorted(mesh or {})
+    if clash := sorted(set(mesh_users) & set(everyone)):
+        raise CredentialsError(f"a router of the mesh cannot sign in as {', '.join(clash)}: that user has its own rights")
     blocks = [b.id for b in layout.blocks]
     per_user: dict[str, list[dict]] = {
         PLANNER: _writes(PLANNER, [Keys.tasks("*"), Keys.tasks("*", "*"), "tessera/missions/*/plan"],
@@ -79,7 +100,7 @@ def access_control(layout: WorldLayout) -> dict[str, Any]:
         )
     shared = [_rule("everyone-reads", _READ, ["tessera/**"], ("ingress", "egress")),
               _rule("everyone-is-delivered", _DELIVERED, ["tessera/**"], ("egress",))]
-    return {
+    config = {
         "enabled": True,
         "default_permission": "deny",
         "rules": shared + [rule for rules in per_user.values() for rule in rules],
@@ -89,3 +110,9 @@ def access_control(layout: WorldLayout) -> dict[str, Any]:
                     + [{"id": f"user:{u}", "rules": [r["id"] for r in rules], "subjects": [f"user:{u}"]}
                        for u, rules in per_user.items()],
     }
+    if mesh_users:
+        config["rules"].append(_rule("mesh-links", _EVERYTHING, ["tessera/**"], ("ingress", "egress")))
+        config["subjects"] += [{"id": "mesh", "usernames": mesh_users},
+                               {"id": "mesh-opened", "zids": [router_zid(u, (mesh or {})[u]) for u in mesh_users]}]
+        config["policies"].append({"id": "mesh", "rules": ["mesh-links"], "subjects": ["mesh", "mesh-opened"]})
+    return config

@@ -203,7 +203,7 @@ def _plain(exc: Exception) -> str:
 
 def zenoh_config(*, listen: str | None = None, connect: str | None = None, credentials: Credentials | None = None,
                  users_file: str | Path | None = None, access: dict[str, Any] | None = None,
-                 mesh: Sequence[str] = ()):
+                 mesh: Sequence[str] = (), zid: str | None = None):
     """Router mode when listening (the planner), client mode when connecting (workers); no
     multicast scouting, so nothing leaves the endpoints we name.
 
@@ -211,11 +211,15 @@ def zenoh_config(*, listen: str | None = None, connect: str | None = None, crede
     from it, and applies `access` (access_control.py) to them. A client presents `credentials`.
     TLS needs nothing here: the endpoint carries it (`tls/host:port#root_ca_certificate_file=...`).
     A router given `mesh` also connects to those routers (a router per cell, linked: `tessera
-    router --connect`), and keeps trying them, so that the mesh forms in any order of start.
+    router --connect`), and keeps trying them, so that the mesh forms in any order of start; under a
+    users file its links sign in with `credentials`, and it has the fixed `zid` the other routers'
+    rules know it by (access_control.router_zid).
     """
     config = zenoh.Config()
     config.insert_json5("mode", json.dumps("router" if listen else "client"))
     config.insert_json5("scouting/multicast/enabled", "false")
+    if zid is not None:
+        config.insert_json5("id", json.dumps(zid))
     if listen:
         config.insert_json5("listen/endpoints", json.dumps([listen]))
     if connect:
@@ -241,7 +245,7 @@ class ZenohBus:
     def __init__(self, *, listen: str | None = None, connect: str | None = None, open_timeout_s: float = 15.0,
                  stop: threading.Event | None = None, credentials: Credentials | None = None,
                  users_file: str | Path | None = None, access: dict[str, Any] | None = None,
-                 mesh: Sequence[str] = ()):
+                 mesh: Sequence[str] = (), zid: str | None = None):
         if bool(listen) == bool(connect):
             raise BusError("give exactly one of listen and connect")
         if mesh and not listen:
@@ -249,7 +253,7 @@ class ZenohBus:
         self.endpoint = listen or connect
         self.is_router = bool(listen)
         config = zenoh_config(listen=listen, connect=connect, credentials=credentials, users_file=users_file,
-                              access=access, mesh=mesh)
+                              access=access, mesh=mesh, zid=zid)
         who = f" as {credentials.user}" if credentials else ""
         deadline = time.monotonic() + open_timeout_s
         while True:

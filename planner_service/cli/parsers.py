@@ -264,6 +264,9 @@ ROUTER_EXAMPLES = """examples:
   tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users
   tessera serve --zenoh-connect tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users --spawn-workers
   tessera router --listen tcp/127.0.0.1:7448 --connect tcp/127.0.0.1:7447   # a second cell's router, linked to the first
+  tessera router --new-users secrets/ --mesh-users router-1,router-2           # and a password per router of a mesh
+  tessera router --listen tcp/10.0.0.2:7447 --connect tcp/10.0.0.1:7447 --zenoh-users secrets/zenoh-users \
+      --mesh-users router-1,router-2 --zenoh-user router-2                # a mesh's link under the users file
   tessera router --print-access-control > acl.json                      # the rules, for zenohd's config
   tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem" --zenoh-users secrets/zenoh-users
   tessera router --listen tcp/0.0.0.0:7447 --insecure                   # open to the network on purpose: warned
@@ -287,8 +290,14 @@ def router(sub, settings: Settings) -> None:
                            "PostgreSQL), and exit")
     p.add_argument("--connect", metavar="EP", action="append", default=[],
                    help="another router to link to, as a mesh (a router per cell); repeat it for each; the link is "
-                        "retried until that router answers, so the routers may start in any order (open routers only, "
-                        "for now: not with --zenoh-users)")
+                        "retried until that router answers, so the routers may start in any order (under --zenoh-users: "
+                        "with --mesh-users and --zenoh-user)")
+    p.add_argument("--mesh-users", metavar="NAMES",
+                   help="under --zenoh-users, the users (comma-separated, each a line of the users file) that are the "
+                        "mesh's routers: their links pass every user's messages, each held to its rules where it joined")
+    p.add_argument("--zenoh-user", metavar="USER",
+                   help="this router's name in --mesh-users: its links sign in as USER with USER's password from the "
+                        "users file, and the other routers know it by an id derived from both")
     p.add_argument("--zenoh-users", metavar="FILE", help="users file: only these users may join, under the rules; "
                                                            "required to listen on an address other machines reach")
     p.add_argument("--insecure", action="store_true",
