@@ -29,13 +29,16 @@ Scenarios (`SCENARIOS`):
 
 from __future__ import annotations
 
+import os
 import random
 import secrets
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 from bench.netns import Lab, in_netns
-from bench.replica_harness import AGENTS, Api, Deployment, Host, outcome, progress, start_mission, take_over, wait_done, wait_lease, wait_ready
+from bench.replica_harness import AGENTS, ROOT, Api, Deployment, Host, outcome, progress, start_mission, take_over, wait_done, wait_lease, wait_ready
 
 __all__ = ["CUT_S", "NETWORKS", "SCENARIOS", "FailoverLab", "markdown", "run_scenarios"]
 
@@ -45,6 +48,7 @@ SUBNET = {BUS: "10.233.0", DB: "10.233.1"}
 NETWORKS = tuple(f"{prefix}.0/24" for prefix in SUBNET.values())
 ROUTER_PORT, HTTP_PORT, PG_PORT = 7447, 8000, 5432
 CUT_S = 3.0
+ROUTERS = ("router-cell", "router-a", "router-b")  # the mesh's users: each router's links sign in as its name
 SCENARIOS = ("kill", "cut", "restart", "restart-cell")
 MISSIONS = ("Build the letter L within the grid", "Build the letter T")
 
@@ -54,8 +58,9 @@ class FailoverLab:
     all of it on the way out, failure or not. The harness's own calls (HTTP, the store) must run
     under `lab.ops()`, the operator's host."""
 
-    def __init__(self, folder: Path):
+    def __init__(self, folder: Path, *, users: bool = True):
         self.folder = folder
+        self.users = users  # the bus under a users file, the mesh's links signed in (else open, --insecure)
         self.token = secrets.token_hex(16)
         self.net: Lab | None = None
         self.cluster = None
@@ -88,10 +93,19 @@ class FailoverLab:
                 listen=(self.address("db", DB),), prefix=tuple(self.net.prefix("db")), port=PG_PORT, clients=(f"{SUBNET[DB]}.0/24",)
             ).start()
             self.db = self.cluster.create_database()
-            self.deployment = d = Deployment(self.folder, token=self.token)
-            cell = d.router("router-cell", self.host("cell"), ROUTER_PORT)
-            router_a = d.router("router-a", self.host("a"), ROUTER_PORT, (cell,))
-            router_b = d.router("router-b", self.host("b"), ROUTER_PORT, (cell, router_a))
+            keys = None
+            if self.users:
+                keys = self.folder / "keys"
+                done = subprocess.run(
+                    [sys.executable, "-m", "planner_service.cli", "router", "--new-users", str(keys), "--mesh-users", ",".join(ROUTERS)],
+                    env={**os.environ, "PYTHONPATH": str(ROOT)}, cwd=ROOT, capture_output=True, text=True, timeout=60,
+                )  # fmt: skip
+                assert done.returncode == 0, done.stderr
+            self.keys = keys
+            self.deployment = d = Deployment(self.folder, token=self.token, keys=keys)
+            cell = d.router("router-cell", self.host("cell"), ROUTER_PORT, (), ROUTERS)
+            router_a = d.router("router-a", self.host("a"), ROUTER_PORT, (cell,), ROUTERS)
+            router_b = d.router("router-b", self.host("b"), ROUTER_PORT, (cell, router_a), ROUTERS)
             self.endpoints = {"cell": cell, "a": router_a, "b": router_b}
             self.apis = {name: Api(d.replica(name, self.host(name), self.db, self.endpoints[name], HTTP_PORT), self.token) for name in ("a", "b")}
             for agent, kind in AGENTS:
@@ -120,7 +134,7 @@ class FailoverLab:
         self.close()
 
     def progress(self) -> list[dict]:
-        return progress(self.host("ops").prefix, self.endpoints["cell"])
+        return progress(self.host("ops").prefix, self.endpoints["cell"], keys=self.keys)
 
     def scenario(self, kind: str, text: str, store, rng: random.Random) -> dict:
         """One mission through `kind`'s failure, and what it came to. Under `ops()`."""
@@ -169,14 +183,14 @@ class FailoverLab:
         return row
 
 
-def run_scenarios(folder: Path, *, runs: int = 1, seed: int = 0, scenarios: tuple[str, ...] = SCENARIOS) -> dict:
+def run_scenarios(folder: Path, *, runs: int = 1, seed: int = 0, scenarios: tuple[str, ...] = SCENARIOS, users: bool = True) -> dict:
     """Each scenario `runs` times, in one lab (its processes' logs in `folder`)."""
     from planner_service.service.store import open_store
 
     rng = random.Random(seed)
     rows = []
     started = time.monotonic()
-    with FailoverLab(folder) as lab, lab.ops():
+    with FailoverLab(folder, users=users) as lab, lab.ops():
         store = open_store(lab.db)
         for i in range(runs * len(scenarios)):
             kind = scenarios[i % len(scenarios)]
@@ -190,7 +204,14 @@ def run_scenarios(folder: Path, *, runs: int = 1, seed: int = 0, scenarios: tupl
             )
         store.close()
     wall_s = round(time.monotonic() - started, 1)
-    return {"rows": rows, "ok": all(r["ok"] for r in rows), "done_twice": sum(r["done_twice"] for r in rows), "wall_s": wall_s, "logs": str(folder)}
+    return {
+        "users_file": users,
+        "rows": rows,
+        "ok": all(r["ok"] for r in rows),
+        "done_twice": sum(r["done_twice"] for r in rows),
+        "wall_s": wall_s,
+        "logs": str(folder),
+    }
 
 
 def _detail(row: dict) -> str:

@@ -29,7 +29,24 @@ from typing import Any
 
 import httpx
 
-__all__ = ["AGENTS", "LEASE_TTL_S", "Api", "Deployment", "Host", "free_port", "outcome", "start_mission", "take_over", "wait_ready"]
+__all__ = [
+    "AGENTS",
+    "LEASE_TTL_S",
+    "ROOT",
+    "SPEED",
+    "Api",
+    "Deployment",
+    "Host",
+    "free_port",
+    "outcome",
+    "progress",
+    "start_mission",
+    "take_over",
+    "wait_done",
+    "wait_lease",
+    "wait_ready",
+    "wait_status",
+]
 
 ROOT = Path(__file__).resolve().parent.parent
 LEASE_TTL_S = 2.0
@@ -61,6 +78,7 @@ class Host:
 class Deployment:
     folder: Path
     token: str | None = None
+    keys: Path | None = None  # `tessera router --new-users` output: the bus under a users file
     lease_ttl_s: float = LEASE_TTL_S
     speed: float = SPEED
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
@@ -89,17 +107,26 @@ class Deployment:
         self._stopped.discard(name)
         return proc
 
-    def router(self, name: str, host: Host, port: int, connect: tuple[str, ...] = ()) -> str:
-        """Its endpoint. Off loopback it is open on purpose (--insecure): a link between routers
-        under a users file is not supported yet."""
+    def router(self, name: str, host: Host, port: int, connect: tuple[str, ...] = (), mesh_users: tuple[str, ...] = ()) -> str:
+        """Its endpoint. With `keys`, under the users file, its links signed in as `name` (one of
+        `mesh_users`); without, open, and off loopback on purpose (--insecure)."""
         endpoint = f"tcp/{host.address}:{port}"
         mesh = [a for c in connect for a in ("--connect", c)]
-        self.start(name, host, "router", "--listen", endpoint, *mesh, *([] if host.loopback else ["--insecure"]))
+        if self.keys is not None:
+            users = ["--zenoh-users", str(self.keys / "zenoh-users"), "--mesh-users", ",".join(mesh_users), "--zenoh-user", name]
+        else:
+            users = [] if host.loopback else ["--insecure"]
+        self.start(name, host, "router", "--listen", endpoint, *mesh, *users)
         return endpoint
 
     def replica(self, name: str, host: Host, db: str, connect: str, port: int) -> str:
-        """Its HTTP base URL."""
-        where = [] if host.loopback else ["--host", host.address, "--insecure"]  # the API has its token; the bus, see router()
+        """Its HTTP base URL. Off loopback it binds to its host's address, with the API token, and
+        the bus under the users file (as `planner`), or open on purpose (--insecure)."""
+        where = [] if host.loopback else ["--host", host.address]
+        if self.keys is not None:
+            where += ["--zenoh-users", str(self.keys / "zenoh-planner-users")]
+        elif not host.loopback:
+            where += ["--insecure"]
         self.start(
             name,
             host,
@@ -118,7 +145,8 @@ class Deployment:
         return f"http://{host.address}:{port}"
 
     def worker(self, agent: str, kind: str, host: Host, connect: str) -> None:
-        self.start(agent, host, "worker", kind, "--id", agent, "--zenoh-connect", connect, "--speed", f"{self.speed:g}", "--seed", "0")
+        signed = [] if self.keys is None else ["--zenoh-user", agent, "--zenoh-password-file", str(self.keys / f"zenoh-{agent}")]
+        self.start(agent, host, "worker", kind, "--id", agent, "--zenoh-connect", connect, "--speed", f"{self.speed:g}", "--seed", "0", *signed)
 
     def pid(self, name: str) -> int:
         return self.procs[name].pid
@@ -279,12 +307,16 @@ def take_over(store, mission: str, lease, killed_at: float, *, timeout_s: float 
     }
 
 
-def progress(prefix: tuple[str, ...], endpoint: str, agents: tuple[str, ...] = tuple(a for a, _ in AGENTS)) -> list[dict]:
+def progress(prefix: tuple[str, ...], endpoint: str, agents: tuple[str, ...] = tuple(a for a, _ in AGENTS), keys: Path | None = None) -> list[dict]:
     """The agents' `agent_progress`, asked over the bus by a process of its own on the host of
-    `prefix` (a zenoh session's threads are its runtime's, not this thread's namespace's)."""
+    `prefix` (a zenoh session's threads are its runtime's, not this thread's namespace's); with
+    `keys`, signed in as the observer (anyone with credentials may ask)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    if keys is not None:
+        env["TESSERA_PROGRESS_PASSWORD_FILE"] = str(keys / "zenoh-observer")
     done = subprocess.run(
         [*prefix, sys.executable, "-m", "bench.replica_harness", "progress", endpoint, *agents],
-        env={**os.environ, "PYTHONPATH": str(ROOT)}, cwd=ROOT, capture_output=True, text=True, timeout=60,
+        env=env, cwd=ROOT, capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
     return json.loads(done.stdout)
@@ -333,9 +365,12 @@ def _base(task_id: str) -> str:
 
 def _progress_main(endpoint: str, agents: list[str]) -> None:
     from agents.bus import ZenohBus
+    from agents.credentials import Credentials, read_password
     from planner_service.execution.link_watch import ask_progress
 
-    with ZenohBus(connect=endpoint) as bus:
+    signed = os.environ.get("TESSERA_PROGRESS_PASSWORD_FILE")
+    credentials = Credentials("observer", read_password(signed)) if signed else None
+    with ZenohBus(connect=endpoint, credentials=credentials) as bus:
         reports = ask_progress(bus, agents)
     print(json.dumps([r.model_dump(mode="json") for r in reports]))
 
