@@ -264,9 +264,8 @@ ROUTER_EXAMPLES = """examples:
   tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users
   tessera serve --zenoh-connect tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users --spawn-workers
   tessera router --listen tcp/127.0.0.1:7448 --connect tcp/127.0.0.1:7447   # a second cell's router, linked to the first
-  tessera router --new-users secrets/ --mesh-users router-1,router-2           # and a password per router of a mesh
-  tessera router --listen tcp/10.0.0.2:7447 --connect tcp/10.0.0.1:7447 --zenoh-users secrets/zenoh-users \
-      --mesh-users router-1,router-2 --zenoh-user router-2                # a mesh's link under the users file
+  tessera router --new-users keys/ --mesh-users r-1,r-2                     # and a password per router of a mesh
+  tessera router --listen tcp/10.0.0.2:7447 --connect tcp/10.0.0.1:7447 --zenoh-users keys/zenoh-users --mesh-users r-1,r-2 --zenoh-user r-2
   tessera router --print-access-control > acl.json                      # the rules, for zenohd's config
   tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem" --zenoh-users secrets/zenoh-users
   tessera router --listen tcp/0.0.0.0:7447 --insecure                   # open to the network on purpose: warned
