@@ -201,6 +201,21 @@ def test_the_rules_are_generated_from_the_world():
         users_of(layout.model_copy(update={"agents": [layout.agents[0].model_copy(update={"id": "planner"})]}))
 
 
+def test_a_meshs_routers_pass_everything_known_by_user_and_by_an_id_only_their_password_gives():
+    from agents.access_control import router_zid
+
+    acl = access_control(LAYOUT, {"router-a": "pw-a", "router-b": "pw-b"})
+    rule = next(r for r in acl["rules"] if r["id"] == "mesh-links")
+    assert rule["key_exprs"] == ["tessera/**"] and rule["flows"] == ["ingress", "egress"]
+    subjects = {s["id"]: s for s in acl["subjects"]}
+    assert subjects["mesh"]["usernames"] == ["router-a", "router-b"]
+    assert subjects["mesh-opened"]["zids"] == [router_zid("router-a", "pw-a"), router_zid("router-b", "pw-b")]
+    assert router_zid("router-a", "pw-a") != router_zid("router-a", "another") and len(router_zid("x", "y")) == 32
+    assert access_control(LAYOUT)["rules"] == [r for r in acl["rules"] if r["id"] != "mesh-links"], "the others' rules unchanged"
+    with pytest.raises(CredentialsError, match="cannot sign in as r1"):
+        access_control(LAYOUT, {"r1": "pw"})
+
+
 def test_the_users_file_is_zenohs_format_and_mistakes_are_named(tmp_path):
     assert parse_users("planner:a:b:c\n\nr1:x\n", "f") == {"planner": "a:b:c", "r1": "x"}
     for text, problem in [("# users\nr1:x\n", "line 1: comments"), ("r1\n", "line 1: expected user:password"),
