@@ -192,6 +192,9 @@ class Dispatcher:
         self.blocked_s: list[float] = []
         self._alive: set[str] = set()
         self._started = False
+        # A mission taken over from another replica goes on under its clock: the agents' wall time of
+        # when it began there (resume_clock_from), so the plan's times left as they were stay true.
+        self.began_wall_s: float | None = None
         self._requests: list[RepairRequest] = []
         self._in_flight: RepairJob | None = None
         self._table_check: str | None = None  # a reason to compare the table with the plan, after this item
@@ -351,6 +354,10 @@ class Dispatcher:
     def _execute(self) -> ExecutionReport:
         self._started = True
         self.clock.start()
+        if self.began_wall_s is not None:
+            # Restarted at 0, the clock would put the repairs of the work left before the tasks done
+            # or in hand under the other replica (an agent then has two tasks at once).
+            self.clock.t0 -= max(0.0, time.time() - self.began_wall_s)
         self.adaptation.available = set(self._alive)
         self.on_start()
         for agent, reason in self.quarantined.items():  # quarantined while the run waited for its team

@@ -709,6 +709,9 @@ class MissionManager:
             updates = [_stored(PlanUpdate, e) for e in log_entries if e["kind"] == "plan_update"]
             poses = list(self._stored_poses(self.store.table_poses()).values())
             dispatcher.resume(events, poses, self._progress(plan), updates[-1] if updates else None)
+            if lease is not None and lease.epoch > 1 and (walls := [e.wall_time_s for e in events if e.wall_time_s > 0]):
+                # Taken over: the first task was accepted as the mission began on the replica before.
+                dispatcher.began_wall_s = min(walls)
         with self._lock:
             self._active[mission_id] = dispatcher
         took_over = "taken over by replica " + self.holder if lease is not None and lease.epoch > 1 else ""
