@@ -12,9 +12,11 @@ mission verified and every task done exactly once (bench/replica_harness.py's `o
 
 Each host is a namespace; each network a bridge in a switch namespace, so nothing is added to this
 machine's own. The workers join their cell's router; each replica its own host's router; the
-replicas' HTTP binds to their bus address with an API token, and, off loopback without a users
-file (a mesh under a users file is not supported yet), both the routers and the replicas say
---insecure. PostgreSQL listens on the db network only, with a password (scram-sha-256).
+replicas' HTTP binds to their bus address with an API token. The bus is under a users file
+(`tessera router --new-users`): each router's links sign in as that router (`--mesh-users`,
+`--zenoh-user`), the replicas as `planner`, each worker as its agent, the harness as `observer`;
+nothing runs --insecure (`users=False` makes the open variant). PostgreSQL listens on the db
+network only, with a password (scram-sha-256).
 
 Scenarios (`SCENARIOS`):
 - kill: the dispatching replica killed (SIGKILL) mid-mission; the other takes its lease (timed, as

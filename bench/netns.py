@@ -33,9 +33,12 @@ def unavailable() -> str | None:
         return "network namespaces need root (ip netns add)"
     if shutil.which("ip") is None:
         return "there is no `ip` (iproute2) to make network namespaces with"
-    probe = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True)
+    # Root in a container may still lack the right to make one (CAP_SYS_ADMIN): try.
+    name = f"{PREFIX}-{os.getpid()}-probe"
+    probe = subprocess.run(["ip", "netns", "add", name], capture_output=True, text=True)
+    subprocess.run(["ip", "netns", "del", name], capture_output=True)
     if probe.returncode != 0:
-        return f"`ip netns` does not work here: {probe.stderr.strip()}"
+        return f"`ip netns add` does not work here: {probe.stderr.strip()}"
     return None
 
 
