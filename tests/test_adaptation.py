@@ -248,3 +248,18 @@ def test_a_late_agent_and_a_lost_one_in_one_repair_is_a_reallocation_whatever_th
     assert replan.decision == "reallocate"
     assert not any(r.agent_id == "r2" for r in a.state.unfinished())
     assert not check_revision(a.state)
+
+
+def test_a_mission_taken_over_goes_on_under_its_clock_not_from_zero():
+    """Issue 26: the replica that takes a mission over starts the clock from when the mission began
+    on the one before (its first accepted task, by the wall clock); from 0, the repair of the work
+    left lands before the tasks done there, and one agent has two tasks at once."""
+    import time
+
+    clock = PlanClock(8.0)
+    clock.start(time.time() - 2.5)
+    assert 19.5 <= clock.mission_s() <= 21.0, "2.5 wall seconds at speed 8"
+    clock.start(time.time() + 60)  # an agent's clock ahead of this one's: never before now
+    assert 0.0 <= clock.mission_s() < 0.5
+    clock.start()
+    assert clock.mission_s() < 0.5

@@ -21,8 +21,13 @@ class PlanClock:
         self.speed = speed if speed > 0 else 1.0
         self.t0 = time.monotonic()
 
-    def start(self) -> None:
+    def start(self, began_wall_s: float | None = None) -> None:
+        """From now; or, for a mission that began elsewhere (taken over from another replica), from
+        when it began there, by the wall clock (`time.time()`), so that the plan's times of the tasks
+        done or in hand stay in the same frame as the repairs of the work left."""
         self.t0 = time.monotonic()
+        if began_wall_s is not None:
+            self.t0 -= max(0.0, time.time() - began_wall_s)
 
     def mission_s(self, at: float | None = None) -> float:
         """The mission clock at wall time `at` (time.monotonic(); default now)."""

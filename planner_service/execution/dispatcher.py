@@ -353,11 +353,9 @@ class Dispatcher:
 
     def _execute(self) -> ExecutionReport:
         self._started = True
-        self.clock.start()
-        if self.began_wall_s is not None:
-            # Restarted at 0, the clock would put the repairs of the work left before the tasks done
-            # or in hand under the other replica (an agent then has two tasks at once).
-            self.clock.t0 -= max(0.0, time.time() - self.began_wall_s)
+        # Restarted at 0 for a mission taken over, the clock would put the repairs of the work left
+        # before the tasks done or in hand under the other replica (an agent with two tasks at once).
+        self.clock.start(self.began_wall_s)
         self.adaptation.available = set(self._alive)
         self.on_start()
         for agent, reason in self.quarantined.items():  # quarantined while the run waited for its team
