@@ -3,7 +3,8 @@
 #
 #   docker compose up -d --build                  # router, service, r1, h1
 #   docker compose --profile llm up -d --build    # the same, plus Ollama and a one-shot model pull
-#   docker compose --profile replicated up -d     # the same, plus PostgreSQL (docs/store.md)
+#   docker compose --profile replicated up -d zenoh postgres replica-a replica-b   # replicas, not the service:
+#   docker compose --profile replicated up -d --no-deps worker-r1 worker-h1      # never both on one router
 #
 # Start order, by health: zenoh (its REST admin answers) -> service (/readyz: Zenoh session up and
 # store open) -> the workers (they fetch the world layout from the service over Zenoh).
@@ -203,6 +204,52 @@ services:
       timeout: 5s
       retries: 5
       start_period: 10s
+
+  # Two replicas of the service on that PostgreSQL (--replica; README, "Running more than one"): any
+  # answers HTTP for any mission, the one holding a running mission's lease dispatches it, the other
+  # takes over within seconds if it dies. They join the router as planner, like the service; the
+  # database password comes from its secret (TESSERA_DB_PASSWORD_FILE, read into PGPASSWORD).
+  replica-a:
+    <<: *service-image
+    profiles: ["replicated"]
+    restart: unless-stopped
+    command: ["tessera", "serve", "--replica", "--host", "0.0.0.0", "--port", "8000",
+              "--zenoh-connect", "tcp/zenoh:7447", "--zenoh-users", "/run/secrets/zenoh-planner-users",
+              "--db", "postgresql://tessera@postgres:5432/tessera"]
+    secrets: [zenoh-planner-users, tessera-api-token, postgres-password]
+    environment: &replica-environment
+      TESSERA_API_TOKEN_FILE: /run/secrets/tessera-api-token
+      TESSERA_DB_PASSWORD_FILE: /run/secrets/postgres-password
+      TESSERA_ADAPTER: ${TESSERA_ADAPTER:-offline}
+      TESSERA_TIME_LIMIT_S: ${TESSERA_TIME_LIMIT_S:-10}
+      TESSERA_WORKER_SPEED: ${TESSERA_WORKER_SPEED:-1}
+    ports:
+      - "127.0.0.1:8001:8000"
+    depends_on: &replica-depends
+      zenoh:
+        condition: service_healthy
+      postgres:
+        condition: service_healthy
+    healthcheck: &replica-healthcheck
+      test: ["CMD", "tessera-healthcheck", "http", "http://127.0.0.1:8000/readyz"]
+      interval: 10s
+      timeout: 5s
+      retries: 5
+      start_period: 30s
+
+  replica-b:
+    <<: *service-image
+    profiles: ["replicated"]
+    restart: unless-stopped
+    command: ["tessera", "serve", "--replica", "--host", "0.0.0.0", "--port", "8000",
+              "--zenoh-connect", "tcp/zenoh:7447", "--zenoh-users", "/run/secrets/zenoh-planner-users",
+              "--db", "postgresql://tessera@postgres:5432/tessera"]
+    secrets: [zenoh-planner-users, tessera-api-token, postgres-password]
+    environment: *replica-environment
+    ports:
+      - "127.0.0.1:8002:8000"
+    depends_on: *replica-depends
+    healthcheck: *replica-healthcheck
 
 volumes:
   tessera-data:

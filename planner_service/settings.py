@@ -31,6 +31,8 @@ class Settings(BaseSettings):
     # given (a URL's password included); store_location() reads it, and says the password masked.
     db_path: str = Field("var/tessera.db", validation_alias=AliasChoices("TESSERA_DB", "TESSERA_DB_PATH"),
                          description="the store: a SQLite file (WAL), or a postgresql:// URL (docs/store.md)")
+    db_password_file: Path | None = Field(None, description="a file whose first line is the PostgreSQL password (a "
+                                          "Docker secret), for a URL without one: read into PGPASSWORD at start")
     replica: bool = Field(False, description="one of several services on this database (PostgreSQL): no service "
                           "lock; each running mission is dispatched by the replica that holds its lease")
     lease_ttl_s: float = Field(3.0, gt=0.2, le=60, description="a replica's dispatch lease: how long a dead "

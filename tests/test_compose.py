@@ -42,7 +42,8 @@ DOCS = ROOT / "docs" / "compose.md"
 
 ROUTER = "zenoh"  # the router's service name, which is also its host name on the compose network
 TESSERA_SERVICES = ["service", "worker-r1", "worker-h1"]
-ALL_SERVICES = {ROUTER, *TESSERA_SERVICES, "ollama", "ollama-pull", "postgres"}
+REPLICAS = ["replica-a", "replica-b"]  # the service twice on PostgreSQL, profile `replicated`
+ALL_SERVICES = {ROUTER, *TESSERA_SERVICES, "ollama", "ollama-pull", "postgres", *REPLICAS}
 DATA_DIR = "/var/lib/tessera"
 
 
@@ -625,10 +626,36 @@ def test_postgresql_is_the_official_image_in_the_replicated_profile_only():
     assert postgres["healthcheck"]["test"][:2] == ["CMD", "pg_isready"]
     assert "postgres-data:/var/lib/postgresql/data" in postgres["volumes"]
     for name, service in services.items():
-        if name != "postgres":
+        if name != "postgres" and name not in REPLICAS:
             assert "replicated" not in service.get("profiles", []) and "postgres" not in service.get("depends_on", {})
     from planner_service.store_location import StoreLocation
 
     user, db = postgres["environment"]["POSTGRES_USER"], postgres["environment"]["POSTGRES_DB"]
     assert StoreLocation.parse(f"postgresql://{user}@postgres:5432/{db}").is_postgres, "the --db its services give"
 
+
+
+@pytest.mark.parametrize("name", REPLICAS)
+def test_the_replicas_serve_on_postgresql_in_the_replicated_profile_with_every_credential(name, monkeypatch):
+    """Issue 26: two `serve --replica` on the profile's PostgreSQL, each on a loopback port of its
+    own, secure as the service is (API token, the planner's Zenoh line), the database password from
+    its secret."""
+    services = load_compose()["services"]
+    replica = services[name]
+    assert replica["profiles"] == ["replicated"] and replica["image"] == "tessera-service:local"
+    args = parse_tessera(command_of(replica), name)
+    assert args.command == "serve" and args.replica and args.host == "0.0.0.0"
+    assert args.zenoh_connect == f"tcp/{ROUTER}:{router_port()}"
+    assert args.db.is_postgres and "@postgres:5432/" in args.db.text and ":" not in args.db.text.split("@")[0].split("//")[1]
+    assert set(replica["secrets"]) == {"zenoh-planner-users", "tessera-api-token", "postgres-password"}
+    assert {k: replica["depends_on"][k]["condition"] for k in replica["depends_on"]} == {ROUTER: "service_healthy", "postgres": "service_healthy"}
+    assert replica["healthcheck"]["test"][-1].endswith("/readyz")
+    ports = {s["ports"][0] for n, s in services.items() if "ports" in s}
+    assert replica["ports"][0].startswith("127.0.0.1:") and len(ports) == len([s for s in services.values() if "ports" in s])
+    env = interpolate(replica["environment"], {})
+    assert env["TESSERA_DB_PASSWORD_FILE"] == "/run/secrets/postgres-password"
+    for key, value in env.items():
+        monkeypatch.setenv(key, value)
+    from planner_service.settings import Settings
+
+    assert Settings().db_password_file is not None

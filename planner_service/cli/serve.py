@@ -16,7 +16,7 @@ from agents.errors import CredentialsError
 from planner_service.domain.world import default_world, load_world
 from planner_service.execution.planner_bus import worker_passwords
 from planner_service.service.app import create_app
-from planner_service.service.exposure import ExposureError, api_token, what_is_open
+from planner_service.service.exposure import ExposureError, api_token, db_password, what_is_open
 from planner_service.service.store import StoreError, open_store
 from planner_service.settings import Settings
 
@@ -58,6 +58,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
         the_world = load_world(settings.world_file)
     try:
         token = api_token(settings)
+        db_password(settings)  # before the store is opened below
     except ExposureError as exc:
         print(f"cannot serve: {exc}", file=sys.stderr)
         return EXIT_CANNOT

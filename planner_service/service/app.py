@@ -33,7 +33,7 @@ from planner_service.suggestions.search import BUDGET_MARGIN_S as SUGGESTIONS_MA
 
 from . import openai_api
 from .chat import ChatService
-from .exposure import api_token, what_is_open
+from .exposure import api_token, db_password, what_is_open
 from .headers import SecurityHeaders
 from .http_errors import install_error_handlers
 from .limits import BodyLimit
@@ -66,6 +66,7 @@ class Running:
 
 def _start(settings: Settings, bus: Bus | None, world: World | None) -> Running:
     # One service per database (a second refuses), or one of several replicas, under leases.
+    db_password(settings)
     store = open_store(settings.store_location(), exclusive=not settings.replica)
     restarted = not store.fresh  # a previous run's workers may be reconnecting
     the_world = world or (load_world(settings.world_file) if settings.world_file else default_world())

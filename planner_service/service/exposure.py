@@ -10,6 +10,7 @@ then the service says so loudly when it starts (app.py).
 from __future__ import annotations
 
 import ipaddress
+import os
 import re
 import secrets
 from pathlib import Path
@@ -17,7 +18,7 @@ from pathlib import Path
 from planner_service.errors import TesseraError
 from planner_service.settings import Settings
 
-__all__ = ["API_TOKEN_FILE", "POSTGRES_PASSWORD_FILE", "ExposureError", "api_token", "is_loopback", "open_router",
+__all__ = ["API_TOKEN_FILE", "POSTGRES_PASSWORD_FILE", "ExposureError", "api_token", "db_password", "is_loopback", "open_router",
            "what_is_open", "write_api_token", "write_postgres_password"]
 
 
@@ -62,6 +63,22 @@ def api_token(settings: Settings) -> str | None:
     if not token:
         raise ExposureError(f"the API token file {settings.api_token_file} is empty")
     return token
+
+
+def db_password(settings: Settings) -> None:
+    """TESSERA_DB_PASSWORD_FILE's first line into PGPASSWORD, where libpq reads it for every
+    connection of the store (a Docker secret is a file; libpq has no variable for one). A password
+    already in PGPASSWORD, or in the URL, wins."""
+    if settings.db_password_file is None or os.environ.get("PGPASSWORD"):
+        return
+    try:
+        lines = settings.db_password_file.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ExposureError(f"cannot read the database password file {settings.db_password_file}: "
+                            f"{getattr(exc, 'strerror', None) or exc}") from None
+    if not lines or not lines[0].strip():
+        raise ExposureError(f"the database password file {settings.db_password_file} is empty")
+    os.environ["PGPASSWORD"] = lines[0].strip()
 
 
 def what_is_open(settings: Settings, token: str | None) -> list[str]:
