@@ -130,3 +130,25 @@ def test_an_insecure_router_warns_then_binds():
         out = router("--listen", f"tcp/0.0.0.0:{port}", "--insecure")
     assert f"WARNING: the Zenoh router listens on tcp/0.0.0.0:{port} with no users file" in out.stdout, out
     assert out.returncode == 2 and out.stderr.startswith("router: "), out
+
+
+def test_the_database_password_file_goes_into_pgpassword_unless_one_is_there(tmp_path, monkeypatch):
+    """Issue 26: compose's replicas get the PostgreSQL password as a Docker secret, a file; libpq
+    reads PGPASSWORD, so the service puts the file's first line there at start."""
+    from planner_service.service.exposure import ExposureError, db_password
+    from planner_service.settings import Settings
+
+    secret = tmp_path / "postgres-password"
+    secret.write_text("s3cret\n")
+    monkeypatch.delenv("PGPASSWORD", raising=False)
+    db_password(Settings(db_password_file=secret))
+    assert os.environ["PGPASSWORD"] == "s3cret"
+    monkeypatch.setenv("PGPASSWORD", "given")
+    db_password(Settings(db_password_file=secret))
+    assert os.environ["PGPASSWORD"] == "given", "a password already there wins"
+    monkeypatch.delenv("PGPASSWORD")
+    (tmp_path / "empty").write_text("")
+    for bad, said in ((tmp_path / "empty", "is empty"), (tmp_path / "missing", "cannot read")):
+        with pytest.raises(ExposureError, match=said):
+            db_password(Settings(db_password_file=bad))
+    assert "PGPASSWORD" not in os.environ
