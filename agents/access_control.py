@@ -72,8 +72,9 @@ _EVERYTHING = sorted({*_READ, *_DELIVERED})
 
 
 def router_zid(user: str, password: str) -> str:
-    """The Zenoh id of the mesh's router `user`: 16 bytes of a hash of its name and password."""
-    return hashlib.sha256(f"tessera-router\0{user}\0{password}".encode()).hexdigest()[:32]
+    """The Zenoh id of the mesh's router `user`: 16 bytes of a hash of its name and password (hex,
+    without the leading zeros Zenoh refuses in an id)."""
+    return hashlib.sha256(f"tessera-router\0{user}\0{password}".encode()).hexdigest().lstrip("0")[:32]
 
 
 def access_control(layout: WorldLayout, mesh: Mapping[str, str] | None = None) -> dict[str, Any]:

@@ -87,6 +87,8 @@ PARSED_ONLY = {
     "tessera router --listen tcp/127.0.0.1:7447 --zenoh-users secrets/zenoh-users": "a router, runs until stopped",
     'tessera router --listen "tls/0.0.0.0:7447#listen_certificate_file=cert.pem;listen_private_key_file=key.pem" '
     '--zenoh-users secrets/zenoh-users': "a router, and a certificate of the user's",
+    "tessera router --listen tcp/10.0.0.2:7447 --connect tcp/10.0.0.1:7447 --zenoh-users keys/zenoh-users --mesh-users r-1,r-2 "
+    "--zenoh-user r-2": "a router of a mesh on another machine's address (tests/test_router_mesh.py runs one on loopback)",
     "tessera router --listen tcp/0.0.0.0:7447 --insecure":
         "a router open to the network (tests/test_exposure.py runs it on a held port)",
     "tessera db copy --from var/tessera.db --to postgresql://tessera@db.example/tessera":

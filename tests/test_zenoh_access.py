@@ -211,6 +211,7 @@ def test_a_meshs_routers_pass_everything_known_by_user_and_by_an_id_only_their_p
     assert subjects["mesh"]["usernames"] == ["router-a", "router-b"]
     assert subjects["mesh-opened"]["zids"] == [router_zid("router-a", "pw-a"), router_zid("router-b", "pw-b")]
     assert router_zid("router-a", "pw-a") != router_zid("router-a", "another") and len(router_zid("x", "y")) == 32
+    assert not [u for u in ("r-1", "r-2", "router-a", *map(str, range(50))) if router_zid(u, "pw").startswith("0")], "zenoh refuses"
     assert access_control(LAYOUT)["rules"] == [r for r in acl["rules"] if r["id"] != "mesh-links"], "the others' rules unchanged"
     with pytest.raises(CredentialsError, match="cannot sign in as r1"):
         access_control(LAYOUT, {"r1": "pw"})
