@@ -1,8 +1,9 @@
 """Failover across real network boundaries: the hosts are network namespaces on veth pairs
 (bench/failover_lab.py has the picture), a Zenoh router in each of the workers' cell and the two
 replicas' hosts, meshed with `tessera router --connect`; the workers in the cell, a `serve
---replica` in each of the other two, bound to its own address with an API token; PostgreSQL in a
-namespace of its own, on a network of its own, reached by both replicas. The dispatching replica is
+--replica` in each of the other two, bound to its own address with an API token; the bus under a
+users file, each router's links signed in as that router, so nothing runs --insecure; PostgreSQL
+in a namespace of its own, on a network of its own, reached by both replicas with its password. The dispatching replica is
 killed with SIGKILL mid-mission: the other takes its lease and ends the mission verified, every task
 done exactly once (the workers' own count). The link cut and the router restart are the bench's
 (`python -m bench failover --failover-netns`). Skipped, with the reason, without root or `ip`."""
