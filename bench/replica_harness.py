@@ -81,6 +81,7 @@ class Deployment:
     keys: Path | None = None  # `tessera router --new-users` output: the bus under a users file
     lease_ttl_s: float = LEASE_TTL_S
     speed: float = SPEED
+    settings: dict[str, str] = field(default_factory=dict)  # more TESSERA_* for every process (bench service_load's solver)
     procs: dict[str, subprocess.Popen] = field(default_factory=dict)
     _how: dict[str, tuple[Host, tuple[str, ...]]] = field(default_factory=dict)
     _logs: dict[str, Any] = field(default_factory=dict)
@@ -90,7 +91,7 @@ class Deployment:
         env = {**os.environ, "PYTHONPATH": str(ROOT), "TESSERA_TIME_LIMIT_S": "5", "TESSERA_LEASE_TTL_S": f"{self.lease_ttl_s:g}"}
         if self.token:
             env["TESSERA_API_TOKEN"] = self.token
-        return env
+        return {**env, **self.settings}
 
     def start(self, name: str, host: Host, *args: str) -> subprocess.Popen:
         self._how[name] = (host, args)
@@ -119,9 +120,10 @@ class Deployment:
         self.start(name, host, "router", "--listen", endpoint, *mesh, *users)
         return endpoint
 
-    def replica(self, name: str, host: Host, db: str, connect: str, port: int) -> str:
+    def replica(self, name: str, host: Host, db: str, connect: str, port: int, *, replica: bool = True) -> str:
         """Its HTTP base URL. Off loopback it binds to its host's address, with the API token, and
-        the bus under the users file (as `planner`), or open on purpose (--insecure)."""
+        the bus under the users file (as `planner`), or open on purpose (--insecure). `replica`
+        False: the one service of its store (no --replica), as a deployment of one runs."""
         where = [] if host.loopback else ["--host", host.address]
         if self.keys is not None:
             where += ["--zenoh-users", str(self.keys / "zenoh-planner-users")]
@@ -131,7 +133,7 @@ class Deployment:
             name,
             host,
             "serve",
-            "--replica",
+            *(["--replica"] if replica else []),
             "--db",
             db,
             "--port",

@@ -116,3 +116,28 @@ def test_any_replicas_stream_is_live_with_what_the_dispatching_one_logs(where):
     assert seen[-1]["status"] == "done", seen[-1]
     done = {e["task_id"] for e in seen if e.get("kind") == "task" and e["event"] == "done"}
     assert done == {a["task_id"] for a in view["schedule"]["assignments"]}, "every task's done, live, from the other replica"
+
+
+def test_a_replica_that_did_not_dispatch_the_last_mission_plans_the_next_on_the_table_it_left(where):
+    """While one replica dispatches, the other hears no pose (the dispatcher keeps the table and
+    stores it): the next mission, planned on the other, starts from the stored table, not from the
+    blocks as they were before (the replica running it would find the cells changed and re-plan, as
+    6 of 20 runs of `python -m bench failover` did)."""
+    hub, world, stop = InMemoryBus.Hub(), default_world(), threading.Event()
+    team = [ScriptedAgent(InMemoryBus(hub), a.id, a.kind, speed=8.0) for a in world.agents]
+    for agent in team:
+        threading.Thread(target=agent.run, args=(stop,), daemon=True).start()
+    try:
+        with replica(where, hub, world) as one, replica(where, hub, world) as two:
+            wait_for(lambda: set(one.get("/readyz").json().get("agents", [])) >= {"r1", "h1"})
+            mission = one.post("/v1/chat", json={"message": "Build the letter L within the grid"}).json()["mission_id"]
+            assert one.post(f"/v1/missions/{mission}/execute").status_code == 202
+            view = wait_for(lambda: (v := one.get(f"/v1/missions/{mission}").json())["status"] in ("done", "failed") and v, timeout_s=90)
+            assert view["status"] == "done", view["message"]
+            plans = {name: c.post("/v1/chat", json={"message": "Build the letter T"}).json()["plan"]["schedule"]["assignments"]
+                     for name, c in (("one", one), ("two", two))}  # fmt: skip
+    finally:
+        stop.set()
+    tasks = {name: sorted(a["task_id"] for a in assignments) for name, assignments in plans.items()}
+    assert tasks["one"] == tasks["two"], tasks
+    assert any(t.startswith("clear_") for t in tasks["one"]), "the L's blocks off the T's cells first"

@@ -305,6 +305,17 @@ class MissionManager:
         self.store.set_table_pose(pose.model_dump(mode="json"), mission_id=mission_id, version=snapshot.version)
         self._notify_table({"kind": "table", "version": snapshot.version})
 
+    def _take_stored_table(self) -> None:
+        """A replica's table as the store has it. While a mission executes on another replica, this
+        one hears no pose (that replica's dispatcher keeps the table and stores each pose): planned
+        on its own table, the next mission would start from the blocks as they were before, and the
+        replica that runs it would find the cells changed and re-plan (or find nothing to do)."""
+        stored = self.store.table_poses()
+        self.table.version = max(self.table.version, max((p.version for p in stored.values()), default=0))
+        for pose in self._stored_poses(stored).values():
+            if self.table.poses.get(pose.block_id) != pose:
+                self.table.update(pose)
+
     def _stored_poses(self, stored: dict[str, TablePose]) -> dict[str, BlockPose]:
         """The store's poses that this world and protocol can read and the world can hold."""
         return {block_id: pose for block_id, (pose, why) in self._read_stored(stored).items() if why is None}
@@ -404,6 +415,10 @@ class MissionManager:
         world, note, profiles = await asyncio.to_thread(self.live_world)  # Zenoh queries
         # Its people book with what the store learned of them (service/people.py): SQLite, off the loop.
         world = await asyncio.to_thread(learned_world, world, self.store)
+        with self._lock:
+            keeps_table = bool(self._active)
+        if self.replica and not keeps_table:
+            await asyncio.to_thread(self._take_stored_table)
         table = self.table.snapshot()  # the mission is planned for the blocks where they are now
         adapter = self.model_factory()
         # Before allocating, the connected agents say what they can do and how long it takes; one
@@ -705,11 +720,7 @@ class MissionManager:
                                 sessions=self.sessions, fence=lease, safety=SafetyWatch(self.bus),
                                 on_safety=on_safety)
         if lease is not None:  # the table as the replica before this one left it in the store
-            stored = self.store.table_poses()
-            self.table.version = max(self.table.version, max((p.version for p in stored.values()), default=0))
-            for pose in self._stored_poses(stored).values():
-                if self.table.poses.get(pose.block_id) != pose:
-                    self.table.update(pose)
+            self._take_stored_table()
         if resuming:
             log_entries = self.store.events(mission_id)
             events = [_stored(TaskEvent, e) for e in log_entries if e["kind"] == "task"]
