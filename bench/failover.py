@@ -140,6 +140,9 @@ def bench_failover(folder: Path, *, runs: int = 20, seed: int = 0, netns: bool =
         "sent_nothing": sum(1 for r in killed if r["first_accepted_s"] is None),
         "verified": sum(1 for r in rows if r["checks"]["done and verified"]),
         "done_twice": sum(r["done_twice"] for r in rows),
+        # A mission planned on the replica that did not dispatch the one before found its cells changed
+        # when it started (that replica's table was stale; missions.py takes the stored one now).
+        "cell_changed": sum(1 for r in rows if any(p.startswith("cell_changed/") for p in r.get("replans", []))),
         "all_ok": all(r["ok"] for r in rows),
         "workdir": str(workdir),
     }
@@ -179,7 +182,8 @@ def markdown(r: dict) -> list[str]:
         "",
         f"Killed {r['killed']} of {len(r['runs'])} (the others ended before their moment); "
         f"{r['sent_nothing']} new holders had nothing left to assign; verified {r['verified']}/{len(r['runs'])}; "
-        f"tasks done twice: {r['done_twice']}.",
+        f"tasks done twice: {r['done_twice']}"
+        + (f"; missions re-planned for a cell found changed: {r['cell_changed']}." if "cell_changed" in r else "."),
         "",
     ]
     if "netns" in r:

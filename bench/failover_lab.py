@@ -232,12 +232,12 @@ def markdown(r: dict) -> list[str]:
         f"of the first three, meshed; API token on every replica. {r['wall_s']:.0f} s in all; "
         f"{'every mission verified, every task done once' if r['ok'] else 'some FAILED'}; tasks done twice: {r['done_twice']}.",
         "",
-        "| scenario | mission | tasks | status | lease epochs | detail | failed checks |",
-        "|---|---|---|---|---|---|---|",
+        "| scenario | mission | tasks | status | lease epochs | detail | re-plans | failed checks |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for row in r["rows"]:
         lines.append(
             f"| {row['scenario']} | {row['text']} | {row['tasks']} | {row['status']} | {row['lease_epochs']} | {_detail(row)} | "
-            f"{', '.join(row['failed']) or '-'} |"
+            f"{', '.join(row.get('replans', [])) or '-'} | {', '.join(row['failed']) or '-'} |"
         )
     return lines + [""]
