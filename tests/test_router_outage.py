@@ -75,33 +75,33 @@ def test_a_dropped_token_is_an_agent_lost_only_while_the_router_is_there():
 
 def test_the_whole_team_dropping_with_the_router_still_here_is_their_router_waited_out():
     """A mesh: the agents' router restarted (their cell's), the planner's still there. Every agent
-    with work left dropping at once is waited out and caught up on, as an outage of one's own
-    router is; one agent dropping while another still works is that agent gone, as before."""
+    of the team dropping at once is waited out and caught up on, as an outage of one's own router
+    is; one agent dropping while another of the team is there is that agent gone, as before."""
     clock = Clock()
     watch = LinkWatch(lambda: True, settle_s=1.0, outage_wait_s=30.0, clock=clock)
     watch.agent_down("r1")
     clock.t += 1.0
-    assert watch.poll({"r1"}, anyone_working=True).lost == ["r1"]          # h1 still at work: r1 is gone
+    assert watch.poll({"r1"}, anyone_left=True).lost == ["r1"]          # h1 still there: r1 is gone
     watch.agent_up("r1")
 
     watch.agent_down("r1"), watch.agent_down("h1")
-    assert watch.poll({"r1", "h1"}, anyone_working=False).state is Link.STEADY  # not yet settled
+    assert watch.poll({"r1", "h1"}, anyone_left=False).state is Link.STEADY  # not yet settled
     clock.t += 1.0
-    assert watch.poll({"r1", "h1"}, anyone_working=False).state is Link.OUTAGE  # nobody judged lost
+    assert watch.poll({"r1", "h1"}, anyone_left=False).state is Link.OUTAGE  # nobody judged lost
     clock.t += 2.0
     watch.agent_up("r1")
-    assert watch.poll({"h1"}, anyone_working=True).state is Link.OUTAGE     # back one by one
+    assert watch.poll({"h1"}, anyone_left=True).state is Link.OUTAGE     # back one by one
     watch.agent_up("h1")
-    assert watch.poll(set(), anyone_working=True).state is Link.RECONNECTED
+    assert watch.poll(set(), anyone_left=True).state is Link.RECONNECTED
     assert watch.recovered() == 3.0 and watch.outages == 1
 
     watch.agent_down("r1"), watch.agent_down("h1")
     clock.t += 1.0
-    assert watch.poll({"r1", "h1"}, anyone_working=False).state is Link.OUTAGE
+    assert watch.poll({"r1", "h1"}, anyone_left=False).state is Link.OUTAGE
     clock.t += 31
-    verdict = watch.poll({"r1", "h1"}, anyone_working=False)
+    verdict = watch.poll({"r1", "h1"}, anyone_left=False)
     assert verdict.state is Link.GAVE_UP and verdict.message == (
-        "every agent with work left dropped 32 s ago (their router, or all of them?) and agents h1, r1 did not come back within 30 s")
+        "every agent of the team dropped 32 s ago (their router, or all of them?) and agents h1, r1 did not come back within 30 s")
 
 
 def test_a_client_knows_when_it_has_lost_its_router():

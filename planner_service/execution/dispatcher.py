@@ -508,7 +508,8 @@ class Dispatcher:
         """Agents whose token dropped, told apart from a router outage, which the run waits out and
         then catches up on (link_watch.py)."""
         needed = {r.agent_id for r in self.state.unfinished() if r.assigned}
-        verdict = self.link.poll(missing=needed - self._alive, anyone_working=bool(needed & self._alive))
+        team = {a.id for a in self.state.team}
+        verdict = self.link.poll(missing=needed - self._alive, anyone_left=bool(team & self._alive))
         if verdict.state is Link.GAVE_UP:
             self._fail(verdict.message)
         if verdict.state is Link.RECONNECTED:

@@ -13,10 +13,11 @@ after `settle_s`, by when the session knows whether it still has its router:
 An outage longer than `outage_wait_s`, or agents that do not come back within it, end the wait.
 
 In a router mesh the planner's router can stay while the agents' goes (their cell's router
-restarted, its link cut): every agent with work left drops, the session still connected. That is
+restarted, its link cut): every agent of the team drops, the session still connected. That is
 waited out the same way: the team all gone at once is their router more likely than each of them
 dying, and failing at once is the only other way (nobody is left to re-plan to), while judging them
 lost and re-planning as they come back would have a task done twice (one still at work, unheard).
+One agent dropping while another of the team is there is that agent gone, as before.
 """
 
 from __future__ import annotations
@@ -67,17 +68,17 @@ class LinkWatch:
     def agent_up(self, agent: str) -> None:
         self.down_since.pop(agent, None)
 
-    def poll(self, missing: Collection[str] = (), *, anyone_working: bool = True) -> LinkVerdict:
+    def poll(self, missing: Collection[str] = (), *, anyone_left: bool = True) -> LinkVerdict:
         """Where the link stands; `missing` are the agents with work left that are not alive,
-        `anyone_working` whether any agent with work left is."""
+        `anyone_left` whether any agent of the team is."""
         now = self.clock()
         if not self.connected():
             if self.outage_since is None:
                 self.outage_since, self.outages, self.theirs = min([now, *self.down_since.values()]), self.outages + 1, False
             self.down_since.clear()  # with the router gone every token drops: none of that is news
-        elif (self.outage_since is None and missing and not anyone_working
+        elif (self.outage_since is None and missing and not anyone_left
               and all(now - self.down_since.get(a, now) >= self.settle_s for a in missing)):
-            # The whole team with work left dropped, this session's router still here: theirs went.
+            # The whole team dropped, this session's router still here: theirs went.
             self.outage_since, self.outages, self.theirs = min(self.down_since[a] for a in missing), self.outages + 1, True
             self.down_since.clear()
         if self.outage_since is None:
@@ -88,7 +89,7 @@ class LinkWatch:
         if waited > self.outage_wait_s:
             what = (f"agents {', '.join(sorted(missing))} did not come back" if self.connected()
                     else "the router did not come back")
-            lost = (f"every agent with work left dropped {waited:.0f} s ago (their router, or all of them?)" if self.theirs
+            lost = (f"every agent of the team dropped {waited:.0f} s ago (their router, or all of them?)" if self.theirs
                     else f"lost the Zenoh router {waited:.0f} s ago")
             return LinkVerdict(Link.GAVE_UP, message=f"{lost} and {what} within {self.outage_wait_s:g} s")
         return LinkVerdict(Link.OUTAGE)
