@@ -70,6 +70,8 @@ PARSED_ONLY = {
     "tessera serve --spawn-workers": "a server: tests/test_service_e2e.py starts it",
     "tessera serve --spawn-workers --grid 12x8 --blocks 30 --robots 2": "a server, runs until stopped",
     "TESSERA_API_TOKEN=secret tessera serve --port 9000 --db var/tessera.db": "a server, runs until stopped",
+    "tessera serve --replica --db postgresql://tessera@db/tessera --zenoh-connect tcp/zenoh:7447":
+        "a replica, on compose's database and router (tests/test_replicas_failover.py runs two on the test cluster)",
     "PGPASSWORD=... tessera serve --db postgresql://tessera@db.example/tessera":
         "a server, on a PostgreSQL server of the user's (tests/test_store_service.py serves on the test cluster)",
     "TESSERA_API_TOKEN_FILE=keys/tessera-api-token tessera serve --host 0.0.0.0 --zenoh-connect tcp/zenoh:7447 "
@@ -263,7 +265,10 @@ def test_help_examples_run(command, tmp_path, capsys, monkeypatch, request):
             if "--adapter local" in line:
                 # The session's llama.cpp server (conftest.py): starting one per example would load
                 # the model and read the whole prompt again; test_local_llm.py starts its own.
-                env = {"TESSERA_LLM_BASE_URL": request.getfixturevalue("local_llm_server").base_url} if LOCAL_EXTRA else {}
+                # The 60 s default is a user's patience; a loaded CI machine once needed more (the
+                # model's speed is bench/results/local_llm.md's, not this test's).
+                env = {"TESSERA_LLM_BASE_URL": request.getfixturevalue("local_llm_server").base_url,
+                       "TESSERA_LLM_TIMEOUT_S": "300"} if LOCAL_EXTRA else {}
                 said = runner.run(line, env=env, expect=0 if LOCAL_EXTRA else 2)
                 assert LOCAL_EXTRA or "make setup-llm" in said, said
                 continue
