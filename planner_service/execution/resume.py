@@ -5,6 +5,11 @@ the bus); and after a router outage, from what the agents report alone.
 An assignment the agents do not hold any more was lost: it goes out again under the same id (an
 agent ignores a repeat of a task it holds, and answers one it finished with its `done` again), so
 no task is ever done twice.
+
+Plan times stay one clock across the pick-up: a paced mission's clock goes on from the latest plan
+time its log holds (clock.py), and after an outage a task the agents finished meanwhile ended by
+the time it is heard of. Else a task started afterwards would overlap, in the plan, its agent's
+tasks done before it, and the checker would refuse every revision from then on.
 """
 
 from __future__ import annotations
@@ -28,6 +33,15 @@ log = logging.getLogger("tessera.dispatcher")
 
 def resume(d: Dispatcher, events: list[TaskEvent], poses: list[BlockPose], progress: list[AgentProgress],
            plan: PlanUpdate | None = None) -> None:
+    """A restarted planner's (or a new lease holder's) run, before it starts: the mission as the
+    log, the last revision and the agents have it, and its clock going on from there."""
+    _pick_up(d, events, poses, progress, plan)
+    if d.paced:
+        d.clock.go_on_from(_latest_plan_s(d, plan))
+
+
+def _pick_up(d: Dispatcher, events: list[TaskEvent], poses: list[BlockPose], progress: list[AgentProgress],
+             plan: PlanUpdate | None, now_s: float | None = None) -> None:
     if plan is not None:
         _restore(d, plan)
     for pose in poses:
@@ -38,8 +52,19 @@ def resume(d: Dispatcher, events: list[TaskEvent], poses: list[BlockPose], progr
             continue
         d.event_log.append(event)
         _replay(d, record, event.event)
-    _from_progress(d, progress)
+    _from_progress(d, progress, now_s)
     d.state.refresh()
+
+
+def _latest_plan_s(d: Dispatcher, plan: PlanUpdate | None) -> float:
+    """The latest plan time the picked-up mission holds: its tasks' ends and starts (done ones, and
+    those under way), and the last revision's. The run that wrote them counted plan seconds from its
+    own start; this one's clock starts there, so that nothing it hears is placed before them (a
+    task started now, at plan second 0, would overlap its agent's tasks done before the restart)."""
+    times = [t for r in d.records.values() for t in (r.plan_start_s, r.plan_end_s) if t is not None]
+    if plan is not None:
+        times += [plan.replan.at_s, plan.replan.plan_time_s]
+    return max(times, default=0.0)
 
 
 def _replay(d: Dispatcher, record: TaskRecord, event: str) -> None:
@@ -56,14 +81,18 @@ def _replay(d: Dispatcher, record: TaskRecord, event: str) -> None:
         d.state.move(record, TaskStatus.ACCEPTED)
 
 
-def _from_progress(d: Dispatcher, progress: list[AgentProgress]) -> None:
+def _from_progress(d: Dispatcher, progress: list[AgentProgress], now_s: float | None) -> None:
+    """What the agents report; `now_s`: the plan time now, when the run's clock is running (a
+    catch-up): a task they finished meanwhile ended by then, whatever the plan said (else it would
+    overlap its agent's next task, started now)."""
     for report in progress:
         for finished in report.finished:
             record = d.state.by_wire(finished.task_id)
             if finished.mission_id != d.mission_id or record is None or not finished.ok or record.status in FINISHED:
                 continue
             record.plan_start_s = record.plan_start_s if record.plan_start_s is not None else record.planned_start_s
-            record.plan_end_s = record.planned_end_s
+            record.plan_end_s = record.planned_end_s if now_s is None else min(record.planned_end_s, now_s)
+            record.plan_start_s = min(record.plan_start_s, record.plan_end_s)
             d.state.move(record, TaskStatus.DONE)
             if finished.block_pose is not None and d.gate.admit(None, finished.block_pose):
                 d.table.update(finished.block_pose)
@@ -110,7 +139,8 @@ def catch_up(d: Dispatcher, agents: list[str]) -> None:
     """After a router outage: what the agents did while nobody heard them (their progress), as a
     restarted planner does, then on with the work."""
     reports = ask_progress(d.bus, agents)
-    resume(d, [], [], reports)
+    # The same run, its clock running: nothing to go on from, but nothing reported done ends after now.
+    _pick_up(d, [], [], reports, None, d.now() if d.paced else None)
     in_hand = {item for r in reports for item in (r.current, *r.queued) if item}
     for record in d.state.with_status(TaskStatus.RELEASED):
         if f"{d.mission_id}/{record.wire_id}" not in in_hand:
