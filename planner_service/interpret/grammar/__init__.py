@@ -395,7 +395,9 @@ def _one_kind_alone(r: Reading) -> bool:
 
 def _cannot_work(r: Reading, agent: Word, segment: list[Word]) -> None:
     source = span_text(r.text, _trimmed(segment))
-    if agent.concept not in (C.HUMAN, C.ROBOT):  # "Tom is off today": who is Tom?
+    if agent.value == "which":  # "one of the two is off today": which one?
+        r.ask(f"Which one is out in '{source}'? Say who, for example 'the robot is off today' or 'h2 is off today'.")
+    elif agent.concept not in (C.HUMAN, C.ROBOT):  # "Tom is off today": who is Tom?
         r.ask(f"Who is '{agent.text}' in '{source}': the human or the robot? Say it as one of them, for example "
               "'the robot is off today'.")
     elif isinstance(agent.value, str):  # "r1 is broken": that agent never places a block

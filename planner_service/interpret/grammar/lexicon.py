@@ -950,6 +950,10 @@ FUTURE_MODALS = frozenset({"will", "going"})
 UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
+# The sounds of hesitation dictation writes out: before a take-back opener with no mark between ("an ex um sorry an
+# oh"), the two are a correction as "sorry," is (retract.py); between a letter said by name and its replacement, a
+# letter is still what comes (spoken.py)
+HESITATIONS = frozenset({"um", "uh", "er", "erm", "uhm", "umm", "hm", "hmm", "ah", "eh", "uhh", "ehm"})
 # After a correction, words that say the order just said is to be reversed ("no, the other way round"): with the
 # order said again after them, the statement before is taken back; alone, its two parts swap places (retract.py).
 REVERSAL_PHRASES = (("the", "other", "way", "round"), ("the", "other", "way", "around"), ("other", "way", "round"),
@@ -978,6 +982,9 @@ KIN_NOUNS = frozenset({"son", "daughter", "kid", "kids", "child", "children", "n
 # Words that sign a message off; a capitalised name after them and a comma ends the message ("Thanks, Leo")
 SIGN_OFFS = frozenset({"thanks", "thank", "thx", "ty", "cheers", "regards", "best", "best regards", "kind regards",
                        "warm regards", "sincerely", "love", "yours", "tia", "ta", "bye", "later", "xx", "xoxo"})
+# After something said vaguely, words that say it is not what was said ("something else", "something different"):
+# what to build is not settled (meaning.py)
+OTHER_THAN_SAID = frozenset({"else", "different", "other"})
 UNDECIDED_AFTER = frozenset({"which", "yet", "whether", "if", "what", "about", "between", "one", "now", "anymore"})
 # A label before ':' that names what to build ("Goal: H", "**Target:** the letter T", "Glyph: 7") (goal.py)
 GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request", "build", "todo", "to-do", "what",
@@ -998,6 +1005,11 @@ JOB_NOUNS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsi
 PART_PRONOUNS = ("those", "these", "them", "that")  # (who.py)
 AGENT_NOUNS = ("agent", "agents", "worker", "workers", "one", "of them", "of us", "member", "participant")
 NOBODY = ("nobody", "none", "no one", "no-one", "noone")  # (who.py)
+# A subject said of some of the team by a quantifier (unavailable.py): "neither of the two people", "both robots",
+# "one of the two": none of them, all of them, or one that the words do not say
+NONE_OF = ("neither", *NOBODY)
+ALL_OF = ("both", "all", "each", "every")
+SOME_OF = ("one", "either", "some", "1")
 KEEP_TO = ("to", "at", "within", "under", "below")  # (who.py)
 EDGE_ADJECTIVES = {"flush", "aligned", "level", "even", "lined"}  # (entities.py)
 EDGE_VERBS = {"touching", "touches", "touch", "hugging", "hugs", "meeting", "meets", "reaching", "reaches"}

@@ -30,6 +30,7 @@ from .lexicon import (
     GLYPH_PRONOUNS,
     GREETINGS,
     LENGTH_UNITS,
+    OTHER_THAN_SAID,
     ROOM_OBJECTS,
     STORY_OWNERS,
     SUBJECT_PRONOUNS,
@@ -101,6 +102,9 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
         if undecided(w, every or words):
             what = "undecided"  # "Build an L, or no, maybe... I'm not sure yet": what to plan is not settled
+        elif w.concept is C.NEG and _negates_the_goal(w, every or words, goal_text) \
+                or w.concept is C.VAGUE and after is not None and after.norm in OTHER_THAN_SAID:
+            what = "undecided"  # "not the T, something else": the glyph taken back with nothing in its place
         elif w.concept is C.NEG and _negates_a_reading(w, every or words):
             what = "negated"  # "Build an L, not in red": a 'not' no rule read, before what a rule read
         if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
@@ -123,6 +127,21 @@ def _negates_a_reading(w: Word, every: list[Word]) -> bool:
     while k < len(every) and k <= w.pos + 3 and every[k].concept in (C.DET, C.PREP) and not every[k].is_mark:
         k += 1
     return k < len(every) and every[k].used and every[k].concept in _NEGATED and every[k].value != "cell"
+
+
+def _negates_the_goal(w: Word, every: list[Word], goal_text: str | None) -> bool:
+    """'Build the letter T. No, wait, not the T': a 'not' no rule read before the glyph being built, said again (no
+    glyph said after it in its place, or retract.py would have replaced it): what to build is taken back."""
+    if goal_text is None or w.used or w.norm not in ("not", "no"):
+        return False
+    k = w.pos + 1
+    while k < len(every) and k <= w.pos + 3 and every[k].concept in (C.DET, C.LETTER, C.DIGIT, C.WORD) \
+            and not every[k].is_mark:
+        k += 1
+    if k >= len(every) or every[k].used or k == w.pos + 1 and not every[k].upper:
+        return False
+    said = every[k].said or (every[k].text.upper() if every[k].is_letter or every[k].concept is C.NUMBER else None)
+    return said == goal_text
 
 
 def _is_goal(w: Word | None, goal_text: str | None) -> bool:

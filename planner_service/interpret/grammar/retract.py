@@ -14,7 +14,7 @@ before, nothing is taken back.
 
 from __future__ import annotations
 
-from .lexicon import FORGET_WORDS, REVERSAL_PHRASES, TAKE_BACK_OPENERS, C
+from .lexicon import FORGET_WORDS, HESITATIONS, REVERSAL_PHRASES, TAKE_BACK_OPENERS, C
 from .word import Word
 
 __all__ = ["retract"]
@@ -88,6 +88,9 @@ def _marker(words: list[Word], i: int) -> int:
                 and words[i + length + 1].is_mark and words[i + length + 1].norm in (",", ":"):
             length += 2  # "... wait, no, let both work": the openers said one after another are one correction
         return length
+    if w.norm in HESITATIONS and i > 0 and nxt is not None and not nxt.is_mark and nxt.norm in TAKE_BACK_OPENERS \
+            and nxt.norm not in HESITATIONS:
+        return 2  # "an ex um sorry an oh", "a T uh no an L": dictation writes the hesitation, not the comma
     if w.norm == "actually" and opens and i > 0:
         return 1  # "Actually make it the person"
     return 0

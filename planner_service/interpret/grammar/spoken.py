@@ -11,7 +11,18 @@ expected becomes that letter, and the plan says so: "read 'el' as 'L'"). The wor
 
 from __future__ import annotations
 
-from .lexicon import CANNOT_STAND_ALONE, LETTER_NAMES, PHRASES, PLAIN_LETTER_NAMES, SIGNS, SPOKEN_MARKS, STATEMENT_MARKS, C
+from .lexicon import (
+    CANNOT_STAND_ALONE,
+    HESITATIONS,
+    LETTER_NAMES,
+    PHRASES,
+    PLAIN_LETTER_NAMES,
+    SIGNS,
+    SPOKEN_MARKS,
+    STATEMENT_MARKS,
+    TAKE_BACK_OPENERS,
+    C,
+)
 from .word import Word
 
 __all__ = ["emphasis", "letters", "markdown", "marks"]
@@ -138,6 +149,11 @@ def _expects_letter(out: list[Word]) -> bool:
         if j > 0 and out[j].concept is C.ME:
             j -= 1  # "make me a jay"
         if out[j].concept is C.BUILD and not out[j].is_mark:
+            return True
+        while j > 0 and j > k - 4 and not out[j].is_mark and (out[j].norm in HESITATIONS or out[j].norm in
+                                                             TAKE_BACK_OPENERS or out[j].concept is C.CORRECT):
+            j -= 1  # "an ex um sorry an oh": a letter said by name, taken back, and another in its place
+        if j < k - 1 and out[j].said:
             return True
     while k >= 0 and out[k].concept is C.DET and not out[k].is_mark:
         k -= 1

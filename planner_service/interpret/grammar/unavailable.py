@@ -12,11 +12,14 @@ lexicon's (UNAVAILABLE, UNAVAILABLE_AFTER_BE, UNAVAILABLE_PHRASES); one pass ove
 from __future__ import annotations
 
 from .lexicon import (
+    ALL_OF,
     FUTURE_MODALS,
     NOBODY,
+    NONE_OF,
     NOT_NEEDED,
     NOT_NEEDED_TAIL,
     NOT_TODAY,
+    SOME_OF,
     STATE_VERBS,
     TODAY_WORDS,
     UNAVAILABLE,
@@ -93,6 +96,52 @@ def _nobody_present(words: list[Word]) -> Word | None:
     return None
 
 
+_THE_TEAM = ("them", "us", "you", "those", "these")  # "neither of them": the team, no kind said
+_COME = ("come", "coming", "work", "working", "help", "make")  # "none of our operators can come": present, negated
+
+
+def _quantified(words: list[Word]) -> list[Word] | None:
+    """'Neither of the two people is around', 'both robots are down', 'one of the two is off today': a subject that
+    a quantifier says of the team (lexicon NONE_OF, ALL_OF, SOME_OF). None of a kind present, or all of it out: that
+    kind cannot work. No kind said ('neither of them'), or one of them out that the words do not name: who is out is
+    asked back (a word that names no kind, as a name does; value 'which' for one of several). None: no such
+    subject, or it says nothing of today ('neither of them is sick': both work)."""
+    k = 0
+    while k < len(words) and words[k].concept in (C.AND, C.FILLER):
+        k += 1
+    if k + 1 >= len(words):
+        return None
+    q = words[k]
+    which = "none" if q.norm in NONE_OF else "all" if q.norm in ALL_OF else "some" if q.norm in SOME_OF else None
+    if which is None:
+        return None
+    j = k + 1
+    of = words[j].concept is C.OF
+    j += of
+    while j < len(words) and (words[j].concept is C.DET or words[j].concept is C.NUMBER and j > k + 1):
+        j += 1  # "of the two", "of our three"
+    agent = words[j] if j < len(words) and _agent(words, j) else None
+    if agent is not None or j < len(words) and of and words[j].norm in _THE_TEAM:
+        j += 1
+    elif not of or j == k + 2 and words[j - 1].concept is not C.NUMBER and words[j - 1].concept is not C.DET:
+        return None  # "one more thing", "all of it"
+    if j < len(words) and words[j].norm in ("nor", "or", "and"):
+        return None  # "neither the robot nor the person": each said, read as they are
+    rest = words[j:]
+    if not rest or any(w.concept in _SAYS_WHO_PLACES or w.concept in _ASKS for w in rest):
+        return None  # "none of the humans places the top row": who places, a rule
+    out = any(_says_unavailable(rest, n) for n in range(len(rest)))
+    if which == "none":
+        out = not out and any(w.norm in _PRESENT or w.norm in _COME for w in rest)
+    if not out:
+        return None
+    if agent is not None and which != "some":
+        return [agent]
+    said = words[k:j]
+    return [Word(" ".join(w.text for w in said), "one of them", C.UNKNOWN, value="which" if which == "some" else None,
+                 start=said[0].start, end=said[-1].end)]
+
+
 def _described(words: list[Word]) -> tuple[Word, int] | None:
     """'Dave, who normally works beside the arm, is on holiday': a name, then who they are; the agent the
     description says (a person who works beside the arm is a person), and where the statement's verb is."""
@@ -125,6 +174,9 @@ def unavailable(segment: list[Word]) -> list[Word]:
     if any(w.norm in NOT_TODAY and not (today and w.norm in FUTURE_MODALS)
            or w.concept in _ASKS and not w.used and n not in said for n, w in enumerate(words)):
         return []
+    quantified = _quantified(words)
+    if quantified is not None:
+        return quantified
     nobody = _nobody_present(words)
     if nobody is not None:
         return [_person(nobody)]
