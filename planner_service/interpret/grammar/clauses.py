@@ -264,4 +264,19 @@ def is_label(items: list[Item], i: int) -> bool:
     elif k > 0 and isinstance(items[k], Word) and not items[k].used and items[k].concept is C.LIMIT \
             and items[k].value is None and isinstance(items[k - 1], Agent):
         k -= 1  # "person cap:", "robot max:": the agent's limit, labelled
-    return isinstance(items[k], Agent) and (k == 0 or (isinstance(items[k - 1], Word) and items[k - 1].is_mark))
+    if k > 0 and isinstance(items[k], Agent) and _limit_first(items, k - 1):
+        # "Max for the person:", "max person:": the limit said first, then whose it is
+        k -= 2 if isinstance(items[k - 1], Word) and items[k - 1].concept is not C.LIMIT else 1
+    return isinstance(items[k], Agent | Word) and (k == 0 or (isinstance(items[k - 1], Word) and items[k - 1].is_mark)) \
+        and (isinstance(items[k], Agent) or k + 1 < i and isinstance(items[k + 1], Agent | Word) and _limit_first(
+            items, k + (0 if isinstance(items[k + 1], Agent) else 1)))
+
+
+def _limit_first(items: list[Item], k: int) -> bool:
+    """A limit word at k, or at k - 1 with 'for', 'of' or 'per' at k ("Max for the person")."""
+    w = items[k] if 0 <= k < len(items) else None
+    if isinstance(w, Word) and w.concept is C.LIMIT and not w.used and w.value is None:
+        return True
+    before = items[k - 1] if k > 0 else None
+    return isinstance(w, Word) and (w.concept in (C.FOR, C.OF) or w.norm == "per") and isinstance(before, Word) \
+        and before.concept is C.LIMIT and not before.used and before.value is None

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, TEAM_NOUNS, WHOLE_WORDS, C
+from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, LOWER_CASE_WORDS, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, TEAM_NOUNS, WHOLE_WORDS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
@@ -75,7 +75,8 @@ def _glyph_token(words: list[Word], i: int) -> bool:
     if w.norm not in ("a", "i"):
         return True
     prev = words[i - 1] if i > 0 else None
-    after_article = prev is not None and prev.norm in ("an", "the", "a", "letter", "capital", "character")
+    after_article = prev is not None and (prev.norm in ("an", "the", "a", "letter", "character")
+                                          or prev.norm in CAPITAL_WORDS)  # "a lower case a"
     if after_article:
         return True
     nxt = words[i + 1] if i + 1 < len(words) else None
@@ -287,6 +288,9 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             return " ".join(_glyphs(x) for x in run), [*verb, *run]
         return _glyphs(w), [*verb, w]
     if _glyph_token(words, j):
+        lower = next((x for x in verb if x.norm in LOWER_CASE_WORDS), None)
+        if lower is not None:  # "a lowercase l": drawn as its capital, said so
+            found.read_as[f"{lower.text} {w.text}"] = f"{_glyphs(w)} (I draw capitals)"
         return _glyphs(w), [*verb, w, *_shape_after(words, j + 1)]
     if w.concept is C.NUMBER and w.kind != "cell":
         k = j + 1

@@ -353,6 +353,9 @@ def _sign_between(words: list[Word], i: int) -> Word:
     if prev.concept in (C.HUMAN, C.ROBOT) and nxt.concept is C.NUMBER and nxt.kind != "cell" and limited:
         concept, value = PHRASES[("at", "most")]
         return Word(w.text, "at most", concept, value, w.start, w.end, kind="sign", pos=i)
+    key = next((k for k in range(i - 1, max(-1, i - 4), -1) if k == 0 or words[k - 1].is_mark), None)
+    if w.text == "=" and key is not None and not any(x.is_mark for x in (*words[key:i], nxt)):
+        return Word(w.text, ":", C.STOP, start=w.start, end=w.end, kind="mark", pos=i)  # "who=human": a key, its value
     return w
 
 

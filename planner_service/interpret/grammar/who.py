@@ -583,6 +583,9 @@ def limit(clause: Clause, r: Reading) -> None:
             continue
         elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and _and_limit(r, items, i):
             continue
+        elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and (label := _limit_label(items, i)) is not None:
+            agent, k = label  # "Max for the person: 3", "max person - 3": a form's label, the limit said first
+            _cap(r, agent, items[k], fewer=item.concept is C.FEWER, words=[item, *items[i + 1:k]])
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
             count = items[i + 1] if i + 1 < len(items) else None
@@ -616,6 +619,28 @@ def limit(clause: Clause, r: Reading) -> None:
             # "keep the person to 3 blocks or fewer", "hold the robot under 4 blocks"
             _cap(r, items[i + 1], items[i + 3], fewer=items[i + 2].norm in ("under", "below"),
                  words=[item, items[i + 2], *_limit_after(items, i + 4)])
+
+
+_LABEL_MARKS = (":", "-", "–", "=")  # between a label and its value
+
+
+def _limit_label(items: list[Item], i: int) -> tuple[Agent, int] | None:
+    """'Max for the person: 3', 'limit per robot = 4', 'max person - 2': a limit word, the agent it is for, a
+    label's mark and the number (the agent, and where the number is); None for any other words."""
+    j = i + 1
+    if j < len(items) and (is_(items[j], C.FOR, C.OF) or isinstance(items[j], Word) and items[j].norm == "per"):
+        j += 1
+    agent = items[j] if j < len(items) else None
+    if not isinstance(agent, Agent) or agent.used:
+        return None
+    j += 1
+    if not (j < len(items) and isinstance(items[j], Word) and items[j].is_mark and items[j].norm in _LABEL_MARKS):
+        return None
+    j += 1
+    count = items[j] if j < len(items) else None
+    if not isinstance(count, Count) or count.used or count.noun not in ("blocks", None):
+        return None
+    return agent, j
 
 
 def _kept_under(items: list[Item], k: int) -> int | None:
