@@ -522,6 +522,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "fewer than": (C.FEWER, None), "less than": (C.FEWER, None), "more than": (C.LIMIT, "more"),
     # "3 blocks or fewer", "two or less": a limit said after its number
     "or fewer": (C.LIMIT, "after"), "or less": (C.LIMIT, "after"), "or under": (C.LIMIT, "after"),
+    # "three quarters of the blocks or more", "3 or above": the least said after its number
+    "or more": (C.ATLEAST, "after"), "or above": (C.ATLEAST, "after"), "or greater": (C.ATLEAST, "after"),
+    "or higher": (C.ATLEAST, "after"), "and up": (C.ATLEAST, "after"), "and above": (C.ATLEAST, "after"),
     "at all": (C.FILLER, None), "whatsoever": (C.FILLER, None),
     # "the robot places the stem and nothing else": only that part
     "nothing else": (C.ONLY, "else"), "nothing more": (C.ONLY, "else"), "no other part": (C.ONLY, "else"),

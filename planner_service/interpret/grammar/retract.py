@@ -66,11 +66,14 @@ _GLYPH_KINDS = (C.LETTER, C.DIGIT, C.WORD)  # "the letter", "the digit", "the nu
 _LIMITS = (C.LIMIT, C.MOST, C.FEWER, C.ATLEAST)  # "scratch that: at most 2": the kind of limit, said again
 
 
+_PAUSES = (",", ":", "—", "–", "-", "...", "…")  # the pause after 'no', 'sorry', 'wait' that makes them a correction
+
+
 def _hesitation(words: list[Word], i: int) -> bool:
     """'Wait, no, just an I': an opener said again, or 'just' before what replaces."""
     w = words[i]
     nxt = words[i + 1] if i + 1 < len(words) else None
-    return w.norm in TAKE_BACK_OPENERS and nxt is not None and nxt.norm in (",", ":") or w.norm == "just" \
+    return w.norm in TAKE_BACK_OPENERS and nxt is not None and nxt.norm in _PAUSES or w.norm == "just" \
         and nxt is not None and nxt.concept is C.DET
 
 
@@ -82,10 +85,10 @@ def _marker(words: list[Word], i: int) -> int:
     prev = words[i - 1] if i > 0 else None
     nxt = words[i + 1] if i + 1 < len(words) else None
     opens = prev is None or prev.is_mark
-    if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm in (",", ":"):
+    if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm in _PAUSES:
         length = 2  # "... no, stem first", "... sorry, 3", "Hmm, no: the person only"
         while i + length + 1 < len(words) and words[i + length].norm in TAKE_BACK_OPENERS \
-                and words[i + length + 1].is_mark and words[i + length + 1].norm in (",", ":"):
+                and words[i + length + 1].is_mark and words[i + length + 1].norm in _PAUSES:
             length += 2  # "... wait, no, let both work": the openers said one after another are one correction
         return length
     if w.norm in HESITATIONS and i > 0 and nxt is not None and not nxt.is_mark and nxt.norm in TAKE_BACK_OPENERS \

@@ -174,13 +174,24 @@ def letters(words: list[Word], text: str) -> list[Word]:
             i += 1
             continue
         j, glyphs = (i + 2, "W") if double else (i + 1, LETTER_NAMES[name or ""])
-        spelling = bool(out) and out[-1].concept is C.SPELL or len(out) > 1 and out[-2].concept is C.SPELL
+        spelling = _spelling(out)
         while spelling and j < n and (_name(words[j]) is not None or _double_you(words, j)):
             glyphs += "W" if _double_you(words, j) else LETTER_NAMES[_name(words[j]) or ""]
             j += 2 if _double_you(words, j) else 1
         out.append(_letter_word(w, words[j - 1], text, glyphs))
         i = j
     return out
+
+
+def _spelling(out: list[Word]) -> bool:
+    """After 'spell' (and an article), or after a letter's noun said in the plural ('spell the letters', 'the
+    letters'): a run of names is one word, each name a letter of it."""
+    k = len(out) - 1
+    while k >= 0 and out[k].concept is C.DET and not out[k].is_mark:
+        k -= 1
+    if k >= 0 and out[k].concept is C.LETTER and out[k].norm.endswith("s") and not out[k].is_mark:
+        return True  # "spell the letters aitch eye", "the letters bee ee"
+    return k >= 0 and out[k].concept is C.SPELL and not out[k].is_mark
 
 
 def _double_you(words: list[Word], i: int) -> bool:

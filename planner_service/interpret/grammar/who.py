@@ -807,12 +807,23 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
     count = items[j + 1] if j + 1 < len(items) else None
     if is_(word, C.LIMIT, C.FEWER, C.ATLEAST) and _share(r, item, word, items, j + 1, [*pred.words], neg):
         return
-    exact = _share_of_blocks(items, j) if pred.verb is not None and not neg and not isinstance(word, Count) else None
+    exact = _share_of_blocks(items, j) if pred.verb is not None and not neg and (
+        not isinstance(word, Count) or _fraction(items, j) is not None) else None  # ("three quarters of the blocks")
+    after = items[exact[1] + 1] if exact is not None and exact[1] + 1 < len(items) else None
+    if exact is not None and is_(after, C.ATLEAST, C.LIMIT) and after.value == "after":
+        # "the robot does three quarters of the blocks or more", "half of them or fewer": the bound said after it
+        _add_share(r, item, after, exact[0], False, [*pred.words, *items[j:exact[1] + 2]])
+        return
     if exact is not None and 0 < exact[0] < 1 and _other(item) is not None:
         # "the human does a third of it", "the robot places half the blocks": that share, the other kind the rest
         r.claim(item, *pred.words, *items[j:exact[1] + 1])
         r.add(ShareRule(**item.who(), max_share=exact[0], strict=False), item, *pred.words, *items[j:exact[1] + 1])
         r.add(ShareRule(**_other(item), max_share=1 - exact[0], strict=False), item, *pred.words, *items[j:exact[1] + 1])
+        return
+    least = is_(word, C.ATLEAST) and isinstance(count, Count) and count.noun in ("blocks", None) and count.value > 0 \
+        or isinstance(word, Count) and word.noun in ("blocks", None) and is_(count, C.ATLEAST) and count.value == "after"
+    if least and not neg and pred.verb is not None:
+        _at_least(r, item, [*pred.words, *items[j:j + 2]])  # "each place at least 3 blocks", "3 blocks or more"
         return
     if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
         if word.value == "more" and not neg:
@@ -832,6 +843,16 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
                                                                     or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
             _and_parts(r, items, j + 1 + len(tail), item)
+
+
+def _at_least(r: Reading, agent: Agent, words: list[Item]) -> None:
+    """'the robot places at least 3 blocks', '3 blocks or more': a least count for an agent, which the spec cannot
+    say (it bounds from above, and the glyph's size is grounding's): asked back, offering what it can say."""
+    said = r.source(agent, *words)
+    who = agent.id or ("the robot" if agent.kind == "manipulator" else "the human")
+    other = "the human" if agent.kind == "manipulator" else "the robot"
+    r.ask(f"'{said}': I can't plan a least number of blocks for one agent. Did you mean a share ('{who} places at "
+          f"least half of the blocks') or a limit for the other ('{other} places at most 3 blocks')?")
 
 
 def _limit_next(items: list[Item], j: int) -> bool:
