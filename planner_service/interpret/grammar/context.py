@@ -19,8 +19,10 @@ from .lexicon import (
     APOLOGIES,
     BLOCK_NOUNS,
     DRAWING_STYLES,
+    HABITUAL,
     NOT_KNOWN,
     PAST_WORDS,
+    POINTED,
     POLITE_WORDS,
     PREFER_WORDS,
     REASON_OPENERS,
@@ -136,7 +138,7 @@ def _segments(words: list[Word]) -> list[list[Word]]:
         after = words[i + 2] if i + 2 < len(words) else None
         cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–")) or w.norm in SEGMENT_CUTS and bool(current) \
             or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
-                nxt.norm in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
+                nxt.norm.split(" ")[0] in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
                 and after.concept in (C.HUMAN, C.ROBOT))  # "the person is away and the robot is limited to 5"
                 and current[0].norm not in ("both", "neither", "either"))  # ("both the robot and the person are off")
         if cut:
@@ -175,6 +177,8 @@ def _is_context(segment: list[Word]) -> bool:
         return True  # "Hope your day is going well", "I trust you slept well": a wish, no request
     if _wanted_by_others(content):
         return True  # "the poster team wants something built": what they want, said as a story; the request follows
+    if _habit(content):
+        return True  # "My colleague Sam usually handles this": what is done on other days
     if _is_request(content):
         return False
     if _introduction(content):
@@ -184,6 +188,21 @@ def _is_context(segment: list[Word]) -> bool:
     while content and content[0].concept in (C.AND, C.STOP) and content[0].norm not in STORY_SUBJECTS:
         content = content[1:]  # "and it works fine again": the statement after its joint
     return told or bool(content) and _statement(content)
+
+
+def _habit(content: list[Word]) -> bool:
+    """'My colleague Sam usually handles this', 'the intern normally does these': a habit said with its adverb before
+    the verb, and what is done only pointed at (lexicon POINTED), or nothing ('Sam always helps'); a part, a colour
+    or a number makes it a rule of the mission ('the robot usually does the stem')."""
+    k = next((n for n, w in enumerate(content) if w.norm in HABITUAL), None)
+    if k is None or k == 0 or k + 1 >= len(content):
+        return False
+    verb = content[k + 1]
+    if verb.concept not in (C.DO, C.UNKNOWN, C.HELP) or verb.is_mark or verb.read_as is not None:
+        return False
+    rest = content[k + 2:]
+    return all(w.norm in POINTED or w.concept in (C.DET, C.FILLER, C.STOP) for w in rest) \
+        and not any(w.concept in (C.BUILD, C.SPELL, C.WANT, C.MODAL) for w in content[:k])
 
 
 def undecided(w: Word, words: list[Word]) -> bool:

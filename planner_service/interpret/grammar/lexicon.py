@@ -515,6 +515,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "have to": (C.MODAL, None), "has to": (C.MODAL, None), "had to": (C.MODAL, None), "need to": (C.MODAL, None),
     "needs to": (C.MODAL, None),
     "lower case": (C.FILLER, None), "upper case": (C.FILLER, None),
+    "long story short": (C.FILLER, None), "to cut a long story short": (C.FILLER, None),
+    "to make a long story short": (C.FILLER, None), "short story": (C.FILLER, None),
     "at most": (C.LIMIT, None), "at the most": (C.LIMIT, None), "no more than": (C.LIMIT, None),
     "not more than": (C.LIMIT, None), "no more then": (C.LIMIT, None), "up to": (C.LIMIT, None),
     "a maximum of": (C.LIMIT, None), "maximum of": (C.LIMIT, None), "a max of": (C.LIMIT, None),
@@ -524,7 +526,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "or fewer": (C.LIMIT, "after"), "or less": (C.LIMIT, "after"), "or under": (C.LIMIT, "after"),
     # "three quarters of the blocks or more", "3 or above": the least said after its number
     "or more": (C.ATLEAST, "after"), "or above": (C.ATLEAST, "after"), "or greater": (C.ATLEAST, "after"),
-    "or higher": (C.ATLEAST, "after"), "and up": (C.ATLEAST, "after"), "and above": (C.ATLEAST, "after"),
+    "or higher": (C.ATLEAST, "after"),
     "at all": (C.FILLER, None), "whatsoever": (C.FILLER, None),
     # "the robot places the stem and nothing else": only that part
     "nothing else": (C.ONLY, "else"), "nothing more": (C.ONLY, "else"), "no other part": (C.ONLY, "else"),
@@ -889,6 +891,10 @@ def _swapped(a: str, b: str) -> bool:
 # to say): each named for what the words are, with the rule that reads it.
 
 STORY_OWNERS = frozenset({"my", "our", "his", "her", "their"})  # (meaning.py)
+# Adverbs that say what someone does as a habit ("Sam usually handles this", "our intern normally does these"): what
+# happens on other days, a story, when what is done is only pointed at (context.py)
+HABITUAL = frozenset({"usually", "normally", "typically", "generally", "always", "often", "regularly", "ordinarily"})
+POINTED = frozenset({"this", "that", "it", "these", "those", "them", "stuff", "job", "jobs", "task", "tasks", "things"})
 # Verbs that report what someone else claims ("my colleague bet me 5 euros that the arm can't keep up", "my boss
 # thinks the robot is faster"): the claim is theirs, a story, when it asks nothing of the team (meaning.py)
 REPORT_VERBS = frozenset({"bet", "bets", "thinks", "thought", "claims", "claimed", "reckons", "reckoned", "believes",
@@ -972,7 +978,8 @@ POLITE_WORDS = frozenset({"wondering", "wonder", "hoping", "possible"})  # (cont
 TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time", "next week", "all morning"
 TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",
                         "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
-                        "earlier", "lately", "recently", "soon"})
+                        "earlier", "lately", "recently", "soon", "night", "semester",
+                        "season", "summer", "autumn", "winter"})
 # The writer has not settled what to ask (meaning.py): asked back, never planned on a guess
 UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "dunno", "can't decide", "cannot decide", "haven't decided",
                        "not decided", "torn between"})
@@ -1015,6 +1022,9 @@ NONE_OF = ("neither", *NOBODY)
 ALL_OF = ("both", "all", "each", "every")
 SOME_OF = ("one", "either", "some", "1")
 KEEP_TO = ("to", "at", "within", "under", "below")  # (who.py)
+# An agent present for a number of blocks only ("the human can only stay for three blocks", "the person is around
+# for 2 blocks"): at most that many (who.py)
+STAY_WORDS = ("stay", "stays", "remain", "remains", "here", "around", "available", "present", "free", "there")
 EDGE_ADJECTIVES = {"flush", "aligned", "level", "even", "lined"}  # (entities.py)
 EDGE_VERBS = {"touching", "touches", "touch", "hugging", "hugs", "meeting", "meets", "reaching", "reaches"}
 OWN_POSSESSIVES = ("its", "their", "his", "her", "your")  # (entities.py)

@@ -29,6 +29,7 @@ from .lexicon import (
     DRAWING_TOOLS,
     GLYPH_PRONOUNS,
     GREETINGS,
+    KEEP_TO,
     LENGTH_UNITS,
     OTHER_THAN_SAID,
     ROOM_OBJECTS,
@@ -36,6 +37,8 @@ from .lexicon import (
     SUBJECT_PRONOUNS,
     TEAM_NOUNS,
     TELLERS,
+    TIME_OPENERS,
+    TIME_WORDS,
     UNDO_PARTICLES,
     UNDO_PHRASAL,
     UNDO_VERBS,
@@ -95,8 +98,12 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
         after = words[i + 1] if i + 1 < len(words) else None
+        if what == "order" and w.norm in TIME_OPENERS and after is not None and after.norm in TIME_WORDS:
+            what = None  # "last night", "next week": a time of the story, no order
         if w.norm in TEAM_NOUNS and i > 0 and words[i - 1].norm in ("both", "all", "two", "2"):
             what = "team"  # "the two agents work together": the mission's team, said as a whole
+        if w.concept is C.KEEP and _keeps_to_a_count(words, i):
+            what = "limit"  # "keep it to 3 blocks", "keep them under four": a limit said with 'keep'
         what = _unknown_kind(w, every or words, goal_text) or what
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
@@ -309,6 +316,14 @@ def _of_the_glyph(w: Word, every: list[Word]) -> bool:
     return False
 
 
+def _keeps_to_a_count(words: list[Word], i: int) -> bool:
+    """'keep it to 3 blocks', 'keep them under 4': 'keep', at most two words, a preposition of KEEP_TO, a number."""
+    for k in range(i + 1, min(len(words) - 1, i + 4)):
+        if words[k].norm in KEEP_TO and not words[k].is_mark:
+            return words[k + 1].concept is C.NUMBER
+    return False
+
+
 def _strong_pairs(what: set[str]) -> bool:
     """Weak on their own, meaning something together: a count of blocks or of time, a part with an order, a
     limit, a negation or a verb that gives it to someone ("give it the stem") ("the rest, not the corners"), a limit with its count."""
@@ -497,7 +512,7 @@ def _story(r: Reading, run: list[Word]) -> bool:
     j = 0
     while j < len(rest) and j < 4 and rest[j].concept in (C.PREP, C.DET, C.UNKNOWN, C.OF, C.FROM):
         j += 1  # "the person at the table is new", "a colleague from accounting is visiting"
-    return j < len(rest) and (rest[j].concept is C.BE or rest[j].norm in ("has", "had", "have", "seems", "looks")) \
+    return j < len(rest) and (rest[j].concept is C.BE or rest[j].norm in ("has", "had", "have", "got", "seems", "looks")) \
         and not any(w.concept in (*_ASKING, C.NEG) and not w.used for w in rest[j + 1:])
 
 

@@ -14,7 +14,7 @@ clause named (who.assign).
 
 from __future__ import annotations
 
-from .lexicon import OWNERS, PRONOUNS_FOR_ANY, PRONOUNS_FOR_PERSON, SUBJECT_PRONOUNS, C
+from .lexicon import KEEP_TO, OWNERS, PRONOUNS_FOR_ANY, PRONOUNS_FOR_PERSON, SUBJECT_PRONOUNS, C
 from .tokens import Word
 
 __all__ = ["resolve_agents"]
@@ -56,6 +56,8 @@ def _agent_slot(words: list[Word], i: int) -> bool:
         return True  # "give it the stem"
     if words[i].norm != "it" and prev is not None and nxt is not None and (
             prev.concept is C.KEEP and nxt.concept is C.AWAY  # "keep them out of it", "keep him away"
+            or prev.concept is C.KEEP and nxt.norm in KEEP_TO and after is not None and after.concept is C.NUMBER
+            # "keep them to 2 blocks at most", "hold her under 3": a limit for the agent named before
             or prev.concept is C.GIVE and nxt.concept in (C.LIMIT, C.NUMBER, C.DET, C.ONLY)):  # "give him max two"
         return True
     return words[i].norm in SUBJECT_PRONOUNS and (prev is None or prev.is_mark or prev.concept in (C.AND, C.STOP)) \
@@ -78,7 +80,7 @@ def resolve_agents(words: list[Word]) -> list[str]:
             continue
         meant = last_person if w.norm in PRONOUNS_FOR_PERSON else last
         if meant is None:
-            if words[i - 1].concept is C.WITHOUT if i > 0 else False:
+            if i > 0 and (words[i - 1].concept is C.WITHOUT or words[i - 1].concept is C.KEEP and w.norm != "it"):
                 questions.append(f"Who do you mean by '{w.text}': the human or the robot?")
             continue
         w.concept, w.value = meant.concept, meant.value

@@ -9,7 +9,7 @@ from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Sel
 
 from .clauses import LABEL_MARKS, LOOK, Clause, Predicate, is_, is_part_label, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
-from .lexicon import AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS, WHO_LABELS, C
+from .lexicon import AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS, STAY_WORDS, WHO_LABELS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -559,6 +559,9 @@ def limit(clause: Clause, r: Reading) -> None:
                 and (k := _kept_under(items, i + 2)) is not None:
             # "human keeps it under 4 blocks", "the robot keeps to 3 blocks": the agent keeps its own count
             _cap(r, item, items[k + 1], fewer=items[k].norm in ("under", "below"), words=[*items[i + 1:k + 1]])
+        elif isinstance(item, Agent) and not item.used and (k := _stays_for(items, i)) is not None:
+            only = [x for x in items[k + 1:k + 2] if is_(x, C.ONLY) and not x.used]  # "for 2 blocks only"
+            _cap(r, item, items[k], fewer=False, words=[*items[i + 1:k], *only])  # "can only stay for three blocks"
         elif isinstance(item, Agent) and not item.used:
             group, last = _coordinated(items, i)
             before = len(r.rules)
@@ -643,6 +646,17 @@ def _limit_label(items: list[Item], i: int) -> tuple[Agent, int] | None:
     return agent, j
 
 
+def _stays_for(items: list[Item], i: int) -> int | None:
+    """'the human can only stay for three blocks', 'the person is around for 2 blocks': the agent at i is present
+    for that many blocks (where the count is), None for other words."""
+    j = skip(items, i + 1, C.MODAL, C.ONLY, C.BE, limit=3)
+    if not (j + 2 < len(items) and isinstance(items[j], Word) and items[j].norm in STAY_WORDS and not items[j].used
+            and is_(items[j + 1], C.FOR)):
+        return None
+    count = items[j + 2]
+    return j + 2 if isinstance(count, Count) and count.noun == "blocks" and not count.used else None
+
+
 def _kept_under(items: list[Item], k: int) -> int | None:
     """Where the 'under' of 'keeps (it) under 4 blocks' is, after 'keeps', when a count of blocks follows it."""
     if k < len(items) and is_(items[k], C.PRON) and items[k].norm in ("it", "that", "things"):
@@ -674,8 +688,8 @@ def _limit_to(r: Reading, items: list[Item], k: int, words: list[Item]) -> None:
 
 
 def _limit_after(items: list[Item], k: int) -> list[Item]:
-    """'or fewer', 'or less' after a number of blocks."""
-    return [items[k]] if k < len(items) and is_(items[k], C.LIMIT) and items[k].value == "after" else []
+    """'or fewer', 'or less' after a number of blocks; 'at most', 'max' after it ('keep them to 2 blocks at most')."""
+    return [items[k]] if k < len(items) and is_(items[k], C.LIMIT) and items[k].value in ("after", None) else []
 
 
 def _coordinated(items: list[Item], i: int) -> tuple[list[Agent], int]:
