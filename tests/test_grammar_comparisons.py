@@ -113,3 +113,19 @@ def test_a_share_said_without_a_limit_word_is_that_share(mission, means):
 def test_a_limit_with_more_than_does_not_compare_with_the_next_agent():
     assert meaning("Build an F; the arm won't do more than 3 blocks and the person must not do more than 6") == [
         "build the letter F", "the robot places at most 3 blocks", "the human places at most 6 blocks"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    # issue 20 round 21: a share with its bound said after it, and a share said with a number ('three quarters')
+    ("Build a 1 with the robot doing three quarters of the blocks or more.",
+     ["build the digit 1", "the human places at most a quarter of the blocks"]),
+    ("Build an E, the human does two thirds of the blocks or above", ["build the letter E",
+                                                                     "the robot places at most a third of the blocks"]),
+    ("Build an H; the person places half the blocks or fewer", ["build the letter H",
+                                                                "the human places at most half of the blocks"]),
+    ("Build a T; the robot does three quarters of the blocks",
+     ["build the letter T", "the robot places at most three quarters of the blocks",
+      "the human places at most a quarter of the blocks"]),
+])
+def test_a_share_with_its_bound_after_it(mission, means):
+    assert meaning(mission) == means

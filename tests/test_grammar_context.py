@@ -446,3 +446,28 @@ def test_the_story_around_a_request_in_other_forms(mission, means):
                                      "Build a T, we don't need the robot.", "Build the letter. Thanks, J"])
 def test_a_claim_that_asks_something_is_still_asked(mission):
     assert question(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    # issue 20 round 21: a habit said of someone, what is done only pointed at, is what happens on other days
+    ("Our intern normally does these, but today build an E with the robot only.",
+     ["build the letter E", "only the robot places blocks"]),
+    ("My colleague usually handles this. Build an H.", ["build the letter H"]),
+    # a letter's reference to an earlier event
+    ("Further to my email of Monday with the two managers, build an H.", ["build the letter H"]),
+    ("As per our call this morning, please build a T.", ["build the letter T"]),
+    # a story with a time of its own ("last night") and a wish of ours after 'and'
+    ("Hello! The robot got new grippers last night and we want to try them. Build an L with the robot only.",
+     ["build the letter L", "only the robot places blocks"]),
+])
+def test_habits_references_and_stories_told_around_the_request(mission, means):
+    assert meaning(mission) == means
+
+
+def test_a_habit_that_names_a_part_is_a_rule():
+    assert meaning("The robot usually does the stem. Build an L") == ["build the letter L", "the robot places the stem"]
+
+
+def test_the_glyph_the_story_named_is_placed_by_a_placing_verb():
+    spec = parse_mission("We settled on the letter K. Please put it in the top right corner.")
+    assert spec.goal is not None and spec.goal.text == "K" and spec.goal.anchor == "top_right", spec

@@ -263,3 +263,29 @@ def test_a_slip_and_a_correction_said_after_what_replaces(mission, means):
 
 def test_i_mean_it_takes_nothing_back():
     assert meaning("Build an L in red I mean it") == ["build the letter L", "all blocks in red"]
+
+
+@pytest.mark.parametrize("mission, glyph", [
+    # issue 20 round 21: dictation writes the hesitation, not the comma, before a take-back opener
+    ("make a bee uh no a dee", "D"),
+    ("build a T er sorry an L", "L"),
+    ("build the letter el um sorry the letter eff", "F"),
+])
+def test_a_dictated_correction_without_marks_takes_the_glyph_back(mission, glyph):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.goal.text == glyph, spec
+    assert spec.read_as, mission
+
+
+@pytest.mark.parametrize("mission, glyph", [("Build an E - no - an F", "F"), ("Build a T. Sorry – an L.", "L"),
+                                            ("Make an H. Hmm, no — make an A instead.", "A")])
+def test_a_dash_after_a_take_back_opener_is_the_same_pause_as_a_comma(mission, glyph):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.goal.text == glyph, spec
+
+
+@pytest.mark.parametrize("mission", ["Build an L. Hmm, not the L. Let me think.", "Make a 7 - no, not the 7",
+                                     "Build an E; actually no, something different",
+                                     "Spell HI. Wait, not HI, something else."])
+def test_a_glyph_taken_back_with_nothing_in_its_place_is_asked(mission):
+    assert "I'm not sure what" in question(mission)

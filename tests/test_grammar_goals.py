@@ -253,3 +253,24 @@ def test_a_verb_of_the_glyph_said_as_a_pronoun_is_part_of_its_place_or_colour(mi
     spec = parse_mission(mission)
     assert spec.meaning() == means, (mission, spec.understood())
     assert [w for w in spec.ignored if w.lower() not in ("please",)] == [], spec.ignored
+
+
+@pytest.mark.parametrize("mission, glyph", [
+    # issue 20 round 21: a lower-case letter is drawn as its capital, and the plan says so
+    ("Build a lowercase l.", "L"), ("build a lower case a", "A"), ("make me a lower-case q please", "Q"),
+])
+def test_a_lower_case_letter_is_its_capital(mission, glyph):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.goal.text == glyph, spec
+    assert any("capitals" in v for v in spec.read_as.values()), spec.read_as
+
+
+@pytest.mark.parametrize("mission", ["Which letter would look best? Build that one.",
+                                     "which digit is your favourite? build it in red",
+                                     "What letter do you recommend? Make it."])
+def test_a_question_that_asks_me_to_choose_the_glyph_is_asked_back(mission):
+    assert "I can't choose for you" in question(mission)
+
+
+def test_that_one_is_no_digit():
+    assert "What should I build" in question("Build that one in red")

@@ -330,3 +330,34 @@ def test_a_limit_said_with_a_verb_of_building(mission, means):
                                      "`T`, 2 agents min"])
 def test_a_least_number_of_agents_makes_both_take_part(mission):
     assert meaning(mission)[1:] == ["balance the work"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    # issue 20 round 21: a form's label with the limit said first, then whose it is; 'key=value' as 'key: value'
+    ("Letter: T\nMax for the robot: 2 blocks", ["build the letter T", "the robot places at most 2 blocks"]),
+    ("Goal: H. max person: 3", ["build the letter H", "the human places at most 3 blocks"]),
+    ("glyph=7; robot max=3", ["build the digit 7", "the robot places at most 3 blocks"]),
+    ("letter=E; who=robot", ["build the letter E", "only the robot places blocks"]),
+])
+def test_limit_labels_in_either_order_and_key_value_pairs(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("The operator is new, so keep her under 3 blocks. Build an L.", ["build the letter L", "the human places at most 2 blocks"]),
+    ("The person is new here; keep them to 2 blocks at most. Build an X.", ["build the letter X", "the human places at most 2 blocks"]),
+])
+def test_keep_them_to_a_count_is_a_limit_for_the_agent_named_before(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["Build an H and keep them to 2 blocks", "Build an L. Keep it to 3 blocks."])
+def test_keep_to_a_count_for_no_agent_named_is_asked(mission):
+    question(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build a 1; the robot places 3 blocks or more",
+                                     "Build an L; the human places at least 2 blocks",
+                                     "Build an X; the robot and the person each place at least 3 blocks"])
+def test_a_least_count_for_an_agent_is_asked_never_capped(mission):
+    assert "least number of blocks" in question(mission)

@@ -151,3 +151,15 @@ def test_an_order_after_a_comma_is_its_own_statement(mission, means):
 ])
 def test_first_before_an_agent_orders_the_part_it_places(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    # issue 20 round 21: after a statement with its verb, a part with a verb of going and an order word is an order of
+    # its own, not one more part of the list
+    ("Build an L; the human places the bottom row, the left column goes first",
+     ["build the letter L", "the human places the bottom row", "the left column first"]),
+    ("Build a T; the robot places the stem, the top bar should be placed first",
+     ["build the letter T", "the robot places the stem", "the top bar first"]),
+])
+def test_a_part_with_its_own_verb_after_a_comma_is_its_own_order(mission, means):
+    assert meaning(mission) == means

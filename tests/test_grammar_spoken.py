@@ -146,3 +146,17 @@ def test_double_you_said_in_two_words_is_w(mission, goal):
 
 def test_double_before_a_size_is_still_the_size():
     assert parse_mission("build an L double size").goal.scale == 2
+
+
+@pytest.mark.parametrize("mission, glyphs", [
+    # issue 20 round 21: after a letter's noun in the plural, a run of names is one word
+    ("spell the letters aitch eye", "HI"), ("build the letters oh kay", "OK"), ("the letters bee ee please", "BE"),
+])
+def test_letter_names_after_the_plural_noun_are_spelt_together(mission, glyphs):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.goal.text == glyphs, spec
+
+
+def test_a_letter_said_by_name_and_taken_back_is_replaced_by_the_next_name():
+    spec = parse_mission("build an ex um sorry an oh")
+    assert spec.goal is not None and spec.goal.text == "O", spec

@@ -137,3 +137,33 @@ def test_an_absence_until_a_time_is_no_deadline(mission, means):
 def test_a_time_said_of_the_building_is_still_asked_beside_an_absence():
     assert "'by 5pm' is a time on the clock" in question("The robot is off until Monday. Build an L by 5pm.")
     assert "'by 3pm' is a time on the clock" in question("the person is working, build a T by 3pm")
+
+
+@pytest.mark.parametrize("mission, means", [
+    # issue 20 round 21: a subject a quantifier says of the team, none of a kind present or all of it out
+    ("Build a T. None of the humans can come in today.", ["build the letter T", "only the robot places blocks"]),
+    ("neither operator is here this morning, so build an E", ["build the letter E", "only the robot places blocks"]),
+    ("Both arms are down for maintenance. Build an O.", ["build the letter O", "only the human places blocks"]),
+    ("Build an L; none of our robots is available", ["build the letter L", "only the human places blocks"]),
+])
+def test_a_kind_quantified_as_absent_leaves_the_other(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["Build an H, one of them is out sick.", "Build a 7. Either of the two is off today.",
+                                     "One of the arms is broken; build an F.", "Build an E. Neither of you is around."])
+def test_some_of_the_team_absent_without_saying_who_is_asked(mission):
+    said = question(mission)
+    assert "Which one" in said or "Who is" in said, said
+
+
+def test_a_quantified_subject_said_well_makes_no_rule():
+    assert meaning("Neither of them is sick. Build an L.") == ["build the letter L"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an H. The person can only stay for 2 blocks.", ["build the letter H", "the human places at most 2 blocks"]),
+    ("the robot is available for four blocks only. Build an E", ["build the letter E", "the robot places at most 4 blocks"]),
+])
+def test_an_agent_present_for_some_blocks_only_is_a_limit(mission, means):
+    assert meaning(mission) == means

@@ -359,11 +359,15 @@ def read(text: str, context_text: str | None = None) -> Reading:
     return r
 
 
+_PLACING = ("place", "put", "set")  # "we agreed on the letter E. Please place it in the corner": the E, placed
+
+
 def _glyph_told(words: list[Word], found: GoalFinding, told: list[list[Word]]) -> None:
-    """'My son asked for an L, the first letter of his name. Would you build it?': 'it' after a building verb, with
+    """'My son asked for an L, the first letter of his name. Would you build it?': 'it' after a building verb (or
+    one of placing: 'place it in the bottom left corner'), with
     no glyph named in the request, is the glyph the story named last (a capital letter after an article or a
     letter's noun); said as a reading ("read 'it' as 'the L'")."""
-    verb = next((w for w in words if w.concept is C.BUILD and not w.used and w.pos + 1 < len(words)
+    verb = next((w for w in words if (w.concept is C.BUILD or w.norm in _PLACING) and not w.used and w.pos + 1 < len(words)
                  and words[w.pos + 1].norm in GLYPH_PRONOUNS and not words[w.pos + 1].used), None)
     if verb is None:
         return

@@ -8,7 +8,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from .entities import Agent, GlyphRef, Item, Part
-from .lexicon import CLAUSE_BREAKS, GETS_TO, LABEL_NOUNS, C
+from .lexicon import CLAUSE_BREAKS, GETS_TO, GOES_WORDS, LABEL_NOUNS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "is_part_label", "parts_at", "parts_ending_at",
@@ -105,7 +105,8 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         # "the stem, the foot": a list; but "blue corners, the rest doesn't matter": a statement of its own
         predicate_after = i + 2 < len(items) and isinstance(items[i + 2], Word) and items[i + 2].concept in (C.NEG,)
         # "the human places the bottom row, the stem first": an order of its own after a statement with its verb
-        own_order = verb_seen and isinstance(after, Part) and i + 2 < len(items) and is_(items[i + 2], C.FIRST, C.LAST)
+        own_order = verb_seen and isinstance(after, Part) and is_(_after_going(items, i + 2), C.FIRST, C.LAST)
+        # (and "..., the left column goes first", "..., the foot should be placed last": with its own verb)
         listed = isinstance(before, Part) and (isinstance(after, Part) or isinstance(after, Word)
                                                and after.concept is C.ONLY and after.value == "else") \
             and not predicate_after and not own_order  # "the stem, the foot"; "the stem, nothing else"
@@ -123,6 +124,16 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         if isinstance(after, Word) and after.concept is C.THEN:
             return True
     return False
+
+
+def _after_going(items: list[Item], k: int) -> Item | None:
+    """What follows a verb of going or placing at k ('goes', 'comes', 'should be placed': at most three words)."""
+    end = min(len(items), k + 3)
+    while k < end and isinstance(items[k], Word) and not items[k].is_mark and (
+            items[k].norm in GOES_WORDS or items[k].norm in ("comes", "come", "go") or items[k].concept in (
+                C.MODAL, C.BE, C.PASSIVE, C.DO)):
+        k += 1
+    return items[k] if k < len(items) else None
 
 
 def _has_goal_verb(items: list[Item], i: int) -> bool:

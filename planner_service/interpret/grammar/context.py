@@ -26,6 +26,7 @@ from .lexicon import (
     POLITE_WORDS,
     PREFER_WORDS,
     REASON_OPENERS,
+    REFERENCE_OPENERS,
     RELAYED_MODALS,
     REPORT_VERBS,
     SEGMENT_CUTS,
@@ -177,6 +178,8 @@ def _is_context(segment: list[Word]) -> bool:
         return True  # "Hope your day is going well", "I trust you slept well": a wish, no request
     if _wanted_by_others(content):
         return True  # "the poster team wants something built": what they want, said as a story; the request follows
+    if _reference(content):
+        return True  # "following our meeting with the three supervisors": an earlier event, the story's
     if _habit(content):
         return True  # "My colleague Sam usually handles this": what is done on other days
     if _is_request(content):
@@ -188,6 +191,21 @@ def _is_context(segment: list[Word]) -> bool:
     while content and content[0].concept in (C.AND, C.STOP) and content[0].norm not in STORY_SUBJECTS:
         content = content[1:]  # "and it works fine again": the statement after its joint
     return told or bool(content) and _statement(content)
+
+
+_EVENT_OWNERS = frozenset({*STORY_OWNERS, "the", "yesterday's", "today's", "last", "this", "your"})
+
+
+def _reference(content: list[Word]) -> bool:
+    """'following our meeting with the three supervisors', 'further to my email', 'as per the call this morning': an
+    opener of REFERENCE_OPENERS and whose event it is, with no word a rule reads but a count of people."""
+    k = 1 if content[0].concept in (C.AND, C.STOP) and len(content) > 2 else 0
+    if content[k].norm not in REFERENCE_OPENERS or content[k + 1].norm not in _EVENT_OWNERS:
+        return False
+    return not any(w.concept in _ASKS_OF_US or w.concept in _REFERENCE_NEVER for w in content[k + 1:])
+
+
+_REFERENCE_NEVER = (C.HUMAN, C.ROBOT, C.REST, C.POS, C.CORNER_POS, C.CENTRED, C.FIRST, C.THEN, C.LAST, C.BEFORE, C.AFTER)
 
 
 def _habit(content: list[Word]) -> bool:

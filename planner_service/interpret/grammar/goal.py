@@ -146,6 +146,17 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     if prev is not None and (prev.concept in (C.ORDINAL, C.FIRST, C.LAST, C.ALL) or prev.norm in ("each", "every")) \
             and prev.norm not in WHOLE_WORDS:
         return None, []  # "the first letter", "each letter": a part of a word
+    if prev is not None and prev.norm in ("which", "what") and noun.concept in WHICH and not found.question \
+            and (i < 2 or words[i - 2].is_mark or words[i - 2].concept in (C.AND, C.FILLER)):
+        # "Which letter would look best?", "what word do you think fits?": a question that asks me to choose
+        end = i + 1
+        while end < len(words) and end < i + 12 and not (words[end].is_mark and words[end].norm in ".?!;\n"):
+            end += 1
+        said = " ".join(w.text for w in words[i - 1:end] if not w.is_mark)
+        asked, offer = WHICH[noun.concept].split("? ", 1)
+        found.question = f"{asked}? I can't choose for you ('{said}'); {offer[:1].lower()}{offer[1:]}"
+        found.asked = words[i - 1:end]
+        return None, []
     j = i + 1
     if j < len(words) and words[j].norm in ("called", "named", "of") and noun.concept is not C.DIGIT:
         if words[j].norm == "of":
@@ -252,6 +263,9 @@ def _verb_before(words: list[Word], i: int) -> list[Word]:
     return [w for w in words[max(0, j + 1):i] if w.concept is C.DET]
 
 
+_POINTING = ("that", "this", "the", "which", "another", "other", "same", "each", "every", "that very")
+
+
 def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, list[Word]]:
     """The goal after a building verb at i: build an H, make a 7, spell hello, build "OK"."""
     verb = words[i]
@@ -292,6 +306,8 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         if lower is not None:  # "a lowercase l": drawn as its capital, said so
             found.read_as[f"{lower.text} {w.text}"] = f"{_glyphs(w)} (I draw capitals)"
         return _glyphs(w), [*verb, w, *_shape_after(words, j + 1)]
+    if w.concept is C.NUMBER and w.norm in ("one", "ones") and words[j - 1].norm in _POINTING:
+        return None, []  # "Build that one", "make the other one": a pronoun, not the digit 1
     if w.concept is C.NUMBER and w.kind != "cell":
         k = j + 1
         if k < len(words) and not words[k].used and words[k].concept in _COUNTED:

@@ -492,6 +492,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "are up to you": (C.FILLER, None), "don't care": (C.FILLER, None), "do not care": (C.FILLER, None),
     "no rush": (C.FILLER, None), "no hurry": (C.FILLER, None), "no pressure": (C.FILLER, None),
     "no worries": (C.FILLER, None), "no problem": (C.FILLER, None), "nothing fancy": (C.FILLER, None),
+    "further to": (C.FILLER, None), "as per": (C.FILLER, None), "pursuant to": (C.FILLER, None),
+    "with reference to": (C.FILLER, None), "in reference to": (C.FILLER, None),
     "long story short": (C.FILLER, None), "funny story": (C.FILLER, None), "true story": (C.FILLER, None),
     "fun fact": (C.FILLER, None), "quick story": (C.FILLER, None), "story time": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
     "have a good day": (C.FILLER, None), "long day": (C.FILLER, None), "busy day": (C.FILLER, None),
@@ -893,6 +895,10 @@ def _swapped(a: str, b: str) -> bool:
 STORY_OWNERS = frozenset({"my", "our", "his", "her", "their"})  # (meaning.py)
 # Adverbs that say what someone does as a habit ("Sam usually handles this", "our intern normally does these"): what
 # happens on other days, a story, when what is done is only pointed at (context.py)
+# What opens a reference to an earlier event in a letter ("following our meeting with the three supervisors", "further
+# to my email of Monday", "as per our call"): the story's, before the request (context.py)
+REFERENCE_OPENERS = frozenset({"following", "further to", "as per", "per", "regarding", "re", "pursuant to",
+                               "as discussed in", "as agreed in", "in reference to", "with reference to"})
 HABITUAL = frozenset({"usually", "normally", "typically", "generally", "always", "often", "regularly", "ordinarily"})
 POINTED = frozenset({"this", "that", "it", "these", "those", "them", "stuff", "job", "jobs", "task", "tasks", "things"})
 # Verbs that report what someone else claims ("my colleague bet me 5 euros that the arm can't keep up", "my boss
