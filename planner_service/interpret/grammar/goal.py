@@ -11,7 +11,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, LOWER_CASE_WORDS, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, TEAM_NOUNS, WHOLE_WORDS, C
+from .lexicon import (
+    CAPITAL_WORDS,
+    DRAWING_STYLES,
+    GOAL_LABELS,
+    LOWER_CASE_WORDS,
+    MADE_WORDS,
+    NAME_POSSESSIVES,
+    NUMBER_WORDS,
+    RECIPIENTS,
+    TEAM_NOUNS,
+    WHOLE_WORDS,
+    C,
+)
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
