@@ -361,3 +361,8 @@ def test_keep_to_a_count_for_no_agent_named_is_asked(mission):
                                      "Build an X; the robot and the person each place at least 3 blocks"])
 def test_a_least_count_for_an_agent_is_asked_never_capped(mission):
     assert "least number of blocks" in question(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build an L. max: 3", "Build a T. Limit = 4", "Build an H. cap: 2"])
+def test_a_limit_label_with_no_agent_is_asked_never_ignored(mission):
+    assert "I'm not sure what" in question(mission)

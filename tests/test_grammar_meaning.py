@@ -37,8 +37,8 @@ def unknown_word(draw) -> str:
     """A word the lexicon does not know and no typo of one ('zorbs', 'vempel')."""
     shape = draw(st.lists(st.sampled_from(["c", "v"]), min_size=5, max_size=7))
     word = "".join(draw(st.sampled_from(_LETTERS if k == "c" else _VOWELS)) for k in shape) + "s"
-    assume(lookup(word) is None and lookup(word[:-1]) is None and closest(word) is None
-           and closest(word[:-1]) is None and word not in LETTER_NAMES)
+    said = (word, word[:-1], word[:-1] + "ed")  # ("with the blocks {verb[:-1]}ed": 'cabried' is a typo of 'carried')
+    assume(all(lookup(w) is None and closest(w) is None for w in said) and word not in LETTER_NAMES)
     return word
 
 

@@ -102,6 +102,9 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             what = None  # "last night", "next week": a time of the story, no order
         if w.norm in TEAM_NOUNS and i > 0 and words[i - 1].norm in ("both", "all", "two", "2"):
             what = "team"  # "the two agents work together": the mission's team, said as a whole
+        if what == "limit" and every is not None and w.pos + 2 < len(every) and every[w.pos + 1].is_mark \
+                and every[w.pos + 1].norm in ":=-" and every[w.pos + 2].concept is C.NUMBER and not every[w.pos + 2].used:
+            found.setdefault("count", every[w.pos + 2])  # "max: 3": a label's limit, its count after the mark
         if w.concept is C.KEEP and _keeps_to_a_count(words, i):
             what = "limit"  # "keep it to 3 blocks", "keep them under four": a limit said with 'keep'
         what = _unknown_kind(w, every or words, goal_text) or what
