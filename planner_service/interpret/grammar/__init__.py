@@ -153,8 +153,10 @@ document("context", "filler", "the story, reasons and introductions around a req
                  ignored=("writing on behalf of the lab", "Sent from my phone")))
 document("unavailable", "who", "an agent that cannot work today, in the words people use for a machine or a person: "
          "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
-         "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'",
-         "the other kind places every block (an agent named by its id never does); said of the past ('was serviced "
+         "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'; said of "
+         "some of the team ('neither of the two people is around', 'both arms are down', 'one of the two is off')",
+         "the other kind places every block (an agent named by its id never does; one of several not named is asked "
+         "back); said of the past ('was serviced "
          "yesterday and works fine again') or the future ('is due for maintenance'), no rule",
          Example("the arm is broken today. build an L", ("build the letter L", "only the human places blocks")),
          Example("arm offline. C pls", ("build the letter C", "only the human places blocks"), ignored=("pls",)),
@@ -171,7 +173,9 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          Example("Site manager here: build an F, robot only", ("build the letter F", "only the robot places blocks")),
          Example("Priya is off sick, so only the arm builds the E.", ("build the letter E", "only the robot places blocks")),
          Example("The manipulator has a fault. Build a 4.", ("build the digit 4", "only the human places blocks")),
-         Example("Build an X, the robot is not need.", ("build the letter X", "only the human places blocks")))
+         Example("Build an X, the robot is not need.", ("build the letter X", "only the human places blocks")),
+         Example("Build a T. None of the humans can come in today.", ("build the letter T", "only the robot places blocks")),
+         Example("Build an L, one of the two is off today.", asks="Which one is out"))
 document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
          "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'; an hour after "
          "'at', 'for' or 'around' ('ready at 14:30'), or with a part of the day ('by 3 this afternoon'); an hour on "
