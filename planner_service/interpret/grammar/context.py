@@ -200,7 +200,7 @@ def _reference(content: list[Word]) -> bool:
     """'following our meeting with the three supervisors', 'further to my email', 'as per the call this morning': an
     opener of REFERENCE_OPENERS and whose event it is, with no word a rule reads but a count of people."""
     k = 1 if content[0].concept in (C.AND, C.STOP) and len(content) > 2 else 0
-    if content[k].norm not in REFERENCE_OPENERS or content[k + 1].norm not in _EVENT_OWNERS:
+    if k + 1 >= len(content) or content[k].norm not in REFERENCE_OPENERS or content[k + 1].norm not in _EVENT_OWNERS:
         return False
     return not any(w.concept in _ASKS_OF_US or w.concept in _REFERENCE_NEVER for w in content[k + 1:])
 
