@@ -153,8 +153,10 @@ document("context", "filler", "the story, reasons and introductions around a req
                  ignored=("writing on behalf of the lab", "Sent from my phone")))
 document("unavailable", "who", "an agent that cannot work today, in the words people use for a machine or a person: "
          "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
-         "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'",
-         "the other kind places every block (an agent named by its id never does); said of the past ('was serviced "
+         "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'; said of "
+         "some of the team ('neither of the two people is around', 'both arms are down', 'one of the two is off')",
+         "the other kind places every block (an agent named by its id never does; one of several not named is asked "
+         "back); said of the past ('was serviced "
          "yesterday and works fine again') or the future ('is due for maintenance'), no rule",
          Example("the arm is broken today. build an L", ("build the letter L", "only the human places blocks")),
          Example("arm offline. C pls", ("build the letter C", "only the human places blocks"), ignored=("pls",)),
@@ -171,7 +173,9 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          Example("Site manager here: build an F, robot only", ("build the letter F", "only the robot places blocks")),
          Example("Priya is off sick, so only the arm builds the E.", ("build the letter E", "only the robot places blocks")),
          Example("The manipulator has a fault. Build a 4.", ("build the digit 4", "only the human places blocks")),
-         Example("Build an X, the robot is not need.", ("build the letter X", "only the human places blocks")))
+         Example("Build an X, the robot is not need.", ("build the letter X", "only the human places blocks")),
+         Example("Build a T. None of the humans can come in today.", ("build the letter T", "only the robot places blocks")),
+         Example("Build an L, one of the two is off today.", asks="Which one is out"))
 document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
          "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'; an hour after "
          "'at', 'for' or 'around' ('ready at 14:30'), or with a part of the day ('by 3 this afternoon'); an hour on "
@@ -359,11 +363,15 @@ def read(text: str, context_text: str | None = None) -> Reading:
     return r
 
 
+_PLACING = ("place", "put", "set")  # "we agreed on the letter E. Please place it in the corner": the E, placed
+
+
 def _glyph_told(words: list[Word], found: GoalFinding, told: list[list[Word]]) -> None:
-    """'My son asked for an L, the first letter of his name. Would you build it?': 'it' after a building verb, with
+    """'My son asked for an L, the first letter of his name. Would you build it?': 'it' after a building verb (or
+    one of placing: 'place it in the bottom left corner'), with
     no glyph named in the request, is the glyph the story named last (a capital letter after an article or a
     letter's noun); said as a reading ("read 'it' as 'the L'")."""
-    verb = next((w for w in words if w.concept is C.BUILD and not w.used and w.pos + 1 < len(words)
+    verb = next((w for w in words if (w.concept is C.BUILD or w.norm in _PLACING) and not w.used and w.pos + 1 < len(words)
                  and words[w.pos + 1].norm in GLYPH_PRONOUNS and not words[w.pos + 1].used), None)
     if verb is None:
         return
@@ -395,7 +403,9 @@ def _one_kind_alone(r: Reading) -> bool:
 
 def _cannot_work(r: Reading, agent: Word, segment: list[Word]) -> None:
     source = span_text(r.text, _trimmed(segment))
-    if agent.concept not in (C.HUMAN, C.ROBOT):  # "Tom is off today": who is Tom?
+    if agent.value == "which":  # "one of the two is off today": which one?
+        r.ask(f"Which one is out in '{source}'? Say who, for example 'the robot is off today' or 'h2 is off today'.")
+    elif agent.concept not in (C.HUMAN, C.ROBOT):  # "Tom is off today": who is Tom?
         r.ask(f"Who is '{agent.text}' in '{source}': the human or the robot? Say it as one of them, for example "
               "'the robot is off today'.")
     elif isinstance(agent.value, str):  # "r1 is broken": that agent never places a block

@@ -381,7 +381,7 @@ _WORDS: dict[C, list[str]] = {
         "preferably", "exactly", "precisely", "properly", "carefully", "neatly", "nicely", "gently", "safely",
         "everyone", "everybody", "someone", "somebody", "anyone", "agent", "agents", "capital", "uppercase",
         "regards", "sincerely", "colourful", "colorful", "bright", "cheerful", "photo", "photos", "photograph", "snapshot", "result", "outcome", "see",
-        "upper-case", "block-letter", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
+        "upper-case", "block-letter", "lowercase", "lower-case", "small-case", "minuscule", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
         *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
         "merci", "gracias", "grazie", "danke", "bitte", "obrigado", "obrigada", "prego", "tack", "arigato",
@@ -492,6 +492,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "are up to you": (C.FILLER, None), "don't care": (C.FILLER, None), "do not care": (C.FILLER, None),
     "no rush": (C.FILLER, None), "no hurry": (C.FILLER, None), "no pressure": (C.FILLER, None),
     "no worries": (C.FILLER, None), "no problem": (C.FILLER, None), "nothing fancy": (C.FILLER, None),
+    "further to": (C.FILLER, None), "as per": (C.FILLER, None), "pursuant to": (C.FILLER, None),
+    "with reference to": (C.FILLER, None), "in reference to": (C.FILLER, None),
     "long story short": (C.FILLER, None), "funny story": (C.FILLER, None), "true story": (C.FILLER, None),
     "fun fact": (C.FILLER, None), "quick story": (C.FILLER, None), "story time": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
     "have a good day": (C.FILLER, None), "long day": (C.FILLER, None), "busy day": (C.FILLER, None),
@@ -514,6 +516,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "of your choice": (C.VAGUE, None), "of your choosing": (C.VAGUE, None),
     "have to": (C.MODAL, None), "has to": (C.MODAL, None), "had to": (C.MODAL, None), "need to": (C.MODAL, None),
     "needs to": (C.MODAL, None),
+    "lower case": (C.FILLER, None), "upper case": (C.FILLER, None),
+    "to cut a long story short": (C.FILLER, None), "to make a long story short": (C.FILLER, None),
     "at most": (C.LIMIT, None), "at the most": (C.LIMIT, None), "no more than": (C.LIMIT, None),
     "not more than": (C.LIMIT, None), "no more then": (C.LIMIT, None), "up to": (C.LIMIT, None),
     "a maximum of": (C.LIMIT, None), "maximum of": (C.LIMIT, None), "a max of": (C.LIMIT, None),
@@ -521,6 +525,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "fewer than": (C.FEWER, None), "less than": (C.FEWER, None), "more than": (C.LIMIT, "more"),
     # "3 blocks or fewer", "two or less": a limit said after its number
     "or fewer": (C.LIMIT, "after"), "or less": (C.LIMIT, "after"), "or under": (C.LIMIT, "after"),
+    # "three quarters of the blocks or more", "3 or above": the least said after its number
+    "or more": (C.ATLEAST, "after"), "or above": (C.ATLEAST, "after"), "or greater": (C.ATLEAST, "after"),
+    "or higher": (C.ATLEAST, "after"),
     "at all": (C.FILLER, None), "whatsoever": (C.FILLER, None),
     # "the robot places the stem and nothing else": only that part
     "nothing else": (C.ONLY, "else"), "nothing more": (C.ONLY, "else"), "no other part": (C.ONLY, "else"),
@@ -885,6 +892,14 @@ def _swapped(a: str, b: str) -> bool:
 # to say): each named for what the words are, with the rule that reads it.
 
 STORY_OWNERS = frozenset({"my", "our", "his", "her", "their"})  # (meaning.py)
+# Adverbs that say what someone does as a habit ("Sam usually handles this", "our intern normally does these"): what
+# happens on other days, a story, when what is done is only pointed at (context.py)
+# What opens a reference to an earlier event in a letter ("following our meeting with the three supervisors", "further
+# to my email of Monday", "as per our call"): the story's, before the request (context.py)
+REFERENCE_OPENERS = frozenset({"following", "further to", "as per", "per", "regarding", "re", "pursuant to",
+                               "as discussed in", "as agreed in", "in reference to", "with reference to"})
+HABITUAL = frozenset({"usually", "normally", "typically", "generally", "always", "often", "regularly", "ordinarily"})
+POINTED = frozenset({"this", "that", "it", "these", "those", "them", "stuff", "job", "jobs", "task", "tasks", "things"})
 # Verbs that report what someone else claims ("my colleague bet me 5 euros that the arm can't keep up", "my boss
 # thinks the robot is faster"): the claim is theirs, a story, when it asks nothing of the team (meaning.py)
 REPORT_VERBS = frozenset({"bet", "bets", "thinks", "thought", "claims", "claimed", "reckons", "reckoned", "believes",
@@ -950,6 +965,10 @@ FUTURE_MODALS = frozenset({"will", "going"})
 UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
+# The sounds of hesitation dictation writes out: before a take-back opener with no mark between ("an ex um sorry an
+# oh"), the two are a correction as "sorry," is (retract.py); between a letter said by name and its replacement, a
+# letter is still what comes (spoken.py)
+HESITATIONS = frozenset({"um", "uh", "er", "erm", "uhm", "umm", "hm", "hmm", "ah", "eh", "uhh", "ehm"})
 # After a correction, words that say the order just said is to be reversed ("no, the other way round"): with the
 # order said again after them, the statement before is taken back; alone, its two parts swap places (retract.py).
 REVERSAL_PHRASES = (("the", "other", "way", "round"), ("the", "other", "way", "around"), ("other", "way", "round"),
@@ -964,7 +983,8 @@ POLITE_WORDS = frozenset({"wondering", "wonder", "hoping", "possible"})  # (cont
 TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time", "next week", "all morning"
 TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",
                         "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
-                        "earlier", "lately", "recently", "soon"})
+                        "earlier", "lately", "recently", "soon", "night", "semester",
+                        "season", "summer", "autumn", "winter"})
 # The writer has not settled what to ask (meaning.py): asked back, never planned on a guess
 UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "dunno", "can't decide", "cannot decide", "haven't decided",
                        "not decided", "torn between"})
@@ -978,6 +998,9 @@ KIN_NOUNS = frozenset({"son", "daughter", "kid", "kids", "child", "children", "n
 # Words that sign a message off; a capitalised name after them and a comma ends the message ("Thanks, Leo")
 SIGN_OFFS = frozenset({"thanks", "thank", "thx", "ty", "cheers", "regards", "best", "best regards", "kind regards",
                        "warm regards", "sincerely", "love", "yours", "tia", "ta", "bye", "later", "xx", "xoxo"})
+# After something said vaguely, words that say it is not what was said ("something else", "something different"):
+# what to build is not settled (meaning.py)
+OTHER_THAN_SAID = frozenset({"else", "different", "other"})
 UNDECIDED_AFTER = frozenset({"which", "yet", "whether", "if", "what", "about", "between", "one", "now", "anymore"})
 # A label before ':' that names what to build ("Goal: H", "**Target:** the letter T", "Glyph: 7") (goal.py)
 GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request", "build", "todo", "to-do", "what",
@@ -998,7 +1021,15 @@ JOB_NOUNS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsi
 PART_PRONOUNS = ("those", "these", "them", "that")  # (who.py)
 AGENT_NOUNS = ("agent", "agents", "worker", "workers", "one", "of them", "of us", "member", "participant")
 NOBODY = ("nobody", "none", "no one", "no-one", "noone")  # (who.py)
+# A subject said of some of the team by a quantifier (unavailable.py): "neither of the two people", "both robots",
+# "one of the two": none of them, all of them, or one that the words do not say
+NONE_OF = ("neither", *NOBODY)
+ALL_OF = ("both", "all", "each", "every")
+SOME_OF = ("one", "either", "some", "1")
 KEEP_TO = ("to", "at", "within", "under", "below")  # (who.py)
+# An agent present for a number of blocks only ("the human can only stay for three blocks", "the person is around
+# for 2 blocks"): at most that many (who.py)
+STAY_WORDS = ("stay", "stays", "remain", "remains", "here", "around", "available", "present", "free", "there")
 EDGE_ADJECTIVES = {"flush", "aligned", "level", "even", "lined"}  # (entities.py)
 EDGE_VERBS = {"touching", "touches", "touch", "hugging", "hugs", "meeting", "meets", "reaching", "reaches"}
 OWN_POSSESSIVES = ("its", "their", "his", "her", "your")  # (entities.py)
@@ -1016,7 +1047,10 @@ MADE_WORDS = ("built", "made", "drawn", "assembled", "formed", "laid")  # (goal.
 NAME_POSSESSIVES = ("my", "our", "her", "his", "their", "your")  # (goal.py)
 WHOLE_WORDS = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
                "the whole shape")
-CAPITAL_WORDS = ("capital", "uppercase", "upper-case", "block-letter")  # (goal.py)
+# The words that say a letter's case (goal.py): a capital is what I draw, and a lower-case letter is drawn as its
+# capital ("a lowercase l" is the L, and the plan says so)
+LOWER_CASE_WORDS = ("lowercase", "lower-case", "lower case", "small-case", "minuscule")
+CAPITAL_WORDS = ("capital", "uppercase", "upper-case", "upper case", "block-letter", *LOWER_CASE_WORDS)
 RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
 WH_WORDS = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")  # (reading.py)
 SUBJECT_POSSESSIVES = ("my", "our", "her", "his", "their")  # "my daughter ...": a noun after one is a subject

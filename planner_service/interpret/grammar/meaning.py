@@ -29,12 +29,16 @@ from .lexicon import (
     DRAWING_TOOLS,
     GLYPH_PRONOUNS,
     GREETINGS,
+    KEEP_TO,
     LENGTH_UNITS,
+    OTHER_THAN_SAID,
     ROOM_OBJECTS,
     STORY_OWNERS,
     SUBJECT_PRONOUNS,
     TEAM_NOUNS,
     TELLERS,
+    TIME_OPENERS,
+    TIME_WORDS,
     UNDO_PARTICLES,
     UNDO_PHRASAL,
     UNDO_VERBS,
@@ -94,13 +98,23 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
         after = words[i + 1] if i + 1 < len(words) else None
+        if what == "order" and w.norm in TIME_OPENERS and after is not None and after.norm in TIME_WORDS:
+            what = None  # "last night", "next week": a time of the story, no order
         if w.norm in TEAM_NOUNS and i > 0 and words[i - 1].norm in ("both", "all", "two", "2"):
             what = "team"  # "the two agents work together": the mission's team, said as a whole
+        if what == "limit" and every is not None and w.pos + 2 < len(every) and every[w.pos + 1].is_mark \
+                and every[w.pos + 1].norm in ":=-" and every[w.pos + 2].concept is C.NUMBER and not every[w.pos + 2].used:
+            found.setdefault("count", every[w.pos + 2])  # "max: 3": a label's limit, its count after the mark
+        if w.concept is C.KEEP and _keeps_to_a_count(words, i):
+            what = "limit"  # "keep it to 3 blocks", "keep them under four": a limit said with 'keep'
         what = _unknown_kind(w, every or words, goal_text) or what
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
         if undecided(w, every or words):
             what = "undecided"  # "Build an L, or no, maybe... I'm not sure yet": what to plan is not settled
+        elif w.concept is C.NEG and _negates_the_goal(w, every or words, goal_text) \
+                or w.concept is C.VAGUE and after is not None and after.norm in OTHER_THAN_SAID:
+            what = "undecided"  # "not the T, something else": the glyph taken back with nothing in its place
         elif w.concept is C.NEG and _negates_a_reading(w, every or words):
             what = "negated"  # "Build an L, not in red": a 'not' no rule read, before what a rule read
         if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
@@ -123,6 +137,21 @@ def _negates_a_reading(w: Word, every: list[Word]) -> bool:
     while k < len(every) and k <= w.pos + 3 and every[k].concept in (C.DET, C.PREP) and not every[k].is_mark:
         k += 1
     return k < len(every) and every[k].used and every[k].concept in _NEGATED and every[k].value != "cell"
+
+
+def _negates_the_goal(w: Word, every: list[Word], goal_text: str | None) -> bool:
+    """'Build the letter T. No, wait, not the T': a 'not' no rule read before the glyph being built, said again (no
+    glyph said after it in its place, or retract.py would have replaced it): what to build is taken back."""
+    if goal_text is None or w.used or w.norm not in ("not", "no"):
+        return False
+    k = w.pos + 1
+    while k < len(every) and k <= w.pos + 3 and every[k].concept in (C.DET, C.LETTER, C.DIGIT, C.WORD) \
+            and not every[k].is_mark:
+        k += 1
+    if k >= len(every) or every[k].used or k == w.pos + 1 and not every[k].upper:
+        return False
+    said = every[k].said or (every[k].text.upper() if every[k].is_letter or every[k].concept is C.NUMBER else None)
+    return said == goal_text
 
 
 def _is_goal(w: Word | None, goal_text: str | None) -> bool:
@@ -287,6 +316,14 @@ def _of_the_glyph(w: Word, every: list[Word]) -> bool:
             return False
         if x.norm in GLYPH_PRONOUNS and k > w.pos + 1:
             return True
+    return False
+
+
+def _keeps_to_a_count(words: list[Word], i: int) -> bool:
+    """'keep it to 3 blocks', 'keep them under 4': 'keep', at most two words, a preposition of KEEP_TO, a number."""
+    for k in range(i + 1, min(len(words) - 1, i + 4)):
+        if words[k].norm in KEEP_TO and not words[k].is_mark:
+            return words[k + 1].concept is C.NUMBER
     return False
 
 
@@ -478,7 +515,7 @@ def _story(r: Reading, run: list[Word]) -> bool:
     j = 0
     while j < len(rest) and j < 4 and rest[j].concept in (C.PREP, C.DET, C.UNKNOWN, C.OF, C.FROM):
         j += 1  # "the person at the table is new", "a colleague from accounting is visiting"
-    return j < len(rest) and (rest[j].concept is C.BE or rest[j].norm in ("has", "had", "have", "seems", "looks")) \
+    return j < len(rest) and (rest[j].concept is C.BE or rest[j].norm in ("has", "had", "have", "got", "seems", "looks")) \
         and not any(w.concept in (*_ASKING, C.NEG) and not w.used for w in rest[j + 1:])
 
 

@@ -14,7 +14,7 @@ before, nothing is taken back.
 
 from __future__ import annotations
 
-from .lexicon import FORGET_WORDS, REVERSAL_PHRASES, TAKE_BACK_OPENERS, C
+from .lexicon import FORGET_WORDS, HESITATIONS, REVERSAL_PHRASES, TAKE_BACK_OPENERS, C
 from .word import Word
 
 __all__ = ["retract"]
@@ -66,11 +66,14 @@ _GLYPH_KINDS = (C.LETTER, C.DIGIT, C.WORD)  # "the letter", "the digit", "the nu
 _LIMITS = (C.LIMIT, C.MOST, C.FEWER, C.ATLEAST)  # "scratch that: at most 2": the kind of limit, said again
 
 
+_PAUSES = (",", ":", "—", "–", "-", "...", "…")  # the pause after 'no', 'sorry', 'wait' that makes them a correction
+
+
 def _hesitation(words: list[Word], i: int) -> bool:
     """'Wait, no, just an I': an opener said again, or 'just' before what replaces."""
     w = words[i]
     nxt = words[i + 1] if i + 1 < len(words) else None
-    return w.norm in TAKE_BACK_OPENERS and nxt is not None and nxt.norm in (",", ":") or w.norm == "just" \
+    return w.norm in TAKE_BACK_OPENERS and nxt is not None and nxt.norm in _PAUSES or w.norm == "just" \
         and nxt is not None and nxt.concept is C.DET
 
 
@@ -82,12 +85,15 @@ def _marker(words: list[Word], i: int) -> int:
     prev = words[i - 1] if i > 0 else None
     nxt = words[i + 1] if i + 1 < len(words) else None
     opens = prev is None or prev.is_mark
-    if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm in (",", ":"):
+    if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm in _PAUSES:
         length = 2  # "... no, stem first", "... sorry, 3", "Hmm, no: the person only"
         while i + length + 1 < len(words) and words[i + length].norm in TAKE_BACK_OPENERS \
-                and words[i + length + 1].is_mark and words[i + length + 1].norm in (",", ":"):
+                and words[i + length + 1].is_mark and words[i + length + 1].norm in _PAUSES:
             length += 2  # "... wait, no, let both work": the openers said one after another are one correction
         return length
+    if w.norm in HESITATIONS and i > 0 and nxt is not None and not nxt.is_mark and nxt.norm in TAKE_BACK_OPENERS \
+            and nxt.norm not in HESITATIONS:
+        return 2  # "an ex um sorry an oh", "a T uh no an L": dictation writes the hesitation, not the comma
     if w.norm == "actually" and opens and i > 0:
         return 1  # "Actually make it the person"
     return 0

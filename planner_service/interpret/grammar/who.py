@@ -9,7 +9,7 @@ from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Sel
 
 from .clauses import LABEL_MARKS, LOOK, Clause, Predicate, is_, is_part_label, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
-from .lexicon import AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS, WHO_LABELS, C
+from .lexicon import AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS, STAY_WORDS, WHO_LABELS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -529,6 +529,10 @@ def _subject_of_goal(pred: Predicate) -> bool:
               ("build the letter I", "the human places at most 2 blocks")),
       Example("Build an O with zero blocks placed by the robot", ("build the letter O", "only the human places blocks")),
       Example("limit human=3. letter: L", ("build the letter L", "the human places at most 3 blocks")),
+      Example("Letter: T\nMax for the robot: 2 blocks", ("build the letter T", "the robot places at most 2 blocks")),
+      Example("Build an L; the person can only stay for 2 blocks", ("build the letter L", "the human places at most 2 blocks")),
+      Example("Build an L; the human places at least 2 blocks",
+              asks="'the human places at least 2 blocks': I can't plan a least number of blocks"),
       Example("Make me the number 7, the human must do not more of 4 blocks",
               ("build the digit 7", "the human places at most 4 blocks")),
       Example("Build an L. Nobody places more than 4 blocks.",
@@ -559,6 +563,9 @@ def limit(clause: Clause, r: Reading) -> None:
                 and (k := _kept_under(items, i + 2)) is not None:
             # "human keeps it under 4 blocks", "the robot keeps to 3 blocks": the agent keeps its own count
             _cap(r, item, items[k + 1], fewer=items[k].norm in ("under", "below"), words=[*items[i + 1:k + 1]])
+        elif isinstance(item, Agent) and not item.used and (k := _stays_for(items, i)) is not None:
+            only = [x for x in items[k + 1:k + 2] if is_(x, C.ONLY) and not x.used]  # "for 2 blocks only"
+            _cap(r, item, items[k], fewer=False, words=[*items[i + 1:k], *only])  # "can only stay for three blocks"
         elif isinstance(item, Agent) and not item.used:
             group, last = _coordinated(items, i)
             before = len(r.rules)
@@ -583,6 +590,9 @@ def limit(clause: Clause, r: Reading) -> None:
             continue
         elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and _and_limit(r, items, i):
             continue
+        elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and (label := _limit_label(items, i)) is not None:
+            agent, k = label  # "Max for the person: 3", "max person - 3": a form's label, the limit said first
+            _cap(r, agent, items[k], fewer=item.concept is C.FEWER, words=[item, *items[i + 1:k]])
         elif (is_(item, C.LIMIT, C.FEWER) and item.value != "more") or (is_(item, C.ONLY) and item.norm in (
                 "only", "just")):
             count = items[i + 1] if i + 1 < len(items) else None
@@ -618,6 +628,39 @@ def limit(clause: Clause, r: Reading) -> None:
                  words=[item, items[i + 2], *_limit_after(items, i + 4)])
 
 
+_LABEL_MARKS = (":", "-", "–", "=")  # between a label and its value
+
+
+def _limit_label(items: list[Item], i: int) -> tuple[Agent, int] | None:
+    """'Max for the person: 3', 'limit per robot = 4', 'max person - 2': a limit word, the agent it is for, a
+    label's mark and the number (the agent, and where the number is); None for any other words."""
+    j = i + 1
+    if j < len(items) and (is_(items[j], C.FOR, C.OF) or isinstance(items[j], Word) and items[j].norm == "per"):
+        j += 1
+    agent = items[j] if j < len(items) else None
+    if not isinstance(agent, Agent) or agent.used:
+        return None
+    j += 1
+    if not (j < len(items) and isinstance(items[j], Word) and items[j].is_mark and items[j].norm in _LABEL_MARKS):
+        return None
+    j += 1
+    count = items[j] if j < len(items) else None
+    if not isinstance(count, Count) or count.used or count.noun not in ("blocks", None):
+        return None
+    return agent, j
+
+
+def _stays_for(items: list[Item], i: int) -> int | None:
+    """'the human can only stay for three blocks', 'the person is around for 2 blocks': the agent at i is present
+    for that many blocks (where the count is), None for other words."""
+    j = skip(items, i + 1, C.MODAL, C.ONLY, C.BE, limit=3)
+    if not (j + 2 < len(items) and isinstance(items[j], Word) and items[j].norm in STAY_WORDS and not items[j].used
+            and is_(items[j + 1], C.FOR)):
+        return None
+    count = items[j + 2]
+    return j + 2 if isinstance(count, Count) and count.noun == "blocks" and not count.used else None
+
+
 def _kept_under(items: list[Item], k: int) -> int | None:
     """Where the 'under' of 'keeps (it) under 4 blocks' is, after 'keeps', when a count of blocks follows it."""
     if k < len(items) and is_(items[k], C.PRON) and items[k].norm in ("it", "that", "things"):
@@ -649,8 +692,8 @@ def _limit_to(r: Reading, items: list[Item], k: int, words: list[Item]) -> None:
 
 
 def _limit_after(items: list[Item], k: int) -> list[Item]:
-    """'or fewer', 'or less' after a number of blocks."""
-    return [items[k]] if k < len(items) and is_(items[k], C.LIMIT) and items[k].value == "after" else []
+    """'or fewer', 'or less' after a number of blocks; 'at most', 'max' after it ('keep them to 2 blocks at most')."""
+    return [items[k]] if k < len(items) and is_(items[k], C.LIMIT) and items[k].value in ("after", None) else []
 
 
 def _coordinated(items: list[Item], i: int) -> tuple[list[Agent], int]:
@@ -782,12 +825,23 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
     count = items[j + 1] if j + 1 < len(items) else None
     if is_(word, C.LIMIT, C.FEWER, C.ATLEAST) and _share(r, item, word, items, j + 1, [*pred.words], neg):
         return
-    exact = _share_of_blocks(items, j) if pred.verb is not None and not neg and not isinstance(word, Count) else None
+    exact = _share_of_blocks(items, j) if pred.verb is not None and not neg and (
+        not isinstance(word, Count) or _fraction(items, j) is not None) else None  # ("three quarters of the blocks")
+    after = items[exact[1] + 1] if exact is not None and exact[1] + 1 < len(items) else None
+    if exact is not None and is_(after, C.ATLEAST, C.LIMIT) and after.value == "after":
+        # "the robot does three quarters of the blocks or more", "half of them or fewer": the bound said after it
+        _add_share(r, item, after, exact[0], False, [*pred.words, *items[j:exact[1] + 2]])
+        return
     if exact is not None and 0 < exact[0] < 1 and _other(item) is not None:
         # "the human does a third of it", "the robot places half the blocks": that share, the other kind the rest
         r.claim(item, *pred.words, *items[j:exact[1] + 1])
         r.add(ShareRule(**item.who(), max_share=exact[0], strict=False), item, *pred.words, *items[j:exact[1] + 1])
         r.add(ShareRule(**_other(item), max_share=1 - exact[0], strict=False), item, *pred.words, *items[j:exact[1] + 1])
+        return
+    least = is_(word, C.ATLEAST) and isinstance(count, Count) and count.noun in ("blocks", None) and count.value > 0 \
+        or isinstance(word, Count) and word.noun in ("blocks", None) and is_(count, C.ATLEAST) and count.value == "after"
+    if least and not neg and pred.verb is not None:
+        _at_least(r, item, [*pred.words, *items[j:j + 2]])  # "each place at least 3 blocks", "3 blocks or more"
         return
     if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
         if word.value == "more" and not neg:
@@ -807,6 +861,16 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
                                                                     or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
             _and_parts(r, items, j + 1 + len(tail), item)
+
+
+def _at_least(r: Reading, agent: Agent, words: list[Item]) -> None:
+    """'the robot places at least 3 blocks', '3 blocks or more': a least count for an agent, which the spec cannot
+    say (it bounds from above, and the glyph's size is grounding's): asked back, offering what it can say."""
+    said = r.source(agent, *words)
+    who = agent.id or ("the robot" if agent.kind == "manipulator" else "the human")
+    other = "the human" if agent.kind == "manipulator" else "the robot"
+    r.ask(f"'{said}': I can't plan a least number of blocks for one agent. Did you mean a share ('{who} places at "
+          f"least half of the blocks') or a limit for the other ('{other} places at most 3 blocks')?")
 
 
 def _limit_next(items: list[Item], j: int) -> bool:
