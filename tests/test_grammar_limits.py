@@ -356,11 +356,72 @@ def test_keep_to_a_count_for_no_agent_named_is_asked(mission):
     question(mission)
 
 
-@pytest.mark.parametrize("mission", ["Build a 1; the robot places 3 blocks or more",
-                                     "Build an L; the human places at least 2 blocks",
-                                     "Build an X; the robot and the person each place at least 3 blocks"])
-def test_a_least_count_for_an_agent_is_asked_never_capped(mission):
-    assert "least number of blocks" in question(mission)
+LEAST_FORMS = ["{a} places at least {n} blocks", "{a} should place no fewer than {n} blocks",
+               "{a} places a minimum of {n} blocks", "{a} places {n} blocks or more", "at least {n} blocks for {a}",
+               "a minimum of {n} blocks by {a}", "{a} has to do at least {n} blocks"]
+
+LEAST_EACH_FORMS = ["{a} and {b} should each place at least {n} blocks", "{a} and {b} place at least {n} blocks apiece",
+                    "each of them places at least {n} blocks", "both agents place at least {n} blocks",
+                    "at least {n} blocks each", "no fewer than {n} blocks per agent",
+                    "every agent places {n} blocks or more", "a minimum of {n} blocks for each of them",
+                    "{a} and {b} both place at least {n} blocks"]
+
+LEAST_KIND = {"human": "the human places at least {n} block{s}", "robot": "the robot places at least {n} block{s}"}
+
+
+def _least(kind: str, n: int) -> str:
+    return LEAST_KIND[kind].format(n=n, s="s" if n != 1 else "")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(LEAST_FORMS), st.sampled_from(sorted(KIND)), st.sampled_from([1, 2, 3]), st.data())
+def test_a_least_count_for_an_agent_is_a_least_count_never_a_cap(form, kind, n, data):
+    agent = data.draw(st.sampled_from(KIND[kind]))
+    word = data.draw(st.sampled_from([str(n), ["one", "two", "three"][n - 1]]))
+    glyph = data.draw(st.sampled_from(["L", "T", "X", "H"]))
+    assert meaning(f"Build an {glyph}; {form.format(a=agent, n=word)}") == [f"build the letter {glyph}", _least(kind, n)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(LEAST_EACH_FORMS), st.sampled_from(ROBOTS), st.sampled_from(HUMANS), st.sampled_from([2, 3]),
+       st.booleans())
+def test_a_least_count_for_each_agent_is_one_for_every_kind(form, robot, human, n, robot_first):
+    a, b = (robot, human) if robot_first else (human, robot)
+    said = form.format(a=a, b=b, n=n)
+    means = meaning(f"Build an X; {said}")
+    assert sorted(means) == sorted(["build the letter X", _least("human", n), _least("robot", n)]), said
+
+
+@pytest.mark.parametrize("mission, glyph, least", [
+    ("Build an X; the robot and the human should each place at least 3 blocks.", "X", {"human": 3, "manipulator": 3}),
+    ("Build an L; the robot places at least 6 blocks", "L", {"manipulator": 6}),
+    ("Build a T; at least 4 blocks for the person", "T", {"human": 4}),
+])
+def test_the_plan_holds_a_least_count_as_a_cap_on_the_others(capsys, mission, glyph, least):
+    """The judge's own check on the plan: each other kind places at most the glyph's blocks less the least count."""
+    import json
+
+    from planner_service.cli import main
+    from planner_service.evaluation.rules import check_case
+
+    code = main(["plan", mission, "--time-limit", "3", "--workers", "2", "--seed", "0", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0, out
+    cells = len(out["target_cells"])
+    other = {"human": "manipulator", "manipulator": "human"}
+    expect = {"glyph": glyph, "max_for_kind": {other[kind]: cells - n for kind, n in least.items()}}
+    assert not check_case(expect, code, out)
+
+
+@pytest.mark.parametrize("mission, says", [
+    ("Build an L; the human places at least 12 blocks", "needs only 7 blocks"),
+    ("Build an L; only the robot places blocks and the human places at least 2 blocks", "can be placed only by"),
+])
+def test_a_least_count_no_plan_can_keep_is_refused(mission, says):
+    from planner_service.errors import InfeasibleMission
+
+    with pytest.raises(InfeasibleMission, match=says):
+        ground(parse_mission(mission), default_world())
 
 
 @pytest.mark.parametrize("mission", ["Build an L. max: 3", "Build a T. Limit = 4", "Build an H. cap: 2"])

@@ -22,6 +22,7 @@ __all__ = [
     "GlyphGoal",
     "Goal",
     "MaxBlocksRule",
+    "MinBlocksRule",
     "MissionSpec",
     "MostRule",
     "ObjectiveWeights",
@@ -306,6 +307,17 @@ class MaxBlocksRule(_WhoRule):
         return f"{self.who()} places at most {self.max_blocks} block{'s' if self.max_blocks != 1 else ''}"
 
 
+class MinBlocksRule(_WhoRule):
+    """That agent or kind places at least N blocks ("the robot and the human should each place at least 3"). Every
+    block is placed by someone, so grounding says it as a cap on the others: at most the glyph's blocks less N."""
+
+    type: Literal["min_blocks"] = "min_blocks"
+    min_blocks: int = Field(ge=1, le=MAX_BLOCKS)
+
+    def describe(self) -> str:
+        return f"{self.who()} places at least {self.min_blocks} block{'s' if self.min_blocks != 1 else ''}"
+
+
 class MostRule(_WhoRule):
     """That agent or kind places more than half of the blocks."""
 
@@ -360,7 +372,8 @@ class SeparationRule(_Rule):
 
 
 Rule = Annotated[
-    AssignRule | OrderRule | SequenceRule | MaxBlocksRule | ShareRule | MostRule | DeadlineRule | SeparationRule,
+    AssignRule | OrderRule | SequenceRule | MaxBlocksRule | MinBlocksRule | ShareRule | MostRule | DeadlineRule
+    | SeparationRule,
     Field(discriminator="type"),
 ]
 

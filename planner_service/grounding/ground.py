@@ -21,7 +21,7 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 
 import cp_models as cp
-from planner_service.domain.spec import AssignRule, GlyphGoal, MissionSpec, MostRule
+from planner_service.domain.spec import AssignRule, GlyphGoal, MinBlocksRule, MissionSpec, MostRule
 from planner_service.domain.table import TableState
 from planner_service.domain.targets import Target, place_goal, select_cells
 from planner_service.domain.world import Agent, Cell, World
@@ -94,7 +94,8 @@ def _check_references(spec: MissionSpec, world: World, agents: list[Agent]) -> N
         if agent is not None and agent not in ids:
             raise InvalidMission(f"unknown agent {agent!r}; the world has {', '.join(sorted(ids))}")
         kind = getattr(rule, "agent_kind", None)
-        if ((isinstance(rule, AssignRule) and rule.mode == "only") or isinstance(rule, MostRule)) and kind is not None:
+        if ((isinstance(rule, AssignRule) and rule.mode == "only") or isinstance(rule, MostRule | MinBlocksRule)) \
+                and kind is not None:
             if not any(a.kind == kind for a in agents):
                 one = KIND_WORDS[kind][0]
                 raise InvalidMission(
@@ -154,6 +155,10 @@ def _check_limits(spec: MissionSpec, cap: Capability, agents: list[Agent], targe
     rules = [limit_words(r, target) for r in spec.rules if isinstance(r, LIMIT_RULES)]
     caps = limits(spec, agents, target)
     what = target.describe().split(" in the ")[0]
+    more = [r for r in spec.rules if isinstance(r, MinBlocksRule) and r.min_blocks > len(target.cells)]
+    if more:  # 'at least 12' of an L's 9 blocks: no split of the blocks gives it
+        raise InfeasibleMission(f"'{more[0].describe()}': {what} needs only {len(target.cells)} blocks",
+                                conflicts=[more[0].describe()])
     worst = max(caps, key=lambda c: sum(1 for who in can.values() if who <= c[0]) - c[1])
     only = [cell for cell, who in can.items() if who <= worst[0]]
     if len(only) > worst[1]:

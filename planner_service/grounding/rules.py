@@ -14,6 +14,7 @@ from planner_service.domain.spec import (
     AssignRule,
     DeadlineRule,
     MaxBlocksRule,
+    MinBlocksRule,
     MissionSpec,
     MostRule,
     OrderRule,
@@ -135,14 +136,19 @@ def allowed_agents(spec: MissionSpec, target: Target, agents: list[Agent], world
     return rules, allowed
 
 
-LIMIT_RULES = (MaxBlocksRule, ShareRule, MostRule)
+LIMIT_RULES = (MaxBlocksRule, MinBlocksRule, ShareRule, MostRule)
+LimitRule = MaxBlocksRule | MinBlocksRule | ShareRule | MostRule
 
 
-def rule_cap(rule: MaxBlocksRule | ShareRule | MostRule, agents: list[Agent], target: Target) -> tuple[list[str], int]:
+def rule_cap(rule: LimitRule, agents: list[Agent], target: Target) -> tuple[list[str], int]:
     """The agents a limit rule caps, and how many blocks they may place together: a share is counted
-    on this glyph's blocks, and 'most of the blocks' caps the others below half."""
+    on this glyph's blocks, 'most of the blocks' caps the others below half, and 'at least N' caps the
+    others at the rest (every block is placed by someone, so that is the same count; below 0 when the glyph
+    has fewer than N blocks, which no plan meets)."""
     if isinstance(rule, MostRule):
         return [a.id for a in agents if not matches(rule, a)], (len(target.cells) - 1) // 2
+    if isinstance(rule, MinBlocksRule):
+        return [a.id for a in agents if not matches(rule, a)], len(target.cells) - rule.min_blocks
     n = rule.max_blocks if isinstance(rule, MaxBlocksRule) else rule.max_blocks(len(target.cells))
     return [a.id for a in agents if matches(rule, a)], n
 
@@ -154,7 +160,8 @@ def limits(spec: MissionSpec, agents: list[Agent], target: Target) -> list[tuple
     caps = [(frozenset(ids), n) for ids, n in (rule_cap(r, agents, target) for r in spec.rules
                                                if isinstance(r, LIMIT_RULES))]
     caps += [(frozenset({a.id}), a.preferences.max_tasks) for a in agents if a.preferences.max_tasks is not None]
-    return [(ids, n) for ids, n in caps if ids]
+    # A cap on nobody binds nothing, unless it is below 0: 'the human places at least 12' of 11 blocks, all people
+    return [(ids, n) for ids, n in caps if ids or n < 0]
 
 
 def limits_hold(spec: MissionSpec, agents: list[Agent], target: Target, can: dict[Cell, set[str]]) -> bool:
@@ -173,7 +180,7 @@ def limits_hold(spec: MissionSpec, agents: list[Agent], target: Target, can: dic
     return not disjoint or sum(1 for who in can.values() if who <= limited) <= sum(n for _, n in caps)
 
 
-def limit_words(rule: MaxBlocksRule | ShareRule | MostRule, target: Target) -> str:
+def limit_words(rule: LimitRule, target: Target) -> str:
     """A share said with the count it comes to for this glyph: 'the human places at most half of the
     blocks (5 of 11)'."""
     if isinstance(rule, ShareRule):

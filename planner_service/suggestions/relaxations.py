@@ -35,6 +35,7 @@ from planner_service.domain.spec import (
     DeadlineRule,
     GlyphGoal,
     MaxBlocksRule,
+    MinBlocksRule,
     MissionSpec,
     MostRule,
     OrderRule,
@@ -315,6 +316,20 @@ def _rule(spec: MissionSpec, world: World, index: int) -> list[Relaxation]:
             return with_n(n), instead(new)
 
         out.append(Relaxation(1, subject, "limit", loosen))
+    elif isinstance(rule, MinBlocksRule) and rule.min_blocks > 1:
+
+        def fewer(probe: Probe) -> tuple[MissionSpec, str] | None:
+            def with_n(n: int) -> MissionSpec:
+                return _replace_rule(spec, index, rule.model_copy(update={"min_blocks": n}))
+
+            # the largest least count that plans: the least of the counts taken off it
+            k = _least(1, rule.min_blocks - 1, lambda d: probe.grounded(with_n(rule.min_blocks - d)) is not None)
+            if k is None:
+                return None
+            new = rule.model_copy(update={"min_blocks": rule.min_blocks - k})
+            return with_n(new.min_blocks), instead(new)
+
+        out.append(Relaxation(1, subject, "limit", fewer))
     elif isinstance(rule, ShareRule):
         looser: list[ShareRule] = []
         if rule.strict:
@@ -349,7 +364,8 @@ def _rule(spec: MissionSpec, world: World, index: int) -> list[Relaxation]:
     elif isinstance(rule, AssignRule) and rule.mode == "only" and rule.selector == ALL:
         mostly = MostRule(agent=rule.agent, agent_kind=rule.agent_kind)
         out.append(Relaxation(2, subject, "rule", _given(_replace_rule(spec, index, mostly), instead(mostly))))
-    if isinstance(rule, (AssignRule, OrderRule, SequenceRule, MaxBlocksRule, ShareRule, MostRule, DeadlineRule, SeparationRule)):
+    if isinstance(rule, (AssignRule, OrderRule, SequenceRule, MaxBlocksRule, MinBlocksRule, ShareRule, MostRule, DeadlineRule,
+                         SeparationRule)):
         dropped = _without_rule(spec, index)
         out.append(Relaxation(3, subject, "rule", _given(dropped, f"gives up {said}")))
     return out

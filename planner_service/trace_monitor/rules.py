@@ -24,6 +24,7 @@ from planner_service.domain.spec import (
     AssignRule,
     DeadlineRule,
     MaxBlocksRule,
+    MinBlocksRule,
     MissionSpec,
     MostRule,
     OrderRule,
@@ -224,9 +225,11 @@ def _mission(spec: MissionSpec, trace: Trace, names: Names) -> list[RuleMonitor]
             for k, (a, b) in enumerate(zip(groups, groups[1:]), start=1):
                 for subject, formula in _before(names, places, a, b):
                     out.append(RuleMonitor("sequence", f"{rule.describe()} (step {k})", subject, formula))
-        elif isinstance(rule, MaxBlocksRule | ShareRule | MostRule):
+        elif isinstance(rule, MaxBlocksRule | MinBlocksRule | ShareRule | MostRule):
             if isinstance(rule, MostRule):
                 group, cap = set(kinds) - _who(rule, kinds), (len(cells) - 1) // 2
+            elif isinstance(rule, MinBlocksRule):  # at least N by them: the others at most the rest (rules.rule_cap)
+                group, cap = set(kinds) - _who(rule, kinds), len(cells) - rule.min_blocks
             else:
                 group = _who(rule, kinds)
                 cap = rule.max_blocks if isinstance(rule, MaxBlocksRule) else rule.max_blocks(len(cells))

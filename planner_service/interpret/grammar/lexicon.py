@@ -1021,6 +1021,10 @@ JOB_NOUNS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsi
 PART_PRONOUNS = ("those", "these", "them", "that")  # (who.py)
 AGENT_NOUNS = ("agent", "agents", "worker", "workers", "one", "of them", "of us", "member", "participant")
 NOBODY = ("nobody", "none", "no one", "no-one", "noone")  # (who.py)
+# Said after a rule of several agents, or of a count, for each of them: "may each place at most 3", "at least 3 blocks
+# apiece" (who.py); and the nouns after 'per' that say the same ("at least 2 blocks per agent")
+EACH_WORDS = ("each", "both", "apiece", "individually")
+PER_AGENT = ("agent", "person", "worker", "head", "member", "participant", "teammate")
 # A subject said of some of the team by a quantifier (unavailable.py): "neither of the two people", "both robots",
 # "one of the two": none of them, all of them, or one that the words do not say
 NONE_OF = ("neither", *NOBODY)

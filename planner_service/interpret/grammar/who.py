@@ -5,11 +5,23 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from planner_service.domain.spec import AssignRule, MaxBlocksRule, MostRule, Selector, ShareRule
+from planner_service.domain.spec import AssignRule, MaxBlocksRule, MinBlocksRule, MostRule, Selector, ShareRule
 
 from .clauses import LABEL_MARKS, LOOK, Clause, Predicate, is_, is_part_label, parts_at, predicate, skip
 from .entities import Agent, Count, GlyphRef, Item, Part
-from .lexicon import AGENT_NOUNS, GOES_TO, JOB_NOUNS, KEEP_TO, NOBODY, PART_PRONOUNS, STAY_WORDS, WHO_LABELS, C
+from .lexicon import (
+    AGENT_NOUNS,
+    EACH_WORDS,
+    GOES_TO,
+    JOB_NOUNS,
+    KEEP_TO,
+    NOBODY,
+    PART_PRONOUNS,
+    PER_AGENT,
+    STAY_WORDS,
+    WHO_LABELS,
+    C,
+)
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -493,9 +505,10 @@ def _subject_of_goal(pred: Predicate) -> bool:
       "place any blocks, with zero blocks placed by the robot, keep the person to 3 blocks or fewer, with the person placing "
       "no blocks at all, the robot does nothing, the person can only do 2, limit the arm to 3 and the human to 3, one "
       "block for the robot, at most 2 blocks and all the corners, limit the robot to half of the blocks, limit human=3, "
-      "not more of 4 blocks",
+      "not more of 4 blocks, the human places at least 2 blocks, at least 3 blocks each, each of them places 3 or more",
       "agents of that kind (or that agent) place at most N blocks in total (parts named after the limit are that "
-      "agent's too, and then 'the rest' for another agent adds no rule); a share of the blocks ('at most half', "
+      "agent's too, and then 'the rest' for another agent adds no rule); at least N blocks is a least count, which "
+      "grounding holds as a cap on the others, for every kind when said 'each' or 'per agent'; a share of the blocks ('at most half', "
       "'fewer than a third', 'at least 40%') is a share rule, counted on the glyph's blocks once grounding has "
       "picked its size; fewer than half of the blocks is the other kind placing most of them, and more than or at "
       "least a share is the other kind's share of the rest",
@@ -532,7 +545,12 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Letter: T\nMax for the robot: 2 blocks", ("build the letter T", "the robot places at most 2 blocks")),
       Example("Build an L; the person can only stay for 2 blocks", ("build the letter L", "the human places at most 2 blocks")),
       Example("Build an L; the human places at least 2 blocks",
-              asks="'the human places at least 2 blocks': I can't plan a least number of blocks"),
+              ("build the letter L", "the human places at least 2 blocks")),
+      Example("Build an X; the robot and the human should each place at least 3 blocks",
+              ("build the letter X", "the human places at least 3 blocks", "the robot places at least 3 blocks")),
+      Example("Build a T; at least 2 blocks per agent",
+              ("build the letter T", "the human places at least 2 blocks", "the robot places at least 2 blocks")),
+      Example("Build an H; a minimum of 4 blocks for the person", ("build the letter H", "the human places at least 4 blocks")),
       Example("Make me the number 7, the human must do not more of 4 blocks",
               ("build the digit 7", "the human places at most 4 blocks")),
       Example("Build an L. Nobody places more than 4 blocks.",
@@ -571,10 +589,10 @@ def limit(clause: Clause, r: Reading) -> None:
             before = len(r.rules)
             neg_words = _neg_before(items, i) or _neither_word(items, i)
             _agent_limit(r, items, last, neg=bool(neg_words))
-            added = [x for x in r.rules[before:] if isinstance(x, (MaxBlocksRule, ShareRule))]
+            added = [x for x in r.rules[before:] if isinstance(x, (MaxBlocksRule, MinBlocksRule, ShareRule))]
             if added and (neg_words or len(group) > 1):
                 start = i - len(neg_words)
-                r.claim(*items[start:last], *_each_after(items, last))
+                r.claim(*items[start:last], *_each_after(items, last), *_apiece(items, last))
                 source = r.source(*items[start:last + 1]) + (added[0].source or "")[len(r.source(items[last])):]
                 r.rules[before:] = [x.model_copy(update={"source": source}) for x in r.rules[before:]]
                 for agent in group[:-1]:  # "the robot and the human may each place at most 3": each of them
@@ -587,6 +605,8 @@ def limit(clause: Clause, r: Reading) -> None:
         elif (is_(item, C.NEG) and item.norm in NOBODY or _anyone(items, i)) and _nobody_places(r, items, i):
             continue
         elif is_(item, C.ATLEAST) and _some_of_us(r, items, i):
+            continue
+        elif is_(item, C.ATLEAST) and item.value is None and _least_first(r, items, i):
             continue
         elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and _and_limit(r, items, i):
             continue
@@ -731,13 +751,19 @@ def _none_by(r: Reading, items: list[Item], i: int) -> bool:
 
 def _each_after(items: list[Item], k: int) -> list[Item]:
     """'each', 'both' after the agents: each of them has the limit."""
-    return [x for x in items[k + 1:k + 4] if isinstance(x, Word) and not x.used and x.norm in ("each", "both")]
+    return [x for x in items[k + 1:k + 4] if isinstance(x, Word) and not x.used and x.norm in EACH_WORDS]
+
+
+def _apiece(items: list[Item], k: int) -> list[Item]:
+    """'the robot and the human place at least 3 blocks apiece': 'apiece', 'individually' after the rule of the agents
+    before k (the rule is each of theirs already)."""
+    return [x for x in items[k + 1:k + LOOK] if isinstance(x, Word) and not x.used and x.norm in ("apiece", "individually")][:1]
 
 
 def _anyone(items: list[Item], i: int) -> list[Item]:
     """'neither agent', 'no worker', 'each agent', 'neither of them': every agent, said without naming a kind."""
     if not (is_(items[i], C.NEG) and items[i].norm in ("neither", "no") or is_(items[i], C.ALL) and items[i].norm in (
-            "each", "every")):
+            "each", "every", "both")):
         return []
     out: list[Item] = [items[i]]
     j = i + 1
@@ -762,6 +788,13 @@ def _nobody_places(r: Reading, items: list[Item], i: int) -> bool:
     count = items[j + 1] if j + 1 < len(items) else None
     if isinstance(what, Count) and is_(count, C.LIMIT) and count.value in (None, "after") and not negated:
         what, count = count, what  # "each of them places 6 blocks max": the limit after its count
+    least = what if is_(what, C.ATLEAST) and what.value is None else count if is_(count, C.ATLEAST) else None
+    if least is not None and not negated and pred.verb is not None and subject[0].concept is C.ALL:
+        number = count if least is what else what  # "each agent places at least 2", "both of them 3 blocks or more"
+        if isinstance(number, Count) and number.noun in ("blocks", None) and number.value > 0:
+            for kind in ("human", "manipulator"):
+                _at_least(r, {"agent_kind": kind}, number, [*subject, *pred.words, *items[pred.end:j + 2]])
+            return True
     if (pred.verb is not None or subject[0].concept is C.ALL) and is_(what, C.LIMIT, C.FEWER) \
             and isinstance(count, Count) and count.noun in ("blocks", None) and negated == (what.value == "more"):
         value = count.value - 1 if what.concept is C.FEWER else count.value
@@ -841,7 +874,8 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
     least = is_(word, C.ATLEAST) and isinstance(count, Count) and count.noun in ("blocks", None) and count.value > 0 \
         or isinstance(word, Count) and word.noun in ("blocks", None) and is_(count, C.ATLEAST) and count.value == "after"
     if least and not neg and pred.verb is not None:
-        _at_least(r, item, [*pred.words, *items[j:j + 2]])  # "each place at least 3 blocks", "3 blocks or more"
+        # "each place at least 3 blocks", "3 blocks or more": the count is the word's neighbour
+        _at_least(r, item.who(), count if is_(word, C.ATLEAST) else word, [item, *pred.words, *items[j:j + 2]])
         return
     if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
         if word.value == "more" and not neg:
@@ -863,14 +897,48 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
             _and_parts(r, items, j + 1 + len(tail), item)
 
 
-def _at_least(r: Reading, agent: Agent, words: list[Item]) -> None:
-    """'the robot places at least 3 blocks', '3 blocks or more': a least count for an agent, which the spec cannot
-    say (it bounds from above, and the glyph's size is grounding's): asked back, offering what it can say."""
-    said = r.source(agent, *words)
-    who = agent.id or ("the robot" if agent.kind == "manipulator" else "the human")
-    other = "the human" if agent.kind == "manipulator" else "the robot"
-    r.ask(f"'{said}': I can't plan a least number of blocks for one agent. Did you mean a share ('{who} places at "
-          f"least half of the blocks') or a limit for the other ('{other} places at most 3 blocks')?")
+def _at_least(r: Reading, who: dict, count: Count, words: list[Item]) -> None:
+    """'the robot places at least 3 blocks', '3 blocks or more', 'a minimum of 3 blocks': a least count for that agent
+    or kind, which grounding holds as a cap on the others (every block is placed by someone)."""
+    if not r.number(count.value, "blocks", r.source(count)):
+        count.claim()
+        return
+    r.add(MinBlocksRule(**who, min_blocks=int(count.value)), *words, count, *_in_total(r, count))
+
+
+def _least_first(r: Reading, items: list[Item], i: int) -> bool:
+    """The least count said first: 'at least 3 blocks for the human', 'a minimum of 2 blocks by the robot' (that
+    agent's), 'at least 3 blocks each', 'no fewer than 2 blocks per agent', 'at least 3 blocks for each of them' (every
+    kind's)."""
+    count = items[i + 1] if i + 1 < len(items) else None
+    if not (isinstance(count, Count) and count.noun in ("blocks", None) and count.value > 0 and not count.used):
+        return False
+    j = skip(items, i + 2, C.MODAL, C.BE, C.PASSIVE, C.DO, limit=4)
+    prep = items[j] if j < len(items) else None
+    agent = items[j + 1] if j + 1 < len(items) else None
+    if is_(prep, C.FOR, C.BY, C.FROM, C.PREP) and isinstance(agent, Agent) and not agent.used:
+        _at_least(r, agent.who(), count, [items[i], *items[i + 2:j], prep, agent])
+        return True
+    each = _each_agent(items, i + 2)
+    if each:
+        for kind in ("human", "manipulator"):
+            _at_least(r, {"agent_kind": kind}, count, [items[i], *each])
+        return True
+    return False
+
+
+def _each_agent(items: list[Item], k: int) -> list[Item]:
+    """'each', 'apiece', 'per agent', 'for each of them', 'for every worker' at k: said of every agent; the words."""
+    w = items[k] if k < len(items) else None
+    nxt = items[k + 1] if k + 1 < len(items) else None
+    if isinstance(w, Word) and not w.used and w.norm in EACH_WORDS:
+        return [w]
+    if isinstance(w, Word) and not w.used and w.norm == "per" and isinstance(nxt, Word) and not nxt.used \
+            and nxt.norm.removesuffix("s") in PER_AGENT:
+        return [w, nxt]
+    if is_(w, C.FOR) and (anyone := _anyone(items, k + 1)):
+        return [w, *anyone]
+    return []
 
 
 def _limit_next(items: list[Item], j: int) -> bool:
