@@ -114,7 +114,7 @@ def merge_followup(spec: MissionSpec, message: str, current_size: tuple[str, int
 def _superseded(old, new) -> bool:
     """Does the follow-up rule `new` replace the earlier rule `old`? The latest word on who does a
     part wins; a whole-letter 'only X' drops earlier whole-letter 'only' rules for someone else; a
-    new cap, deadline or separation replaces the earlier one of its kind for the same agent."""
+    new cap, least count, deadline or separation replaces the earlier one of its kind for the same agent."""
     if isinstance(new, AssignRule):
         if not isinstance(old, AssignRule):
             return False
@@ -122,7 +122,7 @@ def _superseded(old, new) -> bool:
         other_owner = (old.agent, old.agent_kind) != (new.agent, new.agent_kind)
         whole = old.selector.kind == "all" and old.mode == "only" and new.mode == "only"
         return same_part or (whole and other_owner)
-    if new.type in ("max_blocks", "deadline", "separation") and old.type == new.type:
+    if new.type in ("max_blocks", "min_blocks", "deadline", "separation") and old.type == new.type:
         return getattr(old, "agent", None) == getattr(new, "agent", None) and \
             getattr(old, "agent_kind", None) == getattr(new, "agent_kind", None)
     return False
