@@ -136,3 +136,18 @@ def test_a_time_said_of_the_building_is_still_asked():
 ])
 def test_in_the_first_n_seconds_is_a_deadline(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("said", ["by 10.15", "before 9.30", "at 14.45", "ahead of our 2 o'clock meeting",
+                                  "ahead of the meeting", "in time for lunch", "prior to the 3pm demo"])
+@pytest.mark.parametrize("form", ["Please finish an O {s}", "Can you have a T ready {s}?", "Build an L {s}, thanks"])
+def test_a_clock_time_with_a_dot_or_after_ahead_of_is_asked_back(said, form):
+    assert "time on the clock" in question(form.format(s=said))
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an O within 2.50 minutes", ["build the letter O", "everything done within 150 s"]),
+    ("Build an L, the stem ahead of the foot", ["build the letter L", "the stem before the bottom bar"]),
+])
+def test_a_duration_with_a_dot_and_an_order_with_ahead_of_stay_what_they_are(mission, means):
+    assert meaning(mission) == means

@@ -129,3 +129,19 @@ def test_a_limit_with_more_than_does_not_compare_with_the_next_agent():
 ])
 def test_a_share_with_its_bound_after_it(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("said", ["the robot doing double what the person does, or more",
+                                  "the robot places double what the person does",
+                                  "the robot places twice as many blocks as the person, or more",
+                                  "the robot should place twice the person's number of blocks, or more"])
+def test_double_what_the_other_does_is_at_least_twice_as_many(said):
+    assert meaning(f"Build a 7, {said}") == ["build the digit 7", "the human places at most a third of the blocks"]
+
+
+@pytest.mark.parametrize("said, means", [
+    ("the two people together should do more than the robot", "the human places most of the blocks"),
+    ("the two humans together place more than the robot", "the human places most of the blocks"),
+])
+def test_a_team_counted_together_compared_with_the_other_kind(said, means):
+    assert means in meaning(f"Build an L; {said}")

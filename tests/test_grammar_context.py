@@ -471,3 +471,26 @@ def test_a_habit_that_names_a_part_is_a_rule():
 def test_the_glyph_the_story_named_is_placed_by_a_placing_verb():
     spec = parse_mission("We settled on the letter K. Please put it in the top right corner.")
     assert spec.goal is not None and spec.goal.text == "K" and spec.goal.anchor == "top_right", spec
+
+
+@pytest.mark.parametrize("around", ["{r}, and good luck, you've got this! 💪", "To whom it may concern,\n{r}\nYours faithfully,\nD. Okafor",
+                                    "Kindly do the needful and {r}", "Please, you make me the favour to {r}",
+                                    "{r}. My colleague Jenny from accounting says hi.", "quick one - {r} plz",
+                                    "I am writing on behalf of the visitor centre. {r}.", "{r}. Best of luck!", "{r}.\nKind regards,\nJ. R. Smith"])
+@pytest.mark.parametrize("request_, means", [("build an E", ["build the letter E"]),
+                                             ("build a T with the robot alone", ["build the letter T", "only the robot places blocks"])])
+def test_courtesies_letters_and_greetings_passed_on_leave_the_plan_unchanged(around, request_, means):
+    mission = around.format(r=request_)
+    assert meaning(mission) == means, mission
+
+
+def test_a_quick_one_is_what_the_message_is_not_a_pace():
+    assert meaning("quick one - C on the left side plz") == ["build the letter C", "anchored left"]
+    assert meaning("Build a C, quick") == ["build the letter C", "as fast as possible"]
+
+
+@pytest.mark.parametrize("note", ["- coffee machine still broken", "Coffee machine still broken.", "- next meeting in 2 weeks",
+                                  "- budget approved", "Next meeting in 2 weeks."])
+def test_a_note_about_a_thing_in_meeting_notes_is_the_story(note):
+    assert meaning(f"From the meeting notes (Tuesday):\n{note}\n- ACTION: build an L on the grid, human only") == [
+        "build the letter L", "only the human places blocks"]

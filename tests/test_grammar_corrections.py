@@ -289,3 +289,23 @@ def test_a_dash_after_a_take_back_opener_is_the_same_pause_as_a_comma(mission, g
                                      "Spell HI. Wait, not HI, something else."])
 def test_a_glyph_taken_back_with_nothing_in_its_place_is_asked(mission):
     assert "I'm not sure what" in question(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an H. The human does the corners.\nEdit: the robot does the corners, not the human.",
+     ["build the letter H", "the robot places the corners"]),
+    ("Build an H, the human does the corners. EDIT: the robot does the corners", ["build the letter H", "the robot places the corners"]),
+    ("Could you build a U? Oh, forget the U, let's have an O.", ["build the letter O"]),
+    ("Build a U. Forget the U, build an O instead.", ["build the letter O"]),
+    ("Build a T, forget the T, an L", ["build the letter L"]),
+    ("Build a U. Oh, forget that, build an O.", ["build the letter O"]),
+    ("Build an F in the top left. Ignore what I said about the top left, centre it.", ["build the letter F", "centred"]),
+    ("Build an F in red. Forget what I said about the colour.", ["build the letter F"]),
+])
+def test_an_edit_mark_and_forgetting_by_name_take_back_what_was_said(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["Build a U in red. Forget the U.", "Build a U. Never mind the U.", "Build an L, skip the L"])
+def test_the_glyph_forgotten_with_nothing_in_its_place_is_asked(mission):
+    question(mission)

@@ -274,3 +274,21 @@ def test_a_question_that_asks_me_to_choose_the_glyph_is_asked_back(mission):
 
 def test_that_one_is_no_digit():
     assert "What should I build" in question("Build that one in red")
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("two letters: H and I, next to each other", ["build the word HI"]),
+    ("the two letters H and I", ["build the word HI"]),
+    ("write two words, OK and then GO", ["build the word OK GO"]),
+    ("write two words: OK, then GO", ["build the word OK GO"]),
+    ("Spell OK and then GO", ["build the word OK GO"]),
+    ("Spell HI and LO", ["build the word HI LO"]),
+])
+def test_letters_or_words_listed_after_their_count_or_spell_are_all_built(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["One I please", "one I, in the corner"])
+def test_one_i_alone_is_the_letter(mission):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.meaning()[0] == "build the letter I" or spec.clarification

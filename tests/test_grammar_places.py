@@ -227,3 +227,12 @@ def test_high_and_low_before_a_side_are_the_top_and_the_bottom(mission, anchor):
 ])
 def test_a_spaced_dash_before_a_place_separates_as_a_comma(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("C, centre, color: blue for the top row", ["build the letter C", "centred", "the top row in blue"]),
+    ("C - middle - robot only", ["build the letter C", "centred", "only the robot places blocks"]),
+    ("H, center", ["build the letter H", "centred"]),
+])
+def test_the_centre_said_alone_as_a_fragment_is_the_place(mission, means):
+    assert meaning(mission) == means

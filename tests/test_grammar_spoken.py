@@ -160,3 +160,27 @@ def test_letter_names_after_the_plural_noun_are_spelt_together(mission, glyphs):
 def test_a_letter_said_by_name_and_taken_back_is_replaced_by_the_next_name():
     spec = parse_mission("build an ex um sorry an oh")
     assert spec.goal is not None and spec.goal.text == "O", spec
+
+
+@pytest.mark.parametrize("code, letter", [("echo", "E"), ("oscar", "O"), ("uniform", "U"), ("x-ray", "X"),
+                                          ("lima", "L"), ("tango", "T"), ("hotel", "H"), ("kilo", "K")])
+@pytest.mark.parametrize("form", ["build the letter {c}", "the letter {c} in the top right corner please",
+                                  "tessera new mission build the letter {c} robot does the corners"])
+def test_the_spelling_alphabet_names_a_letter_after_its_noun(code, letter, form):
+    assert meaning(form.format(c=code))[0] == f"build the letter {letter}"
+
+
+@pytest.mark.parametrize("mission, word", [("okay tessera spell hotel india", "HI"), ("spell tango oscar", "TO"),
+                                           ("spell the letters hotel india", "HI")])
+def test_a_run_of_the_spelling_alphabet_after_spell_is_a_word_of_its_letters(mission, word):
+    assert meaning(mission)[0] == f"build the word {word}"
+
+
+@pytest.mark.parametrize("mission, means", [("spell hotel", "build the word HOTEL"), ("Spell HOTEL", "build the word HOTEL"),
+                                            ("Build an L, Victor places the corners", None)])
+def test_a_spelling_alphabet_word_alone_or_as_a_name_is_no_letter(mission, means):
+    spec = parse_mission(mission)
+    if means is None:
+        assert spec.goal is not None and "V" not in spec.meaning()[0] or spec.clarification
+    else:
+        assert spec.meaning()[0] == means

@@ -167,3 +167,28 @@ def test_a_quantified_subject_said_well_makes_no_rule():
 ])
 def test_an_agent_present_for_some_blocks_only_is_a_limit(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["Nobody's at the table this morning, build a 7 with the robot",
+                                     "The person is off sick today. Make a 7 using the arm"])
+def test_with_the_agent_left_says_again_who_builds(mission):
+    assert meaning(mission) == ["build the digit 7", "only the robot places blocks"]
+
+
+def test_with_the_agent_alone_is_still_asked():
+    question("Build a 7 with the robot")
+
+
+@pytest.mark.parametrize("who, kind", [("The person", "robot"), ("Both people", "robot"), ("The operator", "robot")])
+@pytest.mark.parametrize("away", ["is at lunch", "are at lunch", "is on a break", "is on lunch break", "is in a meeting"])
+def test_away_from_the_table_for_a_while_is_unavailable(who, kind, away):
+    assert meaning(f"{who} {away}; build a U") == ["build the letter U", f"only the {kind} places blocks"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an O, the two arms should share the work", ["build the letter O", "balance the work", "with 2 arms"]),
+    ("Both people are at lunch; the two arms build a U", ["build the letter U", "only the robot places blocks", "with 2 arms"]),
+    ("Build an E; the three arms should be red", ["build the letter E", "the horizontal strokes in red"]),
+])
+def test_the_team_s_arms_counted_as_the_subject_of_building_are_the_robots(mission, means):
+    assert meaning(mission) == means

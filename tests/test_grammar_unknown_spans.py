@@ -172,3 +172,26 @@ def test_a_doer_after_adjectives_is_asked_back(mission, name):
                                             ("Draw a Z with the blocks", "build the letter Z")])
 def test_paint_with_a_colour_or_blocks_still_builds(mission, means):
     assert any(means in m for m in meaning(mission))
+
+
+@pytest.mark.parametrize("said", ["two layers high", "with a second layer", "in three tiers", "in two layers"])
+def test_blocks_stacked_on_blocks_are_asked_never_planned_flat(said):
+    assert "one layer" in question(f"Build an X {said}")
+
+
+@pytest.mark.parametrize("said", ["the same size as last time", "as big as last time", "like yesterday", "like last week",
+                                  "like the last one", "same as before"])
+def test_a_build_copied_from_an_earlier_one_is_asked(said):
+    question(f"Build an H {said}")
+
+
+@pytest.mark.parametrize("mission", ["Construct a letter for the fair, which one I will say you later.",
+                                     "Build a letter, which one I'll decide later", "Build a letter, I will tell you which later"])
+def test_the_choice_put_off_to_later_is_asked_and_the_pronoun_i_is_no_letter(mission):
+    question(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build an L, don't place the corners first", "Build an L, never place the corners first",
+                                     "Build an L, do not put the stem first"])
+def test_a_negated_order_is_asked_never_planned_as_said_without_the_negation(mission):
+    assert "opposite" in question(mission)

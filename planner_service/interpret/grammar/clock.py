@@ -38,6 +38,7 @@ from .word import Word
 __all__ = ["DATE_QUESTION", "QUESTION", "clock_times", "on_the_clock", "question"]
 
 _AM_PM = re.compile(r"\d{1,2}(?:[:.]\d{2})?(?:am|pm|a\.m|p\.m)")
+_DOTTED = re.compile(r"(?:[01]?\d|2[0-3])\.[0-5]\d")  # "by 10.15", "before 9.30": an hour written with a dot
 _DAY_ORDINAL = re.compile(r"\d{1,2}(?:st|nd|rd|th)")
 _REACH = 6  # how far after 'by', 'before' or 'until' a clock time may be said
 
@@ -50,6 +51,8 @@ def _clock_word(words: list[Word], k: int, strict: bool = False) -> int:
     after = words[k + 2] if k + 2 < len(words) else None
     if _AM_PM.fullmatch(w.norm) or w.kind == "hour" or w.norm in CLOCK_WORDS and not strict:
         return 1
+    if w.concept is C.NUMBER and _DOTTED.fullmatch(w.norm) and not (nxt is not None and nxt.concept is C.UNIT_TIME):
+        return 1  # "by 10.15", "at 9.30" (not "within 2.50 minutes", a duration)
     if w.concept is C.NUMBER and nxt is not None and (nxt.norm in DAY_PARTS or nxt.norm == "this" and after is not None
                                                      and after.norm in DAY_PARTS):
         return 2 if nxt.norm in DAY_PARTS else 3  # "by 3 this afternoon", "by 10 tomorrow"

@@ -55,6 +55,10 @@ def _relation(between: list[Item]) -> tuple[str, float] | None:
         if C.FEWER in concepts or "less" in norms or "fewer" in norms:
             return "fewer", 1.0
         return None
+    factor = _factor(between)
+    if factor is not None and factor > 1 and "as" not in norms and norms and norms[-1] in ("what", "the", "times", "double",
+                                                                                   "twice"):
+        return "at_least", factor  # "double what the person does", "three times the person's number of blocks"
     if norms.count("as") >= 1 and ("many" in norms or "much" in norms) or "same" in norms:
         factor = _factor(between)
         if C.ATLEAST in concepts or factor is not None and factor > 1:
@@ -92,12 +96,22 @@ def _share(r: Reading, kind: str, share: float, *items: Item | None) -> None:
               ("build the letter H", "the human places most of the blocks")),
       Example("Build a 7; the robot and the human place the same number of blocks, give or take one",
               ("build the digit 7", "balance the work")),
+      Example("Build a 7, the robot doing double what the person does, or more",
+              ("build the digit 7", "the human places at most a third of the blocks")),
       Example("robot and human the same number of blocks. build an O",
               ("build the letter O", "the robot places at most half of the blocks",
                "the human places at most half of the blocks")),
       priority=55, needs=(Agent,))
 def comparison(clause: Clause, r: Reading) -> None:
-    items = clause.items
+    items = list(clause.items)
+    for n, x in enumerate(items[:-1]):
+        nxt = items[n + 1]
+        if isinstance(x, Count) and x.noun in ("human", "manipulator") and x.value >= 2 and isinstance(nxt, Word) \
+                and not nxt.used and nxt.norm in ("together", "combined", "jointly"):
+            # "the two people together should do more than the robot": the kind, counted by the team rule, as one
+            items[n] = Agent([*x.words, nxt], kind=x.noun)
+            del items[n + 1]
+            break
     for i, a in enumerate(items):
         if not (isinstance(a, Agent) and not a.used):
             continue
@@ -120,7 +134,7 @@ def comparison(clause: Clause, r: Reading) -> None:
             r.claim(a, *pred.words, *between, b)
             return
         how, factor = relation
-        said = (a, *pred.words, *between, b)
+        said = (a, *pred.words, *between, b, *_tail(items, k))
         if how in ("more", "fewer") and (pred.neg or any(is_(x, C.NEG) for x in between)):
             # "must not place more blocks than the robot": at most as many; "no fewer blocks than": at least as many
             how = "at_most" if how == "more" else "at_least"
@@ -142,6 +156,27 @@ def comparison(clause: Clause, r: Reading) -> None:
             _share(r, a.kind, 0.5, *said)
             _share(r, b.kind, 0.5, *said)
         return
+
+
+_TAIL = ("does", "do", "did", "places", "'s", "number", "count", "of", "blocks", "share", "amount")
+
+
+def _tail(items: list[Item], k: int) -> list[Item]:
+    """What says the other agent's count after it ("double what the person does", "three times the person's number
+    of blocks", "..., or more": a least count, as 'at least twice as many')."""
+    out: list[Item] = []
+    for x in items[k + 1:k + 1 + LOOK]:
+        if isinstance(x, Word) and not x.used and (x.norm in _TAIL or x.is_mark and x.norm == ","
+                                                   or x.concept is C.ATLEAST and x.value == "after"):
+            out.append(x)
+        elif isinstance(x, Part) and x.head == "cell" and not x.named_beyond_cells:
+            out.append(x)
+        else:
+            break
+    while out and isinstance(out[-1], Word) and out[-1].is_mark:
+        out.pop()
+    return out if any(isinstance(x, Word) and (x.norm in ("does", "do", "did", "'s") or x.concept is C.ATLEAST)
+                      for x in out) else []
 
 
 def _same_of_both(r: Reading, items: list[Item], i: int) -> None:

@@ -18,8 +18,10 @@ from __future__ import annotations
 from .lexicon import (
     APOLOGIES,
     BLOCK_NOUNS,
+    DEFER_VERBS,
     DRAWING_STYLES,
     HABITUAL,
+    LATER_WORDS,
     NOT_KNOWN,
     PAST_WORDS,
     POINTED,
@@ -27,6 +29,7 @@ from .lexicon import (
     PREFER_WORDS,
     REASON_OPENERS,
     REFERENCE_OPENERS,
+    RELAYED_GREETINGS,
     RELAYED_MODALS,
     REPORT_VERBS,
     SEGMENT_CUTS,
@@ -38,6 +41,7 @@ from .lexicon import (
     TIME_WORDS,
     UNDECIDED,
     UNDECIDED_AFTER,
+    WH_WORDS,
     WISH_VERBS,
     WRITERS,
     C,
@@ -166,6 +170,8 @@ def _is_context(segment: list[Word]) -> bool:
     if not content or any(w.norm in PREFER_WORDS for w in content) or plans_elsewhere(content) \
             or any(undecided(w, segment) for w in content):
         return False  # ("I'm not sure yet": the request is not settled, which the meaning gate asks back)
+    if content[-1].norm in RELAYED_GREETINGS and not any(w.concept in (C.DO, C.BUILD) for w in content):
+        return True  # "My colleague Jenny from accounting says hi": a greeting passed on
     if _the_team(content):
         return False  # "it is necessary that both agents work": said of the mission's team, no story
     if content[0].norm in REASON_OPENERS:
@@ -232,6 +238,9 @@ def undecided(w: Word, words: list[Word]) -> bool:
     k = w.pos if 0 <= w.pos < len(words) and words[w.pos] is w else next((n for n, x in enumerate(words) if x is w), -1)
     nxt = words[k + 1] if 0 <= k < len(words) - 1 else None
     after = words[k + 2] if 0 <= k < len(words) - 2 else None
+    if w.norm in LATER_WORDS and k >= 0 and any(x.norm in DEFER_VERBS for x in words[max(0, k - 4):k]) \
+            and any(x.norm in WRITERS or x.norm in WH_WORDS for x in words[max(0, k - 7):k]):
+        return True  # "which one I will say you later", "I'll let you know which later": the choice put off
     if w.concept is C.NEG and nxt is not None and nxt.norm == "idea" and w.norm == "no":
         return after is None or after.is_mark or after.norm in UNDECIDED_AFTER  # "no idea which"
     return w.concept is C.NEG and nxt is not None and nxt.norm in NOT_KNOWN and nxt.norm != "idea" \
@@ -339,6 +348,9 @@ def of_a_thing(words: list[Word], k: int) -> bool:
     if lead.norm in _RELATIVES and first > 1 and words[first - 1].is_mark and words[first - 1].norm == ",":
         noun = words[first - 2]
         return noun.concept in (C.UNKNOWN, C.FILLER) and not noun.is_mark and not noun.is_letter
+    if lead.norm in ("next", "last") and len(statement) > 1 and statement[1].concept in (C.UNKNOWN, C.FILLER) \
+            and not statement[1].is_letter and statement[1].kind == "word":
+        return True  # "- next meeting in 2 weeks", "last audit went fine": a note about a thing, with its own time
     j = 1 if lead.concept is C.DET or lead.norm in ("my", "our", "their", "his", "her", "your") else 0
     if not j:
         return False

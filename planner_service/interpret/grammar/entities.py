@@ -208,9 +208,19 @@ def _team_arms(words: list[Word], i: int) -> bool:
     return j < len(words) and words[j].concept is C.HUMAN
 
 
+def _arms_do(words: list[Word], i: int) -> bool:
+    """'the two arms build a U', 'the two arms should share the work': arms counted, then a verb of building or
+    sharing the work (not 'the three arms should be red', the E's): the team's arms, the subject."""
+    k = i + 1
+    if k < len(words) and words[k].concept is C.MODAL:
+        k += 1
+    return i > 1 and words[i].norm == "arms" and words[i - 1].concept is C.NUMBER and words[i - 1].kind != "cell" \
+        and k < len(words) and (words[k].concept in (C.BUILD, C.BALANCE, C.JOIN) or words[k].norm in ("share", "split"))
+
+
 def _part_arm(words: list[Word], i: int) -> bool:
     """Is 'arm' at i a part of the letter ("the arms of the E", "the top arm"), not the robot?"""
-    if _team_arms(words, i):
+    if _team_arms(words, i) or _arms_do(words, i):
         return False
     prev = words[i - 1] if i > 0 else None
     nxt = words[i + 1] if i + 1 < len(words) else None
@@ -547,7 +557,7 @@ def _count(words: list[Word], i: int) -> tuple[Count | Duration, int] | None:
     if _free(words, k):
         nxt = words[k]
         if nxt.concept is C.ROBOT and nxt.norm in ("arm", "arms") and i > 0 and words[i - 1].norm == "the" \
-                and not _team_arms(words, k):
+                and not (_team_arms(words, k) or _arms_do(words, k)):
             return None  # "the three arms" of an E: a part
         if nxt.concept is C.HUMAN or (nxt.concept is C.ROBOT):
             noun, k = ("human" if nxt.concept is C.HUMAN else "manipulator"), k + 1

@@ -190,7 +190,9 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     if noun.concept is C.LETTER:
         if w.is_letter or (w.upper and len(w.norm) == 1):
             text, end = _letters(words, j)
-            return text, [*noun_and_verb, *words[j:end]]
+            # "two letters: H and I": the count of the letters said is theirs
+            counted = [prev] if prev is not None and prev.concept is C.NUMBER and prev.value == len(text) > 1 else []
+            return text, [*counted, *noun_and_verb, *words[j:end]]
         if w.upper and w.norm.isalnum() and noun.norm.endswith("s"):
             return _glyphs(w), [*noun_and_verb, w]
         if w.kind == "number" and isinstance(w.value, int) and 0 <= w.value <= 9:
@@ -201,7 +203,9 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
             return digits, [*noun_and_verb, w]
     elif noun.concept is C.WORD and not w.is_mark and noun.norm.endswith("s") and len(run := _words_listed(words, j)) > 1:
         # "the two words HI and LO": each word, a space between
-        return " ".join(_glyphs(x) for x in run if x.concept is not C.AND), [*noun_and_verb, *run]
+        n_words = sum(1 for x in run if x.concept not in (C.AND, C.THEN))
+        counted = [prev] if prev is not None and prev.concept is C.NUMBER and prev.value == n_words else []
+        return " ".join(_glyphs(x) for x in run if x.concept not in (C.AND, C.THEN)), [*counted, *noun_and_verb, *run]
     elif noun.concept is C.WORD and not w.is_mark and (w.concept not in (C.VAGUE, C.DET, C.OF, *_NOT_A_WORD)
                                                        or w.upper and len(w.norm) > 1 and w.kind == "word") \
             and (w.upper or not (prev is not None and prev.norm in ("a", "an") and w.concept is not C.UNKNOWN)):
@@ -225,6 +229,12 @@ def _named_as(words: list[Word], j: int, noun: Word) -> int:
         return j
     if words[j].is_mark and words[j].norm == ":" and noun.concept is C.WORD:
         return j + 1
+    if words[j].is_mark and words[j].norm == "," and noun.concept is C.WORD and noun.norm.endswith("s") \
+            and words[j + 1].upper and words[j + 1].kind == "word" and len(words[j + 1].norm) > 1:
+        return j + 1  # "write two words, OK and then GO"
+    if words[j].is_mark and words[j].norm == ":" and noun.concept is C.LETTER and noun.norm.endswith("s") \
+            and (words[j + 1].is_letter or words[j + 1].upper and len(words[j + 1].norm) == 1):
+        return j + 1  # "two letters: H and I, next to each other"
     for said in _NAMED_AS:
         k = j + len(said)
         if tuple(w.norm for w in words[j:k]) != said:
@@ -246,12 +256,13 @@ def _words_listed(words: list[Word], j: int) -> list[Word]:
         w = words[j]
         if w.upper and w.kind == "word" and w.norm.isalnum() and len(w.norm) > 1 or w.kind == "quote":
             run.append(w)
-        elif w.concept is C.AND and run and run[-1].concept is not C.AND:
-            run.append(w)
+        elif w.concept in (C.AND, C.THEN) and run and run[-1].concept not in (C.AND, C.THEN) \
+                or w.concept is C.THEN and run and run[-1].concept is C.AND:
+            run.append(w)  # "HI and LO", "OK and then GO", "OK, then GO"
         else:
             break
         j += 1
-    while run and run[-1].concept is C.AND:
+    while run and run[-1].concept in (C.AND, C.THEN):
         run.pop()
     return run
 
@@ -312,6 +323,9 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         run = _capitals_after(words, j)
         if len(run) > 1:  # "Spell HI YO": every word typed in capitals is spelt, a space between words
             return " ".join(_glyphs(x) for x in run), [*verb, *run]
+        listed = _words_listed(words, j) if w.upper and w.kind == "word" and len(w.norm) > 1 else []
+        if any(x.concept in (C.AND, C.THEN) for x in listed):  # "Spell OK and then GO", "Spell HI and LO": both
+            return " ".join(_glyphs(x) for x in listed if x.concept not in (C.AND, C.THEN)), [*verb, *listed]
         return _glyphs(w), [*verb, w]
     if _glyph_token(words, j):
         lower = next((x for x in verb if x.norm in LOWER_CASE_WORDS), None)
@@ -427,8 +441,9 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
         return _glyphs(w), [words[k], *(x for x in words[k + 1:i] if x.norm in WHOLE_WORDS), w,
                                *_shape_after(words, i + 1)]
     if prev is not None and (prev.norm in ("an", "a", "the") or w.upper and prev.concept is C.NUMBER
-                             and prev.value == 1 and prev.kind == "word"):
-        return _glyphs(w), [prev, w, *_shape_after(words, i + 1)]  # "an H", "One H please"
+                             and prev.value == 1 and prev.kind == "word" and _lone(words, i)):
+        # "an H", "One H please"; not "which one I will say you later", the person talking after 'one'
+        return _glyphs(w), [prev, w, *_shape_after(words, i + 1)]
     if prev is not None and prev.concept is C.AND and prev.norm != "," and i > 1 and _glyph_token(words, i - 2):
         # "H and I": a second letter named like the first (a lone "I" or "A" only at the end of the clause)
         nxt = words[i + 1] if i + 1 < len(words) else None
@@ -470,7 +485,8 @@ def _heads_message(words: list[Word], i: int) -> bool:
         return False  # the article, or the person talking; "the smallest A" is the letter
     if described and k >= 0 and words[k].norm == "the":
         k -= 1
-    opens = k < 0 or words[k].is_mark and words[k].norm in SEPARATORS
+    # a spaced dash after an opener opens the request too ("quick one - C on the left side plz")
+    opens = k < 0 or words[k].is_mark and (words[k].norm in SEPARATORS or words[k].norm in ("-", "–", "—"))
     nxt = words[i + 1] if i + 1 < len(words) else None
     return opens and (described or nxt is not None and not nxt.is_mark and (nxt.concept in _AFTER_HEAD
                                                                             or nxt.norm in DRAWING_STYLES))

@@ -150,6 +150,9 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",
     "out of order", "out of service", "out of action", "in the shop", "in repair", "under repair",
     "on holiday", "on vacation", "on leave", "off sick", "out sick", "went home", "gone home", "has left",
+    # away from the table for a while: "the person is at lunch", "both people are on a break"
+    "at lunch", "on a break", "on break", "on lunch", "on lunch break", "on a lunch break", "on their break",
+    "on her break", "on his break", "at a meeting", "in a meeting", "on a call",
     "can't come", "cannot come", "can not come", "couldn't come", "not coming", "isn't coming", "won't be in",
     "not here", "isn't here", "not in today", "not available", "isn't available", "day off", "off today",
     "not feeling well", "at the offsite", "at a conference", "called in sick", "down for",
@@ -180,7 +183,8 @@ CONTRACTIONS = {
 
 # Times on the wall clock and dates (clock.py): a deadline the mission clock cannot keep ("by 5pm", "before
 # lunch"), said after one of CLOCK_PREPS.
-CLOCK_PREPS = frozenset({"by", "before", "until", "till", "til", "no later than", "not later than"})
+CLOCK_PREPS = frozenset({"by", "before", "until", "till", "til", "no later than", "not later than", "ahead of",
+                         "prior to", "in time for"})
 # After these only a time that can be nothing else ("ready at 14:30", "for 3pm", "around 4 o'clock"): "at noon" in
 # "we have visitors at noon" is the story's.
 LOOSE_CLOCK_PREPS = frozenset({"at", "around", "for", "about", "from"})
@@ -242,6 +246,15 @@ LETTER_NAMES: dict[str, str] = {
     # as a name sounds, spelt by ear or by dictation ("the letter eks", "an aych", "dubya")
     "eks": "X", "ecks": "X", "ekks": "X", "aych": "H", "eitch": "H", "aich": "H", "emm": "M", "enn": "N",
     "arr": "R", "dubya": "W", "dubbya": "W", "kyoo": "Q", "zedd": "Z", "jey": "J", "elle": "L", "yu": "U",
+}
+# The spelling alphabet (NATO, as voice assistants and radio use it): a letter only where a letter's noun asks for one
+# ("the letter echo", "the letter x-ray") or in a run after 'spell' ("spell hotel india"; one word alone after 'spell'
+# is the word: "spell hotel") (spoken.py)
+SPELLING_ALPHABET: dict[str, str] = {
+    "alfa": "A", "alpha": "A", "bravo": "B", "charlie": "C", "delta": "D", "echo": "E", "foxtrot": "F", "golf": "G",
+    "hotel": "H", "india": "I", "juliet": "J", "juliett": "J", "kilo": "K", "lima": "L", "mike": "M", "november": "N",
+    "oscar": "O", "papa": "P", "quebec": "Q", "romeo": "R", "sierra": "S", "tango": "T", "uniform": "U",
+    "victor": "V", "whiskey": "W", "whisky": "W", "x-ray": "X", "xray": "X", "yankee": "Y", "zulu": "Z",
 }
 # Names nobody uses for anything else here: a letter wherever they stand ("build an aitch", "eff, ...").
 PLAIN_LETTER_NAMES = frozenset({"aitch", "haitch", "eff", "el", "ell", "ess", "zed", "double-you", "doubleyou",
@@ -445,6 +458,9 @@ NUMBER_WORDS = {
 }
 
 # Phrases: several words, one meaning. Matched longest first over the normalised words.
+RELAYED_GREETINGS = frozenset({"says hi", "says hello", "say hi", "said hi", "sends her regards", "sends his regards",
+                               "sends their regards", "sends regards", "sends greetings", "says thanks", "sends her love",
+                               "sends his love", "says hey"})
 PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as fast as possible": (C.FAST, None), "as fast as you can": (C.FAST, None),
     "as quickly as possible": (C.FAST, None), "as quick as possible": (C.FAST, None),
@@ -480,6 +496,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "let me try again": (C.CORRECT, None), "to rephrase": (C.CORRECT, None), "i'll rephrase": (C.CORRECT, None),
     "rephrasing": (C.CORRECT, None), "let me say that again": (C.CORRECT, None), "change that": (C.CORRECT, None),
     "change of plan": (C.CORRECT, None), "change of plans": (C.CORRECT, None), "thinking about it": (C.CORRECT, None),
+    # a chat message's edit mark, and a slip said plainly ("Edit: the robot does the corners", "forget that")
+    "edit": (C.CORRECT, None), "edited": (C.CORRECT, None), "forget that": (C.CORRECT, None),
+    "ignore that": (C.CORRECT, None), "disregard that": (C.CORRECT, None),
     "i mean it": (C.FILLER, None), "i really mean it": (C.FILLER, None),  # emphasis: it takes nothing back
     # the team as it is today, said without naming anyone ("with whatever is left", "whoever is around"): no rule
     # (an agent out today is a rule of its own, unavailable.py)
@@ -547,7 +566,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "no later than": (C.WITHIN, None), "not later than": (C.WITHIN, None), "from now": (C.FILLER, None),
     "time limit": (C.WITHIN, None), "time limit of": (C.WITHIN, None), "deadline of": (C.WITHIN, None),
     "in fewer than": (C.WITHIN, None), "under": (C.WITHIN, None), "not exceeding": (C.WITHIN, None),
-    "prior to": (C.BEFORE, None), "ahead of": (C.BEFORE, None), "earlier than": (C.BEFORE, None),
+    "prior to": (C.BEFORE, None), "ahead of": (C.BEFORE, None), "in time for": (C.BEFORE, None), "earlier than": (C.BEFORE, None),
     "in front of": (C.BEFORE, None),
     "later than": (C.AFTER, None), "after that": (C.THEN, None), "after this": (C.THEN, None),
     "followed by": (C.THEN, None), "and then": (C.THEN, None), "and after that": (C.THEN, None),
@@ -661,6 +680,23 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "do me a favour": (C.FILLER, None), "do us a favour": (C.FILLER, None), "do me a favor": (C.FILLER, None),
     "do the favor": (C.FILLER, None), "stand out": (C.FILLER, None), "stands out": (C.FILLER, None),
     "much appreciated": (C.FILLER, None),
+    # well-wishes and a formal letter's set phrases, wherever they stand ("..., and good luck, you've got this!", "To
+    # whom it may concern,", "Yours faithfully"); requests wrapped in a courtesy of another English ("Kindly do the
+    # needful and build an E", "you make me the favour to build a T")
+    **{p: (C.FILLER, None) for p in (
+        "good luck", "best of luck", "you've got this", "you got this", "you can do it", "fingers crossed",
+        "have fun", "break a leg", "to whom it may concern", "dear sir or madam", "dear sir", "dear madam",
+        "yours faithfully", "yours sincerely", "yours truly", "sincerely yours", "do the needful",
+        "kindly do the needful", "please do the needful", "make me the favour", "make me the favor",
+        "make us the favour", "make us the favor", "do me the favour", "do me the favor", "do us the favour",
+        "do us the favor", "be so kind as to", "would be most grateful", "we would be most grateful",
+        "i would be most grateful", "at your earliest convenience",
+        # what the message is, said before it ("quick one - C on the left", "quick question:"): no pace asked
+        "quick one", "a quick one", "quick question", "a quick question", "quick request", "a quick request",
+        )},
+    # a greeting passed on from someone ("My colleague Jenny from accounting says hi"; context.py: its statement is
+    # the story's)
+    **dict.fromkeys(RELAYED_GREETINGS, (C.FILLER, None)),
     # a mail program's footer ("Sent from my phone", "Sent from my iPhone")
     **{f"sent {via} {whose} {device}": (C.FILLER, None) for via in ("from", "via", "with") for whose in ("my", "a")
        for device in ("phone", "iphone", "ipad", "android", "mobile", "tablet", "laptop", "smartphone", "samsung",
@@ -997,13 +1033,26 @@ KIN_NOUNS = frozenset({"son", "daughter", "kid", "kids", "child", "children", "n
                        "pupil", "boss", "mum", "mom", "dad", "father", "mother", "uncle", "aunt"})
 # Words that sign a message off; a capitalised name after them and a comma ends the message ("Thanks, Leo")
 SIGN_OFFS = frozenset({"thanks", "thank", "thx", "ty", "cheers", "regards", "best", "best regards", "kind regards",
-                       "warm regards", "sincerely", "love", "yours", "tia", "ta", "bye", "later", "xx", "xoxo"})
+                       "warm regards", "sincerely", "love", "yours", "tia", "ta", "bye", "later", "xx", "xoxo",
+                       "faithfully", "truly", "yours faithfully", "yours sincerely", "yours truly"})
 # After something said vaguely, words that say it is not what was said ("something else", "something different"):
 # what to build is not settled (meaning.py)
 OTHER_THAN_SAID = frozenset({"else", "different", "other"})
+# A build copied from an earlier one the planner never saw ("the same size as last time", "like yesterday", "same as
+# before", "the usual letter"; meaning.py): a word of likeness, then a time before today within a few words
+LIKENESS_WORDS = frozenset({"same", "like", "identical", "similar", "usual", "as"})
+EARLIER_WORDS = frozenset({"before", "yesterday", "previously", "earlier", "last time", "the other day", "again"})
+# Blocks stacked on blocks ("two layers high", "a second layer", "in three tiers"; meaning.py): the team places one
+# layer, flat on the table
+LAYER_WORDS = frozenset({"layer", "layers", "tier", "tiers", "storey", "storeys", "levels", "stacked", "on top of each other"})
+# The choice put off to later ("which one I will say you later", "I'll tell you which later", "I'll decide later"):
+# a verb of telling or choosing shortly before 'later' (context.py)
+LATER_WORDS = frozenset({"later", "afterwards", "tomorrow"})
+DEFER_VERBS = frozenset({"tell", "say", "decide", "confirm", "choose", "pick", "know", "let", "inform",
+                         "specify", "announce", "reveal", "get back"})
 UNDECIDED_AFTER = frozenset({"which", "yet", "whether", "if", "what", "about", "between", "one", "now", "anymore"})
 # A label before ':' that names what to build ("Goal: H", "**Target:** the letter T", "Glyph: 7") (goal.py)
-GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request", "build", "todo", "to-do", "what",
+GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request", "build", "todo", "to-do", "what", "action",
                          "letter", "digit", "number", "word", "shape", "character", "objective"})
 PLACE_LABELS = frozenset({"where", "place", "position", "location", "placement", "spot", "anchor", "positioning"})
 PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",

@@ -473,6 +473,13 @@ def together(clause: Clause, r: Reading) -> None:
                      and (x.concept in (C.BUILD, C.SPELL, C.JOIN, C.BALANCE) or x.norm.split(" ")[0] in WORK_VERBS)),
                     None)  # (both *place* at most 2: a limit; "both must work on it": they take part)
         if verb is None:
+            # "U 🙂 robot + human, both", "robot and human together": a fragment, the two kinds and the word alone
+            tail = [x for x in items[k + 3:k + 5] if isinstance(x, Word)
+                    and (x.norm in TOGETHER_WORDS and not x.used or x.is_mark and x.norm == ",")]
+            if tail and tail[-1].norm in TOGETHER_WORDS and (k + 3 + len(tail) >= len(items)
+                                                             or is_(items[k + 3 + len(tail)], C.STOP)):
+                r.objective["balance"] = 1.0
+                r.claim(a, joint, b, *tail)
             return
         if verb.concept is C.BALANCE:  # "the robot and the human should split the blocks as evenly as they can"
             word = [verb]

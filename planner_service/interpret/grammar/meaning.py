@@ -27,10 +27,14 @@ from .lexicon import (
     DRAWING_STYLES,
     DRAWING_SURFACES,
     DRAWING_TOOLS,
+    EARLIER_WORDS,
+    FORGET_WORDS,
     GLYPH_PRONOUNS,
     GREETINGS,
     KEEP_TO,
+    LAYER_WORDS,
     LENGTH_UNITS,
+    LIKENESS_WORDS,
     OTHER_THAN_SAID,
     ROOM_OBJECTS,
     STORY_OWNERS,
@@ -110,8 +114,12 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
         what = _unknown_kind(w, every or words, goal_text) or what
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
+        if _earlier_build(w, every or words):
+            what = "earlier"  # "the same size as last time", "like yesterday": a build the planner never saw
         if undecided(w, every or words):
             what = "undecided"  # "Build an L, or no, maybe... I'm not sure yet": what to plan is not settled
+        elif (w.norm in FORGET_WORDS or w.norm == "never") and _forgets_the_goal(w, every or words, goal_text):
+            what = "undecided"  # "Build a U in red. Forget the U.": the glyph taken back with nothing in its place
         elif w.concept is C.NEG and _negates_the_goal(w, every or words, goal_text) \
                 or w.concept is C.VAGUE and after is not None and after.norm in OTHER_THAN_SAID:
             what = "undecided"  # "not the T, something else": the glyph taken back with nothing in its place
@@ -130,11 +138,55 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
 _NEGATED = (C.COLOUR, C.PART, C.HUMAN, C.ROBOT, C.POS, C.CORNER_POS, C.CENTRED)
 
 
+def _does_after(every: list[Word], k: int) -> bool:
+    """A verb of doing or building later in the statement of the word at k ("Kevin from accounting does the foot")."""
+    for x in every[k + 1:k + 12]:
+        if x.is_mark and x.norm in ".;!?\n":
+            return False
+        if x.concept in (C.DO, C.BUILD, C.PASSIVE, C.MODAL):
+            return True
+    return False
+
+
+def _forgets_the_goal(w: Word, every: list[Word], goal_text: str | None) -> bool:
+    """'Forget the U', 'never mind the T', 'ignore the L': the glyph being built taken back by name (retract.py reads
+    it when another glyph is said after it)."""
+    if goal_text is None or w.used:
+        return False
+    k = w.pos + 1
+    if w.norm == "never" and not (k < len(every) and every[k].norm == "mind"):
+        return False
+    while k < len(every) and k <= w.pos + 3 and (every[k].concept in (C.DET, C.LETTER, C.DIGIT) or every[k].norm
+                                                 in ("about", "mind")) and not every[k].is_mark:
+        k += 1
+    return k < len(every) and (every[k].said or every[k].text).upper() == goal_text
+
+
+def _earlier_build(w: Word, every: list[Word]) -> bool:
+    """'the same size as last time', 'like yesterday', 'same as before', 'the usual letter': a likeness to a build
+    of an earlier day, which the planner never saw (a time before today, a word of likeness a few words before it)."""
+    if w.norm == "usual":
+        return True
+    k = w.pos if 0 <= w.pos < len(every) and every[w.pos] is w else next((n for n, x in enumerate(every) if x is w), -1)
+    nxt = every[k + 1] if 0 <= k < len(every) - 1 else None
+    if not (w.norm in EARLIER_WORDS or w.norm in ("last", "previous") and nxt is not None
+            and (nxt.norm in TIME_WORDS or nxt.norm in ("time", "round", "build", "one"))):
+        return False
+    for x in reversed(every[max(0, k - 5):k]):
+        if x.is_mark and x.norm in ".;!?":
+            return False
+        if x.norm in LIKENESS_WORDS:
+            return True
+    return False
+
+
 def _negates_a_reading(w: Word, every: list[Word]) -> bool:
     """A 'not' right before words a rule read ("not in red", "not the corners"): the rule may be the opposite of
     what was meant."""
     k = w.pos + 1
-    while k < len(every) and k <= w.pos + 3 and every[k].concept in (C.DET, C.PREP) and not every[k].is_mark:
+    # (a verb no rule claimed may stand between: "don't place the corners first", "never put the stem first")
+    while k < len(every) and k <= w.pos + 3 and (every[k].concept in (C.DET, C.PREP) or every[k].concept in (
+            C.DO, C.BUILD)) and not every[k].is_mark:
         k += 1
     return k < len(every) and every[k].used and every[k].concept in _NEGATED and every[k].value != "cell"
 
@@ -180,6 +232,8 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
         return "undone"  # "then take it apart again", "knock the L down", "dismantle it": no agent removes a block
     if w.norm in DRAWING_STYLES:
         return "style"  # "an F, mirrored", "lay it diagonally", "with a drop shadow": wherever it stands
+    if w.norm in LAYER_WORDS and not w.used:
+        return "layered"  # "two layers high", "with a second layer": blocks on blocks; the team builds one layer
     target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
     opens = prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL) \
         or prev.norm in CLAUSE_BREAKS or prev.norm == "to" and w.concept is C.UNKNOWN  # "to bring the blocks over"
@@ -221,8 +275,8 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
         return "unit"
     if w.text[:1].isupper() and not w.upper and prev is not None and not prev.is_mark and (
             nxt is not None and nxt.concept in (C.DO, C.PASSIVE, C.MODAL) or prev.concept in (C.LET, C.WITH, C.BY)
-            or nxt is not None and nxt.concept is C.FROM):
-        return "name"  # "let Maria do the corners", "Kevin from accounting does the foot"
+            or nxt is not None and nxt.concept is C.FROM and _does_after(every, w.pos)):
+        return "name"  # "let Maria do the corners", "Kevin from accounting does the foot" ("... says hi": no doer)
     after = every[w.pos + 2] if w.pos + 2 < len(every) else None
     if w.text[:1].isupper() and not w.upper and (prev is None or prev.is_mark) and nxt is not None and (
             nxt.concept in (C.DO, C.PASSIVE) or nxt.concept is C.MODAL and after is not None and after.concept is C.DO):
@@ -377,6 +431,12 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if "material" in found:
         out.append(f"the {glyph} built from the blocks on the table (I build with blocks only; I have no "
                    f"'{_material_said(found['material'], r)}')")
+    if "layered" in found:
+        out.append(f"the {glyph} as one layer of blocks, flat on the table (I place each block on the grid; I can't "
+                   f"stack them: '{found['layered'].text}')")
+    if "earlier" in found:
+        out.append(f"the {glyph} as you say it now (I don't remember earlier builds: say its size, place or rules "
+                   "again, for example 'a small one in the top left')")
     if "undecided" in found:
         out.append(f"to build the {glyph} as I read it ('Build the {glyph}'), or to wait until you have decided (say "
                    "what to build when you know)")

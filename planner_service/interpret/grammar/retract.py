@@ -120,6 +120,35 @@ _COLOUR_NOUNS = ("colour", "color", "colours", "colors")
 _PLACE_WORDS = ("place", "position", "location", "placement", "spot")  # "forget the position": the place said
 
 
+_SAYERS = ("i", "we", "i've", "we've")
+_SAID = ("said", "wrote", "told", "asked", "mentioned", "typed")
+
+
+def _forget_glyph(words: list[Word], i: int, k: int, m: int, end: int) -> tuple[list[Word], int, str] | None:
+    """'Could you build a U? Oh, forget the U, let's have an O': the glyph said before, taken back by name, with
+    another glyph said after it; the old glyph's words and the forgetting are dropped, the new glyph is read as said.
+    Without another glyph after it, nothing is taken back here (what to build is then asked, meaning.py)."""
+    old = _before(words, i, "glyph")
+    if old is None or _text_of(words[old[0]:old[1]]) != _text_of(words[m:end]):
+        return None
+    if not any(_kind(words, n) is not None and _kind(words, n)[0] == "glyph" for n in range(end, min(len(words), end + 8))):
+        return None
+    first = old[0] - (1 if old[0] > 0 and words[old[0] - 1].norm in ("a", "an", "the") else 0)
+    while end < len(words) and words[end].is_mark and words[end].norm == ",":
+        end += 1
+    reading = "not " + " ".join(w.text for w in words[first:old[1]])
+    # the statement that asked for the old glyph goes with it ("Could you build a U?"): its verb asked for it alone
+    start = first
+    while start > 0 and not (words[start - 1].is_mark and words[start - 1].norm in ".?!;\n"):
+        start -= 1
+    stop = old[1]
+    while stop < i and not (words[stop].is_mark and words[stop].norm in ".?!;\n"):
+        stop += 1
+    if stop < i:
+        stop += 1
+    return [*words[:start], *words[stop:i], *words[end:]], end, reading
+
+
 def _forget(words: list[Word], i: int, j: int) -> tuple[list[Word], int, str] | None:
     """'forget the colour', 'never mind the blue', 'Forget the bottom, put it at the top', 'ignore the top left': the
     colour or the place said before is taken back (the words left, where what took it back ends, and what it was read
@@ -130,15 +159,21 @@ def _forget(words: list[Word], i: int, j: int) -> tuple[list[Word], int, str] | 
     said_by = _forgetting(words, k)
     if not said_by:
         return None
-    m = k + said_by + (1 if k + said_by < len(words) and words[k + said_by].norm == "about" else 0)
+    m = k + said_by
+    if m + 3 < len(words) and words[m].norm == "what" and words[m + 1].norm in _SAYERS and words[m + 2].norm in _SAID \
+            and words[m + 3].norm == "about":
+        m += 3  # "Ignore what I said about the top left", "forget what I told you about the colour"
+    m += 1 if m < len(words) and words[m].norm == "about" else 0
     m += 1 if m < len(words) and words[m].concept is C.DET else 0
     if m >= len(words):
         return None
     said = _kind(words, m)
     kind = "colour" if words[m].norm in _COLOUR_NOUNS else "place" if words[m].norm in _PLACE_WORDS \
-        else said[0] if said is not None and said[0] in ("colour", "place") else None
+        else said[0] if said is not None and said[0] in ("colour", "place", "glyph") else None
     if kind is None:
         return None
+    if kind == "glyph":
+        return _forget_glyph(words, i, k, m, said[1] if said is not None else m + 1)
     old = _before(words, i, kind)
     if old is None or said is not None and said[0] == kind \
             and _text_of(words[m:said[1]]) != _text_of(words[old[0]:old[1]]):

@@ -18,6 +18,7 @@ from .lexicon import (
     PHRASES,
     PLAIN_LETTER_NAMES,
     SIGNS,
+    SPELLING_ALPHABET,
     SPOKEN_MARKS,
     STATEMENT_MARKS,
     TAKE_BACK_OPENERS,
@@ -48,6 +49,10 @@ def marks(words: list[Word], text: str) -> list[Word]:
         if w.is_mark and w.norm in SIGNS:
             concept, value = PHRASES[tuple(SIGNS[w.norm].split())]
             out.append(Word(w.text, SIGNS[w.norm], concept, value, w.start, w.end, kind="sign"))
+            i += 1
+            continue
+        if w.is_mark and w.norm == "+" and _spaced(text, w):
+            out.append(Word(w.text, "and", C.AND, None, w.start, w.end))  # "robot + human": the two of them
             i += 1
             continue
         if w.is_mark and w.norm in STATEMENT_MARKS and _spaced(text, w):
@@ -169,6 +174,10 @@ def letters(words: list[Word], text: str) -> list[Word]:
         w = words[i]
         name = _name(w)
         double = _double_you(words, i)  # "the letter double you", as dictation writes it
+        if name is None and (code := _code_word(words, i, out)):
+            out.append(_letter_word(w, words[i + len(code) - 1], text, "".join(code)))  # "the letter echo"
+            i += len(code)
+            continue
         if not (double and _expects_letter(out)) and (name is None or not (_expects_letter(out) or _plain(words, i))):
             out.append(w)
             i += 1
@@ -181,6 +190,29 @@ def letters(words: list[Word], text: str) -> list[Word]:
         out.append(_letter_word(w, words[j - 1], text, glyphs))
         i = j
     return out
+
+
+def _code(w: Word) -> str | None:
+    """The letter a word of the spelling alphabet names ('echo' E, 'x-ray' X); not a word in capitals ('HOTEL')."""
+    said = w.text.lower()
+    return SPELLING_ALPHABET.get(said) if w.kind == "word" and not w.text.isupper() else None
+
+
+def _code_word(words: list[Word], i: int, out: list[Word]) -> list[str]:
+    """The letters of spelling-alphabet words at i: one after a letter's noun ('the letter oscar'), a run of two or
+    more after 'spell' ('spell hotel india'); [] elsewhere ('spell hotel' is the word, 'Mike builds it' a name)."""
+    if _code(words[i]) is None:
+        return []
+    run: list[str] = []
+    while i + len(run) < len(words) and (c := _code(words[i + len(run)])) is not None:
+        run.append(c)
+    k = len(out) - 1
+    while k >= 0 and out[k].concept is C.DET and not out[k].is_mark:
+        k -= 1
+    noun = k >= 0 and not out[k].is_mark and out[k].concept is C.LETTER
+    if noun and not out[k].norm.endswith("s"):
+        return run[:1]
+    return run if (noun or _spelling(out)) and len(run) >= 2 else []
 
 
 def _spelling(out: list[Word]) -> bool:

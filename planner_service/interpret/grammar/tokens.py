@@ -31,6 +31,7 @@ from .lexicon import (
     PHRASES,
     PLACE_LABELS,
     SIGN_OFFS,
+    SPELLING_ALPHABET,
     TITLES,
     UP_DOWN,
     C,
@@ -162,7 +163,7 @@ def _join(words: list[Word], text: str) -> list[Word]:
         if not w.is_mark and i + 2 < n and words[i + 1].norm in ("-", "−") and not words[i + 2].is_mark \
                 and _adjacent(w, words[i + 1]) and _adjacent(words[i + 1], words[i + 2]):
             joined = f"{w.norm}-{words[i + 2].norm}"
-            if lookup(joined) is not None or (joined,) in PHRASES or joined in LETTER_NAMES:
+            if lookup(joined) is not None or (joined,) in PHRASES or joined in LETTER_NAMES or joined in SPELLING_ALPHABET:
                 out.append(Word(text[w.start:words[i + 2].end], joined, C.UNKNOWN, None, w.start, words[i + 2].end))
                 i += 3
                 continue
@@ -409,12 +410,16 @@ def tokenise(text: str) -> list[Word]:
                 and (i + 1 == len(out) or out[i + 1].is_mark):
             w.concept = C.REST  # "the human the corners and the robot the other": the rest, said as in some languages
         elif w.norm in CENTRE_VERBS and w.concept is C.POS and _opens(out, i) and i + 1 < len(out) and (
-                out[i + 1].concept in (C.DET, C.LETTER, C.DIGIT, C.WORD) or out[i + 1].is_letter and out[i + 1].upper):
-            w.concept, w.value = C.CENTRED, None  # "Centre a K on the board", "could you center the letter Z": a verb
-        elif w.norm in OTHER_MACHINES and w.concept is C.ROBOT and i > 1 and out[i - 1].concept is C.UNKNOWN \
+                out[i + 1].concept in (C.DET, C.LETTER, C.DIGIT, C.WORD) or out[i + 1].is_letter and out[i + 1].upper
+                or out[i + 1].norm in ("it", "that", "this") and (i + 2 == len(out) or out[i + 2].is_mark)):
+            # "Centre a K on the board", "could you center the letter Z", "..., centre it.": a verb
+            w.concept, w.value = C.CENTRED, None
+        elif w.norm in OTHER_MACHINES and w.concept is C.ROBOT and i > 0 and out[i - 1].concept is C.UNKNOWN \
                 and out[i - 1].kind == "word" and not out[i - 1].is_letter and out[i - 1].read_as is None \
-                and out[i - 2].concept is C.DET and out[i - 1].norm not in MACHINE_ADJECTIVES:
-            w.concept, w.value = C.FILLER, None  # "the coffee machine is broken": another machine, not the arm
+                and (i == 1 or out[i - 2].concept is C.DET or out[i - 2].is_mark) \
+                and out[i - 1].norm not in MACHINE_ADJECTIVES:
+            # "the coffee machine is broken", "- coffee machine still broken" (a note): another machine, not the arm
+            w.concept, w.value = C.FILLER, None
         elif w.norm in ("year", "years") and i > 0 and out[i - 1].concept is C.DET and i + 1 < len(out) \
                 and out[i + 1].kind == "number" and isinstance(out[i + 1].value, int) and out[i + 1].value >= 0:
             w.concept = C.DIGIT  # "Build the year 2024": the number named as a year, drawn as its digits
@@ -446,6 +451,13 @@ def tokenise(text: str) -> list[Word]:
         elif w.norm == "over" and i + 1 < len(out) and out[i + 1].concept is C.NUMBER and out[i + 1].kind != "cell" \
                 and not (i + 2 < len(out) and out[i + 2].concept is C.UNIT_TIME):
             w.concept, w.value = C.LIMIT, "more"  # "over four blocks": more than four (not "over 30 s")
+        elif w.concept is C.POS and w.norm in ("centre", "center", "middle") and i > 0 and out[i - 1].is_mark \
+                and out[i - 1].norm in (",", "-", "–", "—", "|") and (i + 1 == len(out) or out[i + 1].is_mark):
+            w.concept, w.value = C.CENTRED, None  # "C, centre, color: blue": the place said alone, as a fragment
+        elif w.concept in (C.CENTRED, C.POS) and w.norm in ("centre", "center", "centres", "centers") and i > 0 \
+                and out[i - 1].concept is C.UNKNOWN and out[i - 1].kind == "word" and len(out[i - 1].norm) > 2 \
+                and not out[i - 1].upper and out[i - 1].read_as is None:
+            w.concept, w.value = C.UNKNOWN, None  # "the visitor centre", "our call center": a place of the story
         elif w.concept is C.UNKNOWN and len(w.norm) == 3 and _colour_expected(out, i) \
                 and (meant := last_letter_dropped(w.norm)) is not None:
             _read_as(w, meant)  # "only use blu blocks", "a T in blu"
@@ -514,6 +526,9 @@ def _names_of_people(words: list[Word]) -> None:
     first = last
     while first > 0 and first > last - 2 and _a_name(words[first - 1]):
         first -= 1  # "Thanks, Leo Martins"
+    while first > 2 and words[first - 1].norm == "." and words[first - 2].is_letter and words[first - 2].kind == "word" \
+            and words[first - 2].text.isupper() and last - first < 3:
+        first -= 2  # "Yours faithfully,\nD. Okafor", "Best, J. R. Smith": initials before the name
     initial = last >= 0 and words[last].is_letter and words[last].upper and words[last].kind == "word"
     if last < 0 or not (_a_name(words[last]) or initial) or first < 2:
         return  # ("Best,\nK.": an initial signs off as a name does)

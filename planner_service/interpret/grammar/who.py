@@ -125,6 +125,24 @@ def _only_the(items: list[Item], i: int) -> list[Item] | None:
     return [x for x in (lead, only, the) if x is not None]
 
 
+@rule("with-the-only", "who", "with the robot, using the arm, when the rules already give that kind every block "
+      "(an agent said to be out today, 'only the robot')",
+      "nothing more: the words say again who builds (alone, 'build a 7 with the robot' is asked: only the robot, or "
+      "with its help?)",
+      Example("Nobody's at the table this morning, build a 7 with the robot",
+              ("build the digit 7", "only the robot places blocks")),
+      Example("The person is off sick today. Make an L using the arm", ("build the letter L", "only the robot places blocks")),
+      priority=155, needs=(Agent,))
+def with_the_only(clause: Clause, r: Reading) -> None:
+    items = clause.items
+    for k, x in enumerate(items[:-1]):
+        agent = items[k + 1]
+        if is_(x, C.WITH, C.USE) and isinstance(agent, Agent) and not agent.used and agent.id is None and any(
+                isinstance(rule, AssignRule) and rule.mode == "only" and rule.selector == Selector()
+                and rule.agent_kind == agent.kind and rule.agent is None for rule in r.rules):
+            r.claim(x, agent)
+
+
 @rule("who-label", "who", "who: person, agent: robot, worker - the arm, done by: human (a form's label for who "
       "builds, then one agent alone)",
       "every block is placed by that kind (or agent)",
