@@ -292,3 +292,12 @@ def test_letters_or_words_listed_after_their_count_or_spell_are_all_built(missio
 def test_one_i_alone_is_the_letter(mission):
     spec = parse_mission(mission)
     assert spec.goal is not None and spec.meaning()[0] == "build the letter I" or spec.clarification
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("build the digits 1 and 0 next to each other, like a 10", ["build the number 10"]),
+    ("build the two digits 4 and 2", ["build the number 42"]),
+    ("the digits 1, 2 and 3", ["build the number 123"]),
+])
+def test_digits_listed_after_their_plural_noun_are_one_number(mission, means):
+    assert meaning(mission) == means

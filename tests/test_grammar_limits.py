@@ -427,3 +427,9 @@ def test_a_least_count_no_plan_can_keep_is_refused(mission, says):
 @pytest.mark.parametrize("mission", ["Build an L. max: 3", "Build a T. Limit = 4", "Build an H. cap: 2"])
 def test_a_limit_label_with_no_agent_is_asked_never_ignored(mission):
     assert "I'm not sure what" in question(mission)
+
+
+@pytest.mark.parametrize("said", ["the human's share should be one third at most", "the robot's share is at most half",
+                                  "the human's share should be at most a third"])
+def test_an_agents_share_said_as_a_noun_is_asked_never_planned_as_balance(said):
+    question(f"Build the letter U; {said}")

@@ -199,6 +199,16 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
             return str(w.value), [*noun_and_verb, w]  # "letter 7": a digit, whatever its noun
     elif noun.concept is C.DIGIT:
         digits = _digits_after_noun(words, j)
+        if digits is not None and noun.norm.endswith("s"):
+            # "the digits 1 and 0 next to each other", "the two digits 4 and 2": each digit listed, as one number
+            listed, k = [w], j + 1
+            while k + 1 < len(words) and words[k].concept is C.AND and not words[k].used \
+                    and (more := _digits_after_noun(words, k + 1)) is not None and len(more) == 1:
+                digits += more
+                listed += [words[k], words[k + 1]]
+                k += 2
+            counted = [prev] if prev is not None and prev.concept is C.NUMBER and prev.value == len(digits) > 1 else []
+            return digits, [*counted, *noun_and_verb, *listed]
         if digits is not None:
             return digits, [*noun_and_verb, w]
     elif noun.concept is C.WORD and not w.is_mark and noun.norm.endswith("s") and len(run := _words_listed(words, j)) > 1:

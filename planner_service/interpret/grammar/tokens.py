@@ -451,6 +451,9 @@ def tokenise(text: str) -> list[Word]:
         elif w.norm == "over" and i + 1 < len(out) and out[i + 1].concept is C.NUMBER and out[i + 1].kind != "cell" \
                 and not (i + 2 < len(out) and out[i + 2].concept is C.UNIT_TIME):
             w.concept, w.value = C.LIMIT, "more"  # "over four blocks": more than four (not "over 30 s")
+        elif w.norm in ("share", "portion", "part") and i > 0 and out[i - 1].concept in (C.HUMAN, C.ROBOT) \
+                and out[i - 1].norm.endswith(("'s", "’s")) and i + 2 < len(out) and out[i + 1].concept in (C.MODAL, C.BE):
+            w.concept, w.value = C.DO, None  # "the human's share should be one third at most": what the human places
         elif w.concept is C.POS and w.norm in ("centre", "center", "middle") and i > 0 and out[i - 1].is_mark \
                 and out[i - 1].norm in (",", "-", "–", "—", "|") and (i + 1 == len(out) or out[i + 1].is_mark):
             w.concept, w.value = C.CENTRED, None  # "C, centre, color: blue": the place said alone, as a fragment
