@@ -113,3 +113,35 @@ def test_a_share_said_without_a_limit_word_is_that_share(mission, means):
 def test_a_limit_with_more_than_does_not_compare_with_the_next_agent():
     assert meaning("Build an F; the arm won't do more than 3 blocks and the person must not do more than 6") == [
         "build the letter F", "the robot places at most 3 blocks", "the human places at most 6 blocks"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    # issue 20 round 21: a share with its bound said after it, and a share said with a number ('three quarters')
+    ("Build a 1 with the robot doing three quarters of the blocks or more.",
+     ["build the digit 1", "the human places at most a quarter of the blocks"]),
+    ("Build an E, the human does two thirds of the blocks or above", ["build the letter E",
+                                                                     "the robot places at most a third of the blocks"]),
+    ("Build an H; the person places half the blocks or fewer", ["build the letter H",
+                                                                "the human places at most half of the blocks"]),
+    ("Build a T; the robot does three quarters of the blocks",
+     ["build the letter T", "the robot places at most three quarters of the blocks",
+      "the human places at most a quarter of the blocks"]),
+])
+def test_a_share_with_its_bound_after_it(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("said", ["the robot doing double what the person does, or more",
+                                  "the robot places double what the person does",
+                                  "the robot places twice as many blocks as the person, or more",
+                                  "the robot should place twice the person's number of blocks, or more"])
+def test_double_what_the_other_does_is_at_least_twice_as_many(said):
+    assert meaning(f"Build a 7, {said}") == ["build the digit 7", "the human places at most a third of the blocks"]
+
+
+@pytest.mark.parametrize("said, means", [
+    ("the two people together should do more than the robot", "the human places most of the blocks"),
+    ("the two humans together place more than the robot", "the human places most of the blocks"),
+])
+def test_a_team_counted_together_compared_with_the_other_kind(said, means):
+    assert means in meaning(f"Build an L; {said}")

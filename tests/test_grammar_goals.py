@@ -253,3 +253,51 @@ def test_a_verb_of_the_glyph_said_as_a_pronoun_is_part_of_its_place_or_colour(mi
     spec = parse_mission(mission)
     assert spec.meaning() == means, (mission, spec.understood())
     assert [w for w in spec.ignored if w.lower() not in ("please",)] == [], spec.ignored
+
+
+@pytest.mark.parametrize("mission, glyph", [
+    # issue 20 round 21: a lower-case letter is drawn as its capital, and the plan says so
+    ("Build a lowercase l.", "L"), ("build a lower case a", "A"), ("make me a lower-case q please", "Q"),
+])
+def test_a_lower_case_letter_is_its_capital(mission, glyph):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.goal.text == glyph, spec
+    assert any("capitals" in v for v in spec.read_as.values()), spec.read_as
+
+
+@pytest.mark.parametrize("mission", ["Which letter would look best? Build that one.",
+                                     "which digit is your favourite? build it in red",
+                                     "What letter do you recommend? Make it."])
+def test_a_question_that_asks_me_to_choose_the_glyph_is_asked_back(mission):
+    assert "I can't choose for you" in question(mission)
+
+
+def test_that_one_is_no_digit():
+    assert "What should I build" in question("Build that one in red")
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("two letters: H and I, next to each other", ["build the word HI"]),
+    ("the two letters H and I", ["build the word HI"]),
+    ("write two words, OK and then GO", ["build the word OK GO"]),
+    ("write two words: OK, then GO", ["build the word OK GO"]),
+    ("Spell OK and then GO", ["build the word OK GO"]),
+    ("Spell HI and LO", ["build the word HI LO"]),
+])
+def test_letters_or_words_listed_after_their_count_or_spell_are_all_built(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["One I please", "one I, in the corner"])
+def test_one_i_alone_is_the_letter(mission):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.meaning()[0] == "build the letter I" or spec.clarification
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("build the digits 1 and 0 next to each other, like a 10", ["build the number 10"]),
+    ("build the two digits 4 and 2", ["build the number 42"]),
+    ("the digits 1, 2 and 3", ["build the number 123"]),
+])
+def test_digits_listed_after_their_plural_noun_are_one_number(mission, means):
+    assert meaning(mission) == means

@@ -18,12 +18,18 @@ from __future__ import annotations
 from .lexicon import (
     APOLOGIES,
     BLOCK_NOUNS,
+    DEFER_VERBS,
     DRAWING_STYLES,
+    HABITUAL,
+    LATER_WORDS,
     NOT_KNOWN,
     PAST_WORDS,
+    POINTED,
     POLITE_WORDS,
     PREFER_WORDS,
     REASON_OPENERS,
+    REFERENCE_OPENERS,
+    RELAYED_GREETINGS,
     RELAYED_MODALS,
     REPORT_VERBS,
     SEGMENT_CUTS,
@@ -35,6 +41,7 @@ from .lexicon import (
     TIME_WORDS,
     UNDECIDED,
     UNDECIDED_AFTER,
+    WH_WORDS,
     WISH_VERBS,
     WRITERS,
     C,
@@ -136,7 +143,7 @@ def _segments(words: list[Word]) -> list[list[Word]]:
         after = words[i + 2] if i + 2 < len(words) else None
         cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–")) or w.norm in SEGMENT_CUTS and bool(current) \
             or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
-                nxt.norm in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
+                nxt.norm.split(" ")[0] in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
                 and after.concept in (C.HUMAN, C.ROBOT))  # "the person is away and the robot is limited to 5"
                 and current[0].norm not in ("both", "neither", "either"))  # ("both the robot and the person are off")
         if cut:
@@ -163,6 +170,8 @@ def _is_context(segment: list[Word]) -> bool:
     if not content or any(w.norm in PREFER_WORDS for w in content) or plans_elsewhere(content) \
             or any(undecided(w, segment) for w in content):
         return False  # ("I'm not sure yet": the request is not settled, which the meaning gate asks back)
+    if content[-1].norm in RELAYED_GREETINGS and not any(w.concept in (C.DO, C.BUILD) for w in content):
+        return True  # "My colleague Jenny from accounting says hi": a greeting passed on
     if _the_team(content):
         return False  # "it is necessary that both agents work": said of the mission's team, no story
     if content[0].norm in REASON_OPENERS:
@@ -175,6 +184,10 @@ def _is_context(segment: list[Word]) -> bool:
         return True  # "Hope your day is going well", "I trust you slept well": a wish, no request
     if _wanted_by_others(content):
         return True  # "the poster team wants something built": what they want, said as a story; the request follows
+    if _reference(content):
+        return True  # "following our meeting with the three supervisors": an earlier event, the story's
+    if _habit(content):
+        return True  # "My colleague Sam usually handles this": what is done on other days
     if _is_request(content):
         return False
     if _introduction(content):
@@ -186,6 +199,36 @@ def _is_context(segment: list[Word]) -> bool:
     return told or bool(content) and _statement(content)
 
 
+_EVENT_OWNERS = frozenset({*STORY_OWNERS, "the", "yesterday's", "today's", "last", "this", "your"})
+
+
+def _reference(content: list[Word]) -> bool:
+    """'following our meeting with the three supervisors', 'further to my email', 'as per the call this morning': an
+    opener of REFERENCE_OPENERS and whose event it is, with no word a rule reads but a count of people."""
+    k = 1 if content[0].concept in (C.AND, C.STOP) and len(content) > 2 else 0
+    if k + 1 >= len(content) or content[k].norm not in REFERENCE_OPENERS or content[k + 1].norm not in _EVENT_OWNERS:
+        return False
+    return not any(w.concept in _ASKS_OF_US or w.concept in _REFERENCE_NEVER for w in content[k + 1:])
+
+
+_REFERENCE_NEVER = (C.HUMAN, C.ROBOT, C.REST, C.POS, C.CORNER_POS, C.CENTRED, C.FIRST, C.THEN, C.LAST, C.BEFORE, C.AFTER)
+
+
+def _habit(content: list[Word]) -> bool:
+    """'My colleague Sam usually handles this', 'the intern normally does these': a habit said with its adverb before
+    the verb, and what is done only pointed at (lexicon POINTED), or nothing ('Sam always helps'); a part, a colour
+    or a number makes it a rule of the mission ('the robot usually does the stem')."""
+    k = next((n for n, w in enumerate(content) if w.norm in HABITUAL), None)
+    if k is None or k == 0 or k + 1 >= len(content):
+        return False
+    verb = content[k + 1]
+    if verb.concept not in (C.DO, C.UNKNOWN, C.HELP) or verb.is_mark or verb.read_as is not None:
+        return False
+    rest = content[k + 2:]
+    return all(w.norm in POINTED or w.concept in (C.DET, C.FILLER, C.STOP) for w in rest) \
+        and not any(w.concept in (C.BUILD, C.SPELL, C.WANT, C.MODAL) for w in content[:k])
+
+
 def undecided(w: Word, words: list[Word]) -> bool:
     """'I'm not sure which', 'not sure yet', 'unsure', 'can't decide': the writer says the request is not settled
     ('not sure how this works' is about something else). `words`: the words around w, indexed by their `pos` when
@@ -195,6 +238,9 @@ def undecided(w: Word, words: list[Word]) -> bool:
     k = w.pos if 0 <= w.pos < len(words) and words[w.pos] is w else next((n for n, x in enumerate(words) if x is w), -1)
     nxt = words[k + 1] if 0 <= k < len(words) - 1 else None
     after = words[k + 2] if 0 <= k < len(words) - 2 else None
+    if w.norm in LATER_WORDS and k >= 0 and any(x.norm in DEFER_VERBS for x in words[max(0, k - 4):k]) \
+            and any(x.norm in WRITERS or x.norm in WH_WORDS for x in words[max(0, k - 7):k]):
+        return True  # "which one I will say you later", "I'll let you know which later": the choice put off
     if w.concept is C.NEG and nxt is not None and nxt.norm == "idea" and w.norm == "no":
         return after is None or after.is_mark or after.norm in UNDECIDED_AFTER  # "no idea which"
     return w.concept is C.NEG and nxt is not None and nxt.norm in NOT_KNOWN and nxt.norm != "idea" \
@@ -302,6 +348,9 @@ def of_a_thing(words: list[Word], k: int) -> bool:
     if lead.norm in _RELATIVES and first > 1 and words[first - 1].is_mark and words[first - 1].norm == ",":
         noun = words[first - 2]
         return noun.concept in (C.UNKNOWN, C.FILLER) and not noun.is_mark and not noun.is_letter
+    if lead.norm in ("next", "last") and len(statement) > 1 and statement[1].concept in (C.UNKNOWN, C.FILLER) \
+            and not statement[1].is_letter and statement[1].kind == "word":
+        return True  # "- next meeting in 2 weeks", "last audit went fine": a note about a thing, with its own time
     j = 1 if lead.concept is C.DET or lead.norm in ("my", "our", "their", "his", "her", "your") else 0
     if not j:
         return False

@@ -11,7 +11,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .lexicon import CAPITAL_WORDS, DRAWING_STYLES, GOAL_LABELS, MADE_WORDS, NAME_POSSESSIVES, NUMBER_WORDS, RECIPIENTS, TEAM_NOUNS, WHOLE_WORDS, C
+from .lexicon import (
+    CAPITAL_WORDS,
+    DRAWING_STYLES,
+    GOAL_LABELS,
+    LOWER_CASE_WORDS,
+    MADE_WORDS,
+    NAME_POSSESSIVES,
+    NUMBER_WORDS,
+    RECIPIENTS,
+    TEAM_NOUNS,
+    WHOLE_WORDS,
+    C,
+)
 from .tokens import SEPARATORS, Word
 
 __all__ = ["GoalFinding", "Question", "find_goal"]
@@ -75,7 +87,8 @@ def _glyph_token(words: list[Word], i: int) -> bool:
     if w.norm not in ("a", "i"):
         return True
     prev = words[i - 1] if i > 0 else None
-    after_article = prev is not None and prev.norm in ("an", "the", "a", "letter", "capital", "character")
+    after_article = prev is not None and (prev.norm in ("an", "the", "a", "letter", "character")
+                                          or prev.norm in CAPITAL_WORDS)  # "a lower case a"
     if after_article:
         return True
     nxt = words[i + 1] if i + 1 < len(words) else None
@@ -145,6 +158,17 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     if prev is not None and (prev.concept in (C.ORDINAL, C.FIRST, C.LAST, C.ALL) or prev.norm in ("each", "every")) \
             and prev.norm not in WHOLE_WORDS:
         return None, []  # "the first letter", "each letter": a part of a word
+    if prev is not None and prev.norm in ("which", "what") and noun.concept in WHICH and not found.question \
+            and (i < 2 or words[i - 2].is_mark or words[i - 2].concept in (C.AND, C.FILLER)):
+        # "Which letter would look best?", "what word do you think fits?": a question that asks me to choose
+        end = i + 1
+        while end < len(words) and end < i + 12 and not (words[end].is_mark and words[end].norm in ".?!;\n"):
+            end += 1
+        said = " ".join(w.text for w in words[i - 1:end] if not w.is_mark)
+        asked, offer = WHICH[noun.concept].split("? ", 1)
+        found.question = f"{asked}? I can't choose for you ('{said}'); {offer[:1].lower()}{offer[1:]}"
+        found.asked = words[i - 1:end]
+        return None, []
     j = i + 1
     if j < len(words) and words[j].norm in ("called", "named", "of") and noun.concept is not C.DIGIT:
         if words[j].norm == "of":
@@ -166,18 +190,32 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
     if noun.concept is C.LETTER:
         if w.is_letter or (w.upper and len(w.norm) == 1):
             text, end = _letters(words, j)
-            return text, [*noun_and_verb, *words[j:end]]
+            # "two letters: H and I": the count of the letters said is theirs
+            counted = [prev] if prev is not None and prev.concept is C.NUMBER and prev.value == len(text) > 1 else []
+            return text, [*counted, *noun_and_verb, *words[j:end]]
         if w.upper and w.norm.isalnum() and noun.norm.endswith("s"):
             return _glyphs(w), [*noun_and_verb, w]
         if w.kind == "number" and isinstance(w.value, int) and 0 <= w.value <= 9:
             return str(w.value), [*noun_and_verb, w]  # "letter 7": a digit, whatever its noun
     elif noun.concept is C.DIGIT:
         digits = _digits_after_noun(words, j)
+        if digits is not None and noun.norm.endswith("s"):
+            # "the digits 1 and 0 next to each other", "the two digits 4 and 2": each digit listed, as one number
+            listed, k = [w], j + 1
+            while k + 1 < len(words) and words[k].concept is C.AND and not words[k].used \
+                    and (more := _digits_after_noun(words, k + 1)) is not None and len(more) == 1:
+                digits += more
+                listed += [words[k], words[k + 1]]
+                k += 2
+            counted = [prev] if prev is not None and prev.concept is C.NUMBER and prev.value == len(digits) > 1 else []
+            return digits, [*counted, *noun_and_verb, *listed]
         if digits is not None:
             return digits, [*noun_and_verb, w]
     elif noun.concept is C.WORD and not w.is_mark and noun.norm.endswith("s") and len(run := _words_listed(words, j)) > 1:
         # "the two words HI and LO": each word, a space between
-        return " ".join(_glyphs(x) for x in run if x.concept is not C.AND), [*noun_and_verb, *run]
+        n_words = sum(1 for x in run if x.concept not in (C.AND, C.THEN))
+        counted = [prev] if prev is not None and prev.concept is C.NUMBER and prev.value == n_words else []
+        return " ".join(_glyphs(x) for x in run if x.concept not in (C.AND, C.THEN)), [*counted, *noun_and_verb, *run]
     elif noun.concept is C.WORD and not w.is_mark and (w.concept not in (C.VAGUE, C.DET, C.OF, *_NOT_A_WORD)
                                                        or w.upper and len(w.norm) > 1 and w.kind == "word") \
             and (w.upper or not (prev is not None and prev.norm in ("a", "an") and w.concept is not C.UNKNOWN)):
@@ -201,6 +239,12 @@ def _named_as(words: list[Word], j: int, noun: Word) -> int:
         return j
     if words[j].is_mark and words[j].norm == ":" and noun.concept is C.WORD:
         return j + 1
+    if words[j].is_mark and words[j].norm == "," and noun.concept is C.WORD and noun.norm.endswith("s") \
+            and words[j + 1].upper and words[j + 1].kind == "word" and len(words[j + 1].norm) > 1:
+        return j + 1  # "write two words, OK and then GO"
+    if words[j].is_mark and words[j].norm == ":" and noun.concept is C.LETTER and noun.norm.endswith("s") \
+            and (words[j + 1].is_letter or words[j + 1].upper and len(words[j + 1].norm) == 1):
+        return j + 1  # "two letters: H and I, next to each other"
     for said in _NAMED_AS:
         k = j + len(said)
         if tuple(w.norm for w in words[j:k]) != said:
@@ -222,12 +266,13 @@ def _words_listed(words: list[Word], j: int) -> list[Word]:
         w = words[j]
         if w.upper and w.kind == "word" and w.norm.isalnum() and len(w.norm) > 1 or w.kind == "quote":
             run.append(w)
-        elif w.concept is C.AND and run and run[-1].concept is not C.AND:
-            run.append(w)
+        elif w.concept in (C.AND, C.THEN) and run and run[-1].concept not in (C.AND, C.THEN) \
+                or w.concept is C.THEN and run and run[-1].concept is C.AND:
+            run.append(w)  # "HI and LO", "OK and then GO", "OK, then GO"
         else:
             break
         j += 1
-    while run and run[-1].concept is C.AND:
+    while run and run[-1].concept in (C.AND, C.THEN):
         run.pop()
     return run
 
@@ -249,6 +294,9 @@ def _verb_before(words: list[Word], i: int) -> list[Word]:
     if j >= 0 and (words[j].concept in (C.BUILD, C.SPELL, C.WANT) or words[j].norm == "form") and not words[j].used:
         return words[j:i]
     return [w for w in words[max(0, j + 1):i] if w.concept is C.DET]
+
+
+_POINTING = ("that", "this", "the", "which", "another", "other", "same", "each", "every", "that very")
 
 
 def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, list[Word]]:
@@ -285,9 +333,17 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         run = _capitals_after(words, j)
         if len(run) > 1:  # "Spell HI YO": every word typed in capitals is spelt, a space between words
             return " ".join(_glyphs(x) for x in run), [*verb, *run]
+        listed = _words_listed(words, j) if w.upper and w.kind == "word" and len(w.norm) > 1 else []
+        if any(x.concept in (C.AND, C.THEN) for x in listed):  # "Spell OK and then GO", "Spell HI and LO": both
+            return " ".join(_glyphs(x) for x in listed if x.concept not in (C.AND, C.THEN)), [*verb, *listed]
         return _glyphs(w), [*verb, w]
     if _glyph_token(words, j):
+        lower = next((x for x in verb if x.norm in LOWER_CASE_WORDS), None)
+        if lower is not None:  # "a lowercase l": drawn as its capital, said so
+            found.read_as[f"{lower.text} {w.text}"] = f"{_glyphs(w)} (I draw capitals)"
         return _glyphs(w), [*verb, w, *_shape_after(words, j + 1)]
+    if w.concept is C.NUMBER and w.norm in ("one", "ones") and words[j - 1].norm in _POINTING:
+        return None, []  # "Build that one", "make the other one": a pronoun, not the digit 1
     if w.concept is C.NUMBER and w.kind != "cell":
         k = j + 1
         if k < len(words) and not words[k].used and words[k].concept in _COUNTED:
@@ -395,8 +451,9 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
         return _glyphs(w), [words[k], *(x for x in words[k + 1:i] if x.norm in WHOLE_WORDS), w,
                                *_shape_after(words, i + 1)]
     if prev is not None and (prev.norm in ("an", "a", "the") or w.upper and prev.concept is C.NUMBER
-                             and prev.value == 1 and prev.kind == "word"):
-        return _glyphs(w), [prev, w, *_shape_after(words, i + 1)]  # "an H", "One H please"
+                             and prev.value == 1 and prev.kind == "word" and _lone(words, i)):
+        # "an H", "One H please"; not "which one I will say you later", the person talking after 'one'
+        return _glyphs(w), [prev, w, *_shape_after(words, i + 1)]
     if prev is not None and prev.concept is C.AND and prev.norm != "," and i > 1 and _glyph_token(words, i - 2):
         # "H and I": a second letter named like the first (a lone "I" or "A" only at the end of the clause)
         nxt = words[i + 1] if i + 1 < len(words) else None
@@ -438,7 +495,8 @@ def _heads_message(words: list[Word], i: int) -> bool:
         return False  # the article, or the person talking; "the smallest A" is the letter
     if described and k >= 0 and words[k].norm == "the":
         k -= 1
-    opens = k < 0 or words[k].is_mark and words[k].norm in SEPARATORS
+    # a spaced dash after an opener opens the request too ("quick one - C on the left side plz")
+    opens = k < 0 or words[k].is_mark and (words[k].norm in SEPARATORS or words[k].norm in ("-", "–", "—"))
     nxt = words[i + 1] if i + 1 < len(words) else None
     return opens and (described or nxt is not None and not nxt.is_mark and (nxt.concept in _AFTER_HEAD
                                                                             or nxt.norm in DRAWING_STYLES))

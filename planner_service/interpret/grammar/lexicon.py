@@ -150,6 +150,9 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",
     "out of order", "out of service", "out of action", "in the shop", "in repair", "under repair",
     "on holiday", "on vacation", "on leave", "off sick", "out sick", "went home", "gone home", "has left",
+    # away from the table for a while: "the person is at lunch", "both people are on a break"
+    "at lunch", "on a break", "on break", "on lunch", "on lunch break", "on a lunch break", "on their break",
+    "on her break", "on his break", "at a meeting", "in a meeting", "on a call",
     "can't come", "cannot come", "can not come", "couldn't come", "not coming", "isn't coming", "won't be in",
     "not here", "isn't here", "not in today", "not available", "isn't available", "day off", "off today",
     "not feeling well", "at the offsite", "at a conference", "called in sick", "down for",
@@ -180,7 +183,8 @@ CONTRACTIONS = {
 
 # Times on the wall clock and dates (clock.py): a deadline the mission clock cannot keep ("by 5pm", "before
 # lunch"), said after one of CLOCK_PREPS.
-CLOCK_PREPS = frozenset({"by", "before", "until", "till", "til", "no later than", "not later than"})
+CLOCK_PREPS = frozenset({"by", "before", "until", "till", "til", "no later than", "not later than", "ahead of",
+                         "prior to", "in time for"})
 # After these only a time that can be nothing else ("ready at 14:30", "for 3pm", "around 4 o'clock"): "at noon" in
 # "we have visitors at noon" is the story's.
 LOOSE_CLOCK_PREPS = frozenset({"at", "around", "for", "about", "from"})
@@ -242,6 +246,15 @@ LETTER_NAMES: dict[str, str] = {
     # as a name sounds, spelt by ear or by dictation ("the letter eks", "an aych", "dubya")
     "eks": "X", "ecks": "X", "ekks": "X", "aych": "H", "eitch": "H", "aich": "H", "emm": "M", "enn": "N",
     "arr": "R", "dubya": "W", "dubbya": "W", "kyoo": "Q", "zedd": "Z", "jey": "J", "elle": "L", "yu": "U",
+}
+# The spelling alphabet (NATO, as voice assistants and radio use it): a letter only where a letter's noun asks for one
+# ("the letter echo", "the letter x-ray") or in a run after 'spell' ("spell hotel india"; one word alone after 'spell'
+# is the word: "spell hotel") (spoken.py)
+SPELLING_ALPHABET: dict[str, str] = {
+    "alfa": "A", "alpha": "A", "bravo": "B", "charlie": "C", "delta": "D", "echo": "E", "foxtrot": "F", "golf": "G",
+    "hotel": "H", "india": "I", "juliet": "J", "juliett": "J", "kilo": "K", "lima": "L", "mike": "M", "november": "N",
+    "oscar": "O", "papa": "P", "quebec": "Q", "romeo": "R", "sierra": "S", "tango": "T", "uniform": "U",
+    "victor": "V", "whiskey": "W", "whisky": "W", "x-ray": "X", "xray": "X", "yankee": "Y", "zulu": "Z",
 }
 # Names nobody uses for anything else here: a letter wherever they stand ("build an aitch", "eff, ...").
 PLAIN_LETTER_NAMES = frozenset({"aitch", "haitch", "eff", "el", "ell", "ess", "zed", "double-you", "doubleyou",
@@ -381,7 +394,7 @@ _WORDS: dict[C, list[str]] = {
         "preferably", "exactly", "precisely", "properly", "carefully", "neatly", "nicely", "gently", "safely",
         "everyone", "everybody", "someone", "somebody", "anyone", "agent", "agents", "capital", "uppercase",
         "regards", "sincerely", "colourful", "colorful", "bright", "cheerful", "photo", "photos", "photograph", "snapshot", "result", "outcome", "see",
-        "upper-case", "block-letter", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
+        "upper-case", "block-letter", "lowercase", "lower-case", "small-case", "minuscule", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
         *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
         "merci", "gracias", "grazie", "danke", "bitte", "obrigado", "obrigada", "prego", "tack", "arigato",
@@ -445,6 +458,9 @@ NUMBER_WORDS = {
 }
 
 # Phrases: several words, one meaning. Matched longest first over the normalised words.
+RELAYED_GREETINGS = frozenset({"says hi", "says hello", "say hi", "said hi", "sends her regards", "sends his regards",
+                               "sends their regards", "sends regards", "sends greetings", "says thanks", "sends her love",
+                               "sends his love", "says hey"})
 PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as fast as possible": (C.FAST, None), "as fast as you can": (C.FAST, None),
     "as quickly as possible": (C.FAST, None), "as quick as possible": (C.FAST, None),
@@ -480,6 +496,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "let me try again": (C.CORRECT, None), "to rephrase": (C.CORRECT, None), "i'll rephrase": (C.CORRECT, None),
     "rephrasing": (C.CORRECT, None), "let me say that again": (C.CORRECT, None), "change that": (C.CORRECT, None),
     "change of plan": (C.CORRECT, None), "change of plans": (C.CORRECT, None), "thinking about it": (C.CORRECT, None),
+    # a chat message's edit mark, and a slip said plainly ("Edit: the robot does the corners", "forget that")
+    "edit": (C.CORRECT, None), "edited": (C.CORRECT, None), "forget that": (C.CORRECT, None),
+    "ignore that": (C.CORRECT, None), "disregard that": (C.CORRECT, None),
     "i mean it": (C.FILLER, None), "i really mean it": (C.FILLER, None),  # emphasis: it takes nothing back
     # the team as it is today, said without naming anyone ("with whatever is left", "whoever is around"): no rule
     # (an agent out today is a rule of its own, unavailable.py)
@@ -492,6 +511,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "are up to you": (C.FILLER, None), "don't care": (C.FILLER, None), "do not care": (C.FILLER, None),
     "no rush": (C.FILLER, None), "no hurry": (C.FILLER, None), "no pressure": (C.FILLER, None),
     "no worries": (C.FILLER, None), "no problem": (C.FILLER, None), "nothing fancy": (C.FILLER, None),
+    "further to": (C.FILLER, None), "as per": (C.FILLER, None), "pursuant to": (C.FILLER, None),
+    "with reference to": (C.FILLER, None), "in reference to": (C.FILLER, None),
     "long story short": (C.FILLER, None), "funny story": (C.FILLER, None), "true story": (C.FILLER, None),
     "fun fact": (C.FILLER, None), "quick story": (C.FILLER, None), "story time": (C.FILLER, None), "have a good one": (C.FILLER, None), "have a nice day": (C.FILLER, None),
     "have a good day": (C.FILLER, None), "long day": (C.FILLER, None), "busy day": (C.FILLER, None),
@@ -514,6 +535,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "of your choice": (C.VAGUE, None), "of your choosing": (C.VAGUE, None),
     "have to": (C.MODAL, None), "has to": (C.MODAL, None), "had to": (C.MODAL, None), "need to": (C.MODAL, None),
     "needs to": (C.MODAL, None),
+    "lower case": (C.FILLER, None), "upper case": (C.FILLER, None),
+    "to cut a long story short": (C.FILLER, None), "to make a long story short": (C.FILLER, None),
     "at most": (C.LIMIT, None), "at the most": (C.LIMIT, None), "no more than": (C.LIMIT, None),
     "not more than": (C.LIMIT, None), "no more then": (C.LIMIT, None), "up to": (C.LIMIT, None),
     "a maximum of": (C.LIMIT, None), "maximum of": (C.LIMIT, None), "a max of": (C.LIMIT, None),
@@ -521,6 +544,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "fewer than": (C.FEWER, None), "less than": (C.FEWER, None), "more than": (C.LIMIT, "more"),
     # "3 blocks or fewer", "two or less": a limit said after its number
     "or fewer": (C.LIMIT, "after"), "or less": (C.LIMIT, "after"), "or under": (C.LIMIT, "after"),
+    # "three quarters of the blocks or more", "3 or above": the least said after its number
+    "or more": (C.ATLEAST, "after"), "or above": (C.ATLEAST, "after"), "or greater": (C.ATLEAST, "after"),
+    "or higher": (C.ATLEAST, "after"),
     "at all": (C.FILLER, None), "whatsoever": (C.FILLER, None),
     # "the robot places the stem and nothing else": only that part
     "nothing else": (C.ONLY, "else"), "nothing more": (C.ONLY, "else"), "no other part": (C.ONLY, "else"),
@@ -540,7 +566,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "no later than": (C.WITHIN, None), "not later than": (C.WITHIN, None), "from now": (C.FILLER, None),
     "time limit": (C.WITHIN, None), "time limit of": (C.WITHIN, None), "deadline of": (C.WITHIN, None),
     "in fewer than": (C.WITHIN, None), "under": (C.WITHIN, None), "not exceeding": (C.WITHIN, None),
-    "prior to": (C.BEFORE, None), "ahead of": (C.BEFORE, None), "earlier than": (C.BEFORE, None),
+    "prior to": (C.BEFORE, None), "ahead of": (C.BEFORE, None), "in time for": (C.BEFORE, None), "earlier than": (C.BEFORE, None),
     "in front of": (C.BEFORE, None),
     "later than": (C.AFTER, None), "after that": (C.THEN, None), "after this": (C.THEN, None),
     "followed by": (C.THEN, None), "and then": (C.THEN, None), "and after that": (C.THEN, None),
@@ -654,6 +680,23 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "do me a favour": (C.FILLER, None), "do us a favour": (C.FILLER, None), "do me a favor": (C.FILLER, None),
     "do the favor": (C.FILLER, None), "stand out": (C.FILLER, None), "stands out": (C.FILLER, None),
     "much appreciated": (C.FILLER, None),
+    # well-wishes and a formal letter's set phrases, wherever they stand ("..., and good luck, you've got this!", "To
+    # whom it may concern,", "Yours faithfully"); requests wrapped in a courtesy of another English ("Kindly do the
+    # needful and build an E", "you make me the favour to build a T")
+    **{p: (C.FILLER, None) for p in (
+        "good luck", "best of luck", "you've got this", "you got this", "you can do it", "fingers crossed",
+        "have fun", "break a leg", "to whom it may concern", "dear sir or madam", "dear sir", "dear madam",
+        "yours faithfully", "yours sincerely", "yours truly", "sincerely yours", "do the needful",
+        "kindly do the needful", "please do the needful", "make me the favour", "make me the favor",
+        "make us the favour", "make us the favor", "do me the favour", "do me the favor", "do us the favour",
+        "do us the favor", "be so kind as to", "would be most grateful", "we would be most grateful",
+        "i would be most grateful", "at your earliest convenience",
+        # what the message is, said before it ("quick one - C on the left", "quick question:"): no pace asked
+        "quick one", "a quick one", "quick question", "a quick question", "quick request", "a quick request",
+        )},
+    # a greeting passed on from someone ("My colleague Jenny from accounting says hi"; context.py: its statement is
+    # the story's)
+    **dict.fromkeys(RELAYED_GREETINGS, (C.FILLER, None)),
     # a mail program's footer ("Sent from my phone", "Sent from my iPhone")
     **{f"sent {via} {whose} {device}": (C.FILLER, None) for via in ("from", "via", "with") for whose in ("my", "a")
        for device in ("phone", "iphone", "ipad", "android", "mobile", "tablet", "laptop", "smartphone", "samsung",
@@ -885,6 +928,14 @@ def _swapped(a: str, b: str) -> bool:
 # to say): each named for what the words are, with the rule that reads it.
 
 STORY_OWNERS = frozenset({"my", "our", "his", "her", "their"})  # (meaning.py)
+# Adverbs that say what someone does as a habit ("Sam usually handles this", "our intern normally does these"): what
+# happens on other days, a story, when what is done is only pointed at (context.py)
+# What opens a reference to an earlier event in a letter ("following our meeting with the three supervisors", "further
+# to my email of Monday", "as per our call"): the story's, before the request (context.py)
+REFERENCE_OPENERS = frozenset({"following", "further to", "as per", "per", "regarding", "re", "pursuant to",
+                               "as discussed in", "as agreed in", "in reference to", "with reference to"})
+HABITUAL = frozenset({"usually", "normally", "typically", "generally", "always", "often", "regularly", "ordinarily"})
+POINTED = frozenset({"this", "that", "it", "these", "those", "them", "stuff", "job", "jobs", "task", "tasks", "things"})
 # Verbs that report what someone else claims ("my colleague bet me 5 euros that the arm can't keep up", "my boss
 # thinks the robot is faster"): the claim is theirs, a story, when it asks nothing of the team (meaning.py)
 REPORT_VERBS = frozenset({"bet", "bets", "thinks", "thought", "claims", "claimed", "reckons", "reckoned", "believes",
@@ -950,6 +1001,10 @@ FUTURE_MODALS = frozenset({"will", "going"})
 UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
+# The sounds of hesitation dictation writes out: before a take-back opener with no mark between ("an ex um sorry an
+# oh"), the two are a correction as "sorry," is (retract.py); between a letter said by name and its replacement, a
+# letter is still what comes (spoken.py)
+HESITATIONS = frozenset({"um", "uh", "er", "erm", "uhm", "umm", "hm", "hmm", "ah", "eh", "uhh", "ehm"})
 # After a correction, words that say the order just said is to be reversed ("no, the other way round"): with the
 # order said again after them, the statement before is taken back; alone, its two parts swap places (retract.py).
 REVERSAL_PHRASES = (("the", "other", "way", "round"), ("the", "other", "way", "around"), ("other", "way", "round"),
@@ -964,7 +1019,8 @@ POLITE_WORDS = frozenset({"wondering", "wonder", "hoping", "possible"})  # (cont
 TIME_OPENERS = frozenset({"last", "next", "this", "all", "every"})  # "last time", "next week", "all morning"
 TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "month", "year", "morning", "afternoon",
                         "evening", "monday", "tuesday", "wednesday", "thursday", "friday", "saturday", "sunday",
-                        "earlier", "lately", "recently", "soon"})
+                        "earlier", "lately", "recently", "soon", "night", "semester",
+                        "season", "summer", "autumn", "winter"})
 # The writer has not settled what to ask (meaning.py): asked back, never planned on a guess
 UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "dunno", "can't decide", "cannot decide", "haven't decided",
                        "not decided", "torn between"})
@@ -977,10 +1033,26 @@ KIN_NOUNS = frozenset({"son", "daughter", "kid", "kids", "child", "children", "n
                        "pupil", "boss", "mum", "mom", "dad", "father", "mother", "uncle", "aunt"})
 # Words that sign a message off; a capitalised name after them and a comma ends the message ("Thanks, Leo")
 SIGN_OFFS = frozenset({"thanks", "thank", "thx", "ty", "cheers", "regards", "best", "best regards", "kind regards",
-                       "warm regards", "sincerely", "love", "yours", "tia", "ta", "bye", "later", "xx", "xoxo"})
+                       "warm regards", "sincerely", "love", "yours", "tia", "ta", "bye", "later", "xx", "xoxo",
+                       "faithfully", "truly", "yours faithfully", "yours sincerely", "yours truly"})
+# After something said vaguely, words that say it is not what was said ("something else", "something different"):
+# what to build is not settled (meaning.py)
+OTHER_THAN_SAID = frozenset({"else", "different", "other"})
+# A build copied from an earlier one the planner never saw ("the same size as last time", "like yesterday", "same as
+# before", "the usual letter"; meaning.py): a word of likeness, then a time before today within a few words
+LIKENESS_WORDS = frozenset({"same", "like", "identical", "similar", "usual", "as"})
+EARLIER_WORDS = frozenset({"before", "yesterday", "previously", "earlier", "last time", "the other day", "again"})
+# Blocks stacked on blocks ("two layers high", "a second layer", "in three tiers"; meaning.py): the team places one
+# layer, flat on the table
+LAYER_WORDS = frozenset({"layer", "layers", "tier", "tiers", "storey", "storeys", "levels", "stacked", "on top of each other"})
+# The choice put off to later ("which one I will say you later", "I'll tell you which later", "I'll decide later"):
+# a verb of telling or choosing shortly before 'later' (context.py)
+LATER_WORDS = frozenset({"later", "afterwards", "tomorrow"})
+DEFER_VERBS = frozenset({"tell", "say", "decide", "confirm", "choose", "pick", "know", "let", "inform",
+                         "specify", "announce", "reveal", "get back"})
 UNDECIDED_AFTER = frozenset({"which", "yet", "whether", "if", "what", "about", "between", "one", "now", "anymore"})
 # A label before ':' that names what to build ("Goal: H", "**Target:** the letter T", "Glyph: 7") (goal.py)
-GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request", "build", "todo", "to-do", "what",
+GOAL_LABELS = frozenset({"goal", "target", "glyph", "task", "mission", "request", "build", "todo", "to-do", "what", "action",
                          "letter", "digit", "number", "word", "shape", "character", "objective"})
 PLACE_LABELS = frozenset({"where", "place", "position", "location", "placement", "spot", "anchor", "positioning"})
 PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "had", "hadn't", "got", "went", "came",
@@ -998,7 +1070,19 @@ JOB_NOUNS = ("job", "jobs", "task", "tasks", "work", "responsibility", "responsi
 PART_PRONOUNS = ("those", "these", "them", "that")  # (who.py)
 AGENT_NOUNS = ("agent", "agents", "worker", "workers", "one", "of them", "of us", "member", "participant")
 NOBODY = ("nobody", "none", "no one", "no-one", "noone")  # (who.py)
+# Said after a rule of several agents, or of a count, for each of them: "may each place at most 3", "at least 3 blocks
+# apiece" (who.py); and the nouns after 'per' that say the same ("at least 2 blocks per agent")
+EACH_WORDS = ("each", "both", "apiece", "individually")
+PER_AGENT = ("agent", "person", "worker", "head", "member", "participant", "teammate")
+# A subject said of some of the team by a quantifier (unavailable.py): "neither of the two people", "both robots",
+# "one of the two": none of them, all of them, or one that the words do not say
+NONE_OF = ("neither", *NOBODY)
+ALL_OF = ("both", "all", "each", "every")
+SOME_OF = ("one", "either", "some", "1")
 KEEP_TO = ("to", "at", "within", "under", "below")  # (who.py)
+# An agent present for a number of blocks only ("the human can only stay for three blocks", "the person is around
+# for 2 blocks"): at most that many (who.py)
+STAY_WORDS = ("stay", "stays", "remain", "remains", "here", "around", "available", "present", "free", "there")
 EDGE_ADJECTIVES = {"flush", "aligned", "level", "even", "lined"}  # (entities.py)
 EDGE_VERBS = {"touching", "touches", "touch", "hugging", "hugs", "meeting", "meets", "reaching", "reaches"}
 OWN_POSSESSIVES = ("its", "their", "his", "her", "your")  # (entities.py)
@@ -1016,7 +1100,10 @@ MADE_WORDS = ("built", "made", "drawn", "assembled", "formed", "laid")  # (goal.
 NAME_POSSESSIVES = ("my", "our", "her", "his", "their", "your")  # (goal.py)
 WHOLE_WORDS = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
                "the whole shape")
-CAPITAL_WORDS = ("capital", "uppercase", "upper-case", "block-letter")  # (goal.py)
+# The words that say a letter's case (goal.py): a capital is what I draw, and a lower-case letter is drawn as its
+# capital ("a lowercase l" is the L, and the plan says so)
+LOWER_CASE_WORDS = ("lowercase", "lower-case", "lower case", "small-case", "minuscule")
+CAPITAL_WORDS = ("capital", "uppercase", "upper-case", "upper case", "block-letter", *LOWER_CASE_WORDS)
 RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
 WH_WORDS = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")  # (reading.py)
 SUBJECT_POSSESSIVES = ("my", "our", "her", "his", "their")  # "my daughter ...": a noun after one is a subject

@@ -27,14 +27,22 @@ from .lexicon import (
     DRAWING_STYLES,
     DRAWING_SURFACES,
     DRAWING_TOOLS,
+    EARLIER_WORDS,
+    FORGET_WORDS,
     GLYPH_PRONOUNS,
     GREETINGS,
+    KEEP_TO,
+    LAYER_WORDS,
     LENGTH_UNITS,
+    LIKENESS_WORDS,
+    OTHER_THAN_SAID,
     ROOM_OBJECTS,
     STORY_OWNERS,
     SUBJECT_PRONOUNS,
     TEAM_NOUNS,
     TELLERS,
+    TIME_OPENERS,
+    TIME_WORDS,
     UNDO_PARTICLES,
     UNDO_PHRASAL,
     UNDO_VERBS,
@@ -94,13 +102,27 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
         after = words[i + 1] if i + 1 < len(words) else None
+        if what == "order" and w.norm in TIME_OPENERS and after is not None and after.norm in TIME_WORDS:
+            what = None  # "last night", "next week": a time of the story, no order
         if w.norm in TEAM_NOUNS and i > 0 and words[i - 1].norm in ("both", "all", "two", "2"):
             what = "team"  # "the two agents work together": the mission's team, said as a whole
+        if what == "limit" and every is not None and w.pos + 2 < len(every) and every[w.pos + 1].is_mark \
+                and every[w.pos + 1].norm in ":=-" and every[w.pos + 2].concept is C.NUMBER and not every[w.pos + 2].used:
+            found.setdefault("count", every[w.pos + 2])  # "max: 3": a label's limit, its count after the mark
+        if w.concept is C.KEEP and _keeps_to_a_count(words, i):
+            what = "limit"  # "keep it to 3 blocks", "keep them under four": a limit said with 'keep'
         what = _unknown_kind(w, every or words, goal_text) or what
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
+        if _earlier_build(w, every or words):
+            what = "earlier"  # "the same size as last time", "like yesterday": a build the planner never saw
         if undecided(w, every or words):
             what = "undecided"  # "Build an L, or no, maybe... I'm not sure yet": what to plan is not settled
+        elif (w.norm in FORGET_WORDS or w.norm == "never") and _forgets_the_goal(w, every or words, goal_text):
+            what = "undecided"  # "Build a U in red. Forget the U.": the glyph taken back with nothing in its place
+        elif w.concept is C.NEG and _negates_the_goal(w, every or words, goal_text) \
+                or w.concept is C.VAGUE and after is not None and after.norm in OTHER_THAN_SAID:
+            what = "undecided"  # "not the T, something else": the glyph taken back with nothing in its place
         elif w.concept is C.NEG and _negates_a_reading(w, every or words):
             what = "negated"  # "Build an L, not in red": a 'not' no rule read, before what a rule read
         if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
@@ -116,13 +138,72 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
 _NEGATED = (C.COLOUR, C.PART, C.HUMAN, C.ROBOT, C.POS, C.CORNER_POS, C.CENTRED)
 
 
+def _does_after(every: list[Word], k: int) -> bool:
+    """A verb of doing or building later in the statement of the word at k ("Kevin from accounting does the foot")."""
+    for x in every[k + 1:k + 12]:
+        if x.is_mark and x.norm in ".;!?\n":
+            return False
+        if x.concept in (C.DO, C.BUILD, C.PASSIVE, C.MODAL):
+            return True
+    return False
+
+
+def _forgets_the_goal(w: Word, every: list[Word], goal_text: str | None) -> bool:
+    """'Forget the U', 'never mind the T', 'ignore the L': the glyph being built taken back by name (retract.py reads
+    it when another glyph is said after it)."""
+    if goal_text is None or w.used:
+        return False
+    k = w.pos + 1
+    if w.norm == "never" and not (k < len(every) and every[k].norm == "mind"):
+        return False
+    while k < len(every) and k <= w.pos + 3 and (every[k].concept in (C.DET, C.LETTER, C.DIGIT) or every[k].norm
+                                                 in ("about", "mind")) and not every[k].is_mark:
+        k += 1
+    return k < len(every) and (every[k].said or every[k].text).upper() == goal_text
+
+
+def _earlier_build(w: Word, every: list[Word]) -> bool:
+    """'the same size as last time', 'like yesterday', 'same as before', 'the usual letter': a likeness to a build
+    of an earlier day, which the planner never saw (a time before today, a word of likeness a few words before it)."""
+    if w.norm == "usual":
+        return True
+    k = w.pos if 0 <= w.pos < len(every) and every[w.pos] is w else next((n for n, x in enumerate(every) if x is w), -1)
+    nxt = every[k + 1] if 0 <= k < len(every) - 1 else None
+    if not (w.norm in EARLIER_WORDS or w.norm in ("last", "previous") and nxt is not None
+            and (nxt.norm in TIME_WORDS or nxt.norm in ("time", "round", "build", "one"))):
+        return False
+    for x in reversed(every[max(0, k - 5):k]):
+        if x.is_mark and x.norm in ".;!?":
+            return False
+        if x.norm in LIKENESS_WORDS:
+            return True
+    return False
+
+
 def _negates_a_reading(w: Word, every: list[Word]) -> bool:
     """A 'not' right before words a rule read ("not in red", "not the corners"): the rule may be the opposite of
     what was meant."""
     k = w.pos + 1
-    while k < len(every) and k <= w.pos + 3 and every[k].concept in (C.DET, C.PREP) and not every[k].is_mark:
+    # (a verb no rule claimed may stand between: "don't place the corners first", "never put the stem first")
+    while k < len(every) and k <= w.pos + 3 and (every[k].concept in (C.DET, C.PREP) or every[k].concept in (
+            C.DO, C.BUILD)) and not every[k].is_mark:
         k += 1
     return k < len(every) and every[k].used and every[k].concept in _NEGATED and every[k].value != "cell"
+
+
+def _negates_the_goal(w: Word, every: list[Word], goal_text: str | None) -> bool:
+    """'Build the letter T. No, wait, not the T': a 'not' no rule read before the glyph being built, said again (no
+    glyph said after it in its place, or retract.py would have replaced it): what to build is taken back."""
+    if goal_text is None or w.used or w.norm not in ("not", "no"):
+        return False
+    k = w.pos + 1
+    while k < len(every) and k <= w.pos + 3 and every[k].concept in (C.DET, C.LETTER, C.DIGIT, C.WORD) \
+            and not every[k].is_mark:
+        k += 1
+    if k >= len(every) or every[k].used or k == w.pos + 1 and not every[k].upper:
+        return False
+    said = every[k].said or (every[k].text.upper() if every[k].is_letter or every[k].concept is C.NUMBER else None)
+    return said == goal_text
 
 
 def _is_goal(w: Word | None, goal_text: str | None) -> bool:
@@ -151,6 +232,8 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
         return "undone"  # "then take it apart again", "knock the L down", "dismantle it": no agent removes a block
     if w.norm in DRAWING_STYLES:
         return "style"  # "an F, mirrored", "lay it diagonally", "with a drop shadow": wherever it stands
+    if w.norm in LAYER_WORDS and not w.used:
+        return "layered"  # "two layers high", "with a second layer": blocks on blocks; the team builds one layer
     target = every[w.pos + 2] if nxt is not None and nxt.concept is C.DET and w.pos + 2 < len(every) else nxt
     opens = prev is None or prev.is_mark or prev.concept in (C.AND, C.THEN, C.FILLER, C.MODAL) \
         or prev.norm in CLAUSE_BREAKS or prev.norm == "to" and w.concept is C.UNKNOWN  # "to bring the blocks over"
@@ -192,8 +275,8 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
         return "unit"
     if w.text[:1].isupper() and not w.upper and prev is not None and not prev.is_mark and (
             nxt is not None and nxt.concept in (C.DO, C.PASSIVE, C.MODAL) or prev.concept in (C.LET, C.WITH, C.BY)
-            or nxt is not None and nxt.concept is C.FROM):
-        return "name"  # "let Maria do the corners", "Kevin from accounting does the foot"
+            or nxt is not None and nxt.concept is C.FROM and _does_after(every, w.pos)):
+        return "name"  # "let Maria do the corners", "Kevin from accounting does the foot" ("... says hi": no doer)
     after = every[w.pos + 2] if w.pos + 2 < len(every) else None
     if w.text[:1].isupper() and not w.upper and (prev is None or prev.is_mark) and nxt is not None and (
             nxt.concept in (C.DO, C.PASSIVE) or nxt.concept is C.MODAL and after is not None and after.concept is C.DO):
@@ -290,6 +373,14 @@ def _of_the_glyph(w: Word, every: list[Word]) -> bool:
     return False
 
 
+def _keeps_to_a_count(words: list[Word], i: int) -> bool:
+    """'keep it to 3 blocks', 'keep them under 4': 'keep', at most two words, a preposition of KEEP_TO, a number."""
+    for k in range(i + 1, min(len(words) - 1, i + 4)):
+        if words[k].norm in KEEP_TO and not words[k].is_mark:
+            return words[k + 1].concept is C.NUMBER
+    return False
+
+
 def _strong_pairs(what: set[str]) -> bool:
     """Weak on their own, meaning something together: a count of blocks or of time, a part with an order, a
     limit, a negation or a verb that gives it to someone ("give it the stem") ("the rest, not the corners"), a limit with its count."""
@@ -340,6 +431,12 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if "material" in found:
         out.append(f"the {glyph} built from the blocks on the table (I build with blocks only; I have no "
                    f"'{_material_said(found['material'], r)}')")
+    if "layered" in found:
+        out.append(f"the {glyph} as one layer of blocks, flat on the table (I place each block on the grid; I can't "
+                   f"stack them: '{found['layered'].text}')")
+    if "earlier" in found:
+        out.append(f"the {glyph} as you say it now (I don't remember earlier builds: say its size, place or rules "
+                   "again, for example 'a small one in the top left')")
     if "undecided" in found:
         out.append(f"to build the {glyph} as I read it ('Build the {glyph}'), or to wait until you have decided (say "
                    "what to build when you know)")
@@ -478,7 +575,7 @@ def _story(r: Reading, run: list[Word]) -> bool:
     j = 0
     while j < len(rest) and j < 4 and rest[j].concept in (C.PREP, C.DET, C.UNKNOWN, C.OF, C.FROM):
         j += 1  # "the person at the table is new", "a colleague from accounting is visiting"
-    return j < len(rest) and (rest[j].concept is C.BE or rest[j].norm in ("has", "had", "have", "seems", "looks")) \
+    return j < len(rest) and (rest[j].concept is C.BE or rest[j].norm in ("has", "had", "have", "got", "seems", "looks")) \
         and not any(w.concept in (*_ASKING, C.NEG) and not w.used for w in rest[j + 1:])
 
 

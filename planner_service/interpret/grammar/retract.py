@@ -14,7 +14,7 @@ before, nothing is taken back.
 
 from __future__ import annotations
 
-from .lexicon import FORGET_WORDS, REVERSAL_PHRASES, TAKE_BACK_OPENERS, C
+from .lexicon import FORGET_WORDS, HESITATIONS, REVERSAL_PHRASES, TAKE_BACK_OPENERS, C
 from .word import Word
 
 __all__ = ["retract"]
@@ -66,11 +66,14 @@ _GLYPH_KINDS = (C.LETTER, C.DIGIT, C.WORD)  # "the letter", "the digit", "the nu
 _LIMITS = (C.LIMIT, C.MOST, C.FEWER, C.ATLEAST)  # "scratch that: at most 2": the kind of limit, said again
 
 
+_PAUSES = (",", ":", "—", "–", "-", "...", "…")  # the pause after 'no', 'sorry', 'wait' that makes them a correction
+
+
 def _hesitation(words: list[Word], i: int) -> bool:
     """'Wait, no, just an I': an opener said again, or 'just' before what replaces."""
     w = words[i]
     nxt = words[i + 1] if i + 1 < len(words) else None
-    return w.norm in TAKE_BACK_OPENERS and nxt is not None and nxt.norm in (",", ":") or w.norm == "just" \
+    return w.norm in TAKE_BACK_OPENERS and nxt is not None and nxt.norm in _PAUSES or w.norm == "just" \
         and nxt is not None and nxt.concept is C.DET
 
 
@@ -82,12 +85,15 @@ def _marker(words: list[Word], i: int) -> int:
     prev = words[i - 1] if i > 0 else None
     nxt = words[i + 1] if i + 1 < len(words) else None
     opens = prev is None or prev.is_mark
-    if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm in (",", ":"):
+    if w.norm in TAKE_BACK_OPENERS and opens and i > 0 and nxt is not None and nxt.is_mark and nxt.norm in _PAUSES:
         length = 2  # "... no, stem first", "... sorry, 3", "Hmm, no: the person only"
         while i + length + 1 < len(words) and words[i + length].norm in TAKE_BACK_OPENERS \
-                and words[i + length + 1].is_mark and words[i + length + 1].norm in (",", ":"):
+                and words[i + length + 1].is_mark and words[i + length + 1].norm in _PAUSES:
             length += 2  # "... wait, no, let both work": the openers said one after another are one correction
         return length
+    if w.norm in HESITATIONS and i > 0 and nxt is not None and not nxt.is_mark and nxt.norm in TAKE_BACK_OPENERS \
+            and nxt.norm not in HESITATIONS:
+        return 2  # "an ex um sorry an oh", "a T uh no an L": dictation writes the hesitation, not the comma
     if w.norm == "actually" and opens and i > 0:
         return 1  # "Actually make it the person"
     return 0
@@ -114,6 +120,35 @@ _COLOUR_NOUNS = ("colour", "color", "colours", "colors")
 _PLACE_WORDS = ("place", "position", "location", "placement", "spot")  # "forget the position": the place said
 
 
+_SAYERS = ("i", "we", "i've", "we've")
+_SAID = ("said", "wrote", "told", "asked", "mentioned", "typed")
+
+
+def _forget_glyph(words: list[Word], i: int, k: int, m: int, end: int) -> tuple[list[Word], int, str] | None:
+    """'Could you build a U? Oh, forget the U, let's have an O': the glyph said before, taken back by name, with
+    another glyph said after it; the old glyph's words and the forgetting are dropped, the new glyph is read as said.
+    Without another glyph after it, nothing is taken back here (what to build is then asked, meaning.py)."""
+    old = _before(words, i, "glyph")
+    if old is None or _text_of(words[old[0]:old[1]]) != _text_of(words[m:end]):
+        return None
+    if not any(_kind(words, n) is not None and _kind(words, n)[0] == "glyph" for n in range(end, min(len(words), end + 8))):
+        return None
+    first = old[0] - (1 if old[0] > 0 and words[old[0] - 1].norm in ("a", "an", "the") else 0)
+    while end < len(words) and words[end].is_mark and words[end].norm == ",":
+        end += 1
+    reading = "not " + " ".join(w.text for w in words[first:old[1]])
+    # the statement that asked for the old glyph goes with it ("Could you build a U?"): its verb asked for it alone
+    start = first
+    while start > 0 and not (words[start - 1].is_mark and words[start - 1].norm in ".?!;\n"):
+        start -= 1
+    stop = old[1]
+    while stop < i and not (words[stop].is_mark and words[stop].norm in ".?!;\n"):
+        stop += 1
+    if stop < i:
+        stop += 1
+    return [*words[:start], *words[stop:i], *words[end:]], end, reading
+
+
 def _forget(words: list[Word], i: int, j: int) -> tuple[list[Word], int, str] | None:
     """'forget the colour', 'never mind the blue', 'Forget the bottom, put it at the top', 'ignore the top left': the
     colour or the place said before is taken back (the words left, where what took it back ends, and what it was read
@@ -124,15 +159,21 @@ def _forget(words: list[Word], i: int, j: int) -> tuple[list[Word], int, str] | 
     said_by = _forgetting(words, k)
     if not said_by:
         return None
-    m = k + said_by + (1 if k + said_by < len(words) and words[k + said_by].norm == "about" else 0)
+    m = k + said_by
+    if m + 3 < len(words) and words[m].norm == "what" and words[m + 1].norm in _SAYERS and words[m + 2].norm in _SAID \
+            and words[m + 3].norm == "about":
+        m += 3  # "Ignore what I said about the top left", "forget what I told you about the colour"
+    m += 1 if m < len(words) and words[m].norm == "about" else 0
     m += 1 if m < len(words) and words[m].concept is C.DET else 0
     if m >= len(words):
         return None
     said = _kind(words, m)
     kind = "colour" if words[m].norm in _COLOUR_NOUNS else "place" if words[m].norm in _PLACE_WORDS \
-        else said[0] if said is not None and said[0] in ("colour", "place") else None
+        else said[0] if said is not None and said[0] in ("colour", "place", "glyph") else None
     if kind is None:
         return None
+    if kind == "glyph":
+        return _forget_glyph(words, i, k, m, said[1] if said is not None else m + 1)
     old = _before(words, i, kind)
     if old is None or said is not None and said[0] == kind \
             and _text_of(words[m:said[1]]) != _text_of(words[old[0]:old[1]]):

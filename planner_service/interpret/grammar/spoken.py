@@ -11,7 +11,19 @@ expected becomes that letter, and the plan says so: "read 'el' as 'L'"). The wor
 
 from __future__ import annotations
 
-from .lexicon import CANNOT_STAND_ALONE, LETTER_NAMES, PHRASES, PLAIN_LETTER_NAMES, SIGNS, SPOKEN_MARKS, STATEMENT_MARKS, C
+from .lexicon import (
+    CANNOT_STAND_ALONE,
+    HESITATIONS,
+    LETTER_NAMES,
+    PHRASES,
+    PLAIN_LETTER_NAMES,
+    SIGNS,
+    SPELLING_ALPHABET,
+    SPOKEN_MARKS,
+    STATEMENT_MARKS,
+    TAKE_BACK_OPENERS,
+    C,
+)
 from .word import Word
 
 __all__ = ["emphasis", "letters", "markdown", "marks"]
@@ -37,6 +49,10 @@ def marks(words: list[Word], text: str) -> list[Word]:
         if w.is_mark and w.norm in SIGNS:
             concept, value = PHRASES[tuple(SIGNS[w.norm].split())]
             out.append(Word(w.text, SIGNS[w.norm], concept, value, w.start, w.end, kind="sign"))
+            i += 1
+            continue
+        if w.is_mark and w.norm == "+" and _spaced(text, w):
+            out.append(Word(w.text, "and", C.AND, None, w.start, w.end))  # "robot + human": the two of them
             i += 1
             continue
         if w.is_mark and w.norm in STATEMENT_MARKS and _spaced(text, w):
@@ -139,6 +155,11 @@ def _expects_letter(out: list[Word]) -> bool:
             j -= 1  # "make me a jay"
         if out[j].concept is C.BUILD and not out[j].is_mark:
             return True
+        while j > 0 and j > k - 4 and not out[j].is_mark and (out[j].norm in HESITATIONS or out[j].norm in
+                                                             TAKE_BACK_OPENERS or out[j].concept is C.CORRECT):
+            j -= 1  # "an ex um sorry an oh": a letter said by name, taken back, and another in its place
+        if j < k - 1 and out[j].said:
+            return True
     while k >= 0 and out[k].concept is C.DET and not out[k].is_mark:
         k -= 1
     return k >= 0 and not out[k].is_mark and (out[k].concept is C.LETTER or out[k].concept is C.SPELL)
@@ -153,18 +174,56 @@ def letters(words: list[Word], text: str) -> list[Word]:
         w = words[i]
         name = _name(w)
         double = _double_you(words, i)  # "the letter double you", as dictation writes it
+        if name is None and (code := _code_word(words, i, out)):
+            out.append(_letter_word(w, words[i + len(code) - 1], text, "".join(code)))  # "the letter echo"
+            i += len(code)
+            continue
         if not (double and _expects_letter(out)) and (name is None or not (_expects_letter(out) or _plain(words, i))):
             out.append(w)
             i += 1
             continue
         j, glyphs = (i + 2, "W") if double else (i + 1, LETTER_NAMES[name or ""])
-        spelling = bool(out) and out[-1].concept is C.SPELL or len(out) > 1 and out[-2].concept is C.SPELL
+        spelling = _spelling(out)
         while spelling and j < n and (_name(words[j]) is not None or _double_you(words, j)):
             glyphs += "W" if _double_you(words, j) else LETTER_NAMES[_name(words[j]) or ""]
             j += 2 if _double_you(words, j) else 1
         out.append(_letter_word(w, words[j - 1], text, glyphs))
         i = j
     return out
+
+
+def _code(w: Word) -> str | None:
+    """The letter a word of the spelling alphabet names ('echo' E, 'x-ray' X); not a word in capitals ('HOTEL')."""
+    said = w.text.lower()
+    return SPELLING_ALPHABET.get(said) if w.kind == "word" and not w.text.isupper() else None
+
+
+def _code_word(words: list[Word], i: int, out: list[Word]) -> list[str]:
+    """The letters of spelling-alphabet words at i: one after a letter's noun ('the letter oscar'), a run of two or
+    more after 'spell' ('spell hotel india'); [] elsewhere ('spell hotel' is the word, 'Mike builds it' a name)."""
+    if _code(words[i]) is None:
+        return []
+    run: list[str] = []
+    while i + len(run) < len(words) and (c := _code(words[i + len(run)])) is not None:
+        run.append(c)
+    k = len(out) - 1
+    while k >= 0 and out[k].concept is C.DET and not out[k].is_mark:
+        k -= 1
+    noun = k >= 0 and not out[k].is_mark and out[k].concept is C.LETTER
+    if noun and not out[k].norm.endswith("s"):
+        return run[:1]
+    return run if (noun or _spelling(out)) and len(run) >= 2 else []
+
+
+def _spelling(out: list[Word]) -> bool:
+    """After 'spell' (and an article), or after a letter's noun said in the plural ('spell the letters', 'the
+    letters'): a run of names is one word, each name a letter of it."""
+    k = len(out) - 1
+    while k >= 0 and out[k].concept is C.DET and not out[k].is_mark:
+        k -= 1
+    if k >= 0 and out[k].concept is C.LETTER and out[k].norm.endswith("s") and not out[k].is_mark:
+        return True  # "spell the letters aitch eye", "the letters bee ee"
+    return k >= 0 and out[k].concept is C.SPELL and not out[k].is_mark
 
 
 def _double_you(words: list[Word], i: int) -> bool:
