@@ -49,9 +49,10 @@ class Served:
 
 
 @contextmanager
-def serving(directory: Path, *, speed: str = "max") -> Iterator[Served]:
+def serving(directory: Path, *, speed: str = "max", extra: tuple[str, ...] = ()) -> Iterator[Served]:
     """`tessera serve --spawn-workers` on free loopback ports, ready with both agents; stopped after,
-    workers included. `speed`: the workers' real-time factor, or max."""
+    workers included. `speed`: the workers' real-time factor, or max (paced, the safety monitor runs
+    beside them); `extra`: more arguments of `tessera serve` (a smaller world, say)."""
     db = directory / "tessera.db"
     port, zport = free_port(), free_port()
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
@@ -60,7 +61,7 @@ def serving(directory: Path, *, speed: str = "max") -> Iterator[Served]:
     log = open(directory / "serve.log", "w")
     proc = subprocess.Popen(
         [sys.executable, "-m", "planner_service.cli", "serve", "--spawn-workers", "--worker-speed", speed,
-         "--host", "127.0.0.1", "--port", str(port), "--zenoh-listen", served.zenoh_endpoint, "--db", str(db)],
+         "--host", "127.0.0.1", "--port", str(port), "--zenoh-listen", served.zenoh_endpoint, "--db", str(db), *extra],
         env=env, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
     try:
         deadline = time.monotonic() + 90
@@ -155,11 +156,11 @@ def count(page: Page, selector: str) -> int:
     return page.locator(selector).count()
 
 
-def plan_the_L(page: Page) -> str:
-    """Chat the L; its id once the Gantt shows its 11 planned bars."""
+def plan_the_L(page: Page, bars: int = 11) -> str:
+    """Chat the L; its id once the Gantt shows its planned bars (11 on the default grid)."""
     page.fill("[data-testid=chat-input]", MISSION)
     page.click("[data-testid=chat-send]")
-    wait_for(page, "document.querySelectorAll('[data-testid=gantt-bar][data-kind=planned]').length === 11",
+    wait_for(page, f"document.querySelectorAll('[data-testid=gantt-bar][data-kind=planned]').length === {bars}",
              timeout=60_000)
     return page.inner_text("[data-testid=mission-status]").split(":")[0]
 
@@ -190,6 +191,13 @@ def put_raw(endpoint: str, key: str, message: dict) -> None:
             time.sleep(0.5)  # let the put leave before the session closes
         finally:
             publisher.undeclare()
+
+
+def intrude(endpoint: str, person: str, cell: tuple[int, int]) -> None:
+    """A `sim_fault` of kind `intrude` on the simulation-only key: the simulated person reaches
+    into `cell`, holds a moment and takes the hand back (agents/faults.py, docs/safety.md)."""
+    put_raw(endpoint, f"tessera/sim/faults/{person}",
+            {"schema_version": "6", "type": "sim_fault", "agent_id": person, "kind": "intrude", "cell": list(cell)})
 
 
 def drop_next_grasp(endpoint: str, agent_id: str) -> None:

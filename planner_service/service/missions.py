@@ -51,7 +51,7 @@ from pydantic import ValidationError
 import cp_models as cp
 from agents.bus import Bus
 from agents.inbound import DropLog
-from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, Replan, SafetyCommand, TaskEvent, read
+from agents.protocol import AgentProfile, AgentProgress, BlockPose, Keys, PlanUpdate, Replan, SafetyCommand, SafetySummary, TaskEvent, read
 from planner_service.domain.poses import impossible
 from planner_service.domain.spec import MissionSpec
 from planner_service.domain.status import ExecutionOutcome, MissionStatus, TaskStatus
@@ -80,6 +80,7 @@ from .dispatch_lease import LEASE_TTL_S, DispatchLease
 from .offload import Offload, Priority
 from .people import keep_observation, learned_world
 from .plan_memo import PlanMemo
+from .safety_report import ask_summary, over_mission
 from .store import LeaseStore, MissionRow, Store, StoreError, StoreFull, StoreUnavailable, TablePose
 
 __all__ = ["FEEDBACK_ANSWER_S", "FollowUpRepair", "MissionManager", "MissionStateError", "NoSensing", "UnknownMission"]
@@ -720,6 +721,7 @@ class MissionManager:
             self._active[mission_id] = dispatcher
         took_over = "taken over by replica " + self.holder if lease is not None and lease.epoch > 1 else ""
         self._set_status(mission_id, MissionStatus.EXECUTING, took_over or ("resumed after a restart" if resuming else ""))
+        safety_before = ask_summary(self.bus)  # the monitor counts from its start: the mission's is the difference
         try:
             report = dispatcher.run(wait_for_agents_s=30.0)
         finally:
@@ -728,10 +730,20 @@ class MissionManager:
         if report.outcome in (ExecutionOutcome.SHUTDOWN, ExecutionOutcome.LEASE_LOST):
             # The service is stopping, or another replica dispatches it now: it stays executing.
             return
+        self._report_safety(mission_id, dispatcher, safety_before)
         self._judge_trace(row, plan, report)
         status = MissionStatus.DONE if report.ok else (
             MissionStatus.CANCELLED if report.outcome == ExecutionOutcome.CANCELLED else MissionStatus.FAILED)
         self._set_status(mission_id, status, report.message)
+
+    def _report_safety(self, mission_id: str, dispatcher: Dispatcher, before: SafetySummary | None) -> None:
+        """What the safety monitor measured over the mission (safety_report.py), an event
+        `safety_summary` on its stream before its final status; nothing when no monitor was heard."""
+        if dispatcher.safety is None or dispatcher.safety.heard_at is None:
+            return
+        after = ask_summary(self.bus)
+        if after is not None:
+            self._log(mission_id, "safety_summary", over_mission(before, after), event="safety summary")
 
     def _judge_trace(self, row: MissionRow, plan: StoredPlan, report) -> None:
         """The mission's rules checked again on what happened (trace_monitor): each violation an

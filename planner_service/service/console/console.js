@@ -513,6 +513,7 @@ function drawAgents() {
   const list = $("agents");
   list.replaceChildren();
   const running = currentTasks();
+  const safety = safetyModes();
   const known = new Map((state.layout?.agents || []).map((a) => [a.id, a]));
   const ids = [...new Set([...known.keys(), ...state.alive.keys()])];
   for (const id of ids) {
@@ -523,12 +524,21 @@ function drawAgents() {
     li.dataset.agentId = id;
     li.dataset.alive = String(Boolean(live));
     const task = running[id] ? describeRunning(running[id]) : "idle";
+    const mode = kind === "manipulator" ? safety[id] : undefined;
+    if (mode) li.dataset.safety = mode.mode;
     const stranger = live && !known.has(id) ? " · not in this world" : "";
     li.innerHTML = `<span class="dot"></span><b></b><span class="muted"></span>`;
     li.querySelector("b").textContent = id;
     li.querySelector(".muted").textContent =
       `${kind === "human" ? "person" : kind === "manipulator" ? "arm" : kind} · ${live ? "connected" : "not connected"}` +
       `${live ? " · " + task : ""}${stranger}`;
+    if (mode && mode.mode !== "full") {
+      const badge = document.createElement("span");
+      badge.className = "safety";
+      badge.dataset.testid = "safety-mode";
+      badge.textContent = describeMode(mode);
+      li.appendChild(badge);
+    }
     list.appendChild(li);
   }
 }
@@ -586,17 +596,47 @@ function describeUpdate(u) {
          `makespan ${makespan(r.makespan_before_s)} → ${makespan(r.makespan_after_s)} s${r.detail ? " (" + r.detail + ")" : ""}`;
 }
 
+// --- run-time safety (docs/safety.md): the monitor's commands to the arms, and its figures at the end ---
+
+function describeMode(c) {
+  const mode = c.mode === "stop" ? "PROTECTIVE STOP" : c.mode === "reduced" ? `slowed to ${Math.round(c.speed_scale * 100)}%` : "full speed";
+  const near = c.separation_m != null
+    ? ` (${c.person} ${c.separation_m.toFixed(2)} m, needs ${(c.protective_distance_m ?? 0).toFixed(2)} m)` : "";
+  return mode + near;
+}
+
+function describeSafety(s) {
+  const figures = [`${s.stops} protective stop(s)`, `slowed ${s.reduced_speed_s.toFixed(1)} s`, `stopped ${s.stopped_s.toFixed(1)} s`];
+  if (s.min_separation_m != null) {
+    figures.push(`least separation ${s.min_separation_m.toFixed(3)} m (${s.min_separation_arm}, ${s.min_separation_person}; ` +
+                 `needed ${(s.protective_distance_m ?? 0).toFixed(3)} m)`);
+  }
+  const head = s.violations_s > 0
+    ? `SAFETY VIOLATION: an arm moved ${s.violations_s.toFixed(2)} s closer to a person than its speed allowed`
+    : "safety: no violation";
+  return `${head} · ${figures.join(" · ")}`;
+}
+
+function safetyModes() {
+  // Each arm's last commanded mode in this mission (the monitor's `safety` events).
+  const modes = {};
+  for (const e of state.events) if (e.kind === "safety") modes[e.arm_id] = e;
+  return modes;
+}
+
 function logEvent(name, data) {
   const li = document.createElement("li");
   const what = name === "task" ? `${data.agent_id} ${data.event} ${data.task_id}${data.reason ? " (" + data.reason + ")" : ""}`
     : name === "status" ? `mission ${data.status}${data.message ? ": " + data.message : ""}`
     : name === "plan_update" ? describeUpdate(data)
     : name === "rule_violation" ? `RULE BROKEN: ${data.message}`
-    : name === "safety" ? `${data.arm_id} ${data.mode === "stop" ? "PROTECTIVE STOP" : data.mode === "reduced" ? "slowed" : "full speed"}`
-      + (data.separation_m != null ? ` (${data.person} ${data.separation_m.toFixed(2)} m, needs ${(data.protective_distance_m ?? 0).toFixed(2)} m)` : "")
+    : name === "safety" ? `${data.arm_id} ${describeMode(data)}`
+    : name === "safety_summary" ? describeSafety(data)
     : `${name} ${JSON.stringify(data).slice(0, 160)}`;
   li.textContent = what;
   li.dataset.kind = name;
+  if (name === "safety") li.dataset.mode = data.mode;
+  if (name === "safety_summary") li.dataset.violation = String(data.violations_s > 0);
   const log = $("event-log");
   log.appendChild(li);
   log.scrollTop = log.scrollHeight;
