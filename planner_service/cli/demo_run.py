@@ -68,6 +68,7 @@ from planner_service.service.worker_pool import (
 )
 from planner_service.trace_monitor import Verdict, judge, trace_from_run
 from planner_service.trace_monitor.pose_recorder import PoseRecorder
+from planner_service.trace_monitor.trace import PersonApproach
 from sim.errors import SimError
 
 __all__ = ["DEFAULT_REPLAN_THRESHOLD", "DemoError", "DemoResult", "run_demo"]
@@ -370,7 +371,9 @@ def run_demo(
         floor = SsmParameters()  # the monitor runs with its defaults here (spawn_safety passes no file)
         trace = trace.model_copy(update={
             "poses": bodies.samples(started_wall[0], speed),
-            "pose_floor_m": floor.intrusion_distance_m + floor.person_uncertainty_m + floor.arm_uncertainty_m})
+            "pose_floor_m": floor.intrusion_distance_m + floor.person_uncertainty_m + floor.arm_uncertainty_m,
+            "pose_approach": PersonApproach(near_m_s=floor.human_speed_near_m_s, far_m_s=floor.human_speed_far_m_s,
+                                            switch_m=floor.human_speed_switch_m)})
     demo = DemoResult(
         rules=judge(trace), trace=trace.save(out_dir / "trace.json"), safety=safety_report,
         report=report, recording=out_dir / "recording.rrd", snapshot=snapshot, plan=result,

@@ -137,7 +137,8 @@ def _judge_poses(trace: Trace, bodies) -> list[Violation]:
             if not monitor.update(v)["value"]:
                 out.append(Violation(
                     kind="ssm",
-                    rule=f"a moving arm never comes within {trace.pose_floor_m:.3f} m of a person's hand",
+                    rule=(f"a moving arm never comes within {trace.pose_floor_m:.3f} m of a person's hand"
+                          + (", and more the faster it moves: what its stop from its speed needs" if trace.pose_approach else "")),
                     subject=f"{m.arm} and {m.person}",
                     step=k, t_s=t, plan_s=t, event=words,
                 ))

@@ -11,6 +11,8 @@ monitor catches the break. Every mutation returns None when the trace gives it n
 
 from __future__ import annotations
 
+import math
+
 from planner_service.domain.spec import (
     AssignRule,
     CellsGoal,
@@ -21,6 +23,7 @@ from planner_service.domain.spec import (
     Selector,
 )
 
+from .poses import needed_m
 from .trace import Trace, TraceStep
 
 __all__ = ["MUTATIONS", "POSE_MUTATIONS", "Mutation", "with_rule"]
@@ -162,5 +165,26 @@ def intruding_hand(trace: Trace) -> Mutation | None:
     return trace, trace.model_copy(update={"poses": sorted([*trace.poses, on_it], key=lambda p: p.t_s)})
 
 
+def hand_near_fast_arm(trace: Trace) -> Mutation | None:
+    """The fastest arm pose, and a person's hand said to be beside its first link at that moment:
+    beyond the floor (what a stopped arm needs) but within what the arm needs at its speed. Only a
+    judge of the arm's speed reports it; the floor alone would not."""
+    arms = [p for p in trace.poses if p.kind == "manipulator" and p.capsules and p.max_speed_m_s and p.stop_time_s]
+    person = next((p for p in trace.poses if p.kind == "human" and p.hands), None)
+    if not arms or person is None or trace.pose_floor_m is None or trace.pose_approach is None:
+        return None
+    arm = max(arms, key=lambda p: p.speed_m_s)
+    gap = (trace.pose_floor_m + needed_m(trace, arm)) / 2
+    if gap - trace.pose_floor_m < 0.01:  # too slow to tell the two apart
+        return None
+    (a, b, link), (_, radius) = arm.capsules[0], person.hands[0]
+    axis = [b[i] - a[i] for i in range(3)]
+    side = (-axis[1], axis[0], 0.0) if math.hypot(axis[0], axis[1]) > 1e-9 else (1.0, 0.0, 0.0)  # across the link
+    norm = math.hypot(*side)
+    centre = tuple((a[i] + b[i]) / 2 + side[i] / norm * (link + radius + gap) for i in range(3))
+    beside = person.model_copy(update={"t_s": arm.t_s - 1e-3, "hands": [(centre, radius)]})
+    return trace, trace.model_copy(update={"poses": sorted([*trace.poses, beside], key=lambda p: p.t_s)})
+
+
 # On the bodies (paced runs with the safety monitor only): name -> (what breaks it, the kind reported)
-POSE_MUTATIONS = {"intruding_hand": (intruding_hand, "ssm")}
+POSE_MUTATIONS = {"intruding_hand": (intruding_hand, "ssm"), "hand_near_fast_arm": (hand_near_fast_arm, "ssm")}

@@ -55,6 +55,8 @@ class PoseRecorder:
                 agent_id=p.agent_id,
                 kind=p.kind,
                 speed_m_s=p.speed_m_s,
+                max_speed_m_s=p.max_speed_m_s,
+                stop_time_s=p.stop_time_s,
                 capsules=[(tuple(c.a_m), tuple(c.b_m), c.radius_m) for c in p.capsules],
                 hands=[(tuple(h.center_m), h.radius_m) for h in p.hands],
             )

@@ -24,7 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from planner_service.domain.spec import MissionSpec
 
-__all__ = ["TRACE_VERSION", "PoseSample", "Trace", "TraceStep", "TraceTask", "trace_from_run"]
+__all__ = ["TRACE_VERSION", "PersonApproach", "PoseSample", "Trace", "TraceStep", "TraceTask", "trace_from_run"]
 
 TRACE_VERSION: Literal["1"] = "1"
 Cell = tuple[int, int]
@@ -65,8 +65,19 @@ class PoseSample(_Data):
     agent_id: str
     kind: Literal["human", "manipulator"]
     speed_m_s: float = Field(0.0, description="an arm: its fastest point, as it measured it")
+    max_speed_m_s: float | None = Field(None, description="an arm: the most any of its points moves at full speed")
+    stop_time_s: float | None = Field(None, description="an arm: its time to rest from full speed (a linear ramp)")
     capsules: list[tuple[Vec3, Vec3, float]] = Field([], description="an arm: (a, b, radius) of each link")
     hands: list[tuple[Vec3, float]] = Field([], description="a person: (centre, radius) of each hand")
+
+
+class PersonApproach(_Data):
+    """How fast a person is taken to approach (ISO 13855, as the safety monitor runs): `near_m_s`
+    while the distance stays within `switch_m`, else `far_m_s`, and then never less than `switch_m`."""
+
+    near_m_s: float = Field(gt=0)
+    far_m_s: float = Field(gt=0)
+    switch_m: float = Field(ge=0)
 
 
 class Trace(_Data):
@@ -83,6 +94,9 @@ class Trace(_Data):
     pose_floor_m: float | None = Field(None, description=(
         "the separation no moving arm may come under whatever its speed: the monitor's intrusion distance "
         "and uncertainties (what even a stopped arm needs)"))
+    pose_approach: PersonApproach | None = Field(None, description=(
+        "the person's approach speed the monitor assumes: with it, a moving arm needs more than the floor, "
+        "what its stop from its speed at that moment takes (poses.needed_m); without it, the floor alone"))
 
     def save(self, path: Path) -> Path:
         path.write_text(self.model_dump_json(indent=1))
