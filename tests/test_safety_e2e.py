@@ -64,13 +64,15 @@ def test_an_intrusion_slows_and_stops_the_arm_with_no_violation_and_the_mission_
     assert any(t["mode"] != "stop" and t["at_s"] > stops[0]["at_s"] for t in safety["transitions"]), "the stop was lifted"
     assert out["rules"]["ok"], out["rules"]["violations"]
     # The second judge of separation, on the bodies the run recorded (trace_monitor/poses.py), and
-    # the proof it can fail: a hand said to be on the moving arm's link in that recorded trace.
+    # the proof it can fail: a hand said to be on the moving arm's link in that recorded trace, and
+    # one beside its fastest pose, beyond what a stopped arm needs but within what its speed does.
     assert out["rules"]["kinds"].get("ssm") == 1, out["rules"]["kinds"]
     trace = Trace.load(Path(out["trace"]))
-    assert {p.agent_id for p in trace.poses} == {"h1", "r1"} and trace.pose_floor_m
-    mutate, kind = POSE_MUTATIONS["intruding_hand"]
-    _, broken = mutate(trace)
-    assert kind in {v.kind for v in judge(broken).violations}
+    assert {p.agent_id for p in trace.poses} == {"h1", "r1"} and trace.pose_floor_m and trace.pose_approach
+    for name, (mutate, kind) in POSE_MUTATIONS.items():
+        mutated = mutate(trace)
+        assert mutated is not None, name
+        assert kind in {v.kind for v in judge(mutated[1]).violations}, name
 
 
 def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(tmp_path):
@@ -95,3 +97,29 @@ def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(t
     # From full speed to rest in 0.2 s of the arm's time: 0.1 s at speed 2.
     assert still - last_command <= 0.2 + 0.1 + 0.05, still - last_command
     print(f"last command to 'silent': {(silent - last_command) * 1000:.0f} ms, to rest: {(still - last_command) * 1000:.0f} ms")
+
+
+def test_a_cell_the_person_reaches_for_twice_while_the_arm_is_held_is_given_to_the_person(tmp_path):
+    # The planner hears it (docs/safety.md): on the small table the arm's last cell is [1, 1], next
+    # to the ones it works first. The person reaches for it twice while the arm is stopped for them:
+    # the second reach re-allocates that cell to the person, who places it, and the mission verifies.
+    import subprocess
+
+    faults = ["--fault", "intrude:h1:1,1@3s", "--fault", "intrude:h1:1,1@9s"]
+    proc = subprocess.run(
+        [*TESSERA, "demo", *SMALL, *faults, "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        cwd=ROOT,
+        timeout=240,
+    )
+    out = json.loads(proc.stdout)
+    assert proc.returncode == 0 and out["verified"], (out.get("message"), proc.stderr[-2000:])
+    assert all(f["applied"] for f in out["faults"]), out["faults"]
+    given = [r for r in out["replans"] if (r["reason"], r["decision"]) == ("protective_stop", "reallocate")]
+    assert given and given[0]["detail"].startswith("h1 reached for [1, 1] again (2 reaches while r1 was held): given to h1"), out["replans"]
+    trace = Trace.load(Path(out["trace"]))
+    (placed,) = [s for s in trace.steps if s.event == "done" and s.kind == "place" and s.cell == (1, 1)]
+    assert placed.agent_id == "h1", placed
+    assert out["safety"]["violations_s"] == 0.0 and out["rules"]["ok"], (out["safety"], out["rules"]["violations"])
