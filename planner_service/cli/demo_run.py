@@ -33,7 +33,6 @@ from agents.faults import FaultInjector, FaultRecord, FaultSpec
 from agents.inbound import DropLog
 from agents.protocol import Keys, SafetySummary, read
 from agents.recorder import MissionRecorder, render_snapshot
-from agents.safety.ssm import SsmParameters
 from planner_service.domain.status import TaskStatus
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
@@ -67,8 +66,7 @@ from planner_service.service.worker_pool import (
     stop_workers,
 )
 from planner_service.trace_monitor import Verdict, judge, trace_from_run
-from planner_service.trace_monitor.pose_recorder import PoseRecorder
-from planner_service.trace_monitor.trace import PersonApproach
+from planner_service.trace_monitor.pose_recorder import PoseRecorder, with_bodies
 from sim.errors import SimError
 
 __all__ = ["DEFAULT_REPLAN_THRESHOLD", "DemoError", "DemoResult", "run_demo"]
@@ -368,12 +366,7 @@ def run_demo(
         bus.close()
     trace = trace_from_run(report, result, spec=_spec_of(result), letters=_letters_of(result))
     if bodies is not None and started_wall:
-        floor = SsmParameters()  # the monitor runs with its defaults here (spawn_safety passes no file)
-        trace = trace.model_copy(update={
-            "poses": bodies.samples(started_wall[0], speed),
-            "pose_floor_m": floor.intrusion_distance_m + floor.person_uncertainty_m + floor.arm_uncertainty_m,
-            "pose_approach": PersonApproach(near_m_s=floor.human_speed_near_m_s, far_m_s=floor.human_speed_far_m_s,
-                                            switch_m=floor.human_speed_switch_m)})
+        trace = with_bodies(trace, bodies, started_wall[0], speed)  # the monitor runs with its defaults here
     demo = DemoResult(
         rules=judge(trace), trace=trace.save(out_dir / "trace.json"), safety=safety_report,
         report=report, recording=out_dir / "recording.rrd", snapshot=snapshot, plan=result,

@@ -74,6 +74,7 @@ from planner_service.interpret.llm.answers import AnswerError, drop_nulls, extra
 from planner_service.pipeline import PlanResult, plan_async
 from planner_service.suggestions.search import BUDGET_MARGIN_S as SUGGESTIONS_MARGIN_S
 from planner_service.trace_monitor import judge, trace_from_run
+from planner_service.trace_monitor.pose_recorder import PoseRecorder, with_bodies
 
 from .cpu_tasks import EstimatesNeeded, KnownEstimates, Reading, plan_mission, suggestions_of
 from .dispatch_lease import LEASE_TTL_S, DispatchLease
@@ -698,13 +699,19 @@ class MissionManager:
                                                             "protective_distance_m", "reason"})
             self._log(mission_id, "safety", data, agent_id=command.arm_id, event=f"safety {uuid.uuid4().hex[:8]}")
 
+        # The bodies, for the trace's second judge of separation (trace_monitor/poses.py): paced
+        # missions only (flat out, no monitor runs), from the dispatcher's start; a resumed mission's
+        # clock began before this process, so it is judged without them.
+        started_wall: list[float] = []
+        bodies = PoseRecorder(self.bus, DropLog(log)) if self.speed > 0 and not resuming else None
+
         dispatcher = Dispatcher(self.bus, plan, mission_id=mission_id, speed=self.speed, on_event=on_event,
                                 on_pose=on_pose, on_plan=on_plan, on_done=on_done, table=self.table, gate=self.gate,
                                 claims=self.claims, on_quarantine=on_quarantine,
                                 replan_threshold=self.replan_threshold,
                                 repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}),
                                 sessions=self.sessions, fence=lease, safety=SafetyWatch(self.bus),
-                                on_safety=on_safety)
+                                on_safety=on_safety, on_start=lambda: started_wall.append(time.time()))
         if lease is not None:  # the table as the replica before this one left it in the store
             stored = self.store.table_poses()
             self.table.version = max(self.table.version, max((p.version for p in stored.values()), default=0))
@@ -722,34 +729,43 @@ class MissionManager:
         took_over = "taken over by replica " + self.holder if lease is not None and lease.epoch > 1 else ""
         self._set_status(mission_id, MissionStatus.EXECUTING, took_over or ("resumed after a restart" if resuming else ""))
         safety_before = ask_summary(self.bus)  # the monitor counts from its start: the mission's is the difference
+        if bodies is not None:
+            bodies.start()
         try:
             report = dispatcher.run(wait_for_agents_s=30.0)
         finally:
             with self._lock:
                 self._active.pop(mission_id, None)
+            if bodies is not None:
+                bodies.close()
         if report.outcome in (ExecutionOutcome.SHUTDOWN, ExecutionOutcome.LEASE_LOST):
             # The service is stopping, or another replica dispatches it now: it stays executing.
             return
-        self._report_safety(mission_id, dispatcher, safety_before)
-        self._judge_trace(row, plan, report)
+        monitored = dispatcher.safety is not None and dispatcher.safety.heard_at is not None
+        if monitored:
+            self._report_safety(mission_id, safety_before)
+        self._judge_trace(row, plan, report, (bodies, started_wall[0]) if monitored and bodies and started_wall else None)
         status = MissionStatus.DONE if report.ok else (
             MissionStatus.CANCELLED if report.outcome == ExecutionOutcome.CANCELLED else MissionStatus.FAILED)
         self._set_status(mission_id, status, report.message)
 
-    def _report_safety(self, mission_id: str, dispatcher: Dispatcher, before: SafetySummary | None) -> None:
+    def _report_safety(self, mission_id: str, before: SafetySummary | None) -> None:
         """What the safety monitor measured over the mission (safety_report.py), an event
-        `safety_summary` on its stream before its final status; nothing when no monitor was heard."""
-        if dispatcher.safety is None or dispatcher.safety.heard_at is None:
-            return
+        `safety_summary` on its stream before its final status (the mission heard a monitor)."""
         after = ask_summary(self.bus)
         if after is not None:
             self._log(mission_id, "safety_summary", over_mission(before, after), event="safety summary")
 
-    def _judge_trace(self, row: MissionRow, plan: StoredPlan, report) -> None:
-        """The mission's rules checked again on what happened (trace_monitor): each violation an
-        event `rule_violation` on the mission's stream, before its final status."""
+    def _judge_trace(self, row: MissionRow, plan: StoredPlan, report,
+                     bodies: tuple[PoseRecorder, float] | None = None) -> None:
+        """The mission's rules checked again on what happened (trace_monitor), and with `bodies`
+        (the recorder and the mission's wall start) the separation on them: each violation an event
+        `rule_violation` on the mission's stream, before its final status."""
         spec = MissionSpec.model_validate(row.spec) if row.spec else None
-        verdict = judge(trace_from_run(report, plan, spec=spec))
+        trace = trace_from_run(report, plan, spec=spec)
+        if bodies is not None:
+            trace = with_bodies(trace, bodies[0], bodies[1], self.speed)  # the monitor serve spawns runs with its defaults
+        verdict = judge(trace)
         for k, violation in enumerate(verdict.violations):
             self._log(row.id, "rule_violation", violation.to_json(), event=f"rule {k}")
 

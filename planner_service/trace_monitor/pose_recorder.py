@@ -1,6 +1,8 @@
 """The bodies of a run, kept for the trace (poses.py judges them): each agent's `safety_pose` on
 tessera/agents/*/pose, thinned to RATE_HZ per agent (the agents send 100 Hz; the trace need not
-be that large), as PoseSamples on the mission clock."""
+be that large), as PoseSamples on the mission clock; `with_bodies` puts them in a trace with the
+monitor's parameters the judge needs (the only thing read of agents/safety: the judge's formula
+and geometry are its own)."""
 
 from __future__ import annotations
 
@@ -9,10 +11,11 @@ import threading
 from agents.bus import Bus
 from agents.inbound import DropLog, receive
 from agents.protocol import Keys, SafetyPose
+from agents.safety.ssm import SsmParameters
 
-from .trace import PoseSample
+from .trace import PersonApproach, PoseSample, Trace
 
-__all__ = ["MAX_SAMPLES", "RATE_HZ", "PoseRecorder"]
+__all__ = ["MAX_SAMPLES", "RATE_HZ", "PoseRecorder", "with_bodies"]
 
 RATE_HZ = 20.0  # per agent, wall clock
 MAX_SAMPLES = 40_000  # about half an hour of two agents at RATE_HZ; later poses are not kept
@@ -63,3 +66,17 @@ class PoseRecorder:
             for p in kept
             if p.wall_time_s >= started_wall_s
         ]
+
+
+def with_bodies(trace: Trace, bodies: PoseRecorder, started_wall_s: float, speed: float,
+                parameters: SsmParameters | None = None) -> Trace:
+    """`trace` with the bodies kept since the mission started and what the judge needs of the
+    monitor's parameters (its defaults unless given: `tessera demo` and `serve --spawn-workers`
+    start it with no parameters file): the floor, C + Z_d + Z_r, and the person's approach speed."""
+    p = parameters or SsmParameters()
+    return trace.model_copy(update={
+        "poses": bodies.samples(started_wall_s, speed),
+        "pose_floor_m": p.intrusion_distance_m + p.person_uncertainty_m + p.arm_uncertainty_m,
+        "pose_approach": PersonApproach(near_m_s=p.human_speed_near_m_s, far_m_s=p.human_speed_far_m_s,
+                                        switch_m=p.human_speed_switch_m),
+    })
