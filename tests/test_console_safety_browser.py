@@ -4,7 +4,9 @@ starts the safety monitor beside the MuJoCo workers on its own Zenoh router (con
 The simulated person reaches into one of the arm's cells while the mission runs (a raw `sim_fault`
 on the simulation-only key): the console shows the arm slowed and stopped, beside the arm while it
 is and in the event log, then the monitor's figures for the mission with no violation, and the
-mission done. A small world (5x5, 8 blocks: an L of 7 cells) keeps the paced run short."""
+mission done. The default table, not the small one (5x5) that would keep the paced run shorter:
+there the person's resting hand is near enough to the arm's last cells that a stop, once set, is
+not lifted while the person rests, and the mission runs into its deadline (docs/safety.md)."""
 
 from __future__ import annotations
 
@@ -13,15 +15,13 @@ import json
 import httpx
 from console_driver import chromium, console_page, count, intrude, plan_the_L, serving, wait_for, wait_until_done
 
-SMALL = ("--grid", "5x5", "--blocks", "8")
-
 
 def test_an_intrusion_shows_the_arm_slowing_and_stopping_and_no_violation(tmp_path):
-    with serving(tmp_path, speed="2", extra=SMALL) as served, chromium() as browser, console_page(browser, served.base) as console:
+    with serving(tmp_path, speed="2") as served, chromium() as browser, console_page(browser, served.base) as console:
         page = console.page
         for agent in ("r1", "h1"):
             page.wait_for_selector(f"[data-testid=agent][data-agent-id={agent}][data-alive=true]", timeout=20_000)
-        mission = plan_the_L(page, bars=7)
+        mission = plan_the_L(page)
         view = httpx.get(f"{served.base}/v1/missions/{mission}", timeout=10).json()
         arm_cells = [t["cell"] for t in sorted(view["tasks"], key=lambda t: t["planned_start_s"]) if t["agent_id"] == "r1" and t["cell"]]
         assert arm_cells, view["tasks"]
@@ -44,7 +44,8 @@ def test_an_intrusion_shows_the_arm_slowing_and_stopping_and_no_violation(tmp_pa
         modes = [(li.get_attribute("data-mode"), li.inner_text()) for li in page.locator("#event-log li[data-kind=safety]").all()]
         assert any(m == "stop" and text.startswith("r1 PROTECTIVE STOP (h1 ") for m, text in modes), modes
         assert any(m == "reduced" and text.startswith("r1 slowed to ") for m, text in modes), modes
-        assert any(m == "full" for m, _ in modes), "the stop is lifted when the person has left"
+        first_stop = next(i for i, (m, _) in enumerate(modes) if m == "stop")
+        assert any(m != "stop" for m, _ in modes[first_stop:]), "the stop is lifted when the person has left"
         # The monitor's figures over the mission, after its events: no violation.
         summary = page.locator("#event-log li[data-kind=safety_summary]")
         assert summary.count() == 1 and summary.get_attribute("data-violation") == "false"

@@ -100,14 +100,16 @@ def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(t
 
 
 def test_a_cell_the_person_reaches_for_twice_while_the_arm_is_held_is_given_to_the_person(tmp_path):
-    # The planner hears it (docs/safety.md): on the small table the arm's last cell is [1, 1], next
-    # to the ones it works first. The person reaches for it twice while the arm is stopped for them:
-    # the second reach re-allocates that cell to the person, who places it, and the mission verifies.
+    # The planner hears it (docs/safety.md): the arm's last cell of the L is [1, 1], next to the ones
+    # it works first. The person reaches for it twice while the arm is stopped for them: the second
+    # reach re-allocates that cell to the person, who places it, and the mission verifies. (The L of
+    # the default table, not the small one: there the re-allocation can give the arm a cell beside
+    # the person's resting hand, where it stays stopped while the person rests: docs/safety.md.)
     import subprocess
 
-    faults = ["--fault", "intrude:h1:1,1@3s", "--fault", "intrude:h1:1,1@9s"]
+    faults = ["--fault", "intrude:h1:1,1@3s", "--fault", "intrude:h1:1,1@10s"]
     proc = subprocess.run(
-        [*TESSERA, "demo", *SMALL, *faults, "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
+        [*TESSERA, "demo", *PACED, *faults, "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
         capture_output=True,
         text=True,
         env=ENV,
