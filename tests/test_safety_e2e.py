@@ -109,7 +109,7 @@ def test_a_cell_the_person_reaches_for_twice_while_the_arm_is_held_is_given_to_t
 
     faults = ["--fault", "intrude:h1:1,1@3s", "--fault", "intrude:h1:1,1@10s"]
     proc = subprocess.run(
-        [*TESSERA, "demo", *PACED, *faults, "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
+        [*TESSERA, "demo", *PACED, "--time-limit", "5", *faults, "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
         capture_output=True,
         text=True,
         env=ENV,

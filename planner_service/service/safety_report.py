@@ -41,8 +41,7 @@ def over_mission(before: SafetySummary | None, after: SafetySummary) -> dict:
     def less(name: str) -> float:
         return getattr(after, name) - (getattr(base, name) if base is not None else 0)
 
-    fell = after.min_separation_m is not None and (
-        base is None or base.min_separation_m is None or after.min_separation_m < base.min_separation_m)
+    fell = after.min_separation_m is not None and (base is None or base.min_separation_m is None or after.min_separation_m < base.min_separation_m)
     return {
         "monitor": after.monitor,
         "counted_from": "mission" if base is not None else "monitor start",
