@@ -524,7 +524,8 @@ function drawAgents() {
     li.dataset.agentId = id;
     li.dataset.alive = String(Boolean(live));
     const task = running[id] ? describeRunning(running[id]) : "idle";
-    const mode = kind === "manipulator" ? safety[id] : undefined;
+    // While the mission runs: after it, the arm's last command says nothing of what it does now.
+    const mode = kind === "manipulator" && state.view?.status === "executing" ? safety[id] : undefined;
     if (mode) li.dataset.safety = mode.mode;
     const stranger = live && !known.has(id) ? " · not in this world" : "";
     li.innerHTML = `<span class="dot"></span><b></b><span class="muted"></span>`;
