@@ -39,6 +39,7 @@ def test_an_intrusion_shows_the_arm_slowing_and_stopping_and_no_violation(tmp_pa
         wait_until_done(page)
         wait_for(page, "document.querySelector('#event-log li[data-kind=safety_summary]') !== null", timeout=10_000)
         page.screenshot(path=str(tmp_path / "console-safety-done.png"), full_page=True)
+        assert count(page, "[data-testid=safety-mode]") == 0, "beside the arm while the mission runs only"
 
         # The event log: the arm slowed and stopped for h1, and lifted again.
         modes = [(li.get_attribute("data-mode"), li.inner_text()) for li in page.locator("#event-log li[data-kind=safety]").all()]
