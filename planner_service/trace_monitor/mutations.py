@@ -161,7 +161,8 @@ def intruding_hand(trace: Trace) -> Mutation | None:
     if arm is None or person is None or trace.pose_floor_m is None:
         return None
     (a, b, _), (_, radius) = arm.capsules[0], person.hands[0]
-    on_it = person.model_copy(update={"t_s": arm.t_s - 1e-3, "hands": [(tuple((a[i] + b[i]) / 2 for i in range(3)), radius)]})
+    # At the arm pose's own moment: the judge takes the hands there as they are, not interpolated.
+    on_it = person.model_copy(update={"t_s": arm.t_s, "hands": [(tuple((a[i] + b[i]) / 2 for i in range(3)), radius)]})
     return trace, trace.model_copy(update={"poses": sorted([*trace.poses, on_it], key=lambda p: p.t_s)})
 
 
@@ -182,7 +183,7 @@ def hand_near_fast_arm(trace: Trace) -> Mutation | None:
     side = (-axis[1], axis[0], 0.0) if math.hypot(axis[0], axis[1]) > 1e-9 else (1.0, 0.0, 0.0)  # across the link
     norm = math.hypot(*side)
     centre = tuple((a[i] + b[i]) / 2 + side[i] / norm * (link + radius + gap) for i in range(3))
-    beside = person.model_copy(update={"t_s": arm.t_s - 1e-3, "hands": [(centre, radius)]})
+    beside = person.model_copy(update={"t_s": arm.t_s, "hands": [(centre, radius)]})
     return trace, trace.model_copy(update={"poses": sorted([*trace.poses, beside], key=lambda p: p.t_s)})
 
 
