@@ -13,11 +13,11 @@ from agents.bus import InMemoryBus
 from agents.protocol import BodySphere, Keys, SafetyCommand, SafetyPose, encode
 from planner_service.domain.status import RepairDecision, RepairReason, TaskStatus
 from planner_service.domain.world import default_world
-from planner_service.execution.adaptation import Adaptation
+from planner_service.execution.adaptation import Adaptation, Change
 from planner_service.execution.clock import PlanClock
 from planner_service.execution.live_table import LiveTable
 from planner_service.execution.plan_state import PlanState
-from planner_service.execution.protective_stops import ProtectiveStops
+from planner_service.execution.protective_stops import LASTING_S, ProtectiveStops
 from planner_service.execution.repairs import RepairContext, compute, snapshot
 from planner_service.execution.revision_check import check_revision
 from planner_service.execution.safety_watch import SafetyWatch
@@ -172,3 +172,69 @@ def test_the_watch_hands_the_dispatcher_each_change_of_mode_once_and_where_the_h
     assert watch.take_changes() == [] and watch.stops == {"r1": 1}
     assert watch.hands == {"h1": [(0.1, 0.2, 0.05)]}
     watch.close()
+
+
+def test_a_lasting_stop_with_its_person_idle_gives_the_arm_s_next_task_to_them(lab):
+    """The stall of docs/safety.md: the arm creeps towards the person at rest and stops; nobody
+    moves. LASTING_S into the stop the arm's first task not yet started goes to the person (they
+    move, the stop lifts), once a stop."""
+    world, result = lab
+    a, stops, clock = start(world, result)
+    held = next(r for r in a.state.ordered() if r.agent_id == "r1" and r.cell is not None)
+    a.state.move(held, TaskStatus.RELEASED)
+    a.state.move(held, TaskStatus.STARTED)  # under way: the arm finishes it once the person has left
+    # The person has no task under way (theirs wait on others): at rest.
+    rest = hand_over(world, (6, 0))  # the resting hand: over none of the arm's cells
+    assert stops.heard(command("stop"), rest).repair is None
+    clock.now_s = LASTING_S - 0.1
+    assert stops.watch({"h1": rest}).repair is None, "not lasting yet"
+    clock.now_s = LASTING_S + 0.1
+    change = stops.watch({"h1": rest})
+    assert change.repair is not None and change.repair.reason == RepairReason.PROTECTIVE_STOP
+    assert "lasting protective stop" in change.repair.detail and "given to h1" in change.repair.detail
+    assert held.agent_id == "r1" and held.status == TaskStatus.STARTED, "the task under way is the arm's"
+    ((cell, person),) = stops.given
+    assert person == "h1" and cell != tuple(held.cell)
+    job = snapshot(a.ctx, a.state, a.table.snapshot(), a.available, (change.repair,))
+    (replan,) = a.repaired(job, compute(job, dict(a.ctx.lost)), 0.1).replans
+    assert replan.decision == RepairDecision.REALLOCATE
+    assert next(r for r in a.state.unfinished() if tuple(r.cell or ()) == cell).agent_id == "h1"
+    assert check_revision(a.state) == []
+    clock.now_s += 10.0
+    assert stops.watch({"h1": rest}) == Change(), "once a stop"
+
+
+def test_a_lasting_stop_with_nothing_left_to_give_asks_the_person_to_step_back_once(lab):
+    world, result = lab
+    a, stops, clock = start(world, result)
+    arm_tasks = [r for r in a.state.ordered() if r.agent_id == "r1"]
+    for r in a.state.unfinished():
+        if r.agent_id == "h1" or r is not arm_tasks[-1]:
+            a.state.move(r, TaskStatus.DONE)
+    last = arm_tasks[-1]
+    a.state.move(last, TaskStatus.RELEASED)
+    a.state.move(last, TaskStatus.STARTED)  # the arm's last task, under way beside the person's rest
+    rest = hand_over(world, (6, 0))
+    stops.heard(command("stop"), rest)
+    clock.now_s = LASTING_S
+    change = stops.watch({"h1": rest})
+    assert change.repair is None and change.withdraw == []
+    ((person, text),) = change.asks
+    assert person == "h1" and "please step back from r1" in text and "held 3.0 s" in text
+    clock.now_s += 5.0
+    assert stops.watch({"h1": rest}).asks == [], "once a stop"
+    stops.heard(command("full"), rest)  # lifted
+    stops.heard(command("stop"), rest)  # a new stop
+    clock.now_s += LASTING_S
+    assert len(stops.watch({"h1": rest}).asks) == 1, "a new stop may ask again"
+
+
+def test_a_stop_lasting_while_its_person_works_is_left_alone(lab):
+    world, result = lab
+    a, stops, clock = start(world, result)
+    mine = next(r for r in a.state.ordered() if r.agent_id == "h1")
+    a.state.move(mine, TaskStatus.RELEASED)
+    a.state.move(mine, TaskStatus.STARTED)
+    stops.heard(command("stop"), [])
+    clock.now_s = 2 * LASTING_S
+    assert stops.watch({"h1": hand_over(world, (6, 0))}) == Change(), "a working person moves by themselves"

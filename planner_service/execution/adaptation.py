@@ -53,6 +53,7 @@ class Change:
     withdraw: list[tuple[str, str]] = field(default_factory=list)  # (agent, wire id) of sent tasks to cancel
     impossible: Impossible | None = None
     repair: RepairRequest | None = None
+    asks: list[tuple[str, str]] = field(default_factory=list)  # (person, what they are asked) for the mission's stream
 
     @classmethod
     def of(cls, replan: Replan, withdraw: list[tuple[str, str]] | None = None) -> Change:
@@ -60,7 +61,7 @@ class Change:
 
     def merge(self, other: Change) -> Change:
         return Change(self.replans + other.replans, self.withdraw + other.withdraw, self.impossible or other.impossible,
-                      self.repair or other.repair)
+                      self.repair or other.repair, self.asks + other.asks)
 
 
 class Adaptation:

@@ -157,6 +157,7 @@ class Dispatcher:
         fence: Fence | None = None,
         safety: SafetyWatch | None = None,
         on_safety: Callable[[SafetyCommand], None] | None = None,
+        on_ask: Callable[[str, str], None] | None = None,
     ):
         self.bus = bus
         # The dispatch lease of a replica (fence.py): its epoch goes on every assignment and cancel.
@@ -213,6 +214,8 @@ class Dispatcher:
         self._arms = {a.id for a in self.world.agents if a.kind == "manipulator"}
         # Each change of an arm's mode, as it is heard: a delay, or a cell contested (protective_stops.py).
         self.on_safety = on_safety or (lambda command: None)
+        # A person asked to do something (step back from an arm a lasting stop holds): (person, text).
+        self.on_ask = on_ask or (lambda person, text: None)
         self.protective_stops = ProtectiveStops(self.world, self.adaptation, self.state.now_s)
         self.given: set[tuple[str, str]] = set()       # (agent, block) of every assignment sent in this mission
         self.contradicted: dict[str, int] = {}         # agent -> its claims the sensing contradicted, this mission
@@ -414,8 +417,9 @@ class Dispatcher:
             change = self.protective_stops.heard(command, hands.get(command.person, []) if command.person else [])
             if change.replans or change.repair or change.withdraw:
                 self.carry_out(change)
-        change = self.protective_stops.watch(hands)  # a hand that came over a held arm's cell, or left it
-        if change.repair or change.withdraw:
+        # A hand that came over a held arm's cell, or left it; a stop that lasts while its person is idle.
+        change = self.protective_stops.watch(hands)
+        if change.repair or change.withdraw or change.asks:
             self.carry_out(change)
         why = self.safety.failure({r.agent_id for r in self.state.unfinished()} & self._arms)
         if why is not None:
@@ -691,6 +695,8 @@ class Dispatcher:
     # --- acting ---------------------------------------------------------------------------------
 
     def carry_out(self, change: Change) -> None:
+        for person, text in change.asks:
+            self.on_ask(person, text)
         for agent, wire_id in change.withdraw:
             release.withdraw(self, agent, wire_id, "re-planned")
         if change.impossible is not None:

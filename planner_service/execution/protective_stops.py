@@ -11,6 +11,13 @@ commanded mode means for the plan.
   reaching for a cell means to do it) gives that cell's task to that person, if the person can do
   it and the arm has not started it. A task under way is finished by the arm once the person has
   left.
+- A lasting stop is re-planned. An arm creeping towards a person at rest stops once no speed fits,
+  and the stop is lifted only once the separation clears its hysteresis: if neither moves it lasts
+  for good (docs/safety.md, "A lasting stop"). A stop held LASTING_S plan seconds while its person
+  has no task under way gives the arm's first not-started task that person can do to them (the
+  contested path: the person then moves, and the stop lifts); if there is none (the arm's last
+  task is under way), the person is asked, once per stop, to step back (`Change.asks`, a
+  `step_back` event on the mission's stream).
 
 The dispatcher feeds it the commands that changed a mode (safety_watch.SafetyWatch.take_changes)
 and, on every turn of its loop, where the people's hands are (`watch`); it carries out the
@@ -26,13 +33,17 @@ from agents.protocol import SafetyCommand
 from planner_service.domain.world import Cell, World
 
 from .adaptation import Adaptation, Change
+from .tasks import ACTIVE
 
-__all__ = ["CONTESTED_AFTER", "NOTICED_S", "ProtectiveStops"]
+__all__ = ["CONTESTED_AFTER", "LASTING_S", "NOTICED_S", "ProtectiveStops"]
 
 log = logging.getLogger("tessera.dispatcher")
 
 NOTICED_S = 0.5  # plan s: a stop held shorter than this is no revision
 CONTESTED_AFTER = 2  # reaches over one cell of one arm, by one person, before that cell is the person's
+# plan s a stop may last while its person is idle before it is re-planned: longer than a reach's
+# hold and a stop's ordinary ramp back (about a second or two), short beside a mission's minutes.
+LASTING_S = 3.0
 
 Hands = list[tuple[float, float, float]]
 
@@ -45,6 +56,7 @@ class ProtectiveStops:
         self.contested: dict[tuple[str, Cell, str], int] = {}  # (arm, cell, person) -> reaches over it
         self._reaching: set[tuple[str, Cell, str]] = set()  # reaches under way (counted already)
         self.given: list[tuple[Cell, str]] = []  # (cell, person) re-allocated, in order
+        self._lasting: set[str] = set()  # arms whose present stop was re-planned already (once a stop)
 
     def heard(self, command: SafetyCommand, hands: Hands) -> Change:
         """One change of `command.arm_id`'s mode; `hands`: its person's hands' centres then."""
@@ -55,6 +67,7 @@ class ProtectiveStops:
                 self.held_by[arm] = command.person
             return self.watch({command.person: hands} if command.person else {})
         self.held_by.pop(arm, None)
+        self._lasting.discard(arm)
         if arm not in self.held_since:
             return Change()
         held_s = self.now_s() - self.held_since.pop(arm)
@@ -80,7 +93,29 @@ class ProtectiveStops:
                 self.contested[key] = self.contested.get(key, 0) + 1
                 if self.contested[key] >= CONTESTED_AFTER:
                     change = change.merge(self._give(record, person, key))
+        for arm, person in list(self.held_by.items()):
+            if change.repair is None and arm not in self._lasting and self.now_s() - self.held_since.get(arm, self.now_s()) >= LASTING_S:
+                change = change.merge(self._lasting_stop(arm, person))
         return change
+
+    def _lasting_stop(self, arm: str, person: str) -> Change:
+        """`arm` has been held LASTING_S by `person`: if they are idle, give them the arm's first
+        task they can do and it has not started, else ask them to step back; once a stop."""
+        unfinished = self.adaptation.state.unfinished()
+        if any(r.agent_id == person and r.status in ACTIVE for r in unfinished):
+            return Change()  # the person is working: they will move, and the stop lift, by themselves
+        self._lasting.add(arm)
+        held_s = self.now_s() - self.held_since[arm]
+        detail = f"{arm} held {held_s:.1f} s by a lasting protective stop, {person} idle near it"
+        for record in sorted((r for r in unfinished if r.agent_id == arm and r.cell is not None), key=lambda r: r.planned_start_s):
+            given = self.adaptation.contested(record, person, detail)
+            if given.repair is not None:
+                self.given.append((tuple(record.cell), person))
+                log.info("%s: re-allocating %s to %s", detail, record.task_id, person)
+                return given
+        ask = f"{detail}, with no task of {arm}'s left that {person} can take: {person}, please step back from {arm}"
+        log.warning("%s", ask)
+        return Change(asks=[(person, ask)])
 
     def _under(self, hands: Hands) -> set[Cell]:
         grid = self.world.grid

@@ -699,6 +699,10 @@ class MissionManager:
                                                             "protective_distance_m", "reason"})
             self._log(mission_id, "safety", data, agent_id=command.arm_id, event=f"safety {uuid.uuid4().hex[:8]}")
 
+        def on_ask(person: str, text: str) -> None:  # a lasting stop nobody can take over: a `step_back` event
+            self._log(mission_id, "step_back", {"agent_id": person, "detail": text}, agent_id=person,
+                      event=f"step_back {uuid.uuid4().hex[:8]}")
+
         # The bodies, for the trace's second judge of separation (trace_monitor/poses.py): paced
         # missions only (flat out, no monitor runs), from the dispatcher's start; a resumed mission's
         # clock began before this process, so it is judged without them.
@@ -711,7 +715,7 @@ class MissionManager:
                                 replan_threshold=self.replan_threshold,
                                 repair_parameters=self.parameters.model_copy(update={"time_limit_s": 1.0}),
                                 sessions=self.sessions, fence=lease, safety=SafetyWatch(self.bus),
-                                on_safety=on_safety, on_start=lambda: started_wall.append(time.time()))
+                                on_safety=on_safety, on_ask=on_ask, on_start=lambda: started_wall.append(time.time()))
         if lease is not None:  # the table as the replica before this one left it in the store
             stored = self.store.table_poses()
             self.table.version = max(self.table.version, max((p.version for p in stored.values()), default=0))

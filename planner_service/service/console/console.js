@@ -633,6 +633,7 @@ function logEvent(name, data) {
     : name === "rule_violation" ? `RULE BROKEN: ${data.message}`
     : name === "safety" ? `${data.arm_id} ${describeMode(data)}`
     : name === "safety_summary" ? describeSafety(data)
+    : name === "step_back" ? `ASKED: ${data.detail}`
     : `${name} ${JSON.stringify(data).slice(0, 160)}`;
   li.textContent = what;
   li.dataset.kind = name;
