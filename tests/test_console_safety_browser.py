@@ -1,19 +1,26 @@
 """Run-time safety in the web console (issue 25, docs/safety.md), in a real browser: Playwright
 driving Debian's Chromium against a real `tessera serve --spawn-workers --worker-speed 2`, which
 starts the safety monitor beside the MuJoCo workers on its own Zenoh router (console_driver.py).
-The simulated person reaches into one of the arm's cells while the mission runs (a raw `sim_fault`
-on the simulation-only key): the console shows the arm slowed and stopped, beside the arm while it
-is and in the event log, then the monitor's figures for the mission with no violation, and the
-mission done. The default table, not the small one (5x5) that would keep the paced run shorter:
-there the person's resting hand is near enough to the arm's last cells that a stop, once set, is
-not lifted while the person rests, and the mission runs into its deadline (docs/safety.md)."""
+The simulated person reaches into the arm's next cell as soon as the arm starts its first
+(a raw `sim_fault` on the simulation-only key): the console shows the arm slowed and stopped,
+beside the arm while it is and in the event log, and the stop lifted; the test then cancels the
+mission (what the paced L would take to the end, some 60 s more, shows nothing more of safety:
+the whole mission's figures are `bench safety`'s) and the monitor's figures over what ran come
+with no violation. About 35 s in all, against 98 to 123 s for the whole mission."""
 
 from __future__ import annotations
 
 import json
 
 import httpx
-from console_driver import chromium, console_page, count, intrude, plan_the_L, serving, wait_for, wait_until_done
+from console_driver import chromium, console_page, count, intrude, plan_the_L, serving, wait_for
+
+# The event log has r1 slowed, stopped for h1, and a mode other than stop after that stop.
+LIFTED = """(() => {
+  const modes = [...document.querySelectorAll('#event-log li[data-kind=safety]')].map(l => [l.dataset.mode, l.textContent]);
+  const stop = modes.findIndex(([m, t]) => m === 'stop' && t.startsWith('r1 PROTECTIVE STOP (h1 '));
+  return stop >= 0 && modes.slice(stop).some(([m]) => m !== 'stop') && modes.some(([m]) => m === 'reduced');
+})()"""
 
 
 def test_an_intrusion_shows_the_arm_slowing_and_stopping_and_no_violation(tmp_path):
@@ -36,12 +43,16 @@ def test_an_intrusion_shows_the_arm_slowing_and_stopping_and_no_violation(tmp_pa
         badge = page.inner_text("[data-testid=agent][data-agent-id=r1] [data-testid=safety-mode]")
         assert badge.startswith(("PROTECTIVE STOP (h1 ", "slowed to ")) and " m, needs " in badge, badge
         page.screenshot(path=str(tmp_path / "console-safety-running.png"), full_page=True)
-        wait_until_done(page)
+        # The arm slowed and stopped for h1 in the event log, and the stop lifted after: then enough is seen.
+        wait_for(page, LIFTED, timeout=60_000)
+        page.click("[data-testid=cancel]")
+        ended = "/: (done|failed|cancelled)$/.test(document.querySelector('[data-testid=mission-status]').textContent)"
+        wait_for(page, ended, timeout=30_000)
+        assert page.inner_text("[data-testid=mission-status]").endswith((": cancelled", ": done")), page.inner_text("#mission-message")
         wait_for(page, "document.querySelector('#event-log li[data-kind=safety_summary]') !== null", timeout=10_000)
         page.screenshot(path=str(tmp_path / "console-safety-done.png"), full_page=True)
         assert count(page, "[data-testid=safety-mode]") == 0, "beside the arm while the mission runs only"
 
-        # The event log: the arm slowed and stopped for h1, and lifted again.
         modes = [(li.get_attribute("data-mode"), li.inner_text()) for li in page.locator("#event-log li[data-kind=safety]").all()]
         assert any(m == "stop" and text.startswith("r1 PROTECTIVE STOP (h1 ") for m, text in modes), modes
         assert any(m == "reduced" and text.startswith("r1 slowed to ") for m, text in modes), modes
