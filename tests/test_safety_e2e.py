@@ -100,16 +100,17 @@ def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(t
 
 
 def test_a_cell_the_person_reaches_for_twice_while_the_arm_is_held_is_given_to_the_person(tmp_path):
-    # The planner hears it (docs/safety.md): the arm's last cell of the L is [1, 1], next to the ones
-    # it works first. The person reaches for it twice while the arm is stopped for them: the second
-    # reach re-allocates that cell to the person, who places it, and the mission verifies. (The L of
-    # the default table, not the small one: there the re-allocation can give the arm a cell beside
-    # the person's resting hand, where it stays stopped while the person rests: docs/safety.md.)
+    # The planner hears it (docs/safety.md): on the small table [1, 1] is the arm's, next to the
+    # ones it works first. The person reaches for it twice while the arm is stopped for them: the
+    # second reach re-allocates that cell to the person, who places it. The re-allocation leaves the
+    # arm a cell beside the person's resting hand, where it creeps and stops for good (the lasting
+    # stop: this run ran into its deadline before that was re-planned); held LASTING_S with the
+    # person idle, the arm's next task goes to the person too, and the mission verifies (~30 s).
     import subprocess
 
-    faults = ["--fault", "intrude:h1:1,1@3s", "--fault", "intrude:h1:1,1@10s"]
+    faults = ["--fault", "intrude:h1:1,1@3s", "--fault", "intrude:h1:1,1@9s"]
     proc = subprocess.run(
-        [*TESSERA, "demo", *PACED, "--time-limit", "5", *faults, "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
+        [*TESSERA, "demo", *SMALL, "--time-limit", "5", *faults, "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
         capture_output=True,
         text=True,
         env=ENV,
@@ -119,8 +120,9 @@ def test_a_cell_the_person_reaches_for_twice_while_the_arm_is_held_is_given_to_t
     out = json.loads(proc.stdout)
     assert proc.returncode == 0 and out["verified"], (out.get("message"), proc.stderr[-2000:])
     assert all(f["applied"] for f in out["faults"]), out["faults"]
-    given = [r for r in out["replans"] if (r["reason"], r["decision"]) == ("protective_stop", "reallocate")]
-    assert given and given[0]["detail"].startswith("h1 reached for [1, 1] again (2 reaches while r1 was held): given to h1"), out["replans"]
+    given = [r["detail"] for r in out["replans"] if (r["reason"], r["decision"]) == ("protective_stop", "reallocate")]
+    assert given and given[0].startswith("h1 reached for [1, 1] again (2 reaches while r1 was held): given to h1"), out["replans"]
+    assert any(" by a lasting protective stop, h1 idle near it: given to h1" in d for d in given[1:]), given
     trace = Trace.load(Path(out["trace"]))
     (placed,) = [s for s in trace.steps if s.event == "done" and s.kind == "place" and s.cell == (1, 1)]
     assert placed.agent_id == "h1", placed
