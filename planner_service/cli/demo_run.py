@@ -33,7 +33,6 @@ from agents.faults import FaultInjector, FaultRecord, FaultSpec
 from agents.inbound import DropLog
 from agents.protocol import Keys, SafetySummary, read
 from agents.recorder import MissionRecorder, render_snapshot
-from agents.safety.ssm import SsmParameters
 from planner_service.domain.status import TaskStatus
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
@@ -67,7 +66,7 @@ from planner_service.service.worker_pool import (
     stop_workers,
 )
 from planner_service.trace_monitor import Verdict, judge, trace_from_run
-from planner_service.trace_monitor.pose_recorder import PoseRecorder
+from planner_service.trace_monitor.pose_recorder import PoseRecorder, with_bodies
 from sim.errors import SimError
 
 __all__ = ["DEFAULT_REPLAN_THRESHOLD", "DemoError", "DemoResult", "run_demo"]
@@ -364,7 +363,9 @@ def run_demo(
         if observer is not None:
             observer.close()
         bus.close()
-    trace = _trace(report, result, bodies.samples(started_wall[0], speed) if bodies is not None and started_wall else None)
+    trace = trace_from_run(report, result, spec=_spec_of(result), letters=_letters_of(result))
+    if bodies is not None and started_wall:
+        trace = with_bodies(trace, bodies, started_wall[0], speed)  # the monitor runs with its defaults here
     demo = DemoResult(
         rules=judge(trace), trace=trace.save(out_dir / "trace.json"), safety=safety_report,
         report=report, recording=out_dir / "recording.rrd", snapshot=snapshot, plan=result,
@@ -386,16 +387,6 @@ def _snapshot(layout, poses, path: Path) -> tuple[Path | None, str]:
         return render_snapshot(layout, poses, path), ""
     except SimError as exc:
         return None, f"snapshot skipped: {exc}"
-
-
-def _trace(report, result, poses):
-    """What happened, for the second judge; with the bodies' poses when the run was monitored."""
-    trace = trace_from_run(report, result, spec=_spec_of(result), letters=_letters_of(result))
-    if poses is None:
-        return trace
-    floor = SsmParameters()  # the monitor runs with its defaults here (spawn_safety passes no file)
-    return trace.model_copy(update={
-        "poses": poses, "pose_floor_m": floor.intrusion_distance_m + floor.person_uncertainty_m + floor.arm_uncertainty_m})
 
 
 def _safety_report(bus: Bus, monitored: bool, speed: float, started_wall_s: float, asked: bool) -> dict:
