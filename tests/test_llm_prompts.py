@@ -45,7 +45,7 @@ def test_the_system_prompt_gives_the_schema_the_selectors_and_the_rules():
     for kind in typing.get_args(SelectorKind):
         assert kind in text.split("The world:")[0], kind
     rule_types = [typing.get_args(m.model_fields["type"].annotation)[0] for m in typing.get_args(typing.get_args(Rule)[0])]
-    assert "share" in rule_types and len(rule_types) == 8
+    assert {"share", "min_blocks"} <= set(rule_types) and len(rule_types) == 9
     for rule in rule_types:
         assert f"- {rule}:" in text, f"the system prompt does not explain the {rule} rule"
     assert "Glyphs by name, not hand-drawn cells" in text
