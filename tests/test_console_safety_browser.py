@@ -10,10 +10,9 @@ with no violation. About 35 s in all, against 98 to 123 s for the whole mission.
 
 from __future__ import annotations
 
-import json
-
 import httpx
 from console_driver import chromium, console_page, count, intrude, plan_the_L, serving, wait_for
+from test_service_api import sse
 
 # The event log has r1 slowed, stopped for h1, and a mode other than stop after that stop.
 LIFTED = """(() => {
@@ -67,15 +66,3 @@ def test_an_intrusion_shows_the_arm_slowing_and_stopping_and_no_violation(tmp_pa
         (logged,) = [e for e in sse(httpx.get(f"{served.base}/v1/missions/{mission}/events", timeout=30).text) if e[0] == "safety_summary"]
         data = logged[1]
         assert data["violations_s"] == 0.0 and data["stops"] >= 1 and data["counted_from"] == "mission", data
-
-
-def sse(text: str) -> list[tuple[str, dict]]:
-    """(event name, data) of each event of a finished SSE stream."""
-    out, name = [], "message"
-    for line in text.splitlines():
-        if line.startswith("event:"):
-            name = line[6:].strip()
-        elif line.startswith("data:"):
-            out.append((name, json.loads(line[5:])))
-            name = "message"
-    return out

@@ -6,8 +6,10 @@ kill -9 of a replica process is tests/test_replicas_failover.py."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import threading
+from collections.abc import Iterator
 
 import pytest
 from fastapi.testclient import TestClient
@@ -33,12 +35,22 @@ def replica(where: str, hub, world) -> TestClient:
     return TestClient(create_app(Settings(db_path=where, time_limit_s=5, replica=True, lease_ttl_s=2.0), bus=InMemoryBus(hub), world=world))
 
 
-def test_a_replica_takes_over_the_mission_of_one_that_stops_and_every_task_is_done_once(where):
-    hub, world, stop = InMemoryBus.Hub(), default_world(), threading.Event()
+@contextlib.contextmanager
+def scripted_team(hub, world) -> Iterator[list[ScriptedAgent]]:
+    """The world's agents, scripted, on the hub, until the block ends."""
+    stop = threading.Event()
     team = [ScriptedAgent(InMemoryBus(hub), a.id, a.kind, speed=8.0) for a in world.agents]
     for agent in team:
         threading.Thread(target=agent.run, args=(stop,), daemon=True).start()
     try:
+        yield team
+    finally:
+        stop.set()
+
+
+def test_a_replica_takes_over_the_mission_of_one_that_stops_and_every_task_is_done_once(where):
+    hub, world = InMemoryBus.Hub(), default_world()
+    with scripted_team(hub, world) as team:
         with replica(where, hub, world) as first:
             second = replica(where, hub, world).__enter__()
             try:
@@ -66,8 +78,6 @@ def test_a_replica_takes_over_the_mission_of_one_that_stops_and_every_task_is_do
             events = [json.loads(line[5:]) for line in other.get(f"/v1/missions/{mission}/events").text.splitlines() if line.startswith("data:")]
         finally:
             other.__exit__(None, None, None)
-    finally:
-        stop.set()
     task_events = [(e["task_id"], e["event"]) for e in events if e.get("kind") == "task"]
     assert len(task_events) == len(set(task_events)), "every event is in the log once"
     assigned = {a["task_id"] for a in view["schedule"]["assignments"]}
@@ -89,11 +99,8 @@ def test_replicas_need_no_service_lock(where):
 def test_any_replicas_stream_is_live_with_what_the_dispatching_one_logs(where):
     """The stream of a replica that does not dispatch the mission: fed by PostgreSQL's
     notifications of the other's writes, or on SQLite by reading the log every second."""
-    hub, world, stop = InMemoryBus.Hub(), default_world(), threading.Event()
-    team = [ScriptedAgent(InMemoryBus(hub), a.id, a.kind, speed=8.0) for a in world.agents]
-    for agent in team:
-        threading.Thread(target=agent.run, args=(stop,), daemon=True).start()
-    try:
+    hub, world = InMemoryBus.Hub(), default_world()
+    with scripted_team(hub, world):
         with replica(where, hub, world) as one, replica(where, hub, world) as two:
             wait_for(lambda: set(one.get("/readyz").json().get("agents", [])) >= {"r1", "h1"})
             mission = one.post("/v1/chat", json={"message": "Build the letter L within the grid"}).json()["mission_id"]
@@ -111,8 +118,6 @@ def test_any_replicas_stream_is_live_with_what_the_dispatching_one_logs(where):
                         if "status" in seen[-1] and "kind" not in seen[-1]:
                             break
             view = watcher.get(f"/v1/missions/{mission}").json()
-    finally:
-        stop.set()
     assert seen[-1]["status"] == "done", seen[-1]
     done = {e["task_id"] for e in seen if e.get("kind") == "task" and e["event"] == "done"}
     assert done == {a["task_id"] for a in view["schedule"]["assignments"]}, "every task's done, live, from the other replica"
@@ -123,11 +128,8 @@ def test_a_replica_that_did_not_dispatch_the_last_mission_plans_the_next_on_the_
     stores it): the next mission, planned on the other, starts from the stored table, not from the
     blocks as they were before (the replica running it would find the cells changed and re-plan, as
     6 of 20 runs of `python -m bench failover` did)."""
-    hub, world, stop = InMemoryBus.Hub(), default_world(), threading.Event()
-    team = [ScriptedAgent(InMemoryBus(hub), a.id, a.kind, speed=8.0) for a in world.agents]
-    for agent in team:
-        threading.Thread(target=agent.run, args=(stop,), daemon=True).start()
-    try:
+    hub, world = InMemoryBus.Hub(), default_world()
+    with scripted_team(hub, world):
         with replica(where, hub, world) as one, replica(where, hub, world) as two:
             wait_for(lambda: set(one.get("/readyz").json().get("agents", [])) >= {"r1", "h1"})
             mission = one.post("/v1/chat", json={"message": "Build the letter L within the grid"}).json()["mission_id"]
@@ -136,8 +138,6 @@ def test_a_replica_that_did_not_dispatch_the_last_mission_plans_the_next_on_the_
             assert view["status"] == "done", view["message"]
             plans = {name: c.post("/v1/chat", json={"message": "Build the letter T"}).json()["plan"]["schedule"]["assignments"]
                      for name, c in (("one", one), ("two", two))}  # fmt: skip
-    finally:
-        stop.set()
     tasks = {name: sorted(a["task_id"] for a in assignments) for name, assignments in plans.items()}
     assert tasks["one"] == tasks["two"], tasks
     assert any(t.startswith("clear_") for t in tasks["one"]), "the L's blocks off the T's cells first"

@@ -40,19 +40,19 @@ print(json.dumps({"commands": commands, "poses": poses}))
 )
 
 
-def test_an_intrusion_slows_and_stops_the_arm_with_no_violation_and_the_mission_verifies(tmp_path):
+def verified_demo(tmp_path, *flags: str) -> dict:
+    """`tessera demo --json` with these flags, which must end verified; its JSON."""
     import subprocess
 
-    proc = subprocess.run(
-        [*TESSERA, "demo", *PACED, "--fault", "intrude:h1:1,1@3s", "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=ROOT,
-        timeout=240,
-    )
+    proc = subprocess.run([*TESSERA, "demo", *flags, "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
+                          capture_output=True, text=True, env=ENV, cwd=ROOT, timeout=240)
     out = json.loads(proc.stdout)
     assert proc.returncode == 0 and out["verified"], (out.get("message"), proc.stderr[-2000:])
+    return out
+
+
+def test_an_intrusion_slows_and_stops_the_arm_with_no_violation_and_the_mission_verifies(tmp_path):
+    out = verified_demo(tmp_path, *PACED, "--fault", "intrude:h1:1,1@3s")
     safety = out["safety"]
     assert safety["monitored"] and safety["violations_s"] == 0.0, safety
     assert safety["min_separation_m"] is not None and safety["protective_distance_m"] is not None
@@ -103,23 +103,10 @@ def test_a_killed_monitor_stops_the_arm_within_200_ms_and_the_mission_says_why(t
 def test_a_cell_the_person_reaches_for_twice_while_the_arm_is_held_is_given_to_the_person(tmp_path):
     # The planner hears it (docs/safety.md): on the small table [1, 1] is the arm's, next to the
     # ones it works first. The person reaches for it twice while the arm is stopped for them: the
-    # second reach re-allocates that cell to the person, who places it. The re-allocation leaves the
-    # arm a cell beside the person's resting hand, where it creeps and stops for good (the lasting
-    # stop: this run ran into its deadline before that was re-planned); held LASTING_S with the
-    # person idle, the arm's next task goes to the person too, and the mission verifies (~30 s).
-    import subprocess
-
-    faults = ["--fault", "intrude:h1:1,1@3s", "--fault", "intrude:h1:1,1@9s"]
-    proc = subprocess.run(
-        [*TESSERA, "demo", *SMALL, "--time-limit", "5", *faults, "--out", str(tmp_path), "--zenoh-listen", free_endpoint()],
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=ROOT,
-        timeout=240,
-    )
-    out = json.loads(proc.stdout)
-    assert proc.returncode == 0 and out["verified"], (out.get("message"), proc.stderr[-2000:])
+    # second reach re-allocates that cell to the person, who places it, and the mission verifies
+    # (~30 s; a lasting stop beside the person's resting hand may be re-planned on the way).
+    out = verified_demo(tmp_path, *SMALL, "--time-limit", "5",
+                        "--fault", "intrude:h1:1,1@3s", "--fault", "intrude:h1:1,1@9s")
     assert all(f["applied"] for f in out["faults"]), out["faults"]
     given = [r["detail"] for r in out["replans"] if (r["reason"], r["decision"]) == ("protective_stop", "reallocate")]
     first = re.match(r"h1 reached for \[(\d+), (\d+)\] again \(2 reaches while r1 was held\): given to h1", given[0] if given else "")
