@@ -142,8 +142,8 @@ def add_solver_flags(p: argparse.ArgumentParser, settings: Settings) -> None:
                    help="CP-SAT's parallel portfolio on the wall clock: the time limit is a hard limit, but two "
                         "runs may give different schedules (default: reproducible, see README \"Reproducible plans\")")
     g.add_argument("--wall-limit", type=float, metavar="S",
-                   help="wall-clock stop in seconds (default: the time limit); a larger one lets a reproducible "
-                        "solve finish its work on a loaded machine")
+                   help="wall-clock stop in seconds (default: the time limit, counted from the launch of `plan` "
+                        "and `solve`); a larger one lets a reproducible solve finish its work on a loaded machine")
 
 
 def add_llm_flags(p: argparse.ArgumentParser, settings: Settings, *, record: bool = True) -> None:

@@ -13,7 +13,20 @@ from planner_service.interpret.llm.settings import LLMSettings
 
 from .flags import add_world_flags
 
-__all__ = ["llm_settings", "open_service_store", "parameters", "world", "world_from_args"]
+__all__ = ["llm_settings", "open_service_store", "parameters", "process_age_s", "world", "world_from_args"]
+
+# The least wall clock a launch-counted solve keeps, however slow the start was: enough for the
+# greedy first schedule of a small mission, so that a plan is still returned.
+MIN_SOLVE_WALL_S = 0.2
+
+
+def process_age_s() -> float:
+    """Seconds since this process was launched (the kernel's start time, not the first import)."""
+    import time
+
+    import psutil
+
+    return max(0.0, time.time() - psutil.Process().create_time())
 
 
 def llm_settings(args: argparse.Namespace) -> LLMSettings:
@@ -55,10 +68,18 @@ def world_from_args(argv: list[str]) -> World:
     return world(args)
 
 
-def parameters(args: argparse.Namespace) -> cp.SolveParameters:
+def parameters(args: argparse.Namespace, *, from_launch: bool = False) -> cp.SolveParameters:
+    """The solver flags as parameters. from_launch: a one-solve command (`plan`, `solve`) counts its
+    wall-clock stop from the process's launch, not from the solve's start, so that `--time-limit S`
+    bounds what the user waits for: the imports and the reading before the solve (0.3-1.5 s, more
+    on a loaded machine; bench/results: `python -m bench startup`) come out of S. An explicit
+    `--wall-limit` is taken as given."""
+    wall_limit_s = args.wall_limit
+    if from_launch and wall_limit_s is None and args.time_limit > 0:
+        wall_limit_s = max(min(MIN_SOLVE_WALL_S, args.time_limit), args.time_limit - process_age_s())
     try:
         return cp.SolveParameters(time_limit_s=args.time_limit, workers=args.workers, seed=args.seed,
-                                  reproducible=not args.fast, wall_limit_s=args.wall_limit)
+                                  reproducible=not args.fast, wall_limit_s=wall_limit_s)
     except ValidationError as exc:
         raise WorldError("solver parameters: " + "; ".join(e["msg"] for e in exc.errors())) from None
 

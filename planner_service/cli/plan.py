@@ -62,10 +62,11 @@ def run(args: argparse.Namespace, console: Console) -> int:
     if args.db is not None:
         table, learned = stored_table(args.db, world(args))
     taken: list[tuple[Suggestion, MissionError]] = []
+    the_parameters = parameters(args, from_launch=True)
 
     async def work(model, the_world, max_repairs):
         try:
-            return await plan_async(args.mission, learned or the_world, model=model, parameters=parameters(args),
+            return await plan_async(args.mission, learned or the_world, model=model, parameters=the_parameters,
                                     max_repairs=max_repairs, table=table)
         except MissionError as exc:
             if args.accept is None:
@@ -73,7 +74,7 @@ def run(args: argparse.Namespace, console: Console) -> int:
             offer = _offered(exc, args.accept)
             taken.append((offer, exc))
             # Its text as it was planned before it was offered: read by the offline grammar.
-            return await plan_async(offer.mission or "", learned or the_world, parameters=parameters(args), table=table)
+            return await plan_async(offer.mission or "", learned or the_world, parameters=the_parameters, table=table)
 
     result = with_mission_adapter(args, work)
     if args.json:

@@ -50,7 +50,7 @@ def is_fjsp_file(path: Path) -> bool:
 def run(args: argparse.Namespace, console: Console) -> int:
     if bool(args.problem) == bool(args.fjsp):
         raise WorldError("give either PROBLEM.json or --fjsp FILE")
-    the_parameters = parameters(args)
+    the_parameters = parameters(args, from_launch=True)
     if args.problem and is_fjsp_file(Path(args.problem)):
         args.fjsp, args.problem = args.problem, None  # the format is known: no need to say --fjsp
     if args.fjsp:
