@@ -70,9 +70,21 @@ browser:
 
 # The gates first (seconds), then the suite: ruff (pyproject.toml [tool.ruff]) and mypy, strict on
 # the domain, cp_models and the suggestions ([tool.mypy]).
+# The suite in two passes: on TEST_WORKERS processes (pytest-xdist; the e2e tests mostly wait for
+# their service, router and workers, so two of them share the 2 cores well), each file's tests on one
+# worker in order (tests/conftest.py); then the `exclusive` tests, which assert on wall time, one at
+# a time with nothing beside them. Both passes always run; the target fails if either failed.
+# TEST_WORKERS=0: the first pass in this process, as `pytest` alone does.
+TEST_WORKERS ?= 2
+
 test: setup lint types
 	@test -x /usr/bin/chromium || $(MAKE) --no-print-directory browser
-	$(BIN)/python -m pytest -q --durations=30
+	@status=0; \
+	echo "$(BIN)/python -m pytest -q --durations=30 -n $(TEST_WORKERS) --dist loadgroup -m 'not exclusive'"; \
+	$(BIN)/python -m pytest -q --durations=30 -n $(TEST_WORKERS) --dist loadgroup -m 'not exclusive' || status=$$?; \
+	echo "$(BIN)/python -m pytest -q --durations=10 -m exclusive"; \
+	$(BIN)/python -m pytest -q --durations=10 -m exclusive || status=$$?; \
+	exit $$status
 
 lint: setup
 	$(BIN)/python -m ruff check .

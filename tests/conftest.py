@@ -86,6 +86,33 @@ def local_llm_server():
     server.stop()
 
 
+# --- two processes (pytest-xdist, `make test`: -n 2 --dist loadgroup) ----------------------------
+# A group runs on one worker, its tests in file order; the groups are shared out between the two.
+# By default a group is a file: several files' tests build on one another in order (the console's
+# page in test_console_browser.py, a module's MuJoCo scene or service), and a module-scoped fixture
+# is then made once, not once on each worker. The tests of the shipped model are one group whatever
+# their file: the session's llama.cpp server is loaded once. Ports are free ones (bind to port 0),
+# files are under tmp_path, network namespaces carry the process id (bench/netns.py), a service's
+# workers are found by its own pool or router endpoint: none of these needs a group of its own.
+# The `exclusive` tests (pyproject.toml) assert on wall time: `make test` runs them in a pass of
+# their own, one at a time, after the parallel one; under -n they are one group, never side by side.
+LOCAL_LLM_GROUP = "local-llm"
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist's own hook, which reads the groups in older versions
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if item.get_closest_marker("xdist_group") is not None:
+            continue
+        if item.get_closest_marker("exclusive") is not None:
+            group = "exclusive"
+        elif "local_llm_server" in item.fixturenames:
+            group = LOCAL_LLM_GROUP
+        else:
+            group = item.nodeid.split("::")[0]
+        item.add_marker(pytest.mark.xdist_group(group))
+
+
 def pytest_terminal_summary(terminalreporter):
     if _PG_STARTED:
         terminalreporter.write_line(f"PostgreSQL test cluster: initdb and start took {_PG_STARTED[0]:.2f} s")

@@ -11,8 +11,13 @@ with no violation. About 35 s in all, against 98 to 123 s for the whole mission.
 from __future__ import annotations
 
 import httpx
+import pytest
 from console_driver import chromium, console_page, count, intrude, plan_the_L, serving, wait_for
 from test_service_api import sse
+
+# The person reaches in as the arm starts its first cell, and the monitor must see it in time: wall
+# time, on a machine that runs no other test beside it (`make test`'s serial pass).
+pytestmark = pytest.mark.exclusive
 
 # The event log has r1 slowed, stopped for h1, and a mode other than stop after that stop.
 LIFTED = """(() => {

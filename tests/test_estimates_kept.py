@@ -227,6 +227,7 @@ def test_an_answer_later_than_the_round_is_kept_for_the_next_planning(router):
         assert len(r1.asked) == 1
 
 
+@pytest.mark.exclusive  # the round's wall time, against one answer's 0.4 s
 def test_the_questions_of_a_round_go_out_at_once(router):
     endpoint, planner = router
     base = default_world(12, 8, 30, humans=2, robots=2)

@@ -37,7 +37,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from conftest import LOCAL_LLM_MISSING, ROOT
+from conftest import LOCAL_LLM_GROUP, LOCAL_LLM_MISSING, ROOT
 from e2e import ENV, free_endpoint
 from llm_servers import GOOD_L, Answer, FakeServer
 from test_adapt_e2e import KILL_EXAMPLE
@@ -252,7 +252,13 @@ def test_every_example_is_accounted_for():
     assert len(shown) >= 30  # every command has examples
 
 
-@pytest.mark.parametrize("command", sorted(help_examples()))
+def _reads_with_the_local_model(command: str) -> bool:
+    return any("--adapter local" in line and line not in PARSED_ONLY and line not in RUN_ELSEWHERE for line in help_examples()[command])
+
+
+# The commands whose examples the session's llama.cpp server reads run where that server is (conftest.py).
+@pytest.mark.parametrize("command", [pytest.param(c, marks=pytest.mark.xdist_group(LOCAL_LLM_GROUP)) if _reads_with_the_local_model(c) else c
+                                     for c in sorted(help_examples())])
 def test_help_examples_run(command, tmp_path, capsys, monkeypatch, request):
     monkeypatch.setenv("TESSERA_LLM_MAX_RETRIES", "0")
     monkeypatch.setenv("TESSERA_LLM_API_KEY", "sk-fake-for-the-example")

@@ -125,6 +125,7 @@ def test_500_forever_fails_after_bounded_retries_with_status_and_body(wire):
     assert said in error.value.body and said in error.value.message and "3 attempts" in error.value.message
 
 
+@pytest.mark.exclusive  # the wall time of the timeouts and the backoff, with 1 s of slack
 @pytest.mark.parametrize("wire", WIRES)
 def test_a_server_that_hangs_times_out_within_the_bound(wire):
     with FakeServer(wire, [Hang(30)]) as server:

@@ -36,6 +36,7 @@ def llm(server: FakeServer, *more) -> list[str]:
     return ["--adapter", server.wire, "--llm-base-url", server.base_url, "--llm-model", "m", *more]
 
 
+@pytest.mark.exclusive  # the command's wall time, with 1.5 s of slack
 def test_a_hanging_server_fails_cleanly_within_timeout_plus_retries(capsys):
     with FakeServer("openai", [Hang(30)]) as server:
         started = time.monotonic()

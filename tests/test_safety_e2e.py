@@ -10,11 +10,16 @@ import json
 import re
 from pathlib import Path
 
+import pytest
 from e2e import ENV, ROOT, TESSERA, free_endpoint, run_beside
 from raw_zenoh import OPEN_SESSION
 
 from planner_service.trace_monitor import Trace, judge
 from planner_service.trace_monitor.mutations import POSE_MUTATIONS
+
+# The monitor's p99 under 20 ms, a stop within 200 ms of the last command, a reach timed to the arm's
+# moves: wall time, on a machine that runs no other test beside them (`make test`'s serial pass).
+pytestmark = pytest.mark.exclusive
 
 PACED = ["--time-limit", "2", "--speed", "2", "--json"]
 # A small table keeps the run that fails short: a 5x5 L of 7 cells, the arm's in column 1.
