@@ -79,10 +79,8 @@ TEST_WORKERS ?= 2
 
 test: setup lint types
 	@test -x /usr/bin/chromium || $(MAKE) --no-print-directory browser
-	@status=0; \
-	echo "$(BIN)/python -m pytest -q --durations=30 -n $(TEST_WORKERS) --dist loadgroup -m 'not exclusive'"; \
+	status=0; \
 	$(BIN)/python -m pytest -q --durations=30 -n $(TEST_WORKERS) --dist loadgroup -m 'not exclusive' || status=$$?; \
-	echo "$(BIN)/python -m pytest -q --durations=10 -m exclusive"; \
 	$(BIN)/python -m pytest -q --durations=10 -m exclusive || status=$$?; \
 	exit $$status
 

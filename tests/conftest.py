@@ -94,7 +94,7 @@ def local_llm_server():
 # their file: the session's llama.cpp server is loaded once. Ports are free ones (bind to port 0),
 # files are under tmp_path, network namespaces carry the process id (bench/netns.py), a service's
 # workers are found by its own pool or router endpoint: none of these needs a group of its own.
-# The `exclusive` tests (pyproject.toml) assert on wall time: `make test` runs them in a pass of
+# The `exclusive` tests (pyproject.toml) depend on wall time: `make test` runs them in a pass of
 # their own, one at a time, after the parallel one; under -n they are one group, never side by side.
 LOCAL_LLM_GROUP = "local-llm"
 

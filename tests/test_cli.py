@@ -110,7 +110,9 @@ def test_bad_flags_and_files(capsys, tmp_path):
     assert exit_.value.code == 2
     (tmp_path / "p.json").write_text("{not json")
     code, out, _ = run(capsys, "solve", str(tmp_path / "p.json"))
-    assert code == 2 and "not JSON" in out
+    # The console wraps at 80 columns after the path, whose length is tmp_path's (longer under xdist:
+    # popen-gw0/): the words, whatever line they end up on.
+    assert code == 2 and "not JSON" in " ".join(out.split())
     (tmp_path / "q.json").write_text(json.dumps({"agents": [], "tasks": []}))
     code, out, _ = run(capsys, "solve", str(tmp_path / "q.json"), "--json")
     assert code == 2 and "not a valid SchedulingProblem" in json.loads(out)["error"]["message"]

@@ -252,12 +252,12 @@ def test_every_example_is_accounted_for():
     assert len(shown) >= 30  # every command has examples
 
 
-def _reads_with_the_local_model(command: str) -> bool:
-    return any("--adapter local" in line and line not in PARSED_ONLY and line not in RUN_ELSEWHERE for line in help_examples()[command])
-
-
 # The commands whose examples the session's llama.cpp server reads run where that server is (conftest.py).
-@pytest.mark.parametrize("command", [pytest.param(c, marks=pytest.mark.xdist_group(LOCAL_LLM_GROUP)) if _reads_with_the_local_model(c) else c
+READ_BY_THE_LOCAL_MODEL = {command for command, lines in help_examples().items()
+                           if any("--adapter local" in line and line not in PARSED_ONLY and line not in RUN_ELSEWHERE for line in lines)}
+
+
+@pytest.mark.parametrize("command", [pytest.param(c, marks=pytest.mark.xdist_group(LOCAL_LLM_GROUP)) if c in READ_BY_THE_LOCAL_MODEL else c
                                      for c in sorted(help_examples())])
 def test_help_examples_run(command, tmp_path, capsys, monkeypatch, request):
     monkeypatch.setenv("TESSERA_LLM_MAX_RETRIES", "0")

@@ -76,8 +76,11 @@ def test_when_pip_fails_setup_shows_the_logs_tail_and_where_the_rest_is(tmp_path
 def test_make_test_runs_ruff_and_mypy_before_the_suite(tmp_path):
     assert make(tmp_path, "setup").returncode == 0
     planned = make(tmp_path, "test", dry_run=True).stdout.splitlines()
-    steps = [i for i, line in enumerate(planned) for tool in ("-m ruff check", "-m mypy", "-m pytest") if tool in line]
-    assert len(steps) == 3 and steps == sorted(steps), planned
+    ruff, mypy, suite = ([i for i, line in enumerate(planned) if tool in line] for tool in ("-m ruff check", "-m mypy", "-m pytest"))
+    assert len(ruff) == len(mypy) == 1 and suite and ruff[0] < mypy[0] < min(suite), planned
+    # The suite in two passes (Makefile): on two xdist workers without the exclusive tests, then those alone.
+    parallel, alone = (planned[i] for i in suite)
+    assert "-n 2 --dist loadgroup -m 'not exclusive'" in parallel and "-n " not in alone and "-m exclusive" in alone, planned
     tools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]
     assert tools["ruff"]["lint"]["select"] and tools["mypy"]["strict"] is True
     assert {"planner_service/domain", "cp_models"} <= set(tools["mypy"]["files"])

@@ -400,6 +400,10 @@ def test_feedback_while_executing_replans_what_is_left(tmp_path):
         stop.set()
 
 
+# Load-sensitive: on a loaded machine (a neighbouring test, or another job's busy loops) the plan
+# before the repair is one already stretched by late tasks, and its makespan comes out longer than
+# the repaired plan's (seen: 28.1 -> 18.6 s), so `after > before` fails; on a quiet machine it holds.
+@pytest.mark.exclusive
 def test_im_tired_while_executing_says_what_changed_and_why(tmp_path):
     """The reply and the repair's detail say who lost and gained how many of the tasks left, and
     the makespan before and after, from the plans themselves; not the mission's text again."""
