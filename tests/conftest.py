@@ -4,6 +4,7 @@ the real llama.cpp server of test_local_llm.py too."""
 
 from __future__ import annotations
 
+import collections
 import json
 from pathlib import Path
 
@@ -96,12 +97,17 @@ def local_llm_server():
 # workers are found by its own pool or router endpoint: none of these needs a group of its own.
 # The `exclusive` tests (pyproject.toml) depend on wall time: `make test` runs them in a pass of
 # their own, one at a time, after the parallel one; under -n they are one group, never side by side.
+# Items that share one node id are made exclusive here: xdist tells tests apart by node id and runs
+# one of them for all (schemathesis's API operations in test_service_schema.py: 16 items, 1 ran).
 LOCAL_LLM_GROUP = "local-llm"
 
 
-@pytest.hookimpl(tryfirst=True)  # before xdist's own hook, which reads the groups in older versions
+@pytest.hookimpl(tryfirst=True)  # before -m deselects, and before xdist's hook (older versions read groups there)
 def pytest_collection_modifyitems(items):
+    shared = {nodeid for nodeid, n in collections.Counter(item.nodeid for item in items).items() if n > 1}
     for item in items:
+        if item.nodeid in shared:
+            item.add_marker(pytest.mark.exclusive)
         if item.get_closest_marker("xdist_group") is not None:
             continue
         if item.get_closest_marker("exclusive") is not None:
