@@ -237,6 +237,14 @@ def _lower_bound(data: ModelData, used_agents: int) -> int:
     return max([chain, spread, *forced.values()])
 
 
+def _prefix_sums(values: list[int]) -> list[int]:
+    """[0, v0, v0 + v1, ...]: entry k is the sum of the first k values."""
+    out = [0]
+    for v in values:
+        out.append(out[-1] + v)
+    return out
+
+
 def _in_given_order(ids: list[str], wanted: set[str]) -> list[str]:
     """The wanted ids in the order the problem lists them: set order changes from run to run
     (string hashing is salted per process), and CP-SAT's search follows the model's order."""
@@ -347,6 +355,47 @@ class _Builder:
         if used:
             model.add(sum(self.busy[a] for a in used) <= len(used) * self.makespan)
         model.add(self.makespan >= _lower_bound(d, len(used)))
+
+    def add_count_loads(self) -> None:
+        """Redundant, and measured to matter when effort or balance weigh in the objective (issue
+        21): how many tasks an agent does bounds its work and its effort, from below by its
+        cheapest tasks and from above by its dearest, through one count per agent. The LP alone
+        splits tasks into fractions and so balances the loads to the millisecond; the counts are
+        integers, and a count fixed by the search (13 values for 12 tasks) pins the agent's load
+        between two sums, so that the busiest - least busy term and the effort are bounded as
+        the integers have them. Measured on the prover's relaxation of "an O by the person and the
+        robot" (12 blocks, balance weight 1): proven optimal at 49.3205 in 0.015 deterministic s
+        with the counts, 6.5 without (one worker). Pure-makespan models (the Brandimarte
+        instances) are left as they were."""
+        d, model, w = self.data, self.model, self.data.problem.objective
+        if self.guarded or not (w.effort_weight or (w.balance_weight and len(d.problem.agents) > 1)):
+            return
+        for a in d.problem.agents:
+            keys = d.by_agent[a.id]
+            per_task: dict[str, list[OptionKey]] = defaultdict(list)
+            for key in keys:
+                per_task[key[0]].append(key)
+            if len(per_task) < 2:
+                continue
+            def efforts(ks: list[OptionKey]) -> list[int]:
+                return [d.task_by_id[t].options[k].effort_millipoints for t, k in ks]
+            cheap = sorted(min(d.dur[k] for k in ks) for ks in per_task.values())
+            dear = sorted((max(d.dur[k] for k in ks) for ks in per_task.values()), reverse=True)
+            light = sorted(min(efforts(ks)) for ks in per_task.values())
+            count = model.new_int_var(0, len(per_task), f"count[{a.id}]")
+            self.derived.append((count, lambda ch, a=a.id: sum(c.option.agent_id == a for c in ch.values())))  # type: ignore[misc]  # defaults bind the loop variables
+            model.add(count == sum(self.presence[key] for key in keys))
+            tables = [("least_load", _prefix_sums(cheap), self.busy[a.id], True),
+                      ("most_load", _prefix_sums(dear), self.busy[a.id], False)]
+            if self.data.problem.objective.effort_weight and any(light):
+                effort = sum(o.effort_millipoints * self.presence[t, k] for t, k in keys
+                             if (o := d.task_by_id[t].options[k]).effort_millipoints)
+                tables.append(("least_effort", _prefix_sums(light), effort, True))
+            for name, table, value, below in tables:
+                level = model.new_int_var(0, table[-1], f"{name}[{a.id}]")
+                self.derived.append((level, lambda ch, a=a.id, t=table: t[sum(c.option.agent_id == a for c in ch.values())]))  # type: ignore[misc]  # defaults bind the loop variables
+                model.add_element(count, table, level)
+                model.add(value >= level if below else value <= level)
 
     def add_conflict_cliques(self) -> None:
         """Tasks that never overlap, whatever their options (conflicts.py): one no-overlap of
@@ -712,6 +761,7 @@ def build_model(
     builder.add_precedences()
     builder.add_source_waits()
     builder.add_workload_bounds()
+    builder.add_count_loads()
     builder.add_conflict_cliques()
     builder.add_agent_symmetry_breaking()
     builder.add_neighbour_loads()
