@@ -257,3 +257,46 @@ def test_window_loads_raise_the_relaxation_of_an_E_in_steps():
     solver.parameters.max_deterministic_time = 1.0
     assert solver.solve(relaxation(built.model)) == cp_model.OPTIMAL
     assert solver.objective_value / OBJECTIVE_SCALE > 44
+
+
+def test_count_loads_prove_the_relaxation_of_a_balanced_O_at_once():
+    # Balance weight 1: the relaxation's optimum is the optimum (49.3205), which one worker took
+    # 6.5 deterministic s to prove without the counts (the LP balances fractions of tasks), and
+    # under a hundredth with them.
+    from cp_models.prover import relaxation
+
+    problem = letter("Build an O using both the person and the robot.")
+    assert problem.objective.balance_weight > 0
+    built = build_model(problem)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.linearization_level = 2
+    solver.parameters.max_deterministic_time = 0.1
+    assert solver.solve(relaxation(built.model)) == cp_model.OPTIMAL
+    assert solver.objective_value / OBJECTIVE_SCALE == pytest.approx(49.3205)
+
+
+def test_count_loads_leave_pure_makespan_models_as_they_were():
+    # The Brandimarte instances' objective is the makespan alone: no counts, the same model.
+    problem = letter("Build an O using both the person and the robot.")
+    pure = problem.model_copy(update={"objective": cp.Objective(time_weight=1.0, effort_weight=0.0, balance_weight=0.0)})
+    assert any(v.name.startswith("count[") for v in build_model(problem).model.proto.variables)
+    assert not any(v.name.startswith("count[") for v in build_model(pure).model.proto.variables)
+
+
+@SAME_OPTIMUM
+@given(problems())
+def test_a_complete_hint_satisfies_the_count_loads(problem):
+    # The counts and their levels are derived from a full set of choices, so a greedy schedule's
+    # hint stays complete (CP-SAT then takes it as a first solution instead of repairing it).
+    from cp_models.greedy import best_greedy_choices
+    from cp_models.solver import _candidate
+
+    candidate = _candidate(problem, best_greedy_choices(problem), "greedy")  # checked, agents renamed canonically
+    assume(candidate is not None)
+    built = build_model(problem, hint=candidate.choices)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.fix_variables_to_their_hinted_value = True
+    solver.parameters.max_time_in_seconds = 10
+    assert solver.solve(built.model) in (cp_model.OPTIMAL, cp_model.FEASIBLE)
