@@ -359,43 +359,64 @@ class _Builder:
     def add_count_loads(self) -> None:
         """Redundant, and measured to matter when effort or balance weigh in the objective (issue
         21): how many tasks an agent does bounds its work and its effort, from below by its
-        cheapest tasks and from above by its dearest, through one count per agent. The LP alone
-        splits tasks into fractions and so balances the loads to the millisecond; the counts are
-        integers, and a count fixed by the search (13 values for 12 tasks) pins the agent's load
-        between two sums, so that the busiest - least busy term and the effort are bounded as
-        the integers have them. Measured on the prover's relaxation of "an O by the person and the
-        robot" (12 blocks, balance weight 1): proven optimal at 49.3205 in 0.015 deterministic s
-        with the counts, 6.5 without (one worker). Pure-makespan models (the Brandimarte
-        instances) are left as they were."""
-        d, model, w = self.data, self.model, self.data.problem.objective
+        cheapest tasks and from above by its dearest, through one count per agent; the same for
+        each exclusive stock zone's work (what bounds the makespan of "an E with the top row blue",
+        two agents). The LP alone splits tasks into fractions and so balances the loads to the
+        millisecond; the counts are integers, and a count fixed by the search (13 values for 12
+        tasks) pins the load between two sums, so that the makespan, the busiest - least busy term
+        and the effort are bounded as the integers have them. Measured on the prover's relaxation
+        of "an O by the person and the robot" (12 blocks, balance weight 1): proven optimal at
+        49.3205 in 0.015 deterministic s with the counts, 6.5 without (one worker). Pure-makespan
+        models (the Brandimarte instances) are left as they were."""
+        d, w = self.data, self.data.problem.objective
         if self.guarded or not (w.effort_weight or (w.balance_weight and len(d.problem.agents) > 1)):
             return
         for a in d.problem.agents:
-            keys = d.by_agent[a.id]
-            per_task: dict[str, list[OptionKey]] = defaultdict(list)
-            for key in keys:
-                per_task[key[0]].append(key)
-            if len(per_task) < 2:
-                continue
-            def efforts(ks: list[OptionKey]) -> list[int]:
-                return [d.task_by_id[t].options[k].effort_millipoints for t, k in ks]
-            cheap = sorted(min(d.dur[k] for k in ks) for ks in per_task.values())
-            dear = sorted((max(d.dur[k] for k in ks) for ks in per_task.values()), reverse=True)
-            light = sorted(min(efforts(ks)) for ks in per_task.values())
-            count = model.new_int_var(0, len(per_task), f"count[{a.id}]")
-            self.derived.append((count, lambda ch, a=a.id: sum(c.option.agent_id == a for c in ch.values())))  # type: ignore[misc]  # defaults bind the loop variables
-            model.add(count == sum(self.presence[key] for key in keys))
-            tables = [("least_load", _prefix_sums(cheap), self.busy[a.id], True),
-                      ("most_load", _prefix_sums(dear), self.busy[a.id], False)]
-            if self.data.problem.objective.effort_weight and any(light):
-                effort = sum(o.effort_millipoints * self.presence[t, k] for t, k in keys
-                             if (o := d.task_by_id[t].options[k]).effort_millipoints)
-                tables.append(("least_effort", _prefix_sums(light), effort, True))
-            for name, table, value, below in tables:
-                level = model.new_int_var(0, table[-1], f"{name}[{a.id}]")
-                self.derived.append((level, lambda ch, a=a.id, t=table: t[sum(c.option.agent_id == a for c in ch.values())]))  # type: ignore[misc]  # defaults bind the loop variables
-                model.add_element(count, table, level)
-                model.add(value >= level if below else value <= level)
+            self._count_load(f"agent:{a.id}", d.by_agent[a.id], self.busy[a.id], lambda o, a=a.id: o.agent_id == a,  # type: ignore[misc]  # defaults bind the loop variables
+                             with_effort=bool(w.effort_weight))
+        exclusive = exclusive_zone_sets(d.problem)
+        zones: dict[str, list[OptionKey]] = defaultdict(list)
+        for source in d.problem.sources:
+            zone = d.zone_of[source.id]
+            if zone is not None and (exclusive is None or zone in exclusive):
+                zones[zone] += d.by_source[source.id]
+        for zone, keys in zones.items():
+            self._count_load(f"zone:{zone}", keys, d.workload(keys, self.presence),
+                             lambda o, z=zone: o.source_id is not None and d.zone_of.get(o.source_id) == z,  # type: ignore[misc]  # defaults bind the loop variables
+                             with_effort=False)
+
+    def _count_load(self, name: str, keys: list[OptionKey], load: cp_model.LinearExprT,
+                    member: Callable[[Option], bool], with_effort: bool) -> None:
+        """count = how many tasks take one of `keys`; least[count] <= load <= most[count] (and the
+        least effort), the tables being prefix sums of the tasks' cheapest and dearest keys."""
+        d, model = self.data, self.model
+        per_task: dict[str, list[OptionKey]] = defaultdict(list)
+        for key in keys:
+            per_task[key[0]].append(key)
+        if len(per_task) < 2:
+            return
+
+        def effort(key: OptionKey) -> int:
+            return d.task_by_id[key[0]].options[key[1]].effort_millipoints
+
+        def chosen(ch: dict[str, Choice]) -> int:
+            return sum(member(c.option) for c in ch.values())
+
+        count = model.new_int_var(0, len(per_task), f"count[{name}]")
+        self.derived.append((count, chosen))
+        model.add(count == sum(self.presence[key] for key in keys))
+        tables: list[tuple[str, list[int], cp_model.LinearExprT, bool]] = [
+            ("least_load", _prefix_sums(sorted(min(d.dur[k] for k in ks) for ks in per_task.values())), load, True),
+            ("most_load", _prefix_sums(sorted((max(d.dur[k] for k in ks) for ks in per_task.values()), reverse=True)), load, False),
+        ]
+        light = sorted(min(effort(k) for k in ks) for ks in per_task.values())
+        if with_effort and any(light):
+            tables.append(("least_effort", _prefix_sums(light), sum(effort(k) * self.presence[k] for k in keys if effort(k)), True))
+        for table_name, table, value, below in tables:
+            level = model.new_int_var(0, table[-1], f"{table_name}[{name}]")
+            self.derived.append((level, lambda ch, t=table: t[chosen(ch)]))  # type: ignore[misc]  # defaults bind the loop variables
+            model.add_element(count, table, level)
+            model.add(value >= level if below else value <= level)
 
     def add_conflict_cliques(self) -> None:
         """Tasks that never overlap, whatever their options (conflicts.py): one no-overlap of
