@@ -265,6 +265,9 @@ class _Builder:
         self.barriers: dict[str, tuple[cp_model.IntVar, list[str], list[str]]] = {}
         # Unguarded only: a conflict may come from a rule the explanation switches off.
         self.conflicts = ConflictGraph() if guarded else conflict_graph(data.problem)
+        w = data.problem.objective
+        # Count loads (add_count_loads) where effort or balance weigh in; never when guarded.
+        self.counted = not guarded and bool(w.effort_weight or (w.balance_weight and len(data.problem.agents) > 1))
 
     # --- variables ----------------------------------------------------------------------------
 
@@ -366,14 +369,16 @@ class _Builder:
         tasks) pins the load between two sums, so that the makespan, the busiest - least busy term
         and the effort are bounded as the integers have them. Measured on the prover's relaxation
         of "an O by the person and the robot" (12 blocks, balance weight 1): proven optimal at
-        49.3205 in 0.015 deterministic s with the counts, 6.5 without (one worker). Pure-makespan
-        models (the Brandimarte instances) are left as they were."""
+        49.3205 in 0.015 deterministic s with the counts, 6.5 without (one worker); "an E with the
+        top row blue" (the zone counts), 0.014 instead of 0.68. Counts over order rules' windows
+        were tried and left out: the E built in steps kept its relaxation's optimum (44.461, under
+        the optimum because of the order, not of the split). Pure-makespan models (the Brandimarte
+        instances) are left as they were."""
         d, w = self.data, self.data.problem.objective
-        if self.guarded or not (w.effort_weight or (w.balance_weight and len(d.problem.agents) > 1)):
+        if not self.counted:
             return
         for a in d.problem.agents:
-            self._count_load(f"agent:{a.id}", d.by_agent[a.id], self.busy[a.id], lambda o, a=a.id: o.agent_id == a,  # type: ignore[misc]  # defaults bind the loop variables
-                             with_effort=bool(w.effort_weight))
+            self.count_load(f"agent:{a.id}", d.by_agent[a.id], self.busy[a.id], with_effort=bool(w.effort_weight))
         exclusive = exclusive_zone_sets(d.problem)
         zones: dict[str, list[OptionKey]] = defaultdict(list)
         for source in d.problem.sources:
@@ -381,12 +386,9 @@ class _Builder:
             if zone is not None and (exclusive is None or zone in exclusive):
                 zones[zone] += d.by_source[source.id]
         for zone, keys in zones.items():
-            self._count_load(f"zone:{zone}", keys, d.workload(keys, self.presence),
-                             lambda o, z=zone: o.source_id is not None and d.zone_of.get(o.source_id) == z,  # type: ignore[misc]  # defaults bind the loop variables
-                             with_effort=False)
+            self.count_load(f"zone:{zone}", keys, d.workload(keys, self.presence))
 
-    def _count_load(self, name: str, keys: list[OptionKey], load: cp_model.LinearExprT,
-                    member: Callable[[Option], bool], with_effort: bool) -> None:
+    def count_load(self, name: str, keys: list[OptionKey], load: cp_model.LinearExprT, with_effort: bool = False) -> None:
         """count = how many tasks take one of `keys`; least[count] <= load <= most[count] (and the
         least effort), the tables being prefix sums of the tasks' cheapest and dearest keys."""
         d, model = self.data, self.model
@@ -395,12 +397,13 @@ class _Builder:
             per_task[key[0]].append(key)
         if len(per_task) < 2:
             return
+        members = {t: [d.task_by_id[t].options[k] for _, k in ks] for t, ks in per_task.items()}
 
         def effort(key: OptionKey) -> int:
             return d.task_by_id[key[0]].options[key[1]].effort_millipoints
 
         def chosen(ch: dict[str, Choice]) -> int:
-            return sum(member(c.option) for c in ch.values())
+            return sum(any(ch[t].option is o for o in options) for t, options in members.items() if t in ch)
 
         count = model.new_int_var(0, len(per_task), f"count[{name}]")
         self.derived.append((count, chosen))
