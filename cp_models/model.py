@@ -86,6 +86,7 @@ class BuiltModel:
     horizon_ticks: int = 0
     agent_classes: list[list[str]] = field(default_factory=list)  # interchangeable agents the model tells apart
     conflict_cliques: int = 0  # no-overlaps of tasks that never overlap whatever their options
+    count_loads: bool = False  # agents' and zones' loads bounded by their task counts (add_count_loads)
 
     def choices(self, solver: cp_model.CpSolver) -> dict[str, Choice]:
         out = {}
@@ -377,6 +378,7 @@ class _Builder:
         d, w = self.data, self.data.problem.objective
         if not self.counted:
             return
+        self.built.count_loads = True
         for a in d.problem.agents:
             self.count_load(f"agent:{a.id}", d.by_agent[a.id], self.busy[a.id], with_effort=bool(w.effort_weight))
         exclusive = exclusive_zone_sets(d.problem)

@@ -37,7 +37,7 @@ from .cp_sat import cp_model
 from .model import BuiltModel
 from .search import Budget, Run, configure, run_cp_sat
 
-__all__ = ["CLIQUE_PHASES", "CLOSING_PHASES", "CLOSING_SHARE", "PHASES", "PROVE_SHARE", "RELAXED", "TWO_AGENT_CLIQUE_PHASES",
+__all__ = ["CLIQUE_PHASES", "CLOSING_PHASES", "CLOSING_SHARE", "COUNTED_PHASES", "PHASES", "PROVE_SHARE", "RELAXED", "TWO_AGENT_CLIQUE_PHASES",
            "Proof", "prove", "relaxation", "sequence"]
 
 # (name, share of the search's work budget, parameters): core first, it is the cheaper on most.
@@ -94,6 +94,19 @@ TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
     (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2}),
     (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2, "cut": False}),
+)
+# Without conflict cliques but with the count loads (model.py: effort or balance in the objective;
+# three agents or more, two arms and a person, where no separation pair is a conflict), the
+# relaxation is strong too, once the counts are in: "an H with both arms and the person" (17
+# blocks, balance weight 1) has its relaxation's optimum, 43.9175, proven in 0.25 deterministic s
+# with the zones' counts, and that is the optimum. There the table is max_lp, the relaxation
+# (sequenced), then CP-SAT's default search; over 7 of the slow set's three-agent problems (one
+# worker) it proved 5 (that H too, 9.3% from its bound with the phases above) where the phases
+# above proved 4, and left one gap over 1% where they left 2.
+COUNTED_PHASES: tuple[Phase, ...] = (
+    ("max_lp", 0.05, {"linearization_level": 2}),
+    (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2}),
+    ("default", 0.15, {}),
 )
 PROVE_SHARE = sum(share for _, share, _ in PHASES)  # every table's shares sum to it
 # On models with conflict cliques, when the prover has not proven it, the relaxation once more
@@ -183,7 +196,7 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
 
 def _phases(built: BuiltModel) -> tuple[Phase, ...]:
     if not built.conflict_cliques:
-        return PHASES
+        return COUNTED_PHASES if built.count_loads and len(built.problem.agents) > 2 else PHASES
     return TWO_AGENT_CLIQUE_PHASES if len(built.problem.agents) == 2 else CLIQUE_PHASES
 
 
