@@ -266,9 +266,11 @@ class _Builder:
         self.barriers: dict[str, tuple[cp_model.IntVar, list[str], list[str]]] = {}
         # Unguarded only: a conflict may come from a rule the explanation switches off.
         self.conflicts = ConflictGraph() if guarded else conflict_graph(data.problem)
+        # Count loads (add_count_loads) where effort or balance weigh in, or stock zones are
+        # exclusive (every grounded mission; never a flexible job shop); never when guarded.
         w = data.problem.objective
-        # Count loads (add_count_loads) where effort or balance weigh in; never when guarded.
-        self.counted = not guarded and bool(w.effort_weight or (w.balance_weight and len(data.problem.agents) > 1))
+        self.counted = not guarded and (bool(w.effort_weight or (w.balance_weight and len(data.problem.agents) > 1))
+                                        or any(isinstance(c, ExclusiveZones) for c in data.problem.constraints))
 
     # --- variables ----------------------------------------------------------------------------
 
@@ -361,9 +363,9 @@ class _Builder:
         model.add(self.makespan >= _lower_bound(d, len(used)))
 
     def add_count_loads(self) -> None:
-        """Redundant, and measured to matter when effort or balance weigh in the objective (issue
-        21): how many tasks an agent does bounds its work and its effort, from below by its
-        cheapest tasks and from above by its dearest, through one count per agent; the same for
+        """Redundant, and measured to matter on the grounded missions (issue 21): how many tasks an
+        agent does bounds its work and its effort, from below by its cheapest tasks and from above
+        by its dearest, through one count per agent; the same for
         each exclusive stock zone's work (what bounds the makespan of "an E with the top row blue",
         two agents). The LP alone splits tasks into fractions and so balances the loads to the
         millisecond; the counts are integers, and a count fixed by the search (13 values for 12
@@ -371,10 +373,13 @@ class _Builder:
         and the effort are bounded as the integers have them. Measured on the prover's relaxation
         of "an O by the person and the robot" (12 blocks, balance weight 1): proven optimal at
         49.3205 in 0.015 deterministic s with the counts, 6.5 without (one worker); "an E with the
-        top row blue" (the zone counts), 0.014 instead of 0.68. Counts over order rules' windows
-        were tried and left out: the E built in steps kept its relaxation's optimum (44.461, under
-        the optimum because of the order, not of the split). Pure-makespan models (the Brandimarte
-        instances) are left as they were."""
+        top row blue" (the zone counts), 0.014 instead of 0.68. With the makespan alone too, where
+        stock zones are exclusive: "the letter U, and make it snappy" (effort weight 0) proven in
+        0.4 s instead of ending 1.0% from its bound, and the slow set's three other such problems
+        proven 2-4 times sooner. Counts over order rules' windows were tried and left out: the E
+        built in steps kept its relaxation's optimum (44.461, under the optimum because of the
+        order, not of the split). Pure-makespan models without exclusive
+        zones (the Brandimarte instances) are left as they were."""
         d, w = self.data, self.data.problem.objective
         if not self.counted:
             return

@@ -276,12 +276,19 @@ def test_count_loads_prove_the_relaxation_of_a_balanced_O_at_once():
     assert solver.objective_value / OBJECTIVE_SCALE == pytest.approx(49.3205)
 
 
-def test_count_loads_leave_pure_makespan_models_as_they_were():
-    # The Brandimarte instances' objective is the makespan alone: no counts, the same model.
+def test_count_loads_leave_flexible_job_shops_as_they_were():
+    # The makespan alone and no exclusive stock zones (the Brandimarte instances): no counts, the
+    # same model as before them. A grounded mission has its zones: counts even for the makespan alone.
+    from bench.fjsp import FJSP_DIR
+
+    def counted(problem: cp.SchedulingProblem) -> bool:
+        return any(v.name.startswith("count[") for v in build_model(problem).model.proto.variables)
+
+    assert not counted(cp.to_problem(cp.read_fjsp(FJSP_DIR / "mk01.fjs")))
     problem = letter("Build an O using both the person and the robot.")
     pure = problem.model_copy(update={"objective": cp.Objective(time_weight=1.0, effort_weight=0.0, balance_weight=0.0)})
-    assert any(v.name.startswith("count[") for v in build_model(problem).model.proto.variables)
-    assert not any(v.name.startswith("count[") for v in build_model(pure).model.proto.variables)
+    assert counted(problem) and counted(pure)
+    assert not counted(pure.model_copy(update={"constraints": [c for c in pure.constraints if c.kind != "exclusive_zones"]}))
 
 
 @SAME_OPTIMUM
