@@ -17,6 +17,9 @@ What makes small missions provable at once (issue 21; figures in bench/results/l
   energy in terms of the assignment;
 - a task and what one agent or one zone does on the tasks it conflicts with fit in the makespan
   (neighbour loads), the bound that proves an H's centre, which touches every other cell;
+- how many tasks each agent and each exclusive stock zone takes bounds its load (and an agent's
+  effort) between its cheapest and its dearest tasks (count loads): the LP splits tasks into
+  fractions and balances loads to the millisecond, the counts are integers;
 - interchangeable agents (symmetry.py) are told apart, one schedule of each equivalent set left;
 - when order rules cut the tasks into phases, each phase's own optimum bounds its share of the
   objective (phases.py).
@@ -24,7 +27,7 @@ None of these changes the objective or what is feasible: the optimum is the same
 
 With `guarded=True` every named constraint is switched by its own assumption literal, so that an
 infeasible problem yields the set of constraints that conflict (see explain.py); the conflict
-graph, the neighbour loads, the symmetry rule and the phase bounds are then left out, since each
+graph, the neighbour loads, the count loads, the symmetry rule and the phase bounds are then left out, since each
 reads named constraints that the explanation switches off.
 """
 
