@@ -27,8 +27,9 @@ None of these changes the objective or what is feasible: the optimum is the same
 
 With `guarded=True` every named constraint is switched by its own assumption literal, so that an
 infeasible problem yields the set of constraints that conflict (see explain.py); the conflict
-graph, the neighbour loads, the count loads, the symmetry rule and the phase bounds are then left out, since each
-reads named constraints that the explanation switches off.
+graph, the neighbour loads, the symmetry rule and the phase bounds are then left out, since each
+reads named constraints that the explanation switches off (and the count loads, which only speed
+up proofs of optimality, not of infeasibility).
 """
 
 from __future__ import annotations
