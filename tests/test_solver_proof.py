@@ -138,3 +138,22 @@ def test_a_sequenced_assignment_keeps_every_option_the_relaxation_chose():
     assert run.choices is not None
     assert {t: c.option for t, c in run.choices.items()} == {t: c.option for t, c in assignment.items()}
     assert run.objective == round(solver.objective_value)  # ordered at the relaxation's optimum
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_an_H_by_two_arms_and_a_person_is_proven_by_its_counted_relaxation(workers):
+    # 17 blocks, balance weight 1, two arms and a person (no conflict cliques): the relaxation with
+    # the count loads has the optimum, and the prover's COUNTED_PHASES sequence it; it ended 14% from
+    # its bound before. The proof decides, so any number of workers gives the same schedule.
+    from cp_models.prover import COUNTED_PHASES, _phases
+
+    problem = ground(parse_mission("Build an H with both arms and the person"),
+                     world_from_args(["--robots", "2", "--humans", "1", "--blocks", "20"])).problem
+    built = build_model(problem)
+    assert built.count_loads and not built.conflict_cliques and _phases(built) == COUNTED_PHASES
+    schedule = cp.solve(problem, cp.SolveParameters(time_limit_s=10, workers=workers, seed=0, **GENEROUS))
+    assert schedule.status == cp.SolveStatus.OPTIMAL and schedule.objective == pytest.approx(43.9175)
+    assert schedule.stopped_by == cp.StopReason.PROOF and schedule.reproducible
+    if workers == 2:
+        alone = cp.solve(problem, cp.SolveParameters(time_limit_s=10, workers=1, seed=0, **GENEROUS))
+        assert assignments(alone) == assignments(schedule)
