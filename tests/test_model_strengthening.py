@@ -187,14 +187,15 @@ def test_with_two_arms_a_separation_pair_is_no_conflict():
 def test_the_centre_of_an_H_is_proven_by_the_neighbour_loads():
     # The seven inner cells of an H: the centre touches all six others, so nothing runs beside it.
     # Without the neighbour loads max_lp did not prove it within 1 deterministic s given the
-    # optimum; with them, in about a thousandth.
+    # optimum; with them, in about a thousandth (0.006 here before the count loads, whose LP rows
+    # take it to 0.021: still max_lp's first phase, a twentieth of the prover's share).
     problem = letter("Build an H, place the corners last")
     inner = next(p for p in order_phases(problem) if len(p.task_ids) == 7)
     from cp_models.phases import phase_problem
 
     built = build_model(phase_problem(problem, inner))
     proof = prove(built, Budget(cp.SolveParameters(time_limit_s=10, **GENEROUS)), work=0.35)
-    assert proof.proven and proof.dtime <= 0.02
+    assert proof.proven and proof.dtime <= 0.03
 
 
 @pytest.mark.parametrize("workers", [1, 2])
