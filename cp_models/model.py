@@ -59,7 +59,7 @@ from .problem import (
 )
 from .symmetry import interchangeable_agents
 
-__all__ = ["OBJECTIVE_SCALE", "BuiltModel", "ModelData", "build_model", "model_data"]
+__all__ = ["COUNT_LOADS_MAX_TASKS", "OBJECTIVE_SCALE", "BuiltModel", "ModelData", "build_model", "model_data"]
 
 # Integer objective = sum(round(weight * 1000) * term in ms or milli-points); divide by this for
 # the reported objective in seconds and points.
@@ -67,6 +67,12 @@ WEIGHT_SCALE = 1000
 OBJECTIVE_SCALE = WEIGHT_SCALE * 1000
 
 OptionKey = tuple[str, int]  # (task id, index of the option in task.options)
+
+# The count loads (add_count_loads) were measured on the missions of issue 21's Done-when (at most
+# 30 blocks): there they prove most of the slow ones. Above, they cost: the 50 x 4 stock-zone problem
+# (the makespan alone) was proven in 2.9 s without them, 4.6 s with them; so larger problems keep
+# the model they had.
+COUNT_LOADS_MAX_TASKS = 30
 
 
 # An auxiliary variable and how to compute it from a full set of choices, so that a hint is
@@ -271,10 +277,12 @@ class _Builder:
         # Unguarded only: a conflict may come from a rule the explanation switches off.
         self.conflicts = ConflictGraph() if guarded else conflict_graph(data.problem)
         # Count loads (add_count_loads) where effort or balance weigh in, or stock zones are
-        # exclusive (every grounded mission; never a flexible job shop); never when guarded.
+        # exclusive (every grounded mission; never a flexible job shop), on problems of up to
+        # COUNT_LOADS_MAX_TASKS tasks; never when guarded.
         w = data.problem.objective
-        self.counted = not guarded and (bool(w.effort_weight or (w.balance_weight and len(data.problem.agents) > 1))
-                                        or any(isinstance(c, ExclusiveZones) for c in data.problem.constraints))
+        self.counted = not guarded and len(data.tasks) <= COUNT_LOADS_MAX_TASKS and (
+            bool(w.effort_weight or (w.balance_weight and len(data.problem.agents) > 1))
+            or any(isinstance(c, ExclusiveZones) for c in data.problem.constraints))
 
     # --- variables ----------------------------------------------------------------------------
 

@@ -102,7 +102,8 @@ TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
 # with the zones' counts, and that is the optimum. There the table is max_lp, the relaxation
 # (sequenced), then CP-SAT's default search; over 7 of the slow set's three-agent problems (one
 # worker) it proved 5 (that H too, 9.3% from its bound with the phases above) where the phases
-# above proved 4, and left one gap over 1% where they left 2.
+# above proved 4, and left one gap over 1% where they left 2. Only there (effort or balance in the
+# objective): the 25 x 3 and 50 x 4 stock-zone problems (the makespan alone) were slower with it.
 COUNTED_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
     (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2}),
@@ -196,7 +197,8 @@ def prove(built: BuiltModel, budget: Budget, work: float, incumbent: dict[str, C
 
 def _phases(built: BuiltModel) -> tuple[Phase, ...]:
     if not built.conflict_cliques:
-        return COUNTED_PHASES if built.count_loads and len(built.problem.agents) > 2 else PHASES
+        weighted = bool(built.weights[1] or built.weights[2])  # effort or balance: where it was measured
+        return COUNTED_PHASES if built.count_loads and weighted and len(built.problem.agents) > 2 else PHASES
     return TWO_AGENT_CLIQUE_PHASES if len(built.problem.agents) == 2 else CLIQUE_PHASES
 
 
