@@ -103,7 +103,8 @@ TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
 # (sequenced), then CP-SAT's default search; over 7 of the slow set's three-agent problems (one
 # worker) it proved 5 (that H too, 9.3% from its bound with the phases above) where the phases
 # above proved 4, and left one gap over 1% where they left 2. Only there (effort or balance in the
-# objective): the 25 x 3 and 50 x 4 stock-zone problems (the makespan alone) were slower with it.
+# objective): the 50 x 4 stock-zone problem (the makespan alone) ended unproven with it after 9 s,
+# where the phases above prove it in 3.
 COUNTED_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
     (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2}),
