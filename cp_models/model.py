@@ -17,6 +17,9 @@ What makes small missions provable at once (issue 21; figures in bench/results/l
   energy in terms of the assignment;
 - a task and what one agent or one zone does on the tasks it conflicts with fit in the makespan
   (neighbour loads), the bound that proves an H's centre, which touches every other cell;
+- how many tasks each agent and each exclusive stock zone takes bounds its load (and an agent's
+  effort) between its cheapest and its dearest tasks (count loads): the LP splits tasks into
+  fractions and balances loads to the millisecond, the counts are integers;
 - interchangeable agents (symmetry.py) are told apart, one schedule of each equivalent set left;
 - when order rules cut the tasks into phases, each phase's own optimum bounds its share of the
   objective (phases.py).
@@ -25,7 +28,8 @@ None of these changes the objective or what is feasible: the optimum is the same
 With `guarded=True` every named constraint is switched by its own assumption literal, so that an
 infeasible problem yields the set of constraints that conflict (see explain.py); the conflict
 graph, the neighbour loads, the symmetry rule and the phase bounds are then left out, since each
-reads named constraints that the explanation switches off.
+reads named constraints that the explanation switches off (and the count loads, which only speed
+up proofs of optimality, not of infeasibility).
 """
 
 from __future__ import annotations
@@ -55,7 +59,7 @@ from .problem import (
 )
 from .symmetry import interchangeable_agents
 
-__all__ = ["OBJECTIVE_SCALE", "BuiltModel", "ModelData", "build_model", "model_data"]
+__all__ = ["COUNT_LOADS_MAX_TASKS", "OBJECTIVE_SCALE", "BuiltModel", "ModelData", "build_model", "model_data"]
 
 # Integer objective = sum(round(weight * 1000) * term in ms or milli-points); divide by this for
 # the reported objective in seconds and points.
@@ -63,6 +67,12 @@ WEIGHT_SCALE = 1000
 OBJECTIVE_SCALE = WEIGHT_SCALE * 1000
 
 OptionKey = tuple[str, int]  # (task id, index of the option in task.options)
+
+# The count loads (add_count_loads) were measured on the missions of issue 21's Done-when (at most
+# 30 blocks): there they prove most of the slow ones. Above, they cost: the 50 x 4 stock-zone problem
+# (the makespan alone) was proven in 2.9 s without them, 4.6 s with them; so larger problems keep
+# the model they had.
+COUNT_LOADS_MAX_TASKS = 30
 
 
 # An auxiliary variable and how to compute it from a full set of choices, so that a hint is
@@ -86,6 +96,7 @@ class BuiltModel:
     horizon_ticks: int = 0
     agent_classes: list[list[str]] = field(default_factory=list)  # interchangeable agents the model tells apart
     conflict_cliques: int = 0  # no-overlaps of tasks that never overlap whatever their options
+    count_loads: bool = False  # agents' and zones' loads bounded by their task counts (add_count_loads)
 
     def choices(self, solver: cp_model.CpSolver) -> dict[str, Choice]:
         out = {}
@@ -237,6 +248,14 @@ def _lower_bound(data: ModelData, used_agents: int) -> int:
     return max([chain, spread, *forced.values()])
 
 
+def _prefix_sums(values: list[int]) -> list[int]:
+    """[0, v0, v0 + v1, ...]: entry k is the sum of the first k values."""
+    out = [0]
+    for v in values:
+        out.append(out[-1] + v)
+    return out
+
+
 def _in_given_order(ids: list[str], wanted: set[str]) -> list[str]:
     """The wanted ids in the order the problem lists them: set order changes from run to run
     (string hashing is salted per process), and CP-SAT's search follows the model's order."""
@@ -257,6 +276,13 @@ class _Builder:
         self.barriers: dict[str, tuple[cp_model.IntVar, list[str], list[str]]] = {}
         # Unguarded only: a conflict may come from a rule the explanation switches off.
         self.conflicts = ConflictGraph() if guarded else conflict_graph(data.problem)
+        # Count loads (add_count_loads) where effort or balance weigh in, or stock zones are
+        # exclusive (every grounded mission; never a flexible job shop), on problems of up to
+        # COUNT_LOADS_MAX_TASKS tasks; never when guarded.
+        w = data.problem.objective
+        self.counted = not guarded and len(data.tasks) <= COUNT_LOADS_MAX_TASKS and (
+            bool(w.effort_weight or (w.balance_weight and len(data.problem.agents) > 1))
+            or any(isinstance(c, ExclusiveZones) for c in data.problem.constraints))
 
     # --- variables ----------------------------------------------------------------------------
 
@@ -347,6 +373,72 @@ class _Builder:
         if used:
             model.add(sum(self.busy[a] for a in used) <= len(used) * self.makespan)
         model.add(self.makespan >= _lower_bound(d, len(used)))
+
+    def add_count_loads(self) -> None:
+        """Redundant, and measured to matter on the grounded missions (issue 21): how many tasks an
+        agent does bounds its work and its effort, from below by its cheapest tasks and from above
+        by its dearest, through one count per agent; the same for
+        each exclusive stock zone's work (what bounds the makespan of "an E with the top row blue",
+        two agents). The LP alone splits tasks into fractions and so balances the loads to the
+        millisecond; the counts are integers, and a count fixed by the search (13 values for 12
+        tasks) pins the load between two sums, so that the makespan, the busiest - least busy term
+        and the effort are bounded as the integers have them. Measured on the prover's relaxation
+        of "an O by the person and the robot" (12 blocks, balance weight 1): proven optimal at
+        49.3205 in 0.015 deterministic s with the counts, 6.5 without (one worker); "an E with the
+        top row blue" (the zone counts), 0.014 instead of 0.68. With the makespan alone too, where
+        stock zones are exclusive: "the letter U, and make it snappy" (effort weight 0) proven in
+        0.4 s instead of ending 1.0% from its bound, and the slow set's three other such problems
+        proven 2-4 times sooner. Counts over order rules' windows were tried and left out: the E
+        built in steps kept its relaxation's optimum (44.461, under the optimum because of the
+        order, not of the split). Pure-makespan models without exclusive
+        zones (the Brandimarte instances) are left as they were."""
+        d, w = self.data, self.data.problem.objective
+        if not self.counted:
+            return
+        self.built.count_loads = True
+        for a in d.problem.agents:
+            self.count_load(f"agent:{a.id}", d.by_agent[a.id], self.busy[a.id], with_effort=bool(w.effort_weight))
+        exclusive = exclusive_zone_sets(d.problem)
+        zones: dict[str, list[OptionKey]] = defaultdict(list)
+        for source in d.problem.sources:
+            zone = d.zone_of[source.id]
+            if zone is not None and (exclusive is None or zone in exclusive):
+                zones[zone] += d.by_source[source.id]
+        for zone, keys in zones.items():
+            self.count_load(f"zone:{zone}", keys, d.workload(keys, self.presence))
+
+    def count_load(self, name: str, keys: list[OptionKey], load: cp_model.LinearExprT, with_effort: bool = False) -> None:
+        """count = how many tasks take one of `keys`; least[count] <= load <= most[count] (and the
+        least effort), the tables being prefix sums of the tasks' cheapest and dearest keys."""
+        d, model = self.data, self.model
+        per_task: dict[str, list[OptionKey]] = defaultdict(list)
+        for key in keys:
+            per_task[key[0]].append(key)
+        if len(per_task) < 2:
+            return
+        members = {t: [d.task_by_id[t].options[k] for _, k in ks] for t, ks in per_task.items()}
+
+        def effort(key: OptionKey) -> int:
+            return d.task_by_id[key[0]].options[key[1]].effort_millipoints
+
+        def chosen(ch: dict[str, Choice]) -> int:
+            return sum(any(ch[t].option is o for o in options) for t, options in members.items() if t in ch)
+
+        count = model.new_int_var(0, len(per_task), f"count[{name}]")
+        self.derived.append((count, chosen))
+        model.add(count == sum(self.presence[key] for key in keys))
+        tables: list[tuple[str, list[int], cp_model.LinearExprT, bool]] = [
+            ("least_load", _prefix_sums(sorted(min(d.dur[k] for k in ks) for ks in per_task.values())), load, True),
+            ("most_load", _prefix_sums(sorted((max(d.dur[k] for k in ks) for ks in per_task.values()), reverse=True)), load, False),
+        ]
+        light = sorted(min(effort(k) for k in ks) for ks in per_task.values())
+        if with_effort and any(light):
+            tables.append(("least_effort", _prefix_sums(light), sum(effort(k) * self.presence[k] for k in keys if effort(k)), True))
+        for table_name, table, value, below in tables:
+            level = model.new_int_var(0, table[-1], f"{table_name}[{name}]")
+            self.derived.append((level, lambda ch, t=table: t[chosen(ch)]))  # type: ignore[misc]  # defaults bind the loop variables
+            model.add_element(count, table, level)
+            model.add(value >= level if below else value <= level)
 
     def add_conflict_cliques(self) -> None:
         """Tasks that never overlap, whatever their options (conflicts.py): one no-overlap of
@@ -712,6 +804,7 @@ def build_model(
     builder.add_precedences()
     builder.add_source_waits()
     builder.add_workload_bounds()
+    builder.add_count_loads()
     builder.add_conflict_cliques()
     builder.add_agent_symmetry_breaking()
     builder.add_neighbour_loads()

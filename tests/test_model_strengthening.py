@@ -187,14 +187,15 @@ def test_with_two_arms_a_separation_pair_is_no_conflict():
 def test_the_centre_of_an_H_is_proven_by_the_neighbour_loads():
     # The seven inner cells of an H: the centre touches all six others, so nothing runs beside it.
     # Without the neighbour loads max_lp did not prove it within 1 deterministic s given the
-    # optimum; with them, in about a thousandth.
+    # optimum; with them, in about a thousandth (0.006 here before the count loads, whose LP rows
+    # take it to 0.021: still max_lp's first phase, a twentieth of the prover's share).
     problem = letter("Build an H, place the corners last")
     inner = next(p for p in order_phases(problem) if len(p.task_ids) == 7)
     from cp_models.phases import phase_problem
 
     built = build_model(phase_problem(problem, inner))
     proof = prove(built, Budget(cp.SolveParameters(time_limit_s=10, **GENEROUS)), work=0.35)
-    assert proof.proven and proof.dtime <= 0.02
+    assert proof.proven and proof.dtime <= 0.03
 
 
 @pytest.mark.parametrize("workers", [1, 2])
@@ -257,3 +258,53 @@ def test_window_loads_raise_the_relaxation_of_an_E_in_steps():
     solver.parameters.max_deterministic_time = 1.0
     assert solver.solve(relaxation(built.model)) == cp_model.OPTIMAL
     assert solver.objective_value / OBJECTIVE_SCALE > 44
+
+
+def test_count_loads_prove_the_relaxation_of_a_balanced_O_at_once():
+    # Balance weight 1: the relaxation's optimum is the optimum (49.3205), which one worker took
+    # 6.5 deterministic s to prove without the counts (the LP balances fractions of tasks), and
+    # under a hundredth with them.
+    from cp_models.prover import relaxation
+
+    problem = letter("Build an O using both the person and the robot.")
+    assert problem.objective.balance_weight > 0
+    built = build_model(problem)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.linearization_level = 2
+    solver.parameters.max_deterministic_time = 0.1
+    assert solver.solve(relaxation(built.model)) == cp_model.OPTIMAL
+    assert solver.objective_value / OBJECTIVE_SCALE == pytest.approx(49.3205)
+
+
+def test_count_loads_leave_flexible_job_shops_as_they_were():
+    # The makespan alone and no exclusive stock zones (the Brandimarte instances): no counts, the
+    # same model as before them. A grounded mission has its zones: counts even for the makespan alone.
+    from bench.fjsp import FJSP_DIR
+
+    def counted(problem: cp.SchedulingProblem) -> bool:
+        return any(v.name.startswith("count[") for v in build_model(problem).model.proto.variables)
+
+    assert not counted(cp.to_problem(cp.read_fjsp(FJSP_DIR / "mk01.fjs")))
+    problem = letter("Build an O using both the person and the robot.")
+    pure = problem.model_copy(update={"objective": cp.Objective(time_weight=1.0, effort_weight=0.0, balance_weight=0.0)})
+    assert counted(problem) and counted(pure)
+    assert not counted(pure.model_copy(update={"constraints": [c for c in pure.constraints if c.kind != "exclusive_zones"]}))
+
+
+@SAME_OPTIMUM
+@given(problems())
+def test_a_complete_hint_satisfies_the_count_loads(problem):
+    # The counts and their levels are derived from a full set of choices, so a greedy schedule's
+    # hint stays complete (CP-SAT then takes it as a first solution instead of repairing it).
+    from cp_models.greedy import best_greedy_choices
+    from cp_models.solver import _candidate
+
+    candidate = _candidate(problem, best_greedy_choices(problem), "greedy")  # checked, agents renamed canonically
+    assume(candidate is not None)
+    built = build_model(problem, hint=candidate.choices)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.fix_variables_to_their_hinted_value = True
+    solver.parameters.max_time_in_seconds = 10
+    assert solver.solve(built.model) in (cp_model.OPTIMAL, cp_model.FEASIBLE)
