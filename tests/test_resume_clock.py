@@ -58,7 +58,7 @@ def pick_up(d, world, firsts) -> None:
         )
         for a in firsts
     ]
-    d.resume(events, poses, [])
+    d.resume(events, poses, lambda: [])
 
 
 def test_a_resumed_paced_mission_goes_on_from_its_log_and_no_agent_does_two_things_at_once(lab):

@@ -226,6 +226,10 @@ class Dispatcher:
         self._answers: list[Future] = []          # follow-ups waiting for their repair's words
         self._answers_lock = threading.Lock()
         self._early_feedback: list[FeedbackReceived] = []  # arrived before the run started: applied at its start
+        # What the agents reported of their tasks before the run started: a run picked up again
+        # (resume) hears them from the moment it asks the agents their progress; applied at its start.
+        self._early_events: list[EventReceived] = []
+        self._subscriptions: list = []
 
     @property
     def records(self) -> dict[str, TaskRecord]:
@@ -296,18 +300,33 @@ class Dispatcher:
         self.inbox.put(item)
         return item.answer
 
-    def resume(self, events: list[TaskEvent], poses: list[BlockPose], progress: list[AgentProgress],
+    def resume(self, events: list[TaskEvent], poses: list[BlockPose], progress: Callable[[], list[AgentProgress]],
                plan: PlanUpdate | None = None) -> None:
-        """Pick up a mission a previous run left executing (resume.py)."""
-        resume.resume(self, events, poses, progress, plan)
+        """Pick up a mission a previous run left executing (resume.py). `progress` asks the agents
+        theirs: it is called once this run hears the mission, so that a task an agent ends after
+        answering (it had it in hand) is heard, not lost between its answer and the run's start;
+        such a run must then be run (or `stop_listening`)."""
+        self.listen()
+        resume.resume(self, events, poses, progress(), plan)
+
+    def listen(self) -> None:
+        """From now on, the mission's task events and the blocks' poses go to the inbox (once; the
+        run closes them when it ends)."""
+        if not self._subscriptions:
+            self._subscriptions = [
+                self.bus.subscribe(Keys.mission_events(self.mission_id), self._on_event),
+                self.bus.subscribe(Keys.BLOCKS_ALL, self._on_block),
+            ]
+
+    def stop_listening(self) -> None:
+        for handle in self._subscriptions:
+            handle.close()
+        self._subscriptions = []
 
     # --- the run --------------------------------------------------------------------------------
 
     def run(self, *, wait_for_agents_s: float = 30.0) -> ExecutionReport:
-        handles = [
-            self.bus.subscribe(Keys.mission_events(self.mission_id), self._on_event),
-            self.bus.subscribe(Keys.BLOCKS_ALL, self._on_block),
-        ]
+        self.listen()
         if self._own_sessions:
             self.sessions.start()
         unlisten = self.sessions.listen(self._on_alive)
@@ -334,8 +353,7 @@ class Dispatcher:
             if self.safety is not None:
                 self.safety.close()
             unlisten()
-            for h in handles:
-                h.close()
+            self.stop_listening()
             if self._own_sessions:
                 self.sessions.close()
             with self._answers_lock:
@@ -372,6 +390,12 @@ class Dispatcher:
         self.clock.start()
         self.adaptation.available = set(self._alive)
         self.on_start()
+        # Heard while the run was picked up and waited for its team: a task an agent had in hand
+        # when it answered its progress may have ended since (arrived before the start: at the start).
+        for early in self._early_events:
+            if self._from_task_agent(early.event, early.sender):
+                self._on_task_event(early.event, max(early.at, self.clock.t0))
+        self._early_events.clear()
         for agent, reason in self.quarantined.items():  # quarantined while the run waited for its team
             self.carry_out(self.adaptation.agent_lost(agent, f"was quarantined: {reason}"))
         # A mission starts from the table as it is: the plan was made for it, so normally nothing
@@ -468,8 +492,11 @@ class Dispatcher:
                     self.adaptation.ctx.lost.pop(agent, None)
             case ProfileReceived(agent, versions):
                 self.versions.learned(agent, versions)
-            case EventReceived(event, sender) if self._started and self._from_task_agent(event, sender):
-                self._on_task_event(event, item.at)
+            case EventReceived(event, sender) if self._started:
+                if self._from_task_agent(event, sender):
+                    self._on_task_event(event, item.at)
+            case EventReceived():  # a resumed run's agents, before it starts (_execute applies them)
+                self._early_events.append(item)
             case FeedbackReceived(problem, text, answer) if self._started:
                 self.carry_out(self.adaptation.feedback(problem, text, answer))
             case FeedbackReceived():

@@ -733,16 +733,24 @@ class MissionManager:
                                 on_safety=on_safety, on_ask=on_ask, on_start=lambda: started_wall.append(time.time()))
         if lease is not None:  # the table as the replica before this one left it in the store
             self._take_stored_table()
-        if resuming:
-            log_entries = self.store.events(mission_id)
-            events = [_stored(TaskEvent, e) for e in log_entries if e["kind"] == "task"]
-            updates = [_stored(PlanUpdate, e) for e in log_entries if e["kind"] == "plan_update"]
-            poses = list(self._stored_poses(self.store.table_poses()).values())
-            dispatcher.resume(events, poses, self._progress(plan), updates[-1] if updates else None)
-        with self._lock:
-            self._active[mission_id] = dispatcher
-        took_over = "taken over by replica " + self.holder if lease is not None and lease.epoch > 1 else ""
-        self._set_status(mission_id, MissionStatus.EXECUTING, took_over or ("resumed after a restart" if resuming else ""))
+        try:
+            if resuming:
+                log_entries = self.store.events(mission_id)
+                events = [_stored(TaskEvent, e) for e in log_entries if e["kind"] == "task"]
+                updates = [_stored(PlanUpdate, e) for e in log_entries if e["kind"] == "plan_update"]
+                poses = list(self._stored_poses(self.store.table_poses()).values())
+                # The agents are asked once the dispatcher hears the mission: a task one had in hand
+                # and ends after answering is heard (issue 26: lost, it left the mission waiting).
+                dispatcher.resume(events, poses, lambda: self._progress(plan), updates[-1] if updates else None)
+            with self._lock:
+                self._active[mission_id] = dispatcher
+            took_over = "taken over by replica " + self.holder if lease is not None and lease.epoch > 1 else ""
+            self._set_status(mission_id, MissionStatus.EXECUTING, took_over or ("resumed after a restart" if resuming else ""))
+        except BaseException:  # it never runs: nothing may stay registered or subscribed for it
+            with self._lock:
+                self._active.pop(mission_id, None)
+            dispatcher.stop_listening()
+            raise
         safety_before = ask_summary(self.bus)  # the monitor counts from its start: the mission's is the difference
         if bodies is not None:
             bodies.start()
