@@ -4,7 +4,10 @@ the bus); and after a router outage, from what the agents report alone.
 
 An assignment the agents do not hold any more was lost: it goes out again under the same id (an
 agent ignores a repeat of a task it holds, and answers one it finished with its `done` again), so
-no task is ever done twice.
+no task is ever done twice. The agents are asked once the run hears the mission's events
+(Dispatcher.resume): a task an agent has in hand when it answers ends later, and its `done`, sent
+before the run starts, waits in the inbox for the start (issue 26: between the answer and the run's
+subscription it reached nobody, the task stayed `started` and the mission waited for it).
 
 Plan times stay one clock across the pick-up: a paced mission's clock goes on from the latest plan
 time its log holds (clock.py), and after an outage a task the agents finished meanwhile ended by
