@@ -141,3 +141,55 @@ def test_a_replica_that_did_not_dispatch_the_last_mission_plans_the_next_on_the_
     tasks = {name: sorted(a["task_id"] for a in assignments) for name, assignments in plans.items()}
     assert tasks["one"] == tasks["two"], tasks
     assert any(t.startswith("clear_") for t in tasks["one"]), "the L's blocks off the T's cells first"
+
+
+class EndsItsTaskOnceAsked(ScriptedAgent):
+    """h1, paced: its first task takes its time, then ends only once a planner has asked its
+    progress (only a new lease holder does), the moment after its answer."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.asked, self.held = threading.Event(), None
+
+    def execute(self, task):
+        outcome = super().execute(task)
+        if self.held is None:
+            self.held = task.task_id
+            self.asked.wait(60)
+        return outcome
+
+    def progress(self):
+        answer = super().progress()
+        if answer.current is not None:
+            self.asked.set()
+        return answer
+
+
+def test_a_task_in_hand_at_the_takeover_that_ends_right_after_the_agent_answers_is_heard(tmp_path):
+    """Issue 26, the flake of the test above (two CI runs): the new holder asked h1 its progress
+    while h1 had place_2_6 in hand, and h1's `done` came before the new dispatcher heard the
+    mission; nobody logged it and the mission waited for a task that had ended. Here h1 ends its
+    task right after it answers, every time: the mission must end verified, the task done once."""
+    where = str(tmp_path / "tessera.db")
+    hub, world, stop = InMemoryBus.Hub(), default_world(), threading.Event()
+    team = [(EndsItsTaskOnceAsked if a.id == "h1" else ScriptedAgent)(InMemoryBus(hub), a.id, a.kind, speed=8.0) for a in world.agents]
+    for agent in team:
+        threading.Thread(target=agent.run, args=(stop,), daemon=True).start()
+    h1 = next(a for a in team if isinstance(a, EndsItsTaskOnceAsked))
+    try:
+        with replica(where, hub, world) as first:
+            wait_for(lambda: set(first.get("/readyz").json().get("agents", [])) >= {"r1", "h1"})
+            mission = first.post("/v1/chat", json={"message": "Build the letter L within the grid"}).json()["mission_id"]
+            assert first.post(f"/v1/missions/{mission}/execute").status_code == 202
+            wait_for(lambda: h1.held is not None and first.get(f"/v1/missions/{mission}").json()["progress"]["done"] >= 1)
+        assert not h1.asked.is_set(), "the holder stopped while h1 had its task in hand"
+        with replica(where, hub, world) as other:
+            wait_for(h1.asked.is_set, timeout_s=30)
+            view = wait_for(
+                lambda: (v := other.get(f"/v1/missions/{mission}").json())["status"] in ("done", "failed", "cancelled") and v, timeout_s=45
+            )
+        assert view["status"] == "done" and "verified" in view["message"], view["message"]
+        done = [t for agent in team for t in agent.done]
+        assert h1.held in h1.done and len(done) == len(set(done)), "no task was executed twice"
+    finally:
+        stop.set()
