@@ -145,11 +145,13 @@ def test_a_replica_that_did_not_dispatch_the_last_mission_plans_the_next_on_the_
 
 class EndsItsTaskOnceAsked(ScriptedAgent):
     """h1, paced: its first task takes its time, then ends only once a planner has asked its
-    progress (only a new lease holder does), the moment after its answer."""
+    progress (only a new lease holder does): its answer says the task is in hand, and goes back
+    only once the task's `done` is sent (the in-memory bus answers on the asker's thread), so the
+    `done` is always sent after the answer was made and before the asker has it."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self.asked, self.held = threading.Event(), None
+        self.asked, self.reported, self.held = threading.Event(), threading.Event(), None
 
     def execute(self, task):
         outcome = super().execute(task)
@@ -158,10 +160,16 @@ class EndsItsTaskOnceAsked(ScriptedAgent):
             self.asked.wait(60)
         return outcome
 
+    def event(self, task, kind, reason="", code=None):
+        super().event(task, kind, reason, code)
+        if kind == "done" and task.task_id == self.held:
+            self.reported.set()
+
     def progress(self):
         answer = super().progress()
-        if answer.current is not None:
+        if answer.current is not None and not self.asked.is_set():
             self.asked.set()
+            self.reported.wait(10)
         return answer
 
 
