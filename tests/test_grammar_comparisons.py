@@ -145,3 +145,22 @@ def test_double_what_the_other_does_is_at_least_twice_as_many(said):
 ])
 def test_a_team_counted_together_compared_with_the_other_kind(said, means):
     assert means in meaning(f"Build an L; {said}")
+
+
+@pytest.mark.parametrize("mission, kind", [
+    ("Build an O, the 2 people combined place more than the robot", "human"),
+    ("the 2 people combined place more than the robot. Build an O", "human"),
+    ("Build an O; between them the two people place more than the robot", "human"),
+    ("Build an O; the robot places more than the 2 people combined", "robot"),
+    ("Build an O, the two people together should do more than the robot", "human"),
+    ("Build an O; the two people as a team place fewer than the robot", "robot"),
+])
+def test_a_group_of_agents_compared_as_one(mission, kind):
+    """A count of one kind said as a group ('combined', 'together', 'between them', 'as a team'), compared with the
+    other kind: the kind as a whole places most of the blocks (never a story in the past for its '-ed')."""
+    assert f"the {kind} places most of the blocks" in meaning(mission), mission
+
+
+def test_a_group_compared_with_at_least_as_many():
+    assert "the robot places at most half of the blocks" in meaning(
+        "Build an O; the 2 people in total place at least as many as the robot")

@@ -143,3 +143,25 @@ def test_glyphs_said_as_one_word_or_quoted(mission, goal):
 def test_two_glyphs_with_nothing_that_joins_them_are_still_asked():
     assert "one thing at a time" in question("Build an L and a T")
     assert "one thing at a time" in question("Write X, Y and Z")
+
+
+@pytest.mark.parametrize("mission, named", [
+    ("Build 3 letters H and I", "named 2: H and I"),
+    ("write 2 letters: A, B and C", "named 3: A, B and C"),
+    ("Spell three words: HI and LO", "named 2: HI and LO"),
+    ("build the two digits 4, 2 and 1", "named 3: 4, 2 and 1"),
+    ("build the 4 letters HELLO", "named 5"),
+    ("make 2 words: HI", "named 1: HI"),
+])
+def test_a_count_of_glyphs_that_is_not_theirs_is_asked(mission, named):
+    """A count before the glyphs' plural noun that does not count the glyphs named: which was meant is asked, the
+    count never dropped in silence."""
+    asked = question(mission)
+    assert asked.startswith("You said ") and named in asked, asked
+
+
+@pytest.mark.parametrize("mission, glyph", [("Build two letters: H and I", "HI"), ("build the 5 letters HELLO", "HELLO"),
+                                            ("Build the two digits 4 and 2", "42"), ("the 2 letters H and I please", "HI")])
+def test_a_count_of_glyphs_that_is_theirs_is_read(mission, glyph):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.goal.text == glyph and not spec.clarification, spec

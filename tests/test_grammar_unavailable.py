@@ -192,3 +192,33 @@ def test_away_from_the_table_for_a_while_is_unavailable(who, kind, away):
 ])
 def test_the_team_s_arms_counted_as_the_subject_of_building_are_the_robots(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, quoted", [
+    ("The robot is broken today, build a 7 with the robot", "with the robot"),
+    ("Robot offline today. Build a T using the robot", "using the robot"),
+    ("The arm is being repaired, make an L using the arm", "using the arm"),
+    ("The arm is down for maintenance; have the arm place the corners of the L", "have the arm place the corners"),
+    ("The person is off sick. Build an H, the human does the top bar", "the human does the top bar"),
+    ("The robot is broken today, so build a 7 with the robot only", "the robot only"),
+    ("The person is off today; build an O, the person places more than the robot", "the person places more"),
+    ("the human is on holiday, build an L with the person and the robot", "the human and the robot"),
+])
+def test_work_given_to_an_agent_said_to_be_out_is_asked_back(mission, quoted):
+    """An agent said to be out today, then given work (the whole glyph, a part, most of the blocks, a place in the
+    team): the two statements contradict each other, so the answer quotes both and asks which holds."""
+    asked = question(mission)
+    assert asked.startswith("You said '") and quoted in asked and "working today after all" in asked, asked
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("The robot is broken today, build a 7 with the person", ["build the digit 7", "only the human places blocks"]),
+    ("The robot is broken today. Build an L, the robot places at most 3 blocks",
+     ["build the letter L", "only the human places blocks", "the robot places at most 3 blocks"]),
+    ("The person is away today; build an E, keep the person away from the top row",
+     ["build the letter E", "only the robot places blocks", "the human never places the top row"]),
+    ("Nobody's at the table this morning, build a 7 with the robot", ["build the digit 7", "only the robot places blocks"]),
+])
+def test_rules_that_agree_with_an_absence_are_read(mission, means):
+    """Keeping the absent agent away, limiting it, or naming the agent that does work: no contradiction."""
+    assert meaning(mission) == means

@@ -31,10 +31,13 @@ from planner_service.domain.spec import (
     BlockRule,
     DeadlineRule,
     GlyphGoal,
+    MinBlocksRule,
     MissionSpec,
+    MostRule,
     ObjectiveWeights,
     Rule,
     Selector,
+    ShareRule,
 )
 from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnderstood
 
@@ -47,7 +50,7 @@ from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal
 from .lexicon import GLYPH_PRONOUNS, C
 from .looks import ON_GRID
-from .meaning import unclaimed_meaning
+from .meaning import absence_question, kind_said, unclaimed_meaning
 from .pronouns import resolve_agents
 from .reading import Reading
 from .retract import retract
@@ -95,7 +98,8 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("H top left", ("build the letter H", "anchored top left")),
          Example("Build two Ls next to each other", ("build the word LL",)),
          Example("build a T and then an L to its right", ("build the word TL",)),
-         Example("Write the two words HI and LO", ("build the word HI LO",)))
+         Example("Write the two words HI and LO", ("build the word HI LO",)),
+         Example("Build 3 letters H and I", asks="You said 3 letters but named 2: H and I"))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
          "with me'), an adverb ('honestly'), an intensifier ('teeny tiny', 'right at the top')",
@@ -156,7 +160,8 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'; said of "
          "some of the team ('neither of the two people is around', 'both arms are down', 'one of the two is off')",
          "the other kind places every block (an agent named by its id never does; one of several not named is asked "
-         "back); said of the past ('was serviced "
+         "back; work given to the agent said to be out, 'with the robot', 'the human does the top bar', is asked back, "
+         "quoting both); said of the past ('was serviced "
          "yesterday and works fine again') or the future ('is due for maintenance'), no rule",
          Example("the arm is broken today. build an L", ("build the letter L", "only the human places blocks")),
          Example("arm offline. C pls", ("build the letter C", "only the human places blocks"), ignored=("pls",)),
@@ -175,7 +180,9 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          Example("The manipulator has a fault. Build a 4.", ("build the digit 4", "only the human places blocks")),
          Example("Build an X, the robot is not need.", ("build the letter X", "only the human places blocks")),
          Example("Build a T. None of the humans can come in today.", ("build the letter T", "only the robot places blocks")),
-         Example("Build an L, one of the two is off today.", asks="Which one is out"))
+         Example("Build an L, one of the two is off today.", asks="Which one is out"),
+         Example("The robot is broken today, build a 7 with the robot",
+                 asks="You said 'The robot is broken today', but 'with the robot' gives the robot work"))
 document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
          "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'; an hour after "
          "'at', 'for' or 'around' ('ready at 14:30'), or with a part of the day ('by 3 this afternoon'); an hour on "
@@ -349,6 +356,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
         else:
             _cannot_work(r, agent, segment)
     _avoided(r)
+    _works_when_absent(r)
     if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
         r.ask(clock_question(on_the_clock[0], span_text(text, on_the_clock[0])))
     _any_worker(clauses, r)
@@ -413,6 +421,27 @@ def _cannot_work(r: Reading, agent: Word, segment: list[Word]) -> None:
     else:
         other = "manipulator" if agent.concept is C.HUMAN else "human"
         r.add(AssignRule(agent_kind=other, selector=Selector(), mode="only"), source=source)
+        r.absent.append(("human" if agent.concept is C.HUMAN else "manipulator", source))
+
+
+def _works_when_absent(r: Reading) -> None:
+    """'The person is off sick. Build an H, the human does the top bar': a rule that gives blocks to a kind said to
+    be out today (a part, a least count, most of the blocks, the whole glyph, a share left to it) contradicts the
+    absence: asked back, quoting both (a rule that keeps it away or limits it agrees with it)."""
+    absences = {said for _, said in r.absent}
+    for kind, absence in r.absent:
+        for rule in r.rules:
+            if rule.source in absences:
+                continue  # ("the robot is broken and the person is off sick": no one can build, which grounding says)
+            gives = rule.agent_kind == kind and (
+                isinstance(rule, AssignRule) and rule.mode == "only" or isinstance(rule, (MinBlocksRule, MostRule))
+            ) or isinstance(rule, ShareRule) and rule.agent_kind not in (None, kind) and rule.max_share < 1
+            if gives:
+                r.ask(absence_question(r, kind, absence, rule.source or kind_said(kind)))
+                return
+        if r.team.get(kind) or r.objective.get("balance"):  # "with the person and the robot", "both of them"
+            r.ask(absence_question(r, kind, absence, f"{kind_said('human')} and {kind_said('manipulator')}"))
+            return
 
 
 def _avoided(r: Reading) -> None:

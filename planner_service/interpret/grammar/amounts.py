@@ -12,7 +12,7 @@ from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
 
-__all__ = ["deadline", "separation"]
+__all__ = ["deadline", "least_time_question", "separation"]
 
 _DEADLINE_WORDS = (C.WITHIN, C.LIMIT, C.FEWER, C.BY, C.BEFORE)
 _SKIP_BACK = (C.DET, C.FILLER, C.STOP, C.ALL, C.BE, C.MODAL, C.PASSIVE, C.DO, C.END, C.BUILD, C.PRON)
@@ -27,7 +27,8 @@ def _is_deadline_word(item: Item) -> bool:
 @rule("deadline", "time", "within 30 seconds, in under 2 minutes, finish within a minute, everything must be done "
       "within 45 s, a deadline of 90 seconds, the stem within 20 seconds, one and a half minutes, a minute and a "
       "half, half a minute, an hour and a quarter, three quarters of a minute",
-      "every block (or those of the part) is placed by then; a number without a unit is asked back",
+      "every block (or those of the part) is placed by then; a number without a unit is asked back, and so is a least "
+      "time ('in at least 30 seconds', '30 seconds or more': the plan finishes by a deadline, never takes longer)",
       Example("Build an L within 2 minutes", ("build the letter L", "everything done within 120 s")),
       Example("Build an L; everything must be done within 30 seconds", ("build the letter L", "everything done within 30 s")),
       Example("Build an L and finish within a minute", ("build the letter L", "everything done within 60 s")),
@@ -37,6 +38,7 @@ def _is_deadline_word(item: Item) -> bool:
       Example("Build a T within three quarters of a minute", ("build the letter T", "everything done within 45 s")),
       Example("Build a T, all done inside one minute", ("build the letter T", "everything done within 60 s")),
       Example("Build an L within 30", asks="Within 30 what"),
+      Example("Build an H in at least 30 seconds", asks="'in at least 30 seconds' asks the build to take at least"),
       Example("T, 90 seconds tops", ("build the letter T", "everything done within 90 s")),
       Example("7 / 90s / both agents", ("build the digit 7", "everything done within 90 s", "balance the work")),
       priority=50, needs=(Duration, Count))
@@ -49,6 +51,13 @@ def deadline(clause: Clause, r: Reading) -> None:
                     and not _is_deadline_word(items[j]):
                 j -= 1
             after = items[i + 1] if i + 1 < len(items) else None
+            least = _least_time(items, max(j, 0), i)
+            if least:
+                # "in at least 30 seconds", "30 seconds or more": a least time, which no deadline says
+                said = [*(items[j:i] if j >= 0 and _is_deadline_word(items[j]) else []), *least, item]
+                r.ask(least_time_question(r.source(*said), item))
+                r.claim(*said)
+                continue
             if (j < 0 or not _is_deadline_word(items[j])) and _alone(items, item):
                 # "7 / 90s / both agents", "H. 2 minutes.": a time said as a fragment of its own is the time limit
                 if r.number(item.seconds, "deadline", r.source(item), whole=False):
@@ -80,6 +89,28 @@ def deadline(clause: Clause, r: Reading) -> None:
             n = r.source(item)
             r.ask(f"Within {n} what: seconds or minutes? For example 'within {n} seconds'.")
             r.claim(items[i - 1], item)
+
+
+_LEAST_AFTER = ("minimum", "min", "at least", "or more", "or longer", "or so more")
+
+
+def _least_time(items: list[Item], j: int, i: int) -> list[Item]:
+    """The words that make the time at i a least time ('in at least 30 seconds', 'no less than a minute', '30 seconds
+    or more', '45 s minimum'): a least bound before it, after its deadline word at j, or right after it; none when
+    the time is an upper bound."""
+    before = [x for x in items[j:i] if is_(x, C.ATLEAST) and not x.used]
+    after = items[i + 1] if i + 1 < len(items) else None
+    if isinstance(after, Word) and not after.used and (is_(after, C.ATLEAST) or after.norm in _LEAST_AFTER):
+        before.append(after)
+    return before
+
+
+def least_time_question(said: str, duration: Duration) -> str:
+    """The question a least time gets: the planner keeps deadlines (every block placed by then), never a least time."""
+    n = duration.seconds
+    shown = f"{int(n)} seconds" if n == int(n) else f"{n:g} seconds"
+    return (f"'{said}' asks the build to take at least that long, and I plan to finish by a deadline, never to take "
+            f"longer. Did you mean within {shown} ('within {shown}'), or no time limit (leave it out)?")
 
 
 def _alone(items: list[Item], duration: Duration) -> bool:

@@ -17,7 +17,7 @@ from planner_service.domain.spec import MostRule, ShareRule
 
 from .clauses import LOOK, Clause, is_, predicate
 from .entities import Agent, Count, Item, Part
-from .lexicon import C
+from .lexicon import GROUP_WORDS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -98,20 +98,23 @@ def _share(r: Reading, kind: str, share: float, *items: Item | None) -> None:
               ("build the digit 7", "balance the work")),
       Example("Build a 7, the robot doing double what the person does, or more",
               ("build the digit 7", "the human places at most a third of the blocks")),
+      Example("Build an O; the 2 people combined place more than the robot",
+              ("build the letter O", "the human places most of the blocks", "with 2 people")),
       Example("robot and human the same number of blocks. build an O",
               ("build the letter O", "the robot places at most half of the blocks",
                "the human places at most half of the blocks")),
       priority=55, needs=(Agent,))
 def comparison(clause: Clause, r: Reading) -> None:
     items = list(clause.items)
-    for n, x in enumerate(items[:-1]):
-        nxt = items[n + 1]
-        if isinstance(x, Count) and x.noun in ("human", "manipulator") and x.value >= 2 and isinstance(nxt, Word) \
-                and not nxt.used and nxt.norm in ("together", "combined", "jointly"):
-            # "the two people together should do more than the robot": the kind, counted by the team rule, as one
-            items[n] = Agent([*x.words, nxt], kind=x.noun)
-            del items[n + 1]
-            break
+    for n, x in enumerate(items):
+        if isinstance(x, Count) and x.noun in ("human", "manipulator") and x.value >= 2:
+            group = _group_at(items, n + 1) or _group_before(items, n)
+            if group:
+                # "the two people together should do more than the robot", "the robot places more than the 2 people
+                # combined", "between them the two arms do more": the kind, counted by the team rule, as one
+                items[n] = Agent([*x.words, *group], kind=x.noun)
+                items = [y for y in items if not any(y is g for g in group)]
+                break
     for i, a in enumerate(items):
         if not (isinstance(a, Agent) and not a.used):
             continue
@@ -156,6 +159,29 @@ def comparison(clause: Clause, r: Reading) -> None:
             _share(r, a.kind, 0.5, *said)
             _share(r, b.kind, 0.5, *said)
         return
+
+
+def _group_at(items: list[Item], k: int) -> list[Word]:
+    """The words of a group phrase (lexicon GROUP_WORDS) starting at k, unclaimed ([] when none)."""
+    for phrase in GROUP_WORDS:
+        said = items[k:k + len(phrase)]
+        if len(said) == len(phrase) and all(isinstance(w, Word) and not w.used and not w.is_mark
+                                            and w.norm == p for w, p in zip(said, phrase, strict=True)):
+            return [w for w in said if isinstance(w, Word)]
+    return []
+
+
+def _group_before(items: list[Item], n: int) -> list[Word]:
+    """A group phrase before the count at n, with at most an article and a comma between ('between them, the two
+    people', 'together the two arms')."""
+    k = n - 1
+    while k >= 0 and (is_(items[k], C.DET) or isinstance(items[k], Word) and items[k].is_mark and items[k].norm == ","):
+        k -= 1
+    for size in (1, 2, 3):
+        start = k - size + 1
+        if start >= 0 and (group := _group_at(items, start)) and len(group) == size:
+            return group
+    return []
 
 
 _TAIL = ("does", "do", "did", "places", "'s", "number", "count", "of", "blocks", "share", "amount")

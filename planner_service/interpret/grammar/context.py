@@ -20,6 +20,7 @@ from .lexicon import (
     BLOCK_NOUNS,
     DEFER_VERBS,
     DRAWING_STYLES,
+    GROUP_WORDS,
     HABITUAL,
     LATER_WORDS,
     NOT_KNOWN,
@@ -308,6 +309,10 @@ def _past(content: list[Word], k: int) -> bool:
     if w.norm in DRAWING_STYLES or k > 1 and content[k - 2].concept is C.BUILD:
         return False  # "make it curved", "an F, mirrored": how the glyph looks, no verb in the past
     # "the last F looked crooked": a verb in -ed right after its subject (not after 'is' or 'to': a passive rule)
+    if w.norm.endswith("ed") and before is not None and before.concept in (C.HUMAN, C.ROBOT) and (
+            any(w.norm == g[0] for g in GROUP_WORDS) or nxt is not None and nxt.concept in (C.DO, C.BUILD, C.MODAL)
+            and not nxt.norm.endswith("ed") and nxt.norm not in PAST_WORDS):
+        return False  # "the 2 people combined place more": the agents described, the verb after them in the present
     if w.norm.endswith("ed") and before is not None and (before.concept in (C.HUMAN, C.ROBOT)
                                                          or before.norm in STORY_SUBJECTS and not _named_letter(content, k - 1)):
         return True  # "the robot placed the corners", "we built it": told of an agent, not asked of one

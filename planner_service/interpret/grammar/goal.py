@@ -55,6 +55,7 @@ class GoalFinding:
     verbs: list[Word] = field(default_factory=list)    # the building verbs (the subject of one builds it)
     asked: list[Word] = field(default_factory=list)    # "build me a letter": the words the question is about
     read_as: dict[str, str] = field(default_factory=dict)  # "build it": 'it' read as the glyph a story named
+    miscounted: str | None = None  # "Build 3 letters H and I": the question a count that is not the glyphs' gets
 
 
 def _caps(text: str) -> str:
@@ -191,10 +192,10 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         if w.is_letter or (w.upper and len(w.norm) == 1):
             text, end = _letters(words, j)
             # "two letters: H and I": the count of the letters said is theirs
-            counted = [prev] if prev is not None and prev.concept is C.NUMBER and prev.value == len(text) > 1 else []
-            return text, [*counted, *noun_and_verb, *words[j:end]]
+            return text, [*_counted(prev, noun, text, len(text), found), *noun_and_verb, *words[j:end]]
         if w.upper and w.norm.isalnum() and noun.norm.endswith("s"):
-            return _glyphs(w), [*noun_and_verb, w]
+            text = _glyphs(w)  # "the 5 letters HELLO"
+            return text, [*_counted(prev, noun, text, len(text), found), *noun_and_verb, w]
         if w.kind == "number" and isinstance(w.value, int) and 0 <= w.value <= 9:
             return str(w.value), [*noun_and_verb, w]  # "letter 7": a digit, whatever its noun
     elif noun.concept is C.DIGIT:
@@ -207,25 +208,41 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
                 digits += more
                 listed += [words[k], words[k + 1]]
                 k += 2
-            counted = [prev] if prev is not None and prev.concept is C.NUMBER and prev.value == len(digits) > 1 else []
-            return digits, [*counted, *noun_and_verb, *listed]
+            return digits, [*_counted(prev, noun, digits, len(digits), found), *noun_and_verb, *listed]
         if digits is not None:
             return digits, [*noun_and_verb, w]
     elif noun.concept is C.WORD and not w.is_mark and noun.norm.endswith("s") and len(run := _words_listed(words, j)) > 1:
         # "the two words HI and LO": each word, a space between
         n_words = sum(1 for x in run if x.concept not in (C.AND, C.THEN))
-        counted = [prev] if prev is not None and prev.concept is C.NUMBER and prev.value == n_words else []
-        return " ".join(_glyphs(x) for x in run if x.concept not in (C.AND, C.THEN)), [*counted, *noun_and_verb, *run]
+        text = " ".join(_glyphs(x) for x in run if x.concept not in (C.AND, C.THEN))
+        return text, [*_counted(prev, noun, text, n_words, found), *noun_and_verb, *run]
     elif noun.concept is C.WORD and not w.is_mark and (w.concept not in (C.VAGUE, C.DET, C.OF, *_NOT_A_WORD)
                                                        or w.upper and len(w.norm) > 1 and w.kind == "word") \
             and (w.upper or not (prev is not None and prev.norm in ("a", "an") and w.concept is not C.UNKNOWN)):
         # "spell the word hello", "a word HI", "the word IT"; but "spell a word for me" names no word
-        return _glyphs(w), [*noun_and_verb, w]
+        return _glyphs(w), [*_counted(prev, noun, _glyphs(w), 1, found), *noun_and_verb, w]
     if noun.concept in WHICH and not found.question and (w.is_mark or w.concept in (C.FILLER, C.VAGUE, C.STOP,
                                                                                      C.WITH, C.PREP, C.AND,
                                                                                      *_NOT_A_WORD)):
         found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
     return None, []
+
+
+def _counted(prev: Word | None, noun: Word, text: str, n: int, found: GoalFinding) -> list[Word]:
+    """The count said before a plural glyph noun ('two letters: H and I', 'the 3 digits 1, 2 and 3'): claimed when it
+    counts the glyphs named; when it does not ('Build 3 letters H and I'), which of the two was meant is asked (the
+    count is never dropped in silence)."""
+    if prev is None or prev.concept is not C.NUMBER or prev.used or not noun.norm.endswith("s") \
+            or not isinstance(prev.value, (int, float)) or prev.value != int(prev.value):
+        return []
+    if int(prev.value) == n:
+        return [prev] if n > 1 else []
+    each = text.split() if noun.concept is C.WORD else list(text.replace(" ", ""))
+    named = ", ".join(each[:-1]) + f" and {each[-1]}" if len(each) > 1 else each[0]
+    found.miscounted = (f"You said {prev.text} {noun.text} but named {n}: {named}. Should I build "
+                      f"{_what(text)} ('{'Spell' if len(text) > 1 else 'Build'} {text}'), or which {noun.text} did "
+                      "you mean?")
+    return [prev]
 
 
 _NAMED_AS = (("is",), ("'s",), ("will", "be"), ("should", "be"), ("must", "be"), ("shall", "be"), ("would", "be"),
@@ -620,7 +637,7 @@ def find_goal(words: list[Word]) -> GoalFinding:
             found.too_long = text
             return found
         found.text = text
-        found.question = None
+        found.question = found.miscounted  # ("Build 3 letters H and I": the count said is asked, with the reading)
         _repeated(words, found, next(claim for t, claim in chosen if t == text))
     return found
 

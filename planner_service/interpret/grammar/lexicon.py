@@ -1116,5 +1116,10 @@ TEAM_NOUNS = ("agents", "workers", "members", "participants")  # "both agents" (
 WORK_VERBS = ("work", "works", "working", "contribute", "contributes", "participate", "participates", "help", "helps")
 EVERYONE_WORDS = ("both", "everyone", "everybody", "all", "all of them")  # (looks.py)
 TOGETHER_WORDS = ("together", "jointly", "both")  # (looks.py)
+# what makes a count of agents one group, counted as a whole ("the 2 people combined", "the two arms between them",
+# "the people as a team"): said right after the count, or before it ("together, the two people"); (compare.py)
+GROUP_WORDS = (("together",), ("combined",), ("jointly",), ("altogether",), ("collectively",), ("between", "them"),
+               ("as", "a", "team"), ("as", "a", "group"), ("in", "total"), ("all", "together"), ("taken", "together"),
+               ("added", "up"), ("put", "together"))
 GOES_WORDS = ("goes", "go", "comes", "come", "placed", "done", "built", "happens", "to", "has", "have", "had", "need",
               "needs", "got", "in", "down", "get", "gets", "put", "laid", "set", "installed")  # "go in", "get put down"

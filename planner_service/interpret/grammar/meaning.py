@@ -52,7 +52,7 @@ from .lexicon import (
 from .reading import Reading
 from .word import Word
 
-__all__ = ["ABOUT", "about", "meaningful", "unclaimed_meaning"]
+__all__ = ["ABOUT", "about", "absence_question", "kind_said", "meaningful", "unclaimed_meaning"]
 
 # What a span can be about, and the concepts that say it.
 ABOUT: dict[str, tuple[C, ...]] = {
@@ -68,6 +68,7 @@ ABOUT: dict[str, tuple[C, ...]] = {
     "correction": (C.CORRECT,),
     "assign": (C.GIVE,),
 }
+_KINDS = {C.HUMAN: "human", C.ROBOT: "manipulator"}
 _CONCEPTS = {c: what for what, concepts in ABOUT.items() for c in concepts}
 _ANY_PART = ("cell", "part")  # "blocks", "pieces": the glyph's blocks, no part of it named
 
@@ -500,6 +501,20 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     return out or ["one of the rules I can read ('only the robot', 'the human places the corners')"]
 
 
+def kind_said(kind: str) -> str:
+    return "the robot" if kind == "manipulator" else "the human"
+
+
+def absence_question(r: Reading, kind: str, absence: str, said: str) -> str:
+    """The question a request gets that gives work to an agent said to be out ('The robot is broken today, build a 7
+    with the robot'): which of the two statements holds is the writer's to say."""
+    other = kind_said("human" if kind == "manipulator" else "manipulator")
+    glyph = r.goal_text or "glyph"
+    return (f"You said '{absence}', but '{said}' gives {kind_said(kind)} work. Did you mean that {other} builds the "
+            f"{glyph} alone ('only {other}'), or is {kind_said(kind)} working today after all (leave out "
+            f"'{absence}')?")
+
+
 def _question(span: str, found: dict[str, Word], r: Reading) -> str:
     if "name" in found:
         name = found["name"].text
@@ -507,6 +522,9 @@ def _question(span: str, found: dict[str, Word], r: Reading) -> str:
                 "does the corners'.")
     if "clock" in found:
         return CLOCK_QUESTION.format(said=span)
+    out = next((a for a in r.absent if "agent" in found and a[0] == _KINDS.get(found["agent"].concept)), None)
+    if out is not None:  # "The robot is broken today, build a 7 with the robot": which of the two holds?
+        return absence_question(r, out[0], out[1], span)
     readings = _readings(found, r)
     shown = span if len(span) <= 80 else span[:77] + "..."
     return (f"I'm not sure what '{shown}' asks of the plan. Did you mean {', or '.join(readings[:2])}? Say it in "
@@ -569,6 +587,9 @@ def _story(r: Reading, run: list[Word]) -> bool:
         nxt.concept in (C.HUMAN, C.ROBOT) else 0
     if not k:
         return False
+    if any(w.used and w.pos < run[0].pos for w in sentence[k:]):
+        return False  # "The robot is broken today, build a 7 with the robot": the run is in the request read after
+        # the statement, not in the statement about the agent
     if k < len(content) and content[k].norm in SUBJECT_PRONOUNS:
         k += 1  # "Human he is tired today": the subject said again, as some languages do
     rest = content[k:]
@@ -624,6 +645,9 @@ def _quoted(r: Reading, run: list[Word], found: dict[str, Word]) -> str:
     left")."""
     first = r.words[run[0].pos - 1] if run[0].pos > 0 else None
     start = first.start if first is not None and not first.used and first.concept is C.DET else run[0].start
+    lead = r.words[first.pos - 1] if first is not None and first.concept is C.DET and first.pos > 0 else None
+    if lead is not None and not lead.used and lead.concept in (C.WITH, C.USE) and not lead.is_mark:
+        start = lead.start  # "with the robot": the preposition that says what the agent is for
     end = run[-1].pos
     while end + 1 < len(r.words) and not (r.words[end + 1].is_mark and r.words[end + 1].norm in ".;!?,") \
             and not (r.words[end + 1].concept is C.AND and end + 2 < len(r.words) and r.words[end + 2].used):

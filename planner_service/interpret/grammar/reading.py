@@ -78,6 +78,7 @@ class Reading:
     last_said: list[tuple[str, int]] = field(default_factory=list)  # ("rules" | "blocks", index): the last clause's
     avoided: list[tuple[str, str]] = field(default_factory=list)  # (anchor, words): "not in the middle"
     said_as: dict[str, str] = field(default_factory=dict)  # words understood with no rule: "within the grid"
+    absent: list[tuple[str, str]] = field(default_factory=list)  # (kind, words): "the robot is broken today"
 
     # -- what the rules call -----------------------------------------------------------------------
 
