@@ -151,3 +151,17 @@ def test_a_clock_time_with_a_dot_or_after_ahead_of_is_asked_back(said, form):
 ])
 def test_a_duration_with_a_dot_and_an_order_with_ahead_of_stay_what_they_are(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, said", [("Build an L before 3", "before 3"), ("Build an L by 4", "by 4"),
+                                           ("build an H until 10", "until 10"), ("T by 5 please", "by 5"),
+                                           ("Build an O by eleven.", "by eleven")])
+def test_a_bare_hour_after_by_or_before_is_asked_back(mission, said):
+    """A whole number that can be an hour, alone after 'by', 'before' or 'until': a time on the clock (or a duration
+    with its unit unsaid), asked back offering a duration, never planned past."""
+    assert f"'{said}' is a time on the clock" in question(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build a 5 by 7 L", "Build an L, scale it by 2"])
+def test_by_between_sizes_is_no_hour(mission):
+    assert parse_mission(mission).clarification is None or "time on the clock" not in parse_mission(mission).clarification

@@ -433,3 +433,16 @@ def test_a_limit_label_with_no_agent_is_asked_never_ignored(mission):
                                   "the human's share should be at most a third"])
 def test_an_agents_share_said_as_a_noun_is_asked_never_planned_as_balance(said):
     question(f"Build the letter U; {said}")
+
+
+@pytest.mark.parametrize("mission, robot, human", [
+    ("robot 60%, human 40%, letter H", "60%", "40%"),
+    ("letter H. robot: 60%, human: 40%", "60%", "40%"),
+    ("Build an H, the robot 30 %", "30%", "70%"),
+    ("H / arm two thirds", "two thirds", "a third"),
+])
+def test_a_share_said_as_a_label(mission, robot, human):
+    """An agent and a share with no verb ('robot: 60%'): that share, the other kind the rest."""
+    means = meaning(mission)
+    assert f"the robot places at most {robot} of the blocks" in means and \
+        f"the human places at most {human} of the blocks" in means, means

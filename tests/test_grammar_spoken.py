@@ -184,3 +184,20 @@ def test_a_spelling_alphabet_word_alone_or_as_a_name_is_no_letter(mission, means
         assert spec.goal is not None and "V" not in spec.meaning()[0] or spec.clarification
     else:
         assert spec.meaning()[0] == means
+
+
+@pytest.mark.parametrize("mission, word", [("spell eich eye", "HI"), ("spell eitch eyy", "HI"),
+                                           ("spell jay oh bee", "JOB")])
+def test_a_name_spelt_by_ear_in_a_run_of_names_is_its_letter(mission, word):
+    """In a run of letter names after 'spell', a word one edit from exactly one name ('eich' for 'eitch') is that
+    letter, as dictation spells it by ear; a word alone after 'spell' stays the word."""
+    assert meaning(mission)[0] == f"build the word {word}"
+
+
+@pytest.mark.parametrize("mission", ["spell kat", "spell bobb"])
+def test_one_word_after_spell_stays_the_word(mission):
+    assert meaning(mission)[0].startswith("build the word ")
+
+
+def test_a_letter_name_left_after_the_word_is_asked():
+    assert "to build I" in question("spell zorp eye")

@@ -222,3 +222,22 @@ def test_work_given_to_an_agent_said_to_be_out_is_asked_back(mission, quoted):
 def test_rules_that_agree_with_an_absence_are_read(mission, means):
     """Keeping the absent agent away, limiting it, or naming the agent that does work: no contradiction."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Our robot is getting a software update this morning. Please build a C.", "only the human places blocks"),
+    ("The arm is undergoing an inspection today, build an L", "only the human places blocks"),
+    ("The human has a sore wrist today, so build the L with the robot", "only the robot places blocks"),
+    ("the person has a sore back, build a T", "only the robot places blocks"),
+])
+def test_a_machine_being_serviced_or_a_person_hurt_cannot_work(mission, means):
+    """What is being done to a machine ('getting an update', 'undergoing an inspection') or what a person has ('a sore
+    wrist'): out today."""
+    assert means in meaning(mission)
+
+
+@pytest.mark.parametrize("mission", ["The arm got a firmware update yesterday and works great. Build a 4.",
+                                     "The robot will get an update next week. Build an H.",
+                                     "Two of us are here and the arm is a bit slow after the update. Build the letter O"])
+def test_a_service_in_the_past_or_the_future_makes_no_absence(mission):
+    assert not any(m.startswith("only the") for m in meaning(mission)), mission

@@ -93,7 +93,10 @@ def test_what_is_done_to_the_glyph_after_building_is_asked_back(mission, verb):
 @pytest.mark.parametrize("mission, name", [("Build an H; Pedro will place the corners.", "Pedro"),
                                            ("Build a T. Ana does the stem.", "Ana"),
                                            ("Build an O. Tom is off today.", "Tom"),
-                                           ("Lucia is on holiday this week. Build an E.", "Lucia")])
+                                           ("Lucia is on holiday this week. Build an E.", "Lucia"),
+                                           ("Mike builds the L", "Mike"), ("Sarah makes an H", "Sarah"),
+                                           ("Mike will build the L", "Mike"),
+                                           ("Build an L, Mike builds the stem", "Mike")])
 def test_a_name_opening_its_statement_where_an_agent_goes_is_asked_back(mission, name):
     """A person not in the team, doing a part or away today, is asked about: who is it, the human or the robot?"""
     assert question(mission).startswith(f"Who is '{name}' in '")

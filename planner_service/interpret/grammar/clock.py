@@ -65,6 +65,23 @@ def _clock_word(words: list[Word], k: int, strict: bool = False) -> int:
     return _date(w, nxt, after)
 
 
+_BARE_END = (C.AND, C.THEN, C.FILLER, C.STOP)
+
+
+def _bare_hour(words: list[Word], i: int) -> bool:
+    """'Build an L before 3', 'by 4 please', 'until 10': a whole number that can be an hour, right after 'by',
+    'before' or 'until' and ending its statement, with no unit or noun after it (an hour on the clock, or a
+    duration whose unit went unsaid: asked back either way, never dropped). Not a size ('5 by 7', 'scale it by 2')."""
+    w, x = words[i], words[i + 1]
+    if not (x.concept is C.NUMBER and isinstance(x.value, int) and 1 <= x.value <= 24 and x.kind in ("number", "word")):
+        return False
+    nxt = words[i + 2] if i + 2 < len(words) else None
+    if nxt is not None and not (nxt.is_mark and nxt.norm in ".;!?,\n" or nxt.concept in _BARE_END):
+        return False
+    before = words[max(0, i - 3):i]
+    return w.norm != "by" or not any(y.concept in (C.NUMBER, C.SCALE, C.BIG, C.SMALL) for y in before)
+
+
 def _day_number(w: Word | None) -> bool:
     return w is not None and (w.concept is C.NUMBER and isinstance(w.value, int) and 1 <= w.value <= 31
                               or bool(_DAY_ORDINAL.fullmatch(w.norm)))
@@ -97,7 +114,8 @@ def clock_times(words: list[Word]) -> list[list[Word]]:
             continue
         for k in range(i + 1, min(len(words), i + 1 + (_LOOSE_REACH if loose else _REACH))):
             x = words[k]
-            length = _clock_word(words, k, strict=loose)
+            length = _clock_word(words, k, strict=loose) or (1 if not loose and k == i + 1 and _bare_hour(words, i)
+                                                             else 0)
             if not length and (x.is_mark and x.norm in ".;!?," or x.concept in (C.PART, C.HUMAN, C.ROBOT, C.POS,
                                                                                  C.CORNER_POS) and x.value != "cell"):
                 break  # "before the stem", "by the robot", "at the top": no time

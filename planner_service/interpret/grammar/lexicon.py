@@ -138,7 +138,16 @@ UNAVAILABLE = frozenset({
     "maintenance", "unplugged", "disconnected", "overheated", "overheating", "malfunctioning", "defective",
     "injured", "hurt", "stuck", "dead", "sprained", "sprain", "injury", "bruised", "aching", "rebooting", "updating",
     "fault", "faults", "malfunction", "malfunctioned", "glitching", "glitched", "breakdown", "e-stopped",
+    # what a person has that keeps them from the work today: "the person has a sore wrist"
+    "upgrading", "restarting", "undergoing", "sore", "fractured", "quarantined", "isolating",
 })
+# What is being done to a machine that keeps it from the work today, after a verb of undergoing it ("the robot is
+# getting a software update this morning", "the arm is having an inspection"; not "slow after the update")
+# (unavailable.py)
+SERVICE_NOUNS = frozenset({"update", "upgrade", "inspection", "overhaul", "reboot", "restart", "check-up", "checkup",
+                           "service", "repair", "repairs", "calibration", "recalibration", "quarantine"})
+SERVICE_VERBS = frozenset({"getting", "having", "undergoing", "receiving", "gets", "has", "undergoes", "in", "for",
+                           "being", "needs", "due"})
 # An agent with no part in the work, after a 'not' that ends its statement: "the robot is not needed", "human not
 # touch", "the person isn't required today" (unavailable.py); what may follow it and say nothing more.
 NOT_NEEDED = frozenset({"need", "needed", "required", "require", "necessary", "wanted", "touch", "touching", "help",

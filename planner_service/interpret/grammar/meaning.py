@@ -34,6 +34,7 @@ from .lexicon import (
     KEEP_TO,
     LAYER_WORDS,
     LENGTH_UNITS,
+    LETTER_NAMES,
     LIKENESS_WORDS,
     OTHER_THAN_SAID,
     ROOM_OBJECTS,
@@ -102,6 +103,9 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
                       and (len(w.norm) > 1 and strict or len(w.norm) == 1 and w.norm not in "ai")):
             # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
+        if what is None and w.norm in LETTER_NAMES and w.kind == "word" and before is not None and before.used \
+                and goal_text and (before.said or before.text.upper()) == goal_text.split()[-1]:
+            what = "glyph"  # "spell zorp eye": a letter said by its name after the word read, not in it
         after = words[i + 1] if i + 1 < len(words) else None
         if what == "order" and w.norm in TIME_OPENERS and after is not None and after.norm in TIME_WORDS:
             what = None  # "last night", "next week": a time of the story, no order
@@ -280,8 +284,11 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
         return "name"  # "let Maria do the corners", "Kevin from accounting does the foot" ("... says hi": no doer)
     after = every[w.pos + 2] if w.pos + 2 < len(every) else None
     if w.text[:1].isupper() and not w.upper and (prev is None or prev.is_mark) and nxt is not None and (
-            nxt.concept in (C.DO, C.PASSIVE) or nxt.concept is C.MODAL and after is not None and after.concept is C.DO):
-        return "name"  # "Pedro will place the corners", "Ana does the stem": a name, opening its statement
+            nxt.concept in (C.DO, C.PASSIVE) or nxt.concept is C.MODAL and after is not None
+            and after.concept in (C.DO, C.BUILD) or nxt.concept is C.BUILD and w.concept is C.UNKNOWN
+            and nxt.norm.endswith("s")):
+        return "name"  # "Pedro will place the corners", "Ana does the stem", "Mike builds the L": a name, opening its
+        # statement (a verb of building with its -s: "Mike builds", not "Please build")
     if w.concept is C.UNKNOWN and target is not None and target.concept in (
             C.PART, C.HUMAN, C.ROBOT, C.COLOUR, C.CORNER_POS, C.POS, C.ORIENT, C.CROSS) and opens:
         return "verb"  # "Frobnicate the corners red", "glue the blocks together", "but wobble the stem": a verb I do
@@ -486,7 +493,8 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
     if "glyph" in found and not {"style", "reference"} & set(found):
-        shown = found["glyph"].said or found["glyph"].text
+        g = found["glyph"]
+        shown = g.said or (LETTER_NAMES[g.norm] if g.norm in LETTER_NAMES and not g.upper else g.text)  # 'eye': I
         ask = f"'Build the letter {shown}'" if len(shown) == 1 else f"'Spell {shown}'"
         out.append(f"to build {shown} ({ask})" if found["glyph"].norm not in GLYPH_PRONOUNS else
                    f"the {glyph} as I build it, from the blocks as they are")

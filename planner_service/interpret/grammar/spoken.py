@@ -11,6 +11,8 @@ expected becomes that letter, and the plan says so: "read 'el' as 'L'"). The wor
 
 from __future__ import annotations
 
+from rapidfuzz import distance
+
 from .lexicon import (
     CANNOT_STAND_ALONE,
     HESITATIONS,
@@ -178,14 +180,18 @@ def letters(words: list[Word], text: str) -> list[Word]:
             out.append(_letter_word(w, words[i + len(code) - 1], text, "".join(code)))  # "the letter echo"
             i += len(code)
             continue
+        if name is None and _spelling(out) and i + 1 < n and (_name(words[i + 1]) is not None
+                                                             or _near_name(words[i + 1]) is not None):
+            name = _near_name(w)  # "spell eich eye": a name spelt by ear, in a run of names after 'spell'
         if not (double and _expects_letter(out)) and (name is None or not (_expects_letter(out) or _plain(words, i))):
             out.append(w)
             i += 1
             continue
         j, glyphs = (i + 2, "W") if double else (i + 1, LETTER_NAMES[name or ""])
         spelling = _spelling(out)
-        while spelling and j < n and (_name(words[j]) is not None or _double_you(words, j)):
-            glyphs += "W" if _double_you(words, j) else LETTER_NAMES[_name(words[j]) or ""]
+        while spelling and j < n and (_name(words[j]) is not None or _double_you(words, j)
+                                      or _near_name(words[j]) is not None):
+            glyphs += "W" if _double_you(words, j) else LETTER_NAMES[_name(words[j]) or _near_name(words[j]) or ""]
             j += 2 if _double_you(words, j) else 1
         out.append(_letter_word(w, words[j - 1], text, glyphs))
         i = j
@@ -230,6 +236,17 @@ def _double_you(words: list[Word], i: int) -> bool:
     """'double you', 'double u': the name of W said in two words."""
     return words[i].kind == "word" and words[i].text.lower() == "double" and i + 1 < len(words) \
         and words[i + 1].text.lower() in ("you", "u", "yoo", "yu")
+
+
+def _near_name(w: Word) -> str | None:
+    """The letter name an unknown word is one edit from, spelt by ear ('eich' for 'eitch', 'ell' for 'el'), when only
+    one name of three letters or more is that near; None for a word of the lexicon or a word in capitals."""
+    said = w.text.lower()
+    if w.kind != "word" or w.concept is not C.UNKNOWN or w.text.isupper() or len(said) < 3 or said in LETTER_NAMES:
+        return None
+    near = {name for name in LETTER_NAMES if len(name) >= 3 and distance.Levenshtein.distance(said, name) <= 1}
+    letters = {LETTER_NAMES[name] for name in near}
+    return min(near) if len(letters) == 1 else None
 
 
 def _name(w: Word) -> str | None:

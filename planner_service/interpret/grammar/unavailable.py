@@ -19,6 +19,8 @@ from .lexicon import (
     NOT_NEEDED,
     NOT_NEEDED_TAIL,
     NOT_TODAY,
+    SERVICE_NOUNS,
+    SERVICE_VERBS,
     SOME_OF,
     STATE_VERBS,
     TODAY_WORDS,
@@ -53,6 +55,8 @@ def _says_unavailable(words: list[Word], k: int) -> int:
     w = words[k]
     if w.norm in UNAVAILABLE:
         return 1
+    if w.norm in SERVICE_NOUNS and any(x.norm in SERVICE_VERBS and not x.is_mark for x in words[max(0, k - 4):k]):
+        return 1  # "is getting a software update", "is in for a service"
     before = words[k - 1] if k > 0 else None
     return 1 if w.norm in UNAVAILABLE_AFTER_BE and before is not None and before.norm in STATE_VERBS else 0
 

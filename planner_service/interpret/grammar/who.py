@@ -876,7 +876,7 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
     count = items[j + 1] if j + 1 < len(items) else None
     if is_(word, C.LIMIT, C.FEWER, C.ATLEAST) and _share(r, item, word, items, j + 1, [*pred.words], neg):
         return
-    exact = _share_of_blocks(items, j) if pred.verb is not None and not neg and (
+    exact = _share_of_blocks(items, j) if (pred.verb is not None or _share_label(items, j)) and not neg and (
         not isinstance(word, Count) or _fraction(items, j) is not None) else None  # ("three quarters of the blocks")
     after = items[exact[1] + 1] if exact is not None and exact[1] + 1 < len(items) else None
     if exact is not None and is_(after, C.ATLEAST, C.LIMIT) and after.value == "after":
@@ -1020,6 +1020,16 @@ def _fraction(items: list[Item], k: int) -> tuple[float, int] | None:
     if isinstance(x, Count) and isinstance(y, Word) and y.norm in ("%", "percent", "per cent"):
         return x.value / 100, k + 1
     return None
+
+
+def _share_label(items: list[Item], j: int) -> bool:
+    """'robot: 60%', 'human 40%', 'arm - two thirds': a share said after the agent as a label, with no verb, the share
+    ending its statement."""
+    found = _fraction(items, j)
+    if found is None:
+        return False
+    nxt = items[found[1] + 1] if found[1] + 1 < len(items) else None
+    return nxt is None or isinstance(nxt, Word) and (nxt.is_mark or nxt.concept in (C.AND, C.FILLER))
 
 
 def _share_of_blocks(items: list[Item], j: int) -> tuple[float, int] | None:
