@@ -168,3 +168,17 @@ def test_other_three_letter_words_are_not_read_as_colours(mission):
 ])
 def test_ones_after_a_colour_are_the_blocks_said_before(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", ["Build an L; if you can't use only blue blocks, red is fine too",
+                                     "Build an L in blue if possible, otherwise red",
+                                     "Build an L, preferably blue, but red is fine too"])
+def test_a_fallback_colour_is_either_colour(mission):
+    """A second colour said as a fallback for the first: either will do, so no colour rule, and the words are read
+    (said in read-as), never listed as ignored."""
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.blocks == [] and not spec.ignored and spec.read_as, spec
+
+
+def test_two_colours_for_the_same_blocks_without_a_fallback_stay_two():
+    assert "Which blocks should be blue" in question("Build an L in blue and red")

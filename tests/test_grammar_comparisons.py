@@ -164,3 +164,21 @@ def test_a_group_of_agents_compared_as_one(mission, kind):
 def test_a_group_compared_with_at_least_as_many():
     assert "the robot places at most half of the blocks" in meaning(
         "Build an O; the 2 people in total place at least as many as the robot")
+
+
+@pytest.mark.parametrize("mission, says", [
+    ("Build the number 7, and the arm should handle two blocks for every one the person handles.",
+     "the human places at most a third of the blocks"),
+    ("Build an O, the robot does three blocks for every one the human does", "the human places at most a quarter"),
+    ("Build an O, the human places one block for every two the robot places", "the human places at most a third"),
+])
+def test_a_ratio_of_blocks_between_agents(mission, says):
+    """'N blocks for every M the other places': at least N/M times as many (a share for the other)."""
+    means = meaning(mission)
+    assert any(m.startswith(says) for m in means), means
+
+
+def test_the_team_arms_compared_as_a_group():
+    """'the two arms together': the team's arms (not the glyph's), compared with the person as one."""
+    assert "the robot places most of the blocks" in meaning(
+        "Build the letter I. The two arms together should place more than the person.")

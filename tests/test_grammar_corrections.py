@@ -309,3 +309,24 @@ def test_an_edit_mark_and_forgetting_by_name_take_back_what_was_said(mission, me
 @pytest.mark.parametrize("mission", ["Build a U in red. Forget the U.", "Build a U. Never mind the U.", "Build an L, skip the L"])
 def test_the_glyph_forgotten_with_nothing_in_its_place_is_asked(mission):
     question(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build the 7 — scrap that, build the 1", "build the digit 1"),
+    ("Build the 7. Scrap that, build the 1", "build the digit 1"),
+    ("Build an L. Cancel that, a T please", "build the letter T"),
+    ("Build an H, nix that, an A", "build the letter A"),
+])
+def test_a_verb_of_throwing_away_takes_back_what_was_said(mission, means):
+    """'scrap that', 'cancel that', 'nix that' (lexicon DISCARD_VERBS): the last request wins."""
+    assert meaning(mission)[0] == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Put an O in the top left... sorry, bottom right I mean", "anchored bottom right"),
+    ("Build a red T, sorry, blue I mean", "all blocks in blue"),
+    ("Put an L in the top left, no sorry, the top right I meant.", "anchored top right"),
+])
+def test_a_correction_said_on_both_sides_of_what_replaces(mission, means):
+    """'sorry, bottom right I mean': one correction, the marker before and after what replaces it."""
+    assert means in meaning(mission)

@@ -301,3 +301,32 @@ def test_one_i_alone_is_the_letter(mission):
 ])
 def test_digits_listed_after_their_plural_noun_are_one_number(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, glyph", [("Build three 1s in a row", "111"), ("Build two 7s side by side", "77"),
+                                            ("build 2 1's next to each other", "11")])
+def test_a_digit_counted_in_its_plural_side_by_side(mission, glyph):
+    """'three 1s in a row': the digit with its plural's -s, said side by side, is the number of it again and again."""
+    assert meaning(mission)[0] == f"build the number {glyph}"
+
+
+def test_a_digit_counted_in_its_plural_alone_is_asked():
+    assert "111" in question("Build three 1s")
+
+
+@pytest.mark.parametrize("mission", ["Please to build our company logo letter, same like before.",
+                                     "build my favourite letter", "build a nice big letter"])
+def test_a_glyph_noun_described_but_not_named_is_asked(mission):
+    """'our company logo letter': a letter described, none named: which letter is asked (never refused)."""
+    assert question(mission).startswith("Which letter")
+
+
+def test_a_described_glyph_noun_then_its_glyph_is_that_glyph():
+    assert meaning("build our logo letter K")[0] == "build the letter K"
+
+
+@pytest.mark.parametrize("mission", ["Hi! Our lab manager wanted something built on the grid before the sponsors come, "
+                                     "she said you'd know what. Can you sort it out? Thanks, Jo",
+                                     "Can you sort it out?", "could you take care of it"])
+def test_a_job_said_without_saying_what_asks_what_to_build(mission):
+    assert question(mission).startswith("What should I build")

@@ -241,3 +241,18 @@ def test_a_machine_being_serviced_or_a_person_hurt_cannot_work(mission, means):
                                      "Two of us are here and the arm is a bit slow after the update. Build the letter O"])
 def test_a_service_in_the_past_or_the_future_makes_no_absence(mission):
     assert not any(m.startswith("only the") for m in meaning(mission)), mission
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("The two people are at a safety training all day. Please build a 1.", "only the robot places blocks"),
+    ("The operator is on a course today, build an L", "only the robot places blocks"),
+    ("our human is at the dentist this morning. Build a T", "only the robot places blocks"),
+    ("The person is at a first-aid workshop. Build an H", "only the robot places blocks"),
+])
+def test_a_person_away_at_an_event_cannot_work(mission, means):
+    """'at a safety training', 'on a course', 'at the dentist': away from the table for an event (lexicon AWAY_EVENTS)."""
+    assert means in meaning(mission)
+
+
+def test_a_person_at_the_table_is_no_absence():
+    assert not any(m.startswith("only the") for m in meaning("The person is at the table. Build a T"))

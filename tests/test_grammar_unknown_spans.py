@@ -198,3 +198,15 @@ def test_the_choice_put_off_to_later_is_asked_and_the_pronoun_i_is_no_letter(mis
                                      "Build an L, do not put the stem first"])
 def test_a_negated_order_is_asked_never_planned_as_said_without_the_negation(mission):
     assert "opposite" in question(mission)
+
+
+@pytest.mark.parametrize("mission, quoted", [
+    ("Build an E, and let the human handle the part he likes", "the part he likes"),
+    ("Build an E; the robot does the bit she prefers", "the bit she prefers"),
+    ("Build an E, the human does whichever part he wants", "whichever part"),
+    ("Build an E; the person places his favourite part", "favourite part"),
+])
+def test_a_part_left_to_someones_choice_is_asked(mission, quoted):
+    """'the part he likes', 'whichever bit she wants': a part no rule can name, asked back (a part you name)."""
+    asked = question(mission)
+    assert quoted in asked and "a part you name" in asked, asked

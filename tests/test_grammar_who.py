@@ -344,3 +344,12 @@ def test_who_builds_said_in_other_forms(mission, means):
 def test_a_count_of_robots_and_the_letters_arms_still_read():
     assert meaning("Build an E with the three arms in red")[1:] == ["the horizontal strokes in red"]
     assert meaning("Build a U with two robots and one person") == ["build the letter U", "with 1 person and 2 arms"]
+
+
+@pytest.mark.parametrize("mission", ["Build a U with all three of them working on it.",
+                                     "Build a U and all three of them should help",
+                                     "Build a U, all three agents work on it",
+                                     "Build a U with all of them working on it."])
+def test_all_of_a_counted_team_takes_part(mission):
+    """'all three of them', 'all three agents': every agent of the team takes part (the balanced workload)."""
+    assert "balance the work" in meaning(mission)

@@ -48,7 +48,7 @@ from .clock import question as clock_question
 from .context import background, claims_told, things_told
 from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal
-from .lexicon import GLYPH_PRONOUNS, C
+from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, C
 from .looks import ON_GRID
 from .meaning import absence_question, kind_said, unclaimed_meaning
 from .pronouns import resolve_agents
@@ -357,6 +357,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
             _cannot_work(r, agent, segment)
     _avoided(r)
     _works_when_absent(r)
+    _fallback_colours(r)
     if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
         r.ask(clock_question(on_the_clock[0], span_text(text, on_the_clock[0])))
     _any_worker(clauses, r)
@@ -442,6 +443,34 @@ def _works_when_absent(r: Reading) -> None:
         if r.team.get(kind) or r.objective.get("balance"):  # "with the person and the robot", "both of them"
             r.ask(absence_question(r, kind, absence, f"{kind_said('human')} and {kind_said('manipulator')}"))
             return
+
+
+def _fallback_colours(r: Reading) -> None:
+    """'blue if possible, otherwise red', 'if you can't use only blue blocks, red is fine too': two colours for the
+    same blocks, the second said as a fallback (lexicon FALLBACK_WORDS), is either colour: no colour rule, said as
+    read (a preference the plan has no way to weigh), its words claimed. Without a fallback word, two colours for the
+    same blocks stay a contradiction, which grounding refuses."""
+    for k, first in enumerate(r.blocks):
+        other = next((b for b in r.blocks[k + 1:] if b.selector == first.selector and b.color != first.color), None)
+        if other is None:
+            continue
+        fallback = [w for w in r.words if not w.used and not w.is_mark and w.norm in FALLBACK_WORDS]
+        if not fallback:
+            return
+        colours = [w for w in r.words if w.concept is C.COLOUR and w.norm in (first.color, other.color)]
+        lo = min(w.pos for w in [*colours, *fallback])
+        hi = max(w.pos for w in [*colours, *fallback])
+        while lo > 0 and r.words[lo - 1].norm in ("if", "you", "we") and not r.words[lo - 1].used:
+            lo -= 1  # "if you can't ..."
+        while hi + 1 < len(r.words) and r.words[hi + 1].norm in ("too", "as well", "also") and not r.words[hi + 1].used:
+            hi += 1
+        for w in r.words[lo:hi + 1]:
+            if not w.is_mark:
+                w.used = True
+        r.blocks = [b for b in r.blocks if b.selector != first.selector]
+        r.said_as[span_text(r.text, r.words[lo:hi + 1])] = (f"{first.color} or {other.color}, whichever the blocks "
+                                                            "allow (I plan with either)")
+        return
 
 
 def _avoided(r: Reading) -> None:

@@ -45,8 +45,26 @@ def _factor(items: list[Item]) -> float | None:
     return None
 
 
+def _ratio(between: list[Item]) -> float | None:
+    """'two blocks for every one', '3 for each block', 'two for every single one': a ratio of blocks, the first agent's
+    count for each of the other's (None: no ratio said)."""
+    for k, x in enumerate(between[:-1]):
+        if not (isinstance(x, Count) and x.value > 0 and x.noun in ("blocks", None) and is_(between[k + 1], C.FOR)):
+            continue
+        rest = between[k + 2:]
+        if rest and isinstance(rest[0], Part) and [w.norm for w in rest[0].words] in (["each block"], ["every block"]):
+            return float(x.value)  # "2 blocks for each block the person places"
+        if len(rest) >= 2 and is_(rest[0], C.ALL) and rest[0].norm in ("every", "each") and isinstance(rest[1], Count) \
+                and rest[1].value > 0:
+            return x.value / rest[1].value  # "two blocks for every one"
+    return None
+
+
 def _relation(between: list[Item]) -> tuple[str, float] | None:
     """What the words between the two agents say: ('more' | 'fewer' | 'at_least' | 'at_most' | 'same', factor)."""
+    ratio = _ratio(between)
+    if ratio is not None and ratio != 1:
+        return ("at_least", ratio) if ratio > 1 else ("at_most", ratio)  # (A = k B is read as at least k times)
     norms = _norms(between)
     concepts = {w.concept for x in between for w in _words(x)}
     if "than" in norms or "more than" in norms or C.FEWER in concepts:
@@ -107,6 +125,13 @@ def _share(r: Reading, kind: str, share: float, *items: Item | None) -> None:
 def comparison(clause: Clause, r: Reading) -> None:
     items = list(clause.items)
     for n, x in enumerate(items):
+        if isinstance(x, Part) and not x.used and len(x.words) >= 2 and x.words[-1].norm in _ARMS \
+                and x.words[-2].concept is C.NUMBER and x.words[-2].value >= 2 and _group_at(items, n + 1):
+            # "the two arms together should place more than the person": the arms of the team, not of the glyph
+            group = _group_at(items, n + 1)
+            items[n] = Agent([*x.words, *group], kind="manipulator")
+            items = [y for y in items if not any(y is g for g in group)]
+            break
         if isinstance(x, Count) and x.noun in ("human", "manipulator") and x.value >= 2:
             group = _group_at(items, n + 1) or _group_before(items, n)
             if group:
@@ -161,6 +186,9 @@ def comparison(clause: Clause, r: Reading) -> None:
         return
 
 
+_ARMS = ("arms", "robot arms", "robotic arms")  # a count of them before a group word: the team's arms
+
+
 def _group_at(items: list[Item], k: int) -> list[Word]:
     """The words of a group phrase (lexicon GROUP_WORDS) starting at k, unclaimed ([] when none)."""
     for phrase in GROUP_WORDS:
@@ -184,7 +212,8 @@ def _group_before(items: list[Item], n: int) -> list[Word]:
     return []
 
 
-_TAIL = ("does", "do", "did", "places", "'s", "number", "count", "of", "blocks", "share", "amount")
+_DOES = ("does", "do", "did", "'s", "places", "place", "handles", "handle", "puts", "builds", "makes")  # its verb again
+_TAIL = ("does", "do", "did", "places", "handles", "handle", "puts", "builds", "makes", "'s", "number", "count", "of", "blocks", "share", "amount")
 
 
 def _tail(items: list[Item], k: int) -> list[Item]:
@@ -201,7 +230,7 @@ def _tail(items: list[Item], k: int) -> list[Item]:
             break
     while out and isinstance(out[-1], Word) and out[-1].is_mark:
         out.pop()
-    return out if any(isinstance(x, Word) and (x.norm in ("does", "do", "did", "'s") or x.concept is C.ATLEAST)
+    return out if any(isinstance(x, Word) and (x.norm in _DOES or x.concept is C.ATLEAST)
                       for x in out) else []
 
 

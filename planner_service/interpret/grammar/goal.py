@@ -376,6 +376,17 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
         return None, []  # "the robot must make more blocks than the human": how many, compared (compare.py)
     typo_for_a_thing = w.read_as is not None and words[j - 1].norm in ("a", "an") \
         and w.concept not in (C.LETTER, C.DIGIT, C.WORD, C.VAGUE, C.HUMAN, C.ROBOT)
+    noun = _described_noun(words, j)
+    named = words[noun.pos + 1] if noun is not None and noun.pos + 1 < len(words) else None
+    if noun is not None and named is not None and not named.used and (named.is_letter and named.upper
+                                                                     or noun.concept is C.DIGIT and named.kind == "number"
+                                                                     and isinstance(named.value, int)):
+        return _glyphs(named), [*verb, *words[j:noun.pos + 2]]  # "build our logo letter K": described, then named
+    if noun is not None and verb[0].concept in (C.BUILD, C.SPELL) and not found.question:
+        # "build our company logo letter", "make my favourite digit": a glyph's noun said with what describes it, and
+        # no glyph named: which one is asked
+        found.question, found.asked = WHICH[noun.concept], [*verb, *words[j:noun.pos + 1]]
+        return None, []
     if verb[0].concept in (C.BUILD, C.SPELL) and (w.concept is C.UNKNOWN or typo_for_a_thing):
         end = j + 1
         while end < len(words) and end < j + 4 and not _end_of_clause(words, end) \
@@ -383,6 +394,20 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             end += 1
         found.problems.append(" ".join(x.text for x in words[i:end]))
     return None, []
+
+
+def _described_noun(words: list[Word], j: int) -> Word | None:
+    """A letter's, digit's or word's noun after up to three words that describe it (unknown words, a possessive:
+    'our company logo letter', 'my favourite digit'), with no glyph after it; None when there is none."""
+    k = j
+    while k < len(words) and k < j + 4 and not words[k].is_mark and (
+            words[k].concept in (C.UNKNOWN, C.DET) or words[k].norm in NAME_POSSESSIVES) and not words[k].upper:
+        k += 1
+    if k == j or k >= len(words) or words[k].concept not in (C.LETTER, C.DIGIT, C.WORD) or words[k].norm.endswith("s"):
+        return None
+    if not any(words[n].concept is C.UNKNOWN for n in range(j, k)):
+        return None  # ("build the letter": the noun rule reads it)
+    return words[k]
 
 
 def _capitals_after(words: list[Word], j: int) -> list[Word]:
@@ -525,6 +550,11 @@ def _counted_glyph(words: list[Word], i: int) -> tuple[str, int, list[Word]] | N
     if not (w.concept is C.NUMBER and isinstance(w.value, int) and 2 <= w.value <= MAX_TEXT and w.kind != "cell"):
         return None
     nxt = words[i + 1] if i + 1 < len(words) else None
+    plural = words[i + 2] if i + 2 < len(words) else None
+    if nxt is not None and not nxt.used and nxt.kind == "number" and isinstance(nxt.value, int) \
+            and 0 <= nxt.value <= 9 and len(nxt.text) == 1 and plural is not None and plural.text in ("s", "'s") \
+            and plural.start == nxt.end:
+        return nxt.text, w.value, [w, nxt, plural]  # "three 1s", "two 7's": the digit, its plural's -s joined to it
     if nxt is None or nxt.used or nxt.kind != "word":
         return None
     if len(nxt.text) == 2 and nxt.text[0].isupper() and nxt.text[0].isalpha() and nxt.text[1] == "s":
@@ -536,6 +566,9 @@ def _counted_glyph(words: list[Word], i: int) -> tuple[str, int, list[Word]] | N
     digit = NUMBER_WORDS.get(nxt.text.lower().removesuffix("s")) if nxt.text.lower().endswith("s") else None
     if isinstance(digit, int) and 0 <= digit <= 9:
         return str(digit), w.value, [w, nxt]  # "two sevens"
+    said = nxt.text.lower().replace("’", "'")
+    if len(said) in (2, 3) and said[0].isdigit() and said[1:] in ("s", "'s"):
+        return said[0], w.value, [w, nxt]  # "2 1's", as one word
     return None
 
 

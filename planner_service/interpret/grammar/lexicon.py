@@ -146,6 +146,13 @@ UNAVAILABLE = frozenset({
 # (unavailable.py)
 SERVICE_NOUNS = frozenset({"update", "upgrade", "inspection", "overhaul", "reboot", "restart", "check-up", "checkup",
                            "service", "repair", "repairs", "calibration", "recalibration", "quarantine"})
+# Where a person is when away from the table for an event ("the two people are at a safety training all day", "the
+# operator is on a course", "our human is at the dentist"), after 'at', 'on' or 'in' and an article, with up to two
+# words between ("at a first-aid workshop") (unavailable.py)
+AWAY_EVENTS = frozenset({"training", "trainings", "workshop", "course", "seminar", "conference", "meeting",
+                         "meetings", "offsite", "off-site", "appointment", "dentist", "doctor", "doctor's", "hospital",
+                         "funeral", "wedding", "briefing", "induction", "exam", "lecture", "class", "webinar",
+                         "fair", "trade", "retreat", "trip", "errand", "vacation", "holiday", "leave", "strike"})
 SERVICE_VERBS = frozenset({"getting", "having", "undergoing", "receiving", "gets", "has", "undergoes", "in", "for",
                            "being", "needs", "due"})
 # An agent with no part in the work, after a 'not' that ends its statement: "the robot is not needed", "human not
@@ -470,6 +477,15 @@ NUMBER_WORDS = {
 RELAYED_GREETINGS = frozenset({"says hi", "says hello", "say hi", "said hi", "sends her regards", "sends his regards",
                                "sends their regards", "sends regards", "sends greetings", "says thanks", "sends her love",
                                "sends his love", "says hey"})
+# What says that a second colour is a fallback for the first ("blue if possible, otherwise red", "if you can't use
+# only blue blocks, red is fine too", "preferably blue, but red is fine too"): either will do (__init__.py)
+FALLBACK_WORDS = frozenset({"otherwise", "if possible", "is fine", "fine", "as well", "else", "or else", "failing that",
+                            "preferably", "ideally", "if not", "can't", "cannot", "also fine", "will do", "would do",
+                            "works too", "okay too", "ok too", "acceptable"})
+# Verbs of throwing away what was just said: "<verb> that" takes it back, the last request wins (corrections.py)
+DISCARD_VERBS = ("scrap", "scratch", "strike", "cancel", "delete", "nix", "ditch", "bin", "erase", "disregard",
+                 "undo", "drop")
+
 PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as fast as possible": (C.FAST, None), "as fast as you can": (C.FAST, None),
     "as quickly as possible": (C.FAST, None), "as quick as possible": (C.FAST, None),
@@ -487,12 +503,18 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "maximal size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
+    # a job said without saying what ("Can you sort it out?", "she said you'd take care of it"): what to build, asked
+    **{p: (C.VAGUE, None) for p in ("sort it out", "sort that out", "sort this out", "take care of it",
+                                    "take care of that", "deal with it", "work your magic", "do your thing",
+                                    "make it happen", "handle it", "figure it out", "come up with something")},
     "stand by": (C.IDLE, None), "stands by": (C.IDLE, None), "look on": (C.IDLE, None),
     "looks on": (C.IDLE, None), "sit out": (C.IDLE, None), "sits out": (C.IDLE, None),
     "i mean": (C.CORRECT, None), "i meant": (C.CORRECT, None), "or rather": (C.CORRECT, None),
     # taking back what was just said, in the words people use (corrections.py): the last request wins
     "no wait": (C.CORRECT, None), "wait no": (C.CORRECT, None), "no sorry": (C.CORRECT, None),
     "sorry no": (C.CORRECT, None), "scratch that": (C.CORRECT, None), "strike that": (C.CORRECT, None),
+    # a verb of throwing away, said of what was just said ("scrap that", "cancel that", "delete that", "nix that")
+    **{f"{verb} {what}": (C.CORRECT, None) for verb in DISCARD_VERBS for what in ("that", "this")},
     "correction": (C.CORRECT, None), "i was wrong": (C.CORRECT, None), "my mistake": (C.CORRECT, None),
     "my bad": (C.CORRECT, None), "hmm no": (C.CORRECT, None), "nah": (C.CORRECT, None),
     "actually no": (C.CORRECT, None), "no actually": (C.CORRECT, None), "make that": (C.CORRECT, None),

@@ -445,7 +445,7 @@ def objective(clause: Clause, r: Reading) -> None:
       Example("Could the arm and the human build an H as a team?", ("build the letter H", "balance the work")),
       Example("Build an O and split the blocks evenly between the robot and the human",
               ("build the letter O", "balance the work")),
-      priority=30, needs=(Agent, C.ALL, C.FILLER))
+      priority=30, needs=(Agent, C.ALL, C.FILLER, Count))
 def together(clause: Clause, r: Reading) -> None:
     items = clause.items
     _with_both(r, items)
@@ -509,12 +509,15 @@ def _all_of_them(r: Reading, items: list[Item]) -> None:
     (the workload-balance term, as 'both take part'), said without naming a kind."""
     for k, x in enumerate(items):
         two = isinstance(x, Count) and x.value == 2 and not x.used and _team_noun(items, k + 1)  # "two agents"
-        if not (isinstance(x, Word) and not x.used and x.norm in EVERYONE_WORDS or two):
+        counted = _all_counted(items, k)  # "all three of them", "all three agents"
+        if not (isinstance(x, Word) and not x.used and x.norm in EVERYONE_WORDS or two or counted):
             continue
         j = k + 1
         phrase = isinstance(x, Word) and x.norm == "all of them"
         if phrase:
             pass  # (one phrase in the lexicon: "all of them work on it")
+        elif counted:
+            j = k + counted
         elif j + 1 < len(items) and is_(items[j], C.OF) and is_(items[j + 1], C.PRON) \
                 and items[j + 1].norm in ("them", "you", "us"):
             j += 2
@@ -569,6 +572,20 @@ def _after_them(items: list[Item], k: int) -> bool:
     """'them both', 'you all': the quantifier after the pronoun for the agents."""
     return k > 0 and (is_(items[k - 1], C.PRON) and items[k - 1].norm in ("them", "you", "us")
                       or is_(items[k - 1], C.FILLER) and items[k - 1].norm.endswith(" you"))  # ("can you all help")
+
+
+def _all_counted(items: list[Item], k: int) -> int:
+    """'all three of them', 'all three agents': 'all' and a count of the team after it, as 'everyone' (how many items
+    say it; 0: none)."""
+    x = items[k]
+    nxt = items[k + 1] if k + 1 < len(items) else None
+    if not (isinstance(x, Part) and [w.norm for w in x.words] == ["all"] and not x.used and isinstance(nxt, Count)
+            and nxt.value >= 2 and not nxt.used):
+        return 0
+    said = [w.norm for w in nxt.words]
+    if len(said) == 3 and said[1] == "of" and said[2] in ("them", "you", "us"):
+        return 2
+    return 3 if nxt.noun is None and _team_noun(items, k + 2) else 0
 
 
 def _team_noun(items: list[Item], k: int) -> bool:

@@ -103,6 +103,8 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
                       and (len(w.norm) > 1 and strict or len(w.norm) == 1 and w.norm not in "ai")):
             # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
+        if _chosen_part(w, every or words):
+            what = "chosen"  # "the part he likes", "whichever bit she wants": a part left to someone's choice
         if what is None and w.norm in LETTER_NAMES and w.kind == "word" and before is not None and before.used \
                 and goal_text and (before.said or before.text.upper()) == goal_text.split()[-1]:
             what = "glyph"  # "spell zorp eye": a letter said by its name after the word read, not in it
@@ -165,6 +167,24 @@ def _forgets_the_goal(w: Word, every: list[Word], goal_text: str | None) -> bool
                                                  in ("about", "mind")) and not every[k].is_mark:
         k += 1
     return k < len(every) and (every[k].said or every[k].text).upper() == goal_text
+
+
+_PART_NOUNS = ("part", "parts", "bit", "bits", "piece", "pieces", "section", "sections", "side")
+_CHOOSING = ("whichever", "whatever", "favourite", "favorite", "preferred")
+
+
+def _chosen_part(w: Word, every: list[Word]) -> bool:
+    """'the part he likes', 'the bit she prefers', 'whichever part they want', 'his favourite part': a part of the
+    glyph that someone else would choose, which no rule can name (w: the wish, or the word of choosing)."""
+    k = w.pos if 0 <= w.pos < len(every) and every[w.pos] is w else -1
+    if k < 0:
+        return False
+    nxt = every[k + 1] if k + 1 < len(every) else None
+    if w.norm in _CHOOSING and nxt is not None and nxt.norm in _PART_NOUNS:
+        return True
+    if w.concept is not C.WANT or k < 2:
+        return False
+    return every[k - 1].concept in (C.PRON, C.ME) and every[k - 2].norm in _PART_NOUNS
 
 
 def _earlier_build(w: Word, every: list[Word]) -> bool:
@@ -445,6 +465,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if "earlier" in found:
         out.append(f"the {glyph} as you say it now (I don't remember earlier builds: say its size, place or rules "
                    "again, for example 'a small one in the top left')")
+    if "chosen" in found:
+        out.append("a part you name ('the top bar', 'the corners', 'the left column'), since I can't know which "
+                   "part that is")
     if "undecided" in found:
         out.append(f"to build the {glyph} as I read it ('Build the {glyph}'), or to wait until you have decided (say "
                    "what to build when you know)")
@@ -534,6 +557,10 @@ def _question(span: str, found: dict[str, Word], r: Reading) -> str:
     if out is not None:  # "The robot is broken today, build a 7 with the robot": which of the two holds?
         return absence_question(r, out[0], out[1], span)
     readings = _readings(found, r)
+    if "chosen" in found and found["chosen"].pos >= 2 and found["chosen"].concept is C.WANT:
+        k = found["chosen"].pos - 2  # "the part he likes": the part with its article, to the wish
+        k -= 1 if k > 0 and r.words[k - 1].concept is C.DET else 0
+        span = r.text[r.words[k].start:found["chosen"].end]
     shown = span if len(span) <= 80 else span[:77] + "..."
     return (f"I'm not sure what '{shown}' asks of the plan. Did you mean {', or '.join(readings[:2])}? Say it in "
             "other words, or leave it out.")
@@ -627,8 +654,8 @@ def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
         r.ask(_question(_quoted(r, [painted], {"painted": painted}), {"painted": painted}, r))
         return
     for run in runs if r.goal_text is not None else []:  # with no goal, what to build is asked first
-        if _wish(r, run):
-            continue
+        if _wish(r, run) and not any(_chosen_part(w, r.words) for w in run):
+            continue  # (but "the bit she prefers" is no wish of the writer's: a part left to someone's choice)
         for piece in _pieces(run):
             found = about(piece, r.goal_text, r.words)
             if found and not _story(r, piece):

@@ -330,6 +330,9 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
             j, found, old = _whole_place(words, i + length, j, found, old)
         new = words[j:found[1]]
         tail = found[1]
+        if tail < len(words) and words[tail].concept is C.CORRECT and words[tail].norm in ("i mean", "i meant") \
+                and (tail + 1 == len(words) or words[tail + 1].is_mark):
+            tail += 1  # "the top left... sorry, bottom right I mean": the correction said on both sides, one correction
         tail = _said_again(words, old[1], i, tail)  # "foot first. no, stem first": what followed is said again
         if tail + 1 < len(words) and words[tail].is_mark and words[tail].norm == ",":
             tail += 1
@@ -366,8 +369,9 @@ def _said_before_marker(words: list[Word], i: int, text: str, read: dict[str, st
         return None
     kind = _kind(words, start)[0]
     between = start
-    while between > 0 and (words[between - 1].is_mark or words[between - 1].concept in (C.FILLER, C.STOP, C.DET)):
-        between -= 1  # ", er, ": the hesitation before what replaces
+    while between > 0 and (words[between - 1].is_mark or words[between - 1].concept in (C.FILLER, C.STOP, C.DET)
+                           or words[between - 1].norm in ("sorry", "oops", "whoops", "oh")):
+        between -= 1  # ", er, ", "... sorry, ": the hesitation before what replaces
     old = _before(words, between, kind)
     if old is None or between == start:
         return None

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from .lexicon import (
     ALL_OF,
+    AWAY_EVENTS,
     FUTURE_MODALS,
     NOBODY,
     NONE_OF,
@@ -57,6 +58,18 @@ def _says_unavailable(words: list[Word], k: int) -> int:
         return 1
     if w.norm in SERVICE_NOUNS and any(x.norm in SERVICE_VERBS and not x.is_mark for x in words[max(0, k - 4):k]):
         return 1  # "is getting a software update", "is in for a service"
+    before = words[k - 1] if k > 0 else None
+    if w.norm in ("at", "on", "in") and before is not None and before.norm in STATE_VERBS:
+        # "the two people are at a safety training all day", "the operator is on a course": away at an event
+        j = k + 1
+        if j < len(words) and words[j].concept is C.DET:
+            j += 1
+        for n in range(j, min(len(words), j + 4)):
+            if words[n].norm in AWAY_EVENTS:
+                return n - k + 1
+            if words[n].is_mark and words[n].norm != "-" or words[n].concept not in (C.UNKNOWN, C.FILLER, C.FIRST,
+                                                                                        C.ORDINAL, C.STOP):
+                break  # ("at a first-aid workshop": the event's own words between)
     before = words[k - 1] if k > 0 else None
     return 1 if w.norm in UNAVAILABLE_AFTER_BE and before is not None and before.norm in STATE_VERBS else 0
 
