@@ -45,6 +45,8 @@ CORPORA = {
     "dev (bench/corpus/phrasings.jsonl)": CORPUS_DIR / "phrasings.jsonl",
     **{f"held-out {_held_out_number(p)} (bench/corpus/{p.name})": p
        for p in sorted(CORPUS_DIR.glob("heldout*.jsonl"), key=_held_out_number)},
+    # the blind development corpora (dev22.jsonl ...), written blind and tuned on in their own round
+    **{f"blind dev {p.stem.removeprefix('dev')} (bench/corpus/{p.name})": p for p in sorted(CORPUS_DIR.glob("dev*.jsonl"))},
     "public (missions/public.jsonl)": DEFAULT_CORPUS,
 }
 MISSION = "Build the letter L; the human places the corners, then the stem before the foot, within 60 seconds. "
