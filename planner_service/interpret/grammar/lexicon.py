@@ -484,7 +484,7 @@ FALLBACK_WORDS = frozenset({"otherwise", "if possible", "is fine", "fine", "as w
                             "works too", "okay too", "ok too", "acceptable"})
 # Verbs of throwing away what was just said: "<verb> that" takes it back, the last request wins (corrections.py)
 DISCARD_VERBS = ("scrap", "scratch", "strike", "cancel", "delete", "nix", "ditch", "bin", "erase", "disregard",
-                 "undo", "drop")
+                 "undo")
 
 PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as fast as possible": (C.FAST, None), "as fast as you can": (C.FAST, None),
