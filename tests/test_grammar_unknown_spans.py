@@ -93,7 +93,10 @@ def test_what_is_done_to_the_glyph_after_building_is_asked_back(mission, verb):
 @pytest.mark.parametrize("mission, name", [("Build an H; Pedro will place the corners.", "Pedro"),
                                            ("Build a T. Ana does the stem.", "Ana"),
                                            ("Build an O. Tom is off today.", "Tom"),
-                                           ("Lucia is on holiday this week. Build an E.", "Lucia")])
+                                           ("Lucia is on holiday this week. Build an E.", "Lucia"),
+                                           ("Mike builds the L", "Mike"), ("Sarah makes an H", "Sarah"),
+                                           ("Mike will build the L", "Mike"),
+                                           ("Build an L, Mike builds the stem", "Mike")])
 def test_a_name_opening_its_statement_where_an_agent_goes_is_asked_back(mission, name):
     """A person not in the team, doing a part or away today, is asked about: who is it, the human or the robot?"""
     assert question(mission).startswith(f"Who is '{name}' in '")
@@ -195,3 +198,15 @@ def test_the_choice_put_off_to_later_is_asked_and_the_pronoun_i_is_no_letter(mis
                                      "Build an L, do not put the stem first"])
 def test_a_negated_order_is_asked_never_planned_as_said_without_the_negation(mission):
     assert "opposite" in question(mission)
+
+
+@pytest.mark.parametrize("mission, quoted", [
+    ("Build an E, and let the human handle the part he likes", "the part he likes"),
+    ("Build an E; the robot does the bit she prefers", "the bit she prefers"),
+    ("Build an E, the human does whichever part he wants", "whichever part"),
+    ("Build an E; the person places his favourite part", "favourite part"),
+])
+def test_a_part_left_to_someones_choice_is_asked(mission, quoted):
+    """'the part he likes', 'whichever bit she wants': a part no rule can name, asked back (a part you name)."""
+    asked = question(mission)
+    assert quoted in asked and "a part you name" in asked, asked

@@ -31,10 +31,13 @@ from planner_service.domain.spec import (
     BlockRule,
     DeadlineRule,
     GlyphGoal,
+    MinBlocksRule,
     MissionSpec,
+    MostRule,
     ObjectiveWeights,
     Rule,
     Selector,
+    ShareRule,
 )
 from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnderstood
 
@@ -45,9 +48,9 @@ from .clock import question as clock_question
 from .context import background, claims_told, things_told
 from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal
-from .lexicon import GLYPH_PRONOUNS, C
+from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, C
 from .looks import ON_GRID
-from .meaning import unclaimed_meaning
+from .meaning import absence_question, kind_said, unclaimed_meaning
 from .pronouns import resolve_agents
 from .reading import Reading
 from .retract import retract
@@ -95,7 +98,8 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("H top left", ("build the letter H", "anchored top left")),
          Example("Build two Ls next to each other", ("build the word LL",)),
          Example("build a T and then an L to its right", ("build the word TL",)),
-         Example("Write the two words HI and LO", ("build the word HI LO",)))
+         Example("Write the two words HI and LO", ("build the word HI LO",)),
+         Example("Build 3 letters H and I", asks="You said 3 letters but named 2: H and I"))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
          "with me'), an adverb ('honestly'), an intensifier ('teeny tiny', 'right at the top')",
@@ -156,7 +160,8 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'; said of "
          "some of the team ('neither of the two people is around', 'both arms are down', 'one of the two is off')",
          "the other kind places every block (an agent named by its id never does; one of several not named is asked "
-         "back); said of the past ('was serviced "
+         "back; work given to the agent said to be out, 'with the robot', 'the human does the top bar', is asked back, "
+         "quoting both); said of the past ('was serviced "
          "yesterday and works fine again') or the future ('is due for maintenance'), no rule",
          Example("the arm is broken today. build an L", ("build the letter L", "only the human places blocks")),
          Example("arm offline. C pls", ("build the letter C", "only the human places blocks"), ignored=("pls",)),
@@ -175,7 +180,9 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          Example("The manipulator has a fault. Build a 4.", ("build the digit 4", "only the human places blocks")),
          Example("Build an X, the robot is not need.", ("build the letter X", "only the human places blocks")),
          Example("Build a T. None of the humans can come in today.", ("build the letter T", "only the robot places blocks")),
-         Example("Build an L, one of the two is off today.", asks="Which one is out"))
+         Example("Build an L, one of the two is off today.", asks="Which one is out"),
+         Example("The robot is broken today, build a 7 with the robot",
+                 asks="You said 'The robot is broken today', but 'with the robot' gives the robot work"))
 document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
          "lunch', 'until monday', 'by half past ten', 'by end of day', 'before my meeting at 14:00'; an hour after "
          "'at', 'for' or 'around' ('ready at 14:30'), or with a part of the day ('by 3 this afternoon'); an hour on "
@@ -349,6 +356,8 @@ def read(text: str, context_text: str | None = None) -> Reading:
         else:
             _cannot_work(r, agent, segment)
     _avoided(r)
+    _works_when_absent(r)
+    _fallback_colours(r)
     if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
         r.ask(clock_question(on_the_clock[0], span_text(text, on_the_clock[0])))
     _any_worker(clauses, r)
@@ -413,6 +422,55 @@ def _cannot_work(r: Reading, agent: Word, segment: list[Word]) -> None:
     else:
         other = "manipulator" if agent.concept is C.HUMAN else "human"
         r.add(AssignRule(agent_kind=other, selector=Selector(), mode="only"), source=source)
+        r.absent.append(("human" if agent.concept is C.HUMAN else "manipulator", source))
+
+
+def _works_when_absent(r: Reading) -> None:
+    """'The person is off sick. Build an H, the human does the top bar': a rule that gives blocks to a kind said to
+    be out today (a part, a least count, most of the blocks, the whole glyph, a share left to it) contradicts the
+    absence: asked back, quoting both (a rule that keeps it away or limits it agrees with it)."""
+    absences = {said for _, said in r.absent}
+    for kind, absence in r.absent:
+        for rule in r.rules:
+            if rule.source in absences:
+                continue  # ("the robot is broken and the person is off sick": no one can build, which grounding says)
+            gives = rule.agent_kind == kind and (
+                isinstance(rule, AssignRule) and rule.mode == "only" or isinstance(rule, (MinBlocksRule, MostRule))
+            ) or isinstance(rule, ShareRule) and rule.agent_kind not in (None, kind) and rule.max_share < 1
+            if gives:
+                r.ask(absence_question(r, kind, absence, rule.source or kind_said(kind)))
+                return
+        if r.team.get(kind) or r.objective.get("balance"):  # "with the person and the robot", "both of them"
+            r.ask(absence_question(r, kind, absence, f"{kind_said('human')} and {kind_said('manipulator')}"))
+            return
+
+
+def _fallback_colours(r: Reading) -> None:
+    """'blue if possible, otherwise red', 'if you can't use only blue blocks, red is fine too': two colours for the
+    same blocks, the second said as a fallback (lexicon FALLBACK_WORDS), is either colour: no colour rule, said as
+    read (a preference the plan has no way to weigh), its words claimed. Without a fallback word, two colours for the
+    same blocks stay a contradiction, which grounding refuses."""
+    for k, first in enumerate(r.blocks):
+        other = next((b for b in r.blocks[k + 1:] if b.selector == first.selector and b.color != first.color), None)
+        if other is None:
+            continue
+        fallback = [w for w in r.words if not w.used and not w.is_mark and w.norm in FALLBACK_WORDS]
+        if not fallback:
+            return
+        colours = [w for w in r.words if w.concept is C.COLOUR and w.norm in (first.color, other.color)]
+        lo = min(w.pos for w in [*colours, *fallback])
+        hi = max(w.pos for w in [*colours, *fallback])
+        while lo > 0 and r.words[lo - 1].norm in ("if", "you", "we") and not r.words[lo - 1].used:
+            lo -= 1  # "if you can't ..."
+        while hi + 1 < len(r.words) and r.words[hi + 1].norm in ("too", "as well", "also") and not r.words[hi + 1].used:
+            hi += 1
+        for w in r.words[lo:hi + 1]:
+            if not w.is_mark:
+                w.used = True
+        r.blocks = [b for b in r.blocks if b.selector != first.selector]
+        r.said_as[span_text(r.text, r.words[lo:hi + 1])] = (f"{first.color} or {other.color}, whichever the blocks "
+                                                            "allow (I plan with either)")
+        return
 
 
 def _avoided(r: Reading) -> None:

@@ -34,6 +34,7 @@ from .lexicon import (
     KEEP_TO,
     LAYER_WORDS,
     LENGTH_UNITS,
+    LETTER_NAMES,
     LIKENESS_WORDS,
     OTHER_THAN_SAID,
     ROOM_OBJECTS,
@@ -52,7 +53,7 @@ from .lexicon import (
 from .reading import Reading
 from .word import Word
 
-__all__ = ["ABOUT", "about", "meaningful", "unclaimed_meaning"]
+__all__ = ["ABOUT", "about", "absence_question", "kind_said", "meaningful", "unclaimed_meaning"]
 
 # What a span can be about, and the concepts that say it.
 ABOUT: dict[str, tuple[C, ...]] = {
@@ -68,6 +69,7 @@ ABOUT: dict[str, tuple[C, ...]] = {
     "correction": (C.CORRECT,),
     "assign": (C.GIVE,),
 }
+_KINDS = {C.HUMAN: "human", C.ROBOT: "manipulator"}
 _CONCEPTS = {c: what for what, concepts in ABOUT.items() for c in concepts}
 _ANY_PART = ("cell", "part")  # "blocks", "pieces": the glyph's blocks, no part of it named
 
@@ -101,6 +103,11 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
                       and (len(w.norm) > 1 and strict or len(w.norm) == 1 and w.norm not in "ai")):
             # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
+        if _chosen_part(w, every or words):
+            what = "chosen"  # "the part he likes", "whichever bit she wants": a part left to someone's choice
+        if what is None and w.norm in LETTER_NAMES and w.kind == "word" and before is not None and before.used \
+                and goal_text and (before.said or before.text.upper()) == goal_text.split()[-1]:
+            what = "glyph"  # "spell zorp eye": a letter said by its name after the word read, not in it
         after = words[i + 1] if i + 1 < len(words) else None
         if what == "order" and w.norm in TIME_OPENERS and after is not None and after.norm in TIME_WORDS:
             what = None  # "last night", "next week": a time of the story, no order
@@ -160,6 +167,24 @@ def _forgets_the_goal(w: Word, every: list[Word], goal_text: str | None) -> bool
                                                  in ("about", "mind")) and not every[k].is_mark:
         k += 1
     return k < len(every) and (every[k].said or every[k].text).upper() == goal_text
+
+
+_PART_NOUNS = ("part", "parts", "bit", "bits", "piece", "pieces", "section", "sections", "side")
+_CHOOSING = ("whichever", "whatever", "favourite", "favorite", "preferred")
+
+
+def _chosen_part(w: Word, every: list[Word]) -> bool:
+    """'the part he likes', 'the bit she prefers', 'whichever part they want', 'his favourite part': a part of the
+    glyph that someone else would choose, which no rule can name (w: the wish, or the word of choosing)."""
+    k = w.pos if 0 <= w.pos < len(every) and every[w.pos] is w else -1
+    if k < 0:
+        return False
+    nxt = every[k + 1] if k + 1 < len(every) else None
+    if w.norm in _CHOOSING and nxt is not None and nxt.norm in _PART_NOUNS:
+        return True
+    if w.concept is not C.WANT or k < 2:
+        return False
+    return every[k - 1].concept in (C.PRON, C.ME) and every[k - 2].norm in _PART_NOUNS
 
 
 def _earlier_build(w: Word, every: list[Word]) -> bool:
@@ -279,8 +304,11 @@ def _unknown_kind(w: Word, every: list[Word], goal_text: str | None) -> str | No
         return "name"  # "let Maria do the corners", "Kevin from accounting does the foot" ("... says hi": no doer)
     after = every[w.pos + 2] if w.pos + 2 < len(every) else None
     if w.text[:1].isupper() and not w.upper and (prev is None or prev.is_mark) and nxt is not None and (
-            nxt.concept in (C.DO, C.PASSIVE) or nxt.concept is C.MODAL and after is not None and after.concept is C.DO):
-        return "name"  # "Pedro will place the corners", "Ana does the stem": a name, opening its statement
+            nxt.concept in (C.DO, C.PASSIVE) or nxt.concept is C.MODAL and after is not None
+            and after.concept in (C.DO, C.BUILD) or nxt.concept is C.BUILD and w.concept is C.UNKNOWN
+            and nxt.norm.endswith("s")):
+        return "name"  # "Pedro will place the corners", "Ana does the stem", "Mike builds the L": a name, opening its
+        # statement (a verb of building with its -s: "Mike builds", not "Please build")
     if w.concept is C.UNKNOWN and target is not None and target.concept in (
             C.PART, C.HUMAN, C.ROBOT, C.COLOUR, C.CORNER_POS, C.POS, C.ORIENT, C.CROSS) and opens:
         return "verb"  # "Frobnicate the corners red", "glue the blocks together", "but wobble the stem": a verb I do
@@ -437,6 +465,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if "earlier" in found:
         out.append(f"the {glyph} as you say it now (I don't remember earlier builds: say its size, place or rules "
                    "again, for example 'a small one in the top left')")
+    if "chosen" in found:
+        out.append("a part you name ('the top bar', 'the corners', 'the left column'), since I can't know which "
+                   "part that is")
     if "undecided" in found:
         out.append(f"to build the {glyph} as I read it ('Build the {glyph}'), or to wait until you have decided (say "
                    "what to build when you know)")
@@ -485,7 +516,8 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
     if "glyph" in found and not {"style", "reference"} & set(found):
-        shown = found["glyph"].said or found["glyph"].text
+        g = found["glyph"]
+        shown = g.said or (LETTER_NAMES[g.norm] if g.norm in LETTER_NAMES and not g.upper else g.text)  # 'eye': I
         ask = f"'Build the letter {shown}'" if len(shown) == 1 else f"'Spell {shown}'"
         out.append(f"to build {shown} ({ask})" if found["glyph"].norm not in GLYPH_PRONOUNS else
                    f"the {glyph} as I build it, from the blocks as they are")
@@ -500,6 +532,20 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     return out or ["one of the rules I can read ('only the robot', 'the human places the corners')"]
 
 
+def kind_said(kind: str) -> str:
+    return "the robot" if kind == "manipulator" else "the human"
+
+
+def absence_question(r: Reading, kind: str, absence: str, said: str) -> str:
+    """The question a request gets that gives work to an agent said to be out ('The robot is broken today, build a 7
+    with the robot'): which of the two statements holds is the writer's to say."""
+    other = kind_said("human" if kind == "manipulator" else "manipulator")
+    glyph = r.goal_text or "glyph"
+    return (f"You said '{absence}', but '{said}' gives {kind_said(kind)} work. Did you mean that {other} builds the "
+            f"{glyph} alone ('only {other}'), or is {kind_said(kind)} working today after all (leave out "
+            f"'{absence}')?")
+
+
 def _question(span: str, found: dict[str, Word], r: Reading) -> str:
     if "name" in found:
         name = found["name"].text
@@ -507,7 +553,14 @@ def _question(span: str, found: dict[str, Word], r: Reading) -> str:
                 "does the corners'.")
     if "clock" in found:
         return CLOCK_QUESTION.format(said=span)
+    out = next((a for a in r.absent if "agent" in found and a[0] == _KINDS.get(found["agent"].concept)), None)
+    if out is not None:  # "The robot is broken today, build a 7 with the robot": which of the two holds?
+        return absence_question(r, out[0], out[1], span)
     readings = _readings(found, r)
+    if "chosen" in found and found["chosen"].pos >= 2 and found["chosen"].concept is C.WANT:
+        k = found["chosen"].pos - 2  # "the part he likes": the part with its article, to the wish
+        k -= 1 if k > 0 and r.words[k - 1].concept is C.DET else 0
+        span = r.text[r.words[k].start:found["chosen"].end]
     shown = span if len(span) <= 80 else span[:77] + "..."
     return (f"I'm not sure what '{shown}' asks of the plan. Did you mean {', or '.join(readings[:2])}? Say it in "
             "other words, or leave it out.")
@@ -569,6 +622,9 @@ def _story(r: Reading, run: list[Word]) -> bool:
         nxt.concept in (C.HUMAN, C.ROBOT) else 0
     if not k:
         return False
+    if any(w.used and w.pos < run[0].pos for w in sentence[k:]):
+        return False  # "The robot is broken today, build a 7 with the robot": the run is in the request read after
+        # the statement, not in the statement about the agent
     if k < len(content) and content[k].norm in SUBJECT_PRONOUNS:
         k += 1  # "Human he is tired today": the subject said again, as some languages do
     rest = content[k:]
@@ -598,8 +654,8 @@ def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
         r.ask(_question(_quoted(r, [painted], {"painted": painted}), {"painted": painted}, r))
         return
     for run in runs if r.goal_text is not None else []:  # with no goal, what to build is asked first
-        if _wish(r, run):
-            continue
+        if _wish(r, run) and not any(_chosen_part(w, r.words) for w in run):
+            continue  # (but "the bit she prefers" is no wish of the writer's: a part left to someone's choice)
         for piece in _pieces(run):
             found = about(piece, r.goal_text, r.words)
             if found and not _story(r, piece):
@@ -624,6 +680,9 @@ def _quoted(r: Reading, run: list[Word], found: dict[str, Word]) -> str:
     left")."""
     first = r.words[run[0].pos - 1] if run[0].pos > 0 else None
     start = first.start if first is not None and not first.used and first.concept is C.DET else run[0].start
+    lead = r.words[first.pos - 1] if first is not None and first.concept is C.DET and first.pos > 0 else None
+    if lead is not None and not lead.used and lead.concept in (C.WITH, C.USE) and not lead.is_mark:
+        start = lead.start  # "with the robot": the preposition that says what the agent is for
     end = run[-1].pos
     while end + 1 < len(r.words) and not (r.words[end + 1].is_mark and r.words[end + 1].norm in ".;!?,") \
             and not (r.words[end + 1].concept is C.AND and end + 2 < len(r.words) and r.words[end + 2].used):
