@@ -24,10 +24,11 @@ def test_the_process_age_grows_with_the_clock():
 
 
 def test_a_launch_counted_stop_is_the_limit_less_the_time_already_run():
+    limit_s = process_age_s() + 100.0  # this process (pytest) may have run for minutes already
     age = process_age_s()
-    wall = parameters(_args(), from_launch=True).wall_limit_s
+    wall = parameters(_args(time_limit=limit_s), from_launch=True).wall_limit_s
     assert wall is not None
-    assert 10.0 - process_age_s() - 0.01 <= wall <= 10.0 - age + 0.01
+    assert limit_s - process_age_s() - 0.01 <= wall <= limit_s - age + 0.01
 
 
 def test_other_commands_and_an_explicit_wall_limit_are_left_as_given():
