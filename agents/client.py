@@ -47,6 +47,7 @@ from .protocol import (
     Keys,
     SessionRefused,
     SimFault,
+    StepBack,
     TaskAssignment,
     TaskCancel,
     TaskEvent,
@@ -132,6 +133,11 @@ class AgentClient:
     def on_fault(self, fault: SimFault) -> None:
         """A simulated fault injected by a test (slow, drop); a real agent ignores these."""
 
+    def on_step_back(self, ask: StepBack) -> None:
+        """The planner asks this person to step back from `ask.arm_id` (a lasting protective stop).
+        A person's tablet shows it; the simulated person draws its hand back (agents/simulated.py)."""
+        log.warning("agent %s: asked to step back from %s: %s", self.agent_id, ask.arm_id, ask.reason)
+
     def sim_time_s(self) -> float:
         return 0.0
 
@@ -171,8 +177,11 @@ class AgentClient:
                                         reason=f"no estimate ({type(exc).__name__}: {exc})"), self.speaks)
 
     def _on_task(self, key: str, payload: bytes) -> None:
-        message = receive(key, payload, (TaskAssignment, ClearAssignment, TaskCancel, SessionRefused), self.drops)
-        if isinstance(message, SessionRefused):
+        message = receive(key, payload, (TaskAssignment, ClearAssignment, TaskCancel, SessionRefused, StepBack), self.drops)
+        if isinstance(message, StepBack):
+            if message.agent_id == self.agent_id:
+                self.on_step_back(message)
+        elif isinstance(message, SessionRefused):
             if message.agent_id == self.agent_id and message.session == self.session:
                 log.warning("agent %s: refused by the planner: %s", self.agent_id, message.reason)
                 self.refused = message

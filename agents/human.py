@@ -26,7 +26,7 @@ from sim.hand import HandController
 from .bus import Bus
 from .client import Assignment, Outcome
 from .fatigue import Tiring
-from .protocol import AgentProfile, EstimateReply, EstimateRequest, Therblig, WorldLayout
+from .protocol import AgentProfile, EstimateReply, EstimateRequest, StepBack, Therblig, WorldLayout
 from .simulated import SimulatedAgent
 
 __all__ = ["HumanWorker", "mean_durations_s", "sample_durations"]
@@ -102,6 +102,11 @@ class HumanWorker(SimulatedAgent):
     def intrude(self, cell: tuple[int, int]) -> None:
         """The `intrude` fault: this person's hand reaches into `cell` and back (sim/hand.py)."""
         self.hand.reach_into(self.sim.world.cell_center_m(cell), on_step=self.on_step)
+
+    def step_back(self, ask: StepBack) -> None:
+        """Asked to step back from an arm (a lasting protective stop): the hand draws back off the
+        table and rests there (sim/hand.py); the next task starts from there."""
+        self.hand.step_back(on_step=self.on_step)
 
     def execute(self, task: Assignment) -> Outcome:
         tired = self.tiring.start() if self.tiring is not None else 1.0

@@ -28,6 +28,9 @@ Versions (docs/protocol.md, "Versions"):
   `safety_command` to each arm on `tessera/safety/{arm}/command`, its liveliness token
   `tessera/safety/alive`, and its `safety_summary` on the queryable `tessera/safety/summary`;
   `sim_fault` gained the kind `intrude` (with its `cell`).
+  Version 6 carries, as an addition in the same way, `step_back` on a person's tasks key: the
+  planner asks an idle person to step back from an arm a lasting protective stop holds (an agent
+  that does not know it drops it; nothing the planner sends or expects changes meaning).
 
 Code that builds a message still gets an error for a field that does not exist: only reading
 from the bus is lenient. Ids that end up in key expressions (agents, blocks, missions) are checked
@@ -76,6 +79,7 @@ __all__ = [
     "SafetySummary",
     "SafetyTransition",
     "SimFault",
+    "StepBack",
     "TaskAssignment",
     "TaskCancel",
     "TaskEvent",
@@ -434,6 +438,20 @@ class SessionRefused(_Message):
     reason: str
 
 
+class StepBack(_Message):
+    """Planner -> a person on their tasks key: a protective stop of `arm_id` has lasted while the
+    person was idle and the arm has nothing left the person could take over (its last task is under
+    way, in its gripper): step back from it, so the stop can lift. A request, not work: nothing to
+    report, no epoch (a stale replica's ask moves nothing but a hand). A person's tablet shows it;
+    the simulated person draws its hand back off the table, and starts its next task from there."""
+
+    type: Literal["step_back"] = "step_back"
+    mission_id: Id
+    agent_id: Id = Field(description="the person asked")
+    arm_id: Id = Field(description="the arm whose protective stop they are asked to lift by stepping back")
+    reason: str = ""
+
+
 class TaskEvent(_Message):
     """Agent -> planner on tessera/missions/{mission}/events/{agent}, `agent` being `agent_id`."""
 
@@ -704,9 +722,9 @@ class EstimateReply(_Message):
 
 _MESSAGES = (WorldLayout, LayoutRequest, AgentProfile, AgentState, TaskAssignment, ClearAssignment, TaskCancel,
              TaskEvent, BlockPose, EstimateRequest, EstimateReply, AgentProgress, PlanUpdate, SimFault, SessionRefused,
-             SensedTable, SafetyPose, SafetyCommand, SafetySummary)
+             SensedTable, SafetyPose, SafetyCommand, SafetySummary, StepBack)
 _MESSAGE_SINCE: dict[type[BaseModel], int] = {LayoutRequest: 3, SessionRefused: 4, SensedTable: 5,  # messages a version added
-                                              SafetyPose: 5, SafetyCommand: 5, SafetySummary: 5}
+                                              SafetyPose: 5, SafetyCommand: 5, SafetySummary: 5, StepBack: 6}
 Message = Annotated[Union[_MESSAGES], Field(discriminator="type")]  # noqa: UP007 (a Union over the tuple: | cannot spell it)
 _MESSAGE = TypeAdapter(Message)
 M = TypeVar("M", bound=BaseModel)
@@ -764,7 +782,8 @@ def json_schemas() -> dict[str, Any]:
             "tessera/agents/{agent}/alive": "liveliness token of a live agent of protocol 2 or 3",
             "tessera/agents/{agent}/profile": "queryable -> agent_profile",
             "tessera/agents/{agent}/sessions/{session}/tasks": (
-                "planner -> the agent's session: task_assignment | clear_assignment | task_cancel | session_refused"),
+                "planner -> the agent's session: task_assignment | clear_assignment | task_cancel | session_refused"
+                " | step_back (to a person)"),
             "tessera/agents/{agent}/tasks": "planner -> an agent of protocol 2 or 3: task_assignment | clear_assignment | task_cancel",
             "tessera/agents/{agent}/estimate": "queryable: estimate_request -> estimate_reply",
             "tessera/agents/{agent}/progress": "queryable -> agent_progress (tasks finished, in hand, queued)",

@@ -20,7 +20,7 @@ from sim.scene import TableSim
 
 from .client import AgentClient, Assignment, Outcome
 from .pacing import Pacer
-from .protocol import BlockPose, ClearAssignment, FailureCode, Keys, SimFault, WorldLayout
+from .protocol import BlockPose, ClearAssignment, FailureCode, Keys, SimFault, StepBack, WorldLayout
 from .safety.governor import SafetyGovernor
 from .safety.pose_stream import ArmLimits, PoseStream
 from .world_source import sim_world
@@ -51,6 +51,7 @@ class SimulatedAgent(AgentClient):
         self._drop_next = False  # injected: the next grasp fails
         self._intrusions: deque[tuple[int, int]] = deque()  # injected: cells a person is to reach into
         self._intruding = False
+        self._step_back: StepBack | None = None  # asked by the planner: made when next idle (a person's)
         self.speed = speed
         self.governor: SafetyGovernor | None = None  # an arm's: the safety monitor's command it obeys
         self.pose_limits: ArmLimits | None = None    # an arm's: its full speed and stopping time, in its poses
@@ -121,6 +122,15 @@ class SimulatedAgent(AgentClient):
             elif fault.kind == "intrude" and fault.cell is not None:
                 self._intrusions.append((int(fault.cell[0]), int(fault.cell[1])))
 
+    def on_step_back(self, ask: StepBack) -> None:
+        super().on_step_back(ask)
+        with self._mirror_lock:
+            self._step_back = ask
+
+    def step_back(self, ask: StepBack) -> None:
+        """Draw back from `ask.arm_id` (HumanWorker); an arm is never asked."""
+        log.warning("agent %s: a step back is for a person, not a %s", self.agent_id, self.profile.kind)
+
     def intrude(self, cell: tuple[int, int]) -> None:
         """The `intrude` fault: a person reaches into `cell` (HumanWorker); nothing else can."""
         log.warning("agent %s: an intrusion into %s is for a person, not a %s", self.agent_id, list(cell), self.profile.kind)
@@ -139,10 +149,17 @@ class SimulatedAgent(AgentClient):
             self._intruding = False
 
     def on_idle(self) -> None:
-        """Between tasks: an intrusion asked for is made now (paced like work)."""
+        """Between tasks: an intrusion asked for is made now, and a step back the planner asked for
+        (both paced like work). The person is idle when asked (docs/safety.md, "A lasting stop"); one
+        asked while at work steps back once the task is done."""
         if self._intrusions:
             self.pacer.start(self.sim.time_s)
             self._intrude_if_asked()
+        with self._mirror_lock:
+            ask, self._step_back = self._step_back, None
+        if ask is not None:
+            self.pacer.start(self.sim.time_s)
+            self.step_back(ask)
 
     def take_drop(self) -> bool:
         """Whether this task's grasp is to fail (once per injected drop)."""

@@ -25,6 +25,11 @@ fault, for the safety monitor), up to the via height first if the hand is lower,
 INTRUSION_HEIGHT_M, a moment's hold, and back the same way to exactly where the hand was; a task
 interrupted by it goes on from there. Its peak speed, INTRUSION_PEAK_SPEED_M_S, is a brisk reach
 under the 1.6 m/s ISO 13855 assumes of a person.
+
+`step_back` is no task either: the planner asked the person to step back from an arm (a lasting
+protective stop, docs/safety.md): the hand draws back off the table, to STEP_BACK_M behind the
+person's shoulder (away from the table's centre) at the resting height, as briskly as a reach, and
+rests there. The next task starts from there; its return ends at home as any task's does.
 """
 
 from __future__ import annotations
@@ -41,7 +46,7 @@ from .results import PHASES, Failure, PlaceResult, place_result
 from .scene import HAND_HOME_Z_M, TableSim
 from .target import Target
 
-__all__ = ["INTRUSION_PEAK_SPEED_M_S", "MAX_PHASE_S", "HandController", "PlaceResult"]
+__all__ = ["INTRUSION_PEAK_SPEED_M_S", "MAX_PHASE_S", "STEP_BACK_M", "HandController", "PlaceResult"]
 
 VIA_HEIGHT_M = 0.12          # paths pass this high above the table top
 HAND_ABOVE_BLOCK_M = 0.005   # the palm rests this far above a held block's top face
@@ -54,6 +59,7 @@ DROP_LIFT_M = 0.015          # an injected fumble lets go this high above where 
 INTRUSION_HEIGHT_M = 0.10    # an intruding palm passes this high over the cell (a held block clears the others)
 INTRUSION_PEAK_SPEED_M_S = 1.2
 INTRUSION_HOLD_S = 1.0
+STEP_BACK_M = 0.3            # a stepping-back hand rests this far behind the shoulder: off the table, a step away
 
 
 class _RoundedPolyline:
@@ -158,6 +164,26 @@ class HandController:
         self._run(max(1, round(hold_s / self.sim.model.opt.timestep)), lambda u: (over, yaw), on_step)
         self._run(steps, lambda u: (path.at(1.0 - u), yaw), on_step)
         return float(reached[0]), float(reached[1])
+
+    def stepped_back_m(self) -> np.ndarray:
+        """Where a stepping-back hand rests: STEP_BACK_M behind the shoulder, away from the table."""
+        base = np.array([*self.agent.base_m, HAND_HOME_Z_M], dtype=float)
+        away = base[:2] - np.asarray(self.sim.world.origin_m, dtype=float)
+        norm = float(np.linalg.norm(away))
+        away = away / norm if norm > 1e-9 else np.array([0.0, -1.0])
+        return base + np.array([away[0], away[1], 0.0]) * STEP_BACK_M
+
+    def step_back(self, on_step: Callable[[float], None] | None = None) -> tuple[float, float, float]:
+        """Draw the hand back off the table and rest there (asked by the planner); returns where."""
+        start = np.array(self.ee_position_m)
+        back = self.stepped_back_m()
+        high = max(float(start[2]), HAND_HOME_Z_M)
+        path = _RoundedPolyline([start, [start[0], start[1], high], back])
+        move_s = max(0.2, 1.875 * float(path.cumulative[-1]) / INTRUSION_PEAK_SPEED_M_S)
+        q = self.sim.data.mocap_quat[self._mocap]
+        yaw = 2.0 * math.atan2(float(q[3]), float(q[0]))
+        self._run(max(1, round(move_s / self.sim.model.opt.timestep)), lambda u: (path.at(u), yaw), on_step)
+        return float(back[0]), float(back[1]), float(back[2])
 
     def _weld(self, block_id: str, on: bool) -> None:
         self.sim.weld(f"{self.agent.id}/carry_{block_id}", self._body, block_id, on)

@@ -219,8 +219,8 @@ def test_a_lasting_stop_with_nothing_left_to_give_asks_the_person_to_step_back_o
     clock.now_s = LASTING_S
     change = stops.watch({"h1": rest})
     assert change.repair is None and change.withdraw == []
-    ((person, text),) = change.asks
-    assert person == "h1" and "please step back from r1" in text and "held 3.0 s" in text
+    ((person, arm, text),) = change.asks
+    assert person == "h1" and arm == "r1" and "please step back from r1" in text and "held 3.0 s" in text
     clock.now_s += 5.0
     assert stops.watch({"h1": rest}).asks == [], "once a stop"
     stops.heard(command("full"), rest)  # lifted

@@ -118,6 +118,7 @@ class DemoResult:
             "events": self.report.events,
             "notes": self.notes,
             "replans": [r.model_dump(mode="json", exclude={"schema_version", "type"}) for r in self.report.replans],
+            "step_backs": self.report.step_backs,
             "faults": [f.to_json() for f in self.faults],
             "rules": self.rules.to_json() if self.rules is not None else None,
             "safety": self.safety,

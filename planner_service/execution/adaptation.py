@@ -53,7 +53,8 @@ class Change:
     withdraw: list[tuple[str, str]] = field(default_factory=list)  # (agent, wire id) of sent tasks to cancel
     impossible: Impossible | None = None
     repair: RepairRequest | None = None
-    asks: list[tuple[str, str]] = field(default_factory=list)  # (person, what they are asked) for the mission's stream
+    # (person, arm, what they are asked): a person asked to step back from an arm, on the bus and the mission's stream
+    asks: list[tuple[str, str, str]] = field(default_factory=list)
 
     @classmethod
     def of(cls, replan: Replan, withdraw: list[tuple[str, str]] | None = None) -> Change:

@@ -31,7 +31,7 @@ from typing import Protocol
 import cp_models as cp
 from agents.bus import Bus
 from agents.inbound import DropLog, receive
-from agents.protocol import AgentProgress, BlockPose, Keys, PlanUpdate, Replan, SafetyCommand, TaskEvent, TaskRef, encode
+from agents.protocol import AgentProgress, BlockPose, Keys, PlanUpdate, Replan, SafetyCommand, StepBack, TaskEvent, TaskRef, encode
 from planner_service.domain.status import ExecutionOutcome, RepairReason, TaskStatus
 from planner_service.domain.world import World
 from planner_service.errors import TesseraError
@@ -117,6 +117,7 @@ class ExecutionReport:
     revisions_failed_check: int = 0   # revisions the checker refused (a bug each: the greedy repair stood in)
     blocked_s: list[float] = field(default_factory=list)  # how long the loop took per item it handled
     quarantined: dict[str, str] = field(default_factory=dict)  # agent -> why the mission went on without it
+    step_backs: list[dict] = field(default_factory=list)  # people asked to step back: {at_s, agent_id, arm_id, detail}
 
     @property
     def ok(self) -> bool:
@@ -216,6 +217,7 @@ class Dispatcher:
         self.on_safety = on_safety or (lambda command: None)
         # A person asked to do something (step back from an arm a lasting stop holds): (person, text).
         self.on_ask = on_ask or (lambda person, text: None)
+        self.step_backs: list[dict] = []  # each person asked to step back, for the report
         self.protective_stops = ProtectiveStops(self.world, self.adaptation, self.state.now_s)
         self.given: set[tuple[str, str]] = set()       # (agent, block) of every assignment sent in this mission
         self.contradicted: dict[str, int] = {}         # agent -> its claims the sensing contradicted, this mission
@@ -696,8 +698,8 @@ class Dispatcher:
     # --- acting ---------------------------------------------------------------------------------
 
     def carry_out(self, change: Change) -> None:
-        for person, text in change.asks:
-            self.on_ask(person, text)
+        for person, arm, text in change.asks:
+            self._ask_to_step_back(person, arm, text)
         for agent, wire_id in change.withdraw:
             release.withdraw(self, agent, wire_id, "re-planned")
         if change.impossible is not None:
@@ -716,6 +718,14 @@ class Dispatcher:
             self._request(change.repair)
         if change.replans and not self._fixed_deadline:  # a longer plan deserves a later deadline
             self.deadline_s = max(self.deadline_s, self.clock.wall_s() + 60.0 + 3.0 * self.state.makespan_s / self.speed)
+
+    def _ask_to_step_back(self, person: str, arm: str, text: str) -> None:
+        """A lasting stop nobody can take over: the person is told on the bus (a `step_back` on their
+        tasks key, protocol 6: the simulated person draws back) and on the mission's stream."""
+        self.step_backs.append({"at_s": round(self.now(), 3), "agent_id": person, "arm_id": arm, "detail": text})
+        self.on_ask(person, text)
+        if int(self.versions.of(person)) >= 6:  # an older agent has no such message: the stream alone says it
+            release.send(self, person, StepBack(mission_id=self.mission_id, agent_id=person, arm_id=arm, reason=text))
 
     def _check_before_sending(self) -> None:
         """A revision the independent checker refuses is a bug: logged, counted, and replaced by the
@@ -799,6 +809,6 @@ class Dispatcher:
             replans=list(self.state.replans), executed_makespan_s=self.state.now_s() if not self.paced else max(
                 [r.plan_end_s for r in self.records.values() if r.plan_end_s is not None], default=0.0),
             revisions_failed_check=self.revisions_failed_check, blocked_s=list(self.blocked_s),
-            quarantined=dict(self.quarantined),
+            quarantined=dict(self.quarantined), step_backs=list(self.step_backs),
         )
 

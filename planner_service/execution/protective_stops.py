@@ -16,8 +16,12 @@ commanded mode means for the plan.
   for good (docs/safety.md, "A lasting stop"). A stop held LASTING_S plan seconds while its person
   has no task under way gives the arm's first not-started task that person can do to them (the
   contested path: the person then moves, and the stop lifts); if there is none (the arm's last
-  task is under way), the person is asked, once per stop, to step back (`Change.asks`, a
-  `step_back` event on the mission's stream).
+  task is under way), the person is asked, once per stop, to step back (`Change.asks`: a
+  `step_back` message to the person, which the simulated person obeys, and a `step_back` event on
+  the mission's stream). A task under way is never taken from an arm: held mid-path with its block
+  in its gripper, it cannot put the block back without moving through the same protective field
+  that stops it, and nobody else can finish a move whose block it holds; the stop is lifted only
+  by the person leaving, so the person is asked to.
 
 The dispatcher feeds it the commands that changed a mode (safety_watch.SafetyWatch.take_changes)
 and, on every turn of its loop, where the people's hands are (`watch`); it carries out the
@@ -115,7 +119,7 @@ class ProtectiveStops:
                 return given
         ask = f"{detail}, with no task of {arm}'s left that {person} can take: {person}, please step back from {arm}"
         log.warning("%s", ask)
-        return Change(asks=[(person, ask)])
+        return Change(asks=[(person, arm, ask)])
 
     def _under(self, hands: Hands) -> set[Cell]:
         grid = self.world.grid
