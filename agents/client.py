@@ -141,6 +141,10 @@ class AgentClient:
     def sim_time_s(self) -> float:
         return 0.0
 
+    def has_work(self) -> bool:
+        """Whether an assignment waits in this agent's queue."""
+        return not self._queue.empty()
+
     def on_idle(self) -> None:
         """Called about every 0.1 s while no task is in hand (a simulated person makes an injected
         intrusion then)."""

@@ -11,6 +11,9 @@
     intrude:PERSON:COL,ROW     the simulated person PERSON reaches into that cell (an arm's, say: the
                                safety monitor slows or stops the arm, docs/safety.md), holds a
                                moment and takes the hand back; it moves no block
+    intrude:PERSON:COL,ROW:HOLDs  the same, but the hand is left over the cell, up to HOLD seconds, while
+                               the person is idle (made once they are): until the planner gives them
+                               work or asks them to step back (a lasting protective stop, docs/safety.md)
 
 WHEN is `Ns` (mission-clock seconds) or `Ndone` (right after the Nth task is done). slow, drop and
 intrude reach the simulated worker on its sim-only key `tessera/sim/faults/{agent}`; a person's moves are
@@ -62,7 +65,7 @@ _PATTERNS = {
     "remove": re.compile(rf"remove:{_CELL}"),
     "takeover": re.compile(rf"takeover:([A-Za-z][\w-]*):{_CELL}"),
     "add": re.compile(rf"add:{_CELL}"),
-    "intrude": re.compile(rf"intrude:([A-Za-z][\w-]*):{_CELL}"),
+    "intrude": re.compile(rf"intrude:([A-Za-z][\w-]*):{_CELL}(?::(\d+(?:\.\d+)?)s)?"),
 }
 _WHEN = re.compile(r"(\d+(?:\.\d+)?)(s|done)")
 
@@ -76,6 +79,7 @@ class FaultSpec:
     factor: float = 1.0
     at_s: float | None = None       # mission-clock seconds
     after_done: int | None = None   # right after this many tasks are done
+    hold_s: float | None = None     # intrude: the hand left over the cell this long at most (None: a moment's hold)
 
 
 def parse_fault(text: str) -> FaultSpec:
@@ -91,13 +95,19 @@ def parse_fault(text: str) -> FaultSpec:
         raise ValueError(f"cannot read the fault {text!r}: {usage}")
     groups = match.groups()
     agent = groups[0] if kind in ("kill", "slow", "drop", "takeover", "intrude") else None
+    hold_s = float(groups[3]) if kind == "intrude" and groups[3] is not None else None
+    if kind == "intrude":
+        groups = groups[:3]
     cell = (int(groups[-2]), int(groups[-1])) if kind in ("remove", "add", "takeover", "intrude") else None
     factor = float(groups[1]) if kind == "slow" else 1.0
+    if hold_s is not None and not 0 < hold_s <= 600:
+        raise ValueError(f"the hold in {text!r} must be more than 0 s and at most 600 s")
     if kind == "slow" and factor <= 0:
         raise ValueError(f"the slow factor in {text!r} must be positive")
     value, unit = float(timing.group(1)), timing.group(2)
     return FaultSpec(text=text.strip(), kind=kind, agent=agent, cell=cell, factor=factor,
-                     at_s=value if unit == "s" else None, after_done=int(value) if unit == "done" else None)
+                     at_s=value if unit == "s" else None, after_done=int(value) if unit == "done" else None,
+                     hold_s=hold_s)
 
 
 @dataclass
@@ -230,11 +240,13 @@ class FaultInjector:
         if person is None or person.kind != "human":
             return False, f"{spec.agent} is not a person of this world: only a person's hand intrudes"
         cell = spec.cell
-        self.bus.publish(Keys.faults(spec.agent), encode(SimFault(agent_id=spec.agent, kind="intrude", cell=cell)))
+        self.bus.publish(Keys.faults(spec.agent), encode(SimFault(agent_id=spec.agent, kind="intrude", cell=cell,
+                                                                  hold_s=spec.hold_s)))
         xy = self.world.cell_center_m(cell)
         short = math.dist(person.base_m, xy) - person.reach_m
         reach = f" (as far as {spec.agent} reaches: {short:.2f} m short of its centre)" if short > 0 else ""
-        return True, f"{spec.agent} reached into [{cell[0]}, {cell[1]}]{reach}"
+        held = "" if spec.hold_s is None else f", the hand left there up to {spec.hold_s:g} s once idle"
+        return True, f"{spec.agent} reached into [{cell[0]}, {cell[1]}]{reach}{held}"
 
     def _add(self, spec: FaultSpec, run: RunView) -> tuple[bool, str]:
         cell = spec.cell

@@ -99,9 +99,14 @@ class HumanWorker(SimulatedAgent):
         return EstimateReply(agent_id=self.agent_id, feasible=True, duration_s=round(sum(means.values()), 6),
                              reason="the mean of the person's therblig model")
 
-    def intrude(self, cell: tuple[int, int]) -> None:
-        """The `intrude` fault: this person's hand reaches into `cell` and back (sim/hand.py)."""
-        self.hand.reach_into(self.sim.world.cell_center_m(cell), on_step=self.on_step)
+    def intrude(self, cell: tuple[int, int], hold_s: float | None = None) -> None:
+        """The `intrude` fault: this person's hand reaches into `cell` and back (sim/hand.py); one
+        left there (`hold_s`) is taken back early when work comes or the planner asks it to step back."""
+        if hold_s is None:
+            self.hand.reach_into(self.sim.world.cell_center_m(cell), on_step=self.on_step)
+        else:
+            self.hand.reach_into(self.sim.world.cell_center_m(cell), on_step=self.on_step, hold_s=hold_s,
+                                 until=self.called_away)
 
     def step_back(self, ask: StepBack) -> None:
         """Asked to step back from an arm (a lasting protective stop): the hand draws back off the

@@ -553,13 +553,16 @@ class PlanUpdate(_Message):
 class SimFault(_Message):
     """Tests -> a simulated worker on tessera/sim/faults/{agent}: slow (from now on every task takes
     `factor` times as long), drop (the next grasp fails and the block falls) or intrude (a simulated
-    person reaches into `cell`, holds there a moment, and takes the hand back)."""
+    person reaches into `cell`, holds there a moment, or up to `hold_s` once idle, and takes the hand back)."""
 
     type: Literal["sim_fault"] = "sim_fault"
     agent_id: Id
     kind: Literal["slow", "drop", "intrude"]
     factor: float = Field(1.0, gt=0)
     cell: tuple[int, int] | None = Field(None, json_schema_extra=_SINCE_6, description="intrude: the cell reached into")
+    hold_s: float | None = Field(None, gt=0, le=600, json_schema_extra=_SINCE_6, description=(
+        "intrude: the hand is left over the cell up to this long, once the person is idle, until given work or "
+        "asked to step back (absent: a moment's hold)"))
 
 
 # --- run-time safety (issue 25; docs/safety.md) ---------------------------------------------------

@@ -49,7 +49,8 @@ class SimulatedAgent(AgentClient):
         self.pacer = Pacer(speed, tick=lambda: self.publish_state(tuple(self.hand_position())))
         self.slow_factor = 1.0   # injected: every task takes this many times as long
         self._drop_next = False  # injected: the next grasp fails
-        self._intrusions: deque[tuple[int, int]] = deque()  # injected: cells a person is to reach into
+        # injected: cells a person is to reach into, with how long the hand is left there (None: a moment)
+        self._intrusions: deque[tuple[tuple[int, int], float | None]] = deque()
         self._intruding = False
         self._step_back: StepBack | None = None  # asked by the planner: made when next idle (a person's)
         self.speed = speed
@@ -120,7 +121,7 @@ class SimulatedAgent(AgentClient):
             elif fault.kind == "drop":
                 self._drop_next = True
             elif fault.kind == "intrude" and fault.cell is not None:
-                self._intrusions.append((int(fault.cell[0]), int(fault.cell[1])))
+                self._intrusions.append(((int(fault.cell[0]), int(fault.cell[1])), fault.hold_s))
 
     def on_step_back(self, ask: StepBack) -> None:
         super().on_step_back(ask)
@@ -131,22 +132,31 @@ class SimulatedAgent(AgentClient):
         """Draw back from `ask.arm_id` (HumanWorker); an arm is never asked."""
         log.warning("agent %s: a step back is for a person, not a %s", self.agent_id, self.profile.kind)
 
-    def intrude(self, cell: tuple[int, int]) -> None:
+    def intrude(self, cell: tuple[int, int], hold_s: float | None = None) -> None:
         """The `intrude` fault: a person reaches into `cell` (HumanWorker); nothing else can."""
         log.warning("agent %s: an intrusion into %s is for a person, not a %s", self.agent_id, list(cell), self.profile.kind)
 
-    def _intrude_if_asked(self) -> None:
+    def _intrude_if_asked(self, idle: bool = False) -> None:
+        """Make the next intrusion asked for; a hand left over a cell (`hold_s`) only when idle: a
+        person leans in between tasks, not in the middle of one."""
         if self._intruding:
             return  # the reach itself steps the scene: no reach within a reach
         with self._mirror_lock:
-            cell = self._intrusions.popleft() if self._intrusions else None
+            ready = bool(self._intrusions) and (idle or self._intrusions[0][1] is None)
+            cell, hold_s = self._intrusions.popleft() if ready else (None, None)
         if cell is None:
             return
         self._intruding = True
         try:
-            self.intrude(cell)
+            self.intrude(cell, hold_s)
         finally:
             self._intruding = False
+
+    def called_away(self) -> bool:
+        """Whether a hand left over a cell is taken back now: work came, or the planner asked the
+        person to step back."""
+        with self._mirror_lock:
+            return self._step_back is not None or self.has_work()
 
     def on_idle(self) -> None:
         """Between tasks: an intrusion asked for is made now, and a step back the planner asked for
@@ -154,7 +164,7 @@ class SimulatedAgent(AgentClient):
         asked while at work steps back once the task is done."""
         if self._intrusions:
             self.pacer.start(self.sim.time_s)
-            self._intrude_if_asked()
+            self._intrude_if_asked(idle=True)
         with self._mirror_lock:
             ask, self._step_back = self._step_back, None
         if ask is not None:

@@ -144,9 +144,10 @@ class HandController:
                 on_step(float(d.time))
 
     def reach_into(self, xy, on_step: Callable[[float], None] | None = None, *,
-                   hold_s: float = INTRUSION_HOLD_S) -> tuple[float, float]:
-        """Reach over `xy` (as far towards it as this person reaches), hold, and come back to where
-        the hand was; returns the point reached over."""
+                   hold_s: float = INTRUSION_HOLD_S, until: Callable[[], bool] | None = None) -> tuple[float, float]:
+        """Reach over `xy` (as far towards it as this person reaches), hold (for `hold_s`, or until
+        `until()` says to leave, asked every 10 ms), and come back to where the hand was; returns the
+        point reached over."""
         start = np.array(self.ee_position_m)
         base = np.array(self.agent.base_m, dtype=float)
         offset = np.asarray(xy, dtype=float) - base
@@ -161,7 +162,12 @@ class HandController:
         yaw = 2.0 * math.atan2(float(q[3]), float(q[0]))
         steps = max(1, round(move_s / self.sim.model.opt.timestep))
         self._run(steps, lambda u: (path.at(u), yaw), on_step)
-        self._run(max(1, round(hold_s / self.sim.model.opt.timestep)), lambda u: (over, yaw), on_step)
+        held = max(1, round(hold_s / self.sim.model.opt.timestep))
+        chunk = max(1, round(CALLBACK_DT_S / self.sim.model.opt.timestep)) if until is not None else held
+        for _ in range(0, held, chunk):
+            self._run(chunk, lambda u: (over, yaw), on_step)
+            if until is not None and until():
+                break
         self._run(steps, lambda u: (path.at(1.0 - u), yaw), on_step)
         return float(reached[0]), float(reached[1])
 

@@ -40,7 +40,7 @@ def test_an_intrusion_shows_the_arm_slowing_and_stopping_and_no_violation(tmp_pa
         # Beside the arm, while it is held or slowed: its mode, the person and the separation.
         wait_for(page, "document.querySelector('[data-testid=agent][data-agent-id=r1] [data-testid=safety-mode]') !== null", timeout=30_000)
         badge = page.inner_text("[data-testid=agent][data-agent-id=r1] [data-testid=safety-mode]")
-        assert badge.startswith(("PROTECTIVE STOP (h1 ", "slowed to ")) and " m, needs " in badge, badge
+        assert badge.startswith(("PROTECTIVE STOP (h1 ", "slowed to ")) and " m away; protective distance at its speed then " in badge, badge
         page.screenshot(path=str(tmp_path / "console-safety-running.png"), full_page=True)
         # The arm slowed and stopped for h1 in the event log, and the stop lifted after: then enough is seen.
         wait_for(page, LIFTED, timeout=60_000)

@@ -243,10 +243,6 @@ def test_a_service_on_postgresql_killed_mid_mission_resumes_and_its_workers_live
         postgres_url,
         "--worker-speed",
         "4",
-        # As its SQLite twin (test_service_e2e.py's kill -9): at speed 4 the monitor holds the arm near
-        # the person's resting hand, and a stop on the arm's last, started task is not re-planned yet
-        # (docs/safety.md, "A lasting stop"); the monitor's own tests are test_safety_e2e.py's.
-        "--no-safety",
     ]
 
     def start(log: str) -> subprocess.Popen:

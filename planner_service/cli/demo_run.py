@@ -453,7 +453,8 @@ def _print_safety(console: Console, safety: dict | None) -> None:
     words = {"full": "full speed", "reduced": "[yellow]slowed[/yellow]", "stop": "[red]protective stop[/red]"}
     for t in safety.get("transitions", [])[:40]:
         near = "" if t["separation_m"] is None else (
-            f" ({t['person']}'s hand {t['separation_m']:.2f} m away, protective distance {t['protective_distance_m']:.2f} m)")
+            f" ({t['person']}'s hand {t['separation_m']:.2f} m away; protective distance at {t['arm_id']}'s speed then "
+            f"{t['protective_distance_m']:.2f} m)")
         console.print(f"  {t['at_s']:6.1f} s  {t['arm_id']}: {words[t['mode']]}{near}")
     violations = safety["violations_s"] or 0.0
     style = "bold red" if violations > 0 else "green"
@@ -461,7 +462,7 @@ def _print_safety(console: Console, safety: dict | None) -> None:
     console.print(
         f"[{style}]safety[/{style}]: {safety['stops']} protective stops, {safety['reduced_speed_s']:.1f} s slowed, "
         f"violations {violations:.2f} s; least separation "
-        + ("-" if minimum is None else f"{minimum:.3f} m (protective distance then {safety['protective_distance_m']:.3f} m)")
+        + ("-" if minimum is None else f"{minimum:.3f} m (protective distance at the arm's speed then {safety['protective_distance_m']:.3f} m)")
         + f"; monitor latency p99 {safety['monitor_p99_ms']} ms")
 
 

@@ -602,7 +602,9 @@ function describeUpdate(u) {
 function describeMode(c) {
   const mode = c.mode === "stop" ? "PROTECTIVE STOP" : c.mode === "reduced" ? `slowed to ${Math.round(c.speed_scale * 100)}%` : "full speed";
   const near = c.separation_m != null
-    ? ` (${c.person} ${c.separation_m.toFixed(2)} m, needs ${(c.protective_distance_m ?? 0).toFixed(2)} m)` : "";
+    // The protective distance is the one for the arm's speed at that moment (a slowed or stopped arm needs less).
+    ? ` (${c.person} ${c.separation_m.toFixed(2)} m away; protective distance at its speed then ` +
+      `${(c.protective_distance_m ?? 0).toFixed(2)} m)` : "";
   return mode + near;
 }
 
@@ -610,7 +612,7 @@ function describeSafety(s) {
   const figures = [`${s.stops} protective stop(s)`, `slowed ${s.reduced_speed_s.toFixed(1)} s`, `stopped ${s.stopped_s.toFixed(1)} s`];
   if (s.min_separation_m != null) {
     figures.push(`least separation ${s.min_separation_m.toFixed(3)} m (${s.min_separation_arm}, ${s.min_separation_person}; ` +
-                 `needed ${(s.protective_distance_m ?? 0).toFixed(3)} m)`);
+                 `protective distance at its speed then ${(s.protective_distance_m ?? 0).toFixed(3)} m)`);
   }
   const head = s.violations_s > 0
     ? `SAFETY VIOLATION: an arm moved ${s.violations_s.toFixed(2)} s closer to a person than its speed allowed`
