@@ -13,6 +13,7 @@ from pathlib import Path
 from e2e import ENV, ROOT, TESSERA, free_endpoint, run_beside
 from raw_zenoh import OPEN_SESSION
 
+from planner_service.execution.protective_stops import LASTING_S
 from planner_service.trace_monitor import Trace, judge
 from planner_service.trace_monitor.mutations import POSE_MUTATIONS
 
@@ -119,4 +120,34 @@ def test_a_cell_the_person_reaches_for_twice_while_the_arm_is_held_is_given_to_t
     trace = Trace.load(Path(out["trace"]))
     (placed,) = [s for s in trace.steps if s.event == "done" and s.kind == "place" and s.cell == cell]
     assert placed.agent_id == "h1", placed
+    assert out["safety"]["violations_s"] == 0.0 and out["rules"]["ok"], (out["safety"], out["rules"]["violations"])
+
+
+def test_a_hand_left_by_the_arm_once_the_persons_work_is_done_is_asked_to_step_back_and_the_mission_verifies(tmp_path):
+    # A lasting stop on the arm's started task, with nothing of the arm's the person can take
+    # (docs/safety.md, "A lasting stop"): on the small table, the T's vertical stroke first (the
+    # person's three cells, the arm's two), then the arm's two cells of the top row, which the
+    # person does not reach. Once those five are done the person, idle, leaves a hand over [2, 1],
+    # beside the arm: the arm stops and stays stopped, and 3 s later the planner asks the person to
+    # step back. The simulated person does, the stop lifts, the arm finishes its two, every task once.
+    out = verified_demo(tmp_path, "Build a T, the vertical stroke first", *SMALL, "--fault", "intrude:h1:2,1:30s@5done")
+    (fault,) = out["faults"]
+    assert fault["applied"] and "left there up to 30 s" in fault["note"], fault
+    (ask,) = out["step_backs"]
+    assert (ask["agent_id"], ask["arm_id"]) == ("h1", "r1") and "please step back from r1" in ask["detail"], ask
+    transitions = out["safety"]["transitions"]
+    (stop,) = [t for t in transitions if t["mode"] == "stop" and t["at_s"] <= ask["at_s"]][-1:]
+    assert stop["at_s"] >= fault["at_s"] - 0.5 and ask["at_s"] - stop["at_s"] >= LASTING_S - 0.1, (stop, ask, fault)
+    lifted = next(t for t in transitions if t["mode"] != "stop" and t["at_s"] > ask["at_s"])
+    assert lifted["at_s"] - ask["at_s"] < 5.0, (ask, lifted)  # the person stepped back at once: the stop lifted
+    # Every task once: each target cell placed by one done task, none retried, none re-allocated
+    # for the stop (nothing was left to give), the arm's last two its own.
+    tasks = out["tasks"]
+    assert all(t["status"] == "done" and t["attempts"] == 1 for t in tasks), tasks
+    assert sorted(tuple(t["cell"]) for t in tasks) == sorted(tuple(c) for c in out["target_cells"]), tasks
+    assert {tuple(t["cell"]) for t in tasks if t["agent_id"] == "r1" and t["cell"][1] == 0} == {(1, 0), (2, 0), (3, 0)}
+    assert not [r for r in out["replans"] if "lasting" in r["detail"]], out["replans"]
+    trace = Trace.load(Path(out["trace"]))
+    done = [s.task_id for s in trace.steps if s.event == "done"]
+    assert len(done) == len(set(done)) == len(tasks), done
     assert out["safety"]["violations_s"] == 0.0 and out["rules"]["ok"], (out["safety"], out["rules"]["violations"])

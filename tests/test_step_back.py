@@ -41,8 +41,7 @@ def test_the_dispatcher_asks_the_person_on_their_tasks_key_and_reports_it():
     d.carry_out(Change(asks=[("h1", "r1", "h1, please step back from r1")]))
     assert wait_for(lambda: heard, 5.0)  # the in-memory bus delivers on a thread of its own
     asks = [(key, m) for key, m in heard if isinstance(m, StepBack)]
-    assert asks == [(Keys.tasks("h1"), StepBack(mission_id="m-stepback", agent_id="h1", arm_id="r1",
-                                                reason="h1, please step back from r1"))]
+    assert asks == [(Keys.tasks("h1"), StepBack(mission_id="m-stepback", agent_id="h1", arm_id="r1", reason="h1, please step back from r1"))]
     assert streamed == [("h1", "h1, please step back from r1")], "and on the mission's stream"
     assert [(s["agent_id"], s["arm_id"]) for s in d.step_backs] == [("h1", "r1")], "and in the report"
     # A person's agent of version 5 has no such message: the mission's stream alone says it.
@@ -74,8 +73,9 @@ def test_a_simulated_person_asked_to_step_back_takes_its_hand_off_the_arms_cell_
         time.sleep(0.3)
         assert math.dist(person.hand_position()[:2], over) < 0.05
         asked = time.monotonic()
-        planner.publish(Keys.tasks("h1", person.session),
-                        encode(StepBack(mission_id="m-1", agent_id="h1", arm_id="r1", reason="h1, please step back from r1")))
+        planner.publish(
+            Keys.tasks("h1", person.session), encode(StepBack(mission_id="m-1", agent_id="h1", arm_id="r1", reason="h1, please step back from r1"))
+        )
         back = person.hand.stepped_back_m()
         assert wait_for(lambda: math.dist(person.hand_position(), back) < 0.005, 10.0), person.hand_position()
         took_s = time.monotonic() - asked

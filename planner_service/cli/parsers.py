@@ -133,8 +133,9 @@ def demo(sub, settings: Settings) -> None:
                    help="execute a plan saved by `tessera plan --json` (it carries its world) instead of planning")
     p.add_argument("--fault", action="append", type=fault, default=[], metavar="SPEC",
                    help="inject a fault, KIND:ARGS@WHEN (repeatable): kill:AGENT, slow:AGENT:FACTOR, drop:AGENT, "
-                        "remove:COL,ROW, takeover:AGENT:COL,ROW, add:COL,ROW, intrude:PERSON:COL,ROW (the person's "
-                        "hand reaches into the cell); WHEN is Ns or Ndone")
+                        "remove:COL,ROW, takeover:AGENT:COL,ROW, add:COL,ROW, intrude:PERSON:COL,ROW[:HOLDs] (the "
+                        "person's hand reaches into the cell; with HOLD, it is left there while idle, up to HOLD "
+                        "s, until given work or asked to step back); WHEN is Ns or Ndone")
     p.add_argument("--replan-threshold", type=non_negative_number, default=None, metavar="F",
                    help="shift the plan while its makespan stays within (1 + F) of the plan's, else re-allocate "
                         "(default: TESSERA_REPLAN_THRESHOLD, else the world's, else 0.1)")
