@@ -59,7 +59,7 @@ DROP_LIFT_M = 0.015          # an injected fumble lets go this high above where 
 INTRUSION_HEIGHT_M = 0.10    # an intruding palm passes this high over the cell (a held block clears the others)
 INTRUSION_PEAK_SPEED_M_S = 1.2
 INTRUSION_HOLD_S = 1.0
-STEP_BACK_M = 0.3            # a stepping-back hand rests this far behind the shoulder: off the table, a step away
+STEP_BACK_M = 0.6            # a stepping-back hand rests this far behind the shoulder: the person a step back from the table
 
 
 class _RoundedPolyline:

@@ -125,15 +125,17 @@ def test_a_cell_the_person_reaches_for_twice_while_the_arm_is_held_is_given_to_t
 
 def test_a_hand_left_by_the_arm_once_the_persons_work_is_done_is_asked_to_step_back_and_the_mission_verifies(tmp_path):
     # A lasting stop on the arm's started task, with nothing of the arm's the person can take
-    # (docs/safety.md, "A lasting stop"): on the small table, the T's vertical stroke first (the
-    # person's three cells, the arm's two), then the arm's two cells of the top row, which the
-    # person does not reach. Once those five are done the person, idle, leaves a hand over [2, 1],
-    # beside the arm: the arm stops and stays stopped, and 3 s later the planner asks the person to
-    # step back. The simulated person does, the stop lifts, the arm finishes its two, every task once.
-    out = verified_demo(tmp_path, "Build a T, the vertical stroke first", *SMALL, "--fault", "intrude:h1:2,1:30s@5done")
+    # (docs/safety.md, "A lasting stop"): on the small table, a T whose top row, the arm's three
+    # cells (the person does not reach row 0), comes last. Once the person's four are done the
+    # person, idle, leaves a hand over [2, 1], beside the arm: the arm stops and stays stopped, and
+    # 3 s later the planner asks the person to step back. The simulated person does (a step back
+    # from the table, where the arm may run at full speed), the stop lifts and the arm places its
+    # three: every task once.
+    out = verified_demo(tmp_path, "Build a T, the horizontal stroke last; the robot places at most 3 blocks", *SMALL,
+                        "--fault", "intrude:h1:2,1:30s@4done")
     (fault,) = out["faults"]
     assert fault["applied"] and "left there up to 30 s" in fault["note"], fault
-    (ask,) = out["step_backs"]
+    (ask,) = [a for a in out["step_backs"] if a["at_s"] >= fault["at_s"]]
     assert (ask["agent_id"], ask["arm_id"]) == ("h1", "r1") and "please step back from r1" in ask["detail"], ask
     transitions = out["safety"]["transitions"]
     (stop,) = [t for t in transitions if t["mode"] == "stop" and t["at_s"] <= ask["at_s"]][-1:]
@@ -141,11 +143,11 @@ def test_a_hand_left_by_the_arm_once_the_persons_work_is_done_is_asked_to_step_b
     lifted = next(t for t in transitions if t["mode"] != "stop" and t["at_s"] > ask["at_s"])
     assert lifted["at_s"] - ask["at_s"] < 5.0, (ask, lifted)  # the person stepped back at once: the stop lifted
     # Every task once: each target cell placed by one done task, none retried, none re-allocated
-    # for the stop (nothing was left to give), the arm's last two its own.
+    # for the stop (nothing was left to give), the top row the arm's.
     tasks = out["tasks"]
     assert all(t["status"] == "done" and t["attempts"] == 1 for t in tasks), tasks
     assert sorted(tuple(t["cell"]) for t in tasks) == sorted(tuple(c) for c in out["target_cells"]), tasks
-    assert {tuple(t["cell"]) for t in tasks if t["agent_id"] == "r1" and t["cell"][1] == 0} == {(1, 0), (2, 0), (3, 0)}
+    assert {tuple(t["cell"]) for t in tasks if t["agent_id"] == "r1"} == {(1, 0), (2, 0), (3, 0)}, tasks
     assert not [r for r in out["replans"] if "lasting" in r["detail"]], out["replans"]
     trace = Trace.load(Path(out["trace"]))
     done = [s.task_id for s in trace.steps if s.event == "done"]
