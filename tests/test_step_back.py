@@ -10,6 +10,8 @@ import math
 import threading
 import time
 
+import pytest
+
 import cp_models as cp
 from agents.bus import InMemoryBus
 from agents.human import HumanWorker
@@ -89,3 +91,14 @@ def test_a_simulated_person_asked_to_step_back_takes_its_hand_off_the_arms_cell_
     finally:
         stop.set()
         thread.join(10)
+
+
+def test_a_hand_left_over_a_cell_is_an_intrusion_with_a_hold():
+    from agents.faults import parse_fault
+
+    spec = parse_fault("intrude:h1:2,1:30s@4done")
+    assert (spec.kind, spec.agent, spec.cell, spec.hold_s, spec.after_done) == ("intrude", "h1", (2, 1), 30.0, 4)
+    assert parse_fault("intrude:h1:2,1@3s").hold_s is None, "a moment's hold, as before"
+    for bad in ("intrude:h1:2,1:0s@3s", "intrude:h1:2,1:601s@3s"):
+        with pytest.raises(ValueError, match="hold"):
+            parse_fault(bad)
