@@ -171,6 +171,15 @@ class ModelData:
     def workload(self, keys: list[OptionKey], presence: dict[OptionKey, cp_model.IntVar]) -> cp_model.LinearExpr | int:
         return sum(self.dur[key] * presence[key] for key in keys)
 
+    def by_zone(self, wanted: set[str] | None) -> dict[str, list[OptionKey]]:
+        """The options that draw from each stock zone in `wanted` (None: every zone)."""
+        in_zone: dict[str, list[OptionKey]] = defaultdict(list)
+        for source in self.problem.sources:
+            zone = self.zone_of[source.id]
+            if zone is not None and (wanted is None or zone in wanted):
+                in_zone[zone] += self.by_source[source.id]
+        return in_zone
+
 
 def _tick(problem: SchedulingProblem) -> int:
     """The coarsest time unit that loses nothing; FJSP data in whole seconds solves in seconds."""
@@ -398,13 +407,7 @@ class _Builder:
         self.built.count_loads = True
         for a in d.problem.agents:
             self.count_load(f"agent:{a.id}", d.by_agent[a.id], self.busy[a.id], with_effort=bool(w.effort_weight))
-        exclusive = exclusive_zone_sets(d.problem)
-        zones: dict[str, list[OptionKey]] = defaultdict(list)
-        for source in d.problem.sources:
-            zone = d.zone_of[source.id]
-            if zone is not None and (exclusive is None or zone in exclusive):
-                zones[zone] += d.by_source[source.id]
-        for zone, keys in zones.items():
+        for zone, keys in d.by_zone(exclusive_zone_sets(d.problem)).items():
             self.count_load(f"zone:{zone}", keys, d.workload(keys, self.presence))
 
     def count_load(self, name: str, keys: list[OptionKey], load: cp_model.LinearExprT, with_effort: bool = False) -> None:
@@ -666,13 +669,7 @@ class _Builder:
 
     def add_exclusive_zones(self, c: ExclusiveZones, lit: cp_model.IntVar | None, enforce: list[cp_model.IntVar]) -> None:
         d, model = self.data, self.model
-        wanted = None if c.zones is None else set(c.zones)
-        in_zone: dict[str, list[OptionKey]] = defaultdict(list)
-        for source in d.problem.sources:
-            zone = d.zone_of[source.id]
-            if zone is not None and (wanted is None or zone in wanted):
-                in_zone[zone] += d.by_source[source.id]
-        for zone, keys in in_zone.items():
+        for zone, keys in d.by_zone(None if c.zones is None else set(c.zones)).items():
             # Redundant: a zone serves one task at a time, so its total work fits in the makespan.
             model.add(d.workload(keys, self.presence) <= self.makespan).only_enforce_if(enforce)
             # One interval per task that may use the zone (not one per option): the options of
