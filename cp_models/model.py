@@ -500,6 +500,37 @@ class _Builder:
             for keys in near.values():
                 if len({u for u, _ in keys}) > 1:  # one neighbour alone is a clique's business
                     model.add(own + d.workload(keys, self.presence) <= self.makespan)
+        self.add_pair_neighbour_loads(neighbours, resources, index)
+
+    def add_pair_neighbour_loads(self, neighbours: dict[str, set[str]], resources: dict[OptionKey, list[str]],
+                                 index: dict[str, int]) -> None:
+        """Redundant: the neighbour loads of two tasks that never overlap because one agent (or one
+        zone) is left to both, on the tasks both conflict with. Those tasks, when one agent (or one
+        zone) does them, never overlap one another, nor either of the two: all of it fits in the
+        makespan. What it tells that the loads of one task do not: "the robots place the stem of
+        the T and the person the rest" (7 blocks, 2 arms and a person), where the person's two
+        cells of the bar flank the stem's top two cells; one arm doing both of those, and the
+        person's two cells, cannot fit in the makespan the prover's relaxation had (its optimum
+        rose from 20.962 to 21.159, the optimum: proven in 0.06 deterministic s, 0.93% from its
+        bound after 0.70 before). Over separation pairs (x and y neighbours, both done by a person
+        and an arm) the tasks both conflict with make triangles, which the cliques hold already;
+        with them too, 2-agent letters' searches changed course for no bound (the L 3 cells apart
+        ended 2.1% from its bound, 0.9% without)."""
+        d, model = self.data, self.model
+        forced = self.conflicts.edges - self.conflicts.separated
+        for x, y in sorted(forced, key=lambda e: (index[e[0]], index[e[1]])):
+            common = sorted((neighbours[x] & neighbours[y]) - {x, y}, key=index.__getitem__)
+            if len(common) < 2:
+                continue
+            near: dict[str, list[OptionKey]] = defaultdict(list)
+            for u in common:
+                for k in range(len(d.task_by_id[u].options)):
+                    for r in resources[u, k]:
+                        near[r].append((u, k))
+            pair = [(t, k) for t in (x, y) for k in range(len(d.task_by_id[t].options))]
+            for keys in near.values():
+                if len({u for u, _ in keys}) > 1:
+                    model.add(d.workload(pair + keys, self.presence) <= self.makespan)
 
     def add_agent_symmetry_breaking(self) -> None:
         """Of interchangeable agents (symmetry.py), a later one does a task only if the one before

@@ -105,10 +105,16 @@ TWO_AGENT_CLIQUE_PHASES: tuple[Phase, ...] = (
 # above proved 4, and left one gap over 1% where they left 2. Only there (effort or balance in the
 # objective): the 50 x 4 stock-zone problem (the makespan alone) ended unproven with it after 9 s,
 # where the phases above prove it in 3.
+# The relaxation there runs with CP-SAT's default linearization, and with most of the share: its LP
+# of the full linearization costs more than it bounds on these pure assignments. "The letter U,
+# everyone on the team" (15 blocks, 2 arms and a person) has its relaxation proven in 0.11
+# deterministic s so, not within 0.5 with linearization_level 2 (it ended 7.3% from its bound); over
+# the slow set's 17 such problems (one worker) none lost, the 3-agent H (h13-control-7) in 0.26
+# deterministic s instead of 0.32, 3.07 deterministic s in all instead of 3.74 (bench/results/README.md).
 COUNTED_PHASES: tuple[Phase, ...] = (
     ("max_lp", 0.05, {"linearization_level": 2}),
-    (RELAXED, 0.15, {"linearization_level": 2, "cp_model_probing_level": 2}),
-    ("default", 0.15, {}),
+    (RELAXED, 0.25, {}),
+    ("default", 0.05, {}),
 )
 PROVE_SHARE = sum(share for _, share, _ in PHASES)  # every table's shares sum to it
 # On models with conflict cliques, when the prover has not proven it, the relaxation once more
