@@ -12,10 +12,9 @@ from __future__ import annotations
 
 import asyncio
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import cp_models as cp
-from planner_service import suggestions
 from planner_service.domain.table import TableState
 from planner_service.domain.world import World
 from planner_service.errors import InfeasibleMission, MissionError, PlanningTimeout
@@ -25,6 +24,9 @@ from planner_service.interpret.assisted import AssistedModel
 from planner_service.interpret.interpreter import MAX_REPAIRS, Interpretation, interpret, revise
 from planner_service.interpret.llm import OfflineModel
 from planner_service.interpret.llm.base import ChatModel
+
+if TYPE_CHECKING:
+    from planner_service.suggestions import Suggestion
 
 __all__ = ["PlanResult", "plan", "plan_async", "suggestions_for"]
 
@@ -105,9 +107,12 @@ async def plan_async(
 
 
 async def suggestions_for(error: MissionError, world: World, *, parameters: cp.SolveParameters,
-                          table: TableState | None = None) -> list[suggestions.Suggestion]:
+                          table: TableState | None = None) -> list[Suggestion]:
     """What would let a refused mission be done ([] for a refusal not about this world): each
     suggested mission planned by this pipeline, offline, with the same world, table and solver."""
+    # Imported here, not at the top: a plan that succeeds never reads them (tests/test_startup.py).
+    from planner_service import suggestions
+
     async def planner(text: str, solver: cp.SolveParameters) -> PlanResult:
         return await plan_async(text, world, parameters=solver, table=table, suggest=False)
 

@@ -103,6 +103,43 @@ def test_conflict_cliques_neighbour_loads_and_separation_cliques_keep_the_optimu
     assert optimum(built) == expected
 
 
+@st.composite
+def with_forced_agents(draw) -> cp.SchedulingProblem:
+    """A separated problem whose first tasks are each left to one agent (an allowed-agents rule):
+    tasks left to the same agent conflict, so their pair neighbour loads apply."""
+    problem = draw(separated())
+    count = draw(st.integers(2, max(2, len(problem.tasks))))
+    rules = [cp.AllowedAgents(id=f"only_{t.id}", description="one agent", task_ids=[t.id], agent_ids=[t.options[0].agent_id])
+             for t in problem.tasks[:count]]
+    return problem.model_copy(update={"constraints": [*problem.constraints, *rules]})
+
+
+@SAME_OPTIMUM
+@given(with_forced_agents())
+def test_pair_neighbour_loads_keep_the_optimum(problem):
+    expected = reference(problem)
+    assume(expected is not None)
+    assert optimum(build_model(problem)) == expected
+
+
+def test_pair_neighbour_loads_raise_the_relaxation_of_a_T_whose_stem_the_arms_place():
+    # The person's two cells of the bar flank the stem's top two cells: one arm doing both of those
+    # and the person's two cells do not fit in the makespan the relaxation had (20.962 without the
+    # pair loads); with them its optimum is the optimum, 21.159.
+    from planner_service.cli.options import world_from_args
+
+    problem = ground(parse_mission("have the robots place the stem of the T and the person can do the rest"),
+                     world_from_args(["--robots", "2", "--humans", "1", "--blocks", "16"])).problem
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.max_deterministic_time = 1.0
+    built = build_model(problem)
+    from cp_models.prover import relaxation
+
+    assert solver.solve(relaxation(built.model)) == cp_model.OPTIMAL
+    assert solver.objective_value / OBJECTIVE_SCALE == pytest.approx(21.159)
+
+
 @SAME_OPTIMUM
 @given(problems())
 def test_the_strengthened_model_keeps_the_optimum_of_any_problem(problem):

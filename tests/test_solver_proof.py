@@ -157,3 +157,13 @@ def test_an_H_by_two_arms_and_a_person_is_proven_by_its_counted_relaxation(worke
     if workers == 2:
         alone = cp.solve(problem, cp.SolveParameters(time_limit_s=10, workers=1, seed=0, **GENEROUS))
         assert assignments(alone) == assignments(schedule)
+
+
+def test_a_U_with_the_whole_team_ends_near_its_counted_relaxation():
+    # Two arms and a person, 15 blocks, balance weight 1: the relaxation (optimum 37.071) is proven
+    # within the prover's share with CP-SAT's default linearization; with linearization_level 2 it
+    # was not, and the solve ended 7.3% from its bound.
+    problem = ground(parse_mission("Build the letter U, and everyone on the team should place some blocks."),
+                     world_from_args(["--robots", "2", "--humans", "1", "--blocks", "20"])).problem
+    schedule = cp.solve(problem, cp.SolveParameters(time_limit_s=10, workers=1, seed=0, **GENEROUS))
+    assert schedule.bound == pytest.approx(37.071) and schedule.gap < 0.001

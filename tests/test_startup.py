@@ -20,11 +20,11 @@ HEAVY = ("ortools", "pandas", "numpy", "mujoco", "zenoh", "rerun", "httpx", "fas
          "planner_service.interpret.llm.ollama_chat", "cp_models.solver", "cp_models.model")
 # `tessera plan --json` plans: OR-Tools and the grammar, but no simulation, messaging, web stack or
 # network adapter, not pandas (cp_models/cp_sat.py), and neither rich (it prints JSON), YAML (no
-# world file) nor the cassettes (nothing recorded).
+# world file) nor the cassettes (nothing recorded), nor the suggestions (only a refused mission has them).
 NOT_FOR_PLANNING = ("pandas", "pyarrow", "mujoco", "zenoh", "rerun", "httpx", "fastapi", "uvicorn", "starlette",
                     "sim", "PIL", "pebble", "agents.protocol", "planner_service.service",
                     "planner_service.execution.dispatcher", "rich", "yaml", "planner_service.render",
-                    "planner_service.interpret.llm.cassette",
+                    "planner_service.interpret.llm.cassette", "planner_service.suggestions",
                     "planner_service.interpret.llm.openai_chat", "planner_service.interpret.llm.ollama_chat")
 _LINE = re.compile(r"^import time:\s+\d+ \|\s+\d+ \|\s*(\S+)$")
 
