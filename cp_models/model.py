@@ -16,7 +16,9 @@ What makes small missions provable at once (issue 21; figures in bench/results/l
 - each such interval's size is a linear function of the chosen option, so that the LP reads its
   energy in terms of the assignment;
 - a task and what one agent or one zone does on the tasks it conflicts with fit in the makespan
-  (neighbour loads), the bound that proves an H's centre, which touches every other cell;
+  (neighbour loads), the bound that proves an H's centre, which touches every other cell; and
+  two tasks left to one agent (or zone) with what one agent does on the tasks both conflict with
+  (pair neighbour loads: the T whose stem the arms place, the person the rest);
 - how many tasks each agent and each exclusive stock zone takes bounds its load (and an agent's
   effort) between its cheapest and its dearest tasks (count loads): the LP splits tasks into
   fractions and balances loads to the millisecond, the counts are integers;
