@@ -330,3 +330,31 @@ def test_a_verb_of_throwing_away_takes_back_what_was_said(mission, means):
 def test_a_correction_said_on_both_sides_of_what_replaces(mission, means):
     """'sorry, bottom right I mean': one correction, the marker before and after what replaces it."""
     assert means in meaning(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build a T, er, an L, not a T", ["build the letter L"]),
+    ("Build the number 7, um, the letter T, not the 7", ["build the letter T"]),
+    ("Build an H in red, er, blue, not red", ["build the letter H", "all blocks in blue"]),
+    ("Build an H in the top left, er, the top right, not the top left", ["build the letter H", "anchored top right"]),
+    ("Build a C in the centre, uh, on the left, not the centre", ["build the letter C", "anchored left"]),
+])
+def test_what_replaces_said_first_then_not_what_it_takes_back(mission, means):
+    """'X, er, Y, not X': the replacement, then 'not' and the thing taken back at the end of the statement: the
+    last request wins, and the answer says it read the correction."""
+    spec = parse_mission(mission)
+    assert spec.meaning() == means, spec.clarification
+    assert spec.read_as, mission  # said, not silent
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an H on the right. On second thought, put it on the left.", "anchored left"),
+    ("Build an H on the right. I changed my mind, move it to the left.", "anchored left"),
+    ("Build a T at the top. Actually no, put it at the bottom.", "anchored bottom"),
+    ("Put an O in the centre. Hmm, on second thoughts, place it in the top right corner.", "anchored top right"),
+])
+def test_a_verb_of_placing_said_of_the_glyph_after_a_correction(mission, means):
+    """'on second thought, put it on the left': 'put it' says no more than 'make it'; the place after it wins."""
+    spec = parse_mission(mission)
+    assert means in spec.meaning(), spec.clarification
+    assert spec.read_as, mission

@@ -239,6 +239,47 @@ def _not_but(words: list[Word], i: int) -> tuple[int, int, int] | None:
     return j, taken[1], m
 
 
+def _placing(words: list[Word], j: int) -> bool:
+    """'On second thought, put it on the left', 'I changed my mind, move it to the top': a verb of placing said of
+    the glyph ('it') says no more than 'make it' does; what follows is what replaces."""
+    return words[j].concept is C.DO and j + 1 < len(words) and words[j + 1].concept is C.PRON
+
+
+def _not_after(words: list[Word], i: int, text: str, read: dict[str, str]) -> tuple[list[Word], int] | None:
+    """'the digit 4, er, the letter A, not 4', 'in red, um, blue, not red': what replaces said first, then what it
+    takes back, after 'not', at the end of its statement; the thing said before is replaced (the words left and where
+    to go on reading; None if the words at i say no such thing)."""
+    if words[i].concept is not C.NEG or words[i].norm != "not" or i < 2 or words[i - 1].norm != ",":
+        return None
+    j = _skip(words, i + 1)
+    taken = _kind(words, j) if j < len(words) and j <= i + 3 else None
+    if taken is None or taken[1] < len(words) and not words[taken[1]].is_mark:
+        return None  # "..., not the robot places the corners": a statement of its own
+    k = i - 2  # the last word of what replaces, before ", not"
+    digit = taken[0] == "number" and isinstance(words[j].value, int) and 0 <= words[j].value <= 9
+    kinds = (taken[0], "glyph") if digit else (taken[0],)  # "not 4": the digit taken back, said bare
+    start = next((n for n in range(k, max(-1, k - 3), -1) if (f := _kind(words, n)) is not None
+                  and f[0] in kinds and f[1] == k + 1), None)
+    if start is None:
+        return None
+    kind = _kind(words, start)[0]
+    while kind == "glyph" and start > 0 and words[start - 1].concept in _GLYPH_KINDS:
+        start -= 1  # "the letter A": the kind of glyph goes with it
+    between = start
+    while between > 0 and (words[between - 1].is_mark or words[between - 1].concept in (C.FILLER, C.STOP, C.DET, C.PREP)
+                           or words[between - 1].norm in HESITATIONS):
+        between -= 1  # ", er, the", ", um, in": the hesitation before what replaces
+    old = _before(words, between, kind)
+    if old is None or between == start or _text_of(words[old[0]:old[1]])[-1:] != _text_of(words[j:taken[1]])[-1:]:
+        return None
+    first = old[0]
+    while kind == "glyph" and first > 0 and words[first - 1].concept in _GLYPH_KINDS:
+        first -= 1  # "the digit 4": the old kind of glyph is taken back with it
+    new = words[start:k + 1]
+    read[_text(text, words[first:taken[1]])] = _text(text, new)
+    return [*words[:first], *new, *words[old[1]:between], *words[taken[1]:]], first + len(new)
+
+
 def _text_of(words: list[Word]) -> str:
     return " ".join(w.norm for w in words if not w.is_mark)
 
@@ -271,6 +312,10 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
         if replaced is not None:
             words = replaced
             continue
+        taken_back = _not_after(words, i, text, read)
+        if taken_back is not None:
+            words, i = taken_back
+            continue
         after = _said_before_marker(words, i, text, read)
         if after is not None:
             words, i = after
@@ -301,7 +346,7 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
             continue
         j, limit = i + length, None
         while j < len(words) and (words[j].is_mark or words[j].concept in _PREAMBLE or _hesitation(words, j)
-                                  or words[j].concept in _LIMITS) and not _kind(words, j):
+                                  or words[j].concept in _LIMITS or _placing(words, j)) and not _kind(words, j):
             limit = j if words[j].concept in _LIMITS and limit is None else limit
             j += 1
         found = _kind(words, j) if j < len(words) else None
