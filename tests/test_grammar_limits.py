@@ -446,3 +446,29 @@ def test_a_share_said_as_a_label(mission, robot, human):
     means = meaning(mission)
     assert f"the robot places at most {robot} of the blocks" in means and \
         f"the human places at most {human} of the blocks" in means, means
+
+
+@pytest.mark.parametrize("mission, limit", [
+    ("Build a C. Neither should place more than 6.", 6),
+    ("Build a C. Both place at most 6 blocks.", 6),
+    ("Build a C; each may place at most 5 blocks", 5),
+    ("Build an H, neither may place more than 7 blocks", 7),
+])
+def test_a_limit_said_of_neither_both_or_each_alone(mission, limit):
+    """'neither should place more than 6': the quantifier alone is the subject, meaning both agents."""
+    assert meaning(mission)[1:] == [f"the human places at most {limit} blocks", f"the robot places at most {limit} blocks"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an L; the human places no more than 2 blocks and none of the corners",
+     ["the human places at most 2 blocks", "the human never places the corners"]),
+    ("Build an H; the robot places at most 5 blocks and no corners",
+     ["the robot places at most 5 blocks", "the robot never places the corners"]),
+    ("Build a T, the person does at most 3 blocks and none of the top bar",
+     ["the human places at most 3 blocks", "the human never places the top bar"]),
+    ("Build an L; the human places 2 blocks at most and none of the foot",
+     ["the human places at most 2 blocks", "the human never places the bottom bar"]),
+])
+def test_a_limit_and_a_negated_part_of_the_same_agent(mission, means):
+    """'... at most 2 blocks and none of the corners': the parts after 'and none of' the same agent never places."""
+    assert meaning(mission)[1:] == means

@@ -149,3 +149,15 @@ def test_a_part_said_as_non_native_english_says_it(mission, means):
 
 def test_under_before_a_time_is_still_a_deadline():
     assert meaning("Build an L under 2 minutes") == ["build the letter L", "everything done within 120 s"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build a U; the person must not place any of the top row", "the human never places the top row"),
+    ("Build an H; the robot shouldn't touch any of the corners", "the robot never places the corners"),
+    ("Build a T; the human must not place any of the top bar", "the human never places the top bar"),
+    ("Build an L; don't let the human place any of the stem", "the human never places the stem"),
+    ("Build an E, the robot may not do any of the bottom row", "the robot never places the bottom row"),
+])
+def test_any_of_a_part_after_a_negation_is_the_part(mission, means):
+    """'must not place any of the top row': 'any of' after 'not' says none of the part, read as the part excluded."""
+    assert meaning(mission)[1:] == [means]

@@ -241,6 +241,9 @@ def _part_word(part: Part, words: list[Word], j: int, n: int, goal_text: str | N
     w = words[j]
     c = w.concept
     nxt = words[j + 1] if j + 1 < n and not words[j + 1].used else None
+    if c is C.DET and w.norm == "any" and nxt is not None and nxt.concept is C.OF and not part.named \
+            and any(x.concept is C.NEG for x in words[max(0, j - 6):j]):
+        return 2  # "must not place any of the top row": none of it (not negated, 'any of' is a choice, not read)
     if c is C.DET and not part.named:
         return 1
     if c is C.ALL and not part.named:

@@ -792,6 +792,9 @@ def _anyone(items: list[Item], i: int) -> list[Item]:
     if j < len(items) and isinstance(items[j], Count) and not items[j].used and items[j].noun is None \
             and [w.norm for w in items[j].words] == ["one"]:
         return [*out, items[j]]  # "each one max 6 blocks"
+    if items[i].norm in ("neither", "both", "each") and j < len(items) and is_(items[j], C.MODAL, C.DO) \
+            and not (i > 0 and is_(items[i - 1], C.DO)):
+        return out  # "neither should place more than 6", "both place at most 6": the two agents, as a subject
     return []
 
 
@@ -988,11 +991,22 @@ def _and_parts(r: Reading, items: list[Item], k: int, agent: Agent) -> None:
     same agent's too."""
     if not (k + 1 < len(items) and is_(items[k], C.AND) and items[k].norm != ","):
         return
-    parts, _ = parts_at(items, k + 1)
+    # "... at most 2 blocks and none of the corners", "... and no corners": the parts the same agent never places
+    none = _none_of(items, k + 1)
+    parts, _ = parts_at(items, k + 1 + len(none))
     if parts and not any(p.rest or _blocks(p) for p in parts):
         selector = r.selector(parts)
         if selector is not None:
-            r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, items[k], *parts)
+            r.add(AssignRule(**agent.who(), selector=selector, mode="never" if none else "only"), agent, items[k],
+                  *none, *parts)
+
+
+def _none_of(items: list[Item], k: int) -> list[Item]:
+    """'none of', 'no', 'not any of' at k, before parts: none of them (the words; [] if not said)."""
+    w = items[k] if k < len(items) else None
+    if is_(w, C.NEG) and w.norm in ("none", "no", "neither"):
+        return [w, items[k + 1]] if k + 1 < len(items) and is_(items[k + 1], C.OF) else [w]
+    return []
 
 
 def _blocks(item: Item | None) -> bool:
