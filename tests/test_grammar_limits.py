@@ -472,3 +472,16 @@ def test_a_limit_said_of_neither_both_or_each_alone(mission, limit):
 def test_a_limit_and_a_negated_part_of_the_same_agent(mission, means):
     """'... at most 2 blocks and none of the corners': the parts after 'and none of' the same agent never places."""
     assert meaning(mission)[1:] == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build for me one T, but the person he does not put more of three blocks.", "the human places at most 3 blocks"),
+    ("Build a T, the person does not place more than 3 blocks.", "the human places at most 3 blocks"),
+    ("Build an H; the human did not do more than 2 blocks", "the human places at most 2 blocks"),
+    ("Build an H; the human she can place at most 3 blocks", "the human places at most 3 blocks"),
+    ("Build an L, the robot it places less of 5 blocks", "the robot places at most 4 blocks"),
+])
+def test_a_limit_in_a_learners_words(mission, means):
+    """'does not' said apart is one negation as 'doesn't' is; 'the person he ...' takes the subject up again; 'more
+    of three' is 'more than three'."""
+    assert meaning(mission)[1:] == [means]

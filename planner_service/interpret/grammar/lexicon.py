@@ -503,6 +503,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "maximal size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
+    # the auxiliary and 'not' said apart ("the person does not put more than 3"): one negation, as "doesn't" is
+    "does not": (C.NEG, None), "do not": (C.NEG, None), "did not": (C.NEG, None),
     # a job said without saying what ("Can you sort it out?", "she said you'd take care of it"): what to build, asked
     **{p: (C.VAGUE, None) for p in ("sort it out", "sort that out", "sort this out", "take care of it",
                                     "take care of that", "deal with it", "work your magic", "do your thing",

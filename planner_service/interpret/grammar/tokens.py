@@ -491,6 +491,10 @@ def _dislocated_subject(words: list[Word]) -> list[Word]:
             if nxt.norm == "they":
                 nxt.concept = C.FILLER
             continue
+        prev = words[i - 1] if i > 0 else None
+        if w.norm in ("he", "she", "it", "they") and prev is not None and prev.concept in (C.HUMAN, C.ROBOT) \
+                and nxt is not None and nxt.concept in (C.DO, C.MODAL, C.NEG, C.BUILD):
+            continue  # "the person he does not put ...", "the robot it places": the subject taken up again at once
         out.append(w)
     for k, w in enumerate(out):
         w.pos = k
