@@ -236,3 +236,15 @@ def test_a_spaced_dash_before_a_place_separates_as_a_comma(mission, means):
 ])
 def test_the_centre_said_alone_as_a_fragment_is_the_place(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("X pls, bottom", ["build the letter X", "anchored bottom"]),
+    ("X, bottom", ["build the letter X", "anchored bottom"]),
+    ("T please, left", ["build the letter T", "anchored left"]),
+    ("H, centre", ["build the letter H", "centred"]),
+    ("O please, top", ["build the letter O", "anchored top"]),
+])
+def test_a_lone_side_word_after_the_glyph_and_a_comma_is_its_place(mission, means):
+    """'X pls, bottom': a terse message, the glyph then where it goes; 'T, top, then bottom' stays an order."""
+    assert meaning(mission) == means

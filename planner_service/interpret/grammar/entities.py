@@ -519,12 +519,22 @@ def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:
     return Place(words[i:j], anchor=anchor, grid=True), j
 
 
+def _the_glyph_word(w: Word) -> bool:
+    """The glyph said as a word of its own ('X', 'the letter el'), which the goal read."""
+    return w.used and (w.is_letter and w.upper or w.said is not None)
+
+
 def _listed_place(words: list[Word], i: int) -> bool:
     """'7 / centre / person: 2 max', '- centre' as a list item, 'where: bottom': a lone side or middle word that is
     a whole item of a list or the value of a place label, the glyph's place on the grid ('top, then bottom' and
     'order: top; bottom' are parts)."""
     before = words[i - 1] if i > 0 else None
-    glyph = before is not None and before.used and (before.is_letter and before.upper or before.said is not None)
+    glyph = before is not None and _the_glyph_word(before)
+    if before is not None and before.is_mark and before.norm == ",":
+        k = i - 2
+        while k >= 0 and k > i - 5 and words[k].concept is C.FILLER and not words[k].is_mark:
+            k -= 1  # "X pls, bottom", "T please, left": the glyph, the politeness, then where it goes
+        glyph = k >= 0 and _the_glyph_word(words[k]) and (k == 0 or words[k - 1].is_mark)
     if before is None or not glyph and (not before.is_mark or before.norm not in ".;:-"):
         return False  # ("a T in the middle, make that the bottom": the T, then the place that replaced the middle)
     if before.norm == ":" and not (i > 1 and words[i - 2].norm in PLACE_LABELS):
