@@ -165,3 +165,15 @@ def test_a_count_of_glyphs_that_is_not_theirs_is_asked(mission, named):
 def test_a_count_of_glyphs_that_is_theirs_is_read(mission, glyph):
     spec = parse_mission(mission)
     assert spec.goal is not None and spec.goal.text == glyph and not spec.clarification, spec
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("E letter, robot should not touching bottom row, thank you.", ["build the letter E", "the robot never places the bottom row"]),
+    ("E letter", ["build the letter E"]),
+    ("Make 7 digit please", ["build the digit 7"]),
+    ("Build a T letter", ["build the letter T"]),
+    ("H letter in the top left", ["build the letter H", "anchored top left"]),
+])
+def test_the_glyph_said_before_its_noun(mission, means):
+    """'E letter': the glyph before its noun, as learners and terse messages order them."""
+    assert meaning(mission) == means

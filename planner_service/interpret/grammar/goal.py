@@ -177,6 +177,9 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         j += 1
     if j < len(words) and words[j].norm in ("of",):
         return None, []
+    before = _glyph_before_noun(words, i)
+    if before is not None:
+        return before
     if j >= len(words):
         if noun.concept in WHICH and not found.question:
             found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
@@ -226,6 +229,26 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
                                                                                      *_NOT_A_WORD)):
         found.question, found.asked = WHICH[noun.concept], [*_verb_before(words, i), noun]
     return None, []
+
+
+def _glyph_before_noun(words: list[Word], i: int) -> tuple[str, list[Word]] | None:
+    """'E letter, ...', 'make 7 digit please': the glyph said before its noun, as learners and terse messages
+    order them, with nothing after the noun that could be the glyph instead (the glyph and its words; None if not)."""
+    noun = words[i]
+    if noun.concept not in (C.LETTER, C.DIGIT) or noun.norm.endswith("s") or i == 0:
+        return None
+    prev = words[i - 1]
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    if prev.used or not (nxt is None or nxt.is_mark or nxt.concept in (C.FILLER, C.PREP, C.WITH)):
+        return None
+    opens = i == 1 or words[i - 2].is_mark or words[i - 2].concept in (C.DET, C.BUILD, C.WANT) and not words[i - 2].used
+    if not opens:
+        return None
+    if noun.concept is C.LETTER and prev.is_letter and prev.upper and len(prev.norm) == 1:
+        return prev.norm.upper(), [*_verb_before(words, i - 1), prev, noun]
+    if noun.concept is C.DIGIT and prev.kind == "number" and isinstance(prev.value, int) and 0 <= prev.value <= 9:
+        return str(prev.value), [*_verb_before(words, i - 1), prev, noun]
+    return None
 
 
 def _counted(prev: Word | None, noun: Word, text: str, n: int, found: GoalFinding) -> list[Word]:
