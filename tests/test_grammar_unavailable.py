@@ -256,3 +256,13 @@ def test_a_person_away_at_an_event_cannot_work(mission, means):
 
 def test_a_person_at_the_table_is_no_absence():
     assert not any(m.startswith("only the") for m in meaning("The person is at the table. Build a T"))
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("The robot does not work today. Build an L", "only the human places blocks"),
+    ("Build an L. The robot does not help.", "only the human places blocks"),
+    ("Build an L. The person does not touch it.", "only the robot places blocks"),
+])
+def test_an_agent_out_said_with_does_not_apart(mission, means):
+    """'does not' is one negation as 'doesn't' is (lexicon): the phrases of being out still read it."""
+    assert meaning(mission)[1:] == [means]

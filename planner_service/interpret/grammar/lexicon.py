@@ -189,6 +189,20 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "can't be here", "cannot be here", "can't be there", "won't be there", "not be in",
 ))
 
+
+def _auxiliary_joined(phrase: tuple[str, ...]) -> tuple[str, ...]:
+    """The phrase as the words read it: 'does not' is one negation there ("the robot does not work")."""
+    out: list[str] = []
+    for w in phrase:
+        if w == "not" and out and out[-1] in ("do", "does", "did"):
+            out[-1] = f"{out[-1]} not"
+        else:
+            out.append(w)
+    return tuple(out)
+
+
+UNAVAILABLE_PHRASES = UNAVAILABLE_PHRASES | {_auxiliary_joined(p) for p in UNAVAILABLE_PHRASES}
+
 # Contractions typed without their apostrophe, read as typed with it ("the robot wont work today").
 CONTRACTIONS = {
     "wont": "won't", "cant": "can't", "dont": "don't", "doesnt": "doesn't", "isnt": "isn't", "arent": "aren't",

@@ -249,7 +249,8 @@ def _not_needed(words: list[Word], first: int) -> bool:
             and words[k].concept is not C.NEG:
         k += 1
     if k >= len(words) or words[k].concept is not C.NEG or words[k].norm not in ("not", "isn't", "aren't", "don't",
-                                                                                  "doesn't", "no", "never"):
+                                                                                  "doesn't", "no", "never",
+                                                                                  "do not", "does not", "did not"):
         return False
     rest = [w for w in words[k + 1:] if w.concept not in (C.FILLER, C.STOP) and w.norm not in NOT_NEEDED_TAIL]
     return len(rest) == 1 and rest[0].norm in NOT_NEEDED
