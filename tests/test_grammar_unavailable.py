@@ -266,3 +266,30 @@ def test_a_person_at_the_table_is_no_absence():
 def test_an_agent_out_said_with_does_not_apart(mission, means):
     """'does not' is one negation as 'doesn't' is (lexicon): the phrases of being out still read it."""
     assert meaning(mission)[1:] == [means]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Our operator had to leave for a doctor's appointment, so it's robot only: build a J", "only the robot places blocks"),
+    ("The operator had to go home. Build a J.", "only the robot places blocks"),
+    ("The person left early today, build an L", "only the robot places blocks"),
+    ("The human had to step out, so build a T", "only the robot places blocks"),
+])
+def test_an_agent_gone_said_as_leaving(mission, means):
+    """'had to leave', 'had to go home', 'left early': the agent is out today."""
+    assert meaning(mission)[1:] == [means]
+
+
+@pytest.mark.parametrize("mission", ["The robot has to leave the stem to the human. Build an L",
+                                     "Build an L; the robot has to go first"])
+def test_leaving_with_an_object_or_an_order_after_it_is_no_absence(mission):
+    question(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Robot's not working today 🙁 could the human do a 4 by themselves?", ["build the digit 4", "only the human places blocks"]),
+    ("The arm is broken 😢 please build an H with the person", ["build the letter H", "only the human places blocks"]),
+    ("Build an H 🙂 the robot places the corners", ["build the letter H", "the robot places the corners"]),
+])
+def test_an_emoji_between_sentences_ends_the_first(mission, means):
+    """A face or a pictograph between two sentences is their full stop (an agent's emoji still names the agent)."""
+    assert meaning(mission) == means

@@ -187,15 +187,21 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "won't be working", "will not be working", "not be working", "won't be able to work", "will not be able to work",
     "not be able to work", "won't be able to help", "can't make it", "cannot make it", "won't make it",
     "can't be here", "cannot be here", "can't be there", "won't be there", "not be in",
+    # gone from the table, said as leaving: "our operator had to leave", "the person had to go home", "she left early"
+    "had to leave", "has to leave", "had to go", "has to go", "had to go home", "has to go home", "had to head out",
+    "had to step out", "stepped out", "has stepped out", "left early", "left for the day", "went home early",
+    "has gone out", "had to rush off", "had to run",
 ))
 
 
 def _auxiliary_joined(phrase: tuple[str, ...]) -> tuple[str, ...]:
-    """The phrase as the words read it: 'does not' is one negation there ("the robot does not work")."""
+    """The phrase as the words read it: 'does not' is one negation there ("the robot does not work"), 'had to' one
+    modal."""
     out: list[str] = []
     for w in phrase:
-        if w == "not" and out and out[-1] in ("do", "does", "did"):
-            out[-1] = f"{out[-1]} not"
+        if w == "not" and out and out[-1] in ("do", "does", "did") or w == "to" and out and out[-1] in (
+                "had", "has", "have", "need", "needs"):
+            out[-1] = f"{out[-1]} {w}"  # ("had to leave": 'had to' one word, as the lexicon's phrases make it)
         else:
             out.append(w)
     return tuple(out)

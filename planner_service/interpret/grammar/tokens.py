@@ -94,6 +94,9 @@ def _raw(text: str) -> list[Word]:
             continue  # "Dr. Okafor": the title's full stop, no end of a sentence
         if s in AGENT_EMOJI:
             out.append(Word(s, AGENT_EMOJI[s], C.UNKNOWN, start=m.start(), end=m.end()))  # "7 🤖 only": the robot
+        elif len(s) == 1 and _pictograph(s):
+            # "Robot's not working today 🙁 could the human ...": a face or a picture ends its sentence as '.' does
+            out.append(Word(s, ".", C.STOP, start=m.start(), end=m.end(), kind="mark"))
         elif len(s) == 1 and not s.isalnum():
             out.append(Word(s, s, C.STOP, start=m.start(), end=m.end(), kind="mark"))
         elif len(s) == 3 and s[0].isupper() and s[1:].lower() in ("'s", "’s"):
@@ -104,6 +107,12 @@ def _raw(text: str) -> list[Word]:
             norm = s.lower().replace("’", "'")
             out.append(Word(s, norm, C.UNKNOWN, start=m.start(), end=m.end(), upper=s.isupper()))
     return out
+
+
+def _pictograph(s: str) -> bool:
+    """An emoji or a pictograph (not an arrow or a sign, which say an order or a limit: "top → bottom", "robot ≤ 4")."""
+    code = ord(s)
+    return code >= 0x1F000 or 0x2600 <= code <= 0x27BF
 
 
 def _adjacent(a: Word, b: Word) -> bool:

@@ -51,7 +51,7 @@ def _agent(words: list[Word], i: int) -> bool:
 def _says_unavailable(words: list[Word], k: int) -> int:
     """How many words at k say that someone cannot work (0: none)."""
     for length in range(min(_LONGEST, len(words) - k), 0, -1):
-        if tuple(w.norm for w in words[k:k + length]) in UNAVAILABLE_PHRASES:
+        if tuple(w.norm for w in words[k:k + length]) in UNAVAILABLE_PHRASES and _gone(words, k + length):
             return length
     w = words[k]
     if w.norm in UNAVAILABLE:
@@ -72,6 +72,18 @@ def _says_unavailable(words: list[Word], k: int) -> int:
                 break  # ("at a first-aid workshop": the event's own words between)
     before = words[k - 1] if k > 0 else None
     return 1 if w.norm in UNAVAILABLE_AFTER_BE and before is not None and before.norm in STATE_VERBS else 0
+
+
+_LEAVING = ("leave", "go", "run")  # "had to leave", "has to go": gone, unless an object or an order follows
+_AFTER_LEAVING = ("for", "early", "home", "today", "now", "so", "and", "because", "this", "out", "but", "again")
+
+
+def _gone(words: list[Word], end: int) -> bool:
+    """A phrase of leaving ends its statement or says when or why ("had to leave for the dentist"); with an object
+    after it ("has to leave the stem to the human", "has to go first") it is no absence."""
+    if words[end - 1].norm not in _LEAVING or end >= len(words):
+        return True
+    return words[end].is_mark or words[end].norm in _AFTER_LEAVING
 
 
 def _name(words: list[Word]) -> int | None:
