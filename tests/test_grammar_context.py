@@ -494,3 +494,16 @@ def test_a_quick_one_is_what_the_message_is_not_a_pace():
 def test_a_note_about_a_thing_in_meeting_notes_is_the_story(note):
     assert meaning(f"From the meeting notes (Tuesday):\n{note}\n- ACTION: build an L on the grid, human only") == [
         "build the letter L", "only the human places blocks"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Dear all, I'm preparing slides for Friday's review and need a picture of the digit 7 built on the grid, in the "
+     "centre. Many thanks in advance, Helen", ["build the digit 7", "centred"]),
+    ("We're setting up the lab and need the letter K, thanks", ["build the letter K"]),
+    ("I am preparing a poster and need an H", ["build the letter H"]),
+    ("We're redoing the display and want a T in blue", ["build the letter T", "all blocks in blue"]),
+])
+def test_the_writers_want_after_their_story_and_and(mission, means):
+    """'I'm preparing slides and need a picture of the 7': the want is the writer's, its subject elided after
+    'and'; not someone else's vague wish ('the poster team wants something built')."""
+    assert meaning(mission) == means

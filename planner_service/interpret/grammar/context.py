@@ -264,6 +264,8 @@ def _wanted_by_others(content: list[Word]) -> bool:
     k = next((n for n, w in enumerate(content) if w.concept is C.WANT), None)
     if k is None or k == 0 or content[k].norm.split()[0] in WRITERS:
         return False  # ("I'd like something colourful" is the writer's)
+    if (content[0].norm in WRITERS or content[0].norm.startswith(("i'", "we'"))) and content[k - 1].concept is C.AND:
+        return False  # "I'm preparing slides and need a picture of the 7": the writer's own want, its subject elided
     subject = [w for w in content[:k] if w.concept not in (C.AND, C.STOP, C.DET)]
     return bool(subject) and not any(w.norm in WRITERS or w.concept in (C.HUMAN, C.ROBOT, C.MODAL) for w in subject) \
         and any(w.concept is C.VAGUE for w in content[k + 1:k + 3])
