@@ -358,3 +358,15 @@ def test_a_verb_of_placing_said_of_the_glyph_after_a_correction(mission, means):
     spec = parse_mission(mission)
     assert means in spec.meaning(), spec.clarification
     assert spec.read_as, mission
+
+
+@pytest.mark.parametrize("mission", [
+    "Build an L... or maybe not, let me think about it.",
+    "Build an L, or maybe not",
+    "Build an H... perhaps not.",
+    "Build an L. Let me think about it.",
+    "Build an H, I'll get back to you on the colour",
+])
+def test_a_request_put_off_or_taken_back_as_soon_as_said_is_asked(mission):
+    """'or maybe not', 'let me think about it': the request is not settled; asked back, never planned on a guess."""
+    assert "wait until you have decided" in question(mission)

@@ -242,6 +242,10 @@ def undecided(w: Word, words: list[Word]) -> bool:
     if w.norm in LATER_WORDS and k >= 0 and any(x.norm in DEFER_VERBS for x in words[max(0, k - 4):k]) \
             and any(x.norm in WRITERS or x.norm in WH_WORDS for x in words[max(0, k - 7):k]):
         return True  # "which one I will say you later", "I'll let you know which later": the choice put off
+    before = words[k - 1] if k > 0 else None
+    if w.norm == "not" and before is not None and before.norm in ("maybe", "perhaps", "or") \
+            and (nxt is None or nxt.is_mark):
+        return True  # "Build an L... or maybe not", "an H, or not": the request taken back as soon as said
     if w.concept is C.NEG and nxt is not None and nxt.norm == "idea" and w.norm == "no":
         return after is None or after.is_mark or after.norm in UNDECIDED_AFTER  # "no idea which"
     return w.concept is C.NEG and nxt is not None and nxt.norm in NOT_KNOWN and nxt.norm != "idea" \

@@ -506,6 +506,10 @@ FALLBACK_WORDS = frozenset({"otherwise", "if possible", "is fine", "fine", "as w
 DISCARD_VERBS = ("scrap", "scratch", "strike", "cancel", "delete", "nix", "ditch", "bin", "erase", "disregard",
                  "undo")
 
+# the request put off to think it over ("let me think about it", "I'll get back to you"): one word each (PHRASES)
+THINKING_IT_OVER = ("let me think", "let me think about it", "i need to think", "i'll think about it",
+                    "i will think about it", "let me get back to you", "i'll get back to you", "let me sleep on it",
+                    "give me a minute to think", "let me check first", "i'll let you know")
 PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as fast as possible": (C.FAST, None), "as fast as you can": (C.FAST, None),
     "as quickly as possible": (C.FAST, None), "as quick as possible": (C.FAST, None),
@@ -523,6 +527,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "maximal size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
+    **{p: (C.FILLER, None) for p in THINKING_IT_OVER},  # not settled yet: asked back (context.undecided)
     # the auxiliary and 'not' said apart ("the person does not put more than 3"): one negation, as "doesn't" is
     "does not": (C.NEG, None), "do not": (C.NEG, None), "did not": (C.NEG, None),
     # a job said without saying what ("Can you sort it out?", "she said you'd take care of it"): what to build, asked
@@ -1076,7 +1081,7 @@ TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "
                         "season", "summer", "autumn", "winter"})
 # The writer has not settled what to ask (meaning.py): asked back, never planned on a guess
 UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "dunno", "can't decide", "cannot decide", "haven't decided",
-                       "not decided", "torn between"})
+                       "not decided", "torn between", *THINKING_IT_OVER})
 NOT_KNOWN = frozenset({"sure", "decided", "certain", "know", "idea"})  # after a 'not': "I don't know", "no idea"
 # Who a story is about, said with a name after it ("my son Max is 7"): the name is a person of the story, even when
 # it is a word of the lexicon ('Max' is no limit there) (tokens.py)
