@@ -148,3 +148,19 @@ def test_a_span_it_cannot_honour_is_asked_back_quoting_it(mission, quoted):
 ])
 def test_a_distance_between_agents_and_a_verb_of_placing_still_read(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission", [
+    "Build a T but make it look nicer than yesterday's",
+    "Build a T, nicer than last time",
+    "Build a T but make it look better than yesterday's",
+    "Build an L faster than yesterday",
+])
+def test_a_build_compared_with_an_earlier_one_is_asked(mission):
+    """'nicer than yesterday's': measured against a build the planner never saw, so asked back, never planned past."""
+    assert "I don't remember earlier builds" in question(mission)
+
+
+def test_a_comparison_in_a_story_stays_the_story():
+    assert meaning("Last time the robot was slower than the person. Build an L.") == ["build the letter L"]
+    assert meaning("Build an L. The robot was faster than before.") == ["build the letter L"]

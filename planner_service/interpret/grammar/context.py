@@ -175,6 +175,8 @@ def _is_context(segment: list[Word]) -> bool:
         return True  # "My colleague Jenny from accounting says hi": a greeting passed on
     if _the_team(content):
         return False  # "it is necessary that both agents work": said of the mission's team, no story
+    if _compared(content):
+        return False  # "make it look nicer than yesterday's": a wish about this build, measured against the story's
     if content[0].norm in REASON_OPENERS:
         return True  # "because the stem went down first", "since the foot is the reference"
     opener = next((w for w in content if w.concept not in (C.AND, C.STOP)), content[0])
@@ -201,6 +203,19 @@ def _is_context(segment: list[Word]) -> bool:
 
 
 _EVENT_OWNERS = frozenset({*STORY_OWNERS, "the", "yesterday's", "today's", "last", "this", "your"})
+
+
+_COMPARATIVES = ("better", "worse", "nicer", "prettier", "neater", "tidier", "cleaner", "straighter", "bigger",
+                 "smaller", "taller", "wider", "faster", "quicker", "slower", "sharper", "cooler", "more", "less")
+
+
+def _compared(content: list[Word]) -> bool:
+    """'nicer than yesterday's', 'better than last time': this build compared with an earlier one (a limit's 'more
+    than 3' is read as one before the story is looked for)."""
+    asked = content[0].norm in _COMPARATIVES or any(w.concept is C.BUILD for w in content)  # ("it was faster than
+    # before" is the story's)
+    return asked and any(w.norm == "than" and k > 0 and content[k - 1].norm in _COMPARATIVES and not content[k - 1].used
+                         for k, w in enumerate(content))
 
 
 def _reference(content: list[Word]) -> bool:

@@ -1098,8 +1098,10 @@ SIGN_OFFS = frozenset({"thanks", "thank", "thx", "ty", "cheers", "regards", "bes
 OTHER_THAN_SAID = frozenset({"else", "different", "other"})
 # A build copied from an earlier one the planner never saw ("the same size as last time", "like yesterday", "same as
 # before", "the usual letter"; meaning.py): a word of likeness, then a time before today within a few words
-LIKENESS_WORDS = frozenset({"same", "like", "identical", "similar", "usual", "as"})
-EARLIER_WORDS = frozenset({"before", "yesterday", "previously", "earlier", "last time", "the other day", "again"})
+# a likeness to an earlier build, or a comparison with it ("nicer than last time"): the planner never saw it
+LIKENESS_WORDS = frozenset({"same", "like", "identical", "similar", "usual", "as", "than"})
+EARLIER_WORDS = frozenset({"before", "yesterday", "yesterday's", "previously", "earlier", "last time", "the other day",
+                           "again"})
 # Blocks stacked on blocks ("two layers high", "a second layer", "in three tiers"; meaning.py): the team places one
 # layer, flat on the table
 LAYER_WORDS = frozenset({"layer", "layers", "tier", "tiers", "storey", "storeys", "levels", "stacked", "on top of each other"})
