@@ -507,3 +507,17 @@ def test_the_writers_want_after_their_story_and_and(mission, means):
     """'I'm preparing slides and need a picture of the 7': the want is the writer's, its subject elided after
     'and'; not someone else's vague wish ('the poster team wants something built')."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an X. Sorry, I'm not sure what else you need from me!", ["build the letter X"]),
+    ("Build an X, not sure what you want from me", ["build the letter X"]),
+    ("Build an H. Not sure what else you need, thanks", ["build the letter H"]),
+])
+def test_unsure_of_what_the_reader_needs_is_no_undecided_request(mission, means):
+    """'not sure what else you need from me': the writer is unsure of what is asked of them; the request stands."""
+    assert meaning(mission) == means
+
+
+def test_unsure_of_the_request_is_still_asked():
+    question("Build an X. I'm not sure what colour.")

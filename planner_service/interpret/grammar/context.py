@@ -263,8 +263,19 @@ def undecided(w: Word, words: list[Word]) -> bool:
         return True  # "Build an L... or maybe not", "an H, or not": the request taken back as soon as said
     if w.concept is C.NEG and nxt is not None and nxt.norm == "idea" and w.norm == "no":
         return after is None or after.is_mark or after.norm in UNDECIDED_AFTER  # "no idea which"
+    if w.concept is C.NEG and nxt is not None and nxt.norm in NOT_KNOWN and after is not None \
+            and after.norm in ("what", "if", "whether") and _of_you(words, k + 3):
+        return False  # "I'm not sure what else you need from me": unsure of what is asked of them, not of the request
     return w.concept is C.NEG and nxt is not None and nxt.norm in NOT_KNOWN and nxt.norm != "idea" \
         and (after is None or after.is_mark or after.norm in UNDECIDED_AFTER)  # "not sure yet", "I don't know"
+
+
+def _of_you(words: list[Word], k: int) -> bool:
+    """'(what) else you need from me', '(if) you need anything more': a clause of what the reader needs or wants."""
+    k += 1 if k < len(words) and words[k].norm == "else" else 0
+    if k < len(words) and words[k].norm in ("you want", "you need"):
+        return True  # (one word in the lexicon)
+    return k + 1 < len(words) and words[k].norm == "you" and words[k + 1].norm in ("need", "want", "require", "expect")
 
 
 def _introduction(content: list[Word]) -> bool:
