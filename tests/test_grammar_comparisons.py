@@ -182,3 +182,14 @@ def test_the_team_arms_compared_as_a_group():
     """'the two arms together': the team's arms (not the glyph's), compared with the person as one."""
     assert "the robot places most of the blocks" in meaning(
         "Build the letter I. The two arms together should place more than the person.")
+
+
+@pytest.mark.parametrize("mission", [
+    "Build the digit 1, with the robot and the human splitting it fifty-fifty",
+    "Build a 1, split it fifty-fifty",
+    "Build an H, the robot and the person splitting the work",
+    "Build an L, split the work 50/50",
+])
+def test_the_work_split_evenly_in_everyday_words(mission):
+    """'splitting it fifty-fifty', '50/50': the work balanced between the agents."""
+    assert meaning(mission)[1:] == ["balance the work"]

@@ -396,7 +396,7 @@ _WORDS: dict[C, list[str]] = {
     C.EFFORT: ["effort", "strain", "fatigue", "ergonomic", "ergonomics", "ergonomically", "workload", "exertion",
                "back", "energy"],
     C.BALANCE: [*_verb("balance", "share", "split", "divide", "distribute"), "evenly", "equally", "fairly", "fair",
-                "even", "equal", "balanced"],
+                "even", "equal", "balanced", "splitting", "fifty-fifty", "50-50", "50/50"],
     C.TEAM: ["team", "crew", "squad"],
     C.JOIN: [*_verb("participate", "collaborate", "cooperate", "contribute")],
     C.IDLE: [*_verb("watch", "observe", "supervise", "spectate", "oversee")],
@@ -527,7 +527,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "maximal size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
-    **{p: (C.FILLER, None) for p in THINKING_IT_OVER},  # not settled yet: asked back (context.undecided)
+    **{p: (C.FILLER, None) for p in THINKING_IT_OVER},
+    "fifty fifty": (C.BALANCE, None), "50 50": (C.BALANCE, None),  # "split it fifty-fifty": evenly  # not settled yet: asked back (context.undecided)
     # the auxiliary and 'not' said apart ("the person does not put more than 3"): one negation, as "doesn't" is
     "does not": (C.NEG, None), "do not": (C.NEG, None), "did not": (C.NEG, None),
     # a job said without saying what ("Can you sort it out?", "she said you'd take care of it"): what to build, asked
