@@ -161,3 +161,14 @@ def test_under_before_a_time_is_still_a_deadline():
 def test_any_of_a_part_after_a_negation_is_the_part(mission, means):
     """'must not place any of the top row': 'any of' after 'not' says none of the part, read as the part excluded."""
     assert meaning(mission)[1:] == [means]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("I; top+bottom = robot", "the robot places the top row and the bottom row"),
+    ("I; top and bottom: robot", "the robot places the top row and the bottom row"),
+    ("I; top bar and bottom bar: robot", "the robot places the top bar and the bottom bar"),
+    ("H; corners+stem: human", "the human places the corners and the stem"),
+])
+def test_a_label_of_several_parts_names_who_places_them(mission, means):
+    """'top+bottom = robot': a label's parts listed with 'and' or '+', then the agent who places them all."""
+    assert meaning(mission)[1:] == [means]

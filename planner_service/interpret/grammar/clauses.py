@@ -257,7 +257,10 @@ def is_part_label(items: list[Item], i: int) -> bool:
     """Is items[i] the mark after a part that labels who places it ("stem: human", "top bar - robot")?"""
     if not (0 < i < len(items) - 1 and isinstance(items[i], Word) and items[i].is_mark and items[i].norm in LABEL_MARKS):
         return False
-    opens = i == 1 or isinstance(items[i - 2], Word) and items[i - 2].is_mark or i == 2 and _the_glyph(items[0])
+    listed = parts_ending_at(items, i - 1, reuse=True)  # "top and bottom = robot", "top + bottom: robot"
+    first = i - 1 - 2 * (len(listed) - 1) if listed else i - 1
+    opens = first == 0 or isinstance(items[first - 1], Word) and items[first - 1].is_mark \
+        or first == 1 and _the_glyph(items[0])
     ends = i + 2 >= len(items) or isinstance(items[i + 2], Word) and items[i + 2].is_mark
     return isinstance(items[i - 1], Part) and opens and isinstance(items[i + 1], Agent) and ends
 

@@ -53,7 +53,8 @@ def marks(words: list[Word], text: str) -> list[Word]:
             out.append(Word(w.text, SIGNS[w.norm], concept, value, w.start, w.end, kind="sign"))
             i += 1
             continue
-        if w.is_mark and w.norm == "+" and _spaced(text, w):
+        joined = bool(out) and nxt is not None and out[-1].norm.isalpha() and nxt.norm.isalpha() and not out[-1].is_mark
+        if w.is_mark and w.norm == "+" and (_spaced(text, w) or joined):  # ("top+bottom": two words, never numbers)
             out.append(Word(w.text, "and", C.AND, None, w.start, w.end))  # "robot + human": the two of them
             i += 1
             continue
