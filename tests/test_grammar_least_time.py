@@ -7,6 +7,8 @@ from __future__ import annotations
 import pytest
 from readings import meaning, question
 
+from planner_service.interpret.grammar import parse_mission
+
 
 @pytest.mark.parametrize(
     "mission, quoted",
@@ -38,3 +40,42 @@ def test_a_least_count_beside_a_deadline_is_no_least_time():
         "the robot places at least 2 blocks",
         "everything done within 30 s",
     ]
+
+
+@pytest.mark.parametrize(
+    "mission, quoted",
+    [
+        ("Build an H, not faster than 30 seconds", "not faster than 30 seconds"),
+        ("Build an H, no quicker than 30 s", "no quicker than 30 s"),
+        ("Build an H, not under 30 seconds", "not under 30 seconds"),
+        ("Build an H, no sooner than a minute", "no sooner than a minute"),
+        ("Build an H; it must not be done in under a minute", "not be done in under a minute"),
+        ("Build an H, not in less than 30 seconds", "not in less than 30 seconds"),
+    ],
+)
+def test_an_upper_bound_said_not_to_hold_is_a_least_time(mission, quoted):
+    """'not under', 'no faster than': a deadline word with a 'not' before it asks for a least time, never a deadline."""
+    asked = question(mission)
+    assert f"'{quoted}'" in asked and "at least that long" in asked, asked
+
+
+def test_a_negated_longer_than_stays_a_deadline():
+    assert "everything done within 30 s" in meaning("Build an H; it must not take longer than 30 seconds")
+
+
+@pytest.mark.parametrize(
+    "mission",
+    [
+        "Build an H, not fast",
+        "Build an H, don't hurry",
+        "Build an H, no need to be quick",
+        "Build an H but not as fast as possible",
+        "Build an H, speed doesn't matter",
+        "Build an H, I don't care about speed",
+    ],
+)
+def test_speed_said_not_to_matter_is_no_fastest_objective(mission):
+    """A 'not' beside a word of speed takes it back: the default objective, said as read, never 'as fast as possible'."""
+    spec = parse_mission(mission)
+    assert spec.goal is not None and "as fast as possible" not in spec.meaning(), spec.understood()
+    assert any("no need to hurry" in note for note in spec.reading_notes()), spec.understood()

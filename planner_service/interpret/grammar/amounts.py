@@ -7,7 +7,7 @@ from planner_service.domain.spec import DeadlineRule, Selector, SeparationRule
 
 from .clauses import LOOK, Clause, is_, parts_ending_at, words_of
 from .entities import Agent, Count, Duration, Item, Part
-from .lexicon import BLOCK_NOUNS, LENGTH_UNITS, C
+from .lexicon import BLOCK_NOUNS, EARLY_BOUNDS, LENGTH_UNITS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -52,6 +52,13 @@ def deadline(clause: Clause, r: Reading) -> None:
                 j -= 1
             after = items[i + 1] if i + 1 < len(items) else None
             least = _least_time(items, max(j, 0), i)
+            flipped = _negated_bound(items, j)
+            if flipped:
+                # "not under 30 seconds", "no faster than a minute": an upper bound said not to hold, a least time
+                said = [*flipped, *items[j + 1:i], item]
+                r.ask(least_time_question(r.source(*said), item))
+                r.claim(*said)
+                continue
             if least:
                 # "in at least 30 seconds", "30 seconds or more": a least time, which no deadline says
                 said = [*(items[j:i] if j >= 0 and _is_deadline_word(items[j]) else []), *least, item]
@@ -103,6 +110,23 @@ def _least_time(items: list[Item], j: int, i: int) -> list[Item]:
     if isinstance(after, Word) and not after.used and (is_(after, C.ATLEAST) or after.norm in _LEAST_AFTER):
         before.append(after)
     return before
+
+
+def _negated_bound(items: list[Item], j: int) -> list[Item]:
+    """The words 'not under', 'no faster than', 'must not be done in less than' before a time (the bound at j): an
+    upper bound (lexicon EARLY_BOUNDS) with a 'not' before it says the build takes at least that long; none when the
+    bound is not one of those ('must not take longer than 30 seconds' is a deadline)."""
+    if j < 0 or not isinstance(items[j], Word) or items[j].used:
+        return []
+    bound = items[j]
+    if bound.norm not in EARLY_BOUNDS and bound.text.lower() not in EARLY_BOUNDS:
+        return []
+    k = j - 1
+    while k >= max(0, j - 3) and is_(items[k], C.BE, C.MODAL, C.PASSIVE, C.DO, C.DET, C.END):
+        k -= 1
+    if k < 0 or not is_(items[k], C.NEG) or items[k].used:
+        return []
+    return list(items[k:j + 1])
 
 
 def least_time_question(said: str, duration: Duration) -> str:

@@ -1184,3 +1184,16 @@ GROUP_WORDS = (("together",), ("combined",), ("jointly",), ("altogether",), ("co
                ("added", "up"), ("put", "together"))
 GOES_WORDS = ("goes", "go", "comes", "come", "placed", "done", "built", "happens", "to", "has", "have", "had", "need",
               "needs", "got", "in", "down", "get", "gets", "put", "laid", "set", "installed")  # "go in", "get put down"
+# An upper bound on time that a 'not' before it turns into a least time ("not under 30 seconds", "no faster than a
+# minute", "not in less than 30 s", "no sooner than"): never a deadline (amounts.py). 'longer than', 'more than'
+# and 'over' are not here: "must not take longer than 30 seconds" is the deadline it says.
+EARLY_BOUNDS = frozenset({"under", "within", "in under", "in less than", "less than", "fewer than", "below", "before",
+                          "inside", "faster", "quicker", "sooner", "earlier", "shorter", "shorten", "quick", "fast"})
+# Said with a 'not' beside a word of speed, what says speed is no aim ("speed doesn't matter", "I don't care about
+# speed", "no need to be quick", "not too fast"): the default objective, never 'as fast as possible' (looks.py).
+INDIFFERENT = frozenset({"matter", "matters", "care", "important", "priority", "concern", "need", "needed", "to", "be",
+                         "about", "too", "so", "very", "as", "it", "have", "has", "worry", "bother", "in", "a"})
+# Phrases that say something does not count ("speed doesn't matter", "I don't care about speed"), read as filler
+# elsewhere; beside a word of speed they take it back (looks.py).
+DISMISSALS = frozenset({"doesn't matter", "does not matter", "don't care", "do not care", "dont care", "doesnt matter",
+                        "not important", "no matter", "not a priority", "not a concern"})

@@ -6,7 +6,7 @@ from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Se
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import EVERYONE_WORDS, POSTURES, TEAM_NOUNS, TIME_NOUNS, TOGETHER_WORDS, WORK_VERBS, C
+from .lexicon import DISMISSALS, EVERYONE_WORDS, INDIFFERENT, POSTURES, TEAM_NOUNS, TIME_NOUNS, TOGETHER_WORDS, WORK_VERBS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -414,7 +414,11 @@ def objective(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(items):
         if not isinstance(item, Word) or item.used:
             continue
-        if item.concept is C.FAST:
+        if item.concept is C.FAST and (said := _speed_negated(items, i)):
+            # "not fast", "don't hurry", "speed doesn't matter": no aim of speed, the default objective, said so
+            r.claim(*said)
+            r.said_as[r.source(*said)] = "no need to hurry: the default balance of time and the person's effort"
+        elif item.concept is C.FAST:
             r.objective.update(time=1.0, effort=0.0, balance=0.0)
             r.claim(item, *_optimise_before(items, i),
                     *[x for x in items[i + 1:i + 3] if isinstance(x, Word) and x.norm in ("about", "it")])
@@ -666,6 +670,38 @@ def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:
     r.objective["balance"] = 1.0
     r.claim(items[i], *agents, *everyone,
             *[x for x in near if is_(x, C.AND, C.MODAL, C.BE, C.DET) and not (isinstance(x, Word) and x.is_mark)])
+
+
+def _speed_negated(items: list[Item], i: int) -> list[Item]:
+    """The words of a 'not' that takes back the speed word at i ("not fast", "don't hurry", "no need to be quick",
+    "speed doesn't matter", "I don't care about speed"): a 'not' within a few words before it, or after it with
+    what says it does not count ('doesn't matter'), only words of lexicon INDIFFERENT between; none when the
+    speed word is no aim ('no faster than 30 seconds' is a least time, amounts.py)."""
+    if i + 1 < len(items) and isinstance(items[i + 1], Word) and items[i + 1].norm == "than":
+        return []
+    between = (C.DET, C.BE, C.MODAL, C.DO, C.PRON, C.STOP, C.FILLER)
+
+    def quiet(x: Item) -> bool:
+        return isinstance(x, Word) and not x.used and (x.concept in between or x.norm in INDIFFERENT) \
+            and x.norm not in DISMISSALS
+
+    def dismisses(x: Item) -> bool:
+        return isinstance(x, Word) and not x.used and x.norm in DISMISSALS
+
+    k = i - 1
+    while k >= max(0, i - 5) and quiet(items[k]) and not is_(items[k], C.NEG):
+        k -= 1
+    if k >= 0 and (is_(items[k], C.NEG) and not items[k].used or dismisses(items[k])):
+        return list(items[k:i + 1])
+    k = i + 1
+    while k < min(len(items), i + 3) and quiet(items[k]) and not is_(items[k], C.NEG):
+        k += 1
+    if k < len(items) and dismisses(items[k]):
+        return list(items[i:k + 1])
+    if k < len(items) and is_(items[k], C.NEG) and not items[k].used and k + 1 < len(items) \
+            and isinstance(items[k + 1], Word) and items[k + 1].norm in INDIFFERENT:
+        return list(items[i:k + 2])
+    return []
 
 
 def _optimise_before(items: list[Item], i: int) -> list[Item]:
