@@ -210,3 +210,34 @@ def test_a_part_left_to_someones_choice_is_asked(mission, quoted):
     """'the part he likes', 'whichever bit she wants': a part no rule can name, asked back (a part you name)."""
     asked = question(mission)
     assert quoted in asked and "a part you name" in asked, asked
+
+
+@pytest.mark.parametrize(
+    "mission, word",
+    [
+        ("Build an H with sparkles", "sparkles"),
+        ("Build an H with sprinkles", "sprinkles"),
+        ("Build an H with glitter", "glitter"),
+        ("Build an H with stripes", "stripes"),
+        ("Build an H, sparkles please", "sparkles"),
+    ],
+)
+def test_a_decoration_is_asked_back_never_read_as_a_near_word(mission, word):
+    """'sparkles' is two edits from 'spares': too far for a word of its length, so it is no typo, and a
+    decoration the glyph cannot have is asked back, quoting it."""
+    assert f"'{word}" in question(mission)
+
+
+@pytest.mark.parametrize("word", ["sparkles", "sprinkles", "sparkly", "bricked"])
+def test_two_edits_from_a_short_word_are_no_typo(word):
+    from planner_service.interpret.grammar.lexicon import closest
+
+    assert closest(word) in (None, word), closest(word)
+
+
+@pytest.mark.parametrize("typo, word", [("horizntl", "horizontal"), ("cornres", "corners"), ("vertcal", "vertical"),
+                                        ("robto", "robot")])
+def test_slips_in_a_long_enough_word_are_still_typos(typo, word):
+    from planner_service.interpret.grammar.lexicon import closest
+
+    assert closest(typo) == word

@@ -205,7 +205,8 @@ document("clock", "time", "a time on the wall clock or a date after 'by', 'befor
                  ("build the letter L", "everything done within 90 s"),
                  ignored=("We have visitors at noon", "before lunch")))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
-         "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
+         "read as the lexicon word (and said so); a word close to no lexicon word stays unknown, and so does a word "
+         "two edits from one when either has fewer than seven letters ('sparkles' is no 'spares')",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),
                  read_as={"Buidl": "build", "lettr": "letter", "robto": "robot"}),
          Example("Make the leter C, the robot shoud not place more then 3 bloks",
@@ -220,6 +221,7 @@ document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon"
                  read_as={"blu": "blue"}),
          Example("letter i finished inside 60 seconds pls", ("build the letter I", "everything done within 60 s"),
                  ignored=("pls",)),
+         Example("Build an H with sparkles", asks="I'm not sure what 'sparkles' asks of the plan"),
          Example("Bake a cake", refuses="I can't understand 'Bake a cake'"))
 document("numbers", "numbers", "the number nine, a zero, at most two blocks, the three bars",
          "number words are numbers; after 'number' or a building verb a number is a digit to build, followed by "

@@ -4,7 +4,8 @@ several words map to one concept.
 A word missing from the lexicon is compared with the lexicon's words of four letters or more
 (rapidfuzz, optimal string alignment distance): a four-letter word only by a swap of two letters
 or a missing letter, five and six letters by one edit, longer words by two if the first letter is
-right ("trouble" is not "double"); a three-letter word only as a colour with its last letter left off,
+right ("trouble" is not "double") and neither word is shorter than seven letters ("sparkles" is not
+"spares"); a three-letter word only as a colour with its last letter left off,
 where a colour is expected ("blu blocks"). Nothing else is corrected, so "bake a cake" stays two unknown
 words and is refused.
 """
@@ -262,6 +263,9 @@ DRAWING_STYLES = frozenset({
     "hollow", "outlined", "upside", "shadow", "shadows", "shadowed", "shading", "3d", "embossed", "raised", "inverted",
     "upside-down", "curved", "curvy", "wavy", "wobbly", "glowing", "sparkly", "serif", "serifs", "underlined",
     "strikethrough", "zigzag",
+    # decorated, where the glyph is plain blocks ("with sparkles", "with glitter", "with stripes")
+    "sparkles", "sparkle", "sparkling", "glittering", "shiny", "striped", "stripes", "stripy", "decorated",
+    "decorations", "ribbons", "polka", "glitter", "sprinkles", "confetti",
     # filled in, where the font leaves the glyph's inside open ("a solid O", "a filled-in 8", "a thick, chunky A")
     "solid", "filled", "filled-in", "chunky", "stencil", "dotted", "dashed",
 })
@@ -902,6 +906,9 @@ def phrase_starts(word: str) -> int:
     return _PHRASE_HEADS.get(word, 0)
 
 
+_TWO_EDITS_SHORTER = 7  # two edits apart: the shorter of the two words has at least this many letters
+
+
 @lru_cache(maxsize=8192)
 def closest(word: str) -> str | None:
     """The lexicon word a typo most likely stands for, or None when none is close enough."""
@@ -919,6 +926,9 @@ def closest(word: str) -> str | None:
                 continue  # four letters: "robt" is the robot and "fomr" form, but "bake" is not "make"
             if dist > 1 and candidate[0] != word[0]:
                 continue  # two edits and another first letter is another word: "trouble" is not "double"
+            if dist > 1 and min(n, len(candidate)) < _TWO_EDITS_SHORTER:
+                continue  # two edits to a word of six letters or fewer leave too little of it: "sparkles" is not
+                # "spares", nor "sprinkles" "spines"; a long word keeps room for two slips ("horizntl")
             # the fewest edits first; among those, two neighbouring letters swapped, the commonest slip ("eigth"
             # is eight, not eighth); then the most letters in common ("leter" is a letter, not later)
             key = (int(dist), not _swapped(word, candidate), -fuzz.ratio(word, candidate), candidate)
