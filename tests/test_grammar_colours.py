@@ -182,3 +182,43 @@ def test_a_fallback_colour_is_either_colour(mission):
 
 def test_two_colours_for_the_same_blocks_without_a_fallback_stay_two():
     assert "Which blocks should be blue" in question("Build an L in blue and red")
+
+
+@pytest.mark.parametrize(
+    "mission, said",
+    [
+        ("Build an H, don't use red", "don't use red"),
+        ("Build an H, do not use red", "do not use red"),
+        ("Build an H, no red blocks", "no red blocks"),
+        ("Build an H, avoid the red ones", "avoid the red ones"),
+        ("Build an H in anything but red", "anything but red"),
+        ("Build an H in any colour but red", "any colour but red"),
+        ("Build an H without red", "without red"),
+        ("Build an H except red blocks", "except red blocks"),
+        ("Build an H, red is forbidden", "red is forbidden"),
+        ("No red. Build an L", "No red"),
+    ],
+)
+def test_a_colour_left_out_is_asked_back_never_painted(mission, said):
+    """'don't use red' is never 'all of it in red': the spec names the colour blocks are of and never rules one
+    out, so which other colour is meant is asked back, quoting the words."""
+    asked = question(mission)
+    assert f"'{said}'" in asked and "Which colour should" in asked, asked
+
+
+@pytest.mark.parametrize(
+    "mission", ["Build an H in blue, not red", "Build an H in blue, no red blocks", "Build an H with no red, in blue"]
+)
+def test_a_colour_left_out_beside_the_colour_said_agrees_with_it(mission):
+    spec = parse_mission(mission)
+    assert spec.meaning() == ["build the letter H", "all blocks in blue"], spec.understood()
+    assert any("no red blocks" in note for note in spec.reading_notes()), spec.understood()
+
+
+@pytest.mark.parametrize("mission", ["Build an H in red, don't use red", "Build an L in red; avoid red"])
+def test_a_colour_said_and_left_out_is_asked_back(mission):
+    assert "leaves red out" in question(mission)
+
+
+def test_a_part_left_without_a_colour_is_asked_of_that_part():
+    assert "Which colour should the corners be" in question("Build an H, no red corners")

@@ -128,7 +128,8 @@ def test_a_whole_statement_taken_back_in_other_words(mission, means):
 
 def test_a_not_no_rule_read_before_what_a_rule_read_is_asked_back():
     from readings import question
-    assert "the opposite of what I read" in question("Build an L, not in red")
+    asked = question("Build an L, not in red")  # (a colour left out: which colour, then? test_grammar_colours.py)
+    assert "'not in red'" in asked and "Which colour" in asked, asked
 
 
 @pytest.mark.parametrize("mission, means", [

@@ -360,6 +360,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     _avoided(r)
     _works_when_absent(r)
     _fallback_colours(r)
+    looks.colours_left_out(r)  # "don't use red": agreed with a colour said, or asked back
     if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
         r.ask(clock_question(on_the_clock[0], span_text(text, on_the_clock[0])))
     _any_worker(clauses, r)

@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from .entities import Agent, GlyphRef, Item, Part
-from .lexicon import CLAUSE_BREAKS, GETS_TO, GOES_WORDS, LABEL_NOUNS, C
+from .entities import Agent, Colour, GlyphRef, Item, Part
+from .lexicon import ANY_OTHER, CLAUSE_BREAKS, GETS_TO, GOES_WORDS, LABEL_NOUNS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "is_part_label", "parts_at", "parts_ending_at",
@@ -98,6 +98,8 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         before = items[i - 1] if i > 0 else None
         if item.norm == "but" and isinstance(before, Word) and before.norm in ("nothing", "none", "anything"):
             return False  # "places nothing but the top bar": only it
+        if item.norm == "but" and isinstance(before, Word) and before.norm in ANY_OTHER and isinstance(after, Colour):
+            return False  # "any colour but red": the colour left out (looks.py)
         return not (isinstance(after, Word) and after.concept is C.ONLY and after.value == "else")  # "but nothing else"
     if item.is_mark and item.norm == ",":
         before = items[i - 1] if i > 0 else None

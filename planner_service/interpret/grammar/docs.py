@@ -64,7 +64,7 @@ How it reads a mission:
    photograph it", "with the blocks stacked two high", "paint the blocks yellow", "send me a photo of
    it"), a tool or machine the team does not have ("use the forklift to bring the blocks over"), a
    person who is not in the team ("Pedro will place the corners", "Tom is off
-   today") and an unclaimed "not" before what a rule read ("an L, not in red"). An unknown word in a
+   today") and an unclaimed "not" before what a rule read ("an L, not in red": which colour, then?). An unknown word in a
    clause that says nothing else, or where a verb expects its object ("make coffee"), makes the
    mission not understood. Anything that could be read two ways is asked back. A word of everyday
    English ("on purpose", "stack") is a word of its own, never read as a typo of a lexicon word.

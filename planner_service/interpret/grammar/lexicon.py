@@ -1207,3 +1207,13 @@ INDIFFERENT = frozenset({"matter", "matters", "care", "important", "priority", "
 # elsewhere; beside a word of speed they take it back (looks.py).
 DISMISSALS = frozenset({"doesn't matter", "does not matter", "don't care", "do not care", "dont care", "doesnt matter",
                         "not important", "no matter", "not a priority", "not a concern"})
+# Before a colour, what leaves it out ("avoid the red ones", "skip red", "red excluded", besides 'no', 'not',
+# 'without', 'except'): the blocks are not to be of that colour (looks.py).
+COLOUR_EXCLUDERS = frozenset({"avoid", "avoiding", "avoids", "skip", "skipping", "exclude", "excluding", "other than",
+                              "apart from", "besides", "instead of", "rather than", "leave out", "leaving out",
+                              "nothing", "none", "zero", "non", "ban", "forbid", "minus"})
+# After a colour, what says it is left out ("red is forbidden", "red not allowed", "no red please").
+COLOUR_BANS = frozenset({"forbidden", "banned", "prohibited", "excluded", "off-limits", "off limits", "not allowed",
+                         "is not allowed", "isn't allowed", "not wanted", "unwanted", "not ok", "not okay", "is out"})
+# "anything but red", "any colour but red", "everything except red": what the 'but' or 'except' follows (looks.py).
+ANY_OTHER = frozenset({"anything", "any", "everything", "all", "colour", "color", "colours", "colors", "whatever"})

@@ -6,12 +6,26 @@ from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Se
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import DISMISSALS, EVERYONE_WORDS, INDIFFERENT, POSTURES, TEAM_NOUNS, TIME_NOUNS, TOGETHER_WORDS, WORK_VERBS, C
+from .lexicon import (
+    ANY_OTHER,
+    COLOUR_BANS,
+    COLOUR_EXCLUDERS,
+    COLOURS,
+    DISMISSALS,
+    EVERYONE_WORDS,
+    INDIFFERENT,
+    POSTURES,
+    TEAM_NOUNS,
+    TIME_NOUNS,
+    TOGETHER_WORDS,
+    WORK_VERBS,
+    C,
+)
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
 
-__all__ = ["anchor", "colour", "objective", "size"]
+__all__ = ["anchor", "colour", "colours_left_out", "objective", "size"]
 
 _ANCHOR_WORDS = {"top": "the top", "bottom": "the bottom", "left": "the left", "right": "the right",
                  "top_left": "the top left corner", "top_right": "the top right corner",
@@ -32,7 +46,9 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       "does not say which ('one blue corner'), or a colour after parts an agent was given ('the robot does the top "
       "bar and the stem in red': the stem, or both?) are asked back; a part named after a preposition ('blue on the left "
       "column') is that part; two parts given different colours that share cells ('red corners and a blue bottom "
-      "row') are asked back when the plan is made",
+      "row') are asked back when the plan is made; a colour left out ('don't use red', 'no red blocks', 'anything but "
+      "red', 'red is forbidden') agrees with a colour said for the whole glyph ('in blue, not red') and is asked back "
+      "otherwise: the spec names the colour blocks are of and never rules one out",
       Example("Build an L in red with blue corners", ("build the letter L", "all blocks in red", "the corners in blue")),
       Example("Build a red T", ("build the letter T", "all blocks in red")),
       Example("Build a T; make the stem green", ("build the letter T", "the stem in green")),
@@ -58,9 +74,13 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
                                                       "everything but the top bar in red")),
       Example("Make an E, red blocks for the top row and blue ones for the bottom row",
               ("build the letter E", "the top row in red", "the bottom row in blue")),
+      Example("Build an H, don't use red", asks="I can't rule a colour out ('don't use red')"),
+      Example("Build an H in blue, not red", ("build the letter H", "all blocks in blue"),
+              read_as={"not red": "no red blocks: all blocks in blue"}),
       priority=120, needs=(Colour,))
 def colour(clause: Clause, r: Reading) -> None:
     items = clause.items
+    _leave_out(items, r)
     colours = [x for x in items if isinstance(x, Colour) and not x.used]
     named = [x for x in items if isinstance(x, Part) and not _bare(x)]
     if len(colours) >= 2 and not named:
@@ -138,6 +158,99 @@ def colour(clause: Clause, r: Reading) -> None:
                 _paint(r, selector, item, prep, *parts, *items[back + 1:i], *_tail(items, i + 1))
                 continue
         _paint(r, Selector(), item, prep, *_lead(items, i), *_tail(items, i + 1))
+
+
+_BEFORE_LEFT_OUT = (C.DET, C.USE, C.PREP, C.WITH, C.PRON, C.BUILD, C.BE, C.MODAL)  # "don't use the red", "not in red"
+
+
+def _leave_out(items: list[Item], r: Reading) -> None:
+    """'don't use red', 'no red blocks', 'avoid the red ones', 'anything but red', 'red is forbidden': a colour said
+    to be left out is no colour to paint with. Its words are claimed and kept (Reading.left_out) for
+    colours_left_out, which agrees with a colour said for the whole glyph or asks back."""
+    for i, item in enumerate(items):
+        if not isinstance(item, Colour) or item.used:
+            continue
+        before = _excluder_before(items, i)
+        end = i + 1
+        if end < len(items) and isinstance(items[end], Part) and not items[end].used:
+            end += 1  # "no red blocks", "avoid the red ones", "no red corners"
+        after = _ban_after(items, end) if before is None else []
+        if before is None and not after:
+            continue
+        span = [*(before or []), *items[i:end], *after]
+        part = items[i + 1] if end > i + 1 else None
+        what = f"the {r.goal_text or 'glyph'}"
+        if isinstance(part, Part) and not _bare(part):
+            what = r.source(part) if r.source(part).lower().startswith(("the ", "its ")) else f"the {r.source(part)}"
+        r.claim(*span)
+        r.left_out.append((item.colour, r.source(*span), what))
+
+
+def _excluder_before(items: list[Item], i: int) -> list[Item] | None:
+    """The words before the colour at i that leave it out ('not', 'no', 'without', 'except', 'avoid', 'anything
+    but', 'other than'), with the words between; None when none does."""
+    k = i - 1
+    while k >= 0 and i - k <= 4:
+        x = items[k]
+        if not isinstance(x, Word) or x.used or x.is_mark:
+            return None
+        prev = items[k - 1] if k > 0 and isinstance(items[k - 1], Word) and not items[k - 1].used else None
+        found = None
+        if prev is not None and f"{prev.norm} {x.norm}" in COLOUR_EXCLUDERS:
+            found = k - 1  # "other than red", "instead of red", "leave out red"
+        elif x.concept in (C.NEG, C.WITHOUT) or x.norm in COLOUR_EXCLUDERS:
+            found = k
+        elif x.norm == "but" and prev is not None and prev.norm in ANY_OTHER:
+            found = k - 1  # "anything but red"
+        if found is not None:
+            while found > 0 and isinstance(items[found - 1], Word) and not items[found - 1].used \
+                    and items[found - 1].norm in ANY_OTHER:
+                found -= 1  # "any colour but red", "everything except red"
+            return list(items[found:i])
+        if x.concept in _BEFORE_LEFT_OUT or x.norm in ANY_OTHER:
+            k -= 1
+            continue
+        return None
+    return None
+
+
+def _ban_after(items: list[Item], j: int) -> list[Item]:
+    """'red is forbidden', 'red not allowed', 'red is out': the words after a colour that leave it out."""
+    k = j
+    while k < len(items) and is_(items[k], C.BE):
+        k += 1
+    x = items[k] if k < len(items) else None
+    nxt = items[k + 1] if k + 1 < len(items) else None
+    if isinstance(x, Word) and not x.used and x.norm in COLOUR_BANS:
+        return list(items[j:k + 1])
+    if is_(x, C.NEG) and isinstance(nxt, Word) and not nxt.used and nxt.norm in ("allowed", "wanted", "ok", "okay",
+                                                                                 "welcome", "permitted"):
+        return list(items[j:k + 2])
+    return []
+
+
+def colours_left_out(r: Reading) -> None:
+    """A colour left out agrees with another colour said for the whole glyph ('in blue, not red': said as read);
+    said of blocks given that colour elsewhere, or alone, it is asked back, quoting it: the spec names the colour
+    blocks are of, and never rules one out, so the plan would be a guess at which other colour is meant."""
+    for colour_, said, what in r.left_out:
+        # ("any colour but red": the goal's reader took 'colour' for a verb it could not follow; it is read here)
+        r.problems = [p for p in r.problems if not (p.startswith("I can't understand '") and p[20:-1] in said)]
+        painted = [b for b in r.blocks if b.color == colour_]
+        whole = next((b for b in r.blocks if b.selector == Selector() and b.color != colour_), None)
+        if painted:
+            r.ask(f"'{said}' leaves {colour_} out, but I read {painted[0].describe()}: which do you mean? Say the "
+                  f"colour each part should be, for example 'in {_another(colour_)}'.")
+        elif whole is not None:
+            r.said_as[said] = f"no {colour_} blocks: {whole.describe()}"
+        else:
+            r.ask(f"I can't rule a colour out ('{said}'): I build with the colour you name. Which colour should "
+                  f"{what} be, for example 'in {_another(colour_)}'?")
+        return
+
+
+def _another(colour_: str) -> str:
+    return next(c for c in ("blue", "red", *COLOURS) if c != colour_)
 
 
 def _before_rest(parts: list[Part]) -> list[Part]:

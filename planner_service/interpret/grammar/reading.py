@@ -79,6 +79,7 @@ class Reading:
     avoided: list[tuple[str, str]] = field(default_factory=list)  # (anchor, words): "not in the middle"
     said_as: dict[str, str] = field(default_factory=dict)  # words understood with no rule: "within the grid"
     absent: list[tuple[str, str]] = field(default_factory=list)  # (kind, words): "the robot is broken today"
+    left_out: list[tuple[str, str, str]] = field(default_factory=list)  # (colour, words, of what): "don't use red"
 
     # -- what the rules call -----------------------------------------------------------------------
 
