@@ -177,3 +177,45 @@ def test_a_count_of_glyphs_that_is_theirs_is_read(mission, glyph):
 def test_the_glyph_said_before_its_noun(mission, means):
     """'E letter': the glyph before its noun, as learners and terse messages order them."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize(
+    "mission, quoted",
+    [
+        ("Build an E, fifty blocks", "fifty blocks"),
+        ("Build an E with 50 blocks", "with 50 blocks"),
+        ("Build an E using 3 blocks", "using 3 blocks"),
+        ("Build an H with the 12 blocks", "with the 12 blocks"),
+        ("We only have 8 blocks, build an E", "8 blocks"),
+    ],
+)
+def test_a_count_of_blocks_the_glyph_takes_at_no_size_is_asked_back(mission, quoted):
+    """A count of blocks for the whole glyph that it takes in no font and scale is never planned past: asked back,
+    quoting it and saying how many blocks the glyph does take."""
+    asked = question(mission)
+    assert f"'{quoted}'" in asked and "blocks in the 3x5 font" in asked, asked
+
+
+@pytest.mark.parametrize(
+    "mission, font",
+    [
+        ("Build an E with 11 blocks", "3x5"),
+        ("Build an E out of 11 blocks", "3x5"),
+        ("Build an E, 11 blocks in total", "3x5"),
+        ("Build an E using exactly 18 blocks", "5x7"),
+        ("Build an L with 11 blocks", "5x7"),
+    ],
+)
+def test_a_count_of_blocks_the_glyph_takes_is_its_size(mission, font):
+    spec = parse_mission(mission)
+    assert f"in the {font} font" in spec.meaning(), spec.understood()
+    assert any("blocks)" in note for note in spec.reading_notes()), spec.understood()
+
+
+def test_a_count_of_blocks_against_the_size_said_is_asked_back():
+    assert "which do you mean" in question("Build an E in the 5x7 font with 11 blocks")
+
+
+@pytest.mark.parametrize("mission", ["Build an E, the robot places 3 blocks", "Build an E, at most 3 blocks by the robot"])
+def test_a_count_of_blocks_beside_an_agent_is_the_agents(mission):
+    assert "the robot places at most 3 blocks" in meaning(mission)

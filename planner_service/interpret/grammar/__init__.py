@@ -41,7 +41,7 @@ from planner_service.domain.spec import (
 )
 from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnderstood
 
-from . import amounts, compare, corrections, looks, order, who  # noqa: F401 (they register their rules)
+from . import amounts, compare, corrections, looks, order, totals, who  # noqa: F401 (they register their rules)
 from .clauses import Clause, span_text, split_clauses
 from .clock import clock_times
 from .clock import question as clock_question

@@ -1217,3 +1217,6 @@ COLOUR_BANS = frozenset({"forbidden", "banned", "prohibited", "excluded", "off-l
                          "is not allowed", "isn't allowed", "not wanted", "unwanted", "not ok", "not okay", "is out"})
 # "anything but red", "any colour but red", "everything except red": what the 'but' or 'except' follows (looks.py).
 ANY_OTHER = frozenset({"anything", "any", "everything", "all", "colour", "color", "colours", "colors", "whatever"})
+# Around a count of blocks for the whole glyph ("exactly 11 blocks in total", "18 blocks altogether") (totals.py).
+TOTAL_WORDS = frozenset({"exactly", "total", "altogether", "overall", "precisely", "just", "only", "all", "in all",
+                         "made", "out"})
