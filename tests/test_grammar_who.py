@@ -353,3 +353,48 @@ def test_a_count_of_robots_and_the_letters_arms_still_read():
 def test_all_of_a_counted_team_takes_part(mission):
     """'all three of them', 'all three agents': every agent of the team takes part (the balanced workload)."""
     assert "balance the work" in meaning(mission)
+
+
+@pytest.mark.parametrize(
+    "mission, said",
+    [
+        ("Build an H; both place the corners", "both place the corners"),
+        ("Build an H; they both place the corners", "they both place the corners"),
+        ("Build an H; each of them places the corners", "each of them places the corners"),
+        ("Build an H; either places the corners", "either places the corners"),
+        ("Build an H, the two of them do the corners", "the two of them do the corners"),
+        ("Build an H; the human and the robot place the corners", "the human and the robot place the corners"),
+    ],
+)
+def test_a_part_given_to_both_is_asked_back(mission, said):
+    """'both place the corners' says who may place the part, not who places which block of it: asked back, quoting
+    it and offering a split the grammar reads, never planned past."""
+    asked = question(mission)
+    assert f"'{said}'" in asked and "Who places which" in asked, asked
+
+
+@pytest.mark.parametrize(
+    "mission",
+    [
+        "Build an H, the robot places any of the corners",
+        "Build an H, the robot can place any of the corners",
+        "Build an H, the robot can do any corner",
+        "Build an H, the person may place any of the corners",
+    ],
+)
+def test_any_of_a_part_for_one_agent_is_asked_back(mission):
+    """'the robot places any of the corners': the corners for the robot, or a choice it may make? Never 'only the
+    robot places blocks'."""
+    assert "Do you mean that the" in question(mission)
+
+
+@pytest.mark.parametrize(
+    "mission, means",
+    [
+        ("Build an H, the robot must not place any of the top row", "the robot never places the top row"),
+        ("Build an H, the robot places the corners in any order", "the robot places the corners"),
+        ("Build an H, both of them take part", "balance the work"),
+    ],
+)
+def test_any_and_both_elsewhere_keep_their_reading(mission, means):
+    assert means in meaning(mission)

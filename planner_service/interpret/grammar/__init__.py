@@ -46,6 +46,7 @@ from .clauses import Clause, span_text, split_clauses
 from .clock import clock_times
 from .clock import question as clock_question
 from .context import background, claims_told, things_told
+from .either import shared_parts
 from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal
 from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, C
@@ -334,6 +335,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     for agent, segment in out_today:  # "the arm is broken today": the other kind places every block
         if (agent, segment) not in absent_names:
             _cannot_work(r, agent, segment)
+    shared_parts(r)  # "both place the corners", "the robot places any of the corners": who places which?
     clauses: list[Clause] = split_clauses(chunk(words, r.goal_text), text)
     for clause in clauses:
         present = {type(x) for x in clause.items} | {x.concept for x in clause.items if isinstance(x, Word)}

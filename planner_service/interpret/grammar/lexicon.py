@@ -1220,3 +1220,6 @@ ANY_OTHER = frozenset({"anything", "any", "everything", "all", "colour", "color"
 # Around a count of blocks for the whole glyph ("exactly 11 blocks in total", "18 blocks altogether") (totals.py).
 TOTAL_WORDS = frozenset({"exactly", "total", "altogether", "overall", "precisely", "just", "only", "all", "in all",
                          "made", "out"})
+# The subject of a statement that gives a part to both agents or to either ("both place the corners", "each of them
+# does the top bar", "either places the stem", "the two of them do the corners") (either.py).
+SHARED_SUBJECTS = frozenset({"both", "either", "each", "two"})
