@@ -330,3 +330,17 @@ def test_a_described_glyph_noun_then_its_glyph_is_that_glyph():
                                      "Can you sort it out?", "could you take care of it"])
 def test_a_job_said_without_saying_what_asks_what_to_build(mission):
     assert question(mission).startswith("What should I build")
+
+
+@pytest.mark.parametrize(
+    "mission, means",
+    [
+        ("the 7 is built by the robot", ["build the digit 7", "only the robot places blocks"]),
+        ("the 7 should be built by the robot", ["build the digit 7", "only the robot places blocks"]),
+        ("the H is built by the robot", ["build the letter H", "only the robot places blocks"]),
+        ("the H should be built in red", ["build the letter H", "all blocks in red"]),
+    ],
+)
+def test_a_glyph_said_as_the_one_built_is_the_goal(mission, means):
+    """'the 7 is built by the robot', 'the H should be built in red': the passive names the goal."""
+    assert meaning(mission) == means

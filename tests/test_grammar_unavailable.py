@@ -8,6 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from readings import meaning, question
 
+from planner_service.interpret.grammar import parse_mission
+
 ROBOTS = ["the robot", "the arm", "our robot arm", "the cobot", "robot"]
 HUMANS = ["the person", "the human", "our operator", "the human operator", "person"]
 MACHINE_DOWN = ["is broken today", "is down for maintenance", "is in the shop", "offline", "is not working",
@@ -293,3 +295,20 @@ def test_leaving_with_an_object_or_an_order_after_it_is_no_absence(mission):
 def test_an_emoji_between_sentences_ends_the_first(mission, means):
     """A face or a pictograph between two sentences is their full stop (an agent's emoji still names the agent)."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize(
+    "mission, means",
+    [
+        ("The person is out today, so the 7 is built with the robot", ["build the digit 7", "only the robot places blocks"]),
+        ("The person is out today, so the 7 is built by the robot", ["build the digit 7", "only the robot places blocks"]),
+        ("The human is off sick; the 7 gets built by the robot", ["build the digit 7", "only the robot places blocks"]),
+        ("The person is away, so the 7 needs to be made with the robot", ["build the digit 7", "only the robot places blocks"]),
+        ("The person is out today, so the H is built with the robot", ["build the letter H", "only the robot places blocks"]),
+    ],
+)
+def test_the_glyph_said_in_the_passive_after_an_absence(mission, means):
+    """'so the 7 is built with the robot': the glyph named with 'the' and a participle of building is the goal, and
+    the agent left is the one who builds it."""
+    spec = parse_mission(mission)
+    assert spec.meaning() == means and not spec.ignored, spec.understood()

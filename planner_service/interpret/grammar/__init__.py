@@ -74,10 +74,13 @@ _CLAUSE_RULES = clause_rules()  # each rule's priority is in its registration (@
 document("goal", "goal", "build / make / draw / assemble / create / spell / write ... a letter, digit or word; "
          "'I want an L-shaped figure', 'could you build an X for me?', 'the letters H and I', 'H and I side by "
          "side', 'build the whole L'; with no verb, a capital letter opening the message with what describes it "
-         "('T in under a minute'), or after an adjective ('red X in the corner', 'the biggest T you can do')",
+         "('T in under a minute'), or after an adjective ('red X in the corner', 'the biggest T you can do'); "
+         "in the passive ('the 7 is built by the robot', 'so the H should be made with the robot')",
          "that letter, digit or word (lower case is drawn as capitals, at most 16 characters)",
          Example("Build the letter L within the grid", ("build the letter L",), ignored=(),
                  read_as={"within the grid": ON_GRID}),
+         Example("The person is out today, so the 7 is built with the robot",
+                 ("build the digit 7", "only the robot places blocks"), ignored=()),
          Example("Could you build an X for me?", ("build the letter X",)),
          Example("I want an L-shaped figure", ("build the letter L",)),
          Example("Spell HI", ("build the word HI",)),

@@ -19,6 +19,7 @@ from .lexicon import (
     MADE_WORDS,
     NAME_POSSESSIVES,
     NUMBER_WORDS,
+    PASSIVE_AUX,
     RECIPIENTS,
     TEAM_NOUNS,
     WHOLE_WORDS,
@@ -472,6 +473,8 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     if k >= 0 and words[k].norm in ("a", "an"):
         return str(w.value), [words[k], w]
     prev = words[i - 1] if i > 0 else None
+    if prev is not None and prev.norm == "the" and (made := _made(words, i + 1)):
+        return str(w.value), [prev, w, *made]  # "so the 7 is built with the robot": the digit, built
     if _after_a_limit(words, i):
         return None, []  # "H (person cap: 4)", "robot max 5 ... make that 2": how many, not what
     listed = prev is not None and (prev.norm == "," and nxt is not None and nxt.concept is C.AND
@@ -482,6 +485,18 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     opens = (prev is None or prev.is_mark and prev.norm in SEPARATORS) and nxt is not None and not nxt.is_mark \
         and nxt.concept in _AFTER_HEAD  # "7 at the top, robot alone": a digit as the goal's noun phrase
     return (str(w.value), [w]) if (alone or opens) and w.kind == "number" else (None, [])
+
+
+def _made(words: list[Word], j: int) -> list[Word]:
+    """'is built', 'should be made', 'gets built', 'needs to be assembled' after a glyph: the glyph said as the one
+    built, in the passive (its words, the verb last; none when no verb of building follows)."""
+    k = j
+    while k < len(words) and k < j + 4 and not words[k].used and not words[k].is_mark and words[k].norm in PASSIVE_AUX:
+        k += 1
+    if k > j and k < len(words) and not words[k].used and words[k].concept is C.BUILD and words[k].norm.endswith(
+            ("t", "ed", "de", "en", "wn")):
+        return words[j:k + 1]
+    return []
 
 
 def _alone(words: list[Word], i: int) -> bool:
@@ -518,7 +533,8 @@ def _weak(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     if prev is not None and (prev.norm in ("an", "a", "the") or w.upper and prev.concept is C.NUMBER
                              and prev.value == 1 and prev.kind == "word" and _lone(words, i)):
         # "an H", "One H please"; not "which one I will say you later", the person talking after 'one'
-        return _glyphs(w), [prev, w, *_shape_after(words, i + 1)]
+        made = _made(words, i + 1) if prev.norm == "the" else []  # "the H is built by the robot"
+        return _glyphs(w), [prev, w, *_shape_after(words, i + 1), *made]
     if prev is not None and prev.concept is C.AND and prev.norm != "," and i > 1 and _glyph_token(words, i - 2):
         # "H and I": a second letter named like the first (a lone "I" or "A" only at the end of the clause)
         nxt = words[i + 1] if i + 1 < len(words) else None

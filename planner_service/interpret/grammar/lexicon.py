@@ -1223,3 +1223,8 @@ TOTAL_WORDS = frozenset({"exactly", "total", "altogether", "overall", "precisely
 # The subject of a statement that gives a part to both agents or to either ("both place the corners", "each of them
 # does the top bar", "either places the stem", "the two of them do the corners") (either.py).
 SHARED_SUBJECTS = frozenset({"both", "either", "each", "two"})
+# Between a glyph and the participle that says it is built ("the 7 is built", "should be made", "gets built", "needs
+# to be assembled") (goal.py, who.py).
+PASSIVE_AUX = frozenset({"is", "are", "be", "gets", "get", "will", "should", "must", "can", "could", "would", "shall",
+                         "has", "to", "been", "being", "getting", "needs", "need", "needs to", "need to", "has to",
+                         "have to", "ought to", "going to", "is to", "is going to", "will be", "should be", "must be"})

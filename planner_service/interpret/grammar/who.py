@@ -17,6 +17,7 @@ from .lexicon import (
     KEEP_TO,
     NOBODY,
     PART_PRONOUNS,
+    PASSIVE_AUX,
     PER_AGENT,
     STAY_WORDS,
     WHO_LABELS,
@@ -421,6 +422,8 @@ def _built_by(items: list[Item], i: int) -> list[Item]:
         k -= 1  # "built only by the human"
     if k >= 0 and isinstance(items[k], Word) and items[k].concept in (C.BUILD, C.PASSIVE) and not items[k].is_mark:
         k -= 1  # the participle: "built", "made", "done" (the goal may have taken it: "T built")
+        while k >= 1 and isinstance(items[k], Word) and items[k].used and items[k].norm in PASSIVE_AUX:
+            k -= 1  # "the 7 is built by the robot", "should be made by": the goal's, with its participle
         if k < 0:
             return items[:i]  # "I'd like one T, built by the robot": the participle opens its clause
     if k >= 0 and isinstance(items[k], Word) and items[k].is_mark and items[k].norm == ",":
