@@ -219,3 +219,27 @@ def test_a_count_of_blocks_against_the_size_said_is_asked_back():
 @pytest.mark.parametrize("mission", ["Build an E, the robot places 3 blocks", "Build an E, at most 3 blocks by the robot"])
 def test_a_count_of_blocks_beside_an_agent_is_the_agents(mission):
     assert "the robot places at most 3 blocks" in meaning(mission)
+
+
+@pytest.mark.parametrize(
+    "mission, word",
+    [
+        ("Build HI and HO", "HI HO"),
+        ("Build HI and then HO", "HI HO"),
+        ("Build HI, then HO", "HI HO"),
+        ("Make OK and GO", "OK GO"),
+        ("Build HI and HO in red", "HI HO"),
+    ],
+)
+def test_words_in_capitals_listed_after_build_are_all_built(mission, word):
+    """'Build HI and HO' builds both words, as 'Spell HI and HO' does, never refuses the second."""
+    assert meaning(mission)[0] == f"build the word {word}"
+
+
+def test_words_that_do_not_fit_the_grid_say_so():
+    from planner_service.domain.world import default_world
+    from planner_service.errors import InvalidMission
+    from planner_service.grounding import ground
+
+    with pytest.raises(InvalidMission, match="'HI HO' is too big for the 8x8 grid"):
+        ground(parse_mission("Build HI and HO"), default_world())

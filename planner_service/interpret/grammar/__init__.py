@@ -103,6 +103,7 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("Build two Ls next to each other", ("build the word LL",)),
          Example("build a T and then an L to its right", ("build the word TL",)),
          Example("Write the two words HI and LO", ("build the word HI LO",)),
+         Example("Build HI and HO", ("build the word HI HO",)),
          Example("Build 3 letters H and I", asks="You said 3 letters but named 2: H and I"))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "

@@ -395,6 +395,9 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             return str(w.value), [*verb, w]
         return None, []
     if w.upper and len(w.norm) > 1 and w.norm.isalnum() and w.concept in (C.UNKNOWN, C.FILLER):
+        listed = _words_listed(words, j)
+        if any(x.concept in (C.AND, C.THEN) for x in listed):  # "Build HI and HO": both words, as 'spell' reads them
+            return " ".join(_glyphs(x) for x in listed if x.concept not in (C.AND, C.THEN)), [*verb, *listed]
         return _glyphs(w), [*verb, w]
     if w.norm in ("more", "fewer", "less", "most", "twice", "half"):
         return None, []  # "the robot must make more blocks than the human": how many, compared (compare.py)
