@@ -197,6 +197,10 @@ def test_two_colours_for_the_same_blocks_without_a_fallback_stay_two():
         ("Build an H except red blocks", "except red blocks"),
         ("Build an H, red is forbidden", "red is forbidden"),
         ("No red. Build an L", "No red"),
+        ("Build an H, everything but red", "everything but red"),
+        ("Build an H with zero red blocks", "zero red blocks"),
+        ("Build an L with no red or blue", "no red or blue"),
+        ("Build an L, neither red nor blue", "neither red nor blue"),
     ],
 )
 def test_a_colour_left_out_is_asked_back_never_painted(mission, said):
@@ -222,3 +226,7 @@ def test_a_colour_said_and_left_out_is_asked_back(mission):
 
 def test_a_part_left_without_a_colour_is_asked_of_that_part():
     assert "Which colour should the corners be" in question("Build an H, no red corners")
+
+
+def test_the_colour_offered_is_none_of_those_left_out():
+    assert "for example 'in green'" in question("Build an L with no red or blue")

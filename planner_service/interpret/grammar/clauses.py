@@ -98,7 +98,8 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         before = items[i - 1] if i > 0 else None
         if item.norm == "but" and isinstance(before, Word) and before.norm in ("nothing", "none", "anything"):
             return False  # "places nothing but the top bar": only it
-        if item.norm == "but" and isinstance(before, Word) and before.norm in ANY_OTHER and isinstance(after, Colour):
+        if item.norm == "but" and isinstance(after, Colour) and before is not None and words_of(before) \
+                and words_of(before)[-1].norm in ANY_OTHER:
             return False  # "any colour but red": the colour left out (looks.py)
         return not (isinstance(after, Word) and after.concept is C.ONLY and after.value == "else")  # "but nothing else"
     if item.is_mark and item.norm == ",":

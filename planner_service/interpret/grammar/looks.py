@@ -182,35 +182,53 @@ def _leave_out(items: list[Item], r: Reading) -> None:
         what = f"the {r.goal_text or 'glyph'}"
         if isinstance(part, Part) and not _bare(part):
             what = r.source(part) if r.source(part).lower().startswith(("the ", "its ")) else f"the {r.source(part)}"
+        left = [item]
+        while before is not None and end + 1 < len(items) and (is_(items[end], C.OR, C.AND) or _said(items[end]) == "nor") \
+                and isinstance(items[end + 1], Colour) and not items[end + 1].used:
+            left.append(items[end + 1])  # "no red or blue", "neither red nor blue": each of them left out
+            span += items[end:end + 2]
+            end += 2
         r.claim(*span)
-        r.left_out.append((item.colour, r.source(*span), what))
+        for colour_ in left:
+            r.left_out.append((colour_.colour, r.source(*span), what))
 
 
 def _excluder_before(items: list[Item], i: int) -> list[Item] | None:
     """The words before the colour at i that leave it out ('not', 'no', 'without', 'except', 'avoid', 'anything
-    but', 'other than'), with the words between; None when none does."""
+    but', 'other than', 'zero'), with the words between; None when none does."""
     k = i - 1
     while k >= 0 and i - k <= 4:
-        x = items[k]
-        if not isinstance(x, Word) or x.used or x.is_mark:
+        x, said = items[k], _said(items[k])
+        if said is None:
             return None
-        prev = items[k - 1] if k > 0 and isinstance(items[k - 1], Word) and not items[k - 1].used else None
+        prev = _said(items[k - 1]) if k > 0 else None
         found = None
-        if prev is not None and f"{prev.norm} {x.norm}" in COLOUR_EXCLUDERS:
+        if prev is not None and f"{prev} {said}" in COLOUR_EXCLUDERS:
             found = k - 1  # "other than red", "instead of red", "leave out red"
-        elif x.concept in (C.NEG, C.WITHOUT) or x.norm in COLOUR_EXCLUDERS:
+        elif is_(x, C.NEG, C.WITHOUT) or said in COLOUR_EXCLUDERS:
             found = k
-        elif x.norm == "but" and prev is not None and prev.norm in ANY_OTHER:
-            found = k - 1  # "anything but red"
+        elif said == "but" and prev in ANY_OTHER:
+            found = k - 1  # "anything but red", "everything but red"
         if found is not None:
-            while found > 0 and isinstance(items[found - 1], Word) and not items[found - 1].used \
-                    and items[found - 1].norm in ANY_OTHER:
+            while found > 0 and _said(items[found - 1]) in ANY_OTHER:
                 found -= 1  # "any colour but red", "everything except red"
             return list(items[found:i])
-        if x.concept in _BEFORE_LEFT_OUT or x.norm in ANY_OTHER:
+        if is_(x, *_BEFORE_LEFT_OUT) or said in ANY_OTHER:
             k -= 1
             continue
         return None
+    return None
+
+
+def _said(item: Item) -> str | None:
+    """What an item before a colour says, for _excluder_before: a free word's own, 'zero' for a count of none ("zero
+    red blocks"), the word of a part of one word ("everything"); None for anything else (it stops the search)."""
+    if isinstance(item, Word):
+        return None if item.used or item.is_mark else item.norm
+    if isinstance(item, Count) and not item.used and item.value == 0 and item.noun is None:
+        return "zero"
+    if isinstance(item, Part) and not item.used and len(item.words) == 1 and item.words[0].norm in ANY_OTHER:
+        return item.words[0].norm
     return None
 
 
@@ -240,17 +258,19 @@ def colours_left_out(r: Reading) -> None:
         whole = next((b for b in r.blocks if b.selector == Selector() and b.color != colour_), None)
         if painted:
             r.ask(f"'{said}' leaves {colour_} out, but I read {painted[0].describe()}: which do you mean? Say the "
-                  f"colour each part should be, for example 'in {_another(colour_)}'.")
+                  f"colour each part should be, for example 'in {_another(r)}'.")
         elif whole is not None:
             r.said_as[said] = f"no {colour_} blocks: {whole.describe()}"
         else:
             r.ask(f"I can't rule a colour out ('{said}'): I build with the colour you name. Which colour should "
-                  f"{what} be, for example 'in {_another(colour_)}'?")
+                  f"{what} be, for example 'in {_another(r)}'?")
         return
 
 
-def _another(colour_: str) -> str:
-    return next(c for c in ("blue", "red", *COLOURS) if c != colour_)
+def _another(r: Reading) -> str:
+    """A colour to offer: one no words left out."""
+    out = {c for c, _, _ in r.left_out}
+    return next(c for c in ("blue", "red", *COLOURS) if c not in out)
 
 
 def _before_rest(parts: list[Part]) -> list[Part]:
