@@ -243,3 +243,19 @@ def test_words_that_do_not_fit_the_grid_say_so():
 
     with pytest.raises(InvalidMission, match="'HI HO' is too big for the 8x8 grid"):
         ground(parse_mission("Build HI and HO"), default_world())
+
+
+@pytest.mark.parametrize(
+    "mission, reading",
+    [
+        ("Build an E with 11 red blocks", "in the 3x5 font"),
+        ("Build an E, 50 blue blocks", None),
+        ("Build an E using all 12 blocks", None),
+    ],
+)
+def test_a_count_of_coloured_blocks_is_a_count_too(mission, reading):
+    """'11 red blocks': the colour is read, and so is the count, never dropped."""
+    if reading is None:
+        assert "blocks in the 3x5 font" in question(mission)
+    else:
+        assert reading in meaning(mission)

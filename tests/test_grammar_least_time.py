@@ -79,3 +79,10 @@ def test_speed_said_not_to_matter_is_no_fastest_objective(mission):
     spec = parse_mission(mission)
     assert spec.goal is not None and "as fast as possible" not in spec.meaning(), spec.understood()
     assert any("no need to hurry" in note for note in spec.reading_notes()), spec.understood()
+
+
+@pytest.mark.parametrize(
+    "mission, quoted", [("Build an E, minimum 30 seconds", "minimum 30 seconds"), ("Build an E, min 2 minutes", "min 2 minutes")]
+)
+def test_a_minimum_before_a_time_is_a_least_time(mission, quoted):
+    assert f"'{quoted}' asks the build to take at least" in question(mission)

@@ -398,3 +398,16 @@ def test_any_of_a_part_for_one_agent_is_asked_back(mission):
 )
 def test_any_and_both_elsewhere_keep_their_reading(mission, means):
     assert means in meaning(mission)
+
+
+@pytest.mark.parametrize(
+    "mission",
+    ["Build an H; the corners are shared", "Build an H, the corners are done by both", "Build an H, the top bar is split between them"],
+)
+def test_a_part_said_to_be_shared_is_asked_back(mission):
+    """'the corners are shared' is no balance of the whole work: who places which blocks of the part is asked."""
+    assert "Who places which blocks" in question(mission)
+
+
+def test_the_work_shared_is_still_balanced():
+    assert "balance the work" in meaning("Build an H, the work is shared")

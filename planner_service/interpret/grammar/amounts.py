@@ -7,7 +7,7 @@ from planner_service.domain.spec import DeadlineRule, Selector, SeparationRule
 
 from .clauses import LOOK, Clause, is_, parts_ending_at, words_of
 from .entities import Agent, Count, Duration, Item, Part
-from .lexicon import BLOCK_NOUNS, EARLY_BOUNDS, LENGTH_UNITS, C
+from .lexicon import BLOCK_NOUNS, EARLY_BOUNDS, LEAST_BEFORE, LENGTH_UNITS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -105,7 +105,7 @@ def _least_time(items: list[Item], j: int, i: int) -> list[Item]:
     """The words that make the time at i a least time ('in at least 30 seconds', 'no less than a minute', '30 seconds
     or more', '45 s minimum'): a least bound before it, after its deadline word at j, or right after it; none when
     the time is an upper bound."""
-    before = [x for x in items[j:i] if is_(x, C.ATLEAST) and not x.used]
+    before = [x for x in items[j:i] if (is_(x, C.ATLEAST) or isinstance(x, Word) and x.norm in LEAST_BEFORE) and not x.used]
     after = items[i + 1] if i + 1 < len(items) else None
     if isinstance(after, Word) and not after.used and (is_(after, C.ATLEAST) or after.norm in _LEAST_AFTER):
         before.append(after)

@@ -9,7 +9,7 @@ statement is asked back, quoting it and offering the phrasings the grammar reads
 from __future__ import annotations
 
 from .clauses import span_text
-from .lexicon import SHARED_SUBJECTS, STORY_OWNERS, C
+from .lexicon import SHARED_SUBJECTS, SHARED_WORDS, STORY_OWNERS, C
 from .reading import Reading
 from .table import Example, document
 from .tokens import Word
@@ -36,6 +36,13 @@ _SUBJECT_WORDS = (C.DET, C.ALL, C.PRON, C.OF, C.NUMBER, C.MODAL, C.FILLER, C.STO
 def shared_parts(r: Reading) -> None:
     """Ask back the first statement that gives a part to both agents, or to either, or 'any of' a part to one."""
     for statement in _statements(r.words):
+        if _part_shared(statement):
+            said = span_text(r.text, [w for w in statement if not w.is_mark])
+            r.ask(
+                f"Who places which blocks ('{said}')? Say how they share it, for example 'the human places the top "
+                "corners and the robot the bottom corners', or leave it out and either may place any of it."
+            )
+            return
         verb = next((k for k, w in enumerate(statement) if w.concept in _VERBS and not w.used), None)
         if verb is None or verb == 0:
             continue
@@ -65,6 +72,21 @@ def shared_parts(r: Reading) -> None:
                 f"them and the other agent the rest (leave it out)? ('{said}')"
             )
             return
+
+
+def _part_shared(statement: list[Word]) -> bool:
+    """'the corners are shared', 'the top bar is split between them', 'the corners are done by both': a part, then
+    'is', then a word of sharing, or 'by' and both or either."""
+    k = 0
+    while k < len(statement) and statement[k].concept in (C.DET, C.ALL, C.POS):
+        k += 1
+    if k >= len(statement) or statement[k].concept not in _PART_CONCEPTS or statement[k].value in ("cell", "part"):
+        return False
+    rest = statement[k + 1 :]
+    if not rest or rest[0].concept is not C.BE:
+        return False
+    said = [w.norm for w in rest[1:5]]
+    return any(n in SHARED_WORDS for n in said) or "by" in said and any(n in SHARED_SUBJECTS for n in said)
 
 
 def _statements(words: list[Word]) -> list[list[Word]]:

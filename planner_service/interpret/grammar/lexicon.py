@@ -1228,3 +1228,7 @@ SHARED_SUBJECTS = frozenset({"both", "either", "each", "two"})
 PASSIVE_AUX = frozenset({"is", "are", "be", "gets", "get", "will", "should", "must", "can", "could", "would", "shall",
                          "has", "to", "been", "being", "getting", "needs", "need", "needs to", "need to", "has to",
                          "have to", "ought to", "going to", "is to", "is going to", "will be", "should be", "must be"})
+# Before a time, what makes it a least time ("minimum 30 seconds", "min 2 minutes") (amounts.py).
+LEAST_BEFORE = frozenset({"minimum", "min", "minimally", "minimum of"})
+# After a part and 'is', what says both agents place it ("the corners are shared", "the stem is split") (either.py).
+SHARED_WORDS = frozenset({"shared", "split", "divided", "joint", "common", "both"})

@@ -308,7 +308,9 @@ def _tail(items: list[Item], i: int) -> list[Item]:
     out: list[Item] = []
     j = i
     while j < len(items) and j < i + 3 and (isinstance(items[j], Part) and (items[j].head == "cell" and not items[j].pos
-                                                                            or _bare(items[j])) or is_(items[j], C.ONLY)):
+                                                                            or _bare(items[j]))
+                                            and not any(w.concept is C.NUMBER for w in items[j].words)
+                                            or is_(items[j], C.ONLY)):  # ("11 red blocks": the count is totals.py's)
         out.append(items[j])
         j += 1
     return out

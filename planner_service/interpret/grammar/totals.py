@@ -79,7 +79,7 @@ def _blocks_counted(item: Item) -> float | None:
         return item.value
     if isinstance(item, Part) and not item.used and item.head == "cell" and item.words and item.words[-1].norm in BLOCK_NOUNS:
         numbers = [w for w in item.words[:-1] if w.concept is C.NUMBER]
-        if len(numbers) == 1 and all(w.concept in (C.DET, C.NUMBER) for w in item.words[:-1]):
+        if len(numbers) == 1 and all(w.concept in (C.DET, C.NUMBER, C.ALL) for w in item.words[:-1]):
             return float(numbers[0].value)
     return None
 
