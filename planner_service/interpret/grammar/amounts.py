@@ -28,7 +28,8 @@ def _is_deadline_word(item: Item) -> bool:
       "within 45 s, a deadline of 90 seconds, the stem within 20 seconds, one and a half minutes, a minute and a "
       "half, half a minute, an hour and a quarter, three quarters of a minute",
       "every block (or those of the part) is placed by then; a number without a unit is asked back, and so is a least "
-      "time ('in at least 30 seconds', '30 seconds or more': the plan finishes by a deadline, never takes longer)",
+      "time ('in at least 30 seconds', '30 seconds or more', 'minimum 30 seconds', and an upper bound said not to hold: 'not "
+      "under 30 seconds', 'no faster than a minute'; the plan finishes by a deadline, never takes longer)",
       Example("Build an L within 2 minutes", ("build the letter L", "everything done within 120 s")),
       Example("Build an L; everything must be done within 30 seconds", ("build the letter L", "everything done within 30 s")),
       Example("Build an L and finish within a minute", ("build the letter L", "everything done within 60 s")),
@@ -39,6 +40,7 @@ def _is_deadline_word(item: Item) -> bool:
       Example("Build a T, all done inside one minute", ("build the letter T", "everything done within 60 s")),
       Example("Build an L within 30", asks="Within 30 what"),
       Example("Build an H in at least 30 seconds", asks="'in at least 30 seconds' asks the build to take at least"),
+      Example("Build an H, not faster than 30 seconds", asks="'not faster than 30 seconds' asks the build to take at least"),
       Example("T, 90 seconds tops", ("build the letter T", "everything done within 90 s")),
       Example("7 / 90s / both agents", ("build the digit 7", "everything done within 90 s", "balance the work")),
       priority=50, needs=(Duration, Count))

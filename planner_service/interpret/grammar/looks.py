@@ -533,8 +533,11 @@ def _offset_lead(items: list[Item], i: int) -> list[Item]:
       "part, working together; neither the robot nor the human takes part, nobody joins in",
       "time only (no effort or balance term); effort weighs 3 instead of 0.5; the workload spread counts too (and is "
       "how 'both take part' is met: the spec has no rule for a least share); 'the human shouldn't take part' is "
-      "the other kind alone, and nobody taking part leaves no one to place a block (refused when planned)",
+      "the other kind alone, and nobody taking part leaves no one to place a block (refused when planned); speed said "
+      "not to matter ('not fast', 'don't hurry', 'speed doesn't matter') keeps the default objective, said so",
       Example("Build the letter C as fast as possible", ("build the letter C", "as fast as possible")),
+      Example("Build an H, speed doesn't matter", ("build the letter H",), read_as={
+          "speed doesn't matter": "no need to hurry: the default balance of time and the person's effort"}),
       Example("Build the letter A and minimise the time it takes", ("build the letter A", "as fast as possible")),
       Example("Build a C and optimize for speed", ("build the letter C", "as fast as possible")),
       Example("Build an L and spare the human", ("build the letter L", "spare the human (effort weighs 3)")),
