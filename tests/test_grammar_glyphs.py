@@ -259,3 +259,10 @@ def test_a_count_of_coloured_blocks_is_a_count_too(mission, reading):
         assert "blocks in the 3x5 font" in question(mission)
     else:
         assert reading in meaning(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build an I, maximum two blocks", "Build an I, no more than 3 blocks", "Build an I; 3 blocks max"])
+def test_a_limit_of_blocks_with_no_agent_is_no_total(mission):
+    """'maximum two blocks': a limit whose agent is missing, asked as one (the meaning gate), not a size."""
+    asked = question(mission)
+    assert "a limit" in asked and "blocks in the 3x5 font" not in asked, asked

@@ -38,8 +38,8 @@ _LEAD = (C.WITH, C.USE, C.FROM, C.OF, C.PREP, C.DET, C.BUILD, C.BY)  # "with", "
 )
 def total(clause: Clause, r: Reading) -> None:
     items = clause.items
-    if r.goal_text is None or any(isinstance(x, Agent) for x in items):
-        return
+    if r.goal_text is None or any(isinstance(x, Agent) or is_(x, C.LIMIT, C.FEWER, C.ATLEAST, C.MOST) for x in items):
+        return  # ("maximum two blocks", "no more than 3 blocks": a limit, whose agent the meaning gate asks for)
     for i, item in enumerate(items):
         value = _blocks_counted(item)
         if value is None:
