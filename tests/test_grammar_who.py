@@ -411,3 +411,20 @@ def test_a_part_said_to_be_shared_is_asked_back(mission):
 
 def test_the_work_shared_is_still_balanced():
     assert "balance the work" in meaning("Build an H, the work is shared")
+
+
+@pytest.mark.parametrize(
+    "mission",
+    [
+        "Build an H, the robot can place any block",
+        "Build an H, the robot places any blocks it can reach",
+        "Build an H, the robot may place any of the blocks",
+    ],
+)
+def test_any_block_for_one_agent_is_asked_back(mission):
+    """'the robot can place any block' is a permission or every block: asked, never 'only the robot' in silence."""
+    assert "places every block ('only the robot')" in question(mission)
+
+
+def test_no_block_at_all_stays_a_rule():
+    assert "the robot places no blocks" in meaning("Build an H, the robot never places any block")

@@ -9,7 +9,7 @@ statement is asked back, quoting it and offering the phrasings the grammar reads
 from __future__ import annotations
 
 from .clauses import span_text
-from .lexicon import SHARED_SUBJECTS, SHARED_WORDS, STORY_OWNERS, C
+from .lexicon import BLOCK_NOUNS, SHARED_SUBJECTS, SHARED_WORDS, STORY_OWNERS, C
 from .reading import Reading
 from .table import Example, document
 from .tokens import Word
@@ -47,6 +47,16 @@ def shared_parts(r: Reading) -> None:
         if verb is None or verb == 0:
             continue
         part = _part_after(statement, verb)
+        agent = next((w for w in statement[:verb] if w.concept in (C.HUMAN, C.ROBOT)), None)
+        if part is None and agent is not None and _any_block(statement, verb) and not any(w.concept is C.NEG for w in statement):
+            # "the robot can place any block": every block for it, or a choice it may make beside the other agent?
+            who = f"the {agent.text.lower()}"
+            said = span_text(r.text, [w for w in statement if not w.is_mark])
+            r.ask(
+                f"Do you mean that {who} places every block ('only {who}'), or that it may place any of them and the "
+                f"other agent the rest (leave it out)? ('{said}')"
+            )
+            return
         if part is None:
             continue
         subject = statement[:verb]
@@ -72,6 +82,17 @@ def shared_parts(r: Reading) -> None:
                 f"them and the other agent the rest (leave it out)? ('{said}')"
             )
             return
+
+
+def _any_block(statement: list[Word], verb: int) -> bool:
+    """'any block', 'any of the blocks', 'any blocks it can reach' right after the verb."""
+    k = verb + 1
+    while k < len(statement) and k <= verb + 2 and statement[k].concept in (C.MODAL, C.ONLY):
+        k += 1
+    if k >= len(statement) or statement[k].norm != "any":
+        return False
+    rest = [w.norm for w in statement[k + 1 : k + 4] if w.concept not in (C.DET, C.OF)]
+    return bool(rest) and rest[0].rsplit(" ", 1)[-1] in BLOCK_NOUNS
 
 
 def _part_shared(statement: list[Word]) -> bool:
