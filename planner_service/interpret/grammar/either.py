@@ -19,7 +19,8 @@ __all__ = ["shared_parts"]
 document(
     "shared parts",
     "who",
-    "both place the corners, each of them does the top bar, the human and the robot place the corners, the robot places any of the corners, the robot can place any block",
+    "both place the corners, each of them does the top bar, the human and the robot place the corners, the robot "
+    "places any of the corners, the robot can place any block",
     "who places which blocks of the part is asked back, quoting the statement and offering the phrasings read "
     "('the human places the top corners and the robot the bottom corners'), or leaving it out",
     Example("Build an H; both place the corners", asks="Who places which of the corners ('both place the corners')"),
