@@ -230,3 +230,15 @@ def test_a_part_left_without_a_colour_is_asked_of_that_part():
 
 def test_the_colour_offered_is_none_of_those_left_out():
     assert "for example 'in green'" in question("Build an L with no red or blue")
+
+
+_LEFT_OUT = ["don't use {c}", "no {c} blocks", "avoid the {c} ones", "anything but {c}", "without {c}", "{c} is forbidden"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["red", "blue", "green", "yellow"]), st.sampled_from("LTHE7"), st.sampled_from(_LEFT_OUT))
+def test_no_colour_left_out_is_ever_painted(colour, glyph, phrasing):
+    """Whatever the words that leave a colour out, no plan paints blocks that colour: a question, quoting them."""
+    spec = parse_mission(f"Build a {glyph}, {phrasing.format(c=colour)}")
+    assert spec.goal is None and spec.clarification, spec.understood()
+    assert all(b.color != colour for b in spec.blocks)
