@@ -1232,3 +1232,5 @@ PASSIVE_AUX = frozenset({"is", "are", "be", "gets", "get", "will", "should", "mu
 LEAST_BEFORE = frozenset({"minimum", "min", "minimally", "minimum of"})
 # After a part and 'is', what says both agents place it ("the corners are shared", "the stem is split") (either.py).
 SHARED_WORDS = frozenset({"shared", "split", "divided", "joint", "common", "both"})
+# After a colour and a 'not', what says it may not be used ("red not allowed", "red is not welcome") (looks.py).
+PERMITTED = frozenset({"allowed", "wanted", "ok", "okay", "welcome", "permitted", "acceptable", "fine"})

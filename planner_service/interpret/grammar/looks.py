@@ -14,6 +14,7 @@ from .lexicon import (
     DISMISSALS,
     EVERYONE_WORDS,
     INDIFFERENT,
+    PERMITTED,
     POSTURES,
     TEAM_NOUNS,
     TIME_NOUNS,
@@ -241,8 +242,7 @@ def _ban_after(items: list[Item], j: int) -> list[Item]:
     nxt = items[k + 1] if k + 1 < len(items) else None
     if isinstance(x, Word) and not x.used and x.norm in COLOUR_BANS:
         return list(items[j:k + 1])
-    if is_(x, C.NEG) and isinstance(nxt, Word) and not nxt.used and nxt.norm in ("allowed", "wanted", "ok", "okay",
-                                                                                 "welcome", "permitted"):
+    if is_(x, C.NEG) and isinstance(nxt, Word) and not nxt.used and nxt.norm in PERMITTED:
         return list(items[j:k + 2])
     return []
 
