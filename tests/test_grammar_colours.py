@@ -182,3 +182,15 @@ def test_a_fallback_colour_is_either_colour(mission):
 
 def test_two_colours_for_the_same_blocks_without_a_fallback_stay_two():
     assert "Which blocks should be blue" in question("Build an L in blue and red")
+
+
+@pytest.mark.parametrize("mark", [": ", " = ", "=", " - "])
+@pytest.mark.parametrize("mission, means", [
+    ("Build an H. corners{m}red", ["build the letter H", "the corners in red"]),
+    ("H; corners{m}blue; robot only", ["build the letter H", "the corners in blue", "only the robot places blocks"]),
+    ("Build a T, stem{m}green", ["build the letter T", "the stem in green"]),
+])
+def test_a_part_labelled_with_a_colour_is_that_part_in_it(mission, means, mark):
+    """'corners: red' was read as the whole glyph in red (the label's part dropped): on the default table a
+    clear 'not enough red', on a table with enough red a plan of the wrong colours."""
+    assert meaning(mission.format(m=mark)) == means

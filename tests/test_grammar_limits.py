@@ -485,3 +485,27 @@ def test_a_limit_in_a_learners_words(mission, means):
     """'does not' said apart is one negation as 'doesn't' is; 'the person he ...' takes the subject up again; 'more
     of three' is 'more than three'."""
     assert meaning(mission)[1:] == [means]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an H, robot >= 8", "the robot places at least 8 blocks"),
+    ("Build an H, robot ≥ 8", "the robot places at least 8 blocks"),
+    ("Build an H, robot at least 8", "the robot places at least 8 blocks"),
+    ("Build an H. Robot: at least 8", "the robot places at least 8 blocks"),
+    ("Build an H, robot: 8 or more", "the robot places at least 8 blocks"),
+    ("Build an H, human 3 blocks or more", "the human places at least 3 blocks"),
+])
+def test_a_least_count_said_as_a_label_or_a_fragment(mission, means):
+    """The fragments caps are read in ('human max 3', 'Human: 3 max'), said of a least count; they were asked back
+    with the opposite reading offered ('at most 8')."""
+    assert meaning(mission) == ["build the letter H", means]
+
+
+@pytest.mark.parametrize("mission, who", [
+    ("Build an H, the robot places more than 8 blocks", "the robot places at least 9 blocks"),
+    ("Build an H; the person should place more than 2", "the human places at least 3 blocks"),
+    ("Build an H, robot > 8", "the robot places at least 9 blocks"),
+    ("Build an H, robot more than 8", "the robot places at least 9 blocks"),
+])
+def test_more_than_a_count_is_a_least_count_one_above_it(mission, who):
+    assert meaning(mission) == ["build the letter H", who]

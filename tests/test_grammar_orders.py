@@ -163,3 +163,22 @@ def test_first_before_an_agent_orders_the_part_it_places(mission, means):
 ])
 def test_a_part_with_its_own_verb_after_a_comma_is_its_own_order(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("arrow", ["→", "->", "=>", "➡", "⟶"])
+@pytest.mark.parametrize("mission, means", [
+    ("Build an L, stem {a} foot", ["build the letter L", "the stem before the bottom bar"]),
+    ("Build a T, bar {a} stem", ["build the letter T", "the top bar before the stem"]),
+    ("Build an E: top row {a} bottom row", ["build the letter E", "the top row before the bottom row"]),
+    ("H please. the left side {a} the crossbar {a} the right side",
+     ["build the letter H", "in order: the left column, then the middle bar, then the right column"]),
+])
+def test_an_arrow_between_two_parts_is_their_order(mission, means, arrow):
+    """An arrow between two parts says one, then the other; it was a mark between two words no rule read, and
+    both parts were listed as ignored while the plan went ahead (between a part and an agent it stays a label)."""
+    assert meaning(mission.format(a=arrow)) == means
+
+
+@pytest.mark.parametrize("arrow", ["→", "➡"])
+def test_an_arrow_between_a_part_and_an_agent_is_still_who_places_it(arrow):
+    assert meaning(f"Build an L, stem {arrow} robot") == ["build the letter L", "the robot places the stem"]

@@ -210,3 +210,21 @@ def test_a_part_left_to_someones_choice_is_asked(mission, quoted):
     """'the part he likes', 'whichever bit she wants': a part no rule can name, asked back (a part you name)."""
     asked = question(mission)
     assert quoted in asked and "a part you name" in asked, asked
+
+
+@pytest.mark.parametrize("mission, span", [
+    ("Build an L. stem, foot", "stem, foot"),
+    ("Build an L; the stem, the foot.", "the stem, the foot"),
+    ("Build a T. top bar, stem", "top bar, stem"),
+    ("Build an L, stem", "stem"),
+    ("Build an L, the stem and the foot", "the stem and the foot"),
+])
+def test_parts_said_alone_are_asked_never_ignored(mission, span):
+    """A statement of parts and nothing else (an order, an assignment or a colour cut short) speaks of the glyph's
+    cells: it was listed as ignored and the plan went ahead."""
+    assert f"'{span}'" in question(mission)
+
+
+def test_a_part_inside_a_statement_that_says_more_is_not_a_bare_part():
+    assert meaning("Hello! Kindly arrange the blocks into the letter H for the visitors' corner. Regards, Marta") \
+        == ["build the letter H"]

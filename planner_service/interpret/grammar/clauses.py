@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from .entities import Agent, GlyphRef, Item, Part
+from .entities import Agent, Colour, GlyphRef, Item, Part
 from .lexicon import CLAUSE_BREAKS, GETS_TO, GOES_WORDS, LABEL_NOUNS, C
 from .tokens import SEPARATORS, Word
 
@@ -86,7 +86,8 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
     item = items[i]
     if not isinstance(item, Word):
         return False
-    if item.is_mark and item.norm == ":" and (is_label(items, i) or is_part_label(items, i)):
+    if item.is_mark and item.norm == ":" and (is_label(items, i) or is_part_label(items, i)
+                                              or is_part_label(items, i, Colour)):
         return False  # "Robot: the stem", "The robot's task: the stem", "stem: human": a label, not the end of a statement
     if item.is_mark and item.norm == ":" and i > 0 and isinstance(items[i - 1], Word) \
             and items[i - 1].concept is C.WITHIN and (i == 1 or isinstance(items[i - 2], Word) and items[i - 2].is_mark):
@@ -253,8 +254,9 @@ def _verb_of_goal(items: list[Item], j: int) -> bool:
     return items[j].concept is C.DO and isinstance(nxt, Word) and nxt.used and not nxt.is_mark
 
 
-def is_part_label(items: list[Item], i: int) -> bool:
-    """Is items[i] the mark after a part that labels who places it ("stem: human", "top bar - robot")?"""
+def is_part_label(items: list[Item], i: int, value: type[Item] = Agent) -> bool:
+    """Is items[i] the mark after a part that labels who places it ("stem: human", "top bar - robot"), or, of
+    `value` Colour, its colour ("corners: red", "stem = blue")?"""
     if not (0 < i < len(items) - 1 and isinstance(items[i], Word) and items[i].is_mark and items[i].norm in LABEL_MARKS):
         return False
     listed = parts_ending_at(items, i - 1, reuse=True)  # "top and bottom = robot", "top + bottom: robot"
@@ -262,7 +264,7 @@ def is_part_label(items: list[Item], i: int) -> bool:
     opens = first == 0 or isinstance(items[first - 1], Word) and items[first - 1].is_mark \
         or first == 1 and _the_glyph(items[0])
     ends = i + 2 >= len(items) or isinstance(items[i + 2], Word) and items[i + 2].is_mark
-    return isinstance(items[i - 1], Part) and opens and isinstance(items[i + 1], Agent) and ends
+    return isinstance(items[i - 1], Part) and opens and isinstance(items[i + 1], value) and ends
 
 
 def _the_glyph(item: Item) -> bool:

@@ -1045,6 +1045,7 @@ AGENT_EMOJI = {"🤖": "robot", "🦾": "robot", "🧑": "person", "👤": "pers
                "👩": "person", "👨": "person", "🧍": "person"}
 UP_DOWN = {"up": "top", "down": "bottom", "under": "bottom", "over": "top", "below": "bottom", "above": "top"}
 GOES_TO_SIGNS = frozenset({"→", "->", "=>", "⇒", "="})  # between a part and an agent: a label ("corners → human")
+ORDER_ARROWS = frozenset({"→", "->", "=>", "⇒", "➡", "➔", "⟶"})  # between two parts: the one, then the other
 LOOKALIKES = {"o": "0", "0": "O", "i": "1", "1": "I"}  # a letter and a digit drawn alike ("an O (the digit)")
 WRITERS = frozenset({"i", "i'd", "we", "we'd", "me", "us", "you", "you'd", "let's", "lets"})  # who writes, or is asked
 CANNOT_STAND_ALONE = frozenset({"the", "a", "an", "only", "just", "no", "not", "with", "by", "of"})  # no sentence alone

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Selector
 
-from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
+from .clauses import LOOK, Clause, is_, is_part_label, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
 from .lexicon import EVERYONE_WORDS, POSTURES, TEAM_NOUNS, TIME_NOUNS, TOGETHER_WORDS, WORK_VERBS, C
 from .reading import Reading
@@ -36,6 +36,7 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       Example("Build an L in red with blue corners", ("build the letter L", "all blocks in red", "the corners in blue")),
       Example("Build a red T", ("build the letter T", "all blocks in red")),
       Example("Build a T; make the stem green", ("build the letter T", "the stem in green")),
+      Example("Build an H. corners: red", ("build the letter H", "the corners in red")),
       Example("Build a 3 in the bottom right corner in blue", ("build the digit 3", "anchored bottom right",
                                                                "all blocks in blue")),
       Example("Build an L using only red blocks", ("build the letter L", "all blocks in red")),
@@ -119,6 +120,8 @@ def colour(clause: Clause, r: Reading) -> None:
         back = i - 1
         while back >= 0 and is_(items[back], C.BE, C.MODAL, C.FILLER, C.DET) and i - back <= 3:
             back -= 1
+        if back == i - 1 and is_part_label(items, back, Colour):
+            back -= 1  # "corners: red", "stem = blue": the part labelled with its colour (never all of it in red)
         prep = None
         if back >= 0 and is_(items[back], C.PREP) and items[back].norm == "in":
             prep = items[back]

@@ -142,6 +142,39 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
     return found
 
 
+_STATEMENT_ENDS = frozenset({",", ".", ";", ":", "!", "?", "\n", "/", "(", ")", "-", "–", "—"})
+
+
+def _bare_parts(r: Reading, run: list[Word]) -> list[Word]:
+    """The statement of the run when it is parts alone, with no word of what to do with them ("Build an L, stem",
+    "Build an L. stem, foot"): an order, an assignment or a colour cut short, never filler (its words, from the
+    first such statement to the last in a row; [] when the run's statement says more than parts)."""
+    def ends(w: Word) -> bool:
+        return w.is_mark and w.norm in _STATEMENT_ENDS  # (an apostrophe is no end: "the visitors' corner")
+
+    def bare(k: int) -> tuple[int, int] | None:
+        start = k
+        while start > 0 and not ends(r.words[start - 1]):
+            start -= 1
+        end = k
+        while end + 1 < len(r.words) and not ends(r.words[end + 1]):
+            end += 1
+        words = r.words[start:end + 1]
+        parts = [w for w in words if w.concept is C.PART and w.value not in _ANY_PART]
+        ok = parts and all(not w.used and w.concept in (C.PART, C.DET, C.POS, C.AND) for w in words)
+        return (start, end) if ok else None
+
+    first = bare(run[0].pos)
+    if first is None:
+        return []
+    last = first
+    while last[1] + 2 < len(r.words) and r.words[last[1] + 1].norm in (",", ";", "/") \
+            and (nxt := bare(last[1] + 2)) is not None:
+        last = nxt
+    return r.words[first[0]:last[1] + 1]
+
+
+
 _NEGATED = (C.COLOUR, C.PART, C.HUMAN, C.ROBOT, C.POS, C.CORNER_POS, C.CENTRED)
 
 
@@ -515,6 +548,9 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if ("order" in found or "limit" in found) and not agent and not {"done", "verb", "undone"} & set(found):
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
+    if "listed" in found and not agent:
+        out.append("an order of the parts ('the stem first, then the foot'), who places them ('the robot places the "
+                   "stem'), or their colour ('the stem in red')")
     if "glyph" in found and not {"style", "reference"} & set(found):
         g = found["glyph"]
         shown = g.said or (LETTER_NAMES[g.norm] if g.norm in LETTER_NAMES and not g.upper else g.text)  # 'eye': I
@@ -656,6 +692,11 @@ def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
     for run in runs if r.goal_text is not None else []:  # with no goal, what to build is asked first
         if _wish(r, run) and not any(_chosen_part(w, r.words) for w in run):
             continue  # (but "the bit she prefers" is no wish of the writer's: a part left to someone's choice)
+        parts = _bare_parts(r, run)
+        if parts:
+            found = {"listed": next(w for w in parts if w.concept is C.PART)}
+            r.ask(_question(span_text(r.text, parts), found, r))
+            return
         for piece in _pieces(run):
             found = about(piece, r.goal_text, r.words)
             if found and not _story(r, piece):

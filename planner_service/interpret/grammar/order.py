@@ -123,7 +123,7 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
 @rule("order", "order", "X before Y, X has to be done before Y, Y after X, first X then Y, begin with X, X first, "
       "X goes last, finish with X, once X is done Y, then the bars from top to bottom, build it from the bottom up, "
       "don't start Y until X is finished, Y must not come before X, the robot does the stem first (an agent's part "
-      "ordered too), the corners go in before anything else",
+      "ordered too), the corners go in before anything else, X → Y",
       "every cell of the first part (but not the second) is placed before any cell of the second (but not the "
       "first), and negated ('don't start Y until X is done') the other way round; 'first' and 'last' set a part "
       "against all the others. Three steps or more, a sweep ('from top to "
@@ -133,6 +133,7 @@ def _last(r: Reading, parts: list[Part], *items: Item | None) -> None:
       Example("Build a T; the stem has to be done after the top bar", ("build the letter T", "the top bar before the stem")),
       Example("Build an L, starting with the vertical stroke", ("build the letter L", "the vertical strokes first")),
       Example("Build a T, first the top bar, then the stem", ("build the letter T", "the top bar before the stem")),
+      Example("Build an L, stem → foot", ("build the letter L", "the stem before the bottom bar")),
       Example("Build an L, the corners go last", ("build the letter L", "the corners last")),
       Example("Build an L and finish with the bottom row", ("build the letter L", "the bottom row last")),
       Example("Build an E: first the stem, then the bars from top to bottom",

@@ -27,6 +27,7 @@ from .lexicon import (
     LOOKALIKES,
     MACHINE_ADJECTIVES,
     NUMBER_WORDS,
+    ORDER_ARROWS,
     OTHER_MACHINES,
     PHRASES,
     PLACE_LABELS,
@@ -112,7 +113,7 @@ def _raw(text: str) -> list[Word]:
 def _pictograph(s: str) -> bool:
     """An emoji or a pictograph (not an arrow or a sign, which say an order or a limit: "top → bottom", "robot ≤ 4")."""
     code = ord(s)
-    return code >= 0x1F000 or 0x2600 <= code <= 0x27BF
+    return code >= 0x1F000 or 0x2600 <= code <= 0x2793  # (0x2794-0x27BF: the dingbat arrows, '➡')
 
 
 def _adjacent(a: Word, b: Word) -> bool:
@@ -359,6 +360,8 @@ def _sign_between(words: list[Word], i: int) -> Word:
         and words[i + 2].concept in (C.HUMAN, C.ROBOT)
     if prev.concept in (C.PART, C.REST) and nxt_agent:
         return Word(w.text, ":", C.STOP, start=w.start, end=w.end, kind="mark", pos=i)
+    if w.text in ORDER_ARROWS and prev.concept in (C.PART, C.REST) and _part_ahead(words, i + 1):
+        return Word(w.text, "then", C.THEN, start=w.start, end=w.end, kind="sign", pos=i)  # "stem → foot": in turn
     limited = any(x.concept is C.LIMIT and not x.is_mark for x in words[max(0, i - 3):i - 1])
     if prev.concept in (C.HUMAN, C.ROBOT) and nxt.concept is C.NUMBER and nxt.kind != "cell" and limited:
         concept, value = PHRASES[("at", "most")]
@@ -367,6 +370,13 @@ def _sign_between(words: list[Word], i: int) -> Word:
     if w.text == "=" and key is not None and not any(x.is_mark for x in (*words[key:i], nxt)):
         return Word(w.text, ":", C.STOP, start=w.start, end=w.end, kind="mark", pos=i)  # "who=human": a key, its value
     return w
+
+
+def _part_ahead(words: list[Word], k: int) -> bool:
+    """A part at k, after at most an article ("→ the foot", "-> bottom row")."""
+    k += 1 if k < len(words) and words[k].concept is C.DET else 0
+    return k < len(words) and words[k].concept in (C.PART, C.REST) or k + 1 < len(words) \
+        and words[k].concept is C.POS and words[k + 1].concept is C.PART
 
 
 def _opens(words: list[Word], i: int) -> bool:
@@ -446,7 +456,7 @@ def tokenise(text: str) -> list[Word]:
                 and (out[i + 1].concept in (C.CORNER_POS, C.CENTRED, C.FAST) or out[i - 1].concept in (
                     C.CORNER_POS, C.CENTRED) or out[i - 1].kind == "quote"):
             w.norm = ","  # '"1" – top right – asap': a dash between the glyph, its place and its pace, as a comma
-        elif w.is_mark and w.text in GOES_TO_SIGNS and 0 < i < len(out) - 1:
+        elif w.is_mark and w.text in GOES_TO_SIGNS | ORDER_ARROWS and 0 < i < len(out) - 1:
             out[i] = _sign_between(out, i)  # "corners → human", "bottom row = person", "limit human=3"
         elif w.norm in UP_DOWN and i + 1 < len(out) and out[i + 1].concept is C.PART \
                 and out[i + 1].value in ("part", "bar", "row", "side", "half") and i > 0 and out[i - 1].concept is C.DET:

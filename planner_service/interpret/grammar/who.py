@@ -569,6 +569,8 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build a T; at least 2 blocks per agent",
               ("build the letter T", "the human places at least 2 blocks", "the robot places at least 2 blocks")),
       Example("Build an H; a minimum of 4 blocks for the person", ("build the letter H", "the human places at least 4 blocks")),
+      Example("Build an H, the robot places more than 8 blocks", ("build the letter H", "the robot places at least 9 blocks")),
+      Example("Build an H, robot >= 8", ("build the letter H", "the robot places at least 8 blocks")),
       Example("Make me the number 7, the human must do not more of 4 blocks",
               ("build the digit 7", "the human places at most 4 blocks")),
       Example("Build an L. Nobody places more than 4 blocks.",
@@ -894,8 +896,15 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         return
     least = is_(word, C.ATLEAST) and isinstance(count, Count) and count.noun in ("blocks", None) and count.value > 0 \
         or isinstance(word, Count) and word.noun in ("blocks", None) and is_(count, C.ATLEAST) and count.value == "after"
-    if least and not neg and pred.verb is not None:
-        # "each place at least 3 blocks", "3 blocks or more": the count is the word's neighbour
+    more_than = is_(word, C.LIMIT) and word.value == "more" and isinstance(count, Count) \
+        and count.noun in ("blocks", None) and isinstance(count.value, int) and count.value >= 0
+    if more_than and not neg and (pred.verb is not None or pred.label or _ends_clause(items, j + 2)):
+        # "the robot places more than 8 blocks", "robot > 8": a least count one above it
+        _at_least(r, item.who(), count, [item, *pred.words, *items[j:j + 2]], above=True)
+        return
+    if least and not neg and (pred.verb is not None or pred.label or _ends_clause(items, j + 2)):
+        # "each place at least 3 blocks", "3 blocks or more": the count is the word's neighbour; "Robot: at least 8",
+        # "robot >= 8", "human 3 blocks or more": a label or a fragment says it as a cap's fragment is said
         _at_least(r, item.who(), count if is_(word, C.ATLEAST) else word, [item, *pred.words, *items[j:j + 2]])
         return
     if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
@@ -918,13 +927,15 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
             _and_parts(r, items, j + 1 + len(tail), item)
 
 
-def _at_least(r: Reading, who: dict, count: Count, words: list[Item]) -> None:
+def _at_least(r: Reading, who: dict, count: Count, words: list[Item], above: bool = False) -> None:
     """'the robot places at least 3 blocks', '3 blocks or more', 'a minimum of 3 blocks': a least count for that agent
-    or kind, which grounding holds as a cap on the others (every block is placed by someone)."""
-    if not r.number(count.value, "blocks", r.source(count)):
+    or kind, which grounding holds as a cap on the others (every block is placed by someone); `above`: more than
+    the count ('more than 3': at least 4)."""
+    least = count.value + 1 if above else count.value
+    if not r.number(least, "blocks", r.source(count)):
         count.claim()
         return
-    r.add(MinBlocksRule(**who, min_blocks=int(count.value)), *words, count, *_in_total(r, count))
+    r.add(MinBlocksRule(**who, min_blocks=int(least)), *words, count, *_in_total(r, count))
 
 
 def _least_first(r: Reading, items: list[Item], i: int) -> bool:
