@@ -228,3 +228,37 @@ def test_parts_said_alone_are_asked_never_ignored(mission, span):
 def test_a_part_inside_a_statement_that_says_more_is_not_a_bare_part():
     assert meaning("Hello! Kindly arrange the blocks into the letter H for the visitors' corner. Regards, Marta") \
         == ["build the letter H"]
+
+
+@pytest.mark.parametrize("mission, span, offer", [
+    ("Build an L, mix the colours", "mix the colours", "colours by part"),
+    ("Build an L, each row a different colour", "each row a different colour", "colours by part"),
+    ("Build an L in two colours", "two colours", "colours by part"),
+    ("Build an H, skip the crossbar", "skip the crossbar", "I can't leave a part out"),
+    ("Build an H but omit the crossbar", "omit the crossbar", "I can't leave a part out"),
+    ("Build an L with a gap in the middle", "with a gap in the middle", "the blocks of the L themselves always touch"),
+])
+def test_colours_left_parts_and_gaps_are_asked_never_ignored(mission, span, offer):
+    """The noun 'colour' (the lexicon's verb 'colour an L'), a part left out and a gap spoke of the mission and
+    were listed as ignored (the gap's 'in the middle' even read as the glyph's place)."""
+    asked = question(mission)
+    assert f"'{span}'" in asked and offer in asked
+
+
+@pytest.mark.parametrize("mission", ["Build an L, any colour is fine", "Build an L, you choose the colour",
+                                     "Build an L, colours don't matter", "Build an L, you pick the colours",
+                                     "Build an L in whatever colours you have"])
+def test_a_colour_left_to_us_is_no_question(mission):
+    assert meaning(mission) == ["build the letter L"]
+
+
+@pytest.mark.parametrize("mission", ["Build an L, the human places the rest", "Build an L, the human places every other block",
+                                     "Build an L, the human does the remaining blocks"])
+def test_the_rest_of_nothing_is_asked(mission):
+    """'the rest' with no part named anywhere was read as every block (so 'only the human')."""
+    assert "of what? No part of the L is named" in question(mission)
+
+
+def test_the_rest_after_a_part_is_still_everything_else():
+    assert meaning("Build an L, the robot places the corners and the human every other block") == [
+        "build the letter L", "the robot places the corners", "the human places everything but the corners"]

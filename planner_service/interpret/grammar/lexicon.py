@@ -510,6 +510,12 @@ DISCARD_VERBS = ("scrap", "scratch", "strike", "cancel", "delete", "nix", "ditch
 THINKING_IT_OVER = ("let me think", "let me think about it", "i need to think", "i'll think about it",
                     "i will think about it", "let me get back to you", "i'll get back to you", "let me sleep on it",
                     "give me a minute to think", "let me check first", "i'll let you know")
+# A free choice left to us ("you choose the colours", "the size is up to you"): no rule, and no question of it
+FREE_CHOICE = frozenset({*(f"you {v}" for v in ("choose", "pick", "decide", "select", "like", "prefer", "want",
+                                                "can choose", "can pick", "can decide", "may choose")),
+                         "up to you", "your choice", "your call"})
+
+
 PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as fast as possible": (C.FAST, None), "as fast as you can": (C.FAST, None),
     "as quickly as possible": (C.FAST, None), "as quick as possible": (C.FAST, None),
@@ -729,9 +735,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "if you can": (C.FILLER, None), "if possible": (C.FILLER, None), "if you don't mind": (C.FILLER, None),
     "when you can": (C.FILLER, None), "when you get a chance": (C.FILLER, None), "thank you": (C.FILLER, None),
     # a free choice left to us: no rule ("you choose the colours", "the size is up to you")
-    **{f"you {v}": (C.FILLER, None) for v in ("choose", "pick", "decide", "select", "like", "prefer", "want",
-                                                "can choose", "can pick", "can decide", "may choose")},
-    "up to you": (C.FILLER, None), "your choice": (C.FILLER, None), "your call": (C.FILLER, None),
+    **{p: (C.FILLER, None) for p in FREE_CHOICE},
     "thanking you": (C.FILLER, None), "in advance": (C.FILLER, None), "many thanks": (C.FILLER, None),
     # sign-offs, and what a person says of the result rather than asks of it ("a photo of it", "stand out")
     "best regards": (C.FILLER, None), "kind regards": (C.FILLER, None), "warm regards": (C.FILLER, None),
@@ -1060,6 +1064,15 @@ FUTURE_MODALS = frozenset({"will", "going"})
 # the time is when it ends, so the agent is out now; what follows them is no deadline and no day to come.
 UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
+# Leaving a part of the glyph out ("skip the crossbar", "omit the foot"; meaning.py): the team builds every cell
+OMIT_WORDS = frozenset({"skip", "omit", "drop", "exclude", "remove"})  # ("except the corners" selects the rest)
+# The noun of colour ("mix the colours", "each row a different colour"; meaning.py), which the lexicon reads as the
+# verb ("colour an L")
+COLOUR_NOUNS = frozenset({"colour", "colours", "color", "colors", "hue", "hues", "shade", "shades"})
+# Words that leave a choice to us ("any colour is fine", "never mind the colour", "whatever colours")
+WAIVER_WORDS = frozenset({"any", "whatever", "whichever", "fine", "matter", "matters", "mind", "care", "ok", "okay",
+                          "irrelevant", "important", "choose", "pick", "decide", "choice"})
+WAIVER_PHRASES = ("is fine", "are fine", "doesn't matter", "does not matter", "don't care", "do not care")
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
 # The sounds of hesitation dictation writes out: before a take-back opener with no mark between ("an ex um sorry an
 # oh"), the two are a correction as "sorry," is (retract.py); between a letter said by name and its replacement, a

@@ -24,11 +24,13 @@ from .lexicon import (
     BRICK_BRANDS,
     CHANGE_VERBS,
     CLAUSE_BREAKS,
+    COLOUR_NOUNS,
     DRAWING_STYLES,
     DRAWING_SURFACES,
     DRAWING_TOOLS,
     EARLIER_WORDS,
     FORGET_WORDS,
+    FREE_CHOICE,
     GLYPH_PRONOUNS,
     GREETINGS,
     KEEP_TO,
@@ -36,6 +38,7 @@ from .lexicon import (
     LENGTH_UNITS,
     LETTER_NAMES,
     LIKENESS_WORDS,
+    OMIT_WORDS,
     OTHER_THAN_SAID,
     ROOM_OBJECTS,
     STORY_OWNERS,
@@ -47,6 +50,8 @@ from .lexicon import (
     UNDO_PARTICLES,
     UNDO_PHRASAL,
     UNDO_VERBS,
+    WAIVER_PHRASES,
+    WAIVER_WORDS,
     WH_WORDS,
     C,
 )
@@ -68,6 +73,7 @@ ABOUT: dict[str, tuple[C, ...]] = {
     "negation": (C.NEG, C.WITHOUT),
     "correction": (C.CORRECT,),
     "assign": (C.GIVE,),
+    "spacing": (C.APART,),
 }
 _KINDS = {C.HUMAN: "human", C.ROBOT: "manipulator"}
 _CONCEPTS = {c: what for what, concepts in ABOUT.items() for c in concepts}
@@ -119,6 +125,13 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
         if w.concept is C.KEEP and _keeps_to_a_count(words, i):
             what = "limit"  # "keep it to 3 blocks", "keep them under four": a limit said with 'keep'
         what = _unknown_kind(w, every or words, goal_text) or what
+        if what == "spacing" and w.norm == "apart" and not any(x.concept is C.NUMBER for x in words[max(0, i - 3):i]):
+            what = None  # "take it apart again" undoes; "2 cells apart" is a distance
+        if w.norm in COLOUR_NOUNS and before is not None and before.concept in (C.DET, C.ALL, C.UNKNOWN, C.NUMBER) \
+                and not _waived(every or words, w.pos if every is not None else i):
+            what = "colours"  # "mix the colours", "each row a different colour": the noun, not the verb "colour an L"
+        if w.norm in OMIT_WORDS and not w.used and _part_after(every or words, w.pos if every is not None else i):
+            what = "omitted"  # "skip the crossbar", "omit the foot": a part of the glyph left out
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
         if _earlier_build(w, every or words):
@@ -434,6 +447,23 @@ def _of_the_glyph(w: Word, every: list[Word]) -> bool:
     return False
 
 
+def _waived(words: list[Word], k: int) -> bool:
+    """A word that leaves the thing at k to us, in its statement ("any colour is fine", "never mind the colour",
+    "colours don't matter")."""
+    start, end = k, k
+    while start > 0 and not (words[start - 1].is_mark and words[start - 1].norm in ".;!?,") and k - start < 6:
+        start -= 1
+    while end + 1 < len(words) and not (words[end + 1].is_mark and words[end + 1].norm in ".;!?,") and end - k < 6:
+        end += 1
+    said = " ".join(w.norm for w in words[start:end + 1])
+    return any(part in WAIVER_WORDS for part in said.split()) or any(p in said for p in (*WAIVER_PHRASES, *FREE_CHOICE))
+
+
+def _part_after(words: list[Word], k: int) -> bool:
+    """A part of the glyph within two words after k ("skip the crossbar", "omit the top row")."""
+    return any(w.concept in (C.PART, C.CROSS) and w.value not in _ANY_PART for w in words[k + 1:k + 4])
+
+
 def _keeps_to_a_count(words: list[Word], i: int) -> bool:
     """'keep it to 3 blocks', 'keep them under 4': 'keep', at most two words, a preposition of KEEP_TO, a number."""
     for k in range(i + 1, min(len(words) - 1, i + 4)):
@@ -548,6 +578,14 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if ("order" in found or "limit" in found) and not agent and not {"done", "verb", "undone"} & set(found):
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
+    if "omitted" in found:
+        out.append(f"the whole {glyph} ('Build the {glyph}': I place every block of the glyph; I can't leave a part "
+                   "out)")
+    if "colours" in found:
+        out.append("blocks of one colour ('all in red') or colours by part ('the corners in blue, the rest in red')")
+    if "spacing" in found and "count" not in found:
+        out.append("a distance between the person and the robot ('keep 2 cells between the robot and the person'); "
+                   f"the blocks of the {glyph} themselves always touch")
     if "listed" in found and not agent:
         out.append("an order of the parts ('the stem first, then the foot'), who places them ('the robot places the "
                    "stem'), or their colour ('the stem in red')")
