@@ -509,3 +509,27 @@ def test_a_least_count_said_as_a_label_or_a_fragment(mission, means):
 ])
 def test_more_than_a_count_is_a_least_count_one_above_it(mission, who):
     assert meaning(mission) == ["build the letter H", who]
+
+
+@pytest.mark.parametrize("mission, who, n", [
+    ("Build an L, the robot places exactly 3 blocks", "robot", 3),
+    ("Build an L, the human does precisely 2 blocks", "human", 2),
+    ("Build an L, exactly 3 blocks for the robot", "robot", 3),
+])
+def test_an_exact_count_is_at_most_and_at_least_it(mission, who, n):
+    """'exactly' was filler: 'exactly 3' read as 'at most 3', the rest ignored."""
+    assert meaning(mission) == ["build the letter L", f"the {who} places at most {n} blocks",
+                                f"the {who} places at least {n} blocks"]
+
+
+@pytest.mark.parametrize("mission", ["Build an L, between 3 and 5 blocks for the robot",
+                                     "Build an L; between 3 and 5 blocks for the robot, please"])
+def test_a_range_of_blocks_is_no_distance(mission):
+    """'between 3 and 5 blocks for the robot' was read as a person and an arm kept 3 cells apart."""
+    assert meaning(mission) == ["build the letter L", "the robot places at most 5 blocks",
+                                "the robot places at least 3 blocks"]
+
+
+@pytest.mark.parametrize("mission", ["Build an L, exactly 3 blocks", "Build an L, the robot places between 3 and 5 blocks"])
+def test_an_exact_count_or_a_range_no_rule_reads_is_asked(mission):
+    assert "asks of the plan" in question(mission)

@@ -181,6 +181,8 @@ def separation(clause: Clause, r: Reading) -> None:
         return
     if not counts and not (agent_object and len(kinds) == 2) and not apart_pair:
         return
+    if _a_range_of_blocks(items):
+        return  # "between 3 and 5 blocks for the robot": how many it places, no distance (who.py reads it)
     if not (marker or (agent_object and len(kinds) >= 1)):
         return
     if counts:
@@ -196,6 +198,15 @@ def separation(clause: Clause, r: Reading) -> None:
                                                                                        C.LET, C.OF)
               and x.norm != "," or (isinstance(x, Word) and not x.used and x.norm in ("get", "come", "go"))]
     r.add(SeparationRule(min_cells=cells), *agents, *marker, *counts[:1], *away, *keep, *others)
+
+
+def _a_range_of_blocks(items: list[Item]) -> bool:
+    """'between 3 and 5 blocks': 'between', a count, 'and', a count of blocks."""
+    for i, x in enumerate(items[:-3]):
+        if is_(x, C.BETWEEN) and isinstance(items[i + 1], Count) and is_(items[i + 2], C.AND) \
+                and isinstance(items[i + 3], Count) and items[i + 3].noun == "blocks":
+            return True
+    return False
 
 
 def _between_blocks(items: list[Item]) -> int | None:

@@ -1064,6 +1064,8 @@ FUTURE_MODALS = frozenset({"will", "going"})
 # the time is when it ends, so the agent is out now; what follows them is no deadline and no day to come.
 UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
+# A count said as exact ("the robot places exactly 3 blocks"; who.py): at most and at least it
+EXACTLY = frozenset({"exactly", "precisely", "exact"})
 # Leaving a part of the glyph out ("skip the crossbar", "omit the foot"; meaning.py): the team builds every cell
 OMIT_WORDS = frozenset({"skip", "omit", "drop", "exclude", "remove"})  # ("except the corners" selects the rest)
 # The noun of colour ("mix the colours", "each row a different colour"; meaning.py), which the lexicon reads as the

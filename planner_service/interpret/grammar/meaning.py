@@ -29,6 +29,7 @@ from .lexicon import (
     DRAWING_SURFACES,
     DRAWING_TOOLS,
     EARLIER_WORDS,
+    EXACTLY,
     FORGET_WORDS,
     FREE_CHOICE,
     GLYPH_PRONOUNS,
@@ -122,6 +123,10 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
         if what == "limit" and every is not None and w.pos + 2 < len(every) and every[w.pos + 1].is_mark \
                 and every[w.pos + 1].norm in ":=-" and every[w.pos + 2].concept is C.NUMBER and not every[w.pos + 2].used:
             found.setdefault("count", every[w.pos + 2])  # "max: 3": a label's limit, its count after the mark
+        if w.norm in EXACTLY and after is not None and after.concept is C.NUMBER:
+            what = "exact"  # "exactly 3": a count said as exact, which no rule read as one
+        if w.concept is C.BETWEEN and after is not None and after.concept is C.NUMBER:
+            what = "limit"  # "between 3 and 5": a range, of blocks or of cells
         if w.concept is C.KEEP and _keeps_to_a_count(words, i):
             what = "limit"  # "keep it to 3 blocks", "keep them under four": a limit said with 'keep'
         what = _unknown_kind(w, every or words, goal_text) or what
@@ -578,6 +583,8 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if ("order" in found or "limit" in found) and not agent and not {"done", "verb", "undone"} & set(found):
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
+    if "exact" in found:
+        out.append("an exact count for one of them ('the robot places exactly 3 blocks')")
     if "omitted" in found:
         out.append(f"the whole {glyph} ('Build the {glyph}': I place every block of the glyph; I can't leave a part "
                    "out)")

@@ -12,6 +12,7 @@ from .entities import Agent, Count, GlyphRef, Item, Part
 from .lexicon import (
     AGENT_NOUNS,
     EACH_WORDS,
+    EXACTLY,
     GOES_TO,
     JOB_NOUNS,
     KEEP_TO,
@@ -571,6 +572,10 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build an H; a minimum of 4 blocks for the person", ("build the letter H", "the human places at least 4 blocks")),
       Example("Build an H, the robot places more than 8 blocks", ("build the letter H", "the robot places at least 9 blocks")),
       Example("Build an H, robot >= 8", ("build the letter H", "the robot places at least 8 blocks")),
+      Example("Build an L, the robot places exactly 3 blocks",
+              ("build the letter L", "the robot places at most 3 blocks", "the robot places at least 3 blocks")),
+      Example("Build an L, between 3 and 5 blocks for the robot",
+              ("build the letter L", "the robot places at most 5 blocks", "the robot places at least 3 blocks")),
       Example("Make me the number 7, the human must do not more of 4 blocks",
               ("build the digit 7", "the human places at most 4 blocks")),
       Example("Build an L. Nobody places more than 4 blocks.",
@@ -660,6 +665,12 @@ def limit(clause: Clause, r: Reading) -> None:
                 and is_(items[i + 1], C.FOR) and isinstance(items[i + 2], Agent) and not items[i + 2].used:
             # "one block for the robot", "two blocks for the person and the rest for the robot": a limit
             _cap(r, items[i + 2], item, fewer=False, words=[items[i + 1]])
+            if i > 0 and isinstance(items[i - 1], Word) and items[i - 1].norm in EXACTLY:
+                _at_least(r, items[i + 2].who(), item, [items[i - 1]])  # "exactly 3 blocks for the robot"
+            low = items[i - 2] if i >= 3 and is_(items[i - 1], C.AND) and is_(items[i - 3], C.BETWEEN) else None
+            if isinstance(low, Count) and not low.used and low.noun is None and low.value <= item.value:
+                # "between 3 and 5 blocks for the robot": at least the first, at most the second
+                _at_least(r, items[i + 2].who(), low, [items[i - 3], items[i - 1]])
         elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
                 and isinstance(items[i + 3], Count) and items[i + 3].noun in ("blocks", None) \
                 and isinstance(items[i + 2], Word) and items[i + 2].norm in KEEP_TO:
@@ -924,6 +935,9 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         if (tail or pred.verb is not None or labelled or headed) and (word.noun == "blocks" or pred.label or pred.only
                                                                     or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+            exactly = items[j - 1] if j > 0 and isinstance(items[j - 1], Word) and items[j - 1].norm in EXACTLY else None
+            if exactly is not None and not tail:
+                _at_least(r, item.who(), word, [exactly])  # "the robot places exactly 3 blocks": no fewer either
             _and_parts(r, items, j + 1 + len(tail), item)
 
 
