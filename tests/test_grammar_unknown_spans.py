@@ -262,3 +262,17 @@ def test_the_rest_of_nothing_is_asked(mission):
 def test_the_rest_after_a_part_is_still_everything_else():
     assert meaning("Build an L, the robot places the corners and the human every other block") == [
         "build the letter L", "the robot places the corners", "the human places everything but the corners"]
+
+
+@pytest.mark.parametrize("mission, span", [("Build an L on a 10x10 grid", "a 10x10 grid"),
+                                           ("Build an L, the grid is 6 by 6", "the grid is 6 by 6"),
+                                           ("Build an L on the 12x12 board", "the 12x12 board")])
+def test_a_size_of_the_grid_is_asked(mission, span):
+    """The grid is the world's (--grid, the service's world): a size said in the mission was ignored, and the plan
+    went ahead on whatever grid there was."""
+    asked = question(mission)
+    assert f"'{span}'" in asked and "--grid" in asked
+
+
+def test_a_font_said_as_its_size_is_no_grid():
+    assert meaning("Build an L 5x7") == ["build the letter L", "in the 5x7 font"]

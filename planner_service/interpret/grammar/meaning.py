@@ -14,6 +14,8 @@ Which words carry meaning is data: `ABOUT` maps what a span can be about to the 
 
 from __future__ import annotations
 
+import re
+
 from .clauses import span_text
 from .clock import QUESTION as CLOCK_QUESTION
 from .clock import on_the_clock
@@ -43,6 +45,7 @@ from .lexicon import (
     OTHER_THAN_SAID,
     ROOM_OBJECTS,
     STORY_OWNERS,
+    SURFACES,
     SUBJECT_PRONOUNS,
     TEAM_NOUNS,
     TELLERS,
@@ -123,6 +126,8 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
         if what == "limit" and every is not None and w.pos + 2 < len(every) and every[w.pos + 1].is_mark \
                 and every[w.pos + 1].norm in ":=-" and every[w.pos + 2].concept is C.NUMBER and not every[w.pos + 2].used:
             found.setdefault("count", every[w.pos + 2])  # "max: 3": a label's limit, its count after the mark
+        if _grid_size(words, i):
+            what = "gridsize"  # "on a 10x10 grid", "the grid is 6 by 6": the world's grid, which the mission does not set
         if w.norm in EXACTLY and after is not None and after.concept is C.NUMBER:
             what = "exact"  # "exactly 3": a count said as exact, which no rule read as one
         if w.concept is C.BETWEEN and after is not None and after.concept is C.NUMBER:
@@ -452,6 +457,20 @@ def _of_the_glyph(w: Word, every: list[Word]) -> bool:
     return False
 
 
+_BY_SIZE = re.compile(r"\d+\s*[x×*]\s*\d+")
+
+
+def _grid_size(words: list[Word], i: int) -> bool:
+    """A size of the grid said at i: '10x10' or '6 by 6' with a word for the grid in its statement."""
+    w = words[i]
+    sized = bool(_BY_SIZE.fullmatch(w.norm)) or w.concept is C.NUMBER and i + 2 < len(words) \
+        and words[i + 1].norm in ("by", "x", "×") and words[i + 2].concept is C.NUMBER
+    if not sized:
+        return False
+    near = words[max(0, i - 4):i + 5]
+    return any(x.norm in SURFACES and not x.is_mark for x in near)
+
+
 def _waived(words: list[Word], k: int) -> bool:
     """A word that leaves the thing at k to us, in its statement ("any colour is fine", "never mind the colour",
     "colours don't matter")."""
@@ -583,6 +602,10 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if ("order" in found or "limit" in found) and not agent and not {"done", "verb", "undone"} & set(found):
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
+    if "gridsize" in found:
+        out.append(f"the {glyph} on the grid I have (its size is the world's, set outside the mission: for example "
+                   "'tessera plan --grid 10x10', or the service's world; if it is that size already, leave the size "
+                   "out)")
     if "exact" in found:
         out.append("an exact count for one of them ('the robot places exactly 3 blocks')")
     if "omitted" in found:
