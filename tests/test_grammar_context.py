@@ -521,3 +521,10 @@ def test_unsure_of_what_the_reader_needs_is_no_undecided_request(mission, means)
 
 def test_unsure_of_the_request_is_still_asked():
     question("Build an X. I'm not sure what colour.")
+
+
+@pytest.mark.parametrize("ps", ["P.S.", "PS:", "p.s.", "PS", "P.S. -"])
+def test_a_postscript_is_one_more_statement_of_the_request(ps):
+    """'P.S.' was read as the letter P (asked: 'Did you mean to build P?')."""
+    assert meaning(f"Build an L. {ps} the human should do the corners") == ["build the letter L",
+                                                                              "the human places the corners"]

@@ -107,6 +107,30 @@ def _raw(text: str) -> list[Word]:
         else:
             norm = s.lower().replace("’", "'")
             out.append(Word(s, norm, C.UNKNOWN, start=m.start(), end=m.end(), upper=s.isupper()))
+    return _postscripts(out)
+
+
+_POSTSCRIPTS = (("p", ".", "s", "."), ("p", ".", "s"), ("p", ".", "p", ".", "s", "."), ("ps",), ("pps",))
+
+
+def _postscripts(words: list[Word]) -> list[Word]:
+    """'P.S.', 'PS:', 'p.s.' opening a sentence: a full stop, what follows is one more statement of the request
+    ('P' is no glyph there, nor 'S')."""
+    out: list[Word] = []
+    i = 0
+    while i < len(words):
+        opens = not out or out[-1].is_mark
+        found = next((p for p in _POSTSCRIPTS if opens and tuple(w.norm for w in words[i:i + len(p)]) == p
+                      and i + len(p) < len(words)), None)
+        if found is None:
+            out.append(words[i])
+            i += 1
+            continue
+        last = words[i + len(found) - 1]
+        out.append(Word(".", ".", C.STOP, start=words[i].start, end=last.end, kind="mark"))
+        i += len(found)
+        if i < len(words) and words[i].is_mark and words[i].norm in ":.-,":
+            i += 1  # "PS:", "P.S. -"
     return out
 
 
