@@ -14,6 +14,8 @@ Which words carry meaning is data: `ABOUT` maps what a span can be about to the 
 
 from __future__ import annotations
 
+import re
+
 from .clauses import span_text
 from .clock import QUESTION as CLOCK_QUESTION
 from .clock import on_the_clock
@@ -24,11 +26,14 @@ from .lexicon import (
     BRICK_BRANDS,
     CHANGE_VERBS,
     CLAUSE_BREAKS,
+    COLOUR_NOUNS,
     DRAWING_STYLES,
     DRAWING_SURFACES,
     DRAWING_TOOLS,
     EARLIER_WORDS,
+    EXACTLY,
     FORGET_WORDS,
+    FREE_CHOICE,
     GLYPH_PRONOUNS,
     GREETINGS,
     KEEP_TO,
@@ -36,10 +41,12 @@ from .lexicon import (
     LENGTH_UNITS,
     LETTER_NAMES,
     LIKENESS_WORDS,
+    OMIT_WORDS,
     OTHER_THAN_SAID,
     ROOM_OBJECTS,
     STORY_OWNERS,
     SUBJECT_PRONOUNS,
+    SURFACES,
     TEAM_NOUNS,
     TELLERS,
     TIME_OPENERS,
@@ -47,6 +54,8 @@ from .lexicon import (
     UNDO_PARTICLES,
     UNDO_PHRASAL,
     UNDO_VERBS,
+    WAIVER_PHRASES,
+    WAIVER_WORDS,
     WH_WORDS,
     C,
 )
@@ -68,6 +77,7 @@ ABOUT: dict[str, tuple[C, ...]] = {
     "negation": (C.NEG, C.WITHOUT),
     "correction": (C.CORRECT,),
     "assign": (C.GIVE,),
+    "spacing": (C.APART,),
 }
 _KINDS = {C.HUMAN: "human", C.ROBOT: "manipulator"}
 _CONCEPTS = {c: what for what, concepts in ABOUT.items() for c in concepts}
@@ -116,9 +126,22 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
         if what == "limit" and every is not None and w.pos + 2 < len(every) and every[w.pos + 1].is_mark \
                 and every[w.pos + 1].norm in ":=-" and every[w.pos + 2].concept is C.NUMBER and not every[w.pos + 2].used:
             found.setdefault("count", every[w.pos + 2])  # "max: 3": a label's limit, its count after the mark
+        if _grid_size(words, i):
+            what = "gridsize"  # "on a 10x10 grid", "the grid is 6 by 6": the world's grid, which the mission does not set
+        if w.norm in EXACTLY and after is not None and after.concept is C.NUMBER:
+            what = "exact"  # "exactly 3": a count said as exact, which no rule read as one
+        if w.concept is C.BETWEEN and after is not None and after.concept is C.NUMBER:
+            what = "limit"  # "between 3 and 5": a range, of blocks or of cells
         if w.concept is C.KEEP and _keeps_to_a_count(words, i):
             what = "limit"  # "keep it to 3 blocks", "keep them under four": a limit said with 'keep'
         what = _unknown_kind(w, every or words, goal_text) or what
+        if what == "spacing" and w.norm == "apart" and not any(x.concept is C.NUMBER for x in words[max(0, i - 3):i]):
+            what = None  # "take it apart again" undoes; "2 cells apart" is a distance
+        if w.norm in COLOUR_NOUNS and before is not None and before.concept in (C.DET, C.ALL, C.UNKNOWN, C.NUMBER) \
+                and not _waived(every or words, w.pos if every is not None else i):
+            what = "colours"  # "mix the colours", "each row a different colour": the noun, not the verb "colour an L"
+        if w.norm in OMIT_WORDS and not w.used and _part_after(every or words, w.pos if every is not None else i):
+            what = "omitted"  # "skip the crossbar", "omit the foot": a part of the glyph left out
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
         if _earlier_build(w, every or words):
@@ -140,6 +163,39 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
     if set(found) <= _WEAK and not (_strong_pairs(set(found))):
         return {}
     return found
+
+
+_STATEMENT_ENDS = frozenset({",", ".", ";", ":", "!", "?", "\n", "/", "(", ")", "-", "–", "—"})
+
+
+def _bare_parts(r: Reading, run: list[Word]) -> list[Word]:
+    """The statement of the run when it is parts alone, with no word of what to do with them ("Build an L, stem",
+    "Build an L. stem, foot"): an order, an assignment or a colour cut short, never filler (its words, from the
+    first such statement to the last in a row; [] when the run's statement says more than parts)."""
+    def ends(w: Word) -> bool:
+        return w.is_mark and w.norm in _STATEMENT_ENDS  # (an apostrophe is no end: "the visitors' corner")
+
+    def bare(k: int) -> tuple[int, int] | None:
+        start = k
+        while start > 0 and not ends(r.words[start - 1]):
+            start -= 1
+        end = k
+        while end + 1 < len(r.words) and not ends(r.words[end + 1]):
+            end += 1
+        words = r.words[start:end + 1]
+        parts = [w for w in words if w.concept is C.PART and w.value not in _ANY_PART]
+        ok = parts and all(not w.used and w.concept in (C.PART, C.DET, C.POS, C.AND) for w in words)
+        return (start, end) if ok else None
+
+    first = bare(run[0].pos)
+    if first is None:
+        return []
+    last = first
+    while last[1] + 2 < len(r.words) and r.words[last[1] + 1].norm in (",", ";", "/") \
+            and (nxt := bare(last[1] + 2)) is not None:
+        last = nxt
+    return r.words[first[0]:last[1] + 1]
+
 
 
 _NEGATED = (C.COLOUR, C.PART, C.HUMAN, C.ROBOT, C.POS, C.CORNER_POS, C.CENTRED)
@@ -401,6 +457,37 @@ def _of_the_glyph(w: Word, every: list[Word]) -> bool:
     return False
 
 
+_BY_SIZE = re.compile(r"\d+\s*[x×*]\s*\d+")
+
+
+def _grid_size(words: list[Word], i: int) -> bool:
+    """A size of the grid said at i: '10x10' or '6 by 6' with a word for the grid in its statement."""
+    w = words[i]
+    sized = bool(_BY_SIZE.fullmatch(w.norm)) or w.concept is C.NUMBER and i + 2 < len(words) \
+        and words[i + 1].norm in ("by", "x", "×") and words[i + 2].concept is C.NUMBER
+    if not sized:
+        return False
+    near = words[max(0, i - 4):i + 5]
+    return any(x.norm in SURFACES and not x.is_mark for x in near)
+
+
+def _waived(words: list[Word], k: int) -> bool:
+    """A word that leaves the thing at k to us, in its statement ("any colour is fine", "never mind the colour",
+    "colours don't matter")."""
+    start, end = k, k
+    while start > 0 and not (words[start - 1].is_mark and words[start - 1].norm in ".;!?,") and k - start < 6:
+        start -= 1
+    while end + 1 < len(words) and not (words[end + 1].is_mark and words[end + 1].norm in ".;!?,") and end - k < 6:
+        end += 1
+    said = " ".join(w.norm for w in words[start:end + 1])
+    return any(part in WAIVER_WORDS for part in said.split()) or any(p in said for p in (*WAIVER_PHRASES, *FREE_CHOICE))
+
+
+def _part_after(words: list[Word], k: int) -> bool:
+    """A part of the glyph within two words after k ("skip the crossbar", "omit the top row")."""
+    return any(w.concept in (C.PART, C.CROSS) and w.value not in _ANY_PART for w in words[k + 1:k + 4])
+
+
 def _keeps_to_a_count(words: list[Word], i: int) -> bool:
     """'keep it to 3 blocks', 'keep them under 4': 'keep', at most two words, a preposition of KEEP_TO, a number."""
     for k in range(i + 1, min(len(words) - 1, i + 4)):
@@ -515,6 +602,23 @@ def _readings(found: dict[str, Word], r: Reading) -> list[str]:
     if ("order" in found or "limit" in found) and not agent and not {"done", "verb", "undone"} & set(found):
         out.append("an order of the parts ('the stem first, then the foot') or a limit ('the human places at most "
                    "3 blocks')")
+    if "gridsize" in found:
+        out.append(f"the {glyph} on the grid I have (its size is the world's, set outside the mission: for example "
+                   "'tessera plan --grid 10x10', or the service's world; if it is that size already, leave the size "
+                   "out)")
+    if "exact" in found:
+        out.append("an exact count for one of them ('the robot places exactly 3 blocks')")
+    if "omitted" in found:
+        out.append(f"the whole {glyph} ('Build the {glyph}': I place every block of the glyph; I can't leave a part "
+                   "out)")
+    if "colours" in found:
+        out.append("blocks of one colour ('all in red') or colours by part ('the corners in blue, the rest in red')")
+    if "spacing" in found and "count" not in found:
+        out.append("a distance between the person and the robot ('keep 2 cells between the robot and the person'); "
+                   f"the blocks of the {glyph} themselves always touch")
+    if "listed" in found and not agent:
+        out.append("an order of the parts ('the stem first, then the foot'), who places them ('the robot places the "
+                   "stem'), or their colour ('the stem in red')")
     if "glyph" in found and not {"style", "reference"} & set(found):
         g = found["glyph"]
         shown = g.said or (LETTER_NAMES[g.norm] if g.norm in LETTER_NAMES and not g.upper else g.text)  # 'eye': I
@@ -656,6 +760,11 @@ def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
     for run in runs if r.goal_text is not None else []:  # with no goal, what to build is asked first
         if _wish(r, run) and not any(_chosen_part(w, r.words) for w in run):
             continue  # (but "the bit she prefers" is no wish of the writer's: a part left to someone's choice)
+        parts = _bare_parts(r, run)
+        if parts:
+            found = {"listed": next(w for w in parts if w.concept is C.PART)}
+            r.ask(_question(span_text(r.text, parts), found, r))
+            return
         for piece in _pieces(run):
             found = about(piece, r.goal_text, r.words)
             if found and not _story(r, piece):

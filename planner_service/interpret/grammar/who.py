@@ -12,6 +12,7 @@ from .entities import Agent, Count, GlyphRef, Item, Part
 from .lexicon import (
     AGENT_NOUNS,
     EACH_WORDS,
+    EXACTLY,
     GOES_TO,
     JOB_NOUNS,
     KEEP_TO,
@@ -572,6 +573,12 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build a T; at least 2 blocks per agent",
               ("build the letter T", "the human places at least 2 blocks", "the robot places at least 2 blocks")),
       Example("Build an H; a minimum of 4 blocks for the person", ("build the letter H", "the human places at least 4 blocks")),
+      Example("Build an H, the robot places more than 8 blocks", ("build the letter H", "the robot places at least 9 blocks")),
+      Example("Build an H, robot >= 8", ("build the letter H", "the robot places at least 8 blocks")),
+      Example("Build an L, the robot places exactly 3 blocks",
+              ("build the letter L", "the robot places at most 3 blocks", "the robot places at least 3 blocks")),
+      Example("Build an L, between 3 and 5 blocks for the robot",
+              ("build the letter L", "the robot places at most 5 blocks", "the robot places at least 3 blocks")),
       Example("Make me the number 7, the human must do not more of 4 blocks",
               ("build the digit 7", "the human places at most 4 blocks")),
       Example("Build an L. Nobody places more than 4 blocks.",
@@ -661,6 +668,12 @@ def limit(clause: Clause, r: Reading) -> None:
                 and is_(items[i + 1], C.FOR) and isinstance(items[i + 2], Agent) and not items[i + 2].used:
             # "one block for the robot", "two blocks for the person and the rest for the robot": a limit
             _cap(r, items[i + 2], item, fewer=False, words=[items[i + 1]])
+            if i > 0 and isinstance(items[i - 1], Word) and items[i - 1].norm in EXACTLY:
+                _at_least(r, items[i + 2].who(), item, [items[i - 1]])  # "exactly 3 blocks for the robot"
+            low = items[i - 2] if i >= 3 and is_(items[i - 1], C.AND) and is_(items[i - 3], C.BETWEEN) else None
+            if isinstance(low, Count) and not low.used and low.noun is None and low.value <= item.value:
+                # "between 3 and 5 blocks for the robot": at least the first, at most the second
+                _at_least(r, items[i + 2].who(), low, [items[i - 3], items[i - 1]])
         elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
                 and isinstance(items[i + 3], Count) and items[i + 3].noun in ("blocks", None) \
                 and isinstance(items[i + 2], Word) and items[i + 2].norm in KEEP_TO:
@@ -897,8 +910,15 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         return
     least = is_(word, C.ATLEAST) and isinstance(count, Count) and count.noun in ("blocks", None) and count.value > 0 \
         or isinstance(word, Count) and word.noun in ("blocks", None) and is_(count, C.ATLEAST) and count.value == "after"
-    if least and not neg and pred.verb is not None:
-        # "each place at least 3 blocks", "3 blocks or more": the count is the word's neighbour
+    more_than = is_(word, C.LIMIT) and word.value == "more" and isinstance(count, Count) \
+        and count.noun in ("blocks", None) and isinstance(count.value, int) and count.value >= 0
+    if more_than and not neg and (pred.verb is not None or pred.label or _ends_clause(items, j + 2)):
+        # "the robot places more than 8 blocks", "robot > 8": a least count one above it
+        _at_least(r, item.who(), count, [item, *pred.words, *items[j:j + 2]], above=True)
+        return
+    if least and not neg and (pred.verb is not None or pred.label or _ends_clause(items, j + 2)):
+        # "each place at least 3 blocks", "3 blocks or more": the count is the word's neighbour; "Robot: at least 8",
+        # "robot >= 8", "human 3 blocks or more": a label or a fragment says it as a cap's fragment is said
         _at_least(r, item.who(), count if is_(word, C.ATLEAST) else word, [item, *pred.words, *items[j:j + 2]])
         return
     if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
@@ -918,16 +938,21 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         if (tail or pred.verb is not None or labelled or headed) and (word.noun == "blocks" or pred.label or pred.only
                                                                     or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+            exactly = items[j - 1] if j > 0 and isinstance(items[j - 1], Word) and items[j - 1].norm in EXACTLY else None
+            if exactly is not None and not tail:
+                _at_least(r, item.who(), word, [exactly])  # "the robot places exactly 3 blocks": no fewer either
             _and_parts(r, items, j + 1 + len(tail), item)
 
 
-def _at_least(r: Reading, who: dict, count: Count, words: list[Item]) -> None:
+def _at_least(r: Reading, who: dict, count: Count, words: list[Item], above: bool = False) -> None:
     """'the robot places at least 3 blocks', '3 blocks or more', 'a minimum of 3 blocks': a least count for that agent
-    or kind, which grounding holds as a cap on the others (every block is placed by someone)."""
-    if not r.number(count.value, "blocks", r.source(count)):
+    or kind, which grounding holds as a cap on the others (every block is placed by someone); `above`: more than
+    the count ('more than 3': at least 4)."""
+    least = count.value + 1 if above else count.value
+    if not r.number(least, "blocks", r.source(count)):
         count.claim()
         return
-    r.add(MinBlocksRule(**who, min_blocks=int(count.value)), *words, count, *_in_total(r, count))
+    r.add(MinBlocksRule(**who, min_blocks=int(least)), *words, count, *_in_total(r, count))
 
 
 def _least_first(r: Reading, items: list[Item], i: int) -> bool:
