@@ -530,6 +530,7 @@ def test_a_range_of_blocks_is_no_distance(mission):
                                 "the robot places at least 3 blocks"]
 
 
-@pytest.mark.parametrize("mission", ["Build an L, exactly 3 blocks", "Build an L, the robot places between 3 and 5 blocks"])
-def test_an_exact_count_or_a_range_no_rule_reads_is_asked(mission):
-    assert "asks of the plan" in question(mission)
+@pytest.mark.parametrize("mission, span", [("Build an L, exactly 3 blocks", "'exactly 3"),
+                                           ("Build an L, the robot places between 3 and 5 blocks", "between 3 and 5")])
+def test_an_exact_count_or_a_range_no_rule_reads_is_asked(mission, span):
+    assert span in question(mission)
