@@ -254,3 +254,15 @@ def test_a_part_labelled_with_a_colour_is_that_part_in_it(mission, means, mark):
     """'corners: red' was read as the whole glyph in red (the label's part dropped): on the default table a
     clear 'not enough red', on a table with enough red a plan of the wrong colours."""
     assert meaning(mission.format(m=mark)) == means
+
+
+@pytest.mark.parametrize("mission, n, colour", [("Build an L, use 3 blue blocks", 3, "blue"),
+                                                ("Build an H with 4 red blocks", 4, "red"),
+                                                ("Build an L with 2 red blocks and the rest blue", 2, "red")])
+def test_a_count_of_blocks_of_one_colour_asks_which(mission, n, colour):
+    """'use 3 blue blocks' was read as all of it in blue (then 'the plan needs 7 blue blocks')."""
+    assert f"Which {n} blocks should be {colour}" in question(mission)
+
+
+def test_a_count_of_coloured_blocks_that_is_the_glyphs_size_is_all_of_it():
+    assert meaning("Build an E with 11 red blocks") == ["build the letter E", "in the 3x5 font", "all blocks in red"]

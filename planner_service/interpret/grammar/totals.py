@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from planner_service.domain.glyphs import block_count
 
-from .clauses import Clause, is_
-from .entities import Agent, Count, Item, Part
+from .clauses import Clause, is_, words_of
+from .entities import Agent, Colour, Count, Item, Part
 from .lexicon import BLOCK_NOUNS, TOTAL_WORDS, C
 from .reading import Reading
 from .table import Example, rule
@@ -47,6 +47,15 @@ def total(clause: Clause, r: Reading) -> None:
         span = [*_lead(items, i), item, *_tail(items, i + 1)]
         said = r.source(*span)
         n = int(value)
+        painted = _colour_inside(items, item)
+        if painted is not None and not any(block_count(r.goal_text, font, scale) == value
+                                           for scale in _SCALES for font in _FONTS):
+            # "use 3 blue blocks": a count of one colour, not the glyph's size; which blocks is the writer's to say
+            r.claim(*span, painted)
+            r.ask(f"Which {value:g} blocks should be {painted.colour} ('{r.source(*span, painted)}')? I colour parts of "
+                  f"the {r.goal_text}: for example 'the corners in {painted.colour}' or 'the top row in "
+                  f"{painted.colour}', or all of it ('in {painted.colour}').")
+            continue
         goal = r.goal_text
         sizes = [(font, scale) for scale in _SCALES for font in _FONTS if block_count(goal, font, scale) == n]
         r.claim(*span)
@@ -71,6 +80,13 @@ def total(clause: Clause, r: Reading) -> None:
             f"not {value:g} ('{said}'). Did you mean a size ('small', 'in the 5x7 font'), or a limit for one "
             f"agent ('the robot places at most {value:g} blocks')? Say it in other words, or leave it out."
         )
+
+
+def _colour_inside(items: list[Item], counted: Item) -> Colour | None:
+    """The colour said between a count and its blocks ('3 blue blocks'), or None."""
+    words = words_of(counted)
+    first, last = words[0].pos, words[-1].pos
+    return next((x for x in items if isinstance(x, Colour) and first < words_of(x)[0].pos < last), None)
 
 
 def _blocks_counted(item: Item) -> float | None:
