@@ -48,8 +48,7 @@ def total(clause: Clause, r: Reading) -> None:
         said = r.source(*span)
         n = int(value)
         painted = _colour_inside(items, item)
-        if painted is not None and not any(block_count(r.goal_text, font, scale) == value
-                                           for scale in _SCALES for font in _FONTS):
+        if painted is not None and value < block_count(r.goal_text, _FONTS[0], 1):  # (fewer than any size takes)
             # "use 3 blue blocks": a count of one colour, not the glyph's size; which blocks is the writer's to say
             r.claim(*span, painted)
             r.ask(f"Which {value:g} blocks should be {painted.colour} ('{r.source(*span, painted)}')? I colour parts of "
