@@ -344,3 +344,10 @@ def test_a_job_said_without_saying_what_asks_what_to_build(mission):
 def test_a_glyph_said_as_the_one_built_is_the_goal(mission, means):
     """'the 7 is built by the robot', 'the H should be built in red': the passive names the goal."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, said", [("Build an H, not too big", "not too big"), ("Build an H, not too small", "not too small"),
+                                          ("Build an H, not huge", "not huge"), ("Build an H, nothing too big", "nothing too big")])
+def test_a_negated_size_is_asked(mission, said):
+    """'not too small' was read as the smallest, 'not too big' as the largest (the 'not too' ignored)."""
+    assert f"How big should the H be ('{said}')" in question(mission)

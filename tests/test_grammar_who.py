@@ -428,3 +428,10 @@ def test_any_block_for_one_agent_is_asked_back(mission):
 
 def test_no_block_at_all_stays_a_rule():
     assert "the robot places no blocks" in meaning("Build an H, the robot never places any block")
+
+
+@pytest.mark.parametrize("mission", ["Build an H fast, I don't care who does it", "Build an H, I don't care who does it",
+                                     "Build an H. I do not mind who does what"])
+def test_the_writer_leaving_who_to_us_is_no_person(mission):
+    """'I don't care who does it' was read as the writer (a person) doing it: only the human placed blocks."""
+    assert not any("human" in m for m in meaning(mission))

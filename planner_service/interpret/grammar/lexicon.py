@@ -514,6 +514,9 @@ DISCARD_VERBS = ("scrap", "scratch", "strike", "cancel", "delete", "nix", "ditch
 THINKING_IT_OVER = ("let me think", "let me think about it", "i need to think", "i'll think about it",
                     "i will think about it", "let me get back to you", "i'll get back to you", "let me sleep on it",
                     "give me a minute to think", "let me check first", "i'll let you know")
+# The writer's indifference ("I don't care who does it", "I don't mind which"; entities.py): no agent
+WRITER_INDIFFERENT = frozenset({"don't care", "do not care", "don't mind", "do not mind", "couldn't care less",
+                                "really don't care", "honestly don't care"})
 # A free choice left to us ("you choose the colours", "the size is up to you"): no rule, and no question of it
 FREE_CHOICE = frozenset({*(f"you {v}" for v in ("choose", "pick", "decide", "select", "like", "prefer", "want",
                                                 "can choose", "can pick", "can decide", "may choose")),

@@ -319,6 +319,17 @@ def _tail(items: list[Item], i: int) -> list[Item]:
     return out
 
 
+def _negated_size(items: list[Item], i: int) -> list[Item]:
+    """'not too', 'not', 'nothing too' before a size word at i (its words; [] if not negated)."""
+    k = i - 1
+    while k >= 0 and isinstance(items[k], Word) and items[k].norm in ("too", "very", "overly", "so", "that") \
+            and i - k <= 2:
+        k -= 1
+    if k >= 0 and is_(items[k], C.NEG) and items[k].norm in ("not", "nothing", "never"):  # ("no big deal")
+        return items[k:i]
+    return []
+
+
 @rule("size", "size", "big, large, as big as possible, small, tiny, 10 cells tall, 7 blocks high, scale 2, "
       "double size, in the 3x5 font",
       "without any: the largest glyph (font 3x5 or 5x7, scale 1-8) that fits the grid and the blocks the "
@@ -339,6 +350,15 @@ def size(clause: Clause, r: Reading) -> None:
                                                                                         C.BALANCE)
                                                         for x in (nxt, *items[max(0, i - 3):i])):
                 continue  # "minimal effort", "big hurry", "keep its share small": not the glyph's size
+            negated = _negated_size(items, i)
+            if item.concept in (C.SMALL, C.BIG) and negated:
+                # "not too big", "not huge", "not too small": a size between, which no word of ours says
+                said = r.source(*negated, item)
+                r.ask(f"How big should the {r.goal_text or 'glyph'} be ('{said}')? I build the largest that fits "
+                      "unless told: say 'small' for the smallest, or a font or height ('in the 3x5 font', '7 cells "
+                      "tall').")
+                r.claim(*negated, item)
+                continue
             if item.concept is C.SMALL:
                 r.size["size"] = "smallest"
                 r.claim(item, *_size_tail(items, i + 1))

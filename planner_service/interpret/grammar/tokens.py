@@ -35,6 +35,7 @@ from .lexicon import (
     SPELLING_ALPHABET,
     TITLES,
     UP_DOWN,
+    WRITER_INDIFFERENT,
     C,
     closest,
     last_letter_dropped,
@@ -485,6 +486,8 @@ def tokenise(text: str) -> list[Word]:
         elif w.norm in UP_DOWN and i + 1 < len(out) and out[i + 1].concept is C.PART \
                 and out[i + 1].value in ("part", "bar", "row", "side", "half") and i > 0 and out[i - 1].concept is C.DET:
             w.concept, w.value = C.POS, UP_DOWN[w.norm]  # "the up part", "the down line": the top, the bottom
+        elif w.concept is C.ME and i + 1 < len(out) and out[i + 1].norm in WRITER_INDIFFERENT:
+            w.concept = C.FILLER  # "I don't care who does it": the writer leaves it to us, no person at the table
         elif w.concept in (C.PRON, C.ME) and w.norm in ("he", "she", "it", "they") and i > 0 \
                 and out[i - 1].concept in (C.HUMAN, C.ROBOT) and i + 1 < len(out) and not out[i + 1].is_mark:
             w.concept = C.FILLER  # "the human he don't touch ...": the subject said again, as some languages do
