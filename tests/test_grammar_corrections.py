@@ -371,3 +371,13 @@ def test_a_verb_of_placing_said_of_the_glyph_after_a_correction(mission, means):
 def test_a_request_put_off_or_taken_back_as_soon_as_said_is_asked(mission):
     """'or maybe not', 'let me think about it': the request is not settled; asked back, never planned on a guess."""
     assert "wait until you have decided" in question(mission)
+
+
+@pytest.mark.parametrize("mission, glyph", [("Build an L, wait, make it a T, no, an L", "L"),
+                                            ("Build an L, wait, make it a T, no, an O", "O"),
+                                            ("Build an L, no, a T, not the L", "T"),
+                                            ("Build an L, no, a T, not L", "T")])
+def test_a_correction_of_a_correction_wins(mission, glyph):
+    """', no, an L' after a correction was taken for the ', not the L' that takes back what was said (and dropped
+    unread: the T was built); a ', not X' at the mission's end made the interpreter fail."""
+    assert meaning(mission)[0].endswith(f" {glyph}")

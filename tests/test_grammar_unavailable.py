@@ -312,3 +312,15 @@ def test_the_glyph_said_in_the_passive_after_an_absence(mission, means):
     the agent left is the one who builds it."""
     spec = parse_mission(mission)
     assert spec.meaning() == means and not spec.ignored, spec.understood()
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Nobody's at the table today. Build a T, the left column goes first",
+     ["build the letter T", "only the robot places blocks", "the left column first"]),
+    ("The robot is broken today. Build an L within 2 minutes",
+     ["build the letter L", "only the human places blocks", "everything done within 120 s"]),
+])
+def test_an_absence_beside_an_order_or_a_deadline(mission, means):
+    """An order or a deadline gives no one work: the check of work given to an absent agent read their agent kind,
+    which they have not, and the interpreter failed with an internal error."""
+    assert meaning(mission) == means

@@ -443,7 +443,7 @@ def _works_when_absent(r: Reading) -> None:
         for rule in r.rules:
             if rule.source in absences:
                 continue  # ("the robot is broken and the person is off sick": no one can build, which grounding says)
-            gives = rule.agent_kind == kind and (
+            gives = getattr(rule, "agent_kind", None) == kind and (  # (an order or a deadline gives no one work)
                 isinstance(rule, AssignRule) and rule.mode == "only" or isinstance(rule, (MinBlocksRule, MostRule))
             ) or isinstance(rule, ShareRule) and rule.agent_kind not in (None, kind) and rule.max_share < 1
             if gives:

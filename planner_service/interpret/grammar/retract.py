@@ -381,7 +381,10 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
         tail = _said_again(words, old[1], i, tail)  # "foot first. no, stem first": what followed is said again
         if tail + 1 < len(words) and words[tail].is_mark and words[tail].norm == ",":
             tail += 1
-        if tail < len(words) and words[tail].concept is C.NEG and _before(words[:tail + 4], tail + 4, found[0]):
+        again = tail + 1 < len(words) and words[tail].norm == "no" and words[tail + 1].is_mark  # ", no, an L": one more
+        ahead = min(len(words), tail + 4)  # (a mission may end within the four words)
+        if tail < len(words) and words[tail].concept is C.NEG and not again \
+                and _before(words[:ahead], ahead, found[0]):
             tail = min(len(words), _skip_to(words, tail, found[0]))  # ", not the robot": what was taken back
         read[_text(text, words[old[0]:found[1]])] = _text(text, new)
         words = [*words[:old[0]], *new, *words[old[1]:i], *words[tail:]]
