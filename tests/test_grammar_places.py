@@ -248,3 +248,23 @@ def test_the_centre_said_alone_as_a_fragment_is_the_place(mission, means):
 def test_a_lone_side_word_after_the_glyph_and_a_comma_is_its_place(mission, means):
     """'X pls, bottom': a terse message, the glyph then where it goes; 'T, top, then bottom' stays an order."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, anchor", [
+    ("Build an L at the bottom centre", "anchored bottom"), ("Build an L in the top middle", "anchored top"),
+    ("Build an L bottom-centre", "anchored bottom"), ("Build an L middle left", "anchored left"),
+    ("Build an L dead centre", "centred"),
+])
+def test_the_middle_of_an_edge_is_that_edge(mission, anchor):
+    """'at the bottom centre' was read as centred, the 'bottom' dropped without a word."""
+    assert meaning(mission) == ["build the letter L", anchor]
+
+
+def test_a_cell_between_two_parts_is_asked():
+    """'the top middle block' was the top row, the 'middle' dropped."""
+    assert "Which cells do you mean by 'top middle'" in question("Build an H, the robot places the top middle block")
+
+
+@pytest.mark.parametrize("mission", ["Build an L, put it high up", "Build an L in the north-east corner"])
+def test_a_place_in_words_no_rule_reads_is_asked(mission):
+    assert "a place on the grid" in question(mission)

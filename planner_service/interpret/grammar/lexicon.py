@@ -802,6 +802,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "even split": (C.BALANCE, None), "the same amount": (C.BALANCE, None), "fair share": (C.BALANCE, None),
     "equal share": (C.BALANCE, None), "equal shares": (C.BALANCE, None),
     "in the middle": (C.CENTRED, None), "in the centre": (C.CENTRED, None), "in the center": (C.CENTRED, None),
+    "dead centre": (C.CENTRED, None), "dead center": (C.CENTRED, None), "bang in the middle": (C.CENTRED, None),
+    "high up": (C.POS, "top"), "up high": (C.POS, "top"), "low down": (C.POS, "bottom"), "down low": (C.POS, "bottom"),
     "in the middle of": (C.CENTRED, None), "in the centre of": (C.CENTRED, None),
     "in the center of": (C.CENTRED, None), "at the centre": (C.CENTRED, None), "at the center": (C.CENTRED, None),
     "at the middle": (C.CENTRED, None), "centred on": (C.CENTRED, None), "centered on": (C.CENTRED, None),
@@ -1077,6 +1079,9 @@ FUTURE_MODALS = frozenset({"will", "going"})
 # the time is when it ends, so the agent is out now; what follows them is no deadline and no day to come.
 UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
+# Compass points (meaning.py): a place, but which side of a table is north is the room's; asked back
+COMPASS_WORDS = frozenset({"north", "south", "east", "west", "northeast", "northwest", "southeast", "southwest",
+                           "northern", "southern", "eastern", "western"})
 # A count said as exact ("the robot places exactly 3 blocks"; who.py): at most and at least it
 EXACTLY = frozenset({"exactly", "precisely", "exact"})
 # Leaving a part of the glyph out ("skip the crossbar", "omit the foot"; meaning.py): the team builds every cell

@@ -27,6 +27,7 @@ from .lexicon import (
     CHANGE_VERBS,
     CLAUSE_BREAKS,
     COLOUR_NOUNS,
+    COMPASS_WORDS,
     DRAWING_STYLES,
     DRAWING_SURFACES,
     DRAWING_TOOLS,
@@ -126,6 +127,8 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
         if what == "limit" and every is not None and w.pos + 2 < len(every) and every[w.pos + 1].is_mark \
                 and every[w.pos + 1].norm in ":=-" and every[w.pos + 2].concept is C.NUMBER and not every[w.pos + 2].used:
             found.setdefault("count", every[w.pos + 2])  # "max: 3": a label's limit, its count after the mark
+        if w.norm in COMPASS_WORDS and not w.used:
+            what = "place"  # "in the north-east corner": a side of the room, which the grid does not know
         if _grid_size(words, i):
             what = "gridsize"  # "on a 10x10 grid", "the grid is 6 by 6": the world's grid, which the mission does not set
         if w.norm in EXACTLY and after is not None and after.concept is C.NUMBER:

@@ -239,6 +239,10 @@ def resolve(part: Part, text: str | None) -> Selector | None:
             horizontal = pos[1] if vertical == pos[0] else pos[0]
             if vertical in ("top", "bottom") and horizontal in ("left", "right"):
                 return _one(f"{vertical}_{horizontal}_corner")
+        if len(pos) > 1 and pos[1] != pos[0]:
+            # "the top middle cell": a cell between two parts, which no selector names ('middle' was dropped)
+            raise Ambiguous(f"Which cells do you mean by '{' '.join(pos)}'? I name the parts of a glyph one way at a "
+                            f"time: for example 'the {pos[0]} row' or 'the {pos[1]} column'.")
         return _one(_SIDE[pos[0]])
     if head in ("cell", "part", None) and (part.all or head is not None):
         return Selector()

@@ -404,6 +404,35 @@ def _part_ahead(words: list[Word], k: int) -> bool:
         and words[k].concept is C.POS and words[k + 1].concept is C.PART
 
 
+_EDGES = ("top", "bottom", "left", "right")
+
+
+def _edge_middles(words: list[Word]) -> list[Word]:
+    """'at the bottom centre', 'top middle', 'middle left': the middle of an edge is that edge, where the glyph goes
+    (the anchor centres it along the edge); before a part's noun ('the top middle cell') both words stay, and the
+    part asks which cell."""
+    out: list[Word] = []
+    i = 0
+    while i < len(words):
+        w = words[i]
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        after = words[i + 2] if i + 2 < len(words) else None
+        pair = nxt is not None and w.concept is C.POS and nxt.concept is C.POS and _adjacent_or_spaced(w, nxt) \
+            and {w.value, nxt.value} & {"middle"} and {w.value, nxt.value} & set(_EDGES) and w.value != nxt.value
+        if pair and nxt is not None and not (after is not None and after.concept in (C.PART, C.REST)):
+            edge = w.value if w.value in _EDGES else nxt.value
+            out.append(Word(f"{w.text} {nxt.text}", edge, C.POS, edge, w.start, nxt.end))
+            i += 2
+            continue
+        out.append(w)
+        i += 1
+    return out
+
+
+def _adjacent_or_spaced(a: Word, b: Word) -> bool:
+    return 0 <= b.start - a.end <= 1  # "bottom centre", "bottom-centre"
+
+
 def _opens(words: list[Word], i: int) -> bool:
     """Does the word at i open a statement (its verb, as an imperative): first, after a mark, 'and', 'please' or
     'could you'?"""
@@ -421,7 +450,7 @@ def tokenise(text: str) -> list[Word]:
     for w in words:
         _classify(w, budget)
     _than(words)
-    out = spoken.letters(_phrases(_numbers(words), text), text)
+    out = _edge_middles(spoken.letters(_phrases(_numbers(words), text), text))
     for i, w in enumerate(out):
         w.pos = i
         if w.concept is C.UNKNOWN and w.kind == "word" and not w.is_letter and i + 1 < len(out) \
