@@ -381,3 +381,10 @@ def test_a_correction_of_a_correction_wins(mission, glyph):
     """', no, an L' after a correction was taken for the ', not the L' that takes back what was said (and dropped
     unread: the T was built); a ', not X' at the mission's end made the interpreter fail."""
     assert meaning(mission)[0].endswith(f" {glyph}")
+
+
+@pytest.mark.parametrize("mission", ["Build an H, corners: human. Scratch that: corners: robot",
+                                     "Build an H, corners: human. Sorry: corners: robot"])
+def test_a_label_taken_back_and_said_again_is_replaced_whole(mission):
+    """The part said again ('corners') was taken for what changed, and the new agent was left alone, asked back."""
+    assert meaning(mission) == ["build the letter H", "the robot places the corners"]

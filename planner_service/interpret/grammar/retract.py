@@ -280,6 +280,12 @@ def _not_after(words: list[Word], i: int, text: str, read: dict[str, str]) -> tu
     return [*words[:first], *new, *words[old[1]:between], *words[taken[1]:]], first + len(new)
 
 
+def _statement_end(words: list[Word], k: int) -> int:
+    while k < len(words) and not (words[k].is_mark and words[k].norm in ".;!?\n"):
+        k += 1
+    return k
+
+
 def _text_of(words: list[Word]) -> str:
     return " ".join(w.norm for w in words if not w.is_mark)
 
@@ -374,6 +380,17 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
             # and its noun, replaces the old one with its own
             j, found, old = _whole_place(words, i + length, j, found, old)
         new = words[j:found[1]]
+        if found[0] in ("part", "agent") and _text_of(words[old[0]:old[1]]) == _text_of(new) \
+                and not any(w.is_mark and w.norm in ".;!?\n" for w in words[old[1]:i - 1]):
+            # "corners human. Scratch that: corners robot": the part said again, so the statement is what changes:
+            # the one before the marker is taken back whole, the one after stands
+            start = old[0]
+            while start > 0 and words[start - 1].concept is C.DET:
+                start -= 1
+            read[_text(text, words[start:i + length])] = _text(text, words[j:_statement_end(words, j)])
+            words = [*words[:start], *words[j:]]
+            i = start
+            continue
         tail = found[1]
         if tail < len(words) and words[tail].concept is C.CORRECT and words[tail].norm in ("i mean", "i meant") \
                 and (tail + 1 == len(words) or words[tail + 1].is_mark):
