@@ -266,3 +266,13 @@ def test_a_limit_of_blocks_with_no_agent_is_no_total(mission):
     """'maximum two blocks': a limit whose agent is missing, asked as one (the meaning gate), not a size."""
     asked = question(mission)
     assert "a limit" in asked and "blocks in the 3x5 font" not in asked, asked
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Spell HI, H in red, I in blue", ["build the word HI", "letter 1 in red", "letter 2 in blue"]),
+    ("Spell HI, I in blue", ["build the word HI", "letter 2 in blue"]),
+    ("Spell HI, the I by the human", ["build the word HI", "the human places letter 2"]),
+])
+def test_the_capital_i_of_a_word_is_its_letter(mission, means):
+    """'I in blue' in 'Spell HI' was the writer: all of the word in blue."""
+    assert meaning(mission) == means

@@ -164,6 +164,18 @@ def _glyph_tail(words: list[Word], i: int, goal_text: str | None) -> int:
     return 0
 
 
+def _letter_i(words: list[Word], i: int, goal_text: str | None) -> bool:
+    """'Spell HI, H in red, I in blue': the capital I is the word's letter, not the writer, when what follows is no
+    verb of theirs (a colour, a preposition, a mark, the end)."""
+    w = words[i]
+    if w.text != "I" or not goal_text or len(goal_text) < 2 or "I" not in goal_text:
+        return False
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    before = words[i - 1] if i > 0 else None
+    return nxt is None or nxt.is_mark or nxt.concept in (C.COLOUR, C.PREP, C.BY, C.FOR, C.WITH) \
+        or before is not None and before.concept is C.DET
+
+
 def _agent(words: list[Word], i: int) -> tuple[Agent, int] | None:
     w = words[i]
     if w.concept is C.HUMAN and w.value == "by_hand":
@@ -621,7 +633,8 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
         found = None
         if w.concept is C.COLOUR:
             found = Colour([w], colour=w.value), i + 1
-        elif w.concept in (C.HUMAN, C.ROBOT, C.ME) and not (w.norm in ("arm", "arms") and _part_arm(words, i)):
+        elif w.concept in (C.HUMAN, C.ROBOT, C.ME) and not (w.norm in ("arm", "arms") and _part_arm(words, i)) \
+                and not _letter_i(words, i, goal_text):
             found = _agent(words, i)
         if found is None:
             found = _place(words, i, goal_text) or _count(words, i) or _part(words, i, goal_text)
