@@ -266,3 +266,9 @@ def test_a_count_of_blocks_of_one_colour_asks_which(mission, n, colour):
 
 def test_a_count_of_coloured_blocks_that_is_the_glyphs_size_is_all_of_it():
     assert meaning("Build an E with 11 red blocks") == ["build the letter E", "in the 3x5 font", "all blocks in red"]
+
+
+@pytest.mark.parametrize("mission", ["Make a colourful H", "Build a colorful T please", "Build a colourful L for the kids"])
+def test_colours_wished_for_and_none_named_are_asked(mission):
+    """'a colourful H' was filler: the plan took the blocks as they lay (all red, often)."""
+    assert "Which colours should the" in question(mission)

@@ -268,3 +268,18 @@ def test_a_cell_between_two_parts_is_asked():
 @pytest.mark.parametrize("mission", ["Build an L, put it high up", "Build an L in the north-east corner"])
 def test_a_place_in_words_no_rule_reads_is_asked(mission):
     assert "a place on the grid" in question(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("letter: T\nwhere: left\nwho: robot only", ["build the letter T", "anchored left", "only the robot places blocks"]),
+    ("Hi,\n\n* letter: T\n* where: left\n* who: robot only\n\nThanks",
+     ["build the letter T", "anchored left", "only the robot places blocks"]),
+    ("Please build:\n- the letter E\n- robot does the top bar\n- finish in 2 minutes",
+     ["build the letter E", "the robot places the top bar", "everything done within 120 s"]),
+    ("Build an L: left; robot only; quick",
+     ["build the letter L", "anchored left", "only the robot places blocks", "as fast as possible"]),
+])
+def test_a_form_or_a_bullet_list_is_a_statement_per_line(mission, means):
+    """A line of a form ('where: left') ended by a new line, and bullets ('- ', '* ', '• ') opening lines, were
+    read as one run on statement: asked back."""
+    assert meaning(mission) == means

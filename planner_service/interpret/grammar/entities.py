@@ -431,6 +431,9 @@ def _of_surface(words: list[Word], j: int) -> bool:
     return _free(words, k) and words[k].norm in SURFACES
 
 
+_PLACE_AFTER = frozenset({",", ";", ":", "-", "(", ".", "!", "?", "\n"})  # marks a place said alone may follow
+
+
 def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int] | None:
     """in the top left (corner) [of the grid] | on the left | at cell [2, 1] | centred."""
     w = words[i]
@@ -441,7 +444,7 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         return Place(words[i:end], anchor="center"), end
     after_glyph = i > 0 and words[i - 1].used and (words[i - 1].is_letter and words[i - 1].upper
                                                    or words[i - 1].said is not None)  # "H top left"
-    if w.concept in (C.CORNER_POS, C.POS) and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(.!?")
+    if w.concept in (C.CORNER_POS, C.POS) and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in _PLACE_AFTER)
                                                or after_glyph):
         found = _bare_place(words, i)
         if found is not None or w.concept is C.CORNER_POS:
@@ -547,13 +550,14 @@ def _listed_place(words: list[Word], i: int) -> bool:
         while k >= 0 and k > i - 5 and words[k].concept is C.FILLER and not words[k].is_mark:
             k -= 1  # "X pls, bottom", "T please, left": the glyph, the politeness, then where it goes
         glyph = k >= 0 and _the_glyph_word(words[k]) and (k == 0 or words[k - 1].is_mark)
-    if before is None or not glyph and (not before.is_mark or before.norm not in ".;:-"):
+    if before is None or not glyph and (not before.is_mark or before.norm not in (".", ";", ":", "-", "\n")):
         return False  # ("a T in the middle, make that the bottom": the T, then the place that replaced the middle)
-    if before.norm == ":" and not (i > 1 and words[i - 2].norm in PLACE_LABELS):
-        return False
+    if before.norm == ":" and not (i > 1 and (words[i - 2].norm in PLACE_LABELS or _the_glyph_word(words[i - 2]))):
+        return False  # ("where: left", "Build an L: left; robot only")
     nxt = words[i + 1] if i + 1 < len(words) else None
     after = words[i + 2] if i + 2 < len(words) else None
-    return nxt is None or nxt.is_mark and nxt.norm in (".;!?-," if glyph else ".;!?-") and not (
+    ends = [".", ";", "!", "?", "-", "\n", *([","] if glyph else [])]  # (a line of a form ends its item)
+    return nxt is None or nxt.is_mark and nxt.norm in ends and not (
         after is not None and after.concept in (C.POS, C.CORNER_POS, C.THEN, C.FIRST, C.LAST, C.BEFORE, C.AFTER))
 
 

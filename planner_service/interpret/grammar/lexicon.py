@@ -1079,6 +1079,9 @@ FUTURE_MODALS = frozenset({"will", "going"})
 # the time is when it ends, so the agent is out now; what follows them is no deadline and no day to come.
 UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
+# Colours wished for without naming one ("a colourful H"; meaning.py): asked which, unless colours are named
+COLOURFUL_WORDS = frozenset({"colourful", "colorful", "multicoloured", "multicolored", "multicolour", "multicolor",
+                             "rainbow", "multi-coloured", "multi-colored"})
 # Compass points (meaning.py): a place, but which side of a table is north is the room's; asked back
 COMPASS_WORDS = frozenset({"north", "south", "east", "west", "northeast", "northwest", "southeast", "southwest",
                            "northern", "southern", "eastern", "western"})

@@ -27,6 +27,7 @@ from .lexicon import (
     CHANGE_VERBS,
     CLAUSE_BREAKS,
     COLOUR_NOUNS,
+    COLOURFUL_WORDS,
     COMPASS_WORDS,
     DRAWING_STYLES,
     DRAWING_SURFACES,
@@ -756,6 +757,12 @@ def unclaimed_meaning(r: Reading, runs: list[list[Word]]) -> None:
         if found:
             r.problems.remove(problem)
             r.ask(_question(span_text(r.text, words) or problem, found, r))
+    colourful = next((w for w in r.words if w.norm in COLOURFUL_WORDS), None)
+    if colourful is not None and not r.blocks and r.goal_text is not None:
+        # "Make a colourful H": colours wished for, none named (no colour rule: the blocks come as they lie)
+        r.ask(f"Which colours should the {r.goal_text} be ('{colourful.text}')? I build with the colours you name: "
+              f"for example 'in red with blue corners' or 'the top row in blue, the rest in red'.")
+        return
     painted = _painted(r)
     if painted is not None:
         r.ask(_question(_quoted(r, [painted], {"painted": painted}), {"painted": painted}, r))

@@ -94,6 +94,11 @@ def _raw(text: str) -> list[Word]:
                 out.append(Word("\n", "\n", C.STOP, start=k, end=k + 1, kind="mark"))
         if s == "." and out and out[-1].norm in TITLES and out[-1].end == m.start():
             continue  # "Dr. Okafor": the title's full stop, no end of a sentence
+        if s in _BULLETS and _line_start(text, m.start()):
+            # "- the letter E\n- robot does the top bar": a list item is a statement of its own
+            if out and not out[-1].is_mark:
+                out.append(Word("\n", "\n", C.STOP, start=m.start(), end=m.end(), kind="mark"))
+            continue
         if s in AGENT_EMOJI:
             out.append(Word(s, AGENT_EMOJI[s], C.UNKNOWN, start=m.start(), end=m.end()))  # "7 🤖 only": the robot
         elif len(s) == 1 and _pictograph(s):
@@ -133,6 +138,17 @@ def _postscripts(words: list[Word]) -> list[Word]:
         if i < len(words) and words[i].is_mark and words[i].norm in ":.-,":
             i += 1  # "PS:", "P.S. -"
     return out
+
+
+_BULLETS = frozenset({"-", "*", "•", "–", "—", "·", "+"})
+
+
+def _line_start(text: str, k: int) -> bool:
+    """Is position k the first thing on its line (after a newline, spaces aside), not the mission's start?"""
+    j = k - 1
+    while j >= 0 and text[j] in " \t":
+        j -= 1
+    return j >= 0 and text[j] == "\n"
 
 
 def _pictograph(s: str) -> bool:
