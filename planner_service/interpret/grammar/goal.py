@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from .lexicon import (
     CAPITAL_WORDS,
+    CASE_NOUNS,
     DRAWING_STYLES,
     GOAL_LABELS,
     LOWER_CASE_WORDS,
@@ -26,7 +27,7 @@ from .lexicon import (
 )
 from .tokens import SEPARATORS, Word
 
-__all__ = ["GoalFinding", "Question", "find_goal"]
+__all__ = ["GoalFinding", "Question", "find_goal", "lower_case"]
 
 _SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE,
                       C.ONLY)  # ("the robot makes alone the letter T": the word order of some languages)
@@ -378,9 +379,6 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             return " ".join(_glyphs(x) for x in listed if x.concept not in (C.AND, C.THEN)), [*verb, *listed]
         return _glyphs(w), [*verb, w]
     if _glyph_token(words, j):
-        lower = next((x for x in verb if x.norm in LOWER_CASE_WORDS), None)
-        if lower is not None:  # "a lowercase l": drawn as its capital, said so
-            found.read_as[f"{lower.text} {w.text}"] = f"{_glyphs(w)} (I draw capitals)"
         return _glyphs(w), [*verb, w, *_shape_after(words, j + 1)]
     if w.concept is C.NUMBER and w.norm in ("one", "ones") and words[j - 1].norm in _POINTING:
         return None, []  # "Build that one", "make the other one": a pronoun, not the digit 1
@@ -693,9 +691,33 @@ def find_goal(words: list[Word]) -> GoalFinding:
             found.too_long = text
             return found
         found.text = text
-        found.question = found.miscounted  # ("Build 3 letters H and I": the count said is asked, with the reading)
+        # ("Build 3 letters H and I": the count said is asked, with the reading)
+        found.question = found.miscounted
         _repeated(words, found, next(claim for t, claim in chosen if t == text))
     return found
+
+
+def lower_case(words: list[Word], text: str) -> str | None:
+    """'Make a lowercase g', 'spell hi in lower case', 'a small letter g', 'in small letters': my fonts have capitals
+    only, and a lower-case letter is another shape (a g has a tail, an l is one stroke), so the capital is offered in a
+    question, never built in its place in silence ('small letter' may also mean a small capital: both offered)."""
+    if not any(c.isalpha() for c in text):
+        return None
+    said = next((w for w in words if w.norm in LOWER_CASE_WORDS), None)
+    small = next((w for k, w in enumerate(words[:-1]) if w.concept is C.SMALL and w.norm in ("small", "little")
+                  and words[k + 1].norm in CASE_NOUNS and (  # "in small letters", "a small letter g"
+                      k > 0 and words[k - 1].norm in ("in", "as", "using")
+                      or k + 2 < len(words) and words[k + 2].is_letter)), None)
+    if said is None and small is None:
+        return None
+    one = len(text) == 1
+    asked = f"a lower-case {text.lower()}" if one else f"{text} in lower case"
+    offer = f"'Build {'an' if text in 'AEFHILMNORSX' else 'a'} {text}'" if one else f"'Spell {text}'"
+    question = (f"My fonts have capital letters only, so I can't build {asked}. Shall I build "
+                f"{'the capital ' + text if one else text + ' in capitals'} instead? Say {offer}")
+    if said is None and one:  # "a small letter g": a lower-case g, or a small capital G?
+        question += f", or 'Build a small {text}' for a small capital"
+    return question + "."
 
 
 _SIZE_AFTER = ("as", "the", "size", "bigger", "larger", "taller", "smaller", "scale", "scaled", "over")

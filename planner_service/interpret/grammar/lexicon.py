@@ -1161,9 +1161,11 @@ MADE_WORDS = ("built", "made", "drawn", "assembled", "formed", "laid")  # (goal.
 NAME_POSSESSIVES = ("my", "our", "her", "his", "their", "your")  # (goal.py)
 WHOLE_WORDS = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
                "the whole shape")
-# The words that say a letter's case (goal.py): a capital is what I draw, and a lower-case letter is drawn as its
-# capital ("a lowercase l" is the L, and the plan says so)
-LOWER_CASE_WORDS = ("lowercase", "lower-case", "lower case", "small-case", "minuscule")
+# The words that say a letter's case (goal.py): a capital is what I draw; a lower-case letter is another shape (a g
+# has a tail, an l is one stroke), which my fonts do not have, so it is asked back offering the capital, never drawn
+# as the capital in silence ("a lowercase g", "hello in lower case", "a small letter g", "in small letters")
+LOWER_CASE_WORDS = ("lowercase", "lower-case", "lower case", "small-case", "minuscule", "minuscules", "lowercased")
+CASE_NOUNS = ("letter", "letters", "case", "caps", "characters", "character")  # "small letters", "small case"
 CAPITAL_WORDS = ("capital", "uppercase", "upper-case", "upper case", "block-letter", *LOWER_CASE_WORDS)
 RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
 WH_WORDS = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")  # (reading.py)
