@@ -193,3 +193,20 @@ def test_the_team_arms_compared_as_a_group():
 def test_the_work_split_evenly_in_everyday_words(mission):
     """'splitting it fifty-fifty', '50/50': the work balanced between the agents."""
     assert meaning(mission)[1:] == ["balance the work"]
+
+
+@pytest.mark.parametrize("said, share", [
+    # heldout22 comparison-4: a factor written with a times sign, as chat writes it, is the factor said in words
+    ("give the robot at least 2x as many blocks as the human", "a third"),
+    ("the robot places at least 2× as many blocks as the person", "a third"),
+    ("the arm does 3x as many blocks as the human", "a quarter"),
+    ("the robot places at least 3X as many as the person", "a quarter"),
+])
+def test_a_factor_written_with_a_times_sign_is_that_factor(said, share):
+    assert meaning(f"Build a 7 and {said}") == ["build the digit 7", f"the human places at most {share} of the blocks"]
+
+
+@pytest.mark.parametrize(("mission", "scale"), [("Build a T at 2x scale", 2), ("Build an L 2x bigger", 2),
+                                                ("Build an H x3 bigger", 3)])
+def test_a_size_written_with_a_times_sign_is_that_scale(mission, scale):
+    assert f"at scale {scale}" in meaning(mission)

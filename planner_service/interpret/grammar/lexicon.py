@@ -11,16 +11,20 @@ words and is refused.
 
 from __future__ import annotations
 
+import re
 from enum import StrEnum
 from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["BLOCK_NOUNS", "C", "CANNOT_STAND_ALONE", "CENTRE_VERBS", "CHANGE_VERBS", "GOES_TO_SIGNS", "LOOKALIKES", "MACHINE_ADJECTIVES", "OTHER_MACHINES", "UP_DOWN", "WRITERS", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "FUTURE_DAYS", "LATER_OPENERS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["BLOCK_NOUNS", "C", "CANNOT_STAND_ALONE", "CENTRE_VERBS", "CHANGE_VERBS", "GOES_TO_SIGNS", "LOOKALIKES", "MACHINE_ADJECTIVES", "MULTIPLIER_FORM", "OTHER_MACHINES", "UP_DOWN", "WRITERS", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "FUTURE_DAYS", "LATER_OPENERS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
 UNIT_LETTERS = {"s": 1.0, "m": 60.0, "h": 3600.0, "ms": 0.001}
+# A factor written with a times sign, as people write it in chat ("2x as many", "x3 the blocks", "2× bigger"): the
+# concept TIMES with that factor, as 'twice' (tokens.py); "3x5" is a font, read before this.
+MULTIPLIER_FORM = re.compile(r"(\d{1,2})[x×]|[x×](\d{1,2})")
 
 
 TITLES = ("dr", "prof", "mr", "mrs", "mx")  # before a name; their full stop ends no sentence (tokens.py)

@@ -26,6 +26,7 @@ from .lexicon import (
     LETTER_NAMES,
     LOOKALIKES,
     MACHINE_ADJECTIVES,
+    MULTIPLIER_FORM,
     NUMBER_WORDS,
     OTHER_MACHINES,
     PHRASES,
@@ -253,6 +254,9 @@ def _classify(w: Word, budget: list[int]) -> None:
     if norm in ("3x5", "5x7"):
         w.concept, w.value = C.FONT, norm
         return
+    if (times := MULTIPLIER_FORM.fullmatch(norm)) is not None:
+        w.concept, w.value = C.TIMES, int(times.group(1) or times.group(2))  # "2x as many": twice as many
+        return
     if norm in CONTRACTIONS:
         norm = w.norm = CONTRACTIONS[norm]  # "wont" is "won't"
     entry = lookup(norm)
@@ -271,6 +275,22 @@ def _classify(w: Word, budget: list[int]) -> None:
         entry = (C.FILLER, "ly")  # an adverb of attitude or manner ("honestly", "seriously"): it asks for nothing
     if entry is not None:
         w.concept, w.value = entry
+
+
+def _times_signs(words: list[Word]) -> list[Word]:
+    """'2× as many', '× 3 bigger': a number with the times sign beside it is a factor (TIMES), as '2x' is."""
+    out: list[Word] = []
+    for w in words:
+        prev = out[-1] if out else None
+        if w.norm == "×" and prev is not None and prev.kind == "number" and isinstance(prev.value, int):
+            prev.kind, prev.concept = "word", C.TIMES  # "2×"
+            continue
+        if w.kind == "number" and isinstance(w.value, int) and prev is not None and prev.norm == "×":
+            out[-1] = w
+            w.kind, w.concept = "word", C.TIMES  # "×2"
+            continue
+        out.append(w)
+    return out
 
 
 def _numbers(words: list[Word]) -> list[Word]:
@@ -385,6 +405,7 @@ def tokenise(text: str) -> list[Word]:
     budget = [MAX_FUZZY]
     for w in words:
         _classify(w, budget)
+    words = _times_signs(words)
     _than(words)
     out = spoken.letters(_phrases(_numbers(words), text), text)
     for i, w in enumerate(out):
