@@ -293,3 +293,27 @@ def test_leaving_with_an_object_or_an_order_after_it_is_no_absence(mission):
 def test_an_emoji_between_sentences_ends_the_first(mission, means):
     """A face or a pictograph between two sentences is their full stop (an agent's emoji still names the agent)."""
     assert meaning(mission) == means
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from([("Person 2", "h2"), ("person #2", "h2"), ("Human number 1", "h1"), ("Robot 1", "r1"),
+                        ("arm 2", "r2"), ("operator 2", "h2")]),
+       st.sampled_from(["has gone home", "is off sick today", "is broken", "can't work today", "went home"]),
+       st.sampled_from(["; build an O with the others", ". Build an O", ", so build an O with the others"]))
+def test_one_agent_named_by_its_number_is_that_agent(agent, out, request):
+    # heldout22 unavailable-9: "Person 2 has gone home": that one agent places nothing, not its whole kind
+    said, agent_id = agent
+    assert meaning(f"{said} {out}{request}") == ["build the letter O", f"{agent_id} places no blocks"]
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("person 2 places the top row. Build an O", ["build the letter O", "h2 places the top row"]),
+    ("Build an O without human 1", ["build the letter O", "h1 places no blocks"]),
+    ("Build an L; the human 2 blocks at most", ["build the letter L", "the human places at most 2 blocks"]),
+])
+def test_a_number_after_an_agent_is_its_id_only_where_the_agent_acts(mission, means):
+    assert meaning(mission) == means
+
+
+def test_a_kind_and_a_count_stay_a_limit():
+    assert "limit the human to 2 blocks" in question("Build an O, human 2 blocks")

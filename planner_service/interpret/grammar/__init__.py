@@ -363,6 +363,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
             _cannot_work(r, agent, segment)
     _avoided(r)
     _works_when_absent(r)
+    _with_the_others(r)
     _fallback_colours(r)
     if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
         r.ask(clock_question(on_the_clock[0], span_text(text, on_the_clock[0])))
@@ -448,6 +449,21 @@ def _works_when_absent(r: Reading) -> None:
                 return
         if r.team.get(kind) or r.objective.get("balance"):  # "with the person and the robot", "both of them"
             r.ask(absence_question(r, kind, absence, f"{kind_said('human')} and {kind_said('manipulator')}"))
+            return
+
+
+def _with_the_others(r: Reading) -> None:
+    """'Person 2 has gone home; build an O with the others': after an agent said to be out, the others are the team
+    left, whom the absence's rule already gives the work: understood, said so, no rule of its own."""
+    out = [rule for rule in r.rules if isinstance(rule, AssignRule) and rule.mode == "never" and rule.agent is not None
+           and rule.selector == Selector()] or None
+    if out is None and not r.absent:
+        return
+    for w in r.words:
+        if w.concept is C.REST and not w.used and w.pos > 0 and r.words[w.pos - 1].concept is C.WITH:
+            w.used = r.words[w.pos - 1].used = True
+            gone = out[0].agent if out else kind_said(r.absent[0][0])
+            r.said_as[span_text(r.text, r.words[w.pos - 1:w.pos + 1])] = f"with everyone but {gone}"
             return
 
 

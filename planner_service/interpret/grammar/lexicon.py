@@ -165,6 +165,16 @@ NOT_NEEDED = frozenset({"need", "needed", "required", "require", "necessary", "w
                         "helping", "involved", "participate", "participating", "used", "use", "work", "working"})
 NOT_NEEDED_TAIL = frozenset({"it", "them", "anything", "at", "all", "today", "this", "time", "here", "now", "for",
                              "please", "pls", "ok", "okay"})
+# One agent of a kind named by its number ("Person 2 has gone home", "robot #1 is broken", "human number 2 places
+# the corners", "without human 1"): the agent of that id, h2 or r1 (tokens.py), where what follows says
+# what the agent is or does (a verb, 'is', a modal, a negation) or a word that leaves it out goes before it; "robot 3,
+# human 2" (a terse limit) stays a kind and a count.
+NUMBERED_AGENT_NOUNS = {"person": "h", "human": "h", "operator": "h", "worker": "h", "helper": "h", "robot": "r",
+                        "arm": "r", "manipulator": "r", "cobot": "r", "bot": "r"}
+AGENT_NUMBER_MARKS = frozenset({"#", "number", "no", "no.", "nr", "nº"})
+AGENT_DOES_WORDS = frozenset({"went", "gone", "left", "had", "has", "called", "took", "takes", "was", "is", "isn't",
+                              "wasn't", "does", "did", "places", "builds", "handles", "puts", "makes"})
+AGENT_COMPANY_WORDS = frozenset({"without", "except", "besides", "but", "than"})
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
     "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",

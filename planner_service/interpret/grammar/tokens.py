@@ -14,7 +14,10 @@ import re
 
 from . import spoken
 from .lexicon import (
+    AGENT_COMPANY_WORDS,
+    AGENT_DOES_WORDS,
     AGENT_EMOJI,
+    AGENT_NUMBER_MARKS,
     BLOCK_NOUNS,
     CENTRE_VERBS,
     CHANGE_VERBS,
@@ -28,12 +31,14 @@ from .lexicon import (
     MACHINE_ADJECTIVES,
     MULTIPLIER_FORM,
     NUMBER_WORDS,
+    NUMBERED_AGENT_NOUNS,
     OTHER_MACHINES,
     PHRASES,
     PLACE_LABELS,
     SIGN_OFFS,
     SPELLING_ALPHABET,
     TITLES,
+    UNAVAILABLE,
     UP_DOWN,
     C,
     closest,
@@ -293,6 +298,39 @@ def _times_signs(words: list[Word]) -> list[Word]:
     return out
 
 
+def _numbered_agents(words: list[Word]) -> list[Word]:
+    """'Person 2 has gone home', 'robot #1 is broken', 'without human 1': one agent named by its kind and
+    number is that agent's id (h2, r1), one word; 'robot 3, human 2' and 'human 2 blocks' stay a kind and a count."""
+    out: list[Word] = []
+    k = 0
+    while k < len(words):
+        w = words[k]
+        j = k + 1
+        if j < len(words) and words[j].norm in AGENT_NUMBER_MARKS:
+            j += 1
+        n = words[j] if j < len(words) else None
+        letter = NUMBERED_AGENT_NOUNS.get(w.norm) if w.concept in (C.HUMAN, C.ROBOT) and w.value is None else None
+        if letter is None or n is None or n.kind != "number" or not isinstance(n.value, int) or not 1 <= n.value <= 64:
+            out.append(w)
+            k += 1
+            continue
+        after = words[j + 1] if j + 1 < len(words) else None
+        before = out[-1] if out else None
+        marked = j > k + 1
+        does = after is not None and (after.concept in (C.BE, C.MODAL, C.NEG, C.KEEP, C.PASSIVE)
+                                      or after.norm in AGENT_DOES_WORDS or after.norm in UNAVAILABLE)
+        company = before is not None and before.norm in AGENT_COMPANY_WORDS and (
+            after is None or after.is_mark or after.concept in (C.AND, C.DET, C.ONLY))
+        if not (marked or does or company):
+            out.append(w)
+            k += 1
+            continue
+        out.append(Word(f"{w.text} {n.text}", f"{letter}{n.value}", w.concept, f"{letter}{n.value}", w.start, n.end,
+                        upper=w.upper))
+        k = j + 1
+    return out
+
+
 def _numbers(words: list[Word]) -> list[Word]:
     """Number words in a row make one number: "twenty five" is 25, "one hundred" 100."""
     out: list[Word] = []
@@ -407,7 +445,7 @@ def tokenise(text: str) -> list[Word]:
         _classify(w, budget)
     words = _times_signs(words)
     _than(words)
-    out = spoken.letters(_phrases(_numbers(words), text), text)
+    out = _numbered_agents(spoken.letters(_phrases(_numbers(words), text), text))
     for i, w in enumerate(out):
         w.pos = i
         if w.concept is C.UNKNOWN and w.kind == "word" and not w.is_letter and i + 1 < len(out) \
