@@ -353,3 +353,25 @@ def test_a_count_of_robots_and_the_letters_arms_still_read():
 def test_all_of_a_counted_team_takes_part(mission):
     """'all three of them', 'all three agents': every agent of the team takes part (the balanced workload)."""
     assert "balance the work" in meaning(mission)
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    # heldout22 control_world-4: agents counted as the subject of building are who builds, and 'together' says each
+    # takes part
+    ("Could the two people build an O together?", ["build the letter O", "only the human places blocks",
+                                                   "balance the work", "with 2 people"]),
+    ("Both people should build the O together", ["build the letter O", "only the human places blocks",
+                                                 "balance the work", "with 2 people"]),
+    ("the two humans build an L as a team", ["build the letter L", "only the human places blocks",
+                                             "balance the work", "with 2 people"]),
+    ("The two robots build a U", ["build the letter U", "only the robot places blocks", "with 2 arms"]),
+    ("the 2 people should make a T", ["build the letter T", "only the human places blocks", "with 2 people"]),
+    ("the two humans and the robot build an L together", ["build the letter L", "balance the work",
+                                                          "with 2 people and 1 arm"]),
+])
+def test_agents_counted_as_who_builds_are_the_builders(mission, means):
+    assert sorted(meaning(mission)) == sorted(means)
+
+
+def test_a_team_led_by_with_is_no_subject():
+    assert meaning("Build a U with two robots and one person") == ["build the letter U", "with 1 person and 2 arms"]

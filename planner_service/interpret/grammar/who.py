@@ -19,6 +19,7 @@ from .lexicon import (
     PART_PRONOUNS,
     PER_AGENT,
     STAY_WORDS,
+    TOGETHER_WORDS,
     WHO_LABELS,
     C,
 )
@@ -48,11 +49,15 @@ def _not_at_all(r: Reading, agent: Agent, *items: Item | None) -> None:
         r.add(AssignRule(**agent.who(), selector=Selector(), mode="never"), agent, *items)
 
 
-@rule("team", "objective", "with N robots and M people, using two arms",
-      "the mission needs that team; the world must have it (extra agents stay idle)",
+@rule("team", "objective", "with N robots and M people, using two arms; the two people build it (together)",
+      "the mission needs that team; the world must have it (extra agents stay idle); counted as who builds ('could the "
+      "two people build an O together?'), that kind places every block, and 'together' or 'as a team' says each takes "
+      "part (the workload-balance term)",
       Example("Build a U with two robots and one person", ("build the letter U", "with 1 person and 2 arms")),
       Example("Make an L using 2 arms", ("build the letter L", "with 2 arms")),
       Example("Build a U with the two robots only", ("build the letter U", "only the robot places blocks", "with 2 arms")),
+      Example("Could the two people build an O together?", ("build the letter O", "only the human places blocks",
+                                                            "balance the work", "with 2 people")),
       priority=20, needs=(Count,))
 def team(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -72,6 +77,9 @@ def team(clause: Clause, r: Reading) -> None:
                 # person' counts the team)
                 r.add(AssignRule(agent_kind=item.noun, selector=Selector(), mode="only"), *only)
             led = is_(before, C.WITH, C.USE) or is_(before, C.DET) and i > 1 and is_(items[i - 2], C.WITH, C.USE)
+            if not led and (builds := _counted_subject(items, i)) is not None:
+                _counted_builders(r, items, i, builds)
+                continue
             r.claim(item, before if is_(before, C.WITH, C.USE, C.ONLY) else None)
             joint = items[i + 1] if i + 1 < len(items) else None
             other = items[i + 2] if i + 2 < len(items) else None
@@ -90,6 +98,46 @@ def team(clause: Clause, r: Reading) -> None:
                 # "with the person and the three robots"
                 r.team.setdefault(first.kind, 1)
                 r.claim(*items[max(0, _index(items, first) - 2):i])
+
+
+def _counted_subject(items: list[Item], i: int) -> list[Item] | None:
+    """'Could the two people build an O', 'the two robots should build the U together', 'let both arms make an H': the
+    count of agents at i is the subject of a building verb (after up to two modal or joint words, or 'to'): the words
+    between (None: it is no subject)."""
+    between: list[Item] = []
+    j = i + 1
+    if j + 1 < len(items) and is_(items[j], C.AND) and isinstance(items[j + 1], Agent):
+        j += 2  # "the two humans and the robot build an L together"
+    for x in items[j:j + 3]:
+        if isinstance(x, Word) and x.concept in (C.BUILD, C.SPELL):
+            return between
+        if not (isinstance(x, Word) and (x.concept is C.MODAL or x.norm in TOGETHER_WORDS or x.norm == "to")):
+            return None
+        between.append(x)
+    return None
+
+
+def _counted_builders(r: Reading, items: list[Item], i: int, between: list[Item]) -> None:
+    """The agents counted at i build the glyph: with another kind joined by 'and', both kinds are the team; alone,
+    that kind places every block; 'together', 'as a team', 'both', 'jointly' say every agent takes part (the
+    workload-balance term)."""
+    count: Count = items[i]  # type: ignore[assignment]
+    joined = items[i + 2] if i + 2 < len(items) and is_(items[i + 1], C.AND) and isinstance(items[i + 2], Agent) \
+        else None
+    word = [x for x in [*between, *items[i + 3:]] if isinstance(x, Word) and not x.used and x.norm in TOGETHER_WORDS]
+    for k, x in enumerate(items[:-2]):  # "as a team"
+        if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
+                and items[k + 2].concept is C.TEAM and not items[k + 2].used:
+            word += items[k:k + 3]
+    if isinstance(joined, Agent) and joined.kind and joined.kind != count.noun and joined.id is None:
+        r.team.setdefault(joined.kind, 1)  # "the two humans and the robot build an L": the team, all of it
+        r.claim(count, items[i + 1], joined, *between)
+    else:
+        # "Could the two people build an O": they build it, that kind places every block
+        r.add(AssignRule(agent_kind=count.noun, selector=Selector(), mode="only"), count, *between)
+    if word or count.words[0].norm in ("both", "all"):
+        r.objective["balance"] = 1.0
+        r.claim(*word)
 
 
 def _index(items: list[Item], x: Item) -> int:
