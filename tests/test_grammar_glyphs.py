@@ -177,3 +177,28 @@ def test_a_count_of_glyphs_that_is_theirs_is_read(mission, glyph):
 def test_the_glyph_said_before_its_noun(mission, means):
     """'E letter': the glyph before its noun, as learners and terse messages order them."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize(("mission", "glyph"), [
+    # heldout22 multi_glyph-9: a mark named after the word is built with it (the fonts draw - + ! ? .)
+    ("Spell HI! with the exclamation mark", "HI!"), ("Spell HI with an exclamation mark", "HI!"),
+    ("Spell OK with a question mark at the end", "OK?"), ("Spell GO followed by a dot", "GO."),
+    ("Spell HI and then a question mark", "HI?"), ("Spell HI with a plus sign", "HI+"),
+    ("Spell HI with an exclamation mark in front", "!HI"), ("spell 'HI!'", "HI!"), ('Spell "OK?" please', "OK?"),
+])
+def test_a_mark_named_with_the_word_is_built_with_it(mission, glyph):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.goal.text == glyph, spec
+
+
+@pytest.mark.parametrize(("mission", "name"), [("Spell HI, with a comma", "comma"), ("Spell HI with a heart", "heart"),
+                                               ("Spell OK and a smiley", "smiley"), ("Spell HI with an asterisk", "asterisk")])
+def test_a_mark_the_fonts_do_not_draw_is_asked_back_naming_it(mission, name):
+    asked = question(mission)
+    assert f"no {name}" in asked and "'Spell" in asked, asked
+
+
+@pytest.mark.parametrize("mission", ["Spell HI!", "Build an L. Thanks!", "Spell HI. Thanks!"])
+def test_a_mark_that_ends_the_sentence_is_not_built(mission):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and not any(c in spec.goal.text for c in "!?."), spec

@@ -47,7 +47,7 @@ from .clock import clock_times
 from .clock import question as clock_question
 from .context import background, claims_told, things_told
 from .entities import Agent, Part, chunk
-from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal, lower_case
+from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal, lower_case, named_marks
 from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, C
 from .looks import ON_GRID
 from .meaning import absence_question, kind_said, unclaimed_meaning
@@ -72,7 +72,8 @@ _CLAUSE_RULES = clause_rules()  # each rule's priority is in its registration (@
 
 document("goal", "goal", "build / make / draw / assemble / create / spell / write ... a letter, digit or word; "
          "'I want an L-shaped figure', 'could you build an X for me?', 'the letters H and I', 'H and I side by "
-         "side', 'build the whole L'; with no verb, a capital letter opening the message with what describes it "
+         "side', 'build the whole L', a mark named with it ('HI with an exclamation mark'); with no verb, a capital "
+         "letter opening the message with what describes it "
          "('T in under a minute'), or after an adjective ('red X in the corner', 'the biggest T you can do')",
          "that letter, digit or word (at most 16 characters; typed in lower case it is built in capitals, but a lower-case "
          "letter asked for, 'a lowercase g', 'in small letters', is asked back offering the capital: my fonts have "
@@ -102,7 +103,9 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("build a T and then an L to its right", ("build the word TL",)),
          Example("Write the two words HI and LO", ("build the word HI LO",)),
          Example("Build 3 letters H and I", asks="You said 3 letters but named 2: H and I"),
-         Example("Make a lowercase g", asks="My fonts have capital letters only"))
+         Example("Make a lowercase g", asks="My fonts have capital letters only"),
+         Example("Spell HI! with the exclamation mark", ("build the word HI!",)),
+         Example("Spell HI with a heart", asks="My fonts have no heart"))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
          "with me'), an adverb ('honestly'), an intensifier ('teeny tiny', 'right at the top')",
@@ -313,6 +316,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     told += claims_told(words)  # "my colleague bet me that the arm can't keep up": their claim, the story's
     unresolved = resolve_agents(words)  # "build an H without it": the agent named before
     found = find_goal(words)
+    named_marks(words, found)  # "Spell HI! with the exclamation mark": the mark is built too
     in_story = {w.pos for seg in told for w in seg}  # "the picture book has small letters": the story's, no request
     if found.text is not None and found.question is None:
         found.question = lower_case([w for w in words if w.pos not in in_story], found.text)

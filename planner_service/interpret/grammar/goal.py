@@ -18,7 +18,11 @@ from .lexicon import (
     GOAL_LABELS,
     LOWER_CASE_WORDS,
     MADE_WORDS,
+    MARK_FRONT_PLACES,
+    MARK_JOINERS,
+    MARK_PLACES,
     NAME_POSSESSIVES,
+    NAMED_MARKS,
     NUMBER_WORDS,
     RECIPIENTS,
     TEAM_NOUNS,
@@ -27,7 +31,7 @@ from .lexicon import (
 )
 from .tokens import SEPARATORS, Word
 
-__all__ = ["GoalFinding", "Question", "find_goal", "lower_case"]
+__all__ = ["GoalFinding", "Question", "find_goal", "lower_case", "named_marks"]
 
 _SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE,
                       C.ONLY)  # ("the robot makes alone the letter T": the word order of some languages)
@@ -695,6 +699,66 @@ def find_goal(words: list[Word]) -> GoalFinding:
         found.question = found.miscounted
         _repeated(words, found, next(claim for t, claim in chosen if t == text))
     return found
+
+
+_FONT_MARKS = "-+!?."  # the marks the fonts draw (domain/glyphs.py)
+
+
+def named_marks(words: list[Word], found: GoalFinding) -> None:
+    """'Spell HI! with the exclamation mark', 'OK with a question mark at the end', 'HI followed by a dot': a mark named
+    after a joining word is part of what to build, after it (once, if typed there too); a mark or symbol the fonts do
+    not draw ('HI with a heart', 'with a comma') is asked back naming it, never left out in silence."""
+    if found.text is None:
+        return
+    for k, w in enumerate(words):
+        if w.used:
+            continue
+        name, size = _mark_name(words, k)
+        if name is None:
+            continue
+        j = k - 1
+        while j >= 0 and (words[j].concept is C.DET or words[j].norm in ("by", "a", "an", "one")):
+            j -= 1
+        if j < 0 or words[j].norm not in MARK_JOINERS or words[j].used:
+            continue
+        front = _mark_place(words, k + size, MARK_FRONT_PLACES)
+        said = [*words[j:k + size], *(front or _mark_place(words, k + size, MARK_PLACES))]
+        mark = NAMED_MARKS[name]
+        if mark not in _FONT_MARKS:
+            found.question = (f"My fonts have no {name}: I can build the letters A-Z, the digits 0-9 and - + ! ? . "
+                              f"Shall I spell {found.text} without it? Say 'Spell {found.text}'.")
+            return
+        if front:
+            found.text = mark + found.text  # "HI with a dot in front": .HI
+        elif not found.text.endswith(mark):
+            found.text += mark
+        for x in said:
+            x.used = True
+        k_typed = next((x for x in words if x.is_mark and x.norm == mark and x.text == mark and not x.used), None)
+        if k_typed is not None and k_typed.pos > 0 and words[k_typed.pos - 1].end == k_typed.start:
+            k_typed.used = True  # "HI!" typed, then named: the same mark
+        return
+
+
+def _mark_name(words: list[Word], k: int) -> tuple[str | None, int]:
+    """The name of a mark at k ('exclamation mark', read as '!' when dictated; 'plus sign'; 'heart') and its words."""
+    w = words[k]
+    if w.is_mark and w.text.lower() in NAMED_MARKS:
+        return w.text.lower(), 1
+    if k + 1 < len(words) and f"{w.norm} {words[k + 1].norm}" in NAMED_MARKS:
+        return f"{w.norm} {words[k + 1].norm}", 2
+    if not w.is_mark and w.norm in NAMED_MARKS:
+        return w.norm, 1
+    return None, 0
+
+
+def _mark_place(words: list[Word], k: int, places: tuple[tuple[str, ...], ...]) -> list[Word]:
+    """'at the end', 'after it' (where a mark goes anyway), 'in front': the words at k that say where the mark goes."""
+    for place in places:
+        got = words[k:k + len(place)]
+        if [x.norm for x in got] == list(place):
+            return got
+    return []
 
 
 def lower_case(words: list[Word], text: str) -> str | None:

@@ -129,6 +129,23 @@ SPOKEN_MARKS: dict[tuple[str, ...], str] = {
     ("exclamation", "mark"): "!", ("exclamation", "point"): "!", ("colon",): ":", ("semicolon",): ";",
     ("semi", "colon"): ";", ("dot",): ".", ("period",): ".",
 }
+# Marks and symbols named as part of what to build ("Spell HI! with the exclamation mark", "OK with a question mark
+# at the end", "HI and a heart"): the font draws - + ! ? . and no other (goal.py: the mark is added to the word, or
+# asked back naming it). Keys are the names as typed, after a dictated mark is read as the mark it names.
+NAMED_MARKS: dict[str, str] = {
+    "exclamation mark": "!", "exclamation point": "!", "exclamation": "!", "bang": "!", "question mark": "?",
+    "full stop": ".", "fullstop": ".", "full-stop": ".", "dot": ".", "period": ".", "point": ".", "plus": "+",
+    "plus sign": "+", "minus": "-", "minus sign": "-", "hyphen": "-", "dash": "-", "comma": ",", "colon": ":",
+    "semicolon": ";", "semi colon": ";", "apostrophe": "'", "heart": "♥", "hearts": "♥", "star": "*", "stars": "*",
+    "asterisk": "*", "ampersand": "&", "hashtag": "#", "hash": "#", "at sign": "@", "smiley": "☺", "smiley face": "☺",
+    "emoji": "☺", "slash": "/", "underscore": "_", "equals sign": "=", "arrow": "→", "percent sign": "%",
+    "dollar sign": "$", "quotation mark": '"', "quotation marks": '"', "quote marks": '"',
+}
+MARK_JOINERS = frozenset({"with", "and", "plus", "then", "followed", "followed by", "and then"})  # "HI with/and/followed by an exclamation mark"
+MARK_PLACES = (("at the end",), ("at", "the", "end"), ("on", "the", "end"), ("after", "it"), ("after", "that"),
+               ("at", "the", "back"), ("at the back",), ("after the word",), ("after", "the", "word"))
+MARK_FRONT_PLACES = (("in", "front"), ("in front of", "it"), ("at the start",), ("at the beginning",), ("before", "it"),
+                     ("first",), ("at", "the", "front"))  # "with a dot in front": before the word
 STATEMENT_MARKS = frozenset({"/", "->", "→", "|", "=>"})
 # Comparison signs written for a limit ("robot <= 4 blocks", "human ≤ 3"), and the words they say.
 SIGNS: dict[str, str] = {"<=": "at most", "=<": "at most", "≤": "at most", "<": "fewer than", ">=": "at least",

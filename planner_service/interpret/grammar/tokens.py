@@ -148,7 +148,9 @@ def _join(words: list[Word], text: str) -> list[Word]:
             while j < n and j <= i + 5 and not (words[j].is_mark and words[j].norm == close):
                 j += 1
             inner = words[i + 1:j]
-            if j < n and j <= i + 5 and inner and all(not x.is_mark for x in inner):
+            # ('"HI!"': a mark the font draws, typed inside the quotes, is built; a full stop there ends a sentence)
+            if j < n and j <= i + 5 and inner and any(not x.is_mark for x in inner) \
+                    and all(not x.is_mark or x.norm in ("!", "?", "+") for x in inner):
                 quoted = text[inner[0].start:inner[-1].end]
                 out.append(Word(text[w.start:words[j].end], quoted.lower(), C.UNKNOWN, quoted, w.start, words[j].end,
                                 "quote", upper=quoted.isupper()))
