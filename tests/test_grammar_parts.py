@@ -172,3 +172,21 @@ def test_any_of_a_part_after_a_negation_is_the_part(mission, means):
 def test_a_label_of_several_parts_names_who_places_them(mission, means):
     """'top+bottom = robot': a label's parts listed with 'and' or '+', then the agent who places them all."""
     assert meaning(mission)[1:] == [means]
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    # heldout22 nonnative-3: the part one kind places and nothing else is its part, when the other kind has the rest
+    ("Human make only corner of letter U, robot make other.",
+     ["build the letter U", "the human places nothing but the corners", "the robot places everything but the corners",
+      "the human places the corners"]),
+    ("Human make only the corners of the U, robot make the rest.",
+     ["build the letter U", "the human places nothing but the corners", "the robot places everything but the corners",
+      "the human places the corners"]),
+    ("The robot places only the stem of a T and the human the rest",
+     ["build the letter T", "the robot places nothing but the stem", "the human places everything but the stem",
+      "the robot places the stem"]),
+    ("Human do corners of U, robot do other",
+     ["build the letter U", "the human places the corners", "the robot places everything but the corners"]),
+])
+def test_only_a_part_and_the_other_for_the_other_kind(mission, means):
+    assert meaning(mission) == means

@@ -375,3 +375,31 @@ def test_agents_counted_as_who_builds_are_the_builders(mission, means):
 
 def test_a_team_led_by_with_is_no_subject():
     assert meaning("Build a U with two robots and one person") == ["build the letter U", "with 1 person and 2 arms"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["Robot is make the letter I and human is help him little",
+                        "The robot makes the letter I and the human helps a little",
+                        "Robot builds an I, human helps a bit", "Build an I, the robot does it and the person helps a little bit"]),
+       st.sampled_from([", maximum two block.", ", at most two blocks", ", max 2 blocks"]))
+def test_one_kind_helping_a_little_places_some_and_the_other_most(helped, limit):
+    # heldout22 nonnative-7: the human helps (at least one block), a little (the robot places most), and the limit
+    # said alone after it is the human's
+    assert sorted(meaning(helped + limit)) == sorted([
+        "build the letter I", "the human places at least 1 block", "the robot places most of the blocks",
+        "the human places at most 2 blocks"])
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Build an E; the person should help the robot", ["build the letter E", "the human places at least 1 block"]),
+    ("Build an I; the human takes part", ["build the letter I", "the human places at least 1 block"]),
+    ("Build an L; the arm can pitch in", ["build the letter L", "the robot places at least 1 block"]),
+    ("Build an L, the human places the top bar, at most 2 blocks",
+     ["build the letter L", "the human places the top bar", "the human places at most 2 blocks"]),
+])
+def test_one_agent_helping_takes_part(mission, means):
+    assert meaning(mission) == means
+
+
+def test_helping_beside_the_other_alone_is_no_share_of_the_rest():
+    assert meaning("Build an L; the human doesn't help") == ["build the letter L", "only the robot places blocks"]

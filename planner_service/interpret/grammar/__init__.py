@@ -48,7 +48,7 @@ from .clock import question as clock_question
 from .context import background, claims_told, things_told
 from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal, lower_case, named_marks
-from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, C
+from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, ONLY_SAID, C
 from .looks import ON_GRID
 from .meaning import absence_question, kind_said, unclaimed_meaning
 from .pronouns import resolve_agents
@@ -354,6 +354,9 @@ def read(text: str, context_text: str | None = None) -> Reading:
         if (len(r.rules), len(r.blocks)) != said:  # what a following 'I mean ...' corrects
             r.last_said = [("rules", k) for k in range(said[0], len(r.rules))] + \
                 [("blocks", k) for k in range(said[1], len(r.blocks))]
+        subjects = [x for x in clause.items if isinstance(x, Agent) and x.used and x.kind and not x.me
+                    and not any(w.norm in GLYPH_PRONOUNS or w.concept is C.PRON for w in x.words)]
+        r.subject = subjects[-1] if subjects and (len(r.rules), len(r.blocks)) != said else None
         # a clause that only names parts ("the top bar, then the stem") is what a following 'then' follows
         named = [x for x in clause.items if isinstance(x, Part)]
         r.previous_parts = named if named and not clause.has_meaning() else []
@@ -368,6 +371,8 @@ def read(text: str, context_text: str | None = None) -> Reading:
     _avoided(r)
     _works_when_absent(r)
     _with_the_others(r)
+    _only_and_the_rest(r)
+    _helped(r)
     _fallback_colours(r)
     if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
         r.ask(clock_question(on_the_clock[0], span_text(text, on_the_clock[0])))
@@ -454,6 +459,32 @@ def _works_when_absent(r: Reading) -> None:
         if r.team.get(kind) or r.objective.get("balance"):  # "with the person and the robot", "both of them"
             r.ask(absence_question(r, kind, absence, f"{kind_said('human')} and {kind_said('manipulator')}"))
             return
+
+
+def _helped(r: Reading) -> None:
+    """'The robot makes the letter I and the human helps a little': the kind said to make the glyph, when another kind
+    helps, places most of the blocks rather than all of them (the two said together are no contradiction)."""
+    for kind in r.helpers:
+        for k, rule in enumerate(r.rules):
+            if isinstance(rule, AssignRule) and rule.mode == "only" and rule.selector == Selector() \
+                    and rule.agent_kind not in (None, kind) and rule.agent is None \
+                    and not ONLY_SAID & set((rule.source or "").lower().split()):  # ("builds it alone": both said)
+                r.rules[k] = MostRule(agent_kind=rule.agent_kind, source=rule.source)
+                r.rules = list({x.model_dump_json(exclude={"source"}): x for x in r.rules}.values())
+                return
+
+
+def _only_and_the_rest(r: Reading) -> None:
+    """'Human make only the corners of the U, robot make the rest': the part one kind places and nothing else, when the
+    other kind is given the rest, is the first kind's (else the corners would be left to either)."""
+    for rule in list(r.rules):
+        if not (isinstance(rule, AssignRule) and rule.mode == "never" and rule.selector.negate and rule.agent_kind):
+            continue
+        part = rule.selector.model_copy(update={"negate": False})
+        rest = any(isinstance(x, AssignRule) and x.mode == "only" and x.selector == rule.selector
+                   and x.agent_kind not in (None, rule.agent_kind) for x in r.rules)
+        if rest:
+            r.add(AssignRule(agent_kind=rule.agent_kind, selector=part, mode="only"), source=rule.source)
 
 
 def _with_the_others(r: Reading) -> None:

@@ -1208,6 +1208,14 @@ PRONOUNS_FOR_ANY = frozenset({"it", "them", "they"})  # (pronouns.py)
 TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
 TEAM_NOUNS = ("agents", "workers", "members", "participants")  # "both agents" (looks.py)
 WORK_VERBS = ("work", "works", "working", "contribute", "contributes", "participate", "participates", "help", "helps")
+# One agent said to help or take part ("the human helps a little", "human is help him little", "the arm should pitch
+# in"): it places at least one block (looks.py); what may follow the verb and say no more than whom it helps, and the
+# words that say its share is small (then the other kind places most of the blocks).
+ONLY_SAID = frozenset({"only", "alone", "just", "solely", "itself", "himself", "herself", "themselves", "exclusively"})
+HELP_VERBS = frozenset({"pitch in", "pitches in", "chip in", "chips in", "lend a hand", "lends a hand", "join in",
+                        "joins in"})
+HELP_OBJECTS = frozenset({"him", "her", "it", "them", "out", "too", "also", "as well"})
+HELP_LITTLE = frozenset({"little", "a little", "bit", "a bit", "slightly", "a little bit", "somewhat", "some"})
 EVERYONE_WORDS = ("both", "everyone", "everybody", "all", "all of them")  # (looks.py)
 TOGETHER_WORDS = ("together", "jointly", "both")  # (looks.py)
 # what makes a count of agents one group, counted as a whole ("the 2 people combined", "the two arms between them",

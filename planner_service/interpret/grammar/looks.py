@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Selector
+from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, MinBlocksRule, MostRule, Selector
 
 from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import EVERYONE_WORDS, POSTURES, TEAM_NOUNS, TIME_NOUNS, TOGETHER_WORDS, WORK_VERBS, C
+from .lexicon import EVERYONE_WORDS, HELP_LITTLE, HELP_OBJECTS, HELP_VERBS, POSTURES, TEAM_NOUNS, TIME_NOUNS, TOGETHER_WORDS, WORK_VERBS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -486,6 +486,47 @@ def together(clause: Clause, r: Reading) -> None:
         r.objective["balance"] = 1.0
         worked = [verb] if verb.norm.split(" ")[0] in WORK_VERBS else []
         r.claim(a, joint, b, *word, *worked, *[x for x in items[k + 3:k + 5] if is_(x, C.PREP, C.MODAL) and x.norm != ","])
+        return
+
+
+@rule("helps", "objective", "one agent said to help or take part: 'the human helps a little', 'human is help him "
+      "little', 'the person should help the robot', 'the arm takes part too', 'the human can pitch in'",
+      "that agent places at least one block; 'a little', 'a bit' say the other kind places most of them ('the human "
+      "doesn't help' is the other kind alone, read with the agents out of the work)",
+      Example("Robot makes the letter I and the human helps a little, maximum two blocks",
+              ("build the letter I", "the human places at least 1 block", "the robot places most of the blocks",
+               "the human places at most 2 blocks")),
+      Example("Build an E; the person should help the robot", ("build the letter E", "the human places at least 1 block")),
+      priority=35, needs=(C.HELP, C.JOIN))
+def helps(clause: Clause, r: Reading) -> None:
+    items = clause.items
+    for i, x in enumerate(items):
+        if not (isinstance(x, Word) and not x.used and (x.concept in (C.HELP, C.JOIN) or x.norm in HELP_VERBS)):
+            continue
+        k = i - 1
+        while k >= 0 and i - k <= 2 and is_(items[k], C.BE, C.MODAL):
+            k -= 1  # "human is help", "the person should help"
+        agent = items[k] if k >= 0 else None
+        if not (isinstance(agent, Agent) and not agent.used and agent.kind and not agent.me and not agent.only):
+            continue
+        if k > 1 and is_(items[k - 1], C.AND) and isinstance(items[k - 2], Agent) \
+                or any(is_(y, C.NEG, C.WITHOUT) for y in items[max(0, k - 2):i + 3]):
+            continue  # ("the robot and the human take part": both, the objective's; "doesn't help": the other alone)
+        tail: list[Item] = []
+        little: list[Item] = []
+        for y in items[i + 1:i + 5]:
+            if isinstance(y, Agent) and not tail and not little or isinstance(y, Word) and y.norm in HELP_OBJECTS:
+                tail.append(y)  # "helps him", "helps the robot", "helps out"
+            elif isinstance(y, Word) and (y.norm in HELP_LITTLE or y.concept is C.DET and y.norm == "a"):
+                little.append(y)  # "a little", "a bit"
+            else:
+                break
+        little = little if any(y.norm != "a" for y in little) else []
+        r.add(MinBlocksRule(**agent.who(), min_blocks=1), agent, *items[k + 1:i], x, *tail)
+        r.helpers.append(agent.kind)
+        if little and agent.id is None:
+            other = "manipulator" if agent.kind == "human" else "human"
+            r.add(MostRule(agent_kind=other), *little, source=r.source(agent, x, *little))
         return
 
 

@@ -79,6 +79,8 @@ class Reading:
     avoided: list[tuple[str, str]] = field(default_factory=list)  # (anchor, words): "not in the middle"
     said_as: dict[str, str] = field(default_factory=dict)  # words understood with no rule: "within the grid"
     absent: list[tuple[str, str]] = field(default_factory=list)  # (kind, words): "the robot is broken today"
+    subject: object = None  # entities.Agent: who the last clause gave a rule ("human helps, max 2 blocks": the human's)
+    helpers: list[str] = field(default_factory=list)  # kinds said to help ("the robot makes the I and the human helps")
 
     # -- what the rules call -----------------------------------------------------------------------
 

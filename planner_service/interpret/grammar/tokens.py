@@ -284,6 +284,19 @@ def _classify(w: Word, budget: list[int]) -> None:
         w.concept, w.value = entry
 
 
+def _agent_does_before(words: list[Word], i: int) -> bool:
+    """'the robot the other', 'robot make other', 'the arm should do the others': an agent, then perhaps a modal, a
+    verb of doing and 'the', right before the word at i."""
+    k = i - 1
+    if k >= 0 and words[k].norm == "the":
+        k -= 1
+    if k >= 0 and words[k].concept in (C.DO, C.BUILD):
+        k -= 1
+        if k >= 0 and words[k].concept is C.MODAL:
+            k -= 1
+    return k >= 0 and k < i - 1 and words[k].concept in (C.HUMAN, C.ROBOT)
+
+
 def _times_signs(words: list[Word]) -> list[Word]:
     """'2× as many', '× 3 bigger': a number with the times sign beside it is a factor (TIMES), as '2x' is."""
     out: list[Word] = []
@@ -476,9 +489,9 @@ def tokenise(text: str) -> list[Word]:
                 and i + 2 < len(out) and out[i + 1].norm in _WRITING_FROM and not out[i + 2].is_letter \
                 and out[i + 2].concept not in (C.LETTER, C.WORD, C.DIGIT, C.NUMBER, C.SPELL) and out[i + 2].said is None:
             w.concept = C.FILLER  # "I am writing on behalf of the lab", "we're writing from the front office"
-        elif w.norm == "other" and i > 1 and out[i - 1].norm == "the" and out[i - 2].concept in (C.HUMAN, C.ROBOT) \
-                and (i + 1 == len(out) or out[i + 1].is_mark):
-            w.concept = C.REST  # "the human the corners and the robot the other": the rest, said as in some languages
+        elif w.norm in ("other", "others") and _agent_does_before(out, i) and (i + 1 == len(out) or out[i + 1].is_mark):
+            # "the human the corners and the robot the other", "robot make other": the rest, said as in some languages
+            w.concept = C.REST
         elif w.norm in CENTRE_VERBS and w.concept is C.POS and _opens(out, i) and i + 1 < len(out) and (
                 out[i + 1].concept in (C.DET, C.LETTER, C.DIGIT, C.WORD) or out[i + 1].is_letter and out[i + 1].upper
                 or out[i + 1].norm in ("it", "that", "this") and (i + 2 == len(out) or out[i + 2].is_mark)):

@@ -676,6 +676,10 @@ def limit(clause: Clause, r: Reading) -> None:
             continue
         elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and _and_limit(r, items, i):
             continue
+        elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and (tail := _limit_of_subject(r, items, i)):
+            # "the human helps a little, maximum two block": a limit said alone after a clause about one agent is its
+            r.add(MaxBlocksRule(**r.subject.who(), max_blocks=int(tail[0].value) - (item.concept is C.FEWER)),
+                  item, *tail, source=f"{r.source(r.subject)}: {r.source(item, *tail)}")
         elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and (label := _limit_label(items, i)) is not None:
             agent, k = label  # "Max for the person: 3", "max person - 3": a form's label, the limit said first
             _cap(r, agent, items[k], fewer=item.concept is C.FEWER, words=[item, *items[i + 1:k]])
@@ -1143,6 +1147,23 @@ def _add_share(r: Reading, agent: Agent, word: Word, share: float, neg: bool, sp
         r.add(MostRule(**_other(agent)), agent, *span)  # fewer than half: the other kind places most
     else:
         r.add(ShareRule(**agent.who(), max_share=share, strict=word.concept is C.FEWER), agent, *span)
+
+
+def _limit_of_subject(r: Reading, items: list[Item], i: int) -> list[Item]:
+    """'..., the human helps a little, maximum two block', '..., the person the top bar, at most 2 blocks': a clause
+    that is only a limit of blocks, no agent in it, right after a clause that gave one agent a rule: the count and
+    what closes the clause (empty: it is not one)."""
+    if r.subject is None or any(isinstance(x, Agent) for x in items):
+        return []
+    count = items[i + 1] if i + 1 < len(items) else None
+    if not (isinstance(count, Count) and count.noun in ("blocks", None) and not count.used and count.value >= 0
+            and isinstance(count.value, int)):
+        return []
+    rest = items[i + 2:]
+    if any(not (isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP))) for x in rest) \
+            or any(not (isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP))) for x in items[:i]):
+        return []
+    return [count]
 
 
 def _cap(r: Reading, agent: Agent, count: Count, *, fewer: bool, words: list[Item]) -> None:
