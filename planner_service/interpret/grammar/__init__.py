@@ -48,7 +48,7 @@ from .clock import question as clock_question
 from .context import background, claims_told, things_told
 from .entities import Agent, Part, chunk
 from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal, lower_case, named_marks
-from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, ONLY_SAID, C
+from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, ONLY_SAID, POINTED_BACK_AFTER_AS, POINTING_BACK, RELAYED_ASKS, C
 from .looks import ON_GRID
 from .meaning import absence_question, kind_said, unclaimed_meaning
 from .pronouns import resolve_agents
@@ -322,6 +322,8 @@ def read(text: str, context_text: str | None = None) -> Reading:
         found.question = lower_case([w for w in words if w.pos not in in_story], found.text)
     if found.text is None and found.question is None and not found.problems:
         _glyph_told(words, found, told)  # "He asked for an L ... Would you build it?": the L of the story
+    if found.text is None and found.question is None and not found.problems and not found.verbs:
+        told = _relayed(text, found, told)  # "Today they asked for an O": their request, passed on
     r = Reading(text, words, goal_text=found.text or context_text)
     for question in unresolved:
         r.ask(question)
@@ -372,6 +374,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     _works_when_absent(r)
     _with_the_others(r)
     _only_and_the_rest(r)
+    _pointing_back(r)
     _helped(r)
     _fallback_colours(r)
     if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
@@ -386,6 +389,45 @@ def read(text: str, context_text: str | None = None) -> Reading:
     r.ignored = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0])))
     r.read_as = {**corrected, **found.read_as, **read_as, **r.said_as}
     return r
+
+
+def _relayed(text: str, found: GoalFinding, told: list[list[Word]]) -> list[list[Word]]:
+    """'The kids loved yesterday's letter. Today they asked for an O, and they want to see the top row go down first':
+    with no request of the writer's, a glyph someone asked for in the story (lexicon RELAYED_ASKS, then 'for' or an
+    article) is the request, passed on, said as read; and a wish of theirs about the build after it (a part, an order
+    word) is read by the rules, no longer the story's. The story left is returned."""
+    for seg in told:
+        for k, w in enumerate(seg[:-1]):
+            if w.norm not in RELAYED_ASKS or w.concept is C.WANT and k == 0:
+                continue
+            j = k + 1
+            while j < len(seg) and j <= k + 3 and (seg[j].concept in (C.FOR, C.DET) or seg[j].norm in ("a", "an")) \
+                    and not (seg[j].is_letter and seg[j].upper):
+                j += 1
+            glyph = seg[j] if j < len(seg) else None
+            if glyph is None or not (glyph.is_letter and glyph.upper or glyph.kind == "number" and isinstance(
+                    glyph.value, int) and 0 <= glyph.value <= 9) or j == k + 1:
+                continue
+            found.text = glyph.text.upper()
+            found.read_as[span_text(text, seg[max(0, k - 1):j + 1])] = \
+                f"a request passed on: build the {found.text}"
+            return [s for s in told if s is not seg and not _wish_about_the_build(s, seg)]  # (the request: read)
+    return told
+
+
+def _wish_about_the_build(segment: list[Word], asked: list[Word]) -> bool:
+    """'and they want to see the top row go down first', after the request they made: a want with a part or an order
+    word, no writer's: read by the rules (its words no longer claimed)."""
+    if segment is asked or segment[0].pos < asked[0].pos:
+        return False
+    content = [w for w in segment if not w.is_mark]
+    wish = any(w.concept is C.WANT for w in content) and any(w.concept in (C.PART, C.FIRST, C.LAST, C.BEFORE, C.AFTER,
+                                                                           C.THEN, C.HUMAN, C.ROBOT, C.COLOUR)
+                                                             for w in content)
+    if wish:
+        for w in segment:
+            w.used = False
+    return wish
 
 
 _PLACING = ("place", "put", "set")  # "we agreed on the letter E. Please place it in the corner": the E, placed
@@ -459,6 +501,28 @@ def _works_when_absent(r: Reading) -> None:
         if r.team.get(kind) or r.objective.get("balance"):  # "with the person and the robot", "both of them"
             r.ask(absence_question(r, kind, absence, f"{kind_said('human')} and {kind_said('manipulator')}"))
             return
+
+
+def _pointing_back(r: Reading) -> None:
+    """'we agreed the human operator would place the corner blocks. Please build an H accordingly', 'as discussed',
+    'like we agreed': the request points back at the rules the message said: understood, said so; with no rule said,
+    there is nothing it points at, and it is left for the meaning gate to ask back."""
+    if not r.rules:
+        return
+    for k, w in enumerate(r.words):
+        if w.used:
+            continue
+        span = [w] if w.norm in POINTING_BACK else []
+        nxt = r.words[k + 1] if k + 1 < len(r.words) else None
+        if w.norm in ("as", "like") and nxt is not None and not nxt.used:
+            if nxt.norm in POINTED_BACK_AFTER_AS:
+                span = [w, nxt]  # "as agreed"
+            elif nxt.norm in ("we", "i") and k + 2 < len(r.words) and r.words[k + 2].norm in POINTED_BACK_AFTER_AS:
+                span = r.words[k:k + 3]  # "like we discussed"
+        if span:
+            for x in span:
+                x.used = True
+            r.said_as[span_text(r.text, span)] = "by the rules the message gave"
 
 
 def _helped(r: Reading) -> None:

@@ -16,6 +16,8 @@ listed as ignored. A request stays a request wherever it is: an imperative, 'can
 from __future__ import annotations
 
 from .lexicon import (
+    AGREED_AFTER,
+    AGREED_VERBS,
     APOLOGIES,
     BLOCK_NOUNS,
     DEFER_VERBS,
@@ -64,21 +66,69 @@ def background(words: list[Word]) -> tuple[list[list[Word]], list[tuple[Word, li
     out_today: list[tuple[Word, list[Word]]] = []
     aside = _in_parentheses(words)
     previous_out = False
+    previous_story: list[Word] | None = None
     for segment in _with_appositions(words, _segments(words)):
         if all(w.used or w.is_mark for w in segment):
             continue  # read before (a clock time, an aside that says the glyph's kind): no story
         agents = unavailable(segment)
         also = also_out(segment) if previous_out and not agents else None  # "... and so is the person"
         previous_out = bool(agents) or also is not None
+        story_goes_on = previous_story is not None and _goes_on(previous_story, segment)
+        previous_story = None
+        agreed = _agreed(segment)
+        if agreed and not agents and also is None:
+            found.append(agreed)  # "we agreed the human would place the corners": the agreement, its rule read
+            for w in agreed:
+                w.used = True
+            continue
         if agents or also is not None:
             out_today += [(agent, segment) for agent in agents or [also]]
-        elif not (_is_context(segment) or all(id(w) in aside for w in segment) and _aside(segment)):
+        elif not (story_goes_on or _is_context(segment) or all(id(w) in aside for w in segment) and _aside(segment)):
             continue
         else:
             found.append(segment)
+            previous_story = segment
         for w in segment:
             w.used = True
     return found, out_today
+
+
+def _agreed(segment: list[Word]) -> list[Word]:
+    """'we agreed the human operator would place the corner blocks', 'it was decided that the robot does the stem': the
+    words that open an agreement about the mission's agents, parts or order (empty: none); what follows is a rule."""
+    content = [w for w in segment if not w.is_mark]
+    # after a time or a joint before it ("Last week we decided ...", "and we agreed ...")
+    k = next((n for n in range(min(len(content), 5)) if content[n].norm in ("we", "i", "they", "it")), 0)
+    opening = content[k:k + 2]
+    if len(opening) == 2 and opening[0].norm in ("we", "i", "they") and opening[1].norm in AGREED_VERBS:
+        pass
+    elif len(content) > k + 2 and content[k].norm == "it" and content[k + 1].concept is C.BE \
+            and content[k + 2].norm in AGREED_VERBS:
+        opening = content[k:k + 3]  # "it was agreed that ..."
+    else:
+        return []
+    j = k + len(opening)
+    if j < len(content) and content[j].norm in AGREED_AFTER:
+        opening.append(content[j])
+        j += 1
+    rest = content[j:]
+    j = 1 if rest and rest[0].concept is C.DET else 0
+    if not (len(rest) > j + 1 and rest[j].concept in (C.HUMAN, C.ROBOT)
+            and any(w.concept in (C.DO, C.BUILD, C.MODAL, C.KEEP, C.PART) for w in rest[j + 1:])):
+        return []  # ("we agreed on a date": no rule of the mission)
+    return opening
+
+
+def _goes_on(story: list[Word], segment: list[Word]) -> bool:
+    """'last time our arm did everything and the person just watched': a statement joined by 'and' to a story told in
+    the past, itself no request and in the past (a verb ending in -ed, or one of the story's), goes on telling it."""
+    content = [w for w in segment if not w.is_mark]
+    if not content or content[0].concept is not C.AND or content[0].is_mark or _is_request(content[1:] or content):
+        return False
+    told = [w for w in story if not w.is_mark]
+    return any(_past(told, k) for k in range(len(told))) and any(
+        _past(content, k) or w.norm.endswith("ed") and w.kind == "word" and w.concept is not C.PASSIVE
+        for k, w in enumerate(content))
 
 
 def _with_appositions(words: list[Word], segments: list[list[Word]]) -> list[list[Word]]:
@@ -145,7 +195,8 @@ def _segments(words: list[Word]) -> list[list[Word]]:
         cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–")) or w.norm in SEGMENT_CUTS and bool(current) \
             or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
                 nxt.norm.split(" ")[0] in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
-                and after.concept in (C.HUMAN, C.ROBOT))  # "the person is away and the robot is limited to 5"
+                and after.concept in (C.HUMAN, C.ROBOT)  # "the person is away and the robot is limited to 5"
+                or nxt.concept is C.WANT and nxt.norm.split(" ")[0] in WRITERS)  # "next week and I'd like to ..."
                 and current[0].norm not in ("both", "neither", "either"))  # ("both the robot and the person are off")
         if cut:
             if current:

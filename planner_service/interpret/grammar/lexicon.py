@@ -461,6 +461,8 @@ _WORDS: dict[C, list[str]] = {
         "preferably", "exactly", "precisely", "properly", "carefully", "neatly", "nicely", "gently", "safely",
         "everyone", "everybody", "someone", "somebody", "anyone", "agent", "agents", "capital", "uppercase",
         "regards", "sincerely", "colourful", "colorful", "bright", "cheerful", "photo", "photos", "photograph", "snapshot", "result", "outcome", "see",
+        # seeing the build, said of whoever watches it ("I'd like to show the robot working alone")
+        "show", "showcase", "demonstrate", "demo'ing",
         "upper-case", "block-letter", "lowercase", "lower-case", "small-case", "minuscule", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
         *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
@@ -1211,6 +1213,27 @@ WORK_VERBS = ("work", "works", "working", "contribute", "contributes", "particip
 # One agent said to help or take part ("the human helps a little", "human is help him little", "the arm should pitch
 # in"): it places at least one block (looks.py); what may follow the verb and say no more than whom it helps, and the
 # words that say its share is small (then the other kind places most of the blocks).
+# What a message calls itself ("quick background:", "a quick question", "quick note"): 'quick' before one is about the
+# message, no speed for the plan (tokens.py)
+MESSAGE_NOUNS = frozenset({"background", "question", "questions", "note", "notes", "update", "favour", "favor",
+                           "request", "heads-up", "heads", "reminder", "context", "intro", "introduction", "message",
+                           "thing", "one", "summary", "recap", "follow-up", "followup", "ask", "hello", "hi", "word"})
+# Words that point back at what the message said of the work ("we agreed the operator would place the corners. Please
+# build an H accordingly", "as agreed", "like we discussed"): understood when the message gave a rule, else asked back
+# (nothing said to point at) (__init__.py)
+# What the writer says was agreed or decided for this build ("we agreed the human operator would place the corner
+# blocks", "we decided that the robot does the stem", "it was agreed that ..."): the agreement is the request, read by
+# the rules, its opening words listed (context.py); what was decided of anything else stays the story's.
+AGREED_VERBS = frozenset({"agreed", "decided", "settled", "arranged", "concluded", "confirmed", "chose", "planned"})
+AGREED_AFTER = frozenset({"that", "on", "upon"})
+# Someone else's request passed on in a story, when the message asks for nothing else ("Today they asked for an O",
+# "my son wants a 7"): the glyph they asked for is the one to build (said as read), and their wish about the build
+# that follows ("they want to see the top row go down first") is read as a rule (__init__.py)
+RELAYED_ASKS = frozenset({"asked", "requested", "wants", "want", "wanted", "chose", "picked", "ordered", "like",
+                          "would like", "'d like", "asking"})
+POINTING_BACK = frozenset({"accordingly", "correspondingly", "likewise"})
+POINTED_BACK_AFTER_AS = frozenset({"agreed", "discussed", "planned", "arranged", "described", "above", "outlined",
+                                   "specified", "requested", "mentioned", "said", "explained", "noted", "stated"})
 ONLY_SAID = frozenset({"only", "alone", "just", "solely", "itself", "himself", "herself", "themselves", "exclusively"})
 HELP_VERBS = frozenset({"pitch in", "pitches in", "chip in", "chips in", "lend a hand", "lends a hand", "join in",
                         "joins in"})

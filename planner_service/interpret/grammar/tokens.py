@@ -29,6 +29,7 @@ from .lexicon import (
     LETTER_NAMES,
     LOOKALIKES,
     MACHINE_ADJECTIVES,
+    MESSAGE_NOUNS,
     MULTIPLIER_FORM,
     NUMBER_WORDS,
     NUMBERED_AGENT_NOUNS,
@@ -489,6 +490,9 @@ def tokenise(text: str) -> list[Word]:
                 and i + 2 < len(out) and out[i + 1].norm in _WRITING_FROM and not out[i + 2].is_letter \
                 and out[i + 2].concept not in (C.LETTER, C.WORD, C.DIGIT, C.NUMBER, C.SPELL) and out[i + 2].said is None:
             w.concept = C.FILLER  # "I am writing on behalf of the lab", "we're writing from the front office"
+        elif w.concept is C.FAST and w.norm in ("quick", "short", "brief") and i + 1 < len(out) \
+                and out[i + 1].norm in MESSAGE_NOUNS:
+            w.concept = C.FILLER  # "quick background:", "a quick question": the message is short, not the plan
         elif w.norm in ("other", "others") and _agent_does_before(out, i) and (i + 1 == len(out) or out[i + 1].is_mark):
             # "the human the corners and the robot the other", "robot make other": the rest, said as in some languages
             w.concept = C.REST

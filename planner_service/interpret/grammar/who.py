@@ -21,6 +21,7 @@ from .lexicon import (
     STAY_WORDS,
     TOGETHER_WORDS,
     WHO_LABELS,
+    WORK_VERBS,
     C,
 )
 from .reading import Reading
@@ -402,7 +403,7 @@ def _does_not_help(s: _Said, r: Reading) -> bool:
 
 def _alone(s: _Said, r: Reading) -> bool:
     """'only the robot', 'the robot alone', 'robot only', 'handle the number 7 alone'."""
-    alone = _alone_after(s.items, s.i + 1) or _goal_alone(s.items, s.pred)
+    alone = _alone_after(s.items, s.i + 1) or _goal_alone(s.items, s.pred) or _works_alone(s.items, s.pred)
     if (_only_before(s.items, s.i) or alone) and not _names_parts(s.items, s.pred):
         _whole(r, s.agent, *s.lead, *(s.pred.words if s.pred.verb is not None else []), *alone)
         return True
@@ -413,6 +414,14 @@ def _alone(s: _Said, r: Reading) -> bool:
 _ONE_KIND = (_by_hand, _idle, _stays_out, _without, _not_used, _not_wanted, _by_the_agent, _left_out,
              _builds_the_goal, _does_not_do_anything, _nothing_but, _does_nothing, _does_everything, _does_not_help,
              _alone)
+
+
+def _works_alone(items: list[Item], pred: Predicate) -> list[Item]:
+    """'the robot working alone', 'the arm works by itself': 'alone' right after a verb of working, no object."""
+    if pred.verb is None or pred.neg or pred.verb.norm.split(" ")[0] not in WORK_VERBS or pred.end >= len(items):
+        return []
+    after = items[pred.end]
+    return [after] if is_(after, C.ONLY) and after.norm not in ("just", "only") else []
 
 
 def _goal_alone(items: list[Item], pred: Predicate) -> list[Item]:
