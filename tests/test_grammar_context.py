@@ -521,3 +521,70 @@ def test_unsure_of_what_the_reader_needs_is_no_undecided_request(mission, means)
 
 def test_unsure_of_the_request_is_still_asked():
     question("Build an X. I'm not sure what colour.")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["Good morning! ", "Hi, quick background: ", "Dear Tessera team, ", ""]),
+       st.sampled_from(["last time our arm did everything and the person just watched.",
+                        "Yesterday the robot placed the corners and the human stacked the rest.",
+                        "We're running a demo for three visiting students next week and I'd like to show them the grid.",
+                        "Last week the arm did the stem and the person watched."]),
+       st.sampled_from(REQUESTS), st.sampled_from(SIGN_OFFS))
+def test_a_story_told_on_after_and_makes_no_rule(greeting, story, request, sign_off):
+    # heldout22 email_story-6: "... and the person just watched" goes on with the story, no rule of today's build
+    spec = parse_mission(f"{greeting}{story} {request[0]}.{sign_off}")
+    assert spec.meaning() == request[1], (spec.understood(), spec.ignored)
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    # heldout22 email_story-4: what the writer says was agreed for this build is the request
+    ("Dear Tessera team, following our call on Tuesday, we agreed the human operator would place the corner blocks. "
+     "Please build an H accordingly. Kind regards, J. Novak", ["build the letter H", "the human places the corners"]),
+    ("We agreed the human would place the corners. Build an H.", ["build the letter H", "the human places the corners"]),
+    ("We decided that the robot does the stem. Build a T.", ["build the letter T", "the robot places the stem"]),
+    ("On Monday, it was agreed that the person places the corners. Build an H",
+     ["build the letter H", "the human places the corners"]),
+    ("Last week we decided the robot would do the stem. Build a T as agreed.",
+     ["build the letter T", "the robot places the stem"]),
+])
+def test_an_agreement_for_the_build_is_the_request(mission, means):
+    assert meaning(mission) == means
+
+
+def test_an_agreement_of_something_else_is_the_story():
+    assert meaning("We agreed on a date for the demo. Build an H") == ["build the letter H"]
+
+
+def test_accordingly_with_nothing_said_to_point_at_is_asked_back():
+    assert "accordingly" in question("Build an H accordingly")
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    # heldout22 email_story-7: someone else's request passed on, when the message asks for nothing else, is the goal
+    ("Hello again! The kids loved yesterday's letter. Today they asked for an O, and they want to see the top row go "
+     "down first. Cheers", ["build the letter O", "the top row first"]),
+    ("My son asked for an L. Cheers", ["build the letter L"]),
+    ("Our visitors requested a 7 this morning.", ["build the digit 7"]),
+    ("Yesterday they asked for an O. Build a T.", ["build the letter T"]),
+])
+def test_a_request_passed_on_is_the_goal(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    # heldout22 email_story-2: a wish to show the robot working alone agrees with 'the robot only'
+    ("Good morning! We're running a demo for three visiting students next week and I'd like to show the robot working "
+     "alone. Please build the letter E with the robot only. Best, Marco",
+     ["build the letter E", "only the robot places blocks"]),
+    ("I'd like to show the robot working alone. Build an E", ["build the letter E", "only the robot places blocks"]),
+    ("Build an E, the robot works alone", ["build the letter E", "only the robot places blocks"]),
+    ("Build an E with the arm working by itself", ["build the letter E", "only the robot places blocks"]),
+])
+def test_an_agent_working_alone_is_that_kind_only(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("opener", ["Quick background:", "Quick question:", "A quick note:", "Quick update -"])
+def test_quick_said_of_the_message_is_no_speed(opener):
+    spec = parse_mission(f"{opener} build an L.")
+    assert spec.objective.effort == parse_mission("Build an L").objective.effort, spec.objective

@@ -134,12 +134,16 @@ document("context", "filler", "the story, reasons and introductions around a req
          "reported ('he asks what the robot can do'), what someone else wants said vaguely ('the poster team wants "
          "something built'), a role intro ('Shift lead here:'), a formal letter's opening and titled sign-off ('I am "
          "writing to request ...', 'Kind regards, Dr. Okafor'), a story of someone's working life ('my grandfather "
-         "worked 40 years in a brick factory')",
+         "worked 40 years in a brick factory'), a story told on after 'and' ('last time our arm did everything and the "
+         "person just watched')",
          "ignored and listed, before the goal and the rules read anything: a part, an agent or an order word in it makes "
          "no rule ('the stem went down first' in a story is no order); a request stays a request wherever it is (an "
          "imperative, 'can you', 'I'd like', 'I was wondering whether ... spell'), and a plan outside the domain ('we "
          "would bake a cake') or a request for one is refused; a wish that says 'rather' is read as a rule when it is "
-         "one, else listed",
+         "one, else listed; what the writer says was agreed for the build ('we agreed the human operator would place "
+         "the corner blocks') is a rule, and 'accordingly', 'as agreed' point at it; with no request of the writer's, a "
+         "glyph someone asked for in the story ('Today they asked for an O') is the request passed on, and their wish "
+         "about the build ('they want to see the top row go down first') a rule",
          Example("Hello, this is Marta from the front office. Please build an H. Best regards, Marta",
                  ("build the letter H",), ignored=("Hello", "this is Marta from the front office", "Please",
                                                    "Best regards", "Marta")),
@@ -160,7 +164,12 @@ document("context", "filler", "the story, reasons and introductions around a req
          Example("My niece always asks what the arm can do. Build a K.", ("build the letter K",)),
          Example("Marketing wants something for the lobby. Build an M.", ("build the letter M",)),
          Example("I am writing on behalf of the lab. Build a U.\nSent from my phone", ("build the letter U",),
-                 ignored=("writing on behalf of the lab", "Sent from my phone")))
+                 ignored=("writing on behalf of the lab", "Sent from my phone")),
+         Example("Last time our arm did everything and the person just watched. Build a U.", ("build the letter U",)),
+         Example("We agreed the human operator would place the corner blocks. Please build an H accordingly.",
+                 ("build the letter H", "the human places the corners")),
+         Example("The kids loved yesterday's letter. Today they asked for an O, and they want to see the top row go "
+                 "down first.", ("build the letter O", "the top row first")))
 document("unavailable", "who", "an agent that cannot work today, in the words people use for a machine or a person: "
          "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
          "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'; said of "

@@ -493,6 +493,8 @@ def tokenise(text: str) -> list[Word]:
         elif w.concept is C.FAST and w.norm in ("quick", "short", "brief") and i + 1 < len(out) \
                 and out[i + 1].norm in MESSAGE_NOUNS:
             w.concept = C.FILLER  # "quick background:", "a quick question": the message is short, not the plan
+            if out[i + 1].concept is C.UNKNOWN:
+                out[i + 1].concept = C.FILLER  # ("a quick note": what the message calls itself)
         elif w.norm in ("other", "others") and _agent_does_before(out, i) and (i + 1 == len(out) or out[i + 1].is_mark):
             # "the human the corners and the robot the other", "robot make other": the rest, said as in some languages
             w.concept = C.REST
