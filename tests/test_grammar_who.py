@@ -403,3 +403,9 @@ def test_one_agent_helping_takes_part(mission, means):
 
 def test_helping_beside_the_other_alone_is_no_share_of_the_rest():
     assert meaning("Build an L; the human doesn't help") == ["build the letter L", "only the robot places blocks"]
+
+
+def test_a_limit_said_alone_after_a_comparison_is_the_subjects():
+    # (heldout21 comparison-12: 'the robot' compared with is no subject; the limit is the human's)
+    assert meaning("Build an L. The human should do more than the robot, but no more than three blocks.") == [
+        "build the letter L", "the human places most of the blocks", "the human places at most 3 blocks"]

@@ -365,8 +365,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
         if (len(r.rules), len(r.blocks)) != said:  # what a following 'I mean ...' corrects
             r.last_said = [("rules", k) for k in range(said[0], len(r.rules))] + \
                 [("blocks", k) for k in range(said[1], len(r.blocks))]
-        subjects = [x for x in clause.items if isinstance(x, Agent) and x.used and x.kind and not x.me
-                    and not any(w.norm in GLYPH_PRONOUNS or w.concept is C.PRON for w in x.words)]
+        subjects = _subjects(clause)
         r.subject = subjects[-1] if subjects and (len(r.rules), len(r.blocks)) != said else None
         # a clause that only names parts ("the top bar, then the stem") is what a following 'then' follows
         named = [x for x in clause.items if isinstance(x, Part)]
@@ -398,6 +397,24 @@ def read(text: str, context_text: str | None = None) -> Reading:
     r.ignored = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0])))
     r.read_as = {**corrected, **found.read_as, **read_as, **r.said_as}
     return r
+
+
+def _subjects(clause: Clause) -> list[Agent]:
+    """The agents a clause's statements are about: each opening the clause or a statement after 'and' or a mark
+    ('Robot is make the I and human is help him': the robot, then the human; 'the human does more than the robot':
+    the human alone), with a rule read of them."""
+    out: list[Agent] = []
+    items = clause.items
+    for k, x in enumerate(items):
+        if not (isinstance(x, Agent) and x.used and x.kind and not x.me):
+            continue
+        j = k - 1
+        while j >= 0 and isinstance(items[j], Word) and items[j].concept in (C.DET, C.FILLER):
+            j -= 1
+        before = items[j] if j >= 0 else None
+        if before is None or isinstance(before, Word) and (before.concept is C.AND or before.is_mark):
+            out.append(x)
+    return out
 
 
 def _relayed(text: str, found: GoalFinding, told: list[list[Word]]) -> list[list[Word]]:
