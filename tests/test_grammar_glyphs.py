@@ -198,7 +198,7 @@ def test_a_mark_the_fonts_do_not_draw_is_asked_back_naming_it(mission, name):
     assert f"no {name}" in asked and "'Spell" in asked, asked
 
 
-@pytest.mark.parametrize("mission", ["Spell HI!", "Build an L. Thanks!", "Spell HI. Thanks!"])
+@pytest.mark.parametrize("mission", ["Spell HI!", "Build an L. Thanks!", "Spell HI. Thanks!", "Build a T with a dash of red"])
 def test_a_mark_that_ends_the_sentence_is_not_built(mission):
     spec = parse_mission(mission)
     assert spec.goal is not None and not any(c in spec.goal.text for c in "!?."), spec

@@ -368,6 +368,7 @@ def test_all_of_a_counted_team_takes_part(mission):
     ("the 2 people should make a T", ["build the letter T", "only the human places blocks", "with 2 people"]),
     ("the two humans and the robot build an L together", ["build the letter L", "balance the work",
                                                           "with 2 people and 1 arm"]),
+    ("The two people should not build the O", ["build the letter O", "only the robot places blocks", "with 2 people"]),
 ])
 def test_agents_counted_as_who_builds_are_the_builders(mission, means):
     assert sorted(meaning(mission)) == sorted(means)

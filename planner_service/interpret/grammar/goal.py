@@ -714,8 +714,8 @@ def named_marks(words: list[Word], found: GoalFinding) -> None:
         if w.used:
             continue
         name, size = _mark_name(words, k)
-        if name is None:
-            continue
+        if name is None or k + size < len(words) and words[k + size].concept is C.OF:
+            continue  # ("with a dash of red": a little red, no mark)
         j = k - 1
         while j >= 0 and (words[j].concept is C.DET or words[j].norm in ("by", "a", "an", "one")):
             j -= 1

@@ -133,8 +133,8 @@ SPOKEN_MARKS: dict[tuple[str, ...], str] = {
 # at the end", "HI and a heart"): the font draws - + ! ? . and no other (goal.py: the mark is added to the word, or
 # asked back naming it). Keys are the names as typed, after a dictated mark is read as the mark it names.
 NAMED_MARKS: dict[str, str] = {
-    "exclamation mark": "!", "exclamation point": "!", "exclamation": "!", "bang": "!", "question mark": "?",
-    "full stop": ".", "fullstop": ".", "full-stop": ".", "dot": ".", "period": ".", "point": ".", "plus": "+",
+    "exclamation mark": "!", "exclamation point": "!", "exclamation": "!", "question mark": "?",
+    "full stop": ".", "fullstop": ".", "full-stop": ".", "dot": ".", "period": ".", "plus": "+",
     "plus sign": "+", "minus": "-", "minus sign": "-", "hyphen": "-", "dash": "-", "comma": ",", "colon": ":",
     "semicolon": ";", "semi colon": ";", "apostrophe": "'", "heart": "♥", "hearts": "♥", "star": "*", "stars": "*",
     "asterisk": "*", "ampersand": "&", "hashtag": "#", "hash": "#", "at sign": "@", "smiley": "☺", "smiley face": "☺",

@@ -112,7 +112,7 @@ def _counted_subject(items: list[Item], i: int) -> list[Item] | None:
     for x in items[j:j + 3]:
         if isinstance(x, Word) and x.concept in (C.BUILD, C.SPELL):
             return between
-        if not (isinstance(x, Word) and (x.concept is C.MODAL or x.norm in TOGETHER_WORDS or x.norm == "to")):
+        if not (isinstance(x, Word) and (x.concept in (C.MODAL, C.NEG) or x.norm in TOGETHER_WORDS or x.norm == "to")):
             return None
         between.append(x)
     return None
@@ -130,6 +130,12 @@ def _counted_builders(r: Reading, items: list[Item], i: int, between: list[Item]
         if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
                 and items[k + 2].concept is C.TEAM and not items[k + 2].used:
             word += items[k:k + 3]
+    if any(is_(x, C.NEG) for x in between):
+        # "the two people should not build the O": the other kind builds it
+        if joined is None and count.noun in ("human", "manipulator"):
+            other = "manipulator" if count.noun == "human" else "human"
+            r.add(AssignRule(agent_kind=other, selector=Selector(), mode="only"), count, *between)
+        return
     if isinstance(joined, Agent) and joined.kind and joined.kind != count.noun and joined.id is None:
         r.team.setdefault(joined.kind, 1)  # "the two humans and the robot build an L": the team, all of it
         r.claim(count, items[i + 1], joined, *between)
