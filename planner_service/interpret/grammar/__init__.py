@@ -174,7 +174,8 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
          "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'; said of "
          "some of the team ('neither of the two people is around', 'both arms are down', 'one of the two is off')",
-         "the other kind places every block (an agent named by its id never does; one of several not named is asked "
+         "the other kind places every block (an agent named by its id, 'r1', 'Person 2', 'robot #1', never does, and 'with "
+         "the others' after it is the team left; one of several not named is asked "
          "back; work given to the agent said to be out, 'with the robot', 'the human does the top bar', is asked back, "
          "quoting both); said of the past ('was serviced "
          "yesterday and works fine again') or the future ('is due for maintenance'), no rule",
@@ -196,6 +197,7 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          Example("Build an X, the robot is not need.", ("build the letter X", "only the human places blocks")),
          Example("Build a T. None of the humans can come in today.", ("build the letter T", "only the robot places blocks")),
          Example("Build an L, one of the two is off today.", asks="Which one is out"),
+         Example("Person 2 has gone home; build an O with the others", ("build the letter O", "h2 places no blocks")),
          Example("The robot is broken today, build a 7 with the robot",
                  asks="You said 'The robot is broken today', but 'with the robot' gives the robot work"))
 document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
