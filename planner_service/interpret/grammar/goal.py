@@ -13,11 +13,16 @@ from dataclasses import dataclass, field
 
 from .lexicon import (
     CAPITAL_WORDS,
+    CASE_NOUNS,
     DRAWING_STYLES,
     GOAL_LABELS,
     LOWER_CASE_WORDS,
     MADE_WORDS,
+    MARK_FRONT_PLACES,
+    MARK_JOINERS,
+    MARK_PLACES,
     NAME_POSSESSIVES,
+    NAMED_MARKS,
     NUMBER_WORDS,
     PASSIVE_AUX,
     RECIPIENTS,
@@ -27,7 +32,7 @@ from .lexicon import (
 )
 from .tokens import SEPARATORS, Word
 
-__all__ = ["GoalFinding", "Question", "find_goal"]
+__all__ = ["GoalFinding", "Question", "find_goal", "lower_case", "named_marks"]
 
 _SKIP_BEFORE_OBJECT = (C.DET, C.FILLER, C.BIG, C.SMALL, C.TALL, C.COLOUR, C.ME, C.STOP, C.TIMES, C.SCALE,
                       C.ONLY)  # ("the robot makes alone the letter T": the word order of some languages)
@@ -379,9 +384,6 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
             return " ".join(_glyphs(x) for x in listed if x.concept not in (C.AND, C.THEN)), [*verb, *listed]
         return _glyphs(w), [*verb, w]
     if _glyph_token(words, j):
-        lower = next((x for x in verb if x.norm in LOWER_CASE_WORDS), None)
-        if lower is not None:  # "a lowercase l": drawn as its capital, said so
-            found.read_as[f"{lower.text} {w.text}"] = f"{_glyphs(w)} (I draw capitals)"
         return _glyphs(w), [*verb, w, *_shape_after(words, j + 1)]
     if w.concept is C.NUMBER and w.norm in ("one", "ones") and words[j - 1].norm in _POINTING:
         return None, []  # "Build that one", "make the other one": a pronoun, not the digit 1
@@ -712,9 +714,93 @@ def find_goal(words: list[Word]) -> GoalFinding:
             found.too_long = text
             return found
         found.text = text
-        found.question = found.miscounted  # ("Build 3 letters H and I": the count said is asked, with the reading)
+        # ("Build 3 letters H and I": the count said is asked, with the reading)
+        found.question = found.miscounted
         _repeated(words, found, next(claim for t, claim in chosen if t == text))
     return found
+
+
+_FONT_MARKS = "-+!?."  # the marks the fonts draw (domain/glyphs.py)
+
+
+def named_marks(words: list[Word], found: GoalFinding) -> None:
+    """'Spell HI! with the exclamation mark', 'OK with a question mark at the end', 'HI followed by a dot': a mark named
+    after a joining word is part of what to build, after it (once, if typed there too); a mark or symbol the fonts do
+    not draw ('HI with a heart', 'with a comma') is asked back naming it, never left out in silence."""
+    if found.text is None:
+        return
+    for k, w in enumerate(words):
+        if w.used:
+            continue
+        name, size = _mark_name(words, k)
+        if name is None or k + size < len(words) and words[k + size].concept is C.OF:
+            continue  # ("with a dash of red": a little red, no mark)
+        j = k - 1
+        while j >= 0 and (words[j].concept is C.DET or words[j].norm in ("by", "a", "an", "one")):
+            j -= 1
+        if j < 0 or words[j].norm not in MARK_JOINERS or words[j].used:
+            continue
+        front = _mark_place(words, k + size, MARK_FRONT_PLACES)
+        said = [*words[j:k + size], *(front or _mark_place(words, k + size, MARK_PLACES))]
+        mark = NAMED_MARKS[name]
+        if mark not in _FONT_MARKS:
+            found.question = (f"My fonts have no {name}: I can build the letters A-Z, the digits 0-9 and - + ! ? . "
+                              f"Shall I spell {found.text} without it? Say 'Spell {found.text}'.")
+            return
+        if front:
+            found.text = mark + found.text  # "HI with a dot in front": .HI
+        elif not found.text.endswith(mark):
+            found.text += mark
+        for x in said:
+            x.used = True
+        k_typed = next((x for x in words if x.is_mark and x.norm == mark and x.text == mark and not x.used), None)
+        if k_typed is not None and k_typed.pos > 0 and words[k_typed.pos - 1].end == k_typed.start:
+            k_typed.used = True  # "HI!" typed, then named: the same mark
+        return
+
+
+def _mark_name(words: list[Word], k: int) -> tuple[str | None, int]:
+    """The name of a mark at k ('exclamation mark', read as '!' when dictated; 'plus sign'; 'heart') and its words."""
+    w = words[k]
+    if w.is_mark and w.text.lower() in NAMED_MARKS:
+        return w.text.lower(), 1
+    if k + 1 < len(words) and f"{w.norm} {words[k + 1].norm}" in NAMED_MARKS:
+        return f"{w.norm} {words[k + 1].norm}", 2
+    if not w.is_mark and w.norm in NAMED_MARKS:
+        return w.norm, 1
+    return None, 0
+
+
+def _mark_place(words: list[Word], k: int, places: tuple[tuple[str, ...], ...]) -> list[Word]:
+    """'at the end', 'after it' (where a mark goes anyway), 'in front': the words at k that say where the mark goes."""
+    for place in places:
+        got = words[k:k + len(place)]
+        if [x.norm for x in got] == list(place):
+            return got
+    return []
+
+
+def lower_case(words: list[Word], text: str) -> str | None:
+    """'Make a lowercase g', 'spell hi in lower case', 'a small letter g', 'in small letters': my fonts have capitals
+    only, and a lower-case letter is another shape (a g has a tail, an l is one stroke), so the capital is offered in a
+    question, never built in its place in silence ('small letter' may also mean a small capital: both offered)."""
+    if not any(c.isalpha() for c in text):
+        return None
+    said = next((w for w in words if w.norm in LOWER_CASE_WORDS), None)
+    small = next((w for k, w in enumerate(words[:-1]) if w.concept is C.SMALL and w.norm in ("small", "little")
+                  and words[k + 1].norm in CASE_NOUNS and (  # "in small letters", "a small letter g"
+                      k > 0 and words[k - 1].norm in ("in", "as", "using")
+                      or k + 2 < len(words) and words[k + 2].is_letter)), None)
+    if said is None and small is None:
+        return None
+    one = len(text) == 1
+    asked = f"a lower-case {text.lower()}" if one else f"{text} in lower case"
+    offer = f"'Build {'an' if text in 'AEFHILMNORSX' else 'a'} {text}'" if one else f"'Spell {text}'"
+    question = (f"My fonts have capital letters only, so I can't build {asked}. Shall I build "
+                f"{'the capital ' + text if one else text + ' in capitals'} instead? Say {offer}")
+    if said is None and one:  # "a small letter g": a lower-case g, or a small capital G?
+        question += f", or 'Build a small {text}' for a small capital"
+    return question + "."
 
 
 _SIZE_AFTER = ("as", "the", "size", "bigger", "larger", "taller", "smaller", "scale", "scaled", "over")

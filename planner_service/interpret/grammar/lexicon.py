@@ -12,16 +12,20 @@ words and is refused.
 
 from __future__ import annotations
 
+import re
 from enum import StrEnum
 from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["BLOCK_NOUNS", "C", "CANNOT_STAND_ALONE", "CENTRE_VERBS", "CHANGE_VERBS", "GOES_TO_SIGNS", "LOOKALIKES", "MACHINE_ADJECTIVES", "OTHER_MACHINES", "UP_DOWN", "WRITERS", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "FUTURE_DAYS", "LATER_OPENERS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["BLOCK_NOUNS", "C", "CANNOT_STAND_ALONE", "CENTRE_VERBS", "CHANGE_VERBS", "GOES_TO_SIGNS", "LOOKALIKES", "MACHINE_ADJECTIVES", "MULTIPLIER_FORM", "OTHER_MACHINES", "UP_DOWN", "WRITERS", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "FUTURE_DAYS", "LATER_OPENERS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
 UNIT_LETTERS = {"s": 1.0, "m": 60.0, "h": 3600.0, "ms": 0.001}
+# A factor written with a times sign, as people write it in chat ("2x as many", "x3 the blocks", "2× bigger"): the
+# concept TIMES with that factor, as 'twice' (tokens.py); "3x5" is a font, read before this.
+MULTIPLIER_FORM = re.compile(r"(\d{1,2})[x×]|[x×](\d{1,2})")
 
 
 TITLES = ("dr", "prof", "mr", "mrs", "mx")  # before a name; their full stop ends no sentence (tokens.py)
@@ -126,6 +130,23 @@ SPOKEN_MARKS: dict[tuple[str, ...], str] = {
     ("exclamation", "mark"): "!", ("exclamation", "point"): "!", ("colon",): ":", ("semicolon",): ";",
     ("semi", "colon"): ";", ("dot",): ".", ("period",): ".",
 }
+# Marks and symbols named as part of what to build ("Spell HI! with the exclamation mark", "OK with a question mark
+# at the end", "HI and a heart"): the font draws - + ! ? . and no other (goal.py: the mark is added to the word, or
+# asked back naming it). Keys are the names as typed, after a dictated mark is read as the mark it names.
+NAMED_MARKS: dict[str, str] = {
+    "exclamation mark": "!", "exclamation point": "!", "exclamation": "!", "question mark": "?",
+    "full stop": ".", "fullstop": ".", "full-stop": ".", "dot": ".", "period": ".", "plus": "+",
+    "plus sign": "+", "minus": "-", "minus sign": "-", "hyphen": "-", "dash": "-", "comma": ",", "colon": ":",
+    "semicolon": ";", "semi colon": ";", "apostrophe": "'", "heart": "♥", "hearts": "♥", "star": "*", "stars": "*",
+    "asterisk": "*", "ampersand": "&", "hashtag": "#", "hash": "#", "at sign": "@", "smiley": "☺", "smiley face": "☺",
+    "emoji": "☺", "slash": "/", "underscore": "_", "equals sign": "=", "arrow": "→", "percent sign": "%",
+    "dollar sign": "$", "quotation mark": '"', "quotation marks": '"', "quote marks": '"',
+}
+MARK_JOINERS = frozenset({"with", "and", "plus", "then", "followed", "followed by", "and then"})  # "HI with/and/followed by an exclamation mark"
+MARK_PLACES = (("at the end",), ("at", "the", "end"), ("on", "the", "end"), ("after", "it"), ("after", "that"),
+               ("at", "the", "back"), ("at the back",), ("after the word",), ("after", "the", "word"))
+MARK_FRONT_PLACES = (("in", "front"), ("in front of", "it"), ("at the start",), ("at the beginning",), ("before", "it"),
+                     ("first",), ("at", "the", "front"))  # "with a dot in front": before the word
 STATEMENT_MARKS = frozenset({"/", "->", "→", "|", "=>"})
 # Comparison signs written for a limit ("robot <= 4 blocks", "human ≤ 3"), and the words they say.
 SIGNS: dict[str, str] = {"<=": "at most", "=<": "at most", "≤": "at most", "<": "fewer than", ">=": "at least",
@@ -162,6 +183,16 @@ NOT_NEEDED = frozenset({"need", "needed", "required", "require", "necessary", "w
                         "helping", "involved", "participate", "participating", "used", "use", "work", "working"})
 NOT_NEEDED_TAIL = frozenset({"it", "them", "anything", "at", "all", "today", "this", "time", "here", "now", "for",
                              "please", "pls", "ok", "okay"})
+# One agent of a kind named by its number ("Person 2 has gone home", "robot #1 is broken", "human number 2 places
+# the corners", "without human 1"): the agent of that id, h2 or r1 (tokens.py), where what follows says
+# what the agent is or does (a verb, 'is', a modal, a negation) or a word that leaves it out goes before it; "robot 3,
+# human 2" (a terse limit) stays a kind and a count.
+NUMBERED_AGENT_NOUNS = {"person": "h", "human": "h", "operator": "h", "worker": "h", "helper": "h", "robot": "r",
+                        "arm": "r", "manipulator": "r", "cobot": "r", "bot": "r"}
+AGENT_NUMBER_MARKS = frozenset({"#", "number", "no", "no.", "nr", "nº"})
+AGENT_DOES_WORDS = frozenset({"went", "gone", "left", "had", "has", "called", "took", "takes", "was", "is", "isn't",
+                              "wasn't", "does", "did", "places", "builds", "handles", "puts", "makes"})
+AGENT_COMPANY_WORDS = frozenset({"without", "except", "besides", "but", "than"})
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
     "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",
@@ -434,6 +465,8 @@ _WORDS: dict[C, list[str]] = {
         "preferably", "exactly", "precisely", "properly", "carefully", "neatly", "nicely", "gently", "safely",
         "everyone", "everybody", "someone", "somebody", "anyone", "agent", "agents", "capital", "uppercase",
         "regards", "sincerely", "colourful", "colorful", "bright", "cheerful", "photo", "photos", "photograph", "snapshot", "result", "outcome", "see",
+        # seeing the build, said of whoever watches it ("I'd like to show the robot working alone")
+        "show", "showcase", "demonstrate", "demo'ing",
         "upper-case", "block-letter", "lowercase", "lower-case", "small-case", "minuscule", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
         *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
@@ -1198,9 +1231,11 @@ MADE_WORDS = ("built", "made", "drawn", "assembled", "formed", "laid")  # (goal.
 NAME_POSSESSIVES = ("my", "our", "her", "his", "their", "your")  # (goal.py)
 WHOLE_WORDS = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
                "the whole shape")
-# The words that say a letter's case (goal.py): a capital is what I draw, and a lower-case letter is drawn as its
-# capital ("a lowercase l" is the L, and the plan says so)
-LOWER_CASE_WORDS = ("lowercase", "lower-case", "lower case", "small-case", "minuscule")
+# The words that say a letter's case (goal.py): a capital is what I draw; a lower-case letter is another shape (a g
+# has a tail, an l is one stroke), which my fonts do not have, so it is asked back offering the capital, never drawn
+# as the capital in silence ("a lowercase g", "hello in lower case", "a small letter g", "in small letters")
+LOWER_CASE_WORDS = ("lowercase", "lower-case", "lower case", "small-case", "minuscule", "minuscules", "lowercased")
+CASE_NOUNS = ("letter", "letters", "case", "caps", "characters", "character")  # "small letters", "small case"
 CAPITAL_WORDS = ("capital", "uppercase", "upper-case", "upper case", "block-letter", *LOWER_CASE_WORDS)
 RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
 WH_WORDS = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")  # (reading.py)
@@ -1212,6 +1247,35 @@ PRONOUNS_FOR_ANY = frozenset({"it", "them", "they"})  # (pronouns.py)
 TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
 TEAM_NOUNS = ("agents", "workers", "members", "participants")  # "both agents" (looks.py)
 WORK_VERBS = ("work", "works", "working", "contribute", "contributes", "participate", "participates", "help", "helps")
+# One agent said to help or take part ("the human helps a little", "human is help him little", "the arm should pitch
+# in"): it places at least one block (looks.py); what may follow the verb and say no more than whom it helps, and the
+# words that say its share is small (then the other kind places most of the blocks).
+# What a message calls itself ("quick background:", "a quick question", "quick note"): 'quick' before one is about the
+# message, no speed for the plan (tokens.py)
+MESSAGE_NOUNS = frozenset({"background", "question", "questions", "note", "notes", "update", "favour", "favor",
+                           "request", "heads-up", "heads", "reminder", "context", "intro", "introduction", "message",
+                           "thing", "one", "summary", "recap", "follow-up", "followup", "ask", "hello", "hi", "word"})
+# Words that point back at what the message said of the work ("we agreed the operator would place the corners. Please
+# build an H accordingly", "as agreed", "like we discussed"): understood when the message gave a rule, else asked back
+# (nothing said to point at) (__init__.py)
+# What the writer says was agreed or decided for this build ("we agreed the human operator would place the corner
+# blocks", "we decided that the robot does the stem", "it was agreed that ..."): the agreement is the request, read by
+# the rules, its opening words listed (context.py); what was decided of anything else stays the story's.
+AGREED_VERBS = frozenset({"agreed", "decided", "settled", "arranged", "concluded", "confirmed", "chose", "planned"})
+AGREED_AFTER = frozenset({"that", "on", "upon"})
+# Someone else's request passed on in a story, when the message asks for nothing else ("Today they asked for an O",
+# "my son wants a 7"): the glyph they asked for is the one to build (said as read), and their wish about the build
+# that follows ("they want to see the top row go down first") is read as a rule (__init__.py)
+RELAYED_ASKS = frozenset({"asked", "requested", "wants", "want", "wanted", "chose", "picked", "ordered", "like",
+                          "would like", "'d like", "asking"})
+POINTING_BACK = frozenset({"accordingly", "correspondingly", "likewise"})
+POINTED_BACK_AFTER_AS = frozenset({"agreed", "discussed", "planned", "arranged", "described", "above", "outlined",
+                                   "specified", "requested", "mentioned", "said", "explained", "noted", "stated"})
+ONLY_SAID = frozenset({"only", "alone", "just", "solely", "itself", "himself", "herself", "themselves", "exclusively"})
+HELP_VERBS = frozenset({"pitch in", "pitches in", "chip in", "chips in", "lend a hand", "lends a hand", "join in",
+                        "joins in"})
+HELP_OBJECTS = frozenset({"him", "her", "it", "them", "out", "too", "also", "as well"})
+HELP_LITTLE = frozenset({"little", "a little", "bit", "a bit", "slightly", "a little bit", "somewhat", "some"})
 EVERYONE_WORDS = ("both", "everyone", "everybody", "all", "all of them")  # (looks.py)
 TOGETHER_WORDS = ("together", "jointly", "both")  # (looks.py)
 # what makes a count of agents one group, counted as a whole ("the 2 people combined", "the two arms between them",

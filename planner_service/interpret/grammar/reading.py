@@ -80,6 +80,8 @@ class Reading:
     said_as: dict[str, str] = field(default_factory=dict)  # words understood with no rule: "within the grid"
     absent: list[tuple[str, str]] = field(default_factory=list)  # (kind, words): "the robot is broken today"
     left_out: list[tuple[str, str, str]] = field(default_factory=list)  # (colour, words, of what): "don't use red"
+    subject: object = None  # entities.Agent: who the last clause gave a rule ("human helps, max 2 blocks": the human's)
+    helpers: list[str] = field(default_factory=list)  # kinds said to help ("the robot makes the I and the human helps")
 
     # -- what the rules call -----------------------------------------------------------------------
 

@@ -14,7 +14,10 @@ import re
 
 from . import spoken
 from .lexicon import (
+    AGENT_COMPANY_WORDS,
+    AGENT_DOES_WORDS,
     AGENT_EMOJI,
+    AGENT_NUMBER_MARKS,
     BLOCK_NOUNS,
     CENTRE_VERBS,
     CHANGE_VERBS,
@@ -26,7 +29,10 @@ from .lexicon import (
     LETTER_NAMES,
     LOOKALIKES,
     MACHINE_ADJECTIVES,
+    MESSAGE_NOUNS,
+    MULTIPLIER_FORM,
     NUMBER_WORDS,
+    NUMBERED_AGENT_NOUNS,
     ORDER_ARROWS,
     OTHER_MACHINES,
     PHRASES,
@@ -34,6 +40,7 @@ from .lexicon import (
     SIGN_OFFS,
     SPELLING_ALPHABET,
     TITLES,
+    UNAVAILABLE,
     UP_DOWN,
     WRITER_INDIFFERENT,
     C,
@@ -184,7 +191,9 @@ def _join(words: list[Word], text: str) -> list[Word]:
             while j < n and j <= i + 5 and not (words[j].is_mark and words[j].norm == close):
                 j += 1
             inner = words[i + 1:j]
-            if j < n and j <= i + 5 and inner and all(not x.is_mark for x in inner):
+            # ('"HI!"': a mark the font draws, typed inside the quotes, is built; a full stop there ends a sentence)
+            if j < n and j <= i + 5 and inner and any(not x.is_mark for x in inner) \
+                    and all(not x.is_mark or x.norm in ("!", "?", "+") for x in inner):
                 quoted = text[inner[0].start:inner[-1].end]
                 out.append(Word(text[w.start:words[j].end], quoted.lower(), C.UNKNOWN, quoted, w.start, words[j].end,
                                 "quote", upper=quoted.isupper()))
@@ -295,6 +304,9 @@ def _classify(w: Word, budget: list[int]) -> None:
     if norm in ("3x5", "5x7"):
         w.concept, w.value = C.FONT, norm
         return
+    if (times := MULTIPLIER_FORM.fullmatch(norm)) is not None:
+        w.concept, w.value = C.TIMES, int(times.group(1) or times.group(2))  # "2x as many": twice as many
+        return
     if norm in CONTRACTIONS:
         norm = w.norm = CONTRACTIONS[norm]  # "wont" is "won't"
     entry = lookup(norm)
@@ -313,6 +325,68 @@ def _classify(w: Word, budget: list[int]) -> None:
         entry = (C.FILLER, "ly")  # an adverb of attitude or manner ("honestly", "seriously"): it asks for nothing
     if entry is not None:
         w.concept, w.value = entry
+
+
+def _agent_does_before(words: list[Word], i: int) -> bool:
+    """'the robot the other', 'robot make other', 'the arm should do the others': an agent, then perhaps a modal, a
+    verb of doing and 'the', right before the word at i."""
+    k = i - 1
+    if k >= 0 and words[k].norm == "the":
+        k -= 1
+    if k >= 0 and words[k].concept in (C.DO, C.BUILD):
+        k -= 1
+        if k >= 0 and words[k].concept is C.MODAL:
+            k -= 1
+    return k >= 0 and k < i - 1 and words[k].concept in (C.HUMAN, C.ROBOT)
+
+
+def _times_signs(words: list[Word]) -> list[Word]:
+    """'2× as many', '× 3 bigger': a number with the times sign beside it is a factor (TIMES), as '2x' is."""
+    out: list[Word] = []
+    for w in words:
+        prev = out[-1] if out else None
+        if w.norm == "×" and prev is not None and prev.kind == "number" and isinstance(prev.value, int):
+            prev.kind, prev.concept = "word", C.TIMES  # "2×"
+            continue
+        if w.kind == "number" and isinstance(w.value, int) and prev is not None and prev.norm == "×":
+            out[-1] = w
+            w.kind, w.concept = "word", C.TIMES  # "×2"
+            continue
+        out.append(w)
+    return out
+
+
+def _numbered_agents(words: list[Word]) -> list[Word]:
+    """'Person 2 has gone home', 'robot #1 is broken', 'without human 1': one agent named by its kind and
+    number is that agent's id (h2, r1), one word; 'robot 3, human 2' and 'human 2 blocks' stay a kind and a count."""
+    out: list[Word] = []
+    k = 0
+    while k < len(words):
+        w = words[k]
+        j = k + 1
+        if j < len(words) and words[j].norm in AGENT_NUMBER_MARKS:
+            j += 1
+        n = words[j] if j < len(words) else None
+        letter = NUMBERED_AGENT_NOUNS.get(w.norm) if w.concept in (C.HUMAN, C.ROBOT) and w.value is None else None
+        if letter is None or n is None or n.kind != "number" or not isinstance(n.value, int) or not 1 <= n.value <= 64:
+            out.append(w)
+            k += 1
+            continue
+        after = words[j + 1] if j + 1 < len(words) else None
+        before = out[-1] if out else None
+        marked = j > k + 1
+        does = after is not None and (after.concept in (C.BE, C.MODAL, C.NEG, C.KEEP, C.PASSIVE)
+                                      or after.norm in AGENT_DOES_WORDS or after.norm in UNAVAILABLE)
+        company = before is not None and before.norm in AGENT_COMPANY_WORDS and (
+            after is None or after.is_mark or after.concept in (C.AND, C.DET, C.ONLY))
+        if not (marked or does or company):
+            out.append(w)
+            k += 1
+            continue
+        out.append(Word(f"{w.text} {n.text}", f"{letter}{n.value}", w.concept, f"{letter}{n.value}", w.start, n.end,
+                        upper=w.upper))
+        k = j + 1
+    return out
 
 
 def _numbers(words: list[Word]) -> list[Word]:
@@ -465,8 +539,9 @@ def tokenise(text: str) -> list[Word]:
     budget = [MAX_FUZZY]
     for w in words:
         _classify(w, budget)
+    words = _times_signs(words)
     _than(words)
-    out = _edge_middles(spoken.letters(_phrases(_numbers(words), text), text))
+    out = _edge_middles(_numbered_agents(spoken.letters(_phrases(_numbers(words), text), text)))
     for i, w in enumerate(out):
         w.pos = i
         if w.concept is C.UNKNOWN and w.kind == "word" and not w.is_letter and i + 1 < len(out) \
@@ -495,9 +570,14 @@ def tokenise(text: str) -> list[Word]:
                 and i + 2 < len(out) and out[i + 1].norm in _WRITING_FROM and not out[i + 2].is_letter \
                 and out[i + 2].concept not in (C.LETTER, C.WORD, C.DIGIT, C.NUMBER, C.SPELL) and out[i + 2].said is None:
             w.concept = C.FILLER  # "I am writing on behalf of the lab", "we're writing from the front office"
-        elif w.norm == "other" and i > 1 and out[i - 1].norm == "the" and out[i - 2].concept in (C.HUMAN, C.ROBOT) \
-                and (i + 1 == len(out) or out[i + 1].is_mark):
-            w.concept = C.REST  # "the human the corners and the robot the other": the rest, said as in some languages
+        elif w.concept is C.FAST and w.norm in ("quick", "short", "brief") and i + 1 < len(out) \
+                and out[i + 1].norm in MESSAGE_NOUNS:
+            w.concept = C.FILLER  # "quick background:", "a quick question": the message is short, not the plan
+            if out[i + 1].concept is C.UNKNOWN:
+                out[i + 1].concept = C.FILLER  # ("a quick note": what the message calls itself)
+        elif w.norm in ("other", "others") and _agent_does_before(out, i) and (i + 1 == len(out) or out[i + 1].is_mark):
+            # "the human the corners and the robot the other", "robot make other": the rest, said as in some languages
+            w.concept = C.REST
         elif w.norm in CENTRE_VERBS and w.concept is C.POS and _opens(out, i) and i + 1 < len(out) and (
                 out[i + 1].concept in (C.DET, C.LETTER, C.DIGIT, C.WORD) or out[i + 1].is_letter and out[i + 1].upper
                 or out[i + 1].norm in ("it", "that", "this") and (i + 2 == len(out) or out[i + 2].is_mark)):

@@ -21,7 +21,9 @@ from .lexicon import (
     PASSIVE_AUX,
     PER_AGENT,
     STAY_WORDS,
+    TOGETHER_WORDS,
     WHO_LABELS,
+    WORK_VERBS,
     C,
 )
 from .reading import Reading
@@ -50,11 +52,15 @@ def _not_at_all(r: Reading, agent: Agent, *items: Item | None) -> None:
         r.add(AssignRule(**agent.who(), selector=Selector(), mode="never"), agent, *items)
 
 
-@rule("team", "objective", "with N robots and M people, using two arms",
-      "the mission needs that team; the world must have it (extra agents stay idle)",
+@rule("team", "objective", "with N robots and M people, using two arms; the two people build it (together)",
+      "the mission needs that team; the world must have it (extra agents stay idle); counted as who builds ('could the "
+      "two people build an O together?'), that kind places every block, and 'together' or 'as a team' says each takes "
+      "part (the workload-balance term)",
       Example("Build a U with two robots and one person", ("build the letter U", "with 1 person and 2 arms")),
       Example("Make an L using 2 arms", ("build the letter L", "with 2 arms")),
       Example("Build a U with the two robots only", ("build the letter U", "only the robot places blocks", "with 2 arms")),
+      Example("Could the two people build an O together?", ("build the letter O", "only the human places blocks",
+                                                            "balance the work", "with 2 people")),
       priority=20, needs=(Count,))
 def team(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -74,6 +80,9 @@ def team(clause: Clause, r: Reading) -> None:
                 # person' counts the team)
                 r.add(AssignRule(agent_kind=item.noun, selector=Selector(), mode="only"), *only)
             led = is_(before, C.WITH, C.USE) or is_(before, C.DET) and i > 1 and is_(items[i - 2], C.WITH, C.USE)
+            if not led and (builds := _counted_subject(items, i)) is not None:
+                _counted_builders(r, items, i, builds)
+                continue
             r.claim(item, before if is_(before, C.WITH, C.USE, C.ONLY) else None)
             joint = items[i + 1] if i + 1 < len(items) else None
             other = items[i + 2] if i + 2 < len(items) else None
@@ -92,6 +101,52 @@ def team(clause: Clause, r: Reading) -> None:
                 # "with the person and the three robots"
                 r.team.setdefault(first.kind, 1)
                 r.claim(*items[max(0, _index(items, first) - 2):i])
+
+
+def _counted_subject(items: list[Item], i: int) -> list[Item] | None:
+    """'Could the two people build an O', 'the two robots should build the U together', 'let both arms make an H': the
+    count of agents at i is the subject of a building verb (after up to two modal or joint words, or 'to'): the words
+    between (None: it is no subject)."""
+    between: list[Item] = []
+    j = i + 1
+    if j + 1 < len(items) and is_(items[j], C.AND) and isinstance(items[j + 1], Agent):
+        j += 2  # "the two humans and the robot build an L together"
+    for x in items[j:j + 3]:
+        if isinstance(x, Word) and x.concept in (C.BUILD, C.SPELL):
+            return between
+        if not (isinstance(x, Word) and (x.concept in (C.MODAL, C.NEG) or x.norm in TOGETHER_WORDS or x.norm == "to")):
+            return None
+        between.append(x)
+    return None
+
+
+def _counted_builders(r: Reading, items: list[Item], i: int, between: list[Item]) -> None:
+    """The agents counted at i build the glyph: with another kind joined by 'and', both kinds are the team; alone,
+    that kind places every block; 'together', 'as a team', 'both', 'jointly' say every agent takes part (the
+    workload-balance term)."""
+    count: Count = items[i]  # type: ignore[assignment]
+    joined = items[i + 2] if i + 2 < len(items) and is_(items[i + 1], C.AND) and isinstance(items[i + 2], Agent) \
+        else None
+    word = [x for x in [*between, *items[i + 3:]] if isinstance(x, Word) and not x.used and x.norm in TOGETHER_WORDS]
+    for k, x in enumerate(items[:-2]):  # "as a team"
+        if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
+                and items[k + 2].concept is C.TEAM and not items[k + 2].used:
+            word += items[k:k + 3]
+    if any(is_(x, C.NEG) for x in between):
+        # "the two people should not build the O": the other kind builds it
+        if joined is None and count.noun in ("human", "manipulator"):
+            other = "manipulator" if count.noun == "human" else "human"
+            r.add(AssignRule(agent_kind=other, selector=Selector(), mode="only"), count, *between)
+        return
+    if isinstance(joined, Agent) and joined.kind and joined.kind != count.noun and joined.id is None:
+        r.team.setdefault(joined.kind, 1)  # "the two humans and the robot build an L": the team, all of it
+        r.claim(count, items[i + 1], joined, *between)
+    else:
+        # "Could the two people build an O": they build it, that kind places every block
+        r.add(AssignRule(agent_kind=count.noun, selector=Selector(), mode="only"), count, *between)
+    if word or count.words[0].norm in ("both", "all"):
+        r.objective["balance"] = 1.0
+        r.claim(*word)
 
 
 def _index(items: list[Item], x: Item) -> int:
@@ -356,7 +411,7 @@ def _does_not_help(s: _Said, r: Reading) -> bool:
 
 def _alone(s: _Said, r: Reading) -> bool:
     """'only the robot', 'the robot alone', 'robot only', 'handle the number 7 alone'."""
-    alone = _alone_after(s.items, s.i + 1) or _goal_alone(s.items, s.pred)
+    alone = _alone_after(s.items, s.i + 1) or _goal_alone(s.items, s.pred) or _works_alone(s.items, s.pred)
     if (_only_before(s.items, s.i) or alone) and not _names_parts(s.items, s.pred):
         _whole(r, s.agent, *s.lead, *(s.pred.words if s.pred.verb is not None else []), *alone)
         return True
@@ -367,6 +422,14 @@ def _alone(s: _Said, r: Reading) -> bool:
 _ONE_KIND = (_by_hand, _idle, _stays_out, _without, _not_used, _not_wanted, _by_the_agent, _left_out,
              _builds_the_goal, _does_not_do_anything, _nothing_but, _does_nothing, _does_everything, _does_not_help,
              _alone)
+
+
+def _works_alone(items: list[Item], pred: Predicate) -> list[Item]:
+    """'the robot working alone', 'the arm works by itself': 'alone' right after a verb of working, no object."""
+    if pred.verb is None or pred.neg or pred.verb.norm.split(" ")[0] not in WORK_VERBS or pred.end >= len(items):
+        return []
+    after = items[pred.end]
+    return [after] if is_(after, C.ONLY) and after.norm not in ("just", "only") else []
 
 
 def _goal_alone(items: list[Item], pred: Predicate) -> list[Item]:
@@ -638,6 +701,10 @@ def limit(clause: Clause, r: Reading) -> None:
             continue
         elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and _and_limit(r, items, i):
             continue
+        elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and (tail := _limit_of_subject(r, items, i)):
+            # "the human helps a little, maximum two block": a limit said alone after a clause about one agent is its
+            r.add(MaxBlocksRule(**r.subject.who(), max_blocks=int(tail[0].value) - (item.concept is C.FEWER)),
+                  item, *tail, source=f"{r.source(r.subject)}: {r.source(item, *tail)}")
         elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and (label := _limit_label(items, i)) is not None:
             agent, k = label  # "Max for the person: 3", "max person - 3": a form's label, the limit said first
             _cap(r, agent, items[k], fewer=item.concept is C.FEWER, words=[item, *items[i + 1:k]])
@@ -1123,6 +1190,23 @@ def _add_share(r: Reading, agent: Agent, word: Word, share: float, neg: bool, sp
         r.add(MostRule(**_other(agent)), agent, *span)  # fewer than half: the other kind places most
     else:
         r.add(ShareRule(**agent.who(), max_share=share, strict=word.concept is C.FEWER), agent, *span)
+
+
+def _limit_of_subject(r: Reading, items: list[Item], i: int) -> list[Item]:
+    """'..., the human helps a little, maximum two block', '..., the person the top bar, at most 2 blocks': a clause
+    that is only a limit of blocks, no agent in it, right after a clause that gave one agent a rule: the count and
+    what closes the clause (empty: it is not one)."""
+    if r.subject is None or any(isinstance(x, Agent) for x in items):
+        return []
+    count = items[i + 1] if i + 1 < len(items) else None
+    if not (isinstance(count, Count) and count.noun in ("blocks", None) and not count.used and count.value >= 0
+            and isinstance(count.value, int)):
+        return []
+    rest = items[i + 2:]
+    if any(not (isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP))) for x in rest) \
+            or any(not (isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP))) for x in items[:i]):
+        return []
+    return [count]
 
 
 def _cap(r: Reading, agent: Agent, count: Count, *, fewer: bool, words: list[Item]) -> None:
