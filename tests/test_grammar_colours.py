@@ -182,3 +182,93 @@ def test_a_fallback_colour_is_either_colour(mission):
 
 def test_two_colours_for_the_same_blocks_without_a_fallback_stay_two():
     assert "Which blocks should be blue" in question("Build an L in blue and red")
+
+
+@pytest.mark.parametrize(
+    "mission, said",
+    [
+        ("Build an H, don't use red", "don't use red"),
+        ("Build an H, do not use red", "do not use red"),
+        ("Build an H, no red blocks", "no red blocks"),
+        ("Build an H, avoid the red ones", "avoid the red ones"),
+        ("Build an H in anything but red", "anything but red"),
+        ("Build an H in any colour but red", "any colour but red"),
+        ("Build an H without red", "without red"),
+        ("Build an H except red blocks", "except red blocks"),
+        ("Build an H, red is forbidden", "red is forbidden"),
+        ("No red. Build an L", "No red"),
+        ("Build an H, everything but red", "everything but red"),
+        ("Build an H with zero red blocks", "zero red blocks"),
+        ("Build an L with no red or blue", "no red or blue"),
+        ("Build an L, neither red nor blue", "neither red nor blue"),
+    ],
+)
+def test_a_colour_left_out_is_asked_back_never_painted(mission, said):
+    """'don't use red' is never 'all of it in red': the spec names the colour blocks are of and never rules one
+    out, so which other colour is meant is asked back, quoting the words."""
+    asked = question(mission)
+    assert f"'{said}'" in asked and "Which colour should" in asked, asked
+
+
+@pytest.mark.parametrize(
+    "mission", ["Build an H in blue, not red", "Build an H in blue, no red blocks", "Build an H with no red, in blue"]
+)
+def test_a_colour_left_out_beside_the_colour_said_agrees_with_it(mission):
+    spec = parse_mission(mission)
+    assert spec.meaning() == ["build the letter H", "all blocks in blue"], spec.understood()
+    assert any("no red blocks" in note for note in spec.reading_notes()), spec.understood()
+
+
+@pytest.mark.parametrize("mission", ["Build an H in red, don't use red", "Build an L in red; avoid red"])
+def test_a_colour_said_and_left_out_is_asked_back(mission):
+    assert "leaves red out" in question(mission)
+
+
+def test_a_part_left_without_a_colour_is_asked_of_that_part():
+    assert "Which colour should the corners be" in question("Build an H, no red corners")
+
+
+def test_the_colour_offered_is_none_of_those_left_out():
+    assert "for example 'in green'" in question("Build an L with no red or blue")
+
+
+_LEFT_OUT = ["don't use {c}", "no {c} blocks", "avoid the {c} ones", "anything but {c}", "without {c}", "{c} is forbidden"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["red", "blue", "green", "yellow"]), st.sampled_from("LTHE7"), st.sampled_from(_LEFT_OUT))
+def test_no_colour_left_out_is_ever_painted(colour, glyph, phrasing):
+    """Whatever the words that leave a colour out, no plan paints blocks that colour: a question, quoting them."""
+    spec = parse_mission(f"Build a {glyph}, {phrasing.format(c=colour)}")
+    assert spec.goal is None and spec.clarification, spec.understood()
+    assert all(b.color != colour for b in spec.blocks)
+
+
+@pytest.mark.parametrize("mark", [": ", " = ", "=", " - "])
+@pytest.mark.parametrize("mission, means", [
+    ("Build an H. corners{m}red", ["build the letter H", "the corners in red"]),
+    ("H; corners{m}blue; robot only", ["build the letter H", "the corners in blue", "only the robot places blocks"]),
+    ("Build a T, stem{m}green", ["build the letter T", "the stem in green"]),
+])
+def test_a_part_labelled_with_a_colour_is_that_part_in_it(mission, means, mark):
+    """'corners: red' was read as the whole glyph in red (the label's part dropped): on the default table a
+    clear 'not enough red', on a table with enough red a plan of the wrong colours."""
+    assert meaning(mission.format(m=mark)) == means
+
+
+@pytest.mark.parametrize("mission, n, colour", [("Build an L, use 3 blue blocks", 3, "blue"),
+                                                ("Build an H with 4 red blocks", 4, "red"),
+                                                ("Build an L with 2 red blocks and the rest blue", 2, "red")])
+def test_a_count_of_blocks_of_one_colour_asks_which(mission, n, colour):
+    """'use 3 blue blocks' was read as all of it in blue (then 'the plan needs 7 blue blocks')."""
+    assert f"Which {n} blocks should be {colour}" in question(mission)
+
+
+def test_a_count_of_coloured_blocks_that_is_the_glyphs_size_is_all_of_it():
+    assert meaning("Build an E with 11 red blocks") == ["build the letter E", "in the 3x5 font", "all blocks in red"]
+
+
+@pytest.mark.parametrize("mission", ["Make a colourful H", "Build a colorful T please", "Build a colourful L for the kids"])
+def test_colours_wished_for_and_none_named_are_asked(mission):
+    """'a colourful H' was filler: the plan took the blocks as they lay (all red, often)."""
+    assert "Which colours should the" in question(mission)

@@ -182,3 +182,31 @@ def test_the_team_arms_compared_as_a_group():
     """'the two arms together': the team's arms (not the glyph's), compared with the person as one."""
     assert "the robot places most of the blocks" in meaning(
         "Build the letter I. The two arms together should place more than the person.")
+
+
+@pytest.mark.parametrize("mission", [
+    "Build the digit 1, with the robot and the human splitting it fifty-fifty",
+    "Build a 1, split it fifty-fifty",
+    "Build an H, the robot and the person splitting the work",
+    "Build an L, split the work 50/50",
+])
+def test_the_work_split_evenly_in_everyday_words(mission):
+    """'splitting it fifty-fifty', '50/50': the work balanced between the agents."""
+    assert meaning(mission)[1:] == ["balance the work"]
+
+
+@pytest.mark.parametrize("said, share", [
+    # heldout22 comparison-4: a factor written with a times sign, as chat writes it, is the factor said in words
+    ("give the robot at least 2x as many blocks as the human", "a third"),
+    ("the robot places at least 2× as many blocks as the person", "a third"),
+    ("the arm does 3x as many blocks as the human", "a quarter"),
+    ("the robot places at least 3X as many as the person", "a quarter"),
+])
+def test_a_factor_written_with_a_times_sign_is_that_factor(said, share):
+    assert meaning(f"Build a 7 and {said}") == ["build the digit 7", f"the human places at most {share} of the blocks"]
+
+
+@pytest.mark.parametrize(("mission", "scale"), [("Build a T at 2x scale", 2), ("Build an L 2x bigger", 2),
+                                                ("Build an H x3 bigger", 3)])
+def test_a_size_written_with_a_times_sign_is_that_scale(mission, scale):
+    assert f"at scale {scale}" in meaning(mission)

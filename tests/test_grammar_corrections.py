@@ -128,7 +128,8 @@ def test_a_whole_statement_taken_back_in_other_words(mission, means):
 
 def test_a_not_no_rule_read_before_what_a_rule_read_is_asked_back():
     from readings import question
-    assert "the opposite of what I read" in question("Build an L, not in red")
+    asked = question("Build an L, not in red")  # (a colour left out: which colour, then? test_grammar_colours.py)
+    assert "'not in red'" in asked and "Which colour" in asked, asked
 
 
 @pytest.mark.parametrize("mission, means", [
@@ -330,3 +331,60 @@ def test_a_verb_of_throwing_away_takes_back_what_was_said(mission, means):
 def test_a_correction_said_on_both_sides_of_what_replaces(mission, means):
     """'sorry, bottom right I mean': one correction, the marker before and after what replaces it."""
     assert means in meaning(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build a T, er, an L, not a T", ["build the letter L"]),
+    ("Build the number 7, um, the letter T, not the 7", ["build the letter T"]),
+    ("Build an H in red, er, blue, not red", ["build the letter H", "all blocks in blue"]),
+    ("Build an H in the top left, er, the top right, not the top left", ["build the letter H", "anchored top right"]),
+    ("Build a C in the centre, uh, on the left, not the centre", ["build the letter C", "anchored left"]),
+])
+def test_what_replaces_said_first_then_not_what_it_takes_back(mission, means):
+    """'X, er, Y, not X': the replacement, then 'not' and the thing taken back at the end of the statement: the
+    last request wins, and the answer says it read the correction."""
+    spec = parse_mission(mission)
+    assert spec.meaning() == means, spec.clarification
+    assert spec.read_as, mission  # said, not silent
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an H on the right. On second thought, put it on the left.", "anchored left"),
+    ("Build an H on the right. I changed my mind, move it to the left.", "anchored left"),
+    ("Build a T at the top. Actually no, put it at the bottom.", "anchored bottom"),
+    ("Put an O in the centre. Hmm, on second thoughts, place it in the top right corner.", "anchored top right"),
+])
+def test_a_verb_of_placing_said_of_the_glyph_after_a_correction(mission, means):
+    """'on second thought, put it on the left': 'put it' says no more than 'make it'; the place after it wins."""
+    spec = parse_mission(mission)
+    assert means in spec.meaning(), spec.clarification
+    assert spec.read_as, mission
+
+
+@pytest.mark.parametrize("mission", [
+    "Build an L... or maybe not, let me think about it.",
+    "Build an L, or maybe not",
+    "Build an H... perhaps not.",
+    "Build an L. Let me think about it.",
+    "Build an H, I'll get back to you on the colour",
+])
+def test_a_request_put_off_or_taken_back_as_soon_as_said_is_asked(mission):
+    """'or maybe not', 'let me think about it': the request is not settled; asked back, never planned on a guess."""
+    assert "wait until you have decided" in question(mission)
+
+
+@pytest.mark.parametrize("mission, glyph", [("Build an L, wait, make it a T, no, an L", "L"),
+                                            ("Build an L, wait, make it a T, no, an O", "O"),
+                                            ("Build an L, no, a T, not the L", "T"),
+                                            ("Build an L, no, a T, not L", "T")])
+def test_a_correction_of_a_correction_wins(mission, glyph):
+    """', no, an L' after a correction was taken for the ', not the L' that takes back what was said (and dropped
+    unread: the T was built); a ', not X' at the mission's end made the interpreter fail."""
+    assert meaning(mission)[0].endswith(f" {glyph}")
+
+
+@pytest.mark.parametrize("mission", ["Build an H, corners: human. Scratch that: corners: robot",
+                                     "Build an H, corners: human. Sorry: corners: robot"])
+def test_a_label_taken_back_and_said_again_is_replaced_whole(mission):
+    """The part said again ('corners') was taken for what changed, and the new agent was left alone, asked back."""
+    assert meaning(mission) == ["build the letter H", "the robot places the corners"]

@@ -165,3 +165,139 @@ def test_a_count_of_glyphs_that_is_not_theirs_is_asked(mission, named):
 def test_a_count_of_glyphs_that_is_theirs_is_read(mission, glyph):
     spec = parse_mission(mission)
     assert spec.goal is not None and spec.goal.text == glyph and not spec.clarification, spec
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("E letter, robot should not touching bottom row, thank you.", ["build the letter E", "the robot never places the bottom row"]),
+    ("E letter", ["build the letter E"]),
+    ("Make 7 digit please", ["build the digit 7"]),
+    ("Build a T letter", ["build the letter T"]),
+    ("H letter in the top left", ["build the letter H", "anchored top left"]),
+])
+def test_the_glyph_said_before_its_noun(mission, means):
+    """'E letter': the glyph before its noun, as learners and terse messages order them."""
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize(
+    "mission, quoted",
+    [
+        ("Build an E, fifty blocks", "fifty blocks"),
+        ("Build an E with 50 blocks", "with 50 blocks"),
+        ("Build an E using 3 blocks", "using 3 blocks"),
+        ("Build an H with the 12 blocks", "with the 12 blocks"),
+        ("We only have 8 blocks, build an E", "8 blocks"),
+    ],
+)
+def test_a_count_of_blocks_the_glyph_takes_at_no_size_is_asked_back(mission, quoted):
+    """A count of blocks for the whole glyph that it takes in no font and scale is never planned past: asked back,
+    quoting it and saying how many blocks the glyph does take."""
+    asked = question(mission)
+    assert f"'{quoted}'" in asked and "blocks in the 3x5 font" in asked, asked
+
+
+@pytest.mark.parametrize(
+    "mission, font",
+    [
+        ("Build an E with 11 blocks", "3x5"),
+        ("Build an E out of 11 blocks", "3x5"),
+        ("Build an E, 11 blocks in total", "3x5"),
+        ("Build an E using exactly 18 blocks", "5x7"),
+        ("Build an L with 11 blocks", "5x7"),
+    ],
+)
+def test_a_count_of_blocks_the_glyph_takes_is_its_size(mission, font):
+    spec = parse_mission(mission)
+    assert f"in the {font} font" in spec.meaning(), spec.understood()
+    assert any("blocks)" in note for note in spec.reading_notes()), spec.understood()
+
+
+def test_a_count_of_blocks_against_the_size_said_is_asked_back():
+    assert "which do you mean" in question("Build an E in the 5x7 font with 11 blocks")
+
+
+@pytest.mark.parametrize("mission", ["Build an E, the robot places 3 blocks", "Build an E, at most 3 blocks by the robot"])
+def test_a_count_of_blocks_beside_an_agent_is_the_agents(mission):
+    assert "the robot places at most 3 blocks" in meaning(mission)
+
+
+@pytest.mark.parametrize(
+    "mission, word",
+    [
+        ("Build HI and HO", "HI HO"),
+        ("Build HI and then HO", "HI HO"),
+        ("Build HI, then HO", "HI HO"),
+        ("Make OK and GO", "OK GO"),
+        ("Build HI and HO in red", "HI HO"),
+    ],
+)
+def test_words_in_capitals_listed_after_build_are_all_built(mission, word):
+    """'Build HI and HO' builds both words, as 'Spell HI and HO' does, never refuses the second."""
+    assert meaning(mission)[0] == f"build the word {word}"
+
+
+def test_words_that_do_not_fit_the_grid_say_so():
+    from planner_service.domain.world import default_world
+    from planner_service.errors import InvalidMission
+    from planner_service.grounding import ground
+
+    with pytest.raises(InvalidMission, match="'HI HO' is too big for the 8x8 grid"):
+        ground(parse_mission("Build HI and HO"), default_world())
+
+
+@pytest.mark.parametrize(
+    "mission, reading",
+    [
+        ("Build an E with 11 red blocks", "in the 3x5 font"),
+        ("Build an E, 50 blue blocks", None),
+        ("Build an E using all 12 blocks", None),
+    ],
+)
+def test_a_count_of_coloured_blocks_is_a_count_too(mission, reading):
+    """'11 red blocks': the colour is read, and so is the count, never dropped."""
+    if reading is None:
+        assert "blocks in the 3x5 font" in question(mission)
+    else:
+        assert reading in meaning(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build an I, maximum two blocks", "Build an I, no more than 3 blocks", "Build an I; 3 blocks max"])
+def test_a_limit_of_blocks_with_no_agent_is_no_total(mission):
+    """'maximum two blocks': a limit whose agent is missing, asked as one (the meaning gate), not a size."""
+    asked = question(mission)
+    assert "a limit" in asked and "blocks in the 3x5 font" not in asked, asked
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Spell HI, H in red, I in blue", ["build the word HI", "letter 1 in red", "letter 2 in blue"]),
+    ("Spell HI, I in blue", ["build the word HI", "letter 2 in blue"]),
+    ("Spell HI, the I by the human", ["build the word HI", "the human places letter 2"]),
+])
+def test_the_capital_i_of_a_word_is_its_letter(mission, means):
+    """'I in blue' in 'Spell HI' was the writer: all of the word in blue."""
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize(("mission", "glyph"), [
+    # heldout22 multi_glyph-9: a mark named after the word is built with it (the fonts draw - + ! ? .)
+    ("Spell HI! with the exclamation mark", "HI!"), ("Spell HI with an exclamation mark", "HI!"),
+    ("Spell OK with a question mark at the end", "OK?"), ("Spell GO followed by a dot", "GO."),
+    ("Spell HI and then a question mark", "HI?"), ("Spell HI with a plus sign", "HI+"),
+    ("Spell HI with an exclamation mark in front", "!HI"), ("spell 'HI!'", "HI!"), ('Spell "OK?" please', "OK?"),
+])
+def test_a_mark_named_with_the_word_is_built_with_it(mission, glyph):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and spec.goal.text == glyph, spec
+
+
+@pytest.mark.parametrize(("mission", "name"), [("Spell HI, with a comma", "comma"), ("Spell HI with a heart", "heart"),
+                                               ("Spell OK and a smiley", "smiley"), ("Spell HI with an asterisk", "asterisk")])
+def test_a_mark_the_fonts_do_not_draw_is_asked_back_naming_it(mission, name):
+    asked = question(mission)
+    assert f"no {name}" in asked and "'Spell" in asked, asked
+
+
+@pytest.mark.parametrize("mission", ["Spell HI!", "Build an L. Thanks!", "Spell HI. Thanks!", "Build a T with a dash of red"])
+def test_a_mark_that_ends_the_sentence_is_not_built(mission):
+    spec = parse_mission(mission)
+    assert spec.goal is not None and not any(c in spec.goal.text for c in "!?."), spec

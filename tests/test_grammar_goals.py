@@ -255,14 +255,30 @@ def test_a_verb_of_the_glyph_said_as_a_pronoun_is_part_of_its_place_or_colour(mi
     assert [w for w in spec.ignored if w.lower() not in ("please",)] == [], spec.ignored
 
 
-@pytest.mark.parametrize("mission, glyph", [
-    # issue 20 round 21: a lower-case letter is drawn as its capital, and the plan says so
-    ("Build a lowercase l.", "L"), ("build a lower case a", "A"), ("make me a lower-case q please", "Q"),
+@pytest.mark.parametrize(("mission", "offer"), [
+    # heldout22 cannot_honour-4: a lower-case letter is another shape (a g has a tail, an l is one stroke) that my
+    # fonts do not have; the capital is offered in a question, never built in its place
+    ("Make a lowercase g", "'Build a G'"), ("Build a lowercase l.", "'Build an L'"),
+    ("build a lower case a", "'Build an A'"), ("make me a lower-case q please", "'Build a Q'"),
+    ("Build a g in lowercase", "'Build a G'"), ("Build a minuscule b", "'Build a B'"),
+    ("spell hello in lower case letters", "'Spell HELLO'"), ("Make a small letter g", "'Build a small G'"),
+    ("Build an a in small letters", "'Build an A'"),
 ])
-def test_a_lower_case_letter_is_its_capital(mission, glyph):
-    spec = parse_mission(mission)
-    assert spec.goal is not None and spec.goal.text == glyph, spec
-    assert any("capitals" in v for v in spec.read_as.values()), spec.read_as
+def test_a_lower_case_letter_is_asked_back_offering_its_capital(mission, offer):
+    asked = question(mission)
+    assert "capital letters only" in asked and offer in asked, asked
+
+
+@pytest.mark.parametrize("mission", ["Build a capital G", "Build an upper-case A", "spell hello", "Build a small T",
+                                     "The kids' picture book has small letters. Build an I that is 5 cells tall."])
+def test_capitals_and_letters_typed_in_lower_case_are_built(mission):
+    assert meaning(mission)[0].startswith("build the")
+
+
+@pytest.mark.parametrize("mission", ["Build an H in cursive", "Build a bold T", "Build an L in italics",
+                                     "Build an H in Comic Sans"])
+def test_a_lettering_style_i_do_not_have_is_asked_back(mission):
+    assert "I can't make it" in question(mission)
 
 
 @pytest.mark.parametrize("mission", ["Which letter would look best? Build that one.",
@@ -330,3 +346,24 @@ def test_a_described_glyph_noun_then_its_glyph_is_that_glyph():
                                      "Can you sort it out?", "could you take care of it"])
 def test_a_job_said_without_saying_what_asks_what_to_build(mission):
     assert question(mission).startswith("What should I build")
+
+
+@pytest.mark.parametrize(
+    "mission, means",
+    [
+        ("the 7 is built by the robot", ["build the digit 7", "only the robot places blocks"]),
+        ("the 7 should be built by the robot", ["build the digit 7", "only the robot places blocks"]),
+        ("the H is built by the robot", ["build the letter H", "only the robot places blocks"]),
+        ("the H should be built in red", ["build the letter H", "all blocks in red"]),
+    ],
+)
+def test_a_glyph_said_as_the_one_built_is_the_goal(mission, means):
+    """'the 7 is built by the robot', 'the H should be built in red': the passive names the goal."""
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, said", [("Build an H, not too big", "not too big"), ("Build an H, not too small", "not too small"),
+                                          ("Build an H, not huge", "not huge"), ("Build an H, nothing too big", "nothing too big")])
+def test_a_negated_size_is_asked(mission, said):
+    """'not too small' was read as the smallest, 'not too big' as the largest (the 'not too' ignored)."""
+    assert f"How big should the H be ('{said}')" in question(mission)

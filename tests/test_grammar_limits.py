@@ -446,3 +446,91 @@ def test_a_share_said_as_a_label(mission, robot, human):
     means = meaning(mission)
     assert f"the robot places at most {robot} of the blocks" in means and \
         f"the human places at most {human} of the blocks" in means, means
+
+
+@pytest.mark.parametrize("mission, limit", [
+    ("Build a C. Neither should place more than 6.", 6),
+    ("Build a C. Both place at most 6 blocks.", 6),
+    ("Build a C; each may place at most 5 blocks", 5),
+    ("Build an H, neither may place more than 7 blocks", 7),
+])
+def test_a_limit_said_of_neither_both_or_each_alone(mission, limit):
+    """'neither should place more than 6': the quantifier alone is the subject, meaning both agents."""
+    assert meaning(mission)[1:] == [f"the human places at most {limit} blocks", f"the robot places at most {limit} blocks"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an L; the human places no more than 2 blocks and none of the corners",
+     ["the human places at most 2 blocks", "the human never places the corners"]),
+    ("Build an H; the robot places at most 5 blocks and no corners",
+     ["the robot places at most 5 blocks", "the robot never places the corners"]),
+    ("Build a T, the person does at most 3 blocks and none of the top bar",
+     ["the human places at most 3 blocks", "the human never places the top bar"]),
+    ("Build an L; the human places 2 blocks at most and none of the foot",
+     ["the human places at most 2 blocks", "the human never places the bottom bar"]),
+])
+def test_a_limit_and_a_negated_part_of_the_same_agent(mission, means):
+    """'... at most 2 blocks and none of the corners': the parts after 'and none of' the same agent never places."""
+    assert meaning(mission)[1:] == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build for me one T, but the person he does not put more of three blocks.", "the human places at most 3 blocks"),
+    ("Build a T, the person does not place more than 3 blocks.", "the human places at most 3 blocks"),
+    ("Build an H; the human did not do more than 2 blocks", "the human places at most 2 blocks"),
+    ("Build an H; the human she can place at most 3 blocks", "the human places at most 3 blocks"),
+    ("Build an L, the robot it places less of 5 blocks", "the robot places at most 4 blocks"),
+])
+def test_a_limit_in_a_learners_words(mission, means):
+    """'does not' said apart is one negation as 'doesn't' is; 'the person he ...' takes the subject up again; 'more
+    of three' is 'more than three'."""
+    assert meaning(mission)[1:] == [means]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build an H, robot >= 8", "the robot places at least 8 blocks"),
+    ("Build an H, robot ≥ 8", "the robot places at least 8 blocks"),
+    ("Build an H, robot at least 8", "the robot places at least 8 blocks"),
+    ("Build an H. Robot: at least 8", "the robot places at least 8 blocks"),
+    ("Build an H, robot: 8 or more", "the robot places at least 8 blocks"),
+    ("Build an H, human 3 blocks or more", "the human places at least 3 blocks"),
+])
+def test_a_least_count_said_as_a_label_or_a_fragment(mission, means):
+    """The fragments caps are read in ('human max 3', 'Human: 3 max'), said of a least count; they were asked back
+    with the opposite reading offered ('at most 8')."""
+    assert meaning(mission) == ["build the letter H", means]
+
+
+@pytest.mark.parametrize("mission, who", [
+    ("Build an H, the robot places more than 8 blocks", "the robot places at least 9 blocks"),
+    ("Build an H; the person should place more than 2", "the human places at least 3 blocks"),
+    ("Build an H, robot > 8", "the robot places at least 9 blocks"),
+    ("Build an H, robot more than 8", "the robot places at least 9 blocks"),
+])
+def test_more_than_a_count_is_a_least_count_one_above_it(mission, who):
+    assert meaning(mission) == ["build the letter H", who]
+
+
+@pytest.mark.parametrize("mission, who, n", [
+    ("Build an L, the robot places exactly 3 blocks", "robot", 3),
+    ("Build an L, the human does precisely 2 blocks", "human", 2),
+    ("Build an L, exactly 3 blocks for the robot", "robot", 3),
+])
+def test_an_exact_count_is_at_most_and_at_least_it(mission, who, n):
+    """'exactly' was filler: 'exactly 3' read as 'at most 3', the rest ignored."""
+    assert meaning(mission) == ["build the letter L", f"the {who} places at most {n} blocks",
+                                f"the {who} places at least {n} blocks"]
+
+
+@pytest.mark.parametrize("mission", ["Build an L, between 3 and 5 blocks for the robot",
+                                     "Build an L; between 3 and 5 blocks for the robot, please"])
+def test_a_range_of_blocks_is_no_distance(mission):
+    """'between 3 and 5 blocks for the robot' was read as a person and an arm kept 3 cells apart."""
+    assert meaning(mission) == ["build the letter L", "the robot places at most 5 blocks",
+                                "the robot places at least 3 blocks"]
+
+
+@pytest.mark.parametrize("mission, span", [("Build an L, exactly 3 blocks", "'exactly 3"),
+                                           ("Build an L, the robot places between 3 and 5 blocks", "between 3 and 5")])
+def test_an_exact_count_or_a_range_no_rule_reads_is_asked(mission, span):
+    assert span in question(mission)

@@ -149,3 +149,44 @@ def test_a_part_said_as_non_native_english_says_it(mission, means):
 
 def test_under_before_a_time_is_still_a_deadline():
     assert meaning("Build an L under 2 minutes") == ["build the letter L", "everything done within 120 s"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build a U; the person must not place any of the top row", "the human never places the top row"),
+    ("Build an H; the robot shouldn't touch any of the corners", "the robot never places the corners"),
+    ("Build a T; the human must not place any of the top bar", "the human never places the top bar"),
+    ("Build an L; don't let the human place any of the stem", "the human never places the stem"),
+    ("Build an E, the robot may not do any of the bottom row", "the robot never places the bottom row"),
+])
+def test_any_of_a_part_after_a_negation_is_the_part(mission, means):
+    """'must not place any of the top row': 'any of' after 'not' says none of the part, read as the part excluded."""
+    assert meaning(mission)[1:] == [means]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("I; top+bottom = robot", "the robot places the top row and the bottom row"),
+    ("I; top and bottom: robot", "the robot places the top row and the bottom row"),
+    ("I; top bar and bottom bar: robot", "the robot places the top bar and the bottom bar"),
+    ("H; corners+stem: human", "the human places the corners and the stem"),
+])
+def test_a_label_of_several_parts_names_who_places_them(mission, means):
+    """'top+bottom = robot': a label's parts listed with 'and' or '+', then the agent who places them all."""
+    assert meaning(mission)[1:] == [means]
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    # heldout22 nonnative-3: the part one kind places and nothing else is its part, when the other kind has the rest
+    ("Human make only corner of letter U, robot make other.",
+     ["build the letter U", "the human places nothing but the corners", "the robot places everything but the corners",
+      "the human places the corners"]),
+    ("Human make only the corners of the U, robot make the rest.",
+     ["build the letter U", "the human places nothing but the corners", "the robot places everything but the corners",
+      "the human places the corners"]),
+    ("The robot places only the stem of a T and the human the rest",
+     ["build the letter T", "the robot places nothing but the stem", "the human places everything but the stem",
+      "the robot places the stem"]),
+    ("Human do corners of U, robot do other",
+     ["build the letter U", "the human places the corners", "the robot places everything but the corners"]),
+])
+def test_only_a_part_and_the_other_for_the_other_kind(mission, means):
+    assert meaning(mission) == means

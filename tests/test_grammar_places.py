@@ -236,3 +236,50 @@ def test_a_spaced_dash_before_a_place_separates_as_a_comma(mission, means):
 ])
 def test_the_centre_said_alone_as_a_fragment_is_the_place(mission, means):
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("X pls, bottom", ["build the letter X", "anchored bottom"]),
+    ("X, bottom", ["build the letter X", "anchored bottom"]),
+    ("T please, left", ["build the letter T", "anchored left"]),
+    ("H, centre", ["build the letter H", "centred"]),
+    ("O please, top", ["build the letter O", "anchored top"]),
+])
+def test_a_lone_side_word_after_the_glyph_and_a_comma_is_its_place(mission, means):
+    """'X pls, bottom': a terse message, the glyph then where it goes; 'T, top, then bottom' stays an order."""
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("mission, anchor", [
+    ("Build an L at the bottom centre", "anchored bottom"), ("Build an L in the top middle", "anchored top"),
+    ("Build an L bottom-centre", "anchored bottom"), ("Build an L middle left", "anchored left"),
+    ("Build an L dead centre", "centred"),
+])
+def test_the_middle_of_an_edge_is_that_edge(mission, anchor):
+    """'at the bottom centre' was read as centred, the 'bottom' dropped without a word."""
+    assert meaning(mission) == ["build the letter L", anchor]
+
+
+def test_a_cell_between_two_parts_is_asked():
+    """'the top middle block' was the top row, the 'middle' dropped."""
+    assert "Which cells do you mean by 'top middle'" in question("Build an H, the robot places the top middle block")
+
+
+@pytest.mark.parametrize("mission", ["Build an L, put it high up", "Build an L in the north-east corner"])
+def test_a_place_in_words_no_rule_reads_is_asked(mission):
+    assert "a place on the grid" in question(mission)
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("letter: T\nwhere: left\nwho: robot only", ["build the letter T", "anchored left", "only the robot places blocks"]),
+    ("Hi,\n\n* letter: T\n* where: left\n* who: robot only\n\nThanks",
+     ["build the letter T", "anchored left", "only the robot places blocks"]),
+    ("Please build:\n- the letter E\n- robot does the top bar\n- finish in 2 minutes",
+     ["build the letter E", "the robot places the top bar", "everything done within 120 s"]),
+    ("Build an L: left; robot only; quick",
+     ["build the letter L", "anchored left", "only the robot places blocks", "as fast as possible"]),
+])
+def test_a_form_or_a_bullet_list_is_a_statement_per_line(mission, means):
+    """A line of a form ('where: left') ended by a new line, and bullets ('- ', '* ', '• ') opening lines, were
+    read as one run on statement: asked back."""
+    assert meaning(mission) == means

@@ -210,3 +210,100 @@ def test_a_part_left_to_someones_choice_is_asked(mission, quoted):
     """'the part he likes', 'whichever bit she wants': a part no rule can name, asked back (a part you name)."""
     asked = question(mission)
     assert quoted in asked and "a part you name" in asked, asked
+
+
+@pytest.mark.parametrize(
+    "mission, word",
+    [
+        ("Build an H with sparkles", "sparkles"),
+        ("Build an H with sprinkles", "sprinkles"),
+        ("Build an H with glitter", "glitter"),
+        ("Build an H with stripes", "stripes"),
+        ("Build an H, sparkles please", "sparkles"),
+    ],
+)
+def test_a_decoration_is_asked_back_never_read_as_a_near_word(mission, word):
+    """'sparkles' is two edits from 'spares': too far for a word of its length, so it is no typo, and a
+    decoration the glyph cannot have is asked back, quoting it."""
+    assert f"'{word}" in question(mission)
+
+
+@pytest.mark.parametrize("word", ["sparkles", "sprinkles", "sparkly", "bricked"])
+def test_two_edits_from_a_short_word_are_no_typo(word):
+    from planner_service.interpret.grammar.lexicon import closest
+
+    assert closest(word) in (None, word), closest(word)
+
+
+@pytest.mark.parametrize("typo, word", [("horizntl", "horizontal"), ("cornres", "corners"), ("vertcal", "vertical"),
+                                        ("robto", "robot")])
+def test_slips_in_a_long_enough_word_are_still_typos(typo, word):
+    from planner_service.interpret.grammar.lexicon import closest
+
+    assert closest(typo) == word
+
+
+@pytest.mark.parametrize("mission, span", [
+    ("Build an L. stem, foot", "stem, foot"),
+    ("Build an L; the stem, the foot.", "the stem, the foot"),
+    ("Build a T. top bar, stem", "top bar, stem"),
+    ("Build an L, stem", "stem"),
+    ("Build an L, the stem and the foot", "the stem and the foot"),
+])
+def test_parts_said_alone_are_asked_never_ignored(mission, span):
+    """A statement of parts and nothing else (an order, an assignment or a colour cut short) speaks of the glyph's
+    cells: it was listed as ignored and the plan went ahead."""
+    assert f"'{span}'" in question(mission)
+
+
+def test_a_part_inside_a_statement_that_says_more_is_not_a_bare_part():
+    assert meaning("Hello! Kindly arrange the blocks into the letter H for the visitors' corner. Regards, Marta") \
+        == ["build the letter H"]
+
+
+@pytest.mark.parametrize("mission, span, offer", [
+    ("Build an L, mix the colours", "mix the colours", "colours by part"),
+    ("Build an L, each row a different colour", "each row a different colour", "colours by part"),
+    ("Build an L in two colours", "two colours", "colours by part"),
+    ("Build an H, skip the crossbar", "skip the crossbar", "I can't leave a part out"),
+    ("Build an H but omit the crossbar", "omit the crossbar", "I can't leave a part out"),
+    ("Build an L with a gap in the middle", "with a gap in the middle", "the blocks of the L themselves always touch"),
+])
+def test_colours_left_parts_and_gaps_are_asked_never_ignored(mission, span, offer):
+    """The noun 'colour' (the lexicon's verb 'colour an L'), a part left out and a gap spoke of the mission and
+    were listed as ignored (the gap's 'in the middle' even read as the glyph's place)."""
+    asked = question(mission)
+    assert f"'{span}'" in asked and offer in asked
+
+
+@pytest.mark.parametrize("mission", ["Build an L, any colour is fine", "Build an L, you choose the colour",
+                                     "Build an L, colours don't matter", "Build an L, you pick the colours",
+                                     "Build an L in whatever colours you have"])
+def test_a_colour_left_to_us_is_no_question(mission):
+    assert meaning(mission) == ["build the letter L"]
+
+
+@pytest.mark.parametrize("mission", ["Build an L, the human places the rest", "Build an L, the human places every other block",
+                                     "Build an L, the human does the remaining blocks"])
+def test_the_rest_of_nothing_is_asked(mission):
+    """'the rest' with no part named anywhere was read as every block (so 'only the human')."""
+    assert "of what? No part of the L is named" in question(mission)
+
+
+def test_the_rest_after_a_part_is_still_everything_else():
+    assert meaning("Build an L, the robot places the corners and the human every other block") == [
+        "build the letter L", "the robot places the corners", "the human places everything but the corners"]
+
+
+@pytest.mark.parametrize("mission, span", [("Build an L on a 10x10 grid", "a 10x10 grid"),
+                                           ("Build an L, the grid is 6 by 6", "the grid is 6 by 6"),
+                                           ("Build an L on the 12x12 board", "the 12x12 board")])
+def test_a_size_of_the_grid_is_asked(mission, span):
+    """The grid is the world's (--grid, the service's world): a size said in the mission was ignored, and the plan
+    went ahead on whatever grid there was."""
+    asked = question(mission)
+    assert f"'{span}'" in asked and "--grid" in asked
+
+
+def test_a_font_said_as_its_size_is_no_grid():
+    assert meaning("Build an L 5x7") == ["build the letter L", "in the 5x7 font"]

@@ -353,3 +353,142 @@ def test_a_count_of_robots_and_the_letters_arms_still_read():
 def test_all_of_a_counted_team_takes_part(mission):
     """'all three of them', 'all three agents': every agent of the team takes part (the balanced workload)."""
     assert "balance the work" in meaning(mission)
+
+
+@pytest.mark.parametrize(
+    "mission, said",
+    [
+        ("Build an H; both place the corners", "both place the corners"),
+        ("Build an H; they both place the corners", "they both place the corners"),
+        ("Build an H; each of them places the corners", "each of them places the corners"),
+        ("Build an H; either places the corners", "either places the corners"),
+        ("Build an H, the two of them do the corners", "the two of them do the corners"),
+        ("Build an H; the human and the robot place the corners", "the human and the robot place the corners"),
+    ],
+)
+def test_a_part_given_to_both_is_asked_back(mission, said):
+    """'both place the corners' says who may place the part, not who places which block of it: asked back, quoting
+    it and offering a split the grammar reads, never planned past."""
+    asked = question(mission)
+    assert f"'{said}'" in asked and "Who places which" in asked, asked
+
+
+@pytest.mark.parametrize(
+    "mission",
+    [
+        "Build an H, the robot places any of the corners",
+        "Build an H, the robot can place any of the corners",
+        "Build an H, the robot can do any corner",
+        "Build an H, the person may place any of the corners",
+    ],
+)
+def test_any_of_a_part_for_one_agent_is_asked_back(mission):
+    """'the robot places any of the corners': the corners for the robot, or a choice it may make? Never 'only the
+    robot places blocks'."""
+    assert "Do you mean that the" in question(mission)
+
+
+@pytest.mark.parametrize(
+    "mission, means",
+    [
+        ("Build an H, the robot must not place any of the top row", "the robot never places the top row"),
+        ("Build an H, the robot places the corners in any order", "the robot places the corners"),
+        ("Build an H, both of them take part", "balance the work"),
+    ],
+)
+def test_any_and_both_elsewhere_keep_their_reading(mission, means):
+    assert means in meaning(mission)
+
+
+@pytest.mark.parametrize(
+    "mission",
+    ["Build an H; the corners are shared", "Build an H, the corners are done by both", "Build an H, the top bar is split between them"],
+)
+def test_a_part_said_to_be_shared_is_asked_back(mission):
+    """'the corners are shared' is no balance of the whole work: who places which blocks of the part is asked."""
+    assert "Who places which blocks" in question(mission)
+
+
+def test_the_work_shared_is_still_balanced():
+    assert "balance the work" in meaning("Build an H, the work is shared")
+
+
+@pytest.mark.parametrize(
+    "mission",
+    [
+        "Build an H, the robot can place any block",
+        "Build an H, the robot places any blocks it can reach",
+        "Build an H, the robot may place any of the blocks",
+    ],
+)
+def test_any_block_for_one_agent_is_asked_back(mission):
+    """'the robot can place any block' is a permission or every block: asked, never 'only the robot' in silence."""
+    assert "places every block ('only the robot')" in question(mission)
+
+
+def test_no_block_at_all_stays_a_rule():
+    assert "the robot places no blocks" in meaning("Build an H, the robot never places any block")
+
+
+@pytest.mark.parametrize("mission", ["Build an H fast, I don't care who does it", "Build an H, I don't care who does it",
+                                     "Build an H. I do not mind who does what"])
+def test_the_writer_leaving_who_to_us_is_no_person(mission):
+    """'I don't care who does it' was read as the writer (a person) doing it: only the human placed blocks."""
+    assert not any("human" in m for m in meaning(mission))
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    # heldout22 control_world-4: agents counted as the subject of building are who builds, and 'together' says each
+    # takes part
+    ("Could the two people build an O together?", ["build the letter O", "only the human places blocks",
+                                                   "balance the work", "with 2 people"]),
+    ("Both people should build the O together", ["build the letter O", "only the human places blocks",
+                                                 "balance the work", "with 2 people"]),
+    ("the two humans build an L as a team", ["build the letter L", "only the human places blocks",
+                                             "balance the work", "with 2 people"]),
+    ("The two robots build a U", ["build the letter U", "only the robot places blocks", "with 2 arms"]),
+    ("the 2 people should make a T", ["build the letter T", "only the human places blocks", "with 2 people"]),
+    ("the two humans and the robot build an L together", ["build the letter L", "balance the work",
+                                                          "with 2 people and 1 arm"]),
+    ("The two people should not build the O", ["build the letter O", "only the robot places blocks", "with 2 people"]),
+])
+def test_agents_counted_as_who_builds_are_the_builders(mission, means):
+    assert sorted(meaning(mission)) == sorted(means)
+
+
+def test_a_team_led_by_with_is_no_subject():
+    assert meaning("Build a U with two robots and one person") == ["build the letter U", "with 1 person and 2 arms"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(["Robot is make the letter I and human is help him little",
+                        "The robot makes the letter I and the human helps a little",
+                        "Robot builds an I, human helps a bit", "Build an I, the robot does it and the person helps a little bit"]),
+       st.sampled_from([", maximum two block.", ", at most two blocks", ", max 2 blocks"]))
+def test_one_kind_helping_a_little_places_some_and_the_other_most(helped, limit):
+    # heldout22 nonnative-7: the human helps (at least one block), a little (the robot places most), and the limit
+    # said alone after it is the human's
+    assert sorted(meaning(helped + limit)) == sorted([
+        "build the letter I", "the human places at least 1 block", "the robot places most of the blocks",
+        "the human places at most 2 blocks"])
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Build an E; the person should help the robot", ["build the letter E", "the human places at least 1 block"]),
+    ("Build an I; the human takes part", ["build the letter I", "the human places at least 1 block"]),
+    ("Build an L; the arm can pitch in", ["build the letter L", "the robot places at least 1 block"]),
+    ("Build an L, the human places the top bar, at most 2 blocks",
+     ["build the letter L", "the human places the top bar", "the human places at most 2 blocks"]),
+])
+def test_one_agent_helping_takes_part(mission, means):
+    assert meaning(mission) == means
+
+
+def test_helping_beside_the_other_alone_is_no_share_of_the_rest():
+    assert meaning("Build an L; the human doesn't help") == ["build the letter L", "only the robot places blocks"]
+
+
+def test_a_limit_said_alone_after_a_comparison_is_the_subjects():
+    # (heldout21 comparison-12: 'the robot' compared with is no subject; the limit is the human's)
+    assert meaning("Build an L. The human should do more than the robot, but no more than three blocks.") == [
+        "build the letter L", "the human places most of the blocks", "the human places at most 3 blocks"]

@@ -41,14 +41,15 @@ from planner_service.domain.spec import (
 )
 from planner_service.errors import ClarificationNeeded, InvalidMission, NotUnderstood
 
-from . import amounts, compare, corrections, looks, order, who  # noqa: F401 (they register their rules)
+from . import amounts, compare, corrections, looks, order, totals, who  # noqa: F401 (they register their rules)
 from .clauses import Clause, span_text, split_clauses
 from .clock import clock_times
 from .clock import question as clock_question
 from .context import background, claims_told, things_told
+from .either import shared_parts
 from .entities import Agent, Part, chunk
-from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal
-from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, C
+from .goal import MAX_TEXT, WHAT, GoalFinding, find_goal, lower_case, named_marks
+from .lexicon import FALLBACK_WORDS, GLYPH_PRONOUNS, ONLY_SAID, POINTED_BACK_AFTER_AS, POINTING_BACK, RELAYED_ASKS, C
 from .looks import ON_GRID
 from .meaning import absence_question, kind_said, unclaimed_meaning
 from .pronouns import resolve_agents
@@ -72,11 +73,17 @@ _CLAUSE_RULES = clause_rules()  # each rule's priority is in its registration (@
 
 document("goal", "goal", "build / make / draw / assemble / create / spell / write ... a letter, digit or word; "
          "'I want an L-shaped figure', 'could you build an X for me?', 'the letters H and I', 'H and I side by "
-         "side', 'build the whole L'; with no verb, a capital letter opening the message with what describes it "
-         "('T in under a minute'), or after an adjective ('red X in the corner', 'the biggest T you can do')",
-         "that letter, digit or word (lower case is drawn as capitals, at most 16 characters)",
+         "side', 'build the whole L', a mark named with it ('HI with an exclamation mark'); with no verb, a capital "
+         "letter opening the message with what describes it "
+         "('T in under a minute'), or after an adjective ('red X in the corner', 'the biggest T you can do'); "
+         "in the passive ('the 7 is built by the robot', 'so the H should be made with the robot')",
+         "that letter, digit or word (at most 16 characters; typed in lower case it is built in capitals, but a lower-case "
+         "letter asked for, 'a lowercase g', 'in small letters', is asked back offering the capital: my fonts have "
+         "capitals only, and a g has a tail)",
          Example("Build the letter L within the grid", ("build the letter L",), ignored=(),
                  read_as={"within the grid": ON_GRID}),
+         Example("The person is out today, so the 7 is built with the robot",
+                 ("build the digit 7", "only the robot places blocks"), ignored=()),
          Example("Could you build an X for me?", ("build the letter X",)),
          Example("I want an L-shaped figure", ("build the letter L",)),
          Example("Spell HI", ("build the word HI",)),
@@ -99,7 +106,11 @@ document("goal", "goal", "build / make / draw / assemble / create / spell / writ
          Example("Build two Ls next to each other", ("build the word LL",)),
          Example("build a T and then an L to its right", ("build the word TL",)),
          Example("Write the two words HI and LO", ("build the word HI LO",)),
-         Example("Build 3 letters H and I", asks="You said 3 letters but named 2: H and I"))
+         Example("Build HI and HO", ("build the word HI HO",)),
+         Example("Build 3 letters H and I", asks="You said 3 letters but named 2: H and I"),
+         Example("Make a lowercase g", asks="My fonts have capital letters only"),
+         Example("Spell HI! with the exclamation mark", ("build the word HI!",)),
+         Example("Spell HI with a heart", asks="My fonts have no heart"))
 document("filler", "filler", "please, thanks, pls, could you, out of blocks on the table, be fast about it; a "
          "sentence that asks for nothing ('Good luck everyone!', 'No pressure, take your time.', 'I'm new here, so bear "
          "with me'), an adverb ('honestly'), an intensifier ('teeny tiny', 'right at the top')",
@@ -128,12 +139,16 @@ document("context", "filler", "the story, reasons and introductions around a req
          "reported ('he asks what the robot can do'), what someone else wants said vaguely ('the poster team wants "
          "something built'), a role intro ('Shift lead here:'), a formal letter's opening and titled sign-off ('I am "
          "writing to request ...', 'Kind regards, Dr. Okafor'), a story of someone's working life ('my grandfather "
-         "worked 40 years in a brick factory')",
+         "worked 40 years in a brick factory'), a story told on after 'and' ('last time our arm did everything and the "
+         "person just watched')",
          "ignored and listed, before the goal and the rules read anything: a part, an agent or an order word in it makes "
          "no rule ('the stem went down first' in a story is no order); a request stays a request wherever it is (an "
          "imperative, 'can you', 'I'd like', 'I was wondering whether ... spell'), and a plan outside the domain ('we "
          "would bake a cake') or a request for one is refused; a wish that says 'rather' is read as a rule when it is "
-         "one, else listed",
+         "one, else listed; what the writer says was agreed for the build ('we agreed the human operator would place "
+         "the corner blocks') is a rule, and 'accordingly', 'as agreed' point at it; with no request of the writer's, a "
+         "glyph someone asked for in the story ('Today they asked for an O') is the request passed on, and their wish "
+         "about the build ('they want to see the top row go down first') a rule",
          Example("Hello, this is Marta from the front office. Please build an H. Best regards, Marta",
                  ("build the letter H",), ignored=("Hello", "this is Marta from the front office", "Please",
                                                    "Best regards", "Marta")),
@@ -154,12 +169,18 @@ document("context", "filler", "the story, reasons and introductions around a req
          Example("My niece always asks what the arm can do. Build a K.", ("build the letter K",)),
          Example("Marketing wants something for the lobby. Build an M.", ("build the letter M",)),
          Example("I am writing on behalf of the lab. Build a U.\nSent from my phone", ("build the letter U",),
-                 ignored=("writing on behalf of the lab", "Sent from my phone")))
+                 ignored=("writing on behalf of the lab", "Sent from my phone")),
+         Example("Last time our arm did everything and the person just watched. Build a U.", ("build the letter U",)),
+         Example("We agreed the human operator would place the corner blocks. Please build an H accordingly.",
+                 ("build the letter H", "the human places the corners")),
+         Example("The kids loved yesterday's letter. Today they asked for an O, and they want to see the top row go "
+                 "down first.", ("build the letter O", "the top row first")))
 document("unavailable", "who", "an agent that cannot work today, in the words people use for a machine or a person: "
          "'the arm is broken today', 'arm offline', 'the robot is down for maintenance', 'the gripper on the arm "
          "snapped', 'the person is off sick', 'our operator went home', 'the human is on holiday this week'; said of "
          "some of the team ('neither of the two people is around', 'both arms are down', 'one of the two is off')",
-         "the other kind places every block (an agent named by its id never does; one of several not named is asked "
+         "the other kind places every block (an agent named by its id, 'r1', 'Person 2', 'robot #1', never does, and 'with "
+         "the others' after it is the team left; one of several not named is asked "
          "back; work given to the agent said to be out, 'with the robot', 'the human does the top bar', is asked back, "
          "quoting both); said of the past ('was serviced "
          "yesterday and works fine again') or the future ('is due for maintenance'), no rule",
@@ -181,6 +202,7 @@ document("unavailable", "who", "an agent that cannot work today, in the words pe
          Example("Build an X, the robot is not need.", ("build the letter X", "only the human places blocks")),
          Example("Build a T. None of the humans can come in today.", ("build the letter T", "only the robot places blocks")),
          Example("Build an L, one of the two is off today.", asks="Which one is out"),
+         Example("Person 2 has gone home; build an O with the others", ("build the letter O", "h2 places no blocks")),
          Example("The robot is broken today, build a 7 with the robot",
                  asks="You said 'The robot is broken today', but 'with the robot' gives the robot work"))
 document("clock", "time", "a time on the wall clock or a date after 'by', 'before', 'until' or 'at': 'by 5pm', 'before "
@@ -205,7 +227,8 @@ document("clock", "time", "a time on the wall clock or a date after 'by', 'befor
                  ("build the letter L", "everything done within 90 s"),
                  ignored=("We have visitors at noon", "before lunch")))
 document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon",
-         "read as the lexicon word (and said so); a word close to no lexicon word stays unknown",
+         "read as the lexicon word (and said so); a word close to no lexicon word stays unknown, and so does a word "
+         "two edits from one when either has fewer than seven letters ('sparkles' is no 'spares')",
          Example("Buidl the lettr L with the robto only", ("build the letter L", "only the robot places blocks"),
                  read_as={"Buidl": "build", "lettr": "letter", "robto": "robot"}),
          Example("Make the leter C, the robot shoud not place more then 3 bloks",
@@ -220,6 +243,7 @@ document("typos", "typos", "buidl, lettr, robto: a misspelt word of the lexicon"
                  read_as={"blu": "blue"}),
          Example("letter i finished inside 60 seconds pls", ("build the letter I", "everything done within 60 s"),
                  ignored=("pls",)),
+         Example("Build an H with sparkles", asks="I'm not sure what 'sparkles' asks of the plan"),
          Example("Bake a cake", refuses="I can't understand 'Bake a cake'"))
 document("numbers", "numbers", "the number nine, a zero, at most two blocks, the three bars",
          "number words are numbers; after 'number' or a building verb a number is a digit to build, followed by "
@@ -310,8 +334,14 @@ def read(text: str, context_text: str | None = None) -> Reading:
     told += claims_told(words)  # "my colleague bet me that the arm can't keep up": their claim, the story's
     unresolved = resolve_agents(words)  # "build an H without it": the agent named before
     found = find_goal(words)
+    named_marks(words, found)  # "Spell HI! with the exclamation mark": the mark is built too
+    in_story = {w.pos for seg in told for w in seg}  # "the picture book has small letters": the story's, no request
+    if found.text is not None and found.question is None:
+        found.question = lower_case([w for w in words if w.pos not in in_story], found.text)
     if found.text is None and found.question is None and not found.problems:
         _glyph_told(words, found, told)  # "He asked for an L ... Would you build it?": the L of the story
+    if found.text is None and found.question is None and not found.problems and not found.verbs:
+        told = _relayed(text, found, told)  # "Today they asked for an O": their request, passed on
     r = Reading(text, words, goal_text=found.text or context_text)
     for question in unresolved:
         r.ask(question)
@@ -332,6 +362,7 @@ def read(text: str, context_text: str | None = None) -> Reading:
     for agent, segment in out_today:  # "the arm is broken today": the other kind places every block
         if (agent, segment) not in absent_names:
             _cannot_work(r, agent, segment)
+    shared_parts(r)  # "both place the corners", "the robot places any of the corners": who places which?
     clauses: list[Clause] = split_clauses(chunk(words, r.goal_text), text)
     for clause in clauses:
         present = {type(x) for x in clause.items} | {x.concept for x in clause.items if isinstance(x, Word)}
@@ -344,6 +375,8 @@ def read(text: str, context_text: str | None = None) -> Reading:
         if (len(r.rules), len(r.blocks)) != said:  # what a following 'I mean ...' corrects
             r.last_said = [("rules", k) for k in range(said[0], len(r.rules))] + \
                 [("blocks", k) for k in range(said[1], len(r.blocks))]
+        subjects = _subjects(clause)
+        r.subject = subjects[-1] if subjects and (len(r.rules), len(r.blocks)) != said else None
         # a clause that only names parts ("the top bar, then the stem") is what a following 'then' follows
         named = [x for x in clause.items if isinstance(x, Part)]
         r.previous_parts = named if named and not clause.has_meaning() else []
@@ -357,7 +390,12 @@ def read(text: str, context_text: str | None = None) -> Reading:
             _cannot_work(r, agent, segment)
     _avoided(r)
     _works_when_absent(r)
+    _with_the_others(r)
+    _only_and_the_rest(r)
+    _pointing_back(r)
+    _helped(r)
     _fallback_colours(r)
+    looks.colours_left_out(r)  # "don't use red": agreed with a colour said, or asked back
     if on_the_clock and not any(isinstance(x, DeadlineRule) for x in r.rules):
         r.ask(clock_question(on_the_clock[0], span_text(text, on_the_clock[0])))
     _any_worker(clauses, r)
@@ -370,6 +408,63 @@ def read(text: str, context_text: str | None = None) -> Reading:
     r.ignored = list(dict.fromkeys(p for _, p in sorted(said, key=lambda x: x[0])))
     r.read_as = {**corrected, **found.read_as, **read_as, **r.said_as}
     return r
+
+
+def _subjects(clause: Clause) -> list[Agent]:
+    """The agents a clause's statements are about: each opening the clause or a statement after 'and' or a mark
+    ('Robot is make the I and human is help him': the robot, then the human; 'the human does more than the robot':
+    the human alone), with a rule read of them."""
+    out: list[Agent] = []
+    items = clause.items
+    for k, x in enumerate(items):
+        if not (isinstance(x, Agent) and x.used and x.kind and not x.me):
+            continue
+        j = k - 1
+        while j >= 0 and isinstance(items[j], Word) and items[j].concept in (C.DET, C.FILLER):
+            j -= 1
+        before = items[j] if j >= 0 else None
+        if before is None or isinstance(before, Word) and (before.concept is C.AND or before.is_mark):
+            out.append(x)
+    return out
+
+
+def _relayed(text: str, found: GoalFinding, told: list[list[Word]]) -> list[list[Word]]:
+    """'The kids loved yesterday's letter. Today they asked for an O, and they want to see the top row go down first':
+    with no request of the writer's, a glyph someone asked for in the story (lexicon RELAYED_ASKS, then 'for' or an
+    article) is the request, passed on, said as read; and a wish of theirs about the build after it (a part, an order
+    word) is read by the rules, no longer the story's. The story left is returned."""
+    for seg in told:
+        for k, w in enumerate(seg[:-1]):
+            if w.norm not in RELAYED_ASKS or w.concept is C.WANT and k == 0:
+                continue
+            j = k + 1
+            while j < len(seg) and j <= k + 3 and (seg[j].concept in (C.FOR, C.DET) or seg[j].norm in ("a", "an")) \
+                    and not (seg[j].is_letter and seg[j].upper):
+                j += 1
+            glyph = seg[j] if j < len(seg) else None
+            if glyph is None or not (glyph.is_letter and glyph.upper or glyph.kind == "number" and isinstance(
+                    glyph.value, int) and 0 <= glyph.value <= 9) or j == k + 1:
+                continue
+            found.text = glyph.text.upper()
+            found.read_as[span_text(text, seg[max(0, k - 1):j + 1])] = \
+                f"a request passed on: build the {found.text}"
+            return [s for s in told if s is not seg and not _wish_about_the_build(s, seg)]  # (the request: read)
+    return told
+
+
+def _wish_about_the_build(segment: list[Word], asked: list[Word]) -> bool:
+    """'and they want to see the top row go down first', after the request they made: a want with a part or an order
+    word, no writer's: read by the rules (its words no longer claimed)."""
+    if segment is asked or segment[0].pos < asked[0].pos:
+        return False
+    content = [w for w in segment if not w.is_mark]
+    wish = any(w.concept is C.WANT for w in content) and any(w.concept in (C.PART, C.FIRST, C.LAST, C.BEFORE, C.AFTER,
+                                                                           C.THEN, C.HUMAN, C.ROBOT, C.COLOUR)
+                                                             for w in content)
+    if wish:
+        for w in segment:
+            w.used = False
+    return wish
 
 
 _PLACING = ("place", "put", "set")  # "we agreed on the letter E. Please place it in the corner": the E, placed
@@ -434,7 +529,7 @@ def _works_when_absent(r: Reading) -> None:
         for rule in r.rules:
             if rule.source in absences:
                 continue  # ("the robot is broken and the person is off sick": no one can build, which grounding says)
-            gives = rule.agent_kind == kind and (
+            gives = getattr(rule, "agent_kind", None) == kind and (  # (an order or a deadline gives no one work)
                 isinstance(rule, AssignRule) and rule.mode == "only" or isinstance(rule, (MinBlocksRule, MostRule))
             ) or isinstance(rule, ShareRule) and rule.agent_kind not in (None, kind) and rule.max_share < 1
             if gives:
@@ -442,6 +537,69 @@ def _works_when_absent(r: Reading) -> None:
                 return
         if r.team.get(kind) or r.objective.get("balance"):  # "with the person and the robot", "both of them"
             r.ask(absence_question(r, kind, absence, f"{kind_said('human')} and {kind_said('manipulator')}"))
+            return
+
+
+def _pointing_back(r: Reading) -> None:
+    """'we agreed the human operator would place the corner blocks. Please build an H accordingly', 'as discussed',
+    'like we agreed': the request points back at the rules the message said: understood, said so; with no rule said,
+    there is nothing it points at, and it is left for the meaning gate to ask back."""
+    if not r.rules:
+        return
+    for k, w in enumerate(r.words):
+        if w.used:
+            continue
+        span = [w] if w.norm in POINTING_BACK else []
+        nxt = r.words[k + 1] if k + 1 < len(r.words) else None
+        if w.norm in ("as", "like") and nxt is not None and not nxt.used:
+            if nxt.norm in POINTED_BACK_AFTER_AS:
+                span = [w, nxt]  # "as agreed"
+            elif nxt.norm in ("we", "i") and k + 2 < len(r.words) and r.words[k + 2].norm in POINTED_BACK_AFTER_AS:
+                span = r.words[k:k + 3]  # "like we discussed"
+        if span:
+            for x in span:
+                x.used = True
+            r.said_as[span_text(r.text, span)] = "by the rules the message gave"
+
+
+def _helped(r: Reading) -> None:
+    """'The robot makes the letter I and the human helps a little': the kind said to make the glyph, when another kind
+    helps, places most of the blocks rather than all of them (the two said together are no contradiction)."""
+    for kind in r.helpers:
+        for k, rule in enumerate(r.rules):
+            if isinstance(rule, AssignRule) and rule.mode == "only" and rule.selector == Selector() \
+                    and rule.agent_kind not in (None, kind) and rule.agent is None \
+                    and not ONLY_SAID & set((rule.source or "").lower().split()):  # ("builds it alone": both said)
+                r.rules[k] = MostRule(agent_kind=rule.agent_kind, source=rule.source)
+                r.rules = list({x.model_dump_json(exclude={"source"}): x for x in r.rules}.values())
+                return
+
+
+def _only_and_the_rest(r: Reading) -> None:
+    """'Human make only the corners of the U, robot make the rest': the part one kind places and nothing else, when the
+    other kind is given the rest, is the first kind's (else the corners would be left to either)."""
+    for rule in list(r.rules):
+        if not (isinstance(rule, AssignRule) and rule.mode == "never" and rule.selector.negate and rule.agent_kind):
+            continue
+        part = rule.selector.model_copy(update={"negate": False})
+        rest = any(isinstance(x, AssignRule) and x.mode == "only" and x.selector == rule.selector
+                   and x.agent_kind not in (None, rule.agent_kind) for x in r.rules)
+        if rest:
+            r.add(AssignRule(agent_kind=rule.agent_kind, selector=part, mode="only"), source=rule.source)
+
+
+def _with_the_others(r: Reading) -> None:
+    """'Person 2 has gone home; build an O with the others': after an agent said to be out, the others are the team
+    left, whom the absence's rule already gives the work: understood, said so, no rule of its own."""
+    out = [rule for rule in r.rules if isinstance(rule, AssignRule) and rule.mode == "never" and rule.agent is not None
+           and rule.selector == Selector()] or None
+    if out is None and not r.absent:
+        return
+    for w in r.words:
+        if w.concept is C.REST and not w.used and w.pos > 0 and r.words[w.pos - 1].concept is C.WITH:
+            w.used = r.words[w.pos - 1].used = True
+            gone = out[0].agent if out else kind_said(r.absent[0][0])
+            r.said_as[span_text(r.text, r.words[w.pos - 1:w.pos + 1])] = f"with everyone but {gone}"
             return
 
 

@@ -7,7 +7,7 @@ from planner_service.domain.spec import DeadlineRule, Selector, SeparationRule
 
 from .clauses import LOOK, Clause, is_, parts_ending_at, words_of
 from .entities import Agent, Count, Duration, Item, Part
-from .lexicon import BLOCK_NOUNS, LENGTH_UNITS, C
+from .lexicon import BLOCK_NOUNS, EARLY_BOUNDS, LEAST_BEFORE, LENGTH_UNITS, C
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
@@ -28,7 +28,8 @@ def _is_deadline_word(item: Item) -> bool:
       "within 45 s, a deadline of 90 seconds, the stem within 20 seconds, one and a half minutes, a minute and a "
       "half, half a minute, an hour and a quarter, three quarters of a minute",
       "every block (or those of the part) is placed by then; a number without a unit is asked back, and so is a least "
-      "time ('in at least 30 seconds', '30 seconds or more': the plan finishes by a deadline, never takes longer)",
+      "time ('in at least 30 seconds', '30 seconds or more', 'minimum 30 seconds', and an upper bound said not to hold: 'not "
+      "under 30 seconds', 'no faster than a minute'; the plan finishes by a deadline, never takes longer)",
       Example("Build an L within 2 minutes", ("build the letter L", "everything done within 120 s")),
       Example("Build an L; everything must be done within 30 seconds", ("build the letter L", "everything done within 30 s")),
       Example("Build an L and finish within a minute", ("build the letter L", "everything done within 60 s")),
@@ -39,6 +40,7 @@ def _is_deadline_word(item: Item) -> bool:
       Example("Build a T, all done inside one minute", ("build the letter T", "everything done within 60 s")),
       Example("Build an L within 30", asks="Within 30 what"),
       Example("Build an H in at least 30 seconds", asks="'in at least 30 seconds' asks the build to take at least"),
+      Example("Build an H, not faster than 30 seconds", asks="'not faster than 30 seconds' asks the build to take at least"),
       Example("T, 90 seconds tops", ("build the letter T", "everything done within 90 s")),
       Example("7 / 90s / both agents", ("build the digit 7", "everything done within 90 s", "balance the work")),
       priority=50, needs=(Duration, Count))
@@ -52,6 +54,13 @@ def deadline(clause: Clause, r: Reading) -> None:
                 j -= 1
             after = items[i + 1] if i + 1 < len(items) else None
             least = _least_time(items, max(j, 0), i)
+            flipped = _negated_bound(items, j)
+            if flipped:
+                # "not under 30 seconds", "no faster than a minute": an upper bound said not to hold, a least time
+                said = [*flipped, *items[j + 1:i], item]
+                r.ask(least_time_question(r.source(*said), item))
+                r.claim(*said)
+                continue
             if least:
                 # "in at least 30 seconds", "30 seconds or more": a least time, which no deadline says
                 said = [*(items[j:i] if j >= 0 and _is_deadline_word(items[j]) else []), *least, item]
@@ -98,11 +107,28 @@ def _least_time(items: list[Item], j: int, i: int) -> list[Item]:
     """The words that make the time at i a least time ('in at least 30 seconds', 'no less than a minute', '30 seconds
     or more', '45 s minimum'): a least bound before it, after its deadline word at j, or right after it; none when
     the time is an upper bound."""
-    before = [x for x in items[j:i] if is_(x, C.ATLEAST) and not x.used]
+    before = [x for x in items[j:i] if (is_(x, C.ATLEAST) or isinstance(x, Word) and x.norm in LEAST_BEFORE) and not x.used]
     after = items[i + 1] if i + 1 < len(items) else None
     if isinstance(after, Word) and not after.used and (is_(after, C.ATLEAST) or after.norm in _LEAST_AFTER):
         before.append(after)
     return before
+
+
+def _negated_bound(items: list[Item], j: int) -> list[Item]:
+    """The words 'not under', 'no faster than', 'must not be done in less than' before a time (the bound at j): an
+    upper bound (lexicon EARLY_BOUNDS) with a 'not' before it says the build takes at least that long; none when the
+    bound is not one of those ('must not take longer than 30 seconds' is a deadline)."""
+    if j < 0 or not isinstance(items[j], Word) or items[j].used:
+        return []
+    bound = items[j]
+    if bound.norm not in EARLY_BOUNDS and bound.text.lower() not in EARLY_BOUNDS:
+        return []
+    k = j - 1
+    while k >= max(0, j - 3) and is_(items[k], C.BE, C.MODAL, C.PASSIVE, C.DO, C.DET, C.END):
+        k -= 1
+    if k < 0 or not is_(items[k], C.NEG) or items[k].used:
+        return []
+    return list(items[k:j + 1])
 
 
 def least_time_question(said: str, duration: Duration) -> str:
@@ -181,6 +207,8 @@ def separation(clause: Clause, r: Reading) -> None:
         return
     if not counts and not (agent_object and len(kinds) == 2) and not apart_pair:
         return
+    if _a_range_of_blocks(items):
+        return  # "between 3 and 5 blocks for the robot": how many it places, no distance (who.py reads it)
     if not (marker or (agent_object and len(kinds) >= 1)):
         return
     if counts:
@@ -196,6 +224,15 @@ def separation(clause: Clause, r: Reading) -> None:
                                                                                        C.LET, C.OF)
               and x.norm != "," or (isinstance(x, Word) and not x.used and x.norm in ("get", "come", "go"))]
     r.add(SeparationRule(min_cells=cells), *agents, *marker, *counts[:1], *away, *keep, *others)
+
+
+def _a_range_of_blocks(items: list[Item]) -> bool:
+    """'between 3 and 5 blocks': 'between', a count, 'and', a count of blocks."""
+    for i, x in enumerate(items[:-3]):
+        if is_(x, C.BETWEEN) and isinstance(items[i + 1], Count) and is_(items[i + 2], C.AND) \
+                and isinstance(items[i + 3], Count) and items[i + 3].noun == "blocks":
+            return True
+    return False
 
 
 def _between_blocks(items: list[Item]) -> int | None:

@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from .entities import Agent, GlyphRef, Item, Part
-from .lexicon import CLAUSE_BREAKS, GETS_TO, GOES_WORDS, LABEL_NOUNS, C
+from .entities import Agent, Colour, GlyphRef, Item, Part
+from .lexicon import ANY_OTHER, CLAUSE_BREAKS, GETS_TO, GOES_WORDS, LABEL_NOUNS, C
 from .tokens import SEPARATORS, Word
 
 __all__ = ["LABEL_MARKS", "LOOK", "Clause", "Predicate", "is_", "is_label", "is_part_label", "parts_at", "parts_ending_at",
@@ -86,7 +86,8 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
     item = items[i]
     if not isinstance(item, Word):
         return False
-    if item.is_mark and item.norm == ":" and (is_label(items, i) or is_part_label(items, i)):
+    if item.is_mark and item.norm == ":" and (is_label(items, i) or is_part_label(items, i)
+                                              or is_part_label(items, i, Colour)):
         return False  # "Robot: the stem", "The robot's task: the stem", "stem: human": a label, not the end of a statement
     if item.is_mark and item.norm == ":" and i > 0 and isinstance(items[i - 1], Word) \
             and items[i - 1].concept is C.WITHIN and (i == 1 or isinstance(items[i - 2], Word) and items[i - 2].is_mark):
@@ -98,6 +99,9 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         before = items[i - 1] if i > 0 else None
         if item.norm == "but" and isinstance(before, Word) and before.norm in ("nothing", "none", "anything"):
             return False  # "places nothing but the top bar": only it
+        if item.norm == "but" and isinstance(after, Colour) and before is not None and words_of(before) \
+                and words_of(before)[-1].norm in ANY_OTHER:
+            return False  # "any colour but red": the colour left out (looks.py)
         return not (isinstance(after, Word) and after.concept is C.ONLY and after.value == "else")  # "but nothing else"
     if item.is_mark and item.norm == ",":
         before = items[i - 1] if i > 0 else None
@@ -119,7 +123,12 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         after = items[i + 1] if i + 1 < len(items) else None
         if isinstance(after, Agent) and verb_seen and part_seen:
             return True
-        if isinstance(after, Word) and after.concept in _STARTERS and (verb_seen or _has_goal_verb(items, i)):
+        # "... places at most 2 blocks and none of the corners": the parts the same statement's agent never places
+        none_of = isinstance(after, Word) and after.norm in ("none", "no") and verb_seen and i + 2 < len(items) \
+            and (isinstance(items[i + 2], Part) or is_(items[i + 2], C.OF) and i + 3 < len(items)
+                 and isinstance(items[i + 3], Part))
+        if isinstance(after, Word) and after.concept in _STARTERS and (verb_seen or _has_goal_verb(items, i)) \
+                and not none_of:
             return True
         if isinstance(after, Word) and after.concept is C.THEN:
             return True
@@ -248,13 +257,17 @@ def _verb_of_goal(items: list[Item], j: int) -> bool:
     return items[j].concept is C.DO and isinstance(nxt, Word) and nxt.used and not nxt.is_mark
 
 
-def is_part_label(items: list[Item], i: int) -> bool:
-    """Is items[i] the mark after a part that labels who places it ("stem: human", "top bar - robot")?"""
+def is_part_label(items: list[Item], i: int, value: type[Item] = Agent) -> bool:
+    """Is items[i] the mark after a part that labels who places it ("stem: human", "top bar - robot"), or, of
+    `value` Colour, its colour ("corners: red", "stem = blue")?"""
     if not (0 < i < len(items) - 1 and isinstance(items[i], Word) and items[i].is_mark and items[i].norm in LABEL_MARKS):
         return False
-    opens = i == 1 or isinstance(items[i - 2], Word) and items[i - 2].is_mark or i == 2 and _the_glyph(items[0])
+    listed = parts_ending_at(items, i - 1, reuse=True)  # "top and bottom = robot", "top + bottom: robot"
+    first = i - 1 - 2 * (len(listed) - 1) if listed else i - 1
+    opens = first == 0 or isinstance(items[first - 1], Word) and items[first - 1].is_mark \
+        or first == 1 and _the_glyph(items[0])
     ends = i + 2 >= len(items) or isinstance(items[i + 2], Word) and items[i + 2].is_mark
-    return isinstance(items[i - 1], Part) and opens and isinstance(items[i + 1], Agent) and ends
+    return isinstance(items[i - 1], Part) and opens and isinstance(items[i + 1], value) and ends
 
 
 def _the_glyph(item: Item) -> bool:

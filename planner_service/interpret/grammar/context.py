@@ -16,6 +16,8 @@ listed as ignored. A request stays a request wherever it is: an imperative, 'can
 from __future__ import annotations
 
 from .lexicon import (
+    AGREED_AFTER,
+    AGREED_VERBS,
     APOLOGIES,
     BLOCK_NOUNS,
     DEFER_VERBS,
@@ -64,21 +66,69 @@ def background(words: list[Word]) -> tuple[list[list[Word]], list[tuple[Word, li
     out_today: list[tuple[Word, list[Word]]] = []
     aside = _in_parentheses(words)
     previous_out = False
+    previous_story: list[Word] | None = None
     for segment in _with_appositions(words, _segments(words)):
         if all(w.used or w.is_mark for w in segment):
             continue  # read before (a clock time, an aside that says the glyph's kind): no story
         agents = unavailable(segment)
         also = also_out(segment) if previous_out and not agents else None  # "... and so is the person"
         previous_out = bool(agents) or also is not None
+        story_goes_on = previous_story is not None and _goes_on(previous_story, segment)
+        previous_story = None
+        agreed = _agreed(segment)
+        if agreed and not agents and also is None:
+            found.append(agreed)  # "we agreed the human would place the corners": the agreement, its rule read
+            for w in agreed:
+                w.used = True
+            continue
         if agents or also is not None:
             out_today += [(agent, segment) for agent in agents or [also]]
-        elif not (_is_context(segment) or all(id(w) in aside for w in segment) and _aside(segment)):
+        elif not (story_goes_on or _is_context(segment) or all(id(w) in aside for w in segment) and _aside(segment)):
             continue
         else:
             found.append(segment)
+            previous_story = segment
         for w in segment:
             w.used = True
     return found, out_today
+
+
+def _agreed(segment: list[Word]) -> list[Word]:
+    """'we agreed the human operator would place the corner blocks', 'it was decided that the robot does the stem': the
+    words that open an agreement about the mission's agents, parts or order (empty: none); what follows is a rule."""
+    content = [w for w in segment if not w.is_mark]
+    # after a time or a joint before it ("Last week we decided ...", "and we agreed ...")
+    k = next((n for n in range(min(len(content), 5)) if content[n].norm in ("we", "i", "they", "it")), 0)
+    opening = content[k:k + 2]
+    if len(opening) == 2 and opening[0].norm in ("we", "i", "they") and opening[1].norm in AGREED_VERBS:
+        pass
+    elif len(content) > k + 2 and content[k].norm == "it" and content[k + 1].concept is C.BE \
+            and content[k + 2].norm in AGREED_VERBS:
+        opening = content[k:k + 3]  # "it was agreed that ..."
+    else:
+        return []
+    j = k + len(opening)
+    if j < len(content) and content[j].norm in AGREED_AFTER:
+        opening.append(content[j])
+        j += 1
+    rest = content[j:]
+    j = 1 if rest and rest[0].concept is C.DET else 0
+    if not (len(rest) > j + 1 and rest[j].concept in (C.HUMAN, C.ROBOT)
+            and any(w.concept in (C.DO, C.BUILD, C.MODAL, C.KEEP, C.PART) for w in rest[j + 1:])):
+        return []  # ("we agreed on a date": no rule of the mission)
+    return opening
+
+
+def _goes_on(story: list[Word], segment: list[Word]) -> bool:
+    """'last time our arm did everything and the person just watched': a statement joined by 'and' to a story told in
+    the past, itself no request and in the past (a verb ending in -ed, or one of the story's), goes on telling it."""
+    content = [w for w in segment if not w.is_mark]
+    if not content or content[0].concept is not C.AND or content[0].is_mark or _is_request(content[1:] or content):
+        return False
+    told = [w for w in story if not w.is_mark]
+    return any(_past(told, k) for k in range(len(told))) and any(
+        _past(content, k) or w.norm.endswith("ed") and w.kind == "word" and w.concept is not C.PASSIVE
+        for k, w in enumerate(content))
 
 
 def _with_appositions(words: list[Word], segments: list[list[Word]]) -> list[list[Word]]:
@@ -145,7 +195,8 @@ def _segments(words: list[Word]) -> list[list[Word]]:
         cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–")) or w.norm in SEGMENT_CUTS and bool(current) \
             or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
                 nxt.norm.split(" ")[0] in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
-                and after.concept in (C.HUMAN, C.ROBOT))  # "the person is away and the robot is limited to 5"
+                and after.concept in (C.HUMAN, C.ROBOT)  # "the person is away and the robot is limited to 5"
+                or nxt.concept is C.WANT and nxt.norm.split(" ")[0] in WRITERS)  # "next week and I'd like to ..."
                 and current[0].norm not in ("both", "neither", "either"))  # ("both the robot and the person are off")
         if cut:
             if current:
@@ -175,6 +226,8 @@ def _is_context(segment: list[Word]) -> bool:
         return True  # "My colleague Jenny from accounting says hi": a greeting passed on
     if _the_team(content):
         return False  # "it is necessary that both agents work": said of the mission's team, no story
+    if _compared(content):
+        return False  # "make it look nicer than yesterday's": a wish about this build, measured against the story's
     if content[0].norm in REASON_OPENERS:
         return True  # "because the stem went down first", "since the foot is the reference"
     opener = next((w for w in content if w.concept not in (C.AND, C.STOP)), content[0])
@@ -201,6 +254,19 @@ def _is_context(segment: list[Word]) -> bool:
 
 
 _EVENT_OWNERS = frozenset({*STORY_OWNERS, "the", "yesterday's", "today's", "last", "this", "your"})
+
+
+_COMPARATIVES = ("better", "worse", "nicer", "prettier", "neater", "tidier", "cleaner", "straighter", "bigger",
+                 "smaller", "taller", "wider", "faster", "quicker", "slower", "sharper", "cooler", "more", "less")
+
+
+def _compared(content: list[Word]) -> bool:
+    """'nicer than yesterday's', 'better than last time': this build compared with an earlier one (a limit's 'more
+    than 3' is read as one before the story is looked for)."""
+    asked = content[0].norm in _COMPARATIVES or any(w.concept is C.BUILD for w in content)  # ("it was faster than
+    # before" is the story's)
+    return asked and any(w.norm == "than" and k > 0 and content[k - 1].norm in _COMPARATIVES and not content[k - 1].used
+                         for k, w in enumerate(content))
 
 
 def _reference(content: list[Word]) -> bool:
@@ -242,10 +308,25 @@ def undecided(w: Word, words: list[Word]) -> bool:
     if w.norm in LATER_WORDS and k >= 0 and any(x.norm in DEFER_VERBS for x in words[max(0, k - 4):k]) \
             and any(x.norm in WRITERS or x.norm in WH_WORDS for x in words[max(0, k - 7):k]):
         return True  # "which one I will say you later", "I'll let you know which later": the choice put off
+    before = words[k - 1] if k > 0 else None
+    if w.norm == "not" and before is not None and before.norm in ("maybe", "perhaps", "or") \
+            and (nxt is None or nxt.is_mark):
+        return True  # "Build an L... or maybe not", "an H, or not": the request taken back as soon as said
     if w.concept is C.NEG and nxt is not None and nxt.norm == "idea" and w.norm == "no":
         return after is None or after.is_mark or after.norm in UNDECIDED_AFTER  # "no idea which"
+    if w.concept is C.NEG and nxt is not None and nxt.norm in NOT_KNOWN and after is not None \
+            and after.norm in ("what", "if", "whether") and _of_you(words, k + 3):
+        return False  # "I'm not sure what else you need from me": unsure of what is asked of them, not of the request
     return w.concept is C.NEG and nxt is not None and nxt.norm in NOT_KNOWN and nxt.norm != "idea" \
         and (after is None or after.is_mark or after.norm in UNDECIDED_AFTER)  # "not sure yet", "I don't know"
+
+
+def _of_you(words: list[Word], k: int) -> bool:
+    """'(what) else you need from me', '(if) you need anything more': a clause of what the reader needs or wants."""
+    k += 1 if k < len(words) and words[k].norm == "else" else 0
+    if k < len(words) and words[k].norm in ("you want", "you need"):
+        return True  # (one word in the lexicon)
+    return k + 1 < len(words) and words[k].norm == "you" and words[k + 1].norm in ("need", "want", "require", "expect")
 
 
 def _introduction(content: list[Word]) -> bool:
@@ -264,6 +345,8 @@ def _wanted_by_others(content: list[Word]) -> bool:
     k = next((n for n, w in enumerate(content) if w.concept is C.WANT), None)
     if k is None or k == 0 or content[k].norm.split()[0] in WRITERS:
         return False  # ("I'd like something colourful" is the writer's)
+    if (content[0].norm in WRITERS or content[0].norm.startswith(("i'", "we'"))) and content[k - 1].concept is C.AND:
+        return False  # "I'm preparing slides and need a picture of the 7": the writer's own want, its subject elided
     subject = [w for w in content[:k] if w.concept not in (C.AND, C.STOP, C.DET)]
     return bool(subject) and not any(w.norm in WRITERS or w.concept in (C.HUMAN, C.ROBOT, C.MODAL) for w in subject) \
         and any(w.concept is C.VAGUE for w in content[k + 1:k + 3])

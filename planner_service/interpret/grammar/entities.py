@@ -164,6 +164,18 @@ def _glyph_tail(words: list[Word], i: int, goal_text: str | None) -> int:
     return 0
 
 
+def _letter_i(words: list[Word], i: int, goal_text: str | None) -> bool:
+    """'Spell HI, H in red, I in blue': the capital I is the word's letter, not the writer, when what follows is no
+    verb of theirs (a colour, a preposition, a mark, the end)."""
+    w = words[i]
+    if w.text != "I" or not goal_text or len(goal_text) < 2 or "I" not in goal_text:
+        return False
+    nxt = words[i + 1] if i + 1 < len(words) else None
+    before = words[i - 1] if i > 0 else None
+    return nxt is None or nxt.is_mark or nxt.concept in (C.COLOUR, C.PREP, C.BY, C.FOR, C.WITH) \
+        or before is not None and before.concept is C.DET
+
+
 def _agent(words: list[Word], i: int) -> tuple[Agent, int] | None:
     w = words[i]
     if w.concept is C.HUMAN and w.value == "by_hand":
@@ -241,6 +253,9 @@ def _part_word(part: Part, words: list[Word], j: int, n: int, goal_text: str | N
     w = words[j]
     c = w.concept
     nxt = words[j + 1] if j + 1 < n and not words[j + 1].used else None
+    if c is C.DET and w.norm == "any" and nxt is not None and nxt.concept is C.OF and not part.named \
+            and any(x.concept is C.NEG for x in words[max(0, j - 6):j]):
+        return 2  # "must not place any of the top row": none of it (not negated, 'any of' is a choice, not read)
     if c is C.DET and not part.named:
         return 1
     if c is C.ALL and not part.named:
@@ -416,6 +431,9 @@ def _of_surface(words: list[Word], j: int) -> bool:
     return _free(words, k) and words[k].norm in SURFACES
 
 
+_PLACE_AFTER = frozenset({",", ";", ":", "-", "(", ".", "!", "?", "\n"})  # marks a place said alone may follow
+
+
 def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int] | None:
     """in the top left (corner) [of the grid] | on the left | at cell [2, 1] | centred."""
     w = words[i]
@@ -426,7 +444,7 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
         return Place(words[i:end], anchor="center"), end
     after_glyph = i > 0 and words[i - 1].used and (words[i - 1].is_letter and words[i - 1].upper
                                                    or words[i - 1].said is not None)  # "H top left"
-    if w.concept in (C.CORNER_POS, C.POS) and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in ",;:-(.!?")
+    if w.concept in (C.CORNER_POS, C.POS) and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in _PLACE_AFTER)
                                                or after_glyph):
         found = _bare_place(words, i)
         if found is not None or w.concept is C.CORNER_POS:
@@ -516,19 +534,30 @@ def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:
     return Place(words[i:j], anchor=anchor, grid=True), j
 
 
+def _the_glyph_word(w: Word) -> bool:
+    """The glyph said as a word of its own ('X', 'the letter el'), which the goal read."""
+    return w.used and (w.is_letter and w.upper or w.said is not None)
+
+
 def _listed_place(words: list[Word], i: int) -> bool:
     """'7 / centre / person: 2 max', '- centre' as a list item, 'where: bottom': a lone side or middle word that is
     a whole item of a list or the value of a place label, the glyph's place on the grid ('top, then bottom' and
     'order: top; bottom' are parts)."""
     before = words[i - 1] if i > 0 else None
-    glyph = before is not None and before.used and (before.is_letter and before.upper or before.said is not None)
-    if before is None or not glyph and (not before.is_mark or before.norm not in ".;:-"):
+    glyph = before is not None and _the_glyph_word(before)
+    if before is not None and before.is_mark and before.norm == ",":
+        k = i - 2
+        while k >= 0 and k > i - 5 and words[k].concept is C.FILLER and not words[k].is_mark:
+            k -= 1  # "X pls, bottom", "T please, left": the glyph, the politeness, then where it goes
+        glyph = k >= 0 and _the_glyph_word(words[k]) and (k == 0 or words[k - 1].is_mark)
+    if before is None or not glyph and (not before.is_mark or before.norm not in (".", ";", ":", "-", "\n")):
         return False  # ("a T in the middle, make that the bottom": the T, then the place that replaced the middle)
-    if before.norm == ":" and not (i > 1 and words[i - 2].norm in PLACE_LABELS):
-        return False
+    if before.norm == ":" and not (i > 1 and (words[i - 2].norm in PLACE_LABELS or _the_glyph_word(words[i - 2]))):
+        return False  # ("where: left", "Build an L: left; robot only")
     nxt = words[i + 1] if i + 1 < len(words) else None
     after = words[i + 2] if i + 2 < len(words) else None
-    return nxt is None or nxt.is_mark and nxt.norm in (".;!?-," if glyph else ".;!?-") and not (
+    ends = [".", ";", "!", "?", "-", "\n", *([","] if glyph else [])]  # (a line of a form ends its item)
+    return nxt is None or nxt.is_mark and nxt.norm in ends and not (
         after is not None and after.concept in (C.POS, C.CORNER_POS, C.THEN, C.FIRST, C.LAST, C.BEFORE, C.AFTER))
 
 
@@ -608,7 +637,8 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
         found = None
         if w.concept is C.COLOUR:
             found = Colour([w], colour=w.value), i + 1
-        elif w.concept in (C.HUMAN, C.ROBOT, C.ME) and not (w.norm in ("arm", "arms") and _part_arm(words, i)):
+        elif w.concept in (C.HUMAN, C.ROBOT, C.ME) and not (w.norm in ("arm", "arms") and _part_arm(words, i)) \
+                and not _letter_i(words, i, goal_text):
             found = _agent(words, i)
         if found is None:
             found = _place(words, i, goal_text) or _count(words, i) or _part(words, i, goal_text)

@@ -4,23 +4,28 @@ several words map to one concept.
 A word missing from the lexicon is compared with the lexicon's words of four letters or more
 (rapidfuzz, optimal string alignment distance): a four-letter word only by a swap of two letters
 or a missing letter, five and six letters by one edit, longer words by two if the first letter is
-right ("trouble" is not "double"); a three-letter word only as a colour with its last letter left off,
+right ("trouble" is not "double") and neither word is shorter than seven letters ("sparkles" is not
+"spares"); a three-letter word only as a colour with its last letter left off,
 where a colour is expected ("blu blocks"). Nothing else is corrected, so "bake a cake" stays two unknown
 words and is refused.
 """
 
 from __future__ import annotations
 
+import re
 from enum import StrEnum
 from functools import lru_cache
 
 from rapidfuzz import distance, fuzz, process
 
-__all__ = ["BLOCK_NOUNS", "C", "CANNOT_STAND_ALONE", "CENTRE_VERBS", "CHANGE_VERBS", "GOES_TO_SIGNS", "LOOKALIKES", "MACHINE_ADJECTIVES", "OTHER_MACHINES", "UP_DOWN", "WRITERS", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "FUTURE_DAYS", "LATER_OPENERS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
+__all__ = ["BLOCK_NOUNS", "C", "CANNOT_STAND_ALONE", "CENTRE_VERBS", "CHANGE_VERBS", "GOES_TO_SIGNS", "LOOKALIKES", "MACHINE_ADJECTIVES", "MULTIPLIER_FORM", "OTHER_MACHINES", "UP_DOWN", "WRITERS", "CONTRACTIONS", "CLOCK_PREPS", "CLOCK_WORDS", "DAY_PARTS", "FUTURE_DAYS", "LATER_OPENERS", "LOOSE_CLOCK_PREPS", "COLOURS", "DRAWING_STYLES", "Entry", "LENGTH_UNITS", "LETTER_NAMES", "PHRASES", "PLAIN_LETTER_NAMES", "POSTURES", "SIGNS", "SPOKEN_MARKS",
            "STATEMENT_MARKS", "UNAVAILABLE", "UNAVAILABLE_AFTER_BE", "UNAVAILABLE_PHRASES", "UNIT_LETTERS", "closest", "last_letter_dropped", "lookup", "phrase_starts"]
 
 # Units written as letters: only right after a number ("30 s", "30s"), else they are letters.
 UNIT_LETTERS = {"s": 1.0, "m": 60.0, "h": 3600.0, "ms": 0.001}
+# A factor written with a times sign, as people write it in chat ("2x as many", "x3 the blocks", "2× bigger"): the
+# concept TIMES with that factor, as 'twice' (tokens.py); "3x5" is a font, read before this.
+MULTIPLIER_FORM = re.compile(r"(\d{1,2})[x×]|[x×](\d{1,2})")
 
 
 TITLES = ("dr", "prof", "mr", "mrs", "mx")  # before a name; their full stop ends no sentence (tokens.py)
@@ -125,6 +130,23 @@ SPOKEN_MARKS: dict[tuple[str, ...], str] = {
     ("exclamation", "mark"): "!", ("exclamation", "point"): "!", ("colon",): ":", ("semicolon",): ";",
     ("semi", "colon"): ";", ("dot",): ".", ("period",): ".",
 }
+# Marks and symbols named as part of what to build ("Spell HI! with the exclamation mark", "OK with a question mark
+# at the end", "HI and a heart"): the font draws - + ! ? . and no other (goal.py: the mark is added to the word, or
+# asked back naming it). Keys are the names as typed, after a dictated mark is read as the mark it names.
+NAMED_MARKS: dict[str, str] = {
+    "exclamation mark": "!", "exclamation point": "!", "exclamation": "!", "question mark": "?",
+    "full stop": ".", "fullstop": ".", "full-stop": ".", "dot": ".", "period": ".", "plus": "+",
+    "plus sign": "+", "minus": "-", "minus sign": "-", "hyphen": "-", "dash": "-", "comma": ",", "colon": ":",
+    "semicolon": ";", "semi colon": ";", "apostrophe": "'", "heart": "♥", "hearts": "♥", "star": "*", "stars": "*",
+    "asterisk": "*", "ampersand": "&", "hashtag": "#", "hash": "#", "at sign": "@", "smiley": "☺", "smiley face": "☺",
+    "emoji": "☺", "slash": "/", "underscore": "_", "equals sign": "=", "arrow": "→", "percent sign": "%",
+    "dollar sign": "$", "quotation mark": '"', "quotation marks": '"', "quote marks": '"',
+}
+MARK_JOINERS = frozenset({"with", "and", "plus", "then", "followed", "followed by", "and then"})  # "HI with/and/followed by an exclamation mark"
+MARK_PLACES = (("at the end",), ("at", "the", "end"), ("on", "the", "end"), ("after", "it"), ("after", "that"),
+               ("at", "the", "back"), ("at the back",), ("after the word",), ("after", "the", "word"))
+MARK_FRONT_PLACES = (("in", "front"), ("in front of", "it"), ("at the start",), ("at the beginning",), ("before", "it"),
+                     ("first",), ("at", "the", "front"))  # "with a dot in front": before the word
 STATEMENT_MARKS = frozenset({"/", "->", "→", "|", "=>"})
 # Comparison signs written for a limit ("robot <= 4 blocks", "human ≤ 3"), and the words they say.
 SIGNS: dict[str, str] = {"<=": "at most", "=<": "at most", "≤": "at most", "<": "fewer than", ">=": "at least",
@@ -161,6 +183,16 @@ NOT_NEEDED = frozenset({"need", "needed", "required", "require", "necessary", "w
                         "helping", "involved", "participate", "participating", "used", "use", "work", "working"})
 NOT_NEEDED_TAIL = frozenset({"it", "them", "anything", "at", "all", "today", "this", "time", "here", "now", "for",
                              "please", "pls", "ok", "okay"})
+# One agent of a kind named by its number ("Person 2 has gone home", "robot #1 is broken", "human number 2 places
+# the corners", "without human 1"): the agent of that id, h2 or r1 (tokens.py), where what follows says
+# what the agent is or does (a verb, 'is', a modal, a negation) or a word that leaves it out goes before it; "robot 3,
+# human 2" (a terse limit) stays a kind and a count.
+NUMBERED_AGENT_NOUNS = {"person": "h", "human": "h", "operator": "h", "worker": "h", "helper": "h", "robot": "r",
+                        "arm": "r", "manipulator": "r", "cobot": "r", "bot": "r"}
+AGENT_NUMBER_MARKS = frozenset({"#", "number", "no", "no.", "nr", "nº"})
+AGENT_DOES_WORDS = frozenset({"went", "gone", "left", "had", "has", "called", "took", "takes", "was", "is", "isn't",
+                              "wasn't", "does", "did", "places", "builds", "handles", "puts", "makes"})
+AGENT_COMPANY_WORDS = frozenset({"without", "except", "besides", "but", "than"})
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
     "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",
@@ -187,7 +219,27 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     "won't be working", "will not be working", "not be working", "won't be able to work", "will not be able to work",
     "not be able to work", "won't be able to help", "can't make it", "cannot make it", "won't make it",
     "can't be here", "cannot be here", "can't be there", "won't be there", "not be in",
+    # gone from the table, said as leaving: "our operator had to leave", "the person had to go home", "she left early"
+    "had to leave", "has to leave", "had to go", "has to go", "had to go home", "has to go home", "had to head out",
+    "had to step out", "stepped out", "has stepped out", "left early", "left for the day", "went home early",
+    "has gone out", "had to rush off", "had to run",
 ))
+
+
+def _auxiliary_joined(phrase: tuple[str, ...]) -> tuple[str, ...]:
+    """The phrase as the words read it: 'does not' is one negation there ("the robot does not work"), 'had to' one
+    modal."""
+    out: list[str] = []
+    for w in phrase:
+        if w == "not" and out and out[-1] in ("do", "does", "did") or w == "to" and out and out[-1] in (
+                "had", "has", "have", "need", "needs"):
+            out[-1] = f"{out[-1]} {w}"  # ("had to leave": 'had to' one word, as the lexicon's phrases make it)
+        else:
+            out.append(w)
+    return tuple(out)
+
+
+UNAVAILABLE_PHRASES = UNAVAILABLE_PHRASES | {_auxiliary_joined(p) for p in UNAVAILABLE_PHRASES}
 
 # Contractions typed without their apostrophe, read as typed with it ("the robot wont work today").
 CONTRACTIONS = {
@@ -242,6 +294,9 @@ DRAWING_STYLES = frozenset({
     "hollow", "outlined", "upside", "shadow", "shadows", "shadowed", "shading", "3d", "embossed", "raised", "inverted",
     "upside-down", "curved", "curvy", "wavy", "wobbly", "glowing", "sparkly", "serif", "serifs", "underlined",
     "strikethrough", "zigzag",
+    # decorated, where the glyph is plain blocks ("with sparkles", "with glitter", "with stripes")
+    "sparkles", "sparkle", "sparkling", "glittering", "shiny", "striped", "stripes", "stripy", "decorated",
+    "decorations", "ribbons", "polka", "glitter", "sprinkles", "confetti",
     # filled in, where the font leaves the glyph's inside open ("a solid O", "a filled-in 8", "a thick, chunky A")
     "solid", "filled", "filled-in", "chunky", "stencil", "dotted", "dashed",
 })
@@ -376,7 +431,7 @@ _WORDS: dict[C, list[str]] = {
     C.EFFORT: ["effort", "strain", "fatigue", "ergonomic", "ergonomics", "ergonomically", "workload", "exertion",
                "back", "energy"],
     C.BALANCE: [*_verb("balance", "share", "split", "divide", "distribute"), "evenly", "equally", "fairly", "fair",
-                "even", "equal", "balanced"],
+                "even", "equal", "balanced", "splitting", "fifty-fifty", "50-50", "50/50"],
     C.TEAM: ["team", "crew", "squad"],
     C.JOIN: [*_verb("participate", "collaborate", "cooperate", "contribute")],
     C.IDLE: [*_verb("watch", "observe", "supervise", "spectate", "oversee")],
@@ -410,6 +465,8 @@ _WORDS: dict[C, list[str]] = {
         "preferably", "exactly", "precisely", "properly", "carefully", "neatly", "nicely", "gently", "safely",
         "everyone", "everybody", "someone", "somebody", "anyone", "agent", "agents", "capital", "uppercase",
         "regards", "sincerely", "colourful", "colorful", "bright", "cheerful", "photo", "photos", "photograph", "snapshot", "result", "outcome", "see",
+        # seeing the build, said of whoever watches it ("I'd like to show the robot working alone")
+        "show", "showcase", "demonstrate", "demo'ing",
         "upper-case", "block-letter", "lowercase", "lower-case", "small-case", "minuscule", "mission", "plan", "please?", "kid", "kids", "son", "daughter", "birthday",
         "party", "demo", "demonstration", "test", "practice", "fun", "sake", "time", "ready", "tessera",
         *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
@@ -486,6 +543,19 @@ FALLBACK_WORDS = frozenset({"otherwise", "if possible", "is fine", "fine", "as w
 DISCARD_VERBS = ("scrap", "scratch", "strike", "cancel", "delete", "nix", "ditch", "bin", "erase", "disregard",
                  "undo")
 
+# the request put off to think it over ("let me think about it", "I'll get back to you"): one word each (PHRASES)
+THINKING_IT_OVER = ("let me think", "let me think about it", "i need to think", "i'll think about it",
+                    "i will think about it", "let me get back to you", "i'll get back to you", "let me sleep on it",
+                    "give me a minute to think", "let me check first", "i'll let you know")
+# The writer's indifference ("I don't care who does it", "I don't mind which"; entities.py): no agent
+WRITER_INDIFFERENT = frozenset({"don't care", "do not care", "don't mind", "do not mind", "couldn't care less",
+                                "really don't care", "honestly don't care"})
+# A free choice left to us ("you choose the colours", "the size is up to you"): no rule, and no question of it
+FREE_CHOICE = frozenset({*(f"you {v}" for v in ("choose", "pick", "decide", "select", "like", "prefer", "want",
+                                                "can choose", "can pick", "can decide", "may choose")),
+                         "up to you", "your choice", "your call"})
+
+
 PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as fast as possible": (C.FAST, None), "as fast as you can": (C.FAST, None),
     "as quickly as possible": (C.FAST, None), "as quick as possible": (C.FAST, None),
@@ -503,6 +573,10 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "as small as possible": (C.SMALL, "min"), "as small as you can": (C.SMALL, "min"),
     "full size": (C.BIG, "max"), "maximum size": (C.BIG, "max"), "maximal size": (C.BIG, "max"), "minimum size": (C.SMALL, "min"),
     "no one": (C.NEG, None), "no-one": (C.NEG, None),
+    **{p: (C.FILLER, None) for p in THINKING_IT_OVER},
+    "fifty fifty": (C.BALANCE, None), "50 50": (C.BALANCE, None),  # "split it fifty-fifty": evenly  # not settled yet: asked back (context.undecided)
+    # the auxiliary and 'not' said apart ("the person does not put more than 3"): one negation, as "doesn't" is
+    "does not": (C.NEG, None), "do not": (C.NEG, None), "did not": (C.NEG, None),
     # a job said without saying what ("Can you sort it out?", "she said you'd take care of it"): what to build, asked
     **{p: (C.VAGUE, None) for p in ("sort it out", "sort that out", "sort this out", "take care of it",
                                     "take care of that", "deal with it", "work your magic", "do your thing",
@@ -701,9 +775,7 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "if you can": (C.FILLER, None), "if possible": (C.FILLER, None), "if you don't mind": (C.FILLER, None),
     "when you can": (C.FILLER, None), "when you get a chance": (C.FILLER, None), "thank you": (C.FILLER, None),
     # a free choice left to us: no rule ("you choose the colours", "the size is up to you")
-    **{f"you {v}": (C.FILLER, None) for v in ("choose", "pick", "decide", "select", "like", "prefer", "want",
-                                                "can choose", "can pick", "can decide", "may choose")},
-    "up to you": (C.FILLER, None), "your choice": (C.FILLER, None), "your call": (C.FILLER, None),
+    **{p: (C.FILLER, None) for p in FREE_CHOICE},
     "thanking you": (C.FILLER, None), "in advance": (C.FILLER, None), "many thanks": (C.FILLER, None),
     # sign-offs, and what a person says of the result rather than asks of it ("a photo of it", "stand out")
     "best regards": (C.FILLER, None), "kind regards": (C.FILLER, None), "warm regards": (C.FILLER, None),
@@ -763,6 +835,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "even split": (C.BALANCE, None), "the same amount": (C.BALANCE, None), "fair share": (C.BALANCE, None),
     "equal share": (C.BALANCE, None), "equal shares": (C.BALANCE, None),
     "in the middle": (C.CENTRED, None), "in the centre": (C.CENTRED, None), "in the center": (C.CENTRED, None),
+    "dead centre": (C.CENTRED, None), "dead center": (C.CENTRED, None), "bang in the middle": (C.CENTRED, None),
+    "high up": (C.POS, "top"), "up high": (C.POS, "top"), "low down": (C.POS, "bottom"), "down low": (C.POS, "bottom"),
     "in the middle of": (C.CENTRED, None), "in the centre of": (C.CENTRED, None),
     "in the center of": (C.CENTRED, None), "at the centre": (C.CENTRED, None), "at the center": (C.CENTRED, None),
     "at the middle": (C.CENTRED, None), "centred on": (C.CENTRED, None), "centered on": (C.CENTRED, None),
@@ -874,6 +948,9 @@ def phrase_starts(word: str) -> int:
     return _PHRASE_HEADS.get(word, 0)
 
 
+_TWO_EDITS_SHORTER = 7  # two edits apart: the shorter of the two words has at least this many letters
+
+
 @lru_cache(maxsize=8192)
 def closest(word: str) -> str | None:
     """The lexicon word a typo most likely stands for, or None when none is close enough."""
@@ -891,6 +968,9 @@ def closest(word: str) -> str | None:
                 continue  # four letters: "robt" is the robot and "fomr" form, but "bake" is not "make"
             if dist > 1 and candidate[0] != word[0]:
                 continue  # two edits and another first letter is another word: "trouble" is not "double"
+            if dist > 1 and min(n, len(candidate)) < _TWO_EDITS_SHORTER:
+                continue  # two edits to a word of six letters or fewer leave too little of it: "sparkles" is not
+                # "spares", nor "sprinkles" "spines"; a long word keeps room for two slips ("horizntl")
             # the fewest edits first; among those, two neighbouring letters swapped, the commonest slip ("eigth"
             # is eight, not eighth); then the most letters in common ("leter" is a letter, not later)
             key = (int(dist), not _swapped(word, candidate), -fuzz.ratio(word, candidate), candidate)
@@ -1017,6 +1097,7 @@ AGENT_EMOJI = {"🤖": "robot", "🦾": "robot", "🧑": "person", "👤": "pers
                "👩": "person", "👨": "person", "🧍": "person"}
 UP_DOWN = {"up": "top", "down": "bottom", "under": "bottom", "over": "top", "below": "bottom", "above": "top"}
 GOES_TO_SIGNS = frozenset({"→", "->", "=>", "⇒", "="})  # between a part and an agent: a label ("corners → human")
+ORDER_ARROWS = frozenset({"→", "->", "=>", "⇒", "➡", "➔", "⟶"})  # between two parts: the one, then the other
 LOOKALIKES = {"o": "0", "0": "O", "i": "1", "1": "I"}  # a letter and a digit drawn alike ("an O (the digit)")
 WRITERS = frozenset({"i", "i'd", "we", "we'd", "me", "us", "you", "you'd", "let's", "lets"})  # who writes, or is asked
 CANNOT_STAND_ALONE = frozenset({"the", "a", "an", "only", "just", "no", "not", "with", "by", "of"})  # no sentence alone
@@ -1031,6 +1112,23 @@ FUTURE_MODALS = frozenset({"will", "going"})
 # the time is when it ends, so the agent is out now; what follows them is no deadline and no day to come.
 UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
 FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
+# Colours wished for without naming one ("a colourful H"; meaning.py): asked which, unless colours are named
+COLOURFUL_WORDS = frozenset({"colourful", "colorful", "multicoloured", "multicolored", "multicolour", "multicolor",
+                             "rainbow", "multi-coloured", "multi-colored"})
+# Compass points (meaning.py): a place, but which side of a table is north is the room's; asked back
+COMPASS_WORDS = frozenset({"north", "south", "east", "west", "northeast", "northwest", "southeast", "southwest",
+                           "northern", "southern", "eastern", "western"})
+# A count said as exact ("the robot places exactly 3 blocks"; who.py): at most and at least it
+EXACTLY = frozenset({"exactly", "precisely", "exact"})
+# Leaving a part of the glyph out ("skip the crossbar", "omit the foot"; meaning.py): the team builds every cell
+OMIT_WORDS = frozenset({"skip", "omit", "drop", "exclude", "remove"})  # ("except the corners" selects the rest)
+# The noun of colour ("mix the colours", "each row a different colour"; meaning.py), which the lexicon reads as the
+# verb ("colour an L")
+COLOUR_NOUNS = frozenset({"colour", "colours", "color", "colors", "hue", "hues", "shade", "shades"})
+# Words that leave a choice to us ("any colour is fine", "never mind the colour", "whatever colours")
+WAIVER_WORDS = frozenset({"any", "whatever", "whichever", "fine", "matter", "matters", "mind", "care", "ok", "okay",
+                          "irrelevant", "important", "choose", "pick", "decide", "choice"})
+WAIVER_PHRASES = ("is fine", "are fine", "doesn't matter", "does not matter", "don't care", "do not care")
 TAKE_BACK_OPENERS = frozenset({"no", "sorry", "actually", "hmm", "oops", "wait", "whoops"})  # ", " after them: a correction
 # The sounds of hesitation dictation writes out: before a take-back opener with no mark between ("an ex um sorry an
 # oh"), the two are a correction as "sorry," is (retract.py); between a letter said by name and its replacement, a
@@ -1054,7 +1152,7 @@ TIME_WORDS = frozenset({"yesterday", "tomorrow", "tonight", "week", "weekend", "
                         "season", "summer", "autumn", "winter"})
 # The writer has not settled what to ask (meaning.py): asked back, never planned on a guess
 UNDECIDED = frozenset({"unsure", "undecided", "indecisive", "dunno", "can't decide", "cannot decide", "haven't decided",
-                       "not decided", "torn between"})
+                       "not decided", "torn between", *THINKING_IT_OVER})
 NOT_KNOWN = frozenset({"sure", "decided", "certain", "know", "idea"})  # after a 'not': "I don't know", "no idea"
 # Who a story is about, said with a name after it ("my son Max is 7"): the name is a person of the story, even when
 # it is a word of the lexicon ('Max' is no limit there) (tokens.py)
@@ -1071,8 +1169,10 @@ SIGN_OFFS = frozenset({"thanks", "thank", "thx", "ty", "cheers", "regards", "bes
 OTHER_THAN_SAID = frozenset({"else", "different", "other"})
 # A build copied from an earlier one the planner never saw ("the same size as last time", "like yesterday", "same as
 # before", "the usual letter"; meaning.py): a word of likeness, then a time before today within a few words
-LIKENESS_WORDS = frozenset({"same", "like", "identical", "similar", "usual", "as"})
-EARLIER_WORDS = frozenset({"before", "yesterday", "previously", "earlier", "last time", "the other day", "again"})
+# a likeness to an earlier build, or a comparison with it ("nicer than last time"): the planner never saw it
+LIKENESS_WORDS = frozenset({"same", "like", "identical", "similar", "usual", "as", "than"})
+EARLIER_WORDS = frozenset({"before", "yesterday", "yesterday's", "previously", "earlier", "last time", "the other day",
+                           "again"})
 # Blocks stacked on blocks ("two layers high", "a second layer", "in three tiers"; meaning.py): the team places one
 # layer, flat on the table
 LAYER_WORDS = frozenset({"layer", "layers", "tier", "tiers", "storey", "storeys", "levels", "stacked", "on top of each other"})
@@ -1131,9 +1231,11 @@ MADE_WORDS = ("built", "made", "drawn", "assembled", "formed", "laid")  # (goal.
 NAME_POSSESSIVES = ("my", "our", "her", "his", "their", "your")  # (goal.py)
 WHOLE_WORDS = ("whole", "entire", "complete", "full", "the whole letter", "the entire letter", "the whole word",
                "the whole shape")
-# The words that say a letter's case (goal.py): a capital is what I draw, and a lower-case letter is drawn as its
-# capital ("a lowercase l" is the L, and the plan says so)
-LOWER_CASE_WORDS = ("lowercase", "lower-case", "lower case", "small-case", "minuscule")
+# The words that say a letter's case (goal.py): a capital is what I draw; a lower-case letter is another shape (a g
+# has a tail, an l is one stroke), which my fonts do not have, so it is asked back offering the capital, never drawn
+# as the capital in silence ("a lowercase g", "hello in lower case", "a small letter g", "in small letters")
+LOWER_CASE_WORDS = ("lowercase", "lower-case", "lower case", "small-case", "minuscule", "minuscules", "lowercased")
+CASE_NOUNS = ("letter", "letters", "case", "caps", "characters", "character")  # "small letters", "small case"
 CAPITAL_WORDS = ("capital", "uppercase", "upper-case", "upper case", "block-letter", *LOWER_CASE_WORDS)
 RECIPIENTS = ("us", "him", "her", "them")  # "build us an A": whom the goal is for
 WH_WORDS = ("what", "what's", "where", "when", "why", "how", "who", "which", "whose")  # (reading.py)
@@ -1145,6 +1247,35 @@ PRONOUNS_FOR_ANY = frozenset({"it", "them", "they"})  # (pronouns.py)
 TIME_NOUNS = ("time", "duration", "total", "overall", "completion", "build", "building", "construction")
 TEAM_NOUNS = ("agents", "workers", "members", "participants")  # "both agents" (looks.py)
 WORK_VERBS = ("work", "works", "working", "contribute", "contributes", "participate", "participates", "help", "helps")
+# One agent said to help or take part ("the human helps a little", "human is help him little", "the arm should pitch
+# in"): it places at least one block (looks.py); what may follow the verb and say no more than whom it helps, and the
+# words that say its share is small (then the other kind places most of the blocks).
+# What a message calls itself ("quick background:", "a quick question", "quick note"): 'quick' before one is about the
+# message, no speed for the plan (tokens.py)
+MESSAGE_NOUNS = frozenset({"background", "question", "questions", "note", "notes", "update", "favour", "favor",
+                           "request", "heads-up", "heads", "reminder", "context", "intro", "introduction", "message",
+                           "thing", "one", "summary", "recap", "follow-up", "followup", "ask", "hello", "hi", "word"})
+# Words that point back at what the message said of the work ("we agreed the operator would place the corners. Please
+# build an H accordingly", "as agreed", "like we discussed"): understood when the message gave a rule, else asked back
+# (nothing said to point at) (__init__.py)
+# What the writer says was agreed or decided for this build ("we agreed the human operator would place the corner
+# blocks", "we decided that the robot does the stem", "it was agreed that ..."): the agreement is the request, read by
+# the rules, its opening words listed (context.py); what was decided of anything else stays the story's.
+AGREED_VERBS = frozenset({"agreed", "decided", "settled", "arranged", "concluded", "confirmed", "chose", "planned"})
+AGREED_AFTER = frozenset({"that", "on", "upon"})
+# Someone else's request passed on in a story, when the message asks for nothing else ("Today they asked for an O",
+# "my son wants a 7"): the glyph they asked for is the one to build (said as read), and their wish about the build
+# that follows ("they want to see the top row go down first") is read as a rule (__init__.py)
+RELAYED_ASKS = frozenset({"asked", "requested", "wants", "want", "wanted", "chose", "picked", "ordered", "like",
+                          "would like", "'d like", "asking"})
+POINTING_BACK = frozenset({"accordingly", "correspondingly", "likewise"})
+POINTED_BACK_AFTER_AS = frozenset({"agreed", "discussed", "planned", "arranged", "described", "above", "outlined",
+                                   "specified", "requested", "mentioned", "said", "explained", "noted", "stated"})
+ONLY_SAID = frozenset({"only", "alone", "just", "solely", "itself", "himself", "herself", "themselves", "exclusively"})
+HELP_VERBS = frozenset({"pitch in", "pitches in", "chip in", "chips in", "lend a hand", "lends a hand", "join in",
+                        "joins in"})
+HELP_OBJECTS = frozenset({"him", "her", "it", "them", "out", "too", "also", "as well"})
+HELP_LITTLE = frozenset({"little", "a little", "bit", "a bit", "slightly", "a little bit", "somewhat", "some"})
 EVERYONE_WORDS = ("both", "everyone", "everybody", "all", "all of them")  # (looks.py)
 TOGETHER_WORDS = ("together", "jointly", "both")  # (looks.py)
 # what makes a count of agents one group, counted as a whole ("the 2 people combined", "the two arms between them",
@@ -1154,3 +1285,43 @@ GROUP_WORDS = (("together",), ("combined",), ("jointly",), ("altogether",), ("co
                ("added", "up"), ("put", "together"))
 GOES_WORDS = ("goes", "go", "comes", "come", "placed", "done", "built", "happens", "to", "has", "have", "had", "need",
               "needs", "got", "in", "down", "get", "gets", "put", "laid", "set", "installed")  # "go in", "get put down"
+# An upper bound on time that a 'not' before it turns into a least time ("not under 30 seconds", "no faster than a
+# minute", "not in less than 30 s", "no sooner than"): never a deadline (amounts.py). 'longer than', 'more than'
+# and 'over' are not here: "must not take longer than 30 seconds" is the deadline it says.
+EARLY_BOUNDS = frozenset({"under", "within", "in under", "in less than", "less than", "fewer than", "below", "before",
+                          "inside", "faster", "quicker", "sooner", "earlier", "shorter", "shorten", "quick", "fast"})
+# Said with a 'not' beside a word of speed, what says speed is no aim ("speed doesn't matter", "I don't care about
+# speed", "no need to be quick", "not too fast"): the default objective, never 'as fast as possible' (looks.py).
+INDIFFERENT = frozenset({"matter", "matters", "care", "important", "priority", "concern", "need", "needed", "to", "be",
+                         "about", "too", "so", "very", "as", "it", "have", "has", "worry", "bother", "in", "a"})
+# Phrases that say something does not count ("speed doesn't matter", "I don't care about speed"), read as filler
+# elsewhere; beside a word of speed they take it back (looks.py).
+DISMISSALS = frozenset({"doesn't matter", "does not matter", "don't care", "do not care", "dont care", "doesnt matter",
+                        "not important", "no matter", "not a priority", "not a concern"})
+# Before a colour, what leaves it out ("avoid the red ones", "skip red", "red excluded", besides 'no', 'not',
+# 'without', 'except'): the blocks are not to be of that colour (looks.py).
+COLOUR_EXCLUDERS = frozenset({"avoid", "avoiding", "avoids", "skip", "skipping", "exclude", "excluding", "other than",
+                              "apart from", "besides", "instead of", "rather than", "leave out", "leaving out",
+                              "nothing", "none", "zero", "non", "ban", "forbid", "minus"})
+# After a colour, what says it is left out ("red is forbidden", "red not allowed", "no red please").
+COLOUR_BANS = frozenset({"forbidden", "banned", "prohibited", "excluded", "off-limits", "off limits", "not allowed",
+                         "is not allowed", "isn't allowed", "not wanted", "unwanted", "not ok", "not okay", "is out"})
+# "anything but red", "any colour but red", "everything except red": what the 'but' or 'except' follows (looks.py).
+ANY_OTHER = frozenset({"anything", "any", "everything", "all", "colour", "color", "colours", "colors", "whatever"})
+# Around a count of blocks for the whole glyph ("exactly 11 blocks in total", "18 blocks altogether") (totals.py).
+TOTAL_WORDS = frozenset({"exactly", "total", "altogether", "overall", "precisely", "just", "only", "all", "in all",
+                         "made", "out"})
+# The subject of a statement that gives a part to both agents or to either ("both place the corners", "each of them
+# does the top bar", "either places the stem", "the two of them do the corners") (either.py).
+SHARED_SUBJECTS = frozenset({"both", "either", "each", "two"})
+# Between a glyph and the participle that says it is built ("the 7 is built", "should be made", "gets built", "needs
+# to be assembled") (goal.py, who.py).
+PASSIVE_AUX = frozenset({"is", "are", "be", "gets", "get", "will", "should", "must", "can", "could", "would", "shall",
+                         "has", "to", "been", "being", "getting", "needs", "need", "needs to", "need to", "has to",
+                         "have to", "ought to", "going to", "is to", "is going to", "will be", "should be", "must be"})
+# Before a time, what makes it a least time ("minimum 30 seconds", "min 2 minutes") (amounts.py).
+LEAST_BEFORE = frozenset({"minimum", "min", "minimally", "minimum of"})
+# After a part and 'is', what says both agents place it ("the corners are shared", "the stem is split") (either.py).
+SHARED_WORDS = frozenset({"shared", "split", "divided", "joint", "common", "both"})
+# After a colour and a 'not', what says it may not be used ("red not allowed", "red is not welcome") (looks.py).
+PERMITTED = frozenset({"allowed", "wanted", "ok", "okay", "welcome", "permitted", "acceptable", "fine"})

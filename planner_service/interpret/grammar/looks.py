@@ -2,16 +2,34 @@
 
 from __future__ import annotations
 
-from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, Selector
+from planner_service.domain.spec import AssignRule, BlockRule, MaxBlocksRule, MinBlocksRule, MostRule, Selector
 
-from .clauses import LOOK, Clause, is_, parts_at, parts_ending_at, predicate, skip
+from .clauses import LOOK, Clause, is_, is_part_label, parts_at, parts_ending_at, predicate, skip
 from .entities import Agent, Colour, Count, GlyphRef, Item, Part, Place
-from .lexicon import EVERYONE_WORDS, POSTURES, TEAM_NOUNS, TIME_NOUNS, TOGETHER_WORDS, WORK_VERBS, C
+from .lexicon import (
+    ANY_OTHER,
+    COLOUR_BANS,
+    COLOUR_EXCLUDERS,
+    COLOURS,
+    DISMISSALS,
+    EVERYONE_WORDS,
+    HELP_LITTLE,
+    HELP_OBJECTS,
+    HELP_VERBS,
+    INDIFFERENT,
+    PERMITTED,
+    POSTURES,
+    TEAM_NOUNS,
+    TIME_NOUNS,
+    TOGETHER_WORDS,
+    WORK_VERBS,
+    C,
+)
 from .reading import Reading
 from .table import Example, rule
 from .tokens import Word
 
-__all__ = ["anchor", "colour", "objective", "size"]
+__all__ = ["anchor", "colour", "colours_left_out", "objective", "size"]
 
 _ANCHOR_WORDS = {"top": "the top", "bottom": "the bottom", "left": "the left", "right": "the right",
                  "top_left": "the top left corner", "top_right": "the top right corner",
@@ -32,10 +50,13 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
       "does not say which ('one blue corner'), or a colour after parts an agent was given ('the robot does the top "
       "bar and the stem in red': the stem, or both?) are asked back; a part named after a preposition ('blue on the left "
       "column') is that part; two parts given different colours that share cells ('red corners and a blue bottom "
-      "row') are asked back when the plan is made",
+      "row') are asked back when the plan is made; a colour left out ('don't use red', 'no red blocks', 'anything but "
+      "red', 'red is forbidden') agrees with a colour said for the whole glyph ('in blue, not red') and is asked back "
+      "otherwise: the spec names the colour blocks are of and never rules one out",
       Example("Build an L in red with blue corners", ("build the letter L", "all blocks in red", "the corners in blue")),
       Example("Build a red T", ("build the letter T", "all blocks in red")),
       Example("Build a T; make the stem green", ("build the letter T", "the stem in green")),
+      Example("Build an H. corners: red", ("build the letter H", "the corners in red")),
       Example("Build a 3 in the bottom right corner in blue", ("build the digit 3", "anchored bottom right",
                                                                "all blocks in blue")),
       Example("Build an L using only red blocks", ("build the letter L", "all blocks in red")),
@@ -58,9 +79,13 @@ def _paint(r: Reading, selector: Selector, colour: Colour, *items: Item | None) 
                                                       "everything but the top bar in red")),
       Example("Make an E, red blocks for the top row and blue ones for the bottom row",
               ("build the letter E", "the top row in red", "the bottom row in blue")),
+      Example("Build an H, don't use red", asks="I can't rule a colour out ('don't use red')"),
+      Example("Build an H in blue, not red", ("build the letter H", "all blocks in blue"),
+              read_as={"not red": "no red blocks: all blocks in blue"}),
       priority=120, needs=(Colour,))
 def colour(clause: Clause, r: Reading) -> None:
     items = clause.items
+    _leave_out(items, r)
     colours = [x for x in items if isinstance(x, Colour) and not x.used]
     named = [x for x in items if isinstance(x, Part) and not _bare(x)]
     if len(colours) >= 2 and not named:
@@ -119,6 +144,8 @@ def colour(clause: Clause, r: Reading) -> None:
         back = i - 1
         while back >= 0 and is_(items[back], C.BE, C.MODAL, C.FILLER, C.DET) and i - back <= 3:
             back -= 1
+        if back == i - 1 and is_part_label(items, back, Colour):
+            back -= 1  # "corners: red", "stem = blue": the part labelled with its colour (never all of it in red)
         prep = None
         if back >= 0 and is_(items[back], C.PREP) and items[back].norm == "in":
             prep = items[back]
@@ -138,6 +165,118 @@ def colour(clause: Clause, r: Reading) -> None:
                 _paint(r, selector, item, prep, *parts, *items[back + 1:i], *_tail(items, i + 1))
                 continue
         _paint(r, Selector(), item, prep, *_lead(items, i), *_tail(items, i + 1))
+
+
+_BEFORE_LEFT_OUT = (C.DET, C.USE, C.PREP, C.WITH, C.PRON, C.BUILD, C.BE, C.MODAL)  # "don't use the red", "not in red"
+
+
+def _leave_out(items: list[Item], r: Reading) -> None:
+    """'don't use red', 'no red blocks', 'avoid the red ones', 'anything but red', 'red is forbidden': a colour said
+    to be left out is no colour to paint with. Its words are claimed and kept (Reading.left_out) for
+    colours_left_out, which agrees with a colour said for the whole glyph or asks back."""
+    for i, item in enumerate(items):
+        if not isinstance(item, Colour) or item.used:
+            continue
+        before = _excluder_before(items, i)
+        end = i + 1
+        if end < len(items) and isinstance(items[end], Part) and not items[end].used:
+            end += 1  # "no red blocks", "avoid the red ones", "no red corners"
+        after = _ban_after(items, end) if before is None else []
+        if before is None and not after:
+            continue
+        span = [*(before or []), *items[i:end], *after]
+        part = items[i + 1] if end > i + 1 else None
+        what = f"the {r.goal_text or 'glyph'}"
+        if isinstance(part, Part) and not _bare(part):
+            what = r.source(part) if r.source(part).lower().startswith(("the ", "its ")) else f"the {r.source(part)}"
+        left = [item]
+        while before is not None and end + 1 < len(items) and (is_(items[end], C.OR, C.AND) or _said(items[end]) == "nor") \
+                and isinstance(items[end + 1], Colour) and not items[end + 1].used:
+            left.append(items[end + 1])  # "no red or blue", "neither red nor blue": each of them left out
+            span += items[end:end + 2]
+            end += 2
+        r.claim(*span)
+        for colour_ in left:
+            r.left_out.append((colour_.colour, r.source(*span), what))
+
+
+def _excluder_before(items: list[Item], i: int) -> list[Item] | None:
+    """The words before the colour at i that leave it out ('not', 'no', 'without', 'except', 'avoid', 'anything
+    but', 'other than', 'zero'), with the words between; None when none does."""
+    k = i - 1
+    while k >= 0 and i - k <= 4:
+        x, said = items[k], _said(items[k])
+        if said is None:
+            return None
+        prev = _said(items[k - 1]) if k > 0 else None
+        found = None
+        if prev is not None and f"{prev} {said}" in COLOUR_EXCLUDERS:
+            found = k - 1  # "other than red", "instead of red", "leave out red"
+        elif is_(x, C.NEG, C.WITHOUT) or said in COLOUR_EXCLUDERS:
+            found = k
+        elif said == "but" and prev in ANY_OTHER:
+            found = k - 1  # "anything but red", "everything but red"
+        if found is not None:
+            while found > 0 and _said(items[found - 1]) in ANY_OTHER:
+                found -= 1  # "any colour but red", "everything except red"
+            return list(items[found:i])
+        if is_(x, *_BEFORE_LEFT_OUT) or said in ANY_OTHER:
+            k -= 1
+            continue
+        return None
+    return None
+
+
+def _said(item: Item) -> str | None:
+    """What an item before a colour says, for _excluder_before: a free word's own, 'zero' for a count of none ("zero
+    red blocks"), the word of a part of one word ("everything"); None for anything else (it stops the search)."""
+    if isinstance(item, Word):
+        return None if item.used or item.is_mark else item.norm
+    if isinstance(item, Count) and not item.used and item.value == 0 and item.noun is None:
+        return "zero"
+    if isinstance(item, Part) and not item.used and len(item.words) == 1 and item.words[0].norm in ANY_OTHER:
+        return item.words[0].norm
+    return None
+
+
+def _ban_after(items: list[Item], j: int) -> list[Item]:
+    """'red is forbidden', 'red not allowed', 'red is out': the words after a colour that leave it out."""
+    k = j
+    while k < len(items) and is_(items[k], C.BE):
+        k += 1
+    x = items[k] if k < len(items) else None
+    nxt = items[k + 1] if k + 1 < len(items) else None
+    if isinstance(x, Word) and not x.used and x.norm in COLOUR_BANS:
+        return list(items[j:k + 1])
+    if is_(x, C.NEG) and isinstance(nxt, Word) and not nxt.used and nxt.norm in PERMITTED:
+        return list(items[j:k + 2])
+    return []
+
+
+def colours_left_out(r: Reading) -> None:
+    """A colour left out agrees with another colour said for the whole glyph ('in blue, not red': said as read);
+    said of blocks given that colour elsewhere, or alone, it is asked back, quoting it: the spec names the colour
+    blocks are of, and never rules one out, so the plan would be a guess at which other colour is meant."""
+    for colour_, said, what in r.left_out:
+        # ("any colour but red": the goal's reader took 'colour' for a verb it could not follow; it is read here)
+        r.problems = [p for p in r.problems if not (p.startswith("I can't understand '") and p[20:-1] in said)]
+        painted = [b for b in r.blocks if b.color == colour_]
+        whole = next((b for b in r.blocks if b.selector == Selector() and b.color != colour_), None)
+        if painted:
+            r.ask(f"'{said}' leaves {colour_} out, but I read {painted[0].describe()}: which do you mean? Say the "
+                  f"colour each part should be, for example 'in {_another(r)}'.")
+        elif whole is not None:
+            r.said_as[said] = f"no {colour_} blocks: {whole.describe()}"
+        else:
+            r.ask(f"I can't rule a colour out ('{said}'): I build with the colour you name. Which colour should "
+                  f"{what} be, for example 'in {_another(r)}'?")
+        return
+
+
+def _another(r: Reading) -> str:
+    """A colour to offer: one no words left out."""
+    out = {c for c, _, _ in r.left_out}
+    return next(c for c in ("blue", "red", *COLOURS) if c not in out)
 
 
 def _before_rest(parts: list[Part]) -> list[Part]:
@@ -175,10 +314,23 @@ def _tail(items: list[Item], i: int) -> list[Item]:
     out: list[Item] = []
     j = i
     while j < len(items) and j < i + 3 and (isinstance(items[j], Part) and (items[j].head == "cell" and not items[j].pos
-                                                                            or _bare(items[j])) or is_(items[j], C.ONLY)):
+                                                                            or _bare(items[j]))
+                                            and not any(w.concept is C.NUMBER for w in items[j].words)
+                                            or is_(items[j], C.ONLY)):  # ("11 red blocks": the count is totals.py's)
         out.append(items[j])
         j += 1
     return out
+
+
+def _negated_size(items: list[Item], i: int) -> list[Item]:
+    """'not too', 'not', 'nothing too' before a size word at i (its words; [] if not negated)."""
+    k = i - 1
+    while k >= 0 and isinstance(items[k], Word) and items[k].norm in ("too", "very", "overly", "so", "that") \
+            and i - k <= 2:
+        k -= 1
+    if k >= 0 and is_(items[k], C.NEG) and items[k].norm in ("not", "nothing", "never"):  # ("no big deal")
+        return items[k:i]
+    return []
 
 
 @rule("size", "size", "big, large, as big as possible, small, tiny, 10 cells tall, 7 blocks high, scale 2, "
@@ -201,6 +353,15 @@ def size(clause: Clause, r: Reading) -> None:
                                                                                         C.BALANCE)
                                                         for x in (nxt, *items[max(0, i - 3):i])):
                 continue  # "minimal effort", "big hurry", "keep its share small": not the glyph's size
+            negated = _negated_size(items, i)
+            if item.concept in (C.SMALL, C.BIG) and negated:
+                # "not too big", "not huge", "not too small": a size between, which no word of ours says
+                said = r.source(*negated, item)
+                r.ask(f"How big should the {r.goal_text or 'glyph'} be ('{said}')? I build the largest that fits "
+                      "unless told: say 'small' for the smallest, or a font or height ('in the 3x5 font', '7 cells "
+                      "tall').")
+                r.claim(*negated, item)
+                continue
             if item.concept is C.SMALL:
                 r.size["size"] = "smallest"
                 r.claim(item, *_size_tail(items, i + 1))
@@ -398,8 +559,11 @@ def _offset_lead(items: list[Item], i: int) -> list[Item]:
       "part, working together; neither the robot nor the human takes part, nobody joins in",
       "time only (no effort or balance term); effort weighs 3 instead of 0.5; the workload spread counts too (and is "
       "how 'both take part' is met: the spec has no rule for a least share); 'the human shouldn't take part' is "
-      "the other kind alone, and nobody taking part leaves no one to place a block (refused when planned)",
+      "the other kind alone, and nobody taking part leaves no one to place a block (refused when planned); speed said "
+      "not to matter ('not fast', 'don't hurry', 'speed doesn't matter') keeps the default objective, said so",
       Example("Build the letter C as fast as possible", ("build the letter C", "as fast as possible")),
+      Example("Build an H, speed doesn't matter", ("build the letter H",), read_as={
+          "speed doesn't matter": "no need to hurry: the default balance of time and the person's effort"}),
       Example("Build the letter A and minimise the time it takes", ("build the letter A", "as fast as possible")),
       Example("Build a C and optimize for speed", ("build the letter C", "as fast as possible")),
       Example("Build an L and spare the human", ("build the letter L", "spare the human (effort weighs 3)")),
@@ -414,7 +578,11 @@ def objective(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(items):
         if not isinstance(item, Word) or item.used:
             continue
-        if item.concept is C.FAST:
+        if item.concept is C.FAST and (said := _speed_negated(items, i)):
+            # "not fast", "don't hurry", "speed doesn't matter": no aim of speed, the default objective, said so
+            r.claim(*said)
+            r.said_as[r.source(*said)] = "no need to hurry: the default balance of time and the person's effort"
+        elif item.concept is C.FAST:
             r.objective.update(time=1.0, effort=0.0, balance=0.0)
             r.claim(item, *_optimise_before(items, i),
                     *[x for x in items[i + 1:i + 3] if isinstance(x, Word) and x.norm in ("about", "it")])
@@ -486,6 +654,47 @@ def together(clause: Clause, r: Reading) -> None:
         r.objective["balance"] = 1.0
         worked = [verb] if verb.norm.split(" ")[0] in WORK_VERBS else []
         r.claim(a, joint, b, *word, *worked, *[x for x in items[k + 3:k + 5] if is_(x, C.PREP, C.MODAL) and x.norm != ","])
+        return
+
+
+@rule("helps", "objective", "one agent said to help or take part: 'the human helps a little', 'human is help him "
+      "little', 'the person should help the robot', 'the arm takes part too', 'the human can pitch in'",
+      "that agent places at least one block; 'a little', 'a bit' say the other kind places most of them ('the human "
+      "doesn't help' is the other kind alone, read with the agents out of the work)",
+      Example("Robot makes the letter I and the human helps a little, maximum two blocks",
+              ("build the letter I", "the human places at least 1 block", "the robot places most of the blocks",
+               "the human places at most 2 blocks")),
+      Example("Build an E; the person should help the robot", ("build the letter E", "the human places at least 1 block")),
+      priority=35, needs=(C.HELP, C.JOIN))
+def helps(clause: Clause, r: Reading) -> None:
+    items = clause.items
+    for i, x in enumerate(items):
+        if not (isinstance(x, Word) and not x.used and (x.concept in (C.HELP, C.JOIN) or x.norm in HELP_VERBS)):
+            continue
+        k = i - 1
+        while k >= 0 and i - k <= 2 and is_(items[k], C.BE, C.MODAL):
+            k -= 1  # "human is help", "the person should help"
+        agent = items[k] if k >= 0 else None
+        if not (isinstance(agent, Agent) and not agent.used and agent.kind and not agent.me and not agent.only):
+            continue
+        if k > 1 and is_(items[k - 1], C.AND) and isinstance(items[k - 2], Agent) \
+                or any(is_(y, C.NEG, C.WITHOUT) for y in items[max(0, k - 2):i + 3]):
+            continue  # ("the robot and the human take part": both, the objective's; "doesn't help": the other alone)
+        tail: list[Item] = []
+        little: list[Item] = []
+        for y in items[i + 1:i + 5]:
+            if isinstance(y, Agent) and not tail and not little or isinstance(y, Word) and y.norm in HELP_OBJECTS:
+                tail.append(y)  # "helps him", "helps the robot", "helps out"
+            elif isinstance(y, Word) and (y.norm in HELP_LITTLE or y.concept is C.DET and y.norm == "a"):
+                little.append(y)  # "a little", "a bit"
+            else:
+                break
+        little = little if any(y.norm != "a" for y in little) else []
+        r.add(MinBlocksRule(**agent.who(), min_blocks=1), agent, *items[k + 1:i], x, *tail)
+        r.helpers.append(agent.kind)
+        if little and agent.id is None:
+            other = "manipulator" if agent.kind == "human" else "human"
+            r.add(MostRule(agent_kind=other), *little, source=r.source(agent, x, *little))
         return
 
 
@@ -666,6 +875,38 @@ def _everyone_takes_part(r: Reading, items: list[Item], i: int) -> None:
     r.objective["balance"] = 1.0
     r.claim(items[i], *agents, *everyone,
             *[x for x in near if is_(x, C.AND, C.MODAL, C.BE, C.DET) and not (isinstance(x, Word) and x.is_mark)])
+
+
+def _speed_negated(items: list[Item], i: int) -> list[Item]:
+    """The words of a 'not' that takes back the speed word at i ("not fast", "don't hurry", "no need to be quick",
+    "speed doesn't matter", "I don't care about speed"): a 'not' within a few words before it, or after it with
+    what says it does not count ('doesn't matter'), only words of lexicon INDIFFERENT between; none when the
+    speed word is no aim ('no faster than 30 seconds' is a least time, amounts.py)."""
+    if i + 1 < len(items) and isinstance(items[i + 1], Word) and items[i + 1].norm == "than":
+        return []
+    between = (C.DET, C.BE, C.MODAL, C.DO, C.PRON, C.STOP, C.FILLER)
+
+    def quiet(x: Item) -> bool:
+        return isinstance(x, Word) and not x.used and (x.concept in between or x.norm in INDIFFERENT) \
+            and x.norm not in DISMISSALS
+
+    def dismisses(x: Item) -> bool:
+        return isinstance(x, Word) and not x.used and x.norm in DISMISSALS
+
+    k = i - 1
+    while k >= max(0, i - 5) and quiet(items[k]) and not is_(items[k], C.NEG):
+        k -= 1
+    if k >= 0 and (is_(items[k], C.NEG) and not items[k].used or dismisses(items[k])):
+        return list(items[k:i + 1])
+    k = i + 1
+    while k < min(len(items), i + 3) and quiet(items[k]) and not is_(items[k], C.NEG):
+        k += 1
+    if k < len(items) and dismisses(items[k]):
+        return list(items[i:k + 1])
+    if k < len(items) and is_(items[k], C.NEG) and not items[k].used and k + 1 < len(items) \
+            and isinstance(items[k + 1], Word) and items[k + 1].norm in INDIFFERENT:
+        return list(items[i:k + 2])
+    return []
 
 
 def _optimise_before(items: list[Item], i: int) -> list[Item]:

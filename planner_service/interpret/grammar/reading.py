@@ -79,6 +79,9 @@ class Reading:
     avoided: list[tuple[str, str]] = field(default_factory=list)  # (anchor, words): "not in the middle"
     said_as: dict[str, str] = field(default_factory=dict)  # words understood with no rule: "within the grid"
     absent: list[tuple[str, str]] = field(default_factory=list)  # (kind, words): "the robot is broken today"
+    left_out: list[tuple[str, str, str]] = field(default_factory=list)  # (colour, words, of what): "don't use red"
+    subject: object = None  # entities.Agent: who the last clause gave a rule ("human helps, max 2 blocks": the human's)
+    helpers: list[str] = field(default_factory=list)  # kinds said to help ("the robot makes the I and the human helps")
 
     # -- what the rules call -----------------------------------------------------------------------
 
@@ -109,6 +112,13 @@ class Reading:
         was asked when a name is ambiguous here)."""
         chosen: list[Selector] = []
         for part in parts:
+            if part.rest and not self.mentioned and not self.blocks and not self._parts_named(part):
+                # "the human places the rest" with no part named before: the rest of nothing, or all of it?
+                said = self.source(part)
+                self.ask(f"'{said}' of what? No part of the {self.goal_text or 'glyph'} is named before it. Did you "
+                         f"mean all of it ('only the human'), or a part ('the human places the corners, the robot "
+                         f"{said}')?")
+                return None
             if part.rest:
                 chosen.append(self.rest())
                 continue
@@ -138,6 +148,13 @@ class Reading:
         if not result.negate and result not in self.mentioned:
             self.mentioned.append(result)
         return result
+
+    def _parts_named(self, rest: Part) -> bool:
+        """Is a part of the glyph named anywhere in the mission but in `rest` ("the rest by the robot, the corners by
+        the human" names the corners after it)?"""
+        own = {id(w) for w in rest.words}
+        return any(id(w) not in own and w.concept in (C.PART, C.CORNER_POS, C.POS, C.CROSS) and w.value not in (
+            "cell", "part") for w in self.words)
 
     def rest(self) -> Selector:
         """'The rest': every cell the parts named so far do not cover."""

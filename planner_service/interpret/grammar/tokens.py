@@ -14,7 +14,10 @@ import re
 
 from . import spoken
 from .lexicon import (
+    AGENT_COMPANY_WORDS,
+    AGENT_DOES_WORDS,
     AGENT_EMOJI,
+    AGENT_NUMBER_MARKS,
     BLOCK_NOUNS,
     CENTRE_VERBS,
     CHANGE_VERBS,
@@ -26,14 +29,20 @@ from .lexicon import (
     LETTER_NAMES,
     LOOKALIKES,
     MACHINE_ADJECTIVES,
+    MESSAGE_NOUNS,
+    MULTIPLIER_FORM,
     NUMBER_WORDS,
+    NUMBERED_AGENT_NOUNS,
+    ORDER_ARROWS,
     OTHER_MACHINES,
     PHRASES,
     PLACE_LABELS,
     SIGN_OFFS,
     SPELLING_ALPHABET,
     TITLES,
+    UNAVAILABLE,
     UP_DOWN,
+    WRITER_INDIFFERENT,
     C,
     closest,
     last_letter_dropped,
@@ -92,8 +101,16 @@ def _raw(text: str) -> list[Word]:
                 out.append(Word("\n", "\n", C.STOP, start=k, end=k + 1, kind="mark"))
         if s == "." and out and out[-1].norm in TITLES and out[-1].end == m.start():
             continue  # "Dr. Okafor": the title's full stop, no end of a sentence
+        if s in _BULLETS and _line_start(text, m.start()):
+            # "- the letter E\n- robot does the top bar": a list item is a statement of its own
+            if out and not out[-1].is_mark:
+                out.append(Word("\n", "\n", C.STOP, start=m.start(), end=m.end(), kind="mark"))
+            continue
         if s in AGENT_EMOJI:
             out.append(Word(s, AGENT_EMOJI[s], C.UNKNOWN, start=m.start(), end=m.end()))  # "7 🤖 only": the robot
+        elif len(s) == 1 and _pictograph(s):
+            # "Robot's not working today 🙁 could the human ...": a face or a picture ends its sentence as '.' does
+            out.append(Word(s, ".", C.STOP, start=m.start(), end=m.end(), kind="mark"))
         elif len(s) == 1 and not s.isalnum():
             out.append(Word(s, s, C.STOP, start=m.start(), end=m.end(), kind="mark"))
         elif len(s) == 3 and s[0].isupper() and s[1:].lower() in ("'s", "’s"):
@@ -103,7 +120,48 @@ def _raw(text: str) -> list[Word]:
         else:
             norm = s.lower().replace("’", "'")
             out.append(Word(s, norm, C.UNKNOWN, start=m.start(), end=m.end(), upper=s.isupper()))
+    return _postscripts(out)
+
+
+_POSTSCRIPTS = (("p", ".", "s", "."), ("p", ".", "s"), ("p", ".", "p", ".", "s", "."), ("ps",), ("pps",))
+
+
+def _postscripts(words: list[Word]) -> list[Word]:
+    """'P.S.', 'PS:', 'p.s.' opening a sentence: a full stop, what follows is one more statement of the request
+    ('P' is no glyph there, nor 'S')."""
+    out: list[Word] = []
+    i = 0
+    while i < len(words):
+        opens = not out or out[-1].is_mark
+        found = next((p for p in _POSTSCRIPTS if opens and tuple(w.norm for w in words[i:i + len(p)]) == p
+                      and i + len(p) < len(words)), None)
+        if found is None:
+            out.append(words[i])
+            i += 1
+            continue
+        last = words[i + len(found) - 1]
+        out.append(Word(".", ".", C.STOP, start=words[i].start, end=last.end, kind="mark"))
+        i += len(found)
+        if i < len(words) and words[i].is_mark and words[i].norm in ":.-,":
+            i += 1  # "PS:", "P.S. -"
     return out
+
+
+_BULLETS = frozenset({"-", "*", "•", "–", "—", "·", "+"})
+
+
+def _line_start(text: str, k: int) -> bool:
+    """Is position k the first thing on its line (after a newline, spaces aside), not the mission's start?"""
+    j = k - 1
+    while j >= 0 and text[j] in " \t":
+        j -= 1
+    return j >= 0 and text[j] == "\n"
+
+
+def _pictograph(s: str) -> bool:
+    """An emoji or a pictograph (not an arrow or a sign, which say an order or a limit: "top → bottom", "robot ≤ 4")."""
+    code = ord(s)
+    return code >= 0x1F000 or 0x2600 <= code <= 0x2793  # (0x2794-0x27BF: the dingbat arrows, '➡')
 
 
 def _adjacent(a: Word, b: Word) -> bool:
@@ -133,7 +191,9 @@ def _join(words: list[Word], text: str) -> list[Word]:
             while j < n and j <= i + 5 and not (words[j].is_mark and words[j].norm == close):
                 j += 1
             inner = words[i + 1:j]
-            if j < n and j <= i + 5 and inner and all(not x.is_mark for x in inner):
+            # ('"HI!"': a mark the font draws, typed inside the quotes, is built; a full stop there ends a sentence)
+            if j < n and j <= i + 5 and inner and any(not x.is_mark for x in inner) \
+                    and all(not x.is_mark or x.norm in ("!", "?", "+") for x in inner):
                 quoted = text[inner[0].start:inner[-1].end]
                 out.append(Word(text[w.start:words[j].end], quoted.lower(), C.UNKNOWN, quoted, w.start, words[j].end,
                                 "quote", upper=quoted.isupper()))
@@ -244,6 +304,9 @@ def _classify(w: Word, budget: list[int]) -> None:
     if norm in ("3x5", "5x7"):
         w.concept, w.value = C.FONT, norm
         return
+    if (times := MULTIPLIER_FORM.fullmatch(norm)) is not None:
+        w.concept, w.value = C.TIMES, int(times.group(1) or times.group(2))  # "2x as many": twice as many
+        return
     if norm in CONTRACTIONS:
         norm = w.norm = CONTRACTIONS[norm]  # "wont" is "won't"
     entry = lookup(norm)
@@ -262,6 +325,68 @@ def _classify(w: Word, budget: list[int]) -> None:
         entry = (C.FILLER, "ly")  # an adverb of attitude or manner ("honestly", "seriously"): it asks for nothing
     if entry is not None:
         w.concept, w.value = entry
+
+
+def _agent_does_before(words: list[Word], i: int) -> bool:
+    """'the robot the other', 'robot make other', 'the arm should do the others': an agent, then perhaps a modal, a
+    verb of doing and 'the', right before the word at i."""
+    k = i - 1
+    if k >= 0 and words[k].norm == "the":
+        k -= 1
+    if k >= 0 and words[k].concept in (C.DO, C.BUILD):
+        k -= 1
+        if k >= 0 and words[k].concept is C.MODAL:
+            k -= 1
+    return k >= 0 and k < i - 1 and words[k].concept in (C.HUMAN, C.ROBOT)
+
+
+def _times_signs(words: list[Word]) -> list[Word]:
+    """'2× as many', '× 3 bigger': a number with the times sign beside it is a factor (TIMES), as '2x' is."""
+    out: list[Word] = []
+    for w in words:
+        prev = out[-1] if out else None
+        if w.norm == "×" and prev is not None and prev.kind == "number" and isinstance(prev.value, int):
+            prev.kind, prev.concept = "word", C.TIMES  # "2×"
+            continue
+        if w.kind == "number" and isinstance(w.value, int) and prev is not None and prev.norm == "×":
+            out[-1] = w
+            w.kind, w.concept = "word", C.TIMES  # "×2"
+            continue
+        out.append(w)
+    return out
+
+
+def _numbered_agents(words: list[Word]) -> list[Word]:
+    """'Person 2 has gone home', 'robot #1 is broken', 'without human 1': one agent named by its kind and
+    number is that agent's id (h2, r1), one word; 'robot 3, human 2' and 'human 2 blocks' stay a kind and a count."""
+    out: list[Word] = []
+    k = 0
+    while k < len(words):
+        w = words[k]
+        j = k + 1
+        if j < len(words) and words[j].norm in AGENT_NUMBER_MARKS:
+            j += 1
+        n = words[j] if j < len(words) else None
+        letter = NUMBERED_AGENT_NOUNS.get(w.norm) if w.concept in (C.HUMAN, C.ROBOT) and w.value is None else None
+        if letter is None or n is None or n.kind != "number" or not isinstance(n.value, int) or not 1 <= n.value <= 64:
+            out.append(w)
+            k += 1
+            continue
+        after = words[j + 1] if j + 1 < len(words) else None
+        before = out[-1] if out else None
+        marked = j > k + 1
+        does = after is not None and (after.concept in (C.BE, C.MODAL, C.NEG, C.KEEP, C.PASSIVE)
+                                      or after.norm in AGENT_DOES_WORDS or after.norm in UNAVAILABLE)
+        company = before is not None and before.norm in AGENT_COMPANY_WORDS and (
+            after is None or after.is_mark or after.concept in (C.AND, C.DET, C.ONLY))
+        if not (marked or does or company):
+            out.append(w)
+            k += 1
+            continue
+        out.append(Word(f"{w.text} {n.text}", f"{letter}{n.value}", w.concept, f"{letter}{n.value}", w.start, n.end,
+                        upper=w.upper))
+        k = j + 1
+    return out
 
 
 def _numbers(words: list[Word]) -> list[Word]:
@@ -350,6 +475,8 @@ def _sign_between(words: list[Word], i: int) -> Word:
         and words[i + 2].concept in (C.HUMAN, C.ROBOT)
     if prev.concept in (C.PART, C.REST) and nxt_agent:
         return Word(w.text, ":", C.STOP, start=w.start, end=w.end, kind="mark", pos=i)
+    if w.text in ORDER_ARROWS and prev.concept in (C.PART, C.REST) and _part_ahead(words, i + 1):
+        return Word(w.text, "then", C.THEN, start=w.start, end=w.end, kind="sign", pos=i)  # "stem → foot": in turn
     limited = any(x.concept is C.LIMIT and not x.is_mark for x in words[max(0, i - 3):i - 1])
     if prev.concept in (C.HUMAN, C.ROBOT) and nxt.concept is C.NUMBER and nxt.kind != "cell" and limited:
         concept, value = PHRASES[("at", "most")]
@@ -358,6 +485,42 @@ def _sign_between(words: list[Word], i: int) -> Word:
     if w.text == "=" and key is not None and not any(x.is_mark for x in (*words[key:i], nxt)):
         return Word(w.text, ":", C.STOP, start=w.start, end=w.end, kind="mark", pos=i)  # "who=human": a key, its value
     return w
+
+
+def _part_ahead(words: list[Word], k: int) -> bool:
+    """A part at k, after at most an article ("→ the foot", "-> bottom row")."""
+    k += 1 if k < len(words) and words[k].concept is C.DET else 0
+    return k < len(words) and words[k].concept in (C.PART, C.REST) or k + 1 < len(words) \
+        and words[k].concept is C.POS and words[k + 1].concept is C.PART
+
+
+_EDGES = ("top", "bottom", "left", "right")
+
+
+def _edge_middles(words: list[Word]) -> list[Word]:
+    """'at the bottom centre', 'top middle', 'middle left': the middle of an edge is that edge, where the glyph goes
+    (the anchor centres it along the edge); before a part's noun ('the top middle cell') both words stay, and the
+    part asks which cell."""
+    out: list[Word] = []
+    i = 0
+    while i < len(words):
+        w = words[i]
+        nxt = words[i + 1] if i + 1 < len(words) else None
+        after = words[i + 2] if i + 2 < len(words) else None
+        pair = nxt is not None and w.concept is C.POS and nxt.concept is C.POS and _adjacent_or_spaced(w, nxt) \
+            and {w.value, nxt.value} & {"middle"} and {w.value, nxt.value} & set(_EDGES) and w.value != nxt.value
+        if pair and nxt is not None and not (after is not None and after.concept in (C.PART, C.REST)):
+            edge = w.value if w.value in _EDGES else nxt.value
+            out.append(Word(f"{w.text} {nxt.text}", edge, C.POS, edge, w.start, nxt.end))
+            i += 2
+            continue
+        out.append(w)
+        i += 1
+    return out
+
+
+def _adjacent_or_spaced(a: Word, b: Word) -> bool:
+    return 0 <= b.start - a.end <= 1  # "bottom centre", "bottom-centre"
 
 
 def _opens(words: list[Word], i: int) -> bool:
@@ -376,8 +539,9 @@ def tokenise(text: str) -> list[Word]:
     budget = [MAX_FUZZY]
     for w in words:
         _classify(w, budget)
+    words = _times_signs(words)
     _than(words)
-    out = spoken.letters(_phrases(_numbers(words), text), text)
+    out = _edge_middles(_numbered_agents(spoken.letters(_phrases(_numbers(words), text), text)))
     for i, w in enumerate(out):
         w.pos = i
         if w.concept is C.UNKNOWN and w.kind == "word" and not w.is_letter and i + 1 < len(out) \
@@ -406,9 +570,14 @@ def tokenise(text: str) -> list[Word]:
                 and i + 2 < len(out) and out[i + 1].norm in _WRITING_FROM and not out[i + 2].is_letter \
                 and out[i + 2].concept not in (C.LETTER, C.WORD, C.DIGIT, C.NUMBER, C.SPELL) and out[i + 2].said is None:
             w.concept = C.FILLER  # "I am writing on behalf of the lab", "we're writing from the front office"
-        elif w.norm == "other" and i > 1 and out[i - 1].norm == "the" and out[i - 2].concept in (C.HUMAN, C.ROBOT) \
-                and (i + 1 == len(out) or out[i + 1].is_mark):
-            w.concept = C.REST  # "the human the corners and the robot the other": the rest, said as in some languages
+        elif w.concept is C.FAST and w.norm in ("quick", "short", "brief") and i + 1 < len(out) \
+                and out[i + 1].norm in MESSAGE_NOUNS:
+            w.concept = C.FILLER  # "quick background:", "a quick question": the message is short, not the plan
+            if out[i + 1].concept is C.UNKNOWN:
+                out[i + 1].concept = C.FILLER  # ("a quick note": what the message calls itself)
+        elif w.norm in ("other", "others") and _agent_does_before(out, i) and (i + 1 == len(out) or out[i + 1].is_mark):
+            # "the human the corners and the robot the other", "robot make other": the rest, said as in some languages
+            w.concept = C.REST
         elif w.norm in CENTRE_VERBS and w.concept is C.POS and _opens(out, i) and i + 1 < len(out) and (
                 out[i + 1].concept in (C.DET, C.LETTER, C.DIGIT, C.WORD) or out[i + 1].is_letter and out[i + 1].upper
                 or out[i + 1].norm in ("it", "that", "this") and (i + 2 == len(out) or out[i + 2].is_mark)):
@@ -437,11 +606,13 @@ def tokenise(text: str) -> list[Word]:
                 and (out[i + 1].concept in (C.CORNER_POS, C.CENTRED, C.FAST) or out[i - 1].concept in (
                     C.CORNER_POS, C.CENTRED) or out[i - 1].kind == "quote"):
             w.norm = ","  # '"1" – top right – asap': a dash between the glyph, its place and its pace, as a comma
-        elif w.is_mark and w.text in GOES_TO_SIGNS and 0 < i < len(out) - 1:
+        elif w.is_mark and w.text in GOES_TO_SIGNS | ORDER_ARROWS and 0 < i < len(out) - 1:
             out[i] = _sign_between(out, i)  # "corners → human", "bottom row = person", "limit human=3"
         elif w.norm in UP_DOWN and i + 1 < len(out) and out[i + 1].concept is C.PART \
                 and out[i + 1].value in ("part", "bar", "row", "side", "half") and i > 0 and out[i - 1].concept is C.DET:
             w.concept, w.value = C.POS, UP_DOWN[w.norm]  # "the up part", "the down line": the top, the bottom
+        elif w.concept is C.ME and i + 1 < len(out) and out[i + 1].norm in WRITER_INDIFFERENT:
+            w.concept = C.FILLER  # "I don't care who does it": the writer leaves it to us, no person at the table
         elif w.concept in (C.PRON, C.ME) and w.norm in ("he", "she", "it", "they") and i > 0 \
                 and out[i - 1].concept in (C.HUMAN, C.ROBOT) and i + 1 < len(out) and not out[i + 1].is_mark:
             w.concept = C.FILLER  # "the human he don't touch ...": the subject said again, as some languages do
@@ -491,6 +662,10 @@ def _dislocated_subject(words: list[Word]) -> list[Word]:
             if nxt.norm == "they":
                 nxt.concept = C.FILLER
             continue
+        prev = words[i - 1] if i > 0 else None
+        if w.norm in ("he", "she", "it", "they") and prev is not None and prev.concept in (C.HUMAN, C.ROBOT) \
+                and nxt is not None and nxt.concept in (C.DO, C.MODAL, C.NEG, C.BUILD):
+            continue  # "the person he does not put ...", "the robot it places": the subject taken up again at once
         out.append(w)
     for k, w in enumerate(out):
         w.pos = k

@@ -12,14 +12,18 @@ from .entities import Agent, Count, GlyphRef, Item, Part
 from .lexicon import (
     AGENT_NOUNS,
     EACH_WORDS,
+    EXACTLY,
     GOES_TO,
     JOB_NOUNS,
     KEEP_TO,
     NOBODY,
     PART_PRONOUNS,
+    PASSIVE_AUX,
     PER_AGENT,
     STAY_WORDS,
+    TOGETHER_WORDS,
     WHO_LABELS,
+    WORK_VERBS,
     C,
 )
 from .reading import Reading
@@ -48,11 +52,15 @@ def _not_at_all(r: Reading, agent: Agent, *items: Item | None) -> None:
         r.add(AssignRule(**agent.who(), selector=Selector(), mode="never"), agent, *items)
 
 
-@rule("team", "objective", "with N robots and M people, using two arms",
-      "the mission needs that team; the world must have it (extra agents stay idle)",
+@rule("team", "objective", "with N robots and M people, using two arms; the two people build it (together)",
+      "the mission needs that team; the world must have it (extra agents stay idle); counted as who builds ('could the "
+      "two people build an O together?'), that kind places every block, and 'together' or 'as a team' says each takes "
+      "part (the workload-balance term)",
       Example("Build a U with two robots and one person", ("build the letter U", "with 1 person and 2 arms")),
       Example("Make an L using 2 arms", ("build the letter L", "with 2 arms")),
       Example("Build a U with the two robots only", ("build the letter U", "only the robot places blocks", "with 2 arms")),
+      Example("Could the two people build an O together?", ("build the letter O", "only the human places blocks",
+                                                            "balance the work", "with 2 people")),
       priority=20, needs=(Count,))
 def team(clause: Clause, r: Reading) -> None:
     items = clause.items
@@ -72,6 +80,9 @@ def team(clause: Clause, r: Reading) -> None:
                 # person' counts the team)
                 r.add(AssignRule(agent_kind=item.noun, selector=Selector(), mode="only"), *only)
             led = is_(before, C.WITH, C.USE) or is_(before, C.DET) and i > 1 and is_(items[i - 2], C.WITH, C.USE)
+            if not led and (builds := _counted_subject(items, i)) is not None:
+                _counted_builders(r, items, i, builds)
+                continue
             r.claim(item, before if is_(before, C.WITH, C.USE, C.ONLY) else None)
             joint = items[i + 1] if i + 1 < len(items) else None
             other = items[i + 2] if i + 2 < len(items) else None
@@ -90,6 +101,52 @@ def team(clause: Clause, r: Reading) -> None:
                 # "with the person and the three robots"
                 r.team.setdefault(first.kind, 1)
                 r.claim(*items[max(0, _index(items, first) - 2):i])
+
+
+def _counted_subject(items: list[Item], i: int) -> list[Item] | None:
+    """'Could the two people build an O', 'the two robots should build the U together', 'let both arms make an H': the
+    count of agents at i is the subject of a building verb (after up to two modal or joint words, or 'to'): the words
+    between (None: it is no subject)."""
+    between: list[Item] = []
+    j = i + 1
+    if j + 1 < len(items) and is_(items[j], C.AND) and isinstance(items[j + 1], Agent):
+        j += 2  # "the two humans and the robot build an L together"
+    for x in items[j:j + 3]:
+        if isinstance(x, Word) and x.concept in (C.BUILD, C.SPELL):
+            return between
+        if not (isinstance(x, Word) and (x.concept in (C.MODAL, C.NEG) or x.norm in TOGETHER_WORDS or x.norm == "to")):
+            return None
+        between.append(x)
+    return None
+
+
+def _counted_builders(r: Reading, items: list[Item], i: int, between: list[Item]) -> None:
+    """The agents counted at i build the glyph: with another kind joined by 'and', both kinds are the team; alone,
+    that kind places every block; 'together', 'as a team', 'both', 'jointly' say every agent takes part (the
+    workload-balance term)."""
+    count: Count = items[i]  # type: ignore[assignment]
+    joined = items[i + 2] if i + 2 < len(items) and is_(items[i + 1], C.AND) and isinstance(items[i + 2], Agent) \
+        else None
+    word = [x for x in [*between, *items[i + 3:]] if isinstance(x, Word) and not x.used and x.norm in TOGETHER_WORDS]
+    for k, x in enumerate(items[:-2]):  # "as a team"
+        if is_(x, C.STOP) and x.norm == "as" and is_(items[k + 1], C.DET) and isinstance(items[k + 2], Word) \
+                and items[k + 2].concept is C.TEAM and not items[k + 2].used:
+            word += items[k:k + 3]
+    if any(is_(x, C.NEG) for x in between):
+        # "the two people should not build the O": the other kind builds it
+        if joined is None and count.noun in ("human", "manipulator"):
+            other = "manipulator" if count.noun == "human" else "human"
+            r.add(AssignRule(agent_kind=other, selector=Selector(), mode="only"), count, *between)
+        return
+    if isinstance(joined, Agent) and joined.kind and joined.kind != count.noun and joined.id is None:
+        r.team.setdefault(joined.kind, 1)  # "the two humans and the robot build an L": the team, all of it
+        r.claim(count, items[i + 1], joined, *between)
+    else:
+        # "Could the two people build an O": they build it, that kind places every block
+        r.add(AssignRule(agent_kind=count.noun, selector=Selector(), mode="only"), count, *between)
+    if word or count.words[0].norm in ("both", "all"):
+        r.objective["balance"] = 1.0
+        r.claim(*word)
 
 
 def _index(items: list[Item], x: Item) -> int:
@@ -354,7 +411,7 @@ def _does_not_help(s: _Said, r: Reading) -> bool:
 
 def _alone(s: _Said, r: Reading) -> bool:
     """'only the robot', 'the robot alone', 'robot only', 'handle the number 7 alone'."""
-    alone = _alone_after(s.items, s.i + 1) or _goal_alone(s.items, s.pred)
+    alone = _alone_after(s.items, s.i + 1) or _goal_alone(s.items, s.pred) or _works_alone(s.items, s.pred)
     if (_only_before(s.items, s.i) or alone) and not _names_parts(s.items, s.pred):
         _whole(r, s.agent, *s.lead, *(s.pred.words if s.pred.verb is not None else []), *alone)
         return True
@@ -365,6 +422,14 @@ def _alone(s: _Said, r: Reading) -> bool:
 _ONE_KIND = (_by_hand, _idle, _stays_out, _without, _not_used, _not_wanted, _by_the_agent, _left_out,
              _builds_the_goal, _does_not_do_anything, _nothing_but, _does_nothing, _does_everything, _does_not_help,
              _alone)
+
+
+def _works_alone(items: list[Item], pred: Predicate) -> list[Item]:
+    """'the robot working alone', 'the arm works by itself': 'alone' right after a verb of working, no object."""
+    if pred.verb is None or pred.neg or pred.verb.norm.split(" ")[0] not in WORK_VERBS or pred.end >= len(items):
+        return []
+    after = items[pred.end]
+    return [after] if is_(after, C.ONLY) and after.norm not in ("just", "only") else []
 
 
 def _goal_alone(items: list[Item], pred: Predicate) -> list[Item]:
@@ -421,6 +486,8 @@ def _built_by(items: list[Item], i: int) -> list[Item]:
         k -= 1  # "built only by the human"
     if k >= 0 and isinstance(items[k], Word) and items[k].concept in (C.BUILD, C.PASSIVE) and not items[k].is_mark:
         k -= 1  # the participle: "built", "made", "done" (the goal may have taken it: "T built")
+        while k >= 1 and isinstance(items[k], Word) and items[k].used and items[k].norm in PASSIVE_AUX:
+            k -= 1  # "the 7 is built by the robot", "should be made by": the goal's, with its participle
         if k < 0:
             return items[:i]  # "I'd like one T, built by the robot": the participle opens its clause
     if k >= 0 and isinstance(items[k], Word) and items[k].is_mark and items[k].norm == ",":
@@ -569,6 +636,12 @@ def _subject_of_goal(pred: Predicate) -> bool:
       Example("Build a T; at least 2 blocks per agent",
               ("build the letter T", "the human places at least 2 blocks", "the robot places at least 2 blocks")),
       Example("Build an H; a minimum of 4 blocks for the person", ("build the letter H", "the human places at least 4 blocks")),
+      Example("Build an H, the robot places more than 8 blocks", ("build the letter H", "the robot places at least 9 blocks")),
+      Example("Build an H, robot >= 8", ("build the letter H", "the robot places at least 8 blocks")),
+      Example("Build an L, the robot places exactly 3 blocks",
+              ("build the letter L", "the robot places at most 3 blocks", "the robot places at least 3 blocks")),
+      Example("Build an L, between 3 and 5 blocks for the robot",
+              ("build the letter L", "the robot places at most 5 blocks", "the robot places at least 3 blocks")),
       Example("Make me the number 7, the human must do not more of 4 blocks",
               ("build the digit 7", "the human places at most 4 blocks")),
       Example("Build an L. Nobody places more than 4 blocks.",
@@ -628,6 +701,10 @@ def limit(clause: Clause, r: Reading) -> None:
             continue
         elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and _and_limit(r, items, i):
             continue
+        elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and (tail := _limit_of_subject(r, items, i)):
+            # "the human helps a little, maximum two block": a limit said alone after a clause about one agent is its
+            r.add(MaxBlocksRule(**r.subject.who(), max_blocks=int(tail[0].value) - (item.concept is C.FEWER)),
+                  item, *tail, source=f"{r.source(r.subject)}: {r.source(item, *tail)}")
         elif is_(item, C.LIMIT, C.FEWER) and item.value != "more" and (label := _limit_label(items, i)) is not None:
             agent, k = label  # "Max for the person: 3", "max person - 3": a form's label, the limit said first
             _cap(r, agent, items[k], fewer=item.concept is C.FEWER, words=[item, *items[i + 1:k]])
@@ -658,6 +735,12 @@ def limit(clause: Clause, r: Reading) -> None:
                 and is_(items[i + 1], C.FOR) and isinstance(items[i + 2], Agent) and not items[i + 2].used:
             # "one block for the robot", "two blocks for the person and the rest for the robot": a limit
             _cap(r, items[i + 2], item, fewer=False, words=[items[i + 1]])
+            if i > 0 and isinstance(items[i - 1], Word) and items[i - 1].norm in EXACTLY:
+                _at_least(r, items[i + 2].who(), item, [items[i - 1]])  # "exactly 3 blocks for the robot"
+            low = items[i - 2] if i >= 3 and is_(items[i - 1], C.AND) and is_(items[i - 3], C.BETWEEN) else None
+            if isinstance(low, Count) and not low.used and low.noun is None and low.value <= item.value:
+                # "between 3 and 5 blocks for the robot": at least the first, at most the second
+                _at_least(r, items[i + 2].who(), low, [items[i - 3], items[i - 1]])
         elif is_(item, C.KEEP) and i + 3 < len(items) and isinstance(items[i + 1], Agent) \
                 and isinstance(items[i + 3], Count) and items[i + 3].noun in ("blocks", None) \
                 and isinstance(items[i + 2], Word) and items[i + 2].norm in KEEP_TO:
@@ -792,6 +875,9 @@ def _anyone(items: list[Item], i: int) -> list[Item]:
     if j < len(items) and isinstance(items[j], Count) and not items[j].used and items[j].noun is None \
             and [w.norm for w in items[j].words] == ["one"]:
         return [*out, items[j]]  # "each one max 6 blocks"
+    if items[i].norm in ("neither", "both", "each") and j < len(items) and is_(items[j], C.MODAL, C.DO) \
+            and not (i > 0 and is_(items[i - 1], C.DO)):
+        return out  # "neither should place more than 6", "both place at most 6": the two agents, as a subject
     return []
 
 
@@ -891,8 +977,15 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         return
     least = is_(word, C.ATLEAST) and isinstance(count, Count) and count.noun in ("blocks", None) and count.value > 0 \
         or isinstance(word, Count) and word.noun in ("blocks", None) and is_(count, C.ATLEAST) and count.value == "after"
-    if least and not neg and pred.verb is not None:
-        # "each place at least 3 blocks", "3 blocks or more": the count is the word's neighbour
+    more_than = is_(word, C.LIMIT) and word.value == "more" and isinstance(count, Count) \
+        and count.noun in ("blocks", None) and isinstance(count.value, int) and count.value >= 0
+    if more_than and not neg and (pred.verb is not None or pred.label or _ends_clause(items, j + 2)):
+        # "the robot places more than 8 blocks", "robot > 8": a least count one above it
+        _at_least(r, item.who(), count, [item, *pred.words, *items[j:j + 2]], above=True)
+        return
+    if least and not neg and (pred.verb is not None or pred.label or _ends_clause(items, j + 2)):
+        # "each place at least 3 blocks", "3 blocks or more": the count is the word's neighbour; "Robot: at least 8",
+        # "robot >= 8", "human 3 blocks or more": a label or a fragment says it as a cap's fragment is said
         _at_least(r, item.who(), count if is_(word, C.ATLEAST) else word, [item, *pred.words, *items[j:j + 2]])
         return
     if is_(word, C.LIMIT, C.FEWER, C.ONLY) and isinstance(count, Count) and count.noun in ("blocks", None):
@@ -912,16 +1005,21 @@ def _agent_limit(r: Reading, items: list[Item], i: int, *, neg: bool = False) ->
         if (tail or pred.verb is not None or labelled or headed) and (word.noun == "blocks" or pred.label or pred.only
                                                                     or tail):
             _cap(r, item, word, fewer=False, words=[*pred.words, *tail])
+            exactly = items[j - 1] if j > 0 and isinstance(items[j - 1], Word) and items[j - 1].norm in EXACTLY else None
+            if exactly is not None and not tail:
+                _at_least(r, item.who(), word, [exactly])  # "the robot places exactly 3 blocks": no fewer either
             _and_parts(r, items, j + 1 + len(tail), item)
 
 
-def _at_least(r: Reading, who: dict, count: Count, words: list[Item]) -> None:
+def _at_least(r: Reading, who: dict, count: Count, words: list[Item], above: bool = False) -> None:
     """'the robot places at least 3 blocks', '3 blocks or more', 'a minimum of 3 blocks': a least count for that agent
-    or kind, which grounding holds as a cap on the others (every block is placed by someone)."""
-    if not r.number(count.value, "blocks", r.source(count)):
+    or kind, which grounding holds as a cap on the others (every block is placed by someone); `above`: more than
+    the count ('more than 3': at least 4)."""
+    least = count.value + 1 if above else count.value
+    if not r.number(least, "blocks", r.source(count)):
         count.claim()
         return
-    r.add(MinBlocksRule(**who, min_blocks=int(count.value)), *words, count, *_in_total(r, count))
+    r.add(MinBlocksRule(**who, min_blocks=int(least)), *words, count, *_in_total(r, count))
 
 
 def _least_first(r: Reading, items: list[Item], i: int) -> bool:
@@ -988,11 +1086,22 @@ def _and_parts(r: Reading, items: list[Item], k: int, agent: Agent) -> None:
     same agent's too."""
     if not (k + 1 < len(items) and is_(items[k], C.AND) and items[k].norm != ","):
         return
-    parts, _ = parts_at(items, k + 1)
+    # "... at most 2 blocks and none of the corners", "... and no corners": the parts the same agent never places
+    none = _none_of(items, k + 1)
+    parts, _ = parts_at(items, k + 1 + len(none))
     if parts and not any(p.rest or _blocks(p) for p in parts):
         selector = r.selector(parts)
         if selector is not None:
-            r.add(AssignRule(**agent.who(), selector=selector, mode="only"), agent, items[k], *parts)
+            r.add(AssignRule(**agent.who(), selector=selector, mode="never" if none else "only"), agent, items[k],
+                  *none, *parts)
+
+
+def _none_of(items: list[Item], k: int) -> list[Item]:
+    """'none of', 'no', 'not any of' at k, before parts: none of them (the words; [] if not said)."""
+    w = items[k] if k < len(items) else None
+    if is_(w, C.NEG) and w.norm in ("none", "no", "neither"):
+        return [w, items[k + 1]] if k + 1 < len(items) and is_(items[k + 1], C.OF) else [w]
+    return []
 
 
 def _blocks(item: Item | None) -> bool:
@@ -1081,6 +1190,23 @@ def _add_share(r: Reading, agent: Agent, word: Word, share: float, neg: bool, sp
         r.add(MostRule(**_other(agent)), agent, *span)  # fewer than half: the other kind places most
     else:
         r.add(ShareRule(**agent.who(), max_share=share, strict=word.concept is C.FEWER), agent, *span)
+
+
+def _limit_of_subject(r: Reading, items: list[Item], i: int) -> list[Item]:
+    """'..., the human helps a little, maximum two block', '..., the person the top bar, at most 2 blocks': a clause
+    that is only a limit of blocks, no agent in it, right after a clause that gave one agent a rule: the count and
+    what closes the clause (empty: it is not one)."""
+    if r.subject is None or any(isinstance(x, Agent) for x in items):
+        return []
+    count = items[i + 1] if i + 1 < len(items) else None
+    if not (isinstance(count, Count) and count.noun in ("blocks", None) and not count.used and count.value >= 0
+            and isinstance(count.value, int)):
+        return []
+    rest = items[i + 2:]
+    if any(not (isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP))) for x in rest) \
+            or any(not (isinstance(x, Word) and (x.is_mark or x.concept in (C.FILLER, C.STOP))) for x in items[:i]):
+        return []
+    return [count]
 
 
 def _cap(r: Reading, agent: Agent, count: Count, *, fewer: bool, words: list[Item]) -> None:
