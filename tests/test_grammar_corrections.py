@@ -388,3 +388,23 @@ def test_a_correction_of_a_correction_wins(mission, glyph):
 def test_a_label_taken_back_and_said_again_is_replaced_whole(mission):
     """The part said again ('corners') was taken for what changed, and the new agent was left alone, asked back."""
     assert meaning(mission) == ["build the letter H", "the robot places the corners"]
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Build a K. Disregard the previous message — build an X instead.", ["build the letter X"]),
+    ("Build a K. Ignore my last message, build an X", ["build the letter X"]),
+    ("Build a 3, actually scrap the 3 and do a 5.", ["build the digit 5"]),
+    ("Build a 3. Cancel the 3, build a 5", ["build the digit 5"]),
+    ("Build a 3, please forget the 3, do a 5", ["build the digit 5"]),
+    ("Build an O on the left side. On reflection, the right side works better.", ["build the letter O", "anchored right"]),
+    ("Build an O on the left. Actually the top would be better.", ["build the letter O", "anchored top"]),
+])
+def test_what_was_said_thrown_away_in_other_words(mission, means):
+    """'disregard the previous message', 'scrap the 3' (a digit built, thrown away by name), 'on reflection, ...
+    works better': the last request wins (they were asked back, or refused as not understood)."""
+    assert meaning(mission) == means
+
+
+def test_a_count_forgotten_with_no_rule_to_take_back_is_asked():
+    """'Forget the 3, make it 2' was ignored, and the limit of 3 planned."""
+    assert "'Forget the 3'" in question("Build a 7 with 3 blocks for the human. Forget the 3, make it 2")

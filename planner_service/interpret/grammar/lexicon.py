@@ -540,6 +540,11 @@ FALLBACK_WORDS = frozenset({"otherwise", "if possible", "is fine", "fine", "as w
                             "preferably", "ideally", "if not", "can't", "cannot", "also fine", "will do", "would do",
                             "works too", "okay too", "ok too", "acceptable"})
 # Verbs of throwing away what was just said: "<verb> that" takes it back, the last request wins (corrections.py)
+# What a verb of throwing away may be said of, besides 'that' ("disregard the previous message", "ignore my last
+# message"): what was just said ("forget what I said about the colour" takes back the colour alone: retract.py)
+DISCARDED = ("the previous message", "my previous message", "the last message", "my last message", "the above",
+             "the previous one", "my last request", "the previous request",
+             "everything above", "all that", "all of that", "the previous instruction", "my earlier message")
 DISCARD_VERBS = ("scrap", "scratch", "strike", "cancel", "delete", "nix", "ditch", "bin", "erase", "disregard",
                  "undo")
 
@@ -588,12 +593,18 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "no wait": (C.CORRECT, None), "wait no": (C.CORRECT, None), "no sorry": (C.CORRECT, None),
     "sorry no": (C.CORRECT, None), "scratch that": (C.CORRECT, None), "strike that": (C.CORRECT, None),
     # a verb of throwing away, said of what was just said ("scrap that", "cancel that", "delete that", "nix that")
-    **{f"{verb} {what}": (C.CORRECT, None) for verb in DISCARD_VERBS for what in ("that", "this")},
+    **{f"{verb} {what}": (C.CORRECT, None) for verb in DISCARD_VERBS for what in ("that", "this", *DISCARDED)},
+    **{f"{verb} {what}": (C.CORRECT, None) for verb in ("ignore", "forget") for what in DISCARDED},
+    # what replaces, said as better ("On reflection, the right side works better"): the place or part said is it
+    **{p: (C.FILLER, None) for p in ("works better", "would work better", "would be better", "looks better",
+                                     "would look better", "works best")},  # ("the arm is better at ..." tells)
     "correction": (C.CORRECT, None), "i was wrong": (C.CORRECT, None), "my mistake": (C.CORRECT, None),
     "my bad": (C.CORRECT, None), "hmm no": (C.CORRECT, None), "nah": (C.CORRECT, None),
     "actually no": (C.CORRECT, None), "no actually": (C.CORRECT, None), "make that": (C.CORRECT, None),
     "change that to": (C.CORRECT, None), "on second thought": (C.CORRECT, None),
     "on second thoughts": (C.CORRECT, None), "let me rephrase": (C.CORRECT, None),
+    "on reflection": (C.CORRECT, None), "on further reflection": (C.CORRECT, None),
+    "come to think of it": (C.CORRECT, None), "thinking about it again": (C.CORRECT, None),
     "i take that back": (C.CORRECT, None), "take that back": (C.CORRECT, None), "i take it back": (C.CORRECT, None),
     "changed my mind": (C.CORRECT, None), "i changed my mind": (C.CORRECT, None), "i've changed my mind": (C.CORRECT, None),
     "let me change that": (C.CORRECT, None), "let me correct that": (C.CORRECT, None),
@@ -1111,7 +1122,8 @@ FUTURE_MODALS = frozenset({"will", "going"})
 # An absence said to last until a time ("offline until tomorrow", "away till Monday", "off for the rest of the day"):
 # the time is when it ends, so the agent is out now; what follows them is no deadline and no day to come.
 UNTIL_WORDS = frozenset({"until", "till", "til", "'til", "through", "untill"})
-FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind"})  # (retract.py)
+FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nevermind", "scrap", "cancel", "ditch",
+                          "nix", "disregard"})  # (retract.py): "scrap the 3 and do a 5"
 # Colours wished for without naming one ("a colourful H"; meaning.py): asked which, unless colours are named
 COLOURFUL_WORDS = frozenset({"colourful", "colorful", "multicoloured", "multicolored", "multicolour", "multicolor",
                              "rainbow", "multi-coloured", "multi-colored"})

@@ -132,6 +132,9 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             what = "place"  # "in the north-east corner": a side of the room, which the grid does not know
         if _grid_size(words, i):
             what = "gridsize"  # "on a 10x10 grid", "the grid is 6 by 6": the world's grid, which the mission does not set
+        if w.norm in FORGET_WORDS and not w.used and any(x.concept in (C.NUMBER, C.COLOUR, C.PART, C.POS, C.HUMAN,
+                                                                        C.ROBOT) for x in words[i + 1:i + 3]):
+            what = "correction"  # "Forget the 3, make it 2": something said before taken back, which no rule read
         if w.norm in EXACTLY and after is not None and after.concept is C.NUMBER:
             what = "exact"  # "exactly 3": a count said as exact, which no rule read as one
         if w.concept is C.BETWEEN and after is not None and after.concept is C.NUMBER:

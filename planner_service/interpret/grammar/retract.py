@@ -128,10 +128,12 @@ def _forget_glyph(words: list[Word], i: int, k: int, m: int, end: int) -> tuple[
     """'Could you build a U? Oh, forget the U, let's have an O': the glyph said before, taken back by name, with
     another glyph said after it; the old glyph's words and the forgetting are dropped, the new glyph is read as said.
     Without another glyph after it, nothing is taken back here (what to build is then asked, meaning.py)."""
-    old = _before(words, i, "glyph")
+    digit = words[m].concept is C.NUMBER  # "Build a 3, scrap the 3 and do a 5": a digit, which reads as a number
+    old = _before(words, i, "glyph") or (_before(words, i, "number") if digit else None)
     if old is None or _text_of(words[old[0]:old[1]]) != _text_of(words[m:end]):
         return None
-    if not any(_kind(words, n) is not None and _kind(words, n)[0] == "glyph" for n in range(end, min(len(words), end + 8))):
+    kinds = ("glyph", "number") if digit else ("glyph",)
+    if not any(_kind(words, n) is not None and _kind(words, n)[0] in kinds for n in range(end, min(len(words), end + 8))):
         return None
     first = old[0] - (1 if old[0] > 0 and words[old[0] - 1].norm in ("a", "an", "the") else 0)
     while end < len(words) and words[end].is_mark and words[end].norm == ",":
@@ -170,6 +172,10 @@ def _forget(words: list[Word], i: int, j: int) -> tuple[list[Word], int, str] | 
     said = _kind(words, m)
     kind = "colour" if words[m].norm in _COLOUR_NOUNS else "place" if words[m].norm in _PLACE_WORDS \
         else said[0] if said is not None and said[0] in ("colour", "place", "glyph") else None
+    if kind is None and said is not None and said[0] == "number" and isinstance(words[m].value, int) \
+            and 0 <= words[m].value <= 9 and (said[1] >= len(words) or words[said[1]].is_mark
+                                              or words[said[1]].concept is C.AND):
+        kind = "glyph"  # "Build a 3, scrap the 3 and do a 5": the digit built, taken back
     if kind is None:
         return None
     if kind == "glyph":
@@ -327,7 +333,8 @@ def retract(words: list[Word], text: str) -> tuple[list[Word], dict[str, str]]:
             words, i = after
             continue
         length = _marker(words, i)
-        if not length and _forgetting(words, i) and i > 0 and words[i - 1].is_mark:
+        opens = i > 0 and (words[i - 1].is_mark or words[i - 1].concept is C.FILLER and (i == 1 or words[i - 2].is_mark))
+        if not length and _forgetting(words, i) and opens:  # ("..., actually scrap the 3 and do a 5")
             forgotten = _forget(words, i, i)  # "Forget the bottom, put it at the top": the forgetting opens its statement
             if forgotten is not None:
                 read[_text(text, words[i:forgotten[1]])] = forgotten[2]
