@@ -534,3 +534,15 @@ def test_a_range_of_blocks_is_no_distance(mission):
                                            ("Build an L, the robot places between 3 and 5 blocks", "between 3 and 5")])
 def test_an_exact_count_or_a_range_no_rule_reads_is_asked(mission, span):
     assert span in question(mission)
+
+
+@pytest.mark.parametrize("mission", ["Build a K, with the human placing under a quarter of the blocks",
+                                     "Build a K, the human places under a quarter of the blocks",
+                                     "Build a K, the human places below a quarter of the blocks"])
+def test_under_a_share_is_fewer_than_it(mission):
+    assert meaning(mission) == ["build the letter K", "the human places fewer than a quarter of the blocks"]
+
+
+def test_never_the_parts_after_a_limit_is_a_part_never_placed():
+    assert meaning("Build an L; the human places at most 2 blocks and never the corners") == [
+        "build the letter L", "the human places at most 2 blocks", "the human never places the corners"]

@@ -307,3 +307,14 @@ def test_a_size_of_the_grid_is_asked(mission, span):
 
 def test_a_font_said_as_its_size_is_no_grid():
     assert meaning("Build an L 5x7") == ["build the letter L", "in the 5x7 font"]
+
+
+@pytest.mark.parametrize("mission", ["Build an L the way Maria likes it", "Build an L the way I like it",
+                                     "Build a T the way my boss likes it"])
+def test_a_look_someone_has_in_mind_is_asked(mission):
+    """'the way Maria likes it' was ignored and the L planned as drawn (heldout23 cannot_honour-7)."""
+    assert "as I draw it" in question(mission)
+
+
+def test_a_way_left_to_us_is_no_question():
+    assert meaning("Build an L, any way you like") == ["build the letter L"]

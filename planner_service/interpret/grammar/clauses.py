@@ -124,7 +124,7 @@ def _is_break(items: list[Item], i: int, verb_seen: bool, part_seen: bool) -> bo
         if isinstance(after, Agent) and verb_seen and part_seen:
             return True
         # "... places at most 2 blocks and none of the corners": the parts the same statement's agent never places
-        none_of = isinstance(after, Word) and after.norm in ("none", "no") and verb_seen and i + 2 < len(items) \
+        none_of = isinstance(after, Word) and after.norm in ("none", "no", "never") and verb_seen and i + 2 < len(items) \
             and (isinstance(items[i + 2], Part) or is_(items[i + 2], C.OF) and i + 3 < len(items)
                  and isinstance(items[i + 3], Part))
         if isinstance(after, Word) and after.concept in _STARTERS and (verb_seen or _has_goal_verb(items, i)) \

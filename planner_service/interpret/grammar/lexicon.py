@@ -1127,6 +1127,10 @@ FORGET_WORDS = frozenset({"forget", "drop", "skip", "ignore", "never mind", "nev
 # Colours wished for without naming one ("a colourful H"; meaning.py): asked which, unless colours are named
 COLOURFUL_WORDS = frozenset({"colourful", "colorful", "multicoloured", "multicolored", "multicolour", "multicolor",
                              "rainbow", "multi-coloured", "multi-colored"})
+# The nouns of a share said with 'a' ("under a quarter", "below a third"; tokens.py)
+SHARE_NOUNS = frozenset({"quarter", "third", "half", "fifth", "tenth", "fourth"})
+# Liking, after 'the way' ("the way Maria likes it"; meaning.py): a look someone has in mind, asked
+LIKING_VERBS = frozenset({"like", "likes", "liked", "prefer", "prefers", "love", "loves", "wants", "want"})
 # Compass points (meaning.py): a place, but which side of a table is north is the room's; asked back
 COMPASS_WORDS = frozenset({"north", "south", "east", "west", "northeast", "northwest", "southeast", "southwest",
                            "northern", "southern", "eastern", "western"})

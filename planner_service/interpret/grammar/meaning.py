@@ -43,6 +43,7 @@ from .lexicon import (
     LENGTH_UNITS,
     LETTER_NAMES,
     LIKENESS_WORDS,
+    LIKING_VERBS,
     OMIT_WORDS,
     OTHER_THAN_SAID,
     ROOM_OBJECTS,
@@ -130,6 +131,10 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             found.setdefault("count", every[w.pos + 2])  # "max: 3": a label's limit, its count after the mark
         if w.norm in COMPASS_WORDS and not w.used:
             what = "place"  # "in the north-east corner": a side of the room, which the grid does not know
+        seen = every if every is not None else words
+        at = w.pos if every is not None else i
+        if w.norm in LIKING_VERBS and any(x.norm in ("way", "the way") for x in seen[max(0, at - 3):at]):
+            what = "reference"  # "the way Maria likes it", "the way I like it": a look the planner never saw
         if _grid_size(words, i):
             what = "gridsize"  # "on a 10x10 grid", "the grid is 6 by 6": the world's grid, which the mission does not set
         if w.norm in FORGET_WORDS and not w.used and any(x.concept in (C.NUMBER, C.COLOUR, C.PART, C.POS, C.HUMAN,

@@ -37,6 +37,7 @@ from .lexicon import (
     OTHER_MACHINES,
     PHRASES,
     PLACE_LABELS,
+    SHARE_NOUNS,
     SIGN_OFFS,
     SPELLING_ALPHABET,
     TITLES,
@@ -619,6 +620,9 @@ def tokenise(text: str) -> list[Word]:
         elif w.norm in CHANGE_VERBS and i + 2 < len(out) and out[i + 1].concept is C.DET \
                 and out[i + 2].norm in BLOCK_NOUNS:
             w.concept, w.value = C.UNKNOWN, None  # "paint the blocks yellow": the blocks changed, not a glyph drawn
+        elif w.norm in ("under", "below") and i + 2 < len(out) and out[i + 1].norm in ("a", "one") \
+                and out[i + 2].norm in SHARE_NOUNS:
+            w.concept, w.value = C.FEWER, None  # "under a quarter of the blocks", "below a third": fewer than
         elif w.norm == "over" and i + 1 < len(out) and out[i + 1].concept is C.NUMBER and out[i + 1].kind != "cell" \
                 and not (i + 2 < len(out) and out[i + 2].concept is C.UNIT_TIME):
             w.concept, w.value = C.LIMIT, "more"  # "over four blocks": more than four (not "over 30 s")

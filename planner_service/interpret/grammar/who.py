@@ -1099,7 +1099,7 @@ def _and_parts(r: Reading, items: list[Item], k: int, agent: Agent) -> None:
 def _none_of(items: list[Item], k: int) -> list[Item]:
     """'none of', 'no', 'not any of' at k, before parts: none of them (the words; [] if not said)."""
     w = items[k] if k < len(items) else None
-    if is_(w, C.NEG) and w.norm in ("none", "no", "neither"):
+    if is_(w, C.NEG) and w.norm in ("none", "no", "neither", "never"):  # "... 2 blocks at most, never a corner"
         return [w, items[k + 1]] if k + 1 < len(items) and is_(items[k + 1], C.OF) else [w]
     return []
 
