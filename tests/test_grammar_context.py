@@ -595,3 +595,15 @@ def test_an_agent_working_alone_is_that_kind_only(mission, means):
 def test_quick_said_of_the_message_is_no_speed(opener):
     spec = parse_mission(f"{opener} build an L.")
     assert spec.objective.effort == parse_mission("Build an L").objective.effort, spec.objective
+
+
+@pytest.mark.parametrize("mission, means", [
+    ("Hi all 👋 quick update from the lab: the new blocks arrived and they look great. Could someone build a 7 at "
+     "the bottom of the grid? Thanks!! – Priya", ["build the digit 7", "anchored bottom"]),
+    ("Morning all 👋 The printer on floor 2 is jammed again. Could we get a U in the bottom right corner? Ta, Bea",
+     ["build the letter U", "anchored bottom right"]),
+])
+def test_an_emoji_after_a_greeting_waves_and_ends_nothing(mission, means):
+    """A face or a picture ends a sentence ('not working today 🙁 could the human ...'); after a greeting it cut the
+    story that followed from the greeting, and the story was asked back (heldout21 email_story-4)."""
+    assert meaning(mission) == means

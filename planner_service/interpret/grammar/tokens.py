@@ -25,6 +25,7 @@ from .lexicon import (
     DRAWING_STYLES,
     GOAL_LABELS,
     GOES_TO_SIGNS,
+    GREETINGS,
     KIN_NOUNS,
     LETTER_NAMES,
     LOOKALIKES,
@@ -110,8 +111,10 @@ def _raw(text: str) -> list[Word]:
         if s in AGENT_EMOJI:
             out.append(Word(s, AGENT_EMOJI[s], C.UNKNOWN, start=m.start(), end=m.end()))  # "7 🤖 only": the robot
         elif len(s) == 1 and _pictograph(s):
-            # "Robot's not working today 🙁 could the human ...": a face or a picture ends its sentence as '.' does
-            out.append(Word(s, ".", C.STOP, start=m.start(), end=m.end(), kind="mark"))
+            # "Robot's not working today 🙁 could the human ...": a face or a picture ends its sentence as '.' does;
+            # after a greeting ("Hi all 👋 quick update from the lab: ...") it waves, and the greeting goes on
+            if not any(w.norm in GREETINGS for w in out[-2:]):
+                out.append(Word(s, ".", C.STOP, start=m.start(), end=m.end(), kind="mark"))
         elif len(s) == 1 and not s.isalnum():
             out.append(Word(s, s, C.STOP, start=m.start(), end=m.end(), kind="mark"))
         elif len(s) == 3 and s[0].isupper() and s[1:].lower() in ("'s", "’s"):
