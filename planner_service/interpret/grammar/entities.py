@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from .lexicon import (
     EDGE_ADJECTIVES,
     EDGE_VERBS,
+    CENTRED_AXES,
+    PLACE_VERBS,
     INTENSIFIERS,
     LENGTHS,
     OWN_POSSESSIVES,
@@ -116,6 +118,7 @@ class Place(_Entity):
     offset: tuple[int, int] | None = None
     vague: str | None = None     # "the corner", "the side": which one?
     grid: bool = False           # "of the grid", "the grid's": a place on the grid, never a side of the glyph
+    axis: str | None = None      # "centred left to right": centred on that axis only
 
 
 @dataclass(eq=False, slots=True)
@@ -406,11 +409,25 @@ def _place_anchor(words: list[Word], j: int) -> tuple[str | None, str | None, in
                 return f"{vertical}_{horizontal}", None, j + 2
             return ("center" if "middle" in pair else None), None, j + 2
         return ("center" if first == "middle" else first), None, j + 1
+    if _is(words, j, C.PART) and words[j].value in ("part", "side", "half") and not words[j].norm.endswith("s") \
+            and _is(words, j + 1, C.OF):
+        k = j + 2 + (1 if _is(words, j + 2, C.DET) else 0)
+        if _is(words, k, C.POS) and words[k].value != "middle" and not _is(words, k + 1, C.PART):
+            return words[k].value, None, k + 1  # "in the part of the right", "on the side of the left"
     if _is(words, j, C.PART) and words[j].value in ("corner", "side") and not words[j].norm.endswith("s"):
         k = j + 1 + (1 if _is(words, j + 1, C.PREP, C.OF) else 0)
         k += 1 if _is(words, k, C.DET) else 0
         if words[j].value == "corner" and _is(words, k, C.CORNER_POS):
             return words[k].value, None, k + 1  # "in the corner down left", "the corner at the bottom right"
+        if words[j].value == "corner" and _is(words, k, C.POS):
+            m = k + 1 + (1 if _is(words, k + 1, C.PREP, C.OF, C.AND) or words[k + 1:k + 2] and words[k + 1].norm
+                         == "," else 0)
+            m += 1 if _is(words, m, C.DET) else 0
+            pair = {words[k].value, words[m].value} if _is(words, m, C.POS) else set()
+            vertical = next((p for p in pair if p in ("top", "bottom")), None)
+            horizontal = next((p for p in pair if p in ("left", "right")), None)
+            if vertical and horizontal:
+                return f"{vertical}_{horizontal}", None, m + 1  # "in the corner at the bottom at left"
         return None, words[j].value, j  # "in the corner": which one? ("on the corners" are a part)
     if _is(words, j, C.FIRST, C.LAST, C.ORDINAL) and _is(words, j + 1, C.PART) \
             and words[j + 1].value in ("column", "row") and _of_surface(words, j + 2):
@@ -434,16 +451,19 @@ def _of_surface(words: list[Word], j: int) -> bool:
 _PLACE_AFTER = frozenset({",", ";", ":", "-", "(", ".", "!", "?", "\n"})  # marks a place said alone may follow
 
 
-def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int] | None:
+def _place(words: list[Word], i: int, goal_text: str | None, verb: bool = False) -> tuple[Place, int] | None:
     """in the top left (corner) [of the grid] | on the left | at cell [2, 1] | centred."""
     w = words[i]
     if w.concept is C.CENTRED:
         j = i + 1 + (1 if _is(words, i + 1, C.OF) else 0)
         j += 1 if _is(words, j, C.DET) else 0
         end = j + 1 if _free(words, j) and words[j].norm in SURFACES else i + 1
+        if end == i + 1 and _free(words, end) and words[end].norm in CENTRED_AXES:
+            return Place(words[i:end + 1], anchor="center", axis=CENTRED_AXES[words[end].norm]), end + 1
         return Place(words[i:end], anchor="center"), end
     after_glyph = i > 0 and words[i - 1].used and (words[i - 1].is_letter and words[i - 1].upper
-                                                   or words[i - 1].said is not None)  # "H top left"
+                                                   or words[i - 1].said is not None
+                                                   or words[i - 1].kind == "number")  # "H top left", "7 top edge"
     if w.concept in (C.CORNER_POS, C.POS) and (i == 0 or (words[i - 1].is_mark and words[i - 1].norm in _PLACE_AFTER)
                                                or after_glyph):
         found = _bare_place(words, i)
@@ -451,7 +471,10 @@ def _place(words: list[Word], i: int, goal_text: str | None) -> tuple[Place, int
             return found
     if _edge_verb(words, i):
         return _edge_place(words, i)
-    if w.norm not in PLACE_PREPOSITIONS and w.norm not in ("starting", "from"):
+    if w.norm in PLACE_VERBS and not verb:
+        found = _place(words, i, goal_text, verb=True)
+        return found if found is not None and found[0].grid else None  # ("using the left bar": a part)
+    if w.norm not in PLACE_PREPOSITIONS and w.norm not in ("starting", "from") and not verb:
         return None
     j = i + 1
     if _free(words, j) and words[j].kind == "word" and words[j].norm in ("cell", "position", "cells", "coordinates"):
@@ -509,7 +532,7 @@ def _edge_place(words: list[Word], i: int) -> tuple[Place, int] | None:
         k = j + 1 + (1 if _is(words, j + 1, C.DET) else 0)
         if _free(words, k) and words[k].norm in SURFACES:
             j = k + 1
-    return Place(words[i:j], anchor=anchor), j
+    return Place(words[i:j], anchor=anchor, grid=True), j  # an edge is the grid's
 
 
 def _bare_place(words: list[Word], i: int) -> tuple[Place, int] | None:

@@ -470,7 +470,8 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     solo = (i == 0 or words[i - 1].is_mark and words[i - 1].norm in SEPARATORS) and nxt is not None \
         and nxt.concept in (C.HUMAN, C.ROBOT) and w.value != 1 and not nxt.norm.endswith("s") \
         and nxt.norm not in ("people", "men", "women", "staff") and after is not None and after.concept is C.ONLY
-    if nxt is not None and not nxt.used and (nxt.concept in _COUNTED or nxt.norm in TEAM_NOUNS) and not solo:
+    if nxt is not None and not nxt.used and (nxt.concept in _COUNTED or nxt.norm in TEAM_NOUNS) and not solo \
+            and not _place_follows(words, i):
         return None, []  # "a couple of blocks", "two robots", "2 agents min": a count
     k = i - 1
     while k >= max(0, i - 3) and words[k].concept in (C.BIG, C.SMALL, C.TALL, C.COLOUR) and not words[k].is_mark:
@@ -490,6 +491,24 @@ def _weak_digit(words: list[Word], i: int) -> tuple[str | None, list[Word]]:
     opens = (prev is None or prev.is_mark and prev.norm in SEPARATORS) and nxt is not None and not nxt.is_mark \
         and nxt.concept in _AFTER_HEAD  # "7 at the top, robot alone": a digit as the goal's noun phrase
     return (str(w.value), [w]) if (alone or opens) and w.kind == "number" else (None, [])
+
+
+def _place_follows(words: list[Word], i: int) -> bool:
+    """'7 top edge thx', '3 bottom left corner', '5 left side pls': a digit opening the message, then a side or a
+    corner of the grid said bare, to the end of its clause (the place, not seven top blocks)."""
+    if not (i == 0 or words[i - 1].is_mark and words[i - 1].norm in SEPARATORS):
+        return False
+    j = i + 1
+    if j >= len(words) or words[j].concept not in (C.POS, C.CORNER_POS):
+        return False
+    named = words[j].concept is C.CORNER_POS
+    j += 1
+    if j < len(words) and words[j].concept is C.PART and words[j].value in ("side", "corner", "half") \
+            and not words[j].norm.endswith("s"):
+        named, j = True, j + 1
+    while j < len(words) and words[j].concept is C.FILLER and not words[j].is_mark:
+        j += 1  # "thx", "pls"
+    return named and (j >= len(words) or words[j].is_mark)
 
 
 def _made(words: list[Word], j: int) -> list[Word]:

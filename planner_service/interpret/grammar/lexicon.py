@@ -472,6 +472,8 @@ _WORDS: dict[C, list[str]] = {
         *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
         "merci", "gracias", "grazie", "danke", "bitte", "obrigado", "obrigada", "prego", "tack", "arigato",
         "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified", "sorry", "oops", "whoops",
+        # how the glyph sits in the place said next ("tucked into the top left corner", "nestled in the corner")
+        "tucked", "nestled", "squeezed", "wedged", "snuggled",
         # a story announced or laughed at in a chat ("so funny story, ...", "... lol")
         "story", "stories", "anecdote", "lol", "lmao", "rofl", "haha", "hahaha", "hehe", "omg",
     ],
@@ -717,6 +719,9 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "up left": (C.CORNER_POS, "top_left"), "up right": (C.CORNER_POS, "top_right"),
     "lower left": (C.CORNER_POS, "bottom_left"), "left bottom": (C.CORNER_POS, "bottom_left"),
     "bottom right": (C.CORNER_POS, "bottom_right"), "bottom-right": (C.CORNER_POS, "bottom_right"),
+    # a side said as an idiom ("Put a Y up top", "a 7 down low")
+    "up top": (C.POS, "top"), "way up top": (C.POS, "top"), "down low": (C.POS, "bottom"),
+    "down below": (C.POS, "bottom"),
     "lower right": (C.CORNER_POS, "bottom_right"), "right bottom": (C.CORNER_POS, "bottom_right"),
     "robot arm": (C.ROBOT, None), "robotic arm": (C.ROBOT, None), "robot arms": (C.ROBOT, None),
     "robotic arms": (C.ROBOT, None), "the machine": (C.ROBOT, None), "robot's arm": (C.ROBOT, None),
@@ -1220,6 +1225,12 @@ OWN_POSSESSIVES = ("its", "their", "his", "her", "your")  # (entities.py)
 QUANTIFIERS = ("no", "each", "every", "neither", "any", "all")  # (entities.py)
 SURFACES = {"grid", "table", "board", "field", "workspace", "tabletop", "area", "mat", "surface"}  # (entities.py)
 INTENSIFIERS = {"very", "far", "extreme", "absolute", "utmost", "exact", "outermost", "furthest", "farthest"}
+# Verbs that say the glyph takes a place of the grid ("an R using the leftmost columns of the grid", "occupying the
+# top rows of the board"): a place only when the grid is named (entities.py)
+PLACE_VERBS = {"using", "occupying", "filling", "spanning", "taking"}
+# What says a glyph centred on one axis only ("up top, centred left to right"): with a side named it says no more
+CENTRED_AXES = {"left to right": "horizontal", "horizontally": "horizontal", "side to side": "horizontal",
+                "top to bottom": "vertical", "vertically": "vertical"}
 PLACE_PREPOSITIONS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along", "against"}
 LENGTHS = {"tall": "vertical", "high": "vertical", "long": "vertical", "longer": "vertical", "longest": "vertical",
            "short": "horizontal", "shorter": "horizontal", "shortest": "horizontal"}

@@ -485,6 +485,9 @@ def anchor(clause: Clause, r: Reading) -> None:
                 who = "the robot" if clause.items[i - 1].kind == "manipulator" else "the human"
                 r.ask(f"Do you mean {who} places {where} of the {glyph}, or the {glyph} placed at {where} of the grid?")
                 r.claim(clause.items[i - 1])
+            elif item.axis is not None and r.size.get("anchor") in (
+                    ("top", "bottom") if item.axis == "horizontal" else ("left", "right")):
+                pass  # "up top, centred left to right": the side said already centres it the other way
             elif item.offset is not None:
                 c, row = item.offset
                 if all(r.number(v, "cell", f"[{c}, {row}]") for v in (c, row)):
