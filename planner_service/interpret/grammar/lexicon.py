@@ -193,6 +193,9 @@ AGENT_NUMBER_MARKS = frozenset({"#", "number", "no", "no.", "nr", "nº"})
 AGENT_DOES_WORDS = frozenset({"went", "gone", "left", "had", "has", "called", "took", "takes", "was", "is", "isn't",
                               "wasn't", "does", "did", "places", "builds", "handles", "puts", "makes"})
 AGENT_COMPANY_WORDS = frozenset({"without", "except", "besides", "but", "than"})
+# Words that name who builds before a numbered agent ("do the O with arm 1 and the person", "using robot 2 only"):
+# the agent, when another agent, 'only' or the clause's end follows (tokens.py)
+AGENT_TEAM_WORDS = frozenset({"with", "using", "use", "by"})
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
     "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",
@@ -363,7 +366,8 @@ _WORDS: dict[C, list[str]] = {
               "drawn", "lay", "lays", "laying", "laid"],
     C.SPELL: ["spell", "spells", "spelled", "spelling", "spelt", "write", "writes", "writing", "wrote"],
     C.WANT: ["want", "wants", "wanted", "need", "needs", "like", "wish", "fancy", "prefer"],
-    C.LETTER: _plural("letter", "character", "char", "capital", "initial"),
+    # "the alphabet S", "alphabet K": learners name a letter by its alphabet
+    C.LETTER: [*_plural("letter", "character", "char", "capital", "initial"), "alphabet"],
     C.DIGIT: _plural("digit", "number", "numeral"),
     C.WORD: _plural("word", "text", "name"),
     C.SHAPE: ["shape", "shaped", "shapes", "outline", "form", "figure"],

@@ -15,6 +15,7 @@ import re
 from . import spoken
 from .lexicon import (
     AGENT_COMPANY_WORDS,
+    AGENT_TEAM_WORDS,
     AGENT_DOES_WORDS,
     AGENT_EMOJI,
     AGENT_NUMBER_MARKS,
@@ -379,7 +380,10 @@ def _numbered_agents(words: list[Word]) -> list[Word]:
                                       or after.norm in AGENT_DOES_WORDS or after.norm in UNAVAILABLE)
         company = before is not None and before.norm in AGENT_COMPANY_WORDS and (
             after is None or after.is_mark or after.concept in (C.AND, C.DET, C.ONLY))
-        if not (marked or does or company):
+        team = before is not None and before.norm in AGENT_TEAM_WORDS and (
+            after is None or after.concept in (C.AND, C.ONLY) and not after.is_mark
+            or after.is_mark and after.norm in (".", "!", ";"))  # ("with robot 3, human 2": a terse limit)
+        if not (marked or does or company or team):
             out.append(w)
             k += 1
             continue
