@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from .lexicon import (
     EDGE_ADJECTIVES,
     EDGE_VERBS,
+    EVERY_ONE_WORDS,
     CENTRED_AXES,
     PLACE_VERBS,
     INTENSIFIERS,
@@ -677,6 +678,9 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
             i += 1
             continue
         entity = found[0]
+        if isinstance(entity, Count) and entity.noun in ("human", "manipulator") and _is(words, found[1], C.MODAL,
+                                                                                          C.DO, C.BUILD, C.BE):
+            entity = _every_one_of(items, entity)  # (only as the subject: "with all three robots" is a team)
         if isinstance(entity, Agent) and items and isinstance(items[-1], Word) and not items[-1].used \
                 and items[-1].concept is C.DET:
             entity.words.insert(0, items.pop())  # "the robot": the article belongs to the agent
@@ -696,6 +700,25 @@ def chunk(words: list[Word], goal_text: str | None) -> list[Item]:
         i = max(found[1], i + 1)
     _share_heads(items)
     return _counted_parts(items)
+
+
+def _every_one_of(items: list[Item], count: Count) -> Count | Agent:
+    """'every one of the three robots', 'each of the two people', 'all three robots': each agent of that kind, the
+    subject of what follows (the words before are popped from items and become the agent's)."""
+    k = len(items)
+    if k and isinstance(items[k - 1], Word) and not items[k - 1].used and items[k - 1].concept is C.DET:
+        k -= 1
+    if k and isinstance(items[k - 1], Word) and not items[k - 1].used and items[k - 1].concept is C.OF:
+        k -= 1
+        if k and isinstance(items[k - 1], Count) and not items[k - 1].used \
+                and [w.norm for w in items[k - 1].words] == ["one"]:
+            k -= 1  # "every one of"
+    if not (k and isinstance(items[k - 1], Word) and not items[k - 1].used and items[k - 1].norm in EVERY_ONE_WORDS):
+        return count
+    k -= 1
+    words = [w for x in items[k:] for w in ([x] if isinstance(x, Word) else x.words)]
+    del items[k:]
+    return Agent([*words, *count.words], kind=count.noun)
 
 
 def _one_of(part: Part, article: Word) -> bool:

@@ -192,6 +192,9 @@ NUMBERED_AGENT_NOUNS = {"person": "h", "human": "h", "operator": "h", "worker": 
 AGENT_NUMBER_MARKS = frozenset({"#", "number", "no", "no.", "nr", "nº"})
 AGENT_DOES_WORDS = frozenset({"went", "gone", "left", "had", "has", "called", "took", "takes", "was", "is", "isn't",
                               "wasn't", "does", "did", "places", "builds", "handles", "puts", "makes"})
+# Before a counted kind of agent, what says each of them ("every one of the three robots", "each of the two people",
+# "all three robots should place at least one block"): the kind, each agent of it (entities.py)
+EVERY_ONE_WORDS = frozenset({"every", "each", "all"})
 AGENT_COMPANY_WORDS = frozenset({"without", "except", "besides", "but", "than"})
 # Words that name who builds before a numbered agent ("do the O with arm 1 and the person", "using robot 2 only"):
 # the agent, when another agent, 'only' or the clause's end follows (tokens.py)
@@ -212,6 +215,8 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     # a machine without power: "the robot is switched off", "the arm is powered down"
     "switched off", "turned off", "powered off", "powered down", "shut down", "shut off", "not switched on",
     "not turned on", "not powered", "not plugged in", "out of battery", "out of power",
+    # kept from use until someone looks at it: "arm 2 is locked out", "the robot is tagged out"
+    "locked out", "tagged out", "locked down", "on lockout",
     # a fault said as something the agent has: "the manipulator has a fault", "the arm is having issues"
     "has a problem", "has problems", "has an issue", "has issues", "having issues", "having problems",
     "has an error", "in an error state", "in error", "throwing errors", "broke down", "has broken down",
