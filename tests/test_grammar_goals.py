@@ -367,3 +367,13 @@ def test_a_glyph_said_as_the_one_built_is_the_goal(mission, means):
 def test_a_negated_size_is_asked(mission, said):
     """'not too small' was read as the smallest, 'not too big' as the largest (the 'not too' ignored)."""
     assert f"How big should the H be ('{said}')" in question(mission)
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Kindly build the alphabet S, robot should place maximum of 4 blocks only.", "build the letter S"),
+    ("make alphabet K please", "build the letter K"),
+    ("Please build one alphabet H", "build the letter H"),
+    ("I need the alphabet T on the left", "build the letter T"),
+])
+def test_a_letter_named_by_its_alphabet(mission, means):
+    assert means in meaning(mission), mission

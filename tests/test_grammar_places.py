@@ -283,3 +283,69 @@ def test_a_form_or_a_bullet_list_is_a_statement_per_line(mission, means):
     """A line of a form ('where: left') ended by a new line, and bullets ('- ', '* ', '• ') opening lines, were
     read as one run on statement: asked back."""
     assert meaning(mission) == means
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Build the number 2 tucked into the top left corner", "anchored top left"),
+    ("Build an H nestled in the bottom right corner", "anchored bottom right"),
+    ("Put a T squeezed into the top right corner", "anchored top right"),
+    ("Build an L wedged against the left edge", "anchored left"),
+])
+def test_how_the_glyph_sits_in_a_place_says_no_more_than_the_place(mission, means):
+    assert means in meaning(mission), mission
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Build an R using the leftmost columns of the grid", "anchored left"),
+    ("Build an E occupying the top rows of the board", "anchored top"),
+    ("Build a T filling the right half of the grid", "anchored right"),
+    ("Build an F spanning the bottom rows of the grid", "anchored bottom"),
+])
+def test_a_glyph_taking_a_place_of_the_grid_said_with_a_verb(mission, means):
+    assert means in meaning(mission), mission
+
+
+def test_a_glyph_using_a_part_is_no_place():
+    assert "anchored left" not in (parse_mission("Build an L using the left bar").meaning() or [])
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Build an S with its bottom touching the lower edge", "anchored bottom"),
+    ("Build a T with its top touching the top edge of the grid", "anchored top"),
+    ("Build an L with its stem touching the left edge", "anchored left"),
+])
+def test_a_part_of_the_glyph_touching_an_edge_places_the_glyph(mission, means):
+    assert means in meaning(mission), mission
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Put a Y up top, centred left to right.", "anchored top"),
+    ("Put a Y up top", "anchored top"),
+    ("Build a T at the top, centred horizontally", "anchored top"),
+    ("Build an H down low, centered side to side", "anchored bottom"),
+    ("Build an H on the left, centred vertically", "anchored left"),
+])
+def test_a_side_said_as_an_idiom_or_centred_on_the_other_axis(mission, means):
+    assert means in meaning(mission), mission
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("make the number 3 in the part of the right", "anchored right"),
+    ("build an H on the side of the left", "anchored left"),
+    ("put a T in the part of the top", "anchored top"),
+    ("an A in the corner at the bottom at left", "anchored bottom left"),
+    ("a K in the corner on the top on the right", "anchored top right"),
+    ("build E in the corner at top, left", "anchored top left"),
+])
+def test_a_place_said_in_learners_order(mission, means):
+    assert means in meaning(mission), mission
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("7 top edge thx", ["build the digit 7", "anchored top"]),
+    ("3 bottom left corner", ["build the digit 3", "anchored bottom left"]),
+    ("5 left side pls", ["build the digit 5", "anchored left"]),
+    ("2 top left", ["build the digit 2", "anchored top left"]),
+])
+def test_a_bare_digit_opening_a_fragment_then_its_place(mission, means):
+    assert meaning(mission) == means, mission

@@ -348,3 +348,18 @@ def test_a_number_after_an_agent_is_its_id_only_where_the_agent_acts(mission, me
 
 def test_a_kind_and_a_count_stay_a_limit():
     assert "limit the human to 2 blocks" in question("Build an O, human 2 blocks")
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Arm 2 is locked out until the technician has looked at it, so do the O with arm 1 and the person",
+     "r2 places no blocks"),
+    ("Robot 1 is tagged out. Build an L.", "r1 places no blocks"),
+    ("Build an O using robot 2 only", "only r2 places blocks"),
+    ("Build an H with robot 1 and the human.", "build the letter H"),
+])
+def test_an_agent_named_by_its_number_after_with_or_using(mission, means):
+    assert means in meaning(mission), mission
+
+
+def test_a_numbered_kind_after_with_and_a_comma_stays_a_limit():
+    assert "limit the robot to 3 blocks" in question("Build an H with robot 3, human 2")

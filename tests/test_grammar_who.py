@@ -492,3 +492,14 @@ def test_a_limit_said_alone_after_a_comparison_is_the_subjects():
     # (heldout21 comparison-12: 'the robot' compared with is no subject; the limit is the human's)
     assert meaning("Build an L. The human should do more than the robot, but no more than three blocks.") == [
         "build the letter L", "the human places most of the blocks", "the human places at most 3 blocks"]
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Build an A, and every one of the three robots should place at least one block",
+     "the robot places at least 1 block"),
+    ("Build an A, and each of the three robots should place at least one block", "the robot places at least 1 block"),
+    ("Build an H; each of the two people places at most 4 blocks", "the human places at most 4 blocks"),
+    ("Build a T. Every one of the robots must place at least 2 blocks", "the robot places at least 2 blocks"),
+])
+def test_each_of_a_counted_kind_of_agent_is_each_agent_of_it(mission, means):
+    assert means in meaning(mission), mission

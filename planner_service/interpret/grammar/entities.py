@@ -459,8 +459,10 @@ def _place(words: list[Word], i: int, goal_text: str | None, verb: bool = False)
         j = i + 1 + (1 if _is(words, i + 1, C.OF) else 0)
         j += 1 if _is(words, j, C.DET) else 0
         end = j + 1 if _free(words, j) and words[j].norm in SURFACES else i + 1
-        if end == i + 1 and _free(words, end) and words[end].norm in CENTRED_AXES:
-            return Place(words[i:end + 1], anchor="center", axis=CENTRED_AXES[words[end].norm]), end + 1
+        for n in (3, 1) if end == i + 1 else ():
+            said = " ".join(x.norm for x in words[end:end + n])
+            if all(_free(words, k) for k in range(end, end + n)) and said in CENTRED_AXES:
+                return Place(words[i:end + n], anchor="center", axis=CENTRED_AXES[said]), end + n
         return Place(words[i:end], anchor="center"), end
     after_glyph = i > 0 and words[i - 1].used and (words[i - 1].is_letter and words[i - 1].upper
                                                    or words[i - 1].said is not None
