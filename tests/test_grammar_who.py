@@ -503,3 +503,13 @@ def test_a_limit_said_alone_after_a_comparison_is_the_subjects():
 ])
 def test_each_of_a_counted_kind_of_agent_is_each_agent_of_it(mission, means):
     assert means in meaning(mission), mission
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Please build me a Z, and the human shall only the corners make.", "the human places nothing but the corners"),
+    ("Build a Z; the robot must the top bar place.", "the robot places the top bar"),
+    ("Build an H. The person should the stem and the crossbar do.", "the human places the stem"),
+    ("Build an L, the robot may not the corners touch.", "the robot never places the corners"),
+])
+def test_a_verb_said_last_after_a_modal_and_the_parts(mission, means):
+    assert any(m.startswith(means) for m in meaning(mission)), (mission, meaning(mission))

@@ -179,7 +179,31 @@ def split_clauses(items: list[Item], text: str) -> list[Clause]:
 def _clause(items: list[Item], text: str) -> Clause:
     spans = [w for item in items for w in words_of(item) if not w.is_mark]
     shown = text[spans[0].start:spans[-1].end] if spans else ""
-    return Clause(items, shown)
+    return Clause(_verb_last(items), shown)
+
+
+def _verb_last(items: list[Item]) -> list[Item]:
+    """'the human shall only the corners make', 'the robot must the top bar place': a learner's verb said last, after
+    a modal and the parts (German, Dutch order), read in English order, the verb after the modal."""
+    end = len(items)
+    while end and isinstance(items[end - 1], Word) and items[end - 1].is_mark:
+        end -= 1
+    verb = items[end - 1] if end else None
+    if not (isinstance(verb, Word) and verb.concept in (C.DO, C.BUILD) and not verb.used and end >= 4):
+        return items
+    a = next((k for k, x in enumerate(items[:end - 1]) if isinstance(x, Agent)), None)
+    if a is None:
+        return items
+    k = a + 1
+    while k < end - 1 and isinstance(items[k], Word) and items[k].concept in (C.MODAL, C.NEG, C.ONLY) \
+            and not items[k].is_mark:
+        k += 1
+    modal = any(is_(x, C.MODAL) for x in items[a + 1:k])
+    between = items[k:end - 1]
+    if not (modal and between and isinstance(between[-1], Part) and all(
+            isinstance(x, Part) or is_(x, C.AND, C.DET) and not x.is_mark for x in between)):
+        return items
+    return [*items[:k], verb, *between, *items[end:]]
 
 
 def span_text(text: str, words: Iterable[Word]) -> str:
