@@ -377,3 +377,13 @@ def test_a_negated_size_is_asked(mission, said):
 ])
 def test_a_letter_named_by_its_alphabet(mission, means):
     assert means in meaning(mission), mission
+
+
+@pytest.mark.parametrize(("mission", "means"), [
+    ("Please help build one 'C' letter, first put left side, after put other.", "build the letter C"),
+    ("build one 'C' letter", "build the letter C"),
+    ('make one "H" please', "build the letter H"),
+    ("I want one 'Z'", "build the letter Z"),
+])
+def test_one_before_a_quoted_glyph_counts_it(mission, means):
+    assert means in meaning(mission), mission

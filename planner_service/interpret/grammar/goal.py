@@ -358,8 +358,8 @@ def _object(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, 
     if _end_of_clause(words, j):
         return None, []
     if words[j].concept is C.NUMBER and words[j].value == 1 and j + 1 < len(words) and (
-            _glyph_token(words, j + 1) or words[j + 1].kind == "number"):
-        j += 1  # "I'd like one T", "build a single 7": the count of the glyph, not the digit 1
+            _glyph_token(words, j + 1) or words[j + 1].kind in ("number", "quote")):
+        j += 1  # "I'd like one T", "build a single 7", "build one 'C' letter": the count of the glyph, not the digit 1
     w = words[j]
     # with its article, and the words that only say "a capital": "build me a capital"
     verb = [*_lets(words, i), verb, *(x for x in words[i + 1:j] if x.concept in (C.DET, C.ME) or x.norm in CAPITAL_WORDS
