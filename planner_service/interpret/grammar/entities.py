@@ -16,16 +16,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .lexicon import (
+    CENTRED_AXES,
     EDGE_ADJECTIVES,
     EDGE_VERBS,
     EVERY_ONE_WORDS,
-    CENTRED_AXES,
-    PLACE_VERBS,
     INTENSIFIERS,
     LENGTHS,
     OWN_POSSESSIVES,
     PLACE_LABELS,
     PLACE_PREPOSITIONS,
+    PLACE_VERBS,
     QUANTIFIERS,
     SURFACES,
     UNIT_LETTERS,

@@ -728,9 +728,6 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "up left": (C.CORNER_POS, "top_left"), "up right": (C.CORNER_POS, "top_right"),
     "lower left": (C.CORNER_POS, "bottom_left"), "left bottom": (C.CORNER_POS, "bottom_left"),
     "bottom right": (C.CORNER_POS, "bottom_right"), "bottom-right": (C.CORNER_POS, "bottom_right"),
-    # a side said as an idiom ("Put a Y up top", "a 7 down low")
-    "up top": (C.POS, "top"), "way up top": (C.POS, "top"), "down low": (C.POS, "bottom"),
-    "down below": (C.POS, "bottom"),
     "lower right": (C.CORNER_POS, "bottom_right"), "right bottom": (C.CORNER_POS, "bottom_right"),
     "robot arm": (C.ROBOT, None), "robotic arm": (C.ROBOT, None), "robot arms": (C.ROBOT, None),
     "robotic arms": (C.ROBOT, None), "the machine": (C.ROBOT, None), "robot's arm": (C.ROBOT, None),
@@ -851,6 +848,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "in the middle": (C.CENTRED, None), "in the centre": (C.CENTRED, None), "in the center": (C.CENTRED, None),
     "dead centre": (C.CENTRED, None), "dead center": (C.CENTRED, None), "bang in the middle": (C.CENTRED, None),
     "high up": (C.POS, "top"), "up high": (C.POS, "top"), "low down": (C.POS, "bottom"), "down low": (C.POS, "bottom"),
+    # a side said as an idiom ("Put a Y up top", "an H down below")
+    "up top": (C.POS, "top"), "way up top": (C.POS, "top"), "down below": (C.POS, "bottom"),
     "in the middle of": (C.CENTRED, None), "in the centre of": (C.CENTRED, None),
     "in the center of": (C.CENTRED, None), "at the centre": (C.CENTRED, None), "at the center": (C.CENTRED, None),
     "at the middle": (C.CENTRED, None), "centred on": (C.CENTRED, None), "centered on": (C.CENTRED, None),

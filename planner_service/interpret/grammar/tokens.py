@@ -15,10 +15,10 @@ import re
 from . import spoken
 from .lexicon import (
     AGENT_COMPANY_WORDS,
-    AGENT_TEAM_WORDS,
     AGENT_DOES_WORDS,
     AGENT_EMOJI,
     AGENT_NUMBER_MARKS,
+    AGENT_TEAM_WORDS,
     BLOCK_NOUNS,
     CENTRE_VERBS,
     CHANGE_VERBS,
