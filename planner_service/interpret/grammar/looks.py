@@ -441,7 +441,9 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       "intensified: at the very top, on the far left, all the way at the bottom, right at the top; a lone side word as a "
       "list item or a place label's value ('7 / centre / ...', 'where: bottom'), or a line of a form ('glyph: T' and "
       "'anchor: bottom right' on lines of their own); 'up' and 'down' as the names of places ('in the down of the "
-      "grid', 'the corner left of down'); 'centre' as a verb "
+      "grid', 'the corner left of down'); a learner's order ('in the part of the right', 'in the corner at the bottom "
+      "at left'); an idiom ('up top'), centred on the other axis ('up top, centred left to right'); a verb that takes "
+      "a place of the grid ('using the leftmost columns of the grid'); 'centre' as a verb "
       "('Centre a K on the board'); a place avoided ('anywhere but in a corner', 'not in the top left')",
       "the glyph is placed there exactly; without a placement it is centred, and moved to the nearest position "
       "where every cell can be placed under the rules; 'in the corner' is asked back (which one?); a place avoided alone "
@@ -463,6 +465,11 @@ def _size_tail(items: list[Item], i: int) -> list[Item]:
       Example("F / left / robot only", ("build the letter F", "anchored left", "only the robot places blocks")),
       Example("glyph: T\nanchor: bottom right", ("build the letter T", "anchored bottom right"), ignored=("anchor",)),
       Example("Build the letter L in the corner left of down", ("build the letter L", "anchored bottom left")),
+      Example("Put a Y up top, centred left to right.", ("build the letter Y", "anchored top")),
+      Example("Make the number 3 in the part of the right", ("build the digit 3", "anchored right")),
+      Example("Build an R using the leftmost columns of the grid", ("build the letter R", "anchored left")),
+      Example("I'd like the number 2 tucked into the top left corner", ("build the digit 2", "anchored top left"),
+              ignored=("tucked",)),
       priority=140, needs=(Place,))
 def anchor(clause: Clause, r: Reading) -> None:
     for i, item in enumerate(clause.items):
