@@ -192,7 +192,13 @@ NUMBERED_AGENT_NOUNS = {"person": "h", "human": "h", "operator": "h", "worker": 
 AGENT_NUMBER_MARKS = frozenset({"#", "number", "no", "no.", "nr", "nº"})
 AGENT_DOES_WORDS = frozenset({"went", "gone", "left", "had", "has", "called", "took", "takes", "was", "is", "isn't",
                               "wasn't", "does", "did", "places", "builds", "handles", "puts", "makes"})
+# Before a counted kind of agent, what says each of them ("every one of the three robots", "each of the two people",
+# "all three robots should place at least one block"): the kind, each agent of it (entities.py)
+EVERY_ONE_WORDS = frozenset({"every", "each", "all"})
 AGENT_COMPANY_WORDS = frozenset({"without", "except", "besides", "but", "than"})
+# Words that name who builds before a numbered agent ("do the O with arm 1 and the person", "using robot 2 only"):
+# the agent, when another agent, 'only' or the clause's end follows (tokens.py)
+AGENT_TEAM_WORDS = frozenset({"with", "using", "use", "by"})
 UNAVAILABLE_AFTER_BE = frozenset({"out", "off", "down", "away", "gone", "missing", "charging", "elsewhere"})
 UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for p in (
     "not working", "isn't working", "is not working", "doesn't work", "does not work", "won't work",
@@ -209,6 +215,8 @@ UNAVAILABLE_PHRASES: frozenset[tuple[str, ...]] = frozenset(tuple(p.split()) for
     # a machine without power: "the robot is switched off", "the arm is powered down"
     "switched off", "turned off", "powered off", "powered down", "shut down", "shut off", "not switched on",
     "not turned on", "not powered", "not plugged in", "out of battery", "out of power",
+    # kept from use until someone looks at it: "arm 2 is locked out", "the robot is tagged out"
+    "locked out", "tagged out", "locked down", "on lockout",
     # a fault said as something the agent has: "the manipulator has a fault", "the arm is having issues"
     "has a problem", "has problems", "has an issue", "has issues", "having issues", "having problems",
     "has an error", "in an error state", "in error", "throwing errors", "broke down", "has broken down",
@@ -363,7 +371,8 @@ _WORDS: dict[C, list[str]] = {
               "drawn", "lay", "lays", "laying", "laid"],
     C.SPELL: ["spell", "spells", "spelled", "spelling", "spelt", "write", "writes", "writing", "wrote"],
     C.WANT: ["want", "wants", "wanted", "need", "needs", "like", "wish", "fancy", "prefer"],
-    C.LETTER: _plural("letter", "character", "char", "capital", "initial"),
+    # "the alphabet S", "alphabet K": learners name a letter by its alphabet
+    C.LETTER: [*_plural("letter", "character", "char", "capital", "initial"), "alphabet"],
     C.DIGIT: _plural("digit", "number", "numeral"),
     C.WORD: _plural("word", "text", "name"),
     C.SHAPE: ["shape", "shaped", "shapes", "outline", "form", "figure"],
@@ -472,6 +481,8 @@ _WORDS: dict[C, list[str]] = {
         *TITLES, "professor",  # titles before a name in a sign-off ("Kind regards, Dr. Okafor")
         "merci", "gracias", "grazie", "danke", "bitte", "obrigado", "obrigada", "prego", "tack", "arigato",
         "responsibility", "responsibilities", "duty", "duties", "business", "remit", "trouble", "bother", "rush", "convenience", "grateful", "flush", "snug", "aligned", "pushed", "justified", "sorry", "oops", "whoops",
+        # how the glyph sits in the place said next ("tucked into the top left corner", "nestled in the corner")
+        "tucked", "nestled", "squeezed", "wedged", "snuggled",
         # a story announced or laughed at in a chat ("so funny story, ...", "... lol")
         "story", "stories", "anecdote", "lol", "lmao", "rofl", "haha", "hahaha", "hehe", "omg",
     ],
@@ -848,6 +859,8 @@ PHRASES: dict[tuple[str, ...], Entry] = {tuple(k.split()): v for k, v in {
     "in the middle": (C.CENTRED, None), "in the centre": (C.CENTRED, None), "in the center": (C.CENTRED, None),
     "dead centre": (C.CENTRED, None), "dead center": (C.CENTRED, None), "bang in the middle": (C.CENTRED, None),
     "high up": (C.POS, "top"), "up high": (C.POS, "top"), "low down": (C.POS, "bottom"), "down low": (C.POS, "bottom"),
+    # a side said as an idiom ("Put a Y up top", "an H down below")
+    "up top": (C.POS, "top"), "way up top": (C.POS, "top"), "down below": (C.POS, "bottom"),
     "in the middle of": (C.CENTRED, None), "in the centre of": (C.CENTRED, None),
     "in the center of": (C.CENTRED, None), "at the centre": (C.CENTRED, None), "at the center": (C.CENTRED, None),
     "at the middle": (C.CENTRED, None), "centred on": (C.CENTRED, None), "centered on": (C.CENTRED, None),
@@ -1236,6 +1249,12 @@ OWN_POSSESSIVES = ("its", "their", "his", "her", "your")  # (entities.py)
 QUANTIFIERS = ("no", "each", "every", "neither", "any", "all")  # (entities.py)
 SURFACES = {"grid", "table", "board", "field", "workspace", "tabletop", "area", "mat", "surface"}  # (entities.py)
 INTENSIFIERS = {"very", "far", "extreme", "absolute", "utmost", "exact", "outermost", "furthest", "farthest"}
+# Verbs that say the glyph takes a place of the grid ("an R using the leftmost columns of the grid", "occupying the
+# top rows of the board"): a place only when the grid is named (entities.py)
+PLACE_VERBS = {"using", "occupying", "filling", "spanning", "taking"}
+# What says a glyph centred on one axis only ("up top, centred left to right"): with a side named it says no more
+CENTRED_AXES = {"left to right": "horizontal", "horizontally": "horizontal", "side to side": "horizontal",
+                "top to bottom": "vertical", "vertically": "vertical"}
 PLACE_PREPOSITIONS = {"in", "at", "on", "to", "towards", "toward", "near", "into", "onto", "along", "against"}
 LENGTHS = {"tall": "vertical", "high": "vertical", "long": "vertical", "longer": "vertical", "longest": "vertical",
            "short": "horizontal", "shorter": "horizontal", "shortest": "horizontal"}
