@@ -25,6 +25,7 @@ from .lexicon import (
     GROUP_WORDS,
     HABITUAL,
     LATER_WORDS,
+    NO_ONE,
     NOT_KNOWN,
     PAST_WORDS,
     POINTED,
@@ -47,6 +48,7 @@ from .lexicon import (
     WH_WORDS,
     WISH_VERBS,
     WRITERS,
+    ABILITY_MODALS,
     C,
 )
 from .tokens import SEPARATORS, Word
@@ -559,8 +561,10 @@ _SAYS_HOW = (C.HUMAN, C.ROBOT, C.PART, C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.
 
 def plans_elsewhere(content: list[Word]) -> bool:
     """'I promised the kids we would bake a cake': a plan to do something outside the domain, in any tense,
-    is never dropped as context (the rules refuse it)."""
+    is never dropped as context (the rules refuse it); what nobody could do is no plan ('nobody could stop talking')."""
     for k in range(len(content) - 2):
+        if k > 0 and content[k - 1].norm in NO_ONE:
+            continue
         if content[k].concept is C.MODAL and content[k + 1].concept is C.UNKNOWN \
                 and content[k + 2].concept in (C.DET, C.UNKNOWN) and content[k + 1].norm not in ("work",):
             return True

@@ -1190,6 +1190,15 @@ PAST_WORDS = frozenset({"was", "were", "wasn't", "weren't", "did", "didn't", "ha
                         "fell", "broke", "hurt", "knocked", "dropped", "said", "told", "forgot", "saw", "tried", "ago",
                         "worked", "spent", "lived", "grew", "taught", "retired", "served", "ran",
                         "took", "lasted"})  # ("yesterday's T took 40 seconds": how long an earlier build took)
+# A subject that is no one ("nobody could stop talking about it", "no one would believe"): what follows its modal is no
+# plan of anybody's, the story's (context.py)
+NO_ONE = frozenset({"nobody", "no one", "noone", "none of us", "none of them"})
+# The third persons a story is told of ("he doesn't want a cake", "she's not fast", "they loved it"): what they want or
+# do is told, not asked of us (reading.py)
+THIRD_PERSONS = frozenset({"he", "she", "they", "he's", "she's", "they're", "they've", "he'd", "she'd", "they'd"})
+# The modals of what someone can or could do: a claim of ability ("that a robot couldn't write a letter faster than
+# her") is the claimant's, no request relayed (context.py)
+ABILITY_MODALS = frozenset({"can", "can't", "cannot", "could", "couldn't", "would", "wouldn't", "will", "won't"})
 STORY_SUBJECTS = frozenset({"we", "we're", "we've", "we'd", "we'll", "they", "they're", "they've", "he", "she", "he's",
                             "she's", "it", "it's", "this", "that's", "there's", "here's", "everyone", "everybody", "i'm",
                             "i've", "i"})

@@ -27,7 +27,7 @@ from planner_service.domain.spec import (
 from .clauses import Clause, span_text, words_of
 from .context import plans_elsewhere
 from .entities import Agent, Colour, Item, Part, Place
-from .lexicon import QUANTIFIERS, SUBJECT_POSSESSIVES, WH_WORDS, C
+from .lexicon import QUANTIFIERS, SUBJECT_POSSESSIVES, THIRD_PERSONS, WH_WORDS, C
 from .parts import Ambiguous, check_count, resolve
 from .tokens import Word
 
@@ -192,11 +192,17 @@ class Reading:
     def leftovers(self, clauses: list[Clause]) -> tuple[list[list[Word]], dict[str, str]]:
         """The ignored runs of words and the typos read as lexicon words; unknown words that cannot be
         ignored become problems."""
+        # "I need the letter of my company logo": a glyph asked for, only described, is asked back (issue 20)
+        described = self.goal_text is None and any(_glyph_described(clause, told=True) for clause in clauses)
+        # "He wants a 7 ... build one": a goal found but asked back (which of two) stands for the goal beside a story
+        chosen = self.goal_text is not None or getattr(self.goal_found, "question", None) is not None
         for clause in clauses:
             _imperatives(clause)
             free = clause.free_words()
             unknown = [w for w in free if _unknown(w)]
-            if unknown and not clause.has_meaning() and not ((self.goal_text or _said_something(clause))
+            if described and _glyph_described(clause):
+                continue  # its unknown words say which glyph ('the two-letter code of our lab'): no request of its own
+            if unknown and not clause.has_meaning() and not ((chosen or _said_something(clause) or described)
                                                              and self._social(clause)):
                 self.problems.append(clause.text)
                 continue
@@ -241,6 +247,8 @@ class Reading:
             # ("the person at the table is new": an agent is the subject of a statement about them)
             if i > 0 and words[i - 1].norm in SUBJECT_POSSESSIVES and w.concept in (C.FILLER, C.UNKNOWN) and not verb_seen:
                 subject = someone = True  # "My daughter is learning ...", "Our kids love ...": a noun, the subject
+            elif i == 1 and words[0].norm in THIRD_PERSONS:
+                subject = someone = True  # "He doesn't want a cake", "she loves horses": told of a third person
             elif w.concept is C.WANT and not w.used and someone:
                 verb_seen = False  # "my niece wants to be an engineer": what someone else wants, told, not asked
             elif w.concept in (C.BUILD, C.SPELL, C.WANT) and not w.used:
@@ -281,6 +289,16 @@ class Reading:
                 return
             elif w.used or (w.concept is C.PRON and w.norm in ("it", "this", "that", "them")):
                 verb_at = None  # "take it easy": the verb's object is the pronoun
+
+
+def _glyph_described(clause: Clause, *, told: bool = False) -> bool:
+    """'the letter of my company logo', 'the two-letter code of our lab', 'the first letter of our founder's
+    surname': a word for a glyph (a letter, a digit, a word) no rule took, every unknown word of the clause after
+    it: the words say which glyph is meant without naming it (the question asks which). `told`: described or only
+    asked for ('the same letter as before'), beside which a story ('The client liked it') is no request."""
+    words = [w for item in clause.items for w in words_of(item) if not w.is_mark]
+    k = next((n for n, w in enumerate(words) if w.concept in _VAGUE_GOAL and (told or not w.used)), None)
+    return k is not None and not any(_unknown(w) for w in words[:k]) and (told or any(_unknown(w) for w in words[k:]))
 
 
 def _said_something(clause: Clause) -> bool:

@@ -120,19 +120,19 @@ def _raw(text: str) -> list[Word]:
         else:
             norm = s.lower().replace("’", "'")
             out.append(Word(s, norm, C.UNKNOWN, start=m.start(), end=m.end(), upper=s.isupper()))
-    return _postscripts(out)
+    return _postscripts(out, text)
 
 
 _POSTSCRIPTS = (("p", ".", "s", "."), ("p", ".", "s"), ("p", ".", "p", ".", "s", "."), ("ps",), ("pps",))
 
 
-def _postscripts(words: list[Word]) -> list[Word]:
-    """'P.S.', 'PS:', 'p.s.' opening a sentence: a full stop, what follows is one more statement of the request
-    ('P' is no glyph there, nor 'S')."""
+def _postscripts(words: list[Word], text: str) -> list[Word]:
+    """'P.S.', 'PS:', 'p.s.' opening a sentence or a line ('Facilities\nP.S. ...': after a sign-off's name): a full
+    stop, what follows is one more statement of the request ('P' is no glyph there, nor 'S')."""
     out: list[Word] = []
     i = 0
     while i < len(words):
-        opens = not out or out[-1].is_mark
+        opens = not out or out[-1].is_mark or "\n" in text[out[-1].end:words[i].start]
         found = next((p for p in _POSTSCRIPTS if opens and tuple(w.norm for w in words[i:i + len(p)]) == p
                       and i + len(p) < len(words)), None)
         if found is None:
