@@ -194,7 +194,8 @@ def _segments(words: list[Word]) -> list[list[Word]]:
     for i, w in enumerate(words):
         nxt = words[i + 1] if i + 1 < len(words) else None
         after = words[i + 2] if i + 2 < len(words) else None
-        cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–")) or w.norm in SEGMENT_CUTS and bool(current) \
+        # ("... the bottom row (bad back, doctor's orders)": an aside in parentheses is a segment of its own)
+        cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–", "(", ")")) or w.norm in SEGMENT_CUTS and bool(current) \
             or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
                 nxt.norm.split(" ")[0] in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
                 and after.concept in (C.HUMAN, C.ROBOT)  # "the person is away and the robot is limited to 5"
@@ -447,6 +448,14 @@ def of_a_thing(words: list[Word], k: int) -> bool:
     n = j
     while n < len(statement) and n < j + 3 and statement[n].concept is C.UNKNOWN and not statement[n].is_letter:
         n += 1  # "the fire drill", "our bus"
+    if n > j and n < len(statement) and statement[n].concept is C.PREP:
+        m = n + 1  # "the printer on floor 2 is jammed", "the coffee machine in the kitchen is broken": where it is
+        while m < len(statement) and m < n + 4 and (statement[m].concept in (C.UNKNOWN, C.DET, C.NUMBER)
+                                                    and not statement[m].is_letter):
+            m += 1
+        if m > n + 1 and m < len(statement) and statement[m].concept in _THING_VERBS \
+                and statement[m - 1].concept is not C.DET:
+            return True
     return n > j and n < len(statement) and statement[n].concept in _THING_VERBS
 
 
@@ -505,9 +514,19 @@ def _reported_claim(sentence: list[Word]) -> bool:
         k = 1  # "Ravi bet me ..."
     if not k or k >= len(content) or content[k].norm not in REPORT_VERBS:
         return False
+    told = content[k + 1:]
     return not any(w.norm in RELAYED_MODALS or w.concept in (C.BUILD, C.SPELL, C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST,
                                                                C.CORRECT, C.GIVE, C.LET, C.WANT)
-                   or w.is_letter and w.upper and w.norm not in "ai" for w in content[k + 1:])
+                   and not (w.concept in (C.BUILD, C.SPELL) and _after_ability(told, n))
+                   or w.is_letter and w.upper and w.norm not in "ai" for n, w in enumerate(told))
+    # ("that a robot couldn't write a letter faster than her": what it can do, claimed; no building asked)
+
+
+def _after_ability(words: list[Word], n: int) -> bool:
+    """'couldn't write', 'could never spell', 'can't build': the verb at n after a modal of ability (a 'not' or
+    'never' between)."""
+    k = n - 1 if n > 0 and words[n - 1].concept is not C.NEG else n - 2
+    return k >= 0 and words[k].norm in ABILITY_MODALS
 
 
 def _thing_cut(w: Word) -> bool:
