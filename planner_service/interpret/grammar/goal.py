@@ -192,8 +192,8 @@ def _named(words: list[Word], i: int, found: GoalFinding) -> tuple[str | None, l
         return None, []
     j = _named_as(words, j, noun)  # "spell my name: ANA", "the word is HI", "The letter is H", "the digit will be 7"
     w = words[j]
-    if prev is not None and (prev.norm in NAME_POSSESSIVES or prev.norm.endswith("'s")) and not (w.upper or w.kind == "quote"):
-        return None, []  # "her name starts with an E": someone's name, not a word to spell
+    if _owned(words, i) and not (w.upper or w.kind == "quote"):
+        return None, []  # "her name starts with an E", "our team name starts with ...": someone's name, no word to spell
     noun_and_verb = [*_verb_before(words, i), noun]
     if w.kind == "quote":
         return str(w.value).upper(), [*noun_and_verb, w]
@@ -276,6 +276,16 @@ def _counted(prev: Word | None, noun: Word, text: str, n: int, found: GoalFindin
 
 _NAMED_AS = (("is",), ("'s",), ("will", "be"), ("should", "be"), ("must", "be"), ("shall", "be"), ("would", "be"),
              ("is", "going", "to", "be"), ("=",))
+
+
+def _owned(words: list[Word], i: int) -> bool:
+    """'her name', 'the client's name', 'our team name', 'my company's brand name': the noun at i is someone's, its
+    owner said before it (a noun or two of its own between)."""
+    k = i - 1
+    while k >= 0 and k >= i - 3 and words[k].concept in (C.UNKNOWN, C.FILLER, C.TEAM) and not words[k].is_letter \
+            and not words[k].norm.endswith("'s"):
+        k -= 1  # ("our team name": the team's)
+    return k >= 0 and (words[k].norm in NAME_POSSESSIVES or words[k].norm.endswith("'s") and not words[k].is_mark)
 
 
 def _named_as(words: list[Word], j: int, noun: Word) -> int:
