@@ -595,3 +595,83 @@ def test_an_agent_working_alone_is_that_kind_only(mission, means):
 def test_quick_said_of_the_message_is_no_speed(opener):
     spec = parse_mission(f"{opener} build an L.")
     assert spec.objective.effort == parse_mission("Build an L").objective.effort, spec.objective
+
+
+# issue 20, heldout23's first-run misses: a story in any position (with numbers, days, negations about people who are
+# not agents) never makes a request refused or asked; a glyph only described is asked back, never refused.
+@pytest.mark.parametrize(("mission", "means"), [
+    # a story of a third party's event, with a number and what nobody could do (heldout23 email_story-1)
+    ("Happy Monday! Our open day had 40 visitors last year and nobody could stop talking about the robot. This year "
+     "we'd like an R built in the centre.", ["build the letter R", "centred"]),
+    ("Our fair had 200 guests in June and nobody could believe the arm. Build an H.", ["build the letter H"]),
+    ("The school trip had 30 kids and no one would stop asking questions. Build an L.", ["build the letter L"]),
+    ("Nobody could stop laughing at the demo. Build a T.", ["build the letter T"]),
+])
+def test_a_story_of_what_nobody_could_do_is_no_plan(mission, means):
+    assert meaning(mission) == means
+
+
+@pytest.mark.parametrize("story", [
+    "He doesn't want a cake, he really doesn't.",   # heldout23 email_story-5: what a third person wants, told
+    "She loves horses.",
+    "They wanted pizza for lunch.",
+    "He's not into football anymore.",
+])
+def test_what_a_third_person_wants_is_told_not_asked(story):
+    assert meaning(f"Build an L. {story}") == ["build the letter L"]
+    assert meaning(f"{story} Build an L.") == ["build the letter L"]
+
+
+@pytest.mark.parametrize("mission", [
+    "I need the letter of my company logo, you can do?",   # heldout23 nonnative-12
+    "Write the two-letter code of our lab, you know the one.",  # heldout23 multi_glyph-10
+    "Please build the first letter of our founder's surname.",
+    "Build the letter of our school crest.",
+    "The client liked it, and would like the same letter as before.",  # heldout23 email_story-11
+    "Dear Tessera, our team name starts with the first letter of our founder's surname, and we'd love that letter "
+    "built for the photo.",  # heldout23 email_story-12
+])
+def test_a_glyph_only_described_is_asked_back(mission):
+    assert question(mission)
+
+
+@pytest.mark.parametrize("mission", [
+    "Please build the letter A.\nKind regards,\nFacilities\nP.S. The human places at most 3 blocks.",
+    "Build the letter A.\nThanks\nPS: the human places at most 3 blocks",
+    "Build the letter A\nJo\np.s. the human places at most 3 blocks",
+])
+def test_a_postscript_on_its_own_line_is_read(mission):  # heldout23 email_story-4
+    assert meaning(mission) == ["build the letter A", "the human places at most 3 blocks"]
+
+
+@pytest.mark.parametrize("story", [
+    "The printer on floor 2 is jammed again.",   # heldout23 email_story-7: 'floor' is no drawing surface here
+    "The coffee machine in the kitchen is broken.",
+    "The projector in room 4 is dead.",
+    "The lift on level 3 is out of order.",
+])
+def test_a_thing_where_it_stands_is_the_story(story):
+    assert meaning(f"{story} Build a U.") == ["build the letter U"]
+
+
+@pytest.mark.parametrize("aside", ["(bad back, doctor's orders)", "(long story)", "(she hurt her wrist)",
+                                   "(new policy, sorry)"])
+def test_an_aside_in_parentheses_after_a_rule_is_the_story(aside):  # heldout23 email_story-9
+    assert meaning(f"The person should not handle the bottom row {aside}. Please build an E.") == [
+        "build the letter E", "the human never places the bottom row"]
+
+
+@pytest.mark.parametrize("claim", [
+    "so my flatmate bet me £5 that a robot couldn't write a letter faster than her, and she's NOT fast.",  # email_story-10
+    "My boss bet me 10 euros that the robot can't build anything quickly.",
+    "My colleague thinks a robot could never spell a word neatly.",
+    "Our intern reckons the arm couldn't build a letter at all.",
+])
+def test_a_claim_of_what_a_robot_can_do_is_the_story(claim):
+    assert meaning(f"{claim} Build an F with the robot alone.") == ["build the letter F", "only the robot places blocks"]
+
+
+def test_a_request_outside_the_domain_stays_refused():
+    for mission in ("Bake a cake. Build an L.", "Build an L. I promised the kids we would bake a cake."):
+        with pytest.raises(NotUnderstood):
+            parse_mission(mission)

@@ -525,8 +525,8 @@ def _reported_claim(sentence: list[Word]) -> bool:
 def _after_ability(words: list[Word], n: int) -> bool:
     """'couldn't write', 'could never spell', 'can't build': the verb at n after a modal of ability (a 'not' or
     'never' between)."""
-    k = n - 1 if n > 0 and words[n - 1].concept is not C.NEG else n - 2
-    return k >= 0 and words[k].norm in ABILITY_MODALS
+    return n > 0 and words[n - 1].norm in ABILITY_MODALS or n > 1 and words[n - 1].concept is C.NEG \
+        and words[n - 2].norm in ABILITY_MODALS
 
 
 def _thing_cut(w: Word) -> bool:
@@ -561,10 +561,11 @@ def _time(content: list[Word], k: int) -> bool:
 def _statement(content: list[Word]) -> bool:
     """A statement about someone or something that is not an agent of the mission: a pronoun, a name or
     someone's noun as the subject, then its verb ("It's my daughter's birthday", "this is Marta",
-    "Tomasz has been ..."); with no word that says who places what, in what order, or how."""
+    "Tomasz has been ...", "Nobody could stop laughing"); with no word that says who places what, in what order, or how."""
     first = content[0]
     nxt = content[1] if len(content) > 1 else None
     subject = first.norm in STORY_SUBJECTS and first.norm != "i" and nxt is not None and not nxt.is_mark \
+        or first.norm in NO_ONE and nxt is not None \
         or first.norm in ("my", "our", "his", "her", "their") \
         or first.upper is False and first.text[:1].isupper() and first.concept is C.UNKNOWN and nxt is not None \
         and (nxt.concept in (C.BE, C.MODAL) or nxt.norm in ("has", "have"))
