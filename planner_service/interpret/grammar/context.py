@@ -159,7 +159,7 @@ def _with_appositions(words: list[Word], segments: list[list[Word]]) -> list[lis
 
 def _after_comma(words: list[Word], segment: list[Word]) -> bool:
     k = segment[0].pos - 1 if segment else -1
-    return 0 <= k < len(words) and words[k] is not segment[0] and words[k].norm == ","
+    return 0 <= k < len(words) and words[k] is not segment[0] and words[k].norm in (",", "(", ")")  # "Sam (our ...) is"
 
 
 def _in_parentheses(words: list[Word]) -> set[int]:
@@ -363,6 +363,9 @@ def _is_request(content: list[Word]) -> bool:
     if k == len(content):
         return False
     first = content[k]
+    if first.norm in NO_ONE and k + 1 < len(content) and content[k + 1].concept is C.MODAL \
+            and not any(w.concept in _SAYS_HOW for w in content):
+        return False  # "Nobody could stop laughing at the demo": told of no one, no order ('nobody but the robot')
     if _time(content, k):
         rest = content[k + 2:] if k + 1 < len(content) and content[k + 1].concept is not C.FILLER else content[k + 1:]
         # "Last time the crossbar fell over": a time, not an order word; "This week let's try an E": a request

@@ -119,10 +119,18 @@ def _nobody_present(words: list[Word]) -> Word | None:
     rest = words[k + 1:]
     if rest and rest[0].norm in ("else", "but", "except") or any(w.concept in _SAYS_WHO_PLACES for w in rest):
         return None  # "and nobody else", "nobody places the top row": who places, a rule
-    if any(w.norm in _PRESENT for w in rest) or any(_says_unavailable(rest, n) for n in range(len(rest))) \
+    if _present(rest) or any(_says_unavailable(rest, n) for n in range(len(rest))) \
             or any(w.norm in ("come", "coming", "work", "help", "staff", "staffing") for w in rest):
         return words[k]
     return None
+
+
+def _present(rest: list[Word]) -> bool:
+    """'(nobody)'s at the table', '(no one) will be here': a word of presence after only its verb ('nobody could
+    stop laughing at the demo' tells what no one could help doing, no absence)."""
+    p = next((n for n, w in enumerate(rest) if w.norm in _PRESENT), None)
+    return p is not None and all(w.concept in (C.BE, C.MODAL, C.NEG, C.FILLER, C.STOP) or w.norm == "be"
+                                 for w in rest[:p])
 
 
 _THE_TEAM = ("them", "us", "you", "those", "these")  # "neither of them": the team, no kind said
