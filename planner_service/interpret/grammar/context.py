@@ -191,11 +191,22 @@ def _aside(segment: list[Word]) -> bool:
 def _segments(words: list[Word]) -> list[list[Word]]:
     out: list[list[Word]] = []
     current: list[Word] = []
+    outer: list[list[Word]] = []  # the segments an aside in parentheses interrupts, to go on after it
     for i, w in enumerate(words):
         nxt = words[i + 1] if i + 1 < len(words) else None
         after = words[i + 2] if i + 2 < len(words) else None
-        # ("... the bottom row (bad back, doctor's orders)": an aside in parentheses is a segment of its own)
-        cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–", "(", ")")) or w.norm in SEGMENT_CUTS and bool(current) \
+        if w.is_mark and w.norm == "(" and _aside(_inside(words, i)):
+            # "... the bottom row (bad back, doctor's orders)": an aside is a segment of its own; "the kids (there
+            # were 9 of them) built an L": the sentence around it one segment still
+            outer.append(current)
+            current = []
+            continue
+        if w.is_mark and w.norm == ")" and outer:
+            if current:
+                out.append(current)
+            current = outer.pop()
+            continue
+        cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–")) or w.norm in SEGMENT_CUTS and bool(current) \
             or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
                 nxt.norm.split(" ")[0] in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
                 and after.concept in (C.HUMAN, C.ROBOT)  # "the person is away and the robot is limited to 5"
@@ -207,9 +218,16 @@ def _segments(words: list[Word]) -> list[list[Word]]:
             current = [] if w.is_mark else [w]
             continue
         current.append(w)
-    if current:
-        out.append(current)
+    for segment in [*outer, current]:
+        if segment:
+            out.append(segment)
     return out
+
+
+def _inside(words: list[Word], i: int) -> list[Word]:
+    """The words in the parentheses opened at i (to the end when they are never closed)."""
+    end = next((k for k in range(i + 1, len(words)) if words[k].is_mark and words[k].norm in "()"), len(words))
+    return words[i + 1:end]
 
 
 def _the_team(content: list[Word]) -> bool:

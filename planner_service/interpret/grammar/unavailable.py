@@ -126,11 +126,10 @@ def _nobody_present(words: list[Word]) -> Word | None:
 
 
 def _present(rest: list[Word]) -> bool:
-    """'(nobody)'s at the table', '(no one) will be here': a word of presence after only its verb ('nobody could
-    stop laughing at the demo' tells what no one could help doing, no absence)."""
+    """'(nobody)'s at the table', '(no one from the team) is in': a word of presence, no activity before it ('nobody
+    could stop laughing at the demo' tells what no one could help doing, no absence)."""
     p = next((n for n, w in enumerate(rest) if w.norm in _PRESENT), None)
-    return p is not None and all(w.concept in (C.BE, C.MODAL, C.NEG, C.FILLER, C.STOP) or w.norm == "be"
-                                 for w in rest[:p])
+    return p is not None and not any(w.concept is C.UNKNOWN and w.norm.endswith("ing") for w in rest[:p])
 
 
 _THE_TEAM = ("them", "us", "you", "those", "these")  # "neither of them": the team, no kind said
