@@ -16,6 +16,7 @@ listed as ignored. A request stays a request wherever it is: an imperative, 'can
 from __future__ import annotations
 
 from .lexicon import (
+    ABILITY_MODALS,
     AGREED_AFTER,
     AGREED_VERBS,
     APOLOGIES,
@@ -48,7 +49,6 @@ from .lexicon import (
     WH_WORDS,
     WISH_VERBS,
     WRITERS,
-    ABILITY_MODALS,
     C,
 )
 from .tokens import SEPARATORS, Word

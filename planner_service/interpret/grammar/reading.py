@@ -201,7 +201,11 @@ class Reading:
             free = clause.free_words()
             unknown = [w for w in free if _unknown(w)]
             if described and _glyph_described(clause):
-                continue  # its unknown words say which glyph ('the two-letter code of our lab'): no request of its own
+                # its unknown words say which glyph ('the two-letter code of our lab'): no request of its own
+                said = span_text(self.text, [w for w in free if not w.is_mark]) or clause.text
+                self.ask(f"What should I build for '{said}'? I don't know which glyph that is: name it, for example "
+                         f"'Build the letter L' or 'Spell HI'.")
+                continue
             if unknown and not clause.has_meaning() and not ((chosen or _said_something(clause) or described)
                                                              and self._social(clause)):
                 self.problems.append(clause.text)
@@ -294,11 +298,14 @@ class Reading:
 def _glyph_described(clause: Clause, *, told: bool = False) -> bool:
     """'the letter of my company logo', 'the two-letter code of our lab', 'the first letter of our founder's
     surname': a word for a glyph (a letter, a digit, a word) no rule took, every unknown word of the clause after
-    it: the words say which glyph is meant without naming it (the question asks which). `told`: described or only
+    it, an 'of' right after it: the words say which glyph is meant without naming it (the question asks which). `told`: described or only
     asked for ('the same letter as before'), beside which a story ('The client liked it') is no request."""
     words = [w for item in clause.items for w in words_of(item) if not w.is_mark]
     k = next((n for n, w in enumerate(words) if w.concept in _VAGUE_GOAL and (told or not w.used)), None)
-    return k is not None and not any(_unknown(w) for w in words[:k]) and (told or any(_unknown(w) for w in words[k:]))
+    if k is None or any(_unknown(w) for w in words[:k]):
+        return False
+    # ('the letter like last week' is a likeness, asked back as one)
+    return told or any(w.concept is C.OF for w in words[k + 1:k + 4]) and any(_unknown(w) for w in words[k:])
 
 
 def _said_something(clause: Clause) -> bool:
