@@ -16,6 +16,7 @@ listed as ignored. A request stays a request wherever it is: an imperative, 'can
 from __future__ import annotations
 
 from .lexicon import (
+    ABILITY_MODALS,
     AGREED_AFTER,
     AGREED_VERBS,
     APOLOGIES,
@@ -25,6 +26,7 @@ from .lexicon import (
     GROUP_WORDS,
     HABITUAL,
     LATER_WORDS,
+    NO_ONE,
     NOT_KNOWN,
     PAST_WORDS,
     POINTED,
@@ -157,7 +159,7 @@ def _with_appositions(words: list[Word], segments: list[list[Word]]) -> list[lis
 
 def _after_comma(words: list[Word], segment: list[Word]) -> bool:
     k = segment[0].pos - 1 if segment else -1
-    return 0 <= k < len(words) and words[k] is not segment[0] and words[k].norm == ","
+    return 0 <= k < len(words) and words[k] is not segment[0] and words[k].norm in (",", "(", ")")  # "Sam (our ...) is"
 
 
 def _in_parentheses(words: list[Word]) -> set[int]:
@@ -189,9 +191,21 @@ def _aside(segment: list[Word]) -> bool:
 def _segments(words: list[Word]) -> list[list[Word]]:
     out: list[list[Word]] = []
     current: list[Word] = []
+    outer: list[list[Word]] = []  # the segments an aside in parentheses interrupts, to go on after it
     for i, w in enumerate(words):
         nxt = words[i + 1] if i + 1 < len(words) else None
         after = words[i + 2] if i + 2 < len(words) else None
+        if w.is_mark and w.norm == "(" and _aside(_inside(words, i)):
+            # "... the bottom row (bad back, doctor's orders)": an aside is a segment of its own; "the kids (there
+            # were 9 of them) built an L": the sentence around it one segment still
+            outer.append(current)
+            current = []
+            continue
+        if w.is_mark and w.norm == ")" and outer:
+            if current:
+                out.append(current)
+            current = outer.pop()
+            continue
         cut = w.is_mark and (w.norm in SEPARATORS or w.norm in (",", "—", "–")) or w.norm in SEGMENT_CUTS and bool(current) \
             or (w.concept is C.AND and not w.is_mark and nxt is not None and bool(current) and (
                 nxt.norm.split(" ")[0] in STORY_SUBJECTS or nxt.concept is C.DET and after is not None
@@ -204,9 +218,16 @@ def _segments(words: list[Word]) -> list[list[Word]]:
             current = [] if w.is_mark else [w]
             continue
         current.append(w)
-    if current:
-        out.append(current)
+    for segment in [*outer, current]:
+        if segment:
+            out.append(segment)
     return out
+
+
+def _inside(words: list[Word], i: int) -> list[Word]:
+    """The words in the parentheses opened at i (to the end when they are never closed)."""
+    end = next((k for k in range(i + 1, len(words)) if words[k].is_mark and words[k].norm in "()"), len(words))
+    return words[i + 1:end]
 
 
 def _the_team(content: list[Word]) -> bool:
@@ -360,6 +381,9 @@ def _is_request(content: list[Word]) -> bool:
     if k == len(content):
         return False
     first = content[k]
+    if first.norm in NO_ONE and k + 1 < len(content) and content[k + 1].concept is C.MODAL \
+            and not any(w.concept in _SAYS_HOW for w in content):
+        return False  # "Nobody could stop laughing at the demo": told of no one, no order ('nobody but the robot')
     if _time(content, k):
         rest = content[k + 2:] if k + 1 < len(content) and content[k + 1].concept is not C.FILLER else content[k + 1:]
         # "Last time the crossbar fell over": a time, not an order word; "This week let's try an E": a request
@@ -445,6 +469,14 @@ def of_a_thing(words: list[Word], k: int) -> bool:
     n = j
     while n < len(statement) and n < j + 3 and statement[n].concept is C.UNKNOWN and not statement[n].is_letter:
         n += 1  # "the fire drill", "our bus"
+    if n > j and n < len(statement) and statement[n].concept is C.PREP:
+        m = n + 1  # "the printer on floor 2 is jammed", "the coffee machine in the kitchen is broken": where it is
+        while m < len(statement) and m < n + 4 and (statement[m].concept in (C.UNKNOWN, C.DET, C.NUMBER)
+                                                    and not statement[m].is_letter):
+            m += 1
+        if m > n + 1 and m < len(statement) and statement[m].concept in _THING_VERBS \
+                and statement[m - 1].concept is not C.DET:
+            return True
     return n > j and n < len(statement) and statement[n].concept in _THING_VERBS
 
 
@@ -503,9 +535,19 @@ def _reported_claim(sentence: list[Word]) -> bool:
         k = 1  # "Ravi bet me ..."
     if not k or k >= len(content) or content[k].norm not in REPORT_VERBS:
         return False
+    told = content[k + 1:]
     return not any(w.norm in RELAYED_MODALS or w.concept in (C.BUILD, C.SPELL, C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST,
                                                                C.CORRECT, C.GIVE, C.LET, C.WANT)
-                   or w.is_letter and w.upper and w.norm not in "ai" for w in content[k + 1:])
+                   and not (w.concept in (C.BUILD, C.SPELL) and _after_ability(told, n))
+                   or w.is_letter and w.upper and w.norm not in "ai" for n, w in enumerate(told))
+    # ("that a robot couldn't write a letter faster than her": what it can do, claimed; no building asked)
+
+
+def _after_ability(words: list[Word], n: int) -> bool:
+    """'couldn't write', 'could never spell', 'can't build': the verb at n after a modal of ability (a 'not' or
+    'never' between)."""
+    return n > 0 and words[n - 1].norm in ABILITY_MODALS or n > 1 and words[n - 1].concept is C.NEG \
+        and words[n - 2].norm in ABILITY_MODALS
 
 
 def _thing_cut(w: Word) -> bool:
@@ -540,10 +582,11 @@ def _time(content: list[Word], k: int) -> bool:
 def _statement(content: list[Word]) -> bool:
     """A statement about someone or something that is not an agent of the mission: a pronoun, a name or
     someone's noun as the subject, then its verb ("It's my daughter's birthday", "this is Marta",
-    "Tomasz has been ..."); with no word that says who places what, in what order, or how."""
+    "Tomasz has been ...", "Nobody could stop laughing"); with no word that says who places what, in what order, or how."""
     first = content[0]
     nxt = content[1] if len(content) > 1 else None
     subject = first.norm in STORY_SUBJECTS and first.norm != "i" and nxt is not None and not nxt.is_mark \
+        or first.norm in NO_ONE and nxt is not None \
         or first.norm in ("my", "our", "his", "her", "their") \
         or first.upper is False and first.text[:1].isupper() and first.concept is C.UNKNOWN and nxt is not None \
         and (nxt.concept in (C.BE, C.MODAL) or nxt.norm in ("has", "have"))
@@ -559,8 +602,10 @@ _SAYS_HOW = (C.HUMAN, C.ROBOT, C.PART, C.COLOUR, C.LIMIT, C.FEWER, C.ATLEAST, C.
 
 def plans_elsewhere(content: list[Word]) -> bool:
     """'I promised the kids we would bake a cake': a plan to do something outside the domain, in any tense,
-    is never dropped as context (the rules refuse it)."""
+    is never dropped as context (the rules refuse it); what nobody could do is no plan ('nobody could stop talking')."""
     for k in range(len(content) - 2):
+        if k > 0 and content[k - 1].norm in NO_ONE:
+            continue
         if content[k].concept is C.MODAL and content[k + 1].concept is C.UNKNOWN \
                 and content[k + 2].concept in (C.DET, C.UNKNOWN) and content[k + 1].norm not in ("work",):
             return True
