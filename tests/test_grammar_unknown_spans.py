@@ -283,13 +283,6 @@ def test_a_colour_left_to_us_is_no_question(mission):
     assert meaning(mission) == ["build the letter L"]
 
 
-@pytest.mark.parametrize("mission", ["Build an L, the human places the rest", "Build an L, the human places every other block",
-                                     "Build an L, the human does the remaining blocks"])
-def test_the_rest_of_nothing_is_asked(mission):
-    """'the rest' with no part named anywhere was read as every block (so 'only the human')."""
-    assert "of what? No part of the L is named" in question(mission)
-
-
 def test_the_rest_after_a_part_is_still_everything_else():
     assert meaning("Build an L, the robot places the corners and the human every other block") == [
         "build the letter L", "the robot places the corners", "the human places everything but the corners"]

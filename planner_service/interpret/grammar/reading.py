@@ -112,13 +112,6 @@ class Reading:
         was asked when a name is ambiguous here)."""
         chosen: list[Selector] = []
         for part in parts:
-            if part.rest and not self.mentioned and not self.blocks and not self._parts_named(part):
-                # "the human places the rest" with no part named before: the rest of nothing, or all of it?
-                said = self.source(part)
-                self.ask(f"'{said}' of what? No part of the {self.goal_text or 'glyph'} is named before it. Did you "
-                         f"mean all of it ('only the human'), or a part ('the human places the corners, the robot "
-                         f"{said}')?")
-                return None
             if part.rest:
                 chosen.append(self.rest())
                 continue
@@ -148,13 +141,6 @@ class Reading:
         if not result.negate and result not in self.mentioned:
             self.mentioned.append(result)
         return result
-
-    def _parts_named(self, rest: Part) -> bool:
-        """Is a part of the glyph named anywhere in the mission but in `rest` ("the rest by the robot, the corners by
-        the human" names the corners after it)?"""
-        own = {id(w) for w in rest.words}
-        return any(id(w) not in own and w.concept in (C.PART, C.CORNER_POS, C.POS, C.CROSS) and w.value not in (
-            "cell", "part") for w in self.words)
 
     def rest(self) -> Selector:
         """'The rest': every cell the parts named so far do not cover."""
