@@ -100,6 +100,7 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
     read as a typo, or a word in capitals, says nothing on its own ("DROP TABLE missions")."""
     found: dict[str, Word] = {}
     for i, w in enumerate(words):
+        seen, at = (every, w.pos) if every is not None else (words, i)  # the mission's words, and w's place in them
         if w.used or w.is_mark or every is not None and every[w.pos] is w and of_a_thing(every, w.pos):
             continue  # ("the train, which left at 8:15 and is 20 minutes late": the story's numbers and times)
         what = _CONCEPTS.get(w.concept)
@@ -116,7 +117,7 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
                       and (len(w.norm) > 1 and strict or len(w.norm) == 1 and w.norm not in "ai")):
             # "YO" after "Spell HI", a lone capital letter: something to build (the goal named again is none)
             what = None if goal_text and (w.said or w.text.upper()) in goal_text.split() + list(goal_text) else "glyph"
-        if _chosen_part(w, every or words):
+        if _chosen_part(w, seen):
             what = "chosen"  # "the part he likes", "whichever bit she wants": a part left to someone's choice
         if what is None and w.norm in LETTER_NAMES and w.kind == "word" and before is not None and before.used \
                 and goal_text and (before.said or before.text.upper()) == goal_text.split()[-1]:
@@ -131,8 +132,6 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             found.setdefault("count", every[w.pos + 2])  # "max: 3": a label's limit, its count after the mark
         if w.norm in COMPASS_WORDS and not w.used:
             what = "place"  # "in the north-east corner": a side of the room, which the grid does not know
-        seen = every if every is not None else words
-        at = w.pos if every is not None else i
         if w.norm in LIKING_VERBS and any(x.norm in ("way", "the way") for x in seen[max(0, at - 3):at]):
             what = "reference"  # "the way Maria likes it", "the way I like it": a look the planner never saw
         if _grid_size(words, i):
@@ -146,26 +145,26 @@ def about(words: list[Word], goal_text: str | None = None, every: list[Word] | N
             what = "limit"  # "between 3 and 5": a range, of blocks or of cells
         if w.concept is C.KEEP and _keeps_to_a_count(words, i):
             what = "limit"  # "keep it to 3 blocks", "keep them under four": a limit said with 'keep'
-        what = _unknown_kind(w, every or words, goal_text) or what
+        what = _unknown_kind(w, seen, goal_text) or what
         if what == "spacing" and w.norm == "apart" and not any(x.concept is C.NUMBER for x in words[max(0, i - 3):i]):
             what = None  # "take it apart again" undoes; "2 cells apart" is a distance
         if w.norm in COLOUR_NOUNS and before is not None and before.concept in (C.DET, C.ALL, C.UNKNOWN, C.NUMBER) \
-                and not _waived(every or words, w.pos if every is not None else i):
+                and not _waived(seen, at):
             what = "colours"  # "mix the colours", "each row a different colour": the noun, not the verb "colour an L"
-        if w.norm in OMIT_WORDS and not w.used and _part_after(every or words, w.pos if every is not None else i):
+        if w.norm in OMIT_WORDS and not w.used and _part_after(seen, at):
             what = "omitted"  # "skip the crossbar", "omit the foot": a part of the glyph left out
         if on_the_clock(w):
             what = "clock"  # "Build an L. 14:30": a time on the wall clock, wherever it stands
-        if _earlier_build(w, every or words):
+        if _earlier_build(w, seen):
             what = "earlier"  # "the same size as last time", "like yesterday": a build the planner never saw
-        if undecided(w, every or words):
+        if undecided(w, seen):
             what = "undecided"  # "Build an L, or no, maybe... I'm not sure yet": what to plan is not settled
-        elif (w.norm in FORGET_WORDS or w.norm == "never") and _forgets_the_goal(w, every or words, goal_text):
+        elif (w.norm in FORGET_WORDS or w.norm == "never") and _forgets_the_goal(w, seen, goal_text):
             what = "undecided"  # "Build a U in red. Forget the U.": the glyph taken back with nothing in its place
-        elif w.concept is C.NEG and _negates_the_goal(w, every or words, goal_text) \
+        elif w.concept is C.NEG and _negates_the_goal(w, seen, goal_text) \
                 or w.concept is C.VAGUE and after is not None and after.norm in OTHER_THAN_SAID:
             what = "undecided"  # "not the T, something else": the glyph taken back with nothing in its place
-        elif w.concept is C.NEG and _negates_a_reading(w, every or words):
+        elif w.concept is C.NEG and _negates_a_reading(w, seen):
             what = "negated"  # "Build an L, not in red": a 'not' no rule read, before what a rule read
         if w.norm in GLYPH_PRONOUNS and i > 0 and words[i - 1].concept is C.BUILD and after is not None \
                 and after.concept in (C.UNKNOWN, C.COLOUR):
